@@ -1,0 +1,122 @@
+//! The [`Controller`] trait: an explicit discrete-time system `u_k = c(x_k, r_k; internal state)`
+//! stepped once per control period by whoever owns the clock (the runner in `neuroquad-sim`, or
+//! the flight software's scheduler). A controller never reads a clock and never allocates.
+
+use crate::reference::RefWindow;
+use crate::state::{State, Thrusts, Wrench};
+
+/// What a controller asks of the rotors for the coming period.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Command {
+    /// Rotor thrusts, already inside `[0, Tmax]`.
+    pub thrusts: Thrusts,
+    /// The wrench the control law asked for before allocation.
+    pub requested: Wrench,
+    /// True when allocation had to cut the request to fit the thrust limits.
+    pub saturated: bool,
+}
+
+/// Why a controller refused to produce a command.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ControlError {
+    /// The measured state has a non-finite component (named).
+    NonFiniteState(&'static str),
+    /// The reference window has a non-finite number.
+    NonFiniteReference,
+    /// Pitch is too close to +-90 deg: the Euler kinematics (and `B1`) are singular there.
+    SingularAttitude {
+        /// The offending pitch, rad.
+        theta: f64,
+    },
+}
+
+impl core::fmt::Display for ControlError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ControlError::NonFiniteState(name) => {
+                write!(f, "measured state component `{name}` is not finite")
+            }
+            ControlError::NonFiniteReference => write!(f, "reference window is not finite"),
+            ControlError::SingularAttitude { theta } => write!(
+                f,
+                "pitch {:.2} deg is at the Euler singularity (+-90 deg): B1 is not invertible",
+                theta.to_degrees()
+            ),
+        }
+    }
+}
+
+/// Smallest |cos(theta)| a controller accepts before it reports [`ControlError::SingularAttitude`].
+pub const MIN_COS_THETA: f64 = 1e-3;
+
+/// Check the inputs every controller must refuse: non-finite state or reference, and the Euler
+/// singularity.
+pub fn check_inputs(x: &State, r: &RefWindow) -> Result<(), ControlError> {
+    if let Some(name) = x.first_non_finite() {
+        return Err(ControlError::NonFiniteState(name));
+    }
+    if !r.is_finite() {
+        return Err(ControlError::NonFiniteReference);
+    }
+    if libm::cos(x.theta).abs() < MIN_COS_THETA {
+        return Err(ControlError::SingularAttitude { theta: x.theta });
+    }
+    Ok(())
+}
+
+/// A discrete-time controller, stepped once per control period `Ts`.
+///
+/// `telemetry_names` / `telemetry` expose internal signals (identifier estimates, weights,
+/// sliding variables, ...) as a fixed list of named numbers, so a logger can write them without
+/// knowing the controller and without a heap.
+pub trait Controller {
+    /// Short name used on the command line and in outputs (`se3`, `neural-smc`, ...).
+    fn name(&self) -> &'static str;
+
+    /// Compute the thrusts for the period starting now from the measured state and the
+    /// reference window. `applied` is what the rotors really delivered over the previous period
+    /// (after actuator limits), so learning controllers train on the true input.
+    fn step(
+        &mut self,
+        x: &State,
+        reference: &RefWindow,
+        applied: &Thrusts,
+    ) -> Result<Command, ControlError>;
+
+    /// Names of the telemetry signals, in the order [`Controller::telemetry`] writes them.
+    fn telemetry_names(&self) -> &'static [&'static str] {
+        &[]
+    }
+
+    /// Write the current telemetry values into `out` (length `telemetry_names().len()`).
+    fn telemetry(&self, _out: &mut [f64]) {}
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reference::RefPoint;
+
+    #[test]
+    fn inputs_that_must_be_refused_are() {
+        let r = RefWindow::constant(RefPoint::default());
+        let mut x = State::default();
+        assert!(check_inputs(&x, &r).is_ok());
+        x.q = f64::NAN;
+        assert_eq!(check_inputs(&x, &r), Err(ControlError::NonFiniteState("q")));
+        let x = State {
+            theta: core::f64::consts::FRAC_PI_2,
+            ..State::default()
+        };
+        assert!(matches!(
+            check_inputs(&x, &r),
+            Err(ControlError::SingularAttitude { .. })
+        ));
+        let mut bad = r;
+        bad.points[2].yaw = f64::INFINITY;
+        assert_eq!(
+            check_inputs(&State::default(), &bad),
+            Err(ControlError::NonFiniteReference)
+        );
+    }
+}

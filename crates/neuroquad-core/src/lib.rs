@@ -1,0 +1,34 @@
+//! # neuroquad-core
+//!
+//! What flies on the vehicle. Everything here is `#![no_std]`, uses no heap, and never panics on
+//! finite input: it is the part of neuroquad meant to be compiled for a flight controller.
+//!
+//! The paper is "Quadrotor novel model for trajectory tracking using neural sliding modes in
+//! discrete-time". Module map (equation numbers are the paper's):
+//!
+//! | module | what it is |
+//! | --- | --- |
+//! | [`params`] | Table II (Qball-X4) as a typed, validated parameter set |
+//! | [`state`] | the state `x1..x12` of eq. (4), rotor thrusts and the input vector of eq. (5) |
+//! | [`model`] | the nominal model of eq. (4) (typos corrected) and Table I's Omega weights |
+//! | [`mixer`] | eq. (5) and its inverse, with allocation under thrust saturation |
+//! | [`reference`] | the reference window (k, k+1, k+2) handed to every controller |
+//! | [`controller`] | the [`controller::Controller`] trait every controller implements |
+//! | [`se3`] | the baseline: a geometric SE(3) tracking controller (Lee, Leok, McClamroch) |
+#![no_std]
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod controller;
+pub mod math;
+pub mod mixer;
+pub mod model;
+pub mod params;
+pub mod reference;
+pub mod se3;
+pub mod state;
+
+pub use controller::{Command, ControlError, Controller};
+pub use params::{ParamError, Params};
+pub use reference::{RefPoint, RefWindow};
+pub use state::{State, Thrusts, Wrench};

@@ -1,0 +1,74 @@
+//! Small scalar helpers shared by the models and controllers (no_std: `libm` for the
+//! transcendental functions).
+
+/// `sin` and `cos` of an angle, computed once.
+#[inline]
+pub fn sin_cos(a: f64) -> (f64, f64) {
+    (libm::sin(a), libm::cos(a))
+}
+
+/// Clamp `v` into `[lo, hi]`; a NaN comes back as `lo` so downstream arithmetic stays finite.
+#[inline]
+pub fn clamp(v: f64, lo: f64, hi: f64) -> f64 {
+    if v >= hi {
+        hi
+    } else if v >= lo {
+        v
+    } else {
+        lo
+    }
+}
+
+/// Symmetric saturation to `[-limit, limit]`.
+#[inline]
+pub fn sat(v: f64, limit: f64) -> f64 {
+    clamp(v, -limit, limit)
+}
+
+/// Wrap an angle to `(-pi, pi]`.
+#[inline]
+pub fn wrap_pi(a: f64) -> f64 {
+    let two_pi = 2.0 * core::f64::consts::PI;
+    let mut w = libm::fmod(a + core::f64::consts::PI, two_pi);
+    if w <= 0.0 {
+        w += two_pi;
+    }
+    w - core::f64::consts::PI
+}
+
+/// Logistic sigmoid `S(s) = 1 / (1 + exp(-beta s))`, the high-order term of the RHONN.
+#[inline]
+pub fn logistic(s: f64, beta: f64) -> f64 {
+    1.0 / (1.0 + libm::exp(-beta * s))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use core::f64::consts::PI;
+
+    #[test]
+    fn wrap_pi_maps_into_half_open_interval() {
+        for k in -5..=5 {
+            let a = 0.3 + 2.0 * PI * k as f64;
+            assert!((wrap_pi(a) - 0.3).abs() < 1e-9, "k = {k}");
+        }
+        assert!((wrap_pi(PI) - PI).abs() < 1e-12);
+        assert!((wrap_pi(-PI) - PI).abs() < 1e-12);
+    }
+
+    #[test]
+    fn clamp_sends_nan_to_the_lower_bound() {
+        assert_eq!(clamp(f64::NAN, -1.0, 2.0), -1.0);
+        assert_eq!(sat(5.0, 2.0), 2.0);
+        assert_eq!(sat(-5.0, 2.0), -2.0);
+        assert_eq!(sat(0.5, 2.0), 0.5);
+    }
+
+    #[test]
+    fn logistic_is_half_at_zero_and_monotone() {
+        assert_eq!(logistic(0.0, 1.0), 0.5);
+        assert!(logistic(1.0, 1.0) > logistic(0.5, 1.0));
+        assert!((logistic(2.0, 1.0) + logistic(-2.0, 1.0) - 1.0).abs() < 1e-15);
+    }
+}

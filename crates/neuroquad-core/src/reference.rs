@@ -1,0 +1,64 @@
+//! The reference a controller sees at step k: the output `y = [x, y, z, psi]` at k, k+1 and k+2
+//! (the block laws of eqs. 10 and 17 need one and two steps ahead), with the derivatives a
+//! feed-forward controller uses.
+
+use nalgebra::Vector3;
+
+/// One sample of the reference trajectory.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct RefPoint {
+    /// Desired inertial position, m.
+    pub pos: Vector3<f64>,
+    /// Desired inertial velocity, m/s.
+    pub vel: Vector3<f64>,
+    /// Desired inertial acceleration, m/s^2.
+    pub acc: Vector3<f64>,
+    /// Desired yaw, rad, unwrapped (a ramp keeps growing past +-pi).
+    pub yaw: f64,
+    /// Desired yaw rate, rad/s.
+    pub yaw_rate: f64,
+}
+
+impl RefPoint {
+    /// A still point at `pos` with heading `yaw`.
+    pub fn hold(pos: Vector3<f64>, yaw: f64) -> Self {
+        RefPoint {
+            pos,
+            yaw,
+            ..RefPoint::default()
+        }
+    }
+}
+
+/// The reference window handed to a controller at step k.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct RefWindow {
+    /// Samples at `k`, `k+1`, `k+2`.
+    pub points: [RefPoint; 3],
+}
+
+impl RefWindow {
+    /// The sample at `k + i` (`i` in 0..3; larger `i` gives the last one).
+    pub fn at(&self, i: usize) -> &RefPoint {
+        &self.points[i.min(2)]
+    }
+
+    /// The current sample.
+    pub fn now(&self) -> &RefPoint {
+        &self.points[0]
+    }
+
+    /// A window that holds one point for all three samples.
+    pub fn constant(p: RefPoint) -> Self {
+        RefWindow { points: [p; 3] }
+    }
+
+    /// True when every number in the window is finite.
+    pub fn is_finite(&self) -> bool {
+        self.points.iter().all(|p| {
+            p.pos.iter().chain(p.vel.iter()).chain(p.acc.iter()).all(|v| v.is_finite())
+                && p.yaw.is_finite()
+                && p.yaw_rate.is_finite()
+        })
+    }
+}

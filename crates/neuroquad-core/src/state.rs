@@ -1,0 +1,199 @@
+//! The state of eq. (4), the four rotor thrusts and the input vector `u` of eq. (5).
+//!
+//! `x = [phi, theta, psi, p, q, r, x, y, z, u, v, w]` (the paper's `x1..x12`): Euler angles of the
+//! 3-2-1 sequence, body rates, inertial position (z up) and body-frame velocity.
+
+use nalgebra::Vector3;
+
+/// The twelve-dimensional state of eq. (4). Also used for its time derivative.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct State {
+    /// Roll `x1`, rad.
+    pub phi: f64,
+    /// Pitch `x2`, rad. Singular at +-pi/2.
+    pub theta: f64,
+    /// Yaw `x3`, rad, unwrapped (it may wind past +-pi).
+    pub psi: f64,
+    /// Body roll rate `x4`, rad/s.
+    pub p: f64,
+    /// Body pitch rate `x5`, rad/s.
+    pub q: f64,
+    /// Body yaw rate `x6`, rad/s.
+    pub r: f64,
+    /// Inertial position `x7`, m.
+    pub x: f64,
+    /// Inertial position `x8`, m.
+    pub y: f64,
+    /// Inertial altitude `x9`, m (z up).
+    pub z: f64,
+    /// Body-frame velocity along `b1` (`x10`), m/s.
+    pub u: f64,
+    /// Body-frame velocity along `b2` (`x11`), m/s.
+    pub v: f64,
+    /// Body-frame velocity along `b3` (`x12`), m/s.
+    pub w: f64,
+}
+
+/// Names of the twelve state components in the paper's order (used for columns and errors).
+pub const STATE_NAMES: [&str; 12] = [
+    "phi", "theta", "psi", "p", "q", "r", "x", "y", "z", "u", "v", "w",
+];
+
+impl State {
+    /// The state at rest at a position, level, with yaw `psi`.
+    pub fn at_rest(position: Vector3<f64>, psi: f64) -> Self {
+        State {
+            psi,
+            x: position.x,
+            y: position.y,
+            z: position.z,
+            ..State::default()
+        }
+    }
+
+    /// `[x1, ..., x12]`.
+    pub fn to_array(&self) -> [f64; 12] {
+        [
+            self.phi, self.theta, self.psi, self.p, self.q, self.r, self.x, self.y, self.z,
+            self.u, self.v, self.w,
+        ]
+    }
+
+    /// Inverse of [`State::to_array`].
+    pub fn from_array(a: [f64; 12]) -> Self {
+        State {
+            phi: a[0],
+            theta: a[1],
+            psi: a[2],
+            p: a[3],
+            q: a[4],
+            r: a[5],
+            x: a[6],
+            y: a[7],
+            z: a[8],
+            u: a[9],
+            v: a[10],
+            w: a[11],
+        }
+    }
+
+    /// Euler angles `[phi, theta, psi]` (`x1..x3`).
+    pub fn attitude(&self) -> Vector3<f64> {
+        Vector3::new(self.phi, self.theta, self.psi)
+    }
+
+    /// Body rates `[p, q, r]` (`x4..x6`).
+    pub fn rates(&self) -> Vector3<f64> {
+        Vector3::new(self.p, self.q, self.r)
+    }
+
+    /// Inertial position `[x, y, z]` (`x7..x9`).
+    pub fn position(&self) -> Vector3<f64> {
+        Vector3::new(self.x, self.y, self.z)
+    }
+
+    /// Body-frame velocity `[u, v, w]` (`x10..x12`).
+    pub fn velocity_body(&self) -> Vector3<f64> {
+        Vector3::new(self.u, self.v, self.w)
+    }
+
+    /// Replace the attitude block.
+    pub fn set_attitude(&mut self, a: Vector3<f64>) {
+        self.phi = a.x;
+        self.theta = a.y;
+        self.psi = a.z;
+    }
+
+    /// Replace the body-rate block.
+    pub fn set_rates(&mut self, w: Vector3<f64>) {
+        self.p = w.x;
+        self.q = w.y;
+        self.r = w.z;
+    }
+
+    /// Replace the position block.
+    pub fn set_position(&mut self, p: Vector3<f64>) {
+        self.x = p.x;
+        self.y = p.y;
+        self.z = p.z;
+    }
+
+    /// Replace the body-velocity block.
+    pub fn set_velocity_body(&mut self, v: Vector3<f64>) {
+        self.u = v.x;
+        self.v = v.y;
+        self.w = v.z;
+    }
+
+    /// `self + h * d`, component-wise (the building block of Runge-Kutta stages).
+    pub fn add_scaled(&self, h: f64, d: &State) -> State {
+        let a = self.to_array();
+        let b = d.to_array();
+        let mut out = [0.0; 12];
+        for i in 0..12 {
+            out[i] = a[i] + h * b[i];
+        }
+        State::from_array(out)
+    }
+
+    /// The first non-finite component, by name, if any.
+    pub fn first_non_finite(&self) -> Option<&'static str> {
+        self.to_array()
+            .iter()
+            .zip(STATE_NAMES)
+            .find(|(v, _)| !v.is_finite())
+            .map(|(_, n)| n)
+    }
+
+    /// True when every component is finite.
+    pub fn is_finite(&self) -> bool {
+        self.first_non_finite().is_none()
+    }
+}
+
+/// Thrust of each rotor in N, `[T1, T2, T3, T4]`. Rotor 1 sits on `+b1`, 2 on `-b1`, 3 on `+b2`,
+/// 4 on `-b2`; 1-2 spin clockwise, 3-4 counter-clockwise.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Thrusts(pub [f64; 4]);
+
+impl Thrusts {
+    /// All four rotors at the same thrust.
+    pub fn uniform(t: f64) -> Self {
+        Thrusts([t; 4])
+    }
+
+    /// Sum of the four thrusts, N.
+    pub fn total(&self) -> f64 {
+        self.0.iter().sum()
+    }
+
+    /// Largest single thrust, N.
+    pub fn max(&self) -> f64 {
+        self.0.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// Smallest single thrust, N.
+    pub fn min(&self) -> f64 {
+        self.0.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// The input vector `u = [u1, u2, u3, u4]` of eq. (5): body moments and collective thrust.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Wrench {
+    /// `u1`, roll moment about `b1`, N m.
+    pub roll: f64,
+    /// `u2`, pitch moment about `b2`, N m.
+    pub pitch: f64,
+    /// `u3`, yaw moment about `b3`, N m.
+    pub yaw: f64,
+    /// `u4`, collective thrust along `b3`, N.
+    pub thrust: f64,
+}
+
+impl Wrench {
+    /// The three moments `[u1, u2, u3]`.
+    pub fn moments(&self) -> Vector3<f64> {
+        Vector3::new(self.roll, self.pitch, self.yaw)
+    }
+}

@@ -1,0 +1,21 @@
+//! # neuroquad-sim
+//!
+//! The world the controller flies in. The controller (in `neuroquad-core`) never sees any of
+//! this directly: it gets a measured state and a reference window once per control period, and
+//! hands back four thrusts.
+//!
+//! | module | what it models |
+//! | --- | --- |
+//! | [`plant`] | the truth plant: eq. (4) generalised with per-rotor blade flapping (Section II-A), quadratic drag with wind (eq. 2), thrust limits, mass events; fixed-step RK4 |
+//! | [`wind`] | mean wind, Dryden turbulence (MIL-F-8785C), discrete 1-cosine gusts |
+//! | [`trajectory`] | hover, circle, helix, figure-eight, the Rossler attractor of Section IV, yaw ramps; the reference window |
+//! | [`scenario`] | the TOML scenario schema and its validation; the built-in paper scenarios |
+//! | [`runner`] | the closed loop: the runner owns the clock |
+//! | [`metrics`] | tracking and actuator metrics written to `summary.json` |
+#![warn(missing_docs)]
+
+pub mod error;
+pub mod trajectory;
+pub mod wind;
+
+pub use error::ConfigError;
