@@ -90,6 +90,13 @@ pub trait Controller {
 
     /// Write the current telemetry values into `out` (length `telemetry_names().len()`).
     fn telemetry(&self, _out: &mut [f64]) {}
+
+    /// For controllers with an identifier: its one-step prediction of the state at `k+1`, made
+    /// during the last [`Controller::step`] with the inputs it commanded. The runner compares it
+    /// with the true next state to report the identification error (`ident_rmse`).
+    fn predicted_next(&self) -> Option<State> {
+        None
+    }
 }
 
 #[cfg(test)]
