@@ -97,6 +97,10 @@ pub trait Controller {
     fn predicted_next(&self) -> Option<State> {
         None
     }
+
+    /// Report every tunable parameter (gains, limits, learning rates) as `(name, value)` pairs,
+    /// so a run's `summary.json` records exactly what flew.
+    fn visit_params(&self, _visit: &mut dyn FnMut(&'static str, f64)) {}
 }
 
 #[cfg(test)]

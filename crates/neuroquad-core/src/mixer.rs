@@ -46,10 +46,8 @@ pub struct Allocation {
 /// once the collective split between them is fixed by yaw. Finite input gives finite output.
 pub fn allocate(params: &Params, w: &Wrench) -> Allocation {
     let tmax = params.thrust_max;
-    let finite = w.roll.is_finite()
-        && w.pitch.is_finite()
-        && w.yaw.is_finite()
-        && w.thrust.is_finite();
+    let finite =
+        w.roll.is_finite() && w.pitch.is_finite() && w.yaw.is_finite() && w.thrust.is_finite();
     if !finite {
         // Nothing sensible was asked: fall back to a level, hover-ish split of what is allowed.
         let t = clamp(params.hover_thrust_per_rotor(), 0.0, tmax);

@@ -50,12 +50,7 @@ pub fn gravity_body(g: f64, phi: f64, theta: f64) -> Vector3<f64> {
 ///
 /// `drag_accel_body` is `D / m_G` in body axes (m/s^2); pass zero for the model the controller
 /// designs with. Rigid-body rotation uses the full Euler equations with diagonal inertia.
-pub fn derivative(
-    params: &Params,
-    x: &State,
-    u: &Wrench,
-    drag_accel_body: Vector3<f64>,
-) -> State {
+pub fn derivative(params: &Params, x: &State, u: &Wrench, drag_accel_body: Vector3<f64>) -> State {
     let [i1, i2, i3] = params.inertia;
     let att_dot = euler_rate_matrix(x.phi, x.theta) * x.rates();
     let rates_dot = Vector3::new(

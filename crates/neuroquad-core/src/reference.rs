@@ -56,7 +56,11 @@ impl RefWindow {
     /// True when every number in the window is finite.
     pub fn is_finite(&self) -> bool {
         self.points.iter().all(|p| {
-            p.pos.iter().chain(p.vel.iter()).chain(p.acc.iter()).all(|v| v.is_finite())
+            p.pos
+                .iter()
+                .chain(p.vel.iter())
+                .chain(p.acc.iter())
+                .all(|v| v.is_finite())
                 && p.yaw.is_finite()
                 && p.yaw_rate.is_finite()
         })

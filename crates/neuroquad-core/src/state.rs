@@ -54,8 +54,8 @@ impl State {
     /// `[x1, ..., x12]`.
     pub fn to_array(&self) -> [f64; 12] {
         [
-            self.phi, self.theta, self.psi, self.p, self.q, self.r, self.x, self.y, self.z,
-            self.u, self.v, self.w,
+            self.phi, self.theta, self.psi, self.p, self.q, self.r, self.x, self.y, self.z, self.u,
+            self.v, self.w,
         ]
     }
 

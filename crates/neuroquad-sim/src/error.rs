@@ -44,7 +44,10 @@ pub fn positive(field: &str, v: f64) -> Result<f64, ConfigError> {
     if v > 0.0 {
         Ok(v)
     } else {
-        Err(ConfigError::new(field, format!("must be greater than zero (got {v})")))
+        Err(ConfigError::new(
+            field,
+            format!("must be greater than zero (got {v})"),
+        ))
     }
 }
 
@@ -54,6 +57,9 @@ pub fn non_negative(field: &str, v: f64) -> Result<f64, ConfigError> {
     if v >= 0.0 {
         Ok(v)
     } else {
-        Err(ConfigError::new(field, format!("must not be negative (got {v})")))
+        Err(ConfigError::new(
+            field,
+            format!("must not be negative (got {v})"),
+        ))
     }
 }

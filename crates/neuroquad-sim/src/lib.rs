@@ -10,12 +10,22 @@
 //! | [`wind`] | mean wind, Dryden turbulence (MIL-F-8785C), discrete 1-cosine gusts |
 //! | [`trajectory`] | hover, circle, helix, figure-eight, the Rossler attractor of Section IV, yaw ramps; the reference window |
 //! | [`scenario`] | the TOML scenario schema and its validation; the built-in paper scenarios |
+//! | [`controllers`] | the controllers a scenario can name, built from the run's seed |
 //! | [`runner`] | the closed loop: the runner owns the clock |
-//! | [`metrics`] | tracking and actuator metrics written to `summary.json` |
+//! | [`metrics`] | tracking, actuator and identification metrics |
+//! | [`summary`] | the `summary.json` record of a run |
 #![warn(missing_docs)]
 
+pub mod controllers;
 pub mod error;
+pub mod metrics;
+pub mod plant;
+pub mod runner;
+pub mod scenario;
+pub mod summary;
 pub mod trajectory;
 pub mod wind;
 
 pub use error::ConfigError;
+pub use runner::{Observer, RunOutcome, Simulation, StepRecord};
+pub use scenario::Scenario;

@@ -1,0 +1,237 @@
+//! Run metrics: what `summary.json` reports. Tracking errors are scored only after `settle_s`
+//! (the join onto the reference is not the controller's tracking performance); actuator extremes
+//! and saturation are counted over the whole run, because a thrust spike during the join is still
+//! a thrust spike.
+//!
+//! Identification error compares the identifier's one-step prediction of `x_{k+1}` (made at `k`
+//! with the inputs it commanded) with the true state at `k+1`, per state group, in the group's
+//! own units (rad, rad/s, m, m/s).
+
+use nalgebra::Vector3;
+use neuroquad_core::math::wrap_pi;
+use neuroquad_core::reference::RefPoint;
+use neuroquad_core::state::{State, Thrusts};
+use serde::Serialize;
+
+/// Root-mean-square identification error per state group.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct IdentRmse {
+    /// phi, theta, psi, rad.
+    pub attitude_rad: f64,
+    /// p, q, r, rad/s.
+    pub rates_rad_s: f64,
+    /// x, y, z, m.
+    pub position_m: f64,
+    /// u, v, w, m/s.
+    pub velocity_m_s: f64,
+}
+
+/// The mean per-rotor thrust while the vehicle carried one mass (between mass events).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MassPhase {
+    /// True mass during the phase, kg.
+    pub mass_kg: f64,
+    /// Start of the phase, s.
+    pub t_start_s: f64,
+    /// End of the phase, s.
+    pub t_end_s: f64,
+    /// Mean of the four rotors' thrust over the phase (after `settle_s`, and skipping the first
+    /// 5 s after the change, so the transient does not bias it), N.
+    pub thrust_mean_n: f64,
+}
+
+/// Accumulates the metrics step by step, without allocating per step.
+#[derive(Debug, Clone)]
+pub struct Metrics {
+    settle_s: f64,
+    n_scored: usize,
+    pos_sq: f64,
+    pos_max: f64,
+    axis_sq: Vector3<f64>,
+    yaw_sq: f64,
+    tilt_max: f64,
+    thrust_max: f64,
+    thrust_min: f64,
+    n_steps: usize,
+    n_saturated: usize,
+    ident_sq: [f64; 4],
+    n_ident: usize,
+    phases: Vec<MassPhase>,
+    phase_sum: f64,
+    phase_n: usize,
+}
+
+/// Seconds after a mass change that the per-phase mean thrust skips.
+const PHASE_SKIP_S: f64 = 5.0;
+
+impl Metrics {
+    /// Start accumulating; tracking is scored from `settle_s` on. `mass_kg` is the initial mass.
+    pub fn new(settle_s: f64, mass_kg: f64) -> Self {
+        Metrics {
+            settle_s,
+            n_scored: 0,
+            pos_sq: 0.0,
+            pos_max: 0.0,
+            axis_sq: Vector3::zeros(),
+            yaw_sq: 0.0,
+            tilt_max: 0.0,
+            thrust_max: f64::NEG_INFINITY,
+            thrust_min: f64::INFINITY,
+            n_steps: 0,
+            n_saturated: 0,
+            ident_sq: [0.0; 4],
+            n_ident: 0,
+            phases: vec![MassPhase {
+                mass_kg,
+                t_start_s: 0.0,
+                t_end_s: 0.0,
+                thrust_mean_n: f64::NAN,
+            }],
+            phase_sum: 0.0,
+            phase_n: 0,
+        }
+    }
+
+    /// The true mass changed at `t`.
+    pub fn mass_changed(&mut self, t: f64, mass_kg: f64) {
+        self.close_phase(t);
+        self.phases.push(MassPhase {
+            mass_kg,
+            t_start_s: t,
+            t_end_s: t,
+            thrust_mean_n: f64::NAN,
+        });
+    }
+
+    fn close_phase(&mut self, t: f64) {
+        if let Some(p) = self.phases.last_mut() {
+            p.t_end_s = t;
+            p.thrust_mean_n = if self.phase_n > 0 {
+                self.phase_sum / self.phase_n as f64
+            } else {
+                f64::NAN
+            };
+        }
+        self.phase_sum = 0.0;
+        self.phase_n = 0;
+    }
+
+    /// Score step `k` at time `t`: the true state, the reference, the thrusts applied over the
+    /// coming period, whether they were cut, and the prediction of this state made one step ago.
+    pub fn record(
+        &mut self,
+        t: f64,
+        x: &State,
+        r: &RefPoint,
+        thrusts: &Thrusts,
+        saturated: bool,
+        predicted: Option<&State>,
+    ) {
+        self.n_steps += 1;
+        self.n_saturated += saturated as usize;
+        self.thrust_max = self.thrust_max.max(thrusts.max());
+        self.thrust_min = self.thrust_min.min(thrusts.min());
+        let tilt = (x.phi.cos() * x.theta.cos()).clamp(-1.0, 1.0).acos();
+        self.tilt_max = self.tilt_max.max(tilt);
+        if t + 1e-9 < self.settle_s {
+            return;
+        }
+        let e = x.position() - r.pos;
+        let en = e.norm();
+        self.n_scored += 1;
+        self.pos_sq += en * en;
+        self.pos_max = self.pos_max.max(en);
+        self.axis_sq += e.component_mul(&e);
+        let ey = wrap_pi(x.psi - r.yaw);
+        self.yaw_sq += ey * ey;
+        let phase_start = self.phases.last().map_or(0.0, |p| p.t_start_s);
+        if t >= phase_start + PHASE_SKIP_S {
+            self.phase_sum += thrusts.total() / 4.0;
+            self.phase_n += 1;
+        }
+        if let Some(p) = predicted {
+            let d = |a: Vector3<f64>, b: Vector3<f64>| (a - b).norm_squared();
+            self.ident_sq[0] += d(
+                Vector3::new(
+                    wrap_pi(x.phi - p.phi),
+                    wrap_pi(x.theta - p.theta),
+                    wrap_pi(x.psi - p.psi),
+                ),
+                Vector3::zeros(),
+            );
+            self.ident_sq[1] += d(x.rates(), p.rates());
+            self.ident_sq[2] += d(x.position(), p.position());
+            self.ident_sq[3] += d(x.velocity_body(), p.velocity_body());
+            self.n_ident += 1;
+        }
+    }
+
+    /// Finish at time `t_end` and produce the numbers.
+    pub fn finish(mut self, t_end: f64) -> MetricsReport {
+        self.close_phase(t_end);
+        let n = self.n_scored.max(1) as f64;
+        let ident = if self.n_ident > 0 {
+            // Per group: RMS over time of the 3-vector's norm, divided by sqrt(3) so the number
+            // reads as a per-component RMS.
+            let m = (self.n_ident * 3) as f64;
+            Some(IdentRmse {
+                attitude_rad: (self.ident_sq[0] / m).sqrt(),
+                rates_rad_s: (self.ident_sq[1] / m).sqrt(),
+                position_m: (self.ident_sq[2] / m).sqrt(),
+                velocity_m_s: (self.ident_sq[3] / m).sqrt(),
+            })
+        } else {
+            None
+        };
+        let scored = self.n_scored > 0;
+        let nan_if = |v: f64| if scored { v } else { f64::NAN };
+        MetricsReport {
+            pos_rmse_m: nan_if((self.pos_sq / n).sqrt()),
+            pos_max_err_m: nan_if(self.pos_max),
+            pos_rmse_axis_m: [
+                nan_if((self.axis_sq.x / n).sqrt()),
+                nan_if((self.axis_sq.y / n).sqrt()),
+                nan_if((self.axis_sq.z / n).sqrt()),
+            ],
+            yaw_rmse_deg: nan_if((self.yaw_sq / n).sqrt().to_degrees()),
+            max_tilt_deg: self.tilt_max.to_degrees(),
+            thrust_max_n: self.thrust_max,
+            thrust_min_n: self.thrust_min,
+            saturated_frac: if self.n_steps > 0 {
+                self.n_saturated as f64 / self.n_steps as f64
+            } else {
+                0.0
+            },
+            ident_rmse: ident,
+            mass_phases: self.phases,
+            scored_steps: self.n_scored,
+        }
+    }
+}
+
+/// The finished metrics of one run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MetricsReport {
+    /// Position error RMS (Euclidean) over t >= settle_s, m.
+    pub pos_rmse_m: f64,
+    /// Largest position error over t >= settle_s, m.
+    pub pos_max_err_m: f64,
+    /// Per-axis RMS `[x, y, z]`, m.
+    pub pos_rmse_axis_m: [f64; 3],
+    /// Yaw error RMS (wrapped), degrees.
+    pub yaw_rmse_deg: f64,
+    /// Largest tilt `acos(cos phi cos theta)`, degrees.
+    pub max_tilt_deg: f64,
+    /// Largest rotor thrust commanded, N.
+    pub thrust_max_n: f64,
+    /// Smallest rotor thrust commanded, N.
+    pub thrust_min_n: f64,
+    /// Fraction of steps whose request had to be cut to fit the thrust limits.
+    pub saturated_frac: f64,
+    /// Identification error, for controllers with an identifier.
+    pub ident_rmse: Option<IdentRmse>,
+    /// Mean thrust per mass phase.
+    pub mass_phases: Vec<MassPhase>,
+    /// Steps that entered the tracking scores.
+    pub scored_steps: usize,
+}

@@ -1,0 +1,354 @@
+//! The truth plant: what the vehicle really does, as opposed to what the controller's model
+//! (eq. 4, in `neuroquad-core`) believes.
+//!
+//! A rigid body in the paper's coordinates (3-2-1 Euler angles, body rates, inertial position
+//! with z up, body-frame velocity) with
+//!
+//! - **per-rotor thrust with blade flapping** (Section II-A): rotor λ's thrust vector is
+//!   `T_λ (δu sin α, δv sin α, cos α)` in body axes. `δu, δv = sat(V_rel / V_s)` are bounded by 1
+//!   and proportional to the air-relative velocity seen *at that rotor* (wind minus the rotor's
+//!   own velocity `v + ω × r_λ`), so the thrust tilts downwind: moving forward in still air tilts
+//!   it back. The horizontal components act at the rotor hub `(±L, 0, d)` / `(0, ±L, d)`, so
+//!   flapping also makes roll/pitch (through `d`) and yaw moments. With `α = 0` the moments reduce
+//!   exactly to eq. (5).
+//! - **quadratic drag with wind** (eq. 2): `D = Cd |V_G| V_G`, `V_G = V_wind − V` in body axes,
+//!   acting at the centre of mass (no moment).
+//! - **gravity**, rotor thrusts clamped to `[0, Tmax]`, instantaneous **mass events** (payload at
+//!   the centre of mass, inertia optionally scaled), and the full Euler equations `J ω' = M − ω × Jω`.
+//!
+//! Integration is fixed-step RK4 with the thrusts and wind held over each sub-step (zero-order
+//! hold, as a real ESC holds its command over the control period). The plant is stateless: the
+//! runner owns the state, the clock and the mass properties; [`Plant::derivative`] is a pure
+//! function, which is what makes the RK4 convergence test and the eq. (4) cross-check possible.
+//!
+//! `Cd` defaults to 0.05 N s²/m² (½ ρ C_D A with ρ = 1.2 kg/m³, C_D ≈ 1 and A ≈ 0.08 m² for the
+//! Qball-X4's protective cage, DESIGN.md section 4; open-frame simulators such as RotorPy use
+//! 0.005-0.01). `V_s` defaults to 5 m/s: the air speed at which flapping saturates.
+
+use crate::error::{non_negative, positive, ConfigError};
+use nalgebra::{Matrix3, Vector3};
+use neuroquad_core::model::{euler_rate_matrix, gravity_body, rotation_body_to_inertial};
+use neuroquad_core::params::Params;
+use neuroquad_core::state::{State, Thrusts};
+use serde::Deserialize;
+use thiserror::Error;
+
+/// The `[plant]` section of a scenario: which effects the truth plant includes.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantConfig {
+    /// RK4 sub-steps per control period (>= 1).
+    #[serde(default = "default_substeps")]
+    pub substeps: usize,
+    /// Quadratic drag at the centre of mass.
+    #[serde(default = "default_true")]
+    pub drag: bool,
+    /// Drag coefficient `Cd` of eq. (2), N s²/m².
+    #[serde(default = "default_cd")]
+    pub cd: f64,
+    /// Blade flapping (Section II-A).
+    #[serde(default)]
+    pub flapping: bool,
+    /// Flap angle `α`, degrees (the paper's circle experiment uses 5).
+    #[serde(default = "default_flap_angle")]
+    pub flap_angle_deg: f64,
+    /// Air-relative speed at which the flapping disturbance `δ` saturates at 1, m/s.
+    #[serde(default = "default_flap_vs")]
+    pub flap_saturation_m_s: f64,
+    /// The true inertia is the nominal one times this (the controller is not told).
+    #[serde(default = "default_one")]
+    pub inertia_scale: f64,
+}
+
+fn default_substeps() -> usize {
+    10
+}
+fn default_true() -> bool {
+    true
+}
+fn default_cd() -> f64 {
+    0.05
+}
+fn default_flap_angle() -> f64 {
+    5.0
+}
+fn default_flap_vs() -> f64 {
+    5.0
+}
+fn default_one() -> f64 {
+    1.0
+}
+
+impl Default for PlantConfig {
+    fn default() -> Self {
+        PlantConfig {
+            substeps: default_substeps(),
+            drag: true,
+            cd: default_cd(),
+            flapping: false,
+            flap_angle_deg: default_flap_angle(),
+            flap_saturation_m_s: default_flap_vs(),
+            inertia_scale: 1.0,
+        }
+    }
+}
+
+impl PlantConfig {
+    /// Check every field; errors name the field relative to `[plant]`.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.substeps == 0 {
+            return Err(ConfigError::new("substeps", "must be at least 1"));
+        }
+        non_negative("cd", self.cd)?;
+        non_negative("flap_angle_deg", self.flap_angle_deg)?;
+        if self.flap_angle_deg >= 90.0 {
+            return Err(ConfigError::new(
+                "flap_angle_deg",
+                "must be below 90 degrees",
+            ));
+        }
+        positive("flap_saturation_m_s", self.flap_saturation_m_s)?;
+        positive("inertia_scale", self.inertia_scale)?;
+        Ok(())
+    }
+}
+
+/// The mass properties the plant flies with right now (mass events change them).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MassProps {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Principal inertia `[I1, I2, I3]`, kg m².
+    pub inertia: [f64; 3],
+}
+
+/// Forces and moments on the body at one instant, with the intermediate quantities worth
+/// logging (flapping deltas, body-frame wind).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Loads {
+    /// Total force in body axes (thrust + drag, without gravity), N.
+    pub force: Vector3<f64>,
+    /// Total moment about the centre of mass in body axes, N m.
+    pub moment: Vector3<f64>,
+    /// Drag force in body axes, N.
+    pub drag: Vector3<f64>,
+    /// `[δu, δv]` per rotor (zero when flapping is off).
+    pub flap: [[f64; 2]; 4],
+    /// Wind velocity in body axes, m/s.
+    pub wind_body: Vector3<f64>,
+}
+
+/// Why the plant stopped a run.
+#[derive(Debug, Clone, Copy, PartialEq, Error)]
+pub enum PlantError {
+    /// Pitch reached ±90 deg, where the Euler-angle kinematics are singular.
+    #[error("pitch reached {theta_deg:.2} deg at t = {t:.3} s: the Euler kinematics are singular at +-90 deg")]
+    PitchSingular {
+        /// Time, s.
+        t: f64,
+        /// Pitch, degrees.
+        theta_deg: f64,
+    },
+    /// A state component became NaN or infinite.
+    #[error("state component `{field}` became non-finite at t = {t:.3} s")]
+    NonFinite {
+        /// Time, s.
+        t: f64,
+        /// Name of the component.
+        field: &'static str,
+    },
+}
+
+/// Closest the plant lets pitch come to ±90 deg before it stops the run, rad.
+const PITCH_MARGIN: f64 = 1e-6;
+
+/// The truth plant: nominal geometry plus the effects switched on in [`PlantConfig`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plant {
+    params: Params,
+    config: PlantConfig,
+    /// `sin α`, `cos α`, computed once.
+    flap_sin: f64,
+    flap_cos: f64,
+    rotors: [Vector3<f64>; 4],
+}
+
+impl Plant {
+    /// A plant with the vehicle geometry of `params` and the effects of `config`.
+    pub fn new(params: Params, config: PlantConfig) -> Self {
+        let a = config.flap_angle_deg.to_radians();
+        let (l, d) = (params.arm, params.rotor_height);
+        Plant {
+            params,
+            flap_sin: if config.flapping { a.sin() } else { 0.0 },
+            flap_cos: if config.flapping { a.cos() } else { 1.0 },
+            config,
+            rotors: [
+                Vector3::new(l, 0.0, d),
+                Vector3::new(-l, 0.0, d),
+                Vector3::new(0.0, l, d),
+                Vector3::new(0.0, -l, d),
+            ],
+        }
+    }
+
+    /// The vehicle parameters the plant was built with.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// The effects configuration.
+    pub fn config(&self) -> &PlantConfig {
+        &self.config
+    }
+
+    /// The nominal mass properties, with the configured true inertia scale.
+    pub fn nominal_mass_props(&self) -> MassProps {
+        MassProps {
+            mass: self.params.mass,
+            inertia: self.params.inertia.map(|i| i * self.config.inertia_scale),
+        }
+    }
+
+    /// Rotor thrusts clamped to what the rotors can give, `[0, Tmax]`.
+    pub fn limit_thrusts(&self, t: &Thrusts) -> Thrusts {
+        Thrusts(t.0.map(|v| {
+            if v.is_nan() {
+                0.0
+            } else {
+                v.clamp(0.0, self.params.thrust_max)
+            }
+        }))
+    }
+
+    /// Forces and moments on the body for state `x`, rotor thrusts `t` (already limited) and
+    /// the inertial wind.
+    pub fn loads(&self, x: &State, t: &Thrusts, wind_inertial: &Vector3<f64>) -> Loads {
+        let rot = rotation_body_to_inertial(x.phi, x.theta, x.psi);
+        let wind_body = rot.transpose() * wind_inertial;
+        let v = x.velocity_body();
+        let w = x.rates();
+        let mut force = Vector3::zeros();
+        let mut moment = Vector3::zeros();
+        let mut flap = [[0.0; 2]; 4];
+        let vs = self.config.flap_saturation_m_s;
+        for (i, r) in self.rotors.iter().enumerate() {
+            let thrust = t.0[i];
+            let f = if self.config.flapping {
+                let rel = wind_body - (v + w.cross(r));
+                let du = (rel.x / vs).clamp(-1.0, 1.0);
+                let dv = (rel.y / vs).clamp(-1.0, 1.0);
+                flap[i] = [du, dv];
+                thrust * Vector3::new(du * self.flap_sin, dv * self.flap_sin, self.flap_cos)
+            } else {
+                Vector3::new(0.0, 0.0, thrust)
+            };
+            force += f;
+            moment += r.cross(&f);
+        }
+        // Reaction torque of the rotors (eq. 5's u3): 1-2 clockwise, 3-4 counter-clockwise.
+        moment.z += self.params.k_s * (t.0[0] + t.0[1] - t.0[2] - t.0[3]);
+        let drag = if self.config.drag {
+            let vg = wind_body - v;
+            self.config.cd * vg.norm() * vg
+        } else {
+            Vector3::zeros()
+        };
+        force += drag;
+        Loads {
+            force,
+            moment,
+            drag,
+            flap,
+            wind_body,
+        }
+    }
+
+    /// Time derivative of the state (a pure function: no clock, no memory).
+    pub fn derivative(
+        &self,
+        mp: &MassProps,
+        x: &State,
+        t: &Thrusts,
+        wind_inertial: &Vector3<f64>,
+    ) -> State {
+        let loads = self.loads(x, t, wind_inertial);
+        let j = Matrix3::from_diagonal(&Vector3::from(mp.inertia));
+        let w = x.rates();
+        let w_dot = Vector3::new(
+            (loads.moment.x - (w.cross(&(j * w))).x) / mp.inertia[0],
+            (loads.moment.y - (w.cross(&(j * w))).y) / mp.inertia[1],
+            (loads.moment.z - (w.cross(&(j * w))).z) / mp.inertia[2],
+        );
+        let v = x.velocity_body();
+        let v_dot = -w.cross(&v)
+            + loads.force / mp.mass
+            + gravity_body(self.params.gravity, x.phi, x.theta);
+        let mut d = State::default();
+        d.set_attitude(euler_rate_matrix(x.phi, x.theta) * w);
+        d.set_rates(w_dot);
+        d.set_position(rotation_body_to_inertial(x.phi, x.theta, x.psi) * v);
+        d.set_velocity_body(v_dot);
+        d
+    }
+
+    /// One classical RK4 step of length `h` with thrusts and wind held constant.
+    pub fn rk4(
+        &self,
+        mp: &MassProps,
+        x: &State,
+        t: &Thrusts,
+        wind_inertial: &Vector3<f64>,
+        h: f64,
+    ) -> State {
+        let k1 = self.derivative(mp, x, t, wind_inertial);
+        let k2 = self.derivative(mp, &x.add_scaled(0.5 * h, &k1), t, wind_inertial);
+        let k3 = self.derivative(mp, &x.add_scaled(0.5 * h, &k2), t, wind_inertial);
+        let k4 = self.derivative(mp, &x.add_scaled(h, &k3), t, wind_inertial);
+        let (a, b1, b2, b3, b4) = (
+            x.to_array(),
+            k1.to_array(),
+            k2.to_array(),
+            k3.to_array(),
+            k4.to_array(),
+        );
+        let mut out = [0.0; 12];
+        for i in 0..12 {
+            out[i] = a[i] + h / 6.0 * (b1[i] + 2.0 * b2[i] + 2.0 * b3[i] + b4[i]);
+        }
+        State::from_array(out)
+    }
+
+    /// Check a freshly integrated state: finite, and pitch away from ±90 deg.
+    pub fn check(&self, x: &State, t: f64) -> Result<(), PlantError> {
+        if let Some(field) = x.first_non_finite() {
+            return Err(PlantError::NonFinite { t, field });
+        }
+        if x.theta.abs() >= core::f64::consts::FRAC_PI_2 - PITCH_MARGIN {
+            return Err(PlantError::PitchSingular {
+                t,
+                theta_deg: x.theta.to_degrees(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Integrate over `duration` in `n` equal RK4 sub-steps with fixed thrusts and wind
+    /// (used by tests and by callers that do not need the wind advanced between sub-steps).
+    pub fn integrate(
+        &self,
+        mp: &MassProps,
+        x: &State,
+        t: &Thrusts,
+        wind_inertial: &Vector3<f64>,
+        duration: f64,
+        n: usize,
+    ) -> State {
+        let h = duration / n as f64;
+        let mut s = *x;
+        for _ in 0..n {
+            s = self.rk4(mp, &s, t, wind_inertial, h);
+        }
+        s
+    }
+}
