@@ -1,1 +1,143 @@
-fn main() {}
+//! `neuroquad`: run scenarios, reproduce the paper's experiments, and (soon) sweep and compare.
+//!
+//! Exit codes: 0 success, 1 a run failed or an I/O error, 2 bad input (a scenario file, a flag).
+
+mod figures;
+mod fly;
+mod output;
+mod plot;
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+use neuroquad_sim::scenario::{builtin, Scenario, BUILTINS};
+use neuroquad_sim::ConfigError;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "neuroquad", version, about = "Quadrotor simulation and neural sliding-mode control (reproducing 'Quadrotor novel model for trajectory tracking using neural sliding modes in discrete-time')")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Fly one scenario (a TOML file or a built-in name) and write its outputs.
+    Run {
+        /// Scenario file, or the name of a built-in scenario (see `neuroquad scenarios`).
+        scenario: String,
+        /// Output folder; the run writes into OUT/<scenario>/.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Controller to fly (overrides the scenario's `[controller] name`).
+        #[arg(long)]
+        controller: Option<String>,
+        /// Seed (overrides the scenario's `seed`).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Skip the figures.
+        #[arg(long)]
+        no_figures: bool,
+    },
+    /// Fly both of the paper's experiments (rossler, circle_wind) and draw their figures.
+    Reproduce {
+        /// Output folder.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Controller to fly (default: each scenario's own).
+        #[arg(long)]
+        controller: Option<String>,
+    },
+    /// List the built-in scenarios, one a line.
+    Scenarios,
+}
+
+/// Bad input: reported with exit code 2.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct InputError(pub String);
+
+impl From<ConfigError> for InputError {
+    fn from(e: ConfigError) -> Self {
+        InputError(e.to_string())
+    }
+}
+
+/// Load a scenario from a file path or a built-in name.
+pub fn load_scenario(arg: &str) -> Result<Scenario> {
+    let path = Path::new(arg);
+    if path.is_file() {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| InputError(format!("{}: {e}", path.display())))?;
+        return Scenario::from_toml(&text)
+            .map_err(|e| InputError(format!("{}: {e}", path.display())).into());
+    }
+    match builtin(arg) {
+        Some(s) => Ok(s.map_err(InputError::from)?),
+        None => Err(InputError(format!(
+            "scenario `{arg}`: no such file, and no built-in scenario of that name (built-ins: {})",
+            BUILTINS.iter().map(|b| b.name).collect::<Vec<_>>().join(", ")
+        ))
+        .into()),
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match dispatch(cli.command) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            if e.downcast_ref::<InputError>().is_some() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::from(1)
+            }
+        }
+    }
+}
+
+fn dispatch(cmd: Command) -> Result<ExitCode> {
+    match cmd {
+        Command::Run {
+            scenario,
+            out,
+            controller,
+            seed,
+            no_figures,
+        } => {
+            let mut sc = load_scenario(&scenario)?;
+            if let Some(s) = seed {
+                sc.seed = s;
+            }
+            let opts = fly::Options {
+                figures: !no_figures,
+            };
+            let summary = fly::fly(sc, controller.as_deref(), &out, &opts)?;
+            Ok(fly::exit_code(&[summary]))
+        }
+        Command::Reproduce { out, controller } => {
+            let mut done = Vec::new();
+            for b in BUILTINS.iter() {
+                let sc = Scenario::from_toml(b.toml).map_err(InputError::from)?;
+                done.push(fly::fly(
+                    sc,
+                    controller.as_deref(),
+                    &out,
+                    &fly::Options { figures: true },
+                )?);
+            }
+            Ok(fly::exit_code(&done))
+        }
+        Command::Scenarios => {
+            for b in BUILTINS.iter() {
+                let desc = Scenario::from_toml(b.toml)
+                    .map(|s| s.description)
+                    .unwrap_or_else(|e| format!("(invalid: {e})"));
+                println!("{}\t{}", b.name, desc);
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}

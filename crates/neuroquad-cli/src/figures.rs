@@ -1,0 +1,313 @@
+//! Which figures a run draws, from the recorded columns. The paper's figures:
+//!
+//! | file | paper | what |
+//! | --- | --- | --- |
+//! | `path_3d.png` | Fig. 6 / Fig. 9 | 3-D path with the reference |
+//! | `position_yaw.png` | Fig. 7 | x, y, z and psi against their references |
+//! | `thrusts.png` | Fig. 8 | the four rotor thrusts (with the limits) |
+//! | `flapping.png` | Fig. 10 | per-rotor flapping disturbances δu, δv (flapping on) |
+//! | `wind_body.png` | Fig. 11 | wind in body axes (windy scenarios) |
+//! | `tracking_error.png` | - | position error norm and yaw error |
+//! | `ident_error.png` | - | identification error per state group (controllers with an identifier) |
+//! | `weights.png` | - | the RHONN's adapted weights |
+//! | `sliding.png` | - | the sliding variables S1, S2 |
+
+use crate::output::Recorder;
+use crate::plot::{self, Panel, Series};
+use anyhow::Result;
+use neuroquad_core::math::wrap_pi;
+use neuroquad_sim::Scenario;
+use std::path::Path;
+
+fn series<'a>(label: &'a str, x: &'a [f64], y: &'a [f64], dashed: bool) -> Series<'a> {
+    Series {
+        label,
+        x,
+        y,
+        dashed,
+    }
+}
+
+/// Draw every figure that applies to this run into `dir`.
+pub fn draw(dir: &Path, sc: &Scenario, rec: &Recorder, svg: bool) -> Result<()> {
+    if rec.rows() == 0 {
+        return Ok(());
+    }
+    let col = |n: &str| rec.col(n).unwrap_or(&[]);
+    let t = col("t");
+    let name = &sc.name;
+
+    let actual: Vec<[f64; 3]> = (0..rec.rows())
+        .map(|i| [col("x")[i], col("y")[i], col("z")[i]])
+        .collect();
+    let reference: Vec<[f64; 3]> = (0..rec.rows())
+        .map(|i| [col("x_ref")[i], col("y_ref")[i], col("z_ref")[i]])
+        .collect();
+    plot::path_3d(
+        &dir.join("path_3d"),
+        &format!("{name}: 3-D path"),
+        &actual,
+        &reference,
+        svg,
+    )?;
+
+    let deg = |v: &[f64]| v.iter().map(|a| a.to_degrees()).collect::<Vec<_>>();
+    let (psi, psi_ref) = (deg(col("psi")), deg(col("psi_ref")));
+    plot::panels(
+        &dir.join("position_yaw"),
+        &format!("{name}: position and yaw against the reference"),
+        "t [s]",
+        &[
+            Panel {
+                y_label: "x [m]",
+                series: vec![
+                    series("x", t, col("x"), false),
+                    series("x_ref", t, col("x_ref"), true),
+                ],
+            },
+            Panel {
+                y_label: "y [m]",
+                series: vec![
+                    series("y", t, col("y"), false),
+                    series("y_ref", t, col("y_ref"), true),
+                ],
+            },
+            Panel {
+                y_label: "z [m]",
+                series: vec![
+                    series("z", t, col("z"), false),
+                    series("z_ref", t, col("z_ref"), true),
+                ],
+            },
+            Panel {
+                y_label: "psi [deg]",
+                series: vec![
+                    series("psi", t, &psi, false),
+                    series("psi_ref", t, &psi_ref, true),
+                ],
+            },
+        ],
+        svg,
+    )?;
+
+    plot::panels(
+        &dir.join("thrusts"),
+        &format!("{name}: rotor thrusts"),
+        "t [s]",
+        &[
+            Panel {
+                y_label: "T1, T2 [N]",
+                series: vec![
+                    series("T1", t, col("T1"), false),
+                    series("T2", t, col("T2"), false),
+                ],
+            },
+            Panel {
+                y_label: "T3, T4 [N]",
+                series: vec![
+                    series("T3", t, col("T3"), false),
+                    series("T4", t, col("T4"), false),
+                ],
+            },
+            Panel {
+                y_label: "mass [kg]",
+                series: vec![series("mass", t, col("mass"), false)],
+            },
+        ],
+        svg,
+    )?;
+
+    let err: Vec<f64> = (0..rec.rows())
+        .map(|i| {
+            let d = [
+                col("x")[i] - col("x_ref")[i],
+                col("y")[i] - col("y_ref")[i],
+                col("z")[i] - col("z_ref")[i],
+            ];
+            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() * 100.0
+        })
+        .collect();
+    let yaw_err: Vec<f64> = (0..rec.rows())
+        .map(|i| wrap_pi(col("psi")[i] - col("psi_ref")[i]).to_degrees())
+        .collect();
+    plot::panels(
+        &dir.join("tracking_error"),
+        &format!("{name}: tracking error (scored from t = {} s)", sc.settle_s),
+        "t [s]",
+        &[
+            Panel {
+                y_label: "|p - p_ref| [cm]",
+                series: vec![series("position error", t, &err, false)],
+            },
+            Panel {
+                y_label: "psi error [deg]",
+                series: vec![series("yaw error", t, &yaw_err, false)],
+            },
+        ],
+        svg,
+    )?;
+
+    if sc.plant.flapping {
+        let rotor = |i: usize| -> Panel {
+            let (du, dv) = (
+                rec.col(&format!("flap_du{i}")).unwrap_or(&[]),
+                rec.col(&format!("flap_dv{i}")).unwrap_or(&[]),
+            );
+            Panel {
+                y_label: ["rotor 1", "rotor 2", "rotor 3", "rotor 4"][i - 1],
+                series: vec![
+                    series("delta_u", t, du, false),
+                    series("delta_v", t, dv, false),
+                ],
+            }
+        };
+        plot::panels(
+            &dir.join("flapping"),
+            &format!(
+                "{name}: blade-flapping disturbances (flap angle {} deg)",
+                sc.plant.flap_angle_deg
+            ),
+            "t [s]",
+            &[rotor(1), rotor(2), rotor(3), rotor(4)],
+            svg,
+        )?;
+    }
+    if !sc.wind.is_calm() {
+        plot::panels(
+            &dir.join("wind_body"),
+            &format!("{name}: wind velocity in the body frame"),
+            "t [s]",
+            &[
+                Panel {
+                    y_label: "u_w [m/s]",
+                    series: vec![series("wind along b1", t, col("wind_u"), false)],
+                },
+                Panel {
+                    y_label: "v_w [m/s]",
+                    series: vec![series("wind along b2", t, col("wind_v"), false)],
+                },
+                Panel {
+                    y_label: "w_w [m/s]",
+                    series: vec![series("wind along b3", t, col("wind_w"), false)],
+                },
+            ],
+            svg,
+        )?;
+    }
+    identifier_figures(dir, name, rec, t, svg)
+}
+
+/// Identification error, weights and sliding variables, for controllers that expose them.
+fn identifier_figures(dir: &Path, name: &str, rec: &Recorder, t: &[f64], svg: bool) -> Result<()> {
+    const GROUPS: [(&str, [&str; 3]); 4] = [
+        ("attitude [rad]", ["phi", "theta", "psi"]),
+        ("rates [rad/s]", ["p", "q", "r"]),
+        ("position [m]", ["x", "y", "z"]),
+        ("velocity [m/s]", ["u", "v", "w"]),
+    ];
+    if rec.has("xhat_phi") {
+        let mut owned: Vec<(String, &'static str, Vec<f64>)> = Vec::new();
+        for (label, comps) in GROUPS {
+            for c in comps {
+                let (x, xh) = (
+                    rec.col(c).unwrap_or(&[]),
+                    rec.col(&format!("xhat_{c}")).unwrap_or(&[]),
+                );
+                let e: Vec<f64> = x.iter().zip(xh).map(|(a, b)| a - b).collect();
+                owned.push((format!("{c} - xhat_{c}"), label, e));
+            }
+        }
+        let panels: Vec<Panel> = GROUPS
+            .iter()
+            .map(|(label, _)| Panel {
+                y_label: label,
+                series: owned
+                    .iter()
+                    .filter(|(_, l, _)| l == label)
+                    .map(|(n, _, e)| series(n, t, e, false))
+                    .collect(),
+            })
+            .collect();
+        plot::panels(
+            &dir.join("ident_error"),
+            &format!("{name}: identification error x - xhat"),
+            "t [s]",
+            &panels,
+            svg,
+        )?;
+    }
+    let weights: Vec<&String> = rec
+        .names()
+        .iter()
+        .filter(|n| {
+            n.starts_with("w4_")
+                || n.starts_with("w5_")
+                || n.starts_with("w6_")
+                || n.starts_with("w10_")
+                || n.starts_with("w11_")
+                || n.starts_with("w12_")
+        })
+        .collect();
+    if !weights.is_empty() {
+        let rot: Vec<Series> = weights
+            .iter()
+            .filter(|n| !n.starts_with("w1"))
+            .map(|n| series(n, t, rec.col(n).unwrap_or(&[]), false))
+            .collect();
+        let tr: Vec<Series> = weights
+            .iter()
+            .filter(|n| n.starts_with("w1"))
+            .map(|n| series(n, t, rec.col(n).unwrap_or(&[]), false))
+            .collect();
+        plot::panels(
+            &dir.join("weights"),
+            &format!("{name}: RHONN adapted weights"),
+            "t [s]",
+            &[
+                Panel {
+                    y_label: "rate neurons",
+                    series: rot,
+                },
+                Panel {
+                    y_label: "velocity neurons",
+                    series: tr,
+                },
+            ],
+            svg,
+        )?;
+    }
+    let s1: Vec<&String> = rec
+        .names()
+        .iter()
+        .filter(|n| n.starts_with("s1_"))
+        .collect();
+    let s2: Vec<&String> = rec
+        .names()
+        .iter()
+        .filter(|n| n.starts_with("s2_"))
+        .collect();
+    if !s1.is_empty() || !s2.is_empty() {
+        let mk = |v: &[&String]| -> Vec<Series> {
+            v.iter()
+                .map(|n| series(n, t, rec.col(n).unwrap_or(&[]), false))
+                .collect()
+        };
+        plot::panels(
+            &dir.join("sliding"),
+            &format!("{name}: sliding variables"),
+            "t [s]",
+            &[
+                Panel {
+                    y_label: "S1 = z2 [rad/s]",
+                    series: mk(&s1),
+                },
+                Panel {
+                    y_label: "S2 = z4 [m/s]",
+                    series: mk(&s2),
+                },
+            ],
+            svg,
+        )?;
+    }
+    Ok(())
+}

@@ -1,0 +1,180 @@
+//! Scenario files: the built-ins parse, and every validation error names its field.
+
+use neuroquad_sim::scenario::{builtin, Scenario, BUILTINS};
+
+const MINIMAL: &str = r#"
+name = "t"
+duration_s = 20.0
+[trajectory.path]
+kind = "hover"
+position_m = [0.0, 0.0, 1.0]
+"#;
+
+fn with(extra: &str) -> String {
+    format!("{MINIMAL}\n{extra}")
+}
+
+/// Parse `text` and return the error's field, failing the test if it parses.
+fn field_of(text: &str) -> String {
+    match Scenario::from_toml(text) {
+        Ok(_) => panic!("expected an error for:\n{text}"),
+        Err(e) => e.field,
+    }
+}
+
+#[test]
+fn builtins_parse_validate_and_match_the_paper() {
+    for b in BUILTINS.iter() {
+        let s = builtin(b.name).unwrap().unwrap();
+        assert_eq!(s.name, b.name);
+    }
+    let r = builtin("rossler").unwrap().unwrap();
+    assert_eq!(r.duration_s, 1600.0);
+    assert_eq!(r.events.len(), 2);
+    assert_eq!((r.events[0].t_s, r.events[0].mass_scale), (400.0, 1.25));
+    assert_eq!((r.events[1].t_s, r.events[1].mass_scale), (1200.0, 1.0));
+    assert!(!r.plant.flapping && r.plant.drag && r.wind.is_calm());
+    let c = builtin("circle_wind").unwrap().unwrap();
+    assert!(c.plant.flapping && c.plant.flap_angle_deg == 5.0 && c.plant.drag);
+    assert_eq!(c.wind.mean_speed_m_s, 2.0);
+    assert!(c.wind.turbulence.is_some());
+    assert_eq!(c.duration_s, 120.0);
+}
+
+#[test]
+fn the_shipped_files_are_the_builtins() {
+    for b in BUILTINS.iter() {
+        let path = format!(
+            "{}/../../scenarios/{}.toml",
+            env!("CARGO_MANIFEST_DIR"),
+            b.name
+        );
+        assert_eq!(std::fs::read_to_string(path).unwrap(), b.toml);
+    }
+}
+
+#[test]
+fn a_typo_in_a_key_names_the_key_and_its_table() {
+    assert_eq!(field_of(&with("[vehicle]\nmas_kg = 1.4")), "vehicle.mas_kg");
+    assert_eq!(field_of(&with("durration = 3")), "durration");
+    assert_eq!(field_of(&with("[plant]\ncdd = 0.1")), "plant.cdd");
+    assert_eq!(
+        field_of(&with(
+            "[[events]]\nt_s = 1.0\nmass_scale = 1.1\n[[events]]\nt_s = 2.0\nmas_scale = 1.0"
+        )),
+        "events[1].mas_scale"
+    );
+}
+
+#[test]
+fn a_missing_required_key_is_named() {
+    let text = "name = \"t\"\n[trajectory.path]\nkind = \"hover\"\nposition_m = [0.0, 0.0, 1.0]\n";
+    assert_eq!(field_of(text), "duration_s");
+}
+
+#[test]
+fn a_wrong_type_is_named() {
+    assert_eq!(field_of(&with("[plant]\ncd = \"high\"")), "plant.cd");
+}
+
+#[test]
+fn vehicle_values_are_checked() {
+    assert_eq!(
+        field_of(&with("[vehicle]\nmass_kg = -1.4")),
+        "vehicle.mass_kg"
+    );
+    assert_eq!(field_of(&with("[vehicle]\nts_s = 0.0")), "vehicle.ts_s");
+    assert_eq!(
+        field_of(&with("[vehicle]\ninertia_kg_m2 = [0.03, -0.03, 0.04]")),
+        "vehicle.inertia_kg_m2[1]"
+    );
+    assert_eq!(
+        field_of(&with("[vehicle]\nthrust_max_n = 3.0")),
+        "vehicle.thrust_max_n"
+    );
+    assert_eq!(
+        field_of(&with("[vehicle]\ngravity_m_s2 = nan")),
+        "vehicle.gravity_m_s2"
+    );
+    let e = Scenario::from_toml(&with("[vehicle]\nthrust_max_n = 3.0")).unwrap_err();
+    assert!(e.reason.contains("hover"), "{e}");
+}
+
+#[test]
+fn run_level_values_are_checked() {
+    let base = |d: &str, s: &str| {
+        format!("name = \"t\"\nduration_s = {d}\nsettle_s = {s}\n[trajectory.path]\nkind = \"hover\"\nposition_m = [0.0, 0.0, 1.0]\n")
+    };
+    assert_eq!(field_of(&base("-1.0", "0.0")), "duration_s");
+    assert_eq!(field_of(&base("inf", "0.0")), "duration_s");
+    assert_eq!(field_of(&base("10.0", "-1.0")), "settle_s");
+    assert_eq!(field_of(&base("10.0", "10.0")), "settle_s");
+    assert_eq!(field_of(&base("0.001", "0.0")), "duration_s");
+    assert_eq!(
+        field_of(&MINIMAL.replace("name = \"t\"", "name = \"a/b\"")),
+        "name"
+    );
+    assert_eq!(
+        field_of(&MINIMAL.replace("name = \"t\"", "name = \"\"")),
+        "name"
+    );
+}
+
+#[test]
+fn plant_values_are_checked() {
+    assert_eq!(field_of(&with("[plant]\nsubsteps = 0")), "plant.substeps");
+    assert_eq!(field_of(&with("[plant]\ncd = -0.1")), "plant.cd");
+    assert_eq!(
+        field_of(&with("[plant]\nflap_angle_deg = 95.0")),
+        "plant.flap_angle_deg"
+    );
+    assert_eq!(
+        field_of(&with("[plant]\nflap_saturation_m_s = 0.0")),
+        "plant.flap_saturation_m_s"
+    );
+    assert_eq!(
+        field_of(&with("[plant]\ninertia_scale = -2.0")),
+        "plant.inertia_scale"
+    );
+}
+
+#[test]
+fn mass_events_are_checked() {
+    let ev = |t: f64, m: f64| format!("[[events]]\nt_s = {t:?}\nmass_scale = {m:?}\n");
+    assert_eq!(field_of(&with(&ev(-1.0, 1.2))), "events[0].t_s");
+    assert_eq!(field_of(&with(&ev(1.0, -1.2))), "events[0].mass_scale");
+    assert_eq!(
+        field_of(&with(&format!("{}{}", ev(5.0, 1.2), ev(2.0, 1.0)))),
+        "events[1].t_s"
+    );
+    // A payload the rotors cannot lift: 4.5 x 1.4 kg needs 15.75 N per rotor.
+    let e = Scenario::from_toml(&with(&ev(1.0, 4.5))).unwrap_err();
+    assert_eq!(e.field, "events[0].mass_scale");
+    assert!(e.reason.contains("hover"));
+    assert_eq!(
+        field_of(&with(
+            "[[events]]\nt_s = 1.0\nmass_scale = 1.1\ninertia_scale = 0.0"
+        )),
+        "events[0].inertia_scale"
+    );
+}
+
+#[test]
+fn sensors_initial_and_controller_are_checked() {
+    assert_eq!(
+        field_of(&with("[sensors]\nposition_std_m = -0.1")),
+        "sensors.position_std_m"
+    );
+    assert_eq!(
+        field_of(&with("[sensors]\nrate_std_rad_s = nan")),
+        "sensors.rate_std_rad_s"
+    );
+    assert_eq!(
+        field_of(&with("[initial]\noffset_m = [0.0, inf, 0.0]")),
+        "initial.offset_m[1]"
+    );
+    assert_eq!(
+        field_of(&with("[controller]\nname = \"pidd\"")),
+        "controller.name"
+    );
+}
