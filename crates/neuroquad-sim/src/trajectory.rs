@@ -1,1 +1,748 @@
-//! stub
+//! Reference trajectories: what the vehicle is asked to fly.
+//!
+//! A [`Reference`] is built once per run from the `[trajectory]` section of a scenario file
+//! ([`TrajectoryConfig`]) and sampled at the control period `Ts`: step `k` is time `t = k Ts`.
+//! The controller gets the window `k, k+1, k+2` ([`RefWindow`]) because the block laws of eqs. (10)
+//! and (17) need the reference one and two steps ahead (DESIGN.md section 5). Every sample carries
+//! position, velocity and acceleration (inertial frame, z up) and an unwrapped yaw with its rate, so
+//! a feed-forward controller can use the derivatives.
+//!
+//! # Paths
+//!
+//! * `hover`: hold a position.
+//! * `circle`: `x = cx + R cos(wt)`, `y = cy + R sin(wt)`, `z = altitude`, `w = 2 pi / period`
+//!   (counter-clockwise seen from above, starting at `(cx + R, cy)`). The paper's `circle_wind`
+//!   (Section IV, Fig. 9; DESIGN.md section 6) uses R = 1 m, period 40 s, altitude 1 m.
+//! * `helix`: the circle plus `z = altitude + climb t`.
+//! * `figure8`: the lemniscate of **Gerono**, `x = cx + a sin(wt)`, `y = cy + (a/2) sin(2wt)`,
+//!   `z = altitude`. Chosen over Bernoulli's because it is a plain sum of sines: smooth, with
+//!   closed-form derivatives and no singular parametrisation at the crossing.
+//! * `rossler`: the chaotic reference of the paper's Section IV (Figs. 6-8; DESIGN.md section 6).
+//!   The Rossler system `X' = -Y - Z`, `Y' = X + aY`, `Z' = b + Z(X - c)` (a = b = 0.2, c = 5.7)
+//!   is discretised by **explicit Euler** with `h = Ts / tau` per control step (tau = 5 s), so the
+//!   reference really is a discrete-time recursion, as in the paper. The burn-in starts from the
+//!   fixed state `initial_state` (default `(1, 1, 0)`) and runs `burn_in_steps` (default 50 000,
+//!   i.e. 200 time units of the dimensionless system at Ts = 0.02 s, tau = 5 s: the transient
+//!   has died out and step 0 lies on the attractor). The scaled position is
+//!   `p = offset + scale .* X` (default scale `(0.1, 0.1, 0.05)`, offset `(0, 0, 1)` m), so the
+//!   path is about +-1 m across, 1-2.2 m high and slower than 0.7 m/s. Position at step k is
+//!   exactly the discrete sequence; velocity and acceleration are the continuous-time derivatives
+//!   at the sample, `scale .* f(X_k) / tau` and `scale .* J(X_k) f(X_k) / tau^2` (J the
+//!   Jacobian of f). With Euler, `(p_{k+1} - p_k) / Ts` equals the velocity exactly.
+//!
+//! # Yaw
+//!
+//! * `hold`: a constant `yaw_deg` (default 0).
+//! * `ramp`: `psi = start_deg + rate_deg_s t`. The paper's Rossler run ramps at 5 deg/s, which
+//!   winds past 360 deg many times over 1600 s: yaw is kept **unwrapped** (it keeps growing), so
+//!   the reference never jumps by 2 pi (DESIGN.md section 5, point 7).
+//!
+//! # The smooth join
+//!
+//! The vehicle starts at rest at a given start point (position and yaw), usually not on the path
+//! (a circle's reference is moving at t = 0). For the first `join_s` seconds (default 5 s) the
+//! reference is blended from the start onto the path with a quintic smoothstep
+//! `s(u) = 10u^3 - 15u^4 + 6u^5`, `u = t / join_s`, whose value, slope and curvature vanish at
+//! both ends apart from `s(1) = 1`:
+//! `p = p0 + s(t) (p_path(t) - p0)`, velocity and acceleration by the product rule, and the same
+//! for yaw. So step 0 is exactly the start with zero velocity and acceleration, and from
+//! `t = join_s` on the reference is exactly the path. `join_s = 0` disables the join.
+//! The start velocity is ignored (the vehicle is at rest). Yaw: the path's yaw is shifted by the
+//! multiple of 360 deg that brings its value at t = 0 within 180 deg of the start yaw, so the
+//! join never turns the long way round.
+//!
+//! # TOML
+//!
+//! The section is `[trajectory]` with the sub-tables `[trajectory.path]` and
+//! `[trajectory.yaw]`; `kind` selects the variant. Unknown keys and kinds are errors.
+//!
+//! ```toml
+//! [trajectory]
+//! join_s = 5.0                 # optional, default 5 s; 0 = no join
+//!
+//! [trajectory.path]
+//! kind = "hover"
+//! position_m = [0.0, 0.0, 1.0]
+//!
+//! # or
+//! [trajectory.path]
+//! kind = "circle"
+//! radius_m = 1.0
+//! period_s = 40.0
+//! altitude_m = 1.0
+//! center_m = [0.0, 0.0]        # optional, default [0, 0]
+//!
+//! # or
+//! [trajectory.path]
+//! kind = "helix"
+//! radius_m = 1.0
+//! period_s = 40.0
+//! altitude_m = 1.0
+//! climb_m_s = 0.02
+//! center_m = [0.0, 0.0]        # optional
+//!
+//! # or
+//! [trajectory.path]
+//! kind = "figure8"
+//! half_width_m = 1.0           # a: x spans +-a, y spans +-a/2
+//! period_s = 40.0
+//! altitude_m = 1.0
+//! center_m = [0.0, 0.0]        # optional
+//!
+//! # or (every key optional; the values shown are the defaults = the paper's)
+//! [trajectory.path]
+//! kind = "rossler"
+//! a = 0.2
+//! b = 0.2
+//! c = 5.7
+//! tau_s = 5.0
+//! burn_in_steps = 50000
+//! initial_state = [1.0, 1.0, 0.0]
+//! scale = [0.1, 0.1, 0.05]
+//! offset_m = [0.0, 0.0, 1.0]
+//!
+//! [trajectory.yaw]             # optional, default kind = "hold", yaw_deg = 0
+//! kind = "ramp"
+//! rate_deg_s = 5.0
+//! start_deg = 0.0              # optional
+//! # or: kind = "hold", yaw_deg = 30.0
+//! ```
+//!
+//! Validation errors name the field relative to the `[trajectory]` section (`path.radius_m`,
+//! `yaw.rate_deg_s`, `join_s`); the scenario layer prefixes `trajectory.` with
+//! [`ConfigError::within`].
+
+use crate::error::{finite, non_negative, positive, ConfigError};
+use nalgebra::Vector3;
+use neuroquad_core::reference::{RefPoint, RefWindow};
+use serde::Deserialize;
+use std::f64::consts::TAU;
+
+/// Which path the reference follows (the `[trajectory.path]` table).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum PathConfig {
+    /// Hold a fixed position.
+    Hover {
+        /// Position held, m (x, y, z; z up).
+        position_m: [f64; 3],
+    },
+    /// A horizontal circle at constant speed `2 pi R / T`.
+    Circle {
+        /// Radius, m.
+        radius_m: f64,
+        /// Time for one lap, s.
+        period_s: f64,
+        /// Height, m.
+        altitude_m: f64,
+        /// Centre (x, y), m; default the origin.
+        #[serde(default)]
+        center_m: [f64; 2],
+    },
+    /// A circle climbing at a constant rate.
+    Helix {
+        /// Radius, m.
+        radius_m: f64,
+        /// Time for one lap, s.
+        period_s: f64,
+        /// Height at t = 0, m.
+        altitude_m: f64,
+        /// Climb rate, m/s (negative descends).
+        climb_m_s: f64,
+        /// Centre (x, y), m; default the origin.
+        #[serde(default)]
+        center_m: [f64; 2],
+    },
+    /// Lemniscate of Gerono: `x = a sin(wt)`, `y = (a/2) sin(2wt)`.
+    Figure8 {
+        /// `a`: the x half-span, m (y spans `+-a/2`).
+        half_width_m: f64,
+        /// Time for one full figure eight, s.
+        period_s: f64,
+        /// Height, m.
+        altitude_m: f64,
+        /// Centre (x, y), m; default the origin.
+        #[serde(default)]
+        center_m: [f64; 2],
+    },
+    /// The paper's chaotic reference: the Rossler system, explicit Euler with `h = Ts / tau`.
+    Rossler {
+        /// Rossler `a` (default 0.2).
+        #[serde(default = "default_rossler_a")]
+        a: f64,
+        /// Rossler `b` (default 0.2).
+        #[serde(default = "default_rossler_b")]
+        b: f64,
+        /// Rossler `c` (default 5.7).
+        #[serde(default = "default_rossler_c")]
+        c: f64,
+        /// Time scale, s: one unit of the dimensionless system lasts `tau` seconds (default 5).
+        #[serde(default = "default_rossler_tau")]
+        tau_s: f64,
+        /// Euler steps (of `h = Ts / tau`) run before step 0 so the start is on the attractor
+        /// (default 50 000).
+        #[serde(default = "default_rossler_burn_in")]
+        burn_in_steps: usize,
+        /// State `(X, Y, Z)` the burn-in starts from (default `(1, 1, 0)`).
+        #[serde(default = "default_rossler_initial")]
+        initial_state: [f64; 3],
+        /// Metres per unit of `X, Y, Z` (default `(0.1, 0.1, 0.05)`).
+        #[serde(default = "default_rossler_scale")]
+        scale: [f64; 3],
+        /// Offset added after scaling, m (default `(0, 0, 1)`).
+        #[serde(default = "default_rossler_offset")]
+        offset_m: [f64; 3],
+    },
+}
+
+fn default_rossler_a() -> f64 {
+    0.2
+}
+fn default_rossler_b() -> f64 {
+    0.2
+}
+fn default_rossler_c() -> f64 {
+    5.7
+}
+fn default_rossler_tau() -> f64 {
+    5.0
+}
+fn default_rossler_burn_in() -> usize {
+    50_000
+}
+fn default_rossler_initial() -> [f64; 3] {
+    [1.0, 1.0, 0.0]
+}
+fn default_rossler_scale() -> [f64; 3] {
+    [0.1, 0.1, 0.05]
+}
+fn default_rossler_offset() -> [f64; 3] {
+    [0.0, 0.0, 1.0]
+}
+
+impl PathConfig {
+    /// The paper's Rossler reference with every default (Section IV).
+    pub fn paper_rossler() -> Self {
+        PathConfig::Rossler {
+            a: default_rossler_a(),
+            b: default_rossler_b(),
+            c: default_rossler_c(),
+            tau_s: default_rossler_tau(),
+            burn_in_steps: default_rossler_burn_in(),
+            initial_state: default_rossler_initial(),
+            scale: default_rossler_scale(),
+            offset_m: default_rossler_offset(),
+        }
+    }
+
+    /// The paper's `circle_wind` path: 1 m radius, 40 s period, 1 m altitude, centred at the origin.
+    pub fn paper_circle() -> Self {
+        PathConfig::Circle {
+            radius_m: 1.0,
+            period_s: 40.0,
+            altitude_m: 1.0,
+            center_m: [0.0, 0.0],
+        }
+    }
+
+    fn validate(&self) -> Result<(), ConfigError> {
+        match self {
+            PathConfig::Hover { position_m } => finite_array("path.position_m", position_m),
+            PathConfig::Circle {
+                radius_m,
+                period_s,
+                altitude_m,
+                center_m,
+            } => {
+                positive("path.radius_m", *radius_m)?;
+                positive("path.period_s", *period_s)?;
+                finite("path.altitude_m", *altitude_m)?;
+                finite_array("path.center_m", center_m)
+            }
+            PathConfig::Helix {
+                radius_m,
+                period_s,
+                altitude_m,
+                climb_m_s,
+                center_m,
+            } => {
+                positive("path.radius_m", *radius_m)?;
+                positive("path.period_s", *period_s)?;
+                finite("path.altitude_m", *altitude_m)?;
+                finite("path.climb_m_s", *climb_m_s)?;
+                finite_array("path.center_m", center_m)
+            }
+            PathConfig::Figure8 {
+                half_width_m,
+                period_s,
+                altitude_m,
+                center_m,
+            } => {
+                positive("path.half_width_m", *half_width_m)?;
+                positive("path.period_s", *period_s)?;
+                finite("path.altitude_m", *altitude_m)?;
+                finite_array("path.center_m", center_m)
+            }
+            PathConfig::Rossler {
+                a,
+                b,
+                c,
+                tau_s,
+                burn_in_steps: _,
+                initial_state,
+                scale,
+                offset_m,
+            } => {
+                finite("path.a", *a)?;
+                finite("path.b", *b)?;
+                finite("path.c", *c)?;
+                positive("path.tau_s", *tau_s)?;
+                finite_array("path.initial_state", initial_state)?;
+                finite_array("path.scale", scale)?;
+                finite_array("path.offset_m", offset_m)
+            }
+        }
+    }
+}
+
+fn finite_array(field: &str, v: &[f64]) -> Result<(), ConfigError> {
+    for (i, x) in v.iter().enumerate() {
+        finite(&format!("{field}[{i}]"), *x)?;
+    }
+    Ok(())
+}
+
+/// How the yaw reference moves (the `[trajectory.yaw]` table).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum YawConfig {
+    /// Constant heading.
+    Hold {
+        /// Heading, deg (default 0).
+        #[serde(default)]
+        yaw_deg: f64,
+    },
+    /// Constant yaw rate; the reference is unwrapped (grows past 360 deg).
+    Ramp {
+        /// Yaw rate, deg/s (the paper's Rossler run: 5).
+        rate_deg_s: f64,
+        /// Heading at t = 0, deg (default 0).
+        #[serde(default)]
+        start_deg: f64,
+    },
+}
+
+impl Default for YawConfig {
+    fn default() -> Self {
+        YawConfig::Hold { yaw_deg: 0.0 }
+    }
+}
+
+impl YawConfig {
+    fn validate(&self) -> Result<(), ConfigError> {
+        match self {
+            YawConfig::Hold { yaw_deg } => finite("yaw.yaw_deg", *yaw_deg).map(|_| ()),
+            YawConfig::Ramp {
+                rate_deg_s,
+                start_deg,
+            } => {
+                finite("yaw.rate_deg_s", *rate_deg_s)?;
+                finite("yaw.start_deg", *start_deg).map(|_| ())
+            }
+        }
+    }
+
+    /// Yaw (rad) and yaw rate (rad/s) at time `t`.
+    fn at(&self, t: f64) -> (f64, f64) {
+        match self {
+            YawConfig::Hold { yaw_deg } => (yaw_deg.to_radians(), 0.0),
+            YawConfig::Ramp {
+                rate_deg_s,
+                start_deg,
+            } => {
+                let rate = rate_deg_s.to_radians();
+                (start_deg.to_radians() + rate * t, rate)
+            }
+        }
+    }
+}
+
+fn default_join_s() -> f64 {
+    5.0
+}
+
+/// The `[trajectory]` section of a scenario file.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrajectoryConfig {
+    /// The path (`[trajectory.path]`, `kind = "hover" | "circle" | "helix" | "figure8" | "rossler"`).
+    pub path: PathConfig,
+    /// The yaw reference (`[trajectory.yaw]`); default: hold 0 deg.
+    #[serde(default)]
+    pub yaw: YawConfig,
+    /// Duration of the smooth join from the start point onto the path, s (default 5; 0 = none).
+    #[serde(default = "default_join_s")]
+    pub join_s: f64,
+}
+
+impl TrajectoryConfig {
+    /// The paper's `rossler` reference: Rossler path, 5 deg/s yaw ramp, default join.
+    pub fn paper_rossler() -> Self {
+        TrajectoryConfig {
+            path: PathConfig::paper_rossler(),
+            yaw: YawConfig::Ramp {
+                rate_deg_s: 5.0,
+                start_deg: 0.0,
+            },
+            join_s: default_join_s(),
+        }
+    }
+
+    /// The paper's `circle_wind` reference: 1 m circle, 40 s lap, 1 m up, yaw held at 0, default join.
+    pub fn paper_circle() -> Self {
+        TrajectoryConfig {
+            path: PathConfig::paper_circle(),
+            yaw: YawConfig::default(),
+            join_s: default_join_s(),
+        }
+    }
+
+    /// Check every field; errors name the field relative to `[trajectory]` (e.g. `path.radius_m`).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.path.validate()?;
+        self.yaw.validate()?;
+        non_negative("join_s", self.join_s)?;
+        Ok(())
+    }
+
+    /// Position (and yaw) of the path at t = 0, before any join: where a vehicle starts by
+    /// default. Velocity and acceleration are zero (the vehicle is at rest). `ts` matters only for
+    /// the Rossler path, whose burn-in runs in Euler steps of `ts / tau`. Never panics; an invalid
+    /// configuration may give non-finite numbers (call [`TrajectoryConfig::validate`] first).
+    pub fn start_point(&self, ts: f64) -> RefPoint {
+        let pos = match &self.path {
+            PathConfig::Rossler { .. } => {
+                let r = RosslerGen::new(&self.path, ts);
+                r.map(|g| g.position())
+                    .unwrap_or_else(|| Vector3::repeat(f64::NAN))
+            }
+            p => analytic(p, 0.0).0,
+        };
+        RefPoint::hold(pos, self.yaw.at(0.0).0)
+    }
+}
+
+/// Position, velocity and acceleration of an analytic path at time `t`.
+fn analytic(path: &PathConfig, t: f64) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+    // Shared circle kinematics: helix = circle + climb.
+    let circle = |r: f64, period: f64, alt: f64, c: &[f64; 2], climb: f64| {
+        let w = TAU / period;
+        let (s, co) = (w * t).sin_cos();
+        (
+            Vector3::new(c[0] + r * co, c[1] + r * s, alt + climb * t),
+            Vector3::new(-r * w * s, r * w * co, climb),
+            Vector3::new(-r * w * w * co, -r * w * w * s, 0.0),
+        )
+    };
+    match path {
+        PathConfig::Hover { position_m } => (
+            Vector3::from(*position_m),
+            Vector3::zeros(),
+            Vector3::zeros(),
+        ),
+        PathConfig::Circle {
+            radius_m,
+            period_s,
+            altitude_m,
+            center_m,
+        } => circle(*radius_m, *period_s, *altitude_m, center_m, 0.0),
+        PathConfig::Helix {
+            radius_m,
+            period_s,
+            altitude_m,
+            climb_m_s,
+            center_m,
+        } => circle(*radius_m, *period_s, *altitude_m, center_m, *climb_m_s),
+        PathConfig::Figure8 {
+            half_width_m,
+            period_s,
+            altitude_m,
+            center_m,
+        } => {
+            let a = *half_width_m;
+            let w = TAU / period_s;
+            let (s1, c1) = (w * t).sin_cos();
+            let (s2, c2) = (2.0 * w * t).sin_cos();
+            (
+                Vector3::new(
+                    center_m[0] + a * s1,
+                    center_m[1] + 0.5 * a * s2,
+                    *altitude_m,
+                ),
+                Vector3::new(a * w * c1, a * w * c2, 0.0),
+                Vector3::new(-a * w * w * s1, -2.0 * a * w * w * s2, 0.0),
+            )
+        }
+        // The Rossler path is a recursion, not a function of t; it never reaches here.
+        PathConfig::Rossler { .. } => (Vector3::zeros(), Vector3::zeros(), Vector3::zeros()),
+    }
+}
+
+/// The explicit-Euler Rossler recursion, already past its burn-in.
+struct RosslerGen {
+    a: f64,
+    b: f64,
+    c: f64,
+    tau: f64,
+    h: f64,
+    x: Vector3<f64>,
+    scale: Vector3<f64>,
+    offset: Vector3<f64>,
+}
+
+impl RosslerGen {
+    /// `None` if `path` is not a Rossler path.
+    fn new(path: &PathConfig, ts: f64) -> Option<Self> {
+        let PathConfig::Rossler {
+            a,
+            b,
+            c,
+            tau_s,
+            burn_in_steps,
+            initial_state,
+            scale,
+            offset_m,
+        } = path
+        else {
+            return None;
+        };
+        let mut g = RosslerGen {
+            a: *a,
+            b: *b,
+            c: *c,
+            tau: *tau_s,
+            h: ts / tau_s,
+            x: Vector3::from(*initial_state),
+            scale: Vector3::from(*scale),
+            offset: Vector3::from(*offset_m),
+        };
+        for _ in 0..*burn_in_steps {
+            g.step();
+            // A diverging recursion (too large an Euler step) stays non-finite: stop early,
+            // the caller reports it.
+            if !g.x.iter().all(|v| v.is_finite()) {
+                break;
+            }
+        }
+        Some(g)
+    }
+
+    fn f(&self) -> Vector3<f64> {
+        let x = &self.x;
+        Vector3::new(
+            -x[1] - x[2],
+            x[0] + self.a * x[1],
+            self.b + x[2] * (x[0] - self.c),
+        )
+    }
+
+    fn step(&mut self) {
+        self.x += self.h * self.f();
+    }
+
+    fn position(&self) -> Vector3<f64> {
+        self.offset + self.scale.component_mul(&self.x)
+    }
+
+    /// Position, velocity and acceleration at the current sample (continuous-time derivatives).
+    fn sample(&self) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+        let x = &self.x;
+        let f = self.f();
+        // J f with J = [[0, -1, -1], [1, a, 0], [Z, 0, X - c]].
+        let jf = Vector3::new(
+            -f[1] - f[2],
+            f[0] + self.a * f[1],
+            x[2] * f[0] + (x[0] - self.c) * f[2],
+        );
+        (
+            self.position(),
+            self.scale.component_mul(&f) / self.tau,
+            self.scale.component_mul(&jf) / (self.tau * self.tau),
+        )
+    }
+}
+
+/// Quintic smoothstep on `u = t / T`: value, first and second time derivatives.
+fn smoothstep(t: f64, join: f64) -> (f64, f64, f64) {
+    if join <= 0.0 || t >= join {
+        return (1.0, 0.0, 0.0);
+    }
+    let u = (t / join).max(0.0);
+    let (u2, u3) = (u * u, u * u * u);
+    (
+        u3 * (10.0 - 15.0 * u + 6.0 * u2),
+        30.0 * u2 * (1.0 - u) * (1.0 - u) / join,
+        60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) / (join * join),
+    )
+}
+
+/// A reference built for a whole run: a table of samples for steps `0..=steps + 2`.
+///
+/// Lookups are O(1) and do not allocate. Past the end of the table the last position and yaw
+/// are held with zero velocity, acceleration and yaw rate.
+#[derive(Clone, Debug)]
+pub struct Reference {
+    points: Vec<RefPoint>,
+    ts: f64,
+    peak_speed: f64,
+    peak_accel: f64,
+    peak_vertical_accel: f64,
+}
+
+impl Reference {
+    /// Build the reference for a run of `steps` control periods of `ts` seconds, joining from
+    /// `start` (its position and yaw; its velocity is ignored: the vehicle starts at rest).
+    ///
+    /// Errors: any invalid field of `cfg` (see [`TrajectoryConfig::validate`]), a non-positive
+    /// `ts` (field `ts`), a non-finite start (field `start`), or a Rossler recursion that
+    /// diverges because `ts / tau` is too large (field `path.tau_s`).
+    pub fn new(
+        cfg: &TrajectoryConfig,
+        ts: f64,
+        steps: usize,
+        start: &RefPoint,
+    ) -> Result<Reference, ConfigError> {
+        cfg.validate()?;
+        positive("ts", ts)?;
+        if !(start.pos.iter().all(|v| v.is_finite()) && start.yaw.is_finite()) {
+            return Err(ConfigError::new(
+                "start",
+                "start position and yaw must be finite",
+            ));
+        }
+        let n = steps
+            .checked_add(3)
+            .ok_or_else(|| ConfigError::new("steps", "too many steps"))?;
+
+        // Shift the path's yaw by whole turns so the join starts within half a turn of it.
+        let yaw_shift = TAU * ((start.yaw - cfg.yaw.at(0.0).0) / TAU).round();
+
+        let mut rossler = RosslerGen::new(&cfg.path, ts);
+        let mut points = Vec::with_capacity(n);
+        for k in 0..n {
+            let t = k as f64 * ts;
+            let (p, v, a) = match rossler.as_mut() {
+                Some(g) => {
+                    if k > 0 {
+                        g.step();
+                    }
+                    g.sample()
+                }
+                None => analytic(&cfg.path, t),
+            };
+            let (yaw_p, yaw_rate_p) = cfg.yaw.at(t);
+            let yaw_p = yaw_p + yaw_shift;
+
+            let (s, ds, dds) = smoothstep(t, cfg.join_s);
+            let dp = p - start.pos;
+            let dy = yaw_p - start.yaw;
+            let point = if s >= 1.0 {
+                RefPoint {
+                    pos: p,
+                    vel: v,
+                    acc: a,
+                    yaw: yaw_p,
+                    yaw_rate: yaw_rate_p,
+                }
+            } else {
+                RefPoint {
+                    pos: start.pos + s * dp,
+                    vel: ds * dp + s * v,
+                    acc: dds * dp + 2.0 * ds * v + s * a,
+                    yaw: start.yaw + s * dy,
+                    yaw_rate: ds * dy + s * yaw_rate_p,
+                }
+            };
+            points.push(point);
+        }
+
+        let all_finite = points.iter().all(|p| RefWindow::constant(*p).is_finite());
+        if !all_finite {
+            return Err(match &cfg.path {
+                PathConfig::Rossler { tau_s, .. } => ConfigError::new(
+                    "path.tau_s",
+                    format!(
+                        "the Rossler recursion diverged: the Euler step ts/tau = {} is too large",
+                        ts / tau_s
+                    ),
+                ),
+                _ => ConfigError::new("path", "the path produced non-finite values"),
+            });
+        }
+
+        let peak = |g: &dyn Fn(&RefPoint) -> f64| points.iter().map(g).fold(0.0_f64, f64::max);
+        let peak_speed = peak(&|p| p.vel.norm());
+        let peak_accel = peak(&|p| p.acc.norm());
+        let peak_vertical_accel = peak(&|p| p.acc.z.abs());
+        Ok(Reference {
+            points,
+            ts,
+            peak_speed,
+            peak_accel,
+            peak_vertical_accel,
+        })
+    }
+
+    /// The sample at step `k`; past the table end, the last position and yaw held still.
+    pub fn point(&self, k: usize) -> RefPoint {
+        match self.points.get(k) {
+            Some(p) => *p,
+            None => self
+                .points
+                .last()
+                .map(|p| RefPoint::hold(p.pos, p.yaw))
+                .unwrap_or_default(),
+        }
+    }
+
+    /// The window handed to the controller at step `k`: samples `k`, `k+1`, `k+2`.
+    pub fn window(&self, k: usize) -> RefWindow {
+        RefWindow {
+            points: [
+                self.point(k),
+                self.point(k.saturating_add(1)),
+                self.point(k.saturating_add(2)),
+            ],
+        }
+    }
+
+    /// Number of samples in the table (`steps + 3`).
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Always false: the table holds at least three samples.
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// The control period the table was sampled at, s.
+    pub fn ts(&self) -> f64 {
+        self.ts
+    }
+
+    /// Largest speed `|vel|` over the table, m/s.
+    pub fn peak_speed(&self) -> f64 {
+        self.peak_speed
+    }
+
+    /// Largest acceleration `|acc|` over the table, m/s^2.
+    pub fn peak_accel(&self) -> f64 {
+        self.peak_accel
+    }
+
+    /// Largest vertical acceleration `|acc.z|` over the table, m/s^2.
+    pub fn peak_vertical_accel(&self) -> f64 {
+        self.peak_vertical_accel
+    }
+}
