@@ -1,0 +1,158 @@
+//! The `neuroquad` binary end to end: exit codes, what it writes and what it refuses to write.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_neuroquad"))
+}
+
+/// A fresh, empty folder for one test.
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("neuroquad-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().unwrap()
+}
+
+/// A short windy circle: exercises turbulence, flapping and drag in a few seconds of flight.
+fn short_circle(dir: &Path, extra: &str) -> PathBuf {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/circle_wind.toml"
+    ))
+    .unwrap()
+    .replace("duration_s = 120.0", "duration_s = 15.0")
+    .replace("settle_s = 10.0", "settle_s = 5.0");
+    let path = dir.join("short.toml");
+    std::fs::write(&path, format!("{text}\n{extra}")).unwrap();
+    path
+}
+
+fn bad_input_case(name: &str, edit: impl Fn(String) -> String, field: &str) {
+    let d = scratch(name);
+    let text = edit(std::fs::read_to_string(short_circle(&d, "")).unwrap());
+    let path = d.join("bad.toml");
+    std::fs::write(&path, text).unwrap();
+    let out_dir = d.join("out");
+    let o = run(&["run", path.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "stderr: {err}");
+    assert!(err.contains(field), "stderr should name {field}: {err}");
+    assert!(!out_dir.exists(), "bad input must write nothing");
+}
+
+#[test]
+fn a_typo_in_a_key_exits_2_naming_it_and_writes_nothing() {
+    bad_input_case(
+        "typo",
+        |t| t.replace("flap_angle_deg = 5.0", "flap_angel_deg = 5.0"),
+        "plant.flap_angel_deg",
+    );
+}
+
+#[test]
+fn a_negative_mass_exits_2_naming_it() {
+    bad_input_case(
+        "mass",
+        |t| t.replace("[plant]", "[vehicle]\nmass_kg = -1.4\n\n[plant]"),
+        "vehicle.mass_kg",
+    );
+}
+
+#[test]
+fn hover_above_the_thrust_limit_exits_2_naming_it() {
+    bad_input_case(
+        "hover",
+        |t| t.replace("[plant]", "[vehicle]\nthrust_max_n = 3.0\n\n[plant]"),
+        "vehicle.thrust_max_n",
+    );
+}
+
+#[test]
+fn an_unknown_scenario_or_controller_exits_2() {
+    let o = run(&["run", "no_such_scenario"]);
+    assert_eq!(o.status.code(), Some(2));
+    let d = scratch("ctrl");
+    let p = short_circle(&d, "");
+    let o = run(&["run", p.to_str().unwrap(), "--controller", "nope", "--out", d.join("o").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("nope"));
+}
+
+#[test]
+fn scenarios_lists_the_builtins() {
+    let o = run(&["scenarios"]);
+    assert!(o.status.success());
+    let s = String::from_utf8_lossy(&o.stdout);
+    let names: Vec<&str> = s.lines().map(|l| l.split('\t').next().unwrap()).collect();
+    assert_eq!(names, ["rossler", "circle_wind"]);
+}
+
+#[test]
+fn a_run_writes_csv_summary_and_figures_and_the_same_seed_gives_the_same_bytes() {
+    let d = scratch("seed");
+    let p = short_circle(&d, "");
+    let fly = |out: &str, seed: &str| {
+        let o = run(&["run", p.to_str().unwrap(), "--out", d.join(out).to_str().unwrap(), "--seed", seed]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read(d.join(out).join("circle_wind/timeseries.csv")).unwrap()
+    };
+    let a = fly("a", "11");
+    let b = fly("b", "11");
+    let c = fly("c", "12");
+    assert_eq!(a, b, "same seed, different bytes");
+    assert_ne!(a, c, "the seed must reach the turbulence");
+    let text = String::from_utf8(a).unwrap();
+    let header = text.lines().next().unwrap();
+    assert!(header.starts_with(
+        "t,phi,theta,psi,p,q,r,x,y,z,u,v,w,x_ref,y_ref,z_ref,psi_ref,T1,T2,T3,T4,mass"
+    ));
+    // One row per control step, full precision: the numbers read back.
+    assert_eq!(text.lines().count(), 1 + 750);
+    let row: Vec<f64> = text.lines().nth(100).unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    assert!((row[0] - 99.0 * 0.02).abs() < 1e-12);
+    let run_dir = d.join("a/circle_wind");
+    for f in ["summary.json", "path_3d.png", "position_yaw.png", "thrusts.png", "flapping.png", "wind_body.png"] {
+        let meta = std::fs::metadata(run_dir.join(f)).unwrap_or_else(|_| panic!("{f} missing"));
+        assert!(meta.len() > 0);
+    }
+    let no_partials = std::fs::read_dir(&run_dir)
+        .unwrap()
+        .all(|e| !e.unwrap().file_name().to_string_lossy().contains("partial"));
+    assert!(no_partials);
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(run_dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["completed"], true);
+    assert_eq!(summary["steps"], 750);
+    assert!(summary["pos_rmse_m"].as_f64().unwrap() < 0.1);
+}
+
+#[test]
+fn a_run_that_diverges_keeps_what_it_wrote_and_says_why() {
+    // The true inertia is a hundredth of what the controller believes: its attitude loop is
+    // a hundred times too stiff and the vehicle tumbles.
+    let d = scratch("diverge");
+    let p = short_circle(&d, "");
+    let text = std::fs::read_to_string(&p)
+        .unwrap()
+        .replace("[plant]", "[plant]\ninertia_scale = 0.01");
+    std::fs::write(&p, text).unwrap();
+    let out = d.join("out");
+    let o = run(&["run", p.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let run_dir = out.join("circle_wind");
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(run_dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["completed"], false);
+    let err = summary["error"].as_str().unwrap();
+    assert!(err.contains("pitch") || err.contains("non-finite") || err.contains("refused"), "{err}");
+    let steps = summary["steps"].as_u64().unwrap() as usize;
+    assert!(steps < 750);
+    let csv = std::fs::read_to_string(run_dir.join("timeseries.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + steps);
+}
