@@ -198,7 +198,13 @@ pub fn draw(dir: &Path, sc: &Scenario, rec: &Recorder, svg: bool) -> Result<()> 
 }
 
 /// Identification error, weights and sliding variables, for controllers that expose them.
-fn identifier_figures(dir: &Path, name: &str, rec: &Recorder, t: &[f64], svg: bool) -> Result<()> {
+fn identifier_figures<'a>(
+    dir: &Path,
+    name: &str,
+    rec: &'a Recorder,
+    t: &'a [f64],
+    svg: bool,
+) -> Result<()> {
     const GROUPS: [(&str, [&str; 3]); 4] = [
         ("attitude [rad]", ["phi", "theta", "psi"]),
         ("rates [rad/s]", ["p", "q", "r"]),
@@ -287,7 +293,7 @@ fn identifier_figures(dir: &Path, name: &str, rec: &Recorder, t: &[f64], svg: bo
         .filter(|n| n.starts_with("s2_"))
         .collect();
     if !s1.is_empty() || !s2.is_empty() {
-        let mk = |v: &[&String]| -> Vec<Series> {
+        let mk = |v: &[&'a String]| -> Vec<Series<'a>> {
             v.iter()
                 .map(|n| series(n, t, rec.col(n).unwrap_or(&[]), false))
                 .collect()

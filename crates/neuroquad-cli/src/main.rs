@@ -5,6 +5,7 @@
 mod figures;
 mod fly;
 mod output;
+#[allow(dead_code)] // distributions, scatter and bars serve the sweep and compare commands
 mod plot;
 
 use anyhow::Result;
@@ -15,7 +16,11 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "neuroquad", version, about = "Quadrotor simulation and neural sliding-mode control (reproducing 'Quadrotor novel model for trajectory tracking using neural sliding modes in discrete-time')")]
+#[command(
+    name = "neuroquad",
+    version,
+    about = "Quadrotor simulation and neural sliding-mode control (reproducing 'Quadrotor novel model for trajectory tracking using neural sliding modes in discrete-time')"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -75,11 +80,13 @@ pub fn load_scenario(arg: &str) -> Result<Scenario> {
     }
     match builtin(arg) {
         Some(s) => Ok(s.map_err(InputError::from)?),
-        None => Err(InputError(format!(
+        None => {
+            Err(InputError(format!(
             "scenario `{arg}`: no such file, and no built-in scenario of that name (built-ins: {})",
             BUILTINS.iter().map(|b| b.name).collect::<Vec<_>>().join(", ")
         ))
-        .into()),
+            .into())
+        }
     }
 }
 

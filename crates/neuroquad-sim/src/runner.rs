@@ -285,10 +285,16 @@ impl Simulation {
             let t3 = Instant::now();
             cost.other_s += (t1 - t0).as_secs_f64() + (t3 - t2).as_secs_f64();
 
+            let mut failed = None;
             for s in 0..substeps {
                 let ts_sub = t + s as f64 * h;
                 let w = wind.velocity(ts_sub);
                 x = self.plant.rk4(&mp, &x, &thrusts, &w, h);
+                // Checked every sub-step, so the error reports where the state first went bad.
+                if let Err(e) = self.plant.check(&x, ts_sub + h) {
+                    failed = Some(e);
+                    break;
+                }
                 let v_inertial =
                     rotation_body_to_inertial(x.phi, x.theta, x.psi) * x.velocity_body();
                 wind.advance(h, (w - v_inertial).norm());
@@ -296,7 +302,7 @@ impl Simulation {
             cost.plant_s += t3.elapsed().as_secs_f64();
             applied = thrusts;
             flown = k + 1;
-            if let Err(e) = self.plant.check(&x, t + ts) {
+            if let Some(e) = failed {
                 error = Some(e.to_string());
                 break;
             }
