@@ -14,21 +14,32 @@
 //! | [`mixer`] | eq. (5) and its inverse, with allocation under thrust saturation |
 //! | [`reference`] | the reference window (k, k+1, k+2) handed to every controller |
 //! | [`controller`] | the [`controller::Controller`] trait every controller implements |
+//! | [`rhonn`] | the RHONN identifier of eq. (6) with Table I's fixed weights, both structures |
+//! | [`ekf`] | decoupled EKF training of the RHONN's nine adapted weights |
+//! | [`block`] | the block-control transformation, eqs. (7)-(20), and the angular references |
+//! | [`smc`] | the saturated discrete-time sliding mode, eqs. (21)-(23) |
+//! | [`neural`] | the controllers `neural-smc` (Fig. 4) and its ablation `nominal-smc` |
 //! | [`se3`] | the baseline: a geometric SE(3) tracking controller (Lee, Leok, McClamroch) |
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod block;
 pub mod controller;
+pub mod ekf;
 pub mod math;
 pub mod mixer;
 pub mod model;
+pub mod neural;
 pub mod params;
 pub mod reference;
+pub mod rhonn;
 pub mod se3;
+pub mod smc;
 pub mod state;
 
 pub use controller::{Command, ControlError, Controller};
+pub use neural::{NeuralSmc, NeuralSmcConfig, NominalSmc};
 pub use params::{ParamError, Params};
 pub use reference::{RefPoint, RefWindow};
 pub use state::{State, Thrusts, Wrench};

@@ -1,0 +1,246 @@
+//! Decoupled extended-Kalman-filter training of the RHONN's adapted weights (Section III-A and
+//! DESIGN.md section 5, step 1).
+//!
+//! One filter per adapted neuron: the rate neurons `x4, x5, x6` have two adapted weights each,
+//! the velocity neurons `x10, x11, x12` one each. Each neuron's output is linear in its own
+//! weights, so the "extended" filter's measurement Jacobian is simply the high-order vector `H`
+//! that was used for the prediction being corrected:
+//!
+//! ```text
+//! K = P H / (R + Hᵀ P H),   w ← w + η K e,   P ← P − K Hᵀ P + Q
+//! ```
+//!
+//! Deviation (numerical hygiene, not method): `P − K Hᵀ P` is computed in the algebraically
+//! equal Joseph form `(I − K Hᵀ) P (I − K Hᵀ)ᵀ + K R Kᵀ`, then symmetrised, then its eigenvalues
+//! are clamped into `[p_min, p_max]`. With `Q = 10 I` the covariance of a weakly excited
+//! direction would otherwise grow by `Q` every step for the whole flight; the ceiling keeps the
+//! gain bounded and the floor keeps `P` positive definite whatever rounding does.
+
+use nalgebra::{SMatrix, SVector};
+
+/// Tuning of the decoupled EKF. The defaults are DESIGN.md's starting values.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EkfConfig {
+    /// Learning rate `eta` (dimensionless) scaling the weight correction.
+    pub eta: f64,
+    /// Initial covariance `P0 = p0 I` (weight units squared).
+    pub p0: f64,
+    /// Process noise `Q = q I` added each update; keeps the filter alert to parameter changes.
+    pub q: f64,
+    /// Measurement noise `R` (state units squared).
+    pub r: f64,
+    /// Floor on the eigenvalues of `P`.
+    pub p_min: f64,
+    /// Ceiling on the eigenvalues of `P`.
+    pub p_max: f64,
+}
+
+impl Default for EkfConfig {
+    fn default() -> Self {
+        EkfConfig {
+            eta: 1.0,
+            p0: 1e3,
+            q: 10.0,
+            r: 1.0,
+            p_min: 1e-6,
+            p_max: 1e4,
+        }
+    }
+}
+
+/// The covariance of one neuron's filter over its `N` adapted weights.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NeuronFilter<const N: usize> {
+    /// The covariance `P` (symmetric positive definite, eigenvalues in `[p_min, p_max]`).
+    pub p: SMatrix<f64, N, N>,
+}
+
+impl<const N: usize> NeuronFilter<N> {
+    /// A filter at `P = p0 I`.
+    pub fn new(cfg: &EkfConfig) -> Self {
+        NeuronFilter {
+            p: SMatrix::<f64, N, N>::identity() * cfg.p0,
+        }
+    }
+
+    /// One EKF correction of `w` from the scalar prediction error `e` with regressor `h`.
+    ///
+    /// Returns `false` (and changes nothing) when the inputs or the result are not finite or the
+    /// innovation variance is not positive, so a bad sample can never poison the weights.
+    pub fn update(
+        &mut self,
+        w: &mut SVector<f64, N>,
+        h: &SVector<f64, N>,
+        e: f64,
+        cfg: &EkfConfig,
+    ) -> bool {
+        if !e.is_finite() || h.iter().any(|v| !v.is_finite()) {
+            return false;
+        }
+        let ph = self.p * h;
+        let s = cfg.r + h.dot(&ph);
+        if !(s.is_finite() && s > 0.0) {
+            return false;
+        }
+        let k = ph / s;
+        let w_new = *w + k * (cfg.eta * e);
+        let a = SMatrix::<f64, N, N>::identity() - k * h.transpose();
+        let mut p = a * self.p * a.transpose() + k * k.transpose() * cfg.r;
+        for i in 0..N {
+            p[(i, i)] += cfg.q;
+        }
+        let p = clamp_eigenvalues(&symmetrise(&p), cfg.p_min, cfg.p_max);
+        if w_new.iter().any(|v| !v.is_finite()) || p.iter().any(|v| !v.is_finite()) {
+            return false;
+        }
+        *w = w_new;
+        self.p = p;
+        true
+    }
+}
+
+/// `(P + Pᵀ) / 2`.
+fn symmetrise<const N: usize>(p: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
+    (p + p.transpose()) * 0.5
+}
+
+/// Clamp the eigenvalues of a symmetric matrix into `[lo, hi]`.
+///
+/// Sizes 1 and 2 (all the RHONN needs) are done in closed form; larger sizes (unused) only get
+/// their diagonal clamped.
+fn clamp_eigenvalues<const N: usize>(
+    p: &SMatrix<f64, N, N>,
+    lo: f64,
+    hi: f64,
+) -> SMatrix<f64, N, N> {
+    let cl = |v: f64| crate::math::clamp(v, lo, hi);
+    let mut out = *p;
+    match N {
+        1 => out[(0, 0)] = cl(p[(0, 0)]),
+        2 => {
+            let (a, b, d) = (p[(0, 0)], p[(0, 1)], p[(1, 1)]);
+            let mean = 0.5 * (a + d);
+            let rad = libm::hypot(0.5 * (a - d), b);
+            let (l1, l2) = (mean + rad, mean - rad);
+            if l1 <= hi && l2 >= lo {
+                return out;
+            }
+            // Unit eigenvector of l1; the other is its perpendicular.
+            let (vx, vy) = if rad > 0.0 {
+                let (x, y) = if (a - d) >= 0.0 {
+                    (l1 - d, b)
+                } else {
+                    (b, l1 - a)
+                };
+                let n = libm::hypot(x, y);
+                if n > 0.0 {
+                    (x / n, y / n)
+                } else {
+                    (1.0, 0.0)
+                }
+            } else {
+                (1.0, 0.0)
+            };
+            let (c1, c2) = (cl(l1), cl(l2));
+            out[(0, 0)] = c1 * vx * vx + c2 * vy * vy;
+            out[(1, 1)] = c1 * vy * vy + c2 * vx * vx;
+            let off = (c1 - c2) * vx * vy;
+            out[(0, 1)] = off;
+            out[(1, 0)] = off;
+        }
+        _ => {
+            for i in 0..N {
+                out[(i, i)] = cl(out[(i, i)]);
+            }
+        }
+    }
+    out
+}
+
+/// The six decoupled filters of the RHONN: rate neurons `x4..x6` (two weights each) and
+/// velocity neurons `x10..x12` (one weight each).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DecoupledEkf {
+    /// Filters of the neurons `x4, x5, x6`.
+    pub rates: [NeuronFilter<2>; 3],
+    /// Filters of the neurons `x10, x11, x12`.
+    pub velocity: [NeuronFilter<1>; 3],
+    /// The tuning shared by all six filters.
+    pub config: EkfConfig,
+}
+
+impl DecoupledEkf {
+    /// Six filters at `P0`.
+    pub fn new(config: EkfConfig) -> Self {
+        DecoupledEkf {
+            rates: [NeuronFilter::new(&config); 3],
+            velocity: [NeuronFilter::new(&config); 3],
+            config,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Matrix2, Vector2};
+
+    #[test]
+    fn one_step_equals_the_hand_computation() {
+        // P = 1000 I, H = [0.5, 0.25], R = 1, Q = 10 I, eta = 1, e = 0.1, w = 0.
+        // H'PH = 1000 (0.25 + 0.0625) = 312.5, so R + H'PH = 313.5 and PH = [500, 250].
+        // K = [500, 250] / 313.5 = [1.594896331738437, 0.7974481658692185].
+        // w = 0.1 K = [0.1594896331738437, 0.07974481658692185].
+        // K H'P = [[250000, 125000], [125000, 62500]] / 313.5
+        //       = [[797.4481658692185, 398.72408293460926], [.., 199.36204146730463]].
+        // P = 1000 I - K H'P + 10 I
+        //   = [[212.5518341307815, -398.72408293460926], [.., 810.6379585326954]].
+        let cfg = EkfConfig::default();
+        let mut f = NeuronFilter::<2>::new(&cfg);
+        let mut w = Vector2::zeros();
+        assert!(f.update(&mut w, &Vector2::new(0.5, 0.25), 0.1, &cfg));
+        let w_hand = Vector2::new(0.1594896331738437, 0.07974481658692185);
+        let p_hand = Matrix2::new(
+            212.5518341307815,
+            -398.72408293460926,
+            -398.72408293460926,
+            810.6379585326954,
+        );
+        assert!((w - w_hand).abs().max() < 1e-12, "w = {w}");
+        assert!((f.p - p_hand).abs().max() < 1e-9, "P = {}", f.p);
+    }
+
+    #[test]
+    fn scalar_step_equals_the_hand_computation() {
+        // P = 1000, H = 0.5, R = 1: K = 500 / 251, w = 2 K, P = 1000 - 250000/251 + 10.
+        let cfg = EkfConfig::default();
+        let mut f = NeuronFilter::<1>::new(&cfg);
+        let mut w = SVector::<f64, 1>::new(0.0);
+        assert!(f.update(&mut w, &SVector::<f64, 1>::new(0.5), 2.0, &cfg));
+        assert!((w[0] - 1000.0 / 251.0).abs() < 1e-12);
+        assert!((f.p[(0, 0)] - (1010.0 - 250000.0 / 251.0)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn eigenvalue_clamp_respects_both_bounds() {
+        let p = Matrix2::new(5e4, 1e2, 1e2, 1e-9);
+        let c = clamp_eigenvalues(&p, 1e-6, 1e4);
+        let eig = nalgebra::linalg::SymmetricEigen::new(c);
+        for l in eig.eigenvalues.iter() {
+            assert!(*l >= 1e-6 * 0.999 && *l <= 1e4 * 1.000001, "{l}");
+        }
+        assert_eq!(c[(0, 1)], c[(1, 0)]);
+    }
+
+    #[test]
+    fn non_finite_inputs_change_nothing() {
+        let cfg = EkfConfig::default();
+        let mut f = NeuronFilter::<2>::new(&cfg);
+        let before = f;
+        let mut w = Vector2::new(0.3, 0.4);
+        assert!(!f.update(&mut w, &Vector2::new(f64::NAN, 0.1), 0.1, &cfg));
+        assert!(!f.update(&mut w, &Vector2::new(0.1, 0.1), f64::INFINITY, &cfg));
+        assert_eq!(f, before);
+        assert_eq!(w, Vector2::new(0.3, 0.4));
+    }
+}

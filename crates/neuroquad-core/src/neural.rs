@@ -1,0 +1,465 @@
+//! The paper's controller (Fig. 4): RHONN identifier (eq. 6) trained by the decoupled EKF →
+//! block-control transformation (eqs. 7-20) with the angular references of the red boxes →
+//! saturated discrete-time sliding mode (eqs. 21-23) → mixer (eq. 5) under thrust limits.
+//!
+//! Two controllers share the implementation:
+//! * [`NeuralSmc`] (`neural-smc`): the full scheme;
+//! * [`NominalSmc`] (`nominal-smc`): the ablation, the same block control and sliding mode on
+//!   the nominal model (rate-carry RHONN with all nine learned terms held at zero, no EKF).
+//!
+//! Order of operations at step k (DESIGN.md section 5):
+//! 1. the identifier re-predicts `x̂_k` from `x_{k-1}` with the thrusts really applied, trains on
+//!    `e_k = x_k − x̂_k` with the regressor at `x_{k-1}`;
+//! 2. the input-free drift `f2, f4` and Table I are evaluated at the measured `x_k` with the new
+//!    weights (series-parallel: the block errors are written on the measured state; with a
+//!    perfect identifier `x̂_k = x_k`);
+//! 3. block C gives `x4r,k` and `x4r,k+1`; the red boxes give the angle references for `k+1`
+//!    and `k+2`; block A gives `x2r,k` and `x2r,k+1`;
+//! 4. the sliding modes give `u1..u3 = B2^{-1} v1` and `u4 = B̄4 v2` (row 3 only);
+//! 5. the mixer allocates under saturation; `x̂_{k+1}` is predicted with the allocated thrusts.
+//!
+//! Deviations from the paper, each measured on `rossler` (see the crate README / report):
+//! * **Angle references** ([`AngleLaw::LookAhead`], default): instead of solving block D's rows
+//!   10-11 once per step and holding the result ([`AngleLaw::HeldOneStep`], DESIGN.md's
+//!   prototype), the desired inertial acceleration for the intervals starting at `k+1` and `k+2`
+//!   is built from the reference's acceleration (look-ahead window) plus the block C/D error
+//!   dynamics (`(1 − k3)/Ts` times the velocity error of block D in inertial axes, with block C's
+//!   `K2` inside the velocity reference), minus the identifier's learned disturbance; the tilt
+//!   that points the full-rotation thrust axis along it gives `x1r,k+1` and `x1r,k+2`
+//!   ([`crate::block::tilt_for_specific_force`]). Block A then needs no held reference.
+//! * **Zero-order-hold correction** (`zoh_correction`): Table I's rows 7-9 advance position with
+//!   the velocity at the start of the step, the truth plant with its average over the step.
+//!   Each step the K2 loop therefore lands `Ts² a / 2` off, a bias it turns into
+//!   `Ts² a / (2 (1 − K2))` (1.3 cm per m/s² at K2 = 0.985). The velocity references of block C
+//!   are shifted by `−Ts a_ref / 2` to ask for the right *start-of-step* velocity.
+//! * **u4 consistent with the rotation**: block D's actuated row asks for the body `w_{k+1}`
+//!   that makes the *inertial* vertical velocity at `k+1` equal block C's reference, given the
+//!   predicted (unactuated) `u_{k+1}, v_{k+1}` and the predicted attitude, instead of the third
+//!   body component of `x4r,k+1` (which mixes horizontal errors into the climb rate when tilted).
+//! * `v2` of eq. (23) is saturated on its actuated component only (`B4` has rank one).
+
+use crate::block::{
+    attitude_error, b1_inverse, held_tilt, rotational_pseudo_control, tilt_for_specific_force,
+    translational_pseudo_control, BlockGains,
+};
+use crate::controller::{check_inputs, Command, ControlError, Controller};
+use crate::ekf::{DecoupledEkf, EkfConfig};
+use crate::mixer::{allocate, mix};
+use crate::model::rotation_body_to_inertial;
+use crate::params::Params;
+use crate::reference::RefWindow;
+use crate::rhonn::{Identifier, Rhonn, Structure, Weights};
+use crate::smc::{saturate, saturate_scalar, SmcBounds};
+use crate::state::{State, Thrusts, Wrench};
+use nalgebra::Vector3;
+
+/// How the roll/pitch references (the red boxes of Fig. 4) are produced.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum AngleLaw {
+    /// DESIGN.md section 5 step 4: rows 10-11 of block D solved for the tilt at step k, the
+    /// result used for `k+1` and `k+2` alike.
+    HeldOneStep,
+    /// Reference-acceleration feed-forward over the look-ahead window, full-rotation tilt solve
+    /// for `k+1` and `k+2` separately.
+    #[default]
+    LookAhead,
+}
+
+/// Everything [`NeuralSmc`] and [`NominalSmc`] can be tuned with. `Default` is the tuned set.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NeuralSmcConfig {
+    /// RHONN rate-neuron structure.
+    pub structure: Structure,
+    /// `K1`, `K2`, `k3` (per-step contraction factors, dimensionless, in (0, 1)).
+    pub gains: BlockGains,
+    /// EKF learning rate and covariances.
+    pub ekf: EkfConfig,
+    /// Sigmoid slope `β` of the high-order terms (1/(rad/s) or 1/(m/s)).
+    pub beta: f64,
+    /// Largest roll or pitch reference, rad (45° in the paper).
+    pub tilt_max_rad: f64,
+    /// Moment budget `τ_max` of the rotational sliding mode, N m (sets `v1,0`).
+    pub tau_max_nm: f64,
+    /// Initial adapted weights `[w41, w42, w51, w52, w61, w62, w10_5, w11_5, w12_5]`.
+    pub initial_weights: [f64; 9],
+    /// Train the weights on-line (false freezes them at `initial_weights`).
+    pub learning: bool,
+    /// Angular-reference law.
+    pub angle_law: AngleLaw,
+    /// Shift block C's velocity references by `−Ts a_ref / 2` (see the module docs).
+    pub zoh_correction: bool,
+}
+
+impl Default for NeuralSmcConfig {
+    fn default() -> Self {
+        NeuralSmcConfig {
+            structure: Structure::RateCarry,
+            gains: BlockGains::default(),
+            ekf: EkfConfig::default(),
+            beta: 1.0,
+            tilt_max_rad: core::f64::consts::FRAC_PI_4,
+            tau_max_nm: 1.0,
+            initial_weights: [0.5; 9],
+            learning: true,
+            angle_law: AngleLaw::LookAhead,
+            zoh_correction: true,
+        }
+    }
+}
+
+/// Names of the telemetry signals of [`NeuralSmc`] and [`NominalSmc`].
+pub const TELEMETRY_NAMES: [&str; 36] = [
+    "xhat_phi",
+    "xhat_theta",
+    "xhat_psi",
+    "xhat_p",
+    "xhat_q",
+    "xhat_r",
+    "xhat_x",
+    "xhat_y",
+    "xhat_z",
+    "xhat_u",
+    "xhat_v",
+    "xhat_w",
+    "w4_1",
+    "w4_2",
+    "w5_1",
+    "w5_2",
+    "w6_1",
+    "w6_2",
+    "w10_5",
+    "w11_5",
+    "w12_5",
+    "s1_1",
+    "s1_2",
+    "s1_3",
+    "s2_1",
+    "s2_2",
+    "s2_3",
+    "z1_1",
+    "z1_2",
+    "z1_3",
+    "z3_1",
+    "z3_2",
+    "z3_3",
+    "phi_r",
+    "theta_r",
+    "psi_r",
+];
+
+/// The neural sliding-mode controller of the paper (`neural-smc`).
+#[derive(Clone, Copy, Debug)]
+pub struct NeuralSmc {
+    params: Params,
+    config: NeuralSmcConfig,
+    bounds: SmcBounds,
+    ident: Identifier,
+    name: &'static str,
+    /// `x1r,k` as produced at `k-1` (its `x1r,(k-1)+1`).
+    att_ref: Option<Vector3<f64>>,
+    next: Option<State>,
+    tel: Telemetry,
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+struct Telemetry {
+    xhat: State,
+    s1: Vector3<f64>,
+    s2: Vector3<f64>,
+    z1: Vector3<f64>,
+    z3: Vector3<f64>,
+    att_ref: Vector3<f64>,
+}
+
+impl NeuralSmc {
+    /// The controller for nominal parameters `params` with `config`.
+    pub fn new(params: Params, config: NeuralSmcConfig) -> Self {
+        let net = Rhonn::new(params, config.structure, config.beta);
+        let ident = Identifier::new(
+            net,
+            Weights::from_array(config.initial_weights),
+            DecoupledEkf::new(config.ekf),
+            config.learning,
+        );
+        NeuralSmc {
+            params,
+            config,
+            bounds: SmcBounds::from_params(&params, config.tau_max_nm),
+            ident,
+            name: "neural-smc",
+            att_ref: None,
+            next: None,
+            tel: Telemetry::default(),
+        }
+    }
+
+    /// The default (tuned) configuration with the given initial weights (the simulator draws
+    /// them uniformly on [0, 1] from the run's seed).
+    pub fn with_weights(params: Params, initial_weights: [f64; 9]) -> Self {
+        NeuralSmc::new(
+            params,
+            NeuralSmcConfig {
+                initial_weights,
+                ..NeuralSmcConfig::default()
+            },
+        )
+    }
+
+    /// The default configuration.
+    pub fn from_params(params: Params) -> Self {
+        NeuralSmc::new(params, NeuralSmcConfig::default())
+    }
+
+    /// The configuration in use.
+    pub fn config(&self) -> &NeuralSmcConfig {
+        &self.config
+    }
+
+    /// The current adapted weights.
+    pub fn weights(&self) -> Weights {
+        self.ident.weights
+    }
+
+    /// The identifier (network, weights, EKF).
+    pub fn identifier(&self) -> &Identifier {
+        &self.ident
+    }
+
+    fn control(
+        &mut self,
+        x: &State,
+        reference: &RefWindow,
+        applied: &Thrusts,
+    ) -> Result<Command, ControlError> {
+        check_inputs(x, reference)?;
+        let p = self.params;
+        let ts = p.ts;
+        let g = p.gravity;
+        let gains = self.config.gains;
+        let k2 = Vector3::from(gains.k2);
+        let (r0, r1, r2) = (reference.at(0), reference.at(1), reference.at(2));
+
+        // 1. Identifier: train on e_k, then the drift at x_k with the new weights.
+        let xhat = self.ident.observe(x, &mix(&p, applied));
+        let drift = self.ident.net.drift(x, &self.ident.weights);
+        let t = drift.table;
+
+        // What k+1 holds whatever u_k is: attitude and position (rows 1-3, 7-9 of Table I).
+        let att = x.attitude();
+        let att_next = t.attitude + t.b1 * x.rates();
+        let pos_next = t.position + t.b3 * x.velocity_body();
+        let rot = rotation_body_to_inertial(x.phi, x.theta, x.psi);
+        let rot_next = rotation_body_to_inertial(att_next.x, att_next.y, att_next.z);
+        let vel_i = rot * x.velocity_body();
+
+        // 2. Block C at k and k+1 (eq. 17); velocity references in inertial axes.
+        let (acc0, acc1) = if self.config.zoh_correction {
+            ((r0.acc + r1.acc) * 0.5, (r1.acc + r2.acc) * 0.5)
+        } else {
+            (Vector3::zeros(), Vector3::zeros())
+        };
+        let z3 = x.position() - r0.pos;
+        let f3 = x.position() - r1.pos;
+        let vr_now = (-f3 + k2.component_mul(&z3)) / ts - acc0 * (0.5 * ts);
+        let x4r = translational_pseudo_control(ts, &rot, &f3, &z3, &gains.k2)
+            - rot.transpose() * acc0 * (0.5 * ts);
+        let z4 = x.velocity_body() - x4r;
+        let z3_next = pos_next - r1.pos;
+        let f3_next = pos_next - r2.pos;
+        let vr_next = (-f3_next + k2.component_mul(&z3_next)) / ts - acc1 * (0.5 * ts);
+
+        // 3. Red boxes: roll/pitch references for k+1 and k+2.
+        let learned_h = [
+            self.ident.weights.velocity[0] * drift.terms.velocity(0),
+            self.ident.weights.velocity[1] * drift.terms.velocity(1),
+        ];
+        let tilt_max = self.config.tilt_max_rad;
+        let (tilt1, tilt2) = match self.config.angle_law {
+            AngleLaw::HeldOneStep => {
+                let x4r_next = rot_next.transpose() * vr_next;
+                let tilt = held_tilt(
+                    ts,
+                    g,
+                    gains.k3,
+                    x.theta,
+                    &x4r_next,
+                    &x4r,
+                    &x.velocity_body(),
+                    &x.rates(),
+                    learned_h,
+                    tilt_max,
+                );
+                (tilt, tilt)
+            }
+            AngleLaw::LookAhead => {
+                let fb = (vr_now - vel_i) * ((1.0 - gains.k3) / ts);
+                let dist = rot * Vector3::new(learned_h[0], learned_h[1], 0.0) / ts;
+                // Acceleration over [k+1, k+2] and [k+2, k+3] (midpoints when ZOH-corrected).
+                let (a1, a2) = if self.config.zoh_correction {
+                    ((r1.acc + r2.acc) * 0.5, r2.acc * 1.5 - r1.acc * 0.5)
+                } else {
+                    (r1.acc, r2.acc)
+                };
+                let up = Vector3::new(0.0, 0.0, g);
+                let psi1 = att_next.z;
+                let psi2 = r2.yaw + gains.k1[2] * crate::math::wrap_pi(att_next.z - r1.yaw);
+                (
+                    tilt_for_specific_force(&(a1 + fb + up - dist), psi1, g, tilt_max),
+                    tilt_for_specific_force(&(a2 + fb + up - dist), psi2, g, tilt_max),
+                )
+            }
+        };
+        let att_r1 = Vector3::new(tilt1.0, tilt1.1, r1.yaw);
+        let att_r2 = Vector3::new(tilt2.0, tilt2.1, r2.yaw);
+        let att_r0 = self.att_ref.unwrap_or(att_r1);
+
+        // 4. Block A at k and k+1 (eq. 10 and its one-step-ahead form).
+        let z1 = attitude_error(&att, &att_r0);
+        let f1 = attitude_error(&att, &att_r1);
+        let x2r = rotational_pseudo_control(&b1_inverse(ts, x.phi, x.theta)?, &f1, &z1, &gains.k1);
+        let z2 = x.rates() - x2r;
+        let z1_next = attitude_error(&att_next, &att_r1);
+        let f1_next = attitude_error(&att_next, &att_r2);
+        let b1_inv_next = b1_inverse(ts, att_next.x, att_next.y)?;
+        let x2r_next = rotational_pseudo_control(&b1_inv_next, &f1_next, &z1_next, &gains.k1);
+
+        // 5. Block B sliding mode (eqs. 21-22): S1,k+1 = f̃2 + v1 with f̃2 = f2 − x2r,k+1.
+        let v1 = saturate(&(x2r_next - drift.rates), self.bounds.v1_0);
+        let moments = v1.component_div(&t.b2);
+
+        // 6. Block D, actuated row (eqs. 20, 23): body w_{k+1} that gives block C's inertial
+        // climb rate at k+1 given the unactuated u_{k+1}, v_{k+1}.
+        let row = rot_next.row(2);
+        let w_target =
+            (vr_next.z - row[0] * drift.velocity.x - row[1] * drift.velocity.y) / row[2].max(0.1);
+        let v2 = saturate_scalar(w_target - drift.velocity.z, self.bounds.v2_0);
+        let requested = Wrench {
+            roll: moments.x,
+            pitch: moments.y,
+            yaw: moments.z,
+            thrust: v2 / t.b4,
+        };
+
+        // 7. Mixer; predict x̂_{k+1} with what the rotors will really be asked for.
+        let alloc = allocate(&p, &requested);
+        let next = drift.with_input(&mix(&p, &alloc.thrusts));
+        if !next.is_finite() {
+            // Cannot happen for finite input; refuse rather than hand NaN to the logger.
+            return Err(ControlError::NonFiniteState("prediction"));
+        }
+        self.next = Some(next);
+        self.att_ref = Some(att_r1);
+        self.tel = Telemetry {
+            xhat,
+            s1: z2,
+            s2: z4,
+            z1,
+            z3,
+            att_ref: att_r0,
+        };
+        Ok(Command {
+            thrusts: alloc.thrusts,
+            requested,
+            saturated: alloc.saturated,
+        })
+    }
+
+    fn write_telemetry(&self, out: &mut [f64]) {
+        let t = &self.tel;
+        let mut vals = [0.0; 36];
+        vals[..12].copy_from_slice(&t.xhat.to_array());
+        vals[12..21].copy_from_slice(&self.ident.weights.to_array());
+        for i in 0..3 {
+            vals[21 + i] = t.s1[i];
+            vals[24 + i] = t.s2[i];
+            vals[27 + i] = t.z1[i];
+            vals[30 + i] = t.z3[i];
+            vals[33 + i] = t.att_ref[i];
+        }
+        for (o, v) in out.iter_mut().zip(vals.iter()) {
+            *o = *v;
+        }
+    }
+}
+
+impl Controller for NeuralSmc {
+    fn name(&self) -> &'static str {
+        self.name
+    }
+
+    fn step(
+        &mut self,
+        x: &State,
+        reference: &RefWindow,
+        applied: &Thrusts,
+    ) -> Result<Command, ControlError> {
+        self.control(x, reference, applied)
+    }
+
+    fn telemetry_names(&self) -> &'static [&'static str] {
+        &TELEMETRY_NAMES
+    }
+
+    fn telemetry(&self, out: &mut [f64]) {
+        self.write_telemetry(out)
+    }
+
+    fn predicted_next(&self) -> Option<State> {
+        self.next
+    }
+}
+
+/// The ablation `nominal-smc`: [`NeuralSmc`]'s block control and sliding mode on the nominal
+/// model (rate-carry structure, all learned terms zero, no training).
+#[derive(Clone, Copy, Debug)]
+pub struct NominalSmc(NeuralSmc);
+
+impl NominalSmc {
+    /// The ablation with `config`'s gains and limits; its structure, weights and learning are
+    /// overridden (rate-carry, zero, off).
+    pub fn new(params: Params, config: NeuralSmcConfig) -> Self {
+        let mut inner = NeuralSmc::new(
+            params,
+            NeuralSmcConfig {
+                structure: Structure::RateCarry,
+                initial_weights: [0.0; 9],
+                learning: false,
+                ..config
+            },
+        );
+        inner.name = "nominal-smc";
+        NominalSmc(inner)
+    }
+
+    /// The default configuration.
+    pub fn from_params(params: Params) -> Self {
+        NominalSmc::new(params, NeuralSmcConfig::default())
+    }
+}
+
+impl Controller for NominalSmc {
+    fn name(&self) -> &'static str {
+        self.0.name
+    }
+
+    fn step(
+        &mut self,
+        x: &State,
+        reference: &RefWindow,
+        applied: &Thrusts,
+    ) -> Result<Command, ControlError> {
+        self.0.control(x, reference, applied)
+    }
+
+    fn telemetry_names(&self) -> &'static [&'static str] {
+        &TELEMETRY_NAMES
+    }
+
+    fn telemetry(&self, out: &mut [f64]) {
+        self.0.write_telemetry(out)
+    }
+
+    fn predicted_next(&self) -> Option<State> {
+        self.0.next
+    }
+}
