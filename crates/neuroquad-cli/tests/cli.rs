@@ -39,7 +39,12 @@ fn bad_input_case(name: &str, edit: impl Fn(String) -> String, field: &str) {
     let path = d.join("bad.toml");
     std::fs::write(&path, text).unwrap();
     let out_dir = d.join("out");
-    let o = run(&["run", path.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    let o = run(&[
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "stderr: {err}");
     assert!(err.contains(field), "stderr should name {field}: {err}");
@@ -79,7 +84,14 @@ fn an_unknown_scenario_or_controller_exits_2() {
     assert_eq!(o.status.code(), Some(2));
     let d = scratch("ctrl");
     let p = short_circle(&d, "");
-    let o = run(&["run", p.to_str().unwrap(), "--controller", "nope", "--out", d.join("o").to_str().unwrap()]);
+    let o = run(&[
+        "run",
+        p.to_str().unwrap(),
+        "--controller",
+        "nope",
+        "--out",
+        d.join("o").to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("nope"));
 }
@@ -98,7 +110,14 @@ fn a_run_writes_csv_summary_and_figures_and_the_same_seed_gives_the_same_bytes()
     let d = scratch("seed");
     let p = short_circle(&d, "");
     let fly = |out: &str, seed: &str| {
-        let o = run(&["run", p.to_str().unwrap(), "--out", d.join(out).to_str().unwrap(), "--seed", seed]);
+        let o = run(&[
+            "run",
+            p.to_str().unwrap(),
+            "--out",
+            d.join(out).to_str().unwrap(),
+            "--seed",
+            seed,
+        ]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         std::fs::read(d.join(out).join("circle_wind/timeseries.csv")).unwrap()
     };
@@ -114,10 +133,23 @@ fn a_run_writes_csv_summary_and_figures_and_the_same_seed_gives_the_same_bytes()
     ));
     // One row per control step, full precision: the numbers read back.
     assert_eq!(text.lines().count(), 1 + 750);
-    let row: Vec<f64> = text.lines().nth(100).unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    let row: Vec<f64> = text
+        .lines()
+        .nth(100)
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
     assert!((row[0] - 99.0 * 0.02).abs() < 1e-12);
     let run_dir = d.join("a/circle_wind");
-    for f in ["summary.json", "path_3d.png", "position_yaw.png", "thrusts.png", "flapping.png", "wind_body.png"] {
+    for f in [
+        "summary.json",
+        "path_3d.png",
+        "position_yaw.png",
+        "thrusts.png",
+        "flapping.png",
+        "wind_body.png",
+    ] {
         let meta = std::fs::metadata(run_dir.join(f)).unwrap_or_else(|_| panic!("{f} missing"));
         assert!(meta.len() > 0);
     }
@@ -150,7 +182,10 @@ fn a_run_that_diverges_keeps_what_it_wrote_and_says_why() {
         serde_json::from_slice(&std::fs::read(run_dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["completed"], false);
     let err = summary["error"].as_str().unwrap();
-    assert!(err.contains("pitch") || err.contains("non-finite") || err.contains("refused"), "{err}");
+    assert!(
+        err.contains("pitch") || err.contains("non-finite") || err.contains("refused"),
+        "{err}"
+    );
     let steps = summary["steps"].as_u64().unwrap() as usize;
     assert!(steps < 750);
     let csv = std::fs::read_to_string(run_dir.join("timeseries.csv")).unwrap();

@@ -88,6 +88,11 @@ pub struct NeuralSmcConfig {
     pub angle_law: AngleLaw,
     /// Shift block C's velocity references by `−Ts a_ref / 2` (see the module docs).
     pub zoh_correction: bool,
+    /// Control steps after start during which the control law uses the nominal drift (learned
+    /// terms zero) while the EKF already trains: the initial weights are random, and acting on
+    /// them before a single correction can ask for anything (zero thrust on all rotors, seen
+    /// on `circle_wind`). The weights settle in about 5 samples.
+    pub warmup_steps: u32,
 }
 
 impl Default for NeuralSmcConfig {
@@ -103,6 +108,7 @@ impl Default for NeuralSmcConfig {
             learning: true,
             angle_law: AngleLaw::LookAhead,
             zoh_correction: true,
+            warmup_steps: 5,
         }
     }
 }
@@ -159,6 +165,7 @@ pub struct NeuralSmc {
     att_ref: Option<Vector3<f64>>,
     next: Option<State>,
     tel: Telemetry,
+    steps: u32,
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -190,6 +197,7 @@ impl NeuralSmc {
             att_ref: None,
             next: None,
             tel: Telemetry::default(),
+            steps: 0,
         }
     }
 
@@ -241,7 +249,24 @@ impl NeuralSmc {
 
         // 1. Identifier: train on e_k, then the drift at x_k with the new weights.
         let xhat = self.ident.observe(x, &mix(&p, applied));
-        let drift = self.ident.net.drift(x, &self.ident.weights);
+        let own = self.ident.net.drift(x, &self.ident.weights);
+        let warm = self.steps >= self.config.warmup_steps;
+        self.steps = self.steps.saturating_add(1);
+        let ctl_weights = if warm {
+            self.ident.weights
+        } else {
+            Weights::default()
+        };
+        let drift = if warm {
+            own
+        } else {
+            // The nominal model (rate-carry, learned terms zero), whatever the structure.
+            Rhonn {
+                structure: Structure::RateCarry,
+                ..self.ident.net
+            }
+            .drift(x, &ctl_weights)
+        };
         let t = drift.table;
 
         // What k+1 holds whatever u_k is: attitude and position (rows 1-3, 7-9 of Table I).
@@ -270,8 +295,8 @@ impl NeuralSmc {
 
         // 3. Red boxes: roll/pitch references for k+1 and k+2.
         let learned_h = [
-            self.ident.weights.velocity[0] * drift.terms.velocity(0),
-            self.ident.weights.velocity[1] * drift.terms.velocity(1),
+            ctl_weights.velocity[0] * drift.terms.velocity(0),
+            ctl_weights.velocity[1] * drift.terms.velocity(1),
         ];
         let tilt_max = self.config.tilt_max_rad;
         let (tilt1, tilt2) = match self.config.angle_law {
@@ -342,7 +367,7 @@ impl NeuralSmc {
 
         // 7. Mixer; predict x̂_{k+1} with what the rotors will really be asked for.
         let alloc = allocate(&p, &requested);
-        let next = drift.with_input(&mix(&p, &alloc.thrusts));
+        let next = own.with_input(&mix(&p, &alloc.thrusts));
         if !next.is_finite() {
             // Cannot happen for finite input; refuse rather than hand NaN to the logger.
             return Err(ControlError::NonFiniteState("prediction"));
