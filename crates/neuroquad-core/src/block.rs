@@ -71,7 +71,9 @@ pub fn attitude_error(att: &Vector3<f64>, att_ref: &Vector3<f64>) -> Vector3<f64
 pub fn b1_inverse(ts: f64, phi: f64, theta: f64) -> Result<Matrix3<f64>, ControlError> {
     let (sf, cf) = sin_cos(phi);
     let (st, ct) = sin_cos(theta);
-    if !(ct.abs() >= MIN_COS_THETA) || !(ts > 0.0) {
+    // Written so that a NaN angle or period is refused too.
+    let usable = ct.abs() >= MIN_COS_THETA && ts > 0.0;
+    if !usable {
         return Err(ControlError::SingularAttitude { theta });
     }
     Ok(Matrix3::new(1.0, 0.0, -st, 0.0, cf, sf * ct, 0.0, -sf, cf * ct) / ts)

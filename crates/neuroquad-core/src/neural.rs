@@ -368,11 +368,9 @@ impl NeuralSmc {
         // 7. Mixer; predict x̂_{k+1} with what the rotors will really be asked for.
         let alloc = allocate(&p, &requested);
         let next = own.with_input(&mix(&p, &alloc.thrusts));
-        if !next.is_finite() {
-            // Cannot happen for finite input; refuse rather than hand NaN to the logger.
-            return Err(ControlError::NonFiniteState("prediction"));
-        }
-        self.next = Some(next);
+        // Only astronomically large (finite) inputs can overflow the prediction; the command is
+        // still valid then, so report no prediction rather than a NaN.
+        self.next = next.is_finite().then_some(next);
         self.att_ref = Some(att_r1);
         self.tel = Telemetry {
             xhat,

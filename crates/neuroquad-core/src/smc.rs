@@ -25,7 +25,8 @@ use nalgebra::Vector3;
 /// A non-finite `v_eq` gives zero (no request) rather than a NaN; `v0 ≤ 0` gives zero.
 pub fn saturate(v_eq: &Vector3<f64>, v0: f64) -> Vector3<f64> {
     let n = v_eq.norm();
-    if !n.is_finite() || !(v0 > 0.0) {
+    let usable = n.is_finite() && v0 > 0.0;
+    if !usable {
         return Vector3::zeros();
     }
     if n <= v0 {
