@@ -18,7 +18,25 @@
 //! 4. the sliding modes give `u1..u3 = B2^{-1} v1` and `u4 = B̄4 v2` (row 3 only);
 //! 5. the mixer allocates under saturation; `x̂_{k+1}` is predicted with the allocated thrusts.
 //!
-//! Deviations from the paper, each measured on `rossler` (see the crate README / report):
+//! Measurements (the simulator's `rossler` and `circle_wind`, seeds 1 and 2, through the
+//! controller factory; position RMSE / peak after 10 s, in mm):
+//!
+//! | variant | rossler | circle_wind |
+//! | --- | --- | --- |
+//! | default (rate-carry, look-ahead, ZOH, K1 0.8, K2 0.95, k3 0.9) | 0.08 / 1.3 | 4.5 / 17.5 |
+//! | same, `Structure::Literal` | 1.8 / 3.8 (rate ident RMSE 0.28 rad/s) | 4.7 / 17.8 |
+//! | same, `AngleLaw::HeldOneStep` | 0.38 / 4.4 | 3.3 / 12.8 |
+//! | same, no ZOH correction | 0.44 / 4.4 | 4.5 / 17.6 |
+//! | DESIGN's gains (0.85, 0.985, 0.95), look-ahead | 0.34 / 3.0 | 15.6 / 43.6 |
+//! | DESIGN's gains, held, no ZOH (closest to the prototype) | 2.0 / 19.2 | 13.2 / 37.9 |
+//! | `nominal-smc` (no learning) | 14.2 / 20.7 | 47.1 / 142 |
+//!
+//! Rate-carry is the default: the literal rate neurons must re-learn `x_{4..6,k}` through
+//! sigmoids every sample, so the rate prediction error is ~0.28 rad/s instead of ~1e-5 and the
+//! commanded thrusts chatter (down to 0.01 N on `rossler`). K1 = 0.95 with K2 = 0.95,
+//! k3 = 0.9 diverges: the attitude loop must stay several times faster than the velocity loop.
+//!
+//! Deviations from the paper:
 //! * **Angle references** ([`AngleLaw::LookAhead`], default): instead of solving block D's rows
 //!   10-11 once per step and holding the result ([`AngleLaw::HeldOneStep`], DESIGN.md's
 //!   prototype), the desired inertial acceleration for the intervals starting at `k+1` and `k+2`
