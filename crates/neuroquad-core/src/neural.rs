@@ -251,6 +251,47 @@ impl NeuralSmc {
         &self.ident
     }
 
+    /// The same controller under another name (the simulator registers the literal-structure
+    /// variant as `neural-smc-literal`).
+    pub fn named(mut self, name: &'static str) -> Self {
+        self.name = name;
+        self
+    }
+
+    fn report_params(&self, visit: &mut dyn FnMut(&'static str, f64)) {
+        let c = &self.config;
+        let g = &c.gains;
+        visit(
+            "structure_rate_carry",
+            (c.structure == Structure::RateCarry) as u8 as f64,
+        );
+        visit("k1_phi", g.k1[0]);
+        visit("k1_theta", g.k1[1]);
+        visit("k1_psi", g.k1[2]);
+        visit("k2_x", g.k2[0]);
+        visit("k2_y", g.k2[1]);
+        visit("k2_z", g.k2[2]);
+        visit("k3", g.k3);
+        visit("ekf_eta", c.ekf.eta);
+        visit("ekf_p0", c.ekf.p0);
+        visit("ekf_q", c.ekf.q);
+        visit("ekf_r", c.ekf.r);
+        visit("ekf_p_min", c.ekf.p_min);
+        visit("ekf_p_max", c.ekf.p_max);
+        visit("beta", c.beta);
+        visit("tilt_max_rad", c.tilt_max_rad);
+        visit("tau_max_nm", c.tau_max_nm);
+        visit("v1_0", self.bounds.v1_0);
+        visit("v2_0", self.bounds.v2_0);
+        visit("learning", c.learning as u8 as f64);
+        visit(
+            "angle_law_look_ahead",
+            (c.angle_law == AngleLaw::LookAhead) as u8 as f64,
+        );
+        visit("zoh_correction", c.zoh_correction as u8 as f64);
+        visit("warmup_steps", c.warmup_steps as f64);
+    }
+
     fn control(
         &mut self,
         x: &State,
@@ -448,6 +489,10 @@ impl Controller for NeuralSmc {
     fn predicted_next(&self) -> Option<State> {
         self.next
     }
+
+    fn visit_params(&self, visit: &mut dyn FnMut(&'static str, f64)) {
+        self.report_params(visit)
+    }
 }
 
 /// The ablation `nominal-smc`: [`NeuralSmc`]'s block control and sliding mode on the nominal
@@ -502,5 +547,9 @@ impl Controller for NominalSmc {
 
     fn predicted_next(&self) -> Option<State> {
         self.0.next
+    }
+
+    fn visit_params(&self, visit: &mut dyn FnMut(&'static str, f64)) {
+        self.0.report_params(visit)
     }
 }
