@@ -183,7 +183,7 @@ fn a_run_that_diverges_keeps_what_it_wrote_and_says_why() {
     assert_eq!(summary["completed"], false);
     let err = summary["error"].as_str().unwrap();
     assert!(
-        err.contains("pitch") || err.contains("non-finite") || err.contains("refused"),
+        err.contains("pitch") || err.contains("lost") || err.contains("refused"),
         "{err}"
     );
     let steps = summary["steps"].as_u64().unwrap() as usize;

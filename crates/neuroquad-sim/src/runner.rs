@@ -306,6 +306,10 @@ impl Simulation {
                 error = Some(e.to_string());
                 break;
             }
+            if let Some(e) = self.lost(&x, &self.reference.point(k + 1), t + ts) {
+                error = Some(e);
+                break;
+            }
         }
         let sim_s = flown as f64 * ts;
         RunOutcome {
@@ -317,6 +321,31 @@ impl Simulation {
             wall_s: wall.elapsed().as_secs_f64(),
             cost,
         }
+    }
+}
+
+impl Simulation {
+    /// Whether the vehicle is lost (flipped or flown away) per the scenario's `[limits]`.
+    fn lost(&self, x: &State, r: &RefPoint, t: f64) -> Option<String> {
+        let lim = &self.scenario.limits;
+        let tilt = (x.phi.cos() * x.theta.cos())
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees();
+        if tilt > lim.max_tilt_deg {
+            return Some(format!(
+                "vehicle lost at t = {t:.3} s: tilt {tilt:.1} deg exceeds limits.max_tilt_deg = {}",
+                lim.max_tilt_deg
+            ));
+        }
+        let e = (x.position() - r.pos).norm();
+        if e > lim.max_position_error_m {
+            return Some(format!(
+                "vehicle lost at t = {t:.3} s: {e:.2} m from the reference exceeds limits.max_position_error_m = {}",
+                lim.max_position_error_m
+            ));
+        }
+        None
     }
 }
 

@@ -87,9 +87,32 @@ pub struct Scenario {
     /// Which controller flies (overridable with `--controller`).
     #[serde(default)]
     pub controller: ControllerConfig,
+    /// When a run counts as lost (stopped with an error).
+    #[serde(default)]
+    pub limits: LimitsConfig,
     /// What the CLI writes.
     #[serde(default)]
     pub output: OutputConfig,
+}
+
+/// The `[limits]` section: a run that crosses one of these has lost the vehicle and stops with
+/// an error (a crash, not a bad score). Checked on the true state after every control step.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LimitsConfig {
+    /// Largest tilt `acos(cos phi cos theta)` before the vehicle counts as flipped, degrees.
+    pub max_tilt_deg: f64,
+    /// Largest distance from the reference before the vehicle counts as flown away, m.
+    pub max_position_error_m: f64,
+}
+
+impl Default for LimitsConfig {
+    fn default() -> Self {
+        LimitsConfig {
+            max_tilt_deg: 90.0,
+            max_position_error_m: 20.0,
+        }
+    }
 }
 
 fn default_settle() -> f64 {
@@ -361,6 +384,11 @@ impl Scenario {
         non_negative("sensors.rate_std_rad_s", s.rate_std_rad_s)?;
         non_negative("sensors.position_std_m", s.position_std_m)?;
         non_negative("sensors.velocity_std_m_s", s.velocity_std_m_s)?;
+        positive("limits.max_tilt_deg", self.limits.max_tilt_deg)?;
+        positive(
+            "limits.max_position_error_m",
+            self.limits.max_position_error_m,
+        )?;
         if let Some(name) = &self.controller.name {
             if !crate::controllers::NAMES.contains(&name.as_str()) {
                 return Err(ConfigError::new(
