@@ -332,6 +332,23 @@ fn padded(range: Option<(f64, f64)>, margin: f64) -> (f64, f64) {
     (lo - margin * span, hi + margin * span)
 }
 
+/// Widen each axis range to at least a quarter of the widest one, about its centre, so a path
+/// that is flat in one axis (a circle at constant altitude) is drawn flat instead of having
+/// millimetre wiggles blown up to the full height of the box.
+fn widen_to_common_scale(r: [(f64, f64); 3]) -> ((f64, f64), (f64, f64), (f64, f64)) {
+    let widest = r.iter().map(|(lo, hi)| hi - lo).fold(0.0, f64::max);
+    let w = |(lo, hi): (f64, f64)| {
+        let min_span = 0.25 * widest;
+        if hi - lo >= min_span {
+            (lo, hi)
+        } else {
+            let mid = 0.5 * (lo + hi);
+            (mid - 0.5 * min_span, mid + 0.5 * min_span)
+        }
+    };
+    (w(r[0]), w(r[1]), w(r[2]))
+}
+
 /// Indices of the samples to draw from `n` samples.
 ///
 /// Samples where `valid` is false are dropped. If at most `max_points` remain, all are kept.
@@ -781,7 +798,7 @@ impl Figure for PathFig<'_> {
                 0.05,
             )
         };
-        let (x, y, z) = (axis(0), axis(1), axis(2));
+        let (x, y, z) = widen_to_common_scale([axis(0), axis(1), axis(2)]);
         // plotters' 3-D charts have their second axis vertical: feed it z, so z is up.
         let mut chart = ChartBuilder::on(&area)
             .margin(20)
