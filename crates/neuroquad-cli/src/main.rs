@@ -2,6 +2,7 @@
 //!
 //! Exit codes: 0 success, 1 a run failed or an I/O error, 2 bad input (a scenario file, a flag).
 
+mod bench;
 mod figures;
 mod fly;
 mod output;
@@ -56,6 +57,22 @@ enum Command {
     },
     /// List the built-in scenarios, one a line.
     Scenarios,
+    /// Closed-loop speed with output off: steps/s, real-time factor and cost split for each
+    /// scenario x controller (one thread).
+    Bench {
+        /// Scenarios (files or built-in names; default: the paper scenarios). Repeatable.
+        #[arg(long = "scenario")]
+        scenarios: Vec<String>,
+        /// Controllers (default: all). Repeatable.
+        #[arg(long = "controller")]
+        controllers: Vec<String>,
+        /// Repetitions per pair; the fastest is reported.
+        #[arg(long, default_value_t = 3)]
+        repeat: usize,
+        /// Also write the results as JSON to this file.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 /// Bad input: reported with exit code 2.
@@ -137,6 +154,17 @@ fn dispatch(cmd: Command) -> Result<ExitCode> {
             }
             Ok(fly::exit_code(&done))
         }
+        Command::Bench {
+            scenarios,
+            controllers,
+            repeat,
+            out,
+        } => bench::run(&bench::Args {
+            scenarios,
+            controllers,
+            repeat,
+            out,
+        }),
         Command::Scenarios => {
             for b in BUILTINS.iter() {
                 let desc = Scenario::from_toml(b.toml)
