@@ -11,22 +11,90 @@ use crate::params::Params;
 use crate::state::{State, Wrench};
 use nalgebra::{Matrix3, Vector3};
 
+/// Sines and cosines of the three Euler angles, computed once and shared by the rotation, the
+/// Euler-rate matrix and gravity in body axes (the hot paths evaluate all three at one state).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Trig {
+    /// `sin(phi)`.
+    pub sf: f64,
+    /// `cos(phi)`.
+    pub cf: f64,
+    /// `sin(theta)`.
+    pub st: f64,
+    /// `cos(theta)`.
+    pub ct: f64,
+    /// `sin(psi)`.
+    pub sp: f64,
+    /// `cos(psi)`.
+    pub cp: f64,
+}
+
+impl Trig {
+    /// The sines and cosines of `phi`, `theta`, `psi`.
+    #[inline]
+    pub fn new(phi: f64, theta: f64, psi: f64) -> Self {
+        let (sf, cf) = sin_cos(phi);
+        let (st, ct) = sin_cos(theta);
+        let (sp, cp) = sin_cos(psi);
+        Trig {
+            sf,
+            cf,
+            st,
+            ct,
+            sp,
+            cp,
+        }
+    }
+
+    /// The sines and cosines of the attitude of `x`.
+    #[inline]
+    pub fn of(x: &State) -> Self {
+        Trig::new(x.phi, x.theta, x.psi)
+    }
+
+    /// [`rotation_body_to_inertial`] from these values.
+    #[inline]
+    pub fn rotation(&self) -> Matrix3<f64> {
+        let Trig {
+            sf,
+            cf,
+            st,
+            ct,
+            sp,
+            cp,
+        } = *self;
+        Matrix3::new(
+            ct * cp,
+            sf * st * cp - cf * sp,
+            cf * st * cp + sf * sp,
+            ct * sp,
+            sf * st * sp + cf * cp,
+            cf * st * sp - sf * cp,
+            -st,
+            sf * ct,
+            cf * ct,
+        )
+    }
+
+    /// [`euler_rate_matrix`] from these values (psi is not used).
+    #[inline]
+    pub fn euler_rate_matrix(&self) -> Matrix3<f64> {
+        let Trig { sf, cf, st, ct, .. } = *self;
+        let tt = st / ct;
+        Matrix3::new(1.0, sf * tt, cf * tt, 0.0, cf, -sf, 0.0, sf / ct, cf / ct)
+    }
+
+    /// [`gravity_body`] from these values.
+    #[inline]
+    pub fn gravity_body(&self, g: f64) -> Vector3<f64> {
+        let Trig { sf, cf, st, ct, .. } = *self;
+        Vector3::new(g * st, -g * sf * ct, -g * cf * ct)
+    }
+}
+
 /// The rotation `I R B` of the 3-2-1 Euler sequence: body vectors to inertial vectors.
 pub fn rotation_body_to_inertial(phi: f64, theta: f64, psi: f64) -> Matrix3<f64> {
-    let (sf, cf) = sin_cos(phi);
-    let (st, ct) = sin_cos(theta);
-    let (sp, cp) = sin_cos(psi);
-    Matrix3::new(
-        ct * cp,
-        sf * st * cp - cf * sp,
-        cf * st * cp + sf * sp,
-        ct * sp,
-        sf * st * sp + cf * cp,
-        cf * st * sp - sf * cp,
-        -st,
-        sf * ct,
-        cf * ct,
-    )
+    Trig::new(phi, theta, psi).rotation()
 }
 
 /// The matrix `W` of `[phi, theta, psi]' = W [p, q, r]` (rows 1-3 of eq. 4).
@@ -35,15 +103,30 @@ pub fn rotation_body_to_inertial(phi: f64, theta: f64, psi: f64) -> Matrix3<f64>
 pub fn euler_rate_matrix(phi: f64, theta: f64) -> Matrix3<f64> {
     let (sf, cf) = sin_cos(phi);
     let (st, ct) = sin_cos(theta);
-    let tt = st / ct;
-    Matrix3::new(1.0, sf * tt, cf * tt, 0.0, cf, -sf, 0.0, sf / ct, cf / ct)
+    Trig {
+        sf,
+        cf,
+        st,
+        ct,
+        sp: 0.0,
+        cp: 1.0,
+    }
+    .euler_rate_matrix()
 }
 
 /// Gravity in body axes per unit mass: `[g s(theta), -g s(phi) c(theta), -g c(phi) c(theta)]`.
 pub fn gravity_body(g: f64, phi: f64, theta: f64) -> Vector3<f64> {
     let (sf, cf) = sin_cos(phi);
     let (st, ct) = sin_cos(theta);
-    Vector3::new(g * st, -g * sf * ct, -g * cf * ct)
+    Trig {
+        sf,
+        cf,
+        st,
+        ct,
+        sp: 0.0,
+        cp: 1.0,
+    }
+    .gravity_body(g)
 }
 
 /// Right-hand side of eq. (4) for the nominal vehicle: `x' = f(x, u) + [0; D/m]`.
@@ -52,17 +135,18 @@ pub fn gravity_body(g: f64, phi: f64, theta: f64) -> Vector3<f64> {
 /// designs with. Rigid-body rotation uses the full Euler equations with diagonal inertia.
 pub fn derivative(params: &Params, x: &State, u: &Wrench, drag_accel_body: Vector3<f64>) -> State {
     let [i1, i2, i3] = params.inertia;
-    let att_dot = euler_rate_matrix(x.phi, x.theta) * x.rates();
+    let trig = Trig::of(x);
+    let att_dot = trig.euler_rate_matrix() * x.rates();
     let rates_dot = Vector3::new(
         -(i3 - i2) / i1 * x.q * x.r + u.roll / i1,
         -(i1 - i3) / i2 * x.p * x.r + u.pitch / i2,
         -(i2 - i1) / i3 * x.p * x.q + u.yaw / i3,
     );
     let vb = x.velocity_body();
-    let pos_dot = rotation_body_to_inertial(x.phi, x.theta, x.psi) * vb;
+    let pos_dot = trig.rotation() * vb;
     let vel_dot = -x.rates().cross(&vb)
         + drag_accel_body
-        + gravity_body(params.gravity, x.phi, x.theta)
+        + trig.gravity_body(params.gravity)
         + Vector3::new(0.0, 0.0, u.thrust / params.mass);
     let mut d = State::default();
     d.set_attitude(att_dot);
@@ -95,6 +179,15 @@ mod tests {
         assert!(bz.x > 0.0);
         let bz = rotation_body_to_inertial(0.1, 0.0, 0.0) * Vector3::z();
         assert!(bz.y < 0.0);
+    }
+
+    #[test]
+    fn trig_matrices_equal_the_angle_functions_bit_for_bit() {
+        let (phi, theta, psi) = (0.31, -0.47, 2.2);
+        let t = Trig::new(phi, theta, psi);
+        assert_eq!(t.rotation(), rotation_body_to_inertial(phi, theta, psi));
+        assert_eq!(t.euler_rate_matrix(), euler_rate_matrix(phi, theta));
+        assert_eq!(t.gravity_body(9.81), gravity_body(9.81, phi, theta));
     }
 
     #[test]

@@ -126,14 +126,49 @@ impl State {
     }
 
     /// `self + h * d`, component-wise (the building block of Runge-Kutta stages).
+    #[inline]
     pub fn add_scaled(&self, h: f64, d: &State) -> State {
-        let a = self.to_array();
-        let b = d.to_array();
-        let mut out = [0.0; 12];
-        for i in 0..12 {
-            out[i] = a[i] + h * b[i];
+        self.zip_with(d, |a, b| a + h * b)
+    }
+
+    /// The RK4 combination `self + h6 (k1 + 2 k2 + 2 k3 + k4)` component-wise, with `h6 = h / 6`.
+    #[inline]
+    pub fn rk4_combine(&self, h6: f64, k1: &State, k2: &State, k3: &State, k4: &State) -> State {
+        let f =
+            |a: f64, b1: f64, b2: f64, b3: f64, b4: f64| a + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4);
+        State {
+            phi: f(self.phi, k1.phi, k2.phi, k3.phi, k4.phi),
+            theta: f(self.theta, k1.theta, k2.theta, k3.theta, k4.theta),
+            psi: f(self.psi, k1.psi, k2.psi, k3.psi, k4.psi),
+            p: f(self.p, k1.p, k2.p, k3.p, k4.p),
+            q: f(self.q, k1.q, k2.q, k3.q, k4.q),
+            r: f(self.r, k1.r, k2.r, k3.r, k4.r),
+            x: f(self.x, k1.x, k2.x, k3.x, k4.x),
+            y: f(self.y, k1.y, k2.y, k3.y, k4.y),
+            z: f(self.z, k1.z, k2.z, k3.z, k4.z),
+            u: f(self.u, k1.u, k2.u, k3.u, k4.u),
+            v: f(self.v, k1.v, k2.v, k3.v, k4.v),
+            w: f(self.w, k1.w, k2.w, k3.w, k4.w),
         }
-        State::from_array(out)
+    }
+
+    /// `f(self_i, other_i)` for each component.
+    #[inline]
+    fn zip_with(&self, o: &State, f: impl Fn(f64, f64) -> f64) -> State {
+        State {
+            phi: f(self.phi, o.phi),
+            theta: f(self.theta, o.theta),
+            psi: f(self.psi, o.psi),
+            p: f(self.p, o.p),
+            q: f(self.q, o.q),
+            r: f(self.r, o.r),
+            x: f(self.x, o.x),
+            y: f(self.y, o.y),
+            z: f(self.z, o.z),
+            u: f(self.u, o.u),
+            v: f(self.v, o.v),
+            w: f(self.w, o.w),
+        }
     }
 
     /// The first non-finite component, by name, if any.

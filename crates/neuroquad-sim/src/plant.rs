@@ -27,7 +27,7 @@
 
 use crate::error::{non_negative, positive, ConfigError};
 use nalgebra::{Matrix3, Vector3};
-use neuroquad_core::model::{euler_rate_matrix, gravity_body, rotation_body_to_inertial};
+use neuroquad_core::model::Trig;
 use neuroquad_core::params::Params;
 use neuroquad_core::state::{State, Thrusts};
 use serde::Deserialize;
@@ -224,27 +224,43 @@ impl Plant {
     /// Forces and moments on the body for state `x`, rotor thrusts `t` (already limited) and
     /// the inertial wind.
     pub fn loads(&self, x: &State, t: &Thrusts, wind_inertial: &Vector3<f64>) -> Loads {
-        let rot = rotation_body_to_inertial(x.phi, x.theta, x.psi);
-        let wind_body = rot.transpose() * wind_inertial;
+        self.loads_with(x, &Trig::of(x).rotation(), t, wind_inertial)
+    }
+
+    /// [`Plant::loads`] with the rotation `I R B` of `x` already computed.
+    #[inline]
+    fn loads_with(
+        &self,
+        x: &State,
+        rot: &Matrix3<f64>,
+        t: &Thrusts,
+        wind_inertial: &Vector3<f64>,
+    ) -> Loads {
+        let wind_body = rot.tr_mul(wind_inertial);
         let v = x.velocity_body();
-        let w = x.rates();
         let mut force = Vector3::zeros();
         let mut moment = Vector3::zeros();
         let mut flap = [[0.0; 2]; 4];
-        let vs = self.config.flap_saturation_m_s;
-        for (i, r) in self.rotors.iter().enumerate() {
-            let thrust = t.0[i];
-            let f = if self.config.flapping {
+        if self.config.flapping {
+            let w = x.rates();
+            let vs = self.config.flap_saturation_m_s;
+            for (i, r) in self.rotors.iter().enumerate() {
+                let thrust = t.0[i];
                 let rel = wind_body - (v + w.cross(r));
                 let du = (rel.x / vs).clamp(-1.0, 1.0);
                 let dv = (rel.y / vs).clamp(-1.0, 1.0);
                 flap[i] = [du, dv];
-                thrust * Vector3::new(du * self.flap_sin, dv * self.flap_sin, self.flap_cos)
-            } else {
-                Vector3::new(0.0, 0.0, thrust)
-            };
-            force += f;
-            moment += r.cross(&f);
+                let f =
+                    thrust * Vector3::new(du * self.flap_sin, dv * self.flap_sin, self.flap_cos);
+                force += f;
+                moment += r.cross(&f);
+            }
+        } else {
+            for (i, r) in self.rotors.iter().enumerate() {
+                let f = Vector3::new(0.0, 0.0, t.0[i]);
+                force += f;
+                moment += r.cross(&f);
+            }
         }
         // Reaction torque of the rotors (eq. 5's u3): 1-2 clockwise, 3-4 counter-clockwise.
         moment.z += self.params.k_s * (t.0[0] + t.0[1] - t.0[2] - t.0[3]);
@@ -272,24 +288,48 @@ impl Plant {
         t: &Thrusts,
         wind_inertial: &Vector3<f64>,
     ) -> State {
-        let loads = self.loads(x, t, wind_inertial);
-        let j = Matrix3::from_diagonal(&Vector3::from(mp.inertia));
+        self.derivative_with(mp, x, &Trig::of(x), t, wind_inertial)
+    }
+
+    /// [`Plant::derivative`] with the sines and cosines of `x`'s attitude already computed (one
+    /// set per evaluation, shared by the rotation, the Euler-rate matrix and gravity).
+    #[inline]
+    pub fn derivative_with(
+        &self,
+        mp: &MassProps,
+        x: &State,
+        trig: &Trig,
+        t: &Thrusts,
+        wind_inertial: &Vector3<f64>,
+    ) -> State {
+        let rot = trig.rotation();
+        let loads = self.loads_with(x, &rot, t, wind_inertial);
+        let j = Vector3::from(mp.inertia);
         let w = x.rates();
+        let gyro = w.cross(&j.component_mul(&w));
         let w_dot = Vector3::new(
-            (loads.moment.x - (w.cross(&(j * w))).x) / mp.inertia[0],
-            (loads.moment.y - (w.cross(&(j * w))).y) / mp.inertia[1],
-            (loads.moment.z - (w.cross(&(j * w))).z) / mp.inertia[2],
+            (loads.moment.x - gyro.x) / mp.inertia[0],
+            (loads.moment.y - gyro.y) / mp.inertia[1],
+            (loads.moment.z - gyro.z) / mp.inertia[2],
         );
         let v = x.velocity_body();
-        let v_dot = -w.cross(&v)
-            + loads.force / mp.mass
-            + gravity_body(self.params.gravity, x.phi, x.theta);
-        let mut d = State::default();
-        d.set_attitude(euler_rate_matrix(x.phi, x.theta) * w);
-        d.set_rates(w_dot);
-        d.set_position(rotation_body_to_inertial(x.phi, x.theta, x.psi) * v);
-        d.set_velocity_body(v_dot);
-        d
+        let v_dot = -w.cross(&v) + loads.force / mp.mass + trig.gravity_body(self.params.gravity);
+        let a_dot = trig.euler_rate_matrix() * w;
+        let p_dot = rot * v;
+        State {
+            phi: a_dot.x,
+            theta: a_dot.y,
+            psi: a_dot.z,
+            p: w_dot.x,
+            q: w_dot.y,
+            r: w_dot.z,
+            x: p_dot.x,
+            y: p_dot.y,
+            z: p_dot.z,
+            u: v_dot.x,
+            v: v_dot.y,
+            w: v_dot.z,
+        }
     }
 
     /// One classical RK4 step of length `h` with thrusts and wind held constant.
@@ -301,22 +341,29 @@ impl Plant {
         wind_inertial: &Vector3<f64>,
         h: f64,
     ) -> State {
-        let k1 = self.derivative(mp, x, t, wind_inertial);
-        let k2 = self.derivative(mp, &x.add_scaled(0.5 * h, &k1), t, wind_inertial);
-        let k3 = self.derivative(mp, &x.add_scaled(0.5 * h, &k2), t, wind_inertial);
-        let k4 = self.derivative(mp, &x.add_scaled(h, &k3), t, wind_inertial);
-        let (a, b1, b2, b3, b4) = (
-            x.to_array(),
-            k1.to_array(),
-            k2.to_array(),
-            k3.to_array(),
-            k4.to_array(),
-        );
-        let mut out = [0.0; 12];
-        for i in 0..12 {
-            out[i] = a[i] + h / 6.0 * (b1[i] + 2.0 * b2[i] + 2.0 * b3[i] + b4[i]);
-        }
-        State::from_array(out)
+        self.rk4_from(mp, x, &Trig::of(x), t, wind_inertial, h)
+    }
+
+    /// [`Plant::rk4`] with the sines and cosines of `x`'s attitude already computed (the runner
+    /// has them from the previous sub-step, where it rotates the velocity for the wind).
+    #[inline]
+    pub fn rk4_from(
+        &self,
+        mp: &MassProps,
+        x: &State,
+        trig: &Trig,
+        t: &Thrusts,
+        wind_inertial: &Vector3<f64>,
+        h: f64,
+    ) -> State {
+        let k1 = self.derivative_with(mp, x, trig, t, wind_inertial);
+        let x2 = x.add_scaled(0.5 * h, &k1);
+        let k2 = self.derivative(mp, &x2, t, wind_inertial);
+        let x3 = x.add_scaled(0.5 * h, &k2);
+        let k3 = self.derivative(mp, &x3, t, wind_inertial);
+        let x4 = x.add_scaled(h, &k3);
+        let k4 = self.derivative(mp, &x4, t, wind_inertial);
+        x.rk4_combine(h / 6.0, &k1, &k2, &k3, &k4)
     }
 
     /// Check a freshly integrated state: finite, and pitch away from ±90 deg.

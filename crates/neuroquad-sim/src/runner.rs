@@ -15,7 +15,7 @@ use crate::scenario::Scenario;
 use crate::trajectory::Reference;
 use crate::wind::Wind;
 use nalgebra::Vector3;
-use neuroquad_core::model::rotation_body_to_inertial;
+use neuroquad_core::model::Trig;
 use neuroquad_core::params::Params;
 use neuroquad_core::reference::RefPoint;
 use neuroquad_core::state::{State, Thrusts};
@@ -286,17 +286,20 @@ impl Simulation {
             cost.other_s += (t1 - t0).as_secs_f64() + (t3 - t2).as_secs_f64();
 
             let mut failed = None;
+            // The sines and cosines of the state each sub-step starts from: computed once, for
+            // the wind's airspeed below and the first RK4 stage of the next sub-step.
+            let mut trig = Trig::of(&x);
             for s in 0..substeps {
                 let ts_sub = t + s as f64 * h;
                 let w = wind.velocity(ts_sub);
-                x = self.plant.rk4(&mp, &x, &thrusts, &w, h);
+                x = self.plant.rk4_from(&mp, &x, &trig, &thrusts, &w, h);
                 // Checked every sub-step, so the error reports where the state first went bad.
                 if let Err(e) = self.plant.check(&x, ts_sub + h) {
                     failed = Some(e);
                     break;
                 }
-                let v_inertial =
-                    rotation_body_to_inertial(x.phi, x.theta, x.psi) * x.velocity_body();
+                trig = Trig::of(&x);
+                let v_inertial = trig.rotation() * x.velocity_body();
                 wind.advance(h, (w - v_inertial).norm());
             }
             cost.plant_s += t3.elapsed().as_secs_f64();
