@@ -317,13 +317,23 @@ struct FirstOrder {
     b: f64,
 }
 
+/// `(k, e^-k, 1 - e^-2k)` for `k = V dt / L` capped at `K_MAX`: the two exponentials every
+/// filter's discretisation needs, computed once per distinct scale length.
+fn decay(k: f64) -> (f64, f64, f64) {
+    let k = k.min(K_MAX);
+    // 1 - a^2 through expm1 so that tiny steps keep their (tiny) noise exactly.
+    (k, (-k).exp(), -(-2.0 * k).exp_m1())
+}
+
 impl FirstOrder {
     fn new(k: f64) -> Self {
-        let k = k.min(K_MAX);
-        // 1 - a^2 through expm1 so that tiny steps keep their (tiny) noise exactly.
+        FirstOrder::from_decay(decay(k))
+    }
+
+    fn from_decay((_, a, q): (f64, f64, f64)) -> Self {
         FirstOrder {
-            a: (-k).exp(),
-            b: (-(-2.0 * k).exp_m1()).max(0.0).sqrt(),
+            a,
+            b: q.max(0.0).sqrt(),
         }
     }
 }
@@ -341,9 +351,11 @@ struct SecondOrder {
 
 impl SecondOrder {
     fn new(k: f64) -> Self {
-        let k = k.min(K_MAX);
-        let a = (-k).exp();
-        let [q11, q12, q22] = noise_cov(k);
+        SecondOrder::from_decay(decay(k))
+    }
+
+    fn from_decay((k, a, q22): (f64, f64, f64)) -> Self {
+        let [q11, q12, q22] = noise_cov_with(k, q22);
         // Factor with x2 (the first stage) as the pivot: q22 > 0 whenever k > 0.
         let l22 = q22.sqrt();
         let (l12, l11) = if l22 > 0.0 {
@@ -364,8 +376,13 @@ impl SecondOrder {
 
 /// `[Q11, Q12, Q22]` of `Qd = 2 int_0^k e^-2s [[s^2, s], [s, 1]] ds`, which equals
 /// `P - Phi P Phi^T` for the stationary `P = [[1/2, 1/2], [1/2, 1]]`.
+#[cfg(test)]
 fn noise_cov(k: f64) -> [f64; 3] {
-    let q22 = -(-2.0 * k).exp_m1();
+    noise_cov_with(k, -(-2.0 * k).exp_m1())
+}
+
+/// [`noise_cov`] given `q22 = 1 - e^-2k` (computed by the caller, who shares it).
+fn noise_cov_with(k: f64, q22: f64) -> [f64; 3] {
     if k >= K_SERIES {
         let e = (-2.0 * k).exp();
         return [0.5 * q22 - e * (k + k * k), 0.5 * q22 - e * k, q22];
@@ -461,10 +478,22 @@ impl Dryden {
         let v = airspeed.abs().max(self.v_min);
         if self.key != (dt, v) {
             let vdt = v * dt;
+            // The airspeed changes every sub-step, so this runs nearly every call: share the
+            // exponentials (and the v filter) between axes with the same scale length (u and v
+            // always have one in the MIL-F-8785C form). Same numbers as computing each alone.
+            let [lu, lv, lw] = self.length;
+            let du = decay(vdt / lu);
+            let dv = if lv == lu { du } else { decay(vdt / lv) };
+            let v_coeffs = SecondOrder::from_decay(dv);
+            let w_coeffs = if lw == lv {
+                v_coeffs
+            } else {
+                SecondOrder::from_decay(decay(vdt / lw))
+            };
             self.coeffs = Coeffs {
-                u: FirstOrder::new(vdt / self.length[0]),
-                v: SecondOrder::new(vdt / self.length[1]),
-                w: SecondOrder::new(vdt / self.length[2]),
+                u: FirstOrder::from_decay(du),
+                v: v_coeffs,
+                w: w_coeffs,
             };
             self.key = (dt, v);
         }
