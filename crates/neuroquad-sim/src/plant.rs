@@ -170,6 +170,8 @@ pub struct Plant {
     /// `sin α`, `cos α`, computed once.
     flap_sin: f64,
     flap_cos: f64,
+    /// `1 / V_s`.
+    inv_flap_vs: f64,
     rotors: [Vector3<f64>; 4],
 }
 
@@ -182,6 +184,7 @@ impl Plant {
             params,
             flap_sin: if config.flapping { a.sin() } else { 0.0 },
             flap_cos: if config.flapping { a.cos() } else { 1.0 },
+            inv_flap_vs: 1.0 / config.flap_saturation_m_s,
             config,
             rotors: [
                 Vector3::new(l, 0.0, d),
@@ -238,30 +241,53 @@ impl Plant {
     ) -> Loads {
         let wind_body = rot.tr_mul(wind_inertial);
         let v = x.velocity_body();
-        let mut force = Vector3::zeros();
-        let mut moment = Vector3::zeros();
         let mut flap = [[0.0; 2]; 4];
-        if self.config.flapping {
-            let w = x.rates();
-            let vs = self.config.flap_saturation_m_s;
-            for (i, r) in self.rotors.iter().enumerate() {
-                let thrust = t.0[i];
-                let rel = wind_body - (v + w.cross(r));
-                let du = (rel.x / vs).clamp(-1.0, 1.0);
-                let dv = (rel.y / vs).clamp(-1.0, 1.0);
+        let (force, mut moment) = if self.config.flapping {
+            // The rotors sit at (±L, 0, d) and (0, ±L, d): the cross products below are
+            // `w × r` and `r × f` written out without their zero terms.
+            let (l, d) = (self.params.arm, self.params.rotor_height);
+            let (wx, wy, wz) = (x.p, x.q, x.r);
+            let inv_vs = self.inv_flap_vs;
+            let (fs, fc) = (self.flap_sin, self.flap_cos);
+            // Air velocity at each hub, body x and y: wind − (v + w × r).
+            let ax = wind_body.x - v.x;
+            let ay = wind_body.y - v.y;
+            let hub = [
+                (ax - wy * d, ay - (wz * l - wx * d)),
+                (ax - wy * d, ay - (-wz * l - wx * d)),
+                (ax - (wy * d - wz * l), ay + wx * d),
+                (ax - (wy * d + wz * l), ay + wx * d),
+            ];
+            let mut f = [[0.0; 3]; 4];
+            for i in 0..4 {
+                let du = (hub[i].0 * inv_vs).clamp(-1.0, 1.0);
+                let dv = (hub[i].1 * inv_vs).clamp(-1.0, 1.0);
                 flap[i] = [du, dv];
-                let f =
-                    thrust * Vector3::new(du * self.flap_sin, dv * self.flap_sin, self.flap_cos);
-                force += f;
-                moment += r.cross(&f);
+                let t = t.0[i];
+                f[i] = [t * (du * fs), t * (dv * fs), t * fc];
             }
+            let force = Vector3::new(
+                f[0][0] + f[1][0] + f[2][0] + f[3][0],
+                f[0][1] + f[1][1] + f[2][1] + f[3][1],
+                f[0][2] + f[1][2] + f[2][2] + f[3][2],
+            );
+            // r × f for r = (L,0,d), (−L,0,d), (0,L,d), (0,−L,d).
+            let moment = Vector3::new(
+                -d * (f[0][1] + f[1][1] + f[2][1] + f[3][1]) + l * (f[2][2] - f[3][2]),
+                d * (f[0][0] + f[1][0] + f[2][0] + f[3][0]) - l * (f[0][2] - f[1][2]),
+                l * (f[0][1] - f[1][1]) - l * (f[2][0] - f[3][0]),
+            );
+            (force, moment)
         } else {
+            let mut force = Vector3::zeros();
+            let mut moment = Vector3::zeros();
             for (i, r) in self.rotors.iter().enumerate() {
                 let f = Vector3::new(0.0, 0.0, t.0[i]);
                 force += f;
                 moment += r.cross(&f);
             }
-        }
+            (force, moment)
+        };
         // Reaction torque of the rotors (eq. 5's u3): 1-2 clockwise, 3-4 counter-clockwise.
         moment.z += self.params.k_s * (t.0[0] + t.0[1] - t.0[2] - t.0[3]);
         let drag = if self.config.drag {
@@ -270,7 +296,7 @@ impl Plant {
         } else {
             Vector3::zeros()
         };
-        force += drag;
+        let force = force + drag;
         Loads {
             force,
             moment,
@@ -304,17 +330,25 @@ impl Plant {
     ) -> State {
         let rot = trig.rotation();
         let loads = self.loads_with(x, &rot, t, wind_inertial);
-        let j = Vector3::from(mp.inertia);
-        let w = x.rates();
-        let gyro = w.cross(&j.component_mul(&w));
+        let [i1, i2, i3] = mp.inertia;
+        let (p, q, r) = (x.p, x.q, x.r);
+        // w × (J w) for diagonal J, and J^-1 (M − w × J w).
         let w_dot = Vector3::new(
-            (loads.moment.x - gyro.x) / mp.inertia[0],
-            (loads.moment.y - gyro.y) / mp.inertia[1],
-            (loads.moment.z - gyro.z) / mp.inertia[2],
+            (loads.moment.x - (q * (i3 * r) - r * (i2 * q))) / i1,
+            (loads.moment.y - (r * (i1 * p) - p * (i3 * r))) / i2,
+            (loads.moment.z - (p * (i2 * q) - q * (i1 * p))) / i3,
         );
         let v = x.velocity_body();
+        let w = x.rates();
         let v_dot = -w.cross(&v) + loads.force / mp.mass + trig.gravity_body(self.params.gravity);
-        let a_dot = trig.euler_rate_matrix() * w;
+        // W(phi, theta) w written out (W's first column is [1, 0, 0]).
+        let inv_ct = 1.0 / trig.ct;
+        let sq_cr = trig.sf * q + trig.cf * r;
+        let a_dot = Vector3::new(
+            p + sq_cr * (trig.st * inv_ct),
+            trig.cf * q - trig.sf * r,
+            sq_cr * inv_ct,
+        );
         let p_dot = rot * v;
         State {
             phi: a_dot.x,
