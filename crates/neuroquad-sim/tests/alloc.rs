@@ -55,6 +55,9 @@ fn the_closed_loop_does_not_allocate_per_step() {
     // One test function: the counter is global, and tests in one binary run in parallel.
     for scenario in ["circle_wind", "rossler"] {
         for controller in neuroquad_sim::controllers::NAMES {
+            // Warm-up: first-use lazy initialisation in std and the dependencies (a handful of
+            // allocations the first time a code path runs) is not a per-step cost.
+            allocations_in_run(scenario, controller, 1000);
             let (short, ok1) = allocations_in_run(scenario, controller, 1000);
             let (long, ok2) = allocations_in_run(scenario, controller, 3000);
             assert!(ok1 && ok2, "{scenario}/{controller} did not complete");
