@@ -60,8 +60,11 @@ pub struct PlantConfig {
     pub inertia_scale: f64,
 }
 
+/// Five RK4 sub-steps (4 ms) per 20 ms control period. Measured against 40 sub-steps on both
+/// paper scenarios, the logged states agree to 1.3e-11 (circle_wind, with flapping, drag and
+/// turbulence) and 3e-12 (rossler); 10 sub-steps buy nothing visible at twice the cost.
 fn default_substeps() -> usize {
-    10
+    5
 }
 fn default_true() -> bool {
     true

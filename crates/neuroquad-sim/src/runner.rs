@@ -1,8 +1,9 @@
 //! The closed loop. The runner owns the clock (Drake's rule: nothing else keeps time): each
 //! control step it applies due mass events, measures the state (plus sensor noise), asks the
 //! controller for thrusts with the reference window `k, k+1, k+2`, limits them to what the rotors
-//! can give, holds them over the period while RK4 integrates the truth plant in sub-steps (the
-//! wind advancing each sub-step), and checks the new state.
+//! can give, holds them over the period while RK4 integrates the truth plant in sub-steps
+//! (turbulence held over the period, mean wind and gusts evaluated per sub-step), advances the
+//! turbulence, and checks the new state.
 //!
 //! Logging is an [`Observer`] (argmin's pattern): the runner hands each step's record to it and
 //! knows nothing about files. The loop itself does not allocate.
@@ -299,9 +300,15 @@ impl Simulation {
                     break;
                 }
                 trig = Trig::of(&x);
-                let v_inertial = trig.rotation() * x.velocity_body();
-                wind.advance(h, (w - v_inertial).norm());
             }
+            // Turbulence is sampled once per control period and held over its sub-steps (mean
+            // and gusts are still evaluated at each sub-step's time). Its bandwidth, V/L, is
+            // below 1 rad/s even for the short vertical scale at 10 ft, fifty times under the
+            // 50 Hz sample rate, and the exact discretisation keeps the variance right at any
+            // step; re-deriving the Dryden coefficients every sub-step cost a fifth of the loop.
+            let t_end = t + ts;
+            let v_inertial = trig.rotation() * x.velocity_body();
+            wind.advance(ts, (wind.velocity(t_end) - v_inertial).norm());
             cost.plant_s += t3.elapsed().as_secs_f64();
             applied = thrusts;
             flown = k + 1;
