@@ -59,6 +59,9 @@ pub struct Metrics {
     phases: Vec<MassPhase>,
     phase_sum: f64,
     phase_n: usize,
+    last_thrusts: Option<Thrusts>,
+    step_sum: f64,
+    step_n: usize,
 }
 
 /// Seconds after a mass change that the per-phase mean thrust skips.
@@ -89,6 +92,9 @@ impl Metrics {
             }],
             phase_sum: 0.0,
             phase_n: 0,
+            last_thrusts: None,
+            step_sum: 0.0,
+            step_n: 0,
         }
     }
 
@@ -133,8 +139,15 @@ impl Metrics {
         self.thrust_min = self.thrust_min.min(thrusts.min());
         let tilt = (x.phi.cos() * x.theta.cos()).clamp(-1.0, 1.0).acos();
         self.tilt_max = self.tilt_max.max(tilt);
+        let last = self.last_thrusts.replace(*thrusts);
         if t + 1e-9 < self.settle_s {
             return;
+        }
+        if let Some(prev) = last {
+            for (a, b) in thrusts.0.iter().zip(prev.0.iter()) {
+                self.step_sum += (a - b).abs();
+            }
+            self.step_n += 4;
         }
         let e = x.position() - r.pos;
         let en = e.norm();
@@ -197,6 +210,11 @@ impl Metrics {
             max_tilt_deg: self.tilt_max.to_degrees(),
             thrust_max_n: self.thrust_max,
             thrust_min_n: self.thrust_min,
+            thrust_step_mean_n: if self.step_n > 0 {
+                self.step_sum / self.step_n as f64
+            } else {
+                f64::NAN
+            },
             saturated_frac: if self.n_steps > 0 {
                 self.n_saturated as f64 / self.n_steps as f64
             } else {
@@ -226,6 +244,9 @@ pub struct MetricsReport {
     pub thrust_max_n: f64,
     /// Smallest rotor thrust commanded, N.
     pub thrust_min_n: f64,
+    /// Smoothness of the command: mean over steps and rotors of `|T_k − T_{k−1}|` for the steps
+    /// scored (t >= settle_s, each against the step before it), N.
+    pub thrust_step_mean_n: f64,
     /// Fraction of steps whose request had to be cut to fit the thrust limits.
     pub saturated_frac: f64,
     /// Identification error, for controllers with an identifier.

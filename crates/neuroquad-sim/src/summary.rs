@@ -63,6 +63,8 @@ pub struct Summary {
     pub steps_per_s: f64,
     /// Where the wall time went.
     pub cost_s: CostSplit,
+    /// Mean over steps (t >= settle_s) and rotors of `|T_k − T_{k−1}|`, N.
+    pub thrust_step_mean_n: f64,
 }
 
 impl Summary {
@@ -130,6 +132,7 @@ impl Summary {
                 0.0
             },
             cost_s: outcome.cost,
+            thrust_step_mean_n: m.thrust_step_mean_n,
         }
     }
 }
