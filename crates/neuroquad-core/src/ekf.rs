@@ -165,17 +165,26 @@ pub struct DecoupledEkf {
     pub rates: [NeuronFilter<2>; 3],
     /// Filters of the neurons `x10, x11, x12`.
     pub velocity: [NeuronFilter<1>; 3],
-    /// The tuning shared by all six filters.
+    /// The tuning of the rate neurons' filters.
     pub config: EkfConfig,
+    /// The tuning of the velocity neurons' filters.
+    pub velocity_config: EkfConfig,
 }
 
 impl DecoupledEkf {
-    /// Six filters at `P0`.
+    /// Six filters at `P0`, all with the same tuning.
     pub fn new(config: EkfConfig) -> Self {
+        DecoupledEkf::split(config, config)
+    }
+
+    /// Six filters at `P0`: the rate neurons tuned by `rates`, the velocity neurons by
+    /// `velocity`.
+    pub fn split(rates: EkfConfig, velocity: EkfConfig) -> Self {
         DecoupledEkf {
-            rates: [NeuronFilter::new(&config); 3],
-            velocity: [NeuronFilter::new(&config); 3],
-            config,
+            rates: [NeuronFilter::new(&rates); 3],
+            velocity: [NeuronFilter::new(&velocity); 3],
+            config: rates,
+            velocity_config: velocity,
         }
     }
 }

@@ -90,8 +90,20 @@ pub struct NeuralSmcConfig {
     pub structure: Structure,
     /// `K1`, `K2`, `k3` (per-step contraction factors, dimensionless, in (0, 1)).
     pub gains: BlockGains,
-    /// EKF learning rate and covariances.
+    /// EKF learning rate and covariances of the rate neurons `x4..x6`.
     pub ekf: EkfConfig,
+    /// EKF learning rate and covariances of the velocity neurons `x10..x12`. Default
+    /// `R = 2e-4 (m/s)²`: the variance of their identification error `e = x_k − x̂_k` when the
+    /// velocity is measured with a 0.01 m/s standard deviation (`x_k` and `x_{k-1}` both carry
+    /// it, so `2 σ²`), and `Q = R`, which makes the learned term settle in about 0.05 s (steady
+    /// Kalman gain ≈ 0.4 per step) instead of copying each step's error (`Q = 10, R = 1`: gain
+    /// ≈ 0.8, the weight absorbs the measurement noise). See the module docs.
+    pub ekf_velocity: EkfConfig,
+    /// Time constant of the first-order low-pass `d ← d + (1 − e^{−Ts/τ}) (w z − d)` applied to
+    /// the learned velocity terms `w_{10..12,5} z_{7..9}` before the control law uses them (the
+    /// tilt references, which divide them by `Ts`, and `u4`), s. `0` uses them unfiltered. The
+    /// identifier itself (its training and its prediction `x̂_{k+1}`) is not filtered.
+    pub disturbance_tau_s: f64,
     /// Sigmoid slope `β` of the high-order terms (1/(rad/s) or 1/(m/s)).
     pub beta: f64,
     /// Largest roll or pitch reference, rad (45° in the paper).
@@ -119,6 +131,12 @@ impl Default for NeuralSmcConfig {
             structure: Structure::RateCarry,
             gains: BlockGains::default(),
             ekf: EkfConfig::default(),
+            ekf_velocity: EkfConfig {
+                q: 2e-4,
+                r: 2e-4,
+                ..EkfConfig::default()
+            },
+            disturbance_tau_s: 0.03,
             beta: 1.0,
             tilt_max_rad: core::f64::consts::FRAC_PI_4,
             tau_max_nm: 1.0,
@@ -184,6 +202,8 @@ pub struct NeuralSmc {
     next: Option<State>,
     tel: Telemetry,
     steps: u32,
+    /// The low-passed learned velocity terms (m/s per step); `None` before the first use.
+    learned_lp: Option<Vector3<f64>>,
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -203,7 +223,7 @@ impl NeuralSmc {
         let ident = Identifier::new(
             net,
             Weights::from_array(config.initial_weights),
-            DecoupledEkf::new(config.ekf),
+            DecoupledEkf::split(config.ekf, config.ekf_velocity),
             config.learning,
         );
         NeuralSmc {
@@ -216,6 +236,7 @@ impl NeuralSmc {
             next: None,
             tel: Telemetry::default(),
             steps: 0,
+            learned_lp: None,
         }
     }
 
@@ -278,6 +299,9 @@ impl NeuralSmc {
         visit("ekf_r", c.ekf.r);
         visit("ekf_p_min", c.ekf.p_min);
         visit("ekf_p_max", c.ekf.p_max);
+        visit("ekf_velocity_q", c.ekf_velocity.q);
+        visit("ekf_velocity_r", c.ekf_velocity.r);
+        visit("disturbance_tau_s", c.disturbance_tau_s);
         visit("beta", c.beta);
         visit("tilt_max_rad", c.tilt_max_rad);
         visit("tau_max_nm", c.tau_max_nm);
@@ -316,7 +340,7 @@ impl NeuralSmc {
         } else {
             Weights::default()
         };
-        let drift = if warm {
+        let mut drift = if warm {
             own
         } else {
             // The nominal model (rate-carry, learned terms zero), whatever the structure.
@@ -326,6 +350,28 @@ impl NeuralSmc {
             }
             .drift(x, &ctl_weights)
         };
+        // The learned velocity terms the control law uses, low-passed (the identifier keeps
+        // the raw ones): with noisy measurements they carry each step's noise.
+        let learned = Vector3::new(
+            ctl_weights.velocity[0] * drift.terms.velocity(0),
+            ctl_weights.velocity[1] * drift.terms.velocity(1),
+            ctl_weights.velocity[2] * drift.terms.velocity(2),
+        );
+        if warm {
+            let tau = self.config.disturbance_tau_s;
+            let alpha = if tau > 0.0 {
+                1.0 - libm::exp(-ts / tau)
+            } else {
+                1.0
+            };
+            let lp = match self.learned_lp {
+                Some(prev) if prev.iter().all(|v| v.is_finite()) => prev + (learned - prev) * alpha,
+                _ => learned,
+            };
+            self.learned_lp = Some(lp);
+            drift.velocity += lp - learned;
+        }
+        let learned = self.learned_lp.filter(|_| warm).unwrap_or(learned);
         let t = drift.table;
 
         // What k+1 holds whatever u_k is: attitude and position (rows 1-3, 7-9 of Table I).
@@ -353,10 +399,7 @@ impl NeuralSmc {
         let vr_next = (-f3_next + k2.component_mul(&z3_next)) / ts - acc1 * (0.5 * ts);
 
         // 3. Red boxes: roll/pitch references for k+1 and k+2.
-        let learned_h = [
-            ctl_weights.velocity[0] * drift.terms.velocity(0),
-            ctl_weights.velocity[1] * drift.terms.velocity(1),
-        ];
+        let learned_h = [learned.x, learned.y];
         let tilt_max = self.config.tilt_max_rad;
         let (tilt1, tilt2) = match self.config.angle_law {
             AngleLaw::HeldOneStep => {

@@ -338,7 +338,7 @@ impl Identifier {
                 }
                 let mut wv = SVector::<f64, 1>::new(self.weights.velocity[i]);
                 let hv = SVector::<f64, 1>::new(drift.terms.velocity(i));
-                if self.ekf.velocity[i].update(&mut wv, &hv, ea[9 + i], &self.ekf.config) {
+                if self.ekf.velocity[i].update(&mut wv, &hv, ea[9 + i], &self.ekf.velocity_config) {
                     self.weights.velocity[i] = wv[0];
                 }
             }
