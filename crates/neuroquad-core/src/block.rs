@@ -79,6 +79,20 @@ pub fn b1_inverse(ts: f64, phi: f64, theta: f64) -> Result<Matrix3<f64>, Control
     Ok(Matrix3::new(1.0, 0.0, -st, 0.0, cf, sf * ct, 0.0, -sf, cf * ct) / ts)
 }
 
+/// `θ` if `|cos θ| >= MIN_COS_THETA`, else the nearest angle (same sign of sine and cosine)
+/// where `|cos θ| = 2 MIN_COS_THETA` (twice the threshold, so rounding cannot land it below). For the one-step-ahead `B1` built on a *predicted* pitch:
+/// only a measured singular attitude is refused.
+pub fn pitch_off_singularity(theta: f64) -> f64 {
+    let (st, ct) = sin_cos(theta);
+    if ct.abs() >= MIN_COS_THETA || ct.is_nan() {
+        return theta;
+    }
+    let m = 2.0 * MIN_COS_THETA;
+    let c = if ct < 0.0 { -m } else { m };
+    let s = libm::sqrt(1.0 - m * m);
+    libm::atan2(if st < 0.0 { -s } else { s }, c)
+}
+
 /// Eq. (10): the rate pseudo-control `x2r = B1^{-1} (−f1 + K1 z1)`.
 pub fn rotational_pseudo_control(
     b1_inv: &Matrix3<f64>,
@@ -126,7 +140,8 @@ pub fn tilt_for_specific_force(
     // Rotate the horizontal part into the yaw frame.
     let fx = cp * f.x + sp * f.y;
     let fy = -sp * f.x + cp * f.y;
-    let n = libm::sqrt(fx * fx + fy * fy + fz * fz);
+    // Only the direction matters: a hypot-style norm does not overflow for huge requests.
+    let n = libm::hypot(libm::hypot(fx, fy), fz);
     if !n.is_finite() || n <= 0.0 {
         return (0.0, 0.0);
     }
@@ -188,6 +203,13 @@ mod tests {
         ));
         assert!(b1_inverse(ts, 0.1, -FRAC_PI_2).is_err());
         assert!(b1_inverse(ts, 0.1, f64::NAN).is_err());
+        // The predicted-pitch guard: unchanged away from ±90°, usable at it.
+        assert_eq!(pitch_off_singularity(0.3), 0.3);
+        for th in [FRAC_PI_2, -FRAC_PI_2, 1.5 + 0.02 * 3.5, 3.0 * FRAC_PI_2] {
+            let c = pitch_off_singularity(th);
+            assert!(b1_inverse(ts, 0.1, c).is_ok(), "{th} -> {c}");
+            assert!((libm::sin(c) - libm::sin(th)).abs() < 1e-5);
+        }
     }
 
     #[test]
@@ -222,6 +244,14 @@ mod tests {
             tilt_for_specific_force(&Vector3::new(f64::NAN, 0.0, g), 0.0, g, 0.5),
             (0.0, 0.0)
         );
+    }
+
+    #[test]
+    fn huge_finite_requests_keep_their_direction() {
+        let f = Vector3::new(1e200, 0.0, 1e200);
+        let (phi, theta) = tilt_for_specific_force(&f, 0.0, 9.81, 1.0);
+        assert_eq!(phi, 0.0);
+        assert!((theta - core::f64::consts::FRAC_PI_4).abs() < 1e-12);
     }
 
     #[test]

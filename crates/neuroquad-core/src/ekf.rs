@@ -56,8 +56,9 @@ pub struct NeuronFilter<const N: usize> {
 }
 
 impl<const N: usize> NeuronFilter<N> {
-    /// A filter at `P = p0 I`.
+    /// A filter at `P = p0 I`. `N` must be 1 or 2 (checked at compile time).
     pub fn new(cfg: &EkfConfig) -> Self {
+        const { assert!(N == 1 || N == 2, "NeuronFilter supports 1 or 2 weights") };
         NeuronFilter {
             p: SMatrix::<f64, N, N>::identity() * cfg.p0,
         }
@@ -106,8 +107,8 @@ fn symmetrise<const N: usize>(p: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
 
 /// Clamp the eigenvalues of a symmetric matrix into `[lo, hi]`.
 ///
-/// Sizes 1 and 2 (all the RHONN needs) are done in closed form; larger sizes (unused) only get
-/// their diagonal clamped.
+/// Sizes 1 and 2 (all the RHONN needs) are done in closed form; [`NeuronFilter::new`] refuses
+/// other sizes at compile time.
 fn clamp_eigenvalues<const N: usize>(
     p: &SMatrix<f64, N, N>,
     lo: f64,
@@ -148,11 +149,7 @@ fn clamp_eigenvalues<const N: usize>(
             out[(0, 1)] = off;
             out[(1, 0)] = off;
         }
-        _ => {
-            for i in 0..N {
-                out[(i, i)] = cl(out[(i, i)]);
-            }
-        }
+        _ => {}
     }
     out
 }

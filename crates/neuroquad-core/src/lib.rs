@@ -10,7 +10,7 @@
 //! | --- | --- |
 //! | [`params`] | Table II (Qball-X4) as a typed, validated parameter set |
 //! | [`state`] | the state `x1..x12` of eq. (4), rotor thrusts and the input vector of eq. (5) |
-//! | [`model`] | the nominal model of eq. (4) (typos corrected) and Table I's Omega weights |
+//! | [`model`] | the nominal model of eq. (4) (typos corrected) and its explicit-Euler step |
 //! | [`mixer`] | eq. (5) and its inverse, with allocation under thrust saturation |
 //! | [`reference`] | the reference window (k, k+1, k+2) handed to every controller |
 //! | [`controller`] | the [`controller::Controller`] trait every controller implements |

@@ -57,8 +57,8 @@
 //! * `v2` of eq. (23) is saturated on its actuated component only (`B4` has rank one).
 
 use crate::block::{
-    attitude_error, b1_inverse, held_tilt, rotational_pseudo_control, tilt_for_specific_force,
-    translational_pseudo_control, BlockGains,
+    attitude_error, b1_inverse, held_tilt, pitch_off_singularity, rotational_pseudo_control,
+    tilt_for_specific_force, translational_pseudo_control, BlockGains,
 };
 use crate::controller::{check_inputs, Command, ControlError, Controller};
 use crate::ekf::{DecoupledEkf, EkfConfig};
@@ -150,7 +150,12 @@ impl Default for NeuralSmcConfig {
 }
 
 /// Names of the telemetry signals of [`NeuralSmc`] and [`NominalSmc`].
-pub const TELEMETRY_NAMES: [&str; 36] = [
+///
+/// `sat_v1`, `sat_v2` are 1 on the steps where eq. (22) / eq. (23) clipped the equivalent
+/// control to `v1,0` / `v2,0` (0 otherwise); `Command::saturated` stays the mixer's saturation.
+/// Every value is finite: a non-finite one (only astronomically large finite inputs produce
+/// them) is reported as `±f64::MAX` (infinities) or 0 (NaN).
+pub const TELEMETRY_NAMES: [&str; 38] = [
     "xhat_phi",
     "xhat_theta",
     "xhat_psi",
@@ -187,6 +192,8 @@ pub const TELEMETRY_NAMES: [&str; 36] = [
     "phi_r",
     "theta_r",
     "psi_r",
+    "sat_v1",
+    "sat_v2",
 ];
 
 /// The neural sliding-mode controller of the paper (`neural-smc`).
@@ -214,6 +221,9 @@ struct Telemetry {
     z1: Vector3<f64>,
     z3: Vector3<f64>,
     att_ref: Vector3<f64>,
+    sat_v1: bool,
+    sat_v2: bool,
+    x2r_next: Vector3<f64>,
 }
 
 impl NeuralSmc {
@@ -270,6 +280,12 @@ impl NeuralSmc {
     /// The identifier (network, weights, EKF).
     pub fn identifier(&self) -> &Identifier {
         &self.ident
+    }
+
+    /// `x2r,k+1`, the one-step-ahead rate reference of the last step: the rotational sliding
+    /// mode aims `S1,k+1 = x2,k+1 − x2r,k+1` at zero (eq. 21).
+    pub fn rate_reference_next(&self) -> Vector3<f64> {
+        self.tel.x2r_next
     }
 
     /// The same controller under another name (the simulator registers the literal-structure
@@ -447,19 +463,27 @@ impl NeuralSmc {
         let z2 = x.rates() - x2r;
         let z1_next = attitude_error(&att_next, &att_r1);
         let f1_next = attitude_error(&att_next, &att_r2);
-        let b1_inv_next = b1_inverse(ts, att_next.x, att_next.y)?;
+        // The measured attitude was accepted above; only its one-step prediction can reach the
+        // singularity (e.g. θ = 1.5, q = 3.5): keep that B1 invertible instead of refusing.
+        let b1_inv_next = b1_inverse(ts, att_next.x, pitch_off_singularity(att_next.y))?;
         let x2r_next = rotational_pseudo_control(&b1_inv_next, &f1_next, &z1_next, &gains.k1);
 
         // 5. Block B sliding mode (eqs. 21-22): S1,k+1 = f̃2 + v1 with f̃2 = f2 − x2r,k+1.
-        let v1 = saturate(&(x2r_next - drift.rates), self.bounds.v1_0);
+        let v1_eq = x2r_next - drift.rates;
+        let v1 = saturate(&v1_eq, self.bounds.v1_0);
         let moments = v1.component_div(&t.b2);
 
         // 6. Block D, actuated row (eqs. 20, 23): body w_{k+1} that gives block C's inertial
         // climb rate at k+1 given the unactuated u_{k+1}, v_{k+1}.
+        // row[2] = cos φ cos θ of the predicted attitude. The floor is never reached in flight:
+        // the tilt references are clamped to 45° and block A holds the attitude near them, so
+        // row[2] stays near cos² 45° = 0.5 or above; it only guards states far from any
+        // reference (≥ 84° of tilt), where it keeps u4 finite and of the right sign.
         let row = rot_next.row(2);
         let w_target =
             (vr_next.z - row[0] * drift.velocity.x - row[1] * drift.velocity.y) / row[2].max(0.1);
-        let v2 = saturate_scalar(w_target - drift.velocity.z, self.bounds.v2_0);
+        let v2_eq = w_target - drift.velocity.z;
+        let v2 = saturate_scalar(v2_eq, self.bounds.v2_0);
         let requested = Wrench {
             roll: moments.x,
             pitch: moments.y,
@@ -481,6 +505,9 @@ impl NeuralSmc {
             z1,
             z3,
             att_ref: att_r0,
+            sat_v1: v1 != v1_eq,
+            sat_v2: v2 != v2_eq,
+            x2r_next,
         };
         Ok(Command {
             thrusts: alloc.thrusts,
@@ -491,7 +518,7 @@ impl NeuralSmc {
 
     fn write_telemetry(&self, out: &mut [f64]) {
         let t = &self.tel;
-        let mut vals = [0.0; 36];
+        let mut vals = [0.0; TELEMETRY_NAMES.len()];
         vals[..12].copy_from_slice(&t.xhat.to_array());
         vals[12..21].copy_from_slice(&self.ident.weights.to_array());
         for i in 0..3 {
@@ -501,8 +528,14 @@ impl NeuralSmc {
             vals[30 + i] = t.z3[i];
             vals[33 + i] = t.att_ref[i];
         }
+        vals[36] = t.sat_v1 as u8 as f64;
+        vals[37] = t.sat_v2 as u8 as f64;
         for (o, v) in out.iter_mut().zip(vals.iter()) {
-            *o = *v;
+            *o = if v.is_nan() {
+                0.0
+            } else {
+                crate::math::clamp(*v, f64::MIN, f64::MAX)
+            };
         }
     }
 }
@@ -539,15 +572,17 @@ impl Controller for NeuralSmc {
 }
 
 /// The ablation `nominal-smc`: [`NeuralSmc`]'s block control and sliding mode on the nominal
-/// model (rate-carry structure, all learned terms zero, no training).
+/// model (rate-carry structure, all learned terms zero, no training). A constructor only: it
+/// builds a [`NeuralSmc`] so configured and named `nominal-smc`.
 #[derive(Clone, Copy, Debug)]
-pub struct NominalSmc(NeuralSmc);
+pub struct NominalSmc;
 
 impl NominalSmc {
     /// The ablation with `config`'s gains and limits; its structure, weights and learning are
     /// overridden (rate-carry, zero, off).
-    pub fn new(params: Params, config: NeuralSmcConfig) -> Self {
-        let mut inner = NeuralSmc::new(
+    #[allow(clippy::new_ret_no_self)]
+    pub fn new(params: Params, config: NeuralSmcConfig) -> NeuralSmc {
+        NeuralSmc::new(
             params,
             NeuralSmcConfig {
                 structure: Structure::RateCarry,
@@ -555,44 +590,12 @@ impl NominalSmc {
                 learning: false,
                 ..config
             },
-        );
-        inner.name = "nominal-smc";
-        NominalSmc(inner)
+        )
+        .named("nominal-smc")
     }
 
     /// The default configuration.
-    pub fn from_params(params: Params) -> Self {
+    pub fn from_params(params: Params) -> NeuralSmc {
         NominalSmc::new(params, NeuralSmcConfig::default())
-    }
-}
-
-impl Controller for NominalSmc {
-    fn name(&self) -> &'static str {
-        self.0.name
-    }
-
-    fn step(
-        &mut self,
-        x: &State,
-        reference: &RefWindow,
-        applied: &Thrusts,
-    ) -> Result<Command, ControlError> {
-        self.0.control(x, reference, applied)
-    }
-
-    fn telemetry_names(&self) -> &'static [&'static str] {
-        &TELEMETRY_NAMES
-    }
-
-    fn telemetry(&self, out: &mut [f64]) {
-        self.0.write_telemetry(out)
-    }
-
-    fn predicted_next(&self) -> Option<State> {
-        self.0.next
-    }
-
-    fn visit_params(&self, visit: &mut dyn FnMut(&'static str, f64)) {
-        self.0.report_params(visit)
     }
 }

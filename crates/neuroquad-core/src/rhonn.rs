@@ -90,11 +90,6 @@ impl HighOrderTerms {
     }
 }
 
-/// Names of the nine adapted weights, in the order of [`Weights::to_array`].
-pub const WEIGHT_NAMES: [&str; 9] = [
-    "w4_1", "w4_2", "w5_1", "w5_2", "w6_1", "w6_2", "w10_5", "w11_5", "w12_5",
-];
-
 /// The nine adapted weights of eq. (6).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Weights {
@@ -105,7 +100,8 @@ pub struct Weights {
 }
 
 impl Weights {
-    /// `[w41, w42, w51, w52, w61, w62, w10_5, w11_5, w12_5]`.
+    /// `[w41, w42, w51, w52, w61, w62, w10_5, w11_5, w12_5]` (telemetry names them
+    /// `crate::neural::TELEMETRY_NAMES[12..21]`).
     pub fn to_array(&self) -> [f64; 9] {
         let [a, b, c] = self.rates;
         let [d, e, f] = self.velocity;
@@ -292,7 +288,6 @@ pub struct Identifier {
     /// When false the weights are frozen (no training).
     pub learning: bool,
     last_state: Option<State>,
-    estimate: Option<State>,
     error: State,
 }
 
@@ -305,7 +300,6 @@ impl Identifier {
             ekf,
             learning,
             last_state: None,
-            estimate: None,
             error: State::default(),
         }
     }
@@ -318,7 +312,6 @@ impl Identifier {
     pub fn observe(&mut self, x: &State, applied: &Wrench) -> State {
         let Some(prev) = self.last_state else {
             self.last_state = Some(*x);
-            self.estimate = Some(*x);
             self.error = State::default();
             return *x;
         };
@@ -344,25 +337,13 @@ impl Identifier {
             }
         }
         self.last_state = Some(*x);
-        self.estimate = Some(xhat);
         self.error = e;
         xhat
-    }
-
-    /// The estimate `x̂_k` made at `k-1` (after [`Identifier::observe`]).
-    pub fn estimate(&self) -> Option<State> {
-        self.estimate
     }
 
     /// The last identification error `e_k = x_k − x̂_k`.
     pub fn error(&self) -> State {
         self.error
-    }
-
-    /// Forget the history (the next `observe` trains nothing). Weights and covariances stay.
-    pub fn reset_history(&mut self) {
-        self.last_state = None;
-        self.estimate = None;
     }
 }
 

@@ -2,7 +2,7 @@
 //! dynamics with a perfect identifier, robustness to any finite input, the Euler singularity,
 //! covariance hygiene over a million updates, and a small closed loop.
 
-use nalgebra::{Vector2, Vector3};
+use nalgebra::{Matrix2, Vector2, Vector3};
 use neuroquad_core::controller::{ControlError, Controller};
 use neuroquad_core::ekf::{EkfConfig, NeuronFilter};
 use neuroquad_core::mixer::mix;
@@ -36,6 +36,7 @@ fn covariance_stays_symmetric_positive_definite_and_bounded_over_a_million_updat
     let mut f = NeuronFilter::<2>::new(&cfg);
     let mut w = Vector2::new(0.5, 0.5);
     let mut rng = XorShift(0x9E37_79B9_7F4A_7C15);
+    let mut unclamped = 0usize;
     for i in 0..1_000_000 {
         // Mostly sigmoid-sized regressors, sometimes collinear or tiny (weak excitation makes
         // the covariance grow by Q along the unexcited direction: the ceiling must hold it).
@@ -49,7 +50,36 @@ fn covariance_stays_symmetric_positive_definite_and_bounded_over_a_million_updat
             _ => Vector2::new(rng.range(0.2, 0.8), rng.range(0.05, 0.6)),
         };
         let e = rng.range(-1.0, 1.0);
-        f.update(&mut w, &h, e, &cfg);
+        // The update computed independently: K = P H / (R + H'P H), w += eta K e, Joseph form
+        // (I - K H') P (I - K H')' + K R K' + Q, symmetrised, before any eigenvalue clamp.
+        let (p0, w0) = (f.p, w);
+        let ph = p0 * h;
+        let k = ph / (cfg.r + h.dot(&ph));
+        let a = Matrix2::identity() - k * h.transpose();
+        let joseph =
+            a * p0 * a.transpose() + k * k.transpose() * cfg.r + Matrix2::identity() * cfg.q;
+        let joseph = (joseph + joseph.transpose()) * 0.5;
+        let w_expect = w0 + k * (cfg.eta * e);
+        assert!(
+            f.update(&mut w, &h, e, &cfg),
+            "finite sample refused at {i}"
+        );
+        assert!(
+            (w - w_expect).abs().max() <= 1e-9 * (1.0 + w_expect.abs().max()),
+            "w at {i}: {w} vs {w_expect}"
+        );
+        let eig = nalgebra::linalg::SymmetricEigen::new(joseph).eigenvalues;
+        let inside = eig.iter().all(|l| *l > cfg.p_min && *l < cfg.p_max);
+        if inside {
+            // Inside its bounds the clamp must not touch P: it is the Joseph form exactly.
+            let scale = joseph.abs().max();
+            assert!(
+                (f.p - joseph).abs().max() <= 1e-12 * scale,
+                "P at {i}: {} vs Joseph {joseph}",
+                f.p
+            );
+            unclamped += 1;
+        }
         let p = f.p;
         assert_eq!(p[(0, 1)], p[(1, 0)], "asymmetric at {i}");
         let (a, b, d) = (p[(0, 0)], p[(0, 1)], p[(1, 1)]);
@@ -65,6 +95,11 @@ fn covariance_stays_symmetric_positive_definite_and_bounded_over_a_million_updat
         assert!(mean - rad >= cfg.p_min * (1.0 - 1e-6), "below floor at {i}");
     }
     assert!(w.iter().all(|v| v.is_finite()));
+    // The formula check above must really have run on most samples.
+    assert!(
+        unclamped > 100_000,
+        "only {unclamped} unclamped updates checked"
+    );
 }
 
 fn hover_window(pos: Vector3<f64>, yaw: f64) -> RefWindow {
@@ -111,17 +146,39 @@ fn with_a_perfect_identifier_the_rotational_errors_follow_eq_12() {
     let names = c.telemetry_names();
     let idx = |n: &str| names.iter().position(|m| *m == n).unwrap();
     let (iz1, is1) = (idx("z1_1"), idx("s1_1"));
+    let (iz3, is2, isat1) = (idx("z3_1"), idx("s2_1"), idx("sat_v1"));
     let mut x = State::at_rest(Vector3::new(0.0, 0.0, 1.0), 0.0);
     let mut applied = Thrusts::uniform(p.hover_thrust_per_rotor());
     let mut tel = [0.0; TELEMETRY_NAMES.len()];
     let mut prev: Option<(Vector3<f64>, Vector3<f64>, State)> = None;
     let k1 = NeuralSmcConfig::default().gains.k1;
+    let k2 = Vector3::from(NeuralSmcConfig::default().gains.k2);
     let mut checked = 0;
+    let mut sliding_checked = 0;
     for k in 0..600 {
-        let cmd = c.step(&x, &circle_window(k, p.ts), &applied).unwrap();
+        let w = circle_window(k, p.ts);
+        let cmd = c.step(&x, &w, &applied).unwrap();
         c.telemetry(&mut tel);
         let z1 = Vector3::new(tel[iz1], tel[iz1 + 1], tel[iz1 + 2]);
         let z2 = Vector3::new(tel[is1], tel[is1 + 1], tel[is1 + 2]);
+        let z3 = Vector3::new(tel[iz3], tel[iz3 + 1], tel[iz3 + 2]);
+        let z4 = Vector3::new(tel[is2], tel[is2 + 1], tel[is2 + 2]);
+        let x_next = euler_step(&p, &x, &mix(&p, &cmd.thrusts));
+        // Eq. (19): z3,k+1 = K2 z3,k + B3 z4,k with B3 = Ts R(x_k), less the documented
+        // zero-order-hold shift of block C's velocity reference (-Ts^2 a / 2, a the mean
+        // reference acceleration over the step).
+        let b3 = neuroquad_core::model::rotation_body_to_inertial(x.phi, x.theta, x.psi) * p.ts;
+        let zoh = (w.at(0).acc + w.at(1).acc) * (0.25 * p.ts * p.ts);
+        let z3_next = x_next.position() - w.at(1).pos;
+        let d3 = z3_next - (k2.component_mul(&z3) + b3 * z4 - zoh);
+        assert!(d3.norm() < 1e-12, "k = {k}: eq. (19) off by {d3}");
+        // Sliding mode (eqs. 21-22): unless v1 or the mixer was saturated, the rates reached
+        // at k+1 are x2r,k+1, i.e. S1,k+1 = 0.
+        if tel[isat1] == 0.0 && !cmd.saturated {
+            let s1_next = x_next.rates() - c.rate_reference_next();
+            assert!(s1_next.norm() < 1e-9, "k = {k}: S1,k+1 = {s1_next}");
+            sliding_checked += 1;
+        }
         if let Some((z1p, z2p, xp)) = prev {
             let b1 = euler_rate_matrix(xp.phi, xp.theta) * p.ts;
             let expect = Vector3::from(k1).component_mul(&z1p) + b1 * z2p;
@@ -135,10 +192,14 @@ fn with_a_perfect_identifier_the_rotational_errors_follow_eq_12() {
             checked += 1;
         }
         prev = Some((z1, z2, x));
-        x = euler_step(&p, &x, &mix(&p, &cmd.thrusts));
+        x = x_next;
         applied = cmd.thrusts;
     }
     assert_eq!(checked, 599);
+    assert!(
+        sliding_checked > 500,
+        "S1 checked on {sliding_checked} steps only"
+    );
     // And the identifier is exact on this plant.
     let xhat = c.predicted_next().unwrap();
     assert!((xhat.position() - x.position()).norm() < 1e-12);
@@ -175,6 +236,59 @@ fn the_controller_refuses_the_euler_singularity_with_an_error() {
             .unwrap();
         assert!(cmd.thrusts.0.iter().all(|t| t.is_finite()));
     }
+}
+
+#[test]
+fn a_singular_prediction_from_a_valid_state_is_not_refused() {
+    // θ = 1.5 is flyable (|cos θ| = 0.07), but with q = 3.5 rad/s the one-step prediction is
+    // θ = 1.57: only the prediction is singular.
+    let x = State {
+        theta: 1.5,
+        q: 3.5,
+        ..State::default()
+    };
+    for mut c in [
+        NeuralSmc::from_params(QBALL_X4),
+        NominalSmc::from_params(QBALL_X4),
+    ] {
+        let cmd = c
+            .step(
+                &x,
+                &hover_window(Vector3::zeros(), 0.0),
+                &Thrusts::uniform(3.5),
+            )
+            .unwrap();
+        assert!(cmd.thrusts.0.iter().all(|t| t.is_finite()));
+    }
+}
+
+#[test]
+fn sliding_mode_saturation_is_reported_in_telemetry() {
+    let mut c = NominalSmc::from_params(QBALL_X4);
+    let names = c.telemetry_names();
+    let i1 = names.iter().position(|n| *n == "sat_v1").unwrap();
+    let i2 = names.iter().position(|n| *n == "sat_v2").unwrap();
+    let mut tel = [f64::NAN; TELEMETRY_NAMES.len()];
+    let hover = QBALL_X4.hover_thrust_per_rotor();
+    let x = State::at_rest(Vector3::new(0.0, 0.0, 1.0), 0.0);
+    c.step(
+        &x,
+        &hover_window(x.position(), 0.0),
+        &Thrusts::uniform(hover),
+    )
+    .unwrap();
+    c.telemetry(&mut tel);
+    assert_eq!((tel[i1], tel[i2]), (0.0, 0.0));
+    // 100 m below the reference and a half-turn of yaw away: both laws clip.
+    let mut c = NominalSmc::from_params(QBALL_X4);
+    c.step(
+        &x,
+        &hover_window(Vector3::new(0.0, 0.0, 101.0), 3.0),
+        &Thrusts::uniform(hover),
+    )
+    .unwrap();
+    c.telemetry(&mut tel);
+    assert_eq!((tel[i1], tel[i2]), (1.0, 1.0));
 }
 
 fn finite_state() -> impl Strategy<Value = State> {
