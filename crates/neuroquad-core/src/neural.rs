@@ -5,7 +5,8 @@
 //! Two controllers share the implementation:
 //! * [`NeuralSmc`] (`neural-smc`): the full scheme;
 //! * [`NominalSmc`] (`nominal-smc`): the ablation, the same block control and sliding mode on
-//!   the nominal model (rate-carry RHONN with all nine learned terms held at zero, no EKF).
+//!   the nominal model (rate-carry RHONN with all nine learned terms held at zero, no EKF); it
+//!   is a [`NeuralSmc`] so configured.
 //!
 //! Order of operations at step k (DESIGN.md section 5):
 //! 1. the identifier re-predicts `x̂_k` from `x_{k-1}` with the thrusts really applied, trains on
@@ -36,7 +37,31 @@
 //! commanded thrusts chatter (down to 0.01 N on `rossler`). K1 = 0.95 with K2 = 0.95,
 //! k3 = 0.9 diverges: the attitude loop must stay several times faster than the velocity loop.
 //!
+//! Measurement noise (`[sensors]` position 2 mm, velocity 0.01 m/s, attitude 1 mrad, rates
+//! 5 mrad/s; pos RMSE / peak in mm, mean `|ΔT|` per step and rotor in N, thrust min-max in N;
+//! `circle_mass15` is `circle_wind` with a 1.5× mass step at 40 s):
+//!
+//! | defaults | rossler | rossler noisy | circle_wind | circle noisy | circle_mass15 |
+//! | --- | --- | --- | --- | --- | --- |
+//! | before (`Q = 10, R = 1` for all neurons, no filter) | 0.08 / 1.3, 0.0003 | 7.4 / 24.6, 1.89, 0-8.1 | 4.5 / 17.5, 0.078 | 9.0 / 25.0, 1.92, 0-7.2 | 3.9 / 14.2 |
+//! | now (velocity `Q = R = 2e-4`, `τ = 30 ms`) | 0.11 / 2.8, 0.0003 | 1.9 / 5.5, 1.22, 0.3-7.2 | 5.8 / 22.3, 0.025 | 6.0 / 22.2, 1.25, 0.6-6.5 | 5.1 / 18.1 |
+//!
+//! With `Q = 10, R = 1` the velocity filters' gain is ≈ `1/H`: each weight copies the step's
+//! identification error, noise included, and the control law divides it by `Ts` into a
+//! disturbance acceleration for the tilt references (4° roll jumps per step). `R` is now the
+//! noise variance of that error and `Q = R` (learned term settles in ~0.05 s); the learned terms
+//! are also low-passed (30 ms) before the control law. Q/R = 1e-4 (a reviewer's try) smooths more
+//! but lags wind and mass changes (circle 11 mm, mass step 10 mm); τ ≥ 0.1 s likewise. The rate
+//! neurons' Q/R changes nothing measurable. The remaining ~1.2 N/step is the sliding mode's
+//! one-step reach of the noisy measured state itself (`m/Ts` times the velocity noise in `u4`).
+//!
 //! Deviations from the paper:
+//! * **Block errors on the measured state**: `z1, z2, z3, z4` and `f1..f4` are written on the
+//!   measured `x_k`, not on `x̂_k`. In the series-parallel identifier `x̂_k` is predicted from
+//!   `x_{k-1}`; `x_k` is the estimate a perfect identifier would give, and it removes one step
+//!   of lag (the one-step error `x_k − x̂_k` is what the EKF trains on, not a better state).
+//! * **Learned disturbance filtered for the control law** (`disturbance_tau_s`, 30 ms) and a
+//!   separate, noise-derived EKF tuning of the velocity neurons (`ekf_velocity`), see above.
 //! * **Angle references** ([`AngleLaw::LookAhead`], default): instead of solving block D's rows
 //!   10-11 once per step and holding the result ([`AngleLaw::HeldOneStep`], DESIGN.md's
 //!   prototype), the desired inertial acceleration for the intervals starting at `k+1` and `k+2`
