@@ -5,7 +5,8 @@
 //! Two controllers share the implementation:
 //! * [`NeuralSmc`] (`neural-smc`): the full scheme;
 //! * [`NominalSmc`] (`nominal-smc`): the ablation, the same block control and sliding mode on
-//!   the nominal model (rate-carry RHONN with all nine learned terms held at zero, no EKF).
+//!   the nominal model (rate-carry RHONN with all nine learned terms held at zero, no EKF); it
+//!   is a [`NeuralSmc`] so configured.
 //!
 //! Order of operations at step k (DESIGN.md section 5):
 //! 1. the identifier re-predicts `x̂_k` from `x_{k-1}` with the thrusts really applied, trains on
@@ -36,7 +37,31 @@
 //! commanded thrusts chatter (down to 0.01 N on `rossler`). K1 = 0.95 with K2 = 0.95,
 //! k3 = 0.9 diverges: the attitude loop must stay several times faster than the velocity loop.
 //!
+//! Measurement noise (`[sensors]` position 2 mm, velocity 0.01 m/s, attitude 1 mrad, rates
+//! 5 mrad/s; pos RMSE / peak in mm, mean `|ΔT|` per step and rotor in N, thrust min-max in N;
+//! `circle_mass15` is `circle_wind` with a 1.5× mass step at 40 s):
+//!
+//! | defaults | rossler | rossler noisy | circle_wind | circle noisy | circle_mass15 |
+//! | --- | --- | --- | --- | --- | --- |
+//! | before (`Q = 10, R = 1` for all neurons, no filter) | 0.08 / 1.3, 0.0003 | 7.4 / 24.6, 1.89, 0-8.1 | 4.5 / 17.5, 0.078 | 9.0 / 25.0, 1.92, 0-7.2 | 3.9 / 14.2 |
+//! | now (velocity `Q = R = 2e-4`, `τ = 30 ms`) | 0.11 / 2.8, 0.0003 | 1.9 / 5.5, 1.22, 0.3-7.2 | 5.8 / 22.3, 0.025 | 6.0 / 22.2, 1.25, 0.6-6.5 | 5.1 / 18.1 |
+//!
+//! With `Q = 10, R = 1` the velocity filters' gain is ≈ `1/H`: each weight copies the step's
+//! identification error, noise included, and the control law divides it by `Ts` into a
+//! disturbance acceleration for the tilt references (4° roll jumps per step). `R` is now the
+//! noise variance of that error and `Q = R` (learned term settles in ~0.05 s); the learned terms
+//! are also low-passed (30 ms) before the control law. Q/R = 1e-4 (a reviewer's try) smooths more
+//! but lags wind and mass changes (circle 11 mm, mass step 10 mm); τ ≥ 0.1 s likewise. The rate
+//! neurons' Q/R changes nothing measurable. The remaining ~1.2 N/step is the sliding mode's
+//! one-step reach of the noisy measured state itself (`m/Ts` times the velocity noise in `u4`).
+//!
 //! Deviations from the paper:
+//! * **Block errors on the measured state**: `z1, z2, z3, z4` and `f1..f4` are written on the
+//!   measured `x_k`, not on `x̂_k`. In the series-parallel identifier `x̂_k` is predicted from
+//!   `x_{k-1}`; `x_k` is the estimate a perfect identifier would give, and it removes one step
+//!   of lag (the one-step error `x_k − x̂_k` is what the EKF trains on, not a better state).
+//! * **Learned disturbance filtered for the control law** (`disturbance_tau_s`, 30 ms) and a
+//!   separate, noise-derived EKF tuning of the velocity neurons (`ekf_velocity`), see above.
 //! * **Angle references** ([`AngleLaw::LookAhead`], default): instead of solving block D's rows
 //!   10-11 once per step and holding the result ([`AngleLaw::HeldOneStep`], DESIGN.md's
 //!   prototype), the desired inertial acceleration for the intervals starting at `k+1` and `k+2`
@@ -57,8 +82,8 @@
 //! * `v2` of eq. (23) is saturated on its actuated component only (`B4` has rank one).
 
 use crate::block::{
-    attitude_error, b1_inverse, held_tilt, rotational_pseudo_control, tilt_for_specific_force,
-    translational_pseudo_control, BlockGains,
+    attitude_error, b1_inverse, held_tilt, pitch_off_singularity, rotational_pseudo_control,
+    tilt_for_specific_force, translational_pseudo_control, BlockGains,
 };
 use crate::controller::{check_inputs, Command, ControlError, Controller};
 use crate::ekf::{DecoupledEkf, EkfConfig};
@@ -90,8 +115,20 @@ pub struct NeuralSmcConfig {
     pub structure: Structure,
     /// `K1`, `K2`, `k3` (per-step contraction factors, dimensionless, in (0, 1)).
     pub gains: BlockGains,
-    /// EKF learning rate and covariances.
+    /// EKF learning rate and covariances of the rate neurons `x4..x6`.
     pub ekf: EkfConfig,
+    /// EKF learning rate and covariances of the velocity neurons `x10..x12`. Default
+    /// `R = 2e-4 (m/s)²`: the variance of their identification error `e = x_k − x̂_k` when the
+    /// velocity is measured with a 0.01 m/s standard deviation (`x_k` and `x_{k-1}` both carry
+    /// it, so `2 σ²`), and `Q = R`, which makes the learned term settle in about 0.05 s (steady
+    /// Kalman gain ≈ 0.4 per step) instead of copying each step's error (`Q = 10, R = 1`: gain
+    /// ≈ 0.8, the weight absorbs the measurement noise). See the module docs.
+    pub ekf_velocity: EkfConfig,
+    /// Time constant of the first-order low-pass `d ← d + (1 − e^{−Ts/τ}) (w z − d)` applied to
+    /// the learned velocity terms `w_{10..12,5} z_{7..9}` before the control law uses them (the
+    /// tilt references, which divide them by `Ts`, and `u4`), s. `0` uses them unfiltered. The
+    /// identifier itself (its training and its prediction `x̂_{k+1}`) is not filtered.
+    pub disturbance_tau_s: f64,
     /// Sigmoid slope `β` of the high-order terms (1/(rad/s) or 1/(m/s)).
     pub beta: f64,
     /// Largest roll or pitch reference, rad (45° in the paper).
@@ -119,6 +156,12 @@ impl Default for NeuralSmcConfig {
             structure: Structure::RateCarry,
             gains: BlockGains::default(),
             ekf: EkfConfig::default(),
+            ekf_velocity: EkfConfig {
+                q: 2e-4,
+                r: 2e-4,
+                ..EkfConfig::default()
+            },
+            disturbance_tau_s: 0.03,
             beta: 1.0,
             tilt_max_rad: core::f64::consts::FRAC_PI_4,
             tau_max_nm: 1.0,
@@ -132,7 +175,12 @@ impl Default for NeuralSmcConfig {
 }
 
 /// Names of the telemetry signals of [`NeuralSmc`] and [`NominalSmc`].
-pub const TELEMETRY_NAMES: [&str; 36] = [
+///
+/// `sat_v1`, `sat_v2` are 1 on the steps where eq. (22) / eq. (23) clipped the equivalent
+/// control to `v1,0` / `v2,0` (0 otherwise); `Command::saturated` stays the mixer's saturation.
+/// Every value is finite: a non-finite one (only astronomically large finite inputs produce
+/// them) is reported as `±f64::MAX` (infinities) or 0 (NaN).
+pub const TELEMETRY_NAMES: [&str; 38] = [
     "xhat_phi",
     "xhat_theta",
     "xhat_psi",
@@ -169,6 +217,8 @@ pub const TELEMETRY_NAMES: [&str; 36] = [
     "phi_r",
     "theta_r",
     "psi_r",
+    "sat_v1",
+    "sat_v2",
 ];
 
 /// The neural sliding-mode controller of the paper (`neural-smc`).
@@ -184,6 +234,8 @@ pub struct NeuralSmc {
     next: Option<State>,
     tel: Telemetry,
     steps: u32,
+    /// The low-passed learned velocity terms (m/s per step); `None` before the first use.
+    learned_lp: Option<Vector3<f64>>,
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -194,6 +246,9 @@ struct Telemetry {
     z1: Vector3<f64>,
     z3: Vector3<f64>,
     att_ref: Vector3<f64>,
+    sat_v1: bool,
+    sat_v2: bool,
+    x2r_next: Vector3<f64>,
 }
 
 impl NeuralSmc {
@@ -203,7 +258,7 @@ impl NeuralSmc {
         let ident = Identifier::new(
             net,
             Weights::from_array(config.initial_weights),
-            DecoupledEkf::new(config.ekf),
+            DecoupledEkf::split(config.ekf, config.ekf_velocity),
             config.learning,
         );
         NeuralSmc {
@@ -216,6 +271,7 @@ impl NeuralSmc {
             next: None,
             tel: Telemetry::default(),
             steps: 0,
+            learned_lp: None,
         }
     }
 
@@ -251,6 +307,12 @@ impl NeuralSmc {
         &self.ident
     }
 
+    /// `x2r,k+1`, the one-step-ahead rate reference of the last step: the rotational sliding
+    /// mode aims `S1,k+1 = x2,k+1 − x2r,k+1` at zero (eq. 21).
+    pub fn rate_reference_next(&self) -> Vector3<f64> {
+        self.tel.x2r_next
+    }
+
     /// The same controller under another name (the simulator registers the literal-structure
     /// variant as `neural-smc-literal`).
     pub fn named(mut self, name: &'static str) -> Self {
@@ -278,6 +340,9 @@ impl NeuralSmc {
         visit("ekf_r", c.ekf.r);
         visit("ekf_p_min", c.ekf.p_min);
         visit("ekf_p_max", c.ekf.p_max);
+        visit("ekf_velocity_q", c.ekf_velocity.q);
+        visit("ekf_velocity_r", c.ekf_velocity.r);
+        visit("disturbance_tau_s", c.disturbance_tau_s);
         visit("beta", c.beta);
         visit("tilt_max_rad", c.tilt_max_rad);
         visit("tau_max_nm", c.tau_max_nm);
@@ -316,7 +381,7 @@ impl NeuralSmc {
         } else {
             Weights::default()
         };
-        let drift = if warm {
+        let mut drift = if warm {
             own
         } else {
             // The nominal model (rate-carry, learned terms zero), whatever the structure.
@@ -326,6 +391,28 @@ impl NeuralSmc {
             }
             .drift(x, &ctl_weights)
         };
+        // The learned velocity terms the control law uses, low-passed (the identifier keeps
+        // the raw ones): with noisy measurements they carry each step's noise.
+        let learned = Vector3::new(
+            ctl_weights.velocity[0] * drift.terms.velocity(0),
+            ctl_weights.velocity[1] * drift.terms.velocity(1),
+            ctl_weights.velocity[2] * drift.terms.velocity(2),
+        );
+        if warm {
+            let tau = self.config.disturbance_tau_s;
+            let alpha = if tau > 0.0 {
+                1.0 - libm::exp(-ts / tau)
+            } else {
+                1.0
+            };
+            let lp = match self.learned_lp {
+                Some(prev) if prev.iter().all(|v| v.is_finite()) => prev + (learned - prev) * alpha,
+                _ => learned,
+            };
+            self.learned_lp = Some(lp);
+            drift.velocity += lp - learned;
+        }
+        let learned = self.learned_lp.filter(|_| warm).unwrap_or(learned);
         let t = drift.table;
 
         // What k+1 holds whatever u_k is: attitude and position (rows 1-3, 7-9 of Table I).
@@ -353,10 +440,7 @@ impl NeuralSmc {
         let vr_next = (-f3_next + k2.component_mul(&z3_next)) / ts - acc1 * (0.5 * ts);
 
         // 3. Red boxes: roll/pitch references for k+1 and k+2.
-        let learned_h = [
-            ctl_weights.velocity[0] * drift.terms.velocity(0),
-            ctl_weights.velocity[1] * drift.terms.velocity(1),
-        ];
+        let learned_h = [learned.x, learned.y];
         let tilt_max = self.config.tilt_max_rad;
         let (tilt1, tilt2) = match self.config.angle_law {
             AngleLaw::HeldOneStep => {
@@ -404,19 +488,27 @@ impl NeuralSmc {
         let z2 = x.rates() - x2r;
         let z1_next = attitude_error(&att_next, &att_r1);
         let f1_next = attitude_error(&att_next, &att_r2);
-        let b1_inv_next = b1_inverse(ts, att_next.x, att_next.y)?;
+        // The measured attitude was accepted above; only its one-step prediction can reach the
+        // singularity (e.g. θ = 1.5, q = 3.5): keep that B1 invertible instead of refusing.
+        let b1_inv_next = b1_inverse(ts, att_next.x, pitch_off_singularity(att_next.y))?;
         let x2r_next = rotational_pseudo_control(&b1_inv_next, &f1_next, &z1_next, &gains.k1);
 
         // 5. Block B sliding mode (eqs. 21-22): S1,k+1 = f̃2 + v1 with f̃2 = f2 − x2r,k+1.
-        let v1 = saturate(&(x2r_next - drift.rates), self.bounds.v1_0);
+        let v1_eq = x2r_next - drift.rates;
+        let v1 = saturate(&v1_eq, self.bounds.v1_0);
         let moments = v1.component_div(&t.b2);
 
         // 6. Block D, actuated row (eqs. 20, 23): body w_{k+1} that gives block C's inertial
         // climb rate at k+1 given the unactuated u_{k+1}, v_{k+1}.
+        // row[2] = cos φ cos θ of the predicted attitude. The floor is never reached in flight:
+        // the tilt references are clamped to 45° and block A holds the attitude near them, so
+        // row[2] stays near cos² 45° = 0.5 or above; it only guards states far from any
+        // reference (≥ 84° of tilt), where it keeps u4 finite and of the right sign.
         let row = rot_next.row(2);
         let w_target =
             (vr_next.z - row[0] * drift.velocity.x - row[1] * drift.velocity.y) / row[2].max(0.1);
-        let v2 = saturate_scalar(w_target - drift.velocity.z, self.bounds.v2_0);
+        let v2_eq = w_target - drift.velocity.z;
+        let v2 = saturate_scalar(v2_eq, self.bounds.v2_0);
         let requested = Wrench {
             roll: moments.x,
             pitch: moments.y,
@@ -438,6 +530,9 @@ impl NeuralSmc {
             z1,
             z3,
             att_ref: att_r0,
+            sat_v1: v1 != v1_eq,
+            sat_v2: v2 != v2_eq,
+            x2r_next,
         };
         Ok(Command {
             thrusts: alloc.thrusts,
@@ -448,7 +543,7 @@ impl NeuralSmc {
 
     fn write_telemetry(&self, out: &mut [f64]) {
         let t = &self.tel;
-        let mut vals = [0.0; 36];
+        let mut vals = [0.0; TELEMETRY_NAMES.len()];
         vals[..12].copy_from_slice(&t.xhat.to_array());
         vals[12..21].copy_from_slice(&self.ident.weights.to_array());
         for i in 0..3 {
@@ -458,8 +553,14 @@ impl NeuralSmc {
             vals[30 + i] = t.z3[i];
             vals[33 + i] = t.att_ref[i];
         }
+        vals[36] = t.sat_v1 as u8 as f64;
+        vals[37] = t.sat_v2 as u8 as f64;
         for (o, v) in out.iter_mut().zip(vals.iter()) {
-            *o = *v;
+            *o = if v.is_nan() {
+                0.0
+            } else {
+                crate::math::clamp(*v, f64::MIN, f64::MAX)
+            };
         }
     }
 }
@@ -496,15 +597,17 @@ impl Controller for NeuralSmc {
 }
 
 /// The ablation `nominal-smc`: [`NeuralSmc`]'s block control and sliding mode on the nominal
-/// model (rate-carry structure, all learned terms zero, no training).
+/// model (rate-carry structure, all learned terms zero, no training). A constructor only: it
+/// builds a [`NeuralSmc`] so configured and named `nominal-smc`.
 #[derive(Clone, Copy, Debug)]
-pub struct NominalSmc(NeuralSmc);
+pub struct NominalSmc;
 
 impl NominalSmc {
     /// The ablation with `config`'s gains and limits; its structure, weights and learning are
     /// overridden (rate-carry, zero, off).
-    pub fn new(params: Params, config: NeuralSmcConfig) -> Self {
-        let mut inner = NeuralSmc::new(
+    #[allow(clippy::new_ret_no_self)]
+    pub fn new(params: Params, config: NeuralSmcConfig) -> NeuralSmc {
+        NeuralSmc::new(
             params,
             NeuralSmcConfig {
                 structure: Structure::RateCarry,
@@ -512,44 +615,12 @@ impl NominalSmc {
                 learning: false,
                 ..config
             },
-        );
-        inner.name = "nominal-smc";
-        NominalSmc(inner)
+        )
+        .named("nominal-smc")
     }
 
     /// The default configuration.
-    pub fn from_params(params: Params) -> Self {
+    pub fn from_params(params: Params) -> NeuralSmc {
         NominalSmc::new(params, NeuralSmcConfig::default())
-    }
-}
-
-impl Controller for NominalSmc {
-    fn name(&self) -> &'static str {
-        self.0.name
-    }
-
-    fn step(
-        &mut self,
-        x: &State,
-        reference: &RefWindow,
-        applied: &Thrusts,
-    ) -> Result<Command, ControlError> {
-        self.0.control(x, reference, applied)
-    }
-
-    fn telemetry_names(&self) -> &'static [&'static str] {
-        &TELEMETRY_NAMES
-    }
-
-    fn telemetry(&self, out: &mut [f64]) {
-        self.0.write_telemetry(out)
-    }
-
-    fn predicted_next(&self) -> Option<State> {
-        self.0.next
-    }
-
-    fn visit_params(&self, visit: &mut dyn FnMut(&'static str, f64)) {
-        self.0.report_params(visit)
     }
 }
