@@ -19,6 +19,7 @@
 pub mod controllers;
 pub mod error;
 pub mod metrics;
+pub mod overrides;
 pub mod plant;
 pub mod runner;
 pub mod scenario;
