@@ -1,12 +1,13 @@
-//! `neuroquad`: run scenarios, reproduce the paper's experiments, and (soon) sweep and compare.
+//! `neuroquad`: run scenarios, reproduce the paper's experiments, sweep, merge and compare.
 //!
 //! Exit codes: 0 success, 1 a run failed or an I/O error, 2 bad input (a scenario file, a flag).
 
+mod compare;
 mod figures;
 mod fly;
 mod output;
-#[allow(dead_code)] // distributions, scatter and bars serve the sweep and compare commands
 mod plot;
+mod sweep;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -44,6 +45,10 @@ enum Command {
         /// Skip the figures.
         #[arg(long)]
         no_figures: bool,
+        /// Set a scenario key before validation, e.g. `--set plant.cd=0.08` or
+        /// `--set events[0].mass_scale=1.4` (repeatable; how a sweep row is replayed).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
     },
     /// Fly both of the paper's experiments (rossler, circle_wind) and draw their figures.
     Reproduce {
@@ -56,6 +61,67 @@ enum Command {
     },
     /// List the built-in scenarios, one a line.
     Scenarios,
+    /// Monte-Carlo sweep: fly N runs with sampled scenario keys, for one or more controllers.
+    Sweep {
+        /// Scenario file or built-in name (optional with --spec).
+        scenario: Option<String>,
+        /// A sweep spec file (TOML: scenario, runs, seed, controllers, set, vary).
+        #[arg(long)]
+        spec: Option<PathBuf>,
+        /// Number of runs.
+        #[arg(long)]
+        runs: Option<usize>,
+        /// Vary a key: `KEY=LO..HI` (uniform) or `KEY=A,B,C` (one of the values), repeatable.
+        #[arg(long, value_name = "KEY=SPEC")]
+        vary: Vec<String>,
+        /// Controller to fly, repeatable (default: the scenario's own).
+        #[arg(long = "controller", value_name = "NAME")]
+        controllers: Vec<String>,
+        /// Set a scenario key for every run, repeatable (e.g. `--set duration_s=60`).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Sweep seed (default: the scenario's seed).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Output folder (default: out/sweep/<scenario>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Fly only shard I of N: the runs with index % N == I.
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+        /// Skip the figures.
+        #[arg(long)]
+        no_figures: bool,
+    },
+    /// Join sweep shards into the files one machine would have written.
+    Merge {
+        /// The shard folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder (default: out/sweep/<scenario>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Skip the figures.
+        #[arg(long)]
+        no_figures: bool,
+    },
+    /// Every controller on every scenario: a Markdown table, a CSV and bar charts.
+    Compare {
+        /// Scenario files or built-in names (default: the built-ins).
+        scenarios: Vec<String>,
+        /// Controller, repeatable (default: all).
+        #[arg(long = "controller", value_name = "NAME")]
+        controllers: Vec<String>,
+        /// Output folder.
+        #[arg(long, default_value = "out/compare")]
+        out: PathBuf,
+        /// Set a scenario key on every scenario, repeatable (e.g. `--set duration_s=60`).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Write only summary.json per run (no timeseries.csv, no per-run figures).
+        #[arg(long)]
+        summaries_only: bool,
+    },
 }
 
 /// Bad input: reported with exit code 2.
@@ -113,8 +179,15 @@ fn dispatch(cmd: Command) -> Result<ExitCode> {
             controller,
             seed,
             no_figures,
+            set,
         } => {
-            let mut sc = load_scenario(&scenario)?;
+            let mut sc = if set.is_empty() {
+                load_scenario(&scenario)?
+            } else {
+                let mut v = sweep::load_scenario_value(&scenario)?;
+                sweep::apply_settings(&mut v, &set)?;
+                Scenario::from_value(v).map_err(|e| InputError(format!("{scenario}: {e}")))?
+            };
             if let Some(s) = seed {
                 sc.seed = s;
             }
@@ -146,5 +219,40 @@ fn dispatch(cmd: Command) -> Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
+        Command::Sweep {
+            scenario,
+            spec,
+            runs,
+            vary,
+            controllers,
+            set,
+            seed,
+            out,
+            shard,
+            no_figures,
+        } => sweep::sweep(sweep::SweepArgs {
+            scenario,
+            spec,
+            runs,
+            vary,
+            controllers,
+            set,
+            seed,
+            out,
+            shard,
+            no_figures,
+        }),
+        Command::Merge {
+            dirs,
+            out,
+            no_figures,
+        } => sweep::merge(&dirs, out, no_figures),
+        Command::Compare {
+            scenarios,
+            controllers,
+            out,
+            set,
+            summaries_only,
+        } => compare::compare(&scenarios, &controllers, &out, &set, summaries_only),
     }
 }
