@@ -463,10 +463,10 @@ impl Plan {
         let mut replay =
             format!("neuroquad run {scenario_arg} --seed {{seed}} --controller {{controller}}");
         for s in &set {
-            replay.push_str(&format!(" --set {s}"));
+            replay.push_str(&format!(" --set '{s}'"));
         }
         for v in &vary {
-            replay.push_str(&format!(" --set {}={{{}}}", v.key(), v.key()));
+            replay.push_str(&format!(" --set '{}={{{}}}'", v.key(), v.key()));
         }
         let def = Definition {
             scenario: sc.name.clone(),
@@ -599,7 +599,7 @@ pub fn to_csv(def: &Definition, rows: &[Row]) -> Result<Vec<u8>> {
         rec.push(r.error.clone().unwrap_or_default());
         w.write_record(rec)?;
     }
-    Ok(w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?)
+    w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))
 }
 
 /// Parse `sweep.csv` back (the merge reads shards through this).
