@@ -12,8 +12,8 @@
 //! `OUT/comparison.md` (also printed on stdout) and `OUT/comparison.csv` hold, per pair,
 //! `scenario, controller, completed`, the tracking and actuator metrics, the identification
 //! RMSE per state group (empty for controllers without an identifier) and the error of a run
-//! that stopped early. `OUT/figures/<metric>.png` is a bar chart of each metric over the pairs,
-//! labelled `scenario/controller`.
+//! that stopped early. `OUT/figures/<scenario>/<metric>.png` is a bar chart of each metric, one
+//! bar per controller (one chart per scenario keeps the labels legible).
 //!
 //! A run that stops early is a result (its row says so), not a failure of the command: compare
 //! exits 0 once everything is written.
@@ -206,22 +206,24 @@ pub fn compare(
     let md = markdown(&results);
     write_atomic(&out.join("comparison.md"), md.as_bytes())?;
     write_atomic(&out.join("comparison.csv"), &csv_table(&results)?)?;
-    let fig_dir = out.join("figures");
-    std::fs::create_dir_all(&fig_dir)
-        .map_err(|e| anyhow::anyhow!("creating {}: {e}", fig_dir.display()))?;
-    let labels: Vec<String> = results
+    // One chart per scenario and metric, bars labelled by controller: all pairs on one axis
+    // would crowd the `scenario/controller` labels into each other.
+    let jobs: Vec<(&Scenario, &Column)> = parsed
         .iter()
-        .map(|r| format!("{}/{}", r.scenario, r.controller))
+        .flat_map(|sc| COLUMNS.iter().map(move |c| (sc, c)))
         .collect();
-    COLUMNS.par_iter().try_for_each(|(name, f)| {
-        let bars: Vec<(&str, f64)> = labels
+    jobs.par_iter().try_for_each(|(sc, (name, f))| {
+        let dir = out.join("figures").join(&sc.name);
+        std::fs::create_dir_all(&dir)
+            .map_err(|e| anyhow::anyhow!("creating {}: {e}", dir.display()))?;
+        let bars: Vec<(&str, f64)> = results
             .iter()
-            .zip(&results)
-            .map(|(l, r)| (l.as_str(), f(r).unwrap_or(f64::NAN)))
+            .filter(|r| r.scenario == sc.name)
+            .map(|r| (r.controller.as_str(), f(r).unwrap_or(f64::NAN)))
             .collect();
         plot::bars(
-            &fig_dir.join(name),
-            &format!("{name} per scenario/controller"),
+            &dir.join(name),
+            &format!("{}: {name}", sc.name),
             name,
             &bars,
             false,

@@ -60,6 +60,11 @@ fn compare_writes_the_table_the_csv_the_runs_and_the_bars() {
             .exists());
     }
     for m in ["pos_rmse_m", "thrust_max_n", "ident_rmse.position_m"] {
-        assert!(d.join("figures").join(format!("{m}.png")).is_file(), "{m}");
+        assert!(
+            d.join("figures/circle_wind")
+                .join(format!("{m}.png"))
+                .is_file(),
+            "{m}"
+        );
     }
 }
