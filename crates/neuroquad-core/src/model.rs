@@ -101,32 +101,12 @@ pub fn rotation_body_to_inertial(phi: f64, theta: f64, psi: f64) -> Matrix3<f64>
 ///
 /// Contains `1/cos(theta)`: the caller must keep theta away from +-pi/2.
 pub fn euler_rate_matrix(phi: f64, theta: f64) -> Matrix3<f64> {
-    let (sf, cf) = sin_cos(phi);
-    let (st, ct) = sin_cos(theta);
-    Trig {
-        sf,
-        cf,
-        st,
-        ct,
-        sp: 0.0,
-        cp: 1.0,
-    }
-    .euler_rate_matrix()
+    Trig::new(phi, theta, 0.0).euler_rate_matrix()
 }
 
 /// Gravity in body axes per unit mass: `[g s(theta), -g s(phi) c(theta), -g c(phi) c(theta)]`.
 pub fn gravity_body(g: f64, phi: f64, theta: f64) -> Vector3<f64> {
-    let (sf, cf) = sin_cos(phi);
-    let (st, ct) = sin_cos(theta);
-    Trig {
-        sf,
-        cf,
-        st,
-        ct,
-        sp: 0.0,
-        cp: 1.0,
-    }
-    .gravity_body(g)
+    Trig::new(phi, theta, 0.0).gravity_body(g)
 }
 
 /// Right-hand side of eq. (4) for the nominal vehicle: `x' = f(x, u) + [0; D/m]`.
