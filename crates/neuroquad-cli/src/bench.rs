@@ -150,7 +150,7 @@ fn replay_identifier(mut id: Identifier, sim: &Simulation, trace: &Trace, repeat
     let hover = Thrusts::uniform(p.hover_thrust_per_rotor());
     let start = id;
     let mut best = f64::INFINITY;
-    for _ in 0..repeat.max(1) {
+    for _ in 0..repeat {
         id = start;
         let t0 = Instant::now();
         for k in 0..n {
@@ -174,7 +174,7 @@ fn replay_identifier(mut id: Identifier, sim: &Simulation, trace: &Trace, repeat
 fn bench_one(sim: &Simulation, controller: &str, repeat: usize) -> Result<BenchRow> {
     let mut best: Option<(f64, f64, neuroquad_sim::RunOutcome)> = None;
     let mut completed = true;
-    for _ in 0..repeat.max(1) {
+    for _ in 0..repeat {
         let mut ctrl = sim.controller(Some(controller)).map_err(InputError::from)?;
         let c0 = thread_cpu_s();
         let outcome = sim.run(ctrl.as_mut(), &mut NullObserver);
@@ -294,7 +294,7 @@ pub fn run(args: &Args) -> Result<ExitCode> {
         "per-step costs in µs (plant = RK4 x {} + wind; ctrl = Controller::step = ident + law); Instant::now() {:.1} ns; fastest of {} repetition(s), one thread",
         sims.first().map_or(0, |s| s.scenario().plant.substeps),
         instant_ns,
-        args.repeat.max(1)
+        args.repeat
     );
     if let Some(path) = &args.out {
         crate::output::write_json(path, &rows)?;

@@ -35,10 +35,11 @@ pub fn fly(
     if oc.csv {
         write_atomic(&dir.join("timeseries.csv"), &rec.to_csv())?;
     }
+    // The summary goes first: whatever happens to the figures, the run's record is on disk.
+    write_json(&dir.join("summary.json"), &summary)?;
     if opts.figures && oc.figures {
         figures::draw(&dir, sim.scenario(), &rec, oc.svg)?;
     }
-    write_json(&dir.join("summary.json"), &summary)?;
     let status = if summary.completed {
         "completed".to_string()
     } else {

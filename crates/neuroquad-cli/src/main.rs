@@ -37,7 +37,8 @@ enum Command {
         /// Output folder; the run writes into OUT/<scenario>/.
         #[arg(long, default_value = "out")]
         out: PathBuf,
-        /// Controller to fly (overrides the scenario's `[controller] name`).
+        /// Controller to fly (overrides the scenario's `[controller] name`): neural-smc,
+        /// neural-smc-literal, nominal-smc or se3.
         #[arg(long)]
         controller: Option<String>,
         /// Seed (overrides the scenario's `seed`).
@@ -72,8 +73,8 @@ enum Command {
         #[arg(long = "controller")]
         controllers: Vec<String>,
         /// Repetitions per pair; the fastest is reported.
-        #[arg(long, default_value_t = 3)]
-        repeat: usize,
+        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
+        repeat: u32,
         /// Also write the results as JSON to this file.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -155,6 +156,12 @@ impl From<ConfigError> for InputError {
 /// Load a scenario from a file path or a built-in name.
 pub fn load_scenario(arg: &str) -> Result<Scenario> {
     let path = Path::new(arg);
+    if path.is_dir() {
+        return Err(InputError(format!(
+            "scenario `{arg}` is a directory, not a scenario file"
+        ))
+        .into());
+    }
     if path.is_file() {
         let text = std::fs::read_to_string(path)
             .map_err(|e| InputError(format!("{}: {e}", path.display())))?;
@@ -235,7 +242,7 @@ fn dispatch(cmd: Command) -> Result<ExitCode> {
         } => bench::run(&bench::Args {
             scenarios,
             controllers,
-            repeat,
+            repeat: repeat as usize,
             out,
         }),
         Command::Scenarios => {

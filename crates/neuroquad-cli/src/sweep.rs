@@ -279,6 +279,9 @@ pub fn run_seed(sweep_seed: u64, index: usize) -> u64 {
     derive_seed(sweep_seed, index as u64)
 }
 
+/// Most runs one sweep (or one shard's definition) may ask for; more is a typo, not a plan.
+const MAX_RUNS: usize = 10_000_000;
+
 /// The uniform draw in [0, 1) for varied key `j` of the run with seed `seed_i`.
 fn uniform(seed_i: u64, j: usize) -> f64 {
     (derive_seed(seed_i, SAMPLE_STREAM + j as u64) >> 11) as f64 / (1u64 << 53) as f64
@@ -287,6 +290,12 @@ fn uniform(seed_i: u64, j: usize) -> f64 {
 /// The scenario argument as a TOML value: a file, or a built-in name.
 pub fn load_scenario_value(arg: &str) -> Result<toml::Value> {
     let path = Path::new(arg);
+    if path.is_dir() {
+        return Err(InputError(format!(
+            "scenario `{arg}` is a directory, not a scenario file"
+        ))
+        .into());
+    }
     let (text, origin) =
         if path.is_file() {
             (
@@ -400,8 +409,8 @@ impl Plan {
         set: Vec<String>,
         vary_text: &[String],
     ) -> Result<Plan> {
-        if runs == 0 {
-            return Err(InputError("--runs must be at least 1".into()).into());
+        if runs == 0 || runs > MAX_RUNS {
+            return Err(InputError(format!("--runs must be between 1 and {MAX_RUNS}")).into());
         }
         let mut base = load_scenario_value(scenario_arg)?;
         apply_settings(&mut base, &set)?;
@@ -420,7 +429,9 @@ impl Plan {
             }
             // Every end of every range must make a valid scenario: a typo, a key of the wrong
             // type or a value out of range is refused here rather than failing every run.
-            for x in v.extremes() {
+            // A draw strictly inside a range is checked too: integer keys (`plant.substeps`)
+            // accept whole-number ends but no value between them.
+            for x in v.extremes().into_iter().chain([v.pick(0.37)]) {
                 let mut trial = base.clone();
                 overrides::apply(&mut trial, v.key(), toml::Value::Float(x))
                     .map_err(|e| InputError(format!("--vary {e}")))?;

@@ -99,8 +99,14 @@ impl Default for PlantConfig {
 impl PlantConfig {
     /// Check every field; errors name the field relative to `[plant]`.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        if self.substeps == 0 {
-            return Err(ConfigError::new("substeps", "must be at least 1"));
+        if self.substeps == 0 || self.substeps > MAX_SUBSTEPS {
+            return Err(ConfigError::new(
+                "substeps",
+                format!(
+                    "must be between 1 and {MAX_SUBSTEPS} (got {})",
+                    self.substeps
+                ),
+            ));
         }
         non_negative("cd", self.cd)?;
         non_negative("flap_angle_deg", self.flap_angle_deg)?;
@@ -115,6 +121,10 @@ impl PlantConfig {
         Ok(())
     }
 }
+
+/// Most RK4 sub-steps per control period accepted (a 20 us step at Ts = 0.02 s; five already
+/// agree with forty to 1e-11).
+pub const MAX_SUBSTEPS: usize = 1000;
 
 /// The mass properties the plant flies with right now (mass events change them).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -26,6 +26,10 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use std::time::Instant;
 
+/// Telemetry signals a controller may expose; the runner keeps them in a fixed buffer so the
+/// loop does not allocate. Further signals are not recorded.
+pub const MAX_TELEMETRY: usize = 256;
+
 /// Everything known about one control step, handed to the observer.
 #[derive(Debug, Clone, Copy)]
 pub struct StepRecord<'a> {
@@ -212,9 +216,10 @@ impl Simulation {
         let mut next_event = 0;
 
         let names = controller.telemetry_names();
-        observer.on_start(names);
-        let mut telemetry = [0.0f64; 256];
-        let n_tel = names.len().min(telemetry.len());
+        let mut telemetry = [0.0f64; MAX_TELEMETRY];
+        let n_tel = names.len().min(MAX_TELEMETRY);
+        // The observer sees exactly the signals that are recorded, so names and values line up.
+        observer.on_start(&names[..n_tel]);
 
         let mut x = self.initial;
         let mut applied = Thrusts::uniform(self.params.hover_thrust_per_rotor());
@@ -256,17 +261,12 @@ impl Simulation {
                 }
             };
             let thrusts = self.plant.limit_thrusts(&cmd.thrusts);
+            // Clipping by the plant (a controller that ignored the limits) counts as saturation.
+            let saturated = cmd.saturated || thrusts != cmd.thrusts;
             let wind_i = wind.velocity(t);
             let loads = self.plant.loads(&x, &thrusts, &wind_i);
             let reference = window.points[0];
-            metrics.record(
-                t,
-                &x,
-                &reference,
-                &thrusts,
-                cmd.saturated,
-                predicted.as_ref(),
-            );
+            metrics.record(t, &x, &reference, &thrusts, saturated, predicted.as_ref());
             controller.telemetry(&mut telemetry[..n_tel]);
             observer.on_step(&StepRecord {
                 k,
@@ -274,7 +274,7 @@ impl Simulation {
                 state: &x,
                 reference: &reference,
                 thrusts: &thrusts,
-                saturated: cmd.saturated,
+                saturated,
                 mass: mp.mass,
                 wind_inertial: wind_i,
                 wind_body: loads.wind_body,

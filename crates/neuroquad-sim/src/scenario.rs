@@ -115,6 +115,10 @@ impl Default for LimitsConfig {
     }
 }
 
+/// Longest run accepted, in control steps (a 55-hour flight at 50 Hz): the reference table
+/// is built for the whole run, so an absurd duration must be refused, not attempted.
+pub const MAX_STEPS: usize = 10_000_000;
+
 fn default_settle() -> f64 {
     10.0
 }
@@ -300,9 +304,17 @@ impl Scenario {
 
     /// Parse from an already-edited TOML value (sweeps set keys on the value, then parse).
     pub fn from_value(value: toml::Value) -> Result<Scenario, ConfigError> {
-        let s: Scenario = value.try_into().map_err(|e| toml_error(&e))?;
-        s.validate()?;
-        Ok(s)
+        match value.clone().try_into::<Scenario>() {
+            Ok(s) => {
+                s.validate()?;
+                Ok(s)
+            }
+            // The value carries no positions; re-render it so the error can name the table.
+            Err(e) => match toml::to_string(&value) {
+                Ok(text) => Scenario::from_toml(&text),
+                Err(_) => Err(toml_error(&e)),
+            },
+        }
     }
 
     /// The nominal parameters (what the controller is told).
@@ -319,6 +331,12 @@ impl Scenario {
     pub fn validate(&self) -> Result<(), ConfigError> {
         if self.name.trim().is_empty() {
             return Err(ConfigError::new("name", "must not be empty"));
+        }
+        if self.name.starts_with('.') {
+            return Err(ConfigError::new(
+                "name",
+                "must not start with '.' (it names the output folder; `..` would leave it)",
+            ));
         }
         if !self
             .name
@@ -343,6 +361,15 @@ impl Scenario {
         }
         let p = self.params();
         p.validate().map_err(|e| param_error(e).within("vehicle"))?;
+        if self.duration_s / p.ts > MAX_STEPS as f64 {
+            return Err(ConfigError::new(
+                "duration_s",
+                format!(
+                    "{} s is more than {MAX_STEPS} control steps; split the run",
+                    self.duration_s
+                ),
+            ));
+        }
         if self.steps() == 0 {
             return Err(ConfigError::new(
                 "duration_s",

@@ -178,3 +178,33 @@ fn sensors_initial_and_controller_are_checked() {
         "controller.name"
     );
 }
+
+#[test]
+fn absurd_sizes_and_escaping_names_are_refused() {
+    let base = |d: &str| {
+        format!("name = \"t\"\nduration_s = {d}\n[trajectory.path]\nkind = \"hover\"\nposition_m = [0.0, 0.0, 1.0]\n")
+    };
+    assert_eq!(field_of(&base("1e15")), "duration_s");
+    assert_eq!(
+        field_of(&with("[plant]\nsubsteps = 100000")),
+        "plant.substeps"
+    );
+    assert_eq!(
+        field_of(&MINIMAL.replace("name = \"t\"", "name = \"..\"")),
+        "name"
+    );
+    assert_eq!(
+        field_of(&MINIMAL.replace("name = \"t\"", "name = \".hidden\"")),
+        "name"
+    );
+}
+
+#[test]
+fn an_edited_value_names_the_key_like_a_file_does() {
+    let mut v: toml::Value = toml::from_str(MINIMAL).unwrap();
+    v.as_table_mut()
+        .unwrap()
+        .insert("plant".into(), toml::from_str("cdd = 1.0").unwrap());
+    let e = Scenario::from_value(v).unwrap_err();
+    assert_eq!(e.field, "plant.cdd");
+}
