@@ -8,6 +8,7 @@ mod figures;
 mod fly;
 mod output;
 mod plot;
+mod stats;
 mod sweep;
 
 use anyhow::Result;

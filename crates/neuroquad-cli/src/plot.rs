@@ -39,6 +39,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::OnceLock;
 
+use crate::stats::quantile;
 use anyhow::{anyhow, Context, Result};
 
 use plotters::coord::ranged1d::{KeyPointHint, NoDefaultFormatting, Ranged, ValueFormatter};
@@ -420,20 +421,6 @@ fn decimate_3d(p: &[[f64; 3]], max_points: usize) -> Vec<[f64; 3]> {
         .into_iter()
         .map(|i| p[i])
         .collect()
-}
-
-/// Quantile of sorted, non-empty data by linear interpolation between order statistics
-/// (the common "type 7" definition, as in NumPy and R's default).
-fn quantile(sorted: &[f64], q: f64) -> f64 {
-    let Some(&first) = sorted.first() else {
-        return f64::NAN;
-    };
-    let pos = q.clamp(0.0, 1.0) * (sorted.len() - 1) as f64;
-    let i = pos.floor() as usize;
-    let frac = pos - i as f64;
-    let a = sorted.get(i).copied().unwrap_or(first);
-    let b = sorted.get(i + 1).copied().unwrap_or(a);
-    a + frac * (b - a)
 }
 
 /// A value for a bar label: at most four significant digits, scientific when very large or
@@ -977,7 +964,8 @@ impl Figure for DistFig<'_> {
             };
             let c = color(i);
             let xi = i as f64;
-            let (q1, med, q3) = (quantile(s, 0.25), quantile(s, 0.5), quantile(s, 0.75));
+            let q = |p: f64| quantile(s, p).unwrap_or(f64::NAN);
+            let (q1, med, q3) = (q(0.25), q(0.5), q(0.75));
             let iqr = q3 - q1;
             // Tukey whiskers: the most extreme samples within 1.5 IQR of the box.
             let w_lo = s
@@ -1601,9 +1589,6 @@ mod tests {
         assert_eq!(padded(Some((2.0, 2.0)), 0.1), (1.8, 2.2));
         assert_eq!(padded(Some((0.0, 0.0)), 0.1), (-1.0, 1.0));
         assert_eq!(padded(Some((0.0, 10.0)), 0.1), (-1.0, 11.0));
-        assert_eq!(quantile(&[1.0, 2.0, 3.0, 4.0], 0.5), 2.5);
-        assert_eq!(quantile(&[5.0], 0.25), 5.0);
-        assert!(quantile(&[], 0.5).is_nan());
         assert_eq!(fmt_value(0.12345), "0.1235");
         assert_eq!(fmt_value(123.456), "123.5");
         assert_eq!(fmt_value(-2.0), "-2");

@@ -70,6 +70,7 @@
 
 use crate::output::{write_atomic, write_json};
 use crate::plot;
+use crate::stats::quantile;
 use crate::InputError;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -673,19 +674,6 @@ pub struct Stats {
     pub p95: Option<f64>,
     /// Largest value.
     pub max: Option<f64>,
-}
-
-/// The `p`-quantile of sorted values, interpolating linearly between order statistics
-/// (position `(n - 1) p`; numpy's default, R's type 7).
-pub fn quantile(sorted: &[f64], p: f64) -> Option<f64> {
-    let n = sorted.len();
-    if n == 0 {
-        return None;
-    }
-    let h = (n - 1) as f64 * p;
-    let lo = h.floor() as usize;
-    let hi = (lo + 1).min(n - 1);
-    Some(sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo]))
 }
 
 /// [`Stats`] of `values` (any order).

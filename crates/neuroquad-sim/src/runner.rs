@@ -129,6 +129,8 @@ pub struct Simulation {
     plant: Plant,
     reference: Reference,
     initial: State,
+    /// The wind at t = 0, seeded from the run's seed; each run flies a fresh copy.
+    wind: Wind,
     steps: usize,
 }
 
@@ -147,10 +149,12 @@ impl Simulation {
         );
         let reference = Reference::new(&scenario.trajectory, ts, steps, &start)
             .map_err(|e| e.within("trajectory"))?;
-        Wind::new(&scenario.wind, 0).map_err(|e| e.within("wind"))?;
+        let wind = Wind::new(&scenario.wind, derive_seed(scenario.seed, stream::WIND))
+            .map_err(|e| e.within("wind"))?;
         let plant = Plant::new(params, scenario.plant.clone());
         Ok(Simulation {
             initial: State::at_rest(start.pos, start.yaw),
+            wind,
             params,
             plant,
             reference,
@@ -203,9 +207,7 @@ impl Simulation {
         let substeps = self.scenario.plant.substeps;
         let h = ts / substeps as f64;
         let seed = self.scenario.seed;
-        // Validated in `new`, so this cannot fail; fall back to calm air rather than panic.
-        let mut wind = Wind::new(&self.scenario.wind, derive_seed(seed, stream::WIND))
-            .unwrap_or_else(|_| Wind::calm());
+        let mut wind = self.wind.clone();
         let mut noise_rng = ChaCha8Rng::seed_from_u64(derive_seed(seed, stream::SENSORS));
         let sensors = &self.scenario.sensors;
         let noisy = !sensors.is_noiseless();
