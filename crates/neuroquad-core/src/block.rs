@@ -150,6 +150,73 @@ pub fn tilt_for_specific_force(
     (sat(phi, tilt_max), sat(theta, tilt_max))
 }
 
+/// [`tilt_for_specific_force`] with a *cone* limit: the angle between the thrust axis and the
+/// vertical is kept at or below `tilt_max` by shortening the horizontal part of the request
+/// (its direction is kept), instead of clamping roll and pitch separately.
+///
+/// With per-axis clamps a request beyond the limit on both axes is flown at `cos φ cos θ =
+/// cos² tilt_max` (60° of total tilt for 45° clamps) and in a *different horizontal direction*
+/// than asked; the cone keeps the direction and the total tilt `acos(cos φ cos θ) ≤ tilt_max`.
+/// Inside the cone both laws agree exactly.
+pub fn tilt_in_cone(
+    specific_force: &Vector3<f64>,
+    psi: f64,
+    gravity: f64,
+    tilt_max: f64,
+) -> (f64, f64) {
+    let f = specific_force;
+    let fz = f.z.max(MIN_LIFT_FRACTION * gravity);
+    let h = libm::hypot(f.x, f.y);
+    // 1.5 rad (86°) keeps the tangent finite; any usable limit is far below it.
+    let h_max = fz * libm::tan(clamp(tilt_max, 0.0, 1.5));
+    let f = if h > h_max && h.is_finite() {
+        Vector3::new(f.x * (h_max / h), f.y * (h_max / h), fz)
+    } else {
+        Vector3::new(f.x, f.y, fz)
+    };
+    // Inside the cone |φ| ≤ tilt and |θ| ≤ tilt, so the per-axis clamp below is inactive
+    // (it still guards rounding and non-finite input).
+    tilt_for_specific_force(&f, psi, gravity, tilt_max)
+}
+
+/// One step of the angle-reference shaper: the next reference `r_{k+1}` towards `target`
+/// from `r_k = prev` moving at `rate = (r_k − r_{k−1}) / Ts`, with the reference's rate change
+/// per step bounded by `accel Ts` (`accel` in rad/s²).
+///
+/// The rate asked for is the largest one from which the reference can still stop on the
+/// target decelerating at `accel`: moving at `n accel Ts` and braking by `accel Ts` a step it
+/// covers `accel Ts² n (n + 1) / 2`, so `n = (√(1 + 8 |e| / (accel Ts²)) − 1) / 2` with
+/// `e = target − r_k`; never more than `|e| / Ts` (land on the target). When the target's
+/// rate changes by at most `accel Ts` per step and stays inside that braking envelope (one
+/// step ahead, `|ė| ≲ accel Ts (√(1 + 8 |ė| / (accel Ts)) − 1) / 2`, e.g. `|ė| ≤ 0.5 rad/s`
+/// for 17.7 rad/s² at 50 Hz) the shaper returns the target itself. Limitation: the braking
+/// law assumes the target stops, so a target moving faster than that is followed with lag.
+///
+/// `accel = ∞` returns the target. Non-finite `prev` or `rate` (no history) return the target.
+pub fn shape_reference(prev: f64, rate: f64, target: f64, accel: f64, ts: f64) -> f64 {
+    let usable = prev.is_finite() && rate.is_finite() && target.is_finite() && ts > 0.0;
+    if !usable || accel == f64::INFINITY {
+        return target;
+    }
+    let a = accel.max(0.0);
+    let e = target - prev;
+    let dv = a * ts;
+    let n = if dv > 0.0 {
+        0.5 * (libm::sqrt(1.0 + 8.0 * e.abs() / (dv * ts)) - 1.0)
+    } else {
+        0.0
+    };
+    let wanted = libm::copysign((n * dv).min(e.abs() / ts), e);
+    let new_rate = rate + clamp(wanted - rate, -dv, dv);
+    let next = prev + new_rate * ts;
+    // Exactly the target when the limit did not act (no rounding drift in unsaturated flight).
+    if (wanted - rate).abs() <= dv && (n * dv) >= e.abs() / ts {
+        target
+    } else {
+        next
+    }
+}
+
 /// DESIGN.md section 5 step 4, the prototype's law (kept for comparison, not the default):
 /// solve rows 10 and 11 of the model for the tilt that makes the body velocity error contract
 /// by `k3` in one step.
@@ -244,6 +311,72 @@ mod tests {
             tilt_for_specific_force(&Vector3::new(f64::NAN, 0.0, g), 0.0, g, 0.5),
             (0.0, 0.0)
         );
+    }
+
+    #[test]
+    fn the_cone_limits_the_total_tilt_and_keeps_the_direction() {
+        let g = 9.81;
+        let lim = core::f64::consts::FRAC_PI_4;
+        // Inside the cone it is the per-axis law exactly.
+        let f = Vector3::new(2.0, -1.0, g);
+        assert_eq!(
+            tilt_in_cone(&f, 0.4, g, lim),
+            tilt_for_specific_force(&f, 0.4, g, lim)
+        );
+        for &(fx, fy, psi) in &[(20.0, 20.0, 0.0), (-30.0, 5.0, 1.0), (0.0, -50.0, -2.0)] {
+            let f = Vector3::new(fx, fy, g);
+            let (phi, theta) = tilt_in_cone(&f, psi, g, lim);
+            let b3 = rotation_body_to_inertial(phi, theta, psi) * Vector3::z();
+            // Total tilt at the limit, horizontal direction as requested.
+            assert!((libm::acos(b3.z) - lim).abs() < 1e-12, "{b3}");
+            let h = Vector3::new(fx, fy, 0.0).normalize();
+            assert!((Vector3::new(b3.x, b3.y, 0.0).normalize() - h).norm() < 1e-12);
+            // The per-axis clamp lets the same request tilt further (60° for 45° clamps).
+            let (p2, t2) = tilt_for_specific_force(&f, psi, g, lim);
+            assert!(libm::cos(p2) * libm::cos(t2) < b3.z - 1e-3 || fx * fy == 0.0);
+        }
+        assert_eq!(
+            tilt_in_cone(&Vector3::new(f64::NAN, 0.0, g), 0.0, g, lim),
+            (0.0, 0.0)
+        );
+    }
+
+    #[test]
+    fn the_shaper_passes_feasible_references_and_bounds_the_others() {
+        let (ts, a) = (0.02, 17.7);
+        // A slow target (acceleration below `a`, rate inside the braking envelope) is
+        // returned exactly.
+        let target = |k: usize| 0.3 * libm::sin(k as f64 * ts * 0.5);
+        let (mut r, mut w) = (target(0), 0.15);
+        for k in 1..500 {
+            let n = shape_reference(r, w, target(k), a, ts);
+            assert_eq!(n, target(k), "k = {k}");
+            w = (n - r) / ts;
+            r = n;
+        }
+        // A 45° step: the rate changes by at most a Ts per step, arrives.
+        let goal = core::f64::consts::FRAC_PI_4;
+        let (mut r, mut w) = (0.0, 0.0);
+        let mut steps = 0;
+        while r != goal && steps < 1000 {
+            let n = shape_reference(r, w, goal, a, ts);
+            let w_new = (n - r) / ts;
+            assert!((w_new - w).abs() <= a * ts * (1.0 + 1e-9), "step {steps}");
+            // Fractional braking steps may overshoot by less than one step's `a Ts²`.
+            assert!(n <= goal + a * ts * ts, "overshoot at {steps}: {n}");
+            w = w_new;
+            r = n;
+            steps += 1;
+        }
+        // Rest to rest at acceleration a: 2 sqrt(goal / a) = 0.38 s, plus discretisation.
+        assert!(
+            r == goal && (steps as f64) * ts < 0.5,
+            "{steps} steps, r = {r}"
+        );
+        // No limit, no history, non-finite input.
+        assert_eq!(shape_reference(0.0, 0.0, 1.0, f64::INFINITY, ts), 1.0);
+        assert_eq!(shape_reference(f64::NAN, 0.0, 1.0, a, ts), 1.0);
+        assert!(shape_reference(0.0, 0.0, 1.0, f64::NAN, ts).is_finite());
     }
 
     #[test]

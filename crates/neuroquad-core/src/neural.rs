@@ -80,10 +80,20 @@
 //!   predicted (unactuated) `u_{k+1}, v_{k+1}` and the predicted attitude, instead of the third
 //!   body component of `x4r,k+1` (which mixes horizontal errors into the climb rate when tilted).
 //! * `v2` of eq. (23) is saturated on its actuated component only (`B4` has rank one).
+//! * **Saturation-aware tilt references** (`tilt_cone`, `tilt_accel_share`): the 45° limit
+//!   applies to the total tilt (cone, direction of the horizontal force kept) instead of to
+//!   roll and pitch separately, and the roll/pitch references move no faster than the
+//!   saturated rotational sliding mode can follow: their rate change per step is bounded by
+//!   `share v1,0 / √2` per axis with a braking law ([`crate::block::shape_reference`],
+//!   [`NeuralSmc::tilt_accel_limit`]). In unsaturated flight both are inactive. Without them a
+//!   gust beyond the tilt limit (rossler robustness draw, 3 → 11.6 m/s in 3 s, Cd ≈ 0.1) made
+//!   the clamped references reverse sign from one second to the next (φr +45° → −35° → +45°),
+//!   the rotational sliding mode ran saturated behind them and the vehicle flipped.
 
 use crate::block::{
     attitude_error, b1_inverse, held_tilt, pitch_off_singularity, rotational_pseudo_control,
-    tilt_for_specific_force, translational_pseudo_control, BlockGains,
+    shape_reference, tilt_for_specific_force, tilt_in_cone, translational_pseudo_control,
+    BlockGains,
 };
 use crate::controller::{check_inputs, Command, ControlError, Controller};
 use crate::ekf::{DecoupledEkf, EkfConfig};
@@ -133,6 +143,14 @@ pub struct NeuralSmcConfig {
     pub beta: f64,
     /// Largest roll or pitch reference, rad (45° in the paper).
     pub tilt_max_rad: f64,
+    /// Apply `tilt_max_rad` to the total tilt (cone, [`tilt_in_cone`]) rather than to roll and
+    /// pitch separately (the look-ahead law only; the held law solves each axis alone).
+    pub tilt_cone: bool,
+    /// Share of the rotational sliding mode's budget `v1,0` the roll/pitch references' own
+    /// motion may use: their rate change per step is limited to `share v1,0 / √2` per axis
+    /// ([`shape_reference`]), the rest is left to block A's error correction, yaw and the
+    /// drift. `f64::INFINITY` turns the shaping off. See [`NeuralSmc::tilt_accel_limit`].
+    pub tilt_accel_share: f64,
     /// Moment budget `τ_max` of the rotational sliding mode, N m (sets `v1,0`).
     pub tau_max_nm: f64,
     /// Initial adapted weights `[w41, w42, w51, w52, w61, w62, w10_5, w11_5, w12_5]`.
@@ -164,6 +182,8 @@ impl Default for NeuralSmcConfig {
             disturbance_tau_s: 0.03,
             beta: 1.0,
             tilt_max_rad: core::f64::consts::FRAC_PI_4,
+            tilt_cone: true,
+            tilt_accel_share: 1.0,
             tau_max_nm: 1.0,
             initial_weights: [0.5; 9],
             learning: true,
@@ -231,6 +251,8 @@ pub struct NeuralSmc {
     name: &'static str,
     /// `x1r,k` as produced at `k-1` (its `x1r,(k-1)+1`).
     att_ref: Option<Vector3<f64>>,
+    /// `x1r,k-1`, for the references' rate `(x1r,k − x1r,k-1) / Ts` in the shaper.
+    att_ref_prev: Option<Vector3<f64>>,
     next: Option<State>,
     tel: Telemetry,
     steps: u32,
@@ -268,6 +290,7 @@ impl NeuralSmc {
             ident,
             name: "neural-smc",
             att_ref: None,
+            att_ref_prev: None,
             next: None,
             tel: Telemetry::default(),
             steps: 0,
@@ -313,6 +336,26 @@ impl NeuralSmc {
         self.tel.x2r_next
     }
 
+    /// The largest angular acceleration of the roll and pitch references, rad/s² per axis:
+    /// `share v1,0 / (√2 Ts)` (see [`NeuralSmcConfig::tilt_accel_share`]).
+    ///
+    /// Derivation: eq. (22) changes the body rates by at most `v1,0 = Ts τ_max / max(I)` per
+    /// step (the norm over the three axes). A reference moving with Euler-angle acceleration
+    /// `a` on roll and pitch at once asks block A for a rate change of about `√2 a Ts` per
+    /// step (`W^{-1}` has unit columns for `φ̇` and `θ̇`); keeping that at `share v1,0` leaves
+    /// `(1 − share) v1,0` for block A's own contraction `(1 − K1) z1 / Ts`, the yaw channel and
+    /// the unmodelled moments. `share = 1` (default) gives the references the whole budget:
+    /// they are then feasible for the saturated sliding mode by construction, and block A's
+    /// correction saturates it only briefly. With `τ_max = 1 N m`, `I_max = 0.04 kg m²`,
+    /// `Ts = 0.02 s`: 17.7 rad/s², a 40° tilt change from rest to rest in 0.4 s.
+    /// `share = 0.5` (8.8 rad/s², 0.6 s) was measured too slow: the braking law lags the
+    /// velocity loop and the cascade settles into ±45° pitch limit cycles (rossler robustness
+    /// sweep p95 position RMSE 0.37 m, circle_wind 0.17 m).
+    pub fn tilt_accel_limit(&self) -> f64 {
+        self.config.tilt_accel_share * self.bounds.v1_0
+            / (core::f64::consts::SQRT_2 * self.params.ts)
+    }
+
     /// The same controller under another name (the simulator registers the literal-structure
     /// variant as `neural-smc-literal`).
     pub fn named(mut self, name: &'static str) -> Self {
@@ -345,6 +388,9 @@ impl NeuralSmc {
         visit("disturbance_tau_s", c.disturbance_tau_s);
         visit("beta", c.beta);
         visit("tilt_max_rad", c.tilt_max_rad);
+        visit("tilt_cone", c.tilt_cone as u8 as f64);
+        visit("tilt_accel_share", c.tilt_accel_share);
+        visit("tilt_accel_limit_rad_s2", self.tilt_accel_limit());
         visit("tau_max_nm", c.tau_max_nm);
         visit("v1_0", self.bounds.v1_0);
         visit("v2_0", self.bounds.v2_0);
@@ -471,15 +517,41 @@ impl NeuralSmc {
                 let up = Vector3::new(0.0, 0.0, g);
                 let psi1 = att_next.z;
                 let psi2 = r2.yaw + gains.k1[2] * crate::math::wrap_pi(att_next.z - r1.yaw);
+                let solve = if self.config.tilt_cone {
+                    tilt_in_cone
+                } else {
+                    tilt_for_specific_force
+                };
                 (
-                    tilt_for_specific_force(&(a1 + fb + up - dist), psi1, g, tilt_max),
-                    tilt_for_specific_force(&(a2 + fb + up - dist), psi2, g, tilt_max),
+                    solve(&(a1 + fb + up - dist), psi1, g, tilt_max),
+                    solve(&(a2 + fb + up - dist), psi2, g, tilt_max),
                 )
             }
         };
-        let att_r1 = Vector3::new(tilt1.0, tilt1.1, r1.yaw);
-        let att_r2 = Vector3::new(tilt2.0, tilt2.1, r2.yaw);
-        let att_r0 = self.att_ref.unwrap_or(att_r1);
+        // Saturation-aware references: roll and pitch move towards the tilts above no faster
+        // than the saturated sliding mode can make the vehicle follow (see
+        // `tilt_accel_limit`); inside that limit they are the tilts themselves.
+        let att_r0 = self
+            .att_ref
+            .unwrap_or(Vector3::new(tilt1.0, tilt1.1, r1.yaw));
+        let rate0 = match self.att_ref_prev {
+            Some(prev) => (att_r0 - prev) / ts,
+            // No history: the references start at rest.
+            None => Vector3::zeros(),
+        };
+        let accel = self.tilt_accel_limit();
+        let shape = |r: f64, w: f64, target: f64| shape_reference(r, w, target, accel, ts);
+        let att_r1 = Vector3::new(
+            shape(att_r0.x, rate0.x, tilt1.0),
+            shape(att_r0.y, rate0.y, tilt1.1),
+            r1.yaw,
+        );
+        let rate1 = (att_r1 - att_r0) / ts;
+        let att_r2 = Vector3::new(
+            shape(att_r1.x, rate1.x, tilt2.0),
+            shape(att_r1.y, rate1.y, tilt2.1),
+            r2.yaw,
+        );
 
         // 4. Block A at k and k+1 (eq. 10 and its one-step-ahead form).
         let z1 = attitude_error(&att, &att_r0);
@@ -501,8 +573,9 @@ impl NeuralSmc {
         // 6. Block D, actuated row (eqs. 20, 23): body w_{k+1} that gives block C's inertial
         // climb rate at k+1 given the unactuated u_{k+1}, v_{k+1}.
         // row[2] = cos φ cos θ of the predicted attitude. The floor is never reached in flight:
-        // the tilt references are clamped to 45° and block A holds the attitude near them, so
-        // row[2] stays near cos² 45° = 0.5 or above; it only guards states far from any
+        // the total tilt of the references is kept within 45° (cone; cos² 45° = 0.5 with the
+        // per-axis clamps) and block A holds the attitude near them, so row[2] stays near
+        // cos 45° = 0.71 or above; it only guards states far from any
         // reference (≥ 84° of tilt), where it keeps u4 finite and of the right sign.
         let row = rot_next.row(2);
         let w_target =
@@ -522,6 +595,7 @@ impl NeuralSmc {
         // Only astronomically large (finite) inputs can overflow the prediction; the command is
         // still valid then, so report no prediction rather than a NaN.
         self.next = next.is_finite().then_some(next);
+        self.att_ref_prev = Some(att_r0);
         self.att_ref = Some(att_r1);
         self.tel = Telemetry {
             xhat,

@@ -421,3 +421,65 @@ fn neural_smc_tracks_a_heavier_vehicle_and_the_nominal_ablation_does_not() {
         "nominal-smc {rmse_nom} vs neural {rmse}"
     );
 }
+
+#[test]
+fn a_tilt_demand_beyond_the_moment_budget_is_shaped_to_what_the_sliding_mode_can_follow() {
+    // Hover, then the reference jumps 3 m sideways: the translational loop asks for the full
+    // 45° in one step. The roll/pitch references must change their rate by at most
+    // `tilt_accel_limit() Ts` per step, stay in the 45° cone, and the vehicle must follow them
+    // upright and arrive (drag and a 20 % heavier plant as in `fly`).
+    let nominal = QBALL_X4;
+    let plant = Params {
+        mass: nominal.mass * 1.2,
+        ..nominal
+    };
+    let mut c = NeuralSmc::from_params(nominal);
+    let a = c.tilt_accel_limit();
+    let v1_0 = nominal.ts * c.config().tau_max_nm / 0.04;
+    assert!((a - v1_0 / (core::f64::consts::SQRT_2 * nominal.ts)).abs() < 1e-9);
+    let names = c.telemetry_names();
+    let iphi = names.iter().position(|n| *n == "phi_r").unwrap();
+    let mut tel = [0.0; TELEMETRY_NAMES.len()];
+    let start = Vector3::new(0.0, 0.0, 1.0);
+    let goal = Vector3::new(3.0, -2.0, 1.0);
+    let mut x = State::at_rest(start, 0.0);
+    let mut applied = Thrusts::uniform(nominal.hover_thrust_per_rotor());
+    let mut hist: Vec<Vector3<f64>> = Vec::new();
+    let (mut max_tilt, mut shaped) = (0.0f64, 0);
+    for k in 0..600 {
+        let pos = if k < 100 { start } else { goal };
+        let cmd = c.step(&x, &hover_window(pos, 0.0), &applied).unwrap();
+        c.telemetry(&mut tel);
+        let r = Vector3::new(tel[iphi], tel[iphi + 1], 0.0);
+        let cone = (r.x.cos() * r.y.cos()).acos();
+        assert!(
+            // The shaper's fractional braking step may pass the cone by under `a Ts²`.
+            cone <= core::f64::consts::FRAC_PI_4 + a * nominal.ts * nominal.ts,
+            "k = {k}: cone {cone}"
+        );
+        if let [.., r2, r1] = hist[..] {
+            let dd = (r - r1) - (r1 - r2);
+            for d in [dd.x, dd.y] {
+                assert!(
+                    d.abs() <= a * nominal.ts * nominal.ts * (1.0 + 1e-9) + 1e-15,
+                    "k = {k}: {d}"
+                );
+            }
+            if dd.abs().max() > 0.5 * a * nominal.ts * nominal.ts {
+                shaped += 1;
+            }
+        }
+        hist.push(r);
+        x = rk4_plant(&plant, &x, &mix(&nominal, &cmd.thrusts), 0.05, 10);
+        applied = cmd.thrusts;
+        max_tilt = max_tilt.max((x.phi.cos() * x.theta.cos()).acos());
+    }
+    // The step really needed shaping, the vehicle stayed upright and arrived.
+    assert!(shaped > 5, "only {shaped} shaped steps");
+    assert!(
+        max_tilt < 55f64.to_radians(),
+        "max tilt {}",
+        max_tilt.to_degrees()
+    );
+    assert!((x.position() - goal).norm() < 0.02, "{}", x.position());
+}
