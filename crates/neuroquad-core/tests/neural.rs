@@ -434,9 +434,11 @@ fn a_tilt_demand_beyond_the_moment_budget_is_shaped_to_what_the_sliding_mode_can
         ..nominal
     };
     let mut c = NeuralSmc::from_params(nominal);
-    let a = c.tilt_accel_limit();
+    // The limit derived from the moment budget (v1,0 = Ts tau_max / max I, I_max = 0.04),
+    // independently of the controller's own accessor.
     let v1_0 = nominal.ts * c.config().tau_max_nm / 0.04;
-    assert!((a - v1_0 / (core::f64::consts::SQRT_2 * nominal.ts)).abs() < 1e-9);
+    let a = v1_0 / (core::f64::consts::SQRT_2 * nominal.ts);
+    assert!((c.tilt_accel_limit() - a).abs() < 1e-9);
     let names = c.telemetry_names();
     let iphi = names.iter().position(|n| *n == "phi_r").unwrap();
     let mut tel = [0.0; TELEMETRY_NAMES.len()];
