@@ -81,37 +81,7 @@ enum Command {
         out: Option<PathBuf>,
     },
     /// Monte-Carlo sweep: fly N runs with sampled scenario keys, for one or more controllers.
-    Sweep {
-        /// Scenario file or built-in name (optional with --spec).
-        scenario: Option<String>,
-        /// A sweep spec file (TOML: scenario, runs, seed, controllers, set, vary).
-        #[arg(long)]
-        spec: Option<PathBuf>,
-        /// Number of runs.
-        #[arg(long)]
-        runs: Option<usize>,
-        /// Vary a key: `KEY=LO..HI` (uniform) or `KEY=A,B,C` (one of the values), repeatable.
-        #[arg(long, value_name = "KEY=SPEC")]
-        vary: Vec<String>,
-        /// Controller to fly, repeatable (default: the scenario's own).
-        #[arg(long = "controller", value_name = "NAME")]
-        controllers: Vec<String>,
-        /// Set a scenario key for every run, repeatable (e.g. `--set duration_s=60`).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        set: Vec<String>,
-        /// Sweep seed (default: the scenario's seed).
-        #[arg(long)]
-        seed: Option<u64>,
-        /// Output folder (default: out/sweep/<scenario>).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Fly only shard I of N: the runs with index % N == I.
-        #[arg(long, value_name = "I/N")]
-        shard: Option<String>,
-        /// Skip the figures.
-        #[arg(long)]
-        no_figures: bool,
-    },
+    Sweep(sweep::SweepArgs),
     /// Join sweep shards into the files one machine would have written.
     Merge {
         /// The shard folders.
@@ -255,29 +225,7 @@ fn dispatch(cmd: Command) -> Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
-        Command::Sweep {
-            scenario,
-            spec,
-            runs,
-            vary,
-            controllers,
-            set,
-            seed,
-            out,
-            shard,
-            no_figures,
-        } => sweep::sweep(sweep::SweepArgs {
-            scenario,
-            spec,
-            runs,
-            vary,
-            controllers,
-            set,
-            seed,
-            out,
-            shard,
-            no_figures,
-        }),
+        Command::Sweep(args) => sweep::sweep(args),
         Command::Merge {
             dirs,
             out,

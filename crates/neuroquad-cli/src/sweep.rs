@@ -101,27 +101,37 @@ const FIGURE_METRICS: [&str; 7] = [
     "saturated_frac",
 ];
 
-/// The command line of `neuroquad sweep`, after clap.
+/// The command line of `neuroquad sweep`.
+#[derive(clap::Args)]
 pub struct SweepArgs {
-    /// Scenario file or built-in name (or from the spec).
+    /// Scenario file or built-in name (optional with --spec).
     pub scenario: Option<String>,
-    /// Spec file.
+    /// A sweep spec file (TOML: scenario, runs, seed, controllers, set, vary).
+    #[arg(long)]
     pub spec: Option<PathBuf>,
     /// Number of runs.
+    #[arg(long)]
     pub runs: Option<usize>,
-    /// `KEY=LO..HI` or `KEY=A,B,C`.
+    /// Vary a key: `KEY=LO..HI` (uniform) or `KEY=A,B,C` (one of the values), repeatable.
+    #[arg(long, value_name = "KEY=SPEC")]
     pub vary: Vec<String>,
-    /// Controllers.
+    /// Controller to fly, repeatable (default: the scenario's own).
+    #[arg(long = "controller", value_name = "NAME")]
     pub controllers: Vec<String>,
-    /// Constant `KEY=VALUE` overrides.
+    /// Set a scenario key for every run, repeatable (e.g. `--set duration_s=60`).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
-    /// Sweep seed.
+    /// Sweep seed (default: the scenario's seed).
+    #[arg(long)]
     pub seed: Option<u64>,
-    /// Output folder.
+    /// Output folder (default: out/sweep/<scenario>).
+    #[arg(long)]
     pub out: Option<PathBuf>,
-    /// `I/N`.
+    /// Fly only shard I of N: the runs with index % N == I.
+    #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
     /// Skip the figures.
+    #[arg(long)]
     pub no_figures: bool,
 }
 
