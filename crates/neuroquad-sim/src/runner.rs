@@ -65,11 +65,20 @@ pub trait Observer {
     fn on_start(&mut self, _telemetry_names: &[&'static str]) {}
     /// Called once per control step, in order.
     fn on_step(&mut self, _record: &StepRecord<'_>) {}
+    /// False when the observer ignores every step: the runner then skips the work that only
+    /// feeds the record (the loads for the wind and flapping columns, the telemetry).
+    fn wants_steps(&self) -> bool {
+        true
+    }
 }
 
 /// An observer that keeps nothing (benchmarks, sweeps).
 pub struct NullObserver;
-impl Observer for NullObserver {}
+impl Observer for NullObserver {
+    fn wants_steps(&self) -> bool {
+        false
+    }
+}
 
 /// Where the time of a run went, s (wall clock).
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
@@ -223,7 +232,9 @@ impl Simulation {
         // The observer sees exactly the signals that are recorded, so names and values line up.
         observer.on_start(&names[..n_tel]);
 
+        let recording = observer.wants_steps();
         let mut x = self.initial;
+        let mut trig = Trig::of(&x);
         let mut applied = Thrusts::uniform(self.params.hover_thrust_per_rotor());
         let mut predicted: Option<State> = None;
         let mut cost = CostSplit::default();
@@ -265,33 +276,32 @@ impl Simulation {
             let thrusts = self.plant.limit_thrusts(&cmd.thrusts);
             // Clipping by the plant (a controller that ignored the limits) counts as saturation.
             let saturated = cmd.saturated || thrusts != cmd.thrusts;
-            let wind_i = wind.velocity(t);
-            let loads = self.plant.loads(&x, &thrusts, &wind_i);
             let reference = window.points[0];
             metrics.record(t, &x, &reference, &thrusts, saturated, predicted.as_ref());
-            controller.telemetry(&mut telemetry[..n_tel]);
-            observer.on_step(&StepRecord {
-                k,
-                t,
-                state: &x,
-                reference: &reference,
-                thrusts: &thrusts,
-                saturated,
-                mass: mp.mass,
-                wind_inertial: wind_i,
-                wind_body: loads.wind_body,
-                flap: loads.flap,
-                telemetry: &telemetry[..n_tel],
-                predicted: predicted.as_ref(),
-            });
+            if recording {
+                let wind_i = wind.velocity(t);
+                let loads = self.plant.loads(&x, &thrusts, &wind_i);
+                controller.telemetry(&mut telemetry[..n_tel]);
+                observer.on_step(&StepRecord {
+                    k,
+                    t,
+                    state: &x,
+                    reference: &reference,
+                    thrusts: &thrusts,
+                    saturated,
+                    mass: mp.mass,
+                    wind_inertial: wind_i,
+                    wind_body: loads.wind_body,
+                    flap: loads.flap,
+                    telemetry: &telemetry[..n_tel],
+                    predicted: predicted.as_ref(),
+                });
+            }
             predicted = controller.predicted_next();
             let t3 = Instant::now();
             cost.other_s += (t1 - t0).as_secs_f64() + (t3 - t2).as_secs_f64();
 
             let mut failed = None;
-            // The sines and cosines of the state each sub-step starts from: computed once, for
-            // the wind's airspeed below and the first RK4 stage of the next sub-step.
-            let mut trig = Trig::of(&x);
             for s in 0..substeps {
                 let ts_sub = t + s as f64 * h;
                 let w = wind.velocity(ts_sub);
@@ -301,6 +311,8 @@ impl Simulation {
                     failed = Some(e);
                     break;
                 }
+                // Computed once per sub-step: the next sub-step's first RK4 stage, the
+                // turbulence airspeed below and the next control step all reuse it.
                 trig = Trig::of(&x);
             }
             // Turbulence is sampled once per control period and held over its sub-steps (mean
