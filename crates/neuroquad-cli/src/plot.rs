@@ -853,6 +853,39 @@ impl Figure for PathFig<'_> {
     }
 }
 
+/// A chart with one category per name along x and a linear y axis, its mesh drawn: the
+/// frame shared by box plots and bar charts.
+fn category_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    names: &[String],
+    y: (f64, f64),
+    y_label: &str,
+) -> Result<ChartContext<'a, DB, Cartesian2d<CategoryAxis, plotters::coord::types::RangedCoordf64>>>
+{
+    let xr = CategoryAxis { n: names.len() };
+    let mut chart = ChartBuilder::on(area)
+        .margin(20)
+        .margin_right(40)
+        .x_label_area_size(60)
+        .y_label_area_size(120)
+        .build_cartesian_2d(xr, y.0..y.1)
+        .map_err(de)?;
+    let fmt_x = |x: &f64| category_name(names, *x);
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .y_desc(y_label)
+        .y_labels(8)
+        .x_label_formatter(&fmt_x)
+        .label_style(text(TICK_PX))
+        .axis_desc_style(text(DESC_PX))
+        .light_line_style(BLACK.mix(0.04))
+        .bold_line_style(BLACK.mix(0.12))
+        .draw()
+        .map_err(de)?;
+    Ok(chart)
+}
+
 /// The x axis of categorical charts: group `i` sits at `x = i` on a continuous axis (so boxes
 /// and bars are drawn with plain coordinates), and ticks sit exactly on the groups.
 struct CategoryAxis {
@@ -930,29 +963,7 @@ impl Figure for DistFig<'_> {
             .map(|((name, _), s)| format!("{name} (n={})", s.len()))
             .collect();
         let y = padded(finite_range(sorted.iter().flatten().copied()), 0.05);
-        let xr = CategoryAxis {
-            n: self.groups.len(),
-        };
-        let mut chart = ChartBuilder::on(&area)
-            .margin(20)
-            .margin_right(40)
-            .x_label_area_size(60)
-            .y_label_area_size(120)
-            .build_cartesian_2d(xr, y.0..y.1)
-            .map_err(de)?;
-        let fmt_x = |x: &f64| category_name(&names, *x);
-        chart
-            .configure_mesh()
-            .disable_x_mesh()
-            .y_desc(self.y_label)
-            .y_labels(8)
-            .x_label_formatter(&fmt_x)
-            .label_style(text(TICK_PX))
-            .axis_desc_style(text(DESC_PX))
-            .light_line_style(BLACK.mix(0.04))
-            .bold_line_style(BLACK.mix(0.12))
-            .draw()
-            .map_err(de)?;
+        let chart = category_chart(&area, &names, y, self.y_label)?;
         if self.groups.is_empty() {
             return draw_note(&area, "no data");
         }
@@ -1113,27 +1124,7 @@ impl Figure for BarsFig<'_> {
                 .chain(std::iter::once(0.0)),
         );
         let y = padded(data, 0.1);
-        let xr = CategoryAxis { n: self.bars.len() };
-        let mut chart = ChartBuilder::on(&area)
-            .margin(20)
-            .margin_right(40)
-            .x_label_area_size(60)
-            .y_label_area_size(120)
-            .build_cartesian_2d(xr, y.0..y.1)
-            .map_err(de)?;
-        let fmt_x = |x: &f64| category_name(&names, *x);
-        chart
-            .configure_mesh()
-            .disable_x_mesh()
-            .y_desc(self.y_label)
-            .y_labels(8)
-            .x_label_formatter(&fmt_x)
-            .label_style(text(TICK_PX))
-            .axis_desc_style(text(DESC_PX))
-            .light_line_style(BLACK.mix(0.04))
-            .bold_line_style(BLACK.mix(0.12))
-            .draw()
-            .map_err(de)?;
+        let chart = category_chart(&area, &names, y, self.y_label)?;
         if self.bars.is_empty() {
             return draw_note(&area, "no data");
         }
