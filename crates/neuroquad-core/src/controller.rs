@@ -29,6 +29,9 @@ pub enum ControlError {
         /// The offending pitch, rad.
         theta: f64,
     },
+    /// A controller implemented outside Rust (a Python callable, a C callback) failed; the
+    /// text says how (the front end keeps the foreign error itself and raises it).
+    External(&'static str),
 }
 
 impl core::fmt::Display for ControlError {
@@ -43,6 +46,7 @@ impl core::fmt::Display for ControlError {
                 "pitch {:.2} deg is at the Euler singularity (+-90 deg): B1 is not invertible",
                 theta.to_degrees()
             ),
+            ControlError::External(what) => write!(f, "{what}"),
         }
     }
 }

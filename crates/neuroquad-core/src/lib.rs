@@ -21,6 +21,7 @@
 //! | [`smc`] | the saturated discrete-time sliding mode, eqs. (21)-(23) |
 //! | [`neural`] | the controllers `neural-smc` (Fig. 4) and its ablation `nominal-smc` |
 //! | [`se3`] | the baseline: a geometric SE(3) tracking controller (Lee, Leok, McClamroch) |
+//! | [`rate`] | the inner body-rate loop: collective thrust + body rates to rotor thrusts (rows 4-6 of eq. 4, eq. 5) |
 //! | [`telemetry`] | typed telemetry: signal descriptors (name, unit, group) and their values, one table per controller |
 #![no_std]
 #![forbid(unsafe_code)]
@@ -35,6 +36,7 @@ pub mod mixer;
 pub mod model;
 pub mod neural;
 pub mod params;
+pub mod rate;
 pub mod reference;
 pub mod rhonn;
 pub mod se3;

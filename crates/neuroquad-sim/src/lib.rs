@@ -14,6 +14,7 @@
 //! | [`runner`] | the closed loop: [`Simulation`] (immutable) and [`Episode`] (one run, stepped one period at a time) |
 //! | [`source`] | loading a scenario (built-in name, file or text) with `KEY=VALUE` overrides |
 //! | [`overrides`] | setting one scenario key by its dotted path |
+//! | [`env`] | learning environments: the trajectory-tracking task (observation, action, reward, termination), one vehicle or a parallel batch |
 //! | [`eval`] | evaluation as a library: metrics and their one table, summary, recorder (streaming CSV), run folders, sweeps, comparisons |
 //!
 //! [`metrics`] and [`summary`] are [`eval::metrics`] and [`eval::summary`], also reachable at the
@@ -40,6 +41,7 @@
 #![warn(missing_docs)]
 
 pub mod controllers;
+pub mod env;
 pub mod error;
 pub mod eval;
 pub mod overrides;

@@ -10,6 +10,7 @@
 //! | [`record`] | the recorder: `timeseries.csv` streamed row by row, plus a bounded figure copy |
 //! | [`store`] | the bounded figure copy: a decimating column store |
 //! | [`run`] | the single run path: fly a scenario into its folder |
+//! | [`recorded`] | a run kept in memory (every row, the summary) and written later as the same folder |
 //! | [`sweep`] | Monte-Carlo sweeps: plan, sampling, parallel execution, shards, merge, statistics, files |
 //! | [`compare`] | every controller on every scenario: the pairs, the tables |
 //! | [`stats`] | order statistics (median, p95) shared by tables and figures |
@@ -24,6 +25,7 @@ pub mod files;
 pub mod metrics;
 pub mod number;
 pub mod record;
+pub mod recorded;
 pub mod run;
 pub mod stats;
 pub mod store;

@@ -1,0 +1,262 @@
+//! N environments stepped together, in parallel (rayon), with contiguous buffers in and out:
+//! the vector environment of the Python module, and what a Rust trainer would batch.
+//!
+//! # Autoreset (Gymnasium 1.x)
+//!
+//! - [`Autoreset::NextStep`] (Gymnasium's default): the step that ends an episode returns its
+//!   final observation, reward and flags; the next call resets that environment
+//!   (`reset(None)`), ignores its action and returns the first observation of the new episode
+//!   with reward 0 and both flags false.
+//! - [`Autoreset::SameStep`]: the step that ends an episode returns the reward and flags of
+//!   that step and the first observation of the next episode; the final observation goes to
+//!   [`StepBuffers::final_obs`], with [`StepBuffers::final_mask`] set for that environment.
+//!
+//! Each environment is independent and writes only its own slots, so the results do not depend
+//! on the number of threads (a dedicated pool of a given size can be asked for).
+
+use crate::env::{Env, EnvError, TaskConfig, ACTION_SIZE};
+use crate::error::ConfigError;
+use crate::runner::Simulation;
+use rayon::prelude::*;
+use std::sync::Arc;
+
+/// When a finished environment is reset (see the module documentation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Autoreset {
+    /// On the call after the one that ended the episode (Gymnasium's `NEXT_STEP`).
+    #[default]
+    NextStep,
+    /// In the call that ended it (Gymnasium's `SAME_STEP`).
+    SameStep,
+}
+
+impl Autoreset {
+    /// The mode called `name` (`next_step` or `same_step`).
+    pub fn named(name: &str) -> Result<Autoreset, ConfigError> {
+        match name {
+            "next_step" => Ok(Autoreset::NextStep),
+            "same_step" => Ok(Autoreset::SameStep),
+            other => Err(ConfigError::new(
+                "autoreset_mode",
+                format!("unknown autoreset mode `{other}` (known: next_step, same_step)"),
+            )),
+        }
+    }
+}
+
+/// The output buffers of [`VecEnv::step`], each `N` (or `N x observation_size`) long, row-major.
+#[derive(Debug)]
+pub struct StepBuffers<'a> {
+    /// Observations.
+    pub obs: &'a mut [f32],
+    /// Rewards.
+    pub rewards: &'a mut [f64],
+    /// Terminated flags.
+    pub terminated: &'a mut [bool],
+    /// Truncated flags.
+    pub truncated: &'a mut [bool],
+    /// [`Autoreset::SameStep`] only: the final observation of each episode that ended.
+    pub final_obs: &'a mut [f32],
+    /// [`Autoreset::SameStep`] only: which rows of `final_obs` are set.
+    pub final_mask: &'a mut [bool],
+}
+
+/// One environment's slots in the buffers.
+struct Slot<'a> {
+    obs: &'a mut [f32],
+    action: &'a [f32],
+    reward: &'a mut f64,
+    terminated: &'a mut bool,
+    truncated: &'a mut bool,
+    final_obs: Option<&'a mut [f32]>,
+    final_mask: Option<&'a mut bool>,
+}
+
+/// N environments of one simulation and task.
+#[derive(Debug)]
+pub struct VecEnv {
+    envs: Vec<Env>,
+    /// NextStep: the environment ended last call and resets on this one.
+    pending: Vec<bool>,
+    mode: Autoreset,
+    pool: Option<rayon::ThreadPool>,
+}
+
+impl VecEnv {
+    /// `n` environments of the task `cfg` on `sim`, reset with `mode`, stepped on rayon's
+    /// global pool or, with `threads`, on a pool of that many threads.
+    pub fn new(
+        sim: Arc<Simulation>,
+        cfg: TaskConfig,
+        n: usize,
+        mode: Autoreset,
+        threads: Option<usize>,
+    ) -> Result<VecEnv, ConfigError> {
+        if n == 0 {
+            return Err(ConfigError::new("num_envs", "must be at least 1"));
+        }
+        let one = Env::new(sim, cfg)?;
+        let pool = match threads {
+            None => None,
+            Some(0) => return Err(ConfigError::new("threads", "must be at least 1")),
+            Some(t) => Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(t)
+                    .build()
+                    .map_err(|e| ConfigError::new("threads", e.to_string()))?,
+            ),
+        };
+        Ok(VecEnv {
+            envs: vec![one; n],
+            pending: vec![false; n],
+            mode,
+            pool,
+        })
+    }
+
+    /// Number of environments.
+    pub fn len(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// Never true (a batch has at least one environment).
+    pub fn is_empty(&self) -> bool {
+        self.envs.is_empty()
+    }
+
+    /// Length of one observation.
+    pub fn observation_size(&self) -> usize {
+        self.envs[0].observation_size()
+    }
+
+    /// The autoreset mode.
+    pub fn mode(&self) -> Autoreset {
+        self.mode
+    }
+
+    /// The environments.
+    pub fn envs(&self) -> &[Env] {
+        &self.envs
+    }
+
+    /// Reset every environment (`seed`: environment `i` gets `seed + i`, wrapping) and write
+    /// the first observations into `obs` (`N x observation_size`).
+    pub fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<(), EnvError> {
+        let d = self.observation_size();
+        check("observation", obs.len(), self.len() * d)?;
+        let envs = &mut self.envs;
+        let work = move || {
+            envs.par_iter_mut()
+                .zip(obs.par_chunks_mut(d))
+                .enumerate()
+                .for_each(|(i, (env, o))| {
+                    env.reset(seed.map(|s| s.wrapping_add(i as u64)), o);
+                });
+        };
+        run_in(&self.pool, work);
+        self.pending.iter_mut().for_each(|p| *p = false);
+        Ok(())
+    }
+
+    /// Step every environment with its row of `actions` (`N x 4`), autoresetting as the mode
+    /// says, and write the results into `out`.
+    pub fn step(&mut self, actions: &[f32], out: StepBuffers<'_>) -> Result<(), EnvError> {
+        let (n, d) = (self.len(), self.observation_size());
+        check("actions", actions.len(), n * ACTION_SIZE)?;
+        check("observation", out.obs.len(), n * d)?;
+        check("rewards", out.rewards.len(), n)?;
+        check("terminated", out.terminated.len(), n)?;
+        check("truncated", out.truncated.len(), n)?;
+        let same_step = self.mode == Autoreset::SameStep;
+        if same_step {
+            check("final_obs", out.final_obs.len(), n * d)?;
+            check("final_mask", out.final_mask.len(), n)?;
+        }
+        let mut finals = out.final_obs.chunks_mut(d.max(1));
+        let mut masks = out.final_mask.iter_mut();
+        let slots: Vec<Slot<'_>> = out
+            .obs
+            .chunks_mut(d)
+            .zip(actions.chunks(ACTION_SIZE))
+            .zip(out.rewards.iter_mut())
+            .zip(out.terminated.iter_mut().zip(out.truncated.iter_mut()))
+            .map(|(((obs, action), reward), (terminated, truncated))| Slot {
+                obs,
+                action,
+                reward,
+                terminated,
+                truncated,
+                final_obs: if same_step { finals.next() } else { None },
+                final_mask: if same_step { masks.next() } else { None },
+            })
+            .collect();
+        let (envs, pending, pool) = (&mut self.envs, &mut self.pending, &self.pool);
+        let mode = self.mode;
+        let work = move || {
+            envs.par_iter_mut()
+                .zip(pending.par_iter_mut())
+                .zip(slots.into_par_iter())
+                .with_min_len(8)
+                .for_each(|((env, pending), slot)| step_one(env, pending, slot, mode));
+        };
+        run_in(pool, work);
+        Ok(())
+    }
+}
+
+/// Run `f` on `pool`, or on rayon's global pool.
+fn run_in<R: Send>(pool: &Option<rayon::ThreadPool>, f: impl FnOnce() -> R + Send) -> R {
+    match pool {
+        Some(p) => p.install(f),
+        None => f(),
+    }
+}
+
+/// One environment's share of [`VecEnv::step`].
+fn step_one(env: &mut Env, pending: &mut bool, s: Slot<'_>, mode: Autoreset) {
+    if mode == Autoreset::NextStep && *pending {
+        env.reset(None, s.obs);
+        *s.reward = 0.0;
+        *s.terminated = false;
+        *s.truncated = false;
+        *pending = false;
+        return;
+    }
+    // Sizes were checked and every environment is live here (ended ones were reset), so the
+    // step cannot be refused; an impossible refusal reads as a terminated episode.
+    let step = env.step(s.action, s.obs).unwrap_or(super::Step {
+        reward: 0.0,
+        terminated: true,
+        truncated: false,
+    });
+    *s.reward = step.reward;
+    *s.terminated = step.terminated;
+    *s.truncated = step.truncated;
+    let ended = step.terminated || step.truncated;
+    match mode {
+        Autoreset::NextStep => *pending = ended,
+        Autoreset::SameStep => {
+            if let Some(m) = s.final_mask {
+                *m = ended;
+            }
+            if ended {
+                if let Some(f) = s.final_obs {
+                    f.copy_from_slice(s.obs);
+                }
+                env.reset(None, s.obs);
+            }
+        }
+    }
+}
+
+fn check(what: &'static str, got: usize, expected: usize) -> Result<(), EnvError> {
+    if got == expected {
+        Ok(())
+    } else {
+        Err(EnvError::Size {
+            what,
+            expected,
+            got,
+        })
+    }
+}

@@ -1,0 +1,236 @@
+//! Learning environments: trajectory tracking as a Gymnasium-style task on the steppable
+//! simulation, for one vehicle ([`Env`]) or a batch stepped in parallel ([`batch::VecEnv`]).
+//! The Python module's `neuroquad/Track-v0` and its vector environment wrap exactly these, so
+//! a Rust program trains or evaluates on the same numbers.
+//!
+//! - [`task`]: the observation layout, the action mappings (normalised rotor thrusts, or
+//!   collective thrust + body rates through the inner rate loop of `neuroquad_core::rate`), the
+//!   reward and the termination rules, documented there;
+//! - [`Env`]: one episode of a [`Simulation`] driven by actions: `reset(seed)`, `step(action)`;
+//! - [`batch`]: N environments stepped together with Gymnasium 1.x autoreset semantics.
+//!
+//! # Seeds
+//!
+//! `reset(Some(s))` flies seed `s` (the same wind and sensor noise as `neuroquad run --seed s`)
+//! and makes `s` the environment's base seed; each later `reset(None)` flies
+//! `derive_seed(base, n)` for its count `n = 1, 2, ...` since that seeding. An environment never
+//! seeded starts from the scenario's own seed. A batch seeded with `s` seeds environment `i`
+//! with `s + i` (Gymnasium's convention) and its autoresets are `reset(None)`: N single
+//! environments seeded `s + i` and reset without a seed after each episode step exactly like
+//! the batch.
+//!
+//! ```
+//! use neuroquad_sim::env::{Env, TaskConfig};
+//! use neuroquad_sim::source::{load, ScenarioSource};
+//! use neuroquad_sim::Simulation;
+//! use std::sync::Arc;
+//!
+//! let sc = load(&ScenarioSource::Builtin("circle_wind".into()), &[])?;
+//! let mut env = Env::new(Arc::new(Simulation::new(sc)?), TaskConfig::default())?;
+//! let mut obs = vec![0.0f32; env.observation_size()];
+//! env.reset(Some(7), &mut obs);
+//! let mut total = 0.0;
+//! for _ in 0..50 {
+//!     let step = env.step(&[0.0; 4], &mut obs)?; // hover thrust on every rotor
+//!     total += step.reward;
+//! }
+//! assert!(total > 0.0 && obs[8] > 0.9); // still near 1 m up after a second
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+pub mod batch;
+pub mod task;
+
+pub use batch::{Autoreset, StepBuffers, VecEnv};
+pub use task::{ActionMode, Reward, Task, TaskConfig, ACTION_SIZE};
+
+use crate::error::ConfigError;
+use crate::runner::{derive_seed, Episode, Simulation, Status};
+use std::sync::Arc;
+use thiserror::Error;
+
+/// Why an environment refused a call.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum EnvError {
+    /// `step` before the first `reset`, or after the episode ended.
+    #[error("the episode {0}; call reset before stepping")]
+    NeedsReset(&'static str),
+    /// A buffer of the wrong length.
+    #[error("{what}: expected {expected} numbers, got {got}")]
+    Size {
+        /// Which buffer.
+        what: &'static str,
+        /// Its required length.
+        expected: usize,
+        /// The length given.
+        got: usize,
+    },
+}
+
+/// The result of one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Step {
+    /// The step's reward.
+    pub reward: f64,
+    /// The episode failed (see [`task`]).
+    pub terminated: bool,
+    /// The episode hit its time limit.
+    pub truncated: bool,
+}
+
+/// One vehicle on a trajectory-tracking task (see the module documentation).
+#[derive(Debug, Clone)]
+pub struct Env {
+    episode: Episode<Arc<Simulation>>,
+    task: Task,
+    base_seed: u64,
+    resets: u64,
+    previous: [f64; ACTION_SIZE],
+    steps: usize,
+    /// Whether the current episode can be stepped.
+    live: bool,
+    /// Whether `reset` was ever called.
+    started: bool,
+}
+
+impl Env {
+    /// The task `cfg` on `sim`. Call [`Env::reset`] before the first step.
+    pub fn new(sim: Arc<Simulation>, cfg: TaskConfig) -> Result<Env, ConfigError> {
+        let task = Task::new(cfg, *sim.params())?;
+        let seed = sim.scenario().seed;
+        Ok(Env {
+            episode: Episode::new(sim, seed),
+            task,
+            base_seed: seed,
+            resets: 0,
+            previous: [0.0; ACTION_SIZE],
+            steps: 0,
+            live: false,
+            started: false,
+        })
+    }
+
+    /// The task.
+    pub fn task(&self) -> &Task {
+        &self.task
+    }
+
+    /// The episode being flown (its true state, status, error, metrics).
+    pub fn episode(&self) -> &Episode<Arc<Simulation>> {
+        &self.episode
+    }
+
+    /// Length of the observation vector.
+    pub fn observation_size(&self) -> usize {
+        self.task.config().observation_size()
+    }
+
+    /// Steps since the last reset.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// True while the episode can be stepped (reset and not ended).
+    pub fn is_live(&self) -> bool {
+        self.live
+    }
+
+    /// Start a new episode (seeded as the module documentation says) and write its first
+    /// observation into `obs`; returns the seed flown.
+    ///
+    /// # Panics
+    /// If `obs` is shorter than [`Env::observation_size`] (use [`Env::try_reset`] to get an
+    /// error instead).
+    pub fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> u64 {
+        self.try_reset(seed, obs)
+            .expect("the observation buffer has the observation's length")
+    }
+
+    /// [`Env::reset`], refusing a wrong-sized buffer.
+    pub fn try_reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<u64, EnvError> {
+        self.check("observation", obs.len(), self.observation_size())?;
+        if let Some(s) = seed {
+            self.base_seed = s;
+            self.resets = 0;
+        }
+        let flown = if self.resets == 0 {
+            self.base_seed
+        } else {
+            derive_seed(self.base_seed, self.resets)
+        };
+        self.resets += 1;
+        self.episode.reset(flown);
+        self.previous = [0.0; ACTION_SIZE];
+        self.steps = 0;
+        self.live = true;
+        self.started = true;
+        self.observe(obs);
+        Ok(flown)
+    }
+
+    /// Write the current observation into `obs` (length [`Env::observation_size`]).
+    pub fn observe(&self, obs: &mut [f32]) {
+        let o = self.episode.observation();
+        self.task.observe(self.episode.simulation(), &o, obs);
+    }
+
+    /// Fly one control period with `action` (four numbers, see [`task`]) and write the next
+    /// observation into `obs`.
+    pub fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<Step, EnvError> {
+        self.check("action", action.len(), ACTION_SIZE)?;
+        self.check("observation", obs.len(), self.observation_size())?;
+        if !self.live {
+            return Err(EnvError::NeedsReset(if self.started {
+                "has ended"
+            } else {
+                "has not started"
+            }));
+        }
+        let a: [f64; ACTION_SIZE] = core::array::from_fn(|i| f64::from(action[i]));
+        let o = self.episode.observation();
+        match self.task.command(&a, &o) {
+            Some(cmd) => {
+                // The episode is running (`live`), so stepping cannot fail.
+                let _ = self.episode.step_command(&cmd, None);
+            }
+            None => self
+                .episode
+                .abort("the rate loop refused a non-finite observed body rate"),
+        }
+        self.steps += 1;
+        let status = self.episode.status();
+        let failed = status == Status::Failed;
+        let truncated = !failed
+            && (status == Status::Completed
+                || self.task.config().max_steps.is_some_and(|m| self.steps >= m));
+        let sim = self.episode.simulation();
+        let r = sim.reference().point(self.episode.k());
+        let reward = self.task.reward(
+            &self.episode.state().body,
+            &r,
+            &a,
+            &self.previous,
+            failed,
+        );
+        self.previous = a;
+        self.live = !(failed || truncated);
+        self.observe(obs);
+        Ok(Step {
+            reward,
+            terminated: failed,
+            truncated,
+        })
+    }
+
+    fn check(&self, what: &'static str, got: usize, expected: usize) -> Result<(), EnvError> {
+        if got == expected {
+            Ok(())
+        } else {
+            Err(EnvError::Size {
+                what,
+                expected,
+                got,
+            })
+        }
+    }
+}

@@ -1,0 +1,307 @@
+//! The learning environments: a batch equals its environments stepped one by one (whatever the
+//! thread count, across autoresets), seeds reproduce episodes, the rate-action loop contracts
+//! by its designed pole on the truth plant, and reward, termination and truncation follow the
+//! task's documented rules. Also: a run kept in memory writes the same folder as `fly`.
+
+use neuroquad_core::rate::RateGains;
+use neuroquad_sim::env::{
+    ActionMode, Autoreset, Env, EnvError, StepBuffers, TaskConfig, VecEnv, ACTION_SIZE,
+};
+use neuroquad_sim::eval::recorded::record;
+use neuroquad_sim::eval::run::{fly, RunFiles};
+use neuroquad_sim::source::{load, ScenarioSource};
+use neuroquad_sim::{Scenario, Simulation};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::sync::Arc;
+
+fn circle() -> Arc<Simulation> {
+    let sc = load(&ScenarioSource::Builtin("circle_wind".into()), &[]).unwrap();
+    Arc::new(Simulation::new(sc).unwrap())
+}
+
+fn hover() -> Arc<Simulation> {
+    let sc = Scenario::from_toml(
+        r#"
+        name = "hover"
+        duration_s = 20.0
+        [trajectory.path]
+        kind = "hover"
+        position_m = [0.0, 0.0, 1.0]
+        "#,
+    )
+    .unwrap();
+    Arc::new(Simulation::new(sc).unwrap())
+}
+
+/// Random actions near hover, from a fixed stream: episodes end by the step limit and, with
+/// the wider spread, by crashes.
+fn actions(rng: &mut ChaCha8Rng, n: usize, spread: f32) -> Vec<f32> {
+    (0..n * ACTION_SIZE)
+        .map(|_| rng.random_range(-spread..spread))
+        .collect()
+}
+
+struct Batch {
+    obs: Vec<f32>,
+    rewards: Vec<f64>,
+    terminated: Vec<bool>,
+    truncated: Vec<bool>,
+    final_obs: Vec<f32>,
+    final_mask: Vec<bool>,
+}
+
+impl Batch {
+    fn new(n: usize, d: usize) -> Self {
+        Batch {
+            obs: vec![0.0; n * d],
+            rewards: vec![0.0; n],
+            terminated: vec![false; n],
+            truncated: vec![false; n],
+            final_obs: vec![0.0; n * d],
+            final_mask: vec![false; n],
+        }
+    }
+
+    fn buffers(&mut self) -> StepBuffers<'_> {
+        StepBuffers {
+            obs: &mut self.obs,
+            rewards: &mut self.rewards,
+            terminated: &mut self.terminated,
+            truncated: &mut self.truncated,
+            final_obs: &mut self.final_obs,
+            final_mask: &mut self.final_mask,
+        }
+    }
+}
+
+fn task(max_steps: usize, action: ActionMode) -> TaskConfig {
+    TaskConfig {
+        max_steps: Some(max_steps),
+        action,
+        ..TaskConfig::default()
+    }
+}
+
+#[test]
+fn a_batch_equals_its_environments_stepped_one_by_one() {
+    let sim = circle();
+    let (n, steps) = (6, 70);
+    for action in [ActionMode::RotorThrusts, ActionMode::named("rates").unwrap()] {
+        let cfg = task(25, action);
+        let mut single: Vec<Env> = (0..n)
+            .map(|_| Env::new(sim.clone(), cfg.clone()).unwrap())
+            .collect();
+        let d = single[0].observation_size();
+        let mut expected_obs = vec![0.0f32; n * d];
+        for (i, env) in single.iter_mut().enumerate() {
+            env.reset(Some(40 + i as u64), &mut expected_obs[i * d..(i + 1) * d]);
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let plan: Vec<Vec<f32>> = (0..steps).map(|_| actions(&mut rng, n, 0.6)).collect();
+
+        // The reference: one by one, NEXT_STEP autoreset done by hand.
+        let mut want = Vec::new();
+        let mut pending = vec![false; n];
+        let mut ended = 0;
+        for a in &plan {
+            let mut b = Batch::new(n, d);
+            for i in 0..n {
+                let o = &mut b.obs[i * d..(i + 1) * d];
+                if pending[i] {
+                    single[i].reset(None, o);
+                    pending[i] = false;
+                    continue;
+                }
+                let s = single[i].step(&a[i * 4..(i + 1) * 4], o).unwrap();
+                (b.rewards[i], b.terminated[i], b.truncated[i]) =
+                    (s.reward, s.terminated, s.truncated);
+                pending[i] = s.terminated || s.truncated;
+                ended += pending[i] as usize;
+            }
+            want.push(b);
+        }
+        assert!(ended >= n * 2, "the plan must cross episode ends ({ended})");
+
+        for threads in [Some(1), Some(2), None] {
+            let mut v = VecEnv::new(sim.clone(), cfg.clone(), n, Autoreset::NextStep, threads)
+                .unwrap();
+            let mut b = Batch::new(n, d);
+            v.reset(Some(40), &mut b.obs).unwrap();
+            assert_eq!(b.obs, expected_obs, "reset, {threads:?} threads");
+            for (k, (a, w)) in plan.iter().zip(&want).enumerate() {
+                v.step(a, b.buffers()).unwrap();
+                let bits = |x: &[f32]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&b.obs), bits(&w.obs), "obs at step {k}, {threads:?}");
+                assert_eq!(b.rewards, w.rewards, "rewards at step {k}");
+                assert_eq!(b.terminated, w.terminated, "terminated at step {k}");
+                assert_eq!(b.truncated, w.truncated, "truncated at step {k}");
+            }
+        }
+    }
+}
+
+#[test]
+fn same_step_autoreset_returns_the_next_episode_and_keeps_the_final_observation() {
+    let sim = circle();
+    let cfg = task(10, ActionMode::RotorThrusts);
+    let n = 3;
+    let mut v = VecEnv::new(sim.clone(), cfg.clone(), n, Autoreset::SameStep, None).unwrap();
+    let mut single = Env::new(sim, cfg).unwrap();
+    let d = single.observation_size();
+    let mut b = Batch::new(n, d);
+    v.reset(Some(3), &mut b.obs).unwrap();
+    let mut one = vec![0.0f32; d];
+    single.reset(Some(3), &mut one);
+    let hover = vec![0.0f32; n * 4];
+    for k in 0..10 {
+        v.step(&hover, b.buffers()).unwrap();
+        let s = single.step(&hover[..4], &mut one).unwrap();
+        assert_eq!(b.truncated[0], s.truncated, "step {k}");
+        assert_eq!(b.rewards[0], s.reward);
+        if k < 9 {
+            assert_eq!(&b.obs[..d], &one[..]);
+            assert!(!b.final_mask.iter().any(|m| *m));
+        }
+    }
+    // Step 10 ended every episode: its final observation is kept, the next one is returned.
+    assert!(b.final_mask.iter().all(|m| *m));
+    assert_eq!(&b.final_obs[..d], &one[..]);
+    single.reset(None, &mut one);
+    assert_eq!(&b.obs[..d], &one[..]);
+}
+
+#[test]
+fn seeds_reproduce_episodes_and_distinct_seeds_differ() {
+    let sim = circle();
+    let fly = |seed: Option<u64>, env: &mut Env| -> Vec<f32> {
+        let mut o = vec![0.0f32; env.observation_size()];
+        env.reset(seed, &mut o);
+        for _ in 0..100 {
+            let s = env.step(&[0.0; 4], &mut o).unwrap();
+            assert!(!s.terminated && !s.truncated);
+        }
+        o
+    };
+    let mut env = Env::new(sim.clone(), TaskConfig::default()).unwrap();
+    let a = fly(Some(11), &mut env);
+    let b = fly(Some(11), &mut env);
+    let c = fly(Some(12), &mut env);
+    assert_eq!(a, b);
+    assert_ne!(a, c, "the turbulence is seeded");
+    // The unseeded resets after a seeded one are a fixed stream.
+    let after: Vec<Vec<f32>> = (0..2).map(|_| fly(None, &mut env)).collect();
+    let again = fly(Some(12), &mut env);
+    assert_eq!(again, c);
+    assert_eq!(fly(None, &mut env), after[0]);
+    assert_ne!(after[0], after[1]);
+}
+
+#[test]
+fn the_rate_action_contracts_the_rate_error_by_the_designed_pole() {
+    let sim = hover();
+    let gains = RateGains::DEFAULT;
+    let cfg = task(
+        100,
+        ActionMode::CollectiveRates {
+            max_rates: [1.0; 3],
+            gains,
+        },
+    );
+    let mut env = Env::new(sim.clone(), cfg).unwrap();
+    let mut o = vec![0.0f32; env.observation_size()];
+    env.reset(None, &mut o);
+    let want = [0.3, -0.2, 0.25];
+    let mut err: Vec<[f64; 3]> = Vec::new();
+    for _ in 0..6 {
+        let b = env.episode().state().body;
+        err.push([b.p - want[0], b.q - want[1], b.r - want[2]]);
+        env.step(&[0.0, 0.3, -0.2, 0.25], &mut o).unwrap();
+    }
+    for i in 0..3 {
+        let pole = gains.pole(i, sim.params().ts);
+        for k in 0..5 {
+            let ratio = err[k + 1][i] / err[k][i];
+            // The truth plant integrates the held moment with RK4 while the rates change: the
+            // gyroscopic cancellation is exact only at the sample. Measured: within 1.0e-3.
+            assert!((ratio - pole).abs() < 2e-3, "axis {i} step {k}: {ratio} vs {pole}");
+        }
+    }
+}
+
+#[test]
+fn reward_termination_and_truncation_follow_the_task() {
+    let sim = hover();
+    // Hover thrust on the reference: nothing to pay but the alive bonus (the vehicle starts at
+    // rest on the hover point and the nominal hover thrust balances the true weight).
+    let mut env = Env::new(sim.clone(), task(40, ActionMode::RotorThrusts)).unwrap();
+    let mut o = vec![0.0f32; env.observation_size()];
+    env.reset(None, &mut o);
+    let s = env.step(&[0.0; 4], &mut o).unwrap();
+    assert!((s.reward - 1.0).abs() < 1e-6, "{}", s.reward);
+    assert!(!s.terminated && !s.truncated);
+    for k in 1..40 {
+        let s = env.step(&[0.0; 4], &mut o).unwrap();
+        assert_eq!(s.truncated, k == 39, "step {k}");
+    }
+    assert!(matches!(
+        env.step(&[0.0; 4], &mut o),
+        Err(EnvError::NeedsReset(_))
+    ));
+    // No thrust: the vehicle falls until it is lost (terminated, charged the failure weight).
+    let mut env = Env::new(sim.clone(), TaskConfig::default()).unwrap();
+    env.reset(None, &mut o);
+    let mut last = None;
+    for _ in 0..1000 {
+        let s = env.step(&[-1.0; 4], &mut o).unwrap();
+        if s.terminated || s.truncated {
+            last = Some(s);
+            break;
+        }
+    }
+    let s = last.expect("the fall ends the episode");
+    assert!(s.terminated && !s.truncated);
+    assert!(s.reward < -9.0, "{}", s.reward);
+    assert!(env.episode().error().unwrap().contains("max_position_error_m"));
+    // The observation layout: the tracking error of z is z - z_ref.
+    let names = env.task().config().observation_names();
+    let iz = names.iter().position(|n| n == "err_z").unwrap();
+    let ref_z = sim.reference().point(env.episode().k()).pos.z;
+    let z = env.episode().observation().state.z;
+    assert!((f64::from(o[iz]) - (z - ref_z)).abs() < 1e-5);
+    // A wrong-sized action is refused by name.
+    env.reset(None, &mut o);
+    let e = env.step(&[0.0; 3], &mut o).unwrap_err();
+    assert_eq!(e.to_string(), "action: expected 4 numbers, got 3");
+}
+
+#[test]
+fn a_recorded_run_writes_the_folder_fly_writes() {
+    let sc = load(
+        &ScenarioSource::Builtin("circle_wind".into()),
+        &["duration_s=15".into()],
+    )
+    .unwrap();
+    let root = std::env::temp_dir().join(format!("neuroquad-recorded-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    for c in ["neural-smc", "se3"] {
+        let flown = fly(sc.clone(), Some(c), &root.join("fly"), RunFiles::default()).unwrap();
+        let sim = Simulation::new(sc.clone()).unwrap();
+        let mut ctrl = sim.controller(Some(c)).unwrap();
+        let run = record(&sim, ctrl.as_mut());
+        run.write(&root.join("mem")).unwrap();
+        let read = |d: &str, f: &str| std::fs::read(root.join(d).join(f)).unwrap();
+        assert_eq!(read("fly", "timeseries.csv"), read("mem", "timeseries.csv"), "{c}");
+        // Same summary but for the wall-clock fields.
+        let mut a = flown.summary.clone();
+        let mut b = run.summary.clone();
+        for s in [&mut a, &mut b] {
+            s.wall_s = 0.0;
+            s.steps_per_s = 0.0;
+            s.cost_s = Default::default();
+        }
+        assert_eq!(a, b, "{c}");
+        assert_eq!(run.columns.rows(), 750);
+    }
+    let _ = std::fs::remove_dir_all(&root);
+}
