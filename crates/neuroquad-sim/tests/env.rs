@@ -289,7 +289,7 @@ fn a_recorded_run_writes_the_folder_fly_writes() {
         let sim = Simulation::new(sc.clone()).unwrap();
         let mut ctrl = sim.controller(Some(c)).unwrap();
         let run = record(&sim, ctrl.as_mut());
-        run.write(&root.join("mem")).unwrap();
+        run.write(&root.join("mem"), RunFiles::default()).unwrap();
         let read = |d: &str, f: &str| std::fs::read(root.join(d).join(f)).unwrap();
         assert_eq!(read("fly", "timeseries.csv"), read("mem", "timeseries.csv"), "{c}");
         // Same summary but for the wall-clock fields.

@@ -142,15 +142,25 @@ impl VecEnv {
     /// Reset every environment (`seed`: environment `i` gets `seed + i`, wrapping) and write
     /// the first observations into `obs` (`N x observation_size`).
     pub fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<(), EnvError> {
+        let seeds: Vec<Option<u64>> = (0..self.len())
+            .map(|i| seed.map(|s| s.wrapping_add(i as u64)))
+            .collect();
+        self.reset_seeds(&seeds, obs)
+    }
+
+    /// Reset environment `i` with `seeds[i]` (`None`: its next unseeded episode) and write the
+    /// first observations into `obs`.
+    pub fn reset_seeds(&mut self, seeds: &[Option<u64>], obs: &mut [f32]) -> Result<(), EnvError> {
         let d = self.observation_size();
+        check("seeds", seeds.len(), self.len())?;
         check("observation", obs.len(), self.len() * d)?;
         let envs = &mut self.envs;
         let work = move || {
             envs.par_iter_mut()
                 .zip(obs.par_chunks_mut(d))
-                .enumerate()
-                .for_each(|(i, (env, o))| {
-                    env.reset(seed.map(|s| s.wrapping_add(i as u64)), o);
+                .zip(seeds.par_iter())
+                .for_each(|((env, o), seed)| {
+                    env.reset(*seed, o);
                 });
         };
         run_in(&self.pool, work);

@@ -25,6 +25,7 @@
 
 use crate::eval::files::{write_json, AtomicFile, FileError};
 use crate::eval::record::{Recorder, TimeseriesWriter};
+use crate::eval::run::RunFiles;
 use crate::eval::store::ColumnStore;
 use crate::eval::summary::Summary;
 use crate::eval::EvalError;
@@ -66,10 +67,10 @@ pub fn record(sim: &Simulation, controller: &mut dyn Controller) -> RecordedRun 
 }
 
 impl RecordedRun {
-    /// Write `dir/timeseries.csv` (unless the scenario's `[output] csv = false`) and
-    /// `dir/summary.json`, as [`run::fly`](crate::eval::run::fly) does.
-    pub fn write(&self, dir: &Path) -> Result<(), EvalError> {
-        if self.scenario.output.csv {
+    /// Write `dir/timeseries.csv` (if `files.timeseries` and the scenario's `[output] csv`
+    /// allow it) and `dir/summary.json`, as [`run::fly`](crate::eval::run::fly) does.
+    pub fn write(&self, dir: &Path, files: RunFiles) -> Result<(), EvalError> {
+        if files.timeseries && self.scenario.output.csv {
             let path = dir.join("timeseries.csv");
             let wrap = |e: std::io::Error| FileError {
                 action: "writing",

@@ -1,0 +1,183 @@
+//! Python values to the library's types and back: the scenario argument, `set=` settings,
+//! states, reference windows and thrusts as NumPy arrays.
+
+use neuroquad_core::reference::RefWindow;
+use neuroquad_core::state::{State, Thrusts};
+use neuroquad_sim::source::ScenarioSource;
+use numpy::{PyArray1, PyArray2, PyReadonlyArray1};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use std::path::Path;
+
+/// The columns of a reference window array (one row per sample `k`, `k+1`, `k+2`).
+pub const REFERENCE_FIELDS: [&str; 11] = [
+    "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az", "yaw", "yaw_rate",
+];
+
+/// The scenario argument: an `os.PathLike` is a file; a string is a file if that path exists,
+/// TOML text if it holds a newline or `=`, and otherwise a built-in name (an unknown name is
+/// reported with the built-ins by the library).
+pub fn source(obj: &Bound<'_, PyAny>) -> PyResult<ScenarioSource> {
+    if obj.is_instance_of::<PyString>() {
+        let s: String = obj.extract()?;
+        let s = s.as_str();
+        if Path::new(s).exists() {
+            return Ok(ScenarioSource::File(s.into()));
+        }
+        if s.contains('\n') || s.contains('=') {
+            return Ok(ScenarioSource::Text(s.to_string()));
+        }
+        return Ok(ScenarioSource::Builtin(s.to_string()));
+    }
+    let os = obj.py().import("os")?;
+    if obj.is_instance(&os.getattr("PathLike")?)? {
+        let p: String = os.call_method1("fspath", (obj,))?.extract()?;
+        return Ok(ScenarioSource::File(p.into()));
+    }
+    Err(PyTypeError::new_err(
+        "scenario: expected a built-in name, a path or TOML text",
+    ))
+}
+
+/// A Python value as a TOML value (for a `set=` setting).
+fn toml_value(key: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+    if v.is_instance_of::<PyBool>() {
+        return Ok(toml::Value::Boolean(v.extract()?));
+    }
+    if v.is_instance_of::<PyInt>() {
+        return Ok(toml::Value::Integer(v.extract()?));
+    }
+    if v.is_instance_of::<PyFloat>() {
+        return Ok(toml::Value::Float(v.extract()?));
+    }
+    if v.is_instance_of::<PyString>() {
+        return Ok(toml::Value::String(v.extract()?));
+    }
+    if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        let items = v
+            .try_iter()?
+            .map(|x| toml_value(key, &x?))
+            .collect::<PyResult<Vec<_>>>()?;
+        return Ok(toml::Value::Array(items));
+    }
+    // NumPy scalars and anything else float-like.
+    if let Ok(f) = v.extract::<f64>() {
+        return Ok(toml::Value::Float(f));
+    }
+    Err(PyTypeError::new_err(format!(
+        "set[{key:?}]: expected a number, a bool, a string or a list of them"
+    )))
+}
+
+/// `set=`: a mapping `{dotted key: value}` or a sequence of `"KEY=VALUE"` strings (the CLI's
+/// `--set`), as the library's `KEY=VALUE` settings, in order.
+pub fn settings(set: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<String>> {
+    let Some(set) = set else {
+        return Ok(Vec::new());
+    };
+    if set.is_none() {
+        return Ok(Vec::new());
+    }
+    if let Ok(d) = set.cast::<PyDict>() {
+        return d
+            .iter()
+            .map(|(k, v)| {
+                let key: String = k
+                    .extract()
+                    .map_err(|_| PyTypeError::new_err("set: keys must be strings"))?;
+                Ok(format!("{key}={}", toml_value(&key, &v)?))
+            })
+            .collect();
+    }
+    if set.is_instance_of::<PyString>() {
+        return Ok(vec![set.extract()?]);
+    }
+    set.try_iter()
+        .map_err(|_| PyTypeError::new_err("set: expected a dict or a list of \"KEY=VALUE\""))?
+        .map(|s| {
+            s?.extract::<String>()
+                .map_err(|_| PyTypeError::new_err("set: expected \"KEY=VALUE\" strings"))
+        })
+        .collect()
+}
+
+/// A list of strings, or `None` as empty.
+pub fn strings(obj: Option<&Bound<'_, PyAny>>, what: &str) -> PyResult<Vec<String>> {
+    let Some(obj) = obj else {
+        return Ok(Vec::new());
+    };
+    if obj.is_none() {
+        return Ok(Vec::new());
+    }
+    if obj.is_instance_of::<PyString>() {
+        return Ok(vec![obj.extract()?]);
+    }
+    obj.try_iter()?
+        .map(|s| {
+            s?.extract::<String>()
+                .map_err(|_| PyTypeError::new_err(format!("{what}: expected strings")))
+        })
+        .collect()
+}
+
+/// The state as a `(12,)` array in the paper's order ([`neuroquad_core::state::STATE_NAMES`]).
+pub fn state_array<'py>(py: Python<'py>, x: &State) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_slice(py, &x.to_array())
+}
+
+/// The reference window as a `(3, 11)` array, columns [`REFERENCE_FIELDS`].
+pub fn reference_array<'py>(py: Python<'py>, r: &RefWindow) -> Bound<'py, PyArray2<f64>> {
+    let rows: Vec<Vec<f64>> = r
+        .points
+        .iter()
+        .map(|p| {
+            let mut v = Vec::with_capacity(REFERENCE_FIELDS.len());
+            v.extend(p.pos.iter());
+            v.extend(p.vel.iter());
+            v.extend(p.acc.iter());
+            v.push(p.yaw);
+            v.push(p.yaw_rate);
+            v
+        })
+        .collect();
+    PyArray2::from_vec2(py, &rows).expect("three rows of equal length")
+}
+
+/// Four thrusts from a NumPy array, list or tuple; `what` names the source in errors.
+pub fn thrusts(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Thrusts> {
+    let values: Vec<f64> = if let Ok(a) = obj.extract::<PyReadonlyArray1<'_, f64>>() {
+        match a.as_slice() {
+            Ok(s) => s.to_vec(),
+            Err(_) => a.as_array().iter().copied().collect(),
+        }
+    } else {
+        obj.extract().map_err(|_| {
+            PyTypeError::new_err(format!("{what}: expected four thrusts in N (a sequence)"))
+        })?
+    };
+    let t: [f64; 4] = values.as_slice().try_into().map_err(|_| {
+        PyValueError::new_err(format!(
+            "{what}: expected four thrusts in N, got {}",
+            values.len()
+        ))
+    })?;
+    if let Some(i) = t.iter().position(|v| !v.is_finite()) {
+        return Err(PyValueError::new_err(format!(
+            "{what}: thrust T{} is not finite ({})",
+            i + 1,
+            t[i]
+        )));
+    }
+    Ok(Thrusts(t))
+}
+
+/// The library's JSON text of `value`, parsed by Python's `json` (so a dict with exactly the
+/// keys and numbers of the file the library writes).
+pub fn json_value<'py, T: serde::Serialize + ?Sized>(
+    py: Python<'py>,
+    value: &T,
+) -> PyResult<Bound<'py, PyAny>> {
+    let text = neuroquad_sim::eval::files::json_text(value);
+    py.import("json")?.call_method1("loads", (text,))
+}

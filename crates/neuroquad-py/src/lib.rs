@@ -1,0 +1,60 @@
+//! `neuroquad._core`: the Python module's native part. It converts Python values to the
+//! library's types and calls `neuroquad-sim` / `neuroquad-core`; it holds no simulation logic
+//! (the house rule for front ends). What each piece wraps:
+//!
+//! | module | Python | library |
+//! | --- | --- | --- |
+//! | [`results`] | `run`, `Result` | `source::load`, `Simulation`, `eval::recorded` (run in memory, same folder as `fly`) |
+//! | [`controller`] | a Python controller | adapted to `neuroquad_core::Controller` |
+//! | [`sim`] | `Sim`, `Observation` | `Episode` |
+//! | [`env`] | `Env`, `VecEnv` | `env::{Env, VecEnv}` (the tracking task, batched with rayon) |
+//! | [`evaluation`] | `scenarios`, `controllers`, `sweep`, `compare` | `scenario::BUILTINS`, `controllers::NAMES`, `eval::{sweep, compare}` |
+//! | [`errors`] | `ScenarioError`, `EpisodeEnded` | `LoadError`, `ConfigError`, `EvalError`, `EnvError` |
+//! | [`convert`] | arguments, arrays | `ScenarioSource`, `KEY=VALUE` settings, `State`, `RefWindow` |
+//!
+//! Long Rust work (a run with a built-in controller, a sweep, a batch step) runs with the
+//! interpreter detached (`Python::detach`), so other Python threads go on meanwhile.
+
+mod controller;
+mod convert;
+mod env;
+mod errors;
+mod evaluation;
+mod results;
+mod sim;
+
+use pyo3::prelude::*;
+
+/// The native part of neuroquad (import `neuroquad`, not this module).
+#[pymodule]
+#[pyo3(name = "_core")]
+fn neuroquad_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("ScenarioError", py.get_type::<errors::ScenarioError>())?;
+    m.add("EpisodeEnded", py.get_type::<errors::EpisodeEnded>())?;
+    m.add("STATE_NAMES", neuroquad_core::state::STATE_NAMES.to_vec())?;
+    m.add("REFERENCE_FIELDS", convert::REFERENCE_FIELDS.to_vec())?;
+    m.add(
+        "CONTROLLERS",
+        neuroquad_sim::controllers::NAMES.to_vec(),
+    )?;
+    m.add(
+        "ACTION_MODES",
+        neuroquad_sim::env::ActionMode::NAMES.to_vec(),
+    )?;
+    m.add("REWARD_KEYS", neuroquad_sim::env::Reward::KEYS.to_vec())?;
+    m.add_class::<results::RunResult>()?;
+    m.add_class::<sim::Observation>()?;
+    m.add_class::<sim::Sim>()?;
+    m.add_class::<env::PyEnv>()?;
+    m.add_class::<env::PyVecEnv>()?;
+    m.add_class::<evaluation::SweepResult>()?;
+    m.add_class::<evaluation::CompareResult>()?;
+    m.add_function(wrap_pyfunction!(results::run, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluation::scenarios, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluation::controllers, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluation::sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluation::compare_pairs, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,260 @@
+//! `neuroquad.Sim`: the steppable simulation (an `Episode` of a `Simulation`), and the
+//! `Observation` it returns (also what a Python controller receives).
+
+use crate::convert;
+use crate::errors;
+use neuroquad_core::reference::RefWindow;
+use neuroquad_core::state::{State, Thrusts};
+use neuroquad_sim::runner::{Episode, Observation as Obs, Status};
+use neuroquad_sim::source::load;
+use neuroquad_sim::Simulation;
+use numpy::{PyArray1, PyArray2};
+use pyo3::prelude::*;
+use std::sync::Arc;
+
+/// What a controller sees at the start of a control period.
+///
+/// `state` is the measured state, shape (12,), in `STATE_NAMES` order (rad, rad/s, m, m/s; the
+/// vehicle's estimate once the scenario has an estimator); `reference` the reference window,
+/// shape (3, 11): rows `k, k+1, k+2`, columns `REFERENCE_FIELDS` (position, velocity,
+/// acceleration, yaw, yaw rate); `applied` the thrusts the rotors delivered over the previous
+/// period, shape (4,), N. Each attribute read makes a new array.
+#[pyclass(frozen, module = "neuroquad", name = "Observation")]
+pub struct Observation {
+    k: usize,
+    t: f64,
+    state: State,
+    reference: RefWindow,
+    applied: Thrusts,
+}
+
+impl Observation {
+    /// From the library's observation.
+    pub fn of(o: &Obs) -> Self {
+        Observation {
+            k: o.k,
+            t: o.t,
+            state: o.state,
+            reference: o.reference,
+            applied: o.applied,
+        }
+    }
+
+    /// From a controller's inputs at step `k`, time `t`.
+    pub fn from_parts(k: usize, t: f64, x: &State, r: &RefWindow, applied: &Thrusts) -> Self {
+        Observation {
+            k,
+            t,
+            state: *x,
+            reference: *r,
+            applied: *applied,
+        }
+    }
+}
+
+#[pymethods]
+impl Observation {
+    /// Step index `k`.
+    #[getter]
+    fn k(&self) -> usize {
+        self.k
+    }
+
+    /// Time `k Ts`, s.
+    #[getter]
+    fn t(&self) -> f64 {
+        self.t
+    }
+
+    /// The measured state, shape (12,).
+    #[getter]
+    fn state<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        convert::state_array(py, &self.state)
+    }
+
+    /// The reference window, shape (3, 11).
+    #[getter]
+    fn reference<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        convert::reference_array(py, &self.reference)
+    }
+
+    /// Thrusts delivered over the previous period, shape (4,), N.
+    #[getter]
+    fn applied<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.applied.0)
+    }
+
+    fn __repr__(&self) -> String {
+        let x = &self.state;
+        let r = self.reference.now();
+        format!(
+            "Observation(k={}, t={:.3}, position=({:.4}, {:.4}, {:.4}), reference=({:.4}, {:.4}, {:.4}))",
+            self.k, self.t, x.x, x.y, x.z, r.pos.x, r.pos.y, r.pos.z
+        )
+    }
+}
+
+/// The status of an episode as Python sees it.
+pub fn status_name(s: Status) -> &'static str {
+    match s {
+        Status::Running => "running",
+        Status::Completed => "completed",
+        Status::Failed => "failed",
+    }
+}
+
+/// A scenario stepped one control period at a time.
+///
+/// `Sim(scenario, seed=None, set=None)`: `scenario` is a built-in name, a TOML path or TOML
+/// text; `set` overrides keys as `neuroquad run --set` does; `seed` replaces the scenario's seed.
+/// `reset(seed=None)` starts again (seed None: the scenario's seed) and returns the first
+/// observation; `step(thrusts)` flies one period with four rotor thrusts in N (limited to
+/// `[0, Tmax]` by the actuators) and returns the next observation. Stepping an ended episode
+/// raises `EpisodeEnded`. A single step is a few microseconds of Rust: it keeps the
+/// interpreter attached (detaching would cost about as much as the step).
+#[pyclass(module = "neuroquad", name = "Sim")]
+pub struct Sim {
+    ep: Episode<Arc<Simulation>>,
+}
+
+#[pymethods]
+impl Sim {
+    #[new]
+    #[pyo3(signature = (scenario, seed = None, set = None))]
+    fn new(
+        scenario: &Bound<'_, PyAny>,
+        seed: Option<u64>,
+        set: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let src = convert::source(scenario)?;
+        let mut sc = load(&src, &convert::settings(set)?).map_err(errors::load)?;
+        if let Some(s) = seed {
+            sc.seed = s;
+        }
+        let origin = sc.name.clone();
+        let sim = Arc::new(Simulation::new(sc).map_err(|e| errors::config(&origin, e))?);
+        let seed = sim.scenario().seed;
+        Ok(Sim {
+            ep: Episode::new(sim, seed),
+        })
+    }
+
+    /// Start again from t = 0 with `seed` (None: the scenario's seed); the first observation.
+    #[pyo3(signature = (seed = None))]
+    fn reset(&mut self, seed: Option<u64>) -> Observation {
+        let seed = seed.unwrap_or(self.ep.simulation().scenario().seed);
+        self.ep.reset(seed);
+        Observation::of(&self.ep.observation())
+    }
+
+    /// Fly one control period with `thrusts` (four, N); the next observation.
+    fn step(&mut self, thrusts: &Bound<'_, PyAny>) -> PyResult<Observation> {
+        let t = convert::thrusts(thrusts, "thrusts")?;
+        self.ep.step(&t).map_err(errors::episode)?;
+        Ok(Observation::of(&self.ep.observation()))
+    }
+
+    /// The current observation.
+    fn observation(&self) -> Observation {
+        Observation::of(&self.ep.observation())
+    }
+
+    /// The true rigid-body state now (no sensor noise), shape (12,).
+    #[getter]
+    fn true_state<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        convert::state_array(py, &self.ep.state().body)
+    }
+
+    /// `"running"`, `"completed"` or `"failed"`.
+    #[getter]
+    fn status(&self) -> &'static str {
+        status_name(self.ep.status())
+    }
+
+    /// True while there are steps to fly.
+    #[getter]
+    fn running(&self) -> bool {
+        self.ep.is_running()
+    }
+
+    /// Why the episode failed, or None.
+    #[getter]
+    fn error(&self) -> Option<String> {
+        self.ep.error().map(str::to_string)
+    }
+
+    /// The next step index.
+    #[getter]
+    fn k(&self) -> usize {
+        self.ep.k()
+    }
+
+    /// Time of the next step, s.
+    #[getter]
+    fn t(&self) -> f64 {
+        self.ep.t()
+    }
+
+    /// The control period Ts, s.
+    #[getter]
+    fn ts(&self) -> f64 {
+        self.ep.simulation().params().ts
+    }
+
+    /// Control steps of the scenario.
+    #[getter]
+    fn steps(&self) -> usize {
+        self.ep.simulation().steps()
+    }
+
+    /// The seed of this episode.
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.ep.seed()
+    }
+
+    /// The scenario's name.
+    #[getter]
+    fn scenario(&self) -> String {
+        self.ep.simulation().scenario().name.clone()
+    }
+
+    /// The nominal hover thrust per rotor, m g / 4, N.
+    #[getter]
+    fn hover_thrust(&self) -> f64 {
+        self.ep.simulation().params().hover_thrust_per_rotor()
+    }
+
+    /// The nominal vehicle parameters a controller designs with (Table II unless the scenario's
+    /// `[vehicle]` changes them): mass (kg), inertia (kg m^2, three), thrust_max (N per rotor),
+    /// k_s (m), arm (m), rotor_height (m), gravity (m/s^2), ts (s).
+    #[getter]
+    fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+        let p = self.ep.simulation().params();
+        let d = pyo3::types::PyDict::new(py);
+        d.set_item("mass", p.mass)?;
+        d.set_item("inertia", p.inertia.to_vec())?;
+        d.set_item("thrust_max", p.thrust_max)?;
+        d.set_item("k_s", p.k_s)?;
+        d.set_item("arm", p.arm)?;
+        d.set_item("rotor_height", p.rotor_height)?;
+        d.set_item("gravity", p.gravity)?;
+        d.set_item("ts", p.ts)?;
+        Ok(d)
+    }
+
+    /// The metrics of the steps flown so far (the metric fields of `summary.json`).
+    fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        convert::json_value(py, &self.ep.outcome().metrics)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Sim({:?}, seed={}, k={}, status={})",
+            self.ep.simulation().scenario().name,
+            self.ep.seed(),
+            self.ep.k(),
+            status_name(self.ep.status())
+        )
+    }
+}

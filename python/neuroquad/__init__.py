@@ -1,0 +1,68 @@
+"""neuroquad from Python: the quadrotor simulator, its controllers and its evaluation, with
+the Rust core doing the flying.
+
+Runs and results::
+
+    import neuroquad
+    r = neuroquad.run("circle_wind", controller="se3", seed=7, set={"plant.cd": 0.08})
+    r.summary["pos_rmse_m"], r.timeseries["x"], r.to_pandas(), r.write("out/circle_wind")
+
+Your own controller: a callable ``f(obs) -> thrusts`` or an object with ``step(obs)`` (and
+optionally ``reset()``); ``obs`` is an :class:`Observation` (measured ``state`` (12,),
+``reference`` window (3, 11), ``applied`` thrusts (4,), ``k``, ``t``); it returns four rotor
+thrusts in N. It flies on the same plant as the built-in controllers
+(``neuroquad.run(s, controller=my_ctrl)``) and takes part in :func:`compare` under its name.
+
+Stepping: :class:`Sim` (``reset(seed)``, ``step(thrusts) -> Observation``). Learning:
+:mod:`neuroquad.gym` registers ``neuroquad/Track-v0`` and its vector environment. Evaluation:
+:func:`scenarios`, :func:`controllers`, :func:`sweep`, :func:`compare` mirror the CLI.
+
+Errors: a bad scenario raises :class:`ScenarioError` (a ``ValueError``) naming the key, as the
+CLI does; stepping an ended episode raises :class:`EpisodeEnded` (a ``RuntimeError``).
+"""
+
+from ._core import (
+    ACTION_MODES,
+    CONTROLLERS,
+    REFERENCE_FIELDS,
+    REWARD_KEYS,
+    STATE_NAMES,
+    CompareResult,
+    Env,
+    EpisodeEnded,
+    Observation,
+    Result,
+    ScenarioError,
+    Sim,
+    SweepResult,
+    VecEnv,
+    __version__,
+    compare,
+    controllers,
+    run,
+    scenarios,
+    sweep,
+)
+
+__all__ = [
+    "ACTION_MODES",
+    "CONTROLLERS",
+    "REFERENCE_FIELDS",
+    "REWARD_KEYS",
+    "STATE_NAMES",
+    "CompareResult",
+    "Env",
+    "EpisodeEnded",
+    "Observation",
+    "Result",
+    "ScenarioError",
+    "Sim",
+    "SweepResult",
+    "VecEnv",
+    "__version__",
+    "compare",
+    "controllers",
+    "run",
+    "scenarios",
+    "sweep",
+]

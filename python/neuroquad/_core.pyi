@@ -1,0 +1,280 @@
+"""Type stubs of neuroquad's native module (crates/neuroquad-py). Import ``neuroquad``."""
+
+import os
+from typing import Any, Callable, Dict, List, Mapping, Optional, Protocol, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+STATE_NAMES: List[str]
+"""The state's components in order: phi, theta, psi, p, q, r, x, y, z, u, v, w."""
+REFERENCE_FIELDS: List[str]
+"""The columns of a reference window: x, y, z, vx, vy, vz, ax, ay, az, yaw, yaw_rate."""
+CONTROLLERS: List[str]
+"""The built-in controllers."""
+ACTION_MODES: List[str]
+"""The environments' action modes: thrusts, rates."""
+REWARD_KEYS: List[str]
+"""The reward weights of the environments."""
+
+ScenarioSpec = Union[str, "os.PathLike[str]"]
+"""A built-in name, a path to a TOML file, or TOML text."""
+Settings = Union[Mapping[str, Any], Sequence[str], None]
+"""``{"plant.cd": 0.08}`` or ``["plant.cd=0.08"]`` (``neuroquad run --set``)."""
+Thrusts = Union[Sequence[float], npt.NDArray[np.float64]]
+
+class ScenarioError(ValueError):
+    """A scenario (or a setting of it) that cannot be used; the message names the key."""
+
+    key: Optional[str]
+    """The dotted key the error is about (None when it is not one key)."""
+
+class EpisodeEnded(RuntimeError):
+    """Stepping an episode that has ended: reset it first."""
+
+class Observation:
+    """What a controller sees at the start of a control period."""
+
+    @property
+    def k(self) -> int:
+        """Step index."""
+    @property
+    def t(self) -> float:
+        """Time k Ts, s."""
+    @property
+    def state(self) -> npt.NDArray[np.float64]:
+        """The measured state, shape (12,), in STATE_NAMES order."""
+    @property
+    def reference(self) -> npt.NDArray[np.float64]:
+        """The reference window, shape (3, 11): rows k, k+1, k+2; columns REFERENCE_FIELDS."""
+    @property
+    def applied(self) -> npt.NDArray[np.float64]:
+        """Thrusts delivered over the previous period, shape (4,), N."""
+
+class ControllerObject(Protocol):
+    """A Python controller with a state: ``reset()`` (optional) before each run, ``step(obs)``
+    each control period returning four rotor thrusts in N."""
+
+    def step(self, obs: Observation) -> Thrusts: ...
+
+Controller = Union[str, Callable[[Observation], Thrusts], ControllerObject, None]
+
+class Result:
+    """A run kept in memory (``neuroquad.run``)."""
+
+    @property
+    def summary(self) -> Dict[str, Any]:
+        """The summary.json record (same keys and values as the CLI's)."""
+    @property
+    def timeseries(self) -> Dict[str, npt.NDArray[np.float64]]:
+        """Every column of timeseries.csv, one value per step."""
+    @property
+    def columns(self) -> List[str]:
+        """The column names of timeseries.csv, in order."""
+    @property
+    def completed(self) -> bool: ...
+    @property
+    def error(self) -> Optional[str]: ...
+    @property
+    def scenario(self) -> str: ...
+    @property
+    def controller(self) -> str: ...
+    def to_pandas(self) -> Any:
+        """The time series as a pandas.DataFrame (needs pandas)."""
+    def write(self, dir: Union[str, "os.PathLike[str]"], timeseries: bool = True) -> "os.PathLike[str]":
+        """Write dir/timeseries.csv and dir/summary.json (as ``neuroquad run``); returns dir."""
+
+def run(
+    scenario: ScenarioSpec,
+    controller: Controller = None,
+    seed: Optional[int] = None,
+    set: Settings = None,
+) -> Result:
+    """Fly a scenario (built-in name, TOML path or TOML text) with a built-in or Python
+    controller; a Python exception stops the run and is re-raised with the partial Result as
+    its ``result`` attribute."""
+
+class Sim:
+    """A scenario stepped one control period at a time."""
+
+    def __init__(self, scenario: ScenarioSpec, seed: Optional[int] = None, set: Settings = None) -> None: ...
+    def reset(self, seed: Optional[int] = None) -> Observation:
+        """Start again at t = 0 (seed None: the scenario's); the first observation."""
+    def step(self, thrusts: Thrusts) -> Observation:
+        """Fly one period with four rotor thrusts (N); raises EpisodeEnded once ended."""
+    def observation(self) -> Observation: ...
+    def metrics(self) -> Dict[str, Any]:
+        """The metrics of the steps flown so far."""
+    @property
+    def true_state(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def status(self) -> str:
+        """"running", "completed" or "failed"."""
+    @property
+    def running(self) -> bool: ...
+    @property
+    def error(self) -> Optional[str]: ...
+    @property
+    def k(self) -> int: ...
+    @property
+    def t(self) -> float: ...
+    @property
+    def ts(self) -> float: ...
+    @property
+    def steps(self) -> int: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def scenario(self) -> str: ...
+    @property
+    def hover_thrust(self) -> float: ...
+    @property
+    def params(self) -> Dict[str, Any]:
+        """Nominal parameters: mass, inertia (3), thrust_max, k_s, arm, rotor_height, gravity, ts."""
+
+class Env:
+    """One vehicle on the tracking task (see neuroquad.gym for the specification)."""
+
+    def __init__(
+        self,
+        scenario: Optional[ScenarioSpec] = None,
+        *,
+        set: Settings = None,
+        action: str = "thrusts",
+        max_rates: Optional[Sequence[float]] = None,
+        rate_gains: Optional[Sequence[float]] = None,
+        lookahead: int = 3,
+        lookahead_stride: int = 10,
+        reward: Optional[Mapping[str, float]] = None,
+        max_steps: Optional[int] = None,
+    ) -> None: ...
+    def reset(self, seed: Optional[int] = None) -> Tuple[npt.NDArray[np.float32], int]:
+        """The first observation and the seed flown."""
+    def step(self, action: npt.ArrayLike) -> Tuple[npt.NDArray[np.float32], float, bool, bool]:
+        """(observation, reward, terminated, truncated)."""
+    @property
+    def observation_size(self) -> int: ...
+    @property
+    def observation_names(self) -> List[str]: ...
+    @property
+    def config(self) -> Dict[str, Any]: ...
+    @property
+    def t(self) -> float: ...
+    @property
+    def steps(self) -> int: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def error(self) -> Optional[str]: ...
+    @property
+    def ts(self) -> float: ...
+    @property
+    def scenario(self) -> str: ...
+    @property
+    def true_state(self) -> npt.NDArray[np.float64]: ...
+
+class VecEnv:
+    """N vehicles on the tracking task, stepped in parallel in Rust."""
+
+    def __init__(
+        self,
+        scenario: Optional[ScenarioSpec] = None,
+        num_envs: int = 1,
+        *,
+        set: Settings = None,
+        action: str = "thrusts",
+        max_rates: Optional[Sequence[float]] = None,
+        rate_gains: Optional[Sequence[float]] = None,
+        lookahead: int = 3,
+        lookahead_stride: int = 10,
+        reward: Optional[Mapping[str, float]] = None,
+        max_steps: Optional[int] = None,
+        autoreset_mode: str = "next_step",
+        threads: Optional[int] = None,
+    ) -> None: ...
+    def reset(self, seed: Union[int, Sequence[Optional[int]], None] = None) -> npt.NDArray[np.float32]:
+        """Observations (N, observation_size); environment i seeded seed + i."""
+    def step(
+        self, actions: npt.ArrayLike
+    ) -> Tuple[
+        npt.NDArray[np.float32],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        Optional[npt.NDArray[np.float32]],
+        Optional[npt.NDArray[np.bool_]],
+    ]:
+        """(obs, rewards, terminated, truncated, final_obs, final_mask); the last two only in
+        same_step mode."""
+    @property
+    def num_envs(self) -> int: ...
+    @property
+    def observation_size(self) -> int: ...
+    @property
+    def observation_names(self) -> List[str]: ...
+    @property
+    def autoreset_mode(self) -> str: ...
+    @property
+    def config(self) -> Dict[str, Any]: ...
+    @property
+    def ts(self) -> float: ...
+    @property
+    def seeds(self) -> List[int]: ...
+
+def scenarios() -> Dict[str, str]:
+    """The built-in scenarios: {name: description}."""
+
+def controllers() -> List[str]:
+    """The built-in controllers."""
+
+class SweepResult:
+    """A flown sweep (``neuroquad.sweep``)."""
+
+    @property
+    def csv(self) -> str: ...
+    @property
+    def table(self) -> Dict[str, Any]: ...
+    @property
+    def stats(self) -> List[Dict[str, Any]]: ...
+    @property
+    def definition(self) -> Dict[str, Any]: ...
+    def to_pandas(self) -> Any: ...
+    def write(self, dir: Union[str, "os.PathLike[str]"]) -> "os.PathLike[str]": ...
+    def __len__(self) -> int: ...
+
+def sweep(
+    scenario: str,
+    runs: int,
+    *,
+    vary: Union[Sequence[str], Mapping[str, Any], None] = None,
+    controllers: Union[str, Sequence[str], None] = None,
+    set: Settings = None,
+    seed: Optional[int] = None,
+    shard: Optional[str] = None,
+    out: Union[str, "os.PathLike[str]", None] = None,
+) -> SweepResult:
+    """A Monte-Carlo sweep, as ``neuroquad sweep`` flies it."""
+
+class CompareResult:
+    """Every controller on every scenario (``neuroquad.compare``)."""
+
+    @property
+    def summaries(self) -> List[Dict[str, Any]]: ...
+    @property
+    def markdown(self) -> str: ...
+    @property
+    def csv(self) -> str: ...
+    @property
+    def out(self) -> Optional["os.PathLike[str]"]: ...
+    def to_pandas(self) -> Any: ...
+
+def compare(
+    scenarios: Union[ScenarioSpec, Sequence[ScenarioSpec], None] = None,
+    controllers: Union[Controller, Sequence[Controller], None] = None,
+    *,
+    set: Settings = None,
+    out: Union[str, "os.PathLike[str]", None] = None,
+    summaries_only: bool = False,
+) -> CompareResult:
+    """Every controller (built-in or Python) on every scenario, as ``neuroquad compare``."""
