@@ -54,7 +54,9 @@ fn build(
     if let Some(w) = reward {
         for (k, v) in w.iter() {
             let key: String = k.extract()?;
-            cfg.reward.set(&key, v.extract()?).map_err(errors::setting)?;
+            cfg.reward
+                .set(&key, v.extract()?)
+                .map_err(errors::setting)?;
         }
     }
     Ok((Arc::new(sim), cfg))
@@ -143,7 +145,12 @@ impl PyEnv {
         let a: Vec<f32> = action.as_array().iter().copied().collect();
         let mut obs = vec![0.0f32; self.env.observation_size()];
         let s = self.env.step(&a, &mut obs).map_err(errors::env)?;
-        Ok((PyArray1::from_vec(py, obs), s.reward, s.terminated, s.truncated))
+        Ok((
+            PyArray1::from_vec(py, obs),
+            s.reward,
+            s.terminated,
+            s.truncated,
+        ))
     }
 
     /// Length of the observation.

@@ -111,18 +111,36 @@ impl SweepResult {
         let put = |name: Option<&String>, v: Bound<'py, PyAny>| -> PyResult<()> {
             d.set_item(name.expect("header matches rows"), v)
         };
-        put(it.next(), PyArray1::from_vec(py, r.iter().map(|x| x.index as u64).collect()).into_any())?;
-        put(it.next(), PyArray1::from_vec(py, r.iter().map(|x| x.seed).collect()).into_any())?;
-        put(it.next(), PyList::new(py, r.iter().map(|x| x.controller.as_str()))?.into_any())?;
+        put(
+            it.next(),
+            PyArray1::from_vec(py, r.iter().map(|x| x.index as u64).collect()).into_any(),
+        )?;
+        put(
+            it.next(),
+            PyArray1::from_vec(py, r.iter().map(|x| x.seed).collect()).into_any(),
+        )?;
+        put(
+            it.next(),
+            PyList::new(py, r.iter().map(|x| x.controller.as_str()))?.into_any(),
+        )?;
         for j in 0..nv {
-            put(it.next(), PyArray1::from_vec(py, r.iter().map(|x| x.values[j]).collect()).into_any())?;
+            put(
+                it.next(),
+                PyArray1::from_vec(py, r.iter().map(|x| x.values[j]).collect()).into_any(),
+            )?;
         }
         for j in 0..self.def.metrics.len() {
             let col: Vec<f64> = r.iter().map(|x| x.metrics[j].unwrap_or(f64::NAN)).collect();
             put(it.next(), PyArray1::from_vec(py, col).into_any())?;
         }
-        put(it.next(), PyArray1::from_vec(py, r.iter().map(|x| x.completed).collect()).into_any())?;
-        put(it.next(), PyList::new(py, r.iter().map(|x| x.error.clone()))?.into_any())?;
+        put(
+            it.next(),
+            PyArray1::from_vec(py, r.iter().map(|x| x.completed).collect()).into_any(),
+        )?;
+        put(
+            it.next(),
+            PyList::new(py, r.iter().map(|x| x.error.clone()))?.into_any(),
+        )?;
         Ok(d)
     }
 
@@ -407,8 +425,7 @@ pub fn compare_pairs(
     }
     let results = result?;
     if out.is_some() {
-        compare::write_tables(&dir, &results)
-            .map_err(|e| errors::eval(EvalError::File(e)))?;
+        compare::write_tables(&dir, &results).map_err(|e| errors::eval(EvalError::File(e)))?;
     }
     Ok(CompareResult { results, out })
 }

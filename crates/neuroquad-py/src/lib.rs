@@ -35,10 +35,7 @@ fn neuroquad_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("EpisodeEnded", py.get_type::<errors::EpisodeEnded>())?;
     m.add("STATE_NAMES", neuroquad_core::state::STATE_NAMES.to_vec())?;
     m.add("REFERENCE_FIELDS", convert::REFERENCE_FIELDS.to_vec())?;
-    m.add(
-        "CONTROLLERS",
-        neuroquad_sim::controllers::NAMES.to_vec(),
-    )?;
+    m.add("CONTROLLERS", neuroquad_sim::controllers::NAMES.to_vec())?;
     m.add(
         "ACTION_MODES",
         neuroquad_sim::env::ActionMode::NAMES.to_vec(),

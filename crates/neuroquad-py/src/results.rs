@@ -54,10 +54,10 @@ impl RunResult {
         self.timeseries
             .get_or_try_init(py, || {
                 let d = PyDict::new(py);
-                let c = &self.run.columns;
-                for name in c.names() {
-                    let col = c.col(name).unwrap_or(&[]);
-                    d.set_item(name, PyArray1::from_slice(py, col))?;
+                let t = &self.run.table;
+                for name in t.names() {
+                    let col = t.column(name).unwrap_or_default();
+                    d.set_item(name, PyArray1::from_vec(py, col))?;
                 }
                 Ok::<_, PyErr>(d.unbind())
             })
@@ -67,7 +67,7 @@ impl RunResult {
     /// The column names of `timeseries.csv`, in order.
     #[getter]
     fn columns(&self) -> Vec<String> {
-        self.run.columns.names().to_vec()
+        self.run.table.names().to_vec()
     }
 
     /// True when the whole duration was flown.
@@ -127,7 +127,11 @@ impl RunResult {
 /// Fly `sim` with the controller argument: None (the scenario's own), a built-in name, or a
 /// Python controller. A Python exception is re-raised with the partial `Result` attached as its
 /// `result` attribute.
-pub fn fly(py: Python<'_>, sim: &Simulation, controller: Option<&Bound<'_, PyAny>>) -> PyResult<RecordedRun> {
+pub fn fly(
+    py: Python<'_>,
+    sim: &Simulation,
+    controller: Option<&Bound<'_, PyAny>>,
+) -> PyResult<RecordedRun> {
     let origin = sim.scenario().name.clone();
     match controller {
         Some(obj) if !obj.is_none() && is_controller(obj) => {

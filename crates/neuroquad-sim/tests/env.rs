@@ -87,7 +87,10 @@ fn task(max_steps: usize, action: ActionMode) -> TaskConfig {
 fn a_batch_equals_its_environments_stepped_one_by_one() {
     let sim = circle();
     let (n, steps) = (6, 70);
-    for action in [ActionMode::RotorThrusts, ActionMode::named("rates").unwrap()] {
+    for action in [
+        ActionMode::RotorThrusts,
+        ActionMode::named("rates").unwrap(),
+    ] {
         let cfg = task(25, action);
         let mut single: Vec<Env> = (0..n)
             .map(|_| Env::new(sim.clone(), cfg.clone()).unwrap())
@@ -124,8 +127,8 @@ fn a_batch_equals_its_environments_stepped_one_by_one() {
         assert!(ended >= n * 2, "the plan must cross episode ends ({ended})");
 
         for threads in [Some(1), Some(2), None] {
-            let mut v = VecEnv::new(sim.clone(), cfg.clone(), n, Autoreset::NextStep, threads)
-                .unwrap();
+            let mut v =
+                VecEnv::new(sim.clone(), cfg.clone(), n, Autoreset::NextStep, threads).unwrap();
             let mut b = Batch::new(n, d);
             v.reset(Some(40), &mut b.obs).unwrap();
             assert_eq!(b.obs, expected_obs, "reset, {threads:?} threads");
@@ -220,11 +223,14 @@ fn the_rate_action_contracts_the_rate_error_by_the_designed_pole() {
     }
     for i in 0..3 {
         let pole = gains.pole(i, sim.params().ts);
-        for k in 0..5 {
-            let ratio = err[k + 1][i] / err[k][i];
+        for (k, pair) in err.windows(2).enumerate() {
+            let ratio = pair[1][i] / pair[0][i];
             // The truth plant integrates the held moment with RK4 while the rates change: the
             // gyroscopic cancellation is exact only at the sample. Measured: within 1.0e-3.
-            assert!((ratio - pole).abs() < 2e-3, "axis {i} step {k}: {ratio} vs {pole}");
+            assert!(
+                (ratio - pole).abs() < 2e-3,
+                "axis {i} step {k}: {ratio} vs {pole}"
+            );
         }
     }
 }
@@ -262,7 +268,11 @@ fn reward_termination_and_truncation_follow_the_task() {
     let s = last.expect("the fall ends the episode");
     assert!(s.terminated && !s.truncated);
     assert!(s.reward < -9.0, "{}", s.reward);
-    assert!(env.episode().error().unwrap().contains("max_position_error_m"));
+    assert!(env
+        .episode()
+        .error()
+        .unwrap()
+        .contains("max_position_error_m"));
     // The observation layout: the tracking error of z is z - z_ref.
     let names = env.task().config().observation_names();
     let iz = names.iter().position(|n| n == "err_z").unwrap();
@@ -291,7 +301,11 @@ fn a_recorded_run_writes_the_folder_fly_writes() {
         let run = record(&sim, ctrl.as_mut());
         run.write(&root.join("mem"), RunFiles::default()).unwrap();
         let read = |d: &str, f: &str| std::fs::read(root.join(d).join(f)).unwrap();
-        assert_eq!(read("fly", "timeseries.csv"), read("mem", "timeseries.csv"), "{c}");
+        assert_eq!(
+            read("fly", "timeseries.csv"),
+            read("mem", "timeseries.csv"),
+            "{c}"
+        );
         // Same summary but for the wall-clock fields.
         let mut a = flown.summary.clone();
         let mut b = run.summary.clone();
@@ -301,7 +315,7 @@ fn a_recorded_run_writes_the_folder_fly_writes() {
             s.cost_s = Default::default();
         }
         assert_eq!(a, b, "{c}");
-        assert_eq!(run.columns.rows(), 750);
+        assert_eq!(run.table.rows(), 750);
     }
     let _ = std::fs::remove_dir_all(&root);
 }

@@ -202,16 +202,16 @@ impl Env {
         let failed = status == Status::Failed;
         let truncated = !failed
             && (status == Status::Completed
-                || self.task.config().max_steps.is_some_and(|m| self.steps >= m));
+                || self
+                    .task
+                    .config()
+                    .max_steps
+                    .is_some_and(|m| self.steps >= m));
         let sim = self.episode.simulation();
         let r = sim.reference().point(self.episode.k());
-        let reward = self.task.reward(
-            &self.episode.state().body,
-            &r,
-            &a,
-            &self.previous,
-            failed,
-        );
+        let reward = self
+            .task
+            .reward(&self.episode.state().body, &r, &a, &self.previous, failed);
         self.previous = a;
         self.live = !(failed || truncated);
         self.observe(obs);

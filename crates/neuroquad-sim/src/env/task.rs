@@ -237,7 +237,11 @@ impl TaskConfig {
             gains.validate(ts).map_err(|e| {
                 ConfigError::new(
                     format!("rate_gains[{}]", e.axis),
-                    format!("{} 1/s gives k Ts = {}: the sampled rate loop needs 0 < k Ts < 2", e.k, e.k * e.ts),
+                    format!(
+                        "{} 1/s gives k Ts = {}: the sampled rate loop needs 0 < k Ts < 2",
+                        e.k,
+                        e.k * e.ts
+                    ),
                 )
             })?;
         }
@@ -359,9 +363,7 @@ impl Task {
                 let hover = p.hover_thrust_per_rotor();
                 let sp = RateSetpoint {
                     thrust: 4.0 * thrust_of(action[0], hover, p.thrust_max),
-                    rates: core::array::from_fn(|i| {
-                        clamp(action[i + 1], -1.0, 1.0) * max_rates[i]
-                    }),
+                    rates: core::array::from_fn(|i| clamp(action[i + 1], -1.0, 1.0) * max_rates[i]),
                 };
                 rate.command(&sp, &obs.state).ok()
             }
@@ -427,10 +429,7 @@ mod tests {
             c.reward.set("positon", 1.0).unwrap_err().field,
             "reward.positon"
         );
-        assert_eq!(
-            c.reward.set("yaw", -1.0).unwrap_err().field,
-            "reward.yaw"
-        );
+        assert_eq!(c.reward.set("yaw", -1.0).unwrap_err().field, "reward.yaw");
         c.action = ActionMode::CollectiveRates {
             max_rates: [3.0, 3.0, 1.5],
             gains: RateGains {

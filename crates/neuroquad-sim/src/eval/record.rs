@@ -73,7 +73,7 @@ pub fn column_names(signals: &[Signal]) -> Vec<String> {
 }
 
 /// Fill `row` with the values of one step, in [`column_names`] order.
-fn fill_row(row: &mut Vec<f64>, r: &StepRecord<'_>) {
+pub fn fill_row(row: &mut Vec<f64>, r: &StepRecord<'_>) {
     let x = r.state;
     let re = r.reference;
     let th = r.thrusts.0;
@@ -223,9 +223,7 @@ impl<W: Write> Recorder<W> {
         let csv = self.csv.map(TimeseriesWriter::into_inner).transpose()?;
         Ok(Recording {
             csv,
-            figure_data: self
-                .figures
-                .map(|f| f.finish().with_signals(self.signals)),
+            figure_data: self.figures.map(|f| f.finish().with_signals(self.signals)),
             steps: self.steps,
             names: self.names,
         })

@@ -1,12 +1,12 @@
-//! A run kept in memory: every row of `timeseries.csv` as columns, and the summary, for front
-//! ends that hand the run to their user before (or instead of) writing it (the Python module's
+//! A run kept in memory: every row of `timeseries.csv` and the summary, for front ends that hand
+//! the run to their user before (or instead of) writing it (the Python module's
 //! `neuroquad.run`). [`RecordedRun::write`] writes the same run folder as
 //! [`run::fly`](crate::eval::run::fly): the CSV through the same [`TimeseriesWriter`] from the
 //! same numbers (so the same bytes), then `summary.json`, each through the one atomic writer.
 //!
-//! The columns come from the [`Recorder`]'s figure copy with room for every step, so they are
-//! the recorder's columns ([`record::column_names`](crate::eval::record::column_names)) with the
-//! exact values the CSV holds.
+//! The rows are filled by the recorder's own [`fill_row`] under its [`column_names`], so they
+//! are exactly the CSV's columns and values. Memory grows with the run (8 bytes per column and
+//! step, about 350 bytes a step): this is for runs a user wants in memory; `fly` streams.
 //!
 //! ```
 //! use neuroquad_sim::eval::recorded::record;
@@ -17,30 +17,81 @@
 //! let sim = Simulation::new(sc)?;
 //! let mut ctrl = sim.controller(Some("se3"))?;
 //! let run = record(&sim, ctrl.as_mut());
-//! assert_eq!(run.columns.rows(), 600);
-//! assert_eq!(run.columns.col("t").unwrap()[1], 0.02);
+//! assert_eq!(run.table.rows(), 600);
+//! assert_eq!(run.table.column("t").unwrap()[1], 0.02);
 //! assert!(run.summary.completed);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
 use crate::eval::files::{write_json, AtomicFile, FileError};
-use crate::eval::record::{Recorder, TimeseriesWriter};
+use crate::eval::record::{column_names, fill_row, TimeseriesWriter};
 use crate::eval::run::RunFiles;
-use crate::eval::store::ColumnStore;
 use crate::eval::summary::Summary;
 use crate::eval::EvalError;
-use crate::runner::{RunOutcome, Simulation};
+use crate::runner::{Observer, RunOutcome, Simulation, StepRecord};
 use crate::scenario::Scenario;
+use neuroquad_core::telemetry::Signal;
 use neuroquad_core::Controller;
 use std::path::Path;
+
+/// Every row of a run, row-major, under the `timeseries.csv` column names.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Table {
+    names: Vec<String>,
+    signals: Vec<Signal>,
+    values: Vec<f64>,
+    row: Vec<f64>,
+}
+
+impl Table {
+    /// Column names, in file order.
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// Descriptors of the controller's telemetry columns.
+    pub fn signals(&self) -> &[Signal] {
+        &self.signals
+    }
+
+    /// Number of rows (steps).
+    pub fn rows(&self) -> usize {
+        self.values.len() / self.names.len().max(1)
+    }
+
+    /// Row `i`.
+    pub fn row(&self, i: usize) -> &[f64] {
+        let n = self.names.len();
+        &self.values[i * n..(i + 1) * n]
+    }
+
+    /// The column called `name`, one value per step.
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let j = self.names.iter().position(|n| n == name)?;
+        let n = self.names.len();
+        Some(self.values.iter().skip(j).step_by(n).copied().collect())
+    }
+}
+
+impl Observer for Table {
+    fn on_start(&mut self, signals: &[Signal]) {
+        self.names = column_names(signals);
+        self.signals = signals.to_vec();
+    }
+
+    fn on_step(&mut self, r: &StepRecord<'_>) {
+        fill_row(&mut self.row, r);
+        self.values.extend_from_slice(&self.row);
+    }
+}
 
 /// A flown run, in memory.
 #[derive(Debug, Clone)]
 pub struct RecordedRun {
     /// Its summary.
     pub summary: Summary,
-    /// Every row, by column, in `timeseries.csv` order.
-    pub columns: ColumnStore,
+    /// Every row.
+    pub table: Table,
     /// How the loop ended.
     pub outcome: RunOutcome,
     /// The scenario flown.
@@ -49,18 +100,14 @@ pub struct RecordedRun {
 
 /// Fly `sim` with `controller`, keeping every row.
 pub fn record(sim: &Simulation, controller: &mut dyn Controller) -> RecordedRun {
-    // Room for every step: the figure copy then never decimates (its stride stays 1).
-    let mut rec: Recorder<Vec<u8>> = Recorder::new(None, Some(sim.steps() + 1));
-    let outcome = sim.run(controller, &mut rec);
-    let columns = rec
-        .finish()
-        .expect("a recorder without a writer cannot fail")
-        .figure_data
-        .unwrap_or_default();
-    debug_assert!(columns.stride() <= 1, "every step is kept");
+    let mut table = Table {
+        values: Vec::with_capacity(sim.steps() * 64),
+        ..Table::default()
+    };
+    let outcome = sim.run(controller, &mut table);
     RecordedRun {
         summary: Summary::new(sim, controller, &outcome),
-        columns,
+        table,
         outcome,
         scenario: sim.scenario().clone(),
     }
@@ -78,15 +125,16 @@ impl RecordedRun {
                 error: e,
             };
             let file = AtomicFile::create(&path)?;
-            let c = &self.columns;
-            let mut w = TimeseriesWriter::new(file, c.names()).map_err(wrap)?;
-            let cols: Vec<&[f64]> = c.names().iter().filter_map(|n| c.col(n)).collect();
-            let mut row = vec![0.0; cols.len()];
-            for i in 0..c.rows() {
-                for (v, col) in row.iter_mut().zip(&cols) {
-                    *v = col[i];
-                }
-                w.write_row(&row).map_err(wrap)?;
+            let t = &self.table;
+            // A run that never started has no column names yet: the header fly writes then.
+            let names = if t.names.is_empty() {
+                column_names(&[])
+            } else {
+                t.names.clone()
+            };
+            let mut w = TimeseriesWriter::new(file, &names).map_err(wrap)?;
+            for i in 0..t.rows() {
+                w.write_row(t.row(i)).map_err(wrap)?;
             }
             w.into_inner().map_err(wrap)?.commit()?;
         }
