@@ -444,6 +444,6 @@ mod tests {
         };
         let names = c.observation_names();
         assert_eq!(names.len(), c.observation_size());
-        assert_eq!((names[2].as_str(), names[25].as_str()), ("psi", "ref2_dz"));
+        assert_eq!((names[2].as_str(), names[24].as_str()), ("psi", "ref2_dz"));
     }
 }
