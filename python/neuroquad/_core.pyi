@@ -1,10 +1,16 @@
 """Type stubs of neuroquad's native module (crates/neuroquad-py). Import ``neuroquad``."""
 
 import os
-from typing import Any, Callable, Dict, List, Mapping, Optional, Protocol, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, List, Mapping, Optional, Protocol, Sequence, Tuple, Union, final
 
 import numpy as np
 import numpy.typing as npt
+
+__all__ = [
+    "ACTION_MODES", "CONTROLLERS", "REFERENCE_FIELDS", "REWARD_KEYS", "STATE_NAMES",
+    "CompareResult", "Env", "EpisodeEnded", "Observation", "Result", "ScenarioError", "Sim",
+    "SweepResult", "VecEnv", "__version__", "compare", "controllers", "run", "scenarios", "sweep",
+]
 
 __version__: str
 STATE_NAMES: List[str]
@@ -18,11 +24,11 @@ ACTION_MODES: List[str]
 REWARD_KEYS: List[str]
 """The reward weights of the environments."""
 
-ScenarioSpec = Union[str, "os.PathLike[str]"]
+_ScenarioSpec = Union[str, "os.PathLike[str]"]
 """A built-in name, a path to a TOML file, or TOML text."""
-Settings = Union[Mapping[str, Any], Sequence[str], None]
+_Settings = Union[Mapping[str, Any], Sequence[str], None]
 """``{"plant.cd": 0.08}`` or ``["plant.cd=0.08"]`` (``neuroquad run --set``)."""
-Thrusts = Union[Sequence[float], npt.NDArray[np.float64]]
+_Thrusts = Union[Sequence[float], npt.NDArray[np.float64]]
 
 class ScenarioError(ValueError):
     """A scenario (or a setting of it) that cannot be used; the message names the key."""
@@ -33,6 +39,7 @@ class ScenarioError(ValueError):
 class EpisodeEnded(RuntimeError):
     """Stepping an episode that has ended: reset it first."""
 
+@final
 class Observation:
     """What a controller sees at the start of a control period."""
 
@@ -50,16 +57,17 @@ class Observation:
         """The reference window, shape (3, 11): rows k, k+1, k+2; columns REFERENCE_FIELDS."""
     @property
     def applied(self) -> npt.NDArray[np.float64]:
-        """Thrusts delivered over the previous period, shape (4,), N."""
+        """_Thrusts delivered over the previous period, shape (4,), N."""
 
-class ControllerObject(Protocol):
+class _ControllerObject(Protocol):
     """A Python controller with a state: ``reset()`` (optional) before each run, ``step(obs)``
     each control period returning four rotor thrusts in N."""
 
-    def step(self, obs: Observation) -> Thrusts: ...
+    def step(self, obs: Observation) -> _Thrusts: ...
 
-Controller = Union[str, Callable[[Observation], Thrusts], ControllerObject, None]
+_Controller = Union[str, Callable[[Observation], _Thrusts], _ControllerObject, None]
 
+@final
 class Result:
     """A run kept in memory (``neuroquad.run``)."""
 
@@ -86,22 +94,23 @@ class Result:
         """Write dir/timeseries.csv and dir/summary.json (as ``neuroquad run``); returns dir."""
 
 def run(
-    scenario: ScenarioSpec,
-    controller: Controller = None,
+    scenario: _ScenarioSpec,
+    controller: _Controller = None,
     seed: Optional[int] = None,
-    set: Settings = None,
+    set: _Settings = None,
 ) -> Result:
     """Fly a scenario (built-in name, TOML path or TOML text) with a built-in or Python
     controller; a Python exception stops the run and is re-raised with the partial Result as
     its ``result`` attribute."""
 
+@final
 class Sim:
     """A scenario stepped one control period at a time."""
 
-    def __init__(self, scenario: ScenarioSpec, seed: Optional[int] = None, set: Settings = None) -> None: ...
+    def __new__(cls, scenario: _ScenarioSpec, seed: Optional[int] = None, set: _Settings = None) -> "Sim": ...
     def reset(self, seed: Optional[int] = None) -> Observation:
         """Start again at t = 0 (seed None: the scenario's); the first observation."""
-    def step(self, thrusts: Thrusts) -> Observation:
+    def step(self, thrusts: _Thrusts) -> Observation:
         """Fly one period with four rotor thrusts (N); raises EpisodeEnded once ended."""
     def observation(self) -> Observation: ...
     def metrics(self) -> Dict[str, Any]:
@@ -133,14 +142,15 @@ class Sim:
     def params(self) -> Dict[str, Any]:
         """Nominal parameters: mass, inertia (3), thrust_max, k_s, arm, rotor_height, gravity, ts."""
 
+@final
 class Env:
     """One vehicle on the tracking task (see neuroquad.gym for the specification)."""
 
-    def __init__(
-        self,
-        scenario: Optional[ScenarioSpec] = None,
+    def __new__(
+        cls,
+        scenario: Optional[_ScenarioSpec] = None,
         *,
-        set: Settings = None,
+        set: _Settings = None,
         action: str = "thrusts",
         max_rates: Optional[Sequence[float]] = None,
         rate_gains: Optional[Sequence[float]] = None,
@@ -148,7 +158,7 @@ class Env:
         lookahead_stride: int = 10,
         reward: Optional[Mapping[str, float]] = None,
         max_steps: Optional[int] = None,
-    ) -> None: ...
+    ) -> "Env": ...
     def reset(self, seed: Optional[int] = None) -> Tuple[npt.NDArray[np.float32], int]:
         """The first observation and the seed flown."""
     def step(self, action: npt.ArrayLike) -> Tuple[npt.NDArray[np.float32], float, bool, bool]:
@@ -174,15 +184,16 @@ class Env:
     @property
     def true_state(self) -> npt.NDArray[np.float64]: ...
 
+@final
 class VecEnv:
     """N vehicles on the tracking task, stepped in parallel in Rust."""
 
-    def __init__(
-        self,
-        scenario: Optional[ScenarioSpec] = None,
+    def __new__(
+        cls,
+        scenario: Optional[_ScenarioSpec] = None,
         num_envs: int = 1,
         *,
-        set: Settings = None,
+        set: _Settings = None,
         action: str = "thrusts",
         max_rates: Optional[Sequence[float]] = None,
         rate_gains: Optional[Sequence[float]] = None,
@@ -192,7 +203,7 @@ class VecEnv:
         max_steps: Optional[int] = None,
         autoreset_mode: str = "next_step",
         threads: Optional[int] = None,
-    ) -> None: ...
+    ) -> "VecEnv": ...
     def reset(self, seed: Union[int, Sequence[Optional[int]], None] = None) -> npt.NDArray[np.float32]:
         """Observations (N, observation_size); environment i seeded seed + i."""
     def step(
@@ -228,6 +239,7 @@ def scenarios() -> Dict[str, str]:
 def controllers() -> List[str]:
     """The built-in controllers."""
 
+@final
 class SweepResult:
     """A flown sweep (``neuroquad.sweep``)."""
 
@@ -249,13 +261,14 @@ def sweep(
     *,
     vary: Union[Sequence[str], Mapping[str, Any], None] = None,
     controllers: Union[str, Sequence[str], None] = None,
-    set: Settings = None,
+    set: _Settings = None,
     seed: Optional[int] = None,
     shard: Optional[str] = None,
     out: Union[str, "os.PathLike[str]", None] = None,
 ) -> SweepResult:
     """A Monte-Carlo sweep, as ``neuroquad sweep`` flies it."""
 
+@final
 class CompareResult:
     """Every controller on every scenario (``neuroquad.compare``)."""
 
@@ -270,10 +283,10 @@ class CompareResult:
     def to_pandas(self) -> Any: ...
 
 def compare(
-    scenarios: Union[ScenarioSpec, Sequence[ScenarioSpec], None] = None,
-    controllers: Union[Controller, Sequence[Controller], None] = None,
+    scenarios: Union[_ScenarioSpec, Sequence[_ScenarioSpec], None] = None,
+    controllers: Union[_Controller, Sequence[_Controller], None] = None,
     *,
-    set: Settings = None,
+    set: _Settings = None,
     out: Union[str, "os.PathLike[str]", None] = None,
     summaries_only: bool = False,
 ) -> CompareResult:
