@@ -265,6 +265,7 @@ def sweep(
     seed: Optional[int] = None,
     shard: Optional[str] = None,
     out: Union[str, "os.PathLike[str]", None] = None,
+    resume: bool = False,
 ) -> SweepResult:
     """A Monte-Carlo sweep, as ``neuroquad sweep`` flies it."""
 

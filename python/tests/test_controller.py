@@ -18,7 +18,7 @@ def port_for(scenario, settings):
     return builtin, Se3Port(params, builtin.summary["params"])
 
 
-@pytest.mark.parametrize("scenario, settings", [("circle_wind", {}), ("rossler", {"duration_s": 120})])
+@pytest.mark.parametrize("scenario, settings", [("circle_wind", {}), ("rossler", {"duration_s": 120, "events[0].t_s": 60, "events[1].t_s": 90})])
 def test_a_python_port_of_se3_gives_se3s_numbers(scenario, settings):
     builtin, port = port_for(scenario, settings)
     mine = neuroquad.run(scenario, controller=port, set=settings)
@@ -29,8 +29,9 @@ def test_a_python_port_of_se3_gives_se3s_numbers(scenario, settings):
         worst = max(worst, float(np.max(np.abs(a - b))))
     # The only difference is the platform's sin/cos/hypot against Rust's libm (an ulp now and
     # then), which the stable closed loop does not amplify: largest difference of any state
-    # component or thrust measured 2.7e-15 on circle_wind (6000 steps), 6.2e-14 on 120 s of
-    # rossler, 4.1e-13 on the whole 1600 s rossler (units: rad, rad/s, m, m/s, N).
+    # component or thrust measured 2.7e-15 on circle_wind (6000 steps), 4.3e-14 on 120 s of
+    # rossler (payload steps moved to 60 s and 90 s), 4.1e-13 on the whole 1600 s rossler
+    # (units: rad, rad/s, m, m/s, N).
     assert worst < 1e-12, worst
     for key in ("pos_rmse_m", "pos_max_err_m", "yaw_rmse_deg", "max_tilt_deg", "thrust_max_n", "thrust_min_n"):
         assert mine.summary[key] == pytest.approx(builtin.summary[key], rel=1e-12, abs=1e-15), key

@@ -33,7 +33,7 @@ def ticks_during(call):
 
 
 def test_a_long_run_releases_the_interpreter():
-    inside, length = ticks_during(lambda: neuroquad.run("rossler", controller="se3", set={"duration_s": 600}))
+    inside, length = ticks_during(lambda: neuroquad.run("rossler", controller="se3", set={"duration_s": 600, "events[0].t_s": 200, "events[1].t_s": 400}))
     assert length > 0.05
     assert inside > 100, (inside, length)
 

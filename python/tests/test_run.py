@@ -30,7 +30,7 @@ position_m = [0.0, 0.0, 1.5]
     [
         ("circle_wind", "se3", 11, {}),
         ("circle_wind", None, 5, {"plant.cd": 0.08, "duration_s": 60}),
-        ("rossler", "nominal-smc", None, {"duration_s": 40}),
+        ("rossler", "nominal-smc", None, {"duration_s": 40, "events[0].t_s": 20, "events[1].t_s": 30}),
     ],
 )
 def test_files_equal_the_cli_bytes(cli, tmp_path, scenario, controller, seed, settings):

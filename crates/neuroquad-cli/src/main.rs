@@ -40,6 +40,8 @@ enum Command {
     Reproduce(cmd::reproduce::ReproduceArgs),
     /// List the built-in scenarios, one a line.
     Scenarios,
+    /// Validate a scenario (and overrides) as `run` would, without flying or writing.
+    Check(cmd::check::CheckArgs),
     /// Closed-loop speed with output off: steps/s, real-time factor and cost split for each
     /// scenario x controller (one thread).
     Bench(cmd::bench::BenchArgs),
@@ -49,18 +51,29 @@ enum Command {
     Merge(cmd::merge::MergeArgs),
     /// Every controller on every scenario: a Markdown table, a CSV and bar charts.
     Compare(cmd::compare::CompareArgs),
+    /// Tune a controller's keys on a training set (seeded Nelder-Mead) and write the record.
+    Tune(cmd::tune::TuneArgs),
 }
 
 fn main() -> ExitCode {
+    // A closed stdout (`neuroquad bench | head`) ends the process quietly, as for any Unix
+    // filter, instead of panicking in `println!`.
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of SIGPIPE before any thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let done = match cli.command {
         Command::Run(a) => cmd::run::run(a),
         Command::Reproduce(a) => cmd::reproduce::run(a),
         Command::Scenarios => cmd::scenarios::run(),
+        Command::Check(a) => cmd::check::run(a),
         Command::Bench(a) => cmd::bench::run(&a),
         Command::Sweep(a) => cmd::sweep::run(a),
         Command::Merge(a) => cmd::merge::run(a),
         Command::Compare(a) => cmd::compare::run(a),
+        Command::Tune(a) => cmd::tune::run(a),
     };
     done.unwrap_or_else(|e| {
         eprintln!("error: {e:#}");

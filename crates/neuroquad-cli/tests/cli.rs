@@ -191,3 +191,156 @@ fn a_run_that_diverges_keeps_what_it_wrote_and_says_why() {
     let csv = std::fs::read_to_string(run_dir.join("timeseries.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + steps);
 }
+
+#[test]
+fn a_rerun_replaces_the_whole_folder_and_cleans_dead_temporaries() {
+    // Issue 10, item 2: a later run with `--no-figures` and `csv = false` used to leave the
+    // earlier run's CSV and PNGs beside its new summary, and `.partial` files stayed forever.
+    let d = scratch("unit");
+    let p = short_circle(&d, "");
+    let out = d.join("out");
+    let fly = |extra: &[&str]| {
+        let o = bin()
+            .args(["run", p.to_str().unwrap(), "--out", out.to_str().unwrap()])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    fly(&[]);
+    let run_dir = out.join("circle_wind");
+    assert!(run_dir.join("timeseries.csv").is_file() && run_dir.join("thrusts.png").is_file());
+    // What a writer killed mid-run leaves: a staging folder of a dead process.
+    let dead = out.join(format!(".circle_wind.{}-0.staging", u32::MAX - 3));
+    std::fs::create_dir_all(&dead).unwrap();
+    std::fs::write(dead.join("summary.json"), "{").unwrap();
+    fly(&["--no-figures", "--set", "output.csv=false", "--seed", "5"]);
+    let names: Vec<String> = std::fs::read_dir(&run_dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(
+        names,
+        ["summary.json"],
+        "stale files beside the new summary"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(run_dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["seed"], 5);
+    let left: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(
+        left,
+        ["circle_wind"],
+        "temporaries left beside the run folder"
+    );
+}
+
+/// `neuroquad run ARGS` into a fresh folder: exit code, stderr, and whether anything was
+/// written.
+fn run_in(name: &str, args: &[&str]) -> (Option<i32>, String, bool) {
+    let d = scratch(name);
+    let out = d.join("out");
+    let o = bin()
+        .arg("run")
+        .args(args)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    (
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+        out.exists(),
+    )
+}
+
+#[test]
+fn the_issue_10_inputs_exit_2_naming_the_key_the_user_wrote_before_any_work() {
+    // Each used to hang, fly and fail late, be accepted, or name another key.
+    let cases: [(&[&str], &str); 8] = [
+        // A 33-hour burn-in.
+        (
+            &[
+                "rossler",
+                "--set",
+                "trajectory.path.burn_in_steps=10000000000000",
+            ],
+            "trajectory.path.burn_in_steps",
+        ),
+        // Used to report `controller.mass_scale`, `trajectory.path.rate_deg_s`, `wind.duration_s`.
+        (
+            &["circle_wind", "--set", "events[0].t_s=5"],
+            "events[0].t_s",
+        ),
+        (
+            &["rossler", "--set", "trajectory.yaw.rate_deg_s=abc"],
+            "trajectory.yaw.rate_deg_s",
+        ),
+        (
+            &["circle_wind", "--set", "wind.gusts[0].start_s=1"],
+            "wind.gusts[0].start_s",
+        ),
+        // Events and gusts after the end of the run.
+        (&["rossler", "--set", "duration_s=300"], "events[0].t_s"),
+        (
+            &[
+                "circle_wind",
+                "--set",
+                "wind.gusts[0].start_s=500",
+                "--set",
+                "wind.gusts[0].duration_s=1",
+                "--set",
+                "wind.gusts[0].amplitude_m_s=[1.0, 0.0, 0.0]",
+            ],
+            "wind.gusts[0].start_s",
+        ),
+        // A 300-byte name flew, then failed to create its folder.
+        (&["circle_wind", "--set", "name=../x"], "name"),
+        (
+            &["circle_wind", "--set", "initial.offset_m[0]=1e300"],
+            "initial.offset_m[0]",
+        ),
+    ];
+    for (i, (args, key)) in cases.iter().enumerate() {
+        let (code, err, wrote) = run_in(&format!("issue10-{i}"), args);
+        assert_eq!(code, Some(2), "{args:?}: {err}");
+        assert!(err.contains(key), "{args:?} should name {key}: {err}");
+        assert!(!wrote, "{args:?}: bad input must write nothing");
+    }
+    let long = format!("name={}", "a".repeat(300));
+    let (code, err, wrote) = run_in("longname", &["circle_wind", "--set", &long]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("name") && err.contains("at most"), "{err}");
+    assert!(!wrote);
+}
+
+#[test]
+fn a_closed_stdout_ends_bench_quietly() {
+    use std::io::Read;
+    let mut child = bin()
+        .args([
+            "bench",
+            "--repeat",
+            "1",
+            "--scenario",
+            "circle_wind",
+            "--controller",
+            "se3",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Read one line, then close the pipe (what `| head -1` does).
+    let mut stdout = child.stdout.take().unwrap();
+    let mut first = [0u8; 16];
+    stdout.read_exact(&mut first).unwrap();
+    drop(stdout);
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert_ne!(o.status.code(), Some(101), "{err}");
+}

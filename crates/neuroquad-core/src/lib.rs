@@ -21,6 +21,7 @@
 //! | [`smc`] | the saturated discrete-time sliding mode, eqs. (21)-(23) |
 //! | [`neural`] | the controllers `neural-smc` (Fig. 4) and its ablation `nominal-smc` |
 //! | [`se3`] | the baseline: a geometric SE(3) tracking controller (Lee, Leok, McClamroch) |
+//! | [`se3_tuned`] | `se3-tuned`: SE(3) with jerk/snap feed-forward, anti-windup integral, delay predictor and lag inversion, tuned gains |
 //! | [`rate`] | the inner body-rate loop: collective thrust + body rates to rotor thrusts (rows 4-6 of eq. 4, eq. 5) |
 //! | [`telemetry`] | typed telemetry: signal descriptors (name, unit, group) and their values, one table per controller |
 #![no_std]
@@ -40,6 +41,7 @@ pub mod rate;
 pub mod reference;
 pub mod rhonn;
 pub mod se3;
+pub mod se3_tuned;
 pub mod smc;
 pub mod state;
 pub mod telemetry;

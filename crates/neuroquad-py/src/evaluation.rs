@@ -9,12 +9,13 @@ use crate::errors;
 use crate::results::attach_partial;
 use neuroquad_sim::controllers::NAMES;
 use neuroquad_sim::eval::compare;
+use neuroquad_sim::eval::folder::Staging;
 use neuroquad_sim::eval::recorded::record;
 use neuroquad_sim::eval::run::RunFiles;
 use neuroquad_sim::eval::summary::Summary;
 use neuroquad_sim::eval::sweep::{
-    controller_stats, header, to_csv, write_results, write_timing, Definition, Plan, Row, Shard,
-    SweepSpec, Timing,
+    self as sweeps, controller_stats, header, to_csv, write_results, write_shard, write_timing,
+    Definition, Plan, Row, Shard, SweepSpec, Timing,
 };
 use neuroquad_sim::eval::EvalError;
 use neuroquad_sim::scenario::{Scenario, BUILTINS};
@@ -87,6 +88,8 @@ fn vary_specs(vary: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<String>> {
 pub struct SweepResult {
     def: Definition,
     rows: Vec<Row>,
+    shard: Option<Shard>,
+    indices: Vec<usize>,
     wall_s: f64,
     threads: usize,
 }
@@ -165,20 +168,26 @@ impl SweepResult {
         pd.call_method("DataFrame", (self.table(py)?,), Some(&kwargs))
     }
 
-    /// Write `sweep.csv`, `sweep.json` and `timing.json` into `dir` (as `neuroquad sweep --out
-    /// DIR --no-figures`); returns `dir`.
+    /// Write `sweep.csv`, `sweep.json`, `timing.json` (and `shard.json` for a shard) into `dir`,
+    /// staged and swapped into place as a unit (as `neuroquad sweep --out DIR --no-figures`);
+    /// returns `dir`.
     fn write(&mut self, py: Python<'_>, dir: PathBuf) -> PyResult<PathBuf> {
         let timing = Timing {
             wall_s: self.wall_s,
             flight_wall_s: self.wall_s,
             threads: self.threads,
-            runs: self.def.runs,
+            runs: self.indices.len(),
             controllers: self.def.controllers.len(),
         };
-        let (def, rows) = (&self.def, &mut self.rows);
+        let (def, rows, shard, indices) = (&self.def, &mut self.rows, self.shard, &self.indices);
         py.detach(|| {
-            write_results(&dir, def, rows)?;
-            write_timing(&dir, &timing)
+            let staging = Staging::create(&dir)?;
+            write_results(staging.dir(), def, rows)?;
+            if let Some(s) = shard {
+                write_shard(staging.dir(), def, s, indices, rows)?;
+            }
+            write_timing(staging.dir(), &timing)?;
+            staging.commit().map(|_| ())
         })
         .map_err(|e| errors::eval(EvalError::File(e)))?;
         Ok(dir)
@@ -204,11 +213,12 @@ impl SweepResult {
 /// `scenario`: a built-in name or a TOML path. `runs`: how many. `vary`: keys to sample (see
 /// `neuroquad sweep --vary`). `controllers`: names (default: the scenario's own). `set`: keys
 /// set for every run. `seed`: the sweep seed (default: the scenario's). `shard`: `"I/N"` to fly
-/// one slice. `out`: also write the files there. Runs in parallel, detached from the
-/// interpreter.
+/// one slice. `out`: fly into that folder as the CLI does (rows journalled as they finish, the
+/// folder written as a unit); `resume`: continue an interrupted sweep of `out`. Runs in
+/// parallel, detached from the interpreter.
 #[pyfunction]
 #[pyo3(signature = (scenario, runs, *, vary = None, controllers = None, set = None, seed = None,
-    shard = None, out = None))]
+    shard = None, out = None, resume = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn sweep(
     py: Python<'_>,
@@ -220,6 +230,7 @@ pub fn sweep(
     seed: Option<u64>,
     shard: Option<String>,
     out: Option<PathBuf>,
+    resume: bool,
 ) -> PyResult<SweepResult> {
     let spec = SweepSpec {
         scenario: Some(scenario),
@@ -241,17 +252,27 @@ pub fn sweep(
         None => (0..runs).collect(),
     };
     let wall = Instant::now();
-    let rows = py.detach(|| plan.run(&indices, &|| {}));
-    let mut result = SweepResult {
+    let rows = match &out {
+        // Through the CLI's path: rows journalled as they finish (`resume` continues an
+        // interrupted sweep), the folder staged and swapped in as a unit.
+        Some(dir) => py
+            .detach(|| {
+                let flown = sweeps::fly(&plan, dir, shard, resume, &|| {})?;
+                let rows = flown.rows.clone();
+                flown.commit(wall.elapsed().as_secs_f64())?;
+                Ok::<_, EvalError>(rows)
+            })
+            .map_err(errors::eval)?,
+        None => py.detach(|| plan.run(&indices, &|| {})),
+    };
+    Ok(SweepResult {
         def: plan.definition().clone(),
         rows,
+        shard,
+        indices,
         wall_s: wall.elapsed().as_secs_f64(),
         threads: rayon_threads(),
-    };
-    if let Some(dir) = out {
-        result.write(py, dir)?;
-    }
-    Ok(result)
+    })
 }
 
 fn rayon_threads() -> usize {
@@ -419,13 +440,24 @@ pub fn compare_pairs(
     } else {
         files
     };
-    let result = fly_all(py, &scenario_list, &picks, &named, &dir, files);
+    // OUT is written as a unit, as the CLI's: the pairs and the tables of this comparison.
+    let staging = match (&out, &scratch) {
+        (Some(o), _) => Some(Staging::create(o).map_err(|e| errors::eval(EvalError::File(e)))?),
+        _ => None,
+    };
+    let fly_into = staging
+        .as_ref()
+        .map(|s| s.dir().to_path_buf())
+        .unwrap_or(dir);
+    let result = fly_all(py, &scenario_list, &picks, &named, &fly_into, files);
     if let Some(s) = &scratch {
         let _ = std::fs::remove_dir_all(s);
     }
     let results = result?;
-    if out.is_some() {
-        compare::write_tables(&dir, &results).map_err(|e| errors::eval(EvalError::File(e)))?;
+    if let Some(staging) = staging {
+        compare::write_tables(staging.dir(), &results)
+            .and_then(|_| staging.commit().map(|_| ()))
+            .map_err(|e| errors::eval(EvalError::File(e)))?;
     }
     Ok(CompareResult { results, out })
 }
@@ -441,11 +473,7 @@ fn fly_all(
 ) -> PyResult<Vec<Summary>> {
     let builtin_pairs = compare::pairs(scenarios, named);
     let flown: Vec<Summary> = py
-        .detach(|| {
-            compare::fly_pairs(&builtin_pairs, dir, files, &|run| {
-                Ok::<_, EvalError>(run.summary)
-            })
-        })
+        .detach(|| compare::fly_pairs(&builtin_pairs, dir, files, &|_| Ok::<_, EvalError>(())))
         .map_err(errors::eval)?;
     let mut flown = flown.into_iter();
     let mut results = Vec::new();

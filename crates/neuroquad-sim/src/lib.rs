@@ -15,6 +15,7 @@
 //! | [`source`] | loading a scenario (built-in name, file or text) with `KEY=VALUE` overrides |
 //! | [`overrides`] | setting one scenario key by its dotted path |
 //! | [`env`] | learning environments: the trajectory-tracking task (observation, action, reward, termination), one vehicle or a parallel batch |
+//! | [`tune`] | automatic, seeded tuning of a controller's keys (Nelder-Mead) on a training set never reported on |
 //! | [`eval`] | evaluation as a library: metrics and their one table, summary, recorder (streaming CSV), run folders, sweeps, comparisons |
 //!
 //! [`metrics`] and [`summary`] are [`eval::metrics`] and [`eval::summary`], also reachable at the
@@ -28,6 +29,7 @@
 //!
 //! let mut sc = builtin("rossler").unwrap().unwrap();
 //! sc.duration_s = 20.0;
+//! sc.events.clear(); // the payload steps at 400 s and 1200 s are after the end
 //! let sim = Simulation::new(sc).unwrap();
 //! let mut ctrl = sim.controller(None).unwrap();
 //! let mut ep = sim.episode();
@@ -50,6 +52,7 @@ pub mod runner;
 pub mod scenario;
 pub mod source;
 pub mod trajectory;
+pub mod tune;
 pub mod wind;
 
 pub use controllers::ControllerSpec;

@@ -296,6 +296,7 @@ fn a_recorded_run_writes_the_folder_fly_writes() {
     let _ = std::fs::remove_dir_all(&root);
     for c in ["neural-smc", "se3"] {
         let flown = fly(sc.clone(), Some(c), &root.join("fly"), RunFiles::default()).unwrap();
+        let flown_summary = flown.commit().unwrap();
         let sim = Simulation::new(sc.clone()).unwrap();
         let mut ctrl = sim.controller(Some(c)).unwrap();
         let run = record(&sim, ctrl.as_mut());
@@ -307,7 +308,7 @@ fn a_recorded_run_writes_the_folder_fly_writes() {
             "{c}"
         );
         // Same summary but for the wall-clock fields.
-        let mut a = flown.summary.clone();
+        let mut a = flown_summary;
         let mut b = run.summary.clone();
         for s in [&mut a, &mut b] {
             s.wall_s = 0.0;

@@ -135,7 +135,7 @@ fn identifier_for(name: &str, sim: &Simulation) -> Result<Option<Identifier>> {
         ControllerSpec::NeuralSmc { config, .. } => {
             Some(*NeuralSmc::new(*sim.params(), config).identifier())
         }
-        ControllerSpec::Se3 { .. } => None,
+        ControllerSpec::Se3 { .. } | ControllerSpec::Se3Tuned { .. } => None,
     })
 }
 

@@ -3,9 +3,11 @@
 //! `error`), never each other.
 
 pub mod bench;
+pub mod check;
 pub mod compare;
 pub mod merge;
 pub mod reproduce;
 pub mod run;
 pub mod scenarios;
 pub mod sweep;
+pub mod tune;

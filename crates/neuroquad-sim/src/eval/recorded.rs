@@ -2,7 +2,8 @@
 //! the run to their user before (or instead of) writing it (the Python module's
 //! `neuroquad.run`). [`RecordedRun::write`] writes the same run folder as
 //! [`run::fly`](crate::eval::run::fly): the CSV through the same [`TimeseriesWriter`] from the
-//! same numbers (so the same bytes), then `summary.json`, each through the one atomic writer.
+//! same numbers (so the same bytes), then `summary.json`, each through the one atomic writer,
+//! into a staging folder swapped into place as a unit.
 //!
 //! The rows are filled by the recorder's own [`fill_row`] under its [`column_names`], so they
 //! are exactly the CSV's columns and values. Memory grows with the run (8 bytes per column and
@@ -24,6 +25,7 @@
 //! ```
 
 use crate::eval::files::{write_json, AtomicFile, FileError};
+use crate::eval::folder::Staging;
 use crate::eval::record::{column_names, fill_row, TimeseriesWriter};
 use crate::eval::run::RunFiles;
 use crate::eval::summary::Summary;
@@ -115,16 +117,18 @@ pub fn record(sim: &Simulation, controller: &mut dyn Controller) -> RecordedRun 
 
 impl RecordedRun {
     /// Write `dir/timeseries.csv` (if `files.timeseries` and the scenario's `[output] csv`
-    /// allow it) and `dir/summary.json`, as [`run::fly`](crate::eval::run::fly) does.
+    /// allow it) and `dir/summary.json`, as [`run::fly`](crate::eval::run::fly) does: staged
+    /// beside `dir` and swapped into place as a unit ([`folder`](crate::eval::folder)).
     pub fn write(&self, dir: &Path, files: RunFiles) -> Result<(), EvalError> {
+        let staging = Staging::create(dir)?;
+        let stage = staging.dir().to_path_buf();
         if files.timeseries && self.scenario.output.csv {
-            let path = dir.join("timeseries.csv");
             let wrap = |e: std::io::Error| FileError {
                 action: "writing",
-                path: path.clone(),
+                path: dir.join("timeseries.csv"),
                 error: e,
             };
-            let file = AtomicFile::create(&path)?;
+            let file = AtomicFile::create(&stage.join("timeseries.csv"))?;
             let t = &self.table;
             // A run that never started has no column names yet: the header fly writes then.
             let names = if t.names.is_empty() {
@@ -138,7 +142,8 @@ impl RecordedRun {
             }
             w.into_inner().map_err(wrap)?.commit()?;
         }
-        write_json(&dir.join("summary.json"), &self.summary)?;
+        write_json(&stage.join("summary.json"), &self.summary)?;
+        staging.commit()?;
         Ok(())
     }
 }
