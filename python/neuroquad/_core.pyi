@@ -51,7 +51,8 @@ class Observation:
         """Time k Ts, s."""
     @property
     def state(self) -> npt.NDArray[np.float64]:
-        """The measured state, shape (12,), in STATE_NAMES order."""
+        """The state the controller receives (the scenario's estimator output), shape (12,),
+        in STATE_NAMES order."""
     @property
     def reference(self) -> npt.NDArray[np.float64]:
         """The reference window, shape (3, 11): rows k, k+1, k+2; columns REFERENCE_FIELDS."""

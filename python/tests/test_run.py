@@ -29,6 +29,8 @@ position_m = [0.0, 0.0, 1.5]
     "scenario, controller, seed, settings",
     [
         ("circle_wind", "se3", 11, {}),
+        # Actuator lag and delay, IMU + mocap, the on-board EKF: more columns, same bytes.
+        ("circle_wind_real", "se3", 2, {"duration_s": 30}),
         ("circle_wind", None, 5, {"plant.cd": 0.08, "duration_s": 60}),
         ("rossler", "nominal-smc", None, {"duration_s": 40, "events[0].t_s": 20, "events[1].t_s": 30}),
     ],

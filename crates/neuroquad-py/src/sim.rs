@@ -14,11 +14,12 @@ use std::sync::Arc;
 
 /// What a controller sees at the start of a control period.
 ///
-/// `state` is the measured state, shape (12,), in `STATE_NAMES` order (rad, rad/s, m, m/s; the
-/// vehicle's estimate once the scenario has an estimator); `reference` the reference window,
-/// shape (3, 11): rows `k, k+1, k+2`, columns `REFERENCE_FIELDS` (position, velocity,
-/// acceleration, yaw, yaw rate); `applied` the thrusts the rotors delivered over the previous
-/// period, shape (4,), N. Each attribute read makes a new array.
+/// `state` is the state the controller receives, shape (12,), in `STATE_NAMES` order (rad,
+/// rad/s, m, m/s): the scenario's `[estimator]` output (the truth, the truth plus noise, or the
+/// on-board EKF's estimate); `reference` the reference window, shape (3, 11): rows `k, k+1,
+/// k+2`, columns `REFERENCE_FIELDS` (position, velocity, acceleration, yaw, yaw rate);
+/// `applied` the command sent last period, shape (4,), N (the delivered thrusts when the
+/// scenario has no actuator dynamics, delay or faults). Each attribute read makes a new array.
 #[pyclass(frozen, module = "neuroquad", name = "Observation")]
 pub struct Observation {
     k: usize,
@@ -66,7 +67,7 @@ impl Observation {
         self.t
     }
 
-    /// The measured state, shape (12,).
+    /// The state the controller receives (the estimator's output), shape (12,).
     #[getter]
     fn state<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         convert::state_array(py, &self.state)
@@ -78,7 +79,7 @@ impl Observation {
         convert::reference_array(py, &self.reference)
     }
 
-    /// Thrusts delivered over the previous period, shape (4,), N.
+    /// The command sent last period, shape (4,), N.
     #[getter]
     fn applied<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_slice(py, &self.applied.0)
