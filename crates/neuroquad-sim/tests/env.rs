@@ -286,6 +286,53 @@ fn reward_termination_and_truncation_follow_the_task() {
 }
 
 #[test]
+fn the_reference_ahead_is_the_reference_at_its_offsets() {
+    // The Rossler path, whose lazy reference is walked by cursors: across a checkpoint (256
+    // steps) and past the end of the run, where the last point is held.
+    let sc = load(
+        &ScenarioSource::Builtin("rossler".into()),
+        &[
+            "duration_s=8".into(),
+            "settle_s=1".into(),
+            "events[0].t_s=6".into(),
+            "events[1].t_s=7".into(),
+            "limits.max_position_error_m=100".into(),
+        ],
+    )
+    .unwrap();
+    let sim = Arc::new(Simulation::new(sc).unwrap());
+    let cfg = TaskConfig {
+        lookahead: 4,
+        lookahead_stride: 7,
+        ..TaskConfig::default()
+    };
+    let mut env = Env::new(sim.clone(), cfg).unwrap();
+    let names = env.task().config().observation_names();
+    let first = names.iter().position(|n| n == "ref1_dx").unwrap();
+    let mut o = vec![0.0f32; env.observation_size()];
+    env.reset(None, &mut o);
+    let mut checked = 0;
+    loop {
+        let k = env.episode().k();
+        let pos = env.episode().observation().state.position();
+        for i in 1..=4 {
+            let want = sim.reference().point(k + 7 * i).pos - pos;
+            for j in 0..3 {
+                let got = o[first + 3 * (i - 1) + j];
+                assert_eq!(got, want[j] as f32, "k {k} point {i} axis {j}");
+            }
+        }
+        checked += 1;
+        let s = env.step(&[0.0; 4], &mut o).unwrap();
+        if s.terminated || s.truncated {
+            assert!(s.truncated, "{:?}", env.episode().error());
+            break;
+        }
+    }
+    assert_eq!(checked, 400);
+}
+
+#[test]
 fn a_recorded_run_writes_the_folder_fly_writes() {
     let sc = load(
         &ScenarioSource::Builtin("circle_wind".into()),

@@ -46,6 +46,7 @@ pub use task::{ActionMode, Reward, Task, TaskConfig, ACTION_SIZE};
 
 use crate::error::ConfigError;
 use crate::runner::{derive_seed, Episode, Simulation, Status};
+use crate::trajectory::RefCursor;
 use std::sync::Arc;
 use thiserror::Error;
 
@@ -83,6 +84,9 @@ pub struct Step {
 pub struct Env {
     episode: Episode<Arc<Simulation>>,
     task: Task,
+    /// One cursor per reference point ahead, each at its offset past the episode's step (the
+    /// lazy reference walks in O(1) per step; `Reference::point` may re-step the Rossler path).
+    ahead: Vec<RefCursor>,
     base_seed: u64,
     resets: u64,
     previous: [f64; ACTION_SIZE],
@@ -99,6 +103,7 @@ impl Env {
         let task = Task::new(cfg, *sim.params())?;
         let seed = sim.scenario().seed;
         Ok(Env {
+            ahead: Vec::new(),
             episode: Episode::new(sim, seed),
             task,
             base_seed: seed,
@@ -160,6 +165,18 @@ impl Env {
         };
         self.resets += 1;
         self.episode.reset(flown);
+        let reference = self.episode.simulation().reference();
+        self.ahead = self
+            .task
+            .ahead_offsets()
+            .map(|offset| {
+                let mut c = reference.cursor();
+                for _ in 0..offset {
+                    c.advance(reference);
+                }
+                c
+            })
+            .collect();
         self.previous = [0.0; ACTION_SIZE];
         self.steps = 0;
         self.live = true;
@@ -171,7 +188,8 @@ impl Env {
     /// Write the current observation into `obs` (length [`Env::observation_size`]).
     pub fn observe(&self, obs: &mut [f32]) {
         let o = self.episode.observation();
-        self.task.observe(self.episode.simulation(), &o, obs);
+        let ahead = self.ahead.iter().map(|c| *c.window().now());
+        self.task.observe(&o, ahead, obs);
     }
 
     /// Fly one control period with `action` (four numbers, see [`task`]) and write the next
@@ -187,6 +205,7 @@ impl Env {
             }));
         }
         let a: [f64; ACTION_SIZE] = core::array::from_fn(|i| f64::from(action[i]));
+        let k0 = self.episode.k();
         let o = self.episode.observation();
         match self.task.command(&a, &o) {
             Some(cmd) => {
@@ -198,6 +217,12 @@ impl Env {
                 .abort("the rate loop refused a non-finite observed body rate"),
         }
         self.steps += 1;
+        if self.episode.k() > k0 {
+            let reference = self.episode.simulation().reference();
+            for c in &mut self.ahead {
+                c.advance(reference);
+            }
+        }
         let status = self.episode.status();
         let failed = status == Status::Failed;
         let truncated = !failed

@@ -37,7 +37,7 @@
 //! duration is flown or after `max_steps` steps, whichever comes first.
 
 use crate::error::ConfigError;
-use crate::runner::{Observation, Simulation};
+use crate::runner::Observation;
 use neuroquad_core::controller::Command;
 use neuroquad_core::math::{clamp, wrap_pi};
 use neuroquad_core::mixer::mix;
@@ -305,9 +305,20 @@ impl Task {
         &self.cfg
     }
 
-    /// Write the observation of `obs` (flown in `sim`) into `out` (length
-    /// [`TaskConfig::observation_size`]).
-    pub fn observe(&self, sim: &Simulation, obs: &Observation, out: &mut [f32]) {
+    /// The steps ahead of `k` whose reference positions the observation holds:
+    /// `stride, 2 stride, ..., lookahead stride`.
+    pub fn ahead_offsets(&self) -> impl Iterator<Item = usize> + '_ {
+        (1..=self.cfg.lookahead).map(|i| i * self.cfg.lookahead_stride)
+    }
+
+    /// Write the observation of `obs` into `out` (length [`TaskConfig::observation_size`]);
+    /// `ahead` yields the reference samples at [`Task::ahead_offsets`] past `obs.k`.
+    pub fn observe(
+        &self,
+        obs: &Observation,
+        ahead: impl Iterator<Item = RefPoint>,
+        out: &mut [f32],
+    ) {
         let x = &obs.state;
         let r = obs.reference.now();
         let rot = rotation_body_to_inertial(x.phi, x.theta, x.psi);
@@ -318,24 +329,13 @@ impl Task {
         let ep = pos - r.pos;
         let ev = v - r.vel;
         let errors = [ep.x, ep.y, ep.z, ev.x, ev.y, ev.z, wrap_pi(x.psi - r.yaw)];
-        let values = a.iter().chain(errors.iter()).copied();
-        let mut n = 0;
+        let ahead = ahead.take(self.cfg.lookahead).flat_map(|p| {
+            let d = p.pos - pos;
+            [d.x, d.y, d.z]
+        });
+        let values = a.iter().chain(errors.iter()).copied().chain(ahead);
         for (o, v) in out.iter_mut().zip(values) {
             *o = v as f32;
-            n += 1;
-        }
-        for i in 1..=self.cfg.lookahead {
-            let d = sim
-                .reference()
-                .point(obs.k.saturating_add(i * self.cfg.lookahead_stride))
-                .pos
-                - pos;
-            for (j, v) in d.iter().enumerate() {
-                if let Some(o) = out.get_mut(n + j) {
-                    *o = *v as f32;
-                }
-            }
-            n += 3;
         }
     }
 
