@@ -102,6 +102,7 @@
 
 mod config;
 mod history;
+mod in_place;
 mod propagate;
 mod update;
 

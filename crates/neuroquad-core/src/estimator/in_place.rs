@@ -1,0 +1,81 @@
+//! Building the filter in the caller's memory. [`Estimator::new`] returns the whole filter
+//! (about `N × 2.1 kB`) by value, which an optimised build copies through the stack about four
+//! times (156 kB of stack for `N = 16` on x86-64): fine on a host, not on a flight controller,
+//! where the C ABI keeps the filter in static or caller-provided memory.
+//! [`Estimator::new_in`] writes it into a `MaybeUninit` slot instead (one copy: 46 kB for
+//! `N = 16`, measured by `crates/neuroquad-ffi/tests/c/measure.c`). Avoiding that last copy
+//! would need field-by-field initialisation through raw pointers, which this crate's
+//! `forbid(unsafe_code)` rules out.
+
+use super::history::History;
+use super::{Cov, Estimator, EstimatorConfig, EstimatorError, Init, Nominal};
+use core::mem::MaybeUninit;
+
+impl<const N: usize> Estimator<N> {
+    /// [`Estimator::new`] built directly in `slot` (static or caller-provided memory).
+    /// Everything is checked before `slot` is written; on an error `slot` is left as it was.
+    pub fn new_in<'a>(
+        slot: &'a mut MaybeUninit<Self>,
+        cfg: EstimatorConfig,
+        init: &Init,
+    ) -> Result<&'a mut Self, EstimatorError> {
+        cfg.validate()?;
+        init.std.validate()?;
+        if let Some(name) = init.state.first_non_finite() {
+            return Err(EstimatorError::NonFinite(name));
+        }
+        if init
+            .gyro_bias
+            .iter()
+            .chain(init.accel_bias.iter())
+            .any(|v| !v.is_finite())
+        {
+            return Err(EstimatorError::NonFinite("initial bias"));
+        }
+        let e = slot.write(Estimator {
+            cfg,
+            history: History::new(),
+            x: Nominal::default(),
+            p: Cov::identity(),
+            t: 0.0,
+            yaw: 0.0,
+        });
+        // Cannot fail after the checks above (a diagonal, positive initial covariance).
+        e.reset(init)?;
+        Ok(e)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::state::State;
+    use nalgebra::Vector3;
+
+    #[test]
+    fn built_in_place_is_built_by_value() {
+        let cfg = EstimatorConfig::default();
+        let init = Init::new(State::at_rest(Vector3::new(1.0, 2.0, 3.0), 7.0));
+        let by_value = Estimator::<8>::new(cfg, &init).unwrap();
+        let mut slot = MaybeUninit::uninit();
+        let in_place = Estimator::<8>::new_in(&mut slot, cfg, &init).unwrap();
+        assert_eq!(in_place.state(), by_value.state());
+        assert_eq!(in_place.covariance(), by_value.covariance());
+        assert_eq!(in_place.config(), by_value.config());
+        assert_eq!((in_place.time(), in_place.max_latency()), (0.0, 0.0));
+        // The same refusals as `new`.
+        let mut bad = init;
+        bad.state.v = f64::NAN;
+        let mut slot = MaybeUninit::uninit();
+        let e = Estimator::<8>::new_in(&mut slot, cfg, &bad).err();
+        assert_eq!(e, Estimator::<8>::new(cfg, &bad).err());
+        assert_eq!(e, Some(EstimatorError::NonFinite("v")));
+        let zero_noise = EstimatorConfig {
+            gyro_noise_density: 0.0,
+            ..cfg
+        };
+        let e = Estimator::<8>::new_in(&mut slot, zero_noise, &init).err();
+        assert_eq!(e, Estimator::<8>::new(zero_noise, &init).err());
+        assert!(e.is_some());
+    }
+}
