@@ -1,0 +1,486 @@
+//! `nq_controller_*`: any controller of the core in caller-allocated memory.
+//!
+//! ```c
+//! static _Alignas(8) unsigned char mem[NQ_CONTROLLER_CONTEXT_MAX];  // or nq_controller_size()
+//! NqParams p;            nq_params_default(&p);
+//! NqControllerConfig c;  nq_controller_config_default(NQ_CONTROLLER_KIND_NEURAL_SMC, &c);
+//! if (nq_controller_init(mem, sizeof mem, NQ_CONTROLLER_KIND_NEURAL_SMC, &p, &c) != NQ_STATUS_OK) ...
+//! NqController *ctx = (NqController *)mem;
+//! // every Ts:  nq_controller_step(ctx, &state, &window, &applied, &cmd);
+//! ```
+//!
+//! The context is one Rust value written into the caller's memory by `nq_controller_init`
+//! (magic number first, then the kind, the parameters and configuration it was built from, then
+//! the controller). Stepping never allocates and never reads a clock: the caller steps it once
+//! per `params.ts`. `nq_controller_reset` rebuilds it from the stored parameters and
+//! configuration (the state right after init).
+
+use crate::config::{validate_neural, validate_params, validate_se3, Invalid, NqControllerConfig};
+use crate::kind::{self, Family, KindDef};
+use crate::mem::{check_memory, context, invalidate, read_in, write_opt, write_out, Context};
+use crate::status::{guard, run, NqStatus};
+use crate::telemetry::{self, NqSignal};
+use crate::types::{all_finite, NqCommand, NqParams, NqRefWindow, NqState, NqThrusts};
+use core::ffi::{c_char, c_void, CStr};
+use core::mem::{align_of, size_of};
+use neuroquad_core::controller::{ControlError, Controller};
+use neuroquad_core::neural::NeuralSmc;
+use neuroquad_core::params::Params;
+use neuroquad_core::se3::{Se3Controller, Se3Gains};
+use neuroquad_core::state::Thrusts;
+
+/// An initialised controller context (opaque: the memory given to `nq_controller_init`).
+pub struct NqController {
+    _opaque: [u8; 0],
+}
+
+/// The built controller, one variant per family.
+// One context type for every kind: its size is the largest variant's, what
+// `nq_controller_size` reports.
+#[allow(clippy::large_enum_variant)]
+pub enum Inner {
+    /// The neural family.
+    NeuralSmc(NeuralSmc),
+    /// The SE(3) baseline.
+    Se3(Se3Controller),
+}
+
+impl Inner {
+    fn get(&self) -> &dyn Controller {
+        match self {
+            Inner::NeuralSmc(c) => c,
+            Inner::Se3(c) => c,
+        }
+    }
+
+    fn get_mut(&mut self) -> &mut dyn Controller {
+        match self {
+            Inner::NeuralSmc(c) => c,
+            Inner::Se3(c) => c,
+        }
+    }
+}
+
+/// What `nq_controller_init` writes into the caller's memory.
+#[repr(C)]
+pub(crate) struct ControllerContext {
+    magic: u64,
+    def: &'static KindDef,
+    params: Params,
+    config: NqControllerConfig,
+    ctrl: Inner,
+}
+
+impl Context for ControllerContext {
+    const MAGIC: u64 = 0x4e51_4354_524c_0001; // "NQCTRL", version 1
+}
+
+/// An upper bound of `nq_controller_size()` on every target, for static allocation
+/// (`static _Alignas(8) unsigned char mem[NQ_CONTROLLER_CONTEXT_MAX]`); checked at compile time
+/// for the target being built.
+pub const NQ_CONTROLLER_CONTEXT_MAX: usize = 4096;
+/// The alignment `nq_controller_align()` reports on every supported target (checked at compile
+/// time).
+pub const NQ_CONTROLLER_CONTEXT_ALIGN: usize = 8;
+
+const _: () = assert!(size_of::<ControllerContext>() <= NQ_CONTROLLER_CONTEXT_MAX);
+const _: () = assert!(align_of::<ControllerContext>() <= NQ_CONTROLLER_CONTEXT_ALIGN);
+
+/// Check `config`'s section for `def`'s family and the parameters.
+fn validate(def: &KindDef, params: &Params, config: &NqControllerConfig) -> Result<(), Invalid> {
+    validate_params(params)?;
+    match def.family {
+        Family::NeuralSmc => validate_neural(&config.neural_smc),
+        Family::Se3 => validate_se3(&config.se3),
+    }
+}
+
+/// The status of a controller's refusal.
+fn refusal(e: ControlError) -> NqStatus {
+    match e {
+        ControlError::NonFiniteState(_) => NqStatus::NonFiniteState,
+        ControlError::NonFiniteReference => NqStatus::NonFiniteReference,
+        ControlError::SingularAttitude { .. } => NqStatus::SingularAttitude,
+    }
+}
+
+fn kind_def(kind: u32) -> Result<&'static KindDef, NqStatus> {
+    kind::lookup(kind).ok_or(NqStatus::UnknownKind)
+}
+
+/// Bytes of memory a controller context needs (any kind). At most
+/// `NQ_CONTROLLER_CONTEXT_MAX`.
+#[no_mangle]
+pub extern "C" fn nq_controller_size() -> usize {
+    size_of::<ControllerContext>()
+}
+
+/// Alignment, in bytes, a controller context's memory needs. At most
+/// `NQ_CONTROLLER_CONTEXT_ALIGN`.
+#[no_mangle]
+pub extern "C" fn nq_controller_align() -> usize {
+    align_of::<ControllerContext>()
+}
+
+/// Number of controller kinds (valid kinds are `0 .. count-1`).
+#[no_mangle]
+pub extern "C" fn nq_controller_kind_count() -> u32 {
+    kind::KINDS.len() as u32
+}
+
+/// The name of `kind` (`neural-smc`, ...), a static C string; NULL for an unknown kind.
+#[no_mangle]
+pub extern "C" fn nq_controller_kind_name(kind: u32) -> *const c_char {
+    kind::lookup(kind).map_or(core::ptr::null(), |d| d.name.as_ptr())
+}
+
+/// The kind called `name` (as the simulator spells it) into `*kind`.
+///
+/// Statuses: `NULL_POINTER`, `UNKNOWN_KIND`.
+///
+/// # Safety
+/// `name` must be NULL or a NUL-terminated string; `kind` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn nq_controller_kind_from_name(
+    name: *const c_char,
+    kind: *mut u32,
+) -> NqStatus {
+    run(|| {
+        if name.is_null() {
+            return Err(NqStatus::NullPointer);
+        }
+        let name = CStr::from_ptr(name);
+        let def = kind::KINDS
+            .iter()
+            .find(|d| d.name == name)
+            .ok_or(NqStatus::UnknownKind)?;
+        write_out(kind, def.kind as u32)
+    })
+}
+
+/// Table II (the Qball-X4) into `*out`: the parameters the paper's experiments fly.
+///
+/// # Safety
+/// `out` must be NULL (refused) or writable.
+#[no_mangle]
+pub unsafe extern "C" fn nq_params_default(out: *mut NqParams) -> NqStatus {
+    run(|| write_out(out, Params::default().into()))
+}
+
+/// Check vehicle parameters: `OK` or `INVALID_PARAMS`, with `*field` (if `field` is not NULL)
+/// set to a static C string naming the first bad field (`params.mass`), or NULL when all are
+/// valid.
+///
+/// # Safety
+/// `params` must be NULL (refused) or readable; `field` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn nq_params_validate(
+    params: *const NqParams,
+    field: *mut *const c_char,
+) -> NqStatus {
+    run(|| {
+        let p: Params = read_in(params)?.into();
+        write_opt(field, core::ptr::null());
+        validate_params(&p).map_err(|(s, f)| {
+            write_opt(field, f.as_ptr());
+            s
+        })
+    })
+}
+
+/// The default configuration of `kind` into `*out`: the core's defaults in every section,
+/// with the kind's preset applied (`neural-smc-literal`: literal structure; `nominal-smc`:
+/// rate-carry, zero weights, no learning). The RHONN's initial weights default to 0.5 each;
+/// `nq_sim_controller_setup` gives the seeded ones of a simulator run.
+///
+/// Statuses: `NULL_POINTER`, `UNKNOWN_KIND`.
+///
+/// # Safety
+/// `out` must be NULL (refused) or writable.
+#[no_mangle]
+pub unsafe extern "C" fn nq_controller_config_default(
+    kind: u32,
+    out: *mut NqControllerConfig,
+) -> NqStatus {
+    run(|| write_out(out, kind_def(kind)?.defaults()))
+}
+
+/// Check `params` and the section of `config` that `kind` reads: `OK`, `UNKNOWN_KIND`,
+/// `INVALID_PARAMS` or `INVALID_CONFIG`, with `*field` (if `field` is not NULL) naming the
+/// first bad field as a static C string (`config.neural_smc.gains.k1[2]`), NULL when valid.
+/// `nq_controller_init` runs the same checks.
+///
+/// # Safety
+/// `params` and `config` must be NULL (refused) or readable; `field` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn nq_controller_config_validate(
+    kind: u32,
+    params: *const NqParams,
+    config: *const NqControllerConfig,
+    field: *mut *const c_char,
+) -> NqStatus {
+    run(|| {
+        write_opt(field, core::ptr::null());
+        let def = kind_def(kind)?;
+        let p: Params = read_in(params)?.into();
+        let c = read_in(config)?;
+        validate(def, &p, &c).map_err(|(s, f)| {
+            write_opt(field, f.as_ptr());
+            s
+        })
+    })
+}
+
+/// The SE(3) gains `design` gives for `params` (pole placement, `Se3Gains::from_design`), to
+/// inspect or to start explicit gains from.
+///
+/// Statuses: `NULL_POINTER`, `INVALID_PARAMS`, `INVALID_CONFIG`.
+///
+/// # Safety
+/// `params`, `design` must be readable and `out` writable (NULL refused).
+#[no_mangle]
+pub unsafe extern "C" fn nq_se3_gains_from_design(
+    params: *const NqParams,
+    design: *const crate::config::NqSe3Design,
+    out: *mut crate::config::NqSe3Gains,
+) -> NqStatus {
+    run(|| {
+        let p: Params = read_in(params)?.into();
+        let d = read_in(design)?;
+        validate_params(&p).map_err(|(s, _)| s)?;
+        let section = crate::config::NqSe3Config {
+            design: d,
+            gains: Se3Gains::from_params(&p).into(),
+            explicit_gains: 0,
+        };
+        validate_se3(&section).map_err(|(s, _)| s)?;
+        write_out(out, Se3Gains::from_design(&p, &d.into()).into())
+    })
+}
+
+/// Build a controller of `kind` for a vehicle with nominal parameters `params` (its `ts` is the
+/// control period) and configuration `config` (the section of `kind`'s family is read), in the
+/// caller's memory `mem` of `len` bytes (at least `nq_controller_size()`, aligned to
+/// `nq_controller_align()`). From then on `mem` is the context (`(NqController *)mem`); it holds
+/// no pointer to `params` or `config`. No heap; the memory may be static.
+///
+/// Statuses: `NULL_POINTER`, `BUFFER_TOO_SMALL`, `MISALIGNED` (memory untouched),
+/// `UNKNOWN_KIND`, `INVALID_PARAMS`, `INVALID_CONFIG` (the memory no longer holds a context:
+/// stepping it returns `NOT_INITIALISED`; `nq_controller_config_validate` names the field).
+///
+/// # Safety
+/// `mem` must be NULL or `len` writable bytes not used by anything else while the context
+/// lives; `params` and `config` NULL or readable.
+#[no_mangle]
+pub unsafe extern "C" fn nq_controller_init(
+    mem: *mut c_void,
+    len: usize,
+    kind: u32,
+    params: *const NqParams,
+    config: *const NqControllerConfig,
+) -> NqStatus {
+    run(|| {
+        let slot = check_memory::<ControllerContext>(mem, len)?;
+        let built = (|| {
+            let def = kind_def(kind)?;
+            let p: Params = read_in(params)?.into();
+            let c = read_in(config)?;
+            validate(def, &p, &c).map_err(|(s, _)| s)?;
+            Ok(ControllerContext {
+                magic: ControllerContext::MAGIC,
+                def,
+                params: p,
+                config: c,
+                ctrl: (def.build)(p, &c),
+            })
+        })();
+        match built {
+            Ok(ctx) => {
+                slot.write(ctx);
+                Ok(())
+            }
+            Err(s) => {
+                invalidate(slot);
+                Err(s)
+            }
+        }
+    })
+}
+
+/// Start the controller again as `nq_controller_init` left it (same kind, parameters and
+/// configuration, so the same initial weights).
+///
+/// Statuses: `NULL_POINTER`, `MISALIGNED`, `NOT_INITIALISED`.
+///
+/// # Safety
+/// `ctx` must be NULL or memory given to `nq_controller_init`.
+#[no_mangle]
+pub unsafe extern "C" fn nq_controller_reset(ctx: *mut NqController) -> NqStatus {
+    run(|| {
+        let c = context::<ControllerContext>(ctx.cast())?;
+        c.ctrl = (c.def.build)(c.params, &c.config);
+        Ok(())
+    })
+}
+
+/// One control step: from the measured `state` at t_k, the reference `window` (k, k+1, k+2)
+/// and the thrusts the rotors really delivered over the previous period (`applied`; the hover
+/// thrust `m g / 4` each before the first step), the command for `[t_k, t_k + ts)` into
+/// `*out`. The learning controllers train on `applied`, so pass what the motors delivered
+/// (or, without a measurement, the previous command).
+///
+/// Statuses: `NULL_POINTER`, `MISALIGNED`, `NOT_INITIALISED`, `NON_FINITE_STATE`,
+/// `NON_FINITE_REFERENCE`, `NON_FINITE_INPUT` (`applied`), `SINGULAR_ATTITUDE`
+/// (|cos theta| < 1e-3). A refused step leaves the controller and `*out` unchanged.
+///
+/// # Safety
+/// `ctx` must be NULL or memory given to `nq_controller_init`; the other pointers NULL
+/// (refused) or valid for their struct.
+#[no_mangle]
+pub unsafe extern "C" fn nq_controller_step(
+    ctx: *mut NqController,
+    state: *const NqState,
+    window: *const NqRefWindow,
+    applied: *const NqThrusts,
+    out: *mut NqCommand,
+) -> NqStatus {
+    run(|| {
+        let c = context::<ControllerContext>(ctx.cast())?;
+        let x = read_in(state)?.into();
+        let r = read_in(window)?.into();
+        let a: Thrusts = read_in(applied)?.into();
+        if out.is_null() {
+            return Err(NqStatus::NullPointer);
+        }
+        if !all_finite(&a.0) {
+            return Err(NqStatus::NonFiniteInput);
+        }
+        let cmd = c.ctrl.get_mut().step(&x, &r, &a).map_err(refusal)?;
+        write_out(out, NqCommand::new(&c.params, &cmd))
+    })
+}
+
+/// The controller's one-step prediction of the state at the next step (made by the last
+/// `nq_controller_step`) into `*out`; what the simulator scores as the identification error.
+///
+/// Statuses: `NULL_POINTER`, `MISALIGNED`, `NOT_INITIALISED`, `NO_PREDICTION` (no identifier,
+/// or no step yet).
+///
+/// # Safety
+/// `ctx` must be NULL or memory given to `nq_controller_init`; `out` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn nq_controller_predicted_next(
+    ctx: *mut NqController,
+    out: *mut NqState,
+) -> NqStatus {
+    run(|| {
+        let c = context::<ControllerContext>(ctx.cast())?;
+        let next = c
+            .ctrl
+            .get()
+            .predicted_next()
+            .ok_or(NqStatus::NoPrediction)?;
+        write_out(out, next.into())
+    })
+}
+
+/// The kind of the controller in `ctx` into `*kind`.
+///
+/// # Safety
+/// `ctx` must be NULL or memory given to `nq_controller_init`; `kind` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn nq_controller_kind(ctx: *mut NqController, kind: *mut u32) -> NqStatus {
+    run(|| {
+        let c = context::<ControllerContext>(ctx.cast())?;
+        write_out(kind, c.def.kind as u32)
+    })
+}
+
+/// The parameters and configuration the controller in `ctx` was built from (either output may
+/// be NULL).
+///
+/// # Safety
+/// `ctx` must be NULL or memory given to `nq_controller_init`; outputs NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn nq_controller_settings(
+    ctx: *mut NqController,
+    params: *mut NqParams,
+    config: *mut NqControllerConfig,
+) -> NqStatus {
+    run(|| {
+        let c = context::<ControllerContext>(ctx.cast())?;
+        write_opt(params, c.params.into());
+        write_opt(config, c.config);
+        Ok(())
+    })
+}
+
+/// Number of telemetry signals of the controller in `ctx` (0 for an invalid context). The
+/// same for every step.
+///
+/// # Safety
+/// `ctx` must be NULL or memory given to `nq_controller_init`.
+#[no_mangle]
+pub unsafe extern "C" fn nq_controller_signal_count(ctx: *mut NqController) -> u32 {
+    guard(0, || match context::<ControllerContext>(ctx.cast()) {
+        Ok(c) => telemetry::table(c.def.family).len() as u32,
+        Err(_) => 0,
+    })
+}
+
+/// The description of telemetry signal `index` (name, unit, group as static C strings) into
+/// `*out`.
+///
+/// Statuses: `NULL_POINTER`, `MISALIGNED`, `NOT_INITIALISED`, `OUT_OF_RANGE`.
+///
+/// # Safety
+/// `ctx` must be NULL or memory given to `nq_controller_init`; `out` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn nq_controller_signal(
+    ctx: *mut NqController,
+    index: u32,
+    out: *mut NqSignal,
+) -> NqStatus {
+    run(|| {
+        let c = context::<ControllerContext>(ctx.cast())?;
+        let d = telemetry::table(c.def.family)
+            .describe(index as usize)
+            .ok_or(NqStatus::OutOfRange)?;
+        write_out(out, d)
+    })
+}
+
+/// The current telemetry values (after the last step), in signal order, into `values[0..n)`,
+/// `n = nq_controller_signal_count(ctx)`; `len` is the array's length. Non-finite internal
+/// values are reported as 0 (NaN) or +-DBL_MAX (infinities), as the core's telemetry does.
+///
+/// Statuses: `NULL_POINTER`, `MISALIGNED`, `NOT_INITIALISED`, `BUFFER_TOO_SMALL`
+/// (`len < n`: nothing written).
+///
+/// # Safety
+/// `ctx` must be NULL or memory given to `nq_controller_init`; `values` NULL or `len` writable
+/// doubles.
+#[no_mangle]
+pub unsafe extern "C" fn nq_controller_telemetry(
+    ctx: *mut NqController,
+    values: *mut f64,
+    len: usize,
+) -> NqStatus {
+    run(|| {
+        let c = context::<ControllerContext>(ctx.cast())?;
+        if values.is_null() {
+            return Err(NqStatus::NullPointer);
+        }
+        let n = telemetry::table(c.def.family).len();
+        if len < n {
+            return Err(NqStatus::BufferTooSmall);
+        }
+        // The core writes into a slice: fill a local buffer, then copy out (the caller's
+        // array need not be aligned).
+        let mut buf = [0.0f64; crate::MAX_SIGNALS];
+        let n = n.min(buf.len());
+        c.ctrl.get().telemetry(&mut buf[..n]);
+        core::ptr::copy_nonoverlapping(buf.as_ptr().cast::<u8>(), values.cast::<u8>(), n * 8);
+        Ok(())
+    })
+}
