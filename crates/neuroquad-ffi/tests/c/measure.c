@@ -1,0 +1,188 @@
+/*
+ * measure.c: the numbers of the crate README, measured from C (run by hand, never in tests):
+ * context sizes, the per-step time of nq_controller_step replaying the first 2000
+ * observations of `rossler` (as the Rust divan bench `cargo bench -p neuroquad-ffi --bench abi`
+ * does), and the stack each entry point uses, by painting the stack below the caller with a
+ * pattern and finding the deepest byte overwritten.
+ *
+ *   cc -std=c11 -O2 -DNQ_FEATURE_SIM -Icrates/neuroquad-ffi/include \
+ *      crates/neuroquad-ffi/tests/c/measure.c target/release/libneuroquad_ffi.a \
+ *      -lpthread -ldl -lm -o target/c/measure && taskset -c 1 target/c/measure
+ *
+ * Stack depths are those of this host (x86-64) build; a Thumb-2 build differs (see
+ * examples/crazyflie/README.md).
+ */
+#define _POSIX_C_SOURCE 199309L
+#include "neuroquad.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#define STEPS 2000
+#define REPEAT 40
+#define PAINT (1u << 20)
+
+static _Alignas(NQ_CONTROLLER_CONTEXT_ALIGN) unsigned char ctrl_mem[NQ_CONTROLLER_CONTEXT_MAX];
+
+static void check(NqStatus s, const char *what) {
+    if (s != NQ_STATUS_OK) {
+        fprintf(stderr, "%s: %s\n", what, nq_status_str(s));
+        exit(1);
+    }
+}
+
+/* Paint (mode 0) or measure (mode 1) the stack region below the caller's frame. Called twice
+ * from the same frame, the array sits at the same addresses both times; reading it
+ * "uninitialised" in mode 1 is the point. */
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+__attribute__((noinline)) static size_t stack_probe(int mode) {
+    volatile unsigned char buf[PAINT];
+    if (mode == 0) {
+        for (size_t i = 0; i < PAINT; i++) {
+            buf[i] = 0xcd;
+        }
+        return 0;
+    }
+    size_t i = 0;
+    while (i < PAINT && buf[i] == 0xcd) {
+        i++;
+    }
+    return PAINT - i;
+}
+
+static double now(void) {
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
+typedef struct {
+    NqState x;
+    NqRefWindow r;
+    NqThrusts a;
+} Obs;
+
+static Obs obs[STEPS];
+
+/* Record the observations of `rossler` flown by `kind` through the ABI. */
+static void record(uint32_t kind, NqParams *p, NqControllerConfig *c) {
+    char err[256];
+    NqSim *sim;
+    const char *set[] = {"duration_s=40"};
+    if (nq_sim_new(NQ_SCENARIO_SOURCE_BUILTIN, "rossler", set, 1, &sim, err, sizeof err)) {
+        fprintf(stderr, "%s\n", err);
+        exit(1);
+    }
+    uint64_t seed;
+    check(nq_sim_seed(sim, &seed), "seed");
+    check(nq_sim_controller_setup(sim, kind, seed, p, c), "setup");
+    check(nq_controller_init(ctrl_mem, sizeof ctrl_mem, kind, p, c), "init");
+    NqController *ctx = (NqController *)ctrl_mem;
+    for (int k = 0; k < STEPS; k++) {
+        NqObservation o;
+        NqCommand cmd;
+        check(nq_sim_observe(sim, &o), "observe");
+        obs[k].x = o.state;
+        obs[k].r = o.reference;
+        obs[k].a = o.applied;
+        check(nq_controller_step(ctx, &o.state, &o.reference, &o.applied, &cmd), "step");
+        check(nq_sim_step(sim, &cmd.thrusts, NULL), "sim step");
+    }
+    nq_sim_free(sim);
+}
+
+static void time_steps(uint32_t kind) {
+    NqParams p;
+    NqControllerConfig c;
+    record(kind, &p, &c);
+    NqController *ctx = (NqController *)ctrl_mem;
+    NqCommand cmd;
+    double best = 1e9;
+    for (int rep = 0; rep < REPEAT; rep++) {
+        check(nq_controller_init(ctrl_mem, sizeof ctrl_mem, kind, &p, &c), "init");
+        double t0 = now();
+        for (int k = 0; k < STEPS; k++) {
+            check(nq_controller_step(ctx, &obs[k].x, &obs[k].r, &obs[k].a, &cmd), "step");
+        }
+        double per = (now() - t0) / STEPS;
+        if (per < best) {
+            best = per;
+        }
+    }
+    printf("  %-12s %7.0f ns per nq_controller_step (best of %d replays of %d steps)\n",
+           nq_controller_kind_name(kind), best * 1e9, REPEAT, STEPS);
+}
+
+static void stack_of_controller(uint32_t kind) {
+    NqParams p;
+    NqControllerConfig c;
+    NqCommand cmd;
+    check(nq_params_default(&p), "params");
+    check(nq_controller_config_default(kind, &c), "config");
+    stack_probe(0);
+    check(nq_controller_init(ctrl_mem, sizeof ctrl_mem, kind, &p, &c), "init");
+    size_t init = stack_probe(1);
+    NqController *ctx = (NqController *)ctrl_mem;
+    size_t step = 0;
+    for (int k = 0; k < 50; k++) {
+        stack_probe(0);
+        check(nq_controller_step(ctx, &obs[k].x, &obs[k].r, &obs[k].a, &cmd), "step");
+        size_t s = stack_probe(1);
+        step = s > step ? s : step;
+    }
+    printf("  %-12s init %6zu B, step %6zu B\n", nq_controller_kind_name(kind), init, step);
+}
+
+static void stack_of_estimator(uint32_t history) {
+    size_t size = nq_estimator_size(history);
+    void *mem = aligned_alloc(8, (size + 7) / 8 * 8);
+    NqEstimatorConfig cfg;
+    NqEstimatorInit init;
+    memset(&init, 0, sizeof init);
+    init.state.z = 1.0;
+    check(nq_estimator_config_default(&cfg), "config");
+    init.std = cfg.initial_std;
+    stack_probe(0);
+    check(nq_estimator_init(mem, size, history, &cfg, &init), "estimator init");
+    size_t s_init = stack_probe(1);
+    NqEstimator *e = mem;
+    NqImuSample imu = {{0.01, -0.02, 0.1}, {0.1, 0.0, 10.0}, 0.002};
+    size_t s_prop = 0;
+    for (uint32_t k = 0; k < history + 4; k++) {
+        stack_probe(0);
+        check(nq_estimator_propagate(e, &imu), "propagate");
+        size_t s = stack_probe(1);
+        s_prop = s > s_prop ? s : s_prop;
+    }
+    /* The oldest latency the history covers: the longest replay. */
+    double lat;
+    check(nq_estimator_max_latency(e, &lat), "latency");
+    NqPositionMeasurement m = {{0.0, 0.0, 1.0}, {0.01, 0.01, 0.01}, lat};
+    NqUpdateReport rep;
+    stack_probe(0);
+    check(nq_estimator_update_position(e, &m, &rep), "update");
+    size_t s_upd = stack_probe(1);
+    printf("  history %2u: context %6zu B; stack: init %6zu B, propagate %5zu B, "
+           "update with a %u-interval replay %5zu B\n",
+           (unsigned)history, size, s_init, s_prop, (unsigned)rep.replayed, s_upd);
+    free(mem);
+}
+
+int main(void) {
+    printf("contexts: controller %zu B (align %zu), estimator %zu B (16) / %zu B (64)\n",
+           nq_controller_size(), nq_controller_align(), nq_estimator_size(16),
+           nq_estimator_size(64));
+    printf("per-step time through the C ABI:\n");
+    time_steps(NQ_CONTROLLER_KIND_NEURAL_SMC);
+    time_steps(NQ_CONTROLLER_KIND_SE3);
+    printf("stack used (painted, x86-64):\n");
+    stack_of_controller(NQ_CONTROLLER_KIND_NEURAL_SMC);
+    stack_of_controller(NQ_CONTROLLER_KIND_SE3);
+    stack_of_estimator(NQ_ESTIMATOR_HISTORY_SMALL);
+    stack_of_estimator(NQ_ESTIMATOR_HISTORY_DEFAULT);
+    return 0;
+}
