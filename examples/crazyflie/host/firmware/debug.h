@@ -1,0 +1,3 @@
+#pragma once
+#include <stdio.h>
+#define DEBUG_PRINT(...) printf(__VA_ARGS__)
