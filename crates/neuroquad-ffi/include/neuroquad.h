@@ -758,9 +758,10 @@ NqStatus nq_se3_gains_from_design(const struct NqParams *params,
 // `nq_controller_align()`). From then on `mem` is the context (`(NqController *)mem`); it holds
 // no pointer to `params` or `config`. No heap; the memory may be static.
 //
-// Statuses: `NULL_POINTER`, `BUFFER_TOO_SMALL`, `MISALIGNED` (memory untouched),
-// `UNKNOWN_KIND`, `INVALID_PARAMS`, `INVALID_CONFIG` (the memory no longer holds a context:
-// stepping it returns `NOT_INITIALISED`; `nq_controller_config_validate` names the field).
+// Statuses: `NULL_POINTER` (for `mem`), `BUFFER_TOO_SMALL`, `MISALIGNED`: the memory is
+// untouched. `UNKNOWN_KIND`, `NULL_POINTER` (for `params` or `config`), `INVALID_PARAMS`,
+// `INVALID_CONFIG`: the memory no longer holds a context (stepping it returns
+// `NOT_INITIALISED`; `nq_controller_config_validate` names the bad field).
 //
 // # Safety
 // `mem` must be NULL or `len` writable bytes not used by anything else while the context
