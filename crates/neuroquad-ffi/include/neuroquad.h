@@ -28,11 +28,18 @@ void nq_panic_handler(void);
 
 // Version of the ABI (the layout of every struct and the meaning of every function). Bumped
 // on any incompatible change; compare with `nq_abi_version()` at start-up.
-#define NQ_ABI_VERSION 1
+//
+// 2: the `se3-tuned` kind (`NqControllerConfig::se3_tuned`, with its `NqActuatorBelief`),
+// `NqTransition::sent`, `nq_sim_readings`.
+#define NQ_ABI_VERSION 2
 
 // The most telemetry signals any controller exposes (`nq_controller_signal_count` is at most
 // this; checked at compile time).
 #define NQ_MAX_SIGNALS 64
+
+// The longest transport delay, in control periods, a controller can be told about
+// (`NqActuatorBelief::delay_steps`; the core's `se3_tuned::MAX_DELAY_STEPS`).
+#define NQ_MAX_DELAY_STEPS 8
 
 // An upper bound of `nq_controller_size()` on every target, for static allocation
 // (`static _Alignas(8) unsigned char mem[NQ_CONTROLLER_CONTEXT_MAX]`); checked at compile time
@@ -148,6 +155,10 @@ enum NqControllerKind
     NQ_CONTROLLER_KIND_NOMINAL_SMC = 2,
     // `se3`: the geometric SE(3) tracking baseline (Lee, Leok, McClamroch).
     NQ_CONTROLLER_KIND_SE3 = 3,
+    // `se3-tuned`: the SE(3) law with jerk and snap feed-forward, anti-windup integral, a
+    // predictor over the believed delay and a partial inversion of the believed rotor lag,
+    // gains tuned automatically (issue 9's baseline).
+    NQ_CONTROLLER_KIND_SE3_TUNED = 4,
 };
 #ifndef __cplusplus
 #if __STDC_VERSION__ >= 202311L
@@ -409,6 +420,53 @@ typedef struct NqSe3Config {
     uint8_t explicit_gains;
 } NqSe3Config;
 
+// The design of `se3-tuned` (`Se3TunedDesign`; see its documentation for each meaning).
+typedef struct NqSe3TunedDesign {
+    // Pole targets and limits of the position and attitude loops, as for `se3`.
+    struct NqSe3Design poles;
+    // Natural frequency of the yaw axis, rad/s, > 0 (`poles.att_wn` sets roll and pitch).
+    double yaw_wn;
+    // Largest position error the proportional term acts on, m, > 0 (+infinity: none).
+    double position_error_limit;
+    // Largest body rate the attitude loop's angle error asks for, rad/s, > 0 (+infinity:
+    // none).
+    double attitude_rate_limit;
+    // Back-calculation time constant of the integrator's anti-windup, s, > 0 (+infinity:
+    // conditional integration and clamping only).
+    double antiwindup_tracking_s;
+    // Share, in [0, 1], of the one-period inversion of the believed rotor lag.
+    double lag_inversion;
+    // 1: the desired body rate follows the reference jerk.
+    uint8_t jerk_feedforward;
+    // 1: the desired angular acceleration follows the reference snap (with
+    // `jerk_feedforward`).
+    uint8_t snap_feedforward;
+    // 1: Lee's derivative of the feedback terms in the desired rate.
+    uint8_t force_derivative_feedback;
+    // 1: the law runs on the state predicted over the believed delay.
+    uint8_t delay_predictor;
+} NqSe3TunedDesign;
+
+// What a controller believes about the path from its output to the rotors (the core's
+// `ActuatorBelief`; the simulator's `[controller.model]` `actuator_time_constant_s` and
+// `delay_steps`). The truth may differ: this is the controller's model.
+typedef struct NqActuatorBelief {
+    // Time constant of the first-order rotor lag, s, finite and >= 0 (0: the rotors follow
+    // at once).
+    double time_constant_s;
+    // Whole control periods between the controller's output and the motors, at most
+    // `NQ_MAX_DELAY_STEPS`.
+    uint32_t delay_steps;
+} NqActuatorBelief;
+
+// The `se3_tuned` family (`se3-tuned`): its design and its belief about the actuators.
+typedef struct NqSe3TunedConfig {
+    // The design (defaults: the gains `neuroquad tune` found, every option on).
+    struct NqSe3TunedDesign design;
+    // What it believes about its rotors (default: ideal, no lag, no delay).
+    struct NqActuatorBelief belief;
+} NqSe3TunedConfig;
+
 // The configuration of any controller kind: one section per family; the kind selects which
 // one is read.
 typedef struct NqControllerConfig {
@@ -416,6 +474,8 @@ typedef struct NqControllerConfig {
     struct NqNeuralSmcConfig neural_smc;
     // `se3`.
     struct NqSe3Config se3;
+    // `se3-tuned`.
+    struct NqSe3TunedConfig se3_tuned;
 } NqControllerConfig;
 
 // The state x1..x12 of eq. (4): Euler angles (3-2-1: roll about b1, pitch about b2, yaw about
@@ -630,15 +690,70 @@ typedef struct NqObservation {
     uint64_t k;
     // Time k Ts, s.
     double t;
-    // The measured state (the truth plus the scenario's sensor noise).
+    // The state the controller receives: the scenario's estimator output (`[estimator]
+    // kind`: the truth, the truth plus white noise, or the on-board EKF's estimate from the
+    // simulated IMU and mocap/GNSS; `nq_sim_readings` gives their raw measurements).
     struct NqState state;
     // The reference window k, k+1, k+2.
     struct NqRefWindow reference;
-    // The thrusts the rotors delivered over the previous period (hover thrust at k = 0).
+    // The command the flight software sent last period (the previous step's `sent`; the
+    // hover thrust of the trimmed start at k = 0). Not the delivered thrust, which a vehicle
+    // cannot measure: the two differ with rotor lag, delay or faults.
     struct NqThrusts applied;
     // An `NqSimStatus` value: stepping is only possible while it is `RUNNING`.
     uint32_t status;
 } NqObservation;
+#endif
+
+#if defined(NQ_FEATURE_SIM)
+// An IMU sample as the flight software receives it (the simulator's `ImuReading`).
+typedef struct NqImuReading {
+    // Its instant, s.
+    double t;
+    // Angular rate, body axes, rad/s.
+    double gyro[3];
+    // Specific force, body axes, m/s^2 (level at rest: `[0, 0, +g]`).
+    double accel[3];
+} NqImuReading;
+#endif
+
+#if defined(NQ_FEATURE_SIM)
+// A position frame (mocap or GNSS) as delivered to the flight software (the simulator's
+// `Fix`).
+typedef struct NqFix {
+    // The instant it describes, s.
+    double t_valid;
+    // When the flight software got it, s (`t_valid` plus the latency, rounded up to the next
+    // IMU instant).
+    double t_arrived;
+    // Measured inertial position, m (z up).
+    double position[3];
+    // Measured attitude (mocap), body to inertial unit quaternion `[w, x, y, z]` (the order
+    // of `NqAttitudeMeasurement`); zero when `has_attitude` is 0.
+    double attitude[4];
+    // 1 when the frame carries an attitude (`[sensors.attitude] source = "mocap"`).
+    uint8_t has_attitude;
+} NqFix;
+#endif
+
+#if defined(NQ_FEATURE_SIM)
+// The raw measurements the flight software holds at a control instant t_k (the simulator's
+// `Readings`): what the on-board estimator was fed, for a harness that wants the sensors
+// rather than the estimate. A part the scenario does not simulate is zero with its flag 0.
+typedef struct NqReadings {
+    // The latest IMU sample (the one at t_k when the IMU runs), valid when `has_imu` is 1.
+    struct NqImuReading imu;
+    // The latest position frame delivered by t_k, valid when `has_fix` is 1.
+    struct NqFix fix;
+    // Frames delivered during the period that ended at t_k (with a position sensor).
+    uint32_t arrivals;
+    // 1 when `imu` holds a sample.
+    uint8_t has_imu;
+    // 1 when `fix` holds a frame (one has arrived since the start).
+    uint8_t has_fix;
+    // 1 when the scenario simulates a position sensor (`[sensors.position]`).
+    uint8_t has_position_sensor;
+} NqReadings;
 #endif
 
 #if defined(NQ_FEATURE_SIM)
@@ -653,11 +768,16 @@ typedef struct NqTransition {
     struct NqState state;
     // The reference at k.
     struct NqRefPoint reference;
-    // The thrusts asked for, N.
+    // The thrusts asked for (`ctrl_T1..4` of `timeseries.csv`), N.
     struct NqThrusts requested;
-    // The command the motors received over the period (after the thrust limits), N.
+    // What the flight software sent: the request clamped to the thrust limit the controllers
+    // believe (`[controller.model]`); the next observation's `applied`, N.
+    struct NqThrusts sent;
+    // The command the motors received over the period: `sent` after the transport delay and
+    // the true thrust limits (`cmd_T1..4`), N.
     struct NqThrusts command;
-    // The thrusts the rotors delivered at t (`T1..T4` of `timeseries.csv`), N.
+    // The thrusts the rotors delivered at t, the actuator state (`T1..T4`; equal to `command`
+    // without rotor lag or faults), N.
     struct NqThrusts delivered;
     // True mass during the step, kg.
     double mass;
@@ -1021,10 +1141,12 @@ NqStatus nq_sim_controller_kind(struct NqSim *sim, uint32_t *kind);
 #endif
 
 #if defined(NQ_FEATURE_SIM)
-// The parameters and configuration the simulator gives controller `kind` in this scenario
-// (its `[controller]` tables, the initial RHONN weights drawn from `seed` with ChaCha8 as a
-// Rust run does): `nq_controller_init` with them and the same seed's episode reproduces the
-// Rust run bit for bit. Either output may be NULL.
+// The parameters and configuration the simulator gives controller `kind` in this scenario:
+// the parameters its `[controller.model]` believes (not the true vehicle's), its
+// `[controller]` tables, what it believes about the actuators (`se3-tuned`: the model's
+// rotor time constant and delay), and the initial RHONN weights drawn from `seed` with
+// ChaCha8 as a Rust run does. `nq_controller_init` with them and the same seed's episode
+// reproduces the Rust run bit for bit. Either output may be NULL.
 //
 // Statuses: `NULL_POINTER`, `UNKNOWN_KIND`, `SCENARIO`.
 //
@@ -1044,6 +1166,18 @@ NqStatus nq_sim_controller_setup(struct NqSim *sim,
 // # Safety
 // `sim` must be NULL or a live handle; `out` NULL or writable.
 NqStatus nq_sim_observe(struct NqSim *sim, struct NqObservation *out);
+#endif
+
+#if defined(NQ_FEATURE_SIM)
+// The raw measurements the flight software holds at the next step (the instant of
+// `nq_sim_observe`) into `*out`: the latest IMU sample, the latest position frame delivered
+// by then and how many frames arrived during the last period. Only the latest IMU sample is
+// kept: with an IMU faster than the control rate the samples between control instants fed
+// the simulator's estimator but are not exposed.
+//
+// # Safety
+// `sim` must be NULL or a live handle; `out` NULL or writable.
+NqStatus nq_sim_readings(struct NqSim *sim, struct NqReadings *out);
 #endif
 
 #if defined(NQ_FEATURE_SIM)

@@ -1,7 +1,8 @@
 //! Controller configuration as C structs: one section per controller family, mirroring the
 //! core's configuration types field for field (`NeuralSmcConfig` with its `BlockGains` and
-//! `EkfConfig`s; `Se3Design` and `Se3Gains`), with lossless conversions both ways and the checks
-//! a C caller's numbers go through before a controller is built.
+//! `EkfConfig`s; `Se3Design` and `Se3Gains`; `Se3TunedDesign` and `ActuatorBelief` in
+//! [`se3_tuned`]), with lossless conversions both ways and the checks a C caller's numbers go
+//! through before a controller is built.
 //!
 //! A [`NqControllerConfig`] holds every family's section; the controller kind decides which one
 //! is used (the others are ignored). `nq_controller_config_default(kind, &cfg)` fills all of them
@@ -18,6 +19,39 @@ use neuroquad_core::neural::{AngleLaw, NeuralSmcConfig};
 use neuroquad_core::params::Params;
 use neuroquad_core::rhonn::Structure;
 use neuroquad_core::se3::{Se3Design, Se3Gains};
+
+/// A `&'static CStr` from string literals joined at compile time (`c_path!("a.", "b")`).
+macro_rules! c_path {
+    ($($part:expr),+) => {{
+        const PATH: &core::ffi::CStr =
+            match core::ffi::CStr::from_bytes_with_nul(concat!($($part),+, "\0").as_bytes()) {
+                Ok(c) => c,
+                Err(_) => panic!("a C field path contains a NUL"),
+            };
+        PATH
+    }};
+}
+
+/// The C paths of an [`NqSe3Design`]'s fields under `prefix`, in [`validate_design`]'s order.
+macro_rules! design_fields {
+    ($prefix:literal) => {
+        [
+            c_path!($prefix, "pos_wn"),
+            c_path!($prefix, "pos_zeta"),
+            c_path!($prefix, "pos_wi"),
+            c_path!($prefix, "att_wn"),
+            c_path!($prefix, "att_zeta"),
+            c_path!($prefix, "max_tilt"),
+            c_path!($prefix, "integral_error_limit"),
+            c_path!($prefix, "integral_force_fraction"),
+            c_path!($prefix, "min_lift_fraction"),
+        ]
+    };
+}
+
+pub mod se3_tuned;
+
+pub use se3_tuned::{NqActuatorBelief, NqSe3TunedConfig, NqSe3TunedDesign, NQ_MAX_DELAY_STEPS};
 
 /// The RHONN rate-neuron structure (`NqNeuralSmcConfig::structure`).
 #[repr(u32)]
@@ -179,6 +213,8 @@ pub struct NqControllerConfig {
     pub neural_smc: NqNeuralSmcConfig,
     /// `se3`.
     pub se3: NqSe3Config,
+    /// `se3-tuned`.
+    pub se3_tuned: NqSe3TunedConfig,
 }
 
 impl From<EkfConfig> for NqEkfConfig {
@@ -298,7 +334,7 @@ impl NqNeuralSmcConfig {
     }
 }
 
-fn flag(v: u8) -> Option<bool> {
+pub(crate) fn flag(v: u8) -> Option<bool> {
     match v {
         0 => Some(false),
         1 => Some(true),
@@ -404,6 +440,7 @@ impl NqControllerConfig {
                 gains: Se3Gains::from_params(&Params::default()).into(),
                 explicit_gains: 0,
             },
+            se3_tuned: NqSe3TunedConfig::core_defaults(),
         }
     }
 }
@@ -412,12 +449,12 @@ impl NqControllerConfig {
 /// `config.neural_smc.gains.k1[2]`).
 pub(crate) type Invalid = (NqStatus, &'static CStr);
 
-fn bad(field: &'static CStr) -> Invalid {
+pub(crate) fn bad(field: &'static CStr) -> Invalid {
     (NqStatus::InvalidConfig, field)
 }
 
 /// `v` finite and strictly positive.
-fn positive(v: f64, field: &'static CStr) -> Result<(), Invalid> {
+pub(crate) fn positive(v: f64, field: &'static CStr) -> Result<(), Invalid> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
@@ -426,7 +463,7 @@ fn positive(v: f64, field: &'static CStr) -> Result<(), Invalid> {
 }
 
 /// `v` finite and not negative.
-fn non_negative(v: f64, field: &'static CStr) -> Result<(), Invalid> {
+pub(crate) fn non_negative(v: f64, field: &'static CStr) -> Result<(), Invalid> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
@@ -562,31 +599,28 @@ pub(crate) fn validate_neural(c: &NqNeuralSmcConfig) -> Result<(), Invalid> {
     Ok(())
 }
 
+/// Check SE(3) design targets (the ranges of the simulator's `[controller.se3]` table), naming
+/// the field by `names` (`design_fields!(prefix)`).
+pub(crate) fn validate_design(d: &NqSe3Design, names: &[&'static CStr; 9]) -> Result<(), Invalid> {
+    positive(d.pos_wn, names[0])?;
+    positive(d.pos_zeta, names[1])?;
+    non_negative(d.pos_wi, names[2])?;
+    positive(d.att_wn, names[3])?;
+    positive(d.att_zeta, names[4])?;
+    tilt(d.max_tilt, names[5])?;
+    non_negative(d.integral_error_limit, names[6])?;
+    non_negative(d.integral_force_fraction, names[7])?;
+    if !(d.min_lift_fraction > 0.0 && d.min_lift_fraction < 1.0) {
+        return Err(bad(names[8]));
+    }
+    Ok(())
+}
+
 /// Check the `se3` section: the design's ranges (those of the simulator's `[controller.se3]`
 /// table) when the gains are derived from it, every gain finite when they are explicit.
 pub(crate) fn validate_se3(c: &NqSe3Config) -> Result<(), Invalid> {
     match c.explicit_gains {
-        0 => {
-            let d = &c.design;
-            positive(d.pos_wn, c"config.se3.design.pos_wn")?;
-            positive(d.pos_zeta, c"config.se3.design.pos_zeta")?;
-            non_negative(d.pos_wi, c"config.se3.design.pos_wi")?;
-            positive(d.att_wn, c"config.se3.design.att_wn")?;
-            positive(d.att_zeta, c"config.se3.design.att_zeta")?;
-            tilt(d.max_tilt, c"config.se3.design.max_tilt")?;
-            non_negative(
-                d.integral_error_limit,
-                c"config.se3.design.integral_error_limit",
-            )?;
-            non_negative(
-                d.integral_force_fraction,
-                c"config.se3.design.integral_force_fraction",
-            )?;
-            if !(d.min_lift_fraction > 0.0 && d.min_lift_fraction < 1.0) {
-                return Err(bad(c"config.se3.design.min_lift_fraction"));
-            }
-            Ok(())
-        }
+        0 => validate_design(&c.design, &design_fields!("config.se3.design.")),
         1 => {
             let g = &c.gains;
             let arrays: [(&[f64; 3], &'static CStr); 5] = [

@@ -15,6 +15,7 @@
 //! per `params.ts`. `nq_controller_reset` rebuilds it from the stored parameters and
 //! configuration (the state right after init).
 
+use crate::config::se3_tuned::validate_se3_tuned;
 use crate::config::{validate_neural, validate_params, validate_se3, Invalid, NqControllerConfig};
 use crate::kind::{self, Family, KindDef};
 use crate::mem::{check_memory, context, invalidate, read_in, write_opt, write_out, Context};
@@ -27,6 +28,7 @@ use neuroquad_core::controller::{ControlError, Controller};
 use neuroquad_core::neural::NeuralSmc;
 use neuroquad_core::params::Params;
 use neuroquad_core::se3::{Se3Controller, Se3Gains};
+use neuroquad_core::se3_tuned::Se3Tuned;
 use neuroquad_core::state::Thrusts;
 
 /// An initialised controller context (opaque: the memory given to `nq_controller_init`).
@@ -43,6 +45,8 @@ pub enum Inner {
     NeuralSmc(NeuralSmc),
     /// The SE(3) baseline.
     Se3(Se3Controller),
+    /// The tuned SE(3) baseline.
+    Se3Tuned(Se3Tuned),
 }
 
 impl Inner {
@@ -50,6 +54,7 @@ impl Inner {
         match self {
             Inner::NeuralSmc(c) => c,
             Inner::Se3(c) => c,
+            Inner::Se3Tuned(c) => c,
         }
     }
 
@@ -57,6 +62,7 @@ impl Inner {
         match self {
             Inner::NeuralSmc(c) => c,
             Inner::Se3(c) => c,
+            Inner::Se3Tuned(c) => c,
         }
     }
 }
@@ -72,7 +78,8 @@ pub(crate) struct ControllerContext {
 }
 
 impl Context for ControllerContext {
-    const MAGIC: u64 = 0x4e51_4354_524c_0001; // "NQCTRL", version 1
+    // "NQCTRL", layout version 2 (ABI 2: `NqControllerConfig` gained `se3_tuned`).
+    const MAGIC: u64 = 0x4e51_4354_524c_0002;
 }
 
 /// An upper bound of `nq_controller_size()` on every target, for static allocation
@@ -92,6 +99,7 @@ fn validate(def: &KindDef, params: &Params, config: &NqControllerConfig) -> Resu
     match def.family {
         Family::NeuralSmc => validate_neural(&config.neural_smc),
         Family::Se3 => validate_se3(&config.se3),
+        Family::Se3Tuned => validate_se3_tuned(&config.se3_tuned),
     }
 }
 

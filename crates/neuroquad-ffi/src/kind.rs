@@ -3,15 +3,40 @@
 //! reads and which core type it builds), its preset (what `nq_controller_config_default` sets
 //! over the core's defaults) and how it is built.
 //!
-//! Adding a controller (issue 9 will add `se3-tuned` and a real-vehicle `neural-smc`):
-//! * a kind of an existing family: a variant of [`NqControllerKind`] (next number, never
-//!   renumber) and a row of [`KINDS`] (name, family, preset, build): about ten lines;
-//! * a new family: also a section struct in [`crate::config`] (conversions, validation), a
-//!   field of [`NqControllerConfig`], a variant of [`crate::controller::Inner`] and its static
-//!   signal table in [`crate::telemetry`].
+//! Adding a controller (the simulator's `neuroquad_sim::controllers::NAMES` lists them; every
+//! name needs a kind here, in the same order):
+//! * **a kind of an existing family** (a real-vehicle `neural-smc` that is a new preset of
+//!   `NeuralSmcConfig`; a new `Se3TunedDesign`): a variant of [`NqControllerKind`] (the next
+//!   number, never renumber), a row of [`KINDS`] (name, family, preset, build), and the header
+//!   re-blessed (`NQ_BLESS_HEADER=1 cargo test -p neuroquad-ffi --test header`): about ten
+//!   lines. If the simulator resolves the new name to an existing `ControllerSpec` variant,
+//!   `nq_sim_controller_setup` needs nothing; the preset must make
+//!   `nq_controller_config_default` equal the simulator's resolution of empty tables.
+//! * **a new family** (a new core type, config struct or constructor argument), as `se3-tuned`
+//!   was added: also
+//!   1. a section struct in [`crate::config`] (its own file under `src/config/` when large, as
+//!      [`crate::config::se3_tuned`]) mirroring the core's types field for field: conversions
+//!      both ways that destructure the core's structs exhaustively, flags `u8` and
+//!      enumerations `u32` checked, and a `validate_*` naming the C field
+//!      (`config.se3_tuned.design.lag_inversion`); everything the core constructor takes
+//!      besides `Params` belongs in the section (so `se3-tuned`'s `NqActuatorBelief`, which a
+//!      new family taking a belief reuses);
+//!   2. a field of [`NqControllerConfig`] and its defaults in `core_defaults`;
+//!   3. a variant of [`Family`], of [`crate::controller::Inner`] (and its arms in `get`,
+//!      `get_mut` and `validate` there);
+//!   4. its static signal table in [`crate::telemetry`] from the core's `SIGNALS`, and the
+//!      `NQ_MAX_SIGNALS` assertion in `lib.rs`;
+//!   5. the `ControllerSpec` arm of `crate::sim::config_of` (the compiler points at it:
+//!      the match is exhaustive) and of `tests/kinds.rs`'s defaults test;
+//!   6. `NQ_ABI_VERSION` bumped (the layout of `NqControllerConfig` changed), the context
+//!      magic's version in `controller.rs` bumped, the header re-blessed, and the README's
+//!      kinds and sizes (`nq_controller_size()` may grow; `NQ_CONTROLLER_CONTEXT_MAX` is the
+//!      published bound).
 //!
-//! `tests/kinds.rs` fails when the simulator knows a controller name that has no kind here, or
-//! when a kind's defaults and build differ from what the simulator resolves for that name.
+//! `tests/kinds.rs` fails when the simulator knows a controller name that has no kind here,
+//! when a kind's defaults differ from what the simulator resolves for that name, or when a
+//! kind built through `nq_sim_controller_setup` flies `circle_wind` or `circle_wind_real`
+//! differently from the simulator's own controller.
 
 use crate::config::{NqControllerConfig, NqStructure};
 use crate::controller::Inner;
@@ -19,6 +44,7 @@ use core::ffi::CStr;
 use neuroquad_core::neural::{NeuralSmc, NominalSmc};
 use neuroquad_core::params::Params;
 use neuroquad_core::se3::{Se3Controller, Se3Gains};
+use neuroquad_core::se3_tuned::Se3Tuned;
 
 /// The controllers of `neuroquad-core` (`kind` arguments are `uint32_t` holding one of these).
 #[repr(u32)]
@@ -34,6 +60,10 @@ pub enum NqControllerKind {
     NominalSmc = 2,
     /// `se3`: the geometric SE(3) tracking baseline (Lee, Leok, McClamroch).
     Se3 = 3,
+    /// `se3-tuned`: the SE(3) law with jerk and snap feed-forward, anti-windup integral, a
+    /// predictor over the believed delay and a partial inversion of the believed rotor lag,
+    /// gains tuned automatically (issue 9's baseline).
+    Se3Tuned = 4,
 }
 
 /// Which section of the configuration a kind reads and which core type it builds.
@@ -43,6 +73,8 @@ pub enum Family {
     NeuralSmc,
     /// `NqControllerConfig::se3`, `neuroquad_core::se3::Se3Controller`.
     Se3,
+    /// `NqControllerConfig::se3_tuned`, `neuroquad_core::se3_tuned::Se3Tuned`.
+    Se3Tuned,
 }
 
 /// One row of [`KINDS`].
@@ -89,8 +121,15 @@ fn se3(p: Params, c: &NqControllerConfig) -> Inner {
     })
 }
 
+fn se3_tuned(p: Params, c: &NqControllerConfig) -> Inner {
+    let s = &c.se3_tuned;
+    // Validated before any build: `to_core` is `Some`.
+    let design = s.design.to_core().unwrap_or_default();
+    Inner::Se3Tuned(Se3Tuned::new(p, design, s.belief.into()))
+}
+
 /// Every kind, in [`NqControllerKind`] order (`KINDS[k].kind as u32 == k`, tested).
-pub static KINDS: [KindDef; 4] = [
+pub static KINDS: [KindDef; 5] = [
     KindDef {
         kind: NqControllerKind::NeuralSmc,
         name: c"neural-smc",
@@ -125,6 +164,13 @@ pub static KINDS: [KindDef; 4] = [
         family: Family::Se3,
         preset: no_preset,
         build: se3,
+    },
+    KindDef {
+        kind: NqControllerKind::Se3Tuned,
+        name: c"se3-tuned",
+        family: Family::Se3Tuned,
+        preset: no_preset,
+        build: se3_tuned,
     },
 ];
 

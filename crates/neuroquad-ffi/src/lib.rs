@@ -76,7 +76,10 @@ pub use status::NqStatus;
 
 /// Version of the ABI (the layout of every struct and the meaning of every function). Bumped
 /// on any incompatible change; compare with `nq_abi_version()` at start-up.
-pub const NQ_ABI_VERSION: u32 = 1;
+///
+/// 2: the `se3-tuned` kind (`NqControllerConfig::se3_tuned`, with its `NqActuatorBelief`),
+/// `NqTransition::sent`, `nq_sim_readings`.
+pub const NQ_ABI_VERSION: u32 = 2;
 
 /// The most telemetry signals any controller exposes (`nq_controller_signal_count` is at most
 /// this; checked at compile time).
@@ -85,6 +88,7 @@ pub(crate) const MAX_SIGNALS: usize = NQ_MAX_SIGNALS;
 
 const _: () = assert!(neuroquad_core::neural::SIGNALS.len() <= NQ_MAX_SIGNALS);
 const _: () = assert!(neuroquad_core::se3::SIGNALS.len() <= NQ_MAX_SIGNALS);
+const _: () = assert!(neuroquad_core::se3_tuned::SIGNALS.len() <= NQ_MAX_SIGNALS);
 
 /// The ABI version this library implements (`NQ_ABI_VERSION` of the header it was built with).
 #[no_mangle]

@@ -20,7 +20,7 @@
 //!
 //! A handle is not thread-safe (one thread at a time); distinct handles are independent.
 
-use crate::config::NqControllerConfig;
+use crate::config::{NqControllerConfig, NQ_MAX_DELAY_STEPS};
 use crate::kind::{self, KindDef};
 use crate::mem::{copy_text, read_in, write_opt, write_out};
 use crate::status::{guard, run, NqStatus};
@@ -28,6 +28,7 @@ use crate::types::{all_finite, NqCommand, NqParams, NqRefPoint, NqRefWindow, NqS
 use core::ffi::{c_char, CStr};
 use neuroquad_sim::controllers::ControllerSpec;
 use neuroquad_sim::runner::{Episode, Status, Transition};
+use neuroquad_sim::sensors::Readings;
 use neuroquad_sim::source::{load, ScenarioSource};
 use neuroquad_sim::Simulation;
 use std::sync::Arc;
@@ -82,11 +83,15 @@ pub struct NqObservation {
     pub k: u64,
     /// Time k Ts, s.
     pub t: f64,
-    /// The measured state (the truth plus the scenario's sensor noise).
+    /// The state the controller receives: the scenario's estimator output (`[estimator]
+    /// kind`: the truth, the truth plus white noise, or the on-board EKF's estimate from the
+    /// simulated IMU and mocap/GNSS; `nq_sim_readings` gives their raw measurements).
     pub state: NqState,
     /// The reference window k, k+1, k+2.
     pub reference: NqRefWindow,
-    /// The thrusts the rotors delivered over the previous period (hover thrust at k = 0).
+    /// The command the flight software sent last period (the previous step's `sent`; the
+    /// hover thrust of the trimmed start at k = 0). Not the delivered thrust, which a vehicle
+    /// cannot measure: the two differ with rotor lag, delay or faults.
     pub applied: NqThrusts,
     /// An `NqSimStatus` value: stepping is only possible while it is `RUNNING`.
     pub status: u32,
@@ -105,11 +110,16 @@ pub struct NqTransition {
     pub state: NqState,
     /// The reference at k.
     pub reference: NqRefPoint,
-    /// The thrusts asked for, N.
+    /// The thrusts asked for (`ctrl_T1..4` of `timeseries.csv`), N.
     pub requested: NqThrusts,
-    /// The command the motors received over the period (after the thrust limits), N.
+    /// What the flight software sent: the request clamped to the thrust limit the controllers
+    /// believe (`[controller.model]`); the next observation's `applied`, N.
+    pub sent: NqThrusts,
+    /// The command the motors received over the period: `sent` after the transport delay and
+    /// the true thrust limits (`cmd_T1..4`), N.
     pub command: NqThrusts,
-    /// The thrusts the rotors delivered at t (`T1..T4` of `timeseries.csv`), N.
+    /// The thrusts the rotors delivered at t, the actuator state (`T1..T4`; equal to `command`
+    /// without rotor lag or faults), N.
     pub delivered: NqThrusts,
     /// True mass during the step, kg.
     pub mass: f64,
@@ -129,12 +139,89 @@ impl From<&Transition> for NqTransition {
             state: t.state.body.into(),
             reference: t.reference.into(),
             requested: t.requested.into(),
+            sent: t.sent.into(),
             command: t.command.into(),
             delivered: t.delivered.into(),
             mass: t.mass,
             wind_inertial: t.wind_inertial.into(),
             saturated: t.saturated as u8,
             status: NqSimStatus::from(t.status) as u32,
+        }
+    }
+}
+
+/// An IMU sample as the flight software receives it (the simulator's `ImuReading`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct NqImuReading {
+    /// Its instant, s.
+    pub t: f64,
+    /// Angular rate, body axes, rad/s.
+    pub gyro: [f64; 3],
+    /// Specific force, body axes, m/s^2 (level at rest: `[0, 0, +g]`).
+    pub accel: [f64; 3],
+}
+
+/// A position frame (mocap or GNSS) as delivered to the flight software (the simulator's
+/// `Fix`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct NqFix {
+    /// The instant it describes, s.
+    pub t_valid: f64,
+    /// When the flight software got it, s (`t_valid` plus the latency, rounded up to the next
+    /// IMU instant).
+    pub t_arrived: f64,
+    /// Measured inertial position, m (z up).
+    pub position: [f64; 3],
+    /// Measured attitude (mocap), body to inertial unit quaternion `[w, x, y, z]` (the order
+    /// of `NqAttitudeMeasurement`); zero when `has_attitude` is 0.
+    pub attitude: [f64; 4],
+    /// 1 when the frame carries an attitude (`[sensors.attitude] source = "mocap"`).
+    pub has_attitude: u8,
+}
+
+/// The raw measurements the flight software holds at a control instant t_k (the simulator's
+/// `Readings`): what the on-board estimator was fed, for a harness that wants the sensors
+/// rather than the estimate. A part the scenario does not simulate is zero with its flag 0.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct NqReadings {
+    /// The latest IMU sample (the one at t_k when the IMU runs), valid when `has_imu` is 1.
+    pub imu: NqImuReading,
+    /// The latest position frame delivered by t_k, valid when `has_fix` is 1.
+    pub fix: NqFix,
+    /// Frames delivered during the period that ended at t_k (with a position sensor).
+    pub arrivals: u32,
+    /// 1 when `imu` holds a sample.
+    pub has_imu: u8,
+    /// 1 when `fix` holds a frame (one has arrived since the start).
+    pub has_fix: u8,
+    /// 1 when the scenario simulates a position sensor (`[sensors.position]`).
+    pub has_position_sensor: u8,
+}
+
+impl From<&Readings> for NqReadings {
+    fn from(r: &Readings) -> Self {
+        let imu = r.imu.map(|i| NqImuReading {
+            t: i.t,
+            gyro: i.gyro.into(),
+            accel: i.accel.into(),
+        });
+        let fix = r.fix.map(|f| NqFix {
+            t_valid: f.t_valid,
+            t_arrived: f.t_arrived,
+            position: f.position.into(),
+            attitude: f.attitude.map_or([0.0; 4], |q| [q.w, q.i, q.j, q.k]),
+            has_attitude: f.attitude.is_some() as u8,
+        });
+        NqReadings {
+            imu: imu.unwrap_or_default(),
+            fix: fix.unwrap_or_default(),
+            arrivals: r.arrivals.unwrap_or(0),
+            has_imu: imu.is_some() as u8,
+            has_fix: fix.is_some() as u8,
+            has_position_sensor: r.arrivals.is_some() as u8,
         }
     }
 }
@@ -284,10 +371,38 @@ fn kind_named(name: &str) -> Result<&'static KindDef, NqStatus> {
         .ok_or(NqStatus::UnknownKind)
 }
 
-/// The parameters and configuration the simulator gives controller `kind` in this scenario
-/// (its `[controller]` tables, the initial RHONN weights drawn from `seed` with ChaCha8 as a
-/// Rust run does): `nq_controller_init` with them and the same seed's episode reproduces the
-/// Rust run bit for bit. Either output may be NULL.
+/// The ABI configuration of a controller the simulator resolved (`spec`, from a scenario's
+/// `[controller]` tables and a seed), with the preset of its kind: what
+/// `nq_sim_controller_setup` returns and what `nq_controller_init` turns back into the same
+/// controller. `None` when the simulator's controller has no kind here.
+pub fn config_of(spec: &ControllerSpec) -> Option<(&'static KindDef, NqControllerConfig)> {
+    let def = kind_named(spec.name()).ok()?;
+    let mut c = def.defaults();
+    // Exhaustive: a new simulator controller family fails to compile here.
+    match *spec {
+        ControllerSpec::NeuralSmc { config, .. } => c.neural_smc = config.into(),
+        ControllerSpec::Se3 { design } => {
+            c.se3.design = design.into();
+            c.se3.explicit_gains = 0;
+        }
+        ControllerSpec::Se3Tuned { design, belief } => {
+            c.se3_tuned.design = design.into();
+            c.se3_tuned.belief = belief.into();
+            // `[controller.model]` allows longer delays than the predictor covers; the core
+            // treats a longer believed delay as NQ_MAX_DELAY_STEPS periods (what the run
+            // flies), which is what the ABI accepts.
+            c.se3_tuned.belief.delay_steps = belief.delay_steps.min(NQ_MAX_DELAY_STEPS);
+        }
+    }
+    Some((def, c))
+}
+
+/// The parameters and configuration the simulator gives controller `kind` in this scenario:
+/// the parameters its `[controller.model]` believes (not the true vehicle's), its
+/// `[controller]` tables, what it believes about the actuators (`se3-tuned`: the model's
+/// rotor time constant and delay), and the initial RHONN weights drawn from `seed` with
+/// ChaCha8 as a Rust run does. `nq_controller_init` with them and the same seed's episode
+/// reproduces the Rust run bit for bit. Either output may be NULL.
 ///
 /// Statuses: `NULL_POINTER`, `UNKNOWN_KIND`, `SCENARIO`.
 ///
@@ -307,17 +422,7 @@ pub unsafe extern "C" fn nq_sim_controller_setup(
         let spec = s
             .controller_spec_seeded(Some(def.name_str()), seed)
             .map_err(|_| NqStatus::Scenario)?;
-        let mut c = def.defaults();
-        match spec {
-            ControllerSpec::NeuralSmc { config, .. } => c.neural_smc = config.into(),
-            ControllerSpec::Se3 { design } => {
-                c.se3.design = design.into();
-                c.se3.explicit_gains = 0;
-            }
-            // No ABI kind resolves to it yet (KINDS lists the ABI's kinds).
-            ControllerSpec::Se3Tuned { .. } => return Err(NqStatus::UnknownKind),
-        }
-        // What the controller believes (`[controller.model]`), not the true vehicle.
+        let (_, c) = config_of(&spec).ok_or(NqStatus::UnknownKind)?;
         write_opt(params, NqParams::from(s.controller_model().params));
         write_opt(config, c);
         Ok(())
@@ -346,6 +451,19 @@ pub unsafe extern "C" fn nq_sim_observe(sim: *mut NqSim, out: *mut NqObservation
             },
         )
     })
+}
+
+/// The raw measurements the flight software holds at the next step (the instant of
+/// `nq_sim_observe`) into `*out`: the latest IMU sample, the latest position frame delivered
+/// by then and how many frames arrived during the last period. Only the latest IMU sample is
+/// kept: with an IMU faster than the control rate the samples between control instants fed
+/// the simulator's estimator but are not exposed.
+///
+/// # Safety
+/// `sim` must be NULL or a live handle; `out` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn nq_sim_readings(sim: *mut NqSim, out: *mut NqReadings) -> NqStatus {
+    run(|| write_out(out, NqReadings::from(handle(sim)?.ep.readings())))
 }
 
 /// The true rigid-body state now (no sensor noise) into `*out`.

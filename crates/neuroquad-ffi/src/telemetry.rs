@@ -1,5 +1,6 @@
 //! Telemetry descriptors as C strings, derived at compile time from the core's signal tables
-//! (`neuroquad_core::neural::SIGNALS`, `neuroquad_core::se3::SIGNALS`, the group names of
+//! (`neuroquad_core::neural::SIGNALS`, `neuroquad_core::se3::SIGNALS`,
+//! `neuroquad_core::se3_tuned::SIGNALS`, the group names of
 //! `SignalGroup::name`): nothing here retypes a name or a unit. Each table is a `static` of
 //! NUL-terminated byte arrays, so `NqSignal`'s pointers live as long as the program and need no
 //! heap. A name longer than the fixed capacity fails the build (a `const` assertion).
@@ -77,6 +78,8 @@ static NEURAL_SMC: CSignals<{ neuroquad_core::neural::SIGNALS.len() }> =
     CSignals::new(neuroquad_core::neural::SIGNALS);
 static SE3: CSignals<{ neuroquad_core::se3::SIGNALS.len() }> =
     CSignals::new(neuroquad_core::se3::SIGNALS);
+static SE3_TUNED: CSignals<{ neuroquad_core::se3_tuned::SIGNALS.len() }> =
+    CSignals::new(neuroquad_core::se3_tuned::SIGNALS);
 
 static GROUPS: [[u8; GROUP_CAP]; SignalGroup::ALL.len()] = {
     let mut out = [[0u8; GROUP_CAP]; SignalGroup::ALL.len()];
@@ -93,6 +96,7 @@ pub fn table(family: Family) -> Table {
     match family {
         Family::NeuralSmc => NEURAL_SMC.view(),
         Family::Se3 => SE3.view(),
+        Family::Se3Tuned => SE3_TUNED.view(),
     }
 }
 

@@ -6,6 +6,7 @@ use core::ptr::{null, null_mut};
 use neuroquad_core::controller::Controller;
 use neuroquad_core::neural::NeuralSmc;
 use neuroquad_core::reference::{RefPoint, RefWindow};
+use neuroquad_core::se3_tuned::{ActuatorBelief, Se3Tuned, Se3TunedDesign};
 use neuroquad_core::state::{State, Thrusts};
 use neuroquad_ffi::config::NqControllerConfig;
 use neuroquad_ffi::controller::*;
@@ -74,7 +75,7 @@ unsafe fn step(
 fn sizes_fit_the_published_bounds() {
     assert!(nq_controller_size() <= NQ_CONTROLLER_CONTEXT_MAX);
     assert!(nq_controller_align() <= NQ_CONTROLLER_CONTEXT_ALIGN);
-    assert_eq!(nq_controller_kind_count(), 4);
+    assert_eq!(nq_controller_kind_count(), 5);
     for k in 0..nq_controller_kind_count() {
         assert!(!nq_controller_kind_name(k).is_null());
     }
@@ -106,6 +107,73 @@ fn a_good_step_matches_the_core_controller_bit_for_bit() {
         assert_eq!(out.allocated.thrust.to_bits(), w.thrust.to_bits());
         assert_eq!(out.allocated.roll.to_bits(), w.roll.to_bits());
     }
+}
+
+#[test]
+fn an_se3_tuned_step_matches_the_core_controller_bit_for_bit() {
+    // A lag of 0.05 s and two periods of delay believed, on a circle at 1 rad/s from a state
+    // off the reference and moving: the predictor, the lag inversion, the jerk and snap
+    // feed-forward, the integrator and the limits all act on every step.
+    let belief = ActuatorBelief {
+        time_constant_s: 0.05,
+        delay_steps: 2,
+    };
+    let kind = NqControllerKind::Se3Tuned;
+    let mut c = config(kind);
+    c.se3_tuned.belief = belief.into();
+    let p = params();
+    let mut mem = Mem::new();
+    let s = unsafe { nq_controller_init(mem.ptr(), nq_controller_size(), kind as u32, &p, &c) };
+    assert_eq!(s, NqStatus::Ok);
+    let ctx = mem.ctx();
+    let core_params = neuroquad_core::Params::default();
+    let mut rust = Se3Tuned::new(core_params, Se3TunedDesign::DEFAULT, belief);
+    let n = rust.signals().len();
+    let (mut tel_c, mut tel_rust) = (vec![0.0; n], vec![0.0; n]);
+    let (x0, _, a) = hover();
+    let ts = core_params.ts;
+    let circle = |t: f64| {
+        let (s, c) = t.sin_cos();
+        RefPoint {
+            pos: nalgebra::Vector3::new(c, s, 1.0),
+            vel: nalgebra::Vector3::new(-s, c, 0.0),
+            acc: nalgebra::Vector3::new(-c, -s, 0.0),
+            yaw: 0.1 * t,
+            yaw_rate: 0.1,
+        }
+    };
+    let mut integrator_moved = false;
+    for k in 0..50 {
+        let t = k as f64 * ts;
+        let rw = RefWindow {
+            points: [circle(t), circle(t + ts), circle(t + 2.0 * ts)],
+        };
+        let mut x = x0;
+        x.x = 0.8 + 0.002 * k as f64;
+        x.y = 0.1;
+        x.u = 0.3;
+        x.phi = 0.05;
+        x.q = -0.2;
+        let (s, out) = unsafe { step(ctx, &x, &rw.into(), &a) };
+        assert_eq!(s, NqStatus::Ok);
+        let want = rust.step(&x.into(), &rw, &a.into()).unwrap();
+        assert_eq!(
+            out.thrusts.thrust.map(f64::to_bits),
+            want.thrusts.0.map(f64::to_bits),
+            "k = {k}"
+        );
+        assert_eq!(out, NqCommand::new(&core_params, &want), "k = {k}");
+        rust.telemetry(&mut tel_rust);
+        let s = unsafe { nq_controller_telemetry(ctx, tel_c.as_mut_ptr(), n) };
+        assert_eq!(s, NqStatus::Ok);
+        assert_eq!(
+            tel_c.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            tel_rust.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            "k = {k}"
+        );
+        integrator_moved |= rust.integral().norm() > 0.0;
+    }
+    assert!(integrator_moved, "the integrator must take part");
 }
 
 #[test]
@@ -150,7 +218,11 @@ fn non_finite_inputs_are_refused_and_change_nothing() {
 #[test]
 fn the_singular_attitude_is_the_controllers_own_refusal() {
     let mut mem = Mem::new();
-    for kind in [NqControllerKind::NeuralSmc, NqControllerKind::Se3] {
+    for kind in [
+        NqControllerKind::NeuralSmc,
+        NqControllerKind::Se3,
+        NqControllerKind::Se3Tuned,
+    ] {
         let ctx = init(&mut mem, kind);
         let (mut x, r, a) = hover();
         x.theta = core::f64::consts::FRAC_PI_2;
@@ -198,7 +270,7 @@ fn unknown_kinds_and_null_arguments_are_refused() {
     let n = nq_controller_size();
     unsafe {
         assert_eq!(
-            nq_controller_init(mem.ptr(), n, 4, &p, &c),
+            nq_controller_init(mem.ptr(), n, nq_controller_kind_count(), &p, &c),
             NqStatus::UnknownKind
         );
         assert_eq!(
@@ -370,6 +442,63 @@ fn invalid_configuration_and_parameters_name_the_c_field() {
     );
     assert_eq!(field(f), "config.se3.explicit_gains");
 
+    // se3-tuned: its design and its belief about the actuators, each named.
+    let tuned = NqControllerKind::Se3Tuned as u32;
+    let cases: [(Spoil, &str); 8] = [
+        (
+            |c| c.se3_tuned.design.poles.att_wn = 0.0,
+            "config.se3_tuned.design.poles.att_wn",
+        ),
+        (
+            |c| c.se3_tuned.design.poles.max_tilt = 2.0,
+            "config.se3_tuned.design.poles.max_tilt",
+        ),
+        (
+            |c| c.se3_tuned.design.yaw_wn = f64::INFINITY,
+            "config.se3_tuned.design.yaw_wn",
+        ),
+        (
+            |c| c.se3_tuned.design.position_error_limit = f64::NAN,
+            "config.se3_tuned.design.position_error_limit",
+        ),
+        (
+            |c| c.se3_tuned.design.lag_inversion = 1.5,
+            "config.se3_tuned.design.lag_inversion",
+        ),
+        (
+            |c| c.se3_tuned.design.delay_predictor = 2,
+            "config.se3_tuned.design.delay_predictor",
+        ),
+        (
+            |c| c.se3_tuned.belief.time_constant_s = -0.01,
+            "config.se3_tuned.belief.time_constant_s",
+        ),
+        (
+            |c| c.se3_tuned.belief.delay_steps = neuroquad_ffi::config::NQ_MAX_DELAY_STEPS + 1,
+            "config.se3_tuned.belief.delay_steps",
+        ),
+    ];
+    for (spoil, name) in cases {
+        let mut c = config(NqControllerKind::Se3Tuned);
+        spoil(&mut c);
+        let s = unsafe { nq_controller_config_validate(tuned, &p, &c, &mut f) };
+        assert_eq!((s, field(f)), (NqStatus::InvalidConfig, name));
+        let mut mem = Mem::new();
+        let s = unsafe { nq_controller_init(mem.ptr(), nq_controller_size(), tuned, &p, &c) };
+        assert_eq!(s, NqStatus::InvalidConfig, "{name}");
+    }
+    // +infinity switches its limits and the back-calculation off, as in the simulator's table;
+    // the longest delay the predictor covers is accepted.
+    let mut c = config(NqControllerKind::Se3Tuned);
+    c.se3_tuned.design.position_error_limit = f64::INFINITY;
+    c.se3_tuned.design.attitude_rate_limit = f64::INFINITY;
+    c.se3_tuned.design.antiwindup_tracking_s = f64::INFINITY;
+    c.se3_tuned.belief.delay_steps = neuroquad_ffi::config::NQ_MAX_DELAY_STEPS;
+    assert_eq!(
+        unsafe { nq_controller_config_validate(tuned, &p, &c, &mut f) },
+        NqStatus::Ok
+    );
+
     let mut bad = p;
     bad.mass = f64::NAN;
     assert_eq!(
@@ -401,6 +530,10 @@ fn telemetry_is_the_core_table_through_c_strings() {
             &neuroquad_core::neural::SIGNALS[..],
         ),
         (NqControllerKind::Se3, &neuroquad_core::se3::SIGNALS[..]),
+        (
+            NqControllerKind::Se3Tuned,
+            &neuroquad_core::se3_tuned::SIGNALS[..],
+        ),
     ] {
         let ctx = init(&mut mem, kind);
         let n = unsafe { nq_controller_signal_count(ctx) } as usize;
@@ -469,6 +602,30 @@ fn reset_returns_to_the_state_after_init() {
         .map(|_| unsafe { step(ctx, &x, &r, &a) }.1)
         .collect();
     assert_eq!(first, again);
+    // se3-tuned's integrator and commands in flight start again too (a believed delay of two
+    // periods, so the ring of commands is used).
+    let kind = NqControllerKind::Se3Tuned;
+    let mut c = config(kind);
+    c.se3_tuned.belief.delay_steps = 2;
+    c.se3_tuned.belief.time_constant_s = 0.05;
+    let s =
+        unsafe { nq_controller_init(mem.ptr(), nq_controller_size(), kind as u32, &params(), &c) };
+    assert_eq!(s, NqStatus::Ok);
+    let ctx = mem.ctx();
+    let mut off = x;
+    off.x = 0.3;
+    let fly = || -> Vec<NqCommand> {
+        (0..10)
+            .map(|_| unsafe { step(ctx, &off, &r, &a) }.1)
+            .collect()
+    };
+    let first = fly();
+    assert_ne!(
+        first[0], first[9],
+        "the integrator and the ring move the command"
+    );
+    assert_eq!(unsafe { nq_controller_reset(ctx) }, NqStatus::Ok);
+    assert_eq!(fly(), first);
     // SE(3) has no identifier.
     let ctx = init(&mut mem, NqControllerKind::Se3);
     assert_eq!(unsafe { step(ctx, &x, &r, &a) }.0, NqStatus::Ok);

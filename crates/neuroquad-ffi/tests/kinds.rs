@@ -1,18 +1,22 @@
 //! The ABI's kind table agrees with the simulator's controllers: every name the simulator
 //! flies has a kind (and the other way round), a kind's defaults are what the simulator
 //! resolves for its name from empty `[controller]` tables (up to the seeded weights), and a
-//! controller built through the ABI flies every step, telemetry included, bit for bit like the
-//! one the simulator builds.
+//! controller built through `nq_sim_controller_setup` flies every step, commands, telemetry
+//! and the episode's transitions included, bit for bit like the one the simulator builds: on
+//! `circle_wind` (turbulence, flapping, drag) and on `circle_wind_real` (rotor lag, a period
+//! of delay, IMU + mocap through the EKF, a controller model 10 % light), where `se3-tuned`'s
+//! belief about its actuators changes what it commands.
 
 use core::ffi::c_void;
-use neuroquad_ffi::config::NqControllerConfig;
+use neuroquad_ffi::config::{NqActuatorBelief, NqControllerConfig, NQ_MAX_DELAY_STEPS};
 use neuroquad_ffi::controller::*;
-use neuroquad_ffi::kind::KINDS;
+use neuroquad_ffi::kind::{NqControllerKind, KINDS};
 use neuroquad_ffi::sim::*;
 use neuroquad_ffi::types::*;
 use neuroquad_ffi::NqStatus;
 use neuroquad_sim::controllers::{self, ControllerConfig, ControllerSpec, NAMES};
-use neuroquad_sim::scenario::builtin;
+use neuroquad_sim::runner::Status;
+use neuroquad_sim::source::{load, ScenarioSource};
 use neuroquad_sim::Simulation;
 
 #[test]
@@ -45,6 +49,10 @@ fn defaults_are_the_simulators_resolution_of_empty_tables() {
                 assert_eq!(want.neural_smc, config.into(), "{name}");
             }
             ControllerSpec::Se3 { design } => assert_eq!(want.se3.design, design.into()),
+            ControllerSpec::Se3Tuned { design, belief } => {
+                assert_eq!(want.se3_tuned.design, design.into());
+                assert_eq!(want.se3_tuned.belief, belief.into());
+            }
         }
     }
 }
@@ -52,19 +60,8 @@ fn defaults_are_the_simulators_resolution_of_empty_tables() {
 #[repr(C, align(16))]
 struct Mem([u8; NQ_CONTROLLER_CONTEXT_MAX]);
 
-/// Fly `steps` steps of `scenario` with controller `kind` twice: the Rust way (the
-/// simulator's own controller) and through the ABI (simulator handle, context from
-/// `nq_sim_controller_setup`); every command and telemetry vector must agree bit for bit.
-fn same_flight(scenario: &str, kind: u32, steps: usize) {
-    let name = KINDS[kind as usize].name_str();
-    let mut sc = builtin(scenario).unwrap().unwrap();
-    sc.duration_s = steps as f64 * sc.vehicle.ts_s;
-    let sim = Simulation::new(sc).unwrap();
-    let seed = sim.scenario().seed;
-    let mut rust = sim.controller_seeded(Some(name), seed).unwrap();
-    let mut ep = sim.episode_seeded(seed);
-
-    let settings = [format!("duration_s={}", steps as f64 * sim.params().ts)];
+/// A simulator handle on `scenario` with `settings`, as a C caller opens it.
+fn open(scenario: &str, settings: &[String]) -> *mut NqSim {
     let c_settings: Vec<std::ffi::CString> = settings
         .iter()
         .map(|s| std::ffi::CString::new(s.as_str()).unwrap())
@@ -72,24 +69,76 @@ fn same_flight(scenario: &str, kind: u32, steps: usize) {
     let ptrs: Vec<*const core::ffi::c_char> = c_settings.iter().map(|s| s.as_ptr()).collect();
     let scen = std::ffi::CString::new(scenario).unwrap();
     let mut h: *mut NqSim = core::ptr::null_mut();
+    let mut err = [0 as core::ffi::c_char; 256];
     let s = unsafe {
         nq_sim_new(
-            1,
+            NqScenarioSource::Builtin as u32,
             scen.as_ptr(),
             ptrs.as_ptr(),
             ptrs.len(),
             &mut h,
-            core::ptr::null_mut(),
-            0,
+            err.as_mut_ptr(),
+            err.len(),
         )
     };
-    assert_eq!(s, NqStatus::Ok);
-    let mut p = NqParams::from(*sim.params());
+    let msg = unsafe { core::ffi::CStr::from_ptr(err.as_ptr()) };
+    assert_eq!(s, NqStatus::Ok, "{msg:?}");
+    h
+}
+
+/// What `nq_sim_controller_setup` gives `kind` on handle `h` for `seed`.
+fn setup(h: *mut NqSim, kind: u32, seed: u64) -> (NqParams, NqControllerConfig) {
+    let mut p = NqParams::from(neuroquad_core::Params::default());
     let mut c = NqControllerConfig::core_defaults();
     assert_eq!(
         unsafe { nq_sim_controller_setup(h, kind, seed, &mut p, &mut c) },
         NqStatus::Ok
     );
+    (p, c)
+}
+
+fn bits(a: &[f64]) -> Vec<u64> {
+    a.iter().map(|v| v.to_bits()).collect()
+}
+
+/// How a flight through the ABI compared with the Rust one.
+#[derive(Debug, PartialEq)]
+enum Flight {
+    /// Every step agreed bit for bit; the episode ended with this status after this many
+    /// steps.
+    Same(Status, usize),
+    /// The first step whose command differed.
+    DiffersAt(usize),
+}
+
+/// Fly `steps` steps of `scenario` (with `settings`) with controller `kind` twice: the Rust
+/// way (the simulator's own controller) and through the ABI (simulator handle, context from
+/// `nq_sim_controller_setup`, then `edit` applied to its configuration). With `strict`, every
+/// command, telemetry vector, transition and reading must agree bit for bit (a difference
+/// fails the test); without, the first differing command is returned.
+fn fly(
+    scenario: &str,
+    kind: u32,
+    steps: usize,
+    settings: &[&str],
+    edit: fn(&mut NqControllerConfig),
+    strict: bool,
+) -> Flight {
+    let name = KINDS[kind as usize].name_str();
+    let base = builtin_ts(scenario);
+    let mut settings: Vec<String> = settings.iter().map(|s| s.to_string()).collect();
+    settings.push(format!("duration_s={}", steps as f64 * base));
+    let sc = load(&ScenarioSource::Builtin(scenario.into()), &settings).unwrap();
+    let sim = Simulation::new(sc).unwrap();
+    let seed = sim.scenario().seed;
+    let mut rust = sim.controller_seeded(Some(name), seed).unwrap();
+    let mut ep = sim.episode_seeded(seed);
+
+    let h = open(scenario, &settings);
+    let (p, mut c) = setup(h, kind, seed);
+    // The parameters are the controller model's (`[controller.model]`), not the truth's.
+    assert_eq!(p, NqParams::from(sim.controller_model().params), "{name}");
+    edit(&mut c);
     let mut mem = Box::new(Mem([0; NQ_CONTROLLER_CONTEXT_MAX]));
     let m: *mut c_void = mem.0.as_mut_ptr().cast();
     assert_eq!(
@@ -104,12 +153,15 @@ fn same_flight(scenario: &str, kind: u32, steps: usize) {
     let mut flown = 0;
     while ep.is_running() {
         let o = ep.observation();
+        let readings = NqReadings::from(ep.readings());
         let cmd = rust.step(&o.state, &o.reference, &o.applied).unwrap();
         let tr = ep.step_command(&cmd, rust.predicted_next()).unwrap();
         rust.telemetry(&mut tel_rust);
 
         let mut oc = NqObservation::default();
         assert_eq!(unsafe { nq_sim_observe(h, &mut oc) }, NqStatus::Ok);
+        let mut rc = NqReadings::default();
+        assert_eq!(unsafe { nq_sim_readings(h, &mut rc) }, NqStatus::Ok);
         let mut out = NqCommand::default();
         let s = unsafe { nq_controller_step(ctx, &oc.state, &oc.reference, &oc.applied, &mut out) };
         assert_eq!(s, NqStatus::Ok);
@@ -130,34 +182,112 @@ fn same_flight(scenario: &str, kind: u32, steps: usize) {
             NqStatus::Ok
         );
 
-        let bits = |a: &[f64]| a.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
         let k = tr.k;
-        assert_eq!(
-            bits(&out.thrusts.thrust),
-            bits(&cmd.thrusts.0),
-            "{name} k={k}"
-        );
+        if bits(&out.thrusts.thrust) != bits(&cmd.thrusts.0) {
+            assert!(!strict, "{name} on {scenario}: commands differ at k={k}");
+            unsafe { nq_sim_free(h) };
+            return Flight::DiffersAt(k);
+        }
         assert_eq!(out.saturated != 0, cmd.saturated, "{name} k={k}");
-        assert_eq!(NqState::from(tr.state.body), tc.state, "{name} k={k}");
-        assert_eq!(
-            bits(&tc.delivered.thrust),
-            bits(&tr.delivered.0),
-            "{name} k={k}"
-        );
         assert_eq!(bits(&tel_c), bits(&tel_rust), "{name} telemetry k={k}");
+        // The episode through the ABI is the Rust one: what the controller saw, the raw
+        // readings, and every thrust of issue 8's chain (requested, sent, after the delay and
+        // the true limits, delivered by the rotors).
+        assert_eq!(oc.state, NqState::from(o.state), "{name} k={k}");
+        assert_eq!(oc.applied, NqThrusts::from(o.applied), "{name} k={k}");
+        assert_eq!(rc, readings, "{name} readings k={k}");
+        assert_eq!(NqState::from(tr.state.body), tc.state, "{name} k={k}");
+        for (c_side, rust_side) in [
+            (&tc.requested, &tr.requested),
+            (&tc.sent, &tr.sent),
+            (&tc.command, &tr.command),
+            (&tc.delivered, &tr.delivered),
+        ] {
+            assert_eq!(bits(&c_side.thrust), bits(&rust_side.0), "{name} k={k}");
+        }
+        assert_eq!(tc.saturated != 0, tr.saturated, "{name} k={k}");
         flown += 1;
     }
-    assert_eq!(flown, steps);
     let mut status = 9;
     assert_eq!(unsafe { nq_sim_status(h, &mut status) }, NqStatus::Ok);
-    assert_eq!(status, NqSimStatus::Completed as u32);
+    let want = match ep.status() {
+        Status::Running => NqSimStatus::Running,
+        Status::Completed => NqSimStatus::Completed,
+        Status::Failed => NqSimStatus::Failed,
+    };
+    assert_eq!(status, want as u32, "{name}");
     unsafe { nq_sim_free(h) };
+    Flight::Same(ep.status(), flown)
 }
+
+/// The control period of a built-in scenario.
+fn builtin_ts(scenario: &str) -> f64 {
+    neuroquad_sim::scenario::builtin(scenario)
+        .unwrap()
+        .unwrap()
+        .vehicle
+        .ts_s
+}
+
+fn keep(_: &mut NqControllerConfig) {}
 
 #[test]
 fn every_kind_flies_the_windy_circle_like_the_simulators_controller() {
     // Turbulence, flapping and drag: every input of the controllers moves.
     for kind in 0..nq_controller_kind_count() {
-        same_flight("circle_wind", kind, 1500);
+        let f = fly("circle_wind", kind, 1500, &[], keep, true);
+        assert_eq!(f, Flight::Same(Status::Completed, 1500));
     }
+}
+
+#[test]
+fn every_kind_flies_the_real_vehicle_like_the_simulators_controller() {
+    // Rotor lag, a period of delay, the EKF on IMU + mocap, a model 10 % light: what
+    // `[controller.model]` says reaches the ABI's parameters and se3-tuned's belief. Most
+    // kinds lose this vehicle within seconds (README, "The real vehicle"): both flights must
+    // then be lost at the same step, for the same reason.
+    for kind in 0..nq_controller_kind_count() {
+        let f = fly("circle_wind_real", kind, 750, &[], keep, true);
+        assert!(matches!(f, Flight::Same(_, n) if n > 0), "{f:?}");
+    }
+    // se3-tuned with a slower attitude loop keeps it: 15 s of its predictor and lag
+    // inversion running on the believed 0.05 s lag and one period of delay.
+    let slower = ["controller.se3_tuned.att_wn_rad_s=10"];
+    let kind = NqControllerKind::Se3Tuned as u32;
+    let f = fly("circle_wind_real", kind, 750, &slower, keep, true);
+    assert_eq!(f, Flight::Same(Status::Completed, 750));
+}
+
+#[test]
+fn se3_tuneds_belief_is_the_models_and_it_changes_the_flight() {
+    let kind = NqControllerKind::Se3Tuned as u32;
+    let h = open("circle_wind_real", &[]);
+    let (_, c) = setup(h, kind, 2);
+    unsafe { nq_sim_free(h) };
+    assert_eq!(
+        c.se3_tuned.belief,
+        NqActuatorBelief {
+            time_constant_s: 0.05,
+            delay_steps: 1
+        },
+        "circle_wind_real's [actuators], which its [controller.model] assumes"
+    );
+    // Flown believing ideal rotors, the ABI's se3-tuned is another controller: the bit-for-bit
+    // agreement above depends on the belief.
+    let ideal = |c: &mut NqControllerConfig| c.se3_tuned.belief = NqActuatorBelief::default();
+    match fly("circle_wind_real", kind, 50, &["settle_s=0"], ideal, false) {
+        Flight::DiffersAt(k) => assert!(k < 3, "k = {k}"),
+        f => panic!("a lag-blind se3-tuned flew like the lag-aware one: {f:?}"),
+    }
+    // A believed delay beyond the predictor's ring is flown as NQ_MAX_DELAY_STEPS periods:
+    // setup reports that, the ABI accepts it, and the flight is the Rust run's.
+    let long = ["controller.model.delay_steps=12", "settle_s=0"];
+    let h = open("circle_wind", &[long[0].into()]);
+    let (_, c) = setup(h, kind, 1);
+    unsafe { nq_sim_free(h) };
+    assert_eq!(c.se3_tuned.belief.delay_steps, NQ_MAX_DELAY_STEPS);
+    assert!(matches!(
+        fly("circle_wind", kind, 100, &long, keep, true),
+        Flight::Same(_, _)
+    ));
 }

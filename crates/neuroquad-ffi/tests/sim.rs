@@ -159,3 +159,107 @@ fn bad_thrusts_are_refused_and_the_true_state_is_not_the_measured_one() {
         nq_sim_free(null_mut());
     }
 }
+
+#[test]
+fn transitions_follow_the_thrust_chain_and_readings_are_the_sensors() {
+    // No simulated sensor: the readings are empty, every flag 0.
+    let (s, h, msg) = load(NqScenarioSource::Builtin, "rossler", &[]);
+    assert_eq!(s, NqStatus::Ok, "{msg}");
+    let mut r = NqReadings {
+        has_imu: 7,
+        ..NqReadings::default()
+    };
+    assert_eq!(unsafe { nq_sim_readings(h, &mut r) }, NqStatus::Ok);
+    assert_eq!(r, NqReadings::default());
+    unsafe { nq_sim_free(h) };
+
+    // circle_wind_real: 0.05 s rotor lag, one period of delay, 500 Hz IMU, 100 Hz mocap with
+    // 10 ms latency and attitude fixes.
+    let (s, h, msg) = load(
+        NqScenarioSource::Builtin,
+        "circle_wind_real",
+        &["duration_s=1", "settle_s=0"],
+    );
+    assert_eq!(s, NqStatus::Ok, "{msg}");
+    let (ts, tau) = (0.02, 0.05);
+    let a = f64::exp(-ts / tau);
+    let mut prev: Option<NqTransition> = None;
+    let mut accel_error = Vec::new();
+    for k in 0..20u64 {
+        let mut o = NqObservation::default();
+        let mut r = NqReadings::default();
+        let mut truth = NqState::default();
+        unsafe {
+            assert_eq!(nq_sim_observe(h, &mut o), NqStatus::Ok);
+            assert_eq!(nq_sim_readings(h, &mut r), NqStatus::Ok);
+            assert_eq!(nq_sim_true_state(h, &mut truth), NqStatus::Ok);
+        }
+        // A negative thrust on rotor 4 every other step: the flight software clamps it.
+        let mut t = NqThrusts { thrust: [3.5; 4] };
+        if k % 2 == 1 {
+            t.thrust[3] = -1.0;
+        }
+        let mut tr = NqTransition::default();
+        assert_eq!(unsafe { nq_sim_step(h, &t, &mut tr) }, NqStatus::Ok);
+        assert_eq!(tr.requested, t);
+        assert_eq!(tr.sent.thrust[3], if k % 2 == 1 { 0.0 } else { 3.5 });
+        assert_eq!(
+            tr.saturated,
+            (k % 2) as u8,
+            "a clamped request is saturation"
+        );
+        if let Some(p) = prev {
+            // The observation reports what was sent, not what the rotors deliver.
+            assert_eq!(o.applied, p.sent);
+            // One period of transport delay: the motors get last period's command...
+            assert_eq!(tr.command, p.sent, "k = {k}");
+            // ... and the rotors follow it with the first-order lag, exactly.
+            for i in 0..4 {
+                let want = p.command.thrust[i] + (p.delivered.thrust[i] - p.command.thrust[i]) * a;
+                assert!((tr.delivered.thrust[i] - want).abs() < 1e-12, "k = {k}");
+            }
+        }
+        prev = Some(tr);
+
+        assert_eq!(r.has_position_sensor, 1);
+        if k == 0 {
+            // Nothing was sampled before t = 0.
+            assert_eq!((r.has_imu, r.has_fix, r.arrivals), (0, 0, 0));
+        } else {
+            // The IMU sample of the control instant: specific force along b3 is the thrust
+            // delivered at t_k over the true mass, plus the accelerometer's turn-on bias
+            // (20 mg 1-sigma, constant here) and its white noise (0.03-0.04 m/s^2 with drag and
+            // flapping).
+            assert_eq!(r.has_imu, 1);
+            assert!((r.imu.t - o.t).abs() < 1e-12, "{} vs {}", r.imu.t, o.t);
+            let thrust: f64 = tr.delivered.thrust.iter().sum();
+            accel_error.push(r.imu.accel[2] - thrust / tr.mass);
+            // 100 Hz frames at a 50 Hz control rate, 10 ms old on arrival, with attitude.
+            assert_eq!((r.has_fix, r.fix.has_attitude), (1, 1));
+            // (The first period delivers only the frame taken at 10 ms: none is taken at 0.)
+            assert_eq!(r.arrivals, if k == 1 { 1 } else { 2 }, "k = {k}");
+            let age = r.fix.t_arrived - r.fix.t_valid;
+            assert!((0.010 - 1e-9..0.012).contains(&age), "{age}");
+            assert!(r.fix.t_arrived <= o.t + 1e-12);
+            let q = r.fix.attitude;
+            let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+            assert!((n - 1.0).abs() < 1e-12);
+            // The true position at the frame's instant, back from t_k along the velocity.
+            let x: neuroquad_core::State = truth.into();
+            let rot = neuroquad_core::model::rotation_body_to_inertial(x.phi, x.theta, x.psi);
+            let then = x.position() - rot * x.velocity_body() * (o.t - r.fix.t_valid);
+            let d = (then - nalgebra::Vector3::from(r.fix.position)).norm();
+            assert!(d < 0.006, "mocap 1 mm per axis: {d} m off");
+        }
+    }
+    // The rotor-4 dips move the thrust by up to 0.8 m/s^2 per step; the accelerometer follows
+    // them, offset by one bias.
+    let lo = accel_error.iter().cloned().fold(f64::INFINITY, f64::min);
+    let hi = accel_error
+        .iter()
+        .cloned()
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!(hi - lo < 0.25, "{accel_error:?}");
+    assert!(lo.abs() < 0.8 && hi.abs() < 0.8, "{accel_error:?}");
+    unsafe { nq_sim_free(h) };
+}

@@ -2,10 +2,12 @@
  * rossler_closed_loop.c: the paper's first experiment (`rossler`, 1600 s, 80 000 steps) flown
  * closed loop entirely through the C ABI: the simulator through nq_sim_*, `neural-smc`
  * through nq_controller_* in a static buffer. Each step's row (the 22 documented columns of
- * timeseries.csv, `saturated`, and the controller's telemetry, named by nq_controller_signal)
- * is written to OUT.csv; with REFERENCE.csv (a `neuroquad run rossler --no-figures`
- * timeseries.csv) every number is compared bit for bit with the Rust run's and the program
- * fails at the first difference.
+ * timeseries.csv, `saturated`, the thrust chain `ctrl_T1..4` (requested) and `cmd_T1..4`
+ * (what reached the motors), the state the controller received `est_*`, and the controller's
+ * telemetry, named by nq_controller_signal) is written to OUT.csv; with REFERENCE.csv (a
+ * `neuroquad run rossler --no-figures` timeseries.csv, whose other columns are ignored) each
+ * column is found by its name and every number is compared bit for bit with the Rust run's;
+ * the program fails at the first difference.
  *
  *   rossler_closed_loop OUT.csv [REFERENCE.csv]
  *
@@ -22,12 +24,21 @@
 #include <string.h>
 
 #define DOCUMENTED 22
-#define MAX_COLUMNS (DOCUMENTED + 1 + NQ_MAX_SIGNALS)
+#define CHAIN 20
+#define MAX_COLUMNS (DOCUMENTED + 1 + CHAIN + NQ_MAX_SIGNALS)
 #define MAX_LINE 65536
 
 static const char *const DOC_NAMES[DOCUMENTED] = {
     "t", "phi", "theta", "psi", "p", "q", "r", "x", "y", "z", "u", "v", "w",
     "x_ref", "y_ref", "z_ref", "psi_ref", "T1", "T2", "T3", "T4", "mass",
+};
+
+/* After `saturated`: the thrusts requested and commanded (issue 8's actuator chain), and the
+ * state the controller received (its estimator's output: the truth on rossler). */
+static const char *const CHAIN_NAMES[CHAIN] = {
+    "ctrl_T1", "ctrl_T2", "ctrl_T3", "ctrl_T4", "cmd_T1", "cmd_T2", "cmd_T3",
+    "cmd_T4",  "est_phi", "est_theta", "est_psi", "est_p", "est_q", "est_r",
+    "est_x",   "est_y",   "est_z",   "est_u",   "est_v", "est_w",
 };
 
 static _Alignas(NQ_CONTROLLER_CONTEXT_ALIGN) unsigned char controller_mem[NQ_CONTROLLER_CONTEXT_MAX];
@@ -113,6 +124,9 @@ int main(int argc, char **argv) {
         names[n_cols++] = DOC_NAMES[i];
     }
     names[n_cols++] = "saturated";
+    for (size_t i = 0; i < CHAIN; i++) {
+        names[n_cols++] = CHAIN_NAMES[i];
+    }
     for (uint32_t i = 0; i < n_signals; i++) {
         NqSignal s;
         check(nq_controller_signal(ctx, i, &s), "nq_controller_signal");
@@ -187,6 +201,16 @@ int main(int argc, char **argv) {
             row[n++] = doc[i];
         }
         row[n++] = tr.saturated;
+        const NqState *e = &obs.state;
+        const double chain[CHAIN] = {
+            tr.requested.thrust[0], tr.requested.thrust[1], tr.requested.thrust[2],
+            tr.requested.thrust[3], tr.command.thrust[0],   tr.command.thrust[1],
+            tr.command.thrust[2],   tr.command.thrust[3],   e->phi, e->theta, e->psi, e->p, e->q,
+            e->r, e->x, e->y, e->z, e->u, e->v, e->w,
+        };
+        for (size_t i = 0; i < CHAIN; i++) {
+            row[n++] = chain[i];
+        }
         for (uint32_t i = 0; i < n_signals; i++) {
             row[n++] = tel[i];
         }

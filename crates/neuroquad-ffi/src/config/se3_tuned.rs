@@ -1,0 +1,214 @@
+//! The `se3_tuned` section: the core's `Se3TunedDesign` (the tuned SE(3) baseline's pole
+//! targets and every option it adds: yaw bandwidth, limits, jerk and snap feed-forward,
+//! anti-windup, delay predictor, lag inversion) field for field, and the `ActuatorBelief` it is
+//! built with (what the simulator's `[controller.model]` says about the rotors: time constant
+//! and transport delay). `Se3Tuned::new(params, design, belief)` takes exactly these two plus
+//! the parameters `nq_controller_init` receives.
+//!
+//! The belief is part of this section, not of `NqParams` or a shared field: only `se3-tuned`
+//! compensates lag and delay today, and a field every kind carried would look honoured by the
+//! kinds that ignore it. A later family that takes a belief reuses [`NqActuatorBelief`].
+
+use super::{bad, flag, non_negative, positive, validate_design, Invalid, NqSe3Design};
+use neuroquad_core::se3_tuned::{ActuatorBelief, Se3TunedDesign, MAX_DELAY_STEPS};
+
+/// The longest transport delay, in control periods, a controller can be told about
+/// (`NqActuatorBelief::delay_steps`; the core's `se3_tuned::MAX_DELAY_STEPS`).
+pub const NQ_MAX_DELAY_STEPS: u32 = 8;
+const _: () = assert!(NQ_MAX_DELAY_STEPS as usize == MAX_DELAY_STEPS);
+
+/// What a controller believes about the path from its output to the rotors (the core's
+/// `ActuatorBelief`; the simulator's `[controller.model]` `actuator_time_constant_s` and
+/// `delay_steps`). The truth may differ: this is the controller's model.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct NqActuatorBelief {
+    /// Time constant of the first-order rotor lag, s, finite and >= 0 (0: the rotors follow
+    /// at once).
+    pub time_constant_s: f64,
+    /// Whole control periods between the controller's output and the motors, at most
+    /// `NQ_MAX_DELAY_STEPS`.
+    pub delay_steps: u32,
+}
+
+/// The design of `se3-tuned` (`Se3TunedDesign`; see its documentation for each meaning).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NqSe3TunedDesign {
+    /// Pole targets and limits of the position and attitude loops, as for `se3`.
+    pub poles: NqSe3Design,
+    /// Natural frequency of the yaw axis, rad/s, > 0 (`poles.att_wn` sets roll and pitch).
+    pub yaw_wn: f64,
+    /// Largest position error the proportional term acts on, m, > 0 (+infinity: none).
+    pub position_error_limit: f64,
+    /// Largest body rate the attitude loop's angle error asks for, rad/s, > 0 (+infinity:
+    /// none).
+    pub attitude_rate_limit: f64,
+    /// Back-calculation time constant of the integrator's anti-windup, s, > 0 (+infinity:
+    /// conditional integration and clamping only).
+    pub antiwindup_tracking_s: f64,
+    /// Share, in [0, 1], of the one-period inversion of the believed rotor lag.
+    pub lag_inversion: f64,
+    /// 1: the desired body rate follows the reference jerk.
+    pub jerk_feedforward: u8,
+    /// 1: the desired angular acceleration follows the reference snap (with
+    /// `jerk_feedforward`).
+    pub snap_feedforward: u8,
+    /// 1: Lee's derivative of the feedback terms in the desired rate.
+    pub force_derivative_feedback: u8,
+    /// 1: the law runs on the state predicted over the believed delay.
+    pub delay_predictor: u8,
+}
+
+/// The `se3_tuned` family (`se3-tuned`): its design and its belief about the actuators.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NqSe3TunedConfig {
+    /// The design (defaults: the gains `neuroquad tune` found, every option on).
+    pub design: NqSe3TunedDesign,
+    /// What it believes about its rotors (default: ideal, no lag, no delay).
+    pub belief: NqActuatorBelief,
+}
+
+impl From<ActuatorBelief> for NqActuatorBelief {
+    fn from(b: ActuatorBelief) -> Self {
+        let ActuatorBelief {
+            time_constant_s,
+            delay_steps,
+        } = b;
+        NqActuatorBelief {
+            time_constant_s,
+            delay_steps,
+        }
+    }
+}
+
+impl From<NqActuatorBelief> for ActuatorBelief {
+    fn from(b: NqActuatorBelief) -> Self {
+        ActuatorBelief {
+            time_constant_s: b.time_constant_s,
+            delay_steps: b.delay_steps,
+        }
+    }
+}
+
+impl From<Se3TunedDesign> for NqSe3TunedDesign {
+    fn from(d: Se3TunedDesign) -> Self {
+        // Exhaustive: a field added to the core's design fails to compile here.
+        let Se3TunedDesign {
+            poles,
+            yaw_wn,
+            position_error_limit,
+            attitude_rate_limit,
+            jerk_feedforward,
+            snap_feedforward,
+            force_derivative_feedback,
+            antiwindup_tracking_s,
+            delay_predictor,
+            lag_inversion,
+        } = d;
+        NqSe3TunedDesign {
+            poles: poles.into(),
+            yaw_wn,
+            position_error_limit,
+            attitude_rate_limit,
+            antiwindup_tracking_s,
+            lag_inversion,
+            jerk_feedforward: jerk_feedforward as u8,
+            snap_feedforward: snap_feedforward as u8,
+            force_derivative_feedback: force_derivative_feedback as u8,
+            delay_predictor: delay_predictor as u8,
+        }
+    }
+}
+
+impl NqSe3TunedDesign {
+    /// The core's design; `None` for a flag other than 0/1 ([`validate_se3_tuned`] names it).
+    pub fn to_core(&self) -> Option<Se3TunedDesign> {
+        let d = self;
+        Some(Se3TunedDesign {
+            poles: d.poles.into(),
+            yaw_wn: d.yaw_wn,
+            position_error_limit: d.position_error_limit,
+            attitude_rate_limit: d.attitude_rate_limit,
+            jerk_feedforward: flag(d.jerk_feedforward)?,
+            snap_feedforward: flag(d.snap_feedforward)?,
+            force_derivative_feedback: flag(d.force_derivative_feedback)?,
+            antiwindup_tracking_s: d.antiwindup_tracking_s,
+            delay_predictor: flag(d.delay_predictor)?,
+            lag_inversion: d.lag_inversion,
+        })
+    }
+}
+
+impl NqSe3TunedConfig {
+    /// The core's defaults: `Se3TunedDesign::DEFAULT`, ideal actuators.
+    pub fn core_defaults() -> Self {
+        NqSe3TunedConfig {
+            design: Se3TunedDesign::DEFAULT.into(),
+            belief: ActuatorBelief::IDEAL.into(),
+        }
+    }
+}
+
+/// `v` > 0, +infinity allowed (it switches a limit off), NaN refused.
+fn positive_or_inf(v: f64, field: &'static core::ffi::CStr) -> Result<(), Invalid> {
+    if v > 0.0 {
+        Ok(())
+    } else {
+        Err(bad(field))
+    }
+}
+
+/// Check the `se3_tuned` section: the ranges of the simulator's `[controller.se3_tuned]` and
+/// `[controller.model]` tables, finiteness of every number a C caller sets, flags 0/1.
+pub(crate) fn validate_se3_tuned(c: &NqSe3TunedConfig) -> Result<(), Invalid> {
+    let d = &c.design;
+    validate_design(&d.poles, &design_fields!("config.se3_tuned.design.poles."))?;
+    positive(d.yaw_wn, c"config.se3_tuned.design.yaw_wn")?;
+    positive_or_inf(
+        d.position_error_limit,
+        c"config.se3_tuned.design.position_error_limit",
+    )?;
+    positive_or_inf(
+        d.attitude_rate_limit,
+        c"config.se3_tuned.design.attitude_rate_limit",
+    )?;
+    positive_or_inf(
+        d.antiwindup_tracking_s,
+        c"config.se3_tuned.design.antiwindup_tracking_s",
+    )?;
+    if !(0.0..=1.0).contains(&d.lag_inversion) {
+        return Err(bad(c"config.se3_tuned.design.lag_inversion"));
+    }
+    for (v, name) in [
+        (
+            d.jerk_feedforward,
+            c"config.se3_tuned.design.jerk_feedforward",
+        ),
+        (
+            d.snap_feedforward,
+            c"config.se3_tuned.design.snap_feedforward",
+        ),
+        (
+            d.force_derivative_feedback,
+            c"config.se3_tuned.design.force_derivative_feedback",
+        ),
+        (
+            d.delay_predictor,
+            c"config.se3_tuned.design.delay_predictor",
+        ),
+    ] {
+        if v > 1 {
+            return Err(bad(name));
+        }
+    }
+    non_negative(
+        c.belief.time_constant_s,
+        c"config.se3_tuned.belief.time_constant_s",
+    )?;
+    if c.belief.delay_steps > NQ_MAX_DELAY_STEPS {
+        return Err(bad(c"config.se3_tuned.belief.delay_steps"));
+    }
+    Ok(())
+}
