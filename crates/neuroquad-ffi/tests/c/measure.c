@@ -1,9 +1,10 @@
 /*
  * measure.c: the numbers of the crate README, measured from C (run by hand, never in tests):
  * context sizes, the per-step time of nq_controller_step replaying the first 2000
- * observations of `rossler` (as the Rust divan bench `cargo bench -p neuroquad-ffi --bench abi`
- * does), and the stack each entry point uses, by painting the stack below the caller with a
- * pattern and finding the deepest byte overwritten.
+ * observations of `rossler` (and, for se3-tuned with a lag and delay to compensate, of
+ * `circle_wind_real` with its attitude loop at 10 rad/s), as the Rust divan bench
+ * `cargo bench -p neuroquad-ffi --bench abi` does, and the stack each entry point uses, by
+ * painting the stack below the caller with a pattern and finding the deepest byte overwritten.
  *
  *   cc -std=c11 -O2 -DNQ_FEATURE_SIM -Icrates/neuroquad-ffi/include \
  *      crates/neuroquad-ffi/tests/c/measure.c target/release/libneuroquad_ffi.a \
@@ -68,12 +69,14 @@ typedef struct {
 
 static Obs obs[STEPS];
 
-/* Record the observations of `rossler` flown by `kind` through the ABI. */
-static void record(uint32_t kind, NqParams *p, NqControllerConfig *c) {
+/* Record the observations of `scenario` (with `n_set` settings) flown by `kind` through the
+ * ABI. The whole scenario is loaded (a shorter rossler would put its payload steps after the
+ * end, which is refused); only the first STEPS steps are flown. */
+static void record(const char *scenario, const char *const *set, size_t n_set, uint32_t kind,
+                   NqParams *p, NqControllerConfig *c) {
     char err[256];
     NqSim *sim;
-    const char *set[] = {"duration_s=40"};
-    if (nq_sim_new(NQ_SCENARIO_SOURCE_BUILTIN, "rossler", set, 1, &sim, err, sizeof err)) {
+    if (nq_sim_new(NQ_SCENARIO_SOURCE_BUILTIN, scenario, set, n_set, &sim, err, sizeof err)) {
         fprintf(stderr, "%s\n", err);
         exit(1);
     }
@@ -95,10 +98,16 @@ static void record(uint32_t kind, NqParams *p, NqControllerConfig *c) {
     nq_sim_free(sim);
 }
 
-static void time_steps(uint32_t kind) {
+static const char *const CIRCLE_REAL_SET[] = {"controller.se3_tuned.att_wn_rad_s=10"};
+
+static void time_steps(uint32_t kind, int real) {
     NqParams p;
     NqControllerConfig c;
-    record(kind, &p, &c);
+    if (real) {
+        record("circle_wind_real", CIRCLE_REAL_SET, 1, kind, &p, &c);
+    } else {
+        record("rossler", NULL, 0, kind, &p, &c);
+    }
     NqController *ctx = (NqController *)ctrl_mem;
     NqCommand cmd;
     double best = 1e9;
@@ -113,16 +122,23 @@ static void time_steps(uint32_t kind) {
             best = per;
         }
     }
-    printf("  %-12s %7.0f ns per nq_controller_step (best of %d replays of %d steps)\n",
-           nq_controller_kind_name(kind), best * 1e9, REPEAT, STEPS);
+    printf("  %-12s %-17s %7.0f ns per nq_controller_step (best of %d replays of %d steps)\n",
+           nq_controller_kind_name(kind), real ? "circle_wind_real" : "rossler", best * 1e9,
+           REPEAT, STEPS);
 }
 
-static void stack_of_controller(uint32_t kind) {
+/* The stack of init and step; `real`: se3-tuned believing circle_wind_real's lag and delay
+ * (the predictor runs). Uses the observations of the last time_steps. */
+static void stack_of_controller(uint32_t kind, int real) {
     NqParams p;
     NqControllerConfig c;
     NqCommand cmd;
     check(nq_params_default(&p), "params");
     check(nq_controller_config_default(kind, &c), "config");
+    if (real) {
+        c.se3_tuned.belief.time_constant_s = 0.05;
+        c.se3_tuned.belief.delay_steps = 1;
+    }
     stack_probe(0);
     check(nq_controller_init(ctrl_mem, sizeof ctrl_mem, kind, &p, &c), "init");
     size_t init = stack_probe(1);
@@ -134,7 +150,8 @@ static void stack_of_controller(uint32_t kind) {
         size_t s = stack_probe(1);
         step = s > step ? s : step;
     }
-    printf("  %-12s init %6zu B, step %6zu B\n", nq_controller_kind_name(kind), init, step);
+    printf("  %-12s %-17s init %6zu B, step %6zu B\n", nq_controller_kind_name(kind),
+           real ? "(lag, delay)" : "", init, step);
 }
 
 static void stack_of_estimator(uint32_t history) {
@@ -177,11 +194,15 @@ int main(void) {
            nq_controller_size(), nq_controller_align(), nq_estimator_size(16),
            nq_estimator_size(64));
     printf("per-step time through the C ABI:\n");
-    time_steps(NQ_CONTROLLER_KIND_NEURAL_SMC);
-    time_steps(NQ_CONTROLLER_KIND_SE3);
+    time_steps(NQ_CONTROLLER_KIND_NEURAL_SMC, 0);
+    time_steps(NQ_CONTROLLER_KIND_SE3, 0);
+    time_steps(NQ_CONTROLLER_KIND_SE3_TUNED, 0);
+    time_steps(NQ_CONTROLLER_KIND_SE3_TUNED, 1);
     printf("stack used (painted, x86-64):\n");
-    stack_of_controller(NQ_CONTROLLER_KIND_NEURAL_SMC);
-    stack_of_controller(NQ_CONTROLLER_KIND_SE3);
+    stack_of_controller(NQ_CONTROLLER_KIND_NEURAL_SMC, 0);
+    stack_of_controller(NQ_CONTROLLER_KIND_SE3, 0);
+    stack_of_controller(NQ_CONTROLLER_KIND_SE3_TUNED, 0);
+    stack_of_controller(NQ_CONTROLLER_KIND_SE3_TUNED, 1);
     stack_of_estimator(NQ_ESTIMATOR_HISTORY_SMALL);
     stack_of_estimator(NQ_ESTIMATOR_HISTORY_DEFAULT);
     return 0;
