@@ -109,6 +109,9 @@ fn refusal(e: ControlError) -> NqStatus {
         ControlError::NonFiniteState(_) => NqStatus::NonFiniteState,
         ControlError::NonFiniteReference => NqStatus::NonFiniteReference,
         ControlError::SingularAttitude { .. } => NqStatus::SingularAttitude,
+        // Only foreign controllers (a Python callable) return it; no kind of this ABI does, so
+        // reaching it is a bug, reported as one.
+        ControlError::External(_) => NqStatus::Panic,
     }
 }
 
