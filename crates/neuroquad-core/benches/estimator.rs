@@ -2,12 +2,15 @@
 //!
 //! One IMU propagation (nominal mid-point step + `F P Fᵀ + Q` on the 15-state covariance), one
 //! position update and one attitude update on the newest instant, and position updates whose
-//! latency makes the filter replay 5 and 50 IMU intervals (10 ms and 100 ms at 500 Hz).
+//! latency makes the filter replay 5 and 50 IMU intervals (10 ms and 100 ms at 500 Hz), and a
+//! mocap frame's pose update (position and attitude, one replay of 5 intervals).
 
 use divan::{black_box, Bencher};
+use nalgebra::UnitQuaternion;
 use nalgebra::Vector3;
 use neuroquad_core::estimator::{
-    AttitudeMeasurement, Estimator, EstimatorConfig, ImuSample, Init, PositionMeasurement,
+    AttitudeMeasurement, Estimator, EstimatorConfig, ImuSample, Init, PoseMeasurement,
+    PositionMeasurement,
 };
 use neuroquad_core::State;
 
@@ -83,6 +86,20 @@ fn update_attitude_now(b: Bencher) {
     let m = AttitudeMeasurement::from_euler(0.01, -0.01, 0.05, 0.01, 0.0);
     b.with_inputs(|| e.clone())
         .bench_local_refs(|e| e.update_attitude(black_box(&m)).expect("accepted"));
+}
+
+#[divan::bench]
+fn update_pose_10ms_replay_5(b: Bencher) {
+    let e = flown();
+    let m = PoseMeasurement {
+        position: Vector3::new(0.01, -0.01, 1.0),
+        position_std: Vector3::repeat(1e-3),
+        attitude: UnitQuaternion::from_euler_angles(0.01, -0.01, 0.05),
+        attitude_std: 0.01,
+        latency_s: 0.010,
+    };
+    b.with_inputs(|| e.clone())
+        .bench_local_refs(|e| e.update_pose(black_box(&m)).expect("accepted"));
 }
 
 #[divan::bench]

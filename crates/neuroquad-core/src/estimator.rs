@@ -92,7 +92,11 @@
 //! on time (out-of-order arrivals included). The span covered is `(N − 1)` IMU intervals
 //! ([`Estimator::max_latency`]); an older measurement is refused with
 //! [`EstimatorError::TooOld`]. Dropouts are simply measurements that never arrive.
-//! Cost: one re-propagation per IMU interval of latency.
+//! Cost: one re-propagation per IMU interval of latency. A mocap frame's position and
+//! attitude are one [`Estimator::update_pose`] (one replay for both, bit-equal to the two
+//! updates in turn: `fusion.rs`). The covariance propagation `F P Fᵀ` is computed from `F`'s
+//! non-trivial blocks ([`Transition::sandwich`]) and the Joseph form from the sparse `H`
+//! (`update.rs`), both equal to the dense products to rounding (tested).
 //!
 //! # Output
 //!
@@ -101,19 +105,24 @@
 //! body-frame velocity `R̂ᵀ v̂`.
 
 mod config;
+mod fusion;
 mod history;
 mod propagate;
 mod update;
 
 pub use config::{ConfigError, EstimatorConfig, InitialStd};
-pub use propagate::{right_jacobian, step, Cov, ImuSample, Nominal, IBA, IBG, IP, ITH, IV, N_ERR};
-pub use update::{AttitudeMeasurement, PositionMeasurement, UpdateReport};
+pub use propagate::{
+    right_jacobian, step, step_blocks, Cov, ImuSample, Nominal, Transition, IBA, IBG, IP, ITH, IV,
+    N_ERR,
+};
+pub use update::{
+    AttitudeMeasurement, PoseMeasurement, PoseReport, PositionMeasurement, UpdateReport,
+};
 
 use crate::math::{clamp, wrap_pi};
 use crate::state::State;
 use history::{Entry, History};
 use nalgebra::{UnitQuaternion, Vector3};
-use update::{PendingAttitude, PendingPosition};
 
 /// History length of [`Estimator`]'s default: 64 IMU instants, 63 intervals of latency
 /// (126 ms at 500 Hz, 63 ms at 1 kHz, 252 ms at 250 Hz).
@@ -379,7 +388,7 @@ impl<const N: usize> Estimator<N> {
         }
         let prev = self.last_sample().unwrap_or(*s);
         let (x, p) = self.step_from(&self.x, &self.p, &prev, s);
-        if !x.is_finite() || p.iter().any(|v| !v.is_finite()) {
+        if !x.is_finite() || !propagate::all_finite(&p) {
             return Err(EstimatorError::Numerical("propagation"));
         }
         self.x = x;
@@ -398,130 +407,8 @@ impl<const N: usize> Estimator<N> {
     }
 
     fn step_from(&self, x: &Nominal, p: &Cov, prev: &ImuSample, cur: &ImuSample) -> (Nominal, Cov) {
-        let (xn, f) = step(x, prev, cur, self.cfg.gravity);
-        (
-            xn,
-            propagate::propagate_covariance(p, &f, cur.dt, &self.cfg),
-        )
-    }
-
-    /// Fuse a position fix of the state `m.latency_s` before the latest IMU sample.
-    pub fn update_position(
-        &mut self,
-        m: &PositionMeasurement,
-    ) -> Result<UpdateReport, EstimatorError> {
-        update::check_position(m)?;
-        let var = m.std.component_mul(&m.std);
-        self.fuse(m.latency_s, |tau| {
-            Pending::Position(PendingPosition {
-                z: m.position,
-                var,
-                tau,
-            })
-        })
-    }
-
-    /// Fuse an attitude fix of the state `m.latency_s` before the latest IMU sample.
-    pub fn update_attitude(
-        &mut self,
-        m: &AttitudeMeasurement,
-    ) -> Result<UpdateReport, EstimatorError> {
-        update::check_attitude(m)?;
-        let q = propagate::renormalise(m.attitude);
-        let var = m.std * m.std;
-        self.fuse(m.latency_s, |tau| {
-            Pending::Attitude(PendingAttitude { q, var, tau })
-        })
-    }
-
-    /// Attach a measurement to the instant at or before `t_now − latency`, fuse it there and
-    /// replay the later samples. All-or-nothing for the new measurement.
-    fn fuse(
-        &mut self,
-        latency: f64,
-        make: impl Fn(f64) -> Pending,
-    ) -> Result<UpdateReport, EstimatorError> {
-        let t_m = self.t - latency;
-        let too_old = EstimatorError::TooOld {
-            latency_s: latency,
-            covered_s: self.max_latency(),
-        };
-        let k = self
-            .history
-            .find_at_or_before(t_m, TIME_TOL)
-            .ok_or(too_old)?;
-        let newest = self.history.len() - 1;
-        let tau = clamp(t_m - self.history.get(k).t, 0.0, f64::INFINITY);
-        let pending = make(tau);
-        let mut entry = *self.history.get(k);
-        match pending {
-            Pending::Position(pp) if entry.position.is_none() => entry.position = Some(pp),
-            Pending::Attitude(pa) if entry.attitude.is_none() => entry.attitude = Some(pa),
-            Pending::Position(_) => return Err(EstimatorError::SlotTaken("position")),
-            Pending::Attitude(_) => return Err(EstimatorError::SlotTaken("attitude")),
-        }
-        // Fuse at instant k on a copy: the new measurement's failure leaves everything as it was.
-        let next = self.sample_after(k);
-        let (mut x, mut p) = (entry.prior, entry.p_prior);
-        let new_is_position = matches!(pending, Pending::Position(_));
-        let mut nis = 0.0;
-        // Position first, then attitude: the order the replay below uses.
-        if let Some(pp) = entry.position {
-            let r = update::fuse_position(&mut x, &mut p, &pp, next.as_ref(), &self.cfg);
-            if new_is_position {
-                nis = r?;
-            }
-        }
-        if let Some(pa) = entry.attitude {
-            let r = update::fuse_attitude(&mut x, &mut p, &pa, next.as_ref(), &self.cfg);
-            if !new_is_position {
-                nis = r?;
-            }
-        }
-        *self.history.get_mut(k) = entry;
-        // Replay: propagate through the stored samples, re-fusing what was fused on the way.
-        // Measurements that were accepted once and fail now (a gate) are skipped.
-        for j in (k + 1)..=newest {
-            let cur = self.history.get(j).sample.unwrap_or(ImuSample {
-                gyro: Vector3::zeros(),
-                accel: Vector3::zeros(),
-                dt: 0.0,
-            });
-            let prev = self.history.get(j - 1).sample.unwrap_or(cur);
-            let (xn, pn) = self.step_from(&x, &p, &prev, &cur);
-            x = xn;
-            p = pn;
-            let next = self.sample_after(j);
-            let e = self.history.get_mut(j);
-            e.prior = x;
-            e.p_prior = p;
-            let (pos, att) = (e.position, e.attitude);
-            if let Some(pp) = pos {
-                let _ = update::fuse_position(&mut x, &mut p, &pp, next.as_ref(), &self.cfg);
-            }
-            if let Some(pa) = att {
-                let _ = update::fuse_attitude(&mut x, &mut p, &pa, next.as_ref(), &self.cfg);
-            }
-        }
-        if !x.is_finite() || p.iter().any(|v| !v.is_finite()) {
-            return Err(EstimatorError::Numerical("replay"));
-        }
-        self.x = x;
-        self.p = p;
-        self.refresh_yaw();
-        Ok(UpdateReport {
-            nis,
-            replayed: newest - k,
-        })
-    }
-
-    /// The sample that follows instant `k`, or the newest one for the newest instant.
-    fn sample_after(&self, k: usize) -> Option<ImuSample> {
-        if k + 1 < self.history.len() {
-            self.history.get(k + 1).sample
-        } else {
-            self.history.get(k).sample
-        }
+        let (xn, f) = propagate::step_blocks(x, prev, cur, self.cfg.gravity);
+        (xn, propagate::propagate_covariance(p, &f, &self.cfg))
     }
 
     fn last_sample(&self) -> Option<ImuSample> {
@@ -602,13 +489,6 @@ impl<const N: usize> Estimator<N> {
     pub fn config(&self) -> &EstimatorConfig {
         &self.cfg
     }
-}
-
-/// A measurement on its way into the history.
-#[derive(Clone, Copy)]
-enum Pending {
-    Position(PendingPosition),
-    Attitude(PendingAttitude),
 }
 
 #[cfg(test)]

@@ -9,7 +9,7 @@
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use neuroquad_core::estimator::{
     AttitudeMeasurement, Estimator, EstimatorConfig, EstimatorError, ImuSample, Init,
-    PositionMeasurement, IP, ITH, IV, N_ERR,
+    PoseMeasurement, PositionMeasurement, IP, ITH, IV, N_ERR,
 };
 use neuroquad_core::model::euler_rate_matrix;
 use neuroquad_core::State;
@@ -486,6 +486,96 @@ fn a_delayed_fix_gives_the_on_time_estimate() {
     let dp = (a.covariance() - b.covariance()).abs().max();
     println!("delayed vs on-time: state {dx:.1e}, covariance {dp:.1e}");
     assert!(dx < 1e-14 && dp < 1e-18, "{dx} {dp}");
+}
+
+/// The mocap frame `j` of a wobbling flight: a position and an attitude off the filter's.
+fn frame(j: usize, latency_s: f64) -> PoseMeasurement {
+    let s = j as f64;
+    PoseMeasurement {
+        position: Vector3::new(0.004 * s.sin(), -0.003 * s.cos(), 1.0 + 0.002 * s.sin()),
+        position_std: Vector3::new(0.001, 0.0012, 0.0015),
+        attitude: UnitQuaternion::from_euler_angles(0.01 * s.cos(), -0.008, 0.3 * s * 0.01),
+        attitude_std: 0.0087,
+        latency_s,
+    }
+}
+
+#[test]
+fn a_pose_update_equals_position_then_attitude_to_the_last_bit() {
+    // 100 Hz frames with 10 ms latency on a 500 Hz IMU (the _real scenarios): each frame
+    // replays 5 intervals, and the replay passes the previous frame's instant.
+    let init = Init::new(State::at_rest(Vector3::new(0.0, 0.0, 1.0), 0.0));
+    let cfg = EstimatorConfig::default();
+    let mut joint = <Estimator>::new(cfg, &init).unwrap();
+    let mut seq = <Estimator>::new(cfg, &init).unwrap();
+    for j in 0..200 {
+        for e in [&mut joint, &mut seq] {
+            for i in 0..5 {
+                let t = (5 * j + i) as f64 * 0.002;
+                e.propagate(&ImuSample {
+                    gyro: Vector3::new(0.3 * t.sin(), -0.2 * t.cos(), 0.3),
+                    accel: Vector3::new(0.5 * t.cos(), -0.1, G + 0.2 * t.sin()),
+                    dt: 0.002,
+                })
+                .unwrap();
+            }
+        }
+        if j < 2 {
+            continue;
+        }
+        let m = frame(j, 0.010);
+        let r = joint.update_pose(&m).unwrap();
+        let rp = seq.update_position(&m.position_part()).unwrap();
+        let ra = seq.update_attitude(&m.attitude_part()).unwrap();
+        assert_eq!(r.replayed, 5);
+        assert_eq!((r.replayed, r.replayed), (rp.replayed, ra.replayed));
+        assert_eq!((r.position_nis, r.attitude_nis), (rp.nis, ra.nis));
+    }
+    assert_eq!(joint.nominal(), seq.nominal());
+    assert_eq!(joint.covariance(), seq.covariance());
+    assert_eq!(joint.state(), seq.state());
+}
+
+#[test]
+fn a_pose_update_is_all_or_nothing() {
+    let init = Init::new(State::at_rest(Vector3::new(0.0, 0.0, 1.0), 0.0));
+    let cfg = EstimatorConfig {
+        innovation_gate: 16.27,
+        ..EstimatorConfig::default()
+    };
+    let mut e = <Estimator>::new(cfg, &init).unwrap();
+    hover(&mut e, 20);
+    let before = (*e.nominal(), *e.covariance());
+    // A good position with an attitude 0.5 rad off: the attitude is gated, nothing is fused.
+    let mut m = frame(3, 0.010);
+    m.position = e.nominal().p;
+    m.attitude = e.nominal().q * UnitQuaternion::from_euler_angles(0.5, 0.0, 0.0);
+    let err = e.update_pose(&m).unwrap_err();
+    assert!(matches!(err, EstimatorError::Gated { .. }), "{err:?}");
+    assert_eq!((*e.nominal(), *e.covariance()), before);
+    // The slot is still free for the position alone.
+    e.update_position(&m.position_part()).unwrap();
+    // Now its position slot is taken: the pose is refused and its attitude not attached.
+    let after = (*e.nominal(), *e.covariance());
+    m.attitude = e.nominal().q;
+    assert_eq!(
+        e.update_pose(&m).unwrap_err(),
+        EstimatorError::SlotTaken("position")
+    );
+    assert_eq!((*e.nominal(), *e.covariance()), after);
+    e.update_attitude(&m.attitude_part()).unwrap();
+    // Bad halves are named as their own updates name them.
+    let mut bad = frame(3, 0.004);
+    bad.attitude_std = 0.0;
+    assert_eq!(
+        e.update_pose(&bad).unwrap_err(),
+        EstimatorError::NotPositive("attitude_std")
+    );
+    bad.position_std.y = f64::NAN;
+    assert_eq!(
+        e.update_pose(&bad).unwrap_err(),
+        EstimatorError::NonFinite("position_std")
+    );
 }
 
 #[test]

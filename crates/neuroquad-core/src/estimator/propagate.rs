@@ -120,10 +120,117 @@ pub fn right_jacobian(phi: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::identity() - k * c1 + k * k * c2
 }
 
+/// The non-trivial blocks of the error-state transition `F` of one interval (module doc of
+/// [`crate::estimator`], "Jacobian"): every other block is the identity or zero.
+///
+/// ```text
+///       dp   dv   dθ        db_g        db_a
+/// dp  [ I    hI   h²/2 A_θ  h²/2 A_g    h²/2 A_a ]
+/// dv  [ 0    I    h A_θ     h A_g       h A_a    ]
+/// dθ  [ 0    0    ΔRᵀ       −J_r h      0        ]
+/// db  [ 0    0    0         I           0        ]   (both biases)
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transition {
+    /// The interval `h`, s.
+    pub h: f64,
+    /// `A_θ = ∂δā/∂δθ₀`.
+    pub a_th: Matrix3<f64>,
+    /// `A_g = ∂δā/∂δb_g`.
+    pub a_bg: Matrix3<f64>,
+    /// `A_a = ∂δā/∂δb_a`.
+    pub a_ba: Matrix3<f64>,
+    /// `ΔRᵀ = ∂δθ₁/∂δθ₀`.
+    pub th_th: Matrix3<f64>,
+    /// `−J_r(ω̄h) h = ∂δθ₁/∂δb_g`.
+    pub th_bg: Matrix3<f64>,
+}
+
+impl Transition {
+    /// `F` as a dense 15 x 15 matrix.
+    pub fn matrix(&self) -> Cov {
+        let h = self.h;
+        let hh = 0.5 * h * h;
+        let mut f = Cov::identity();
+        let i3 = Matrix3::identity();
+        let mut put = |r: usize, c: usize, m: &Matrix3<f64>| {
+            f.fixed_view_mut::<3, 3>(r, c).copy_from(m);
+        };
+        put(IP, IV, &(i3 * h));
+        put(IP, ITH, &(self.a_th * hh));
+        put(IP, IBG, &(self.a_bg * hh));
+        put(IP, IBA, &(self.a_ba * hh));
+        put(IV, ITH, &(self.a_th * h));
+        put(IV, IBG, &(self.a_bg * h));
+        put(IV, IBA, &(self.a_ba * h));
+        put(ITH, ITH, &self.th_th);
+        put(ITH, IBG, &self.th_bg);
+        f
+    }
+
+    /// The first `columns` columns of `F X` into `out`, for the matrix `X` whose entry
+    /// `(r, c)` is `x(c, r)`: the blocks' rows applied to each column's `dθ`, `db_g`, `db_a`
+    /// entries.
+    #[inline(always)]
+    fn left_into(&self, columns: usize, x: impl Fn(usize, usize) -> f64, out: &mut Columns) {
+        let (h, hh) = (self.h, 0.5 * self.h * self.h);
+        // Column-major 3 x 3 blocks: `at[k][i]` is `A_θ(i, k)`.
+        let (at, ag, aa) = (&self.a_th.data.0, &self.a_bg.data.0, &self.a_ba.data.0);
+        let (tt, tg) = (&self.th_th.data.0, &self.th_bg.data.0);
+        for (c, o) in out.iter_mut().enumerate().take(columns) {
+            let th = [x(c, ITH), x(c, ITH + 1), x(c, ITH + 2)];
+            let bg = [x(c, IBG), x(c, IBG + 1), x(c, IBG + 2)];
+            let ba = [x(c, IBA), x(c, IBA + 1), x(c, IBA + 2)];
+            for i in 0..3 {
+                let mut m = 0.0;
+                let mut t = 0.0;
+                for k in 0..3 {
+                    m += at[k][i] * th[k] + ag[k][i] * bg[k] + aa[k][i] * ba[k];
+                    t += tt[k][i] * th[k] + tg[k][i] * bg[k];
+                }
+                o[IP + i] = x(c, IP + i) + h * x(c, IV + i) + hh * m;
+                o[IV + i] = x(c, IV + i) + h * m;
+                o[ITH + i] = t;
+            }
+            o[IBG..].copy_from_slice(&[bg[0], bg[1], bg[2], ba[0], ba[1], ba[2]]);
+        }
+    }
+
+    /// `F P Fᵀ` from the blocks, as `F (F P)ᵀ` (`P` symmetric): about 1 300 multiplications
+    /// instead of the 6 750 of two dense 15 x 15 products, and no temporaries beyond `F P`.
+    /// The covariance propagation is most of the filter's cost (one per IMU interval and per
+    /// interval replayed).
+    pub fn sandwich(&self, p: &Cov) -> Cov {
+        let pc = &p.data.0;
+        let mut fp: Columns = [[0.0; N_ERR]; N_ERR];
+        self.left_into(N_ERR, |c, r| pc[c][r], &mut fp);
+        let mut out = Cov::zeros();
+        // Column c of (F P)ᵀ is row c of F P. The bias columns of F P Fᵀ are those of F P
+        // (F's bias rows are identity rows), so only the first nine are computed.
+        self.left_into(IBG, |c, r| fp[r][c], &mut out.data.0);
+        out.data.0[IBG..].copy_from_slice(&fp[IBG..]);
+        out
+    }
+}
+
+/// A 15 x 15 matrix by its columns (`m[c][r]`: nalgebra's column-major storage).
+type Columns = [[f64; N_ERR]; N_ERR];
+
 /// Advance `x` over one IMU interval from the previous sample `prev` to the current `cur`
 /// (interval `cur.dt`) with the mid-point rule, and return the new nominal state with the
-/// error-state transition `F = d(dx_1)/d(dx_0)`.
+/// error-state transition `F = d(dx_1)/d(dx_0)` (dense; [`step_blocks`] gives its blocks).
 pub fn step(x: &Nominal, prev: &ImuSample, cur: &ImuSample, gravity: f64) -> (Nominal, Cov) {
+    let (next, t) = step_blocks(x, prev, cur, gravity);
+    (next, t.matrix())
+}
+
+/// [`step`] with the transition as its blocks.
+pub fn step_blocks(
+    x: &Nominal,
+    prev: &ImuSample,
+    cur: &ImuSample,
+    gravity: f64,
+) -> (Nominal, Transition) {
     let h = cur.dt;
     let w = (prev.gyro + cur.gyro) * 0.5 - x.bg;
     let phi = w * h;
@@ -146,28 +253,16 @@ pub fn step(x: &Nominal, prev: &ImuSample, cur: &ImuSample, gravity: f64) -> (No
     // Jacobian blocks (module doc, "Jacobian").
     let jr_h = right_jacobian(&phi) * h;
     let th_th = dr.transpose();
-    let th_bg = -jr_h;
     let r1f1 = r1 * f1.cross_matrix();
-    let a_th = -(r0 * f0.cross_matrix() + r1f1 * th_th) * 0.5;
-    let a_bg = r1f1 * jr_h * 0.5;
-    let a_ba = -(r0 + r1) * 0.5;
-    let hh = 0.5 * h * h;
-
-    let mut f = Cov::identity();
-    let i3 = Matrix3::identity();
-    let mut put = |r: usize, c: usize, m: &Matrix3<f64>| {
-        f.fixed_view_mut::<3, 3>(r, c).copy_from(m);
+    let t = Transition {
+        h,
+        a_th: -(r0 * f0.cross_matrix() + r1f1 * th_th) * 0.5,
+        a_bg: r1f1 * jr_h * 0.5,
+        a_ba: -(r0 + r1) * 0.5,
+        th_th,
+        th_bg: -jr_h,
     };
-    put(IP, IV, &(i3 * h));
-    put(IP, ITH, &(a_th * hh));
-    put(IP, IBG, &(a_bg * hh));
-    put(IP, IBA, &(a_ba * hh));
-    put(IV, ITH, &(a_th * h));
-    put(IV, IBG, &(a_bg * h));
-    put(IV, IBA, &(a_ba * h));
-    put(ITH, ITH, &th_th);
-    put(ITH, IBG, &th_bg);
-    (next, f)
+    (next, t)
 }
 
 /// Add the discrete process noise of an interval `h` to `p` (module doc, "Noise").
@@ -198,10 +293,22 @@ pub fn symmetrise(p: &mut Cov) {
     }
 }
 
-/// `P ← F P Fᵀ + Q(h)`, symmetrised.
-pub fn propagate_covariance(p: &Cov, f: &Cov, h: f64, cfg: &EstimatorConfig) -> Cov {
-    let mut out = f * p * f.transpose();
-    add_process_noise(&mut out, h, cfg);
+/// Every entry finite. `v * 0` is 0 for a finite `v` and NaN otherwise; five independent
+/// lanes (225 = 45 x 5) let the loop vectorise, where a short-circuiting search would not.
+pub fn all_finite(p: &Cov) -> bool {
+    let mut acc = [0.0f64; 5];
+    for ch in p.as_slice().chunks_exact(5) {
+        for (a, v) in acc.iter_mut().zip(ch) {
+            *a += v * 0.0;
+        }
+    }
+    acc == [0.0; 5]
+}
+
+/// `P ← F P Fᵀ + Q(h)`, symmetrised (`F` from its blocks, [`Transition::sandwich`]).
+pub fn propagate_covariance(p: &Cov, f: &Transition, cfg: &EstimatorConfig) -> Cov {
+    let mut out = f.sandwich(p);
+    add_process_noise(&mut out, f.h, cfg);
     symmetrise(&mut out);
     out
 }
@@ -251,6 +358,28 @@ mod tests {
         // against entries of order 0.1-1 (dropping J_r alone would leave 4e-3).
         std::println!("largest Jacobian error {worst:e}");
         assert!(worst < 1e-9, "largest Jacobian error {worst:e}");
+    }
+
+    #[test]
+    fn the_block_sandwich_equals_the_dense_product_to_rounding() {
+        let prev = sample([0.9, -1.3, 2.0], [1.5, -2.0, 10.3], 0.05);
+        let cur = sample([1.4, -0.6, 2.6], [0.5, 1.2, 9.1], 0.05);
+        let (_, t) = step_blocks(&state(), &prev, &cur, 10.0);
+        // A full SPD covariance with every block coupled: L Lᵀ of a dense lower triangle.
+        let l = Cov::from_fn(|i, j| {
+            if j <= i {
+                1.0 + ((i * 7 + j * 3) % 5) as f64 * 0.3
+            } else {
+                0.0
+            }
+        });
+        let p = l * l.transpose();
+        let f = t.matrix();
+        let dense = f * p * f.transpose();
+        let blocks = t.sandwich(&p);
+        let err = (dense - blocks).abs().max() / dense.abs().max();
+        std::println!("relative difference {err:e}");
+        assert!(err < 1e-14, "relative difference {err:e}");
     }
 
     #[test]

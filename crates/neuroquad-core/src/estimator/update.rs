@@ -1,9 +1,10 @@
 //! Measurement updates: position (mocap, GNSS) and attitude (mocap orientation), each a 3-D
 //! EKF update in Joseph form followed by the error-state reset (module doc of
-//! [`crate::estimator`], "Updates").
+//! [`crate::estimator`], "Updates"), and the pose of a mocap frame (both, at one instant:
+//! [`PoseMeasurement`]).
 
 use super::config::EstimatorConfig;
-use super::propagate::{symmetrise, Cov, ImuSample, Nominal, IP, ITH, IV, N_ERR};
+use super::propagate::{all_finite, symmetrise, Cov, ImuSample, Nominal, IP, ITH, IV, N_ERR};
 use super::EstimatorError;
 use nalgebra::{Matrix3, SMatrix, UnitQuaternion, Vector3};
 
@@ -40,6 +41,53 @@ impl AttitudeMeasurement {
             latency_s,
         }
     }
+}
+
+/// A mocap frame: a position and an attitude fix of the same instant `t_now - latency_s`,
+/// fused together with one replay ([`crate::estimator::Estimator::update_pose`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PoseMeasurement {
+    /// Measured inertial position, m (z up).
+    pub position: Vector3<f64>,
+    /// 1-sigma position noise per inertial axis, m.
+    pub position_std: Vector3<f64>,
+    /// Measured attitude, body to inertial (`q_true ⊗ Exp(n)`, `n` body axes).
+    pub attitude: UnitQuaternion<f64>,
+    /// 1-sigma attitude noise per body axis, rad.
+    pub attitude_std: f64,
+    /// Age of the frame at delivery, s (>= 0), as for [`PositionMeasurement::latency_s`].
+    pub latency_s: f64,
+}
+
+impl PoseMeasurement {
+    /// The position half.
+    pub fn position_part(&self) -> PositionMeasurement {
+        PositionMeasurement {
+            position: self.position,
+            std: self.position_std,
+            latency_s: self.latency_s,
+        }
+    }
+
+    /// The attitude half.
+    pub fn attitude_part(&self) -> AttitudeMeasurement {
+        AttitudeMeasurement {
+            attitude: self.attitude,
+            std: self.attitude_std,
+            latency_s: self.latency_s,
+        }
+    }
+}
+
+/// What an accepted pose update did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PoseReport {
+    /// NIS of the position fix (3 degrees of freedom).
+    pub position_nis: f64,
+    /// NIS of the attitude fix, taken after the position fix (3 degrees of freedom).
+    pub attitude_nis: f64,
+    /// IMU intervals re-propagated after the frame's instant.
+    pub replayed: usize,
 }
 
 /// What an accepted update did.
@@ -100,6 +148,11 @@ pub(crate) fn check_attitude(m: &AttitudeMeasurement) -> Result<(), EstimatorErr
         return Err(EstimatorError::NotPositive("attitude_std"));
     }
     check_latency(m.latency_s)
+}
+
+pub(crate) fn check_pose(m: &PoseMeasurement) -> Result<(), EstimatorError> {
+    check_position(&m.position_part())?;
+    check_attitude(&m.attitude_part())
 }
 
 fn check_latency(l: f64) -> Result<(), EstimatorError> {
@@ -170,7 +223,7 @@ fn kalman(
     var: &Vector3<f64>,
     cfg: &EstimatorConfig,
 ) -> Result<f64, EstimatorError> {
-    let ph = *p * h.transpose(); // 15 x 3
+    let ph = times_ht(p, h); // 15 x 3
     let s = h * ph + Matrix3::from_diagonal(var);
     let chol = s
         .cholesky()
@@ -189,8 +242,7 @@ fn kalman(
     // K = P Hᵀ S⁻¹ (S symmetric, so Kᵀ = S⁻¹ H P).
     let k = chol.solve(&ph.transpose()).transpose();
     let dx = k * r;
-    let ikh = Cov::identity() - k * h;
-    let mut pn = ikh * *p * ikh.transpose() + k * Matrix3::from_diagonal(var) * k.transpose();
+    let mut pn = joseph(p, &ph, &k, h, var);
     reset_jacobian(&mut pn, &Vector3::new(dx[ITH], dx[ITH + 1], dx[ITH + 2]));
     symmetrise(&mut pn);
     for i in 0..N_ERR {
@@ -199,12 +251,63 @@ fn kalman(
         }
     }
     let xn = x.inject(&dx);
-    if !xn.is_finite() || pn.iter().any(|v| !v.is_finite()) {
+    if !xn.is_finite() || !all_finite(&pn) {
         return Err(EstimatorError::Numerical("update result"));
     }
     *x = xn;
     *p = pn;
     Ok(nis)
+}
+
+/// `P Hᵀ` (15 x 3) for a 3 x 15 `H` that is mostly zeros (its columns outside one or two
+/// blocks are skipped).
+fn times_ht(p: &Cov, h: &SMatrix<f64, 3, N_ERR>) -> SMatrix<f64, N_ERR, 3> {
+    let mut out = SMatrix::<f64, N_ERR, 3>::zeros();
+    let o = &mut out.data.0;
+    for (col, hc) in p.data.0.iter().zip(h.data.0.iter()) {
+        for i in 0..3 {
+            if hc[i] != 0.0 {
+                for (v, x) in o[i].iter_mut().zip(col.iter()) {
+                    *v += x * hc[i];
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The Joseph form `(I − KH) P (I − KH)ᵀ + K R Kᵀ` for a rank-3 `H`, with `R = diag(var)`
+/// and `PH = P Hᵀ`, arranged as `A = (I − KH) P = P − K PHᵀ` (`P` symmetric), then
+/// `A (I − KH)ᵀ = A − (A Hᵀ) Kᵀ`: the same products as the dense form, about 2 700
+/// multiplications instead of 7 400, in loops over the storage.
+fn joseph(
+    p: &Cov,
+    ph: &SMatrix<f64, N_ERR, 3>,
+    k: &SMatrix<f64, N_ERR, 3>,
+    h: &SMatrix<f64, 3, N_ERR>,
+    var: &Vector3<f64>,
+) -> Cov {
+    let (phd, kd) = (&ph.data.0, &k.data.0);
+    // A = P − K (P Hᵀ)ᵀ: a[c][r] = p[c][r] − Σ_i k[i][r] ph[i][c]
+    let mut a = *p;
+    for (c, col) in a.data.0.iter_mut().enumerate() {
+        let pc = [phd[0][c], phd[1][c], phd[2][c]];
+        for (r, v) in col.iter_mut().enumerate() {
+            *v -= kd[0][r] * pc[0] + kd[1][r] * pc[1] + kd[2][r] * pc[2];
+        }
+    }
+    let ah = times_ht(&a, h);
+    let ahd = &ah.data.0;
+    // A − (A Hᵀ) Kᵀ + K R Kᵀ: out[c][r] = a[c][r] + Σ_i (k[i][r] var_i − ah[i][r]) k[i][c]
+    for (c, col) in a.data.0.iter_mut().enumerate() {
+        let kc = [kd[0][c], kd[1][c], kd[2][c]];
+        for (r, v) in col.iter_mut().enumerate() {
+            *v += (kd[0][r] * var[0] - ahd[0][r]) * kc[0]
+                + (kd[1][r] * var[1] - ahd[1][r]) * kc[1]
+                + (kd[2][r] * var[2] - ahd[2][r]) * kc[2];
+        }
+    }
+    a
 }
 
 /// `P ← G P Gᵀ` with `G = I` except `G_θθ = I − [dθ/2]×`: the error after injecting `dθ` is
@@ -242,6 +345,45 @@ mod tests {
         assert!((p[(IP, IP)] - 0.8).abs() < 1e-15);
         // Uncorrelated states are untouched.
         assert_eq!(p[(IV, IV)], 1.0);
+    }
+
+    #[test]
+    fn the_arranged_joseph_form_equals_the_dense_one_to_rounding() {
+        extern crate std;
+        // A full SPD prior (every state coupled) and a position fix 3 ms after the entry.
+        let cfg = EstimatorConfig::default();
+        let l = Cov::from_fn(|i, j| {
+            if j <= i {
+                0.01 * (1.0 + ((i * 5 + j * 11) % 7) as f64 * 0.2)
+            } else {
+                0.0
+            }
+        });
+        let p0 = l * l.transpose();
+        let m = PendingPosition {
+            z: Vector3::new(0.01, -0.02, 0.005),
+            var: Vector3::new(1e-4, 2e-4, 3e-4),
+            tau: 0.003,
+        };
+        let (mut x, mut p) = (Nominal::default(), p0);
+        fuse_position(&mut x, &mut p, &m, None, &cfg).unwrap();
+        // By hand: H = [I, tau I, 0], K = P Hᵀ S⁻¹, P' = (I − KH) P (I − KH)ᵀ + K R Kᵀ, reset.
+        let mut h = SMatrix::<f64, 3, N_ERR>::zeros();
+        for i in 0..3 {
+            h[(i, IP + i)] = 1.0;
+            h[(i, IV + i)] = m.tau;
+        }
+        let r = Matrix3::from_diagonal(&m.var);
+        let s = h * p0 * h.transpose() + r;
+        let k = p0 * h.transpose() * s.try_inverse().unwrap();
+        let ikh = Cov::identity() - k * h;
+        let mut want = ikh * p0 * ikh.transpose() + k * r * k.transpose();
+        let dx = k * m.z;
+        reset_jacobian(&mut want, &Vector3::new(dx[ITH], dx[ITH + 1], dx[ITH + 2]));
+        let err = (p - want).abs().max() / want.abs().max();
+        std::println!("relative difference {err:e}");
+        assert!(err < 1e-13, "relative difference {err:e}");
+        assert!((x.p - dx.fixed_view::<3, 1>(IP, 0)).norm() < 1e-15);
     }
 
     #[test]

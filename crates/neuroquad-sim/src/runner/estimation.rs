@@ -19,7 +19,7 @@
 //! vehicle on a surveyed pad). Each IMU sample propagates it at the sample's instant; each
 //! frame is fused at the first IMU instant at or after its arrival, told its true age
 //! (`t_now − t_valid`: mocap frames carry time stamps), and the filter replays the samples
-//! since. An estimator that refuses an input ends the run with its reason.
+//! since (once per frame: a mocap frame's position and attitude are one pose update). An estimator that refuses an input ends the run with its reason.
 
 use super::Simulation;
 use crate::error::ConfigError;
@@ -27,7 +27,8 @@ use crate::plant::{MassProps, PlantInput, PlantState};
 use crate::sensors::{Readings, SensorConfig, SensorState, Sensors};
 use nalgebra::Vector3;
 use neuroquad_core::estimator::{
-    AttitudeMeasurement, Estimator, ImuSample, Init, PositionMeasurement, DEFAULT_HISTORY,
+    Estimator, EstimatorError, ImuSample, Init, PoseMeasurement, PositionMeasurement,
+    DEFAULT_HISTORY,
 };
 use neuroquad_core::model::Trig;
 use neuroquad_core::state::State;
@@ -304,7 +305,9 @@ fn white_stream(seed: u64) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(super::derive_seed(seed, super::stream::SENSORS))
 }
 
-/// Fuse one frame delivered at `t` (the filter's latest IMU instant).
+/// Fuse one frame delivered at `t` (the filter's latest IMU instant): a mocap frame's position
+/// and attitude together (one replay of the latency window: `Estimator::update_pose`, equal to
+/// the two updates in turn), a position-only frame alone.
 fn fuse(
     e: &mut Estimator,
     fix: &crate::sensors::Fix,
@@ -313,25 +316,31 @@ fn fuse(
     attitude_std: Option<f64>,
 ) -> Result<(), String> {
     let latency_s = (t - fix.t_valid).max(0.0);
-    let refused = |what: &str, err: neuroquad_core::estimator::EstimatorError| {
+    let refused = |what: &str, err: EstimatorError| {
         format!(
             "estimator refused the {what} frame of t = {:.3} s at t = {t:.3} s: {err}",
             fix.t_valid
         )
     };
-    e.update_position(&PositionMeasurement {
-        position: fix.position,
-        std: Vector3::repeat(std_m.max(1e-9)),
-        latency_s,
-    })
-    .map_err(|err| refused("position", err))?;
-    if let (Some(q), Some(sd)) = (fix.attitude, attitude_std) {
-        e.update_attitude(&AttitudeMeasurement {
-            attitude: q,
-            std: sd.max(1e-9),
-            latency_s,
-        })
-        .map_err(|err| refused("attitude", err))?;
+    let position_std = Vector3::repeat(std_m.max(1e-9));
+    match (fix.attitude, attitude_std) {
+        (Some(q), Some(sd)) => e
+            .update_pose(&PoseMeasurement {
+                position: fix.position,
+                position_std,
+                attitude: q,
+                attitude_std: sd.max(1e-9),
+                latency_s,
+            })
+            .map(|_| ())
+            .map_err(|err| refused("pose", err)),
+        _ => e
+            .update_position(&PositionMeasurement {
+                position: fix.position,
+                std: position_std,
+                latency_s,
+            })
+            .map(|_| ())
+            .map_err(|err| refused("position", err)),
     }
-    Ok(())
 }
