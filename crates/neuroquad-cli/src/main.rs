@@ -53,6 +53,9 @@ enum Command {
     Compare(cmd::compare::CompareArgs),
     /// Tune a controller's keys on a training set (seeded Nelder-Mead) and write the record.
     Tune(cmd::tune::TuneArgs),
+    /// Robustness frontier: each controller swept along one axis of the world at a time
+    /// (failure rate and p95 position RMSE against each axis).
+    Frontier(cmd::frontier::FrontierArgs),
 }
 
 fn main() -> ExitCode {
@@ -74,6 +77,7 @@ fn main() -> ExitCode {
         Command::Merge(a) => cmd::merge::run(a),
         Command::Compare(a) => cmd::compare::run(a),
         Command::Tune(a) => cmd::tune::run(a),
+        Command::Frontier(a) => cmd::frontier::run(a),
     };
     done.unwrap_or_else(|e| {
         eprintln!("error: {e:#}");

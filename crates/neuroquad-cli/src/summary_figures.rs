@@ -4,7 +4,9 @@
 //! - a sweep's `figures/dist_<metric>.png` (one box plot per controller over the completed
 //!   runs) and `figures/<metric>_vs_<key>.png` (the metric against each varied key, one colour
 //!   per controller);
-//! - a comparison's `figures/<scenario>/<metric>.png` (one bar per controller).
+//! - a comparison's `figures/<scenario>/<metric>.png` (one bar per controller);
+//! - a frontier's `figures/frontier_<axis>.png` (failure rate and p95 position RMSE against
+//!   the axis, a line per controller).
 //!
 //! Figures are drawn in parallel; their bytes depend only on the rows, so a merged sweep draws
 //! the same figures as the sweep flown on one machine.
@@ -12,6 +14,7 @@
 use crate::plot;
 use anyhow::{Context, Result};
 use neuroquad_sim::eval::compare;
+use neuroquad_sim::eval::frontier::Frontier;
 use neuroquad_sim::eval::sweep::{Definition, Row};
 use neuroquad_sim::eval::table::{self, Column};
 use neuroquad_sim::summary::Summary;
@@ -120,6 +123,70 @@ pub fn compare(out: &Path, scenarios: &[Scenario], results: &[Summary]) -> Resul
             &format!("{}: {}", sc.name, col.name),
             &col.label(),
             &compare::bars(results, &sc.name, col),
+            false,
+        )
+    })
+}
+
+/// One controller's line of a frontier figure: name, axis values, failure rates, log10 p95s.
+type Line<'a> = (&'a String, Vec<f64>, Vec<f64>, Vec<f64>);
+
+/// The frontier's figures into `out/figures/`: per axis, two panels (failure rate; `log10` of
+/// the p95 of `pos_rmse_m` over the completed runs, absent where none completed: the
+/// controllers span two decades, -3 is 1 mm) against the axis value, a line per controller.
+pub fn frontier(out: &Path, f: &Frontier) -> Result<()> {
+    let dir = out.join("figures");
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let controllers = f.spec.controllers();
+    f.spec.axes.par_iter().try_for_each(|axis| {
+        // Per controller: the axis values, failure rates and p95s, in axis order.
+        let lines: Vec<Line> = controllers
+            .iter()
+            .map(|c| {
+                let pts: Vec<_> = f
+                    .points
+                    .iter()
+                    .filter(|p| p.axis == axis.name && &p.controller == c)
+                    .collect();
+                (
+                    c,
+                    pts.iter().map(|p| p.value).collect(),
+                    pts.iter().map(|p| p.failure_rate).collect(),
+                    pts.iter()
+                        .map(|p| p.p95.map_or(f64::NAN, f64::log10))
+                        .collect(),
+                )
+            })
+            .collect();
+        // Panel 0: failure rate; panel 1: p95.
+        let series = |panel: usize| {
+            lines
+                .iter()
+                .map(|l| plot::Series {
+                    label: l.0.as_str(),
+                    x: &l.1,
+                    y: if panel == 0 { &l.2 } else { &l.3 },
+                    dashed: false,
+                })
+                .collect::<Vec<_>>()
+        };
+        plot::panels(
+            &dir.join(format!("frontier_{}", axis.name)),
+            &format!(
+                "{}: {} ({} runs per point)",
+                f.spec.scenario, axis.name, f.spec.seeds
+            ),
+            &axis.label(),
+            &[
+                plot::Panel {
+                    y_label: "failure rate",
+                    series: series(0),
+                },
+                plot::Panel {
+                    y_label: "log10 p95 pos_rmse_m (m)",
+                    series: series(1),
+                },
+            ],
             false,
         )
     })

@@ -574,6 +574,7 @@ pub const RANGES: &[(&str, &str, &str)] = &[
     ("sensors.rate_std_rad_s", "[0, 10]", "rad/s"),
     ("sensors.position_std_m", "[0, 10]", "m"),
     ("sensors.velocity_std_m_s", "[0, 10]", "m/s"),
+    ("sensors.noise_scale", "[0, 100]", "1"),
     ("limits.max_tilt_deg", "(0, 180]", "deg"),
     ("limits.max_position_error_m", "(0, 1e6]", "m"),
 ];

@@ -279,6 +279,8 @@ fn every_sensor_key_is_validated_by_name() {
             "[sensors.attitude]\nsource = \"gps\"",
             "sensors.attitude.source",
         ),
+        ("[sensors]\nnoise_scale = -1.0", "sensors.noise_scale"),
+        ("[sensors]\nnoise_scale = 101.0", "sensors.noise_scale"),
     ];
     for (toml, field) in cases {
         let text = format!(
@@ -287,4 +289,38 @@ fn every_sensor_key_is_validated_by_name() {
         let e = Scenario::from_toml(&text).unwrap_err();
         assert_eq!(e.field, field, "{toml}: {e}");
     }
+}
+
+#[test]
+fn noise_scale_multiplies_every_sensor_noise() {
+    // The same seed draws the same normals: at k = 2 each frame's error is twice that at k = 1,
+    // at k = 0 the frames are the truth (the flight itself receives the truth: it is the same).
+    let run = |k: f64| {
+        frames(&scenario(
+            &format!("[sensors]\nnoise_scale = {k}\n[sensors.position]\nstd_m = 0.002\n"),
+            3.0,
+        ))
+    };
+    let (f0, f1, f2) = (run(0.0), run(1.0), run(2.0));
+    assert_eq!(f0.len(), f1.len());
+    let mut worst = 0.0f64;
+    for ((a, b), c) in f0.iter().zip(&f1).zip(&f2) {
+        assert_eq!((a.0, b.0), (c.0, c.0));
+        let (e1, e2) = (b.1 - a.1, c.1 - a.1);
+        assert!(e1.norm() > 1e-5, "noise at k = 1: {e1}");
+        worst = worst.max((e2 - 2.0 * e1).norm());
+    }
+    assert!(worst < 1e-15, "{worst:e}");
+    // The IMU's numbers (which the EKF is told) scale too.
+    let sc = |k: f64| {
+        Scenario::from_toml(&format!(
+            "name = \"t\"\nduration_s = 1.0\nsettle_s = 0.0\n[plant]\nsubsteps = 10\n[trajectory.path]\nkind = \"hover\"\nposition_m = [0.0, 0.0, 1.0]\n[sensors]\nnoise_scale = {k}\n[sensors.imu]\nrate_hz = 500.0\n"
+        ))
+        .unwrap()
+    };
+    let imu = |k: f64| sc(k).sensors.build(0.02, 10).unwrap().imu.unwrap();
+    let (i1, i3) = (imu(1.0), imu(3.0));
+    assert_eq!(i3.gyro_noise, 3.0 * i1.gyro_noise);
+    assert_eq!(i3.accel_bias, 3.0 * i1.accel_bias);
+    assert_eq!(i3.dt, i1.dt);
 }

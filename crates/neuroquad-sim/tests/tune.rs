@@ -20,8 +20,15 @@ fn tiny(seed: u64) -> TuneSpec {
     TuneSpec {
         seed,
         budget: 2,
-        // Long enough for every training file's events and gusts (later ones are refused).
-        set: vec!["duration_s=31".into(), "settle_s=4".into()],
+        draws: 1,
+        // The committed real-vehicle settings, and long enough for every training file's
+        // events and gusts (later ones are refused).
+        set: committed
+            .set
+            .iter()
+            .cloned()
+            .chain(["duration_s=31".into(), "settle_s=4".into()])
+            .collect(),
         parameters: vec![
             Parameter {
                 key: "controller.se3_tuned.pos_wn_rad_s".into(),

@@ -5,6 +5,7 @@
 pub mod bench;
 pub mod check;
 pub mod compare;
+pub mod frontier;
 pub mod merge;
 pub mod reproduce;
 pub mod run;

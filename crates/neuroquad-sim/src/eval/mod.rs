@@ -12,6 +12,7 @@
 //! | [`run`] | the single run path: fly a scenario into its folder |
 //! | [`sweep`] | Monte-Carlo sweeps: plan, sampling, parallel execution, shards, merge, statistics, files |
 //! | [`compare`] | every controller on every scenario: the pairs, the tables |
+//! | [`frontier`] | the robustness frontier: one sweep per point of each axis, failure rate and RMSE against it |
 //! | [`stats`] | order statistics (median, p95) shared by tables and figures |
 //! | [`files`] | the one atomic writer |
 //! | [`folder`] | a folder written as a unit (staged beside the target, then swapped in) |
@@ -23,6 +24,7 @@
 pub mod compare;
 pub mod files;
 pub mod folder;
+pub mod frontier;
 pub mod metrics;
 pub mod number;
 pub mod record;

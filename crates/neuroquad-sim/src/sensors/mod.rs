@@ -24,6 +24,12 @@
 //! std_deg = 0.5
 //! ```
 //!
+//! `[sensors] noise_scale` (default 1, range [0, 100]) multiplies every noise number of every
+//! sensor at once: the white noise, the IMU's noise densities, bias random walks and turn-on
+//! biases, the position frames' and the mocap attitude's standard deviations (the EKF is told
+//! the scaled IMU numbers, as it is told the unscaled ones). One key, so a sweep or the
+//! robustness frontier varies "the sensors are k times worse" as one number (issue 9).
+//!
 //! Seeds: the white noise keeps its stream (`stream::SENSORS`); the IMU, the position noise, the
 //! attitude noise and the dropouts each have their own ([`crate::runner::stream`]), so adding a
 //! sensor changes no other number of a run, and the paper scenarios keep their bytes.
@@ -63,6 +69,8 @@ pub struct SensorConfig {
     pub position: Option<PositionConfig>,
     /// `[sensors.attitude]`: where attitude comes from (the IMU alone, or mocap fixes).
     pub attitude: AttitudeConfig,
+    /// Multiplies every noise number of every sensor (absent: 1), in [0, 100].
+    pub noise_scale: Option<f64>,
 }
 
 impl SensorConfig {
@@ -94,12 +102,28 @@ impl SensorConfig {
         non_negative("rate_std_rad_s", self.rate_std_rad_s)?;
         non_negative("position_std_m", self.position_std_m)?;
         non_negative("velocity_std_m_s", self.velocity_std_m_s)?;
+        let k = self.noise_scale.unwrap_or(1.0);
+        if !(0.0..=100.0).contains(&k) {
+            return Err(ConfigError::new(
+                "noise_scale",
+                format!("must lie in [0, 100] (a factor on every sensor noise; got {k})"),
+            ));
+        }
         let h = ts / substeps as f64;
         let imu = self
             .imu
             .as_ref()
             .map(|c| c.build(ts, h).map_err(|e| e.within("imu")))
-            .transpose()?;
+            .transpose()?
+            .map(|i| Imu {
+                gyro_noise: i.gyro_noise * k,
+                accel_noise: i.accel_noise * k,
+                gyro_walk: i.gyro_walk * k,
+                accel_walk: i.accel_walk * k,
+                gyro_bias: i.gyro_bias * k,
+                accel_bias: i.accel_bias * k,
+                ..i
+            });
         if self.attitude.source == AttitudeSource::Mocap && self.position.is_none() {
             return Err(ConfigError::new(
                 "attitude.source",
@@ -118,13 +142,18 @@ impl SensorConfig {
                     }
                 })
             })
-            .transpose()?;
+            .transpose()?
+            .map(|p| PositionSensor {
+                std_m: p.std_m * k,
+                attitude_std_rad: p.attitude_std_rad.map(|a| a * k),
+                ..p
+            });
         Ok(Sensors {
             white: [
-                self.attitude_std_rad,
-                self.rate_std_rad_s,
-                self.position_std_m,
-                self.velocity_std_m_s,
+                self.attitude_std_rad * k,
+                self.rate_std_rad_s * k,
+                self.position_std_m * k,
+                self.velocity_std_m_s * k,
             ],
             imu,
             position,
