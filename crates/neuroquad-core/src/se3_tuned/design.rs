@@ -47,28 +47,31 @@ impl Se3TunedDesign {
     /// for the command, the training set, the seed and the budget) and every option on.
     pub const DEFAULT: Se3TunedDesign = Se3TunedDesign {
         // `neuroquad tune --spec tunes/se3_tuned.toml --out tunes/se3_tuned.record.json`
-        // (seed 1, 300 Nelder-Mead iterations, 736 evaluations, objective 0.02474 -> 0.01228 m
-        // on scenarios/train/): the record's best values, as printed.
+        // (issue 9: the training set on the real vehicle, motor lag 0.02-0.08 s, delay 0-2
+        // periods, IMU + mocap through the EKF, sensor noise 0.5-2x, model +-15 %; seed 1,
+        // 200 Nelder-Mead iterations, 412 evaluations, objective 0.9615 -> 0.01868 m, warm
+        // started from the first tuning on ideal rotors, tunes/se3_tuned_ideal.toml): the
+        // record's best values, as printed.
         poles: Se3Design {
-            pos_wn: 5.980214458021884,
-            pos_zeta: 0.5824876731288249,
-            pos_wi: 2.934471582809316,
-            att_wn: 17.449480456634305,
-            att_zeta: 0.5183686559394957,
+            pos_wn: 5.120390242663111,
+            pos_zeta: 0.5648558809334323,
+            pos_wi: 2.7514117780864193,
+            att_wn: 15.052084812433609,
+            att_zeta: 0.6620889641314897,
             max_tilt: core::f64::consts::FRAC_PI_4,
             integral_error_limit: 0.2,
             integral_force_fraction: 0.5,
             min_lift_fraction: 0.05,
         },
-        yaw_wn: 4.9233596788811465,
-        position_error_limit: 0.5668391164628923,
-        attitude_rate_limit: 36.75738908720152,
+        yaw_wn: 6.700553863930024,
+        position_error_limit: 0.3468393922962566,
+        attitude_rate_limit: 35.84164418890589,
         jerk_feedforward: true,
         snap_feedforward: true,
         force_derivative_feedback: false,
-        antiwindup_tracking_s: 0.06629467082351329,
+        antiwindup_tracking_s: 0.08859469552793173,
         delay_predictor: true,
-        lag_inversion: 0.5,
+        lag_inversion: 0.9204981194598852,
     };
 }
 
