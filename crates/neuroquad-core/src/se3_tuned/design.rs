@@ -36,6 +36,10 @@ pub struct Se3TunedDesign {
     /// Run the law on the state predicted over the believed transport delay with the commands
     /// in flight (no effect when the belief has no delay).
     pub delay_predictor: bool,
+    /// Let the prediction include the integrator's force (what the integral action has learnt
+    /// the model lacks: a wrong mass, drag, wind), so that a vehicle hovering with a wrong
+    /// model mass is predicted to hover (`predictor.rs`). Only acts with `delay_predictor`.
+    pub predictor_integral: bool,
     /// Share, in [0, 1], of the exact one-period inversion of the believed rotor lag: 0 sends
     /// the law's wrench as it is, 1 asks for the command that makes the delivered wrench reach
     /// the law's at the end of the period (no effect when the belief has no lag).
@@ -48,30 +52,31 @@ impl Se3TunedDesign {
     pub const DEFAULT: Se3TunedDesign = Se3TunedDesign {
         // `neuroquad tune --spec tunes/se3_tuned.toml --out tunes/se3_tuned.record.json`
         // (issue 9: the training set on the real vehicle, motor lag 0.02-0.08 s, delay 0-2
-        // periods, IMU + mocap through the EKF, sensor noise 0.5-2x, model +-15 %; seed 1,
-        // 200 Nelder-Mead iterations, 412 evaluations, objective 0.9615 -> 0.01868 m, warm
-        // started from the first tuning on ideal rotors, tunes/se3_tuned_ideal.toml): the
-        // record's best values, as printed.
+        // periods, IMU + mocap through the EKF, sensor noise 0.5-2x, model mass and inertia
+        // +-20 %; seed 1, 200 Nelder-Mead iterations, 442 evaluations, objective 0.9612 ->
+        // 0.02231 m, warm started from the first tuning on ideal rotors,
+        // tunes/se3_tuned_ideal.toml): the record's best values, as printed.
         poles: Se3Design {
-            pos_wn: 5.120390242663111,
-            pos_zeta: 0.5648558809334323,
-            pos_wi: 2.7514117780864193,
-            att_wn: 15.052084812433609,
-            att_zeta: 0.6620889641314897,
+            pos_wn: 4.487242664318157,
+            pos_zeta: 0.5294321416617422,
+            pos_wi: 3.131884888109348,
+            att_wn: 14.277009100143081,
+            att_zeta: 0.690742607292516,
             max_tilt: core::f64::consts::FRAC_PI_4,
             integral_error_limit: 0.2,
             integral_force_fraction: 0.5,
             min_lift_fraction: 0.05,
         },
-        yaw_wn: 6.700553863930024,
-        position_error_limit: 0.3468393922962566,
-        attitude_rate_limit: 35.84164418890589,
+        yaw_wn: 6.687672355876025,
+        position_error_limit: 0.8465027287120034,
+        attitude_rate_limit: 37.73366177283611,
         jerk_feedforward: true,
         snap_feedforward: true,
         force_derivative_feedback: false,
-        antiwindup_tracking_s: 0.08859469552793173,
+        antiwindup_tracking_s: 0.05776132393251171,
         delay_predictor: true,
-        lag_inversion: 0.9204981194598852,
+        predictor_integral: true,
+        lag_inversion: 0.8019342437413404,
     };
 }
 

@@ -10,7 +10,8 @@
 //!
 //! 1. **Prediction** ([`predictor`]): with a believed delay of `D` periods the command computed
 //!    now acts from `t_{k+D}`: the law is evaluated on the state predicted there from the
-//!    measured one with the commands in flight (`delay_predictor`), and on the reference at
+//!    measured one with the commands in flight (`delay_predictor`; with `predictor_integral`
+//!    the integrator's force acts in the prediction too), and on the reference at
 //!    `k+D` (the window's point, extrapolated with its jerk beyond `k+2`).
 //! 2. **Force**: `F = -kx sat_L(ex) - kv ev - xi + m (a_ref + g e3)` (inertial; `xi` the
 //!    integrator, in N; `sat_L` shortens `ex` to at most `position_error_limit`, keeping its
@@ -336,7 +337,12 @@ impl Controller for Se3Tuned {
         let belief = *self.actuators.belief();
         let delay = if d.delay_predictor { belief.delay() } else { 0 };
         let (xe, delivered) = if delay > 0 {
-            self.actuators.predict(&p, x)
+            let force = if d.predictor_integral {
+                self.xi
+            } else {
+                Vector3::zeros()
+            };
+            self.actuators.predict(&p, x, &force)
         } else {
             (*x, *self.actuators.delivered())
         };
@@ -544,6 +550,7 @@ impl Controller for Se3Tuned {
         );
         visit("antiwindup_tracking_s", d.antiwindup_tracking_s);
         visit("delay_predictor", d.delay_predictor as u8 as f64);
+        visit("predictor_integral", d.predictor_integral as u8 as f64);
         visit("lag_inversion", d.lag_inversion);
         let b = self.actuators.belief();
         visit("model_time_constant_s", b.time_constant_s);

@@ -20,15 +20,25 @@
 //! them (a fixed ring, no heap) with the delivered thrust its model says the rotors have now.
 //! [`InFlight::predict`] rolls the nominal rigid body of eq. (4) (no drag, no wind: the integral
 //! action takes care of what the model lacks) forward over those `D` periods with the thrusts the
-//! lag model delivers, RK4 with [`PREDICT_SUBSTEPS`] sub-steps a period, and returns the state at
+//! lag model delivers, plus a constant inertial force `disturbance` (the controller passes its
+//! integrator: what it has learnt the model lacks, see below), RK4 with [`PREDICT_SUBSTEPS`]
+//! sub-steps a period, and returns the state at
 //! `t_{k+D}` together with the delivered thrusts then: the law is evaluated there, and the lag
 //! compensation starts from those thrusts. With `D = 0` the prediction is the measured state
 //! itself (no arithmetic at all), so a controller with no delay belief flies on its measurement.
 //!
+//! Why the disturbance: at hover with a model mass `m_model` and a true mass `m`, the delivered
+//! thrust settles at `m g` and the integrator at `xi = (m_model - m) g e3`. Without `xi` the
+//! model predicts an acceleration `g (m / m_model - 1)` that is not there (1.6 m/s^2 down for a
+//! model 20 % heavy), which the law then answers over the delay: with the model's mass 20 %
+//! heavy (and its inertia 10 % light) `circle_wind_real` oscillates on the thrust limits
+//! (0.099 m RMSE, 58 % of the steps saturated). With it the prediction of a hovering vehicle
+//! is hover whatever the mass error.
+//!
 //! Cost: `4 * PREDICT_SUBSTEPS` evaluations of eq. (4) per period of delay (about 0.25 µs each).
 
 use crate::mixer;
-use crate::model::derivative;
+use crate::model::{derivative, rotation_body_to_inertial};
 use crate::params::Params;
 use crate::state::{State, Thrusts};
 use nalgebra::Vector3;
@@ -124,8 +134,14 @@ impl InFlight {
     }
 
     /// The state at `t_{k+D}` and the thrusts delivered then, from the measured state `x` at
-    /// `t_k` (see the module documentation).
-    pub fn predict(&self, params: &Params, x: &State) -> (State, Thrusts) {
+    /// `t_k`, with a constant inertial force `disturbance` (N) on the body besides the rotors
+    /// (see the module documentation).
+    pub fn predict(
+        &self,
+        params: &Params,
+        x: &State,
+        disturbance: &Vector3<f64>,
+    ) -> (State, Thrusts) {
         let d = self.belief.delay();
         let mut s = *x;
         let mut t0 = self.delivered;
@@ -143,7 +159,16 @@ impl InFlight {
                     )
                 };
                 let (w0, wm, w1) = (at(0.0), at(0.5 * h), at(h));
-                let f = |x: &State, w| derivative(params, x, w, Vector3::zeros());
+                let f = |x: &State, w| {
+                    // The force in body axes, as eq. (4)'s drag term takes it (per unit mass).
+                    let body = if disturbance.iter().all(|v| *v == 0.0) {
+                        Vector3::zeros()
+                    } else {
+                        rotation_body_to_inertial(x.phi, x.theta, x.psi).transpose() * disturbance
+                            / params.mass
+                    };
+                    derivative(params, x, w, body)
+                };
                 let k1 = f(&s, &w0);
                 let k2 = f(&s.add_scaled(0.5 * h, &k1), &wm);
                 let k3 = f(&s.add_scaled(0.5 * h, &k2), &wm);
@@ -216,7 +241,7 @@ mod tests {
     fn prediction_without_delay_is_the_measurement_and_hover_stays_put() {
         let x = State::at_rest(Vector3::new(0.3, -0.2, 1.0), 0.4);
         let ideal = InFlight::new(ActuatorBelief::IDEAL, Thrusts::uniform(3.5));
-        assert_eq!(ideal.predict(&QBALL_X4, &x).0, x);
+        assert_eq!(ideal.predict(&QBALL_X4, &x, &Vector3::zeros()).0, x);
         let lagged = InFlight::new(
             ActuatorBelief {
                 time_constant_s: 0.05,
@@ -224,9 +249,37 @@ mod tests {
             },
             Thrusts::uniform(3.5),
         );
-        let (p, t) = lagged.predict(&QBALL_X4, &x);
+        let (p, t) = lagged.predict(&QBALL_X4, &x, &Vector3::zeros());
         assert!((p.position() - x.position()).norm() < 1e-12 && p.velocity_body().norm() < 1e-12);
         assert_eq!(t, Thrusts::uniform(3.5));
+    }
+
+    #[test]
+    fn with_the_integrators_force_a_wrong_mass_still_predicts_hover() {
+        // The model is 20 % heavy: hover thrust is the true weight, 0.8 of the model's; the
+        // integrator holds the difference (m_model - m) g up.
+        let p = QBALL_X4;
+        let m_true = p.mass / 1.2;
+        let hover = Thrusts::uniform(m_true * p.gravity / 4.0);
+        let q = InFlight::new(
+            ActuatorBelief {
+                time_constant_s: 0.05,
+                delay_steps: 2,
+            },
+            hover,
+        );
+        let x = State::at_rest(Vector3::new(0.0, 0.0, 1.0), 0.3);
+        let xi = Vector3::new(0.0, 0.0, (p.mass - m_true) * p.gravity);
+        let (blind, _) = q.predict(&p, &x, &Vector3::zeros());
+        let (told, _) = q.predict(&p, &x, &xi);
+        // Blind: it predicts a fall of g (m / m_model - 1) over 2 Ts.
+        let fall = p.gravity * (1.0 / 1.2 - 1.0) * 0.04;
+        assert!((blind.w - fall).abs() < 1e-9, "{} vs {fall}", blind.w);
+        assert!(
+            told.w.abs() < 1e-12 && (told.z - 1.0).abs() < 1e-12,
+            "{}",
+            told.w
+        );
     }
 
     #[test]
@@ -241,7 +294,7 @@ mod tests {
         q.push(&QBALL_X4, &Thrusts::uniform(4.5));
         q.push(&QBALL_X4, &Thrusts::uniform(4.5));
         let x = State::at_rest(Vector3::new(0.0, 0.0, 1.0), 0.0);
-        let (p, _) = q.predict(&QBALL_X4, &x);
+        let (p, _) = q.predict(&QBALL_X4, &x, &Vector3::zeros());
         let acc = 4.0 / 1.4;
         let dz = 0.5 * acc * (2.0 * 0.02f64).powi(2);
         assert!((p.z - 1.0 - dz).abs() < 1e-12, "dz = {}", p.z - 1.0);

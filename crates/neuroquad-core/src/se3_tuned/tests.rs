@@ -21,6 +21,7 @@ fn bare(poles: Se3Design) -> Se3TunedDesign {
         force_derivative_feedback: false,
         antiwindup_tracking_s: f64::INFINITY,
         delay_predictor: false,
+        predictor_integral: false,
         lag_inversion: 0.0,
     }
 }

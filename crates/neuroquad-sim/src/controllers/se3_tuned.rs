@@ -15,6 +15,7 @@
 //! force_derivative_feedback = false
 //! antiwindup_tracking_s = 0.5      # back-calculation time constant; inf: none
 //! delay_predictor = true           # law on the state predicted over the believed delay
+//! predictor_integral = true        # the prediction includes the integrator's force
 //! lag_inversion = 0.5              # share of the one-period inversion of the believed lag
 //! ```
 //!
@@ -69,6 +70,8 @@ pub struct Se3TunedTable {
     pub antiwindup_tracking_s: Option<f64>,
     /// Evaluate the law on the state predicted over the believed delay.
     pub delay_predictor: Option<bool>,
+    /// Include the integrator's force in the prediction.
+    pub predictor_integral: Option<bool>,
     /// Share of the one-period lag inversion, in [0, 1].
     pub lag_inversion: Option<f64>,
 }
@@ -110,6 +113,7 @@ impl Se3TunedTable {
                 .antiwindup_tracking_s
                 .unwrap_or(d.antiwindup_tracking_s),
             delay_predictor: self.delay_predictor.unwrap_or(d.delay_predictor),
+            predictor_integral: self.predictor_integral.unwrap_or(d.predictor_integral),
             lag_inversion: self.lag_inversion.unwrap_or(d.lag_inversion),
         }
     }
