@@ -347,3 +347,56 @@ fn a_closed_stdout_ends_bench_quietly() {
     assert!(!err.contains("panicked"), "{err}");
     assert_ne!(o.status.code(), Some(101), "{err}");
 }
+
+#[test]
+fn frontier_writes_its_table_and_a_figure_per_axis_and_refuses_a_bad_axis() {
+    let d = scratch("frontier");
+    let spec = d.join("f.toml");
+    std::fs::write(
+        &spec,
+        "scenario = \"circle_wind_real\"\nseeds = 1\ncontrollers = [\"se3\"]\n\
+         set = [\"duration_s=1\", \"settle_s=0.2\"]\n\
+         [[axes]]\nname = \"lag\"\nkeys = [\"actuators.time_constant_s\"]\nvalues = [0.0, 0.05]\n\
+         [[axes]]\nname = \"noise\"\nkeys = [\"sensors.noise_scale\"]\nvalues = [0.0, 2.0]\n",
+    )
+    .unwrap();
+    let out = d.join("out");
+    let o = run(&[
+        "frontier",
+        "--spec",
+        spec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("frontier.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 4, "{csv}");
+    for axis in ["lag", "noise"] {
+        assert!(out.join(format!("figures/frontier_{axis}.png")).is_file());
+        assert!(out.join(axis).join("01").join("sweep.csv").is_file());
+    }
+    // A misspelt key in an axis: exit 2, naming the axis and the key, nothing written.
+    let bad = d.join("bad.toml");
+    std::fs::write(
+        &bad,
+        std::fs::read_to_string(&spec)
+            .unwrap()
+            .replace("sensors.noise_scale", "sensors.noise_scal"),
+    )
+    .unwrap();
+    let out2 = d.join("out2");
+    let o = run(&[
+        "frontier",
+        "--spec",
+        bad.to_str().unwrap(),
+        "--out",
+        out2.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("axes[1] (noise)") && err.contains("noise_scal"),
+        "{err}"
+    );
+    assert!(!out2.exists());
+}

@@ -123,3 +123,21 @@ fn a_bad_axis_is_input_naming_it() {
     s.axes[0].name = "../up".into();
     assert!(s.plans().unwrap_err().to_string().contains("axes[0].name"));
 }
+
+#[test]
+fn the_committed_frontier_and_combined_sweep_specs_are_valid() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../sweeps/");
+    let f = FrontierSpec::from_file(Path::new(&format!("{root}frontier_circle_wind_real.toml")))
+        .unwrap();
+    let plans = f.plans().unwrap();
+    assert_eq!(plans.len(), 6 + 4 + 5 + 7);
+    // Every controller by default.
+    assert_eq!(f.controllers(), neuroquad_sim::controllers::NAMES);
+    let s = neuroquad_sim::eval::sweep::SweepSpec::from_file(Path::new(&format!(
+        "{root}circle_wind_real_combined.toml"
+    )))
+    .unwrap();
+    let plan = neuroquad_sim::eval::sweep::Plan::new(&s).unwrap();
+    assert_eq!(plan.definition().runs, 200);
+    assert_eq!(plan.definition().vary.len(), 4);
+}
