@@ -13,6 +13,7 @@
 //! | [`recorded`] | a run kept in memory (every row, the summary) and written later as the same folder |
 //! | [`sweep`] | Monte-Carlo sweeps: plan, sampling, parallel execution, shards, merge, statistics, files |
 //! | [`compare`] | every controller on every scenario: the pairs, the tables |
+//! | [`frontier`] | the robustness frontier: one sweep per point of each axis, failure rate and RMSE against it |
 //! | [`stats`] | order statistics (median, p95) shared by tables and figures |
 //! | [`files`] | the one atomic writer |
 //! | [`folder`] | a folder written as a unit (staged beside the target, then swapped in) |
@@ -24,6 +25,7 @@
 pub mod compare;
 pub mod files;
 pub mod folder;
+pub mod frontier;
 pub mod metrics;
 pub mod number;
 pub mod record;
