@@ -7,8 +7,9 @@ use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// A short windy circle with a payload step at 8 s: an identifier, two mass phases.
-const SCENARIO: [&str; 9] = [
+/// A short windy circle with a payload step at 8 s and a 5 s lap: an identifier, two mass
+/// phases, two laps flown to their end.
+const SCENARIO: [&str; 11] = [
     "circle_wind",
     "--set",
     "duration_s=16",
@@ -18,6 +19,8 @@ const SCENARIO: [&str; 9] = [
     "events[0].t_s=8",
     "--set",
     "events[0].mass_scale=1.2",
+    "--set",
+    "trajectory.path.period_s=5",
 ];
 
 fn scratch() -> PathBuf {
@@ -104,6 +107,7 @@ fn every_metric_of_summary_json_is_in_the_sweep_and_comparison_files() {
         "thrust_step_mean_n",
         "mass_phases[1].thrust_mean_n",
         "ident_rmse.position_m",
+        "lap_rmse_m[1]",
     ] {
         assert!(metrics.iter().any(|p| *p == m), "{m} not in summary.json");
     }

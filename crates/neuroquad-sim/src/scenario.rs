@@ -505,8 +505,9 @@ pub struct Builtin {
     pub toml: &'static str,
 }
 
-/// The paper's experiments, compiled in so `neuroquad reproduce` needs no files.
-pub const BUILTINS: [Builtin; 2] = [
+/// The built-in scenarios, compiled in so `neuroquad reproduce` needs no files: the paper's
+/// experiments first, then `circle_fast` (issue 9: ten laps of a fast circle, scored per lap).
+pub const BUILTINS: [Builtin; 3] = [
     Builtin {
         name: "rossler",
         toml: include_str!("../../../scenarios/rossler.toml"),
@@ -515,7 +516,15 @@ pub const BUILTINS: [Builtin; 2] = [
         name: "circle_wind",
         toml: include_str!("../../../scenarios/circle_wind.toml"),
     },
+    Builtin {
+        name: "circle_fast",
+        toml: include_str!("../../../scenarios/circle_fast.toml"),
+    },
 ];
+
+/// The built-ins that are the paper's experiments (Section IV), in the order `neuroquad
+/// reproduce` flies them; the other built-ins are this project's additions.
+pub const PAPER_SCENARIOS: [&str; 2] = ["rossler", "circle_wind"];
 
 /// Look up a built-in scenario by name.
 pub fn builtin(name: &str) -> Option<Result<Scenario, ConfigError>> {

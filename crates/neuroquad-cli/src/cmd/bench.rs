@@ -131,14 +131,12 @@ impl Observer for Trace {
 /// A fresh copy of the identifier the named controller flies with (its own configuration, as
 /// the scenario's `[controller]` tables resolve it), or `None` if it has none.
 fn identifier_for(name: &str, sim: &Simulation) -> Result<Option<Identifier>> {
-    Ok(
-        match sim.controller_spec(Some(name))? {
-            ControllerSpec::NeuralSmc { config, .. } => {
-                Some(*NeuralSmc::new(*sim.params(), config).identifier())
-            }
-            ControllerSpec::Se3 { .. } => None,
-        },
-    )
+    Ok(match sim.controller_spec(Some(name))? {
+        ControllerSpec::NeuralSmc { config, .. } => {
+            Some(*NeuralSmc::new(*sim.params(), config).identifier())
+        }
+        ControllerSpec::Se3 { .. } => None,
+    })
 }
 
 /// Seconds per step of the identifier's part of `NeuralSmc::step`, replayed on `trace`.

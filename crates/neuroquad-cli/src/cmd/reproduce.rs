@@ -3,7 +3,7 @@
 
 use crate::flight;
 use anyhow::Result;
-use neuroquad_sim::scenario::BUILTINS;
+use neuroquad_sim::scenario::PAPER_SCENARIOS;
 use neuroquad_sim::source::{load, ScenarioSource};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -22,9 +22,9 @@ pub struct ReproduceArgs {
 /// `neuroquad reproduce`.
 pub fn run(args: ReproduceArgs) -> Result<ExitCode> {
     // Every input is checked before anything flies or is written.
-    let scenarios = BUILTINS
+    let scenarios = PAPER_SCENARIOS
         .iter()
-        .map(|b| load(&ScenarioSource::Builtin(b.name.into()), &[]))
+        .map(|name| load(&ScenarioSource::Builtin((*name).into()), &[]))
         .collect::<Result<Vec<_>, _>>()?;
     if let Some(c) = &args.controller {
         neuroquad_sim::eval::run::check_controller(c, "--controller")?;

@@ -109,6 +109,15 @@ fn max_phases(results: &[Summary]) -> usize {
         .unwrap_or(1)
 }
 
+/// The laps of the run with the most.
+fn max_laps(results: &[Summary]) -> usize {
+    results
+        .iter()
+        .map(|r| r.lap_rmse_m.len())
+        .max()
+        .unwrap_or(0)
+}
+
 /// A column's Markdown cell for one run: `-` for no value, `n/a` for a non-finite one.
 fn md_cell(c: &Column, s: &Summary) -> String {
     md_num((c.def.read)(s, c.phase))
@@ -146,7 +155,7 @@ pub fn markdown(results: &[Summary]) -> String {
     s.push_str("\n|");
     s.push_str(&" --- |".repeat(results.len() + 3));
     s.push('\n');
-    for c in table::columns(max_phases(results)) {
+    for c in table::columns_with_laps(max_phases(results), max_laps(results)) {
         s.push_str(&format!(
             "| {} | {} | {} |",
             c.name,
@@ -163,7 +172,7 @@ pub fn markdown(results: &[Summary]) -> String {
 
 /// `comparison.csv`: every metric of every pair at full precision.
 pub fn csv(results: &[Summary]) -> Vec<u8> {
-    let cols = table::columns(max_phases(results));
+    let cols = table::columns_with_laps(max_phases(results), max_laps(results));
     let mut w = csv::Writer::from_writer(Vec::new());
     let mut put = |rec: Vec<String>| {
         w.write_record(rec)

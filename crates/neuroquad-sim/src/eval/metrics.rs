@@ -3,6 +3,11 @@
 //! and saturation are counted over the whole run, because a thrust spike during the join is still
 //! a thrust spike.
 //!
+//! Periodic references ([`Metrics::with_laps`]) are also scored lap by lap: lap `i` is
+//! `[settle_s + i P, settle_s + (i + 1) P)` with `P` the path's period, and only laps flown to
+//! their end are reported (`lap_rmse_m`), so an on-line learning controller's improvement from
+//! one lap of the same path to the next is visible.
+//!
 //! Identification error compares the identifier's one-step prediction of `x_{k+1}` (made at `k`
 //! with the inputs it commanded) with the true state at `k+1`, per state group, in the group's
 //! own units (rad, rad/s, m, m/s).
@@ -62,6 +67,19 @@ pub struct Metrics {
     last_thrusts: Option<Thrusts>,
     step_sum: f64,
     step_n: usize,
+    lap_period: Option<f64>,
+    /// Per lap: sum of squared position errors and sample count (the laps scored so far).
+    laps: Vec<(f64, usize)>,
+}
+
+/// The laps of a path repeating every `period_s` flown to their end by `t_end_s` when laps
+/// start at `settle_s`: lap `i` ends at `settle_s + (i + 1) period_s <= t_end_s`.
+pub fn complete_laps(settle_s: f64, t_end_s: f64, period_s: f64) -> usize {
+    if !(period_s.is_finite() && period_s > 0.0) {
+        return 0;
+    }
+    // The 1e-9 guards an end that lands on a lap boundary by rounding.
+    ((t_end_s - settle_s) / period_s + 1e-9).floor().max(0.0) as usize
 }
 
 /// Seconds after a mass change that the per-phase mean thrust skips.
@@ -95,7 +113,16 @@ impl Metrics {
             last_thrusts: None,
             step_sum: 0.0,
             step_n: 0,
+            lap_period: None,
+            laps: Vec::new(),
         }
+    }
+
+    /// Also score the position error lap by lap, for a path that repeats every `period_s`
+    /// seconds (`None` or a non-positive period: no laps).
+    pub fn with_laps(mut self, period_s: Option<f64>) -> Self {
+        self.lap_period = period_s.filter(|p| p.is_finite() && *p > 0.0);
+        self
     }
 
     /// The true mass changed at `t`.
@@ -151,6 +178,15 @@ impl Metrics {
         }
         let e = x.position() - r.pos;
         let en = e.norm();
+        if let Some(period) = self.lap_period {
+            // The 1e-9 guards a sample that lands on a lap boundary by rounding.
+            let lap = ((t - self.settle_s) / period + 1e-9).floor().max(0.0) as usize;
+            if self.laps.len() <= lap {
+                self.laps.resize(lap + 1, (0.0, 0));
+            }
+            self.laps[lap].0 += en * en;
+            self.laps[lap].1 += 1;
+        }
         self.n_scored += 1;
         self.pos_sq += en * en;
         self.pos_max = self.pos_max.max(en);
@@ -198,6 +234,17 @@ impl Metrics {
         };
         let scored = self.n_scored > 0;
         let nan_if = |v: f64| if scored { v } else { f64::NAN };
+        let lap_rmse_m = match self.lap_period {
+            Some(period) => {
+                let complete = complete_laps(self.settle_s, t_end, period);
+                self.laps
+                    .iter()
+                    .take(complete)
+                    .map(|(sq, n)| (sq / (*n).max(1) as f64).sqrt())
+                    .collect()
+            }
+            None => Vec::new(),
+        };
         MetricsReport {
             pos_rmse_m: nan_if((self.pos_sq / n).sqrt()),
             pos_max_err_m: nan_if(self.pos_max),
@@ -223,6 +270,7 @@ impl Metrics {
             ident_rmse: ident,
             mass_phases: self.phases,
             scored_steps: self.n_scored,
+            lap_rmse_m,
         }
     }
 }
@@ -255,4 +303,7 @@ pub struct MetricsReport {
     pub mass_phases: Vec<MassPhase>,
     /// Steps that entered the tracking scores.
     pub scored_steps: usize,
+    /// Position error RMS of each lap of a periodic path flown to its end, m (empty for paths
+    /// that do not repeat).
+    pub lap_rmse_m: Vec<f64>,
 }

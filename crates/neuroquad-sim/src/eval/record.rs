@@ -223,9 +223,7 @@ impl<W: Write> Recorder<W> {
         let csv = self.csv.map(TimeseriesWriter::into_inner).transpose()?;
         Ok(Recording {
             csv,
-            figure_data: self
-                .figures
-                .map(|f| f.finish().with_signals(self.signals)),
+            figure_data: self.figures.map(|f| f.finish().with_signals(self.signals)),
             steps: self.steps,
             names: self.names,
         })

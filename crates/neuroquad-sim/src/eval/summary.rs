@@ -67,6 +67,9 @@ pub struct Summary {
     pub cost_s: CostSplit,
     /// Mean over steps (t >= settle_s) and rotors of `|T_k − T_{k−1}|`, N.
     pub thrust_step_mean_n: f64,
+    /// Position RMSE of each lap of a periodic path (laps of the path's period from
+    /// `settle_s`, each flown to its end), m; empty when the path does not repeat.
+    pub lap_rmse_m: Vec<f64>,
 }
 
 impl Summary {
@@ -129,6 +132,7 @@ impl Summary {
             },
             cost_s: outcome.cost,
             thrust_step_mean_n: m.thrust_step_mean_n,
+            lap_rmse_m: m.lap_rmse_m.clone(),
         }
     }
 }

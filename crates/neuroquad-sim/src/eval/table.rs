@@ -6,8 +6,10 @@
 //!
 //! A metric's column name is its path in `summary.json`, flattened: `pos_rmse_m`,
 //! `ident_rmse.position_m`, `pos_rmse_axis_m[0]`, `mass_phases[1].thrust_mean_n`. Metrics of a
-//! mass phase ([`MetricDef::per_phase`]) give one column per phase the run carried, so the
-//! columns of a run are [`columns`]`(phases)`, in the order its `summary.json` lists them.
+//! mass phase ([`MetricDef::per_phase`]) give one column per phase the run carried, and
+//! metrics of a lap of a periodic path ([`MetricDef::per_lap`]) one per lap flown
+//! (`lap_rmse_m[3]`), so the columns of a run are [`columns_with_laps`]`(phases, laps)`
+//! ([`columns`]`(phases)` without laps), in the order its `summary.json` lists them.
 //!
 //! What `summary.json` holds that is *not* a metric, and so is in no table: the run's identity
 //! (`scenario`, `controller`, `seed`), its settings (`duration_s`, `settle_s`, `params`), its
@@ -40,12 +42,14 @@ pub struct MetricDef {
     pub description: &'static str,
     /// One value per mass phase.
     pub per_phase: bool,
+    /// One value per lap of a periodic path (the column is `<name>[k]`).
+    pub per_lap: bool,
     /// A headline metric: a column of the comparison's main table, a bar chart per scenario,
     /// a sweep figure (distribution and one scatter per varied key), the sweep's printed
     /// overview. The others are in the files.
     pub headline: bool,
-    /// Read the value from a summary (`phase` is the mass phase of a per-phase metric, 0
-    /// otherwise). `None` when the run has none: no identifier, no such phase.
+    /// Read the value from a summary (`phase` is the mass phase of a per-phase metric, the lap
+    /// of a per-lap metric, 0 otherwise). `None` when the run has none: no identifier, no such phase.
     pub read: fn(&Summary, usize) -> Option<f64>,
 }
 
@@ -53,7 +57,9 @@ pub struct MetricDef {
 /// function pointer, which cannot be compared meaningfully).
 impl PartialEq for MetricDef {
     fn eq(&self, other: &Self) -> bool {
-        self.name == other.name && self.per_phase == other.per_phase
+        self.name == other.name
+            && self.per_phase == other.per_phase
+            && self.per_lap == other.per_lap
     }
 }
 
@@ -69,6 +75,7 @@ const fn metric(
         unit,
         description,
         per_phase: false,
+        per_lap: false,
         headline,
         read,
     }
@@ -85,6 +92,24 @@ const fn phase_metric(
         unit,
         description,
         per_phase: true,
+        per_lap: false,
+        headline: false,
+        read,
+    }
+}
+
+const fn lap_metric(
+    name: &'static str,
+    unit: &'static str,
+    description: &'static str,
+    read: fn(&Summary, usize) -> Option<f64>,
+) -> MetricDef {
+    MetricDef {
+        name,
+        unit,
+        description,
+        per_phase: false,
+        per_lap: true,
         headline: false,
         read,
     }
@@ -245,16 +270,22 @@ pub const METRICS: &[MetricDef] = &[
         false,
         |s, _| Some(s.thrust_step_mean_n),
     ),
+    lap_metric(
+        "lap_rmse_m",
+        "m",
+        "position error RMS over lap k of a periodic path (laps of its period from settle_s)",
+        |s, k| s.lap_rmse_m.get(k).copied(),
+    ),
 ];
 
-/// One column of a metric table: a metric, for one mass phase if it has one.
+/// One column of a metric table: a metric, for one mass phase or one lap if it has them.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Column {
-    /// The flattened `summary.json` path (`mass_phases[1].thrust_mean_n`).
+    /// The flattened `summary.json` path (`mass_phases[1].thrust_mean_n`, `lap_rmse_m[2]`).
     pub name: String,
     /// The metric.
     pub def: &'static MetricDef,
-    /// The mass phase (0 for metrics without one).
+    /// The mass phase of a per-phase metric, the lap of a per-lap metric (0 otherwise).
     pub phase: usize,
 }
 
@@ -274,6 +305,13 @@ impl Column {
 /// The metric columns of runs that carry `phases` masses (1 + their mass events), in
 /// `summary.json` order; each run's phases fill the `mass_phases[k]` columns with `k < phases`.
 pub fn columns(phases: usize) -> Vec<Column> {
+    columns_with_laps(phases, 0)
+}
+
+/// The metric columns of runs that carry `phases` masses and fly `laps` laps of a periodic
+/// path, in `summary.json` order; each run fills the `lap_rmse_m[k]` columns of the laps it
+/// flew to their end.
+pub fn columns_with_laps(phases: usize, laps: usize) -> Vec<Column> {
     let mut out = Vec::new();
     let mut i = 0;
     while i < METRICS.len() {
@@ -289,6 +327,13 @@ pub fn columns(phases: usize) -> Vec<Column> {
                 }));
             }
             i += group.len();
+        } else if METRICS[i].per_lap {
+            out.extend((0..laps).map(|k| Column {
+                name: format!("{}[{k}]", METRICS[i].name),
+                def: &METRICS[i],
+                phase: k,
+            }));
+            i += 1;
         } else {
             out.push(Column {
                 name: METRICS[i].name.to_string(),
@@ -354,7 +399,8 @@ mod tests {
 
     #[test]
     fn the_table_holds_every_number_of_a_summary_in_its_order() {
-        // A short windy circle with a payload step: an identifier and two mass phases.
+        // A short windy circle with a payload step: an identifier, two mass phases and, with a
+        // 5 s lap, three laps flown to their end.
         let sc = load(
             &ScenarioSource::Builtin("circle_wind".into()),
             &[
@@ -362,6 +408,7 @@ mod tests {
                 "settle_s=2".into(),
                 "events[0].t_s=8".into(),
                 "events[0].mass_scale=1.2".into(),
+                "trajectory.path.period_s=5".into(),
             ],
         )
         .unwrap();
@@ -371,10 +418,14 @@ mod tests {
         let mut leaves = Vec::new();
         numeric_leaves(&json, String::new(), &mut leaves);
         let metrics: Vec<String> = leaves.into_iter().filter(|p| !not_a_metric(p)).collect();
-        let cols: Vec<String> = columns(2).into_iter().map(|c| c.name).collect();
+        let cols: Vec<String> = columns_with_laps(2, 3)
+            .into_iter()
+            .map(|c| c.name)
+            .collect();
+        assert!(cols.iter().any(|c| c == "lap_rmse_m[2]"));
         assert_eq!(metrics, cols);
         // Each column reads the number its name points at.
-        for c in columns(2) {
+        for c in columns_with_laps(2, 3) {
             let mut cur = &json;
             for part in c.name.split('.') {
                 let mut it = part.split('[');

@@ -167,7 +167,7 @@ impl<S: Borrow<Simulation>> Episode<S> {
             next_event: 0,
             wind,
             noise: ChaCha8Rng::seed_from_u64(derive_seed(seed, stream::SENSORS)),
-            metrics: Metrics::new(s.scenario.settle_s, mass.mass),
+            metrics: Metrics::new(s.scenario.settle_s, mass.mass).with_laps(s.lap_period()),
             measured: state.body,
             applied: Thrusts::uniform(s.params.hover_thrust_per_rotor()),
             predicted: None,
@@ -193,7 +193,7 @@ impl<S: Borrow<Simulation>> Episode<S> {
         self.mass = s.plant.nominal_mass_props();
         self.next_event = 0;
         self.noise = ChaCha8Rng::seed_from_u64(derive_seed(seed, stream::SENSORS));
-        self.metrics = Metrics::new(s.scenario.settle_s, self.mass.mass);
+        self.metrics = Metrics::new(s.scenario.settle_s, self.mass.mass).with_laps(s.lap_period());
         self.applied = Thrusts::uniform(s.params.hover_thrust_per_rotor());
         self.predicted = None;
         self.status = Status::Running;

@@ -179,6 +179,11 @@ impl Simulation {
         self.steps
     }
 
+    /// The period of the reference path, s, for per-lap metrics (`None`: it does not repeat).
+    pub fn lap_period(&self) -> Option<f64> {
+        self.scenario.trajectory.path.period_s()
+    }
+
     /// A fresh episode seeded from the scenario's seed (what [`Simulation::run`] flies).
     pub fn episode(&self) -> Episode<&Simulation> {
         Episode::new(self, self.scenario.seed)

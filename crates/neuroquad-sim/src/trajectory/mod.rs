@@ -248,6 +248,18 @@ impl PathConfig {
         }
     }
 
+    /// The time after which the path repeats its positions, s: a circle's or helix's lap
+    /// (the helix climbs, its horizontal path repeats), a figure eight's period. `None` for
+    /// paths that do not repeat (hover, Rossler). Per-lap metrics use it.
+    pub fn period_s(&self) -> Option<f64> {
+        match self {
+            PathConfig::Circle { period_s, .. }
+            | PathConfig::Helix { period_s, .. }
+            | PathConfig::Figure8 { period_s, .. } => Some(*period_s),
+            PathConfig::Hover { .. } | PathConfig::Rossler { .. } => None,
+        }
+    }
+
     fn validate(&self) -> Result<(), ConfigError> {
         match self {
             PathConfig::Hover { position_m } => finite_array("path.position_m", position_m),

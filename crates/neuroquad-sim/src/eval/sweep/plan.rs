@@ -196,9 +196,13 @@ impl Plan {
             overrides::apply(&mut v0, v.key(), toml::Value::Float(v.pick(0.0)))
                 .map_err(|e| vary_invalid(v.key(), v.pick(0.0), e))?;
         }
-        let phases = Scenario::from_value(v0)
-            .map(|s| s.events.len() + 1)
-            .unwrap_or(sc.events.len() + 1);
+        let run0 = Scenario::from_value(v0).unwrap_or_else(|_| sc.clone());
+        let phases = run0.events.len() + 1;
+        // Likewise the laps of a periodic path (a varied period or duration would change them:
+        // each run fills the lap columns it flew).
+        let laps = run0.trajectory.path.period_s().map_or(0, |p| {
+            crate::eval::metrics::complete_laps(run0.settle_s, run0.duration_s, p)
+        });
         let controllers = if spec.controllers.is_empty() {
             vec![sc
                 .controller
@@ -222,7 +226,7 @@ impl Plan {
         for v in &vary {
             replay.push_str(&format!(" --set '{}={{{}}}'", v.key(), v.key()));
         }
-        let columns = table::columns(phases);
+        let columns = table::columns_with_laps(phases, laps);
         let def = Definition {
             scenario: sc.name.clone(),
             runs,
