@@ -218,6 +218,53 @@ pub fn shape_reference(prev: f64, rate: f64, target: f64, accel: f64, ts: f64) -
     }
 }
 
+/// [`shape_reference`] for a target that moves: the braking envelope is applied to the error
+/// *relative to the target's motion*, so a target moving at `target_rate` (rad/s) is followed
+/// without lag as long as its own rate changes by at most `accel Ts` per step, and a target that
+/// jumps is still approached with the reference's rate change bounded by `accel Ts` per step.
+///
+/// The rate asked for is `target_rate + copysign(min(n accel Ts, |e| / Ts), e)` with `n` from
+/// the same stopping law on the error relative to the moving target,
+/// `e = target − (prev + target_rate Ts)` (see [`shape_reference`]); the new rate is within
+/// `accel Ts` of `rate`. With `target_rate = 0` it asks for what [`shape_reference`] asks for. Why: the stopping law assumes the target stops, so a tilt reference turning at
+/// 0.75 rad/s (a 1.5 m circle at 2.6 m/s) lags it by about two steps, which the vehicle flies as
+/// a misdirected thrust (measured: 6.0 mm against 1.4 mm on `circle_fast`).
+///
+/// `accel = ∞` returns the target; non-finite inputs return the target.
+pub fn shape_moving_reference(
+    prev: f64,
+    rate: f64,
+    target: f64,
+    target_rate: f64,
+    accel: f64,
+    ts: f64,
+) -> f64 {
+    let usable = prev.is_finite()
+        && rate.is_finite()
+        && target.is_finite()
+        && target_rate.is_finite()
+        && ts > 0.0;
+    if !usable || accel == f64::INFINITY {
+        return target;
+    }
+    let a = accel.max(0.0);
+    // The error left if the reference moved with the target for one step.
+    let e = target - (prev + target_rate * ts);
+    let dv = a * ts;
+    let n = if dv > 0.0 {
+        0.5 * (libm::sqrt(1.0 + 8.0 * e.abs() / (dv * ts)) - 1.0)
+    } else {
+        0.0
+    };
+    let wanted = target_rate + libm::copysign((n * dv).min(e.abs() / ts), e);
+    let new_rate = rate + clamp(wanted - rate, -dv, dv);
+    if (wanted - rate).abs() <= dv && (n * dv) >= e.abs() / ts {
+        target
+    } else {
+        prev + new_rate * ts
+    }
+}
+
 /// DESIGN.md section 5 step 4, the prototype's law (kept for comparison, not the default):
 /// solve rows 10 and 11 of the model for the tilt that makes the body velocity error contract
 /// by `k3` in one step.

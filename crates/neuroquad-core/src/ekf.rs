@@ -15,6 +15,17 @@
 //! are clamped into `[p_min, p_max]`. With `Q = 10 I` the covariance of a weakly excited
 //! direction would otherwise grow by `Q` every step for the whole flight; the ceiling keeps the
 //! gain bounded and the floor keeps `P` positive definite whatever rounding does.
+//!
+//! With the speed terms of the identifier on ([`crate::rhonn::SpeedTerms`], option
+//! `speed_terms`), each velocity neuron has three adapted weights, its paper weight `w_{i,5}` on
+//! the sigmoid and two aerodynamic weights, trained *jointly* by one three-weight filter of the
+//! same form: the paper weight keeps its own `P0` and `Q` (a random walk that tracks whatever
+//! the other terms do not explain), the aerodynamic weights have theirs ([`SpeedEkfConfig`]: a
+//! slowly varying property of the airframe), and `R` is the neuron's. A joint filter rather
+//! than a separate one per group: the cross-covariance is what lets the filter tell a
+//! velocity-dependent force from a change of the bias (two filters on the same error each
+//! explain it alone and, with a fast bias, the aerodynamic one learns only from the
+//! step-to-step changes, which are nearly orthogonal to its regressor on a periodic path).
 
 use nalgebra::{SMatrix, SVector};
 
@@ -48,6 +59,25 @@ impl Default for EkfConfig {
     }
 }
 
+/// How the aerodynamic weights of the speed terms are trained (their block of the velocity
+/// neurons' joint filters; `R`, `η` and the eigenvalue bounds are the velocity neurons'
+/// [`EkfConfig`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpeedEkfConfig {
+    /// Initial variance of each aerodynamic weight (its prior: `Cd/m` is about 0.04-0.07 1/m
+    /// for a 1.4 kg caged frame, the flapping coefficient about 0.1-0.2 1/s).
+    pub p0: f64,
+    /// Random-walk variance per step of each aerodynamic weight: how fast the airframe's
+    /// aerodynamics may change (0 = a constant).
+    pub q: f64,
+}
+
+impl Default for SpeedEkfConfig {
+    fn default() -> Self {
+        SpeedEkfConfig { p0: 1.0, q: 1e-9 }
+    }
+}
+
 /// The covariance of one neuron's filter over its `N` adapted weights.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NeuronFilter<const N: usize> {
@@ -56,11 +86,19 @@ pub struct NeuronFilter<const N: usize> {
 }
 
 impl<const N: usize> NeuronFilter<N> {
-    /// A filter at `P = p0 I`. `N` must be 1 or 2 (checked at compile time).
+    /// A filter at `P = p0 I`. `N` must be 1, 2 or 3 (checked at compile time).
     pub fn new(cfg: &EkfConfig) -> Self {
-        const { assert!(N == 1 || N == 2, "NeuronFilter supports 1 or 2 weights") };
+        const { assert!(N >= 1 && N <= 3, "NeuronFilter supports 1 to 3 weights") };
         NeuronFilter {
             p: SMatrix::<f64, N, N>::identity() * cfg.p0,
+        }
+    }
+
+    /// A filter at `P = diag(p0)`.
+    pub fn with_diagonal(p0: &SVector<f64, N>) -> Self {
+        const { assert!(N >= 1 && N <= 3, "NeuronFilter supports 1 to 3 weights") };
+        NeuronFilter {
+            p: SMatrix::<f64, N, N>::from_diagonal(p0),
         }
     }
 
@@ -75,6 +113,19 @@ impl<const N: usize> NeuronFilter<N> {
         e: f64,
         cfg: &EkfConfig,
     ) -> bool {
+        self.update_with_q(w, h, e, cfg, &SVector::<f64, N>::repeat(cfg.q))
+    }
+
+    /// [`NeuronFilter::update`] with one process-noise variance per weight, `Q = diag(q)`
+    /// (`cfg.q` is not used).
+    pub fn update_with_q(
+        &mut self,
+        w: &mut SVector<f64, N>,
+        h: &SVector<f64, N>,
+        e: f64,
+        cfg: &EkfConfig,
+        q: &SVector<f64, N>,
+    ) -> bool {
         if !e.is_finite() || h.iter().any(|v| !v.is_finite()) {
             return false;
         }
@@ -88,7 +139,7 @@ impl<const N: usize> NeuronFilter<N> {
         let a = SMatrix::<f64, N, N>::identity() - k * h.transpose();
         let mut p = a * self.p * a.transpose() + k * k.transpose() * cfg.r;
         for i in 0..N {
-            p[(i, i)] += cfg.q;
+            p[(i, i)] += q[i];
         }
         let p = clamp_eigenvalues(&symmetrise(&p), cfg.p_min, cfg.p_max);
         if w_new.iter().any(|v| !v.is_finite()) || p.iter().any(|v| !v.is_finite()) {
@@ -107,8 +158,11 @@ fn symmetrise<const N: usize>(p: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
 
 /// Clamp the eigenvalues of a symmetric matrix into `[lo, hi]`.
 ///
-/// Sizes 1 and 2 (all the RHONN needs) are done in closed form; [`NeuronFilter::new`] refuses
-/// other sizes at compile time.
+/// Sizes 1 and 2 (the paper's neurons) are done in closed form; size 3 (a velocity neuron with
+/// the speed terms) by a symmetric eigen-decomposition with a bounded number of iterations,
+/// only when Gershgorin's discs do not already place every eigenvalue inside the bounds (if it
+/// does not converge, the diagonal is clamped instead). [`NeuronFilter::new`] refuses other
+/// sizes at compile time.
 fn clamp_eigenvalues<const N: usize>(
     p: &SMatrix<f64, N, N>,
     lo: f64,
@@ -149,19 +203,45 @@ fn clamp_eigenvalues<const N: usize>(
             out[(0, 1)] = off;
             out[(1, 0)] = off;
         }
-        _ => {}
+        _ => {
+            let inside = (0..N).all(|i| {
+                let r: f64 = (0..N).filter(|j| *j != i).map(|j| p[(i, j)].abs()).sum();
+                p[(i, i)] - r >= lo && p[(i, i)] + r <= hi
+            });
+            if inside {
+                return out;
+            }
+            // N = 3 here (the only other size `new` accepts).
+            let m = nalgebra::Matrix3::from_fn(|i, j| p[(i, j)]);
+            match nalgebra::linalg::SymmetricEigen::try_new(m, f64::EPSILON, 64) {
+                Some(mut eig) => {
+                    eig.eigenvalues.iter_mut().for_each(|l| *l = cl(*l));
+                    let c = eig.recompose();
+                    for i in 0..3 {
+                        for j in 0..3 {
+                            out[(i, j)] = 0.5 * (c[(i, j)] + c[(j, i)]);
+                        }
+                    }
+                }
+                None => (0..N).for_each(|i| out[(i, i)] = cl(p[(i, i)])),
+            }
+        }
     }
     out
 }
 
 /// The six decoupled filters of the RHONN: rate neurons `x4..x6` (two weights each) and
-/// velocity neurons `x10..x12` (one weight each).
+/// velocity neurons `x10..x12` (one weight each; three with the speed terms, see the module
+/// docs).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DecoupledEkf {
     /// Filters of the neurons `x4, x5, x6`.
     pub rates: [NeuronFilter<2>; 3],
-    /// Filters of the neurons `x10, x11, x12`.
+    /// Filters of the neurons `x10, x11, x12` (unused when `speed` is set).
     pub velocity: [NeuronFilter<1>; 3],
+    /// With the speed terms: the joint filters of `x10, x11, x12` over
+    /// `[w_{i,5}, w_drag, w_lin]`, and the aerodynamic weights' tuning.
+    pub speed: Option<([NeuronFilter<3>; 3], SpeedEkfConfig)>,
     /// The tuning of the rate neurons' filters.
     pub config: EkfConfig,
     /// The tuning of the velocity neurons' filters.
@@ -180,9 +260,18 @@ impl DecoupledEkf {
         DecoupledEkf {
             rates: [NeuronFilter::new(&rates); 3],
             velocity: [NeuronFilter::new(&velocity); 3],
+            speed: None,
             config: rates,
             velocity_config: velocity,
         }
+    }
+
+    /// The same filters with the velocity neurons' joint three-weight filters of the speed
+    /// terms, at `P0 = diag(velocity.p0, speed.p0, speed.p0)`.
+    pub fn with_speed_terms(mut self, speed: SpeedEkfConfig) -> Self {
+        let p0 = SVector::<f64, 3>::new(self.velocity_config.p0, speed.p0, speed.p0);
+        self.speed = Some(([NeuronFilter::with_diagonal(&p0); 3], speed));
+        self
     }
 }
 

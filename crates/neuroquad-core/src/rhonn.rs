@@ -21,6 +21,25 @@
 //!   part is the explicit-Euler step of eq. (4) like every other row of Table I) the nominal
 //!   gyroscopic term `Ts (I_j − I_k)/I_i x x`. With the learned terms zero the RHONN is then
 //!   exactly [`crate::model::euler_step`].
+//!
+//! **Speed terms** (option, off by default; [`Rhonn::speed_terms`], configuration key
+//! `speed_terms`): beside Table I's terms, each velocity neuron `x_{10+i}` (body axis `i`) gets
+//! two high-order terms of the body velocity `v = (u, v, w)` with their own adapted weights,
+//!
+//! ```text
+//! x̂_{10+i,k+1} = Σ_j Ω_{10+i,j} + w_{10+i,5} z_{7+i} + a_{i,1} Ts |v_k| v_{i,k} + a_{i,2} Ts v_{i,k}
+//! ```
+//!
+//! The first can represent the drag of eq. (2), `D_i/m = (Cd/m) |V| V_i` with the air-relative
+//! velocity `V = V_w − v` (the controller does not measure the wind, so `V ≈ −v`: in still air
+//! `a_{i,1} = −Cd/m`); the second the blade flapping's speed-proportional force,
+//! `Σ_λ T_λ sin α δ_{u,λ} ≈ −(T sin α / V_s) u` along `b1` (and `b2`) for `|V| < V_s`, so
+//! `a_{i,2} ≈ −T sin α / (m V_s)` at the thrust flown (plus anything else linear in the
+//! velocity). The paper's sigmoid term stays: it is the bias that absorbs what these do not
+//! (a mass change, a mean wind). Unlike that bias, which must track a force that turns with
+//! the vehicle, a function of the velocity with constant weights is learned once and predicts
+//! the force at the next velocity, so repeated flight at speed improves. They are trained by
+//! the same EKF (one joint filter per velocity neuron, [`crate::ekf`]).
 
 use crate::ekf::DecoupledEkf;
 use crate::math::{logistic, sin_cos};
@@ -90,13 +109,44 @@ impl HighOrderTerms {
     }
 }
 
-/// The nine adapted weights of eq. (6).
+/// The speed terms of the velocity neurons at one state (see the module docs): for body axis
+/// `i`, `[Ts |v| v_i, Ts v_i]` with `v` the body velocity.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct SpeedTerms {
+    /// `[[Ts |v| u, Ts u], [Ts |v| v, Ts v], [Ts |v| w, Ts w]]`, m²/s and m.
+    pub h: [[f64; 2]; 3],
+}
+
+impl SpeedTerms {
+    /// The terms at state `x` with control period `ts`.
+    pub fn at(x: &State, ts: f64) -> Self {
+        SpeedTerms::of_velocity(&x.velocity_body(), ts)
+    }
+
+    /// The terms at body velocity `v`.
+    pub fn of_velocity(v: &Vector3<f64>, ts: f64) -> Self {
+        let speed = v.norm();
+        SpeedTerms {
+            h: core::array::from_fn(|i| [ts * speed * v[i], ts * v[i]]),
+        }
+    }
+
+    /// The regressor of velocity neuron `i` (0 = `x10`, 1 = `x11`, 2 = `x12`).
+    pub fn velocity(&self, i: usize) -> Vector2<f64> {
+        Vector2::from(self.h[i.min(2)])
+    }
+}
+
+/// The nine adapted weights of eq. (6), and the speed terms' weights.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Weights {
     /// `[w41, w42]`, `[w51, w52]`, `[w61, w62]`: rate neurons `x4, x5, x6` (rad/s).
     pub rates: [[f64; 2]; 3],
     /// `[w10_5, w11_5, w12_5]`: velocity neurons `x10, x11, x12` (m/s).
     pub velocity: [f64; 3],
+    /// `[a_{i,1}, a_{i,2}]` of velocity neuron `x_{10+i}`: the speed terms' weights (1/m, 1/s;
+    /// zero and unused unless [`Rhonn::speed_terms`]). Not part of [`Weights::to_array`].
+    pub speed: [[f64; 2]; 3],
 }
 
 impl Weights {
@@ -113,6 +163,7 @@ impl Weights {
         Weights {
             rates: [[w[0], w[1]], [w[2], w[3]], [w[4], w[5]]],
             velocity: [w[6], w[7], w[8]],
+            speed: [[0.0; 2]; 3],
         }
     }
 }
@@ -198,6 +249,8 @@ pub struct Rhonn {
     pub structure: Structure,
     /// Sigmoid slope `β` (1 in the paper).
     pub beta: f64,
+    /// The velocity neurons carry the speed terms (see the module docs); off in the paper.
+    pub speed_terms: bool,
 }
 
 /// One prediction split the way the block-control form needs it: everything except the input.
@@ -211,6 +264,8 @@ pub struct Drift {
     pub velocity: Vector3<f64>,
     /// The high-order terms used (the EKF's regressor for this prediction).
     pub terms: HighOrderTerms,
+    /// The speed terms used (zero unless [`Rhonn::speed_terms`]).
+    pub speed: SpeedTerms,
     /// The measured state the prediction starts from.
     pub from: State,
 }
@@ -235,7 +290,23 @@ impl Rhonn {
             params,
             structure,
             beta,
+            speed_terms: false,
         }
+    }
+
+    /// The same network with the speed terms on or off.
+    pub fn with_speed_terms(mut self, on: bool) -> Self {
+        self.speed_terms = on;
+        self
+    }
+
+    /// The speed terms' contribution to the velocity neurons at the terms `h` with weights
+    /// `w`, m/s (zero when the option is off).
+    pub fn speed_part(&self, h: &SpeedTerms, w: &Weights) -> Vector3<f64> {
+        if !self.speed_terms {
+            return Vector3::zeros();
+        }
+        Vector3::from_fn(|i, _| Vector2::from(w.speed[i]).dot(&h.velocity(i)))
     }
 
     /// The input-free part of the prediction from the measured state `x` with weights `w`.
@@ -260,11 +331,19 @@ impl Rhonn {
         for i in 0..3 {
             velocity[i] += w.velocity[i] * terms.velocity(i);
         }
+        let speed = if self.speed_terms {
+            let h = SpeedTerms::at(x, ts);
+            velocity += self.speed_part(&h, w);
+            h
+        } else {
+            SpeedTerms::default()
+        };
         Drift {
             table,
             rates,
             velocity,
             terms,
+            speed,
             from: *x,
         }
     }
@@ -328,6 +407,21 @@ impl Identifier {
                 let h = drift.terms.rate(i);
                 if self.ekf.rates[i].update(&mut w, &h, ea[3 + i], &self.ekf.config) {
                     self.weights.rates[i] = [w.x, w.y];
+                }
+                if let (true, Some((filters, speed))) = (self.net.speed_terms, &mut self.ekf.speed)
+                {
+                    // One joint filter over [w_{10+i,5}, a_{i,1}, a_{i,2}] (ekf.rs).
+                    let [a1, a2] = self.weights.speed[i];
+                    let mut wj = SVector::<f64, 3>::new(self.weights.velocity[i], a1, a2);
+                    let hs = drift.speed.velocity(i);
+                    let hj = SVector::<f64, 3>::new(drift.terms.velocity(i), hs.x, hs.y);
+                    let q = SVector::<f64, 3>::new(self.ekf.velocity_config.q, speed.q, speed.q);
+                    let cfg = &self.ekf.velocity_config;
+                    if filters[i].update_with_q(&mut wj, &hj, ea[9 + i], cfg, &q) {
+                        self.weights.velocity[i] = wj[0];
+                        self.weights.speed[i] = [wj[1], wj[2]];
+                    }
+                    continue;
                 }
                 let mut wv = SVector::<f64, 1>::new(self.weights.velocity[i]);
                 let hv = SVector::<f64, 1>::new(drift.terms.velocity(i));

@@ -3,7 +3,7 @@
 //! law. `Default` is the tuned set (the measurements behind it are in `docs/decisions.md`).
 
 use crate::block::BlockGains;
-use crate::ekf::EkfConfig;
+use crate::ekf::{EkfConfig, SpeedEkfConfig};
 use crate::rhonn::Structure;
 
 /// How the roll/pitch references (the red boxes of Fig. 4) are produced.
@@ -66,6 +66,27 @@ pub struct NeuralSmcConfig {
     /// them before a single correction can ask for anything (zero thrust on all rotors, seen
     /// on `circle_wind`). The weights settle in about 5 samples.
     pub warmup_steps: u32,
+    /// Beyond the paper (off in `neural-smc`): the velocity neurons also carry the speed terms
+    /// `Ts |v| v_i` and `Ts v_i` with adapted weights, which can represent drag and blade
+    /// flapping ([`crate::rhonn::SpeedTerms`]), trained jointly with `w_{i,5}` by the velocity
+    /// neurons' EKF.
+    pub speed_terms: bool,
+    /// `P0` and `Q` of the speed terms' weights (`R`, `η` and the eigenvalue bounds are
+    /// `ekf_velocity`'s).
+    pub ekf_speed: SpeedEkfConfig,
+    /// Beyond the paper: shape the roll/pitch references relative to their targets' own motion
+    /// ([`crate::block::shape_moving_reference`]) instead of as if each target stopped
+    /// ([`crate::block::shape_reference`]): the same bound on the references' rate change, no
+    /// lag behind a tilt that turns faster than about 0.5 rad/s.
+    pub shape_moving_target: bool,
+}
+
+impl NeuralSmcConfig {
+    /// True when no option beyond the paper's law (as this project reads it) is on: the
+    /// controller then reports exactly the paper's telemetry.
+    pub fn is_paper(&self) -> bool {
+        !self.speed_terms && !self.shape_moving_target
+    }
 }
 
 impl Default for NeuralSmcConfig {
@@ -90,6 +111,9 @@ impl Default for NeuralSmcConfig {
             angle_law: AngleLaw::LookAhead,
             zoh_correction: true,
             warmup_steps: 5,
+            speed_terms: false,
+            ekf_speed: SpeedEkfConfig::default(),
+            shape_moving_target: false,
         }
     }
 }

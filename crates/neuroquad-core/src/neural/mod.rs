@@ -68,7 +68,8 @@
 
 use crate::block::{
     attitude_error, b1_inverse, held_tilt, pitch_off_singularity, rotational_pseudo_control,
-    shape_reference, tilt_for_specific_force, tilt_in_cone, translational_pseudo_control,
+    shape_moving_reference, shape_reference, tilt_for_specific_force, tilt_in_cone,
+    translational_pseudo_control,
 };
 use crate::controller::{check_inputs, Command, ControlError, Controller};
 use crate::ekf::DecoupledEkf;
@@ -76,118 +77,16 @@ use crate::mixer::{allocate, mix};
 use crate::model::rotation_body_to_inertial;
 use crate::params::Params;
 use crate::reference::RefWindow;
-use crate::rhonn::{Identifier, Rhonn, Structure, Weights};
+use crate::rhonn::{Identifier, Rhonn, SpeedTerms, Structure, Weights};
 use crate::smc::{saturate, saturate_scalar, SmcBounds};
 use crate::state::{State, Thrusts, Wrench};
-use crate::telemetry::{self, Probe, Signal, SignalGroup};
+use crate::telemetry::{self, Signal};
 use nalgebra::Vector3;
 
 mod config;
+mod probes;
 pub use config::{AngleLaw, NeuralSmcConfig};
-
-/// The telemetry of [`NeuralSmc`] and [`NominalSmc`]: one row per signal, descriptor and
-/// value together (see [`crate::telemetry`]).
-///
-/// `xhat_*`: the identifier's estimate `x̂_k` (eq. 6); `w*`: the adapted weights; `s1_*`, `s2_*`:
-/// the sliding variables `S1 = z2`, `S2 = z4` (eqs. 21-23); `z1_*`, `z3_*`: the block errors of
-/// blocks A and C; `phi_r`, `theta_r`, `psi_r`: the attitude reference `x1r,k`; `sat_v1`,
-/// `sat_v2` are 1 on the steps where eq. (22) / eq. (23) clipped the equivalent control to
-/// `v1,0` / `v2,0` (`Command::saturated` stays the mixer's saturation).
-const TABLE: [Probe<NeuralSmc>; 38] = [
-    estimate("xhat_phi", "rad", 0, |c| c.tel.xhat.phi),
-    estimate("xhat_theta", "rad", 1, |c| c.tel.xhat.theta),
-    estimate("xhat_psi", "rad", 2, |c| c.tel.xhat.psi),
-    estimate("xhat_p", "rad/s", 3, |c| c.tel.xhat.p),
-    estimate("xhat_q", "rad/s", 4, |c| c.tel.xhat.q),
-    estimate("xhat_r", "rad/s", 5, |c| c.tel.xhat.r),
-    estimate("xhat_x", "m", 6, |c| c.tel.xhat.x),
-    estimate("xhat_y", "m", 7, |c| c.tel.xhat.y),
-    estimate("xhat_z", "m", 8, |c| c.tel.xhat.z),
-    estimate("xhat_u", "m/s", 9, |c| c.tel.xhat.u),
-    estimate("xhat_v", "m/s", 10, |c| c.tel.xhat.v),
-    estimate("xhat_w", "m/s", 11, |c| c.tel.xhat.w),
-    signal("w4_1", "rad/s", SignalGroup::AdaptedWeight, |c| {
-        c.ident.weights.rates[0][0]
-    }),
-    signal("w4_2", "rad/s", SignalGroup::AdaptedWeight, |c| {
-        c.ident.weights.rates[0][1]
-    }),
-    signal("w5_1", "rad/s", SignalGroup::AdaptedWeight, |c| {
-        c.ident.weights.rates[1][0]
-    }),
-    signal("w5_2", "rad/s", SignalGroup::AdaptedWeight, |c| {
-        c.ident.weights.rates[1][1]
-    }),
-    signal("w6_1", "rad/s", SignalGroup::AdaptedWeight, |c| {
-        c.ident.weights.rates[2][0]
-    }),
-    signal("w6_2", "rad/s", SignalGroup::AdaptedWeight, |c| {
-        c.ident.weights.rates[2][1]
-    }),
-    signal("w10_5", "m/s", SignalGroup::AdaptedWeight, |c| {
-        c.ident.weights.velocity[0]
-    }),
-    signal("w11_5", "m/s", SignalGroup::AdaptedWeight, |c| {
-        c.ident.weights.velocity[1]
-    }),
-    signal("w12_5", "m/s", SignalGroup::AdaptedWeight, |c| {
-        c.ident.weights.velocity[2]
-    }),
-    signal("s1_1", "rad/s", SignalGroup::SlidingVariable, |c| {
-        c.tel.s1.x
-    }),
-    signal("s1_2", "rad/s", SignalGroup::SlidingVariable, |c| {
-        c.tel.s1.y
-    }),
-    signal("s1_3", "rad/s", SignalGroup::SlidingVariable, |c| {
-        c.tel.s1.z
-    }),
-    signal("s2_1", "m/s", SignalGroup::SlidingVariable, |c| c.tel.s2.x),
-    signal("s2_2", "m/s", SignalGroup::SlidingVariable, |c| c.tel.s2.y),
-    signal("s2_3", "m/s", SignalGroup::SlidingVariable, |c| c.tel.s2.z),
-    signal("z1_1", "rad", SignalGroup::BlockError, |c| c.tel.z1.x),
-    signal("z1_2", "rad", SignalGroup::BlockError, |c| c.tel.z1.y),
-    signal("z1_3", "rad", SignalGroup::BlockError, |c| c.tel.z1.z),
-    signal("z3_1", "m", SignalGroup::BlockError, |c| c.tel.z3.x),
-    signal("z3_2", "m", SignalGroup::BlockError, |c| c.tel.z3.y),
-    signal("z3_3", "m", SignalGroup::BlockError, |c| c.tel.z3.z),
-    signal("phi_r", "rad", SignalGroup::AttitudeReference, |c| {
-        c.tel.att_ref.x
-    }),
-    signal("theta_r", "rad", SignalGroup::AttitudeReference, |c| {
-        c.tel.att_ref.y
-    }),
-    signal("psi_r", "rad", SignalGroup::AttitudeReference, |c| {
-        c.tel.att_ref.z
-    }),
-    signal("sat_v1", "1", SignalGroup::LimitActive, |c| {
-        c.tel.sat_v1 as u8 as f64
-    }),
-    signal("sat_v2", "1", SignalGroup::LimitActive, |c| {
-        c.tel.sat_v2 as u8 as f64
-    }),
-];
-
-/// The signals of [`NeuralSmc`] and [`NominalSmc`], in the order of their telemetry.
-pub const SIGNALS: [Signal; 38] = telemetry::signals(&TABLE);
-
-const fn estimate(
-    name: &'static str,
-    unit: &'static str,
-    i: usize,
-    read: fn(&NeuralSmc) -> f64,
-) -> Probe<NeuralSmc> {
-    Probe::new(Signal::estimate(name, unit, i), read)
-}
-
-const fn signal(
-    name: &'static str,
-    unit: &'static str,
-    group: SignalGroup,
-    read: fn(&NeuralSmc) -> f64,
-) -> Probe<NeuralSmc> {
-    Probe::new(Signal::new(name, unit, group), read)
-}
+pub use probes::{EXTENDED as SIGNALS_EXTENDED, SIGNALS};
 
 /// The neural sliding-mode controller of the paper (`neural-smc`).
 #[derive(Clone, Copy, Debug)]
@@ -224,11 +123,16 @@ struct Telemetry {
 impl NeuralSmc {
     /// The controller for nominal parameters `params` with `config`.
     pub fn new(params: Params, config: NeuralSmcConfig) -> Self {
-        let net = Rhonn::new(params, config.structure, config.beta);
+        let net =
+            Rhonn::new(params, config.structure, config.beta).with_speed_terms(config.speed_terms);
+        let mut ekf = DecoupledEkf::split(config.ekf, config.ekf_velocity);
+        if config.speed_terms {
+            ekf = ekf.with_speed_terms(config.ekf_speed);
+        }
         let ident = Identifier::new(
             net,
             Weights::from_array(config.initial_weights),
-            DecoupledEkf::split(config.ekf, config.ekf_velocity),
+            ekf,
             config.learning,
         );
         NeuralSmc {
@@ -353,6 +257,10 @@ impl NeuralSmc {
         );
         visit("zoh_correction", c.zoh_correction as u8 as f64);
         visit("warmup_steps", c.warmup_steps as f64);
+        visit("speed_terms", c.speed_terms as u8 as f64);
+        visit("shape_moving_target", c.shape_moving_target as u8 as f64);
+        visit("ekf_speed_p0", c.ekf_speed.p0);
+        visit("ekf_speed_q", c.ekf_speed.q);
     }
 
     fn control(
@@ -443,6 +351,8 @@ impl NeuralSmc {
         let (tilt1, tilt2) = match self.config.angle_law {
             AngleLaw::HeldOneStep => {
                 let x4r_next = rot_next.transpose() * vr_next;
+                let speed = self.ident.net.speed_part(&drift.speed, &ctl_weights);
+                let learned_h = [learned_h[0] + speed.x, learned_h[1] + speed.y];
                 let tilt = held_tilt(
                     ts,
                     g,
@@ -460,6 +370,20 @@ impl NeuralSmc {
             AngleLaw::LookAhead => {
                 let fb = (vr_now - vel_i) * ((1.0 - gains.k3) / ts);
                 let dist = rot * Vector3::new(learned_h[0], learned_h[1], 0.0) / ts;
+                // The speed terms are a model of the force at a velocity: evaluate them where
+                // each interval will fly (the reference's velocity plus today's error), in the
+                // predicted body frame, instead of holding today's value.
+                let (dist1, dist2) = if self.config.speed_terms && warm {
+                    let at = |v: Vector3<f64>| {
+                        let h = SpeedTerms::of_velocity(&(rot_next.transpose() * v), ts);
+                        let s = self.ident.net.speed_part(&h, &ctl_weights);
+                        dist + rot_next * Vector3::new(s.x, s.y, 0.0) / ts
+                    };
+                    let err = vel_i - r0.vel;
+                    (at(r1.vel + err), at(r2.vel + err))
+                } else {
+                    (dist, dist)
+                };
                 // Acceleration over [k+1, k+2] and [k+2, k+3] (midpoints when ZOH-corrected).
                 let (a1, a2) = if self.config.zoh_correction {
                     ((r1.acc + r2.acc) * 0.5, r2.acc * 1.5 - r1.acc * 0.5)
@@ -475,8 +399,8 @@ impl NeuralSmc {
                     tilt_for_specific_force
                 };
                 (
-                    solve(&(a1 + fb + up - dist), psi1, g, tilt_max),
-                    solve(&(a2 + fb + up - dist), psi2, g, tilt_max),
+                    solve(&(a1 + fb + up - dist1), psi1, g, tilt_max),
+                    solve(&(a2 + fb + up - dist2), psi2, g, tilt_max),
                 )
             }
         };
@@ -492,16 +416,25 @@ impl NeuralSmc {
             None => Vector3::zeros(),
         };
         let accel = self.tilt_accel_limit();
-        let shape = |r: f64, w: f64, target: f64| shape_reference(r, w, target, accel, ts);
+        // The targets' own rate, for the moving-target shaper (k+1 -> k+2, held for k+2).
+        let moving = self.config.shape_moving_target;
+        let target_rate = ((tilt2.0 - tilt1.0) / ts, (tilt2.1 - tilt1.1) / ts);
+        let shape = |r: f64, w: f64, target: f64, target_rate: f64| {
+            if moving {
+                shape_moving_reference(r, w, target, target_rate, accel, ts)
+            } else {
+                shape_reference(r, w, target, accel, ts)
+            }
+        };
         let att_r1 = Vector3::new(
-            shape(att_r0.x, rate0.x, tilt1.0),
-            shape(att_r0.y, rate0.y, tilt1.1),
+            shape(att_r0.x, rate0.x, tilt1.0, target_rate.0),
+            shape(att_r0.y, rate0.y, tilt1.1, target_rate.1),
             r1.yaw,
         );
         let rate1 = (att_r1 - att_r0) / ts;
         let att_r2 = Vector3::new(
-            shape(att_r1.x, rate1.x, tilt2.0),
-            shape(att_r1.y, rate1.y, tilt2.1),
+            shape(att_r1.x, rate1.x, tilt2.0, target_rate.0),
+            shape(att_r1.y, rate1.y, tilt2.1, target_rate.1),
             r2.yaw,
         );
 
@@ -583,11 +516,19 @@ impl Controller for NeuralSmc {
     }
 
     fn signals(&self) -> &'static [Signal] {
-        &SIGNALS
+        if self.config.is_paper() {
+            &SIGNALS
+        } else {
+            &SIGNALS_EXTENDED
+        }
     }
 
     fn telemetry(&self, out: &mut [f64]) {
-        telemetry::read(self, &TABLE, out)
+        if self.config.is_paper() {
+            telemetry::read(self, &probes::TABLE, out)
+        } else {
+            telemetry::read(self, &probes::TABLE_EXTENDED, out)
+        }
     }
 
     fn predicted_next(&self) -> Option<State> {

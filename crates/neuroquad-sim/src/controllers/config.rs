@@ -30,7 +30,7 @@
 
 use crate::error::{non_negative, positive, ConfigError};
 use neuroquad_core::block::BlockGains;
-use neuroquad_core::ekf::EkfConfig;
+use neuroquad_core::ekf::{EkfConfig, SpeedEkfConfig};
 use neuroquad_core::neural::{AngleLaw, NeuralSmcConfig};
 use neuroquad_core::params::Params;
 use neuroquad_core::rhonn::Structure;
@@ -218,6 +218,38 @@ impl EkfTable {
     }
 }
 
+/// `[controller.neural_smc.ekf_speed]`: the speed terms' weights in the velocity neurons'
+/// joint filters (`R`, `η` and the eigenvalue bounds are `ekf_velocity`'s); a missing key
+/// keeps the core's default.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SpeedEkfTable {
+    /// Initial variance of each speed-term weight, > 0.
+    pub p0: Option<f64>,
+    /// Random-walk variance per step of each speed-term weight, >= 0.
+    pub q: Option<f64>,
+}
+
+impl SpeedEkfTable {
+    /// `base` with this table's keys on top.
+    pub fn config(&self, base: SpeedEkfConfig) -> SpeedEkfConfig {
+        SpeedEkfConfig {
+            p0: self.p0.unwrap_or(base.p0),
+            q: self.q.unwrap_or(base.q),
+        }
+    }
+
+    fn validate(&self) -> Result<(), ConfigError> {
+        if let Some(v) = self.p0 {
+            positive("p0", v)?;
+        }
+        if let Some(v) = self.q {
+            non_negative("q", v)?;
+        }
+        Ok(())
+    }
+}
+
 /// `[controller.neural_smc]`: the paper's controller (RHONN + EKF, block control, saturated
 /// sliding mode) and its presets. Each key is a field of [`NeuralSmcConfig`]; see its docs.
 #[derive(Debug, Clone, PartialEq, Default, Deserialize)]
@@ -256,6 +288,13 @@ pub struct NeuralSmcTable {
     pub ekf: EkfTable,
     /// EKF of the velocity neurons `x10..x12`.
     pub ekf_velocity: EkfTable,
+    /// Beyond the paper: speed-dependent terms `Ts |v| v_i`, `Ts v_i` in the velocity neurons
+    /// (drag, blade flapping), default off.
+    pub speed_terms: Option<bool>,
+    /// The speed terms' weights in the velocity neurons' EKF.
+    pub ekf_speed: SpeedEkfTable,
+    /// Beyond the paper: shape the tilt references relative to their targets' motion.
+    pub shape_moving_target: Option<bool>,
 }
 
 impl NeuralSmcTable {
@@ -291,6 +330,9 @@ impl NeuralSmcTable {
             },
             zoh_correction: self.zoh_correction.unwrap_or(d.zoh_correction),
             warmup_steps: self.warmup_steps.unwrap_or(d.warmup_steps),
+            speed_terms: self.speed_terms.unwrap_or(d.speed_terms),
+            ekf_speed: self.ekf_speed.config(d.ekf_speed),
+            shape_moving_target: self.shape_moving_target.unwrap_or(d.shape_moving_target),
         }
     }
 
@@ -349,6 +391,9 @@ impl NeuralSmcTable {
         self.ekf_velocity
             .validate(d.ekf_velocity)
             .map_err(|e| e.within("ekf_velocity"))?;
+        self.ekf_speed
+            .validate()
+            .map_err(|e| e.within("ekf_speed"))?;
         Ok(())
     }
 }
