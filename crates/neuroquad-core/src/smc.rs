@@ -41,6 +41,32 @@ pub fn saturate_scalar(v_eq: f64, v0: f64) -> f64 {
     saturate(&Vector3::new(v_eq, 0.0, 0.0), v0).x
 }
 
+/// A rate bound on the control (beyond the paper): `v` moved from `prev` by at most `delta` in
+/// norm, along the same direction (`v` itself when it is within `delta`; `delta = ∞` is no
+/// bound; a non-finite `prev` or `v`, or `delta ≤ 0`, gives `prev` when it is finite, else
+/// zero).
+pub fn rate_bound(prev: &Vector3<f64>, v: &Vector3<f64>, delta: f64) -> Vector3<f64> {
+    if delta == f64::INFINITY && v.iter().all(|c| c.is_finite()) {
+        return *v;
+    }
+    let safe_prev = if prev.iter().all(|c| c.is_finite()) {
+        *prev
+    } else {
+        Vector3::zeros()
+    };
+    safe_prev + saturate(&(v - safe_prev), delta)
+}
+
+/// The scalar case of [`rate_bound`].
+pub fn rate_bound_scalar(prev: f64, v: f64, delta: f64) -> f64 {
+    rate_bound(
+        &Vector3::new(prev, 0.0, 0.0),
+        &Vector3::new(v, 0.0, 0.0),
+        delta,
+    )
+    .x
+}
+
 /// The two saturation radii of eqs. (22) and (23).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SmcBounds {

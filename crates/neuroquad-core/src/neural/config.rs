@@ -4,6 +4,7 @@
 
 use crate::block::BlockGains;
 use crate::ekf::{EkfConfig, SpeedEkfConfig};
+use crate::neural::vehicle::ActuatorModel;
 use crate::rhonn::Structure;
 
 /// How the roll/pitch references (the red boxes of Fig. 4) are produced.
@@ -79,13 +80,58 @@ pub struct NeuralSmcConfig {
     /// ([`crate::block::shape_reference`]): the same bound on the references' rate change, no
     /// lag behind a tilt that turns faster than about 0.5 rad/s.
     pub shape_moving_target: bool,
+    /// What the controller believes about its actuators (`[controller.model]`: the rotors'
+    /// time constant and the transport delay). Only the vehicle options use it.
+    pub actuator: ActuatorModel,
+    /// Beyond the paper (vehicle option): run the law at the state `D` periods ahead, predicted
+    /// by the identifier with the mean thrusts of the commands already in flight, so the
+    /// command it produces is right when it reaches the motors.
+    pub delay_compensation: bool,
+    /// Beyond the paper (vehicle option): command what moves the believed first-order lag's
+    /// delivered thrust towards the law's thrusts by the end of the period the command reaches
+    /// the motors in ([`super::Actuation::invert`], `lag_inversion_share` of the full inverse).
+    pub lag_compensation: bool,
+    /// Share in [0, 1] of the inverse that makes the delivered thrust reach the law's request
+    /// by the end of its period (1: the full inverse, gain `1/(1 − a)` = 3.0 at
+    /// `τ = 0.05 s`; 0: the request itself).
+    pub lag_inversion_share: f64,
+    /// Beyond the paper (vehicle option): train the identifier on the mean thrust the believed
+    /// actuators delivered over the last period instead of the command sent.
+    pub train_on_delivered: bool,
+    /// Beyond the paper: discrete reaching law `S_{1,k+1} = Λ S_{1,k}` (per axis: roll, pitch,
+    /// yaw) for the rotational sliding mode of eq. (21), instead of reaching the manifold in
+    /// one step (`Λ = 0`, the paper).
+    pub reaching_rot: [f64; 3],
+    /// Beyond the paper: the same for the climb rate, the actuated row of eq. (23): its error
+    /// contracts by `λ` per step (`0`: the paper's one-step reach).
+    pub reaching_climb: f64,
+    /// Beyond the paper: gain `L` in (0, 1] of the body-rate observer the law reads
+    /// (`ω̄_k = ω̂_k + L (ω_k − ω̂_k)`, `ω̂_k` the identifier's prediction from `ω̄_{k−1}` with
+    /// the input delivered since); `1` uses the measured rates (the paper).
+    pub rate_observer_gain: f64,
+    /// Beyond the paper: the largest change per step of the rotational and translational
+    /// controls `v1` (norm, rad/s) and `v2` (m/s) of eqs. (22)-(23), `[δ1, δ2]`; `∞` is no
+    /// bound (the paper).
+    pub v_rate_max: [f64; 2],
 }
 
 impl NeuralSmcConfig {
     /// True when no option beyond the paper's law (as this project reads it) is on: the
     /// controller then reports exactly the paper's telemetry.
     pub fn is_paper(&self) -> bool {
-        !self.speed_terms && !self.shape_moving_target
+        !self.speed_terms
+            && !self.shape_moving_target
+            && !self.vehicle_options()
+            && self.reaching_rot == [0.0; 3]
+            && self.reaching_climb == 0.0
+            && self.rate_observer_gain == 1.0
+            && self.v_rate_max == [f64::INFINITY; 2]
+    }
+
+    /// True when an option that models the actuators is on (the controller then keeps its
+    /// record of the commands in flight and the delivered thrust).
+    pub fn vehicle_options(&self) -> bool {
+        self.delay_compensation || self.lag_compensation || self.train_on_delivered
     }
 }
 
@@ -114,6 +160,15 @@ impl Default for NeuralSmcConfig {
             speed_terms: false,
             ekf_speed: SpeedEkfConfig::default(),
             shape_moving_target: false,
+            actuator: ActuatorModel::default(),
+            delay_compensation: false,
+            lag_compensation: false,
+            lag_inversion_share: 1.0,
+            train_on_delivered: false,
+            reaching_rot: [0.0; 3],
+            reaching_climb: 0.0,
+            rate_observer_gain: 1.0,
+            v_rate_max: [f64::INFINITY; 2],
         }
     }
 }

@@ -76,7 +76,7 @@ use crate::ekf::DecoupledEkf;
 use crate::mixer::{allocate, mix};
 use crate::model::rotation_body_to_inertial;
 use crate::params::Params;
-use crate::reference::RefWindow;
+use crate::reference::{RefPoint, RefWindow};
 use crate::rhonn::{Identifier, Rhonn, SpeedTerms, Structure, Weights};
 use crate::smc::{saturate, saturate_scalar, SmcBounds};
 use crate::state::{State, Thrusts, Wrench};
@@ -85,8 +85,31 @@ use nalgebra::Vector3;
 
 mod config;
 mod probes;
+mod vehicle;
 pub use config::{AngleLaw, NeuralSmcConfig};
 pub use probes::{EXTENDED as SIGNALS_EXTENDED, SIGNALS};
+pub use vehicle::{Actuation, ActuatorModel, MAX_DELAY_STEPS};
+
+/// The window `k+d, k+d+1, k+d+2` from the window at `k`: its own samples where it has them,
+/// beyond `k+2` extrapolated from the last with its velocity and acceleration (the reference's
+/// jerk over a few periods is far below what the law resolves).
+fn shifted_window(w: &RefWindow, d: usize, ts: f64) -> [RefPoint; 3] {
+    core::array::from_fn(|i| {
+        let j = i + d;
+        if j <= 2 {
+            return *w.at(j);
+        }
+        let last = w.at(2);
+        let h = (j - 2) as f64 * ts;
+        RefPoint {
+            pos: last.pos + last.vel * h + last.acc * (0.5 * h * h),
+            vel: last.vel + last.acc * h,
+            acc: last.acc,
+            yaw: last.yaw + last.yaw_rate * h,
+            yaw_rate: last.yaw_rate,
+        }
+    })
+}
 
 /// The neural sliding-mode controller of the paper (`neural-smc`).
 #[derive(Clone, Copy, Debug)]
@@ -105,6 +128,12 @@ pub struct NeuralSmc {
     steps: u32,
     /// The low-passed learned velocity terms (m/s per step); `None` before the first use.
     learned_lp: Option<Vector3<f64>>,
+    /// The believed actuators: commands in flight, delivered thrust (vehicle options only).
+    act: Actuation,
+    /// The rate observer's last state (observed rates) and the input over the period since.
+    rate_obs: Option<(State, Wrench)>,
+    /// `(v1, v2)` of the last step, for the rate bound.
+    v_prev: Option<(Vector3<f64>, f64)>,
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -147,6 +176,13 @@ impl NeuralSmc {
             tel: Telemetry::default(),
             steps: 0,
             learned_lp: None,
+            act: Actuation::new(
+                &config.actuator,
+                params.ts,
+                Thrusts::uniform(params.hover_thrust_per_rotor()),
+            ),
+            rate_obs: None,
+            v_prev: None,
         }
     }
 
@@ -261,6 +297,19 @@ impl NeuralSmc {
         visit("shape_moving_target", c.shape_moving_target as u8 as f64);
         visit("ekf_speed_p0", c.ekf_speed.p0);
         visit("ekf_speed_q", c.ekf_speed.q);
+        visit("delay_compensation", c.delay_compensation as u8 as f64);
+        visit("lag_compensation", c.lag_compensation as u8 as f64);
+        visit("lag_inversion_share", c.lag_inversion_share);
+        visit("train_on_delivered", c.train_on_delivered as u8 as f64);
+        visit("rate_observer_gain", c.rate_observer_gain);
+        visit("v_rate_max_rot", c.v_rate_max[0]);
+        visit("v_rate_max_climb", c.v_rate_max[1]);
+        visit("reaching_roll", c.reaching_rot[0]);
+        visit("reaching_pitch", c.reaching_rot[1]);
+        visit("reaching_yaw", c.reaching_rot[2]);
+        visit("reaching_climb", c.reaching_climb);
+        visit("actuator_time_constant_s", c.actuator.time_constant_s);
+        visit("actuator_delay_steps", c.actuator.delay_steps as f64);
     }
 
     fn control(
@@ -271,14 +320,23 @@ impl NeuralSmc {
     ) -> Result<Command, ControlError> {
         check_inputs(x, reference)?;
         let p = self.params;
-        let ts = p.ts;
-        let g = p.gravity;
-        let gains = self.config.gains;
-        let k2 = Vector3::from(gains.k2);
-        let (r0, r1, r2) = (reference.at(0), reference.at(1), reference.at(2));
+        let vehicle = self.config.vehicle_options();
+
+        // 0. The actuators (vehicle options): what the motors delivered over the last period,
+        // and where the delivered thrust will be when this step's command reaches them.
+        let delivered_last = if vehicle {
+            self.act.advance(applied)
+        } else {
+            *applied
+        };
+        let input = if self.config.train_on_delivered {
+            delivered_last
+        } else {
+            *applied
+        };
 
         // 1. Identifier: train on e_k, then the drift at x_k with the new weights.
-        let xhat = self.ident.observe(x, &mix(&p, applied));
+        let xhat = self.ident.observe(x, &mix(&p, &input));
         let own = self.ident.net.drift(x, &self.ident.weights);
         let warm = self.steps >= self.config.warmup_steps;
         self.steps = self.steps.saturating_add(1);
@@ -287,6 +345,139 @@ impl NeuralSmc {
         } else {
             Weights::default()
         };
+        // The network the vehicle options predict with: the identifier's, or the nominal
+        // model (rate-carry, learned terms zero) during the warm-up, as the law itself.
+        let ctl_net = if warm {
+            self.ident.net
+        } else {
+            Rhonn {
+                structure: Structure::RateCarry,
+                ..self.ident.net
+            }
+        };
+
+        // 1b. Rate observer (vehicle option): the law sees the body rates predicted by the
+        // identifier from the last observed rates, corrected by a fraction L of the new
+        // measurement, instead of the gyro's white noise, which the one-step sliding mode
+        // would pass 1:1 into the moments.
+        let mut seen = *x;
+        let l = self.config.rate_observer_gain;
+        if l < 1.0 {
+            let rates = match self.rate_obs {
+                Some((prev, u)) => {
+                    let pred = ctl_net.drift(&prev, &ctl_weights).with_input(&u);
+                    let r = pred.rates() + (x.rates() - pred.rates()) * l;
+                    if r.iter().all(|v| v.is_finite()) {
+                        r
+                    } else {
+                        x.rates()
+                    }
+                }
+                None => x.rates(),
+            };
+            seen.set_rates(rates);
+        }
+        let x = &seen;
+
+        // 2. Where the law runs: at x_k (the paper), or at x̂_{k+D}, predicted with the mean
+        // thrusts of the commands already in flight (delay compensation).
+        let mut ahead = *x;
+        let mut first_mean = None;
+        let t_start = if vehicle {
+            let net = &ctl_net;
+            let w = &ctl_weights;
+            let predict = self.config.delay_compensation;
+            // The prediction uses the learned terms the law uses: the paper's velocity terms
+            // low-passed (`disturbance_tau_s`) and held, so the identifier's step-to-step
+            // corrections do not enter the command through the predictor either.
+            let lp = self.learned_lp.filter(|_| warm);
+            self.act.in_flight_mean(|j, mean| {
+                if j == 0 {
+                    first_mean = Some(*mean);
+                }
+                if predict {
+                    let mut d = net.drift(&ahead, w);
+                    if let Some(lp) = lp {
+                        let raw = Vector3::from_fn(|i, _| w.velocity[i] * d.terms.velocity(i));
+                        d.velocity += lp - raw;
+                    }
+                    ahead = d.with_input(&mix(&p, mean));
+                }
+            })
+        } else {
+            *applied
+        };
+        let predicted = self.config.delay_compensation && self.act.delay() > 0;
+        if predicted && !ahead.is_finite() {
+            // Only astronomically large inputs get here: run the law at x_k.
+            ahead = *x;
+        }
+        let d = if predicted { self.act.delay() } else { 0 };
+        let window = shifted_window(reference, d, p.ts);
+        let own_law = if predicted || l < 1.0 {
+            // `law` swaps in the nominal model itself while not warm.
+            self.ident.net.drift(&ahead, &self.ident.weights)
+        } else {
+            own
+        };
+        let (requested, tel) = self.law(&ahead, predicted, own_law, warm, &ctl_weights, &window)?;
+
+        // 7. Mixer; with lag compensation, the command whose period mean is the law's request
+        // once it reaches the motors.
+        let alloc = allocate(&p, &requested);
+        let mut saturated = alloc.saturated;
+        let thrusts = if self.config.lag_compensation {
+            let c = self
+                .act
+                .invert(&alloc.thrusts, &t_start, self.config.lag_inversion_share);
+            let limited = Thrusts(c.0.map(|v| crate::math::clamp(v, 0.0, p.thrust_max)));
+            saturated |= limited != c;
+            limited
+        } else {
+            alloc.thrusts
+        };
+        // Predict x̂_{k+1} with what the rotors will really deliver over [k, k+1).
+        let over_next = if !vehicle {
+            thrusts
+        } else if let Some(m) = first_mean {
+            m
+        } else {
+            self.act.mean(&self.act.delivered(), &thrusts)
+        };
+        let next = own.with_input(&mix(&p, &over_next));
+        if l < 1.0 {
+            self.rate_obs = Some((*x, mix(&p, &over_next)));
+        }
+        // Only astronomically large (finite) inputs can overflow the prediction; the command is
+        // still valid then, so report no prediction rather than a NaN.
+        self.next = next.is_finite().then_some(next);
+        self.tel = Telemetry { xhat, ..tel };
+        Ok(Command {
+            thrusts,
+            requested,
+            saturated,
+        })
+    }
+
+    /// Steps 2-6 of the paper's law (block control and sliding modes) at the state `x`, which is
+    /// the measured `x_k` or, with delay compensation, the prediction `x̂_{k+D}` (`predicted`):
+    /// the wrench to deliver over the period that starts there.
+    fn law(
+        &mut self,
+        x: &State,
+        predicted: bool,
+        own: crate::rhonn::Drift,
+        warm: bool,
+        ctl_weights: &Weights,
+        window: &[RefPoint; 3],
+    ) -> Result<(Wrench, Telemetry), ControlError> {
+        let p = self.params;
+        let ts = p.ts;
+        let g = p.gravity;
+        let gains = self.config.gains;
+        let k2 = Vector3::from(gains.k2);
+        let ctl_weights = *ctl_weights;
+        let (r0, r1, r2) = (&window[0], &window[1], &window[2]);
         let mut drift = if warm {
             own
         } else {
@@ -441,7 +632,13 @@ impl NeuralSmc {
         // 4. Block A at k and k+1 (eq. 10 and its one-step-ahead form).
         let z1 = attitude_error(&att, &att_r0);
         let f1 = attitude_error(&att, &att_r1);
-        let x2r = rotational_pseudo_control(&b1_inverse(ts, x.phi, x.theta)?, &f1, &z1, &gains.k1);
+        // A predicted state may sit at the singularity the measured one was checked against.
+        let theta = if predicted {
+            pitch_off_singularity(x.theta)
+        } else {
+            x.theta
+        };
+        let x2r = rotational_pseudo_control(&b1_inverse(ts, x.phi, theta)?, &f1, &z1, &gains.k1);
         let z2 = x.rates() - x2r;
         let z1_next = attitude_error(&att_next, &att_r1);
         let f1_next = attitude_error(&att_next, &att_r2);
@@ -451,8 +648,19 @@ impl NeuralSmc {
         let x2r_next = rotational_pseudo_control(&b1_inv_next, &f1_next, &z1_next, &gains.k1);
 
         // 5. Block B sliding mode (eqs. 21-22): S1,k+1 = f̃2 + v1 with f̃2 = f2 − x2r,k+1.
-        let v1_eq = x2r_next - drift.rates;
+        // With a reaching law (vehicle option) S1,k+1 = λ1 S1,k instead of 0.
+        let reach = Vector3::from(self.config.reaching_rot);
+        let v1_eq = if reach != Vector3::zeros() {
+            x2r_next - drift.rates + z2.component_mul(&reach)
+        } else {
+            x2r_next - drift.rates
+        };
         let v1 = saturate(&v1_eq, self.bounds.v1_0);
+        // Rate bound (vehicle option): v1 moves from its last value by at most δ1 (norm).
+        let v1 = match self.v_prev {
+            Some((prev, _)) => crate::smc::rate_bound(&prev, &v1, self.config.v_rate_max[0]),
+            None => v1,
+        };
         let moments = v1.component_div(&t.b2);
 
         // 6. Block D, actuated row (eqs. 20, 23): body w_{k+1} that gives block C's inertial
@@ -463,27 +671,34 @@ impl NeuralSmc {
         // cos 45° = 0.71 or above; it only guards states far from any
         // reference (≥ 84° of tilt), where it keeps u4 finite and of the right sign.
         let row = rot_next.row(2);
+        // With a reaching law (vehicle option) the climb-rate error contracts by λ2 per step
+        // instead of vanishing in one.
+        let climb = if self.config.reaching_climb > 0.0 {
+            vr_next.z + (vel_i.z - vr_now.z) * self.config.reaching_climb
+        } else {
+            vr_next.z
+        };
         let w_target =
-            (vr_next.z - row[0] * drift.velocity.x - row[1] * drift.velocity.y) / row[2].max(0.1);
+            (climb - row[0] * drift.velocity.x - row[1] * drift.velocity.y) / row[2].max(0.1);
         let v2_eq = w_target - drift.velocity.z;
         let v2 = saturate_scalar(v2_eq, self.bounds.v2_0);
+        let v2 = match self.v_prev {
+            Some((_, prev)) => crate::smc::rate_bound_scalar(prev, v2, self.config.v_rate_max[1]),
+            None => v2,
+        };
+        if self.config.v_rate_max.iter().any(|d| d.is_finite()) {
+            self.v_prev = Some((v1, v2));
+        }
         let requested = Wrench {
             roll: moments.x,
             pitch: moments.y,
             yaw: moments.z,
             thrust: v2 / t.b4,
         };
-
-        // 7. Mixer; predict x̂_{k+1} with what the rotors will really be asked for.
-        let alloc = allocate(&p, &requested);
-        let next = own.with_input(&mix(&p, &alloc.thrusts));
-        // Only astronomically large (finite) inputs can overflow the prediction; the command is
-        // still valid then, so report no prediction rather than a NaN.
-        self.next = next.is_finite().then_some(next);
         self.att_ref_prev = Some(att_r0);
         self.att_ref = Some(att_r1);
-        self.tel = Telemetry {
-            xhat,
+        let tel = Telemetry {
+            xhat: State::default(),
             s1: z2,
             s2: z4,
             z1,
@@ -493,11 +708,7 @@ impl NeuralSmc {
             sat_v2: v2 != v2_eq,
             x2r_next,
         };
-        Ok(Command {
-            thrusts: alloc.thrusts,
-            requested,
-            saturated: alloc.saturated,
-        })
+        Ok((requested, tel))
     }
 }
 

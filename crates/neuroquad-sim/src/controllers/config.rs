@@ -303,6 +303,42 @@ pub struct NeuralSmcTable {
     pub ekf_speed: SpeedEkfTable,
     /// Beyond the paper: shape the tilt references relative to their targets' motion.
     pub shape_moving_target: Option<bool>,
+    /// Vehicle option: run the law `D` periods ahead with the commands in flight.
+    pub delay_compensation: Option<bool>,
+    /// Vehicle option: invert the believed rotor lag.
+    pub lag_compensation: Option<bool>,
+    /// Share of the lag inverse, in [0, 1].
+    pub lag_inversion_share: Option<f64>,
+    /// Vehicle option: train the identifier on the estimated delivered thrust.
+    pub train_on_delivered: Option<bool>,
+    /// Rotational reaching law, in [0, 1): one number or `[roll, pitch, yaw]`.
+    pub reaching_rot: Option<Gain3>,
+    /// Climb-rate reaching law, in [0, 1).
+    pub reaching_climb: Option<f64>,
+    /// Gain of the body-rate observer, in (0, 1] (1: the measured rates).
+    pub rate_observer_gain: Option<f64>,
+    /// Rate bounds `[δ1, δ2]` of the controls per step (inf: none).
+    pub v_rate_max: Option<Gain2>,
+}
+
+/// One number for both reaching laws, or `[rotational, climb]`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum Gain2 {
+    /// Both.
+    All(f64),
+    /// `[rotational, climb]`.
+    Each([f64; 2]),
+}
+
+impl Gain2 {
+    /// The two values.
+    pub fn values(&self) -> [f64; 2] {
+        match *self {
+            Gain2::All(v) => [v; 2],
+            Gain2::Each(a) => a,
+        }
+    }
 }
 
 impl NeuralSmcTable {
@@ -341,6 +377,15 @@ impl NeuralSmcTable {
             speed_terms: self.speed_terms.unwrap_or(d.speed_terms),
             ekf_speed: self.ekf_speed.config(d.ekf_speed),
             shape_moving_target: self.shape_moving_target.unwrap_or(d.shape_moving_target),
+            actuator: d.actuator,
+            delay_compensation: self.delay_compensation.unwrap_or(d.delay_compensation),
+            lag_compensation: self.lag_compensation.unwrap_or(d.lag_compensation),
+            lag_inversion_share: self.lag_inversion_share.unwrap_or(d.lag_inversion_share),
+            train_on_delivered: self.train_on_delivered.unwrap_or(d.train_on_delivered),
+            reaching_rot: self.reaching_rot.map_or(d.reaching_rot, |g| g.values()),
+            reaching_climb: self.reaching_climb.unwrap_or(d.reaching_climb),
+            rate_observer_gain: self.rate_observer_gain.unwrap_or(d.rate_observer_gain),
+            v_rate_max: self.v_rate_max.map_or(d.v_rate_max, |g| g.values()),
         }
     }
 

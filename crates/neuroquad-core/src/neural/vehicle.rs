@@ -1,0 +1,244 @@
+//! What the controller knows about its own actuators, for the options that fly the paper's law
+//! on a real vehicle (`neural-smc-vehicle`; the paper assumes the rotors deliver the commanded
+//! thrust at once).
+//!
+//! The believed actuator ([`ActuatorModel`], `[controller.model]`): every rotor's thrust follows
+//! its command with a first-order lag `τ`, and a command reaches the motors `D` control periods
+//! after the controller sent it (transport delay). With the command `c` held over a period,
+//!
+//! ```text
+//! T(t_k + s) = c + (T_k − c) e^{−s/τ}              (0 ≤ s ≤ Ts)
+//! T_{k+1}    = c + (T_k − c) a,        a = e^{−Ts/τ}
+//! T̄_k        = c + (T_k − c) β,        β = (τ/Ts)(1 − a)     (the period's mean thrust)
+//! ```
+//!
+//! [`Actuation`] keeps the commands already sent and not yet at the motors and an open-loop
+//! estimate of the delivered thrusts `T̂_k` (nothing measures them: at steady state the
+//! estimate is exact whatever `τ`, and a wrong `τ` errs only in transients). From them it gives
+//!
+//! * the mean thrust the motors delivered over the last period ([`Actuation::advance`]): what the
+//!   identifier trains on with `train_on_delivered` (the command alone is wrong by the lag);
+//! * the mean thrust over each of the next `D` periods, which the commands already in flight fix
+//!   ([`Actuation::in_flight_mean`]): the state `D` steps ahead is predicted with them;
+//! * the command that moves the delivered thrust towards the law's request once it reaches the
+//!   motors ([`Actuation::invert`]): a share of the inverse that makes it arrive by the end of
+//!   the period, `c = T̂ + g (T* − T̂)`, `g = 1 + share (1/(1 − a) − 1)` (3.0 at `share = 1`,
+//!   `τ = 0.05 s`, `Ts = 0.02 s`). Not the inverse that makes the period's *mean* the request,
+//!   `1/(1 − β)` = 5.7: it leaves the believed thrust a mode at `−0.88` that rings, and it
+//!   amplifies whatever noise the request carries.
+
+use crate::state::Thrusts;
+
+/// The longest transport delay the controller can model, control periods (the simulator's
+/// own limit is the same).
+pub const MAX_DELAY_STEPS: usize = 32;
+
+/// What the controller believes about its actuators (`[controller.model]`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ActuatorModel {
+    /// Per-rotor first-order time constant, s (0: the thrust follows the command at once).
+    pub time_constant_s: f64,
+    /// Control periods between the controller's output and the motors (at most
+    /// [`MAX_DELAY_STEPS`]).
+    pub delay_steps: usize,
+}
+
+impl Default for ActuatorModel {
+    /// The paper's ideal actuator: no lag, no delay.
+    fn default() -> Self {
+        ActuatorModel {
+            time_constant_s: 0.0,
+            delay_steps: 0,
+        }
+    }
+}
+
+impl ActuatorModel {
+    /// `(a, β)` of the lag at period `ts`: the per-period decay and the mean's weight on the
+    /// start value (both 0 without a lag).
+    pub fn lag(&self, ts: f64) -> (f64, f64) {
+        let tau = self.time_constant_s;
+        if !(tau > 0.0 && tau.is_finite() && ts > 0.0) {
+            return (0.0, 0.0);
+        }
+        let a = libm::exp(-ts / tau);
+        (a, tau / ts * (1.0 - a))
+    }
+
+    /// The modelled delay, capped at [`MAX_DELAY_STEPS`].
+    pub fn delay(&self) -> usize {
+        self.delay_steps.min(MAX_DELAY_STEPS)
+    }
+}
+
+/// The controller's record of its actuators: the commands sent and not yet delivered, and the
+/// estimated delivered thrusts (see the module docs).
+#[derive(Clone, Copy, Debug)]
+pub struct Actuation {
+    a: f64,
+    beta: f64,
+    delay: usize,
+    /// The last `delay + 1` commands sent, a ring with the oldest at `head`: `u_{k−1−D} ..
+    /// u_{k−1}` after [`Actuation::advance`] at step `k`.
+    sent: [Thrusts; MAX_DELAY_STEPS + 1],
+    head: usize,
+    /// `T̂_k`, the estimated delivered thrusts at the current step.
+    delivered: Thrusts,
+}
+
+impl Actuation {
+    /// A record at rest: every rotor delivering and commanded `start` (the hover thrust), for a
+    /// control period `ts`.
+    pub fn new(model: &ActuatorModel, ts: f64, start: Thrusts) -> Self {
+        let (a, beta) = model.lag(ts);
+        Actuation {
+            a,
+            beta,
+            delay: model.delay(),
+            sent: [start; MAX_DELAY_STEPS + 1],
+            head: 0,
+            delivered: start,
+        }
+    }
+
+    /// The modelled delay, control periods.
+    pub fn delay(&self) -> usize {
+        self.delay
+    }
+
+    /// The estimated delivered thrusts at the current step, `T̂_k`.
+    pub fn delivered(&self) -> Thrusts {
+        self.delivered
+    }
+
+    /// Start of step `k`: record `applied`, the command sent over the last period (`u_{k−1}`),
+    /// and move the delivered estimate from `t_{k−1}` to `t_k` under the command the motors had
+    /// then (`u_{k−1−D}`). Returns the mean delivered thrust over `[t_{k−1}, t_k)`.
+    pub fn advance(&mut self, applied: &Thrusts) -> Thrusts {
+        let n = self.delay + 1;
+        // Before: u_{k−2−D} .. u_{k−2}, oldest at `head`. Overwrite the oldest with u_{k−1}:
+        // the oldest is then u_{k−1−D}, the command the motors had (u_{k−1} itself if D = 0).
+        self.sent[self.head] = *applied;
+        self.head = (self.head + 1) % n;
+        let c = self.sent[self.head];
+        let mean = self.mean(&self.delivered, &c);
+        self.delivered = self.end(&self.delivered, &c);
+        mean
+    }
+
+    /// The command the motors receive over `[t_{k+j}, t_{k+j+1})`, for `j < D` (already sent).
+    fn in_flight(&self, j: usize) -> Thrusts {
+        let n = self.delay + 1;
+        // After `advance`, `head` holds u_{k−1−D}: u_{k−D+j} is j + 1 further on.
+        self.sent[(self.head + 1 + j) % n]
+    }
+
+    /// The delivered thrust at `t_{k+D}` and, through `each(j, mean_j)`, the mean delivered
+    /// thrust over each period `[t_{k+j}, t_{k+j+1})`, `j < D`, under the commands in flight.
+    pub fn in_flight_mean(&self, mut each: impl FnMut(usize, &Thrusts)) -> Thrusts {
+        let mut t = self.delivered;
+        for j in 0..self.delay {
+            let c = self.in_flight(j);
+            each(j, &self.mean(&t, &c));
+            t = self.end(&t, &c);
+        }
+        t
+    }
+
+    /// The command that moves the delivered thrust from `start` (at `t_{k+D}`, when the command
+    /// reaches the motors) towards `target`: `c = start + g (target − start)` with
+    /// `g = 1 + share (1/(1 − a) − 1)`. `share = 1` makes the delivered thrust reach the target
+    /// by the end of the period (the period's mean then covers `(1 − β)/(1 − a)` of the step:
+    /// 53 % at `τ = 0.05 s`); `share = 0` commands the target itself (no inversion). Gains up
+    /// to the mean-matching `1/(1 − β)` are not offered: they leave the believed thrust an
+    /// internal mode `1 − (1 − a)/(1 − β)` (−0.88 at `τ = 0.05 s`) that rings.
+    pub fn invert(&self, target: &Thrusts, start: &Thrusts, share: f64) -> Thrusts {
+        if self.a <= 0.0 {
+            return *target;
+        }
+        let share = crate::math::clamp(share, 0.0, 1.0);
+        let gain = 1.0 + share * (1.0 / (1.0 - self.a) - 1.0);
+        Thrusts(core::array::from_fn(|i| {
+            start.0[i] + (target.0[i] - start.0[i]) * gain
+        }))
+    }
+
+    /// The mean delivered thrust over a period that starts at `t` under command `c`.
+    pub fn mean(&self, t: &Thrusts, c: &Thrusts) -> Thrusts {
+        Thrusts(core::array::from_fn(|i| {
+            c.0[i] + (t.0[i] - c.0[i]) * self.beta
+        }))
+    }
+
+    /// The delivered thrust at the end of a period that starts at `t` under command `c`.
+    pub fn end(&self, t: &Thrusts, c: &Thrusts) -> Thrusts {
+        Thrusts(core::array::from_fn(|i| {
+            c.0[i] + (t.0[i] - c.0[i]) * self.a
+        }))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model(tau: f64, d: usize) -> ActuatorModel {
+        ActuatorModel {
+            time_constant_s: tau,
+            delay_steps: d,
+        }
+    }
+
+    #[test]
+    fn the_lag_matches_its_exact_solution() {
+        // a = e^{-0.4}, beta = 2.5 (1 - e^{-0.4}): the mean of c + (T0 - c) e^{-s/tau} over Ts.
+        let (a, beta) = model(0.05, 0).lag(0.02);
+        assert!((a - (-0.4f64).exp()).abs() < 1e-15);
+        let n = 100_000;
+        let mean: f64 = (0..n)
+            .map(|i| (-(i as f64 + 0.5) / n as f64 * 0.02 / 0.05).exp())
+            .sum::<f64>()
+            / n as f64;
+        assert!((beta - mean).abs() < 1e-9, "{beta} vs {mean}");
+        assert_eq!(model(0.0, 0).lag(0.02), (0.0, 0.0));
+    }
+
+    #[test]
+    fn commands_reach_the_motors_after_the_delay() {
+        // D = 2, no lag: the delivered estimate is the command sent two periods before.
+        let mut act = Actuation::new(&model(0.0, 2), 0.02, Thrusts::uniform(3.5));
+        let u = |k: usize| Thrusts::uniform(k as f64);
+        for k in 1..10 {
+            // Step k: the command of step k-1 was sent.
+            let mean = act.advance(&u(k - 1));
+            let expect = if k >= 3 { (k - 3) as f64 } else { 3.5 };
+            assert_eq!(mean, Thrusts::uniform(expect), "k = {k}");
+            // In flight over [k, k+2): u_{k-2}, u_{k-1}.
+            let mut seen = [0.0; 2];
+            let end = act.in_flight_mean(|j, m| seen[j] = m.0[0]);
+            let first = if k >= 2 { (k - 2) as f64 } else { 3.5 };
+            assert_eq!(seen, [first, (k - 1) as f64], "k = {k}");
+            assert_eq!(end, u(k - 1));
+        }
+    }
+
+    #[test]
+    fn the_inverse_brings_the_delivered_thrust_to_the_target() {
+        let act = Actuation::new(&model(0.05, 0), 0.02, Thrusts::uniform(3.5));
+        let start = Thrusts([3.0, 3.5, 4.0, 2.0]);
+        let target = Thrusts([3.2, 3.1, 4.4, 2.0]);
+        // Half the inverse: g = 1 + 0.5 (1/(1 - a) - 1), a = e^{-0.4}.
+        let g = 1.0 + 0.5 * (1.0 / (1.0 - (-0.4f64).exp()) - 1.0);
+        let c = act.invert(&target, &start, 0.5);
+        for i in 0..4 {
+            assert!((c.0[i] - (start.0[i] + g * (target.0[i] - start.0[i]))).abs() < 1e-12);
+        }
+        // No inversion at share 0; at share 1 the end value is the target.
+        assert_eq!(act.invert(&target, &start, 0.0), target);
+        let c = act.invert(&target, &start, 1.0);
+        let end = act.end(&start, &c);
+        for i in 0..4 {
+            assert!((end.0[i] - target.0[i]).abs() < 1e-12);
+        }
+    }
+}
