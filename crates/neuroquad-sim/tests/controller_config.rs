@@ -197,7 +197,13 @@ fn writing_every_default_out_changes_nothing() {
         vr = d.ekf_velocity.r,
     );
     let (plain, spelled) = (sim(""), sim(&explicit));
-    for name in neuroquad_sim::controllers::NAMES {
+    // `neural-smc-vehicle` is a preset with values of its own under the same keys: a key the
+    // scenario writes wins over the preset (that is how an ablation turns an option off), so
+    // the core defaults written out change it by design (see `the_vehicle_preset_..`).
+    for name in neuroquad_sim::controllers::NAMES
+        .iter()
+        .filter(|n| **n != "neural-smc-vehicle")
+    {
         assert_eq!(
             plain.controller_spec(Some(name)).unwrap(),
             spelled.controller_spec(Some(name)).unwrap(),

@@ -116,6 +116,47 @@ pub struct NeuralSmcConfig {
 }
 
 impl NeuralSmcConfig {
+    /// The configuration of `neural-smc-vehicle`, the paper's law made to fly a real vehicle
+    /// (motor lag, transport delay, estimated state): [`NeuralSmcConfig::default`] with every
+    /// option beyond the paper on and the values below. The actuator model it believes is the
+    /// scenario's (`[controller.model]`), set by the caller. The measurements behind each
+    /// value are in `docs/decisions.md` ("neural-smc-vehicle").
+    ///
+    /// * `delay_compensation`, `lag_compensation` (half the end-of-period inverse,
+    ///   `lag_inversion_share = 0.5`), `train_on_delivered`;
+    /// * reaching laws `Λ = 0.5` (roll, pitch, yaw) and `λ = 0.6` (climb) instead of the
+    ///   one-step reach, and `K1 = 0.7` so the attitude loop keeps its speed over the slower
+    ///   rate loop: the one-step reach has no margin for an error in the assumed delay;
+    /// * the body-rate observer at `L = 0.3`, and the rate neurons' EKF tuned to the gyro's
+    ///   noise (`R = 6e-5 (rad/s)²`: twice the variance of a BMI088's per-step rate noise,
+    ///   5.5e-3 rad/s; `Q = R / 10`), like the velocity neurons' (`Q = 10, R = 1` copies the
+    ///   noise into the weights and the moments);
+    /// * the speed terms and the moving-target tilt shaper (fast repeated flight).
+    pub fn vehicle() -> Self {
+        let d = NeuralSmcConfig::default();
+        NeuralSmcConfig {
+            gains: BlockGains {
+                k1: [0.7; 3],
+                ..d.gains
+            },
+            ekf: EkfConfig {
+                q: 6e-6,
+                r: 6e-5,
+                ..d.ekf
+            },
+            speed_terms: true,
+            shape_moving_target: true,
+            delay_compensation: true,
+            lag_compensation: true,
+            lag_inversion_share: 0.5,
+            train_on_delivered: true,
+            reaching_rot: [0.5; 3],
+            reaching_climb: 0.6,
+            rate_observer_gain: 0.3,
+            ..d
+        }
+    }
+
     /// True when no option beyond the paper's law (as this project reads it) is on: the
     /// controller then reports exactly the paper's telemetry.
     pub fn is_paper(&self) -> bool {

@@ -20,6 +20,15 @@
 //! [controller.se3]
 //! pos_wn_rad_s = 2.0
 //! att_wn_rad_s = 15.0
+//!
+//! [controller.se3_tuned]     # se3-tuned: the se3 keys plus its additions
+//! pos_wn_rad_s = 8.0
+//! lag_inversion = 0.5
+//! [controller.model]         # what every controller believes; default: the truth
+//! mass_scale = 0.9           # 10 % light (or mass_kg = 1.26)
+//! inertia_scale = 0.9        # (or inertia_kg_m2 = [0.027, 0.027, 0.036])
+//! actuator_time_constant_s = 0.05
+//! delay_steps = 1
 //! ```
 //!
 //! Ranges: `k1`, `k2`, `k3` in (0, 1); `beta` (0, 100]; `tilt_max_deg` (0, 90);
@@ -37,6 +46,7 @@
 //! [`super::resolve`]), and the values that really flew are in `summary.json`'s `ctrl.*` params.
 
 use crate::error::{above, count, in_range, positive, ConfigError};
+use crate::plant::actuator::{ActuatorConfig, MAX_DELAY_STEPS};
 use neuroquad_core::block::BlockGains;
 use neuroquad_core::ekf::{EkfConfig, SpeedEkfConfig};
 use neuroquad_core::neural::{AngleLaw, NeuralSmcConfig};
@@ -46,6 +56,8 @@ use neuroquad_core::se3::{Se3Design, Se3Gains};
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
 use std::fmt;
+
+pub use super::se3_tuned::Se3TunedTable;
 
 /// The `[controller]` section.
 #[derive(Debug, Clone, PartialEq, Default, Deserialize)]
@@ -58,23 +70,196 @@ pub struct ControllerConfig {
     pub neural_smc: NeuralSmcTable,
     /// `[controller.se3]`: the SE(3) baseline.
     pub se3: Se3Table,
+    /// `[controller.se3_tuned]`: the tuned SE(3) baseline `se3-tuned`.
+    pub se3_tuned: Se3TunedTable,
+    /// `[controller.model]`: what the controllers believe about the vehicle.
+    pub model: ModelTable,
 }
 
 impl ControllerConfig {
-    /// Check the name and every family's table; errors name the key relative to
-    /// `[controller]` (`neural_smc.k1[2]`). `params` are the nominal parameters the controllers
-    /// are designed with (the SE(3) attitude loop is checked against their `Ts` and inertia).
-    pub fn validate(&self, params: &Params) -> Result<(), ConfigError> {
+    /// Check the name, the model and every family's table; errors name the key relative to
+    /// `[controller]` (`neural_smc.k1[2]`, `model.mass_kg`). `vehicle` is the true vehicle
+    /// (`[vehicle]`), the default of every model key; the controllers are designed with the
+    /// model's parameters (the SE(3) attitude loop is checked against their `Ts` and inertia).
+    pub fn validate(&self, vehicle: &Params) -> Result<(), ConfigError> {
         if let Some(name) = &self.name {
             if !super::NAMES.contains(&name.as_str()) {
                 let e = super::unknown(name);
                 return Err(ConfigError::new("name", e.reason));
             }
         }
+        self.model
+            .validate(vehicle)
+            .map_err(|e| e.within("model"))?;
+        let params = self.model.params(vehicle);
         self.neural_smc
             .validate()
             .map_err(|e| e.within("neural_smc"))?;
-        self.se3.validate(params).map_err(|e| e.within("se3"))?;
+        self.se3.validate(&params).map_err(|e| e.within("se3"))?;
+        self.se3_tuned
+            .validate(&params)
+            .map_err(|e| e.within("se3_tuned"))?;
+        Ok(())
+    }
+}
+
+/// `[controller.model]`: what the controllers believe about the vehicle, apart from the truth
+/// (`[vehicle]` and `[actuators]`). Every key is optional and defaults to the truth's value, so
+/// without this table the controllers know the vehicle exactly, as in the paper. The
+/// controllers are built from [`ModelTable::params`]; the assumed actuator time constant and
+/// delay are recorded for controllers that compensate them (`summary.json`'s `model.*`).
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModelTable {
+    /// Mass, kg.
+    pub mass_kg: Option<f64>,
+    /// Mass as a multiple of the vehicle's (instead of `mass_kg`; one number to sweep).
+    pub mass_scale: Option<f64>,
+    /// Principal inertia `[I1, I2, I3]`, kg m².
+    pub inertia_kg_m2: Option<[f64; 3]>,
+    /// Inertia as a multiple of the vehicle's (instead of `inertia_kg_m2`).
+    pub inertia_scale: Option<f64>,
+    /// Arm length `L`, m.
+    pub arm_m: Option<f64>,
+    /// `kappa_S`, m.
+    pub k_s_m: Option<f64>,
+    /// Per-rotor thrust limit, N (the flight software clamps its commands to it).
+    pub thrust_max_n: Option<f64>,
+    /// The rotors' first-order time constant the controllers assume, s.
+    pub actuator_time_constant_s: Option<f64>,
+    /// The transport delay the controllers assume, control periods.
+    pub delay_steps: Option<usize>,
+}
+
+/// What the controllers believe, resolved against the truth.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerModel {
+    /// The parameters the controllers are built with (`rotor_height`, `gravity` and `ts` are
+    /// the vehicle's).
+    pub params: Params,
+    /// The rotors' time constant they assume, s.
+    pub actuator_time_constant_s: f64,
+    /// The transport delay they assume, control periods.
+    pub delay_steps: usize,
+}
+
+impl ControllerModel {
+    /// Report the model as `model.<name>` (`mass`, `inertia_1..3`, `arm`, `k_s`, `thrust_max`,
+    /// `actuator_time_constant_s`, `delay_steps`).
+    pub fn visit_params(&self, visit: &mut dyn FnMut(&str, f64)) {
+        let p = &self.params;
+        visit("model.mass", p.mass);
+        visit("model.inertia_1", p.inertia[0]);
+        visit("model.inertia_2", p.inertia[1]);
+        visit("model.inertia_3", p.inertia[2]);
+        visit("model.arm", p.arm);
+        visit("model.k_s", p.k_s);
+        visit("model.thrust_max", p.thrust_max);
+        visit(
+            "model.actuator_time_constant_s",
+            self.actuator_time_constant_s,
+        );
+        visit("model.delay_steps", self.delay_steps as f64);
+    }
+}
+
+impl ModelTable {
+    /// The parameters the controllers are built with: `vehicle`'s, with this table's on top.
+    pub fn params(&self, vehicle: &Params) -> Params {
+        let mass = self
+            .mass_kg
+            .unwrap_or(vehicle.mass * self.mass_scale.unwrap_or(1.0));
+        let scale = self.inertia_scale.unwrap_or(1.0);
+        Params {
+            inertia: self
+                .inertia_kg_m2
+                .unwrap_or(vehicle.inertia.map(|i| i * scale)),
+            mass,
+            thrust_max: self.thrust_max_n.unwrap_or(vehicle.thrust_max),
+            k_s: self.k_s_m.unwrap_or(vehicle.k_s),
+            arm: self.arm_m.unwrap_or(vehicle.arm),
+            ..*vehicle
+        }
+    }
+
+    /// The whole model: [`ModelTable::params`] and the actuators it assumes, defaulting to the
+    /// truth's `time_constant_s` and `delay_steps` of `[actuators]`.
+    pub fn resolve(&self, vehicle: &Params, actuators: &ActuatorConfig) -> ControllerModel {
+        ControllerModel {
+            params: self.params(vehicle),
+            actuator_time_constant_s: self
+                .actuator_time_constant_s
+                .unwrap_or(actuators.time_constant_s),
+            delay_steps: self.delay_steps.unwrap_or(actuators.delay_steps),
+        }
+    }
+
+    /// Check every key that is set (relative to the table), and that the model can hover.
+    /// Ranges: `mass_kg` (0, 1e4], `mass_scale`, `inertia_scale` (0, 100], `inertia_kg_m2[i]`
+    /// (0, 1e4], `arm_m`, `k_s_m` (0, 100], `thrust_max_n` (0, 1e5], `actuator_time_constant_s`
+    /// [0, 10], `delay_steps` [0, 32].
+    pub fn validate(&self, vehicle: &Params) -> Result<(), ConfigError> {
+        if let Some(v) = self.mass_kg {
+            above("mass_kg", v, 0.0, 1e4)?;
+        }
+        if let Some(v) = self.mass_scale {
+            above("mass_scale", v, 0.0, 100.0)?;
+            if self.mass_kg.is_some() {
+                return Err(ConfigError::new(
+                    "mass_scale",
+                    "set either mass_kg or mass_scale, not both",
+                ));
+            }
+        }
+        if let Some(a) = self.inertia_kg_m2 {
+            for (i, v) in a.iter().enumerate() {
+                above(&format!("inertia_kg_m2[{i}]"), *v, 0.0, 1e4)?;
+            }
+        }
+        if let Some(v) = self.inertia_scale {
+            above("inertia_scale", v, 0.0, 100.0)?;
+            if self.inertia_kg_m2.is_some() {
+                return Err(ConfigError::new(
+                    "inertia_scale",
+                    "set either inertia_kg_m2 or inertia_scale, not both",
+                ));
+            }
+        }
+        if let Some(v) = self.arm_m {
+            above("arm_m", v, 0.0, 100.0)?;
+        }
+        if let Some(v) = self.k_s_m {
+            above("k_s_m", v, 0.0, 100.0)?;
+        }
+        if let Some(v) = self.thrust_max_n {
+            above("thrust_max_n", v, 0.0, 1e5)?;
+        }
+        if let Some(v) = self.actuator_time_constant_s {
+            in_range("actuator_time_constant_s", v, 0.0, 10.0)?;
+        }
+        if let Some(v) = self.delay_steps.filter(|v| *v > MAX_DELAY_STEPS) {
+            return Err(ConfigError::new(
+                "delay_steps",
+                format!("must be at most {MAX_DELAY_STEPS} control periods (got {v})"),
+            ));
+        }
+        let p = self.params(vehicle);
+        let hover = p.hover_thrust_per_rotor();
+        if hover >= p.thrust_max {
+            return Err(ConfigError::new(
+                if self.thrust_max_n.is_some() {
+                    "thrust_max_n"
+                } else if self.mass_scale.is_some() {
+                    "mass_scale"
+                } else {
+                    "mass_kg"
+                },
+                format!(
+                    "the model hovers at {hover:.3} N per rotor, at or above its thrust limit of {:.3} N",
+                    p.thrust_max
+                ),
+            ));
+        }
         Ok(())
     }
 }
@@ -345,7 +530,13 @@ impl NeuralSmcTable {
     /// The configuration: `neuroquad-core`'s defaults with this table's keys on top (initial
     /// weights are the default's; the simulator draws them from the run's seed).
     pub fn config(&self) -> NeuralSmcConfig {
-        let d = NeuralSmcConfig::default();
+        self.config_over(NeuralSmcConfig::default())
+    }
+
+    /// The configuration `d` (a preset's, e.g. [`NeuralSmcConfig::vehicle`]) with this
+    /// table's keys on top: a key the scenario sets wins over the preset's value, so each
+    /// option of a preset can be turned off in turn (the ablations).
+    pub fn config_over(&self, d: NeuralSmcConfig) -> NeuralSmcConfig {
         NeuralSmcConfig {
             structure: match self.structure {
                 None => d.structure,
@@ -482,7 +673,12 @@ pub struct Se3Table {
 impl Se3Table {
     /// The design: [`Se3Design::DEFAULT`] with this table's keys on top.
     pub fn design(&self) -> Se3Design {
-        let d = Se3Design::DEFAULT;
+        self.design_over(Se3Design::DEFAULT)
+    }
+
+    /// `base` with this table's keys on top (`se3-tuned` starts from its own tuned poles).
+    pub fn design_over(&self, base: Se3Design) -> Se3Design {
+        let d = base;
         Se3Design {
             pos_wn: self.pos_wn_rad_s.unwrap_or(d.pos_wn),
             pos_zeta: self.pos_zeta.unwrap_or(d.pos_zeta),
@@ -503,6 +699,11 @@ impl Se3Table {
     /// Check every key that is set, and that the sampled attitude loop of the resulting gains
     /// is stable at the vehicle's `Ts` and inertia.
     pub fn validate(&self, params: &Params) -> Result<(), ConfigError> {
+        self.validate_over(params, Se3Design::DEFAULT)
+    }
+
+    /// [`Se3Table::validate`] for the design [`Se3Table::design_over`] `base` gives.
+    pub fn validate_over(&self, params: &Params, base: Se3Design) -> Result<(), ConfigError> {
         let opt = |key: &str, v: Option<f64>, f: &dyn Fn(&str, f64) -> Result<f64, ConfigError>| {
             v.map_or(Ok(()), |v| f(key, v).map(|_| ()))
         };
@@ -545,7 +746,7 @@ impl Se3Table {
         // neither: the default design's stability at an unusual `Ts` is the baseline's
         // property, not an input error).
         if self.att_wn_rad_s.is_some() || self.att_zeta.is_some() {
-            let gains = Se3Gains::from_design(params, &self.design());
+            let gains = Se3Gains::from_design(params, &self.design_over(base));
             let rho = gains.attitude_zoh_pole_radius(params);
             if rho >= 1.0 {
                 return Err(ConfigError::new(

@@ -1,11 +1,16 @@
 //! The controllers a scenario can name, configured by its `[controller]` tables ([`config`])
-//! and built from the nominal parameters and the run's seed.
+//! and built from the parameters they believe (`[controller.model]`) and the run's seed.
 //!
 //! Controllers come in families, one table each: `[controller.neural_smc]` configures
-//! `neural-smc` and its presets `neural-smc-literal` (eq. 6 as printed) and `nominal-smc` (no
-//! learning), `[controller.se3]` the SE(3) baseline. Every table is validated whichever
+//! `neural-smc` and its presets `neural-smc-vehicle` (the default: the paper's law with the
+//! options that fly a real vehicle), `neural-smc-literal` (eq. 6 as printed) and `nominal-smc`
+//! (no learning), `[controller.se3]` the SE(3) baseline, `[controller.se3_tuned]` the tuned SE(3)
+//! baseline `se3-tuned` ([`se3_tuned`]). Every table is validated whichever
 //! controller flies, and used whenever a controller of its family flies, so `--controller NAME`
 //! and `neuroquad compare` (every controller on the same scenario) read the same settings.
+//!
+//! Every controller is built from the parameters of `[controller.model]` (what it believes:
+//! by default the true `[vehicle]`), never from the truth directly.
 //!
 //! Construction is the only place a controller touches the heap (one `Box`); stepping does not.
 //! Random initial values (the RHONN's initial weights) are drawn here, from the run's seed, so
@@ -15,23 +20,34 @@
 //! arm in [`resolve`] and [`ControllerSpec::build`], and its table in [`config`].
 
 pub mod config;
+pub mod se3_tuned;
 
-pub use config::{ControllerConfig, NeuralSmcTable, Se3Table};
+pub use config::{ControllerConfig, ControllerModel, ModelTable, NeuralSmcTable, Se3Table};
+pub use se3_tuned::Se3TunedTable;
 
 use crate::error::ConfigError;
-use neuroquad_core::neural::{NeuralSmc, NeuralSmcConfig};
+use neuroquad_core::neural::{ActuatorModel, NeuralSmc, NeuralSmcConfig};
 use neuroquad_core::params::Params;
 use neuroquad_core::rhonn::Structure;
 use neuroquad_core::se3::{Se3Controller, Se3Design};
+use neuroquad_core::se3_tuned::{ActuatorBelief, Se3Tuned, Se3TunedDesign};
 use neuroquad_core::Controller;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 /// Names accepted by `--controller` and `[controller] name`, in the order comparisons list them.
-pub const NAMES: &[&str] = &["neural-smc", "neural-smc-literal", "nominal-smc", "se3"];
+pub const NAMES: &[&str] = &[
+    "neural-smc-vehicle",
+    "neural-smc",
+    "neural-smc-literal",
+    "nominal-smc",
+    "se3",
+    "se3-tuned",
+];
 
-/// The controller used when a scenario names none.
-pub const DEFAULT: &str = "neural-smc";
+/// The controller used when a scenario names none: the paper's law made to fly the real
+/// vehicle (`neural-smc-vehicle`). The paper scenarios name `neural-smc` explicitly.
+pub const DEFAULT: &str = "neural-smc-vehicle";
 
 /// A controller that can be sent to a worker thread.
 pub type BoxedController = Box<dyn Controller + Send>;
@@ -56,6 +72,13 @@ pub enum ControllerSpec {
         /// The design its gains are derived from.
         design: Se3Design,
     },
+    /// The tuned SE(3) baseline `se3-tuned`.
+    Se3Tuned {
+        /// Its design (`[controller.se3_tuned]` over the tuned defaults).
+        design: Se3TunedDesign,
+        /// What it believes about its actuators.
+        belief: ActuatorBelief,
+    },
 }
 
 impl ControllerSpec {
@@ -64,16 +87,21 @@ impl ControllerSpec {
         match self {
             ControllerSpec::NeuralSmc { name, .. } => name,
             ControllerSpec::Se3 { .. } => "se3",
+            ControllerSpec::Se3Tuned { .. } => "se3-tuned",
         }
     }
 
-    /// Build the controller for a vehicle with nominal parameters `params`.
+    /// Build the controller for a vehicle it believes has the parameters `params` (the
+    /// scenario's [`ControllerModel::params`]).
     pub fn build(&self, params: Params) -> BoxedController {
         match self {
             ControllerSpec::NeuralSmc { name, config } => {
                 Box::new(NeuralSmc::new(params, *config).named(name))
             }
             ControllerSpec::Se3 { design } => Box::new(Se3Controller::from_design(params, design)),
+            ControllerSpec::Se3Tuned { design, belief } => {
+                Box::new(Se3Tuned::new(params, *design, *belief))
+            }
         }
     }
 }
@@ -92,11 +120,30 @@ fn initial_weights(seed: u64) -> [f64; 9] {
 pub fn resolve(
     name: &str,
     cfg: &ControllerConfig,
+    model: &ControllerModel,
     seed: u64,
 ) -> Result<ControllerSpec, ConfigError> {
-    let neural =
-        |name: &'static str, config: NeuralSmcConfig| ControllerSpec::NeuralSmc { name, config };
+    // Every controller of the family is told the actuators `[controller.model]` believes in;
+    // only the vehicle options use them.
+    let actuator = ActuatorModel {
+        time_constant_s: model.actuator_time_constant_s,
+        delay_steps: model.delay_steps,
+    };
+    let neural = |name: &'static str, config: NeuralSmcConfig| ControllerSpec::NeuralSmc {
+        name,
+        config: NeuralSmcConfig { actuator, ..config },
+    };
     match name {
+        // The paper's law with every option beyond it on (lag and delay compensation, reaching
+        // laws, rate observer, speed terms, ...); each is a key of the table, so a scenario
+        // can turn any of them off.
+        "neural-smc-vehicle" => Ok(neural(
+            "neural-smc-vehicle",
+            NeuralSmcConfig {
+                initial_weights: initial_weights(seed),
+                ..cfg.neural_smc.config_over(NeuralSmcConfig::vehicle())
+            },
+        )),
         "neural-smc" => Ok(neural(
             "neural-smc",
             NeuralSmcConfig {
@@ -126,7 +173,20 @@ pub fn resolve(
         "se3" => Ok(ControllerSpec::Se3 {
             design: cfg.se3.design(),
         }),
+        "se3-tuned" => Ok(ControllerSpec::Se3Tuned {
+            design: cfg.se3_tuned.design(),
+            belief: actuator_belief(model),
+        }),
         other => Err(unknown(other)),
+    }
+}
+
+/// What the controllers are told about their actuators: the rotor time constant and the delay
+/// of `[controller.model]` (by default the truth's `[actuators]`).
+pub fn actuator_belief(model: &ControllerModel) -> ActuatorBelief {
+    ActuatorBelief {
+        time_constant_s: model.actuator_time_constant_s,
+        delay_steps: u32::try_from(model.delay_steps).unwrap_or(u32::MAX),
     }
 }
 
@@ -138,13 +198,13 @@ pub fn unknown(name: &str) -> ConfigError {
     )
 }
 
-/// Build the controller called `name` for a vehicle with nominal parameters `params`, with the
+/// Build the controller called `name` for the vehicle it believes in (`model`), with the
 /// `[controller]` tables `cfg` and the controller seed `seed`.
 pub fn build(
     name: &str,
     cfg: &ControllerConfig,
-    params: Params,
+    model: &ControllerModel,
     seed: u64,
 ) -> Result<BoxedController, ConfigError> {
-    Ok(resolve(name, cfg, seed)?.build(params))
+    Ok(resolve(name, cfg, model, seed)?.build(model.params))
 }

@@ -11,7 +11,8 @@
 //!
 //! Identification error compares the identifier's one-step prediction of `x_{k+1}` (made at `k`
 //! with the inputs it commanded) with the true state at `k+1`, per state group, in the group's
-//! own units (rad, rad/s, m, m/s).
+//! own units (rad, rad/s, m, m/s). Estimation error compares the state the controller received
+//! at `k` (the estimator's output) with the true state at `k`, in the same groups.
 
 use nalgebra::Vector3;
 use neuroquad_core::math::wrap_pi;
@@ -19,7 +20,8 @@ use neuroquad_core::reference::RefPoint;
 use neuroquad_core::state::{State, Thrusts};
 use serde::Serialize;
 
-/// Root-mean-square identification error per state group.
+/// Root-mean-square error per state group (identification: `ident_rmse`; estimation:
+/// `est_rmse`).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct IdentRmse {
     /// phi, theta, psi, rad.
@@ -61,6 +63,8 @@ pub struct Metrics {
     whole: Extremes,
     ident_sq: [f64; 4],
     n_ident: usize,
+    est_sq: [f64; 4],
+    n_est: usize,
     phases: Vec<MassPhase>,
     phase_sum: f64,
     phase_n: usize,
@@ -68,8 +72,11 @@ pub struct Metrics {
     step_sum: f64,
     step_n: usize,
     lap_period: Option<f64>,
-    /// Per lap: sum of squared position errors and sample count (the laps scored so far).
-    laps: Vec<(f64, usize)>,
+    /// Per lap: sum of squared position errors (the laps scored so far); becomes the report's
+    /// `lap_rmse_m` in place, so finishing a run allocates no more than it did at the start.
+    laps: Vec<f64>,
+    /// Per lap: the samples scored.
+    lap_n: Vec<usize>,
 }
 
 /// The laps of a path repeating every `period_s` flown to their end by `t_end_s` when laps
@@ -140,6 +147,8 @@ impl Metrics {
             whole: Extremes::EMPTY,
             ident_sq: [0.0; 4],
             n_ident: 0,
+            est_sq: [0.0; 4],
+            n_est: 0,
             phases: vec![MassPhase {
                 mass_kg,
                 t_start_s: 0.0,
@@ -153,13 +162,23 @@ impl Metrics {
             step_n: 0,
             lap_period: None,
             laps: Vec::new(),
+            lap_n: Vec::new(),
         }
     }
 
     /// Also score the position error lap by lap, for a path that repeats every `period_s`
-    /// seconds (`None` or a non-positive period: no laps).
-    pub fn with_laps(mut self, period_s: Option<f64>) -> Self {
+    /// seconds (`None` or a non-positive period: no laps), in a run that ends at `t_end_s`.
+    /// The laps' accumulators are reserved here, so the loop never allocates.
+    pub fn with_laps(mut self, period_s: Option<f64>, t_end_s: f64) -> Self {
         self.lap_period = period_s.filter(|p| p.is_finite() && *p > 0.0);
+        if let Some(p) = self.lap_period {
+            let laps = ((t_end_s - self.settle_s).max(0.0) / p).ceil();
+            // A huge count (a tiny period) only loses the reservation, not correctness.
+            if laps.is_finite() && laps < 1e6 {
+                self.laps.reserve(laps as usize + 1);
+                self.lap_n.reserve(laps as usize + 1);
+            }
+        }
         self
     }
 
@@ -217,10 +236,11 @@ impl Metrics {
             // The 1e-9 guards a sample that lands on a lap boundary by rounding.
             let lap = ((t - self.settle_s) / period + 1e-9).floor().max(0.0) as usize;
             if self.laps.len() <= lap {
-                self.laps.resize(lap + 1, (0.0, 0));
+                self.laps.resize(lap + 1, 0.0);
+                self.lap_n.resize(lap + 1, 0);
             }
-            self.laps[lap].0 += en * en;
-            self.laps[lap].1 += 1;
+            self.laps[lap] += en * en;
+            self.lap_n[lap] += 1;
         }
         self.n_scored += 1;
         self.pos_sq += en * en;
@@ -234,49 +254,38 @@ impl Metrics {
             self.phase_n += 1;
         }
         if let Some(p) = predicted {
-            let d = |a: Vector3<f64>, b: Vector3<f64>| (a - b).norm_squared();
-            self.ident_sq[0] += d(
-                Vector3::new(
-                    wrap_pi(x.phi - p.phi),
-                    wrap_pi(x.theta - p.theta),
-                    wrap_pi(x.psi - p.psi),
-                ),
-                Vector3::zeros(),
-            );
-            self.ident_sq[1] += d(x.rates(), p.rates());
-            self.ident_sq[2] += d(x.position(), p.position());
-            self.ident_sq[3] += d(x.velocity_body(), p.velocity_body());
+            add_group_errors(&mut self.ident_sq, x, p);
             self.n_ident += 1;
         }
+    }
+
+    /// Score the estimate `est` the controller received at `t` against the true state `x`
+    /// (scored from `settle_s` on).
+    pub fn record_estimate(&mut self, t: f64, x: &State, est: &State) {
+        if t + 1e-9 < self.settle_s {
+            return;
+        }
+        add_group_errors(&mut self.est_sq, x, est);
+        self.n_est += 1;
     }
 
     /// Finish at time `t_end` and produce the numbers.
     pub fn finish(mut self, t_end: f64) -> MetricsReport {
         self.close_phase(t_end);
         let n = self.n_scored.max(1) as f64;
-        let ident = if self.n_ident > 0 {
-            // Per group: RMS over time of the 3-vector's norm, divided by sqrt(3) so the number
-            // reads as a per-component RMS.
-            let m = (self.n_ident * 3) as f64;
-            Some(IdentRmse {
-                attitude_rad: (self.ident_sq[0] / m).sqrt(),
-                rates_rad_s: (self.ident_sq[1] / m).sqrt(),
-                position_m: (self.ident_sq[2] / m).sqrt(),
-                velocity_m_s: (self.ident_sq[3] / m).sqrt(),
-            })
-        } else {
-            None
-        };
+        let ident = group_rmse(&self.ident_sq, self.n_ident);
+        let est = group_rmse(&self.est_sq, self.n_est);
         let scored = self.n_scored > 0;
         let nan_if = |v: f64| if scored { v } else { f64::NAN };
         let lap_rmse_m = match self.lap_period {
             Some(period) => {
                 let complete = complete_laps(self.settle_s, t_end, period);
-                self.laps
-                    .iter()
-                    .take(complete)
-                    .map(|(sq, n)| (sq / (*n).max(1) as f64).sqrt())
-                    .collect()
+                let mut laps = core::mem::take(&mut self.laps);
+                laps.truncate(complete);
+                for (sq, n) in laps.iter_mut().zip(&self.lap_n) {
+                    *sq = (*sq / (*n).max(1) as f64).sqrt();
+                }
+                laps
             }
             None => Vec::new(),
         };
@@ -309,6 +318,7 @@ impl Metrics {
                 0.0
             },
             ident_rmse: ident,
+            est_rmse: est,
             mass_phases: self.phases,
             scored_steps: self.n_scored,
             lap_rmse_m,
@@ -348,6 +358,9 @@ pub struct MetricsReport {
     pub saturated_frac_whole_run: f64,
     /// Identification error, for controllers with an identifier.
     pub ident_rmse: Option<IdentRmse>,
+    /// Estimation error of the state the controller received (`None` when it received the
+    /// truth).
+    pub est_rmse: Option<IdentRmse>,
     /// Mean thrust per mass phase.
     pub mass_phases: Vec<MassPhase>,
     /// Steps that entered the tracking scores.
@@ -355,6 +368,36 @@ pub struct MetricsReport {
     /// Position error RMS of each lap of a periodic path flown to its end, m (empty for paths
     /// that do not repeat).
     pub lap_rmse_m: Vec<f64>,
+}
+
+/// Add the squared error of `est` against `x` per state group (attitude wrapped) to `sq`.
+fn add_group_errors(sq: &mut [f64; 4], x: &State, est: &State) {
+    let d = |a: Vector3<f64>, b: Vector3<f64>| (a - b).norm_squared();
+    sq[0] += d(
+        Vector3::new(
+            wrap_pi(x.phi - est.phi),
+            wrap_pi(x.theta - est.theta),
+            wrap_pi(x.psi - est.psi),
+        ),
+        Vector3::zeros(),
+    );
+    sq[1] += d(x.rates(), est.rates());
+    sq[2] += d(x.position(), est.position());
+    sq[3] += d(x.velocity_body(), est.velocity_body());
+}
+
+/// Per group: RMS over `n` samples of the 3-vector's norm, divided by sqrt(3) so the number
+/// reads as a per-component RMS (`None` without samples).
+fn group_rmse(sq: &[f64; 4], n: usize) -> Option<IdentRmse> {
+    (n > 0).then(|| {
+        let m = (n * 3) as f64;
+        IdentRmse {
+            attitude_rad: (sq[0] / m).sqrt(),
+            rates_rad_s: (sq[1] / m).sqrt(),
+            position_m: (sq[2] / m).sqrt(),
+            velocity_m_s: (sq[3] / m).sqrt(),
+        }
+    })
 }
 
 #[cfg(test)]
