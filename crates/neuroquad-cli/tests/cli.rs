@@ -104,7 +104,13 @@ fn scenarios_lists_the_builtins() {
     let names: Vec<&str> = s.lines().map(|l| l.split('\t').next().unwrap()).collect();
     assert_eq!(
         names,
-        ["rossler", "circle_wind", "rossler_real", "circle_wind_real"]
+        [
+            "rossler",
+            "circle_wind",
+            "rossler_real",
+            "circle_wind_real",
+            "circle_fast"
+        ]
     );
 }
 

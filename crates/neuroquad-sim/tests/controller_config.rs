@@ -102,6 +102,34 @@ fn every_bad_key_or_value_names_its_dotted_key() {
             "[controller.neural_smc.ekf_velocity]\nqq = 1.0",
             "controller.neural_smc.ekf_velocity.qq",
         ),
+        (
+            "[controller.neural_smc]\nlag_inversion_share = 1.5",
+            "controller.neural_smc.lag_inversion_share",
+        ),
+        (
+            "[controller.neural_smc]\nreaching_rot = [0.5, 1.0, 0.5]",
+            "controller.neural_smc.reaching_rot[1]",
+        ),
+        (
+            "[controller.neural_smc]\nreaching_climb = -0.1",
+            "controller.neural_smc.reaching_climb",
+        ),
+        (
+            "[controller.neural_smc]\nrate_observer_gain = 0.0",
+            "controller.neural_smc.rate_observer_gain",
+        ),
+        (
+            "[controller.neural_smc]\nv1_rate_max = 0.0",
+            "controller.neural_smc.v1_rate_max",
+        ),
+        (
+            "[controller.neural_smc]\nv2_rate_max = nan",
+            "controller.neural_smc.v2_rate_max",
+        ),
+        (
+            "[controller.neural_smc]\nlag_compensation = 1",
+            "controller.neural_smc.lag_compensation",
+        ),
         ("[controller.se3]\npos_wnn = 2.0", "controller.se3.pos_wnn"),
         (
             "[controller.se3]\nmin_lift_fraction = 1.5",
@@ -275,4 +303,33 @@ fn dotted_settings_reach_the_flying_controller() {
         Scenario::from_value(v).unwrap_err().field,
         "controller.neural_smc.k3"
     );
+}
+
+#[test]
+fn the_vehicle_preset_is_the_core_preset_and_a_written_key_wins_over_it() {
+    let spec = |s: &Simulation| match s.controller_spec(Some("neural-smc-vehicle")).unwrap() {
+        ControllerSpec::NeuralSmc { config, .. } => config,
+        other => panic!("{other:?}"),
+    };
+    let plain = spec(&sim(""));
+    let preset = NeuralSmcConfig::vehicle();
+    assert_eq!(
+        NeuralSmcConfig {
+            initial_weights: preset.initial_weights,
+            actuator: preset.actuator,
+            ..plain
+        },
+        preset
+    );
+    // The believed actuators are [controller.model]'s.
+    let s = sim("[actuators]\ntime_constant_s = 0.04\ndelay_steps = 2");
+    assert_eq!(spec(&s).actuator.time_constant_s, 0.04);
+    assert_eq!(spec(&s).actuator.delay_steps, 2);
+    // One option off, the others as the preset has them.
+    let off = spec(&sim(
+        "[controller.neural_smc]\nlag_compensation = false\nv1_rate_max = 0.2",
+    ));
+    assert!(!off.lag_compensation && off.delay_compensation && off.train_on_delivered);
+    assert_eq!(off.v_rate_max, [0.2, f64::INFINITY]);
+    assert_eq!(off.reaching_rot, preset.reaching_rot);
 }

@@ -325,8 +325,10 @@ fn every_plant_parameter_is_recorded_in_the_summary() {
             assert_eq!(summary.params.get(k), Some(&v), "{}: `{k}`", b.name);
             m += 1;
         });
-        // White noise 4 + model 9, and for the real vehicle IMU 7 + mocap 6.
-        assert_eq!(m, if b.paper { 13 } else { 26 }, "{}", b.name);
+        // White noise 4 + model 9, and for the real vehicle IMU 7 + mocap 6 (circle_fast
+        // has the paper scenarios' white noise).
+        let real = b.name.ends_with("_real");
+        assert_eq!(m, if real { 26 } else { 13 }, "{}", b.name);
         assert!(summary.params.contains_key("estimator.kind_ekf"));
     }
 }

@@ -15,8 +15,8 @@ pub struct RunArgs {
     /// Output folder; the run writes into OUT/<scenario>/.
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
-    /// Controller to fly (overrides the scenario's `[controller] name`): neural-smc,
-    /// neural-smc-literal, nominal-smc or se3.
+    /// Controller to fly (overrides the scenario's `[controller] name`): neural-smc-vehicle
+    /// (the default), neural-smc, neural-smc-literal, nominal-smc, se3 or se3-tuned.
     #[arg(long)]
     pub controller: Option<String>,
     /// Seed (overrides the scenario's `seed`).

@@ -124,14 +124,18 @@ impl NeuralSmcConfig {
     ///
     /// * `delay_compensation`, `lag_compensation` (half the end-of-period inverse,
     ///   `lag_inversion_share = 0.5`), `train_on_delivered`;
-    /// * reaching laws `Λ = 0.5` (roll, pitch, yaw) and `λ = 0.6` (climb) instead of the
+    /// * reaching laws `Λ = 0.6` (roll, pitch, yaw) and `λ = 0.6` (climb) instead of the
     ///   one-step reach, and `K1 = 0.7` so the attitude loop keeps its speed over the slower
-    ///   rate loop: the one-step reach has no margin for an error in the assumed delay;
+    ///   rate loop: the one-step reach has no margin for an error in the assumed delay, and
+    ///   `Λ = 0.5` rings at 7.5 Hz when the believed delay is one period long;
     /// * the body-rate observer at `L = 0.3`, and the rate neurons' EKF tuned to the gyro's
     ///   noise (`R = 6e-5 (rad/s)²`: twice the variance of a BMI088's per-step rate noise,
     ///   5.5e-3 rad/s; `Q = R / 10`), like the velocity neurons' (`Q = 10, R = 1` copies the
     ///   noise into the weights and the moments);
-    /// * the speed terms and the moving-target tilt shaper (fast repeated flight).
+    /// * the speed terms and the moving-target tilt shaper (fast repeated flight);
+    /// * no rate bound (`v_rate_max` infinite): bounding the change of `v1` per step turns the
+    ///   one-step sliding mode into a slew-limited loop that diverges (0.1 rad/s lost the
+    ///   vehicle in 1.2 s on `circle_wind_real`); the reaching laws bound it in effect.
     pub fn vehicle() -> Self {
         let d = NeuralSmcConfig::default();
         NeuralSmcConfig {
@@ -150,7 +154,7 @@ impl NeuralSmcConfig {
             lag_compensation: true,
             lag_inversion_share: 0.5,
             train_on_delivered: true,
-            reaching_rot: [0.5; 3],
+            reaching_rot: [0.6; 3],
             reaching_climb: 0.6,
             rate_observer_gain: 0.3,
             ..d

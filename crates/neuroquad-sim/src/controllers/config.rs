@@ -5,9 +5,9 @@
 //!
 //! ```toml
 //! [controller]
-//! name = "neural-smc"        # overridden by --controller; default neural-smc
+//! name = "neural-smc"        # overridden by --controller; default neural-smc-vehicle
 //!
-//! [controller.neural_smc]    # neural-smc, neural-smc-literal, nominal-smc
+//! [controller.neural_smc]    # neural-smc, neural-smc-vehicle, neural-smc-literal, nominal-smc
 //! k1 = 0.8                   # one number for every axis, or [roll, pitch, yaw]
 //! k2 = [0.95, 0.95, 0.95]
 //! k3 = 0.9
@@ -37,7 +37,8 @@
 //! [0, 1e12]; SE(3) `pos_wn_rad_s` (0, 100], `pos_zeta`, `att_zeta` (0, 10], `pos_wi_rad_s`
 //! [0, 100], `att_wn_rad_s` (0, 1000], `max_tilt_deg` (0, 90), `integral_error_limit_m`
 //! [0, 100], `integral_force_fraction` [0, 10], `min_lift_fraction` (0, 1); speed terms'
-//! `ekf_speed.p0` (0, 1e12], `ekf_speed.q` [0, 1e12].
+//! `ekf_speed.p0` (0, 1e12], `ekf_speed.q` [0, 1e12]; the options beyond the paper: see
+//! [`super::neural_smc`].
 //!
 //! Every key is optional: a missing key takes the controller's own default from
 //! `neuroquad-core` (the one place defaults are written), so an empty table flies exactly the
@@ -45,13 +46,10 @@
 //! family flies; the presets `neural-smc-literal` and `nominal-smc` fix a few keys over it (see
 //! [`super::resolve`]), and the values that really flew are in `summary.json`'s `ctrl.*` params.
 
-use crate::error::{above, count, in_range, positive, ConfigError};
+use crate::error::{above, in_range, positive, ConfigError};
 use crate::plant::actuator::{ActuatorConfig, MAX_DELAY_STEPS};
-use neuroquad_core::block::BlockGains;
-use neuroquad_core::ekf::{EkfConfig, SpeedEkfConfig};
-use neuroquad_core::neural::{AngleLaw, NeuralSmcConfig};
+use neuroquad_core::ekf::EkfConfig;
 use neuroquad_core::params::Params;
-use neuroquad_core::rhonn::Structure;
 use neuroquad_core::se3::{Se3Design, Se3Gains};
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
@@ -283,7 +281,7 @@ impl Gain3 {
     }
 
     /// Check each value with `check`, naming `key` (scalar) or `key[i]` (array) as written.
-    fn check(
+    pub(crate) fn check(
         &self,
         key: &str,
         check: impl Fn(&str, f64) -> Result<(), ConfigError>,
@@ -384,7 +382,7 @@ impl EkfTable {
         }
     }
 
-    fn validate(&self, base: EkfConfig) -> Result<(), ConfigError> {
+    pub(crate) fn validate(&self, base: EkfConfig) -> Result<(), ConfigError> {
         let c = self.config(base);
         above("eta", c.eta, 0.0, 10.0)?;
         above("p0", c.p0, 0.0, 1e12)?;
@@ -411,239 +409,7 @@ impl EkfTable {
     }
 }
 
-/// `[controller.neural_smc.ekf_speed]`: the speed terms' weights in the velocity neurons'
-/// joint filters (`R`, `η` and the eigenvalue bounds are `ekf_velocity`'s); a missing key
-/// keeps the core's default.
-#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SpeedEkfTable {
-    /// Initial variance of each speed-term weight, > 0.
-    pub p0: Option<f64>,
-    /// Random-walk variance per step of each speed-term weight, >= 0.
-    pub q: Option<f64>,
-}
-
-impl SpeedEkfTable {
-    /// `base` with this table's keys on top.
-    pub fn config(&self, base: SpeedEkfConfig) -> SpeedEkfConfig {
-        SpeedEkfConfig {
-            p0: self.p0.unwrap_or(base.p0),
-            q: self.q.unwrap_or(base.q),
-        }
-    }
-
-    fn validate(&self) -> Result<(), ConfigError> {
-        if let Some(v) = self.p0 {
-            above("p0", v, 0.0, 1e12)?;
-        }
-        if let Some(v) = self.q {
-            in_range("q", v, 0.0, 1e12)?;
-        }
-        Ok(())
-    }
-}
-
-/// `[controller.neural_smc]`: the paper's controller (RHONN + EKF, block control, saturated
-/// sliding mode) and its presets. Each key is a field of [`NeuralSmcConfig`]; see its docs.
-#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct NeuralSmcTable {
-    /// RHONN rate-neuron structure: `"rate-carry"` or `"literal"`.
-    pub structure: Option<StructureKey>,
-    /// `K1`, attitude error contraction per step, in (0, 1): one number or `[roll, pitch, yaw]`.
-    pub k1: Option<Gain3>,
-    /// `K2`, position error contraction per step, in (0, 1): one number or `[x, y, z]`.
-    pub k2: Option<Gain3>,
-    /// `k3`, horizontal velocity error contraction per step of the tilt law, in (0, 1).
-    pub k3: Option<f64>,
-    /// Angle-reference law: `"look-ahead"` or `"held-one-step"`.
-    pub angle_law: Option<AngleLawKey>,
-    /// Zero-order-hold correction of block C's velocity references.
-    pub zoh_correction: Option<bool>,
-    /// Sigmoid slope `β` of the high-order terms, > 0.
-    pub beta: Option<f64>,
-    /// Largest roll or pitch reference, degrees, in (0, 90).
-    pub tilt_max_deg: Option<f64>,
-    /// Apply the tilt limit to the total tilt (cone) instead of each axis.
-    pub tilt_cone: Option<bool>,
-    /// Share of the sliding mode's budget the references' own motion may use, > 0 (`inf`: no
-    /// shaping).
-    pub tilt_accel_share: Option<f64>,
-    /// Moment budget `τ_max` of the rotational sliding mode, N m, > 0.
-    pub tau_max_nm: Option<f64>,
-    /// Low-pass time constant of the learned terms used by the control law, s, >= 0.
-    pub disturbance_tau_s: Option<f64>,
-    /// Train the weights on-line.
-    pub learning: Option<bool>,
-    /// Steps after start during which the law uses the nominal drift.
-    pub warmup_steps: Option<u32>,
-    /// EKF of the rate neurons `x4..x6`.
-    pub ekf: EkfTable,
-    /// EKF of the velocity neurons `x10..x12`.
-    pub ekf_velocity: EkfTable,
-    /// Beyond the paper: speed-dependent terms `Ts |v| v_i`, `Ts v_i` in the velocity neurons
-    /// (drag, blade flapping), default off.
-    pub speed_terms: Option<bool>,
-    /// The speed terms' weights in the velocity neurons' EKF.
-    pub ekf_speed: SpeedEkfTable,
-    /// Beyond the paper: shape the tilt references relative to their targets' motion.
-    pub shape_moving_target: Option<bool>,
-    /// Vehicle option: run the law `D` periods ahead with the commands in flight.
-    pub delay_compensation: Option<bool>,
-    /// Vehicle option: invert the believed rotor lag.
-    pub lag_compensation: Option<bool>,
-    /// Share of the lag inverse, in [0, 1].
-    pub lag_inversion_share: Option<f64>,
-    /// Vehicle option: train the identifier on the estimated delivered thrust.
-    pub train_on_delivered: Option<bool>,
-    /// Rotational reaching law, in [0, 1): one number or `[roll, pitch, yaw]`.
-    pub reaching_rot: Option<Gain3>,
-    /// Climb-rate reaching law, in [0, 1).
-    pub reaching_climb: Option<f64>,
-    /// Gain of the body-rate observer, in (0, 1] (1: the measured rates).
-    pub rate_observer_gain: Option<f64>,
-    /// Rate bounds `[δ1, δ2]` of the controls per step (inf: none).
-    pub v_rate_max: Option<Gain2>,
-}
-
-/// One number for both reaching laws, or `[rotational, climb]`.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(untagged)]
-pub enum Gain2 {
-    /// Both.
-    All(f64),
-    /// `[rotational, climb]`.
-    Each([f64; 2]),
-}
-
-impl Gain2 {
-    /// The two values.
-    pub fn values(&self) -> [f64; 2] {
-        match *self {
-            Gain2::All(v) => [v; 2],
-            Gain2::Each(a) => a,
-        }
-    }
-}
-
-impl NeuralSmcTable {
-    /// The configuration: `neuroquad-core`'s defaults with this table's keys on top (initial
-    /// weights are the default's; the simulator draws them from the run's seed).
-    pub fn config(&self) -> NeuralSmcConfig {
-        self.config_over(NeuralSmcConfig::default())
-    }
-
-    /// The configuration `d` (a preset's, e.g. [`NeuralSmcConfig::vehicle`]) with this
-    /// table's keys on top: a key the scenario sets wins over the preset's value, so each
-    /// option of a preset can be turned off in turn (the ablations).
-    pub fn config_over(&self, d: NeuralSmcConfig) -> NeuralSmcConfig {
-        NeuralSmcConfig {
-            structure: match self.structure {
-                None => d.structure,
-                Some(StructureKey::Literal) => Structure::Literal,
-                Some(StructureKey::RateCarry) => Structure::RateCarry,
-            },
-            gains: BlockGains {
-                k1: self.k1.map_or(d.gains.k1, |g| g.values()),
-                k2: self.k2.map_or(d.gains.k2, |g| g.values()),
-                k3: self.k3.unwrap_or(d.gains.k3),
-            },
-            ekf: self.ekf.config(d.ekf),
-            ekf_velocity: self.ekf_velocity.config(d.ekf_velocity),
-            disturbance_tau_s: self.disturbance_tau_s.unwrap_or(d.disturbance_tau_s),
-            beta: self.beta.unwrap_or(d.beta),
-            tilt_max_rad: self.tilt_max_deg.map_or(d.tilt_max_rad, f64::to_radians),
-            tilt_cone: self.tilt_cone.unwrap_or(d.tilt_cone),
-            tilt_accel_share: self.tilt_accel_share.unwrap_or(d.tilt_accel_share),
-            tau_max_nm: self.tau_max_nm.unwrap_or(d.tau_max_nm),
-            initial_weights: d.initial_weights,
-            learning: self.learning.unwrap_or(d.learning),
-            angle_law: match self.angle_law {
-                None => d.angle_law,
-                Some(AngleLawKey::LookAhead) => AngleLaw::LookAhead,
-                Some(AngleLawKey::HeldOneStep) => AngleLaw::HeldOneStep,
-            },
-            zoh_correction: self.zoh_correction.unwrap_or(d.zoh_correction),
-            warmup_steps: self.warmup_steps.unwrap_or(d.warmup_steps),
-            speed_terms: self.speed_terms.unwrap_or(d.speed_terms),
-            ekf_speed: self.ekf_speed.config(d.ekf_speed),
-            shape_moving_target: self.shape_moving_target.unwrap_or(d.shape_moving_target),
-            actuator: d.actuator,
-            delay_compensation: self.delay_compensation.unwrap_or(d.delay_compensation),
-            lag_compensation: self.lag_compensation.unwrap_or(d.lag_compensation),
-            lag_inversion_share: self.lag_inversion_share.unwrap_or(d.lag_inversion_share),
-            train_on_delivered: self.train_on_delivered.unwrap_or(d.train_on_delivered),
-            reaching_rot: self.reaching_rot.map_or(d.reaching_rot, |g| g.values()),
-            reaching_climb: self.reaching_climb.unwrap_or(d.reaching_climb),
-            rate_observer_gain: self.rate_observer_gain.unwrap_or(d.rate_observer_gain),
-            v_rate_max: self.v_rate_max.map_or(d.v_rate_max, |g| g.values()),
-        }
-    }
-
-    /// Check every key that is set; errors name it relative to the table.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        let schur = |key: &str, v: f64| {
-            if v > 0.0 && v < 1.0 {
-                Ok(())
-            } else {
-                Err(ConfigError::new(
-                    key,
-                    format!(
-                        "must lie strictly between 0 and 1 (a Schur contraction per step; got {v})"
-                    ),
-                ))
-            }
-        };
-        if let Some(g) = &self.k1 {
-            g.check("k1", schur)?;
-        }
-        if let Some(g) = &self.k2 {
-            g.check("k2", schur)?;
-        }
-        if let Some(v) = self.k3 {
-            schur("k3", v)?;
-        }
-        if let Some(v) = self.beta {
-            above("beta", v, 0.0, 100.0)?;
-        }
-        if let Some(v) = self.tilt_max_deg {
-            positive("tilt_max_deg", v)?;
-            if v >= 90.0 {
-                return Err(ConfigError::new(
-                    "tilt_max_deg",
-                    format!("must be below 90 degrees (got {v})"),
-                ));
-            }
-        }
-        if let Some(v) = self.tilt_accel_share {
-            // `inf` is allowed: it turns the reference shaping off.
-            if v.is_nan() || v <= 0.0 {
-                return Err(ConfigError::new(
-                    "tilt_accel_share",
-                    format!("must be greater than zero (inf turns the shaping off; got {v})"),
-                ));
-            }
-        }
-        if let Some(v) = self.tau_max_nm {
-            above("tau_max_nm", v, 0.0, 100.0)?;
-        }
-        if let Some(v) = self.disturbance_tau_s {
-            in_range("disturbance_tau_s", v, 0.0, 100.0)?;
-        }
-        if let Some(v) = self.warmup_steps {
-            count("warmup_steps", v as usize, 0, 1_000_000)?;
-        }
-        let d = NeuralSmcConfig::default();
-        self.ekf.validate(d.ekf).map_err(|e| e.within("ekf"))?;
-        self.ekf_velocity
-            .validate(d.ekf_velocity)
-            .map_err(|e| e.within("ekf_velocity"))?;
-        self.ekf_speed
-            .validate()
-            .map_err(|e| e.within("ekf_speed"))?;
-        Ok(())
-    }
-}
+pub use super::neural_smc::{NeuralSmcTable, SpeedEkfTable};
 
 /// `[controller.se3]`: the design targets the SE(3) baseline's gains are derived from by pole
 /// placement (see `neuroquad_core::se3::Se3Design`); the derived gains are in `summary.json`.
@@ -769,6 +535,7 @@ impl Se3Table {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use neuroquad_core::neural::NeuralSmcConfig;
 
     #[test]
     fn empty_tables_are_the_core_defaults() {

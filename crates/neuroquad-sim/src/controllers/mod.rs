@@ -20,6 +20,7 @@
 //! arm in [`resolve`] and [`ControllerSpec::build`], and its table in [`config`].
 
 pub mod config;
+pub mod neural_smc;
 pub mod se3_tuned;
 
 pub use config::{ControllerConfig, ControllerModel, ModelTable, NeuralSmcTable, Se3Table};

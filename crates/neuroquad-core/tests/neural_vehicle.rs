@@ -1,0 +1,89 @@
+//! The options of `neural-smc-vehicle` that are properties of the law alone: the rate bound on
+//! the sliding-mode controls holds step to step whatever the measurements do, and the preset
+//! with the actuator model off is still a valid controller on any noisy input.
+
+use nalgebra::Vector3;
+use neuroquad_core::controller::Controller;
+use neuroquad_core::neural::{ActuatorModel, NeuralSmc, NeuralSmcConfig};
+use neuroquad_core::params::QBALL_X4;
+use neuroquad_core::reference::{RefPoint, RefWindow};
+use neuroquad_core::state::{State, Thrusts};
+
+/// xorshift64*: deterministic randomness without a dependency.
+struct XorShift(u64);
+impl XorShift {
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        let v = self.0.wrapping_mul(0x2545_F491_4F6C_DD1D);
+        lo + (hi - lo) * ((v >> 11) as f64 / (1u64 << 53) as f64)
+    }
+}
+
+/// The largest step-to-step change of `v1 = B2 moments` (norm) and `v2 = B4 thrust` over 500
+/// steps of hover measurements with large noise (attitude ±0.1 rad, rates ±1 rad/s, position
+/// ±5 cm, velocity ±0.3 m/s), the commands fed back as applied.
+fn largest_changes(v_rate_max: [f64; 2]) -> (f64, f64) {
+    let p = QBALL_X4;
+    let config = NeuralSmcConfig {
+        actuator: ActuatorModel {
+            time_constant_s: 0.05,
+            delay_steps: 1,
+        },
+        v_rate_max,
+        ..NeuralSmcConfig::vehicle()
+    };
+    let mut c = NeuralSmc::new(p, config);
+    let r = RefWindow::constant(RefPoint::hold(Vector3::new(0.0, 0.0, 1.0), 0.0));
+    let mut rng = XorShift(0x9E37_79B9_7F4A_7C15);
+    let mut applied = Thrusts::uniform(p.hover_thrust_per_rotor());
+    let b2 = Vector3::new(
+        p.ts / p.inertia[0],
+        p.ts / p.inertia[1],
+        p.ts / p.inertia[2],
+    );
+    let b4 = p.ts / p.mass;
+    let mut prev: Option<(Vector3<f64>, f64)> = None;
+    let (mut d1, mut d2) = (0.0f64, 0.0f64);
+    for _ in 0..500 {
+        let mut x = State::at_rest(Vector3::new(0.0, 0.0, 1.0), 0.0);
+        x.phi = rng.range(-0.1, 0.1);
+        x.theta = rng.range(-0.1, 0.1);
+        x.psi = rng.range(-0.1, 0.1);
+        x.p = rng.range(-1.0, 1.0);
+        x.q = rng.range(-1.0, 1.0);
+        x.r = rng.range(-1.0, 1.0);
+        x.x = rng.range(-0.05, 0.05);
+        x.y = rng.range(-0.05, 0.05);
+        x.z = 1.0 + rng.range(-0.05, 0.05);
+        x.u = rng.range(-0.3, 0.3);
+        x.v = rng.range(-0.3, 0.3);
+        x.w = rng.range(-0.3, 0.3);
+        let cmd = c.step(&x, &r, &applied).unwrap();
+        let w = cmd.requested;
+        let v1 = Vector3::new(w.roll, w.pitch, w.yaw).component_mul(&b2);
+        let v2 = w.thrust * b4;
+        if let Some((p1, p2)) = prev {
+            d1 = d1.max((v1 - p1).norm());
+            d2 = d2.max((v2 - p2).abs());
+        }
+        prev = Some((v1, v2));
+        applied = cmd.thrusts;
+    }
+    (d1, d2)
+}
+
+#[test]
+fn the_rate_bound_holds_on_every_step_and_binds() {
+    let (free1, free2) = largest_changes([f64::INFINITY; 2]);
+    let (d1, d2) = (0.05, 0.02);
+    // Unbounded, the noise moves both controls by more than the bound ...
+    assert!(free1 > 2.0 * d1 && free2 > 2.0 * d2, "{free1} {free2}");
+    // ... bounded, no step moves them by more (rounding aside).
+    let (b1, b2) = largest_changes([d1, d2]);
+    assert!(b1 <= d1 * (1.0 + 1e-9), "v1 moved {b1} > {d1}");
+    assert!(b2 <= d2 * (1.0 + 1e-9), "v2 moved {b2} > {d2}");
+    // And the bound is reached: it binds, it is not vacuous.
+    assert!(b1 > 0.99 * d1 && b2 > 0.99 * d2, "{b1} {b2}");
+}

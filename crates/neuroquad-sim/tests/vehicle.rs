@@ -1,0 +1,120 @@
+//! `neural-smc-vehicle` (issue 9): the paper's law with the options that fly the real vehicle.
+//! Each option, turned off alone (`[controller.neural_smc]` over the preset), changes the
+//! flight in the direction `docs/decisions.md` ("neural-smc-vehicle") documents, on shortened
+//! `_real` scenarios; the speed terms make the fast repeated circle's laps better.
+
+use neuroquad_sim::eval::run::summarise;
+use neuroquad_sim::eval::summary::Summary;
+use neuroquad_sim::source::{load, ScenarioSource};
+use neuroquad_sim::Simulation;
+
+const VEHICLE: &str = "neural-smc-vehicle";
+
+/// `scenario` cut to `duration_s` (events after the end dropped) with `settings`, flown by
+/// `controller`.
+fn fly(scenario: &str, duration_s: f64, controller: &str, settings: &[&str]) -> Summary {
+    let mut all = vec![format!("duration_s={duration_s}")];
+    all.extend(settings.iter().map(|s| s.to_string()));
+    let mut sc = load(&ScenarioSource::Builtin(scenario.into()), &all).unwrap();
+    sc.events.retain(|e| e.t_s < sc.duration_s);
+    let sim = Simulation::new(sc).unwrap();
+    summarise(&sim, controller).unwrap()
+}
+
+/// 40 s of `circle_wind_real` (30 s scored) flown by the vehicle preset with `settings`.
+fn circle(settings: &[&str]) -> Summary {
+    fly("circle_wind_real", 40.0, VEHICLE, settings)
+}
+
+fn step(s: &Summary) -> f64 {
+    assert!(s.completed, "{:?}", s.error);
+    s.thrust_step_mean_n
+}
+
+#[test]
+fn the_vehicle_preset_flies_the_real_circle_the_paper_law_does_not() {
+    let v = circle(&[]);
+    assert!(v.completed, "{:?}", v.error);
+    assert!(
+        v.pos_rmse_m < 0.015 && v.thrust_step_mean_n < 0.10,
+        "rmse {} step {}",
+        v.pos_rmse_m,
+        v.thrust_step_mean_n
+    );
+    let paper = fly("circle_wind_real", 40.0, "neural-smc", &[]);
+    assert!(!paper.completed, "neural-smc flew the real vehicle");
+}
+
+#[test]
+fn each_vehicle_option_changes_the_flight_in_its_documented_direction() {
+    let n = |k: &str| format!("controller.neural_smc.{k}");
+    let preset = step(&circle(&[]));
+    // Delay compensation: without it the law acts on a state one period old and the attitude
+    // loop rings (mean thrust step about 10x).
+    let no_delay = step(&circle(&[&n("delay_compensation=false")]));
+    assert!(no_delay > 5.0 * preset, "{no_delay} vs {preset}");
+    // Reaching laws: the one-step reach tracks tighter but passes the noise into the
+    // commands (about 2x the thrust step).
+    let one_step = circle(&[&n("reaching_rot=0")]);
+    assert!(
+        step(&one_step) > 1.5 * preset,
+        "{} vs {preset}",
+        step(&one_step)
+    );
+    // The rate neurons' EKF tuned to the gyro noise: the default (Q = 10, R = 1) copies the
+    // noise into the moments (about 1.3x the thrust step).
+    let noisy_ekf = step(&circle(&[&n("ekf.q=10"), &n("ekf.r=1")]));
+    assert!(noisy_ekf > 1.15 * preset, "{noisy_ekf} vs {preset}");
+    // Lag compensation amplifies command changes (gain 2 at share 0.5, tau = 0.05 s): off,
+    // the thrust steps are smaller ...
+    let no_lag = step(&circle(&[&n("lag_compensation=false")]));
+    assert!(no_lag < 0.9 * preset, "{no_lag} vs {preset}");
+    // ... but what it buys is margin: believing no delay (one period short), the vehicle is
+    // lost without it and flies with it.
+    let short = "controller.model.delay_steps=0";
+    assert!(circle(&[short]).completed);
+    assert!(!circle(&[short, &n("lag_compensation=false")]).completed);
+    // The rate observer: believing two periods of delay (one too many), the gyro read directly
+    // rings (thrust steps about 4x).
+    let long = "controller.model.delay_steps=2";
+    let observed = step(&circle(&[long]));
+    let gyro = step(&circle(&[long, &n("rate_observer_gain=1")]));
+    assert!(gyro > 2.5 * observed, "{gyro} vs {observed}");
+    // Training on the commanded thrust, which the lag and the delay make wrong by up to a
+    // period's change, loses the vehicle.
+    assert!(!circle(&[&n("train_on_delivered=false")]).completed);
+}
+
+#[test]
+fn the_speed_terms_learn_the_fast_circle_and_the_paper_law_repeats_its_error() {
+    // circle_fast in full: ten laps of 3.6 s at 2.6 m/s, Cd 0.1, flapping.
+    let with = fly("circle_fast", 41.02, VEHICLE, &[]);
+    let without = fly(
+        "circle_fast",
+        41.02,
+        VEHICLE,
+        &["controller.neural_smc.speed_terms=false"],
+    );
+    let paper = fly("circle_fast", 41.02, "neural-smc", &[]);
+    let last = |s: &Summary| *s.lap_rmse_m.last().unwrap();
+    let first = |s: &Summary| s.lap_rmse_m[0];
+    assert_eq!(with.lap_rmse_m.len(), 10);
+    // With the speed terms every lap is over 10x better than without them.
+    assert!(
+        last(&without) > 10.0 * last(&with),
+        "{} vs {}",
+        last(&without),
+        last(&with)
+    );
+    // Neither the paper's law nor the preset without speed terms improves lap to lap (within
+    // 5 %): their error is the unlearned drag and flapping, the same every lap.
+    for s in [&paper, &without] {
+        assert!(last(s) > 0.95 * first(s), "{:?}", s.lap_rmse_m);
+    }
+    // With them, no lap is worse than the first.
+    assert!(
+        with.lap_rmse_m.iter().all(|l| *l <= first(&with) * 1.02),
+        "{:?}",
+        with.lap_rmse_m
+    );
+}
