@@ -8,10 +8,12 @@
 //! - [`markdown`] (`comparison.md`): the headline metrics, one row per pair (the README's
 //!   comparison table), then every metric, one row per metric with its unit and meaning and one
 //!   column per pair;
+//! - between the two, when both flew: the default controller against `se3-tuned` per scenario,
+//!   the ratio of each of [`RATIO_METRICS`] (below 1 the default is better; issue 9);
 //! - [`csv()`] (`comparison.csv`): one row per pair, every metric at full precision (an empty cell
 //!   where a run has none: no identifier, no such mass phase).
 
-use crate::controllers::NAMES;
+use crate::controllers::{DEFAULT, NAMES};
 use crate::eval::files::{write_atomic, FileError};
 use crate::eval::number;
 use crate::eval::run::{check_controller, fly, FlownRun, RunFiles};
@@ -147,6 +149,7 @@ pub fn markdown(results: &[Summary]) -> String {
         let err = r.error.as_deref().unwrap_or("").replace('|', "\\|");
         s.push_str(&format!(" {err} |\n"));
     }
+    s.push_str(&ratio_table(results));
     s.push_str(
         "\nEvery metric (one row per metric, one column per run):\n\n| metric | unit | meaning |",
     );
@@ -168,6 +171,61 @@ pub fn markdown(results: &[Summary]) -> String {
         }
         s.push('\n');
     }
+    s
+}
+
+/// The metrics of the default-against-baseline ratio table.
+pub const RATIO_METRICS: [&str; 3] = ["pos_rmse_m", "pos_max_err_m", "thrust_step_mean_n"];
+
+/// The baseline the default controller is measured against.
+pub const BASELINE: &str = "se3-tuned";
+
+/// The default controller against [`BASELINE`] on each scenario both flew: one row per
+/// scenario, the ratio `default / baseline` of each of [`RATIO_METRICS`] (which of the two
+/// was lost when one did not complete). Empty when no scenario has both.
+fn ratio_table(results: &[Summary]) -> String {
+    let find = |sc: &str, c: &str| {
+        results
+            .iter()
+            .find(|r| r.scenario == sc && r.controller == c)
+    };
+    let mut rows = String::new();
+    let mut seen: Vec<&str> = Vec::new();
+    for r in results {
+        if seen.contains(&r.scenario.as_str()) {
+            continue;
+        }
+        seen.push(&r.scenario);
+        let (Some(d), Some(b)) = (find(&r.scenario, DEFAULT), find(&r.scenario, BASELINE)) else {
+            continue;
+        };
+        rows.push_str(&format!("| {} |", r.scenario));
+        for name in RATIO_METRICS {
+            let def = table::METRICS.iter().find(|m| m.name == name);
+            let read = |s: &Summary| def.and_then(|m| (m.read)(s, 0));
+            let cell = match (d.completed, b.completed, read(d), read(b)) {
+                (false, _, _, _) => "default lost".to_string(),
+                (true, false, _, _) => format!("{BASELINE} lost"),
+                (true, true, Some(x), Some(y)) if y != 0.0 => format!("{:.2}", x / y),
+                _ => "-".to_string(),
+            };
+            rows.push_str(&format!(" {cell} |"));
+        }
+        rows.push('\n');
+    }
+    if rows.is_empty() {
+        return rows;
+    }
+    let mut s = format!(
+        "\nThe default controller `{DEFAULT}` against `{BASELINE}`: default / {BASELINE} (below 1 the default is better):\n\n| scenario |"
+    );
+    for name in RATIO_METRICS {
+        s.push_str(&format!(" {name} |"));
+    }
+    s.push_str("\n|");
+    s.push_str(&" --- |".repeat(RATIO_METRICS.len() + 1));
+    s.push('\n');
+    s.push_str(&rows);
     s
 }
 
@@ -223,6 +281,32 @@ pub fn bars<'a>(results: &'a [Summary], scenario: &str, column: &Column) -> Vec<
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_ratio_table_divides_the_default_by_the_baseline() {
+        let sim = crate::Simulation::new(
+            crate::scenario::Scenario::from_toml(
+                "name = \"t\"\nduration_s = 0.1\nsettle_s = 0.0\n[trajectory.path]\nkind = \"hover\"\nposition_m = [0.0, 0.0, 1.0]",
+            )
+            .unwrap(),
+        )
+        .unwrap();
+        let base = crate::eval::run::summarise(&sim, "se3").unwrap();
+        let mk = |c: &str, rmse: f64, completed: bool| {
+            let mut s = base.clone();
+            s.controller = c.into();
+            s.pos_rmse_m = rmse;
+            s.completed = completed;
+            s
+        };
+        let both = [mk(DEFAULT, 0.002, true), mk(BASELINE, 0.004, true)];
+        let t = ratio_table(&both);
+        assert!(t.contains("| t | 0.50 |"), "{t}");
+        let lost = [mk(DEFAULT, 0.002, true), mk(BASELINE, 0.004, false)];
+        assert!(ratio_table(&lost).contains("| t | se3-tuned lost |"));
+        // No baseline: no table.
+        assert!(ratio_table(&both[..1]).is_empty());
+    }
 
     #[test]
     fn markdown_numbers_are_readable() {
