@@ -610,8 +610,9 @@ pub struct Builtin {
 
 /// The built-in scenarios, compiled in so `neuroquad reproduce` needs no files: the paper's
 /// experiments, then the same experiments on the vehicle a lab would fly (`_real`: motor lag,
-/// transport delay, mocap and IMU through the EKF, a controller model 10 % off).
-pub const BUILTINS: [Builtin; 4] = [
+/// transport delay, mocap and IMU through the EKF, a controller model 10 % off), then
+/// `circle_fast` (issue 9: ten laps of a fast circle, scored per lap).
+pub const BUILTINS: [Builtin; 5] = [
     Builtin {
         name: "rossler",
         toml: include_str!("../../../scenarios/rossler.toml"),
@@ -630,6 +631,11 @@ pub const BUILTINS: [Builtin; 4] = [
     Builtin {
         name: "circle_wind_real",
         toml: include_str!("../../../scenarios/circle_wind_real.toml"),
+        paper: false,
+    },
+    Builtin {
+        name: "circle_fast",
+        toml: include_str!("../../../scenarios/circle_fast.toml"),
         paper: false,
     },
 ];

@@ -3,7 +3,8 @@
 //! law. `Default` is the tuned set (the measurements behind it are in `docs/decisions.md`).
 
 use crate::block::BlockGains;
-use crate::ekf::EkfConfig;
+use crate::ekf::{EkfConfig, SpeedEkfConfig};
+use crate::neural::vehicle::ActuatorModel;
 use crate::rhonn::Structure;
 
 /// How the roll/pitch references (the red boxes of Fig. 4) are produced.
@@ -66,6 +67,117 @@ pub struct NeuralSmcConfig {
     /// them before a single correction can ask for anything (zero thrust on all rotors, seen
     /// on `circle_wind`). The weights settle in about 5 samples.
     pub warmup_steps: u32,
+    /// Beyond the paper (off in `neural-smc`): the velocity neurons also carry the speed terms
+    /// `Ts |v| v_i` and `Ts v_i` with adapted weights, which can represent drag and blade
+    /// flapping ([`crate::rhonn::SpeedTerms`]), trained jointly with `w_{i,5}` by the velocity
+    /// neurons' EKF.
+    pub speed_terms: bool,
+    /// `P0` and `Q` of the speed terms' weights (`R`, `η` and the eigenvalue bounds are
+    /// `ekf_velocity`'s).
+    pub ekf_speed: SpeedEkfConfig,
+    /// Beyond the paper: shape the roll/pitch references relative to their targets' own motion
+    /// ([`crate::block::shape_moving_reference`]) instead of as if each target stopped
+    /// ([`crate::block::shape_reference`]): the same bound on the references' rate change, no
+    /// lag behind a tilt that turns faster than about 0.5 rad/s.
+    pub shape_moving_target: bool,
+    /// What the controller believes about its actuators (`[controller.model]`: the rotors'
+    /// time constant and the transport delay). Only the vehicle options use it.
+    pub actuator: ActuatorModel,
+    /// Beyond the paper (vehicle option): run the law at the state `D` periods ahead, predicted
+    /// by the identifier with the mean thrusts of the commands already in flight, so the
+    /// command it produces is right when it reaches the motors.
+    pub delay_compensation: bool,
+    /// Beyond the paper (vehicle option): command what moves the believed first-order lag's
+    /// delivered thrust towards the law's thrusts by the end of the period the command reaches
+    /// the motors in ([`super::Actuation::invert`], `lag_inversion_share` of the full inverse).
+    pub lag_compensation: bool,
+    /// Share in [0, 1] of the inverse that makes the delivered thrust reach the law's request
+    /// by the end of its period (1: the full inverse, gain `1/(1 − a)` = 3.0 at
+    /// `τ = 0.05 s`; 0: the request itself).
+    pub lag_inversion_share: f64,
+    /// Beyond the paper (vehicle option): train the identifier on the mean thrust the believed
+    /// actuators delivered over the last period instead of the command sent.
+    pub train_on_delivered: bool,
+    /// Beyond the paper: discrete reaching law `S_{1,k+1} = Λ S_{1,k}` (per axis: roll, pitch,
+    /// yaw) for the rotational sliding mode of eq. (21), instead of reaching the manifold in
+    /// one step (`Λ = 0`, the paper).
+    pub reaching_rot: [f64; 3],
+    /// Beyond the paper: the same for the climb rate, the actuated row of eq. (23): its error
+    /// contracts by `λ` per step (`0`: the paper's one-step reach).
+    pub reaching_climb: f64,
+    /// Beyond the paper: gain `L` in (0, 1] of the body-rate observer the law reads
+    /// (`ω̄_k = ω̂_k + L (ω_k − ω̂_k)`, `ω̂_k` the identifier's prediction from `ω̄_{k−1}` with
+    /// the input delivered since); `1` uses the measured rates (the paper).
+    pub rate_observer_gain: f64,
+    /// Beyond the paper: the largest change per step of the rotational and translational
+    /// controls `v1` (norm, rad/s) and `v2` (m/s) of eqs. (22)-(23), `[δ1, δ2]`; `∞` is no
+    /// bound (the paper).
+    pub v_rate_max: [f64; 2],
+}
+
+impl NeuralSmcConfig {
+    /// The configuration of `neural-smc-vehicle`, the paper's law made to fly a real vehicle
+    /// (motor lag, transport delay, estimated state): [`NeuralSmcConfig::default`] with every
+    /// option beyond the paper on and the values below. The actuator model it believes is the
+    /// scenario's (`[controller.model]`), set by the caller. The measurements behind each
+    /// value are in `docs/decisions.md` ("neural-smc-vehicle").
+    ///
+    /// * `delay_compensation`, `lag_compensation` (half the end-of-period inverse,
+    ///   `lag_inversion_share = 0.5`), `train_on_delivered`;
+    /// * reaching laws `Λ = 0.6` (roll, pitch, yaw) and `λ = 0.6` (climb) instead of the
+    ///   one-step reach, and `K1 = 0.7` so the attitude loop keeps its speed over the slower
+    ///   rate loop: the one-step reach has no margin for an error in the assumed delay, and
+    ///   `Λ = 0.5` rings at 7.5 Hz when the believed delay is one period long;
+    /// * the body-rate observer at `L = 0.3`, and the rate neurons' EKF tuned to the gyro's
+    ///   noise (`R = 6e-5 (rad/s)²`: twice the variance of a BMI088's per-step rate noise,
+    ///   5.5e-3 rad/s; `Q = R / 10`), like the velocity neurons' (`Q = 10, R = 1` copies the
+    ///   noise into the weights and the moments);
+    /// * the speed terms and the moving-target tilt shaper (fast repeated flight);
+    /// * no rate bound (`v_rate_max` infinite): bounding the change of `v1` per step turns the
+    ///   one-step sliding mode into a slew-limited loop that diverges (0.1 rad/s lost the
+    ///   vehicle in 1.2 s on `circle_wind_real`); the reaching laws bound it in effect.
+    pub fn vehicle() -> Self {
+        let d = NeuralSmcConfig::default();
+        NeuralSmcConfig {
+            gains: BlockGains {
+                k1: [0.7; 3],
+                ..d.gains
+            },
+            ekf: EkfConfig {
+                q: 6e-6,
+                r: 6e-5,
+                ..d.ekf
+            },
+            speed_terms: true,
+            shape_moving_target: true,
+            delay_compensation: true,
+            lag_compensation: true,
+            lag_inversion_share: 0.5,
+            train_on_delivered: true,
+            reaching_rot: [0.6; 3],
+            reaching_climb: 0.6,
+            rate_observer_gain: 0.3,
+            ..d
+        }
+    }
+
+    /// True when no option beyond the paper's law (as this project reads it) is on: the
+    /// controller then reports exactly the paper's telemetry.
+    pub fn is_paper(&self) -> bool {
+        !self.speed_terms
+            && !self.shape_moving_target
+            && !self.vehicle_options()
+            && self.reaching_rot == [0.0; 3]
+            && self.reaching_climb == 0.0
+            && self.rate_observer_gain == 1.0
+            && self.v_rate_max == [f64::INFINITY; 2]
+    }
+
+    /// True when an option that models the actuators is on (the controller then keeps its
+    /// record of the commands in flight and the delivered thrust).
+    pub fn vehicle_options(&self) -> bool {
+        self.delay_compensation || self.lag_compensation || self.train_on_delivered
+    }
 }
 
 impl Default for NeuralSmcConfig {
@@ -90,6 +202,18 @@ impl Default for NeuralSmcConfig {
             angle_law: AngleLaw::LookAhead,
             zoh_correction: true,
             warmup_steps: 5,
+            speed_terms: false,
+            ekf_speed: SpeedEkfConfig::default(),
+            shape_moving_target: false,
+            actuator: ActuatorModel::default(),
+            delay_compensation: false,
+            lag_compensation: false,
+            lag_inversion_share: 1.0,
+            train_on_delivered: false,
+            reaching_rot: [0.0; 3],
+            reaching_climb: 0.0,
+            rate_observer_gain: 1.0,
+            v_rate_max: [f64::INFINITY; 2],
         }
     }
 }

@@ -2,8 +2,9 @@
 //! and built from the parameters they believe (`[controller.model]`) and the run's seed.
 //!
 //! Controllers come in families, one table each: `[controller.neural_smc]` configures
-//! `neural-smc` and its presets `neural-smc-literal` (eq. 6 as printed) and `nominal-smc` (no
-//! learning), `[controller.se3]` the SE(3) baseline, `[controller.se3_tuned]` the tuned SE(3)
+//! `neural-smc` and its presets `neural-smc-vehicle` (the default: the paper's law with the
+//! options that fly a real vehicle), `neural-smc-literal` (eq. 6 as printed) and `nominal-smc`
+//! (no learning), `[controller.se3]` the SE(3) baseline, `[controller.se3_tuned]` the tuned SE(3)
 //! baseline `se3-tuned` ([`se3_tuned`]). Every table is validated whichever
 //! controller flies, and used whenever a controller of its family flies, so `--controller NAME`
 //! and `neuroquad compare` (every controller on the same scenario) read the same settings.
@@ -19,13 +20,14 @@
 //! arm in [`resolve`] and [`ControllerSpec::build`], and its table in [`config`].
 
 pub mod config;
+pub mod neural_smc;
 pub mod se3_tuned;
 
 pub use config::{ControllerConfig, ControllerModel, ModelTable, NeuralSmcTable, Se3Table};
 pub use se3_tuned::Se3TunedTable;
 
 use crate::error::ConfigError;
-use neuroquad_core::neural::{NeuralSmc, NeuralSmcConfig};
+use neuroquad_core::neural::{ActuatorModel, NeuralSmc, NeuralSmcConfig};
 use neuroquad_core::params::Params;
 use neuroquad_core::rhonn::Structure;
 use neuroquad_core::se3::{Se3Controller, Se3Design};
@@ -36,6 +38,7 @@ use rand_chacha::ChaCha8Rng;
 
 /// Names accepted by `--controller` and `[controller] name`, in the order comparisons list them.
 pub const NAMES: &[&str] = &[
+    "neural-smc-vehicle",
     "neural-smc",
     "neural-smc-literal",
     "nominal-smc",
@@ -43,8 +46,9 @@ pub const NAMES: &[&str] = &[
     "se3-tuned",
 ];
 
-/// The controller used when a scenario names none.
-pub const DEFAULT: &str = "neural-smc";
+/// The controller used when a scenario names none: the paper's law made to fly the real
+/// vehicle (`neural-smc-vehicle`). The paper scenarios name `neural-smc` explicitly.
+pub const DEFAULT: &str = "neural-smc-vehicle";
 
 /// A controller that can be sent to a worker thread.
 pub type BoxedController = Box<dyn Controller + Send>;
@@ -120,9 +124,27 @@ pub fn resolve(
     model: &ControllerModel,
     seed: u64,
 ) -> Result<ControllerSpec, ConfigError> {
-    let neural =
-        |name: &'static str, config: NeuralSmcConfig| ControllerSpec::NeuralSmc { name, config };
+    // Every controller of the family is told the actuators `[controller.model]` believes in;
+    // only the vehicle options use them.
+    let actuator = ActuatorModel {
+        time_constant_s: model.actuator_time_constant_s,
+        delay_steps: model.delay_steps,
+    };
+    let neural = |name: &'static str, config: NeuralSmcConfig| ControllerSpec::NeuralSmc {
+        name,
+        config: NeuralSmcConfig { actuator, ..config },
+    };
     match name {
+        // The paper's law with every option beyond it on (lag and delay compensation, reaching
+        // laws, rate observer, speed terms, ...); each is a key of the table, so a scenario
+        // can turn any of them off.
+        "neural-smc-vehicle" => Ok(neural(
+            "neural-smc-vehicle",
+            NeuralSmcConfig {
+                initial_weights: initial_weights(seed),
+                ..cfg.neural_smc.config_over(NeuralSmcConfig::vehicle())
+            },
+        )),
         "neural-smc" => Ok(neural(
             "neural-smc",
             NeuralSmcConfig {

@@ -4,6 +4,11 @@
 //! actuator extremes of the whole run are kept as well, under names that say so
 //! (`thrust_max_whole_run_n`, ...): a thrust spike during the join is still a thrust spike.
 //!
+//! Periodic references ([`Metrics::with_laps`]) are also scored lap by lap: lap `i` is
+//! `[settle_s + i P, settle_s + (i + 1) P)` with `P` the path's period, and only laps flown to
+//! their end are reported (`lap_rmse_m`), so an on-line learning controller's improvement from
+//! one lap of the same path to the next is visible.
+//!
 //! Identification error compares the identifier's one-step prediction of `x_{k+1}` (made at `k`
 //! with the inputs it commanded) with the true state at `k+1`, per state group, in the group's
 //! own units (rad, rad/s, m, m/s). Estimation error compares the state the controller received
@@ -66,6 +71,22 @@ pub struct Metrics {
     last_thrusts: Option<Thrusts>,
     step_sum: f64,
     step_n: usize,
+    lap_period: Option<f64>,
+    /// Per lap: sum of squared position errors (the laps scored so far); becomes the report's
+    /// `lap_rmse_m` in place, so finishing a run allocates no more than it did at the start.
+    laps: Vec<f64>,
+    /// Per lap: the samples scored.
+    lap_n: Vec<usize>,
+}
+
+/// The laps of a path repeating every `period_s` flown to their end by `t_end_s` when laps
+/// start at `settle_s`: lap `i` ends at `settle_s + (i + 1) period_s <= t_end_s`.
+pub fn complete_laps(settle_s: f64, t_end_s: f64, period_s: f64) -> usize {
+    if !(period_s.is_finite() && period_s > 0.0) {
+        return 0;
+    }
+    // The 1e-9 guards an end that lands on a lap boundary by rounding.
+    ((t_end_s - settle_s) / period_s + 1e-9).floor().max(0.0) as usize
 }
 
 /// Tilt, thrust extremes and saturation over a span of steps.
@@ -139,7 +160,26 @@ impl Metrics {
             last_thrusts: None,
             step_sum: 0.0,
             step_n: 0,
+            lap_period: None,
+            laps: Vec::new(),
+            lap_n: Vec::new(),
         }
+    }
+
+    /// Also score the position error lap by lap, for a path that repeats every `period_s`
+    /// seconds (`None` or a non-positive period: no laps), in a run that ends at `t_end_s`.
+    /// The laps' accumulators are reserved here, so the loop never allocates.
+    pub fn with_laps(mut self, period_s: Option<f64>, t_end_s: f64) -> Self {
+        self.lap_period = period_s.filter(|p| p.is_finite() && *p > 0.0);
+        if let Some(p) = self.lap_period {
+            let laps = ((t_end_s - self.settle_s).max(0.0) / p).ceil();
+            // A huge count (a tiny period) only loses the reservation, not correctness.
+            if laps.is_finite() && laps < 1e6 {
+                self.laps.reserve(laps as usize + 1);
+                self.lap_n.reserve(laps as usize + 1);
+            }
+        }
+        self
     }
 
     /// The true mass changed at `t`.
@@ -192,6 +232,16 @@ impl Metrics {
         }
         let e = x.position() - r.pos;
         let en = e.norm();
+        if let Some(period) = self.lap_period {
+            // The 1e-9 guards a sample that lands on a lap boundary by rounding.
+            let lap = ((t - self.settle_s) / period + 1e-9).floor().max(0.0) as usize;
+            if self.laps.len() <= lap {
+                self.laps.resize(lap + 1, 0.0);
+                self.lap_n.resize(lap + 1, 0);
+            }
+            self.laps[lap] += en * en;
+            self.lap_n[lap] += 1;
+        }
         self.n_scored += 1;
         self.pos_sq += en * en;
         self.pos_max = self.pos_max.max(en);
@@ -227,6 +277,18 @@ impl Metrics {
         let est = group_rmse(&self.est_sq, self.n_est);
         let scored = self.n_scored > 0;
         let nan_if = |v: f64| if scored { v } else { f64::NAN };
+        let lap_rmse_m = match self.lap_period {
+            Some(period) => {
+                let complete = complete_laps(self.settle_s, t_end, period);
+                let mut laps = core::mem::take(&mut self.laps);
+                laps.truncate(complete);
+                for (sq, n) in laps.iter_mut().zip(&self.lap_n) {
+                    *sq = (*sq / (*n).max(1) as f64).sqrt();
+                }
+                laps
+            }
+            None => Vec::new(),
+        };
         let (tilt, thrust_max, thrust_min, saturated) = self.window.report();
         let (tilt_all, thrust_max_all, thrust_min_all, saturated_all) = self.whole.report();
         MetricsReport {
@@ -259,6 +321,7 @@ impl Metrics {
             est_rmse: est,
             mass_phases: self.phases,
             scored_steps: self.n_scored,
+            lap_rmse_m,
         }
     }
 }
@@ -302,6 +365,9 @@ pub struct MetricsReport {
     pub mass_phases: Vec<MassPhase>,
     /// Steps that entered the tracking scores.
     pub scored_steps: usize,
+    /// Position error RMS of each lap of a periodic path flown to its end, m (empty for paths
+    /// that do not repeat).
+    pub lap_rmse_m: Vec<f64>,
 }
 
 /// Add the squared error of `est` against `x` per state group (attitude wrapped) to `sq`.

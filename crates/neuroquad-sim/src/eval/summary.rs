@@ -80,6 +80,9 @@ pub struct Summary {
     pub thrust_min_whole_run_n: f64,
     /// Fraction of all steps with a saturated allocation.
     pub saturated_frac_whole_run: f64,
+    /// Position RMSE of each lap of a periodic path (laps of the path's period from
+    /// `settle_s`, each flown to its end), m; empty when the path does not repeat.
+    pub lap_rmse_m: Vec<f64>,
 }
 
 impl Summary {
@@ -159,6 +162,7 @@ impl Summary {
             thrust_max_whole_run_n: m.thrust_max_whole_run_n,
             thrust_min_whole_run_n: m.thrust_min_whole_run_n,
             saturated_frac_whole_run: m.saturated_frac_whole_run,
+            lap_rmse_m: m.lap_rmse_m.clone(),
         }
     }
 }

@@ -190,7 +190,8 @@ impl<S: Borrow<Simulation>> Episode<S> {
             in_flight: s.plant.actuators().in_flight(&hover),
             wind,
             onboard: OnBoard::new(s, seed),
-            metrics: Metrics::new(s.scenario.settle_s, mass.mass),
+            metrics: Metrics::new(s.scenario.settle_s, mass.mass)
+                .with_laps(s.lap_period(), s.scenario.duration_s),
             measured: state.body,
             readings: Readings::default(),
             applied: hover,
@@ -221,7 +222,8 @@ impl<S: Borrow<Simulation>> Episode<S> {
         let hover = trim(s);
         self.in_flight = s.plant.actuators().in_flight(&hover);
         self.onboard.reset(s, seed);
-        self.metrics = Metrics::new(s.scenario.settle_s, self.mass.mass);
+        self.metrics = Metrics::new(s.scenario.settle_s, self.mass.mass)
+            .with_laps(s.lap_period(), s.scenario.duration_s);
         self.readings = Readings::default();
         self.applied = hover;
         self.predicted = None;

@@ -246,6 +246,18 @@ impl PathConfig {
         }
     }
 
+    /// The time after which the path repeats its positions, s: a circle's or helix's lap
+    /// (the helix climbs, its horizontal path repeats), a figure eight's period. `None` for
+    /// paths that do not repeat (hover, Rossler). Per-lap metrics use it.
+    pub fn period_s(&self) -> Option<f64> {
+        match self {
+            PathConfig::Circle { period_s, .. }
+            | PathConfig::Helix { period_s, .. }
+            | PathConfig::Figure8 { period_s, .. } => Some(*period_s),
+            PathConfig::Hover { .. } | PathConfig::Rossler { .. } => None,
+        }
+    }
+
     fn validate(&self) -> Result<(), ConfigError> {
         // Ranges (m, s): positions within 10 km, periods up to 10^7 s (115 days).
         let pos = |k: &str, v: &[f64]| each(k, v, |k, x| in_range(k, x, -1e4, 1e4));
