@@ -18,6 +18,7 @@ CASES=(
   "reaching_rot = 0 (one-step reach)|$N.reaching_rot=0"
   "reaching_climb = 0 (one-step reach)|$N.reaching_climb=0"
   "rate_observer_gain = 1 (the gyro)|$N.rate_observer_gain=1"
+  "rate-neuron EKF q = 6e-6 (R/10)|$N.ekf.q=6e-6"
   "rate-neuron EKF q = 10, r = 1 (default)|$N.ekf.q=10 $N.ekf.r=1"
   "k1 = 0.8 (default)|$N.k1=0.8"
   "speed_terms off|$N.speed_terms=false"

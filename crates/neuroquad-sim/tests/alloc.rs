@@ -52,6 +52,15 @@ fn allocations_in_run(scenario: &str, controller: &str, steps: usize) -> (usize,
     (after - before, outcome.completed)
 }
 
+/// The fewest allocations of two flights of the same run: the counter also sees the test
+/// harness's own threads (its output and bookkeeping, at moments that depend on the machine's
+/// load), which can only add, never remove.
+fn fewest_allocations(scenario: &str, controller: &str, steps: usize) -> (usize, bool) {
+    let (a, ok1) = allocations_in_run(scenario, controller, steps);
+    let (b, ok2) = allocations_in_run(scenario, controller, steps);
+    (a.min(b), ok1 && ok2)
+}
+
 #[test]
 fn the_closed_loop_does_not_allocate_per_step() {
     // One test function: the counter is global, and tests in one binary run in parallel.
@@ -60,8 +69,8 @@ fn the_closed_loop_does_not_allocate_per_step() {
             // Warm-up: first-use lazy initialisation in std and the dependencies (a handful of
             // allocations the first time a code path runs) is not a per-step cost.
             allocations_in_run(scenario, controller, 1000);
-            let (short, ok1) = allocations_in_run(scenario, controller, 1000);
-            let (long, ok2) = allocations_in_run(scenario, controller, 3000);
+            let (short, ok1) = fewest_allocations(scenario, controller, 1000);
+            let (long, ok2) = fewest_allocations(scenario, controller, 3000);
             assert!(ok1 && ok2, "{scenario}/{controller} did not complete");
             assert_eq!(
                 short, long,
@@ -77,12 +86,22 @@ fn the_closed_loop_does_not_allocate_per_step() {
     }
     // The real vehicle: sensors, delay line and the EKF's replays allocate nothing per step
     // either (the filter is copied once per run from the simulation's).
+    // The controller that flies them (neural-smc-vehicle: commands in flight, predictor,
+    // rate observer) neither.
     for scenario in ["circle_wind_real", "rossler_real"] {
-        allocations_in_run(scenario, "se3", 1000);
-        let (short, ok1) = allocations_in_run(scenario, "se3", 1000);
-        let (long, ok2) = allocations_in_run(scenario, "se3", 3000);
-        assert!(ok1 && ok2, "{scenario}/se3 did not complete");
-        assert_eq!(short, long, "{scenario}/se3: {short} vs {long} allocations");
-        assert!(short <= 5, "{scenario}/se3: {short} allocations per run");
+        for controller in ["se3", "neural-smc-vehicle"] {
+            allocations_in_run(scenario, controller, 1000);
+            let (short, ok1) = fewest_allocations(scenario, controller, 1000);
+            let (long, ok2) = fewest_allocations(scenario, controller, 3000);
+            assert!(ok1 && ok2, "{scenario}/{controller} did not complete");
+            assert_eq!(
+                short, long,
+                "{scenario}/{controller}: {short} vs {long} allocations"
+            );
+            assert!(
+                short <= 5,
+                "{scenario}/{controller}: {short} allocations per run"
+            );
+        }
     }
 }

@@ -54,7 +54,7 @@ fn each_vehicle_option_changes_the_flight_in_its_documented_direction() {
     let no_delay = step(&circle(&[&n("delay_compensation=false")]));
     assert!(no_delay > 5.0 * preset, "{no_delay} vs {preset}");
     // Reaching laws: the one-step reach tracks tighter but passes the noise into the
-    // commands (about 2x the thrust step).
+    // commands (about 3x the thrust step).
     let one_step = circle(&[&n("reaching_rot=0")]);
     assert!(
         step(&one_step) > 1.5 * preset,
@@ -74,12 +74,19 @@ fn each_vehicle_option_changes_the_flight_in_its_documented_direction() {
     let short = "controller.model.delay_steps=0";
     assert!(circle(&[short]).completed);
     assert!(!circle(&[short, &n("lag_compensation=false")]).completed);
-    // The rate observer: believing two periods of delay (one too many), the gyro read directly
-    // rings (thrust steps about 4x).
-    let long = "controller.model.delay_steps=2";
-    let observed = step(&circle(&[long]));
-    let gyro = step(&circle(&[long, &n("rate_observer_gain=1")]));
-    assert!(gyro > 2.5 * observed, "{gyro} vs {observed}");
+    // The rate observer and the slow rate-neuron EKF (Q = R / 1000): believing no delay, the
+    // gyro read directly rings (thrust steps about 9x), and so do rate weights free to follow
+    // each step's error (Q = R / 10: about 4.6x).
+    let observed = step(&circle(&[short]));
+    let gyro = step(&circle(&[short, &n("rate_observer_gain=1")]));
+    assert!(gyro > 4.0 * observed, "{gyro} vs {observed}");
+    let fast_weights = step(&circle(&[short, &n("ekf.q=6e-6")]));
+    assert!(
+        fast_weights > 4.0 * observed,
+        "{fast_weights} vs {observed}"
+    );
+    // The climb-rate reaching law: believing no delay, lost without it.
+    assert!(!circle(&[short, &n("reaching_climb=0")]).completed);
     // Training on the commanded thrust, which the lag and the delay make wrong by up to a
     // period's change, loses the vehicle.
     assert!(!circle(&[&n("train_on_delivered=false")]).completed);

@@ -130,8 +130,10 @@ impl NeuralSmcConfig {
     ///   `Λ = 0.5` rings at 7.5 Hz when the believed delay is one period long;
     /// * the body-rate observer at `L = 0.3`, and the rate neurons' EKF tuned to the gyro's
     ///   noise (`R = 6e-5 (rad/s)²`: twice the variance of a BMI088's per-step rate noise,
-    ///   5.5e-3 rad/s; `Q = R / 10`), like the velocity neurons' (`Q = 10, R = 1` copies the
-    ///   noise into the weights and the moments);
+    ///   5.5e-3 rad/s; `Q = R / 1000`, a steady gain of about 0.03 per step, the learned
+    ///   moments settling in about 0.6 s), like the velocity neurons' (`Q = 10, R = 1` copies
+    ///   the noise into the weights and the moments; `Q = R / 10` lets the weights follow each
+    ///   step's error, and with the believed delay one period short the moments then ring);
     /// * the speed terms and the moving-target tilt shaper (fast repeated flight);
     /// * no rate bound (`v_rate_max` infinite): bounding the change of `v1` per step turns the
     ///   one-step sliding mode into a slew-limited loop that diverges (0.1 rad/s lost the
@@ -144,7 +146,7 @@ impl NeuralSmcConfig {
                 ..d.gains
             },
             ekf: EkfConfig {
-                q: 6e-6,
+                q: 6e-8,
                 r: 6e-5,
                 ..d.ekf
             },

@@ -21,7 +21,7 @@
 //! v2_rate_max = inf           # rate bound on v2, m/s per step, (0, inf] (off in both)
 //! ```
 //!
-//! The vehicle preset also sets `k1 = 0.7` and the rate neurons' `ekf.q = 6e-6`,
+//! The vehicle preset also sets `k1 = 0.7` and the rate neurons' `ekf.q = 6e-8`,
 //! `ekf.r = 6e-5`. A key the scenario writes wins over the preset, so each option can be
 //! turned off alone (`--set controller.neural_smc.lag_compensation=false`): the ablations.
 
