@@ -37,13 +37,14 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 /// Names accepted by `--controller` and `[controller] name`, in the order comparisons list them.
+/// New names go at the end: the C ABI numbers its controller kinds in this order.
 pub const NAMES: &[&str] = &[
-    "neural-smc-vehicle",
     "neural-smc",
     "neural-smc-literal",
     "nominal-smc",
     "se3",
     "se3-tuned",
+    "neural-smc-vehicle",
 ];
 
 /// The controller used when a scenario names none: the paper's law made to fly the real
