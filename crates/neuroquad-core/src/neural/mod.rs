@@ -6,7 +6,13 @@
 //! * [`NeuralSmc`] (`neural-smc`): the full scheme;
 //! * [`NominalSmc`] (`nominal-smc`): the ablation, the same block control and sliding mode on
 //!   the nominal model (rate-carry RHONN with all nine learned terms held at zero, no EKF); it
-//!   is a [`NeuralSmc`] so configured.
+//!   is a [`NeuralSmc`] so configured;
+//! * `neural-smc-vehicle`: a [`NeuralSmc`] with [`NeuralSmcConfig::vehicle`], the options beyond
+//!   the paper that fly a real vehicle (motor lag, transport delay, estimated state): the law
+//!   run at the state `D` periods ahead with the commands in flight, the believed lag inverted
+//!   and the identifier trained on the delivered thrust ([`Actuation`]), reaching laws instead of
+//!   the one-step reach of eqs. (21)/(23), a body-rate observer, speed terms in the velocity
+//!   neurons. Each is a field of [`NeuralSmcConfig`]; all off is the paper's law.
 //!
 //! Order of operations at step k (DESIGN.md section 5):
 //! 1. the identifier re-predicts `x̂_k` from `x_{k-1}` with the thrusts really applied, trains on

@@ -92,7 +92,7 @@ pub(super) const TABLE: [Probe<NeuralSmc>; 38] = [
     }),
 ];
 
-/// The signals of [`NeuralSmc`] and [`NominalSmc`], in the order of their telemetry.
+/// The signals of [`NeuralSmc`] and [`NominalSmc`](super::NominalSmc), in the order of their telemetry.
 pub const SIGNALS: [Signal; 38] = telemetry::signals(&TABLE);
 
 const fn estimate(
