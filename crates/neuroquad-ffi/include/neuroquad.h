@@ -31,11 +31,20 @@ void nq_panic_handler(void);
 //
 // 2: the `se3-tuned` kind (`NqControllerConfig::se3_tuned`, with its `NqActuatorBelief`),
 // `NqTransition::sent`, `nq_sim_readings`.
-#define NQ_ABI_VERSION 2
+// 3: the `neural-smc-vehicle` kind (5) and the options beyond the paper in
+// `NqNeuralSmcConfig` (`ekf_speed`, `actuator`, `lag_inversion_share`, `reaching_rot`,
+// `reaching_climb`, `rate_observer_gain`, `v_rate_max` and five flags); a neural controller
+// with any of them on reports the core's extended telemetry.
+#define NQ_ABI_VERSION 3
 
 // The most telemetry signals any controller exposes (`nq_controller_signal_count` is at most
 // this; checked at compile time).
 #define NQ_MAX_SIGNALS 64
+
+// The longest transport delay, in control periods, `neural_smc.actuator.delay_steps` may
+// hold (the core's `neural::MAX_DELAY_STEPS`, the simulator's limit of
+// `[controller.model] delay_steps` too; `se3-tuned`'s predictor covers `NQ_MAX_DELAY_STEPS`).
+#define NQ_NEURAL_SMC_MAX_DELAY_STEPS 32
 
 // The longest transport delay, in control periods, a controller can be told about
 // (`NqActuatorBelief::delay_steps`; the core's `se3_tuned::MAX_DELAY_STEPS`).
@@ -159,6 +168,11 @@ enum NqControllerKind
     // predictor over the believed delay and a partial inversion of the believed rotor lag,
     // gains tuned automatically (issue 9's baseline).
     NQ_CONTROLLER_KIND_SE3_TUNED = 4,
+    // `neural-smc-vehicle`: the paper's law made to fly a real vehicle (the core's
+    // `NeuralSmcConfig::vehicle()`: delay and lag compensation over the believed actuators,
+    // training on the delivered thrust, reaching laws, body-rate observer, speed terms,
+    // moving-target tilt shaper); the simulator's default controller.
+    NQ_CONTROLLER_KIND_NEURAL_SMC_VEHICLE = 5,
 };
 #ifndef __cplusplus
 #if __STDC_VERSION__ >= 202311L
@@ -327,8 +341,33 @@ typedef struct NqEkfConfig {
     double p_max;
 } NqEkfConfig;
 
-// The `neural_smc` family (`neural-smc`, `neural-smc-literal`, `nominal-smc`): the core's
-// `NeuralSmcConfig`, field for field (see its documentation for each meaning).
+// The speed terms' weights in the velocity neurons' joint EKF (`SpeedEkfConfig`; R, eta
+// and the eigenvalue bounds are `ekf_velocity`'s). Read only with `speed_terms` 1.
+typedef struct NqSpeedEkfConfig {
+    // Initial variance of each speed-term weight, > 0.
+    double p0;
+    // Random-walk variance per step of each speed-term weight, >= 0.
+    double q;
+} NqSpeedEkfConfig;
+
+// What a controller believes about the path from its output to the rotors (the core's
+// `ActuatorBelief` for `se3-tuned`, `ActuatorModel` for the `neural_smc` family; the
+// simulator's `[controller.model]` `actuator_time_constant_s` and `delay_steps`). The truth
+// may differ: this is the controller's model.
+typedef struct NqActuatorBelief {
+    // Time constant of the first-order rotor lag, s, finite and >= 0 (0: the rotors follow
+    // at once).
+    double time_constant_s;
+    // Whole control periods between the controller's output and the motors, at most
+    // `NQ_MAX_DELAY_STEPS` (`se3_tuned.belief`) or `NQ_NEURAL_SMC_MAX_DELAY_STEPS`
+    // (`neural_smc.actuator`).
+    uint32_t delay_steps;
+} NqActuatorBelief;
+
+// The `neural_smc` family (`neural-smc`, `neural-smc-literal`, `nominal-smc`,
+// `neural-smc-vehicle`): the core's `NeuralSmcConfig`, field for field (see its documentation
+// for each meaning). The fields from `ekf_speed` on are the options beyond the paper: all off
+// (the paper's law) in every kind's default but `neural-smc-vehicle`'s.
 typedef struct NqNeuralSmcConfig {
     // An `NqStructure` value.
     uint32_t structure;
@@ -355,6 +394,27 @@ typedef struct NqNeuralSmcConfig {
     // simulator draws them uniformly on [0, 1] from the run's seed (ChaCha8); the default is
     // 0.5 each. `nq_sim_controller_setup` gives the ones a Rust run of a scenario uses.
     double initial_weights[9];
+    // P0 and Q of the speed terms' weights (with `speed_terms`).
+    struct NqSpeedEkfConfig ekf_speed;
+    // What the controller believes about its actuators (the simulator's
+    // `[controller.model]`): rotor time constant, s, finite and >= 0, and transport delay,
+    // control periods, at most `NQ_NEURAL_SMC_MAX_DELAY_STEPS`. Read only by the vehicle
+    // options (`delay_compensation`, `lag_compensation`, `train_on_delivered`).
+    struct NqActuatorBelief actuator;
+    // Share in [0, 1] of the end-of-period inverse of the believed lag that
+    // `lag_compensation` commands (1: the full inverse; 0: the law's request itself).
+    double lag_inversion_share;
+    // Reaching law of the rotational sliding mode, S1 contracted by this per step, each in
+    // [0, 1) [roll, pitch, yaw] (0: the paper's one-step reach).
+    double reaching_rot[3];
+    // Reaching law of the climb rate, in [0, 1) (0: the paper's one-step reach).
+    double reaching_climb;
+    // Gain L of the body-rate observer the law reads, in (0, 1] (1: the measured rates, the
+    // paper).
+    double rate_observer_gain;
+    // Largest change per step of v1 (norm, rad/s) and v2 (m/s), each > 0 (+infinity: no
+    // bound, the paper).
+    double v_rate_max[2];
     // Control steps at the start during which the law uses the nominal drift.
     uint32_t warmup_steps;
     // 1: the tilt limit applies to the total tilt (cone); 0: per axis.
@@ -363,6 +423,19 @@ typedef struct NqNeuralSmcConfig {
     uint8_t learning;
     // 1: zero-order-hold correction of block C's velocity references.
     uint8_t zoh_correction;
+    // 1: the velocity neurons carry the speed terms Ts |v| v_i and Ts v_i (drag, flapping).
+    uint8_t speed_terms;
+    // 1: shape the tilt references relative to their targets' own motion.
+    uint8_t shape_moving_target;
+    // 1: run the law at the state `actuator.delay_steps` periods ahead, predicted with the
+    // commands in flight.
+    uint8_t delay_compensation;
+    // 1: command what moves the believed lag's delivered thrust towards the law's request
+    // (`lag_inversion_share` of the inverse).
+    uint8_t lag_compensation;
+    // 1: train the identifier on the mean thrust the believed actuators delivered over the
+    // last period instead of the command sent.
+    uint8_t train_on_delivered;
 } NqNeuralSmcConfig;
 
 // Design targets of the SE(3) baseline (`Se3Design`); gains follow by pole placement.
@@ -445,19 +518,10 @@ typedef struct NqSe3TunedDesign {
     uint8_t force_derivative_feedback;
     // 1: the law runs on the state predicted over the believed delay.
     uint8_t delay_predictor;
+    // 1: the prediction includes the integrator's force (what the integral action learnt
+    // the model lacks: a wrong mass, drag, wind); acts only with `delay_predictor`.
+    uint8_t predictor_integral;
 } NqSe3TunedDesign;
-
-// What a controller believes about the path from its output to the rotors (the core's
-// `ActuatorBelief`; the simulator's `[controller.model]` `actuator_time_constant_s` and
-// `delay_steps`). The truth may differ: this is the controller's model.
-typedef struct NqActuatorBelief {
-    // Time constant of the first-order rotor lag, s, finite and >= 0 (0: the rotors follow
-    // at once).
-    double time_constant_s;
-    // Whole control periods between the controller's output and the motors, at most
-    // `NQ_MAX_DELAY_STEPS`.
-    uint32_t delay_steps;
-} NqActuatorBelief;
 
 // The `se3_tuned` family (`se3-tuned`): its design and its belief about the actuators.
 typedef struct NqSe3TunedConfig {
@@ -470,7 +534,7 @@ typedef struct NqSe3TunedConfig {
 // The configuration of any controller kind: one section per family; the kind selects which
 // one is read.
 typedef struct NqControllerConfig {
-    // `neural-smc`, `neural-smc-literal`, `nominal-smc`.
+    // `neural-smc`, `neural-smc-literal`, `nominal-smc`, `neural-smc-vehicle`.
     struct NqNeuralSmcConfig neural_smc;
     // `se3`.
     struct NqSe3Config se3;
@@ -1131,7 +1195,7 @@ NqStatus nq_sim_steps(struct NqSim *sim, uint64_t *out);
 
 #if defined(NQ_FEATURE_SIM)
 // The kind of the controller the scenario names (`[controller] name`, default
-// `neural-smc`) into `*kind`.
+// `neural-smc-vehicle`) into `*kind`.
 //
 // Statuses: `NULL_POINTER`, `UNKNOWN_KIND` (a simulator controller without an ABI kind).
 //
@@ -1143,8 +1207,9 @@ NqStatus nq_sim_controller_kind(struct NqSim *sim, uint32_t *kind);
 #if defined(NQ_FEATURE_SIM)
 // The parameters and configuration the simulator gives controller `kind` in this scenario:
 // the parameters its `[controller.model]` believes (not the true vehicle's), its
-// `[controller]` tables, what it believes about the actuators (`se3-tuned`: the model's
-// rotor time constant and delay), and the initial RHONN weights drawn from `seed` with
+// `[controller]` tables, what it believes about the actuators (the model's rotor time
+// constant and delay: `se3_tuned.belief`, `neural_smc.actuator`), and the initial RHONN
+// weights drawn from `seed` with
 // ChaCha8 as a Rust run does. `nq_controller_init` with them and the same seed's episode
 // reproduces the Rust run bit for bit. Either output may be NULL.
 //

@@ -78,8 +78,9 @@ pub(crate) struct ControllerContext {
 }
 
 impl Context for ControllerContext {
-    // "NQCTRL", layout version 2 (ABI 2: `NqControllerConfig` gained `se3_tuned`).
-    const MAGIC: u64 = 0x4e51_4354_524c_0002;
+    // "NQCTRL", layout version 3 (ABI 3: `NqNeuralSmcConfig` gained the options beyond the
+    // paper; version 2: `NqControllerConfig` gained `se3_tuned`).
+    const MAGIC: u64 = 0x4e51_4354_524c_0003;
 }
 
 /// An upper bound of `nq_controller_size()` on every target, for static allocation
@@ -435,7 +436,7 @@ pub unsafe extern "C" fn nq_controller_settings(
 #[no_mangle]
 pub unsafe extern "C" fn nq_controller_signal_count(ctx: *mut NqController) -> u32 {
     guard(0, || match context::<ControllerContext>(ctx.cast()) {
-        Ok(c) => telemetry::table(c.def.family).len() as u32,
+        Ok(c) => telemetry::of(&c.ctrl).len() as u32,
         Err(_) => 0,
     })
 }
@@ -455,7 +456,7 @@ pub unsafe extern "C" fn nq_controller_signal(
 ) -> NqStatus {
     run(|| {
         let c = context::<ControllerContext>(ctx.cast())?;
-        let d = telemetry::table(c.def.family)
+        let d = telemetry::of(&c.ctrl)
             .describe(index as usize)
             .ok_or(NqStatus::OutOfRange)?;
         write_out(out, d)
@@ -483,7 +484,7 @@ pub unsafe extern "C" fn nq_controller_telemetry(
         if values.is_null() {
             return Err(NqStatus::NullPointer);
         }
-        let n = telemetry::table(c.def.family).len();
+        let n = telemetry::of(&c.ctrl).len();
         if len < n {
             return Err(NqStatus::BufferTooSmall);
         }

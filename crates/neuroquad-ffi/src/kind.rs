@@ -4,7 +4,8 @@
 //! over the core's defaults) and how it is built.
 //!
 //! Adding a controller (the simulator's `neuroquad_sim::controllers::NAMES` lists them; every
-//! name needs a kind here, in the same order):
+//! name needs a kind here; the kinds are numbered in the order they were added, whatever the
+//! order of `NAMES`: `neural-smc-vehicle` heads the simulator's list and is kind 5 here):
 //! * **a kind of an existing family** (a real-vehicle `neural-smc` that is a new preset of
 //!   `NeuralSmcConfig`; a new `Se3TunedDesign`): a variant of [`NqControllerKind`] (the next
 //!   number, never renumber), a row of [`KINDS`] (name, family, preset, build), and the header
@@ -12,6 +13,11 @@
 //!   lines. If the simulator resolves the new name to an existing `ControllerSpec` variant,
 //!   `nq_sim_controller_setup` needs nothing; the preset must make
 //!   `nq_controller_config_default` equal the simulator's resolution of empty tables.
+//! * **a new option of an existing family** (a field of `NeuralSmcConfig` or
+//!   `Se3TunedDesign`, as the neural family's options beyond the paper were added): the
+//!   conversions of its section fail to compile until the field has its C twin (flag `u8`,
+//!   enumeration `u32`, nested struct `repr(C)`), both conversions and its check in the
+//!   section's `validate_*`; then step 6 below (an ABI change).
 //! * **a new family** (a new core type, config struct or constructor argument), as `se3-tuned`
 //!   was added: also
 //!   1. a section struct in [`crate::config`] (its own file under `src/config/` when large, as
@@ -41,7 +47,7 @@
 use crate::config::{NqControllerConfig, NqStructure};
 use crate::controller::Inner;
 use core::ffi::CStr;
-use neuroquad_core::neural::{NeuralSmc, NominalSmc};
+use neuroquad_core::neural::{NeuralSmc, NeuralSmcConfig, NominalSmc};
 use neuroquad_core::params::Params;
 use neuroquad_core::se3::{Se3Controller, Se3Gains};
 use neuroquad_core::se3_tuned::Se3Tuned;
@@ -64,6 +70,11 @@ pub enum NqControllerKind {
     /// predictor over the believed delay and a partial inversion of the believed rotor lag,
     /// gains tuned automatically (issue 9's baseline).
     Se3Tuned = 4,
+    /// `neural-smc-vehicle`: the paper's law made to fly a real vehicle (the core's
+    /// `NeuralSmcConfig::vehicle()`: delay and lag compensation over the believed actuators,
+    /// training on the delivered thrust, reaching laws, body-rate observer, speed terms,
+    /// moving-target tilt shaper); the simulator's default controller.
+    NeuralSmcVehicle = 5,
 }
 
 /// Which section of the configuration a kind reads and which core type it builds.
@@ -108,7 +119,7 @@ impl KindDef {
 fn no_preset(_: &mut NqControllerConfig) {}
 
 /// The neural family's core configuration (validated before any build).
-fn neural(c: &NqControllerConfig) -> neuroquad_core::NeuralSmcConfig {
+fn neural(c: &NqControllerConfig) -> NeuralSmcConfig {
     c.neural_smc.to_core().unwrap_or_default()
 }
 
@@ -129,7 +140,7 @@ fn se3_tuned(p: Params, c: &NqControllerConfig) -> Inner {
 }
 
 /// Every kind, in [`NqControllerKind`] order (`KINDS[k].kind as u32 == k`, tested).
-pub static KINDS: [KindDef; 5] = [
+pub static KINDS: [KindDef; 6] = [
     KindDef {
         kind: NqControllerKind::NeuralSmc,
         name: c"neural-smc",
@@ -171,6 +182,16 @@ pub static KINDS: [KindDef; 5] = [
         family: Family::Se3Tuned,
         preset: no_preset,
         build: se3_tuned,
+    },
+    KindDef {
+        kind: NqControllerKind::NeuralSmcVehicle,
+        name: c"neural-smc-vehicle",
+        family: Family::NeuralSmc,
+        // The whole section: the vehicle preset changes gains, the rate neurons' EKF and every
+        // option beyond the paper. Its believed actuators stay the core's default (ideal); the
+        // simulator's come from `[controller.model]` (`nq_sim_controller_setup`).
+        preset: |c| c.neural_smc = NeuralSmcConfig::vehicle().into(),
+        build: |p, c| Inner::NeuralSmc(NeuralSmc::new(p, neural(c)).named("neural-smc-vehicle")),
     },
 ];
 

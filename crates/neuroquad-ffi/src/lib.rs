@@ -79,7 +79,11 @@ pub use status::NqStatus;
 ///
 /// 2: the `se3-tuned` kind (`NqControllerConfig::se3_tuned`, with its `NqActuatorBelief`),
 /// `NqTransition::sent`, `nq_sim_readings`.
-pub const NQ_ABI_VERSION: u32 = 2;
+/// 3: the `neural-smc-vehicle` kind (5) and the options beyond the paper in
+/// `NqNeuralSmcConfig` (`ekf_speed`, `actuator`, `lag_inversion_share`, `reaching_rot`,
+/// `reaching_climb`, `rate_observer_gain`, `v_rate_max` and five flags); a neural controller
+/// with any of them on reports the core's extended telemetry.
+pub const NQ_ABI_VERSION: u32 = 3;
 
 /// The most telemetry signals any controller exposes (`nq_controller_signal_count` is at most
 /// this; checked at compile time).
@@ -87,6 +91,7 @@ pub const NQ_MAX_SIGNALS: usize = 64;
 pub(crate) const MAX_SIGNALS: usize = NQ_MAX_SIGNALS;
 
 const _: () = assert!(neuroquad_core::neural::SIGNALS.len() <= NQ_MAX_SIGNALS);
+const _: () = assert!(neuroquad_core::neural::SIGNALS_EXTENDED.len() <= NQ_MAX_SIGNALS);
 const _: () = assert!(neuroquad_core::se3::SIGNALS.len() <= NQ_MAX_SIGNALS);
 const _: () = assert!(neuroquad_core::se3_tuned::SIGNALS.len() <= NQ_MAX_SIGNALS);
 

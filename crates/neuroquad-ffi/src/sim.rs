@@ -20,7 +20,7 @@
 //!
 //! A handle is not thread-safe (one thread at a time); distinct handles are independent.
 
-use crate::config::{NqControllerConfig, NQ_MAX_DELAY_STEPS};
+use crate::config::{NqControllerConfig, NQ_MAX_DELAY_STEPS, NQ_NEURAL_SMC_MAX_DELAY_STEPS};
 use crate::kind::{self, KindDef};
 use crate::mem::{copy_text, read_in, write_opt, write_out};
 use crate::status::{guard, run, NqStatus};
@@ -346,7 +346,7 @@ pub unsafe extern "C" fn nq_sim_steps(sim: *mut NqSim, out: *mut u64) -> NqStatu
 }
 
 /// The kind of the controller the scenario names (`[controller] name`, default
-/// `neural-smc`) into `*kind`.
+/// `neural-smc-vehicle`) into `*kind`.
 ///
 /// Statuses: `NULL_POINTER`, `UNKNOWN_KIND` (a simulator controller without an ABI kind).
 ///
@@ -380,7 +380,16 @@ pub fn config_of(spec: &ControllerSpec) -> Option<(&'static KindDef, NqControlle
     let mut c = def.defaults();
     // Exhaustive: a new simulator controller family fails to compile here.
     match *spec {
-        ControllerSpec::NeuralSmc { config, .. } => c.neural_smc = config.into(),
+        ControllerSpec::NeuralSmc { config, .. } => {
+            c.neural_smc = config.into();
+            // The simulator's `[controller.model]` limit is the core's; were it longer, the
+            // core would fly NQ_NEURAL_SMC_MAX_DELAY_STEPS periods, which the ABI accepts.
+            c.neural_smc.actuator.delay_steps = c
+                .neural_smc
+                .actuator
+                .delay_steps
+                .min(NQ_NEURAL_SMC_MAX_DELAY_STEPS);
+        }
         ControllerSpec::Se3 { design } => {
             c.se3.design = design.into();
             c.se3.explicit_gains = 0;
@@ -399,8 +408,9 @@ pub fn config_of(spec: &ControllerSpec) -> Option<(&'static KindDef, NqControlle
 
 /// The parameters and configuration the simulator gives controller `kind` in this scenario:
 /// the parameters its `[controller.model]` believes (not the true vehicle's), its
-/// `[controller]` tables, what it believes about the actuators (`se3-tuned`: the model's
-/// rotor time constant and delay), and the initial RHONN weights drawn from `seed` with
+/// `[controller]` tables, what it believes about the actuators (the model's rotor time
+/// constant and delay: `se3_tuned.belief`, `neural_smc.actuator`), and the initial RHONN
+/// weights drawn from `seed` with
 /// ChaCha8 as a Rust run does. `nq_controller_init` with them and the same seed's episode
 /// reproduces the Rust run bit for bit. Either output may be NULL.
 ///

@@ -1,12 +1,15 @@
 //! Telemetry descriptors as C strings, derived at compile time from the core's signal tables
-//! (`neuroquad_core::neural::SIGNALS`, `neuroquad_core::se3::SIGNALS`,
+//! (`neuroquad_core::neural::SIGNALS` and, for a neural controller with an option beyond the
+//! paper on, `SIGNALS_EXTENDED`; `neuroquad_core::se3::SIGNALS`,
 //! `neuroquad_core::se3_tuned::SIGNALS`, the group names of
-//! `SignalGroup::name`): nothing here retypes a name or a unit. Each table is a `static` of
+//! `SignalGroup::name`): nothing here retypes a name or a unit. Which table a controller
+//! reports is the core's choice (`Controller::signals`), found in [`of`]. Each table is a `static` of
 //! NUL-terminated byte arrays, so `NqSignal`'s pointers live as long as the program and need no
 //! heap. A name longer than the fixed capacity fails the build (a `const` assertion).
 
-use crate::kind::Family;
+use crate::controller::Inner;
 use core::ffi::c_char;
+use neuroquad_core::controller::Controller;
 use neuroquad_core::telemetry::{Signal, SignalGroup};
 
 /// Capacity of a signal name, with its NUL.
@@ -76,6 +79,8 @@ pub struct Table {
 
 static NEURAL_SMC: CSignals<{ neuroquad_core::neural::SIGNALS.len() }> =
     CSignals::new(neuroquad_core::neural::SIGNALS);
+static NEURAL_SMC_EXTENDED: CSignals<{ neuroquad_core::neural::SIGNALS_EXTENDED.len() }> =
+    CSignals::new(neuroquad_core::neural::SIGNALS_EXTENDED);
 static SE3: CSignals<{ neuroquad_core::se3::SIGNALS.len() }> =
     CSignals::new(neuroquad_core::se3::SIGNALS);
 static SE3_TUNED: CSignals<{ neuroquad_core::se3_tuned::SIGNALS.len() }> =
@@ -91,14 +96,27 @@ static GROUPS: [[u8; GROUP_CAP]; SignalGroup::ALL.len()] = {
     out
 };
 
-/// The signal table of a family.
-pub fn table(family: Family) -> Table {
-    match family {
-        Family::NeuralSmc => NEURAL_SMC.view(),
-        Family::Se3 => SE3.view(),
-        Family::Se3Tuned => SE3_TUNED.view(),
+/// The signal table of a built controller: its family's, and for the neural family the one
+/// the core reports for its configuration (the paper's 38 signals, or the extended table when
+/// an option beyond the paper is on; the core decides, and the two tables are told apart by
+/// their lengths, asserted distinct below).
+pub fn of(ctrl: &Inner) -> Table {
+    match ctrl {
+        Inner::NeuralSmc(c) => {
+            if c.signals().len() == NEURAL_SMC.signals.len() {
+                NEURAL_SMC.view()
+            } else {
+                NEURAL_SMC_EXTENDED.view()
+            }
+        }
+        Inner::Se3(_) => SE3.view(),
+        Inner::Se3Tuned(_) => SE3_TUNED.view(),
     }
 }
+
+const _: () = assert!(
+    neuroquad_core::neural::SIGNALS.len() != neuroquad_core::neural::SIGNALS_EXTENDED.len()
+);
 
 /// Index of `g` in `SignalGroup::ALL` (its `group_id`).
 fn group_id(g: SignalGroup) -> usize {

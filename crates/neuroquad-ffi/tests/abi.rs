@@ -75,7 +75,7 @@ unsafe fn step(
 fn sizes_fit_the_published_bounds() {
     assert!(nq_controller_size() <= NQ_CONTROLLER_CONTEXT_MAX);
     assert!(nq_controller_align() <= NQ_CONTROLLER_CONTEXT_ALIGN);
-    assert_eq!(nq_controller_kind_count(), 5);
+    assert_eq!(nq_controller_kind_count(), 6);
     for k in 0..nq_controller_kind_count() {
         assert!(!nq_controller_kind_name(k).is_null());
     }
@@ -444,7 +444,7 @@ fn invalid_configuration_and_parameters_name_the_c_field() {
 
     // se3-tuned: its design and its belief about the actuators, each named.
     let tuned = NqControllerKind::Se3Tuned as u32;
-    let cases: [(Spoil, &str); 8] = [
+    let cases: [(Spoil, &str); 9] = [
         (
             |c| c.se3_tuned.design.poles.att_wn = 0.0,
             "config.se3_tuned.design.poles.att_wn",
@@ -468,6 +468,10 @@ fn invalid_configuration_and_parameters_name_the_c_field() {
         (
             |c| c.se3_tuned.design.delay_predictor = 2,
             "config.se3_tuned.design.delay_predictor",
+        ),
+        (
+            |c| c.se3_tuned.design.predictor_integral = 2,
+            "config.se3_tuned.design.predictor_integral",
         ),
         (
             |c| c.se3_tuned.belief.time_constant_s = -0.01,

@@ -24,11 +24,31 @@ fn the_kind_table_is_in_order_and_covers_the_simulators_names() {
     for (i, d) in KINDS.iter().enumerate() {
         assert_eq!(d.kind as usize, i, "{}", d.name_str());
     }
-    let abi: Vec<&str> = KINDS.iter().map(|d| d.name_str()).collect();
+    // The same names; the kinds keep the numbers they were published with (a new name is
+    // appended, whatever its place in the simulator's list).
+    let mut abi: Vec<&str> = KINDS.iter().map(|d| d.name_str()).collect();
+    let mut sim = NAMES.to_vec();
+    abi.sort_unstable();
+    sim.sort_unstable();
     assert_eq!(
-        abi, NAMES,
+        abi, sim,
         "add the simulator's new controllers to neuroquad-ffi's kind table"
     );
+    let numbers = [
+        ("neural-smc", NqControllerKind::NeuralSmc),
+        ("neural-smc-literal", NqControllerKind::NeuralSmcLiteral),
+        ("nominal-smc", NqControllerKind::NominalSmc),
+        ("se3", NqControllerKind::Se3),
+        ("se3-tuned", NqControllerKind::Se3Tuned),
+        ("neural-smc-vehicle", NqControllerKind::NeuralSmcVehicle),
+    ];
+    for (i, (name, kind)) in numbers.into_iter().enumerate() {
+        assert_eq!(
+            (kind as usize, KINDS[i].name_str()),
+            (i, name),
+            "never renumber"
+        );
+    }
 }
 
 #[test]
@@ -289,5 +309,50 @@ fn se3_tuneds_belief_is_the_models_and_it_changes_the_flight() {
     assert!(matches!(
         fly("circle_wind", kind, 100, &long, keep, true),
         Flight::Same(_, _)
+    ));
+}
+
+#[test]
+fn the_neural_familys_actuators_are_the_models_and_they_change_the_flight() {
+    // Every kind of the family is told `[controller.model]`'s actuators (only the vehicle
+    // options read them): setup returns them, and the vehicle controller flown believing
+    // ideal rotors is another controller.
+    let vehicle = NqControllerKind::NeuralSmcVehicle as u32;
+    let h = open("circle_wind_real", &[]);
+    for kind in [NqControllerKind::NeuralSmc as u32, vehicle] {
+        let (_, c) = setup(h, kind, 2);
+        assert_eq!(
+            c.neural_smc.actuator,
+            NqActuatorBelief {
+                time_constant_s: 0.05,
+                delay_steps: 1
+            },
+            "circle_wind_real's [actuators], which its [controller.model] assumes"
+        );
+    }
+    unsafe { nq_sim_free(h) };
+    let ideal = |c: &mut NqControllerConfig| c.neural_smc.actuator = NqActuatorBelief::default();
+    match fly(
+        "circle_wind_real",
+        vehicle,
+        50,
+        &["settle_s=0"],
+        ideal,
+        false,
+    ) {
+        Flight::DiffersAt(k) => assert!(k < 3, "k = {k}"),
+        f => panic!("a lag-blind neural-smc-vehicle flew like the lag-aware one: {f:?}"),
+    }
+    // A scenario's option keys reach the ABI's section: the ablation without lag
+    // compensation flies bit for bit too.
+    let off = ["controller.neural_smc.lag_compensation=false", "settle_s=0"];
+    let h = open("circle_wind_real", &[off[0].into()]);
+    let (_, c) = setup(h, vehicle, 2);
+    unsafe { nq_sim_free(h) };
+    assert_eq!(c.neural_smc.lag_compensation, 0);
+    assert_eq!(c.neural_smc.delay_compensation, 1);
+    assert!(matches!(
+        fly("circle_wind_real", vehicle, 300, &off, keep, true),
+        Flight::Same(_, n) if n > 0
     ));
 }

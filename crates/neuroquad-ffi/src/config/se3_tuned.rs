@@ -5,9 +5,10 @@
 //! and transport delay). `Se3Tuned::new(params, design, belief)` takes exactly these two plus
 //! the parameters `nq_controller_init` receives.
 //!
-//! The belief is part of this section, not of `NqParams` or a shared field: only `se3-tuned`
-//! compensates lag and delay today, and a field every kind carried would look honoured by the
-//! kinds that ignore it. A later family that takes a belief reuses [`NqActuatorBelief`].
+//! The belief is part of this section, not of `NqParams` or a shared field: a field every kind
+//! carried would look honoured by the kinds that ignore it. The `neural_smc` section reuses
+//! [`NqActuatorBelief`] for its `actuator` (the core's `ActuatorModel`), with its own delay
+//! limit (`NQ_NEURAL_SMC_MAX_DELAY_STEPS`).
 
 use super::{bad, flag, non_negative, positive, validate_design, Invalid, NqSe3Design};
 use neuroquad_core::se3_tuned::{ActuatorBelief, Se3TunedDesign, MAX_DELAY_STEPS};
@@ -18,8 +19,9 @@ pub const NQ_MAX_DELAY_STEPS: u32 = 8;
 const _: () = assert!(NQ_MAX_DELAY_STEPS as usize == MAX_DELAY_STEPS);
 
 /// What a controller believes about the path from its output to the rotors (the core's
-/// `ActuatorBelief`; the simulator's `[controller.model]` `actuator_time_constant_s` and
-/// `delay_steps`). The truth may differ: this is the controller's model.
+/// `ActuatorBelief` for `se3-tuned`, `ActuatorModel` for the `neural_smc` family; the
+/// simulator's `[controller.model]` `actuator_time_constant_s` and `delay_steps`). The truth
+/// may differ: this is the controller's model.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct NqActuatorBelief {
@@ -27,7 +29,8 @@ pub struct NqActuatorBelief {
     /// at once).
     pub time_constant_s: f64,
     /// Whole control periods between the controller's output and the motors, at most
-    /// `NQ_MAX_DELAY_STEPS`.
+    /// `NQ_MAX_DELAY_STEPS` (`se3_tuned.belief`) or `NQ_NEURAL_SMC_MAX_DELAY_STEPS`
+    /// (`neural_smc.actuator`).
     pub delay_steps: u32,
 }
 
@@ -58,6 +61,9 @@ pub struct NqSe3TunedDesign {
     pub force_derivative_feedback: u8,
     /// 1: the law runs on the state predicted over the believed delay.
     pub delay_predictor: u8,
+    /// 1: the prediction includes the integrator's force (what the integral action learnt
+    /// the model lacks: a wrong mass, drag, wind); acts only with `delay_predictor`.
+    pub predictor_integral: u8,
 }
 
 /// The `se3_tuned` family (`se3-tuned`): its design and its belief about the actuators.
@@ -105,6 +111,7 @@ impl From<Se3TunedDesign> for NqSe3TunedDesign {
             force_derivative_feedback,
             antiwindup_tracking_s,
             delay_predictor,
+            predictor_integral,
             lag_inversion,
         } = d;
         NqSe3TunedDesign {
@@ -118,6 +125,7 @@ impl From<Se3TunedDesign> for NqSe3TunedDesign {
             snap_feedforward: snap_feedforward as u8,
             force_derivative_feedback: force_derivative_feedback as u8,
             delay_predictor: delay_predictor as u8,
+            predictor_integral: predictor_integral as u8,
         }
     }
 }
@@ -136,6 +144,7 @@ impl NqSe3TunedDesign {
             force_derivative_feedback: flag(d.force_derivative_feedback)?,
             antiwindup_tracking_s: d.antiwindup_tracking_s,
             delay_predictor: flag(d.delay_predictor)?,
+            predictor_integral: flag(d.predictor_integral)?,
             lag_inversion: d.lag_inversion,
         })
     }
@@ -197,6 +206,10 @@ pub(crate) fn validate_se3_tuned(c: &NqSe3TunedConfig) -> Result<(), Invalid> {
         (
             d.delay_predictor,
             c"config.se3_tuned.design.delay_predictor",
+        ),
+        (
+            d.predictor_integral,
+            c"config.se3_tuned.design.predictor_integral",
         ),
     ] {
         if v > 1 {
