@@ -4,7 +4,9 @@
 //! controller's state follows the closed loop it was recorded from; it is rebuilt when the
 //! replay wraps, in both). `se3-tuned@circle_wind_real` replays `circle_wind_real` (0.05 s lag
 //! and one period of delay believed, so the predictor and the lag inversion run; the
-//! attitude loop at 10 rad/s, with which it keeps that vehicle).
+//! attitude loop at 10 rad/s, with which it keeps that vehicle); `neural-smc-vehicle` there
+//! believes the same lag and delay (delay and lag compensation, training on the delivered
+//! thrust, speed terms, reaching laws and rate observer all run).
 //!
 //! ```text
 //! cargo bench -p neuroquad-ffi --bench abi
@@ -26,11 +28,13 @@ fn main() {
 const STEPS: usize = 2000;
 
 /// The cases: a controller name, optionally `@scenario` (default `rossler`).
-const CASES: [&str; 4] = [
+const CASES: [&str; 6] = [
     "neural-smc",
     "se3",
     "se3-tuned",
     "se3-tuned@circle_wind_real",
+    "neural-smc-vehicle",
+    "neural-smc-vehicle@circle_wind_real",
 ];
 
 /// The simulation of a case and its controller's name.

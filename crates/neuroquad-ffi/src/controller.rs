@@ -294,29 +294,25 @@ pub unsafe extern "C" fn nq_controller_init(
 ) -> NqStatus {
     run(|| {
         let slot = check_memory::<ControllerContext>(mem, len)?;
-        let built = (|| {
+        let checked = (|| {
             let def = kind_def(kind)?;
             let p: Params = read_in(params)?.into();
             let c = read_in(config)?;
             validate(def, &p, &c).map_err(|(s, _)| s)?;
-            Ok(ControllerContext {
-                magic: ControllerContext::MAGIC,
-                def,
-                params: p,
-                config: c,
-                ctrl: (def.build)(p, &c),
-            })
+            Ok((def, p, c))
         })();
-        match built {
-            Ok(ctx) => {
-                slot.write(ctx);
-                Ok(())
-            }
-            Err(s) => {
-                invalidate(slot);
-                Err(s)
-            }
-        }
+        // Invalid from here until the magic is written last: a context is never seen half
+        // built. Written field by field in place rather than as one value: a whole
+        // `ControllerContext` (about 4 kB) on the stack, then copied, is what init's stack
+        // would otherwise add (a flight controller's task may have 8 kB).
+        invalidate(slot);
+        let (def, p, c) = checked?;
+        core::ptr::addr_of_mut!((*slot).def).write(def);
+        core::ptr::addr_of_mut!((*slot).params).write(p);
+        core::ptr::addr_of_mut!((*slot).config).write(c);
+        core::ptr::addr_of_mut!((*slot).ctrl).write((def.build)(p, &c));
+        core::ptr::addr_of_mut!((*slot).magic).write(ControllerContext::MAGIC);
+        Ok(())
     })
 }
 

@@ -4,8 +4,8 @@
 //! over the core's defaults) and how it is built.
 //!
 //! Adding a controller (the simulator's `neuroquad_sim::controllers::NAMES` lists them; every
-//! name needs a kind here; the kinds are numbered in the order they were added, whatever the
-//! order of `NAMES`: `neural-smc-vehicle` heads the simulator's list and is kind 5 here):
+//! name needs a kind here, in the same order; the simulator appends new names, so a kind
+//! keeps its number):
 //! * **a kind of an existing family** (a real-vehicle `neural-smc` that is a new preset of
 //!   `NeuralSmcConfig`; a new `Se3TunedDesign`): a variant of [`NqControllerKind`] (the next
 //!   number, never renumber), a row of [`KINDS`] (name, family, preset, build), and the header

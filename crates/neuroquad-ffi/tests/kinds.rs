@@ -24,14 +24,11 @@ fn the_kind_table_is_in_order_and_covers_the_simulators_names() {
     for (i, d) in KINDS.iter().enumerate() {
         assert_eq!(d.kind as usize, i, "{}", d.name_str());
     }
-    // The same names; the kinds keep the numbers they were published with (a new name is
-    // appended, whatever its place in the simulator's list).
-    let mut abi: Vec<&str> = KINDS.iter().map(|d| d.name_str()).collect();
-    let mut sim = NAMES.to_vec();
-    abi.sort_unstable();
-    sim.sort_unstable();
+    // The simulator's names in its order (it appends new ones), and the kinds keep the
+    // numbers they were published with.
+    let abi: Vec<&str> = KINDS.iter().map(|d| d.name_str()).collect();
     assert_eq!(
-        abi, sim,
+        abi, NAMES,
         "add the simulator's new controllers to neuroquad-ffi's kind table"
     );
     let numbers = [

@@ -1,8 +1,9 @@
 /*
  * measure.c: the numbers of the crate README, measured from C (run by hand, never in tests):
  * context sizes, the per-step time of nq_controller_step replaying the first 2000
- * observations of `rossler` (and, for se3-tuned with a lag and delay to compensate, of
- * `circle_wind_real` with its attitude loop at 10 rad/s), as the Rust divan bench
+ * observations of `rossler` (and, for se3-tuned and neural-smc-vehicle with a lag and delay
+ * to compensate, of `circle_wind_real`, se3-tuned's attitude loop at 10 rad/s), as the Rust
+ * divan bench
  * `cargo bench -p neuroquad-ffi --bench abi` does, and the stack each entry point uses, by
  * painting the stack below the caller with a pattern and finding the deepest byte overwritten.
  *
@@ -122,13 +123,14 @@ static void time_steps(uint32_t kind, int real) {
             best = per;
         }
     }
-    printf("  %-12s %-17s %7.0f ns per nq_controller_step (best of %d replays of %d steps)\n",
+    printf("  %-18s %-17s %7.0f ns per nq_controller_step (best of %d replays of %d steps)\n",
            nq_controller_kind_name(kind), real ? "circle_wind_real" : "rossler", best * 1e9,
            REPEAT, STEPS);
 }
 
-/* The stack of init and step; `real`: se3-tuned believing circle_wind_real's lag and delay
- * (the predictor runs). Uses the observations of the last time_steps. */
+/* The stack of init and step; `real`: believing circle_wind_real's lag and delay (se3-tuned:
+ * the predictor runs; neural-smc-vehicle: delay and lag compensation run). Uses the
+ * observations of the last time_steps. */
 static void stack_of_controller(uint32_t kind, int real) {
     NqParams p;
     NqControllerConfig c;
@@ -138,6 +140,8 @@ static void stack_of_controller(uint32_t kind, int real) {
     if (real) {
         c.se3_tuned.belief.time_constant_s = 0.05;
         c.se3_tuned.belief.delay_steps = 1;
+        c.neural_smc.actuator.time_constant_s = 0.05;
+        c.neural_smc.actuator.delay_steps = 1;
     }
     stack_probe(0);
     check(nq_controller_init(ctrl_mem, sizeof ctrl_mem, kind, &p, &c), "init");
@@ -150,8 +154,11 @@ static void stack_of_controller(uint32_t kind, int real) {
         size_t s = stack_probe(1);
         step = s > step ? s : step;
     }
-    printf("  %-12s %-17s init %6zu B, step %6zu B\n", nq_controller_kind_name(kind),
-           real ? "(lag, delay)" : "", init, step);
+    stack_probe(0);
+    check(nq_controller_reset(ctx), "reset");
+    size_t reset = stack_probe(1);
+    printf("  %-18s %-17s init %6zu B, step %6zu B, reset %6zu B\n",
+           nq_controller_kind_name(kind), real ? "(lag, delay)" : "", init, step, reset);
 }
 
 static void stack_of_estimator(uint32_t history) {
@@ -197,12 +204,16 @@ int main(void) {
     time_steps(NQ_CONTROLLER_KIND_NEURAL_SMC, 0);
     time_steps(NQ_CONTROLLER_KIND_SE3, 0);
     time_steps(NQ_CONTROLLER_KIND_SE3_TUNED, 0);
+    time_steps(NQ_CONTROLLER_KIND_NEURAL_SMC_VEHICLE, 0);
     time_steps(NQ_CONTROLLER_KIND_SE3_TUNED, 1);
+    time_steps(NQ_CONTROLLER_KIND_NEURAL_SMC_VEHICLE, 1);
     printf("stack used (painted, x86-64):\n");
     stack_of_controller(NQ_CONTROLLER_KIND_NEURAL_SMC, 0);
     stack_of_controller(NQ_CONTROLLER_KIND_SE3, 0);
     stack_of_controller(NQ_CONTROLLER_KIND_SE3_TUNED, 0);
     stack_of_controller(NQ_CONTROLLER_KIND_SE3_TUNED, 1);
+    stack_of_controller(NQ_CONTROLLER_KIND_NEURAL_SMC_VEHICLE, 0);
+    stack_of_controller(NQ_CONTROLLER_KIND_NEURAL_SMC_VEHICLE, 1);
     stack_of_estimator(NQ_ESTIMATOR_HISTORY_SMALL);
     stack_of_estimator(NQ_ESTIMATOR_HISTORY_DEFAULT);
     return 0;
