@@ -904,8 +904,9 @@ NqStatus nq_params_validate(const struct NqParams *params, const char **field);
 
 // The default configuration of `kind` into `*out`: the core's defaults in every section,
 // with the kind's preset applied (`neural-smc-literal`: literal structure; `nominal-smc`:
-// rate-carry, zero weights, no learning). The RHONN's initial weights default to 0.5 each;
-// `nq_sim_controller_setup` gives the seeded ones of a simulator run.
+// rate-carry, zero weights, no learning; `neural-smc-vehicle`: the core's
+// `NeuralSmcConfig::vehicle()`, believing ideal actuators). The RHONN's initial weights
+// default to 0.5 each; `nq_sim_controller_setup` gives the seeded ones of a simulator run.
 //
 // Statuses: `NULL_POINTER`, `UNKNOWN_KIND`.
 //
@@ -1010,7 +1011,8 @@ NqStatus nq_controller_settings(struct NqController *ctx,
                                 struct NqControllerConfig *config);
 
 // Number of telemetry signals of the controller in `ctx` (0 for an invalid context). The
-// same for every step.
+// same for every step; set by the configuration, not the kind alone (a neural controller
+// with any option beyond the paper on reports the core's extended table, 44 signals).
 //
 // # Safety
 // `ctx` must be NULL or memory given to `nq_controller_init`.
