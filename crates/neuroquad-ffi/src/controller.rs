@@ -78,8 +78,9 @@ pub(crate) struct ControllerContext {
 }
 
 impl Context for ControllerContext {
-    // "NQCTRL", layout version 2 (ABI 2: `NqControllerConfig` gained `se3_tuned`).
-    const MAGIC: u64 = 0x4e51_4354_524c_0002;
+    // "NQCTRL", layout version 3 (ABI 3: `NqNeuralSmcConfig` gained the options beyond the
+    // paper; version 2: `NqControllerConfig` gained `se3_tuned`).
+    const MAGIC: u64 = 0x4e51_4354_524c_0003;
 }
 
 /// An upper bound of `nq_controller_size()` on every target, for static allocation
@@ -201,8 +202,9 @@ pub unsafe extern "C" fn nq_params_validate(
 
 /// The default configuration of `kind` into `*out`: the core's defaults in every section,
 /// with the kind's preset applied (`neural-smc-literal`: literal structure; `nominal-smc`:
-/// rate-carry, zero weights, no learning). The RHONN's initial weights default to 0.5 each;
-/// `nq_sim_controller_setup` gives the seeded ones of a simulator run.
+/// rate-carry, zero weights, no learning; `neural-smc-vehicle`: the core's
+/// `NeuralSmcConfig::vehicle()`, believing ideal actuators). The RHONN's initial weights
+/// default to 0.5 each; `nq_sim_controller_setup` gives the seeded ones of a simulator run.
 ///
 /// Statuses: `NULL_POINTER`, `UNKNOWN_KIND`.
 ///
@@ -293,29 +295,25 @@ pub unsafe extern "C" fn nq_controller_init(
 ) -> NqStatus {
     run(|| {
         let slot = check_memory::<ControllerContext>(mem, len)?;
-        let built = (|| {
+        let checked = (|| {
             let def = kind_def(kind)?;
             let p: Params = read_in(params)?.into();
             let c = read_in(config)?;
             validate(def, &p, &c).map_err(|(s, _)| s)?;
-            Ok(ControllerContext {
-                magic: ControllerContext::MAGIC,
-                def,
-                params: p,
-                config: c,
-                ctrl: (def.build)(p, &c),
-            })
+            Ok((def, p, c))
         })();
-        match built {
-            Ok(ctx) => {
-                slot.write(ctx);
-                Ok(())
-            }
-            Err(s) => {
-                invalidate(slot);
-                Err(s)
-            }
-        }
+        // Invalid from here until the magic is written last: a context is never seen half
+        // built. Written field by field in place rather than as one value: a whole
+        // `ControllerContext` (about 4 kB) on the stack, then copied, is what init's stack
+        // would otherwise add (a flight controller's task may have 8 kB).
+        invalidate(slot);
+        let (def, p, c) = checked?;
+        core::ptr::addr_of_mut!((*slot).def).write(def);
+        core::ptr::addr_of_mut!((*slot).params).write(p);
+        core::ptr::addr_of_mut!((*slot).config).write(c);
+        core::ptr::addr_of_mut!((*slot).ctrl).write((def.build)(p, &c));
+        core::ptr::addr_of_mut!((*slot).magic).write(ControllerContext::MAGIC);
+        Ok(())
     })
 }
 
@@ -428,14 +426,15 @@ pub unsafe extern "C" fn nq_controller_settings(
 }
 
 /// Number of telemetry signals of the controller in `ctx` (0 for an invalid context). The
-/// same for every step.
+/// same for every step; set by the configuration, not the kind alone (a neural controller
+/// with any option beyond the paper on reports the core's extended table, 44 signals).
 ///
 /// # Safety
 /// `ctx` must be NULL or memory given to `nq_controller_init`.
 #[no_mangle]
 pub unsafe extern "C" fn nq_controller_signal_count(ctx: *mut NqController) -> u32 {
     guard(0, || match context::<ControllerContext>(ctx.cast()) {
-        Ok(c) => telemetry::table(c.def.family).len() as u32,
+        Ok(c) => telemetry::of(&c.ctrl).len() as u32,
         Err(_) => 0,
     })
 }
@@ -455,7 +454,7 @@ pub unsafe extern "C" fn nq_controller_signal(
 ) -> NqStatus {
     run(|| {
         let c = context::<ControllerContext>(ctx.cast())?;
-        let d = telemetry::table(c.def.family)
+        let d = telemetry::of(&c.ctrl)
             .describe(index as usize)
             .ok_or(NqStatus::OutOfRange)?;
         write_out(out, d)
@@ -483,7 +482,7 @@ pub unsafe extern "C" fn nq_controller_telemetry(
         if values.is_null() {
             return Err(NqStatus::NullPointer);
         }
-        let n = telemetry::table(c.def.family).len();
+        let n = telemetry::of(&c.ctrl).len();
         if len < n {
             return Err(NqStatus::BufferTooSmall);
         }
