@@ -1,5 +1,7 @@
 //! The `neuroquad` binary end to end: exit codes, what it writes and what it refuses to write.
 
+mod common;
+use common::Scratch;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -8,11 +10,8 @@ fn bin() -> Command {
 }
 
 /// A fresh, empty folder for one test.
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("neuroquad-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn scratch(name: &str) -> Scratch {
+    Scratch::new("neuroquad-cli", name)
 }
 
 fn run(args: &[&str]) -> Output {

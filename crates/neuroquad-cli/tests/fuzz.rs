@@ -6,7 +6,9 @@
 //! key as the user wrote it. Mutations that can only be invalid (a number out of every range,
 //! NaN, a wrong type, a misspelt key) must exit 2.
 
-use std::path::{Path, PathBuf};
+mod common;
+use common::Scratch;
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 use toml::Value;
@@ -133,11 +135,8 @@ fn mutate(leaf: &Leaf, kind: u64) -> Option<(Value, String, bool)> {
     })
 }
 
-fn scratch() -> PathBuf {
-    let d = std::env::temp_dir().join(format!("neuroquad-fuzz-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn scratch() -> Scratch {
+    Scratch::new("neuroquad-fuzz", "run")
 }
 
 fn verdict(

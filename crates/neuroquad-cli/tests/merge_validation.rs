@@ -3,6 +3,8 @@
 //! (allocation failure) or be accepted (edited metrics or seeds, `completed = maybe`); each now
 //! exits 2 with a message naming the file, and writes nothing.
 
+mod common;
+use common::Scratch;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -11,11 +13,8 @@ fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_neuroquad"))
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("neuroquad-mergeval-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn scratch(name: &str) -> Scratch {
+    Scratch::new("neuroquad-mergeval", name)
 }
 
 /// Two shards of a 3-run, 2-controller sweep of a 6 s circle.

@@ -3,8 +3,10 @@
 //! tables. The list of metrics is taken from the summary file itself (walked as JSON), not
 //! from the table the files are derived from.
 
+mod common;
+use common::Scratch;
 use serde_json::Value;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 /// A short windy circle with a payload step at 8 s and a 5 s lap: an identifier, two mass
@@ -23,10 +25,8 @@ const SCENARIO: [&str; 11] = [
     "trajectory.path.period_s=5",
 ];
 
-fn scratch() -> PathBuf {
-    let d = std::env::temp_dir().join(format!("neuroquad-metrics-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+fn scratch() -> Scratch {
+    Scratch::new("neuroquad-metrics", "run")
 }
 
 fn neuroquad(args: &[&str], out: &Path) {

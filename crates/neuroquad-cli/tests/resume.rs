@@ -4,7 +4,9 @@
 //! output folder holds nothing half-written, and a rerun without `--resume` refuses to throw
 //! the journal away.
 
-use std::path::{Path, PathBuf};
+mod common;
+use common::Scratch;
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -12,11 +14,8 @@ fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_neuroquad"))
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("neuroquad-resume-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn scratch(name: &str) -> Scratch {
+    Scratch::new("neuroquad-resume", name)
 }
 
 const RUNS: usize = 40;

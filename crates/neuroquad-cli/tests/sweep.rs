@@ -2,7 +2,9 @@
 //! failed runs and bad input. Every sweep here flies a 12 s `circle_wind` (turbulence,
 //! flapping, drag) so the suite stays fast.
 
-use std::path::{Path, PathBuf};
+mod common;
+use common::Scratch;
+use std::path::Path;
 use std::process::{Command, Output};
 
 fn bin() -> Command {
@@ -10,11 +12,8 @@ fn bin() -> Command {
 }
 
 /// A fresh, empty folder for one test.
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("neuroquad-sweep-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn scratch(name: &str) -> Scratch {
+    Scratch::new("neuroquad-sweep", name)
 }
 
 /// The short scenario: the built-in circle, cut to 12 s.
