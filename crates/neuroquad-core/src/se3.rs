@@ -139,6 +139,27 @@ pub struct Se3Gains {
 }
 
 impl Se3Gains {
+    /// Report every gain by its `summary.json` name (`kx_x`, ..., `min_lift_n`): the one list
+    /// both SE(3) controllers' `visit_params` use.
+    pub fn visit(&self, visit: &mut dyn FnMut(&'static str, f64)) {
+        const KX: [&str; 3] = ["kx_x", "kx_y", "kx_z"];
+        const KV: [&str; 3] = ["kv_x", "kv_y", "kv_z"];
+        const KI: [&str; 3] = ["ki_x", "ki_y", "ki_z"];
+        const KR: [&str; 3] = ["kr_1", "kr_2", "kr_3"];
+        const KW: [&str; 3] = ["komega_1", "komega_2", "komega_3"];
+        for i in 0..3 {
+            visit(KX[i], self.kx[i]);
+            visit(KV[i], self.kv[i]);
+            visit(KI[i], self.ki[i]);
+            visit(KR[i], self.kr[i]);
+            visit(KW[i], self.komega[i]);
+        }
+        visit("max_tilt_rad", self.max_tilt);
+        visit("integral_error_limit_m", self.integral_error_limit);
+        visit("integral_force_limit_n", self.integral_force_limit);
+        visit("min_lift_n", self.min_lift);
+    }
+
     /// The gains derived from the vehicle parameters with [`Se3Design::DEFAULT`].
     ///
     /// For Table II (m = 1.4 kg, J = diag(0.03, 0.03, 0.04)): kx = 8.4 N/m, kv = 6.3 N s/m,
@@ -498,24 +519,7 @@ impl Controller for Se3Controller {
     }
 
     fn visit_params(&self, visit: &mut dyn FnMut(&'static str, f64)) {
-        let g = &self.gains;
-        const AXES: [&str; 3] = ["x", "y", "z"];
-        const KX: [&str; 3] = ["kx_x", "kx_y", "kx_z"];
-        const KV: [&str; 3] = ["kv_x", "kv_y", "kv_z"];
-        const KI: [&str; 3] = ["ki_x", "ki_y", "ki_z"];
-        const KR: [&str; 3] = ["kr_1", "kr_2", "kr_3"];
-        const KW: [&str; 3] = ["komega_1", "komega_2", "komega_3"];
-        for i in 0..AXES.len() {
-            visit(KX[i], g.kx[i]);
-            visit(KV[i], g.kv[i]);
-            visit(KI[i], g.ki[i]);
-            visit(KR[i], g.kr[i]);
-            visit(KW[i], g.komega[i]);
-        }
-        visit("max_tilt_rad", g.max_tilt);
-        visit("integral_error_limit_m", g.integral_error_limit);
-        visit("integral_force_limit_n", g.integral_force_limit);
-        visit("min_lift_n", g.min_lift);
+        self.gains.visit(visit);
         if let Some(d) = &self.design {
             visit("design_pos_wn_rad_s", d.pos_wn);
             visit("design_pos_zeta", d.pos_zeta);

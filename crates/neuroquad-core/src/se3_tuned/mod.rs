@@ -516,23 +516,7 @@ impl Controller for Se3Tuned {
     }
 
     fn visit_params(&self, visit: &mut dyn FnMut(&'static str, f64)) {
-        let g = &self.gains;
-        const KX: [&str; 3] = ["kx_x", "kx_y", "kx_z"];
-        const KV: [&str; 3] = ["kv_x", "kv_y", "kv_z"];
-        const KI: [&str; 3] = ["ki_x", "ki_y", "ki_z"];
-        const KR: [&str; 3] = ["kr_1", "kr_2", "kr_3"];
-        const KW: [&str; 3] = ["komega_1", "komega_2", "komega_3"];
-        for i in 0..3 {
-            visit(KX[i], g.kx[i]);
-            visit(KV[i], g.kv[i]);
-            visit(KI[i], g.ki[i]);
-            visit(KR[i], g.kr[i]);
-            visit(KW[i], g.komega[i]);
-        }
-        visit("max_tilt_rad", g.max_tilt);
-        visit("integral_error_limit_m", g.integral_error_limit);
-        visit("integral_force_limit_n", g.integral_force_limit);
-        visit("min_lift_n", g.min_lift);
+        self.gains.visit(visit);
         let d = &self.design;
         visit("design_pos_wn_rad_s", d.poles.pos_wn);
         visit("design_pos_zeta", d.poles.pos_zeta);
