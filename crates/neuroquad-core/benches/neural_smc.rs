@@ -3,7 +3,7 @@
 //!
 //! `neural-smc` (the paper's law); `neural-smc-vehicle` as the `_real` scenarios fly it
 //! (0.05 s lag, one period of delay) and with two periods; the preset with each option off
-//! alone, so the difference to the preset is that option's cost.
+//! alone, so the difference to the preset is that option's cost; and with the lap learner on.
 
 mod common;
 
@@ -78,4 +78,17 @@ fn vehicle_without_reaching_laws(b: Bencher) {
 #[divan::bench]
 fn vehicle_with_rate_bound(b: Bencher) {
     run(b, vehicle(1, |c| c.v_rate_max = [0.2, 0.1]));
+}
+
+#[divan::bench]
+fn vehicle_with_lap_learner(b: Bencher) {
+    run(
+        b,
+        vehicle(1, |c| {
+            c.repeat = neuroquad_core::repetitive::RepetitiveConfig {
+                period_s: 3.6,
+                ..Default::default()
+            }
+        }),
+    );
 }

@@ -39,6 +39,7 @@ pub mod neural;
 pub mod params;
 pub mod rate;
 pub mod reference;
+pub mod repetitive;
 pub mod rhonn;
 pub mod se3;
 pub mod se3_tuned;

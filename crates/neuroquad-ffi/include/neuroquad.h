@@ -35,11 +35,17 @@ void nq_panic_handler(void);
 // `NqNeuralSmcConfig` (`ekf_speed`, `actuator`, `lag_inversion_share`, `reaching_rot`,
 // `reaching_climb`, `rate_observer_gain`, `v_rate_max` and five flags); a neural controller
 // with any of them on reports the core's extended telemetry.
-#define NQ_ABI_VERSION 3
+// 4: the lap-periodic learner `NqNeuralSmcConfig::repeat` (`NqRepetitiveConfig`); the
+// context bound `NQ_CONTROLLER_CONTEXT_MAX` doubled to 8 192 B for its coefficients.
+#define NQ_ABI_VERSION 4
 
 // The most telemetry signals any controller exposes (`nq_controller_signal_count` is at most
 // this; checked at compile time).
 #define NQ_MAX_SIGNALS 64
+
+// The most harmonics `NqRepetitiveConfig::harmonics` may ask for (the core's
+// `repetitive::MAX_HARMONICS`).
+#define NQ_REPEAT_MAX_HARMONICS 4
 
 // The longest transport delay, in control periods, `neural_smc.actuator.delay_steps` may
 // hold (the core's `neural::MAX_DELAY_STEPS`, the simulator's limit of
@@ -53,7 +59,7 @@ void nq_panic_handler(void);
 // An upper bound of `nq_controller_size()` on every target, for static allocation
 // (`static _Alignas(8) unsigned char mem[NQ_CONTROLLER_CONTEXT_MAX]`); checked at compile time
 // for the target being built.
-#define NQ_CONTROLLER_CONTEXT_MAX 4096
+#define NQ_CONTROLLER_CONTEXT_MAX 8192
 
 // The alignment `nq_controller_align()` reports on every supported target (checked at compile
 // time).
@@ -364,6 +370,20 @@ typedef struct NqActuatorBelief {
     uint32_t delay_steps;
 } NqActuatorBelief;
 
+// The lap-periodic learner (`RepetitiveConfig`, `NqNeuralSmcConfig::repeat`): the position
+// error that repeats every lap, learned as a Fourier series and removed from the reference
+// the law tracks.
+typedef struct NqRepetitiveConfig {
+    // The lap's period, s, finite and >= 0 (0: off).
+    double period_s;
+    // Learning time constant in laps, > 0.
+    double laps;
+    // The closed-loop lag the learning gradient assumes, s, finite and >= 0.
+    double lag_s;
+    // Harmonics of the lap frequency learned, 1..=`NQ_REPEAT_MAX_HARMONICS`.
+    uint32_t harmonics;
+} NqRepetitiveConfig;
+
 // The `neural_smc` family (`neural-smc`, `neural-smc-literal`, `nominal-smc`,
 // `neural-smc-vehicle`): the core's `NeuralSmcConfig`, field for field (see its documentation
 // for each meaning). The fields from `ekf_speed` on are the options beyond the paper: all off
@@ -415,6 +435,8 @@ typedef struct NqNeuralSmcConfig {
     // Largest change per step of v1 (norm, rad/s) and v2 (m/s), each > 0 (+infinity: no
     // bound, the paper).
     double v_rate_max[2];
+    // The lap-periodic learner (off at `period_s = 0`).
+    struct NqRepetitiveConfig repeat;
     // Control steps at the start during which the law uses the nominal drift.
     uint32_t warmup_steps;
     // 1: the tilt limit applies to the total tilt (cone); 0: per axis.

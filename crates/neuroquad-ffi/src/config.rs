@@ -52,8 +52,8 @@ pub mod se3_tuned;
 
 pub(crate) use neural_smc::validate_neural;
 pub use neural_smc::{
-    NqAngleLaw, NqBlockGains, NqEkfConfig, NqNeuralSmcConfig, NqSpeedEkfConfig, NqStructure,
-    NQ_NEURAL_SMC_MAX_DELAY_STEPS,
+    NqAngleLaw, NqBlockGains, NqEkfConfig, NqNeuralSmcConfig, NqRepetitiveConfig, NqSpeedEkfConfig,
+    NqStructure, NQ_NEURAL_SMC_MAX_DELAY_STEPS, NQ_REPEAT_MAX_HARMONICS,
 };
 pub use se3_tuned::{NqActuatorBelief, NqSe3TunedConfig, NqSe3TunedDesign, NQ_MAX_DELAY_STEPS};
 

@@ -78,15 +78,15 @@ pub(crate) struct ControllerContext {
 }
 
 impl Context for ControllerContext {
-    // "NQCTRL", layout version 3 (ABI 3: `NqNeuralSmcConfig` gained the options beyond the
-    // paper; version 2: `NqControllerConfig` gained `se3_tuned`).
-    const MAGIC: u64 = 0x4e51_4354_524c_0003;
+    // "NQCTRL", layout version 4 (ABI 4: `NqNeuralSmcConfig` gained `repeat`; 3: the options
+    // beyond the paper; version 2: `NqControllerConfig` gained `se3_tuned`).
+    const MAGIC: u64 = 0x4e51_4354_524c_0004;
 }
 
 /// An upper bound of `nq_controller_size()` on every target, for static allocation
 /// (`static _Alignas(8) unsigned char mem[NQ_CONTROLLER_CONTEXT_MAX]`); checked at compile time
 /// for the target being built.
-pub const NQ_CONTROLLER_CONTEXT_MAX: usize = 4096;
+pub const NQ_CONTROLLER_CONTEXT_MAX: usize = 8192;
 /// The alignment `nq_controller_align()` reports on every supported target (checked at compile
 /// time).
 pub const NQ_CONTROLLER_CONTEXT_ALIGN: usize = 8;

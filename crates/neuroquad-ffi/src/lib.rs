@@ -83,7 +83,9 @@ pub use status::NqStatus;
 /// `NqNeuralSmcConfig` (`ekf_speed`, `actuator`, `lag_inversion_share`, `reaching_rot`,
 /// `reaching_climb`, `rate_observer_gain`, `v_rate_max` and five flags); a neural controller
 /// with any of them on reports the core's extended telemetry.
-pub const NQ_ABI_VERSION: u32 = 3;
+/// 4: the lap-periodic learner `NqNeuralSmcConfig::repeat` (`NqRepetitiveConfig`); the
+/// context bound `NQ_CONTROLLER_CONTEXT_MAX` doubled to 8 192 B for its coefficients.
+pub const NQ_ABI_VERSION: u32 = 4;
 
 /// The most telemetry signals any controller exposes (`nq_controller_signal_count` is at most
 /// this; checked at compile time).

@@ -1,7 +1,8 @@
 //! `neural-smc-vehicle` (issue 9): the paper's law with the options that fly the real vehicle.
 //! Each option, turned off alone (`[controller.neural_smc]` over the preset), changes the
 //! flight in the direction `docs/decisions.md` ("neural-smc-vehicle") documents, on shortened
-//! `_real` scenarios; the speed terms make the fast repeated circle's laps better.
+//! `_real` scenarios; the speed terms and the lap learner make the fast repeated circle's laps
+//! better.
 
 use neuroquad_sim::eval::run::summarise;
 use neuroquad_sim::eval::summary::Summary;
@@ -92,19 +93,30 @@ fn each_vehicle_option_changes_the_flight_in_its_documented_direction() {
     assert!(!circle(&[&n("train_on_delivered=false")]).completed);
 }
 
+/// `circle_fast` in full (ten laps of 3.6 s at 2.6 m/s, Cd 0.1, flapping) by `controller`.
+fn fast(controller: &str, settings: &[&str]) -> Summary {
+    fly("circle_fast", 41.02, controller, settings)
+}
+
+const NO_REPEAT: &str = "controller.neural_smc.repeat_period_s=0";
+
+fn last(s: &Summary) -> f64 {
+    *s.lap_rmse_m.last().unwrap()
+}
+
+fn first(s: &Summary) -> f64 {
+    s.lap_rmse_m[0]
+}
+
 #[test]
 fn the_speed_terms_learn_the_fast_circle_and_the_paper_law_repeats_its_error() {
-    // circle_fast in full: ten laps of 3.6 s at 2.6 m/s, Cd 0.1, flapping.
-    let with = fly("circle_fast", 41.02, VEHICLE, &[]);
-    let without = fly(
-        "circle_fast",
-        41.02,
+    // Without the lap learner, to see the identifier's part alone.
+    let with = fast(VEHICLE, &[NO_REPEAT]);
+    let without = fast(
         VEHICLE,
-        &["controller.neural_smc.speed_terms=false"],
+        &[NO_REPEAT, "controller.neural_smc.speed_terms=false"],
     );
-    let paper = fly("circle_fast", 41.02, "neural-smc", &[]);
-    let last = |s: &Summary| *s.lap_rmse_m.last().unwrap();
-    let first = |s: &Summary| s.lap_rmse_m[0];
+    let paper = fast("neural-smc", &[NO_REPEAT]);
     assert_eq!(with.lap_rmse_m.len(), 10);
     // With the speed terms every lap is over 10x better than without them.
     assert!(
@@ -118,10 +130,48 @@ fn the_speed_terms_learn_the_fast_circle_and_the_paper_law_repeats_its_error() {
     for s in [&paper, &without] {
         assert!(last(s) > 0.95 * first(s), "{:?}", s.lap_rmse_m);
     }
-    // With them, no lap is worse than the first.
+    // With them, no lap is worse than the first, and the laps stay alike: what is left
+    // repeats (last / first 0.94 measured).
     assert!(
         with.lap_rmse_m.iter().all(|l| *l <= first(&with) * 1.02),
         "{:?}",
         with.lap_rmse_m
+    );
+    assert!(last(&with) > 0.85 * first(&with), "{:?}", with.lap_rmse_m);
+}
+
+#[test]
+fn the_lap_learner_removes_the_error_that_repeats_lap_by_lap() {
+    // circle_fast tells the neural family its lap (repeat_period_s = 3.6).
+    let on = fast(VEHICLE, &[]);
+    let off = fast(VEHICLE, &[NO_REPEAT]);
+    // Measured: 3.44 -> 0.51 mm (0.15) on, 3.95 -> 3.70 mm off.
+    assert!(last(&on) < 0.3 * first(&on), "{:?}", on.lap_rmse_m);
+    assert!(
+        last(&on) < 0.25 * last(&off),
+        "{} vs {}",
+        last(&on),
+        last(&off)
+    );
+    // It learns lap after lap: each of the first four laps better than the one before.
+    assert!(
+        on.lap_rmse_m.windows(2).take(4).all(|w| w[1] < 0.9 * w[0]),
+        "{:?}",
+        on.lap_rmse_m
+    );
+    // Against the tuned baseline on the last lap (target >= 2x; measured about 50x).
+    let se3 = fast("se3-tuned", &[]);
+    assert!(
+        last(&se3) > 10.0 * last(&on),
+        "{} vs {}",
+        last(&se3),
+        last(&on)
+    );
+    // The learner moves only the reference: the rotors work as hard as without it.
+    assert!(
+        on.thrust_step_mean_n < 1.5 * off.thrust_step_mean_n,
+        "{} vs {}",
+        on.thrust_step_mean_n,
+        off.thrust_step_mean_n
     );
 }

@@ -5,6 +5,7 @@
 use crate::block::BlockGains;
 use crate::ekf::{EkfConfig, SpeedEkfConfig};
 use crate::neural::vehicle::ActuatorModel;
+use crate::repetitive::RepetitiveConfig;
 use crate::rhonn::Structure;
 
 /// How the roll/pitch references (the red boxes of Fig. 4) are produced.
@@ -113,6 +114,10 @@ pub struct NeuralSmcConfig {
     /// controls `v1` (norm, rad/s) and `v2` (m/s) of eqs. (22)-(23), `[δ1, δ2]`; `∞` is no
     /// bound (the paper).
     pub v_rate_max: [f64; 2],
+    /// Beyond the paper: learn the position error that repeats every lap of a periodic path
+    /// (period `repeat.period_s`, off at 0) and shift the law's reference by it
+    /// ([`crate::repetitive`]). Off in every preset: only the scenario knows its lap.
+    pub repeat: RepetitiveConfig,
 }
 
 impl NeuralSmcConfig {
@@ -173,6 +178,7 @@ impl NeuralSmcConfig {
             && self.reaching_climb == 0.0
             && self.rate_observer_gain == 1.0
             && self.v_rate_max == [f64::INFINITY; 2]
+            && !self.repeat.is_on()
     }
 
     /// True when an option that models the actuators is on (the controller then keeps its
@@ -216,6 +222,7 @@ impl Default for NeuralSmcConfig {
             reaching_climb: 0.0,
             rate_observer_gain: 1.0,
             v_rate_max: [f64::INFINITY; 2],
+            repeat: RepetitiveConfig::default(),
         }
     }
 }

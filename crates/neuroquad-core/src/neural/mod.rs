@@ -83,6 +83,7 @@ use crate::mixer::{allocate, mix};
 use crate::model::rotation_body_to_inertial;
 use crate::params::Params;
 use crate::reference::{RefPoint, RefWindow};
+use crate::repetitive::Repetitive;
 use crate::rhonn::{Identifier, Rhonn, SpeedTerms, Structure, Weights};
 use crate::smc::{saturate, saturate_scalar, SmcBounds};
 use crate::state::{State, Thrusts, Wrench};
@@ -140,6 +141,8 @@ pub struct NeuralSmc {
     rate_obs: Option<(State, Wrench)>,
     /// `(v1, v2)` of the last step, for the rate bound.
     v_prev: Option<(Vector3<f64>, f64)>,
+    /// The lap-periodic correction of the reference (off unless `config.repeat` is set).
+    repeat: Repetitive,
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -189,6 +192,7 @@ impl NeuralSmc {
             ),
             rate_obs: None,
             v_prev: None,
+            repeat: Repetitive::new(config.repeat, params.ts),
         }
     }
 
@@ -217,6 +221,11 @@ impl NeuralSmc {
     /// The current adapted weights.
     pub fn weights(&self) -> Weights {
         self.ident.weights
+    }
+
+    /// The lap-periodic learner (see [`crate::repetitive`]).
+    pub fn repetitive(&self) -> &Repetitive {
+        &self.repeat
     }
 
     /// The identifier (network, weights, EKF).
@@ -358,7 +367,11 @@ impl NeuralSmc {
             ahead = *x;
         }
         let d = if predicted { self.act.delay() } else { 0 };
-        let window = shifted_window(reference, d, p.ts);
+        let mut window = shifted_window(reference, d, p.ts);
+        // The repeating part of the error, learned lap by lap, moves the reference the law
+        // tracks (off: nothing moves); it learns from the error on the reference as given.
+        self.repeat.shift(&mut window, d);
+        self.repeat.learn(&(x.position() - reference.now().pos));
         let own_law = if predicted || l < 1.0 {
             // `law` swaps in the nominal model itself while not warm.
             self.ident.net.drift(&ahead, &self.ident.weights)

@@ -1,0 +1,283 @@
+//! Repetitive learning of a periodic tracking error (beyond the paper): when the vehicle flies the
+//! same closed path again and again with a known period `P` (a lap), the part of its position
+//! error that repeats every lap is learned as a truncated Fourier series in the lap's phase and
+//! removed by shifting the reference the control law tracks.
+//!
+//! The paper's law (eqs. 10, 17, 21-23) with the RHONN of eq. (6) cancels what the identifier
+//! learns about the *plant*; what is left on a fast circle (`circle_fast`: 3.7 mm, the same every
+//! lap) is the lag of the closed loop itself (reaching laws, actuator lag, delay), a periodic
+//! error at the lap's first and third harmonics that no model term removes. This is adaptive
+//! feed-forward cancellation of a periodic signal (Bodson, Sacks and Khosla, IEEE TAC 39(9),
+//! 1994; the Fourier-domain form of repetitive / iterative learning control):
+//!
+//! * correction `c(t) = Σ_{h=1..H} a_h cos(h ω t) + b_h sin(h ω t)` per inertial axis,
+//!   `ω = 2π / P`; the law tracks `r(t) + c(t)` (its reference positions, velocities and
+//!   accelerations at `k`, `k+1`, `k+2` get `c`, `ċ`, `c̈`, exact for the series);
+//! * learning, each step, from the position error `e_k = p_k − r_k` on the *unshifted*
+//!   reference: `a_h ← a_h − γ Ts e_k cos(h ω (t_k − λ))`, `b_h` likewise with `sin`. This is the
+//!   gradient of `|e|²` if the closed loop passes the correction with unit gain and a lag `λ`
+//!   (`repeat_lag_s`); it converges while the loop's true phase lag at `h ω` is within 90° of
+//!   `h ω λ` (the classical AFC condition), and for a constant error component the coefficient
+//!   settles with time constant `2 / γ`, so `γ = 2 / (laps P)` learns in `laps` laps
+//!   (`repeat_laps`).
+//!
+//! Harmonics at or above the Nyquist frequency of `Ts` are not learned. No DC term: a constant error is the integrators' and the identifier's (payload, wind bias),
+//! and two learners of one bias fight. The phase is the controller's own step count `k Ts` (a
+//! controller never reads a clock); the learner needs the period, not the phase of the path.
+//! Storage: `2 · 3 · H` numbers (`H ≤` [`MAX_HARMONICS`]), no heap.
+
+use crate::reference::RefPoint;
+use nalgebra::Vector3;
+
+/// The most harmonics the learner carries.
+pub const MAX_HARMONICS: usize = 4;
+
+/// How the repetitive learner is set up (`[controller.neural_smc] repeat_*`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RepetitiveConfig {
+    /// The lap's period `P`, s; `0` turns the learner off.
+    pub period_s: f64,
+    /// Harmonics `H` of the lap frequency learned, 1..=[`MAX_HARMONICS`].
+    pub harmonics: u32,
+    /// Learning time constant in laps (`γ = 2 / (laps P)`), > 0.
+    pub laps: f64,
+    /// The closed loop's lag `λ` the gradient assumes, s, `≥ 0`.
+    pub lag_s: f64,
+}
+
+impl Default for RepetitiveConfig {
+    fn default() -> Self {
+        RepetitiveConfig {
+            period_s: 0.0,
+            harmonics: 3,
+            laps: 2.0,
+            lag_s: 0.0,
+        }
+    }
+}
+
+impl RepetitiveConfig {
+    /// True when the learner runs.
+    pub fn is_on(&self) -> bool {
+        self.period_s > 0.0
+    }
+}
+
+/// The learner's state: the Fourier coefficients and the step count.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Repetitive {
+    config: RepetitiveConfig,
+    ts: f64,
+    /// `[a_h, b_h]` per harmonic, inertial axes.
+    coeffs: [[Vector3<f64>; 2]; MAX_HARMONICS],
+    /// Steps learned so far (the phase is `k Ts`).
+    k: u64,
+}
+
+impl Repetitive {
+    /// A learner for period `ts` with every coefficient zero.
+    pub fn new(config: RepetitiveConfig, ts: f64) -> Self {
+        Repetitive {
+            config,
+            ts,
+            coeffs: [[Vector3::zeros(); 2]; MAX_HARMONICS],
+            k: 0,
+        }
+    }
+
+    /// The harmonics learned: the configured ones below the Nyquist frequency of `Ts`
+    /// (`h < P / (2 Ts)`; a lap shorter than two periods learns none).
+    fn harmonics(&self) -> usize {
+        let nyquist = libm::ceil(self.config.period_s / (2.0 * self.ts)) as usize;
+        (self.config.harmonics as usize)
+            .min(MAX_HARMONICS)
+            .min(nyquist.saturating_sub(1))
+    }
+
+    fn omega(&self) -> f64 {
+        2.0 * core::f64::consts::PI / self.config.period_s
+    }
+
+    /// The phase `ω t` of step `k + i` (reduced to one lap so it stays exact for long flights).
+    fn phase(&self, i: f64) -> f64 {
+        let p = self.config.period_s;
+        let t = libm::fmod(self.k as f64 * self.ts, p) + i * self.ts;
+        self.omega() * t
+    }
+
+    /// The correction and its first two time derivatives at phase `wt`.
+    fn correction(&self, wt: f64) -> [Vector3<f64>; 3] {
+        let w = self.omega();
+        let mut out = [Vector3::zeros(); 3];
+        for (h, [a, b]) in self.coeffs.iter().take(self.harmonics()).enumerate() {
+            let hw = (h + 1) as f64 * w;
+            let (s, c) = libm::sincos((h + 1) as f64 * wt);
+            out[0] += a * c + b * s;
+            out[1] += (b * c - a * s) * hw;
+            out[2] -= (a * c + b * s) * (hw * hw);
+        }
+        out
+    }
+
+    /// Shift the law's window, whose first sample is `offset` steps after now (the delay
+    /// compensation runs the law `D` periods ahead): positions, velocities and accelerations
+    /// get the correction at their own instants.
+    pub fn shift(&self, window: &mut [RefPoint; 3], offset: usize) {
+        if !self.config.is_on() {
+            return;
+        }
+        for (i, p) in window.iter_mut().enumerate() {
+            let [c, dc, ddc] = self.correction(self.phase((offset + i) as f64));
+            p.pos += c;
+            p.vel += dc;
+            p.acc += ddc;
+        }
+    }
+
+    /// Learn from the position error `e_k = p_k − r_k` (measured position minus the unshifted
+    /// reference) and advance the phase by one step. A non-finite error is skipped.
+    pub fn learn(&mut self, err: &Vector3<f64>) {
+        if self.config.is_on() && err.iter().all(|v| v.is_finite()) {
+            let gamma = 2.0 / (self.config.laps * self.config.period_s) * self.ts;
+            let wt = self.phase(-self.config.lag_s / self.ts);
+            let n = self.harmonics();
+            for (h, [a, b]) in self.coeffs.iter_mut().take(n).enumerate() {
+                let (s, c) = libm::sincos((h + 1) as f64 * wt);
+                *a -= err * (gamma * c);
+                *b -= err * (gamma * s);
+            }
+        }
+        self.k = self.k.wrapping_add(1);
+    }
+
+    /// The coefficients' amplitude per harmonic, m (`√(a_h² + b_h²)` over the three axes).
+    pub fn amplitude(&self, h: usize) -> f64 {
+        self.coeffs.get(h).map_or(0.0, |[a, b]| {
+            libm::sqrt(a.norm_squared() + b.norm_squared())
+        })
+    }
+
+    /// The correction now, m (for telemetry).
+    pub fn now(&self) -> Vector3<f64> {
+        if !self.config.is_on() {
+            return Vector3::zeros();
+        }
+        self.correction(self.phase(0.0))[0]
+    }
+
+    /// The configuration in use.
+    pub fn config(&self) -> &RepetitiveConfig {
+        &self.config
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A loop that tracks its (shifted) reference with unit gain and a pure lag of `lag`
+    /// steps, plus a periodic error of its own: the learner must remove the periodic error at
+    /// the rate its time constant says.
+    fn fly(lag_steps: usize, laps: f64, assumed_lag_s: f64) -> (f64, f64) {
+        let ts = 0.02;
+        let period = 3.6;
+        let n = (period / ts) as usize;
+        let mut rep = Repetitive::new(
+            RepetitiveConfig {
+                period_s: period,
+                harmonics: 3,
+                laps,
+                lag_s: assumed_lag_s,
+            },
+            ts,
+        );
+        let w = 2.0 * core::f64::consts::PI / period;
+        let mut history = [Vector3::zeros(); 64];
+        let (mut first, mut last) = (0.0, 0.0);
+        for k in 0..10 * n {
+            let t = k as f64 * ts;
+            // The loop's own error: first and third harmonics, as measured on circle_fast.
+            let own = Vector3::new(
+                3e-3 * libm::cos(w * t + 0.4),
+                2e-3 * libm::sin(w * t) + 1e-3 * libm::cos(3.0 * w * t),
+                0.0,
+            );
+            let mut win = [RefPoint::default(); 3];
+            rep.shift(&mut win, 0);
+            history[k % 64] = win[0].pos;
+            let applied = if k >= lag_steps {
+                history[(k - lag_steps) % 64]
+            } else {
+                Vector3::zeros()
+            };
+            let e = own + applied;
+            rep.learn(&e);
+            let lap = k / n;
+            if lap == 0 {
+                first += e.norm_squared();
+            } else if lap == 9 {
+                last += e.norm_squared();
+            }
+        }
+        ((first / n as f64).sqrt(), (last / n as f64).sqrt())
+    }
+
+    #[test]
+    fn the_repeating_error_is_learned_away_lap_by_lap() {
+        // With the lag known (5 steps = 0.1 s), one lap's time constant leaves e^-9 of the
+        // error after nine laps: far under a percent.
+        let (first, last) = fly(5, 1.0, 0.1);
+        assert!(first > 1.5e-3, "first lap {first}");
+        assert!(last < 0.01 * first, "first {first} last {last}");
+    }
+
+    #[test]
+    fn a_wrong_lag_inside_the_phase_margin_still_converges_and_one_beyond_it_does_not() {
+        // True lag 0.1 s; assumed 0: the third harmonic (5.2 rad/s) sees 30° of phase error.
+        let (first, last) = fly(5, 1.0, 0.0);
+        assert!(last < 0.05 * first, "first {first} last {last}");
+        // True lag 0.6 s against an assumed 0: the third harmonic is 180° off, it grows.
+        let (first, last) = fly(30, 1.0, 0.0);
+        assert!(last > first, "first {first} last {last}");
+    }
+
+    #[test]
+    fn the_shifted_reference_is_a_consistent_trajectory() {
+        let ts = 0.02;
+        let mut rep = Repetitive::new(
+            RepetitiveConfig {
+                period_s: 2.0,
+                harmonics: 2,
+                ..RepetitiveConfig::default()
+            },
+            ts,
+        );
+        for k in 0..300 {
+            let t = k as f64 * ts;
+            rep.learn(&Vector3::new(libm::sin(3.0 * t), 0.2, libm::cos(6.0 * t)));
+        }
+        let mut w = [RefPoint::default(); 3];
+        rep.shift(&mut w, 0);
+        // Central differences of the shifted positions against the shifted velocity and
+        // acceleration at the middle sample (O(Ts²) for a smooth series).
+        let v = (w[2].pos - w[0].pos) / (2.0 * ts);
+        let a = (w[2].pos - w[1].pos * 2.0 + w[0].pos) / (ts * ts);
+        let scale = w[1].vel.norm().max(1e-3);
+        assert!((v - w[1].vel).norm() < 2e-3 * scale.max(w[1].acc.norm()));
+        assert!((a - w[1].acc).norm() < 1e-2 * w[1].acc.norm().max(1e-3));
+        assert_eq!(w[1].pos, rep.correction(rep.phase(1.0))[0]);
+    }
+
+    #[test]
+    fn off_learns_nothing_and_shifts_nothing() {
+        let mut rep = Repetitive::new(RepetitiveConfig::default(), 0.02);
+        for _ in 0..100 {
+            rep.learn(&Vector3::new(1.0, -2.0, 0.5));
+        }
+        let mut w = [RefPoint::hold(Vector3::new(1.0, 2.0, 3.0), 0.5); 3];
+        let before = w;
+        rep.shift(&mut w, 1);
+        assert_eq!(w, before);
+        assert_eq!(rep.now(), Vector3::zeros());
+    }
+}
