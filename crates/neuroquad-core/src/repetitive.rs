@@ -16,10 +16,10 @@
 //! * learning, each step, from the position error `e_k = p_k − r_k` on the *unshifted*
 //!   reference: `a_h ← a_h − γ Ts e_k cos(h ω (t_k − λ))`, `b_h` likewise with `sin`. This is the
 //!   gradient of `|e|²` if the closed loop passes the correction with unit gain and a lag `λ`
-//!   (`repeat_lag_s`); it converges while the loop's true phase lag at `h ω` is within 90° of
+//!   (`lag_s`); it converges while the loop's true phase lag at `h ω` is within 90° of
 //!   `h ω λ` (the classical AFC condition), and for a constant error component the coefficient
 //!   settles with time constant `2 / γ`, so `γ = 2 / (laps P)` learns in `laps` laps
-//!   (`repeat_laps`).
+//!   (`laps`).
 //!
 //! Harmonics at or above the Nyquist frequency of `Ts` are not learned. No DC term: a constant error is the integrators' and the identifier's (payload, wind bias),
 //! and two learners of one bias fight. The phase is the controller's own step count `k Ts` (a
@@ -32,7 +32,8 @@ use nalgebra::Vector3;
 /// The most harmonics the learner carries.
 pub const MAX_HARMONICS: usize = 4;
 
-/// How the repetitive learner is set up (`[controller.neural_smc] repeat_*`).
+/// How the repetitive learner is set up (`[controller.neural_smc.repeat]`,
+/// `[controller.se3_tuned.repeat]`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RepetitiveConfig {
     /// The lap's period `P`, s; `0` turns the learner off.
@@ -47,16 +48,31 @@ pub struct RepetitiveConfig {
 
 impl Default for RepetitiveConfig {
     fn default() -> Self {
-        RepetitiveConfig {
-            period_s: 0.0,
-            harmonics: 3,
-            laps: 2.0,
-            lag_s: 0.0,
-        }
+        RepetitiveConfig::OFF
     }
 }
 
 impl RepetitiveConfig {
+    /// Off, with the measured defaults for when a period is set (`docs/decisions.md`, "The
+    /// lap learner"): three harmonics, two laps, no assumed lag.
+    pub const OFF: RepetitiveConfig = RepetitiveConfig {
+        period_s: 0.0,
+        harmonics: 3,
+        laps: 2.0,
+        lag_s: 0.0,
+    };
+
+    /// Report the settings as `repeat_*` parameters, when the learner is on (a run's
+    /// `summary.json` then records them).
+    pub fn visit(&self, visit: &mut dyn FnMut(&'static str, f64)) {
+        if self.is_on() {
+            visit("repeat_period_s", self.period_s);
+            visit("repeat_harmonics", self.harmonics as f64);
+            visit("repeat_laps", self.laps);
+            visit("repeat_lag_s", self.lag_s);
+        }
+    }
+
     /// True when the learner runs.
     pub fn is_on(&self) -> bool {
         self.period_s > 0.0

@@ -43,14 +43,14 @@ void nq_panic_handler(void);
 // this; checked at compile time).
 #define NQ_MAX_SIGNALS 64
 
-// The most harmonics `NqRepetitiveConfig::harmonics` may ask for (the core's
-// `repetitive::MAX_HARMONICS`).
-#define NQ_REPEAT_MAX_HARMONICS 4
-
 // The longest transport delay, in control periods, `neural_smc.actuator.delay_steps` may
 // hold (the core's `neural::MAX_DELAY_STEPS`, the simulator's limit of
 // `[controller.model] delay_steps` too; `se3-tuned`'s predictor covers `NQ_MAX_DELAY_STEPS`).
 #define NQ_NEURAL_SMC_MAX_DELAY_STEPS 32
+
+// The most harmonics `NqRepetitiveConfig::harmonics` may ask for (the core's
+// `repetitive::MAX_HARMONICS`).
+#define NQ_REPEAT_MAX_HARMONICS 4
 
 // The longest transport delay, in control periods, a controller can be told about
 // (`NqActuatorBelief::delay_steps`; the core's `se3_tuned::MAX_DELAY_STEPS`).
@@ -543,6 +543,8 @@ typedef struct NqSe3TunedDesign {
     // 1: the prediction includes the integrator's force (what the integral action learnt
     // the model lacks: a wrong mass, drag, wind); acts only with `delay_predictor`.
     uint8_t predictor_integral;
+    // The lap learner (off at `period_s = 0`).
+    struct NqRepetitiveConfig repeat;
 } NqSe3TunedDesign;
 
 // The `se3_tuned` family (`se3-tuned`): its design and its belief about the actuators.

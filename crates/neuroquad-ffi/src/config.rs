@@ -47,14 +47,28 @@ macro_rules! design_fields {
     };
 }
 
+/// The field paths of a `repeat` section under `$prefix` (for `repetitive::validate`).
+macro_rules! repeat_fields {
+    ($prefix:literal) => {
+        [
+            c_path!($prefix, "period_s"),
+            c_path!($prefix, "laps"),
+            c_path!($prefix, "lag_s"),
+            c_path!($prefix, "harmonics"),
+        ]
+    };
+}
+
 pub mod neural_smc;
+pub mod repetitive;
 pub mod se3_tuned;
 
 pub(crate) use neural_smc::validate_neural;
 pub use neural_smc::{
-    NqAngleLaw, NqBlockGains, NqEkfConfig, NqNeuralSmcConfig, NqRepetitiveConfig, NqSpeedEkfConfig,
-    NqStructure, NQ_NEURAL_SMC_MAX_DELAY_STEPS, NQ_REPEAT_MAX_HARMONICS,
+    NqAngleLaw, NqBlockGains, NqEkfConfig, NqNeuralSmcConfig, NqSpeedEkfConfig, NqStructure,
+    NQ_NEURAL_SMC_MAX_DELAY_STEPS,
 };
+pub use repetitive::{NqRepetitiveConfig, NQ_REPEAT_MAX_HARMONICS};
 pub use se3_tuned::{NqActuatorBelief, NqSe3TunedConfig, NqSe3TunedDesign, NQ_MAX_DELAY_STEPS};
 
 /// Design targets of the SE(3) baseline (`Se3Design`); gains follow by pole placement.

@@ -384,7 +384,7 @@ fn invalid_configuration_and_parameters_name_the_c_field() {
     let p = params();
     let mut f = null();
     type Spoil = fn(&mut NqControllerConfig);
-    let cases: [(Spoil, &str); 7] = [
+    let cases: [(Spoil, &str); 9] = [
         (
             |c| c.neural_smc.gains.k1[2] = 0.0,
             "config.neural_smc.gains.k1[2]",
@@ -406,6 +406,14 @@ fn invalid_configuration_and_parameters_name_the_c_field() {
         (
             |c| c.neural_smc.tau_max_nm = -1.0,
             "config.neural_smc.tau_max_nm",
+        ),
+        (
+            |c| c.neural_smc.repeat.harmonics = 5,
+            "config.neural_smc.repeat.harmonics",
+        ),
+        (
+            |c| c.neural_smc.repeat.period_s = f64::NAN,
+            "config.neural_smc.repeat.period_s",
         ),
     ];
     for (spoil, name) in cases {
@@ -444,7 +452,7 @@ fn invalid_configuration_and_parameters_name_the_c_field() {
 
     // se3-tuned: its design and its belief about the actuators, each named.
     let tuned = NqControllerKind::Se3Tuned as u32;
-    let cases: [(Spoil, &str); 9] = [
+    let cases: [(Spoil, &str); 10] = [
         (
             |c| c.se3_tuned.design.poles.att_wn = 0.0,
             "config.se3_tuned.design.poles.att_wn",
@@ -472,6 +480,10 @@ fn invalid_configuration_and_parameters_name_the_c_field() {
         (
             |c| c.se3_tuned.design.predictor_integral = 2,
             "config.se3_tuned.design.predictor_integral",
+        ),
+        (
+            |c| c.se3_tuned.design.repeat.laps = 0.0,
+            "config.se3_tuned.design.repeat.laps",
         ),
         (
             |c| c.se3_tuned.belief.time_constant_s = -0.01,

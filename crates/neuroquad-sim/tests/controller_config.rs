@@ -131,20 +131,20 @@ fn every_bad_key_or_value_names_its_dotted_key() {
             "controller.neural_smc.lag_compensation",
         ),
         (
-            "[controller.neural_smc]\nrepeat_period_s = -3.6",
-            "controller.neural_smc.repeat_period_s",
+            "[controller.neural_smc.repeat]\nperiod_s = -3.6",
+            "controller.neural_smc.repeat.period_s",
         ),
         (
-            "[controller.neural_smc]\nrepeat_harmonics = 5",
-            "controller.neural_smc.repeat_harmonics",
+            "[controller.neural_smc.repeat]\nharmonics = 5",
+            "controller.neural_smc.repeat.harmonics",
         ),
         (
-            "[controller.neural_smc]\nrepeat_laps = 0.0",
-            "controller.neural_smc.repeat_laps",
+            "[controller.neural_smc.repeat]\nlaps = 0.0",
+            "controller.neural_smc.repeat.laps",
         ),
         (
-            "[controller.neural_smc]\nrepeat_lag_s = inf",
-            "controller.neural_smc.repeat_lag_s",
+            "[controller.neural_smc.repeat]\nlag_s = inf",
+            "controller.neural_smc.repeat.lag_s",
         ),
         ("[controller.se3]\npos_wnn = 2.0", "controller.se3.pos_wnn"),
         (

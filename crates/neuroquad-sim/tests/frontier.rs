@@ -130,7 +130,7 @@ fn the_committed_frontier_and_combined_sweep_specs_are_valid() {
     let f = FrontierSpec::from_file(Path::new(&format!("{root}frontier_circle_wind_real.toml")))
         .unwrap();
     let plans = f.plans().unwrap();
-    assert_eq!(plans.len(), 6 + 4 + 5 + 7);
+    assert_eq!(plans.len(), 8 + 6 + 7 + 11);
     // Every controller by default.
     assert_eq!(f.controllers(), neuroquad_sim::controllers::NAMES);
     let s = neuroquad_sim::eval::sweep::SweepSpec::from_file(Path::new(&format!(

@@ -98,7 +98,7 @@ fn fast(controller: &str, settings: &[&str]) -> Summary {
     fly("circle_fast", 41.02, controller, settings)
 }
 
-const NO_REPEAT: &str = "controller.neural_smc.repeat_period_s=0";
+const NO_REPEAT: &str = "controller.neural_smc.repeat.period_s=0";
 
 fn last(s: &Summary) -> f64 {
     *s.lap_rmse_m.last().unwrap()
@@ -142,7 +142,7 @@ fn the_speed_terms_learn_the_fast_circle_and_the_paper_law_repeats_its_error() {
 
 #[test]
 fn the_lap_learner_removes_the_error_that_repeats_lap_by_lap() {
-    // circle_fast tells the neural family its lap (repeat_period_s = 3.6).
+    // circle_fast tells the neural family its lap (repeat.period_s = 3.6).
     let on = fast(VEHICLE, &[]);
     let off = fast(VEHICLE, &[NO_REPEAT]);
     // Measured: 3.44 -> 0.51 mm (0.15) on, 3.95 -> 3.70 mm off.
@@ -159,12 +159,25 @@ fn the_lap_learner_removes_the_error_that_repeats_lap_by_lap() {
         "{:?}",
         on.lap_rmse_m
     );
-    // Against the tuned baseline on the last lap (target >= 2x; measured about 50x).
+    // Against the tuned baseline on the last lap (target >= 2x; measured about 50x), and
     let se3 = fast("se3-tuned", &[]);
     assert!(
         last(&se3) > 10.0 * last(&on),
         "{} vs {}",
         last(&se3),
+        last(&on)
+    );
+    // Against it carrying the same learner (measured 21 -> 3.6 mm: it learns too, slower).
+    let se3_rep = fast("se3-tuned", &["controller.se3_tuned.repeat.period_s=3.6"]);
+    assert!(
+        last(&se3_rep) < 0.3 * first(&se3_rep),
+        "{:?}",
+        se3_rep.lap_rmse_m
+    );
+    assert!(
+        last(&se3_rep) > 2.0 * last(&on),
+        "{} vs {}",
+        last(&se3_rep),
         last(&on)
     );
     // The learner moves only the reference: the rotors work as hard as without it.

@@ -224,11 +224,6 @@ impl NeuralSmc {
         visit("reaching_climb", c.reaching_climb);
         visit("actuator_time_constant_s", c.actuator.time_constant_s);
         visit("actuator_delay_steps", c.actuator.delay_steps as f64);
-        if c.repeat.is_on() {
-            visit("repeat_period_s", c.repeat.period_s);
-            visit("repeat_harmonics", c.repeat.harmonics as f64);
-            visit("repeat_laps", c.repeat.laps);
-            visit("repeat_lag_s", c.repeat.lag_s);
-        }
+        c.repeat.visit(visit);
     }
 }

@@ -2,6 +2,7 @@
 //! derives its gains from) plus every option the tuned law adds, each a named field with its
 //! documented default.
 
+use crate::repetitive::RepetitiveConfig;
 use crate::se3::Se3Design;
 
 /// Everything `se3-tuned` is configured by. `[controller.se3_tuned]` in a scenario sets these
@@ -44,6 +45,10 @@ pub struct Se3TunedDesign {
     /// the law's wrench as it is, 1 asks for the command that makes the delivered wrench reach
     /// the law's at the end of the period (no effect when the belief has no lag).
     pub lag_inversion: f64,
+    /// The lap learner ([`crate::repetitive`]): the error that repeats every lap of a
+    /// periodic path removed from the reference the law tracks; off by default (only the
+    /// scenario knows its lap).
+    pub repeat: RepetitiveConfig,
 }
 
 impl Se3TunedDesign {
@@ -77,6 +82,7 @@ impl Se3TunedDesign {
         delay_predictor: true,
         predictor_integral: true,
         lag_inversion: 0.8019342437413404,
+        repeat: RepetitiveConfig::OFF,
     };
 }
 

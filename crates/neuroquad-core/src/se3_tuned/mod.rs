@@ -70,6 +70,7 @@ use crate::mixer;
 use crate::model::rotation_body_to_inertial;
 use crate::params::Params;
 use crate::reference::RefWindow;
+use crate::repetitive::Repetitive;
 use crate::se3::{desired_attitude, vee, Se3Gains};
 use crate::state::{State, Thrusts, Wrench};
 use crate::telemetry::{self, Probe, Signal, SignalGroup as G};
@@ -194,6 +195,8 @@ pub struct Se3Tuned {
     /// The integrator `ki int(ex)`, N, inertial axes.
     xi: Vector3<f64>,
     tel: Tel,
+    /// The lap learner (off unless `design.repeat` is set).
+    repeat: Repetitive,
 }
 
 impl Se3Tuned {
@@ -215,6 +218,7 @@ impl Se3Tuned {
             design,
             xi: Vector3::zeros(),
             tel: Tel::default(),
+            repeat: Repetitive::new(design.repeat, params.ts),
         }
     }
 
@@ -347,7 +351,12 @@ impl Controller for Se3Tuned {
             (*x, *self.actuators.delivered())
         };
         self.tel.pred_shift = (xe.position() - x.position()).norm();
-        let r = reference_ahead(reference, delay, p.ts);
+        // The lap learner (off: the window as given) moves the reference the law tracks; it
+        // learns from the error on the reference as given.
+        let mut window = *reference;
+        self.repeat.shift(&mut window.points, 0);
+        self.repeat.learn(&(x.position() - reference.now().pos));
+        let r = reference_ahead(&window, delay, p.ts);
         let rot = rotation_body_to_inertial(xe.phi, xe.theta, xe.psi);
         let omega = xe.rates();
         let b1 = rot.column(0).into_owned();
@@ -536,6 +545,7 @@ impl Controller for Se3Tuned {
         visit("delay_predictor", d.delay_predictor as u8 as f64);
         visit("predictor_integral", d.predictor_integral as u8 as f64);
         visit("lag_inversion", d.lag_inversion);
+        d.repeat.visit(visit);
         let b = self.actuators.belief();
         visit("model_time_constant_s", b.time_constant_s);
         visit("model_delay_steps", b.delay_steps as f64);

@@ -23,6 +23,7 @@ fn bare(poles: Se3Design) -> Se3TunedDesign {
         delay_predictor: false,
         predictor_integral: false,
         lag_inversion: 0.0,
+        repeat: crate::repetitive::RepetitiveConfig::OFF,
     }
 }
 

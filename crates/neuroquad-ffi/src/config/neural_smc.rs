@@ -12,62 +12,12 @@
 //! `train_on_delivered`), and the simulator fills them from `[controller.model]` for every
 //! kind of the family, so `nq_sim_controller_setup` returns them and a round trip is exact.
 
-use super::{bad, flag, non_negative, positive, Invalid, NqActuatorBelief};
+use super::{bad, flag, non_negative, positive, Invalid, NqActuatorBelief, NqRepetitiveConfig};
 use core::ffi::CStr;
 use neuroquad_core::block::BlockGains;
 use neuroquad_core::ekf::{EkfConfig, SpeedEkfConfig};
 use neuroquad_core::neural::{ActuatorModel, AngleLaw, NeuralSmcConfig, MAX_DELAY_STEPS};
-use neuroquad_core::repetitive::{RepetitiveConfig, MAX_HARMONICS};
 use neuroquad_core::rhonn::Structure;
-
-/// The most harmonics `NqRepetitiveConfig::harmonics` may ask for (the core's
-/// `repetitive::MAX_HARMONICS`).
-pub const NQ_REPEAT_MAX_HARMONICS: u32 = 4;
-const _: () = assert!(NQ_REPEAT_MAX_HARMONICS as usize == MAX_HARMONICS);
-
-/// The lap-periodic learner (`RepetitiveConfig`, `NqNeuralSmcConfig::repeat`): the position
-/// error that repeats every lap, learned as a Fourier series and removed from the reference
-/// the law tracks.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct NqRepetitiveConfig {
-    /// The lap's period, s, finite and >= 0 (0: off).
-    pub period_s: f64,
-    /// Learning time constant in laps, > 0.
-    pub laps: f64,
-    /// The closed-loop lag the learning gradient assumes, s, finite and >= 0.
-    pub lag_s: f64,
-    /// Harmonics of the lap frequency learned, 1..=`NQ_REPEAT_MAX_HARMONICS`.
-    pub harmonics: u32,
-}
-
-impl From<RepetitiveConfig> for NqRepetitiveConfig {
-    fn from(c: RepetitiveConfig) -> Self {
-        let RepetitiveConfig {
-            period_s,
-            harmonics,
-            laps,
-            lag_s,
-        } = c;
-        NqRepetitiveConfig {
-            period_s,
-            laps,
-            lag_s,
-            harmonics,
-        }
-    }
-}
-
-impl From<NqRepetitiveConfig> for RepetitiveConfig {
-    fn from(c: NqRepetitiveConfig) -> Self {
-        RepetitiveConfig {
-            period_s: c.period_s,
-            harmonics: c.harmonics,
-            laps: c.laps,
-            lag_s: c.lag_s,
-        }
-    }
-}
 
 /// The longest transport delay, in control periods, `neural_smc.actuator.delay_steps` may
 /// hold (the core's `neural::MAX_DELAY_STEPS`, the simulator's limit of
@@ -532,12 +482,7 @@ pub(crate) fn validate_neural(c: &NqNeuralSmcConfig) -> Result<(), Invalid> {
             return Err(bad(name));
         }
     }
-    non_negative(c.repeat.period_s, c"config.neural_smc.repeat.period_s")?;
-    positive(c.repeat.laps, c"config.neural_smc.repeat.laps")?;
-    non_negative(c.repeat.lag_s, c"config.neural_smc.repeat.lag_s")?;
-    if !(1..=NQ_REPEAT_MAX_HARMONICS).contains(&c.repeat.harmonics) {
-        return Err(bad(c"config.neural_smc.repeat.harmonics"));
-    }
+    super::repetitive::validate(&c.repeat, &repeat_fields!("config.neural_smc.repeat."))?;
     for (v, name) in [
         (c.tilt_cone, c"config.neural_smc.tilt_cone"),
         (c.learning, c"config.neural_smc.learning"),

@@ -10,7 +10,9 @@
 //! [`NqActuatorBelief`] for its `actuator` (the core's `ActuatorModel`), with its own delay
 //! limit (`NQ_NEURAL_SMC_MAX_DELAY_STEPS`).
 
-use super::{bad, flag, non_negative, positive, validate_design, Invalid, NqSe3Design};
+use super::{
+    bad, flag, non_negative, positive, validate_design, Invalid, NqRepetitiveConfig, NqSe3Design,
+};
 use neuroquad_core::se3_tuned::{ActuatorBelief, Se3TunedDesign, MAX_DELAY_STEPS};
 
 /// The longest transport delay, in control periods, a controller can be told about
@@ -64,6 +66,8 @@ pub struct NqSe3TunedDesign {
     /// 1: the prediction includes the integrator's force (what the integral action learnt
     /// the model lacks: a wrong mass, drag, wind); acts only with `delay_predictor`.
     pub predictor_integral: u8,
+    /// The lap learner (off at `period_s = 0`).
+    pub repeat: NqRepetitiveConfig,
 }
 
 /// The `se3_tuned` family (`se3-tuned`): its design and its belief about the actuators.
@@ -113,6 +117,7 @@ impl From<Se3TunedDesign> for NqSe3TunedDesign {
             delay_predictor,
             predictor_integral,
             lag_inversion,
+            repeat,
         } = d;
         NqSe3TunedDesign {
             poles: poles.into(),
@@ -126,6 +131,7 @@ impl From<Se3TunedDesign> for NqSe3TunedDesign {
             force_derivative_feedback: force_derivative_feedback as u8,
             delay_predictor: delay_predictor as u8,
             predictor_integral: predictor_integral as u8,
+            repeat: repeat.into(),
         }
     }
 }
@@ -146,6 +152,7 @@ impl NqSe3TunedDesign {
             delay_predictor: flag(d.delay_predictor)?,
             predictor_integral: flag(d.predictor_integral)?,
             lag_inversion: d.lag_inversion,
+            repeat: d.repeat.into(),
         })
     }
 }
@@ -190,6 +197,10 @@ pub(crate) fn validate_se3_tuned(c: &NqSe3TunedConfig) -> Result<(), Invalid> {
     if !(0.0..=1.0).contains(&d.lag_inversion) {
         return Err(bad(c"config.se3_tuned.design.lag_inversion"));
     }
+    super::repetitive::validate(
+        &d.repeat,
+        &repeat_fields!("config.se3_tuned.design.repeat."),
+    )?;
     for (v, name) in [
         (
             d.jerk_feedforward,

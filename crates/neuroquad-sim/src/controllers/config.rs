@@ -46,10 +46,11 @@
 //! family flies; the presets `neural-smc-literal` and `nominal-smc` fix a few keys over it (see
 //! [`super::resolve`]), and the values that really flew are in `summary.json`'s `ctrl.*` params.
 
-use crate::error::{above, in_range, positive, ConfigError};
+use crate::error::{above, count, in_range, positive, ConfigError};
 use crate::plant::actuator::{ActuatorConfig, MAX_DELAY_STEPS};
 use neuroquad_core::ekf::EkfConfig;
 use neuroquad_core::params::Params;
+use neuroquad_core::repetitive::{RepetitiveConfig, MAX_HARMONICS};
 use neuroquad_core::se3::{Se3Design, Se3Gains};
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
@@ -348,6 +349,57 @@ pub enum AngleLawKey {
     LookAhead,
     /// [`AngleLaw::HeldOneStep`].
     HeldOneStep,
+}
+
+/// The lap learner's table (`[controller.neural_smc.repeat]`, `[controller.se3_tuned.repeat]`,
+/// [`neuroquad_core::repetitive`]); a missing key keeps the core's default (off):
+///
+/// ```toml
+/// [controller.neural_smc.repeat]
+/// period_s = 3.6   # the lap's period, s, [0, 10 000] (0: off)
+/// harmonics = 3    # harmonics of the lap frequency learned, 1..=4
+/// laps = 2.0       # learning time constant in laps, (0, 1 000 000]
+/// lag_s = 0.0      # closed-loop lag the learning gradient assumes, s, [0, 100]
+/// ```
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RepeatTable {
+    /// The lap's period, s (0: off).
+    pub period_s: Option<f64>,
+    /// Harmonics learned.
+    pub harmonics: Option<u32>,
+    /// Learning time constant in laps.
+    pub laps: Option<f64>,
+    /// The closed-loop lag the gradient assumes, s.
+    pub lag_s: Option<f64>,
+}
+
+impl RepeatTable {
+    /// `base` with this table's keys on top.
+    pub fn config(&self, base: RepetitiveConfig) -> RepetitiveConfig {
+        RepetitiveConfig {
+            period_s: self.period_s.unwrap_or(base.period_s),
+            harmonics: self.harmonics.unwrap_or(base.harmonics),
+            laps: self.laps.unwrap_or(base.laps),
+            lag_s: self.lag_s.unwrap_or(base.lag_s),
+        }
+    }
+
+    pub(crate) fn validate(&self) -> Result<(), ConfigError> {
+        if let Some(v) = self.period_s {
+            in_range("period_s", v, 0.0, 1e4)?;
+        }
+        if let Some(v) = self.harmonics {
+            count("harmonics", v as usize, 1, MAX_HARMONICS)?;
+        }
+        if let Some(v) = self.laps {
+            above("laps", v, 0.0, 1e6)?;
+        }
+        if let Some(v) = self.lag_s {
+            in_range("lag_s", v, 0.0, 100.0)?;
+        }
+        Ok(())
+    }
 }
 
 /// An EKF table (`[controller.neural_smc.ekf]`, `[controller.neural_smc.ekf_velocity]`); a

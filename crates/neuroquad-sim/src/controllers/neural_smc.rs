@@ -21,27 +21,19 @@
 //! v2_rate_max = inf           # rate bound on v2, m/s per step, (0, inf] (off in both)
 //! ```
 //!
-//! The lap-periodic learner (`neuroquad_core::repetitive`), off in every preset because only
-//! the scenario knows its lap (`circle_fast` sets it):
-//!
-//! ```toml
-//! [controller.neural_smc]
-//! repeat_period_s = 3.6       # the lap's period, s, [0, 10 000] (0: off)
-//! repeat_harmonics = 3        # harmonics of the lap frequency learned, 1..=4
-//! repeat_laps = 1.0           # learning time constant in laps, (0, 1 000 000]
-//! repeat_lag_s = 0.1          # closed-loop lag the gradient assumes, s, [0, 100]
-//! ```
+//! The lap learner (`neuroquad_core::repetitive`, `[controller.neural_smc.repeat]`, see
+//! [`RepeatTable`]) is off in every preset: only the scenario knows its lap (`circle_fast`
+//! sets `period_s`).
 //!
 //! The vehicle preset also sets `k1 = 0.7` and the rate neurons' `ekf.q = 6e-8`,
 //! `ekf.r = 6e-5`. A key the scenario writes wins over the preset, so each option can be
 //! turned off alone (`--set controller.neural_smc.lag_compensation=false`): the ablations.
 
-use super::config::{AngleLawKey, EkfTable, Gain3, StructureKey};
+use super::config::{AngleLawKey, EkfTable, Gain3, RepeatTable, StructureKey};
 use crate::error::{above, count, in_range, positive, ConfigError};
 use neuroquad_core::block::BlockGains;
 use neuroquad_core::ekf::SpeedEkfConfig;
 use neuroquad_core::neural::{AngleLaw, NeuralSmcConfig};
-use neuroquad_core::repetitive::{RepetitiveConfig, MAX_HARMONICS};
 use neuroquad_core::rhonn::Structure;
 use serde::Deserialize;
 
@@ -140,14 +132,8 @@ pub struct NeuralSmcTable {
     pub v1_rate_max: Option<f64>,
     /// Rate bound `δ2` of the climb control `v2` per step, m/s, (0, inf] (inf: none).
     pub v2_rate_max: Option<f64>,
-    /// Lap period of the repetitive learner, s, [0, 10 000] (0: off).
-    pub repeat_period_s: Option<f64>,
-    /// Harmonics the repetitive learner carries, 1..=4.
-    pub repeat_harmonics: Option<u32>,
-    /// The repetitive learner's time constant in laps, > 0.
-    pub repeat_laps: Option<f64>,
-    /// The closed-loop lag the repetitive learner's gradient assumes, s, [0, 100].
-    pub repeat_lag_s: Option<f64>,
+    /// The lap learner (off unless `period_s` is set).
+    pub repeat: RepeatTable,
 }
 
 impl NeuralSmcTable {
@@ -204,12 +190,7 @@ impl NeuralSmcTable {
                 self.v1_rate_max.unwrap_or(d.v_rate_max[0]),
                 self.v2_rate_max.unwrap_or(d.v_rate_max[1]),
             ],
-            repeat: RepetitiveConfig {
-                period_s: self.repeat_period_s.unwrap_or(d.repeat.period_s),
-                harmonics: self.repeat_harmonics.unwrap_or(d.repeat.harmonics),
-                laps: self.repeat_laps.unwrap_or(d.repeat.laps),
-                lag_s: self.repeat_lag_s.unwrap_or(d.repeat.lag_s),
-            },
+            repeat: self.repeat.config(d.repeat),
         }
     }
 
@@ -298,18 +279,7 @@ impl NeuralSmcTable {
                 above(key, v, 0.0, 1e6)?;
             }
         }
-        if let Some(v) = self.repeat_period_s {
-            in_range("repeat_period_s", v, 0.0, 1e4)?;
-        }
-        if let Some(v) = self.repeat_harmonics {
-            count("repeat_harmonics", v as usize, 1, MAX_HARMONICS)?;
-        }
-        if let Some(v) = self.repeat_laps {
-            above("repeat_laps", v, 0.0, 1e6)?;
-        }
-        if let Some(v) = self.repeat_lag_s {
-            in_range("repeat_lag_s", v, 0.0, 100.0)?;
-        }
+        self.repeat.validate().map_err(|e| e.within("repeat"))?;
         let d = NeuralSmcConfig::default();
         self.ekf.validate(d.ekf).map_err(|e| e.within("ekf"))?;
         self.ekf_velocity

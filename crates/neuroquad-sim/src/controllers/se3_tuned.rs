@@ -21,12 +21,13 @@
 //!
 //! Ranges: the `[controller.se3]` keys as there; `yaw_wn_rad_s` (0, 1000];
 //! `position_error_limit_m`, `attitude_rate_limit_rad_s`, `antiwindup_tracking_s` (0, inf]
-//! (`inf` switches the limit off); `lag_inversion` [0, 1].
+//! (`inf` switches the limit off); `lag_inversion` [0, 1]. The lap learner is the sub-table
+//! `[controller.se3_tuned.repeat]` ([`super::config::RepeatTable`], as for the neural family).
 //!
 //! What the controller believes about its actuators (rotor time constant, delay) is not a key
 //! of this table: it is the scenario's model of the vehicle (`[controller.model]`, issue 8).
 
-use super::config::Se3Table;
+use super::config::{RepeatTable, Se3Table};
 use crate::error::{above, positive, ConfigError};
 use neuroquad_core::params::Params;
 use neuroquad_core::se3_tuned::Se3TunedDesign;
@@ -74,6 +75,8 @@ pub struct Se3TunedTable {
     pub predictor_integral: Option<bool>,
     /// Share of the one-period lag inversion, in [0, 1].
     pub lag_inversion: Option<f64>,
+    /// The lap learner (`[controller.se3_tuned.repeat]`, off unless `period_s` is set).
+    pub repeat: RepeatTable,
 }
 
 impl Se3TunedTable {
@@ -115,6 +118,7 @@ impl Se3TunedTable {
             delay_predictor: self.delay_predictor.unwrap_or(d.delay_predictor),
             predictor_integral: self.predictor_integral.unwrap_or(d.predictor_integral),
             lag_inversion: self.lag_inversion.unwrap_or(d.lag_inversion),
+            repeat: self.repeat.config(d.repeat),
         }
     }
 
@@ -149,7 +153,7 @@ impl Se3TunedTable {
                 ));
             }
         }
-        Ok(())
+        self.repeat.validate().map_err(|e| e.within("repeat"))
     }
 }
 
