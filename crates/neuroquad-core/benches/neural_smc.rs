@@ -79,3 +79,8 @@ fn vehicle_without_reaching_laws(b: Bencher) {
 fn vehicle_with_rate_bound(b: Bencher) {
     run(b, vehicle(1, |c| c.v_rate_max = [0.2, 0.1]));
 }
+
+#[divan::bench]
+fn vehicle_without_actuator_id(b: Bencher) {
+    run(b, vehicle(1, |c| c.actuator_id.enabled = false));
+}

@@ -383,6 +383,11 @@ impl Identifier {
         }
     }
 
+    /// The state the last [`Identifier::observe`] was given (`x_{k−1}` until this step's).
+    pub fn last_state(&self) -> Option<&State> {
+        self.last_state.as_ref()
+    }
+
     /// Step k, first half: re-predict `x̂_k` from `x_{k-1}` with the input that was really applied
     /// over `[k-1, k)` (and the weights that made the prediction), then train each neuron on
     /// `e_k = x_k − x̂_k` with the regressor evaluated at `x_{k-1}`.

@@ -35,7 +35,9 @@ void nq_panic_handler(void);
 // `NqNeuralSmcConfig` (`ekf_speed`, `actuator`, `lag_inversion_share`, `reaching_rot`,
 // `reaching_climb`, `rate_observer_gain`, `v_rate_max` and five flags); a neural controller
 // with any of them on reports the core's extended telemetry.
-#define NQ_ABI_VERSION 3
+// 4: `NqNeuralSmcConfig` gained the on-line actuator identification (`actuator_id`,
+// `actuator_id_tau_ratio`, `actuator_id_window_s`, at its end).
+#define NQ_ABI_VERSION 4
 
 // The most telemetry signals any controller exposes (`nq_controller_signal_count` is at most
 // this; checked at compile time).
@@ -436,6 +438,14 @@ typedef struct NqNeuralSmcConfig {
     // 1: train the identifier on the mean thrust the believed actuators delivered over the
     // last period instead of the command sent.
     uint8_t train_on_delivered;
+    // 1: identify the actuators on-line among the candidates `actuator` x {1/r, 1, r} in
+    // time constant and {-1, 0, +1} periods of delay, and compensate with the one that
+    // explains the measured body rates best (needs a vehicle option on to act).
+    uint8_t actuator_id;
+    // Ratio r between neighbouring candidate time constants of `actuator_id`, in [1.05, 4].
+    double actuator_id_tau_ratio;
+    // Forgetting window of `actuator_id`'s costs, s, in [0.1, 100].
+    double actuator_id_window_s;
 } NqNeuralSmcConfig;
 
 // Design targets of the SE(3) baseline (`Se3Design`); gains follow by pole placement.

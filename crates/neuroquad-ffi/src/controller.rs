@@ -78,9 +78,9 @@ pub(crate) struct ControllerContext {
 }
 
 impl Context for ControllerContext {
-    // "NQCTRL", layout version 3 (ABI 3: `NqNeuralSmcConfig` gained the options beyond the
-    // paper; version 2: `NqControllerConfig` gained `se3_tuned`).
-    const MAGIC: u64 = 0x4e51_4354_524c_0003;
+    // "NQCTRL", layout version 4 (ABI 4: `NqNeuralSmcConfig` gained `actuator_id`; ABI 3:
+    // the options beyond the paper; version 2: `NqControllerConfig` gained `se3_tuned`).
+    const MAGIC: u64 = 0x4e51_4354_524c_0004;
 }
 
 /// An upper bound of `nq_controller_size()` on every target, for static allocation

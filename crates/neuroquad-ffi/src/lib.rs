@@ -83,7 +83,9 @@ pub use status::NqStatus;
 /// `NqNeuralSmcConfig` (`ekf_speed`, `actuator`, `lag_inversion_share`, `reaching_rot`,
 /// `reaching_climb`, `rate_observer_gain`, `v_rate_max` and five flags); a neural controller
 /// with any of them on reports the core's extended telemetry.
-pub const NQ_ABI_VERSION: u32 = 3;
+/// 4: `NqNeuralSmcConfig` gained the on-line actuator identification (`actuator_id`,
+/// `actuator_id_tau_ratio`, `actuator_id_window_s`, at its end).
+pub const NQ_ABI_VERSION: u32 = 4;
 
 /// The most telemetry signals any controller exposes (`nq_controller_signal_count` is at most
 /// this; checked at compile time).

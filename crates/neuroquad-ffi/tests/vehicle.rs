@@ -186,7 +186,7 @@ fn every_option_reaches_the_core() {
     };
     let reference = fly(&base, None, 60);
     type Edit = fn(&mut NqNeuralSmcConfig);
-    let edits: [(Edit, &str); 14] = [
+    let edits: [(Edit, &str); 17] = [
         (|c| c.delay_compensation = 0, "delay_compensation"),
         (|c| c.lag_compensation = 0, "lag_compensation"),
         (|c| c.lag_inversion_share = 1.0, "lag_inversion_share"),
@@ -204,6 +204,9 @@ fn every_option_reaches_the_core() {
             "actuator.time_constant_s",
         ),
         (|c| c.actuator.delay_steps = 1, "actuator.delay_steps"),
+        (|c| c.actuator_id = 0, "actuator_id"),
+        (|c| c.actuator_id_tau_ratio = 1.2, "actuator_id_tau_ratio"),
+        (|c| c.actuator_id_window_s = 0.5, "actuator_id_window_s"),
     ];
     for (edit, name) in edits {
         let mut c = base;
@@ -222,7 +225,7 @@ fn the_new_fields_are_validated_under_their_c_names() {
     let p = params();
     let mut f = null();
     type Spoil = fn(&mut NqNeuralSmcConfig);
-    let cases: [(Spoil, &str); 19] = [
+    let cases: [(Spoil, &str); 23] = [
         (|c| c.ekf_speed.p0 = 0.0, "ekf_speed.p0"),
         (|c| c.ekf_speed.q = -1e-9, "ekf_speed.q"),
         (|c| c.ekf_speed.q = f64::INFINITY, "ekf_speed.q"),
@@ -251,6 +254,13 @@ fn the_new_fields_are_validated_under_their_c_names() {
         (|c| c.shape_moving_target = 2, "shape_moving_target"),
         (|c| c.delay_compensation = 255, "delay_compensation"),
         (|c| c.lag_compensation = 2, "lag_compensation"),
+        (|c| c.actuator_id = 2, "actuator_id"),
+        (|c| c.actuator_id_tau_ratio = 1.0, "actuator_id_tau_ratio"),
+        (
+            |c| c.actuator_id_tau_ratio = f64::NAN,
+            "actuator_id_tau_ratio",
+        ),
+        (|c| c.actuator_id_window_s = 0.0, "actuator_id_window_s"),
     ];
     for kind in [NqControllerKind::NeuralSmc as u32, VEHICLE] {
         for (spoil, name) in cases.iter().copied().chain([(

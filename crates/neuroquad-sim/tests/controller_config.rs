@@ -119,6 +119,14 @@ fn every_bad_key_or_value_names_its_dotted_key() {
             "controller.neural_smc.rate_observer_gain",
         ),
         (
+            "[controller.neural_smc]\nactuator_id_tau_ratio = 1.0",
+            "controller.neural_smc.actuator_id_tau_ratio",
+        ),
+        (
+            "[controller.neural_smc]\nactuator_id_window_s = 0.0",
+            "controller.neural_smc.actuator_id_window_s",
+        ),
+        (
             "[controller.neural_smc]\nv1_rate_max = 0.0",
             "controller.neural_smc.v1_rate_max",
         ),

@@ -70,8 +70,14 @@ fn each_vehicle_option_changes_the_flight_in_its_documented_direction() {
     let no_lag = step(&circle(&[&n("lag_compensation=false")]));
     assert!(no_lag < 0.9 * preset, "{no_lag} vs {preset}");
     // ... but what it buys is margin: believing no delay (one period short), the vehicle is
-    // lost without it and flies with it.
+    // lost without it and flies with it. (The margins below are measured without the
+    // actuator identification, which corrects that belief within a second.)
     let short = "controller.model.delay_steps=0";
+    let circle = |s: &[&str]| {
+        let mut all = vec!["controller.neural_smc.actuator_id=false"];
+        all.extend_from_slice(s);
+        circle(&all)
+    };
     assert!(circle(&[short]).completed);
     assert!(!circle(&[short, &n("lag_compensation=false")]).completed);
     // The rate observer and the slow rate-neuron EKF (Q = R / 1000): believing no delay, the
@@ -123,5 +129,67 @@ fn the_speed_terms_learn_the_fast_circle_and_the_paper_law_repeats_its_error() {
         with.lap_rmse_m.iter().all(|l| *l <= first(&with) * 1.02),
         "{:?}",
         with.lap_rmse_m
+    );
+}
+
+/// The vehicle preset's actuator identification (`actuator_id`): it flies the joint corners of
+/// a wrong belief that lose the vehicle or make it ring without it, and leaves the flight with
+/// the true belief as it was.
+#[test]
+fn actuator_identification_flies_the_wrong_belief_corners() {
+    let model = |tau: f64, d: usize| {
+        [
+            format!("controller.model.actuator_time_constant_s={tau}"),
+            format!("controller.model.delay_steps={d}"),
+        ]
+    };
+    let off = "controller.neural_smc.actuator_id=false";
+    // The true belief (0.05 s, one period): the true model explains the rates best, the
+    // belief stays, the flight is the same within 2 %.
+    let truth = circle(&[]);
+    let truth_off = circle(&[off]);
+    assert!(
+        (truth.pos_rmse_m - truth_off.pos_rmse_m).abs() < 0.02 * truth_off.pos_rmse_m
+            && (step(&truth) - step(&truth_off)).abs() < 0.02 * step(&truth_off),
+        "{} {} vs {} {}",
+        truth.pos_rmse_m,
+        step(&truth),
+        truth_off.pos_rmse_m,
+        step(&truth_off)
+    );
+    // Believing the lag 40 % short and no delay: two periods of phase short, the vehicle is
+    // lost in 6.8 s without identification; with it the belief moves to (0.051 s, 1) within
+    // a second and the flight is within 12 % of the true belief's (measured 14.5 mm vs
+    // 13.0 mm, 0.078 N vs 0.075 N per step).
+    let [tau, d] = model(0.03, 0);
+    assert!(
+        !circle(&[&tau, &d, off]).completed,
+        "flew without identification"
+    );
+    let on = circle(&[&tau, &d]);
+    assert!(
+        on.pos_rmse_m < 1.2 * truth.pos_rmse_m && step(&on) < 1.1 * step(&truth),
+        "{} {} vs {} {}",
+        on.pos_rmse_m,
+        step(&on),
+        truth.pos_rmse_m,
+        step(&truth)
+    );
+    // Believing it 40 % long and two periods: the over-inverted lag rings at 0.82 N per step
+    // without identification, 0.107 N with it (and 11.9 mm instead of 18.3 mm).
+    let [tau, d] = model(0.07, 2);
+    let on = circle(&[&tau, &d]);
+    let without = circle(&[&tau, &d, off]);
+    assert!(
+        step(&on) < 0.12 && step(&without) > 5.0 * step(&on),
+        "{} vs {}",
+        step(&on),
+        step(&without)
+    );
+    assert!(
+        on.pos_rmse_m < without.pos_rmse_m && on.pos_rmse_m < 0.015,
+        "{} vs {}",
+        on.pos_rmse_m,
+        without.pos_rmse_m
     );
 }

@@ -4,6 +4,7 @@
 
 use crate::block::BlockGains;
 use crate::ekf::{EkfConfig, SpeedEkfConfig};
+use crate::neural::actuator_id::ActuatorIdConfig;
 use crate::neural::vehicle::ActuatorModel;
 use crate::rhonn::Structure;
 
@@ -113,6 +114,10 @@ pub struct NeuralSmcConfig {
     /// controls `v1` (norm, rad/s) and `v2` (m/s) of eqs. (22)-(23), `[δ1, δ2]`; `∞` is no
     /// bound (the paper).
     pub v_rate_max: [f64; 2],
+    /// Beyond the paper (vehicle option): identify the actuators' lag and delay on-line among
+    /// candidates around `actuator` ([`super::ActuatorId`]) and compensate with the one that
+    /// explains the measured body rates best.
+    pub actuator_id: ActuatorIdConfig,
 }
 
 impl NeuralSmcConfig {
@@ -137,7 +142,11 @@ impl NeuralSmcConfig {
     /// * the speed terms and the moving-target tilt shaper (fast repeated flight);
     /// * no rate bound (`v_rate_max` infinite): bounding the change of `v1` per step turns the
     ///   one-step sliding mode into a slew-limited loop that diverges (0.1 rad/s lost the
-    ///   vehicle in 1.2 s on `circle_wind_real`); the reaching laws bound it in effect.
+    ///   vehicle in 1.2 s on `circle_wind_real`); the reaching laws bound it in effect;
+    /// * the on-line actuator identification (`actuator_id`, candidates `τ/1.7, τ, 1.7 τ` ×
+    ///   `D − 1, D, D + 1`, a 2 s window): believing the lag 40 % short and no delay it lost
+    ///   the vehicle in 1.5 s on `rossler_real`, believing it 40 % long with the delay one
+    ///   period off the thrusts rang at 0.45-0.92 N per step; with the true belief it keeps it.
     pub fn vehicle() -> Self {
         let d = NeuralSmcConfig::default();
         NeuralSmcConfig {
@@ -159,6 +168,10 @@ impl NeuralSmcConfig {
             reaching_rot: [0.6; 3],
             reaching_climb: 0.6,
             rate_observer_gain: 0.3,
+            actuator_id: ActuatorIdConfig {
+                enabled: true,
+                ..d.actuator_id
+            },
             ..d
         }
     }
@@ -216,6 +229,7 @@ impl Default for NeuralSmcConfig {
             reaching_climb: 0.0,
             rate_observer_gain: 1.0,
             v_rate_max: [f64::INFINITY; 2],
+            actuator_id: ActuatorIdConfig::default(),
         }
     }
 }

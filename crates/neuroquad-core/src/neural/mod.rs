@@ -89,9 +89,11 @@ use crate::state::{State, Thrusts, Wrench};
 use crate::telemetry::{self, Signal};
 use nalgebra::Vector3;
 
+mod actuator_id;
 mod config;
 mod probes;
 mod vehicle;
+pub use actuator_id::{ActuatorId, ActuatorIdConfig};
 pub use config::{AngleLaw, NeuralSmcConfig};
 pub use probes::{EXTENDED as SIGNALS_EXTENDED, SIGNALS};
 pub use vehicle::{Actuation, ActuatorModel, MAX_DELAY_STEPS};
@@ -140,6 +142,8 @@ pub struct NeuralSmc {
     rate_obs: Option<(State, Wrench)>,
     /// `(v1, v2)` of the last step, for the rate bound.
     v_prev: Option<(Vector3<f64>, f64)>,
+    /// The on-line actuator identification (vehicle option `actuator_id`).
+    act_id: ActuatorId,
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -189,6 +193,7 @@ impl NeuralSmc {
             ),
             rate_obs: None,
             v_prev: None,
+            act_id: ActuatorId::default(),
         }
     }
 
@@ -250,6 +255,23 @@ impl NeuralSmc {
             / (core::f64::consts::SQRT_2 * self.params.ts)
     }
 
+    /// The actuator model the vehicle options believe now: `[controller.model]`'s, or with
+    /// `actuator_id` the candidate that explains the measured rates best.
+    pub fn actuator_belief(&self) -> ActuatorModel {
+        if self.config.actuator_id.enabled {
+            self.config
+                .actuator_id
+                .candidate(&self.config.actuator, self.act_id.chosen())
+        } else {
+            self.config.actuator
+        }
+    }
+
+    /// The on-line actuator identification's state (costs, choice).
+    pub fn actuator_id(&self) -> &ActuatorId {
+        &self.act_id
+    }
+
     /// The same controller under another name (the simulator registers the literal-structure
     /// variant as `neural-smc-literal`).
     pub fn named(mut self, name: &'static str) -> Self {
@@ -281,8 +303,23 @@ impl NeuralSmc {
         };
 
         // 1. Identifier: train on e_k, then the drift at x_k with the new weights.
+        let prev_rates = self.ident.last_state().map(State::rates);
         let xhat = self.ident.observe(x, &mix(&p, &input));
         let own = self.ident.net.drift(x, &self.ident.weights);
+        // 1a. Actuator identification (vehicle option): the model that explains the rates best
+        // becomes the belief of the steps below.
+        if let (true, true, Some(prev)) = (vehicle, self.config.actuator_id.enabled, prev_rates) {
+            let cfg = self.config.actuator_id;
+            self.act_id.update(
+                &cfg,
+                &self.config.actuator,
+                &p,
+                &mut self.act,
+                &prev,
+                &x.rates(),
+                &own.table.b2,
+            );
+        }
         let warm = self.steps >= self.config.warmup_steps;
         self.steps = self.steps.saturating_add(1);
         let ctl_weights = if warm {

@@ -224,5 +224,8 @@ impl NeuralSmc {
         visit("reaching_climb", c.reaching_climb);
         visit("actuator_time_constant_s", c.actuator.time_constant_s);
         visit("actuator_delay_steps", c.actuator.delay_steps as f64);
+        visit("actuator_id", c.actuator_id.enabled as u8 as f64);
+        visit("actuator_id_tau_ratio", c.actuator_id.tau_ratio);
+        visit("actuator_id_window_s", c.actuator_id.window_s);
     }
 }

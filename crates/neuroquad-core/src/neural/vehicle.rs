@@ -78,13 +78,16 @@ pub struct Actuation {
     a: f64,
     beta: f64,
     delay: usize,
-    /// The last `delay + 1` commands sent, a ring with the oldest at `head`: `u_{k−1−D} ..
-    /// u_{k−1}` after [`Actuation::advance`] at step `k`.
-    sent: [Thrusts; MAX_DELAY_STEPS + 1],
-    head: usize,
+    /// The last `MAX_DELAY_STEPS + 1` commands sent, a ring with the newest at `newest`:
+    /// `u_{k−1−j}` at `newest − j` after [`Actuation::advance`] at step `k` (the believed
+    /// delay reads `j ≤ D`; [`Actuation::replay`] reads them all).
+    sent: [Thrusts; RING],
+    newest: usize,
     /// `T̂_k`, the estimated delivered thrusts at the current step.
     delivered: Thrusts,
 }
+
+const RING: usize = MAX_DELAY_STEPS + 1;
 
 impl Actuation {
     /// A record at rest: every rotor delivering and commanded `start` (the hover thrust), for a
@@ -95,8 +98,8 @@ impl Actuation {
             a,
             beta,
             delay: model.delay(),
-            sent: [start; MAX_DELAY_STEPS + 1],
-            head: 0,
+            sent: [start; RING],
+            newest: 0,
             delivered: start,
         }
     }
@@ -111,16 +114,18 @@ impl Actuation {
         self.delivered
     }
 
+    /// `u_{k−1−j}`, `j ≤ MAX_DELAY_STEPS` (after [`Actuation::advance`] at step `k`).
+    fn ago(&self, j: usize) -> Thrusts {
+        self.sent[(self.newest + RING - j.min(MAX_DELAY_STEPS)) % RING]
+    }
+
     /// Start of step `k`: record `applied`, the command sent over the last period (`u_{k−1}`),
     /// and move the delivered estimate from `t_{k−1}` to `t_k` under the command the motors had
     /// then (`u_{k−1−D}`). Returns the mean delivered thrust over `[t_{k−1}, t_k)`.
     pub fn advance(&mut self, applied: &Thrusts) -> Thrusts {
-        let n = self.delay + 1;
-        // Before: u_{k−2−D} .. u_{k−2}, oldest at `head`. Overwrite the oldest with u_{k−1}:
-        // the oldest is then u_{k−1−D}, the command the motors had (u_{k−1} itself if D = 0).
-        self.sent[self.head] = *applied;
-        self.head = (self.head + 1) % n;
-        let c = self.sent[self.head];
+        self.newest = (self.newest + 1) % RING;
+        self.sent[self.newest] = *applied;
+        let c = self.ago(self.delay);
         let mean = self.mean(&self.delivered, &c);
         self.delivered = self.end(&self.delivered, &c);
         mean
@@ -128,9 +133,8 @@ impl Actuation {
 
     /// The command the motors receive over `[t_{k+j}, t_{k+j+1})`, for `j < D` (already sent).
     fn in_flight(&self, j: usize) -> Thrusts {
-        let n = self.delay + 1;
-        // After `advance`, `head` holds u_{k−1−D}: u_{k−D+j} is j + 1 further on.
-        self.sent[(self.head + 1 + j) % n]
+        // u_{k+j−D} = u_{k−1−(D−1−j)}.
+        self.ago(self.delay - 1 - j)
     }
 
     /// The delivered thrust at `t_{k+D}` and, through `each(j, mean_j)`, the mean delivered
@@ -161,6 +165,34 @@ impl Actuation {
         Thrusts(core::array::from_fn(|i| {
             start.0[i] + (target.0[i] - start.0[i]) * gain
         }))
+    }
+
+    /// Under another `model` at period `ts`, from the commands kept: the mean delivered
+    /// thrust over `[t_{k−1}, t_k)` and the delivered thrust at `t_k`. The lag starts from the
+    /// oldest command kept that the model has delivered, as if held before (off by
+    /// `a^{MAX_DELAY_STEPS − D}` of how much the commands changed since).
+    pub fn replay(&self, model: &ActuatorModel, ts: f64) -> (Thrusts, Thrusts) {
+        let (a, beta) = model.lag(ts);
+        let d = model.delay();
+        let lagged = Actuation { a, beta, ..*self };
+        // T_{k−i} = end(T_{k−i−1}, u_{k−1−D−i}), from T ≈ u_{k−1−MAX} at t_{k−MAX+D}.
+        let mut t = self.ago(MAX_DELAY_STEPS);
+        for i in (1..MAX_DELAY_STEPS - d).rev() {
+            t = lagged.end(&t, &self.ago(d + i));
+        }
+        let c = self.ago(d);
+        (lagged.mean(&t, &c), lagged.end(&t, &c))
+    }
+
+    /// Believe `model` (at period `ts`) from now on, continuing from the delivered thrust at
+    /// `t_k` it gives ([`Actuation::replay`]).
+    pub fn retune(&mut self, model: &ActuatorModel, ts: f64) {
+        let (_, now) = self.replay(model, ts);
+        let (a, beta) = model.lag(ts);
+        self.a = a;
+        self.beta = beta;
+        self.delay = model.delay();
+        self.delivered = now;
     }
 
     /// The mean delivered thrust over a period that starts at `t` under command `c`.

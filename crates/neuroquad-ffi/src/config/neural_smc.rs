@@ -4,8 +4,8 @@
 //! beyond the paper that flies it on a real vehicle (`neural-smc-vehicle`): the speed terms of
 //! the velocity neurons with their EKF tuning, the moving-target tilt shaper, the actuators it
 //! believes in (`NqActuatorBelief`, reused from `se3-tuned`), delay and lag compensation,
-//! training on the delivered thrust, the reaching laws, the body-rate observer and the rate
-//! bound of `v1`, `v2`.
+//! training on the delivered thrust, the reaching laws, the body-rate observer, the rate
+//! bound of `v1`, `v2` and the on-line actuator identification (`actuator_id`).
 //!
 //! The believed actuators are part of this section, as for `se3-tuned`: the core reads them
 //! only when a vehicle option is on (`delay_compensation`, `lag_compensation`,
@@ -16,7 +16,9 @@ use super::{bad, flag, non_negative, positive, Invalid, NqActuatorBelief};
 use core::ffi::CStr;
 use neuroquad_core::block::BlockGains;
 use neuroquad_core::ekf::{EkfConfig, SpeedEkfConfig};
-use neuroquad_core::neural::{ActuatorModel, AngleLaw, NeuralSmcConfig, MAX_DELAY_STEPS};
+use neuroquad_core::neural::{
+    ActuatorIdConfig, ActuatorModel, AngleLaw, NeuralSmcConfig, MAX_DELAY_STEPS,
+};
 use neuroquad_core::rhonn::Structure;
 
 /// The longest transport delay, in control periods, `neural_smc.actuator.delay_steps` may
@@ -160,6 +162,14 @@ pub struct NqNeuralSmcConfig {
     /// 1: train the identifier on the mean thrust the believed actuators delivered over the
     /// last period instead of the command sent.
     pub train_on_delivered: u8,
+    /// 1: identify the actuators on-line among the candidates `actuator` x {1/r, 1, r} in
+    /// time constant and {-1, 0, +1} periods of delay, and compensate with the one that
+    /// explains the measured body rates best (needs a vehicle option on to act).
+    pub actuator_id: u8,
+    /// Ratio r between neighbouring candidate time constants of `actuator_id`, in [1.05, 4].
+    pub actuator_id_tau_ratio: f64,
+    /// Forgetting window of `actuator_id`'s costs, s, in [0.1, 100].
+    pub actuator_id_window_s: f64,
 }
 
 impl From<EkfConfig> for NqEkfConfig {
@@ -263,6 +273,7 @@ impl From<NeuralSmcConfig> for NqNeuralSmcConfig {
             reaching_climb,
             rate_observer_gain,
             v_rate_max,
+            actuator_id,
         } = c;
         NqNeuralSmcConfig {
             structure: match structure {
@@ -298,6 +309,9 @@ impl From<NeuralSmcConfig> for NqNeuralSmcConfig {
             delay_compensation: delay_compensation as u8,
             lag_compensation: lag_compensation as u8,
             train_on_delivered: train_on_delivered as u8,
+            actuator_id: actuator_id.enabled as u8,
+            actuator_id_tau_ratio: actuator_id.tau_ratio,
+            actuator_id_window_s: actuator_id.window_s,
         }
     }
 }
@@ -347,6 +361,11 @@ impl NqNeuralSmcConfig {
             reaching_climb: c.reaching_climb,
             rate_observer_gain: c.rate_observer_gain,
             v_rate_max: c.v_rate_max,
+            actuator_id: ActuatorIdConfig {
+                enabled: flag(c.actuator_id)?,
+                tau_ratio: c.actuator_id_tau_ratio,
+                window_s: c.actuator_id_window_s,
+            },
         })
     }
 }
@@ -495,10 +514,17 @@ pub(crate) fn validate_neural(c: &NqNeuralSmcConfig) -> Result<(), Invalid> {
             c.train_on_delivered,
             c"config.neural_smc.train_on_delivered",
         ),
+        (c.actuator_id, c"config.neural_smc.actuator_id"),
     ] {
         if v > 1 {
             return Err(bad(name));
         }
+    }
+    if !(1.05..=4.0).contains(&c.actuator_id_tau_ratio) {
+        return Err(bad(c"config.neural_smc.actuator_id_tau_ratio"));
+    }
+    if !(0.1..=100.0).contains(&c.actuator_id_window_s) {
+        return Err(bad(c"config.neural_smc.actuator_id_window_s"));
     }
     Ok(())
 }

@@ -19,6 +19,9 @@
 //! shape_moving_target = true  # tilt shaper relative to the target's own motion
 //! v1_rate_max = inf           # rate bound on v1, rad/s per step, (0, inf] (off in both)
 //! v2_rate_max = inf           # rate bound on v2, m/s per step, (0, inf] (off in both)
+//! actuator_id = true          # identify the lag and delay on-line around [controller.model]'s
+//! actuator_id_tau_ratio = 1.7 # ... candidates tau/r, tau, r tau x delay -1, 0, +1, [1.05, 4]
+//! actuator_id_window_s = 2.0  # ... forgetting window of their costs, s, [0.1, 100]
 //! ```
 //!
 //! The vehicle preset also sets `k1 = 0.7` and the rate neurons' `ekf.q = 6e-8`,
@@ -29,7 +32,7 @@ use super::config::{AngleLawKey, EkfTable, Gain3, StructureKey};
 use crate::error::{above, count, in_range, positive, ConfigError};
 use neuroquad_core::block::BlockGains;
 use neuroquad_core::ekf::SpeedEkfConfig;
-use neuroquad_core::neural::{AngleLaw, NeuralSmcConfig};
+use neuroquad_core::neural::{ActuatorIdConfig, AngleLaw, NeuralSmcConfig};
 use neuroquad_core::rhonn::Structure;
 use serde::Deserialize;
 
@@ -128,6 +131,13 @@ pub struct NeuralSmcTable {
     pub v1_rate_max: Option<f64>,
     /// Rate bound `δ2` of the climb control `v2` per step, m/s, (0, inf] (inf: none).
     pub v2_rate_max: Option<f64>,
+    /// Vehicle option: identify the actuators' lag and delay on-line among candidates around
+    /// `[controller.model]`'s and compensate with the best.
+    pub actuator_id: Option<bool>,
+    /// Ratio between neighbouring candidate time constants, in [1.05, 4].
+    pub actuator_id_tau_ratio: Option<f64>,
+    /// Forgetting window of the candidates' costs, s, in [0.1, 100].
+    pub actuator_id_window_s: Option<f64>,
 }
 
 impl NeuralSmcTable {
@@ -184,6 +194,13 @@ impl NeuralSmcTable {
                 self.v1_rate_max.unwrap_or(d.v_rate_max[0]),
                 self.v2_rate_max.unwrap_or(d.v_rate_max[1]),
             ],
+            actuator_id: ActuatorIdConfig {
+                enabled: self.actuator_id.unwrap_or(d.actuator_id.enabled),
+                tau_ratio: self
+                    .actuator_id_tau_ratio
+                    .unwrap_or(d.actuator_id.tau_ratio),
+                window_s: self.actuator_id_window_s.unwrap_or(d.actuator_id.window_s),
+            },
         }
     }
 
@@ -271,6 +288,12 @@ impl NeuralSmcTable {
             if let Some(v) = v.filter(|v| *v != f64::INFINITY) {
                 above(key, v, 0.0, 1e6)?;
             }
+        }
+        if let Some(v) = self.actuator_id_tau_ratio {
+            in_range("actuator_id_tau_ratio", v, 1.05, 4.0)?;
+        }
+        if let Some(v) = self.actuator_id_window_s {
+            in_range("actuator_id_window_s", v, 0.1, 100.0)?;
         }
         let d = NeuralSmcConfig::default();
         self.ekf.validate(d.ekf).map_err(|e| e.within("ekf"))?;
