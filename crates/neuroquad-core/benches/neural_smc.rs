@@ -92,3 +92,8 @@ fn vehicle_with_lap_learner(b: Bencher) {
         }),
     );
 }
+
+#[divan::bench]
+fn vehicle_without_actuator_id(b: Bencher) {
+    run(b, vehicle(1, |c| c.actuator_id.enabled = false));
+}

@@ -78,8 +78,9 @@ pub(crate) struct ControllerContext {
 }
 
 impl Context for ControllerContext {
-    // "NQCTRL", layout version 4 (ABI 4: `NqNeuralSmcConfig` gained `repeat`; 3: the options
-    // beyond the paper; version 2: `NqControllerConfig` gained `se3_tuned`).
+    // "NQCTRL", layout version 4 (ABI 4: `NqNeuralSmcConfig` gained `repeat` and
+    // `actuator_id`, `NqSe3TunedDesign` `repeat`; ABI 3: the options beyond the paper;
+    // version 2: `NqControllerConfig` gained `se3_tuned`).
     const MAGIC: u64 = 0x4e51_4354_524c_0004;
 }
 
