@@ -12,6 +12,7 @@ N=controller.neural_smc
 # label|setting (empty: the preset itself)
 CASES=(
   "neural-smc-vehicle|"
+  "actuator_id off|$N.actuator_id=false"
   "delay_compensation off|$N.delay_compensation=false"
   "lag_compensation off|$N.lag_compensation=false"
   "train_on_delivered off|$N.train_on_delivered=false"

@@ -139,7 +139,7 @@ impl ActuatorId {
     /// One step, after [`Actuation::advance`] recorded `u_{k−1}`: score every candidate on the
     /// measured rate change `rates − prev_rates` (`ω_k − ω_{k−1}`; `b2` the rate neurons'
     /// input gain, Table I), and switch `act` to the best when it is better by
-    /// [`SWITCH_MARGIN`]. Returns true when it switched.
+    /// `SWITCH_MARGIN` (20 %). Returns true when it switched.
     #[allow(clippy::too_many_arguments)]
     pub fn update(
         &mut self,

@@ -1,0 +1,273 @@
+//! Steps 2-6 of the paper's law at step k (Fig. 4): block C at `k` and `k+1` (eq. 17) with
+//! the velocity references in inertial axes, the red boxes (the roll/pitch references for
+//! `k+1` and `k+2`, look-ahead or held, eqs. 18-20), block A at `k` and `k+1` (eq. 10), the
+//! rotational sliding mode of block B (eqs. 21-22) and block D's actuated row (eqs. 20, 23),
+//! each saturated; the deviations and options are documented on [`super`].
+
+use super::{AngleLaw, NeuralSmc, Telemetry};
+use crate::block::{
+    attitude_error, b1_inverse, held_tilt, pitch_off_singularity, rotational_pseudo_control,
+    shape_moving_reference, shape_reference, tilt_for_specific_force, tilt_in_cone,
+    translational_pseudo_control,
+};
+use crate::controller::ControlError;
+use crate::model::rotation_body_to_inertial;
+use crate::reference::RefPoint;
+use crate::rhonn::{Rhonn, SpeedTerms, Structure, Weights};
+use crate::smc::{saturate, saturate_scalar};
+use crate::state::{State, Wrench};
+use nalgebra::Vector3;
+
+impl NeuralSmc {
+    /// Steps 2-6 of the paper's law (block control and sliding modes) at the state `x`, which is
+    /// the measured `x_k` or, with delay compensation, the prediction `x̂_{k+D}` (`predicted`):
+    /// the wrench to deliver over the period that starts there.
+    pub(super) fn law(
+        &mut self,
+        x: &State,
+        predicted: bool,
+        own: crate::rhonn::Drift,
+        warm: bool,
+        ctl_weights: &Weights,
+        window: &[RefPoint; 3],
+    ) -> Result<(Wrench, Telemetry), ControlError> {
+        let p = self.params;
+        let ts = p.ts;
+        let g = p.gravity;
+        let gains = self.config.gains;
+        let k2 = Vector3::from(gains.k2);
+        let ctl_weights = *ctl_weights;
+        let (r0, r1, r2) = (&window[0], &window[1], &window[2]);
+        let mut drift = if warm {
+            own
+        } else {
+            // The nominal model (rate-carry, learned terms zero), whatever the structure.
+            Rhonn {
+                structure: Structure::RateCarry,
+                ..self.ident.net
+            }
+            .drift(x, &ctl_weights)
+        };
+        // The learned velocity terms the control law uses, low-passed (the identifier keeps
+        // the raw ones): with noisy measurements they carry each step's noise.
+        let learned = Vector3::new(
+            ctl_weights.velocity[0] * drift.terms.velocity(0),
+            ctl_weights.velocity[1] * drift.terms.velocity(1),
+            ctl_weights.velocity[2] * drift.terms.velocity(2),
+        );
+        if warm {
+            let tau = self.config.disturbance_tau_s;
+            let alpha = if tau > 0.0 {
+                1.0 - libm::exp(-ts / tau)
+            } else {
+                1.0
+            };
+            let lp = match self.learned_lp {
+                Some(prev) if prev.iter().all(|v| v.is_finite()) => prev + (learned - prev) * alpha,
+                _ => learned,
+            };
+            self.learned_lp = Some(lp);
+            drift.velocity += lp - learned;
+        }
+        let learned = self.learned_lp.filter(|_| warm).unwrap_or(learned);
+        let t = drift.table;
+
+        // What k+1 holds whatever u_k is: attitude and position (rows 1-3, 7-9 of Table I).
+        let att = x.attitude();
+        let att_next = t.attitude + t.b1 * x.rates();
+        let pos_next = t.position + t.b3 * x.velocity_body();
+        let rot = rotation_body_to_inertial(x.phi, x.theta, x.psi);
+        let rot_next = rotation_body_to_inertial(att_next.x, att_next.y, att_next.z);
+        let vel_i = rot * x.velocity_body();
+
+        // 2. Block C at k and k+1 (eq. 17); velocity references in inertial axes.
+        let (acc0, acc1) = if self.config.zoh_correction {
+            ((r0.acc + r1.acc) * 0.5, (r1.acc + r2.acc) * 0.5)
+        } else {
+            (Vector3::zeros(), Vector3::zeros())
+        };
+        let z3 = x.position() - r0.pos;
+        let f3 = x.position() - r1.pos;
+        let vr_now = (-f3 + k2.component_mul(&z3)) / ts - acc0 * (0.5 * ts);
+        let x4r = translational_pseudo_control(ts, &rot, &f3, &z3, &gains.k2)
+            - rot.transpose() * acc0 * (0.5 * ts);
+        let z4 = x.velocity_body() - x4r;
+        let z3_next = pos_next - r1.pos;
+        let f3_next = pos_next - r2.pos;
+        let vr_next = (-f3_next + k2.component_mul(&z3_next)) / ts - acc1 * (0.5 * ts);
+
+        // 3. Red boxes: roll/pitch references for k+1 and k+2.
+        let learned_h = [learned.x, learned.y];
+        let tilt_max = self.config.tilt_max_rad;
+        let (tilt1, tilt2) = match self.config.angle_law {
+            AngleLaw::HeldOneStep => {
+                let x4r_next = rot_next.transpose() * vr_next;
+                let speed = self.ident.net.speed_part(&drift.speed, &ctl_weights);
+                let learned_h = [learned_h[0] + speed.x, learned_h[1] + speed.y];
+                let tilt = held_tilt(
+                    ts,
+                    g,
+                    gains.k3,
+                    x.theta,
+                    &x4r_next,
+                    &x4r,
+                    &x.velocity_body(),
+                    &x.rates(),
+                    learned_h,
+                    tilt_max,
+                );
+                (tilt, tilt)
+            }
+            AngleLaw::LookAhead => {
+                let fb = (vr_now - vel_i) * ((1.0 - gains.k3) / ts);
+                let dist = rot * Vector3::new(learned_h[0], learned_h[1], 0.0) / ts;
+                // The speed terms are a model of the force at a velocity: evaluate them where
+                // each interval will fly (the reference's velocity plus today's error), in the
+                // predicted body frame, instead of holding today's value.
+                let (dist1, dist2) = if self.config.speed_terms && warm {
+                    let at = |v: Vector3<f64>| {
+                        let h = SpeedTerms::of_velocity(&(rot_next.transpose() * v), ts);
+                        let s = self.ident.net.speed_part(&h, &ctl_weights);
+                        dist + rot_next * Vector3::new(s.x, s.y, 0.0) / ts
+                    };
+                    let err = vel_i - r0.vel;
+                    (at(r1.vel + err), at(r2.vel + err))
+                } else {
+                    (dist, dist)
+                };
+                // Acceleration over [k+1, k+2] and [k+2, k+3] (midpoints when ZOH-corrected).
+                let (a1, a2) = if self.config.zoh_correction {
+                    ((r1.acc + r2.acc) * 0.5, r2.acc * 1.5 - r1.acc * 0.5)
+                } else {
+                    (r1.acc, r2.acc)
+                };
+                let up = Vector3::new(0.0, 0.0, g);
+                let psi1 = att_next.z;
+                let psi2 = r2.yaw + gains.k1[2] * crate::math::wrap_pi(att_next.z - r1.yaw);
+                let solve = if self.config.tilt_cone {
+                    tilt_in_cone
+                } else {
+                    tilt_for_specific_force
+                };
+                (
+                    solve(&(a1 + fb + up - dist1), psi1, g, tilt_max),
+                    solve(&(a2 + fb + up - dist2), psi2, g, tilt_max),
+                )
+            }
+        };
+        // Saturation-aware references: roll and pitch move towards the tilts above no faster
+        // than the saturated sliding mode can make the vehicle follow (see
+        // `tilt_accel_limit`); inside that limit they are the tilts themselves.
+        let att_r0 = self
+            .att_ref
+            .unwrap_or(Vector3::new(tilt1.0, tilt1.1, r1.yaw));
+        let rate0 = match self.att_ref_prev {
+            Some(prev) => (att_r0 - prev) / ts,
+            // No history: the references start at rest.
+            None => Vector3::zeros(),
+        };
+        let accel = self.tilt_accel_limit();
+        // The targets' own rate, for the moving-target shaper (k+1 -> k+2, held for k+2).
+        let moving = self.config.shape_moving_target;
+        let target_rate = ((tilt2.0 - tilt1.0) / ts, (tilt2.1 - tilt1.1) / ts);
+        let shape = |r: f64, w: f64, target: f64, target_rate: f64| {
+            if moving {
+                shape_moving_reference(r, w, target, target_rate, accel, ts)
+            } else {
+                shape_reference(r, w, target, accel, ts)
+            }
+        };
+        let att_r1 = Vector3::new(
+            shape(att_r0.x, rate0.x, tilt1.0, target_rate.0),
+            shape(att_r0.y, rate0.y, tilt1.1, target_rate.1),
+            r1.yaw,
+        );
+        let rate1 = (att_r1 - att_r0) / ts;
+        let att_r2 = Vector3::new(
+            shape(att_r1.x, rate1.x, tilt2.0, target_rate.0),
+            shape(att_r1.y, rate1.y, tilt2.1, target_rate.1),
+            r2.yaw,
+        );
+
+        // 4. Block A at k and k+1 (eq. 10 and its one-step-ahead form).
+        let z1 = attitude_error(&att, &att_r0);
+        let f1 = attitude_error(&att, &att_r1);
+        // A predicted state may sit at the singularity the measured one was checked against.
+        let theta = if predicted {
+            pitch_off_singularity(x.theta)
+        } else {
+            x.theta
+        };
+        let x2r = rotational_pseudo_control(&b1_inverse(ts, x.phi, theta)?, &f1, &z1, &gains.k1);
+        let z2 = x.rates() - x2r;
+        let z1_next = attitude_error(&att_next, &att_r1);
+        let f1_next = attitude_error(&att_next, &att_r2);
+        // The measured attitude was accepted above; only its one-step prediction can reach the
+        // singularity (e.g. θ = 1.5, q = 3.5): keep that B1 invertible instead of refusing.
+        let b1_inv_next = b1_inverse(ts, att_next.x, pitch_off_singularity(att_next.y))?;
+        let x2r_next = rotational_pseudo_control(&b1_inv_next, &f1_next, &z1_next, &gains.k1);
+
+        // 5. Block B sliding mode (eqs. 21-22): S1,k+1 = f̃2 + v1 with f̃2 = f2 − x2r,k+1.
+        // With a reaching law (vehicle option) S1,k+1 = λ1 S1,k instead of 0.
+        let reach = Vector3::from(self.config.reaching_rot);
+        let v1_eq = if reach != Vector3::zeros() {
+            x2r_next - drift.rates + z2.component_mul(&reach)
+        } else {
+            x2r_next - drift.rates
+        };
+        let v1 = saturate(&v1_eq, self.bounds.v1_0);
+        // Rate bound (vehicle option): v1 moves from its last value by at most δ1 (norm).
+        let v1 = match self.v_prev {
+            Some((prev, _)) => crate::smc::rate_bound(&prev, &v1, self.config.v_rate_max[0]),
+            None => v1,
+        };
+        let moments = v1.component_div(&t.b2);
+
+        // 6. Block D, actuated row (eqs. 20, 23): body w_{k+1} that gives block C's inertial
+        // climb rate at k+1 given the unactuated u_{k+1}, v_{k+1}.
+        // row[2] = cos φ cos θ of the predicted attitude. The floor is never reached in flight:
+        // the total tilt of the references is kept within 45° (cone; cos² 45° = 0.5 with the
+        // per-axis clamps) and block A holds the attitude near them, so row[2] stays near
+        // cos 45° = 0.71 or above; it only guards states far from any
+        // reference (≥ 84° of tilt), where it keeps u4 finite and of the right sign.
+        let row = rot_next.row(2);
+        // With a reaching law (vehicle option) the climb-rate error contracts by λ2 per step
+        // instead of vanishing in one.
+        let climb = if self.config.reaching_climb > 0.0 {
+            vr_next.z + (vel_i.z - vr_now.z) * self.config.reaching_climb
+        } else {
+            vr_next.z
+        };
+        let w_target =
+            (climb - row[0] * drift.velocity.x - row[1] * drift.velocity.y) / row[2].max(0.1);
+        let v2_eq = w_target - drift.velocity.z;
+        let v2 = saturate_scalar(v2_eq, self.bounds.v2_0);
+        let v2 = match self.v_prev {
+            Some((_, prev)) => crate::smc::rate_bound_scalar(prev, v2, self.config.v_rate_max[1]),
+            None => v2,
+        };
+        if self.config.v_rate_max.iter().any(|d| d.is_finite()) {
+            self.v_prev = Some((v1, v2));
+        }
+        let requested = Wrench {
+            roll: moments.x,
+            pitch: moments.y,
+            yaw: moments.z,
+            thrust: v2 / t.b4,
+        };
+        self.att_ref_prev = Some(att_r0);
+        self.att_ref = Some(att_r1);
+        let tel = Telemetry {
+            xhat: State::default(),
+            s1: z2,
+            s2: z4,
+            z1,
+            z3,
+            att_ref: att_r0,
+            sat_v1: v1 != v1_eq,
+            sat_v2: v2 != v2_eq,
+            x2r_next,
+        };
+        Ok((requested, tel))
+    }
+}
