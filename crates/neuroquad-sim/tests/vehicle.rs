@@ -256,3 +256,21 @@ fn actuator_identification_flies_the_wrong_belief_corners() {
         without.pos_rmse_m
     );
 }
+
+#[test]
+fn actuator_identification_keeps_a_true_belief_in_a_quiet_flight() {
+    // The ideal rossler (no lag, no delay, no noise, believed so): every candidate's cost is
+    // tiny and their ratios are noise; with a relative switching test alone the preset chose a
+    // period of delay that is not there at 194 s (0.18 N thrust jumps). The absolute floor
+    // keeps the belief: the flight is the same with and without identification.
+    let on = fly("rossler", 400.0, VEHICLE, &[]);
+    let off = fly(
+        "rossler",
+        400.0,
+        VEHICLE,
+        &["controller.neural_smc.actuator_id=false"],
+    );
+    assert!(on.completed && off.completed);
+    assert_eq!(on.thrust_step_mean_n, off.thrust_step_mean_n);
+    assert_eq!(on.pos_rmse_m, off.pos_rmse_m);
+}

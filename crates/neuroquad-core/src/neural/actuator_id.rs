@@ -20,7 +20,8 @@
 //!
 //! is an exponentially forgotten mean square residual (the common part — gyro noise, unlearned
 //! moments — adds the same to every candidate in the mean). After one window the model with
-//! the least `J` becomes the belief when it beats the current one by [`SWITCH_MARGIN`]; its
+//! the least `J` becomes the belief when it beats the current one by [`SWITCH_MARGIN`] and by
+//! [`SWITCH_FLOOR`] in absolute terms; its
 //! delivered-thrust estimate is handed to [`super::Actuation`], so the compensation continues
 //! from where that model puts the motors.
 //!
@@ -49,6 +50,15 @@ const BELIEVED: usize = 4;
 /// period of delay it does not have twice (each time for one step, doubling its mean thrust
 /// step). A wrong belief costs 10x the true model's within a second (module docs).
 pub const SWITCH_MARGIN: f64 = 0.2;
+
+/// A candidate must also explain the rates better by this much in absolute terms, (rad/s)²
+/// per step (1 mrad/s RMS): in a quiet, noise-free flight every cost is a few 1e-8 and their
+/// ratios are noise of the identifier's own error (on the ideal `rossler` a relative test
+/// alone switched to a period of delay that is not there at 194 s and at 368 s, 0.18 N
+/// thrust jumps). A wrong model on the real vehicle costs about 1e-4 more (a 0.1 N thrust
+/// change one period off is 0.013 rad/s per step), the gyro's noise adds 6e-5 to every
+/// candidate.
+pub const SWITCH_FLOOR: f64 = 1e-6;
 
 /// Share of the window after which the first choice is made: the costs of a wrong belief
 /// separate within a few tenths of a second, and it can lose the vehicle in 1.5 s.
@@ -139,7 +149,7 @@ impl ActuatorId {
     /// One step, after [`Actuation::advance`] recorded `u_{k−1}`: score every candidate on the
     /// measured rate change `rates − prev_rates` (`ω_k − ω_{k−1}`; `b2` the rate neurons'
     /// input gain, Table I), and switch `act` to the best when it is better by
-    /// `SWITCH_MARGIN` (20 %). Returns true when it switched.
+    /// `SWITCH_MARGIN` (20 %) and `SWITCH_FLOOR`. Returns true when it switched.
     #[allow(clippy::too_many_arguments)]
     pub fn update(
         &mut self,
@@ -193,7 +203,8 @@ impl ActuatorId {
                 best = m;
             }
         }
-        if best == chosen || self.cost[best] >= (1.0 - SWITCH_MARGIN as f32) * self.cost[chosen] {
+        let (jb, jc) = (f64::from(self.cost[best]), f64::from(self.cost[chosen]));
+        if best == chosen || jb >= (1.0 - SWITCH_MARGIN) * jc || jc - jb < SWITCH_FLOOR {
             return false;
         }
         self.chosen = best as u8;
