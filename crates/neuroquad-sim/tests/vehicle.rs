@@ -14,9 +14,9 @@ const VEHICLE: &str = "neural-smc-vehicle";
 /// `scenario` cut to `duration_s` (events after the end dropped) with `settings`, flown by
 /// `controller`.
 fn fly(scenario: &str, duration_s: f64, controller: &str, settings: &[&str]) -> Summary {
-    let mut all = vec![format!("duration_s={duration_s}")];
-    all.extend(settings.iter().map(|s| s.to_string()));
+    let all: Vec<String> = settings.iter().map(|s| s.to_string()).collect();
     let mut sc = load(&ScenarioSource::Builtin(scenario.into()), &all).unwrap();
+    sc.duration_s = duration_s;
     sc.events.retain(|e| e.t_s < sc.duration_s);
     let sim = Simulation::new(sc).unwrap();
     summarise(&sim, controller).unwrap()
