@@ -24,9 +24,9 @@
 //! Harmonics at or above the Nyquist frequency of `Ts` are not learned. No DC term: a constant error is the integrators' and the identifier's (payload, wind bias),
 //! and two learners of one bias fight. The phase is the controller's own step count `k Ts` (a
 //! controller never reads a clock); the learner needs the period, not the phase of the path.
-//! Storage: `2 · 3 · H` numbers (`H ≤` [`MAX_HARMONICS`]), no heap.
+//! Storage: `2 · 3 ·` [`MAX_HARMONICS`] numbers (192 B), no heap.
 
-use crate::reference::RefPoint;
+use crate::reference::{RefPoint, RefWindow};
 use nalgebra::Vector3;
 
 /// The most harmonics the learner carries.
@@ -142,38 +142,55 @@ impl Repetitive {
         if !self.config.is_on() {
             return;
         }
-        for (i, p) in window.iter_mut().enumerate() {
+        let shifted: [RefPoint; 3] = core::array::from_fn(|i| {
             let [c, dc, ddc] = self.correction(self.phase((offset + i) as f64));
-            p.pos += c;
-            p.vel += dc;
-            p.acc += ddc;
+            let p = window[i];
+            RefPoint {
+                pos: p.pos + c,
+                vel: p.vel + dc,
+                acc: p.acc + ddc,
+                ..p
+            }
+        });
+        // A diverged learner (finite but astronomically large coefficients) must not hand the
+        // law a non-finite reference: the window is then left as given.
+        if (RefWindow { points: shifted }).is_finite() {
+            *window = shifted;
         }
     }
 
     /// Learn from the position error `e_k = p_k − r_k` (measured position minus the unshifted
-    /// reference) and advance the phase by one step. A non-finite error is skipped.
+    /// reference) and advance the phase by one step. A non-finite error is skipped. The gain
+    /// per step `γ Ts` is capped at 1 (a learner asked to converge within a step, `laps` below
+    /// `2 Ts / P`, would otherwise overshoot without bound); should the coefficients still
+    /// overflow, the learner starts over from zero rather than hand a non-finite reference to
+    /// the law.
     pub fn learn(&mut self, err: &Vector3<f64>) {
         if self.config.is_on() && err.iter().all(|v| v.is_finite()) {
-            let gamma = 2.0 / (self.config.laps * self.config.period_s) * self.ts;
+            let gamma_ts = crate::math::clamp(
+                2.0 * self.ts / (self.config.laps * self.config.period_s),
+                0.0,
+                1.0,
+            );
             let wt = self.phase(-self.config.lag_s / self.ts);
             let n = self.harmonics();
             for (h, [a, b]) in self.coeffs.iter_mut().take(n).enumerate() {
                 let (s, c) = libm::sincos((h + 1) as f64 * wt);
-                *a -= err * (gamma * c);
-                *b -= err * (gamma * s);
+                *a -= err * (gamma_ts * c);
+                *b -= err * (gamma_ts * s);
+            }
+            let finite = self
+                .coeffs
+                .iter()
+                .all(|[a, b]| a.iter().chain(b.iter()).all(|v| v.is_finite()));
+            if !finite {
+                self.coeffs = [[Vector3::zeros(); 2]; MAX_HARMONICS];
             }
         }
         self.k = self.k.wrapping_add(1);
     }
 
-    /// The coefficients' amplitude per harmonic, m (`√(a_h² + b_h²)` over the three axes).
-    pub fn amplitude(&self, h: usize) -> f64 {
-        self.coeffs.get(h).map_or(0.0, |[a, b]| {
-            libm::sqrt(a.norm_squared() + b.norm_squared())
-        })
-    }
-
-    /// The correction now, m (for telemetry).
+    /// The correction the law's reference gets now, m (for inspection).
     pub fn now(&self) -> Vector3<f64> {
         if !self.config.is_on() {
             return Vector3::zeros();
@@ -240,18 +257,25 @@ mod tests {
 
     #[test]
     fn the_repeating_error_is_learned_away_lap_by_lap() {
-        // With the lag known (5 steps = 0.1 s), one lap's time constant leaves e^-9 of the
-        // error after nine laps: far under a percent.
+        // With the lag known (5 steps = 0.1 s), one lap's time constant leaves about e^-9
+        // (1.2e-4) of the error after nine laps (measured 1.9e-5: the first lap is itself
+        // partly learned).
         let (first, last) = fly(5, 1.0, 0.1);
         assert!(first > 1.5e-3, "first lap {first}");
-        assert!(last < 0.01 * first, "first {first} last {last}");
+        assert!(last < 2e-4 * first, "first {first} last {last}");
+        // Three laps' time constant: about e^-3 (0.05) after nine laps.
+        let (first, last) = fly(5, 3.0, 0.1);
+        assert!(
+            last < 0.1 * first && last > 0.005 * first,
+            "first {first} last {last}"
+        );
     }
 
     #[test]
     fn a_wrong_lag_inside_the_phase_margin_still_converges_and_one_beyond_it_does_not() {
         // True lag 0.1 s; assumed 0: the third harmonic (5.2 rad/s) sees 30° of phase error.
         let (first, last) = fly(5, 1.0, 0.0);
-        assert!(last < 0.05 * first, "first {first} last {last}");
+        assert!(last < 1e-3 * first, "first {first} last {last}");
         // True lag 0.6 s against an assumed 0: the third harmonic is 180° off, it grows.
         let (first, last) = fly(30, 1.0, 0.0);
         assert!(last > first, "first {first} last {last}");
@@ -278,10 +302,46 @@ mod tests {
         // acceleration at the middle sample (O(Ts²) for a smooth series).
         let v = (w[2].pos - w[0].pos) / (2.0 * ts);
         let a = (w[2].pos - w[1].pos * 2.0 + w[0].pos) / (ts * ts);
-        let scale = w[1].vel.norm().max(1e-3);
-        assert!((v - w[1].vel).norm() < 2e-3 * scale.max(w[1].acc.norm()));
-        assert!((a - w[1].acc).norm() < 1e-2 * w[1].acc.norm().max(1e-3));
+        let ev = (v - w[1].vel).norm() / w[1].vel.norm();
+        let ea = (a - w[1].acc).norm() / w[1].acc.norm();
+        // The differences' truncation errors at the highest harmonic (2 ω): (2 ω Ts)² / 6 for
+        // the velocity, / 12 for the acceleration (measured 2.1e-3 and 1.33e-3).
+        let h = (2.0 * core::f64::consts::PI * ts) * (2.0 * core::f64::consts::PI * ts);
+        assert!(ev < 1.2 * h / 6.0 && ea < 1.2 * h / 12.0, "{ev:e} {ea:e}");
         assert_eq!(w[1].pos, rep.correction(rep.phase(1.0))[0]);
+    }
+
+    #[test]
+    fn an_extreme_setting_never_hands_the_law_a_non_finite_reference() {
+        // Learning within a thousandth of a lap (gamma Ts capped at 1) against an error that
+        // grows with the correction (a loop with the wrong sign): the coefficients overflow,
+        // the learner starts over, every window stays finite.
+        let ts = 0.02;
+        let mut rep = Repetitive::new(
+            RepetitiveConfig {
+                period_s: 3.6,
+                laps: 1e-3,
+                lag_s: 1e300,
+                ..RepetitiveConfig::default()
+            },
+            ts,
+        );
+        let mut e = Vector3::new(1e3, -1e3, 1.0);
+        for _ in 0..5000 {
+            let mut w = [RefPoint::default(); 3];
+            rep.shift(&mut w, 2);
+            assert!(w.iter().all(|p| p
+                .pos
+                .iter()
+                .chain(p.vel.iter())
+                .chain(p.acc.iter())
+                .all(|v| v.is_finite())));
+            e = (e + w[0].pos) * 10.0;
+            if !e.iter().all(|v| v.is_finite()) {
+                e = Vector3::new(1e3, -1e3, 1.0);
+            }
+            rep.learn(&e);
+        }
     }
 
     #[test]

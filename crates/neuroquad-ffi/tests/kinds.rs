@@ -258,6 +258,21 @@ fn every_kind_flies_the_windy_circle_like_the_simulators_controller() {
 }
 
 #[test]
+fn every_kind_flies_the_fast_circle_with_its_lap_learner_like_the_simulators_controller() {
+    // circle_fast turns the neural family's lap learner on (`[controller.neural_smc.repeat]`)
+    // and se3-tuned's through a setting: `repeat` must reach the core through the ABI, and a
+    // learner that moved the reference differently would part the flights within a lap.
+    for kind in 0..nq_controller_kind_count() {
+        let f = fly("circle_fast", kind, 600, &[], keep, true);
+        assert_eq!(f, Flight::Same(Status::Completed, 600));
+    }
+    let kind = NqControllerKind::Se3Tuned as u32;
+    let on = ["controller.se3_tuned.repeat.period_s=3.6"];
+    let f = fly("circle_fast", kind, 600, &on, keep, true);
+    assert_eq!(f, Flight::Same(Status::Completed, 600));
+}
+
+#[test]
 fn every_kind_flies_the_real_vehicle_like_the_simulators_controller() {
     // Rotor lag, a period of delay, the EKF on IMU + mocap, a model 10 % light: what
     // `[controller.model]` says reaches the ABI's parameters and se3-tuned's belief. Most

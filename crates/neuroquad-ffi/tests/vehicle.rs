@@ -186,7 +186,7 @@ fn every_option_reaches_the_core() {
     };
     let reference = fly(&base, None, 60);
     type Edit = fn(&mut NqNeuralSmcConfig);
-    let edits: [(Edit, &str); 17] = [
+    let edits: [(Edit, &str); 18] = [
         (|c| c.delay_compensation = 0, "delay_compensation"),
         (|c| c.lag_compensation = 0, "lag_compensation"),
         (|c| c.lag_inversion_share = 1.0, "lag_inversion_share"),
@@ -207,6 +207,7 @@ fn every_option_reaches_the_core() {
         (|c| c.actuator_id = 0, "actuator_id"),
         (|c| c.actuator_id_tau_ratio = 1.2, "actuator_id_tau_ratio"),
         (|c| c.actuator_id_window_s = 0.5, "actuator_id_window_s"),
+        (|c| c.repeat.period_s = 0.4, "repeat.period_s"),
     ];
     for (edit, name) in edits {
         let mut c = base;

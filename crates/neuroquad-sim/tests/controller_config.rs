@@ -357,3 +357,47 @@ fn the_vehicle_preset_is_the_core_preset_and_a_written_key_wins_over_it() {
     assert_eq!(off.v_rate_max, [0.2, f64::INFINITY]);
     assert_eq!(off.reaching_rot, preset.reaching_rot);
 }
+
+#[test]
+fn a_lap_learner_must_learn_a_whole_number_of_the_paths_laps() {
+    use neuroquad_sim::source::{load, ScenarioSource};
+    let fast = |sets: &[&str]| {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        load(&ScenarioSource::Builtin("circle_fast".into()), &sets)
+    };
+    // circle_fast: a 3.6 s lap, learned at 3.6 s.
+    assert!(fast(&[]).is_ok());
+    // The path's lap changed alone: refused, naming the learner's key.
+    let err = fast(&["trajectory.path.period_s=3"])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("controller.neural_smc.repeat.period_s"),
+        "{err}"
+    );
+    // Both changed, or a pattern of two laps: accepted; off is always accepted.
+    assert!(fast(&[
+        "trajectory.path.period_s=3",
+        "controller.neural_smc.repeat.period_s=3"
+    ])
+    .is_ok());
+    assert!(fast(&["controller.neural_smc.repeat.period_s=7.2"]).is_ok());
+    assert!(fast(&[
+        "trajectory.path.period_s=3",
+        "controller.neural_smc.repeat.period_s=0"
+    ])
+    .is_ok());
+    // se3-tuned's learner likewise.
+    let err = fast(&["controller.se3_tuned.repeat.period_s=5"])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("controller.se3_tuned.repeat.period_s"),
+        "{err}"
+    );
+    // Its table's own ranges name the key under `repeat`.
+    let err = fast(&["controller.se3_tuned.repeat.lag_s=-1"])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("controller.se3_tuned.repeat.lag_s"), "{err}");
+}

@@ -152,7 +152,7 @@ fn the_lap_learner_removes_the_error_that_repeats_lap_by_lap() {
     let on = fast(VEHICLE, &[]);
     let off = fast(VEHICLE, &[NO_REPEAT]);
     // Measured: 3.44 -> 0.51 mm (0.15) on, 3.95 -> 3.70 mm off.
-    assert!(last(&on) < 0.3 * first(&on), "{:?}", on.lap_rmse_m);
+    assert!(last(&on) < 0.2 * first(&on), "{:?}", on.lap_rmse_m);
     assert!(
         last(&on) < 0.25 * last(&off),
         "{} vs {}",
@@ -165,30 +165,32 @@ fn the_lap_learner_removes_the_error_that_repeats_lap_by_lap() {
         "{:?}",
         on.lap_rmse_m
     );
-    // Against the tuned baseline on the last lap (target >= 2x; measured about 50x), and
+    // Against the tuned baseline on the last lap (target >= 2x; measured 53x) ...
     let se3 = fast("se3-tuned", &[]);
     assert!(
-        last(&se3) > 10.0 * last(&on),
+        last(&se3) > 30.0 * last(&on),
         "{} vs {}",
         last(&se3),
         last(&on)
     );
-    // Against it carrying the same learner (measured 21 -> 3.6 mm: it learns too, slower).
+    // ... and against it carrying the same learner (measured 21 -> 3.6 mm, 0.17: it learns
+    // too, slower; 7x behind the default).
     let se3_rep = fast("se3-tuned", &["controller.se3_tuned.repeat.period_s=3.6"]);
     assert!(
-        last(&se3_rep) < 0.3 * first(&se3_rep),
+        last(&se3_rep) < 0.25 * first(&se3_rep),
         "{:?}",
         se3_rep.lap_rmse_m
     );
     assert!(
-        last(&se3_rep) > 2.0 * last(&on),
+        last(&se3_rep) > 4.0 * last(&on),
         "{} vs {}",
         last(&se3_rep),
         last(&on)
     );
-    // The learner moves only the reference: the rotors work as hard as without it.
+    // The learner moves only the reference: the rotors work as hard as without it (measured
+    // 0.00342 against 0.00334 N per step).
     assert!(
-        on.thrust_step_mean_n < 1.5 * off.thrust_step_mean_n,
+        on.thrust_step_mean_n < 1.1 * off.thrust_step_mean_n,
         "{} vs {}",
         on.thrust_step_mean_n,
         off.thrust_step_mean_n
@@ -208,22 +210,15 @@ fn actuator_identification_flies_the_wrong_belief_corners() {
     };
     let off = "controller.neural_smc.actuator_id=false";
     // The true belief (0.05 s, one period): the true model explains the rates best, the
-    // belief stays, the flight is the same within 2 %.
+    // belief stays, the flight is the same.
     let truth = circle(&[]);
     let truth_off = circle(&[off]);
-    assert!(
-        (truth.pos_rmse_m - truth_off.pos_rmse_m).abs() < 0.02 * truth_off.pos_rmse_m
-            && (step(&truth) - step(&truth_off)).abs() < 0.02 * step(&truth_off),
-        "{} {} vs {} {}",
-        truth.pos_rmse_m,
-        step(&truth),
-        truth_off.pos_rmse_m,
-        step(&truth_off)
-    );
+    assert_eq!(truth.pos_rmse_m, truth_off.pos_rmse_m);
+    assert_eq!(step(&truth), step(&truth_off));
     // Believing the lag 40 % short and no delay: two periods of phase short, the vehicle is
     // lost in 6.8 s without identification; with it the belief moves to (0.051 s, 1) within
-    // a second and the flight is within 12 % of the true belief's (measured 14.5 mm vs
-    // 13.0 mm, 0.078 N vs 0.075 N per step).
+    // a second and the flight is close to the true belief's (measured 14.5 mm vs 13.0 mm,
+    // +12 %; 0.078 N vs 0.075 N per step, +4 %).
     let [tau, d] = model(0.03, 0);
     assert!(
         !circle(&[&tau, &d, off]).completed,

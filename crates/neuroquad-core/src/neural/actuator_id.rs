@@ -7,30 +7,33 @@
 //! no delay when the motors have one period (`τ = 0.03 s, D = 0` for `0.05 s, 1`) the law
 //! under-compensates by two periods of phase and loses the vehicle; believing a lag 40 % long
 //! over-inverts it and the thrusts ring at 0.5-0.9 N per step. The controller sees how the
-//! motors answer: the identifier (eq. 6) predicts the body rates `ω̂_k` from `x_{k−1}` and the
-//! delivered-thrust estimate `T̄_{k−1}` of the believed model, and the rate neurons are affine
-//! in the moments (`ω̂_k = f_2(x_{k−1}) + B_2 M(T̄_{k−1})`, Table I). Under a candidate model `m`
-//! the same prediction is `ω̂_k + B_2 (M(T̄^m_{k−1}) − M(T̄_{k−1}))`, so each candidate's rate
-//! residual costs one mix, and
+//! motors answer: the rate neurons are affine in the moments (Table I: `ω_k = f_2(x_{k−1}) +
+//! B_2 M(T̄_{k−1})`, `T̄` the thrust delivered over the period), so over one period the
+//! measured change of the body rates, less the slowly varying unmodelled part `b_k` (the
+//! residual of the model in use, low-passed over `BIAS_TAU_S`), is `B_2 M` of what the motors
+//! delivered. Each candidate model `m` predicts that delivered thrust `T̄^m_{k−1}` from the
+//! commands in flight, and
 //!
 //! ```text
-//! J^m_k = J^m_{k−1} + α (|ω_k − ω̂_k − B_2 (M(T̄^m_{k−1}) − M(T̄_{k−1}))|² − J^m_{k−1}),
+//! J^m_k = J^m_{k−1} + α (|ω_k − ω_{k−1} − b_k − B_2 M(T̄^m_{k−1})|² − J^m_{k−1}),
 //! α = Ts / window_s
 //! ```
 //!
-//! is an exponentially forgotten mean square residual (the common part — gyro noise, unlearned
-//! moments — adds the same to every candidate in the mean). After one window the model with
-//! the least `J` becomes the belief when it beats the current one by [`SWITCH_MARGIN`] and by
-//! [`SWITCH_FLOOR`] in absolute terms; its
-//! delivered-thrust estimate is handed to [`super::Actuation`], so the compensation continues
-//! from where that model puts the motors.
+//! is an exponentially forgotten mean square residual (the common part — gyro noise, the
+//! drift's own change — adds the same to every candidate in the mean). Scoring the
+//! identifier's one-step prediction error instead was tried and dropped: its random initial
+//! rate weights swamp the difference between the candidates for seconds (`docs/decisions.md`).
+//! After a quarter of the window (`FIRST_CHOICE`, 0.5 s at the default 2 s) the model with the
+//! least `J` becomes the belief when it beats the current one by [`SWITCH_MARGIN`] and by
+//! [`SWITCH_FLOOR`] in absolute terms; its delivered-thrust estimate is handed to
+//! [`super::Actuation`], so the compensation continues from where that model puts the motors.
 //!
 //! Candidates: the delays `D_b − 1, D_b, D_b + 1` (within `0..=MAX_DELAY_STEPS`) times the
 //! time constants `τ_b / r, τ_b, τ_b r` (`r = tau_ratio`; a belief of no lag gives no lag
 //! candidates but itself). Nothing is stored per candidate but its cost: its delivered thrust
 //! is replayed from the commands already kept for the delay (the last `MAX_DELAY_STEPS + 1`),
-//! started at the oldest one held (a lag of `τ ≤ 0.13 s` forgets it to below 1 % in the 30
-//! periods replayed). What it does not do: identify a model outside that grid, a lag that
+//! started at the oldest one held (a lag of `τ ≤ 0.13 s` forgets it to below 1 % in the
+//! `31 − D` periods replayed, `D ≤ 1`; fewer for longer delays). What it does not do: identify a model outside that grid, a lag that
 //! differs between rotors, or a delay that is not a whole number of periods (the nearest
 //! candidate explains it best).
 
@@ -74,8 +77,8 @@ pub struct ActuatorIdConfig {
     pub enabled: bool,
     /// Ratio `r > 1` between neighbouring candidate time constants (`τ_b / r, τ_b, τ_b r`).
     pub tau_ratio: f64,
-    /// Forgetting window of the candidates' costs, s; also how long the belief is kept before
-    /// the first choice.
+    /// Forgetting window of the candidates' costs, s; the belief is kept for a quarter of it
+    /// (`FIRST_CHOICE`) before the first choice.
     pub window_s: f64,
 }
 

@@ -174,14 +174,15 @@ impl Actuation {
     pub fn replay(&self, model: &ActuatorModel, ts: f64) -> (Thrusts, Thrusts) {
         let (a, beta) = model.lag(ts);
         let d = model.delay();
-        let lagged = Actuation { a, beta, ..*self };
-        // T_{k−i} = end(T_{k−i−1}, u_{k−1−D−i}), from T ≈ u_{k−1−MAX} at t_{k−MAX+D}.
+        // T_{k−i} = end(T_{k−i−1}, u_{k−1−D−i}), from T ≈ u_{k−1−MAX} at t_{k−MAX+D}. (The
+        // candidate's factors are passed, not a copy of `self` with them: that would copy the
+        // ring of commands, 1 kB, for every candidate every step.)
         let mut t = self.ago(MAX_DELAY_STEPS);
         for i in (1..MAX_DELAY_STEPS - d).rev() {
-            t = lagged.end(&t, &self.ago(d + i));
+            t = lag_step(a, &t, &self.ago(d + i));
         }
         let c = self.ago(d);
-        (lagged.mean(&t, &c), lagged.end(&t, &c))
+        (lag_step(beta, &t, &c), lag_step(a, &t, &c))
     }
 
     /// Believe `model` (at period `ts`) from now on, continuing from the delivered thrust at
@@ -197,17 +198,19 @@ impl Actuation {
 
     /// The mean delivered thrust over a period that starts at `t` under command `c`.
     pub fn mean(&self, t: &Thrusts, c: &Thrusts) -> Thrusts {
-        Thrusts(core::array::from_fn(|i| {
-            c.0[i] + (t.0[i] - c.0[i]) * self.beta
-        }))
+        lag_step(self.beta, t, c)
     }
 
     /// The delivered thrust at the end of a period that starts at `t` under command `c`.
     pub fn end(&self, t: &Thrusts, c: &Thrusts) -> Thrusts {
-        Thrusts(core::array::from_fn(|i| {
-            c.0[i] + (t.0[i] - c.0[i]) * self.a
-        }))
+        lag_step(self.a, t, c)
     }
+}
+
+/// `c + (t − c) f` per rotor: the first-order lag from `t` under command `c`, with `f = a`
+/// (the end of the period) or `f = β` (its mean).
+fn lag_step(f: f64, t: &Thrusts, c: &Thrusts) -> Thrusts {
+    Thrusts(core::array::from_fn(|i| c.0[i] + (t.0[i] - c.0[i]) * f))
 }
 
 #[cfg(test)]
