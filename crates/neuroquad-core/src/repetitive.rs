@@ -190,12 +190,13 @@ impl Repetitive {
         self.k = self.k.wrapping_add(1);
     }
 
-    /// The correction the law's reference gets now, m (for inspection).
+    /// The correction of the reference sample the last [`Repetitive::learn`] learned at (the
+    /// step just taken: `r_k` becomes `r_k + c(t_k)`), m; zero before any step and when off.
     pub fn now(&self) -> Vector3<f64> {
-        if !self.config.is_on() {
+        if !self.config.is_on() || self.k == 0 {
             return Vector3::zeros();
         }
-        self.correction(self.phase(0.0))[0]
+        self.correction(self.phase(-1.0))[0]
     }
 
     /// The configuration in use.

@@ -269,3 +269,56 @@ fn actuator_identification_keeps_a_true_belief_in_a_quiet_flight() {
     assert_eq!(on.thrust_step_mean_n, off.thrust_step_mean_n);
     assert_eq!(on.pos_rmse_m, off.pos_rmse_m);
 }
+
+#[test]
+fn the_telemetry_shows_the_chosen_actuator_model_and_the_lap_correction() {
+    use neuroquad_sim::eval::recorded::record;
+    let telemetry = |scenario: &str, duration_s: f64, settings: &[&str]| {
+        let all: Vec<String> = settings.iter().map(|s| s.to_string()).collect();
+        let mut sc = load(&ScenarioSource::Builtin(scenario.into()), &all).unwrap();
+        sc.duration_s = duration_s;
+        sc.settle_s = sc.settle_s.min(duration_s / 2.0);
+        sc.events.retain(|e| e.t_s < sc.duration_s);
+        let sim = Simulation::new(sc).unwrap();
+        let mut c = sim.controller(Some(VEHICLE)).unwrap();
+        record(&sim, c.as_mut()).table
+    };
+    // Believing 0.03 s and no delay (truth 0.05 s, one period): the belief starts there and
+    // moves to the candidate (0.051 s, 1) within a second.
+    let t = telemetry(
+        "circle_wind_real",
+        5.0,
+        &[
+            "controller.model.actuator_time_constant_s=0.03",
+            "controller.model.delay_steps=0",
+        ],
+    );
+    let tau = t.column("act_tau_s").unwrap();
+    let delay = t.column("act_delay").unwrap();
+    assert_eq!((tau[0], delay[0]), (0.03, 0.0));
+    let last = tau.len() - 1;
+    assert!(
+        (tau[last] - 0.051).abs() < 1e-9 && delay[last] == 1.0,
+        "{} {}",
+        tau[last],
+        delay[last]
+    );
+    let switched = delay.iter().position(|d| *d == 1.0).unwrap();
+    assert!(switched as f64 * 0.02 < 1.0, "switched at step {switched}");
+    // circle_fast: the lap learner's shift grows from zero to the size of the error it
+    // removes (millimetres); without it the column is zero.
+    let rep = |sets: &[&str]| {
+        let t = telemetry("circle_fast", 41.02, sets);
+        let x = t.column("rep_x").unwrap();
+        let y = t.column("rep_y").unwrap();
+        x.iter()
+            .zip(&y)
+            .map(|(a, b)| a.hypot(*b))
+            .collect::<Vec<_>>()
+    };
+    let on = rep(&[]);
+    assert_eq!(on[0], 0.0);
+    let peak = on.iter().cloned().fold(0.0, f64::max);
+    assert!(peak > 1e-3 && peak < 2e-2, "{peak}");
+    assert!(rep(&[NO_REPEAT]).iter().all(|v| *v == 0.0));
+}

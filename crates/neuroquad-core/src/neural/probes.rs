@@ -114,8 +114,11 @@ const fn signal(
 }
 
 /// The rows of the options beyond the paper: the speed terms' weights `a_{i,j}` of velocity
-/// neuron `x_{10+i}` (see [`crate::rhonn::SpeedTerms`]).
-const OPTIONS: [Probe<NeuralSmc>; 6] = [
+/// neuron `x_{10+i}` (see [`crate::rhonn::SpeedTerms`]); the actuator model the law
+/// compensates with (`act_tau_s`, `act_delay`: the belief `[controller.model]` states, or the
+/// candidate `actuator_id` chose); the lap learner's shift of the reference now (`rep_x..z`,
+/// inertial, 0 when it is off; [`crate::repetitive`]).
+const OPTIONS: [Probe<NeuralSmc>; 11] = [
     signal("a10_drag", "1/m", SignalGroup::AdaptedWeight, |c| {
         c.ident.weights.speed[0][0]
     }),
@@ -134,14 +137,23 @@ const OPTIONS: [Probe<NeuralSmc>; 6] = [
     signal("a12_lin", "1/s", SignalGroup::AdaptedWeight, |c| {
         c.ident.weights.speed[2][1]
     }),
+    signal("act_tau_s", "s", SignalGroup::Other, |c| {
+        c.actuator_belief().time_constant_s
+    }),
+    signal("act_delay", "periods", SignalGroup::Other, |c| {
+        c.actuator_belief().delay_steps as f64
+    }),
+    signal("rep_x", "m", SignalGroup::Other, |c| c.repeat.now().x),
+    signal("rep_y", "m", SignalGroup::Other, |c| c.repeat.now().y),
+    signal("rep_z", "m", SignalGroup::Other, |c| c.repeat.now().z),
 ];
 
 /// The paper's table followed by the options' rows.
-pub(super) const TABLE_EXTENDED: [Probe<NeuralSmc>; 44] = chain(&TABLE, &OPTIONS);
+pub(super) const TABLE_EXTENDED: [Probe<NeuralSmc>; 49] = chain(&TABLE, &OPTIONS);
 
 /// The signals of a [`NeuralSmc`] with any option beyond the paper on: [`SIGNALS`], then the
 /// options' signals.
-pub const EXTENDED: [Signal; 44] = telemetry::signals(&TABLE_EXTENDED);
+pub const EXTENDED: [Signal; 49] = telemetry::signals(&TABLE_EXTENDED);
 
 /// `a` followed by `b` (`O = N + M`, checked at compile time).
 const fn chain<const N: usize, const M: usize, const O: usize>(
