@@ -231,6 +231,22 @@ impl Init {
             std: InitialStd::default(),
         }
     }
+
+    /// Refuse a non-finite state or bias estimate (named).
+    fn check_finite(&self) -> Result<(), EstimatorError> {
+        if let Some(name) = self.state.first_non_finite() {
+            return Err(EstimatorError::NonFinite(name));
+        }
+        if self
+            .gyro_bias
+            .iter()
+            .chain(self.accel_bias.iter())
+            .any(|v| !v.is_finite())
+        {
+            return Err(EstimatorError::NonFinite("initial bias"));
+        }
+        Ok(())
+    }
 }
 
 /// 1-sigma uncertainty per axis of each error-state group (square roots of `P`'s diagonal).
@@ -330,17 +346,7 @@ impl<const N: usize> Estimator<N> {
 
     /// Forget the past and start again from `init` with covariance `p0`.
     pub fn reset_with_covariance(&mut self, init: &Init, p0: &Cov) -> Result<(), EstimatorError> {
-        if let Some(name) = init.state.first_non_finite() {
-            return Err(EstimatorError::NonFinite(name));
-        }
-        if init
-            .gyro_bias
-            .iter()
-            .chain(init.accel_bias.iter())
-            .any(|v| !v.is_finite())
-        {
-            return Err(EstimatorError::NonFinite("initial bias"));
-        }
+        init.check_finite()?;
         if p0.iter().any(|v| !v.is_finite()) {
             return Err(EstimatorError::NonFinite("initial covariance"));
         }

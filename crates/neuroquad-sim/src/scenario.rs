@@ -481,42 +481,9 @@ impl Scenario {
         self.controller
             .validate(&p)
             .map_err(|e| e.within("controller"))?;
-        self.check_laps()
-    }
-
-    /// A lap learner's period against the path's: on a periodic path it must be a whole number
-    /// of the path's periods (one lap, or a pattern of several), or it would chase a drifting
-    /// phase (`--set trajectory.path.period_s=3` on `circle_fast` would otherwise leave the
-    /// learner at 3.6 s without a word). Paths without a period accept any.
-    fn check_laps(&self) -> Result<(), ConfigError> {
-        let Some(path) = self.trajectory.path.period_s() else {
-            return Ok(());
-        };
-        let c = &self.controller;
-        for (key, period) in [
-            (
-                "controller.neural_smc.repeat.period_s",
-                c.neural_smc.repeat.period_s,
-            ),
-            (
-                "controller.se3_tuned.repeat.period_s",
-                c.se3_tuned.repeat.period_s,
-            ),
-        ] {
-            let Some(period) = period.filter(|v| *v > 0.0) else {
-                continue;
-            };
-            let laps = (period / path).round();
-            if laps < 1.0 || (period - laps * path).abs() > 1e-9 * path.max(1.0) {
-                return Err(ConfigError::new(
-                    key,
-                    format!(
-                        "{period} s is not a whole number of the path's laps (trajectory.path.period_s = {path} s): the learner would chase a drifting phase"
-                    ),
-                ));
-            }
-        }
-        Ok(())
+        self.controller
+            .check_laps(self.trajectory.path.period_s())
+            .map_err(|e| e.within("controller"))
     }
 }
 

@@ -14,12 +14,18 @@ const VEHICLE: &str = "neural-smc-vehicle";
 /// `scenario` cut to `duration_s` (events after the end dropped) with `settings`, flown by
 /// `controller`.
 fn fly(scenario: &str, duration_s: f64, controller: &str, settings: &[&str]) -> Summary {
+    summarise(&cut(scenario, duration_s, settings), controller).unwrap()
+}
+
+/// The built-in `scenario` with `settings`, cut to `duration_s` (events after the end
+/// dropped, scoring from at most half-way).
+fn cut(scenario: &str, duration_s: f64, settings: &[&str]) -> Simulation {
     let all: Vec<String> = settings.iter().map(|s| s.to_string()).collect();
     let mut sc = load(&ScenarioSource::Builtin(scenario.into()), &all).unwrap();
     sc.duration_s = duration_s;
+    sc.settle_s = sc.settle_s.min(duration_s / 2.0);
     sc.events.retain(|e| e.t_s < sc.duration_s);
-    let sim = Simulation::new(sc).unwrap();
-    summarise(&sim, controller).unwrap()
+    Simulation::new(sc).unwrap()
 }
 
 /// 40 s of `circle_wind_real` (30 s scored) flown by the vehicle preset with `settings`.
@@ -274,12 +280,7 @@ fn actuator_identification_keeps_a_true_belief_in_a_quiet_flight() {
 fn the_telemetry_shows_the_chosen_actuator_model_and_the_lap_correction() {
     use neuroquad_sim::eval::recorded::record;
     let telemetry = |scenario: &str, duration_s: f64, settings: &[&str]| {
-        let all: Vec<String> = settings.iter().map(|s| s.to_string()).collect();
-        let mut sc = load(&ScenarioSource::Builtin(scenario.into()), &all).unwrap();
-        sc.duration_s = duration_s;
-        sc.settle_s = sc.settle_s.min(duration_s / 2.0);
-        sc.events.retain(|e| e.t_s < sc.duration_s);
-        let sim = Simulation::new(sc).unwrap();
+        let sim = cut(scenario, duration_s, settings);
         let mut c = sim.controller(Some(VEHICLE)).unwrap();
         record(&sim, c.as_mut()).table
     };

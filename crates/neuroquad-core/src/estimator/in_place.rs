@@ -21,17 +21,7 @@ impl<const N: usize> Estimator<N> {
     ) -> Result<&'a mut Self, EstimatorError> {
         cfg.validate()?;
         init.std.validate()?;
-        if let Some(name) = init.state.first_non_finite() {
-            return Err(EstimatorError::NonFinite(name));
-        }
-        if init
-            .gyro_bias
-            .iter()
-            .chain(init.accel_bias.iter())
-            .any(|v| !v.is_finite())
-        {
-            return Err(EstimatorError::NonFinite("initial bias"));
-        }
+        init.check_finite()?;
         let e = slot.write(Estimator {
             cfg,
             history: History::new(),

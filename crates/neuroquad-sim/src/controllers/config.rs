@@ -100,6 +100,22 @@ impl ControllerConfig {
             .map_err(|e| e.within("se3_tuned"))?;
         Ok(())
     }
+
+    /// The lap learners' periods against the path's (`path`, `None` for a path without one):
+    /// see [`RepeatTable::check_path`].
+    pub fn check_laps(&self, path: Option<f64>) -> Result<(), ConfigError> {
+        let Some(path) = path else {
+            return Ok(());
+        };
+        self.neural_smc
+            .repeat
+            .check_path(path)
+            .map_err(|e| e.within("repeat").within("neural_smc"))?;
+        self.se3_tuned
+            .repeat
+            .check_path(path)
+            .map_err(|e| e.within("repeat").within("se3_tuned"))
+    }
 }
 
 /// `[controller.model]`: what the controllers believe about the vehicle, apart from the truth
@@ -397,6 +413,26 @@ impl RepeatTable {
         }
         if let Some(v) = self.lag_s {
             in_range("lag_s", v, 0.0, 100.0)?;
+        }
+        Ok(())
+    }
+
+    /// On a periodic path (period `path`, s) the learner's period must be a whole number of
+    /// the path's laps (one lap, or a pattern of several), or it would chase a drifting phase
+    /// (`--set trajectory.path.period_s=3` on `circle_fast` would otherwise leave the learner
+    /// at 3.6 s without a word).
+    pub(crate) fn check_path(&self, path: f64) -> Result<(), ConfigError> {
+        let Some(period) = self.period_s.filter(|v| *v > 0.0) else {
+            return Ok(());
+        };
+        let laps = (period / path).round();
+        if laps < 1.0 || (period - laps * path).abs() > 1e-9 * path.max(1.0) {
+            return Err(ConfigError::new(
+                "period_s",
+                format!(
+                    "{period} s is not a whole number of the path's laps (trajectory.path.period_s = {path} s): the learner would chase a drifting phase"
+                ),
+            ));
         }
         Ok(())
     }

@@ -14,7 +14,7 @@
 //! Each environment is independent and writes only its own slots, so the results do not depend
 //! on the number of threads (a dedicated pool of a given size can be asked for).
 
-use crate::env::{Env, EnvError, TaskConfig, ACTION_SIZE};
+use crate::env::{check_size, Env, EnvError, TaskConfig, ACTION_SIZE};
 use crate::error::ConfigError;
 use crate::runner::Simulation;
 use rayon::prelude::*;
@@ -152,8 +152,8 @@ impl VecEnv {
     /// first observations into `obs`.
     pub fn reset_seeds(&mut self, seeds: &[Option<u64>], obs: &mut [f32]) -> Result<(), EnvError> {
         let d = self.observation_size();
-        check("seeds", seeds.len(), self.len())?;
-        check("observation", obs.len(), self.len() * d)?;
+        check_size("seeds", seeds.len(), self.len())?;
+        check_size("observation", obs.len(), self.len() * d)?;
         let envs = &mut self.envs;
         let work = move || {
             envs.par_iter_mut()
@@ -172,15 +172,15 @@ impl VecEnv {
     /// says, and write the results into `out`.
     pub fn step(&mut self, actions: &[f32], out: StepBuffers<'_>) -> Result<(), EnvError> {
         let (n, d) = (self.len(), self.observation_size());
-        check("actions", actions.len(), n * ACTION_SIZE)?;
-        check("observation", out.obs.len(), n * d)?;
-        check("rewards", out.rewards.len(), n)?;
-        check("terminated", out.terminated.len(), n)?;
-        check("truncated", out.truncated.len(), n)?;
+        check_size("actions", actions.len(), n * ACTION_SIZE)?;
+        check_size("observation", out.obs.len(), n * d)?;
+        check_size("rewards", out.rewards.len(), n)?;
+        check_size("terminated", out.terminated.len(), n)?;
+        check_size("truncated", out.truncated.len(), n)?;
         let same_step = self.mode == Autoreset::SameStep;
         if same_step {
-            check("final_obs", out.final_obs.len(), n * d)?;
-            check("final_mask", out.final_mask.len(), n)?;
+            check_size("final_obs", out.final_obs.len(), n * d)?;
+            check_size("final_mask", out.final_mask.len(), n)?;
         }
         let mut finals = out.final_obs.chunks_mut(d.max(1));
         let mut masks = out.final_mask.iter_mut();
@@ -256,17 +256,5 @@ fn step_one(env: &mut Env, pending: &mut bool, s: Slot<'_>, mode: Autoreset) {
                 env.reset(None, s.obs);
             }
         }
-    }
-}
-
-fn check(what: &'static str, got: usize, expected: usize) -> Result<(), EnvError> {
-    if got == expected {
-        Ok(())
-    } else {
-        Err(EnvError::Size {
-            what,
-            expected,
-            got,
-        })
     }
 }

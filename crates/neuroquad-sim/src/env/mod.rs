@@ -153,7 +153,7 @@ impl Env {
 
     /// [`Env::reset`], refusing a wrong-sized buffer.
     pub fn try_reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<u64, EnvError> {
-        self.check("observation", obs.len(), self.observation_size())?;
+        check_size("observation", obs.len(), self.observation_size())?;
         if let Some(s) = seed {
             self.base_seed = s;
             self.resets = 0;
@@ -195,8 +195,8 @@ impl Env {
     /// Fly one control period with `action` (four numbers, see [`task`]) and write the next
     /// observation into `obs`.
     pub fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<Step, EnvError> {
-        self.check("action", action.len(), ACTION_SIZE)?;
-        self.check("observation", obs.len(), self.observation_size())?;
+        check_size("action", action.len(), ACTION_SIZE)?;
+        check_size("observation", obs.len(), self.observation_size())?;
         if !self.live {
             return Err(EnvError::NeedsReset(if self.started {
                 "has ended"
@@ -246,16 +246,17 @@ impl Env {
             truncated,
         })
     }
+}
 
-    fn check(&self, what: &'static str, got: usize, expected: usize) -> Result<(), EnvError> {
-        if got == expected {
-            Ok(())
-        } else {
-            Err(EnvError::Size {
-                what,
-                expected,
-                got,
-            })
-        }
+/// A caller's buffer `what` of length `got` where `expected` is needed: [`EnvError::Size`].
+pub(crate) fn check_size(what: &'static str, got: usize, expected: usize) -> Result<(), EnvError> {
+    if got == expected {
+        Ok(())
+    } else {
+        Err(EnvError::Size {
+            what,
+            expected,
+            got,
+        })
     }
 }
