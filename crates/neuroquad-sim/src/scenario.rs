@@ -230,6 +230,22 @@ impl VehicleConfig {
             ts: self.ts_s,
         }
     }
+
+    /// Check each key against its range (see [`RANGES`]); the core checks hover against the
+    /// thrust limit.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        each("inertia_kg_m2", &self.inertia_kg_m2, |k, v| {
+            above(k, v, 0.0, 1e3)
+        })?;
+        above("mass_kg", self.mass_kg, 0.0, 1e4)?;
+        above("thrust_max_n", self.thrust_max_n, 0.0, 1e6)?;
+        in_range("k_s_m", self.k_s_m, 0.0, 10.0)?;
+        above("arm_m", self.arm_m, 0.0, 100.0)?;
+        in_range("rotor_height_m", self.rotor_height_m, -10.0, 10.0)?;
+        above("gravity_m_s2", self.gravity_m_s2, 0.0, 100.0)?;
+        in_range("ts_s", self.ts_s, 1e-4, 1.0)?;
+        Ok(())
+    }
 }
 
 fn param_error(e: ParamError) -> ConfigError {
@@ -525,24 +541,6 @@ fn check_name(name: &str) -> Result<(), ConfigError> {
         ));
     }
     Ok(())
-}
-
-impl VehicleConfig {
-    /// Check each key against its range (see [`RANGES`]); the core checks hover against the
-    /// thrust limit.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        each("inertia_kg_m2", &self.inertia_kg_m2, |k, v| {
-            above(k, v, 0.0, 1e3)
-        })?;
-        above("mass_kg", self.mass_kg, 0.0, 1e4)?;
-        above("thrust_max_n", self.thrust_max_n, 0.0, 1e6)?;
-        in_range("k_s_m", self.k_s_m, 0.0, 10.0)?;
-        above("arm_m", self.arm_m, 0.0, 100.0)?;
-        in_range("rotor_height_m", self.rotor_height_m, -10.0, 10.0)?;
-        above("gravity_m_s2", self.gravity_m_s2, 0.0, 100.0)?;
-        in_range("ts_s", self.ts_s, 1e-4, 1.0)?;
-        Ok(())
-    }
 }
 
 /// The documented range of every numeric key of the scenario schema, `(key, range, unit)`:
