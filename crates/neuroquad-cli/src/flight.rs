@@ -4,6 +4,7 @@
 
 use crate::figures;
 use anyhow::Result;
+use neuroquad_sim::eval::folder::Replace;
 use neuroquad_sim::eval::run::{self, FlownRun, RunFiles};
 use neuroquad_sim::summary::Summary;
 use neuroquad_sim::Scenario;
@@ -18,8 +19,9 @@ pub fn draw(run: &FlownRun) -> Result<()> {
     }
 }
 
-/// Fly `scenario` with `controller` (or the scenario's own) into `out/<name>/`, draw its
-/// figures unless `figures` is false, and print its status line.
+/// Fly `scenario` with `controller` (or the scenario's own) into `out/<name>/` (replacing
+/// what `replace` allows there), draw its figures unless `figures` is false, and print its
+/// status line.
 ///
 /// Input errors come back before anything is written. A run that stops early still writes its
 /// CSV (the rows it flew), its summary (saying why) and its figures.
@@ -28,13 +30,14 @@ pub fn fly(
     controller: Option<&str>,
     out: &Path,
     figures: bool,
+    replace: Replace,
 ) -> Result<Summary> {
     let dir = out.join(&scenario.name);
     let files = RunFiles {
         timeseries: true,
         figure_data: figures,
     };
-    let flown = run::fly(scenario, controller, &dir, files)?;
+    let flown = run::fly_with(scenario, controller, &dir, files, replace)?;
     // The figures go into the staged folder; the commit then swaps the whole set into place.
     draw(&flown)?;
     let summary = flown.commit()?;

@@ -18,6 +18,7 @@ use neuroquad_sim::eval::sweep::{
     Definition, Plan, Row, Shard, SweepSpec, Timing,
 };
 use neuroquad_sim::eval::EvalError;
+use neuroquad_sim::name::check_name;
 use neuroquad_sim::scenario::{Scenario, BUILTINS};
 use neuroquad_sim::source::load;
 use neuroquad_sim::Simulation;
@@ -187,9 +188,9 @@ impl SweepResult {
                 write_shard(staging.dir(), def, s, indices, rows)?;
             }
             write_timing(staging.dir(), &timing)?;
-            staging.commit().map(|_| ())
+            Ok::<_, EvalError>(staging.commit()?)
         })
-        .map_err(|e| errors::eval(EvalError::File(e)))?;
+        .map_err(errors::eval)?;
         Ok(dir)
     }
 
@@ -389,6 +390,7 @@ pub fn compare_pairs(
                         Ok(Pick::Named(x.extract()?))
                     } else if is_controller(&x) {
                         let n = name_of(&x)?;
+                        check_name("controllers[].name", &n).map_err(errors::setting)?;
                         Ok(Pick::Python(x, n))
                     } else {
                         Err(PyTypeError::new_err(
@@ -442,7 +444,7 @@ pub fn compare_pairs(
     };
     // OUT is written as a unit, as the CLI's: the pairs and the tables of this comparison.
     let staging = match (&out, &scratch) {
-        (Some(o), _) => Some(Staging::create(o).map_err(|e| errors::eval(EvalError::File(e)))?),
+        (Some(o), _) => Some(Staging::create(o).map_err(errors::eval)?),
         _ => None,
     };
     let fly_into = staging
@@ -492,7 +494,8 @@ fn fly_all(
                         attach_partial(py, &err, run)?;
                         return Err(err);
                     }
-                    run.write(&compare::pair_dir(dir, sc, pc_name(&run.summary)), files)
+                    compare::pair_dir(dir, sc, pc_name(&run.summary))
+                        .and_then(|d| run.write(&d, files))
                         .map_err(errors::eval)?;
                     results.push(run.summary);
                 }

@@ -47,6 +47,7 @@ pub mod controllers;
 pub mod env;
 pub mod error;
 pub mod eval;
+pub mod name;
 pub mod overrides;
 pub mod plant;
 pub mod runner;

@@ -369,7 +369,7 @@ impl Scenario {
     /// Check every value against its documented range (see [`RANGES`]); the error names the
     /// dotted field. Nothing is built or flown before this passes.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        check_name(&self.name)?;
+        crate::name::check_name("name", &self.name)?;
         if self.description.len() > MAX_DESCRIPTION {
             return Err(ConfigError::new(
                 "description",
@@ -503,45 +503,12 @@ impl Scenario {
     }
 }
 
-/// Longest scenario name: it names the output folder (file systems allow 255 bytes; the
-/// staging folder beside it adds about 30).
-pub const MAX_NAME: usize = 64;
+/// Longest scenario name (see [`crate::name`]).
+pub const MAX_NAME: usize = crate::name::MAX_NAME;
 /// Longest description, bytes.
 pub const MAX_DESCRIPTION: usize = 1000;
 /// Most mass events in one scenario.
 pub const MAX_EVENTS: usize = 10_000;
-
-/// A scenario name must be a safe, short file name: it names `OUT/<name>/`.
-fn check_name(name: &str) -> Result<(), ConfigError> {
-    if name.trim().is_empty() {
-        return Err(ConfigError::new("name", "must not be empty"));
-    }
-    if name.len() > MAX_NAME {
-        return Err(ConfigError::new(
-            "name",
-            format!(
-                "is {} bytes long; at most {MAX_NAME} (it names the output folder)",
-                name.len()
-            ),
-        ));
-    }
-    if name.starts_with('.') {
-        return Err(ConfigError::new(
-            "name",
-            "must not start with '.' (it names the output folder; `..` would leave it)",
-        ));
-    }
-    if !name
-        .chars()
-        .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.')
-    {
-        return Err(ConfigError::new(
-            "name",
-            "may only contain letters, digits, '_', '-' and '.' (it names the output folder)",
-        ));
-    }
-    Ok(())
-}
 
 /// The documented range of every numeric key of the scenario schema, `(key, range, unit)`:
 /// the validation of each section checks exactly these (a test walks the built-in scenarios

@@ -25,7 +25,8 @@ use neuroquad_core::neural::NeuralSmc;
 use neuroquad_core::rhonn::Identifier;
 use neuroquad_core::state::{State, Thrusts};
 use neuroquad_sim::controllers::NAMES;
-use neuroquad_sim::eval::files::write_json;
+use neuroquad_sim::eval::files::{check_file_target, write_json_record};
+use neuroquad_sim::eval::folder::Replace;
 use neuroquad_sim::runner::{NullObserver, Observer, StepRecord};
 use neuroquad_sim::scenario::paper_builtins;
 use neuroquad_sim::source::{load, ScenarioSource};
@@ -51,6 +52,10 @@ pub struct BenchArgs {
     /// Also write the results as JSON to this file.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Also replace an existing file that is not a record of this kind. Never a link or a
+    /// folder.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// One scenario x controller measurement.
@@ -228,6 +233,15 @@ fn opt(v: Option<f64>) -> String {
 /// Run the benchmark and print the table.
 pub fn run(args: &BenchArgs) -> Result<ExitCode> {
     let repeat = args.repeat as usize;
+    let replace = if args.force {
+        Replace::Force
+    } else {
+        Replace::Owned
+    };
+    if let Some(path) = &args.out {
+        // Refused before anything is measured, not after.
+        check_file_target(path, None, replace)?;
+    }
     let scenarios: Vec<String> = if args.scenarios.is_empty() {
         paper_builtins().map(|b| b.name.to_string()).collect()
     } else {
@@ -298,7 +312,7 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
         repeat
     );
     if let Some(path) = &args.out {
-        write_json(path, &rows)?;
+        write_json_record(path, &rows, replace)?;
         println!("wrote {}", path.display());
     }
     Ok(ExitCode::SUCCESS)

@@ -18,7 +18,7 @@ use crate::flight;
 use crate::summary_figures;
 use anyhow::Result;
 use neuroquad_sim::eval::compare;
-use neuroquad_sim::eval::folder::Staging;
+use neuroquad_sim::eval::folder::{Replace, Staging};
 use neuroquad_sim::eval::run::{FlownRun, RunFiles};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -40,6 +40,11 @@ pub struct CompareArgs {
     /// Write only summary.json per run (no timeseries.csv, no per-run figures).
     #[arg(long)]
     pub summaries_only: bool,
+    /// Also replace an output folder that holds no `.neuroquad` marker (one an earlier
+    /// version of neuroquad wrote). Never a file, a link, an input, the current folder or
+    /// one above it.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// `neuroquad compare`.
@@ -74,7 +79,14 @@ pub fn run(args: CompareArgs) -> Result<ExitCode> {
     };
     // OUT is written as a unit: the pairs, the tables and the charts of this comparison, or
     // the previous comparison untouched (no stale pair folder of an earlier, larger one).
-    let staging = Staging::create(&args.out)?;
+    let staging = Staging::create_with(
+        &args.out,
+        if args.force {
+            Replace::Force
+        } else {
+            Replace::Owned
+        },
+    )?;
     let results = compare::fly_pairs(&pairs, staging.dir(), files, &each)?;
     let md = compare::write_tables(staging.dir(), &results)?;
     summary_figures::compare(staging.dir(), &scenarios, &results)?;

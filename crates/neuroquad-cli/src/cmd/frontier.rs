@@ -6,6 +6,7 @@
 
 use crate::summary_figures;
 use anyhow::Result;
+use neuroquad_sim::eval::folder::Replace;
 use neuroquad_sim::eval::frontier::{self, FrontierSpec};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -29,6 +30,11 @@ pub struct FrontierArgs {
     /// Skip the figures.
     #[arg(long)]
     pub no_figures: bool,
+    /// Also replace an output folder that holds no `.neuroquad` marker (one an earlier
+    /// version of neuroquad wrote). Never a file, a link, an input, the current folder or
+    /// one above it.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// `neuroquad frontier`.
@@ -57,7 +63,12 @@ pub fn run(args: FrontierArgs) -> Result<ExitCode> {
         spec.controllers().len(),
         out.display()
     );
-    let f = frontier::fly(&spec, &out, &|done, total| {
+    let replace = if args.force {
+        Replace::Force
+    } else {
+        Replace::Owned
+    };
+    let f = frontier::fly_with(&spec, &out, replace, &|done, total| {
         eprintln!(
             "  point {done}/{total} ({:.0} s)",
             wall.elapsed().as_secs_f64()

@@ -4,6 +4,7 @@
 use crate::console;
 use crate::summary_figures;
 use anyhow::Result;
+use neuroquad_sim::eval::folder::Replace;
 use neuroquad_sim::eval::sweep::merge::read_shards;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -20,6 +21,11 @@ pub struct MergeArgs {
     /// Skip the figures.
     #[arg(long)]
     pub no_figures: bool,
+    /// Also replace an output folder that holds no `.neuroquad` marker (one an earlier
+    /// version of neuroquad wrote). Never a file, a link, an input, the current folder or
+    /// one above it.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// `neuroquad merge`.
@@ -30,7 +36,14 @@ pub fn run(args: MergeArgs) -> Result<ExitCode> {
             .join("sweep")
             .join(&merged.definition.scenario)
     });
-    let staging = merged.write(&out)?;
+    let staging = merged.write(
+        &out,
+        if args.force {
+            Replace::Force
+        } else {
+            Replace::Owned
+        },
+    )?;
     if !args.no_figures {
         summary_figures::sweep(staging.dir(), &merged.definition, &merged.rows)?;
     }

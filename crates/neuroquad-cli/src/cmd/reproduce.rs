@@ -3,6 +3,7 @@
 
 use crate::flight;
 use anyhow::Result;
+use neuroquad_sim::eval::folder::Replace;
 use neuroquad_sim::scenario::paper_builtins;
 use neuroquad_sim::source::{load, ScenarioSource};
 use std::path::PathBuf;
@@ -17,6 +18,11 @@ pub struct ReproduceArgs {
     /// Controller to fly (default: each scenario's own).
     #[arg(long)]
     pub controller: Option<String>,
+    /// Also replace an output folder that holds no `.neuroquad` marker (one an earlier
+    /// version of neuroquad wrote). Never a file, a link, an input, the current folder or
+    /// one above it.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// `neuroquad reproduce`.
@@ -35,6 +41,11 @@ pub fn run(args: ReproduceArgs) -> Result<ExitCode> {
             args.controller.as_deref(),
             &args.out,
             true,
+            if args.force {
+                Replace::Force
+            } else {
+                Replace::Owned
+            },
         )?);
     }
     Ok(flight::exit_code(&done))

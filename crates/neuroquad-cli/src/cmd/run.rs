@@ -3,6 +3,7 @@
 
 use crate::flight;
 use anyhow::Result;
+use neuroquad_sim::eval::folder::Replace;
 use neuroquad_sim::source::{load, ScenarioSource};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -25,6 +26,11 @@ pub struct RunArgs {
     /// Skip the figures.
     #[arg(long)]
     pub no_figures: bool,
+    /// Also replace an output folder that holds no `.neuroquad` marker (one an earlier
+    /// version of neuroquad wrote). Never a file, a link, an input, the current folder or
+    /// one above it.
+    #[arg(long)]
+    pub force: bool,
     /// Set a scenario key before validation, e.g. `--set plant.cd=0.08` or
     /// `--set events[0].mass_scale=1.4` (repeatable; how a sweep row is replayed).
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -37,6 +43,17 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
     if let Some(s) = args.seed {
         sc.seed = s;
     }
-    let summary = flight::fly(sc, args.controller.as_deref(), &args.out, !args.no_figures)?;
+    let replace = if args.force {
+        Replace::Force
+    } else {
+        Replace::Owned
+    };
+    let summary = flight::fly(
+        sc,
+        args.controller.as_deref(),
+        &args.out,
+        !args.no_figures,
+        replace,
+    )?;
     Ok(flight::exit_code(&[summary]))
 }

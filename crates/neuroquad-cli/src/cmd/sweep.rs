@@ -11,6 +11,7 @@ use crate::console;
 use crate::summary_figures;
 use anyhow::Result;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use neuroquad_sim::eval::folder::Replace;
 use neuroquad_sim::eval::sweep::scheduler::shard_from_env;
 use neuroquad_sim::eval::sweep::{self, Plan, Shard, SweepSpec};
 use std::io::IsTerminal;
@@ -56,6 +57,11 @@ pub struct SweepArgs {
     /// Skip the figures.
     #[arg(long)]
     pub no_figures: bool,
+    /// Also replace an output folder that holds no `.neuroquad` marker (one an earlier
+    /// version of neuroquad wrote). Never a file, a link, an input, the current folder or
+    /// one above it.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// `neuroquad sweep`.
@@ -99,7 +105,12 @@ pub fn run(args: SweepArgs) -> Result<ExitCode> {
         (runs * def.controllers.len()) as u64,
         std::io::stderr().is_terminal(),
     );
-    let flown = sweep::fly(&plan, &out, shard, args.resume, &|| pb.inc(1))?;
+    let replace = if args.force {
+        Replace::Force
+    } else {
+        Replace::Owned
+    };
+    let flown = sweep::fly_with(&plan, &out, shard, args.resume, replace, &|| pb.inc(1))?;
     pb.finish_and_clear();
     if flown.resumed > 0 {
         eprintln!(

@@ -4,7 +4,8 @@
 //! values are printed as `KEY = VALUE` lines. `--seed` and `--budget` replace the spec's.
 
 use anyhow::Result;
-use neuroquad_sim::eval::files::write_json;
+use neuroquad_sim::eval::files::{check_file_target, write_json_record};
+use neuroquad_sim::eval::folder::Replace;
 use neuroquad_sim::tune::{tune, FileLoader, TuneSpec};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -25,6 +26,10 @@ pub struct TuneArgs {
     /// Replace the spec's budget (Nelder-Mead iterations).
     #[arg(long)]
     pub budget: Option<u64>,
+    /// Also replace an existing file that is not a record of this kind. Never a link or a
+    /// folder.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// `neuroquad tune`.
@@ -37,6 +42,13 @@ pub fn run(args: TuneArgs) -> Result<ExitCode> {
         spec.budget = b;
     }
     spec.check()?;
+    let replace = if args.force {
+        Replace::Force
+    } else {
+        Replace::Owned
+    };
+    // Refused before the search runs, not after.
+    check_file_target(&args.out, None, replace)?;
     eprintln!(
         "tune: {} on {} training file(s) x {} draw(s), {} parameter(s), seed {}, budget {} iterations",
         spec.controller,
@@ -57,7 +69,7 @@ pub fn run(args: TuneArgs) -> Result<ExitCode> {
         }
     };
     let record = tune(&spec, &FileLoader, &progress)?;
-    write_json(&args.out, &record)?;
+    write_json_record(&args.out, &record, replace)?;
     eprintln!(
         "tune: {} iterations, {} evaluations ({}); objective {:.6} -> {:.6} m; record -> {}",
         record.iterations,

@@ -20,6 +20,7 @@ use crate::eval::run::{check_controller, fly, FlownRun, RunFiles};
 use crate::eval::summary::Summary;
 use crate::eval::table::{self, Column};
 use crate::eval::EvalError;
+use crate::name::check_name;
 use crate::scenario::{Scenario, BUILTINS};
 use crate::source::{load, ScenarioSource};
 use rayon::prelude::*;
@@ -64,9 +65,14 @@ pub fn pairs<'a>(
         .collect()
 }
 
-/// The folder of one pair.
-pub fn pair_dir(out: &Path, scenario: &Scenario, controller: &str) -> PathBuf {
-    out.join(&scenario.name).join(controller)
+/// The folder of one pair; the controller's name is checked as a name that becomes a path
+/// ([`crate::name`]: a Python controller names itself).
+pub fn pair_dir(out: &Path, scenario: &Scenario, controller: &str) -> Result<PathBuf, EvalError> {
+    check_name("controller", controller).map_err(|e| EvalError::Config {
+        origin: scenario.name.clone(),
+        error: e,
+    })?;
+    Ok(out.join(&scenario.name).join(controller))
 }
 
 /// Fly every pair in parallel into [`pair_dir`], hand each flown run to `then` (on the worker
@@ -84,7 +90,7 @@ where
     pairs
         .par_iter()
         .map(|&(sc, c)| {
-            let run = fly(sc.clone(), Some(c), &pair_dir(out, sc, c), files)?;
+            let run = fly(sc.clone(), Some(c), &pair_dir(out, sc, c)?, files)?;
             then(&run)?;
             Ok(run.commit().map_err(EvalError::from)?)
         })

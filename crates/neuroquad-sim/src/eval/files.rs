@@ -12,7 +12,18 @@
 //! - [`write_atomic_with`]: a file that a library writes by path (plotters' PNG and SVG
 //!   backends); the temporary keeps the target's extension, because plotters picks the encoder
 //!   from it.
+//!
+//! A process killed while writing leaves its temporary behind; the next writer of the same
+//! target removes the temporaries of writers that are gone (their `PID` no longer runs), so
+//! an interrupted figure does not stay as a 0-byte `.NAME.PID-N.partial.png`.
+//!
+//! A file named by the user on its own (`neuroquad tune --out FILE`, `bench --out FILE`) goes
+//! through [`write_json_record`], which replaces an existing file only when it is a record of
+//! the same kind (a JSON document with the same keys: a file neuroquad wrote), and never a
+//! link, a folder or anything else (see [`folder`](crate::eval::folder) for folders).
 
+use crate::eval::folder::{alive, Replace};
+use crate::eval::EvalError;
 use serde::Serialize;
 use std::ffi::OsString;
 use std::fs::{self, File};
@@ -68,7 +79,46 @@ fn temporary_for(target: &Path) -> Result<PathBuf, FileError> {
         tmp.push(".");
         tmp.push(ext);
     }
-    Ok(folder_of(target).join(tmp))
+    let folder = folder_of(target);
+    remove_dead_temporaries(&folder, target);
+    Ok(folder.join(tmp))
+}
+
+/// Remove the temporaries of `target` left in `folder` by writers that are gone.
+fn remove_dead_temporaries(folder: &Path, target: &Path) {
+    let (Some(stem), ext) = (
+        target.file_stem().and_then(|s| s.to_str()),
+        target.extension().and_then(|e| e.to_str()),
+    ) else {
+        return;
+    };
+    let Ok(entries) = fs::read_dir(folder) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(name) = name.to_str() else { continue };
+        if let Some(pid) = temporary_writer(name, stem, ext) {
+            if !alive(pid) && e.file_type().is_ok_and(|t| t.is_file()) {
+                let _ = fs::remove_file(e.path());
+            }
+        }
+    }
+}
+
+/// The writer process of `entry` when it is a temporary `.STEM.PID-N.partial[.EXT]`.
+fn temporary_writer(entry: &str, stem: &str, ext: Option<&str>) -> Option<u32> {
+    let mut rest = entry
+        .strip_prefix('.')?
+        .strip_prefix(stem)?
+        .strip_prefix('.')?;
+    if let Some(ext) = ext {
+        rest = rest.strip_suffix(ext)?.strip_suffix('.')?;
+    }
+    let id = rest.strip_suffix(".partial")?;
+    let (pid, n) = id.split_once('-')?;
+    n.parse::<u64>().ok()?;
+    pid.parse().ok()
 }
 
 fn folder_of(target: &Path) -> PathBuf {
@@ -182,6 +232,79 @@ pub fn json_text<T: Serialize + ?Sized>(value: &T) -> String {
 /// Serialise `value` as pretty JSON into `path`, atomically.
 pub fn write_json<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<(), FileError> {
     write_atomic(path, json_text(value).as_bytes())
+}
+
+/// Most bytes of an existing record read to recognise it.
+const MAX_RECORD_BYTES: u64 = 256 << 20;
+
+/// Whether two JSON documents are records of the same kind: objects with the same keys, or
+/// arrays whose first elements are (an empty array is any array's kind).
+fn same_kind(a: &serde_json::Value, b: &serde_json::Value) -> bool {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Object(a), Value::Object(b)) => a.keys().eq(b.keys()),
+        (Value::Array(a), Value::Array(b)) => match (a.first(), b.first()) {
+            (Some(x), Some(y)) => same_kind(x, y),
+            _ => true,
+        },
+        _ => false,
+    }
+}
+
+/// Check that `path` may receive the JSON record `value`: nothing there, or (unless
+/// `replace` is [`Replace::Force`]) a regular file holding a record of the same kind (with
+/// `value` `None`, before the record exists: any JSON document). A refusal is an input error
+/// naming the path.
+pub fn check_file_target(
+    path: &Path,
+    value: Option<&serde_json::Value>,
+    replace: Replace,
+) -> Result<(), EvalError> {
+    let refuse = |why: &str| EvalError::input(path.display().to_string(), why);
+    let meta = match fs::symlink_metadata(path) {
+        Ok(m) => m,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(FileError::new("inspecting", path, e).into()),
+    };
+    if meta.file_type().is_symlink() {
+        return Err(refuse(
+            "is a symbolic link: neuroquad replaces neither a link nor what it points to; give \
+             a new file name",
+        ));
+    }
+    if !meta.is_file() {
+        return Err(refuse(
+            "is not a regular file (a folder, a device, a pipe): give a new file name",
+        ));
+    }
+    if replace == Replace::Force {
+        return Ok(());
+    }
+    let mine = meta.len() <= MAX_RECORD_BYTES
+        && fs::read(path)
+            .ok()
+            .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
+            .is_some_and(|old| value.is_none_or(|v| same_kind(&old, v)));
+    if mine {
+        Ok(())
+    } else {
+        Err(refuse(
+            "exists and is not a record neuroquad wrote here (not the same kind of JSON): \
+             neuroquad replaces only its own files; give a new file name, or add --force if \
+             neuroquad wrote it",
+        ))
+    }
+}
+
+/// Write the JSON record `value` to `path`, atomically, after [`check_file_target`].
+pub fn write_json_record<T: Serialize + ?Sized>(
+    path: &Path,
+    value: &T,
+    replace: Replace,
+) -> Result<(), EvalError> {
+    let v = serde_json::to_value(value).expect("plain data serialises to JSON");
+    check_file_target(path, Some(&v), replace)?;
+    Ok(write_json(path, value)?)
 }
 
 /// Let `render` write `path`'s content to the temporary path it is given (which ends in

@@ -1,15 +1,38 @@
-//! A folder written as a unit (issue 10): a run's folder (`OUT/<scenario>/`), a comparison's
-//! `OUT`, a sweep's or a merge's folder is either the complete, consistent set of files of one
-//! run or the previous set untouched; never a new summary beside an older run's CSV or
-//! figures, never half of either.
+//! A folder written as a unit: a run's folder (`OUT/<scenario>/`), a comparison's `OUT`, a
+//! sweep's or a merge's folder is either the complete, consistent set of files of one run or the
+//! previous set untouched; never a new summary beside an older run's CSV or figures, never half
+//! of either. And only a folder neuroquad wrote is ever replaced.
+//!
+//! # Whose folder it is
+//!
+//! Every folder neuroquad writes holds a marker file, [`MARKER`] (`.neuroquad`). A writer
+//! replaces its target as a whole, so before anything is written [`check_target`] lets it do so
+//! only when the target is
+//!
+//! - new (nothing at that path), or an empty folder;
+//! - a folder holding the marker: neuroquad wrote it, and writing it again (the same command
+//!   run twice, a `--resume`, a frontier run again) replaces it, files added to it since
+//!   included;
+//! - with [`Replace::Force`] (the CLI's `--force`), also a folder without the marker: one an
+//!   earlier version of neuroquad wrote before it left markers.
+//!
+//! Refused whatever the [`Replace`], each a bad-input error naming the path and saying what
+//! to give instead: an existing file, a symbolic link (neither it nor what it points to is
+//! replaced), a path that names no folder of its own (`.`, `..`, `/`), the current folder or
+//! any folder above it, the home folder or any folder above it, and a folder holding an input
+//! of the same command ([`check_inputs`]: `merge s0 s1 --out s1`).
+//!
+//! The leftovers of writers that died (below) are removed only when they hold the marker or
+//! are empty, and a single file (`tune --out`, `bench --out`) is replaced only when it is a file
+//! neuroquad writes ([`files::check_file_target`](crate::eval::files::check_file_target)).
 //!
 //! # The rename dance
 //!
-//! 1. [`Staging::create`] first removes the leftovers of writers that died (hidden siblings
-//!    `.NAME.PID-N.staging` and `.NAME.PID-N.replaced` whose process `PID` is gone), then makes a
-//!    fresh hidden sibling `.NAME.PID-N.staging` of the target (same parent, so same file
-//!    system) and every file of the new set is written there, each through the atomic writer
-//!    ([`files`](crate::eval::files)), so each is synced.
+//! 1. [`Staging::create`] checks the target, removes the leftovers of writers that died (hidden
+//!    siblings `.NAME.PID-N.staging` and `.NAME.PID-N.replaced` whose process `PID` is gone),
+//!    then makes a fresh hidden sibling `.NAME.PID-N.staging` of the target (same parent, so
+//!    same file system) holding the marker; every file of the new set is written there, each
+//!    through the atomic writer ([`files`](crate::eval::files)), so each is synced.
 //! 2. [`Staging::commit`] syncs the staging folder, then puts it in place:
 //!    - no target yet: `rename(staging, target)`;
 //!    - a target: on Linux one `renameat2(staging, target, RENAME_EXCHANGE)` swaps the two
@@ -26,7 +49,8 @@
 //! set is never lost. A [`Staging`] dropped without a commit (an error, a panic) removes its
 //! folder.
 
-use crate::eval::files::FileError;
+use crate::eval::files::{write_atomic, FileError};
+use crate::eval::EvalError;
 use std::ffi::OsString;
 use std::fs;
 use std::io;
@@ -37,6 +61,154 @@ use std::sync::atomic::{AtomicU64, Ordering};
 const STAGING: &str = "staging";
 /// Suffix of a previous set moved aside by the fallback swap.
 const REPLACED: &str = "replaced";
+
+/// The marker file in every folder neuroquad writes (see the module documentation).
+pub const MARKER: &str = ".neuroquad";
+
+/// The marker's text: what it is, for whoever finds it.
+const MARKER_TEXT: &str = "This folder was written by neuroquad. \
+neuroquad replaces it as a whole when it writes here again; it replaces or removes only folders \
+that hold this file or are empty.\n";
+
+/// What a writer may replace besides a new path, an empty folder and a folder holding the
+/// [`MARKER`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Replace {
+    /// Nothing else.
+    #[default]
+    Owned,
+    /// Also a folder without the marker (the CLI's `--force`: one an earlier version wrote).
+    Force,
+}
+
+/// A bad-input refusal of `path`, with what to do instead.
+fn refuse(path: &Path, reason: impl Into<String>) -> EvalError {
+    EvalError::input(path.display().to_string(), reason)
+}
+
+/// Whether `dir` holds the marker.
+pub fn is_owned(dir: &Path) -> bool {
+    fs::symlink_metadata(dir.join(MARKER)).is_ok_and(|m| m.is_file())
+}
+
+/// Up to three entry names of `dir` (to show in a refusal), and whether it has any.
+fn some_entries(dir: &Path) -> Result<Vec<String>, FileError> {
+    let entries = fs::read_dir(dir).map_err(|e| err("reading", dir, e))?;
+    Ok(entries
+        .flatten()
+        .take(3)
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect())
+}
+
+/// Whether `target` is `.`, `..` or `/` (or ends in `..`): a path that is not a folder of its own.
+fn names_no_folder(target: &Path) -> bool {
+    target.file_name().is_none()
+}
+
+/// Check that a writer may replace `target` as a whole (see the module documentation); a
+/// refusal is an [`EvalError::Input`] naming the path.
+pub fn check_target(target: &Path, replace: Replace) -> Result<(), EvalError> {
+    if target.as_os_str().is_empty() || names_no_folder(target) {
+        return Err(refuse(
+            target,
+            "names no folder of its own (`.`, `..` or `/`): neuroquad replaces the folder it \
+             writes as a whole; give a new folder, e.g. out/NAME",
+        ));
+    }
+    let meta = match fs::symlink_metadata(target) {
+        Ok(m) => m,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(err("inspecting", target, e).into()),
+    };
+    if meta.file_type().is_symlink() {
+        return Err(refuse(
+            target,
+            "is a symbolic link: neuroquad replaces neither a link nor what it points to; give \
+             a new or empty folder (or the folder it points to, if neuroquad wrote it)",
+        ));
+    }
+    if !meta.is_dir() {
+        return Err(refuse(
+            target,
+            "is a file, not a folder: neuroquad writes a folder here and replaces no file; give \
+             a new or empty folder",
+        ));
+    }
+    let canon = fs::canonicalize(target).map_err(|e| err("resolving", target, e))?;
+    if canon.parent().is_none() {
+        return Err(refuse(target, "is the root folder: give a new folder"));
+    }
+    if let Ok(cwd) = std::env::current_dir().and_then(fs::canonicalize) {
+        if cwd.starts_with(&canon) {
+            return Err(refuse(
+                target,
+                "is the current folder or a folder above it: neuroquad replaces the folder it \
+                 writes as a whole; give a new folder, e.g. out/NAME",
+            ));
+        }
+    }
+    if let Some(home) = std::env::var_os("HOME").and_then(|h| fs::canonicalize(h).ok()) {
+        if home.starts_with(&canon) {
+            return Err(refuse(
+                target,
+                "is the home folder or a folder above it: give a new folder",
+            ));
+        }
+    }
+    if is_owned(target) || replace == Replace::Force {
+        return Ok(());
+    }
+    let entries = some_entries(target)?;
+    if entries.is_empty() {
+        return Ok(());
+    }
+    Err(refuse(
+        target,
+        format!(
+            "holds files neuroquad did not write (no {MARKER} marker; `{}`...): neuroquad \
+             replaces only folders it wrote. Give a new or empty folder; if neuroquad wrote this \
+             one (a version that left no marker), add --force",
+            entries.join("`, `")
+        ),
+    ))
+}
+
+/// Check that the folder `target` holds none of `inputs` (the files and folders the same
+/// command reads): writing it would replace them.
+pub fn check_inputs(target: &Path, inputs: &[PathBuf]) -> Result<(), EvalError> {
+    let Ok(canon) = fs::canonicalize(target) else {
+        // Nothing there yet: it holds nothing.
+        return Ok(());
+    };
+    for input in inputs {
+        if let Ok(i) = fs::canonicalize(input) {
+            if i.starts_with(&canon) {
+                return Err(refuse(
+                    target,
+                    format!(
+                        "holds {}, an input of this command: writing it would replace its own \
+                         input; give another folder",
+                        input.display()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Make `dir` a folder of neuroquad's to write files into (not replaced as a whole: a
+/// frontier's folder, whose points are sweep folders): [`check_target`], then the folder and
+/// its marker are created if need be.
+pub fn claim(dir: &Path, replace: Replace) -> Result<(), EvalError> {
+    check_target(dir, replace)?;
+    fs::create_dir_all(dir).map_err(|e| err("creating", dir, e))?;
+    if !is_owned(dir) {
+        write_atomic(&dir.join(MARKER), MARKER_TEXT.as_bytes())?;
+    }
+    Ok(())
+}
 
 /// A folder being written; becomes `target` at [`Staging::commit`].
 #[derive(Debug)]
@@ -95,7 +267,7 @@ fn leftover(entry: &str, name: &str) -> Option<(u32, &'static str)> {
 }
 
 /// Whether process `pid` may still be writing (always true for this process).
-fn alive(pid: u32) -> bool {
+pub(crate) fn alive(pid: u32) -> bool {
     if pid == std::process::id() {
         return true;
     }
@@ -130,7 +302,7 @@ pub fn clean_leftovers(target: &Path) -> Result<(), FileError> {
     for (path, suffix) in found {
         if suffix == REPLACED && !target.exists() {
             fs::rename(&path, target).map_err(|e| err("restoring", target, e))?;
-        } else {
+        } else if is_owned(&path) || some_entries(&path).is_ok_and(|e| e.is_empty()) {
             fs::remove_dir_all(&path).map_err(|e| err("removing", &path, e))?;
         }
     }
@@ -138,18 +310,27 @@ pub fn clean_leftovers(target: &Path) -> Result<(), FileError> {
 }
 
 impl Staging {
-    /// Start writing the folder `target` (its parent is created if need be).
-    pub fn create(target: &Path) -> Result<Staging, FileError> {
+    /// Start writing the folder `target`, which must be new, empty or neuroquad's
+    /// ([`check_target`] with [`Replace::Owned`]); its parent is created if need be.
+    pub fn create(target: &Path) -> Result<Staging, EvalError> {
+        Staging::create_with(target, Replace::Owned)
+    }
+
+    /// [`Staging::create`], replacing what `replace` allows.
+    pub fn create_with(target: &Path, replace: Replace) -> Result<Staging, EvalError> {
+        check_target(target, replace)?;
         let parent = parent_of(target);
         fs::create_dir_all(&parent).map_err(|e| err("creating", &parent, e))?;
         clean_leftovers(target)?;
         let dir = sibling(target, STAGING)?;
         fs::create_dir(&dir).map_err(|e| err("creating", &dir, e))?;
-        Ok(Staging {
+        let staging = Staging {
             target: target.to_path_buf(),
             dir,
             committed: false,
-        })
+        };
+        write_atomic(&staging.dir.join(MARKER), MARKER_TEXT.as_bytes())?;
+        Ok(staging)
     }
 
     /// Where the files go until the commit.
@@ -296,9 +477,9 @@ mod tests {
         // A second run writes no CSV and no figure: nothing of the first may stay.
         let s = Staging::create(&target).unwrap();
         fs::write(s.dir().join("summary.json"), "new").unwrap();
-        assert_eq!(names(&target), ["fig.png", "timeseries.csv"]);
+        assert_eq!(names(&target), [MARKER, "fig.png", "timeseries.csv"]);
         s.commit().unwrap();
-        assert_eq!(names(&target), ["summary.json"]);
+        assert_eq!(names(&target), [MARKER, "summary.json"]);
         assert_eq!(names(&d), ["run"], "no staging or old folder left");
         // Dropped without a commit: the previous set stays, the staging goes.
         let s = Staging::create(&target).unwrap();

@@ -13,7 +13,7 @@
 //! set = []                       # KEY=VALUE for every run, before the axis keys
 //!
 //! [[axes]]
-//! name = "mass_inertia"          # folder and figure name: letters, digits, `_`, `-`
+//! name = "mass_inertia"          # folder and figure name (see `crate::name`)
 //! label = "model mass and inertia scale"
 //! keys = ["controller.model.mass_scale", "controller.model.inertia_scale"]
 //! values = [0.7, 1.0, 1.3]
@@ -37,6 +37,7 @@
 
 use crate::controllers::NAMES;
 use crate::eval::files::{write_atomic, write_json, FileError};
+use crate::eval::folder::{claim, Replace};
 use crate::eval::number::text as fmt_f64;
 use crate::eval::sweep::{self, controller_stats, from_csv, Definition, Plan, Row, SweepSpec};
 use crate::eval::EvalError;
@@ -187,21 +188,12 @@ impl FrontierSpec {
         let mut names = std::collections::BTreeSet::new();
         for (a, axis) in self.axes.iter().enumerate() {
             let key = format!("axes[{a}]");
-            let safe = !axis.name.is_empty()
-                && axis.name.len() <= 64
-                && axis
-                    .name
-                    .chars()
-                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
-            if !safe {
-                return Err(EvalError::input(
-                    format!("{key}.name"),
-                    format!(
-                        "`{}`: 1-64 letters, digits, `_` or `-` (it names a folder)",
-                        axis.name
-                    ),
-                ));
-            }
+            crate::name::check_name(&format!("{key}.name"), &axis.name).map_err(|e| {
+                EvalError::Config {
+                    origin: "frontier spec".into(),
+                    error: e,
+                }
+            })?;
             if !names.insert(axis.name.clone()) {
                 return Err(EvalError::input(
                     format!("{key}.name"),
@@ -249,13 +241,25 @@ fn finished(dir: &Path, def: &Definition) -> Option<Vec<Row>> {
 }
 
 /// Fly (or read) every point of `spec` into `out` and write `frontier.csv` and
-/// `frontier.json`. `progress(flown, total)` is called after each point.
+/// `frontier.json`. `progress(flown, total)` is called after each point. `out` must be new,
+/// empty or a folder neuroquad wrote ([`folder`](crate::eval::folder)).
 pub fn fly(
     spec: &FrontierSpec,
     out: &Path,
     progress: &dyn Fn(usize, usize),
 ) -> Result<Frontier, EvalError> {
+    fly_with(spec, out, Replace::Owned, progress)
+}
+
+/// [`fly`], replacing what `replace` allows (at `out` and at each point's folder).
+pub fn fly_with(
+    spec: &FrontierSpec,
+    out: &Path,
+    replace: Replace,
+    progress: &dyn Fn(usize, usize),
+) -> Result<Frontier, EvalError> {
     let plans = spec.plans()?;
+    claim(out, replace)?;
     let mut points = Vec::new();
     let total = plans.len();
     let mut index_in_axis = vec![0usize; spec.axes.len()];
@@ -268,7 +272,7 @@ pub fn fly(
             Some(rows) => rows,
             None => {
                 let wall = std::time::Instant::now();
-                let flown = sweep::fly(plan, &dir, None, true, &|| {})?;
+                let flown = sweep::fly_with(plan, &dir, None, true, replace, &|| {})?;
                 let rows = flown.rows.clone();
                 flown.commit(wall.elapsed().as_secs_f64())?;
                 rows

@@ -31,7 +31,7 @@
 use crate::controllers::NAMES;
 use crate::error::ConfigError;
 use crate::eval::files::{write_json, AtomicFile, FileError};
-use crate::eval::folder::Staging;
+use crate::eval::folder::{Replace, Staging};
 use crate::eval::record::Recorder;
 use crate::eval::store::{ColumnStore, DEFAULT_CAPACITY};
 use crate::eval::summary::Summary;
@@ -110,12 +110,24 @@ pub fn check_controller(name: &str, field: &str) -> Result<(), ConfigError> {
 
 /// Fly `scenario` with `controller` (or the scenario's own) and stage `dir/timeseries.csv`
 /// and `dir/summary.json` (see the module documentation for the order); nothing is visible at
-/// `dir` until [`FlownRun::commit`].
+/// `dir` until [`FlownRun::commit`]. `dir` must be new, empty or a folder neuroquad wrote
+/// ([`folder`](crate::eval::folder)).
 pub fn fly(
     scenario: Scenario,
     controller: Option<&str>,
     dir: &Path,
     files: RunFiles,
+) -> Result<FlownRun, EvalError> {
+    fly_with(scenario, controller, dir, files, Replace::Owned)
+}
+
+/// [`fly`], replacing what `replace` allows at `dir`.
+pub fn fly_with(
+    scenario: Scenario,
+    controller: Option<&str>,
+    dir: &Path,
+    files: RunFiles,
+    replace: Replace,
 ) -> Result<FlownRun, EvalError> {
     let origin = scenario.name.clone();
     let invalid = |e: ConfigError| EvalError::Config {
@@ -127,7 +139,7 @@ pub fn fly(
     let out = &sim.scenario().output;
     let csv = files.timeseries && out.csv;
     let figures = files.figure_data && out.figures;
-    let staging = Staging::create(dir)?;
+    let staging = Staging::create_with(dir, replace)?;
     let target = dir;
     let dir = staging.dir().to_path_buf();
     let (outcome, figure_data) = if csv || figures {

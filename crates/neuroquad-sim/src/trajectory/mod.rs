@@ -112,7 +112,7 @@
 //! `half_width_m` in (0, 10 km]; `period_s` in (0, 1e7] s; `climb_m_s` in [-100, 100];
 //! Rossler `a`, `b`, `c` in [-100, 100], `tau_s` in (0, 1e6], `burn_in_steps` in
 //! [0, 10 000 000], `initial_state` and `scale` within ±1000; yaw angles and rates within
-//! ±3600 (deg, deg/s); `join_s` in [0, 10 000] s.
+//! ±3600 (deg, deg/s); `join_s` 0 or in [0.001, 10 000] s.
 //!
 //! Validation errors name the field relative to the `[trajectory]` section (`path.radius_m`,
 //! `yaw.rate_deg_s`, `join_s`); the scenario layer prefixes `trajectory.` with
@@ -384,6 +384,10 @@ impl YawConfig {
     }
 }
 
+/// Shortest join other than none, s: below it the join's curvature (`1 / join_s^2`) is not a
+/// finite number.
+pub const MIN_JOIN_S: f64 = 1e-3;
+
 fn default_join_s() -> f64 {
     5.0
 }
@@ -429,6 +433,16 @@ impl TrajectoryConfig {
         self.path.validate()?;
         self.yaw.validate()?;
         in_range("join_s", self.join_s, 0.0, 1e4)?;
+        if self.join_s > 0.0 && self.join_s < MIN_JOIN_S {
+            // The join's curvature scales as 1 / join_s^2, which overflows long before zero.
+            return Err(ConfigError::new(
+                "join_s",
+                format!(
+                    "must be 0 (no join) or at least {MIN_JOIN_S} s (got {})",
+                    self.join_s
+                ),
+            ));
+        }
         Ok(())
     }
 

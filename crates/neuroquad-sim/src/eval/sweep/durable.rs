@@ -16,7 +16,7 @@
 //! ```
 
 use crate::eval::files::FileError;
-use crate::eval::folder::Staging;
+use crate::eval::folder::{check_target, Replace, Staging};
 use crate::eval::sweep::journal::Journal;
 use crate::eval::sweep::{write_results, write_shard, write_timing, Plan, Row, Shard, Timing};
 use crate::eval::EvalError;
@@ -44,7 +44,9 @@ pub struct FlownSweep {
 }
 
 /// Fly the sweep of `plan` (or its `shard`) into `out`: rows journalled as they finish,
-/// `resume` continuing an interrupted flight, `sweep.csv` and `sweep.json` staged.
+/// `resume` continuing an interrupted flight, `sweep.csv` and `sweep.json` staged. `out` must
+/// be new, empty or a folder neuroquad wrote ([`folder`](crate::eval::folder)): that is
+/// checked before anything flies.
 pub fn fly(
     plan: &Plan,
     out: &Path,
@@ -52,13 +54,20 @@ pub fn fly(
     resume: bool,
     progress: &(dyn Fn() + Sync),
 ) -> Result<FlownSweep, EvalError> {
+    fly_with(plan, out, shard, resume, Replace::Owned, progress)
+}
+
+/// [`fly`], replacing what `replace` allows at `out`.
+pub fn fly_with(
+    plan: &Plan,
+    out: &Path,
+    shard: Option<Shard>,
+    resume: bool,
+    replace: Replace,
+    progress: &(dyn Fn() + Sync),
+) -> Result<FlownSweep, EvalError> {
     let def = plan.definition();
-    if out.file_name().is_none() {
-        return Err(EvalError::input(
-            format!("out {}", out.display()),
-            "must name a folder (not `.` or `/`): the sweep's folder is replaced as a whole",
-        ));
-    }
+    check_target(out, replace)?;
     let indices: Vec<usize> = match shard {
         Some(s) => s.indices(def.runs),
         None => (0..def.runs).collect(),
@@ -99,7 +108,7 @@ pub fn fly(
     }
     let flight_s = wall.elapsed().as_secs_f64();
     rows.extend(new);
-    let staging = Staging::create(out)?;
+    let staging = Staging::create_with(out, replace)?;
     write_results(staging.dir(), def, &mut rows)?;
     if let Some(s) = shard {
         write_shard(staging.dir(), def, s, &indices, &rows)?;

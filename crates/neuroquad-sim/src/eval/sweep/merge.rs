@@ -14,8 +14,8 @@
 //! an input error (exit 2) naming the file.
 
 use crate::controllers::NAMES;
-use crate::eval::files::{write_json, FileError};
-use crate::eval::folder::Staging;
+use crate::eval::files::write_json;
+use crate::eval::folder::{check_inputs, Replace, Staging};
 use crate::eval::sweep::journal::definition_hash;
 use crate::eval::sweep::plan::{uniform, MAX_RUNS};
 use crate::eval::sweep::{
@@ -37,14 +37,18 @@ pub struct Merged {
     pub timings: Vec<serde_json::Value>,
     /// The number of shards.
     pub shards: usize,
+    /// The shard folders read (a merge never writes over them).
+    pub dirs: Vec<PathBuf>,
 }
 
 impl Merged {
     /// Stage `sweep.csv` and `sweep.json` of the whole sweep (byte-identical to an unsharded
     /// sweep's) and `timing.json` with each shard's timing, for the folder `out`; the caller
-    /// draws any figures into [`Staging::dir`] and commits.
-    pub fn write(&mut self, out: &Path) -> Result<Staging, FileError> {
-        let staging = Staging::create(out)?;
+    /// draws any figures into [`Staging::dir`] and commits. `out` must be new, empty or a
+    /// folder neuroquad wrote (or what `replace` allows), and hold none of the shards.
+    pub fn write(&mut self, out: &Path, replace: Replace) -> Result<Staging, EvalError> {
+        check_inputs(out, &self.dirs)?;
+        let staging = Staging::create_with(out, replace)?;
         write_results(staging.dir(), &self.definition, &mut self.rows)?;
         write_json(
             &staging.dir().join("timing.json"),
@@ -357,5 +361,6 @@ pub fn read_shards(dirs: &[PathBuf]) -> Result<Merged, EvalError> {
         rows,
         timings,
         shards: n,
+        dirs: dirs.to_vec(),
     })
 }

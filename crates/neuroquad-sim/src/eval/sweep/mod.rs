@@ -74,7 +74,7 @@ pub mod plan;
 pub mod scheduler;
 pub mod spec;
 
-pub use durable::{fly, FlownSweep};
+pub use durable::{fly, fly_with, FlownSweep};
 pub use files::{
     controller_stats, from_csv, header, row_checksum, to_csv, write_results, write_shard,
     write_timing, ControllerStats, ShardFile, Timing,
