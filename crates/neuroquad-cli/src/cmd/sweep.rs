@@ -12,7 +12,7 @@ use crate::summary_figures;
 use anyhow::Result;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use neuroquad_sim::eval::folder::Replace;
-use neuroquad_sim::eval::sweep::scheduler::shard_from_env;
+use neuroquad_sim::eval::sweep::scheduler::shard_for_env;
 use neuroquad_sim::eval::sweep::{self, Plan, Shard, SweepSpec};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -46,7 +46,8 @@ pub struct SweepArgs {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Fly only shard I of N: the runs with index % N == I. `auto` reads I and N from the
-    /// scheduler's array-job variables (Slurm, Kubernetes Indexed Job, AWS Batch; see
+    /// scheduler's array-job variables (Slurm, Kubernetes Indexed Job, AWS Batch), or, for a
+    /// task resubmitted on its own, from the shard its output folder records (see
     /// `neuroquad_sim::eval::sweep::scheduler`).
     #[arg(long, value_name = "I/N|auto")]
     pub shard: Option<String>,
@@ -78,16 +79,22 @@ pub fn run(args: SweepArgs) -> Result<ExitCode> {
         set: args.set,
         vary: args.vary,
     });
-    let shard = match args.shard.as_deref() {
-        None => None,
-        Some("auto") => Some(shard_from_env()?),
-        Some(s) => Some(Shard::parse(s)?),
-    };
     let plan = Plan::new(&spec)?;
     let def = plan.definition();
     let out = args
         .out
         .unwrap_or_else(|| Path::new("out").join("sweep").join(&def.scenario));
+    let shard = match args.shard.as_deref() {
+        None => None,
+        Some("auto") => {
+            let (shard, note) = shard_for_env(&out, def)?;
+            if let Some(note) = note {
+                eprintln!("--shard auto: {note}");
+            }
+            Some(shard)
+        }
+        Some(s) => Some(Shard::parse(s)?),
+    };
     let runs = shard.map_or(def.runs, |s| s.indices(def.runs).len());
     let threads = rayon::current_num_threads();
     eprintln!(

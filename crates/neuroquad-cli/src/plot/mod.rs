@@ -210,6 +210,26 @@ pub(super) fn de<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>)
     anyhow!("drawing failed: {e}")
 }
 
+/// A failed PNG write as the I/O error underneath (a full disk reads "No space left on
+/// device"), not the backend's debug text.
+fn png_error(e: DrawingAreaErrorKind<plotters_bitmap::BitMapBackendError>) -> std::io::Error {
+    use plotters_backend::DrawingErrorKind;
+    use plotters_bitmap::BitMapBackendError as B;
+    match e {
+        DrawingAreaErrorKind::BackendError(DrawingErrorKind::DrawingError(b)) => match b {
+            B::IOError(io) => io,
+            B::ImageError(image) => {
+                let kind = std::error::Error::source(&image)
+                    .and_then(|s| s.downcast_ref::<std::io::Error>())
+                    .map_or(std::io::ErrorKind::Other, std::io::Error::kind);
+                std::io::Error::new(kind, image.to_string())
+            }
+            other => std::io::Error::other(format!("the PNG encoder failed: {other:?}")),
+        },
+        other => std::io::Error::other(de(other)),
+    }
+}
+
 /// `<stem>.<ext>` (a stem such as `ident_rmse.position_m` has dots of its own, so the extension
 /// is appended, not set).
 fn with_ext(stem: &Path, ext: &str) -> PathBuf {
@@ -227,7 +247,7 @@ fn write_figure(stem: &Path, svg: bool, fig: &impl Figure) -> Result<()> {
     write_atomic_with(&with_ext(stem, "png"), |tmp| {
         let root = BitMapBackend::new(tmp, size).into_drawing_area();
         fig.draw(&root).map_err(std::io::Error::other)?;
-        root.present().map_err(|e| std::io::Error::other(de(e)))
+        root.present().map_err(png_error)
     })?;
     if svg {
         write_atomic_with(&with_ext(stem, "svg"), |tmp| {

@@ -490,3 +490,19 @@ fn dense_zigzag_stays_inside_the_plot() {
     // ...while the line itself is there.
     assert!(buf.chunks(3).any(|px| px[..] == [line.0, line.1, line.2]));
 }
+
+#[test]
+#[cfg(target_os = "linux")]
+fn a_full_disk_is_reported_as_its_io_error_not_a_debug_dump() {
+    // /dev/full refuses every write with ENOSPC, as a full disk does.
+    let root = BitMapBackend::new("/dev/full", (16, 16)).into_drawing_area();
+    root.fill(&WHITE).unwrap();
+    let e = root.present().map_err(png_error).unwrap_err();
+    let text = e.to_string();
+    assert_eq!(e.kind(), std::io::ErrorKind::StorageFull, "{text}");
+    assert!(text.contains("No space left on device"), "{text}");
+    assert!(
+        !text.contains("Os {") && !text.contains("IoError("),
+        "{text}"
+    );
+}

@@ -234,6 +234,48 @@ pub fn write_json<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<(), F
     write_atomic(path, json_text(value).as_bytes())
 }
 
+/// Read the regular file `path`, of at most `max` bytes. Anything else is an error, and
+/// nothing blocks or reads without end: a FIFO, a device (`/dev/zero`), a folder, or a file
+/// longer than `max`.
+pub fn read_bounded(path: &Path, max: u64) -> io::Result<Vec<u8>> {
+    use std::io::Read;
+    let f = open_regular(path)?;
+    let len = f.metadata()?.len();
+    if len > max {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!("{len} bytes, more than the {max} accepted"),
+        ));
+    }
+    let mut bytes = Vec::with_capacity(len as usize);
+    f.take(max.saturating_add(1)).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > max {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!("more than the {max} bytes accepted (it grew while read)"),
+        ));
+    }
+    Ok(bytes)
+}
+
+/// Open `path` for reading if it is a regular file (see [`read_bounded`]).
+pub fn open_regular(path: &Path) -> io::Result<File> {
+    let mut open = fs::OpenOptions::new();
+    open.read(true);
+    // Opening a FIFO for reading waits for a writer; non-blocking, it does not (and a regular
+    // file reads the same either way).
+    #[cfg(unix)]
+    std::os::unix::fs::OpenOptionsExt::custom_flags(&mut open, libc::O_NONBLOCK);
+    let f = open.open(path)?;
+    if !f.metadata()?.is_file() {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            "not a regular file (a folder, a pipe or a device)",
+        ));
+    }
+    Ok(f)
+}
+
 /// Most bytes of an existing record read to recognise it.
 const MAX_RECORD_BYTES: u64 = 256 << 20;
 
@@ -280,11 +322,10 @@ pub fn check_file_target(
     if replace == Replace::Force {
         return Ok(());
     }
-    let mine = meta.len() <= MAX_RECORD_BYTES
-        && fs::read(path)
-            .ok()
-            .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
-            .is_some_and(|old| value.is_none_or(|v| same_kind(&old, v)));
+    let mine = read_bounded(path, MAX_RECORD_BYTES)
+        .ok()
+        .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
+        .is_some_and(|old| value.is_none_or(|v| same_kind(&old, v)));
     if mine {
         Ok(())
     } else {

@@ -402,6 +402,31 @@ pub fn columns_with_laps(phases: usize, laps: usize) -> Vec<Column> {
     out
 }
 
+/// The column names of runs of `phases` mass phases and `laps` laps: the names
+/// [`columns_with_laps`] gives, which a sweep's definition lists.
+pub fn column_names(phases: usize, laps: usize) -> Vec<String> {
+    columns_with_laps(phases, laps)
+        .into_iter()
+        .map(|c| c.name)
+        .collect()
+}
+
+/// The `(phases, laps)` whose [`column_names`] are `names`, if any: how a merge recognises
+/// the columns a shard was written with (a shard of another build has none).
+pub fn shape_of(names: &[String]) -> Option<(usize, usize)> {
+    let count = |per: fn(&MetricDef) -> bool, matches: &dyn Fn(&str, &str) -> bool| {
+        METRICS
+            .iter()
+            .find(|m| per(m))
+            .map_or(0, |m| names.iter().filter(|n| matches(n, m.name)).count())
+    };
+    let phases = count(|m| m.per_phase, &|n, name| {
+        n.starts_with("mass_phases[") && n.ends_with(&format!("].{name}"))
+    });
+    let laps = count(|m| m.per_lap, &|n, name| n.starts_with(&format!("{name}[")));
+    (column_names(phases, laps) == names).then_some((phases, laps))
+}
+
 /// The values of `cols` in `summary` (see [`Column::value`]).
 pub fn values(cols: &[Column], summary: &Summary) -> Vec<Option<f64>> {
     cols.iter().map(|c| c.value(summary)).collect()

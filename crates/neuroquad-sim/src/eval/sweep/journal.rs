@@ -13,6 +13,12 @@
 //! newline, a bad checksum, bad JSON: the process died while appending) is dropped and cut off
 //! the file; a bad line before the last one means the file was damaged otherwise and is an
 //! error. The journal is removed once the sweep's folder is committed.
+//!
+//! # One writer
+//!
+//! A sweep holds an exclusive lock (`flock`) on its journal from opening to the end, so a
+//! second sweep into the same folder, `--resume` or not, is refused at once while the first
+//! flies, and the advice to add `--resume` is given only when no sweep holds the lock.
 
 use crate::eval::sweep::{Definition, Row, Shard};
 use crate::eval::EvalError;
@@ -78,11 +84,85 @@ fn checked(line: &str) -> Option<&str> {
     (sum == fnv1a64(json.as_bytes())).then_some(json)
 }
 
+/// Take the exclusive lock of the journal `f` without waiting; `false` when another open
+/// journal (another sweep, in this process or another) holds it.
+#[cfg(unix)]
+fn try_lock(f: &File) -> io::Result<bool> {
+    use std::os::unix::io::AsRawFd;
+    // SAFETY: a valid open file descriptor; flock has no other precondition.
+    if unsafe { libc::flock(f.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } == 0 {
+        return Ok(true);
+    }
+    let e = io::Error::last_os_error();
+    if e.raw_os_error() == Some(libc::EWOULDBLOCK) {
+        Ok(false)
+    } else {
+        Err(e)
+    }
+}
+
+#[cfg(not(unix))]
+fn try_lock(_: &File) -> io::Result<bool> {
+    Ok(true)
+}
+
+/// Whether `f` is still the file at `path` (a finishing sweep removes its journal: a lock
+/// taken on the removed file guards nothing).
+fn still_at(f: &File, path: &Path) -> io::Result<bool> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        let (a, b) = (f.metadata()?, fs::metadata(path));
+        Ok(b.is_ok_and(|b| a.dev() == b.dev() && a.ino() == b.ino()))
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = (f, path);
+        Ok(true)
+    }
+}
+
+/// Most bytes of a journal's header line read to learn its shard.
+const MAX_HEADER_BYTES: u64 = 1 << 12;
+
+/// The shard recorded for the sweep `def` beside or in `out`: in the header of its journal
+/// (an interrupted shard) or in `out/shard.json` (a finished one), when either belongs to
+/// `def`. How `--shard auto` knows a task resubmitted on its own.
+pub fn recorded_shard(out: &Path, def: &Definition) -> Option<Shard> {
+    let hash = definition_hash(def);
+    let from_journal = (|| {
+        use std::io::Read;
+        let mut first = Vec::new();
+        crate::eval::files::open_regular(&path_for(out))
+            .ok()?
+            .take(MAX_HEADER_BYTES)
+            .read_to_end(&mut first)
+            .ok()?;
+        let end = first.iter().position(|b| *b == b'\n')?;
+        let h: Header =
+            serde_json::from_str(checked(std::str::from_utf8(&first[..end]).ok()?)?).ok()?;
+        (h.definition_hash == hash).then_some(h.shard).flatten()
+    })();
+    from_journal.or_else(|| {
+        let bytes = crate::eval::files::read_bounded(
+            &out.join("shard.json"),
+            crate::eval::sweep::merge::MAX_SHARD_JSON_BYTES,
+        )
+        .ok()?;
+        let f: crate::eval::sweep::ShardFile = serde_json::from_slice(&bytes).ok()?;
+        (f.definition_hash == hash && f.shard < f.shards).then_some(Shard {
+            index: f.shard,
+            count: f.shards,
+        })
+    })
+}
+
 impl Journal {
-    /// Open the journal of the sweep `def` (shard `shard`) written to `out`. With `resume`, the
-    /// rows of an earlier, interrupted flight of the same sweep are returned (none if there is
-    /// no journal); without it an existing journal is refused, so interrupted work is never
-    /// thrown away silently.
+    /// Open the journal of the sweep `def` (shard `shard`) written to `out`, holding its
+    /// exclusive lock while the sweep flies: a second sweep into the same folder is refused
+    /// while the first runs. With `resume`, the rows of an earlier, interrupted flight of the
+    /// same sweep are returned (none if there is no journal); without it an existing journal
+    /// is refused, so interrupted work is never thrown away silently.
     pub fn open(
         out: &Path,
         def: &Definition,
@@ -105,13 +185,34 @@ impl Journal {
             shard,
         };
         let key = format!("journal {}", path.display());
+        let file = loop {
+            let f = OpenOptions::new()
+                .read(true)
+                .append(true)
+                .create(true)
+                .open(&path)
+                .map_err(io_err)?;
+            if !try_lock(&f).map_err(io_err)? {
+                return Err(EvalError::input(
+                    &key,
+                    format!(
+                        "another sweep is flying into {} now (it holds this journal's lock): \
+                         wait for it to end; a second one would fly the same runs",
+                        out.display()
+                    ),
+                ));
+            }
+            if still_at(&f, &path).map_err(io_err)? {
+                break f;
+            }
+        };
         let mut rows = Vec::new();
-        if path.exists() {
+        if file.metadata().map_err(io_err)?.len() > 0 {
             if !resume {
                 return Err(EvalError::input(
                     key,
-                    "an interrupted sweep left this journal: add --resume to continue it \
-                     (only the runs it lacks are flown), or delete it to start again",
+                    "an interrupted sweep left this journal (no sweep is flying into it now): \
+                     add --resume to continue it; only the runs it lacks are flown",
                 ));
             }
             let text = fs::read(&path).map_err(io_err)?;
@@ -121,10 +222,22 @@ impl Journal {
                 let h: Header = serde_json::from_str(h)
                     .map_err(|e| EvalError::input(&key, format!("header: {e}")))?;
                 if h != header {
+                    let theirs = h.shard.map_or("the whole sweep".to_string(), |s| {
+                        format!("shard {}/{}", s.index, s.count)
+                    });
                     return Err(EvalError::input(
                         &key,
-                        "it belongs to another sweep (its definition or shard differs): \
-                         delete it, or give the sweep it was written for",
+                        format!(
+                            "it holds the rows of another sweep ({theirs} of a sweep whose \
+                             definition hash is {}; this one is {}): to continue it, give that \
+                             sweep's arguments{}; to fly this one, give another --out",
+                            h.definition_hash,
+                            header.definition_hash,
+                            h.shard.map_or(String::new(), |s| format!(
+                                " and --shard {}/{}",
+                                s.index, s.count
+                            )),
+                        ),
                     ));
                 }
             }
@@ -140,15 +253,10 @@ impl Journal {
                 }
             }
             // Cut a torn last line off, so appends start on a record boundary.
-            let f = OpenOptions::new().write(true).open(&path).map_err(io_err)?;
-            f.set_len(kept as u64).map_err(io_err)?;
-            f.sync_all().map_err(io_err)?;
+            file.set_len(kept as u64).map_err(io_err)?;
+            file.sync_all().map_err(io_err)?;
         }
-        let mut file = OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(&path)
-            .map_err(io_err)?;
+        let mut file = file;
         if file.metadata().map_err(io_err)?.len() == 0 {
             file.write_all(&line(&header)).map_err(io_err)?;
             file.sync_all().map_err(io_err)?;
@@ -178,10 +286,11 @@ impl Journal {
         &self.path
     }
 
-    /// The sweep's files are committed: remove the journal.
+    /// The sweep's files are committed: remove the journal (then let go of its lock).
     pub fn finish(self) -> io::Result<()> {
+        let done = fs::remove_file(&self.path);
         drop(self.file);
-        fs::remove_file(&self.path)
+        done
     }
 }
 

@@ -4,7 +4,10 @@
 //! foreign). The joined rows then go through [`write_results`] like any
 //! sweep's.
 //!
-//! Everything read is untrusted: `shard.json` is parsed strictly (unknown keys refused), its
+//! Everything read is untrusted: only regular files are read, each up to a bound
+//! ([`read_bounded`]: a FIFO or `/dev/zero` given as a shard's file is refused, not waited on
+//! or read without end; `sweep.csv` up to [`MAX_ROW_BYTES`] per row its `shard.json` lists),
+//! `shard.json` is parsed strictly (unknown keys refused), its
 //! definition is checked (bounded counts, well-formed ranges, this build's metric columns) and
 //! must match its `definition_hash`, its indices must be exactly its shard's, the number of
 //! shards must equal the folders given (so nothing is allocated from a count in a file), and
@@ -14,7 +17,7 @@
 //! an input error (exit 2) naming the file.
 
 use crate::controllers::NAMES;
-use crate::eval::files::write_json;
+use crate::eval::files::{read_bounded, write_json};
 use crate::eval::folder::{check_inputs, Replace, Staging};
 use crate::eval::sweep::journal::definition_hash;
 use crate::eval::sweep::plan::{uniform, MAX_RUNS};
@@ -81,6 +84,15 @@ fn bad(dir: &Path, reason: String) -> EvalError {
 /// Most shards a merge accepts (each is a folder given on the command line).
 pub const MAX_SHARDS: usize = 100_000;
 
+/// Longest `shard.json` read (a checksum per row: 10 million runs of six controllers fit).
+pub const MAX_SHARD_JSON_BYTES: u64 = 2 << 30;
+
+/// Longest `sweep.csv` line accepted, bytes (a row of every metric, a long error text).
+pub const MAX_ROW_BYTES: u64 = 1 << 16;
+
+/// Longest `timing.json` read.
+const MAX_TIMING_BYTES: u64 = 1 << 20;
+
 /// Check a definition read from a file before anything is computed from it: the counts are
 /// bounded, the lists well formed, the metric columns those this build writes.
 fn check_definition(p: &Path, def: &Definition) -> Result<(), EvalError> {
@@ -113,13 +125,8 @@ fn check_definition(p: &Path, def: &Definition) -> Result<(), EvalError> {
             )));
         }
     }
-    let phases = def
-        .metrics
-        .iter()
-        .filter(|m| m.starts_with("mass_phases[") && m.ends_with(".mass_kg"))
-        .count();
-    let want: Vec<String> = table::columns(phases).into_iter().map(|c| c.name).collect();
-    if def.metrics != want {
+    // The same table the shard was written with: the phases' and laps' columns included.
+    if table::shape_of(&def.metrics).is_none() {
         return Err(bad(
             "its metric columns are not those this build writes (a shard of another version?)"
                 .into(),
@@ -131,7 +138,7 @@ fn check_definition(p: &Path, def: &Definition) -> Result<(), EvalError> {
 /// Read one shard folder's `shard.json`, checked on its own.
 fn read_shard_file(d: &Path) -> Result<ShardFile, EvalError> {
     let p = d.join("shard.json");
-    let text = std::fs::read_to_string(&p).map_err(|e| {
+    let text = read_bounded(&p, MAX_SHARD_JSON_BYTES).map_err(|e| {
         bad(
             &p,
             format!(
@@ -140,7 +147,7 @@ fn read_shard_file(d: &Path) -> Result<ShardFile, EvalError> {
             ),
         )
     })?;
-    let s: ShardFile = serde_json::from_str(&text).map_err(|e| bad(&p, e.to_string()))?;
+    let s: ShardFile = serde_json::from_slice(&text).map_err(|e| bad(&p, e.to_string()))?;
     check_definition(&p, &s.definition)?;
     if s.definition_hash != definition_hash(&s.definition) {
         return Err(bad(
@@ -315,7 +322,9 @@ pub fn read_shards(dirs: &[PathBuf]) -> Result<Merged, EvalError> {
     let mut rows = Vec::new();
     for (d, s) in &shards {
         let p = d.join("sweep.csv");
-        let bytes = std::fs::read(&p).map_err(|e| bad(&p, e.to_string()))?;
+        // Bounded by the rows its checked shard.json promises, not by what the file holds.
+        let max = (s.rows as u64 + 1).saturating_mul(MAX_ROW_BYTES);
+        let bytes = read_bounded(&p, max).map_err(|e| bad(&p, e.to_string()))?;
         let mine = from_csv(&def, &bytes, &p)?;
         check_rows(&p, s, &mine)?;
         rows.extend(mine);
@@ -350,9 +359,9 @@ pub fn read_shards(dirs: &[PathBuf]) -> Result<Merged, EvalError> {
     let timings = shards
         .iter()
         .map(|(d, _)| {
-            std::fs::read_to_string(d.join("timing.json"))
+            read_bounded(&d.join("timing.json"), MAX_TIMING_BYTES)
                 .ok()
-                .and_then(|t| serde_json::from_str(&t).ok())
+                .and_then(|t| serde_json::from_slice(&t).ok())
                 .unwrap_or(serde_json::Value::Null)
         })
         .collect();

@@ -14,6 +14,28 @@
 //! tell a task how many tasks there are, so the count comes from `NEUROQUAD_SHARD_COUNT`, which
 //! the job sets (see `examples/k8s/`).
 //!
+//! # A task resubmitted on its own
+//!
+//! After a node failure Slurm users resubmit the one task that failed, `sbatch --array=1
+//! sweep.sbatch`: that task is then the only one of a new array (`SLURM_ARRAY_TASK_MIN` =
+//! `_MAX` = 1, `_COUNT` = 1), so the variables no longer say which shard of the original
+//! array it is. [`shard_for`] (what `--shard auto` calls) knows it all the same, in order:
+//!
+//! 1. the shard recorded for this sweep in its output folder: the journal of an interrupted
+//!    shard (its header names the shard) or the `shard.json` of a finished one (each task
+//!    writes its own folder, `shard-$SLURM_ARRAY_TASK_ID`); a record of another sweep
+//!    (another definition) does not count;
+//! 2. with `NEUROQUAD_SHARD_COUNT` set (the original array's task count, `submit.sh` sets it),
+//!    the task id is the shard index (an array numbered from 0, as `submit.sh` submits it);
+//! 3. otherwise the variables as above; a lone task with an id other than 0 and nothing
+//!    recorded is refused with what to give (`--shard I/N`, or `NEUROQUAD_SHARD_COUNT`),
+//!    since flying it as shard 0/1 would fly the whole sweep into a shard's folder.
+//!
+//! A part of an array resubmitted (`--array=1-2` of an array of 4) numbers its tasks from 0
+//! again: where the folder records a shard of the same sweep split another number of ways,
+//! the record wins. A record that disagrees with a full array's variables (same count,
+//! another index) is refused: two tasks write one folder.
+//!
 //! ```
 //! use neuroquad_sim::eval::sweep::scheduler::shard_from;
 //! use neuroquad_sim::eval::sweep::Shard;
@@ -29,8 +51,10 @@
 //! # Ok::<(), neuroquad_sim::eval::EvalError>(())
 //! ```
 
-use crate::eval::sweep::Shard;
+use crate::eval::sweep::journal::recorded_shard;
+use crate::eval::sweep::{Definition, Shard};
 use crate::eval::EvalError;
+use std::path::Path;
 
 /// The count variable for schedulers that do not give one.
 pub const COUNT_VAR: &str = "NEUROQUAD_SHARD_COUNT";
@@ -44,8 +68,82 @@ pub fn shard_from_env() -> Result<Shard, EvalError> {
     shard_from(&|k| std::env::var(k).ok())
 }
 
+/// The shard of this process for the sweep `def` written to `out` (see the module
+/// documentation: the variables, and what `out` records of the sweep), and a note to print
+/// when the record decided.
+pub fn shard_for_env(out: &Path, def: &Definition) -> Result<(Shard, Option<String>), EvalError> {
+    shard_for(&|k| std::env::var(k).ok(), out, def)
+}
+
+/// [`shard_for_env`] with the variables `env` gives.
+pub fn shard_for(
+    env: &dyn Fn(&str) -> Option<String>,
+    out: &Path,
+    def: &Definition,
+) -> Result<(Shard, Option<String>), EvalError> {
+    let found = from_variables(env);
+    let Some(rec) = recorded_shard(out, def) else {
+        return match found? {
+            Found::Shard(s) => Ok((s, None)),
+            Found::Alone { id } => Err(bad(format!(
+                "SLURM_ARRAY_TASK_ID={id} is the only task of its array (a task resubmitted on \
+                 its own, `sbatch --array={id}`?) and {} records no shard of this sweep: give \
+                 --shard I/N (the shard this task was), or set {COUNT_VAR} to the task count of \
+                 the original array (its task ids are then the shard indices)",
+                out.display()
+            ))),
+        };
+    };
+    let note = |why: &str| {
+        Some(format!(
+            "shard {}/{} recorded in {} ({why})",
+            rec.index,
+            rec.count,
+            out.display()
+        ))
+    };
+    match found {
+        Ok(Found::Shard(s)) if s == rec => Ok((s, None)),
+        Ok(Found::Shard(s)) if s.count == rec.count => Err(bad(format!(
+            "the scheduler makes this task shard {}/{}, but {} holds shard {}/{} of this sweep: \
+             two tasks write one folder; give each task its own --out (sweep.sbatch: \
+             shard-$SLURM_ARRAY_TASK_ID)",
+            s.index,
+            s.count,
+            out.display(),
+            rec.index,
+            rec.count
+        ))),
+        Ok(Found::Shard(_)) => Ok((rec, note("part of the array resubmitted"))),
+        Ok(Found::Alone { .. }) => Ok((rec, note("a task resubmitted on its own"))),
+        Err(e) => Err(e),
+    }
+}
+
 /// The shard from the variables `env` gives (a function so tests need no process environment).
 pub fn shard_from(env: &dyn Fn(&str) -> Option<String>) -> Result<Shard, EvalError> {
+    match from_variables(env)? {
+        Found::Shard(s) => Ok(s),
+        Found::Alone { id } => Err(bad(format!(
+            "SLURM_ARRAY_TASK_ID={id} is the only task of its array (a task resubmitted on its \
+             own?): give --shard I/N, or set {COUNT_VAR} to the task count of the original array"
+        ))),
+    }
+}
+
+/// What the variables say.
+enum Found {
+    /// A shard.
+    Shard(Shard),
+    /// The only task of a Slurm array, with an id other than 0 and no count given: which
+    /// shard it is depends on the array it was resubmitted from.
+    Alone {
+        /// `SLURM_ARRAY_TASK_ID`.
+        id: u64,
+    },
+}
+
+fn from_variables(env: &dyn Fn(&str) -> Option<String>) -> Result<Found, EvalError> {
     let num = |k: &str| -> Result<Option<u64>, EvalError> {
         match env(k) {
             None => Ok(None),
@@ -80,11 +178,27 @@ pub fn shard_from(env: &dyn Fn(&str) -> Option<String>) -> Result<Shard, EvalErr
         }
         ["Slurm"] => {
             let id = num("SLURM_ARRAY_TASK_ID")?.unwrap_or(0);
+            if let Some(count) = num(COUNT_VAR)? {
+                // The original array's size: task ids are shard indices.
+                if count == 0 || id >= count {
+                    return Err(bad(format!(
+                        "SLURM_ARRAY_TASK_ID={id} is not below {COUNT_VAR}={count} (with \
+                         {COUNT_VAR} set, task ids are shard indices: an array numbered from 0)"
+                    )));
+                }
+                return Ok(Found::Shard(Shard {
+                    index: id as usize,
+                    count: count as usize,
+                }));
+            }
             let count = num("SLURM_ARRAY_TASK_COUNT")?.ok_or_else(|| {
                 bad("SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not (is this an `sbatch --array` task?)")
             })?;
             let min = num("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
             let step = num("SLURM_ARRAY_TASK_STEP")?.unwrap_or(1).max(1);
+            if count == 1 && id != 0 {
+                return Ok(Found::Alone { id });
+            }
             if id < min || (id - min) % step != 0 {
                 return Err(bad(format!(
                     "SLURM_ARRAY_TASK_ID={id} is not on the array {min}..:{step}"
@@ -123,10 +237,10 @@ pub fn shard_from(env: &dyn Fn(&str) -> Option<String>) -> Result<Shard, EvalErr
             "shard index {index} is not below the shard count {count}"
         )));
     }
-    Ok(Shard {
+    Ok(Found::Shard(Shard {
         index: index as usize,
         count: count as usize,
-    })
+    }))
 }
 
 #[cfg(test)]
