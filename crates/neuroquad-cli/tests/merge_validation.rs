@@ -178,3 +178,39 @@ fn every_edited_shard_is_refused_with_exit_2() {
     });
     assert!(e.contains("extra"), "{e}");
 }
+
+#[test]
+fn a_pipe_or_a_device_in_place_of_a_shard_file_is_refused_without_waiting_or_reading_it() {
+    let d = scratch("special");
+    shards(&d);
+    // A FIFO nobody writes to: opening it for reading used to wait forever.
+    let e = refused(&d, "fifo", &|c| {
+        let p = c.join("sweep.csv");
+        std::fs::remove_file(&p).unwrap();
+        let made = Command::new("mkfifo").arg(&p).status().unwrap();
+        assert!(made.success());
+    });
+    assert!(
+        e.contains("sweep.csv") && e.contains("not a regular file"),
+        "{e}"
+    );
+    // /dev/zero has no end: it used to be read until memory ran out.
+    for f in ["sweep.csv", "shard.json"] {
+        let e = refused(&d, &format!("zero-{f}"), &|c| {
+            let p = c.join(f);
+            std::fs::remove_file(&p).unwrap();
+            std::os::unix::fs::symlink("/dev/zero", &p).unwrap();
+        });
+        assert!(
+            e.contains(f) && e.contains("not a regular file"),
+            "{f}: {e}"
+        );
+    }
+    // A sweep.csv far longer than the rows its shard.json promises.
+    let e = refused(&d, "long", &|c| {
+        let p = c.join("sweep.csv");
+        let f = std::fs::OpenOptions::new().append(true).open(&p).unwrap();
+        f.set_len(64 << 20).unwrap();
+    });
+    assert!(e.contains("sweep.csv") && e.contains("accepted"), "{e}");
+}

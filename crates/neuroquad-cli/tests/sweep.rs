@@ -16,13 +16,18 @@ fn scratch(name: &str) -> Scratch {
     Scratch::new("neuroquad-sweep", name)
 }
 
-/// The short scenario: the built-in circle, cut to 12 s.
-const SHORT: [&str; 5] = [
+/// The short scenario: the built-in circle, cut to 12 s, on a 3 s lap of 0.5 m: two laps
+/// scored after the settle time (`lap_rmse_m[0]`, `lap_rmse_m[1]`).
+const SHORT: [&str; 9] = [
     "circle_wind",
     "--set",
     "duration_s=12",
     "--set",
     "settle_s=5",
+    "--set",
+    "trajectory.path.period_s=3",
+    "--set",
+    "trajectory.path.radius_m=0.5",
 ];
 
 /// `neuroquad sweep` on the short circle with `extra` flags, into `out`.
@@ -171,6 +176,15 @@ fn merged_shards_equal_the_whole_sweep() {
         .map(|r| get(r, "index").to_string())
         .collect();
     assert_eq!(idx, ["1", "1", "4", "4"]);
+    // A sweep that scores laps: its lap columns are part of the table the merge checks.
+    let head = String::from_utf8(read(&whole.join("sweep.csv"))).unwrap();
+    let head = head.lines().next().unwrap();
+    assert!(
+        head.contains("lap_rmse_m[0]")
+            && head.contains("lap_rmse_m[1]")
+            && !head.contains("lap_rmse_m[2]"),
+        "{head}"
+    );
     let merged = d.join("merged");
     // Given out of order on purpose: the merge sorts by run index.
     let o = bin()
@@ -331,4 +345,76 @@ fn vary_with_an_inverted_or_invalid_range_exits_2_naming_the_key() {
     bad_vary("inverted", "plant.cd=0.1..0.01", &["plant.cd", "inverted"]);
     bad_vary("negative", "plant.cd=-1..0.1", &["plant.cd"]);
     bad_vary("nan", "plant.cd=0..x", &["plant.cd", "not a finite number"]);
+}
+
+/// `neuroquad sweep --shard auto` as Slurm runs it: `vars` are the array-job variables.
+fn slurm_task(out: &Path, vars: &[(&str, &str)]) -> Output {
+    let mut c = bin();
+    c.arg("sweep")
+        .args(SHORT)
+        .args(["--runs", "4", "--controller", "se3", "--no-figures"])
+        .args(["--shard", "auto", "--resume", "--out"])
+        .arg(out);
+    for (k, v) in vars {
+        c.env(k, v);
+    }
+    c.output().unwrap()
+}
+
+#[test]
+fn a_task_resubmitted_on_its_own_stays_the_shard_it_was() {
+    let d = scratch("resubmit");
+    let out = d.join("shard-1");
+    // Task 1 of `sbatch --array=0-3`.
+    let first = [
+        ("SLURM_ARRAY_TASK_ID", "1"),
+        ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ("SLURM_ARRAY_TASK_MIN", "0"),
+        ("SLURM_ARRAY_TASK_MAX", "3"),
+    ];
+    let o = slurm_task(&out, &first);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = read(&out.join("sweep.csv"));
+    // `sbatch --array=1`: the only task of a new array, which the variables call shard 0/1.
+    let alone = [
+        ("SLURM_ARRAY_TASK_ID", "1"),
+        ("SLURM_ARRAY_TASK_COUNT", "1"),
+        ("SLURM_ARRAY_TASK_MIN", "1"),
+        ("SLURM_ARRAY_TASK_MAX", "1"),
+    ];
+    let o = slurm_task(&out, &alone);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("shard 1/4 recorded"), "{err}");
+    let shard: serde_json::Value = serde_json::from_slice(&read(&out.join("shard.json"))).unwrap();
+    assert_eq!(
+        (shard["shard"].as_u64(), shard["shards"].as_u64()),
+        (Some(1), Some(4))
+    );
+    assert_eq!(
+        read(&out.join("sweep.csv")),
+        csv,
+        "the finished shard is the same shard"
+    );
+    // Nothing recorded: refused with what to give, never advice to delete anything.
+    let fresh = d.join("shard-2");
+    let o = slurm_task(&fresh, &alone);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--shard I/N") && err.contains("NEUROQUAD_SHARD_COUNT"),
+        "{err}"
+    );
+    assert!(!err.contains("delete"), "{err}");
+    assert!(!fresh.exists());
+    // The original array's size given: the task id is the shard index.
+    let counted = [alone.as_slice(), &[("NEUROQUAD_SHARD_COUNT", "4")]].concat();
+    let o = slurm_task(&fresh, &counted);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let shard: serde_json::Value =
+        serde_json::from_slice(&read(&fresh.join("shard.json"))).unwrap();
+    assert_eq!(
+        (shard["shard"].as_u64(), shard["shards"].as_u64()),
+        (Some(1), Some(4))
+    );
 }

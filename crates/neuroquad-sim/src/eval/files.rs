@@ -393,6 +393,69 @@ mod tests {
     }
 
     #[test]
+    fn the_temporaries_of_killed_writers_go_with_the_next_write() {
+        let d = scratch("dead");
+        fs::create_dir_all(&d).unwrap();
+        // A writer killed while drawing left an empty temporary; another target's and a
+        // live writer's (this process) are not ours to remove.
+        let dead = u32::MAX - 3;
+        let left = d.join(format!(".fig.{dead}-0.partial.png"));
+        let other = d.join(format!(".other.{dead}-0.partial.png"));
+        let live = d.join(format!(".fig.{}-999.partial.png", std::process::id()));
+        for p in [&left, &other, &live] {
+            fs::write(p, b"").unwrap();
+        }
+        write_atomic_with(&d.join("fig.png"), |tmp| fs::write(tmp, b"png")).unwrap();
+        assert!(!left.exists());
+        assert!(other.exists() && live.exists());
+        let _ = fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn only_regular_files_are_read_and_only_up_to_the_bound() {
+        let d = scratch("bounded");
+        fs::create_dir_all(&d).unwrap();
+        fs::write(d.join("a"), b"12345").unwrap();
+        assert_eq!(read_bounded(&d.join("a"), 5).unwrap(), b"12345");
+        assert!(read_bounded(&d.join("a"), 4).is_err());
+        assert!(read_bounded(&d, 1 << 20).is_err(), "a folder");
+        #[cfg(unix)]
+        assert!(
+            read_bounded(Path::new("/dev/zero"), 1 << 20).is_err(),
+            "a device"
+        );
+        let _ = fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn a_single_file_is_replaced_only_when_it_is_a_record_of_the_same_kind() {
+        let d = scratch("record");
+        fs::create_dir_all(&d).unwrap();
+        let p = d.join("record.json");
+        let rec = serde_json::json!({"spec": 1, "best": 2});
+        write_json_record(&p, &rec, Replace::Owned).unwrap();
+        write_json_record(&p, &rec, Replace::Owned).unwrap();
+        fs::write(&p, "my notes").unwrap();
+        let e = write_json_record(&p, &rec, Replace::Owned).unwrap_err();
+        assert!(e.is_input() && e.to_string().contains("record.json"), "{e}");
+        assert_eq!(fs::read_to_string(&p).unwrap(), "my notes");
+        fs::write(&p, "{\"other\": 1}").unwrap();
+        assert!(write_json_record(&p, &rec, Replace::Owned).is_err());
+        write_json_record(&p, &rec, Replace::Force).unwrap();
+        #[cfg(unix)]
+        {
+            let link = d.join("link.json");
+            std::os::unix::fs::symlink(&p, &link).unwrap();
+            assert!(write_json_record(&link, &rec, Replace::Force).is_err());
+        }
+        assert!(
+            write_json_record(&d, &rec, Replace::Force).is_err(),
+            "a folder"
+        );
+        let _ = fs::remove_dir_all(&d);
+    }
+
+    #[test]
     fn a_streamed_file_appears_only_when_committed() {
         let d = scratch("stream");
         let target = d.join("a/b.csv");

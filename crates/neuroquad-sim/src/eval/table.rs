@@ -440,6 +440,19 @@ pub fn headline() -> Vec<Column> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_shape_of_a_column_list_is_recovered_laps_included() {
+        for (phases, laps) in [(1, 0), (1, 3), (2, 10), (0, 0)] {
+            assert_eq!(shape_of(&column_names(phases, laps)), Some((phases, laps)));
+        }
+        let mut names = column_names(2, 3);
+        names.retain(|n| n != "lap_rmse_m[1]");
+        assert_eq!(shape_of(&names), None, "a lap missing in the middle");
+        let mut names = column_names(1, 2);
+        names.push("something_new".into());
+        assert_eq!(shape_of(&names), None, "a column of another build");
+    }
     use crate::eval::run::summarise;
     use crate::source::{load, ScenarioSource};
     use crate::Simulation;

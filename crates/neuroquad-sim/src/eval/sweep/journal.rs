@@ -328,6 +328,91 @@ fn read_records(bytes: &[u8]) -> Result<(usize, Vec<&str>), String> {
 mod tests {
     use super::*;
 
+    fn plan() -> crate::eval::sweep::Plan {
+        crate::eval::sweep::Plan::new(&crate::eval::sweep::SweepSpec {
+            scenario: Some("circle_wind".into()),
+            runs: Some(3),
+            ..Default::default()
+        })
+        .unwrap()
+    }
+
+    fn scratch(name: &str) -> PathBuf {
+        let d =
+            std::env::temp_dir().join(format!("neuroquad-journal-{}-{name}", std::process::id()));
+        let _ = fs::remove_dir_all(&d);
+        fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn a_second_writer_is_refused_while_the_first_holds_the_journal() {
+        let d = scratch("lock");
+        let out = d.join("sweep");
+        let plan = plan();
+        let def = plan.definition();
+        let (first, _) = Journal::open(&out, def, None, false).unwrap();
+        // `--resume` or not, the second open is refused at once (flock locks are per open
+        // file, so this holds within one process too), and is not told to add --resume.
+        for resume in [false, true] {
+            let e = Journal::open(&out, def, None, resume)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("another sweep is flying"), "{e}");
+            assert!(!e.contains("add --resume") && !e.contains("delete"), "{e}");
+        }
+        drop(first);
+        // The first one gone (killed): the journal is left, and the advice is --resume.
+        let e = Journal::open(&out, def, None, false)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("add --resume") && !e.contains("delete"), "{e}");
+        let (again, rows) = Journal::open(&out, def, None, true).unwrap();
+        assert!(rows.is_empty());
+        again.finish().unwrap();
+        assert!(!path_for(&out).exists());
+        let _ = fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn the_shard_of_an_interrupted_task_is_read_from_its_journal() {
+        let d = scratch("recorded");
+        let out = d.join("shard-1");
+        let plan = plan();
+        let def = plan.definition();
+        assert_eq!(recorded_shard(&out, def), None);
+        let shard = Shard { index: 1, count: 4 };
+        let (j, _) = Journal::open(&out, def, Some(shard), false).unwrap();
+        drop(j);
+        assert_eq!(recorded_shard(&out, def), Some(shard));
+        // `sbatch --array=1`: the only task of its array, shard 1/4 all the same.
+        let alone = |k: &str| match k {
+            "SLURM_ARRAY_TASK_ID" | "SLURM_ARRAY_TASK_MIN" | "SLURM_ARRAY_TASK_MAX" => {
+                Some("1".into())
+            }
+            "SLURM_ARRAY_TASK_COUNT" => Some("1".into()),
+            _ => None,
+        };
+        let (got, note) = crate::eval::sweep::scheduler::shard_for(&alone, &out, def).unwrap();
+        assert_eq!(got, shard);
+        assert!(note.is_some());
+        // The journal's rows, on resume, are then those of that shard.
+        assert!(Journal::open(&out, def, Some(shard), true).is_ok());
+        // Another sweep's journal records nothing for this one.
+        let other = crate::eval::sweep::Plan::new(&crate::eval::sweep::SweepSpec {
+            scenario: Some("circle_wind".into()),
+            runs: Some(4),
+            ..Default::default()
+        })
+        .unwrap();
+        assert_eq!(recorded_shard(&out, other.definition()), None);
+        let e = Journal::open(&out, other.definition(), Some(shard), true)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--shard 1/4") && !e.contains("delete"), "{e}");
+        let _ = fs::remove_dir_all(&d);
+    }
+
     #[test]
     fn a_torn_last_line_is_dropped_and_damage_elsewhere_refused() {
         let a = line(&serde_json::json!({"a": 1}));
