@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # End to end on a real single-node Slurm: install Debian's slurm-wlm and munge if missing,
 # start munged (if it is not running), slurmctld and slurmd on this machine, submit a 4-task
-# array sweep and its merge (--dependency=afterok), and check the merged sweep.csv and
-# sweep.json equal the one-machine sweep byte for byte. Idempotent; the daemons it started are
+# array sweep of a circle flown for two laps (so the merge checks the per-lap columns) and its
+# merge (--dependency=afterok), check the merged sweep.csv and sweep.json equal the one-machine
+# sweep byte for byte, then resubmit task 1 on its own (`sbatch --array=1`, as after a node
+# failure) and check it stays shard 1/4 and the merge gives the same bytes again. Idempotent; the daemons it started are
 # stopped and its scratch removed on exit. Needs root (it installs packages and runs the
 # daemons as root). Usage: examples/slurm/e2e.sh [PATH/TO/neuroquad]
 set -euo pipefail
@@ -96,7 +98,7 @@ for _ in $(seq 120); do
 done
 sinfo -h -o "%P %T %D" | sed 's/^/  sinfo: /'
 
-sweep_args="circle_wind --set duration_s=12 --set settle_s=5 --runs 16 --vary plant.cd=0.01..0.1 --vary wind.mean_speed_m_s=0..4 --controller neural-smc --controller se3"
+sweep_args="circle_wind --set duration_s=12 --set settle_s=5 --set trajectory.path.period_s=3 --set trajectory.path.radius_m=0.5 --runs 16 --vary plant.cd=0.01..0.1 --vary wind.mean_speed_m_s=0..4 --controller neural-smc --controller se3"
 export NQ_BIN=$bin NQ_SWEEP_ARGS=$sweep_args NQ_MERGE_ARGS=--no-figures
 read -r array merge < <("$here/submit.sh" 4 "$work/out" $sweep_args)
 say "submitted array job $array (4 tasks) and merge job $merge (afterok)"
@@ -118,4 +120,21 @@ for f in sweep.csv sweep.json; do
   fi
 done
 [ $ok = 1 ] || exit 1
+head -1 "$work/out/merged/sweep.csv" | grep -q 'lap_rmse_m\[1\]' || { say "the merged sweep has no lap columns"; exit 1; }
+
+say "resubmitting task 1 on its own (sbatch --array=1)"
+export NQ_OUT=$work/out
+again=$(sbatch --parsable --array=1 --output="$work/out/task-1-again.log" --export=ALL "$here/sweep.sbatch")
+again=${again%%;*}
+for _ in $(seq 600); do
+  [ -z "$(squeue -h -j "$again" 2>/dev/null)" ] && break
+  sleep 0.5
+done
+grep -q '"shard": 1,' "$work/out/shard-1/shard.json" && grep -q '"shards": 4,' "$work/out/shard-1/shard.json" \
+  || { say "the resubmitted task is not shard 1/4"; cat "$work/out/task-1-again.log"; exit 1; }
+"$bin" merge "$work/out"/shard-* --out "$work/out/merged" --no-figures >/dev/null 2>&1
+for f in sweep.csv sweep.json; do
+  cmp -s "$work/one/$f" "$work/out/merged/$f" || { say "$f: DIFFERS after the resubmission"; exit 1; }
+done
+say "task 1 resubmitted alone stayed shard 1/4; the merge again equals the one-machine sweep"
 say "OK: 4-task Slurm array + merge equals the one-machine sweep, in $(($(date +%s) - t0)) s"

@@ -3,6 +3,10 @@
 # from SLURM_ARRAY_TASK_ID / _MIN / _COUNT (the array need not start at 0). Submit with
 #   sbatch --array=0-3 --export=ALL,NQ_OUT=/shared/sweep examples/slurm/sweep.sbatch
 # then the merge with --dependency=afterok:<array job id> (see submit.sh).
+# A task that failed (a node lost) is resubmitted on its own, `sbatch --array=1 ... sweep.sbatch`:
+# it stays the shard its folder records (the journal of an interrupted task, the shard.json of
+# a finished one); if it never wrote anything, add NEUROQUAD_SHARD_COUNT=<tasks of the array>
+# to --export (task ids are then the shard indices, as submit.sh numbers them).
 #SBATCH --job-name=nq-sweep
 #SBATCH --cpus-per-task=1
 #SBATCH --requeue

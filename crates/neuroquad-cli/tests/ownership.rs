@@ -94,7 +94,7 @@ fn frontier_spec(d: &Path) -> PathBuf {
 fn a_folder_of_the_users_survives_every_command() {
     let d = scratch("every");
     let victim = users_folder(&d.join("victim"));
-    let why = refused(sweep_into(&victim), &victim);
+    let why = refused(&mut sweep_into(&victim), &victim);
     assert!(why.contains("precious.txt") || why.contains("src"), "{why}");
     assert!(
         why.contains("new or empty folder") && why.contains("--force"),
@@ -108,12 +108,12 @@ fn a_folder_of_the_users_survives_every_command() {
             .args(["run", "circle_wind", "--no-figures"])
             .args(SHORT)
             .arg("--out")
-            .arg(&d),
+            .arg(&*d),
         &named,
     );
     intact(&named);
     let rossler = users_folder(&d.join("rossler"));
-    refused(bin().arg("reproduce").arg("--out").arg(&d), &rossler);
+    refused(bin().arg("reproduce").arg("--out").arg(&*d), &rossler);
     intact(&rossler);
     refused(
         bin()
