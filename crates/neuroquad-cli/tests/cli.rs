@@ -222,14 +222,18 @@ fn a_rerun_replaces_the_whole_folder_and_cleans_dead_temporaries() {
     let dead = out.join(format!(".circle_wind.{}-0.staging", u32::MAX - 3));
     std::fs::create_dir_all(&dead).unwrap();
     std::fs::write(dead.join("summary.json"), "{").unwrap();
+    // A staging folder holds neuroquad's marker from its creation: that is what makes it
+    // neuroquad's to remove.
+    std::fs::write(dead.join(".neuroquad"), "").unwrap();
     fly(&["--no-figures", "--set", "output.csv=false", "--seed", "5"]);
-    let names: Vec<String> = std::fs::read_dir(&run_dir)
+    let mut names: Vec<String> = std::fs::read_dir(&run_dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
+    names.sort();
     assert_eq!(
         names,
-        ["summary.json"],
+        [".neuroquad", "summary.json"],
         "stale files beside the new summary"
     );
     let summary: serde_json::Value =

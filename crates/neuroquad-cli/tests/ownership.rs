@@ -222,6 +222,37 @@ fn a_file_a_link_an_input_and_the_folders_above_are_refused_even_with_force() {
     );
     assert!(why.contains("input"), "{why}");
     assert_eq!(std::fs::read(s1.join("sweep.csv")).unwrap(), before);
+    // A scenario or spec file inside the folder a command would replace.
+    let owned = d.join("owned");
+    ok(&mut sweep_into(&owned));
+    let scenario = owned.join("mine.toml");
+    std::fs::write(
+        &scenario,
+        std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/circle_wind.toml"),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let mut c = bin();
+    c.arg("sweep")
+        .arg(&scenario)
+        .args(["--runs", "1", "--no-figures"])
+        .args(SHORT);
+    let why = refused(c.arg("--out").arg(&owned), &owned);
+    assert!(why.contains("input"), "{why}");
+    let why = refused(
+        bin()
+            .arg("compare")
+            .arg(&scenario)
+            .args(["--controller", "se3", "--summaries-only"])
+            .args(SHORT)
+            .arg("--out")
+            .arg(&owned),
+        &owned,
+    );
+    assert!(why.contains("input"), "{why}");
+    assert!(scenario.is_file());
     // The current folder and the folders above it, `/`, home: never, whatever the flags.
     let here = users_folder(&d.join("work/project"));
     for out in [".", "..", "../..", "/"] {

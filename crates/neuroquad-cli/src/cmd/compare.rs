@@ -18,7 +18,7 @@ use crate::flight;
 use crate::summary_figures;
 use anyhow::Result;
 use neuroquad_sim::eval::compare;
-use neuroquad_sim::eval::folder::{Replace, Staging};
+use neuroquad_sim::eval::folder::{check_inputs, file_inputs, Replace, Staging};
 use neuroquad_sim::eval::run::{FlownRun, RunFiles};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -53,6 +53,10 @@ pub fn run(args: CompareArgs) -> Result<ExitCode> {
     let controllers = compare::controllers(&args.controllers)?;
     let scenarios = compare::load_scenarios(&args.scenarios, &args.set)?;
     let pairs = compare::pairs(&scenarios, &controllers);
+    check_inputs(
+        &args.out,
+        &file_inputs(args.scenarios.iter().map(String::as_str)),
+    )?;
     eprintln!(
         "compare: {} scenario(s) x {} controller(s) on {} thread(s) -> {}",
         scenarios.len(),

@@ -3,7 +3,7 @@
 
 use crate::flight;
 use anyhow::Result;
-use neuroquad_sim::eval::folder::Replace;
+use neuroquad_sim::eval::folder::{check_inputs, file_inputs, Replace};
 use neuroquad_sim::source::{load, ScenarioSource};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -43,6 +43,10 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
     if let Some(s) = args.seed {
         sc.seed = s;
     }
+    check_inputs(
+        &args.out.join(&sc.name),
+        &file_inputs([args.scenario.as_str()]),
+    )?;
     let replace = if args.force {
         Replace::Force
     } else {

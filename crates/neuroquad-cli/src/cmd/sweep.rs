@@ -11,7 +11,7 @@ use crate::console;
 use crate::summary_figures;
 use anyhow::Result;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use neuroquad_sim::eval::folder::Replace;
+use neuroquad_sim::eval::folder::{check_inputs, file_inputs, Replace};
 use neuroquad_sim::eval::sweep::scheduler::shard_for_env;
 use neuroquad_sim::eval::sweep::{self, Plan, Shard, SweepSpec};
 use std::io::IsTerminal;
@@ -95,6 +95,10 @@ pub fn run(args: SweepArgs) -> Result<ExitCode> {
         }
         Some(s) => Some(Shard::parse(s)?),
     };
+    // The spec and scenario files are inputs: a sweep's folder never holds them.
+    let mut inputs = file_inputs(spec.scenario.as_deref());
+    inputs.extend(args.spec.clone());
+    check_inputs(&out, &inputs)?;
     let runs = shard.map_or(def.runs, |s| s.indices(def.runs).len());
     let threads = rayon::current_num_threads();
     eprintln!(

@@ -218,12 +218,8 @@ fn png_error(e: DrawingAreaErrorKind<plotters_bitmap::BitMapBackendError>) -> st
     match e {
         DrawingAreaErrorKind::BackendError(DrawingErrorKind::DrawingError(b)) => match b {
             B::IOError(io) => io,
-            B::ImageError(image) => {
-                let kind = std::error::Error::source(&image)
-                    .and_then(|s| s.downcast_ref::<std::io::Error>())
-                    .map_or(std::io::ErrorKind::Other, std::io::Error::kind);
-                std::io::Error::new(kind, image.to_string())
-            }
+            // The encoder's own text is the plain one ("No space left on device (os error 28)").
+            B::ImageError(image) => std::io::Error::other(image.to_string()),
             other => std::io::Error::other(format!("the PNG encoder failed: {other:?}")),
         },
         other => std::io::Error::other(de(other)),

@@ -198,6 +198,15 @@ pub fn check_inputs(target: &Path, inputs: &[PathBuf]) -> Result<(), EvalError> 
     Ok(())
 }
 
+/// The command-line arguments among `args` that are files (a scenario or spec file, as
+/// opposed to a built-in name): the inputs [`check_inputs`] guards.
+pub fn file_inputs<'a>(args: impl IntoIterator<Item = &'a str>) -> Vec<PathBuf> {
+    args.into_iter()
+        .map(PathBuf::from)
+        .filter(|p| p.is_file())
+        .collect()
+}
+
 /// Make `dir` a folder of neuroquad's to write files into (not replaced as a whole: a
 /// frontier's folder, whose points are sweep folders): [`check_target`], then the folder and
 /// its marker are created if need be.
