@@ -170,7 +170,8 @@ impl SweepResult {
     }
 
     /// Write `sweep.csv`, `sweep.json`, `timing.json` (and `shard.json` for a shard) into `dir`,
-    /// staged and swapped into place as a unit (as `neuroquad sweep --out DIR --no-figures`);
+    /// staged and swapped into place as a unit (as `neuroquad sweep --out DIR --no-figures`;
+    /// `dir` must be new, empty or a folder neuroquad wrote, ValueError otherwise);
     /// returns `dir`.
     fn write(&mut self, py: Python<'_>, dir: PathBuf) -> PyResult<PathBuf> {
         let timing = Timing {
@@ -215,7 +216,8 @@ impl SweepResult {
 /// `neuroquad sweep --vary`). `controllers`: names (default: the scenario's own). `set`: keys
 /// set for every run. `seed`: the sweep seed (default: the scenario's). `shard`: `"I/N"` to fly
 /// one slice. `out`: fly into that folder as the CLI does (rows journalled as they finish, the
-/// folder written as a unit); `resume`: continue an interrupted sweep of `out`. Runs in
+/// folder written as a unit; a folder neuroquad did not write is refused with ValueError);
+/// `resume`: continue an interrupted sweep of `out`. Runs in
 /// parallel, detached from the interpreter.
 #[pyfunction]
 #[pyo3(signature = (scenario, runs, *, vary = None, controllers = None, set = None, seed = None,
@@ -345,7 +347,9 @@ impl Pick<'_> {
 /// `scenarios`: names, paths or TOML texts (default: the built-ins). `controllers`: built-in
 /// names and Python controllers (default: every built-in). `set`: keys set on every scenario.
 /// `out`: write each pair's run folder (`OUT/<scenario>/<controller>/`) and
-/// `comparison.md`/`comparison.csv` there; without it nothing is kept on disk.
+/// `comparison.md`/`comparison.csv` there (new, empty or a folder neuroquad wrote; ValueError
+/// otherwise); without it nothing is kept on disk. A Python controller's `name` names its
+/// folder: it is checked as any name that becomes a path.
 /// `summaries_only`: no `timeseries.csv` per pair. Built-in controllers fly in parallel,
 /// detached from the interpreter; Python controllers fly one after the other.
 #[pyfunction]

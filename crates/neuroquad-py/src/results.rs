@@ -104,6 +104,7 @@ impl RunResult {
 
     /// Write `dir/timeseries.csv` and `dir/summary.json` (the files `neuroquad run` writes
     /// into `OUT/<scenario>/`, byte for byte but for the wall-clock fields); returns `dir`.
+    /// `dir` must be new, empty or a folder neuroquad wrote (ValueError otherwise).
     #[pyo3(signature = (dir, timeseries = true))]
     fn write(&self, py: Python<'_>, dir: PathBuf, timeseries: bool) -> PyResult<PathBuf> {
         let files = RunFiles {
