@@ -22,8 +22,10 @@
 //! any folder above it, the home folder or any folder above it, and a folder holding an input
 //! of the same command ([`check_inputs`]: `merge s0 s1 --out s1`).
 //!
-//! The leftovers of writers that died (below) are removed only when they hold the marker or
-//! are empty, and a single file (`tune --out`, `bench --out`) is replaced only when it is a file
+//! The target is checked again at [`Staging::commit`]: one that became a user's folder or a
+//! link while the files were computed is not replaced, and the new set stays in its staging
+//! folder, which the error names. The leftovers of writers that died (below) are removed only
+//! when they hold the marker or are empty, and a single file (`tune --out`, `bench --out`) is replaced only when it is a file
 //! neuroquad writes ([`files::check_file_target`](crate::eval::files::check_file_target)).
 //!
 //! # The rename dance
@@ -224,6 +226,7 @@ pub fn claim(dir: &Path, replace: Replace) -> Result<(), EvalError> {
 pub struct Staging {
     target: PathBuf,
     dir: PathBuf,
+    replace: Replace,
     committed: bool,
 }
 
@@ -336,6 +339,7 @@ impl Staging {
         let staging = Staging {
             target: target.to_path_buf(),
             dir,
+            replace,
             committed: false,
         };
         write_atomic(&staging.dir.join(MARKER), MARKER_TEXT.as_bytes())?;
@@ -352,8 +356,26 @@ impl Staging {
         &self.target
     }
 
-    /// Put the new set in place of the old one (see the module documentation).
+    /// Put the new set in place of the old one (see the module documentation). The target is
+    /// checked again first: if it became something neuroquad may not replace while the files
+    /// were computed (a user's folder, a link), nothing is replaced and the new set is kept in
+    /// the staging folder, which the error names.
     pub fn commit(mut self) -> Result<PathBuf, FileError> {
+        if let Err(e) = check_target(&self.target, self.replace) {
+            self.committed = true;
+            return Err(err(
+                "replacing",
+                &self.target,
+                io::Error::new(
+                    io::ErrorKind::InvalidInput,
+                    format!(
+                        "it changed while the files were written ({e}); nothing was replaced, \
+                         and the new files are in {}",
+                        self.dir.display()
+                    ),
+                ),
+            ));
+        }
         sync_dir(&self.dir)?;
         let old = if self.target.exists() {
             swap(&self.dir, &self.target)?
@@ -499,6 +521,35 @@ mod tests {
             "new"
         );
         assert_eq!(names(&d), ["run"]);
+    }
+
+    #[test]
+    fn a_target_that_became_the_users_while_the_files_were_written_is_not_replaced() {
+        let d = scratch("changed");
+        let target = d.join("sweep");
+        let s = Staging::create(&target).unwrap();
+        fs::write(s.dir().join("sweep.csv"), "new").unwrap();
+        let kept = s.dir().to_path_buf();
+        // The user makes a folder of their own at that path meanwhile.
+        fs::create_dir_all(&target).unwrap();
+        fs::write(target.join("precious.txt"), "mine").unwrap();
+        let e = s.commit().unwrap_err().to_string();
+        assert!(
+            e.contains("precious.txt") && e.contains(&*kept.to_string_lossy()),
+            "{e}"
+        );
+        assert_eq!(
+            fs::read_to_string(target.join("precious.txt")).unwrap(),
+            "mine"
+        );
+        assert_eq!(fs::read_to_string(kept.join("sweep.csv")).unwrap(), "new");
+        // A folder neuroquad wrote, still its own at the commit: replaced as before.
+        let own = d.join("own");
+        Staging::create(&own).unwrap().commit().unwrap();
+        let s = Staging::create(&own).unwrap();
+        fs::write(s.dir().join("sweep.csv"), "again").unwrap();
+        s.commit().unwrap();
+        assert_eq!(fs::read_to_string(own.join("sweep.csv")).unwrap(), "again");
     }
 
     #[test]
