@@ -15,7 +15,8 @@
 //! wrapped still follows the shortest way.
 //!
 //! Angular references: see [`tilt_for_specific_force`] (the law we fly, deviation from the paper
-//! documented there) and [`held_tilt`] (DESIGN.md section 5 step 4, kept for comparison).
+//! documented there) and [`held_tilt`] (rows 10-11 of block D held one step, kept for comparison;
+//! `docs/src/design/neural-smc.md`).
 
 use crate::controller::{ControlError, MIN_COS_THETA};
 use crate::math::{clamp, sat, sin_cos, wrap_pi};
@@ -35,10 +36,10 @@ pub struct BlockGains {
 impl Default for BlockGains {
     fn default() -> Self {
         // Tuned on `rossler` and `circle_wind` (time constants -Ts/ln k: attitude 0.09 s,
-        // horizontal velocity 0.19 s, position 0.39 s). DESIGN's starting point (0.85, 0.985,
+        // horizontal velocity 0.19 s, position 0.39 s). The textbook starting point (0.85, 0.985,
         // 0.95) also meets the targets with the look-ahead law, by a smaller margin in wind;
         // K1 = 0.95 with these K2, k3 is several times worse (inner loop too slow for the outer
-        // one; docs/decisions.md has the numbers).
+        // one; docs/src/results/neural-smc-variants.md has the numbers).
         BlockGains {
             k1: [0.8, 0.8, 0.8],
             k2: [0.95, 0.95, 0.95],
@@ -265,7 +266,8 @@ pub fn shape_moving_reference(
     }
 }
 
-/// DESIGN.md section 5 step 4, the prototype's law (kept for comparison, not the default):
+/// Rows 10-11 of block D solved at step k and held one step, the simple law (kept for
+/// comparison, not the default):
 /// solve rows 10 and 11 of the model for the tilt that makes the body velocity error contract
 /// by `k3` in one step.
 ///

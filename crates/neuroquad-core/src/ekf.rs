@@ -1,5 +1,5 @@
-//! Decoupled extended-Kalman-filter training of the RHONN's adapted weights (Section III-A and
-//! DESIGN.md section 5, step 1).
+//! Decoupled extended-Kalman-filter training of the RHONN's adapted weights (Section III-A; the
+//! update is in `docs/src/design/paper.md`, "The neural identifier").
 //!
 //! One filter per adapted neuron: the rate neurons `x4, x5, x6` have two adapted weights each,
 //! the velocity neurons `x10, x11, x12` one each. Each neuron's output is linear in its own
@@ -29,7 +29,8 @@
 
 use nalgebra::{SMatrix, SVector};
 
-/// Tuning of the decoupled EKF. The defaults are DESIGN.md's starting values.
+/// Tuning of the decoupled EKF. The defaults are the rate neurons' starting values
+/// (`docs/src/design/neural-smc.md`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EkfConfig {
     /// Learning rate `eta` (dimensionless) scaling the weight correction.

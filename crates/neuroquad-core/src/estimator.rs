@@ -1,7 +1,7 @@
 //! The state estimator that flies on the vehicle: an error-state (multiplicative) extended
 //! Kalman filter fusing IMU samples with delayed position and attitude fixes into the
-//! [`State`] the controllers consume (DESIGN.md section 2: plant -> sensors -> estimator ->
-//! controller; section 3 for the state convention).
+//! [`State`] the controllers consume (plant -> sensors -> estimator -> controller,
+//! `docs/src/design/estimator.md`; the state convention is `docs/src/design/paper.md`'s).
 //!
 //! # Model
 //!

@@ -2,8 +2,9 @@
 //!
 //! `u1 = L (T3 - T4)`, `u2 = L (T2 - T1)`, `u3 = kS (T1 + T2 - T3 - T4)`, `u4 = T1 + T2 + T3 + T4`.
 //! Each rotor is limited to `[0, Tmax]`. When the requested wrench cannot be met, the allocator
-//! keeps collective thrust first, then roll and pitch, and gives up yaw first (DESIGN.md section 3):
-//! losing heading for a moment is harmless, losing lift or attitude is not.
+//! keeps collective thrust first, then roll and pitch, and gives up yaw first
+//! (`docs/src/design/paper.md`): losing heading for a moment is harmless, losing lift or attitude
+//! is not.
 
 use crate::math::clamp;
 use crate::params::Params;

@@ -1,5 +1,5 @@
-//! The nominal model of eq. (4), with the corrections of DESIGN.md section 3, and its
-//! explicit-Euler discretisation (the structure of Table I).
+//! The nominal model of eq. (4), with the corrections of `docs/src/design/paper.md` ("Typos"), and
+//! its explicit-Euler discretisation (the structure of Table I).
 //!
 //! Corrections applied: in `x7-dot` the `x12` term is `c(phi) s(theta) c(psi) + s(phi) s(psi)`
 //! (a plus, as in the rotation matrix); in Table I `Omega_{9,3} = Ts s(phi) c(theta)`.

@@ -53,8 +53,8 @@ impl Default for RepetitiveConfig {
 }
 
 impl RepetitiveConfig {
-    /// Off, with the measured defaults for when a period is set (`docs/decisions.md`, "The
-    /// lap learner"): three harmonics, two laps, no assumed lag.
+    /// Off, with the measured defaults for when a period is set (`docs/src/design/lap-learner.md`;
+    /// measured in `docs/src/results/real-vehicle.md`): three harmonics, two laps, no assumed lag.
     pub const OFF: RepetitiveConfig = RepetitiveConfig {
         period_s: 0.0,
         harmonics: 3,

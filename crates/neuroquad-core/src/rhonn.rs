@@ -10,8 +10,9 @@
 //! z7 = S(u), z8 = S(v), z9 = S(w)
 //! ```
 //!
-//! Table I corrections (DESIGN.md section 3): `Ω_{9,3} = Ts s(φ) c(θ)`, and `Ω_{7,6}` keeps the
-//! plus sign of the rotation matrix. Rows 7-9 are then exactly `p + Ts R v`, i.e. `B3 = Ts R`.
+//! Table I corrections (`docs/src/design/paper.md`, "Typos in the paper"):
+//! `Ω_{9,3} = Ts s(φ) c(θ)`, and `Ω_{7,6}` keeps the plus sign of the rotation matrix. Rows 7-9
+//! are then exactly `p + Ts R v`, i.e. `B3 = Ts R`.
 //!
 //! Two structures for the rate neurons `x4..x6`, behind [`Structure`]:
 //! * [`Structure::Literal`]: eq. (6) as printed, `x̂4 = w41 z1 + w42 z2 + Ts/I1 u1`: no
@@ -355,7 +356,8 @@ impl Rhonn {
 }
 
 /// The RHONN together with its weights, its EKF and the memory of the last step: the
-/// series-parallel identifier of Fig. 4, with the order of operations of DESIGN.md section 5.
+/// series-parallel identifier of Fig. 4, with the order of operations of `docs/src/design/paper.md`
+/// ("The control step").
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Identifier {
     /// The network.

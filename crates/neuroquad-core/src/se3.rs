@@ -41,7 +41,7 @@
 //! The reference yaw is used unwrapped (as the reference carries it) only through
 //! `cos`/`sin` in `b1c`, and the error is measured on SO(3), so it is naturally wrap-free: a
 //! reference that has wound past 360 deg is the same heading as one that has not, and the
-//! vehicle never spins back (DESIGN.md section 5 point 7).
+//! vehicle never spins back (`docs/src/design/paper.md`, "The control step").
 //!
 //! # Discrete time
 //!

@@ -12,9 +12,10 @@
 //! If `v0` exceeds the bound of the disturbance the manifold is reached in finitely many steps
 //! and then held, with no switching and no chattering.
 //!
-//! Bounds from the actuator limits (DESIGN.md section 5, step 5): `v1,0 = Ts τ_max / I_max` for
-//! the rotational law (a bound on the rate change per step; deviation: the paper leaves `I`
-//! unspecified, the largest moment of inertia makes every axis' moment `≤ τ_max`), and
+//! Bounds from the actuator limits (`docs/src/design/paper.md`, "The sliding mode"):
+//! `v1,0 = Ts τ_max / I_max` for the rotational law (a bound on the rate change per step;
+//! deviation: the paper leaves `I` unspecified, the largest moment of inertia makes every axis'
+//! moment `≤ τ_max`), and
 //! `v2,0 = Ts 4 T_max / m` for the translational law.
 
 use crate::params::Params;

@@ -215,7 +215,7 @@ enum NqAngleLaw
   : uint32_t
 #endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
  {
-    // Block D's rows solved at step k and held one step (DESIGN.md's prototype).
+    // Block D's rows solved at step k and held one step (the simple law).
     NQ_ANGLE_LAW_HELD_ONE_STEP = 0,
     // Reference-acceleration feed-forward over the look-ahead window (the default).
     NQ_ANGLE_LAW_LOOK_AHEAD = 1,

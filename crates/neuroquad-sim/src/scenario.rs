@@ -1,5 +1,5 @@
 //! Scenarios: the TOML schema a user writes, its validation, and the paper's two experiments as
-//! built-ins (Section IV; DESIGN.md section 6).
+//! built-ins (Section IV; `docs/src/design/paper.md`).
 //!
 //! Every table denies unknown keys, so a typo (`mas_kg`) is an error naming the key rather than
 //! a silently ignored setting. [`Scenario::validate`] then checks values (signs, ranges, hover

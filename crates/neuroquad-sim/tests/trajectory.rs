@@ -231,9 +231,10 @@ fn rossler_stays_in_the_expected_box_for_the_whole_paper_run() {
     assert!(lo.z >= 1.0 && hi.z < 2.3, "z range {} .. {}", lo.z, hi.z);
     // About +-1 m across: the attractor really does fill the box.
     assert!(hi.x - lo.x > 1.5 && hi.y - lo.y > 1.5 && hi.z - lo.z > 0.8);
-    // DESIGN.md section 6 says "under 0.7 m/s". With the specified recipe that holds for the
-    // horizontal and the vertical speed separately (about 0.52 and 0.68 m/s), but the 3D speed
-    // peaks near 0.77 m/s where the Z spike collapses (fast descent while moving horizontally).
+    // A first estimate of the peak speed said "under 0.7 m/s". With the specified recipe that
+    // holds for the horizontal and the vertical speed separately (about 0.52 and 0.68 m/s), but
+    // the 3D speed peaks near 0.77 m/s where the Z spike collapses (fast descent while moving
+    // horizontally).
     let (mut h_speed, mut v_speed) = (0.0_f64, 0.0_f64);
     for k in 0..re.len() {
         let v = re.point(k).vel;

@@ -1,6 +1,6 @@
-//! `neural-smc-vehicle` (issue 9): the paper's law with the options that fly the real vehicle.
+//! `neural-smc-vehicle`: the paper's law with the options that fly the real vehicle.
 //! Each option, turned off alone (`[controller.neural_smc]` over the preset), changes the
-//! flight in the direction `docs/decisions.md` ("neural-smc-vehicle") documents, on shortened
+//! flight in the direction `docs/src/design/neural-smc-vehicle.md` documents, on shortened
 //! `_real` scenarios; the speed terms and the lap learner make the fast repeated circle's laps
 //! better.
 

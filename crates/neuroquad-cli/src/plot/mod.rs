@@ -21,8 +21,8 @@
 //! - **Atomic writes.** Each file is drawn to a hidden temporary in the same directory and then
 //!   synced and renamed over the target by the workspace's one atomic writer
 //!   ([`write_atomic_with`]), so an interrupted run never leaves a truncated image that looks
-//!   whole (DESIGN.md section 7). The temporary keeps the real extension because plotters picks
-//!   the encoder from it.
+//!   whole (`docs/src/design/metrics.md`). The temporary keeps the real extension because plotters
+//!   picks the encoder from it.
 //! - **Strokes.** Lines are drawn by this module, not plotters' line series: plotters fills a
 //!   thick polyline as one polygon with unbounded inner miters, which at the sharp zigzags of
 //!   decimated data shoot spikes across the figure. Lines are cut into separate strokes at

@@ -22,11 +22,12 @@
 //! is an exponentially forgotten mean square residual (the common part — gyro noise, the
 //! drift's own change — adds the same to every candidate in the mean). Scoring the
 //! identifier's one-step prediction error instead was tried and dropped: its random initial
-//! rate weights swamp the difference between the candidates for seconds (`docs/decisions.md`).
-//! After a quarter of the window (`FIRST_CHOICE`, 0.5 s at the default 2 s) the model with the
-//! least `J` becomes the belief when it beats the current one by [`SWITCH_MARGIN`] and by
-//! [`SWITCH_FLOOR`] in absolute terms; its delivered-thrust estimate is handed to
-//! [`super::Actuation`], so the compensation continues from where that model puts the motors.
+//! rate weights swamp the difference between the candidates for seconds
+//! (`docs/src/design/actuator-id.md`). After a quarter of the window (`FIRST_CHOICE`, 0.5 s at the
+//! default 2 s) the model with the least `J` becomes the belief when it beats the current one by
+//! [`SWITCH_MARGIN`] and by [`SWITCH_FLOOR`] in absolute terms; its delivered-thrust estimate is
+//! handed to [`super::Actuation`], so the compensation continues from where that model puts the
+//! motors.
 //!
 //! Candidates: the delays `D_b − 1, D_b, D_b + 1` (within `0..=MAX_DELAY_STEPS`) times the
 //! time constants `τ_b / r, τ_b, τ_b r` (`r = tau_ratio`; a belief of no lag gives no lag

@@ -1,6 +1,7 @@
 //! What [`super::NeuralSmc`] is tuned with: the RHONN structure, the block-control gains, the
 //! EKF settings of the rate and velocity neurons, the sliding-mode budget and the angle-reference
-//! law. `Default` is the tuned set (the measurements behind it are in `docs/decisions.md`).
+//! law. `Default` is the tuned set (the measurements behind it are in
+//! `docs/src/results/neural-smc-variants.md`).
 
 use crate::block::BlockGains;
 use crate::ekf::{EkfConfig, SpeedEkfConfig};
@@ -12,7 +13,7 @@ use crate::rhonn::Structure;
 /// How the roll/pitch references (the red boxes of Fig. 4) are produced.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum AngleLaw {
-    /// DESIGN.md section 5 step 4: rows 10-11 of block D solved for the tilt at step k, the
+    /// Rows 10-11 of block D solved for the tilt at step k, the
     /// result used for `k+1` and `k+2` alike.
     HeldOneStep,
     /// Reference-acceleration feed-forward over the look-ahead window, full-rotation tilt solve
@@ -130,7 +131,7 @@ impl NeuralSmcConfig {
     /// (motor lag, transport delay, estimated state): [`NeuralSmcConfig::default`] with every
     /// option beyond the paper on and the values below. The actuator model it believes is the
     /// scenario's (`[controller.model]`), set by the caller. The measurements behind each
-    /// value are in `docs/decisions.md` ("neural-smc-vehicle").
+    /// value are in `docs/src/design/neural-smc-vehicle.md` and `docs/src/results/real-vehicle.md`.
     ///
     /// * `delay_compensation`, `lag_compensation` (half the end-of-period inverse,
     ///   `lag_inversion_share = 0.5`), `train_on_delivered`;

@@ -14,7 +14,7 @@
 //!   the one-step reach of eqs. (21)/(23), a body-rate observer, speed terms in the velocity
 //!   neurons. Each is a field of [`NeuralSmcConfig`]; all off is the paper's law.
 //!
-//! Order of operations at step k (DESIGN.md section 5):
+//! Order of operations at step k (`docs/src/design/paper.md`, "The control step"):
 //! 1. the identifier re-predicts `x̂_k` from `x_{k-1}` with the thrusts really applied, trains on
 //!    `e_k = x_k − x̂_k` with the regressor at `x_{k-1}`;
 //! 2. the input-free drift `f2, f4` and Table I are evaluated at the measured `x_k` with the new
@@ -26,7 +26,7 @@
 //! 5. the mixer allocates under saturation; `x̂_{k+1}` is predicted with the allocated thrusts.
 //!
 //! Choices on top of the paper, each a switch of [`NeuralSmcConfig`] (the measurements behind
-//! every default are in `docs/decisions.md`, "neural-smc: measurements"):
+//! every default are in `docs/src/results/neural-smc-variants.md`):
 //! * **Rate-carry structure** ([`Structure::RateCarry`], default): the literal rate neurons of
 //!   eq. (6) must re-learn `x_{4..6,k}` through sigmoids every sample; carrying it with a fixed
 //!   unit weight leaves the sigmoids only the unmodelled part.
@@ -45,8 +45,8 @@
 //! * **Learned disturbance filtered for the control law** (`disturbance_tau_s`, 30 ms) and a
 //!   separate, noise-derived EKF tuning of the velocity neurons (`ekf_velocity`), see above.
 //! * **Angle references** ([`AngleLaw::LookAhead`], default): instead of solving block D's rows
-//!   10-11 once per step and holding the result ([`AngleLaw::HeldOneStep`], DESIGN.md's
-//!   prototype), the desired inertial acceleration for the intervals starting at `k+1` and `k+2`
+//!   10-11 once per step and holding the result ([`AngleLaw::HeldOneStep`], the simple
+//!   law), the desired inertial acceleration for the intervals starting at `k+1` and `k+2`
 //!   is built from the reference's acceleration (look-ahead window) plus the block C/D error
 //!   dynamics (`(1 − k3)/Ts` times the velocity error of block D in inertial axes, with block C's
 //!   `K2` inside the velocity reference), minus the identifier's learned disturbance; the tilt

@@ -52,8 +52,8 @@ pub struct Se3TunedDesign {
 }
 
 impl Se3TunedDesign {
-    /// The defaults: the gains found by `neuroquad tune` (see `docs/decisions.md`, "se3-tuned",
-    /// for the command, the training set, the seed and the budget) and every option on.
+    /// The defaults: the gains found by `neuroquad tune` (see `docs/src/design/se3.md` for the
+    /// command, the training set, the seed and the budget) and every option on.
     pub const DEFAULT: Se3TunedDesign = Se3TunedDesign {
         // `neuroquad tune --spec tunes/se3_tuned.toml --out tunes/se3_tuned.record.json`
         // (issue 9: the training set on the real vehicle, motor lag 0.02-0.08 s, delay 0-2

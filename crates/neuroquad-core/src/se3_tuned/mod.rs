@@ -56,7 +56,7 @@
 //! # Cost
 //!
 //! Three calls of `desired_attitude` instead of one with the feed-forward on, and the predictor's
-//! `8 D` model evaluations; measured by `neuroquad bench` (docs/decisions.md).
+//! `8 D` model evaluations; measured by `neuroquad bench` (docs/src/results/speed.md).
 
 pub mod design;
 pub mod predictor;

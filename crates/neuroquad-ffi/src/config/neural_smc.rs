@@ -41,7 +41,7 @@ pub enum NqStructure {
 #[repr(u32)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum NqAngleLaw {
-    /// Block D's rows solved at step k and held one step (DESIGN.md's prototype).
+    /// Block D's rows solved at step k and held one step (the simple law).
     HeldOneStep = 0,
     /// Reference-acceleration feed-forward over the look-ahead window (the default).
     LookAhead = 1,

@@ -108,8 +108,8 @@ impl ControllerSpec {
     }
 }
 
-/// Initial RHONN weights, uniform on [0, 1] (DESIGN.md section 5), from the run's controller
-/// seed stream.
+/// Initial RHONN weights, uniform on [0, 1] (`docs/src/design/neural-smc.md`), from the run's
+/// controller seed stream.
 fn initial_weights(seed: u64) -> [f64; 9] {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     core::array::from_fn(|_| rng.random::<f64>())

@@ -2,8 +2,8 @@
 //! `neural-smc-vehicle`, `neural-smc-literal`, `nominal-smc`), one key per field of
 //! [`NeuralSmcConfig`] (see its docs for what each does).
 //!
-//! The options beyond the paper (issue 9), each off in `neural-smc` and on in
-//! `neural-smc-vehicle` unless said (`docs/decisions.md`, "neural-smc-vehicle", has what each
+//! The options beyond the paper, each off in `neural-smc` and on in
+//! `neural-smc-vehicle` unless said (`docs/src/design/neural-smc-vehicle.md` has what each
 //! buys and costs):
 //!
 //! ```toml

@@ -1,7 +1,7 @@
-//! The workspace's one atomic writer (DESIGN.md section 7: an interrupted run never leaves a
-//! truncated file that looks whole). Every file is written to a hidden temporary beside its
-//! target, `.NAME.PID-N.partial[.EXT]`, flushed and synced to disk, then renamed over the
-//! target; on any failure the temporary is removed. The process id and a counter keep parallel
+//! The workspace's one atomic writer (an interrupted run never leaves a truncated file
+//! that looks whole; `docs/src/design/metrics.md`). Every file is written to a hidden temporary
+//! beside its target, `.NAME.PID-N.partial[.EXT]`, flushed and synced to disk, then renamed over
+//! the target; on any failure the temporary is removed. The process id and a counter keep parallel
 //! writers (sweep threads, two processes) from sharing a temporary; the rename is atomic on one
 //! file system.
 //!

@@ -4,7 +4,8 @@
 //! writer (an [`AtomicFile`](crate::eval::files::AtomicFile) for a run folder, so the file
 //! appears whole or not at all), and the figure copy keeps at most a fixed number of rows.
 //!
-//! `timeseries.csv` (DESIGN.md section 7): a header row, then row k with the true state at
+//! `timeseries.csv` (`docs/src/reference/outputs.md`): a header row, then row k with the true state
+//! at
 //! `t = k Ts`; the fixed [`COLUMNS`] (the documented [`BASE_COLUMNS`] first, in order, then
 //! saturation, wind, flapping, the actuator chain, the estimate and the raw measurements), then
 //! the controller's telemetry. Numbers are written by [`number`]: the shortest text that reads
@@ -80,7 +81,7 @@ fn imu(r: &StepRecord<'_>, accel: bool, i: usize) -> f64 {
 
 /// Every fixed column of `timeseries.csv`, in order (the controller's telemetry follows):
 ///
-/// 1. the 22 documented ones (DESIGN.md section 7): time, the true state at `t_k`, the
+/// 1. the 22 documented ones (`docs/src/reference/outputs.md`): time, the true state at `t_k`, the
 ///    reference, `T1..T4` = the thrust each rotor delivers at `t_k` (the actuator state), the
 ///    true mass;
 /// 2. `saturated`, the wind (inertial, body), the flapping deltas per rotor;

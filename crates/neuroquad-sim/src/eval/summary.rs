@@ -1,5 +1,6 @@
-//! The record of one run that `summary.json` holds (DESIGN.md section 7). Keys appear in the
-//! documented order; extra keys follow the documented ones. NaN (nothing scored) serialises as
+//! The record of one run that `summary.json` holds (`docs/src/reference/outputs.md`). Keys appear
+//! in the documented order; extra keys follow the documented ones. NaN (nothing scored) serialises
+//! as
 //! `null`. Which of its numbers are metrics (their units, meanings, and every file and figure
 //! they appear in) is declared once, in [`table`](crate::eval::table); a new field here needs a
 //! row there, or the table's test fails.

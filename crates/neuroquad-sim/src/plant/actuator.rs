@@ -1,5 +1,5 @@
 //! The actuator slot: what the rotors deliver, given what the flight software sent
-//! (`[actuators]`; equations and discretisation in `docs/fidelity.md`).
+//! (`[actuators]`; equations and discretisation in `docs/src/design/actuators-sensors.md`).
 //!
 //! Three stages, all here so that actuator dynamics stay in one room:
 //!

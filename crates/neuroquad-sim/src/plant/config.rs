@@ -44,7 +44,7 @@ fn default_true() -> bool {
     true
 }
 /// ½ ρ C_D A with ρ = 1.2 kg/m³, C_D ≈ 1 and A ≈ 0.08 m² for the Qball-X4's cage
-/// (DESIGN.md section 4).
+/// (`docs/src/design/plant.md`).
 fn default_cd() -> f64 {
     0.05
 }

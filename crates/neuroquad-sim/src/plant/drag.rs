@@ -2,9 +2,9 @@
 //! acting at the centre of mass (no moment).
 //!
 //! `Cd` defaults to 0.05 N s²/m² (½ ρ C_D A with ρ = 1.2 kg/m³, C_D ≈ 1 and A ≈ 0.08 m² for the
-//! Qball-X4's protective cage, DESIGN.md section 4; open-frame simulators such as RotorPy use
-//! 0.005-0.01). The force grows with the square of the air-relative speed, so
-//! a vehicle falling with its rotors off reaches `sqrt(m g / Cd)` (a test checks it).
+//! Qball-X4's protective cage, `docs/src/design/plant.md`; open-frame simulators such as RotorPy
+//! use 0.005-0.01). The force grows with the square of the air-relative speed, so a vehicle falling
+//! with its rotors off reaches `sqrt(m g / Cd)` (a test checks it).
 
 use super::PlantConfig;
 use crate::error::{in_range, ConfigError};

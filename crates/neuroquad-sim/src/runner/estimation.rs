@@ -1,6 +1,6 @@
-//! The estimator stage of the loop (DESIGN.md section 2: plant -> sensors -> estimator ->
-//! controller): what the controller receives as "the state" at `t_k`, chosen by `[estimator]
-//! kind`:
+//! The estimator stage of the loop (plant -> sensors -> estimator -> controller;
+//! `docs/src/design/actuators-sensors.md`): what the controller receives as "the state" at `t_k`,
+//! chosen by `[estimator] kind`:
 //!
 //! | kind | the controller receives |
 //! | --- | --- |

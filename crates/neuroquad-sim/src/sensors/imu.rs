@@ -1,5 +1,6 @@
 //! The IMU: a three-axis gyro and accelerometer at the centre of mass, sampled at its own rate
-//! inside the control period (`[sensors.imu]`; equations in `docs/fidelity.md`).
+//! inside the control period (`[sensors.imu]`; equations in
+//! `docs/src/design/actuators-sensors.md`).
 //!
 //! Sample `j` at `t_j` reads
 //!

@@ -1,8 +1,8 @@
-//! The sensors between the plant and the flight software (DESIGN.md section 2: plant ->
-//! sensors -> estimator -> controller): what the vehicle can know about itself. Each is a model
-//! with its own parameters (from `[sensors]`), validation and random streams, sampled at RK4
-//! sub-step ends inside the control period; the estimator ([`crate::runner::estimation`])
-//! turns their readings into the state the controller receives.
+//! The sensors between the plant and the flight software (plant -> sensors -> estimator
+//! -> controller; `docs/src/design/actuators-sensors.md`): what the vehicle can know about itself.
+//! Each is a model with its own parameters (from `[sensors]`), validation and random streams,
+//! sampled at RK4 sub-step ends inside the control period; the estimator
+//! ([`crate::runner::estimation`]) turns their readings into the state the controller receives.
 //!
 //! | sensor | module | what it models | `[sensors]` keys |
 //! | --- | --- | --- | --- |

@@ -1,7 +1,7 @@
 //! The position sensor: a motion-capture system (mocap, about 100 Hz, sub-millimetre to
 //! millimetre noise, a few ms of latency) or a GNSS-like receiver (5-10 Hz, metres), and the
 //! mocap's attitude fixes (`[sensors.position]`, `[sensors.attitude]`; equations in
-//! `docs/fidelity.md`).
+//! `docs/src/design/actuators-sensors.md`).
 //!
 //! Frame `j` is taken at `t_j = j / rate` (`j >= 1`) and describes the true state there:
 //!

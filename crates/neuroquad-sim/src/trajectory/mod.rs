@@ -3,21 +3,22 @@
 //! A [`Reference`] is built once per run from the `[trajectory]` section of a scenario file
 //! ([`TrajectoryConfig`]) and sampled at the control period `Ts`: step `k` is time `t = k Ts`.
 //! The controller gets the window `k, k+1, k+2` ([`RefWindow`](neuroquad_core::reference::RefWindow)) because the block laws of eqs. (10)
-//! and (17) need the reference one and two steps ahead (DESIGN.md section 5). Every sample carries
-//! position, velocity and acceleration (inertial frame, z up) and an unwrapped yaw with its rate, so
-//! a feed-forward controller can use the derivatives.
+//! and (17) need the reference one and two steps ahead (`docs/src/design/trajectories.md`). Every
+//! sample carries position, velocity and acceleration (inertial frame, z up) and an unwrapped yaw
+//! with its rate, so a feed-forward controller can use the derivatives.
 //!
 //! # Paths
 //!
 //! * `hover`: hold a position.
 //! * `circle`: `x = cx + R cos(wt)`, `y = cy + R sin(wt)`, `z = altitude`, `w = 2 pi / period`
 //!   (counter-clockwise seen from above, starting at `(cx + R, cy)`). The paper's `circle_wind`
-//!   (Section IV, Fig. 9; DESIGN.md section 6) uses R = 1 m, period 40 s, altitude 1 m.
+//!   (Section IV, Fig. 9; `docs/src/design/paper.md`) uses R = 1 m, period 40 s, altitude 1 m.
 //! * `helix`: the circle plus `z = altitude + climb t`.
 //! * `figure8`: the lemniscate of **Gerono**, `x = cx + a sin(wt)`, `y = cy + (a/2) sin(2wt)`,
 //!   `z = altitude`. Chosen over Bernoulli's because it is a plain sum of sines: smooth, with
 //!   closed-form derivatives and no singular parametrisation at the crossing.
-//! * `rossler`: the chaotic reference of the paper's Section IV (Figs. 6-8; DESIGN.md section 6).
+//! * `rossler`: the chaotic reference of the paper's Section IV (Figs. 6-8;
+//!   `docs/src/design/trajectories.md`).
 //!   The Rossler system `X' = -Y - Z`, `Y' = X + aY`, `Z' = b + Z(X - c)` (a = b = 0.2, c = 5.7)
 //!   is discretised by **explicit Euler** with `h = Ts / tau` per control step (tau = 5 s), so the
 //!   reference really is a discrete-time recursion, as in the paper. The burn-in starts from the
@@ -35,7 +36,7 @@
 //! * `hold`: a constant `yaw_deg` (default 0).
 //! * `ramp`: `psi = start_deg + rate_deg_s t`. The paper's Rossler run ramps at 5 deg/s, which
 //!   winds past 360 deg many times over 1600 s: yaw is kept **unwrapped** (it keeps growing), so
-//!   the reference never jumps by 2 pi (DESIGN.md section 5, point 7).
+//!   the reference never jumps by 2 pi (`docs/src/design/paper.md`, "The control step").
 //!
 //! # The smooth join
 //!

@@ -169,7 +169,7 @@ fn smoothstep(t: f64, join: f64) -> (f64, f64, f64) {
 const CHECKPOINT_EVERY: usize = 256;
 
 /// The reference of a run of `steps` control periods: samples `0..=steps + 2`, generated on
-/// demand rather than stored (DESIGN.md: memory bounded for any valid duration).
+/// demand rather than stored (memory bounded for any valid duration).
 ///
 /// Construction makes one streaming pass over every sample: it checks they are finite and
 /// records the peaks ([`Reference::peak_speed`], ...) and, for the Rossler recursion, its state

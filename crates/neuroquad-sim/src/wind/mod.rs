@@ -2,7 +2,7 @@
 //!
 //! Everything here is in the **inertial** frame (x, y horizontal, z up); the plant rotates the
 //! total into body axes and forms the air-relative velocity used by drag and blade flapping
-//! (DESIGN.md section 4, "The truth plant").
+//! (`docs/src/design/wind.md`, `docs/src/design/plant.md`).
 //!
 //! # Mean wind
 //! A horizontal speed `mean_speed_m_s` blowing **toward** `mean_dir_deg` (degrees from +x toward
