@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The ablation of neural-smc-vehicle (issue 9): the preset, then each option beyond the paper
+# The ablation of neural-smc-vehicle (docs/src/results/real-vehicle.md): the preset, then each option beyond the paper
 # turned off alone, on rossler_real and circle_wind_real, with `neuroquad compare`. Prints one
 # Markdown table (pos_rmse_m, pos_max_err_m, thrust_step_mean_n per scenario; "lost" for a run
 # that did not complete) and leaves each compare folder under OUT.

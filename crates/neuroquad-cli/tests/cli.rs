@@ -202,8 +202,8 @@ fn a_run_that_diverges_keeps_what_it_wrote_and_says_why() {
 
 #[test]
 fn a_rerun_replaces_the_whole_folder_and_cleans_dead_temporaries() {
-    // Issue 10, item 2: a later run with `--no-figures` and `csv = false` used to leave the
-    // earlier run's CSV and PNGs beside its new summary, and `.partial` files stayed forever.
+    // A later run with `--no-figures` and `csv = false` must not leave the earlier run's CSV
+    // and PNGs beside its new summary, and no `.partial` file may stay behind.
     let d = scratch("unit");
     let p = short_circle(&d, "");
     let out = d.join("out");
@@ -313,7 +313,7 @@ fn the_issue_10_inputs_exit_2_naming_the_key_the_user_wrote_before_any_work() {
         ),
     ];
     for (i, (args, key)) in cases.iter().enumerate() {
-        let (code, err, wrote) = run_in(&format!("issue10-{i}"), args);
+        let (code, err, wrote) = run_in(&format!("bad-input-{i}"), args);
         assert_eq!(code, Some(2), "{args:?}: {err}");
         assert!(err.contains(key), "{args:?} should name {key}: {err}");
         assert!(!wrote, "{args:?}: bad input must write nothing");

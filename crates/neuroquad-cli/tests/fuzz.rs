@@ -1,4 +1,4 @@
-//! A seeded fuzz of the inputs (issue 10, item 1): a few hundred single mutations of the
+//! A seeded fuzz of the inputs: a few hundred single mutations of the
 //! built-in scenario files and of `--set` values, each checked by `neuroquad check` (every
 //! validation `run` does before its first step, the reference's burn-in and streaming pass
 //! included). Every case must end within its time limit (a timeout kills the child: a hang is a

@@ -8,7 +8,7 @@
 //! expected hashes are FNV-1a 64 of the outputs of the code before the redesign (commit
 //! 99017a9); the CSV hash equals FNV-1a of `cut -d, -f1-22 timeseries.csv`.
 //!
-//! Deliberate change (issue 10, item 6): `max_tilt_deg`, `thrust_max_n`, `thrust_min_n` and
+//! Deliberate change: `max_tilt_deg`, `thrust_max_n`, `thrust_min_n` and
 //! `saturated_frac` now score the documented window `t >= settle_s` (they counted from t = 0;
 //! the whole-run extremes moved to `*_whole_run_*` keys, which are not hashed). Two summaries
 //! changed, because their extremes fell in the join: `neural-smc` / `circle_wind` and

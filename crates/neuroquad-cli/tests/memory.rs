@@ -1,11 +1,11 @@
-//! Memory stays bounded for any valid duration (issue 10, item 5): the peak resident set of
+//! Memory stays bounded for any valid duration : the peak resident set of
 //! `neuroquad run` does not grow with the number of steps. The CSV streams to disk, the
-//! figure copy is bounded, and the reference is generated as the run goes (it used to be a
-//! table of 88 bytes per step: 16 MB more for the longer run below).
+//! figure copy is bounded, and the reference is generated as the run goes (a stored table of
+//! 88 bytes per step would add 16 MB for the longer run below).
 //!
 //! The peak is the child's own `ru_maxrss`, read with `wait4` on its pid (not
 //! `RUSAGE_CHILDREN`, which other tests' children would pollute). The numbers for 1 M, 2 M and
-//! 5 M steps are in the README (`/usr/bin/time -v`).
+//! 5 M steps are in the book (`docs/src/results/speed.md`, `/usr/bin/time -v`).
 
 use std::path::Path;
 use std::process::Command;

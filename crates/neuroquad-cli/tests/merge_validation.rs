@@ -1,4 +1,4 @@
-//! `neuroquad merge` validates everything it reads (issue 10, item 4): each edit of a shard
+//! `neuroquad merge` validates everything it reads: each edit of a shard
 //! below, found by a fault-injection pass, used to panic (index out of bounds), abort
 //! (allocation failure) or be accepted (edited metrics or seeds, `completed = maybe`); each now
 //! exits 2 with a message naming the file, and writes nothing.

@@ -1,4 +1,4 @@
-//! Crash-safe sweeps (issue 10, item 3): a sweep killed with SIGKILL at a random point (seeded:
+//! Crash-safe sweeps: a sweep killed with SIGKILL at a random point (seeded:
 //! after a random number of journalled rows, at whatever moment of writing that falls) and
 //! resumed with `--resume` writes exactly the bytes of an uninterrupted sweep; until then the
 //! output folder holds nothing half-written, and a rerun without `--resume` refuses to throw

@@ -68,7 +68,7 @@ pub enum NqControllerKind {
     Se3 = 3,
     /// `se3-tuned`: the SE(3) law with jerk and snap feed-forward, anti-windup integral, a
     /// predictor over the believed delay and a partial inversion of the believed rotor lag,
-    /// gains tuned automatically (issue 9's baseline).
+    /// gains tuned automatically (the strong baseline).
     Se3Tuned = 4,
     /// `neural-smc-vehicle`: the paper's law made to fly a real vehicle (the core's
     /// `NeuralSmcConfig::vehicle()`: delay and lag compensation over the believed actuators,

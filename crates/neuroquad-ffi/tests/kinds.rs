@@ -208,7 +208,7 @@ fn fly(
         assert_eq!(out.saturated != 0, cmd.saturated, "{name} k={k}");
         assert_eq!(bits(&tel_c), bits(&tel_rust), "{name} telemetry k={k}");
         // The episode through the ABI is the Rust one: what the controller saw, the raw
-        // readings, and every thrust of issue 8's chain (requested, sent, after the delay and
+        // readings, and every thrust of the actuator chain (requested, sent, after the delay and
         // the true limits, delivered by the rotors).
         assert_eq!(oc.state, NqState::from(o.state), "{name} k={k}");
         assert_eq!(oc.applied, NqThrusts::from(o.applied), "{name} k={k}");
@@ -276,7 +276,7 @@ fn every_kind_flies_the_fast_circle_with_its_lap_learner_like_the_simulators_con
 fn every_kind_flies_the_real_vehicle_like_the_simulators_controller() {
     // Rotor lag, a period of delay, the EKF on IMU + mocap, a model 10 % light: what
     // `[controller.model]` says reaches the ABI's parameters and se3-tuned's belief. Most
-    // kinds lose this vehicle within seconds (README, "The real vehicle"): both flights must
+    // kinds lose this vehicle within seconds (`docs/src/results/real-vehicle.md`): both flights must
     // then be lost at the same step, for the same reason.
     for kind in 0..nq_controller_kind_count() {
         let f = fly("circle_wind_real", kind, 750, &[], keep, true);

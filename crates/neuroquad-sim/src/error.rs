@@ -5,7 +5,7 @@
 //! for every numeric key, its documented range with [`in_range`] (`[lo, hi]`) or [`above`]
 //! (`(lo, hi]`); [`count`] for integers that drive a loop or an allocation; [`each`] for
 //! arrays. A section validates its keys relative to itself (`cd`, `gusts[1].start_s`) and the
-//! scenario prefixes the section with [`ConfigError::within`]; a new section (issue 8's
+//! scenario prefixes the section with [`ConfigError::within`]; a new section (like the
 //! sensors, actuators, estimator) adds its `validate` to [`Scenario::validate`] and lists its
 //! ranges in its docs and the schema doc of `scenario.rs`.
 //!

@@ -611,7 +611,7 @@ pub struct Builtin {
 /// The built-in scenarios, compiled in so `neuroquad reproduce` needs no files: the paper's
 /// experiments, then the same experiments on the vehicle a lab would fly (`_real`: motor lag,
 /// transport delay, mocap and IMU through the EKF, a controller model 10 % off), then
-/// `circle_fast` (issue 9: ten laps of a fast circle, scored per lap).
+/// `circle_fast` (ten laps of a fast circle, scored per lap).
 pub const BUILTINS: [Builtin; 5] = [
     Builtin {
         name: "rossler",

@@ -1,8 +1,8 @@
 //! `neuroquad compare [SCENARIO ...] [--controller NAME ...] [--out DIR] [--set KEY=VALUE ...]
 //! [--summaries-only]`: every controller on every scenario (defaults: all controllers on the
 //! built-ins), each a full run through the one run path, and the tables of their results
-//! ([`neuroquad_sim::eval::compare`]). The README's comparison table is the first table of this
-//! command's `comparison.md`.
+//! ([`neuroquad_sim::eval::compare`]). The book's comparison tables (`docs/src/results/`) are the
+//! first table of this command's `comparison.md`.
 //!
 //! Each pair is written to `OUT/<scenario>/<controller>/` (`timeseries.csv`, `summary.json` and
 //! the run's figures, as `neuroquad run` writes them, so any cell of the table can be inspected;

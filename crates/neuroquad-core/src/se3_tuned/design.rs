@@ -56,7 +56,7 @@ impl Se3TunedDesign {
     /// command, the training set, the seed and the budget) and every option on.
     pub const DEFAULT: Se3TunedDesign = Se3TunedDesign {
         // `neuroquad tune --spec tunes/se3_tuned.toml --out tunes/se3_tuned.record.json`
-        // (issue 9: the training set on the real vehicle, motor lag 0.02-0.08 s, delay 0-2
+        // (the training set on the real vehicle, motor lag 0.02-0.08 s, delay 0-2
         // periods, IMU + mocap through the EKF, sensor noise 0.5-2x, model mass and inertia
         // +-20 %; seed 1, 200 Nelder-Mead iterations, 442 evaluations, objective 0.9612 ->
         // 0.02231 m, warm started from the first tuning on ideal rotors,

@@ -44,7 +44,7 @@ use crate::state::{State, Thrusts};
 use nalgebra::Vector3;
 
 /// Largest transport delay, in control periods, a controller can be told about (the ring of
-/// commands in flight is this long). The robustness sweeps of issue 9 go to 3 periods, plus one
+/// commands in flight is this long). The robustness sweeps go to 3 periods, plus one
 /// period of mismatch.
 pub const MAX_DELAY_STEPS: usize = 8;
 
@@ -52,7 +52,7 @@ pub const MAX_DELAY_STEPS: usize = 8;
 /// about 1e-7 m over a period; the prediction's error is dominated by what the model lacks.
 pub const PREDICT_SUBSTEPS: usize = 2;
 
-/// The controller's belief about its actuators (issue 8's `[controller.model]`).
+/// The controller's belief about its actuators (the scenario's `[controller.model]`).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct ActuatorBelief {
     /// Time constant of the first-order rotor lag, s (0: no lag).

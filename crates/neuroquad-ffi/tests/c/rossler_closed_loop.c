@@ -33,7 +33,7 @@ static const char *const DOC_NAMES[DOCUMENTED] = {
     "x_ref", "y_ref", "z_ref", "psi_ref", "T1", "T2", "T3", "T4", "mass",
 };
 
-/* After `saturated`: the thrusts requested and commanded (issue 8's actuator chain), and the
+/* After `saturated`: the thrusts requested and commanded (the actuator chain), and the
  * state the controller received (its estimator's output: the truth on rossler). */
 static const char *const CHAIN_NAMES[CHAIN] = {
     "ctrl_T1", "ctrl_T2", "ctrl_T3", "ctrl_T4", "cmd_T1", "cmd_T2", "cmd_T3",

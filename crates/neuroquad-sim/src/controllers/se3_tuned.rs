@@ -25,7 +25,7 @@
 //! `[controller.se3_tuned.repeat]` ([`super::config::RepeatTable`], as for the neural family).
 //!
 //! What the controller believes about its actuators (rotor time constant, delay) is not a key
-//! of this table: it is the scenario's model of the vehicle (`[controller.model]`, issue 8).
+//! of this table: it is the scenario's model of the vehicle (`[controller.model]`).
 
 use super::config::{RepeatTable, Se3Table};
 use crate::error::{above, positive, ConfigError};

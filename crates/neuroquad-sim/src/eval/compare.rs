@@ -5,11 +5,11 @@
 //!
 //! The tables are derived from the [metric table](crate::eval::table):
 //!
-//! - [`markdown`] (`comparison.md`): the headline metrics, one row per pair (the README's
-//!   comparison table), then every metric, one row per metric with its unit and meaning and one
+//! - [`markdown`] (`comparison.md`): the headline metrics, one row per pair (the book's
+//!   comparison tables), then every metric, one row per metric with its unit and meaning and one
 //!   column per pair;
 //! - between the two, when both flew: the default controller against `se3-tuned` per scenario,
-//!   the ratio of each of [`RATIO_METRICS`] (below 1 the default is better; issue 9);
+//!   the ratio of each of [`RATIO_METRICS`] (below 1 the default is better);
 //! - [`csv()`] (`comparison.csv`): one row per pair, every metric at full precision (an empty cell
 //!   where a run has none: no identifier, no such mass phase).
 

@@ -1,4 +1,4 @@
-//! A folder written as a unit (issue 10): a run's folder (`OUT/<scenario>/`), a comparison's
+//! A folder written as a unit: a run's folder (`OUT/<scenario>/`), a comparison's
 //! `OUT`, a sweep's or a merge's folder is either the complete, consistent set of files of one
 //! run or the previous set untouched; never a new summary beside an older run's CSV or
 //! figures, never half of either.

@@ -1,7 +1,6 @@
 //! The bounded in-memory copy of a run that figures are drawn from: a decimating column store.
 //! `timeseries.csv` has every step; a figure is at most a couple of thousand pixels wide, so
-//! keeping every step in memory (the recorder used to: about 600 bytes a step, 3 GB for a 5 M-step
-//! run) buys nothing a plot can show, while drawing every n-th step would lose exactly what a
+//! keeping every step in memory (about 600 bytes a step, 3 GB for a 5 M-step run) buys nothing a plot can show, while drawing every n-th step would lose exactly what a
 //! figure is for: the thrust spike at a payload step, a one-step saturation, the last moments
 //! of a divergence.
 //!

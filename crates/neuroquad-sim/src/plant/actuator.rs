@@ -9,7 +9,7 @@
 //!    ESC update, motor controller). Before the first `d` steps the motors hold the command in
 //!    flight at `t = 0`, the hover thrust of the trimmed start.
 //! 2. **Limits** ([`Actuators::limit`]): each command clamped to `[0, Tmax]` of the true vehicle
-//!    (rotors do not reverse; NaN becomes 0), as before this slot had dynamics.
+//!    (rotors do not reverse; NaN becomes 0).
 //! 3. **Motor-rotor dynamics** ([`ThrustPath`], per RK4 sub-step): each rotor's thrust `T`
 //!    follows its held command `c` through a first-order lag
 //!    `T' = (c − T)/τ` (`τ = time_constant_s` rising, `time_constant_down_s` falling), bounded

@@ -9,7 +9,7 @@
 //! | `ekf` | the estimate of `neuroquad_core::estimator::Estimator` (the error-state EKF that would fly), fed by the simulated IMU and the position (and mocap attitude) frames with their latency |
 //!
 //! `kind` is optional: without it a scenario whose `[sensors]` sets white noise flies `noisy`
-//! (as before this table existed), any other `truth`. Nothing set is dropped: white noise with
+//! (what such scenarios have always meant), any other `truth`. Nothing set is dropped: white noise with
 //! `kind = "truth"` or `"ekf"` is an error, and `ekf` needs `[sensors.imu]` and
 //! `[sensors.position]`.
 //!

@@ -28,7 +28,7 @@
 //! sensor at once: the white noise, the IMU's noise densities, bias random walks and turn-on
 //! biases, the position frames' and the mocap attitude's standard deviations (the EKF is told
 //! the scaled IMU numbers, as it is told the unscaled ones). One key, so a sweep or the
-//! robustness frontier varies "the sensors are k times worse" as one number (issue 9).
+//! robustness frontier varies "the sensors are k times worse" as one number.
 //!
 //! Seeds: the white noise keeps its stream (`stream::SENSORS`); the IMU, the position noise, the
 //! attitude noise and the dropouts each have their own ([`crate::runner::stream`]), so adding a

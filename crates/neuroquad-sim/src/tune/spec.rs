@@ -83,7 +83,7 @@ pub struct Objective {
 }
 
 impl Default for Objective {
-    /// RMSE first; a peak of 10 mm costs 1 mm; 0.1 N of mean thrust step (issue 9's target)
+    /// RMSE first; a peak of 10 mm costs 1 mm; 0.1 N of mean thrust step (the real vehicle's target)
     /// costs 2 mm; saturating every step costs 50 mm; a crash costs 1-2 m (more than any
     /// flying candidate).
     fn default() -> Self {

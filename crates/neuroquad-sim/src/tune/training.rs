@@ -4,7 +4,7 @@
 //!
 //! The rule that keeps the tuned gains honest is written here once: a training scenario is a
 //! *file* (the loader never resolves a built-in name), and its `name` may be neither a built-in
-//! nor one of [`REPORT_SCENARIOS`]. Every scenario the README reports on is a built-in, so a
+//! nor one of [`REPORT_SCENARIOS`]. Every scenario the book reports on is a built-in, so a
 //! test that records the loader's names and checks them against both lists proves the tuner
 //! never read one.
 
@@ -16,7 +16,7 @@ use crate::source::{load_value, ScenarioSource};
 use serde::Serialize;
 use std::path::Path;
 
-/// The scenarios results are reported on (issue 9): never trained on. The built-ins are
+/// The scenarios results are reported on: never trained on. The built-ins are
 /// refused as well, whatever their name (`BUILTINS`).
 pub const REPORT_SCENARIOS: &[&str] =
     &["rossler", "circle_wind", "rossler_real", "circle_wind_real"];

@@ -1,4 +1,4 @@
-//! Flying a sweep so that a crash loses at most the runs in flight (issue 10): rows go to the
+//! Flying a sweep so that a crash loses at most the runs in flight: rows go to the
 //! [journal](super::journal) as they finish, `resume` skips what the journal holds, and the
 //! sweep's folder (`sweep.csv`, `sweep.json`, `shard.json`, `timing.json`, the front end's
 //! figures) is staged and swapped in as a unit ([`folder`](crate::eval::folder)), so it is never

@@ -1,4 +1,4 @@
-//! The durable journal of a sweep (issue 10): every finished row is appended to a hidden file
+//! The durable journal of a sweep: every finished row is appended to a hidden file
 //! beside the sweep's folder and synced to disk before the next is reported, so a `kill -9`
 //! loses at most the runs in flight, and `neuroquad sweep ... --resume` flies only what is not
 //! in the journal. The final files are written from the journal's rows plus the new ones by
