@@ -56,6 +56,9 @@ enum Command {
     /// Robustness frontier: each controller swept along one axis of the world at a time
     /// (failure rate and p95 position RMSE against each axis).
     Frontier(cmd::frontier::FrontierArgs),
+    /// The book's result pages from the experiment files (experiments/*.toml); --check
+    /// compares instead of writing.
+    Report(cmd::report::ReportArgs),
 }
 
 fn main() -> ExitCode {
@@ -78,6 +81,7 @@ fn main() -> ExitCode {
         Command::Compare(a) => cmd::compare::run(a),
         Command::Tune(a) => cmd::tune::run(a),
         Command::Frontier(a) => cmd::frontier::run(a),
+        Command::Report(a) => cmd::report::run(a),
     };
     done.unwrap_or_else(|e| {
         eprintln!("error: {e:#}");

@@ -7,6 +7,7 @@ pub mod check;
 pub mod compare;
 pub mod frontier;
 pub mod merge;
+pub mod report;
 pub mod reproduce;
 pub mod run;
 pub mod scenarios;

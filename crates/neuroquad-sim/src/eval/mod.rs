@@ -30,6 +30,7 @@ pub mod metrics;
 pub mod number;
 pub mod record;
 pub mod recorded;
+pub mod report;
 pub mod run;
 pub mod stats;
 pub mod store;

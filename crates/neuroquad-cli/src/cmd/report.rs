@@ -1,0 +1,132 @@
+//! `neuroquad report [--quick] [--check]`: the result pages of the book, generated from the
+//! experiment files (`experiments/*.toml`) by [`neuroquad_sim::eval::report`]. Each experiment
+//! becomes `OUT/<name>.md`; an experiment whose block markers appear in the README
+//! (`<!-- report:NAME -->`) also rewrites that block. `--quick` does only the experiments marked
+//! `quick = true`; `--check` writes nothing and exits 1 when a committed page or block differs
+//! from what the code flies now (the commit stamp aside), naming each file.
+
+use crate::error::InputError;
+use anyhow::{Context, Result};
+use neuroquad_sim::eval::files::write_atomic;
+use neuroquad_sim::eval::report;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// The command line of `neuroquad report`.
+#[derive(clap::Args)]
+pub struct ReportArgs {
+    /// Only the experiments marked `quick = true` (the ones CI checks).
+    #[arg(long)]
+    pub quick: bool,
+    /// Write nothing; exit 1 if a page or README block differs from a fresh run.
+    #[arg(long)]
+    pub check: bool,
+    /// The folder of experiment files.
+    #[arg(long, default_value = "experiments")]
+    pub experiments: PathBuf,
+    /// The folder the pages go to.
+    #[arg(long, default_value = "docs/src/results")]
+    pub out: PathBuf,
+    /// A document whose `<!-- report:NAME -->` blocks are regenerated too.
+    #[arg(long, default_value = "README.md")]
+    pub readme: PathBuf,
+    /// The commit the pages are stamped with (default: `git rev-parse --short HEAD`).
+    #[arg(long)]
+    pub commit: Option<String>,
+}
+
+fn commit() -> String {
+    std::process::Command::new("git")
+        .args(["rev-parse", "--short=12", "HEAD"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .and_then(|o| String::from_utf8(o.stdout).ok())
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+        .unwrap_or_else(|| "unknown".into())
+}
+
+fn experiments(dir: &Path) -> Result<Vec<(String, String)>> {
+    let entries = std::fs::read_dir(dir)
+        .map_err(|e| InputError(format!("--experiments {}: {e}", dir.display())))?;
+    let mut out = Vec::new();
+    for entry in entries {
+        let path = entry?.path();
+        if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+            continue;
+        }
+        let name = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .ok_or_else(|| InputError(format!("{}: not a UTF-8 name", path.display())))?
+            .to_string();
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| InputError(format!("{}: {e}", path.display())))?;
+        out.push((name, text));
+    }
+    out.sort();
+    if out.is_empty() {
+        return Err(InputError(format!("--experiments {}: no .toml file", dir.display())).into());
+    }
+    Ok(out)
+}
+
+/// `neuroquad report`.
+pub fn run(args: ReportArgs) -> Result<ExitCode> {
+    let specs = experiments(&args.experiments)?;
+    let stamp = args.commit.clone().unwrap_or_else(commit);
+    let mut chosen = Vec::new();
+    for (name, text) in &specs {
+        let exp = report::parse(name, text)?;
+        if !args.quick || exp.quick {
+            chosen.push((name, text));
+        }
+    }
+    let mut readme = std::fs::read_to_string(&args.readme).ok();
+    let readme_before = readme.clone();
+    let mut stale = Vec::new();
+    for (name, text) in chosen {
+        let page = report::render(name, text, &stamp)?;
+        let path = args.out.join(format!("{name}.md"));
+        let have = std::fs::read_to_string(&path).unwrap_or_default();
+        if args.check {
+            if !report::same_page(&have, &page.markdown) {
+                stale.push(path.display().to_string());
+            }
+        } else {
+            write_atomic(&path, page.markdown.as_bytes())?;
+            println!("wrote {}", path.display());
+        }
+        if let Some(doc) = readme.as_deref() {
+            if let Some(next) = report::splice(doc, name, &page.table) {
+                readme = Some(next);
+            }
+        }
+    }
+    if readme != readme_before {
+        let doc = readme.unwrap_or_default();
+        if args.check {
+            stale.push(args.readme.display().to_string());
+        } else {
+            write_atomic(&args.readme, doc.as_bytes())
+                .with_context(|| format!("writing {}", args.readme.display()))?;
+            println!("wrote {}", args.readme.display());
+        }
+    }
+    if args.check {
+        if stale.is_empty() {
+            println!("report: every page matches its experiment");
+            return Ok(ExitCode::SUCCESS);
+        }
+        for s in &stale {
+            eprintln!("{s}: differs from a fresh `neuroquad report`");
+        }
+        eprintln!(
+            "regenerate with `neuroquad report{}`",
+            if args.quick { " --quick" } else { "" }
+        );
+        return Ok(ExitCode::from(1));
+    }
+    Ok(ExitCode::SUCCESS)
+}

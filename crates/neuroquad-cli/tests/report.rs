@@ -1,0 +1,107 @@
+//! `neuroquad report`: experiments declared as files become Markdown pages (and README blocks)
+//! that a fresh run reproduces byte for byte, and `--check` fails when a committed page says
+//! something the code does not fly: one number changed in a page is exit 1 naming the page.
+
+mod common;
+
+use common::Scratch;
+use std::path::Path;
+use std::process::Command;
+
+const SPEC: &str = r#"title = "Small"
+description = "se3 and se3-tuned on a shortened circle_wind."
+quick = true
+scenarios = ["circle_wind"]
+controllers = ["se3", "se3-tuned"]
+set = ["duration_s=14"]
+metric = "pos_rmse_m"
+scale = 1000.0
+decimals = 4
+"#;
+
+fn report(dir: &Path, extra: &[&str]) -> (Option<i32>, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_neuroquad"))
+        .arg("report")
+        .arg("--experiments")
+        .arg(dir.join("experiments"))
+        .arg("--out")
+        .arg(dir.join("pages"))
+        .arg("--readme")
+        .arg(dir.join("README.md"))
+        .args(extra)
+        .output()
+        .unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn setup(name: &str) -> Scratch {
+    let d = Scratch::new("nq-report", name);
+    std::fs::create_dir_all(d.join("experiments")).unwrap();
+    std::fs::create_dir_all(d.join("pages")).unwrap();
+    std::fs::write(d.join("experiments/small.toml"), SPEC).unwrap();
+    std::fs::write(
+        d.join("README.md"),
+        "# x\n\n<!-- report:small -->\nold\n<!-- /report:small -->\n\nend\n",
+    )
+    .unwrap();
+    d
+}
+
+#[test]
+fn a_page_regenerates_byte_for_byte_and_a_changed_number_fails_the_check() {
+    let d = setup("check");
+    let (code, _, err) = report(&d, &["--quick", "--commit", "aaaa"]);
+    assert_eq!(code, Some(0), "{err}");
+    let page = std::fs::read_to_string(d.join("pages/small.md")).unwrap();
+    assert!(
+        page.contains("| `se3` |") && page.contains("at commit `aaaa`"),
+        "{page}"
+    );
+    let readme = std::fs::read_to_string(d.join("README.md")).unwrap();
+    assert!(
+        readme.contains("| `se3-tuned` |") && !readme.contains("old"),
+        "{readme}"
+    );
+
+    // Regenerated at another commit: the same page, so the check passes.
+    let (code, out, err) = report(&d, &["--quick", "--check", "--commit", "bbbb"]);
+    assert_eq!(code, Some(0), "{out}{err}");
+
+    // One digit of one number changed in the committed page: the check names the page.
+    let cell = page
+        .lines()
+        .find(|l| l.starts_with("| `se3` |"))
+        .unwrap()
+        .to_string();
+    let number = &cell["| `se3` |".len()..];
+    let digit = number.chars().find(char::is_ascii_digit).unwrap();
+    let other = if digit == '7' { "8" } else { "7" };
+    let edited = format!("| `se3` |{}", number.replacen(digit, other, 1));
+    assert_ne!(edited, cell);
+    std::fs::write(d.join("pages/small.md"), page.replace(&cell, &edited)).unwrap();
+    let (code, _, err) = report(&d, &["--quick", "--check", "--commit", "bbbb"]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("small.md"), "{err}");
+    // --check wrote nothing.
+    assert!(std::fs::read_to_string(d.join("pages/small.md"))
+        .unwrap()
+        .contains(&edited));
+}
+
+#[test]
+fn a_bad_experiment_is_refused_naming_its_key() {
+    let d = setup("bad");
+    std::fs::write(
+        d.join("experiments/small.toml"),
+        SPEC.replace("pos_rmse_m", "pos_rmse"),
+    )
+    .unwrap();
+    let (code, _, err) = report(&d, &["--quick"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("metric") && err.contains("pos_rmse"), "{err}");
+    assert!(!d.join("pages/small.md").exists());
+}
