@@ -1,8 +1,9 @@
 //! Experiments declared once, results generated: an experiment file (`experiments/*.toml`)
 //! names scenarios, controllers, overrides and one metric of the [metric table](crate::eval::table);
 //! [`render`] flies every scenario × controller pair (summaries only, in parallel, collected in
-//! pair order) and lays the metric out as a Markdown table, rows the controllers and columns
-//! the scenarios. Runs are bit-deterministic, so a page regenerated from the same spec on the
+//! pair order) and lays the results out as a Markdown table: `layout = "grid"` (the default)
+//! shows one metric with the controllers as rows and the scenarios as columns; `layout =
+//! "pairs"` one row per scenario × controller with a column per entry of `metrics`. Runs are bit-deterministic, so a page regenerated from the same spec on the
 //! same code is the same bytes: [`same_page`] compares two pages ignoring only the commit stamp,
 //! which is how a committed page is checked against its spec.
 //!
@@ -18,6 +19,16 @@
 //! decimals = 2
 //! ```
 //!
+//! ```toml
+//! title = "Every controller"
+//! layout = "pairs"
+//! scenarios = ["rossler"]
+//! metrics = [
+//!   { column = "pos_rmse_m", label = "pos_rmse (mm)", scale = 1000.0, decimals = 2 },
+//!   { column = "thrust_step_mean_n", label = "thrust step (N)", decimals = 3 },
+//! ]
+//! ```
+//!
 //! A page carries the spec's hash (FNV-1a 64 of the file's bytes) and the commit it was made at;
 //! it has no timings, so it does not depend on the machine.
 
@@ -27,6 +38,7 @@ use crate::eval::summary::Summary;
 use crate::eval::sweep::journal::fnv1a64;
 use crate::eval::table;
 use crate::eval::EvalError;
+use crate::scenario::Scenario;
 use crate::Simulation;
 use rayon::prelude::*;
 use serde::Deserialize;
@@ -51,9 +63,44 @@ pub struct Experiment {
     /// `KEY=VALUE` overrides applied to every scenario.
     #[serde(default)]
     pub set: Vec<String>,
-    /// The metric shown: a column name of the metric table (`pos_rmse_m`).
-    pub metric: String,
+    /// How the table is laid out.
+    #[serde(default)]
+    pub layout: Layout,
+    /// The metric a grid shows: a column name of the metric table (`pos_rmse_m`).
+    #[serde(default)]
+    pub metric: Option<String>,
     /// The shown value is the metric times `scale` (1000 for mm from m).
+    #[serde(default = "one")]
+    pub scale: f64,
+    /// Decimals shown (at most 12).
+    #[serde(default = "two")]
+    pub decimals: usize,
+    /// The columns of a `pairs` table, in order.
+    #[serde(default)]
+    pub metrics: Vec<Shown>,
+}
+
+/// The layout of an experiment's table.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Layout {
+    /// One metric: a row per controller, a column per scenario.
+    #[default]
+    Grid,
+    /// A row per scenario × controller (scenario-major), a column per entry of `metrics`.
+    Pairs,
+}
+
+/// One column of a `pairs` table.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Shown {
+    /// A column name of the metric table.
+    pub column: String,
+    /// The header (default: the column name).
+    #[serde(default)]
+    pub label: Option<String>,
+    /// The shown value is the metric times `scale`.
     #[serde(default = "one")]
     pub scale: f64,
     /// Decimals shown (at most 12).
@@ -99,18 +146,65 @@ pub fn parse(name: &str, text: &str) -> Result<Experiment, EvalError> {
     if exp.scenarios.is_empty() {
         return Err(input(name, "scenarios", "names no scenario"));
     }
-    if !(exp.scale.is_finite() && exp.scale > 0.0) {
-        return Err(input(name, "scale", "must be finite and positive"));
-    }
-    if exp.decimals > 12 {
-        return Err(input(name, "decimals", "at most 12"));
-    }
-    if !table::columns(0).iter().any(|c| c.name == exp.metric) {
-        return Err(input(
-            name,
-            "metric",
-            format!("`{}` is not a metric of eval::table", exp.metric),
-        ));
+    let shown = match exp.layout {
+        Layout::Grid => {
+            if !exp.metrics.is_empty() {
+                return Err(input(
+                    name,
+                    "metrics",
+                    "a grid shows `metric`; metrics need layout = \"pairs\"",
+                ));
+            }
+            let column = exp
+                .metric
+                .clone()
+                .ok_or_else(|| input(name, "metric", "a grid needs the metric it shows"))?;
+            vec![(
+                "metric".to_string(),
+                Shown {
+                    column,
+                    label: None,
+                    scale: exp.scale,
+                    decimals: exp.decimals,
+                },
+            )]
+        }
+        Layout::Pairs => {
+            if exp.metric.is_some() {
+                return Err(input(name, "metric", "a pairs table shows `metrics`"));
+            }
+            if exp.metrics.is_empty() {
+                return Err(input(name, "metrics", "names no metric"));
+            }
+            exp.metrics
+                .iter()
+                .enumerate()
+                .map(|(i, m)| (format!("metrics[{i}]"), m.clone()))
+                .collect()
+        }
+    };
+    for (key, m) in &shown {
+        if !(m.scale.is_finite() && m.scale > 0.0) {
+            return Err(input(
+                name,
+                &format!("{key}.scale").replace("metric.", ""),
+                "must be finite and positive",
+            ));
+        }
+        if m.decimals > 12 {
+            return Err(input(
+                name,
+                &format!("{key}.decimals").replace("metric.", ""),
+                "at most 12",
+            ));
+        }
+        if !table::columns(0).iter().any(|c| c.name == m.column) {
+            return Err(input(
+                name,
+                key,
+                format!("`{}` is not a metric of eval::table", m.column),
+            ));
+        }
     }
     Ok(exp)
 }
@@ -137,34 +231,10 @@ pub fn render(name: &str, text: &str, commit: &str) -> Result<Page, EvalError> {
             summarise(&sim, c).map_err(|error| EvalError::Config { origin, error })
         })
         .collect::<Result<_, _>>()?;
-    let column = table::columns(0)
-        .into_iter()
-        .find(|c| c.name == exp.metric)
-        .expect("checked by parse");
-
-    let mut t = String::from("| controller |");
-    for sc in &scenarios {
-        t.push_str(&format!(" `{}` |", sc.name));
-    }
-    t.push_str("\n| --- |");
-    t.push_str(&" --- |".repeat(scenarios.len()));
-    t.push('\n');
-    for (ci, c) in controllers.iter().enumerate() {
-        t.push_str(&format!("| `{c}` |"));
-        for si in 0..scenarios.len() {
-            let s = &summaries[si * controllers.len() + ci];
-            let cell = if !s.completed {
-                format!("lost at {:.2} s", s.sim_s)
-            } else {
-                match column.value(s) {
-                    Some(v) => format!("{:.*}", exp.decimals, v * exp.scale),
-                    None => "-".into(),
-                }
-            };
-            t.push_str(&format!(" {cell} |"));
-        }
-        t.push('\n');
-    }
+    let t = match exp.layout {
+        Layout::Grid => grid(&exp, &scenarios, &controllers, &summaries),
+        Layout::Pairs => pairs_table(&exp, &summaries),
+    };
 
     let command = if exp.quick {
         "neuroquad report --quick"
@@ -187,6 +257,81 @@ pub fn render(name: &str, text: &str, commit: &str) -> Result<Page, EvalError> {
         markdown: md,
         table: t,
     })
+}
+
+fn column(name: &str) -> table::Column {
+    table::columns(0)
+        .into_iter()
+        .find(|c| c.name == name)
+        .expect("checked by parse")
+}
+
+fn cell(s: &Summary, m: &Shown) -> String {
+    match column(&m.column).value(s) {
+        Some(v) => format!("{:.*}", m.decimals, v * m.scale),
+        None => "-".into(),
+    }
+}
+
+fn lost(s: &Summary) -> String {
+    format!("lost at {:.2} s", s.sim_s)
+}
+
+/// One metric: a row per controller, a column per scenario.
+fn grid(
+    exp: &Experiment,
+    scenarios: &[Scenario],
+    controllers: &[String],
+    summaries: &[Summary],
+) -> String {
+    let m = Shown {
+        column: exp.metric.clone().expect("checked by parse"),
+        label: None,
+        scale: exp.scale,
+        decimals: exp.decimals,
+    };
+    let mut t = String::from("| controller |");
+    for sc in scenarios {
+        t.push_str(&format!(" `{}` |", sc.name));
+    }
+    t.push_str("\n| --- |");
+    t.push_str(&" --- |".repeat(scenarios.len()));
+    t.push('\n');
+    for (ci, c) in controllers.iter().enumerate() {
+        t.push_str(&format!("| `{c}` |"));
+        for si in 0..scenarios.len() {
+            let s = &summaries[si * controllers.len() + ci];
+            let shown = if s.completed { cell(s, &m) } else { lost(s) };
+            t.push_str(&format!(" {shown} |"));
+        }
+        t.push('\n');
+    }
+    t
+}
+
+/// A row per scenario × controller, a column per shown metric.
+fn pairs_table(exp: &Experiment, summaries: &[Summary]) -> String {
+    let mut t = String::from("| scenario | controller | completed |");
+    for m in &exp.metrics {
+        t.push_str(&format!(" {} |", m.label.as_deref().unwrap_or(&m.column)));
+    }
+    t.push_str("\n| --- | --- | --- |");
+    t.push_str(&" --- |".repeat(exp.metrics.len()));
+    t.push('\n');
+    for s in summaries {
+        t.push_str(&format!("| `{}` | `{}` |", s.scenario, s.controller));
+        if s.completed {
+            t.push_str(" yes |");
+            for m in &exp.metrics {
+                t.push_str(&format!(" {} |", cell(s, m)));
+            }
+        } else {
+            t.push_str(&format!(" {} |", lost(s)));
+            t.push_str(&" - |".repeat(exp.metrics.len()));
+        }
+        t.push('\n');
+    }
+    t
 }
 
 /// The page without its commit stamp: two pages made from the same spec on code that flies
@@ -259,6 +404,12 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains("scenarios"), "{e}");
+        let pairs = "title = \"t\"\nscenarios = [\"rossler\"]\nlayout = \"pairs\"\n";
+        let e = parse("x", pairs).unwrap_err().to_string();
+        assert!(e.contains("metrics"), "{e}");
+        let bad = format!("{pairs}metrics = [{{ column = \"pos_rmse_m\", decimals = 13 }}]\n");
+        let e = parse("x", &bad).unwrap_err().to_string();
+        assert!(e.contains("metrics[0].decimals"), "{e}");
         let e = parse("x", "titel = \"t\"\n").unwrap_err().to_string();
         assert!(e.contains("titel"), "{e}");
     }
