@@ -105,3 +105,45 @@ fn a_bad_experiment_is_refused_naming_its_key() {
     assert!(err.contains("metric") && err.contains("pos_rmse"), "{err}");
     assert!(!d.join("pages/small.md").exists());
 }
+
+#[test]
+fn a_rows_table_flies_each_row_with_its_own_overrides() {
+    let d = setup("rows");
+    std::fs::write(
+        d.join("experiments/small.toml"),
+        r#"title = "Rows"
+layout = "rows"
+scenarios = ["circle_wind"]
+controllers = ["se3"]
+set = ["duration_s=14"]
+metrics = [{ column = "pos_rmse_m", scale = 1000.0, decimals = 6 }]
+rows = [
+  { label = "light drag", set = ["plant.cd=0.01"] },
+  { label = "heavy drag", set = ["plant.cd=0.1"] },
+  { label = "light drag again", set = ["plant.cd=0.01"] },
+]
+"#,
+    )
+    .unwrap();
+    let (code, _, err) = report(&d, &["--commit", "c"]);
+    assert_eq!(code, Some(0), "{err}");
+    let page = std::fs::read_to_string(d.join("pages/small.md")).unwrap();
+    let value = |label: &str| {
+        page.lines()
+            .find(|l| l.starts_with(&format!("| {label} |")))
+            .unwrap_or_else(|| panic!("no row {label}: {page}"))
+            .split('|')
+            .nth(2)
+            .unwrap()
+            .trim()
+            .to_string()
+    };
+    // More drag in the same wind pushes se3 further off the circle; the same row twice is the
+    // same number.
+    let (light, heavy) = (value("light drag"), value("heavy drag"));
+    assert!(
+        heavy.parse::<f64>().unwrap() > light.parse::<f64>().unwrap(),
+        "{page}"
+    );
+    assert_eq!(light, value("light drag again"));
+}

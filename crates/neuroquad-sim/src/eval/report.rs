@@ -3,7 +3,9 @@
 //! [`render`] flies every scenario × controller pair (summaries only, in parallel, collected in
 //! pair order) and lays the results out as a Markdown table: `layout = "grid"` (the default)
 //! shows one metric with the controllers as rows and the scenarios as columns; `layout =
-//! "pairs"` one row per scenario × controller with a column per entry of `metrics`. Runs are bit-deterministic, so a page regenerated from the same spec on the
+//! "pairs"` one row per scenario × controller with a column per entry of `metrics`; `layout =
+//! "rows"` one row per entry of `rows` (a label and its own `KEY=VALUE` overrides: an ablation,
+//! a belief table) with a column per scenario × controller × metric. Runs are bit-deterministic, so a page regenerated from the same spec on the
 //! same code is the same bytes: [`same_page`] compares two pages ignoring only the commit stamp,
 //! which is how a committed page is checked against its spec.
 //!
@@ -75,9 +77,23 @@ pub struct Experiment {
     /// Decimals shown (at most 12).
     #[serde(default = "two")]
     pub decimals: usize,
-    /// The columns of a `pairs` table, in order.
+    /// The columns of a `pairs` or `rows` table, in order.
     #[serde(default)]
     pub metrics: Vec<Shown>,
+    /// The rows of a `rows` table: each flies every scenario × controller with its overrides.
+    #[serde(default)]
+    pub rows: Vec<Row>,
+}
+
+/// One row of a `rows` table.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Row {
+    /// The row's label (first column).
+    pub label: String,
+    /// `KEY=VALUE` overrides for this row, after the experiment's own `set`.
+    #[serde(default)]
+    pub set: Vec<String>,
 }
 
 /// The layout of an experiment's table.
@@ -89,6 +105,8 @@ pub enum Layout {
     Grid,
     /// A row per scenario × controller (scenario-major), a column per entry of `metrics`.
     Pairs,
+    /// A row per entry of `rows`, a column per scenario × controller × entry of `metrics`.
+    Rows,
 }
 
 /// One column of a `pairs` table.
@@ -169,9 +187,16 @@ pub fn parse(name: &str, text: &str) -> Result<Experiment, EvalError> {
                 },
             )]
         }
-        Layout::Pairs => {
+        Layout::Pairs | Layout::Rows => {
             if exp.metric.is_some() {
-                return Err(input(name, "metric", "a pairs table shows `metrics`"));
+                return Err(input(name, "metric", "this layout shows `metrics`"));
+            }
+            if (exp.layout == Layout::Rows) == exp.rows.is_empty() {
+                return Err(input(
+                    name,
+                    "rows",
+                    "rows go with layout = \"rows\", and that layout needs them",
+                ));
             }
             if exp.metrics.is_empty() {
                 return Err(input(name, "metrics", "names no metric"));
@@ -217,9 +242,25 @@ pub fn spec_hash(text: &str) -> String {
 /// Fly the experiment `name` (its file's `text`) and lay out its page, stamped with `commit`.
 pub fn render(name: &str, text: &str, commit: &str) -> Result<Page, EvalError> {
     let exp = parse(name, text)?;
-    let scenarios = compare::load_scenarios(&exp.scenarios, &exp.set)?;
     let controllers = compare::controllers(&exp.controllers)?;
-    let pairs = compare::pairs(&scenarios, &controllers);
+    let row_sets: Vec<Vec<String>> = if exp.layout == Layout::Rows {
+        exp.rows
+            .iter()
+            .map(|r| exp.set.iter().chain(&r.set).cloned().collect())
+            .collect()
+    } else {
+        vec![exp.set.clone()]
+    };
+    // Every row's scenarios are loaded (and so checked) before anything flies.
+    let row_scenarios: Vec<Vec<Scenario>> = row_sets
+        .iter()
+        .map(|set| compare::load_scenarios(&exp.scenarios, set))
+        .collect::<Result<_, _>>()?;
+    let scenarios = &row_scenarios[0];
+    let pairs: Vec<(&Scenario, &str)> = row_scenarios
+        .iter()
+        .flat_map(|scs| compare::pairs(scs, &controllers))
+        .collect();
     let summaries: Vec<Summary> = pairs
         .par_iter()
         .map(|&(sc, c)| {
@@ -232,8 +273,9 @@ pub fn render(name: &str, text: &str, commit: &str) -> Result<Page, EvalError> {
         })
         .collect::<Result<_, _>>()?;
     let t = match exp.layout {
-        Layout::Grid => grid(&exp, &scenarios, &controllers, &summaries),
+        Layout::Grid => grid(&exp, scenarios, &controllers, &summaries),
         Layout::Pairs => pairs_table(&exp, &summaries),
+        Layout::Rows => rows_table(&exp, scenarios, &controllers, &summaries),
     };
 
     let command = if exp.quick {
@@ -334,6 +376,49 @@ fn pairs_table(exp: &Experiment, summaries: &[Summary]) -> String {
     t
 }
 
+/// A row per entry of `rows`, a column per scenario × controller × metric.
+fn rows_table(
+    exp: &Experiment,
+    scenarios: &[Scenario],
+    controllers: &[String],
+    summaries: &[Summary],
+) -> String {
+    let several = controllers.len() > 1;
+    let mut t = String::from("| variant |");
+    for sc in scenarios {
+        for c in controllers {
+            for m in &exp.metrics {
+                let label = m.label.as_deref().unwrap_or(&m.column);
+                if several {
+                    t.push_str(&format!(" `{}`, `{c}`: {label} |", sc.name));
+                } else {
+                    t.push_str(&format!(" `{}`: {label} |", sc.name));
+                }
+            }
+        }
+    }
+    let cols = scenarios.len() * controllers.len() * exp.metrics.len();
+    t.push_str("\n| --- |");
+    t.push_str(&" --- |".repeat(cols));
+    t.push('\n');
+    let per_row = scenarios.len() * controllers.len();
+    for (ri, row) in exp.rows.iter().enumerate() {
+        t.push_str(&format!("| {} |", row.label.replace('|', "\\|")));
+        for s in &summaries[ri * per_row..(ri + 1) * per_row] {
+            for (mi, m) in exp.metrics.iter().enumerate() {
+                let shown = match (s.completed, mi) {
+                    (true, _) => cell(s, m),
+                    (false, 0) => lost(s),
+                    (false, _) => "-".into(),
+                };
+                t.push_str(&format!(" {shown} |"));
+            }
+        }
+        t.push('\n');
+    }
+    t
+}
+
 /// The page without its commit stamp: two pages made from the same spec on code that flies
 /// the same are equal here whatever commit each was made at.
 fn unstamped(page: &str) -> String {
@@ -410,6 +495,12 @@ mod tests {
         let bad = format!("{pairs}metrics = [{{ column = \"pos_rmse_m\", decimals = 13 }}]\n");
         let e = parse("x", &bad).unwrap_err().to_string();
         assert!(e.contains("metrics[0].decimals"), "{e}");
+        let rows = format!(
+            "{pairs}metrics = [{{ column = \"pos_rmse_m\" }}]\nrows = [{{ label = \"a\" }}]\n"
+        );
+        let e = parse("x", &rows).unwrap_err().to_string();
+        assert!(e.contains("rows"), "{e}");
+        assert!(parse("x", &rows.replace("\"pairs\"", "\"rows\"")).is_ok());
         let e = parse("x", "titel = \"t\"\n").unwrap_err().to_string();
         assert!(e.contains("titel"), "{e}");
     }
