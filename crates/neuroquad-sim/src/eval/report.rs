@@ -83,6 +83,9 @@ pub struct Experiment {
     /// The rows of a `rows` table: each flies every scenario × controller with its overrides.
     #[serde(default)]
     pub rows: Vec<Row>,
+    /// The header of a `rows` table's first column (default `variant`).
+    #[serde(default)]
+    pub row_header: Option<String>,
 }
 
 /// One row of a `rows` table.
@@ -384,7 +387,7 @@ fn rows_table(
     summaries: &[Summary],
 ) -> String {
     let several = controllers.len() > 1;
-    let mut t = String::from("| variant |");
+    let mut t = format!("| {} |", exp.row_header.as_deref().unwrap_or("variant"));
     for sc in scenarios {
         for c in controllers {
             for m in &exp.metrics {
