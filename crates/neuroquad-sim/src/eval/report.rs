@@ -97,6 +97,10 @@ pub struct Row {
     /// `KEY=VALUE` overrides for this row, after the experiment's own `set`.
     #[serde(default)]
     pub set: Vec<String>,
+    /// The controller this row flies, when rows differ in controller (then every row names
+    /// one and the experiment's `controllers` is empty).
+    #[serde(default)]
+    pub controller: Option<String>,
 }
 
 /// The layout of an experiment's table.
@@ -194,6 +198,14 @@ pub fn parse(name: &str, text: &str) -> Result<Experiment, EvalError> {
             if exp.metric.is_some() {
                 return Err(input(name, "metric", "this layout shows `metrics`"));
             }
+            let named = exp.rows.iter().filter(|r| r.controller.is_some()).count();
+            if named > 0 && (named < exp.rows.len() || !exp.controllers.is_empty()) {
+                return Err(input(
+                    name,
+                    "rows",
+                    "when a row names its controller, every row does and `controllers` is empty",
+                ));
+            }
             if (exp.layout == Layout::Rows) == exp.rows.is_empty() {
                 return Err(input(
                     name,
@@ -226,7 +238,7 @@ pub fn parse(name: &str, text: &str) -> Result<Experiment, EvalError> {
                 "at most 12",
             ));
         }
-        if !table::columns(0).iter().any(|c| c.name == m.column) {
+        if !known_columns().iter().any(|c| c.name == m.column) {
             return Err(input(
                 name,
                 key,
@@ -245,7 +257,20 @@ pub fn spec_hash(text: &str) -> String {
 /// Fly the experiment `name` (its file's `text`) and lay out its page, stamped with `commit`.
 pub fn render(name: &str, text: &str, commit: &str) -> Result<Page, EvalError> {
     let exp = parse(name, text)?;
-    let controllers = compare::controllers(&exp.controllers)?;
+    let own = exp.rows.iter().all(|r| r.controller.is_some()) && !exp.rows.is_empty();
+    let controllers = if own {
+        Vec::new()
+    } else {
+        compare::controllers(&exp.controllers)?
+    };
+    let row_controllers: Vec<Vec<String>> = if own {
+        exp.rows
+            .iter()
+            .map(|r| compare::controllers(&[r.controller.clone().expect("checked")]))
+            .collect::<Result<_, _>>()?
+    } else {
+        Vec::new()
+    };
     let row_sets: Vec<Vec<String>> = if exp.layout == Layout::Rows {
         exp.rows
             .iter()
@@ -262,7 +287,8 @@ pub fn render(name: &str, text: &str, commit: &str) -> Result<Page, EvalError> {
     let scenarios = &row_scenarios[0];
     let pairs: Vec<(&Scenario, &str)> = row_scenarios
         .iter()
-        .flat_map(|scs| compare::pairs(scs, &controllers))
+        .enumerate()
+        .flat_map(|(i, scs)| compare::pairs(scs, row_controllers.get(i).unwrap_or(&controllers)))
         .collect();
     let summaries: Vec<Summary> = pairs
         .par_iter()
@@ -304,8 +330,17 @@ pub fn render(name: &str, text: &str, commit: &str) -> Result<Page, EvalError> {
     })
 }
 
+/// Every column a page may show: the metrics, with the first mass phases and laps spelled out
+/// (`mass_phases[1].thrust_mean_n`, `lap_rmse_m[9]`).
+fn known_columns() -> Vec<table::Column> {
+    table::columns_with_laps(MAX_PHASES, MAX_LAPS)
+}
+
+const MAX_PHASES: usize = 16;
+const MAX_LAPS: usize = 100;
+
 fn column(name: &str) -> table::Column {
-    table::columns(0)
+    known_columns()
         .into_iter()
         .find(|c| c.name == name)
         .expect("checked by parse")
@@ -386,6 +421,12 @@ fn rows_table(
     controllers: &[String],
     summaries: &[Summary],
 ) -> String {
+    // Rows that name their own controller fly one pair per scenario.
+    let controllers: &[String] = if controllers.is_empty() {
+        &[String::new()][..]
+    } else {
+        controllers
+    };
     let several = controllers.len() > 1;
     let mut t = format!("| {} |", exp.row_header.as_deref().unwrap_or("variant"));
     for sc in scenarios {
@@ -394,6 +435,8 @@ fn rows_table(
                 let label = m.label.as_deref().unwrap_or(&m.column);
                 if several {
                     t.push_str(&format!(" `{}`, `{c}`: {label} |", sc.name));
+                } else if scenarios.len() == 1 {
+                    t.push_str(&format!(" {label} |"));
                 } else {
                     t.push_str(&format!(" `{}`: {label} |", sc.name));
                 }
@@ -504,6 +547,12 @@ mod tests {
         let e = parse("x", &rows).unwrap_err().to_string();
         assert!(e.contains("rows"), "{e}");
         assert!(parse("x", &rows.replace("\"pairs\"", "\"rows\"")).is_ok());
+        let mixed = rows.replace("\"pairs\"", "\"rows\"").replace(
+            "rows = [{ label = \"a\" }]",
+            "rows = [{ label = \"a\", controller = \"se3\" }, { label = \"b\" }]",
+        );
+        let e = parse("x", &mixed).unwrap_err().to_string();
+        assert!(e.contains("every row"), "{e}");
         let e = parse("x", "titel = \"t\"\n").unwrap_err().to_string();
         assert!(e.contains("titel"), "{e}");
     }
