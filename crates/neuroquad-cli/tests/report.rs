@@ -147,3 +147,19 @@ rows = [
     );
     assert_eq!(light, value("light drag again"));
 }
+
+#[test]
+fn a_hand_written_page_of_the_same_name_is_never_overwritten() {
+    let d = setup("own");
+    std::fs::write(d.join("pages/small.md"), "# my notes\n").unwrap();
+    let (code, _, err) = report(&d, &["--quick"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("small.md") && err.contains("not a generated page"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(d.join("pages/small.md")).unwrap(),
+        "# my notes\n"
+    );
+}

@@ -83,12 +83,36 @@ pub fn run(args: ReportArgs) -> Result<ExitCode> {
             chosen.push((name, text));
         }
     }
+    // A page is only ever replaced by a page: a hand-written file of the same name is the
+    // user's, so it is refused (before anything flies or is written), never overwritten.
+    for (name, _) in &chosen {
+        let path = args.out.join(format!("{name}.md"));
+        if let Ok(have) = std::fs::read_to_string(&path) {
+            if !args.check && !report::is_generated(&have) {
+                return Err(InputError(format!(
+                    "experiments/{name}.toml: {} exists and is not a generated page; \
+                     rename the experiment or move the file",
+                    path.display()
+                ))
+                .into());
+            }
+        }
+    }
     let mut readme = std::fs::read_to_string(&args.readme).ok();
     let readme_before = readme.clone();
     let mut stale = Vec::new();
+    let mut pages = Vec::new();
     for (name, text) in chosen {
         let page = report::render(name, text, &stamp)?;
-        let path = args.out.join(format!("{name}.md"));
+        if let Some(doc) = readme.as_deref() {
+            if let Some(next) = report::splice(doc, name, &page.table) {
+                readme = Some(next);
+            }
+        }
+        pages.push(page);
+    }
+    for page in &pages {
+        let path = args.out.join(format!("{}.md", page.name));
         let have = std::fs::read_to_string(&path).unwrap_or_default();
         if args.check {
             if !report::same_page(&have, &page.markdown) {
@@ -97,11 +121,6 @@ pub fn run(args: ReportArgs) -> Result<ExitCode> {
         } else {
             write_atomic(&path, page.markdown.as_bytes())?;
             println!("wrote {}", path.display());
-        }
-        if let Some(doc) = readme.as_deref() {
-            if let Some(next) = report::splice(doc, name, &page.table) {
-                readme = Some(next);
-            }
         }
     }
     if readme != readme_before {
