@@ -174,7 +174,7 @@ enum NqControllerKind
     NQ_CONTROLLER_KIND_SE3 = 3,
     // `se3-tuned`: the SE(3) law with jerk and snap feed-forward, anti-windup integral, a
     // predictor over the believed delay and a partial inversion of the believed rotor lag,
-    // gains tuned automatically (issue 9's baseline).
+    // gains tuned automatically (the strong baseline).
     NQ_CONTROLLER_KIND_SE3_TUNED = 4,
     // `neural-smc-vehicle`: the paper's law made to fly a real vehicle (the core's
     // `NeuralSmcConfig::vehicle()`: delay and lag compensation over the believed actuators,
@@ -215,7 +215,7 @@ enum NqAngleLaw
   : uint32_t
 #endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
  {
-    // Block D's rows solved at step k and held one step (DESIGN.md's prototype).
+    // Block D's rows solved at step k and held one step (the simple law).
     NQ_ANGLE_LAW_HELD_ONE_STEP = 0,
     // Reference-acceleration feed-forward over the look-ahead window (the default).
     NQ_ANGLE_LAW_LOOK_AHEAD = 1,

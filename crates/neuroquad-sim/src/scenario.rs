@@ -1,5 +1,5 @@
 //! Scenarios: the TOML schema a user writes, its validation, and the paper's two experiments as
-//! built-ins (Section IV; DESIGN.md section 6).
+//! built-ins (Section IV; `docs/src/design/paper.md`).
 //!
 //! Every table denies unknown keys, so a typo (`mas_kg`) is an error naming the key rather than
 //! a silently ignored setting. [`Scenario::validate`] then checks values (signs, ranges, hover
@@ -578,7 +578,7 @@ pub struct Builtin {
 /// The built-in scenarios, compiled in so `neuroquad reproduce` needs no files: the paper's
 /// experiments, then the same experiments on the vehicle a lab would fly (`_real`: motor lag,
 /// transport delay, mocap and IMU through the EKF, a controller model 10 % off), then
-/// `circle_fast` (issue 9: ten laps of a fast circle, scored per lap).
+/// `circle_fast` (ten laps of a fast circle, scored per lap).
 pub const BUILTINS: [Builtin; 5] = [
     Builtin {
         name: "rossler",

@@ -1,8 +1,8 @@
-//! The sensors between the plant and the flight software (DESIGN.md section 2: plant ->
-//! sensors -> estimator -> controller): what the vehicle can know about itself. Each is a model
-//! with its own parameters (from `[sensors]`), validation and random streams, sampled at RK4
-//! sub-step ends inside the control period; the estimator ([`crate::runner::estimation`])
-//! turns their readings into the state the controller receives.
+//! The sensors between the plant and the flight software (plant -> sensors -> estimator
+//! -> controller; `docs/src/design/actuators-sensors.md`): what the vehicle can know about itself.
+//! Each is a model with its own parameters (from `[sensors]`), validation and random streams,
+//! sampled at RK4 sub-step ends inside the control period; the estimator
+//! ([`crate::runner::estimation`]) turns their readings into the state the controller receives.
 //!
 //! | sensor | module | what it models | `[sensors]` keys |
 //! | --- | --- | --- | --- |
@@ -28,7 +28,7 @@
 //! sensor at once: the white noise, the IMU's noise densities, bias random walks and turn-on
 //! biases, the position frames' and the mocap attitude's standard deviations (the EKF is told
 //! the scaled IMU numbers, as it is told the unscaled ones). One key, so a sweep or the
-//! robustness frontier varies "the sensors are k times worse" as one number (issue 9).
+//! robustness frontier varies "the sensors are k times worse" as one number.
 //!
 //! Seeds: the white noise keeps its stream (`stream::SENSORS`); the IMU, the position noise, the
 //! attitude noise and the dropouts each have their own ([`crate::runner::stream`]), so adding a

@@ -1,0 +1,570 @@
+//! Experiments declared once, results generated: an experiment file (`experiments/*.toml`)
+//! names scenarios, controllers, overrides and one metric of the [metric table](crate::eval::table);
+//! [`render`] flies every scenario × controller pair (summaries only, in parallel, collected in
+//! pair order) and lays the results out as a Markdown table: `layout = "grid"` (the default)
+//! shows one metric with the controllers as rows and the scenarios as columns; `layout =
+//! "pairs"` one row per scenario × controller with a column per entry of `metrics`; `layout =
+//! "rows"` one row per entry of `rows` (a label and its own `KEY=VALUE` overrides: an ablation,
+//! a belief table) with a column per scenario × controller × metric. Runs are bit-deterministic, so a page regenerated from the same spec on the
+//! same code is the same bytes: [`same_page`] compares two pages ignoring only the commit stamp,
+//! which is how a committed page is checked against its spec.
+//!
+//! ```toml
+//! title = "Headline"
+//! description = "Position RMSE in mm after the settle window."
+//! quick = true                      # regenerated and checked by `neuroquad report --quick`
+//! scenarios = ["rossler", "circle_wind"]
+//! controllers = []                  # every controller (`controllers::NAMES`)
+//! set = []                          # KEY=VALUE overrides applied to every scenario
+//! metric = "pos_rmse_m"             # a column of eval::table
+//! scale = 1000.0                    # shown value = metric x scale
+//! decimals = 2
+//! ```
+//!
+//! ```toml
+//! title = "Every controller"
+//! layout = "pairs"
+//! scenarios = ["rossler"]
+//! metrics = [
+//!   { column = "pos_rmse_m", label = "pos_rmse (mm)", scale = 1000.0, decimals = 2 },
+//!   { column = "thrust_step_mean_n", label = "thrust step (N)", decimals = 3 },
+//! ]
+//! ```
+//!
+//! A page carries the spec's hash (FNV-1a 64 of the file's bytes) and the commit it was made at;
+//! it has no timings, so it does not depend on the machine.
+
+use crate::eval::compare;
+use crate::eval::run::summarise;
+use crate::eval::summary::Summary;
+use crate::eval::sweep::journal::fnv1a64;
+use crate::eval::table;
+use crate::eval::EvalError;
+use crate::scenario::Scenario;
+use crate::Simulation;
+use rayon::prelude::*;
+use serde::Deserialize;
+
+/// One experiment, as its file declares it.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Experiment {
+    /// The page's title.
+    pub title: String,
+    /// A paragraph under the title: what the table shows.
+    #[serde(default)]
+    pub description: String,
+    /// Quick experiments are regenerated and checked by `neuroquad report --quick` (and CI).
+    #[serde(default)]
+    pub quick: bool,
+    /// Built-in names or scenario files, in column order.
+    pub scenarios: Vec<String>,
+    /// Controllers in row order; empty for every controller.
+    #[serde(default)]
+    pub controllers: Vec<String>,
+    /// `KEY=VALUE` overrides applied to every scenario.
+    #[serde(default)]
+    pub set: Vec<String>,
+    /// How the table is laid out.
+    #[serde(default)]
+    pub layout: Layout,
+    /// The metric a grid shows: a column name of the metric table (`pos_rmse_m`).
+    #[serde(default)]
+    pub metric: Option<String>,
+    /// The shown value is the metric times `scale` (1000 for mm from m).
+    #[serde(default = "one")]
+    pub scale: f64,
+    /// Decimals shown (at most 12).
+    #[serde(default = "two")]
+    pub decimals: usize,
+    /// The columns of a `pairs` or `rows` table, in order.
+    #[serde(default)]
+    pub metrics: Vec<Shown>,
+    /// The rows of a `rows` table: each flies every scenario × controller with its overrides.
+    #[serde(default)]
+    pub rows: Vec<Row>,
+    /// The header of a `rows` table's first column (default `variant`).
+    #[serde(default)]
+    pub row_header: Option<String>,
+}
+
+/// One row of a `rows` table.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Row {
+    /// The row's label (first column).
+    pub label: String,
+    /// `KEY=VALUE` overrides for this row, after the experiment's own `set`.
+    #[serde(default)]
+    pub set: Vec<String>,
+    /// The controller this row flies, when rows differ in controller (then every row names
+    /// one and the experiment's `controllers` is empty).
+    #[serde(default)]
+    pub controller: Option<String>,
+}
+
+/// The layout of an experiment's table.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Layout {
+    /// One metric: a row per controller, a column per scenario.
+    #[default]
+    Grid,
+    /// A row per scenario × controller (scenario-major), a column per entry of `metrics`.
+    Pairs,
+    /// A row per entry of `rows`, a column per scenario × controller × entry of `metrics`.
+    Rows,
+}
+
+/// One column of a `pairs` table.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Shown {
+    /// A column name of the metric table.
+    pub column: String,
+    /// The header (default: the column name).
+    #[serde(default)]
+    pub label: Option<String>,
+    /// The shown value is the metric times `scale`.
+    #[serde(default = "one")]
+    pub scale: f64,
+    /// Decimals shown (at most 12); without it, the comparison's format (four decimals,
+    /// scientific notation below 1e-3: `compare::md_num`).
+    #[serde(default)]
+    pub decimals: Option<usize>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn two() -> usize {
+    2
+}
+
+/// A generated page.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Page {
+    /// The experiment's name (its file stem).
+    pub name: String,
+    /// The whole page.
+    pub markdown: String,
+    /// The table alone (what a README block shows).
+    pub table: String,
+}
+
+fn input(name: &str, key: &str, reason: impl Into<String>) -> EvalError {
+    EvalError::Input {
+        key: format!("experiments/{name}.toml: {key}"),
+        reason: reason.into(),
+    }
+}
+
+/// Parse an experiment file's text; errors name the key.
+pub fn parse(name: &str, text: &str) -> Result<Experiment, EvalError> {
+    let value: toml::Value = text
+        .parse()
+        .map_err(|e: toml::de::Error| input(name, "syntax", e.message().trim().to_string()))?;
+    let exp: Experiment = serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        input(name, &path, e.into_inner().to_string())
+    })?;
+    if exp.scenarios.is_empty() {
+        return Err(input(name, "scenarios", "names no scenario"));
+    }
+    let shown = match exp.layout {
+        Layout::Grid => {
+            if !exp.metrics.is_empty() {
+                return Err(input(
+                    name,
+                    "metrics",
+                    "a grid shows `metric`; metrics need layout = \"pairs\"",
+                ));
+            }
+            let column = exp
+                .metric
+                .clone()
+                .ok_or_else(|| input(name, "metric", "a grid needs the metric it shows"))?;
+            vec![(
+                "metric".to_string(),
+                Shown {
+                    column,
+                    label: None,
+                    scale: exp.scale,
+                    decimals: Some(exp.decimals),
+                },
+            )]
+        }
+        Layout::Pairs | Layout::Rows => {
+            if exp.metric.is_some() {
+                return Err(input(name, "metric", "this layout shows `metrics`"));
+            }
+            let named = exp.rows.iter().filter(|r| r.controller.is_some()).count();
+            if named > 0 && (named < exp.rows.len() || !exp.controllers.is_empty()) {
+                return Err(input(
+                    name,
+                    "rows",
+                    "when a row names its controller, every row does and `controllers` is empty",
+                ));
+            }
+            if (exp.layout == Layout::Rows) == exp.rows.is_empty() {
+                return Err(input(
+                    name,
+                    "rows",
+                    "rows go with layout = \"rows\", and that layout needs them",
+                ));
+            }
+            if exp.metrics.is_empty() {
+                return Err(input(name, "metrics", "names no metric"));
+            }
+            exp.metrics
+                .iter()
+                .enumerate()
+                .map(|(i, m)| (format!("metrics[{i}]"), m.clone()))
+                .collect()
+        }
+    };
+    for (key, m) in &shown {
+        if !(m.scale.is_finite() && m.scale > 0.0) {
+            return Err(input(
+                name,
+                &format!("{key}.scale").replace("metric.", ""),
+                "must be finite and positive",
+            ));
+        }
+        if m.decimals.is_some_and(|d| d > 12) {
+            return Err(input(
+                name,
+                &format!("{key}.decimals").replace("metric.", ""),
+                "at most 12",
+            ));
+        }
+        if !known_columns().iter().any(|c| c.name == m.column) {
+            return Err(input(
+                name,
+                key,
+                format!("`{}` is not a metric of eval::table", m.column),
+            ));
+        }
+    }
+    Ok(exp)
+}
+
+/// The spec's hash: FNV-1a 64 of its bytes, 16 hex digits.
+pub fn spec_hash(text: &str) -> String {
+    format!("{:016x}", fnv1a64(text.as_bytes()))
+}
+
+/// Fly the experiment `name` (its file's `text`) and lay out its page, stamped with `commit`.
+pub fn render(name: &str, text: &str, commit: &str) -> Result<Page, EvalError> {
+    let exp = parse(name, text)?;
+    let own = exp.rows.iter().all(|r| r.controller.is_some()) && !exp.rows.is_empty();
+    let controllers = if own {
+        Vec::new()
+    } else {
+        compare::controllers(&exp.controllers)?
+    };
+    let row_controllers: Vec<Vec<String>> = if own {
+        exp.rows
+            .iter()
+            .map(|r| compare::controllers(&[r.controller.clone().expect("checked")]))
+            .collect::<Result<_, _>>()?
+    } else {
+        Vec::new()
+    };
+    let row_sets: Vec<Vec<String>> = if exp.layout == Layout::Rows {
+        exp.rows
+            .iter()
+            .map(|r| exp.set.iter().chain(&r.set).cloned().collect())
+            .collect()
+    } else {
+        vec![exp.set.clone()]
+    };
+    // Every row's scenarios are loaded (and so checked) before anything flies.
+    let row_scenarios: Vec<Vec<Scenario>> = row_sets
+        .iter()
+        .map(|set| compare::load_scenarios(&exp.scenarios, set))
+        .collect::<Result<_, _>>()?;
+    let scenarios = &row_scenarios[0];
+    let pairs: Vec<(&Scenario, &str)> = row_scenarios
+        .iter()
+        .enumerate()
+        .flat_map(|(i, scs)| compare::pairs(scs, row_controllers.get(i).unwrap_or(&controllers)))
+        .collect();
+    let summaries: Vec<Summary> = pairs
+        .par_iter()
+        .map(|&(sc, c)| {
+            let origin = sc.name.clone();
+            let sim = Simulation::new(sc.clone()).map_err(|error| EvalError::Config {
+                origin: origin.clone(),
+                error,
+            })?;
+            summarise(&sim, c).map_err(|error| EvalError::Config { origin, error })
+        })
+        .collect::<Result<_, _>>()?;
+    let t = match exp.layout {
+        Layout::Grid => grid(&exp, scenarios, &controllers, &summaries),
+        Layout::Pairs => pairs_table(&exp, &summaries),
+        Layout::Rows => rows_table(&exp, scenarios, &controllers, &summaries),
+    };
+
+    let command = if exp.quick {
+        "neuroquad report --quick"
+    } else {
+        "neuroquad report"
+    };
+    let mut md = format!("# {}\n\n", exp.title);
+    if !exp.description.trim().is_empty() {
+        md.push_str(exp.description.trim());
+        md.push_str("\n\n");
+    }
+    md.push_str(&t);
+    md.push_str(&format!(
+        "\nGenerated by `{command}` from `experiments/{name}.toml` (spec `{}`) at commit \
+         `{commit}`; do not edit by hand.\n",
+        spec_hash(text)
+    ));
+    Ok(Page {
+        name: name.to_string(),
+        markdown: md,
+        table: t,
+    })
+}
+
+/// Every column a page may show: the metrics, with the first mass phases and laps spelled out
+/// (`mass_phases[1].thrust_mean_n`, `lap_rmse_m[9]`).
+fn known_columns() -> Vec<table::Column> {
+    table::columns_with_laps(MAX_PHASES, MAX_LAPS)
+}
+
+const MAX_PHASES: usize = 16;
+const MAX_LAPS: usize = 100;
+
+fn column(name: &str) -> table::Column {
+    known_columns()
+        .into_iter()
+        .find(|c| c.name == name)
+        .expect("checked by parse")
+}
+
+fn cell(s: &Summary, m: &Shown) -> String {
+    match column(&m.column).value(s) {
+        Some(v) => match m.decimals {
+            Some(d) => format!("{:.*}", d, v * m.scale),
+            None => compare::md_num(Some(v * m.scale)),
+        },
+        None => "-".into(),
+    }
+}
+
+fn lost(s: &Summary) -> String {
+    format!("lost at {:.2} s", s.sim_s)
+}
+
+/// One metric: a row per controller, a column per scenario.
+fn grid(
+    exp: &Experiment,
+    scenarios: &[Scenario],
+    controllers: &[String],
+    summaries: &[Summary],
+) -> String {
+    let m = Shown {
+        column: exp.metric.clone().expect("checked by parse"),
+        label: None,
+        scale: exp.scale,
+        decimals: Some(exp.decimals),
+    };
+    let mut t = String::from("| controller |");
+    for sc in scenarios {
+        t.push_str(&format!(" `{}` |", sc.name));
+    }
+    t.push_str("\n| --- |");
+    t.push_str(&" --- |".repeat(scenarios.len()));
+    t.push('\n');
+    for (ci, c) in controllers.iter().enumerate() {
+        t.push_str(&format!("| `{c}` |"));
+        for si in 0..scenarios.len() {
+            let s = &summaries[si * controllers.len() + ci];
+            let shown = if s.completed { cell(s, &m) } else { lost(s) };
+            t.push_str(&format!(" {shown} |"));
+        }
+        t.push('\n');
+    }
+    t
+}
+
+/// A row per scenario × controller, a column per shown metric.
+fn pairs_table(exp: &Experiment, summaries: &[Summary]) -> String {
+    let mut t = String::from("| scenario | controller | completed |");
+    for m in &exp.metrics {
+        t.push_str(&format!(" {} |", m.label.as_deref().unwrap_or(&m.column)));
+    }
+    t.push_str("\n| --- | --- | --- |");
+    t.push_str(&" --- |".repeat(exp.metrics.len()));
+    t.push('\n');
+    for s in summaries {
+        t.push_str(&format!("| `{}` | `{}` |", s.scenario, s.controller));
+        if s.completed {
+            t.push_str(" yes |");
+            for m in &exp.metrics {
+                t.push_str(&format!(" {} |", cell(s, m)));
+            }
+        } else {
+            t.push_str(&format!(" {} |", lost(s)));
+            t.push_str(&" - |".repeat(exp.metrics.len()));
+        }
+        t.push('\n');
+    }
+    t
+}
+
+/// A row per entry of `rows`, a column per scenario × controller × metric.
+fn rows_table(
+    exp: &Experiment,
+    scenarios: &[Scenario],
+    controllers: &[String],
+    summaries: &[Summary],
+) -> String {
+    // Rows that name their own controller fly one pair per scenario.
+    let controllers: &[String] = if controllers.is_empty() {
+        &[String::new()][..]
+    } else {
+        controllers
+    };
+    let several = controllers.len() > 1;
+    let mut t = format!("| {} |", exp.row_header.as_deref().unwrap_or("variant"));
+    for sc in scenarios {
+        for c in controllers {
+            for m in &exp.metrics {
+                let label = m.label.as_deref().unwrap_or(&m.column);
+                if several {
+                    t.push_str(&format!(" `{}`, `{c}`: {label} |", sc.name));
+                } else if scenarios.len() == 1 {
+                    t.push_str(&format!(" {label} |"));
+                } else {
+                    t.push_str(&format!(" `{}`: {label} |", sc.name));
+                }
+            }
+        }
+    }
+    let cols = scenarios.len() * controllers.len() * exp.metrics.len();
+    t.push_str("\n| --- |");
+    t.push_str(&" --- |".repeat(cols));
+    t.push('\n');
+    let per_row = scenarios.len() * controllers.len();
+    for (ri, row) in exp.rows.iter().enumerate() {
+        t.push_str(&format!("| {} |", row.label.replace('|', "\\|")));
+        for s in &summaries[ri * per_row..(ri + 1) * per_row] {
+            for (mi, m) in exp.metrics.iter().enumerate() {
+                let shown = match (s.completed, mi) {
+                    (true, _) => cell(s, m),
+                    (false, 0) => lost(s),
+                    (false, _) => "-".into(),
+                };
+                t.push_str(&format!(" {shown} |"));
+            }
+        }
+        t.push('\n');
+    }
+    t
+}
+
+/// The page without its commit stamp: two pages made from the same spec on code that flies
+/// the same are equal here whatever commit each was made at.
+fn unstamped(page: &str) -> String {
+    match page.rfind(" at commit `") {
+        Some(i) => match page[i + 12..].find('`') {
+            Some(j) => format!("{}{}", &page[..i], &page[i + 12 + j + 1..]),
+            None => page.to_string(),
+        },
+        None => page.to_string(),
+    }
+}
+
+/// Whether `page` is a page [`render`] made (its stamp line), so that writing over it loses
+/// nothing a person wrote.
+pub fn is_generated(page: &str) -> bool {
+    page.lines()
+        .any(|l| l.starts_with("Generated by `neuroquad report") && l.contains("do not edit"))
+}
+
+/// Whether two pages agree in everything but the commit they were made at.
+pub fn same_page(a: &str, b: &str) -> bool {
+    unstamped(a) == unstamped(b)
+}
+
+/// The markers of a generated block in another document (the README's headline table).
+pub fn block_markers(name: &str) -> (String, String) {
+    (
+        format!("<!-- report:{name} -->"),
+        format!("<!-- /report:{name} -->"),
+    )
+}
+
+/// `doc` with the block of experiment `name` replaced by `table`; `None` when `doc` has no
+/// such block.
+pub fn splice(doc: &str, name: &str, table: &str) -> Option<String> {
+    let (open, close) = block_markers(name);
+    let start = doc.find(&open)? + open.len();
+    let end = start + doc[start..].find(&close)?;
+    Some(format!("{}\n{}{}", &doc[..start], table, &doc[end..]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_page_differs_only_in_its_commit_stamp_or_not_at_all() {
+        let a = "x\n\nGenerated by `r` from `e` (spec `1`) at commit `abc`; do not edit.\n";
+        let b = a.replace("abc", "def0123");
+        assert!(same_page(a, &b));
+        assert!(!same_page(a, &a.replace("x", "y")));
+    }
+
+    #[test]
+    fn a_block_is_replaced_between_its_markers_only() {
+        let doc = "a\n<!-- report:h -->\nold\n<!-- /report:h -->\nb\n";
+        let out = splice(doc, "h", "new\n").unwrap();
+        assert_eq!(out, "a\n<!-- report:h -->\nnew\n<!-- /report:h -->\nb\n");
+        assert!(splice("no block", "h", "t").is_none());
+    }
+
+    #[test]
+    fn a_bad_spec_names_its_key() {
+        let e = parse(
+            "x",
+            "title = \"t\"\nscenarios = [\"rossler\"]\nmetric = \"nope\"\n",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("metric") && e.contains("nope"), "{e}");
+        let e = parse(
+            "x",
+            "title = \"t\"\nscenarios = []\nmetric = \"pos_rmse_m\"\n",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("scenarios"), "{e}");
+        let pairs = "title = \"t\"\nscenarios = [\"rossler\"]\nlayout = \"pairs\"\n";
+        let e = parse("x", pairs).unwrap_err().to_string();
+        assert!(e.contains("metrics"), "{e}");
+        let bad = format!("{pairs}metrics = [{{ column = \"pos_rmse_m\", decimals = 13 }}]\n");
+        let e = parse("x", &bad).unwrap_err().to_string();
+        assert!(e.contains("metrics[0].decimals"), "{e}");
+        let rows = format!(
+            "{pairs}metrics = [{{ column = \"pos_rmse_m\" }}]\nrows = [{{ label = \"a\" }}]\n"
+        );
+        let e = parse("x", &rows).unwrap_err().to_string();
+        assert!(e.contains("rows"), "{e}");
+        assert!(parse("x", &rows.replace("\"pairs\"", "\"rows\"")).is_ok());
+        let mixed = rows.replace("\"pairs\"", "\"rows\"").replace(
+            "rows = [{ label = \"a\" }]",
+            "rows = [{ label = \"a\", controller = \"se3\" }, { label = \"b\" }]",
+        );
+        let e = parse("x", &mixed).unwrap_err().to_string();
+        assert!(e.contains("every row"), "{e}");
+        let e = parse("x", "titel = \"t\"\n").unwrap_err().to_string();
+        assert!(e.contains("titel"), "{e}");
+    }
+}
