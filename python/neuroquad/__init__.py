@@ -18,12 +18,20 @@ Stepping: :class:`Sim` (``reset(seed)``, ``step(thrusts) -> Observation``). Lear
 :func:`scenarios`, :func:`controllers`, :func:`sweep`, :func:`compare` mirror the CLI.
 
 Errors: a bad scenario raises :class:`ScenarioError` (a ``ValueError``) naming the key, as the
-CLI does; stepping an ended episode raises :class:`EpisodeEnded` (a ``RuntimeError``).
+CLI does; any other bad argument (a negative seed, a size past its maximum such as
+:data:`MAX_ENVS`, a NaN action) a ``ValueError`` or ``TypeError`` naming the argument;
+stepping an ended episode raises :class:`EpisodeEnded` (a ``RuntimeError``). Ctrl-C stops
+:func:`run`, :func:`sweep` and :func:`compare` within a fraction of a second
+(``KeyboardInterrupt``), keeping nothing unfinished.
 """
 
 from ._core import (
     ACTION_MODES,
     CONTROLLERS,
+    MAX_ENVS,
+    MAX_HORIZON_STEPS,
+    MAX_LOOKAHEAD,
+    MAX_THREADS,
     REFERENCE_FIELDS,
     REWARD_KEYS,
     STATE_NAMES,
@@ -47,6 +55,10 @@ from ._core import (
 __all__ = [
     "ACTION_MODES",
     "CONTROLLERS",
+    "MAX_ENVS",
+    "MAX_HORIZON_STEPS",
+    "MAX_LOOKAHEAD",
+    "MAX_THREADS",
     "REFERENCE_FIELDS",
     "REWARD_KEYS",
     "STATE_NAMES",

@@ -7,7 +7,8 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
-    "ACTION_MODES", "CONTROLLERS", "REFERENCE_FIELDS", "REWARD_KEYS", "STATE_NAMES",
+    "ACTION_MODES", "CONTROLLERS", "MAX_ENVS", "MAX_HORIZON_STEPS", "MAX_LOOKAHEAD", "MAX_THREADS",
+    "REFERENCE_FIELDS", "REWARD_KEYS", "STATE_NAMES",
     "CompareResult", "Env", "EpisodeEnded", "Observation", "Result", "ScenarioError", "Sim",
     "SweepResult", "VecEnv", "__version__", "compare", "controllers", "run", "scenarios", "sweep",
 ]
@@ -23,6 +24,14 @@ ACTION_MODES: List[str]
 """The environments' action modes: thrusts, rates."""
 REWARD_KEYS: List[str]
 """The reward weights of the environments."""
+MAX_ENVS: int
+"""Most environments of one VecEnv (``num_envs``)."""
+MAX_THREADS: int
+"""Most threads of a VecEnv's own pool (``threads``)."""
+MAX_LOOKAHEAD: int
+"""Most reference points ahead in an observation (``lookahead``)."""
+MAX_HORIZON_STEPS: int
+"""Most control steps an observation looks ahead (``lookahead * lookahead_stride``)."""
 
 _ScenarioSpec = Union[str, "os.PathLike[str]"]
 """A built-in name, a path to a TOML file, or TOML text."""
@@ -163,7 +172,8 @@ class Env:
     def reset(self, seed: Optional[int] = None) -> Tuple[npt.NDArray[np.float32], int]:
         """The first observation and the seed flown."""
     def step(self, action: npt.ArrayLike) -> Tuple[npt.NDArray[np.float32], float, bool, bool]:
-        """(observation, reward, terminated, truncated)."""
+        """(observation, reward, terminated, truncated); four finite real numbers (ValueError
+        for NaN or infinity, TypeError for complex)."""
     @property
     def observation_size(self) -> int: ...
     @property
@@ -206,7 +216,8 @@ class VecEnv:
         threads: Optional[int] = None,
     ) -> "VecEnv": ...
     def reset(self, seed: Union[int, Sequence[Optional[int]], None] = None) -> npt.NDArray[np.float32]:
-        """Observations (N, observation_size); environment i seeded seed + i."""
+        """Observations (N, observation_size); environment i seeded seed + i (a seed above
+        2^64 - N is refused: the seeds never wrap)."""
     def step(
         self, actions: npt.ArrayLike
     ) -> Tuple[

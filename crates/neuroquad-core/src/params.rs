@@ -52,6 +52,8 @@ pub enum ParamError {
     NotFinite(&'static str),
     /// The field must be strictly positive.
     NotPositive(&'static str),
+    /// The field lies outside its documented range ([`RANGES`]).
+    OutOfRange(&'static str, Range),
     /// Four rotors at `thrust_max` cannot hold the vehicle up against gravity.
     HoverAboveLimit {
         /// Thrust per rotor needed to hover, N.
@@ -66,6 +68,7 @@ impl core::fmt::Display for ParamError {
         match self {
             ParamError::NotFinite(field) => write!(f, "{field}: must be a finite number"),
             ParamError::NotPositive(field) => write!(f, "{field}: must be greater than zero"),
+            ParamError::OutOfRange(field, r) => write!(f, "{field}: must lie in {r}"),
             ParamError::HoverAboveLimit {
                 hover_per_rotor,
                 thrust_max,
@@ -77,13 +80,130 @@ impl core::fmt::Display for ParamError {
     }
 }
 
+/// The documented range of one parameter: `lo < v <= hi`, or `lo <= v <= hi` when
+/// `lo_included`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Range {
+    /// The parameter's key (the `[vehicle]` key of a scenario, without the section).
+    pub key: &'static str,
+    /// Lower end.
+    pub lo: f64,
+    /// Whether `lo` itself is allowed.
+    pub lo_included: bool,
+    /// Upper end (always allowed).
+    pub hi: f64,
+}
+
+impl Range {
+    /// Whether `v` lies in the range (NaN does not).
+    pub fn contains(&self, v: f64) -> bool {
+        (if self.lo_included {
+            v >= self.lo
+        } else {
+            v > self.lo
+        }) && v <= self.hi
+    }
+}
+
+impl core::fmt::Display for Range {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let open = if self.lo_included { '[' } else { '(' };
+        write!(f, "{open}{}, {}]", self.lo, self.hi)
+    }
+}
+
+/// The range of every parameter, declared once: the scenario's `[vehicle]` validation, the C
+/// ABI's `nq_params_validate` and [`Params::validate`] all check these. Wide enough for any
+/// vehicle from a micro quadrotor (a 27 g Crazyflie has `I ~ 1.4e-5 kg m^2`) to a heavy-lift
+/// one, narrow enough that no quotient of them overflows and `duration / Ts` stays a countable
+/// number of steps.
+pub const RANGES: [Range; 8] = [
+    Range {
+        key: "inertia_kg_m2",
+        lo: 1e-7,
+        lo_included: true,
+        hi: 1e3,
+    },
+    Range {
+        key: "mass_kg",
+        lo: 1e-3,
+        lo_included: true,
+        hi: 1e4,
+    },
+    Range {
+        key: "thrust_max_n",
+        lo: 0.0,
+        lo_included: false,
+        hi: 1e6,
+    },
+    Range {
+        key: "k_s_m",
+        lo: 0.0,
+        lo_included: true,
+        hi: 10.0,
+    },
+    Range {
+        key: "arm_m",
+        lo: 0.0,
+        lo_included: false,
+        hi: 100.0,
+    },
+    Range {
+        key: "rotor_height_m",
+        lo: -10.0,
+        lo_included: true,
+        hi: 10.0,
+    },
+    Range {
+        key: "gravity_m_s2",
+        lo: 0.0,
+        lo_included: false,
+        hi: 100.0,
+    },
+    Range {
+        key: "ts_s",
+        lo: 1e-4,
+        lo_included: true,
+        hi: 1.0,
+    },
+];
+
+/// The range of the parameter `key` (one of [`RANGES`]).
+pub const fn range(key: &str) -> Range {
+    let mut i = 0;
+    while i < RANGES.len() {
+        if const_eq(RANGES[i].key, key) {
+            return RANGES[i];
+        }
+        i += 1;
+    }
+    panic!("no such parameter range")
+}
+
+const fn const_eq(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
+
 impl Params {
     /// Thrust per rotor that balances gravity, `m g / 4`, in N.
     pub fn hover_thrust_per_rotor(&self) -> f64 {
         self.mass * self.gravity / 4.0
     }
 
-    /// Check that every field is finite and positive and that the vehicle can hover.
+    /// Check that every field is finite, within its range ([`RANGES`]) and positive (the
+    /// rotor plane may sit at the centre of mass, not below it; `kappa_S` is not zero), and
+    /// that the vehicle can hover.
     pub fn validate(&self) -> Result<(), ParamError> {
         let fields: [(&'static str, f64); 10] = [
             ("inertia[0]", self.inertia[0]),
@@ -100,6 +220,16 @@ impl Params {
         for (name, v) in fields {
             if !v.is_finite() {
                 return Err(ParamError::NotFinite(name));
+            }
+        }
+        for (name, v) in fields {
+            let key = match name {
+                "inertia[0]" | "inertia[1]" | "inertia[2]" => "inertia_kg_m2",
+                other => other,
+            };
+            let r = range(key);
+            if !r.contains(v) {
+                return Err(ParamError::OutOfRange(name, r));
             }
         }
         for (name, v) in fields {
@@ -151,5 +281,29 @@ mod tests {
         let mut p = QBALL_X4;
         p.rotor_height = -0.01;
         assert_eq!(p.validate(), Err(ParamError::NotPositive("rotor_height_m")));
+    }
+
+    #[test]
+    fn fields_outside_their_ranges_are_named() {
+        let out = |p: Params| match p.validate() {
+            Err(ParamError::OutOfRange(name, _)) => name,
+            other => panic!("{other:?}"),
+        };
+        let mut p = QBALL_X4;
+        p.ts = 5e-324;
+        assert_eq!(out(p), "ts_s");
+        p.ts = 2.0;
+        assert_eq!(out(p), "ts_s");
+        let mut p = QBALL_X4;
+        p.inertia[1] = f64::MAX;
+        assert_eq!(out(p), "inertia[1]");
+        let mut p = QBALL_X4;
+        p.mass = 5e-324;
+        assert_eq!(out(p), "mass_kg");
+        p.mass = 2e4;
+        assert_eq!(out(p), "mass_kg");
+        let mut p = QBALL_X4;
+        p.ts = 1e-4;
+        assert!(p.validate().is_ok());
     }
 }

@@ -529,6 +529,27 @@ fn invalid_configuration_and_parameters_name_the_c_field() {
         NqStatus::InvalidParams
     );
     assert_eq!(field(f), "params.thrust_max");
+    // The ranges of the scenario's `[vehicle]` keys (declared once, in the core): a period
+    // outside the CLI's [1e-4, 1] s, a vanishing mass, an absurd inertia are refused by name.
+    for (ts, mass, inertia, name) in [
+        (5e-324, p.mass, p.inertia[0], "params.ts"),
+        (f64::MAX, p.mass, p.inertia[0], "params.ts"),
+        (2.0, p.mass, p.inertia[0], "params.ts"),
+        (p.ts, 5e-324, p.inertia[0], "params.mass"),
+        (p.ts, p.mass, f64::MAX, "params.inertia[0]"),
+    ] {
+        bad = p;
+        (bad.ts, bad.mass, bad.inertia[0]) = (ts, mass, inertia);
+        assert_eq!(
+            unsafe { nq_params_validate(&bad, &mut f) },
+            NqStatus::InvalidParams,
+            "{name}"
+        );
+        assert_eq!(field(f), name);
+    }
+    bad = p;
+    bad.ts = 1e-4;
+    assert_eq!(unsafe { nq_params_validate(&bad, &mut f) }, NqStatus::Ok);
     bad = p;
     bad.ts = 0.0;
     let c = config(NqControllerKind::NeuralSmc);

@@ -109,6 +109,10 @@ impl PyController {
         r: &RefWindow,
         applied: &Thrusts,
     ) -> PyResult<Thrusts> {
+        // A callable that runs no bytecode (a C function) would never see Ctrl-C otherwise.
+        if self.k % neuroquad_sim::runner::cancel::POLL_STEPS == 0 {
+            py.check_signals()?;
+        }
         let obs = Observation::from_parts(self.k, self.k as f64 * self.params.ts, x, r, applied);
         let out = self.step.bind(py).call1((obs,))?;
         convert::thrusts(&out, &format!("controller {:?} returned", self.name))

@@ -5,10 +5,123 @@ use neuroquad_core::reference::RefWindow;
 use neuroquad_core::state::{State, Thrusts};
 use neuroquad_sim::source::ScenarioSource;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1};
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::exceptions::{PyOverflowError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use std::path::Path;
+
+/// A Python integer argument `what` (an `int` or anything with `__index__`, not a bool): a
+/// `TypeError` naming `what` for anything else, a `ValueError` for one too large for 128 bits.
+fn integer(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<i128> {
+    let type_error = || {
+        let ty = obj
+            .get_type()
+            .name()
+            .map(|n| n.to_string())
+            .unwrap_or_else(|_| "?".into());
+        PyTypeError::new_err(format!("{what}: expected an int, got {ty}"))
+    };
+    if obj.is_instance_of::<PyBool>() {
+        return Err(type_error());
+    }
+    obj.extract::<i128>().map_err(|e| {
+        if e.is_instance_of::<PyOverflowError>(obj.py()) {
+            PyValueError::new_err(format!("{what}: {obj} is out of range"))
+        } else {
+            type_error()
+        }
+    })
+}
+
+/// A seed argument `what`: None, or an int in `[0, 2^64 - 1]` (anything else is a
+/// `ValueError` or `TypeError` naming `what`).
+pub fn seed_of(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Option<u64>> {
+    if obj.is_none() {
+        return Ok(None);
+    }
+    let v = integer(obj, what).map_err(|e| {
+        if e.is_instance_of::<PyValueError>(obj.py()) {
+            PyValueError::new_err(format!("{what}: must lie in [0, 2^64 - 1] (got {obj})"))
+        } else {
+            e
+        }
+    })?;
+    u64::try_from(v)
+        .map(Some)
+        .map_err(|_| PyValueError::new_err(format!("{what}: must lie in [0, 2^64 - 1] (got {v})")))
+}
+
+/// A size argument `what`: an int from 0 (the library checks its documented range and names
+/// `what` too).
+pub fn size_of(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<usize> {
+    let v = integer(obj, what)?;
+    usize::try_from(v).map_err(|_| {
+        PyValueError::new_err(if v < 0 {
+            format!("{what}: must not be negative (got {v})")
+        } else {
+            format!("{what}: {v} is out of range")
+        })
+    })
+}
+
+/// `seed=` (for `#[pyo3(from_py_with)]`).
+pub fn seed(obj: &Bound<'_, PyAny>) -> PyResult<Option<u64>> {
+    seed_of(obj, "seed")
+}
+
+/// `num_envs=`.
+pub fn num_envs(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    size_of(obj, "num_envs")
+}
+
+/// `lookahead=`.
+pub fn lookahead(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    size_of(obj, "lookahead")
+}
+
+/// `lookahead_stride=`.
+pub fn lookahead_stride(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    size_of(obj, "lookahead_stride")
+}
+
+/// `runs=`.
+pub fn runs(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    size_of(obj, "runs")
+}
+
+/// `max_steps=` (None: the scenario's duration).
+pub fn max_steps(obj: &Bound<'_, PyAny>) -> PyResult<Option<usize>> {
+    if obj.is_none() {
+        return Ok(None);
+    }
+    size_of(obj, "max_steps").map(Some)
+}
+
+/// `threads=` (None: rayon's global pool).
+pub fn threads(obj: &Bound<'_, PyAny>) -> PyResult<Option<usize>> {
+    if obj.is_none() {
+        return Ok(None);
+    }
+    size_of(obj, "threads").map(Some)
+}
+
+/// Refuse complex numbers for the array argument `what` (NumPy would drop the imaginary part
+/// with only a warning).
+pub fn real(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<()> {
+    let kind: String = obj
+        .py()
+        .import("numpy")?
+        .call_method1("asarray", (obj,))?
+        .getattr("dtype")?
+        .getattr("kind")?
+        .extract()?;
+    if kind == "c" {
+        return Err(PyTypeError::new_err(format!(
+            "{what}: expected real numbers, got complex ones"
+        )));
+    }
+    Ok(())
+}
 
 /// The columns of a reference window array (one row per sample `k`, `k+1`, `k+2`).
 pub const REFERENCE_FIELDS: [&str; 11] = [

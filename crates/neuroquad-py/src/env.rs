@@ -11,7 +11,7 @@ use neuroquad_sim::Simulation;
 use numpy::ndarray::Array2;
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyList, PyTuple};
 use std::sync::Arc;
 
 /// The simulation and the task from the constructor's arguments.
@@ -102,10 +102,10 @@ impl PyEnv {
         action: &str,
         max_rates: Option<[f64; 3]>,
         rate_gains: Option<[f64; 3]>,
-        lookahead: usize,
-        lookahead_stride: usize,
+        #[pyo3(from_py_with = convert::lookahead)] lookahead: usize,
+        #[pyo3(from_py_with = convert::lookahead_stride)] lookahead_stride: usize,
         reward: Option<&Bound<'_, PyDict>>,
-        max_steps: Option<usize>,
+        #[pyo3(from_py_with = convert::max_steps)] max_steps: Option<usize>,
     ) -> PyResult<Self> {
         let default = "circle_wind".into_pyobject(py)?.into_any();
         let (sim, cfg) = build(
@@ -129,19 +129,21 @@ impl PyEnv {
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
-        seed: Option<u64>,
+        #[pyo3(from_py_with = convert::seed)] seed: Option<u64>,
     ) -> PyResult<(Bound<'py, PyArray1<f32>>, u64)> {
         let mut obs = vec![0.0f32; self.env.observation_size()];
         let flown = self.env.try_reset(seed, &mut obs).map_err(errors::env)?;
         Ok((PyArray1::from_vec(py, obs), flown))
     }
 
-    /// One control period with `action` (four numbers in [-1, 1]).
+    /// One control period with `action` (four finite numbers, clipped to [-1, 1]).
     fn step<'py>(
         &mut self,
         py: Python<'py>,
-        action: PyArrayLike1<'py, f32, AllowTypeChange>,
+        action: &Bound<'py, PyAny>,
     ) -> PyResult<(Bound<'py, PyArray1<f32>>, f64, bool, bool)> {
+        convert::real(action, "action")?;
+        let action: PyArrayLike1<'py, f32, AllowTypeChange> = action.extract()?;
         let a: Vec<f32> = action.as_array().iter().copied().collect();
         let mut obs = vec![0.0f32; self.env.observation_size()];
         let s = self.env.step(&a, &mut obs).map_err(errors::env)?;
@@ -242,17 +244,17 @@ impl PyVecEnv {
     fn new(
         py: Python<'_>,
         scenario: Option<&Bound<'_, PyAny>>,
-        num_envs: usize,
+        #[pyo3(from_py_with = convert::num_envs)] num_envs: usize,
         set: Option<&Bound<'_, PyAny>>,
         action: &str,
         max_rates: Option<[f64; 3]>,
         rate_gains: Option<[f64; 3]>,
-        lookahead: usize,
-        lookahead_stride: usize,
+        #[pyo3(from_py_with = convert::lookahead)] lookahead: usize,
+        #[pyo3(from_py_with = convert::lookahead_stride)] lookahead_stride: usize,
         reward: Option<&Bound<'_, PyDict>>,
-        max_steps: Option<usize>,
+        #[pyo3(from_py_with = convert::max_steps)] max_steps: Option<usize>,
         autoreset_mode: &str,
-        threads: Option<usize>,
+        #[pyo3(from_py_with = convert::threads)] threads: Option<usize>,
     ) -> PyResult<Self> {
         let default = "circle_wind".into_pyobject(py)?.into_any();
         let (sim, cfg) = build(
@@ -284,14 +286,15 @@ impl PyVecEnv {
         let seeds: Vec<Option<u64>> = match seed {
             None => vec![None; n],
             Some(s) if s.is_none() => vec![None; n],
-            Some(s) => match s.extract::<u64>() {
-                Ok(base) => (0..n).map(|i| Some(base.wrapping_add(i as u64))).collect(),
-                Err(_) => s.extract().map_err(|_| {
-                    pyo3::exceptions::PyTypeError::new_err(
-                        "seed: expected None, an int or a list of ints/None",
-                    )
-                })?,
-            },
+            Some(s) if s.is_instance_of::<PyList>() || s.is_instance_of::<PyTuple>() => s
+                .try_iter()?
+                .enumerate()
+                .map(|(i, x)| convert::seed_of(&x?, &format!("seed[{i}]")))
+                .collect::<PyResult<_>>()?,
+            Some(s) => self
+                .v
+                .seeds_from(convert::seed_of(s, "seed")?)
+                .map_err(errors::env)?,
         };
         let mut obs = vec![0.0f32; n * d];
         let v = &mut self.v;
@@ -300,12 +303,14 @@ impl PyVecEnv {
         Ok(matrix(py, obs, n, d))
     }
 
-    /// Step every environment with its row of `actions`, shape (N, 4).
+    /// Step every environment with its row of `actions`, shape (N, 4), finite numbers.
     fn step<'py>(
         &mut self,
         py: Python<'py>,
-        actions: PyArrayLike2<'py, f32, AllowTypeChange>,
+        actions: &Bound<'py, PyAny>,
     ) -> PyResult<StepOut<'py>> {
+        convert::real(actions, "actions")?;
+        let actions: PyArrayLike2<'py, f32, AllowTypeChange> = actions.extract()?;
         let (n, d) = (self.v.len(), self.v.observation_size());
         let shape = actions.as_array().shape().to_vec();
         if shape != [n, 4] {

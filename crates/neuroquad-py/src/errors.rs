@@ -9,7 +9,7 @@ use neuroquad_sim::eval::EvalError;
 use neuroquad_sim::runner::EpisodeError;
 use neuroquad_sim::source::LoadError;
 use neuroquad_sim::ConfigError;
-use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
 pyo3::create_exception!(
@@ -60,6 +60,8 @@ pub fn eval(e: EvalError) -> PyErr {
         EvalError::Config { origin, error } => config(&origin, error),
         e @ EvalError::Input { .. } => PyValueError::new_err(e.to_string()),
         e @ EvalError::File(_) => PyOSError::new_err(e.to_string()),
+        // A cancelled call: only Ctrl-C cancels, and its own exception is raised in its place.
+        EvalError::Cancelled => PyKeyboardInterrupt::new_err("cancelled"),
     }
 }
 
@@ -67,7 +69,9 @@ pub fn eval(e: EvalError) -> PyErr {
 pub fn env(e: EnvError) -> PyErr {
     match e {
         EnvError::NeedsReset(_) => EpisodeEnded::new_err(e.to_string()),
-        EnvError::Size { .. } => PyValueError::new_err(e.to_string()),
+        EnvError::Size { .. } | EnvError::NotFinite { .. } | EnvError::SeedTooLarge { .. } => {
+            PyValueError::new_err(e.to_string())
+        }
     }
 }
 

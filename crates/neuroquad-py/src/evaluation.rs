@@ -6,6 +6,7 @@
 use crate::controller::{is_controller, name_of, PyController};
 use crate::convert;
 use crate::errors;
+use crate::interrupt::interruptible;
 use crate::results::attach_partial;
 use neuroquad_sim::controllers::NAMES;
 use neuroquad_sim::eval::compare;
@@ -223,11 +224,11 @@ impl SweepResult {
 pub fn sweep(
     py: Python<'_>,
     scenario: String,
-    runs: usize,
+    #[pyo3(from_py_with = convert::runs)] runs: usize,
     vary: Option<&Bound<'_, PyAny>>,
     controllers: Option<&Bound<'_, PyAny>>,
     set: Option<&Bound<'_, PyAny>>,
-    seed: Option<u64>,
+    #[pyo3(from_py_with = convert::seed)] seed: Option<u64>,
     shard: Option<String>,
     out: Option<PathBuf>,
     resume: bool,
@@ -252,19 +253,29 @@ pub fn sweep(
         None => (0..runs).collect(),
     };
     let wall = Instant::now();
-    let rows = match &out {
-        // Through the CLI's path: rows journalled as they finish (`resume` continues an
-        // interrupted sweep), the folder staged and swapped in as a unit.
-        Some(dir) => py
-            .detach(|| {
+    let mut plan = plan;
+    let rows = interruptible(py, |cancel| {
+        plan.cancel_on(cancel.clone());
+        match &out {
+            // Through the CLI's path: rows journalled as they finish (`resume` continues an
+            // interrupted sweep, one stopped by Ctrl-C too), the folder staged and swapped in
+            // as a unit.
+            Some(dir) => {
                 let flown = sweeps::fly(&plan, dir, shard, resume, &|| {})?;
                 let rows = flown.rows.clone();
                 flown.commit(wall.elapsed().as_secs_f64())?;
                 Ok::<_, EvalError>(rows)
-            })
-            .map_err(errors::eval)?,
-        None => py.detach(|| plan.run(&indices, &|| {})),
-    };
+            }
+            None => {
+                let rows = plan.run(&indices, &|| {});
+                if plan.is_cancelled() {
+                    return Err(EvalError::Cancelled);
+                }
+                Ok(rows)
+            }
+        }
+    })?
+    .map_err(errors::eval)?;
     Ok(SweepResult {
         def: plan.definition().clone(),
         rows,
@@ -472,9 +483,16 @@ fn fly_all(
     files: RunFiles,
 ) -> PyResult<Vec<Summary>> {
     let builtin_pairs = compare::pairs(scenarios, named);
-    let flown: Vec<Summary> = py
-        .detach(|| compare::fly_pairs(&builtin_pairs, dir, files, &|_| Ok::<_, EvalError>(())))
-        .map_err(errors::eval)?;
+    let flown: Vec<Summary> = interruptible(py, |cancel| {
+        compare::fly_pairs_cancellable(
+            &builtin_pairs,
+            dir,
+            files,
+            &|_| Ok::<_, EvalError>(()),
+            cancel,
+        )
+    })?
+    .map_err(errors::eval)?;
     let mut flown = flown.into_iter();
     let mut results = Vec::new();
     for sc in scenarios {

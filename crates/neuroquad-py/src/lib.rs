@@ -10,16 +10,19 @@
 //! | [`env`] | `Env`, `VecEnv` | `env::{Env, VecEnv}` (the tracking task, batched with rayon) |
 //! | [`evaluation`] | `scenarios`, `controllers`, `sweep`, `compare` | `scenario::BUILTINS`, `controllers::NAMES`, `eval::{sweep, compare}` |
 //! | [`errors`] | `ScenarioError`, `EpisodeEnded` | `LoadError`, `ConfigError`, `EvalError`, `EnvError` |
-//! | [`convert`] | arguments, arrays | `ScenarioSource`, `KEY=VALUE` settings, `State`, `RefWindow` |
+//! | [`convert`] | arguments, arrays | `ScenarioSource`, `KEY=VALUE` settings, `State`, `RefWindow`, seeds and sizes |
+//! | [`interrupt`] | Ctrl-C in `run`, `sweep`, `compare` | `runner::Cancel` |
 //!
 //! Long Rust work (a run with a built-in controller, a sweep, a batch step) runs with the
-//! interpreter detached (`Python::detach`), so other Python threads go on meanwhile.
+//! interpreter detached (`Python::detach`), so other Python threads go on meanwhile; `run`,
+//! `sweep` and `compare` stay interruptible by Ctrl-C ([`interrupt`]).
 
 mod controller;
 mod convert;
 mod env;
 mod errors;
 mod evaluation;
+mod interrupt;
 mod results;
 mod sim;
 
@@ -41,6 +44,10 @@ fn neuroquad_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
         neuroquad_sim::env::ActionMode::NAMES.to_vec(),
     )?;
     m.add("REWARD_KEYS", neuroquad_sim::env::Reward::KEYS.to_vec())?;
+    m.add("MAX_ENVS", neuroquad_sim::env::MAX_ENVS)?;
+    m.add("MAX_THREADS", neuroquad_sim::env::MAX_THREADS)?;
+    m.add("MAX_LOOKAHEAD", neuroquad_sim::env::MAX_LOOKAHEAD)?;
+    m.add("MAX_HORIZON_STEPS", neuroquad_sim::env::MAX_HORIZON_STEPS)?;
     m.add_class::<results::RunResult>()?;
     m.add_class::<sim::Observation>()?;
     m.add_class::<sim::Sim>()?;

@@ -5,8 +5,10 @@
 use crate::controller::{is_controller, PyController};
 use crate::convert;
 use crate::errors;
-use neuroquad_sim::eval::recorded::{record, RecordedRun};
+use crate::interrupt::interruptible;
+use neuroquad_sim::eval::recorded::{record, record_cancellable, RecordedRun};
 use neuroquad_sim::eval::run::RunFiles;
+use neuroquad_sim::eval::EvalError;
 use neuroquad_sim::source::load;
 use neuroquad_sim::Simulation;
 use numpy::PyArray1;
@@ -157,7 +159,8 @@ pub fn fly(
             let mut ctrl = sim
                 .controller(name.as_deref())
                 .map_err(|e| errors::config(&origin, e))?;
-            Ok(py.detach(|| record(sim, ctrl.as_mut())))
+            interruptible(py, |cancel| record_cancellable(sim, ctrl.as_mut(), cancel))?
+                .map_err(|_| errors::eval(EvalError::Cancelled))
         }
     }
 }
@@ -192,7 +195,7 @@ pub fn run(
     py: Python<'_>,
     scenario: &Bound<'_, PyAny>,
     controller: Option<&Bound<'_, PyAny>>,
-    seed: Option<u64>,
+    #[pyo3(from_py_with = convert::seed)] seed: Option<u64>,
     set: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<RunResult> {
     let src = convert::source(scenario)?;

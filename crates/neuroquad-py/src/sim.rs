@@ -124,7 +124,7 @@ impl Sim {
     #[pyo3(signature = (scenario, seed = None, set = None))]
     fn new(
         scenario: &Bound<'_, PyAny>,
-        seed: Option<u64>,
+        #[pyo3(from_py_with = convert::seed)] seed: Option<u64>,
         set: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let src = convert::source(scenario)?;
@@ -142,7 +142,7 @@ impl Sim {
 
     /// Start again from t = 0 with `seed` (None: the scenario's seed); the first observation.
     #[pyo3(signature = (seed = None))]
-    fn reset(&mut self, seed: Option<u64>) -> Observation {
+    fn reset(&mut self, #[pyo3(from_py_with = convert::seed)] seed: Option<u64>) -> Observation {
         let seed = seed.unwrap_or(self.ep.simulation().scenario().seed);
         self.ep.reset(seed);
         Observation::of(&self.ep.observation())

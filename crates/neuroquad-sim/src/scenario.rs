@@ -231,27 +231,39 @@ impl VehicleConfig {
         }
     }
 
-    /// Check each key against its range (see [`RANGES`]); the core checks hover against the
-    /// thrust limit.
+    /// Check each key against its range (the core's `params::RANGES`, listed in [`RANGES`]);
+    /// the core checks hover against the thrust limit.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        each("inertia_kg_m2", &self.inertia_kg_m2, |k, v| {
-            above(k, v, 0.0, 1e3)
-        })?;
-        above("mass_kg", self.mass_kg, 0.0, 1e4)?;
-        above("thrust_max_n", self.thrust_max_n, 0.0, 1e6)?;
-        in_range("k_s_m", self.k_s_m, 0.0, 10.0)?;
-        above("arm_m", self.arm_m, 0.0, 100.0)?;
-        in_range("rotor_height_m", self.rotor_height_m, -10.0, 10.0)?;
-        above("gravity_m_s2", self.gravity_m_s2, 0.0, 100.0)?;
-        in_range("ts_s", self.ts_s, 1e-4, 1.0)?;
+        let check = |key: &str, v: f64| {
+            let r = neuroquad_core::params::range(vehicle_range_key(key));
+            if r.lo_included {
+                in_range(key, v, r.lo, r.hi)
+            } else {
+                above(key, v, r.lo, r.hi)
+            }
+        };
+        each("inertia_kg_m2", &self.inertia_kg_m2, check)?;
+        check("mass_kg", self.mass_kg)?;
+        check("thrust_max_n", self.thrust_max_n)?;
+        check("k_s_m", self.k_s_m)?;
+        check("arm_m", self.arm_m)?;
+        check("rotor_height_m", self.rotor_height_m)?;
+        check("gravity_m_s2", self.gravity_m_s2)?;
+        check("ts_s", self.ts_s)?;
         Ok(())
     }
+}
+
+/// The core's range key of `key` (`inertia_kg_m2[1]` is `inertia_kg_m2`).
+fn vehicle_range_key(key: &str) -> &str {
+    key.split('[').next().unwrap_or(key)
 }
 
 fn param_error(e: ParamError) -> ConfigError {
     match e {
         ParamError::NotFinite(f) => ConfigError::new(vehicle_key(f), "must be a finite number"),
         ParamError::NotPositive(f) => ConfigError::new(vehicle_key(f), "must be greater than zero"),
+        ParamError::OutOfRange(f, r) => ConfigError::new(vehicle_key(f), format!("must lie in {r}")),
         ParamError::HoverAboveLimit {
             hover_per_rotor,
             thrust_max,
@@ -552,8 +564,8 @@ pub const RANGES: &[(&str, &str, &str)] = &[
     ("duration_s", "(0, 10 000 000 Ts]", "s"),
     ("settle_s", "[0, duration_s)", "s"),
     ("seed", "[0, 2^64)", "1"),
-    ("vehicle.inertia_kg_m2[i]", "(0, 1000]", "kg m^2"),
-    ("vehicle.mass_kg", "(0, 10 000]", "kg"),
+    ("vehicle.inertia_kg_m2[i]", "[1e-7, 1000]", "kg m^2"),
+    ("vehicle.mass_kg", "[0.001, 10 000]", "kg"),
     ("vehicle.thrust_max_n", "(0, 1e6], above hover", "N"),
     ("vehicle.k_s_m", "[0, 10]", "m"),
     ("vehicle.arm_m", "(0, 100]", "m"),

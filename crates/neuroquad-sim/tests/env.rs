@@ -367,3 +367,129 @@ fn a_recorded_run_writes_the_folder_fly_writes() {
     }
     let _ = std::fs::remove_dir_all(&root);
 }
+
+#[test]
+fn sizes_past_their_maxima_are_refused_before_anything_is_allocated() {
+    use neuroquad_sim::env::{MAX_ENVS, MAX_THREADS};
+    let sim = circle();
+    let field = |n: usize, threads: Option<usize>, cfg: TaskConfig| {
+        VecEnv::new(sim.clone(), cfg, n, Autoreset::NextStep, threads)
+            .map(|_| ())
+            .map_err(|e| e.field)
+    };
+    let d = TaskConfig::default;
+    // 10^9 environments of 10.7 kB would ask for 10.7 TB; 10^4 threads would take minutes.
+    assert_eq!(field(1_000_000_000, None, d()).unwrap_err(), "num_envs");
+    assert_eq!(field(MAX_ENVS + 1, None, d()).unwrap_err(), "num_envs");
+    assert_eq!(field(0, None, d()).unwrap_err(), "num_envs");
+    assert_eq!(field(2, Some(10_000), d()).unwrap_err(), "threads");
+    assert_eq!(field(2, Some(MAX_THREADS + 1), d()).unwrap_err(), "threads");
+    assert_eq!(field(2, Some(2), d()), Ok(()));
+    let look = |lookahead, lookahead_stride| TaskConfig {
+        lookahead,
+        lookahead_stride,
+        ..TaskConfig::default()
+    };
+    let env = |cfg| Env::new(sim.clone(), cfg).map(|_| ()).map_err(|e| e.field);
+    assert_eq!(env(look(1_000_000_000, 10)).unwrap_err(), "lookahead");
+    assert_eq!(
+        env(look(3, 1_000_000_000_000)).unwrap_err(),
+        "lookahead_stride"
+    );
+}
+
+#[test]
+fn the_furthest_look_ahead_resets_in_one_walk_of_the_reference() {
+    use neuroquad_sim::env::{MAX_HORIZON_STEPS, MAX_LOOKAHEAD};
+    // The largest look-ahead allowed: a reset is one walk of MAX_HORIZON_STEPS steps (a walk per
+    // point would be 50 times that), and every point is where one cursor walked to.
+    let cfg = TaskConfig {
+        lookahead: MAX_LOOKAHEAD,
+        lookahead_stride: MAX_HORIZON_STEPS / MAX_LOOKAHEAD,
+        ..TaskConfig::default()
+    };
+    let sim = circle();
+    let mut env = Env::new(sim.clone(), cfg.clone()).unwrap();
+    let mut o = vec![0.0f32; env.observation_size()];
+    env.reset(Some(1), &mut o);
+    // Point i minus point 1 (the vehicle's position cancels), against the reference itself;
+    // the observation is f32 of metres-sized numbers.
+    let reference = sim.reference();
+    let s = cfg.lookahead_stride;
+    let first = reference.point(s).pos;
+    for i in [2usize, 50, MAX_LOOKAHEAD] {
+        let want = reference.point(i * s).pos - first;
+        let j = 19 + 3 * (i - 1);
+        for axis in 0..3 {
+            let got = f64::from(o[j + axis]) - f64::from(o[19 + axis]);
+            assert!(
+                (got - want[axis]).abs() < 1e-5,
+                "point {i} axis {axis}: {got} vs {}",
+                want[axis]
+            );
+        }
+    }
+}
+
+#[test]
+fn non_finite_actions_and_steps_before_reset_are_refused() {
+    let sim = circle();
+    let mut env = Env::new(sim.clone(), TaskConfig::default()).unwrap();
+    let mut o = vec![0.0f32; env.observation_size()];
+    env.reset(Some(3), &mut o);
+    for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+        let e = env.step(&[0.0, 0.0, bad, 0.0], &mut o).unwrap_err();
+        assert!(
+            matches!(&e, EnvError::NotFinite { what, .. } if what == "action[2]"),
+            "{e:?}"
+        );
+    }
+    // The refused steps flew nothing.
+    assert_eq!(env.steps(), 0);
+    assert!(env.step(&[0.0; 4], &mut o).is_ok());
+
+    let n = 3;
+    let mut v = VecEnv::new(
+        sim.clone(),
+        TaskConfig::default(),
+        n,
+        Autoreset::NextStep,
+        None,
+    )
+    .unwrap();
+    let mut b = Batch::new(n, v.observation_size());
+    assert!(matches!(
+        v.step(&[0.0; 12], b.buffers()),
+        Err(EnvError::NeedsReset(_))
+    ));
+    v.reset(Some(1), &mut b.obs).unwrap();
+    let mut a = [0.0f32; 12];
+    a[7] = f32::NAN;
+    let e = v.step(&a, b.buffers()).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "actions[1, 3]: must be a finite number (got NaN)"
+    );
+    assert!(v.step(&[0.0; 12], b.buffers()).is_ok());
+}
+
+#[test]
+fn a_batch_refuses_a_seed_whose_environments_seeds_would_wrap() {
+    let n = 3;
+    let mut v = VecEnv::new(
+        circle(),
+        TaskConfig::default(),
+        n,
+        Autoreset::NextStep,
+        None,
+    )
+    .unwrap();
+    let mut obs = vec![0.0f32; n * v.observation_size()];
+    assert_eq!(v.max_seed(), u64::MAX - 2);
+    let e = v.reset(Some(u64::MAX - 1), &mut obs).unwrap_err();
+    assert!(matches!(e, EnvError::SeedTooLarge { .. }), "{e:?}");
+    assert!(e.to_string().starts_with("seed:"), "{e}");
+    v.reset(Some(u64::MAX - 2), &mut obs).unwrap();
+    let seeds: Vec<u64> = v.envs().iter().map(|e| e.episode().seed()).collect();
+    assert_eq!(seeds, [u64::MAX - 2, u64::MAX - 1, u64::MAX]);
+}

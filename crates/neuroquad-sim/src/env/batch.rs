@@ -14,11 +14,18 @@
 //! Each environment is independent and writes only its own slots, so the results do not depend
 //! on the number of threads (a dedicated pool of a given size can be asked for).
 
-use crate::env::{check_size, Env, EnvError, TaskConfig, ACTION_SIZE};
+use crate::env::{check_finite, check_size, Env, EnvError, TaskConfig, ACTION_SIZE};
 use crate::error::ConfigError;
 use crate::runner::Simulation;
 use rayon::prelude::*;
 use std::sync::Arc;
+
+/// Most environments in one batch: each holds its episode (about 11 kB), so the largest batch
+/// is about 0.7 GB.
+pub const MAX_ENVS: usize = 65_536;
+
+/// Most threads of a batch's own pool (`threads`).
+pub const MAX_THREADS: usize = 256;
 
 /// When a finished environment is reset (see the module documentation).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -80,11 +87,14 @@ pub struct VecEnv {
     pending: Vec<bool>,
     mode: Autoreset,
     pool: Option<rayon::ThreadPool>,
+    /// Whether `reset` was ever called (stepping needs it).
+    started: bool,
 }
 
 impl VecEnv {
-    /// `n` environments of the task `cfg` on `sim`, reset with `mode`, stepped on rayon's
-    /// global pool or, with `threads`, on a pool of that many threads.
+    /// `n` environments (at most [`MAX_ENVS`]) of the task `cfg` on `sim`, reset with `mode`,
+    /// stepped on rayon's global pool or, with `threads`, on a pool of that many threads (at
+    /// most [`MAX_THREADS`]). The sizes are checked before anything is allocated.
     pub fn new(
         sim: Arc<Simulation>,
         cfg: TaskConfig,
@@ -92,13 +102,13 @@ impl VecEnv {
         mode: Autoreset,
         threads: Option<usize>,
     ) -> Result<VecEnv, ConfigError> {
-        if n == 0 {
-            return Err(ConfigError::new("num_envs", "must be at least 1"));
+        crate::error::count("num_envs", n, 1, MAX_ENVS)?;
+        if let Some(t) = threads {
+            crate::error::count("threads", t, 1, MAX_THREADS)?;
         }
         let one = Env::new(sim, cfg)?;
         let pool = match threads {
             None => None,
-            Some(0) => return Err(ConfigError::new("threads", "must be at least 1")),
             Some(t) => Some(
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(t)
@@ -111,6 +121,7 @@ impl VecEnv {
             pending: vec![false; n],
             mode,
             pool,
+            started: false,
         })
     }
 
@@ -139,13 +150,34 @@ impl VecEnv {
         &self.envs
     }
 
-    /// Reset every environment (`seed`: environment `i` gets `seed + i`, wrapping) and write
-    /// the first observations into `obs` (`N x observation_size`).
+    /// Reset every environment (`seed`: environment `i` gets `seed + i`; a seed above
+    /// [`VecEnv::max_seed`] is refused) and write the first observations into `obs`
+    /// (`N x observation_size`).
     pub fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<(), EnvError> {
-        let seeds: Vec<Option<u64>> = (0..self.len())
-            .map(|i| seed.map(|s| s.wrapping_add(i as u64)))
-            .collect();
+        let seeds = self.seeds_from(seed)?;
         self.reset_seeds(&seeds, obs)
+    }
+
+    /// The largest base seed this batch takes: `2^64 - N`, so that `seed + i` never wraps.
+    pub fn max_seed(&self) -> u64 {
+        u64::MAX - (self.len() as u64 - 1)
+    }
+
+    /// The seed of each environment for the base `seed` (`seed + i`), refusing one whose
+    /// environments' seeds would pass `2^64 - 1` ([`EnvError::SeedTooLarge`]).
+    pub fn seeds_from(&self, seed: Option<u64>) -> Result<Vec<Option<u64>>, EnvError> {
+        if let Some(s) = seed {
+            if s > self.max_seed() {
+                return Err(EnvError::SeedTooLarge {
+                    seed: s,
+                    envs: self.len(),
+                    max: self.max_seed(),
+                });
+            }
+        }
+        Ok((0..self.len() as u64)
+            .map(|i| seed.map(|s| s + i))
+            .collect())
     }
 
     /// Reset environment `i` with `seeds[i]` (`None`: its next unseeded episode) and write the
@@ -165,14 +197,20 @@ impl VecEnv {
         };
         run_in(&self.pool, work);
         self.pending.iter_mut().for_each(|p| *p = false);
+        self.started = true;
         Ok(())
     }
 
-    /// Step every environment with its row of `actions` (`N x 4`), autoresetting as the mode
-    /// says, and write the results into `out`.
+    /// Step every environment with its row of `actions` (`N x 4`, every number finite),
+    /// autoresetting as the mode says, and write the results into `out`. Refused before the
+    /// first [`VecEnv::reset`].
     pub fn step(&mut self, actions: &[f32], out: StepBuffers<'_>) -> Result<(), EnvError> {
         let (n, d) = (self.len(), self.observation_size());
+        if !self.started {
+            return Err(EnvError::NeedsReset("has not started"));
+        }
         check_size("actions", actions.len(), n * ACTION_SIZE)?;
+        check_finite("actions", actions, Some(ACTION_SIZE))?;
         check_size("observation", out.obs.len(), n * d)?;
         check_size("rewards", out.rewards.len(), n)?;
         check_size("terminated", out.terminated.len(), n)?;

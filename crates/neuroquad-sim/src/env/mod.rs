@@ -15,9 +15,16 @@
 //! and makes `s` the environment's base seed; each later `reset(None)` flies
 //! `derive_seed(base, n)` for its count `n = 1, 2, ...` since that seeding. An environment never
 //! seeded starts from the scenario's own seed. A batch seeded with `s` seeds environment `i`
-//! with `s + i` (Gymnasium's convention) and its autoresets are `reset(None)`: N single
-//! environments seeded `s + i` and reset without a seed after each episode step exactly like
-//! the batch.
+//! with `s + i` (Gymnasium's convention; a seed above `2^64 - N` is refused rather than
+//! wrapped, so no two batches' environments share a seed by accident) and its autoresets are
+//! `reset(None)`: N single environments seeded `s + i` and reset without a seed after each
+//! episode step exactly like the batch.
+//!
+//! # Sizes
+//!
+//! Every size that drives an allocation or a loop has a documented maximum, checked before
+//! anything is allocated: [`task::MAX_LOOKAHEAD`] points ahead, [`task::MAX_HORIZON_STEPS`]
+//! steps of look-ahead, [`batch::MAX_ENVS`] environments, [`batch::MAX_THREADS`] threads.
 //!
 //! ```
 //! use neuroquad_sim::env::{Env, TaskConfig};
@@ -42,7 +49,10 @@ pub mod batch;
 pub mod task;
 
 pub use batch::{Autoreset, StepBuffers, VecEnv};
-pub use task::{ActionMode, Reward, Task, TaskConfig, ACTION_SIZE};
+pub use batch::{MAX_ENVS, MAX_THREADS};
+pub use task::{
+    ActionMode, Reward, Task, TaskConfig, ACTION_SIZE, MAX_HORIZON_STEPS, MAX_LOOKAHEAD,
+};
 
 use crate::error::ConfigError;
 use crate::runner::{derive_seed, Episode, Simulation, Status};
@@ -51,7 +61,7 @@ use std::sync::Arc;
 use thiserror::Error;
 
 /// Why an environment refused a call.
-#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[derive(Debug, Clone, PartialEq, Error)]
 pub enum EnvError {
     /// `step` before the first `reset`, or after the episode ended.
     #[error("the episode {0}; call reset before stepping")]
@@ -65,6 +75,24 @@ pub enum EnvError {
         expected: usize,
         /// The length given.
         got: usize,
+    },
+    /// An action that is NaN or infinite (a finite action outside `[-1, 1]` is clipped).
+    #[error("{what}: must be a finite number (got {value})")]
+    NotFinite {
+        /// The first such number: `action[2]`, or `actions[1, 2]` in a batch (row, column).
+        what: String,
+        /// The number.
+        value: f32,
+    },
+    /// A seed of a batch whose environments' seeds `seed + i` would pass `2^64 - 1`.
+    #[error("seed: environment i flies seed + i, so a batch of {envs} takes a seed of at most {max} (got {seed})")]
+    SeedTooLarge {
+        /// The seed given.
+        seed: u64,
+        /// The batch's size.
+        envs: usize,
+        /// The largest seed it takes.
+        max: u64,
     },
 }
 
@@ -166,17 +194,18 @@ impl Env {
         self.resets += 1;
         self.episode.reset(flown);
         let reference = self.episode.simulation().reference();
-        self.ahead = self
-            .task
-            .ahead_offsets()
-            .map(|offset| {
-                let mut c = reference.cursor();
-                for _ in 0..offset {
-                    c.advance(reference);
-                }
-                c
-            })
-            .collect();
+        // One walk to the furthest point, copied at each offset: O(horizon), not
+        // O(lookahead x horizon).
+        let mut c = reference.cursor();
+        let mut at = 0;
+        self.ahead.clear();
+        for offset in self.task.ahead_offsets() {
+            while at < offset {
+                c.advance(reference);
+                at += 1;
+            }
+            self.ahead.push(c.clone());
+        }
         self.previous = [0.0; ACTION_SIZE];
         self.steps = 0;
         self.live = true;
@@ -197,6 +226,7 @@ impl Env {
     pub fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<Step, EnvError> {
         check_size("action", action.len(), ACTION_SIZE)?;
         check_size("observation", obs.len(), self.observation_size())?;
+        check_finite("action", action, None)?;
         if !self.live {
             return Err(EnvError::NeedsReset(if self.started {
                 "has ended"
@@ -245,6 +275,25 @@ impl Env {
             terminated: failed,
             truncated,
         })
+    }
+}
+
+/// Refuse a NaN or infinite number in `values` ([`EnvError::NotFinite`]), named `what[i]`,
+/// or `what[row, column]` for rows of `width` numbers.
+pub(crate) fn check_finite(
+    what: &str,
+    values: &[f32],
+    width: Option<usize>,
+) -> Result<(), EnvError> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(EnvError::NotFinite {
+            what: match width {
+                Some(w) => format!("{what}[{}, {}]", i / w, i % w),
+                None => format!("{what}[{i}]"),
+            },
+            value: values[i],
+        }),
     }
 }
 

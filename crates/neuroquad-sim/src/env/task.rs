@@ -13,7 +13,7 @@
 //!    vehicle's position, `i = 1..=lookahead` (the default 3 points 10 steps apart look 0.2,
 //!    0.4 and 0.6 s ahead at `Ts = 0.02 s`).
 //!
-//! # Action (four numbers in `[-1, 1]`; outside that range they are clipped, NaN reads -1)
+//! # Action (four numbers in `[-1, 1]`; outside that range they are clipped; NaN and infinity are refused)
 //!
 //! - [`ActionMode::RotorThrusts`] (`"thrusts"`): one per rotor, mapped piecewise linearly so
 //!   that -1 is no thrust, 0 is the nominal hover thrust `m g / 4` and 1 is `Tmax`.
@@ -49,6 +49,13 @@ use neuroquad_core::state::{State, Thrusts, STATE_NAMES};
 
 /// Action dimension of every mode.
 pub const ACTION_SIZE: usize = 4;
+
+/// Most reference points ahead in the observation ([`TaskConfig::lookahead`]).
+pub const MAX_LOOKAHEAD: usize = 100;
+
+/// Furthest the observation looks ahead, `lookahead x lookahead_stride`, in control steps
+/// (2000 s at `Ts = 0.02 s`): a reset walks the reference that far.
+pub const MAX_HORIZON_STEPS: usize = 100_000;
 
 /// Names of the tracking-error block of the observation.
 pub const ERROR_NAMES: [&str; 7] = [
@@ -192,9 +199,10 @@ impl Default for Reward {
 pub struct TaskConfig {
     /// What the action means.
     pub action: ActionMode,
-    /// Reference points ahead in the observation.
+    /// Reference points ahead in the observation, at most [`MAX_LOOKAHEAD`].
     pub lookahead: usize,
-    /// Control steps between those points.
+    /// Control steps between those points, at least 1; `lookahead x lookahead_stride` at most
+    /// [`MAX_HORIZON_STEPS`].
     pub lookahead_stride: usize,
     /// The reward weights.
     pub reward: Reward,
@@ -218,10 +226,21 @@ impl Default for TaskConfig {
 impl TaskConfig {
     /// Check every setting for a vehicle with period `ts`; errors name the setting.
     pub fn validate(&self, ts: f64) -> Result<(), ConfigError> {
+        crate::error::count("lookahead", self.lookahead, 0, MAX_LOOKAHEAD)?;
         if self.lookahead_stride == 0 {
             return Err(ConfigError::new(
                 "lookahead_stride",
                 "must be at least 1 step",
+            ));
+        }
+        let horizon = self.lookahead.checked_mul(self.lookahead_stride);
+        if horizon.is_none_or(|h| h > MAX_HORIZON_STEPS) {
+            return Err(ConfigError::new(
+                "lookahead_stride",
+                format!(
+                    "lookahead x lookahead_stride = {} x {} must be at most {MAX_HORIZON_STEPS} steps",
+                    self.lookahead, self.lookahead_stride
+                ),
             ));
         }
         if self.max_steps == Some(0) {
@@ -418,6 +437,32 @@ mod tests {
         assert_eq!(thrust_of(-0.5, h, m), 1.75);
         assert_eq!(thrust_of(7.0, h, m), m);
         assert_eq!(thrust_of(f64::NAN, h, m), 0.0);
+    }
+
+    #[test]
+    fn sizes_past_their_maxima_are_refused_by_name() {
+        let ts = QBALL_X4.ts;
+        let field = |lookahead, lookahead_stride| {
+            TaskConfig {
+                lookahead,
+                lookahead_stride,
+                ..TaskConfig::default()
+            }
+            .validate(ts)
+            .map_err(|e| e.field)
+        };
+        assert_eq!(field(MAX_LOOKAHEAD, 1), Ok(()));
+        assert_eq!(field(1_000_000_000, 10).unwrap_err(), "lookahead");
+        assert_eq!(field(3, 1_000_000_000_000).unwrap_err(), "lookahead_stride");
+        assert_eq!(
+            field(MAX_LOOKAHEAD, usize::MAX).unwrap_err(),
+            "lookahead_stride"
+        );
+        assert_eq!(field(1, MAX_HORIZON_STEPS), Ok(()));
+        assert_eq!(
+            field(2, MAX_HORIZON_STEPS / 2 + 1).unwrap_err(),
+            "lookahead_stride"
+        );
     }
 
     #[test]

@@ -16,10 +16,11 @@
 use crate::controllers::{DEFAULT, NAMES};
 use crate::eval::files::{write_atomic, FileError};
 use crate::eval::number;
-use crate::eval::run::{check_controller, fly, FlownRun, RunFiles};
+use crate::eval::run::{check_controller, fly_cancellable, FlownRun, RunFiles};
 use crate::eval::summary::Summary;
 use crate::eval::table::{self, Column};
 use crate::eval::EvalError;
+use crate::runner::Cancel;
 use crate::scenario::{Scenario, BUILTINS};
 use crate::source::{load, ScenarioSource};
 use rayon::prelude::*;
@@ -81,10 +82,26 @@ pub fn fly_pairs<E>(
 where
     E: From<EvalError> + Send,
 {
+    fly_pairs_cancellable(pairs, out, files, then, &Cancel::NEVER)
+}
+
+/// [`fly_pairs`], stopped by `cancel` before each pair and inside its run
+/// ([`EvalError::Cancelled`]).
+pub fn fly_pairs_cancellable<E>(
+    pairs: &[(&Scenario, &str)],
+    out: &Path,
+    files: RunFiles,
+    then: &(dyn Fn(&FlownRun) -> Result<(), E> + Sync),
+    cancel: &Cancel,
+) -> Result<Vec<Summary>, E>
+where
+    E: From<EvalError> + Send,
+{
     pairs
         .par_iter()
         .map(|&(sc, c)| {
-            let run = fly(sc.clone(), Some(c), &pair_dir(out, sc, c), files)?;
+            cancel.check().map_err(EvalError::from)?;
+            let run = fly_cancellable(sc.clone(), Some(c), &pair_dir(out, sc, c), files, cancel)?;
             then(&run)?;
             Ok(run.commit().map_err(EvalError::from)?)
         })

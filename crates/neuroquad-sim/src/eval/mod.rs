@@ -67,12 +67,21 @@ pub enum EvalError {
     /// A file could not be written.
     #[error(transparent)]
     File(#[from] FileError),
+    /// The call's [`Cancel`](crate::runner::Cancel) flag was raised: nothing unfinished was kept.
+    #[error("cancelled")]
+    Cancelled,
+}
+
+impl From<crate::runner::Cancelled> for EvalError {
+    fn from(_: crate::runner::Cancelled) -> Self {
+        EvalError::Cancelled
+    }
 }
 
 impl EvalError {
-    /// Bad input (as opposed to a failed write).
+    /// Bad input (as opposed to a failed write or a cancelled call).
     pub fn is_input(&self) -> bool {
-        !matches!(self, EvalError::File(_))
+        !matches!(self, EvalError::File(_) | EvalError::Cancelled)
     }
 
     /// An [`EvalError::Input`].

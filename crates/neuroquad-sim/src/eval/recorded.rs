@@ -30,7 +30,7 @@ use crate::eval::record::{column_names, fill_row, TimeseriesWriter};
 use crate::eval::run::RunFiles;
 use crate::eval::summary::Summary;
 use crate::eval::EvalError;
-use crate::runner::{Observer, RunOutcome, Simulation, StepRecord};
+use crate::runner::{Cancel, Cancelled, Observer, RunOutcome, Simulation, StepRecord};
 use crate::scenario::Scenario;
 use neuroquad_core::telemetry::Signal;
 use neuroquad_core::Controller;
@@ -102,17 +102,29 @@ pub struct RecordedRun {
 
 /// Fly `sim` with `controller`, keeping every row.
 pub fn record(sim: &Simulation, controller: &mut dyn Controller) -> RecordedRun {
+    match record_cancellable(sim, controller, &Cancel::NEVER) {
+        Ok(run) => run,
+        Err(Cancelled) => unreachable!("Cancel::NEVER is never raised"),
+    }
+}
+
+/// [`record`], stopped by `cancel` ([`Simulation::run_cancellable`]).
+pub fn record_cancellable(
+    sim: &Simulation,
+    controller: &mut dyn Controller,
+    cancel: &Cancel,
+) -> Result<RecordedRun, Cancelled> {
     let mut table = Table {
         values: Vec::with_capacity(sim.steps() * 64),
         ..Table::default()
     };
-    let outcome = sim.run(controller, &mut table);
-    RecordedRun {
+    let outcome = sim.run_cancellable(controller, &mut table, cancel)?;
+    Ok(RecordedRun {
         summary: Summary::new(sim, controller, &outcome),
         table,
         outcome,
         scenario: sim.scenario().clone(),
-    }
+    })
 }
 
 impl RecordedRun {

@@ -36,7 +36,7 @@ use crate::eval::record::Recorder;
 use crate::eval::store::{ColumnStore, DEFAULT_CAPACITY};
 use crate::eval::summary::Summary;
 use crate::eval::EvalError;
-use crate::runner::NullObserver;
+use crate::runner::{Cancel, NullObserver};
 use crate::scenario::Scenario;
 use crate::Simulation;
 use std::path::{Path, PathBuf};
@@ -117,6 +117,17 @@ pub fn fly(
     dir: &Path,
     files: RunFiles,
 ) -> Result<FlownRun, EvalError> {
+    fly_cancellable(scenario, controller, dir, files, &Cancel::NEVER)
+}
+
+/// [`fly`], stopped by `cancel` ([`EvalError::Cancelled`]; nothing is left at `dir`).
+pub fn fly_cancellable(
+    scenario: Scenario,
+    controller: Option<&str>,
+    dir: &Path,
+    files: RunFiles,
+    cancel: &Cancel,
+) -> Result<FlownRun, EvalError> {
     let origin = scenario.name.clone();
     let invalid = |e: ConfigError| EvalError::Config {
         origin: origin.clone(),
@@ -137,7 +148,7 @@ pub fn fly(
             None
         };
         let mut rec = Recorder::new(file, figures.then_some(DEFAULT_CAPACITY));
-        let outcome = sim.run(ctrl.as_mut(), &mut rec);
+        let outcome = sim.run_cancellable(ctrl.as_mut(), &mut rec, cancel)?;
         let path = target.join("timeseries.csv");
         let done = rec.finish().map_err(|e| FileError {
             action: "writing",
@@ -149,7 +160,10 @@ pub fn fly(
         }
         (outcome, done.figure_data)
     } else {
-        (sim.run(ctrl.as_mut(), &mut NullObserver), None)
+        (
+            sim.run_cancellable(ctrl.as_mut(), &mut NullObserver, cancel)?,
+            None,
+        )
     };
     let summary = Summary::new(&sim, ctrl.as_ref(), &outcome);
     write_json(&dir.join("summary.json"), &summary)?;
@@ -164,7 +178,18 @@ pub fn fly(
 
 /// Fly `sim` with `controller`, recording nothing, and summarise the run (sweeps).
 pub fn summarise(sim: &Simulation, controller: &str) -> Result<Summary, ConfigError> {
+    summarise_cancellable(sim, controller, &Cancel::NEVER).map(|s| s.expect("never cancelled"))
+}
+
+/// [`summarise`], stopped by `cancel`: `Ok(None)` when it was raised.
+pub fn summarise_cancellable(
+    sim: &Simulation,
+    controller: &str,
+    cancel: &Cancel,
+) -> Result<Option<Summary>, ConfigError> {
     let mut ctrl = sim.controller(Some(controller))?;
-    let outcome = sim.run(ctrl.as_mut(), &mut NullObserver);
-    Ok(Summary::new(sim, ctrl.as_ref(), &outcome))
+    let Ok(outcome) = sim.run_cancellable(ctrl.as_mut(), &mut NullObserver, cancel) else {
+        return Ok(None);
+    };
+    Ok(Some(Summary::new(sim, ctrl.as_ref(), &outcome)))
 }

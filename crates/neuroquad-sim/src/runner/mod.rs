@@ -12,10 +12,12 @@
 //! the sensors sampled at their sub-step instants and fed to the estimator, the turbulence
 //! advanced, the new state checked. The loop itself does not allocate.
 
+pub mod cancel;
 pub mod episode;
 pub mod estimation;
 pub mod observer;
 
+pub use cancel::{Cancel, Cancelled};
 pub use episode::{Episode, EpisodeError, Observation, Status, Transition};
 pub use estimation::EstimatorKind;
 pub use observer::{NullObserver, Observer, StepRecord};
@@ -301,6 +303,20 @@ impl Simulation {
     /// Fly the whole scenario with `controller`, reporting each step to `observer`: a loop of
     /// [`Episode::observation`] → `Controller::step` → [`Episode::step_command`].
     pub fn run(&self, controller: &mut dyn Controller, observer: &mut dyn Observer) -> RunOutcome {
+        match self.run_cancellable(controller, observer, &Cancel::NEVER) {
+            Ok(outcome) => outcome,
+            Err(Cancelled) => unreachable!("Cancel::NEVER is never raised"),
+        }
+    }
+
+    /// [`Simulation::run`], polling `cancel` every [`cancel::POLL_STEPS`] steps (from the first):
+    /// `Err(Cancelled)` once it is raised. Not cancelled, the run is the same as `run`'s.
+    pub fn run_cancellable(
+        &self,
+        controller: &mut dyn Controller,
+        observer: &mut dyn Observer,
+        cancel: &Cancel,
+    ) -> Result<RunOutcome, Cancelled> {
         let wall = Instant::now();
         let mut ep = self.episode();
 
@@ -315,6 +331,9 @@ impl Simulation {
         let mut t0 = Instant::now();
         let mut readings = Default::default();
         while ep.is_running() {
+            if ep.k() % cancel::POLL_STEPS == 0 {
+                cancel.check()?;
+            }
             let obs = ep.observation();
             if recording {
                 readings = *ep.readings();
@@ -369,11 +388,11 @@ impl Simulation {
             cost.other_s += (t1 - t0).as_secs_f64() + (t4 - t3).as_secs_f64();
             t0 = t4;
         }
-        RunOutcome {
+        Ok(RunOutcome {
             wall_s: wall.elapsed().as_secs_f64(),
             cost,
             ..ep.into_outcome()
-        }
+        })
     }
 
     /// Whether the vehicle is lost (flipped or flown away) per the scenario's `[limits]`.

@@ -90,6 +90,9 @@ pub fn fly(
         }
         progress();
     });
+    if plan.is_cancelled() {
+        return Err(EvalError::Cancelled);
+    }
     if let Some(e) = failed.into_inner().unwrap_or_else(|p| p.into_inner()) {
         return Err(EvalError::File(FileError {
             action: "appending to",

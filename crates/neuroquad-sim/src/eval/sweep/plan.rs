@@ -1,13 +1,13 @@
 //! A sweep's plan: the checked inputs ([`Plan::new`]), the seed and sampled values of each run,
 //! and flying the runs in parallel ([`Plan::run`]).
 
-use crate::eval::run::{check_controller, summarise};
+use crate::eval::run::{check_controller, summarise_cancellable};
 use crate::eval::summary::Summary;
 use crate::eval::sweep::{Definition, Row, SweepSpec};
 use crate::eval::table::{self, Column};
 use crate::eval::EvalError;
 use crate::overrides;
-use crate::runner::derive_seed;
+use crate::runner::{derive_seed, Cancel};
 use crate::scenario::Scenario;
 use crate::source::{load_value, ScenarioSource};
 use crate::Simulation;
@@ -123,6 +123,8 @@ pub struct Plan {
     def: Definition,
     base: toml::Value,
     columns: Vec<Column>,
+    /// Polled before each run and inside it ([`Plan::cancel_on`]).
+    cancel: Cancel,
 }
 
 /// The scenario made invalid by `key = x`, as an input error naming the varied key.
@@ -241,7 +243,24 @@ impl Plan {
             })?,
             replay,
         };
-        Ok(Plan { def, base, columns })
+        Ok(Plan {
+            def,
+            base,
+            columns,
+            cancel: Cancel::NEVER,
+        })
+    }
+
+    /// Stop flying once `cancel` is raised: the runs not finished are not handed to
+    /// `finished`/`progress` (so never journalled), [`fly`](super::fly) returns
+    /// [`EvalError::Cancelled`], and [`Plan::run`]'s rows are to be dropped (check the flag).
+    pub fn cancel_on(&mut self, cancel: Cancel) {
+        self.cancel = cancel;
+    }
+
+    /// Whether the flag of [`Plan::cancel_on`] was raised.
+    pub fn is_cancelled(&self) -> bool {
+        self.cancel.is_cancelled()
     }
 
     /// The definition.
@@ -269,6 +288,10 @@ impl Plan {
             completed: false,
             error: None,
         };
+        if self.cancel.is_cancelled() {
+            row.error = Some("cancelled".into());
+            return row;
+        }
         let flown = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             self.fly(seed, &values, controller)
         }));
@@ -300,7 +323,9 @@ impl Plan {
         let mut sc = Scenario::from_value(v).map_err(|e| format!("invalid scenario: {e}"))?;
         sc.seed = seed;
         let sim = Simulation::new(sc).map_err(|e| format!("invalid scenario: {e}"))?;
-        summarise(&sim, controller).map_err(|e| e.to_string())
+        summarise_cancellable(&sim, controller, &self.cancel)
+            .map_err(|e| e.to_string())?
+            .ok_or_else(|| "cancelled".to_string())
     }
 
     /// Fly `indices` × every controller in parallel, collected in index then controller order
@@ -324,7 +349,9 @@ impl Plan {
         jobs.par_iter()
             .map(|(i, c)| {
                 let r = self.run_one(*i, c);
-                finished(&r);
+                if !self.cancel.is_cancelled() {
+                    finished(&r);
+                }
                 r
             })
             .collect()
