@@ -370,7 +370,7 @@ fn fuzz_sims(rng: &mut Rng, t: &mut Tally, cases: usize) {
 
 #[test]
 fn hostile_values_get_documented_statuses_and_every_ok_is_finite() {
-    let mut rng = Rng(0x5EED_17);
+    let mut rng = Rng(0x5EED_0017);
     let mut t = Tally::default();
     let cases = if cfg!(debug_assertions) { 1500 } else { 20_000 };
     fuzz_controllers(&mut rng, &mut t, cases);

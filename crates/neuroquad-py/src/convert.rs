@@ -10,6 +10,24 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use std::path::Path;
 
+/// `e` (raised while converting the argument `what`) with `what: ` before its message, the
+/// exception type kept: the user reads which argument was wrong.
+pub fn named(py: Python<'_>, what: &str, e: PyErr) -> PyErr {
+    let msg = e.value(py).to_string();
+    if msg.starts_with(what) {
+        return e;
+    }
+    // A type whose constructor takes more than a message (UnicodeEncodeError) is raised as
+    // the ValueError it derives from.
+    let renamed = if e.is_instance_of::<pyo3::exceptions::PyUnicodeError>(py) {
+        PyValueError::new_err(format!("{what}: {msg}"))
+    } else {
+        PyErr::from_type(e.get_type(py), format!("{what}: {msg}"))
+    };
+    renamed.set_cause(py, Some(e));
+    renamed
+}
+
 /// A Python integer argument `what` (an `int` or anything with `__index__`, not a bool): a
 /// `TypeError` naming `what` for anything else, a `ValueError` for one too large for 128 bits.
 fn integer(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<i128> {
@@ -111,10 +129,9 @@ pub fn real(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<()> {
     let kind: String = obj
         .py()
         .import("numpy")?
-        .call_method1("asarray", (obj,))?
-        .getattr("dtype")?
-        .getattr("kind")?
-        .extract()?;
+        .call_method1("asarray", (obj,))
+        .and_then(|a| a.getattr("dtype")?.getattr("kind")?.extract())
+        .map_err(|e| named(obj.py(), what, e))?;
     if kind == "c" {
         return Err(PyTypeError::new_err(format!(
             "{what}: expected real numbers, got complex ones"
@@ -133,7 +150,7 @@ pub const REFERENCE_FIELDS: [&str; 11] = [
 /// reported with the built-ins by the library).
 pub fn source(obj: &Bound<'_, PyAny>) -> PyResult<ScenarioSource> {
     if obj.is_instance_of::<PyString>() {
-        let s: String = obj.extract()?;
+        let s: String = obj.extract().map_err(|e| named(obj.py(), "scenario", e))?;
         let s = s.as_str();
         if Path::new(s).exists() {
             return Ok(ScenarioSource::File(s.into()));
@@ -145,7 +162,10 @@ pub fn source(obj: &Bound<'_, PyAny>) -> PyResult<ScenarioSource> {
     }
     let os = obj.py().import("os")?;
     if obj.is_instance(&os.getattr("PathLike")?)? {
-        let p: String = os.call_method1("fspath", (obj,))?.extract()?;
+        let p: String = os
+            .call_method1("fspath", (obj,))
+            .and_then(|p| p.extract())
+            .map_err(|e| named(obj.py(), "scenario", e))?;
         return Ok(ScenarioSource::File(p.into()));
     }
     Err(PyTypeError::new_err(
@@ -165,7 +185,10 @@ fn toml_value(key: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
         return Ok(toml::Value::Float(v.extract()?));
     }
     if v.is_instance_of::<PyString>() {
-        return Ok(toml::Value::String(v.extract()?));
+        return Ok(toml::Value::String(
+            v.extract()
+                .map_err(|e| named(v.py(), &format!("set[{key:?}]"), e))?,
+        ));
     }
     if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
         let items = v
@@ -204,7 +227,9 @@ pub fn settings(set: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<String>> {
             .collect();
     }
     if set.is_instance_of::<PyString>() {
-        return Ok(vec![set.extract()?]);
+        return Ok(vec![set
+            .extract()
+            .map_err(|e| named(set.py(), "set", e))?]);
     }
     set.try_iter()
         .map_err(|_| PyTypeError::new_err("set: expected a dict or a list of \"KEY=VALUE\""))?
@@ -224,9 +249,10 @@ pub fn strings(obj: Option<&Bound<'_, PyAny>>, what: &str) -> PyResult<Vec<Strin
         return Ok(Vec::new());
     }
     if obj.is_instance_of::<PyString>() {
-        return Ok(vec![obj.extract()?]);
+        return Ok(vec![obj.extract().map_err(|e| named(obj.py(), what, e))?]);
     }
-    obj.try_iter()?
+    obj.try_iter()
+        .map_err(|e| named(obj.py(), what, e))?
         .map(|s| {
             s?.extract::<String>()
                 .map_err(|_| PyTypeError::new_err(format!("{what}: expected strings")))

@@ -143,7 +143,9 @@ impl PyEnv {
         action: &Bound<'py, PyAny>,
     ) -> PyResult<(Bound<'py, PyArray1<f32>>, f64, bool, bool)> {
         convert::real(action, "action")?;
-        let action: PyArrayLike1<'py, f32, AllowTypeChange> = action.extract()?;
+        let action: PyArrayLike1<'py, f32, AllowTypeChange> = action
+            .extract()
+            .map_err(|e| convert::named(py, "action", e))?;
         let a: Vec<f32> = action.as_array().iter().copied().collect();
         let mut obs = vec![0.0f32; self.env.observation_size()];
         let s = self.env.step(&a, &mut obs).map_err(errors::env)?;
@@ -310,7 +312,9 @@ impl PyVecEnv {
         actions: &Bound<'py, PyAny>,
     ) -> PyResult<StepOut<'py>> {
         convert::real(actions, "actions")?;
-        let actions: PyArrayLike2<'py, f32, AllowTypeChange> = actions.extract()?;
+        let actions: PyArrayLike2<'py, f32, AllowTypeChange> = actions
+            .extract()
+            .map_err(|e| convert::named(py, "actions", e))?;
         let (n, d) = (self.v.len(), self.v.observation_size());
         let shape = actions.as_array().shape().to_vec();
         if shape != [n, 4] {

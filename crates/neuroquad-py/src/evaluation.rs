@@ -378,7 +378,9 @@ pub fn compare_pairs(
             let items: Vec<Bound<'_, PyAny>> = if s.is_instance_of::<PyString>() {
                 vec![s.clone()]
             } else {
-                s.try_iter()?.collect::<PyResult<_>>()?
+                s.try_iter()
+                    .and_then(|i| i.collect::<PyResult<_>>())
+                    .map_err(|e| convert::named(py, "scenarios", e))?
             };
             items
                 .iter()
@@ -388,16 +390,23 @@ pub fn compare_pairs(
     };
     let picks: Vec<Pick<'_>> = match controllers {
         Some(c) if !c.is_none() => {
-            let items: Vec<Bound<'_, PyAny>> = if c.is_instance_of::<PyString>() {
+            // One name or one Python controller, or a sequence of them.
+            let items: Vec<Bound<'_, PyAny>> = if is_controller(c) || c.is_instance_of::<PyString>()
+            {
                 vec![c.clone()]
             } else {
-                c.try_iter()?.collect::<PyResult<_>>()?
+                c.try_iter()
+                    .and_then(|i| i.collect::<PyResult<_>>())
+                    .map_err(|e| convert::named(py, "controllers", e))?
             };
             items
                 .into_iter()
                 .map(|x| {
                     if x.is_instance_of::<PyString>() {
-                        Ok(Pick::Named(x.extract()?))
+                        Ok(Pick::Named(
+                            x.extract()
+                                .map_err(|e| convert::named(py, "controllers", e))?,
+                        ))
                     } else if is_controller(&x) {
                         let n = name_of(&x)?;
                         Ok(Pick::Python(x, n))

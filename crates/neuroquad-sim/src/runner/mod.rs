@@ -331,7 +331,7 @@ impl Simulation {
         let mut t0 = Instant::now();
         let mut readings = Default::default();
         while ep.is_running() {
-            if ep.k() % cancel::POLL_STEPS == 0 {
+            if ep.k().is_multiple_of(cancel::POLL_STEPS) {
                 cancel.check()?;
             }
             let obs = ep.observation();
