@@ -26,7 +26,8 @@ overrides its keys as ``neuroquad run --set`` does):
 3. the reference ahead: reference position at ``k + i * lookahead_stride`` minus the vehicle's
    position, ``i = 1..lookahead`` (default 3 points, 10 steps = 0.2 s apart).
 
-**Action** (four float32 in [-1, 1]; clipped):
+**Action** (four finite float32, clipped to [-1, 1]; NaN or infinity raises ``ValueError``,
+complex numbers ``TypeError``):
 
 - ``action="thrusts"``: normalised rotor thrusts; -1 is 0 N, 0 the nominal hover thrust
   ``m g / 4``, 1 the rotor limit (piecewise linear);
@@ -48,8 +49,14 @@ then holds ``error``. **Truncation**: the scenario's duration, or ``max_steps`` 
 
 **Seeds**: ``reset(seed=s)`` flies seed ``s`` (the wind and sensor noise of
 ``neuroquad run --seed s``); each later ``reset()`` flies the next seed of a fixed stream
-derived from ``s``. The vector environment seeds environment ``i`` with ``s + i`` and its
-autoresets are unseeded resets, so it equals N single environments stepped one by one.
+derived from ``s``. The vector environment seeds environment ``i`` with ``s + i`` (a seed
+above ``2**64 - N`` raises ``ValueError``: the seeds never wrap) and its autoresets are
+unseeded resets, so it equals N single environments stepped one by one.
+
+**Sizes**: ``num_envs`` up to ``neuroquad.MAX_ENVS``, ``threads`` up to ``MAX_THREADS``,
+``lookahead`` up to ``MAX_LOOKAHEAD`` and ``lookahead * lookahead_stride`` up to
+``MAX_HORIZON_STEPS``; larger values raise ``ValueError`` naming the argument before anything
+is allocated.
 Default autoreset mode: ``NEXT_STEP`` (Gymnasium's default); ``autoreset_mode="same_step"``
 puts the final observations in ``info["final_obs"]`` (``info["_final_obs"]`` the mask).
 """
