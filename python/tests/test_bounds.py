@@ -94,9 +94,23 @@ def test_complex_actions_are_refused_not_truncated():
     v.reset(seed=1)
     with pytest.raises(TypeError, match="^actions: expected real numbers"):
         v.step(np.zeros((2, 4)) + 1j)
+    with pytest.raises(TypeError, match="^thrusts: expected real numbers"):
+        neuroquad.Sim("circle_wind").step(np.full(4, 3.5 + 1j))
 
 
 def test_a_batch_step_before_reset_raises():
     v = neuroquad.VecEnv("circle_wind", 2)
     with pytest.raises(neuroquad.EpisodeEnded, match="has not started"):
         v.step(np.zeros((2, 4)))
+
+
+def test_a_huge_finite_action_is_clipped_without_a_float32_overflow(recwarn):
+    env = neuroquad.Env("circle_wind")
+    env.reset(1)
+    a = env.step([1e308, 0.0, 0.0, 0.0])
+    env.reset(1)
+    b = env.step(np.array([1.0, 0.0, 0.0, 0.0], dtype=np.float32))
+    assert a[1] == b[1] and (a[0] == b[0]).all()
+    assert [str(w.message) for w in recwarn] == []
+    with pytest.raises(ValueError, match=r"^action: expected shape \(4,\)"):
+        env.step(np.zeros((4, 1)))

@@ -2,7 +2,8 @@
 (`run`, `compare`, `sweep`, `Sim`, `Env`, `VecEnv`, their `reset` and `step`) with one argument
 replaced by a hostile value (wrong types, negative and huge ints, NaN, infinities, complex
 numbers, odd strings, arrays of the wrong shape or dtype, callables that raise). The cases run
-in a child interpreter, each under a time limit, so an abort (a failed allocation, a panic
+in a child interpreter (warnings raised as errors: a silent conversion is a finding), each
+under a time limit, so an abort (a failed allocation, a panic
 across the boundary) or a hang is seen, not suffered. Every case must return or raise one of
 the documented exceptions (ValueError, including ScenarioError; TypeError; EpisodeEnded; the
 user's own exception from a Python controller); a ValueError or TypeError must name the
@@ -50,6 +51,10 @@ def _child(seed, cases):
 
     import neuroquad as nq
 
+    # A warning is a silent conversion (NumPy dropping an imaginary part): a finding too.
+    import warnings
+
+    warnings.simplefilter("error")
     rng = random.Random(seed)
     values = _values(np)
 
@@ -166,7 +171,6 @@ def test_hostile_arguments_raise_documented_exceptions_naming_the_argument():
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
-        env={**os.environ, "PYTHONWARNINGS": "ignore"},
     )
     lines: "queue.Queue[str | None]" = queue.Queue()
 

@@ -140,6 +140,32 @@ pub fn real(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<()> {
     Ok(())
 }
 
+/// An array of actions `what` as float32 with its shape: a float32 array as it is, anything
+/// else through float64 with finite numbers beyond float32's range saturated (they are
+/// clipped to [-1, 1] anyway; NaN and infinity stay, for the library to refuse by position).
+pub fn actions(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<(Vec<f32>, Vec<usize>)> {
+    real(obj, what)?;
+    if let Ok(a) = obj.extract::<numpy::PyReadonlyArrayDyn<'_, f32>>() {
+        let a = a.as_array();
+        return Ok((a.iter().copied().collect(), a.shape().to_vec()));
+    }
+    let a: numpy::PyArrayLikeDyn<'_, f64, numpy::AllowTypeChange> =
+        obj.extract().map_err(|e| named(obj.py(), what, e))?;
+    let a = a.as_array();
+    let max = f64::from(f32::MAX);
+    let values = a
+        .iter()
+        .map(|&v| {
+            if v.is_finite() {
+                v.clamp(-max, max) as f32
+            } else {
+                v as f32
+            }
+        })
+        .collect();
+    Ok((values, a.shape().to_vec()))
+}
+
 /// The columns of a reference window array (one row per sample `k`, `k+1`, `k+2`).
 pub const REFERENCE_FIELDS: [&str; 11] = [
     "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az", "yaw", "yaw_rate",
@@ -285,6 +311,7 @@ pub fn reference_array<'py>(py: Python<'py>, r: &RefWindow) -> Bound<'py, PyArra
 
 /// Four thrusts from a NumPy array, list or tuple; `what` names the source in errors.
 pub fn thrusts(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Thrusts> {
+    real(obj, what)?;
     let values: Vec<f64> = if let Ok(a) = obj.extract::<PyReadonlyArray1<'_, f64>>() {
         match a.as_slice() {
             Ok(s) => s.to_vec(),

@@ -9,7 +9,7 @@ use neuroquad_sim::env::{ActionMode, Autoreset, Env, StepBuffers, TaskConfig, Ve
 use neuroquad_sim::source::load;
 use neuroquad_sim::Simulation;
 use numpy::ndarray::Array2;
-use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2};
+use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use std::sync::Arc;
@@ -142,11 +142,12 @@ impl PyEnv {
         py: Python<'py>,
         action: &Bound<'py, PyAny>,
     ) -> PyResult<(Bound<'py, PyArray1<f32>>, f64, bool, bool)> {
-        convert::real(action, "action")?;
-        let action: PyArrayLike1<'py, f32, AllowTypeChange> = action
-            .extract()
-            .map_err(|e| convert::named(py, "action", e))?;
-        let a: Vec<f32> = action.as_array().iter().copied().collect();
+        let (a, shape) = convert::actions(action, "action")?;
+        if shape.len() != 1 {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "action: expected shape (4,), got {shape:?}"
+            )));
+        }
         let mut obs = vec![0.0f32; self.env.observation_size()];
         let s = self.env.step(&a, &mut obs).map_err(errors::env)?;
         Ok((
@@ -311,25 +312,14 @@ impl PyVecEnv {
         py: Python<'py>,
         actions: &Bound<'py, PyAny>,
     ) -> PyResult<StepOut<'py>> {
-        convert::real(actions, "actions")?;
-        let actions: PyArrayLike2<'py, f32, AllowTypeChange> = actions
-            .extract()
-            .map_err(|e| convert::named(py, "actions", e))?;
+        let (flat, shape) = convert::actions(actions, "actions")?;
         let (n, d) = (self.v.len(), self.v.observation_size());
-        let shape = actions.as_array().shape().to_vec();
         if shape != [n, 4] {
             return Err(pyo3::exceptions::PyValueError::new_err(format!(
                 "actions: expected shape ({n}, 4), got {shape:?}"
             )));
         }
-        let flat: Vec<f32>;
-        let a: &[f32] = match actions.as_slice() {
-            Ok(s) => s,
-            Err(_) => {
-                flat = actions.as_array().iter().copied().collect();
-                &flat
-            }
-        };
+        let a: &[f32] = &flat;
         let same = self.v.mode() == Autoreset::SameStep;
         let mut obs = vec![0.0f32; n * d];
         let mut rewards = vec![0.0f64; n];
