@@ -268,7 +268,19 @@ mod tests {
     fn each_bad_field_is_named() {
         let mut p = QBALL_X4;
         p.mass = -1.0;
-        assert_eq!(p.validate(), Err(ParamError::NotPositive("mass_kg")));
+        assert_eq!(
+            p.validate(),
+            Err(ParamError::OutOfRange("mass_kg", range("mass_kg")))
+        );
+        let mut p = QBALL_X4;
+        p.arm = 0.0;
+        assert_eq!(
+            p.validate(),
+            Err(ParamError::OutOfRange("arm_m", range("arm_m")))
+        );
+        let mut p = QBALL_X4;
+        p.k_s = 0.0;
+        assert_eq!(p.validate(), Err(ParamError::NotPositive("k_s_m")));
         let mut p = QBALL_X4;
         p.inertia[2] = f64::NAN;
         assert_eq!(p.validate(), Err(ParamError::NotFinite("inertia[2]")));
