@@ -168,31 +168,9 @@ pub const RANGES: [Range; 8] = [
     },
 ];
 
-/// The range of the parameter `key` (one of [`RANGES`]).
-pub const fn range(key: &str) -> Range {
-    let mut i = 0;
-    while i < RANGES.len() {
-        if const_eq(RANGES[i].key, key) {
-            return RANGES[i];
-        }
-        i += 1;
-    }
-    panic!("no such parameter range")
-}
-
-const fn const_eq(a: &str, b: &str) -> bool {
-    let (a, b) = (a.as_bytes(), b.as_bytes());
-    if a.len() != b.len() {
-        return false;
-    }
-    let mut i = 0;
-    while i < a.len() {
-        if a[i] != b[i] {
-            return false;
-        }
-        i += 1;
-    }
-    true
+/// The range of the parameter `key` (one of [`RANGES`]), or `None` for another key.
+pub fn range(key: &str) -> Option<Range> {
+    RANGES.iter().find(|r| r.key == key).copied()
 }
 
 impl Params {
@@ -222,12 +200,9 @@ impl Params {
                 return Err(ParamError::NotFinite(name));
             }
         }
-        for (name, v) in fields {
-            let key = match name {
-                "inertia[0]" | "inertia[1]" | "inertia[2]" => "inertia_kg_m2",
-                other => other,
-            };
-            let r = range(key);
+        // `fields` in the order of RANGES, the three inertias sharing its first row.
+        for (i, (name, v)) in fields.into_iter().enumerate() {
+            let r = RANGES[i.saturating_sub(2)];
             if !r.contains(v) {
                 return Err(ParamError::OutOfRange(name, r));
             }
@@ -270,13 +245,13 @@ mod tests {
         p.mass = -1.0;
         assert_eq!(
             p.validate(),
-            Err(ParamError::OutOfRange("mass_kg", range("mass_kg")))
+            Err(ParamError::OutOfRange("mass_kg", RANGES[1]))
         );
         let mut p = QBALL_X4;
         p.arm = 0.0;
         assert_eq!(
             p.validate(),
-            Err(ParamError::OutOfRange("arm_m", range("arm_m")))
+            Err(ParamError::OutOfRange("arm_m", RANGES[4]))
         );
         let mut p = QBALL_X4;
         p.k_s = 0.0;
@@ -293,6 +268,26 @@ mod tests {
         let mut p = QBALL_X4;
         p.rotor_height = -0.01;
         assert_eq!(p.validate(), Err(ParamError::NotPositive("rotor_height_m")));
+    }
+
+    #[test]
+    fn the_ranges_are_in_the_order_validate_reads_them() {
+        let keys = RANGES.map(|r| r.key);
+        assert_eq!(
+            keys,
+            [
+                "inertia_kg_m2",
+                "mass_kg",
+                "thrust_max_n",
+                "k_s_m",
+                "arm_m",
+                "rotor_height_m",
+                "gravity_m_s2",
+                "ts_s"
+            ]
+        );
+        assert_eq!(range("ts_s"), Some(RANGES[7]));
+        assert_eq!(range("ts"), None);
     }
 
     #[test]

@@ -235,7 +235,8 @@ impl VehicleConfig {
     /// the core checks hover against the thrust limit.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let check = |key: &str, v: f64| {
-            let r = neuroquad_core::params::range(vehicle_range_key(key));
+            let r = neuroquad_core::params::range(vehicle_range_key(key))
+                .ok_or_else(|| ConfigError::new(key, "has no declared range"))?;
             if r.lo_included {
                 in_range(key, v, r.lo, r.hi)
             } else {
