@@ -51,6 +51,7 @@ def test_the_largest_sizes_are_accepted():
         (lambda: neuroquad.Env("circle_wind").reset(1.5), "seed", TypeError),
         (lambda: neuroquad.VecEnv("circle_wind", 2).reset(seed=-5), "seed", ValueError),
         (lambda: neuroquad.VecEnv("circle_wind", 2).reset(seed=[1, -1]), r"seed\[1\]", ValueError),
+        (lambda: neuroquad.VecEnv("circle_wind", 2).reset(seed=[1, 2, 3]), "seed", ValueError),
         (lambda: neuroquad.sweep("circle_wind", 2, seed=-3), "seed", ValueError),
     ],
 )

@@ -293,7 +293,17 @@ impl PyVecEnv {
                 .try_iter()?
                 .enumerate()
                 .map(|(i, x)| convert::seed_of(&x?, &format!("seed[{i}]")))
-                .collect::<PyResult<_>>()?,
+                .collect::<PyResult<Vec<_>>>()
+                .and_then(|seeds| {
+                    if seeds.len() == n {
+                        Ok(seeds)
+                    } else {
+                        Err(pyo3::exceptions::PyValueError::new_err(format!(
+                            "seed: expected {n} seeds (one per environment), got {}",
+                            seeds.len()
+                        )))
+                    }
+                })?,
             Some(s) => self
                 .v
                 .seeds_from(convert::seed_of(s, "seed")?)
