@@ -142,7 +142,7 @@ def _child(seed, cases):
 
 # What a ValueError or TypeError about each argument may name besides the argument itself.
 ALSO = {
-    "scenario": ("scenario", "built-in", "TOML", "toml", "file", "expected"),
+    "scenario": ("scenario", "built-in", "TOML", "toml", "file"),
     "scenarios": ("scenario", "built-in", "TOML", "toml", "file"),
     "set": ("set", "override", "KEY=VALUE"),
     "thrusts": ("thrust",),
