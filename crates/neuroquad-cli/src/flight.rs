@@ -6,6 +6,7 @@ use crate::figures;
 use anyhow::Result;
 use neuroquad_sim::eval::folder::Replace;
 use neuroquad_sim::eval::run::{self, FlownRun, RunFiles};
+use neuroquad_sim::runner::Cancel;
 use neuroquad_sim::summary::Summary;
 use neuroquad_sim::Scenario;
 use std::path::Path;
@@ -37,7 +38,7 @@ pub fn fly(
         timeseries: true,
         figure_data: figures,
     };
-    let flown = run::fly_with(scenario, controller, &dir, files, replace)?;
+    let flown = run::fly_with(scenario, controller, &dir, files, replace, &Cancel::NEVER)?;
     // The figures go into the staged folder; the commit then swaps the whole set into place.
     draw(&flown)?;
     let summary = flown.commit()?;

@@ -5,10 +5,166 @@ use neuroquad_core::reference::RefWindow;
 use neuroquad_core::state::{State, Thrusts};
 use neuroquad_sim::source::ScenarioSource;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1};
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::exceptions::{PyOverflowError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use std::path::Path;
+
+/// `e` (raised while converting the argument `what`) with `what: ` before its message, the
+/// exception type kept: the user reads which argument was wrong.
+pub fn named(py: Python<'_>, what: &str, e: PyErr) -> PyErr {
+    let msg = e.value(py).to_string();
+    if msg.starts_with(what) {
+        return e;
+    }
+    // A type whose constructor takes more than a message (UnicodeEncodeError) is raised as
+    // the ValueError it derives from.
+    let renamed = if e.is_instance_of::<pyo3::exceptions::PyUnicodeError>(py) {
+        PyValueError::new_err(format!("{what}: {msg}"))
+    } else {
+        PyErr::from_type(e.get_type(py), format!("{what}: {msg}"))
+    };
+    renamed.set_cause(py, Some(e));
+    renamed
+}
+
+/// A Python integer argument `what` (an `int` or anything with `__index__`, not a bool): a
+/// `TypeError` naming `what` for anything else, a `ValueError` for one too large for 128 bits.
+fn integer(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<i128> {
+    let type_error = || {
+        let ty = obj
+            .get_type()
+            .name()
+            .map(|n| n.to_string())
+            .unwrap_or_else(|_| "?".into());
+        PyTypeError::new_err(format!("{what}: expected an int, got {ty}"))
+    };
+    if obj.is_instance_of::<PyBool>() {
+        return Err(type_error());
+    }
+    obj.extract::<i128>().map_err(|e| {
+        if e.is_instance_of::<PyOverflowError>(obj.py()) {
+            PyValueError::new_err(format!("{what}: {obj} is out of range"))
+        } else {
+            type_error()
+        }
+    })
+}
+
+/// A seed argument `what`: None, or an int in `[0, 2^64 - 1]` (anything else is a
+/// `ValueError` or `TypeError` naming `what`).
+pub fn seed_of(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Option<u64>> {
+    if obj.is_none() {
+        return Ok(None);
+    }
+    let v = integer(obj, what).map_err(|e| {
+        if e.is_instance_of::<PyValueError>(obj.py()) {
+            PyValueError::new_err(format!("{what}: must lie in [0, 2^64 - 1] (got {obj})"))
+        } else {
+            e
+        }
+    })?;
+    u64::try_from(v)
+        .map(Some)
+        .map_err(|_| PyValueError::new_err(format!("{what}: must lie in [0, 2^64 - 1] (got {v})")))
+}
+
+/// A size argument `what`: an int from 0 (the library checks its documented range and names
+/// `what` too).
+pub fn size_of(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<usize> {
+    let v = integer(obj, what)?;
+    usize::try_from(v).map_err(|_| {
+        PyValueError::new_err(if v < 0 {
+            format!("{what}: must not be negative (got {v})")
+        } else {
+            format!("{what}: {v} is out of range")
+        })
+    })
+}
+
+/// `seed=` (for `#[pyo3(from_py_with)]`).
+pub fn seed(obj: &Bound<'_, PyAny>) -> PyResult<Option<u64>> {
+    seed_of(obj, "seed")
+}
+
+/// `num_envs=`.
+pub fn num_envs(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    size_of(obj, "num_envs")
+}
+
+/// `lookahead=`.
+pub fn lookahead(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    size_of(obj, "lookahead")
+}
+
+/// `lookahead_stride=`.
+pub fn lookahead_stride(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    size_of(obj, "lookahead_stride")
+}
+
+/// `runs=`.
+pub fn runs(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    size_of(obj, "runs")
+}
+
+/// `max_steps=` (None: the scenario's duration).
+pub fn max_steps(obj: &Bound<'_, PyAny>) -> PyResult<Option<usize>> {
+    if obj.is_none() {
+        return Ok(None);
+    }
+    size_of(obj, "max_steps").map(Some)
+}
+
+/// `threads=` (None: rayon's global pool).
+pub fn threads(obj: &Bound<'_, PyAny>) -> PyResult<Option<usize>> {
+    if obj.is_none() {
+        return Ok(None);
+    }
+    size_of(obj, "threads").map(Some)
+}
+
+/// Refuse complex numbers for the array argument `what` (NumPy would drop the imaginary part
+/// with only a warning).
+pub fn real(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<()> {
+    let kind: String = obj
+        .py()
+        .import("numpy")?
+        .call_method1("asarray", (obj,))
+        .and_then(|a| a.getattr("dtype")?.getattr("kind")?.extract())
+        .map_err(|e| named(obj.py(), what, e))?;
+    if kind == "c" {
+        return Err(PyTypeError::new_err(format!(
+            "{what}: expected real numbers, got complex ones"
+        )));
+    }
+    Ok(())
+}
+
+/// An array of actions `what` as float32 with its shape: a float32 array as it is, anything
+/// else through float64 with finite numbers beyond float32's range saturated (they are
+/// clipped to [-1, 1] anyway; NaN and infinity stay, for the library to refuse by position).
+pub fn actions(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<(Vec<f32>, Vec<usize>)> {
+    real(obj, what)?;
+    if let Ok(a) = obj.extract::<numpy::PyReadonlyArrayDyn<'_, f32>>() {
+        let a = a.as_array();
+        return Ok((a.iter().copied().collect(), a.shape().to_vec()));
+    }
+    let a: numpy::PyArrayLikeDyn<'_, f64, numpy::AllowTypeChange> =
+        obj.extract().map_err(|e| named(obj.py(), what, e))?;
+    let a = a.as_array();
+    let max = f64::from(f32::MAX);
+    let values = a
+        .iter()
+        .map(|&v| {
+            if v.is_finite() {
+                v.clamp(-max, max) as f32
+            } else {
+                v as f32
+            }
+        })
+        .collect();
+    Ok((values, a.shape().to_vec()))
+}
 
 /// The columns of a reference window array (one row per sample `k`, `k+1`, `k+2`).
 pub const REFERENCE_FIELDS: [&str; 11] = [
@@ -20,7 +176,7 @@ pub const REFERENCE_FIELDS: [&str; 11] = [
 /// reported with the built-ins by the library).
 pub fn source(obj: &Bound<'_, PyAny>) -> PyResult<ScenarioSource> {
     if obj.is_instance_of::<PyString>() {
-        let s: String = obj.extract()?;
+        let s: String = obj.extract().map_err(|e| named(obj.py(), "scenario", e))?;
         let s = s.as_str();
         if Path::new(s).exists() {
             return Ok(ScenarioSource::File(s.into()));
@@ -32,7 +188,10 @@ pub fn source(obj: &Bound<'_, PyAny>) -> PyResult<ScenarioSource> {
     }
     let os = obj.py().import("os")?;
     if obj.is_instance(&os.getattr("PathLike")?)? {
-        let p: String = os.call_method1("fspath", (obj,))?.extract()?;
+        let p: String = os
+            .call_method1("fspath", (obj,))
+            .and_then(|p| p.extract())
+            .map_err(|e| named(obj.py(), "scenario", e))?;
         return Ok(ScenarioSource::File(p.into()));
     }
     Err(PyTypeError::new_err(
@@ -52,7 +211,10 @@ fn toml_value(key: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
         return Ok(toml::Value::Float(v.extract()?));
     }
     if v.is_instance_of::<PyString>() {
-        return Ok(toml::Value::String(v.extract()?));
+        return Ok(toml::Value::String(
+            v.extract()
+                .map_err(|e| named(v.py(), &format!("set[{key:?}]"), e))?,
+        ));
     }
     if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
         let items = v
@@ -91,7 +253,9 @@ pub fn settings(set: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<String>> {
             .collect();
     }
     if set.is_instance_of::<PyString>() {
-        return Ok(vec![set.extract()?]);
+        return Ok(vec![set
+            .extract()
+            .map_err(|e| named(set.py(), "set", e))?]);
     }
     set.try_iter()
         .map_err(|_| PyTypeError::new_err("set: expected a dict or a list of \"KEY=VALUE\""))?
@@ -111,9 +275,10 @@ pub fn strings(obj: Option<&Bound<'_, PyAny>>, what: &str) -> PyResult<Vec<Strin
         return Ok(Vec::new());
     }
     if obj.is_instance_of::<PyString>() {
-        return Ok(vec![obj.extract()?]);
+        return Ok(vec![obj.extract().map_err(|e| named(obj.py(), what, e))?]);
     }
-    obj.try_iter()?
+    obj.try_iter()
+        .map_err(|e| named(obj.py(), what, e))?
         .map(|s| {
             s?.extract::<String>()
                 .map_err(|_| PyTypeError::new_err(format!("{what}: expected strings")))
@@ -146,6 +311,7 @@ pub fn reference_array<'py>(py: Python<'py>, r: &RefWindow) -> Bound<'py, PyArra
 
 /// Four thrusts from a NumPy array, list or tuple; `what` names the source in errors.
 pub fn thrusts(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Thrusts> {
+    real(obj, what)?;
     let values: Vec<f64> = if let Ok(a) = obj.extract::<PyReadonlyArray1<'_, f64>>() {
         match a.as_slice() {
             Ok(s) => s.to_vec(),

@@ -36,7 +36,7 @@ use crate::eval::record::Recorder;
 use crate::eval::store::{ColumnStore, DEFAULT_CAPACITY};
 use crate::eval::summary::Summary;
 use crate::eval::EvalError;
-use crate::runner::NullObserver;
+use crate::runner::{Cancel, NullObserver};
 use crate::scenario::Scenario;
 use crate::Simulation;
 use std::path::{Path, PathBuf};
@@ -118,16 +118,18 @@ pub fn fly(
     dir: &Path,
     files: RunFiles,
 ) -> Result<FlownRun, EvalError> {
-    fly_with(scenario, controller, dir, files, Replace::Owned)
+    fly_with(scenario, controller, dir, files, Replace::Owned, &Cancel::NEVER)
 }
 
-/// [`fly`], replacing what `replace` allows at `dir`.
+/// [`fly`], replacing what `replace` allows at `dir`, stopped by `cancel`
+/// ([`EvalError::Cancelled`]; nothing is left at `dir`).
 pub fn fly_with(
     scenario: Scenario,
     controller: Option<&str>,
     dir: &Path,
     files: RunFiles,
     replace: Replace,
+    cancel: &Cancel,
 ) -> Result<FlownRun, EvalError> {
     let origin = scenario.name.clone();
     let invalid = |e: ConfigError| EvalError::Config {
@@ -149,7 +151,7 @@ pub fn fly_with(
             None
         };
         let mut rec = Recorder::new(file, figures.then_some(DEFAULT_CAPACITY));
-        let outcome = sim.run(ctrl.as_mut(), &mut rec);
+        let outcome = sim.run_cancellable(ctrl.as_mut(), &mut rec, cancel)?;
         let path = target.join("timeseries.csv");
         let done = rec.finish().map_err(|e| FileError {
             action: "writing",
@@ -161,7 +163,10 @@ pub fn fly_with(
         }
         (outcome, done.figure_data)
     } else {
-        (sim.run(ctrl.as_mut(), &mut NullObserver), None)
+        (
+            sim.run_cancellable(ctrl.as_mut(), &mut NullObserver, cancel)?,
+            None,
+        )
     };
     let summary = Summary::new(&sim, ctrl.as_ref(), &outcome);
     write_json(&dir.join("summary.json"), &summary)?;
@@ -176,7 +181,18 @@ pub fn fly_with(
 
 /// Fly `sim` with `controller`, recording nothing, and summarise the run (sweeps).
 pub fn summarise(sim: &Simulation, controller: &str) -> Result<Summary, ConfigError> {
+    summarise_cancellable(sim, controller, &Cancel::NEVER).map(|s| s.expect("never cancelled"))
+}
+
+/// [`summarise`], stopped by `cancel`: `Ok(None)` when it was raised.
+pub fn summarise_cancellable(
+    sim: &Simulation,
+    controller: &str,
+    cancel: &Cancel,
+) -> Result<Option<Summary>, ConfigError> {
     let mut ctrl = sim.controller(Some(controller))?;
-    let outcome = sim.run(ctrl.as_mut(), &mut NullObserver);
-    Ok(Summary::new(sim, ctrl.as_ref(), &outcome))
+    let Ok(outcome) = sim.run_cancellable(ctrl.as_mut(), &mut NullObserver, cancel) else {
+        return Ok(None);
+    };
+    Ok(Some(Summary::new(sim, ctrl.as_ref(), &outcome)))
 }
