@@ -87,3 +87,74 @@ fn the_rate_bound_holds_on_every_step_and_binds() {
     // And the bound is reached: it binds, it is not vacuous.
     assert!(b1 > 0.99 * d1 && b2 > 0.99 * d2, "{b1} {b2}");
 }
+
+/// A circle of radius 0.8 m and period `period_s` at 1 m, sampled at k, k+1, k+2.
+fn fast_circle(k: usize, ts: f64, period_s: f64) -> RefWindow {
+    let w = 2.0 * core::f64::consts::PI / period_s;
+    let r = 0.8;
+    let pt = |t: f64| RefPoint {
+        pos: Vector3::new(r * (w * t).cos() - r, r * (w * t).sin(), 1.0),
+        vel: Vector3::new(-r * w * (w * t).sin(), r * w * (w * t).cos(), 0.0),
+        acc: Vector3::new(-r * w * w * (w * t).cos(), -r * w * w * (w * t).sin(), 0.0),
+        yaw: 0.0,
+        yaw_rate: 0.0,
+    };
+    let t = k as f64 * ts;
+    RefWindow {
+        points: [pt(t), pt(t + ts), pt(t + 2.0 * ts)],
+    }
+}
+
+/// Position RMSE (m) over the last 10 s of 20 s on [`fast_circle`], the plant the Euler step
+/// of eq. (4) behind a transport delay of `delay` periods that the controller believes.
+fn circle_rmse_behind_delay(delay: usize, period_s: f64) -> f64 {
+    use neuroquad_core::mixer::mix;
+    use neuroquad_core::model::euler_step;
+    let p = QBALL_X4;
+    let config = NeuralSmcConfig {
+        actuator: ActuatorModel {
+            time_constant_s: 0.0,
+            delay_steps: delay,
+        },
+        ..NeuralSmcConfig::vehicle()
+    };
+    let mut c = NeuralSmc::new(p, config);
+    let hover = Thrusts::uniform(p.hover_thrust_per_rotor());
+    let mut x = State::at_rest(Vector3::new(0.0, 0.0, 1.0), 0.0);
+    let mut line = std::collections::VecDeque::from(vec![hover; delay]);
+    let mut applied = hover;
+    let (mut sum, mut n) = (0.0, 0);
+    for k in 0..1000 {
+        let w = fast_circle(k, p.ts, period_s);
+        if k >= 500 {
+            sum += (x.position() - w.now().pos).norm_squared();
+            n += 1;
+        }
+        let cmd = c.step(&x, &w, &applied).unwrap();
+        applied = cmd.thrusts;
+        line.push_back(cmd.thrusts);
+        let at_motors = line.pop_front().unwrap();
+        x = euler_step(&p, &x, &mix(&p, &at_motors));
+    }
+    (sum / n as f64).sqrt()
+}
+
+#[test]
+fn behind_a_delay_the_predicted_law_tracks_a_turning_path_as_without_it() {
+    // The law run D periods ahead reads the reference beyond the window it is given: the
+    // extrapolation must keep the path's jerk, or the tilt references lose their rate
+    // feed-forward and the attitude lags the turn. Measured here (from rest, the start of the
+    // turn included): 2.0 mm at 8 s a lap and 7.1 mm at 4 s without the delay, 1.8-1.9 and
+    // 4.3-5.7 mm behind one or two periods; with the acceleration held beyond the window,
+    // 6.0 mm at 8 s behind one period.
+    for period in [8.0, 4.0] {
+        let free = circle_rmse_behind_delay(0, period);
+        for delay in [1, 2] {
+            let rmse = circle_rmse_behind_delay(delay, period);
+            assert!(
+                rmse < 1.1 * free,
+                "period {period} s, delay {delay}: {rmse} m against {free} m without the delay"
+            );
+        }
+    }
+}

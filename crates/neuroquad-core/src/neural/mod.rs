@@ -95,22 +95,29 @@ pub use probes::{EXTENDED as SIGNALS_EXTENDED, SIGNALS};
 pub use vehicle::{Actuation, ActuatorModel, MAX_DELAY_STEPS};
 
 /// The window `k+d, k+d+1, k+d+2` from the window at `k`: its own samples where it has them,
-/// beyond `k+2` extrapolated from the last with its velocity and acceleration (the reference's
-/// jerk over a few periods is far below what the law resolves).
+/// beyond `k+2` extrapolated from the last with its velocity, acceleration and the jerk of the
+/// window's last two samples (and the yaw with its rate and the rate's change). The jerk is
+/// kept because the look-ahead tilt law reads the reference's motion from the difference of
+/// the accelerations at `k+1` and `k+2`: extrapolated with the acceleration held, both are
+/// equal, the tilt references lose their rate feed-forward and the attitude lags the path by
+/// a position error that grows with the jerk (3.9 mm a horizontal axis on an 8 s, 0.8 m
+/// circle at one period of delay, against 0.2 mm without the delay).
 fn shifted_window(w: &RefWindow, d: usize, ts: f64) -> [RefPoint; 3] {
+    let last = w.at(2);
+    let jerk = (last.acc - w.at(1).acc) / ts;
+    let yaw_acc = (last.yaw_rate - w.at(1).yaw_rate) / ts;
     core::array::from_fn(|i| {
         let j = i + d;
         if j <= 2 {
             return *w.at(j);
         }
-        let last = w.at(2);
         let h = (j - 2) as f64 * ts;
         RefPoint {
-            pos: last.pos + last.vel * h + last.acc * (0.5 * h * h),
-            vel: last.vel + last.acc * h,
-            acc: last.acc,
-            yaw: last.yaw + last.yaw_rate * h,
-            yaw_rate: last.yaw_rate,
+            pos: last.pos + last.vel * h + last.acc * (0.5 * h * h) + jerk * (h * h * h / 6.0),
+            vel: last.vel + last.acc * h + jerk * (0.5 * h * h),
+            acc: last.acc + jerk * h,
+            yaw: last.yaw + last.yaw_rate * h + yaw_acc * (0.5 * h * h),
+            yaw_rate: last.yaw_rate + yaw_acc * h,
         }
     })
 }
