@@ -1,7 +1,12 @@
 //! The [`Controller`] trait: an explicit discrete-time system `u_k = c(x_k, r_k; internal state)`
 //! stepped once per control period by whoever owns the clock (the runner in `neuroquad-sim`, or
 //! the flight software's scheduler). A controller never reads a clock and never allocates.
+//!
+//! Besides the estimated state, each period carries what the flight computer measured
+//! ([`Measurements`]: the IMU samples since the last step and the latest position fix);
+//! [`Controller::step_measured`] receives them.
 
+pub use crate::measurements::{ImuMeasurement, Measurements, PositionFix, MAX_IMU_SAMPLES};
 use crate::reference::RefWindow;
 use crate::state::{State, Thrusts, Wrench};
 use crate::telemetry::Signal;
@@ -75,6 +80,14 @@ pub fn check_inputs(x: &State, r: &RefWindow) -> Result<(), ControlError> {
 /// variables, ...) as a fixed, typed list (see [`crate::telemetry`]), so a logger can write them
 /// without knowing the controller and without a heap.
 ///
+/// The owner of the clock calls [`Controller::step_measured`] once per period with the
+/// period's [`Measurements`] (the runner of `neuroquad-sim` always does; empty without
+/// simulated sensors). Its provided body calls [`Controller::step`] and ignores them, so a
+/// controller that only overrides `step` flies bit for bit as if the measurements did not
+/// exist. A controller that uses them (INDI: the measured specific force and angular
+/// acceleration) overrides `step_measured`, and its `step` is the same law with an empty
+/// [`Measurements`].
+///
 /// A controller of your own needs only [`Controller::name`] and [`Controller::step`]; here a
 /// hover law that holds the collective at `m g` and mixes no moments:
 ///
@@ -117,6 +130,19 @@ pub trait Controller {
         reference: &RefWindow,
         applied: &Thrusts,
     ) -> Result<Command, ControlError>;
+
+    /// [`Controller::step`] with the period's raw measurements `m` (IMU samples since the last
+    /// step, the latest position fix with its age). The provided body ignores `m`.
+    fn step_measured(
+        &mut self,
+        m: &Measurements,
+        x: &State,
+        reference: &RefWindow,
+        applied: &Thrusts,
+    ) -> Result<Command, ControlError> {
+        let _ = m;
+        self.step(x, reference, applied)
+    }
 
     /// The telemetry signals, in the order [`Controller::telemetry`] writes them (a static
     /// table: the same for every step).

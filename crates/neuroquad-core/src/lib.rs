@@ -33,6 +33,7 @@ pub mod controller;
 pub mod ekf;
 pub mod estimator;
 pub mod math;
+pub mod measurements;
 pub mod mixer;
 pub mod model;
 pub mod neural;
@@ -48,6 +49,7 @@ pub mod state;
 pub mod telemetry;
 
 pub use controller::{Command, ControlError, Controller};
+pub use measurements::Measurements;
 pub use neural::{NeuralSmc, NeuralSmcConfig, NominalSmc};
 pub use params::{ParamError, Params};
 pub use reference::{RefPoint, RefWindow};

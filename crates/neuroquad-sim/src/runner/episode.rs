@@ -10,6 +10,8 @@
 //! 1. [`Episode::observation`]: what a controller sees at `t_k = k Ts`: the estimator's state
 //!    ([`super::estimation`]: the truth, the truth plus white noise, or the EKF's estimate), the
 //!    reference window `k, k+1, k+2`, and the command the flight software sent last period;
+//!    with [`Episode::measurements`], the raw IMU samples of the period and the latest
+//!    position fix (`Controller::step_measured`);
 //! 2. [`Episode::step`] (or [`Episode::step_command`] with a controller's full [`Command`]):
 //!    the request is clamped to the thrust limit the controllers believe (the flight
 //!    software's own limit), enters the transport delay, the command that leaves it is clamped
@@ -37,7 +39,9 @@
 //! let mut ep = sim.episode();
 //! while ep.is_running() {
 //!     let obs = ep.observation();
-//!     let cmd = ctrl.step(&obs.state, &obs.reference, &obs.applied).unwrap();
+//!     let cmd = ctrl
+//!         .step_measured(ep.measurements(), &obs.state, &obs.reference, &obs.applied)
+//!         .unwrap();
 //!     let tr = ep.step_command(&cmd, ctrl.predicted_next()).unwrap();
 //!     assert!(tr.command.0.iter().all(|t| (0.0..=15.0).contains(t)));
 //! }
@@ -55,7 +59,7 @@ use crate::sensors::{Readings, SensorState};
 use crate::trajectory::RefCursor;
 use crate::wind::Wind;
 use nalgebra::Vector3;
-use neuroquad_core::controller::Command;
+use neuroquad_core::controller::{Command, Measurements};
 use neuroquad_core::estimator::Estimator;
 use neuroquad_core::model::Trig;
 use neuroquad_core::reference::{RefPoint, RefWindow};
@@ -298,6 +302,14 @@ impl<S: Borrow<Simulation>> Episode<S> {
         &self.readings
     }
 
+    /// What the flight computer measured for the next step: the IMU samples of the period
+    /// just flown (gyro, specific force, their instants) and the latest position fix with its
+    /// age at the observation's instant. Empty without simulated sensors. Pass it to
+    /// `Controller::step_measured`.
+    pub fn measurements(&self) -> &Measurements {
+        self.onboard.measurements()
+    }
+
     /// The commands on their way to the motors, the next to arrive first.
     pub fn in_flight(&self) -> &InFlight {
         &self.in_flight
@@ -521,7 +533,7 @@ impl<S: Borrow<Simulation>> Episode<S> {
                 .actuators()
                 .apply_faults(&mut self.state.actuators, &mut self.next_fault, t);
         }
-        self.measured = self.onboard.estimate(s, &self.state.body);
+        self.measured = self.onboard.estimate(s, t, &self.state.body);
         if s.sensors.any() {
             self.readings = *self.onboard.readings();
         }

@@ -26,6 +26,7 @@ use crate::error::ConfigError;
 use crate::plant::{MassProps, PlantInput, PlantState};
 use crate::sensors::{Readings, SensorConfig, SensorState, Sensors};
 use nalgebra::Vector3;
+use neuroquad_core::controller::{ImuMeasurement, Measurements, PositionFix};
 use neuroquad_core::estimator::{
     Estimator, EstimatorError, ImuSample, Init, PoseMeasurement, PositionMeasurement,
     DEFAULT_HISTORY,
@@ -170,6 +171,7 @@ pub(crate) struct OnBoard {
     white: ChaCha8Rng,
     readings: Readings,
     arrivals: u32,
+    measurements: Measurements,
 }
 
 impl OnBoard {
@@ -181,6 +183,7 @@ impl OnBoard {
             white: white_stream(seed),
             readings: Readings::default(),
             arrivals: 0,
+            measurements: Measurements::EMPTY,
         }
     }
 
@@ -193,6 +196,7 @@ impl OnBoard {
         self.white = white_stream(seed);
         self.readings = Readings::default();
         self.arrivals = 0;
+        self.measurements = Measurements::EMPTY;
     }
 
     /// The filter, when the kind is `ekf`.
@@ -209,6 +213,7 @@ impl OnBoard {
     #[inline]
     pub fn begin_period(&mut self) {
         self.arrivals = 0;
+        self.measurements.clear_imu();
     }
 
     /// The sensors and the filter at the end of global sub-step `n` (time `t`), in plant state
@@ -230,6 +235,7 @@ impl OnBoard {
             ekf,
             readings,
             arrivals,
+            measurements,
             ..
         } = self;
         if let (Some(p), Some(ps)) = (&sensors.position, &mut st.position) {
@@ -244,6 +250,11 @@ impl OnBoard {
                 let f = sim.plant.specific_force(mass, t, s, trig, u);
                 let r = imu.sample(is, t, &s.body.rates(), &f);
                 readings.imu = Some(r);
+                measurements.push_imu(ImuMeasurement {
+                    t: r.t,
+                    gyro: r.gyro,
+                    specific_force: r.accel,
+                });
                 if let Some(e) = ekf {
                     e.propagate(&ImuSample {
                         gyro: r.gyro,
@@ -274,9 +285,15 @@ impl OnBoard {
         Ok(())
     }
 
-    /// What the controller receives at the control instant whose true state is `x`.
-    pub fn estimate(&mut self, sim: &Simulation, x: &State) -> State {
+    /// What the controller receives at the control instant `t` whose true state is `x`.
+    pub fn estimate(&mut self, sim: &Simulation, t: f64, x: &State) -> State {
         self.readings.arrivals = sim.sensors.position.is_some().then_some(self.arrivals);
+        self.measurements.fix = self.readings.fix.map(|f| PositionFix {
+            position: f.position,
+            attitude: f.attitude,
+            age_s: (t - f.t_valid).max(0.0),
+            new: self.arrivals > 0,
+        });
         match (sim.estimator, &self.ekf) {
             (EstimatorKind::Ekf, Some(e)) => e.state(),
             (EstimatorKind::Noisy, _) if !sim.scenario.sensors.is_noiseless() => {
@@ -284,6 +301,12 @@ impl OnBoard {
             }
             _ => *x,
         }
+    }
+
+    /// The controller's measurements at the last control instant: the IMU samples of the
+    /// period that ended there and the latest fix with its age (empty without sensors).
+    pub fn measurements(&self) -> &Measurements {
+        &self.measurements
     }
 
     /// The raw measurements held at the last control instant.

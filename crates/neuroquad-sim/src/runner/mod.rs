@@ -299,7 +299,8 @@ impl Simulation {
     }
 
     /// Fly the whole scenario with `controller`, reporting each step to `observer`: a loop of
-    /// [`Episode::observation`] → `Controller::step` → [`Episode::step_command`].
+    /// [`Episode::observation`] → `Controller::step_measured` (with
+    /// [`Episode::measurements`]) → [`Episode::step_command`].
     pub fn run(&self, controller: &mut dyn Controller, observer: &mut dyn Observer) -> RunOutcome {
         let wall = Instant::now();
         let mut ep = self.episode();
@@ -320,7 +321,12 @@ impl Simulation {
                 readings = *ep.readings();
             }
             let t1 = Instant::now();
-            let cmd = controller.step(&obs.state, &obs.reference, &obs.applied);
+            let cmd = controller.step_measured(
+                ep.measurements(),
+                &obs.state,
+                &obs.reference,
+                &obs.applied,
+            );
             let t2 = Instant::now();
             cost.controller_s += (t2 - t1).as_secs_f64();
             let cmd = match cmd {
