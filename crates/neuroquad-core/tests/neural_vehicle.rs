@@ -158,3 +158,109 @@ fn behind_a_delay_the_predicted_law_tracks_a_turning_path_as_without_it() {
         }
     }
 }
+
+/// Hover measurements at rest with the IMU reading `extra` (m/s², body axes) on top of the
+/// hover thrust's specific force from step `from` on; the velocity disturbance the law uses
+/// (`NeuralSmc::measured_disturbance`) at each step.
+fn measured_after_a_force_step(
+    extra: Vector3<f64>,
+    from: usize,
+    steps: usize,
+) -> Vec<Vector3<f64>> {
+    use neuroquad_core::controller::{ImuMeasurement, Measurements};
+    let p = QBALL_X4;
+    let config = NeuralSmcConfig {
+        actuator: ActuatorModel {
+            time_constant_s: 0.05,
+            delay_steps: 1,
+        },
+        imu_disturbance: true,
+        ..NeuralSmcConfig::vehicle()
+    };
+    let mut c = NeuralSmc::new(p, config);
+    let x = State::at_rest(Vector3::new(0.0, 0.0, 1.0), 0.0);
+    let r = RefWindow::constant(RefPoint::hold(Vector3::new(0.0, 0.0, 1.0), 0.0));
+    let hover = Thrusts::uniform(p.hover_thrust_per_rotor());
+    let mut out = Vec::new();
+    for k in 0..steps {
+        let mut m = Measurements::EMPTY;
+        // Ten 500 Hz samples over the period that ends at t_k.
+        for i in 0..10 {
+            let f = Vector3::new(0.0, 0.0, p.gravity)
+                + if k >= from { extra } else { Vector3::zeros() };
+            m.push_imu(ImuMeasurement {
+                t: (k as f64 - 1.0 + (i + 1) as f64 / 10.0) * p.ts,
+                gyro: Vector3::zeros(),
+                specific_force: f,
+            });
+        }
+        c.step_measured(&m, &x, &r, &hover).unwrap();
+        out.push(
+            c.measured_disturbance()
+                .unwrap_or_else(|| Vector3::repeat(f64::NAN)),
+        );
+    }
+    out
+}
+
+#[test]
+fn a_force_step_is_measured_within_one_period_of_imu_samples() {
+    // 0.5 m/s² along body x from step 100: the disturbance the law uses moves by Ts 0.5 m/s
+    // per step at once (the identifier sees a state at rest and learns nothing, so only the
+    // measurement can show it); the blend towards the identifier's mean takes it back over
+    // `imu_disturbance_blend_s` (1 s), not within a step.
+    let p = QBALL_X4;
+    let d = measured_after_a_force_step(Vector3::new(0.5, 0.0, 0.0), 100, 110);
+    // The y axis saw no force: it carries what moves anyway (the identifier's start from
+    // its initial weights), so x − y is the force's part alone.
+    let part = |v: &Vector3<f64>| v.x - v.y;
+    assert!(part(&d[99]).abs() < 1e-9);
+    let expect = 0.5 * p.ts;
+    let jump = part(&d[100]);
+    assert!(
+        (jump - expect).abs() < 0.03 * expect,
+        "jump {jump} against {expect}"
+    );
+    assert!((d[100].z - d[100].y).abs() < 1e-9);
+    // Ten periods later most of it is still there (the blend's time constant is 50 periods).
+    assert!(part(&d[109]) > 0.8 * expect, "{:?}", d[109]);
+}
+
+#[test]
+fn without_imu_samples_the_option_changes_nothing() {
+    // The idealised loop hands the controller no samples: the option is then the preset.
+    let p = QBALL_X4;
+    let model = ActuatorModel {
+        time_constant_s: 0.05,
+        delay_steps: 1,
+    };
+    let mut a = NeuralSmc::new(
+        p,
+        NeuralSmcConfig {
+            actuator: model,
+            ..NeuralSmcConfig::vehicle()
+        },
+    );
+    let mut b = NeuralSmc::new(
+        p,
+        NeuralSmcConfig {
+            actuator: model,
+            imu_disturbance: !NeuralSmcConfig::vehicle().imu_disturbance,
+            ..NeuralSmcConfig::vehicle()
+        },
+    );
+    let mut xa = State::at_rest(Vector3::new(0.1, -0.1, 0.9), 0.1);
+    let (mut ua, mut ub) = (
+        Thrusts::uniform(p.hover_thrust_per_rotor()),
+        Thrusts::uniform(p.hover_thrust_per_rotor()),
+    );
+    for k in 0..300 {
+        let w = fast_circle(k, p.ts, 8.0);
+        let ca = a.step(&xa, &w, &ua).unwrap();
+        let cb = b.step(&xa, &w, &ub).unwrap();
+        assert_eq!(ca, cb, "step {k}");
+        ua = ca.thrusts;
+        ub = cb.thrusts;
+        xa = neuroquad_core::model::euler_step(&p, &xa, &neuroquad_core::mixer::mix(&p, &ua));
+    }
+}

@@ -468,6 +468,14 @@ typedef struct NqNeuralSmcConfig {
     double actuator_id_tau_ratio;
     // Forgetting window of `actuator_id`'s costs, s, in [0.1, 100].
     double actuator_id_window_s;
+    // 1: the velocity disturbance the law rejects is the IMU's mean specific force less the
+    // believed delivered thrust, its mean moved to the identifier's (needs
+    // `train_on_delivered`; the C ABI's step passes no IMU samples yet, so the law then uses
+    // the learned terms as with 0).
+    uint8_t imu_disturbance;
+    // Time constant of the low-pass that moves the measured disturbance's mean to the
+    // identifier's, s, in (0, 100].
+    double imu_disturbance_blend_s;
 } NqNeuralSmcConfig;
 
 // Design targets of the SE(3) baseline (`Se3Design`); gains follow by pole placement.

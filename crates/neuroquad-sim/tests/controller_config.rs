@@ -401,3 +401,34 @@ fn a_lap_learner_must_learn_a_whole_number_of_the_paths_laps() {
         .to_string();
     assert!(err.contains("controller.se3_tuned.repeat.lag_s"), "{err}");
 }
+
+#[test]
+fn an_option_without_the_option_it_needs_is_refused_naming_both() {
+    // imu_disturbance subtracts the believed delivered thrust, which train_on_delivered keeps:
+    // off in the scenario (the vehicle preset has it on), or off in the preset (neural-smc).
+    for (name, extra) in [
+        (
+            "neural-smc-vehicle",
+            "[controller.neural_smc]\nimu_disturbance = true\ntrain_on_delivered = false",
+        ),
+        (
+            "neural-smc",
+            "[controller.neural_smc]\nimu_disturbance = true",
+        ),
+    ] {
+        let scenario = parse(extra).unwrap();
+        let err = match Simulation::new(scenario) {
+            Err(e) => e,
+            Ok(s) => s.controller_spec(Some(name)).unwrap_err(),
+        };
+        assert_eq!(err.field, "controller.neural_smc.imu_disturbance", "{name}");
+        assert!(
+            err.to_string()
+                .contains("controller.neural_smc.train_on_delivered"),
+            "{name}: {err}"
+        );
+    }
+    // With what it needs it is accepted.
+    let s = sim("[controller.neural_smc]\nimu_disturbance = true");
+    assert!(s.controller_spec(Some("neural-smc-vehicle")).is_ok());
+}

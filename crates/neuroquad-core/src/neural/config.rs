@@ -123,6 +123,19 @@ pub struct NeuralSmcConfig {
     /// candidates around `actuator` ([`super::ActuatorId`]) and compensate with the one that
     /// explains the measured body rates best.
     pub actuator_id: ActuatorIdConfig,
+    /// Beyond the paper (vehicle option, needs `train_on_delivered`): the velocity disturbance
+    /// the law rejects is measured by the IMU instead of learned through the differentiated
+    /// state. Each period the mean measured specific force less the believed delivered
+    /// thrust over the believed mass is the aerodynamic (and model-error) force of that
+    /// period, per unit mass, without the identifier's filtering lag; the identifier's learned
+    /// terms correct its mean (the accelerometer's bias) through a low-pass of time constant
+    /// `imu_disturbance_blend_s`. Without IMU samples (the idealised loop) the learned terms
+    /// are used as without the option. See [`super::NeuralSmc::measured_disturbance`].
+    pub imu_disturbance: bool,
+    /// Time constant of the low-pass that moves the measured disturbance's mean to the
+    /// identifier's (`imu_disturbance`), s, > 0: slower than the path's disturbances so they
+    /// come from the IMU, faster than the accelerometer bias drifts.
+    pub imu_disturbance_blend_s: f64,
 }
 
 impl NeuralSmcConfig {
@@ -192,6 +205,18 @@ impl NeuralSmcConfig {
             && self.rate_observer_gain == 1.0
             && self.v_rate_max == [f64::INFINITY; 2]
             && !self.repeat.is_on()
+            && !self.imu_disturbance
+    }
+
+    /// The first option that is on without the option it needs, as `(option, needed)` (the
+    /// field names, which are also the `[controller.neural_smc]` keys); `None` when every
+    /// option has what it needs. `imu_disturbance` subtracts the believed delivered thrust,
+    /// which only `train_on_delivered` keeps.
+    pub fn missing_requirement(&self) -> Option<(&'static str, &'static str)> {
+        if self.imu_disturbance && !self.train_on_delivered {
+            return Some(("imu_disturbance", "train_on_delivered"));
+        }
+        None
     }
 
     /// True when an option that models the actuators is on (the controller then keeps its
@@ -237,6 +262,8 @@ impl Default for NeuralSmcConfig {
             v_rate_max: [f64::INFINITY; 2],
             repeat: RepetitiveConfig::default(),
             actuator_id: ActuatorIdConfig::default(),
+            imu_disturbance: false,
+            imu_disturbance_blend_s: 1.0,
         }
     }
 }

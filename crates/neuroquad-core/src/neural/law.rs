@@ -55,6 +55,12 @@ impl NeuralSmc {
             ctl_weights.velocity[1] * drift.terms.velocity(1),
             ctl_weights.velocity[2] * drift.terms.velocity(2),
         );
+        // With the measured disturbance (vehicle option) the filter follows it instead: the
+        // speed terms keep their part, the measurement stands for the rest.
+        let source = match self.imu_dist {
+            Some(d) if warm => d - self.ident.net.speed_part(&drift.speed, &ctl_weights),
+            _ => learned,
+        };
         if warm {
             let tau = self.config.disturbance_tau_s;
             let alpha = if tau > 0.0 {
@@ -63,8 +69,8 @@ impl NeuralSmc {
                 1.0
             };
             let lp = match self.learned_lp {
-                Some(prev) if prev.iter().all(|v| v.is_finite()) => prev + (learned - prev) * alpha,
-                _ => learned,
+                Some(prev) if prev.iter().all(|v| v.is_finite()) => prev + (source - prev) * alpha,
+                _ => source,
             };
             self.learned_lp = Some(lp);
             drift.velocity += lp - learned;

@@ -72,7 +72,7 @@
 //!   the clamped references reverse sign from one second to the next (φr +45° → −35° → +45°),
 //!   the rotational sliding mode ran saturated behind them and the vehicle flipped.
 
-use crate::controller::{check_inputs, Command, ControlError, Controller};
+use crate::controller::{check_inputs, Command, ControlError, Controller, Measurements};
 use crate::ekf::DecoupledEkf;
 use crate::mixer::{allocate, mix};
 use crate::params::Params;
@@ -149,6 +149,14 @@ pub struct NeuralSmc {
     repeat: Repetitive,
     /// The on-line actuator identification (vehicle option `actuator_id`).
     act_id: ActuatorId,
+    /// The period's mean measured specific force, body axes, m/s² (set by
+    /// [`Controller::step_measured`] for the step it calls; `imu_disturbance` only).
+    imu_force: Option<Vector3<f64>>,
+    /// The low-passed difference between the learned and the measured velocity disturbance
+    /// (m/s per step): the measured one's mean error, mostly the accelerometer's bias.
+    imu_offset: Option<Vector3<f64>>,
+    /// The measured velocity disturbance the law used at the last step (m/s per step).
+    imu_dist: Option<Vector3<f64>>,
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -200,6 +208,9 @@ impl NeuralSmc {
             v_prev: None,
             repeat: Repetitive::new(config.repeat, params.ts),
             act_id: ActuatorId::default(),
+            imu_force: None,
+            imu_offset: None,
+            imu_dist: None,
         }
     }
 
@@ -278,6 +289,17 @@ impl NeuralSmc {
         }
     }
 
+    /// The velocity disturbance measured by the IMU that the law used at the last step, body
+    /// axes, m/s per step (`imu_disturbance`; `None` without the option or without samples):
+    /// `Ts (f̄ − [0, 0, ΣT̄ / m]) + o`, with `f̄` the period's mean measured specific force,
+    /// `T̄` the believed mean delivered thrusts over the period, `m` the believed mass and `o`
+    /// the low-passed difference `(w z + speed terms) − Ts (f̄ − [0, 0, ΣT̄ / m])` (time
+    /// constant `imu_disturbance_blend_s`), which removes the accelerometer's bias and keeps
+    /// the identifier's mean.
+    pub fn measured_disturbance(&self) -> Option<Vector3<f64>> {
+        self.imu_dist
+    }
+
     /// The on-line actuator identification's state (costs, choice).
     pub fn actuator_id(&self) -> &ActuatorId {
         &self.act_id
@@ -333,6 +355,34 @@ impl NeuralSmc {
         }
         let warm = self.steps >= self.config.warmup_steps;
         self.steps = self.steps.saturating_add(1);
+        // 1b'. The velocity disturbance measured by the IMU (vehicle option): what the
+        // accelerometer saw over the last period beyond the believed delivered thrust, its
+        // mean moved to the identifier's.
+        let imu_force = self.imu_force.take();
+        self.imu_dist = match imu_force {
+            Some(f) if vehicle && self.config.imu_disturbance => {
+                let w = &self.ident.weights;
+                let measured = (f - Vector3::new(0.0, 0.0, delivered_last.total() / p.mass)) * p.ts;
+                let learned = Vector3::from_fn(|i, _| w.velocity[i] * own.terms.velocity(i))
+                    + self.ident.net.speed_part(&own.speed, w);
+                let tau = self.config.imu_disturbance_blend_s;
+                let alpha = if tau > 0.0 {
+                    1.0 - libm::exp(-p.ts / tau)
+                } else {
+                    1.0
+                };
+                let offset = match self.imu_offset {
+                    Some(o) if o.iter().all(|v| v.is_finite()) => {
+                        o + (learned - measured - o) * alpha
+                    }
+                    _ => learned - measured,
+                };
+                self.imu_offset = Some(offset);
+                let d = measured + offset;
+                d.iter().all(|v| v.is_finite()).then_some(d)
+            }
+            _ => None,
+        };
         let ctl_weights = if warm {
             self.ident.weights
         } else {
@@ -468,6 +518,29 @@ impl Controller for NeuralSmc {
         reference: &RefWindow,
         applied: &Thrusts,
     ) -> Result<Command, ControlError> {
+        self.imu_force = None;
+        self.control(x, reference, applied)
+    }
+
+    fn step_measured(
+        &mut self,
+        m: &Measurements,
+        x: &State,
+        reference: &RefWindow,
+        applied: &Thrusts,
+    ) -> Result<Command, ControlError> {
+        // The period's mean specific force (`imu_disturbance` only; finite samples only).
+        self.imu_force = None;
+        if self.config.imu_disturbance {
+            let (mut sum, mut n) = (Vector3::zeros(), 0u32);
+            for s in m.imu().iter().filter(|s| s.is_finite()) {
+                sum += s.specific_force;
+                n += 1;
+            }
+            if n > 0 {
+                self.imu_force = Some(sum / f64::from(n));
+            }
+        }
         self.control(x, reference, applied)
     }
 

@@ -240,5 +240,7 @@ impl NeuralSmc {
         visit("actuator_id", c.actuator_id.enabled as u8 as f64);
         visit("actuator_id_tau_ratio", c.actuator_id.tau_ratio);
         visit("actuator_id_window_s", c.actuator_id.window_s);
+        visit("imu_disturbance", c.imu_disturbance as u8 as f64);
+        visit("imu_disturbance_blend_s", c.imu_disturbance_blend_s);
     }
 }

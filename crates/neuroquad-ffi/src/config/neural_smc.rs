@@ -172,6 +172,14 @@ pub struct NqNeuralSmcConfig {
     pub actuator_id_tau_ratio: f64,
     /// Forgetting window of `actuator_id`'s costs, s, in [0.1, 100].
     pub actuator_id_window_s: f64,
+    /// 1: the velocity disturbance the law rejects is the IMU's mean specific force less the
+    /// believed delivered thrust, its mean moved to the identifier's (needs
+    /// `train_on_delivered`; the C ABI's step passes no IMU samples yet, so the law then uses
+    /// the learned terms as with 0).
+    pub imu_disturbance: u8,
+    /// Time constant of the low-pass that moves the measured disturbance's mean to the
+    /// identifier's, s, in (0, 100].
+    pub imu_disturbance_blend_s: f64,
 }
 
 impl From<EkfConfig> for NqEkfConfig {
@@ -277,6 +285,8 @@ impl From<NeuralSmcConfig> for NqNeuralSmcConfig {
             v_rate_max,
             repeat,
             actuator_id,
+            imu_disturbance,
+            imu_disturbance_blend_s,
         } = c;
         NqNeuralSmcConfig {
             structure: match structure {
@@ -316,6 +326,8 @@ impl From<NeuralSmcConfig> for NqNeuralSmcConfig {
             actuator_id: actuator_id.enabled as u8,
             actuator_id_tau_ratio: actuator_id.tau_ratio,
             actuator_id_window_s: actuator_id.window_s,
+            imu_disturbance: imu_disturbance as u8,
+            imu_disturbance_blend_s,
         }
     }
 }
@@ -371,6 +383,8 @@ impl NqNeuralSmcConfig {
                 tau_ratio: c.actuator_id_tau_ratio,
                 window_s: c.actuator_id_window_s,
             },
+            imu_disturbance: flag(c.imu_disturbance)?,
+            imu_disturbance_blend_s: c.imu_disturbance_blend_s,
         })
     }
 }
@@ -521,6 +535,7 @@ pub(crate) fn validate_neural(c: &NqNeuralSmcConfig) -> Result<(), Invalid> {
             c"config.neural_smc.train_on_delivered",
         ),
         (c.actuator_id, c"config.neural_smc.actuator_id"),
+        (c.imu_disturbance, c"config.neural_smc.imu_disturbance"),
     ] {
         if v > 1 {
             return Err(bad(name));
@@ -531,6 +546,18 @@ pub(crate) fn validate_neural(c: &NqNeuralSmcConfig) -> Result<(), Invalid> {
     }
     if !(0.1..=100.0).contains(&c.actuator_id_window_s) {
         return Err(bad(c"config.neural_smc.actuator_id_window_s"));
+    }
+    if !(c.imu_disturbance_blend_s > 0.0 && c.imu_disturbance_blend_s <= 100.0) {
+        return Err(bad(c"config.neural_smc.imu_disturbance_blend_s"));
+    }
+    // Which option needs which is the core's (`missing_requirement`); the field names both.
+    if let Some((option, _)) = c.to_core().and_then(|k| k.missing_requirement()) {
+        return Err(bad(match option {
+            "imu_disturbance" => {
+                c"config.neural_smc.imu_disturbance (needs config.neural_smc.train_on_delivered = 1)"
+            }
+            _ => c"config.neural_smc",
+        }));
     }
     Ok(())
 }

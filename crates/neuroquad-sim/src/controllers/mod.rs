@@ -131,39 +131,47 @@ pub fn resolve(
         time_constant_s: model.actuator_time_constant_s,
         delay_steps: model.delay_steps,
     };
-    let neural = |name: &'static str, config: NeuralSmcConfig| ControllerSpec::NeuralSmc {
-        name,
-        config: NeuralSmcConfig { actuator, ..config },
+    // An option on without the one it needs (the preset's value or the scenario's key) is
+    // refused, naming both.
+    let neural = |name: &'static str, config: NeuralSmcConfig| {
+        let config = NeuralSmcConfig { actuator, ..config };
+        match config.missing_requirement() {
+            Some((option, needed)) => Err(ConfigError::new(
+                format!("controller.neural_smc.{option}"),
+                format!("needs controller.neural_smc.{needed} = true (it is false)"),
+            )),
+            None => Ok(ControllerSpec::NeuralSmc { name, config }),
+        }
     };
     match name {
         // The paper's law with every option beyond it on (lag and delay compensation, reaching
         // laws, rate observer, speed terms, ...); each is a key of the table, so a scenario
         // can turn any of them off.
-        "neural-smc-vehicle" => Ok(neural(
+        "neural-smc-vehicle" => neural(
             "neural-smc-vehicle",
             NeuralSmcConfig {
                 initial_weights: initial_weights(seed),
                 ..cfg.neural_smc.config_over(NeuralSmcConfig::vehicle())
             },
-        )),
-        "neural-smc" => Ok(neural(
+        ),
+        "neural-smc" => neural(
             "neural-smc",
             NeuralSmcConfig {
                 initial_weights: initial_weights(seed),
                 ..cfg.neural_smc.config()
             },
-        )),
+        ),
         // Eq. (6) as printed: the rate neurons carry no x_{4..6,k} term.
-        "neural-smc-literal" => Ok(neural(
+        "neural-smc-literal" => neural(
             "neural-smc-literal",
             NeuralSmcConfig {
                 structure: Structure::Literal,
                 initial_weights: initial_weights(seed),
                 ..cfg.neural_smc.config()
             },
-        )),
+        ),
         // The ablation: the same block control and sliding mode on the nominal model.
-        "nominal-smc" => Ok(neural(
+        "nominal-smc" => neural(
             "nominal-smc",
             NeuralSmcConfig {
                 structure: Structure::RateCarry,
@@ -171,7 +179,7 @@ pub fn resolve(
                 learning: false,
                 ..cfg.neural_smc.config()
             },
-        )),
+        ),
         "se3" => Ok(ControllerSpec::Se3 {
             design: cfg.se3.design(),
         }),

@@ -22,6 +22,8 @@
 //! actuator_id = true          # identify the lag and delay on-line around [controller.model]'s
 //! actuator_id_tau_ratio = 1.7 # ... candidates tau/r, tau, r tau x delay -1, 0, +1, [1.05, 4]
 //! actuator_id_window_s = 2.0  # ... forgetting window of their costs, s, [0.1, 100]
+//! imu_disturbance = true      # the velocity disturbance from the IMU (needs train_on_delivered)
+//! imu_disturbance_blend_s = 1.0 # ... its mean from the identifier, low-pass time constant, s
 //! ```
 //!
 //! The lap learner (`neuroquad_core::repetitive`, `[controller.neural_smc.repeat]`, see
@@ -144,6 +146,12 @@ pub struct NeuralSmcTable {
     pub actuator_id_tau_ratio: Option<f64>,
     /// Forgetting window of the candidates' costs, s, in [0.1, 100].
     pub actuator_id_window_s: Option<f64>,
+    /// Vehicle option (needs `train_on_delivered`): the velocity disturbance from the IMU's
+    /// specific force less the believed delivered thrust, its mean from the identifier.
+    pub imu_disturbance: Option<bool>,
+    /// Time constant of the low-pass that moves the measured disturbance's mean to the
+    /// identifier's, s, in (0, 100].
+    pub imu_disturbance_blend_s: Option<f64>,
 }
 
 impl NeuralSmcTable {
@@ -208,6 +216,10 @@ impl NeuralSmcTable {
                     .unwrap_or(d.actuator_id.tau_ratio),
                 window_s: self.actuator_id_window_s.unwrap_or(d.actuator_id.window_s),
             },
+            imu_disturbance: self.imu_disturbance.unwrap_or(d.imu_disturbance),
+            imu_disturbance_blend_s: self
+                .imu_disturbance_blend_s
+                .unwrap_or(d.imu_disturbance_blend_s),
         }
     }
 
@@ -302,6 +314,9 @@ impl NeuralSmcTable {
         }
         if let Some(v) = self.actuator_id_window_s {
             in_range("actuator_id_window_s", v, 0.1, 100.0)?;
+        }
+        if let Some(v) = self.imu_disturbance_blend_s {
+            above("imu_disturbance_blend_s", v, 0.0, 100.0)?;
         }
         let d = NeuralSmcConfig::default();
         self.ekf.validate(d.ekf).map_err(|e| e.within("ekf"))?;
