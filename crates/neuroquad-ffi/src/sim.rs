@@ -402,6 +402,8 @@ pub fn config_of(spec: &ControllerSpec) -> Option<(&'static KindDef, NqControlle
             // flies), which is what the ABI accepts.
             c.se3_tuned.belief.delay_steps = belief.delay_steps.min(NQ_MAX_DELAY_STEPS);
         }
+        // `indi` has no kind in the ABI yet (`kind_named` above returns `None` for it).
+        ControllerSpec::Indi { .. } => return None,
     }
     Some((def, c))
 }

@@ -136,7 +136,9 @@ fn identifier_for(name: &str, sim: &Simulation) -> Result<Option<Identifier>> {
         ControllerSpec::NeuralSmc { config, .. } => {
             Some(*NeuralSmc::new(sim.controller_model().params, config).identifier())
         }
-        ControllerSpec::Se3 { .. } | ControllerSpec::Se3Tuned { .. } => None,
+        ControllerSpec::Se3 { .. }
+        | ControllerSpec::Se3Tuned { .. }
+        | ControllerSpec::Indi { .. } => None,
     })
 }
 

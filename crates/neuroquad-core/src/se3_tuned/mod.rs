@@ -78,19 +78,19 @@ use nalgebra::{Matrix3, Vector3};
 
 /// The reference at `k + D`: position, velocity, acceleration, jerk, snap, yaw, yaw rate.
 #[derive(Clone, Copy, Debug, Default)]
-struct Ahead {
-    pos: Vector3<f64>,
-    vel: Vector3<f64>,
-    acc: Vector3<f64>,
-    jerk: Vector3<f64>,
-    snap: Vector3<f64>,
-    yaw: f64,
-    yaw_rate: f64,
+pub(crate) struct Ahead {
+    pub(crate) pos: Vector3<f64>,
+    pub(crate) vel: Vector3<f64>,
+    pub(crate) acc: Vector3<f64>,
+    pub(crate) jerk: Vector3<f64>,
+    pub(crate) snap: Vector3<f64>,
+    pub(crate) yaw: f64,
+    pub(crate) yaw_rate: f64,
 }
 
 /// The reference `d` periods ahead from the window `k, k+1, k+2` (differences of its
 /// accelerations for jerk and snap; beyond `k+2`, a Taylor extension of the last point).
-fn reference_ahead(w: &RefWindow, d: usize, ts: f64) -> Ahead {
+pub(crate) fn reference_ahead(w: &RefWindow, d: usize, ts: f64) -> Ahead {
     let [a0, a1, a2] = [w.at(0).acc, w.at(1).acc, w.at(2).acc];
     let snap = (a2 - 2.0 * a1 + a0) / (ts * ts);
     let jerk = match d {

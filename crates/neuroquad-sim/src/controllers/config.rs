@@ -24,6 +24,8 @@
 //! [controller.se3_tuned]     # se3-tuned: the se3 keys plus its additions
 //! pos_wn_rad_s = 8.0
 //! lag_inversion = 0.5
+//! [controller.indi]          # indi: its gains and filter (controllers/indi.rs)
+//! filter_hz = 8.0
 //! [controller.model]         # what every controller believes; default: the truth
 //! mass_scale = 0.9           # 10 % light (or mass_kg = 1.26)
 //! inertia_scale = 0.9        # (or inertia_kg_m2 = [0.027, 0.027, 0.036])
@@ -71,6 +73,8 @@ pub struct ControllerConfig {
     pub se3: Se3Table,
     /// `[controller.se3_tuned]`: the tuned SE(3) baseline `se3-tuned`.
     pub se3_tuned: Se3TunedTable,
+    /// `[controller.indi]`: the INDI baseline `indi`.
+    pub indi: super::indi::IndiTable,
     /// `[controller.model]`: what the controllers believe about the vehicle.
     pub model: ModelTable,
 }
@@ -98,6 +102,7 @@ impl ControllerConfig {
         self.se3_tuned
             .validate(&params)
             .map_err(|e| e.within("se3_tuned"))?;
+        self.indi.validate(&params).map_err(|e| e.within("indi"))?;
         Ok(())
     }
 

@@ -5,7 +5,8 @@
 //! `neural-smc` and its presets `neural-smc-vehicle` (the default: the paper's law with the
 //! options that fly a real vehicle), `neural-smc-literal` (eq. 6 as printed) and `nominal-smc`
 //! (no learning), `[controller.se3]` the SE(3) baseline, `[controller.se3_tuned]` the tuned SE(3)
-//! baseline `se3-tuned` ([`se3_tuned`]). Every table is validated whichever
+//! baseline `se3-tuned` ([`se3_tuned`]), `[controller.indi]` the incremental nonlinear dynamic
+//! inversion baseline `indi` ([`indi`]). Every table is validated whichever
 //! controller flies, and used whenever a controller of its family flies, so `--controller NAME`
 //! and `neuroquad compare` (every controller on the same scenario) read the same settings.
 //!
@@ -20,13 +21,16 @@
 //! arm in [`resolve`] and [`ControllerSpec::build`], and its table in [`config`].
 
 pub mod config;
+pub mod indi;
 pub mod neural_smc;
 pub mod se3_tuned;
 
 pub use config::{ControllerConfig, ControllerModel, ModelTable, NeuralSmcTable, Se3Table};
+pub use indi::IndiTable;
 pub use se3_tuned::Se3TunedTable;
 
 use crate::error::ConfigError;
+use neuroquad_core::indi::{Indi, IndiDesign};
 use neuroquad_core::neural::{ActuatorModel, NeuralSmc, NeuralSmcConfig};
 use neuroquad_core::params::Params;
 use neuroquad_core::rhonn::Structure;
@@ -45,6 +49,7 @@ pub const NAMES: &[&str] = &[
     "se3",
     "se3-tuned",
     "neural-smc-vehicle",
+    "indi",
 ];
 
 /// The controller used when a scenario names none: the paper's law made to fly the real
@@ -81,6 +86,13 @@ pub enum ControllerSpec {
         /// What it believes about its actuators.
         belief: ActuatorBelief,
     },
+    /// The incremental nonlinear dynamic inversion baseline `indi`.
+    Indi {
+        /// Its design (`[controller.indi]` over the tuned defaults).
+        design: IndiDesign,
+        /// What it believes about its actuators.
+        belief: ActuatorBelief,
+    },
 }
 
 impl ControllerSpec {
@@ -90,6 +102,7 @@ impl ControllerSpec {
             ControllerSpec::NeuralSmc { name, .. } => name,
             ControllerSpec::Se3 { .. } => "se3",
             ControllerSpec::Se3Tuned { .. } => "se3-tuned",
+            ControllerSpec::Indi { .. } => "indi",
         }
     }
 
@@ -103,6 +116,9 @@ impl ControllerSpec {
             ControllerSpec::Se3 { design } => Box::new(Se3Controller::from_design(params, design)),
             ControllerSpec::Se3Tuned { design, belief } => {
                 Box::new(Se3Tuned::new(params, *design, *belief))
+            }
+            ControllerSpec::Indi { design, belief } => {
+                Box::new(Indi::new(params, *design, *belief))
             }
         }
     }
@@ -177,6 +193,10 @@ pub fn resolve(
         }),
         "se3-tuned" => Ok(ControllerSpec::Se3Tuned {
             design: cfg.se3_tuned.design(),
+            belief: actuator_belief(model),
+        }),
+        "indi" => Ok(ControllerSpec::Indi {
+            design: cfg.indi.design(),
             belief: actuator_belief(model),
         }),
         other => Err(unknown(other)),

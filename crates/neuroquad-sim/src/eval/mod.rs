@@ -13,6 +13,7 @@
 //! | [`recorded`] | a run kept in memory (every row, the summary) and written later as the same folder |
 //! | [`sweep`] | Monte-Carlo sweeps: plan, sampling, parallel execution, shards, merge, statistics, files |
 //! | [`compare`] | every controller on every scenario: the pairs, the tables |
+//! | [`suite`] | the realistic benchmark suite (`scenarios/suite/`): every controller on every suite scenario, one score table per controller with its RMSE ratio to `se3-tuned` |
 //! | [`frontier`] | the robustness frontier: one sweep per point of each axis, failure rate and RMSE against it |
 //! | [`stats`] | order statistics (median, p95) shared by tables and figures |
 //! | [`files`] | the one atomic writer |
@@ -33,6 +34,7 @@ pub mod recorded;
 pub mod run;
 pub mod stats;
 pub mod store;
+pub mod suite;
 pub mod summary;
 pub mod sweep;
 pub mod table;

@@ -3,11 +3,12 @@
 //! is a scenario results are reported on.
 //!
 //! The rule that keeps the tuned gains honest is written here once: a training scenario is a
-//! *file* (the loader never resolves a built-in name), and its `name` may be neither a built-in
-//! nor one of [`REPORT_SCENARIOS`]. Every scenario the README reports on is a built-in, so a
+//! *file* (the loader never resolves a built-in name), and its `name` may be neither a built-in,
+//! nor one of [`REPORT_SCENARIOS`], nor a benchmark-suite scenario ([`SUITE_SCENARIOS`]). Every scenario the README reports on is a built-in, so a
 //! test that records the loader's names and checks them against both lists proves the tuner
 //! never read one.
 
+use crate::eval::suite::SUITE_SCENARIOS;
 use crate::eval::sweep::plan::{run_seed, uniform, Vary};
 use crate::eval::EvalError;
 use crate::overrides;
@@ -44,9 +45,12 @@ impl Loader for FileLoader {
     }
 }
 
-/// Whether results are reported on a scenario of this name.
+/// Whether results are reported on a scenario of this name (a report scenario, a built-in,
+/// or a scenario of the benchmark suite).
 pub fn is_report_scenario(name: &str) -> bool {
-    REPORT_SCENARIOS.contains(&name) || BUILTINS.iter().any(|b| b.name == name)
+    REPORT_SCENARIOS.contains(&name)
+        || BUILTINS.iter().any(|b| b.name == name)
+        || SUITE_SCENARIOS.contains(&name)
 }
 
 /// One realisation of a training scenario.
