@@ -140,36 +140,36 @@ pub struct NeuralSmcConfig {
 
 impl NeuralSmcConfig {
     /// The configuration of `neural-smc-vehicle`, the paper's law made to fly a real vehicle
-    /// (motor lag, transport delay, estimated state): [`NeuralSmcConfig::default`] with every
-    /// option beyond the paper on and the values below. The actuator model it believes is the
-    /// scenario's (`[controller.model]`), set by the caller. The measurements behind each
-    /// value are in `docs/decisions.md` ("neural-smc-vehicle").
+    /// (motor lag, transport delay, estimated state, an IMU): [`NeuralSmcConfig::default`]
+    /// with every option beyond the paper on and the values below. The actuator model it
+    /// believes is the scenario's (`[controller.model]`), set by the caller. The gains and
+    /// filters are tuned on the training set (`tunes/neural_smc_vehicle.toml`: the training
+    /// scenarios on the real-vehicle stack, each flown with its own lag, delay, noise and
+    /// model error, as `se3-tuned` was); `docs/neural-smc-vehicle.md` has the design and the
+    /// measurements, `docs/decisions.md` ("neural-smc-vehicle") the options' history.
     ///
-    /// * `delay_compensation`, `lag_compensation` (half the end-of-period inverse,
-    ///   `lag_inversion_share = 0.5`), `train_on_delivered`;
-    /// * reaching laws `Λ = 0.6` (roll, pitch, yaw) and `λ = 0.6` (climb) instead of the
-    ///   one-step reach, and `K1 = 0.7` so the attitude loop keeps its speed over the slower
-    ///   rate loop: the one-step reach has no margin for an error in the assumed delay, and
-    ///   `Λ = 0.5` rings at 7.5 Hz when the believed delay is one period long;
-    /// * the body-rate observer at `L = 0.3`, and the rate neurons' EKF tuned to the gyro's
-    ///   noise (`R = 6e-5 (rad/s)²`: twice the variance of a BMI088's per-step rate noise,
-    ///   5.5e-3 rad/s; `Q = R / 1000`, a steady gain of about 0.03 per step, the learned
-    ///   moments settling in about 0.6 s), like the velocity neurons' (`Q = 10, R = 1` copies
-    ///   the noise into the weights and the moments; `Q = R / 10` lets the weights follow each
-    ///   step's error, and with the believed delay one period short the moments then ring);
+    /// * `delay_compensation`, `lag_compensation` (`lag_inversion_share = 0.87` of the
+    ///   end-of-period inverse), `train_on_delivered`;
+    /// * reaching laws `Λ = 0.22` (roll, pitch, yaw) and `λ = 0.47` (climb) instead of the
+    ///   one-step reach, `K1 = 0.81`, `K2 = 0.955` (`k3` the default 0.9);
+    /// * the body-rate observer at `L = 0.23`, and the rate neurons' EKF tuned to the gyro's
+    ///   noise (`R = 6e-5 (rad/s)²`: twice the variance of a BMI088's per-step rate noise;
+    ///   `Q = R / 1000`, the learned moments settling in about 0.6 s);
+    /// * the velocity disturbance measured by the IMU (`imu_disturbance`, its mean from the
+    ///   identifier over 1 s), low-passed at `disturbance_tau_s = 0.085 s`, the velocity
+    ///   neurons' EKF at `Q = 5e-4`;
     /// * the speed terms and the moving-target tilt shaper (fast repeated flight);
     /// * no rate bound (`v_rate_max` infinite): bounding the change of `v1` per step turns the
-    ///   one-step sliding mode into a slew-limited loop that diverges (0.1 rad/s lost the
-    ///   vehicle in 1.2 s on `circle_wind_real`); the reaching laws bound it in effect;
+    ///   one-step sliding mode into a slew-limited loop that diverges; the reaching laws bound
+    ///   it in effect;
     /// * the on-line actuator identification (`actuator_id`, candidates `τ/1.7, τ, 1.7 τ` ×
-    ///   `D − 1, D, D + 1`, a 2 s window): believing the lag 40 % short and no delay it lost
-    ///   the vehicle in 1.5 s on `rossler_real`, believing it 40 % long with the delay one
-    ///   period off the thrusts rang at 0.45-0.92 N per step; with the true belief it keeps it.
+    ///   `D − 1, D, D + 1`, a 2 s window).
     pub fn vehicle() -> Self {
         let d = NeuralSmcConfig::default();
         NeuralSmcConfig {
             gains: BlockGains {
-                k1: [0.7; 3],
+                k1: [0.81; 3],
+                k2: [0.955; 3],
                 ..d.gains
             },
             ekf: EkfConfig {
@@ -177,19 +177,25 @@ impl NeuralSmcConfig {
                 r: 6e-5,
                 ..d.ekf
             },
+            ekf_velocity: EkfConfig {
+                q: 5e-4,
+                ..d.ekf_velocity
+            },
+            disturbance_tau_s: 0.085,
             speed_terms: true,
             shape_moving_target: true,
             delay_compensation: true,
             lag_compensation: true,
-            lag_inversion_share: 0.5,
+            lag_inversion_share: 0.87,
             train_on_delivered: true,
-            reaching_rot: [0.6; 3],
-            reaching_climb: 0.6,
-            rate_observer_gain: 0.3,
+            reaching_rot: [0.22; 3],
+            reaching_climb: 0.47,
+            rate_observer_gain: 0.23,
             actuator_id: ActuatorIdConfig {
                 enabled: true,
                 ..d.actuator_id
             },
+            imu_disturbance: true,
             ..d
         }
     }
