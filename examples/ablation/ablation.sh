@@ -13,15 +13,16 @@ N=controller.neural_smc
 CASES=(
   "neural-smc-vehicle|"
   "actuator_id off|$N.actuator_id=false"
+  "imu_disturbance off (the learned terms)|$N.imu_disturbance=false"
   "delay_compensation off|$N.delay_compensation=false"
   "lag_compensation off|$N.lag_compensation=false"
-  "train_on_delivered off|$N.train_on_delivered=false"
+  "train_on_delivered off (imu_disturbance, which needs it, off too)|$N.train_on_delivered=false $N.imu_disturbance=false"
   "reaching_rot = 0 (one-step reach)|$N.reaching_rot=0"
   "reaching_climb = 0 (one-step reach)|$N.reaching_climb=0"
   "rate_observer_gain = 1 (the gyro)|$N.rate_observer_gain=1"
   "rate-neuron EKF q = 6e-6 (R/10)|$N.ekf.q=6e-6"
   "rate-neuron EKF q = 10, r = 1 (default)|$N.ekf.q=10 $N.ekf.r=1"
-  "k1 = 0.8 (default)|$N.k1=0.8"
+  "k1 = 0.8 (default; preset 0.81)|$N.k1=0.8"
   "speed_terms off|$N.speed_terms=false"
   "shape_moving_target off|$N.shape_moving_target=false"
 )
