@@ -184,13 +184,30 @@ fn every_option_reaches_the_core() {
         time_constant_s: 0.05,
         delay_steps: 2,
     };
+    // Gentler gains than the preset's, so that the open-loop input below (a state that never
+    // answers the commands) keeps the rotors off their limits for the whole 60 steps and every
+    // option can show in the thrusts (with the preset's they saturate from about step 5 on, before
+    // actuator_id may switch).
+    base.neural_smc.gains.k1 = [0.7; 3];
+    base.neural_smc.reaching_rot = [0.6; 3];
+    base.neural_smc.reaching_climb = 0.6;
+    base.neural_smc.rate_observer_gain = 0.3;
+    base.neural_smc.lag_inversion_share = 0.5;
     let reference = fly(&base, None, 60);
     type Edit = fn(&mut NqNeuralSmcConfig);
     let edits: [(Edit, &str); 18] = [
         (|c| c.delay_compensation = 0, "delay_compensation"),
         (|c| c.lag_compensation = 0, "lag_compensation"),
         (|c| c.lag_inversion_share = 1.0, "lag_inversion_share"),
-        (|c| c.train_on_delivered = 0, "train_on_delivered"),
+        // imu_disturbance needs train_on_delivered (and acts only on IMU samples, which
+        // this step does not pass): off with it.
+        (
+            |c| {
+                c.train_on_delivered = 0;
+                c.imu_disturbance = 0;
+            },
+            "train_on_delivered",
+        ),
         (|c| c.speed_terms = 0, "speed_terms"),
         (|c| c.ekf_speed.p0 = 100.0, "ekf_speed.p0"),
         (|c| c.shape_moving_target = 0, "shape_moving_target"),
