@@ -32,7 +32,9 @@ pub mod block;
 pub mod controller;
 pub mod ekf;
 pub mod estimator;
+pub mod indi;
 pub mod math;
+pub mod measurements;
 pub mod mixer;
 pub mod model;
 pub mod neural;
@@ -48,6 +50,7 @@ pub mod state;
 pub mod telemetry;
 
 pub use controller::{Command, ControlError, Controller};
+pub use measurements::Measurements;
 pub use neural::{NeuralSmc, NeuralSmcConfig, NominalSmc};
 pub use params::{ParamError, Params};
 pub use reference::{RefPoint, RefWindow};

@@ -124,40 +124,53 @@ pub struct NeuralSmcConfig {
     /// candidates around `actuator` ([`super::ActuatorId`]) and compensate with the one that
     /// explains the measured body rates best.
     pub actuator_id: ActuatorIdConfig,
+    /// Beyond the paper (vehicle option, needs `train_on_delivered`): the velocity disturbance
+    /// the law rejects is measured by the IMU instead of learned through the differentiated
+    /// state. Each period the mean measured specific force less the believed delivered
+    /// thrust over the believed mass is the aerodynamic (and model-error) force of that
+    /// period, per unit mass, without the identifier's filtering lag; the identifier's learned
+    /// terms correct its mean (the accelerometer's bias) through a low-pass of time constant
+    /// `imu_disturbance_blend_s`. Without IMU samples (the idealised loop) the learned terms
+    /// are used as without the option. See [`super::NeuralSmc::measured_disturbance`].
+    pub imu_disturbance: bool,
+    /// Time constant of the low-pass that moves the measured disturbance's mean to the
+    /// identifier's (`imu_disturbance`), s, > 0: slower than the path's disturbances so they
+    /// come from the IMU, faster than the accelerometer bias drifts.
+    pub imu_disturbance_blend_s: f64,
 }
 
 impl NeuralSmcConfig {
     /// The configuration of `neural-smc-vehicle`, the paper's law made to fly a real vehicle
-    /// (motor lag, transport delay, estimated state): [`NeuralSmcConfig::default`] with every
-    /// option beyond the paper on and the values below. The actuator model it believes is the
-    /// scenario's (`[controller.model]`), set by the caller. The measurements behind each
-    /// value are in `docs/src/design/neural-smc-vehicle.md` and `docs/src/results/real-vehicle.md`.
+    /// (motor lag, transport delay, estimated state, an IMU): [`NeuralSmcConfig::default`]
+    /// with every option beyond the paper on and the values below. The actuator model it
+    /// believes is the scenario's (`[controller.model]`), set by the caller. The gains and
+    /// filters are tuned on the training set (`tunes/neural_smc_vehicle.toml`: the training
+    /// scenarios on the real-vehicle stack, each flown with its own lag, delay, noise and
+    /// model error, as `se3-tuned` was); `docs/src/design/neural-smc-vehicle.md` has the design and
+    /// `docs/src/results/neural-smc-vehicle.md` the measurements.
     ///
-    /// * `delay_compensation`, `lag_compensation` (half the end-of-period inverse,
-    ///   `lag_inversion_share = 0.5`), `train_on_delivered`;
-    /// * reaching laws `Λ = 0.6` (roll, pitch, yaw) and `λ = 0.6` (climb) instead of the
-    ///   one-step reach, and `K1 = 0.7` so the attitude loop keeps its speed over the slower
-    ///   rate loop: the one-step reach has no margin for an error in the assumed delay, and
-    ///   `Λ = 0.5` rings at 7.5 Hz when the believed delay is one period long;
-    /// * the body-rate observer at `L = 0.3`, and the rate neurons' EKF tuned to the gyro's
-    ///   noise (`R = 6e-5 (rad/s)²`: twice the variance of a BMI088's per-step rate noise,
-    ///   5.5e-3 rad/s; `Q = R / 1000`, a steady gain of about 0.03 per step, the learned
-    ///   moments settling in about 0.6 s), like the velocity neurons' (`Q = 10, R = 1` copies
-    ///   the noise into the weights and the moments; `Q = R / 10` lets the weights follow each
-    ///   step's error, and with the believed delay one period short the moments then ring);
+    /// * `delay_compensation`, `lag_compensation` (`lag_inversion_share = 0.87` of the
+    ///   end-of-period inverse), `train_on_delivered`;
+    /// * reaching laws `Λ = 0.22` (roll, pitch, yaw) and `λ = 0.47` (climb) instead of the
+    ///   one-step reach, `K1 = 0.81`, `K2 = 0.955` (`k3` the default 0.9);
+    /// * the body-rate observer at `L = 0.23`, and the rate neurons' EKF tuned to the gyro's
+    ///   noise (`R = 6e-5 (rad/s)²`: twice the variance of a BMI088's per-step rate noise;
+    ///   `Q = R / 1000`, the learned moments settling in about 0.6 s);
+    /// * the velocity disturbance measured by the IMU (`imu_disturbance`, its mean from the
+    ///   identifier over 1 s), low-passed at `disturbance_tau_s = 0.085 s`, the velocity
+    ///   neurons' EKF at `Q = 5e-4`;
     /// * the speed terms and the moving-target tilt shaper (fast repeated flight);
     /// * no rate bound (`v_rate_max` infinite): bounding the change of `v1` per step turns the
-    ///   one-step sliding mode into a slew-limited loop that diverges (0.1 rad/s lost the
-    ///   vehicle in 1.2 s on `circle_wind_real`); the reaching laws bound it in effect;
+    ///   one-step sliding mode into a slew-limited loop that diverges; the reaching laws bound
+    ///   it in effect;
     /// * the on-line actuator identification (`actuator_id`, candidates `τ/1.7, τ, 1.7 τ` ×
-    ///   `D − 1, D, D + 1`, a 2 s window): believing the lag 40 % short and no delay it lost
-    ///   the vehicle in 1.5 s on `rossler_real`, believing it 40 % long with the delay one
-    ///   period off the thrusts rang at 0.45-0.92 N per step; with the true belief it keeps it.
+    ///   `D − 1, D, D + 1`, a 2 s window).
     pub fn vehicle() -> Self {
         let d = NeuralSmcConfig::default();
         NeuralSmcConfig {
             gains: BlockGains {
-                k1: [0.7; 3],
+                k1: [0.81; 3],
+                k2: [0.955; 3],
                 ..d.gains
             },
             ekf: EkfConfig {
@@ -165,19 +178,25 @@ impl NeuralSmcConfig {
                 r: 6e-5,
                 ..d.ekf
             },
+            ekf_velocity: EkfConfig {
+                q: 5e-4,
+                ..d.ekf_velocity
+            },
+            disturbance_tau_s: 0.085,
             speed_terms: true,
             shape_moving_target: true,
             delay_compensation: true,
             lag_compensation: true,
-            lag_inversion_share: 0.5,
+            lag_inversion_share: 0.87,
             train_on_delivered: true,
-            reaching_rot: [0.6; 3],
-            reaching_climb: 0.6,
-            rate_observer_gain: 0.3,
+            reaching_rot: [0.22; 3],
+            reaching_climb: 0.47,
+            rate_observer_gain: 0.23,
             actuator_id: ActuatorIdConfig {
                 enabled: true,
                 ..d.actuator_id
             },
+            imu_disturbance: true,
             ..d
         }
     }
@@ -193,6 +212,18 @@ impl NeuralSmcConfig {
             && self.rate_observer_gain == 1.0
             && self.v_rate_max == [f64::INFINITY; 2]
             && !self.repeat.is_on()
+            && !self.imu_disturbance
+    }
+
+    /// The first option that is on without the option it needs, as `(option, needed)` (the
+    /// field names, which are also the `[controller.neural_smc]` keys); `None` when every
+    /// option has what it needs. `imu_disturbance` subtracts the believed delivered thrust,
+    /// which only `train_on_delivered` keeps.
+    pub fn missing_requirement(&self) -> Option<(&'static str, &'static str)> {
+        if self.imu_disturbance && !self.train_on_delivered {
+            return Some(("imu_disturbance", "train_on_delivered"));
+        }
+        None
     }
 
     /// True when an option that models the actuators is on (the controller then keeps its
@@ -238,6 +269,8 @@ impl Default for NeuralSmcConfig {
             v_rate_max: [f64::INFINITY; 2],
             repeat: RepetitiveConfig::default(),
             actuator_id: ActuatorIdConfig::default(),
+            imu_disturbance: false,
+            imu_disturbance_blend_s: 1.0,
         }
     }
 }

@@ -72,7 +72,7 @@
 //!   the clamped references reverse sign from one second to the next (φr +45° → −35° → +45°),
 //!   the rotational sliding mode ran saturated behind them and the vehicle flipped.
 
-use crate::controller::{check_inputs, Command, ControlError, Controller};
+use crate::controller::{check_inputs, Command, ControlError, Controller, Measurements};
 use crate::ekf::DecoupledEkf;
 use crate::mixer::{allocate, mix};
 use crate::params::Params;
@@ -95,22 +95,29 @@ pub use probes::{EXTENDED as SIGNALS_EXTENDED, SIGNALS};
 pub use vehicle::{Actuation, ActuatorModel, MAX_DELAY_STEPS};
 
 /// The window `k+d, k+d+1, k+d+2` from the window at `k`: its own samples where it has them,
-/// beyond `k+2` extrapolated from the last with its velocity and acceleration (the reference's
-/// jerk over a few periods is far below what the law resolves).
+/// beyond `k+2` extrapolated from the last with its velocity, acceleration and the jerk of the
+/// window's last two samples (and the yaw with its rate and the rate's change). The jerk is
+/// kept because the look-ahead tilt law reads the reference's motion from the difference of
+/// the accelerations at `k+1` and `k+2`: extrapolated with the acceleration held, both are
+/// equal, the tilt references lose their rate feed-forward and the attitude lags the path by
+/// a position error that grows with the jerk (3.9 mm a horizontal axis on an 8 s, 0.8 m
+/// circle at one period of delay, against 0.2 mm without the delay).
 fn shifted_window(w: &RefWindow, d: usize, ts: f64) -> [RefPoint; 3] {
+    let last = w.at(2);
+    let jerk = (last.acc - w.at(1).acc) / ts;
+    let yaw_acc = (last.yaw_rate - w.at(1).yaw_rate) / ts;
     core::array::from_fn(|i| {
         let j = i + d;
         if j <= 2 {
             return *w.at(j);
         }
-        let last = w.at(2);
         let h = (j - 2) as f64 * ts;
         RefPoint {
-            pos: last.pos + last.vel * h + last.acc * (0.5 * h * h),
-            vel: last.vel + last.acc * h,
-            acc: last.acc,
-            yaw: last.yaw + last.yaw_rate * h,
-            yaw_rate: last.yaw_rate,
+            pos: last.pos + last.vel * h + last.acc * (0.5 * h * h) + jerk * (h * h * h / 6.0),
+            vel: last.vel + last.acc * h + jerk * (0.5 * h * h),
+            acc: last.acc + jerk * h,
+            yaw: last.yaw + last.yaw_rate * h + yaw_acc * (0.5 * h * h),
+            yaw_rate: last.yaw_rate + yaw_acc * h,
         }
     })
 }
@@ -142,6 +149,14 @@ pub struct NeuralSmc {
     repeat: Repetitive,
     /// The on-line actuator identification (vehicle option `actuator_id`).
     act_id: ActuatorId,
+    /// The period's mean measured specific force, body axes, m/s² (set by
+    /// [`Controller::step_measured`] for the step it calls; `imu_disturbance` only).
+    imu_force: Option<Vector3<f64>>,
+    /// The low-passed difference between the learned and the measured velocity disturbance
+    /// (m/s per step): the measured one's mean error, mostly the accelerometer's bias.
+    imu_offset: Option<Vector3<f64>>,
+    /// The measured velocity disturbance the law used at the last step (m/s per step).
+    imu_dist: Option<Vector3<f64>>,
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -193,6 +208,9 @@ impl NeuralSmc {
             v_prev: None,
             repeat: Repetitive::new(config.repeat, params.ts),
             act_id: ActuatorId::default(),
+            imu_force: None,
+            imu_offset: None,
+            imu_dist: None,
         }
     }
 
@@ -271,6 +289,17 @@ impl NeuralSmc {
         }
     }
 
+    /// The velocity disturbance measured by the IMU that the law used at the last step, body
+    /// axes, m/s per step (`imu_disturbance`; `None` without the option or without samples):
+    /// `Ts (f̄ − [0, 0, ΣT̄ / m]) + o`, with `f̄` the period's mean measured specific force,
+    /// `T̄` the believed mean delivered thrusts over the period, `m` the believed mass and `o`
+    /// the low-passed difference `(w z + speed terms) − Ts (f̄ − [0, 0, ΣT̄ / m])` (time
+    /// constant `imu_disturbance_blend_s`), which removes the accelerometer's bias and keeps
+    /// the identifier's mean.
+    pub fn measured_disturbance(&self) -> Option<Vector3<f64>> {
+        self.imu_dist
+    }
+
     /// The on-line actuator identification's state (costs, choice).
     pub fn actuator_id(&self) -> &ActuatorId {
         &self.act_id
@@ -326,6 +355,34 @@ impl NeuralSmc {
         }
         let warm = self.steps >= self.config.warmup_steps;
         self.steps = self.steps.saturating_add(1);
+        // 1b'. The velocity disturbance measured by the IMU (vehicle option): what the
+        // accelerometer saw over the last period beyond the believed delivered thrust, its
+        // mean moved to the identifier's.
+        let imu_force = self.imu_force.take();
+        self.imu_dist = match imu_force {
+            Some(f) if vehicle && self.config.imu_disturbance => {
+                let w = &self.ident.weights;
+                let measured = (f - Vector3::new(0.0, 0.0, delivered_last.total() / p.mass)) * p.ts;
+                let learned = Vector3::from_fn(|i, _| w.velocity[i] * own.terms.velocity(i))
+                    + self.ident.net.speed_part(&own.speed, w);
+                let tau = self.config.imu_disturbance_blend_s;
+                let alpha = if tau > 0.0 {
+                    1.0 - libm::exp(-p.ts / tau)
+                } else {
+                    1.0
+                };
+                let offset = match self.imu_offset {
+                    Some(o) if o.iter().all(|v| v.is_finite()) => {
+                        o + (learned - measured - o) * alpha
+                    }
+                    _ => learned - measured,
+                };
+                self.imu_offset = Some(offset);
+                let d = measured + offset;
+                d.iter().all(|v| v.is_finite()).then_some(d)
+            }
+            _ => None,
+        };
         let ctl_weights = if warm {
             self.ident.weights
         } else {
@@ -461,6 +518,29 @@ impl Controller for NeuralSmc {
         reference: &RefWindow,
         applied: &Thrusts,
     ) -> Result<Command, ControlError> {
+        self.imu_force = None;
+        self.control(x, reference, applied)
+    }
+
+    fn step_measured(
+        &mut self,
+        m: &Measurements,
+        x: &State,
+        reference: &RefWindow,
+        applied: &Thrusts,
+    ) -> Result<Command, ControlError> {
+        // The period's mean specific force (`imu_disturbance` only; finite samples only).
+        self.imu_force = None;
+        if self.config.imu_disturbance {
+            let (mut sum, mut n) = (Vector3::zeros(), 0u32);
+            for s in m.imu().iter().filter(|s| s.is_finite()) {
+                sum += s.specific_force;
+                n += 1;
+            }
+            if n > 0 {
+                self.imu_force = Some(sum / f64::from(n));
+            }
+        }
         self.control(x, reference, applied)
     }
 
