@@ -1,5 +1,5 @@
-//! `neuroquad`: run scenarios, reproduce the paper's experiments, sweep, merge, compare and
-//! benchmark. This file is the command line; each command is a module of [`cmd`] that turns
+//! `neuroquad`: run scenarios, reproduce the paper's experiments, sweep, merge, compare, score
+//! the benchmark suite and benchmark. This file is the command line; each command is a module of [`cmd`] that turns
 //! its arguments into calls of the evaluation library (`neuroquad_sim::eval`).
 //!
 //! Exit codes: 0 success, 1 a run failed or an I/O error, 2 bad input (a scenario file, a flag;
@@ -51,6 +51,9 @@ enum Command {
     Merge(cmd::merge::MergeArgs),
     /// Every controller on every scenario: a Markdown table, a CSV and bar charts.
     Compare(cmd::compare::CompareArgs),
+    /// The realistic benchmark suite: every controller on every suite scenario, one score
+    /// table per controller with its geometric-mean RMSE ratio to se3-tuned.
+    Suite(cmd::suite::SuiteArgs),
     /// Tune a controller's keys on a training set (seeded Nelder-Mead) and write the record.
     Tune(cmd::tune::TuneArgs),
     /// Robustness frontier: each controller swept along one axis of the world at a time
@@ -76,6 +79,7 @@ fn main() -> ExitCode {
         Command::Sweep(a) => cmd::sweep::run(a),
         Command::Merge(a) => cmd::merge::run(a),
         Command::Compare(a) => cmd::compare::run(a),
+        Command::Suite(a) => cmd::suite::run(a),
         Command::Tune(a) => cmd::tune::run(a),
         Command::Frontier(a) => cmd::frontier::run(a),
     };

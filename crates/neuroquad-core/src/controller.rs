@@ -6,7 +6,9 @@
 //! ([`Measurements`]: the IMU samples since the last step and the latest position fix);
 //! [`Controller::step_measured`] receives them.
 
-pub use crate::measurements::{ImuMeasurement, Measurements, PositionFix, MAX_IMU_SAMPLES};
+pub use crate::measurements::{
+    ImuBias, ImuMeasurement, Measurements, PositionFix, MAX_IMU_SAMPLES,
+};
 use crate::reference::RefWindow;
 use crate::state::{State, Thrusts, Wrench};
 use crate::telemetry::Signal;

@@ -10,8 +10,9 @@
 //! # The law, per control step
 //!
 //! 1. **Measurement** (from [`Measurements`]): the mean of the period's gyro samples `w_bar`
-//!    and specific-force samples `f_bar` (body axes). The mean over the period is the first
-//!    stage of the filter: it averages the IMU noise over its samples.
+//!    and specific-force samples `f_bar` (body axes), less the on-board estimator's bias
+//!    estimate when one runs (as a flight stack's bias-corrected IMU topics are). The mean over
+//!    the period is the first stage of the filter: it averages the IMU noise over its samples.
 //! 2. **The actuators it believes**: the delivered thrusts of the first-order lag and delay of
 //!    `[controller.model]` ([`InFlight`], the model `se3-tuned`'s lag inversion uses), averaged
 //!    over the same period (trapezoid of the delivered thrust at its two ends): the moment
@@ -34,7 +35,8 @@
 //!    `F / |F|` and the reference yaw; the collective is `F . R e3`.
 //! 6. **Inner loop**, incremental on angular acceleration: the attitude error `eR` (Lee) asks
 //!    for a body rate `w_cmd = w_d - ka eR` (limited to `attitude_rate_limit` in norm; `w_d`
-//!    the reference yaw rate), the rate error for an angular acceleration
+//!    the flatness feed-forward: the rate of `Rd` along the reference jerk and yaw rate, a
+//!    central difference of `Rd` at `F +- Ts m j_ref`), the rate error for an angular acceleration
 //!    `alpha_des = kw (w_cmd - w)`, and the moment is `M = M_f + J (alpha_des - alpha_f)` with
 //!    `alpha_f = (w_f,k - w_f,k-1) / Ts` (`ka = att_wn / (2 att_zeta)`, `kw = 2 att_zeta att_wn`:
 //!    the closed loop `s^2 + 2 zeta wn s + wn^2`; yaw with its own `yaw_wn`).
@@ -106,17 +108,17 @@ impl IndiDesign {
     /// The tuned defaults (`neuroquad tune --spec tunes/indi.toml`, record
     /// `tunes/indi.record.json`; a test in `neuroquad-sim` ties the two together).
     pub const DEFAULT: IndiDesign = IndiDesign {
-        pos_wn: 3.0,
-        pos_zeta: 0.9,
-        pos_wi: 0.5,
-        position_error_limit: 0.5,
+        pos_wn: 6.089583506219958,
+        pos_zeta: 0.8144997273608827,
+        pos_wi: 0.014925811097266399,
+        position_error_limit: 0.18165100852872593,
         integral_accel_limit: 2.0,
-        att_wn: 16.0,
-        att_zeta: 0.8,
-        yaw_wn: 5.0,
-        attitude_rate_limit: 8.0,
-        filter_hz: 8.0,
-        lag_inversion: 0.5,
+        att_wn: 15.362872461193792,
+        att_zeta: 0.7995159452008862,
+        yaw_wn: 6.2705458893703865,
+        attitude_rate_limit: 12.930054386914511,
+        filter_hz: 12.417348097254374,
+        lag_inversion: 0.819742202644658,
         delay_predictor: true,
         max_tilt: core::f64::consts::FRAC_PI_4,
         min_lift_fraction: 0.05,
@@ -334,7 +336,10 @@ impl Indi {
                 w += s.gyro;
                 f += s.specific_force;
             }
-            (w / usable as f64, f / usable as f64)
+            // The estimator's bias estimate, when one runs: a body-fixed accelerometer bias
+            // would otherwise be measured as a force that turns with the heading.
+            let b = m_in.bias.unwrap_or_default();
+            (w / usable as f64 - b.gyro, f / usable as f64 - b.accel)
         } else {
             (x.rates(), Vector3::new(0.0, 0.0, w_mean.thrust / mass))
         };
@@ -392,17 +397,28 @@ impl Indi {
         let mut requested = mass * a_des - dist;
         requested.z += mass * p.gravity;
         let f = self.cut(requested);
-        let n = f.norm();
-        let b3d = if n.is_finite() && n > 1e-9 {
-            f / n
-        } else {
-            Vector3::z()
+        let rd_of = |f: Vector3<f64>, yaw: f64| {
+            let n = f.norm();
+            let b3d = if n.is_finite() && n > 1e-9 {
+                f / n
+            } else {
+                Vector3::z()
+            };
+            desired_attitude(&b3d, yaw, &b1)
         };
-        let rd: Matrix3<f64> = desired_attitude(&b3d, r.yaw, &b1);
+        let rd: Matrix3<f64> = rd_of(f, r.yaw);
+        // The desired body rate from the reference jerk (the flatness feed-forward of Tal and
+        // Karaman): `Rd` at `F +- h m j_ref` and `yaw +- h yaw_rate`, central difference.
+        let h = ts;
+        let f_dot = mass * r.jerk;
+        let rd_plus = rd_of(self.cut(requested + f_dot * h), r.yaw + h * r.yaw_rate);
+        let rd_minus = rd_of(self.cut(requested - f_dot * h), r.yaw - h * r.yaw_rate);
+        let dr = rd.transpose() * (rd_plus - rd_minus);
+        let omega_ff = vee(&((dr - dr.transpose()) * 0.5)) / (2.0 * h);
 
         // 6. Inner loop, incremental on angular acceleration.
         let e_r = 0.5 * vee(&(rd.transpose() * rot - rot.transpose() * rd));
-        let omega_d = rot.transpose() * rd * Vector3::new(0.0, 0.0, r.yaw_rate);
+        let omega_d = rot.transpose() * rd * omega_ff;
         let wn = Vector3::new(d.att_wn, d.att_wn, d.yaw_wn);
         let z = d.att_zeta.max(1e-3);
         let ka = wn / (2.0 * z);

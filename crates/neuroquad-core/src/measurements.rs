@@ -9,6 +9,11 @@
 //! counts it in [`Measurements::dropped`], so a controller always sees the most recent
 //! [`MAX_IMU_SAMPLES`] samples, in time order, and can tell that some were lost.
 //!
+//! The on-board estimator's current estimate of the IMU biases comes with them when one runs
+//! ([`Measurements::bias`]), as a flight stack publishes its bias-corrected IMU data: a
+//! controller that feeds the raw specific force back subtracts it, or it takes the
+//! accelerometer's bias for a force (one that turns with the vehicle's heading).
+//!
 //! Without simulated sensors (the paper's idealised loop) the value is empty: no sample, no fix.
 
 use nalgebra::{UnitQuaternion, Vector3};
@@ -57,6 +62,15 @@ pub struct PositionFix {
     pub new: bool,
 }
 
+/// The on-board estimator's estimate of the IMU biases (body axes).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct ImuBias {
+    /// Gyro bias, rad/s (the true rate is the reading minus it).
+    pub gyro: Vector3<f64>,
+    /// Accelerometer bias, m/s² (the true specific force is the reading minus it).
+    pub accel: Vector3<f64>,
+}
+
 /// The measurements of one control period (see the module doc).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Measurements {
@@ -65,6 +79,8 @@ pub struct Measurements {
     dropped: u32,
     /// The latest position fix, if any has arrived since the run started.
     pub fix: Option<PositionFix>,
+    /// The estimator's IMU bias estimate at the control instant, when an estimator runs.
+    pub bias: Option<ImuBias>,
 }
 
 impl Default for Measurements {
@@ -80,6 +96,7 @@ impl Measurements {
         len: 0,
         dropped: 0,
         fix: None,
+        bias: None,
     };
 
     /// Forget the period's IMU samples (the fix is kept: it is the latest held). Call at the

@@ -52,7 +52,8 @@ fn the_tuner_refuses_every_suite_scenario_and_the_training_set_is_disjoint() {
     }
     for entry in std::fs::read_dir(root().join("scenarios/suite")).unwrap() {
         let path = entry.unwrap().path().to_string_lossy().into_owned();
-        let err = training_set(std::slice::from_ref(&path), 1, 1, &[], &[], &FileLoader).unwrap_err();
+        let err =
+            training_set(std::slice::from_ref(&path), 1, 1, &[], &[], &FileLoader).unwrap_err();
         assert!(err.to_string().contains("reported on"), "{path}: {err}");
     }
     for entry in std::fs::read_dir(root().join("scenarios/train")).unwrap() {

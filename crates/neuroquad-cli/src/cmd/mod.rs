@@ -10,5 +10,6 @@ pub mod merge;
 pub mod reproduce;
 pub mod run;
 pub mod scenarios;
+pub mod suite;
 pub mod sweep;
 pub mod tune;

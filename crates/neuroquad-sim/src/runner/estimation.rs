@@ -26,7 +26,7 @@ use crate::error::ConfigError;
 use crate::plant::{MassProps, PlantInput, PlantState};
 use crate::sensors::{Readings, SensorConfig, SensorState, Sensors};
 use nalgebra::Vector3;
-use neuroquad_core::controller::{ImuMeasurement, Measurements, PositionFix};
+use neuroquad_core::controller::{ImuBias, ImuMeasurement, Measurements, PositionFix};
 use neuroquad_core::estimator::{
     Estimator, EstimatorError, ImuSample, Init, PoseMeasurement, PositionMeasurement,
     DEFAULT_HISTORY,
@@ -293,6 +293,10 @@ impl OnBoard {
             attitude: f.attitude,
             age_s: (t - f.t_valid).max(0.0),
             new: self.arrivals > 0,
+        });
+        self.measurements.bias = self.ekf.as_deref().map(|e| ImuBias {
+            gyro: e.gyro_bias(),
+            accel: e.accel_bias(),
         });
         match (sim.estimator, &self.ekf) {
             (EstimatorKind::Ekf, Some(e)) => e.state(),
