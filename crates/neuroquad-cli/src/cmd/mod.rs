@@ -11,5 +11,6 @@ pub mod report;
 pub mod reproduce;
 pub mod run;
 pub mod scenarios;
+pub mod suite;
 pub mod sweep;
 pub mod tune;
