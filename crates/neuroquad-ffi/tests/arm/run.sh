@@ -44,7 +44,7 @@ env -u RUSTUP_TOOLCHAIN RUSTC_BOOTSTRAP=1 RUSTC=/usr/bin/rustc RUSTDOC=/usr/bin/
   --target "$ARM_TARGET" -Zbuild-std=core --target-dir target/arm \
   --config 'profile.release.opt-level="s"' --config 'profile.release.lto=true' \
   --config 'profile.release.codegen-units=1' --config 'profile.release.debug=0' 2>&1 |
-  { grep -v 'dropping unsupported crate type `cdylib`' || true; }
+  { grep -v -e 'dropping unsupported crate type `cdylib`' -e '^$' || true; }
 [ -f "$ARM_LIB" ] || { echo "the ARM build did not produce $ARM_LIB" >&2; exit 1; }
 
 if [ ! -f "$HOST_LIB" ]; then
@@ -75,15 +75,19 @@ if ! diff <(grep '^R ' "$OUT/host.txt") <(grep '^R ' "$OUT/arm.txt") > "$OUT/dif
   cat "$OUT/diff.txt" >&2
   exit 1
 fi
+# The count is QEMU's: a loop of known length must read as its length (within 1 %).
+awk '$1 == "M" && $2 == "calibration" { found = 1; d = $4 - $3; if (d < 0) d = -d
+       if (d > $3 / 100) { printf "instruction count off: %d for a loop of %d\n", $4, $3; exit 1 } }
+     END { if (!found) { print "no calibration line in the ARM output"; exit 1 } }' "$OUT/arm.txt" >&2
 echo "Cortex-M4F (QEMU mps2-an386) and host: $(grep -c '^R ' "$OUT/arm.txt") result lines bit-identical"
 
 # The measurements, as a Markdown table.
 {
   echo "| call (thumbv7em-none-eabihf, -Os, LTO) | instructions | stack, B |"
   echo "|---|---:|---:|"
-  awk '$1 == "M" && NF >= 4 && $2 != "estimator" {
-         printf "| `%s` init | %d | %d |\n| `%s` step | %d | %d |\n| `%s` reset | %d | %d |\n",
-                $2, $4, $5, $2, $7, $8, $2, $10, $11 }
+  awk '$1 == "M" && $3 == "init" && $2 != "estimator" {
+         printf "| `%s` init | %d | %d |\n| `%s` step | %d (max %d) | %d |\n| `%s` reset | %d | %d |\n",
+                $2, $4, $5, $2, $7, $13, $8, $2, $10, $11 }
        $1 == "M" && $2 == "estimator" {
          printf "| estimator (16 instants) init | %d | %d |\n| estimator propagate (one IMU sample) | %d | %d |\n| estimator position fix | %d | %d |\n| estimator attitude fix | %d | %d |\n",
                 $4, $5, $7, $8, $10, $11, $13, $14 }' "$OUT/arm.txt"
@@ -101,7 +105,8 @@ if [ -n "$TABLE" ]; then
     echo "Measured by \`bash crates/neuroquad-ffi/tests/arm/run.sh --write-table $TABLE\`:"
     echo "the inputs of \`crates/neuroquad-ffi/tests/arm/trace.c\` (step: the mean over 200 steps;"
     echo "fixes: the mean over the run), instructions counted by QEMU (\`-icount shift=0\`, read with"
-    echo "the SysTick, 40-instruction resolution), stack painted below the caller's stack pointer."
+    echo "the SysTick, 40-instruction resolution, checked against a loop of known length), stack"
+    echo "painted below the caller's stack pointer (the deepest of all the calls measured)."
     echo "All arithmetic is f64 in software: the M4F's FPU is single precision."
     echo
     cat "$OUT/measured.md"

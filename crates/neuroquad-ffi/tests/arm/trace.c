@@ -140,22 +140,36 @@ static void window(NqRefWindow *w, int k) {
         w->points[i].yaw_rate = 0.5;
     }
 }
-/* A state off the reference, moving a little from step to step. */
-static void state(NqState *x, int k) {
-    double s = 0.001 * (double)(k % 17) - 0.008;
+/* The vertical motion the commands cause: a point mass under the collective thrust and
+ * gravity, so the loop closes in altitude (IEEE basic operations only: the same bits on both
+ * builds). */
+typedef struct {
+    double z, w;
+} Vertical;
+static void vertical_step(Vertical *v, const NqParams *p, const NqThrusts *t) {
+    double total = t->thrust[0] + t->thrust[1] + t->thrust[2] + t->thrust[3];
+    v->w += (total / p->mass - p->gravity) * p->ts;
+    v->z += v->w * p->ts;
+}
+/* The state near the reference: a small, slow triangle wave off it in attitude and position,
+ * the yaw turning with the reference's, the altitude from the vertical motion. */
+static void state(NqState *x, int k, const Vertical *v) {
+    int m = k % 40;
+    double s = 0.0005 * (double)((m < 20 ? m : 40 - m) - 10);
+    double t = 0.002 * (double)k;
     memset(x, 0, sizeof *x);
-    x->phi = 0.02 + s;
-    x->theta = -0.015 - s;
-    x->psi = 0.1 + 0.25 * s;
+    x->phi = 0.01 + s;
+    x->theta = -0.005 - s;
+    x->psi = 0.5 * t + 0.25 * s;
     x->p = 0.1 * s;
-    x->q = -0.2 * s;
-    x->r = 0.05;
-    x->x = 0.05 + s;
-    x->y = -0.03;
-    x->z = 0.95 + s;
-    x->u = 0.1;
-    x->v = -0.05 + s;
-    x->w = 0.02;
+    x->q = -0.1 * s;
+    x->r = 0.5;
+    x->x = 0.25 * t + 0.01 + s;
+    x->y = -0.125 * t - 0.01;
+    x->z = v->z;
+    x->u = 0.25 + s;
+    x->v = -0.125;
+    x->w = v->w;
 }
 
 static int failures = 0;
@@ -185,31 +199,32 @@ static void controllers(void) {
         unsigned init_stack = stack_used();
         status_line("init", st, NQ_STATUS_OK);
 
-        NqThrusts applied = {{0.0625, 0.0625, 0.0625, 0.0625}};
+        double hover = 0.25 * p.mass * p.gravity;
+        NqThrusts applied = {{hover, hover, hover, hover}};
+        Vertical vert = {0.99, 0.0};
         NqCommand cmd;
         NqState x;
         NqRefWindow w;
         fnv = 0xcbf29ce484222325u;
         unsigned step_stack = 0;
-        uint32_t step_instr = 0;
+        uint32_t step_instr = 0, step_max = 0;
         for (int k = 0; k < STEPS; k++) {
-            state(&x, k);
+            state(&x, k, &vert);
             window(&w, k);
-            if (k == STEPS / 2) {
-                PAINT();
-            }
+            PAINT();
             uint32_t s0 = ticks_now();
             st = nq_controller_step(ctx, &x, &w, &applied, &cmd);
-            step_instr += instructions_since(s0);
-            if (k == STEPS / 2) {
-                step_stack = stack_used();
-            }
+            uint32_t used = instructions_since(s0);
+            step_instr += used;
+            step_max = used > step_max ? used : step_max;
+            step_stack = stack_used() > step_stack ? stack_used() : step_stack;
             if (st != NQ_STATUS_OK) {
                 status_line("step", st, NQ_STATUS_OK);
                 break;
             }
             mix_command(&cmd);
             applied = cmd.thrusts;
+            vertical_step(&vert, &p, &applied);
         }
         double tel[NQ_MAX_SIGNALS];
         uint32_t n = nq_controller_signal_count(ctx);
@@ -228,7 +243,7 @@ static void controllers(void) {
         uint32_t reset_instr = instructions_since(t0);
         unsigned reset_stack = stack_used();
         status_line("reset", st, NQ_STATUS_OK);
-        state(&x, 3);
+        state(&x, 3, &vert);
         window(&w, 3);
         status_line("step_after_reset", nq_controller_step(ctx, &x, &w, &applied, &cmd),
                     NQ_STATUS_OK);
@@ -248,9 +263,9 @@ static void controllers(void) {
         status_line("short_telemetry", nq_controller_telemetry(ctx, tel, n - 1),
                     NQ_STATUS_BUFFER_TOO_SMALL);
         if (ON_ARM) {
-            printf("M %s init %lu %u step %lu %u reset %lu %u\n", name,
+            printf("M %s init %lu %u step %lu %u reset %lu %u step_max %lu\n", name,
                    (unsigned long)init_instr, init_stack, (unsigned long)(step_instr / STEPS),
-                   step_stack, (unsigned long)reset_instr, reset_stack);
+                   step_stack, (unsigned long)reset_instr, reset_stack, (unsigned long)step_max);
         }
     }
     uint32_t unknown = nq_controller_kind_count();
@@ -292,16 +307,12 @@ static void estimator(void) {
     for (int k = 0; k < 400; k++) {
         double s = 0.0078125 * (double)(k % 13) - 0.046875;
         NqImuSample imu = {{0.01 + 0.5 * s, -0.02, 0.03 - s}, {0.25 * s, -0.125, 9.8125 + s}, 0.002};
-        if (k == 200) {
-            PAINT();
-        }
+        PAINT();
         t0 = ticks_now();
         st = nq_estimator_propagate(e, &imu);
         prop_instr += instructions_since(t0);
         props++;
-        if (k == 200) {
-            prop_stack = stack_used();
-        }
+        prop_stack = stack_used() > prop_stack ? stack_used() : prop_stack;
         if (st != NQ_STATUS_OK) {
             status_line("propagate", st, NQ_STATUS_OK);
             break;
@@ -363,8 +374,20 @@ static void estimator(void) {
     }
 }
 
+/* The instruction count checked against a loop of known length: 3 + 2 n instructions. */
+static void calibrate(void) {
+#if defined(__arm__)
+    uint32_t n = 100000u;
+    uint32_t t0 = ticks_now();
+    __asm__ volatile("1:\n\tsubs %0, %0, #1\n\tbne 1b" : "+r"(n) : : "cc");
+    uint32_t counted = instructions_since(t0);
+    printf("M calibration %lu %lu\n", 3ul + 2ul * 100000ul, (unsigned long)counted);
+#endif
+}
+
 int main(void) {
     ticks_start();
+    calibrate();
     controllers();
     estimator();
     printf("DONE %d failure(s)\n", failures);
