@@ -5,13 +5,13 @@
  * semihosting) and the host's no_std build. Both compute in IEEE 754 binary64 (software on the
  * M4F, whose FPU is single precision), so the `R` lines must agree bit for bit.
  *
- * Every controller kind is initialised, stepped on a hover with a slowly moving reference and a
- * perturbed state, reset and stepped again; bad input must come back as its status; the
- * estimator propagates IMU samples and fuses position and attitude fixes. `M` lines are not
- * compared: the context sizes (they differ with the pointer width) and, on ARM, instructions
- * (QEMU's `-icount shift=0` makes one instruction one nanosecond of virtual time, read with
- * the SysTick at the 25 MHz system clock) and the stack each call needs (painted below the
- * caller's stack pointer).
+ * Every controller kind is initialised, stepped 200 times along a slow climbing, turning
+ * reference from a state near it (the altitude closed through a point mass), reset and stepped
+ * again; bad input must come back as its status; the estimator propagates IMU samples and
+ * fuses position and attitude fixes. `M` lines are not compared: the context sizes (they
+ * differ with the pointer width) and, on ARM, instructions (QEMU's `-icount shift=0` makes one
+ * instruction one nanosecond of virtual time, read with the SysTick at the 25 MHz system
+ * clock) and the stack each call needs (painted below the caller's stack pointer).
  *
  * Built and run by crates/neuroquad-ffi/tests/arm/run.sh.
  */
