@@ -13,6 +13,11 @@ optionally ``reset()``); ``obs`` is an :class:`Observation` (measured ``state`` 
 thrusts in N. It flies on the same plant as the built-in controllers
 (``neuroquad.run(s, controller=my_ctrl)``) and takes part in :func:`compare` under its name.
 
+A built-in controller on states you supply (another simulator, a recorded flight):
+:class:`Controller` (``Controller("se3-tuned", config="circle_wind").step(state, reference,
+applied) -> thrusts``), :class:`ControllerBatch` for N vehicles in one call, built for a
+:class:`Params` (``Params.from_scenario(s)`` or by hand) exactly as a run builds them.
+
 Stepping: :class:`Sim` (``reset(seed)``, ``step(thrusts) -> Observation``). Learning:
 :mod:`neuroquad.gym` registers ``neuroquad/Track-v0`` and its vector environment. Evaluation:
 :func:`scenarios`, :func:`controllers`, :func:`sweep`, :func:`compare` mirror the CLI.
@@ -36,9 +41,12 @@ from ._core import (
     REWARD_KEYS,
     STATE_NAMES,
     CompareResult,
+    Controller,
+    ControllerBatch,
     Env,
     EpisodeEnded,
     Observation,
+    Params,
     Result,
     ScenarioError,
     Sim,
@@ -63,9 +71,12 @@ __all__ = [
     "REWARD_KEYS",
     "STATE_NAMES",
     "CompareResult",
+    "Controller",
+    "ControllerBatch",
     "Env",
     "EpisodeEnded",
     "Observation",
+    "Params",
     "Result",
     "ScenarioError",
     "Sim",

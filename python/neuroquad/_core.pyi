@@ -9,7 +9,8 @@ import numpy.typing as npt
 __all__ = [
     "ACTION_MODES", "CONTROLLERS", "MAX_ENVS", "MAX_HORIZON_STEPS", "MAX_LOOKAHEAD", "MAX_THREADS",
     "REFERENCE_FIELDS", "REWARD_KEYS", "STATE_NAMES",
-    "CompareResult", "Env", "EpisodeEnded", "Observation", "Result", "ScenarioError", "Sim",
+    "CompareResult", "Controller", "ControllerBatch", "Env", "EpisodeEnded", "Observation", "Params",
+    "Result", "ScenarioError", "Sim",
     "SweepResult", "VecEnv", "__version__", "compare", "controllers", "run", "scenarios", "sweep",
 ]
 
@@ -151,6 +152,111 @@ class Sim:
     @property
     def params(self) -> Dict[str, Any]:
         """Nominal parameters: mass, inertia (3), thrust_max, k_s, arm, rotor_height, gravity, ts."""
+
+_Array = Union[Sequence[float], Sequence[Sequence[float]], Sequence[Sequence[Sequence[float]]], npt.NDArray[np.float64]]
+
+@final
+class Params:
+    """The vehicle parameters a controller designs with: the keys of a scenario's ``[vehicle]``
+    table, each defaulting to Table II's Qball-X4, validated (a ValueError naming the key)."""
+
+    def __new__(
+        cls,
+        *,
+        inertia_kg_m2: Sequence[float] = ...,
+        mass_kg: float = ...,
+        thrust_max_n: float = ...,
+        k_s_m: float = ...,
+        arm_m: float = ...,
+        rotor_height_m: float = ...,
+        gravity_m_s2: float = ...,
+        ts_s: float = ...,
+    ) -> "Params": ...
+    @staticmethod
+    def from_scenario(scenario: _ScenarioSpec, set: _Settings = None) -> "Params":
+        """What the scenario's controllers believe (``[controller.model]`` over ``[vehicle]``)."""
+    def to_dict(self) -> Dict[str, Any]:
+        """The keys and values, as ``Params(**d)`` takes them."""
+    def __eq__(self, value: object, /) -> bool: ...
+    @property
+    def inertia_kg_m2(self) -> Tuple[float, float, float]: ...
+    @property
+    def mass_kg(self) -> float: ...
+    @property
+    def thrust_max_n(self) -> float: ...
+    @property
+    def k_s_m(self) -> float: ...
+    @property
+    def arm_m(self) -> float: ...
+    @property
+    def rotor_height_m(self) -> float: ...
+    @property
+    def gravity_m_s2(self) -> float: ...
+    @property
+    def ts_s(self) -> float: ...
+    @property
+    def hover_thrust(self) -> float: ...
+
+@final
+class Controller:
+    """A built-in controller stepped on states you supply, built exactly as a run of ``config``
+    seeded ``seed`` builds it (so on a run's states and applied thrusts it returns the run's
+    thrusts, bit for bit).
+
+    ``config``: a scenario whose ``[controller.*]`` tables and ``[controller.model]`` configure
+    it (None: the defaults); ``params``: what it believes instead; ``seed``: the run seed
+    (None: the config's, else 0).
+
+    ``step(state, reference, applied, imu=None) -> thrusts``: ``state`` (12,) in
+    ``STATE_NAMES`` order (phi, theta, psi rad, 3-2-1 Euler, z up; p, q, r rad/s body frame;
+    x, y, z m inertial; u, v, w m/s body frame); ``reference`` (3, 11), rows k, k+1, k+2,
+    columns ``REFERENCE_FIELDS`` (or (3, 4): x, y, z, yaw with zero derivatives); ``applied``
+    (4,) N: for ``neural-smc``, ``neural-smc-literal`` and ``nominal-smc`` the thrusts the
+    rotors delivered last period, for ``neural-smc-vehicle`` the command it sent last period
+    (it models the rotor lag itself), ignored by ``se3`` and ``se3-tuned``; ``imu`` must be
+    None (no built-in controller reads IMU samples). Returns (4,) thrusts, N.
+    """
+
+    def __new__(
+        cls,
+        name: str,
+        params: Optional[Params] = None,
+        config: Optional[_ScenarioSpec] = None,
+        seed: Optional[int] = None,
+        set: _Settings = None,
+    ) -> "Controller": ...
+    def reset(self) -> None:
+        """Start again as new (the same seed, so the same initial values)."""
+    def step(self, state: _Array, reference: _Array, applied: _Array, imu: None = None) -> npt.NDArray[np.float64]: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def params(self) -> Params: ...
+    @property
+    def seed(self) -> int: ...
+
+@final
+class ControllerBatch:
+    """``num`` copies of a built-in controller stepped together in one Rust loop: ``step(states
+    (num, 12), references (num, 3, 11) or (num, 3, 4), applied (num, 4)) -> (num, 4)``, the
+    layouts and meaning of :class:`Controller`. ``seed``: one run seed or ``num`` of them."""
+
+    def __new__(
+        cls,
+        name: str,
+        num: int,
+        params: Optional[Params] = None,
+        config: Optional[_ScenarioSpec] = None,
+        seed: Union[int, Sequence[int], None] = None,
+        set: _Settings = None,
+    ) -> "ControllerBatch": ...
+    def reset(self) -> None: ...
+    def step(self, states: _Array, references: _Array, applied: _Array, imu: None = None) -> npt.NDArray[np.float64]: ...
+    def __len__(self) -> int: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def seeds(self) -> List[int]: ...
 
 @final
 class Env:

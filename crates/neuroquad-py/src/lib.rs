@@ -5,6 +5,7 @@
 //! | module | Python | library |
 //! | --- | --- | --- |
 //! | [`results`] | `run`, `Result` | `source::load`, `Simulation`, `eval::recorded` (run in memory, same folder as `fly`) |
+//! | [`builtin`] | `Params`, `Controller`, `ControllerBatch` | `controllers::resolve`, `ControllerSpec::build` (a run's controller on your states) |
 //! | [`controller`] | a Python controller | adapted to `neuroquad_core::Controller` |
 //! | [`sim`] | `Sim`, `Observation` | `Episode` |
 //! | [`env`] | `Env`, `VecEnv` | `env::{Env, VecEnv}` (the tracking task, batched with rayon) |
@@ -17,6 +18,7 @@
 //! interpreter detached (`Python::detach`), so other Python threads go on meanwhile; `run`,
 //! `sweep` and `compare` stay interruptible by Ctrl-C ([`interrupt`]).
 
+mod builtin;
 mod controller;
 mod convert;
 mod env;
@@ -49,6 +51,9 @@ fn neuroquad_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MAX_LOOKAHEAD", neuroquad_sim::env::MAX_LOOKAHEAD)?;
     m.add("MAX_HORIZON_STEPS", neuroquad_sim::env::MAX_HORIZON_STEPS)?;
     m.add_class::<results::RunResult>()?;
+    m.add_class::<builtin::PyParams>()?;
+    m.add_class::<builtin::PyBuiltinController>()?;
+    m.add_class::<builtin::PyControllerBatch>()?;
     m.add_class::<sim::Observation>()?;
     m.add_class::<sim::Sim>()?;
     m.add_class::<env::PyEnv>()?;

@@ -84,6 +84,13 @@ pub fn derive_seed(seed: u64, stream: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// The seed a run seeded `seed` draws its controller's random initial values from (the
+/// [`stream::CONTROLLER`] stream): what [`Simulation::controller_seeded`] passes to
+/// [`controllers::resolve`], so a controller built outside a run matches the run's.
+pub fn controller_seed(seed: u64) -> u64 {
+    derive_seed(seed, stream::CONTROLLER)
+}
+
 /// Seed streams.
 pub mod stream {
     /// Turbulence.
@@ -278,7 +285,7 @@ impl Simulation {
             self.controller_name(override_name),
             &self.scenario.controller,
             &self.model,
-            derive_seed(seed, stream::CONTROLLER),
+            controller_seed(seed),
         )
     }
 

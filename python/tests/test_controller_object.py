@@ -1,0 +1,203 @@
+"""The built-in controllers as objects: on a run's states they command the run's thrusts, bit
+for bit; the batched form matches one controller per vehicle; bad input names its argument."""
+
+import math
+
+import numpy as np
+import pytest
+
+import neuroquad
+
+CIRCLE = "circle_wind"
+CTRL_THRUSTS = ["ctrl_T1", "ctrl_T2", "ctrl_T3", "ctrl_T4"]
+
+
+def fly_with(controller, scenario=CIRCLE, seed=None, steps=None):
+    """Fly `scenario` through a Sim loop with `controller`; the commanded thrusts per step."""
+    sim = neuroquad.Sim(scenario, seed=seed)
+    obs = sim.reset()
+    out = []
+    while sim.running and (steps is None or len(out) < steps):
+        t = controller.step(obs.state, obs.reference, obs.applied)
+        out.append(t)
+        obs = sim.step(t)
+    return np.array(out), sim
+
+
+@pytest.mark.parametrize("name", ["se3-tuned", "neural-smc", "neural-smc-vehicle"])
+def test_stepped_on_a_runs_states_it_commands_the_runs_thrusts_bit_for_bit(name):
+    run = neuroquad.run(CIRCLE, controller=name)
+    assert run.completed
+    mine, sim = fly_with(neuroquad.Controller(name, config=CIRCLE))
+    assert sim.status == "completed" and len(mine) == len(run.timeseries["t"])
+    recorded = np.column_stack([run.timeseries[c] for c in CTRL_THRUSTS])
+    assert np.array_equal(mine, recorded)
+    # The same flight: the same score.
+    assert sim.metrics()["pos_rmse_m"] == run.summary["pos_rmse_m"]
+
+
+def test_the_seed_is_the_runs_seed():
+    # neural-smc draws its initial RHONN weights from the run seed: another seed, another
+    # controller, and the one of the run with that seed.
+    run = neuroquad.run(CIRCLE, controller="neural-smc", seed=11)
+    recorded = np.column_stack([run.timeseries[c] for c in CTRL_THRUSTS])[:200]
+    same, _ = fly_with(neuroquad.Controller("neural-smc", config=CIRCLE, seed=11), seed=11, steps=200)
+    other, _ = fly_with(neuroquad.Controller("neural-smc", config=CIRCLE, seed=12), seed=11, steps=200)
+    assert np.array_equal(same, recorded)
+    assert not np.array_equal(other, recorded)
+
+
+def test_reset_starts_again_as_new():
+    c = neuroquad.Controller("neural-smc-vehicle", config=CIRCLE)
+    first, _ = fly_with(c, steps=300)
+    c.reset()
+    again, _ = fly_with(c, steps=300)
+    assert np.array_equal(first, again)
+
+
+def hover_inputs(p, n=1):
+    ref = np.zeros((3, 11))
+    ref[:, 2] = 1.0
+    state = np.zeros(12)
+    state[8] = 1.0
+    applied = np.full(4, p.hover_thrust)
+    return state, ref, applied
+
+
+def test_at_hover_on_its_reference_every_kind_holds_the_hover_thrust():
+    p = neuroquad.Params()
+    state, ref, applied = hover_inputs(p)
+    for name in ["se3", "se3-tuned", "nominal-smc"]:
+        t = neuroquad.Controller(name).step(state, ref, applied)
+        assert t.shape == (4,)
+        np.testing.assert_allclose(t, p.hover_thrust, rtol=1e-9, err_msg=name)
+
+
+def test_a_position_only_reference_is_the_full_window_with_zero_derivatives():
+    state = np.zeros(12)
+    state[6] = 0.2
+    full = np.zeros((3, 11))
+    full[:, 2] = 1.0
+    full[:, 9] = 0.3
+    short = full[:, [0, 1, 2, 9]]
+    a = neuroquad.Controller("se3-tuned").step(state, full, np.full(4, 3.5))
+    b = neuroquad.Controller("se3-tuned").step(state, short, np.full(4, 3.5))
+    assert np.array_equal(a, b)
+    # Any memory layout is read in index order: a Fortran-ordered window and a strided view.
+    c = neuroquad.Controller("se3-tuned").step(state, np.asfortranarray(full), np.full(4, 3.5))
+    wide = np.zeros((3, 22))
+    wide[:, ::2] = full
+    d = neuroquad.Controller("se3-tuned").step(state, wide[:, ::2], np.full(4, 3.5))
+    assert np.array_equal(a, c) and np.array_equal(a, d)
+
+
+def test_the_batch_is_one_controller_per_vehicle():
+    n = 5
+    sims = [neuroquad.Sim(CIRCLE, seed=s) for s in range(n)]
+    obs = [s.reset() for s in sims]
+    batch = neuroquad.ControllerBatch("neural-smc", n, config=CIRCLE, seed=list(range(n)))
+    singles = [neuroquad.Controller("neural-smc", config=CIRCLE, seed=s) for s in range(n)]
+    assert len(batch) == n and batch.seeds == list(range(n))
+    for _ in range(100):
+        out = batch.step(
+            np.stack([o.state for o in obs]),
+            np.stack([o.reference for o in obs]),
+            np.stack([o.applied for o in obs]),
+        )
+        assert out.shape == (n, 4)
+        for i in range(n):
+            assert np.array_equal(out[i], singles[i].step(obs[i].state, obs[i].reference, obs[i].applied))
+        obs = [s.step(out[i]) for i, s in enumerate(sims)]
+    batch.reset()
+    assert np.array_equal(
+        batch.step(np.stack([s.reset().state for s in sims]), np.stack([s.observation().reference for s in sims]), np.stack([s.observation().applied for s in sims]))[0],
+        neuroquad.Controller("neural-smc", config=CIRCLE, seed=0).step(sims[0].observation().state, sims[0].observation().reference, sims[0].observation().applied),
+    )
+
+
+def test_params_from_a_scenario_and_by_hand():
+    p = neuroquad.Params.from_scenario(CIRCLE)
+    assert p == neuroquad.Params()  # circle_wind believes Table II
+    assert p.mass_kg == 1.4 and math.isclose(p.hover_thrust, 1.4 * p.gravity_m_s2 / 4)
+    q = neuroquad.Params(mass_kg=1.6, ts_s=0.01)
+    assert q.mass_kg == 1.6 and q.ts_s == 0.01 and q != p
+    assert neuroquad.Params(**q.to_dict()) == q
+    heavy = neuroquad.Params.from_scenario(CIRCLE, set={"controller.model.mass_kg": 1.6})
+    assert heavy.mass_kg == 1.6
+    # Believing a heavier vehicle, se3-tuned asks for more thrust at hover.
+    state, ref, applied = hover_inputs(p)
+    light = neuroquad.Controller("se3-tuned", params=p).step(state, ref, applied).sum()
+    more = neuroquad.Controller("se3-tuned", params=q).step(state, ref, applied).sum()
+    assert more > light
+
+
+@pytest.mark.parametrize(
+    "kwargs, key",
+    [
+        ({"mass_kg": -1.0}, "mass_kg"),
+        ({"mass_kg": float("nan")}, "mass_kg"),
+        ({"inertia_kg_m2": [0.03, 0.03]}, "inertia_kg_m2"),
+        ({"inertia_kg_m2": [0.03, -1, 0.04]}, "inertia_kg_m2[1]"),
+        ({"thrust_max_n": 1.0}, "thrust_max_n"),
+        ({"wheels": 4}, "wheels"),
+    ],
+)
+def test_bad_params_are_refused_naming_the_key(kwargs, key):
+    with pytest.raises((ValueError, TypeError), match=key.replace("[", r"\[")):
+        neuroquad.Params(**kwargs)
+
+
+def test_bad_input_names_the_argument():
+    c = neuroquad.Controller("se3-tuned")
+    state, ref, applied = hover_inputs(neuroquad.Params())
+    nan_state = state.copy()
+    nan_state[3] = np.nan
+    nan_ref = ref.copy()
+    nan_ref[1, 9] = np.inf
+    cases = [
+        ((np.zeros(11), ref, applied), ValueError, r"state: expected shape \(12,\)"),
+        ((nan_state, ref, applied), ValueError, r"state: component 3 \(`p`\) is not finite"),
+        ((state, np.zeros((3, 5)), applied), ValueError, r"reference: expected shape \(3, 11\)"),
+        ((state, nan_ref, applied), ValueError, "reference: row 1 `yaw` is not finite"),
+        ((state, ref, np.zeros(3)), ValueError, r"applied: expected shape \(4,\)"),
+        ((state, ref, [1, 2, float("nan"), 4]), ValueError, "applied: thrust T3 is not finite"),
+        ((state, ref, "four"), (ValueError, TypeError), "applied"),
+        ((state, ref, np.ones(4) * 1j), TypeError, "applied: expected real numbers"),
+    ]
+    for args, exc, msg in cases:
+        with pytest.raises(exc, match=msg):
+            c.step(*args)
+    with pytest.raises(ValueError, match="imu"):
+        c.step(state, ref, applied, imu=np.zeros(6))
+    tilted = state.copy()
+    tilted[1] = math.pi / 2
+    with pytest.raises(ValueError, match="state: pitch"):
+        c.step(tilted, ref, applied)
+    with pytest.raises(ValueError, match="name: unknown controller `pid`"):
+        neuroquad.Controller("pid")
+    with pytest.raises(TypeError, match="name"):
+        neuroquad.Controller(3)
+    with pytest.raises(TypeError, match="params"):
+        neuroquad.Controller("se3", params={"mass_kg": 1.0})
+    with pytest.raises(ValueError, match="seed"):
+        neuroquad.Controller("se3", seed=-1)
+    with pytest.raises(neuroquad.ScenarioError):
+        neuroquad.Controller("se3", config="no_such_scenario")
+    with pytest.raises(ValueError, match="set"):
+        neuroquad.Controller("se3", set={"controller.model.mass_kg": 1.6})
+    b = neuroquad.ControllerBatch("se3-tuned", 3)
+    states = np.tile(state, (3, 1))
+    states[2, 0] = np.nan
+    with pytest.raises(ValueError, match=r"states\[2\]: component 0 \(`phi`\) is not finite"):
+        b.step(states, np.tile(ref, (3, 1, 1)), np.tile(applied, (3, 1)))
+    with pytest.raises(ValueError, match=r"states: expected shape \(3, 12\)"):
+        b.step(np.zeros((2, 12)), np.tile(ref, (3, 1, 1)), np.tile(applied, (3, 1)))
+    with pytest.raises(ValueError, match=r"references: expected shape \(3, 3, 11\)"):
+        b.step(np.tile(state, (3, 1)), np.tile(ref, (2, 1, 1)), np.tile(applied, (3, 1)))
+    for num in [0, neuroquad.MAX_ENVS + 1]:
+        with pytest.raises(ValueError, match="num"):
+            neuroquad.ControllerBatch("se3", num)
+    with pytest.raises(ValueError, match="seed: expected 3 seeds"):
+        neuroquad.ControllerBatch("se3", 3, seed=[1, 2])
+    with pytest.raises(ValueError, match=r"seed\[1\]"):
+        neuroquad.ControllerBatch("se3", 3, seed=[1, -2, 3])
