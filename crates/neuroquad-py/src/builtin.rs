@@ -30,7 +30,12 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArrayDyn};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use rayon::prelude::*;
 use std::sync::Mutex;
+
+/// Fewest vehicles one thread of `ControllerBatch::step` takes (a step is well under a
+/// microsecond: smaller shares cost more to hand out than they save).
+const PAR_MIN: usize = 64;
 
 /// The keys of `Params`, those of a scenario's `[vehicle]` table.
 const PARAM_KEYS: [&str; 8] = [
@@ -553,7 +558,8 @@ impl PyBuiltinController {
     }
 }
 
-/// `num` copies of a built-in controller, stepped together on arrays (one Rust loop).
+/// `num` copies of a built-in controller, stepped together on arrays: one call, the vehicles
+/// stepped in Rust on rayon's threads with the interpreter released.
 ///
 /// `ControllerBatch(name, num, params=None, config=None, seed=None, set=None)`: as
 /// `Controller`, `num` vehicles; `seed` one run seed for every vehicle or a sequence of `num`.
@@ -656,15 +662,27 @@ impl PyControllerBatch {
             })
             .collect::<PyResult<Vec<_>>>()?;
         let ctrls = self.ctrls.get_mut().unwrap_or_else(|p| p.into_inner());
-        let out = py.detach(|| {
-            let mut out = vec![0.0f64; n * 4];
-            for (i, (c, (x, r, a))) in ctrls.iter_mut().zip(inputs.iter()).enumerate() {
-                let cmd = c.step(x, r, a).map_err(|e| (i, e))?;
-                out[i * 4..(i + 1) * 4].copy_from_slice(&cmd.thrusts.0);
-            }
-            Ok(out)
+        // Each vehicle's controller is its own: stepping them on several threads gives the
+        // same numbers as one loop. Below two chunks of `PAR_MIN` one thread does it all.
+        let mut out = vec![0.0f64; n * 4];
+        let first_refusal = py.detach(|| {
+            out.par_chunks_mut(4)
+                .zip(ctrls.par_iter_mut())
+                .zip(inputs.par_iter())
+                .with_min_len(PAR_MIN)
+                .enumerate()
+                .filter_map(|(i, ((o, c), (x, r, a)))| match c.step(x, r, a) {
+                    Ok(cmd) => {
+                        o.copy_from_slice(&cmd.thrusts.0);
+                        None
+                    }
+                    Err(e) => Some((i, e)),
+                })
+                .min_by_key(|(i, _)| *i)
         });
-        let out = out.map_err(|(i, e)| refused(e, Some(i)))?;
+        if let Some((i, e)) = first_refusal {
+            return Err(refused(e, Some(i)));
+        }
         PyArray1::from_vec(py, out).reshape([n, 4])
     }
 
