@@ -211,10 +211,13 @@ class Controller:
     ``STATE_NAMES`` order (phi, theta, psi rad, 3-2-1 Euler, z up; p, q, r rad/s body frame;
     x, y, z m inertial; u, v, w m/s body frame); ``reference`` (3, 11), rows k, k+1, k+2,
     columns ``REFERENCE_FIELDS`` (or (3, 4): x, y, z, yaw with zero derivatives); ``applied``
-    (4,) N: for ``neural-smc``, ``neural-smc-literal`` and ``nominal-smc`` the thrusts the
-    rotors delivered last period, for ``neural-smc-vehicle`` the command it sent last period
-    (it models the rotor lag itself), ignored by ``se3`` and ``se3-tuned``; ``imu`` must be
-    None (no built-in controller reads IMU samples). Returns (4,) thrusts, N.
+    (4,) N: ``neural-smc``, ``neural-smc-literal`` and ``nominal-smc`` take it as the thrusts
+    the rotors delivered last period (their identifier trains on it: pass the delivered
+    thrusts where they are measured), ``neural-smc-vehicle`` as the command it sent last
+    period (it models the rotor lag and delay itself), ``se3`` and ``se3-tuned`` do not read
+    it; a run passes every kind the command sent (``Observation.applied``), so pass that to
+    reproduce a run. ``imu`` must be None (no built-in controller reads IMU samples). Returns
+    (4,) thrusts, N.
     """
 
     def __new__(

@@ -36,6 +36,22 @@ def test_stepped_on_a_runs_states_it_commands_the_runs_thrusts_bit_for_bit(name)
     assert sim.metrics()["pos_rmse_m"] == run.summary["pos_rmse_m"]
 
 
+@pytest.mark.parametrize("name", ["se3-tuned", "neural-smc-vehicle"])
+def test_on_the_real_vehicle_it_believes_the_scenarios_model_and_actuators(name):
+    # circle_wind_real: a controller model 10 % light, 50 ms motors, one period of delay, the
+    # state from the EKF. The first 1000 steps (20 s) through a Sim loop are the run's.
+    scenario = "circle_wind_real"
+    run = neuroquad.run(scenario, controller=name, set={"duration_s": 20})
+    mine, _ = fly_with(neuroquad.Controller(name, config=scenario), scenario=scenario, steps=1000)
+    recorded = np.column_stack([run.timeseries[c] for c in CTRL_THRUSTS])
+    assert len(recorded) == 1000 and np.array_equal(mine, recorded)
+    # Not by accident: believing Table II instead of the light model gives other thrusts.
+    plain, _ = fly_with(
+        neuroquad.Controller(name, config=scenario, params=neuroquad.Params()), scenario=scenario, steps=1000
+    )
+    assert not np.array_equal(plain, recorded)
+
+
 def test_the_seed_is_the_runs_seed():
     # neural-smc draws its initial RHONN weights from the run seed: another seed, another
     # controller, and the one of the run with that seed.
@@ -108,6 +124,20 @@ def test_the_batch_is_one_controller_per_vehicle():
         for i in range(n):
             assert np.array_equal(out[i], singles[i].step(obs[i].state, obs[i].reference, obs[i].applied))
         obs = [s.step(out[i]) for i, s in enumerate(sims)]
+    # Many vehicles (several threads): each row is still its own controller's.
+    n = 300
+    sim = neuroquad.Sim(CIRCLE)
+    o = sim.reset()
+    rng = np.random.default_rng(3)
+    states = np.tile(o.state, (n, 1)) + rng.normal(0, 0.05, (n, 12))
+    refs = np.tile(o.reference, (n, 1, 1))
+    applied = np.tile(o.applied, (n, 1))
+    many = neuroquad.ControllerBatch("neural-smc-vehicle", n, config=CIRCLE)
+    ones = [neuroquad.Controller("neural-smc-vehicle", config=CIRCLE) for _ in range(n)]
+    for _ in range(3):
+        out = many.step(states, refs, applied)
+        assert np.array_equal(out, np.array([c.step(states[i], refs[i], applied[i]) for i, c in enumerate(ones)]))
+        applied = out
     batch.reset()
     assert np.array_equal(
         batch.step(np.stack([s.reset().state for s in sims]), np.stack([s.observation().reference for s in sims]), np.stack([s.observation().applied for s in sims]))[0],

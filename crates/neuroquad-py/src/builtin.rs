@@ -470,10 +470,12 @@ fn refused(e: ControlError, i: Option<usize>) -> PyErr {
 /// u, v, w m/s body frame); `reference` (3, 11), rows k, k+1, k+2, columns `REFERENCE_FIELDS`
 /// (or (3, 4): x, y, z, yaw, the derivatives zero); `applied` (4,) N, the thrusts of the last
 /// period; returns the four rotor thrusts (4,) N in [0, thrust_max]. What `applied` is:
-/// for `neural-smc`, `neural-smc-literal` and `nominal-smc` the thrusts the rotors delivered
-/// (the identifier trains on the true input); for `neural-smc-vehicle` the command it sent
-/// last period (it models the rotor lag and delay itself); `se3` and `se3-tuned` ignore it.
-/// Without actuator dynamics the two are the same. `imu` must be None (no built-in controller
+/// `neural-smc`, `neural-smc-literal` and `nominal-smc` take it as the thrusts the rotors
+/// delivered (their identifier trains on it as the true input: pass the delivered thrusts
+/// where they are measured); `neural-smc-vehicle` as the command it sent last period (it
+/// models the rotor lag and delay itself); `se3` and `se3-tuned` do not read it. A run passes
+/// every kind the command sent (`Observation.applied`), the same as the delivered thrusts
+/// without actuator dynamics, delay or faults: to reproduce a run, pass that. `imu` must be None (no built-in controller
 /// reads IMU samples). `reset()` builds it again as new (same seed).
 #[pyclass(module = "neuroquad", name = "Controller")]
 pub struct PyBuiltinController {
