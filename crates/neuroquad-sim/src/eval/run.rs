@@ -118,7 +118,14 @@ pub fn fly(
     dir: &Path,
     files: RunFiles,
 ) -> Result<FlownRun, EvalError> {
-    fly_with(scenario, controller, dir, files, Replace::Owned, &Cancel::NEVER)
+    fly_with(
+        scenario,
+        controller,
+        dir,
+        files,
+        Replace::Owned,
+        &Cancel::NEVER,
+    )
 }
 
 /// [`fly`], replacing what `replace` allows at `dir`, stopped by `cancel`
