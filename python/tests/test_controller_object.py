@@ -40,9 +40,12 @@ def test_stepped_on_a_runs_states_it_commands_the_runs_thrusts_bit_for_bit(name)
 def test_on_the_real_vehicle_it_believes_the_scenarios_model_and_actuators(name):
     # circle_wind_real: a controller model 10 % light, 50 ms motors, one period of delay, the
     # state from the EKF. The first 1000 steps (20 s) through a Sim loop are the run's.
+    # The IMU-disturbance option reads the period's IMU samples, which `step` is not given here:
+    # it flies off in both.
     scenario = "circle_wind_real"
-    run = neuroquad.run(scenario, controller=name, set={"duration_s": 20})
-    mine, _ = fly_with(neuroquad.Controller(name, config=scenario), scenario=scenario, steps=1000)
+    off = {"controller.neural_smc.imu_disturbance": False} if name == "neural-smc-vehicle" else {}
+    run = neuroquad.run(scenario, controller=name, set={"duration_s": 20, **off})
+    mine, _ = fly_with(neuroquad.Controller(name, config=scenario, set=off or None), scenario=scenario, steps=1000)
     recorded = np.column_stack([run.timeseries[c] for c in CTRL_THRUSTS])
     assert len(recorded) == 1000 and np.array_equal(mine, recorded)
     # Not by accident: believing Table II instead of the light model gives other thrusts.
