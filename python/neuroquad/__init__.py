@@ -33,8 +33,10 @@ stepping an ended episode raises :class:`EpisodeEnded` (a ``RuntimeError``). Ctr
 from ._core import (
     ACTION_MODES,
     CONTROLLERS,
+    IMU_SAMPLE_FIELDS,
     MAX_ENVS,
     MAX_HORIZON_STEPS,
+    MAX_IMU_SAMPLES,
     MAX_LOOKAHEAD,
     MAX_THREADS,
     REFERENCE_FIELDS,
@@ -63,8 +65,10 @@ from ._core import (
 __all__ = [
     "ACTION_MODES",
     "CONTROLLERS",
+    "IMU_SAMPLE_FIELDS",
     "MAX_ENVS",
     "MAX_HORIZON_STEPS",
+    "MAX_IMU_SAMPLES",
     "MAX_LOOKAHEAD",
     "MAX_THREADS",
     "REFERENCE_FIELDS",

@@ -7,7 +7,7 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
-    "ACTION_MODES", "CONTROLLERS", "MAX_ENVS", "MAX_HORIZON_STEPS", "MAX_LOOKAHEAD", "MAX_THREADS",
+    "ACTION_MODES", "CONTROLLERS", "IMU_SAMPLE_FIELDS", "MAX_ENVS", "MAX_IMU_SAMPLES", "MAX_HORIZON_STEPS", "MAX_LOOKAHEAD", "MAX_THREADS",
     "REFERENCE_FIELDS", "REWARD_KEYS", "STATE_NAMES",
     "CompareResult", "Controller", "ControllerBatch", "Env", "EpisodeEnded", "Observation", "Params",
     "Result", "ScenarioError", "Sim",
@@ -21,6 +21,10 @@ REFERENCE_FIELDS: List[str]
 """The columns of a reference window: x, y, z, vx, vy, vz, ax, ay, az, yaw, yaw_rate."""
 CONTROLLERS: List[str]
 """The built-in controllers."""
+IMU_SAMPLE_FIELDS: List[str]
+"""The columns of ``Observation.imu["samples"]``: t, gx, gy, gz, ax, ay, az."""
+MAX_IMU_SAMPLES: int
+"""Most IMU samples one control period carries (``Controller.step(imu=)``)."""
 ACTION_MODES: List[str]
 """The environments' action modes: thrusts, rates."""
 REWARD_KEYS: List[str]
@@ -69,6 +73,13 @@ class Observation:
     @property
     def applied(self) -> npt.NDArray[np.float64]:
         """_Thrusts delivered over the previous period, shape (4,), N."""
+    @property
+    def imu(self) -> Dict[str, Any]:
+        """The period's raw measurements, what ``Controller.step(imu=)`` takes: ``samples``
+        (n, 7) in ``IMU_SAMPLE_FIELDS`` order (t s, gyro rad/s, specific force m/s², body
+        axes, oldest first); ``fix`` None or a dict (``position`` (3,) m, ``attitude`` (4,)
+        w, x, y, z or None, ``age_s``, ``new``); ``bias`` None or the EKF's IMU bias estimate
+        (``gyro`` (3,), ``accel`` (3,)). No sample and no fix without simulated sensors."""
 
 class _ControllerObject(Protocol):
     """A Python controller with a state: ``reset()`` (optional) before each run, ``step(obs)``
@@ -216,8 +227,10 @@ class Controller:
     thrusts where they are measured), ``neural-smc-vehicle`` as the command it sent last
     period (it models the rotor lag and delay itself), ``se3`` and ``se3-tuned`` do not read
     it; a run passes every kind the command sent (``Observation.applied``), so pass that to
-    reproduce a run. ``imu`` must be None (no built-in controller reads IMU samples). Returns
-    (4,) thrusts, N.
+    reproduce a run. ``imu``: the period's measurements as ``Observation.imu`` gives them (at
+    most ``MAX_IMU_SAMPLES`` samples, every number finite; None: none): ``indi`` and
+    ``neural-smc-vehicle`` (its ``imu_disturbance`` option) read them, so pass ``imu=obs.imu``
+    to reproduce a run with sensors. Returns (4,) thrusts, N.
     """
 
     def __new__(
@@ -230,7 +243,9 @@ class Controller:
     ) -> "Controller": ...
     def reset(self) -> None:
         """Start again as new (the same seed, so the same initial values)."""
-    def step(self, state: _Array, reference: _Array, applied: _Array, imu: None = None) -> npt.NDArray[np.float64]: ...
+    def step(
+        self, state: _Array, reference: _Array, applied: _Array, imu: Optional[Mapping[str, Any]] = None
+    ) -> npt.NDArray[np.float64]: ...
     @property
     def name(self) -> str: ...
     @property
@@ -242,7 +257,9 @@ class Controller:
 class ControllerBatch:
     """``num`` copies of a built-in controller stepped together in one Rust loop: ``step(states
     (num, 12), references (num, 3, 11) or (num, 3, 4), applied (num, 4)) -> (num, 4)``, the
-    layouts and meaning of :class:`Controller`. ``seed``: one run seed or ``num`` of them."""
+    layouts and meaning of :class:`Controller`. ``seed``: one run seed or ``num`` of them.
+    ``imu`` must be None (a batch takes no measurements: step one :class:`Controller` a vehicle
+    to give them)."""
 
     def __new__(
         cls,

@@ -18,7 +18,7 @@ def fly_with(controller, scenario=CIRCLE, seed=None, steps=None):
     obs = sim.reset()
     out = []
     while sim.running and (steps is None or len(out) < steps):
-        t = controller.step(obs.state, obs.reference, obs.applied)
+        t = controller.step(obs.state, obs.reference, obs.applied, imu=obs.imu)
         out.append(t)
         obs = sim.step(t)
     return np.array(out), sim
@@ -36,16 +36,15 @@ def test_stepped_on_a_runs_states_it_commands_the_runs_thrusts_bit_for_bit(name)
     assert sim.metrics()["pos_rmse_m"] == run.summary["pos_rmse_m"]
 
 
-@pytest.mark.parametrize("name", ["se3-tuned", "neural-smc-vehicle"])
+@pytest.mark.parametrize("name", ["se3-tuned", "neural-smc-vehicle", "indi"])
 def test_on_the_real_vehicle_it_believes_the_scenarios_model_and_actuators(name):
     # circle_wind_real: a controller model 10 % light, 50 ms motors, one period of delay, the
-    # state from the EKF. The first 1000 steps (20 s) through a Sim loop are the run's.
-    # The IMU-disturbance option reads the period's IMU samples, which `step` is not given here:
-    # it flies off in both.
+    # state from the EKF, simulated IMU and mocap. The first 1000 steps (20 s) through a Sim
+    # loop are the run's; indi and neural-smc-vehicle's IMU-disturbance option read the
+    # period's IMU samples and the EKF's bias estimate, given as `imu=obs.imu`.
     scenario = "circle_wind_real"
-    off = {"controller.neural_smc.imu_disturbance": False} if name == "neural-smc-vehicle" else {}
-    run = neuroquad.run(scenario, controller=name, set={"duration_s": 20, **off})
-    mine, _ = fly_with(neuroquad.Controller(name, config=scenario, set=off or None), scenario=scenario, steps=1000)
+    run = neuroquad.run(scenario, controller=name, set={"duration_s": 20})
+    mine, _ = fly_with(neuroquad.Controller(name, config=scenario), scenario=scenario, steps=1000)
     recorded = np.column_stack([run.timeseries[c] for c in CTRL_THRUSTS])
     assert len(recorded) == 1000 and np.array_equal(mine, recorded)
     # Not by accident: believing Table II instead of the light model gives other thrusts.
@@ -200,7 +199,7 @@ def test_bad_input_names_the_argument():
     for args, exc, msg in cases:
         with pytest.raises(exc, match=msg):
             c.step(*args)
-    with pytest.raises(ValueError, match="imu"):
+    with pytest.raises(TypeError, match="imu: expected a dict"):
         c.step(state, ref, applied, imu=np.zeros(6))
     tilted = state.copy()
     tilted[1] = math.pi / 2
@@ -234,3 +233,60 @@ def test_bad_input_names_the_argument():
         neuroquad.ControllerBatch("se3", 3, seed=[1, 2])
     with pytest.raises(ValueError, match=r"seed\[1\]"):
         neuroquad.ControllerBatch("se3", 3, seed=[1, -2, 3])
+
+
+def test_the_observation_carries_the_periods_imu_samples_fix_and_bias():
+    sim = neuroquad.Sim("circle_wind_real")
+    sim.reset()
+    obs = sim.step(np.full(4, sim.hover_thrust))
+    imu = obs.imu
+    n = imu["samples"].shape[0]
+    assert imu["samples"].shape == (n, len(neuroquad.IMU_SAMPLE_FIELDS)) and 0 < n <= neuroquad.MAX_IMU_SAMPLES
+    # Sampled within the period just flown, oldest first.
+    t = imu["samples"][:, 0]
+    assert np.all(np.diff(t) > 0) and t[-1] <= obs.t + 1e-12 and t[0] > obs.t - sim.ts - 1e-12
+    assert imu["bias"] is not None and imu["bias"]["gyro"].shape == (3,)
+    # Without sensors: no sample, no fix, no bias.
+    ideal = neuroquad.Sim(CIRCLE).reset().imu
+    assert ideal["samples"].shape == (0, 7) and ideal["fix"] is None and ideal["bias"] is None
+
+
+def test_bad_imu_raises_naming_it():
+    sim = neuroquad.Sim("circle_wind_real")
+    obs = sim.reset()
+    for _ in range(3):
+        obs = sim.step(obs.applied)
+    good = obs.imu
+    c = neuroquad.Controller("indi", config="circle_wind_real")
+    args = (obs.state, obs.reference, obs.applied)
+    c.step(*args, imu=good)
+    c.step(*args, imu=None)
+
+    def with_(**kw):
+        d = dict(good)
+        d.update(kw)
+        return d
+
+    many = np.zeros((neuroquad.MAX_IMU_SAMPLES + 1, 7))
+    many[:, 0] = np.arange(len(many))
+    nan = good["samples"].copy()
+    nan[0, 4] = np.nan
+    fix = good["fix"] if good["fix"] is not None else {"position": np.zeros(3), "attitude": None, "age_s": 0.0, "new": True}
+    cases = [
+        (with_(samples=many), ValueError, r"imu\['samples'\]: at most 64 samples a period, got 65"),
+        (with_(samples=nan), ValueError, r"imu\['samples'\]: element 4 is not finite"),
+        (with_(samples=np.zeros((2, 6))), ValueError, r"imu\['samples'\]: expected shape \(n, 7\)"),
+        (with_(samples=np.zeros((2, 7)) * 1j), TypeError, r"imu\['samples'\]: expected real numbers"),
+        (with_(extra=1), ValueError, r"imu: unknown key 'extra'"),
+        ({"samples": good["samples"]}, ValueError, r"imu: missing key 'fix'"),
+        (with_(bias={"gyro": np.zeros(3), "accel": [0, np.inf, 0]}), ValueError, r"imu\['bias'\]\['accel'\]: element 1"),
+        (with_(fix={**fix, "age_s": -1.0}), ValueError, r"imu\['fix'\]\['age_s'\]: must be finite and not negative"),
+        (with_(fix={**fix, "attitude": np.array([2.0, 0, 0, 0])}), ValueError, r"imu\['fix'\]\['attitude'\]: expected a unit quaternion"),
+        (with_(fix={**fix, "new": 1}), TypeError, r"imu\['fix'\]\['new'\]: expected a bool"),
+    ]
+    for imu, exc, msg in cases:
+        with pytest.raises(exc, match=msg):
+            c.step(*args, imu=imu)
+    batch = neuroquad.ControllerBatch("indi", 2, config="circle_wind_real")
+    with pytest.raises(ValueError, match="imu: ControllerBatch.step takes no measurements"):
+        batch.step(np.stack([obs.state] * 2), np.stack([obs.reference] * 2), np.stack([obs.applied] * 2), imu=[good, good])

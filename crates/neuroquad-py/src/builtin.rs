@@ -440,11 +440,11 @@ fn reference_cols(shape: &[usize], lead: &[usize], what: &str) -> PyResult<usize
     Ok(shape[n + 1])
 }
 
-/// Refuse an `imu` other than None (no built-in controller reads one).
-fn no_imu(imu: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+/// Refuse an `imu` other than None for a batch (one dict a vehicle is not taken yet).
+fn no_batch_imu(imu: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
     if imu.is_some_and(|i| !i.is_none()) {
         return Err(PyValueError::new_err(
-            "imu: no built-in controller reads IMU samples; pass None (feed the state an estimator made of them)",
+            "imu: ControllerBatch.step takes no measurements; pass None, or step one Controller a vehicle with imu=obs.imu",
         ));
     }
     Ok(())
@@ -475,8 +475,11 @@ fn refused(e: ControlError, i: Option<usize>) -> PyErr {
 /// where they are measured); `neural-smc-vehicle` as the command it sent last period (it
 /// models the rotor lag and delay itself); `se3` and `se3-tuned` do not read it. A run passes
 /// every kind the command sent (`Observation.applied`), the same as the delivered thrusts
-/// without actuator dynamics, delay or faults: to reproduce a run, pass that. `imu` must be None (no built-in controller
-/// reads IMU samples). `reset()` builds it again as new (same seed).
+/// without actuator dynamics, delay or faults: to reproduce a run, pass that. `imu` is the
+/// period's measurements as `Observation.imu` gives them (a dict: `samples` (n, 7) with n at
+/// most `MAX_IMU_SAMPLES`, `fix`, `bias`; None: none, the idealised loop): `indi` and
+/// `neural-smc-vehicle` (its `imu_disturbance` option) read them, the others ignore them; to
+/// reproduce a run with sensors, pass `imu=obs.imu`. `reset()` builds it again as new (same seed).
 #[pyclass(module = "neuroquad", name = "Controller")]
 pub struct PyBuiltinController {
     built: Built,
@@ -516,7 +519,6 @@ impl PyBuiltinController {
         applied: &Bound<'py, PyAny>,
         imu: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        no_imu(imu)?;
         let (xs, shape) = floats(state, "state")?;
         check_shape(&shape, &[12], "state", "(12,)")?;
         let (rs, shape) = floats(reference, "reference")?;
@@ -526,8 +528,11 @@ impl PyBuiltinController {
         let x = state_of(&xs, "state", None)?;
         let r = reference_of(&rs, cols, "reference", None)?;
         let a = thrusts_of(&ts, "applied", None)?;
+        let m = convert::measurements(imu, "imu")?;
         let ctrl = self.ctrl.get_mut().unwrap_or_else(|p| p.into_inner());
-        let cmd = ctrl.step(&x, &r, &a).map_err(|e| refused(e, None))?;
+        let cmd = ctrl
+            .step_measured(&m, &x, &r, &a)
+            .map_err(|e| refused(e, None))?;
         Ok(PyArray1::from_slice(py, &cmd.thrusts.0))
     }
 
@@ -565,7 +570,8 @@ impl PyBuiltinController {
 ///
 /// `ControllerBatch(name, num, params=None, config=None, seed=None, set=None)`: as
 /// `Controller`, `num` vehicles; `seed` one run seed for every vehicle or a sequence of `num`.
-/// `step(states, references, applied, imu=None)`: `states` (num, 12), `references`
+/// `step(states, references, applied, imu=None)` (`imu` must be None: a batch takes no
+/// measurements; step one `Controller` a vehicle to give them): `states` (num, 12), `references`
 /// (num, 3, 11) or (num, 3, 4), `applied` (num, 4), the layouts and meaning of `Controller`;
 /// returns (num, 4) thrusts, N. A bad row raises a `ValueError` naming it (`states[5]: ...`)
 /// before any controller steps. `reset()` builds every copy again.
@@ -645,7 +651,7 @@ impl PyControllerBatch {
         applied: &Bound<'py, PyAny>,
         imu: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        no_imu(imu)?;
+        no_batch_imu(imu)?;
         let n = self.built.len();
         let (xs, shape) = floats(states, "states")?;
         check_shape(&shape, &[n, 12], "states", &format!("({n}, 12)"))?;

@@ -1,6 +1,10 @@
 //! Python values to the library's types and back: the scenario argument, `set=` settings,
-//! states, reference windows and thrusts as NumPy arrays.
+//! states, reference windows, thrusts and a period's measurements as NumPy arrays.
 
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use neuroquad_core::measurements::{
+    ImuBias, ImuMeasurement, Measurements, PositionFix, MAX_IMU_SAMPLES,
+};
 use neuroquad_core::reference::RefWindow;
 use neuroquad_core::state::{State, Thrusts};
 use neuroquad_sim::source::ScenarioSource;
@@ -346,4 +350,204 @@ pub fn json_value<'py, T: serde::Serialize + ?Sized>(
 ) -> PyResult<Bound<'py, PyAny>> {
     let text = neuroquad_sim::eval::files::json_text(value);
     py.import("json")?.call_method1("loads", (text,))
+}
+
+/// The columns of a row of `Observation.imu["samples"]`: the instant, the gyro, the specific force.
+pub const IMU_SAMPLE_FIELDS: [&str; 7] = ["t", "gx", "gy", "gz", "ax", "ay", "az"];
+
+/// The period's measurements as a dict of NumPy arrays: `samples` (n, 7) in
+/// `IMU_SAMPLE_FIELDS` order; `fix` None or a dict (`position` (3,), `attitude` (4,) as
+/// `w, x, y, z` or None, `age_s`, `new`); `bias` None or a dict (`gyro` (3,), `accel` (3,)).
+pub fn measurements_dict<'py>(py: Python<'py>, m: &Measurements) -> PyResult<Bound<'py, PyDict>> {
+    let rows: Vec<Vec<f64>> = m
+        .imu()
+        .iter()
+        .map(|s| {
+            let mut r = Vec::with_capacity(IMU_SAMPLE_FIELDS.len());
+            r.push(s.t);
+            r.extend(s.gyro.iter());
+            r.extend(s.specific_force.iter());
+            r
+        })
+        .collect();
+    let samples = if rows.is_empty() {
+        numpy::PyArray2::<f64>::zeros(py, [0, IMU_SAMPLE_FIELDS.len()], false)
+    } else {
+        PyArray2::from_vec2(py, &rows).expect("rows of seven")
+    };
+    let d = PyDict::new(py);
+    d.set_item("samples", samples)?;
+    match &m.fix {
+        None => d.set_item("fix", py.None())?,
+        Some(f) => {
+            let fd = PyDict::new(py);
+            fd.set_item("position", PyArray1::from_slice(py, f.position.as_slice()))?;
+            match &f.attitude {
+                None => fd.set_item("attitude", py.None())?,
+                Some(q) => {
+                    let q = q.quaternion();
+                    fd.set_item("attitude", PyArray1::from_slice(py, &[q.w, q.i, q.j, q.k]))?
+                }
+            }
+            fd.set_item("age_s", f.age_s)?;
+            fd.set_item("new", f.new)?;
+            d.set_item("fix", fd)?;
+        }
+    }
+    match &m.bias {
+        None => d.set_item("bias", py.None())?,
+        Some(b) => {
+            let bd = PyDict::new(py);
+            bd.set_item("gyro", PyArray1::from_slice(py, b.gyro.as_slice()))?;
+            bd.set_item("accel", PyArray1::from_slice(py, b.accel.as_slice()))?;
+            d.set_item("bias", bd)?;
+        }
+    }
+    Ok(d)
+}
+
+/// A dict `obj` (named `what` in errors) with only the keys `allowed`, all required.
+fn keyed<'py>(
+    obj: &Bound<'py, PyAny>,
+    what: &str,
+    allowed: &[&str],
+) -> PyResult<Vec<Bound<'py, PyAny>>> {
+    let d = obj.cast::<PyDict>().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "{what}: expected a dict with keys {allowed:?} (as `Observation.imu` gives)"
+        ))
+    })?;
+    for k in d.keys() {
+        let name: String = k.str()?.to_string();
+        if !allowed.contains(&name.as_str()) {
+            return Err(PyValueError::new_err(format!(
+                "{what}: unknown key {name:?} (expected {allowed:?})"
+            )));
+        }
+    }
+    allowed
+        .iter()
+        .map(|k| {
+            d.get_item(k)?
+                .ok_or_else(|| PyValueError::new_err(format!("{what}: missing key {k:?}")))
+        })
+        .collect()
+}
+
+/// `n` finite floats from `obj` as a flat vector with its shape checked (`what` in errors).
+fn finite_array(
+    obj: &Bound<'_, PyAny>,
+    what: &str,
+    shape_ok: impl Fn(&[usize]) -> bool,
+    expected: &str,
+) -> PyResult<(Vec<f64>, Vec<usize>)> {
+    real(obj, what)?;
+    let a: numpy::PyArrayLikeDyn<'_, f64, numpy::AllowTypeChange> =
+        obj.extract().map_err(|e| named(obj.py(), what, e))?;
+    let a = a.as_array();
+    let shape = a.shape().to_vec();
+    if !shape_ok(&shape) {
+        return Err(PyValueError::new_err(format!(
+            "{what}: expected shape {expected}, got {shape:?}"
+        )));
+    }
+    let v: Vec<f64> = a.iter().copied().collect();
+    if let Some(j) = v.iter().position(|x| !x.is_finite()) {
+        return Err(PyValueError::new_err(format!(
+            "{what}: element {j} is not finite ({})",
+            v[j]
+        )));
+    }
+    Ok((v, shape))
+}
+
+/// A 3-vector from `obj` (`what` in errors).
+fn vector3(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vector3<f64>> {
+    let (v, _) = finite_array(obj, what, |s| s == [3], "(3,)")?;
+    Ok(Vector3::new(v[0], v[1], v[2]))
+}
+
+/// The period's measurements from the dict `Observation.imu` gives (None: none), `what`
+/// naming the argument in errors: at most `MAX_IMU_SAMPLES` samples, every number finite,
+/// an attitude quaternion of unit norm.
+pub fn measurements(obj: Option<&Bound<'_, PyAny>>, what: &str) -> PyResult<Measurements> {
+    let mut m = Measurements::EMPTY;
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok(m);
+    };
+    let [samples, fix, bias]: [Bound<'_, PyAny>; 3] =
+        keyed(obj, what, &["samples", "fix", "bias"])?
+            .try_into()
+            .expect("three keys");
+    let w = IMU_SAMPLE_FIELDS.len();
+    let at = format!("{what}['samples']");
+    let (v, shape) = finite_array(&samples, &at, |s| s.len() == 2 && s[1] == w, "(n, 7)")?;
+    if shape[0] > MAX_IMU_SAMPLES {
+        return Err(PyValueError::new_err(format!(
+            "{at}: at most {MAX_IMU_SAMPLES} samples a period, got {}",
+            shape[0]
+        )));
+    }
+    for r in v.chunks_exact(w) {
+        m.push_imu(ImuMeasurement {
+            t: r[0],
+            gyro: Vector3::new(r[1], r[2], r[3]),
+            specific_force: Vector3::new(r[4], r[5], r[6]),
+        });
+    }
+    if !fix.is_none() {
+        let at = format!("{what}['fix']");
+        let [position, attitude, age_s, new]: [Bound<'_, PyAny>; 4] =
+            keyed(&fix, &at, &["position", "attitude", "age_s", "new"])?
+                .try_into()
+                .expect("four keys");
+        let position = vector3(&position, &format!("{at}['position']"))?;
+        let attitude = if attitude.is_none() {
+            None
+        } else {
+            let aq = format!("{at}['attitude']");
+            let (q, _) = finite_array(&attitude, &aq, |s| s == [4], "(4,) as w, x, y, z")?;
+            let q = Quaternion::new(q[0], q[1], q[2], q[3]);
+            if (q.norm() - 1.0).abs() > 1e-9 {
+                return Err(PyValueError::new_err(format!(
+                    "{aq}: expected a unit quaternion, norm {}",
+                    q.norm()
+                )));
+            }
+            // Already of unit norm: taken as is, so a fix read from `Observation.imu` comes
+            // back bit for bit.
+            Some(UnitQuaternion::new_unchecked(q))
+        };
+        let aa = format!("{at}['age_s']");
+        real(&age_s, &aa)?;
+        let age_s: f64 = age_s
+            .extract()
+            .map_err(|_| PyTypeError::new_err(format!("{aa}: expected a number of seconds")))?;
+        if !age_s.is_finite() || age_s < 0.0 {
+            return Err(PyValueError::new_err(format!(
+                "{aa}: must be finite and not negative (got {age_s})"
+            )));
+        }
+        let new = new
+            .cast::<PyBool>()
+            .map_err(|_| PyTypeError::new_err(format!("{at}['new']: expected a bool")))?
+            .is_true();
+        m.fix = Some(PositionFix {
+            position,
+            attitude,
+            age_s,
+            new,
+        });
+    }
+    if !bias.is_none() {
+        let at = format!("{what}['bias']");
+        let [gyro, accel]: [Bound<'_, PyAny>; 2] = keyed(&bias, &at, &["gyro", "accel"])?
+            .try_into()
+            .expect("two keys");
+        m.bias = Some(ImuBias {
+            gyro: vector3(&gyro, &format!("{at}['gyro']"))?,
+            accel: vector3(&accel, &format!("{at}['accel']"))?,
+        });
+    }
+    Ok(m)
 }

@@ -40,6 +40,11 @@ fn neuroquad_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("EpisodeEnded", py.get_type::<errors::EpisodeEnded>())?;
     m.add("STATE_NAMES", neuroquad_core::state::STATE_NAMES.to_vec())?;
     m.add("REFERENCE_FIELDS", convert::REFERENCE_FIELDS.to_vec())?;
+    m.add("IMU_SAMPLE_FIELDS", convert::IMU_SAMPLE_FIELDS.to_vec())?;
+    m.add(
+        "MAX_IMU_SAMPLES",
+        neuroquad_core::measurements::MAX_IMU_SAMPLES,
+    )?;
     m.add("CONTROLLERS", neuroquad_sim::controllers::NAMES.to_vec())?;
     m.add(
         "ACTION_MODES",

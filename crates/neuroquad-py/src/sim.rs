@@ -3,6 +3,7 @@
 
 use crate::convert;
 use crate::errors;
+use neuroquad_core::measurements::Measurements;
 use neuroquad_core::reference::RefWindow;
 use neuroquad_core::state::{State, Thrusts};
 use neuroquad_sim::runner::{Episode, Observation as Obs, Status};
@@ -10,6 +11,7 @@ use neuroquad_sim::source::load;
 use neuroquad_sim::Simulation;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 use std::sync::Arc;
 
 /// What a controller sees at the start of a control period.
@@ -19,7 +21,10 @@ use std::sync::Arc;
 /// on-board EKF's estimate); `reference` the reference window, shape (3, 11): rows `k, k+1,
 /// k+2`, columns `REFERENCE_FIELDS` (position, velocity, acceleration, yaw, yaw rate);
 /// `applied` the command sent last period, shape (4,), N (the delivered thrusts when the
-/// scenario has no actuator dynamics, delay or faults). Each attribute read makes a new array.
+/// scenario has no actuator dynamics, delay or faults); `imu` the period's raw measurements
+/// (IMU samples, the latest position fix, the EKF's bias estimate; no sample and no fix
+/// without simulated sensors, and in what a Python controller receives). Each attribute read
+/// makes a new array.
 #[pyclass(frozen, module = "neuroquad", name = "Observation")]
 pub struct Observation {
     k: usize,
@@ -27,17 +32,19 @@ pub struct Observation {
     state: State,
     reference: RefWindow,
     applied: Thrusts,
+    imu: Measurements,
 }
 
 impl Observation {
     /// From the library's observation.
-    pub fn of(o: &Obs) -> Self {
+    pub fn of(o: &Obs, m: &Measurements) -> Self {
         Observation {
             k: o.k,
             t: o.t,
             state: o.state,
             reference: o.reference,
             applied: o.applied,
+            imu: *m,
         }
     }
 
@@ -49,6 +56,7 @@ impl Observation {
             state: *x,
             reference: *r,
             applied: *applied,
+            imu: Measurements::EMPTY,
         }
     }
 }
@@ -83,6 +91,15 @@ impl Observation {
     #[getter]
     fn applied<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_slice(py, &self.applied.0)
+    }
+
+    /// The period's raw measurements (what `Controller.step(..., imu=)` takes): a dict with
+    /// `samples` (n, 7) in `IMU_SAMPLE_FIELDS` order (t s, gyro rad/s, specific force m/s²,
+    /// body axes, oldest first), `fix` (None or `position` (3,), `attitude` (4,) w, x, y, z or
+    /// None, `age_s`, `new`) and `bias` (None or the EKF's `gyro` (3,), `accel` (3,)).
+    #[getter]
+    fn imu<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        convert::measurements_dict(py, &self.imu)
     }
 
     fn __repr__(&self) -> String {
@@ -145,19 +162,22 @@ impl Sim {
     fn reset(&mut self, #[pyo3(from_py_with = convert::seed)] seed: Option<u64>) -> Observation {
         let seed = seed.unwrap_or(self.ep.simulation().scenario().seed);
         self.ep.reset(seed);
-        Observation::of(&self.ep.observation())
+        Observation::of(&self.ep.observation(), self.ep.measurements())
     }
 
     /// Fly one control period with `thrusts` (four, N); the next observation.
     fn step(&mut self, thrusts: &Bound<'_, PyAny>) -> PyResult<Observation> {
         let t = convert::thrusts(thrusts, "thrusts")?;
         self.ep.step(&t).map_err(errors::episode)?;
-        Ok(Observation::of(&self.ep.observation()))
+        Ok(Observation::of(
+            &self.ep.observation(),
+            self.ep.measurements(),
+        ))
     }
 
     /// The current observation.
     fn observation(&self) -> Observation {
-        Observation::of(&self.ep.observation())
+        Observation::of(&self.ep.observation(), self.ep.measurements())
     }
 
     /// The true rigid-body state now (no sensor noise), shape (12,).
