@@ -12,13 +12,14 @@ CIRCLE = "circle_wind"
 CTRL_THRUSTS = ["ctrl_T1", "ctrl_T2", "ctrl_T3", "ctrl_T4"]
 
 
-def fly_with(controller, scenario=CIRCLE, seed=None, steps=None):
-    """Fly `scenario` through a Sim loop with `controller`; the commanded thrusts per step."""
+def fly_with(controller, scenario=CIRCLE, seed=None, steps=None, imu=True):
+    """Fly `scenario` through a Sim loop with `controller` (given the period's measurements
+    when `imu`); the commanded thrusts per step."""
     sim = neuroquad.Sim(scenario, seed=seed)
     obs = sim.reset()
     out = []
     while sim.running and (steps is None or len(out) < steps):
-        t = controller.step(obs.state, obs.reference, obs.applied, imu=obs.imu)
+        t = controller.step(obs.state, obs.reference, obs.applied, imu=obs.imu if imu else None)
         out.append(t)
         obs = sim.step(t)
     return np.array(out), sim
@@ -52,6 +53,10 @@ def test_on_the_real_vehicle_it_believes_the_scenarios_model_and_actuators(name)
         neuroquad.Controller(name, config=scenario, params=neuroquad.Params()), scenario=scenario, steps=1000
     )
     assert not np.array_equal(plain, recorded)
+    # The measurements are read: without them indi and the IMU-disturbance option fly another
+    # flight; se3-tuned ignores them.
+    blind, _ = fly_with(neuroquad.Controller(name, config=scenario), scenario=scenario, steps=1000, imu=False)
+    assert np.array_equal(blind, recorded) == (name == "se3-tuned")
 
 
 def test_the_seed_is_the_runs_seed():
@@ -277,8 +282,8 @@ def test_bad_imu_raises_naming_it():
         (with_(samples=nan), ValueError, r"imu\['samples'\]: element 4 is not finite"),
         (with_(samples=np.zeros((2, 6))), ValueError, r"imu\['samples'\]: expected shape \(n, 7\)"),
         (with_(samples=np.zeros((2, 7)) * 1j), TypeError, r"imu\['samples'\]: expected real numbers"),
-        (with_(extra=1), ValueError, r"imu: unknown key 'extra'"),
-        ({"samples": good["samples"]}, ValueError, r"imu: missing key 'fix'"),
+        (with_(extra=1), ValueError, 'imu: unknown key "extra"'),
+        ({"samples": good["samples"]}, ValueError, 'imu: missing key "fix"'),
         (with_(bias={"gyro": np.zeros(3), "accel": [0, np.inf, 0]}), ValueError, r"imu\['bias'\]\['accel'\]: element 1"),
         (with_(fix={**fix, "age_s": -1.0}), ValueError, r"imu\['fix'\]\['age_s'\]: must be finite and not negative"),
         (with_(fix={**fix, "attitude": np.array([2.0, 0, 0, 0])}), ValueError, r"imu\['fix'\]\['attitude'\]: expected a unit quaternion"),
