@@ -7,11 +7,11 @@
 //! | [`results`] | `run`, `Result` | `source::load`, `Simulation`, `eval::recorded` (run in memory, same folder as `fly`) |
 //! | [`builtin`] | `Params`, `Controller`, `ControllerBatch` | `controllers::resolve`, `ControllerSpec::build` (a run's controller on your states) |
 //! | [`controller`] | a Python controller | adapted to `neuroquad_core::Controller` |
-//! | [`sim`] | `Sim`, `Observation` | `Episode` |
+//! | [`sim`] | `Sim`, `Observation` (with `imu`) | `Episode` (`observation`, `measurements`) |
 //! | [`env`] | `Env`, `VecEnv` | `env::{Env, VecEnv}` (the tracking task, batched with rayon) |
 //! | [`evaluation`] | `scenarios`, `controllers`, `sweep`, `compare` | `scenario::BUILTINS`, `controllers::NAMES`, `eval::{sweep, compare}` |
 //! | [`errors`] | `ScenarioError`, `EpisodeEnded` | `LoadError`, `ConfigError`, `EvalError`, `EnvError` |
-//! | [`convert`] | arguments, arrays | `ScenarioSource`, `KEY=VALUE` settings, `State`, `RefWindow`, seeds and sizes |
+//! | [`convert`] | arguments, arrays | `ScenarioSource`, `KEY=VALUE` settings, `State`, `RefWindow`, `Measurements` (`Observation.imu`, `Controller.step(imu=)`), seeds and sizes |
 //! | [`interrupt`] | Ctrl-C in `run`, `sweep`, `compare` | `runner::Cancel` |
 //!
 //! Long Rust work (a run with a built-in controller, a sweep, a batch step) runs with the
