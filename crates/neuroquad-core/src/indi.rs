@@ -59,6 +59,7 @@
 //! the direction integration would push.
 
 use crate::controller::{check_inputs, Command, ControlError, Controller};
+use crate::incremental::{imu_means, ForceIncrement, RotationalIncrement};
 use crate::math::{clamp, sat};
 use crate::measurements::Measurements;
 use crate::mixer;
@@ -131,59 +132,7 @@ impl Default for IndiDesign {
     }
 }
 
-/// A critically damped second-order low-pass (two equal first-order stages), `N` channels,
-/// stepped once per control period. It starts at its first input (no start-up transient).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LowPass<const N: usize> {
-    alpha: f64,
-    s1: [f64; N],
-    s2: [f64; N],
-    started: bool,
-}
-
-impl<const N: usize> LowPass<N> {
-    /// A filter of cut-off `hz` (each stage's) stepped every `ts` seconds; a non-positive or
-    /// non-finite cut-off passes its input through.
-    pub fn new(hz: f64, ts: f64) -> Self {
-        let alpha = if hz > 0.0 && hz.is_finite() && ts > 0.0 {
-            1.0 - libm::exp(-2.0 * core::f64::consts::PI * hz * ts)
-        } else {
-            1.0
-        };
-        LowPass {
-            alpha,
-            s1: [0.0; N],
-            s2: [0.0; N],
-            started: false,
-        }
-    }
-
-    /// Filter the next input; returns the output.
-    pub fn step(&mut self, x: [f64; N]) -> [f64; N] {
-        if !self.started {
-            self.s1 = x;
-            self.s2 = x;
-            self.started = true;
-        }
-        for (i, xi) in x.iter().enumerate() {
-            // A non-finite input is held out of the state (finite input, finite output).
-            if xi.is_finite() {
-                self.s1[i] += self.alpha * (xi - self.s1[i]);
-                self.s2[i] += self.alpha * (self.s1[i] - self.s2[i]);
-            }
-        }
-        self.s2
-    }
-
-    /// The output now.
-    pub fn output(&self) -> [f64; N] {
-        self.s2
-    }
-}
-
-fn arr(v: &Vector3<f64>) -> [f64; 3] {
-    [v.x, v.y, v.z]
-}
+pub use crate::incremental::LowPass;
 
 /// The telemetry of [`Indi`] (prefix `indi_`): `dist_x/y/z` (the measured disturbance force
 /// `d`, N, inertial); `alpha_1..3` (the filtered angular acceleration, rad/s^2); `imu` (1 when
@@ -233,14 +182,10 @@ pub struct Indi {
     actuators: InFlight,
     /// Believed delivered thrusts at the start of the period just flown.
     delivered_before: Thrusts,
-    /// The period-mean believed moment of the previous period.
-    moment_before: Option<Vector3<f64>>,
-    gyro: LowPass<3>,
-    force: LowPass<3>,
-    moment: LowPass<3>,
-    thrust: LowPass<1>,
-    /// The filtered gyro of the previous step.
-    gyro_before: Option<Vector3<f64>>,
+    /// Gyro and believed moment, filtered alike.
+    rotation: RotationalIncrement,
+    /// Specific force and believed collective, filtered alike.
+    force: ForceIncrement,
     /// The integrator `ki int(ex)`, m/s^2, inertial.
     xi: Vector3<f64>,
     tel: Tel,
@@ -257,12 +202,8 @@ impl Indi {
             design,
             actuators: InFlight::new(belief, hover),
             delivered_before: hover,
-            moment_before: None,
-            gyro: LowPass::new(design.filter_hz, ts),
-            force: LowPass::new(design.filter_hz, ts),
-            moment: LowPass::new(design.filter_hz, ts),
-            thrust: LowPass::new(design.filter_hz, ts),
-            gyro_before: None,
+            rotation: RotationalIncrement::new(design.filter_hz, ts),
+            force: ForceIncrement::new(design.filter_hz, ts),
             xi: Vector3::zeros(),
             tel: Tel::default(),
         }
@@ -324,37 +265,17 @@ impl Indi {
         }));
         let w_mean = mixer::mix(&p, &mean);
         let m_bar = Vector3::new(w_mean.roll, w_mean.pitch, w_mean.yaw);
-        let m_sync = 0.5 * (m_bar + self.moment_before.unwrap_or(m_bar));
-        self.moment_before = Some(m_bar);
 
         // 1. The period's measurements (or the estimate's rate and the believed force).
-        let samples = m_in.imu();
-        let usable = samples.iter().filter(|s| s.is_finite()).count();
-        let (w_bar, f_bar) = if usable > 0 {
-            let (mut w, mut f) = (Vector3::zeros(), Vector3::zeros());
-            for s in samples.iter().filter(|s| s.is_finite()) {
-                w += s.gyro;
-                f += s.specific_force;
-            }
-            // The estimator's bias estimate, when one runs: a body-fixed accelerometer bias
-            // would otherwise be measured as a force that turns with the heading.
-            let b = m_in.bias.unwrap_or_default();
-            (w / usable as f64 - b.gyro, f / usable as f64 - b.accel)
-        } else {
-            (x.rates(), Vector3::new(0.0, 0.0, w_mean.thrust / mass))
-        };
-        self.tel.imu = usable > 0;
+        let measured = imu_means(m_in);
+        let (w_bar, f_bar) =
+            measured.unwrap_or((x.rates(), Vector3::new(0.0, 0.0, w_mean.thrust / mass)));
+        self.tel.imu = measured.is_some();
 
         // 3. The same filter on both.
-        let w_f = Vector3::from(self.gyro.step(arr(&w_bar)));
-        let f_f = Vector3::from(self.force.step(arr(&f_bar)));
-        let m_f = Vector3::from(self.moment.step(arr(&m_sync)));
-        let t_f = self.thrust.step([w_mean.thrust])[0];
-        let alpha_f = match self.gyro_before {
-            Some(b) => (w_f - b) / ts,
-            None => Vector3::zeros(),
-        };
-        self.gyro_before = Some(w_f);
+        let rot_inc = self.rotation.step(&w_bar, &m_bar, ts);
+        let (alpha_f, m_f) = (rot_inc.alpha, rot_inc.moment);
+        let (f_f, t_f) = self.force.step(&f_bar, w_mean.thrust);
         self.tel.alpha = alpha_f;
 
         // 4. The disturbance force the accelerometer measures.

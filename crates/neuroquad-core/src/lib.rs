@@ -32,6 +32,7 @@ pub mod block;
 pub mod controller;
 pub mod ekf;
 pub mod estimator;
+pub mod incremental;
 pub mod indi;
 pub mod math;
 pub mod measurements;
