@@ -476,6 +476,14 @@ typedef struct NqNeuralSmcConfig {
     // Time constant of the low-pass that moves the measured disturbance's mean to the
     // identifier's, s, in (0, 100].
     double imu_disturbance_blend_s;
+    // 1: the rotational sliding mode asks for an increment on the IMU's filtered angular
+    // acceleration, the disturbance moment measured instead of modelled (needs
+    // `train_on_delivered`; without IMU samples, as the C ABI's step passes today, the law
+    // uses the identifier's drift as with 0).
+    uint8_t incremental_moments;
+    // Cut-off of the filter on gyro and believed moment of `incremental_moments`, Hz, in
+    // (0, 1000].
+    double incremental_filter_hz;
 } NqNeuralSmcConfig;
 
 // Design targets of the SE(3) baseline (`Se3Design`); gains follow by pole placement.

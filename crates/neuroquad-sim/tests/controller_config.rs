@@ -404,31 +404,46 @@ fn a_lap_learner_must_learn_a_whole_number_of_the_paths_laps() {
 
 #[test]
 fn an_option_without_the_option_it_needs_is_refused_naming_both() {
-    // imu_disturbance subtracts the believed delivered thrust, which train_on_delivered keeps:
-    // off in the scenario (the vehicle preset has it on), or off in the preset (neural-smc).
-    for (name, extra) in [
-        (
-            "neural-smc-vehicle",
-            "[controller.neural_smc]\nimu_disturbance = true\ntrain_on_delivered = false",
-        ),
-        (
-            "neural-smc",
-            "[controller.neural_smc]\nimu_disturbance = true",
-        ),
-    ] {
-        let scenario = parse(extra).unwrap();
-        let err = match Simulation::new(scenario) {
-            Err(e) => e,
-            Ok(s) => s.controller_spec(Some(name)).unwrap_err(),
-        };
-        assert_eq!(err.field, "controller.neural_smc.imu_disturbance", "{name}");
-        assert!(
-            err.to_string()
-                .contains("controller.neural_smc.train_on_delivered"),
-            "{name}: {err}"
-        );
+    // imu_disturbance and incremental_moments subtract the believed delivered thrust, which
+    // train_on_delivered keeps: off in the scenario (the vehicle preset has it on), or off in
+    // the preset (neural-smc).
+    for option in ["imu_disturbance", "incremental_moments"] {
+        for (name, extra) in [
+            (
+                "neural-smc-vehicle",
+                // The preset's imu_disturbance off too, or it is refused first.
+                if option == "imu_disturbance" {
+                    format!("[controller.neural_smc]\n{option} = true\ntrain_on_delivered = false")
+                } else {
+                    format!(
+                        "[controller.neural_smc]\nimu_disturbance = false\n{option} = true\n\
+                         train_on_delivered = false"
+                    )
+                },
+            ),
+            (
+                "neural-smc",
+                format!("[controller.neural_smc]\n{option} = true"),
+            ),
+        ] {
+            let scenario = parse(&extra).unwrap();
+            let err = match Simulation::new(scenario) {
+                Err(e) => e,
+                Ok(s) => s.controller_spec(Some(name)).unwrap_err(),
+            };
+            assert_eq!(
+                err.field,
+                format!("controller.neural_smc.{option}"),
+                "{name}"
+            );
+            assert!(
+                err.to_string()
+                    .contains("controller.neural_smc.train_on_delivered"),
+                "{name}: {err}"
+            );
+        }
+        // With what it needs it is accepted.
+        let s = sim(&format!("[controller.neural_smc]\n{option} = true"));
+        assert!(s.controller_spec(Some("neural-smc-vehicle")).is_ok());
     }
-    // With what it needs it is accepted.
-    let s = sim("[controller.neural_smc]\nimu_disturbance = true");
-    assert!(s.controller_spec(Some("neural-smc-vehicle")).is_ok());
 }

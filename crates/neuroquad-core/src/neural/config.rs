@@ -136,6 +136,18 @@ pub struct NeuralSmcConfig {
     /// identifier's (`imu_disturbance`), s, > 0: slower than the path's disturbances so they
     /// come from the IMU, faster than the accelerometer bias drifts.
     pub imu_disturbance_blend_s: f64,
+    /// Beyond the paper (vehicle option, needs `train_on_delivered`): the rotational sliding
+    /// mode asks for an increment on the measured angular acceleration (INDI's inner loop,
+    /// [`crate::incremental`]). The moment of block B, `J (x2r,k+1 − f2 + Λ S1) / Ts`, takes
+    /// the drift's model of the non-input acceleration (gyroscopic and learned terms) from the
+    /// IMU instead: `f2 = x2 + Ts (α_f − J⁻¹ M_f)`, with `α_f` the filtered angular
+    /// acceleration of the bias-corrected gyro and `M_f` the believed delivered moment under
+    /// the same filter, so a disturbance moment (blade flapping, a lost rotor's torque) is
+    /// rejected at the IMU's rate without a model of it. Without IMU samples the drift's model
+    /// is used as without the option.
+    pub incremental_moments: bool,
+    /// Cut-off of the filter on gyro and believed moment (`incremental_moments`), Hz, > 0.
+    pub incremental_filter_hz: f64,
 }
 
 impl NeuralSmcConfig {
@@ -212,6 +224,7 @@ impl NeuralSmcConfig {
             && self.v_rate_max == [f64::INFINITY; 2]
             && !self.repeat.is_on()
             && !self.imu_disturbance
+            && !self.incremental_moments
     }
 
     /// The first option that is on without the option it needs, as `(option, needed)` (the
@@ -221,6 +234,9 @@ impl NeuralSmcConfig {
     pub fn missing_requirement(&self) -> Option<(&'static str, &'static str)> {
         if self.imu_disturbance && !self.train_on_delivered {
             return Some(("imu_disturbance", "train_on_delivered"));
+        }
+        if self.incremental_moments && !self.train_on_delivered {
+            return Some(("incremental_moments", "train_on_delivered"));
         }
         None
     }
@@ -270,6 +286,8 @@ impl Default for NeuralSmcConfig {
             actuator_id: ActuatorIdConfig::default(),
             imu_disturbance: false,
             imu_disturbance_blend_s: 1.0,
+            incremental_moments: false,
+            incremental_filter_hz: 12.0,
         }
     }
 }

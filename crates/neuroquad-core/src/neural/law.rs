@@ -216,10 +216,16 @@ impl NeuralSmc {
         // 5. Block B sliding mode (eqs. 21-22): S1,k+1 = f̃2 + v1 with f̃2 = f2 − x2r,k+1.
         // With a reaching law (vehicle option) S1,k+1 = λ1 S1,k instead of 0.
         let reach = Vector3::from(self.config.reaching_rot);
+        // With the measured angular disturbance (vehicle option) f2 is the rates plus what the
+        // IMU says the believed moments did not cause, not the drift's model of it.
+        let f2 = match self.rot_dist {
+            Some(d) if warm => x.rates() + d * ts,
+            _ => drift.rates,
+        };
         let v1_eq = if reach != Vector3::zeros() {
-            x2r_next - drift.rates + z2.component_mul(&reach)
+            x2r_next - f2 + z2.component_mul(&reach)
         } else {
-            x2r_next - drift.rates
+            x2r_next - f2
         };
         let v1 = saturate(&v1_eq, self.bounds.v1_0);
         // Rate bound (vehicle option): v1 moves from its last value by at most δ1 (norm).

@@ -74,6 +74,7 @@
 
 use crate::controller::{check_inputs, Command, ControlError, Controller, Measurements};
 use crate::ekf::DecoupledEkf;
+use crate::incremental::{imu_means, RotationalIncrement};
 use crate::mixer::{allocate, mix};
 use crate::params::Params;
 use crate::reference::{RefPoint, RefWindow};
@@ -157,6 +158,14 @@ pub struct NeuralSmc {
     imu_offset: Option<Vector3<f64>>,
     /// The measured velocity disturbance the law used at the last step (m/s per step).
     imu_dist: Option<Vector3<f64>>,
+    /// The period's mean bias-corrected gyro, body axes, rad/s (set by
+    /// [`Controller::step_measured`]; `incremental_moments` only).
+    imu_gyro: Option<Vector3<f64>>,
+    /// Gyro and believed moment under the same filter (`incremental_moments`).
+    rot_inc: RotationalIncrement,
+    /// The measured disturbance angular acceleration `α_f − J⁻¹ M_f` of the last step, rad/s²
+    /// (`incremental_moments`; `None` without the option or without samples).
+    rot_dist: Option<Vector3<f64>>,
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -211,6 +220,9 @@ impl NeuralSmc {
             imu_force: None,
             imu_offset: None,
             imu_dist: None,
+            imu_gyro: None,
+            rot_inc: RotationalIncrement::new(config.incremental_filter_hz, params.ts),
+            rot_dist: None,
         }
     }
 
@@ -300,6 +312,14 @@ impl NeuralSmc {
         self.imu_dist
     }
 
+    /// The disturbance angular acceleration measured by the IMU that the rotational sliding
+    /// mode used at the last step, body axes, rad/s² (`incremental_moments`; `None` without
+    /// the option or without samples): `α_f − J⁻¹ M_f`, the filtered angular acceleration of
+    /// the bias-corrected gyro less what the believed delivered moment, filtered alike, explains.
+    pub fn measured_angular_disturbance(&self) -> Option<Vector3<f64>> {
+        self.rot_dist
+    }
+
     /// The on-line actuator identification's state (costs, choice).
     pub fn actuator_id(&self) -> &ActuatorId {
         &self.act_id
@@ -355,6 +375,20 @@ impl NeuralSmc {
         }
         let warm = self.steps >= self.config.warmup_steps;
         self.steps = self.steps.saturating_add(1);
+        // 1b''. The disturbance angular acceleration measured by the IMU (vehicle option): the
+        // filtered angular acceleration less what the believed delivered moment explains.
+        let imu_gyro = self.imu_gyro.take();
+        self.rot_dist = match imu_gyro {
+            Some(w) if vehicle && self.config.incremental_moments => {
+                let u = mix(&p, &delivered_last);
+                let m_bar = Vector3::new(u.roll, u.pitch, u.yaw);
+                let s = self.rot_inc.step(&w, &m_bar, p.ts);
+                let j = Vector3::from(p.inertia);
+                let d = s.alpha - s.moment.component_div(&j);
+                d.iter().all(|v| v.is_finite()).then_some(d)
+            }
+            _ => None,
+        };
         // 1b'. The velocity disturbance measured by the IMU (vehicle option): what the
         // accelerometer saw over the last period beyond the believed delivered thrust, its
         // mean moved to the identifier's.
@@ -383,6 +417,13 @@ impl NeuralSmc {
             }
             _ => None,
         };
+        // With the measured angular disturbance the rate observer predicts the rates with it
+        // instead of the drift's model of the non-input acceleration, as block B's moments
+        // are (`law`): with the model's, a disturbance moment biases the observed rates by
+        // `(1 − L) / L` of its rate change per step. The delay prediction keeps the model: the
+        // filtered measurement in it feeds its own lag back into the moments (training
+        // objective 65 mm with it there, 26 mm without).
+        let rot_dist = self.rot_dist;
         let ctl_weights = if warm {
             self.ident.weights
         } else {
@@ -408,7 +449,11 @@ impl NeuralSmc {
         if l < 1.0 {
             let rates = match self.rate_obs {
                 Some((prev, u)) => {
-                    let pred = ctl_net.drift(&prev, &ctl_weights).with_input(&u);
+                    let mut drift = ctl_net.drift(&prev, &ctl_weights);
+                    if let (Some(d), true) = (rot_dist, warm) {
+                        drift.rates = prev.rates() + d * p.ts;
+                    }
+                    let pred = drift.with_input(&u);
                     let r = pred.rates() + (x.rates() - pred.rates()) * l;
                     if r.iter().all(|v| v.is_finite()) {
                         r
@@ -440,6 +485,7 @@ impl NeuralSmc {
                 }
                 if predict {
                     let mut d = net.drift(&ahead, w);
+
                     if let Some(lp) = lp {
                         let raw = Vector3::from_fn(|i, _| w.velocity[i] * d.terms.velocity(i));
                         d.velocity += lp - raw;
@@ -519,6 +565,7 @@ impl Controller for NeuralSmc {
         applied: &Thrusts,
     ) -> Result<Command, ControlError> {
         self.imu_force = None;
+        self.imu_gyro = None;
         self.control(x, reference, applied)
     }
 
@@ -541,6 +588,11 @@ impl Controller for NeuralSmc {
                 self.imu_force = Some(sum / f64::from(n));
             }
         }
+        self.imu_gyro = if self.config.incremental_moments {
+            imu_means(m).map(|(w, _)| w)
+        } else {
+            None
+        };
         self.control(x, reference, applied)
     }
 

@@ -242,5 +242,7 @@ impl NeuralSmc {
         visit("actuator_id_window_s", c.actuator_id.window_s);
         visit("imu_disturbance", c.imu_disturbance as u8 as f64);
         visit("imu_disturbance_blend_s", c.imu_disturbance_blend_s);
+        visit("incremental_moments", c.incremental_moments as u8 as f64);
+        visit("incremental_filter_hz", c.incremental_filter_hz);
     }
 }

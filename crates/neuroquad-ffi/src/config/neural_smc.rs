@@ -180,6 +180,14 @@ pub struct NqNeuralSmcConfig {
     /// Time constant of the low-pass that moves the measured disturbance's mean to the
     /// identifier's, s, in (0, 100].
     pub imu_disturbance_blend_s: f64,
+    /// 1: the rotational sliding mode asks for an increment on the IMU's filtered angular
+    /// acceleration, the disturbance moment measured instead of modelled (needs
+    /// `train_on_delivered`; without IMU samples, as the C ABI's step passes today, the law
+    /// uses the identifier's drift as with 0).
+    pub incremental_moments: u8,
+    /// Cut-off of the filter on gyro and believed moment of `incremental_moments`, Hz, in
+    /// (0, 1000].
+    pub incremental_filter_hz: f64,
 }
 
 impl From<EkfConfig> for NqEkfConfig {
@@ -287,6 +295,8 @@ impl From<NeuralSmcConfig> for NqNeuralSmcConfig {
             actuator_id,
             imu_disturbance,
             imu_disturbance_blend_s,
+            incremental_moments,
+            incremental_filter_hz,
         } = c;
         NqNeuralSmcConfig {
             structure: match structure {
@@ -328,6 +338,8 @@ impl From<NeuralSmcConfig> for NqNeuralSmcConfig {
             actuator_id_window_s: actuator_id.window_s,
             imu_disturbance: imu_disturbance as u8,
             imu_disturbance_blend_s,
+            incremental_moments: incremental_moments as u8,
+            incremental_filter_hz,
         }
     }
 }
@@ -385,6 +397,8 @@ impl NqNeuralSmcConfig {
             },
             imu_disturbance: flag(c.imu_disturbance)?,
             imu_disturbance_blend_s: c.imu_disturbance_blend_s,
+            incremental_moments: flag(c.incremental_moments)?,
+            incremental_filter_hz: c.incremental_filter_hz,
         })
     }
 }
@@ -536,6 +550,10 @@ pub(crate) fn validate_neural(c: &NqNeuralSmcConfig) -> Result<(), Invalid> {
         ),
         (c.actuator_id, c"config.neural_smc.actuator_id"),
         (c.imu_disturbance, c"config.neural_smc.imu_disturbance"),
+        (
+            c.incremental_moments,
+            c"config.neural_smc.incremental_moments",
+        ),
     ] {
         if v > 1 {
             return Err(bad(name));
@@ -550,11 +568,17 @@ pub(crate) fn validate_neural(c: &NqNeuralSmcConfig) -> Result<(), Invalid> {
     if !(c.imu_disturbance_blend_s > 0.0 && c.imu_disturbance_blend_s <= 100.0) {
         return Err(bad(c"config.neural_smc.imu_disturbance_blend_s"));
     }
+    if !(c.incremental_filter_hz > 0.0 && c.incremental_filter_hz <= 1000.0) {
+        return Err(bad(c"config.neural_smc.incremental_filter_hz"));
+    }
     // Which option needs which is the core's (`missing_requirement`); the field names both.
     if let Some((option, _)) = c.to_core().and_then(|k| k.missing_requirement()) {
         return Err(bad(match option {
             "imu_disturbance" => {
                 c"config.neural_smc.imu_disturbance (needs config.neural_smc.train_on_delivered = 1)"
+            }
+            "incremental_moments" => {
+                c"config.neural_smc.incremental_moments (needs config.neural_smc.train_on_delivered = 1)"
             }
             _ => c"config.neural_smc",
         }));

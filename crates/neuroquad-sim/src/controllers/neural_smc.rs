@@ -24,6 +24,9 @@
 //! actuator_id_window_s = 2.0  # ... forgetting window of their costs, s, [0.1, 100]
 //! imu_disturbance = true      # the velocity disturbance from the IMU (needs train_on_delivered)
 //! imu_disturbance_blend_s = 1.0 # ... its mean from the identifier, low-pass time constant, s
+//! incremental_moments = false # block B's moments an increment on the measured angular
+//!                             # acceleration (INDI inner loop; needs train_on_delivered)
+//! incremental_filter_hz = 12.0 # ... cut-off of the filter on gyro and believed moment, Hz
 //! ```
 //!
 //! The lap learner (`neuroquad_core::repetitive`, `[controller.neural_smc.repeat]`, see
@@ -152,6 +155,11 @@ pub struct NeuralSmcTable {
     /// Time constant of the low-pass that moves the measured disturbance's mean to the
     /// identifier's, s, in (0, 100].
     pub imu_disturbance_blend_s: Option<f64>,
+    /// Vehicle option (needs `train_on_delivered`): block B's moments an increment on the
+    /// measured angular acceleration (the disturbance moment from the IMU, INDI's inner loop).
+    pub incremental_moments: Option<bool>,
+    /// Cut-off of the filter on gyro and believed moment, Hz, in (0, 1000].
+    pub incremental_filter_hz: Option<f64>,
 }
 
 impl NeuralSmcTable {
@@ -220,6 +228,10 @@ impl NeuralSmcTable {
             imu_disturbance_blend_s: self
                 .imu_disturbance_blend_s
                 .unwrap_or(d.imu_disturbance_blend_s),
+            incremental_moments: self.incremental_moments.unwrap_or(d.incremental_moments),
+            incremental_filter_hz: self
+                .incremental_filter_hz
+                .unwrap_or(d.incremental_filter_hz),
         }
     }
 
@@ -317,6 +329,9 @@ impl NeuralSmcTable {
         }
         if let Some(v) = self.imu_disturbance_blend_s {
             above("imu_disturbance_blend_s", v, 0.0, 100.0)?;
+        }
+        if let Some(v) = self.incremental_filter_hz {
+            above("incremental_filter_hz", v, 0.0, 1000.0)?;
         }
         let d = NeuralSmcConfig::default();
         self.ekf.validate(d.ekf).map_err(|e| e.within("ekf"))?;
