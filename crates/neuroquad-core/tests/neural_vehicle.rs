@@ -208,7 +208,7 @@ fn a_force_step_is_measured_within_one_period_of_imu_samples() {
     // 0.5 m/s² along body x from step 100: the disturbance the law uses moves by Ts 0.5 m/s
     // per step at once (the identifier sees a state at rest and learns nothing, so only the
     // measurement can show it); the blend towards the identifier's mean takes it back over
-    // `imu_disturbance_blend_s` (1 s), not within a step.
+    // `imu_disturbance_blend_s` (0.76 s), not within a step.
     let p = QBALL_X4;
     let d = measured_after_a_force_step(Vector3::new(0.5, 0.0, 0.0), 100, 110);
     // The y axis saw no force: it carries what moves anyway (the identifier's start from
@@ -222,8 +222,8 @@ fn a_force_step_is_measured_within_one_period_of_imu_samples() {
         "jump {jump} against {expect}"
     );
     assert!((d[100].z - d[100].y).abs() < 1e-9);
-    // Ten periods later most of it is still there (the blend's time constant is 50 periods).
-    assert!(part(&d[109]) > 0.8 * expect, "{:?}", d[109]);
+    // Ten periods later most of it is still there (the blend's time constant is 38 periods).
+    assert!(part(&d[109]) > 0.75 * expect, "{:?}", d[109]);
 }
 
 #[test]

@@ -180,8 +180,9 @@ impl NeuralSmcConfig {
         let d = NeuralSmcConfig::default();
         NeuralSmcConfig {
             gains: BlockGains {
-                k1: [0.81; 3],
-                k2: [0.955; 3],
+                k1: [0.812; 3],
+                k2: [0.96; 3],
+                k3: 0.897,
                 ..d.gains
             },
             ekf: EkfConfig {
@@ -190,24 +191,27 @@ impl NeuralSmcConfig {
                 ..d.ekf
             },
             ekf_velocity: EkfConfig {
-                q: 5e-4,
+                q: 1.07e-3,
                 ..d.ekf_velocity
             },
-            disturbance_tau_s: 0.085,
+            disturbance_tau_s: 0.0762,
             speed_terms: true,
             shape_moving_target: true,
             delay_compensation: true,
             lag_compensation: true,
-            lag_inversion_share: 0.87,
+            lag_inversion_share: 0.985,
             train_on_delivered: true,
-            reaching_rot: [0.22; 3],
-            reaching_climb: 0.47,
-            rate_observer_gain: 0.23,
+            reaching_rot: [0.204; 3],
+            reaching_climb: 0.527,
+            rate_observer_gain: 0.138,
             actuator_id: ActuatorIdConfig {
                 enabled: true,
                 ..d.actuator_id
             },
             imu_disturbance: true,
+            imu_disturbance_blend_s: 0.756,
+            incremental_moments: true,
+            incremental_filter_hz: 3.22,
             ..d
         }
     }
