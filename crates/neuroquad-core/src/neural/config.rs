@@ -160,16 +160,18 @@ impl NeuralSmcConfig {
     /// model error, as `se3-tuned` was); `docs/neural-smc-vehicle.md` has the design and the
     /// measurements, `docs/decisions.md` ("neural-smc-vehicle") the options' history.
     ///
-    /// * `delay_compensation`, `lag_compensation` (`lag_inversion_share = 0.87` of the
+    /// * `delay_compensation`, `lag_compensation` (`lag_inversion_share = 0.985` of the
     ///   end-of-period inverse), `train_on_delivered`;
-    /// * reaching laws `Λ = 0.22` (roll, pitch, yaw) and `λ = 0.47` (climb) instead of the
-    ///   one-step reach, `K1 = 0.81`, `K2 = 0.955` (`k3` the default 0.9);
-    /// * the body-rate observer at `L = 0.23`, and the rate neurons' EKF tuned to the gyro's
+    /// * reaching laws `Λ = 0.204` (roll, pitch, yaw) and `λ = 0.527` (climb) instead of the
+    ///   one-step reach, `K1 = 0.812`, `K2 = 0.96`, `k3 = 0.897`;
+    /// * the body-rate observer at `L = 0.138`, and the rate neurons' EKF tuned to the gyro's
     ///   noise (`R = 6e-5 (rad/s)²`: twice the variance of a BMI088's per-step rate noise;
     ///   `Q = R / 1000`, the learned moments settling in about 0.6 s);
     /// * the velocity disturbance measured by the IMU (`imu_disturbance`, its mean from the
-    ///   identifier over 1 s), low-passed at `disturbance_tau_s = 0.085 s`, the velocity
-    ///   neurons' EKF at `Q = 5e-4`;
+    ///   identifier over 0.756 s), low-passed at `disturbance_tau_s = 0.0762 s`, the velocity
+    ///   neurons' EKF at `Q = 1.07e-3`;
+    /// * block B's moments an increment on the measured angular acceleration
+    ///   (`incremental_moments`, gyro and believed moment filtered alike at 3.22 Hz);
     /// * the speed terms and the moving-target tilt shaper (fast repeated flight);
     /// * no rate bound (`v_rate_max` infinite): bounding the change of `v1` per step turns the
     ///   one-step sliding mode into a slew-limited loop that diverges; the reaching laws bound
