@@ -199,12 +199,13 @@ fn every_option_reaches_the_core() {
         (|c| c.delay_compensation = 0, "delay_compensation"),
         (|c| c.lag_compensation = 0, "lag_compensation"),
         (|c| c.lag_inversion_share = 1.0, "lag_inversion_share"),
-        // imu_disturbance needs train_on_delivered (and acts only on IMU samples, which
-        // this step does not pass): off with it.
+        // imu_disturbance and incremental_moments need train_on_delivered (and act only on
+        // IMU samples, which this step does not pass): off with it.
         (
             |c| {
                 c.train_on_delivered = 0;
                 c.imu_disturbance = 0;
+                c.incremental_moments = 0;
             },
             "train_on_delivered",
         ),

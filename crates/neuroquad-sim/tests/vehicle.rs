@@ -89,21 +89,33 @@ fn each_vehicle_option_changes_the_flight_in_its_documented_direction() {
     assert!(!circle(&[short, &n("lag_compensation=false")]).completed);
     // The rate observer and the slow rate-neuron EKF (Q = R / 1000): believing no delay, the
     // gyro read directly rings (thrust steps about 25x), and so do rate weights free to follow
-    // each step's error (Q = R / 10: about 1.6x).
+    // each step's error (Q = R / 10: about 1.3x).
     let observed = step(&circle(&[short]));
     let gyro = step(&circle(&[short, &n("rate_observer_gain=1")]));
     assert!(gyro > 4.0 * observed, "{gyro} vs {observed}");
-    let fast_weights = step(&circle(&[short, &n("ekf.q=6e-6")]));
+    // (Measured without incremental_moments: with it the IMU, not the rate weights, gives the
+    // moments their disturbance part, and the rate neurons' Q changes nothing.)
+    let im_off = n("incremental_moments=false");
+    let slow_weights = step(&circle(&[short, &im_off]));
+    let fast_weights = step(&circle(&[short, &im_off, &n("ekf.q=6e-6")]));
     assert!(
-        fast_weights > 1.3 * observed,
-        "{fast_weights} vs {observed}"
+        fast_weights > 1.2 * slow_weights,
+        "{fast_weights} vs {slow_weights}"
     );
+    assert_eq!(step(&circle(&[short, &n("ekf.q=6e-6")])), observed);
     // The climb-rate reaching law: believing no delay, lost without it.
     assert!(!circle(&[short, &n("reaching_climb=0")]).completed);
     // Training on the commanded thrust, which the lag and the delay make wrong by up to a
     // period's change, loses the vehicle (imu_disturbance, which needs the delivered thrust,
     // off with it).
-    assert!(!circle(&[&n("train_on_delivered=false"), &n("imu_disturbance=false")]).completed);
+    assert!(
+        !circle(&[
+            &n("train_on_delivered=false"),
+            &n("imu_disturbance=false"),
+            &n("incremental_moments=false")
+        ])
+        .completed
+    );
 }
 
 /// `circle_fast` in full (ten laps of 3.6 s at 2.6 m/s, Cd 0.1, flapping) by `controller`.
@@ -131,9 +143,9 @@ fn the_speed_terms_learn_the_fast_circle_and_the_paper_law_repeats_its_error() {
     );
     let paper = fast("neural-smc", &[NO_REPEAT]);
     assert_eq!(with.lap_rmse_m.len(), 10);
-    // With the speed terms every lap is over 10x better than without them.
+    // With the speed terms every lap is over 8x better than without them (8.7x measured).
     assert!(
-        last(&without) > 10.0 * last(&with),
+        last(&without) > 8.0 * last(&with),
         "{} vs {}",
         last(&without),
         last(&with)
@@ -158,8 +170,8 @@ fn the_lap_learner_removes_the_error_that_repeats_lap_by_lap() {
     // circle_fast tells the neural family its lap (repeat.period_s = 3.6).
     let on = fast(VEHICLE, &[]);
     let off = fast(VEHICLE, &[NO_REPEAT]);
-    // Measured: 2.69 -> 0.60 mm (0.22) on.
-    assert!(last(&on) < 0.25 * first(&on), "{:?}", on.lap_rmse_m);
+    // Measured: 4.44 -> 1.12 mm (0.25) on.
+    assert!(last(&on) < 0.3 * first(&on), "{:?}", on.lap_rmse_m);
     assert!(
         last(&on) < 0.25 * last(&off),
         "{} vs {}",
@@ -172,16 +184,16 @@ fn the_lap_learner_removes_the_error_that_repeats_lap_by_lap() {
         "{:?}",
         on.lap_rmse_m
     );
-    // Against the tuned baseline on the last lap (target >= 2x; measured 53x) ...
+    // Against the tuned baseline on the last lap (target >= 2x; measured 24x) ...
     let se3 = fast("se3-tuned", &[]);
     assert!(
-        last(&se3) > 30.0 * last(&on),
+        last(&se3) > 20.0 * last(&on),
         "{} vs {}",
         last(&se3),
         last(&on)
     );
     // ... and against it carrying the same learner (measured 21 -> 3.6 mm, 0.17: it learns
-    // too, slower; 7x behind the default).
+    // too, slower; 3.2x behind the default).
     let se3_rep = fast("se3-tuned", &["controller.se3_tuned.repeat.period_s=3.6"]);
     assert!(
         last(&se3_rep) < 0.25 * first(&se3_rep),
@@ -189,7 +201,7 @@ fn the_lap_learner_removes_the_error_that_repeats_lap_by_lap() {
         se3_rep.lap_rmse_m
     );
     assert!(
-        last(&se3_rep) > 4.0 * last(&on),
+        last(&se3_rep) > 3.0 * last(&on),
         "{} vs {}",
         last(&se3_rep),
         last(&on)
@@ -222,15 +234,13 @@ fn actuator_identification_flies_the_wrong_belief_corners() {
     let truth_off = circle(&[off]);
     assert_eq!(truth.pos_rmse_m, truth_off.pos_rmse_m);
     assert_eq!(step(&truth), step(&truth_off));
-    // Believing the lag 40 % short and no delay: two periods of phase short, the vehicle is
-    // lost in 6.8 s without identification; with it the belief moves to (0.051 s, 1) within
-    // a second and the flight is close to the true belief's (measured 14.5 mm vs 13.0 mm,
-    // +12 %; 0.078 N vs 0.075 N per step, +4 %).
+    // Believing the lag 40 % short and no delay: two periods of phase short. With the
+    // measured moments (incremental_moments) the vehicle flies even without identification
+    // (8.7 mm, 0.036 N per step); with it the belief moves to (0.051 s, 1) within a second and
+    // the flight is close to the true belief's (measured 10.1 mm vs 10.0 mm; 0.044 N vs
+    // 0.042 N per step).
     let [tau, d] = model(0.03, 0);
-    assert!(
-        !circle(&[&tau, &d, off]).completed,
-        "flew without identification"
-    );
+    assert!(circle(&[&tau, &d, off]).completed);
     let on = circle(&[&tau, &d]);
     assert!(
         on.pos_rmse_m < 1.2 * truth.pos_rmse_m && step(&on) < 1.1 * step(&truth),
