@@ -185,7 +185,6 @@ impl NeuralSmcConfig {
                 k1: [0.812; 3],
                 k2: [0.96; 3],
                 k3: 0.897,
-                ..d.gains
             },
             ekf: EkfConfig {
                 q: 6e-8,
