@@ -137,6 +137,18 @@ pub struct NeuralSmcConfig {
     /// identifier's (`imu_disturbance`), s, > 0: slower than the path's disturbances so they
     /// come from the IMU, faster than the accelerometer bias drifts.
     pub imu_disturbance_blend_s: f64,
+    /// Beyond the paper (vehicle option, needs `train_on_delivered`): the rotational sliding
+    /// mode asks for an increment on the measured angular acceleration (INDI's inner loop,
+    /// [`crate::incremental`]). The moment of block B, `J (x2r,k+1 − f2 + Λ S1) / Ts`, takes
+    /// the drift's model of the non-input acceleration (gyroscopic and learned terms) from the
+    /// IMU instead: `f2 = x2 + Ts (α_f − J⁻¹ M_f)`, with `α_f` the filtered angular
+    /// acceleration of the bias-corrected gyro and `M_f` the believed delivered moment under
+    /// the same filter, so a disturbance moment (blade flapping, a lost rotor's torque) is
+    /// rejected at the IMU's rate without a model of it. Without IMU samples the drift's model
+    /// is used as without the option.
+    pub incremental_moments: bool,
+    /// Cut-off of the filter on gyro and believed moment (`incremental_moments`), Hz, > 0.
+    pub incremental_filter_hz: f64,
 }
 
 impl NeuralSmcConfig {
@@ -149,16 +161,18 @@ impl NeuralSmcConfig {
     /// model error, as `se3-tuned` was); `docs/src/design/neural-smc-vehicle.md` has the design and
     /// `docs/src/results/neural-smc-vehicle.md` the measurements.
     ///
-    /// * `delay_compensation`, `lag_compensation` (`lag_inversion_share = 0.87` of the
+    /// * `delay_compensation`, `lag_compensation` (`lag_inversion_share = 0.985` of the
     ///   end-of-period inverse), `train_on_delivered`;
-    /// * reaching laws `Λ = 0.22` (roll, pitch, yaw) and `λ = 0.47` (climb) instead of the
-    ///   one-step reach, `K1 = 0.81`, `K2 = 0.955` (`k3` the default 0.9);
-    /// * the body-rate observer at `L = 0.23`, and the rate neurons' EKF tuned to the gyro's
+    /// * reaching laws `Λ = 0.204` (roll, pitch, yaw) and `λ = 0.527` (climb) instead of the
+    ///   one-step reach, `K1 = 0.812`, `K2 = 0.96`, `k3 = 0.897`;
+    /// * the body-rate observer at `L = 0.138`, and the rate neurons' EKF tuned to the gyro's
     ///   noise (`R = 6e-5 (rad/s)²`: twice the variance of a BMI088's per-step rate noise;
     ///   `Q = R / 1000`, the learned moments settling in about 0.6 s);
     /// * the velocity disturbance measured by the IMU (`imu_disturbance`, its mean from the
-    ///   identifier over 1 s), low-passed at `disturbance_tau_s = 0.085 s`, the velocity
-    ///   neurons' EKF at `Q = 5e-4`;
+    ///   identifier over 0.756 s), low-passed at `disturbance_tau_s = 0.0762 s`, the velocity
+    ///   neurons' EKF at `Q = 1.07e-3`;
+    /// * block B's moments an increment on the measured angular acceleration
+    ///   (`incremental_moments`, gyro and believed moment filtered alike at 3.22 Hz);
     /// * the speed terms and the moving-target tilt shaper (fast repeated flight);
     /// * no rate bound (`v_rate_max` infinite): bounding the change of `v1` per step turns the
     ///   one-step sliding mode into a slew-limited loop that diverges; the reaching laws bound
@@ -169,9 +183,9 @@ impl NeuralSmcConfig {
         let d = NeuralSmcConfig::default();
         NeuralSmcConfig {
             gains: BlockGains {
-                k1: [0.81; 3],
-                k2: [0.955; 3],
-                ..d.gains
+                k1: [0.812; 3],
+                k2: [0.96; 3],
+                k3: 0.897,
             },
             ekf: EkfConfig {
                 q: 6e-8,
@@ -179,24 +193,27 @@ impl NeuralSmcConfig {
                 ..d.ekf
             },
             ekf_velocity: EkfConfig {
-                q: 5e-4,
+                q: 1.07e-3,
                 ..d.ekf_velocity
             },
-            disturbance_tau_s: 0.085,
+            disturbance_tau_s: 0.0762,
             speed_terms: true,
             shape_moving_target: true,
             delay_compensation: true,
             lag_compensation: true,
-            lag_inversion_share: 0.87,
+            lag_inversion_share: 0.985,
             train_on_delivered: true,
-            reaching_rot: [0.22; 3],
-            reaching_climb: 0.47,
-            rate_observer_gain: 0.23,
+            reaching_rot: [0.204; 3],
+            reaching_climb: 0.527,
+            rate_observer_gain: 0.138,
             actuator_id: ActuatorIdConfig {
                 enabled: true,
                 ..d.actuator_id
             },
             imu_disturbance: true,
+            imu_disturbance_blend_s: 0.756,
+            incremental_moments: true,
+            incremental_filter_hz: 3.22,
             ..d
         }
     }
@@ -213,6 +230,7 @@ impl NeuralSmcConfig {
             && self.v_rate_max == [f64::INFINITY; 2]
             && !self.repeat.is_on()
             && !self.imu_disturbance
+            && !self.incremental_moments
     }
 
     /// The first option that is on without the option it needs, as `(option, needed)` (the
@@ -222,6 +240,9 @@ impl NeuralSmcConfig {
     pub fn missing_requirement(&self) -> Option<(&'static str, &'static str)> {
         if self.imu_disturbance && !self.train_on_delivered {
             return Some(("imu_disturbance", "train_on_delivered"));
+        }
+        if self.incremental_moments && !self.train_on_delivered {
+            return Some(("incremental_moments", "train_on_delivered"));
         }
         None
     }
@@ -271,6 +292,8 @@ impl Default for NeuralSmcConfig {
             actuator_id: ActuatorIdConfig::default(),
             imu_disturbance: false,
             imu_disturbance_blend_s: 1.0,
+            incremental_moments: false,
+            incremental_filter_hz: 12.0,
         }
     }
 }
