@@ -186,7 +186,7 @@ pub fn attach_partial(py: Python<'_>, err: &PyErr, run: RecordedRun) -> PyResult
 /// Fly a scenario and keep the run in memory.
 ///
 /// `scenario`: a built-in name, a path to a TOML file, or TOML text. `controller`: None (the
-/// scenario's `[controller] name`, else neural-smc), a built-in name (`neuroquad.CONTROLLERS`), or
+/// scenario's `[controller] name`, else neural-smc-vehicle), a built-in name (`neuroquad.CONTROLLERS`), or
 /// a Python controller (a callable `f(obs) -> thrusts` or an object with `step(obs)` and
 /// optionally `reset()`). `seed` replaces the scenario's seed; `set` sets keys as
 /// `neuroquad run --set` does (a dict `{"plant.cd": 0.08}` or a list of `"KEY=VALUE"`).

@@ -17,7 +17,7 @@ pub struct RunArgs {
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
     /// Controller to fly (overrides the scenario's `[controller] name`): neural-smc-vehicle
-    /// (the default), neural-smc, neural-smc-literal, nominal-smc, se3 or se3-tuned.
+    /// (the default), neural-smc, neural-smc-literal, nominal-smc, se3, se3-tuned or indi.
     #[arg(long)]
     pub controller: Option<String>,
     /// Seed (overrides the scenario's `seed`).
