@@ -78,10 +78,11 @@ pub(crate) struct ControllerContext {
 }
 
 impl Context for ControllerContext {
-    // "NQCTRL", layout version 4 (ABI 4: `NqNeuralSmcConfig` gained `repeat` and
+    // "NQCTRL", layout version 5 (ABI 5: `NqNeuralSmcConfig` gained the IMU options; ABI 4:
+    // `NqNeuralSmcConfig` gained `repeat` and
     // `actuator_id`, `NqSe3TunedDesign` `repeat`; ABI 3: the options beyond the paper;
     // version 2: `NqControllerConfig` gained `se3_tuned`).
-    const MAGIC: u64 = 0x4e51_4354_524c_0004;
+    const MAGIC: u64 = 0x4e51_4354_524c_0005;
 }
 
 /// An upper bound of `nq_controller_size()` on every target, for static allocation
