@@ -39,7 +39,14 @@ void nq_panic_handler(void);
 // `NqSe3TunedDesign`) and the on-line actuator identification (`actuator_id`,
 // `actuator_id_tau_ratio`, `actuator_id_window_s`); the context bound
 // `NQ_CONTROLLER_CONTEXT_MAX` doubled to 8 192 B.
-#define NQ_ABI_VERSION 4
+// 5: `NqNeuralSmcConfig` gained `imu_disturbance`, `imu_disturbance_blend_s`,
+// `incremental_moments` and `incremental_filter_hz` at its end (the C ABI passes no IMU
+// samples yet, so through it they fly as off), the context grew (a context that ABI 4
+// initialised is refused by its magic), and `nq_params_validate` checks every parameter
+// against the core's declared ranges (`ts` in [1e-4, 1] s, mass at least 1 g, inertia at least
+// 1e-7 kg m^2). A C program migrates by rebuilding against the new header; a configuration it
+// fills from `nq_controller_config_default` and then sets its fields by name needs no change.
+#define NQ_ABI_VERSION 5
 
 // The most telemetry signals any controller exposes (`nq_controller_signal_count` is at most
 // this; checked at compile time).
