@@ -358,10 +358,7 @@ impl Indi {
             yaw: moment.z,
             thrust: f.dot(&b3),
         };
-        let finite = wanted.roll.is_finite()
-            && wanted.pitch.is_finite()
-            && wanted.yaw.is_finite()
-            && wanted.thrust.is_finite();
+        let finite = wanted.is_finite();
         if !finite {
             wanted = Wrench {
                 thrust: mass * p.gravity,

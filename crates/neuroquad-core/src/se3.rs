@@ -483,10 +483,7 @@ impl Controller for Se3Controller {
             yaw: moment.z,
             thrust,
         };
-        let finite = requested.roll.is_finite()
-            && requested.pitch.is_finite()
-            && requested.yaw.is_finite()
-            && requested.thrust.is_finite();
+        let finite = requested.is_finite();
         if !finite {
             // Only reachable when finite inputs overflow (errors near f64::MAX): report a level
             // hover request rather than NaN, and let the allocator flag it.

@@ -231,4 +231,13 @@ impl Wrench {
     pub fn moments(&self) -> Vector3<f64> {
         Vector3::new(self.roll, self.pitch, self.yaw)
     }
+
+    /// True when all four components are finite (a law falls back to a level hover request
+    /// when finite inputs overflow).
+    pub fn is_finite(&self) -> bool {
+        self.roll.is_finite()
+            && self.pitch.is_finite()
+            && self.yaw.is_finite()
+            && self.thrust.is_finite()
+    }
 }

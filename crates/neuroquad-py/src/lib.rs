@@ -5,7 +5,8 @@
 //! | module | Python | library |
 //! | --- | --- | --- |
 //! | [`results`] | `run`, `Result` | `source::load`, `Simulation`, `eval::recorded` (run in memory, same folder as `fly`) |
-//! | [`builtin`] | `Params`, `Controller`, `ControllerBatch` | `controllers::resolve`, `ControllerSpec::build` (a run's controller on your states) |
+//! | [`params`] | `Params` | `neuroquad_core::params::RANGES` (the vehicle's parameters, validated by the core) |
+//! | [`builtin`] | `Controller`, `ControllerBatch` | `controllers::resolve`, `ControllerSpec::build` (a run's controller on your states) |
 //! | [`controller`] | a Python controller | adapted to `neuroquad_core::Controller` |
 //! | [`sim`] | `Sim`, `Observation` (with `imu`) | `Episode` (`observation`, `measurements`) |
 //! | [`env`] | `Env`, `VecEnv` | `env::{Env, VecEnv}` (the tracking task, batched with rayon) |
@@ -25,6 +26,7 @@ mod env;
 mod errors;
 mod evaluation;
 mod interrupt;
+mod params;
 mod results;
 mod sim;
 
@@ -56,7 +58,7 @@ fn neuroquad_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MAX_LOOKAHEAD", neuroquad_sim::env::MAX_LOOKAHEAD)?;
     m.add("MAX_HORIZON_STEPS", neuroquad_sim::env::MAX_HORIZON_STEPS)?;
     m.add_class::<results::RunResult>()?;
-    m.add_class::<builtin::PyParams>()?;
+    m.add_class::<params::PyParams>()?;
     m.add_class::<builtin::PyBuiltinController>()?;
     m.add_class::<builtin::PyControllerBatch>()?;
     m.add_class::<sim::Observation>()?;

@@ -460,10 +460,7 @@ impl Controller for Se3Tuned {
             yaw: moment.z,
             thrust: f.dot(&b3),
         };
-        let finite = wanted.roll.is_finite()
-            && wanted.pitch.is_finite()
-            && wanted.yaw.is_finite()
-            && wanted.thrust.is_finite();
+        let finite = wanted.is_finite();
         if !finite {
             // Only reachable when finite inputs overflow: a level hover request, flagged.
             wanted = Wrench {
