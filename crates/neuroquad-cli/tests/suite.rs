@@ -34,7 +34,7 @@ fn suite_scores_every_controller_against_se3_tuned_and_writes_the_tables() {
     assert!(md.contains("| indi | 2/2 |"), "{md}");
     assert!(md.contains("| se3 | "), "{md}");
     assert!(
-        md.contains("| se3-tuned | 2/2 | 1.00 (2 scenarios) |"),
+        md.contains("| se3-tuned | 2/2 | 1.00 (2 scenarios) | 1.00 |"),
         "{md}"
     );
     assert_eq!(md.matches("| geometric mean |").count(), 3, "{md}");
@@ -79,4 +79,55 @@ fn a_bad_controller_or_folder_is_bad_input_and_writes_nothing() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("suite"));
     assert!(!out.exists());
+}
+
+#[test]
+fn suite_refuses_a_folder_of_the_user_before_it_flies_and_force_replaces_an_unmarked_one() {
+    let base = std::env::temp_dir().join(format!("neuroquad-suite-own-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&base);
+    let out = base.join("mine");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("precious.txt"), "keep").unwrap();
+    // One scenario shortened to 1 s keeps the forced run cheap.
+    let suite = base.join("suite");
+    std::fs::create_dir_all(&suite).unwrap();
+    std::fs::copy(
+        root().join("scenarios/suite/suite_indoor_figure8.toml"),
+        suite.join("a.toml"),
+    )
+    .unwrap();
+    let fly = |force: bool| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_neuroquad"));
+        c.args(["suite", "--controller", "se3-tuned"])
+            .args(["--set", "duration_s=1", "--set", "settle_s=0"])
+            .arg("--suite")
+            .arg(&suite)
+            .arg("--out")
+            .arg(&out);
+        if force {
+            c.arg("--force");
+        }
+        c.output().unwrap()
+    };
+    let o = fly(false);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("mine"), "names the folder: {err}");
+    assert!(
+        !err.contains("suite: 1 scenario"),
+        "refused before flying: {err}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("precious.txt")).unwrap(),
+        "keep"
+    );
+    let o = fly(true);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.join("suite.md").exists() && out.join(".neuroquad").exists());
+    let _ = std::fs::remove_dir_all(&base);
 }

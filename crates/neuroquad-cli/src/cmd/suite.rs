@@ -1,13 +1,14 @@
-//! `neuroquad suite [--controller NAME ...] [--suite DIR] [--out DIR] [--set KEY=VALUE ...]`:
+//! `neuroquad suite [--controller NAME ...] [--suite DIR] [--out DIR] [--set KEY=VALUE ...] [--force]`:
 //! every controller (default: all) on every scenario of the benchmark suite (default
 //! `scenarios/suite/`), one score table per controller ([`neuroquad_sim::eval::suite`]):
 //! completed, `pos_rmse_m`, `pos_max_err_m`, `thrust_step_mean_n` and the geometric-mean RMSE
-//! ratio to `se3-tuned` (which always flies). The tables are printed and written to
+//! ratio to `se3-tuned` (which always flies), with an overview of the worst ratio and the thrust
+//! step's geometric mean and maximum. The tables are printed and written to
 //! `OUT/suite.md`, `OUT/suite.csv` and `OUT/suite.json`; `OUT` is written as a unit
 //! ([`neuroquad_sim::eval::folder`]). A run that stops early is a result (its row says so).
 
 use anyhow::Result;
-use neuroquad_sim::eval::folder::Staging;
+use neuroquad_sim::eval::folder::{Replace, Staging};
 use neuroquad_sim::eval::suite;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -27,6 +28,11 @@ pub struct SuiteArgs {
     /// Set a scenario key on every scenario, repeatable (e.g. `--set duration_s=20`).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Also replace an output folder that holds no `.neuroquad` marker (one an earlier
+    /// version of neuroquad wrote). Never a file, a link, an input, the current folder or
+    /// one above it.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// `neuroquad suite`.
@@ -34,6 +40,15 @@ pub fn run(args: SuiteArgs) -> Result<ExitCode> {
     // Every input is checked before anything flies or is written.
     let controllers = suite::controllers(&args.controllers)?;
     let scenarios = suite::load_suite(&args.suite, &args.set)?;
+    // The output folder is claimed before anything flies: a refused `--out` costs nothing.
+    let staging = Staging::create_with(
+        &args.out,
+        if args.force {
+            Replace::Force
+        } else {
+            Replace::Owned
+        },
+    )?;
     eprintln!(
         "suite: {} scenario(s) x {} controller(s) on {} thread(s) -> {}",
         scenarios.len(),
@@ -43,7 +58,6 @@ pub fn run(args: SuiteArgs) -> Result<ExitCode> {
     );
     let results = suite::fly(&scenarios, &controllers)?;
     let scores = suite::scores(&results);
-    let staging = Staging::create(&args.out)?;
     let md = suite::write(staging.dir(), &scores)?;
     staging.commit()?;
     print!("{md}");

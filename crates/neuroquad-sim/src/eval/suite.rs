@@ -146,6 +146,13 @@ pub struct Score {
     pub geomean_rmse_ratio: Option<f64>,
     /// Scenarios the geometric mean is taken over.
     pub ratio_count: usize,
+    /// The largest [`Row::rmse_ratio`]: the scenario where the controller does worst against
+    /// [`BASELINE`].
+    pub worst_rmse_ratio: Option<f64>,
+    /// Geometric mean of [`Row::thrust_step_mean_n`] over the completed scenarios, N.
+    pub geomean_thrust_step_n: Option<f64>,
+    /// The largest [`Row::thrust_step_mean_n`] of a completed scenario, N.
+    pub max_thrust_step_n: Option<f64>,
     /// One row per scenario, in suite order.
     pub rows: Vec<Row>,
 }
@@ -197,33 +204,51 @@ pub fn scores(results: &[Summary]) -> Vec<Score> {
                 })
                 .collect();
             let ratios: Vec<f64> = rows.iter().filter_map(|r| r.rmse_ratio).collect();
-            let geomean = (!ratios.is_empty())
-                .then(|| (ratios.iter().map(|v| v.ln()).sum::<f64>() / ratios.len() as f64).exp());
+            let steps: Vec<f64> = rows
+                .iter()
+                .filter(|r| r.completed)
+                .filter_map(|r| r.thrust_step_mean_n)
+                .filter(|v| v.is_finite() && *v > 0.0)
+                .collect();
             Score {
                 controller: c.to_string(),
                 completed: rows.iter().filter(|r| r.completed).count(),
                 scenarios: rows.len(),
-                geomean_rmse_ratio: geomean,
+                geomean_rmse_ratio: geometric_mean(&ratios),
                 ratio_count: ratios.len(),
+                worst_rmse_ratio: ratios.iter().copied().reduce(f64::max),
+                geomean_thrust_step_n: geometric_mean(&steps),
+                max_thrust_step_n: steps.iter().copied().reduce(f64::max),
                 rows,
             }
         })
         .collect()
 }
 
+/// The geometric mean of positive finite values; `None` for none.
+fn geometric_mean(values: &[f64]) -> Option<f64> {
+    (!values.is_empty())
+        .then(|| (values.iter().map(|v| v.ln()).sum::<f64>() / values.len() as f64).exp())
+}
+
 /// `suite.md`: a summary line per controller, then one table per controller.
 pub fn markdown(scores: &[Score]) -> String {
     let ratio = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
-    let mut s =
-        format!("| controller | completed | geomean RMSE / {BASELINE} |\n| --- | --- | --- |\n");
+    let mut s = format!(
+        "| controller | completed | geomean RMSE / {BASELINE} | worst RMSE / {BASELINE} | geomean {m} | max {m} |\n| --- | --- | --- | --- | --- | --- |\n",
+        m = SUITE_METRICS[2]
+    );
     for c in scores {
         s.push_str(&format!(
-            "| {} | {}/{} | {} ({} scenarios) |\n",
+            "| {} | {}/{} | {} ({} scenarios) | {} | {} | {} |\n",
             c.controller,
             c.completed,
             c.scenarios,
             ratio(c.geomean_rmse_ratio),
-            c.ratio_count
+            c.ratio_count,
+            ratio(c.worst_rmse_ratio),
+            md_num(c.geomean_thrust_step_n),
+            md_num(c.max_thrust_step_n),
         ));
     }
     for c in scores {
@@ -249,9 +274,10 @@ pub fn markdown(scores: &[Score]) -> String {
             ));
         }
         s.push_str(&format!(
-            "| geometric mean | {}/{} | | | | {} |\n",
+            "| geometric mean | {}/{} | | | {} | {} |\n",
             c.completed,
             c.scenarios,
+            md_num(c.geomean_thrust_step_n),
             ratio(c.geomean_rmse_ratio)
         ));
     }
@@ -287,7 +313,7 @@ pub fn csv(scores: &[Score]) -> Vec<u8> {
             format!("{}/{}", c.completed, c.scenarios),
             String::new(),
             String::new(),
-            String::new(),
+            n(c.geomean_thrust_step_n),
             n(c.geomean_rmse_ratio),
             String::new(),
         ])
@@ -319,21 +345,22 @@ mod tests {
         )
         .unwrap();
         let base = summarise(&sim, "se3").unwrap();
-        let mk = |sc: &str, c: &str, rmse: f64, completed: bool| {
+        let mk = |sc: &str, c: &str, rmse: f64, step: f64, completed: bool| {
             let mut s = base.clone();
             s.scenario = sc.into();
             s.controller = c.into();
             s.pos_rmse_m = rmse;
+            s.thrust_step_mean_n = step;
             s.completed = completed;
             s
         };
         let results = [
-            mk("a", "indi", 0.002, true),
-            mk("a", BASELINE, 0.004, true),
-            mk("b", "indi", 0.008, true),
-            mk("b", BASELINE, 0.004, true),
-            mk("c", "indi", 0.001, true),
-            mk("c", BASELINE, 0.004, false),
+            mk("a", "indi", 0.002, 0.01, true),
+            mk("a", BASELINE, 0.004, 0.05, true),
+            mk("b", "indi", 0.008, 0.16, true),
+            mk("b", BASELINE, 0.004, 0.05, true),
+            mk("c", "indi", 0.001, 0.04, true),
+            mk("c", BASELINE, 0.004, 9.0, false),
         ];
         let s = scores(&results);
         assert_eq!(s[0].controller, "indi");
@@ -341,7 +368,17 @@ mod tests {
         assert_eq!(s[0].rows[2].rmse_ratio, None, "no ratio to a lost baseline");
         assert_eq!(s[0].ratio_count, 2);
         assert!((s[0].geomean_rmse_ratio.unwrap() - 1.0).abs() < 1e-12);
+        assert_eq!(s[0].worst_rmse_ratio, Some(2.0));
+        // The thrust step's mean is over every completed scenario, lost baseline or not:
+        // (0.01 * 0.16 * 0.04)^(1/3) = 0.04.
+        assert!((s[0].geomean_thrust_step_n.unwrap() - 0.04).abs() < 1e-12);
+        assert_eq!(s[0].max_thrust_step_n, Some(0.16));
         assert_eq!(s[1].completed, 2);
+        assert_eq!(
+            s[1].max_thrust_step_n,
+            Some(0.05),
+            "a lost run's step is not scored"
+        );
         let md = markdown(&s);
         assert!(md.contains("| a | yes | 0.0020 |"), "{md}");
     }
