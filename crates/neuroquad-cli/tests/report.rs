@@ -163,3 +163,84 @@ fn a_hand_written_page_of_the_same_name_is_never_overwritten() {
         "# my notes\n"
     );
 }
+
+#[test]
+fn a_block_of_a_prose_page_and_a_sweep_table_are_generated_and_checked_in_place() {
+    let d = setup("block");
+    std::fs::write(
+        d.join("sweep.toml"),
+        "scenario = \"circle_wind\"\nruns = 3\nseed = 4\ncontrollers = [\"se3\", \"se3-tuned\"]\n\
+         set = [\"duration_s=12\"]\nvary = [\"plant.cd=0.01..0.1\"]\n",
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("experiments/small.toml"),
+        format!(
+            "title = \"Sweep\"\nquick = true\npage = \"prose\"\nlayout = \"sweep\"\nsweep = \"{}\"\n\
+             metrics = [{{ column = \"pos_rmse_m\", scale = 1000.0, decimals = 3 }}, \
+             {{ column = \"thrust_step_mean_n\", decimals = 4, stats = [\"median\"] }}]\n",
+            d.join("sweep.toml").display()
+        ),
+    )
+    .unwrap();
+    // Without its markers in the host page the block is refused, naming the key and the page.
+    std::fs::write(d.join("pages/prose.md"), "# Prose\n\nwords\n").unwrap();
+    let (code, _, err) = report(&d, &["--quick"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("page") && err.contains("prose.md"), "{err}");
+    let prose = "# Prose\n\nbefore\n\n<!-- report:small -->\n<!-- /report:small -->\n\nafter\n";
+    std::fs::write(d.join("pages/prose.md"), prose).unwrap();
+    let (code, _, err) = report(&d, &["--quick", "--commit", "aaaa"]);
+    assert_eq!(code, Some(0), "{err}");
+    let page = std::fs::read_to_string(d.join("pages/prose.md")).unwrap();
+    assert!(page.starts_with("# Prose\n\nbefore\n\n<!-- report:small -->\n| controller | failed | median pos_rmse_m | p95 pos_rmse_m | max pos_rmse_m | median thrust_step_mean_n |\n"), "{page}");
+    assert!(
+        page.contains("| `se3` | ") && page.contains("| `se3-tuned` | 0 / 3 |"),
+        "{page}"
+    );
+    assert!(
+        page.ends_with("do not edit by hand.\n<!-- /report:small -->\n\nafter\n"),
+        "{page}"
+    );
+    assert!(
+        !d.join("pages/small.md").exists(),
+        "a block is not a page of its own"
+    );
+    // The same numbers as the sweep command's own statistics.
+    let sweep = Command::new(env!("CARGO_BIN_EXE_neuroquad"))
+        .args(["sweep", "--spec"])
+        .arg(d.join("sweep.toml"))
+        .arg("--out")
+        .arg(d.join("sw"))
+        .arg("--no-figures")
+        .output()
+        .unwrap();
+    assert!(
+        sweep.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sweep.stderr)
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("sw/sweep.json")).unwrap()).unwrap();
+    let median = json["results"][1]["metrics"]["pos_rmse_m"]["median"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        page.contains(&format!("| `se3-tuned` | 0 / 3 | {:.3} |", median * 1000.0)),
+        "{page}"
+    );
+    // Checked in place at another commit; one changed digit in the block fails, naming it.
+    let (code, out, err) = report(&d, &["--quick", "--check", "--commit", "bbbb"]);
+    assert_eq!(code, Some(0), "{out}{err}");
+    let edited = page.replacen("| 0 / 3 |", "| 1 / 3 |", 1);
+    std::fs::write(d.join("pages/prose.md"), &edited).unwrap();
+    let (code, _, err) = report(&d, &["--quick", "--check"]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("prose.md (block small)"), "{err}");
+    // A change to the sweep spec changes the block's spec hash.
+    std::fs::write(d.join("pages/prose.md"), &page).unwrap();
+    let spec = std::fs::read_to_string(d.join("sweep.toml")).unwrap();
+    std::fs::write(d.join("sweep.toml"), spec.replace("seed = 4", "seed = 5")).unwrap();
+    let (code, _, _) = report(&d, &["--quick", "--check"]);
+    assert_eq!(code, Some(1));
+}

@@ -1,6 +1,7 @@
 //! `neuroquad report [--quick] [--check]`: the result pages of the book, generated from the
 //! experiment files (`experiments/*.toml`) by [`neuroquad_sim::eval::report`]. Each experiment
-//! becomes `OUT/<name>.md`; an experiment whose block markers appear in the README
+//! becomes `OUT/<name>.md`, or, with `page = "HOST"`, the block between its markers in
+//! `OUT/HOST.md` (`<!-- report:NAME -->`); an experiment whose block markers appear in the README
 //! (`<!-- report:NAME -->`) also rewrites that block. `--quick` does only the experiments marked
 //! `quick = true`; `--check` writes nothing and exits 1 when a committed page or block differs
 //! from what the code flies now (the commit stamp aside), naming each file.
@@ -84,8 +85,22 @@ pub fn run(args: ReportArgs) -> Result<ExitCode> {
         }
     }
     // A page is only ever replaced by a page: a hand-written file of the same name is the
-    // user's, so it is refused (before anything flies or is written), never overwritten.
-    for (name, _) in &chosen {
+    // user's, so it is refused (before anything flies or is written), never overwritten. A
+    // block goes only where its page has its markers.
+    for (name, text) in &chosen {
+        if let Some(host) = report::parse(name, text)?.page {
+            let path = args.out.join(format!("{host}.md"));
+            let have = std::fs::read_to_string(&path).unwrap_or_default();
+            if report::block(&have, name).is_none() {
+                let (open, close) = report::block_markers(name);
+                return Err(InputError(format!(
+                    "experiments/{name}.toml: page: {} has no `{open}` ... `{close}` block",
+                    path.display()
+                ))
+                .into());
+            }
+            continue;
+        }
         let path = args.out.join(format!("{name}.md"));
         if let Ok(have) = std::fs::read_to_string(&path) {
             if !args.check && !report::is_generated(&have) {
@@ -111,7 +126,29 @@ pub fn run(args: ReportArgs) -> Result<ExitCode> {
         }
         pages.push(page);
     }
+    // Blocks of prose pages, grouped by the page that holds them: (path, text now, text after).
+    let mut hosts: Vec<(PathBuf, String, String)> = Vec::new();
     for page in &pages {
+        if let Some(host) = &page.page {
+            let path = args.out.join(format!("{host}.md"));
+            let i = match hosts.iter().position(|(p, _, _)| *p == path) {
+                Some(i) => i,
+                None => {
+                    let have = std::fs::read_to_string(&path)
+                        .with_context(|| format!("reading {}", path.display()))?;
+                    hosts.push((path.clone(), have.clone(), have));
+                    hosts.len() - 1
+                }
+            };
+            let have = report::block(&hosts[i].2, &page.name).unwrap_or_default();
+            if args.check && !report::same_page(have, &page.markdown) {
+                stale.push(format!("{} (block {})", path.display(), page.name));
+            }
+            if let Some(next) = report::splice(&hosts[i].2, &page.name, &page.markdown) {
+                hosts[i].2 = next;
+            }
+            continue;
+        }
         let path = args.out.join(format!("{}.md", page.name));
         let have = std::fs::read_to_string(&path).unwrap_or_default();
         if args.check {
@@ -121,6 +158,14 @@ pub fn run(args: ReportArgs) -> Result<ExitCode> {
         } else {
             write_atomic(&path, page.markdown.as_bytes())?;
             println!("wrote {}", path.display());
+        }
+    }
+    if !args.check {
+        for (path, before, after) in &hosts {
+            if before != after {
+                write_atomic(path, after.as_bytes())?;
+                println!("wrote {}", path.display());
+            }
         }
     }
     if readme != readme_before {

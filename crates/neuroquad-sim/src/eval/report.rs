@@ -5,7 +5,14 @@
 //! shows one metric with the controllers as rows and the scenarios as columns; `layout =
 //! "pairs"` one row per scenario × controller with a column per entry of `metrics`; `layout =
 //! "rows"` one row per entry of `rows` (a label and its own `KEY=VALUE` overrides: an ablation,
-//! a belief table) with a column per scenario × controller × metric. Runs are bit-deterministic, so a page regenerated from the same spec on the
+//! a belief table) with a column per scenario × controller × metric; `layout = "sweep"` flies
+//! the Monte-Carlo sweep a sweep spec declares (`sweep = "sweeps/NAME.toml"`, the file
+//! `neuroquad sweep --spec` reads) and shows a row per controller: failures and, per entry of
+//! `metrics`, the statistics over the completed runs that its `stats` names (median, p95, max).
+//! An experiment with `page = "NAME"` is a block of another page rather than a page of its own:
+//! its table (with its stamp) replaces what lies between `<!-- report:EXPERIMENT -->` and
+//! `<!-- /report:EXPERIMENT -->` in `NAME.md`, so a page of prose can hold generated tables.
+//! Runs are bit-deterministic, so a page regenerated from the same spec on the
 //! same code is the same bytes: [`same_page`] compares two pages ignoring only the commit stamp,
 //! which is how a committed page is checked against its spec.
 //!
@@ -38,6 +45,7 @@ use crate::eval::compare;
 use crate::eval::run::summarise;
 use crate::eval::summary::Summary;
 use crate::eval::sweep::journal::fnv1a64;
+use crate::eval::sweep::{controller_stats, Plan, SweepSpec};
 use crate::eval::table;
 use crate::eval::EvalError;
 use crate::scenario::Scenario;
@@ -57,8 +65,16 @@ pub struct Experiment {
     /// Quick experiments are regenerated and checked by `neuroquad report --quick` (and CI).
     #[serde(default)]
     pub quick: bool,
-    /// Built-in names or scenario files, in column order.
+    /// Built-in names or scenario files, in column order (none for a sweep).
+    #[serde(default)]
     pub scenarios: Vec<String>,
+    /// The sweep spec a `sweep` table flies (a path, as `neuroquad sweep --spec` takes it).
+    #[serde(default)]
+    pub sweep: Option<String>,
+    /// The page this experiment's table is a block of (its file stem in the output folder);
+    /// without it the experiment is a page of its own.
+    #[serde(default)]
+    pub page: Option<String>,
     /// Controllers in row order; empty for every controller.
     #[serde(default)]
     pub controllers: Vec<String>,
@@ -114,6 +130,43 @@ pub enum Layout {
     Pairs,
     /// A row per entry of `rows`, a column per scenario × controller × entry of `metrics`.
     Rows,
+    /// A row per controller of a Monte-Carlo sweep: failures, then per entry of `metrics`
+    /// the statistics its `stats` names.
+    Sweep,
+}
+
+/// A statistic of a sweep table's column, over a controller's completed runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Stat {
+    /// The median.
+    Median,
+    /// The 95th percentile.
+    P95,
+    /// The largest value.
+    Max,
+}
+
+impl Stat {
+    fn label(self) -> &'static str {
+        match self {
+            Stat::Median => "median",
+            Stat::P95 => "p95",
+            Stat::Max => "max",
+        }
+    }
+
+    fn of(self, s: &crate::eval::stats::Stats) -> Option<f64> {
+        match self {
+            Stat::Median => s.median,
+            Stat::P95 => s.p95,
+            Stat::Max => s.max,
+        }
+    }
+}
+
+fn all_stats() -> Vec<Stat> {
+    vec![Stat::Median, Stat::P95, Stat::Max]
 }
 
 /// One column of a `pairs` table.
@@ -132,6 +185,9 @@ pub struct Shown {
     /// scientific notation below 1e-3: `compare::md_num`).
     #[serde(default)]
     pub decimals: Option<usize>,
+    /// The statistics a `sweep` table shows of this column, in order.
+    #[serde(default = "all_stats")]
+    pub stats: Vec<Stat>,
 }
 
 fn one() -> f64 {
@@ -147,7 +203,9 @@ fn two() -> usize {
 pub struct Page {
     /// The experiment's name (its file stem).
     pub name: String,
-    /// The whole page.
+    /// The page this is a block of (`Experiment::page`); `None` for a page of its own.
+    pub page: Option<String>,
+    /// The whole page (for a block: the table and its stamp).
     pub markdown: String,
     /// The table alone (what a README block shows).
     pub table: String,
@@ -169,8 +227,49 @@ pub fn parse(name: &str, text: &str) -> Result<Experiment, EvalError> {
         let path = e.path().to_string();
         input(name, &path, e.into_inner().to_string())
     })?;
-    if exp.scenarios.is_empty() {
-        return Err(input(name, "scenarios", "names no scenario"));
+    if exp.layout == Layout::Sweep {
+        if exp.sweep.is_none() {
+            return Err(input(
+                name,
+                "sweep",
+                "a sweep table needs the sweep spec it flies",
+            ));
+        }
+        for (key, empty) in [
+            ("scenarios", exp.scenarios.is_empty()),
+            ("controllers", exp.controllers.is_empty()),
+            ("set", exp.set.is_empty()),
+            ("rows", exp.rows.is_empty()),
+        ] {
+            if !empty {
+                return Err(input(
+                    name,
+                    key,
+                    "a sweep table takes its scenario, controllers and overrides from its sweep spec",
+                ));
+            }
+        }
+    } else {
+        if exp.sweep.is_some() {
+            return Err(input(name, "sweep", "goes with layout = \"sweep\""));
+        }
+        if exp.scenarios.is_empty() {
+            return Err(input(name, "scenarios", "names no scenario"));
+        }
+    }
+    if let Some(page) = &exp.page {
+        if page.is_empty()
+            || page == name
+            || !page
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+        {
+            return Err(input(
+                name,
+                "page",
+                format!("`{page}` is not the file stem of another page (letters, digits, - and _)"),
+            ));
+        }
     }
     let shown = match exp.layout {
         Layout::Grid => {
@@ -192,8 +291,31 @@ pub fn parse(name: &str, text: &str) -> Result<Experiment, EvalError> {
                     label: None,
                     scale: exp.scale,
                     decimals: Some(exp.decimals),
+                    stats: all_stats(),
                 },
             )]
+        }
+        Layout::Sweep => {
+            if exp.metric.is_some() {
+                return Err(input(name, "metric", "this layout shows `metrics`"));
+            }
+            if exp.metrics.is_empty() {
+                return Err(input(name, "metrics", "names no metric"));
+            }
+            for (i, m) in exp.metrics.iter().enumerate() {
+                if m.stats.is_empty() {
+                    return Err(input(
+                        name,
+                        &format!("metrics[{i}].stats"),
+                        "names no statistic",
+                    ));
+                }
+            }
+            exp.metrics
+                .iter()
+                .enumerate()
+                .map(|(i, m)| (format!("metrics[{i}]"), m.clone()))
+                .collect()
         }
         Layout::Pairs | Layout::Rows => {
             if exp.metric.is_some() {
@@ -256,8 +378,18 @@ pub fn spec_hash(text: &str) -> String {
 }
 
 /// Fly the experiment `name` (its file's `text`) and lay out its page, stamped with `commit`.
+/// A sweep table reads its sweep spec from the path it names; that file's bytes are part of
+/// the spec's hash.
 pub fn render(name: &str, text: &str, commit: &str) -> Result<Page, EvalError> {
     let exp = parse(name, text)?;
+    if exp.layout == Layout::Sweep {
+        let path = exp.sweep.clone().expect("checked by parse");
+        let spec_text = std::fs::read_to_string(&path)
+            .map_err(|e| input(name, "sweep", format!("{path}: {e}")))?;
+        let spec = SweepSpec::from_file(std::path::Path::new(&path))?;
+        let t = sweep_table(name, &exp, &spec)?;
+        return Ok(stamp(name, &exp, &format!("{text}{spec_text}"), t, commit));
+    }
     let own = exp.rows.iter().all(|r| r.controller.is_some()) && !exp.rows.is_empty();
     let controllers = if own {
         Vec::new()
@@ -306,29 +438,93 @@ pub fn render(name: &str, text: &str, commit: &str) -> Result<Page, EvalError> {
         Layout::Grid => grid(&exp, scenarios, &controllers, &summaries),
         Layout::Pairs => pairs_table(&exp, &summaries),
         Layout::Rows => rows_table(&exp, scenarios, &controllers, &summaries),
+        Layout::Sweep => unreachable!("flown above"),
     };
+    Ok(stamp(name, &exp, text, t, commit))
+}
 
+/// The page (or block) of a laid-out table: title and description for a page, the stamp for
+/// both. `hashed` is what the spec's hash is taken of.
+fn stamp(name: &str, exp: &Experiment, hashed: &str, t: String, commit: &str) -> Page {
     let command = if exp.quick {
         "neuroquad report --quick"
     } else {
         "neuroquad report"
     };
-    let mut md = format!("# {}\n\n", exp.title);
-    if !exp.description.trim().is_empty() {
-        md.push_str(exp.description.trim());
-        md.push_str("\n\n");
+    let mut md = String::new();
+    if exp.page.is_none() {
+        md.push_str(&format!("# {}\n\n", exp.title));
+        if !exp.description.trim().is_empty() {
+            md.push_str(exp.description.trim());
+            md.push_str("\n\n");
+        }
     }
     md.push_str(&t);
     md.push_str(&format!(
         "\nGenerated by `{command}` from `experiments/{name}.toml` (spec `{}`) at commit \
          `{commit}`; do not edit by hand.\n",
-        spec_hash(text)
+        spec_hash(hashed)
     ));
-    Ok(Page {
+    Page {
         name: name.to_string(),
+        page: exp.page.clone(),
         markdown: md,
         table: t,
-    })
+    }
+}
+
+/// A row per controller of the sweep: failures, then the chosen statistics of each metric.
+fn sweep_table(name: &str, exp: &Experiment, spec: &SweepSpec) -> Result<String, EvalError> {
+    let plan = Plan::new(spec)?;
+    let def = plan.definition();
+    for (i, m) in exp.metrics.iter().enumerate() {
+        if !def.metrics.contains(&m.column) {
+            return Err(input(
+                name,
+                &format!("metrics[{i}]"),
+                format!("`{}` is not a column of this sweep", m.column),
+            ));
+        }
+    }
+    let indices: Vec<usize> = (0..def.runs).collect();
+    let rows = plan.run(&indices, &|| {});
+    let stats = controller_stats(def, &rows);
+    let mut t = String::from("| controller | failed |");
+    let mut cols = 0;
+    for m in &exp.metrics {
+        for st in &m.stats {
+            t.push_str(&format!(
+                " {} {} |",
+                st.label(),
+                m.label.as_deref().unwrap_or(&m.column)
+            ));
+            cols += 1;
+        }
+    }
+    t.push_str("\n| --- | --- |");
+    t.push_str(&" --- |".repeat(cols));
+    t.push('\n');
+    for c in &stats {
+        t.push_str(&format!(
+            "| `{}` | {} / {} |",
+            c.controller, c.failures, c.runs
+        ));
+        for m in &exp.metrics {
+            let st = c.metric(&m.column).expect("a column of the sweep");
+            for which in &m.stats {
+                let shown = match which.of(st) {
+                    Some(v) => match m.decimals {
+                        Some(d) => format!("{:.*}", d, v * m.scale),
+                        None => compare::md_num(Some(v * m.scale)),
+                    },
+                    None => "-".into(),
+                };
+                t.push_str(&format!(" {shown} |"));
+            }
+        }
+        t.push('\n');
+    }
+    Ok(t)
 }
 
 /// Every column a page may show: the metrics, with the first mass phases and laps spelled out
@@ -373,6 +569,7 @@ fn grid(
         label: None,
         scale: exp.scale,
         decimals: Some(exp.decimals),
+        stats: all_stats(),
     };
     let mut t = String::from("| controller |");
     for sc in scenarios {
@@ -501,6 +698,19 @@ pub fn block_markers(name: &str) -> (String, String) {
     )
 }
 
+/// The text of experiment `name`'s block in `doc` (between its markers, without the newline
+/// after the opening one); `None` when `doc` has no such block.
+pub fn block<'a>(doc: &'a str, name: &str) -> Option<&'a str> {
+    let (open, close) = block_markers(name);
+    let start = doc.find(&open)? + open.len();
+    let end = start + doc[start..].find(&close)?;
+    Some(
+        doc[start..end]
+            .strip_prefix('\n')
+            .unwrap_or(&doc[start..end]),
+    )
+}
+
 /// `doc` with the block of experiment `name` replaced by `table`; `None` when `doc` has no
 /// such block.
 pub fn splice(doc: &str, name: &str, table: &str) -> Option<String> {
@@ -566,5 +776,59 @@ mod tests {
         assert!(e.contains("every row"), "{e}");
         let e = parse("x", "titel = \"t\"\n").unwrap_err().to_string();
         assert!(e.contains("titel"), "{e}");
+    }
+
+    #[test]
+    fn a_sweep_table_takes_everything_but_its_columns_from_its_sweep_spec() {
+        let sweep = "title = \"t\"\nlayout = \"sweep\"\nmetrics = [{ column = \"pos_rmse_m\" }]\n";
+        let e = parse("x", sweep).unwrap_err().to_string();
+        assert!(e.contains("x.toml: sweep"), "{e}");
+        let ok = format!("{sweep}sweep = \"s.toml\"\n");
+        let exp = parse("x", &ok).unwrap();
+        assert_eq!(exp.metrics[0].stats, all_stats());
+        for (key, line) in [
+            ("scenarios", "scenarios = [\"rossler\"]"),
+            ("controllers", "controllers = [\"se3\"]"),
+            ("set", "set = [\"duration_s=1\"]"),
+        ] {
+            let e = parse("x", &format!("{ok}{line}\n"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(&format!("x.toml: {key}")), "{e}");
+        }
+        let e = parse(
+            "x",
+            &ok.replace("\"pos_rmse_m\" }", "\"pos_rmse_m\", stats = [] }"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("metrics[0].stats"), "{e}");
+        let e = parse(
+            "x",
+            &ok.replace("\"pos_rmse_m\" }", "\"pos_rmse_m\", stats = [\"mean\"] }"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("mean"), "{e}");
+        let e = parse("x", "title = \"t\"\nscenarios = [\"rossler\"]\nmetric = \"pos_rmse_m\"\nsweep = \"s.toml\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("x.toml: sweep"), "{e}");
+        let e = parse("x", &format!("{ok}page = \"../up\"\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("x.toml: page"), "{e}");
+        let e = parse("x", &format!("{ok}page = \"x\"\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("x.toml: page"), "its own page: {e}");
+    }
+
+    #[test]
+    fn a_block_is_read_between_its_markers() {
+        let doc = "a\n<!-- report:h -->\nbody\n<!-- /report:h -->\nb\n";
+        assert_eq!(block(doc, "h"), Some("body\n"));
+        assert_eq!(block(doc, "g"), None);
+        assert_eq!(block("<!-- report:h -->", "h"), None, "no closing marker");
     }
 }
