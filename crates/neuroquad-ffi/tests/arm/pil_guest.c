@@ -1,0 +1,140 @@
+/*
+ * pil_guest.c: the controller side of the processor-in-the-loop flight. It runs bare-metal in
+ * QEMU's Cortex-M4F (mps2-an386) against the flight staticlib for thumbv7em-none-eabihf and
+ * talks to pil_host.c over semihosting stdin/stdout, one line a message, every number as the
+ * hexadecimal of its bytes (exact, and the same on both sides: both are little-endian and lay
+ * out the ABI's structs of doubles and integers the same way, which the first message checks):
+ *
+ *   host  -> guest  "INIT <kind> <sizeof params> <sizeof config> <params hex> <config hex>"
+ *   guest -> host   "READY <context bytes>"               (or "ERR <status> <what>")
+ *   host  -> guest  "STEP <state hex> <window hex> <applied hex>"
+ *   guest -> host   "CMD <command hex> <has prediction 0/1> <predicted state hex>"
+ *   host  -> guest  "END"                                 (the guest exits 0)
+ *
+ * Linked as trace.c is, by crates/neuroquad-ffi/tests/arm/pil.sh.
+ */
+#include "neuroquad.h"
+
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define MAX_LINE 8192
+
+static _Alignas(NQ_CONTROLLER_CONTEXT_ALIGN) unsigned char controller_mem[NQ_CONTROLLER_CONTEXT_MAX];
+static char line[MAX_LINE];
+
+static int hexval(char c) {
+    if (c >= '0' && c <= '9') {
+        return c - '0';
+    }
+    if (c >= 'a' && c <= 'f') {
+        return c - 'a' + 10;
+    }
+    return -1;
+}
+
+/* Decode one space-separated field of 2 n hex digits into dst; returns the rest or NULL. */
+static const char *unhex(const char *p, void *dst, size_t n) {
+    unsigned char *d = dst;
+    while (*p == ' ') {
+        p++;
+    }
+    for (size_t i = 0; i < n; i++) {
+        int hi = hexval(p[2 * i]), lo = hexval(p[2 * i + 1]);
+        if (hi < 0 || lo < 0) {
+            return NULL;
+        }
+        d[i] = (unsigned char)(hi * 16 + lo);
+    }
+    return p + 2 * n;
+}
+
+static void hex(const void *src, size_t n) {
+    const unsigned char *s = src;
+    static const char digits[] = "0123456789abcdef";
+    for (size_t i = 0; i < n; i++) {
+        putchar(digits[s[i] >> 4]);
+        putchar(digits[s[i] & 15]);
+    }
+}
+
+static int read_line(void) {
+    if (!fgets(line, sizeof line, stdin)) {
+        return 0;
+    }
+    line[strcspn(line, "\r\n")] = '\0';
+    return 1;
+}
+
+int main(void) {
+    setvbuf(stdout, NULL, _IOFBF, 1024);
+    unsigned kind = 0, params_size = 0, config_size = 0;
+    int used = 0;
+    if (!read_line() ||
+        sscanf(line, "INIT %u %u %u %n", &kind, &params_size, &config_size, &used) != 3 ||
+        params_size != sizeof(NqParams) || config_size != sizeof(NqControllerConfig)) {
+        printf("ERR 0 the INIT line (or the struct sizes: params %u, config %u here)\n",
+               (unsigned)sizeof(NqParams), (unsigned)sizeof(NqControllerConfig));
+        fflush(stdout);
+        return 1;
+    }
+    NqParams params;
+    NqControllerConfig config;
+    const char *p = unhex(line + used, &params, sizeof params);
+    p = p ? unhex(p, &config, sizeof config) : NULL;
+    if (!p) {
+        printf("ERR 0 the INIT line's hex\n");
+        fflush(stdout);
+        return 1;
+    }
+    NqStatus s = nq_controller_init(controller_mem, sizeof controller_mem, kind, &params, &config);
+    if (s != NQ_STATUS_OK) {
+        printf("ERR %d nq_controller_init\n", (int)s);
+        fflush(stdout);
+        return 1;
+    }
+    NqController *ctx = (NqController *)controller_mem;
+    printf("READY %u\n", (unsigned)nq_controller_size());
+    fflush(stdout);
+
+    NqState state, predicted;
+    NqRefWindow window;
+    NqThrusts applied;
+    NqCommand cmd;
+    while (read_line()) {
+        if (strcmp(line, "END") == 0) {
+            return 0;
+        }
+        if (strncmp(line, "STEP ", 5) != 0) {
+            printf("ERR 0 unknown message\n");
+            fflush(stdout);
+            return 1;
+        }
+        p = unhex(line + 5, &state, sizeof state);
+        p = p ? unhex(p, &window, sizeof window) : NULL;
+        p = p ? unhex(p, &applied, sizeof applied) : NULL;
+        if (!p) {
+            printf("ERR 0 the STEP line's hex\n");
+            fflush(stdout);
+            return 1;
+        }
+        memset(&cmd, 0, sizeof cmd);
+        memset(&predicted, 0, sizeof predicted);
+        s = nq_controller_step(ctx, &state, &window, &applied, &cmd);
+        if (s != NQ_STATUS_OK) {
+            printf("ERR %d nq_controller_step\n", (int)s);
+            fflush(stdout);
+            return 1;
+        }
+        int has_prediction = nq_controller_predicted_next(ctx, &predicted) == NQ_STATUS_OK;
+        fputs("CMD ", stdout);
+        hex(&cmd, sizeof cmd);
+        printf(" %d ", has_prediction);
+        hex(&predicted, sizeof predicted);
+        putchar('\n');
+        fflush(stdout);
+    }
+    return 1;
+}
