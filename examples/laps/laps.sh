@@ -10,11 +10,11 @@ OUT=${2:-out/laps}
 N=controller.neural_smc
 "$BIN" compare circle_fast --summaries-only --out "$OUT/all" >/dev/null
 "$BIN" compare circle_fast --controller neural-smc-vehicle --controller neural-smc --summaries-only \
-  --out "$OUT/no_repeat" --set $N.repeat.period_s=0 >/dev/null
+  --out "$OUT/no_repeat" --set $N.lap_learner.enabled=false >/dev/null
 "$BIN" compare circle_fast --controller neural-smc-vehicle --summaries-only --out "$OUT/no_speed" \
-  --set $N.repeat.period_s=0 --set $N.speed_terms=false >/dev/null
+  --set $N.lap_learner.enabled=false --set $N.speed_terms.enabled=false >/dev/null
 "$BIN" compare circle_fast --controller se3-tuned --summaries-only --out "$OUT/se3_repeat" \
-  --set controller.se3_tuned.repeat.period_s=3.6 >/dev/null
+  --set controller.se3_tuned.lap_learner.enabled=true --set controller.se3_tuned.lap_learner.period_s=3.6 >/dev/null
 # One row per run: the ten laps in mm and last / first.
 row() {
   awk -F, -v suffix="$2" '

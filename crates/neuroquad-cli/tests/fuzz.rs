@@ -232,7 +232,7 @@ fn mutated_scenarios_and_settings_exit_0_or_2_naming_the_key() {
             "plant.substeps",
             "plant.cdd",
             "controller.neural_smc.k1",
-            "controller.neural_smc.ekf.q",
+            "controller.neural_smc.rate_training.q",
             "controller.neural_smc.warmup_steps",
             "controller.se3.att_wn_rad_s",
             "controller.se3.min_lift_fraction",

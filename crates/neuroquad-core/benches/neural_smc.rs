@@ -66,18 +66,7 @@ fn vehicle_without_speed_terms(b: Bencher) {
 
 #[divan::bench]
 fn vehicle_without_reaching_laws(b: Bencher) {
-    run(
-        b,
-        vehicle(1, |c| {
-            c.reaching_rot = [0.0; 3];
-            c.reaching_climb = 0.0;
-        }),
-    );
-}
-
-#[divan::bench]
-fn vehicle_with_rate_bound(b: Bencher) {
-    run(b, vehicle(1, |c| c.v_rate_max = [0.2, 0.1]));
+    run(b, vehicle(1, |c| c.reaching = false));
 }
 
 #[divan::bench]
@@ -86,6 +75,7 @@ fn vehicle_with_lap_learner(b: Bencher) {
         b,
         vehicle(1, |c| {
             c.repeat = neuroquad_core::repetitive::RepetitiveConfig {
+                enabled: true,
                 period_s: 3.6,
                 ..Default::default()
             }

@@ -164,7 +164,7 @@ pub trait Controller {
 
     /// Report every tunable parameter (gains, limits, learning rates) as `(name, value)` pairs,
     /// so a run's `summary.json` records exactly what flew.
-    fn visit_params(&self, _visit: &mut dyn FnMut(&'static str, f64)) {}
+    fn visit_params(&self, _visit: &mut dyn FnMut(&str, f64)) {}
 }
 
 #[cfg(test)]

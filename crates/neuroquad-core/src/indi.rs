@@ -64,6 +64,8 @@ use crate::math::{clamp, sat};
 use crate::measurements::Measurements;
 use crate::mixer;
 use crate::model::rotation_body_to_inertial;
+use crate::opt;
+use crate::options::{Bounds, OptionDef};
 use crate::params::Params;
 use crate::reference::RefWindow;
 use crate::se3::{desired_attitude, vee};
@@ -133,6 +135,50 @@ impl Default for IndiDesign {
 }
 
 pub use crate::incremental::LowPass;
+
+/// Every option of `indi` (`[controller.indi]`), declared once.
+pub const OPTIONS: [OptionDef<IndiDesign>; 14] = [
+    opt!("pos_wn_rad_s", "rad/s", Real, Bounds::above(0.0, 1000.0),
+        "Natural frequency of the position loop.", |c| c.pos_wn),
+    opt!("pos_zeta", "", Real, Bounds::above(0.0, 10.0),
+        "Damping ratio of the position loop.", |c| c.pos_zeta),
+    opt!("pos_wi_rad_s", "rad/s", Real, Bounds::closed(0.0, 1000.0),
+        "Integrator rate (`ki = pos_wi pos_wn^2`; 0: no integrator).", |c| c.pos_wi),
+    opt!("position_error_limit_m", "m", Real, Bounds::above(0.0, 1000.0),
+        "Largest position error the proportional term acts on.", |c| c.position_error_limit),
+    opt!("integral_accel_limit_m_s2", "m/s^2", Real, Bounds::above(0.0, 1000.0),
+        "The integrator's clamp per axis.", |c| c.integral_accel_limit),
+    opt!("att_wn_rad_s", "rad/s", Real, Bounds::above(0.0, 1000.0),
+        "Natural frequency of the roll and pitch attitude loop.", |c| c.att_wn),
+    opt!("att_zeta", "", Real, Bounds::above(0.0, 10.0),
+        "Damping ratio of the attitude loops.", |c| c.att_zeta),
+    opt!("yaw_wn_rad_s", "rad/s", Real, Bounds::above(0.0, 1000.0),
+        "Natural frequency of the yaw loop.", |c| c.yaw_wn),
+    opt!("attitude_rate_limit_rad_s", "rad/s", Real, Bounds::above(0.0, 1000.0),
+        "Largest body rate the attitude error asks for.", |c| c.attitude_rate_limit),
+    opt!("filter_hz", "Hz", Real, Bounds::above(0.0, 1000.0),
+        "Cut-off of the low-pass on measurement and command (below the control rate's Nyquist frequency).",
+        |c| c.filter_hz),
+    opt!("lag_inversion", "", Real, Bounds::closed(0.0, 1.0),
+        "Share of the one-period inversion of the believed rotor lag.", |c| c.lag_inversion),
+    opt!("delay_predictor", Flag, needs [],
+        "Run the outer and attitude laws on the state predicted over the believed delay.",
+        |c| c.delay_predictor),
+    OptionDef {
+        key: "max_tilt_deg",
+        unit: "deg",
+        kind: crate::options::Kind::Real,
+        len: 1,
+        axes: ["", "", ""],
+        range: Bounds::above(0.0, 85.0),
+        doc: "Largest commanded tilt.",
+        needs: &[],
+        get: |c, _| c.max_tilt.to_degrees(),
+        set: |c, _, v| c.max_tilt = v.to_radians(),
+    },
+    opt!("min_lift_fraction", "", Real, Bounds::open(0.0, 1.0),
+        "Lift floor as a fraction of `m g`.", |c| c.min_lift_fraction),
+];
 
 /// The telemetry of [`Indi`] (prefix `indi_`): `dist_x/y/z` (the measured disturbance force
 /// `d`, N, inertial); `alpha_1..3` (the filtered angular acceleration, rad/s^2); `imu` (1 when
@@ -453,22 +499,8 @@ impl Controller for Indi {
         telemetry::read(self, &TABLE, out)
     }
 
-    fn visit_params(&self, visit: &mut dyn FnMut(&'static str, f64)) {
-        let d = &self.design;
-        visit("pos_wn_rad_s", d.pos_wn);
-        visit("pos_zeta", d.pos_zeta);
-        visit("pos_wi_rad_s", d.pos_wi);
-        visit("position_error_limit_m", d.position_error_limit);
-        visit("integral_accel_limit_m_s2", d.integral_accel_limit);
-        visit("att_wn_rad_s", d.att_wn);
-        visit("att_zeta", d.att_zeta);
-        visit("yaw_wn_rad_s", d.yaw_wn);
-        visit("attitude_rate_limit_rad_s", d.attitude_rate_limit);
-        visit("filter_hz", d.filter_hz);
-        visit("lag_inversion", d.lag_inversion);
-        visit("delay_predictor", d.delay_predictor as u8 as f64);
-        visit("max_tilt_rad", d.max_tilt);
-        visit("min_lift_fraction", d.min_lift_fraction);
+    fn visit_params(&self, visit: &mut dyn FnMut(&str, f64)) {
+        crate::options::visit_values(&OPTIONS, &self.design, visit);
         let b = self.actuators.belief();
         visit("model_time_constant_s", b.time_constant_s);
         visit("model_delay_steps", b.delay_steps as f64);

@@ -39,6 +39,7 @@ pub mod measurements;
 pub mod mixer;
 pub mod model;
 pub mod neural;
+pub mod options;
 pub mod params;
 pub mod rate;
 pub mod reference;

@@ -32,11 +32,13 @@ use nalgebra::Vector3;
 /// The most harmonics the learner carries.
 pub const MAX_HARMONICS: usize = 4;
 
-/// How the repetitive learner is set up (`[controller.neural_smc.repeat]`,
-/// `[controller.se3_tuned.repeat]`).
+/// How the lap learner is set up (`[controller.neural_smc.lap_learner]`,
+/// `[controller.se3_tuned.lap_learner]`; its rows are [`lap_learner_options!`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RepetitiveConfig {
-    /// The lap's period `P`, s; `0` turns the learner off.
+    /// Learn the lap's repeating error.
+    pub enabled: bool,
+    /// The lap's period `P`, s, > 0 (read when `enabled`).
     pub period_s: f64,
     /// Harmonics `H` of the lap frequency learned, 1..=[`MAX_HARMONICS`].
     pub harmonics: u32,
@@ -56,27 +58,44 @@ impl RepetitiveConfig {
     /// Off, with the measured defaults for when a period is set (`docs/src/design/lap-learner.md`;
     /// measured in `docs/src/results/real-vehicle.md`): three harmonics, two laps, no assumed lag.
     pub const OFF: RepetitiveConfig = RepetitiveConfig {
+        enabled: false,
         period_s: 0.0,
         harmonics: 3,
         laps: 2.0,
         lag_s: 0.0,
     };
 
-    /// Report the settings as `repeat_*` parameters, when the learner is on (a run's
-    /// `summary.json` then records them).
-    pub fn visit(&self, visit: &mut dyn FnMut(&'static str, f64)) {
-        if self.is_on() {
-            visit("repeat_period_s", self.period_s);
-            visit("repeat_harmonics", self.harmonics as f64);
-            visit("repeat_laps", self.laps);
-            visit("repeat_lag_s", self.lag_s);
-        }
-    }
-
     /// True when the learner runs.
     pub fn is_on(&self) -> bool {
-        self.period_s > 0.0
+        self.enabled && self.period_s > 0.0
     }
+}
+
+/// The lap learner's rows of a controller's option table (`[... .lap_learner]`), for a
+/// configuration type with a `repeat: RepetitiveConfig` field: an array of five
+/// [`crate::options::OptionDef`]s.
+#[macro_export]
+macro_rules! lap_learner_options {
+    () => {
+        [
+            $crate::opt!("lap_learner.enabled", Flag, needs [],
+                "Learn the position error that repeats every lap of a periodic path (a Fourier series in the lap's phase) and shift the reference by it.",
+                |c| c.repeat.enabled),
+            $crate::opt!("lap_learner.period_s", "s", Real, $crate::options::Bounds::above(0.0, 1e4),
+                "The lap's period: a whole number of the path's laps.",
+                |c| c.repeat.period_s),
+            $crate::opt!("lap_learner.harmonics", "", Count,
+                $crate::options::Bounds::closed(1.0, $crate::repetitive::MAX_HARMONICS as f64),
+                "Harmonics of the lap frequency learned.",
+                |c| c.repeat.harmonics),
+            $crate::opt!("lap_learner.laps", "laps", Real, $crate::options::Bounds::above(0.0, 1e6),
+                "Learning time constant, in laps.",
+                |c| c.repeat.laps),
+            $crate::opt!("lap_learner.lag_s", "s", Real, $crate::options::Bounds::closed(0.0, 100.0),
+                "The closed-loop lag the learning gradient assumes.",
+                |c| c.repeat.lag_s),
+        ]
+    };
 }
 
 /// The learner's state: the Fourier coefficients and the step count.
@@ -218,6 +237,7 @@ mod tests {
         let n = (period / ts) as usize;
         let mut rep = Repetitive::new(
             RepetitiveConfig {
+                enabled: true,
                 period_s: period,
                 harmonics: 3,
                 laps,
@@ -287,6 +307,7 @@ mod tests {
         let ts = 0.02;
         let mut rep = Repetitive::new(
             RepetitiveConfig {
+                enabled: true,
                 period_s: 2.0,
                 harmonics: 2,
                 ..RepetitiveConfig::default()
@@ -320,6 +341,7 @@ mod tests {
         let ts = 0.02;
         let mut rep = Repetitive::new(
             RepetitiveConfig {
+                enabled: true,
                 period_s: 3.6,
                 laps: 1e-3,
                 lag_s: 1e300,

@@ -54,6 +54,7 @@ use crate::controller::{check_inputs, Command, ControlError, Controller};
 use crate::math::{clamp, sat, sin_cos};
 use crate::mixer;
 use crate::model::rotation_body_to_inertial;
+use crate::options::OptionDef;
 use crate::params::Params;
 use crate::reference::RefWindow;
 use crate::state::{State, Thrusts, Wrench};
@@ -141,7 +142,7 @@ pub struct Se3Gains {
 impl Se3Gains {
     /// Report every gain by its `summary.json` name (`kx_x`, ..., `min_lift_n`): the one list
     /// both SE(3) controllers' `visit_params` use.
-    pub fn visit(&self, visit: &mut dyn FnMut(&'static str, f64)) {
+    pub fn visit(&self, visit: &mut dyn FnMut(&str, f64)) {
         const KX: [&str; 3] = ["kx_x", "kx_y", "kx_z"];
         const KV: [&str; 3] = ["kv_x", "kv_y", "kv_z"];
         const KI: [&str; 3] = ["ki_x", "ki_y", "ki_z"];
@@ -515,21 +516,57 @@ impl Controller for Se3Controller {
         telemetry::read(self, &TABLE, out)
     }
 
-    fn visit_params(&self, visit: &mut dyn FnMut(&'static str, f64)) {
-        self.gains.visit(visit);
-        if let Some(d) = &self.design {
-            visit("design_pos_wn_rad_s", d.pos_wn);
-            visit("design_pos_zeta", d.pos_zeta);
-            visit("design_pos_wi_rad_s", d.pos_wi);
-            visit("design_att_wn_rad_s", d.att_wn);
-            visit("design_att_zeta", d.att_zeta);
-            visit("design_max_tilt_rad", d.max_tilt);
-            visit("design_integral_error_limit_m", d.integral_error_limit);
-            visit("design_integral_force_fraction", d.integral_force_fraction);
-            visit("design_min_lift_fraction", d.min_lift_fraction);
+    fn visit_params(&self, visit: &mut dyn FnMut(&str, f64)) {
+        match &self.design {
+            // The design's rows report the integrator's input limit under the same name.
+            Some(d) => {
+                self.gains.visit(&mut |name, v| {
+                    if name != "integral_error_limit_m" {
+                        visit(name, v)
+                    }
+                });
+                crate::options::visit_values(&OPTIONS, d, visit);
+            }
+            None => self.gains.visit(visit),
         }
     }
 }
+
+/// The pole-target rows of an [`Se3Design`] reached by `|c| path` (`c` for `se3`, `c.poles`
+/// for `se3-tuned`): the keys `pos_wn_rad_s` ... `min_lift_fraction`.
+#[macro_export]
+macro_rules! se3_pole_options {
+    (|$c:ident| $($f:tt)+) => {
+        [
+            $crate::opt!("pos_wn_rad_s", "rad/s", Real, $crate::options::Bounds::above(0.0, 100.0),
+                "Natural frequency of the position loop.", |$c| $($f)+.pos_wn),
+            $crate::opt!("pos_zeta", "", Real, $crate::options::Bounds::above(0.0, 10.0),
+                "Damping ratio of the position loop.", |$c| $($f)+.pos_zeta),
+            $crate::opt!("pos_wi_rad_s", "rad/s", Real, $crate::options::Bounds::closed(0.0, 100.0),
+                "Real pole of the position integrator (0: no integrator).", |$c| $($f)+.pos_wi),
+            $crate::opt!("att_wn_rad_s", "rad/s", Real, $crate::options::Bounds::above(0.0, 1000.0),
+                "Natural frequency of the attitude loop (the loop sampled at Ts must stay stable).", |$c| $($f)+.att_wn),
+            $crate::opt!("att_zeta", "", Real, $crate::options::Bounds::above(0.0, 10.0),
+                "Damping ratio of the attitude loop.", |$c| $($f)+.att_zeta),
+            $crate::options::OptionDef {
+                key: "max_tilt_deg", unit: "deg", kind: $crate::options::Kind::Real, len: 1,
+                axes: ["", "", ""], range: $crate::options::Bounds::open(0.0, 90.0),
+                doc: "Largest commanded tilt of the thrust vector.", needs: &[],
+                get: |$c, _| $($f)+.max_tilt.to_degrees(),
+                set: |$c, _, v| $($f)+.max_tilt = v.to_radians(),
+            },
+            $crate::opt!("integral_error_limit_m", "m", Real, $crate::options::Bounds::closed(0.0, 100.0),
+                "Integrator input limit.", |$c| $($f)+.integral_error_limit),
+            $crate::opt!("integral_force_fraction", "", Real, $crate::options::Bounds::closed(0.0, 10.0),
+                "Integrator output limit as a fraction of `m g`.", |$c| $($f)+.integral_force_fraction),
+            $crate::opt!("min_lift_fraction", "", Real, $crate::options::Bounds::open(0.0, 1.0),
+                "Lift floor as a fraction of `m g`.", |$c| $($f)+.min_lift_fraction),
+        ]
+    };
+}
+
+/// The options of `se3` (`[controller.se3]`): its design targets, declared once.
+pub const OPTIONS: [OptionDef<Se3Design>; 9] = se3_pole_options!(|c| c);
 
 #[cfg(test)]
 mod tests {

@@ -46,7 +46,25 @@ void nq_panic_handler(void);
 // against the core's declared ranges (`ts` in [1e-4, 1] s, mass at least 1 g, inertia at least
 // 1e-7 kg m^2). A C program migrates by rebuilding against the new header; a configuration it
 // fills from `nq_controller_config_default` and then sets its fields by name needs no change.
-#define NQ_ABI_VERSION 5
+// 6: the `neural_smc` section holds its options by name: `NqNeuralSmcConfig` is `actuator`,
+// `initial_weights` and `values` (in the order of the core's option table, which is not part
+// of the ABI), set and read with `nq_neural_smc_set(&cfg.neural_smc, key, value)` and
+// `nq_neural_smc_get` by the keys of a scenario's `[controller.neural_smc]` table; a new
+// option of the core changes neither the layout nor the header. `NqStructure`, `NqAngleLaw`,
+// `NqBlockGains`, `NqEkfConfig` and `NqSpeedEkfConfig` are gone; the rate bound `v_rate_max`
+// is removed. Every option is checked against the one declared range the simulator checks
+// (`beta` at most 100, `disturbance_tau_s` at most 100 s, ...), a feature's keys only while
+// it is on, and a feature on without what it needs is refused naming its `enabled` field.
+// `NqRepetitiveConfig` gained `enabled` (the lap learner runs with `enabled = 1` and a
+// period > 0). A C program migrates by replacing each field assignment with a call:
+// `cfg.neural_smc.gains.k1[2] = 0.8` becomes `nq_neural_smc_set(&cfg.neural_smc, "k1[2]", 0.8)`,
+// `cfg.neural_smc.lag_compensation = 1` becomes
+// `nq_neural_smc_set(&cfg.neural_smc, "lag_compensation.enabled", 1)`,
+// `lag_inversion_share` is `"lag_compensation.share"`, `ekf.q` is `"rate_training.q"`,
+// `ekf_velocity.*` is `"velocity_training.*"`, `ekf_speed.*` is `"speed_terms.*"`,
+// `tilt_max_rad` is `"tilt_max_deg"` (in degrees), `repeat.*` is `"lap_learner.*"`
+// (the book's reference page of the controller options lists every key).
+#define NQ_ABI_VERSION 6
 
 // The most telemetry signals any controller exposes (`nq_controller_signal_count` is at most
 // this; checked at compile time).
@@ -56,6 +74,10 @@ void nq_panic_handler(void);
 // hold (the core's `neural::MAX_DELAY_STEPS`, the simulator's limit of
 // `[controller.model] delay_steps` too; `se3-tuned`'s predictor covers `NQ_MAX_DELAY_STEPS`).
 #define NQ_NEURAL_SMC_MAX_DELAY_STEPS 32
+
+// The number of option values `NqNeuralSmcConfig::values` holds (room for the options the
+// core adds without a change of layout; checked at compile time).
+#define NQ_NEURAL_SMC_VALUES 96
 
 // The most harmonics `NqRepetitiveConfig::harmonics` may ask for (the core's
 // `repetitive::MAX_HARMONICS`).
@@ -197,44 +219,6 @@ typedef uint32_t NqControllerKind;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
-// The RHONN rate-neuron structure (`NqNeuralSmcConfig::structure`).
-enum NqStructure
-#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
-  : uint32_t
-#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
- {
-    // Eq. (6) as printed: the rate neurons carry no x_{4..6,k} term.
-    NQ_STRUCTURE_LITERAL = 0,
-    // The rate neurons also carry x_{4..6,k} with a unit weight (the default).
-    NQ_STRUCTURE_RATE_CARRY = 1,
-};
-#ifndef __cplusplus
-#if __STDC_VERSION__ >= 202311L
-typedef enum NqStructure NqStructure;
-#else
-typedef uint32_t NqStructure;
-#endif // __STDC_VERSION__ >= 202311L
-#endif // __cplusplus
-
-// The roll/pitch reference law (`NqNeuralSmcConfig::angle_law`).
-enum NqAngleLaw
-#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
-  : uint32_t
-#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
- {
-    // Block D's rows solved at step k and held one step (the simple law).
-    NQ_ANGLE_LAW_HELD_ONE_STEP = 0,
-    // Reference-acceleration feed-forward over the look-ahead window (the default).
-    NQ_ANGLE_LAW_LOOK_AHEAD = 1,
-};
-#ifndef __cplusplus
-#if __STDC_VERSION__ >= 202311L
-typedef enum NqAngleLaw NqAngleLaw;
-#else
-typedef uint32_t NqAngleLaw;
-#endif // __STDC_VERSION__ >= 202311L
-#endif // __cplusplus
-
 #if defined(NQ_FEATURE_SIM)
 // How `nq_sim_new` reads its `scenario` argument.
 enum NqScenarioSource
@@ -309,6 +293,41 @@ typedef struct NqEstimator NqEstimator;
 typedef struct NqSim NqSim;
 #endif
 
+// What a controller believes about the path from its output to the rotors (the core's
+// `ActuatorBelief` for `se3-tuned`, `ActuatorModel` for the `neural_smc` family; the
+// simulator's `[controller.model]` `actuator_time_constant_s` and `delay_steps`). The truth
+// may differ: this is the controller's model.
+typedef struct NqActuatorBelief {
+    // Time constant of the first-order rotor lag, s, finite and >= 0 (0: the rotors follow
+    // at once).
+    double time_constant_s;
+    // Whole control periods between the controller's output and the motors, at most
+    // `NQ_MAX_DELAY_STEPS` (`se3_tuned.belief`) or `NQ_NEURAL_SMC_MAX_DELAY_STEPS`
+    // (`neural_smc.actuator`).
+    uint32_t delay_steps;
+} NqActuatorBelief;
+
+// The `neural_smc` family (`neural-smc`, `neural-smc-literal`, `nominal-smc`,
+// `neural-smc-vehicle`). Set and read the options with `nq_neural_smc_set` /
+// `nq_neural_smc_get` by their scenario keys (the book's reference page of the controller
+// options lists them with unit, range and default); start from
+// `nq_controller_config_default(kind, ...)`, which holds the kind's preset.
+typedef struct NqNeuralSmcConfig {
+    // What the controller believes about its actuators (the simulator's
+    // `[controller.model]`): rotor time constant, s, finite and >= 0, and transport delay,
+    // control periods, at most `NQ_NEURAL_SMC_MAX_DELAY_STEPS`. Read only by the features
+    // that model the actuators (`delay_compensation`, `lag_compensation`,
+    // `train_on_delivered`).
+    struct NqActuatorBelief actuator;
+    // Initial adapted weights [w41, w42, w51, w52, w61, w62, w10_5, w11_5, w12_5]. The
+    // simulator draws them uniformly on [0, 1] from the run's seed (ChaCha8); the default is
+    // 0.5 each. `nq_sim_controller_setup` gives the ones a Rust run of a scenario uses.
+    double initial_weights[9];
+    // The options' values, in the order of the core's table (flags 0 or 1, a choice its
+    // index): use `nq_neural_smc_set` / `nq_neural_smc_get`, not positions.
+    double values[NQ_NEURAL_SMC_VALUES];
+} NqNeuralSmcConfig;
+
 // The vehicle's nominal parameters (Table II; `nq_params_default` gives the Qball-X4), SI.
 // `ts` is the control period: the controller is stepped once per `ts` by the caller.
 typedef struct NqParams {
@@ -329,169 +348,6 @@ typedef struct NqParams {
     // Control period Ts, s.
     double ts;
 } NqParams;
-
-// The Schur gains of the block transformation (`BlockGains`), each strictly in (0, 1).
-typedef struct NqBlockGains {
-    // K1, attitude error contraction per step, [roll, pitch, yaw].
-    double k1[3];
-    // K2, position error contraction per step, [x, y, z].
-    double k2[3];
-    // k3, horizontal velocity error contraction per step of the tilt law.
-    double k3;
-} NqBlockGains;
-
-// Decoupled-EKF tuning of one neuron group (`EkfConfig`).
-typedef struct NqEkfConfig {
-    // Learning rate eta, > 0.
-    double eta;
-    // Initial covariance P0 = p0 I, in [p_min, p_max].
-    double p0;
-    // Process noise Q = q I, >= 0.
-    double q;
-    // Measurement noise R, > 0.
-    double r;
-    // Floor on the eigenvalues of P, > 0.
-    double p_min;
-    // Ceiling on the eigenvalues of P, >= p_min.
-    double p_max;
-} NqEkfConfig;
-
-// The speed terms' weights in the velocity neurons' joint EKF (`SpeedEkfConfig`; R, eta
-// and the eigenvalue bounds are `ekf_velocity`'s). Read only with `speed_terms` 1.
-typedef struct NqSpeedEkfConfig {
-    // Initial variance of each speed-term weight, > 0.
-    double p0;
-    // Random-walk variance per step of each speed-term weight, >= 0.
-    double q;
-} NqSpeedEkfConfig;
-
-// What a controller believes about the path from its output to the rotors (the core's
-// `ActuatorBelief` for `se3-tuned`, `ActuatorModel` for the `neural_smc` family; the
-// simulator's `[controller.model]` `actuator_time_constant_s` and `delay_steps`). The truth
-// may differ: this is the controller's model.
-typedef struct NqActuatorBelief {
-    // Time constant of the first-order rotor lag, s, finite and >= 0 (0: the rotors follow
-    // at once).
-    double time_constant_s;
-    // Whole control periods between the controller's output and the motors, at most
-    // `NQ_MAX_DELAY_STEPS` (`se3_tuned.belief`) or `NQ_NEURAL_SMC_MAX_DELAY_STEPS`
-    // (`neural_smc.actuator`).
-    uint32_t delay_steps;
-} NqActuatorBelief;
-
-// The lap-periodic learner (`RepetitiveConfig`, `NqNeuralSmcConfig::repeat`): the position
-// error that repeats every lap, learned as a Fourier series and removed from the reference
-// the law tracks.
-typedef struct NqRepetitiveConfig {
-    // The lap's period, s, finite and >= 0 (0: off).
-    double period_s;
-    // Learning time constant in laps, > 0.
-    double laps;
-    // The closed-loop lag the learning gradient assumes, s, finite and >= 0.
-    double lag_s;
-    // Harmonics of the lap frequency learned, 1..=`NQ_REPEAT_MAX_HARMONICS`.
-    uint32_t harmonics;
-} NqRepetitiveConfig;
-
-// The `neural_smc` family (`neural-smc`, `neural-smc-literal`, `nominal-smc`,
-// `neural-smc-vehicle`): the core's `NeuralSmcConfig`, field for field (see its documentation
-// for each meaning). The fields from `ekf_speed` on are the options beyond the paper: all off
-// (the paper's law) in every kind's default but `neural-smc-vehicle`'s.
-typedef struct NqNeuralSmcConfig {
-    // An `NqStructure` value.
-    uint32_t structure;
-    // An `NqAngleLaw` value.
-    uint32_t angle_law;
-    // K1, K2, k3.
-    struct NqBlockGains gains;
-    // EKF of the rate neurons x4..x6.
-    struct NqEkfConfig ekf;
-    // EKF of the velocity neurons x10..x12.
-    struct NqEkfConfig ekf_velocity;
-    // Low-pass time constant of the learned velocity terms the law uses, s, >= 0 (0: none).
-    double disturbance_tau_s;
-    // Sigmoid slope beta of the high-order terms, > 0.
-    double beta;
-    // Largest roll or pitch reference, rad, in (0, pi/2).
-    double tilt_max_rad;
-    // Share of the rotational sliding mode's budget the tilt references may use, > 0
-    // (+infinity turns the shaping off).
-    double tilt_accel_share;
-    // Moment budget tau_max of the rotational sliding mode, N m, > 0.
-    double tau_max_nm;
-    // Initial adapted weights [w41, w42, w51, w52, w61, w62, w10_5, w11_5, w12_5]. The
-    // simulator draws them uniformly on [0, 1] from the run's seed (ChaCha8); the default is
-    // 0.5 each. `nq_sim_controller_setup` gives the ones a Rust run of a scenario uses.
-    double initial_weights[9];
-    // P0 and Q of the speed terms' weights (with `speed_terms`).
-    struct NqSpeedEkfConfig ekf_speed;
-    // What the controller believes about its actuators (the simulator's
-    // `[controller.model]`): rotor time constant, s, finite and >= 0, and transport delay,
-    // control periods, at most `NQ_NEURAL_SMC_MAX_DELAY_STEPS`. Read only by the vehicle
-    // options (`delay_compensation`, `lag_compensation`, `train_on_delivered`).
-    struct NqActuatorBelief actuator;
-    // Share in [0, 1] of the end-of-period inverse of the believed lag that
-    // `lag_compensation` commands (1: the full inverse; 0: the law's request itself).
-    double lag_inversion_share;
-    // Reaching law of the rotational sliding mode, S1 contracted by this per step, each in
-    // [0, 1) [roll, pitch, yaw] (0: the paper's one-step reach).
-    double reaching_rot[3];
-    // Reaching law of the climb rate, in [0, 1) (0: the paper's one-step reach).
-    double reaching_climb;
-    // Gain L of the body-rate observer the law reads, in (0, 1] (1: the measured rates, the
-    // paper).
-    double rate_observer_gain;
-    // Largest change per step of v1 (norm, rad/s) and v2 (m/s), each > 0 (+infinity: no
-    // bound, the paper).
-    double v_rate_max[2];
-    // The lap-periodic learner (off at `period_s = 0`).
-    struct NqRepetitiveConfig repeat;
-    // Control steps at the start during which the law uses the nominal drift.
-    uint32_t warmup_steps;
-    // 1: the tilt limit applies to the total tilt (cone); 0: per axis.
-    uint8_t tilt_cone;
-    // 1: train the weights on-line; 0: frozen at `initial_weights`.
-    uint8_t learning;
-    // 1: zero-order-hold correction of block C's velocity references.
-    uint8_t zoh_correction;
-    // 1: the velocity neurons carry the speed terms Ts |v| v_i and Ts v_i (drag, flapping).
-    uint8_t speed_terms;
-    // 1: shape the tilt references relative to their targets' own motion.
-    uint8_t shape_moving_target;
-    // 1: run the law at the state `actuator.delay_steps` periods ahead, predicted with the
-    // commands in flight.
-    uint8_t delay_compensation;
-    // 1: command what moves the believed lag's delivered thrust towards the law's request
-    // (`lag_inversion_share` of the inverse).
-    uint8_t lag_compensation;
-    // 1: train the identifier on the mean thrust the believed actuators delivered over the
-    // last period instead of the command sent.
-    uint8_t train_on_delivered;
-    // 1: identify the actuators on-line among the candidates `actuator` x {1/r, 1, r} in
-    // time constant and {-1, 0, +1} periods of delay, and compensate with the one that
-    // explains the measured body rates best (needs a vehicle option on to act).
-    uint8_t actuator_id;
-    // Ratio r between neighbouring candidate time constants of `actuator_id`, in [1.05, 4].
-    double actuator_id_tau_ratio;
-    // Forgetting window of `actuator_id`'s costs, s, in [0.1, 100].
-    double actuator_id_window_s;
-    // 1: the velocity disturbance the law rejects is the IMU's mean specific force less the
-    // believed delivered thrust, its mean moved to the identifier's (needs
-    // `train_on_delivered`; the C ABI's step passes no IMU samples yet, so the law then uses
-    // the learned terms as with 0).
-    uint8_t imu_disturbance;
-    // Time constant of the low-pass that moves the measured disturbance's mean to the
-    // identifier's, s, in (0, 100].
-    double imu_disturbance_blend_s;
-    // 1: the rotational sliding mode asks for an increment on the IMU's filtered angular
-    // acceleration, the disturbance moment measured instead of modelled (needs
-    // `train_on_delivered`; without IMU samples, as the C ABI's step passes today, the law
-    // uses the identifier's drift as with 0).
-    uint8_t incremental_moments;
-    // Cut-off of the filter on gyro and believed moment of `incremental_moments`, Hz, in
-    // (0, 1000].
-    double incremental_filter_hz;
-} NqNeuralSmcConfig;
 
 // Design targets of the SE(3) baseline (`Se3Design`); gains follow by pole placement.
 typedef struct NqSe3Design {
@@ -547,6 +403,22 @@ typedef struct NqSe3Config {
     // 0: derive the gains from `design`; 1: use `gains`.
     uint8_t explicit_gains;
 } NqSe3Config;
+
+// The lap-periodic learner (`RepetitiveConfig`, `NqNeuralSmcConfig::repeat`): the position
+// error that repeats every lap, learned as a Fourier series and removed from the reference
+// the law tracks.
+typedef struct NqRepetitiveConfig {
+    // The lap's period, s, in (0, 1e4] (read with `enabled`).
+    double period_s;
+    // Learning time constant in laps, > 0.
+    double laps;
+    // The closed-loop lag the learning gradient assumes, s, finite and >= 0.
+    double lag_s;
+    // Harmonics of the lap frequency learned, 1..=`NQ_REPEAT_MAX_HARMONICS`.
+    uint32_t harmonics;
+    // 1: the learner runs; 0: off.
+    uint8_t enabled;
+} NqRepetitiveConfig;
 
 // The design of `se3-tuned` (`Se3TunedDesign`; see its documentation for each meaning).
 typedef struct NqSe3TunedDesign {
@@ -922,6 +794,27 @@ uint32_t nq_abi_version(void);
 // Defined by the flight software (feature `panic-extern`); must not return.
 extern void nq_panic_handler(void);
 #endif
+
+// Set the option `key` of `config` (its `[controller.neural_smc]` key: `"k1"` sets all three
+// elements, `"k1[2]"` one; a flag is 0 or 1, a choice its index: `structure` 0 literal, 1
+// rate-carry; `angle_law` 0 held-one-step, 1 look-ahead) to `value`, checked against the
+// option's range.
+//
+// Statuses: `NULL_POINTER`, `INVALID_CONFIG` (an unknown key, or a value out of range;
+// nothing is changed).
+//
+// # Safety
+// `config` must be NULL or writable, `key` NULL or a NUL-terminated string.
+NqStatus nq_neural_smc_set(struct NqNeuralSmcConfig *config, const char *key, double value);
+
+// Read the option `key` of `config` into `*out` (`"k1"` reads element 0).
+//
+// Statuses: `NULL_POINTER`, `INVALID_CONFIG` (an unknown key).
+//
+// # Safety
+// `config` must be NULL or readable, `key` NULL or a NUL-terminated string, `out` NULL or
+// writable.
+NqStatus nq_neural_smc_get(const struct NqNeuralSmcConfig *config, const char *key, double *out);
 
 // Bytes of memory a controller context needs (any kind). At most
 // `NQ_CONTROLLER_CONTEXT_MAX`.

@@ -1,9 +1,8 @@
-//! Controller configuration as C structs: one section per controller family, mirroring the
-//! core's configuration types field for field (`NeuralSmcConfig` with its `BlockGains`,
-//! `EkfConfig`s, `SpeedEkfConfig` and `ActuatorModel` in [`neural_smc`]; `Se3Design` and
-//! `Se3Gains` here; `Se3TunedDesign` and `ActuatorBelief` in [`se3_tuned`]), with lossless
-//! conversions both ways and the checks a C caller's numbers go through before a controller
-//! is built.
+//! Controller configuration as C structs: one section per controller family (the
+//! `neural_smc` family's options by name over the core's table of them, [`neural_smc`];
+//! `Se3Design` and `Se3Gains` here; `Se3TunedDesign` and `ActuatorBelief` in [`se3_tuned`],
+//! field for field), with lossless conversions both ways and the checks a C caller's numbers
+//! go through before a controller is built: the core's declared option rows.
 //!
 //! A [`NqControllerConfig`] holds every family's section; the controller kind decides which one
 //! is used (the others are ignored). `nq_controller_config_default(kind, &cfg)` fills all of them
@@ -47,27 +46,12 @@ macro_rules! design_fields {
     };
 }
 
-/// The field paths of a `repeat` section under `$prefix` (for `repetitive::validate`).
-macro_rules! repeat_fields {
-    ($prefix:literal) => {
-        [
-            c_path!($prefix, "period_s"),
-            c_path!($prefix, "laps"),
-            c_path!($prefix, "lag_s"),
-            c_path!($prefix, "harmonics"),
-        ]
-    };
-}
-
 pub mod neural_smc;
 pub mod repetitive;
 pub mod se3_tuned;
 
 pub(crate) use neural_smc::validate_neural;
-pub use neural_smc::{
-    NqAngleLaw, NqBlockGains, NqEkfConfig, NqNeuralSmcConfig, NqSpeedEkfConfig, NqStructure,
-    NQ_NEURAL_SMC_MAX_DELAY_STEPS,
-};
+pub use neural_smc::{NqNeuralSmcConfig, NQ_NEURAL_SMC_MAX_DELAY_STEPS, NQ_NEURAL_SMC_VALUES};
 pub use repetitive::{NqRepetitiveConfig, NQ_REPEAT_MAX_HARMONICS};
 pub use se3_tuned::{NqActuatorBelief, NqSe3TunedConfig, NqSe3TunedDesign, NQ_MAX_DELAY_STEPS};
 
@@ -320,21 +304,15 @@ pub(crate) fn validate_params(p: &Params) -> Result<(), Invalid> {
     })
 }
 
-/// Check SE(3) design targets (the ranges of the simulator's `[controller.se3]` table), naming
-/// the field by `names` (`design_fields!(prefix)`).
+/// Check SE(3) design targets against the core's rows of `se3`'s options (the ranges of the
+/// simulator's `[controller.se3]` table), naming the field by `names`
+/// (`design_fields!(prefix)`, in the rows' order).
 pub(crate) fn validate_design(d: &NqSe3Design, names: &[&'static CStr; 9]) -> Result<(), Invalid> {
-    positive(d.pos_wn, names[0])?;
-    positive(d.pos_zeta, names[1])?;
-    non_negative(d.pos_wi, names[2])?;
-    positive(d.att_wn, names[3])?;
-    positive(d.att_zeta, names[4])?;
-    tilt(d.max_tilt, names[5])?;
-    non_negative(d.integral_error_limit, names[6])?;
-    non_negative(d.integral_force_fraction, names[7])?;
-    if !(d.min_lift_fraction > 0.0 && d.min_lift_fraction < 1.0) {
-        return Err(bad(names[8]));
-    }
-    Ok(())
+    let rows = &neuroquad_core::se3::OPTIONS;
+    neuroquad_core::options::check_all(rows, &Se3Design::from(*d)).map_err(|e| {
+        let i = rows.iter().position(|r| r.key == e.key).unwrap_or(0);
+        bad(names[i])
+    })
 }
 
 /// Check the `se3` section: the design's ranges (those of the simulator's `[controller.se3]`

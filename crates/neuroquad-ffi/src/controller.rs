@@ -82,7 +82,7 @@ impl Context for ControllerContext {
     // `NqNeuralSmcConfig` gained `repeat` and
     // `actuator_id`, `NqSe3TunedDesign` `repeat`; ABI 3: the options beyond the paper;
     // version 2: `NqControllerConfig` gained `se3_tuned`).
-    const MAGIC: u64 = 0x4e51_4354_524c_0005;
+    const MAGIC: u64 = 0x4e51_4354_524c_0006;
 }
 
 /// An upper bound of `nq_controller_size()` on every target, for static allocation

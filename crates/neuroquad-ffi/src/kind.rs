@@ -44,11 +44,12 @@
 //! kind built through `nq_sim_controller_setup` flies `circle_wind` or `circle_wind_real`
 //! differently from the simulator's own controller.
 
-use crate::config::{NqControllerConfig, NqStructure};
+use crate::config::NqControllerConfig;
 use crate::controller::Inner;
 use core::ffi::CStr;
 use neuroquad_core::neural::{NeuralSmc, NeuralSmcConfig, NominalSmc};
 use neuroquad_core::params::Params;
+use neuroquad_core::rhonn::Structure;
 use neuroquad_core::se3::{Se3Controller, Se3Gains};
 use neuroquad_core::se3_tuned::Se3Tuned;
 
@@ -153,7 +154,13 @@ pub static KINDS: [KindDef; 6] = [
         name: c"neural-smc-literal",
         family: Family::NeuralSmc,
         // Eq. (6) as printed: the rate neurons carry no x_{4..6,k} term.
-        preset: |c| c.neural_smc.structure = NqStructure::Literal as u32,
+        preset: |c| {
+            c.neural_smc = NeuralSmcConfig {
+                structure: Structure::Literal,
+                ..neural(c)
+            }
+            .into()
+        },
         build: |p, c| Inner::NeuralSmc(NeuralSmc::new(p, neural(c)).named("neural-smc-literal")),
     },
     KindDef {
@@ -163,9 +170,13 @@ pub static KINDS: [KindDef; 6] = [
         // The core's ablation constructor forces these three as well (rate-carry, zero
         // weights, no learning): the preset shows them in the default configuration.
         preset: |c| {
-            c.neural_smc.structure = NqStructure::RateCarry as u32;
-            c.neural_smc.initial_weights = [0.0; 9];
-            c.neural_smc.learning = 0;
+            c.neural_smc = NeuralSmcConfig {
+                structure: Structure::RateCarry,
+                initial_weights: [0.0; 9],
+                learning: false,
+                ..neural(c)
+            }
+            .into()
         },
         build: |p, c| Inner::NeuralSmc(NominalSmc::new(p, neural(c))),
     },

@@ -94,7 +94,25 @@ pub use status::NqStatus;
 /// against the core's declared ranges (`ts` in [1e-4, 1] s, mass at least 1 g, inertia at least
 /// 1e-7 kg m^2). A C program migrates by rebuilding against the new header; a configuration it
 /// fills from `nq_controller_config_default` and then sets its fields by name needs no change.
-pub const NQ_ABI_VERSION: u32 = 5;
+/// 6: the `neural_smc` section holds its options by name: `NqNeuralSmcConfig` is `actuator`,
+/// `initial_weights` and `values` (in the order of the core's option table, which is not part
+/// of the ABI), set and read with `nq_neural_smc_set(&cfg.neural_smc, key, value)` and
+/// `nq_neural_smc_get` by the keys of a scenario's `[controller.neural_smc]` table; a new
+/// option of the core changes neither the layout nor the header. `NqStructure`, `NqAngleLaw`,
+/// `NqBlockGains`, `NqEkfConfig` and `NqSpeedEkfConfig` are gone; the rate bound `v_rate_max`
+/// is removed. Every option is checked against the one declared range the simulator checks
+/// (`beta` at most 100, `disturbance_tau_s` at most 100 s, ...), a feature's keys only while
+/// it is on, and a feature on without what it needs is refused naming its `enabled` field.
+/// `NqRepetitiveConfig` gained `enabled` (the lap learner runs with `enabled = 1` and a
+/// period > 0). A C program migrates by replacing each field assignment with a call:
+/// `cfg.neural_smc.gains.k1[2] = 0.8` becomes `nq_neural_smc_set(&cfg.neural_smc, "k1[2]", 0.8)`,
+/// `cfg.neural_smc.lag_compensation = 1` becomes
+/// `nq_neural_smc_set(&cfg.neural_smc, "lag_compensation.enabled", 1)`,
+/// `lag_inversion_share` is `"lag_compensation.share"`, `ekf.q` is `"rate_training.q"`,
+/// `ekf_velocity.*` is `"velocity_training.*"`, `ekf_speed.*` is `"speed_terms.*"`,
+/// `tilt_max_rad` is `"tilt_max_deg"` (in degrees), `repeat.*` is `"lap_learner.*"`
+/// (the book's reference page of the controller options lists every key).
+pub const NQ_ABI_VERSION: u32 = 6;
 
 /// The most telemetry signals any controller exposes (`nq_controller_signal_count` is at most
 /// this; checked at compile time).

@@ -122,3 +122,16 @@ pub(crate) unsafe fn copy_text(
     }
     Ok(())
 }
+
+/// A NUL-terminated key from C as `&str` (NULL: `NULL_POINTER`; not UTF-8: `INVALID_CONFIG`).
+///
+/// # Safety
+/// `p` must be NULL or a NUL-terminated string that outlives the returned `&str`.
+pub(crate) unsafe fn read_key<'a>(p: *const core::ffi::c_char) -> Result<&'a str, NqStatus> {
+    if p.is_null() {
+        return Err(NqStatus::NullPointer);
+    }
+    core::ffi::CStr::from_ptr(p)
+        .to_str()
+        .map_err(|_| NqStatus::InvalidConfig)
+}

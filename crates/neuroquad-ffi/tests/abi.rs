@@ -8,7 +8,7 @@ use neuroquad_core::neural::NeuralSmc;
 use neuroquad_core::reference::{RefPoint, RefWindow};
 use neuroquad_core::se3_tuned::{ActuatorBelief, Se3Tuned, Se3TunedDesign};
 use neuroquad_core::state::{State, Thrusts};
-use neuroquad_ffi::config::NqControllerConfig;
+use neuroquad_ffi::config::{NqControllerConfig, NqNeuralSmcConfig};
 use neuroquad_ffi::controller::*;
 use neuroquad_ffi::kind::NqControllerKind;
 use neuroquad_ffi::status::nq_status_str;
@@ -367,7 +367,7 @@ fn memory_that_holds_no_context_is_not_stepped() {
     let ctx = init(&mut mem, NqControllerKind::NeuralSmc);
     assert_eq!(unsafe { step(ctx, &x, &r, &a) }.0, NqStatus::Ok);
     let mut c = config(NqControllerKind::NeuralSmc);
-    c.neural_smc.gains.k1[1] = 1.0;
+    c.neural_smc.values[NqNeuralSmcConfig::slot("k1[1]").unwrap()] = 1.0;
     let s = unsafe { nq_controller_init(mem.ptr(), nq_controller_size(), 0, &params(), &c) };
     assert_eq!(s, NqStatus::InvalidConfig);
     assert_eq!(unsafe { step(ctx, &x, &r, &a) }.0, NqStatus::NotInitialised);
@@ -384,47 +384,56 @@ fn invalid_configuration_and_parameters_name_the_c_field() {
     let p = params();
     let mut f = null();
     type Spoil = fn(&mut NqControllerConfig);
-    let cases: [(Spoil, &str); 9] = [
+    let slot = |key: &str| NqNeuralSmcConfig::slot(key).unwrap();
+    let cases: [(&[(&str, f64)], &str); 9] = [
+        (&[("k1[2]", 0.0)], "config.neural_smc.k1[2]"),
+        (&[("k3", f64::NAN)], "config.neural_smc.k3"),
         (
-            |c| c.neural_smc.gains.k1[2] = 0.0,
-            "config.neural_smc.gains.k1[2]",
+            &[("rate_training.p0", 1e9)],
+            "config.neural_smc.rate_training.p0",
+        ),
+        (&[("structure", 2.0)], "config.neural_smc.structure"),
+        (&[("learning", 2.0)], "config.neural_smc.learning"),
+        (&[("tau_max_nm", -1.0)], "config.neural_smc.tau_max_nm"),
+        (
+            &[
+                ("lap_learner.enabled", 1.0),
+                ("lap_learner.period_s", 3.6),
+                ("lap_learner.harmonics", 5.0),
+            ],
+            "config.neural_smc.lap_learner.harmonics",
         ),
         (
-            |c| c.neural_smc.gains.k3 = f64::NAN,
-            "config.neural_smc.gains.k3",
-        ),
-        (|c| c.neural_smc.ekf.p0 = 1e9, "config.neural_smc.ekf.p0"),
-        (
-            |c| c.neural_smc.structure = 2,
-            "config.neural_smc.structure",
-        ),
-        (|c| c.neural_smc.learning = 2, "config.neural_smc.learning"),
-        (
-            |c| c.neural_smc.initial_weights[4] = f64::INFINITY,
-            "config.neural_smc.initial_weights",
+            &[
+                ("lap_learner.enabled", 1.0),
+                ("lap_learner.period_s", f64::NAN),
+            ],
+            "config.neural_smc.lap_learner.period_s",
         ),
         (
-            |c| c.neural_smc.tau_max_nm = -1.0,
-            "config.neural_smc.tau_max_nm",
-        ),
-        (
-            |c| c.neural_smc.repeat.harmonics = 5,
-            "config.neural_smc.repeat.harmonics",
-        ),
-        (
-            |c| c.neural_smc.repeat.period_s = f64::NAN,
-            "config.neural_smc.repeat.period_s",
+            &[("lap_learner.enabled", 1.0)],
+            "config.neural_smc.lap_learner.period_s",
         ),
     ];
     for (spoil, name) in cases {
         let mut c = config(NqControllerKind::NeuralSmc);
-        spoil(&mut c);
+        for (key, v) in spoil {
+            c.neural_smc.values[slot(key)] = *v;
+        }
         let s = unsafe { nq_controller_config_validate(kind, &p, &c, &mut f) };
-        assert_eq!((s, field(f)), (NqStatus::InvalidConfig, name));
+        assert_eq!(s, NqStatus::InvalidConfig, "{name}");
+        assert_eq!(field(f), name);
     }
-    // +infinity turns the tilt shaping off: allowed, as in the simulator's table.
     let mut c = config(NqControllerKind::NeuralSmc);
-    c.neural_smc.tilt_accel_share = f64::INFINITY;
+    c.neural_smc.initial_weights[4] = f64::INFINITY;
+    let s = unsafe { nq_controller_config_validate(kind, &p, &c, &mut f) };
+    assert_eq!(
+        (s, field(f)),
+        (NqStatus::InvalidConfig, "config.neural_smc.initial_weights")
+    );
+    // Off is `enabled = 0`: the tilt shaping off is allowed, as in the simulator's table.
+    let mut c = config(NqControllerKind::NeuralSmc);
+    assert!(c.neural_smc.set("tilt_shaping.enabled", 0.0));
     assert_eq!(
         unsafe { nq_controller_config_validate(kind, &p, &c, &mut f) },
         NqStatus::Ok
@@ -432,7 +441,9 @@ fn invalid_configuration_and_parameters_name_the_c_field() {
     assert!(f.is_null());
     // The kind reads only its own section.
     let mut c = config(NqControllerKind::Se3);
-    c.neural_smc.gains.k1 = [f64::NAN; 3];
+    for i in 0..3 {
+        c.neural_smc.values[slot(&format!("k1[{i}]"))] = f64::NAN;
+    }
     assert_eq!(
         unsafe { nq_controller_config_validate(3, &p, &c, &mut f) },
         NqStatus::Ok
@@ -482,7 +493,11 @@ fn invalid_configuration_and_parameters_name_the_c_field() {
             "config.se3_tuned.design.predictor_integral",
         ),
         (
-            |c| c.se3_tuned.design.repeat.laps = 0.0,
+            |c| {
+                c.se3_tuned.design.repeat.enabled = 1;
+                c.se3_tuned.design.repeat.period_s = 3.6;
+                c.se3_tuned.design.repeat.laps = 0.0;
+            },
             "config.se3_tuned.design.repeat.laps",
         ),
         (

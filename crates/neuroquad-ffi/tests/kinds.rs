@@ -264,15 +264,19 @@ fn every_kind_flies_the_windy_circle_like_the_simulators_controller() {
 
 #[test]
 fn every_kind_flies_the_fast_circle_with_its_lap_learner_like_the_simulators_controller() {
-    // circle_fast turns the neural family's lap learner on (`[controller.neural_smc.repeat]`)
-    // and se3-tuned's through a setting: `repeat` must reach the core through the ABI, and a
+    // circle_fast turns the neural family's lap learner on
+    // (`[controller.neural_smc.lap_learner]`) and se3-tuned's through a setting: the learner
+    // must reach the core through the ABI, and a
     // learner that moved the reference differently would part the flights within a lap.
     for kind in 0..nq_controller_kind_count() {
         let f = fly("circle_fast", kind, 600, &[], keep, true);
         assert_eq!(f, Flight::Same(Status::Completed, 600));
     }
     let kind = NqControllerKind::Se3Tuned as u32;
-    let on = ["controller.se3_tuned.repeat.period_s=3.6"];
+    let on = [
+        "controller.se3_tuned.lap_learner.enabled=true",
+        "controller.se3_tuned.lap_learner.period_s=3.6",
+    ];
     let f = fly("circle_fast", kind, 600, &on, keep, true);
     assert_eq!(f, Flight::Same(Status::Completed, 600));
 }
@@ -362,12 +366,15 @@ fn the_neural_familys_actuators_are_the_models_and_they_change_the_flight() {
     }
     // A scenario's option keys reach the ABI's section: the ablation without lag
     // compensation flies bit for bit too.
-    let off = ["controller.neural_smc.lag_compensation=false", "settle_s=0"];
+    let off = [
+        "controller.neural_smc.lag_compensation.enabled=false",
+        "settle_s=0",
+    ];
     let h = open("circle_wind_real", &[off[0].into()]);
     let (_, c) = setup(h, vehicle, 2);
     unsafe { nq_sim_free(h) };
-    assert_eq!(c.neural_smc.lag_compensation, 0);
-    assert_eq!(c.neural_smc.delay_compensation, 1);
+    assert_eq!(c.neural_smc.get("lag_compensation.enabled"), Some(0.0));
+    assert_eq!(c.neural_smc.get("delay_compensation.enabled"), Some(1.0));
     assert!(matches!(
         fly("circle_wind_real", vehicle, 300, &off, keep, true),
         Flight::Same(_, n) if n > 0

@@ -145,13 +145,11 @@ fn the_vehicle_kinds_default_is_the_cores_vehicle_preset() {
 
 #[test]
 fn a_vehicle_step_with_lag_and_delay_matches_the_core_controller_bit_for_bit() {
-    // Believed lag 0.05 s and two periods of delay; delay compensation, lag compensation
-    // (half the inverse), training on the delivered thrust, speed terms, the moving-target
-    // shaper, reaching laws and the rate observer all on, plus a rate bound on v1 and v2 (off
-    // in the preset) so that every field of the section acts.
+    // Believed lag 0.05 s and two periods of delay; delay compensation, lag compensation,
+    // training on the delivered thrust, speed terms, the moving-target shaper, reaching laws
+    // and the rate observer all on.
     let core = NeuralSmcConfig {
         actuator: ACTUATOR,
-        v_rate_max: [2.0, 0.5],
         ..NeuralSmcConfig::vehicle()
     };
     assert!(core.delay_compensation && core.lag_compensation && core.train_on_delivered);
@@ -161,7 +159,6 @@ fn a_vehicle_step_with_lag_and_delay_matches_the_core_controller_bit_for_bit() {
         time_constant_s: 0.05,
         delay_steps: 2,
     };
-    c.neural_smc.v_rate_max = [2.0, 0.5];
     assert_eq!(c.neural_smc.to_core(), Some(core));
     let rust = NeuralSmc::new(neuroquad_core::Params::default(), core).named("neural-smc-vehicle");
     fly(&c, Some(rust), 80);
@@ -188,44 +185,62 @@ fn every_option_reaches_the_core() {
     // answers the commands) keeps the rotors off their limits for the whole 60 steps and every
     // option can show in the thrusts (with the preset's they saturate from about step 5 on, before
     // actuator_id may switch).
-    base.neural_smc.gains.k1 = [0.7; 3];
-    base.neural_smc.reaching_rot = [0.6; 3];
-    base.neural_smc.reaching_climb = 0.6;
-    base.neural_smc.rate_observer_gain = 0.3;
-    base.neural_smc.lag_inversion_share = 0.5;
+    for (key, v) in [
+        ("k1", 0.7),
+        ("reaching.rot", 0.6),
+        ("reaching.climb", 0.6),
+        ("rate_observer.gain", 0.3),
+        ("lag_compensation.share", 0.5),
+    ] {
+        assert!(base.neural_smc.set(key, v), "{key}");
+    }
     let reference = fly(&base, None, 60);
-    type Edit = fn(&mut NqNeuralSmcConfig);
-    let edits: [(Edit, &str); 18] = [
-        (|c| c.delay_compensation = 0, "delay_compensation"),
-        (|c| c.lag_compensation = 0, "lag_compensation"),
-        (|c| c.lag_inversion_share = 1.0, "lag_inversion_share"),
+    // Every option the vehicle preset reads, set by name to another value it accepts.
+    let edits: [(&[(&str, f64)], &str); 17] = [
+        (&[("delay_compensation.enabled", 0.0)], "delay_compensation"),
+        (&[("lag_compensation.enabled", 0.0)], "lag_compensation"),
+        (&[("lag_compensation.share", 1.0)], "lag_compensation.share"),
         // imu_disturbance and incremental_moments need train_on_delivered (and act only on
         // IMU samples, which this step does not pass): off with it.
         (
-            |c| {
-                c.train_on_delivered = 0;
-                c.imu_disturbance = 0;
-                c.incremental_moments = 0;
-            },
+            &[
+                ("train_on_delivered.enabled", 0.0),
+                ("imu_disturbance.enabled", 0.0),
+                ("incremental_moments.enabled", 0.0),
+            ],
             "train_on_delivered",
         ),
-        (|c| c.speed_terms = 0, "speed_terms"),
-        (|c| c.ekf_speed.p0 = 100.0, "ekf_speed.p0"),
-        (|c| c.shape_moving_target = 0, "shape_moving_target"),
-        (|c| c.reaching_rot[1] = 0.0, "reaching_rot[1]"),
-        (|c| c.reaching_climb = 0.0, "reaching_climb"),
-        (|c| c.rate_observer_gain = 1.0, "rate_observer_gain"),
-        (|c| c.v_rate_max[0] = 0.05, "v_rate_max[0]"),
-        (|c| c.v_rate_max[1] = 0.01, "v_rate_max[1]"),
+        (&[("speed_terms.enabled", 0.0)], "speed_terms"),
+        (&[("speed_terms.p0", 100.0)], "speed_terms.p0"),
+        (&[("tilt_shaping.moving_target", 0.0)], "moving_target"),
+        (&[("tilt_shaping.enabled", 0.0)], "tilt_shaping"),
+        (&[("reaching.rot[1]", 0.0)], "reaching.rot[1]"),
+        (&[("reaching.climb", 0.0)], "reaching.climb"),
+        (&[("reaching.enabled", 0.0)], "reaching"),
+        (&[("rate_observer.gain", 1.0)], "rate_observer.gain"),
+        (&[("rate_observer.enabled", 0.0)], "rate_observer"),
+        (&[("actuator_id.enabled", 0.0)], "actuator_id"),
+        (&[("actuator_id.tau_ratio", 1.2)], "actuator_id.tau_ratio"),
+        (&[("actuator_id.window_s", 0.5)], "actuator_id.window_s"),
+        (
+            &[("lap_learner.enabled", 1.0), ("lap_learner.period_s", 0.4)],
+            "lap_learner",
+        ),
+    ];
+    for (edit, name) in edits {
+        let mut c = base;
+        for (key, v) in edit {
+            assert!(c.neural_smc.set(key, *v), "{key}");
+        }
+        assert_ne!(fly(&c, None, 60), reference, "{name} changed nothing");
+    }
+    type Edit = fn(&mut NqNeuralSmcConfig);
+    let edits: [(Edit, &str); 2] = [
         (
             |c| c.actuator.time_constant_s = 0.02,
             "actuator.time_constant_s",
         ),
         (|c| c.actuator.delay_steps = 1, "actuator.delay_steps"),
-        (|c| c.actuator_id = 0, "actuator_id"),
-        (|c| c.actuator_id_tau_ratio = 1.2, "actuator_id_tau_ratio"),
-        (|c| c.actuator_id_window_s = 0.5, "actuator_id_window_s"),
-        (|c| c.repeat.period_s = 0.4, "repeat.period_s"),
     ];
     for (edit, name) in edits {
         let mut c = base;
@@ -240,14 +255,55 @@ fn field(f: *const core::ffi::c_char) -> &'static str {
 }
 
 #[test]
-fn the_new_fields_are_validated_under_their_c_names() {
+fn the_options_are_validated_under_their_c_names() {
     let p = params();
     let mut f = null();
+    // Values written straight into the slots (as a C program could), each refused by the
+    // option's declared range under its key.
+    let raw: [(&str, f64); 22] = [
+        ("speed_terms.p0", 0.0),
+        ("speed_terms.q", -1e-9),
+        ("speed_terms.q", f64::INFINITY),
+        ("lag_compensation.share", 1.01),
+        ("lag_compensation.share", f64::NAN),
+        ("reaching.rot[2]", 1.0),
+        ("reaching.rot[0]", -0.1),
+        ("reaching.climb", f64::NAN),
+        ("rate_observer.gain", 0.0),
+        ("rate_observer.gain", 1.5),
+        ("speed_terms.enabled", 2.0),
+        ("tilt_shaping.moving_target", 2.0),
+        ("delay_compensation.enabled", 255.0),
+        ("lag_compensation.enabled", 0.5),
+        ("actuator_id.enabled", 2.0),
+        ("actuator_id.tau_ratio", 1.0),
+        ("actuator_id.tau_ratio", f64::NAN),
+        ("actuator_id.window_s", 0.0),
+        ("beta", 1e3),
+        ("k1[2]", 1.0),
+        ("structure", 2.0),
+        ("train_on_delivered.enabled", 3.0),
+    ];
+    let check = |kind: u32, c: &NqControllerConfig, want: &str| {
+        let mut f = null();
+        let s = unsafe { nq_controller_config_validate(kind, &p, c, &mut f) };
+        assert_eq!((s, field(f)), (NqStatus::InvalidConfig, want));
+        let mut mem = Mem::new();
+        let s = unsafe { nq_controller_init(mem.ptr(), nq_controller_size(), kind, &p, c) };
+        assert_eq!(s, NqStatus::InvalidConfig, "{want}");
+    };
+    for (key, v) in raw {
+        let mut c = defaults(VEHICLE);
+        let slot = NqNeuralSmcConfig::slot(key).unwrap();
+        c.neural_smc.values[slot] = v;
+        check(VEHICLE, &c, &format!("config.neural_smc.{key}"));
+        // The setter refuses the same values and changes nothing.
+        let mut d = defaults(VEHICLE);
+        assert!(!d.neural_smc.set(key, v), "{key} = {v}");
+        assert_eq!(d, defaults(VEHICLE));
+    }
     type Spoil = fn(&mut NqNeuralSmcConfig);
-    let cases: [(Spoil, &str); 23] = [
-        (|c| c.ekf_speed.p0 = 0.0, "ekf_speed.p0"),
-        (|c| c.ekf_speed.q = -1e-9, "ekf_speed.q"),
-        (|c| c.ekf_speed.q = f64::INFINITY, "ekf_speed.q"),
+    let fields: [(Spoil, &str); 3] = [
         (
             |c| c.actuator.time_constant_s = -0.01,
             "actuator.time_constant_s",
@@ -260,52 +316,38 @@ fn the_new_fields_are_validated_under_their_c_names() {
             |c| c.actuator.delay_steps = NQ_NEURAL_SMC_MAX_DELAY_STEPS + 1,
             "actuator.delay_steps",
         ),
-        (|c| c.lag_inversion_share = 1.01, "lag_inversion_share"),
-        (|c| c.lag_inversion_share = f64::NAN, "lag_inversion_share"),
-        (|c| c.reaching_rot[2] = 1.0, "reaching_rot[2]"),
-        (|c| c.reaching_rot[0] = -0.1, "reaching_rot[0]"),
-        (|c| c.reaching_climb = f64::NAN, "reaching_climb"),
-        (|c| c.rate_observer_gain = 0.0, "rate_observer_gain"),
-        (|c| c.rate_observer_gain = 1.5, "rate_observer_gain"),
-        (|c| c.v_rate_max[1] = 0.0, "v_rate_max[1]"),
-        (|c| c.v_rate_max[0] = f64::NAN, "v_rate_max[0]"),
-        (|c| c.speed_terms = 2, "speed_terms"),
-        (|c| c.shape_moving_target = 2, "shape_moving_target"),
-        (|c| c.delay_compensation = 255, "delay_compensation"),
-        (|c| c.lag_compensation = 2, "lag_compensation"),
-        (|c| c.actuator_id = 2, "actuator_id"),
-        (|c| c.actuator_id_tau_ratio = 1.0, "actuator_id_tau_ratio"),
-        (
-            |c| c.actuator_id_tau_ratio = f64::NAN,
-            "actuator_id_tau_ratio",
-        ),
-        (|c| c.actuator_id_window_s = 0.0, "actuator_id_window_s"),
     ];
-    for kind in [NqControllerKind::NeuralSmc as u32, VEHICLE] {
-        for (spoil, name) in cases.iter().copied().chain([(
-            (|c: &mut NqNeuralSmcConfig| c.train_on_delivered = 3) as Spoil,
-            "train_on_delivered",
-        )]) {
-            let mut c = defaults(kind);
-            spoil(&mut c.neural_smc);
-            let s = unsafe { nq_controller_config_validate(kind, &p, &c, &mut f) };
-            let want = format!("config.neural_smc.{name}");
-            assert_eq!((s, field(f)), (NqStatus::InvalidConfig, want.as_str()));
-            let mut mem = Mem::new();
-            let s = unsafe { nq_controller_init(mem.ptr(), nq_controller_size(), kind, &p, &c) };
-            assert_eq!(s, NqStatus::InvalidConfig, "{name}");
-        }
+    for (spoil, name) in fields {
+        let mut c = defaults(VEHICLE);
+        spoil(&mut c.neural_smc);
+        check(VEHICLE, &c, &format!("config.neural_smc.{name}"));
     }
-    // The edges the simulator accepts: no rate bound (+infinity), the full or no lag
-    // inverse, the one-step reach, the measured rates, the longest delay, ideal rotors.
+    // A feature off is not read: the paper's kind ignores a lag share it does not use ...
+    let mut c = defaults(NqControllerKind::NeuralSmc as u32);
+    c.neural_smc.values[NqNeuralSmcConfig::slot("lag_compensation.share").unwrap()] = 5.0;
+    assert_eq!(
+        unsafe {
+            nq_controller_config_validate(NqControllerKind::NeuralSmc as u32, &p, &c, &mut f)
+        },
+        NqStatus::Ok
+    );
+    // ... and a feature on without what it needs is refused under its flag.
+    let mut c = defaults(VEHICLE);
+    assert!(c.neural_smc.set("train_on_delivered.enabled", 0.0));
+    check(VEHICLE, &c, "config.neural_smc.imu_disturbance.enabled");
+    // The edges the simulator accepts: the full or no lag inverse, the one-step reach, the
+    // measured rates, the longest delay, ideal rotors.
     let mut c = defaults(VEHICLE);
     let n = &mut c.neural_smc;
-    n.v_rate_max = [f64::INFINITY; 2];
-    n.lag_inversion_share = 0.0;
-    n.reaching_rot = [0.0; 3];
-    n.reaching_climb = 0.0;
-    n.rate_observer_gain = 1.0;
-    n.ekf_speed.q = 0.0;
+    for (key, v) in [
+        ("lag_compensation.share", 0.0),
+        ("reaching.rot", 0.0),
+        ("reaching.climb", 0.0),
+        ("rate_observer.gain", 1.0),
+        ("speed_terms.q", 0.0),
+    ] {
+        assert!(n.set(key, v), "{key}");
+    }
     n.actuator = NqActuatorBelief {
         time_constant_s: 0.0,
         delay_steps: NQ_NEURAL_SMC_MAX_DELAY_STEPS,
@@ -315,11 +357,15 @@ fn the_new_fields_are_validated_under_their_c_names() {
         NqStatus::Ok
     );
     assert!(f.is_null());
-    c.neural_smc.lag_inversion_share = 1.0;
+    assert!(c.neural_smc.set("lag_compensation.share", 1.0));
     assert_eq!(
         unsafe { nq_controller_config_validate(VEHICLE, &p, &c, &mut f) },
         NqStatus::Ok
     );
+    // Unknown keys are refused by the setter and the getter.
+    assert!(!c.neural_smc.set("lag_inversion_share", 0.5));
+    assert!(!c.neural_smc.set("k1[3]", 0.5));
+    assert_eq!(c.neural_smc.get("nope"), None);
 }
 
 #[test]
@@ -329,7 +375,7 @@ fn a_controller_beyond_the_paper_reports_the_extended_telemetry() {
     // The vehicle preset, and the paper's kind with one option on: both report the core's
     // extended table; the paper's kind as it is reports the 38 paper signals.
     let mut one = defaults(NqControllerKind::NeuralSmc as u32);
-    one.neural_smc.speed_terms = 1;
+    assert!(one.neural_smc.set("speed_terms.enabled", 1.0));
     for (kind, c, want) in [
         (VEHICLE, defaults(VEHICLE), &SIGNALS_EXTENDED[..]),
         (

@@ -75,11 +75,15 @@ fn every_bad_key_or_value_names_its_dotted_key() {
             "controller.neural_smc.tilt_max_deg",
         ),
         (
-            "[controller.neural_smc]\ntilt_accel_share = 0.0",
-            "controller.neural_smc.tilt_accel_share",
+            "[controller.neural_smc.tilt_shaping]\nshare = 0.0",
+            "controller.neural_smc.tilt_shaping.share",
         ),
         (
             "[controller.neural_smc]\nwarmup_steps = -1",
+            "controller.neural_smc.warmup_steps",
+        ),
+        (
+            "[controller.neural_smc]\nwarmup_steps = 2.5",
             "controller.neural_smc.warmup_steps",
         ),
         (
@@ -87,72 +91,80 @@ fn every_bad_key_or_value_names_its_dotted_key() {
             "controller.neural_smc.disturbance_tau_s",
         ),
         (
-            "[controller.neural_smc.ekf]\np_max = 1e-7",
-            "controller.neural_smc.ekf.p_max",
+            "[controller.neural_smc.rate_training]\np_max = 1e-7",
+            "controller.neural_smc.rate_training.p_max",
         ),
         (
-            "[controller.neural_smc.ekf]\np0 = 1e5",
-            "controller.neural_smc.ekf.p0",
+            "[controller.neural_smc.rate_training]\np0 = 1e5",
+            "controller.neural_smc.rate_training.p0",
         ),
         (
-            "[controller.neural_smc.ekf_velocity]\nr = 0.0",
-            "controller.neural_smc.ekf_velocity.r",
+            "[controller.neural_smc.velocity_training]\nr = 0.0",
+            "controller.neural_smc.velocity_training.r",
         ),
         (
-            "[controller.neural_smc.ekf_velocity]\nqq = 1.0",
-            "controller.neural_smc.ekf_velocity.qq",
+            "[controller.neural_smc.velocity_training]\nqq = 1.0",
+            "controller.neural_smc.velocity_training.qq",
         ),
         (
-            "[controller.neural_smc]\nlag_inversion_share = 1.5",
-            "controller.neural_smc.lag_inversion_share",
+            "[controller.neural_smc.lag_compensation]\nshare = 1.5",
+            "controller.neural_smc.lag_compensation.share",
         ),
         (
-            "[controller.neural_smc]\nreaching_rot = [0.5, 1.0, 0.5]",
-            "controller.neural_smc.reaching_rot[1]",
+            "[controller.neural_smc.reaching]\nrot = [0.5, 1.0, 0.5]",
+            "controller.neural_smc.reaching.rot[1]",
         ),
         (
-            "[controller.neural_smc]\nreaching_climb = -0.1",
-            "controller.neural_smc.reaching_climb",
+            "[controller.neural_smc.reaching]\nclimb = -0.1",
+            "controller.neural_smc.reaching.climb",
         ),
         (
-            "[controller.neural_smc]\nrate_observer_gain = 0.0",
-            "controller.neural_smc.rate_observer_gain",
+            "[controller.neural_smc.rate_observer]\ngain = 0.0",
+            "controller.neural_smc.rate_observer.gain",
         ),
         (
-            "[controller.neural_smc]\nactuator_id_tau_ratio = 1.0",
-            "controller.neural_smc.actuator_id_tau_ratio",
+            "[controller.neural_smc.actuator_id]\ntau_ratio = 1.0",
+            "controller.neural_smc.actuator_id.tau_ratio",
         ),
         (
-            "[controller.neural_smc]\nactuator_id_window_s = 0.0",
-            "controller.neural_smc.actuator_id_window_s",
+            "[controller.neural_smc.actuator_id]\nwindow_s = 0.0",
+            "controller.neural_smc.actuator_id.window_s",
         ),
         (
-            "[controller.neural_smc]\nv1_rate_max = 0.0",
-            "controller.neural_smc.v1_rate_max",
+            "[controller.neural_smc.lag_compensation]\nenabled = 1",
+            "controller.neural_smc.lag_compensation.enabled",
         ),
         (
-            "[controller.neural_smc]\nv2_rate_max = nan",
-            "controller.neural_smc.v2_rate_max",
+            "[controller.neural_smc.lap_learner]\nperiod_s = -3.6",
+            "controller.neural_smc.lap_learner.period_s",
         ),
         (
-            "[controller.neural_smc]\nlag_compensation = 1",
-            "controller.neural_smc.lag_compensation",
+            "[controller.neural_smc.lap_learner]\nharmonics = 5",
+            "controller.neural_smc.lap_learner.harmonics",
         ),
         (
-            "[controller.neural_smc.repeat]\nperiod_s = -3.6",
-            "controller.neural_smc.repeat.period_s",
+            "[controller.neural_smc.lap_learner]\nlaps = 0.0",
+            "controller.neural_smc.lap_learner.laps",
         ),
         (
-            "[controller.neural_smc.repeat]\nharmonics = 5",
-            "controller.neural_smc.repeat.harmonics",
+            "[controller.neural_smc.lap_learner]\nlag_s = inf",
+            "controller.neural_smc.lap_learner.lag_s",
         ),
         (
-            "[controller.neural_smc.repeat]\nlaps = 0.0",
-            "controller.neural_smc.repeat.laps",
+            "[controller.neural_smc.speed_terms]\nenabled = true\nq = -1.0",
+            "controller.neural_smc.speed_terms.q",
         ),
         (
-            "[controller.neural_smc.repeat]\nlag_s = inf",
-            "controller.neural_smc.repeat.lag_s",
+            "[controller.neural_smc.se3]\nenabled = true",
+            "controller.neural_smc.se3",
+        ),
+        (
+            "[controller.se3_tuned]\nlag_inversion = 1.5",
+            "controller.se3_tuned.lag_inversion",
+        ),
+        (
+            "[controller.indi]\nfilter_hz = 30.0",
+            "controller.indi.filter_hz",
         ),
         ("[controller.se3]\npos_wnn = 2.0", "controller.se3.pos_wnn"),
         (
@@ -205,21 +217,28 @@ fn writing_every_default_out_changes_nothing() {
         beta = {beta:?}
         tilt_max_deg = 45.0
         tilt_cone = true
-        tilt_accel_share = {share:?}
         tau_max_nm = {tau:?}
         disturbance_tau_s = {dtau:?}
         learning = true
         warmup_steps = {warm}
-        [controller.neural_smc.ekf]
+        [controller.neural_smc.tilt_shaping]
+        enabled = true
+        share = {share:?}
+        moving_target = false
+        [controller.neural_smc.rate_training]
         eta = {eta:?}
         p0 = {p0:?}
         q = {q:?}
         r = {r:?}
         p_min = {pmin:?}
         p_max = {pmax:?}
-        [controller.neural_smc.ekf_velocity]
+        [controller.neural_smc.velocity_training]
         q = {vq:?}
         r = {vr:?}
+        [controller.neural_smc.reaching]
+        enabled = false
+        [controller.neural_smc.lap_learner]
+        enabled = false
         [controller.se3]
         pos_wn_rad_s = 2.0
         pos_zeta = 1.0
@@ -267,7 +286,7 @@ fn writing_every_default_out_changes_nothing() {
 #[test]
 fn the_family_table_reaches_every_controller_of_the_family_and_presets_fix_their_keys() {
     let s = sim(
-        "[controller]\nname = \"se3\"\n[controller.neural_smc]\nk1 = 0.7\nstructure = \"literal\"\nangle_law = \"held-one-step\"\n[controller.neural_smc.ekf_velocity]\nq = 1e-3",
+        "[controller]\nname = \"se3\"\n[controller.neural_smc]\nk1 = 0.7\nstructure = \"literal\"\nangle_law = \"held-one-step\"\n[controller.neural_smc.velocity_training]\nq = 1e-3",
     );
     let spec = |name| match s.controller_spec(Some(name)).unwrap() {
         ControllerSpec::NeuralSmc { config, .. } => config,
@@ -280,7 +299,7 @@ fn the_family_table_reaches_every_controller_of_the_family_and_presets_fix_their
         assert_eq!(c.ekf_velocity.q, 1e-3, "{name}");
         assert_eq!(c.ekf_velocity.r, NeuralSmcConfig::default().ekf_velocity.r);
         assert_eq!(param(&s, name, "k1_theta"), 0.7, "{name}");
-        assert_eq!(param(&s, name, "ekf_velocity_q"), 1e-3, "{name}");
+        assert_eq!(param(&s, name, "velocity_training_q"), 1e-3, "{name}");
     }
     assert_eq!(spec("neural-smc").structure, Structure::Literal);
     let nominal = spec("nominal-smc");
@@ -301,7 +320,14 @@ fn se3_design_targets_set_its_gains() {
     assert!(close(param(&s, "se3", "kv_z"), 1.4 * (6.0 + 0.5)));
     assert!(close(param(&s, "se3", "kr_3"), 0.04 * 400.0));
     assert!(close(param(&s, "se3", "max_tilt_rad"), 30f64.to_radians()));
-    assert_eq!(param(&s, "se3", "design_pos_wn_rad_s"), 3.0);
+    assert_eq!(param(&s, "se3", "pos_wn_rad_s"), 3.0);
+    assert!(close(param(&s, "se3", "max_tilt_deg"), 30.0));
+    // Every reported name appears once.
+    let names: Vec<String> = params(&s, "se3").into_iter().map(|(k, _)| k).collect();
+    let mut unique = names.clone();
+    unique.sort();
+    unique.dedup();
+    assert_eq!(unique.len(), names.len(), "{names:?}");
 }
 
 #[test]
@@ -351,10 +377,9 @@ fn the_vehicle_preset_is_the_core_preset_and_a_written_key_wins_over_it() {
     assert_eq!(spec(&s).actuator.delay_steps, 2);
     // One option off, the others as the preset has them.
     let off = spec(&sim(
-        "[controller.neural_smc]\nlag_compensation = false\nv1_rate_max = 0.2",
+        "[controller.neural_smc.lag_compensation]\nenabled = false",
     ));
     assert!(!off.lag_compensation && off.delay_compensation && off.train_on_delivered);
-    assert_eq!(off.v_rate_max, [0.2, f64::INFINITY]);
     assert_eq!(off.reaching_rot, preset.reaching_rot);
 }
 
@@ -372,34 +397,48 @@ fn a_lap_learner_must_learn_a_whole_number_of_the_paths_laps() {
         .unwrap_err()
         .to_string();
     assert!(
-        err.contains("controller.neural_smc.repeat.period_s"),
+        err.contains("controller.neural_smc.lap_learner.period_s"),
         "{err}"
     );
     // Both changed, or a pattern of two laps: accepted; off is always accepted.
     assert!(fast(&[
         "trajectory.path.period_s=3",
-        "controller.neural_smc.repeat.period_s=3"
+        "controller.neural_smc.lap_learner.period_s=3"
     ])
     .is_ok());
-    assert!(fast(&["controller.neural_smc.repeat.period_s=7.2"]).is_ok());
-    assert!(fast(&[
-        "trajectory.path.period_s=3",
-        "controller.neural_smc.repeat.period_s=0"
-    ])
-    .is_ok());
+    assert!(fast(&["controller.neural_smc.lap_learner.period_s=7.2"]).is_ok());
     // se3-tuned's learner likewise.
-    let err = fast(&["controller.se3_tuned.repeat.period_s=5"])
+    let err = fast(&[
+        "controller.se3_tuned.lap_learner.enabled=true",
+        "controller.se3_tuned.lap_learner.period_s=5",
+    ])
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("controller.se3_tuned.lap_learner.period_s"),
+        "{err}"
+    );
+    // Its table's own ranges name the key under `lap_learner`.
+    let err = fast(&["controller.se3_tuned.lap_learner.lag_s=-1"])
         .unwrap_err()
         .to_string();
     assert!(
-        err.contains("controller.se3_tuned.repeat.period_s"),
+        err.contains("controller.se3_tuned.lap_learner.lag_s"),
         "{err}"
     );
-    // Its table's own ranges name the key under `repeat`.
-    let err = fast(&["controller.se3_tuned.repeat.lag_s=-1"])
-        .unwrap_err()
-        .to_string();
-    assert!(err.contains("controller.se3_tuned.repeat.lag_s"), "{err}");
+    // Enabled without a period: refused, naming the period.
+    let s = load(
+        &ScenarioSource::Builtin("rossler".into()),
+        &["controller.se3_tuned.lap_learner.enabled=true".to_string()],
+    )
+    .unwrap();
+    let err = Simulation::new(s)
+        .and_then(|s| s.controller_spec(Some("se3-tuned")).map(|_| ()))
+        .unwrap_err();
+    assert_eq!(
+        err.field, "controller.se3_tuned.lap_learner.period_s",
+        "{err}"
+    );
 }
 
 #[test]
@@ -408,42 +447,123 @@ fn an_option_without_the_option_it_needs_is_refused_naming_both() {
     // train_on_delivered keeps: off in the scenario (the vehicle preset has it on), or off in
     // the preset (neural-smc).
     for option in ["imu_disturbance", "incremental_moments"] {
+        let other = if option == "imu_disturbance" {
+            "incremental_moments"
+        } else {
+            "imu_disturbance"
+        };
         for (name, extra) in [
             (
                 "neural-smc-vehicle",
-                // The preset's imu_disturbance off too, or it is refused first.
-                if option == "imu_disturbance" {
-                    format!("[controller.neural_smc]\n{option} = true\ntrain_on_delivered = false")
-                } else {
-                    format!(
-                        "[controller.neural_smc]\nimu_disturbance = false\n{option} = true\n\
-                         train_on_delivered = false"
-                    )
-                },
+                // The preset's other option off too, or it is refused first.
+                format!(
+                    "[controller.neural_smc]\n{option}.enabled = true\n{other}.enabled = false\n\
+                     train_on_delivered.enabled = false"
+                ),
             ),
             (
                 "neural-smc",
-                format!("[controller.neural_smc]\n{option} = true"),
+                format!("[controller.neural_smc]\n{option}.enabled = true"),
             ),
         ] {
-            let scenario = parse(&extra).unwrap();
-            let err = match Simulation::new(scenario) {
-                Err(e) => e,
-                Ok(s) => s.controller_spec(Some(name)).unwrap_err(),
-            };
+            let scenario = parse(&format!("[controller]\nname = \"se3\"\n{extra}")).unwrap();
+            let err = Simulation::new(scenario)
+                .unwrap()
+                .controller_spec(Some(name))
+                .unwrap_err();
             assert_eq!(
                 err.field,
-                format!("controller.neural_smc.{option}"),
+                format!("controller.neural_smc.{option}.enabled"),
                 "{name}"
             );
             assert!(
                 err.to_string()
-                    .contains("controller.neural_smc.train_on_delivered"),
+                    .contains("controller.neural_smc.train_on_delivered.enabled = true"),
                 "{name}: {err}"
             );
         }
         // With what it needs it is accepted.
-        let s = sim(&format!("[controller.neural_smc]\n{option} = true"));
+        let s = sim(&format!("[controller.neural_smc]\n{option}.enabled = true"));
         assert!(s.controller_spec(Some("neural-smc-vehicle")).is_ok());
+    }
+    // actuator_id feeds the features that model the actuators: without any of them it is
+    // refused, naming the three.
+    let s =
+        sim("[controller]\nname = \"se3\"\n[controller.neural_smc.actuator_id]\nenabled = true");
+    let err = s.controller_spec(Some("neural-smc")).unwrap_err();
+    assert_eq!(err.field, "controller.neural_smc.actuator_id.enabled");
+    for needed in [
+        "delay_compensation",
+        "lag_compensation",
+        "train_on_delivered",
+    ] {
+        assert!(err.reason.contains(needed), "{err}");
+    }
+    // A feature's key written for a controller that has the feature off would do nothing:
+    // refused, naming both.
+    let s =
+        sim("[controller]\nname = \"se3\"\n[controller.neural_smc.lag_compensation]\nshare = 0.5");
+    let err = s.controller_spec(Some("neural-smc")).unwrap_err();
+    assert_eq!(err.field, "controller.neural_smc.lag_compensation.share");
+    assert!(
+        err.reason
+            .contains("controller.neural_smc.lag_compensation.enabled"),
+        "{err}"
+    );
+    assert!(s.controller_spec(Some("neural-smc-vehicle")).is_ok());
+}
+
+#[test]
+fn old_keys_are_refused_naming_the_new_one() {
+    for (extra, field, new) in [
+        (
+            "[controller.neural_smc]\nlag_inversion_share = 0.5",
+            "controller.neural_smc.lag_inversion_share",
+            "lag_compensation.share",
+        ),
+        (
+            "[controller.neural_smc]\nlag_compensation = false",
+            "controller.neural_smc.lag_compensation",
+            "lag_compensation.enabled",
+        ),
+        (
+            "[controller.neural_smc.ekf]\nq = 1.0",
+            "controller.neural_smc.ekf",
+            "rate_training",
+        ),
+        (
+            "[controller.neural_smc.ekf_velocity]\nq = 1.0",
+            "controller.neural_smc.ekf_velocity",
+            "velocity_training",
+        ),
+        (
+            "[controller.neural_smc.repeat]\nperiod_s = 3.6",
+            "controller.neural_smc.repeat",
+            "lap_learner",
+        ),
+        (
+            "[controller.se3_tuned.repeat]\nperiod_s = 3.6",
+            "controller.se3_tuned.repeat",
+            "lap_learner",
+        ),
+        (
+            "[controller.neural_smc]\nv1_rate_max = 0.2",
+            "controller.neural_smc.v1_rate_max",
+            "removed",
+        ),
+        (
+            "[controller.neural_smc]\ntilt_accel_share = inf",
+            "controller.neural_smc.tilt_accel_share",
+            "tilt_shaping.enabled = false",
+        ),
+        (
+            "[controller.neural_smc]\nactuator_id_tau_ratio = 1.5",
+            "controller.neural_smc.actuator_id_tau_ratio",
+            "actuator_id.tau_ratio",
+        ),
+    ] {
+        let e = parse(extra).unwrap_err();
+        assert_eq!(e.field, field, "{extra}");
+        assert!(e.reason.contains(new), "{extra}: {e}");
     }
 }

@@ -31,3 +31,65 @@ fn indi_defaults_are_the_records_best() {
         "set IndiDesign::DEFAULT to the record's best: {settings:?}"
     );
 }
+
+/// The record's best values as `--set` settings, each key under `prefix`.
+fn best(record: &str, controller: &str, prefix: &str, n: usize) -> Vec<(String, f64)> {
+    let path = format!("{}/../../tunes/{record}", env!("CARGO_MANIFEST_DIR"));
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    assert_eq!(record["spec"]["controller"], controller);
+    let best = record["best"]["values"].as_object().unwrap();
+    assert_eq!(best.len(), n);
+    best.iter()
+        .map(|(k, v)| {
+            assert!(k.starts_with(prefix), "{k}");
+            (k.clone(), v.as_f64().unwrap())
+        })
+        .collect()
+}
+
+#[test]
+fn se3_tuned_defaults_are_the_records_best() {
+    use neuroquad_core::se3_tuned::Se3TunedDesign;
+    let best = best(
+        "se3_tuned.record.json",
+        "se3-tuned",
+        "controller.se3_tuned.",
+        10,
+    );
+    let settings: Vec<String> = best.iter().map(|(k, v)| format!("{k}={v}")).collect();
+    let sc = load(&ScenarioSource::from_arg("circle_wind_real"), &settings).unwrap();
+    assert_eq!(
+        sc.controller.se3_tuned.design(),
+        Se3TunedDesign::DEFAULT,
+        "set Se3TunedDesign::DEFAULT to the record's best: {settings:?}"
+    );
+}
+
+#[test]
+fn the_vehicle_presets_gains_are_the_records_best_rounded() {
+    use neuroquad_core::neural::{NeuralSmcConfig, OPTIONS};
+    // `NeuralSmcConfig::vehicle` writes the record's best to three significant digits.
+    let preset = NeuralSmcConfig::vehicle();
+    for (key, v) in best(
+        "neural_smc_vehicle.record.json",
+        "neural-smc-vehicle",
+        "controller.neural_smc.",
+        11,
+    ) {
+        let key = key.trim_start_matches("controller.neural_smc.");
+        let row = OPTIONS
+            .iter()
+            .find(|d| d.key == key)
+            .unwrap_or_else(|| panic!("the record's {key} is no option"));
+        for i in 0..row.len {
+            let have = (row.get)(&preset, i);
+            let digits = 10f64.powi(2 - v.abs().log10().floor() as i32);
+            let want = (v * digits).round() / digits;
+            assert!(
+                (have - want).abs() <= 1e-12 * want.abs(),
+                "{key}[{i}]: the preset has {have}, the record's best {v} is {want} to three digits"
+            );
+        }
+    }
+}

@@ -58,11 +58,11 @@ fn each_vehicle_option_changes_the_flight_in_its_documented_direction() {
     let preset = step(&circle(&[]));
     // Delay compensation: without it the law acts on a state one period old and the attitude
     // loop rings (mean thrust step about 10x).
-    let no_delay = step(&circle(&[&n("delay_compensation=false")]));
+    let no_delay = step(&circle(&[&n("delay_compensation.enabled=false")]));
     assert!(no_delay > 5.0 * preset, "{no_delay} vs {preset}");
     // Reaching laws: the one-step reach passes more of the noise into the commands (1.3x
     // the thrust step against the preset's Λ = 0.22).
-    let one_step = circle(&[&n("reaching_rot=0")]);
+    let one_step = circle(&[&n("reaching.rot=0")]);
     assert!(
         step(&one_step) > 1.15 * preset,
         "{} vs {preset}",
@@ -70,49 +70,55 @@ fn each_vehicle_option_changes_the_flight_in_its_documented_direction() {
     );
     // The rate neurons' EKF tuned to the gyro noise: the default (Q = 10, R = 1) copies the
     // noise into the moments (about 1.3x the thrust step).
-    let noisy_ekf = step(&circle(&[&n("ekf.q=10"), &n("ekf.r=1")]));
+    let noisy_ekf = step(&circle(&[
+        &n("rate_training.q=10"),
+        &n("rate_training.r=1"),
+    ]));
     assert!(noisy_ekf > 1.15 * preset, "{noisy_ekf} vs {preset}");
     // Lag compensation (gain 2.7 at the preset's share 0.87, tau = 0.05 s) costs no rotor
     // work nominally (0.040 N off against 0.038 N on) ...
-    let no_lag = step(&circle(&[&n("lag_compensation=false")]));
+    let no_lag = step(&circle(&[&n("lag_compensation.enabled=false")]));
     assert!(no_lag > 0.9 * preset, "{no_lag} vs {preset}");
     // ... and what it buys is margin: believing no delay (one period short), the vehicle is
     // lost without it and flies with it. (The margins below are measured without the
     // actuator identification, which corrects that belief within a second.)
     let short = "controller.model.delay_steps=0";
     let circle = |s: &[&str]| {
-        let mut all = vec!["controller.neural_smc.actuator_id=false"];
+        let mut all = vec!["controller.neural_smc.actuator_id.enabled=false"];
         all.extend_from_slice(s);
         circle(&all)
     };
     assert!(circle(&[short]).completed);
-    assert!(!circle(&[short, &n("lag_compensation=false")]).completed);
+    assert!(!circle(&[short, &n("lag_compensation.enabled=false")]).completed);
     // The rate observer and the slow rate-neuron EKF (Q = R / 1000): believing no delay, the
     // gyro read directly rings (thrust steps about 25x), and so do rate weights free to follow
     // each step's error (Q = R / 10: about 1.3x).
     let observed = step(&circle(&[short]));
-    let gyro = step(&circle(&[short, &n("rate_observer_gain=1")]));
+    let gyro = step(&circle(&[short, &n("rate_observer.gain=1")]));
     assert!(gyro > 4.0 * observed, "{gyro} vs {observed}");
     // (Measured without incremental_moments: with it the IMU, not the rate weights, gives the
     // moments their disturbance part, and the rate neurons' Q changes nothing.)
-    let im_off = n("incremental_moments=false");
+    let im_off = n("incremental_moments.enabled=false");
     let slow_weights = step(&circle(&[short, &im_off]));
-    let fast_weights = step(&circle(&[short, &im_off, &n("ekf.q=6e-6")]));
+    let fast_weights = step(&circle(&[short, &im_off, &n("rate_training.q=6e-6")]));
     assert!(
         fast_weights > 1.2 * slow_weights,
         "{fast_weights} vs {slow_weights}"
     );
-    assert_eq!(step(&circle(&[short, &n("ekf.q=6e-6")])), observed);
+    assert_eq!(
+        step(&circle(&[short, &n("rate_training.q=6e-6")])),
+        observed
+    );
     // The climb-rate reaching law: believing no delay, lost without it.
-    assert!(!circle(&[short, &n("reaching_climb=0")]).completed);
+    assert!(!circle(&[short, &n("reaching.climb=0")]).completed);
     // Training on the commanded thrust, which the lag and the delay make wrong by up to a
     // period's change, loses the vehicle (imu_disturbance, which needs the delivered thrust,
     // off with it).
     assert!(
         !circle(&[
-            &n("train_on_delivered=false"),
-            &n("imu_disturbance=false"),
-            &n("incremental_moments=false")
+            &n("train_on_delivered.enabled=false"),
+            &n("imu_disturbance.enabled=false"),
+            &n("incremental_moments.enabled=false")
         ])
         .completed
     );
@@ -123,7 +129,7 @@ fn fast(controller: &str, settings: &[&str]) -> Summary {
     fly("circle_fast", 41.02, controller, settings)
 }
 
-const NO_REPEAT: &str = "controller.neural_smc.repeat.period_s=0";
+const NO_REPEAT: &str = "controller.neural_smc.lap_learner.enabled=false";
 
 fn last(s: &Summary) -> f64 {
     *s.lap_rmse_m.last().unwrap()
@@ -139,7 +145,7 @@ fn the_speed_terms_learn_the_fast_circle_and_the_paper_law_repeats_its_error() {
     let with = fast(VEHICLE, &[NO_REPEAT]);
     let without = fast(
         VEHICLE,
-        &[NO_REPEAT, "controller.neural_smc.speed_terms=false"],
+        &[NO_REPEAT, "controller.neural_smc.speed_terms.enabled=false"],
     );
     let paper = fast("neural-smc", &[NO_REPEAT]);
     assert_eq!(with.lap_rmse_m.len(), 10);
@@ -167,7 +173,7 @@ fn the_speed_terms_learn_the_fast_circle_and_the_paper_law_repeats_its_error() {
 
 #[test]
 fn the_lap_learner_removes_the_error_that_repeats_lap_by_lap() {
-    // circle_fast tells the neural family its lap (repeat.period_s = 3.6).
+    // circle_fast tells the neural family its lap (lap_learner.period_s = 3.6).
     let on = fast(VEHICLE, &[]);
     let off = fast(VEHICLE, &[NO_REPEAT]);
     // Measured: 4.44 -> 1.12 mm (0.25) on.
@@ -194,7 +200,13 @@ fn the_lap_learner_removes_the_error_that_repeats_lap_by_lap() {
     );
     // ... and against it carrying the same learner (measured 21 -> 3.6 mm, 0.17: it learns
     // too, slower; 3.2x behind the default).
-    let se3_rep = fast("se3-tuned", &["controller.se3_tuned.repeat.period_s=3.6"]);
+    let se3_rep = fast(
+        "se3-tuned",
+        &[
+            "controller.se3_tuned.lap_learner.enabled=true",
+            "controller.se3_tuned.lap_learner.period_s=3.6",
+        ],
+    );
     assert!(
         last(&se3_rep) < 0.25 * first(&se3_rep),
         "{:?}",
@@ -227,7 +239,7 @@ fn actuator_identification_flies_the_wrong_belief_corners() {
             format!("controller.model.delay_steps={d}"),
         ]
     };
-    let off = "controller.neural_smc.actuator_id=false";
+    let off = "controller.neural_smc.actuator_id.enabled=false";
     // The true belief (0.05 s, one period): the true model explains the rates best, the
     // belief stays, the flight is the same.
     let truth = circle(&[]);
@@ -280,7 +292,7 @@ fn actuator_identification_keeps_a_true_belief_in_a_quiet_flight() {
         "rossler",
         400.0,
         VEHICLE,
-        &["controller.neural_smc.actuator_id=false"],
+        &["controller.neural_smc.actuator_id.enabled=false"],
     );
     assert!(on.completed && off.completed);
     assert_eq!(on.thrust_step_mean_n, off.thrust_step_mean_n);

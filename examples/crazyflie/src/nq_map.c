@@ -44,16 +44,17 @@ void nqcf_config(NqControllerConfig *c, double ts) {
     /* The gains are contractions per step, k = exp(-Ts / tau): keep the time constants tuned
      * at Ts = 20 ms (attitude 0.09 s, horizontal velocity 0.19 s, position 0.39 s). */
     double r = ts / 0.02;
-    for (int i = 0; i < 3; i++) {
-        c->neural_smc.gains.k1[i] = pow(c->neural_smc.gains.k1[i], r);
-        c->neural_smc.gains.k2[i] = pow(c->neural_smc.gains.k2[i], r);
+    static const char *const GAINS[] = {"k1[0]", "k1[1]", "k1[2]", "k2[0]", "k2[1]", "k2[2]", "k3"};
+    for (int i = 0; i < 7; i++) {
+        double k = 0.0;
+        nq_neural_smc_get(&c->neural_smc, GAINS[i], &k);
+        nq_neural_smc_set(&c->neural_smc, GAINS[i], pow(k, r));
     }
-    c->neural_smc.gains.k3 = pow(c->neural_smc.gains.k3, r);
     /* Moment budget of the rotational sliding mode: about what the X frame can produce about
      * one axis at hover (4 motors x 0.049 N of margin x 0.0325 m = 0.0064 N m), with margin. */
-    c->neural_smc.tau_max_nm = 0.004;
+    nq_neural_smc_set(&c->neural_smc, "tau_max_nm", 0.004);
     /* 30 deg: the thrust margin (0.12 N per motor against 0.071 N at hover) allows 53. */
-    c->neural_smc.tilt_max_rad = 30.0 * DEG;
+    nq_neural_smc_set(&c->neural_smc, "tilt_max_deg", 30.0);
 }
 
 void nqcf_state(const state_t *state, const sensorData_t *sensors, NqCfYaw *yaw, NqState *out) {

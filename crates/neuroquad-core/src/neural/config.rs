@@ -7,8 +7,10 @@ use crate::block::BlockGains;
 use crate::ekf::{EkfConfig, SpeedEkfConfig};
 use crate::neural::actuator_id::ActuatorIdConfig;
 use crate::neural::vehicle::ActuatorModel;
+use crate::options::{self, Bounds, OptionDef, OptionError, Refusal};
 use crate::repetitive::RepetitiveConfig;
 use crate::rhonn::Structure;
+use crate::{lap_learner_options, opt};
 
 /// How the roll/pitch references (the red boxes of Fig. 4) are produced.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -53,8 +55,11 @@ pub struct NeuralSmcConfig {
     /// Share of the rotational sliding mode's budget `v1,0` the roll/pitch references' own
     /// motion may use: their rate change per step is limited to `share v1,0 / √2` per axis
     /// ([`crate::block::shape_reference`]), the rest is left to block A's error correction, yaw and the
-    /// drift. `f64::INFINITY` turns the shaping off. See [`super::NeuralSmc::tilt_accel_limit`].
+    /// drift. Read with `tilt_shaping` on. See [`super::NeuralSmc::tilt_accel_limit`].
     pub tilt_accel_share: f64,
+    /// Shape the roll/pitch references' motion by `tilt_accel_share` of the budget (on in
+    /// every preset); off, they move as fast as the tilt law asks.
+    pub tilt_shaping: bool,
     /// Moment budget `τ_max` of the rotational sliding mode, N m (sets `v1,0`).
     pub tau_max_nm: f64,
     /// Initial adapted weights `[w41, w42, w51, w52, w61, w62, w10_5, w11_5, w12_5]`.
@@ -103,21 +108,23 @@ pub struct NeuralSmcConfig {
     pub train_on_delivered: bool,
     /// Beyond the paper: discrete reaching law `S_{1,k+1} = Λ S_{1,k}` (per axis: roll, pitch,
     /// yaw) for the rotational sliding mode of eq. (21), instead of reaching the manifold in
-    /// one step (`Λ = 0`, the paper).
+    /// one step (`Λ = 0`, the paper). Read with `reaching` on.
     pub reaching_rot: [f64; 3],
+    /// Beyond the paper: the reaching laws `reaching_rot` and `reaching_climb` instead of the
+    /// paper's one-step reach.
+    pub reaching: bool,
     /// Beyond the paper: the same for the climb rate, the actuated row of eq. (23): its error
     /// contracts by `λ` per step (`0`: the paper's one-step reach).
     pub reaching_climb: f64,
     /// Beyond the paper: gain `L` in (0, 1] of the body-rate observer the law reads
     /// (`ω̄_k = ω̂_k + L (ω_k − ω̂_k)`, `ω̂_k` the identifier's prediction from `ω̄_{k−1}` with
-    /// the input delivered since); `1` uses the measured rates (the paper).
+    /// the input delivered since). Read with `rate_observer` on.
     pub rate_observer_gain: f64,
-    /// Beyond the paper: the largest change per step of the rotational and translational
-    /// controls `v1` (norm, rad/s) and `v2` (m/s) of eqs. (22)-(23), `[δ1, δ2]`; `∞` is no
-    /// bound (the paper).
-    pub v_rate_max: [f64; 2],
+    /// Beyond the paper: the law reads the body-rate observer instead of the measured rates
+    /// (the paper).
+    pub rate_observer: bool,
     /// Beyond the paper: learn the position error that repeats every lap of a periodic path
-    /// (period `repeat.period_s`, off at 0) and shift the law's reference by it
+    /// (period `repeat.period_s`, on with `repeat.enabled`) and shift the law's reference by it
     /// ([`crate::repetitive`]). Off in every preset: only the scenario knows its lap.
     pub repeat: RepetitiveConfig,
     /// Beyond the paper (vehicle option): identify the actuators' lag and delay on-line among
@@ -174,9 +181,8 @@ impl NeuralSmcConfig {
     /// * block B's moments an increment on the measured angular acceleration
     ///   (`incremental_moments`, gyro and believed moment filtered alike at 3.22 Hz);
     /// * the speed terms and the moving-target tilt shaper (fast repeated flight);
-    /// * no rate bound (`v_rate_max` infinite): bounding the change of `v1` per step turns the
-    ///   one-step sliding mode into a slew-limited loop that diverges; the reaching laws bound
-    ///   it in effect;
+    /// * no rate bound on `v1`: bounding its change per step turns the one-step sliding mode
+    ///   into a slew-limited loop that diverges; the reaching laws bound it in effect;
     /// * the on-line actuator identification (`actuator_id`, candidates `τ/1.7, τ, 1.7 τ` ×
     ///   `D − 1, D, D + 1`, a 2 s window).
     pub fn vehicle() -> Self {
@@ -203,8 +209,10 @@ impl NeuralSmcConfig {
             lag_compensation: true,
             lag_inversion_share: 0.985,
             train_on_delivered: true,
+            reaching: true,
             reaching_rot: [0.204; 3],
             reaching_climb: 0.527,
+            rate_observer: true,
             rate_observer_gain: 0.138,
             actuator_id: ActuatorIdConfig {
                 enabled: true,
@@ -224,27 +232,32 @@ impl NeuralSmcConfig {
         !self.speed_terms
             && !self.shape_moving_target
             && !self.vehicle_options()
-            && self.reaching_rot == [0.0; 3]
-            && self.reaching_climb == 0.0
-            && self.rate_observer_gain == 1.0
-            && self.v_rate_max == [f64::INFINITY; 2]
+            && !self.reaching
+            && !self.rate_observer
             && !self.repeat.is_on()
             && !self.imu_disturbance
             && !self.incremental_moments
     }
 
-    /// The first option that is on without the option it needs, as `(option, needed)` (the
-    /// field names, which are also the `[controller.neural_smc]` keys); `None` when every
-    /// option has what it needs. `imu_disturbance` subtracts the believed delivered thrust,
-    /// which only `train_on_delivered` keeps.
-    pub fn missing_requirement(&self) -> Option<(&'static str, &'static str)> {
-        if self.imu_disturbance && !self.train_on_delivered {
-            return Some(("imu_disturbance", "train_on_delivered"));
+    /// Check every option that is read against its row of [`OPTIONS`] (a feature's keys only
+    /// while it is on), that every feature on has what it needs, and that each identifier
+    /// filter's `p_min <= p0 <= p_max`.
+    pub fn check(&self) -> Result<(), OptionError> {
+        options::check_all(&OPTIONS, self)?;
+        for (key, e) in [
+            ("rate_training.p0", &self.ekf),
+            ("velocity_training.p0", &self.ekf_velocity),
+        ] {
+            if !(e.p_min <= e.p0 && e.p0 <= e.p_max) {
+                return Err(OptionError {
+                    key,
+                    index: None,
+                    value: e.p0,
+                    refusal: Refusal::Inconsistent("must lie in [p_min, p_max]"),
+                });
+            }
         }
-        if self.incremental_moments && !self.train_on_delivered {
-            return Some(("incremental_moments", "train_on_delivered"));
-        }
-        None
+        Ok(())
     }
 
     /// True when an option that models the actuators is on (the controller then keeps its
@@ -270,6 +283,7 @@ impl Default for NeuralSmcConfig {
             tilt_max_rad: core::f64::consts::FRAC_PI_4,
             tilt_cone: true,
             tilt_accel_share: 1.0,
+            tilt_shaping: true,
             tau_max_nm: 1.0,
             initial_weights: [0.5; 9],
             learning: true,
@@ -284,10 +298,11 @@ impl Default for NeuralSmcConfig {
             lag_compensation: false,
             lag_inversion_share: 1.0,
             train_on_delivered: false,
+            reaching: false,
             reaching_rot: [0.0; 3],
             reaching_climb: 0.0,
+            rate_observer: false,
             rate_observer_gain: 1.0,
-            v_rate_max: [f64::INFINITY; 2],
             repeat: RepetitiveConfig::default(),
             actuator_id: ActuatorIdConfig::default(),
             imu_disturbance: false,
@@ -297,3 +312,197 @@ impl Default for NeuralSmcConfig {
         }
     }
 }
+
+/// The names of [`Structure`] in a scenario, in the order of [`OPTIONS`]' `structure` index.
+pub const STRUCTURES: [&str; 2] = ["literal", "rate-carry"];
+/// The names of [`AngleLaw`] in a scenario, in the order of its index.
+pub const ANGLE_LAWS: [&str; 2] = ["held-one-step", "look-ahead"];
+
+/// The RHONN filter rows of one neuron group (`rate_training`, `velocity_training`).
+macro_rules! training_rows {
+    ($group:literal, $what:literal, |$c:ident| $($f:tt)+) => {
+        [
+            opt!(concat!($group, ".eta"), "", Real, Bounds::above(0.0, 10.0),
+                concat!("Learning rate η of the ", $what, " neurons' decoupled EKF."), |$c| $($f)+.eta),
+            opt!(concat!($group, ".p0"), "", Real, Bounds::above(0.0, 1e12),
+                concat!("Initial covariance `P0 = p0 I` of the ", $what, " neurons' weights, in [p_min, p_max]."), |$c| $($f)+.p0),
+            opt!(concat!($group, ".q"), "", Real, Bounds::closed(0.0, 1e12),
+                concat!("Process noise `Q = q I` of the ", $what, " neurons' weights."), |$c| $($f)+.q),
+            opt!(concat!($group, ".r"), "", Real, Bounds::above(0.0, 1e12),
+                concat!("Measurement noise `R` of the ", $what, " neurons' identification error."), |$c| $($f)+.r),
+            opt!(concat!($group, ".p_min"), "", Real, Bounds::above(0.0, 1e12),
+                concat!("Floor on the eigenvalues of the ", $what, " neurons' `P`."), |$c| $($f)+.p_min),
+            opt!(concat!($group, ".p_max"), "", Real, Bounds::above(0.0, 1e12),
+                concat!("Ceiling on the eigenvalues of the ", $what, " neurons' `P`."), |$c| $($f)+.p_max),
+        ]
+    };
+}
+
+/// The core law's options and the features beyond the paper, in reference-page order.
+const OWN: [OptionDef<NeuralSmcConfig>; 47] = {
+    let rate: [OptionDef<NeuralSmcConfig>; 6] = training_rows!("rate_training", "rate", |c| c.ekf);
+    let vel: [OptionDef<NeuralSmcConfig>; 6] =
+        training_rows!("velocity_training", "velocity", |c| c.ekf_velocity);
+    [
+        OptionDef {
+            key: "structure",
+            unit: "",
+            kind: options::Kind::Choice(&STRUCTURES),
+            len: 1,
+            axes: ["", "", ""],
+            range: Bounds::closed(0.0, 1.0),
+            doc: "RHONN rate-neuron structure: eq. (6) as printed, or the rate neurons also carry `x_{4..6,k}`.",
+            needs: &[],
+            get: |c, _| match c.structure {
+                Structure::Literal => 0.0,
+                Structure::RateCarry => 1.0,
+            },
+            set: |c, _, v| {
+                c.structure = if v == 0.0 {
+                    Structure::Literal
+                } else {
+                    Structure::RateCarry
+                }
+            },
+        },
+        OptionDef {
+            key: "angle_law",
+            unit: "",
+            kind: options::Kind::Choice(&ANGLE_LAWS),
+            len: 1,
+            axes: ["", "", ""],
+            range: Bounds::closed(0.0, 1.0),
+            doc: "Roll/pitch reference law: block D's rows solved at step k and held, or the reference-acceleration feed-forward over the look-ahead window.",
+            needs: &[],
+            get: |c, _| match c.angle_law {
+                AngleLaw::HeldOneStep => 0.0,
+                AngleLaw::LookAhead => 1.0,
+            },
+            set: |c, _, v| {
+                c.angle_law = if v == 0.0 {
+                    AngleLaw::HeldOneStep
+                } else {
+                    AngleLaw::LookAhead
+                }
+            },
+        },
+        opt!("k1", "", Axes, Bounds::open(0.0, 1.0), axes ["phi", "theta", "psi"],
+            "`K1`, attitude error contraction per step (block A): one number or [roll, pitch, yaw].",
+            |c| c.gains.k1),
+        opt!("k2", "", Axes, Bounds::open(0.0, 1.0), axes ["x", "y", "z"],
+            "`K2`, position error contraction per step (block C): one number or [x, y, z].",
+            |c| c.gains.k2),
+        opt!("k3", "", Real, Bounds::open(0.0, 1.0),
+            "`k3`, horizontal velocity error contraction per step of the tilt law.",
+            |c| c.gains.k3),
+        opt!("zoh_correction", Flag, needs [],
+            "Shift block C's velocity references by `-Ts a_ref / 2` (the zero-order hold of Table I's position rows).",
+            |c| c.zoh_correction),
+        opt!("beta", "", Real, Bounds::above(0.0, 100.0),
+            "Sigmoid slope `β` of the high-order terms.",
+            |c| c.beta),
+        OptionDef {
+            key: "tilt_max_deg",
+            unit: "deg",
+            kind: options::Kind::Real,
+            len: 1,
+            axes: ["", "", ""],
+            range: Bounds::open(0.0, 90.0),
+            doc: "Largest roll or pitch reference (45° in the paper).",
+            needs: &[],
+            get: |c, _| c.tilt_max_rad.to_degrees(),
+            set: |c, _, v| c.tilt_max_rad = v.to_radians(),
+        },
+        opt!("tilt_cone", Flag, needs [],
+            "Apply the tilt limit to the total tilt (a cone) instead of roll and pitch separately (the look-ahead law).",
+            |c| c.tilt_cone),
+        opt!("tau_max_nm", "N m", Real, Bounds::above(0.0, 100.0),
+            "Moment budget `τ_max` of the rotational sliding mode (sets `v1,0`).",
+            |c| c.tau_max_nm),
+        opt!("disturbance_tau_s", "s", Real, Bounds::closed(0.0, 100.0),
+            "Time constant of the low-pass on the learned velocity terms the law uses (0: unfiltered).",
+            |c| c.disturbance_tau_s),
+        opt!("learning", Flag, needs [],
+            "Train the RHONN weights on-line (off: frozen at their initial values).",
+            |c| c.learning),
+        opt!("warmup_steps", "steps", Count, Bounds::closed(0.0, 1e6),
+            "Control steps after start during which the law uses the nominal drift while the identifier already trains.",
+            |c| c.warmup_steps),
+        rate[0], rate[1], rate[2], rate[3], rate[4], rate[5],
+        vel[0], vel[1], vel[2], vel[3], vel[4], vel[5],
+        opt!("tilt_shaping.enabled", Flag, needs [],
+            "Limit the roll/pitch references' own angular acceleration to a share of the sliding mode's budget.",
+            |c| c.tilt_shaping),
+        opt!("tilt_shaping.share", "", Real, Bounds::above(0.0, 100.0),
+            "Share of the rotational budget `v1,0` the references' motion may use.",
+            |c| c.tilt_accel_share),
+        opt!("tilt_shaping.moving_target", Flag, needs [],
+            "Shape the references relative to their targets' own motion instead of as if each target stopped.",
+            |c| c.shape_moving_target),
+        opt!("speed_terms.enabled", Flag, needs [],
+            "The velocity neurons also carry the speed terms `Ts |v| v_i` and `Ts v_i` (drag, blade flapping).",
+            |c| c.speed_terms),
+        opt!("speed_terms.p0", "", Real, Bounds::above(0.0, 1e12),
+            "Initial variance of each speed-term weight.",
+            |c| c.ekf_speed.p0),
+        opt!("speed_terms.q", "", Real, Bounds::closed(0.0, 1e12),
+            "Random-walk variance per step of each speed-term weight.",
+            |c| c.ekf_speed.q),
+        opt!("delay_compensation.enabled", Flag, needs [],
+            "Run the law at the state the believed delay ahead, predicted with the commands in flight.",
+            |c| c.delay_compensation),
+        opt!("lag_compensation.enabled", Flag, needs [],
+            "Command what moves the believed rotor lag's delivered thrust to the law's request by the end of its period.",
+            |c| c.lag_compensation),
+        opt!("lag_compensation.share", "", Real, Bounds::closed(0.0, 1.0),
+            "Share of that end-of-period inverse (1: the full inverse; 0: the request itself).",
+            |c| c.lag_inversion_share),
+        opt!("train_on_delivered.enabled", Flag, needs [],
+            "Train the identifier on the thrust the believed actuators delivered over the last period instead of the command sent.",
+            |c| c.train_on_delivered),
+        opt!("reaching.enabled", Flag, needs [],
+            "Discrete reaching laws for the sliding modes instead of the paper's one-step reach.",
+            |c| c.reaching),
+        opt!("reaching.rot", "", Axes, Bounds::below(0.0, 1.0), axes ["roll", "pitch", "yaw"],
+            "`Λ`: the rotational sliding variable contracts by this per step, one number or [roll, pitch, yaw].",
+            |c| c.reaching_rot),
+        opt!("reaching.climb", "", Real, Bounds::below(0.0, 1.0),
+            "`λ`: the climb-rate error contracts by this per step.",
+            |c| c.reaching_climb),
+        opt!("rate_observer.enabled", Flag, needs [],
+            "The law reads the identifier's body-rate prediction corrected by a share of the gyro, not the gyro itself.",
+            |c| c.rate_observer),
+        opt!("rate_observer.gain", "", Real, Bounds::above(0.0, 1.0),
+            "`L`: the share of the measured rates in the observer's correction.",
+            |c| c.rate_observer_gain),
+        opt!("actuator_id.enabled", Flag,
+            needs ["delay_compensation.enabled", "lag_compensation.enabled", "train_on_delivered.enabled"],
+            "Identify the actuators' lag and delay on-line among candidates around `[controller.model]`'s and compensate with the best.",
+            |c| c.actuator_id.enabled),
+        opt!("actuator_id.tau_ratio", "", Real, Bounds::closed(1.05, 4.0),
+            "Ratio between neighbouring candidate time constants (`τ/r, τ, r τ`).",
+            |c| c.actuator_id.tau_ratio),
+        opt!("actuator_id.window_s", "s", Real, Bounds::closed(0.1, 100.0),
+            "Forgetting window of the candidates' costs.",
+            |c| c.actuator_id.window_s),
+        opt!("imu_disturbance.enabled", Flag, needs ["train_on_delivered.enabled"],
+            "The velocity disturbance the law rejects is the IMU's specific force less the believed delivered thrust, its mean the identifier's.",
+            |c| c.imu_disturbance),
+        opt!("imu_disturbance.blend_s", "s", Real, Bounds::above(0.0, 100.0),
+            "Time constant of the low-pass that moves the measured disturbance's mean to the identifier's.",
+            |c| c.imu_disturbance_blend_s),
+        opt!("incremental_moments.enabled", Flag, needs ["train_on_delivered.enabled"],
+            "Block B's moments an increment on the IMU's filtered angular acceleration (INDI's inner loop).",
+            |c| c.incremental_moments),
+        opt!("incremental_moments.filter_hz", "Hz", Real, Bounds::above(0.0, 1000.0),
+            "Cut-off of the filter on gyro and believed moment.",
+            |c| c.incremental_filter_hz),
+    ]
+};
+
+/// Every option of `neural-smc` and its presets, declared once: the keys of
+/// `[controller.neural_smc]`, the C ABI's `nq_neural_smc_set`, the reference page and
+/// `summary.json`'s `params` all come from these rows. A new option is a field of
+/// [`NeuralSmcConfig`] (with its default) and its row here.
+pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 52] =
+    options::concat(&OWN, &lap_learner_options!());

@@ -215,7 +215,11 @@ impl NeuralSmc {
 
         // 5. Block B sliding mode (eqs. 21-22): S1,k+1 = f̃2 + v1 with f̃2 = f2 − x2r,k+1.
         // With a reaching law (vehicle option) S1,k+1 = λ1 S1,k instead of 0.
-        let reach = Vector3::from(self.config.reaching_rot);
+        let reach = if self.config.reaching {
+            Vector3::from(self.config.reaching_rot)
+        } else {
+            Vector3::zeros()
+        };
         // With the measured angular disturbance (vehicle option) f2 is the rates plus what the
         // IMU says the believed moments did not cause, not the drift's model of it.
         let f2 = match self.rot_dist {
@@ -228,11 +232,6 @@ impl NeuralSmc {
             x2r_next - f2
         };
         let v1 = saturate(&v1_eq, self.bounds.v1_0);
-        // Rate bound (vehicle option): v1 moves from its last value by at most δ1 (norm).
-        let v1 = match self.v_prev {
-            Some((prev, _)) => crate::smc::rate_bound(&prev, &v1, self.config.v_rate_max[0]),
-            None => v1,
-        };
         let moments = v1.component_div(&t.b2);
 
         // 6. Block D, actuated row (eqs. 20, 23): body w_{k+1} that gives block C's inertial
@@ -245,7 +244,7 @@ impl NeuralSmc {
         let row = rot_next.row(2);
         // With a reaching law (vehicle option) the climb-rate error contracts by λ2 per step
         // instead of vanishing in one.
-        let climb = if self.config.reaching_climb > 0.0 {
+        let climb = if self.config.reaching && self.config.reaching_climb > 0.0 {
             vr_next.z + (vel_i.z - vr_now.z) * self.config.reaching_climb
         } else {
             vr_next.z
@@ -254,13 +253,6 @@ impl NeuralSmc {
             (climb - row[0] * drift.velocity.x - row[1] * drift.velocity.y) / row[2].max(0.1);
         let v2_eq = w_target - drift.velocity.z;
         let v2 = saturate_scalar(v2_eq, self.bounds.v2_0);
-        let v2 = match self.v_prev {
-            Some((_, prev)) => crate::smc::rate_bound_scalar(prev, v2, self.config.v_rate_max[1]),
-            None => v2,
-        };
-        if self.config.v_rate_max.iter().any(|d| d.is_finite()) {
-            self.v_prev = Some((v1, v2));
-        }
         let requested = Wrench {
             roll: moments.x,
             pitch: moments.y,

@@ -91,7 +91,7 @@ mod law;
 mod probes;
 mod vehicle;
 pub use actuator_id::{ActuatorId, ActuatorIdConfig};
-pub use config::{AngleLaw, NeuralSmcConfig};
+pub use config::{AngleLaw, NeuralSmcConfig, ANGLE_LAWS, OPTIONS, STRUCTURES};
 pub use probes::{EXTENDED as SIGNALS_EXTENDED, SIGNALS};
 pub use vehicle::{Actuation, ActuatorModel, MAX_DELAY_STEPS};
 
@@ -144,8 +144,6 @@ pub struct NeuralSmc {
     act: Actuation,
     /// The rate observer's last state (observed rates) and the input over the period since.
     rate_obs: Option<(State, Wrench)>,
-    /// `(v1, v2)` of the last step, for the rate bound.
-    v_prev: Option<(Vector3<f64>, f64)>,
     /// The lap-periodic correction of the reference (off unless `config.repeat` is set).
     repeat: Repetitive,
     /// The on-line actuator identification (vehicle option `actuator_id`).
@@ -214,7 +212,6 @@ impl NeuralSmc {
                 Thrusts::uniform(params.hover_thrust_per_rotor()),
             ),
             rate_obs: None,
-            v_prev: None,
             repeat: Repetitive::new(config.repeat, params.ts),
             act_id: ActuatorId::default(),
             imu_force: None,
@@ -284,7 +281,11 @@ impl NeuralSmc {
     /// `share = 0.5` (8.8 rad/s², 0.6 s) was measured too slow: the braking law lags the
     /// velocity loop and the cascade settles into ±45° pitch limit cycles (rossler robustness
     /// sweep p95 position RMSE 0.37 m, circle_wind 0.17 m).
+    /// Infinite with `tilt_shaping` off.
     pub fn tilt_accel_limit(&self) -> f64 {
+        if !self.config.tilt_shaping {
+            return f64::INFINITY;
+        }
         self.config.tilt_accel_share * self.bounds.v1_0
             / (core::f64::consts::SQRT_2 * self.params.ts)
     }
@@ -445,7 +446,11 @@ impl NeuralSmc {
         // measurement, instead of the gyro's white noise, which the one-step sliding mode
         // would pass 1:1 into the moments.
         let mut seen = *x;
-        let l = self.config.rate_observer_gain;
+        let l = if self.config.rate_observer {
+            self.config.rate_observer_gain
+        } else {
+            1.0
+        };
         if l < 1.0 {
             let rates = match self.rate_obs {
                 Some((prev, u)) => {
@@ -616,7 +621,7 @@ impl Controller for NeuralSmc {
         self.next
     }
 
-    fn visit_params(&self, visit: &mut dyn FnMut(&'static str, f64)) {
+    fn visit_params(&self, visit: &mut dyn FnMut(&str, f64)) {
         self.report_params(visit)
     }
 }

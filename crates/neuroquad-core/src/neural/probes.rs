@@ -5,8 +5,7 @@
 //! parameters it reports (`visit_params`: every key of its configuration and what is derived
 //! from it).
 
-use super::{AngleLaw, NeuralSmc};
-use crate::rhonn::Structure;
+use super::NeuralSmc;
 use crate::telemetry::{self, Probe, Signal, SignalGroup};
 
 /// The telemetry of [`NeuralSmc`] and [`NominalSmc`]: one row per signal, descriptor and
@@ -176,73 +175,15 @@ fn zero(_: &NeuralSmc) -> f64 {
 }
 
 impl NeuralSmc {
-    /// Every parameter of the configuration in use, and the bounds derived from it.
-    pub(super) fn report_params(&self, visit: &mut dyn FnMut(&'static str, f64)) {
+    /// Every option of the configuration in use (the rows of [`super::OPTIONS`], under their
+    /// `summary.json` names), the actuators it believes and the bounds derived from it.
+    pub(super) fn report_params(&self, visit: &mut dyn FnMut(&str, f64)) {
         let c = &self.config;
-        let g = &c.gains;
-        visit(
-            "structure_rate_carry",
-            (c.structure == Structure::RateCarry) as u8 as f64,
-        );
-        visit("k1_phi", g.k1[0]);
-        visit("k1_theta", g.k1[1]);
-        visit("k1_psi", g.k1[2]);
-        visit("k2_x", g.k2[0]);
-        visit("k2_y", g.k2[1]);
-        visit("k2_z", g.k2[2]);
-        visit("k3", g.k3);
-        visit("ekf_eta", c.ekf.eta);
-        visit("ekf_p0", c.ekf.p0);
-        visit("ekf_q", c.ekf.q);
-        visit("ekf_r", c.ekf.r);
-        visit("ekf_p_min", c.ekf.p_min);
-        visit("ekf_p_max", c.ekf.p_max);
-        visit("ekf_velocity_eta", c.ekf_velocity.eta);
-        visit("ekf_velocity_p0", c.ekf_velocity.p0);
-        visit("ekf_velocity_q", c.ekf_velocity.q);
-        visit("ekf_velocity_r", c.ekf_velocity.r);
-        visit("ekf_velocity_p_min", c.ekf_velocity.p_min);
-        visit("ekf_velocity_p_max", c.ekf_velocity.p_max);
-        visit("disturbance_tau_s", c.disturbance_tau_s);
-        visit("beta", c.beta);
-        visit("tilt_max_rad", c.tilt_max_rad);
-        visit("tilt_cone", c.tilt_cone as u8 as f64);
-        visit("tilt_accel_share", c.tilt_accel_share);
+        crate::options::visit_values(&super::OPTIONS, c, visit);
         visit("tilt_accel_limit_rad_s2", self.tilt_accel_limit());
-        visit("tau_max_nm", c.tau_max_nm);
         visit("v1_0", self.bounds.v1_0);
         visit("v2_0", self.bounds.v2_0);
-        visit("learning", c.learning as u8 as f64);
-        visit(
-            "angle_law_look_ahead",
-            (c.angle_law == AngleLaw::LookAhead) as u8 as f64,
-        );
-        visit("zoh_correction", c.zoh_correction as u8 as f64);
-        visit("warmup_steps", c.warmup_steps as f64);
-        visit("speed_terms", c.speed_terms as u8 as f64);
-        visit("shape_moving_target", c.shape_moving_target as u8 as f64);
-        visit("ekf_speed_p0", c.ekf_speed.p0);
-        visit("ekf_speed_q", c.ekf_speed.q);
-        visit("delay_compensation", c.delay_compensation as u8 as f64);
-        visit("lag_compensation", c.lag_compensation as u8 as f64);
-        visit("lag_inversion_share", c.lag_inversion_share);
-        visit("train_on_delivered", c.train_on_delivered as u8 as f64);
-        visit("rate_observer_gain", c.rate_observer_gain);
-        visit("v_rate_max_rot", c.v_rate_max[0]);
-        visit("v_rate_max_climb", c.v_rate_max[1]);
-        visit("reaching_roll", c.reaching_rot[0]);
-        visit("reaching_pitch", c.reaching_rot[1]);
-        visit("reaching_yaw", c.reaching_rot[2]);
-        visit("reaching_climb", c.reaching_climb);
         visit("actuator_time_constant_s", c.actuator.time_constant_s);
         visit("actuator_delay_steps", c.actuator.delay_steps as f64);
-        c.repeat.visit(visit);
-        visit("actuator_id", c.actuator_id.enabled as u8 as f64);
-        visit("actuator_id_tau_ratio", c.actuator_id.tau_ratio);
-        visit("actuator_id_window_s", c.actuator_id.window_s);
-        visit("imu_disturbance", c.imu_disturbance as u8 as f64);
-        visit("imu_disturbance_blend_s", c.imu_disturbance_blend_s);
-        visit("incremental_moments", c.incremental_moments as u8 as f64);
-        visit("incremental_filter_hz", c.incremental_filter_hz);
     }
 }

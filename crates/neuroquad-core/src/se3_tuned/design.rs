@@ -2,6 +2,8 @@
 //! derives its gains from) plus every option the tuned law adds, each a named field with its
 //! documented default.
 
+use crate::opt;
+use crate::options::{Bounds, OptionDef};
 use crate::repetitive::RepetitiveConfig;
 use crate::se3::Se3Design;
 
@@ -91,3 +93,75 @@ impl Default for Se3TunedDesign {
         Se3TunedDesign::DEFAULT
     }
 }
+
+/// `se3-tuned`'s own options (beyond the pole targets), in reference-page order.
+const OWN: [OptionDef<Se3TunedDesign>; 19] =
+    {
+        let poles: [OptionDef<Se3TunedDesign>; 9] = crate::se3_pole_options!(|c| c.poles);
+        [
+            poles[0],
+            poles[1],
+            poles[2],
+            poles[3],
+            poles[4],
+            poles[5],
+            poles[6],
+            poles[7],
+            poles[8],
+            opt!(
+                "yaw_wn_rad_s",
+                "rad/s",
+                Real,
+                Bounds::above(0.0, 1000.0),
+                "Natural frequency of the yaw axis (`att_wn_rad_s` sets roll and pitch).",
+                |c| c.yaw_wn
+            ),
+            opt!(
+                "position_error_limit_m",
+                "m",
+                Real,
+                Bounds::above(0.0, f64::INFINITY),
+                "Largest position error the proportional term acts on (inf: no limit).",
+                |c| c.position_error_limit
+            ),
+            opt!(
+                "attitude_rate_limit_rad_s",
+                "rad/s",
+                Real,
+                Bounds::above(0.0, f64::INFINITY),
+                "Largest body rate the attitude error asks for (inf: no limit).",
+                |c| c.attitude_rate_limit
+            ),
+            opt!("jerk_feedforward", Flag, needs [],
+            "Feed the reference jerk forward into the desired body rate.",
+            |c| c.jerk_feedforward),
+            opt!("snap_feedforward", Flag, needs [],
+            "Feed the reference snap forward into the desired angular acceleration.",
+            |c| c.snap_feedforward),
+            opt!("force_derivative_feedback", Flag, needs [],
+            "Lee's derivative of the feedback terms in the desired rate.",
+            |c| c.force_derivative_feedback),
+            opt!("antiwindup_tracking_s", "s", Real, Bounds::above(0.0, f64::INFINITY),
+            "Back-calculation time constant of the integrator's anti-windup (inf: clamping only).",
+            |c| c.antiwindup_tracking_s),
+            opt!("delay_predictor", Flag, needs [],
+            "Run the law on the state predicted over the believed delay.",
+            |c| c.delay_predictor),
+            opt!("predictor_integral", Flag, needs [],
+            "Include the integrator's force in the prediction (acts with `delay_predictor`).",
+            |c| c.predictor_integral),
+            opt!(
+                "lag_inversion",
+                "",
+                Real,
+                Bounds::closed(0.0, 1.0),
+                "Share of the one-period inversion of the believed rotor lag.",
+                |c| c.lag_inversion
+            ),
+        ]
+    };
+
+/// Every option of `se3-tuned` (`[controller.se3_tuned]`), declared once: the pole targets
+/// under `[controller.se3]`'s names, its additions and the lap learner.
+pub const OPTIONS: [OptionDef<Se3TunedDesign>; 24] =
+    crate::options::concat(&OWN, &crate::lap_learner_options!());

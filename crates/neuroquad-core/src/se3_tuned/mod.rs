@@ -61,7 +61,7 @@
 pub mod design;
 pub mod predictor;
 
-pub use design::Se3TunedDesign;
+pub use design::{Se3TunedDesign, OPTIONS};
 pub use predictor::{ActuatorBelief, InFlight, MAX_DELAY_STEPS};
 
 use crate::controller::{check_inputs, Command, ControlError, Controller};
@@ -521,28 +521,14 @@ impl Controller for Se3Tuned {
         telemetry::read(self, &TABLE, out)
     }
 
-    fn visit_params(&self, visit: &mut dyn FnMut(&'static str, f64)) {
-        self.gains.visit(visit);
-        let d = &self.design;
-        visit("design_pos_wn_rad_s", d.poles.pos_wn);
-        visit("design_pos_zeta", d.poles.pos_zeta);
-        visit("design_pos_wi_rad_s", d.poles.pos_wi);
-        visit("design_att_wn_rad_s", d.poles.att_wn);
-        visit("design_att_zeta", d.poles.att_zeta);
-        visit("design_yaw_wn_rad_s", d.yaw_wn);
-        visit("position_error_limit_m", d.position_error_limit);
-        visit("attitude_rate_limit_rad_s", d.attitude_rate_limit);
-        visit("jerk_feedforward", d.jerk_feedforward as u8 as f64);
-        visit("snap_feedforward", d.snap_feedforward as u8 as f64);
-        visit(
-            "force_derivative_feedback",
-            d.force_derivative_feedback as u8 as f64,
-        );
-        visit("antiwindup_tracking_s", d.antiwindup_tracking_s);
-        visit("delay_predictor", d.delay_predictor as u8 as f64);
-        visit("predictor_integral", d.predictor_integral as u8 as f64);
-        visit("lag_inversion", d.lag_inversion);
-        d.repeat.visit(visit);
+    fn visit_params(&self, visit: &mut dyn FnMut(&str, f64)) {
+        // The design's rows report the integrator's input limit under the same name.
+        self.gains.visit(&mut |name, v| {
+            if name != "integral_error_limit_m" {
+                visit(name, v)
+            }
+        });
+        crate::options::visit_values(&OPTIONS, &self.design, visit);
         let b = self.actuators.belief();
         visit("model_time_constant_s", b.time_constant_s);
         visit("model_delay_steps", b.delay_steps as f64);

@@ -3,8 +3,6 @@
 //! repeats every lap of a periodic path, learned as a Fourier series and removed from the
 //! reference the law tracks).
 
-use super::{bad, non_negative, positive, Invalid};
-use core::ffi::CStr;
 use neuroquad_core::repetitive::{RepetitiveConfig, MAX_HARMONICS};
 
 /// The most harmonics `NqRepetitiveConfig::harmonics` may ask for (the core's
@@ -18,7 +16,7 @@ const _: () = assert!(NQ_REPEAT_MAX_HARMONICS as usize == MAX_HARMONICS);
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NqRepetitiveConfig {
-    /// The lap's period, s, finite and >= 0 (0: off).
+    /// The lap's period, s, in (0, 1e4] (read with `enabled`).
     pub period_s: f64,
     /// Learning time constant in laps, > 0.
     pub laps: f64,
@@ -26,11 +24,14 @@ pub struct NqRepetitiveConfig {
     pub lag_s: f64,
     /// Harmonics of the lap frequency learned, 1..=`NQ_REPEAT_MAX_HARMONICS`.
     pub harmonics: u32,
+    /// 1: the learner runs; 0: off.
+    pub enabled: u8,
 }
 
 impl From<RepetitiveConfig> for NqRepetitiveConfig {
     fn from(c: RepetitiveConfig) -> Self {
         let RepetitiveConfig {
+            enabled,
             period_s,
             harmonics,
             laps,
@@ -41,6 +42,7 @@ impl From<RepetitiveConfig> for NqRepetitiveConfig {
             laps,
             lag_s,
             harmonics,
+            enabled: enabled as u8,
         }
     }
 }
@@ -48,22 +50,11 @@ impl From<RepetitiveConfig> for NqRepetitiveConfig {
 impl From<NqRepetitiveConfig> for RepetitiveConfig {
     fn from(c: NqRepetitiveConfig) -> Self {
         RepetitiveConfig {
+            enabled: c.enabled == 1,
             period_s: c.period_s,
             harmonics: c.harmonics,
             laps: c.laps,
             lag_s: c.lag_s,
         }
     }
-}
-
-/// Check a `repeat` section; `names` are its fields' paths (`period_s`, `laps`, `lag_s`,
-/// `harmonics`), from `repeat_fields!`.
-pub(crate) fn validate(c: &NqRepetitiveConfig, names: &[&'static CStr; 4]) -> Result<(), Invalid> {
-    non_negative(c.period_s, names[0])?;
-    positive(c.laps, names[1])?;
-    non_negative(c.lag_s, names[2])?;
-    if !(1..=NQ_REPEAT_MAX_HARMONICS).contains(&c.harmonics) {
-        return Err(bad(names[3]));
-    }
-    Ok(())
 }

@@ -10,10 +10,9 @@
 //! [`NqActuatorBelief`] for its `actuator` (the core's `ActuatorModel`), with its own delay
 //! limit (`NQ_NEURAL_SMC_MAX_DELAY_STEPS`).
 
-use super::{
-    bad, flag, non_negative, positive, validate_design, Invalid, NqRepetitiveConfig, NqSe3Design,
-};
-use neuroquad_core::se3_tuned::{ActuatorBelief, Se3TunedDesign, MAX_DELAY_STEPS};
+use super::{bad, flag, non_negative, Invalid, NqRepetitiveConfig, NqSe3Design};
+use core::ffi::CStr;
+use neuroquad_core::se3_tuned::{ActuatorBelief, Se3TunedDesign, MAX_DELAY_STEPS, OPTIONS};
 
 /// The longest transport delay, in control periods, a controller can be told about
 /// (`NqActuatorBelief::delay_steps`; the core's `se3_tuned::MAX_DELAY_STEPS`).
@@ -152,7 +151,11 @@ impl NqSe3TunedDesign {
             delay_predictor: flag(d.delay_predictor)?,
             predictor_integral: flag(d.predictor_integral)?,
             lag_inversion: d.lag_inversion,
-            repeat: d.repeat.into(),
+            repeat: NqRepetitiveConfig {
+                enabled: flag(d.repeat.enabled)? as u8,
+                ..d.repeat
+            }
+            .into(),
         })
     }
 }
@@ -167,40 +170,36 @@ impl NqSe3TunedConfig {
     }
 }
 
-/// `v` > 0, +infinity allowed (it switches a limit off), NaN refused.
-fn positive_or_inf(v: f64, field: &'static core::ffi::CStr) -> Result<(), Invalid> {
-    if v > 0.0 {
-        Ok(())
-    } else {
-        Err(bad(field))
+/// The C field path of `se3-tuned`'s option `key` (its `[controller.se3_tuned]` key).
+fn field(key: &str) -> &'static CStr {
+    match key {
+        "pos_wn_rad_s" => c"config.se3_tuned.design.poles.pos_wn",
+        "pos_zeta" => c"config.se3_tuned.design.poles.pos_zeta",
+        "pos_wi_rad_s" => c"config.se3_tuned.design.poles.pos_wi",
+        "att_wn_rad_s" => c"config.se3_tuned.design.poles.att_wn",
+        "att_zeta" => c"config.se3_tuned.design.poles.att_zeta",
+        "max_tilt_deg" => c"config.se3_tuned.design.poles.max_tilt",
+        "integral_error_limit_m" => c"config.se3_tuned.design.poles.integral_error_limit",
+        "integral_force_fraction" => c"config.se3_tuned.design.poles.integral_force_fraction",
+        "min_lift_fraction" => c"config.se3_tuned.design.poles.min_lift_fraction",
+        "yaw_wn_rad_s" => c"config.se3_tuned.design.yaw_wn",
+        "position_error_limit_m" => c"config.se3_tuned.design.position_error_limit",
+        "attitude_rate_limit_rad_s" => c"config.se3_tuned.design.attitude_rate_limit",
+        "antiwindup_tracking_s" => c"config.se3_tuned.design.antiwindup_tracking_s",
+        "lag_inversion" => c"config.se3_tuned.design.lag_inversion",
+        "lap_learner.period_s" => c"config.se3_tuned.design.repeat.period_s",
+        "lap_learner.harmonics" => c"config.se3_tuned.design.repeat.harmonics",
+        "lap_learner.laps" => c"config.se3_tuned.design.repeat.laps",
+        "lap_learner.lag_s" => c"config.se3_tuned.design.repeat.lag_s",
+        _ => c"config.se3_tuned.design",
     }
 }
 
-/// Check the `se3_tuned` section: the ranges of the simulator's `[controller.se3_tuned]` and
-/// `[controller.model]` tables, finiteness of every number a C caller sets, flags 0/1.
+/// Check the `se3_tuned` section: flags 0/1, then the design against the core's rows of
+/// `se3-tuned`'s options (the ranges of the simulator's `[controller.se3_tuned]` table), and
+/// the belief (the ranges of `[controller.model]`).
 pub(crate) fn validate_se3_tuned(c: &NqSe3TunedConfig) -> Result<(), Invalid> {
     let d = &c.design;
-    validate_design(&d.poles, &design_fields!("config.se3_tuned.design.poles."))?;
-    positive(d.yaw_wn, c"config.se3_tuned.design.yaw_wn")?;
-    positive_or_inf(
-        d.position_error_limit,
-        c"config.se3_tuned.design.position_error_limit",
-    )?;
-    positive_or_inf(
-        d.attitude_rate_limit,
-        c"config.se3_tuned.design.attitude_rate_limit",
-    )?;
-    positive_or_inf(
-        d.antiwindup_tracking_s,
-        c"config.se3_tuned.design.antiwindup_tracking_s",
-    )?;
-    if !(0.0..=1.0).contains(&d.lag_inversion) {
-        return Err(bad(c"config.se3_tuned.design.lag_inversion"));
-    }
-    super::repetitive::validate(
-        &d.repeat,
-        &repeat_fields!("config.se3_tuned.design.repeat."),
-    )?;
     for (v, name) in [
         (
             d.jerk_feedforward,
@@ -222,11 +221,14 @@ pub(crate) fn validate_se3_tuned(c: &NqSe3TunedConfig) -> Result<(), Invalid> {
             d.predictor_integral,
             c"config.se3_tuned.design.predictor_integral",
         ),
+        (d.repeat.enabled, c"config.se3_tuned.design.repeat.enabled"),
     ] {
         if v > 1 {
             return Err(bad(name));
         }
     }
+    let core = d.to_core().ok_or(bad(c"config.se3_tuned.design"))?;
+    neuroquad_core::options::check_all(&OPTIONS, &core).map_err(|e| bad(field(e.key)))?;
     non_negative(
         c.belief.time_constant_s,
         c"config.se3_tuned.belief.time_constant_s",

@@ -13,8 +13,8 @@
 //! k3 = 0.9
 //! structure = "rate-carry"   # or "literal"
 //! angle_law = "look-ahead"   # or "held-one-step"
-//! [controller.neural_smc.ekf_velocity]
-//! q = 2e-4
+//! [controller.neural_smc.velocity_training]
+//! q = 2e-4                   # the velocity neurons' weight filter
 //! r = 2e-4
 //!
 //! [controller.se3]
@@ -33,14 +33,10 @@
 //! delay_steps = 1
 //! ```
 //!
-//! Ranges: `k1`, `k2`, `k3` in (0, 1); `beta` (0, 100]; `tilt_max_deg` (0, 90);
-//! `tilt_accel_share` (0, inf]; `tau_max_nm` (0, 100]; `disturbance_tau_s` [0, 100];
-//! `warmup_steps` [0, 1 000 000]; EKF `eta` (0, 10], `p0`, `r`, `p_min`, `p_max` (0, 1e12], `q`
-//! [0, 1e12]; SE(3) `pos_wn_rad_s` (0, 100], `pos_zeta`, `att_zeta` (0, 10], `pos_wi_rad_s`
-//! [0, 100], `att_wn_rad_s` (0, 1000], `max_tilt_deg` (0, 90), `integral_error_limit_m`
-//! [0, 100], `integral_force_fraction` [0, 10], `min_lift_fraction` (0, 1); speed terms'
-//! `ekf_speed.p0` (0, 1e12], `ekf_speed.q` [0, 1e12]; the options beyond the paper: see
-//! [`super::neural_smc`].
+//! The keys of each family's table, their units, ranges and defaults are the rows its
+//! controller declares in `neuroquad-core` (`neural::OPTIONS`, `se3::OPTIONS`,
+//! `se3_tuned::OPTIONS`, `indi::OPTIONS`, read through [`super::options`]); the book's
+//! reference page of the controller options is generated from them.
 //!
 //! Every key is optional: a missing key takes the controller's own default from
 //! `neuroquad-core` (the one place defaults are written), so an empty table flies exactly the
@@ -48,15 +44,13 @@
 //! family flies; the presets `neural-smc-literal` and `nominal-smc` fix a few keys over it (see
 //! [`super::resolve`]), and the values that really flew are in `summary.json`'s `ctrl.*` params.
 
-use crate::error::{above, count, in_range, positive, ConfigError};
+use super::options::{Declared, OptionTable};
+use crate::error::{above, in_range, ConfigError};
 use crate::plant::actuator::{ActuatorConfig, MAX_DELAY_STEPS};
-use neuroquad_core::ekf::EkfConfig;
+use neuroquad_core::options::OptionDef;
 use neuroquad_core::params::Params;
-use neuroquad_core::repetitive::{RepetitiveConfig, MAX_HARMONICS};
-use neuroquad_core::se3::{Se3Design, Se3Gains};
-use serde::de::{self, Deserializer, SeqAccess, Visitor};
+use neuroquad_core::se3::{Se3Design, Se3Gains, OPTIONS as SE3_OPTIONS};
 use serde::Deserialize;
-use std::fmt;
 
 pub use super::se3_tuned::Se3TunedTable;
 
@@ -96,30 +90,48 @@ impl ControllerConfig {
             .map_err(|e| e.within("model"))?;
         let params = self.model.params(vehicle);
         self.neural_smc
-            .validate()
+            .validate_table()
             .map_err(|e| e.within("neural_smc"))?;
-        self.se3.validate(&params).map_err(|e| e.within("se3"))?;
+        self.se3
+            .validate_for(&params)
+            .map_err(|e| e.within("se3"))?;
         self.se3_tuned
-            .validate(&params)
+            .validate_for(&params)
             .map_err(|e| e.within("se3_tuned"))?;
-        self.indi.validate(&params).map_err(|e| e.within("indi"))?;
+        self.indi
+            .validate_for(&params)
+            .map_err(|e| e.within("indi"))?;
         Ok(())
     }
 
     /// The lap learners' periods against the path's (`path`, `None` for a path without one):
-    /// see [`RepeatTable::check_path`].
+    /// on a periodic path a learner's period must be a whole number of the path's laps (one
+    /// lap, or a pattern of several), or it would chase a drifting phase
+    /// (`--set trajectory.path.period_s=3` on `circle_fast` would otherwise leave the learner
+    /// at 3.6 s without a word).
     pub fn check_laps(&self, path: Option<f64>) -> Result<(), ConfigError> {
         let Some(path) = path else {
             return Ok(());
         };
-        self.neural_smc
-            .repeat
-            .check_path(path)
-            .map_err(|e| e.within("repeat").within("neural_smc"))?;
-        self.se3_tuned
-            .repeat
-            .check_path(path)
-            .map_err(|e| e.within("repeat").within("se3_tuned"))
+        for (table, period) in [
+            ("neural_smc", self.neural_smc.get("lap_learner.period_s")),
+            ("se3_tuned", self.se3_tuned.get("lap_learner.period_s")),
+        ] {
+            let Some(period) = period.filter(|v| *v > 0.0) else {
+                continue;
+            };
+            let laps = (period / path).round();
+            if laps < 1.0 || (period - laps * path).abs() > 1e-9 * path.max(1.0) {
+                return Err(ConfigError::new(
+                    "lap_learner.period_s",
+                    format!(
+                        "{period} s is not a whole number of the path's laps (trajectory.path.period_s = {path} s): the learner would chase a drifting phase"
+                    ),
+                )
+                .within(table));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -284,345 +296,57 @@ impl ModelTable {
     }
 }
 
-/// A per-axis gain: one number for all three axes, or one per axis.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Gain3 {
-    /// The same value on every axis (`k1 = 0.8`).
-    All(f64),
-    /// One value per axis (`k1 = [0.8, 0.8, 0.7]`).
-    Each([f64; 3]),
+pub use super::neural_smc::NeuralSmcTable;
+
+impl Declared for Se3Design {
+    const ROWS: &'static [OptionDef<Self>] = &SE3_OPTIONS;
+    const RENAMED: &'static [(&'static str, &'static str)] = &[];
 }
-
-impl Gain3 {
-    /// The three values.
-    pub fn values(&self) -> [f64; 3] {
-        match *self {
-            Gain3::All(v) => [v; 3],
-            Gain3::Each(a) => a,
-        }
-    }
-
-    /// Check each value with `check`, naming `key` (scalar) or `key[i]` (array) as written.
-    pub(crate) fn check(
-        &self,
-        key: &str,
-        check: impl Fn(&str, f64) -> Result<(), ConfigError>,
-    ) -> Result<(), ConfigError> {
-        match *self {
-            Gain3::All(v) => check(key, v),
-            Gain3::Each(a) => a
-                .iter()
-                .enumerate()
-                .try_for_each(|(i, v)| check(&format!("{key}[{i}]"), *v)),
-        }
-    }
-}
-
-impl<'de> Deserialize<'de> for Gain3 {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> Visitor<'de> for V {
-            type Value = Gain3;
-            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("a number or an array of three numbers")
-            }
-            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Gain3, E> {
-                Ok(Gain3::All(v))
-            }
-            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Gain3, E> {
-                Ok(Gain3::All(v as f64))
-            }
-            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Gain3, E> {
-                Ok(Gain3::All(v as f64))
-            }
-            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Gain3, A::Error> {
-                let mut a = [0.0; 3];
-                for (i, slot) in a.iter_mut().enumerate() {
-                    *slot = seq
-                        .next_element()?
-                        .ok_or_else(|| de::Error::invalid_length(i, &self))?;
-                }
-                if seq.next_element::<f64>()?.is_some() {
-                    return Err(de::Error::invalid_length(4, &self));
-                }
-                Ok(Gain3::Each(a))
-            }
-        }
-        d.deserialize_any(V)
-    }
-}
-
-/// The RHONN structure, as written in a scenario.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum StructureKey {
-    /// Eq. (6) as printed ([`Structure::Literal`]).
-    Literal,
-    /// Rate neurons carry `x_{4..6,k}` ([`Structure::RateCarry`]).
-    RateCarry,
-}
-
-/// The angle-reference law, as written in a scenario.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum AngleLawKey {
-    /// [`AngleLaw::LookAhead`].
-    LookAhead,
-    /// [`AngleLaw::HeldOneStep`].
-    HeldOneStep,
-}
-
-/// The lap learner's table (`[controller.neural_smc.repeat]`, `[controller.se3_tuned.repeat]`,
-/// [`neuroquad_core::repetitive`]); a missing key keeps the core's default (off):
-///
-/// ```toml
-/// [controller.neural_smc.repeat]
-/// period_s = 3.6   # the lap's period, s, [0, 10 000] (0: off)
-/// harmonics = 3    # harmonics of the lap frequency learned, 1..=4
-/// laps = 2.0       # learning time constant in laps, (0, 1 000 000]
-/// lag_s = 0.0      # closed-loop lag the learning gradient assumes, s, [0, 100]
-/// ```
-#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct RepeatTable {
-    /// The lap's period, s (0: off).
-    pub period_s: Option<f64>,
-    /// Harmonics learned.
-    pub harmonics: Option<u32>,
-    /// Learning time constant in laps.
-    pub laps: Option<f64>,
-    /// The closed-loop lag the gradient assumes, s.
-    pub lag_s: Option<f64>,
-}
-
-impl RepeatTable {
-    /// `base` with this table's keys on top.
-    pub fn config(&self, base: RepetitiveConfig) -> RepetitiveConfig {
-        RepetitiveConfig {
-            period_s: self.period_s.unwrap_or(base.period_s),
-            harmonics: self.harmonics.unwrap_or(base.harmonics),
-            laps: self.laps.unwrap_or(base.laps),
-            lag_s: self.lag_s.unwrap_or(base.lag_s),
-        }
-    }
-
-    pub(crate) fn validate(&self) -> Result<(), ConfigError> {
-        if let Some(v) = self.period_s {
-            in_range("period_s", v, 0.0, 1e4)?;
-        }
-        if let Some(v) = self.harmonics {
-            count("harmonics", v as usize, 1, MAX_HARMONICS)?;
-        }
-        if let Some(v) = self.laps {
-            above("laps", v, 0.0, 1e6)?;
-        }
-        if let Some(v) = self.lag_s {
-            in_range("lag_s", v, 0.0, 100.0)?;
-        }
-        Ok(())
-    }
-
-    /// On a periodic path (period `path`, s) the learner's period must be a whole number of
-    /// the path's laps (one lap, or a pattern of several), or it would chase a drifting phase
-    /// (`--set trajectory.path.period_s=3` on `circle_fast` would otherwise leave the learner
-    /// at 3.6 s without a word).
-    pub(crate) fn check_path(&self, path: f64) -> Result<(), ConfigError> {
-        let Some(period) = self.period_s.filter(|v| *v > 0.0) else {
-            return Ok(());
-        };
-        let laps = (period / path).round();
-        if laps < 1.0 || (period - laps * path).abs() > 1e-9 * path.max(1.0) {
-            return Err(ConfigError::new(
-                "period_s",
-                format!(
-                    "{period} s is not a whole number of the path's laps (trajectory.path.period_s = {path} s): the learner would chase a drifting phase"
-                ),
-            ));
-        }
-        Ok(())
-    }
-}
-
-/// An EKF table (`[controller.neural_smc.ekf]`, `[controller.neural_smc.ekf_velocity]`); a
-/// missing key keeps that filter's default.
-#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct EkfTable {
-    /// Learning rate `η`.
-    pub eta: Option<f64>,
-    /// Initial covariance `P0 = p0 I`.
-    pub p0: Option<f64>,
-    /// Process noise `Q = q I`.
-    pub q: Option<f64>,
-    /// Measurement noise `R`.
-    pub r: Option<f64>,
-    /// Floor on the eigenvalues of `P`.
-    pub p_min: Option<f64>,
-    /// Ceiling on the eigenvalues of `P`.
-    pub p_max: Option<f64>,
-}
-
-impl EkfTable {
-    /// `base` with this table's keys on top.
-    pub fn config(&self, base: EkfConfig) -> EkfConfig {
-        EkfConfig {
-            eta: self.eta.unwrap_or(base.eta),
-            p0: self.p0.unwrap_or(base.p0),
-            q: self.q.unwrap_or(base.q),
-            r: self.r.unwrap_or(base.r),
-            p_min: self.p_min.unwrap_or(base.p_min),
-            p_max: self.p_max.unwrap_or(base.p_max),
-        }
-    }
-
-    pub(crate) fn validate(&self, base: EkfConfig) -> Result<(), ConfigError> {
-        let c = self.config(base);
-        above("eta", c.eta, 0.0, 10.0)?;
-        above("p0", c.p0, 0.0, 1e12)?;
-        in_range("q", c.q, 0.0, 1e12)?;
-        above("r", c.r, 0.0, 1e12)?;
-        above("p_min", c.p_min, 0.0, 1e12)?;
-        above("p_max", c.p_max, 0.0, 1e12)?;
-        if c.p_max < c.p_min {
-            return Err(ConfigError::new(
-                "p_max",
-                format!("must not be below p_min = {}", c.p_min),
-            ));
-        }
-        if !(c.p_min..=c.p_max).contains(&c.p0) {
-            return Err(ConfigError::new(
-                "p0",
-                format!(
-                    "must lie in [p_min, p_max] = [{}, {}] (got {})",
-                    c.p_min, c.p_max, c.p0
-                ),
-            ));
-        }
-        Ok(())
-    }
-}
-
-pub use super::neural_smc::{NeuralSmcTable, SpeedEkfTable};
 
 /// `[controller.se3]`: the design targets the SE(3) baseline's gains are derived from by pole
 /// placement (see `neuroquad_core::se3::Se3Design`); the derived gains are in `summary.json`.
-#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Se3Table {
-    /// Natural frequency of the position loop, rad/s, > 0.
-    pub pos_wn_rad_s: Option<f64>,
-    /// Damping ratio of the position loop, > 0.
-    pub pos_zeta: Option<f64>,
-    /// Real pole of the position integrator, rad/s, >= 0 (0: no integrator).
-    pub pos_wi_rad_s: Option<f64>,
-    /// Natural frequency of the attitude loop, rad/s, > 0 (the sampled loop must stay stable).
-    pub att_wn_rad_s: Option<f64>,
-    /// Damping ratio of the attitude loop, > 0.
-    pub att_zeta: Option<f64>,
-    /// Largest commanded tilt, degrees, in (0, 90).
-    pub max_tilt_deg: Option<f64>,
-    /// Integrator input limit, m, >= 0.
-    pub integral_error_limit_m: Option<f64>,
-    /// Integrator output limit as a fraction of `m g`, >= 0.
-    pub integral_force_fraction: Option<f64>,
-    /// Lift floor as a fraction of `m g`, in (0, 1).
-    pub min_lift_fraction: Option<f64>,
-}
+pub type Se3Table = OptionTable<Se3Design>;
 
-impl Se3Table {
+impl OptionTable<Se3Design> {
     /// The design: [`Se3Design::DEFAULT`] with this table's keys on top.
     pub fn design(&self) -> Se3Design {
-        self.design_over(Se3Design::DEFAULT)
-    }
-
-    /// `base` with this table's keys on top (`se3-tuned` starts from its own tuned poles).
-    pub fn design_over(&self, base: Se3Design) -> Se3Design {
-        let d = base;
-        Se3Design {
-            pos_wn: self.pos_wn_rad_s.unwrap_or(d.pos_wn),
-            pos_zeta: self.pos_zeta.unwrap_or(d.pos_zeta),
-            pos_wi: self.pos_wi_rad_s.unwrap_or(d.pos_wi),
-            att_wn: self.att_wn_rad_s.unwrap_or(d.att_wn),
-            att_zeta: self.att_zeta.unwrap_or(d.att_zeta),
-            max_tilt: self.max_tilt_deg.map_or(d.max_tilt, f64::to_radians),
-            integral_error_limit: self
-                .integral_error_limit_m
-                .unwrap_or(d.integral_error_limit),
-            integral_force_fraction: self
-                .integral_force_fraction
-                .unwrap_or(d.integral_force_fraction),
-            min_lift_fraction: self.min_lift_fraction.unwrap_or(d.min_lift_fraction),
-        }
+        self.apply(Se3Design::DEFAULT)
     }
 
     /// Check every key that is set, and that the sampled attitude loop of the resulting gains
     /// is stable at the vehicle's `Ts` and inertia.
-    pub fn validate(&self, params: &Params) -> Result<(), ConfigError> {
-        self.validate_over(params, Se3Design::DEFAULT)
+    pub fn validate_for(&self, params: &Params) -> Result<(), ConfigError> {
+        self.validate()?;
+        let wn = self.get("att_wn_rad_s").is_some();
+        let zeta = self.get("att_zeta").is_some();
+        attitude_stable(params, &self.design(), wn, zeta)
     }
+}
 
-    /// [`Se3Table::validate`] for the design [`Se3Table::design_over`] `base` gives.
-    pub fn validate_over(&self, params: &Params, base: Se3Design) -> Result<(), ConfigError> {
-        let opt = |key: &str, v: Option<f64>, f: &dyn Fn(&str, f64) -> Result<f64, ConfigError>| {
-            v.map_or(Ok(()), |v| f(key, v).map(|_| ()))
-        };
-        opt("pos_wn_rad_s", self.pos_wn_rad_s, &|k, v| {
-            above(k, v, 0.0, 100.0)
-        })?;
-        opt("pos_zeta", self.pos_zeta, &|k, v| above(k, v, 0.0, 10.0))?;
-        opt("pos_wi_rad_s", self.pos_wi_rad_s, &|k, v| {
-            in_range(k, v, 0.0, 100.0)
-        })?;
-        opt("att_wn_rad_s", self.att_wn_rad_s, &|k, v| {
-            above(k, v, 0.0, 1000.0)
-        })?;
-        opt("att_zeta", self.att_zeta, &|k, v| above(k, v, 0.0, 10.0))?;
-        opt("max_tilt_deg", self.max_tilt_deg, &positive)?;
-        if let Some(v) = self.max_tilt_deg.filter(|v| *v >= 90.0) {
-            return Err(ConfigError::new(
-                "max_tilt_deg",
-                format!("must be below 90 degrees (got {v})"),
-            ));
-        }
-        opt(
-            "integral_error_limit_m",
-            self.integral_error_limit_m,
-            &|k, v| in_range(k, v, 0.0, 100.0),
-        )?;
-        opt(
-            "integral_force_fraction",
-            self.integral_force_fraction,
-            &|k, v| in_range(k, v, 0.0, 10.0),
-        )?;
-        opt("min_lift_fraction", self.min_lift_fraction, &positive)?;
-        if let Some(v) = self.min_lift_fraction.filter(|v| *v >= 1.0) {
-            return Err(ConfigError::new(
-                "min_lift_fraction",
-                format!("must be below 1 (got {v})"),
-            ));
-        }
-        // The sampled attitude loop of the gains the user's targets give (skipped when they set
-        // neither: the default design's stability at an unusual `Ts` is the baseline's
-        // property, not an input error).
-        if self.att_wn_rad_s.is_some() || self.att_zeta.is_some() {
-            let gains = Se3Gains::from_design(params, &self.design_over(base));
-            let rho = gains.attitude_zoh_pole_radius(params);
-            if rho >= 1.0 {
-                return Err(ConfigError::new(
-                    if self.att_wn_rad_s.is_some() {
-                        "att_wn_rad_s"
-                    } else {
-                        "att_zeta"
-                    },
-                    format!(
-                        "the attitude loop sampled at Ts = {} s is unstable (discrete pole radius {rho:.3} >= 1)",
-                        params.ts
-                    ),
-                ));
-            }
-        }
-        Ok(())
+/// The sampled attitude loop of the gains `design` gives, checked when the user set its
+/// natural frequency (`wn`) or damping (`zeta`) (the default design's stability at an unusual
+/// `Ts` is the baseline's property, not an input error).
+pub(crate) fn attitude_stable(
+    params: &Params,
+    design: &Se3Design,
+    wn: bool,
+    zeta: bool,
+) -> Result<(), ConfigError> {
+    if !(wn || zeta) {
+        return Ok(());
     }
+    let gains = Se3Gains::from_design(params, design);
+    let rho = gains.attitude_zoh_pole_radius(params);
+    if rho >= 1.0 {
+        return Err(ConfigError::new(
+            if wn { "att_wn_rad_s" } else { "att_zeta" },
+            format!(
+                "the attitude loop sampled at Ts = {} s is unstable (discrete pole radius {rho:.3} >= 1)",
+                params.ts
+            ),
+        ));
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -636,10 +360,7 @@ mod tests {
         assert_eq!(t.config(), NeuralSmcConfig::default());
         assert_eq!(Se3Table::default().design(), Se3Design::DEFAULT);
         // Degrees are converted exactly: 45 deg is the core's FRAC_PI_4.
-        let t = NeuralSmcTable {
-            tilt_max_deg: Some(45.0),
-            ..Default::default()
-        };
+        let t = NeuralSmcTable::from_toml("tilt_max_deg = 45.0").unwrap();
         assert_eq!(t.config(), NeuralSmcConfig::default());
     }
 }

@@ -23,6 +23,7 @@
 pub mod config;
 pub mod indi;
 pub mod neural_smc;
+pub mod options;
 pub mod se3_tuned;
 
 pub use config::{ControllerConfig, ControllerModel, ModelTable, NeuralSmcTable, Se3Table};
@@ -147,17 +148,24 @@ pub fn resolve(
         time_constant_s: model.actuator_time_constant_s,
         delay_steps: model.delay_steps,
     };
-    // An option on without the one it needs (the preset's value or the scenario's key) is
-    // refused, naming both.
+    // A feature on without the one it needs (the preset's value or the scenario's key) is
+    // refused, naming both; so is a key the scenario wrote for a feature that is off in the
+    // controller that flies (it would do nothing).
     let neural = |name: &'static str, config: NeuralSmcConfig| {
         let config = NeuralSmcConfig { actuator, ..config };
-        match config.missing_requirement() {
-            Some((option, needed)) => Err(ConfigError::new(
-                format!("controller.neural_smc.{option}"),
-                format!("needs controller.neural_smc.{needed} = true (it is false)"),
-            )),
-            None => Ok(ControllerSpec::NeuralSmc { name, config }),
+        if let Err(e) = config.check() {
+            return Err(ConfigError::new(
+                format!("controller.neural_smc.{}", e.key),
+                options::refusal_text(&e, "controller.neural_smc."),
+            ));
         }
+        if let Some((key, enabled)) = cfg.neural_smc.unread(&config) {
+            return Err(ConfigError::new(
+                format!("controller.neural_smc.{key}"),
+                format!("is read only with controller.neural_smc.{enabled} = true, and {name} has it false"),
+            ));
+        }
+        Ok(ControllerSpec::NeuralSmc { name, config })
     };
     match name {
         // The paper's law with every option beyond it on (lag and delay compensation, reaching
@@ -199,10 +207,28 @@ pub fn resolve(
         "se3" => Ok(ControllerSpec::Se3 {
             design: cfg.se3.design(),
         }),
-        "se3-tuned" => Ok(ControllerSpec::Se3Tuned {
-            design: cfg.se3_tuned.design(),
-            belief: actuator_belief(model),
-        }),
+        "se3-tuned" => {
+            let design = cfg.se3_tuned.design();
+            neuroquad_core::options::check_all(&neuroquad_core::se3_tuned::OPTIONS, &design)
+                .map_err(|e| {
+                    ConfigError::new(
+                        format!("controller.se3_tuned.{}", e.key),
+                        options::refusal_text(&e, "controller.se3_tuned."),
+                    )
+                })?;
+            if let Some((key, enabled)) = cfg.se3_tuned.unread(&design) {
+                return Err(ConfigError::new(
+                    format!("controller.se3_tuned.{key}"),
+                    format!(
+                        "is read only with controller.se3_tuned.{enabled} = true, and it is false"
+                    ),
+                ));
+            }
+            Ok(ControllerSpec::Se3Tuned {
+                design,
+                belief: actuator_belief(model),
+            })
+        }
         "indi" => Ok(ControllerSpec::Indi {
             design: cfg.indi.design(),
             belief: actuator_belief(model),
