@@ -107,6 +107,8 @@ impl fmt::Display for Bounds {
         let end = |f: &mut fmt::Formatter<'_>, v: f64| {
             if v == f64::INFINITY {
                 f.write_str("inf")
+            } else if v != 0.0 && !(1e-3..1e5).contains(&v.abs()) {
+                write!(f, "{v:e}")
             } else {
                 write!(f, "{v}")
             }
