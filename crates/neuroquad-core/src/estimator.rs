@@ -107,11 +107,14 @@
 mod config;
 mod fusion;
 mod history;
+pub mod horizon;
 mod in_place;
+pub mod interval;
 mod propagate;
 mod update;
 
 pub use config::{ConfigError, EstimatorConfig, InitialStd};
+pub use horizon::{HorizonConfig, HorizonEstimator};
 pub use propagate::{
     right_jacobian, step, step_blocks, Cov, ImuSample, Nominal, Transition, IBA, IBG, IP, ITH, IV,
     N_ERR,
@@ -168,6 +171,9 @@ pub enum EstimatorError {
     },
     /// A computation did not give a finite, positive-definite result (what failed).
     Numerical(&'static str),
+    /// The horizon filter's queue of fixes is full (more fixes within its delay than its
+    /// capacity).
+    QueueFull,
 }
 
 impl core::fmt::Display for EstimatorError {
@@ -197,6 +203,9 @@ impl core::fmt::Display for EstimatorError {
                 )
             }
             EstimatorError::Numerical(what) => write!(f, "numerical failure in the {what}"),
+            EstimatorError::QueueFull => {
+                write!(f, "more fixes waiting for the horizon than its queue holds")
+            }
         }
     }
 }

@@ -264,7 +264,8 @@ fn refusal(e: EstimatorError) -> NqStatus {
         }
         EstimatorError::BadInterval { .. } => NqStatus::BadInterval,
         EstimatorError::TooOld { .. } => NqStatus::TooOld,
-        EstimatorError::SlotTaken(_) => NqStatus::SlotTaken,
+        // The C ABI flies the replaying filter, which has no queue.
+        EstimatorError::SlotTaken(_) | EstimatorError::QueueFull => NqStatus::SlotTaken,
         EstimatorError::Gated { .. } => NqStatus::Gated,
         EstimatorError::Numerical(_) => NqStatus::Numerical,
     }

@@ -45,8 +45,9 @@
 //! [sensors.position]
 //! rate_hz = 100.0
 //!
-//! [estimator]          # what the controller receives: "truth", "noisy" or "ekf"
-//! kind = "ekf"
+//! [estimator]          # what the controller receives: "truth", "noisy", "ekf" or "ekf-horizon"
+//! kind = "ekf-horizon"
+//! fusion_rate_hz = 100.0  # ekf-horizon only (default 100)
 //!
 //! [controller]          # which controller flies (default neural-smc) and its parameters
 //! name = "neural-smc"

@@ -17,12 +17,28 @@ fn chi2_quantile(k: f64, z: f64) -> f64 {
 
 #[test]
 fn the_ekf_covariance_matches_its_actual_error_over_long_closed_loop_flights() {
+    nees_over_long_closed_loop_flights("ekf");
+}
+
+#[test]
+fn the_horizon_ekf_present_covariance_matches_its_actual_error_over_long_closed_loop_flights() {
+    nees_over_long_closed_loop_flights("ekf-horizon");
+}
+
+fn nees_over_long_closed_loop_flights(kind: &str) {
     // circle_wind_real (turbulence, flapping, motor lag, delay, model error) flown by se3 for
     // 300 s with three seeds. Each group's NEES is sampled where its normalised errors have
     // decorrelated (as in the core estimator's own test: position and velocity every 1 s,
-    // attitude every 10 s), after a 20 s start.
-    let mut sc = builtin("circle_wind_real").unwrap().unwrap();
-    sc.duration_s = 300.0;
+    // attitude every 10 s), after a 20 s start. The present estimate against the present
+    // truth (the horizon filter's covariance propagated to the present).
+    let sc = neuroquad_sim::source::load(
+        &neuroquad_sim::source::ScenarioSource::Builtin("circle_wind_real".into()),
+        &[
+            "duration_s=300".to_string(),
+            format!("estimator.kind={kind}"),
+        ],
+    )
+    .unwrap();
     let sim = Simulation::new(sc).unwrap();
     let spacing = [1.0, 1.0, 10.0];
     let (mut sum, mut n) = ([0.0_f64; 3], [0usize; 3]);
@@ -32,8 +48,7 @@ fn the_ekf_covariance_matches_its_actual_error_over_long_closed_loop_flights() {
         while ep.is_running() {
             let obs = ep.observation();
             if obs.t >= 20.0 - 1e-9 {
-                let est = ep.estimator().unwrap();
-                let x = est.nominal();
+                let (x, cov) = ep.estimator().unwrap().present();
                 let truth = ep.state().body;
                 let q = UnitQuaternion::from_euler_angles(truth.phi, truth.theta, truth.psi);
                 let errors = [
@@ -43,8 +58,7 @@ fn the_ekf_covariance_matches_its_actual_error_over_long_closed_loop_flights() {
                 ];
                 for (i, (off, e)) in errors.iter().enumerate() {
                     if ((obs.t / spacing[i]).round() * spacing[i] - obs.t).abs() < 1e-9 {
-                        let p: Matrix3<f64> =
-                            est.covariance().fixed_view::<3, 3>(*off, *off).into_owned();
+                        let p: Matrix3<f64> = cov.fixed_view::<3, 3>(*off, *off).into_owned();
                         sum[i] += e.dot(&p.cholesky().unwrap().solve(e));
                         n[i] += 1;
                     }
@@ -63,12 +77,12 @@ fn the_ekf_covariance_matches_its_actual_error_over_long_closed_loop_flights() {
         );
         let mean = sum[i] / m;
         println!(
-            "{name}: mean NEES {mean:.3} over {} samples (99 % bounds [{lo:.3}, {hi:.3}] for 3 dof)",
+            "{kind} {name}: mean NEES {mean:.3} over {} samples (99 % bounds [{lo:.3}, {hi:.3}] for 3 dof)",
             n[i]
         );
         assert!(
             mean > lo && mean < hi,
-            "{name} NEES {mean} outside [{lo}, {hi}]"
+            "{kind} {name} NEES {mean} outside [{lo}, {hi}]"
         );
     }
 }

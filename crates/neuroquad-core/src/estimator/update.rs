@@ -213,6 +213,130 @@ pub(crate) fn fuse_attitude(
     kalman(x, p, &r, &h, &Vector3::repeat(m.var), cfg)
 }
 
+/// How an update writes the posterior covariance.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Form {
+    /// `(I − KH) P (I − KH)ᵀ + K R Kᵀ` (the replaying filter's).
+    Joseph,
+    /// `P − Wᵀ W`, `W = L⁻¹ H P` with `S = L Lᵀ`: the same posterior for the optimal gain
+    /// (equal to rounding: tested), symmetric by construction, a rank-3 downdate of about 360
+    /// multiplications (the horizon filter's, as EKF2's).
+    Standard,
+}
+
+/// [`fuse_position`] with the covariance written in `form`.
+pub(crate) fn fuse_position_in(
+    x: &mut Nominal,
+    p: &mut Cov,
+    m: &PendingPosition,
+    next: Option<&ImuSample>,
+    cfg: &EstimatorConfig,
+    form: Form,
+) -> Result<f64, EstimatorError> {
+    let a = match next {
+        Some(s) => x.q * (s.accel - x.ba) + Vector3::new(0.0, 0.0, -cfg.gravity),
+        None => Vector3::zeros(),
+    };
+    let pred = x.p + x.v * m.tau + a * (0.5 * m.tau * m.tau);
+    let mut h = SMatrix::<f64, 3, N_ERR>::zeros();
+    h.fixed_view_mut::<3, 3>(0, IP)
+        .copy_from(&Matrix3::identity());
+    h.fixed_view_mut::<3, 3>(0, IV)
+        .copy_from(&(Matrix3::identity() * m.tau));
+    kalman_in(x, p, &(m.z - pred), &h, &m.var, cfg, form)
+}
+
+/// [`fuse_attitude`] with the covariance written in `form`.
+pub(crate) fn fuse_attitude_in(
+    x: &mut Nominal,
+    p: &mut Cov,
+    m: &PendingAttitude,
+    next: Option<&ImuSample>,
+    cfg: &EstimatorConfig,
+    form: Form,
+) -> Result<f64, EstimatorError> {
+    let dq = rotation_over(x, next, m.tau);
+    let pred = x.q * dq;
+    let r = (pred.inverse() * m.q).scaled_axis();
+    let mut h = SMatrix::<f64, 3, N_ERR>::zeros();
+    h.fixed_view_mut::<3, 3>(0, ITH)
+        .copy_from(&dq.to_rotation_matrix().into_inner().transpose());
+    kalman_in(x, p, &r, &h, &Vector3::repeat(m.var), cfg, form)
+}
+
+/// The update of [`kalman`] with the posterior covariance in `form`.
+fn kalman_in(
+    x: &mut Nominal,
+    p: &mut Cov,
+    r: &Vector3<f64>,
+    h: &SMatrix<f64, 3, N_ERR>,
+    var: &Vector3<f64>,
+    cfg: &EstimatorConfig,
+    form: Form,
+) -> Result<f64, EstimatorError> {
+    if form == Form::Joseph {
+        return kalman(x, p, r, h, var, cfg);
+    }
+    let ph = times_ht(p, h); // 15 x 3
+    let s = h * ph + Matrix3::from_diagonal(var);
+    let chol = s
+        .cholesky()
+        .ok_or(EstimatorError::Numerical("innovation covariance"))?;
+    let s_inv_r = chol.solve(r);
+    let nis = r.dot(&s_inv_r);
+    if !nis.is_finite() {
+        return Err(EstimatorError::Numerical("innovation"));
+    }
+    if nis > cfg.innovation_gate {
+        return Err(EstimatorError::Gated {
+            nis,
+            gate: cfg.innovation_gate,
+        });
+    }
+    let dx = ph * s_inv_r;
+    // W = L⁻¹ (P Hᵀ)ᵀ, so K S Kᵀ = P Hᵀ S⁻¹ H P = Wᵀ W (forward substitution, L 3 x 3).
+    let l = chol.l();
+    let (l00, l10, l11, l20, l21, l22) = (
+        l[(0, 0)],
+        l[(1, 0)],
+        l[(1, 1)],
+        l[(2, 0)],
+        l[(2, 1)],
+        l[(2, 2)],
+    );
+    let phd = &ph.data.0;
+    let mut w = [[0.0f64; N_ERR]; 3];
+    for c in 0..N_ERR {
+        let w0 = phd[0][c] / l00;
+        let w1 = (phd[1][c] - l10 * w0) / l11;
+        let w2 = (phd[2][c] - l20 * w0 - l21 * w1) / l22;
+        (w[0][c], w[1][c], w[2][c]) = (w0, w1, w2);
+    }
+    let xn = x.inject(&dx);
+    if !xn.is_finite() || w.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(EstimatorError::Numerical("update result"));
+    }
+    // From here on nothing can fail: `P` is written in place. Entry (r, c) and (c, r) are the
+    // same products in the same order, so the downdate keeps `P` exactly symmetric (whole
+    // columns: the loop vectorises); the reset's rounding asymmetry is removed by the next
+    // propagation's symmetrisation.
+    let [w0, w1, w2] = &w;
+    for (c, col) in p.data.0.iter_mut().enumerate() {
+        let (a, b, d) = (w0[c], w1[c], w2[c]);
+        for (r, v) in col.iter_mut().enumerate() {
+            *v -= w0[r] * a + w1[r] * b + w2[r] * d;
+        }
+    }
+    reset_jacobian(p, &Vector3::new(dx[ITH], dx[ITH + 1], dx[ITH + 2]));
+    for i in 0..N_ERR {
+        if p[(i, i)] < cfg.variance_floor {
+            p[(i, i)] = cfg.variance_floor;
+        }
+    }
+    *x = xn;
+    Ok(nis)
+}
+
 /// The EKF update with residual `r`, Jacobian `h` and diagonal noise `var`, in Joseph form, then
 /// the error-state injection and reset. Returns the NIS; on any failure `(x, p)` are unchanged.
 fn kalman(
@@ -384,6 +508,50 @@ mod tests {
         std::println!("relative difference {err:e}");
         assert!(err < 1e-13, "relative difference {err:e}");
         assert!((x.p - dx.fixed_view::<3, 1>(IP, 0)).norm() < 1e-15);
+    }
+
+    #[test]
+    fn the_standard_form_equals_the_joseph_form_to_rounding() {
+        // The same full prior and fixes (position 3 ms off the entry, then attitude) through
+        // both forms: one posterior.
+        let cfg = EstimatorConfig::default();
+        let l = Cov::from_fn(|i, j| {
+            if j <= i {
+                0.01 * (1.0 + ((i * 5 + j * 11) % 7) as f64 * 0.2)
+            } else {
+                0.0
+            }
+        });
+        let p0 = l * l.transpose();
+        let next = ImuSample {
+            gyro: Vector3::new(0.3, -0.2, 0.5),
+            accel: Vector3::new(0.4, -0.1, 10.2),
+            dt: 0.002,
+        };
+        let pos = PendingPosition {
+            z: Vector3::new(0.01, -0.02, 0.005),
+            var: Vector3::new(1e-4, 2e-4, 3e-4),
+            tau: 0.003,
+        };
+        let att = PendingAttitude {
+            q: UnitQuaternion::from_euler_angles(0.01, -0.02, 0.015),
+            var: 1e-4,
+            tau: -0.004,
+        };
+        let run = |form: Form| {
+            let (mut x, mut p) = (Nominal::default(), p0);
+            let a = fuse_position_in(&mut x, &mut p, &pos, Some(&next), &cfg, form).unwrap();
+            let b = fuse_attitude_in(&mut x, &mut p, &att, Some(&next), &cfg, form).unwrap();
+            (x, p, a, b)
+        };
+        let (xj, pj, aj, bj) = run(Form::Joseph);
+        let (xs, ps, a_s, bs) = run(Form::Standard);
+        let mut ps = ps;
+        symmetrise(&mut ps);
+        let err = (pj - ps).abs().max() / pj.abs().max();
+        assert!(err < 1e-12, "relative difference {err:e}");
+        assert!(xj.difference(&xs).abs().max() < 1e-15);
+        assert!((aj - a_s).abs() < 1e-12 && (bj - bs).abs() < 1e-12);
     }
 
     #[test]

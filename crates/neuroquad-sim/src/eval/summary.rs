@@ -120,6 +120,16 @@ impl Summary {
             "estimator.kind_ekf",
             (kind == EstimatorKind::Ekf) as u8 as f64,
         );
+        // Only where it flies: the summaries of the other kinds keep their keys.
+        if kind == EstimatorKind::EkfHorizon {
+            put("estimator.kind_ekf_horizon", 1.0);
+            if let Some(imu) = &sim.sensors().imu {
+                put(
+                    "estimator.fusion_rate_hz",
+                    1.0 / sim.scenario().estimator.fusion_period(imu.dt),
+                );
+            }
+        }
         sim.controller_model().visit_params(&mut put);
         controller.visit_params(&mut |k, v| {
             params.insert(format!("ctrl.{k}"), v);

@@ -50,7 +50,7 @@
 //! assert!(out.metrics.pos_rmse_m < 0.2);
 //! ```
 
-use super::estimation::{EstimatorKind, OnBoard};
+use super::estimation::{EstimatorKind, OnBoard, OnBoardFilter};
 use super::{derive_seed, stream, RunOutcome, Simulation};
 use crate::metrics::Metrics;
 use crate::plant::actuator::limit;
@@ -60,7 +60,6 @@ use crate::trajectory::RefCursor;
 use crate::wind::Wind;
 use nalgebra::Vector3;
 use neuroquad_core::controller::{Command, Measurements};
-use neuroquad_core::estimator::Estimator;
 use neuroquad_core::model::Trig;
 use neuroquad_core::reference::{RefPoint, RefWindow};
 use neuroquad_core::state::{State, Thrusts};
@@ -286,8 +285,9 @@ impl<S: Borrow<Simulation>> Episode<S> {
         &self.wind
     }
 
-    /// The on-board estimator now, when the kind is `ekf` (its covariance, biases, clock).
-    pub fn estimator(&self) -> Option<&Estimator> {
+    /// The on-board filter now, when the kind is `ekf` or `ekf-horizon` (its estimate,
+    /// covariance and biases).
+    pub fn estimator(&self) -> Option<&OnBoardFilter> {
         self.onboard.estimator()
     }
 

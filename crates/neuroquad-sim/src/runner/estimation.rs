@@ -6,12 +6,17 @@
 //! | --- | --- |
 //! | `truth` | the true state (the paper's idealised loop) |
 //! | `noisy` | the true state plus the white noise of `[sensors]` (`position_std_m`, ...), drawn at `t_k` |
-//! | `ekf` | the estimate of `neuroquad_core::estimator::Estimator` (the error-state EKF that would fly), fed by the simulated IMU and the position (and mocap attitude) frames with their latency |
+//! | `ekf` | the estimate of `neuroquad_core::estimator::Estimator` (the error-state EKF that would fly), fed by the simulated IMU and the position (and mocap attitude) frames with their latency, each frame fused at its instant by replaying the samples since |
+//! | `ekf-horizon` | the estimate of `neuroquad_core::estimator::HorizonEstimator`: the same filter run as flight stacks run it (PX4's EKF2), on a delayed horizon at the fusion rate (`fusion_rate_hz`, default 100 Hz) with an output predictor carrying it to the present; no replay |
 //!
 //! `kind` is optional: without it a scenario whose `[sensors]` sets white noise flies `noisy`
 //! (what such scenarios have always meant), any other `truth`. Nothing set is dropped: white noise with
-//! `kind = "truth"` or `"ekf"` is an error, and `ekf` needs `[sensors.imu]` and
-//! `[sensors.position]`.
+//! `kind = "truth"`, `"ekf"` or `"ekf-horizon"` is an error, both filters need `[sensors.imu]`
+//! and `[sensors.position]`, and `fusion_rate_hz` belongs to `ekf-horizon` alone.
+//!
+//! The `ekf-horizon` filter's horizon stays `[sensors.position] latency_s` plus one IMU interval
+//! behind the latest sample (a frame reaches the filter at the first IMU instant after its
+//! latency), so every frame is in its queue when the horizon reaches its instant.
 //!
 //! The `ekf` filter is tuned with the simulated IMU's own numbers (a well-tuned filter: its
 //! densities, random walks and turn-on bias uncertainty), gravity of `[vehicle]`, and starts at
@@ -27,9 +32,10 @@ use crate::plant::{MassProps, PlantInput, PlantState};
 use crate::sensors::{Readings, SensorConfig, SensorState, Sensors};
 use nalgebra::Vector3;
 use neuroquad_core::controller::{ImuBias, ImuMeasurement, Measurements, PositionFix};
+use neuroquad_core::estimator::horizon::DEFAULT_CAPACITY as HORIZON_CAPACITY;
 use neuroquad_core::estimator::{
-    Estimator, EstimatorError, ImuSample, Init, PoseMeasurement, PositionMeasurement,
-    DEFAULT_HISTORY,
+    Cov, Estimator, EstimatorError, HorizonConfig, HorizonEstimator, ImuSample, Init, Nominal,
+    PoseMeasurement, PositionMeasurement, DEFAULT_HISTORY,
 };
 use neuroquad_core::model::Trig;
 use neuroquad_core::state::State;
@@ -45,8 +51,11 @@ pub enum EstimatorKind {
     Truth,
     /// The true state plus `[sensors]` white noise.
     Noisy,
-    /// The on-board error-state EKF on the simulated IMU and position frames.
+    /// The on-board error-state EKF on the simulated IMU and position frames, replaying the
+    /// samples since each frame's instant.
     Ekf,
+    /// The same EKF on a delayed horizon at the fusion rate with an output predictor.
+    EkfHorizon,
 }
 
 impl EstimatorKind {
@@ -56,17 +65,29 @@ impl EstimatorKind {
             EstimatorKind::Truth => "truth",
             EstimatorKind::Noisy => "noisy",
             EstimatorKind::Ekf => "ekf",
+            EstimatorKind::EkfHorizon => "ekf-horizon",
         }
     }
+
+    /// True for the kinds that run an on-board filter on the simulated sensors.
+    pub fn is_filter(self) -> bool {
+        matches!(self, EstimatorKind::Ekf | EstimatorKind::EkfHorizon)
+    }
 }
+
+/// The `ekf-horizon` filter's fusion rate without `fusion_rate_hz`, Hz (EKF2's 10 ms).
+pub const DEFAULT_FUSION_RATE_HZ: f64 = 100.0;
 
 /// The `[estimator]` section.
 #[derive(Debug, Clone, PartialEq, Default, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct EstimatorConfig {
-    /// `"truth"`, `"noisy"` or `"ekf"`; absent: `noisy` if `[sensors]` sets white noise, else
-    /// `truth`.
+    /// `"truth"`, `"noisy"`, `"ekf"` or `"ekf-horizon"`; absent: `noisy` if `[sensors]` sets
+    /// white noise, else `truth`.
     pub kind: Option<EstimatorKind>,
+    /// `ekf-horizon`: filter steps per second, Hz (absent: [`DEFAULT_FUSION_RATE_HZ`]; at most
+    /// the IMU's rate).
+    pub fusion_rate_hz: Option<f64>,
 }
 
 impl EstimatorConfig {
@@ -94,13 +115,33 @@ impl EstimatorConfig {
                 ));
             }
         }
-        if kind != EstimatorKind::Ekf {
+        if let Some(r) = self.fusion_rate_hz {
+            if kind != EstimatorKind::EkfHorizon {
+                return Err(ConfigError::new(
+                    "estimator.fusion_rate_hz",
+                    format!(
+                        "the fusion rate belongs to kind = \"ekf-horizon\" (the kind is \"{}\"): remove the key or change the kind",
+                        kind.name()
+                    ),
+                ));
+            }
+            if !(r.is_finite() && r > 0.0) {
+                return Err(ConfigError::new(
+                    "estimator.fusion_rate_hz",
+                    format!("must be a positive number of Hz (got {r})"),
+                ));
+            }
+        }
+        if !kind.is_filter() {
             return Ok(());
         }
         let (Some(imu), Some(pos)) = (&built.imu, &built.position) else {
             return Err(ConfigError::new(
                 "estimator.kind",
-                "`ekf` fuses an IMU with position frames: add [sensors.imu] and [sensors.position]",
+                format!(
+                    "`{}` fuses an IMU with position frames: add [sensors.imu] and [sensors.position]",
+                    kind.name()
+                ),
             ));
         };
         let max_dt = neuroquad_core::estimator::EstimatorConfig::default().max_imu_dt;
@@ -123,6 +164,9 @@ impl EstimatorConfig {
                 ),
             ));
         }
+        if kind == EstimatorKind::EkfHorizon {
+            return self.validate_horizon(imu.dt, pos.period, pos.latency_s);
+        }
         // A frame reaches the filter at the first IMU instant after its latency: up to one
         // interval older than that, which the filter's history must still cover.
         let covered = (DEFAULT_HISTORY - 1) as f64 * imu.dt;
@@ -140,15 +184,119 @@ impl EstimatorConfig {
     }
 }
 
-/// The filter a simulation's episodes start from (`None` unless the kind is `ekf`): validated
-/// once, cloned per episode.
+impl EstimatorConfig {
+    /// The fusion period of `ekf-horizon` for an IMU sampled every `imu_dt`: a whole number of
+    /// samples, at least one.
+    pub fn fusion_period(&self, imu_dt: f64) -> f64 {
+        let want = 1.0 / self.fusion_rate_hz.unwrap_or(DEFAULT_FUSION_RATE_HZ);
+        (want / imu_dt).round().max(1.0) * imu_dt
+    }
+
+    /// `ekf-horizon`'s own limits: the fusion rate at most the IMU's, the frames in flight and
+    /// the intervals between the horizon and the present within its rings.
+    fn validate_horizon(&self, imu_dt: f64, period: f64, latency: f64) -> Result<(), ConfigError> {
+        let rate = self.fusion_rate_hz.unwrap_or(DEFAULT_FUSION_RATE_HZ);
+        if rate > 1.0 / imu_dt + 1e-9 {
+            return Err(ConfigError::new(
+                "estimator.fusion_rate_hz",
+                format!(
+                    "{rate} Hz is above the IMU's {} Hz: the filter steps at most once per sample",
+                    1.0 / imu_dt
+                ),
+            ));
+        }
+        let cap = HORIZON_CAPACITY as f64;
+        let delay = latency + imu_dt;
+        let intervals = (delay / self.fusion_period(imu_dt)).ceil() + 1.0;
+        let frames = (delay / period).ceil() + 1.0;
+        if intervals > cap || frames > cap {
+            return Err(ConfigError::new(
+                "sensors.position.latency_s",
+                format!(
+                    "{latency} s puts the ekf-horizon filter's horizon {intervals} fusion intervals and {frames} frames behind the present; it holds {HORIZON_CAPACITY} of each (raise estimator.fusion_rate_hz's period or use kind = \"ekf\")"
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A run's on-board filter: the replaying EKF or the horizon EKF (boxed: both are large).
+#[derive(Debug, Clone)]
+pub enum OnBoardFilter {
+    /// `ekf`.
+    Replay(Box<Estimator>),
+    /// `ekf-horizon`.
+    Horizon(Box<HorizonEstimator>),
+}
+
+impl OnBoardFilter {
+    /// The estimate the controller receives now.
+    pub fn state(&self) -> State {
+        match self {
+            OnBoardFilter::Replay(e) => e.state(),
+            OnBoardFilter::Horizon(e) => e.state(),
+        }
+    }
+
+    /// The estimated IMU biases (gyro, accelerometer).
+    pub fn biases(&self) -> (Vector3<f64>, Vector3<f64>) {
+        match self {
+            OnBoardFilter::Replay(e) => (e.gyro_bias(), e.accel_bias()),
+            OnBoardFilter::Horizon(e) => (e.gyro_bias(), e.accel_bias()),
+        }
+    }
+
+    /// The nominal state now and its error covariance (the horizon filter's propagated from its
+    /// horizon to now: computed on each call).
+    pub fn present(&self) -> (Nominal, Cov) {
+        match self {
+            OnBoardFilter::Replay(e) => (*e.nominal(), *e.covariance()),
+            OnBoardFilter::Horizon(e) => (e.output(), e.present_covariance()),
+        }
+    }
+
+    fn propagate(&mut self, s: &ImuSample) -> Result<(), EstimatorError> {
+        match self {
+            OnBoardFilter::Replay(e) => e.propagate(s),
+            OnBoardFilter::Horizon(e) => e.propagate(s),
+        }
+    }
+
+    fn update_pose(&mut self, m: &PoseMeasurement) -> Result<(), EstimatorError> {
+        match self {
+            OnBoardFilter::Replay(e) => e.update_pose(m).map(|_| ()),
+            OnBoardFilter::Horizon(e) => e.update_pose(m),
+        }
+    }
+
+    fn update_position(&mut self, m: &PositionMeasurement) -> Result<(), EstimatorError> {
+        match self {
+            OnBoardFilter::Replay(e) => e.update_position(m).map(|_| ()),
+            OnBoardFilter::Horizon(e) => e.update_position(m),
+        }
+    }
+
+    /// `self = src` without a new allocation when both are the same kind.
+    fn reset_from(&mut self, src: &OnBoardFilter) {
+        match (self, src) {
+            (OnBoardFilter::Replay(a), OnBoardFilter::Replay(b)) => a.clone_from(b),
+            (OnBoardFilter::Horizon(a), OnBoardFilter::Horizon(b)) => a.clone_from(b),
+            (a, b) => *a = b.clone(),
+        }
+    }
+}
+
+/// The filter a simulation's episodes start from (`None` unless the kind is a filter):
+/// validated once, cloned per episode.
 pub(crate) fn ekf_template(
+    cfg_section: &EstimatorConfig,
     kind: EstimatorKind,
     sensors: &Sensors,
     gravity: f64,
     initial: &State,
-) -> Result<Option<Box<Estimator>>, ConfigError> {
-    let (EstimatorKind::Ekf, Some(imu)) = (kind, &sensors.imu) else {
+) -> Result<Option<OnBoardFilter>, ConfigError> {
+    let (true, Some(imu)) = (kind.is_filter(), &sensors.imu) else {
         return Ok(None);
     };
     let cfg = imu.estimator_config(gravity);
@@ -157,9 +305,21 @@ pub(crate) fn ekf_template(
         std: cfg.initial_std,
         ..init
     };
+    let refused = |e: EstimatorError| ConfigError::new("estimator", e.to_string());
+    if kind == EstimatorKind::EkfHorizon {
+        let latency = sensors.position.as_ref().map_or(0.0, |p| p.latency_s);
+        let h = HorizonConfig {
+            filter: cfg,
+            fusion_period_s: cfg_section.fusion_period(imu.dt),
+            delay_s: latency + imu.dt,
+        };
+        return HorizonEstimator::new(h, &init)
+            .map(|e| Some(OnBoardFilter::Horizon(Box::new(e))))
+            .map_err(refused);
+    }
     Estimator::new(cfg, &init)
-        .map(|e| Some(Box::new(e)))
-        .map_err(|e| ConfigError::new("estimator", e.to_string()))
+        .map(|e| Some(OnBoardFilter::Replay(Box::new(e))))
+        .map_err(refused)
 }
 
 /// One run's flight software below the controller: the sensors' state, the filter, the white
@@ -167,7 +327,7 @@ pub(crate) fn ekf_template(
 #[derive(Debug, Clone)]
 pub(crate) struct OnBoard {
     sensors: SensorState,
-    ekf: Option<Box<Estimator>>,
+    ekf: Option<OnBoardFilter>,
     white: ChaCha8Rng,
     readings: Readings,
     arrivals: u32,
@@ -191,7 +351,7 @@ impl OnBoard {
     pub fn reset(&mut self, sim: &Simulation, seed: u64) {
         self.sensors = sim.sensors.start(seed);
         if let (Some(e), Some(t)) = (&mut self.ekf, &sim.ekf) {
-            e.clone_from(t);
+            e.reset_from(t);
         }
         self.white = white_stream(seed);
         self.readings = Readings::default();
@@ -199,9 +359,9 @@ impl OnBoard {
         self.measurements = Measurements::EMPTY;
     }
 
-    /// The filter, when the kind is `ekf`.
-    pub fn estimator(&self) -> Option<&Estimator> {
-        self.ekf.as_deref()
+    /// The filter, when the kind is `ekf` or `ekf-horizon`.
+    pub fn estimator(&self) -> Option<&OnBoardFilter> {
+        self.ekf.as_ref()
     }
 
     /// The sensors' state.
@@ -294,12 +454,12 @@ impl OnBoard {
             age_s: (t - f.t_valid).max(0.0),
             new: self.arrivals > 0,
         });
-        self.measurements.bias = self.ekf.as_deref().map(|e| ImuBias {
-            gyro: e.gyro_bias(),
-            accel: e.accel_bias(),
+        self.measurements.bias = self.ekf.as_ref().map(|e| {
+            let (gyro, accel) = e.biases();
+            ImuBias { gyro, accel }
         });
         match (sim.estimator, &self.ekf) {
-            (EstimatorKind::Ekf, Some(e)) => e.state(),
+            (EstimatorKind::Ekf | EstimatorKind::EkfHorizon, Some(e)) => e.state(),
             (EstimatorKind::Noisy, _) if !sim.scenario.sensors.is_noiseless() => {
                 sim.sensors.white_noise(x, &mut self.white)
             }
@@ -336,7 +496,7 @@ fn white_stream(seed: u64) -> ChaCha8Rng {
 /// and attitude together (one replay of the latency window: `Estimator::update_pose`, equal to
 /// the two updates in turn), a position-only frame alone.
 fn fuse(
-    e: &mut Estimator,
+    e: &mut OnBoardFilter,
     fix: &crate::sensors::Fix,
     t: f64,
     std_m: f64,
@@ -359,7 +519,6 @@ fn fuse(
                 attitude_std: sd.max(1e-9),
                 latency_s,
             })
-            .map(|_| ())
             .map_err(|err| refused("pose", err)),
         _ => e
             .update_position(&PositionMeasurement {
@@ -367,7 +526,6 @@ fn fuse(
                 std: position_std,
                 latency_s,
             })
-            .map(|_| ())
             .map_err(|err| refused("position", err)),
     }
 }

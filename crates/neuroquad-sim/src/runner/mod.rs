@@ -19,7 +19,7 @@ pub mod observer;
 
 pub use cancel::{Cancel, Cancelled};
 pub use episode::{Episode, EpisodeError, Observation, Status, Transition};
-pub use estimation::EstimatorKind;
+pub use estimation::{EstimatorKind, OnBoardFilter};
 pub use observer::{NullObserver, Observer, StepRecord};
 
 use crate::controllers::{self, BoxedController, ControllerModel, ControllerSpec};
@@ -31,7 +31,6 @@ use crate::sensors::Sensors;
 use crate::trajectory::Reference;
 use crate::wind::Wind;
 use nalgebra::Vector3;
-use neuroquad_core::estimator::Estimator;
 use neuroquad_core::params::Params;
 use neuroquad_core::reference::RefPoint;
 use neuroquad_core::state::State;
@@ -142,8 +141,8 @@ pub struct Simulation {
     pub(crate) sensors: Sensors,
     /// What the controller receives.
     pub(crate) estimator: EstimatorKind,
-    /// The filter every episode starts from (`ekf` only).
-    pub(crate) ekf: Option<Box<Estimator>>,
+    /// The filter every episode starts from (`ekf` and `ekf-horizon` only).
+    pub(crate) ekf: Option<estimation::OnBoardFilter>,
 }
 
 impl Simulation {
@@ -173,7 +172,13 @@ impl Simulation {
             .map_err(|e| e.within("sensors"))?;
         let estimator = scenario.estimator_kind();
         let initial = State::at_rest(start.pos, start.yaw);
-        let ekf = estimation::ekf_template(estimator, &sensors, params.gravity, &initial)?;
+        let ekf = estimation::ekf_template(
+            &scenario.estimator,
+            estimator,
+            &sensors,
+            params.gravity,
+            &initial,
+        )?;
         Ok(Simulation {
             model: scenario.controller_model(),
             sensors,

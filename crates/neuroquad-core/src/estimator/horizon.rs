@@ -1,0 +1,632 @@
+//! The estimator as flight stacks run it (PX4's EKF2 design, exact where EKF2 smooths): the
+//! same error-state EKF as [`crate::estimator::Estimator`] (state, noise, updates), run on a
+//! *delayed time horizon* at the *fusion rate*, with an *output predictor* that carries the
+//! state to the present at the IMU rate. No measurement is ever replayed.
+//!
+//! # The two clocks
+//!
+//! - **Present** (every IMU sample, `t`): the sample is accumulated into the open interval
+//!   ([`super::interval::Delta`]: delta angle, delta velocity, delta position in the frame of
+//!   the interval's start). Every [`HorizonConfig::fusion_period_s`] of samples the interval
+//!   closes: the output state at its end (`p, v, q` at the last interval end composed with the
+//!   interval) is stored with it in a ring.
+//! - **Delayed horizon** (`t_h ≤ t − delay_s`): a closed interval whose end is at least
+//!   [`HorizonConfig::delay_s`] old is consumed by the filter: its deltas re-expressed for the
+//!   filter's bias to first order, the nominal state carried over it, the covariance propagated
+//!   once for the whole interval (`P ← F P Fᵀ + Q(Δt)`, module doc of
+//!   [`super::interval`]), then every queued fix whose instant lies in the interval is fused at
+//!   its end with its offset `τ = t_m − t_end ∈ (−Δt, 0]` (the per-sample filter's update with
+//!   the interval's mean rate and acceleration; `τ = 0` when the fixes are on the interval
+//!   grid, as mocap frames at a multiple of the fusion rate are).
+//!
+//! A fix (position or pose) is queued when it is delivered, with its instant `t_m = t −
+//! latency_s`; by the time the horizon reaches `t_m` every fix of latency up to `delay_s` has
+//! arrived, so each is fused at its own instant, in order, once.
+//!
+//! # Output predictor
+//!
+//! After each filter step the output states still ahead of the horizon are corrected by the
+//! difference between the filter's posterior `x̂(t_h)` and the output state stored at `t_h`,
+//! `(p_o, v_o, R_o)`: the predicted trajectory since `t_h` is moved rigidly, which is exact for
+//! the IMU-integrated path (the body-frame deltas do not depend on where the path starts):
+//!
+//! ```text
+//! δR = R̂ R_oᵀ,   s = t_o − t_h
+//! R ← δR R,   v ← v̂ + δR (v − v_o − g_I s) + g_I s
+//! p ← p̂ + v̂ s + δR (p − p_o − v_o s − ½ g_I s²) + ½ g_I s²
+//! ```
+//!
+//! EKF2 instead feeds the difference back through a complementary filter (time constants of a
+//! few tenths of a second), which smooths the output at the price of a lag; here the output
+//! equals the per-sample propagation of the newest posterior, which is what the replaying
+//! filter computes by re-propagating. The open interval is re-expressed for the filter's new
+//! bias. The present state is the last interval end composed with the open interval: `O(1)`
+//! to read.
+//!
+//! # Cost
+//!
+//! Per IMU sample: one small-angle exponential, one quaternion product, one rotation. Per
+//! filter step (100 Hz by default): one block covariance propagation and the queued updates.
+//! The replaying filter spends one covariance propagation per IMU sample and per sample of
+//! latency replayed for each fix.
+//!
+//! # Covariance
+//!
+//! [`HorizonEstimator::covariance`] is the filter's, at the horizon `t_h`;
+//! [`HorizonEstimator::present_covariance`] propagates it through the intervals since (the
+//! closed ones and the open one), the uncertainty of the present state (computed on request
+//! only).
+//!
+//! Fixes that fail at the horizon (gate, numerical failure) are skipped and counted
+//! ([`HorizonEstimator::rejected`]): by then the caller has moved on.
+
+use super::interval::Delta;
+use super::propagate::{self, renormalise, Cov, ImuSample, Nominal, IBA, IBG, IP, ITH, IV};
+use super::update::{self, Form, PendingAttitude, PendingPosition};
+use super::{
+    euler_321, ConfigError, EstimatorConfig, EstimatorError, Init, PoseMeasurement,
+    PositionMeasurement, TIME_TOL,
+};
+use crate::math::{clamp, wrap_pi};
+use crate::state::State;
+use nalgebra::{UnitQuaternion, Vector3};
+
+/// Capacity of [`HorizonEstimator`]'s default rings: 32 intervals (the horizon may lag up to
+/// 31 fusion periods: 310 ms at 100 Hz) and 32 queued fixes.
+pub const DEFAULT_CAPACITY: usize = 32;
+
+/// The horizon filter's timing on top of the EKF's tuning.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HorizonConfig {
+    /// The error-state EKF's noise, gate and initial uncertainty.
+    pub filter: EstimatorConfig,
+    /// Length of a fusion interval, s (EKF2: 10 ms). Intervals close on the first IMU sample
+    /// at or past it.
+    pub fusion_period_s: f64,
+    /// How far the horizon stays behind the latest IMU sample, s: the oldest latency a fix may
+    /// have (a fix older than the horizon is refused).
+    pub delay_s: f64,
+}
+
+impl Default for HorizonConfig {
+    fn default() -> Self {
+        HorizonConfig {
+            filter: EstimatorConfig::default(),
+            fusion_period_s: 0.01,
+            delay_s: 0.02,
+        }
+    }
+}
+
+impl HorizonConfig {
+    /// Check every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.filter.validate()?;
+        if !self.fusion_period_s.is_finite() {
+            return Err(ConfigError::NotFinite("fusion_period_s"));
+        }
+        if self.fusion_period_s <= 0.0 {
+            return Err(ConfigError::NotPositive("fusion_period_s"));
+        }
+        if !self.delay_s.is_finite() {
+            return Err(ConfigError::NotFinite("delay_s"));
+        }
+        if self.delay_s < 0.0 {
+            return Err(ConfigError::Negative("delay_s"));
+        }
+        Ok(())
+    }
+}
+
+/// A fixed-capacity FIFO (no heap).
+#[derive(Clone, Copy, Debug)]
+struct Ring<T: Copy, const N: usize> {
+    buf: [T; N],
+    head: usize,
+    len: usize,
+}
+
+impl<T: Copy, const N: usize> Ring<T, N> {
+    fn new(fill: T) -> Self {
+        Ring {
+            buf: [fill; N],
+            head: 0,
+            len: 0,
+        }
+    }
+    fn clear(&mut self) {
+        (self.head, self.len) = (0, 0);
+    }
+    fn is_full(&self) -> bool {
+        self.len == N
+    }
+    fn push(&mut self, v: T) {
+        if self.len < N {
+            self.buf[(self.head + self.len) % N] = v;
+            self.len += 1;
+        }
+    }
+    fn front(&self) -> Option<&T> {
+        (self.len > 0).then(|| &self.buf[self.head])
+    }
+    fn pop(&mut self) -> Option<T> {
+        let v = self.front().copied()?;
+        self.head = (self.head + 1) % N;
+        self.len -= 1;
+        Some(v)
+    }
+    fn iter_mut(&mut self) -> impl Iterator<Item = &mut T> {
+        let (head, len) = (self.head, self.len);
+        self.buf
+            .iter_mut()
+            .enumerate()
+            .filter(move |(i, _)| (i + N - head) % N < len)
+            .map(|(_, v)| v)
+    }
+    fn get(&self, k: usize) -> &T {
+        &self.buf[(self.head + k) % N]
+    }
+}
+
+/// Position, velocity and attitude of the output predictor at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Output {
+    t: f64,
+    p: Vector3<f64>,
+    v: Vector3<f64>,
+    q: UnitQuaternion<f64>,
+}
+
+impl Output {
+    fn of(t: f64, x: &Nominal) -> Self {
+        Output {
+            t,
+            p: x.p,
+            v: x.v,
+            q: x.q,
+        }
+    }
+
+    /// Carried over the interval `d` (module doc of [`super::interval`]).
+    fn then(&self, d: &Delta, gravity: f64) -> Output {
+        let g = Vector3::new(0.0, 0.0, -gravity);
+        let t = d.dt;
+        Output {
+            t: self.t + t,
+            p: self.p + self.v * t + self.q * d.dp + g * (0.5 * t * t),
+            v: self.v + self.q * d.dv + g * t,
+            q: self.q * d.dq,
+        }
+    }
+
+    /// Move rigidly with the path whose point at `from.t` goes from `from` to `to` (module doc,
+    /// "Output predictor").
+    fn correct(&mut self, from: &Output, to: &Output, gravity: f64) {
+        let g = Vector3::new(0.0, 0.0, -gravity);
+        let s = self.t - from.t;
+        let dr = to.q * from.q.inverse();
+        self.v = to.v + dr * (self.v - from.v - g * s) + g * s;
+        self.p = to.p
+            + to.v * s
+            + dr * (self.p - from.p - from.v * s - g * (0.5 * s * s))
+            + g * (0.5 * s * s);
+        self.q = renormalise(dr * self.q);
+    }
+}
+
+/// A closed interval waiting for the horizon: its deltas and the output state at its end.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Closed {
+    delta: Delta,
+    end: Output,
+    /// The last sample's specific-force reading (to re-express the deltas).
+    accel: Vector3<f64>,
+}
+
+/// A fix waiting for the horizon.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Queued {
+    t: f64,
+    position: Option<(Vector3<f64>, Vector3<f64>)>,
+    attitude: Option<(UnitQuaternion<f64>, f64)>,
+}
+
+/// The error-state EKF on a delayed horizon with an output predictor (module doc). `N` is the
+/// capacity of its rings (closed intervals and queued fixes). Memory: about `N × 0.45 kB`
+/// plus 2 kB, all inline.
+#[derive(Clone, Debug)]
+pub struct HorizonEstimator<const N: usize = DEFAULT_CAPACITY> {
+    cfg: HorizonConfig,
+    /// The filter at the horizon.
+    x: Nominal,
+    p: Cov,
+    /// The horizon: the end of the last consumed interval, s.
+    t_h: f64,
+    closed: Ring<Closed, N>,
+    queue: Ring<Queued, N>,
+    /// The output state at the newest interval end.
+    base: Output,
+    /// The open interval since `base`.
+    open: Delta,
+    /// The latest sample (its rates are the output's).
+    last: Option<ImuSample>,
+    /// Time of the latest sample, s.
+    t: f64,
+    yaw: f64,
+    rejected: u32,
+    fused: u32,
+}
+
+impl<const N: usize> HorizonEstimator<N> {
+    /// A filter started from `init` (validated, as [`crate::estimator::Estimator::new`]).
+    pub fn new(cfg: HorizonConfig, init: &Init) -> Result<Self, EstimatorError> {
+        const { assert!(N >= 2, "the horizon filter's rings need at least 2 entries") };
+        cfg.validate()?;
+        let blank = Closed {
+            delta: Delta::default(),
+            end: Output::of(0.0, &Nominal::default()),
+            accel: Vector3::zeros(),
+        };
+        let mut e = HorizonEstimator {
+            cfg,
+            x: Nominal::default(),
+            p: Cov::identity(),
+            t_h: 0.0,
+            closed: Ring::new(blank),
+            queue: Ring::new(Queued {
+                t: 0.0,
+                position: None,
+                attitude: None,
+            }),
+            base: blank.end,
+            open: Delta::default(),
+            last: None,
+            t: 0.0,
+            yaw: 0.0,
+            rejected: 0,
+            fused: 0,
+        };
+        e.reset(init)?;
+        Ok(e)
+    }
+
+    /// Forget the past and start again from `init` at time 0 (diagonal initial covariance
+    /// from `init.std`).
+    pub fn reset(&mut self, init: &Init) -> Result<(), EstimatorError> {
+        init.std.validate()?;
+        init.check_finite()?;
+        let mut p0 = Cov::zeros();
+        let s = init.std;
+        for (off, sd) in [
+            (IP, s.position),
+            (IV, s.velocity),
+            (ITH, s.attitude),
+            (IBG, s.gyro_bias),
+            (IBA, s.accel_bias),
+        ] {
+            for i in 0..3 {
+                p0[(off + i, off + i)] = sd * sd;
+            }
+        }
+        let st = &init.state;
+        let q = UnitQuaternion::from_euler_angles(st.phi, st.theta, st.psi);
+        self.x = Nominal {
+            p: st.position(),
+            v: q * st.velocity_body(),
+            q,
+            bg: init.gyro_bias,
+            ba: init.accel_bias,
+        };
+        self.p = p0;
+        self.t_h = 0.0;
+        self.closed.clear();
+        self.queue.clear();
+        self.base = Output::of(0.0, &self.x);
+        self.open = Delta::start(&self.x.bg, &self.x.ba, &Vector3::zeros());
+        self.last = None;
+        self.t = 0.0;
+        self.yaw = st.psi;
+        self.rejected = 0;
+        self.fused = 0;
+        Ok(())
+    }
+
+    /// Take one IMU sample: accumulate it, close the interval when it is full, and let the
+    /// horizon consume every closed interval at least `delay_s` old. Refused (nothing changed)
+    /// if a number is not finite or `dt` is not in `(0, max_imu_dt]`; an error of the filter's
+    /// own propagation is [`EstimatorError::Numerical`].
+    pub fn propagate(&mut self, s: &ImuSample) -> Result<(), EstimatorError> {
+        if s.gyro.iter().any(|v| !v.is_finite()) {
+            return Err(EstimatorError::NonFinite("gyro"));
+        }
+        if s.accel.iter().any(|v| !v.is_finite()) {
+            return Err(EstimatorError::NonFinite("accel"));
+        }
+        if !s.dt.is_finite() {
+            return Err(EstimatorError::NonFinite("dt"));
+        }
+        let max = self.cfg.filter.max_imu_dt;
+        if !(s.dt > 0.0 && s.dt <= max) {
+            return Err(EstimatorError::BadInterval { dt: s.dt, max });
+        }
+        let prev = match self.last {
+            Some(p) => p,
+            None => {
+                // The first sample: the trapezoid has only this one at both ends.
+                self.open = Delta::start(&self.x.bg, &self.x.ba, &s.accel);
+                *s
+            }
+        };
+        self.open.add(&prev, s);
+        self.last = Some(*s);
+        self.t += s.dt;
+        if self.open.dt >= self.cfg.fusion_period_s - TIME_TOL {
+            if self.closed.is_full() {
+                // The horizon may lag at most N intervals: the oldest is consumed early.
+                self.consume()?;
+            }
+            self.close(s);
+        }
+        while let Some(c) = self.closed.front() {
+            if self.t - c.end.t < self.cfg.delay_s - TIME_TOL {
+                break;
+            }
+            self.consume()?;
+        }
+        Ok(())
+    }
+
+    /// Close the open interval after the sample `s`.
+    fn close(&mut self, s: &ImuSample) {
+        let end = self.base.then(&self.open, self.cfg.filter.gravity);
+        self.closed.push(Closed {
+            delta: self.open,
+            end,
+            accel: s.accel,
+        });
+        self.base = Output {
+            q: renormalise(end.q),
+            ..end
+        };
+        self.open = Delta::start(&self.x.bg, &self.x.ba, &s.accel);
+        self.refresh_yaw();
+    }
+
+    /// The horizon consumes the oldest closed interval: propagate, fuse the fixes of its
+    /// span, correct the output ahead.
+    fn consume(&mut self) -> Result<(), EstimatorError> {
+        let Some(mut c) = self.closed.pop() else {
+            return Ok(());
+        };
+        let g = self.cfg.filter.gravity;
+        c.delta.rebias(&self.x.bg, &self.x.ba, &c.accel);
+        let f = c.delta.transition(&self.x);
+        let x = c.delta.apply(&self.x, g);
+        let mut p = f.sandwich(&self.p);
+        propagate::add_process_noise(&mut p, c.delta.dt, &self.cfg.filter);
+        propagate::symmetrise(&mut p);
+        if !x.is_finite() || !propagate::all_finite(&p) {
+            return Err(EstimatorError::Numerical("propagation"));
+        }
+        (self.x, self.p) = (x, p);
+        self.t_h = c.end.t;
+        // The fixes of (t_h − Δt, t_h], at t_h with their offset; the interval's mean rate and
+        // specific force extrapolate.
+        let mean = ImuSample {
+            gyro: c.delta.mean_rate() + self.x.bg,
+            accel: c.delta.mean_specific_force_end() + self.x.ba,
+            dt: c.delta.dt,
+        };
+        while let Some(m) = self.queue.front().copied() {
+            if m.t > self.t_h + TIME_TOL {
+                break;
+            }
+            self.queue.pop();
+            self.fuse_now(&m, Some(&mean));
+        }
+        let to = Output::of(self.t_h, &self.x);
+        for o in self.closed.iter_mut() {
+            o.end.correct(&c.end, &to, g);
+        }
+        self.base.correct(&c.end, &to, g);
+        if let Some(s) = self.last {
+            self.open.rebias(&self.x.bg, &self.x.ba, &s.accel);
+        }
+        Ok(())
+    }
+
+    /// Fuse `m` into the filter at the horizon (`τ = m.t − t_h`): position, then attitude, each
+    /// its own update (a failure of one, counted in [`HorizonEstimator::rejected`], leaves the
+    /// other).
+    fn fuse_now(&mut self, m: &Queued, mean: Option<&ImuSample>) {
+        let tau = clamp(m.t - self.t_h, f64::NEG_INFINITY, 0.0);
+        let cfg = &self.cfg.filter;
+        let (x, p) = (&mut self.x, &mut self.p);
+        let mut ok = true;
+        if let Some((z, var)) = m.position {
+            let pp = PendingPosition { z, var, tau };
+            ok &= update::fuse_position_in(x, p, &pp, mean, cfg, Form::Standard).is_ok();
+        }
+        if let Some((q, var)) = m.attitude {
+            let pa = PendingAttitude { q, var, tau };
+            ok &= update::fuse_attitude_in(x, p, &pa, mean, cfg, Form::Standard).is_ok();
+        }
+        if ok {
+            self.fused += 1;
+        } else {
+            self.rejected += 1;
+        }
+    }
+
+    /// Queue a fix of the instant `t − latency_s`.
+    fn enqueue(&mut self, latency_s: f64, m: Queued) -> Result<(), EstimatorError> {
+        let t_m = self.t - latency_s;
+        if t_m < self.t_h - TIME_TOL {
+            return Err(EstimatorError::TooOld {
+                latency_s,
+                covered_s: self.t - self.t_h,
+            });
+        }
+        let m = Queued { t: t_m, ..m };
+        if (t_m - self.t_h).abs() <= TIME_TOL {
+            // The instant the filter is at: fused now, the output ahead corrected.
+            let from = Output::of(self.t_h, &self.x);
+            self.fuse_now(&m, None);
+            let to = Output::of(self.t_h, &self.x);
+            let g = self.cfg.filter.gravity;
+            for o in self.closed.iter_mut() {
+                o.end.correct(&from, &to, g);
+            }
+            self.base.correct(&from, &to, g);
+            if let Some(s) = self.last {
+                self.open.rebias(&self.x.bg, &self.x.ba, &s.accel);
+            }
+            return Ok(());
+        }
+        if self.queue.is_full() {
+            return Err(EstimatorError::QueueFull);
+        }
+        if let Some(last) = self.queue.len.checked_sub(1).map(|k| self.queue.get(k).t) {
+            if t_m < last - TIME_TOL {
+                // Fixes are fused in the order of their instants.
+                return Err(EstimatorError::TooOld {
+                    latency_s,
+                    covered_s: self.t - last,
+                });
+            }
+        }
+        self.queue.push(m);
+        Ok(())
+    }
+
+    /// Queue a position fix of the state `m.latency_s` before the latest IMU sample; it is
+    /// fused when the horizon reaches its instant.
+    pub fn update_position(&mut self, m: &PositionMeasurement) -> Result<(), EstimatorError> {
+        update::check_position(m)?;
+        self.enqueue(
+            m.latency_s,
+            Queued {
+                t: 0.0,
+                position: Some((m.position, m.std.component_mul(&m.std))),
+                attitude: None,
+            },
+        )
+    }
+
+    /// Queue a mocap frame (position then attitude, fused together at its instant).
+    pub fn update_pose(&mut self, m: &PoseMeasurement) -> Result<(), EstimatorError> {
+        update::check_pose(m)?;
+        self.enqueue(
+            m.latency_s,
+            Queued {
+                t: 0.0,
+                position: Some((m.position, m.position_std.component_mul(&m.position_std))),
+                attitude: Some((renormalise(m.attitude), m.attitude_std * m.attitude_std)),
+            },
+        )
+    }
+
+    /// The output predictor's state now: the last interval end composed with the open interval.
+    pub fn output(&self) -> Nominal {
+        let o = self.base.then(&self.open, self.cfg.filter.gravity);
+        Nominal {
+            p: o.p,
+            v: o.v,
+            q: renormalise(o.q),
+            bg: self.x.bg,
+            ba: self.x.ba,
+        }
+    }
+
+    /// Follow the yaw of the newest interval end (continuously unwrapped; an interval turns
+    /// far less than pi, and [`HorizonEstimator::state`] unwraps the open interval's turn
+    /// against it).
+    fn refresh_yaw(&mut self) {
+        let (_, _, psi) = euler_321(&self.base.q);
+        self.yaw += wrap_pi(psi - self.yaw);
+    }
+
+    /// The present estimate in the paper's state convention (as
+    /// [`crate::estimator::Estimator::state`]).
+    pub fn state(&self) -> State {
+        let x = self.output();
+        let (phi, theta, psi) = euler_321(&x.q);
+        let rates = self.last.map_or(Vector3::zeros(), |s| s.gyro - x.bg);
+        let mut s = State {
+            phi,
+            theta,
+            psi: self.yaw + wrap_pi(psi - self.yaw),
+            ..State::default()
+        };
+        s.set_rates(rates);
+        s.set_position(x.p);
+        s.set_velocity_body(x.q.inverse() * x.v);
+        s
+    }
+
+    /// The filter's nominal state at the horizon.
+    pub fn nominal(&self) -> &Nominal {
+        &self.x
+    }
+
+    /// The filter's covariance at the horizon, order `[dp, dv, dtheta, dbg, dba]`.
+    pub fn covariance(&self) -> &Cov {
+        &self.p
+    }
+
+    /// The covariance of the present output state: the horizon's propagated through the closed
+    /// intervals ahead and the open one (computed on each call).
+    pub fn present_covariance(&self) -> Cov {
+        let mut x = self.x;
+        let mut p = self.p;
+        let mut step = |d: &Delta| {
+            let f = d.transition(&x);
+            x = d.apply(&x, self.cfg.filter.gravity);
+            p = f.sandwich(&p);
+            propagate::add_process_noise(&mut p, d.dt, &self.cfg.filter);
+            propagate::symmetrise(&mut p);
+        };
+        for k in 0..self.closed.len {
+            step(&self.closed.get(k).delta);
+        }
+        if self.open.dt > 0.0 {
+            step(&self.open);
+        }
+        p
+    }
+
+    /// Estimated gyro bias, rad/s.
+    pub fn gyro_bias(&self) -> Vector3<f64> {
+        self.x.bg
+    }
+
+    /// Estimated accelerometer bias, m/s^2.
+    pub fn accel_bias(&self) -> Vector3<f64> {
+        self.x.ba
+    }
+
+    /// Time of the latest IMU sample since initialisation, s.
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// The horizon: the instant of the filter's state, s.
+    pub fn horizon(&self) -> f64 {
+        self.t_h
+    }
+
+    /// Fixes fused so far.
+    pub fn fused(&self) -> u32 {
+        self.fused
+    }
+
+    /// Fixes that failed at the horizon (gate or numerical failure) and were skipped.
+    pub fn rejected(&self) -> u32 {
+        self.rejected
+    }
+
+    /// The configuration in use.
+    pub fn config(&self) -> &HorizonConfig {
+        &self.cfg
+    }
+}

@@ -1,0 +1,458 @@
+//! One fusion interval of the horizon filter ([`crate::estimator::horizon`]): the IMU samples
+//! between two filter instants accumulated into a delta angle, a delta velocity and a delta
+//! position in the body frame of the interval's start (with the bias estimate of the moment),
+//! the nominal step over the whole interval, and its error-state transition `F`.
+//!
+//! # Accumulation
+//!
+//! Each sample `k` (readings `ω_k`, `f_k`, interval `h`) advances, with the trapezoidal rule of
+//! the per-sample filter (module doc of [`crate::estimator`], "Discretisation"):
+//!
+//! ```text
+//! ω̄ = (ω_{k−1} + ω_k)/2 − b_g,    ΔR ← ΔR Exp(ω̄ h)
+//! ā = ½ [ΔR_before (f_{k−1} − b_a) + ΔR_after (f_k − b_a)]
+//! Δp ← Δp + Δv h + ½ ā h²,    Δv ← Δv + ā h,    Δt ← Δt + h
+//! ```
+//!
+//! one small-angle exponential, one quaternion product and one rotation per sample (the
+//! rotated previous reading is kept). Over the interval, from the state at its start,
+//!
+//! ```text
+//! R₁ = R₀ ΔR,   v₁ = v₀ + R₀ Δv + g_I Δt,   p₁ = p₀ + v₀ Δt + R₀ Δp + ½ g_I Δt²
+//! ```
+//!
+//! which is the per-sample filter's nominal step composed over the samples (exactly, for the
+//! same bias).
+//!
+//! # Bias
+//!
+//! The deltas are taken with the bias estimate `b̄` of the moment they are accumulated. A later
+//! estimate `b̄ + δb` changes them to first order by (the attitude error of a gyro-bias error
+//! grows as `−τ δb_g` over the interval)
+//!
+//! ```text
+//! ΔR ← ΔR Exp(−J_r Δt δb_g)
+//! Δv ← Δv + (Δt/2) [Δv]× δb_g − (Δt/2)(I + ΔR) δb_a
+//! Δp ← Δp + (Δt/3) [Δp]× δb_g − (Δt²/6)(2I + ΔR) δb_a
+//! ```
+//!
+//! (`rebias`); the same Jacobians are `F`'s bias columns.
+//!
+//! # Jacobian
+//!
+//! With `R = R̂ Exp(δθ)` (local attitude error at the interval's start), `R₀ Exp(δθ) Δv ≈
+//! R₀ Δv − R₀ [Δv]× δθ`:
+//!
+//! ```text
+//! δθ₁ = ΔRᵀ δθ₀ − J_r(Δθ) Δt δb_g
+//! δv₁ = δv₀ − R₀[Δv]× δθ₀ + (Δt/2) R₀[Δv]× δb_g − (Δt/2)(R₀ + R₁) δb_a
+//! δp₁ = δp₀ + Δt δv₀ − R₀[Δp]× δθ₀ + (Δt/3) R₀[Δp]× δb_g − (Δt²/4)(R₀ + R₁) δb_a
+//! ```
+//!
+//! For a single sample these are the per-sample filter's blocks to first order in `h`; the
+//! attitude columns, which carry the coupling that matters (tilt into velocity), are exact to
+//! first order in the error whatever the interval.
+
+use super::propagate::{right_jacobian, Cov, ImuSample, Nominal, IBA, IBG, IP, ITH, IV, N_ERR};
+use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
+
+/// `Exp(φ)` as a unit quaternion: a series for the small angles of one IMU sample (exact to
+/// rounding below 0.05 rad: the first term dropped is `|φ|⁸/10⁷`), `from_scaled_axis` above.
+#[inline]
+pub fn exp_small(phi: &Vector3<f64>) -> UnitQuaternion<f64> {
+    let a2 = phi.norm_squared();
+    if a2 < 2.5e-3 {
+        let x = 0.25 * a2; // (|φ|/2)²
+        let c = 1.0 - x * (0.5 - x * (1.0 / 24.0 - x / 720.0));
+        let s = 0.5 * (1.0 - x * (1.0 / 6.0 - x * (1.0 / 120.0 - x / 5040.0)));
+        UnitQuaternion::new_unchecked(Quaternion::new(c, s * phi.x, s * phi.y, s * phi.z))
+    } else {
+        UnitQuaternion::from_scaled_axis(*phi)
+    }
+}
+
+/// The IMU samples of one interval, accumulated in the frame of its start.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Delta {
+    /// Rotation over the interval, `ΔR`.
+    pub dq: UnitQuaternion<f64>,
+    /// Velocity change without gravity, start frame, m/s.
+    pub dv: Vector3<f64>,
+    /// Position change without gravity and initial velocity, start frame, m.
+    pub dp: Vector3<f64>,
+    /// Length of the interval, s.
+    pub dt: f64,
+    /// Gyro bias the deltas were taken with, rad/s.
+    pub bg: Vector3<f64>,
+    /// Accelerometer bias the deltas were taken with, m/s^2.
+    pub ba: Vector3<f64>,
+    /// The last sample's bias-corrected specific force, rotated into the start frame.
+    last: Vector3<f64>,
+    /// Samples accumulated.
+    pub samples: u32,
+}
+
+impl Default for Delta {
+    fn default() -> Self {
+        Delta::start(&Vector3::zeros(), &Vector3::zeros(), &Vector3::zeros())
+    }
+}
+
+impl Delta {
+    /// An empty interval with biases `bg`, `ba`, after a sample that read `accel`.
+    pub fn start(bg: &Vector3<f64>, ba: &Vector3<f64>, accel: &Vector3<f64>) -> Self {
+        Delta {
+            dq: UnitQuaternion::identity(),
+            dv: Vector3::zeros(),
+            dp: Vector3::zeros(),
+            dt: 0.0,
+            bg: *bg,
+            ba: *ba,
+            last: accel - ba,
+            samples: 0,
+        }
+    }
+
+    /// Accumulate the sample `cur` that follows `prev` (module doc, "Accumulation").
+    #[inline]
+    pub fn add(&mut self, prev: &ImuSample, cur: &ImuSample) {
+        let h = cur.dt;
+        let w = (prev.gyro + cur.gyro) * 0.5 - self.bg;
+        let dq = self.dq * exp_small(&(w * h));
+        let f = dq * (cur.accel - self.ba);
+        let a = (self.last + f) * 0.5;
+        self.dp += self.dv * h + a * (0.5 * h * h);
+        self.dv += a * h;
+        self.dt += h;
+        self.dq = dq;
+        self.last = f;
+        self.samples += 1;
+    }
+
+    /// Re-express the deltas for the biases `bg`, `ba` to first order (module doc, "Bias");
+    /// `accel` is the last sample's reading.
+    pub fn rebias(&mut self, bg: &Vector3<f64>, ba: &Vector3<f64>, accel: &Vector3<f64>) {
+        let (dbg, dba) = (bg - self.bg, ba - self.ba);
+        if dbg == Vector3::zeros() && dba == Vector3::zeros() {
+            return;
+        }
+        let t = self.dt;
+        let jr = right_jacobian(&self.dq.scaled_axis());
+        // The accelerometer bias enters rotated by ΔR(τ): its mean over the interval by the
+        // trapezoid of its ends.
+        let dba_mean = (dba + self.dq * dba) * 0.5;
+        self.dv += self.dv.cross(&dbg) * (0.5 * t) - dba_mean * t;
+        self.dp += self.dp.cross(&dbg) * (t / 3.0) - (dba * 2.0 + self.dq * dba) * (t * t / 6.0);
+        self.dq = super::propagate::renormalise(self.dq * exp_small(&(jr * dbg * -t)));
+        self.bg = *bg;
+        self.ba = *ba;
+        self.last = self.dq * (accel - ba);
+    }
+
+    /// `x` carried over the interval (biases held).
+    pub fn apply(&self, x: &Nominal, gravity: f64) -> Nominal {
+        let g = Vector3::new(0.0, 0.0, -gravity);
+        let t = self.dt;
+        Nominal {
+            p: x.p + x.v * t + x.q * self.dp + g * (0.5 * t * t),
+            v: x.v + x.q * self.dv + g * t,
+            q: super::propagate::renormalise(x.q * self.dq),
+            bg: x.bg,
+            ba: x.ba,
+        }
+    }
+
+    /// The mean body rate over the interval (bias removed), rad/s.
+    pub fn mean_rate(&self) -> Vector3<f64> {
+        if self.dt > 0.0 {
+            self.dq.scaled_axis() / self.dt
+        } else {
+            Vector3::zeros()
+        }
+    }
+
+    /// The mean specific force over the interval (bias removed) in the frame of its end, m/s^2.
+    pub fn mean_specific_force_end(&self) -> Vector3<f64> {
+        if self.dt > 0.0 {
+            self.dq.inverse() * self.dv / self.dt
+        } else {
+            self.last
+        }
+    }
+
+    /// The transition of the error state over the interval from the nominal `x` at its start
+    /// (module doc, "Jacobian").
+    pub fn transition(&self, x: &Nominal) -> Blocks {
+        let t = self.dt;
+        let r0 = x.q.to_rotation_matrix().into_inner();
+        let dr = self.dq.to_rotation_matrix().into_inner();
+        let r1 = r0 * dr;
+        let r01 = r0 + r1;
+        let v_th = -(r0 * self.dv.cross_matrix());
+        let p_th = -(r0 * self.dp.cross_matrix());
+        Blocks {
+            h: t,
+            p_th,
+            p_bg: p_th * (-t / 3.0),
+            p_ba: r01 * (-0.25 * t * t),
+            v_th,
+            v_bg: v_th * (-0.5 * t),
+            v_ba: r01 * (-0.5 * t),
+            th_th: dr.transpose(),
+            th_bg: right_jacobian(&self.dq.scaled_axis()) * -t,
+        }
+    }
+}
+
+/// The non-trivial blocks of one interval's `F` (module doc, "Jacobian"); every other block
+/// is the identity or zero.
+///
+/// ```text
+///       dp   dv    dθ     db_g    db_a
+/// dp  [ I    ΔtI   P_θ    P_g     P_a ]
+/// dv  [ 0    I     V_θ    V_g     V_a ]
+/// dθ  [ 0    0     ΔRᵀ    T_g     0   ]
+/// db  [ 0    0     0      I       0   ]   (both biases)
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Blocks {
+    /// The interval `Δt`, s.
+    pub h: f64,
+    /// `∂δp₁/∂δθ₀`.
+    pub p_th: Matrix3<f64>,
+    /// `∂δp₁/∂δb_g`.
+    pub p_bg: Matrix3<f64>,
+    /// `∂δp₁/∂δb_a`.
+    pub p_ba: Matrix3<f64>,
+    /// `∂δv₁/∂δθ₀`.
+    pub v_th: Matrix3<f64>,
+    /// `∂δv₁/∂δb_g`.
+    pub v_bg: Matrix3<f64>,
+    /// `∂δv₁/∂δb_a`.
+    pub v_ba: Matrix3<f64>,
+    /// `∂δθ₁/∂δθ₀ = ΔRᵀ`.
+    pub th_th: Matrix3<f64>,
+    /// `∂δθ₁/∂δb_g`.
+    pub th_bg: Matrix3<f64>,
+}
+
+/// A 15 x 15 matrix by its columns (`m[c][r]`: nalgebra's column-major storage).
+type Columns = [[f64; N_ERR]; N_ERR];
+
+impl Blocks {
+    /// `F` as a dense 15 x 15 matrix.
+    pub fn matrix(&self) -> Cov {
+        let mut f = Cov::identity();
+        let mut put = |r: usize, c: usize, m: &Matrix3<f64>| {
+            f.fixed_view_mut::<3, 3>(r, c).copy_from(m);
+        };
+        put(IP, IV, &(Matrix3::identity() * self.h));
+        put(IP, ITH, &self.p_th);
+        put(IP, IBG, &self.p_bg);
+        put(IP, IBA, &self.p_ba);
+        put(IV, ITH, &self.v_th);
+        put(IV, IBG, &self.v_bg);
+        put(IV, IBA, &self.v_ba);
+        put(ITH, ITH, &self.th_th);
+        put(ITH, IBG, &self.th_bg);
+        f
+    }
+
+    /// The first `columns` columns of `F X` into `out`, for the `X` whose entry `(r, c)` is
+    /// `x(c, r)`.
+    #[inline(always)]
+    fn left_into(&self, columns: usize, x: impl Fn(usize, usize) -> f64, out: &mut Columns) {
+        let h = self.h;
+        let (pt, pg, pa) = (&self.p_th.data.0, &self.p_bg.data.0, &self.p_ba.data.0);
+        let (vt, vg, va) = (&self.v_th.data.0, &self.v_bg.data.0, &self.v_ba.data.0);
+        let (tt, tg) = (&self.th_th.data.0, &self.th_bg.data.0);
+        for (c, o) in out.iter_mut().enumerate().take(columns) {
+            let th = [x(c, ITH), x(c, ITH + 1), x(c, ITH + 2)];
+            let bg = [x(c, IBG), x(c, IBG + 1), x(c, IBG + 2)];
+            let ba = [x(c, IBA), x(c, IBA + 1), x(c, IBA + 2)];
+            for i in 0..3 {
+                let (mut mp, mut mv, mut t) = (0.0, 0.0, 0.0);
+                for k in 0..3 {
+                    mp += pt[k][i] * th[k] + pg[k][i] * bg[k] + pa[k][i] * ba[k];
+                    mv += vt[k][i] * th[k] + vg[k][i] * bg[k] + va[k][i] * ba[k];
+                    t += tt[k][i] * th[k] + tg[k][i] * bg[k];
+                }
+                o[IP + i] = x(c, IP + i) + h * x(c, IV + i) + mp;
+                o[IV + i] = x(c, IV + i) + mv;
+                o[ITH + i] = t;
+            }
+            o[IBG..].copy_from_slice(&[bg[0], bg[1], bg[2], ba[0], ba[1], ba[2]]);
+        }
+    }
+
+    /// `F P Fᵀ` from the blocks, as `F (F P)ᵀ` (`P` symmetric), the bias columns copied
+    /// (`F`'s bias rows are identity rows).
+    pub fn sandwich(&self, p: &Cov) -> Cov {
+        let pc = &p.data.0;
+        let mut fp: Columns = [[0.0; N_ERR]; N_ERR];
+        self.left_into(N_ERR, |c, r| pc[c][r], &mut fp);
+        let mut out = Cov::zeros();
+        self.left_into(IBG, |c, r| fp[r][c], &mut out.data.0);
+        out.data.0[IBG..].copy_from_slice(&fp[IBG..]);
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use crate::estimator::propagate::step;
+    use nalgebra::SMatrix;
+
+    fn sample(g: [f64; 3], a: [f64; 3], dt: f64) -> ImuSample {
+        ImuSample {
+            gyro: Vector3::from(g),
+            accel: Vector3::from(a),
+            dt,
+        }
+    }
+
+    fn state() -> Nominal {
+        Nominal {
+            p: Vector3::new(0.3, -0.2, 1.1),
+            v: Vector3::new(0.7, -0.4, 0.2),
+            q: UnitQuaternion::from_euler_angles(0.3, -0.2, 1.4),
+            bg: Vector3::new(0.01, -0.02, 0.03),
+            ba: Vector3::new(0.1, 0.05, -0.2),
+        }
+    }
+
+    fn samples() -> [ImuSample; 6] {
+        core::array::from_fn(|k| {
+            let s = k as f64;
+            sample(
+                [0.9 + 0.1 * s, -1.3 + 0.2 * s, 2.0 - 0.1 * s],
+                [1.5 - 0.2 * s, -2.0 + 0.3 * s, 10.3 - 0.1 * s],
+                0.002,
+            )
+        })
+    }
+
+    #[test]
+    fn the_small_angle_exponential_is_the_exponential() {
+        for phi in [
+            Vector3::new(1e-3, -2e-3, 5e-4),
+            Vector3::new(0.03, -0.02, 0.02),
+            Vector3::new(0.2, 0.1, -0.3),
+        ] {
+            let a = exp_small(&phi);
+            let b = UnitQuaternion::from_scaled_axis(phi);
+            assert!((a.coords - b.coords).abs().max() < 1e-16, "{phi}");
+        }
+    }
+
+    #[test]
+    fn the_accumulated_interval_is_the_per_sample_steps_composed() {
+        // Five samples through the per-sample filter's nominal step and through one interval:
+        // the same state (same rule, same bias), to rounding.
+        let s = samples();
+        let x0 = state();
+        let mut x = x0;
+        let mut d = Delta::start(&x0.bg, &x0.ba, &s[0].accel);
+        for k in 1..6 {
+            x = step(&x, &s[k - 1], &s[k], 10.0).0;
+            d.add(&s[k - 1], &s[k]);
+        }
+        let y = d.apply(&x0, 10.0);
+        let e = x.difference(&y);
+        std::println!("largest difference {:e}", e.abs().max());
+        assert!(e.abs().max() < 1e-14, "{e}");
+        assert_eq!(d.samples, 5);
+        assert!((d.dt - 0.01).abs() < 1e-15);
+    }
+
+    #[test]
+    fn rebias_matches_accumulating_with_the_new_bias() {
+        // A bias change of about 0.01 rad/s and 0.05 m/s^2 after the fact (a thousand times
+        // what one fusion moves the estimate): first order leaves second-order residues.
+        let s = samples();
+        let x0 = state();
+        let (bg1, ba1) = (
+            x0.bg + Vector3::new(0.01, -0.005, 0.008),
+            x0.ba + Vector3::new(-0.05, 0.03, 0.04),
+        );
+        let mut d = Delta::start(&x0.bg, &x0.ba, &s[0].accel);
+        let mut want = Delta::start(&bg1, &ba1, &s[0].accel);
+        for k in 1..6 {
+            d.add(&s[k - 1], &s[k]);
+            want.add(&s[k - 1], &s[k]);
+        }
+        let before = (d.dv - want.dv).norm();
+        d.rebias(&bg1, &ba1, &s[5].accel);
+        let dv = (d.dv - want.dv).norm();
+        let dp = (d.dp - want.dp).norm();
+        let dq = (d.dq.inverse() * want.dq).angle();
+        std::println!("rebias residues dv {dv:e} (was {before:e}) dp {dp:e} dq {dq:e}");
+        // Measured: dv 0.1 % of the change, dp 4e-9 m, dq 1.3e-7 rad (0.1 % of the 1.3e-4 rad
+        // the gyro-bias change turns over the interval).
+        assert!(dv < 2e-3 * before && dp < 1e-8 && dq < 3e-7);
+    }
+
+    #[test]
+    fn jacobian_matches_central_finite_differences() {
+        // The bias columns are first order in the interval, the others exact: the difference
+        // from finite differences of the interval step is measured per block.
+        let s = samples();
+        let x = state();
+        let acc = |x: &Nominal| {
+            let mut d = Delta::start(&x.bg, &x.ba, &s[0].accel);
+            for k in 1..6 {
+                d.add(&s[k - 1], &s[k]);
+            }
+            d
+        };
+        let d0 = acc(&x);
+        let x1 = d0.apply(&x, 10.0);
+        let f = d0.transition(&x).matrix();
+        let eps = 1e-6;
+        let mut worst_state: f64 = 0.0;
+        let mut worst_bias: f64 = 0.0;
+        for j in 0..N_ERR {
+            let mut dx = SMatrix::<f64, N_ERR, 1>::zeros();
+            dx[j] = eps;
+            let (xp, xm) = (x.inject(&dx), x.inject(&(-dx)));
+            let col = (x1.difference(&acc(&xp).apply(&xp, 10.0))
+                - x1.difference(&acc(&xm).apply(&xm, 10.0)))
+                / (2.0 * eps);
+            let err = (col - f.column(j)).abs().max();
+            if j < IBG {
+                worst_state = worst_state.max(err);
+            } else {
+                worst_bias = worst_bias.max(err);
+            }
+        }
+        std::println!("largest Jacobian error: state columns {worst_state:e}, bias {worst_bias:e}");
+        assert!(worst_state < 1e-7, "{worst_state:e}");
+        // Bias columns are of order 0.01 (Δt) and 1e-4 (Δt²): first-order terms within 2e-5.
+        assert!(worst_bias < 2e-5, "{worst_bias:e}");
+    }
+
+    #[test]
+    fn the_block_sandwich_equals_the_dense_product_to_rounding() {
+        let s = samples();
+        let x = state();
+        let mut d = Delta::start(&x.bg, &x.ba, &s[0].accel);
+        for k in 1..6 {
+            d.add(&s[k - 1], &s[k]);
+        }
+        let b = d.transition(&x);
+        let l = Cov::from_fn(|i, j| {
+            if j <= i {
+                1.0 + ((i * 7 + j * 3) % 5) as f64 * 0.3
+            } else {
+                0.0
+            }
+        });
+        let p = l * l.transpose();
+        let f = b.matrix();
+        let dense = f * p * f.transpose();
+        let err = (dense - b.sandwich(&p)).abs().max() / dense.abs().max();
+        assert!(err < 1e-14, "relative difference {err:e}");
+    }
+}
