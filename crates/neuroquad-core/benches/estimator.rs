@@ -4,13 +4,20 @@
 //! position update and one attitude update on the newest instant, and position updates whose
 //! latency makes the filter replay 5 and 50 IMU intervals (10 ms and 100 ms at 500 Hz), and a
 //! mocap frame's pose update (position and attitude, one replay of 5 intervals).
+//!
+//! Both filters on the stream of a mocap lab, per IMU sample: 500 Hz samples with a pose frame
+//! every 5th sample delivered 10 ms (5 samples) late, for the replaying filter (`lab_replay`)
+//! and the horizon filter at 100 Hz (`lab_horizon`); each iteration is one 20 ms control period
+//! (10 samples, 2 frames), and the throughput column counts IMU samples (its inverse is the
+//! estimator's cost per IMU sample).
 
+use divan::counter::ItemsCount;
 use divan::{black_box, Bencher};
 use nalgebra::UnitQuaternion;
 use nalgebra::Vector3;
 use neuroquad_core::estimator::{
-    AttitudeMeasurement, Estimator, EstimatorConfig, ImuSample, Init, PoseMeasurement,
-    PositionMeasurement,
+    AttitudeMeasurement, Estimator, EstimatorConfig, HorizonConfig, HorizonEstimator, ImuSample,
+    Init, PoseMeasurement, PositionMeasurement,
 };
 use neuroquad_core::State;
 
@@ -106,4 +113,53 @@ fn update_pose_10ms_replay_5(b: Bencher) {
 fn state_output(b: Bencher) {
     let e = flown();
     b.bench_local(|| black_box(&e).state());
+}
+
+/// The frame taken at sample `k - 5` (10 ms old at sample `k`), when `k` is a multiple of 5.
+fn lab_frame(k: usize) -> Option<PoseMeasurement> {
+    (k % 5 == 0).then(|| PoseMeasurement {
+        position: Vector3::new(0.01, -0.01, 1.0),
+        position_std: Vector3::repeat(1e-3),
+        attitude: UnitQuaternion::from_euler_angles(0.01, -0.01, 0.3 * (k - 5) as f64 * DT),
+        attitude_std: 0.01,
+        latency_s: 0.010,
+    })
+}
+
+#[divan::bench]
+fn lab_replay(b: Bencher) {
+    let mut e = flown();
+    let mut k = 200;
+    b.counter(ItemsCount::new(10usize)).bench_local(|| {
+        for _ in 0..10 {
+            k += 1;
+            e.propagate(black_box(&sample(k))).expect("finite");
+            if let Some(m) = lab_frame(k) {
+                e.update_pose(black_box(&m)).expect("accepted");
+            }
+        }
+    });
+}
+
+#[divan::bench]
+fn lab_horizon(b: Bencher) {
+    let init = Init::new(State::at_rest(Vector3::new(0.0, 0.0, 1.0), 0.0));
+    let cfg = HorizonConfig {
+        delay_s: 0.012,
+        ..HorizonConfig::default()
+    };
+    let mut e = <HorizonEstimator>::new(cfg, &init).expect("valid");
+    for k in 0..200 {
+        e.propagate(&sample(k)).expect("finite");
+    }
+    let mut k = 200;
+    b.counter(ItemsCount::new(10usize)).bench_local(|| {
+        for _ in 0..10 {
+            k += 1;
+            e.propagate(black_box(&sample(k))).expect("finite");
+            if let Some(m) = lab_frame(k) {
+                e.update_pose(black_box(&m)).expect("accepted");
+            }
+        }
+    });
 }

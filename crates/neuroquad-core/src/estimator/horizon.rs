@@ -435,22 +435,30 @@ impl<const N: usize> HorizonEstimator<N> {
         Ok(())
     }
 
-    /// Fuse `m` into the filter at the horizon (`τ = m.t − t_h`): position, then attitude, each
-    /// its own update (a failure of one, counted in [`HorizonEstimator::rejected`], leaves the
-    /// other).
+    /// Fuse `m` into the filter at the horizon (`τ = m.t − t_h`). A mocap frame is one 6-D
+    /// update; with a gate (which judges each 3-D fix) its position, then its attitude, each
+    /// its own update. A failure (counted in [`HorizonEstimator::rejected`]) leaves the rest.
     fn fuse_now(&mut self, m: &Queued, mean: Option<&ImuSample>) {
         let tau = clamp(m.t - self.t_h, f64::NEG_INFINITY, 0.0);
         let cfg = &self.cfg.filter;
         let (x, p) = (&mut self.x, &mut self.p);
-        let mut ok = true;
-        if let Some((z, var)) = m.position {
-            let pp = PendingPosition { z, var, tau };
-            ok &= update::fuse_position_in(x, p, &pp, mean, cfg, Form::Standard).is_ok();
-        }
-        if let Some((q, var)) = m.attitude {
-            let pa = PendingAttitude { q, var, tau };
-            ok &= update::fuse_attitude_in(x, p, &pa, mean, cfg, Form::Standard).is_ok();
-        }
+        let pos = m.position.map(|(z, var)| PendingPosition { z, var, tau });
+        let att = m.attitude.map(|(q, var)| PendingAttitude { q, var, tau });
+        let ok = match (pos, att) {
+            (Some(pp), Some(pa)) if !cfg.innovation_gate.is_finite() => {
+                update::fuse_pose_standard(x, p, &pp, &pa, mean, cfg).is_ok()
+            }
+            _ => {
+                let mut ok = true;
+                if let Some(pp) = pos {
+                    ok &= update::fuse_position_in(x, p, &pp, mean, cfg, Form::Standard).is_ok();
+                }
+                if let Some(pa) = att {
+                    ok &= update::fuse_attitude_in(x, p, &pa, mean, cfg, Form::Standard).is_ok();
+                }
+                ok
+            }
+        };
         if ok {
             self.fused += 1;
         } else {

@@ -6,7 +6,7 @@
 use super::config::EstimatorConfig;
 use super::propagate::{all_finite, symmetrise, Cov, ImuSample, Nominal, IP, ITH, IV, N_ERR};
 use super::EstimatorError;
-use nalgebra::{Matrix3, SMatrix, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Matrix6, SMatrix, UnitQuaternion, Vector3, Vector6};
 
 /// A position fix of the state at `t_now - latency_s`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -264,6 +264,115 @@ pub(crate) fn fuse_attitude_in(
     kalman_in(x, p, &r, &h, &Vector3::repeat(m.var), cfg, form)
 }
 
+/// A mocap frame's position and attitude fused as one 6-D update in the standard form (both
+/// residuals about the same prior, one 6 x 6 Cholesky, one rank-6 downdate, one reset): the
+/// sequential updates' posterior to first order in the correction, for about half their cost.
+/// Without a gate only (a gate judges each 3-D fix: the sequential path).
+pub(crate) fn fuse_pose_standard(
+    x: &mut Nominal,
+    p: &mut Cov,
+    pos: &PendingPosition,
+    att: &PendingAttitude,
+    next: Option<&ImuSample>,
+    cfg: &EstimatorConfig,
+) -> Result<(), EstimatorError> {
+    let a = match next {
+        Some(s) => x.q * (s.accel - x.ba) + Vector3::new(0.0, 0.0, -cfg.gravity),
+        None => Vector3::zeros(),
+    };
+    let tau = pos.tau;
+    let r_p = pos.z - (x.p + x.v * tau + a * (0.5 * tau * tau));
+    let dq = rotation_over(x, next, att.tau);
+    let r_q = ((x.q * dq).inverse() * att.q).scaled_axis();
+    let hth = dq.to_rotation_matrix().into_inner().transpose();
+    // P Hᵀ by its six columns.
+    let pc = &p.data.0;
+    let mut ph = [[0.0f64; N_ERR]; 6];
+    for k in 0..3 {
+        let (cp, cv) = (&pc[IP + k], &pc[IV + k]);
+        for (o, (a, b)) in ph[k].iter_mut().zip(cp.iter().zip(cv)) {
+            *o = a + tau * b;
+        }
+        let (h0, h1, h2) = (hth[(k, 0)], hth[(k, 1)], hth[(k, 2)]);
+        let (c0, c1, c2) = (&pc[ITH], &pc[ITH + 1], &pc[ITH + 2]);
+        for (i, o) in ph[3 + k].iter_mut().enumerate() {
+            *o = h0 * c0[i] + h1 * c1[i] + h2 * c2[i];
+        }
+    }
+    let mut s = Matrix6::zeros();
+    for (b, col) in ph.iter().enumerate() {
+        for k in 0..3 {
+            s[(k, b)] = col[IP + k] + tau * col[IV + k];
+            s[(3 + k, b)] =
+                hth[(k, 0)] * col[ITH] + hth[(k, 1)] * col[ITH + 1] + hth[(k, 2)] * col[ITH + 2];
+        }
+    }
+    let mut s = (s + s.transpose()) * 0.5;
+    for k in 0..3 {
+        s[(k, k)] += pos.var[k];
+        s[(3 + k, 3 + k)] += att.var;
+    }
+    let chol = s
+        .cholesky()
+        .ok_or(EstimatorError::Numerical("innovation covariance"))?;
+    let r = Vector6::new(r_p.x, r_p.y, r_p.z, r_q.x, r_q.y, r_q.z);
+    let s_inv_r = chol.solve(&r);
+    if !r.dot(&s_inv_r).is_finite() {
+        return Err(EstimatorError::Numerical("innovation"));
+    }
+    let mut dx = SMatrix::<f64, N_ERR, 1>::zeros();
+    for (col, k) in ph.iter().zip(s_inv_r.iter()) {
+        for (d, v) in dx.iter_mut().zip(col) {
+            *d += v * k;
+        }
+    }
+    // W = L⁻¹ (P Hᵀ)ᵀ (6 x 15), so P Hᵀ S⁻¹ H P = Wᵀ W.
+    let l = chol.l();
+    let mut w = [[0.0f64; N_ERR]; 6];
+    for i in 0..6 {
+        let mut row = ph[i];
+        for (j, wj) in w.iter().enumerate().take(i) {
+            let lij = l[(i, j)];
+            for (v, u) in row.iter_mut().zip(wj) {
+                *v -= lij * u;
+            }
+        }
+        let d = l[(i, i)];
+        for v in row.iter_mut() {
+            *v /= d;
+        }
+        w[i] = row;
+    }
+    let xn = x.inject(&dx);
+    if !xn.is_finite() || w.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(EstimatorError::Numerical("update result"));
+    }
+    downdate(p, &w);
+    reset_jacobian(p, &Vector3::new(dx[ITH], dx[ITH + 1], dx[ITH + 2]));
+    for i in 0..N_ERR {
+        if p[(i, i)] < cfg.variance_floor {
+            p[(i, i)] = cfg.variance_floor;
+        }
+    }
+    *x = xn;
+    Ok(())
+}
+
+/// `P ← P − Wᵀ W` in place, one row of `W` at a time down each column (an axpy the compiler
+/// vectorises). Entries `(r, c)` and `(c, r)` take the same products in the same order, so a
+/// symmetric `P` stays exactly symmetric; the reset's rounding asymmetry that follows is removed
+/// by the next propagation's symmetrisation.
+fn downdate<const M: usize>(p: &mut Cov, w: &[[f64; N_ERR]; M]) {
+    for (c, col) in p.data.0.iter_mut().enumerate() {
+        for row in w {
+            let k = row[c];
+            for (v, u) in col.iter_mut().zip(row) {
+                *v -= u * k;
+            }
+        }
+    }
+}
+
 /// The update of [`kalman`] with the posterior covariance in `form`.
 fn kalman_in(
     x: &mut Nominal,
@@ -316,17 +425,8 @@ fn kalman_in(
     if !xn.is_finite() || w.iter().flatten().any(|v| !v.is_finite()) {
         return Err(EstimatorError::Numerical("update result"));
     }
-    // From here on nothing can fail: `P` is written in place. Entry (r, c) and (c, r) are the
-    // same products in the same order, so the downdate keeps `P` exactly symmetric (whole
-    // columns: the loop vectorises); the reset's rounding asymmetry is removed by the next
-    // propagation's symmetrisation.
-    let [w0, w1, w2] = &w;
-    for (c, col) in p.data.0.iter_mut().enumerate() {
-        let (a, b, d) = (w0[c], w1[c], w2[c]);
-        for (r, v) in col.iter_mut().enumerate() {
-            *v -= w0[r] * a + w1[r] * b + w2[r] * d;
-        }
-    }
+    // From here on nothing can fail: `P` is written in place.
+    downdate(p, &w);
     reset_jacobian(p, &Vector3::new(dx[ITH], dx[ITH + 1], dx[ITH + 2]));
     for i in 0..N_ERR {
         if p[(i, i)] < cfg.variance_floor {
@@ -552,6 +652,54 @@ mod tests {
         assert!(err < 1e-12, "relative difference {err:e}");
         assert!(xj.difference(&xs).abs().max() < 1e-15);
         assert!((aj - a_s).abs() < 1e-12 && (bj - bs).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_joint_pose_update_is_the_sequential_one_to_first_order() {
+        // A prior of 1 cm / 0.01 rad with correlations, a frame 1 mm and 5 mrad off: the two
+        // differ by the re-linearisation of the attitude residual after the position update,
+        // second order in the correction (measured 1.2e-7 of the state change, 3e-8 of the
+        // covariance).
+        let cfg = EstimatorConfig::default();
+        let l = Cov::from_fn(|i, j| {
+            if j <= i {
+                1e-2 * (1.0 + ((i * 5 + j * 11) % 7) as f64 * 0.2) / (1.0 + (i - j) as f64)
+            } else {
+                0.0
+            }
+        });
+        let p0 = l * l.transpose();
+        let next = ImuSample {
+            gyro: Vector3::new(0.3, -0.2, 0.5),
+            accel: Vector3::new(0.4, -0.1, 10.2),
+            dt: 0.002,
+        };
+        let pos = PendingPosition {
+            z: Vector3::new(1e-3, -5e-4, 2e-4),
+            var: Vector3::repeat(1e-6),
+            tau: -0.002,
+        };
+        let att = PendingAttitude {
+            q: UnitQuaternion::from_euler_angles(0.005, -0.003, 0.004),
+            var: 1e-4,
+            tau: -0.002,
+        };
+        let (mut xs, mut ps) = (Nominal::default(), p0);
+        fuse_position_in(&mut xs, &mut ps, &pos, Some(&next), &cfg, Form::Standard).unwrap();
+        fuse_attitude_in(&mut xs, &mut ps, &att, Some(&next), &cfg, Form::Standard).unwrap();
+        let (mut xj, mut pj) = (Nominal::default(), p0);
+        fuse_pose_standard(&mut xj, &mut pj, &pos, &att, Some(&next), &cfg).unwrap();
+        let change = Nominal::default().difference(&xs).abs().max();
+        let dx = xs.difference(&xj).abs().max();
+        symmetrise(&mut ps);
+        symmetrise(&mut pj);
+        let dp = (ps - pj).abs().max() / ps.abs().max();
+        extern crate std;
+        std::println!(
+            "joint against sequential: state {:e} of {change:e}, covariance {dp:e}",
+            dx
+        );
+        assert!(dx < 1e-6 * change && dp < 1e-6, "{dx:e} {dp:e}");
     }
 
     #[test]
