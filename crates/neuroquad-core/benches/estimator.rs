@@ -116,6 +116,8 @@ fn state_output(b: Bencher) {
 }
 
 /// The frame taken at sample `k - 5` (10 ms old at sample `k`), when `k` is a multiple of 5.
+// `usize::is_multiple_of` is newer than the workspace's rust-version (1.80).
+#[allow(clippy::manual_is_multiple_of)]
 fn lab_frame(k: usize) -> Option<PoseMeasurement> {
     (k % 5 == 0).then(|| PoseMeasurement {
         position: Vector3::new(0.01, -0.01, 1.0),
