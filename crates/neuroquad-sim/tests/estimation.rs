@@ -158,6 +158,26 @@ fn the_estimator_kind_drops_nothing_that_was_set() {
     );
     assert_eq!(field("[estimator]\nkind = \"kalman\""), "estimator.kind");
     assert_eq!(field("[estimator]\nkinds = \"ekf\""), "estimator.kinds");
+    // The horizon filter: its fusion rate is its own key, at most the IMU's rate, positive;
+    // its rings bound the latency (0.5 s at 100 Hz: 51 intervals behind the present).
+    let horizon =
+        "[sensors.imu]\nrate_hz = 500.0\n[sensors.position]\n[estimator]\nkind = \"ekf-horizon\"";
+    assert_eq!(
+        with(horizon).unwrap().estimator_kind(),
+        EstimatorKind::EkfHorizon
+    );
+    with(&format!("{horizon}\nfusion_rate_hz = 250.0")).unwrap();
+    for bad in [
+        "[sensors.imu]\nrate_hz = 500.0\n[sensors.position]\n[estimator]\nkind = \"ekf\"\nfusion_rate_hz = 100.0",
+        &format!("{horizon}\nfusion_rate_hz = 1000.0"),
+        &format!("{horizon}\nfusion_rate_hz = -5.0"),
+    ] {
+        assert_eq!(field(bad), "estimator.fusion_rate_hz", "{bad}");
+    }
+    assert_eq!(
+        field("[sensors.imu]\nrate_hz = 500.0\n[sensors.position]\nlatency_s = 0.5\n[estimator]\nkind = \"ekf-horizon\""),
+        "sensors.position.latency_s"
+    );
 }
 
 #[test]
