@@ -84,8 +84,9 @@ fn the_closed_loop_does_not_allocate_per_step() {
             );
         }
     }
-    // The real vehicle: sensors, delay line and the EKF's replays allocate nothing per step
-    // either (the filter is copied once per run from the simulation's).
+    // The real vehicle: sensors, delay line and the horizon EKF's rings (the built-ins' kind)
+    // allocate nothing per step either (the filter is copied once per run from the
+    // simulation's).
     // The controller that flies them (neural-smc-vehicle: commands in flight, predictor,
     // rate observer) neither.
     for scenario in ["circle_wind_real", "rossler_real"] {
