@@ -6,7 +6,7 @@
 use super::config::EstimatorConfig;
 use super::propagate::{all_finite, symmetrise, Cov, ImuSample, Nominal, IP, ITH, IV, N_ERR};
 use super::EstimatorError;
-use nalgebra::{Matrix3, SMatrix, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Matrix6, SMatrix, UnitQuaternion, Vector3, Vector6};
 
 /// A position fix of the state at `t_now - latency_s`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -213,6 +213,230 @@ pub(crate) fn fuse_attitude(
     kalman(x, p, &r, &h, &Vector3::repeat(m.var), cfg)
 }
 
+/// How an update writes the posterior covariance.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Form {
+    /// `(I − KH) P (I − KH)ᵀ + K R Kᵀ` (the replaying filter's).
+    Joseph,
+    /// `P − Wᵀ W`, `W = L⁻¹ H P` with `S = L Lᵀ`: the same posterior for the optimal gain
+    /// (equal to rounding: tested), symmetric by construction, a rank-3 downdate of about 360
+    /// multiplications (the horizon filter's, as EKF2's).
+    Standard,
+}
+
+/// [`fuse_position`] with the covariance written in `form`.
+pub(crate) fn fuse_position_in(
+    x: &mut Nominal,
+    p: &mut Cov,
+    m: &PendingPosition,
+    next: Option<&ImuSample>,
+    cfg: &EstimatorConfig,
+    form: Form,
+) -> Result<f64, EstimatorError> {
+    let a = match next {
+        Some(s) => x.q * (s.accel - x.ba) + Vector3::new(0.0, 0.0, -cfg.gravity),
+        None => Vector3::zeros(),
+    };
+    let pred = x.p + x.v * m.tau + a * (0.5 * m.tau * m.tau);
+    let mut h = SMatrix::<f64, 3, N_ERR>::zeros();
+    h.fixed_view_mut::<3, 3>(0, IP)
+        .copy_from(&Matrix3::identity());
+    h.fixed_view_mut::<3, 3>(0, IV)
+        .copy_from(&(Matrix3::identity() * m.tau));
+    kalman_in(x, p, &(m.z - pred), &h, &m.var, cfg, form)
+}
+
+/// [`fuse_attitude`] with the covariance written in `form`.
+pub(crate) fn fuse_attitude_in(
+    x: &mut Nominal,
+    p: &mut Cov,
+    m: &PendingAttitude,
+    next: Option<&ImuSample>,
+    cfg: &EstimatorConfig,
+    form: Form,
+) -> Result<f64, EstimatorError> {
+    let dq = rotation_over(x, next, m.tau);
+    let pred = x.q * dq;
+    let r = (pred.inverse() * m.q).scaled_axis();
+    let mut h = SMatrix::<f64, 3, N_ERR>::zeros();
+    h.fixed_view_mut::<3, 3>(0, ITH)
+        .copy_from(&dq.to_rotation_matrix().into_inner().transpose());
+    kalman_in(x, p, &r, &h, &Vector3::repeat(m.var), cfg, form)
+}
+
+/// A mocap frame's position and attitude fused as one 6-D update in the standard form (both
+/// residuals about the same prior, one 6 x 6 Cholesky, one rank-6 downdate, one reset): the
+/// sequential updates' posterior to first order in the correction, for about half their cost.
+/// Without a gate only (a gate judges each 3-D fix: the sequential path).
+pub(crate) fn fuse_pose_standard(
+    x: &mut Nominal,
+    p: &mut Cov,
+    pos: &PendingPosition,
+    att: &PendingAttitude,
+    next: Option<&ImuSample>,
+    cfg: &EstimatorConfig,
+) -> Result<(), EstimatorError> {
+    let a = match next {
+        Some(s) => x.q * (s.accel - x.ba) + Vector3::new(0.0, 0.0, -cfg.gravity),
+        None => Vector3::zeros(),
+    };
+    let tau = pos.tau;
+    let r_p = pos.z - (x.p + x.v * tau + a * (0.5 * tau * tau));
+    let dq = rotation_over(x, next, att.tau);
+    let r_q = ((x.q * dq).inverse() * att.q).scaled_axis();
+    let hth = dq.to_rotation_matrix().into_inner().transpose();
+    // P Hᵀ by its six columns.
+    let pc = &p.data.0;
+    let mut ph = [[0.0f64; N_ERR]; 6];
+    for k in 0..3 {
+        let (cp, cv) = (&pc[IP + k], &pc[IV + k]);
+        for (o, (a, b)) in ph[k].iter_mut().zip(cp.iter().zip(cv)) {
+            *o = a + tau * b;
+        }
+        let (h0, h1, h2) = (hth[(k, 0)], hth[(k, 1)], hth[(k, 2)]);
+        let (c0, c1, c2) = (&pc[ITH], &pc[ITH + 1], &pc[ITH + 2]);
+        for (i, o) in ph[3 + k].iter_mut().enumerate() {
+            *o = h0 * c0[i] + h1 * c1[i] + h2 * c2[i];
+        }
+    }
+    let mut s = Matrix6::zeros();
+    for (b, col) in ph.iter().enumerate() {
+        for k in 0..3 {
+            s[(k, b)] = col[IP + k] + tau * col[IV + k];
+            s[(3 + k, b)] =
+                hth[(k, 0)] * col[ITH] + hth[(k, 1)] * col[ITH + 1] + hth[(k, 2)] * col[ITH + 2];
+        }
+    }
+    let mut s = (s + s.transpose()) * 0.5;
+    for k in 0..3 {
+        s[(k, k)] += pos.var[k];
+        s[(3 + k, 3 + k)] += att.var;
+    }
+    let chol = s
+        .cholesky()
+        .ok_or(EstimatorError::Numerical("innovation covariance"))?;
+    let r = Vector6::new(r_p.x, r_p.y, r_p.z, r_q.x, r_q.y, r_q.z);
+    let s_inv_r = chol.solve(&r);
+    if !r.dot(&s_inv_r).is_finite() {
+        return Err(EstimatorError::Numerical("innovation"));
+    }
+    let mut dx = SMatrix::<f64, N_ERR, 1>::zeros();
+    for (col, k) in ph.iter().zip(s_inv_r.iter()) {
+        for (d, v) in dx.iter_mut().zip(col) {
+            *d += v * k;
+        }
+    }
+    // W = L⁻¹ (P Hᵀ)ᵀ (6 x 15), so P Hᵀ S⁻¹ H P = Wᵀ W.
+    let l = chol.l();
+    let mut w = [[0.0f64; N_ERR]; 6];
+    for i in 0..6 {
+        let mut row = ph[i];
+        for (j, wj) in w.iter().enumerate().take(i) {
+            let lij = l[(i, j)];
+            for (v, u) in row.iter_mut().zip(wj) {
+                *v -= lij * u;
+            }
+        }
+        let d = l[(i, i)];
+        for v in row.iter_mut() {
+            *v /= d;
+        }
+        w[i] = row;
+    }
+    let xn = x.inject(&dx);
+    if !xn.is_finite() || w.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(EstimatorError::Numerical("update result"));
+    }
+    downdate(p, &w);
+    reset_jacobian(p, &Vector3::new(dx[ITH], dx[ITH + 1], dx[ITH + 2]));
+    for i in 0..N_ERR {
+        if p[(i, i)] < cfg.variance_floor {
+            p[(i, i)] = cfg.variance_floor;
+        }
+    }
+    *x = xn;
+    Ok(())
+}
+
+/// `P ← P − Wᵀ W` in place, one row of `W` at a time down each column (an axpy the compiler
+/// vectorises). Entries `(r, c)` and `(c, r)` take the same products in the same order, so a
+/// symmetric `P` stays exactly symmetric; the reset's rounding asymmetry that follows is removed
+/// by the next propagation's symmetrisation.
+fn downdate<const M: usize>(p: &mut Cov, w: &[[f64; N_ERR]; M]) {
+    for (c, col) in p.data.0.iter_mut().enumerate() {
+        for row in w {
+            let k = row[c];
+            for (v, u) in col.iter_mut().zip(row) {
+                *v -= u * k;
+            }
+        }
+    }
+}
+
+/// The update of [`kalman`] with the posterior covariance in `form`.
+fn kalman_in(
+    x: &mut Nominal,
+    p: &mut Cov,
+    r: &Vector3<f64>,
+    h: &SMatrix<f64, 3, N_ERR>,
+    var: &Vector3<f64>,
+    cfg: &EstimatorConfig,
+    form: Form,
+) -> Result<f64, EstimatorError> {
+    if form == Form::Joseph {
+        return kalman(x, p, r, h, var, cfg);
+    }
+    let ph = times_ht(p, h); // 15 x 3
+    let s = h * ph + Matrix3::from_diagonal(var);
+    let chol = s
+        .cholesky()
+        .ok_or(EstimatorError::Numerical("innovation covariance"))?;
+    let s_inv_r = chol.solve(r);
+    let nis = r.dot(&s_inv_r);
+    if !nis.is_finite() {
+        return Err(EstimatorError::Numerical("innovation"));
+    }
+    if nis > cfg.innovation_gate {
+        return Err(EstimatorError::Gated {
+            nis,
+            gate: cfg.innovation_gate,
+        });
+    }
+    let dx = ph * s_inv_r;
+    // W = L⁻¹ (P Hᵀ)ᵀ, so K S Kᵀ = P Hᵀ S⁻¹ H P = Wᵀ W (forward substitution, L 3 x 3).
+    let l = chol.l();
+    let (l00, l10, l11, l20, l21, l22) = (
+        l[(0, 0)],
+        l[(1, 0)],
+        l[(1, 1)],
+        l[(2, 0)],
+        l[(2, 1)],
+        l[(2, 2)],
+    );
+    let phd = &ph.data.0;
+    let mut w = [[0.0f64; N_ERR]; 3];
+    for c in 0..N_ERR {
+        let w0 = phd[0][c] / l00;
+        let w1 = (phd[1][c] - l10 * w0) / l11;
+        let w2 = (phd[2][c] - l20 * w0 - l21 * w1) / l22;
+        (w[0][c], w[1][c], w[2][c]) = (w0, w1, w2);
+    }
+    let xn = x.inject(&dx);
+    if !xn.is_finite() || w.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(EstimatorError::Numerical("update result"));
+    }
+    // From here on nothing can fail: `P` is written in place.
+    downdate(p, &w);
+    reset_jacobian(p, &Vector3::new(dx[ITH], dx[ITH + 1], dx[ITH + 2]));
+    for i in 0..N_ERR {
+        if p[(i, i)] < cfg.variance_floor {
+            p[(i, i)] = cfg.variance_floor;
+        }
+    }
+    *x = xn;
+    Ok(nis)
+}
+
 /// The EKF update with residual `r`, Jacobian `h` and diagonal noise `var`, in Joseph form, then
 /// the error-state injection and reset. Returns the NIS; on any failure `(x, p)` are unchanged.
 fn kalman(
@@ -384,6 +608,98 @@ mod tests {
         std::println!("relative difference {err:e}");
         assert!(err < 1e-13, "relative difference {err:e}");
         assert!((x.p - dx.fixed_view::<3, 1>(IP, 0)).norm() < 1e-15);
+    }
+
+    #[test]
+    fn the_standard_form_equals_the_joseph_form_to_rounding() {
+        // The same full prior and fixes (position 3 ms off the entry, then attitude) through
+        // both forms: one posterior.
+        let cfg = EstimatorConfig::default();
+        let l = Cov::from_fn(|i, j| {
+            if j <= i {
+                0.01 * (1.0 + ((i * 5 + j * 11) % 7) as f64 * 0.2)
+            } else {
+                0.0
+            }
+        });
+        let p0 = l * l.transpose();
+        let next = ImuSample {
+            gyro: Vector3::new(0.3, -0.2, 0.5),
+            accel: Vector3::new(0.4, -0.1, 10.2),
+            dt: 0.002,
+        };
+        let pos = PendingPosition {
+            z: Vector3::new(0.01, -0.02, 0.005),
+            var: Vector3::new(1e-4, 2e-4, 3e-4),
+            tau: 0.003,
+        };
+        let att = PendingAttitude {
+            q: UnitQuaternion::from_euler_angles(0.01, -0.02, 0.015),
+            var: 1e-4,
+            tau: -0.004,
+        };
+        let run = |form: Form| {
+            let (mut x, mut p) = (Nominal::default(), p0);
+            let a = fuse_position_in(&mut x, &mut p, &pos, Some(&next), &cfg, form).unwrap();
+            let b = fuse_attitude_in(&mut x, &mut p, &att, Some(&next), &cfg, form).unwrap();
+            (x, p, a, b)
+        };
+        let (xj, pj, aj, bj) = run(Form::Joseph);
+        let (xs, ps, a_s, bs) = run(Form::Standard);
+        let mut ps = ps;
+        symmetrise(&mut ps);
+        let err = (pj - ps).abs().max() / pj.abs().max();
+        assert!(err < 1e-12, "relative difference {err:e}");
+        assert!(xj.difference(&xs).abs().max() < 1e-15);
+        assert!((aj - a_s).abs() < 1e-12 && (bj - bs).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_joint_pose_update_is_the_sequential_one_to_first_order() {
+        // A prior of 1 cm / 0.01 rad with correlations, a frame 1 mm and 5 mrad off: the two
+        // differ by the re-linearisation of the attitude residual after the position update,
+        // second order in the correction (measured 1.2e-7 of the state change, 3e-8 of the
+        // covariance).
+        let cfg = EstimatorConfig::default();
+        let l = Cov::from_fn(|i, j| {
+            if j <= i {
+                1e-2 * (1.0 + ((i * 5 + j * 11) % 7) as f64 * 0.2) / (1.0 + (i - j) as f64)
+            } else {
+                0.0
+            }
+        });
+        let p0 = l * l.transpose();
+        let next = ImuSample {
+            gyro: Vector3::new(0.3, -0.2, 0.5),
+            accel: Vector3::new(0.4, -0.1, 10.2),
+            dt: 0.002,
+        };
+        let pos = PendingPosition {
+            z: Vector3::new(1e-3, -5e-4, 2e-4),
+            var: Vector3::repeat(1e-6),
+            tau: -0.002,
+        };
+        let att = PendingAttitude {
+            q: UnitQuaternion::from_euler_angles(0.005, -0.003, 0.004),
+            var: 1e-4,
+            tau: -0.002,
+        };
+        let (mut xs, mut ps) = (Nominal::default(), p0);
+        fuse_position_in(&mut xs, &mut ps, &pos, Some(&next), &cfg, Form::Standard).unwrap();
+        fuse_attitude_in(&mut xs, &mut ps, &att, Some(&next), &cfg, Form::Standard).unwrap();
+        let (mut xj, mut pj) = (Nominal::default(), p0);
+        fuse_pose_standard(&mut xj, &mut pj, &pos, &att, Some(&next), &cfg).unwrap();
+        let change = Nominal::default().difference(&xs).abs().max();
+        let dx = xs.difference(&xj).abs().max();
+        symmetrise(&mut ps);
+        symmetrise(&mut pj);
+        let dp = (ps - pj).abs().max() / ps.abs().max();
+        extern crate std;
+        std::println!(
+            "joint against sequential: state {:e} of {change:e}, covariance {dp:e}",
+            dx
+        );
+        assert!(dx < 1e-6 * change && dp < 1e-6, "{dx:e} {dp:e}");
     }
 
     #[test]
