@@ -1,7 +1,7 @@
 """Type stubs of neuroquad's native module (crates/neuroquad-py). Import ``neuroquad``."""
 
 import os
-from typing import Any, Callable, Dict, List, Mapping, Optional, Protocol, Sequence, Tuple, Union, final
+from typing import Any, Callable, Dict, List, Literal, Mapping, Optional, Protocol, Sequence, Tuple, Union, final
 
 import numpy as np
 import numpy.typing as npt
@@ -11,7 +11,7 @@ __all__ = [
     "REFERENCE_FIELDS", "REWARD_KEYS", "STATE_NAMES",
     "CompareResult", "Controller", "ControllerBatch", "Env", "EpisodeEnded", "Observation", "Params",
     "Result", "ScenarioError", "Sim",
-    "SweepResult", "VecEnv", "__version__", "compare", "controllers", "run", "scenarios", "sweep",
+    "SweepResult", "VecEnv", "__version__", "compare", "controllers", "render_path", "run", "scenarios", "sweep",
 ]
 
 __version__: str
@@ -57,6 +57,9 @@ class EpisodeEnded(RuntimeError):
 class Observation:
     """What a controller sees at the start of a control period."""
 
+    def __copy__(self) -> "Observation": ...
+    def __deepcopy__(self, _memo: Any) -> "Observation": ...
+
     @property
     def k(self) -> int:
         """Step index."""
@@ -93,6 +96,9 @@ _Controller = Union[str, Callable[[Observation], _Thrusts], _ControllerObject, N
 class Result:
     """A run kept in memory (``neuroquad.run``)."""
 
+    def __copy__(self) -> "Result": ...
+    def __deepcopy__(self, _memo: Any) -> "Result": ...
+
     @property
     def summary(self) -> Dict[str, Any]:
         """The summary.json record (same keys and values as the CLI's)."""
@@ -114,6 +120,9 @@ class Result:
         """The time series as a pandas.DataFrame (needs pandas)."""
     def write(self, dir: Union[str, "os.PathLike[str]"], timeseries: bool = True) -> "os.PathLike[str]":
         """Write dir/timeseries.csv and dir/summary.json (as ``neuroquad run``); returns dir."""
+    def figures(self, dir: Union[str, "os.PathLike[str]"], svg: bool = False) -> "os.PathLike[str]":
+        """Draw the CLI's figures of this run (path_3d.png, position_yaw.png, thrusts.png, ...)
+        into dir (new, empty or neuroquad's); returns dir."""
 
 def run(
     scenario: _ScenarioSpec,
@@ -128,6 +137,10 @@ def run(
 @final
 class Sim:
     """A scenario stepped one control period at a time."""
+
+    def __copy__(self) -> "Sim":
+        """A copy with the whole state: stepping it flies what stepping this one would."""
+    def __deepcopy__(self, _memo: Any) -> "Sim": ...
 
     def __new__(cls, scenario: _ScenarioSpec, seed: Optional[int] = None, set: _Settings = None) -> "Sim": ...
     def reset(self, seed: Optional[int] = None) -> Observation:
@@ -282,21 +295,44 @@ class ControllerBatch:
 class Env:
     """One vehicle on the tracking task (see neuroquad.gym for the specification)."""
 
+    def __copy__(self) -> "Env":
+        """A copy with the whole episode's state: stepping it flies what stepping this one would."""
+    def __deepcopy__(self, _memo: Any) -> "Env": ...
+
     def __new__(
         cls,
         scenario: Optional[_ScenarioSpec] = None,
         *,
         set: _Settings = None,
-        action: str = "thrusts",
+        preset: str = "learn",
+        observation: Optional[str] = None,
+        action: Optional[str] = None,
         max_rates: Optional[Sequence[float]] = None,
         rate_gains: Optional[Sequence[float]] = None,
-        lookahead: int = 3,
-        lookahead_stride: int = 10,
+        collective_span: Optional[float] = None,
+        lookahead: Optional[int] = None,
+        lookahead_stride: Optional[int] = None,
         reward: Optional[Mapping[str, float]] = None,
+        limits: Union[Mapping[str, float], Literal[False], None] = None,
+        randomize: Union[Mapping[str, float], Literal[False], None] = None,
         max_steps: Optional[int] = None,
     ) -> "Env": ...
-    def reset(self, seed: Optional[int] = None) -> Tuple[npt.NDArray[np.float32], int]:
-        """The first observation and the seed flown."""
+    def reset(
+        self,
+        seed: Optional[int] = None,
+        *,
+        randomize: Union[Mapping[str, float], Literal[False], None] = None,
+        initial_state: Optional[npt.ArrayLike] = None,
+    ) -> Tuple[npt.NDArray[np.float32], int]:
+        """The first observation and the seed flown. ``randomize``: the ranges of this and later
+        resets (on top of the current ones; False for none); ``initial_state``: this episode's
+        true start (12 numbers, STATE_NAMES order)."""
+    @property
+    def randomize(self) -> Dict[str, float]:
+        """The ranges of the next resets' random start and vehicle."""
+    @property
+    def position_error_m(self) -> float:
+        """The true distance from the reference after the last step, m (NaN before the first)."""
     def step(self, action: npt.ArrayLike) -> Tuple[npt.NDArray[np.float32], float, bool, bool]:
         """(observation, reward, terminated, truncated); four finite real numbers (ValueError
         for NaN or infinity, TypeError for complex)."""
@@ -320,6 +356,13 @@ class Env:
     def scenario(self) -> str: ...
     @property
     def true_state(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def reference_position(self) -> npt.NDArray[np.float64]:
+        """The reference position now, m, shape (3,)."""
+
+def render_path(actual: npt.ArrayLike, reference: npt.ArrayLike, title: str = "") -> npt.NDArray[np.uint8]:
+    """The CLI's 3-D path figure of ``actual`` against ``reference`` ((n, 3) m) as an RGB image
+    (height, width, 3)."""
 
 @final
 class VecEnv:
@@ -331,19 +374,32 @@ class VecEnv:
         num_envs: int = 1,
         *,
         set: _Settings = None,
-        action: str = "thrusts",
+        preset: str = "learn",
+        observation: Optional[str] = None,
+        action: Optional[str] = None,
         max_rates: Optional[Sequence[float]] = None,
         rate_gains: Optional[Sequence[float]] = None,
-        lookahead: int = 3,
-        lookahead_stride: int = 10,
+        collective_span: Optional[float] = None,
+        lookahead: Optional[int] = None,
+        lookahead_stride: Optional[int] = None,
         reward: Optional[Mapping[str, float]] = None,
+        limits: Union[Mapping[str, float], Literal[False], None] = None,
+        randomize: Union[Mapping[str, float], Literal[False], None] = None,
         max_steps: Optional[int] = None,
         autoreset_mode: str = "next_step",
         threads: Optional[int] = None,
     ) -> "VecEnv": ...
-    def reset(self, seed: Union[int, Sequence[Optional[int]], None] = None) -> npt.NDArray[np.float32]:
+    def reset(
+        self,
+        seed: Union[int, Sequence[Optional[int]], None] = None,
+        *,
+        randomize: Union[Mapping[str, float], Literal[False], None] = None,
+    ) -> npt.NDArray[np.float32]:
         """Observations (N, observation_size); environment i seeded seed + i (a seed above
-        2^64 - N is refused: the seeds never wrap)."""
+        2^64 - N is refused: the seeds never wrap) or seed[i] for a list of N."""
+    @property
+    def randomize(self) -> Dict[str, float]:
+        """The ranges of the next resets' random start and vehicle."""
     def step(
         self, actions: npt.ArrayLike
     ) -> Tuple[
@@ -356,6 +412,18 @@ class VecEnv:
     ]:
         """(obs, rewards, terminated, truncated, final_obs, final_mask); the last two only in
         same_step mode."""
+    def step_into(
+        self,
+        actions: npt.ArrayLike,
+        obs: npt.NDArray[np.float32],
+        rewards: npt.NDArray[np.float64],
+        terminated: npt.NDArray[np.bool_],
+        truncated: npt.NDArray[np.bool_],
+        final_obs: Optional[npt.NDArray[np.float32]] = None,
+        final_mask: Optional[npt.NDArray[np.bool_]] = None,
+    ) -> None:
+        """step, writing into the caller's C-contiguous arrays (final_obs and final_mask in
+        same_step mode only): no allocation, no copy."""
     @property
     def num_envs(self) -> int: ...
     @property

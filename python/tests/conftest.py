@@ -3,10 +3,23 @@
 import os
 import pathlib
 import subprocess
+import sys
 
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
+SOURCE = ROOT / "python"
+
+
+def _built(folder):
+    return any((folder / "neuroquad").glob("_core*.so")) or any((folder / "neuroquad").glob("_core*.pyd"))
+
+
+# `python -m pytest` from inside python/ puts the source folder first on sys.path; without a
+# built extension in it (a regular, not editable, install) `import neuroquad` would find the
+# sources instead of the installed module. The tests test what is installed.
+if not _built(SOURCE):
+    sys.path[:] = [p for p in sys.path if pathlib.Path(p or os.getcwd()).resolve() != SOURCE]
 
 # Fields of summary.json that measure the wall clock: the only ones two flights of one run may
 # not share.

@@ -36,7 +36,7 @@ def test_a_size_past_its_maximum_raises_naming_the_argument(make, name):
 def test_the_largest_sizes_are_accepted():
     env = neuroquad.Env("circle_wind", lookahead=neuroquad.MAX_LOOKAHEAD, lookahead_stride=1)
     obs, _ = env.reset(1)
-    assert obs.shape == (19 + 3 * neuroquad.MAX_LOOKAHEAD,)
+    assert obs.shape == (23 + 3 * neuroquad.MAX_LOOKAHEAD,)
     assert neuroquad.MAX_ENVS >= 1024 and neuroquad.MAX_THREADS >= 64
     neuroquad.VecEnv("circle_wind", 2, threads=neuroquad.MAX_THREADS)
 

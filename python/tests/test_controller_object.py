@@ -292,6 +292,3 @@ def test_bad_imu_raises_naming_it():
     for imu, exc, msg in cases:
         with pytest.raises(exc, match=msg):
             c.step(*args, imu=imu)
-    batch = neuroquad.ControllerBatch("indi", 2, config="circle_wind_real")
-    with pytest.raises(ValueError, match="imu: ControllerBatch.step takes no measurements"):
-        batch.step(np.stack([obs.state] * 2), np.stack([obs.reference] * 2), np.stack([obs.applied] * 2), imu=[good, good])

@@ -24,7 +24,7 @@ def test_check_env_passes(action):
 
 
 def test_spaces_and_names():
-    env = gym.make("neuroquad/Track-v0", lookahead=2)
+    env = gym.make("neuroquad/Track-v0", preset="raw", lookahead=2)
     assert env.action_space.shape == (4,) and env.action_space.dtype == np.float32
     names = env.unwrapped.observation_names
     assert env.observation_space.shape == (len(names),) == (12 + 7 + 6,)
@@ -44,7 +44,7 @@ def test_seeds_reproduce_episodes():
             rewards.append(r)
         return obs, rewards
 
-    env = gym.make("neuroquad/Track-v0")
+    env = gym.make("neuroquad/Track-v0", preset="raw")
     a, b, c = fly(env, 3), fly(env, 3), fly(env, 4)
     np.testing.assert_array_equal(a[0], b[0])
     assert a[1] == b[1]
@@ -116,7 +116,7 @@ def test_same_step_autoreset_reports_the_final_observation():
 
 
 def test_a_crash_terminates_with_the_reason():
-    env = gym.make("neuroquad/Track-v0", scenario="circle_wind")
+    env = gym.make("neuroquad/Track-v0", scenario="circle_wind", preset="raw")
     env.reset(seed=0)
     for _ in range(500):
         obs, r, term, trunc, info = env.step(np.full(4, -1.0, np.float32))
@@ -125,3 +125,89 @@ def test_a_crash_terminates_with_the_reason():
     assert term and not trunc
     assert "max_position_error_m" in info["error"]
     assert r < -9.0
+
+
+def test_the_learn_task_is_bounded_limited_and_seeded():
+    env = gym.make("neuroquad/Track-v0")
+    assert env.spec.max_episode_steps == neuroquad.gym.MAX_EPISODE_STEPS == 500
+    core = env.unwrapped.core
+    assert core.config["max_steps"] == 500 and core.config["action"] == "rates"
+    space = env.observation_space
+    assert space.shape == (23 + 9,) and space.low.min() == -1.0 and space.high.max() == 1.0
+    rng = np.random.default_rng(0)
+
+    def fly(seed):
+        obs, info = env.reset(seed=seed)
+        first = obs.copy()
+        for _ in range(300):
+            assert space.contains(obs)
+            obs, r, term, trunc, info = env.step(rng.uniform(-1, 1, 4).astype(np.float32))
+            if term or trunc:
+                assert not term or "limits" in info["error"] or info["error"]
+                obs, _ = env.reset()
+        return first
+
+    a, b, c = fly(3), fly(3), fly(4)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c), "the random start follows the seed"
+
+
+def test_reset_options_set_the_start_and_the_randomisation():
+    env = neuroquad.gym.TrackEnv()
+    x0 = env.core.true_state
+    env.reset(seed=1, options={"randomize": False})
+    np.testing.assert_array_equal(env.core.true_state, env.core.true_state)
+    assert all(v == 0 for v in env.core.randomize.values())
+    start = np.zeros(12)
+    start[6:9] = [0.3, -0.2, 1.1]
+    env.reset(seed=1, options={"initial_state": start})
+    np.testing.assert_array_equal(env.core.true_state, start)
+    env.reset(seed=1, options={"randomize": {"mass": 0.2, "position_m": 0.5}})
+    assert env.core.randomize["mass"] == 0.2 and env.core.randomize["position_m"] == 0.5
+    with pytest.raises(ValueError, match="options: unknown key 'randomise'"):
+        env.reset(options={"randomise": {}})
+    with pytest.raises(ValueError, match="randomize.mass"):
+        env.reset(options={"randomize": {"mass": 1.5}})
+    with pytest.raises(ValueError, match="randomize.spin"):
+        env.reset(options={"randomize": {"spin": 1.0}})
+    with pytest.raises(ValueError, match="initial_state"):
+        env.reset(options={"initial_state": [0.0] * 11})
+    del x0
+
+
+def test_the_raw_preset_keeps_the_old_task():
+    env = neuroquad.gym.TrackEnv(preset="raw")
+    cfg = env.config
+    assert cfg["observation"] == "raw" and cfg["action"] == "thrusts"
+    assert cfg["limits"] is None and cfg["max_steps"] is None and cfg["reward"]["alive"] == 1.0
+    assert all(v == 0 for v in cfg["randomize"].values())
+    assert np.isinf(env.observation_space.high).all()
+
+
+def test_limits_end_the_episode_at_one_metre():
+    env = neuroquad.gym.TrackEnv()
+    x = np.zeros(12)
+    x[6:9] = [0.9, 0.0, 1.0]
+    x[9] = 1.5
+    env.reset(seed=0, options={"initial_state": x})
+    for _ in range(100):
+        _, r, term, trunc, info = env.step(np.zeros(4, np.float32))
+        if term:
+            break
+        assert r > 0
+    assert term and 1.0 < info["position_error_m"] < 1.1
+    assert "limits.max_position_error_m" in info["error"]
+
+
+def test_the_vector_env_takes_a_list_of_seeds():
+    venv = neuroquad.gym.TrackVectorEnv(3)
+    a, _ = venv.reset(seed=[5, 6, 7])
+    b, _ = venv.reset(seed=5)
+    np.testing.assert_array_equal(a, b)
+    assert venv.core.seeds == [5, 6, 7]
+    c, _ = venv.reset(seed=[7, None, 5])
+    np.testing.assert_array_equal(c[0], a[2])
+    with pytest.raises(ValueError, match="expected 3 seeds"):
+        venv.reset(seed=[1, 2])
+    with pytest.raises(ValueError, match=r"seed\[1\]"):
+        venv.reset(seed=[1, -2, 3])

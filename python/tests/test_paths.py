@@ -53,3 +53,25 @@ def test_a_python_controllers_name_is_checked_as_a_path(tmp_path, name):
         neuroquad.compare(["circle_wind"], ["se3", port], set=SHORT, out=tmp_path / "cmp")
     intact(victim)
     assert not (tmp_path / "cmp").exists()
+
+
+def test_pytest_from_inside_python_tests_the_installed_module():
+    import os
+    import pathlib
+    import subprocess
+    import sys
+
+    import neuroquad
+
+    source = pathlib.Path(__file__).resolve().parents[1]
+    here = pathlib.Path(neuroquad.__file__).resolve().parent
+    if not any(p.suffix in (".so", ".pyd") for p in (source / "neuroquad").glob("_core*")):
+        assert here != source / "neuroquad", "the tests imported the sources, not the installed module"
+    if os.environ.get("NEUROQUAD_INNER_PYTEST"):
+        return
+    out = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+         "tests/test_paths.py::test_pytest_from_inside_python_tests_the_installed_module"],
+        cwd=source, capture_output=True, text=True, env={**os.environ, "NEUROQUAD_INNER_PYTEST": "1"},
+    )
+    assert out.returncode == 0, out.stdout + out.stderr

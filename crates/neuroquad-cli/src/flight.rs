@@ -2,8 +2,8 @@
 //! ([`neuroquad_sim::eval::run::fly`]: `timeseries.csv` streamed, then `summary.json`), then
 //! the run's figures from its bounded figure copy, then a status line.
 
-use crate::figures;
 use anyhow::Result;
+use neuroquad_plot::figures;
 use neuroquad_sim::eval::folder::Replace;
 use neuroquad_sim::eval::run::{self, FlownRun, RunFiles};
 use neuroquad_sim::runner::Cancel;
@@ -15,7 +15,12 @@ use std::process::ExitCode;
 /// Draw the figures of a flown run, if it kept a figure copy.
 pub fn draw(run: &FlownRun) -> Result<()> {
     match &run.figure_data {
-        Some(data) => figures::draw(&run.dir, &run.scenario, data, run.scenario.output.svg),
+        Some(data) => Ok(figures::draw(
+            &run.dir,
+            &run.scenario,
+            data,
+            run.scenario.output.svg,
+        )?),
         None => Ok(()),
     }
 }

@@ -13,9 +13,7 @@
 mod cmd;
 mod console;
 mod error;
-mod figures;
 mod flight;
-mod plot;
 mod summary_figures;
 
 use clap::{Parser, Subcommand};

@@ -11,8 +11,8 @@
 //! Figures are drawn in parallel; their bytes depend only on the rows, so a merged sweep draws
 //! the same figures as the sweep flown on one machine.
 
-use crate::plot;
 use anyhow::{Context, Result};
+use neuroquad_plot::plot;
 use neuroquad_sim::eval::compare;
 use neuroquad_sim::eval::frontier::Frontier;
 use neuroquad_sim::eval::sweep::{Definition, Row};
@@ -86,6 +86,7 @@ pub fn sweep(out: &Path, def: &Definition, rows: &[Row]) -> Result<()> {
                         &groups,
                         svg,
                     )
+                    .map_err(anyhow::Error::from)
                 }
                 Some(k) => {
                     let groups: Vec<(&str, &[f64], &[f64])> = series
@@ -101,6 +102,7 @@ pub fn sweep(out: &Path, def: &Definition, rows: &[Row]) -> Result<()> {
                         &groups,
                         svg,
                     )
+                    .map_err(anyhow::Error::from)
                 }
             }
         })
@@ -125,6 +127,7 @@ pub fn compare(out: &Path, scenarios: &[Scenario], results: &[Summary]) -> Resul
             &compare::bars(results, &sc.name, col),
             false,
         )
+        .map_err(anyhow::Error::from)
     })
 }
 
@@ -189,6 +192,7 @@ pub fn frontier(out: &Path, f: &Frontier) -> Result<()> {
             ],
             false,
         )
+        .map_err(anyhow::Error::from)
     })
 }
 

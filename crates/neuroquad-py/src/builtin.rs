@@ -18,6 +18,7 @@ use crate::convert;
 use crate::errors;
 use crate::params::PyParams;
 use neuroquad_core::controller::{ControlError, MIN_COS_THETA};
+use neuroquad_core::measurements::Measurements;
 use neuroquad_core::params::Params;
 use neuroquad_core::reference::{RefPoint, RefWindow};
 use neuroquad_core::state::{State, Thrusts};
@@ -127,7 +128,7 @@ impl Built {
 
 /// `obj` as float64 values in C order and their shape: a float64 array read directly,
 /// anything else through NumPy (complex refused), `what` naming it in errors.
-fn floats(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<(Vec<f64>, Vec<usize>)> {
+pub(crate) fn floats(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<(Vec<f64>, Vec<usize>)> {
     if let Ok(a) = obj.extract::<PyReadonlyArrayDyn<'_, f64>>() {
         let a = a.as_array();
         let shape = a.shape().to_vec();
@@ -166,7 +167,7 @@ fn row(what: &str, i: Option<usize>) -> String {
 }
 
 /// A state from its 12 values (finite, away from the Euler singularity).
-fn state_of(v: &[f64], what: &str, i: Option<usize>) -> PyResult<State> {
+pub(crate) fn state_of(v: &[f64], what: &str, i: Option<usize>) -> PyResult<State> {
     let a: [f64; 12] = v.try_into().expect("12 values");
     if let Some(j) = a.iter().position(|x| !x.is_finite()) {
         return Err(PyValueError::new_err(format!(
@@ -188,7 +189,12 @@ fn state_of(v: &[f64], what: &str, i: Option<usize>) -> PyResult<State> {
 }
 
 /// A reference window from 3 rows of `cols` (11: `REFERENCE_FIELDS`; 4: x, y, z, yaw).
-fn reference_of(v: &[f64], cols: usize, what: &str, i: Option<usize>) -> PyResult<RefWindow> {
+pub(crate) fn reference_of(
+    v: &[f64],
+    cols: usize,
+    what: &str,
+    i: Option<usize>,
+) -> PyResult<RefWindow> {
     if let Some(j) = v.iter().position(|x| !x.is_finite()) {
         let field = if cols == 11 {
             convert::REFERENCE_FIELDS[j % cols]
@@ -220,7 +226,7 @@ fn reference_of(v: &[f64], cols: usize, what: &str, i: Option<usize>) -> PyResul
 }
 
 /// Four applied thrusts (finite).
-fn thrusts_of(v: &[f64], what: &str, i: Option<usize>) -> PyResult<Thrusts> {
+pub(crate) fn thrusts_of(v: &[f64], what: &str, i: Option<usize>) -> PyResult<Thrusts> {
     let t: [f64; 4] = v.try_into().expect("4 values");
     if let Some(j) = t.iter().position(|x| !x.is_finite()) {
         return Err(PyValueError::new_err(format!(
@@ -234,7 +240,7 @@ fn thrusts_of(v: &[f64], what: &str, i: Option<usize>) -> PyResult<Thrusts> {
 }
 
 /// The columns of a reference array of shape `shape` after `lead` leading axes.
-fn reference_cols(shape: &[usize], lead: &[usize], what: &str) -> PyResult<usize> {
+pub(crate) fn reference_cols(shape: &[usize], lead: &[usize], what: &str) -> PyResult<usize> {
     let n = lead.len();
     let ok = shape.len() == n + 2
         && shape[..n] == *lead
@@ -254,14 +260,34 @@ fn reference_cols(shape: &[usize], lead: &[usize], what: &str) -> PyResult<usize
     Ok(shape[n + 1])
 }
 
-/// Refuse an `imu` other than None for a batch (one dict a vehicle is not taken yet).
-fn no_batch_imu(imu: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
-    if imu.is_some_and(|i| !i.is_none()) {
-        return Err(PyValueError::new_err(
-            "imu: ControllerBatch.step takes no measurements; pass None, or step one Controller a vehicle with imu=obs.imu",
-        ));
+/// A batch's `imu`: None (no measurements), or a sequence of `n` dicts or Nones (one per
+/// vehicle, the layout of `Observation.imu`).
+fn batch_imu(imu: Option<&Bound<'_, PyAny>>, n: usize) -> PyResult<Vec<Measurements>> {
+    let Some(imu) = imu.filter(|i| !i.is_none()) else {
+        return Ok(vec![Measurements::EMPTY; n]);
+    };
+    if imu.is_instance_of::<pyo3::types::PyDict>() {
+        return Err(PyTypeError::new_err(format!(
+            "imu: expected a sequence of {n} dicts (one per vehicle, as Observation.imu) or None, got one dict"
+        )));
     }
-    Ok(())
+    let items: Vec<Bound<'_, PyAny>> = imu
+        .try_iter()
+        .map_err(|_| {
+            PyTypeError::new_err(format!("imu: expected a sequence of {n} dicts or None"))
+        })?
+        .collect::<PyResult<_>>()?;
+    if items.len() != n {
+        return Err(PyValueError::new_err(format!(
+            "imu: expected {n} entries (one per vehicle), got {}",
+            items.len()
+        )));
+    }
+    items
+        .iter()
+        .enumerate()
+        .map(|(i, m)| convert::measurements(Some(m), &format!("imu[{i}]")))
+        .collect()
 }
 
 /// A controller error as a `ValueError` (the inputs are checked first, so this is rare).
@@ -384,9 +410,9 @@ impl PyBuiltinController {
 ///
 /// `ControllerBatch(name, num, params=None, config=None, seed=None, set=None)`: as
 /// `Controller`, `num` vehicles; `seed` one run seed for every vehicle or a sequence of `num`.
-/// `step(states, references, applied, imu=None)` (`imu` must be None: a batch takes no
-/// measurements; step one `Controller` a vehicle to give them): `states` (num, 12), `references`
+/// `step(states, references, applied, imu=None)`: `states` (num, 12), `references`
 /// (num, 3, 11) or (num, 3, 4), `applied` (num, 4), the layouts and meaning of `Controller`;
+/// `imu` None or a sequence of num measurement dicts (each as `Observation.imu`, or None);
 /// returns (num, 4) thrusts, N. A bad row raises a `ValueError` naming it (`states[5]: ...`)
 /// before any controller steps. `reset()` builds every copy again.
 #[pyclass(module = "neuroquad", name = "ControllerBatch")]
@@ -465,8 +491,8 @@ impl PyControllerBatch {
         applied: &Bound<'py, PyAny>,
         imu: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        no_batch_imu(imu)?;
         let n = self.built.len();
+        let imu = batch_imu(imu, n)?;
         let (xs, shape) = floats(states, "states")?;
         check_shape(&shape, &[n, 12], "states", &format!("({n}, 12)"))?;
         let (rs, shape) = floats(references, "references")?;
@@ -490,16 +516,18 @@ impl PyControllerBatch {
         let first_refusal = py.detach(|| {
             out.par_chunks_mut(4)
                 .zip(ctrls.par_iter_mut())
-                .zip(inputs.par_iter())
+                .zip(inputs.par_iter().zip(imu.par_iter()))
                 .with_min_len(PAR_MIN)
                 .enumerate()
-                .filter_map(|(i, ((o, c), (x, r, a)))| match c.step(x, r, a) {
-                    Ok(cmd) => {
-                        o.copy_from_slice(&cmd.thrusts.0);
-                        None
-                    }
-                    Err(e) => Some((i, e)),
-                })
+                .filter_map(
+                    |(i, ((o, c), ((x, r, a), m)))| match c.step_measured(m, x, r, a) {
+                        Ok(cmd) => {
+                            o.copy_from_slice(&cmd.thrusts.0);
+                            None
+                        }
+                        Err(e) => Some((i, e)),
+                    },
+                )
                 .min_by_key(|(i, _)| *i)
         });
         if let Some((i, e)) = first_refusal {

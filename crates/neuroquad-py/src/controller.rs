@@ -2,7 +2,8 @@
 //!
 //! A Python controller is a callable `f(obs) -> thrusts`, or an object with `step(obs) ->
 //! thrusts` and optionally `reset()` (called before each run). `obs` is an [`Observation`]:
-//! the measured state, the reference window and the thrusts applied last period, plus `k` (the
+//! the measured state, the reference window, the thrusts applied last period and the period's
+//! measurements (`imu`: the IMU samples, the position fix, the EKF's bias), plus `k` (the
 //! number of times the controller has been stepped since its reset, which in a run is the step
 //! index) and `t = k Ts`. It returns four rotor thrusts in N; the plant's actuators limit them
 //! to `[0, Tmax]` (a cut counts as saturation). Its name (for summaries and comparisons) is its
@@ -16,6 +17,7 @@
 use crate::convert;
 use crate::sim::Observation;
 use neuroquad_core::controller::{Command, ControlError, Controller};
+use neuroquad_core::measurements::Measurements;
 use neuroquad_core::mixer::mix;
 use neuroquad_core::params::Params;
 use neuroquad_core::reference::RefWindow;
@@ -105,6 +107,7 @@ impl PyController {
     fn call(
         &self,
         py: Python<'_>,
+        m: &Measurements,
         x: &State,
         r: &RefWindow,
         applied: &Thrusts,
@@ -113,7 +116,7 @@ impl PyController {
         if self.k % neuroquad_sim::runner::cancel::POLL_STEPS == 0 {
             py.check_signals()?;
         }
-        let obs = Observation::from_parts(self.k, self.k as f64 * self.params.ts, x, r, applied);
+        let obs = Observation::from_parts(self.k, self.k as f64 * self.params.ts, x, r, applied, m);
         let out = self.step.bind(py).call1((obs,))?;
         convert::thrusts(&out, &format!("controller {:?} returned", self.name))
     }
@@ -130,8 +133,19 @@ impl Controller for PyController {
         reference: &RefWindow,
         applied: &Thrusts,
     ) -> Result<Command, ControlError> {
+        self.step_measured(&Measurements::EMPTY, x, reference, applied)
+    }
+
+    /// The period's measurements reach the Python code as `obs.imu`.
+    fn step_measured(
+        &mut self,
+        m: &Measurements,
+        x: &State,
+        reference: &RefWindow,
+        applied: &Thrusts,
+    ) -> Result<Command, ControlError> {
         let result = Python::attach(|py| {
-            self.call(py, x, reference, applied).map_err(|e| {
+            self.call(py, m, x, reference, applied).map_err(|e| {
                 let kind = e
                     .get_type(py)
                     .name()

@@ -79,3 +79,16 @@ pub fn env(e: EnvError) -> PyErr {
 pub fn episode(e: EpisodeError) -> PyErr {
     EpisodeEnded::new_err(e.to_string())
 }
+
+/// `import pandas`, or an `ImportError` naming the extra that brings it.
+pub fn pandas(py: Python<'_>) -> PyResult<Bound<'_, PyModule>> {
+    py.import("pandas").map_err(|e| {
+        if e.is_instance_of::<pyo3::exceptions::PyImportError>(py) {
+            pyo3::exceptions::PyImportError::new_err(
+                "to_pandas needs pandas: pip install \"neuroquad[pandas]\" (or pip install pandas)",
+            )
+        } else {
+            e
+        }
+    })
+}

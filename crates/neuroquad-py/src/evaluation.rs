@@ -164,7 +164,7 @@ impl SweepResult {
 
     /// The table as a pandas DataFrame (needs pandas).
     fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let pd = py.import("pandas")?;
+        let pd = errors::pandas(py)?;
         let kwargs = PyDict::new(py);
         kwargs.set_item("columns", header(&self.def))?;
         pd.call_method("DataFrame", (self.table(py)?,), Some(&kwargs))
@@ -331,7 +331,7 @@ impl CompareResult {
     /// `comparison.csv` as a pandas DataFrame (needs pandas).
     fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let io = py.import("io")?.call_method1("StringIO", (self.csv(),))?;
-        py.import("pandas")?.call_method1("read_csv", (io,))
+        errors::pandas(py)?.call_method1("read_csv", (io,))
     }
 
     fn __repr__(&self) -> String {

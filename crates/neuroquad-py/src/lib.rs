@@ -4,12 +4,12 @@
 //!
 //! | module | Python | library |
 //! | --- | --- | --- |
-//! | [`results`] | `run`, `Result` | `source::load`, `Simulation`, `eval::recorded` (run in memory, same folder as `fly`) |
+//! | [`results`] | `run`, `Result` | `source::load`, `Simulation`, `eval::recorded` (run in memory, same folder as `fly`); `neuroquad_plot::figures` (`Result.figures`: the CLI's figures) |
 //! | [`params`] | `Params` | `neuroquad_core::params::RANGES` (the vehicle's parameters, validated by the core) |
 //! | [`builtin`] | `Controller`, `ControllerBatch` | `controllers::resolve`, `ControllerSpec::build` (a run's controller on your states) |
 //! | [`controller`] | a Python controller | adapted to `neuroquad_core::Controller` |
 //! | [`sim`] | `Sim`, `Observation` (with `imu`) | `Episode` (`observation`, `measurements`) |
-//! | [`env`] | `Env`, `VecEnv` | `env::{Env, VecEnv}` (the tracking task, batched with rayon) |
+//! | [`env`] | `Env`, `VecEnv`, `render_path` | `env::{Env, VecEnv}` (the tracking task, batched with rayon); `neuroquad_plot::plot::path_3d_rgb` (the CLI's 3-D path figure, in memory) |
 //! | [`evaluation`] | `scenarios`, `controllers`, `sweep`, `compare` | `scenario::BUILTINS`, `controllers::NAMES`, `eval::{sweep, compare}` |
 //! | [`errors`] | `ScenarioError`, `EpisodeEnded` | `LoadError`, `ConfigError`, `EvalError`, `EnvError` |
 //! | [`convert`] | arguments, arrays | `ScenarioSource`, `KEY=VALUE` settings, `State`, `RefWindow`, `Measurements` (`Observation.imu`, `Controller.step(imu=)`), seeds and sizes |
@@ -68,6 +68,7 @@ fn neuroquad_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<evaluation::SweepResult>()?;
     m.add_class::<evaluation::CompareResult>()?;
     m.add_function(wrap_pyfunction!(results::run, m)?)?;
+    m.add_function(wrap_pyfunction!(env::render_path, m)?)?;
     m.add_function(wrap_pyfunction!(evaluation::scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(evaluation::controllers, m)?)?;
     m.add_function(wrap_pyfunction!(evaluation::sweep, m)?)?;

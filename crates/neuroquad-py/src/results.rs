@@ -98,7 +98,7 @@ impl RunResult {
 
     /// The time series as a pandas DataFrame (needs pandas).
     fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let pd = py.import("pandas")?;
+        let pd = errors::pandas(py)?;
         let kwargs = PyDict::new(py);
         kwargs.set_item("columns", self.columns())?;
         pd.call_method("DataFrame", (self.timeseries(py)?,), Some(&kwargs))
@@ -118,6 +118,43 @@ impl RunResult {
         Ok(dir)
     }
 
+    /// Draw the CLI's figures of this run (`path_3d.png`, `position_yaw.png`, `thrusts.png`
+    /// and the others that apply, as `neuroquad run` draws them, with `.svg` copies when
+    /// `svg`) into the folder `dir`, which must be new, empty or neuroquad's (e.g. the one
+    /// `write(dir)` wrote: the figures go beside its files). Returns `dir`.
+    #[pyo3(signature = (dir, svg = false))]
+    fn figures(&self, py: Python<'_>, dir: PathBuf, svg: bool) -> PyResult<PathBuf> {
+        let run = &self.run;
+        py.detach(|| {
+            neuroquad_sim::eval::folder::claim(&dir, neuroquad_sim::eval::folder::Replace::Owned)
+                .map_err(Figures::Folder)?;
+            neuroquad_plot::figures::draw(&dir, &run.scenario, &run.figure_data(), svg)
+                .map_err(Figures::Draw)
+        })
+        .map_err(|e| match e {
+            Figures::Folder(e) => errors::eval(e),
+            Figures::Draw(e) => {
+                pyo3::exceptions::PyOSError::new_err(format!("figures: {}: {e}", dir.display()))
+            }
+        })?;
+        Ok(dir)
+    }
+
+    /// A result is a value that never changes: a copy is the result itself.
+    fn __copy__(slf: Bound<'_, Self>) -> Bound<'_, Self> {
+        slf
+    }
+
+    fn __deepcopy__<'py>(slf: Bound<'py, Self>, _memo: &Bound<'py, PyAny>) -> Bound<'py, Self> {
+        slf
+    }
+
+    fn __reduce__(&self) -> PyResult<()> {
+        Err(pyo3::exceptions::PyTypeError::new_err(
+            "Result cannot be pickled; Result.write(dir) keeps it as the CLI's run folder (summary.json, timeseries.csv), and the scenario, controller and seed fly it again",
+        ))
+    }
+
     fn __repr__(&self) -> String {
         let s = &self.run.summary;
         format!(
@@ -130,6 +167,12 @@ impl RunResult {
 /// Fly `sim` with the controller argument: None (the scenario's own), a built-in name, or a
 /// Python controller. A Python exception is re-raised with the partial `Result` attached as its
 /// `result` attribute.
+/// Why `Result.figures` failed.
+enum Figures {
+    Folder(EvalError),
+    Draw(neuroquad_plot::PlotError),
+}
+
 pub fn fly(
     py: Python<'_>,
     sim: &Simulation,

@@ -11,7 +11,7 @@ use neuroquad_sim::source::load;
 use neuroquad_sim::Simulation;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 use std::sync::Arc;
 
 /// What a controller sees at the start of a control period.
@@ -23,8 +23,8 @@ use std::sync::Arc;
 /// `applied` the command sent last period, shape (4,), N (the delivered thrusts when the
 /// scenario has no actuator dynamics, delay or faults); `imu` the period's raw measurements
 /// (IMU samples, the latest position fix, the EKF's bias estimate; no sample and no fix
-/// without simulated sensors, and in what a Python controller receives). Each attribute read
-/// makes a new array.
+/// without simulated sensors). Each attribute read makes a new array. An observation pickles
+/// and copies (it is a value: every field comes back bit for bit).
 #[pyclass(frozen, module = "neuroquad", name = "Observation")]
 pub struct Observation {
     k: usize,
@@ -49,14 +49,21 @@ impl Observation {
     }
 
     /// From a controller's inputs at step `k`, time `t`.
-    pub fn from_parts(k: usize, t: f64, x: &State, r: &RefWindow, applied: &Thrusts) -> Self {
+    pub fn from_parts(
+        k: usize,
+        t: f64,
+        x: &State,
+        r: &RefWindow,
+        applied: &Thrusts,
+        m: &Measurements,
+    ) -> Self {
         Observation {
             k,
             t,
             state: *x,
             reference: *r,
             applied: *applied,
-            imu: Measurements::EMPTY,
+            imu: *m,
         }
     }
 }
@@ -100,6 +107,56 @@ impl Observation {
     #[getter]
     fn imu<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         convert::measurements_dict(py, &self.imu)
+    }
+
+    /// Rebuild a pickled observation (what `__reduce__` returns; not for direct use).
+    #[staticmethod]
+    #[pyo3(name = "_from_parts")]
+    fn py_from_parts(
+        k: usize,
+        t: f64,
+        state: &Bound<'_, PyAny>,
+        reference: &Bound<'_, PyAny>,
+        applied: &Bound<'_, PyAny>,
+        imu: &Bound<'_, PyAny>,
+    ) -> PyResult<Observation> {
+        let (xs, _) = crate::builtin::floats(state, "state")?;
+        let (rs, shape) = crate::builtin::floats(reference, "reference")?;
+        let cols = crate::builtin::reference_cols(&shape, &[], "reference")?;
+        let (ts, _) = crate::builtin::floats(applied, "applied")?;
+        Ok(Observation {
+            k,
+            t,
+            state: crate::builtin::state_of(&xs, "state", None)?,
+            reference: crate::builtin::reference_of(&rs, cols, "reference", None)?,
+            applied: crate::builtin::thrusts_of(&ts, "applied", None)?,
+            imu: convert::measurements(Some(imu), "imu")?,
+        })
+    }
+
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let o = slf.get();
+        let args = (
+            o.k,
+            o.t,
+            convert::state_array(py, &o.state),
+            convert::reference_array(py, &o.reference),
+            PyArray1::from_slice(py, &o.applied.0),
+            convert::measurements_dict(py, &o.imu)?,
+        )
+            .into_pyobject(py)?;
+        Ok((slf.get_type().getattr("_from_parts")?, args))
+    }
+
+    fn __copy__(slf: Bound<'_, Self>) -> Bound<'_, Self> {
+        slf
+    }
+
+    fn __deepcopy__<'py>(slf: Bound<'py, Self>, _memo: &Bound<'py, PyAny>) -> Bound<'py, Self> {
+        slf
     }
 
     fn __repr__(&self) -> String {
@@ -269,6 +326,22 @@ impl Sim {
         convert::json_value(py, &self.ep.outcome().metrics)
     }
 
+    /// A copy with the whole state (plant, wind, sensors, estimator, random streams): stepping
+    /// it flies exactly what stepping this one would (state save and restore).
+    fn __copy__(&self) -> Sim {
+        Sim {
+            ep: self.ep.clone(),
+        }
+    }
+
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Sim {
+        self.__copy__()
+    }
+
+    fn __reduce__(&self) -> PyResult<()> {
+        Err(not_picklable("Sim"))
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Sim({:?}, seed={}, k={}, status={})",
@@ -278,4 +351,12 @@ impl Sim {
             status_name(self.ep.status())
         )
     }
+}
+
+/// The error of pickling a stepped object whose state lives in Rust.
+pub fn not_picklable(what: &str) -> PyErr {
+    pyo3::exceptions::PyTypeError::new_err(format!(
+        "{what} cannot be pickled (its plant, wind and sensor state live in Rust); copy.copy({what_lower}) saves the state in this process, and the scenario and seed replay it anywhere",
+        what_lower = what.to_lowercase()
+    ))
 }

@@ -79,7 +79,7 @@ fn task(max_steps: usize, action: ActionMode) -> TaskConfig {
     TaskConfig {
         max_steps: Some(max_steps),
         action,
-        ..TaskConfig::default()
+        ..TaskConfig::raw()
     }
 }
 
@@ -186,7 +186,7 @@ fn seeds_reproduce_episodes_and_distinct_seeds_differ() {
         }
         o
     };
-    let mut env = Env::new(sim.clone(), TaskConfig::default()).unwrap();
+    let mut env = Env::new(sim.clone(), TaskConfig::raw()).unwrap();
     let a = fly(Some(11), &mut env);
     let b = fly(Some(11), &mut env);
     let c = fly(Some(12), &mut env);
@@ -209,6 +209,7 @@ fn the_rate_action_contracts_the_rate_error_by_the_designed_pole() {
         ActionMode::CollectiveRates {
             max_rates: [1.0; 3],
             gains,
+            collective_span: None,
         },
     );
     let mut env = Env::new(sim.clone(), cfg).unwrap();
@@ -255,7 +256,7 @@ fn reward_termination_and_truncation_follow_the_task() {
         Err(EnvError::NeedsReset(_))
     ));
     // No thrust: the vehicle falls until it is lost (terminated, charged the failure weight).
-    let mut env = Env::new(sim.clone(), TaskConfig::default()).unwrap();
+    let mut env = Env::new(sim.clone(), TaskConfig::raw()).unwrap();
     env.reset(None, &mut o);
     let mut last = None;
     for _ in 0..1000 {
@@ -304,7 +305,7 @@ fn the_reference_ahead_is_the_reference_at_its_offsets() {
     let cfg = TaskConfig {
         lookahead: 4,
         lookahead_stride: 7,
-        ..TaskConfig::default()
+        ..TaskConfig::raw()
     };
     let mut env = Env::new(sim.clone(), cfg).unwrap();
     let names = env.task().config().observation_names();
@@ -377,7 +378,7 @@ fn sizes_past_their_maxima_are_refused_before_anything_is_allocated() {
             .map(|_| ())
             .map_err(|e| e.field)
     };
-    let d = TaskConfig::default;
+    let d = TaskConfig::raw;
     // 10^9 environments of 10.7 kB would ask for 10.7 TB; 10^4 threads would take minutes.
     assert_eq!(field(1_000_000_000, None, d()).unwrap_err(), "num_envs");
     assert_eq!(field(MAX_ENVS + 1, None, d()).unwrap_err(), "num_envs");
@@ -388,7 +389,7 @@ fn sizes_past_their_maxima_are_refused_before_anything_is_allocated() {
     let look = |lookahead, lookahead_stride| TaskConfig {
         lookahead,
         lookahead_stride,
-        ..TaskConfig::default()
+        ..TaskConfig::raw()
     };
     let env = |cfg| Env::new(sim.clone(), cfg).map(|_| ()).map_err(|e| e.field);
     assert_eq!(env(look(1_000_000_000, 10)).unwrap_err(), "lookahead");
@@ -406,7 +407,7 @@ fn the_furthest_look_ahead_resets_in_one_walk_of_the_reference() {
     let cfg = TaskConfig {
         lookahead: MAX_LOOKAHEAD,
         lookahead_stride: MAX_HORIZON_STEPS / MAX_LOOKAHEAD,
-        ..TaskConfig::default()
+        ..TaskConfig::raw()
     };
     let sim = circle();
     let mut env = Env::new(sim.clone(), cfg.clone()).unwrap();
@@ -434,7 +435,7 @@ fn the_furthest_look_ahead_resets_in_one_walk_of_the_reference() {
 #[test]
 fn non_finite_actions_and_steps_before_reset_are_refused() {
     let sim = circle();
-    let mut env = Env::new(sim.clone(), TaskConfig::default()).unwrap();
+    let mut env = Env::new(sim.clone(), TaskConfig::raw()).unwrap();
     let mut o = vec![0.0f32; env.observation_size()];
     env.reset(Some(3), &mut o);
     for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
@@ -449,14 +450,7 @@ fn non_finite_actions_and_steps_before_reset_are_refused() {
     assert!(env.step(&[0.0; 4], &mut o).is_ok());
 
     let n = 3;
-    let mut v = VecEnv::new(
-        sim.clone(),
-        TaskConfig::default(),
-        n,
-        Autoreset::NextStep,
-        None,
-    )
-    .unwrap();
+    let mut v = VecEnv::new(sim.clone(), TaskConfig::raw(), n, Autoreset::NextStep, None).unwrap();
     let mut b = Batch::new(n, v.observation_size());
     assert!(matches!(
         v.step(&[0.0; 12], b.buffers()),
@@ -476,14 +470,7 @@ fn non_finite_actions_and_steps_before_reset_are_refused() {
 #[test]
 fn a_batch_refuses_a_seed_whose_environments_seeds_would_wrap() {
     let n = 3;
-    let mut v = VecEnv::new(
-        circle(),
-        TaskConfig::default(),
-        n,
-        Autoreset::NextStep,
-        None,
-    )
-    .unwrap();
+    let mut v = VecEnv::new(circle(), TaskConfig::raw(), n, Autoreset::NextStep, None).unwrap();
     let mut obs = vec![0.0f32; n * v.observation_size()];
     assert_eq!(v.max_seed(), u64::MAX - 2);
     let e = v.reset(Some(u64::MAX - 1), &mut obs).unwrap_err();
@@ -492,4 +479,126 @@ fn a_batch_refuses_a_seed_whose_environments_seeds_would_wrap() {
     v.reset(Some(u64::MAX - 2), &mut obs).unwrap();
     let seeds: Vec<u64> = v.envs().iter().map(|e| e.episode().seed()).collect();
     assert_eq!(seeds, [u64::MAX - 2, u64::MAX - 1, u64::MAX]);
+}
+
+/// The `learn` preset: every observation entry in [-1, 1] whatever the actions, the same seed
+/// the same bytes (random start included), a start inside the stated ranges, distinct seeds
+/// distinct starts.
+#[test]
+fn the_learn_task_observes_in_its_box_and_its_random_starts_follow_the_seed() {
+    let sim = circle();
+    let cfg = TaskConfig::default();
+    assert_eq!(cfg.observation_size(), 23 + 3 * 3);
+    assert_eq!(cfg.observation_names().len(), cfg.observation_size());
+    let mut env = Env::new(sim.clone(), cfg.clone()).unwrap();
+    let d = env.observation_size();
+    let fly = |env: &mut Env, seed: u64| -> (Vec<u32>, neuroquad_core::state::State) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut o = vec![0.0f32; d];
+        env.reset(Some(seed), &mut o);
+        let start = env.episode().state().body;
+        let mut bits = Vec::new();
+        for _ in 0..200 {
+            assert!(o.iter().all(|v| (-1.0..=1.0).contains(v)), "{o:?}");
+            bits.extend(o.iter().map(|v| v.to_bits()));
+            let s = env.step(&actions(&mut rng, 1, 1.0), &mut o).unwrap();
+            if s.terminated || s.truncated {
+                env.reset(None, &mut o);
+            }
+        }
+        (bits, start)
+    };
+    let (a, sa) = fly(&mut env, 5);
+    let (b, sb) = fly(&mut env, 5);
+    let (c, sc) = fly(&mut env, 6);
+    assert_eq!(a, b);
+    assert_eq!(sa, sb);
+    assert_ne!(a, c);
+    let x0 = *sim.initial_state();
+    for s in [sa, sc] {
+        let r = &cfg.randomize;
+        assert!((s.x - x0.x).abs() <= r.position_m && (s.z - x0.z).abs() <= r.position_m);
+        assert!(s.phi.abs() <= r.attitude_deg.to_radians() && s.u.abs() <= r.velocity_m_s);
+        assert!(s != x0);
+    }
+    // With no randomisation the start is the scenario's, byte for byte.
+    env.set_randomization(neuroquad_sim::env::Randomization::NONE)
+        .unwrap();
+    let mut o = vec![0.0f32; d];
+    env.reset(Some(5), &mut o);
+    assert_eq!(env.episode().state().body, x0);
+}
+
+/// The task's limits end the episode on the true state at 1 m, and a step survived inside them
+/// is worth more than ending: every reward of a live step is positive.
+#[test]
+fn the_learn_task_terminates_at_its_limits_and_pays_for_every_step_survived() {
+    let sim = circle();
+    let mut env = Env::new(sim.clone(), TaskConfig::default()).unwrap();
+    let d = env.observation_size();
+    let mut o = vec![0.0f32; d];
+    let mut x = *sim.initial_state();
+    x.x += 0.95;
+    x.u = 1.0; // drifting out
+    env.reset_from(Some(1), Some(&x), &mut o).unwrap();
+    let mut rewards = Vec::new();
+    let end = loop {
+        let s = env.step(&[0.0; 4], &mut o).unwrap();
+        rewards.push(s.reward);
+        if s.terminated || s.truncated {
+            break s;
+        }
+    };
+    assert!(end.terminated && !end.truncated);
+    assert!(
+        end.position_error_m > 1.0 && end.position_error_m < 1.1,
+        "{end:?}"
+    );
+    let why = env.episode().error().unwrap();
+    assert!(why.contains("limits.max_position_error_m"), "{why}");
+    let (last, live) = rewards.split_last().unwrap();
+    assert!(
+        !live.is_empty() && live.iter().all(|r| *r > 0.0),
+        "{live:?}"
+    );
+    assert!(*last < 0.0);
+    // Off: the scenario's own 20 m limit only.
+    let cfg = TaskConfig {
+        limits: None,
+        ..TaskConfig::default()
+    };
+    let mut env = Env::new(sim, cfg).unwrap();
+    env.reset_from(Some(1), Some(&x), &mut o).unwrap();
+    for _ in 0..10 {
+        assert!(!env.step(&[0.0; 4], &mut o).unwrap().terminated);
+    }
+}
+
+/// A learn-task batch gives the same bytes on one thread and on two.
+#[test]
+fn a_learn_batch_is_the_same_on_any_thread_count() {
+    let sim = circle();
+    let n = 8;
+    let run = |threads| {
+        let mut v = VecEnv::new(
+            sim.clone(),
+            TaskConfig::default(),
+            n,
+            Autoreset::SameStep,
+            Some(threads),
+        )
+        .unwrap();
+        let d = v.observation_size();
+        let mut b = Batch::new(n, d);
+        v.reset(Some(9), &mut b.obs).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let mut out = Vec::new();
+        for _ in 0..120 {
+            v.step(&actions(&mut rng, n, 1.0), b.buffers()).unwrap();
+            out.extend(b.obs.iter().map(|x| x.to_bits()));
+            out.extend(b.rewards.iter().map(|x| x.to_bits() as u32));
+        }
+        out
+    };
+    assert_eq!(run(1), run(2));
 }

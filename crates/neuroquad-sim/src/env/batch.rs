@@ -14,7 +14,7 @@
 //! Each environment is independent and writes only its own slots, so the results do not depend
 //! on the number of threads (a dedicated pool of a given size can be asked for).
 
-use crate::env::{check_finite, check_size, Env, EnvError, TaskConfig, ACTION_SIZE};
+use crate::env::{check_finite, check_size, Env, EnvError, Randomization, TaskConfig, ACTION_SIZE};
 use crate::error::ConfigError;
 use crate::runner::Simulation;
 use rayon::prelude::*;
@@ -150,6 +150,20 @@ impl VecEnv {
         &self.envs
     }
 
+    /// The randomisation of the next resets (the same for every environment).
+    pub fn randomization(&self) -> &Randomization {
+        self.envs[0].randomization()
+    }
+
+    /// Change the randomisation of every environment's later resets.
+    pub fn set_randomization(&mut self, r: Randomization) -> Result<(), ConfigError> {
+        r.validate()?;
+        for e in &mut self.envs {
+            e.set_randomization(r)?;
+        }
+        Ok(())
+    }
+
     /// Reset every environment (`seed`: environment `i` gets `seed + i`; a seed above
     /// [`VecEnv::max_seed`] is refused) and write the first observations into `obs`
     /// (`N x observation_size`).
@@ -274,6 +288,7 @@ fn step_one(env: &mut Env, pending: &mut bool, s: Slot<'_>, mode: Autoreset) {
     // step cannot be refused; an impossible refusal reads as a terminated episode.
     let step = env.step(s.action, s.obs).unwrap_or(super::Step {
         reward: 0.0,
+        position_error_m: f64::NAN,
         terminated: true,
         truncated: false,
     });

@@ -33,7 +33,7 @@
 //! use std::sync::Arc;
 //!
 //! let sc = load(&ScenarioSource::Builtin("circle_wind".into()), &[])?;
-//! let mut env = Env::new(Arc::new(Simulation::new(sc)?), TaskConfig::default())?;
+//! let mut env = Env::new(Arc::new(Simulation::new(sc)?), TaskConfig::raw())?;
 //! let mut obs = vec![0.0f32; env.observation_size()];
 //! env.reset(Some(7), &mut obs);
 //! let mut total = 0.0;
@@ -51,12 +51,17 @@ pub mod task;
 pub use batch::{Autoreset, StepBuffers, VecEnv};
 pub use batch::{MAX_ENVS, MAX_THREADS};
 pub use task::{
-    ActionMode, Reward, Task, TaskConfig, ACTION_SIZE, MAX_HORIZON_STEPS, MAX_LOOKAHEAD,
+    ActionMode, Limits, ObservationMode, Randomization, Reward, Task, TaskConfig, ACTION_SIZE,
+    MAX_HORIZON_STEPS, MAX_LOOKAHEAD,
 };
 
 use crate::error::ConfigError;
-use crate::runner::{derive_seed, Episode, Simulation, Status};
+use crate::runner::{derive_seed, stream, Episode, Simulation, Status};
 use crate::trajectory::RefCursor;
+use neuroquad_core::math::clamp;
+use neuroquad_core::state::State;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use std::sync::Arc;
 use thiserror::Error;
 
@@ -101,6 +106,8 @@ pub enum EnvError {
 pub struct Step {
     /// The step's reward.
     pub reward: f64,
+    /// The true distance from the reference after the step, m (what the reward scores).
+    pub position_error_m: f64,
     /// The episode failed (see [`task`]).
     pub terminated: bool,
     /// The episode hit its time limit.
@@ -117,6 +124,8 @@ pub struct Env {
     ahead: Vec<RefCursor>,
     base_seed: u64,
     resets: u64,
+    /// The random start and vehicle of the next resets (the task's, until changed).
+    randomize: Randomization,
     previous: [f64; ACTION_SIZE],
     steps: usize,
     /// Whether the current episode can be stepped.
@@ -133,6 +142,7 @@ impl Env {
         Ok(Env {
             ahead: Vec::new(),
             episode: Episode::new(sim, seed),
+            randomize: task.config().randomize,
             task,
             base_seed: seed,
             resets: 0,
@@ -181,6 +191,30 @@ impl Env {
 
     /// [`Env::reset`], refusing a wrong-sized buffer.
     pub fn try_reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<u64, EnvError> {
+        self.reset_from(seed, None, obs)
+    }
+
+    /// The randomisation of the next resets.
+    pub fn randomization(&self) -> &Randomization {
+        &self.randomize
+    }
+
+    /// Change the randomisation of this and later resets (checked as the task's is).
+    pub fn set_randomization(&mut self, r: Randomization) -> Result<(), ConfigError> {
+        r.validate()?;
+        self.randomize = r;
+        Ok(())
+    }
+
+    /// [`Env::try_reset`], starting from `start` (the true rigid-body state) when given, in
+    /// place of the scenario's start moved by the randomisation (the vehicle's mass and
+    /// inertia are still drawn).
+    pub fn reset_from(
+        &mut self,
+        seed: Option<u64>,
+        start: Option<&State>,
+        obs: &mut [f32],
+    ) -> Result<u64, EnvError> {
         check_size("observation", obs.len(), self.observation_size())?;
         if let Some(s) = seed {
             self.base_seed = s;
@@ -192,7 +226,18 @@ impl Env {
             derive_seed(self.base_seed, self.resets)
         };
         self.resets += 1;
-        self.episode.reset(flown);
+        if start.is_none() && self.randomize.is_none() {
+            // Byte for byte the scenario's own start.
+            self.episode.reset(flown);
+        } else {
+            let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(flown, stream::TASK));
+            let u: [f64; task::RANDOM_DRAWS] =
+                core::array::from_fn(|_| rng.random_range(-1.0..=1.0));
+            let initial = *self.episode.simulation().initial_state();
+            let (drawn, mass, inertia) = self.randomize.draw(&initial, &u);
+            self.episode
+                .reset_from(flown, start.copied().unwrap_or(drawn), mass, inertia);
+        }
         let reference = self.episode.simulation().reference();
         // One walk to the furthest point, copied at each offset: O(horizon), not
         // O(lookahead x horizon).
@@ -218,7 +263,7 @@ impl Env {
     pub fn observe(&self, obs: &mut [f32]) {
         let o = self.episode.observation();
         let ahead = self.ahead.iter().map(|c| *c.window().now());
-        self.task.observe(&o, ahead, obs);
+        self.task.observe(&o, ahead, &self.previous, obs);
     }
 
     /// Fly one control period with `action` (four numbers, see [`task`]) and write the next
@@ -253,6 +298,18 @@ impl Env {
                 c.advance(reference);
             }
         }
+        let sim = self.episode.simulation();
+        let r = sim.reference().point(self.episode.k());
+        if self.episode.status() == Status::Running {
+            if let Some(why) = self
+                .task
+                .config()
+                .limits
+                .and_then(|l| l.exceeded(&self.episode.state().body, &r))
+            {
+                self.episode.abort(why);
+            }
+        }
         let status = self.episode.status();
         let failed = status == Status::Failed;
         let truncated = !failed
@@ -262,16 +319,14 @@ impl Env {
                     .config()
                     .max_steps
                     .is_some_and(|m| self.steps >= m));
-        let sim = self.episode.simulation();
-        let r = sim.reference().point(self.episode.k());
-        let reward = self
-            .task
-            .reward(&self.episode.state().body, &r, &a, &self.previous, failed);
-        self.previous = a;
+        let truth = self.episode.state().body;
+        let reward = self.task.reward(&truth, &r, &a, &self.previous, failed);
+        self.previous = a.map(|v| clamp(v, -1.0, 1.0));
         self.live = !(failed || truncated);
         self.observe(obs);
         Ok(Step {
             reward,
+            position_error_m: (truth.position() - r.pos).norm(),
             terminated: failed,
             truncated,
         })

@@ -128,6 +128,20 @@ pub fn record_cancellable(
 }
 
 impl RecordedRun {
+    /// The bounded figure copy of the run (what `fly` keeps for the CLI's figures): every row
+    /// through the same [`Decimator`](crate::eval::store::Decimator) at its default capacity.
+    pub fn figure_data(&self) -> crate::eval::store::ColumnStore {
+        let t = &self.table;
+        let mut d = crate::eval::store::Decimator::new(
+            t.names().to_vec(),
+            crate::eval::store::DEFAULT_CAPACITY,
+        );
+        for i in 0..t.rows() {
+            d.push(t.row(i));
+        }
+        d.finish().with_signals(t.signals().to_vec())
+    }
+
     /// Write `dir/timeseries.csv` (if `files.timeseries` and the scenario's `[output] csv`
     /// allow it) and `dir/summary.json`, as [`run::fly`](crate::eval::run::fly) does: staged
     /// beside `dir` and swapped into place as a unit ([`folder`](crate::eval::folder)).

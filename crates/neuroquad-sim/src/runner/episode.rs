@@ -212,14 +212,34 @@ impl<S: Borrow<Simulation>> Episode<S> {
     /// a fresh one, e.g. [`Simulation::controller_seeded`] with the same seed.)
     pub fn reset(&mut self, seed: u64) {
         let s = self.sim.borrow();
+        let (body, mass) = (s.initial, s.plant.nominal_mass_props());
+        self.restart(seed, body, mass);
+    }
+
+    /// [`Episode::reset`] from a start of the caller's choosing: the rigid-body state `body` in
+    /// place of the scenario's start (the actuators trimmed at hover as always) and the true
+    /// mass and principal inertia scaled by `mass_scale` and `inertia_scale` (a scenario's mass
+    /// event, when one fires, sets them from the nominal values again). The learning task's
+    /// randomised starts and vehicles go through here.
+    pub fn reset_from(&mut self, seed: u64, body: State, mass_scale: f64, inertia_scale: f64) {
+        let nominal = self.sim.borrow().plant.nominal_mass_props();
+        let mass = MassProps {
+            mass: nominal.mass * mass_scale,
+            inertia: nominal.inertia.map(|i| i * inertia_scale),
+        };
+        self.restart(seed, body, mass);
+    }
+
+    fn restart(&mut self, seed: u64, body: State, mass: MassProps) {
+        let s = self.sim.borrow();
         // Reuse the wind's storage: reseeding restores the t = 0 turbulence of that seed.
         self.wind.clone_from(&s.wind);
         self.wind.reseed(derive_seed(seed, stream::WIND));
         self.seed = seed;
         self.k = 0;
-        self.state = s.plant.initial_state(s.initial);
+        self.state = s.plant.initial_state(body);
         self.trig = Trig::of(&self.state.body);
-        self.mass = s.plant.nominal_mass_props();
+        self.mass = mass;
         self.next_event = 0;
         self.reference = s.reference.cursor();
         self.next_fault = 0;

@@ -107,6 +107,8 @@ pub mod stream {
     pub const ATTITUDE_FIX: u64 = 6;
     /// Which position frames are lost.
     pub const DROPOUT: u64 = 7;
+    /// The learning task's randomised start and vehicle (`env::task::Randomization`).
+    pub const TASK: u64 = 8;
 }
 
 /// A validated scenario made ready to fly: plant, reference, initial state, wind.

@@ -4,7 +4,7 @@ use super::axes::{color, draw_note, text, titled, DESC_PX, SINGLE_SIZE, TICK_PX}
 use super::data::{decimate_3d, finite_range, padded, widen_to_common_scale, MAX_PATH_POINTS};
 use super::stroke::{draw_legend, draw_line, legend_entry};
 use super::{de, Figure};
-use anyhow::Result;
+use crate::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};

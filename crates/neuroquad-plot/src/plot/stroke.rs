@@ -4,7 +4,7 @@
 
 use super::axes::{text, LEGEND_PX};
 use super::de;
-use anyhow::Result;
+use crate::Result;
 use plotters::element::ComposedElement;
 use plotters::prelude::*;
 

@@ -13,7 +13,7 @@
 //! | `sliding.png` | - | the sliding variables S1, S2 |
 
 use crate::plot::{self, Panel, Series};
-use anyhow::Result;
+use crate::Result;
 use neuroquad_core::math::wrap_pi;
 use neuroquad_core::state::STATE_NAMES;
 use neuroquad_core::telemetry::{Signal, SignalGroup};

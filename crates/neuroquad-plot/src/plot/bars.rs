@@ -3,7 +3,7 @@
 use super::axes::{category_chart, color, draw_note, text, titled, LEGEND_PX, SINGLE_SIZE};
 use super::data::{finite_range, fmt_value, padded, plottable};
 use super::{de, Figure};
-use anyhow::Result;
+use crate::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};

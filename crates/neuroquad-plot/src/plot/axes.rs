@@ -3,7 +3,7 @@
 //! bar charts.
 
 use super::de;
-use anyhow::Result;
+use crate::Result;
 use plotters::coord::ranged1d::{KeyPointHint, NoDefaultFormatting, Ranged, ValueFormatter};
 use plotters::coord::Shift;
 use plotters::prelude::*;

@@ -9,7 +9,7 @@ use super::data::{decimate_xy, finite_range, padded, MAX_LINE_POINTS};
 use super::stroke::{draw_legend, draw_line, emptiest_corner, legend_entry};
 use super::Panel;
 use super::{de, Figure};
-use anyhow::Result;
+use crate::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

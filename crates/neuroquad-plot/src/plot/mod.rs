@@ -1,7 +1,7 @@
 //! Figures for runs, reproductions, sweeps and comparisons (the paper's Figs. 6-11 and more).
 //!
 //! Every function here takes plain slices owned by the caller (no CSV knowledge) and writes
-//! `<stem>.png`, plus `<stem>.svg` when asked:
+//! `<stem>.png`, plus `<stem>.svg` when asked ([`path_3d_rgb`] draws into memory instead):
 //!
 //! - [`panels()`]: stacked time-series panels sharing the x axis (position vs reference, thrusts,
 //!   per-rotor flapping, ...);
@@ -53,7 +53,7 @@ mod stroke;
 #[cfg(test)]
 mod tests;
 
-use anyhow::{anyhow, Result};
+use crate::{PlotError, Result};
 use axes::{FONT, FONT_BYTES};
 use bars::BarsFig;
 use distributions::DistFig;
@@ -120,6 +120,30 @@ pub fn path_3d(
             reference,
         },
     )
+}
+
+/// [`path_3d`] drawn into an RGB image in memory (row-major, 3 bytes a pixel) instead of a
+/// file: the picture a Gymnasium environment's `render()` returns. Returns the image's width
+/// and height and its bytes.
+pub fn path_3d_rgb(
+    title: &str,
+    actual: &[[f64; 3]],
+    reference: &[[f64; 3]],
+) -> Result<(u32, u32, Vec<u8>)> {
+    ensure_font()?;
+    let fig = PathFig {
+        title,
+        actual,
+        reference,
+    };
+    let (w, h) = fig.size();
+    let mut buf = vec![0u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        fig.draw(&root)?;
+        root.present().map_err(de)?;
+    }
+    Ok((w, h, buf))
 }
 
 /// Distribution of one metric per group, as box plots (Tukey whiskers at 1.5 IQR) with the
@@ -198,16 +222,14 @@ pub(super) fn ensure_font() -> Result<()> {
     if ok {
         Ok(())
     } else {
-        Err(anyhow!(
-            "the embedded font DejaVuSans.ttf could not be parsed"
-        ))
+        Err(PlotError::Font)
     }
 }
 
-/// Turns a plotters error into an `anyhow` one (the backend error types are not `'static`
-/// in general, so they are carried as text).
-pub(super) fn de<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> anyhow::Error {
-    anyhow!("drawing failed: {e}")
+/// Turns a plotters error into a [`PlotError::Draw`] (the backend error types are not
+/// `'static` in general, so they are carried as text).
+pub(super) fn de<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> PlotError {
+    PlotError::Draw(e.to_string())
 }
 
 /// A failed PNG write as the I/O error underneath (a full disk reads "No space left on

@@ -3,7 +3,7 @@
 use super::axes::{category_chart, color, draw_note, titled, SINGLE_SIZE};
 use super::data::{finite_range, jitter, padded, plottable};
 use super::{de, Figure};
-use anyhow::Result;
+use crate::Result;
 use neuroquad_sim::eval::stats::quantile;
 use plotters::coord::Shift;
 use plotters::prelude::*;

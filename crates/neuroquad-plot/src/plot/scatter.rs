@@ -4,7 +4,7 @@ use super::axes::{color, draw_note, text, titled, DESC_PX, SINGLE_SIZE, TICK_PX}
 use super::data::{finite_range, padded, plottable};
 use super::stroke::{draw_legend, emptiest_corner};
 use super::{de, Figure};
-use anyhow::Result;
+use crate::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

@@ -1,0 +1,75 @@
+"""The vector environment's speed from Python: N = 1024 vehicles stepped in one call.
+
+    python python/bench/vec_env.py [--num-envs 1024] [--steps 200] [--quick]
+
+For the ideal world (``circle_wind``: wind, turbulence, flapping, drag, the truth as the
+controller's view) and the realistic one (``circle_wind_real``: sensors and the on-board EKF),
+the ``learn`` task with random actions near hover, each measured in the same run:
+
+- ``step``: every call returns new NumPy arrays (``TrackVectorEnv(copy=True)``, the default);
+- ``step_into``: the batch writes into arrays allocated once (``copy=False``): no allocation,
+  no copy;
+
+on rayon's global pool (every core) and on one thread. Each figure is the best of several
+repetitions, as vehicle-steps per wall second and per CPU second of the whole process (all its
+threads): on a machine shared with other work the CPU rate is the one that does not depend on
+the load, and their ratio (``cores used``) says how many cores the run had. The printed
+ratio is ``step_into / step`` on every core.
+"""
+
+import argparse
+import os
+import sys
+import time
+
+import numpy as np
+
+import neuroquad
+import neuroquad.gym
+
+TARGETS = {"circle_wind": 2_000_000, "circle_wind_real": 1_000_000}
+
+
+def measure(scenario, n, steps, repeat, copy, threads):
+    env = neuroquad.gym.TrackVectorEnv(n, scenario, copy=copy, threads=threads)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-0.05, 0.05, size=(steps, n, 4)).astype(np.float32)
+    wall, cpu = [], []
+    for _ in range(repeat):
+        t0, c0 = time.perf_counter(), time.process_time()
+        for a in actions:
+            env.step(a)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    return n * steps / min(wall), n * steps / min(cpu)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--num-envs", type=int, default=1024)
+    ap.add_argument("--steps", type=int, default=200)
+    ap.add_argument("--quick", action="store_true", help="fewer repetitions")
+    args = ap.parse_args()
+    repeat = 2 if args.quick else 5
+    n = args.num_envs
+    print(f"neuroquad {neuroquad.__version__}, Python {sys.version.split()[0]}, {os.cpu_count()} cores, "
+          f"load average {os.getloadavg()[0]:.1f}; N = {n}, {args.steps} steps a repetition, best of {repeat}")
+    print(f"{'scenario':<18}{'path':<11}{'threads':<9}{'vehicle-steps/s':>16}{'per CPU-s':>14}{'cores used':>12}")
+    for scenario, target in TARGETS.items():
+        steps = args.steps if scenario == "circle_wind" else max(20, args.steps // 10)
+        rates = {}
+        for copy, path in ((True, "step"), (False, "step_into")):
+            for threads in (None, 1):
+                wall, cpu = measure(scenario, n, steps, repeat, copy, threads)
+                rates[(path, threads)] = wall
+                used = wall / cpu  # CPU seconds per wall second: the cores the run had
+                print(f"{scenario:<18}{path:<11}{'all' if threads is None else threads:<9}"
+                      f"{wall:>16,.0f}{cpu:>14,.0f}{used:>12.2f}")
+        ratio = rates[("step_into", None)] / rates[("step", None)]
+        print(f"{scenario:<18}step_into / step on every core: {ratio:.2f}x; "
+              f"target >= {target:,} vehicle-steps/s on 2 cores")
+
+
+if __name__ == "__main__":
+    main()
