@@ -18,9 +18,14 @@ A built-in controller on states you supply (another simulator, a recorded flight
 applied) -> thrusts``), :class:`ControllerBatch` for N vehicles in one call, built for a
 :class:`Params` (``Params.from_scenario(s)`` or by hand) exactly as a run builds them.
 
-Stepping: :class:`Sim` (``reset(seed)``, ``step(thrusts) -> Observation``). Learning:
-:mod:`neuroquad.gym` registers ``neuroquad/Track-v0`` and its vector environment. Evaluation:
-:func:`scenarios`, :func:`controllers`, :func:`sweep`, :func:`compare` mirror the CLI.
+Stepping: :class:`Sim` (``reset(seed)``, ``step(thrusts) -> Observation``; ``copy.copy(sim)``
+saves its whole state). Learning: :mod:`neuroquad.gym` registers ``neuroquad/Track-v0`` (a task
+PPO learns by default; ``render_mode="rgb_array"`` draws the flight) and its vector environment.
+Evaluation: :func:`scenarios`, :func:`controllers`, :func:`sweep`, :func:`compare` mirror the
+CLI; ``Result.figures(dir)`` draws the CLI's figures of a run.
+
+Frames: z up; body x forward, y left, z up; ``phi, theta, psi`` 3-2-1 Euler angles (rad);
+``u, v, w`` body-frame velocity (m/s); rotors T1 front (+x), T2 back, T3 left (+y), T4 right.
 
 Errors: a bad scenario raises :class:`ScenarioError` (a ``ValueError``) naming the key, as the
 CLI does; any other bad argument (a negative seed, a size past its maximum such as

@@ -107,16 +107,17 @@ def test_a_negative_seed_is_a_value_error_naming_it():
         neuroquad.Sim("circle_wind", seed=2**64)
 
 
-def _without(module, code):
-    """Run `code` in a fresh interpreter where `module` cannot be imported."""
+def _without(module, code, cwd):
+    """Run `code` in a fresh interpreter where `module` cannot be imported (from `cwd`: inside
+    python/ the sources would shadow the installed module)."""
     prog = f"import sys; sys.modules[{module!r}] = None\n{code}"
-    return subprocess.run([sys.executable, "-c", prog], capture_output=True, text=True)
+    return subprocess.run([sys.executable, "-c", prog], capture_output=True, text=True, cwd=cwd)
 
 
-def test_missing_extras_name_the_extra():
+def test_missing_extras_name_the_extra(tmp_path):
     out = _without("pandas", "import neuroquad\n"
                    "r = neuroquad.run('circle_wind', controller='se3', set={'duration_s': 0.1, 'settle_s': 0.0})\n"
-                   "r.to_pandas()")
+                   "r.to_pandas()", tmp_path)
     assert out.returncode != 0 and 'pip install "neuroquad[pandas]"' in out.stderr, out.stderr
-    out = _without("gymnasium", "import neuroquad.gym")
+    out = _without("gymnasium", "import neuroquad.gym", tmp_path)
     assert out.returncode != 0 and 'pip install "neuroquad[gym]"' in out.stderr, out.stderr

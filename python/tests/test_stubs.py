@@ -7,9 +7,11 @@ import sys
 import pytest
 
 
-def test_the_stubs_match_the_module():
+def test_the_stubs_match_the_module(tmp_path):
     pytest.importorskip("mypy")
-    out = subprocess.run([sys.executable, "-m", "mypy.stubtest", "neuroquad._core"], capture_output=True, text=True)
+    # From a neutral folder: inside python/ the sources would shadow the installed module.
+    out = subprocess.run([sys.executable, "-m", "mypy.stubtest", "neuroquad._core"], capture_output=True, text=True,
+                         cwd=tmp_path)
     assert out.returncode == 0, out.stdout + out.stderr
 
 
