@@ -211,3 +211,30 @@ def test_the_vector_env_takes_a_list_of_seeds():
         venv.reset(seed=[1, 2])
     with pytest.raises(ValueError, match=r"seed\[1\]"):
         venv.reset(seed=[1, -2, 3])
+
+
+def test_step_into_and_copy_false_give_the_same_bytes_without_new_arrays():
+    a = neuroquad.gym.TrackVectorEnv(4, autoreset_mode="same_step")
+    b = neuroquad.gym.TrackVectorEnv(4, autoreset_mode="same_step", copy=False)
+    a.reset(seed=2)
+    b.reset(seed=2)
+    rng = np.random.default_rng(3)
+    first = None
+    for k in range(60):
+        act = rng.uniform(-0.6, 0.6, (4, 4)).astype(np.float32)
+        oa, ra, ta, ua, ia = a.step(act)
+        ob, rb, tb, ub, ib = b.step(act)
+        np.testing.assert_array_equal(oa, ob)
+        np.testing.assert_array_equal(ra, rb)
+        np.testing.assert_array_equal(ta | ua, tb | ub)
+        if first is None:
+            first = ob
+        assert ob is first, "copy=False returns the same array every step"
+    core = neuroquad.VecEnv("circle_wind", 2)
+    core.reset(1)
+    obs = np.zeros((2, core.observation_size), np.float32)
+    with pytest.raises(ValueError, match="rewards: expected 2 numbers, got 3"):
+        core.step_into(np.zeros((2, 4), np.float32), obs, np.zeros(3), np.zeros(2, bool), np.zeros(2, bool))
+    with pytest.raises(ValueError, match="final_obs, final_mask: only for"):
+        core.step_into(np.zeros((2, 4), np.float32), obs, np.zeros(2), np.zeros(2, bool), np.zeros(2, bool),
+                       obs.copy(), np.zeros(2, bool))

@@ -522,3 +522,29 @@ fn a_full_disk_is_reported_as_its_io_error_not_a_debug_dump() {
         "{text}"
     );
 }
+
+#[test]
+fn the_path_drawn_into_memory_is_the_path_figure_at_its_size() {
+    let actual: Vec<[f64; 3]> = (0..200)
+        .map(|i| {
+            let a = i as f64 * 0.05;
+            [a.cos(), a.sin(), 1.0 + 0.01 * a]
+        })
+        .collect();
+    let reference: Vec<[f64; 3]> = actual.iter().map(|p| [p[0], p[1], 1.0]).collect();
+    let (w, h, rgb) = path_3d_rgb("t", &actual, &reference).unwrap();
+    let fig = PathFig {
+        title: "t",
+        actual: &actual,
+        reference: &reference,
+    };
+    assert_eq!((w, h), fig.size());
+    assert_eq!(rgb.len(), (w * h * 3) as usize);
+    // Drawn, not blank: the background, the axes and two coloured paths.
+    let mut colours: Vec<&[u8]> = rgb.chunks(3).collect();
+    colours.sort();
+    colours.dedup();
+    assert!(colours.len() > 20, "{} colours", colours.len());
+    // The same data draws the same bytes.
+    assert_eq!(path_3d_rgb("t", &actual, &reference).unwrap().2, rgb);
+}
