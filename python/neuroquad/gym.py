@@ -66,7 +66,9 @@ velocity 0.1, yaw 0.1, rates 0.01, action_rate 0.01, failure 10; raw: alive 1). 
 (``limits.max_tilt_deg``, ``limits.max_position_error_m`` via ``set=``), or the task's own
 ``limits={"max_position_error_m": 1.0, "max_tilt_deg": 60.0}`` (learn; ``limits=False`` for
 none); ``info`` then holds ``error``. **Truncation**: the scenario's duration, or ``max_steps``
-steps (learn: 500).
+steps (learn: 500). ``gymnasium.make`` also wraps the environment in a ``TimeLimit`` of
+``max_episode_steps`` (500): to change the length pass both, ``max_steps=N,
+max_episode_steps=N`` (``gymnasium.make_vec`` takes ``max_episode_steps`` as ``max_steps``).
 
 **Randomisation**: ``randomize={...}`` in the constructor, or ``reset(options={"randomize":
 {...}})`` for this and later episodes (keys ``position_m``, ``velocity_m_s`` per axis,
