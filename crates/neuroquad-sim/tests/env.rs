@@ -602,3 +602,55 @@ fn a_learn_batch_is_the_same_on_any_thread_count() {
     };
     assert_eq!(run(1), run(2));
 }
+
+/// Parameter randomisation: the true mass and inertia of each episode are drawn within their
+/// spreads from the episode's seed (the same seed the same vehicle), and the vehicle flies
+/// them (the heavier one sinks faster at the same collective).
+#[test]
+fn the_randomised_vehicle_follows_the_seed_and_flies_its_mass() {
+    let sim = circle();
+    let cfg = TaskConfig {
+        randomize: neuroquad_sim::env::Randomization {
+            mass: 0.3,
+            inertia: 0.2,
+            ..neuroquad_sim::env::Randomization::NONE
+        },
+        ..TaskConfig::default()
+    };
+    let mut env = Env::new(sim.clone(), cfg).unwrap();
+    let mut o = vec![0.0f32; env.observation_size()];
+    let nominal = sim.plant().nominal_mass_props();
+    let mut seen = Vec::new();
+    for seed in 0..8 {
+        env.reset(Some(seed), &mut o);
+        let m = *env.episode().mass();
+        let (sm, si) = (m.mass / nominal.mass, m.inertia[0] / nominal.inertia[0]);
+        assert!(
+            (0.7..=1.3).contains(&sm) && (0.8..=1.2).contains(&si),
+            "{sm} {si}"
+        );
+        assert_eq!(m.inertia[1] / nominal.inertia[1], si);
+        // The start is the scenario's: only the vehicle is drawn.
+        assert_eq!(env.episode().state().body, *sim.initial_state());
+        for _ in 0..25 {
+            env.step(&[0.0; 4], &mut o).unwrap();
+        }
+        seen.push((sm, env.episode().state().body.z));
+        env.reset(Some(seed), &mut o);
+        assert_eq!(
+            env.episode().mass().mass,
+            m.mass,
+            "the same seed, the same vehicle"
+        );
+    }
+    let heaviest = seen
+        .iter()
+        .cloned()
+        .fold((0.0, 0.0), |a, b| if b.0 > a.0 { b } else { a });
+    let lightest = seen
+        .iter()
+        .cloned()
+        .fold((9.0, 0.0), |a, b| if b.0 < a.0 { b } else { a });
+    assert!(heaviest.0 > lightest.0 + 0.1);
+    assert!(heaviest.1 < lightest.1, "{heaviest:?} {lightest:?}");
+}
