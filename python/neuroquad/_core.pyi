@@ -168,7 +168,7 @@ _Array = Union[Sequence[float], Sequence[Sequence[float]], Sequence[Sequence[Seq
 
 @final
 class Params:
-    """The vehicle parameters a controller designs with: the keys of a scenario's ``[vehicle]``
+    """The vehicle parameters a controller designs with: the keys of a scenario's ``[airframe]``
     table, each defaulting to Table II's Qball-X4, validated (a ValueError naming the key)."""
 
     def __new__(
@@ -185,7 +185,7 @@ class Params:
     ) -> "Params": ...
     @staticmethod
     def from_scenario(scenario: _ScenarioSpec, set: _Settings = None) -> "Params":
-        """What the scenario's controllers believe (``[controller.model]`` over ``[vehicle]``)."""
+        """What the scenario's controllers believe (``[controller.model]`` over ``[airframe]``)."""
     def to_dict(self) -> Dict[str, Any]:
         """The keys and values, as ``Params(**d)`` takes them."""
     def __eq__(self, value: object, /) -> bool: ...

@@ -10,7 +10,7 @@ import neuroquad
     [
         ({"plant.cdd": 0.1}, "plant.cdd"),
         ({"plant.cd": -1.0}, "plant.cd"),
-        (["vehicle.mass_kg=-2"], "vehicle.mass_kg"),
+        (["airframe.mass_kg=-2"], "airframe.mass_kg"),
         ({"events[3].t_s": 1.0}, "events[3].t_s"),
     ],
 )

@@ -63,8 +63,8 @@ fn a_typo_in_a_key_exits_2_naming_it_and_writes_nothing() {
 fn a_negative_mass_exits_2_naming_it() {
     bad_input_case(
         "mass",
-        |t| t.replace("[plant]", "[vehicle]\nmass_kg = -1.4\n\n[plant]"),
-        "vehicle.mass_kg",
+        |t| t.replace("[plant]", "[airframe]\nmass_kg = -1.4\n\n[plant]"),
+        "airframe.mass_kg",
     );
 }
 
@@ -72,8 +72,8 @@ fn a_negative_mass_exits_2_naming_it() {
 fn hover_above_the_thrust_limit_exits_2_naming_it() {
     bad_input_case(
         "hover",
-        |t| t.replace("[plant]", "[vehicle]\nthrust_max_n = 3.0\n\n[plant]"),
-        "vehicle.thrust_max_n",
+        |t| t.replace("[plant]", "[airframe]\nthrust_max_n = 3.0\n\n[plant]"),
+        "airframe.thrust_max_n",
     );
 }
 

@@ -84,7 +84,7 @@ impl core::fmt::Display for ParamError {
 /// `lo_included`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Range {
-    /// The parameter's key (the `[vehicle]` key of a scenario, without the section).
+    /// The parameter's key (the `[airframe]` key of a scenario, without the section).
     pub key: &'static str,
     /// Lower end.
     pub lo: f64,
@@ -112,7 +112,7 @@ impl core::fmt::Display for Range {
     }
 }
 
-/// The range of every parameter, declared once: the scenario's `[vehicle]` validation, the C
+/// The range of every parameter, declared once: the scenario's `[airframe]` validation, the C
 /// ABI's `nq_params_validate` and [`Params::validate`] all check these. Wide enough for any
 /// vehicle from a micro quadrotor (a 27 g Crazyflie has `I ~ 1.4e-5 kg m^2`) to a heavy-lift
 /// one, narrow enough that no quotient of them overflows and `duration / Ts` stays a countable

@@ -1,5 +1,5 @@
-//! Repetitive learning of a periodic tracking error (beyond the paper): when the vehicle flies the
-//! same closed path again and again with a known period `P` (a lap), the part of its position
+//! The lap learner, repetitive learning of a periodic tracking error (beyond the paper): when
+//! the vehicle flies the same closed path again and again with a known period `P` (a lap), the part of its position
 //! error that repeats every lap is learned as a truncated Fourier series in the lap's phase and
 //! removed by shifting the reference the control law tracks.
 //!

@@ -183,7 +183,7 @@ pub unsafe extern "C" fn nq_params_default(out: *mut NqParams) -> NqStatus {
 
 /// Check vehicle parameters: `OK` or `INVALID_PARAMS`, with `*field` (if `field` is not NULL)
 /// set to a static C string naming the first bad field (`params.mass`), or NULL when all are
-/// valid. Each field must be finite and inside the range a scenario's `[vehicle]` key has
+/// valid. Each field must be finite and inside the range a scenario's `[airframe]` key has
 /// (the same table: `ts` in [1e-4, 1] s, `mass` in [1e-3, 1e4] kg, each `inertia` in
 /// [1e-7, 1e3] kg m^2, `thrust_max` in (0, 1e6] N, `k_s` in (0, 10] m, `arm` in (0, 100] m,
 /// `rotor_height` in [0, 10] m, `gravity` in (0, 100] m/s^2), and the vehicle must hover below

@@ -544,7 +544,7 @@ fn invalid_configuration_and_parameters_name_the_c_field() {
         NqStatus::InvalidParams
     );
     assert_eq!(field(f), "params.thrust_max");
-    // The ranges of the scenario's `[vehicle]` keys (declared once, in the core): a period
+    // The ranges of the scenario's `[airframe]` keys (declared once, in the core): a period
     // outside the CLI's [1e-4, 1] s, a vanishing mass, an absurd inertia are refused by name.
     for (ts, mass, inertia, name) in [
         (5e-324, p.mass, p.inertia[0], "params.ts"),

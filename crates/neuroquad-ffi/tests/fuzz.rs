@@ -286,9 +286,9 @@ fn fuzz_controllers(rng: &mut Rng, t: &mut Tally, cases: usize) {
 fn fuzz_sims(rng: &mut Rng, t: &mut Tally, cases: usize) {
     use NqStatus::*;
     let keys = [
-        "vehicle.ts_s",
-        "vehicle.mass_kg",
-        "vehicle.inertia_kg_m2",
+        "airframe.ts_s",
+        "airframe.mass_kg",
+        "airframe.inertia_kg_m2",
         "duration_s",
         "plant.cd",
         "wind.mean_speed_m_s",
@@ -297,7 +297,7 @@ fn fuzz_sims(rng: &mut Rng, t: &mut Tally, cases: usize) {
         "seed",
         "limits.max_tilt_deg",
         "plant.substeps",
-        "vehicle.thrust_max_n",
+        "airframe.thrust_max_n",
     ];
     for case in 0..cases {
         let mut settings = vec!["duration_s=12".to_string()];

@@ -247,7 +247,7 @@ fn builtin_ts(scenario: &str) -> f64 {
     neuroquad_sim::scenario::builtin(scenario)
         .unwrap()
         .unwrap()
-        .vehicle
+        .airframe
         .ts_s
 }
 

@@ -1,5 +1,5 @@
 //! `neuroquad.Params`: the vehicle parameters a controller designs with (Table II), by hand
-//! with the keys of a scenario's `[vehicle]` table or from a scenario, validated by the core's
+//! with the keys of a scenario's `[airframe]` table or from a scenario, validated by the core's
 //! declared ranges (`neuroquad_core::params::RANGES`). This module only converts.
 
 use crate::convert;
@@ -12,11 +12,11 @@ use pyo3::types::PyDict;
 
 /// The vehicle parameters a controller designs with.
 ///
-/// `Params(**keys)`: keyword arguments with the keys of a scenario's `[vehicle]` table
+/// `Params(**keys)`: keyword arguments with the keys of a scenario's `[airframe]` table
 /// (`inertia_kg_m2` (three), `mass_kg`, `thrust_max_n`, `k_s_m`, `arm_m`, `rotor_height_m`,
 /// `gravity_m_s2`, `ts_s`), each defaulting to Table II's Qball-X4; validated as the scenario
 /// file is (a `ValueError` naming the key). `Params.from_scenario(scenario, set=None)`: what
-/// the scenario's controllers believe (`[controller.model]` over `[vehicle]`).
+/// the scenario's controllers believe (`[controller.model]` over `[airframe]`).
 #[pyclass(frozen, module = "neuroquad", name = "Params")]
 #[derive(Clone)]
 pub struct PyParams {
@@ -85,7 +85,7 @@ impl PyParams {
         Ok(PyParams { p })
     }
 
-    /// What the controllers of `scenario` believe (`[controller.model]` over `[vehicle]`).
+    /// What the controllers of `scenario` believe (`[controller.model]` over `[airframe]`).
     #[staticmethod]
     #[pyo3(signature = (scenario, set = None))]
     fn from_scenario(

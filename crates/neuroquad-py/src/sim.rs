@@ -247,7 +247,7 @@ impl Sim {
     }
 
     /// The nominal vehicle parameters a controller designs with (Table II unless the scenario's
-    /// `[vehicle]` changes them): mass (kg), inertia (kg m^2, three), thrust_max (N per rotor),
+    /// `[airframe]` changes them): mass (kg), inertia (kg m^2, three), thrust_max (N per rotor),
     /// k_s (m), arm (m), rotor_height (m), gravity (m/s^2), ts (s).
     #[getter]
     fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {

@@ -224,7 +224,7 @@ fn schema_default(path: &str) -> Option<Value> {
     let arr = |a: [f64; 3]| Some(Value::Array(a.iter().map(|&x| Value::Float(x)).collect()));
     match path {
         "initial.offset_m" => arr(InitialConfig::default().offset_m),
-        "vehicle.inertia_kg_m2" => arr(VehicleConfig::default().inertia_kg_m2),
+        "airframe.inertia_kg_m2" => arr(VehicleConfig::default().inertia_kg_m2),
         _ => None,
     }
 }

@@ -11,7 +11,7 @@
 //! settle_s = 10.0
 //! seed = 7
 //!
-//! [vehicle]            # Table II; every key optional
+//! [airframe]           # the true airframe, Table II; every key optional
 //! mass_kg = 1.4
 //!
 //! [plant]              # truth-plant effects
@@ -108,10 +108,10 @@ pub struct Scenario {
     /// Seed of every random source in the run (wind, sensor noise, initial weights).
     #[serde(default)]
     pub seed: u64,
-    /// The true vehicle (Table II); what the controllers believe is `[controller.model]`,
-    /// which defaults to it.
+    /// The true airframe (`[airframe]`, Table II); what the controllers believe is
+    /// `[controller.model]`, which defaults to it.
     #[serde(default)]
-    pub vehicle: VehicleConfig,
+    pub airframe: VehicleConfig,
     /// Truth-plant effects.
     #[serde(default)]
     pub plant: PlantConfig,
@@ -178,7 +178,7 @@ fn default_settle() -> f64 {
     10.0
 }
 
-/// The `[vehicle]` section: Table II, every key optional.
+/// The `[airframe]` section: the true airframe, Table II, every key optional.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct VehicleConfig {
@@ -277,7 +277,7 @@ fn param_error(e: ParamError) -> ConfigError {
     }
 }
 
-/// Map a core parameter name to its key in `[vehicle]`.
+/// Map a core parameter name to its key in `[airframe]`.
 fn vehicle_key(core: &str) -> String {
     match core {
         "inertia[0]" => "inertia_kg_m2[0]".into(),
@@ -352,6 +352,14 @@ impl Scenario {
     /// Parse from an already-edited TOML value (overrides and sweeps set keys on the value,
     /// then parse); errors name the dotted path the deserializer was at.
     pub fn from_value(value: toml::Value) -> Result<Scenario, ConfigError> {
+        // "vehicle" names the preset `neural-smc-vehicle` too: the true airframe's table is
+        // `[airframe]`, and the old name is refused naming it.
+        if value.get("vehicle").is_some() {
+            return Err(ConfigError::new(
+                "vehicle",
+                "is no longer a key: write [airframe] (the true airframe; what the controllers believe is [controller.model])",
+            ));
+        }
         let s: Scenario = serde_path_to_error::deserialize(value).map_err(|e| path_error(&e))?;
         s.validate()?;
         Ok(s)
@@ -359,7 +367,7 @@ impl Scenario {
 
     /// The true vehicle's parameters (what the plant flies; the controllers' default belief).
     pub fn params(&self) -> Params {
-        self.vehicle.params()
+        self.airframe.params()
     }
 
     /// What the controllers believe: `[controller.model]` over the truth.
@@ -376,7 +384,7 @@ impl Scenario {
 
     /// Number of control steps in the run.
     pub fn steps(&self) -> usize {
-        (self.duration_s / self.vehicle.ts_s).round() as usize
+        (self.duration_s / self.airframe.ts_s).round() as usize
     }
 
     /// Check every value against its documented range (see [`RANGES`]); the error names the
@@ -393,13 +401,14 @@ impl Scenario {
             ));
         }
         let p = self.params();
-        self.vehicle.validate().map_err(|e| e.within("vehicle"))?;
-        p.validate().map_err(|e| param_error(e).within("vehicle"))?;
+        self.airframe.validate().map_err(|e| e.within("airframe"))?;
+        p.validate()
+            .map_err(|e| param_error(e).within("airframe"))?;
         above("duration_s", self.duration_s, 0.0, MAX_STEPS as f64 * p.ts).map_err(|e| {
             ConfigError::new(
                 e.field,
                 format!(
-                    "{} ({MAX_STEPS} control steps of vehicle.ts_s = {} s)",
+                    "{} ({MAX_STEPS} control steps of airframe.ts_s = {} s)",
                     e.reason, p.ts
                 ),
             )
@@ -461,7 +470,7 @@ impl Scenario {
                 return Err(ConfigError::new(
                     f("mass_scale"),
                     format!(
-                        "hover would need {hover:.3} N per rotor, at or above vehicle.thrust_max_n = {}",
+                        "hover would need {hover:.3} N per rotor, at or above airframe.thrust_max_n = {}",
                         p.thrust_max
                     ),
                 ));
@@ -532,14 +541,14 @@ pub const RANGES: &[(&str, &str, &str)] = &[
     ("duration_s", "(0, 10 000 000 Ts]", "s"),
     ("settle_s", "[0, duration_s)", "s"),
     ("seed", "[0, 2^64)", "1"),
-    ("vehicle.inertia_kg_m2[i]", "[1e-7, 1000]", "kg m^2"),
-    ("vehicle.mass_kg", "[0.001, 10 000]", "kg"),
-    ("vehicle.thrust_max_n", "(0, 1e6], above hover", "N"),
-    ("vehicle.k_s_m", "[0, 10]", "m"),
-    ("vehicle.arm_m", "(0, 100]", "m"),
-    ("vehicle.rotor_height_m", "[-10, 10]", "m"),
-    ("vehicle.gravity_m_s2", "(0, 100]", "m/s^2"),
-    ("vehicle.ts_s", "[1e-4, 1]", "s"),
+    ("airframe.inertia_kg_m2[i]", "[1e-7, 1000]", "kg m^2"),
+    ("airframe.mass_kg", "[0.001, 10 000]", "kg"),
+    ("airframe.thrust_max_n", "(0, 1e6], above hover", "N"),
+    ("airframe.k_s_m", "[0, 10]", "m"),
+    ("airframe.arm_m", "(0, 100]", "m"),
+    ("airframe.rotor_height_m", "[-10, 10]", "m"),
+    ("airframe.gravity_m_s2", "(0, 100]", "m/s^2"),
+    ("airframe.ts_s", "[1e-4, 1]", "s"),
     ("events (count)", "[0, 10 000]", "1"),
     ("events[i].t_s", "[0, duration_s), in time order", "s"),
     (

@@ -90,7 +90,7 @@ pub enum LoadError {
         message: String,
     },
     /// An override cannot be applied, or the scenario is invalid; the
-    /// inner error names the key (`plant.flap_angel_deg`, `vehicle.mass_kg`).
+    /// inner error names the key (`plant.flap_angel_deg`, `airframe.mass_kg`).
     #[error("{origin}: {error}")]
     Invalid {
         /// The source's display text, or `override KEY=VALUE` for a failed override.

@@ -332,7 +332,7 @@ fn the_books_scenario_keys_list_every_key_the_parser_accepts() {
     // answering would list nothing).
     for key in [
         "`duration_s`",
-        "`vehicle.mass_kg`",
+        "`airframe.mass_kg`",
         "`plant.cd`",
         "`events[i].t_s`",
         "`controller.neural_smc.*`",

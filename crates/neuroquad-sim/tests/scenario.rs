@@ -55,7 +55,18 @@ fn the_shipped_files_are_the_builtins() {
 
 #[test]
 fn a_typo_in_a_key_names_the_key_and_its_table() {
-    assert_eq!(field_of(&with("[vehicle]\nmas_kg = 1.4")), "vehicle.mas_kg");
+    assert_eq!(
+        field_of(&with("[airframe]\nmas_kg = 1.4")),
+        "airframe.mas_kg"
+    );
+    // The old name of the table is refused naming the new one.
+    let old = Scenario::from_toml(&format!(
+        "{}\n[vehicle]\nmass_kg = 1.4",
+        "name = \"t\"\nduration_s = 1.0\n[trajectory.path]\nkind = \"hover\""
+    ))
+    .unwrap_err();
+    assert_eq!(old.field, "vehicle");
+    assert!(old.reason.contains("[airframe]"), "{old}");
     // Appended after the file's last table, the key belongs to that table (TOML).
     assert_eq!(
         field_of(&with("durration = 3")),
@@ -88,23 +99,23 @@ fn a_wrong_type_is_named() {
 #[test]
 fn vehicle_values_are_checked() {
     assert_eq!(
-        field_of(&with("[vehicle]\nmass_kg = -1.4")),
-        "vehicle.mass_kg"
+        field_of(&with("[airframe]\nmass_kg = -1.4")),
+        "airframe.mass_kg"
     );
-    assert_eq!(field_of(&with("[vehicle]\nts_s = 0.0")), "vehicle.ts_s");
+    assert_eq!(field_of(&with("[airframe]\nts_s = 0.0")), "airframe.ts_s");
     assert_eq!(
-        field_of(&with("[vehicle]\ninertia_kg_m2 = [0.03, -0.03, 0.04]")),
-        "vehicle.inertia_kg_m2[1]"
-    );
-    assert_eq!(
-        field_of(&with("[vehicle]\nthrust_max_n = 3.0")),
-        "vehicle.thrust_max_n"
+        field_of(&with("[airframe]\ninertia_kg_m2 = [0.03, -0.03, 0.04]")),
+        "airframe.inertia_kg_m2[1]"
     );
     assert_eq!(
-        field_of(&with("[vehicle]\ngravity_m_s2 = nan")),
-        "vehicle.gravity_m_s2"
+        field_of(&with("[airframe]\nthrust_max_n = 3.0")),
+        "airframe.thrust_max_n"
     );
-    let e = Scenario::from_toml(&with("[vehicle]\nthrust_max_n = 3.0")).unwrap_err();
+    assert_eq!(
+        field_of(&with("[airframe]\ngravity_m_s2 = nan")),
+        "airframe.gravity_m_s2"
+    );
+    let e = Scenario::from_toml(&with("[airframe]\nthrust_max_n = 3.0")).unwrap_err();
     assert!(e.reason.contains("hover"), "{e}");
 }
 

@@ -333,8 +333,8 @@ fn the_telemetry_shows_the_chosen_actuator_model_and_the_lap_correction() {
     // removes (millimetres); without it the column is zero.
     let rep = |sets: &[&str]| {
         let t = telemetry("circle_fast", 41.02, sets);
-        let x = t.column("rep_x").unwrap();
-        let y = t.column("rep_y").unwrap();
+        let x = t.column("lap_x").unwrap();
+        let y = t.column("lap_y").unwrap();
         x.iter()
             .zip(&y)
             .map(|(a, b)| a.hypot(*b))

@@ -254,7 +254,7 @@ static void closed_loop(void) {
     snprintf(toml, sizeof toml,
              "name = \"crazyflie_figure8\"\n"
              "duration_s = 40.0\nsettle_s = 10.0\nseed = 3\n"
-             "[vehicle]\ninertia_kg_m2 = [%.17g, %.17g, %.17g]\nmass_kg = %.17g\n"
+             "[airframe]\ninertia_kg_m2 = [%.17g, %.17g, %.17g]\nmass_kg = %.17g\n"
              "thrust_max_n = %.17g\nk_s_m = %.17g\narm_m = %.17g\nrotor_height_m = 0.0\n"
              "gravity_m_s2 = %.17g\nts_s = %.17g\n"
              "[plant]\ndrag = true\ncd = 0.002\nflapping = false\n"

@@ -115,7 +115,7 @@ const fn signal(
 /// The rows of the options beyond the paper: the speed terms' weights `a_{i,j}` of velocity
 /// neuron `x_{10+i}` (see [`crate::rhonn::SpeedTerms`]); the actuator model the law
 /// compensates with (`act_tau_s`, `act_delay`: the belief `[controller.model]` states, or the
-/// candidate `actuator_id` chose); the lap learner's shift of the reference now (`rep_x..z`,
+/// candidate `actuator_id` chose); the lap learner's shift of the reference now (`lap_x..z`,
 /// inertial, 0 when it is off; [`crate::repetitive`]).
 const OPTIONS: [Probe<NeuralSmc>; 11] = [
     signal("a10_drag", "1/m", SignalGroup::AdaptedWeight, |c| {
@@ -142,9 +142,9 @@ const OPTIONS: [Probe<NeuralSmc>; 11] = [
     signal("act_delay", "periods", SignalGroup::Other, |c| {
         c.actuator_belief().delay_steps as f64
     }),
-    signal("rep_x", "m", SignalGroup::Other, |c| c.repeat.now().x),
-    signal("rep_y", "m", SignalGroup::Other, |c| c.repeat.now().y),
-    signal("rep_z", "m", SignalGroup::Other, |c| c.repeat.now().z),
+    signal("lap_x", "m", SignalGroup::Other, |c| c.repeat.now().x),
+    signal("lap_y", "m", SignalGroup::Other, |c| c.repeat.now().y),
+    signal("lap_z", "m", SignalGroup::Other, |c| c.repeat.now().z),
 ];
 
 /// The paper's table followed by the options' rows.

@@ -76,7 +76,7 @@ pub struct ControllerConfig {
 impl ControllerConfig {
     /// Check the name, the model and every family's table; errors name the key relative to
     /// `[controller]` (`neural_smc.k1[2]`, `model.mass_kg`). `vehicle` is the true vehicle
-    /// (`[vehicle]`), the default of every model key; the controllers are designed with the
+    /// (`[airframe]`), the default of every model key; the controllers are designed with the
     /// model's parameters (the SE(3) attitude loop is checked against their `Ts` and inertia).
     pub fn validate(&self, vehicle: &Params) -> Result<(), ConfigError> {
         if let Some(name) = &self.name {
@@ -136,7 +136,7 @@ impl ControllerConfig {
 }
 
 /// `[controller.model]`: what the controllers believe about the vehicle, apart from the truth
-/// (`[vehicle]` and `[actuators]`). Every key is optional and defaults to the truth's value, so
+/// (`[airframe]` and `[actuators]`). Every key is optional and defaults to the truth's value, so
 /// without this table the controllers know the vehicle exactly, as in the paper. The
 /// controllers are built from [`ModelTable::params`]; the assumed actuator time constant and
 /// delay are recorded for controllers that compensate them (`summary.json`'s `model.*`).

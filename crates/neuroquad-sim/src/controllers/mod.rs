@@ -11,7 +11,7 @@
 //! and `neuroquad compare` (every controller on the same scenario) read the same settings.
 //!
 //! Every controller is built from the parameters of `[controller.model]` (what it believes:
-//! by default the true `[vehicle]`), never from the truth directly.
+//! by default the true `[airframe]`), never from the truth directly.
 //!
 //! Construction is the only place a controller touches the heap (one `Box`); stepping does not.
 //! Random initial values (the RHONN's initial weights) are drawn here, from the run's seed, so

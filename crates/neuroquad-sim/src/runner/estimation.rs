@@ -14,7 +14,7 @@
 //! `[sensors.position]`.
 //!
 //! The `ekf` filter is tuned with the simulated IMU's own numbers (a well-tuned filter: its
-//! densities, random walks and turn-on bias uncertainty), gravity of `[vehicle]`, and starts at
+//! densities, random walks and turn-on bias uncertainty), gravity of `[airframe]`, and starts at
 //! the true initial state with its default initial uncertainty (1 cm, 1 cm/s, 0.01 rad: a
 //! vehicle on a surveyed pad). Each IMU sample propagates it at the sample's instant; each
 //! frame is fused at the first IMU instant at or after its arrival, told its true age

@@ -201,7 +201,7 @@ impl Simulation {
         &self.scenario
     }
 
-    /// The true vehicle's parameters (`[vehicle]`: what the plant flies).
+    /// The true vehicle's parameters (`[airframe]`: what the plant flies).
     pub fn params(&self) -> &Params {
         &self.params
     }
