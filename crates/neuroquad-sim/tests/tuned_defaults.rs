@@ -93,3 +93,36 @@ fn the_vehicle_presets_gains_are_the_records_best_rounded() {
         }
     }
 }
+
+#[test]
+fn every_tuning_spec_names_keys_the_scenario_accepts() {
+    // A renamed key in a spec would make `neuroquad tune` fail at its first evaluation: each
+    // spec's settings and its parameters at their start load on its first training scenario,
+    // and the controller it tunes resolves.
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tunes");
+    let mut n = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+            continue;
+        }
+        let spec = neuroquad_sim::tune::spec::TuneSpec::from_file(&path).unwrap();
+        let mut settings = spec.set.clone();
+        settings.extend(
+            spec.parameters
+                .iter()
+                .map(|p| format!("{}={}", p.key, p.start)),
+        );
+        let train = path.parent().unwrap().join(&spec.train[0]);
+        let sc = load(
+            &ScenarioSource::from_arg(train.to_str().unwrap()),
+            &settings,
+        )
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let sim = neuroquad_sim::Simulation::new(sc).unwrap();
+        sim.controller_spec(Some(&spec.controller))
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        n += 1;
+    }
+    assert_eq!(n, 4);
+}
