@@ -573,12 +573,12 @@ fn render_page(
             o,
             "\n## The on-board filter's share\n\nEach scenario that flies a filter, again with \
              `estimator.kind = \"truth\"` (the IMU and mocap sampled, nothing fused) and with each \
-             filter kind; `filter` = its `plant` minus the `truth` row's, µs per control step, and \
-             per IMU sample:\n"
+             filter kind; `filter` = its CPU time per control step minus the `truth` row's, µs, \
+             and per IMU sample:\n"
         );
         let _ = writeln!(
             o,
-            "| scenario | controller | kind | steps/cpu | plant | filter per step | filter per IMU sample |"
+            "| scenario | controller | kind | steps/cpu | CPU µs per step | filter per step | filter per IMU sample |"
         );
         let _ = writeln!(o, "| --- | --- | --- | --- | --- | --- | --- |");
         for r in with_parts {
@@ -589,7 +589,8 @@ fn render_page(
                 let Some(p) = find(&format!("{}.{kind}", r.scenario), &r.controller) else {
                     continue;
                 };
-                let filter = p.plant_us - truth.plant_us;
+                // From the CPU clock: the wall-clock split of a loaded machine moves with its load.
+                let filter = 1e6 / p.steps_per_cpu_s - 1e6 / truth.steps_per_cpu_s;
                 let per_sample = match imu_samples_per_step(&r.scenario) {
                     Some(n) if kind != "truth" => format!("{:.2}", filter / n),
                     _ => "-".into(),
@@ -600,7 +601,7 @@ fn render_page(
                     r.scenario,
                     r.controller,
                     p.steps_per_cpu_s,
-                    p.plant_us,
+                    1e6 / p.steps_per_cpu_s,
                     if kind == "truth" {
                         "-".into()
                     } else {
