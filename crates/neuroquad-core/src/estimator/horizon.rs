@@ -232,8 +232,8 @@ struct Queued {
 }
 
 /// The error-state EKF on a delayed horizon with an output predictor (module doc). `N` is the
-/// capacity of its rings (closed intervals and queued fixes). Memory: about `N × 0.45 kB`
-/// plus 2 kB, all inline.
+/// capacity of its rings (closed intervals and queued fixes). Memory: about `N × 0.4 kB`
+/// plus 2.5 kB (15 kB for the default 32), all inline.
 #[derive(Clone, Debug)]
 pub struct HorizonEstimator<const N: usize = DEFAULT_CAPACITY> {
     cfg: HorizonConfig,
@@ -636,5 +636,56 @@ impl<const N: usize> HorizonEstimator<N> {
     /// The configuration in use.
     pub fn config(&self) -> &HorizonConfig {
         &self.cfg
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn memory_is_inline_and_linear_in_the_capacity() {
+        // What the struct doc promises: about 0.4 kB per ring entry, no heap.
+        let (big, small) = (
+            core::mem::size_of::<HorizonEstimator<32>>(),
+            core::mem::size_of::<HorizonEstimator<8>>(),
+        );
+        let per = (big - small) as f64 / 24.0;
+        let fixed = small as f64 - 8.0 * per;
+        assert!((350.0..450.0).contains(&per), "{per} bytes per entry");
+        assert!(
+            (2000.0..3000.0).contains(&fixed),
+            "{fixed} bytes besides the rings"
+        );
+    }
+
+    #[test]
+    fn a_bad_timing_is_refused_by_name() {
+        let init = Init::new(State::default());
+        let bad = |cfg: HorizonConfig| <HorizonEstimator>::new(cfg, &init).err();
+        let d = HorizonConfig::default;
+        assert_eq!(
+            bad(HorizonConfig {
+                fusion_period_s: 0.0,
+                ..d()
+            }),
+            Some(EstimatorError::Config(ConfigError::NotPositive(
+                "fusion_period_s"
+            )))
+        );
+        assert_eq!(
+            bad(HorizonConfig {
+                delay_s: f64::NAN,
+                ..d()
+            }),
+            Some(EstimatorError::Config(ConfigError::NotFinite("delay_s")))
+        );
+        assert_eq!(
+            bad(HorizonConfig {
+                delay_s: -0.01,
+                ..d()
+            }),
+            Some(EstimatorError::Config(ConfigError::Negative("delay_s")))
+        );
     }
 }
