@@ -654,3 +654,32 @@ fn the_randomised_vehicle_follows_the_seed_and_flies_its_mass() {
     assert!(heaviest.0 > lightest.0 + 0.1);
     assert!(heaviest.1 < lightest.1, "{heaviest:?} {lightest:?}");
 }
+
+/// The step scores against the episode's own reference window (no re-generation): it equals
+/// `Reference::point(k)` bit for bit at every step, the Rossler path's too, and past the end.
+#[test]
+fn the_episodes_reference_window_is_the_reference_at_every_step() {
+    for name in ["circle_wind", "rossler"] {
+        let mut sc = load(&ScenarioSource::Builtin(name.into()), &[]).unwrap();
+        sc.duration_s = 700.0 * sc.vehicle.ts_s;
+        sc.events.clear();
+        let sim = Simulation::new(sc).unwrap();
+        let mut ctrl = sim.controller(Some("se3")).unwrap();
+        let mut ep = sim.episode();
+        loop {
+            let o = ep.observation();
+            assert_eq!(
+                *o.reference.now(),
+                sim.reference().point(ep.k()),
+                "{name} k={}",
+                ep.k()
+            );
+            if !ep.is_running() {
+                break;
+            }
+            let cmd = ctrl.step(&o.state, &o.reference, &o.applied).unwrap();
+            ep.step_command(&cmd, None).unwrap();
+        }
+        assert_eq!(ep.k(), 700);
+    }
+}

@@ -298,8 +298,9 @@ impl Env {
                 c.advance(reference);
             }
         }
-        let sim = self.episode.simulation();
-        let r = sim.reference().point(self.episode.k());
+        // The reference due at the episode's step, from its own window (equal to
+        // `Reference::point(k)`, without generating the sample again).
+        let r = *self.episode.observation().reference.now();
         if self.episode.status() == Status::Running {
             if let Some(why) = self
                 .task
