@@ -20,6 +20,9 @@
 //! `reset(None)`: N single environments seeded `s + i` and reset without a seed after each
 //! episode step exactly like the batch.
 //!
+//! An episode's random start and vehicle ([`task::Randomization`]) are drawn from the seed it
+//! flies, on a stream of their own: the same seed, the same start, vehicle, wind and noise.
+//!
 //! # Sizes
 //!
 //! Every size that drives an allocation or a loop has a documented maximum, checked before
