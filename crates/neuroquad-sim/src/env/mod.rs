@@ -20,6 +20,9 @@
 //! `reset(None)`: N single environments seeded `s + i` and reset without a seed after each
 //! episode step exactly like the batch.
 //!
+//! An episode's random start and vehicle ([`task::Randomization`]) are drawn from the seed it
+//! flies, on a stream of their own: the same seed, the same start, vehicle, wind and noise.
+//!
 //! # Sizes
 //!
 //! Every size that drives an allocation or a loop has a documented maximum, checked before
@@ -298,8 +301,9 @@ impl Env {
                 c.advance(reference);
             }
         }
-        let sim = self.episode.simulation();
-        let r = sim.reference().point(self.episode.k());
+        // The reference due at the episode's step, from its own window (equal to
+        // `Reference::point(k)`, without generating the sample again).
+        let r = *self.episode.observation().reference.now();
         if self.episode.status() == Status::Running {
             if let Some(why) = self
                 .task
