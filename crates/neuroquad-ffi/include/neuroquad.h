@@ -64,6 +64,11 @@ void nq_panic_handler(void);
 // `ekf_velocity.*` is `"velocity_training.*"`, `ekf_speed.*` is `"speed_terms.*"`,
 // `tilt_max_rad` is `"tilt_max_deg"` (in degrees), `repeat.*` is `"lap_learner.*"`
 // (the book's reference page of the controller options lists every key).
+// Also in 6: `nq_controller_step_measured` passes the period's IMU samples, the latest
+// position fix and the on-board estimator's bias (`NqMeasurements`) to the controller, and
+// `nq_sim_measurements` gives those the simulator's own controller receives, so `indi`'s
+// and `neural-smc-vehicle`'s IMU options fly through the ABI as in the simulator
+// (`nq_controller_step` is the same call with no measurements).
 #define NQ_ABI_VERSION 6
 
 // The most telemetry signals any controller exposes (`nq_controller_signal_count` is at most
@@ -112,6 +117,9 @@ void nq_panic_handler(void);
 
 // The alignment `nq_estimator_align` reports for both lengths on every supported target.
 #define NQ_ESTIMATOR_CONTEXT_ALIGN 8
+
+// How many IMU samples a controller keeps from one call (the newest, when given more).
+#define NQ_MAX_IMU_SAMPLES 64
 
 // What an entry point did. `NQ_STATUS_OK` (0) is success; every other value is a refusal,
 // and a refused call changes nothing (except `nq_*_init`, which invalidates the memory it
@@ -553,6 +561,48 @@ typedef struct NqCommand {
     uint8_t saturated;
 } NqCommand;
 
+// One IMU sample.
+typedef struct NqImuMeasurement {
+    // Sample time, s.
+    double t;
+    // Body rate measured by the gyro, body frame, rad/s.
+    double gyro[3];
+    // Specific force measured by the accelerometer, body frame, m/s^2.
+    double specific_force[3];
+} NqImuMeasurement;
+
+// The latest position fix (mocap, GNSS) the flight computer holds.
+typedef struct NqPositionFix {
+    // Position, world frame (z up), m.
+    double position[3];
+    // 1 when the fix carries an attitude (mocap), else 0.
+    uint8_t has_attitude;
+    // Attitude as a unit quaternion `[w, x, y, z]` (body to world), when `has_attitude`.
+    double attitude[4];
+    // Age of the fix at the control instant (its latency plus the time since it arrived), s.
+    double age_s;
+    // 1 when the fix arrived during the last period, else 0.
+    uint8_t is_new;
+} NqPositionFix;
+
+// The measurements of one control period.
+typedef struct NqMeasurements {
+    // The period's IMU samples, oldest first (may be NULL when `imu_len` is 0).
+    const struct NqImuMeasurement *imu;
+    // How many samples `imu` holds.
+    uint32_t imu_len;
+    // 1 when `fix` holds a position fix, else 0.
+    uint8_t has_fix;
+    // The latest position fix, when `has_fix`.
+    struct NqPositionFix fix;
+    // 1 when `bias_gyro` and `bias_accel` hold the on-board estimator's bias estimate, else 0.
+    uint8_t has_bias;
+    // Gyro bias estimate, body frame, rad/s (subtracted from `gyro` by the controller).
+    double bias_gyro[3];
+    // Accelerometer bias estimate, body frame, m/s^2 (subtracted from `specific_force`).
+    double bias_accel[3];
+} NqMeasurements;
+
 // The description of one telemetry signal. The strings are static and NUL-terminated (never
 // freed, never NULL).
 typedef struct NqSignal {
@@ -939,6 +989,29 @@ NqStatus nq_controller_step(struct NqController *ctx,
                             const struct NqThrusts *applied,
                             struct NqCommand *out);
 
+// [`nq_controller_step`] with what the flight computer measured over the period (`m`, see
+// [`NqMeasurements`]): the IMU samples, the latest position fix and the on-board estimator's
+// IMU bias. `indi` and `neural-smc-vehicle` (with its IMU options) feed back the measured
+// specific force and angular acceleration; the other kinds ignore `m` and return exactly what
+// `nq_controller_step` returns. `m` may be NULL: no measurements, the same as
+// `nq_controller_step`.
+//
+// The measurements are copied onto the stack for the call (the newest `NQ_MAX_IMU_SAMPLES`
+// samples, about 3.7 kB), which a flight task's stack must allow for.
+//
+// Statuses: those of `nq_controller_step`, and for `m`: `NULL_POINTER` (`imu` NULL with
+// samples), `MISALIGNED`, `NON_FINITE_INPUT`, `INVALID_INPUT` (a flag other than 0 or 1,
+// samples out of time order, a negative fix age, an attitude that is not a unit quaternion).
+//
+// # Safety
+// As `nq_controller_step`; `m` NULL or valid, its `imu` NULL or valid for `imu_len` samples.
+NqStatus nq_controller_step_measured(struct NqController *ctx,
+                                     const struct NqMeasurements *m,
+                                     const struct NqState *state,
+                                     const struct NqRefWindow *window,
+                                     const struct NqThrusts *applied,
+                                     struct NqCommand *out);
+
 // The controller's one-step prediction of the state at the next step (made by the last
 // `nq_controller_step`) into `*out`; what the simulator scores as the identification error.
 //
@@ -1199,6 +1272,26 @@ NqStatus nq_sim_observe(struct NqSim *sim, struct NqObservation *out);
 // # Safety
 // `sim` must be NULL or a live handle; `out` NULL or writable.
 NqStatus nq_sim_readings(struct NqSim *sim, struct NqReadings *out);
+#endif
+
+#if defined(NQ_FEATURE_SIM)
+// The measurements the simulator's own controller receives at the next step (the instant of
+// `nq_sim_observe`): the period's IMU samples into `samples` (room for `capacity`; the newest
+// when there are more), and into `*out` the latest position fix, the on-board estimator's bias
+// estimate and `imu`/`imu_len` pointing at `samples`. Passed to
+// `nq_controller_step_measured`, they make `indi` and `neural-smc-vehicle` fly exactly as the
+// simulator flies them. Without sensors (`[estimator] kind` `truth` or `noisy`) there are none:
+// `imu_len` 0, no fix, no bias.
+//
+// Statuses: `NULL_POINTER` (`out`, or `samples` with a `capacity` above 0).
+//
+// # Safety
+// `sim` must be NULL or a live handle; `out` NULL or writable; `samples` NULL or writable
+// for `capacity` samples.
+NqStatus nq_sim_measurements(struct NqSim *sim,
+                             struct NqImuMeasurement *samples,
+                             size_t capacity,
+                             struct NqMeasurements *out);
 #endif
 
 #if defined(NQ_FEATURE_SIM)

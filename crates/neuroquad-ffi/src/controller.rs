@@ -18,13 +18,14 @@
 use crate::config::se3_tuned::validate_se3_tuned;
 use crate::config::{validate_neural, validate_params, validate_se3, Invalid, NqControllerConfig};
 use crate::kind::{self, Family, KindDef};
+use crate::measurements::{self, NqMeasurements};
 use crate::mem::{check_memory, context, invalidate, read_in, write_opt, write_out, Context};
 use crate::status::{guard, run, NqStatus};
 use crate::telemetry::{self, NqSignal};
 use crate::types::{all_finite, NqCommand, NqParams, NqRefWindow, NqState, NqThrusts};
 use core::ffi::{c_char, c_void, CStr};
 use core::mem::{align_of, size_of};
-use neuroquad_core::controller::{ControlError, Controller};
+use neuroquad_core::controller::{ControlError, Controller, Measurements};
 use neuroquad_core::neural::NeuralSmc;
 use neuroquad_core::params::Params;
 use neuroquad_core::se3::{Se3Controller, Se3Gains};
@@ -372,6 +373,57 @@ pub unsafe extern "C" fn nq_controller_step(
             return Err(NqStatus::NonFiniteInput);
         }
         let cmd = c.ctrl.get_mut().step(&x, &r, &a).map_err(refusal)?;
+        write_out(out, NqCommand::new(&c.params, &cmd))
+    })
+}
+
+/// [`nq_controller_step`] with what the flight computer measured over the period (`m`, see
+/// [`NqMeasurements`]): the IMU samples, the latest position fix and the on-board estimator's
+/// IMU bias. `indi` and `neural-smc-vehicle` (with its IMU options) feed back the measured
+/// specific force and angular acceleration; the other kinds ignore `m` and return exactly what
+/// `nq_controller_step` returns. `m` may be NULL: no measurements, the same as
+/// `nq_controller_step`.
+///
+/// The measurements are copied onto the stack for the call (the newest `NQ_MAX_IMU_SAMPLES`
+/// samples, about 3.7 kB), which a flight task's stack must allow for.
+///
+/// Statuses: those of `nq_controller_step`, and for `m`: `NULL_POINTER` (`imu` NULL with
+/// samples), `MISALIGNED`, `NON_FINITE_INPUT`, `INVALID_INPUT` (a flag other than 0 or 1,
+/// samples out of time order, a negative fix age, an attitude that is not a unit quaternion).
+///
+/// # Safety
+/// As `nq_controller_step`; `m` NULL or valid, its `imu` NULL or valid for `imu_len` samples.
+#[no_mangle]
+pub unsafe extern "C" fn nq_controller_step_measured(
+    ctx: *mut NqController,
+    m: *const NqMeasurements,
+    state: *const NqState,
+    window: *const NqRefWindow,
+    applied: *const NqThrusts,
+    out: *mut NqCommand,
+) -> NqStatus {
+    run(|| {
+        let c = context::<ControllerContext>(ctx.cast())?;
+        let x = read_in(state)?.into();
+        let r = read_in(window)?.into();
+        let a: Thrusts = read_in(applied)?.into();
+        if out.is_null() {
+            return Err(NqStatus::NullPointer);
+        }
+        if !all_finite(&a.0) {
+            return Err(NqStatus::NonFiniteInput);
+        }
+        let meas = if m.is_null() {
+            Measurements::EMPTY
+        } else {
+            // SAFETY: the caller's contract for `m` and its samples.
+            unsafe { measurements::to_core(&read_in(m)?)? }
+        };
+        let cmd = c
+            .ctrl
+            .get_mut()
+            .step_measured(&meas, &x, &r, &a)
+            .map_err(refusal)?;
         write_out(out, NqCommand::new(&c.params, &cmd))
     })
 }

@@ -65,6 +65,7 @@ pub mod config;
 pub mod controller;
 pub mod estimator;
 pub mod kind;
+pub mod measurements;
 mod mem;
 #[cfg(feature = "sim")]
 pub mod sim;
@@ -112,6 +113,11 @@ pub use status::NqStatus;
 /// `ekf_velocity.*` is `"velocity_training.*"`, `ekf_speed.*` is `"speed_terms.*"`,
 /// `tilt_max_rad` is `"tilt_max_deg"` (in degrees), `repeat.*` is `"lap_learner.*"`
 /// (the book's reference page of the controller options lists every key).
+/// Also in 6: `nq_controller_step_measured` passes the period's IMU samples, the latest
+/// position fix and the on-board estimator's bias (`NqMeasurements`) to the controller, and
+/// `nq_sim_measurements` gives those the simulator's own controller receives, so `indi`'s
+/// and `neural-smc-vehicle`'s IMU options fly through the ABI as in the simulator
+/// (`nq_controller_step` is the same call with no measurements).
 pub const NQ_ABI_VERSION: u32 = 6;
 
 /// The most telemetry signals any controller exposes (`nq_controller_signal_count` is at most

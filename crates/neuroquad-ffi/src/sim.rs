@@ -22,6 +22,7 @@
 
 use crate::config::{NqControllerConfig, NQ_MAX_DELAY_STEPS, NQ_NEURAL_SMC_MAX_DELAY_STEPS};
 use crate::kind::{self, KindDef};
+use crate::measurements::{self, NqImuMeasurement, NqMeasurements};
 use crate::mem::{copy_text, read_in, write_opt, write_out};
 use crate::status::{guard, run, NqStatus};
 use crate::types::{all_finite, NqCommand, NqParams, NqRefPoint, NqRefWindow, NqState, NqThrusts};
@@ -476,6 +477,45 @@ pub unsafe extern "C" fn nq_sim_observe(sim: *mut NqSim, out: *mut NqObservation
 #[no_mangle]
 pub unsafe extern "C" fn nq_sim_readings(sim: *mut NqSim, out: *mut NqReadings) -> NqStatus {
     run(|| write_out(out, NqReadings::from(handle(sim)?.ep.readings())))
+}
+
+/// The measurements the simulator's own controller receives at the next step (the instant of
+/// `nq_sim_observe`): the period's IMU samples into `samples` (room for `capacity`; the newest
+/// when there are more), and into `*out` the latest position fix, the on-board estimator's bias
+/// estimate and `imu`/`imu_len` pointing at `samples`. Passed to
+/// `nq_controller_step_measured`, they make `indi` and `neural-smc-vehicle` fly exactly as the
+/// simulator flies them. Without sensors (`[estimator] kind` `truth` or `noisy`) there are none:
+/// `imu_len` 0, no fix, no bias.
+///
+/// Statuses: `NULL_POINTER` (`out`, or `samples` with a `capacity` above 0).
+///
+/// # Safety
+/// `sim` must be NULL or a live handle; `out` NULL or writable; `samples` NULL or writable
+/// for `capacity` samples.
+#[no_mangle]
+pub unsafe extern "C" fn nq_sim_measurements(
+    sim: *mut NqSim,
+    samples: *mut NqImuMeasurement,
+    capacity: usize,
+    out: *mut NqMeasurements,
+) -> NqStatus {
+    run(|| {
+        let h = handle(sim)?;
+        if out.is_null() || (samples.is_null() && capacity > 0) {
+            return Err(NqStatus::NullPointer);
+        }
+        let buf: &mut [NqImuMeasurement] = if capacity == 0 {
+            &mut []
+        } else {
+            // SAFETY: non-NULL and writable for `capacity` samples by the caller's contract.
+            unsafe { core::slice::from_raw_parts_mut(samples, capacity) }
+        };
+        let mut m = measurements::from_core(h.ep.measurements(), buf);
+        if capacity == 0 {
+            m.imu = core::ptr::null();
+        }
+        write_out(out, m)
+    })
 }
 
 /// The true rigid-body state now (no sensor noise) into `*out`.

@@ -11,6 +11,7 @@ use core::ffi::c_void;
 use neuroquad_ffi::config::{NqActuatorBelief, NqControllerConfig, NQ_MAX_DELAY_STEPS};
 use neuroquad_ffi::controller::*;
 use neuroquad_ffi::kind::{NqControllerKind, KINDS};
+use neuroquad_ffi::measurements::*;
 use neuroquad_ffi::sim::*;
 use neuroquad_ffi::types::*;
 use neuroquad_ffi::NqStatus;
@@ -137,7 +138,10 @@ enum Flight {
 /// way (the simulator's own controller) and through the ABI (simulator handle, context from
 /// `nq_sim_controller_setup`, then `edit` applied to its configuration). With `strict`, every
 /// command, telemetry vector, transition and reading must agree bit for bit (a difference
-/// fails the test); without, the first differing command is returned.
+/// fails the test); without, the first differing command is returned. With `measured`, both
+/// sides step with the period's measurements (`step_measured`, as the simulator's runner
+/// does, and `nq_sim_measurements` into `nq_controller_step_measured`); without, both step
+/// on the state alone.
 fn fly(
     scenario: &str,
     kind: u32,
@@ -145,6 +149,18 @@ fn fly(
     settings: &[&str],
     edit: fn(&mut NqControllerConfig),
     strict: bool,
+) -> Flight {
+    fly_with(scenario, kind, steps, settings, edit, strict, false)
+}
+
+fn fly_with(
+    scenario: &str,
+    kind: u32,
+    steps: usize,
+    settings: &[&str],
+    edit: fn(&mut NqControllerConfig),
+    strict: bool,
+    measured: bool,
 ) -> Flight {
     let name = KINDS[kind as usize].name_str();
     let base = builtin_ts(scenario);
@@ -176,7 +192,12 @@ fn fly(
     while ep.is_running() {
         let o = ep.observation();
         let readings = NqReadings::from(ep.readings());
-        let cmd = rust.step(&o.state, &o.reference, &o.applied).unwrap();
+        let cmd = if measured {
+            rust.step_measured(ep.measurements(), &o.state, &o.reference, &o.applied)
+        } else {
+            rust.step(&o.state, &o.reference, &o.applied)
+        }
+        .unwrap();
         let tr = ep.step_command(&cmd, rust.predicted_next()).unwrap();
         rust.telemetry(&mut tel_rust);
 
@@ -185,7 +206,34 @@ fn fly(
         let mut rc = NqReadings::default();
         assert_eq!(unsafe { nq_sim_readings(h, &mut rc) }, NqStatus::Ok);
         let mut out = NqCommand::default();
-        let s = unsafe { nq_controller_step(ctx, &oc.state, &oc.reference, &oc.applied, &mut out) };
+        let s = if measured {
+            let mut samples = [NqImuMeasurement::default(); NQ_MAX_IMU_SAMPLES];
+            let mut mc = NqMeasurements {
+                imu: core::ptr::null(),
+                imu_len: 0,
+                has_fix: 0,
+                fix: NqPositionFix::default(),
+                has_bias: 0,
+                bias_gyro: [0.0; 3],
+                bias_accel: [0.0; 3],
+            };
+            assert_eq!(
+                unsafe { nq_sim_measurements(h, samples.as_mut_ptr(), samples.len(), &mut mc) },
+                NqStatus::Ok
+            );
+            unsafe {
+                nq_controller_step_measured(
+                    ctx,
+                    &mc,
+                    &oc.state,
+                    &oc.reference,
+                    &oc.applied,
+                    &mut out,
+                )
+            }
+        } else {
+            unsafe { nq_controller_step(ctx, &oc.state, &oc.reference, &oc.applied, &mut out) }
+        };
         assert_eq!(s, NqStatus::Ok);
         let mut pred = NqState::default();
         let has = unsafe { nq_controller_predicted_next(ctx, &mut pred) } == NqStatus::Ok;
@@ -297,6 +345,146 @@ fn every_kind_flies_the_real_vehicle_like_the_simulators_controller() {
     let kind = NqControllerKind::Se3Tuned as u32;
     let f = fly("circle_wind_real", kind, 750, &slower, keep, true);
     assert_eq!(f, Flight::Same(Status::Completed, 750));
+}
+
+#[test]
+fn with_the_measurements_every_kind_flies_the_real_vehicle_as_the_simulator_does() {
+    // The simulator's runner steps every controller with the period's IMU samples, fix and
+    // bias (`step_measured`); through `nq_sim_measurements` and
+    // `nq_controller_step_measured` the ABI flies the same, bit for bit, for the kinds that
+    // use them (neural-smc-vehicle's IMU disturbance and incremental moments) and the ones
+    // that ignore them.
+    for kind in 0..nq_controller_kind_count() {
+        let f = fly_with("circle_wind_real", kind, 750, &[], keep, true, true);
+        assert!(matches!(f, Flight::Same(_, n) if n > 0), "{f:?}");
+    }
+}
+
+/// The measurements of `scenario` at its `k`-th control instant, through the ABI.
+fn measurements_at(scenario: &str, k: usize) -> (NqMeasurements, Vec<NqImuMeasurement>) {
+    let h = open(scenario, &[]);
+    let hover = [1.0; 4];
+    for _ in 0..k {
+        let mut o = NqObservation::default();
+        assert_eq!(unsafe { nq_sim_observe(h, &mut o) }, NqStatus::Ok);
+        let t = NqThrusts {
+            thrust: hover.map(|_| o.applied.thrust[0]),
+        };
+        assert_eq!(
+            unsafe { nq_sim_step(h, &t, core::ptr::null_mut()) },
+            NqStatus::Ok
+        );
+    }
+    let mut samples = vec![NqImuMeasurement::default(); NQ_MAX_IMU_SAMPLES];
+    let mut m = NqMeasurements {
+        imu: core::ptr::null(),
+        imu_len: 0,
+        has_fix: 0,
+        fix: NqPositionFix::default(),
+        has_bias: 0,
+        bias_gyro: [0.0; 3],
+        bias_accel: [0.0; 3],
+    };
+    assert_eq!(
+        unsafe { nq_sim_measurements(h, samples.as_mut_ptr(), samples.len(), &mut m) },
+        NqStatus::Ok
+    );
+    unsafe { nq_sim_free(h) };
+    samples.truncate(m.imu_len as usize);
+    (m, samples)
+}
+
+#[test]
+fn the_simulators_measurements_are_the_periods_imu_samples_the_fix_and_the_bias() {
+    // circle_wind_real: a 500 Hz IMU at a 50 Hz control rate is ten samples a period, in time
+    // order within the last period; the mocap fix and the EKF's bias estimate are there.
+    let (m, s) = measurements_at("circle_wind_real", 5);
+    assert_eq!(s.len(), 10, "{m:?}");
+    let ts = builtin_ts("circle_wind_real");
+    assert!(s.windows(2).all(|w| (w[1].t - w[0].t - 0.002).abs() < 1e-9), "{s:?}");
+    assert!(s[9].t <= 5.0 * ts + 1e-9 && s[0].t > 4.0 * ts - 1e-9, "{s:?}");
+    // Near hover: the accelerometer reads about +g along b3 (the thrust flown is the initial
+    // `applied`, the model's hover thrust; the noise is the BMI088's).
+    assert!((s[9].specific_force[2] - 9.81).abs() < 1.0, "{:?}", s[9]);
+    assert!(s[9].specific_force[0].abs() < 1.0 && s[9].specific_force[1].abs() < 1.0);
+    assert_eq!((m.has_fix, m.has_bias), (1, 1));
+    assert!(m.fix.age_s >= 0.0 && m.fix.has_attitude == 1, "{:?}", m.fix);
+    // The ideal world has no sensors: nothing measured.
+    let (m, s) = measurements_at("circle_wind", 5);
+    assert!(s.is_empty() && m.has_fix == 0 && m.has_bias == 0, "{m:?}");
+}
+
+#[test]
+fn bad_measurements_are_refused_with_their_status() {
+    let kind = NqControllerKind::NeuralSmcVehicle as u32;
+    let h = open("circle_wind_real", &[]);
+    let (p, c) = setup(h, kind, 1);
+    let mut mem = Box::new(Mem([0; NQ_CONTROLLER_CONTEXT_MAX]));
+    let ctx: *mut NqController = mem.0.as_mut_ptr().cast();
+    assert_eq!(
+        unsafe { nq_controller_init(ctx.cast(), mem.0.len(), kind, &p, &c) },
+        NqStatus::Ok
+    );
+    let mut o = NqObservation::default();
+    assert_eq!(unsafe { nq_sim_observe(h, &mut o) }, NqStatus::Ok);
+    let (good, samples) = measurements_at("circle_wind_real", 5);
+    let step = |m: &NqMeasurements| {
+        let mut out = NqCommand::default();
+        unsafe {
+            nq_controller_step_measured(ctx, m, &o.state, &o.reference, &o.applied, &mut out)
+        }
+    };
+    let mut m = good;
+    m.imu = samples.as_ptr();
+    let mut swapped = samples.clone();
+    swapped.swap(0, 1);
+    let mut nan = samples.clone();
+    nan[3].gyro[1] = f64::NAN;
+    let cases: Vec<(NqMeasurements, NqStatus)> = vec![
+        (NqMeasurements { imu: core::ptr::null(), ..m }, NqStatus::NullPointer),
+        (NqMeasurements { imu: swapped.as_ptr(), ..m }, NqStatus::InvalidInput),
+        (NqMeasurements { imu: nan.as_ptr(), ..m }, NqStatus::NonFiniteInput),
+        (NqMeasurements { has_fix: 2, ..m }, NqStatus::InvalidInput),
+        (
+            NqMeasurements { fix: NqPositionFix { age_s: -0.1, ..m.fix }, ..m },
+            NqStatus::InvalidInput,
+        ),
+        (
+            NqMeasurements { fix: NqPositionFix { attitude: [0.5, 0.0, 0.0, 0.0], ..m.fix }, ..m },
+            NqStatus::InvalidInput,
+        ),
+        (
+            NqMeasurements { bias_accel: [0.0, f64::INFINITY, 0.0], ..m },
+            NqStatus::NonFiniteInput,
+        ),
+    ];
+    for (bad, want) in cases {
+        assert_eq!(step(&bad), want, "{bad:?}");
+    }
+    assert_eq!(step(&m), NqStatus::Ok);
+    // NULL measurements are none: the plain step's command.
+    let mut a = NqCommand::default();
+    let mut b = NqCommand::default();
+    let (p2, c2) = (p, c);
+    let mut mem2 = Box::new(Mem([0; NQ_CONTROLLER_CONTEXT_MAX]));
+    let ctx2: *mut NqController = mem2.0.as_mut_ptr().cast();
+    let mut mem3 = Box::new(Mem([0; NQ_CONTROLLER_CONTEXT_MAX]));
+    let ctx3: *mut NqController = mem3.0.as_mut_ptr().cast();
+    for x in [ctx2, ctx3] {
+        assert_eq!(
+            unsafe { nq_controller_init(x.cast(), NQ_CONTROLLER_CONTEXT_MAX, kind, &p2, &c2) },
+            NqStatus::Ok
+        );
+    }
+    unsafe {
+        assert_eq!(nq_controller_step(ctx2, &o.state, &o.reference, &o.applied, &mut a), NqStatus::Ok);
+        assert_eq!(
+            nq_controller_step_measured(ctx3, core::ptr::null(), &o.state, &o.reference, &o.applied, &mut b),
+            NqStatus::Ok
+        );
+    }
+    assert_eq!(bits(&a.thrusts.thrust), bits(&b.thrusts.thrust));
+    unsafe { nq_sim_free(h) };
 }
 
 #[test]
