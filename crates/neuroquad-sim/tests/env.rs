@@ -661,7 +661,7 @@ fn the_randomised_vehicle_follows_the_seed_and_flies_its_mass() {
 fn the_episodes_reference_window_is_the_reference_at_every_step() {
     for name in ["circle_wind", "rossler"] {
         let mut sc = load(&ScenarioSource::Builtin(name.into()), &[]).unwrap();
-        sc.duration_s = 700.0 * sc.vehicle.ts_s;
+        sc.duration_s = 700.0 * sc.airframe.ts_s;
         sc.events.clear();
         let sim = Simulation::new(sc).unwrap();
         let mut ctrl = sim.controller(Some("se3")).unwrap();
