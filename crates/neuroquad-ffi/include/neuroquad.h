@@ -46,7 +46,11 @@ void nq_panic_handler(void);
 // against the core's declared ranges (`ts` in [1e-4, 1] s, mass at least 1 g, inertia at least
 // 1e-7 kg m^2). A C program migrates by rebuilding against the new header; a configuration it
 // fills from `nq_controller_config_default` and then sets its fields by name needs no change.
-#define NQ_ABI_VERSION 5
+// 6: `NqNeuralSmcConfig` gained `correction_filter_hz` at its end (the low-pass on the tilt
+// law's translational correction; on in `neural-smc-vehicle`'s defaults, 0 is off), and the
+// context grew by its filter state (a context that ABI 5 initialised is refused by its
+// magic). A C program migrates by rebuilding against the new header, as for 5.
+#define NQ_ABI_VERSION 6
 
 // The most telemetry signals any controller exposes (`nq_controller_signal_count` is at most
 // this; checked at compile time).
@@ -491,6 +495,9 @@ typedef struct NqNeuralSmcConfig {
     // Cut-off of the filter on gyro and believed moment of `incremental_moments`, Hz, in
     // (0, 1000].
     double incremental_filter_hz;
+    // Cut-off of the low-pass on the tilt law's translational correction (the velocity-error
+    // feedback less the disturbance), Hz, in [0, 1000]; 0 is off.
+    double correction_filter_hz;
 } NqNeuralSmcConfig;
 
 // Design targets of the SE(3) baseline (`Se3Design`); gains follow by pole placement.

@@ -78,11 +78,12 @@ pub(crate) struct ControllerContext {
 }
 
 impl Context for ControllerContext {
-    // "NQCTRL", layout version 5 (ABI 5: `NqNeuralSmcConfig` gained the IMU options; ABI 4:
+    // "NQCTRL", layout version 6 (ABI 6: `NqNeuralSmcConfig` gained `correction_filter_hz`;
+    // ABI 5: `NqNeuralSmcConfig` gained the IMU options; ABI 4:
     // `NqNeuralSmcConfig` gained `repeat` and
     // `actuator_id`, `NqSe3TunedDesign` `repeat`; ABI 3: the options beyond the paper;
     // version 2: `NqControllerConfig` gained `se3_tuned`).
-    const MAGIC: u64 = 0x4e51_4354_524c_0005;
+    const MAGIC: u64 = 0x4e51_4354_524c_0006;
 }
 
 /// An upper bound of `nq_controller_size()` on every target, for static allocation

@@ -94,7 +94,11 @@ pub use status::NqStatus;
 /// against the core's declared ranges (`ts` in [1e-4, 1] s, mass at least 1 g, inertia at least
 /// 1e-7 kg m^2). A C program migrates by rebuilding against the new header; a configuration it
 /// fills from `nq_controller_config_default` and then sets its fields by name needs no change.
-pub const NQ_ABI_VERSION: u32 = 5;
+/// 6: `NqNeuralSmcConfig` gained `correction_filter_hz` at its end (the low-pass on the tilt
+/// law's translational correction; on in `neural-smc-vehicle`'s defaults, 0 is off), and the
+/// context grew by its filter state (a context that ABI 5 initialised is refused by its
+/// magic). A C program migrates by rebuilding against the new header, as for 5.
+pub const NQ_ABI_VERSION: u32 = 6;
 
 /// The most telemetry signals any controller exposes (`nq_controller_signal_count` is at most
 /// this; checked at compile time).

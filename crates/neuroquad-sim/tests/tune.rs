@@ -135,3 +135,23 @@ fn a_misspelt_key_is_bad_input_not_a_bad_candidate() {
     );
     assert!(std::path::Path::new(TRAIN).is_dir());
 }
+
+#[test]
+fn the_geometric_objective_is_the_geometric_mean_of_the_runs_costs() {
+    let quiet = |_: &neuroquad_sim::tune::Evaluation| {};
+    let mut spec = tiny(3);
+    spec.budget = 1;
+    spec.draws = 2;
+    spec.objective.geometric = true;
+    let r = tune(&spec, &FileLoader, &quiet).unwrap();
+    let runs = &r.start.runs;
+    let logs: f64 = runs.iter().map(|s| s.cost.ln()).sum();
+    let geometric = (logs / runs.len() as f64).exp();
+    let arithmetic = runs.iter().map(|s| s.cost).sum::<f64>() / runs.len() as f64;
+    assert!((r.start.objective - geometric).abs() < 1e-12 * geometric);
+    // The runs differ by more than rounding, so the two means do too.
+    assert!(
+        r.start.objective < arithmetic,
+        "{geometric} vs {arithmetic}"
+    );
+}

@@ -149,6 +149,17 @@ pub struct NeuralSmcConfig {
     pub incremental_moments: bool,
     /// Cut-off of the filter on gyro and believed moment (`incremental_moments`), Hz, > 0.
     pub incremental_filter_hz: f64,
+    /// Beyond the paper (look-ahead tilt law): cut-off, Hz, of a critically damped
+    /// second-order low-pass ([`crate::incremental::LowPass`]) on the translational
+    /// correction, the inertial acceleration the roll/pitch references add to the path's own
+    /// (block C/D's velocity-error feedback less the disturbance, learned or measured). The
+    /// path's acceleration and the speed terms' change along it stay unfiltered. The one-step
+    /// block control passes a tilt reference to the moments with a gain of about
+    /// `(1 − K1) (1 − Λ) J / Ts²` per radian, so step-to-step noise in the correction (the
+    /// position fix and the velocity estimate through `K2` and `k3`, the accelerometer through
+    /// the measured disturbance) reaches the rotors almost unattenuated; filtered, only what
+    /// the attitude loop can follow does. `0` is off (the correction as it is).
+    pub correction_filter_hz: f64,
 }
 
 impl NeuralSmcConfig {
@@ -161,18 +172,19 @@ impl NeuralSmcConfig {
     /// model error, as `se3-tuned` was); `docs/src/design/neural-smc-vehicle.md` has the design and
     /// `docs/src/results/neural-smc-vehicle.md` the measurements.
     ///
-    /// * `delay_compensation`, `lag_compensation` (`lag_inversion_share = 0.985` of the
+    /// * `delay_compensation`, `lag_compensation` (`lag_inversion_share = 0.993` of the
     ///   end-of-period inverse), `train_on_delivered`;
-    /// * reaching laws `Λ = 0.204` (roll, pitch, yaw) and `λ = 0.527` (climb) instead of the
-    ///   one-step reach, `K1 = 0.812`, `K2 = 0.96`, `k3 = 0.897`;
-    /// * the body-rate observer at `L = 0.138`, and the rate neurons' EKF tuned to the gyro's
+    /// * reaching laws `Λ = 0.205` (roll, pitch, yaw) and `λ = 0.551` (climb) instead of the
+    ///   one-step reach, `K1 = 0.795`, `K2 = 0.963`, `k3 = 0.901`;
+    /// * the body-rate observer at `L = 0.132`, and the rate neurons' EKF tuned to the gyro's
     ///   noise (`R = 6e-5 (rad/s)²`: twice the variance of a BMI088's per-step rate noise;
     ///   `Q = R / 1000`, the learned moments settling in about 0.6 s);
     /// * the velocity disturbance measured by the IMU (`imu_disturbance`, its mean from the
-    ///   identifier over 0.756 s), low-passed at `disturbance_tau_s = 0.0762 s`, the velocity
-    ///   neurons' EKF at `Q = 1.07e-3`;
+    ///   identifier over 1.14 s), low-passed at `disturbance_tau_s = 0.0539 s`, the velocity
+    ///   neurons' EKF at `Q = 7.41e-4`;
+    /// * the tilt law's translational correction low-passed at `correction_filter_hz = 6.25`;
     /// * block B's moments an increment on the measured angular acceleration
-    ///   (`incremental_moments`, gyro and believed moment filtered alike at 3.22 Hz);
+    ///   (`incremental_moments`, gyro and believed moment filtered alike at 3.39 Hz);
     /// * the speed terms and the moving-target tilt shaper (fast repeated flight);
     /// * no rate bound (`v_rate_max` infinite): bounding the change of `v1` per step turns the
     ///   one-step sliding mode into a slew-limited loop that diverges; the reaching laws bound
@@ -183,9 +195,9 @@ impl NeuralSmcConfig {
         let d = NeuralSmcConfig::default();
         NeuralSmcConfig {
             gains: BlockGains {
-                k1: [0.812; 3],
-                k2: [0.96; 3],
-                k3: 0.897,
+                k1: [0.795; 3],
+                k2: [0.963; 3],
+                k3: 0.901,
             },
             ekf: EkfConfig {
                 q: 6e-8,
@@ -193,27 +205,28 @@ impl NeuralSmcConfig {
                 ..d.ekf
             },
             ekf_velocity: EkfConfig {
-                q: 1.07e-3,
+                q: 7.41e-4,
                 ..d.ekf_velocity
             },
-            disturbance_tau_s: 0.0762,
+            disturbance_tau_s: 0.0539,
             speed_terms: true,
             shape_moving_target: true,
             delay_compensation: true,
             lag_compensation: true,
-            lag_inversion_share: 0.985,
+            lag_inversion_share: 0.993,
             train_on_delivered: true,
-            reaching_rot: [0.204; 3],
-            reaching_climb: 0.527,
-            rate_observer_gain: 0.138,
+            reaching_rot: [0.205; 3],
+            reaching_climb: 0.551,
+            rate_observer_gain: 0.132,
             actuator_id: ActuatorIdConfig {
                 enabled: true,
                 ..d.actuator_id
             },
             imu_disturbance: true,
-            imu_disturbance_blend_s: 0.756,
+            imu_disturbance_blend_s: 1.14,
             incremental_moments: true,
-            incremental_filter_hz: 3.22,
+            incremental_filter_hz: 3.39,
+            correction_filter_hz: 6.25,
             ..d
         }
     }
@@ -231,6 +244,7 @@ impl NeuralSmcConfig {
             && !self.repeat.is_on()
             && !self.imu_disturbance
             && !self.incremental_moments
+            && self.correction_filter_hz == 0.0
     }
 
     /// The first option that is on without the option it needs, as `(option, needed)` (the
@@ -294,6 +308,7 @@ impl Default for NeuralSmcConfig {
             imu_disturbance_blend_s: 1.0,
             incremental_moments: false,
             incremental_filter_hz: 12.0,
+            correction_filter_hz: 0.0,
         }
     }
 }

@@ -155,9 +155,19 @@ impl NeuralSmc {
                 } else {
                     tilt_for_specific_force
                 };
+                // The specific force each interval asks for. With `correction_filter_hz` the
+                // correction the references add to the path's acceleration (the velocity-error
+                // feedback less the disturbance) is low-passed; the path's own is not.
+                let (sf1, sf2) = if self.config.correction_filter_hz > 0.0 {
+                    let c = fb - dist;
+                    let c = Vector3::from(self.corr_lp.step([c.x, c.y, c.z]));
+                    (a1 + up + (c + dist - dist1), a2 + up + (c + dist - dist2))
+                } else {
+                    (a1 + fb + up - dist1, a2 + fb + up - dist2)
+                };
                 (
-                    solve(&(a1 + fb + up - dist1), psi1, g, tilt_max),
-                    solve(&(a2 + fb + up - dist2), psi2, g, tilt_max),
+                    solve(&sf1, psi1, g, tilt_max),
+                    solve(&sf2, psi2, g, tilt_max),
                 )
             }
         };

@@ -74,7 +74,7 @@
 
 use crate::controller::{check_inputs, Command, ControlError, Controller, Measurements};
 use crate::ekf::DecoupledEkf;
-use crate::incremental::{imu_means, RotationalIncrement};
+use crate::incremental::{imu_means, LowPass, RotationalIncrement};
 use crate::mixer::{allocate, mix};
 use crate::params::Params;
 use crate::reference::{RefPoint, RefWindow};
@@ -166,6 +166,8 @@ pub struct NeuralSmc {
     /// The measured disturbance angular acceleration `α_f − J⁻¹ M_f` of the last step, rad/s²
     /// (`incremental_moments`; `None` without the option or without samples).
     rot_dist: Option<Vector3<f64>>,
+    /// The low-pass on the tilt law's translational correction (`correction_filter_hz`).
+    corr_lp: LowPass<3>,
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -223,6 +225,7 @@ impl NeuralSmc {
             imu_gyro: None,
             rot_inc: RotationalIncrement::new(config.incremental_filter_hz, params.ts),
             rot_dist: None,
+            corr_lp: LowPass::new(config.correction_filter_hz, params.ts),
         }
     }
 

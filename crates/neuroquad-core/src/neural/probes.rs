@@ -244,5 +244,6 @@ impl NeuralSmc {
         visit("imu_disturbance_blend_s", c.imu_disturbance_blend_s);
         visit("incremental_moments", c.incremental_moments as u8 as f64);
         visit("incremental_filter_hz", c.incremental_filter_hz);
+        visit("correction_filter_hz", c.correction_filter_hz);
     }
 }

@@ -188,6 +188,9 @@ pub struct NqNeuralSmcConfig {
     /// Cut-off of the filter on gyro and believed moment of `incremental_moments`, Hz, in
     /// (0, 1000].
     pub incremental_filter_hz: f64,
+    /// Cut-off of the low-pass on the tilt law's translational correction (the velocity-error
+    /// feedback less the disturbance), Hz, in [0, 1000]; 0 is off.
+    pub correction_filter_hz: f64,
 }
 
 impl From<EkfConfig> for NqEkfConfig {
@@ -297,6 +300,7 @@ impl From<NeuralSmcConfig> for NqNeuralSmcConfig {
             imu_disturbance_blend_s,
             incremental_moments,
             incremental_filter_hz,
+            correction_filter_hz,
         } = c;
         NqNeuralSmcConfig {
             structure: match structure {
@@ -340,6 +344,7 @@ impl From<NeuralSmcConfig> for NqNeuralSmcConfig {
             imu_disturbance_blend_s,
             incremental_moments: incremental_moments as u8,
             incremental_filter_hz,
+            correction_filter_hz,
         }
     }
 }
@@ -399,6 +404,7 @@ impl NqNeuralSmcConfig {
             imu_disturbance_blend_s: c.imu_disturbance_blend_s,
             incremental_moments: flag(c.incremental_moments)?,
             incremental_filter_hz: c.incremental_filter_hz,
+            correction_filter_hz: c.correction_filter_hz,
         })
     }
 }
@@ -570,6 +576,9 @@ pub(crate) fn validate_neural(c: &NqNeuralSmcConfig) -> Result<(), Invalid> {
     }
     if !(c.incremental_filter_hz > 0.0 && c.incremental_filter_hz <= 1000.0) {
         return Err(bad(c"config.neural_smc.incremental_filter_hz"));
+    }
+    if !(0.0..=1000.0).contains(&c.correction_filter_hz) {
+        return Err(bad(c"config.neural_smc.correction_filter_hz"));
     }
     // Which option needs which is the core's (`missing_requirement`); the field names both.
     if let Some((option, _)) = c.to_core().and_then(|k| k.missing_requirement()) {

@@ -27,6 +27,8 @@
 //! incremental_moments = false # block B's moments an increment on the measured angular
 //!                             # acceleration (INDI inner loop; needs train_on_delivered)
 //! incremental_filter_hz = 12.0 # ... cut-off of the filter on gyro and believed moment, Hz
+//! correction_filter_hz = 0.0  # low-pass on the tilt law's translational correction, Hz,
+//!                             # [0, 1000] (0: off)
 //! ```
 //!
 //! The lap learner (`neuroquad_core::repetitive`, `[controller.neural_smc.repeat]`, see
@@ -160,6 +162,9 @@ pub struct NeuralSmcTable {
     pub incremental_moments: Option<bool>,
     /// Cut-off of the filter on gyro and believed moment, Hz, in (0, 1000].
     pub incremental_filter_hz: Option<f64>,
+    /// Cut-off of the low-pass on the tilt law's translational correction, Hz, in [0, 1000]
+    /// (0: off).
+    pub correction_filter_hz: Option<f64>,
 }
 
 impl NeuralSmcTable {
@@ -232,6 +237,7 @@ impl NeuralSmcTable {
             incremental_filter_hz: self
                 .incremental_filter_hz
                 .unwrap_or(d.incremental_filter_hz),
+            correction_filter_hz: self.correction_filter_hz.unwrap_or(d.correction_filter_hz),
         }
     }
 
@@ -332,6 +338,9 @@ impl NeuralSmcTable {
         }
         if let Some(v) = self.incremental_filter_hz {
             above("incremental_filter_hz", v, 0.0, 1000.0)?;
+        }
+        if let Some(v) = self.correction_filter_hz {
+            in_range("correction_filter_hz", v, 0.0, 1000.0)?;
         }
         let d = NeuralSmcConfig::default();
         self.ekf.validate(d.ekf).map_err(|e| e.within("ekf"))?;

@@ -7,7 +7,8 @@
 //! * **On what**: the training set ([`training`]): scenario files, each realised `draws` times
 //!   with seeds and random keys (`vary`) drawn from the spec's seed; never a scenario results are
 //!   reported on (refused by name, and the loader reads only files).
-//! * **Objective**: the mean over the training runs of [`spec::Objective`] (position RMSE plus
+//! * **Objective**: the mean (arithmetic, or geometric with `geometric = true`) over the
+//!   training runs of [`spec::Objective`] (position RMSE plus
 //!   weighted peak error, thrust steps and saturation; failures heavily penalised).
 //! * **Search**: Nelder-Mead (argmin's `NelderMead`, default coefficients 1, 2, 0.5, 0.5) from
 //!   the spec's start and a simplex of `simplex_step` along each coordinate, for `budget`
@@ -119,8 +120,16 @@ impl TuneRecord {
 /// Fly every training run with the candidate `values` (one per parameter) and score it.
 pub fn score(spec: &TuneSpec, runs: &[TrainingRun], values: &[f64]) -> (f64, Vec<RunScore>) {
     let scores: Vec<RunScore> = runs.par_iter().map(|run| fly(spec, run, values)).collect();
-    let total: f64 = scores.iter().map(|s| s.cost).sum();
-    (total / runs.len() as f64, scores)
+    let n = runs.len() as f64;
+    let objective = if spec.objective.geometric {
+        // Every cost is positive (an RMSE, or a failure's penalty); the floor only keeps a
+        // perfect run's logarithm finite.
+        let logs: f64 = scores.iter().map(|s| s.cost.max(1e-12).ln()).sum();
+        (logs / n).exp()
+    } else {
+        scores.iter().map(|s| s.cost).sum::<f64>() / n
+    };
+    (objective, scores)
 }
 
 /// One training run under a candidate. Never fails: an invalid candidate (an unstable

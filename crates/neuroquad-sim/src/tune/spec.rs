@@ -11,6 +11,7 @@
 //!
 //! [objective]                           # every weight optional (defaults below)
 //! thrust_step_weight_m_per_n = 0.02
+//! geometric = false                     # true: the geometric mean of the runs' costs
 //!
 //! [[parameters]]
 //! key = "controller.se3_tuned.pos_wn_rad_s"
@@ -68,7 +69,10 @@ fn half() -> f64 {
 /// `max_error_weight pos_max_err_m`, `thrust_step_weight thrust_step_mean_n` and
 /// `saturation_weight saturated_frac`; for a run that did not complete (lost, refused,
 /// invalid) `failure_penalty_m (2 - flown fraction)` instead, so a candidate that survives
-/// longer is still better than one that crashes at once.
+/// longer is still better than one that crashes at once. With `geometric = true` the runs'
+/// costs are averaged geometrically: every run then weighs by its relative change, as the
+/// benchmark suite scores ratios, instead of the runs with the largest errors (an outdoor hold
+/// under GNSS, tens of millimetres) outweighing the lab flights (a few).
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Objective {
@@ -80,6 +84,8 @@ pub struct Objective {
     pub saturation_weight_m: f64,
     /// Cost of a failed run (m), scaled by `2 - flown fraction`.
     pub failure_penalty_m: f64,
+    /// Average the runs' costs geometrically instead of arithmetically.
+    pub geometric: bool,
 }
 
 impl Default for Objective {
@@ -92,6 +98,7 @@ impl Default for Objective {
             thrust_step_weight_m_per_n: 0.02,
             saturation_weight_m: 0.05,
             failure_penalty_m: 1.0,
+            geometric: false,
         }
     }
 }
