@@ -156,6 +156,19 @@ pub struct NeuralSmcConfig {
     pub incremental_moments: bool,
     /// Cut-off of the filter on gyro and believed moment (`incremental_moments`), Hz, > 0.
     pub incremental_filter_hz: f64,
+    /// Beyond the paper (look-ahead tilt law): cut-off, Hz, of a critically damped
+    /// second-order low-pass ([`crate::incremental::LowPass`]) on the translational
+    /// correction, the inertial acceleration the roll/pitch references add to the path's own
+    /// (block C/D's velocity-error feedback less the disturbance, learned or measured). The
+    /// path's acceleration and the speed terms' change along it stay unfiltered. The one-step
+    /// block control passes a tilt reference to the moments with a gain of about
+    /// `(1 − K1) (1 − Λ) J / Ts²` per radian, so step-to-step noise in the correction (the
+    /// position fix and the velocity estimate through `K2` and `k3`, the accelerometer through
+    /// the measured disturbance) reaches the rotors almost unattenuated; filtered, only what
+    /// the attitude loop can follow does. Off, the correction is used as it is.
+    pub correction_filter: bool,
+    /// Cut-off of the [`correction_filter`](Self::correction_filter) low-pass, Hz.
+    pub correction_filter_hz: f64,
 }
 
 impl NeuralSmcConfig {
@@ -168,18 +181,19 @@ impl NeuralSmcConfig {
     /// model error, as `se3-tuned` was); `docs/src/design/neural-smc-vehicle.md` has the design and
     /// `docs/src/results/neural-smc-vehicle.md` the measurements.
     ///
-    /// * `delay_compensation`, `lag_compensation` (`lag_inversion_share = 0.985` of the
+    /// * `delay_compensation`, `lag_compensation` (`lag_inversion_share = 0.993` of the
     ///   end-of-period inverse), `train_on_delivered`;
-    /// * reaching laws `Λ = 0.204` (roll, pitch, yaw) and `λ = 0.527` (climb) instead of the
-    ///   one-step reach, `K1 = 0.812`, `K2 = 0.96`, `k3 = 0.897`;
-    /// * the body-rate observer at `L = 0.138`, and the rate neurons' EKF tuned to the gyro's
+    /// * reaching laws `Λ = 0.205` (roll, pitch, yaw) and `λ = 0.551` (climb) instead of the
+    ///   one-step reach, `K1 = 0.795`, `K2 = 0.963`, `k3 = 0.901`;
+    /// * the body-rate observer at `L = 0.132`, and the rate neurons' EKF tuned to the gyro's
     ///   noise (`R = 6e-5 (rad/s)²`: twice the variance of a BMI088's per-step rate noise;
     ///   `Q = R / 1000`, the learned moments settling in about 0.6 s);
     /// * the velocity disturbance measured by the IMU (`imu_disturbance`, its mean from the
-    ///   identifier over 0.756 s), low-passed at `disturbance_tau_s = 0.0762 s`, the velocity
-    ///   neurons' EKF at `Q = 1.07e-3`;
+    ///   identifier over 1.14 s), low-passed at `disturbance_tau_s = 0.0539 s`, the velocity
+    ///   neurons' EKF at `Q = 7.41e-4`;
+    /// * the tilt law's translational correction low-passed at `correction_filter_hz = 6.25`;
     /// * block B's moments an increment on the measured angular acceleration
-    ///   (`incremental_moments`, gyro and believed moment filtered alike at 3.22 Hz);
+    ///   (`incremental_moments`, gyro and believed moment filtered alike at 3.39 Hz);
     /// * the speed terms and the moving-target tilt shaper (fast repeated flight);
     /// * no rate bound on `v1`: bounding its change per step turns the one-step sliding mode
     ///   into a slew-limited loop that diverges; the reaching laws bound it in effect;
@@ -189,9 +203,9 @@ impl NeuralSmcConfig {
         let d = NeuralSmcConfig::default();
         NeuralSmcConfig {
             gains: BlockGains {
-                k1: [0.812; 3],
-                k2: [0.96; 3],
-                k3: 0.897,
+                k1: [0.795; 3],
+                k2: [0.963; 3],
+                k3: 0.901,
             },
             ekf: EkfConfig {
                 q: 6e-8,
@@ -199,29 +213,31 @@ impl NeuralSmcConfig {
                 ..d.ekf
             },
             ekf_velocity: EkfConfig {
-                q: 1.07e-3,
+                q: 7.41e-4,
                 ..d.ekf_velocity
             },
-            disturbance_tau_s: 0.0762,
+            disturbance_tau_s: 0.0539,
             speed_terms: true,
             shape_moving_target: true,
             delay_compensation: true,
             lag_compensation: true,
-            lag_inversion_share: 0.985,
+            lag_inversion_share: 0.993,
             train_on_delivered: true,
             reaching: true,
-            reaching_rot: [0.204; 3],
-            reaching_climb: 0.527,
+            reaching_rot: [0.205; 3],
+            reaching_climb: 0.551,
             rate_observer: true,
-            rate_observer_gain: 0.138,
+            rate_observer_gain: 0.132,
             actuator_id: ActuatorIdConfig {
                 enabled: true,
                 ..d.actuator_id
             },
             imu_disturbance: true,
-            imu_disturbance_blend_s: 0.756,
+            imu_disturbance_blend_s: 1.14,
             incremental_moments: true,
-            incremental_filter_hz: 3.22,
+            incremental_filter_hz: 3.39,
+            correction_filter: true,
+            correction_filter_hz: 6.25,
             ..d
         }
     }
@@ -237,6 +253,7 @@ impl NeuralSmcConfig {
             && !self.repeat.is_on()
             && !self.imu_disturbance
             && !self.incremental_moments
+            && !self.correction_filter
     }
 
     /// Check every option that is read against its row of [`OPTIONS`] (a feature's keys only
@@ -309,6 +326,8 @@ impl Default for NeuralSmcConfig {
             imu_disturbance_blend_s: 1.0,
             incremental_moments: false,
             incremental_filter_hz: 12.0,
+            correction_filter: false,
+            correction_filter_hz: 6.25,
         }
     }
 }
@@ -339,7 +358,7 @@ macro_rules! training_rows {
 }
 
 /// The core law's options and the features beyond the paper, in reference-page order.
-const OWN: [OptionDef<NeuralSmcConfig>; 47] = {
+const OWN: [OptionDef<NeuralSmcConfig>; 49] = {
     let rate: [OptionDef<NeuralSmcConfig>; 6] = training_rows!("rate_training", "rate", |c| c.ekf);
     let vel: [OptionDef<NeuralSmcConfig>; 6] =
         training_rows!("velocity_training", "velocity", |c| c.ekf_velocity);
@@ -497,6 +516,12 @@ const OWN: [OptionDef<NeuralSmcConfig>; 47] = {
         opt!("incremental_moments.filter_hz", "Hz", Real, Bounds::above(0.0, 1000.0),
             "Cut-off of the filter on gyro and believed moment.",
             |c| c.incremental_filter_hz),
+        opt!("correction_filter.enabled", Flag, needs [],
+            "Low-pass the tilt law's translational correction (velocity-error feedback less the disturbance; the path's own acceleration unfiltered), so measurement noise does not reach the rotors.",
+            |c| c.correction_filter),
+        opt!("correction_filter.hz", "Hz", Real, Bounds::above(0.0, 1000.0),
+            "Cut-off of the second-order correction low-pass.",
+            |c| c.correction_filter_hz),
     ]
 };
 
@@ -504,5 +529,5 @@ const OWN: [OptionDef<NeuralSmcConfig>; 47] = {
 /// `[controller.neural_smc]`, the C ABI's `nq_neural_smc_set`, the reference page and
 /// `summary.json`'s `params` all come from these rows. A new option is a field of
 /// [`NeuralSmcConfig`] (with its default) and its row here.
-pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 52] =
+pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 54] =
     options::concat(&OWN, &lap_learner_options!());
