@@ -1,5 +1,5 @@
 //! The tilt law's translational correction on its way to the rotors (`neural-smc-vehicle`'s
-//! `correction_filter_hz`): the one-step block control passes the roll/pitch references to the
+//! `correction_filter`): the one-step block control passes the roll/pitch references to the
 //! moments with a gain of about `(1 − K1) (1 − Λ) J / Ts²` per radian, so white noise on the
 //! velocity the law receives reaches the rotors almost unattenuated. Low-passing the
 //! correction (not the path's acceleration) works the rotors several times less for a hold at
@@ -22,7 +22,8 @@ const SETTLE: usize = 250;
 
 fn config(filter_hz: f64) -> NeuralSmcConfig {
     NeuralSmcConfig {
-        correction_filter_hz: filter_hz,
+        correction_filter: filter_hz > 0.0,
+        correction_filter_hz: if filter_hz > 0.0 { filter_hz } else { 6.25 },
         // The learned terms start at zero: hover starts in equilibrium.
         initial_weights: [0.0; 9],
         // The actuators believed are the plant's (ideal).
@@ -76,9 +77,9 @@ fn hover_with_velocity_noise(config: NeuralSmcConfig, std: f64) -> (f64, f64) {
 
 #[test]
 fn the_filter_is_off_unless_asked_for() {
-    assert_eq!(NeuralSmcConfig::default().correction_filter_hz, 0.0);
+    assert!(!NeuralSmcConfig::default().correction_filter);
     assert!(!NeuralSmcConfig {
-        correction_filter_hz: 8.0,
+        correction_filter: true,
         ..NeuralSmcConfig::default()
     }
     .is_paper());

@@ -79,7 +79,7 @@ pub(crate) struct ControllerContext {
 }
 
 impl Context for ControllerContext {
-    // "NQCTRL", layout version 6 (ABI 6: `NqNeuralSmcConfig` gained `correction_filter_hz`;
+    // "NQCTRL", layout version 6 (ABI 6: `NqNeuralSmcConfig` holds the options by name;
     // ABI 5: `NqNeuralSmcConfig` gained the IMU options; ABI 4:
     // `NqNeuralSmcConfig` gained `repeat` and
     // `actuator_id`, `NqSe3TunedDesign` `repeat`; ABI 3: the options beyond the paper;
