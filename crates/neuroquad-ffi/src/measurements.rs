@@ -152,6 +152,7 @@ pub(crate) unsafe fn to_core(m: &NqMeasurements) -> Result<Measurements, NqStatu
     Ok(out)
 }
 
+#[cfg(feature = "sim")]
 /// The C form of the core's measurements: the samples into `buf` (the newest `buf.len()` when
 /// there are more), the rest into the returned struct pointing at `buf`.
 pub(crate) fn from_core(m: &Measurements, buf: &mut [NqImuMeasurement]) -> NqMeasurements {

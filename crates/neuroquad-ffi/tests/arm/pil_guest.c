@@ -7,7 +7,8 @@
  *
  *   host  -> guest  "INIT <kind> <sizeof params> <sizeof config> <params hex> <config hex>"
  *   guest -> host   "READY <context bytes>"               (or "ERR <status> <what>")
- *   host  -> guest  "STEP <state hex> <window hex> <applied hex>"
+ *   host  -> guest  "STEP <state hex> <window hex> <applied hex> <n> <n IMU samples hex>
+ *                     <has fix> <fix hex> <has bias> <gyro bias hex> <accel bias hex>"
  *   guest -> host   "CMD <command hex> <has prediction 0/1> <predicted state hex>"
  *   host  -> guest  "END"                                 (the guest exits 0)
  *
@@ -20,10 +21,27 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define MAX_LINE 8192
+#define MAX_LINE 16384
 
 static _Alignas(NQ_CONTROLLER_CONTEXT_ALIGN) unsigned char controller_mem[NQ_CONTROLLER_CONTEXT_MAX];
 static char line[MAX_LINE];
+static NqImuMeasurement samples[NQ_MAX_IMU_SAMPLES];
+
+/* A decimal field after spaces; returns the rest or NULL. */
+static const char *number(const char *p, unsigned *out) {
+    while (*p == ' ') {
+        p++;
+    }
+    if (*p < '0' || *p > '9') {
+        return NULL;
+    }
+    unsigned v = 0;
+    while (*p >= '0' && *p <= '9') {
+        v = v * 10u + (unsigned)(*p++ - '0');
+    }
+    *out = v;
+    return p;
+}
 
 static int hexval(char c) {
     if (c >= '0' && c <= '9') {
@@ -112,9 +130,28 @@ int main(void) {
             fflush(stdout);
             return 1;
         }
+        NqMeasurements m;
+        memset(&m, 0, sizeof m);
+        unsigned n = 0, has_fix = 0, has_bias = 0;
         p = unhex(line + 5, &state, sizeof state);
         p = p ? unhex(p, &window, sizeof window) : NULL;
         p = p ? unhex(p, &applied, sizeof applied) : NULL;
+        p = p ? number(p, &n) : NULL;
+        if (p && n > NQ_MAX_IMU_SAMPLES) {
+            p = NULL;
+        }
+        for (unsigned i = 0; p && i < n; i++) {
+            p = unhex(p, &samples[i], sizeof samples[i]);
+        }
+        p = p ? number(p, &has_fix) : NULL;
+        p = p ? unhex(p, &m.fix, sizeof m.fix) : NULL;
+        p = p ? number(p, &has_bias) : NULL;
+        p = p ? unhex(p, m.bias_gyro, sizeof m.bias_gyro) : NULL;
+        p = p ? unhex(p, m.bias_accel, sizeof m.bias_accel) : NULL;
+        m.imu = samples;
+        m.imu_len = n;
+        m.has_fix = (uint8_t)has_fix;
+        m.has_bias = (uint8_t)has_bias;
         if (!p) {
             printf("ERR 0 the STEP line's hex\n");
             fflush(stdout);
@@ -122,9 +159,9 @@ int main(void) {
         }
         memset(&cmd, 0, sizeof cmd);
         memset(&predicted, 0, sizeof predicted);
-        s = nq_controller_step(ctx, &state, &window, &applied, &cmd);
+        s = nq_controller_step_measured(ctx, &m, &state, &window, &applied, &cmd);
         if (s != NQ_STATUS_OK) {
-            printf("ERR %d nq_controller_step\n", (int)s);
+            printf("ERR %d nq_controller_step_measured\n", (int)s);
             fflush(stdout);
             return 1;
         }

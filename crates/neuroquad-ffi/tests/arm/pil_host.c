@@ -2,7 +2,9 @@
  * pil_host.c: processor in the loop. The simulator runs on the host (nq_sim_*, the staticlib
  * with feature `sim`) and flies a built-in scenario with its controller running inside QEMU's
  * Cortex-M4F (pil_guest.c on the flight staticlib), the two talking over the guest's
- * semihosting stdin/stdout (the protocol is in pil_guest.c). In lock step the host flies the
+ * semihosting stdin/stdout (the protocol is in pil_guest.c). The controller gets what the
+ * simulator's own controller gets: the state, the reference window, the last command and the
+ * period's measurements (IMU samples, position fix, estimator bias; nq_sim_measurements). In lock step the host flies the
  * same controller itself through the ABI, and every command and prediction of the processor
  * must equal the host's bit for bit: the flight on the processor is the host's flight.
  *
@@ -24,11 +26,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#define MAX_LINE 8192
+#define MAX_LINE 16384
 
 static _Alignas(NQ_CONTROLLER_CONTEXT_ALIGN) unsigned char host_mem[NQ_CONTROLLER_CONTEXT_MAX];
 static char line[MAX_LINE];
 static pid_t qemu = -1;
+static NqImuMeasurement samples[NQ_MAX_IMU_SAMPLES];
 
 static void fail(const char *what) {
     fprintf(stderr, "pil: %s\n", what);
@@ -180,17 +183,31 @@ int main(int argc, char **argv) {
         if (obs.status != NQ_SIM_STATUS_RUNNING) {
             break;
         }
+        NqMeasurements m;
+        check(nq_sim_measurements(sim, samples, NQ_MAX_IMU_SAMPLES, &m), "nq_sim_measurements");
         fputs("STEP ", to);
         hex(to, &obs.state, sizeof obs.state);
         fputc(' ', to);
         hex(to, &obs.reference, sizeof obs.reference);
         fputc(' ', to);
         hex(to, &obs.applied, sizeof obs.applied);
+        fprintf(to, " %u", (unsigned)m.imu_len);
+        for (uint32_t i = 0; i < m.imu_len; i++) {
+            fputc(' ', to);
+            hex(to, &m.imu[i], sizeof m.imu[i]);
+        }
+        fprintf(to, " %u ", (unsigned)m.has_fix);
+        hex(to, &m.fix, sizeof m.fix);
+        fprintf(to, " %u ", (unsigned)m.has_bias);
+        hex(to, m.bias_gyro, sizeof m.bias_gyro);
+        fputc(' ', to);
+        hex(to, m.bias_accel, sizeof m.bias_accel);
         fputc('\n', to);
         fflush(to);
 
-        check(nq_controller_step(host, &obs.state, &obs.reference, &obs.applied, &mine),
-              "nq_controller_step (host)");
+        check(nq_controller_step_measured(host, &m, &obs.state, &obs.reference, &obs.applied,
+                                          &mine),
+              "nq_controller_step_measured (host)");
         memset(&my_predicted, 0, sizeof my_predicted);
         int my_has = nq_controller_predicted_next(host, &my_predicted) == NQ_STATUS_OK;
 
