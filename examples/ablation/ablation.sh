@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The ablation of neural-smc-vehicle (docs/src/results/real-vehicle.md): the preset, then each option beyond the paper
+# The ablation of neural-smc-vehicle (docs/src/results/ablation.md): the preset, then each option beyond the paper
 # turned off alone, on rossler_real and circle_wind_real, with `neuroquad compare`. Prints one
 # Markdown table (pos_rmse_m, pos_max_err_m, thrust_step_mean_n per scenario; "lost" for a run
 # that did not complete) and leaves each compare folder under OUT.
@@ -15,6 +15,7 @@ CASES=(
   "actuator_id off|$N.actuator_id.enabled=false"
   "imu_disturbance off (the learned terms)|$N.imu_disturbance.enabled=false"
   "incremental_moments off (the drift's model of the moments)|$N.incremental_moments.enabled=false"
+  "correction_filter off (the translational correction unfiltered)|$N.correction_filter.enabled=false"
   "delay_compensation off|$N.delay_compensation.enabled=false"
   "lag_compensation off|$N.lag_compensation.enabled=false"
   "train_on_delivered off (imu_disturbance and incremental_moments, which need it, off too)|$N.train_on_delivered.enabled=false $N.imu_disturbance.enabled=false $N.incremental_moments.enabled=false"
@@ -23,7 +24,7 @@ CASES=(
   "rate_observer.gain = 1 (the gyro)|$N.rate_observer.gain=1"
   "rate-neuron weight filter q = 6e-6 (R/10)|$N.rate_training.q=6e-6"
   "rate-neuron weight filter q = 10, r = 1 (default)|$N.rate_training.q=10 $N.rate_training.r=1"
-  "k1 = 0.8 (default; preset 0.81)|$N.k1=0.8"
+  "k1 = 0.8 (default; preset 0.795)|$N.k1=0.8"
   "speed_terms off|$N.speed_terms.enabled=false"
   "tilt_shaping.moving_target off|$N.tilt_shaping.moving_target=false"
 )

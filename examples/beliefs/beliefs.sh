@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The belief table of docs/src/results/real-vehicle.md ("Beliefs"): CONTROLLER on
+# The belief table of docs/src/results/beliefs.md: CONTROLLER on
 # rossler_real and circle_wind_real (truth: 0.05 s rotor lag, one period of delay) believing
 # the truth, each error alone (tau 0.03 / 0.07 s, delay 0 / 2) and the four joint corners.
 # One Markdown row per belief: pos_rmse / max error, thrust_step_mean_n per scenario.

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The per-lap table of docs/src/results/real-vehicle.md ("Learning with speed"): circle_fast flown by every controller
+# The per-lap table of docs/src/results/laps.md: circle_fast flown by every controller
 # (the neural family with the scenario's lap learner), then the default and the paper's law
 # without the lap learner, the default without the speed terms too, and se3-tuned carrying the
 # same lap learner.

@@ -66,8 +66,8 @@ void nq_panic_handler(void);
 // (the book's reference page of the controller options lists every key).
 // Also in 6: `nq_controller_step_measured` passes the period's IMU samples, the latest
 // position fix and the on-board estimator's bias (`NqMeasurements`) to the controller, and
-// `nq_sim_measurements` gives those the simulator's own controller receives, so `indi`'s
-// and `neural-smc-vehicle`'s IMU options fly through the ABI as in the simulator
+// `nq_sim_measurements` gives those the simulator's own controller receives, so
+// `neural-smc-vehicle`'s IMU options fly through the ABI as in the simulator
 // (`nq_controller_step` is the same call with no measurements).
 #define NQ_ABI_VERSION 6
 
@@ -412,7 +412,7 @@ typedef struct NqSe3Config {
     uint8_t explicit_gains;
 } NqSe3Config;
 
-// The lap-periodic learner (`RepetitiveConfig`, `NqNeuralSmcConfig::repeat`): the position
+// The lap learner (`RepetitiveConfig`, `NqSe3TunedDesign::repeat`): the position
 // error that repeats every lap, learned as a Fourier series and removed from the reference
 // the law tracks.
 typedef struct NqRepetitiveConfig {
@@ -456,7 +456,7 @@ typedef struct NqSe3TunedDesign {
     // 1: the prediction includes the integrator's force (what the integral action learnt
     // the model lacks: a wrong mass, drag, wind); acts only with `delay_predictor`.
     uint8_t predictor_integral;
-    // The lap learner (off at `period_s = 0`).
+    // The lap learner (runs with `enabled = 1` and `period_s > 0`).
     struct NqRepetitiveConfig repeat;
 } NqSe3TunedDesign;
 
@@ -920,7 +920,7 @@ NqStatus nq_controller_config_default(uint32_t kind, struct NqControllerConfig *
 
 // Check `params` and the section of `config` that `kind` reads: `OK`, `UNKNOWN_KIND`,
 // `INVALID_PARAMS` or `INVALID_CONFIG`, with `*field` (if `field` is not NULL) naming the
-// first bad field as a static C string (`config.neural_smc.gains.k1[2]`), NULL when valid.
+// first bad field as a static C string (`config.neural_smc.k1[2]`), NULL when valid.
 // `nq_controller_init` runs the same checks.
 //
 // # Safety
@@ -991,7 +991,7 @@ NqStatus nq_controller_step(struct NqController *ctx,
 
 // [`nq_controller_step`] with what the flight computer measured over the period (`m`, see
 // [`NqMeasurements`]): the IMU samples, the latest position fix and the on-board estimator's
-// IMU bias. `indi` and `neural-smc-vehicle` (with its IMU options) feed back the measured
+// IMU bias. `neural-smc-vehicle` (with its IMU options) feeds back the measured
 // specific force and angular acceleration; the other kinds ignore `m` and return exactly what
 // `nq_controller_step` returns. `m` may be NULL: no measurements, the same as
 // `nq_controller_step`.
@@ -1279,7 +1279,7 @@ NqStatus nq_sim_readings(struct NqSim *sim, struct NqReadings *out);
 // `nq_sim_observe`): the period's IMU samples into `samples` (room for `capacity`; the newest
 // when there are more), and into `*out` the latest position fix, the on-board estimator's bias
 // estimate and `imu`/`imu_len` pointing at `samples`. Passed to
-// `nq_controller_step_measured`, they make `indi` and `neural-smc-vehicle` fly exactly as the
+// `nq_controller_step_measured`, they make `neural-smc-vehicle` fly exactly as the
 // simulator flies them. Without sensors (`[estimator] kind` `truth` or `noisy`) there are none:
 // `imu_len` 0, no fix, no bias.
 //

@@ -241,7 +241,7 @@ impl NqControllerConfig {
 }
 
 /// A refused value: the status and the C path of the field (`params.mass`,
-/// `config.neural_smc.gains.k1[2]`).
+/// `config.neural_smc.k1[2]`).
 pub(crate) type Invalid = (NqStatus, &'static CStr);
 
 pub(crate) fn bad(field: &'static CStr) -> Invalid {

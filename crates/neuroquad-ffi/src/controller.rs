@@ -228,7 +228,7 @@ pub unsafe extern "C" fn nq_controller_config_default(
 
 /// Check `params` and the section of `config` that `kind` reads: `OK`, `UNKNOWN_KIND`,
 /// `INVALID_PARAMS` or `INVALID_CONFIG`, with `*field` (if `field` is not NULL) naming the
-/// first bad field as a static C string (`config.neural_smc.gains.k1[2]`), NULL when valid.
+/// first bad field as a static C string (`config.neural_smc.k1[2]`), NULL when valid.
 /// `nq_controller_init` runs the same checks.
 ///
 /// # Safety
@@ -380,7 +380,7 @@ pub unsafe extern "C" fn nq_controller_step(
 
 /// [`nq_controller_step`] with what the flight computer measured over the period (`m`, see
 /// [`NqMeasurements`]): the IMU samples, the latest position fix and the on-board estimator's
-/// IMU bias. `indi` and `neural-smc-vehicle` (with its IMU options) feed back the measured
+/// IMU bias. `neural-smc-vehicle` (with its IMU options) feeds back the measured
 /// specific force and angular acceleration; the other kinds ignore `m` and return exactly what
 /// `nq_controller_step` returns. `m` may be NULL: no measurements, the same as
 /// `nq_controller_step`.

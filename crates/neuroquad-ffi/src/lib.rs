@@ -115,8 +115,8 @@ pub use status::NqStatus;
 /// (the book's reference page of the controller options lists every key).
 /// Also in 6: `nq_controller_step_measured` passes the period's IMU samples, the latest
 /// position fix and the on-board estimator's bias (`NqMeasurements`) to the controller, and
-/// `nq_sim_measurements` gives those the simulator's own controller receives, so `indi`'s
-/// and `neural-smc-vehicle`'s IMU options fly through the ABI as in the simulator
+/// `nq_sim_measurements` gives those the simulator's own controller receives, so
+/// `neural-smc-vehicle`'s IMU options fly through the ABI as in the simulator
 /// (`nq_controller_step` is the same call with no measurements).
 pub const NQ_ABI_VERSION: u32 = 6;
 

@@ -1,8 +1,8 @@
 //! What a flight computer measures, for the controllers that use it: the IMU samples of the last
 //! control period, the latest position fix with its age, and the on-board estimator's IMU bias
 //! (the core's `neuroquad_core::measurements::Measurements`). `nq_controller_step_measured`
-//! passes them to the controller (`indi` and `neural-smc-vehicle` feed back the measured specific
-//! force and angular acceleration from them; the others ignore them, bit for bit), and with
+//! passes them to the controller (`neural-smc-vehicle` feeds back the measured specific force
+//! and angular acceleration from them; the other kinds ignore them, bit for bit), and with
 //! feature `sim` `nq_sim_measurements` gives the ones the simulator's controller would receive.
 //!
 //! The samples are the caller's array (`imu`, `imu_len`), oldest first with increasing times;

@@ -483,7 +483,7 @@ pub unsafe extern "C" fn nq_sim_readings(sim: *mut NqSim, out: *mut NqReadings) 
 /// `nq_sim_observe`): the period's IMU samples into `samples` (room for `capacity`; the newest
 /// when there are more), and into `*out` the latest position fix, the on-board estimator's bias
 /// estimate and `imu`/`imu_len` pointing at `samples`. Passed to
-/// `nq_controller_step_measured`, they make `indi` and `neural-smc-vehicle` fly exactly as the
+/// `nq_controller_step_measured`, they make `neural-smc-vehicle` fly exactly as the
 /// simulator flies them. Without sensors (`[estimator] kind` `truth` or `noisy`) there are none:
 /// `imu_len` 0, no fix, no bias.
 ///

@@ -401,8 +401,14 @@ fn the_simulators_measurements_are_the_periods_imu_samples_the_fix_and_the_bias(
     let (m, s) = measurements_at("circle_wind_real", 5);
     assert_eq!(s.len(), 10, "{m:?}");
     let ts = builtin_ts("circle_wind_real");
-    assert!(s.windows(2).all(|w| (w[1].t - w[0].t - 0.002).abs() < 1e-9), "{s:?}");
-    assert!(s[9].t <= 5.0 * ts + 1e-9 && s[0].t > 4.0 * ts - 1e-9, "{s:?}");
+    assert!(
+        s.windows(2).all(|w| (w[1].t - w[0].t - 0.002).abs() < 1e-9),
+        "{s:?}"
+    );
+    assert!(
+        s[9].t <= 5.0 * ts + 1e-9 && s[0].t > 4.0 * ts - 1e-9,
+        "{s:?}"
+    );
     // Near hover: the accelerometer reads about +g along b3 (the thrust flown is the initial
     // `applied`, the model's hover thrust; the noise is the BMI088's).
     assert!((s[9].specific_force[2] - 9.81).abs() < 1.0, "{:?}", s[9]);
@@ -430,9 +436,7 @@ fn bad_measurements_are_refused_with_their_status() {
     let (good, samples) = measurements_at("circle_wind_real", 5);
     let step = |m: &NqMeasurements| {
         let mut out = NqCommand::default();
-        unsafe {
-            nq_controller_step_measured(ctx, m, &o.state, &o.reference, &o.applied, &mut out)
-        }
+        unsafe { nq_controller_step_measured(ctx, m, &o.state, &o.reference, &o.applied, &mut out) }
     };
     let mut m = good;
     m.imu = samples.as_ptr();
@@ -441,20 +445,53 @@ fn bad_measurements_are_refused_with_their_status() {
     let mut nan = samples.clone();
     nan[3].gyro[1] = f64::NAN;
     let cases: Vec<(NqMeasurements, NqStatus)> = vec![
-        (NqMeasurements { imu: core::ptr::null(), ..m }, NqStatus::NullPointer),
-        (NqMeasurements { imu: swapped.as_ptr(), ..m }, NqStatus::InvalidInput),
-        (NqMeasurements { imu: nan.as_ptr(), ..m }, NqStatus::NonFiniteInput),
+        (
+            NqMeasurements {
+                imu: core::ptr::null(),
+                ..m
+            },
+            NqStatus::NullPointer,
+        ),
+        (
+            NqMeasurements {
+                imu: swapped.as_ptr(),
+                ..m
+            },
+            NqStatus::InvalidInput,
+        ),
+        (
+            NqMeasurements {
+                imu: nan.as_ptr(),
+                ..m
+            },
+            NqStatus::NonFiniteInput,
+        ),
         (NqMeasurements { has_fix: 2, ..m }, NqStatus::InvalidInput),
         (
-            NqMeasurements { fix: NqPositionFix { age_s: -0.1, ..m.fix }, ..m },
+            NqMeasurements {
+                fix: NqPositionFix {
+                    age_s: -0.1,
+                    ..m.fix
+                },
+                ..m
+            },
             NqStatus::InvalidInput,
         ),
         (
-            NqMeasurements { fix: NqPositionFix { attitude: [0.5, 0.0, 0.0, 0.0], ..m.fix }, ..m },
+            NqMeasurements {
+                fix: NqPositionFix {
+                    attitude: [0.5, 0.0, 0.0, 0.0],
+                    ..m.fix
+                },
+                ..m
+            },
             NqStatus::InvalidInput,
         ),
         (
-            NqMeasurements { bias_accel: [0.0, f64::INFINITY, 0.0], ..m },
+            NqMeasurements {
+                bias_accel: [0.0, f64::INFINITY, 0.0],
+                ..m
+            },
             NqStatus::NonFiniteInput,
         ),
     ];
@@ -477,9 +514,19 @@ fn bad_measurements_are_refused_with_their_status() {
         );
     }
     unsafe {
-        assert_eq!(nq_controller_step(ctx2, &o.state, &o.reference, &o.applied, &mut a), NqStatus::Ok);
         assert_eq!(
-            nq_controller_step_measured(ctx3, core::ptr::null(), &o.state, &o.reference, &o.applied, &mut b),
+            nq_controller_step(ctx2, &o.state, &o.reference, &o.applied, &mut a),
+            NqStatus::Ok
+        );
+        assert_eq!(
+            nq_controller_step_measured(
+                ctx3,
+                core::ptr::null(),
+                &o.state,
+                &o.reference,
+                &o.applied,
+                &mut b
+            ),
             NqStatus::Ok
         );
     }

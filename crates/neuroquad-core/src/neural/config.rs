@@ -181,7 +181,7 @@ impl NeuralSmcConfig {
     /// model error, as `se3-tuned` was); `docs/src/design/neural-smc-vehicle.md` has the design and
     /// `docs/src/results/neural-smc-vehicle.md` the measurements.
     ///
-    /// * `delay_compensation`, `lag_compensation` (`lag_inversion_share = 0.993` of the
+    /// * `delay_compensation`, `lag_compensation` (`lag_compensation.share = 0.993` of the
     ///   end-of-period inverse), `train_on_delivered`;
     /// * reaching laws `Λ = 0.205` (roll, pitch, yaw) and `λ = 0.551` (climb) instead of the
     ///   one-step reach, `K1 = 0.795`, `K2 = 0.963`, `k3 = 0.901`;
@@ -191,7 +191,7 @@ impl NeuralSmcConfig {
     /// * the velocity disturbance measured by the IMU (`imu_disturbance`, its mean from the
     ///   identifier over 1.14 s), low-passed at `disturbance_tau_s = 0.0539 s`, the velocity
     ///   neurons' EKF at `Q = 7.41e-4`;
-    /// * the tilt law's translational correction low-passed at `correction_filter_hz = 6.25`;
+    /// * the tilt law's translational correction low-passed at `correction_filter.hz = 6.25`;
     /// * block B's moments an increment on the measured angular acceleration
     ///   (`incremental_moments`, gyro and believed moment filtered alike at 3.39 Hz);
     /// * the speed terms and the moving-target tilt shaper (fast repeated flight);

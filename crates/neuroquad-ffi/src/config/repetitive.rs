@@ -1,4 +1,5 @@
-//! The lap learner's section (`repeat` of the `neural_smc` and `se3_tuned` families): the
+//! The lap learner's section of `se3_tuned` (`NqSe3TunedDesign::repeat`; the neural family sets
+//! its lap learner by name, `nq_neural_smc_set(.., "lap_learner.period_s", ..)`): the
 //! core's `RepetitiveConfig` field for field (`neuroquad_core::repetitive`: the error that
 //! repeats every lap of a periodic path, learned as a Fourier series and removed from the
 //! reference the law tracks).
@@ -10,7 +11,7 @@ use neuroquad_core::repetitive::{RepetitiveConfig, MAX_HARMONICS};
 pub const NQ_REPEAT_MAX_HARMONICS: u32 = 4;
 const _: () = assert!(NQ_REPEAT_MAX_HARMONICS as usize == MAX_HARMONICS);
 
-/// The lap-periodic learner (`RepetitiveConfig`, `NqNeuralSmcConfig::repeat`): the position
+/// The lap learner (`RepetitiveConfig`, `NqSe3TunedDesign::repeat`): the position
 /// error that repeats every lap, learned as a Fourier series and removed from the reference
 /// the law tracks.
 #[repr(C)]

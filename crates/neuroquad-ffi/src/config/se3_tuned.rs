@@ -65,7 +65,7 @@ pub struct NqSe3TunedDesign {
     /// 1: the prediction includes the integrator's force (what the integral action learnt
     /// the model lacks: a wrong mass, drag, wind); acts only with `delay_predictor`.
     pub predictor_integral: u8,
-    /// The lap learner (off at `period_s = 0`).
+    /// The lap learner (runs with `enabled = 1` and `period_s > 0`).
     pub repeat: NqRepetitiveConfig,
 }
 

@@ -957,10 +957,18 @@ mod tests {
         assert_eq!(ActionMode::named("torques").unwrap_err().field, "action");
         let c = TaskConfig {
             lookahead: 2,
-            ..TaskConfig::default()
+            ..TaskConfig::raw()
         };
         let names = c.observation_names();
         assert_eq!(names.len(), c.observation_size());
         assert_eq!((names[2].as_str(), names[24].as_str()), ("psi", "ref2_dz"));
+        // The learn preset's observation is in the body frame: every name says so.
+        let c = TaskConfig {
+            lookahead: 2,
+            ..TaskConfig::default()
+        };
+        let names = c.observation_names();
+        assert_eq!(names.len(), c.observation_size());
+        assert_eq!(names.last().map(String::as_str), Some("ref2_dz_b"));
     }
 }
