@@ -94,7 +94,7 @@ pub(crate) unsafe fn to_core(m: &NqMeasurements) -> Result<Measurements, NqStatu
         if m.imu.is_null() {
             return Err(NqStatus::NullPointer);
         }
-        if (m.imu as usize) % core::mem::align_of::<NqImuMeasurement>() != 0 {
+        if !m.imu.is_aligned() {
             return Err(NqStatus::Misaligned);
         }
         // SAFETY: non-NULL, aligned, and valid for `imu_len` samples by the caller's contract.
