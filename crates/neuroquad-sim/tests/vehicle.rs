@@ -96,13 +96,15 @@ fn each_vehicle_option_changes_the_flight_in_its_documented_direction() {
     let observed = step(&circle(&[short]));
     let gyro = step(&circle(&[short, &n("rate_observer.gain=1")]));
     assert!(gyro > 4.0 * observed, "{gyro} vs {observed}");
-    // (Measured without incremental_moments: with it the IMU, not the rate weights, gives the
-    // moments their disturbance part, and the rate neurons' Q changes nothing.)
+    // (Measured without incremental_moments, believing the true delay: with it the IMU, not
+    // the rate weights, gives the moments their disturbance part, and the rate neurons' Q
+    // changes nothing; without it and believing no delay the vehicle is lost either way.
+    // Measured: 1.56x the thrust step.)
     let im_off = n("incremental_moments.enabled=false");
-    let slow_weights = step(&circle(&[short, &im_off]));
-    let fast_weights = step(&circle(&[short, &im_off, &n("rate_training.q=6e-6")]));
+    let slow_weights = step(&circle(&[&im_off]));
+    let fast_weights = step(&circle(&[&im_off, &n("rate_training.q=6e-6")]));
     assert!(
-        fast_weights > 1.2 * slow_weights,
+        fast_weights > 1.4 * slow_weights,
         "{fast_weights} vs {slow_weights}"
     );
     assert_eq!(
