@@ -362,20 +362,40 @@ pub unsafe extern "C" fn nq_controller_step(
     applied: *const NqThrusts,
     out: *mut NqCommand,
 ) -> NqStatus {
-    run(|| {
-        let c = context::<ControllerContext>(ctx.cast())?;
-        let x = read_in(state)?.into();
-        let r = read_in(window)?.into();
-        let a: Thrusts = read_in(applied)?.into();
-        if out.is_null() {
-            return Err(NqStatus::NullPointer);
-        }
-        if !all_finite(&a.0) {
-            return Err(NqStatus::NonFiniteInput);
-        }
-        let cmd = c.ctrl.get_mut().step(&x, &r, &a).map_err(refusal)?;
-        write_out(out, NqCommand::new(&c.params, &cmd))
-    })
+    // SAFETY: the caller's contract.
+    run(|| unsafe { step_with(ctx, None, state, window, applied, out) })
+}
+
+/// The body of `nq_controller_step` (`m` None) and `nq_controller_step_measured`: the same
+/// checks, then the trait's `step` or `step_measured`.
+///
+/// # Safety
+/// As `nq_controller_step`.
+unsafe fn step_with(
+    ctx: *mut NqController,
+    m: Option<&Measurements>,
+    state: *const NqState,
+    window: *const NqRefWindow,
+    applied: *const NqThrusts,
+    out: *mut NqCommand,
+) -> Result<(), NqStatus> {
+    let c = context::<ControllerContext>(ctx.cast())?;
+    let x = read_in(state)?.into();
+    let r = read_in(window)?.into();
+    let a: Thrusts = read_in(applied)?.into();
+    if out.is_null() {
+        return Err(NqStatus::NullPointer);
+    }
+    if !all_finite(&a.0) {
+        return Err(NqStatus::NonFiniteInput);
+    }
+    let ctrl = c.ctrl.get_mut();
+    let cmd = match m {
+        Some(m) => ctrl.step_measured(m, &x, &r, &a),
+        None => ctrl.step(&x, &r, &a),
+    }
+    .map_err(refusal)?;
+    write_out(out, NqCommand::new(&c.params, &cmd))
 }
 
 /// [`nq_controller_step`] with what the flight computer measured over the period (`m`, see
@@ -404,28 +424,14 @@ pub unsafe extern "C" fn nq_controller_step_measured(
     out: *mut NqCommand,
 ) -> NqStatus {
     run(|| {
-        let c = context::<ControllerContext>(ctx.cast())?;
-        let x = read_in(state)?.into();
-        let r = read_in(window)?.into();
-        let a: Thrusts = read_in(applied)?.into();
-        if out.is_null() {
-            return Err(NqStatus::NullPointer);
-        }
-        if !all_finite(&a.0) {
-            return Err(NqStatus::NonFiniteInput);
-        }
         let meas = if m.is_null() {
             Measurements::EMPTY
         } else {
             // SAFETY: the caller's contract for `m` and its samples.
             unsafe { measurements::to_core(&read_in(m)?)? }
         };
-        let cmd = c
-            .ctrl
-            .get_mut()
-            .step_measured(&meas, &x, &r, &a)
-            .map_err(refusal)?;
-        write_out(out, NqCommand::new(&c.params, &cmd))
+        // SAFETY: the caller's contract.
+        unsafe { step_with(ctx, Some(&meas), state, window, applied, out) }
     })
 }
 

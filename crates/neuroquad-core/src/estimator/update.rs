@@ -349,11 +349,7 @@ pub(crate) fn fuse_pose_standard(
     }
     downdate(p, &w);
     reset_jacobian(p, &Vector3::new(dx[ITH], dx[ITH + 1], dx[ITH + 2]));
-    for i in 0..N_ERR {
-        if p[(i, i)] < cfg.variance_floor {
-            p[(i, i)] = cfg.variance_floor;
-        }
-    }
+    floor_variances(p, cfg);
     *x = xn;
     Ok(())
 }
@@ -386,22 +382,7 @@ fn kalman_in(
     if form == Form::Joseph {
         return kalman(x, p, r, h, var, cfg);
     }
-    let ph = times_ht(p, h); // 15 x 3
-    let s = h * ph + Matrix3::from_diagonal(var);
-    let chol = s
-        .cholesky()
-        .ok_or(EstimatorError::Numerical("innovation covariance"))?;
-    let s_inv_r = chol.solve(r);
-    let nis = r.dot(&s_inv_r);
-    if !nis.is_finite() {
-        return Err(EstimatorError::Numerical("innovation"));
-    }
-    if nis > cfg.innovation_gate {
-        return Err(EstimatorError::Gated {
-            nis,
-            gate: cfg.innovation_gate,
-        });
-    }
+    let (ph, chol, s_inv_r, nis) = innovation(p, r, h, var, cfg)?;
     let dx = ph * s_inv_r;
     // W = L⁻¹ (P Hᵀ)ᵀ, so K S Kᵀ = P Hᵀ S⁻¹ H P = Wᵀ W (forward substitution, L 3 x 3).
     let l = chol.l();
@@ -428,11 +409,7 @@ fn kalman_in(
     // From here on nothing can fail: `P` is written in place.
     downdate(p, &w);
     reset_jacobian(p, &Vector3::new(dx[ITH], dx[ITH + 1], dx[ITH + 2]));
-    for i in 0..N_ERR {
-        if p[(i, i)] < cfg.variance_floor {
-            p[(i, i)] = cfg.variance_floor;
-        }
-    }
+    floor_variances(p, cfg);
     *x = xn;
     Ok(nis)
 }
@@ -447,6 +424,41 @@ fn kalman(
     var: &Vector3<f64>,
     cfg: &EstimatorConfig,
 ) -> Result<f64, EstimatorError> {
+    let (ph, chol, _, nis) = innovation(p, r, h, var, cfg)?;
+    // K = P Hᵀ S⁻¹ (S symmetric, so Kᵀ = S⁻¹ H P).
+    let k = chol.solve(&ph.transpose()).transpose();
+    let dx = k * r;
+    let mut pn = joseph(p, &ph, &k, h, var);
+    reset_jacobian(&mut pn, &Vector3::new(dx[ITH], dx[ITH + 1], dx[ITH + 2]));
+    symmetrise(&mut pn);
+    floor_variances(&mut pn, cfg);
+    let xn = x.inject(&dx);
+    if !xn.is_finite() || !all_finite(&pn) {
+        return Err(EstimatorError::Numerical("update result"));
+    }
+    *x = xn;
+    *p = pn;
+    Ok(nis)
+}
+
+/// The innovation of a 3-D update: `P Hᵀ`, the Cholesky factor of `S = H P Hᵀ + R`, `S⁻¹ r`
+/// and the NIS `rᵀ S⁻¹ r`, refused when not finite or beyond the gate. Shared by both forms.
+#[allow(clippy::type_complexity)]
+fn innovation(
+    p: &Cov,
+    r: &Vector3<f64>,
+    h: &SMatrix<f64, 3, N_ERR>,
+    var: &Vector3<f64>,
+    cfg: &EstimatorConfig,
+) -> Result<
+    (
+        SMatrix<f64, N_ERR, 3>,
+        nalgebra::Cholesky<f64, nalgebra::Const<3>>,
+        Vector3<f64>,
+        f64,
+    ),
+    EstimatorError,
+> {
     let ph = times_ht(p, h); // 15 x 3
     let s = h * ph + Matrix3::from_diagonal(var);
     let chol = s
@@ -463,24 +475,16 @@ fn kalman(
             gate: cfg.innovation_gate,
         });
     }
-    // K = P Hᵀ S⁻¹ (S symmetric, so Kᵀ = S⁻¹ H P).
-    let k = chol.solve(&ph.transpose()).transpose();
-    let dx = k * r;
-    let mut pn = joseph(p, &ph, &k, h, var);
-    reset_jacobian(&mut pn, &Vector3::new(dx[ITH], dx[ITH + 1], dx[ITH + 2]));
-    symmetrise(&mut pn);
+    Ok((ph, chol, s_inv_r, nis))
+}
+
+/// Raise every variance of `p` below the configured floor to it.
+fn floor_variances(p: &mut Cov, cfg: &EstimatorConfig) {
     for i in 0..N_ERR {
-        if pn[(i, i)] < cfg.variance_floor {
-            pn[(i, i)] = cfg.variance_floor;
+        if p[(i, i)] < cfg.variance_floor {
+            p[(i, i)] = cfg.variance_floor;
         }
     }
-    let xn = x.inject(&dx);
-    if !xn.is_finite() || !all_finite(&pn) {
-        return Err(EstimatorError::Numerical("update result"));
-    }
-    *x = xn;
-    *p = pn;
-    Ok(nis)
 }
 
 /// `P Hᵀ` (15 x 3) for a 3 x 15 `H` that is mostly zeros (its columns outside one or two
