@@ -657,7 +657,12 @@ proptest! {
     /// Any positive radius and period: constant speed 2 pi R / T after the join, no panics,
     /// everything finite.
     #[test]
-    fn circle_speed_for_any_size(r in 0.01f64..50.0, t in 0.5f64..500.0, join in 0.0f64..10.0) {
+    fn circle_speed_for_any_size(
+        r in 0.01f64..50.0,
+        t in 0.5f64..500.0,
+        // A join is none (0) or at least 1 ms: shorter ones are refused naming `join_s`.
+        join in prop_oneof![Just(0.0), 0.001f64..10.0],
+    ) {
         let c = cfg(
             PathConfig::Circle { radius_m: r, period_s: t, altitude_m: 1.0, center_m: [0.0, 0.0] },
             YawConfig::Ramp { rate_deg_s: 5.0, start_deg: 0.0 },
