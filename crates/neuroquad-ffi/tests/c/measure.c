@@ -1,18 +1,19 @@
 /*
- * measure.c: the numbers of the crate README, measured from C (run by hand, never in tests):
- * context sizes, the per-step time of nq_controller_step replaying the first 2000
- * observations of `rossler` (and, for se3-tuned and neural-smc-vehicle with a lag and delay
- * to compensate, of `circle_wind_real`, se3-tuned's attitude loop at 10 rad/s), as the Rust
- * divan bench
- * `cargo bench -p neuroquad-ffi --bench abi` does, and the stack each entry point uses, by
- * painting the stack below the caller with a pattern and finding the deepest byte overwritten.
+ * measure.c: what the C ABI costs, measured from C, printed as the Markdown tables of the book's
+ * results/c-abi.md and the crate README (never run by tests):
  *
- *   cc -std=c11 -O2 -DNQ_FEATURE_SIM -Icrates/neuroquad-ffi/include \
- *      crates/neuroquad-ffi/tests/c/measure.c target/release/libneuroquad_ffi.a \
- *      -lpthread -ldl -lm -o target/c/measure && taskset -c 1 target/c/measure
+ *   measure sizes   the context sizes and the stack each entry point uses, found by painting the
+ *                   stack below the caller with a pattern and finding the deepest byte
+ *                   overwritten: the same for a given build on any machine (CI checks it)
+ *   measure times   the per-step time of nq_controller_step replaying the first 2000
+ *                   observations of `rossler` (and, for se3-tuned and neural-smc-vehicle with a
+ *                   lag and delay to compensate, of `circle_wind_real`, se3-tuned's attitude
+ *                   loop at 10 rad/s), as the divan bench `cargo bench -p neuroquad-ffi --bench
+ *                   abi` does: the best of 40 replays, one machine's numbers
  *
- * Stack depths are those of this host (x86-64) build; a Thumb-2 build differs (see
- * examples/crazyflie/README.md).
+ * crates/neuroquad-ffi/tests/c/measure.sh builds it against the release staticlib and writes
+ * (--write) or checks (--check, sizes only) the blocks of both pages. Stack depths are those of
+ * the host (x86-64) release build; a Thumb-2 build differs (examples/crazyflie/MEASURED.md).
  */
 #define _POSIX_C_SOURCE 199309L
 #include "neuroquad.h"
@@ -123,9 +124,9 @@ static void time_steps(uint32_t kind, int real) {
             best = per;
         }
     }
-    printf("  %-18s %-17s %7.0f ns per nq_controller_step (best of %d replays of %d steps)\n",
-           nq_controller_kind_name(kind), real ? "circle_wind_real" : "rossler", best * 1e9,
-           REPEAT, STEPS);
+    printf("| `%s` | `%s`%s | %.0f |\n", nq_controller_kind_name(kind),
+           real ? "circle_wind_real" : "rossler", real ? " (lag and delay believed)" : "",
+           best * 1e9);
 }
 
 /* The stack of init and step; `real`: believing circle_wind_real's lag and delay (se3-tuned:
@@ -157,11 +158,11 @@ static void stack_of_controller(uint32_t kind, int real) {
     stack_probe(0);
     check(nq_controller_reset(ctx), "reset");
     size_t reset = stack_probe(1);
-    printf("  %-18s %-17s init %6zu B, step %6zu B, reset %6zu B\n",
-           nq_controller_kind_name(kind), real ? "(lag, delay)" : "", init, step, reset);
+    printf("| `%s` | %s | %zu | %zu | %zu |\n", nq_controller_kind_name(kind),
+           real ? "a lag and a period of delay" : "ideal", init, step, reset);
 }
 
-static void stack_of_estimator(uint32_t history) {
+static void stack_of_estimator(uint32_t history, size_t bound) {
     size_t size = nq_estimator_size(history);
     void *mem = aligned_alloc(8, (size + 7) / 8 * 8);
     NqEstimatorConfig cfg;
@@ -190,31 +191,52 @@ static void stack_of_estimator(uint32_t history) {
     stack_probe(0);
     check(nq_estimator_update_position(e, &m, &rep), "update");
     size_t s_upd = stack_probe(1);
-    printf("  history %2u: context %6zu B; stack: init %6zu B, propagate %5zu B, "
-           "update with a %u-interval replay %5zu B\n",
-           (unsigned)history, size, s_init, s_prop, (unsigned)rep.replayed, s_upd);
+    printf("| %u | %zu (bound %zu) | %zu | %zu | %zu (a %u-interval replay) |\n",
+           (unsigned)history, size, bound, s_init, s_prop, s_upd, (unsigned)rep.replayed);
     free(mem);
 }
 
-int main(void) {
-    printf("contexts: controller %zu B (align %zu), estimator %zu B (16) / %zu B (64)\n",
-           nq_controller_size(), nq_controller_align(), nq_estimator_size(16),
-           nq_estimator_size(64));
-    printf("per-step time through the C ABI:\n");
-    time_steps(NQ_CONTROLLER_KIND_NEURAL_SMC, 0);
-    time_steps(NQ_CONTROLLER_KIND_SE3, 0);
-    time_steps(NQ_CONTROLLER_KIND_SE3_TUNED, 0);
-    time_steps(NQ_CONTROLLER_KIND_NEURAL_SMC_VEHICLE, 0);
-    time_steps(NQ_CONTROLLER_KIND_SE3_TUNED, 1);
-    time_steps(NQ_CONTROLLER_KIND_NEURAL_SMC_VEHICLE, 1);
-    printf("stack used (painted, x86-64):\n");
+static void sizes(void) {
+    /* The stacks step through the observations the flight below records (deterministic). */
+    NqParams p;
+    NqControllerConfig c;
+    record("circle_wind_real", CIRCLE_REAL_SET, 1, NQ_CONTROLLER_KIND_NEURAL_SMC_VEHICLE, &p, &c);
+    printf("The controller context is **%zu B, align %zu** for any kind (the bound "
+           "`NQ_CONTROLLER_CONTEXT_MAX` is %d B).\n\n",
+           nq_controller_size(), nq_controller_align(), NQ_CONTROLLER_CONTEXT_MAX);
+    printf("| controller kind | believed actuators | init stack, B | step stack, B | "
+           "reset stack, B |\n| --- | --- | ---: | ---: | ---: |\n");
     stack_of_controller(NQ_CONTROLLER_KIND_NEURAL_SMC, 0);
     stack_of_controller(NQ_CONTROLLER_KIND_SE3, 0);
     stack_of_controller(NQ_CONTROLLER_KIND_SE3_TUNED, 0);
     stack_of_controller(NQ_CONTROLLER_KIND_SE3_TUNED, 1);
     stack_of_controller(NQ_CONTROLLER_KIND_NEURAL_SMC_VEHICLE, 0);
     stack_of_controller(NQ_CONTROLLER_KIND_NEURAL_SMC_VEHICLE, 1);
-    stack_of_estimator(NQ_ESTIMATOR_HISTORY_SMALL);
-    stack_of_estimator(NQ_ESTIMATOR_HISTORY_DEFAULT);
+    printf("\n| estimator `history` | context, B | init stack, B | propagate stack, B | "
+           "position update stack, B |\n| ---: | ---: | ---: | ---: | ---: |\n");
+    stack_of_estimator(NQ_ESTIMATOR_HISTORY_SMALL, NQ_ESTIMATOR_SMALL_CONTEXT_MAX);
+    stack_of_estimator(NQ_ESTIMATOR_HISTORY_DEFAULT, NQ_ESTIMATOR_DEFAULT_CONTEXT_MAX);
+}
+
+static void times(void) {
+    printf("| controller kind | observations replayed | step from C, ns |\n"
+           "| --- | --- | ---: |\n");
+    time_steps(NQ_CONTROLLER_KIND_NEURAL_SMC, 0);
+    time_steps(NQ_CONTROLLER_KIND_SE3, 0);
+    time_steps(NQ_CONTROLLER_KIND_SE3_TUNED, 0);
+    time_steps(NQ_CONTROLLER_KIND_NEURAL_SMC_VEHICLE, 0);
+    time_steps(NQ_CONTROLLER_KIND_SE3_TUNED, 1);
+    time_steps(NQ_CONTROLLER_KIND_NEURAL_SMC_VEHICLE, 1);
+}
+
+int main(int argc, char **argv) {
+    if (argc == 2 && strcmp(argv[1], "sizes") == 0) {
+        sizes();
+    } else if (argc == 2 && strcmp(argv[1], "times") == 0) {
+        times();
+    } else {
+        fprintf(stderr, "usage: %s sizes|times\n", argc > 0 ? argv[0] : "measure");
+        return 2;
+    }
     return 0;
 }
