@@ -244,3 +244,33 @@ fn a_block_of_a_prose_page_and_a_sweep_table_are_generated_and_checked_in_place(
     let (code, _, _) = report(&d, &["--quick", "--check"]);
     assert_eq!(code, Some(1));
 }
+
+#[test]
+fn only_flies_the_named_experiment_and_an_unknown_name_is_refused_naming_it() {
+    let d = setup("only");
+    std::fs::write(
+        d.join("experiments/other.toml"),
+        SPEC.replace("title = \"Small\"", "title = \"Other\""),
+    )
+    .unwrap();
+    let (code, out, err) = report(&d, &["--only", "other", "--commit", "aaaa"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(out.contains("other.md"), "{out}");
+    assert!(d.join("pages/other.md").exists());
+    assert!(
+        !d.join("pages/small.md").exists(),
+        "small was not asked for"
+    );
+    let readme = std::fs::read_to_string(d.join("README.md")).unwrap();
+    assert!(
+        readme.contains("\nold\n"),
+        "small's README block untouched: {readme}"
+    );
+
+    let (code, _, err) = report(&d, &["--only", "nosuch"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("--only nosuch") && err.contains("small"),
+        "{err}"
+    );
+}

@@ -4,7 +4,9 @@
 //! `OUT/HOST.md` (`<!-- report:NAME -->`); an experiment whose block markers appear in the README
 //! (`<!-- report:NAME -->`) also rewrites that block. `--quick` does only the experiments marked
 //! `quick = true`; `--check` writes nothing and exits 1 when a committed page or block differs
-//! from what the code flies now (the commit stamp aside), naming each file.
+//! from what the code flies now (the commit stamp aside), naming each file. `--only NAME` does
+//! only the named experiments (`neuroquad report --only ablation --out DIR` flies one table into
+//! a folder of one's own).
 
 use crate::error::InputError;
 use anyhow::{Context, Result};
@@ -19,6 +21,9 @@ pub struct ReportArgs {
     /// Only the experiments marked `quick = true` (the ones CI checks).
     #[arg(long)]
     pub quick: bool,
+    /// Only this experiment (the file name without `.toml`; repeatable).
+    #[arg(long = "only", value_name = "NAME")]
+    pub only: Vec<String>,
     /// Write nothing; exit 1 if a page or README block differs from a fresh run.
     #[arg(long)]
     pub check: bool,
@@ -77,10 +82,21 @@ fn experiments(dir: &Path) -> Result<Vec<(String, String)>> {
 pub fn run(args: ReportArgs) -> Result<ExitCode> {
     let specs = experiments(&args.experiments)?;
     let stamp = args.commit.clone().unwrap_or_else(commit);
+    for want in &args.only {
+        if !specs.iter().any(|(name, _)| name == want) {
+            let known: Vec<&str> = specs.iter().map(|(n, _)| n.as_str()).collect();
+            return Err(InputError(format!(
+                "--only {want}: no experiment {}/{want}.toml (known: {})",
+                args.experiments.display(),
+                known.join(", ")
+            ))
+            .into());
+        }
+    }
     let mut chosen = Vec::new();
     for (name, text) in &specs {
         let exp = report::parse(name, text)?;
-        if !args.quick || exp.quick {
+        if (!args.quick || exp.quick) && (args.only.is_empty() || args.only.contains(name)) {
             chosen.push((name, text));
         }
     }
