@@ -18,7 +18,9 @@ comes first. The folder ``--out`` (made new; an existing one is refused) then ho
 wall and CPU seconds, mean return and length of the last 100 episodes), ``curve.png`` if
 matplotlib is installed, ``model.zip`` and ``eval.json``: the deterministic policy flown on 10
 episodes of the same task (seeds 1000-1009), each with whether it completed the 500 steps and
-its position RMSE, beside the built-in controllers on the scenario's first 10 s.
+its position RMSE, beside the built-in controllers on the scenario's first 10 s, and what it ran
+on (versions, CPU, load, date, commit). ``python python/examples/ppo_page.py OUT --page
+docs/src/results/ppo.md`` writes the book's PPO page from that folder.
 """
 
 import argparse
@@ -26,6 +28,8 @@ import csv
 import json
 import os
 import pathlib
+import platform
+import subprocess
 import sys
 import time
 
@@ -167,6 +171,27 @@ def controllers_on_first_10_s():
     return out
 
 
+def machine():
+    """What the run ran on: the CPU's name, the load average at the start."""
+    cpu = None
+    try:
+        with open("/proc/cpuinfo") as f:
+            cpu = next((line.split(":", 1)[1].strip() for line in f
+                        if line.startswith("model name")), None)
+    except OSError:
+        pass
+    load = [round(x, 2) for x in os.getloadavg()] if hasattr(os, "getloadavg") else None
+    return dict(cpu=cpu or platform.processor() or platform.machine(), load_average=load)
+
+
+def commit():
+    try:
+        return subprocess.run(["git", "rev-parse", "--short=12", "HEAD"], capture_output=True,
+                              text=True, check=True).stdout.strip() or None
+    except (OSError, subprocess.CalledProcessError):
+        return None
+
+
 def plot(rows, path):
     try:
         import matplotlib
@@ -197,9 +222,11 @@ def main():
         sys.exit(f"--out: {out} exists; give a new folder (nothing is overwritten)")
     out.mkdir(parents=True)
 
+    import stable_baselines3
     import torch
 
     torch.set_num_threads(TORCH_THREADS)
+    started = dict(machine=machine(), date=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()))
     task = {}
     env = VecMonitor(RustVecEnv(NUM_ENVS, seed=args.seed, scenario=SCENARIO, **task),
                      filename=str(out / "monitor.csv"))
@@ -220,7 +247,12 @@ def main():
         wall_s=round(wall, 1), cpu_s=round(cpu, 1), cores=os.cpu_count(),
         cpu_share=round(cpu / wall, 2), episodes=rows, completed=done,
         pos_rmse_m_mean=float(np.mean(rmse)), pos_rmse_m_max=float(np.max(rmse)),
-        controllers_first_10_s=baselines,
+        controllers_first_10_s=baselines, seed=args.seed, minutes=args.minutes,
+        torch_threads=TORCH_THREADS, max_episode_steps=neuroquad.gym.MAX_EPISODE_STEPS,
+        commit=commit(), **started,
+        versions=dict(python=platform.python_version(), stable_baselines3=stable_baselines3.__version__,
+                      torch=torch.__version__, numpy=np.__version__,
+                      neuroquad=getattr(neuroquad, "__version__", None)),
     )
     (out / "eval.json").write_text(json.dumps(result, indent=2, default=str) + "\n")
     print(f"trained {model.num_timesteps:,} steps in {wall:.0f} s wall, {cpu:.0f} s CPU "
