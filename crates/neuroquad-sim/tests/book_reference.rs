@@ -304,7 +304,8 @@ fn keys_page() -> String {
          is dimensionless; a range `[lo, hi]` includes its ends, `(` or `)` leaves one out, \
          and `each` applies it to every element of an array; `required` has no default. \
          Units, defaults and ranges are declared once (`neuroquad_sim::scenario::KEYS`), and \
-         a test flies each default and each end of each range through the parser. What a run \
+         a test flies every default given as a value and every finite end of every number range \
+         through the parser. What a run \
          flew with is in `summary.json`'s `params`.\n\n",
     );
     s.push_str("| key | unit | default | range |\n| --- | --- | --- | --- |\n");
