@@ -26,6 +26,7 @@
 #define STEPS 2000
 #define REPEAT 40
 #define PAINT (1u << 20)
+#define STACK_STEPS 50
 
 static _Alignas(NQ_CONTROLLER_CONTEXT_ALIGN) unsigned char ctrl_mem[NQ_CONTROLLER_CONTEXT_MAX];
 
@@ -149,7 +150,7 @@ static void stack_of_controller(uint32_t kind, int real) {
     size_t init = stack_probe(1);
     NqController *ctx = (NqController *)ctrl_mem;
     size_t step = 0;
-    for (int k = 0; k < 50; k++) {
+    for (int k = 0; k < STACK_STEPS; k++) {
         stack_probe(0);
         check(nq_controller_step(ctx, &obs[k].x, &obs[k].r, &obs[k].a, &cmd), "step");
         size_t s = stack_probe(1);
@@ -204,6 +205,7 @@ static void sizes(void) {
     printf("The controller context is **%zu B, align %zu** for any kind (the bound "
            "`NQ_CONTROLLER_CONTEXT_MAX` is %d B).\n\n",
            nq_controller_size(), nq_controller_align(), NQ_CONTROLLER_CONTEXT_MAX);
+    printf("A step's stack is the deepest of %d steps of `circle_wind_real`.\n\n", STACK_STEPS);
     printf("| controller kind | believed actuators | init stack, B | step stack, B | "
            "reset stack, B |\n| --- | --- | ---: | ---: | ---: |\n");
     stack_of_controller(NQ_CONTROLLER_KIND_NEURAL_SMC, 0);
@@ -219,6 +221,7 @@ static void sizes(void) {
 }
 
 static void times(void) {
+    printf("The best of %d replays of %d steps through the ABI from C.\n\n", REPEAT, STEPS);
     printf("| controller kind | observations replayed | step from C, ns |\n"
            "| --- | --- | ---: |\n");
     time_steps(NQ_CONTROLLER_KIND_NEURAL_SMC, 0);

@@ -82,7 +82,7 @@ command -v taskset >/dev/null 2>&1 && PIN=(taskset -c 1)
     "$(getconf _NPROCESSORS_ONLN 2>/dev/null || echo '?') logical CPUs, load average" \
     "$(cut -d' ' -f1-3 /proc/loadavg 2>/dev/null || echo '?') at the start), commit" \
     "\`$(git rev-parse --short=12 HEAD 2>/dev/null || echo unknown)\`, release build" \
-    "${PIN[*]:+(\`${PIN[*]}\`)}: the best of 40 replays of 2000 steps through the ABI from C."
+    "${PIN[*]:+(\`${PIN[*]}\`)}."
   echo
   "${PIN[@]}" target/c/measure times
 } > "$OUT/times"
