@@ -28,7 +28,7 @@
 //!
 //! [`ObservationMode::Raw`] (`"raw"`, the `raw` preset), unscaled and unbounded:
 //!
-//! 1. **state** (12): the controller's view of the vehicle, [`Observation::state`] (the measured
+//! 1. **state** (12): the controller's view of the vehicle, [`Observation::state`](crate::runner::Observation::state) (the measured
 //!    state, or the on-board estimate when the scenario has an estimator): `phi, theta, psi,
 //!    p, q, r, x, y, z, u, v, w` in the paper's units, with `psi` wrapped to `(-pi, pi]`;
 //! 2. **tracking errors** (7): `x - x_ref`, `y - y_ref`, `z - z_ref` (m), the inertial velocity
