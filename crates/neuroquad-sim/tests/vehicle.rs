@@ -99,12 +99,12 @@ fn each_vehicle_option_changes_the_flight_in_its_documented_direction() {
     // (Measured without incremental_moments, believing the true delay: with it the IMU, not
     // the rate weights, gives the moments their disturbance part, and the rate neurons' Q
     // changes nothing; without it and believing no delay the vehicle is lost either way.
-    // Measured: 1.56x the thrust step.)
+    // Measured: 1.40x the thrust step.)
     let im_off = n("incremental_moments.enabled=false");
     let slow_weights = step(&circle(&[&im_off]));
     let fast_weights = step(&circle(&[&im_off, &n("rate_training.q=6e-6")]));
     assert!(
-        fast_weights > 1.4 * slow_weights,
+        fast_weights > 1.3 * slow_weights,
         "{fast_weights} vs {slow_weights}"
     );
     assert_eq!(
@@ -249,13 +249,13 @@ fn actuator_identification_flies_the_wrong_belief_corners() {
     let truth_off = circle(&[off]);
     assert_eq!(truth.pos_rmse_m, truth_off.pos_rmse_m);
     assert_eq!(step(&truth), step(&truth_off));
-    // Believing the lag 40 % short and no delay: two periods of phase short. With the
-    // measured moments (incremental_moments) the vehicle flies even without identification
-    // (8.7 mm, 0.036 N per step); with it the belief moves to (0.051 s, 1) within a second and
-    // the flight is close to the true belief's (measured 10.1 mm vs 10.0 mm; 0.044 N vs
-    // 0.042 N per step).
+    // Believing the lag 40 % short and no delay: two periods of phase short. Without
+    // identification the preset's stiff translational loop (`K2 = 0.952`, `K1 = 0.75`) loses
+    // the vehicle after 9.4 s; with it the belief moves to (0.051 s, 1) within a second and
+    // the flight is close to the true belief's (measured 9.6 mm vs 9.5 mm; 0.033 N vs
+    // 0.032 N per step).
     let [tau, d] = model(0.03, 0);
-    assert!(circle(&[&tau, &d, off]).completed);
+    assert!(!circle(&[&tau, &d, off]).completed);
     let on = circle(&[&tau, &d]);
     assert!(
         on.pos_rmse_m < 1.2 * truth.pos_rmse_m && step(&on) < 1.1 * step(&truth),

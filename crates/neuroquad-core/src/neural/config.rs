@@ -169,6 +169,16 @@ pub struct NeuralSmcConfig {
     pub correction_filter: bool,
     /// Cut-off of the [`correction_filter`](Self::correction_filter) low-pass, Hz.
     pub correction_filter_hz: f64,
+    /// Beyond the paper: block C's position feedback acts on the position error saturated in
+    /// norm to [`position_error_limit_m`](Self::position_error_limit_m) (the path's own
+    /// velocity, `(p_r,k+1 − p_r,k) / Ts`, is kept): the velocity reference then asks for at
+    /// most `(1 − K2) L / Ts` towards the path. Without it a large error (a setpoint step, a
+    /// gust that blows the vehicle off) asks for a speed the tilt cone cannot brake from in
+    /// time and a stiff `K2` overshoots by more each swing; with it `K2` can be tuned for
+    /// the small errors it mostly acts on. Off, the error is used as it is.
+    pub position_error_limit: bool,
+    /// The saturation of [`position_error_limit`](Self::position_error_limit), m, > 0.
+    pub position_error_limit_m: f64,
 }
 
 impl NeuralSmcConfig {
@@ -181,19 +191,20 @@ impl NeuralSmcConfig {
     /// model error, as `se3-tuned` was); `docs/src/design/neural-smc-vehicle.md` has the design and
     /// `docs/src/results/neural-smc-vehicle.md` the measurements.
     ///
-    /// * `delay_compensation`, `lag_compensation` (`lag_compensation.share = 0.993` of the
+    /// * `delay_compensation`, `lag_compensation` (`lag_compensation.share = 0.996` of the
     ///   end-of-period inverse), `train_on_delivered`;
-    /// * reaching laws `Λ = 0.205` (roll, pitch, yaw) and `λ = 0.551` (climb) instead of the
-    ///   one-step reach, `K1 = 0.795`, `K2 = 0.963`, `k3 = 0.901`;
-    /// * the body-rate observer at `L = 0.132`, and the rate neurons' EKF tuned to the gyro's
+    /// * reaching laws `Λ = 0.211` (roll, pitch, yaw) and `λ = 0.545` (climb) instead of the
+    ///   one-step reach, `K1 = 0.75`, `K2 = 0.952`, `k3 = 0.905`;
+    /// * the body-rate observer at `L = 0.122`, and the rate neurons' EKF tuned to the gyro's
     ///   noise (`R = 6e-5 (rad/s)²`: twice the variance of a BMI088's per-step rate noise;
     ///   `Q = R / 1000`, the learned moments settling in about 0.6 s);
     /// * the velocity disturbance measured by the IMU (`imu_disturbance`, its mean from the
-    ///   identifier over 1.14 s), low-passed at `disturbance_tau_s = 0.0539 s`, the velocity
-    ///   neurons' EKF at `Q = 7.41e-4`;
-    /// * the tilt law's translational correction low-passed at `correction_filter.hz = 6.25`;
+    ///   identifier over 1.27 s), low-passed at `disturbance_tau_s = 0.0351 s`, the velocity
+    ///   neurons' EKF at `Q = 6.36e-4`;
+    /// * the tilt law's translational correction low-passed at `correction_filter.hz = 5.87`;
+    /// * block C's position feedback on the error saturated at `position_error_limit.m = 0.302`;
     /// * block B's moments an increment on the measured angular acceleration
-    ///   (`incremental_moments`, gyro and believed moment filtered alike at 3.39 Hz);
+    ///   (`incremental_moments`, gyro and believed moment filtered alike at 2.91 Hz);
     /// * the speed terms and the moving-target tilt shaper (fast repeated flight);
     /// * no rate bound on `v1`: bounding its change per step turns the one-step sliding mode
     ///   into a slew-limited loop that diverges; the reaching laws bound it in effect;
@@ -203,9 +214,9 @@ impl NeuralSmcConfig {
         let d = NeuralSmcConfig::default();
         NeuralSmcConfig {
             gains: BlockGains {
-                k1: [0.795; 3],
-                k2: [0.963; 3],
-                k3: 0.901,
+                k1: [0.75; 3],
+                k2: [0.952; 3],
+                k3: 0.905,
             },
             ekf: EkfConfig {
                 q: 6e-8,
@@ -213,31 +224,33 @@ impl NeuralSmcConfig {
                 ..d.ekf
             },
             ekf_velocity: EkfConfig {
-                q: 7.41e-4,
+                q: 6.36e-4,
                 ..d.ekf_velocity
             },
-            disturbance_tau_s: 0.0539,
+            disturbance_tau_s: 0.0351,
             speed_terms: true,
             shape_moving_target: true,
             delay_compensation: true,
             lag_compensation: true,
-            lag_inversion_share: 0.993,
+            lag_inversion_share: 0.996,
             train_on_delivered: true,
             reaching: true,
-            reaching_rot: [0.205; 3],
-            reaching_climb: 0.551,
+            reaching_rot: [0.211; 3],
+            reaching_climb: 0.545,
             rate_observer: true,
-            rate_observer_gain: 0.132,
+            rate_observer_gain: 0.122,
             actuator_id: ActuatorIdConfig {
                 enabled: true,
                 ..d.actuator_id
             },
             imu_disturbance: true,
-            imu_disturbance_blend_s: 1.14,
+            imu_disturbance_blend_s: 1.27,
             incremental_moments: true,
-            incremental_filter_hz: 3.39,
+            incremental_filter_hz: 2.91,
             correction_filter: true,
-            correction_filter_hz: 6.25,
+            correction_filter_hz: 5.87,
+            position_error_limit: true,
+            position_error_limit_m: 0.302,
             ..d
         }
     }
@@ -254,6 +267,7 @@ impl NeuralSmcConfig {
             && !self.imu_disturbance
             && !self.incremental_moments
             && !self.correction_filter
+            && !self.position_error_limit
     }
 
     /// Check every option that is read against its row of [`OPTIONS`] (a feature's keys only
@@ -328,6 +342,8 @@ impl Default for NeuralSmcConfig {
             incremental_filter_hz: 12.0,
             correction_filter: false,
             correction_filter_hz: 6.25,
+            position_error_limit: false,
+            position_error_limit_m: 0.2,
         }
     }
 }
@@ -358,7 +374,7 @@ macro_rules! training_rows {
 }
 
 /// The core law's options and the features beyond the paper, in reference-page order.
-const OWN: [OptionDef<NeuralSmcConfig>; 49] = {
+const OWN: [OptionDef<NeuralSmcConfig>; 51] = {
     let rate: [OptionDef<NeuralSmcConfig>; 6] = training_rows!("rate_training", "rate", |c| c.ekf);
     let vel: [OptionDef<NeuralSmcConfig>; 6] =
         training_rows!("velocity_training", "velocity", |c| c.ekf_velocity);
@@ -522,6 +538,12 @@ const OWN: [OptionDef<NeuralSmcConfig>; 49] = {
         opt!("correction_filter.hz", "Hz", Real, Bounds::above(0.0, 1000.0),
             "Cut-off of the second-order correction low-pass.",
             |c| c.correction_filter_hz),
+        opt!("position_error_limit.enabled", Flag, needs [],
+            "Block C's position feedback acts on the position error saturated in norm (the path's own velocity kept), so a large error asks for a speed the tilt cone can brake from.",
+            |c| c.position_error_limit),
+        opt!("position_error_limit.m", "m", Real, Bounds::above(0.0, 1000.0),
+            "The norm the position error is saturated to.",
+            |c| c.position_error_limit_m),
     ]
 };
 
@@ -529,5 +551,5 @@ const OWN: [OptionDef<NeuralSmcConfig>; 49] = {
 /// `[controller.neural_smc]`, the C ABI's `nq_neural_smc_set`, the reference page and
 /// `summary.json`'s `params` all come from these rows. A new option is a field of
 /// [`NeuralSmcConfig`] (with its default) and its row here.
-pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 54] =
+pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 56] =
     options::concat(&OWN, &lap_learner_options!());

@@ -92,14 +92,26 @@ impl NeuralSmc {
         } else {
             (Vector3::zeros(), Vector3::zeros())
         };
+        // With `position_error_limit` the feedback acts on the error saturated in norm:
+        // `−f3 + K2 z3 = (p_r,k+1 − p_r,k) − (1 − K2) z3`, so only `z3` is replaced and the
+        // path's own velocity stays.
+        let limit = |z: Vector3<f64>, f: Vector3<f64>| {
+            let n = z.norm();
+            let l = self.config.position_error_limit_m;
+            if self.config.position_error_limit && n > l && n.is_finite() {
+                let zs = z * (l / n);
+                (zs, f - z + zs)
+            } else {
+                (z, f)
+            }
+        };
         let z3 = x.position() - r0.pos;
-        let f3 = x.position() - r1.pos;
-        let vr_now = (-f3 + k2.component_mul(&z3)) / ts - acc0 * (0.5 * ts);
-        let x4r = translational_pseudo_control(ts, &rot, &f3, &z3, &gains.k2)
+        let (z3c, f3c) = limit(z3, x.position() - r1.pos);
+        let vr_now = (-f3c + k2.component_mul(&z3c)) / ts - acc0 * (0.5 * ts);
+        let x4r = translational_pseudo_control(ts, &rot, &f3c, &z3c, &gains.k2)
             - rot.transpose() * acc0 * (0.5 * ts);
         let z4 = x.velocity_body() - x4r;
-        let z3_next = pos_next - r1.pos;
-        let f3_next = pos_next - r2.pos;
+        let (z3_next, f3_next) = limit(pos_next - r1.pos, pos_next - r2.pos);
         let vr_next = (-f3_next + k2.component_mul(&z3_next)) / ts - acc1 * (0.5 * ts);
 
         // 3. Red boxes: roll/pitch references for k+1 and k+2.

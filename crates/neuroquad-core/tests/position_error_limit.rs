@@ -1,0 +1,87 @@
+//! Block C's position feedback on a large error (`neural-smc-vehicle`'s
+//! `position_error_limit`): the velocity reference asks for `(1 − K2) z3 / Ts` towards the
+//! path, so a setpoint step asks for a speed proportional to the step, which the tilt cone
+//! (45°, at most g of horizontal acceleration) cannot brake from in time once `K2` is stiff.
+//! With the error saturated in norm to `L` the request is at most `(1 − K2) L / Ts`: the
+//! vehicle approaches at that speed and stops without the overshoot; off, the law is unchanged.
+
+use nalgebra::Vector3;
+use neuroquad_core::controller::Controller;
+use neuroquad_core::mixer::mix;
+use neuroquad_core::model::{euler_step, rotation_body_to_inertial};
+use neuroquad_core::neural::{ActuatorIdConfig, NeuralSmc, NeuralSmcConfig};
+use neuroquad_core::params::QBALL_X4;
+use neuroquad_core::reference::{RefPoint, RefWindow};
+use neuroquad_core::state::{State, Thrusts};
+
+const STEPS: usize = 600;
+const K2: f64 = 0.93;
+const LIMIT_M: f64 = 0.1;
+
+fn config(limit: bool) -> NeuralSmcConfig {
+    let v = NeuralSmcConfig::vehicle();
+    NeuralSmcConfig {
+        position_error_limit: limit,
+        position_error_limit_m: LIMIT_M,
+        gains: neuroquad_core::block::BlockGains {
+            k2: [K2; 3],
+            ..v.gains
+        },
+        initial_weights: [0.0; 9],
+        // The actuators believed are the plant's (ideal).
+        actuator_id: ActuatorIdConfig {
+            enabled: false,
+            ..v.actuator_id
+        },
+        ..v
+    }
+}
+
+/// A 1 m horizontal setpoint step from hover on ideal actuators with the true state. Returns
+/// the largest horizontal speed (m/s), the overshoot past the setpoint along the step (m) and
+/// the error at the end, 12 s after the step (m).
+fn step_response(config: NeuralSmcConfig) -> (f64, f64, f64) {
+    let p = QBALL_X4;
+    let mut c = NeuralSmc::new(p, config);
+    let hold = Vector3::new(0.0, 0.0, 1.0);
+    let r = RefWindow::constant(RefPoint::hold(hold, 0.0));
+    let mut x = State::at_rest(Vector3::new(-1.0, 0.0, 1.0), 0.0);
+    let mut u = Thrusts::uniform(p.hover_thrust_per_rotor());
+    let (mut speed, mut over) = (0.0f64, 0.0f64);
+    for k in 0..STEPS {
+        let cmd = c
+            .step(&x, &r, &u)
+            .map_err(|e| format!("step {k}: {e}"))
+            .unwrap();
+        u = cmd.thrusts;
+        x = euler_step(&p, &x, &mix(&p, &u));
+        let v = rotation_body_to_inertial(x.phi, x.theta, x.psi) * x.velocity_body();
+        speed = speed.max(v.xy().norm());
+        over = over.max(x.x - hold.x);
+    }
+    (speed, over, (x.position() - hold).norm())
+}
+
+#[test]
+fn the_limit_is_off_unless_asked_for() {
+    assert!(!NeuralSmcConfig::default().position_error_limit);
+}
+
+#[test]
+fn a_saturated_error_asks_for_a_bounded_speed_and_stops_without_overshoot() {
+    let (speed_on, over_on, end_on) = step_response(config(true));
+    let (speed_off, over_off, _) = step_response(config(false));
+    eprintln!("on: speed {speed_on:.3} m/s overshoot {over_on:.4} m end {end_on:.2e} m");
+    eprintln!("off: speed {speed_off:.3} m/s overshoot {over_off:.4} m");
+    let bound = (1.0 - K2) * LIMIT_M / QBALL_X4.ts;
+    assert!(
+        speed_on < 1.25 * bound,
+        "{speed_on} m/s against {bound} m/s"
+    );
+    assert!(speed_off > 2.0 * bound, "{speed_off} m/s");
+    assert!(
+        over_on < 0.05 * over_off,
+        "{over_on} m against {over_off} m"
+    );
+    assert!(end_on < 3e-3, "{end_on} m");
+}
