@@ -40,6 +40,15 @@ pub fn wrap_pi(a: f64) -> f64 {
     w - core::f64::consts::PI
 }
 
+/// True when every value is finite, tested without a branch per value: `v − v` is 0 for a
+/// finite `v` and NaN for an infinite or NaN one, so the sum is 0 exactly when all are finite
+/// (the hot loops check whole states every sub-step; a short-circuiting search costs a compare
+/// and a branch per component).
+#[inline]
+pub fn all_finite(v: &[f64]) -> bool {
+    v.iter().fold(0.0, |s, x| s + (x - x)) == 0.0
+}
+
 /// Logistic sigmoid `S(s) = 1 / (1 + exp(-beta s))`, the high-order term of the RHONN.
 #[inline]
 pub fn logistic(s: f64, beta: f64) -> f64 {
@@ -59,6 +68,30 @@ mod tests {
         }
         assert!((wrap_pi(PI) - PI).abs() < 1e-12);
         assert!((wrap_pi(-PI) - PI).abs() < 1e-12);
+    }
+
+    #[test]
+    fn all_finite_finds_a_non_finite_value_anywhere() {
+        // The largest magnitudes too: their differences are 0 where a plain sum would overflow.
+        let mut v = [
+            1.0,
+            -0.0,
+            f64::MAX,
+            -f64::MAX,
+            f64::MIN_POSITIVE,
+            5e-324,
+            3.0,
+        ];
+        assert!(all_finite(&v));
+        assert!(all_finite(&[]));
+        for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+            for i in 0..v.len() {
+                let keep = v[i];
+                v[i] = bad;
+                assert!(!all_finite(&v), "{bad} at {i}");
+                v[i] = keep;
+            }
+        }
     }
 
     #[test]

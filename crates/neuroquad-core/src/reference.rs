@@ -56,13 +56,10 @@ impl RefWindow {
     /// True when every number in the window is finite.
     pub fn is_finite(&self) -> bool {
         self.points.iter().all(|p| {
-            p.pos
-                .iter()
-                .chain(p.vel.iter())
-                .chain(p.acc.iter())
-                .all(|v| v.is_finite())
-                && p.yaw.is_finite()
-                && p.yaw_rate.is_finite()
+            crate::math::all_finite(&[
+                p.pos.x, p.pos.y, p.pos.z, p.vel.x, p.vel.y, p.vel.z, p.acc.x, p.acc.y, p.acc.z,
+                p.yaw, p.yaw_rate,
+            ])
         })
     }
 }

@@ -173,8 +173,11 @@ impl State {
 
     /// The first non-finite component, by name, if any.
     pub fn first_non_finite(&self) -> Option<&'static str> {
-        self.to_array()
-            .iter()
+        let a = self.to_array();
+        if crate::math::all_finite(&a) {
+            return None;
+        }
+        a.iter()
             .zip(STATE_NAMES)
             .find(|(v, _)| !v.is_finite())
             .map(|(_, n)| n)

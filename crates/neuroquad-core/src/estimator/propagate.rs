@@ -51,11 +51,11 @@ impl Default for Nominal {
 impl Nominal {
     /// True when every number is finite.
     pub fn is_finite(&self) -> bool {
-        self.p.iter().all(|v| v.is_finite())
-            && self.v.iter().all(|v| v.is_finite())
-            && self.q.coords.iter().all(|v| v.is_finite())
-            && self.bg.iter().all(|v| v.is_finite())
-            && self.ba.iter().all(|v| v.is_finite())
+        crate::math::all_finite(self.p.as_slice())
+            && crate::math::all_finite(self.v.as_slice())
+            && crate::math::all_finite(self.q.coords.as_slice())
+            && crate::math::all_finite(self.bg.as_slice())
+            && crate::math::all_finite(self.ba.as_slice())
     }
 
     /// `self ⊞ dx`: add an error-state vector (`q ← q ⊗ Exp(dtheta)`).

@@ -344,7 +344,7 @@ pub(crate) fn fuse_pose_standard(
         w[i] = row;
     }
     let xn = x.inject(&dx);
-    if !xn.is_finite() || w.iter().flatten().any(|v| !v.is_finite()) {
+    if !xn.is_finite() || !crate::math::all_finite(w.as_flattened()) {
         return Err(EstimatorError::Numerical("update result"));
     }
     downdate(p, &w);
@@ -403,7 +403,7 @@ fn kalman_in(
         (w[0][c], w[1][c], w[2][c]) = (w0, w1, w2);
     }
     let xn = x.inject(&dx);
-    if !xn.is_finite() || w.iter().flatten().any(|v| !v.is_finite()) {
+    if !xn.is_finite() || !crate::math::all_finite(w.as_flattened()) {
         return Err(EstimatorError::Numerical("update result"));
     }
     // From here on nothing can fail: `P` is written in place.

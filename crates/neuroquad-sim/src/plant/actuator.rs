@@ -188,6 +188,9 @@ impl ActuatorState {
     /// The first non-finite component, by name.
     pub fn first_non_finite(&self) -> Option<&'static str> {
         const NAMES: [&str; 4] = ["T1", "T2", "T3", "T4"];
+        if neuroquad_core::math::all_finite(&self.thrust) {
+            return None;
+        }
         self.thrust
             .iter()
             .position(|v| !v.is_finite())

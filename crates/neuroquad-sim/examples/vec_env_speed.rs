@@ -1,0 +1,83 @@
+//! The vector environment's speed without Python: N vehicles of the `learn` task stepped in
+//! one call (`VecEnv::step` into buffers allocated once), on the ideal world (`circle_wind`)
+//! and the realistic one (`circle_wind_real`), on rayon's global pool and on one thread. The
+//! Rust side of `python/bench/vec_env.py`: the difference between the two is the Python
+//! module's own cost.
+//!
+//! ```text
+//! cargo run --release -p neuroquad-sim --example vec_env_speed [-- N STEPS REPEAT [SCENARIO]]
+//! ```
+
+use neuroquad_sim::env::{Autoreset, StepBuffers, TaskConfig, VecEnv};
+use neuroquad_sim::scenario::builtin;
+use neuroquad_sim::Simulation;
+use std::sync::Arc;
+use std::time::Instant;
+
+fn arg(i: usize, default: usize) -> usize {
+    std::env::args()
+        .nth(i)
+        .map(|a| a.parse().expect("a whole number"))
+        .unwrap_or(default)
+}
+
+/// Vehicle-steps per second of `steps` calls, the best of `repeat`.
+fn measure(name: &str, n: usize, steps: usize, repeat: usize, threads: Option<usize>) -> f64 {
+    let scenario = builtin(name).expect("a built-in scenario").expect("valid");
+    let sim = Arc::new(Simulation::new(scenario).expect("valid scenario"));
+    let mut env = VecEnv::new(sim, TaskConfig::default(), n, Autoreset::NextStep, threads)
+        .expect("a valid batch");
+    let d = env.observation_size();
+    let mut obs = vec![0.0f32; n * d];
+    let (mut rewards, mut terminated, mut truncated) =
+        (vec![0.0; n], vec![false; n], vec![false; n]);
+    env.reset(Some(0), &mut obs).expect("a valid seed");
+    // Small actions near hover, the same for every call (the rate of a step does not depend
+    // on the action's value).
+    let actions: Vec<f32> = (0..n * 4)
+        .map(|i| 0.05 * ((i * 7919 % 200) as f32 / 100.0 - 1.0))
+        .collect();
+    let mut best = f64::INFINITY;
+    for _ in 0..repeat {
+        let t0 = Instant::now();
+        for _ in 0..steps {
+            env.step(
+                &actions,
+                StepBuffers {
+                    obs: &mut obs,
+                    rewards: &mut rewards,
+                    terminated: &mut terminated,
+                    truncated: &mut truncated,
+                    final_obs: &mut [],
+                    final_mask: &mut [],
+                },
+            )
+            .expect("a valid step");
+        }
+        best = best.min(t0.elapsed().as_secs_f64());
+    }
+    (n * steps) as f64 / best
+}
+
+fn main() {
+    let (n, steps, repeat) = (arg(1, 1024), arg(2, 50), arg(3, 3));
+    println!("N = {n}, {steps} steps a repetition, best of {repeat}");
+    println!(
+        "{:<18}{:<9}{:>16}",
+        "scenario", "threads", "vehicle-steps/s"
+    );
+    let only = std::env::args().nth(4);
+    for (name, steps) in [
+        ("circle_wind", steps),
+        ("circle_wind_real", steps.div_ceil(5)),
+    ] {
+        if only.as_deref().is_some_and(|o| o != name) {
+            continue;
+        }
+        for threads in [None, Some(1)].into_iter().skip(only.is_some() as usize) {
+            let rate = measure(name, n, steps, repeat, threads);
+            let t = threads.map_or("all".to_string(), |t| t.to_string());
+            println!("{name:<18}{t:<9}{rate:>16.0}");
+        }
+    }
+}
