@@ -40,13 +40,13 @@ pub fn wrap_pi(a: f64) -> f64 {
     w - core::f64::consts::PI
 }
 
-/// True when every value is finite, tested without a branch per value: `v − v` is 0 for a
+/// True when every value is finite, tested without a branch per value: `v × 0` is 0 for a
 /// finite `v` and NaN for an infinite or NaN one, so the sum is 0 exactly when all are finite
 /// (the hot loops check whole states every sub-step; a short-circuiting search costs a compare
 /// and a branch per component).
 #[inline]
 pub fn all_finite(v: &[f64]) -> bool {
-    v.iter().fold(0.0, |s, x| s + (x - x)) == 0.0
+    v.iter().fold(0.0, |s, x| s + x * 0.0) == 0.0
 }
 
 /// Logistic sigmoid `S(s) = 1 / (1 + exp(-beta s))`, the high-order term of the RHONN.
@@ -72,7 +72,7 @@ mod tests {
 
     #[test]
     fn all_finite_finds_a_non_finite_value_anywhere() {
-        // The largest magnitudes too: their differences are 0 where a plain sum would overflow.
+        // The largest magnitudes too: their products with 0 are 0 where a plain sum would overflow.
         let mut v = [
             1.0,
             -0.0,
