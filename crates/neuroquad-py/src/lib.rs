@@ -9,7 +9,8 @@
 //! | [`builtin`] | `Controller`, `ControllerBatch` | `controllers::resolve`, `ControllerSpec::build` (a run's controller on your states) |
 //! | [`controller`] | a Python controller | adapted to `neuroquad_core::Controller` |
 //! | [`sim`] | `Sim`, `Observation` (with `imu`) | `Episode` (`observation`, `measurements`) |
-//! | [`env`] | `Env`, `VecEnv`, `render_path` | `env::{Env, VecEnv}` (the tracking task, batched with rayon); `neuroquad_plot::plot::path_3d_rgb` (the CLI's 3-D path figure, in memory) |
+//! | [`env`] | `Env`, `render_path` | `env::Env` (the tracking task); `neuroquad_plot::plot::path_3d_rgb` (the CLI's 3-D path figure, in memory) |
+//! | [`vec_env`] | `VecEnv` | `env::VecEnv` (the tracking task for N vehicles, batched with rayon) |
 //! | [`evaluation`] | `scenarios`, `controllers`, `sweep`, `compare` | `scenario::BUILTINS`, `controllers::NAMES`, `eval::{sweep, compare}` |
 //! | [`errors`] | `ScenarioError`, `EpisodeEnded` | `LoadError`, `ConfigError`, `EvalError`, `EnvError` |
 //! | [`convert`] | arguments, arrays | `ScenarioSource`, `KEY=VALUE` settings, `State`, `RefWindow`, `Measurements` (`Observation.imu`, `Controller.step(imu=)`), seeds and sizes |
@@ -29,6 +30,7 @@ mod interrupt;
 mod params;
 mod results;
 mod sim;
+mod vec_env;
 
 use pyo3::prelude::*;
 
@@ -64,7 +66,7 @@ fn neuroquad_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::Observation>()?;
     m.add_class::<sim::Sim>()?;
     m.add_class::<env::PyEnv>()?;
-    m.add_class::<env::PyVecEnv>()?;
+    m.add_class::<vec_env::PyVecEnv>()?;
     m.add_class::<evaluation::SweepResult>()?;
     m.add_class::<evaluation::CompareResult>()?;
     m.add_function(wrap_pyfunction!(results::run, m)?)?;
