@@ -1,0 +1,203 @@
+//! The EKF update arithmetic both filters share: the innovation and its gate, the gain, the
+//! posterior covariance in Joseph form or as the standard form's downdate, the error-state
+//! injection and the reset (module doc of [`crate::estimator`], "Updates").
+
+use super::Form;
+use crate::estimator::config::EstimatorConfig;
+use crate::estimator::propagate::{all_finite, symmetrise, Cov, Nominal, ITH, N_ERR};
+use crate::estimator::EstimatorError;
+use nalgebra::{Matrix3, SMatrix, Vector3};
+
+/// `P ← P − Wᵀ W` in place, one row of `W` at a time down each column (an axpy the compiler
+/// vectorises). Entries `(r, c)` and `(c, r)` take the same products in the same order, so a
+/// symmetric `P` stays exactly symmetric; the reset's rounding asymmetry that follows is removed
+/// by the next propagation's symmetrisation.
+pub(super) fn downdate<const M: usize>(p: &mut Cov, w: &[[f64; N_ERR]; M]) {
+    for (c, col) in p.data.0.iter_mut().enumerate() {
+        for row in w {
+            let k = row[c];
+            for (v, u) in col.iter_mut().zip(row) {
+                *v -= u * k;
+            }
+        }
+    }
+}
+
+/// The update of [`kalman`] with the posterior covariance in `form`.
+pub(super) fn kalman_in(
+    x: &mut Nominal,
+    p: &mut Cov,
+    r: &Vector3<f64>,
+    h: &SMatrix<f64, 3, N_ERR>,
+    var: &Vector3<f64>,
+    cfg: &EstimatorConfig,
+    form: Form,
+) -> Result<f64, EstimatorError> {
+    if form == Form::Joseph {
+        return kalman(x, p, r, h, var, cfg);
+    }
+    let (ph, chol, s_inv_r, nis) = innovation(p, r, h, var, cfg)?;
+    let dx = ph * s_inv_r;
+    // W = L⁻¹ (P Hᵀ)ᵀ, so K S Kᵀ = P Hᵀ S⁻¹ H P = Wᵀ W (forward substitution, L 3 x 3).
+    let l = chol.l();
+    let (l00, l10, l11, l20, l21, l22) = (
+        l[(0, 0)],
+        l[(1, 0)],
+        l[(1, 1)],
+        l[(2, 0)],
+        l[(2, 1)],
+        l[(2, 2)],
+    );
+    let phd = &ph.data.0;
+    let mut w = [[0.0f64; N_ERR]; 3];
+    for c in 0..N_ERR {
+        let w0 = phd[0][c] / l00;
+        let w1 = (phd[1][c] - l10 * w0) / l11;
+        let w2 = (phd[2][c] - l20 * w0 - l21 * w1) / l22;
+        (w[0][c], w[1][c], w[2][c]) = (w0, w1, w2);
+    }
+    let xn = x.inject(&dx);
+    if !xn.is_finite() || !crate::math::all_finite(w.as_flattened()) {
+        return Err(EstimatorError::Numerical("update result"));
+    }
+    // From here on nothing can fail: `P` is written in place.
+    downdate(p, &w);
+    reset_jacobian(p, &Vector3::new(dx[ITH], dx[ITH + 1], dx[ITH + 2]));
+    floor_variances(p, cfg);
+    *x = xn;
+    Ok(nis)
+}
+
+/// The EKF update with residual `r`, Jacobian `h` and diagonal noise `var`, in Joseph form, then
+/// the error-state injection and reset. Returns the NIS; on any failure `(x, p)` are unchanged.
+pub(super) fn kalman(
+    x: &mut Nominal,
+    p: &mut Cov,
+    r: &Vector3<f64>,
+    h: &SMatrix<f64, 3, N_ERR>,
+    var: &Vector3<f64>,
+    cfg: &EstimatorConfig,
+) -> Result<f64, EstimatorError> {
+    let (ph, chol, _, nis) = innovation(p, r, h, var, cfg)?;
+    // K = P Hᵀ S⁻¹ (S symmetric, so Kᵀ = S⁻¹ H P).
+    let k = chol.solve(&ph.transpose()).transpose();
+    let dx = k * r;
+    let mut pn = joseph(p, &ph, &k, h, var);
+    reset_jacobian(&mut pn, &Vector3::new(dx[ITH], dx[ITH + 1], dx[ITH + 2]));
+    symmetrise(&mut pn);
+    floor_variances(&mut pn, cfg);
+    let xn = x.inject(&dx);
+    if !xn.is_finite() || !all_finite(&pn) {
+        return Err(EstimatorError::Numerical("update result"));
+    }
+    *x = xn;
+    *p = pn;
+    Ok(nis)
+}
+
+/// The innovation of a 3-D update: `P Hᵀ`, the Cholesky factor of `S = H P Hᵀ + R`, `S⁻¹ r`
+/// and the NIS `rᵀ S⁻¹ r`, refused when not finite or beyond the gate. Shared by both forms.
+#[allow(clippy::type_complexity)]
+pub(super) fn innovation(
+    p: &Cov,
+    r: &Vector3<f64>,
+    h: &SMatrix<f64, 3, N_ERR>,
+    var: &Vector3<f64>,
+    cfg: &EstimatorConfig,
+) -> Result<
+    (
+        SMatrix<f64, N_ERR, 3>,
+        nalgebra::Cholesky<f64, nalgebra::Const<3>>,
+        Vector3<f64>,
+        f64,
+    ),
+    EstimatorError,
+> {
+    let ph = times_ht(p, h); // 15 x 3
+    let s = h * ph + Matrix3::from_diagonal(var);
+    let chol = s
+        .cholesky()
+        .ok_or(EstimatorError::Numerical("innovation covariance"))?;
+    let s_inv_r = chol.solve(r);
+    let nis = r.dot(&s_inv_r);
+    if !nis.is_finite() {
+        return Err(EstimatorError::Numerical("innovation"));
+    }
+    if nis > cfg.innovation_gate {
+        return Err(EstimatorError::Gated {
+            nis,
+            gate: cfg.innovation_gate,
+        });
+    }
+    Ok((ph, chol, s_inv_r, nis))
+}
+
+/// Raise every variance of `p` below the configured floor to it.
+pub(super) fn floor_variances(p: &mut Cov, cfg: &EstimatorConfig) {
+    for i in 0..N_ERR {
+        if p[(i, i)] < cfg.variance_floor {
+            p[(i, i)] = cfg.variance_floor;
+        }
+    }
+}
+
+/// `P Hᵀ` (15 x 3) for a 3 x 15 `H` that is mostly zeros (its columns outside one or two
+/// blocks are skipped).
+pub(super) fn times_ht(p: &Cov, h: &SMatrix<f64, 3, N_ERR>) -> SMatrix<f64, N_ERR, 3> {
+    let mut out = SMatrix::<f64, N_ERR, 3>::zeros();
+    let o = &mut out.data.0;
+    for (col, hc) in p.data.0.iter().zip(h.data.0.iter()) {
+        for i in 0..3 {
+            if hc[i] != 0.0 {
+                for (v, x) in o[i].iter_mut().zip(col.iter()) {
+                    *v += x * hc[i];
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The Joseph form `(I − KH) P (I − KH)ᵀ + K R Kᵀ` for a rank-3 `H`, with `R = diag(var)`
+/// and `PH = P Hᵀ`, arranged as `A = (I − KH) P = P − K PHᵀ` (`P` symmetric), then
+/// `A (I − KH)ᵀ = A − (A Hᵀ) Kᵀ`: the same products as the dense form, about 2 700
+/// multiplications instead of 7 400, in loops over the storage.
+pub(super) fn joseph(
+    p: &Cov,
+    ph: &SMatrix<f64, N_ERR, 3>,
+    k: &SMatrix<f64, N_ERR, 3>,
+    h: &SMatrix<f64, 3, N_ERR>,
+    var: &Vector3<f64>,
+) -> Cov {
+    let (phd, kd) = (&ph.data.0, &k.data.0);
+    // A = P − K (P Hᵀ)ᵀ: a[c][r] = p[c][r] − Σ_i k[i][r] ph[i][c]
+    let mut a = *p;
+    for (c, col) in a.data.0.iter_mut().enumerate() {
+        let pc = [phd[0][c], phd[1][c], phd[2][c]];
+        for (r, v) in col.iter_mut().enumerate() {
+            *v -= kd[0][r] * pc[0] + kd[1][r] * pc[1] + kd[2][r] * pc[2];
+        }
+    }
+    let ah = times_ht(&a, h);
+    let ahd = &ah.data.0;
+    // A − (A Hᵀ) Kᵀ + K R Kᵀ: out[c][r] = a[c][r] + Σ_i (k[i][r] var_i − ah[i][r]) k[i][c]
+    for (c, col) in a.data.0.iter_mut().enumerate() {
+        let kc = [kd[0][c], kd[1][c], kd[2][c]];
+        for (r, v) in col.iter_mut().enumerate() {
+            *v += (kd[0][r] * var[0] - ahd[0][r]) * kc[0]
+                + (kd[1][r] * var[1] - ahd[1][r]) * kc[1]
+                + (kd[2][r] * var[2] - ahd[2][r]) * kc[2];
+        }
+    }
+    a
+}
+
+/// `P ← G P Gᵀ` with `G = I` except `G_θθ = I − [dθ/2]×`: the error after injecting `dθ` is
+/// expressed about the new nominal attitude (Solà 2017, section 7.2).
+pub(super) fn reset_jacobian(p: &mut Cov, dth: &Vector3<f64>) {
+    let g = Matrix3::identity() - (dth * 0.5).cross_matrix();
+    let rows = g * p.fixed_view::<3, N_ERR>(ITH, 0);
+    p.fixed_view_mut::<3, N_ERR>(ITH, 0).copy_from(&rows);
+    let cols = p.fixed_view::<N_ERR, 3>(0, ITH) * g.transpose();
+    p.fixed_view_mut::<N_ERR, 3>(0, ITH).copy_from(&cols);
+}

@@ -1,0 +1,196 @@
+//! The updates against hand computations, the dense forms and each other.
+
+use super::kalman::*;
+use super::*;
+use crate::estimator::propagate::symmetrise;
+
+#[test]
+fn scalar_like_position_update_equals_the_hand_computation() {
+    // P = diag(4 m^2 on position, 1 elsewhere), R = 1 m^2, residual 1 m on x:
+    // K = 4 / 5, dx = 0.8 m, P_xx = (1 - 0.8)^2 4 + 0.64 = 0.8 m^2, NIS = 1 / 5.
+    let cfg = EstimatorConfig::default();
+    let mut x = Nominal::default();
+    let mut p = Cov::identity();
+    for i in 0..3 {
+        p[(IP + i, IP + i)] = 4.0;
+    }
+    let m = PendingPosition {
+        z: Vector3::new(1.0, 0.0, 0.0),
+        var: Vector3::repeat(1.0),
+        tau: 0.0,
+    };
+    let nis = fuse_position(&mut x, &mut p, &m, None, &cfg).unwrap();
+    assert!((nis - 0.2).abs() < 1e-15);
+    assert!((x.p.x - 0.8).abs() < 1e-15 && x.p.y == 0.0);
+    assert!((p[(IP, IP)] - 0.8).abs() < 1e-15);
+    // Uncorrelated states are untouched.
+    assert_eq!(p[(IV, IV)], 1.0);
+}
+
+#[test]
+fn the_arranged_joseph_form_equals_the_dense_one_to_rounding() {
+    extern crate std;
+    // A full SPD prior (every state coupled) and a position fix 3 ms after the entry.
+    let cfg = EstimatorConfig::default();
+    let l = Cov::from_fn(|i, j| {
+        if j <= i {
+            0.01 * (1.0 + ((i * 5 + j * 11) % 7) as f64 * 0.2)
+        } else {
+            0.0
+        }
+    });
+    let p0 = l * l.transpose();
+    let m = PendingPosition {
+        z: Vector3::new(0.01, -0.02, 0.005),
+        var: Vector3::new(1e-4, 2e-4, 3e-4),
+        tau: 0.003,
+    };
+    let (mut x, mut p) = (Nominal::default(), p0);
+    fuse_position(&mut x, &mut p, &m, None, &cfg).unwrap();
+    // By hand: H = [I, tau I, 0], K = P Hᵀ S⁻¹, P' = (I − KH) P (I − KH)ᵀ + K R Kᵀ, reset.
+    let mut h = SMatrix::<f64, 3, N_ERR>::zeros();
+    for i in 0..3 {
+        h[(i, IP + i)] = 1.0;
+        h[(i, IV + i)] = m.tau;
+    }
+    let r = Matrix3::from_diagonal(&m.var);
+    let s = h * p0 * h.transpose() + r;
+    let k = p0 * h.transpose() * s.try_inverse().unwrap();
+    let ikh = Cov::identity() - k * h;
+    let mut want = ikh * p0 * ikh.transpose() + k * r * k.transpose();
+    let dx = k * m.z;
+    reset_jacobian(&mut want, &Vector3::new(dx[ITH], dx[ITH + 1], dx[ITH + 2]));
+    let err = (p - want).abs().max() / want.abs().max();
+    std::println!("relative difference {err:e}");
+    assert!(err < 1e-13, "relative difference {err:e}");
+    assert!((x.p - dx.fixed_view::<3, 1>(IP, 0)).norm() < 1e-15);
+}
+
+#[test]
+fn the_standard_form_equals_the_joseph_form_to_rounding() {
+    // The same full prior and fixes (position 3 ms off the entry, then attitude) through
+    // both forms: one posterior.
+    let cfg = EstimatorConfig::default();
+    let l = Cov::from_fn(|i, j| {
+        if j <= i {
+            0.01 * (1.0 + ((i * 5 + j * 11) % 7) as f64 * 0.2)
+        } else {
+            0.0
+        }
+    });
+    let p0 = l * l.transpose();
+    let next = ImuSample {
+        gyro: Vector3::new(0.3, -0.2, 0.5),
+        accel: Vector3::new(0.4, -0.1, 10.2),
+        dt: 0.002,
+    };
+    let pos = PendingPosition {
+        z: Vector3::new(0.01, -0.02, 0.005),
+        var: Vector3::new(1e-4, 2e-4, 3e-4),
+        tau: 0.003,
+    };
+    let att = PendingAttitude {
+        q: UnitQuaternion::from_euler_angles(0.01, -0.02, 0.015),
+        var: 1e-4,
+        tau: -0.004,
+    };
+    let run = |form: Form| {
+        let (mut x, mut p) = (Nominal::default(), p0);
+        let a = fuse_position_in(&mut x, &mut p, &pos, Some(&next), &cfg, form).unwrap();
+        let b = fuse_attitude_in(&mut x, &mut p, &att, Some(&next), &cfg, form).unwrap();
+        (x, p, a, b)
+    };
+    let (xj, pj, aj, bj) = run(Form::Joseph);
+    let (xs, ps, a_s, bs) = run(Form::Standard);
+    let mut ps = ps;
+    symmetrise(&mut ps);
+    let err = (pj - ps).abs().max() / pj.abs().max();
+    assert!(err < 1e-12, "relative difference {err:e}");
+    assert!(xj.difference(&xs).abs().max() < 1e-15);
+    assert!((aj - a_s).abs() < 1e-12 && (bj - bs).abs() < 1e-12);
+}
+
+#[test]
+fn the_joint_pose_update_is_the_sequential_one_to_first_order() {
+    // A prior of 1 cm / 0.01 rad with correlations, a frame 1 mm and 5 mrad off: the two
+    // differ by the re-linearisation of the attitude residual after the position update,
+    // second order in the correction (measured 1.2e-7 of the state change, 3e-8 of the
+    // covariance).
+    let cfg = EstimatorConfig::default();
+    let l = Cov::from_fn(|i, j| {
+        if j <= i {
+            1e-2 * (1.0 + ((i * 5 + j * 11) % 7) as f64 * 0.2) / (1.0 + (i - j) as f64)
+        } else {
+            0.0
+        }
+    });
+    let p0 = l * l.transpose();
+    let next = ImuSample {
+        gyro: Vector3::new(0.3, -0.2, 0.5),
+        accel: Vector3::new(0.4, -0.1, 10.2),
+        dt: 0.002,
+    };
+    let pos = PendingPosition {
+        z: Vector3::new(1e-3, -5e-4, 2e-4),
+        var: Vector3::repeat(1e-6),
+        tau: -0.002,
+    };
+    let att = PendingAttitude {
+        q: UnitQuaternion::from_euler_angles(0.005, -0.003, 0.004),
+        var: 1e-4,
+        tau: -0.002,
+    };
+    let (mut xs, mut ps) = (Nominal::default(), p0);
+    fuse_position_in(&mut xs, &mut ps, &pos, Some(&next), &cfg, Form::Standard).unwrap();
+    fuse_attitude_in(&mut xs, &mut ps, &att, Some(&next), &cfg, Form::Standard).unwrap();
+    let (mut xj, mut pj) = (Nominal::default(), p0);
+    fuse_pose_standard(&mut xj, &mut pj, &pos, &att, Some(&next), &cfg).unwrap();
+    let change = Nominal::default().difference(&xs).abs().max();
+    let dx = xs.difference(&xj).abs().max();
+    symmetrise(&mut ps);
+    symmetrise(&mut pj);
+    let dp = (ps - pj).abs().max() / ps.abs().max();
+    extern crate std;
+    std::println!(
+        "joint against sequential: state {:e} of {change:e}, covariance {dp:e}",
+        dx
+    );
+    assert!(dx < 1e-6 * change && dp < 1e-6, "{dx:e} {dp:e}");
+}
+
+#[test]
+fn gated_or_non_finite_updates_change_nothing() {
+    let cfg = EstimatorConfig {
+        innovation_gate: 9.0,
+        ..EstimatorConfig::default()
+    };
+    let mut x = Nominal::default();
+    let mut p = Cov::identity() * 1e-4;
+    let (x0, p0) = (x, p);
+    let m = PendingPosition {
+        z: Vector3::new(1.0, 0.0, 0.0), // 100 sigma away
+        var: Vector3::repeat(1e-6),
+        tau: 0.0,
+    };
+    let e = fuse_position(&mut x, &mut p, &m, None, &cfg).unwrap_err();
+    assert!(matches!(e, EstimatorError::Gated { .. }), "{e:?}");
+    assert_eq!((x, p), (x0, p0));
+}
+
+#[test]
+fn attitude_update_pulls_toward_the_measurement() {
+    let cfg = EstimatorConfig::default();
+    let mut x = Nominal::default();
+    let mut p = Cov::identity() * 1e-2;
+    let truth = UnitQuaternion::from_euler_angles(0.05, -0.03, 0.1);
+    let m = PendingAttitude {
+        q: truth,
+        var: 1e-2,
+        tau: 0.0,
+    };
+    fuse_attitude(&mut x, &mut p, &m, None, &cfg).unwrap();
+    // Equal prior and measurement variance: the error is halved (to first order).
+    let before = truth.angle();
+    let after = (x.q.inverse() * truth).angle();
+    assert!((after / before - 0.5).abs() < 2e-3, "{after} / {before}");
+}
