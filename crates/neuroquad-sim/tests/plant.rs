@@ -332,3 +332,48 @@ fn every_plant_parameter_is_recorded_in_the_summary() {
         assert!(summary.params.contains_key("estimator.kind_ekf"));
     }
 }
+
+#[test]
+fn the_kept_first_stage_gives_the_same_step_bit_for_bit_and_only_for_its_inputs() {
+    // A flying, tilted, spinning state with drag, flapping and lagging motors off their
+    // command: the accelerometer's loads at the state are the next RK4 step's first stage.
+    let plant = Plant::new(QBALL_X4, PlantConfig::default())
+        .unwrap()
+        .with_actuators(&neuroquad_sim::plant::ActuatorConfig {
+            time_constant_s: 0.05,
+            ..Default::default()
+        })
+        .unwrap();
+    let mut x = State::at_rest(Vector3::new(0.3, -0.2, 1.0), 0.4);
+    (x.phi, x.theta, x.p, x.q, x.r, x.u, x.v, x.w) = (0.2, -0.1, 0.5, -0.3, 0.2, 1.2, -0.4, 0.1);
+    let mut s = plant.initial_state(x);
+    s.actuators.thrust = [2.4, 2.7, 2.5, 2.6];
+    let u = PlantInput {
+        command: Thrusts([2.9, 2.2, 2.6, 2.8]),
+        wind: Vector3::new(2.0, -0.5, 0.1),
+    };
+    let (mp, h) = (nominal(), 0.002);
+    let trig = model::Trig::of(&s.body);
+    let (f, kept) = plant.specific_force_keeping(&mp, 0.0, &s, &trig, &u);
+    assert_eq!(f, plant.specific_force(&mp, 0.0, &s, &trig, &u));
+    let kept = kept.expect("kept without user effects");
+    let fresh = plant.rk4_from(&mp, 0.0, &s, &trig, &u, h);
+    assert_eq!(
+        plant.rk4_after(&mp, 0.0, &s, &trig, &u, h, Some(&kept)),
+        fresh
+    );
+    // Another wind or command is not the kept one: computed afresh, the same step again.
+    let gust = PlantInput {
+        wind: u.wind + Vector3::new(0.5, 0.0, 0.0),
+        ..u
+    };
+    assert_eq!(
+        plant.rk4_after(&mp, 0.0, &s, &trig, &gust, h, Some(&kept)),
+        plant.rk4_from(&mp, 0.0, &s, &trig, &gust, h)
+    );
+    assert_ne!(
+        plant.rk4_from(&mp, 0.0, &s, &trig, &gust, h),
+        fresh,
+        "the gust moves the step"
+    );
+}

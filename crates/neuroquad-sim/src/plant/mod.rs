@@ -71,6 +71,18 @@ pub struct Loads {
     pub wind_body: Vector3<f64>,
 }
 
+/// The force and moment the accelerometer saw at a sub-step's end, kept for the next RK4 step
+/// ([`Plant::rk4_after`]), whose first stage is that state: when it also holds the same wind
+/// and delivered thrusts (every sub-step of a control period but the first, without gusts) its
+/// loads are these, bit for bit, and are not computed again.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FirstStage {
+    wind: Vector3<f64>,
+    thrusts: Thrusts,
+    force: Vector3<f64>,
+    moment: Vector3<f64>,
+}
+
 /// What is held over one RK4 sub-step: the motor command and the inertial wind.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PlantInput {
@@ -270,9 +282,29 @@ impl Plant {
         trig: &Trig,
         u: &PlantInput,
     ) -> Vector3<f64> {
+        self.specific_force_keeping(mp, t, s, trig, u).0
+    }
+
+    /// [`Plant::specific_force`] and, when no user effect is registered, its loads kept for
+    /// the next RK4 step's first stage ([`Plant::rk4_after`]).
+    pub fn specific_force_keeping(
+        &self,
+        mp: &MassProps,
+        t: f64,
+        s: &PlantState,
+        trig: &Trig,
+        u: &PlantInput,
+    ) -> (Vector3<f64>, Option<FirstStage>) {
         let delivered = self.delivered(s, &u.command);
         let rot = trig.rotation();
-        self.loads_at(mp, t, s, trig, &rot, u, &delivered).force / mp.mass
+        let loads = self.loads_at(mp, t, s, trig, &rot, u, &delivered);
+        let first = self.user.is_empty().then_some(FirstStage {
+            wind: u.wind,
+            thrusts: delivered,
+            force: loads.force,
+            moment: loads.moment,
+        });
+        (loads.force / mp.mass, first)
     }
 
     /// The built-in effects at one instant, in the order of the list: the wind in body axes,
@@ -416,17 +448,36 @@ impl Plant {
         u: &PlantInput,
         h: f64,
     ) -> PlantState {
+        self.rk4_after(mp, t, s, trig, u, h, None)
+    }
+
+    /// [`Plant::rk4_from`] reusing the loads `first` that [`Plant::specific_force_keeping`]
+    /// computed at `s` (the caller's promise: the previous sub-step's end) for the first stage
+    /// when they are of the same wind and delivered thrusts (the same numbers as computing
+    /// them).
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub fn rk4_after(
+        &self,
+        mp: &MassProps,
+        t: f64,
+        s: &PlantState,
+        trig: &Trig,
+        u: &PlantInput,
+        h: f64,
+        first: Option<&FirstStage>,
+    ) -> PlantState {
         if self.actuators.is_identity() {
             // Thrust = command over the whole sub-step, as before the slot had dynamics.
             let c = &u.command;
-            let mut out = self.rk4_on(mp, t, s, trig, u, h, [c; 4]);
+            let mut out = self.rk4_on(mp, t, s, trig, u, h, [c; 4], first);
             out.actuators.thrust = c.0;
             out
         } else {
             // The delivered thrusts at the stage instants: the actuators' exact solution.
             let path = self.actuators.path(&s.actuators, &u.command, h);
             let p = &path.stages;
-            let mut out = self.rk4_on(mp, t, s, trig, u, h, [&p[0], &p[1], &p[1], &p[2]]);
+            let mut out = self.rk4_on(mp, t, s, trig, u, h, [&p[0], &p[1], &p[1], &p[2]], first);
             out.actuators = path.end;
             out
         }
@@ -445,13 +496,25 @@ impl Plant {
         u: &PlantInput,
         h: f64,
         thrusts: [&Thrusts; 4],
+        first: Option<&FirstStage>,
     ) -> PlantState {
         let stage_trig = |stage: usize, x: &State| if stage == 0 { *trig } else { Trig::of(x) };
         if self.user.is_empty() {
+            // The first stage's loads, when the previous sub-step's end computed them for the
+            // same wind and thrusts.
+            let kept = first.filter(|f| f.wind == u.wind && f.thrusts == *thrusts[0]);
             // The hot path: only the rigid body moves (copying the unused effect-state storage
             // through every stage cost a third of the loop).
-            let body = state::rk4(&s.body, h, |_, x, stage| {
-                self.core_derivative(mp, x, &stage_trig(stage, x), u, thrusts[stage])
+            let body = state::rk4(&s.body, h, |_, x, stage| match (stage, kept) {
+                (0, Some(f)) => {
+                    let loads = Loads {
+                        force: f.force,
+                        moment: f.moment,
+                        ..Loads::default()
+                    };
+                    self.body.derivative(mp, x, trig, &trig.rotation(), &loads)
+                }
+                _ => self.core_derivative(mp, x, &stage_trig(stage, x), u, thrusts[stage]),
             });
             PlantState { body, ..*s }
         } else {

@@ -455,6 +455,8 @@ impl<S: Borrow<Simulation>> Episode<S> {
         let mut wind_at_t = Vector3::zeros();
         let mut failed = None;
         let mut failed_estimator = None;
+        // The accelerometer's loads at the previous sub-step's end (the next first stage's).
+        let mut first = None;
         for i in 0..substeps {
             let t_sub = t + i as f64 * h;
             let input = PlantInput {
@@ -464,7 +466,15 @@ impl<S: Borrow<Simulation>> Episode<S> {
             if i == 0 {
                 wind_at_t = input.wind;
             }
-            self.state = plant.rk4_from(&self.mass, t_sub, &self.state, &self.trig, &input, h);
+            self.state = plant.rk4_after(
+                &self.mass,
+                t_sub,
+                &self.state,
+                &self.trig,
+                &input,
+                h,
+                first.as_ref(),
+            );
             // Checked every sub-step, so the error reports where the state first went bad.
             if let Err(e) = plant.check(&self.state, t_sub + h) {
                 failed = Some(e);
@@ -484,9 +494,12 @@ impl<S: Borrow<Simulation>> Episode<S> {
                     &input,
                     &self.mass,
                 );
-                if let Err(e) = sense {
-                    failed_estimator = Some(e);
-                    break;
+                match sense {
+                    Ok(kept) => first = kept,
+                    Err(e) => {
+                        failed_estimator = Some(e);
+                        break;
+                    }
                 }
             }
         }

@@ -28,7 +28,7 @@
 
 use super::Simulation;
 use crate::error::ConfigError;
-use crate::plant::{MassProps, PlantInput, PlantState};
+use crate::plant::{FirstStage, MassProps, PlantInput, PlantState};
 use crate::sensors::{Readings, SensorConfig, SensorState, Sensors};
 use nalgebra::Vector3;
 use neuroquad_core::controller::{ImuBias, ImuMeasurement, Measurements, PositionFix};
@@ -377,7 +377,8 @@ impl OnBoard {
     }
 
     /// The sensors and the filter at the end of global sub-step `n` (time `t`), in plant state
-    /// `s` under the input `u` held over that sub-step. Errors are the filter's refusals.
+    /// `s` under the input `u` held over that sub-step; the loads the accelerometer read, kept
+    /// for the next sub-step's first RK4 stage. Errors are the filter's refusals.
     #[allow(clippy::too_many_arguments)]
     pub fn after_substep(
         &mut self,
@@ -388,7 +389,7 @@ impl OnBoard {
         trig: &Trig,
         u: &PlantInput,
         mass: &MassProps,
-    ) -> Result<(), String> {
+    ) -> Result<Option<FirstStage>, String> {
         let sensors = &sim.sensors;
         let OnBoard {
             sensors: st,
@@ -404,10 +405,12 @@ impl OnBoard {
             }
         }
         let mut imu_due = false;
+        let mut first = None;
         if let (Some(imu), Some(is)) = (&sensors.imu, &mut st.imu) {
             if on_grid(n, imu.every) {
                 imu_due = true;
-                let f = sim.plant.specific_force(mass, t, s, trig, u);
+                let (f, kept) = sim.plant.specific_force_keeping(mass, t, s, trig, u);
+                first = kept;
                 let r = imu.sample(is, t, &s.body.rates(), &f);
                 readings.imu = Some(r);
                 measurements.push_imu(ImuMeasurement {
@@ -442,7 +445,7 @@ impl OnBoard {
                 }
             }
         }
-        Ok(())
+        Ok(first)
     }
 
     /// What the controller receives at the control instant `t` whose true state is `x`.
