@@ -297,8 +297,18 @@ pub fn euler_321(q: &UnitQuaternion<f64>) -> (f64, f64, f64) {
     let r = q.to_rotation_matrix().into_inner();
     let phi = libm::atan2(r[(2, 1)], r[(2, 2)]);
     let theta = libm::asin(clamp(-r[(2, 0)], -1.0, 1.0));
-    let psi = libm::atan2(r[(1, 0)], r[(0, 0)]);
-    (phi, theta, psi)
+    (phi, theta, yaw_of(&r))
+}
+
+/// The yaw `psi` of [`euler_321`] alone (the same number, without the roll and pitch).
+pub fn yaw_321(q: &UnitQuaternion<f64>) -> f64 {
+    yaw_of(&q.to_rotation_matrix().into_inner())
+}
+
+/// `psi` from the rotation matrix `r`.
+#[inline]
+fn yaw_of(r: &nalgebra::Matrix3<f64>) -> f64 {
+    libm::atan2(r[(1, 0)], r[(0, 0)])
 }
 
 impl<const N: usize> Estimator<N> {
@@ -432,7 +442,7 @@ impl<const N: usize> Estimator<N> {
     }
 
     fn refresh_yaw(&mut self) {
-        let (_, _, psi) = euler_321(&self.x.q);
+        let psi = yaw_321(&self.x.q);
         self.yaw += wrap_pi(psi - self.yaw);
     }
 
@@ -511,6 +521,19 @@ impl<const N: usize> Estimator<N> {
 mod tests {
     use super::*;
     use crate::model::rotation_body_to_inertial;
+
+    #[test]
+    fn the_yaw_alone_is_the_euler_yaw_bit_for_bit() {
+        for k in 0..2000 {
+            let a = k as f64 * 0.0137;
+            let q = UnitQuaternion::from_euler_angles(
+                0.9 * libm::sin(a),
+                1.4 * libm::cos(1.7 * a),
+                7.0 * libm::sin(0.3 * a),
+            );
+            assert_eq!(yaw_321(&q).to_bits(), euler_321(&q).2.to_bits(), "{q}");
+        }
+    }
 
     #[test]
     fn quaternion_and_euler_conventions_match_the_model() {

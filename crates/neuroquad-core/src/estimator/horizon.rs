@@ -64,7 +64,7 @@ use super::interval::Delta;
 use super::propagate::{self, renormalise, Cov, ImuSample, Nominal, IBA, IBG, IP, ITH, IV};
 use super::update::{self, Form, PendingAttitude, PendingPosition};
 use super::{
-    euler_321, ConfigError, EstimatorConfig, EstimatorError, Init, PoseMeasurement,
+    euler_321, yaw_321, ConfigError, EstimatorConfig, EstimatorError, Init, PoseMeasurement,
     PositionMeasurement, TIME_TOL,
 };
 use crate::math::{clamp, wrap_pi};
@@ -550,8 +550,7 @@ impl<const N: usize> HorizonEstimator<N> {
     /// far less than pi, and [`HorizonEstimator::state`] unwraps the open interval's turn
     /// against it).
     fn refresh_yaw(&mut self) {
-        let (_, _, psi) = euler_321(&self.base.q);
-        self.yaw += wrap_pi(psi - self.yaw);
+        self.yaw += wrap_pi(yaw_321(&self.base.q) - self.yaw);
     }
 
     /// The present estimate in the paper's state convention (as
