@@ -96,7 +96,7 @@
 //! attitude are one [`Estimator::update_pose`] (one replay for both, bit-equal to the two
 //! updates in turn: `fusion.rs`). The covariance propagation `F P Fᵀ` is computed from `F`'s
 //! non-trivial blocks ([`Transition::sandwich`]) and the Joseph form from the sparse `H`
-//! (`update.rs`), both equal to the dense products to rounding (tested).
+//! (`update/kalman.rs`), both equal to the dense products to rounding (tested).
 //!
 //! # Output
 //!
