@@ -178,6 +178,11 @@ struct Output {
 }
 
 impl Output {
+    /// The rotation `δR = R̂ R_oᵀ` that takes `from`'s attitude to `to`'s.
+    fn turn(from: &Output, to: &Output) -> UnitQuaternion<f64> {
+        to.q * from.q.inverse()
+    }
+
     fn of(t: f64, x: &Nominal) -> Self {
         Output {
             t,
@@ -200,11 +205,11 @@ impl Output {
     }
 
     /// Move rigidly with the path whose point at `from.t` goes from `from` to `to` (module doc,
-    /// "Output predictor").
-    fn correct(&mut self, from: &Output, to: &Output, gravity: f64) {
+    /// "Output predictor"); `dr` is `to.q from.qᵀ` ([`Output::turn`], the same for every output
+    /// moved).
+    fn correct(&mut self, from: &Output, to: &Output, dr: &UnitQuaternion<f64>, gravity: f64) {
         let g = Vector3::new(0.0, 0.0, -gravity);
         let s = self.t - from.t;
-        let dr = to.q * from.q.inverse();
         self.v = to.v + dr * (self.v - from.v - g * s) + g * s;
         self.p = to.p
             + to.v * s
@@ -400,7 +405,9 @@ impl<const N: usize> HorizonEstimator<N> {
         };
         let g = self.cfg.filter.gravity;
         c.delta.rebias(&self.x.bg, &self.x.ba, &c.accel);
-        let f = c.delta.transition(&self.x);
+        // The interval's rotation vector, shared by its transition and its mean rate.
+        let phi = c.delta.dq.scaled_axis();
+        let f = c.delta.transition_of(&self.x, &phi);
         let x = c.delta.apply(&self.x, g);
         let mut p = f.sandwich(&self.p);
         propagate::add_process_noise(&mut p, c.delta.dt, &self.cfg.filter);
@@ -413,7 +420,7 @@ impl<const N: usize> HorizonEstimator<N> {
         // The fixes of (t_h − Δt, t_h], at t_h with their offset; the interval's mean rate and
         // specific force extrapolate.
         let mean = ImuSample {
-            gyro: c.delta.mean_rate() + self.x.bg,
+            gyro: c.delta.mean_rate_of(&phi) + self.x.bg,
             accel: c.delta.mean_specific_force_end() + self.x.ba,
             dt: c.delta.dt,
         };
@@ -425,10 +432,11 @@ impl<const N: usize> HorizonEstimator<N> {
             self.fuse_now(&m, Some(&mean));
         }
         let to = Output::of(self.t_h, &self.x);
+        let dr = Output::turn(&c.end, &to);
         for o in self.closed.iter_mut() {
-            o.end.correct(&c.end, &to, g);
+            o.end.correct(&c.end, &to, &dr, g);
         }
-        self.base.correct(&c.end, &to, g);
+        self.base.correct(&c.end, &to, &dr, g);
         if let Some(s) = self.last {
             self.open.rebias(&self.x.bg, &self.x.ba, &s.accel);
         }
@@ -482,10 +490,11 @@ impl<const N: usize> HorizonEstimator<N> {
             self.fuse_now(&m, None);
             let to = Output::of(self.t_h, &self.x);
             let g = self.cfg.filter.gravity;
+            let dr = Output::turn(&from, &to);
             for o in self.closed.iter_mut() {
-                o.end.correct(&from, &to, g);
+                o.end.correct(&from, &to, &dr, g);
             }
-            self.base.correct(&from, &to, g);
+            self.base.correct(&from, &to, &dr, g);
             if let Some(s) = self.last {
                 self.open.rebias(&self.x.bg, &self.x.ba, &s.accel);
             }

@@ -164,8 +164,14 @@ impl Delta {
 
     /// The mean body rate over the interval (bias removed), rad/s.
     pub fn mean_rate(&self) -> Vector3<f64> {
+        self.mean_rate_of(&self.dq.scaled_axis())
+    }
+
+    /// [`Delta::mean_rate`] from the rotation vector `phi` of `dq` (computed once for this and
+    /// [`Delta::transition_of`]).
+    pub fn mean_rate_of(&self, phi: &Vector3<f64>) -> Vector3<f64> {
         if self.dt > 0.0 {
-            self.dq.scaled_axis() / self.dt
+            phi / self.dt
         } else {
             Vector3::zeros()
         }
@@ -183,6 +189,11 @@ impl Delta {
     /// The transition of the error state over the interval from the nominal `x` at its start
     /// (module doc, "Jacobian").
     pub fn transition(&self, x: &Nominal) -> Blocks {
+        self.transition_of(x, &self.dq.scaled_axis())
+    }
+
+    /// [`Delta::transition`] from the rotation vector `phi` of `dq`.
+    pub fn transition_of(&self, x: &Nominal, phi: &Vector3<f64>) -> Blocks {
         let t = self.dt;
         let r0 = x.q.to_rotation_matrix().into_inner();
         let dr = self.dq.to_rotation_matrix().into_inner();
@@ -199,7 +210,7 @@ impl Delta {
             v_bg: v_th * (-0.5 * t),
             v_ba: r01 * (-0.5 * t),
             th_th: dr.transpose(),
-            th_bg: right_jacobian(&self.dq.scaled_axis()) * -t,
+            th_bg: right_jacobian(phi) * -t,
         }
     }
 }
