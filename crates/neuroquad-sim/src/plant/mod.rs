@@ -308,8 +308,9 @@ impl Plant {
     }
 
     /// The built-in effects at one instant, in the order of the list: the wind in body axes,
-    /// the rotors under the delivered `thrusts`, the drag.
-    #[inline]
+    /// the rotors under the delivered `thrusts`, the drag (always inlined: an RK4 stage reads
+    /// only the force and moment, and the compiler drops the rest only where it sees that).
+    #[inline(always)]
     fn builtin_loads(
         &self,
         x: &State,
