@@ -195,6 +195,7 @@ class Params:
         rotor_height_m: float = ...,
         gravity_m_s2: float = ...,
         ts_s: float = ...,
+        layout: str = ...,
     ) -> "Params": ...
     @staticmethod
     def from_scenario(scenario: _ScenarioSpec, set: _Settings = None) -> "Params":
@@ -219,6 +220,11 @@ class Params:
     @property
     def ts_s(self) -> float: ...
     @property
+    def layout(self) -> str:
+        """``"+"`` (rotor 1 on +b1, 2 on -b1, 3 on +b2, 4 on -b2) or ``"x"`` (rotor 1
+        front-left, 2 back-right, 3 back-left, 4 front-right); seen from above, rotors 1-2 turn
+        clockwise and 3-4 counter-clockwise in both."""
+    @property
     def hover_thrust(self) -> float: ...
 
 @final
@@ -235,12 +241,12 @@ class Controller:
     ``STATE_NAMES`` order (phi, theta, psi rad, 3-2-1 Euler, z up; p, q, r rad/s body frame;
     x, y, z m inertial; u, v, w m/s body frame); ``reference`` (3, 11), rows k, k+1, k+2,
     columns ``REFERENCE_FIELDS`` (or (3, 4): x, y, z, yaw with zero derivatives); ``applied``
-    (4,) N: ``neural-smc``, ``neural-smc-literal`` and ``nominal-smc`` take it as the thrusts
-    the rotors delivered last period (their identifier trains on it: pass the delivered
-    thrusts where they are measured), ``neural-smc-vehicle`` as the command it sent last
-    period (it models the rotor lag and delay itself), ``se3`` and ``se3-tuned`` do not read
-    it; a run passes every kind the command sent (``Observation.applied``), so pass that to
-    reproduce a run. ``imu``: the period's measurements as ``Observation.imu`` gives them (at
+    (4,) N: for every kind the command sent last period, i.e. the thrusts this controller
+    returned at the previous step (within [0, thrust_max]; before the first step the hover
+    thrust m g / 4 each), never a measured motor thrust: the learning kinds train on it
+    (``neural-smc-vehicle`` models the rotor lag and delay from it), ``se3`` and ``se3-tuned``
+    do not read it; a run passes the same (``Observation.applied``), so a run's states and
+    ``applied`` reproduce its thrusts. ``imu``: the period's measurements as ``Observation.imu`` gives them (at
     most ``MAX_IMU_SAMPLES`` samples, every number finite; None: none): ``indi`` and
     ``neural-smc-vehicle`` (its ``imu_disturbance`` option) read them, so pass ``imu=obs.imu``
     to reproduce a run with sensors. Returns (4,) thrusts, N.

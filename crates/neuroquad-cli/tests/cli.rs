@@ -108,7 +108,8 @@ fn scenarios_lists_the_builtins() {
             "circle_wind",
             "rossler_real",
             "circle_wind_real",
-            "circle_fast"
+            "circle_fast",
+            "crazyflie"
         ]
     );
 }

@@ -124,8 +124,14 @@ pub trait Controller {
     fn name(&self) -> &'static str;
 
     /// Compute the thrusts for the period starting now from the measured state and the
-    /// reference window. `applied` is what the rotors really delivered over the previous period
-    /// (after actuator limits), so learning controllers train on the true input.
+    /// reference window. `applied` is, for every controller, the command sent over the
+    /// previous period: the thrusts this controller returned at the last step, clamped to
+    /// `[0, thrust_max]` of the parameters it believes (before the first step, the hover thrust
+    /// `m g / 4` each). It is what the flight software knows without measuring the motors, and
+    /// what the simulator's runner passes. The learning controllers train on it (the lag and
+    /// delay between it and the delivered thrust are part of what `neural-smc` learns;
+    /// `neural-smc-vehicle` models them from its actuator belief); `se3` and `se3-tuned` do
+    /// not read it.
     fn step(
         &mut self,
         x: &State,

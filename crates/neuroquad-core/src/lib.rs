@@ -8,10 +8,11 @@
 //!
 //! | module | what it is |
 //! | --- | --- |
-//! | [`params`] | Table II (Qball-X4) as a typed, validated parameter set |
+//! | [`params`] | Table II (Qball-X4) as a typed, validated parameter set, and the rotor layout (`+`, `X`) |
+//! | [`airframe`] | a controller brought to an airframe: moment budget, tilt limit and per-step gains derived from the vehicle and its period |
 //! | [`state`] | the state `x1..x12` of eq. (4), rotor thrusts and the input vector of eq. (5) |
 //! | [`model`] | the nominal model of eq. (4) (typos corrected) and its explicit-Euler step |
-//! | [`mixer`] | eq. (5) and its inverse, with allocation under thrust saturation |
+//! | [`mixer`] | eq. (5) and its inverse for each layout, with allocation under thrust saturation |
 //! | [`mod@reference`] | the reference window (k, k+1, k+2) handed to every controller |
 //! | [`controller`] | the [`controller::Controller`] trait every controller implements |
 //! | [`rhonn`] | the RHONN identifier of eq. (6) with Table I's fixed weights, both structures |
@@ -28,6 +29,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod airframe;
 pub mod block;
 pub mod controller;
 pub mod ekf;

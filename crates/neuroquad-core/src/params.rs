@@ -4,6 +4,57 @@
 //! the same numbers and then departs from them (mass events, drag, flapping, wind): the gap is
 //! what the identifier has to learn.
 
+/// Where the four rotors sit and which way they turn, seen from above (looking down `-b3`,
+/// `b1` forward, `b2` left, `b3` up along the thrust).
+///
+/// | layout | rotor 1 | rotor 2 | rotor 3 | rotor 4 |
+/// | --- | --- | --- | --- | --- |
+/// | [`Layout::Plus`] | `+b1` (front) | `-b1` (back) | `+b2` (left) | `-b2` (right) |
+/// | [`Layout::X`] | front-left | back-right | back-left | front-right |
+///
+/// In both, rotors 1 and 2 turn clockwise and 3 and 4 counter-clockwise seen from above, so
+/// the reaction torque `kappa_S T` of rotors 1-2 pushes the body counter-clockwise (`+b3`).
+/// `X` is `+` turned 45 degrees counter-clockwise about `b3`: each rotor sits at `L` from the
+/// centre of mass on an arm at 45 degrees to `b1` and `b2`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Layout {
+    /// Table II's Qball-X4: rotors on the body axes.
+    #[default]
+    Plus,
+    /// Rotors between the body axes (a Crazyflie, most racing and camera vehicles).
+    X,
+}
+
+impl Layout {
+    /// The layout's name in a scenario (`[airframe] layout`) and in reports: `"+"` or `"x"`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Layout::Plus => "+",
+            Layout::X => "x",
+        }
+    }
+
+    /// The layout named `name` (`"+"` or `"x"`).
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "+" => Some(Layout::Plus),
+            "x" => Some(Layout::X),
+            _ => None,
+        }
+    }
+
+    /// Rotor `i`'s position `(b1, b2)` over the arm length `L` (unit length).
+    pub fn hub(self, i: usize) -> [f64; 2] {
+        const H: f64 = core::f64::consts::FRAC_1_SQRT_2;
+        let plus = [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]];
+        let x = [[H, H], [-H, -H], [-H, H], [H, -H]];
+        match self {
+            Layout::Plus => plus[i & 3],
+            Layout::X => x[i & 3],
+        }
+    }
+}
+
 /// The physical parameters of the vehicle and the control period.
 ///
 /// Field names carry units where they are not obvious; everything is SI.
@@ -19,12 +70,15 @@ pub struct Params {
     pub k_s: f64,
     /// `L`: horizontal distance from the centre of mass to each rotor, in m.
     pub arm: f64,
-    /// `d`: height of the rotor plane above the centre of mass, in m.
+    /// `d`: height of the rotor plane above the centre of mass, in m. Only the truth plant's
+    /// blade flapping reads it (the moment arm of the flapped thrust); no controller does.
     pub rotor_height: f64,
     /// Gravitational acceleration in m/s^2 (the paper uses 10).
     pub gravity: f64,
     /// Control (sampling) period `Ts` in s.
     pub ts: f64,
+    /// Where the rotors sit and which way they turn ([`Layout`]).
+    pub layout: Layout,
 }
 
 /// Table II of the paper: the Quanser Qball-X4.
@@ -37,6 +91,7 @@ pub const QBALL_X4: Params = Params {
     rotor_height: 0.02,
     gravity: 10.0,
     ts: 0.02,
+    layout: Layout::Plus,
 };
 
 impl Default for Params {

@@ -69,7 +69,11 @@ void nq_panic_handler(void);
 // `nq_sim_measurements` gives those the simulator's own controller receives, so
 // `neural-smc-vehicle`'s IMU options fly through the ABI as in the simulator
 // (`nq_controller_step` is the same call with no measurements).
-#define NQ_ABI_VERSION 6
+// 7: `NqParams` gained `layout` (`NQ_LAYOUT_PLUS` = 0, Table II, or `NQ_LAYOUT_X` = 1; another
+// value is refused as `params.layout`). A C program that fills `NqParams` from
+// `nq_params_default` keeps the `+` layout and needs only a rebuild. `applied` is documented
+// as one thing for every kind: the command sent over the previous period.
+#define NQ_ABI_VERSION 7
 
 // The most telemetry signals any controller exposes (`nq_controller_signal_count` is at most
 // this; checked at compile time).
@@ -120,6 +124,12 @@ void nq_panic_handler(void);
 
 // How many IMU samples a controller keeps from one call (the newest, when given more).
 #define NQ_MAX_IMU_SAMPLES 64
+
+// `NqParams::layout` of the `+` layout.
+#define NQ_LAYOUT_PLUS 0
+
+// `NqParams::layout` of the `X` layout.
+#define NQ_LAYOUT_X 1
 
 // What an entry point did. `NQ_STATUS_OK` (0) is success; every other value is a refusal,
 // and a refused call changes nothing (except `nq_*_init`, which invalidates the memory it
@@ -355,6 +365,11 @@ typedef struct NqParams {
     double gravity;
     // Control period Ts, s.
     double ts;
+    // Rotor layout: 0 `+` (Table II: rotor 1 on +b1, 2 on -b1, 3 on +b2, 4 on -b2), 1 `X`
+    // (rotor 1 front-left, 2 back-right, 3 back-left, 4 front-right); in both, seen from above,
+    // rotors 1-2 turn clockwise and 3-4 counter-clockwise. Another value is refused
+    // (`NQ_STATUS_INVALID_PARAMS`, field `params.layout`).
+    uint32_t layout;
 } NqParams;
 
 // Design targets of the SE(3) baseline (`Se3Design`); gains follow by pole placement.
@@ -971,10 +986,12 @@ NqStatus nq_controller_init(void *mem,
 NqStatus nq_controller_reset(struct NqController *ctx);
 
 // One control step: from the measured `state` at t_k, the reference `window` (k, k+1, k+2)
-// and the thrusts the rotors really delivered over the previous period (`applied`; the hover
-// thrust `m g / 4` each before the first step), the command for `[t_k, t_k + ts)` into
-// `*out`. The learning controllers train on `applied`, so pass what the motors delivered
-// (or, without a measurement, the previous command).
+// and `applied`, the command for `[t_k, t_k + ts)` into `*out`. `applied` means one thing
+// for every kind: the command sent over the previous period, i.e. the previous step's
+// `out->thrusts` (already within `[0, params.thrust_max]`; the hover thrust `m g / 4` each
+// before the first step), never a measured motor thrust. The learning kinds train on it and
+// `neural-smc-vehicle` models the rotor lag and delay from it; `se3` and `se3-tuned` do not
+// read it. The simulator passes the same (`NqObservation.applied`).
 //
 // Statuses: `NULL_POINTER`, `MISALIGNED`, `NOT_INITIALISED`, `NON_FINITE_STATE`,
 // `NON_FINITE_REFERENCE`, `NON_FINITE_INPUT` (`applied`), `SINGULAR_ATTITUDE`
@@ -1039,7 +1056,8 @@ NqStatus nq_controller_settings(struct NqController *ctx,
 
 // Number of telemetry signals of the controller in `ctx` (0 for an invalid context). The
 // same for every step; set by the configuration, not the kind alone (a neural controller
-// with any option beyond the paper on reports the core's extended table, 44 signals).
+// with any option beyond the paper on reports the core's extended table, 49 signals instead
+// of 38).
 //
 // # Safety
 // `ctx` must be NULL or memory given to `nq_controller_init`.

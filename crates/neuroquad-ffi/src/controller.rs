@@ -199,12 +199,14 @@ pub unsafe extern "C" fn nq_params_validate(
     field: *mut *const c_char,
 ) -> NqStatus {
     run(|| {
-        let p: Params = read_in(params)?.into();
+        let raw = read_in(params)?;
         write_opt(field, core::ptr::null());
-        validate_params(&p).map_err(|(s, f)| {
-            write_opt(field, f.as_ptr());
-            s
-        })
+        raw.to_core()
+            .and_then(|p| validate_params(&p))
+            .map_err(|(s, f)| {
+                write_opt(field, f.as_ptr());
+                s
+            })
     })
 }
 
@@ -243,12 +245,14 @@ pub unsafe extern "C" fn nq_controller_config_validate(
     run(|| {
         write_opt(field, core::ptr::null());
         let def = kind_def(kind)?;
-        let p: Params = read_in(params)?.into();
+        let raw = read_in(params)?;
         let c = read_in(config)?;
-        validate(def, &p, &c).map_err(|(s, f)| {
-            write_opt(field, f.as_ptr());
-            s
-        })
+        raw.to_core()
+            .and_then(|p| validate(def, &p, &c))
+            .map_err(|(s, f)| {
+                write_opt(field, f.as_ptr());
+                s
+            })
     })
 }
 
@@ -266,7 +270,7 @@ pub unsafe extern "C" fn nq_se3_gains_from_design(
     out: *mut crate::config::NqSe3Gains,
 ) -> NqStatus {
     run(|| {
-        let p: Params = read_in(params)?.into();
+        let p = read_in(params)?.to_core().map_err(|(s, _)| s)?;
         let d = read_in(design)?;
         validate_params(&p).map_err(|(s, _)| s)?;
         let section = crate::config::NqSe3Config {
@@ -305,7 +309,7 @@ pub unsafe extern "C" fn nq_controller_init(
         let slot = check_memory::<ControllerContext>(mem, len)?;
         let checked = (|| {
             let def = kind_def(kind)?;
-            let p: Params = read_in(params)?.into();
+            let p = read_in(params)?.to_core().map_err(|(s, _)| s)?;
             let c = read_in(config)?;
             validate(def, &p, &c).map_err(|(s, _)| s)?;
             Ok((def, p, c))
@@ -342,10 +346,12 @@ pub unsafe extern "C" fn nq_controller_reset(ctx: *mut NqController) -> NqStatus
 }
 
 /// One control step: from the measured `state` at t_k, the reference `window` (k, k+1, k+2)
-/// and the thrusts the rotors really delivered over the previous period (`applied`; the hover
-/// thrust `m g / 4` each before the first step), the command for `[t_k, t_k + ts)` into
-/// `*out`. The learning controllers train on `applied`, so pass what the motors delivered
-/// (or, without a measurement, the previous command).
+/// and `applied`, the command for `[t_k, t_k + ts)` into `*out`. `applied` means one thing
+/// for every kind: the command sent over the previous period, i.e. the previous step's
+/// `out->thrusts` (already within `[0, params.thrust_max]`; the hover thrust `m g / 4` each
+/// before the first step), never a measured motor thrust. The learning kinds train on it and
+/// `neural-smc-vehicle` models the rotor lag and delay from it; `se3` and `se3-tuned` do not
+/// read it. The simulator passes the same (`NqObservation.applied`).
 ///
 /// Statuses: `NULL_POINTER`, `MISALIGNED`, `NOT_INITIALISED`, `NON_FINITE_STATE`,
 /// `NON_FINITE_REFERENCE`, `NON_FINITE_INPUT` (`applied`), `SINGULAR_ATTITUDE`
@@ -492,7 +498,8 @@ pub unsafe extern "C" fn nq_controller_settings(
 
 /// Number of telemetry signals of the controller in `ctx` (0 for an invalid context). The
 /// same for every step; set by the configuration, not the kind alone (a neural controller
-/// with any option beyond the paper on reports the core's extended table, 44 signals).
+/// with any option beyond the paper on reports the core's extended table, 49 signals instead
+/// of 38).
 ///
 /// # Safety
 /// `ctx` must be NULL or memory given to `nq_controller_init`.

@@ -118,7 +118,11 @@ pub use status::NqStatus;
 /// `nq_sim_measurements` gives those the simulator's own controller receives, so
 /// `neural-smc-vehicle`'s IMU options fly through the ABI as in the simulator
 /// (`nq_controller_step` is the same call with no measurements).
-pub const NQ_ABI_VERSION: u32 = 6;
+/// 7: `NqParams` gained `layout` (`NQ_LAYOUT_PLUS` = 0, Table II, or `NQ_LAYOUT_X` = 1; another
+/// value is refused as `params.layout`). A C program that fills `NqParams` from
+/// `nq_params_default` keeps the `+` layout and needs only a rebuild. `applied` is documented
+/// as one thing for every kind: the command sent over the previous period.
+pub const NQ_ABI_VERSION: u32 = 7;
 
 /// The most telemetry signals any controller exposes (`nq_controller_signal_count` is at most
 /// this; checked at compile time).
@@ -127,6 +131,9 @@ pub(crate) const MAX_SIGNALS: usize = NQ_MAX_SIGNALS;
 
 const _: () = assert!(neuroquad_core::neural::SIGNALS.len() <= NQ_MAX_SIGNALS);
 const _: () = assert!(neuroquad_core::neural::SIGNALS_EXTENDED.len() <= NQ_MAX_SIGNALS);
+// The counts the header's `nq_controller_signal_count` and the crate README state.
+const _: () = assert!(neuroquad_core::neural::SIGNALS.len() == 38);
+const _: () = assert!(neuroquad_core::neural::SIGNALS_EXTENDED.len() == 49);
 const _: () = assert!(neuroquad_core::se3::SIGNALS.len() <= NQ_MAX_SIGNALS);
 const _: () = assert!(neuroquad_core::se3_tuned::SIGNALS.len() <= NQ_MAX_SIGNALS);
 

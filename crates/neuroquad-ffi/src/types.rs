@@ -10,7 +10,7 @@
 
 use nalgebra::Vector3;
 use neuroquad_core::controller::Command;
-use neuroquad_core::params::Params;
+use neuroquad_core::params::{Layout, Params};
 use neuroquad_core::reference::{RefPoint, RefWindow};
 use neuroquad_core::state::{State, Thrusts, Wrench};
 
@@ -35,6 +35,29 @@ pub struct NqParams {
     pub gravity: f64,
     /// Control period Ts, s.
     pub ts: f64,
+    /// Rotor layout: 0 `+` (Table II: rotor 1 on +b1, 2 on -b1, 3 on +b2, 4 on -b2), 1 `X`
+    /// (rotor 1 front-left, 2 back-right, 3 back-left, 4 front-right); in both, seen from above,
+    /// rotors 1-2 turn clockwise and 3-4 counter-clockwise. Another value is refused
+    /// (`NQ_STATUS_INVALID_PARAMS`, field `params.layout`).
+    pub layout: u32,
+}
+
+/// `NqParams::layout` of the `+` layout.
+pub const NQ_LAYOUT_PLUS: u32 = 0;
+/// `NqParams::layout` of the `X` layout.
+pub const NQ_LAYOUT_X: u32 = 1;
+
+impl NqParams {
+    /// The core's parameters, refusing a `layout` that names no layout (the other fields are
+    /// checked by `validate_params` on the result).
+    pub(crate) fn to_core(
+        self,
+    ) -> Result<Params, (crate::status::NqStatus, &'static core::ffi::CStr)> {
+        if self.layout > NQ_LAYOUT_X {
+            return Err((crate::status::NqStatus::InvalidParams, c"params.layout"));
+        }
+        Ok(self.into())
+    }
 }
 
 impl From<Params> for NqParams {
@@ -48,6 +71,7 @@ impl From<Params> for NqParams {
             rotor_height,
             gravity,
             ts,
+            layout,
         } = p;
         NqParams {
             inertia,
@@ -58,6 +82,10 @@ impl From<Params> for NqParams {
             rotor_height,
             gravity,
             ts,
+            layout: match layout {
+                Layout::Plus => NQ_LAYOUT_PLUS,
+                Layout::X => NQ_LAYOUT_X,
+            },
         }
     }
 }
@@ -73,6 +101,12 @@ impl From<NqParams> for Params {
             rotor_height: p.rotor_height,
             gravity: p.gravity,
             ts: p.ts,
+            // The entry points refuse another value (`validate_params`) before using it.
+            layout: if p.layout == NQ_LAYOUT_X {
+                Layout::X
+            } else {
+                Layout::Plus
+            },
         }
     }
 }

@@ -308,14 +308,14 @@ fn refused(e: ControlError, i: Option<usize>) -> PyErr {
 /// `step(state, reference, applied, imu=None)`: `state` (12,) in `STATE_NAMES` order (x1..x12:
 /// phi, theta, psi rad (3-2-1 Euler, z up); p, q, r rad/s body frame; x, y, z m inertial;
 /// u, v, w m/s body frame); `reference` (3, 11), rows k, k+1, k+2, columns `REFERENCE_FIELDS`
-/// (or (3, 4): x, y, z, yaw, the derivatives zero); `applied` (4,) N, the thrusts of the last
-/// period; returns the four rotor thrusts (4,) N in [0, thrust_max]. What `applied` is:
-/// `neural-smc`, `neural-smc-literal` and `nominal-smc` take it as the thrusts the rotors
-/// delivered (their identifier trains on it as the true input: pass the delivered thrusts
-/// where they are measured); `neural-smc-vehicle` as the command it sent last period (it
-/// models the rotor lag and delay itself); `se3` and `se3-tuned` do not read it. A run passes
-/// every kind the command sent (`Observation.applied`), the same as the delivered thrusts
-/// without actuator dynamics, delay or faults: to reproduce a run, pass that. `imu` is the
+/// (or (3, 4): x, y, z, yaw, the derivatives zero); `applied` (4,) N: for every kind the
+/// command sent last period, i.e. the thrusts this controller returned at the previous step
+/// (within [0, thrust_max]; before the first step the hover thrust m g / 4 each), never a
+/// measured motor thrust. The learning kinds train on it (`neural-smc` learns the lag and delay
+/// between it and the delivered thrust; `neural-smc-vehicle` models them from its actuator
+/// belief); `se3` and `se3-tuned` do not read it. A run passes the same (`Observation.applied`),
+/// so a run's states and `applied` reproduce its thrusts. Returns the four rotor thrusts (4,) N
+/// in [0, thrust_max]. `imu` is the
 /// period's measurements as `Observation.imu` gives them (a dict: `samples` (n, 7) with n at
 /// most `MAX_IMU_SAMPLES`, `fix`, `bias`; None: none, the idealised loop): `indi` and
 /// `neural-smc-vehicle` (its `imu_disturbance` option) read them, the others ignore them; to

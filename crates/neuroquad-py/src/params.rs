@@ -4,7 +4,7 @@
 
 use crate::convert;
 use crate::errors;
-use neuroquad_core::params::{ParamError, Params, RANGES};
+use neuroquad_core::params::{Layout, ParamError, Params, RANGES};
 use neuroquad_sim::source::load;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -14,7 +14,7 @@ use pyo3::types::PyDict;
 ///
 /// `Params(**keys)`: keyword arguments with the keys of a scenario's `[airframe]` table
 /// (`inertia_kg_m2` (three), `mass_kg`, `thrust_max_n`, `k_s_m`, `arm_m`, `rotor_height_m`,
-/// `gravity_m_s2`, `ts_s`), each defaulting to Table II's Qball-X4; validated as the scenario
+/// `gravity_m_s2`, `ts_s`, `layout` `"+"` or `"x"`), each defaulting to Table II's Qball-X4; validated as the scenario
 /// file is (a `ValueError` naming the key). `Params.from_scenario(scenario, set=None)`: what
 /// the scenario's controllers believe (`[controller.model]` over `[airframe]`).
 #[pyclass(frozen, module = "neuroquad", name = "Params")]
@@ -72,9 +72,19 @@ impl PyParams {
                     "rotor_height_m" => p.rotor_height = float_arg(&v, &key)?,
                     "gravity_m_s2" => p.gravity = float_arg(&v, &key)?,
                     "ts_s" => p.ts = float_arg(&v, &key)?,
+                    "layout" => {
+                        let name: String = v
+                            .extract()
+                            .map_err(|_| PyTypeError::new_err("layout: expected \"+\" or \"x\""))?;
+                        p.layout = Layout::from_name(&name).ok_or_else(|| {
+                            PyValueError::new_err(format!(
+                                "Params: layout: must be \"+\" or \"x\", not {name:?}"
+                            ))
+                        })?;
+                    }
                     other => {
                         return Err(PyTypeError::new_err(format!(
-                            "Params: unknown key `{other}` (known: {})",
+                            "Params: unknown key `{other}` (known: {}, layout)",
                             RANGES.map(|r| r.key).join(", ")
                         )))
                     }
@@ -148,6 +158,14 @@ impl PyParams {
         self.p.ts
     }
 
+    /// Rotor layout, `"+"` (rotor 1 on +b1, 2 on -b1, 3 on +b2, 4 on -b2) or `"x"` (rotor 1
+    /// front-left, 2 back-right, 3 back-left, 4 front-right); seen from above, rotors 1-2 turn
+    /// clockwise and 3-4 counter-clockwise in both.
+    #[getter]
+    fn layout(&self) -> &'static str {
+        self.p.layout.name()
+    }
+
     /// Hover thrust per rotor, m g / 4, N.
     #[getter]
     fn hover_thrust(&self) -> f64 {
@@ -165,6 +183,7 @@ impl PyParams {
         d.set_item("rotor_height_m", self.p.rotor_height)?;
         d.set_item("gravity_m_s2", self.p.gravity)?;
         d.set_item("ts_s", self.p.ts)?;
+        d.set_item("layout", self.p.layout.name())?;
         Ok(d)
     }
 
@@ -178,8 +197,8 @@ impl PyParams {
     fn __repr__(&self) -> String {
         let p = &self.p;
         format!(
-            "Params(inertia_kg_m2={:?}, mass_kg={}, thrust_max_n={}, k_s_m={}, arm_m={}, rotor_height_m={}, gravity_m_s2={}, ts_s={})",
-            p.inertia, p.mass, p.thrust_max, p.k_s, p.arm, p.rotor_height, p.gravity, p.ts
+            "Params(inertia_kg_m2={:?}, mass_kg={}, thrust_max_n={}, k_s_m={}, arm_m={}, rotor_height_m={}, gravity_m_s2={}, ts_s={}, layout={:?})",
+            p.inertia, p.mass, p.thrust_max, p.k_s, p.arm, p.rotor_height, p.gravity, p.ts, p.layout.name()
         )
     }
 }

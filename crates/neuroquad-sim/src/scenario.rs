@@ -89,7 +89,7 @@ pub use crate::runner::estimation::{EstimatorConfig, EstimatorKind};
 pub use crate::sensors::SensorConfig;
 use crate::trajectory::TrajectoryConfig;
 use crate::wind::WindConfig;
-use neuroquad_core::params::{ParamError, Params, QBALL_X4};
+use neuroquad_core::params::{Layout, ParamError, Params, QBALL_X4};
 use serde::Deserialize;
 
 /// A whole scenario file.
@@ -199,6 +199,9 @@ pub struct VehicleConfig {
     pub gravity_m_s2: f64,
     /// `Ts`, s.
     pub ts_s: f64,
+    /// Rotor layout, `"+"` (Table II, the default) or `"x"`
+    /// ([`neuroquad_core::params::Layout`]: rotor order and spin seen from above).
+    pub layout: String,
 }
 
 impl Default for VehicleConfig {
@@ -213,6 +216,7 @@ impl Default for VehicleConfig {
             rotor_height_m: p.rotor_height,
             gravity_m_s2: p.gravity,
             ts_s: p.ts,
+            layout: p.layout.name().to_string(),
         }
     }
 }
@@ -229,6 +233,8 @@ impl VehicleConfig {
             rotor_height: self.rotor_height_m,
             gravity: self.gravity_m_s2,
             ts: self.ts_s,
+            // `validate` refuses another name; unvalidated, an unknown one reads as `+`.
+            layout: Layout::from_name(&self.layout).unwrap_or_default(),
         }
     }
 
@@ -252,6 +258,12 @@ impl VehicleConfig {
         check("rotor_height_m", self.rotor_height_m)?;
         check("gravity_m_s2", self.gravity_m_s2)?;
         check("ts_s", self.ts_s)?;
+        if Layout::from_name(&self.layout).is_none() {
+            return Err(ConfigError::new(
+                "layout",
+                format!("must be \"+\" or \"x\", not {:?}", self.layout),
+            ));
+        }
         Ok(())
     }
 }
@@ -550,6 +562,7 @@ pub const RANGES: &[(&str, &str, &str)] = &[
     ("airframe.rotor_height_m", "[-10, 10]", "m"),
     ("airframe.gravity_m_s2", "(0, 100]", "m/s^2"),
     ("airframe.ts_s", "[1e-4, 1]", "s"),
+    ("airframe.layout", "\"+\" or \"x\"", ""),
     ("events (count)", "[0, 10 000]", "1"),
     ("events[i].t_s", "[0, duration_s), in time order", "s"),
     (
@@ -601,8 +614,9 @@ pub struct Builtin {
 /// The built-in scenarios, compiled in so `neuroquad reproduce` needs no files: the paper's
 /// experiments, then the same experiments on the vehicle a lab would fly (`_real`: motor lag,
 /// transport delay, mocap and IMU through the EKF, a controller model 10 % off), then
-/// `circle_fast` (ten laps of a fast circle, scored per lap).
-pub const BUILTINS: [Builtin; 5] = [
+/// `circle_fast` (ten laps of a fast circle, scored per lap) and `crazyflie` (a Crazyflie-class
+/// micro quadrotor, X layout, RotorPy's published numbers, on a 1 m/s circle).
+pub const BUILTINS: [Builtin; 6] = [
     Builtin {
         name: "rossler",
         toml: include_str!("../../../scenarios/rossler.toml"),
@@ -626,6 +640,11 @@ pub const BUILTINS: [Builtin; 5] = [
     Builtin {
         name: "circle_fast",
         toml: include_str!("../../../scenarios/circle_fast.toml"),
+        paper: false,
+    },
+    Builtin {
+        name: "crazyflie",
+        toml: include_str!("../../../scenarios/crazyflie.toml"),
         paper: false,
     },
 ];

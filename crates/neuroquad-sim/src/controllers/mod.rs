@@ -11,7 +11,9 @@
 //! and `neuroquad compare` (every controller on the same scenario) read the same settings.
 //!
 //! Every controller is built from the parameters of `[controller.model]` (what it believes:
-//! by default the true `[airframe]`), never from the truth directly.
+//! by default the true `[airframe]`), never from the truth directly, and brought to that
+//! airframe and its period by `neuroquad_core::airframe` (the neural presets' moment budget,
+//! tilt limit and per-step gains; every family's tilt limit) before the scenario's keys apply.
 //!
 //! Construction is the only place a controller touches the heap (one `Box`); stepping does not.
 //! Random initial values (the RHONN's initial weights) are drawn here, from the run's seed, so
@@ -31,6 +33,7 @@ pub use indi::IndiTable;
 pub use se3_tuned::Se3TunedTable;
 
 use crate::error::ConfigError;
+use neuroquad_core::airframe;
 use neuroquad_core::indi::{Indi, IndiDesign};
 use neuroquad_core::neural::{ActuatorModel, NeuralSmc, NeuralSmcConfig};
 use neuroquad_core::params::Params;
@@ -167,6 +170,11 @@ pub fn resolve(
         }
         Ok(ControllerSpec::NeuralSmc { name, config })
     };
+    // Each preset brought to the airframe and period it flies (`neuroquad_core::airframe`:
+    // moment budget, tilt limit, per-step gains), then the scenario's keys on top.
+    let vehicle = &model.params;
+    let fit = |c: NeuralSmcConfig| cfg.neural_smc.config_over(airframe::neural_smc(c, vehicle));
+    let tilt = airframe::tilt_limit(vehicle);
     match name {
         // The paper's law with every option beyond it on (lag and delay compensation, reaching
         // laws, rate observer, speed terms, ...); each is a key of the table, so a scenario
@@ -175,14 +183,14 @@ pub fn resolve(
             "neural-smc-vehicle",
             NeuralSmcConfig {
                 initial_weights: initial_weights(seed),
-                ..cfg.neural_smc.config_over(NeuralSmcConfig::vehicle())
+                ..fit(NeuralSmcConfig::vehicle())
             },
         ),
         "neural-smc" => neural(
             "neural-smc",
             NeuralSmcConfig {
                 initial_weights: initial_weights(seed),
-                ..cfg.neural_smc.config()
+                ..fit(NeuralSmcConfig::default())
             },
         ),
         // Eq. (6) as printed: the rate neurons carry no x_{4..6,k} term.
@@ -191,7 +199,7 @@ pub fn resolve(
             NeuralSmcConfig {
                 structure: Structure::Literal,
                 initial_weights: initial_weights(seed),
-                ..cfg.neural_smc.config()
+                ..fit(NeuralSmcConfig::default())
             },
         ),
         // The ablation: the same block control and sliding mode on the nominal model.
@@ -201,14 +209,19 @@ pub fn resolve(
                 structure: Structure::RateCarry,
                 initial_weights: [0.0; 9],
                 learning: false,
-                ..cfg.neural_smc.config()
+                ..fit(NeuralSmcConfig::default())
             },
         ),
         "se3" => Ok(ControllerSpec::Se3 {
-            design: cfg.se3.design(),
+            design: cfg.se3.apply(Se3Design {
+                max_tilt: Se3Design::DEFAULT.max_tilt.min(tilt),
+                ..Se3Design::DEFAULT
+            }),
         }),
         "se3-tuned" => {
-            let design = cfg.se3_tuned.design();
+            let mut base = Se3TunedDesign::DEFAULT;
+            base.poles.max_tilt = base.poles.max_tilt.min(tilt);
+            let design = cfg.se3_tuned.apply(base);
             neuroquad_core::options::check_all(&neuroquad_core::se3_tuned::OPTIONS, &design)
                 .map_err(|e| {
                     ConfigError::new(
@@ -230,7 +243,10 @@ pub fn resolve(
             })
         }
         "indi" => Ok(ControllerSpec::Indi {
-            design: cfg.indi.design(),
+            design: cfg.indi.apply(IndiDesign {
+                max_tilt: IndiDesign::DEFAULT.max_tilt.min(tilt),
+                ..IndiDesign::DEFAULT
+            }),
             belief: actuator_belief(model),
         }),
         other => Err(unknown(other)),

@@ -1,12 +1,13 @@
 //! The rotors: thrust, blade flapping (Section II-A) and the reaction torque of eq. (5).
 //!
 //! Rotor λ sits at `r_λ = (±L, 0, d)` / `(0, ±L, d)` (rotor 1 on `+b1`, 2 on `−b1`, 3 on `+b2`, 4
-//! on `−b2`) and pushes along `T_λ (δu sin α, δv sin α, cos α)` in body axes, where
+//! on `−b2`; the `X` layout turns them 45° counter-clockwise about `b3`,
+//! [`neuroquad_core::params::Layout`]) and pushes along `T_λ (δu sin α, δv sin α, cos α)` in body axes, where
 //! `δu, δv = sat(V_rel / V_s)` are bounded by 1 and proportional to the air-relative velocity seen
 //! *at that rotor* (wind minus the hub's own velocity `v + ω × r_λ`), so the thrust tilts
 //! downwind: moving forward in still air tilts it back. The horizontal components act at the hub,
 //! so flapping also makes roll/pitch (through `d`) and yaw moments. With `α = 0` (flapping off)
-//! the moments are exactly eq. (5): `u1 = L(T3 − T4)`, `u2 = L(T2 − T1)`, plus the reaction
+//! the moments are exactly eq. (5) (for `X`, the core's [`neuroquad_core::mixer::mix`] of that layout): `u1 = L(T3 − T4)`, `u2 = L(T2 − T1)`, plus the reaction
 //! torque `u3 = kS (T1 + T2 − T3 − T4)` (rotors 1-2 clockwise, 3-4 counter-clockwise), which is a
 //! torque about each shaft and so stays `kS T` whatever the flap angle.
 //!
@@ -16,7 +17,7 @@
 use super::PlantConfig;
 use crate::error::{above, non_negative, ConfigError};
 use nalgebra::Vector3;
-use neuroquad_core::params::Params;
+use neuroquad_core::params::{Layout, Params};
 use neuroquad_core::state::{State, Thrusts};
 
 /// Check the rotors' keys of `[plant]` (`flap_angle_deg`, `flap_saturation_m_s`), whether
@@ -58,6 +59,8 @@ pub struct Rotors {
     flap_cos: f64,
     /// `1 / V_s`.
     inv_flap_vs: f64,
+    /// `+` (the written-out flapping moments below) or not (the general cross products).
+    plus: bool,
     hubs: [Vector3<f64>; 4],
 }
 
@@ -77,12 +80,19 @@ impl Rotors {
             flap_sin: if c.flapping { a.sin() } else { 0.0 },
             flap_cos: if c.flapping { a.cos() } else { 1.0 },
             inv_flap_vs: 1.0 / c.flap_saturation_m_s,
-            hubs: [
-                Vector3::new(l, 0.0, d),
-                Vector3::new(-l, 0.0, d),
-                Vector3::new(0.0, l, d),
-                Vector3::new(0.0, -l, d),
-            ],
+            plus: params.layout == Layout::Plus,
+            hubs: match params.layout {
+                Layout::Plus => [
+                    Vector3::new(l, 0.0, d),
+                    Vector3::new(-l, 0.0, d),
+                    Vector3::new(0.0, l, d),
+                    Vector3::new(0.0, -l, d),
+                ],
+                Layout::X => core::array::from_fn(|i| {
+                    let [x, y] = params.layout.hub(i);
+                    Vector3::new(l * x, l * y, d)
+                }),
+            },
         })
     }
 
@@ -96,7 +106,9 @@ impl Rotors {
     #[inline]
     pub fn loads(&self, x: &State, wind_body: &Vector3<f64>, t: &Thrusts) -> RotorLoads {
         let mut flap = [[0.0; 2]; 4];
-        let (force, mut moment) = if self.flapping {
+        let (force, mut moment) = if self.flapping && !self.plus {
+            self.flapped_loads(x, wind_body, t, &mut flap)
+        } else if self.flapping {
             let v = x.velocity_body();
             // The rotors sit at (±L, 0, d) and (0, ±L, d): the cross products below are
             // `w × r` and `r × f` written out without their zero terms.
@@ -150,6 +162,32 @@ impl Rotors {
             moment,
             flap,
         }
+    }
+
+    /// Flapped force and moment at any hub positions: the air velocity at each hub
+    /// `wind − (v + ω × r)`, the tilted thrust, and `r × f` (the `+` layout's branch of
+    /// [`Rotors::loads`] is this with the zero terms written out).
+    fn flapped_loads(
+        &self,
+        x: &State,
+        wind_body: &Vector3<f64>,
+        t: &Thrusts,
+        flap: &mut [[f64; 2]; 4],
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let v = x.velocity_body();
+        let w = Vector3::new(x.p, x.q, x.r);
+        let mut force = Vector3::zeros();
+        let mut moment = Vector3::zeros();
+        for (i, r) in self.hubs.iter().enumerate() {
+            let air = wind_body - (v + w.cross(r));
+            let du = (air.x * self.inv_flap_vs).clamp(-1.0, 1.0);
+            let dv = (air.y * self.inv_flap_vs).clamp(-1.0, 1.0);
+            flap[i] = [du, dv];
+            let f = t.0[i] * Vector3::new(du * self.flap_sin, dv * self.flap_sin, self.flap_cos);
+            force += f;
+            moment += r.cross(&f);
+        }
+        (force, moment)
     }
 
     /// Report the rotors' `[plant]` parameters.

@@ -1,0 +1,212 @@
+//! Bringing a controller to an airframe: the limits and gains a controller is built with,
+//! derived from the vehicle's parameters ([`Params`]) and its control period, so that a
+//! controller tuned on Table II's Qball-X4 at `Ts = 20 ms` flies another vehicle at another
+//! rate without hand-set numbers.
+//!
+//! Three rules, each the identity on the vehicle and period the presets were tuned on
+//! ([`REFERENCE`], the Qball-X4 at 20 ms), so the paper's runs are unchanged bit for bit:
+//!
+//! * **Moment budget** ([`moment_authority`]): the roll/pitch moment the rotors can make
+//!   around hover, `2 L min(Th, Tmax - Th)` for `+` (one pair per axis) and
+//!   `2 sqrt 2 L min(Th, Tmax - Th)` for `X` (all four rotors), `Th = m g / 4`. A budget tuned
+//!   on the reference keeps its share of that authority: `tau' = tau M(airframe) / M(ref)`
+//!   ([`moment_budget`]; the 1 N m of `neural-smc` is 71 % of the Qball's 1.4 N m, and the
+//!   same share of a Crazyflie's 8.5 mN m is 6.1 mN m).
+//! * **Tilt limit** ([`tilt_limit`]): at most [`TILT_CAP`] (45 deg), and at most the tilt at
+//!   which [`LIFT_SHARE`] (70 %) of the total thrust still holds the weight,
+//!   `acos(m g / (0.7 * 4 Tmax))`: the other 30 % stays for the moments. The Qball
+//!   (thrust-to-weight 4.3) keeps 45 deg; a Crazyflie (1.95) gets 43 deg.
+//! * **Per-step gains** ([`contraction`], [`blend`]): a gain that contracts an error by `k` per
+//!   step of `Ts` has the time constant `-Ts / ln k`; the same time constant at `Ts'` is
+//!   `k' = k^(Ts' / Ts)`. A blend gain `L` (`x <- x + L (y - x)`) leaves `1 - L` per step, so
+//!   `L' = 1 - (1 - L)^(Ts' / Ts)`. A count of steps keeps its duration ([`steps`]).
+//!
+//! Controllers whose gains are already physical (natural frequencies, damping ratios, time
+//! constants: `se3`, `se3-tuned`, `indi`) take only the tilt limit; the block-control gains of
+//! `neural-smc` and its presets are per-step contractions and take all three
+//! ([`neural_smc`]). The simulator applies these where it builds a controller for a scenario,
+//! under the keys the scenario writes (a key it writes wins).
+
+use crate::neural::NeuralSmcConfig;
+use crate::params::{Layout, Params, QBALL_X4};
+
+/// The vehicle and period the presets' gains and budgets were tuned on: Table II at 20 ms.
+pub const REFERENCE: Params = QBALL_X4;
+
+/// Largest tilt limit derived for any airframe, rad (45 deg, the paper's limit).
+pub const TILT_CAP: f64 = core::f64::consts::FRAC_PI_4;
+
+/// Share of the total rotor thrust that may go to holding the weight at the tilt limit; the
+/// rest stays for the moments that hold the attitude there.
+pub const LIFT_SHARE: f64 = 0.7;
+
+/// The roll or pitch moment the rotors can make about hover without a rotor leaving
+/// `[0, Tmax]`, N m: `2 L min(Th, Tmax - Th)` for `+`, `sqrt 2` times that for `X`.
+pub fn moment_authority(p: &Params) -> f64 {
+    let hover = p.hover_thrust_per_rotor();
+    let room = hover.min(p.thrust_max - hover).max(0.0);
+    let pair = 2.0 * p.arm * room;
+    match p.layout {
+        Layout::Plus => pair,
+        Layout::X => core::f64::consts::SQRT_2 * pair,
+    }
+}
+
+/// A moment budget `tau` tuned on [`REFERENCE`], carried to the airframe `p`: the same share
+/// of its [`moment_authority`], N m.
+pub fn moment_budget(tau: f64, p: &Params) -> f64 {
+    let ratio = moment_authority(p) / moment_authority(&REFERENCE);
+    if ratio == 1.0 || !ratio.is_finite() {
+        tau
+    } else {
+        tau * ratio
+    }
+}
+
+/// The tilt limit of the airframe `p`, rad: [`TILT_CAP`], or less when the thrust-to-weight
+/// ratio is too low for [`LIFT_SHARE`] of the thrust to hold the weight that far over.
+pub fn tilt_limit(p: &Params) -> f64 {
+    let total = 4.0 * p.thrust_max * LIFT_SHARE;
+    let c = p.mass * p.gravity / total;
+    if !c.is_finite() || c <= libm::cos(TILT_CAP) {
+        TILT_CAP
+    } else if c < 1.0 {
+        libm::acos(c)
+    } else {
+        // Less than the weight in the lift share: the vehicle barely hovers, and a small
+        // tilt (0.1 rad) is what it can afford.
+        0.1
+    }
+}
+
+/// The control period over the period the gains were tuned at, `Ts' / Ts_ref` (1 at the reference period).
+fn period_ratio(p: &Params) -> f64 {
+    p.ts / REFERENCE.ts
+}
+
+/// A per-step contraction `k` in `[0, 1)` tuned at [`REFERENCE`]'s period, with the same
+/// time constant at the period of `p`: `k^(Ts / Ts_ref)`.
+pub fn contraction(k: f64, p: &Params) -> f64 {
+    let a = period_ratio(p);
+    if a == 1.0 || k.is_nan() || k <= 0.0 {
+        k
+    } else {
+        libm::pow(k, a)
+    }
+}
+
+/// A per-step blend gain `l` in `(0, 1]` tuned at [`REFERENCE`]'s period, with the same time
+/// constant at the period of `p`: `1 - (1 - l)^(Ts / Ts_ref)`.
+pub fn blend(l: f64, p: &Params) -> f64 {
+    let a = period_ratio(p);
+    if a == 1.0 || l.is_nan() || l >= 1.0 {
+        l
+    } else {
+        1.0 - libm::pow(1.0 - l, a)
+    }
+}
+
+/// A count of steps at [`REFERENCE`]'s period, as the count that lasts as long at the period
+/// of `p` (at least one when `n` is not zero).
+pub fn steps(n: u32, p: &Params) -> u32 {
+    let a = period_ratio(p);
+    if a == 1.0 || n == 0 {
+        return n;
+    }
+    let scaled = libm::round(n as f64 / a);
+    if scaled >= u32::MAX as f64 {
+        u32::MAX
+    } else {
+        (scaled as u32).max(1)
+    }
+}
+
+/// `neural-smc`'s configuration `c` (tuned on [`REFERENCE`]) for the airframe and period `p`:
+/// the block gains `K1`, `K2`, `k3` and the reaching laws by [`contraction`], the rate
+/// observer's gain by [`blend`], the warm-up by [`steps`], the moment budget by
+/// [`moment_budget`] and the tilt limit by [`tilt_limit`] (never above the preset's). The
+/// identifier's EKF settings (per-step covariances) are kept as they are.
+pub fn neural_smc(c: NeuralSmcConfig, p: &Params) -> NeuralSmcConfig {
+    let mut out = c;
+    out.gains.k1 = c.gains.k1.map(|k| contraction(k, p));
+    out.gains.k2 = c.gains.k2.map(|k| contraction(k, p));
+    out.gains.k3 = contraction(c.gains.k3, p);
+    out.reaching_rot = c.reaching_rot.map(|k| contraction(k, p));
+    out.reaching_climb = contraction(c.reaching_climb, p);
+    out.rate_observer_gain = blend(c.rate_observer_gain, p);
+    out.warmup_steps = steps(c.warmup_steps, p);
+    out.tau_max_nm = moment_budget(c.tau_max_nm, p);
+    out.tilt_max_rad = c.tilt_max_rad.min(tilt_limit(p));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const CRAZYFLIE: Params = Params {
+        inertia: [1.43e-5, 1.43e-5, 2.89e-5],
+        mass: 0.03,
+        thrust_max: 0.14375,
+        k_s: 0.0339,
+        arm: 0.043,
+        rotor_height: 0.0,
+        gravity: 9.81,
+        ts: 0.005,
+        layout: Layout::X,
+    };
+
+    #[test]
+    fn the_reference_is_left_exactly_as_it_is() {
+        let c = NeuralSmcConfig::vehicle();
+        assert_eq!(neural_smc(c, &REFERENCE), c);
+        let c = NeuralSmcConfig::default();
+        assert_eq!(neural_smc(c, &REFERENCE), c);
+        assert_eq!(tilt_limit(&REFERENCE), TILT_CAP);
+    }
+
+    #[test]
+    fn a_contraction_keeps_its_time_constant() {
+        let mut p = REFERENCE;
+        p.ts = 0.005;
+        let k = 0.8;
+        let tau = -0.02 / libm::log(k);
+        let k2 = contraction(k, &p);
+        assert!((-0.005 / libm::log(k2) - tau).abs() < 1e-12);
+        // Four steps of 5 ms leave what one step of 20 ms left.
+        assert!((k2.powi(4) - k).abs() < 1e-12);
+        let l = blend(0.3, &p);
+        assert!(((1.0 - l).powi(4) - 0.7).abs() < 1e-12);
+        assert_eq!(steps(5, &p), 20);
+        assert_eq!(contraction(0.0, &p), 0.0);
+    }
+
+    #[test]
+    fn the_crazyflie_gets_its_own_budget_and_tilt() {
+        // 2 sqrt 2 L min(Th, Tmax - Th): Th = 0.0736 N, Tmax - Th = 0.0702 N.
+        let m = moment_authority(&CRAZYFLIE);
+        let want = 2.0 * core::f64::consts::SQRT_2 * 0.043 * (0.14375 - 0.03 * 9.81 / 4.0);
+        assert!((m - want).abs() < 1e-15, "{m}");
+        assert!((moment_authority(&REFERENCE) - 1.4).abs() < 1e-12);
+        let tau = moment_budget(1.0, &CRAZYFLIE);
+        assert!((tau - want / 1.4).abs() < 1e-12 && tau < 0.01);
+        // acos(0.2943 / (0.7 * 0.575)) = 43.0 deg.
+        let tilt = tilt_limit(&CRAZYFLIE).to_degrees();
+        assert!((tilt - 43.0).abs() < 0.1, "{tilt}");
+        // The + layout of the same vehicle has 1/sqrt 2 of the X authority.
+        let plus = Params {
+            layout: Layout::Plus,
+            ..CRAZYFLIE
+        };
+        assert!((moment_authority(&plus) * core::f64::consts::SQRT_2 - m).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_vehicle_that_barely_hovers_is_limited_to_a_small_tilt() {
+        let p = Params {
+            thrust_max: 4.0,
+            ..REFERENCE
+        };
+        assert!(tilt_limit(&p) <= 0.1);
+    }
+}
