@@ -6,12 +6,13 @@
 //! Three rules, each the identity on the vehicle and period the presets were tuned on
 //! ([`REFERENCE`], the Qball-X4 at 20 ms), so the paper's runs are unchanged bit for bit:
 //!
-//! * **Moment budget** ([`moment_authority`]): the roll/pitch moment the rotors can make
-//!   around hover, `2 L min(Th, Tmax - Th)` for `+` (one pair per axis) and
-//!   `2 sqrt 2 L min(Th, Tmax - Th)` for `X` (all four rotors), `Th = m g / 4`. A budget tuned
-//!   on the reference keeps its share of that authority: `tau' = tau M(airframe) / M(ref)`
-//!   ([`moment_budget`]; the 1 N m of `neural-smc` is 71 % of the Qball's 1.4 N m, and the
-//!   same share of a Crazyflie's 8.5 mN m is 6.1 mN m).
+//! * **Moment budget** ([`moment_authority`]): the largest roll or pitch moment the rotors can
+//!   make, `L Tmax` for `+` (one rotor of the axis' pair at `Tmax`, the other at zero) and
+//!   `sqrt 2 L Tmax` for `X` (two rotors on a side at `Tmax`, the other two at zero). A budget
+//!   tuned on the reference keeps its share of that authority: `tau' = tau M(airframe) / M(ref)`
+//!   ([`moment_budget`]; the 1 N m of `neural-smc` is a third of the Qball's 3 N m, and the
+//!   same share of a Crazyflie's 8.7 mN m is 2.9 mN m). The authority is the geometry's and
+//!   the rotors', not the mass's: a controller that believes a heavier vehicle keeps its budget.
 //! * **Tilt limit** ([`tilt_limit`]): at most [`TILT_CAP`] (45 deg), and at most the tilt at
 //!   which [`LIFT_SHARE`] (70 %) of the total thrust still holds the weight,
 //!   `acos(m g / (0.7 * 4 Tmax))`: the other 30 % stays for the moments. The Qball
@@ -40,12 +41,10 @@ pub const TILT_CAP: f64 = core::f64::consts::FRAC_PI_4;
 /// rest stays for the moments that hold the attitude there.
 pub const LIFT_SHARE: f64 = 0.7;
 
-/// The roll or pitch moment the rotors can make about hover without a rotor leaving
-/// `[0, Tmax]`, N m: `2 L min(Th, Tmax - Th)` for `+`, `sqrt 2` times that for `X`.
+/// The largest roll or pitch moment the rotors can make with each in `[0, Tmax]`, N m:
+/// `L Tmax` for `+`, `sqrt 2 L Tmax` for `X`.
 pub fn moment_authority(p: &Params) -> f64 {
-    let hover = p.hover_thrust_per_rotor();
-    let room = hover.min(p.thrust_max - hover).max(0.0);
-    let pair = 2.0 * p.arm * room;
+    let pair = p.arm * p.thrust_max;
     match p.layout {
         Layout::Plus => pair,
         Layout::X => core::f64::consts::SQRT_2 * pair,
@@ -183,13 +182,25 @@ mod tests {
 
     #[test]
     fn the_crazyflie_gets_its_own_budget_and_tilt() {
-        // 2 sqrt 2 L min(Th, Tmax - Th): Th = 0.0736 N, Tmax - Th = 0.0702 N.
+        // sqrt 2 L Tmax = 8.74 mN m, a third of it 2.91 mN m.
         let m = moment_authority(&CRAZYFLIE);
-        let want = 2.0 * core::f64::consts::SQRT_2 * 0.043 * (0.14375 - 0.03 * 9.81 / 4.0);
+        let want = core::f64::consts::SQRT_2 * 0.043 * 0.14375;
         assert!((m - want).abs() < 1e-15, "{m}");
-        assert!((moment_authority(&REFERENCE) - 1.4).abs() < 1e-12);
+        assert!((moment_authority(&REFERENCE) - 3.0).abs() < 1e-12);
         let tau = moment_budget(1.0, &CRAZYFLIE);
-        assert!((tau - want / 1.4).abs() < 1e-12 && tau < 0.01);
+        assert!((tau - want / 3.0).abs() < 1e-12 && tau < 0.003);
+        // The X allocation makes exactly that moment with rotors 1 and 3 at Tmax.
+        let w = crate::mixer::mix(
+            &CRAZYFLIE,
+            &crate::state::Thrusts([0.14375, 0.0, 0.14375, 0.0]),
+        );
+        assert!((w.roll - m).abs() < 1e-15);
+        // The believed mass does not move the budget.
+        let heavy = Params {
+            mass: 0.04,
+            ..CRAZYFLIE
+        };
+        assert_eq!(moment_budget(1.0, &heavy), tau);
         // acos(0.2943 / (0.7 * 0.575)) = 43.0 deg.
         let tilt = tilt_limit(&CRAZYFLIE).to_degrees();
         assert!((tilt - 43.0).abs() < 0.1, "{tilt}");

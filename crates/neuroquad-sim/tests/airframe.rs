@@ -6,7 +6,7 @@
 use nalgebra::Vector3;
 use neuroquad_core::mixer::mix;
 use neuroquad_core::params::{Layout, QBALL_X4};
-use neuroquad_core::{Params, State, Thrusts};
+use neuroquad_core::{NeuralSmcConfig, Params, State, Thrusts};
 use neuroquad_sim::eval::run::summarise;
 use neuroquad_sim::eval::summary::Summary;
 use neuroquad_sim::plant::rotors::Rotors;
@@ -93,14 +93,14 @@ fn the_qball_flies_its_circle_in_x_as_in_plus() {
 
 #[test]
 fn the_crazyflie_flies_out_of_the_box_at_100_to_500_hz() {
-    // Measured (the module docs of `neuroquad_core::airframe`, the scenario's 20 s circle):
-    // se3-tuned 0.027 m at every rate; neural-smc-vehicle 0.037 m at 100 Hz, 0.065 m at
-    // 200 Hz, 0.13 m at 500 Hz.
-    for (ts, se3, neural) in [
-        ("0.01", 0.03, 0.045),
-        ("0.005", 0.03, 0.075),
-        ("0.002", 0.03, 0.15),
-    ] {
+    // Measured on the scenario's 20 s circle: se3-tuned 3.8 mm at every rate;
+    // neural-smc-vehicle 5.3 mm at 100 Hz, 41 mm at 200 Hz, 51 mm at 500 Hz.
+    let rates = [
+        ("0.01", 0.005, 0.007),
+        ("0.005", 0.005, 0.05),
+        ("0.002", 0.005, 0.06),
+    ];
+    for (ts, se3, neural) in rates {
         let set = format!("airframe.ts_s={ts}");
         let s = fly("crazyflie", "se3-tuned", &[&set]);
         assert!(s.completed, "se3-tuned at {ts}: {:?}", s.error);
@@ -113,4 +113,20 @@ fn the_crazyflie_flies_out_of_the_box_at_100_to_500_hz() {
             n.pos_rmse_m
         );
     }
+}
+
+#[test]
+fn without_the_scale_law_the_neural_gains_lose_the_crazyflie_at_500_hz() {
+    // The preset's per-step contractions as tuned at 20 ms, written back over the scaled ones.
+    let g = NeuralSmcConfig::vehicle().gains;
+    let n = "controller.neural_smc";
+    let keys = [
+        "airframe.ts_s=0.002".to_string(),
+        format!("{n}.k1={}", g.k1[0]),
+        format!("{n}.k2={}", g.k2[0]),
+        format!("{n}.k3={}", g.k3),
+    ];
+    let keys: Vec<&str> = keys.iter().map(String::as_str).collect();
+    let unscaled = fly("crazyflie", "neural-smc-vehicle", &keys);
+    assert!(!unscaled.completed, "{unscaled:?}");
 }
