@@ -25,7 +25,10 @@ Evaluation: :func:`scenarios`, :func:`controllers`, :func:`sweep`, :func:`compar
 CLI; ``Result.figures(dir)`` draws the CLI's figures of a run.
 
 Frames: z up; body x forward, y left, z up; ``phi, theta, psi`` 3-2-1 Euler angles (rad);
-``u, v, w`` body-frame velocity (m/s); rotors T1 front (+x), T2 back, T3 left (+y), T4 right.
+``u, v, w`` body-frame velocity (m/s); rotors in ``Params.layout``, seen from above: ``"+"``
+T1 front (+x), T2 back, T3 left (+y), T4 right; ``"x"`` T1 front-left, T2 back-right, T3
+back-left, T4 front-right; T1-T2 turn clockwise, T3-T4 counter-clockwise. In RotorPy's plant:
+:mod:`neuroquad.rotorpy`.
 
 Errors: a bad scenario raises :class:`ScenarioError` (a ``ValueError``) naming the key, as the
 CLI does; any other bad argument (a negative seed, a size past its maximum such as
