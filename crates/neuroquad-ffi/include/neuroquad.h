@@ -72,7 +72,9 @@ void nq_panic_handler(void);
 // 7: `NqParams` gained `layout` (`NQ_LAYOUT_PLUS` = 0, Table II, or `NQ_LAYOUT_X` = 1; another
 // value is refused as `params.layout`). A C program that fills `NqParams` from
 // `nq_params_default` keeps the `+` layout and needs only a rebuild. `applied` is documented
-// as one thing for every kind: the command sent over the previous period.
+// as one thing for every kind: the command sent over the previous period. New
+// `nq_controller_config_for(kind, params, out)`: the default configuration brought to the
+// airframe and period (`neuroquad_core::airframe`).
 #define NQ_ABI_VERSION 7
 
 // The most telemetry signals any controller exposes (`nq_controller_signal_count` is at most
@@ -932,6 +934,24 @@ NqStatus nq_params_validate(const struct NqParams *params, const char **field);
 // # Safety
 // `out` must be NULL (refused) or writable.
 NqStatus nq_controller_config_default(uint32_t kind, struct NqControllerConfig *out);
+
+// The default configuration of `kind` brought to the airframe and period `params` into
+// `*out`: `nq_controller_config_default`'s, with what the core's `airframe` module derives
+// from the vehicle (as the simulator does wherever it builds a controller): for the neural
+// family the per-step gains, reaching laws, rate observer and warm-up scaled to `params.ts`
+// with the same time constants (`k' = k^(ts / 0.02)`), the moment budget scaled to the largest
+// moment the rotors make (`arm thrust_max`, `sqrt 2` times that for `NQ_LAYOUT_X`) and the tilt
+// limit; for `se3` and `se3-tuned` (gains in natural frequencies already) the tilt limit.
+// Identical to the default for Table II at 20 ms. The actuator belief stays the default's:
+// set it for your motors.
+//
+// Statuses: `NULL_POINTER`, `UNKNOWN_KIND`, `INVALID_PARAMS`.
+//
+// # Safety
+// `params` must be NULL (refused) or readable; `out` NULL (refused) or writable.
+NqStatus nq_controller_config_for(uint32_t kind,
+                                  const struct NqParams *params,
+                                  struct NqControllerConfig *out);
 
 // Check `params` and the section of `config` that `kind` reads: `OK`, `UNKNOWN_KIND`,
 // `INVALID_PARAMS` or `INVALID_CONFIG`, with `*field` (if `field` is not NULL) naming the

@@ -228,6 +228,34 @@ pub unsafe extern "C" fn nq_controller_config_default(
     run(|| write_out(out, kind_def(kind)?.defaults()))
 }
 
+/// The default configuration of `kind` brought to the airframe and period `params` into
+/// `*out`: `nq_controller_config_default`'s, with what the core's `airframe` module derives
+/// from the vehicle (as the simulator does wherever it builds a controller): for the neural
+/// family the per-step gains, reaching laws, rate observer and warm-up scaled to `params.ts`
+/// with the same time constants (`k' = k^(ts / 0.02)`), the moment budget scaled to the largest
+/// moment the rotors make (`arm thrust_max`, `sqrt 2` times that for `NQ_LAYOUT_X`) and the tilt
+/// limit; for `se3` and `se3-tuned` (gains in natural frequencies already) the tilt limit.
+/// Identical to the default for Table II at 20 ms. The actuator belief stays the default's:
+/// set it for your motors.
+///
+/// Statuses: `NULL_POINTER`, `UNKNOWN_KIND`, `INVALID_PARAMS`.
+///
+/// # Safety
+/// `params` must be NULL (refused) or readable; `out` NULL (refused) or writable.
+#[no_mangle]
+pub unsafe extern "C" fn nq_controller_config_for(
+    kind: u32,
+    params: *const NqParams,
+    out: *mut NqControllerConfig,
+) -> NqStatus {
+    run(|| {
+        let def = kind_def(kind)?;
+        let p = read_in(params)?.to_core().map_err(|(s, _)| s)?;
+        validate_params(&p).map_err(|(s, _)| s)?;
+        write_out(out, def.defaults_for(&p))
+    })
+}
+
 /// Check `params` and the section of `config` that `kind` reads: `OK`, `UNKNOWN_KIND`,
 /// `INVALID_PARAMS` or `INVALID_CONFIG`, with `*field` (if `field` is not NULL) naming the
 /// first bad field as a static C string (`config.neural_smc.k1[2]`), NULL when valid.

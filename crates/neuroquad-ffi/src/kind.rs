@@ -47,6 +47,7 @@
 use crate::config::NqControllerConfig;
 use crate::controller::Inner;
 use core::ffi::CStr;
+use neuroquad_core::airframe;
 use neuroquad_core::neural::{NeuralSmc, NeuralSmcConfig, NominalSmc};
 use neuroquad_core::params::Params;
 use neuroquad_core::rhonn::Structure;
@@ -108,6 +109,24 @@ impl KindDef {
     pub fn defaults(&self) -> NqControllerConfig {
         let mut c = NqControllerConfig::core_defaults();
         (self.preset)(&mut c);
+        c
+    }
+
+    /// [`KindDef::defaults`] brought to the airframe and period `p` (`neuroquad_core::airframe`,
+    /// as the simulator's `controllers::resolve` does).
+    pub fn defaults_for(&self, p: &Params) -> NqControllerConfig {
+        let mut c = self.defaults();
+        let tilt = airframe::tilt_limit(p);
+        match self.family {
+            Family::NeuralSmc => c.neural_smc = airframe::neural_smc(neural(&c), p).into(),
+            Family::Se3 => c.se3.design.max_tilt = c.se3.design.max_tilt.min(tilt),
+            Family::Se3Tuned => {
+                if let Some(mut d) = c.se3_tuned.design.to_core() {
+                    d.poles.max_tilt = d.poles.max_tilt.min(tilt);
+                    c.se3_tuned.design = d.into();
+                }
+            }
+        }
         c
     }
 

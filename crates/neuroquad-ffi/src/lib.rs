@@ -121,7 +121,9 @@ pub use status::NqStatus;
 /// 7: `NqParams` gained `layout` (`NQ_LAYOUT_PLUS` = 0, Table II, or `NQ_LAYOUT_X` = 1; another
 /// value is refused as `params.layout`). A C program that fills `NqParams` from
 /// `nq_params_default` keeps the `+` layout and needs only a rebuild. `applied` is documented
-/// as one thing for every kind: the command sent over the previous period.
+/// as one thing for every kind: the command sent over the previous period. New
+/// `nq_controller_config_for(kind, params, out)`: the default configuration brought to the
+/// airframe and period (`neuroquad_core::airframe`).
 pub const NQ_ABI_VERSION: u32 = 7;
 
 /// The most telemetry signals any controller exposes (`nq_controller_signal_count` is at most
