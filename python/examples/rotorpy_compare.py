@@ -235,6 +235,13 @@ step and its identifier treats the 0.072 s motor lag (7 periods at 100 Hz, 36 at
 an unknown disturbance to be learned from one step's data, which is what loses it where it
 is lost; `neural-smc-vehicle` is the same law told the motors (lag compensation, reaching
 laws, the delivered-thrust estimate).
+
+Where `neural-smc-vehicle` misses: at 500 Hz it settles into a slow horizontal oscillation
+(a period of 2-3 s, a few degrees of tilt) that neuroquad's own plant shows on the `crazyflie`
+scenario too, so it is the law's at that rate, not RotorPy's; turning any one of its options
+off, or scaling its identifier's covariances or learning rate with the period, does not remove
+it. On the calm step at 100 Hz its on-line actuator identification picks a wrong lag during
+the transient (with `actuator_id.enabled = false` it flies the step below `rotorpy-se3`).
 """
 
 
