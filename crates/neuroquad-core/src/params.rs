@@ -105,8 +105,6 @@ impl Default for Params {
 pub enum ParamError {
     /// The field is NaN or infinite.
     NotFinite(&'static str),
-    /// The field must be strictly positive.
-    NotPositive(&'static str),
     /// The field lies outside its documented range ([`RANGES`]).
     OutOfRange(&'static str, Range),
     /// Four rotors at `thrust_max` cannot hold the vehicle up against gravity.
@@ -122,7 +120,6 @@ impl core::fmt::Display for ParamError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             ParamError::NotFinite(field) => write!(f, "{field}: must be a finite number"),
-            ParamError::NotPositive(field) => write!(f, "{field}: must be greater than zero"),
             ParamError::OutOfRange(field, r) => write!(f, "{field}: must lie in {r}"),
             ParamError::HoverAboveLimit {
                 hover_per_rotor,
@@ -194,7 +191,7 @@ pub const RANGES: [Range; 8] = [
     Range {
         key: "k_s_m",
         lo: 0.0,
-        lo_included: true,
+        lo_included: false,
         hi: 10.0,
     },
     Range {
@@ -205,7 +202,7 @@ pub const RANGES: [Range; 8] = [
     },
     Range {
         key: "rotor_height_m",
-        lo: -10.0,
+        lo: 0.0,
         lo_included: true,
         hi: 10.0,
     },
@@ -234,9 +231,9 @@ impl Params {
         self.mass * self.gravity / 4.0
     }
 
-    /// Check that every field is finite, within its range ([`RANGES`]) and positive (the
-    /// rotor plane may sit at the centre of mass, not below it; `kappa_S` is not zero), and
-    /// that the vehicle can hover.
+    /// Check that every field is finite and within its range ([`RANGES`]: each is positive,
+    /// except that the rotor plane may sit at the centre of mass), and that the vehicle can
+    /// hover.
     pub fn validate(&self) -> Result<(), ParamError> {
         let fields: [(&'static str, f64); 10] = [
             ("inertia[0]", self.inertia[0]),
@@ -260,17 +257,6 @@ impl Params {
             let r = RANGES[i.saturating_sub(2)];
             if !r.contains(v) {
                 return Err(ParamError::OutOfRange(name, r));
-            }
-        }
-        for (name, v) in fields {
-            // The rotor plane may sit at the centre of mass (d = 0) but not below zero length.
-            let ok = if name == "rotor_height_m" {
-                v >= 0.0
-            } else {
-                v > 0.0
-            };
-            if !ok {
-                return Err(ParamError::NotPositive(name));
             }
         }
         let hover = self.hover_thrust_per_rotor();
@@ -310,7 +296,10 @@ mod tests {
         );
         let mut p = QBALL_X4;
         p.k_s = 0.0;
-        assert_eq!(p.validate(), Err(ParamError::NotPositive("k_s_m")));
+        assert_eq!(
+            p.validate(),
+            Err(ParamError::OutOfRange("k_s_m", RANGES[3]))
+        );
         let mut p = QBALL_X4;
         p.inertia[2] = f64::NAN;
         assert_eq!(p.validate(), Err(ParamError::NotFinite("inertia[2]")));
@@ -322,7 +311,14 @@ mod tests {
         ));
         let mut p = QBALL_X4;
         p.rotor_height = -0.01;
-        assert_eq!(p.validate(), Err(ParamError::NotPositive("rotor_height_m")));
+        assert_eq!(
+            p.validate(),
+            Err(ParamError::OutOfRange("rotor_height_m", RANGES[5]))
+        );
+        // The rotor plane may sit at the centre of mass.
+        let mut p = QBALL_X4;
+        p.rotor_height = 0.0;
+        assert_eq!(p.validate(), Ok(()));
     }
 
     #[test]

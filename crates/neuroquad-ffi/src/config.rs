@@ -295,9 +295,7 @@ pub(crate) fn validate_params(p: &Params) -> Result<(), Invalid> {
     };
     p.validate().map_err(|e| {
         let f = match e {
-            ParamError::NotFinite(n)
-            | ParamError::NotPositive(n)
-            | ParamError::OutOfRange(n, _) => field(n),
+            ParamError::NotFinite(n) | ParamError::OutOfRange(n, _) => field(n),
             ParamError::HoverAboveLimit { .. } => c"params.thrust_max",
         };
         (NqStatus::InvalidParams, f)

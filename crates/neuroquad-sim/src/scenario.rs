@@ -276,7 +276,6 @@ fn vehicle_range_key(key: &str) -> &str {
 fn param_error(e: ParamError) -> ConfigError {
     match e {
         ParamError::NotFinite(f) => ConfigError::new(vehicle_key(f), "must be a finite number"),
-        ParamError::NotPositive(f) => ConfigError::new(vehicle_key(f), "must be greater than zero"),
         ParamError::OutOfRange(f, r) => ConfigError::new(vehicle_key(f), format!("must lie in {r}")),
         ParamError::HoverAboveLimit {
             hover_per_rotor,
