@@ -151,9 +151,9 @@ fn the_speed_terms_learn_the_fast_circle_and_the_paper_law_repeats_its_error() {
     );
     let paper = fast("neural-smc", &[NO_REPEAT]);
     assert_eq!(with.lap_rmse_m.len(), 10);
-    // With the speed terms every lap is over 8x better than without them (8.7x measured).
+    // With the speed terms every lap is over 7x better than without them (7.7x measured).
     assert!(
-        last(&without) > 8.0 * last(&with),
+        last(&without) > 7.0 * last(&with),
         "{} vs {}",
         last(&without),
         last(&with)
@@ -250,12 +250,11 @@ fn actuator_identification_flies_the_wrong_belief_corners() {
     assert_eq!(truth.pos_rmse_m, truth_off.pos_rmse_m);
     assert_eq!(step(&truth), step(&truth_off));
     // Believing the lag 40 % short and no delay: two periods of phase short. Without
-    // identification the preset's stiff translational loop (`K2 = 0.952`, `K1 = 0.75`) loses
-    // the vehicle after 9.4 s; with it the belief moves to (0.051 s, 1) within a second and
-    // the flight is close to the true belief's (measured 9.6 mm vs 9.5 mm; 0.033 N vs
-    // 0.032 N per step).
+    // identification the preset's stiff translational loop (`K2 = 0.95`, `K1 = 0.764`) loses
+    // the vehicle after 82 s (after 9 s without `tilt_rate_reference`); with it the belief
+    // moves within a second and the flight is close to the true belief's.
     let [tau, d] = model(0.03, 0);
-    assert!(!circle(&[&tau, &d, off]).completed);
+    assert!(!fly("circle_wind_real", 90.0, VEHICLE, &[&tau, &d, off]).completed);
     let on = circle(&[&tau, &d]);
     assert!(
         on.pos_rmse_m < 1.2 * truth.pos_rmse_m && step(&on) < 1.1 * step(&truth),

@@ -179,6 +179,19 @@ pub struct NeuralSmcConfig {
     pub position_error_limit: bool,
     /// The saturation of [`position_error_limit`](Self::position_error_limit), m, > 0.
     pub position_error_limit_m: f64,
+    /// Beyond the paper (look-ahead tilt law): block A's roll/pitch rate feed-forward is the
+    /// tilt targets' own rate, the path's (from the reference's jerk, with the feedback part
+    /// common to both red boxes), plus only a share
+    /// [`tilt_rate_feedback_share`](Self::tilt_rate_feedback_share) of the rest of the
+    /// references' step-to-step change. The rest is the change of the velocity-error
+    /// feedback between steps, a differentiated estimate; without the option it all enters
+    /// the rate reference. The attitude error `K1 z1` then closes on the references as they
+    /// are. Off, the rate is the references' one-step difference (eq. 10).
+    pub tilt_rate_reference: bool,
+    /// Share of the feedback part of the references' step-to-step change kept in the rate
+    /// feed-forward ([`tilt_rate_reference`](Self::tilt_rate_reference)); 0: the path's rate
+    /// only, 1: as without the option.
+    pub tilt_rate_feedback_share: f64,
 }
 
 impl NeuralSmcConfig {
@@ -191,20 +204,22 @@ impl NeuralSmcConfig {
     /// model error, as `se3-tuned` was); `docs/src/design/neural-smc-vehicle.md` has the design and
     /// `docs/src/results/neural-smc-vehicle.md` the measurements.
     ///
-    /// * `delay_compensation`, `lag_compensation` (`lag_compensation.share = 0.996` of the
+    /// * `delay_compensation`, `lag_compensation` (`lag_compensation.share = 0.997` of the
     ///   end-of-period inverse), `train_on_delivered`;
-    /// * reaching laws `Λ = 0.211` (roll, pitch, yaw) and `λ = 0.545` (climb) instead of the
-    ///   one-step reach, `K1 = 0.75`, `K2 = 0.952`, `k3 = 0.905`;
-    /// * the body-rate observer at `L = 0.122`, and the rate neurons' EKF tuned to the gyro's
+    /// * reaching laws `Λ = 0.215` (roll, pitch, yaw) and `λ = 0.586` (climb) instead of the
+    ///   one-step reach, `K1 = 0.764`, `K2 = 0.95`, `k3 = 0.882`;
+    /// * the body-rate observer at `L = 0.111`, and the rate neurons' EKF tuned to the gyro's
     ///   noise (`R = 6e-5 (rad/s)²`: twice the variance of a BMI088's per-step rate noise;
     ///   `Q = R / 1000`, the learned moments settling in about 0.6 s);
     /// * the velocity disturbance measured by the IMU (`imu_disturbance`, its mean from the
-    ///   identifier over 1.27 s), low-passed at `disturbance_tau_s = 0.0351 s`, the velocity
-    ///   neurons' EKF at `Q = 6.36e-4`;
-    /// * the tilt law's translational correction low-passed at `correction_filter.hz = 5.87`;
-    /// * block C's position feedback on the error saturated at `position_error_limit.m = 0.302`;
+    ///   identifier over 1.23 s), low-passed at `disturbance_tau_s = 0.0411 s`, the velocity
+    ///   neurons' EKF at `Q = 9.37e-4`;
+    /// * the tilt law's translational correction low-passed at `correction_filter.hz = 6.65`;
+    /// * block A's roll/pitch rate feed-forward the tilt targets' own rate plus
+    ///   `tilt_rate_reference.feedback_share = 0.369` of the rest of the references' change;
+    /// * block C's position feedback on the error saturated at `position_error_limit.m = 0.284`;
     /// * block B's moments an increment on the measured angular acceleration
-    ///   (`incremental_moments`, gyro and believed moment filtered alike at 2.91 Hz);
+    ///   (`incremental_moments`, gyro and believed moment filtered alike at 2.83 Hz);
     /// * the speed terms and the moving-target tilt shaper (fast repeated flight);
     /// * no rate bound on `v1`: bounding its change per step turns the one-step sliding mode
     ///   into a slew-limited loop that diverges; the reaching laws bound it in effect;
@@ -214,9 +229,9 @@ impl NeuralSmcConfig {
         let d = NeuralSmcConfig::default();
         NeuralSmcConfig {
             gains: BlockGains {
-                k1: [0.75; 3],
-                k2: [0.952; 3],
-                k3: 0.905,
+                k1: [0.764; 3],
+                k2: [0.95; 3],
+                k3: 0.882,
             },
             ekf: EkfConfig {
                 q: 6e-8,
@@ -224,33 +239,35 @@ impl NeuralSmcConfig {
                 ..d.ekf
             },
             ekf_velocity: EkfConfig {
-                q: 6.36e-4,
+                q: 9.37e-4,
                 ..d.ekf_velocity
             },
-            disturbance_tau_s: 0.0351,
+            disturbance_tau_s: 0.0411,
             speed_terms: true,
             shape_moving_target: true,
             delay_compensation: true,
             lag_compensation: true,
-            lag_inversion_share: 0.996,
+            lag_inversion_share: 0.997,
             train_on_delivered: true,
             reaching: true,
-            reaching_rot: [0.211; 3],
-            reaching_climb: 0.545,
+            reaching_rot: [0.215; 3],
+            reaching_climb: 0.586,
             rate_observer: true,
-            rate_observer_gain: 0.122,
+            rate_observer_gain: 0.111,
             actuator_id: ActuatorIdConfig {
                 enabled: true,
                 ..d.actuator_id
             },
             imu_disturbance: true,
-            imu_disturbance_blend_s: 1.27,
+            imu_disturbance_blend_s: 1.23,
             incremental_moments: true,
-            incremental_filter_hz: 2.91,
+            incremental_filter_hz: 2.83,
             correction_filter: true,
-            correction_filter_hz: 5.87,
+            correction_filter_hz: 6.65,
             position_error_limit: true,
-            position_error_limit_m: 0.302,
+            position_error_limit_m: 0.284,
+            tilt_rate_reference: true,
+            tilt_rate_feedback_share: 0.369,
             ..d
         }
     }
@@ -268,6 +285,7 @@ impl NeuralSmcConfig {
             && !self.incremental_moments
             && !self.correction_filter
             && !self.position_error_limit
+            && !self.tilt_rate_reference
     }
 
     /// Check every option that is read against its row of [`OPTIONS`] (a feature's keys only
@@ -344,6 +362,8 @@ impl Default for NeuralSmcConfig {
             correction_filter_hz: 6.25,
             position_error_limit: false,
             position_error_limit_m: 0.2,
+            tilt_rate_reference: false,
+            tilt_rate_feedback_share: 0.0,
         }
     }
 }
@@ -374,7 +394,7 @@ macro_rules! training_rows {
 }
 
 /// The core law's options and the features beyond the paper, in reference-page order.
-const OWN: [OptionDef<NeuralSmcConfig>; 51] = {
+const OWN: [OptionDef<NeuralSmcConfig>; 53] = {
     let rate: [OptionDef<NeuralSmcConfig>; 6] = training_rows!("rate_training", "rate", |c| c.ekf);
     let vel: [OptionDef<NeuralSmcConfig>; 6] =
         training_rows!("velocity_training", "velocity", |c| c.ekf_velocity);
@@ -544,6 +564,12 @@ const OWN: [OptionDef<NeuralSmcConfig>; 51] = {
         opt!("position_error_limit.m", "m", Real, Bounds::above(0.0, 1000.0),
             "The norm the position error is saturated to.",
             |c| c.position_error_limit_m),
+        opt!("tilt_rate_reference.enabled", Flag, needs [],
+            "Block A's roll/pitch rate feed-forward is the tilt targets' own rate (the path's jerk) plus a share of the rest of the references' change per step, not the whole differentiated change.",
+            |c| c.tilt_rate_reference),
+        opt!("tilt_rate_reference.feedback_share", "", Real, Bounds::closed(0.0, 1.0),
+            "Share of the references' feedback-driven change per step kept in the rate feed-forward.",
+            |c| c.tilt_rate_feedback_share),
     ]
 };
 
@@ -551,5 +577,5 @@ const OWN: [OptionDef<NeuralSmcConfig>; 51] = {
 /// `[controller.neural_smc]`, the C ABI's `nq_neural_smc_set`, the reference page and
 /// `summary.json`'s `params` all come from these rows. A new option is a field of
 /// [`NeuralSmcConfig`] (with its default) and its row here.
-pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 56] =
+pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 58] =
     options::concat(&OWN, &lap_learner_options!());

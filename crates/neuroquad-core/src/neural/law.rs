@@ -217,9 +217,30 @@ impl NeuralSmc {
             r2.yaw,
         );
 
+        // With `tilt_rate_reference` the references block A steers to one step on move by the
+        // targets' own rate plus a share of the rest of their change: the feedback part of
+        // that change is a differentiated estimate.
+        let (att_f1, att_f2) = if self.config.tilt_rate_reference
+            && self.config.angle_law == AngleLaw::LookAhead
+        {
+            let share = self.config.tilt_rate_feedback_share;
+            let towards = |from: Vector3<f64>, to: Vector3<f64>| {
+                // `share = 1` gives `b` exactly: the law without the option.
+                let mv = |a: f64, b: f64, rate: f64| b * share + (a + rate * ts) * (1.0 - share);
+                Vector3::new(
+                    mv(from.x, to.x, target_rate.0),
+                    mv(from.y, to.y, target_rate.1),
+                    to.z,
+                )
+            };
+            (towards(att_r0, att_r1), towards(att_r1, att_r2))
+        } else {
+            (att_r1, att_r2)
+        };
+
         // 4. Block A at k and k+1 (eq. 10 and its one-step-ahead form).
         let z1 = attitude_error(&att, &att_r0);
-        let f1 = attitude_error(&att, &att_r1);
+        let f1 = attitude_error(&att, &att_f1);
         // A predicted state may sit at the singularity the measured one was checked against.
         let theta = if predicted {
             pitch_off_singularity(x.theta)
@@ -229,7 +250,7 @@ impl NeuralSmc {
         let x2r = rotational_pseudo_control(&b1_inverse(ts, x.phi, theta)?, &f1, &z1, &gains.k1);
         let z2 = x.rates() - x2r;
         let z1_next = attitude_error(&att_next, &att_r1);
-        let f1_next = attitude_error(&att_next, &att_r2);
+        let f1_next = attitude_error(&att_next, &att_f2);
         // The measured attitude was accepted above; only its one-step prediction can reach the
         // singularity (e.g. θ = 1.5, q = 3.5): keep that B1 invertible instead of refusing.
         let b1_inv_next = b1_inverse(ts, att_next.x, pitch_off_singularity(att_next.y))?;
