@@ -75,6 +75,24 @@ pub fn parse_path(key: &str) -> Result<Vec<PathStep>, ConfigError> {
     Ok(steps)
 }
 
+/// The value at a dotted path (`actuators.time_constant_s`, `events[0].t_s`) of a scenario's
+/// TOML value; `None` when the scenario does not write it (the schema's default then holds).
+pub fn get_dotted<'a>(root: &'a Value, key: &str) -> Result<Option<&'a Value>, ConfigError> {
+    let mut v = root;
+    for step in parse_path(key)? {
+        let next = match (&step, v) {
+            (PathStep::Key(k), Value::Table(t)) => t.get(k),
+            (PathStep::Index(i), Value::Array(a)) => a.get(*i),
+            _ => None,
+        };
+        match next {
+            Some(n) => v = n,
+            None => return Ok(None),
+        }
+    }
+    Ok(Some(v))
+}
+
 /// The dotted text of the first `n` steps (for error messages).
 fn prefix(steps: &[PathStep]) -> String {
     let mut s = String::new();

@@ -8,7 +8,9 @@ use crate::eval::summary::Summary;
 use crate::eval::sweep::{controller_stats, Plan, SweepSpec};
 use crate::eval::table;
 use crate::eval::EvalError;
+use crate::overrides::get_dotted;
 use crate::scenario::Scenario;
+use crate::source::{load_value, ScenarioSource};
 
 /// A row per controller of the sweep: failures, then the chosen statistics of each metric.
 pub(super) fn sweep_table(
@@ -62,6 +64,53 @@ pub(super) fn sweep_table(
                 };
                 t.push_str(&format!(" {shown} |"));
             }
+        }
+        t.push('\n');
+    }
+    Ok(t)
+}
+
+/// A row per scenario, a column per key: the value the scenario's file writes (after the
+/// experiment's `set`), "default" where it leaves the key to the schema. A key no scenario
+/// writes is refused: it is a typo or shows nothing.
+pub(super) fn settings_table(name: &str, exp: &Experiment) -> Result<String, EvalError> {
+    let values: Vec<toml::Value> = exp
+        .scenarios
+        .iter()
+        .map(|s| Ok(load_value(&ScenarioSource::from_arg(s), &exp.set)?))
+        .collect::<Result<_, EvalError>>()?;
+    let mut cells = vec![Vec::new(); values.len()];
+    for (i, key) in exp.keys.iter().enumerate() {
+        let mut written = false;
+        for (v, row) in values.iter().zip(&mut cells) {
+            let got = get_dotted(v, key)
+                .map_err(|e| input(name, &format!("keys[{i}]"), e.to_string()))?;
+            written |= got.is_some();
+            row.push(match got {
+                Some(toml::Value::String(s)) => s.clone(),
+                Some(other) => format!("`{other}`"),
+                None => "default".into(),
+            });
+        }
+        if !written {
+            return Err(input(
+                name,
+                &format!("keys[{i}]"),
+                format!("`{key}` is written by none of the scenarios"),
+            ));
+        }
+    }
+    let mut t = String::from("| scenario |");
+    for k in &exp.keys {
+        t.push_str(&format!(" `{k}` |"));
+    }
+    t.push_str("\n| --- |");
+    t.push_str(&" --- |".repeat(exp.keys.len()));
+    t.push('\n');
+    for (s, row) in exp.scenarios.iter().zip(&cells) {
+        t.push_str(&format!("| `{s}` |"));
+        for c in row {
+            t.push_str(&format!(" {} |", c.replace('|', "\\|").replace('\n', " ")));
         }
         t.push('\n');
     }

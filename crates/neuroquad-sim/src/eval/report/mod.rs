@@ -8,7 +8,11 @@
 //! a belief table) with a column per scenario × controller × metric; `layout = "sweep"` flies
 //! the Monte-Carlo sweep a sweep spec declares (`sweep = "sweeps/NAME.toml"`, the file
 //! `neuroquad sweep --spec` reads) and shows a row per controller: failures and, per entry of
-//! `metrics`, the statistics over the completed runs that its `stats` names (median, p95, max).
+//! `metrics`, the statistics over the completed runs that its `stats` names (median, p95, max);
+//! `layout = "settings"` flies nothing and shows what the scenarios' files write: a row per
+//! scenario, a column per entry of `keys` (dotted paths, as `--set` takes them; "default" where
+//! a file leaves a key to the schema), so a page of prose can state a scenario's settings from
+//! the file that declares them.
 //! An experiment with `page = "NAME"` is a block of another page rather than a page of its own:
 //! its table (with its stamp) replaces what lies between `<!-- report:EXPERIMENT -->` and
 //! `<!-- /report:EXPERIMENT -->` in `NAME.md`, so a page of prose can hold generated tables.
@@ -55,7 +59,7 @@ use serde::Deserialize;
 mod layout;
 mod page;
 
-use layout::{grid, known_columns, pairs_table, rows_table, sweep_table};
+use layout::{grid, known_columns, pairs_table, rows_table, settings_table, sweep_table};
 pub use page::{block, block_markers, is_generated, same_page, splice};
 
 /// One experiment, as its file declares it.
@@ -107,6 +111,9 @@ pub struct Experiment {
     /// The header of a `rows` table's first column (default `variant`).
     #[serde(default)]
     pub row_header: Option<String>,
+    /// The scenario keys a `settings` table shows (dotted paths: `actuators.time_constant_s`).
+    #[serde(default)]
+    pub keys: Vec<String>,
 }
 
 /// One row of a `rows` table.
@@ -138,6 +145,8 @@ pub enum Layout {
     /// A row per controller of a Monte-Carlo sweep: failures, then per entry of `metrics`
     /// the statistics its `stats` names.
     Sweep,
+    /// A row per scenario, a column per entry of `keys`: what the scenario's file writes.
+    Settings,
 }
 
 /// A statistic of a sweep table's column, over a controller's completed runs.
@@ -258,6 +267,13 @@ pub fn parse(name: &str, text: &str) -> Result<Experiment, EvalError> {
         if exp.sweep.is_some() {
             return Err(input(name, "sweep", "goes with layout = \"sweep\""));
         }
+        if (exp.layout == Layout::Settings) == exp.keys.is_empty() {
+            return Err(input(
+                name,
+                "keys",
+                "keys go with layout = \"settings\", and that layout needs them",
+            ));
+        }
         if exp.scenarios.is_empty() {
             return Err(input(name, "scenarios", "names no scenario"));
         }
@@ -277,6 +293,27 @@ pub fn parse(name: &str, text: &str) -> Result<Experiment, EvalError> {
         }
     }
     let shown = match exp.layout {
+        Layout::Settings => {
+            for (key, empty) in [
+                ("controllers", exp.controllers.is_empty()),
+                ("metric", exp.metric.is_none()),
+                ("metrics", exp.metrics.is_empty()),
+                ("rows", exp.rows.is_empty()),
+            ] {
+                if !empty {
+                    return Err(input(
+                        name,
+                        key,
+                        "a settings table flies nothing: it shows the scenarios' `keys`",
+                    ));
+                }
+            }
+            for (i, k) in exp.keys.iter().enumerate() {
+                crate::overrides::parse_path(k)
+                    .map_err(|e| input(name, &format!("keys[{i}]"), e.to_string()))?;
+            }
+            Vec::new()
+        }
         Layout::Grid => {
             if !exp.metrics.is_empty() {
                 return Err(input(
@@ -395,6 +432,10 @@ pub fn render(name: &str, text: &str, commit: &str) -> Result<Page, EvalError> {
         let t = sweep_table(name, &exp, &spec)?;
         return Ok(stamp(name, &exp, &format!("{text}{spec_text}"), t, commit));
     }
+    if exp.layout == Layout::Settings {
+        let t = settings_table(name, &exp)?;
+        return Ok(stamp(name, &exp, text, t, commit));
+    }
     let own = exp.rows.iter().all(|r| r.controller.is_some()) && !exp.rows.is_empty();
     let controllers = if own {
         Vec::new()
@@ -443,7 +484,7 @@ pub fn render(name: &str, text: &str, commit: &str) -> Result<Page, EvalError> {
         Layout::Grid => grid(&exp, scenarios, &controllers, &summaries),
         Layout::Pairs => pairs_table(&exp, &summaries),
         Layout::Rows => rows_table(&exp, scenarios, &controllers, &summaries),
-        Layout::Sweep => unreachable!("flown above"),
+        Layout::Sweep | Layout::Settings => unreachable!("laid out above"),
     };
     Ok(stamp(name, &exp, text, t, commit))
 }
@@ -496,6 +537,23 @@ mod tests {
         let out = splice(doc, "h", "new\n").unwrap();
         assert_eq!(out, "a\n<!-- report:h -->\nnew\n<!-- /report:h -->\nb\n");
         assert!(splice("no block", "h", "t").is_none());
+    }
+
+    #[test]
+    fn a_settings_table_shows_what_the_files_write() {
+        let spec = "title = \"t\"\nlayout = \"settings\"\nscenarios = [\"rossler\", \"rossler_real\"]\nkeys = [\"actuators.delay_steps\"]\n";
+        let p = render("x", spec, "c").unwrap();
+        assert!(p.table.contains("| `rossler` | default |"), "{}", p.table);
+        assert!(p.table.contains("| `rossler_real` | `1` |"), "{}", p.table);
+        let typo = spec.replace("delay_steps", "delay_stepz");
+        let e = render("x", &typo, "c").unwrap_err().to_string();
+        assert!(e.contains("keys[0]") && e.contains("delay_stepz"), "{e}");
+        let flies = format!("{spec}metrics = [{{ column = \"pos_rmse_m\" }}]\n");
+        let e = parse("x", &flies).unwrap_err().to_string();
+        assert!(e.contains("metrics"), "{e}");
+        let grid = spec.replace("layout = \"settings\"\n", "metric = \"pos_rmse_m\"\n");
+        let e = parse("x", &grid).unwrap_err().to_string();
+        assert!(e.contains("keys"), "{e}");
     }
 
     #[test]
