@@ -31,16 +31,22 @@
 //!
 //! Candidates: the delays `D_b − 1, D_b, D_b + 1` (within `0..=MAX_DELAY_STEPS`) times the
 //! time constants `τ_b / r, τ_b, τ_b r` (`r = tau_ratio`; a belief of no lag gives no lag
-//! candidates but itself). Nothing is stored per candidate but its cost: its delivered thrust
-//! is replayed from the commands already kept for the delay (the last `MAX_DELAY_STEPS + 1`),
-//! started at the oldest one held (a lag of `τ ≤ 0.13 s` forgets it to below 1 % in the
-//! `31 − D` periods replayed, `D ≤ 1`; fewer for longer delays). What it does not do: identify a model outside that grid, a lag that
+//! candidates but itself). A candidate's delivered thrust is replayed from the commands
+//! already kept for the delay (the last `MAX_DELAY_STEPS + 1`), started at the oldest one held,
+//! while that start is forgotten for every candidate (its weight `a^{31 − D}` at most
+//! [`REPLAY_FORGETS`](super::vehicle::REPLAY_FORGETS), 5 %: at 20 ms a lag of `τ ≤ 0.2 s`, `D ≤ 1`). At a short period the
+//! commands kept span too little of the lag (at 2 ms, 0.064 s of a 0.072 s lag keeps 42 % of
+//! the start, which favours the shortest candidate lag: on the `crazyflie` at 500 Hz it picked
+//! `τ / 1.7` and flew 19 mm from the path instead of 13 mm); each candidate then follows its
+//! own delivered thrust period by period ([`Actuation::track`]), one way for all of them so
+//! their costs differ by their models only. What it does not do: identify a model outside that grid, a lag that
 //! differs between rotors, or a delay that is not a whole number of periods (the nearest
 //! candidate explains it best).
 
 use super::vehicle::{Actuation, ActuatorModel, MAX_DELAY_STEPS};
 use crate::mixer::mix;
 use crate::params::Params;
+use crate::state::Thrusts;
 
 use nalgebra::Vector3;
 
@@ -115,8 +121,8 @@ impl ActuatorIdConfig {
     }
 }
 
-/// The candidates' costs and the one chosen (see the module docs). 56 bytes: the costs and
-/// the moment estimate are kept in `f32` (they are compared with each other and averaged
+/// The candidates' costs, their delivered thrusts and the one chosen (see the module docs):
+/// the costs and the moment estimate are kept in `f32` (they are compared with each other and averaged
 /// over a window; seven digits are plenty), to fit the C context's bound.
 #[derive(Clone, Copy, Debug)]
 pub struct ActuatorId {
@@ -126,6 +132,10 @@ pub struct ActuatorId {
     bias: [f32; 3],
     steps: u32,
     chosen: u8,
+    /// Each candidate's delivered thrust at `t_k`, followed period by period
+    /// ([`Actuation::track`]) where the replay does not forget its start
+    /// ([`Actuation::replay_forgets`]); unused otherwise.
+    delivered: [Thrusts; CANDIDATES],
 }
 
 impl Default for ActuatorId {
@@ -135,6 +145,7 @@ impl Default for ActuatorId {
             bias: [0.0; 3],
             steps: 0,
             chosen: BELIEVED as u8,
+            delivered: [Thrusts::default(); CANDIDATES],
         }
     }
 }
@@ -176,9 +187,25 @@ impl ActuatorId {
             1.0
         };
         let chosen = self.chosen as usize;
+        // One way of estimating the delivered thrust for every candidate, so that their costs
+        // differ by their models only: the replay while it forgets its start for all of them,
+        // each candidate's own record otherwise (started from the replay).
+        let replay =
+            (0..CANDIDATES).all(|m| Actuation::replay_forgets(&cfg.candidate(base, m), p.ts));
         let mut r_chosen = Vector3::zeros();
         for m in 0..CANDIDATES {
-            let (mean, _) = act.replay(&cfg.candidate(base, m), p.ts);
+            let model = cfg.candidate(base, m);
+            let mean = if replay {
+                act.replay(&model, p.ts).0
+            } else {
+                let (mean, now) = if self.steps == 0 {
+                    act.replay(&model, p.ts)
+                } else {
+                    act.track(&model, p.ts, &self.delivered[m])
+                };
+                self.delivered[m] = now;
+                mean
+            };
             let r = dw - b2.component_mul(&mix(p, &mean).moments());
             if m == chosen {
                 r_chosen = r;
@@ -212,7 +239,11 @@ impl ActuatorId {
             return false;
         }
         self.chosen = best as u8;
-        act.retune(&cfg.candidate(base, best), p.ts);
+        if replay {
+            act.retune(&cfg.candidate(base, best), p.ts);
+        } else {
+            act.retune_at(&cfg.candidate(base, best), p.ts, self.delivered[best]);
+        }
         true
     }
 }
@@ -251,7 +282,17 @@ mod tests {
         belief: ActuatorModel,
         steps: usize,
     ) -> (ActuatorId, Actuation, Actuation) {
-        let p = QBALL_X4;
+        identify_at(QBALL_X4.ts, truth, belief, steps)
+    }
+
+    /// [`identify`] at the control period `ts`.
+    fn identify_at(
+        ts: f64,
+        truth: ActuatorModel,
+        belief: ActuatorModel,
+        steps: usize,
+    ) -> (ActuatorId, Actuation, Actuation) {
+        let p = Params { ts, ..QBALL_X4 };
         let hover = Thrusts::uniform(p.hover_thrust_per_rotor());
         let cfg = ActuatorIdConfig {
             enabled: true,
@@ -306,5 +347,32 @@ mod tests {
         let (id, act, _) = identify(model(0.05, 1), model(0.05, 1), 500);
         assert_eq!(id.chosen(), BELIEVED, "{:?}", id.costs());
         assert_eq!(act.delay(), 1);
+    }
+
+    #[test]
+    fn at_a_short_period_a_true_belief_of_a_long_lag_stays_and_a_wrong_one_is_replaced() {
+        // At 2 ms the 32 commands kept span 0.064 s of a 0.072 s lag: a replay from the oldest
+        // kept command keeps 42 % of its start and favours the shortest lag (τ / 1.7).
+        let ts = 0.002;
+        let truth = model(0.072, 0);
+        assert!(!Actuation::replay_forgets(&truth, ts));
+        let (id, act, plant) = identify_at(ts, truth, truth, 2500);
+        assert_eq!(id.chosen(), BELIEVED, "{:?}", id.costs());
+        for i in 0..4 {
+            assert!((act.delivered().0[i] - plant.delivered().0[i]).abs() < 1e-9);
+        }
+        // Truth 0.072 s = the candidate 1.7 τ, no delay, around a belief of 0.0424 s.
+        let belief = model(0.072 / 1.7, 0);
+        let (id, act, plant) = identify_at(ts, truth, belief, 2500);
+        let chosen = ActuatorIdConfig::default().candidate(&belief, id.chosen());
+        assert!(
+            (chosen.time_constant_s - 0.072).abs() < 1e-12,
+            "{:?}",
+            id.costs()
+        );
+        assert_eq!(chosen.delay_steps, 0);
+        for i in 0..4 {
+            assert!((act.delivered().0[i] - plant.delivered().0[i]).abs() < 1e-9);
+        }
     }
 }

@@ -33,6 +33,11 @@ use crate::state::Thrusts;
 /// own limit is the same).
 pub const MAX_DELAY_STEPS: usize = 32;
 
+/// The largest weight the start of [`Actuation::replay`] may keep for the replay to be used
+/// ([`Actuation::replay_forgets`]): 5 %, which every scenario flown at 20 ms meets (the
+/// slowest candidate lag, 1.7 x 0.09 s, keeps 1.7 %).
+pub const REPLAY_FORGETS: f64 = 0.05;
+
 /// What the controller believes about its actuators (`[controller.model]`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ActuatorModel {
@@ -185,10 +190,36 @@ impl Actuation {
         (lag_step(beta, &t, &c), lag_step(a, &t, &c))
     }
 
+    /// True when [`Actuation::replay`] forgets its start under `model` at period `ts`: the
+    /// start's weight `a^{MAX_DELAY_STEPS − D − 1}` is at most [`REPLAY_FORGETS`]. At a short
+    /// period the commands kept span too little of a long lag (at 2 ms, 0.064 s of a 0.072 s
+    /// lag: the start keeps 42 % of its weight) and a candidate's own record
+    /// ([`Actuation::track`]) is followed instead.
+    pub fn replay_forgets(model: &ActuatorModel, ts: f64) -> bool {
+        let (a, _) = model.lag(ts);
+        let n = MAX_DELAY_STEPS.saturating_sub(model.delay() + 1);
+        libm::pow(a, n as f64) <= REPLAY_FORGETS
+    }
+
+    /// One period of `model`'s own record of the delivered thrust: from `t` at `t_{k−1}` under
+    /// the command that reached the motors over `[t_{k−1}, t_k)` (after
+    /// [`Actuation::advance`] at step `k`), the mean over that period and the thrust at `t_k`
+    /// (what [`Actuation::replay`] approximates from the commands kept).
+    pub fn track(&self, model: &ActuatorModel, ts: f64, t: &Thrusts) -> (Thrusts, Thrusts) {
+        let (a, beta) = model.lag(ts);
+        let c = self.ago(model.delay());
+        (lag_step(beta, t, &c), lag_step(a, t, &c))
+    }
+
     /// Believe `model` (at period `ts`) from now on, continuing from the delivered thrust at
     /// `t_k` it gives ([`Actuation::replay`]).
     pub fn retune(&mut self, model: &ActuatorModel, ts: f64) {
         let (_, now) = self.replay(model, ts);
+        self.retune_at(model, ts, now);
+    }
+
+    /// Believe `model` (at period `ts`) from now on, with the delivered thrust `now` at `t_k`.
+    pub fn retune_at(&mut self, model: &ActuatorModel, ts: f64, now: Thrusts) {
         let (a, beta) = model.lag(ts);
         self.a = a;
         self.beta = beta;
