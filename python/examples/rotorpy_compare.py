@@ -236,12 +236,13 @@ an unknown disturbance to be learned from one step's data, which is what loses i
 is lost; `neural-smc-vehicle` is the same law told the motors (lag compensation, reaching
 laws, the delivered-thrust estimate).
 
-Where `neural-smc-vehicle` misses: at 500 Hz it settles into a slow horizontal oscillation
-(a period of 2-3 s, a few degrees of tilt) that neuroquad's own plant shows on the `crazyflie`
-scenario too, so it is the law's at that rate, not RotorPy's; turning any one of its options
-off, or scaling its identifier's covariances or learning rate with the period, does not remove
-it. On the calm step at 100 Hz its on-line actuator identification picks a wrong lag during
-the transient (with `actuator_id.enabled = false` it flies the step below `rotorpy-se3`).
+Where `neural-smc-vehicle` misses: on the circle at 500 Hz it settles into a horizontal
+oscillation of about 1 Hz (12-16 mm) that neuroquad's own plant shows on the `crazyflie`
+scenario too (13 mm at 500 Hz against 2.5 mm at 100 Hz), so it is the law's at that rate, not
+RotorPy's: the body-rate error swings by about 0.37 rad/s while the commanded moments stay
+near zero between short pulses. Its on-line actuator identification follows each candidate's
+delivered thrust where the commands it keeps span too little of the 0.072 s lag, so it keeps
+the true lag at every rate.
 """
 
 
