@@ -236,13 +236,11 @@ an unknown disturbance to be learned from one step's data, which is what loses i
 is lost; `neural-smc-vehicle` is the same law told the motors (lag compensation, reaching
 laws, the delivered-thrust estimate).
 
-Where `neural-smc-vehicle` misses: on the circle at 500 Hz it settles into a horizontal
-oscillation of about 1 Hz (12-16 mm) that neuroquad's own plant shows on the `crazyflie`
-scenario too (13 mm at 500 Hz against 2.5 mm at 100 Hz), so it is the law's at that rate, not
-RotorPy's: the body-rate error swings by about 0.37 rad/s while the commanded moments stay
-near zero between short pulses. Its on-line actuator identification follows each candidate's
-delivered thrust where the commands it keeps span too little of the 0.072 s lag, so it keeps
-the true lag at every rate.
+`neural-smc-vehicle` takes every per-step gain of its preset to the control period
+(`neuroquad_core::airframe`): its block gains and reaching laws as contractions, its rate
+observer's gain and its tilt-rate feed-forward's feedback share as per-step blends; its
+on-line actuator identification follows each candidate's delivered thrust where the commands
+it keeps span too little of the 0.072 s lag, so it keeps the true lag at every rate.
 """
 
 

@@ -105,10 +105,9 @@ def _example():
     return mod
 
 
-#: Where `neural-smc-vehicle` completes but misses RotorPy's SE3Control (measured 14.0 mm
-#: against 10.7 mm on the calm circle at 500 Hz; docs/src/results/rotorpy.md): asserted near
-#: what it measures, so a fix shows up here.
-MISSES = {("neural-smc-vehicle", "circle", "calm", 500): 0.016}
+#: Where a controller completes but misses RotorPy's SE3Control, with the bound it is held
+#: to (docs/src/results/rotorpy.md): nowhere.
+MISSES: dict = {}
 
 
 def test_in_rotorpys_crazyflie_neuroquad_tracks_at_or_below_rotorpys_se3():
