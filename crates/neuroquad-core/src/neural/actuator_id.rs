@@ -34,13 +34,13 @@
 //! candidates but itself). A candidate's delivered thrust is replayed from the commands
 //! already kept for the delay (the last `MAX_DELAY_STEPS + 1`), started at the oldest one held,
 //! while that start is forgotten for every candidate (its weight `a^{31 − D}` at most
-//! [`REPLAY_FORGETS`](super::vehicle::REPLAY_FORGETS), 5 %: at 20 ms a lag of `τ ≤ 0.2 s`, `D ≤ 1`). At a short period the
+//! `REPLAY_FORGETS`, 5 %: at 20 ms a lag of `τ ≤ 0.2 s`, `D ≤ 1`). At a short period the
 //! commands kept span too little of the lag (at 2 ms, 0.064 s of a 0.072 s lag keeps 42 % of
-//! the start, which favours the shortest candidate lag: on the `crazyflie` at 500 Hz it picked
-//! `τ / 1.7` and flew 19 mm from the path instead of 13 mm); each candidate then follows its
-//! own delivered thrust period by period ([`Actuation::track`]), one way for all of them so
-//! their costs differ by their models only. What it does not do: identify a model outside that grid, a lag that
-//! differs between rotors, or a delay that is not a whole number of periods (the nearest
+//! the start, and a replay from there favours the shortest candidate lag: on the `crazyflie`
+//! at 500 Hz it would switch the true belief to `τ / 1.7`); each candidate then follows its own
+//! delivered thrust period by period ([`Actuation::track`]), one way for all of them so that
+//! their costs differ by their models only. What it does not do: identify a model outside
+//! that grid, a lag that differs between rotors, or a delay that is not a whole number of periods (the nearest
 //! candidate explains it best).
 
 use super::vehicle::{Actuation, ActuatorModel, MAX_DELAY_STEPS};

@@ -190,7 +190,8 @@ pub struct NeuralSmcConfig {
     pub tilt_rate_reference: bool,
     /// Share of the feedback part of the references' step-to-step change kept in the rate
     /// feed-forward ([`tilt_rate_reference`](Self::tilt_rate_reference)); 0: the path's rate
-    /// only, 1: as without the option.
+    /// only, 1: as without the option. A per-step blend: [`crate::airframe::neural_smc`]
+    /// takes a share tuned at 20 ms to another period as `1 − (1 − s)^(Ts / 0.02 s)`.
     pub tilt_rate_feedback_share: f64,
 }
 

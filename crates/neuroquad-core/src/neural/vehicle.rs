@@ -191,7 +191,7 @@ impl Actuation {
     }
 
     /// True when [`Actuation::replay`] forgets its start under `model` at period `ts`: the
-    /// start's weight `a^{MAX_DELAY_STEPS − D − 1}` is at most [`REPLAY_FORGETS`]. At a short
+    /// start's weight `a^{MAX_DELAY_STEPS − D − 1}` is at most `REPLAY_FORGETS`. At a short
     /// period the commands kept span too little of a long lag (at 2 ms, 0.064 s of a 0.072 s
     /// lag: the start keeps 42 % of its weight) and a candidate's own record
     /// ([`Actuation::track`]) is followed instead.
