@@ -236,12 +236,11 @@ an unknown disturbance to be learned from one step's data, which is what loses i
 is lost; `neural-smc-vehicle` is the same law told the motors (lag compensation, reaching
 laws, the delivered-thrust estimate).
 
-Where `neural-smc-vehicle` misses: at 500 Hz it settles into a slow horizontal oscillation
-(a period of 2-3 s, a few degrees of tilt) that neuroquad's own plant shows on the `crazyflie`
-scenario too, so it is the law's at that rate, not RotorPy's; turning any one of its options
-off, or scaling its identifier's covariances or learning rate with the period, does not remove
-it. On the calm step at 100 Hz its on-line actuator identification picks a wrong lag during
-the transient (with `actuator_id.enabled = false` it flies the step below `rotorpy-se3`).
+`neural-smc-vehicle` takes every per-step gain of its preset to the control period
+(`neuroquad_core::airframe`): its block gains and reaching laws as contractions, its rate
+observer's gain and its tilt-rate feed-forward's feedback share as per-step blends; its
+on-line actuator identification follows each candidate's delivered thrust where the commands
+it keeps span too little of the 0.072 s lag, so it keeps the true lag at every rate.
 """
 
 
