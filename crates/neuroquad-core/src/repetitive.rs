@@ -33,7 +33,7 @@ use nalgebra::Vector3;
 pub const MAX_HARMONICS: usize = 4;
 
 /// How the lap learner is set up (`[controller.neural_smc.lap_learner]`,
-/// `[controller.se3_tuned.lap_learner]`; its rows are [`lap_learner_options!`]).
+/// `[controller.se3_tuned.lap_learner]`; its rows are [`crate::lap_learner_options!`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RepetitiveConfig {
     /// Learn the lap's repeating error.

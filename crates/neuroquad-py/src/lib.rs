@@ -4,21 +4,21 @@
 //!
 //! | module | Python | library |
 //! | --- | --- | --- |
-//! | [`results`] | `run`, `Result` | `source::load`, `Simulation`, `eval::recorded` (run in memory, same folder as `fly`); `neuroquad_plot::figures` (`Result.figures`: the CLI's figures) |
-//! | [`params`] | `Params` | `neuroquad_core::params::RANGES` (the vehicle's parameters, validated by the core) |
-//! | [`builtin`] | `Controller`, `ControllerBatch` | `controllers::resolve`, `ControllerSpec::build` (a run's controller on your states) |
-//! | [`controller`] | a Python controller | adapted to `neuroquad_core::Controller` |
-//! | [`sim`] | `Sim`, `Observation` (with `imu`) | `Episode` (`observation`, `measurements`) |
-//! | [`env`] | `Env`, `render_path` | `env::Env` (the tracking task); `neuroquad_plot::plot::path_3d_rgb` (the CLI's 3-D path figure, in memory) |
-//! | [`vec_env`] | `VecEnv` | `env::VecEnv` (the tracking task for N vehicles, batched with rayon) |
-//! | [`evaluation`] | `scenarios`, `controllers`, `sweep`, `compare` | `scenario::BUILTINS`, `controllers::NAMES`, `eval::{sweep, compare}` |
-//! | [`errors`] | `ScenarioError`, `EpisodeEnded` | `LoadError`, `ConfigError`, `EvalError`, `EnvError` |
-//! | [`convert`] | arguments, arrays | `ScenarioSource`, `KEY=VALUE` settings, `State`, `RefWindow`, `Measurements` (`Observation.imu`, `Controller.step(imu=)`), seeds and sizes |
-//! | [`interrupt`] | Ctrl-C in `run`, `sweep`, `compare` | `runner::Cancel` |
+//! | `results` | `run`, `Result` | `source::load`, `Simulation`, `eval::recorded` (run in memory, same folder as `fly`); `neuroquad_plot::figures` (`Result.figures`: the CLI's figures) |
+//! | `params` | `Params` | `neuroquad_core::params::RANGES` (the vehicle's parameters, validated by the core) |
+//! | `builtin` | `Controller`, `ControllerBatch` | `controllers::resolve`, `ControllerSpec::build` (a run's controller on your states) |
+//! | `controller` | a Python controller | adapted to `neuroquad_core::Controller` |
+//! | `sim` | `Sim`, `Observation` (with `imu`) | `Episode` (`observation`, `measurements`) |
+//! | `env` | `Env`, `render_path` | `env::Env` (the tracking task); `neuroquad_plot::plot::path_3d_rgb` (the CLI's 3-D path figure, in memory) |
+//! | `vec_env` | `VecEnv` | `env::VecEnv` (the tracking task for N vehicles, batched with rayon) |
+//! | `evaluation` | `scenarios`, `controllers`, `sweep`, `compare` | `scenario::BUILTINS`, `controllers::NAMES`, `eval::{sweep, compare}` |
+//! | `errors` | `ScenarioError`, `EpisodeEnded` | `LoadError`, `ConfigError`, `EvalError`, `EnvError` |
+//! | `convert` | arguments, arrays | `ScenarioSource`, `KEY=VALUE` settings, `State`, `RefWindow`, `Measurements` (`Observation.imu`, `Controller.step(imu=)`), seeds and sizes |
+//! | `interrupt` | Ctrl-C in `run`, `sweep`, `compare` | `runner::Cancel` |
 //!
 //! Long Rust work (a run with a built-in controller, a sweep, a batch step) runs with the
 //! interpreter detached (`Python::detach`), so other Python threads go on meanwhile; `run`,
-//! `sweep` and `compare` stay interruptible by Ctrl-C ([`interrupt`]).
+//! `sweep` and `compare` stay interruptible by Ctrl-C (`interrupt`).
 
 mod builtin;
 mod controller;

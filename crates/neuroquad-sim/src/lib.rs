@@ -15,7 +15,7 @@
 //! | [`runner`] | the closed loop: [`Simulation`] (immutable) and [`Episode`] (one run, stepped one period at a time); the estimator stage (truth, noisy, the on-board EKF) |
 //! | [`source`] | loading a scenario (built-in name, file or text) with `KEY=VALUE` overrides |
 //! | [`overrides`] | setting one scenario key by its dotted path |
-//! | [`env`] | learning environments: the trajectory-tracking task (observation, action, reward, termination), one vehicle or a parallel batch |
+//! | [`env`](mod@env) | learning environments: the trajectory-tracking task (observation, action, reward, termination), one vehicle or a parallel batch |
 //! | [`tune`] | automatic, seeded tuning of a controller's keys (Nelder-Mead) on a training set never reported on |
 //! | [`eval`] | evaluation as a library: metrics and their one table, summary, recorder (streaming CSV), run folders, sweeps, comparisons |
 //!

@@ -172,7 +172,7 @@ fn read(values: &[f64; NQ_NEURAL_SMC_VALUES], row: usize) -> bool {
 
 impl NqNeuralSmcConfig {
     /// The core's configuration; `None` when a value that is read fails its row's check
-    /// ([`validate_neural`] names the field).
+    /// (`validate_neural` names the field).
     pub fn to_core(&self) -> Option<NeuralSmcConfig> {
         let mut c = NeuralSmcConfig {
             actuator: self.actuator.into(),

@@ -136,7 +136,7 @@ impl From<Se3TunedDesign> for NqSe3TunedDesign {
 }
 
 impl NqSe3TunedDesign {
-    /// The core's design; `None` for a flag other than 0/1 ([`validate_se3_tuned`] names it).
+    /// The core's design; `None` for a flag other than 0/1 (`validate_se3_tuned` names it).
     pub fn to_core(&self) -> Option<Se3TunedDesign> {
         let d = self;
         Some(Se3TunedDesign {

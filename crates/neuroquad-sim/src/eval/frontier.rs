@@ -1,7 +1,7 @@
 //! The robustness frontier: where each controller breaks, one axis of the world at a
 //! time. Each axis is a list of values of one or more scenario keys set together (the model's
 //! mass and inertia error is one axis of two keys); every point of every axis is an ordinary
-//! [sweep](crate::eval::sweep) of `seeds` runs of every controller, flown into its own folder,
+//! [`sweep`] of `seeds` runs of every controller, flown into its own folder,
 //! and the frontier is those sweeps' failure rate and position-RMSE statistics against each
 //! axis.
 //!

@@ -14,8 +14,8 @@
 //! scenarios both completed. The baseline flies whenever the suite does (it is added to the
 //! controllers asked for when missing), so every table has its ratio column.
 //!
-//! Scores are computed in memory ([`run::summarise`]: no per-run files) and in pair order, so
-//! they do not depend on the number of threads. [`write`] puts `suite.md`, `suite.csv` and
+//! Scores are computed in memory ([`crate::eval::run::summarise`]: no per-run files) and in pair order, so
+//! they do not depend on the number of threads. [`write()`] puts `suite.md`, `suite.csv` and
 //! `suite.json` in a folder through [`files`](crate::eval::files).
 
 use crate::eval::compare::{md_num, BASELINE};

@@ -130,7 +130,7 @@ use reference::{analytic, RosslerGen};
 pub use reference::{RefCursor, Reference};
 
 /// Which path the reference follows (the `[trajectory.path]` table). Read through a flat table
-/// ([`table`]) rather than serde's internally tagged enums, which lose the path of a field
+/// (`table`) rather than serde's internally tagged enums, which lose the path of a field
 /// inside them: an error names `trajectory.path.radius_m`, not `trajectory.path`.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(try_from = "table::PathTable")]

@@ -173,7 +173,7 @@ const CHECKPOINT_EVERY: usize = 256;
 ///
 /// Construction makes one streaming pass over every sample: it checks they are finite and
 /// records the peaks ([`Reference::peak_speed`], ...) and, for the Rossler recursion, its state
-/// every [`CHECKPOINT_EVERY`] steps (24 bytes each: under 1 MB for the longest run). An episode
+/// every `CHECKPOINT_EVERY` steps (24 bytes each: under 1 MB for the longest run). An episode
 /// walks the samples in order with a [`RefCursor`] (O(1) per step, three samples held);
 /// [`Reference::point`] gives any sample (O(1) for the analytic paths; the Rossler path
 /// re-steps from the nearest checkpoint, at most 255 Euler steps). Every way in computes a

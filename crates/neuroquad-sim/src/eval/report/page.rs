@@ -13,7 +13,7 @@ fn unstamped(page: &str) -> String {
     }
 }
 
-/// Whether `page` is a page [`render`] made (its stamp line), so that writing over it loses
+/// Whether `page` is a page [`super::render`] made (its stamp line), so that writing over it loses
 /// nothing a person wrote.
 pub fn is_generated(page: &str) -> bool {
     page.lines()
