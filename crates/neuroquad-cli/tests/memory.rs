@@ -4,8 +4,8 @@
 //! 88 bytes per step would add 16 MB for the longer run below).
 //!
 //! The peak is the child's own `ru_maxrss`, read with `wait4` on its pid (not
-//! `RUSAGE_CHILDREN`, which other tests' children would pollute). The numbers for 1 M, 2 M and
-//! 5 M steps are in the book (`docs/src/results/speed.md`, `/usr/bin/time -v`).
+//! `RUSAGE_CHILDREN`, which other tests' children would pollute). The commands that print
+//! the peak for millions of steps are in the book (`docs/src/results/speed.md`).
 
 use std::path::Path;
 use std::process::Command;
