@@ -1,6 +1,6 @@
 """The vector environment's speed from Python: N = 1024 vehicles stepped in one call.
 
-    python python/bench/vec_env.py [--num-envs 1024] [--steps 200] [--quick]
+    python python/bench/vec_env.py [--num-envs 1024] [--steps 200] [--quick] [--page FILE]
 
 For the ideal world (``circle_wind``: wind, turbulence, flapping, drag, the truth as the
 controller's view) and the realistic one (``circle_wind_real``: sensors and the on-board EKF),
@@ -14,7 +14,9 @@ on rayon's global pool (every core) and on one thread. Each figure is the best o
 repetitions, as vehicle-steps per wall second and per CPU second of the whole process (all its
 threads): on a machine shared with other work the CPU rate is the one that does not depend on
 the load, and their ratio (``cores used``) says how many cores the run had. The printed
-ratio is ``step_into / step`` on every core.
+ratio is ``step_into / step`` on every core. ``--page FILE`` also writes the table, stamped
+with the machine, the load, the date and the commit, into the ``<!-- measure:vec-env -->``
+block of FILE (``docs/src/results/speed.md``).
 """
 
 import argparse
@@ -26,6 +28,9 @@ import numpy as np
 
 import neuroquad
 import neuroquad.gym
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import page  # noqa: E402
 
 TARGETS = {"circle_wind": 2_000_000, "circle_wind_real": 1_000_000}
 
@@ -50,9 +55,14 @@ def main():
     ap.add_argument("--num-envs", type=int, default=1024)
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--quick", action="store_true", help="fewer repetitions")
+    ap.add_argument("--page", metavar="FILE", help="also write the table into FILE's measure:vec-env block")
     args = ap.parse_args()
     repeat = 2 if args.quick else 5
     n = args.num_envs
+    if args.page:
+        page.check_block(args.page, "vec-env")
+    load = os.getloadavg()
+    rows = []
     print(f"neuroquad {neuroquad.__version__}, Python {sys.version.split()[0]}, {os.cpu_count()} cores, "
           f"load average {os.getloadavg()[0]:.1f}; N = {n}, {args.steps} steps a repetition, best of {repeat}")
     print(f"{'scenario':<18}{'path':<11}{'threads':<9}{'vehicle-steps/s':>16}{'per CPU-s':>14}{'cores used':>12}")
@@ -66,9 +76,21 @@ def main():
                 used = wall / cpu  # CPU seconds per wall second: the cores the run had
                 print(f"{scenario:<18}{path:<11}{'all' if threads is None else threads:<9}"
                       f"{wall:>16,.0f}{cpu:>14,.0f}{used:>12.2f}")
+                rows.append(f"| `{scenario}` | `{path}` | {'every core' if threads is None else threads} "
+                            f"| {wall:,.0f} | {cpu:,.0f} | {used:.2f} |")
         ratio = rates[("step_into", None)] / rates[("step", None)]
         print(f"{scenario:<18}step_into / step on every core: {ratio:.2f}x; "
               f"target >= {target:,} vehicle-steps/s on 2 cores")
+    if args.page:
+        flags = " --quick" if args.quick else ""
+        if n != 1024 or args.steps != 200:
+            flags += f" --num-envs {n} --steps {args.steps}"
+        body = (f"N = {n}, {args.steps} steps a repetition on `circle_wind` and "
+                f"{max(20, args.steps // 10)} on `circle_wind_real`, best of {repeat}.\n\n"
+                "| world | path | threads | vehicle-steps/s | per CPU-second | cores used |\n"
+                "| --- | --- | --- | ---: | ---: | ---: |\n" + "\n".join(rows))
+        page.write_block(args.page, "vec-env", f"python python/bench/vec_env.py{flags} --page {args.page}",
+                         load, body)
 
 
 if __name__ == "__main__":
