@@ -75,7 +75,7 @@ class Observation:
         """The reference window, shape (3, 11): rows k, k+1, k+2; columns REFERENCE_FIELDS."""
     @property
     def applied(self) -> npt.NDArray[np.float64]:
-        """_Thrusts delivered over the previous period, shape (4,), N."""
+        """The command sent last period, shape (4,), N (not a measured motor thrust)."""
     @property
     def imu(self) -> Dict[str, Any]:
         """The period's raw measurements, what ``Controller.step(imu=)`` takes: ``samples``

@@ -124,9 +124,9 @@ pub fn steps(n: u32, p: &Params) -> u32 {
 /// the block gains `K1`, `K2`, `k3` and the reaching laws by [`contraction`], the rate
 /// observer's gain and the tilt-rate feed-forward's feedback share by [`blend`] (the share
 /// moves block A's feed-forward reference that part of the way from the path's rate to the
-/// reference's new value each step: kept at the 20 ms share at 500 Hz, the references'
-/// differentiated feedback drives a 1 Hz horizontal oscillation of 13 mm on the `crazyflie`;
-/// blended, 2.8 mm), the warm-up by [`steps`], the moment budget by
+/// reference's new value each step; a share kept at its 20 ms value lets the references'
+/// differentiated feedback through several times as often and drives a slow horizontal
+/// oscillation on the `crazyflie` at 500 Hz), the warm-up by [`steps`], the moment budget by
 /// [`moment_budget`] and the tilt limit by [`tilt_limit`] (never above the preset's). The
 /// identifier's EKF settings (per-step covariances) are kept as they are.
 pub fn neural_smc(c: NeuralSmcConfig, p: &Params) -> NeuralSmcConfig {

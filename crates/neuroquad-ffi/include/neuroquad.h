@@ -938,8 +938,9 @@ NqStatus nq_controller_config_default(uint32_t kind, struct NqControllerConfig *
 // The default configuration of `kind` brought to the airframe and period `params` into
 // `*out`: `nq_controller_config_default`'s, with what the core's `airframe` module derives
 // from the vehicle (as the simulator does wherever it builds a controller): for the neural
-// family the per-step gains, reaching laws, rate observer and warm-up scaled to `params.ts`
-// with the same time constants (`k' = k^(ts / 0.02)`), the moment budget scaled to the largest
+// family the per-step gains, reaching laws, rate observer, tilt-rate feedback share (as
+// blends) and warm-up scaled to `params.ts` with the same time constants
+// (`k' = k^(ts / 0.02)`), the moment budget scaled to the largest
 // moment the rotors make (`arm thrust_max`, `sqrt 2` times that for `NQ_LAYOUT_X`) and the tilt
 // limit; for `se3` and `se3-tuned` (gains in natural frequencies already) the tilt limit.
 // Identical to the default for Table II at 20 ms. The actuator belief stays the default's:

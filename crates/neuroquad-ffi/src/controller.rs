@@ -79,12 +79,12 @@ pub(crate) struct ControllerContext {
 }
 
 impl Context for ControllerContext {
-    // "NQCTRL", layout version 6 (ABI 6: `NqNeuralSmcConfig` holds the options by name;
-    // ABI 5: `NqNeuralSmcConfig` gained the IMU options; ABI 4:
-    // `NqNeuralSmcConfig` gained `repeat` and
-    // `actuator_id`, `NqSe3TunedDesign` `repeat`; ABI 3: the options beyond the paper;
-    // version 2: `NqControllerConfig` gained `se3_tuned`).
-    const MAGIC: u64 = 0x4e51_4354_524c_0006;
+    // "NQCTRL" and the ABI version: every ABI change so far changed what a context holds
+    // (ABI 7: `NqParams.layout` and the actuator candidates' delivered thrusts; 6:
+    // `NqNeuralSmcConfig` holds the options by name; 5: the IMU options; 4: `repeat` and
+    // `actuator_id`; 3: the options beyond the paper; 2: `se3_tuned`), so a context written
+    // by another version is refused.
+    const MAGIC: u64 = 0x4e51_4354_524c_0000 | crate::NQ_ABI_VERSION as u64;
 }
 
 /// An upper bound of `nq_controller_size()` on every target, for static allocation
@@ -231,8 +231,9 @@ pub unsafe extern "C" fn nq_controller_config_default(
 /// The default configuration of `kind` brought to the airframe and period `params` into
 /// `*out`: `nq_controller_config_default`'s, with what the core's `airframe` module derives
 /// from the vehicle (as the simulator does wherever it builds a controller): for the neural
-/// family the per-step gains, reaching laws, rate observer and warm-up scaled to `params.ts`
-/// with the same time constants (`k' = k^(ts / 0.02)`), the moment budget scaled to the largest
+/// family the per-step gains, reaching laws, rate observer, tilt-rate feedback share (as
+/// blends) and warm-up scaled to `params.ts` with the same time constants
+/// (`k' = k^(ts / 0.02)`), the moment budget scaled to the largest
 /// moment the rotors make (`arm thrust_max`, `sqrt 2` times that for `NQ_LAYOUT_X`) and the tilt
 /// limit; for `se3` and `se3-tuned` (gains in natural frequencies already) the tilt limit.
 /// Identical to the default for Table II at 20 ms. The actuator belief stays the default's:

@@ -34,8 +34,8 @@
 //!      `NQ_MAX_SIGNALS` assertion in `lib.rs`;
 //!   5. the `ControllerSpec` arm of `crate::sim::config_of` (the compiler points at it:
 //!      the match is exhaustive) and of `tests/kinds.rs`'s defaults test;
-//!   6. `NQ_ABI_VERSION` bumped (the layout of `NqControllerConfig` changed), the context
-//!      magic's version in `controller.rs` bumped, the header re-blessed, and the README's
+//!   6. `NQ_ABI_VERSION` bumped (the layout of `NqControllerConfig` changed; the context
+//!      magic in `controller.rs` carries it), the header re-blessed, and the README's
 //!      kinds and sizes (`nq_controller_size()` may grow; `NQ_CONTROLLER_CONTEXT_MAX` is the
 //!      published bound).
 //!

@@ -94,10 +94,9 @@ fn the_qball_flies_its_circle_in_x_as_in_plus() {
 #[test]
 fn the_crazyflie_flies_out_of_the_box_at_100_to_500_hz() {
     // Measured on the scenario's 20 s circle: se3-tuned 3.8 mm at every rate;
-    // neural-smc-vehicle 2.4 mm at 100 Hz, 2.8 mm at 200 Hz and at 500 Hz (13.1 mm at 500 Hz
-    // with the tilt-rate feedback share kept at its 20 ms value, a 1 Hz oscillation; 19.4 mm
-    // when the actuator identification also replays too short a span of the lag and picks
-    // the shortest candidate).
+    // neural-smc-vehicle 2.4 mm at 100 Hz, 2.8 mm at 200 Hz and at 500 Hz. The 500 Hz bound
+    // fails if the tilt-rate feedback share is not scaled with the period (a slow oscillation)
+    // or if the actuator identification replays too short a span of the lag.
     let rates = [
         ("0.01", 0.005, 0.003),
         ("0.005", 0.005, 0.0035),
