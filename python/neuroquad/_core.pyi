@@ -234,7 +234,9 @@ class Controller:
     thrusts, bit for bit).
 
     ``config``: a scenario whose ``[controller.*]`` tables and ``[controller.model]`` configure
-    it (None: the defaults); ``params``: what it believes instead; ``seed``: the run seed
+    it (None: the defaults, with ideal motors: ``se3-tuned``, ``indi`` and
+    ``neural-smc-vehicle``, which model the motors' lag and delay, then warn with a
+    ``UserWarning``); ``params``: what it believes instead; ``seed``: the run seed
     (None: the config's, else 0).
 
     ``step(state, reference, applied, imu=None) -> thrusts``: ``state`` (12,) in

@@ -96,6 +96,20 @@ def test_at_hover_on_its_reference_every_kind_holds_the_hover_thrust():
         np.testing.assert_allclose(t, p.hover_thrust, rtol=1e-9, err_msg=name)
 
 
+def test_a_kind_that_models_the_motors_warns_when_built_without_a_scenario():
+    import warnings
+
+    for name in ["se3-tuned", "indi", "neural-smc-vehicle"]:
+        with pytest.warns(UserWarning, match=r"believes ideal motors.*\[controller\.model\]"):
+            neuroquad.Controller(name)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        neuroquad.Controller("se3")
+        neuroquad.Controller("neural-smc")
+        neuroquad.Controller("se3-tuned", config=CIRCLE)
+        neuroquad.ControllerBatch("neural-smc-vehicle", 2, config=CIRCLE)
+
+
 def test_a_position_only_reference_is_the_full_window_with_zero_derivatives():
     state = np.zeros(12)
     state[6] = 0.2

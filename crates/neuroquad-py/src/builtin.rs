@@ -29,7 +29,7 @@ use neuroquad_sim::plant::actuator::ActuatorConfig;
 use neuroquad_sim::runner::controller_seed;
 use neuroquad_sim::source::load;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArrayDyn};
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::exceptions::{PyTypeError, PyUserWarning, PyValueError};
 use pyo3::prelude::*;
 use rayon::prelude::*;
 use std::sync::Mutex;
@@ -64,6 +64,7 @@ impl Setup {
         config: Option<&Bound<'_, PyAny>>,
         set: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let name_py = name.py();
         let name: String = name
             .extract()
             .map_err(|_| PyTypeError::new_err("name: expected a built-in controller name (str)"))?;
@@ -79,6 +80,16 @@ impl Setup {
                     return Err(PyValueError::new_err(
                         "set: needs a config scenario to set keys of",
                     ));
+                }
+                if controllers::reads_actuator_belief(&name) {
+                    let msg = std::ffi::CString::new(format!(
+                        "{name} without a config believes ideal motors (no lag, no delay); \
+                         give config= a scenario whose [controller.model] states your motors \
+                         (actuator_time_constant_s, delay_steps), or whose [actuators] does"
+                    ))
+                    .map_err(|_| PyValueError::new_err("name: contains a NUL byte"))?;
+                    let py = name_py;
+                    PyErr::warn(py, &py.get_type::<PyUserWarning>(), &msg, 1)?;
                 }
                 let cfg = ControllerConfig::default();
                 let model = cfg
@@ -300,7 +311,8 @@ fn refused(e: ControlError, i: Option<usize>) -> PyErr {
 /// `Controller(name, params=None, config=None, seed=None, set=None)`: `name` one of
 /// `CONTROLLERS`; `config` a scenario (built-in name, TOML path or text; `set` overrides its
 /// keys) whose `[controller.*]` tables and `[controller.model]` configure it (None: the
-/// defaults, Table II); `params` a `Params` it believes instead of `[controller.model]`'s;
+/// defaults, Table II with ideal motors, about which `se3-tuned`, `indi` and
+/// `neural-smc-vehicle`, which model the motors, warn with a `UserWarning`); `params` a `Params` it believes instead of `[controller.model]`'s;
 /// `seed` the run seed its random initial values (neural-smc's RHONN weights) are drawn from,
 /// as `neuroquad.run(seed=...)` does (None: the config's seed, else 0). Built so, on the states
 /// and applied thrusts of a run it returns the run's thrusts, bit for bit.

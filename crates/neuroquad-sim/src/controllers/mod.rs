@@ -253,6 +253,14 @@ pub fn resolve(
     }
 }
 
+/// Whether the controller `name` acts on the actuators `[controller.model]` believes (lag
+/// inversion, the delay predictor, the delivered-thrust estimate): given no scenario, such a
+/// controller believes ideal motors, which rings on a vehicle with motor lag, so a front end
+/// that builds one without a scenario says so.
+pub fn reads_actuator_belief(name: &str) -> bool {
+    matches!(name, "se3-tuned" | "indi" | "neural-smc-vehicle")
+}
+
 /// What the controllers are told about their actuators: the rotor time constant and the delay
 /// of `[controller.model]` (by default the truth's `[actuators]`).
 pub fn actuator_belief(model: &ControllerModel) -> ActuatorBelief {
