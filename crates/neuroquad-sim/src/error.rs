@@ -1,14 +1,15 @@
 //! Errors of the simulator. Every configuration error names the field (a dotted path such as
 //! `wind.turbulence.w20_kt`) and the reason, so a user can fix the file without reading code.
 //!
-//! The checks a section's `validate` uses: [`finite`], [`positive`], [`non_negative`] and,
-//! for every numeric key, its documented range with [`in_range`] (`[lo, hi]`) or [`above`]
-//! (`(lo, hi]`); [`count`] for integers that drive a loop or an allocation; [`each`] for
-//! arrays. A section validates its keys relative to itself (`cd`, `gusts[1].start_s`) and the
-//! scenario prefixes the section with [`ConfigError::within`]; a new section (like the
-//! sensors, actuators, estimator) adds its `validate` to [`Scenario::validate`] and lists its
-//! ranges in its docs and the schema doc of `scenario.rs`.
+//! A scenario key's range is declared once, in [`scenario::KEYS`], and a section's `validate`
+//! checks it with [`scenario::keys::check`]; the checks here ([`finite`], [`positive`],
+//! [`non_negative`], [`in_range`], [`above`], [`count`], [`each`]) serve the other inputs (the
+//! task's and the sweep's arguments). A section validates its keys relative to itself (`cd`,
+//! `gusts[1].start_s`) and the scenario prefixes the section with [`ConfigError::within`]; a
+//! new section adds its keys to `KEYS` and its `validate` to [`Scenario::validate`].
 //!
+//! [`scenario::KEYS`]: crate::scenario::KEYS
+//! [`scenario::keys::check`]: crate::scenario::keys::check
 //! [`Scenario::validate`]: crate::scenario::Scenario::validate
 
 use thiserror::Error;
@@ -74,9 +75,8 @@ pub fn non_negative(field: &str, v: f64) -> Result<f64, ConfigError> {
     }
 }
 
-/// Check `lo <= v <= hi` (and finite), naming the field and its documented range. Every
-/// numeric key of a scenario goes through this or [`above`]: a value that is finite but absurd
-/// (`1e300` m) is refused before any work, never flown.
+/// Check `lo <= v <= hi` (and finite), naming the field and its range: a value that is finite
+/// but absurd (`1e300` m) is refused before any work, never flown.
 pub fn in_range(field: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ConfigError> {
     finite(field, v)?;
     if (lo..=hi).contains(&v) {

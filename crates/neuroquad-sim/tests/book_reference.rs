@@ -323,7 +323,7 @@ fn keys_page() -> String {
         } else {
             d.default.to_string()
         };
-        writeln!(s, "| `{k}` | {} | {default} | {} |", d.unit, d.range).unwrap();
+        writeln!(s, "| `{k}` | {} | {default} | {} |", d.unit, d.range()).unwrap();
     }
     s
 }

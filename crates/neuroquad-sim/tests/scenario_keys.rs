@@ -1,11 +1,11 @@
 //! `scenario::KEYS` says what validation does: every declared default, written into a scenario,
 //! parses to the same scenario as leaving the key out, and every finite end of every declared
-//! number range is where the parser starts refusing the key (just outside: refused naming it;
+//! number range (the bounds validation reads) is where the parser starts refusing the key (just outside: refused naming it;
 //! the end itself: accepted when the range includes it, refused when it does not). The book's
 //! scenario-keys page is generated from `KEYS` (`tests/book_reference.rs`).
 
 use neuroquad_sim::overrides::set_dotted;
-use neuroquad_sim::scenario::{KeyDoc, KEYS};
+use neuroquad_sim::scenario::{KeyDoc, Number, KEYS};
 use neuroquad_sim::{Scenario, Simulation};
 use toml::Value;
 
@@ -119,47 +119,20 @@ fn parse(text: &str, key: &str, v: Option<Value>) -> Result<Scenario, (String, S
     Scenario::from_value(doc).map_err(|e| (e.field, e.reason))
 }
 
-/// The number range at the start of `range`: (lo, lo included, hi, hi included), each end
-/// `None` when it is not a finite number.
-type Ends = (Option<f64>, bool, Option<f64>, bool);
-fn number_range(range: &str) -> Option<Ends> {
-    let open = range.chars().next()?;
-    if open != '[' && open != '(' {
-        return None;
-    }
-    let close_at = range.find([']', ')'])?;
-    let inner = &range[1..close_at];
-    let (lo, hi) = inner.split_once(',')?;
-    let num = |s: &str| s.trim().parse::<f64>().ok().filter(|x| x.is_finite());
-    Some((
-        num(lo),
-        open == '[',
-        num(hi),
-        range.as_bytes()[close_at] == b']',
-    ))
-}
-
 /// The value `x` as the key takes it: an integer, a float, or an array of `len` of them.
 fn value(d: &KeyDoc, x: f64) -> Value {
-    let one = if d.range.contains("an integer") {
-        Value::Integer(x as i64)
-    } else {
-        Value::Float(x)
-    };
-    match array_len(d) {
-        Some(n) => Value::Array(vec![one; n]),
-        None => one,
+    match d.number {
+        Number::Whole(_) => Value::Integer(x as i64),
+        Number::Each(_) => Value::Array(vec![Value::Float(x); array_len(d)]),
+        _ => Value::Float(x),
     }
 }
 
-fn array_len(d: &KeyDoc) -> Option<usize> {
-    if !d.range.contains(" each") {
-        return None;
-    }
-    Some(match d.key {
+fn array_len(d: &KeyDoc) -> usize {
+    match d.key {
         "trajectory.path.center_m" => 2,
         _ => 3,
-    })
+    }
 }
 
 /// What `sc` flies: the simulation it builds, without the scenario text it came from (a key
@@ -223,11 +196,13 @@ fn every_declared_range_is_where_the_parser_refuses() {
     let mut checked = 0;
     let mut wrong = Vec::new();
     for d in KEYS {
-        let Some((lo, lo_in, hi, hi_in)) = number_range(d.range) else {
+        let Some(b) = d.bounds() else {
             continue;
         };
+        let finite = |v: f64| Some(v).filter(|v| v.is_finite());
+        let (lo, lo_in, hi, hi_in) = (finite(b.lo), b.lo_closed, finite(b.hi), b.hi_closed);
         let text = context(d.key);
-        let integer = d.range.contains("an integer");
+        let integer = matches!(d.number, Number::Whole(_));
         let named = |field: &str| field.starts_with(&d.key.replace("[i]", "[0]"));
         let probe = |x: f64| parse(&text, d.key, Some(value(d, x)));
         let step = |x: f64| {
@@ -248,7 +223,7 @@ fn every_declared_range_is_where_the_parser_refuses() {
                 other => wrong.push(format!(
                     "{} = {outside} (outside {}) is not refused naming the key: {:?}",
                     d.key,
-                    d.range,
+                    d.range(),
                     other.map(|_| "accepted")
                 )),
             }
@@ -258,7 +233,7 @@ fn every_declared_range_is_where_the_parser_refuses() {
                 (got, _) => wrong.push(format!(
                     "{} = {end} (an end of {}, {}): {:?}",
                     d.key,
-                    d.range,
+                    d.range(),
                     if included { "included" } else { "left out" },
                     got.map(|_| "accepted")
                 )),

@@ -45,8 +45,9 @@
 //! [`super::resolve`]), and the values that really flew are in `summary.json`'s `ctrl.*` params.
 
 use super::options::{Declared, OptionTable};
-use crate::error::{above, in_range, ConfigError};
-use crate::plant::actuator::{ActuatorConfig, MAX_DELAY_STEPS};
+use crate::error::ConfigError;
+use crate::plant::actuator::ActuatorConfig;
+use crate::scenario::keys;
 use neuroquad_core::options::OptionDef;
 use neuroquad_core::params::Params;
 use neuroquad_core::se3::{Se3Design, Se3Gains, OPTIONS as SE3_OPTIONS};
@@ -226,16 +227,15 @@ impl ModelTable {
         }
     }
 
-    /// Check every key that is set (relative to the table), and that the model can hover.
-    /// Ranges: `mass_kg` (0, 1e4], `mass_scale`, `inertia_scale` (0, 100], `inertia_kg_m2[i]`
-    /// (0, 1e4], `arm_m`, `k_s_m` (0, 100], `thrust_max_n` (0, 1e5], `actuator_time_constant_s`
-    /// [0, 10], `delay_steps` [0, 32].
+    /// Check every key that is set against its range (`scenario::KEYS`; errors relative to
+    /// the table), the pairs that exclude each other, and that the model can hover.
     pub fn validate(&self, vehicle: &Params) -> Result<(), ConfigError> {
+        let check = |key: &str, v: f64| keys::check("controller.model", key, v);
         if let Some(v) = self.mass_kg {
-            above("mass_kg", v, 0.0, 1e4)?;
+            check("mass_kg", v)?;
         }
         if let Some(v) = self.mass_scale {
-            above("mass_scale", v, 0.0, 100.0)?;
+            check("mass_scale", v)?;
             if self.mass_kg.is_some() {
                 return Err(ConfigError::new(
                     "mass_scale",
@@ -244,12 +244,10 @@ impl ModelTable {
             }
         }
         if let Some(a) = self.inertia_kg_m2 {
-            for (i, v) in a.iter().enumerate() {
-                above(&format!("inertia_kg_m2[{i}]"), *v, 0.0, 1e4)?;
-            }
+            keys::check_each("controller.model", "inertia_kg_m2", &a)?;
         }
         if let Some(v) = self.inertia_scale {
-            above("inertia_scale", v, 0.0, 100.0)?;
+            check("inertia_scale", v)?;
             if self.inertia_kg_m2.is_some() {
                 return Err(ConfigError::new(
                     "inertia_scale",
@@ -258,22 +256,19 @@ impl ModelTable {
             }
         }
         if let Some(v) = self.arm_m {
-            above("arm_m", v, 0.0, 100.0)?;
+            check("arm_m", v)?;
         }
         if let Some(v) = self.k_s_m {
-            above("k_s_m", v, 0.0, 100.0)?;
+            check("k_s_m", v)?;
         }
         if let Some(v) = self.thrust_max_n {
-            above("thrust_max_n", v, 0.0, 1e5)?;
+            check("thrust_max_n", v)?;
         }
         if let Some(v) = self.actuator_time_constant_s {
-            in_range("actuator_time_constant_s", v, 0.0, 10.0)?;
+            check("actuator_time_constant_s", v)?;
         }
-        if let Some(v) = self.delay_steps.filter(|v| *v > MAX_DELAY_STEPS) {
-            return Err(ConfigError::new(
-                "delay_steps",
-                format!("must be at most {MAX_DELAY_STEPS} control periods (got {v})"),
-            ));
+        if let Some(v) = self.delay_steps {
+            keys::check_whole("controller.model", "delay_steps", v)?;
         }
         let p = self.params(vehicle);
         let hover = p.hover_thrust_per_rotor();

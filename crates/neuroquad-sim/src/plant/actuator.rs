@@ -31,7 +31,8 @@
 //! thrust loss with battery voltage, motor saturation other than `[0, Tmax]`, jitter in the
 //! transport delay.
 
-use crate::error::{above, finite, in_range, non_negative, ConfigError};
+use crate::error::ConfigError;
+use crate::scenario::keys;
 use neuroquad_core::params::Params;
 use neuroquad_core::state::Thrusts;
 use serde::Deserialize;
@@ -97,17 +98,17 @@ impl ActuatorConfig {
             || self.rate_limit_n_s.is_some()
     }
 
-    /// Check every key; errors name the key relative to `[actuators]` (`faults[1].rotor`).
-    /// Ranges: `time_constant_s`, `time_constant_down_s` [0, 10] s; `rate_limit_n_s` (0, 1e6]
-    /// N/s; `delay_steps` [0, 32]; `faults[i].rotor` 1-4, `.t_s` [0, duration_s) (checked by
-    /// the scenario, which knows the duration), `.efficiency` [0, 1]; at most 64 faults.
+    /// Check every key against its range (`scenario::KEYS`) and the faults' order and number
+    /// (`faults[i].t_s` before the end of the run is the scenario's check, which knows the
+    /// duration); errors name the key relative to `[actuators]` (`faults[1].rotor`).
     pub fn validate(&self) -> Result<(), ConfigError> {
-        in_range("time_constant_s", self.time_constant_s, 0.0, 10.0)?;
+        let check = |key: &str, v: f64| keys::check("actuators", key, v);
+        check("time_constant_s", self.time_constant_s)?;
         if let Some(v) = self.time_constant_down_s {
-            in_range("time_constant_down_s", v, 0.0, 10.0)?;
+            check("time_constant_down_s", v)?;
         }
         if let Some(v) = self.rate_limit_n_s {
-            above("rate_limit_n_s", v, 0.0, 1e6)?;
+            check("rate_limit_n_s", v)?;
         }
         if self.faults.len() > MAX_FAULTS {
             return Err(ConfigError::new(
@@ -115,32 +116,13 @@ impl ActuatorConfig {
                 format!("at most {MAX_FAULTS} faults (got {})", self.faults.len()),
             ));
         }
-        if self.delay_steps > MAX_DELAY_STEPS {
-            return Err(ConfigError::new(
-                "delay_steps",
-                format!(
-                    "must be at most {MAX_DELAY_STEPS} control periods (got {})",
-                    self.delay_steps
-                ),
-            ));
-        }
+        keys::check_whole("actuators", "delay_steps", self.delay_steps)?;
         let mut last = f64::NEG_INFINITY;
         for (i, f) in self.faults.iter().enumerate() {
             let key = |k: &str| format!("faults[{i}].{k}");
-            if !(1..=4).contains(&f.rotor) {
-                return Err(ConfigError::new(
-                    key("rotor"),
-                    format!("must be 1, 2, 3 or 4 (got {})", f.rotor),
-                ));
-            }
-            non_negative(&key("t_s"), f.t_s)?;
-            finite(&key("efficiency"), f.efficiency)?;
-            if !(0.0..=1.0).contains(&f.efficiency) {
-                return Err(ConfigError::new(
-                    key("efficiency"),
-                    format!("must lie in [0, 1] (0: rotor lost; got {})", f.efficiency),
-                ));
-            }
+            keys::check_whole("actuators", &key("rotor"), f.rotor)?;
+            check(&key("t_s"), f.t_s)?;
+            check(&key("efficiency"), f.efficiency)?;
             if f.t_s < last {
                 return Err(ConfigError::new(key("t_s"), "faults must be in time order"));
             }

@@ -4,6 +4,7 @@
 
 use super::{drag, rigid_body, rotors};
 use crate::error::ConfigError;
+use crate::scenario::keys;
 use serde::Deserialize;
 
 /// The `[plant]` section. Every key is optional.
@@ -77,20 +78,11 @@ impl Default for PlantConfig {
 pub const MAX_SUBSTEPS: usize = 1000;
 
 impl PlantConfig {
-    /// Check every key against its range (`substeps` 1..=1000, `cd` [0, 10] N s²/m²,
-    /// `flap_angle_deg` [0, 90), `flap_saturation_m_s` (0, 1000], `inertia_scale` (0, 100]);
-    /// errors name the key relative to `[plant]`. Keys of an effect that is
-    /// switched off are checked too (a bad value is never silently carried along).
+    /// Check every key against its range (`scenario::KEYS`); errors name the key relative to
+    /// `[plant]`. Keys of an effect that is switched off are checked too (a bad value is never
+    /// silently carried along).
     pub fn validate(&self) -> Result<(), ConfigError> {
-        if self.substeps == 0 || self.substeps > MAX_SUBSTEPS {
-            return Err(ConfigError::new(
-                "substeps",
-                format!(
-                    "must be between 1 and {MAX_SUBSTEPS} (got {})",
-                    self.substeps
-                ),
-            ));
-        }
+        keys::check_whole("plant", "substeps", self.substeps)?;
         drag::validate(self)?;
         rotors::validate(self)?;
         rigid_body::validate(self)?;

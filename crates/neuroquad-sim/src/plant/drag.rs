@@ -7,13 +7,14 @@
 //! with its rotors off reaches `sqrt(m g / Cd)` (a test checks it).
 
 use super::PlantConfig;
-use crate::error::{in_range, ConfigError};
+use crate::error::ConfigError;
+use crate::scenario::keys;
 use nalgebra::Vector3;
 use neuroquad_core::state::State;
 
 /// Check the drag's keys of `[plant]` (`cd`), whether drag is on or not.
 pub fn validate(c: &PlantConfig) -> Result<(), ConfigError> {
-    in_range("cd", c.cd, 0.0, 10.0)?;
+    keys::check("plant", "cd", c.cd)?;
     Ok(())
 }
 

@@ -10,7 +10,8 @@
 //! there with an error instead of returning NaN.
 
 use super::{Loads, PlantConfig, PlantError};
-use crate::error::{above, ConfigError};
+use crate::error::ConfigError;
+use crate::scenario::keys;
 use nalgebra::{Matrix3, Vector3};
 use neuroquad_core::model::Trig;
 use neuroquad_core::params::Params;
@@ -30,7 +31,7 @@ pub struct MassProps {
 
 /// Check the rigid body's keys of `[plant]` (`inertia_scale`).
 pub fn validate(c: &PlantConfig) -> Result<(), ConfigError> {
-    above("inertia_scale", c.inertia_scale, 0.0, 100.0)?;
+    keys::check("plant", "inertia_scale", c.inertia_scale)?;
     Ok(())
 }
 

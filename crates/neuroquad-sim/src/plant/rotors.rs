@@ -15,7 +15,8 @@
 //! to 5 m/s, the air speed at which flapping saturates (`plant.flap_saturation_m_s`).
 
 use super::PlantConfig;
-use crate::error::{above, non_negative, ConfigError};
+use crate::error::ConfigError;
+use crate::scenario::keys;
 use nalgebra::Vector3;
 use neuroquad_core::params::{Layout, Params};
 use neuroquad_core::state::{State, Thrusts};
@@ -23,14 +24,8 @@ use neuroquad_core::state::{State, Thrusts};
 /// Check the rotors' keys of `[plant]` (`flap_angle_deg`, `flap_saturation_m_s`), whether
 /// flapping is on or not.
 pub fn validate(c: &PlantConfig) -> Result<(), ConfigError> {
-    non_negative("flap_angle_deg", c.flap_angle_deg)?;
-    if c.flap_angle_deg >= 90.0 {
-        return Err(ConfigError::new(
-            "flap_angle_deg",
-            "must be below 90 degrees",
-        ));
-    }
-    above("flap_saturation_m_s", c.flap_saturation_m_s, 0.0, 1000.0)?;
+    keys::check("plant", "flap_angle_deg", c.flap_angle_deg)?;
+    keys::check("plant", "flap_saturation_m_s", c.flap_saturation_m_s)?;
     Ok(())
 }
 

@@ -29,6 +29,7 @@
 use super::Simulation;
 use crate::error::ConfigError;
 use crate::plant::{FirstStage, MassProps, PlantInput, PlantState};
+use crate::scenario::keys;
 use crate::sensors::{Readings, SensorConfig, SensorState, Sensors};
 use nalgebra::Vector3;
 use neuroquad_core::controller::{ImuBias, ImuMeasurement, Measurements, PositionFix};
@@ -125,12 +126,7 @@ impl EstimatorConfig {
                     ),
                 ));
             }
-            if !(r.is_finite() && r > 0.0) {
-                return Err(ConfigError::new(
-                    "estimator.fusion_rate_hz",
-                    format!("must be a positive number of Hz (got {r})"),
-                ));
-            }
+            keys::check("", "estimator.fusion_rate_hz", r)?;
         }
         if !kind.is_filter() {
             return Ok(());

@@ -1,12 +1,37 @@
-//! The scenario schema as the reference shows it: every key's unit, default and range, declared
-//! once ([`KEYS`]). The book's scenario-keys page is generated from it, and tests tie it to the
-//! parser both ways and fly every default and range end through validation.
+//! The scenario schema as the reference shows it and validation reads it: every key's unit,
+//! default and range, declared once ([`KEYS`]). A number's range is data ([`Number`]): the
+//! book's scenario-keys page prints it and every section's `validate` checks the value against
+//! it through [`check`] (the message names the key as the user wrote it). Conditions that
+//! involve other keys (`settle_s` below `duration_s`, hover below the thrust limit) are code in
+//! the section that knows both, and written in the declaration's `note`. Tests tie the list to
+//! the parser both ways and fly every default and range end through validation.
 
-/// One key of the scenario schema as the reference shows it: its dotted path (`[i]`: an
-/// array's element), unit (`1`: dimensionless; empty: not a number), default (`required`: no
-/// default) and range (a number range first, `[lo, hi]` with `(`/`)` for an open end, then any
-/// condition that involves other keys; or the values a name or a flag takes).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+use crate::error::ConfigError;
+use crate::plant::actuator::MAX_DELAY_STEPS;
+use crate::plant::MAX_SUBSTEPS;
+use crate::trajectory::MAX_BURN_IN_STEPS;
+use crate::wind::MAX_ALTITUDE_M;
+use neuroquad_core::options::Bounds;
+use neuroquad_core::params::RANGES;
+
+/// What kind of value a key takes, and for a number its range.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Number {
+    /// Not a number: a name, a flag or a table; the values it takes are the key's `note`.
+    No,
+    /// A finite real number in the bounds.
+    Real(Bounds),
+    /// A whole number in the bounds.
+    Whole(Bounds),
+    /// An array of finite real numbers, each in the bounds.
+    Each(Bounds),
+}
+
+/// One key of the scenario schema: its dotted path (`[i]`: an array's element), unit (`1`:
+/// dimensionless; empty: not a number), default (`required`: no default), the range of a
+/// number, and a note (for a number, any condition that involves other keys; for anything
+/// else, the values it takes).
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct KeyDoc {
     /// Dotted path.
     pub key: &'static str,
@@ -14,29 +39,228 @@ pub struct KeyDoc {
     pub unit: &'static str,
     /// Default, as written in a scenario file where it is a value.
     pub default: &'static str,
-    /// Range.
-    pub range: &'static str,
+    /// The number's kind and range, the one validation checks.
+    pub number: Number,
+    /// The rest of the range, in words.
+    pub note: &'static str,
 }
 
+impl KeyDoc {
+    /// The number's bounds (`None`: not a number).
+    pub fn bounds(&self) -> Option<Bounds> {
+        match self.number {
+            Number::No => None,
+            Number::Real(b) | Number::Whole(b) | Number::Each(b) => Some(b),
+        }
+    }
+
+    /// The range as the reference prints it: the bounds (`[lo, hi]`, `(`/`)` for an open end,
+    /// `each` for an array's elements, `an integer`), then the note.
+    pub fn range(&self) -> String {
+        let number = match self.number {
+            Number::No => return self.note.to_string(),
+            Number::Real(b) => b.to_string(),
+            Number::Whole(b) => format!("{b}, an integer"),
+            Number::Each(b) => format!("{b} each"),
+        };
+        if self.note.is_empty() {
+            number
+        } else {
+            format!("{number}; {}", self.note)
+        }
+    }
+}
+
+/// A key that is not a number (or one whose range is only words, `seed`).
 const fn key(
     key: &'static str,
     unit: &'static str,
     default: &'static str,
-    range: &'static str,
+    note: &'static str,
 ) -> KeyDoc {
     KeyDoc {
         key,
         unit,
         default,
-        range,
+        number: Number::No,
+        note,
     }
 }
 
+const fn real(
+    key: &'static str,
+    unit: &'static str,
+    default: &'static str,
+    bounds: Bounds,
+    note: &'static str,
+) -> KeyDoc {
+    KeyDoc {
+        key,
+        unit,
+        default,
+        number: Number::Real(bounds),
+        note,
+    }
+}
+
+const fn whole(
+    key: &'static str,
+    unit: &'static str,
+    default: &'static str,
+    bounds: Bounds,
+    note: &'static str,
+) -> KeyDoc {
+    KeyDoc {
+        key,
+        unit,
+        default,
+        number: Number::Whole(bounds),
+        note,
+    }
+}
+
+const fn each(
+    key: &'static str,
+    unit: &'static str,
+    default: &'static str,
+    bounds: Bounds,
+    note: &'static str,
+) -> KeyDoc {
+    KeyDoc {
+        key,
+        unit,
+        default,
+        number: Number::Each(bounds),
+        note,
+    }
+}
+
+/// An `[airframe]` key: its range is the core's (`neuroquad_core::params::RANGES`, the one the
+/// C ABI and the Python `Params` check too), found by the key's name at compile time.
+const fn airframe(
+    key: &'static str,
+    unit: &'static str,
+    default: &'static str,
+    note: &'static str,
+) -> KeyDoc {
+    const PREFIX: &[u8] = b"airframe.";
+    let k = key.as_bytes();
+    let mut i = 0;
+    while i < RANGES.len() {
+        let r = RANGES[i];
+        let c = r.key.as_bytes();
+        if k.len() == PREFIX.len() + c.len() {
+            let mut j = 0;
+            while j < c.len() && k[PREFIX.len() + j] == c[j] {
+                j += 1;
+            }
+            if j == c.len() {
+                let bounds = Bounds {
+                    lo: r.lo,
+                    lo_closed: r.lo_included,
+                    hi: r.hi,
+                    hi_closed: true,
+                };
+                // The inertia is the one array among the core's parameters.
+                let number = if c.len() == b"inertia_kg_m2".len() && c[0] == b'i' {
+                    Number::Each(bounds)
+                } else {
+                    Number::Real(bounds)
+                };
+                return KeyDoc {
+                    key,
+                    unit,
+                    default,
+                    number,
+                    note,
+                };
+            }
+        }
+        i += 1;
+    }
+    panic!("an [airframe] key without a range in neuroquad_core::params::RANGES")
+}
+
+/// The declaration of the key the user wrote (`wind.gusts[2].amplitude_m_s[1]` is declared as
+/// `wind.gusts[i].amplitude_m_s`, an array's elements under the array's key).
+pub fn declared(written: &str) -> Option<&'static KeyDoc> {
+    let mut key = String::with_capacity(written.len());
+    let mut rest = written;
+    while let Some(open) = rest.find('[') {
+        key.push_str(&rest[..open]);
+        let after = &rest[open + 1..];
+        match after.find(']') {
+            Some(close) if after[..close].bytes().all(|b| b.is_ascii_digit()) => {
+                key.push_str("[i]");
+                rest = &after[close + 1..];
+            }
+            _ => {
+                key.push('[');
+                rest = after;
+            }
+        }
+    }
+    key.push_str(rest);
+    let find = |k: &str| KEYS.iter().find(|d| d.key == k);
+    find(&key).or_else(|| {
+        key.strip_suffix("[i]")
+            .and_then(find)
+            .filter(|d| matches!(d.number, Number::Each(_)))
+    })
+}
+
+/// Check `v` for the key `field` of the section `section` (`""`: the top level) against the
+/// key's declared range: `Ok(v)` inside it, else an error naming `field` (the section's own
+/// name for it, as every section's errors are relative to the section), with the range.
+pub fn check(section: &str, field: &str, v: f64) -> Result<f64, ConfigError> {
+    let written = if section.is_empty() {
+        field.to_string()
+    } else {
+        format!("{section}.{field}")
+    };
+    let Some(d) = declared(&written) else {
+        return Err(ConfigError::new(field, "has no declared range"));
+    };
+    let Some(b) = d.bounds() else {
+        return Err(ConfigError::new(field, "is not a number"));
+    };
+    if !v.is_finite() {
+        return Err(ConfigError::new(field, "must be a finite number"));
+    }
+    if b.contains(v) {
+        return Ok(v);
+    }
+    let unbounded = b.lo == 0.0 && b.hi == f64::INFINITY;
+    let reason = if matches!(d.number, Number::Whole(_)) {
+        format!("must be between {} and {} (got {v})", b.lo, b.hi)
+    } else if unbounded && b.lo_closed {
+        format!("must not be negative (got {v})")
+    } else if unbounded {
+        format!("must be greater than zero (got {v})")
+    } else {
+        format!("must lie in {b} (got {v})")
+    };
+    Err(ConfigError::new(field, reason))
+}
+
+/// [`check`] of a whole number.
+pub fn check_whole(section: &str, field: &str, n: usize) -> Result<usize, ConfigError> {
+    check(section, field, n as f64).map(|_| n)
+}
+
+/// [`check`] of every element of an array, naming `field[i]`.
+pub fn check_each(section: &str, field: &str, v: &[f64]) -> Result<(), ConfigError> {
+    for (i, x) in v.iter().enumerate() {
+        check(section, &format!("{field}[{i}]"), *x)?;
+    }
+    Ok(())
+}
+
 /// Every key of the scenario schema with its unit, default and range: the one list the book's
-/// scenario-keys page is generated from. A test walks the parser and fails on a key it accepts
-/// that this does not list (and the other way round), and flies each default and each end of
-/// each number range through the parser (`tests/scenario_keys.rs`), so the list says what
-/// validation does. The controllers' own tables (`controller.<family>.*`) are declared with
+/// scenario-keys page is generated from and validation's [`check`] reads. A test walks the
+/// parser and fails on a key it accepts that this does not list (and the other way round), and
+/// flies each default and each end of each number range through the parser
+/// (`tests/scenario_keys.rs`). The controllers' own tables (`controller.<family>.*`) are declared with
 /// their controllers (`neuroquad_core::options`).
 pub const KEYS: &[KeyDoc] = &[
     key(
@@ -46,279 +270,526 @@ pub const KEYS: &[KeyDoc] = &[
         "safe characters: letters, digits, `_`, `-`, `.`; not starting with `.` or `-`; at most 64",
     ),
     key("description", "", "\"\"", "at most 1000 bytes"),
-    key("duration_s", "s", "required", "(0, 1e7 Ts]"),
-    key("settle_s", "s", "10", "[0, duration_s)"),
-    key("seed", "1", "0", "[0, 2^64), an integer"),
-    key(
-        "airframe.inertia_kg_m2",
-        "kg m^2",
-        "[0.03, 0.03, 0.04]",
-        "[1e-7, 1000] each",
+    real(
+        "duration_s",
+        "s",
+        "required",
+        Bounds::open(0.0, f64::INFINITY),
+        "at most 1e7 control periods (airframe.ts_s)",
     ),
-    key(
+    real(
+        "settle_s",
+        "s",
+        "10",
+        Bounds::below(0.0, f64::INFINITY),
+        "below duration_s",
+    ),
+    key("seed", "1", "0", "an integer in [0, 2^64)"),
+    airframe("airframe.inertia_kg_m2", "kg m^2", "[0.03, 0.03, 0.04]", ""),
+    airframe(
         "airframe.mass_kg",
         "kg",
         "1.4",
-        "[0.001, 10000]; hover below the thrust limit",
+        "hover below the thrust limit",
     ),
-    key(
+    airframe(
         "airframe.thrust_max_n",
         "N",
         "15",
-        "(0, 1e6]; above the hover thrust per rotor",
+        "above the hover thrust per rotor",
     ),
-    key("airframe.k_s_m", "m", "0.1", "(0, 10]"),
-    key("airframe.arm_m", "m", "0.2", "(0, 100]"),
-    key("airframe.rotor_height_m", "m", "0.02", "[0, 10]"),
-    key(
+    airframe("airframe.k_s_m", "m", "0.1", ""),
+    airframe("airframe.arm_m", "m", "0.2", ""),
+    airframe("airframe.rotor_height_m", "m", "0.02", ""),
+    airframe(
         "airframe.gravity_m_s2",
         "m/s^2",
         "10",
-        "(0, 100]; hover below the thrust limit",
+        "hover below the thrust limit",
     ),
-    key(
+    airframe(
         "airframe.ts_s",
         "s",
         "0.02",
-        "[1e-4, 1]; the controllers' filters below its Nyquist frequency",
+        "the controllers' filters below its Nyquist frequency",
     ),
     key("airframe.layout", "", "\"+\"", "\"+\", \"x\""),
-    key("plant.substeps", "1", "5", "[1, 1000], an integer"),
+    whole(
+        "plant.substeps",
+        "1",
+        "5",
+        Bounds::closed(1.0, MAX_SUBSTEPS as f64),
+        "",
+    ),
     key("plant.drag", "", "true", "true, false"),
-    key("plant.cd", "N s^2/m^2", "0.05", "[0, 10]"),
+    real(
+        "plant.cd",
+        "N s^2/m^2",
+        "0.05",
+        Bounds::closed(0.0, 10.0),
+        "",
+    ),
     key("plant.flapping", "", "false", "true, false"),
-    key("plant.flap_angle_deg", "deg", "5", "[0, 90)"),
-    key("plant.flap_saturation_m_s", "m/s", "5", "(0, 1000]"),
-    key("plant.inertia_scale", "1", "1", "(0, 100]"),
-    key("actuators.time_constant_s", "s", "0", "[0, 10]"),
-    key(
+    real(
+        "plant.flap_angle_deg",
+        "deg",
+        "5",
+        Bounds::below(0.0, 90.0),
+        "",
+    ),
+    real(
+        "plant.flap_saturation_m_s",
+        "m/s",
+        "5",
+        Bounds::above(0.0, 1000.0),
+        "",
+    ),
+    real(
+        "plant.inertia_scale",
+        "1",
+        "1",
+        Bounds::above(0.0, 100.0),
+        "",
+    ),
+    real(
+        "actuators.time_constant_s",
+        "s",
+        "0",
+        Bounds::closed(0.0, 10.0),
+        "",
+    ),
+    real(
         "actuators.time_constant_down_s",
         "s",
         "time_constant_s",
-        "[0, 10]",
+        Bounds::closed(0.0, 10.0),
+        "",
     ),
-    key(
+    real(
         "actuators.rate_limit_n_s",
         "N/s",
         "none (unlimited)",
-        "(0, 1e6]",
+        Bounds::above(0.0, 1e6),
+        "",
     ),
-    key(
+    whole(
         "actuators.delay_steps",
         "control periods",
         "0",
-        "[0, 32], an integer",
+        Bounds::closed(0.0, MAX_DELAY_STEPS as f64),
+        "",
     ),
-    key("actuators.faults[i].rotor", "1", "required", "1, 2, 3 or 4"),
-    key(
+    whole(
+        "actuators.faults[i].rotor",
+        "1",
+        "required",
+        Bounds::closed(1.0, 4.0),
+        "",
+    ),
+    real(
         "actuators.faults[i].t_s",
         "s",
         "required",
-        "[0, duration_s), in time order; at most 64 faults",
+        Bounds::below(0.0, f64::INFINITY),
+        "below duration_s, in time order; at most 64 faults",
     ),
-    key("actuators.faults[i].efficiency", "1", "required", "[0, 1]"),
-    key("wind.mean_speed_m_s", "m/s", "0", "[0, 100]"),
-    key("wind.mean_dir_deg", "deg", "0", "[-3600, 3600]"),
-    key("wind.mean_vertical_m_s", "m/s", "0", "[-50, 50]"),
+    real(
+        "actuators.faults[i].efficiency",
+        "1",
+        "required",
+        Bounds::closed(0.0, 1.0),
+        "",
+    ),
+    real(
+        "wind.mean_speed_m_s",
+        "m/s",
+        "0",
+        Bounds::closed(0.0, 100.0),
+        "",
+    ),
+    real(
+        "wind.mean_dir_deg",
+        "deg",
+        "0",
+        Bounds::closed(-3600.0, 3600.0),
+        "",
+    ),
+    real(
+        "wind.mean_vertical_m_s",
+        "m/s",
+        "0",
+        Bounds::closed(-50.0, 50.0),
+        "",
+    ),
     key(
         "wind.turbulence.intensity",
         "",
         "none",
         "light, moderate, severe; one of intensity, w20_kt, sigma_m_s + length_m",
     ),
-    key("wind.turbulence.w20_kt", "kt", "none", "[0, 200]"),
-    key(
+    real(
+        "wind.turbulence.w20_kt",
+        "kt",
+        "none",
+        Bounds::closed(0.0, 200.0),
+        "",
+    ),
+    each(
         "wind.turbulence.sigma_m_s",
         "m/s",
         "none",
-        "[0, 50] each; with length_m",
+        Bounds::closed(0.0, 50.0),
+        "with length_m",
     ),
-    key(
+    each(
         "wind.turbulence.length_m",
         "m",
         "none",
-        "(0, 1e5] each; with sigma_m_s",
+        Bounds::above(0.0, 1e5),
+        "with sigma_m_s",
     ),
-    key("wind.turbulence.altitude_m", "m", "1", "[0, 304.8]"),
-    key("wind.turbulence.min_airspeed_m_s", "m/s", "1", "(0, 100]"),
-    key(
+    real(
+        "wind.turbulence.altitude_m",
+        "m",
+        "1",
+        Bounds::closed(0.0, MAX_ALTITUDE_M),
+        "",
+    ),
+    real(
+        "wind.turbulence.min_airspeed_m_s",
+        "m/s",
+        "1",
+        Bounds::above(0.0, 100.0),
+        "",
+    ),
+    real(
         "wind.gusts[i].start_s",
         "s",
         "required",
-        "[0, duration_s); at most 1000 gusts",
+        Bounds::below(0.0, f64::INFINITY),
+        "below duration_s; at most 1000 gusts",
     ),
-    key("wind.gusts[i].duration_s", "s", "required", "(0, 1e5]"),
-    key(
+    real(
+        "wind.gusts[i].duration_s",
+        "s",
+        "required",
+        Bounds::above(0.0, 1e5),
+        "",
+    ),
+    each(
         "wind.gusts[i].amplitude_m_s",
         "m/s",
         "required",
-        "[-100, 100] each",
+        Bounds::closed(-100.0, 100.0),
+        "",
     ),
-    key(
+    real(
         "events[i].t_s",
         "s",
         "required",
-        "[0, duration_s), in time order; at most 10000 events",
+        Bounds::below(0.0, f64::INFINITY),
+        "below duration_s, in time order; at most 10000 events",
     ),
-    key(
+    real(
         "events[i].mass_scale",
         "1",
         "required",
-        "(0, 100]; hover below the thrust limit",
+        Bounds::above(0.0, 100.0),
+        "hover below the thrust limit",
     ),
-    key("events[i].inertia_scale", "1", "1", "(0, 100]"),
+    real(
+        "events[i].inertia_scale",
+        "1",
+        "1",
+        Bounds::above(0.0, 100.0),
+        "",
+    ),
     key(
         "trajectory.path.kind",
         "",
         "required",
         "hover, circle, helix, figure8, rossler",
     ),
-    key(
+    each(
         "trajectory.path.position_m",
         "m",
         "required (hover)",
-        "[-1e4, 1e4] each",
+        Bounds::closed(-1e4, 1e4),
+        "",
     ),
-    key(
+    real(
         "trajectory.path.radius_m",
         "m",
         "required (circle, helix)",
-        "(0, 1e4]",
+        Bounds::above(0.0, 1e4),
+        "",
     ),
-    key(
+    real(
         "trajectory.path.half_width_m",
         "m",
         "required (figure8)",
-        "(0, 1e4]",
+        Bounds::above(0.0, 1e4),
+        "",
     ),
-    key(
+    real(
         "trajectory.path.period_s",
         "s",
         "required (circle, helix, figure8)",
-        "(0, 1e7]",
+        Bounds::above(0.0, 1e7),
+        "",
     ),
-    key(
+    real(
         "trajectory.path.altitude_m",
         "m",
         "required (circle, helix, figure8)",
-        "[-1e4, 1e4]",
+        Bounds::closed(-1e4, 1e4),
+        "",
     ),
-    key(
+    real(
         "trajectory.path.climb_m_s",
         "m/s",
         "required (helix)",
-        "[-100, 100]",
+        Bounds::closed(-100.0, 100.0),
+        "",
     ),
-    key(
+    each(
         "trajectory.path.center_m",
         "m",
         "[0, 0]",
-        "[-1e4, 1e4] each",
+        Bounds::closed(-1e4, 1e4),
+        "",
     ),
-    key("trajectory.path.a", "1", "0.2", "[-100, 100]"),
-    key("trajectory.path.b", "1", "0.2", "[-100, 100]"),
-    key("trajectory.path.c", "1", "5.7", "[-100, 100]"),
-    key("trajectory.path.tau_s", "s", "5", "(0, 1e6]"),
-    key(
+    real(
+        "trajectory.path.a",
+        "1",
+        "0.2",
+        Bounds::closed(-100.0, 100.0),
+        "",
+    ),
+    real(
+        "trajectory.path.b",
+        "1",
+        "0.2",
+        Bounds::closed(-100.0, 100.0),
+        "",
+    ),
+    real(
+        "trajectory.path.c",
+        "1",
+        "5.7",
+        Bounds::closed(-100.0, 100.0),
+        "",
+    ),
+    real(
+        "trajectory.path.tau_s",
+        "s",
+        "5",
+        Bounds::above(0.0, 1e6),
+        "",
+    ),
+    whole(
         "trajectory.path.burn_in_steps",
         "1",
         "50000",
-        "[0, 1e7], an integer",
+        Bounds::closed(0.0, MAX_BURN_IN_STEPS as f64),
+        "",
     ),
-    key(
+    each(
         "trajectory.path.initial_state",
         "1",
         "[1, 1, 0]",
-        "[-1000, 1000] each",
+        Bounds::closed(-1000.0, 1000.0),
+        "",
     ),
-    key(
+    each(
         "trajectory.path.scale",
         "m",
         "[0.1, 0.1, 0.05]",
-        "[-1000, 1000] each",
+        Bounds::closed(-1000.0, 1000.0),
+        "",
     ),
-    key(
+    each(
         "trajectory.path.offset_m",
         "m",
         "[0, 0, 1]",
-        "[-1e4, 1e4] each",
+        Bounds::closed(-1e4, 1e4),
+        "",
     ),
     key("trajectory.yaw.kind", "", "\"hold\"", "hold, ramp"),
-    key("trajectory.yaw.yaw_deg", "deg", "0", "[-3600, 3600]"),
-    key(
+    real(
+        "trajectory.yaw.yaw_deg",
+        "deg",
+        "0",
+        Bounds::closed(-3600.0, 3600.0),
+        "",
+    ),
+    real(
         "trajectory.yaw.rate_deg_s",
         "deg/s",
         "required (ramp)",
-        "[-3600, 3600]",
+        Bounds::closed(-3600.0, 3600.0),
+        "",
     ),
-    key("trajectory.yaw.start_deg", "deg", "0", "[-3600, 3600]"),
-    key("trajectory.join_s", "s", "5", "[0, 1e4]"),
-    key("initial.offset_m", "m", "[0, 0, 0]", "[-1000, 1000] each"),
-    key("initial.yaw_offset_deg", "deg", "0", "[-3600, 3600]"),
-    key("sensors.attitude_std_rad", "rad", "0", "[0, 1]"),
-    key("sensors.rate_std_rad_s", "rad/s", "0", "[0, 10]"),
-    key("sensors.position_std_m", "m", "0", "[0, 10]"),
-    key("sensors.velocity_std_m_s", "m/s", "0", "[0, 10]"),
-    key("sensors.noise_scale", "1", "1", "[0, 100]"),
-    key(
+    real(
+        "trajectory.yaw.start_deg",
+        "deg",
+        "0",
+        Bounds::closed(-3600.0, 3600.0),
+        "",
+    ),
+    real(
+        "trajectory.join_s",
+        "s",
+        "5",
+        Bounds::closed(0.0, 1e4),
+        "0 (no join) or at least 0.001",
+    ),
+    each(
+        "initial.offset_m",
+        "m",
+        "[0, 0, 0]",
+        Bounds::closed(-1000.0, 1000.0),
+        "",
+    ),
+    real(
+        "initial.yaw_offset_deg",
+        "deg",
+        "0",
+        Bounds::closed(-3600.0, 3600.0),
+        "",
+    ),
+    real(
+        "sensors.attitude_std_rad",
+        "rad",
+        "0",
+        Bounds::closed(0.0, 1.0),
+        "",
+    ),
+    real(
+        "sensors.rate_std_rad_s",
+        "rad/s",
+        "0",
+        Bounds::closed(0.0, 10.0),
+        "",
+    ),
+    real(
+        "sensors.position_std_m",
+        "m",
+        "0",
+        Bounds::closed(0.0, 10.0),
+        "",
+    ),
+    real(
+        "sensors.velocity_std_m_s",
+        "m/s",
+        "0",
+        Bounds::closed(0.0, 10.0),
+        "",
+    ),
+    real(
+        "sensors.noise_scale",
+        "1",
+        "1",
+        Bounds::closed(0.0, 100.0),
+        "",
+    ),
+    real(
         "sensors.imu.rate_hz",
         "Hz",
         "one sample per RK4 sub-step",
-        "(0, inf); a whole number of sub-steps per sample and samples per control period",
+        Bounds::open(0.0, f64::INFINITY),
+        "a whole number of sub-steps per sample and samples per control period",
     ),
-    key(
+    real(
         "sensors.imu.gyro_noise_deg_s_rthz",
         "deg/s/sqrt(Hz)",
         "0.014",
-        "[0, inf)",
+        Bounds::below(0.0, f64::INFINITY),
+        "",
     ),
-    key(
+    real(
         "sensors.imu.accel_noise_ug_rthz",
         "ug/sqrt(Hz)",
         "190",
-        "[0, inf)",
+        Bounds::below(0.0, f64::INFINITY),
+        "",
     ),
-    key(
+    real(
         "sensors.imu.gyro_bias_walk_rad_s2_rthz",
         "rad/s^2/sqrt(Hz)",
         "1.9393e-5",
-        "[0, inf)",
+        Bounds::below(0.0, f64::INFINITY),
+        "",
     ),
-    key(
+    real(
         "sensors.imu.accel_bias_walk_m_s3_rthz",
         "m/s^3/sqrt(Hz)",
         "0.003",
-        "[0, inf)",
+        Bounds::below(0.0, f64::INFINITY),
+        "",
     ),
-    key("sensors.imu.gyro_bias_deg_s", "deg/s", "1", "[0, inf)"),
-    key("sensors.imu.accel_bias_mg", "mg", "20", "[0, inf)"),
-    key(
+    real(
+        "sensors.imu.gyro_bias_deg_s",
+        "deg/s",
+        "1",
+        Bounds::below(0.0, f64::INFINITY),
+        "",
+    ),
+    real(
+        "sensors.imu.accel_bias_mg",
+        "mg",
+        "20",
+        Bounds::below(0.0, f64::INFINITY),
+        "",
+    ),
+    real(
         "sensors.position.rate_hz",
         "Hz",
         "100",
-        "(0, inf); a whole number of sub-steps per frame",
+        Bounds::open(0.0, f64::INFINITY),
+        "a whole number of sub-steps per frame",
     ),
-    key("sensors.position.std_m", "m", "0.001", "[0, inf)"),
-    key(
+    real(
+        "sensors.position.std_m",
+        "m",
+        "0.001",
+        Bounds::below(0.0, f64::INFINITY),
+        "",
+    ),
+    real(
         "sensors.position.latency_s",
         "s",
         "0.01",
-        "[0, inf); fewer than 64 frames in flight",
+        Bounds::below(0.0, f64::INFINITY),
+        "fewer than 64 frames in flight",
     ),
-    key("sensors.position.dropout", "1", "0", "[0, 1)"),
+    real(
+        "sensors.position.dropout",
+        "1",
+        "0",
+        Bounds::below(0.0, 1.0),
+        "",
+    ),
     key("sensors.attitude.source", "", "\"imu\"", "imu, mocap"),
-    key("sensors.attitude.std_deg", "deg", "0.5", "[0, inf)"),
+    real(
+        "sensors.attitude.std_deg",
+        "deg",
+        "0.5",
+        Bounds::below(0.0, f64::INFINITY),
+        "",
+    ),
     key(
         "estimator.kind",
         "",
         "noisy with [sensors] white noise, else truth",
         "truth, noisy, ekf, ekf-horizon",
     ),
-    key(
+    real(
         "estimator.fusion_rate_hz",
         "Hz",
         "100",
-        "(0, the IMU's rate]; kind = \"ekf-horizon\" only",
+        Bounds::open(0.0, f64::INFINITY),
+        "at most the IMU's rate; kind = \"ekf-horizon\" only",
     ),
     key(
         "controller.name",
@@ -326,49 +797,68 @@ pub const KEYS: &[KeyDoc] = &[
         "\"neural-smc-vehicle\"",
         "a name of `neuroquad_sim::controllers::NAMES`",
     ),
-    key(
+    real(
         "controller.model.mass_kg",
         "kg",
         "the airframe's",
-        "(0, 1e4]; not with mass_scale",
+        Bounds::above(0.0, 1e4),
+        "not with mass_scale",
     ),
-    key(
+    real(
         "controller.model.mass_scale",
         "1",
         "1",
-        "(0, 100]; not with mass_kg",
+        Bounds::above(0.0, 100.0),
+        "not with mass_kg",
     ),
-    key(
+    each(
         "controller.model.inertia_kg_m2",
         "kg m^2",
         "the airframe's",
-        "(0, 1e4] each; not with inertia_scale",
+        Bounds::above(0.0, 1e4),
+        "not with inertia_scale",
     ),
-    key(
+    real(
         "controller.model.inertia_scale",
         "1",
         "1",
-        "(0, 100]; not with inertia_kg_m2",
+        Bounds::above(0.0, 100.0),
+        "not with inertia_kg_m2",
     ),
-    key("controller.model.arm_m", "m", "the airframe's", "(0, 100]"),
-    key("controller.model.k_s_m", "m", "the airframe's", "(0, 100]"),
-    key(
+    real(
+        "controller.model.arm_m",
+        "m",
+        "the airframe's",
+        Bounds::above(0.0, 100.0),
+        "",
+    ),
+    real(
+        "controller.model.k_s_m",
+        "m",
+        "the airframe's",
+        Bounds::above(0.0, 100.0),
+        "",
+    ),
+    real(
         "controller.model.thrust_max_n",
         "N",
         "the airframe's",
-        "(0, 1e5]; above the model's hover thrust",
+        Bounds::above(0.0, 1e5),
+        "above the model's hover thrust",
     ),
-    key(
+    real(
         "controller.model.actuator_time_constant_s",
         "s",
         "actuators.time_constant_s",
-        "[0, 10]",
+        Bounds::closed(0.0, 10.0),
+        "",
     ),
-    key(
+    whole(
         "controller.model.delay_steps",
         "control periods",
         "actuators.delay_steps",
-        "[0, 32], an integer",
+        Bounds::closed(0.0, MAX_DELAY_STEPS as f64),
+        "",
     ),
     key("controller.indi.*", "", "", "the controller options page"),
     key(
@@ -384,9 +874,136 @@ pub const KEYS: &[KeyDoc] = &[
         "",
         "the controller options page",
     ),
-    key("limits.max_tilt_deg", "deg", "90", "(0, 180]"),
-    key("limits.max_position_error_m", "m", "20", "(0, 1e6]"),
+    real(
+        "limits.max_tilt_deg",
+        "deg",
+        "90",
+        Bounds::above(0.0, 180.0),
+        "",
+    ),
+    real(
+        "limits.max_position_error_m",
+        "m",
+        "20",
+        Bounds::above(0.0, 1e6),
+        "",
+    ),
     key("output.csv", "", "true", "true, false"),
     key("output.figures", "", "true", "true, false"),
     key("output.svg", "", "false", "true, false"),
 ];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn doc(key: &str) -> &'static KeyDoc {
+        KEYS.iter().find(|d| d.key == key).unwrap()
+    }
+
+    /// A limit the notes state in words is the constant the code checks.
+    #[test]
+    fn the_notes_state_the_limits_the_code_checks() {
+        use crate::scenario::{MAX_DESCRIPTION, MAX_EVENTS, MAX_NAME, MAX_STEPS};
+        let cases = [
+            ("name", format!("at most {MAX_NAME}")),
+            ("description", format!("at most {MAX_DESCRIPTION} bytes")),
+            (
+                "duration_s",
+                format!("at most {:e} control periods", MAX_STEPS as f64),
+            ),
+            ("events[i].t_s", format!("at most {MAX_EVENTS} events")),
+            (
+                "wind.gusts[i].start_s",
+                format!("at most {} gusts", crate::wind::MAX_GUSTS),
+            ),
+            (
+                "actuators.faults[i].t_s",
+                format!("at most {} faults", crate::plant::actuator::MAX_FAULTS),
+            ),
+            (
+                "sensors.position.latency_s",
+                format!(
+                    "fewer than {} frames",
+                    crate::sensors::position::MAX_IN_FLIGHT
+                ),
+            ),
+            (
+                "trajectory.join_s",
+                format!("at least {}", crate::trajectory::MIN_JOIN_S),
+            ),
+        ];
+        for (key, words) in cases {
+            assert!(
+                doc(key).note.contains(&words),
+                "{key}: {:?} does not say {words:?}",
+                doc(key).note
+            );
+        }
+    }
+
+    /// A range is data wherever it is a number's: a `key` row's words never open with one.
+    #[test]
+    fn number_ranges_are_bounds_not_words() {
+        for d in KEYS {
+            if d.number == Number::No {
+                assert!(
+                    !d.note.starts_with(['[', '(']),
+                    "{}: a number range in words ({:?}): declare it with `real`, `whole` or `each`",
+                    d.key,
+                    d.note
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_key_written_finds_its_declaration() {
+        assert_eq!(declared("plant.cd").unwrap().key, "plant.cd");
+        assert_eq!(
+            declared("wind.gusts[12].amplitude_m_s[2]").unwrap().key,
+            "wind.gusts[i].amplitude_m_s"
+        );
+        assert_eq!(
+            declared("airframe.inertia_kg_m2[1]").unwrap().key,
+            "airframe.inertia_kg_m2"
+        );
+        // An element of a key that is not an array is not that key.
+        assert_eq!(declared("plant.cd[0]"), None);
+        assert_eq!(declared("plant.cdx"), None);
+    }
+
+    #[test]
+    fn the_airframe_takes_the_cores_ranges() {
+        for r in RANGES {
+            let d = doc(&format!("airframe.{}", r.key));
+            let b = d.bounds().unwrap();
+            assert_eq!(
+                (b.lo, b.lo_closed, b.hi, b.hi_closed),
+                (r.lo, r.lo_included, r.hi, true)
+            );
+        }
+    }
+
+    #[test]
+    fn a_refusal_names_the_key_written_and_the_range() {
+        let e = check("wind", "gusts[3].amplitude_m_s[1]", 101.0).unwrap_err();
+        assert_eq!(e.field, "gusts[3].amplitude_m_s[1]");
+        assert_eq!(e.reason, "must lie in [-100, 100] (got 101)");
+        let e = check("plant", "cd", f64::NAN).unwrap_err();
+        assert_eq!(
+            (e.field.as_str(), e.reason.as_str()),
+            ("cd", "must be a finite number")
+        );
+        let e = check_whole("plant", "substeps", 0).unwrap_err();
+        assert_eq!(
+            e.reason,
+            format!("must be between 1 and {MAX_SUBSTEPS} (got 0)")
+        );
+        let e = check("sensors.position", "std_m", -1.0).unwrap_err();
+        assert_eq!(e.reason, "must not be negative (got -1)");
+        let e = check("sensors.imu", "rate_hz", 0.0).unwrap_err();
+        assert_eq!(e.reason, "must be greater than zero (got 0)");
+        assert_eq!(check("plant", "cd", 10.0), Ok(10.0));
+    }
+}

@@ -82,7 +82,7 @@
 //! ```
 
 pub use crate::controllers::{ControllerConfig, ControllerModel};
-use crate::error::{above, count, each, in_range, non_negative, ConfigError};
+use crate::error::{count, ConfigError};
 pub use crate::plant::ActuatorConfig;
 use crate::plant::PlantConfig;
 pub use crate::runner::estimation::{EstimatorConfig, EstimatorKind};
@@ -92,7 +92,7 @@ use crate::wind::WindConfig;
 use neuroquad_core::params::{Layout, ParamError, Params, QBALL_X4};
 use serde::Deserialize;
 
-mod keys;
+pub mod keys;
 
 /// A whole scenario file.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -240,19 +240,12 @@ impl VehicleConfig {
         }
     }
 
-    /// Check each key against its range (the core's `params::RANGES`, listed in [`KEYS`]);
-    /// the core checks hover against the thrust limit.
+    /// Check each key against its range ([`KEYS`], which takes the core's `params::RANGES`);
+    /// the core checks hover against the thrust limit. Errors name the key relative to
+    /// `[airframe]`.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let check = |key: &str, v: f64| {
-            let r = neuroquad_core::params::range(vehicle_range_key(key))
-                .ok_or_else(|| ConfigError::new(key, "has no declared range"))?;
-            if r.lo_included {
-                in_range(key, v, r.lo, r.hi)
-            } else {
-                above(key, v, r.lo, r.hi)
-            }
-        };
-        each("inertia_kg_m2", &self.inertia_kg_m2, check)?;
+        let check = |key: &str, v: f64| keys::check("airframe", key, v);
+        keys::check_each("airframe", "inertia_kg_m2", &self.inertia_kg_m2)?;
         check("mass_kg", self.mass_kg)?;
         check("thrust_max_n", self.thrust_max_n)?;
         check("k_s_m", self.k_s_m)?;
@@ -268,11 +261,6 @@ impl VehicleConfig {
         }
         Ok(())
     }
-}
-
-/// The core's range key of `key` (`inertia_kg_m2[1]` is `inertia_kg_m2`).
-fn vehicle_range_key(key: &str) -> &str {
-    key.split('[').next().unwrap_or(key)
 }
 
 fn param_error(e: ParamError) -> ConfigError {
@@ -418,16 +406,19 @@ impl Scenario {
         self.airframe.validate().map_err(|e| e.within("airframe"))?;
         p.validate()
             .map_err(|e| param_error(e).within("airframe"))?;
-        above("duration_s", self.duration_s, 0.0, MAX_STEPS as f64 * p.ts).map_err(|e| {
-            ConfigError::new(
-                e.field,
+        keys::check("", "duration_s", self.duration_s)?;
+        if self.duration_s > MAX_STEPS as f64 * p.ts {
+            return Err(ConfigError::new(
+                "duration_s",
                 format!(
-                    "{} ({MAX_STEPS} control steps of airframe.ts_s = {} s)",
-                    e.reason, p.ts
+                    "must be at most {} s ({MAX_STEPS} control steps of airframe.ts_s = {} s; got {})",
+                    MAX_STEPS as f64 * p.ts,
+                    p.ts,
+                    self.duration_s
                 ),
-            )
-        })?;
-        non_negative("settle_s", self.settle_s)?;
+            ));
+        }
+        keys::check("", "settle_s", self.settle_s)?;
         if self.settle_s >= self.duration_s {
             return Err(ConfigError::new(
                 "settle_s",
@@ -463,7 +454,7 @@ impl Scenario {
         let mut last = f64::NEG_INFINITY;
         for (i, ev) in self.events.iter().enumerate() {
             let f = |k: &str| format!("events[{i}].{k}");
-            non_negative(&f("t_s"), ev.t_s)?;
+            keys::check("", &f("t_s"), ev.t_s)?;
             if ev.t_s >= self.duration_s {
                 return Err(ConfigError::new(
                     f("t_s"),
@@ -473,8 +464,8 @@ impl Scenario {
                     ),
                 ));
             }
-            above(&f("mass_scale"), ev.mass_scale, 0.0, 100.0)?;
-            above(&f("inertia_scale"), ev.inertia_scale, 0.0, 100.0)?;
+            keys::check("", &f("mass_scale"), ev.mass_scale)?;
+            keys::check("", &f("inertia_scale"), ev.inertia_scale)?;
             if ev.t_s < last {
                 return Err(ConfigError::new(f("t_s"), "events must be in time order"));
             }
@@ -490,20 +481,8 @@ impl Scenario {
                 ));
             }
         }
-        each("initial.offset_m", &self.initial.offset_m, |k, v| {
-            in_range(k, v, -1e3, 1e3)
-        })?;
-        in_range(
-            "initial.yaw_offset_deg",
-            self.initial.yaw_offset_deg,
-            -3600.0,
-            3600.0,
-        )?;
-        let s = &self.sensors;
-        in_range("sensors.attitude_std_rad", s.attitude_std_rad, 0.0, 1.0)?;
-        in_range("sensors.rate_std_rad_s", s.rate_std_rad_s, 0.0, 10.0)?;
-        in_range("sensors.position_std_m", s.position_std_m, 0.0, 10.0)?;
-        in_range("sensors.velocity_std_m_s", s.velocity_std_m_s, 0.0, 10.0)?;
+        keys::check_each("", "initial.offset_m", &self.initial.offset_m)?;
+        keys::check("", "initial.yaw_offset_deg", self.initial.yaw_offset_deg)?;
         self.actuators
             .validate()
             .map_err(|e| e.within("actuators"))?;
@@ -523,12 +502,11 @@ impl Scenario {
             .build(p.ts, self.plant.substeps)
             .map_err(|e| e.within("sensors"))?;
         self.estimator.validate(&self.sensors, &sensors)?;
-        above("limits.max_tilt_deg", self.limits.max_tilt_deg, 0.0, 180.0)?;
-        above(
+        keys::check("", "limits.max_tilt_deg", self.limits.max_tilt_deg)?;
+        keys::check(
+            "",
             "limits.max_position_error_m",
             self.limits.max_position_error_m,
-            0.0,
-            1e6,
         )?;
         self.controller
             .validate(&p)
@@ -546,7 +524,7 @@ pub const MAX_DESCRIPTION: usize = 1000;
 /// Most mass events in one scenario.
 pub const MAX_EVENTS: usize = 10_000;
 
-pub use keys::{KeyDoc, KEYS};
+pub use keys::{KeyDoc, Number, KEYS};
 
 /// A deserialization error as a [`ConfigError`] naming the dotted key: the path the
 /// deserializer was at, plus the field an unknown- or missing-field message names.

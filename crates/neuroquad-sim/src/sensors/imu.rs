@@ -27,7 +27,8 @@
 //! (flicker) beyond the random walk, temperature, quantisation, saturation, aliasing of
 //! vibration, the lever arm between the IMU and the centre of mass, on-chip filtering.
 
-use crate::error::{non_negative, positive, ConfigError};
+use crate::error::ConfigError;
+use crate::scenario::keys;
 use nalgebra::Vector3;
 use neuroquad_core::estimator::EstimatorConfig;
 use rand_chacha::ChaCha8Rng;
@@ -90,10 +91,12 @@ impl ImuConfig {
     pub fn build(&self, ts: f64, h: f64) -> Result<Imu, ConfigError> {
         let d = EstimatorConfig::default();
         let opt = |key: &str, v: Option<f64>, default: f64, scale: f64| {
-            v.map_or(Ok(default), |v| non_negative(key, v).map(|v| v * scale))
+            v.map_or(Ok(default), |v| {
+                keys::check("sensors.imu", key, v).map(|v| v * scale)
+            })
         };
         let rate = match self.rate_hz {
-            Some(r) => positive("rate_hz", r)?,
+            Some(r) => keys::check("sensors.imu", "rate_hz", r)?,
             None => 1.0 / h,
         };
         let dt = 1.0 / rate;

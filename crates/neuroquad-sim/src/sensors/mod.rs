@@ -42,8 +42,9 @@ pub use position::{
     AttitudeConfig, AttitudeSource, Fix, PositionConfig, PositionSensor, PositionState,
 };
 
-use crate::error::{non_negative, ConfigError};
+use crate::error::ConfigError;
 use crate::runner::{derive_seed, stream};
+use crate::scenario::keys;
 use neuroquad_core::state::State;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -98,17 +99,12 @@ impl SensorConfig {
     /// The sensors for a control period `ts` integrated in `substeps` sub-steps; errors name
     /// the key relative to `[sensors]`.
     pub fn build(&self, ts: f64, substeps: usize) -> Result<Sensors, ConfigError> {
-        non_negative("attitude_std_rad", self.attitude_std_rad)?;
-        non_negative("rate_std_rad_s", self.rate_std_rad_s)?;
-        non_negative("position_std_m", self.position_std_m)?;
-        non_negative("velocity_std_m_s", self.velocity_std_m_s)?;
-        let k = self.noise_scale.unwrap_or(1.0);
-        if !(0.0..=100.0).contains(&k) {
-            return Err(ConfigError::new(
-                "noise_scale",
-                format!("must lie in [0, 100] (a factor on every sensor noise; got {k})"),
-            ));
-        }
+        let check = |key: &str, v: f64| keys::check("sensors", key, v);
+        check("attitude_std_rad", self.attitude_std_rad)?;
+        check("rate_std_rad_s", self.rate_std_rad_s)?;
+        check("position_std_m", self.position_std_m)?;
+        check("velocity_std_m_s", self.velocity_std_m_s)?;
+        let k = check("noise_scale", self.noise_scale.unwrap_or(1.0))?;
         let h = ts / substeps as f64;
         let imu = self
             .imu

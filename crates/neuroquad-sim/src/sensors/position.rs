@@ -23,7 +23,8 @@
 //! centre of mass.
 
 use super::imu::whole;
-use crate::error::{non_negative, positive, ConfigError};
+use crate::error::ConfigError;
+use crate::scenario::keys;
 use nalgebra::{UnitQuaternion, Vector3};
 use neuroquad_core::state::State;
 use rand::Rng;
@@ -111,19 +112,11 @@ impl PositionConfig {
     /// The sensor for sub-steps of `h`, with the attitude of `att` (errors name the key relative
     /// to `[sensors.position]`, or `attitude.<key>` for the attitude table).
     pub fn build(&self, h: f64, att: &AttitudeConfig) -> Result<PositionSensor, ConfigError> {
-        let rate = positive("rate_hz", self.rate_hz)?;
-        non_negative("std_m", self.std_m)?;
-        non_negative("latency_s", self.latency_s)?;
-        non_negative("dropout", self.dropout)?;
-        if self.dropout >= 1.0 {
-            return Err(ConfigError::new(
-                "dropout",
-                format!(
-                    "must be below 1 (the probability that a frame is lost; got {})",
-                    self.dropout
-                ),
-            ));
-        }
+        let check = |key: &str, v: f64| keys::check("sensors.position", key, v);
+        let rate = check("rate_hz", self.rate_hz)?;
+        check("std_m", self.std_m)?;
+        check("latency_s", self.latency_s)?;
+        check("dropout", self.dropout)?;
         let period = 1.0 / rate;
         let every = whole(period, h).ok_or_else(|| {
             ConfigError::new(
@@ -145,7 +138,7 @@ impl PositionConfig {
         let attitude_std_rad = match att.source {
             AttitudeSource::Imu => None,
             AttitudeSource::Mocap => Some(
-                non_negative("std_deg", att.std_deg)
+                keys::check("sensors.attitude", "std_deg", att.std_deg)
                     .map_err(|e| e.within("attitude"))?
                     .to_radians(),
             ),

@@ -119,7 +119,8 @@
 //! `yaw.rate_deg_s`, `join_s`); the scenario layer prefixes `trajectory.` with
 //! [`ConfigError::within`].
 
-use crate::error::{above, count, each, in_range, ConfigError};
+use crate::error::ConfigError;
+use crate::scenario::keys;
 use nalgebra::Vector3;
 use neuroquad_core::reference::RefPoint;
 use serde::Deserialize;
@@ -260,22 +261,21 @@ impl PathConfig {
     }
 
     fn validate(&self) -> Result<(), ConfigError> {
-        // Ranges (m, s): positions within 10 km, periods up to 10^7 s (115 days).
-        let pos = |k: &str, v: &[f64]| each(k, v, |k, x| in_range(k, x, -1e4, 1e4));
-        let len = |k: &str, v: f64| above(k, v, 0.0, 1e4);
-        let period = |k: &str, v: f64| above(k, v, 0.0, 1e7);
+        // Every key against its range in `scenario::KEYS`, named relative to `[trajectory]`.
+        let num = |k: &str, v: f64| keys::check("trajectory", k, v);
+        let nums = |k: &str, v: &[f64]| keys::check_each("trajectory", k, v);
         match self {
-            PathConfig::Hover { position_m } => pos("path.position_m", position_m),
+            PathConfig::Hover { position_m } => nums("path.position_m", position_m),
             PathConfig::Circle {
                 radius_m,
                 period_s,
                 altitude_m,
                 center_m,
             } => {
-                len("path.radius_m", *radius_m)?;
-                period("path.period_s", *period_s)?;
-                in_range("path.altitude_m", *altitude_m, -1e4, 1e4)?;
-                pos("path.center_m", center_m)
+                num("path.radius_m", *radius_m)?;
+                num("path.period_s", *period_s)?;
+                num("path.altitude_m", *altitude_m)?;
+                nums("path.center_m", center_m)
             }
             PathConfig::Helix {
                 radius_m,
@@ -284,11 +284,11 @@ impl PathConfig {
                 climb_m_s,
                 center_m,
             } => {
-                len("path.radius_m", *radius_m)?;
-                period("path.period_s", *period_s)?;
-                in_range("path.altitude_m", *altitude_m, -1e4, 1e4)?;
-                in_range("path.climb_m_s", *climb_m_s, -100.0, 100.0)?;
-                pos("path.center_m", center_m)
+                num("path.radius_m", *radius_m)?;
+                num("path.period_s", *period_s)?;
+                num("path.altitude_m", *altitude_m)?;
+                num("path.climb_m_s", *climb_m_s)?;
+                nums("path.center_m", center_m)
             }
             PathConfig::Figure8 {
                 half_width_m,
@@ -296,10 +296,10 @@ impl PathConfig {
                 altitude_m,
                 center_m,
             } => {
-                len("path.half_width_m", *half_width_m)?;
-                period("path.period_s", *period_s)?;
-                in_range("path.altitude_m", *altitude_m, -1e4, 1e4)?;
-                pos("path.center_m", center_m)
+                num("path.half_width_m", *half_width_m)?;
+                num("path.period_s", *period_s)?;
+                num("path.altitude_m", *altitude_m)?;
+                nums("path.center_m", center_m)
             }
             PathConfig::Rossler {
                 a,
@@ -311,17 +311,15 @@ impl PathConfig {
                 scale,
                 offset_m,
             } => {
-                in_range("path.a", *a, -100.0, 100.0)?;
-                in_range("path.b", *b, -100.0, 100.0)?;
-                in_range("path.c", *c, -100.0, 100.0)?;
-                above("path.tau_s", *tau_s, 0.0, 1e6)?;
+                num("path.a", *a)?;
+                num("path.b", *b)?;
+                num("path.c", *c)?;
+                num("path.tau_s", *tau_s)?;
                 // The burn-in is a loop run before the first step (and by every start_point).
-                count("path.burn_in_steps", *burn_in_steps, 0, MAX_BURN_IN_STEPS)?;
-                each("path.initial_state", initial_state, |k, x| {
-                    in_range(k, x, -1e3, 1e3)
-                })?;
-                each("path.scale", scale, |k, x| in_range(k, x, -1e3, 1e3))?;
-                pos("path.offset_m", offset_m)
+                keys::check_whole("trajectory", "path.burn_in_steps", *burn_in_steps)?;
+                nums("path.initial_state", initial_state)?;
+                nums("path.scale", scale)?;
+                nums("path.offset_m", offset_m)
             }
         }
     }
@@ -358,14 +356,14 @@ impl YawConfig {
     fn validate(&self) -> Result<(), ConfigError> {
         match self {
             YawConfig::Hold { yaw_deg } => {
-                in_range("yaw.yaw_deg", *yaw_deg, -3600.0, 3600.0).map(|_| ())
+                keys::check("trajectory", "yaw.yaw_deg", *yaw_deg).map(|_| ())
             }
             YawConfig::Ramp {
                 rate_deg_s,
                 start_deg,
             } => {
-                in_range("yaw.rate_deg_s", *rate_deg_s, -3600.0, 3600.0)?;
-                in_range("yaw.start_deg", *start_deg, -3600.0, 3600.0).map(|_| ())
+                keys::check("trajectory", "yaw.rate_deg_s", *rate_deg_s)?;
+                keys::check("trajectory", "yaw.start_deg", *start_deg).map(|_| ())
             }
         }
     }
@@ -433,7 +431,7 @@ impl TrajectoryConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.path.validate()?;
         self.yaw.validate()?;
-        in_range("join_s", self.join_s, 0.0, 1e4)?;
+        keys::check("trajectory", "join_s", self.join_s)?;
         if self.join_s > 0.0 && self.join_s < MIN_JOIN_S {
             // The join's curvature scales as 1 / join_s^2, which overflows long before zero.
             return Err(ConfigError::new(

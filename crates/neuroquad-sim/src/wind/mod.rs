@@ -66,7 +66,8 @@
 use nalgebra::Vector3;
 use serde::Deserialize;
 
-use crate::error::{above, count, in_range, non_negative, ConfigError};
+use crate::error::{count, ConfigError};
+use crate::scenario::keys;
 
 /// Most discrete gusts in one scenario.
 pub const MAX_GUSTS: usize = 1000;
@@ -80,8 +81,9 @@ const FT: f64 = 0.3048;
 const KT: f64 = 1852.0 / 3600.0;
 /// The low-altitude formulas are clamped below this altitude, ft.
 const MIN_ALTITUDE_FT: f64 = 10.0;
-/// The low-altitude form of MIL-F-8785C is defined up to this altitude, ft.
-const MAX_ALTITUDE_FT: f64 = 1000.0;
+/// The low-altitude form of MIL-F-8785C is defined up to 1000 ft (`turbulence.altitude_m`'s
+/// upper end), m.
+pub const MAX_ALTITUDE_M: f64 = 1000.0 * FT;
 /// Altitude used when `altitude_m` is not given, m (clamped to 10 ft).
 pub const DEFAULT_ALTITUDE_M: f64 = 1.0;
 /// Airspeed floor used when `min_airspeed_m_s` is not given, m/s. At hover the true airspeed is
@@ -171,24 +173,25 @@ pub struct GustConfig {
 impl WindConfig {
     /// Check every field; the error names the field relative to the wind section.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        // Ranges: mean speed [0, 100] m/s, direction ±3600 deg, vertical ±50 m/s; turbulence
-        // w20_kt [0, 200], sigma_m_s [0, 50], length_m (0, 1e5] m, altitude_m [0, 304.8] m,
-        // min_airspeed_m_s (0, 100]; at most 1000 gusts, start_s >= 0 (and before the end of
-        // the run, checked by the scenario), duration_s (0, 1e5] s, amplitude ±100 m/s.
-        in_range("mean_speed_m_s", self.mean_speed_m_s, 0.0, 100.0)?;
-        in_range("mean_dir_deg", self.mean_dir_deg, -3600.0, 3600.0)?;
-        in_range("mean_vertical_m_s", self.mean_vertical_m_s, -50.0, 50.0)?;
+        // Ranges are `scenario::KEYS`'; a gust's start before the end of the run is the
+        // scenario's check, which knows the duration.
+        let check = |key: &str, v: f64| keys::check("wind", key, v);
+        check("mean_speed_m_s", self.mean_speed_m_s)?;
+        check("mean_dir_deg", self.mean_dir_deg)?;
+        check("mean_vertical_m_s", self.mean_vertical_m_s)?;
         if let Some(t) = &self.turbulence {
             t.resolve()?;
         }
         // Every gust is evaluated at every RK4 sub-step: their number is bounded.
         count("gusts", self.gusts.len(), 0, MAX_GUSTS)?;
         for (i, g) in self.gusts.iter().enumerate() {
-            non_negative(&format!("gusts[{i}].start_s"), g.start_s)?;
-            above(&format!("gusts[{i}].duration_s"), g.duration_s, 0.0, 1e5)?;
-            for (j, a) in g.amplitude_m_s.iter().enumerate() {
-                in_range(&format!("gusts[{i}].amplitude_m_s[{j}]"), *a, -100.0, 100.0)?;
-            }
+            check(&format!("gusts[{i}].start_s"), g.start_s)?;
+            check(&format!("gusts[{i}].duration_s"), g.duration_s)?;
+            keys::check_each(
+                "wind",
+                &format!("gusts[{i}].amplitude_m_s"),
+                &g.amplitude_m_s,
+            )?;
         }
         Ok(())
     }
@@ -259,8 +262,8 @@ impl TurbulenceConfig {
                 ));
             };
             for i in 0..3 {
-                in_range(&format!("turbulence.sigma_m_s[{i}]"), sigma[i], 0.0, 50.0)?;
-                above(&format!("turbulence.length_m[{i}]"), length[i], 0.0, 1e5)?;
+                keys::check("wind", &format!("turbulence.sigma_m_s[{i}]"), sigma[i])?;
+                keys::check("wind", &format!("turbulence.length_m[{i}]"), length[i])?;
             }
             return Ok((sigma, length));
         }
@@ -268,35 +271,28 @@ impl TurbulenceConfig {
         let w20_kt = if let Some(i) = self.intensity {
             i.w20_kt()
         } else if let Some(w) = self.w20_kt {
-            in_range("turbulence.w20_kt", w, 0.0, 200.0)?
+            keys::check("wind", "turbulence.w20_kt", w)?
         } else {
             return Err(ConfigError::new(
                 "turbulence",
                 "no intensity given: set one of `intensity`, `w20_kt`, or both `sigma_m_s` and `length_m`",
             ));
         };
-        let alt_m = non_negative(
+        // The MIL-F-8785C low-altitude form is defined up to 1000 ft, the key's upper end.
+        let alt_m = keys::check(
+            "wind",
             "turbulence.altitude_m",
             self.altitude_m.unwrap_or(DEFAULT_ALTITUDE_M),
         )?;
-        if alt_m > MAX_ALTITUDE_FT * FT {
-            return Err(ConfigError::new(
-                "turbulence.altitude_m",
-                format!(
-                    "the MIL-F-8785C low-altitude form is defined up to 1000 ft = 304.8 m (got {alt_m} m)"
-                ),
-            ));
-        }
         Ok(mil_f_8785c_low_altitude(w20_kt, alt_m))
     }
 
     /// The validated airspeed floor, m/s.
     fn min_airspeed(&self) -> Result<f64, ConfigError> {
-        above(
+        keys::check(
+            "wind",
             "turbulence.min_airspeed_m_s",
             self.min_airspeed_m_s.unwrap_or(DEFAULT_MIN_AIRSPEED_M_S),
-            0.0,
-            100.0,
         )
     }
 }
