@@ -1,6 +1,6 @@
 """Speed of neuroquad from Python, against its targets and (if installed) RotorPy.
 
-    python python/bench/bench.py [--cli target/release/neuroquad] [--quick]
+    python python/bench/bench.py [--cli target/release/neuroquad] [--quick] [--page FILE]
 
 Prints, each the best of several repetitions (the least disturbed by whatever else the machine
 runs):
@@ -18,6 +18,9 @@ runs):
    (its default vehicle, no wind, ``sim_rate`` 100 Hz), 20 s, and the ratio of real-time
    factors against ``neuroquad.run`` on ``circle_wind`` (which also has wind, turbulence,
    flapping and drag).
+
+``--page FILE`` also writes the table, stamped with the machine, the load, the date and the
+commit, into the ``<!-- measure:bench -->`` block of FILE (``docs/src/results/speed.md``).
 """
 
 import argparse
@@ -32,6 +35,9 @@ import numpy as np
 
 import neuroquad
 import neuroquad.gym
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import page  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
@@ -124,13 +130,22 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cli", help="the neuroquad binary (default: target/release, else target/debug)")
     ap.add_argument("--quick", action="store_true", help="fewer repetitions")
+    ap.add_argument("--page", metavar="FILE", help="also write the table into FILE's measure:bench block")
     args = ap.parse_args()
+    if args.page:
+        page.check_block(args.page, "bench")
+    load = os.getloadavg()
     repeat = 2 if args.quick else 5
     print(f"neuroquad {neuroquad.__version__}, Python {sys.version.split()[0]}, {os.cpu_count()} cores, "
-          f"load average {os.getloadavg()[0]:.1f}")
+          f"load average {load[0]:.1f}")
+    rows = []
+
+    def row(what, value, target=""):
+        rows.append(f"| {what} | {value} | {target} |")
 
     rate = bench_sim_step(100_000, repeat)
     print(f"Sim.step from Python:            {rate:>12,.0f} steps/s            (target >= 50,000)")
+    row("`Sim.step` from a Python loop", f"{rate:,.0f} steps/s", ">= 50,000 steps/s")
 
     vec, vec_cpu = bench_vector(1024, 200, repeat)
     vec1, vec1_cpu = bench_vector(1024, 200, repeat, threads=1)
@@ -138,24 +153,45 @@ def main():
           f"  [{vec_cpu:,.0f} per CPU-s]")
     print(f"vector env N=1024, one thread:   {vec1:>12,.0f} vehicle-steps/s"
           f"  [{vec1_cpu:,.0f} per CPU-s]")
+    row("vector env N = 1024, every core", f"{vec:,.0f} vehicle-steps/s ({vec_cpu:,.0f} per CPU-second)",
+        ">= 500,000 vehicle-steps/s on 2 cores")
+    row("vector env N = 1024, one thread", f"{vec1:,.0f} vehicle-steps/s ({vec1_cpu:,.0f} per CPU-second)")
 
     cli = find_cli(args.cli)
     r = bench_run_vs_cli(cli, repeat)
-    print(f"neuroquad.run('circle_wind'):    {r['py_run_s']:>12.4f} s  (RTF {r['sim_s'] / r['py_run_s']:,.0f})")
+    rtf_run = r["sim_s"] / r["py_run_s"]
+    print(f"neuroquad.run('circle_wind'):    {r['py_run_s']:>12.4f} s  (RTF {rtf_run:,.0f})")
     print(f"  ... and .write(dir):           {r['py_run_write_s']:>12.4f} s")
+    row("`neuroquad.run(\"circle_wind\")`", f"{r['py_run_s']:.4f} s (real-time factor {rtf_run:,.0f})")
+    row("... and `.write(dir)`", f"{r['py_run_write_s']:.4f} s")
     if "cli_s" in r:
         print(f"CLI run circle_wind --no-figures:{r['cli_s']:>12.4f} s  ({cli})")
         print(f"  run / CLI = {r['py_run_s'] / r['cli_s']:.3f}, run+write / CLI = {r['py_run_write_s'] / r['cli_s']:.3f}"
               "   (target <= 1.10)")
+        row("`neuroquad run circle_wind --no-figures`, a process", f"{r['cli_s']:.4f} s")
+        row("run + write / CLI", f"{r['py_run_write_s'] / r['cli_s']:.3f}", "<= 1.10")
     else:
         print("CLI: not found (build it: cargo build --release -p neuroquad, or pass --cli)")
+        row("the CLI", "not found")
 
     rtf = bench_rotorpy(20.0)
     if rtf is None:
         print("RotorPy: not installed (pip install rotorpy) - no ratio")
+        row("RotorPy `SE3Control`, 1 m circle", "not installed")
     else:
-        ours = r["sim_s"] / r["py_run_s"]
-        print(f"RotorPy SE3Control, 1 m circle:  RTF {rtf:,.1f}; neuroquad.run RTF {ours:,.0f}: ratio {ours / rtf:,.0f}x")
+        print(f"RotorPy SE3Control, 1 m circle:  RTF {rtf:,.1f}; neuroquad.run RTF {rtf_run:,.0f}: ratio {rtf_run / rtf:,.0f}x")
+        row("RotorPy `SE3Control`, 1 m circle, real-time factor", f"{rtf:,.1f}")
+        row("`neuroquad.run` over RotorPy, real-time factors", f"{rtf_run / rtf:,.0f}x")
+
+    if args.page:
+        flags = " --quick" if args.quick else ""
+        if args.cli:
+            flags += f" --cli {args.cli}"
+        shown = os.path.relpath(cli, ROOT) if cli is not None else "not found"
+        body = (f"Best of {repeat}; the CLI is `{shown}`.\n\n"
+                "| what | measured | target |\n| --- | --- | --- |\n" + "\n".join(rows))
+        page.write_block(args.page, "bench", f"python python/bench/bench.py{flags} --page {args.page}",
+                         load, body)
 
 
 if __name__ == "__main__":

@@ -4,8 +4,9 @@
 //! 88 bytes per step would add 16 MB for the longer run below).
 //!
 //! The peak is the child's own `ru_maxrss`, read with `wait4` on its pid (not
-//! `RUSAGE_CHILDREN`, which other tests' children would pollute). The commands that print
-//! the peak for millions of steps are in the book (`docs/src/results/speed.md`).
+//! `RUSAGE_CHILDREN`, which other tests' children would pollute). The command that prints
+//! the peak for a million steps and writes it into the book is `python/bench/memory.py`
+//! (`docs/src/results/speed.md`).
 
 use std::path::Path;
 use std::process::Command;
