@@ -39,7 +39,6 @@ import neuroquad.gym
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import page  # noqa: E402
 
-ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
 def best(f, repeat):
@@ -82,16 +81,6 @@ def bench_vector(n, steps, repeat, threads=None):
         wall.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
     return n * steps / min(wall), n * steps / min(cpu)
-
-
-def find_cli(arg):
-    if arg:
-        return pathlib.Path(arg)
-    for profile in ("release", "debug"):
-        p = ROOT / "target" / profile / "neuroquad"
-        if p.exists():
-            return p
-    return None
 
 
 def bench_run_vs_cli(cli, repeat):
@@ -157,7 +146,7 @@ def main():
         ">= 500,000 vehicle-steps/s on 2 cores")
     row("vector env N = 1024, one thread", f"{vec1:,.0f} vehicle-steps/s ({vec1_cpu:,.0f} per CPU-second)")
 
-    cli = find_cli(args.cli)
+    cli = page.find_cli(args.cli)
     r = bench_run_vs_cli(cli, repeat)
     rtf_run = r["sim_s"] / r["py_run_s"]
     print(f"neuroquad.run('circle_wind'):    {r['py_run_s']:>12.4f} s  (RTF {rtf_run:,.0f})")
@@ -187,7 +176,7 @@ def main():
         flags = " --quick" if args.quick else ""
         if args.cli:
             flags += f" --cli {args.cli}"
-        shown = os.path.relpath(cli, ROOT) if cli is not None else "not found"
+        shown = os.path.relpath(cli.resolve(), page.REPO) if cli is not None else "not found"
         body = (f"Best of {repeat}; the CLI is `{shown}`.\n\n"
                 "| what | measured | target |\n| --- | --- | --- |\n" + "\n".join(rows))
         page.write_block(args.page, "bench", f"python python/bench/bench.py{flags} --page {args.page}",

@@ -24,21 +24,9 @@ import tempfile
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import page  # noqa: E402
 
-ROOT = pathlib.Path(__file__).resolve().parents[2]
 TS_S = 0.02  # circle_wind's control period
 # ru_maxrss is in kilobytes on Linux and in bytes on macOS.
 RSS_UNIT = 1 if sys.platform == "darwin" else 1024
-
-
-def find_cli(arg):
-    if arg:
-        return pathlib.Path(arg)
-    for profile in ("release", "debug"):
-        p = ROOT / "target" / profile / "neuroquad"
-        if p.exists():
-            return p
-    print("--cli: no neuroquad binary under target/ (cargo build --release -p neuroquad)", file=sys.stderr)
-    sys.exit(2)
 
 
 def peak(cli, out, steps, figures):
@@ -68,7 +56,10 @@ def main():
         sys.exit(2)
     if args.page:
         page.check_block(args.page, "memory")
-    cli = find_cli(args.cli)
+    cli = page.find_cli(args.cli)
+    if cli is None:
+        print("--cli: no neuroquad binary under target/ (cargo build --release -p neuroquad)", file=sys.stderr)
+        sys.exit(2)
     load = os.getloadavg()
     rows = []
     print(f"{'steps':>10} {'figures':>8} {'peak RSS, MB':>13} {'CSV, MB':>9}")
@@ -86,7 +77,7 @@ def main():
         if args.steps != [100_000, 1_000_000]:
             flags += " --steps " + " ".join(str(n) for n in args.steps)
         version = subprocess.run([str(cli), "--version"], capture_output=True, text=True).stdout.strip()
-        shown = os.path.relpath(cli, ROOT) if cli.is_absolute() else str(cli)
+        shown = os.path.relpath(cli.resolve(), page.REPO)
         body = ("`neuroquad run circle_wind --controller se3` for each length, a process each; peak "
                 "resident set of the process (`ru_maxrss`) and the size of the CSV it streamed.\n\n"
                 "| steps | figures | peak RSS, MB | `timeseries.csv`, MB |\n| ---: | --- | ---: | ---: |\n"

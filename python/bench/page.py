@@ -16,6 +16,17 @@ import sys
 REPO = pathlib.Path(__file__).resolve().parents[2]
 
 
+def find_cli(arg):
+    """The neuroquad binary: `arg` when given, else target/release's, else target/debug's, else None."""
+    if arg:
+        return pathlib.Path(arg)
+    for profile in ("release", "debug"):
+        p = REPO / "target" / profile / "neuroquad"
+        if p.exists():
+            return p
+    return None
+
+
 def machine():
     """The CPU's model name, its architecture and its logical CPUs."""
     model = platform.processor() or "unknown CPU"

@@ -194,7 +194,7 @@ fn a_pipe_or_a_device_in_place_of_a_shard_file_is_refused_without_waiting_or_rea
         e.contains("sweep.csv") && e.contains("not a regular file"),
         "{e}"
     );
-    // /dev/zero has no end: it used to be read until memory ran out.
+    // /dev/zero has no end: an unbounded read would fill memory.
     for f in ["sweep.csv", "shard.json"] {
         let e = refused(&d, &format!("zero-{f}"), &|c| {
             let p = c.join(f);

@@ -227,9 +227,10 @@ pub fn shape_reference(prev: f64, rate: f64, target: f64, accel: f64, ts: f64) -
 /// The rate asked for is `target_rate + copysign(min(n accel Ts, |e| / Ts), e)` with `n` from
 /// the same stopping law on the error relative to the moving target,
 /// `e = target − (prev + target_rate Ts)` (see [`shape_reference`]); the new rate is within
-/// `accel Ts` of `rate`. With `target_rate = 0` it asks for what [`shape_reference`] asks for. Why: the stopping law assumes the target stops, so a tilt reference turning at
-/// 0.75 rad/s (a 1.5 m circle at 2.6 m/s) lags it by about two steps, which the vehicle flies as
-/// a misdirected thrust (measured: 6.0 mm against 1.4 mm on `circle_fast`).
+/// `accel Ts` of `rate`. With `target_rate = 0` it asks for what [`shape_reference`] asks for.
+/// Why: the stopping law assumes the target stops, so a tilt reference that keeps turning (the
+/// fast circle of `circle_fast`) lags it by about two steps, which the vehicle flies as a
+/// misdirected thrust: several times the position error on `circle_fast`.
 ///
 /// `accel = ∞` returns the target; non-finite inputs return the target.
 pub fn shape_moving_reference(

@@ -71,110 +71,66 @@ impl KeyDoc {
     }
 }
 
+type Text = &'static str;
+
+const fn row(key: Text, unit: Text, default: Text, number: Number, note: Text) -> KeyDoc {
+    KeyDoc {
+        key,
+        unit,
+        default,
+        number,
+        note,
+    }
+}
+
 /// A key that is not a number (or one whose range is only words, `seed`).
-const fn key(
-    key: &'static str,
-    unit: &'static str,
-    default: &'static str,
-    note: &'static str,
-) -> KeyDoc {
-    KeyDoc {
-        key,
-        unit,
-        default,
-        number: Number::No,
-        note,
-    }
+const fn key(key: Text, unit: Text, default: Text, note: Text) -> KeyDoc {
+    row(key, unit, default, Number::No, note)
 }
 
-const fn real(
-    key: &'static str,
-    unit: &'static str,
-    default: &'static str,
-    bounds: Bounds,
-    note: &'static str,
-) -> KeyDoc {
-    KeyDoc {
-        key,
-        unit,
-        default,
-        number: Number::Real(bounds),
-        note,
-    }
+const fn real(key: Text, unit: Text, default: Text, bounds: Bounds, note: Text) -> KeyDoc {
+    row(key, unit, default, Number::Real(bounds), note)
 }
 
-const fn whole(
-    key: &'static str,
-    unit: &'static str,
-    default: &'static str,
-    bounds: Bounds,
-    note: &'static str,
-) -> KeyDoc {
-    KeyDoc {
-        key,
-        unit,
-        default,
-        number: Number::Whole(bounds),
-        note,
-    }
+const fn whole(key: Text, unit: Text, default: Text, bounds: Bounds, note: Text) -> KeyDoc {
+    row(key, unit, default, Number::Whole(bounds), note)
 }
 
-const fn each(
-    key: &'static str,
-    unit: &'static str,
-    default: &'static str,
-    bounds: Bounds,
-    note: &'static str,
-) -> KeyDoc {
-    KeyDoc {
-        key,
-        unit,
-        default,
-        number: Number::Each(bounds),
-        note,
-    }
+const fn each(key: Text, unit: Text, default: Text, bounds: Bounds, note: Text) -> KeyDoc {
+    row(key, unit, default, Number::Each(bounds), note)
 }
 
-/// An `[airframe]` key: its range is the core's (`neuroquad_core::params::RANGES`, the one the
-/// C ABI and the Python `Params` check too), found by the key's name at compile time.
-const fn airframe(
-    key: &'static str,
-    unit: &'static str,
-    default: &'static str,
-    note: &'static str,
-) -> KeyDoc {
+/// An `[airframe]` number: its range is the core's (`neuroquad_core::params::RANGES`, the one
+/// the C ABI and the Python `Params` check too), found by the key's name at compile time.
+const fn airframe(key: Text, unit: Text, default: Text, note: Text) -> KeyDoc {
+    real(key, unit, default, core_bounds(key), note)
+}
+
+/// An `[airframe]` array (the inertia), each element in the core's range.
+const fn airframe_each(key: Text, unit: Text, default: Text, note: Text) -> KeyDoc {
+    each(key, unit, default, core_bounds(key), note)
+}
+
+/// The core's range of the `[airframe]` key `key` (`airframe.mass_kg`: `RANGES`' `mass_kg`);
+/// a key the core does not declare stops the build.
+const fn core_bounds(key: Text) -> Bounds {
     const PREFIX: &[u8] = b"airframe.";
     let k = key.as_bytes();
     let mut i = 0;
     while i < RANGES.len() {
         let r = RANGES[i];
         let c = r.key.as_bytes();
-        if k.len() == PREFIX.len() + c.len() {
-            let mut j = 0;
-            while j < c.len() && k[PREFIX.len() + j] == c[j] {
-                j += 1;
-            }
-            if j == c.len() {
-                let bounds = Bounds {
-                    lo: r.lo,
-                    lo_closed: r.lo_included,
-                    hi: r.hi,
-                    hi_closed: true,
-                };
-                // The inertia is the one array among the core's parameters.
-                let number = if c.len() == b"inertia_kg_m2".len() && c[0] == b'i' {
-                    Number::Each(bounds)
-                } else {
-                    Number::Real(bounds)
-                };
-                return KeyDoc {
-                    key,
-                    unit,
-                    default,
-                    number,
-                    note,
-                };
-            }
+        let mut j = 0;
+        while k.len() == PREFIX.len() + c.len() && j < c.len() && k[PREFIX.len() + j] == c[j] {
+            j += 1;
+        }
+        if k.len() == PREFIX.len() + c.len() && j == c.len() {
+            return Bounds {
+                lo: r.lo,
+                lo_closed: r.lo_included,
+                hi: r.hi,
+                hi_closed: true,
+            };
         }
         i += 1;
     }
@@ -285,7 +241,7 @@ pub const KEYS: &[KeyDoc] = &[
         "below duration_s",
     ),
     key("seed", "1", "0", "an integer in [0, 2^64)"),
-    airframe("airframe.inertia_kg_m2", "kg m^2", "[0.03, 0.03, 0.04]", ""),
+    airframe_each("airframe.inertia_kg_m2", "kg m^2", "[0.03, 0.03, 0.04]", ""),
     airframe(
         "airframe.mass_kg",
         "kg",

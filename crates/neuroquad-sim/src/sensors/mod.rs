@@ -24,7 +24,7 @@
 //! std_deg = 0.5
 //! ```
 //!
-//! `[sensors] noise_scale` (default 1, range [0, 100]) multiplies every noise number of every
+//! `[sensors] noise_scale` (default 1) multiplies every noise number of every
 //! sensor at once: the white noise, the IMU's noise densities, bias random walks and turn-on
 //! biases, the position frames' and the mocap attitude's standard deviations (the EKF is told
 //! the scaled IMU numbers, as it is told the unscaled ones). One key, so a sweep or the
@@ -70,7 +70,7 @@ pub struct SensorConfig {
     pub position: Option<PositionConfig>,
     /// `[sensors.attitude]`: where attitude comes from (the IMU alone, or mocap fixes).
     pub attitude: AttitudeConfig,
-    /// Multiplies every noise number of every sensor (absent: 1), in [0, 100].
+    /// Multiplies every noise number of every sensor (absent: 1).
     pub noise_scale: Option<f64>,
 }
 

@@ -35,7 +35,7 @@ use serde::Deserialize;
 /// Most frames on their way to the flight software at once.
 pub const MAX_IN_FLIGHT: usize = 64;
 
-/// The `[sensors.position]` table: a mocap-like default (100 Hz, 1 mm, 10 ms, no dropouts).
+/// The `[sensors.position]` table: a mocap-like default (its values: `scenario::KEYS`).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PositionConfig {

@@ -109,11 +109,7 @@
 //! # or: kind = "hold", yaw_deg = 30.0
 //! ```
 //!
-//! Ranges: positions, centres, offsets and altitudes within ±10 km; `radius_m`,
-//! `half_width_m` in (0, 10 km]; `period_s` in (0, 1e7] s; `climb_m_s` in [-100, 100];
-//! Rossler `a`, `b`, `c` in [-100, 100], `tau_s` in (0, 1e6], `burn_in_steps` in
-//! [0, 10 000 000], `initial_state` and `scale` within ±1000; yaw angles and rates within
-//! ±3600 (deg, deg/s); `join_s` 0 or in [0.001, 10 000] s.
+//! Every key's range is its row in [`crate::scenario::KEYS`], which validation checks.
 //!
 //! Validation errors name the field relative to the `[trajectory]` section (`path.radius_m`,
 //! `yaw.rate_deg_s`, `join_s`); the scenario layer prefixes `trajectory.` with

@@ -173,7 +173,7 @@ pub struct GustConfig {
 impl WindConfig {
     /// Check every field; the error names the field relative to the wind section.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        // Ranges are `scenario::KEYS`'; a gust's start before the end of the run is the
+        // The ranges are `scenario::KEYS`' rows; a gust's start before the end of the run is the
         // scenario's check, which knows the duration.
         let check = |key: &str, v: f64| keys::check("wind", key, v);
         check("mean_speed_m_s", self.mean_speed_m_s)?;
