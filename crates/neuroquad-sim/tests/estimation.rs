@@ -227,6 +227,35 @@ fn the_controllers_are_built_from_what_they_believe() {
     );
 }
 
+/// What the controllers believe is a vehicle like the true one: the same ranges
+/// (`neuroquad_core::params::RANGES`, which the C ABI checks too), whether a key is written or
+/// a scale carries the airframe's value out of them (the error then names the scale).
+#[test]
+fn the_believed_vehicle_is_held_to_the_cores_ranges() {
+    let refusal = |extra: &str| {
+        let e = with(extra).unwrap_err();
+        (e.field, e.reason)
+    };
+    let (field, reason) = refusal("[controller.model]\nk_s_m = 50.0");
+    assert_eq!(field, "controller.model.k_s_m");
+    assert_eq!(reason, "must lie in (0, 10] (got 50)");
+    let (field, reason) = refusal(
+        "[airframe]\nmass_kg = 200.0\nthrust_max_n = 1e6\n[controller.model]\nmass_scale = 100.0",
+    );
+    assert_eq!(field, "controller.model.mass_scale");
+    assert_eq!(
+        reason,
+        "scales the mass to 20000 kg, which must lie in [0.001, 10000]"
+    );
+    let (field, _) = refusal("[controller.model]\ninertia_scale = 1e-6");
+    assert_eq!(field, "controller.model.inertia_scale");
+    // Inside the ranges, the scaled model flies.
+    assert!(with(
+        "[airframe]\nmass_kg = 50.0\nthrust_max_n = 1e6\n[controller.model]\nmass_scale = 100.0"
+    )
+    .is_ok());
+}
+
 /// `timeseries.csv` of a short se3 flight of `name` with `seed`.
 fn csv(name: &str, seed: u64) -> String {
     let mut sc = builtin(name).unwrap().unwrap();

@@ -228,7 +228,9 @@ impl ModelTable {
     }
 
     /// Check every key that is set against its range (`scenario::KEYS`; errors relative to
-    /// the table), the pairs that exclude each other, and that the model can hover.
+    /// the table), the pairs that exclude each other, that the model can hover, and the whole
+    /// model against the core's ranges (a scale can carry the airframe's value out of them:
+    /// the error then names the scale).
     pub fn validate(&self, vehicle: &Params) -> Result<(), ConfigError> {
         let check = |key: &str, v: f64| keys::check("controller.model", key, v);
         if let Some(v) = self.mass_kg {
@@ -287,7 +289,24 @@ impl ModelTable {
                 ),
             ));
         }
-        Ok(())
+        p.validate().map_err(|e| {
+            let e = crate::scenario::param_error(e);
+            if e.field == "mass_kg" && self.mass_kg.is_none() && self.mass_scale.is_some() {
+                let reason = format!("scales the mass to {} kg, which {}", p.mass, e.reason);
+                ConfigError::new("mass_scale", reason)
+            } else if e.field.starts_with("inertia_kg_m2")
+                && self.inertia_kg_m2.is_none()
+                && self.inertia_scale.is_some()
+            {
+                let reason = format!(
+                    "scales the inertia to {:?} kg m^2, which {}",
+                    p.inertia, e.reason
+                );
+                ConfigError::new("inertia_scale", reason)
+            } else {
+                e
+            }
+        })
     }
 }
 

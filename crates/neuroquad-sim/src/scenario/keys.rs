@@ -100,31 +100,36 @@ const fn each(key: Text, unit: Text, default: Text, bounds: Bounds, note: Text) 
     row(key, unit, default, Number::Each(bounds), note)
 }
 
-/// An `[airframe]` number: its range is the core's (`neuroquad_core::params::RANGES`, the one
-/// the C ABI and the Python `Params` check too), found by the key's name at compile time.
-const fn airframe(key: Text, unit: Text, default: Text, note: Text) -> KeyDoc {
+/// A vehicle parameter, of the true airframe (`[airframe]`) or of what the controllers believe
+/// (`[controller.model]`): its range is the core's (`neuroquad_core::params::RANGES`, the one
+/// the C ABI and the Python `Params` check too), found by the key's last name at compile time.
+const fn vehicle(key: Text, unit: Text, default: Text, note: Text) -> KeyDoc {
     real(key, unit, default, core_bounds(key), note)
 }
 
 /// An `[airframe]` array (the inertia), each element in the core's range.
-const fn airframe_each(key: Text, unit: Text, default: Text, note: Text) -> KeyDoc {
+const fn vehicle_each(key: Text, unit: Text, default: Text, note: Text) -> KeyDoc {
     each(key, unit, default, core_bounds(key), note)
 }
 
-/// The core's range of the `[airframe]` key `key` (`airframe.mass_kg`: `RANGES`' `mass_kg`);
-/// a key the core does not declare stops the build.
+/// The core's range of the vehicle key `key` by its last name (`controller.model.mass_kg`:
+/// `RANGES`' `mass_kg`); a key the core does not declare stops the build.
 const fn core_bounds(key: Text) -> Bounds {
-    const PREFIX: &[u8] = b"airframe.";
     let k = key.as_bytes();
+    // The last name starts after the last '.'.
+    let mut start = k.len();
+    while start > 0 && k[start - 1] != b'.' {
+        start -= 1;
+    }
     let mut i = 0;
     while i < RANGES.len() {
         let r = RANGES[i];
         let c = r.key.as_bytes();
         let mut j = 0;
-        while k.len() == PREFIX.len() + c.len() && j < c.len() && k[PREFIX.len() + j] == c[j] {
+        while k.len() == start + c.len() && j < c.len() && k[start + j] == c[j] {
             j += 1;
         }
-        if k.len() == PREFIX.len() + c.len() && j == c.len() {
+        if k.len() == start + c.len() && j == c.len() {
             return Bounds {
                 lo: r.lo,
                 lo_closed: r.lo_included,
@@ -134,7 +139,7 @@ const fn core_bounds(key: Text) -> Bounds {
         }
         i += 1;
     }
-    panic!("an [airframe] key without a range in neuroquad_core::params::RANGES")
+    panic!("a vehicle key without a range in neuroquad_core::params::RANGES")
 }
 
 /// The declaration of the key the user wrote (`wind.gusts[2].amplitude_m_s[1]` is declared as
@@ -241,29 +246,29 @@ pub const KEYS: &[KeyDoc] = &[
         "below duration_s",
     ),
     key("seed", "1", "0", "an integer in [0, 2^64)"),
-    airframe_each("airframe.inertia_kg_m2", "kg m^2", "[0.03, 0.03, 0.04]", ""),
-    airframe(
+    vehicle_each("airframe.inertia_kg_m2", "kg m^2", "[0.03, 0.03, 0.04]", ""),
+    vehicle(
         "airframe.mass_kg",
         "kg",
         "1.4",
         "hover below the thrust limit",
     ),
-    airframe(
+    vehicle(
         "airframe.thrust_max_n",
         "N",
         "15",
         "above the hover thrust per rotor",
     ),
-    airframe("airframe.k_s_m", "m", "0.1", ""),
-    airframe("airframe.arm_m", "m", "0.2", ""),
-    airframe("airframe.rotor_height_m", "m", "0.02", ""),
-    airframe(
+    vehicle("airframe.k_s_m", "m", "0.1", ""),
+    vehicle("airframe.arm_m", "m", "0.2", ""),
+    vehicle("airframe.rotor_height_m", "m", "0.02", ""),
+    vehicle(
         "airframe.gravity_m_s2",
         "m/s^2",
         "10",
         "hover below the thrust limit",
     ),
-    airframe(
+    vehicle(
         "airframe.ts_s",
         "s",
         "0.02",
@@ -753,11 +758,10 @@ pub const KEYS: &[KeyDoc] = &[
         "\"neural-smc-vehicle\"",
         "a name of `neuroquad_sim::controllers::NAMES`",
     ),
-    real(
+    vehicle(
         "controller.model.mass_kg",
         "kg",
         "the airframe's",
-        Bounds::above(0.0, 1e4),
         "not with mass_scale",
     ),
     real(
@@ -765,13 +769,12 @@ pub const KEYS: &[KeyDoc] = &[
         "1",
         "1",
         Bounds::above(0.0, 100.0),
-        "not with mass_kg",
+        "not with mass_kg; the scaled mass in the airframe's range",
     ),
-    each(
+    vehicle_each(
         "controller.model.inertia_kg_m2",
         "kg m^2",
         "the airframe's",
-        Bounds::above(0.0, 1e4),
         "not with inertia_scale",
     ),
     real(
@@ -779,27 +782,14 @@ pub const KEYS: &[KeyDoc] = &[
         "1",
         "1",
         Bounds::above(0.0, 100.0),
-        "not with inertia_kg_m2",
+        "not with inertia_kg_m2; the scaled inertia in the airframe's range",
     ),
-    real(
-        "controller.model.arm_m",
-        "m",
-        "the airframe's",
-        Bounds::above(0.0, 100.0),
-        "",
-    ),
-    real(
-        "controller.model.k_s_m",
-        "m",
-        "the airframe's",
-        Bounds::above(0.0, 100.0),
-        "",
-    ),
-    real(
+    vehicle("controller.model.arm_m", "m", "the airframe's", ""),
+    vehicle("controller.model.k_s_m", "m", "the airframe's", ""),
+    vehicle(
         "controller.model.thrust_max_n",
         "N",
         "the airframe's",
-        Bounds::above(0.0, 1e5),
         "above the model's hover thrust",
     ),
     real(
@@ -930,14 +920,21 @@ mod tests {
     }
 
     #[test]
-    fn the_airframe_takes_the_cores_ranges() {
+    fn the_vehicle_keys_take_the_cores_ranges() {
+        let model = ["mass_kg", "inertia_kg_m2", "thrust_max_n", "k_s_m", "arm_m"];
         for r in RANGES {
-            let d = doc(&format!("airframe.{}", r.key));
-            let b = d.bounds().unwrap();
-            assert_eq!(
-                (b.lo, b.lo_closed, b.hi, b.hi_closed),
-                (r.lo, r.lo_included, r.hi, true)
-            );
+            let mut keys = vec![format!("airframe.{}", r.key)];
+            if model.contains(&r.key) {
+                keys.push(format!("controller.model.{}", r.key));
+            }
+            for key in keys {
+                let b = doc(&key).bounds().unwrap();
+                assert_eq!(
+                    (b.lo, b.lo_closed, b.hi, b.hi_closed),
+                    (r.lo, r.lo_included, r.hi, true),
+                    "{key}"
+                );
+            }
         }
     }
 

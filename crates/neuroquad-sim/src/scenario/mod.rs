@@ -263,7 +263,9 @@ impl VehicleConfig {
     }
 }
 
-fn param_error(e: ParamError) -> ConfigError {
+/// A core parameter error as a [`ConfigError`] naming the key of `[airframe]` (or of
+/// `[controller.model]`, whose keys are the same names) relative to its table.
+pub(crate) fn param_error(e: ParamError) -> ConfigError {
     match e {
         ParamError::NotFinite(f) => ConfigError::new(vehicle_key(f), "must be a finite number"),
         ParamError::OutOfRange(f, r) => ConfigError::new(vehicle_key(f), format!("must lie in {r}")),
