@@ -5,10 +5,11 @@
 //!
 //! The paper's law (eqs. 10, 17, 21-23) with the RHONN of eq. (6) cancels what the identifier
 //! learns about the *plant*; what is left on a fast circle (`circle_fast`, the same every lap:
-//! `docs/src/results/laps.md`) is the lag of the closed loop itself (reaching laws, actuator lag, delay), a periodic
-//! error at the lap's first and third harmonics that no model term removes. This is adaptive
-//! feed-forward cancellation of a periodic signal (Bodson, Sacks and Khosla, IEEE TAC 39(9),
-//! 1994; the Fourier-domain form of repetitive / iterative learning control):
+//! `docs/src/results/laps.md`) is the lag of the closed loop itself (reaching laws, actuator
+//! lag, delay), a periodic error at the lap's first and third harmonics that no model term
+//! removes. This is adaptive feed-forward cancellation of a periodic signal (Bodson, Sacks and
+//! Khosla, IEEE TAC 39(9), 1994; the Fourier-domain form of repetitive / iterative learning
+//! control):
 //!
 //! * correction `c(t) = Σ_{h=1..H} a_h cos(h ω t) + b_h sin(h ω t)` per inertial axis,
 //!   `ω = 2π / P`; the law tracks `r(t) + c(t)` (its reference positions, velocities and

@@ -31,8 +31,8 @@
 //! thrust settles at `m g` and the integrator at `xi = (m_model - m) g e3`. Without `xi` the
 //! model predicts an acceleration `g (m / m_model - 1)` that is not there (1.6 m/s^2 down for a
 //! model 20 % heavy), which the law then answers over the delay: with the model's mass 20 %
-//! heavy (and its inertia 10 % light) `circle_wind_real` oscillates on the thrust limits. With it the prediction of a hovering vehicle
-//! is hover whatever the mass error.
+//! heavy (and its inertia 10 % light) `circle_wind_real` oscillates on the thrust limits. With
+//! it the prediction of a hovering vehicle is hover whatever the mass error.
 //!
 //! Cost: `4 * PREDICT_SUBSTEPS` evaluations of eq. (4) per period of delay (`cargo bench -p
 //! neuroquad-core --bench se3_tuned` times the step).

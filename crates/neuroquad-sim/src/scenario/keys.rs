@@ -221,8 +221,8 @@ pub fn check_each(section: &str, field: &str, v: &[f64]) -> Result<(), ConfigErr
 /// scenario-keys page is generated from and validation's [`check`] reads. A test walks the
 /// parser and fails on a key it accepts that this does not list (and the other way round), and
 /// flies each default and each end of each number range through the parser
-/// (`tests/scenario_keys.rs`). The controllers' own tables (`controller.<family>.*`) are declared with
-/// their controllers (`neuroquad_core::options`).
+/// (`tests/scenario_keys.rs`). The controllers' own tables (`controller.<family>.*`) are
+/// declared with their controllers (`neuroquad_core::options`).
 pub const KEYS: &[KeyDoc] = &[
     key(
         "name",
