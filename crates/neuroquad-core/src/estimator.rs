@@ -120,7 +120,8 @@ pub use propagate::{
     N_ERR,
 };
 pub use update::{
-    AttitudeMeasurement, PoseMeasurement, PoseReport, PositionMeasurement, UpdateReport,
+    align, AtRest, AttitudeMeasurement, PoseMeasurement, PoseReport, PositionMeasurement,
+    UpdateReport,
 };
 
 use crate::math::{clamp, wrap_pi};
@@ -241,6 +242,25 @@ impl Init {
         }
     }
 
+    /// The diagonal initial covariance of `std` (error-state order `[dp, dv, dtheta, dbg,
+    /// dba]`).
+    pub fn covariance(&self) -> Cov {
+        let mut p0 = Cov::zeros();
+        let s = self.std;
+        for (off, sd) in [
+            (IP, s.position),
+            (IV, s.velocity),
+            (ITH, s.attitude),
+            (IBG, s.gyro_bias),
+            (IBA, s.accel_bias),
+        ] {
+            for i in 0..3 {
+                p0[(off + i, off + i)] = sd * sd;
+            }
+        }
+        p0
+    }
+
     /// Refuse a non-finite state or bias estimate (named).
     fn check_finite(&self) -> Result<(), EstimatorError> {
         if let Some(name) = self.state.first_non_finite() {
@@ -347,20 +367,7 @@ impl<const N: usize> Estimator<N> {
     /// Forget the past and start again from `init` at time 0.
     pub fn reset(&mut self, init: &Init) -> Result<(), EstimatorError> {
         init.std.validate()?;
-        let mut p0 = Cov::zeros();
-        let s = init.std;
-        for (off, sd) in [
-            (IP, s.position),
-            (IV, s.velocity),
-            (ITH, s.attitude),
-            (IBG, s.gyro_bias),
-            (IBA, s.accel_bias),
-        ] {
-            for i in 0..3 {
-                p0[(off + i, off + i)] = sd * sd;
-            }
-        }
-        self.reset_with_covariance(init, &p0)
+        self.reset_with_covariance(init, &init.covariance())
     }
 
     /// Forget the past and start again from `init` with covariance `p0`.

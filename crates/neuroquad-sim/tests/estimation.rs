@@ -181,6 +181,44 @@ fn the_estimator_kind_drops_nothing_that_was_set() {
 }
 
 #[test]
+fn the_pre_flight_alignment_starts_the_filters_on_the_imus_biases() {
+    // The turn-on gyro bias (1 deg/s = 1.7e-2 rad/s per axis) is known at t = 0 to the noise
+    // of a 1 s mean (2.4e-4 rad/s), for both filters and after a reset; without the alignment
+    // the filter starts from zero.
+    for kind in ["ekf", "ekf-horizon"] {
+        let base = format!(
+            "[sensors.imu]\nrate_hz = 500.0\n[sensors.position]\n[estimator]\nkind = \"{kind}\""
+        );
+        let sim = Simulation::new(with(&base).unwrap()).unwrap();
+        let mut ep = sim.episode_seeded(3);
+        for seed in [3u64, 4] {
+            ep.reset(seed);
+            let truth = ep.sensors().imu.as_ref().unwrap().gyro_bias;
+            let (gyro, _) = ep.estimator().unwrap().biases();
+            println!("{kind} seed {seed}: gyro bias {truth:?}, estimate at t = 0 {gyro:?}");
+            assert!(truth.norm() > 5e-3);
+            assert!(
+                (gyro - truth).amax() < 1e-3,
+                "{kind}: {gyro:?} against {truth:?}"
+            );
+        }
+        let off = Simulation::new(with(&format!("{base}\nalignment_s = 0.0")).unwrap()).unwrap();
+        let (gyro, accel) = off.episode_seeded(3).estimator().unwrap().biases();
+        assert_eq!((gyro.norm(), accel.norm()), (0.0, 0.0));
+    }
+    // The key belongs to the filters, in [0, 600] s.
+    let field = |extra: &str| with(extra).unwrap_err().field;
+    let ekf = "[sensors.imu]\nrate_hz = 500.0\n[sensors.position]\n[estimator]\nkind = \"ekf\"";
+    for bad in [
+        "[estimator]\nkind = \"truth\"\nalignment_s = 1.0".to_string(),
+        format!("{ekf}\nalignment_s = -1.0"),
+        format!("{ekf}\nalignment_s = 601.0"),
+    ] {
+        assert_eq!(field(&bad), "estimator.alignment_s", "{bad}");
+    }
+}
+
+#[test]
 fn the_controllers_are_built_from_what_they_believe() {
     let sc = with("[actuators]\ntime_constant_s = 0.03\ndelay_steps = 2\n[controller.model]\nmass_kg = 1.26\ninertia_kg_m2 = [0.027, 0.027, 0.036]").unwrap();
     let m = sc.controller_model();

@@ -70,6 +70,9 @@ fn context(key: &str) -> String {
         "sensors.attitude.std_deg" => {
             "[plant]\nsubsteps = 10\n[sensors.position]\n[sensors.attitude]\nsource = \"mocap\"\n"
         }
+        "estimator.alignment_s" => {
+            "[plant]\nsubsteps = 10\n[sensors.imu]\n[sensors.position]\n[estimator]\nkind = \"ekf\"\n"
+        }
         "estimator.fusion_rate_hz" => {
             "[plant]\nsubsteps = 10\n[sensors.imu]\n[sensors.position]\n[estimator]\nkind = \"ekf-horizon\"\n"
         }

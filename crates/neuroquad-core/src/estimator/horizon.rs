@@ -61,7 +61,7 @@
 //! ([`HorizonEstimator::rejected`]): by then the caller has moved on.
 
 use super::interval::Delta;
-use super::propagate::{self, renormalise, Cov, ImuSample, Nominal, IBA, IBG, IP, ITH, IV};
+use super::propagate::{self, renormalise, Cov, ImuSample, Nominal};
 use super::update::{self, Form, PendingAttitude, PendingPosition};
 use super::{
     euler_321, yaw_321, ConfigError, EstimatorConfig, EstimatorError, Init, PoseMeasurement,
@@ -299,19 +299,19 @@ impl<const N: usize> HorizonEstimator<N> {
     /// from `init.std`).
     pub fn reset(&mut self, init: &Init) -> Result<(), EstimatorError> {
         init.std.validate()?;
+        self.reset_with_covariance(init, &init.covariance())
+    }
+
+    /// Forget the past and start again from `init`'s state and biases at time 0 with the full
+    /// covariance `p0` (symmetric positive definite, error-state order `[dp, dv, dtheta, dbg,
+    /// dba]`; `init.std` unused), as [`crate::estimator::Estimator::reset_with_covariance`].
+    pub fn reset_with_covariance(&mut self, init: &Init, p0: &Cov) -> Result<(), EstimatorError> {
         init.check_finite()?;
-        let mut p0 = Cov::zeros();
-        let s = init.std;
-        for (off, sd) in [
-            (IP, s.position),
-            (IV, s.velocity),
-            (ITH, s.attitude),
-            (IBG, s.gyro_bias),
-            (IBA, s.accel_bias),
-        ] {
-            for i in 0..3 {
-                p0[(off + i, off + i)] = sd * sd;
-            }
+        if p0.iter().any(|v| !v.is_finite()) {
+            return Err(EstimatorError::NonFinite("initial covariance"));
+        }
+        if (p0 - p0.transpose()).abs().max() > 1e-12 * p0.abs().max() || p0.cholesky().is_none() {
+            return Err(EstimatorError::Numerical("initial covariance (not SPD)"));
         }
         let st = &init.state;
         let q = UnitQuaternion::from_euler_angles(st.phi, st.theta, st.psi);
@@ -322,7 +322,7 @@ impl<const N: usize> HorizonEstimator<N> {
             bg: init.gyro_bias,
             ba: init.accel_bias,
         };
-        self.p = p0;
+        self.p = *p0;
         self.t_h = 0.0;
         self.closed.clear();
         self.queue.clear();

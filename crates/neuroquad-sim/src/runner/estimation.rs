@@ -21,7 +21,9 @@
 //! The `ekf` filter is tuned with the simulated IMU's own numbers (a well-tuned filter: its
 //! densities, random walks and turn-on bias uncertainty), gravity of `[airframe]`, and starts at
 //! the true initial state with its default initial uncertainty (1 cm, 1 cm/s, 0.01 rad: a
-//! vehicle on a surveyed pad). Each IMU sample propagates it at the sample's instant; each
+//! vehicle on a surveyed pad), aligned on the means of `alignment_s` of IMU samples at rest
+//! before the run (`neuroquad_core::estimator::align`; the samples' noise from the run's
+//! `ALIGNMENT` stream, so the flight's own streams are unchanged). Each IMU sample propagates it at the sample's instant; each
 //! frame is fused at the first IMU instant at or after its arrival, told its true age
 //! (`t_now − t_valid`: mocap frames carry time stamps), and the filter replays the samples
 //! since (once per frame: a mocap frame's position and attitude are one pose update). An estimator that refuses an input ends the run with its reason.
@@ -30,12 +32,12 @@ use super::Simulation;
 use crate::error::ConfigError;
 use crate::plant::{FirstStage, MassProps, PlantInput, PlantState};
 use crate::sensors::{Readings, SensorConfig, SensorState, Sensors};
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 use neuroquad_core::controller::{ImuBias, ImuMeasurement, Measurements, PositionFix};
 use neuroquad_core::estimator::horizon::DEFAULT_CAPACITY as HORIZON_CAPACITY;
 use neuroquad_core::estimator::{
-    Cov, Estimator, EstimatorError, HorizonConfig, HorizonEstimator, ImuSample, Init, Nominal,
-    PoseMeasurement, PositionMeasurement, DEFAULT_HISTORY,
+    align, AtRest, Cov, Estimator, EstimatorError, HorizonConfig, HorizonEstimator, ImuSample,
+    Init, Nominal, PoseMeasurement, PositionMeasurement, DEFAULT_HISTORY,
 };
 use neuroquad_core::model::Trig;
 use neuroquad_core::state::State;
@@ -78,6 +80,13 @@ impl EstimatorKind {
 /// The `ekf-horizon` filter's fusion rate without `fusion_rate_hz`, Hz (EKF2's 10 ms).
 pub const DEFAULT_FUSION_RATE_HZ: f64 = 100.0;
 
+/// The pre-flight alignment without `alignment_s`, s: the vehicle rests this long before the
+/// run while the filter averages its IMU (Crazyflie's gyro calibration averages about 1 s).
+pub const DEFAULT_ALIGNMENT_S: f64 = 1.0;
+
+/// The longest pre-flight alignment accepted, s.
+pub const MAX_ALIGNMENT_S: f64 = 600.0;
+
 /// The `[estimator]` section.
 #[derive(Debug, Clone, PartialEq, Default, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -88,6 +97,9 @@ pub struct EstimatorConfig {
     /// `ekf-horizon`: filter steps per second, Hz (absent: [`DEFAULT_FUSION_RATE_HZ`]; at most
     /// the IMU's rate).
     pub fusion_rate_hz: Option<f64>,
+    /// `ekf`, `ekf-horizon`: the pre-flight alignment, s (absent: [`DEFAULT_ALIGNMENT_S`]; 0:
+    /// none, the filter starts from its initial uncertainty).
+    pub alignment_s: Option<f64>,
 }
 
 impl EstimatorConfig {
@@ -129,6 +141,23 @@ impl EstimatorConfig {
                 return Err(ConfigError::new(
                     "estimator.fusion_rate_hz",
                     format!("must be a positive number of Hz (got {r})"),
+                ));
+            }
+        }
+        if let Some(a) = self.alignment_s {
+            if !kind.is_filter() {
+                return Err(ConfigError::new(
+                    "estimator.alignment_s",
+                    format!(
+                        "the pre-flight alignment belongs to the filters (kind = \"ekf\" or \"ekf-horizon\"; the kind is \"{}\"): remove the key or change the kind",
+                        kind.name()
+                    ),
+                ));
+            }
+            if !(a.is_finite() && (0.0..=MAX_ALIGNMENT_S).contains(&a)) {
+                return Err(ConfigError::new(
+                    "estimator.alignment_s",
+                    format!("must be a number of seconds in [0, {MAX_ALIGNMENT_S}] (got {a})"),
                 ));
             }
         }
@@ -185,6 +214,11 @@ impl EstimatorConfig {
 }
 
 impl EstimatorConfig {
+    /// The pre-flight alignment, s (0: none).
+    pub fn alignment(&self) -> f64 {
+        self.alignment_s.unwrap_or(DEFAULT_ALIGNMENT_S)
+    }
+
     /// The fusion period of `ekf-horizon` for an IMU sampled every `imu_dt`: a whole number of
     /// samples, at least one.
     pub fn fusion_period(&self, imu_dt: f64) -> f64 {
@@ -277,6 +311,27 @@ impl OnBoardFilter {
         }
     }
 
+    /// The filter at its start aligned on `rest` (`estimator::align`): restarted at `t = 0`
+    /// from the corrected start with the alignment's covariance.
+    fn align(&mut self, rest: &AtRest) -> Result<(), EstimatorError> {
+        let (x, p) = self.present();
+        let cfg = match self {
+            OnBoardFilter::Replay(e) => *e.config(),
+            OnBoardFilter::Horizon(e) => e.config().filter,
+        };
+        let init = Init {
+            state: self.state(),
+            gyro_bias: x.bg,
+            accel_bias: x.ba,
+            std: cfg.initial_std,
+        };
+        let (init, p) = align(&init, &p, &cfg, rest)?;
+        match self {
+            OnBoardFilter::Replay(e) => e.reset_with_covariance(&init, &p),
+            OnBoardFilter::Horizon(e) => e.reset_with_covariance(&init, &p),
+        }
+    }
+
     /// `self = src` without a new allocation when both are the same kind.
     fn reset_from(&mut self, src: &OnBoardFilter) {
         match (self, src) {
@@ -332,19 +387,24 @@ pub(crate) struct OnBoard {
     readings: Readings,
     arrivals: u32,
     measurements: Measurements,
+    /// Why the pre-flight alignment was refused (the run fails at its first sub-step).
+    refused: Option<String>,
 }
 
 impl OnBoard {
     /// The flight software of a run of `sim` seeded from `seed`.
     pub fn new(sim: &Simulation, seed: u64) -> Self {
-        OnBoard {
+        let mut o = OnBoard {
             sensors: sim.sensors.start(seed),
             ekf: sim.ekf.clone(),
             white: white_stream(seed),
             readings: Readings::default(),
             arrivals: 0,
             measurements: Measurements::EMPTY,
-        }
+            refused: None,
+        };
+        o.align(sim, seed);
+        o
     }
 
     /// Start again from `t = 0` with `seed` (the filter is reset in place: no heap).
@@ -357,6 +417,31 @@ impl OnBoard {
         self.readings = Readings::default();
         self.arrivals = 0;
         self.measurements = Measurements::EMPTY;
+        self.refused = None;
+        self.align(sim, seed);
+    }
+
+    /// The pre-flight alignment (`[estimator] alignment_s`): the vehicle at rest at its start
+    /// attitude for that long before `t = 0`, its IMU's samples averaged (their noise from the
+    /// run's alignment stream) and the filter's start aligned on the means.
+    fn align(&mut self, sim: &Simulation, seed: u64) {
+        let duration = sim.scenario.estimator.alignment();
+        let (Some(e), Some(imu), Some(is), true) = (
+            &mut self.ekf,
+            &sim.sensors.imu,
+            &self.sensors.imu,
+            duration > 0.0,
+        ) else {
+            return;
+        };
+        let start = &sim.initial;
+        let level = UnitQuaternion::from_euler_angles(start.phi, start.theta, start.psi);
+        let gravity = level.inverse() * Vector3::new(0.0, 0.0, sim.params.gravity);
+        let rng = ChaCha8Rng::seed_from_u64(super::derive_seed(seed, super::stream::ALIGNMENT));
+        let rest = imu.at_rest(is, rng, &gravity, duration);
+        if let Err(err) = e.align(&rest) {
+            self.refused = Some(format!("estimator refused the pre-flight alignment: {err}"));
+        }
     }
 
     /// The filter, when the kind is `ekf` or `ekf-horizon`.
@@ -390,6 +475,9 @@ impl OnBoard {
         u: &PlantInput,
         mass: &MassProps,
     ) -> Result<Option<FirstStage>, String> {
+        if let Some(why) = self.refused.take() {
+            return Err(why);
+        }
         let sensors = &sim.sensors;
         let OnBoard {
             sensors: st,

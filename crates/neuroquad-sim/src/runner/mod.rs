@@ -108,6 +108,8 @@ pub mod stream {
     pub const DROPOUT: u64 = 7;
     /// The learning task's randomised start and vehicle (`env::task::Randomization`).
     pub const TASK: u64 = 8;
+    /// The IMU's white noise during the pre-flight alignment (`[estimator] alignment_s`).
+    pub const ALIGNMENT: u64 = 9;
 }
 
 /// A validated scenario made ready to fly: plant, reference, initial state, wind.

@@ -321,6 +321,12 @@ pub const KEYS: &[KeyDoc] = &[
         "(0, the IMU's rate]; kind = \"ekf-horizon\" only",
     ),
     key(
+        "estimator.alignment_s",
+        "s",
+        "1",
+        "[0, 600]; kind = \"ekf\" or \"ekf-horizon\" only (0: no alignment)",
+    ),
+    key(
         "controller.name",
         "",
         "\"neural-smc-vehicle\"",

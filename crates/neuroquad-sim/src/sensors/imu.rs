@@ -29,7 +29,7 @@
 
 use crate::error::{non_negative, positive, ConfigError};
 use nalgebra::Vector3;
-use neuroquad_core::estimator::EstimatorConfig;
+use neuroquad_core::estimator::{AtRest, EstimatorConfig};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::Deserialize;
@@ -209,6 +209,33 @@ impl Imu {
         s.gyro_bias += normal3(&mut s.rng) * (self.gyro_walk * root);
         s.accel_bias += normal3(&mut s.rng) * (self.accel_walk * root);
         ImuReading { t, gyro, accel }
+    }
+
+    /// What this IMU reads at rest for `duration_s` before the run, its state `s` at the run's
+    /// start (the turn-on biases, held: their walk over a few seconds is a ten-thousandth of
+    /// their spread) under the true specific force at rest `specific_force` (gravity in body
+    /// axes): the means of the samples of that span, each sample's white noise drawn from `rng`
+    /// (at least one sample).
+    pub fn at_rest(
+        &self,
+        s: &ImuState,
+        mut rng: ChaCha8Rng,
+        specific_force: &Vector3<f64>,
+        duration_s: f64,
+    ) -> AtRest {
+        let n = (duration_s / self.dt).round().max(1.0) as usize;
+        let root = self.dt.sqrt();
+        let (mut gyro, mut accel) = (Vector3::zeros(), Vector3::zeros());
+        for _ in 0..n {
+            gyro += normal3(&mut rng) * (self.gyro_noise / root);
+            accel += normal3(&mut rng) * (self.accel_noise / root);
+        }
+        let k = 1.0 / n as f64;
+        AtRest {
+            gyro_mean: s.gyro_bias + gyro * k,
+            accel_mean: specific_force + s.accel_bias + accel * k,
+            duration_s: n as f64 * self.dt,
+        }
     }
 
     /// The estimator's tuning for this IMU: its densities and turn-on bias uncertainty (floored

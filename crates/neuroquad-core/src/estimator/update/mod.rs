@@ -6,13 +6,16 @@
 //! This module holds the measurements, their checks and the 3-D updates' measurement models
 //! (residual and Jacobian); `kalman` the update arithmetic both filters share (innovation, gain,
 //! the Joseph and standard covariance forms, the reset); `pose` the horizon filter's joint 6-D
-//! update of a mocap frame.
+//! update of a mocap frame; `alignment` the pre-flight alignment (the means of the IMU at rest
+//! as two updates of the start).
 
+mod alignment;
 mod kalman;
 mod pose;
 #[cfg(test)]
 mod tests;
 
+pub use alignment::{align, AtRest};
 pub(crate) use pose::fuse_pose_standard;
 
 use super::config::EstimatorConfig;
