@@ -152,7 +152,7 @@ fn feed_forward_rms(share: Option<f64>, std: f64) -> f64 {
 fn on_a_still_reference_the_feed_forward_carries_no_differentiated_estimate() {
     // 2 mm/s of white noise on each body velocity. Measured: 1.87e-3 rad a step without the
     // option (the references' one-step difference), 4e-16 with the path's rate alone (zero
-    // for a hold), 6.9e-4 with the preset's share 0.369 of the rest.
+    // for a hold), 6.9e-4 with a share of 0.369 of the rest.
     let off = feed_forward_rms(None, 0.002);
     let on = feed_forward_rms(Some(0.0), 0.002);
     let shared = feed_forward_rms(Some(0.369), 0.002);

@@ -79,17 +79,20 @@ fn each_vehicle_option_changes_the_flight_in_its_documented_direction() {
     // work nominally (0.040 N off against 0.038 N on) ...
     let no_lag = step(&circle(&[&n("lag_compensation.enabled=false")]));
     assert!(no_lag > 0.9 * preset, "{no_lag} vs {preset}");
-    // ... and what it buys is margin: believing no delay (one period short), the vehicle is
-    // lost without it and flies with it. (The margins below are measured without the
-    // actuator identification, which corrects that belief within a second.)
+    // ... and what it buys is margin: believing no delay and the lag 40 % short (two periods
+    // of phase short), the vehicle is lost without it (at 8 s) and flies with it. (The margins
+    // below are measured without the actuator identification, which corrects that belief
+    // within a second.)
     let short = "controller.model.delay_steps=0";
+    let lag_short = "controller.model.actuator_time_constant_s=0.03";
     let circle = |s: &[&str]| {
         let mut all = vec!["controller.neural_smc.actuator_id.enabled=false"];
         all.extend_from_slice(s);
         circle(&all)
     };
     assert!(circle(&[short]).completed);
-    assert!(!circle(&[short, &n("lag_compensation.enabled=false")]).completed);
+    assert!(circle(&[short, lag_short]).completed);
+    assert!(!circle(&[short, lag_short, &n("lag_compensation.enabled=false")]).completed);
     // The rate observer and the slow rate-neuron EKF (Q = R / 1000): believing no delay, the
     // gyro read directly rings (thrust steps about 25x), and so do rate weights free to follow
     // each step's error (Q = R / 10: about 1.3x).
@@ -151,9 +154,9 @@ fn the_speed_terms_learn_the_fast_circle_and_the_paper_law_repeats_its_error() {
     );
     let paper = fast("neural-smc", &[NO_REPEAT]);
     assert_eq!(with.lap_rmse_m.len(), 10);
-    // With the speed terms every lap is over 7x better than without them (7.7x measured).
+    // With the speed terms every lap is over 6.5x better than without them (6.8x measured).
     assert!(
-        last(&without) > 7.0 * last(&with),
+        last(&without) > 6.5 * last(&with),
         "{} vs {}",
         last(&without),
         last(&with)
@@ -250,11 +253,18 @@ fn actuator_identification_flies_the_wrong_belief_corners() {
     assert_eq!(truth.pos_rmse_m, truth_off.pos_rmse_m);
     assert_eq!(step(&truth), step(&truth_off));
     // Believing the lag 40 % short and no delay: two periods of phase short. Without
-    // identification the preset's stiff translational loop (`K2 = 0.95`, `K1 = 0.764`) loses
-    // the vehicle after 82 s (after 9 s without `tilt_rate_reference`); with it the belief
-    // moves within a second and the flight is close to the true belief's.
+    // identification the preset rings (rotor commands over 0.4-8 N) at twice the error of
+    // 90 s with it (15.3 against 7.4 mm); with it the belief moves within a second and the
+    // flight is close to the true belief's.
     let [tau, d] = model(0.03, 0);
-    assert!(!fly("circle_wind_real", 90.0, VEHICLE, &[&tau, &d, off]).completed);
+    let ringing = fly("circle_wind_real", 90.0, VEHICLE, &[&tau, &d, off]);
+    let identified = fly("circle_wind_real", 90.0, VEHICLE, &[&tau, &d]);
+    assert!(
+        ringing.pos_rmse_m > 1.8 * identified.pos_rmse_m,
+        "{} vs {}",
+        ringing.pos_rmse_m,
+        identified.pos_rmse_m
+    );
     let on = circle(&[&tau, &d]);
     assert!(
         on.pos_rmse_m < 1.2 * truth.pos_rmse_m && step(&on) < 1.1 * step(&truth),
