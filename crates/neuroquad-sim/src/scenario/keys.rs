@@ -752,6 +752,13 @@ pub const KEYS: &[KeyDoc] = &[
         Bounds::open(0.0, f64::INFINITY),
         "at most the IMU's rate; kind = \"ekf-horizon\" only",
     ),
+    real(
+        "estimator.alignment_s",
+        "s",
+        "1",
+        Bounds::closed(0.0, crate::runner::estimation::MAX_ALIGNMENT_S),
+        "kind = \"ekf\" or \"ekf-horizon\" only (0: no alignment)",
+    ),
     key(
         "controller.name",
         "",
