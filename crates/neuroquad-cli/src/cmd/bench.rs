@@ -288,6 +288,18 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
                 sc.name = format!("{}.{kind}", sc.name);
                 parts.push(Simulation::new(sc)?);
             }
+            let substeps = sim.scenario().plant.substeps;
+            for n in RK4_STEPS {
+                #[allow(clippy::manual_is_multiple_of)]
+                if n >= substeps || substeps % n != 0 || sim.scenario().plant.rk4_substeps.is_some()
+                {
+                    continue;
+                }
+                let set = format!("plant.rk4_substeps={n}");
+                let mut sc = load(&ScenarioSource::from_arg(s), &[set])?;
+                sc.name = format!("{}.rk4-{n}", sc.name);
+                parts.push(Simulation::new(sc)?);
+            }
         }
     }
     let n_main = sims.len();
@@ -361,6 +373,10 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
 
 /// The estimator kinds of the parts table, in order.
 const PART_KINDS: [&str; 3] = ["truth", "ekf", "ekf-horizon"];
+
+/// The `plant.rk4_substeps` of the coarser-RK4 table, in order (those that divide a scenario's
+/// `plant.substeps` and are below it).
+const RK4_STEPS: [usize; 3] = [5, 2, 1];
 
 /// The realistic built-ins and the ideal ones they extend.
 const PAIRS: [(&str, &str); 2] = [
@@ -610,6 +626,39 @@ fn render_page(
                     per_sample
                 );
             }
+        }
+    }
+    let coarse: Vec<String> = main
+        .iter()
+        .flat_map(|r| {
+            RK4_STEPS.iter().filter_map(move |n| {
+                let p = find(&format!("{}.rk4-{n}", r.scenario), &r.controller)?;
+                Some(format!(
+                    "| `{}` | `{}` | {n} | {:.0} | {:.2} | {:.2}x |",
+                    r.scenario,
+                    r.controller,
+                    p.steps_per_cpu_s,
+                    1e6 / p.steps_per_cpu_s,
+                    p.steps_per_cpu_s / r.steps_per_cpu_s
+                ))
+            })
+        })
+        .collect();
+    if !coarse.is_empty() {
+        let _ = writeln!(
+            o,
+            "\n## rk4: the plant at coarser RK4 steps\n\nEach scenario that flies a filter, again \
+             with `plant.rk4_substeps` RK4 steps a period (the sensors on their dense output; \
+             accuracy: [integration](integration.md)); `speed-up` = its steps/cpu over the \
+             scenario's own:\n"
+        );
+        let _ = writeln!(
+            o,
+            "| scenario | controller | `plant.rk4_substeps` | steps/cpu | CPU µs per step | speed-up |"
+        );
+        let _ = writeln!(o, "| --- | --- | --- | --- | --- | --- |");
+        for l in coarse {
+            let _ = writeln!(o, "{l}");
         }
     }
     o

@@ -237,7 +237,7 @@ impl InFlight {
 }
 
 /// The first-order lag with its optional slew limit (present when the actuators have dynamics).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 struct Lag {
     tau_up: f64,
     tau_down: f64,
@@ -248,6 +248,9 @@ struct Lag {
     /// `[e^{−h/(2τ)}, e^{−h/τ}]` rising and falling (0 for τ = 0).
     up: [f64; 2],
     down: [f64; 2],
+    /// `[e^{−j h/(n τ)}]` rising and falling for `j = 0..n`, the sensors' sub-step instants
+    /// inside an RK4 step of `n` sub-steps (empty: one sub-step per RK4 step).
+    grid: Vec<[f64; 2]>,
 }
 
 fn decay(h: f64, tau: f64) -> [f64; 2] {
@@ -296,6 +299,21 @@ impl Lag {
         } else {
             (-dt / tau).exp()
         };
+        c + (t0 - c) * f
+    }
+
+    /// [`Lag::at`] at the instant `j` of `n` sub-steps into an RK4 step (the dense output's
+    /// sample instants), from the cached exponentials when the lag is neither slew-limited
+    /// nor instantaneous.
+    #[inline]
+    fn at_grid(&self, t0: f64, c: f64, j: usize) -> f64 {
+        let n = self.grid.len();
+        let dt = j as f64 * self.h / n as f64;
+        if self.rate.is_finite() || self.tau_up <= 0.0 || self.tau_down <= 0.0 || j >= n {
+            // A NaN sub-step equals no cached one, so the exponential is computed.
+            return self.at(t0, c, dt, f64::NAN, usize::MAX);
+        }
+        let f = self.grid[j][usize::from(c - t0 < 0.0)];
         c + (t0 - c) * f
     }
 
@@ -355,6 +373,7 @@ impl Actuators {
             h,
             up: decay(h, c.time_constant_s),
             down: decay(h, c.time_constant_down()),
+            grid: Vec::new(),
         });
         Ok(Actuators {
             thrust_max: params.thrust_max,
@@ -362,6 +381,26 @@ impl Actuators {
             faulty: !c.faults.is_empty(),
             config: c.clone(),
         })
+    }
+
+    /// The same actuators with the exponentials of [`Actuators::state_at`] cached for RK4 steps
+    /// of `n` sub-steps each (at most [`super::MAX_SUBSTEPS`]).
+    pub fn with_grid(mut self, n: usize) -> Self {
+        if let Some(lag) = &mut self.lag {
+            let fine = lag.h / n.max(1) as f64;
+            lag.grid = if n > 1 {
+                (0..n)
+                    .map(|j| {
+                        let dt = j as f64 * fine;
+                        let e = |tau: f64| if tau > 0.0 { (-dt / tau).exp() } else { 0.0 };
+                        [e(lag.tau_up), e(lag.tau_down)]
+                    })
+                    .collect()
+            } else {
+                Vec::new()
+            };
+        }
+        self
     }
 
     /// The settings.
@@ -474,6 +513,22 @@ impl Actuators {
                     },
                 }
             }
+        }
+    }
+
+    /// The actuator state at the sub-step instant `j` of an RK4 step from `state` under the held
+    /// `command` (of the `n` of [`Actuators::with_grid`]: `j h / n` into the step), by the same
+    /// exact solution as [`Actuators::path`]: the sensors' instants inside an RK4 step that
+    /// spans several sub-steps.
+    #[inline]
+    pub fn state_at(&self, state: &ActuatorState, command: &Thrusts, j: usize) -> ActuatorState {
+        let thrust = match &self.lag {
+            None => command.0,
+            Some(lag) => core::array::from_fn(|i| lag.at_grid(state.thrust[i], command.0[i], j)),
+        };
+        ActuatorState {
+            thrust,
+            efficiency: state.efficiency,
         }
     }
 

@@ -13,6 +13,11 @@ pub struct PlantConfig {
     /// Integrator: RK4 sub-steps per control period (1..=[`MAX_SUBSTEPS`]).
     #[serde(default = "default_substeps")]
     pub substeps: usize,
+    /// Integrator: RK4 steps per control period when fewer than `substeps` (absent: one per
+    /// sub-step). It must divide `substeps`; the sensors still sample at every sub-step end,
+    /// reading the state of RK4's dense output there (see [`super::dense`]).
+    #[serde(default)]
+    pub rk4_substeps: Option<usize>,
     /// Drag ([`super::drag`]): quadratic drag at the centre of mass.
     #[serde(default = "default_true")]
     pub drag: bool,
@@ -62,6 +67,7 @@ impl Default for PlantConfig {
     fn default() -> Self {
         PlantConfig {
             substeps: default_substeps(),
+            rk4_substeps: None,
             drag: default_true(),
             cd: default_cd(),
             flapping: false,
@@ -77,7 +83,13 @@ impl Default for PlantConfig {
 pub const MAX_SUBSTEPS: usize = 1000;
 
 impl PlantConfig {
-    /// Check every key against its range (`substeps` 1..=1000, `cd` [0, 10] N s²/m²,
+    /// RK4 steps per control period: `rk4_substeps`, or one per sub-step.
+    pub fn rk4_steps(&self) -> usize {
+        self.rk4_substeps.unwrap_or(self.substeps)
+    }
+
+    /// Check every key against its range (`substeps` 1..=1000, `rk4_substeps` a divisor of
+    /// `substeps`, `cd` [0, 10] N s²/m²,
     /// `flap_angle_deg` [0, 90), `flap_saturation_m_s` (0, 1000], `inertia_scale` (0, 100]);
     /// errors name the key relative to `[plant]`. Keys of an effect that is
     /// switched off are checked too (a bad value is never silently carried along).
@@ -90,6 +102,19 @@ impl PlantConfig {
                     self.substeps
                 ),
             ));
+        }
+        if let Some(n) = self.rk4_substeps {
+            // `u64::is_multiple_of` is newer than the workspace's rust-version.
+            #[allow(clippy::manual_is_multiple_of)]
+            if n == 0 || n > self.substeps || self.substeps % n != 0 {
+                return Err(ConfigError::new(
+                    "rk4_substeps",
+                    format!(
+                        "must divide plant.substeps = {} (the sensors' sub-step grid), at least 1 (got {n})",
+                        self.substeps
+                    ),
+                ));
+            }
         }
         drag::validate(self)?;
         rotors::validate(self)?;

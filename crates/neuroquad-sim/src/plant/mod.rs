@@ -27,10 +27,17 @@
 //! command over the control period) and the actuator state advanced by its exact solution. The plant is stateless: the
 //! simulation owns the state, the clock and the mass properties; [`Plant::derivative`] is a pure
 //! function, which is what makes the RK4 convergence test and the eq. (4) cross-check possible.
+//!
+//! With `plant.rk4_substeps` below `plant.substeps`, RK4 steps over several sub-steps at once
+//! and the sensors' sub-step instants inside a step read its dense output ([`dense`]: the
+//! cubic Hermite interpolant from the slopes at the step's ends, the thrusts from the
+//! actuators' exact solution), so the IMU keeps its rate at a fraction of the derivative
+//! evaluations.
 
 pub mod actuator;
 pub mod air;
 mod config;
+pub mod dense;
 pub mod drag;
 pub mod effect;
 pub mod rigid_body;
@@ -141,9 +148,10 @@ impl Plant {
     /// here: errors name the key relative to `[plant]`).
     pub fn new(params: Params, config: PlantConfig) -> Result<Self, ConfigError> {
         config.validate()?;
-        let h = params.ts / config.substeps as f64;
+        let h = params.ts / config.rk4_steps() as f64;
+        let per = config.substeps / config.rk4_steps();
         Ok(Plant {
-            actuators: Actuators::new(&params, &ActuatorConfig::default(), h)?,
+            actuators: Actuators::new(&params, &ActuatorConfig::default(), h)?.with_grid(per),
             air: Air,
             rotors: Rotors::new(&params, &config)?,
             drag: Drag::new(&config)?,
@@ -158,8 +166,9 @@ impl Plant {
     /// The same plant with the actuators of `[actuators]` (validated; errors name the key
     /// relative to `[actuators]`).
     pub fn with_actuators(mut self, c: &ActuatorConfig) -> Result<Self, ConfigError> {
-        let h = self.params.ts / self.config.substeps as f64;
-        self.actuators = Actuators::new(&self.params, c, h)?;
+        let h = self.params.ts / self.config.rk4_steps() as f64;
+        let per = self.config.substeps / self.config.rk4_steps();
+        self.actuators = Actuators::new(&self.params, c, h)?.with_grid(per);
         Ok(self)
     }
 
@@ -468,17 +477,101 @@ impl Plant {
         h: f64,
         first: Option<&FirstStage>,
     ) -> PlantState {
+        let mut unused = PlantState::default();
+        self.rk4_keeping::<false>(mp, t, s, trig, u, h, first, &mut unused)
+    }
+
+    /// [`Plant::rk4_after`] that also returns the slope at `s` (its first stage: the start of
+    /// the step's dense output, [`dense`]). The state is the same, bit for bit.
+    #[allow(clippy::too_many_arguments)]
+    pub fn rk4_with_slope(
+        &self,
+        mp: &MassProps,
+        t: f64,
+        s: &PlantState,
+        trig: &Trig,
+        u: &PlantInput,
+        h: f64,
+        first: Option<&FirstStage>,
+    ) -> (PlantState, PlantState) {
+        let mut slope = PlantState::default();
+        let end = self.rk4_keeping::<true>(mp, t, s, trig, u, h, first, &mut slope);
+        (end, slope)
+    }
+
+    /// The slope of the plant state at `s` (time `t`, sines and cosines `trig`) under the held
+    /// input `u`, from the loads `kept` there when [`Plant::specific_force_keeping`] kept them
+    /// (no user effect): the end of an RK4 step's dense output. The actuator part is zero (the
+    /// dense output takes the thrusts from their exact solution).
+    pub fn slope(
+        &self,
+        mp: &MassProps,
+        t: f64,
+        s: &PlantState,
+        trig: &Trig,
+        u: &PlantInput,
+        kept: Option<&FirstStage>,
+    ) -> PlantState {
+        match kept {
+            Some(f) => {
+                let loads = Loads {
+                    force: f.force,
+                    moment: f.moment,
+                    ..Loads::default()
+                };
+                PlantState {
+                    body: self
+                        .body
+                        .derivative(mp, &s.body, trig, &trig.rotation(), &loads),
+                    ..PlantState::default()
+                }
+            }
+            None => {
+                let delivered = self.delivered(s, &u.command);
+                PlantState {
+                    actuators: ActuatorState::default(),
+                    ..self.derivative_at(mp, t, s, trig, u, &delivered)
+                }
+            }
+        }
+    }
+
+    /// The RK4 step of [`Plant::rk4_after`]; with `KEEP`, its first stage's slope written
+    /// into `slope` (the rigid body's, and the effect states' when effects carry states).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn rk4_keeping<const KEEP: bool>(
+        &self,
+        mp: &MassProps,
+        t: f64,
+        s: &PlantState,
+        trig: &Trig,
+        u: &PlantInput,
+        h: f64,
+        first: Option<&FirstStage>,
+        slope: &mut PlantState,
+    ) -> PlantState {
         if self.actuators.is_identity() {
             // Thrust = command over the whole sub-step, as before the slot had dynamics.
             let c = &u.command;
-            let mut out = self.rk4_on(mp, t, s, trig, u, h, [c; 4], first);
+            let mut out = self.rk4_on::<KEEP>(mp, t, s, trig, u, h, [c; 4], first, slope);
             out.actuators.thrust = c.0;
             out
         } else {
             // The delivered thrusts at the stage instants: the actuators' exact solution.
             let path = self.actuators.path(&s.actuators, &u.command, h);
             let p = &path.stages;
-            let mut out = self.rk4_on(mp, t, s, trig, u, h, [&p[0], &p[1], &p[1], &p[2]], first);
+            let mut out = self.rk4_on::<KEEP>(
+                mp,
+                t,
+                s,
+                trig,
+                u,
+                h,
+                [&p[0], &p[1], &p[1], &p[2]],
+                first,
+                slope,
+            );
             out.actuators = path.end;
             out
         }
@@ -488,7 +581,7 @@ impl Plant {
     /// stage given (the actuator state is carried through unchanged).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn rk4_on(
+    fn rk4_on<const KEEP: bool>(
         &self,
         mp: &MassProps,
         t: f64,
@@ -498,6 +591,7 @@ impl Plant {
         h: f64,
         thrusts: [&Thrusts; 4],
         first: Option<&FirstStage>,
+        slope: &mut PlantState,
     ) -> PlantState {
         let stage_trig = |stage: usize, x: &State| if stage == 0 { *trig } else { Trig::of(x) };
         if self.user.is_empty() {
@@ -506,28 +600,41 @@ impl Plant {
             let kept = first.filter(|f| f.wind == u.wind && f.thrusts == *thrusts[0]);
             // The hot path: only the rigid body moves (copying the unused effect-state storage
             // through every stage cost a third of the loop).
-            let body = state::rk4(&s.body, h, |_, x, stage| match (stage, kept) {
-                (0, Some(f)) => {
-                    let loads = Loads {
-                        force: f.force,
-                        moment: f.moment,
-                        ..Loads::default()
-                    };
-                    self.body.derivative(mp, x, trig, &trig.rotation(), &loads)
+            let body = state::rk4(&s.body, h, |_, x, stage| {
+                let d = match (stage, kept) {
+                    (0, Some(f)) => {
+                        let loads = Loads {
+                            force: f.force,
+                            moment: f.moment,
+                            ..Loads::default()
+                        };
+                        self.body.derivative(mp, x, trig, &trig.rotation(), &loads)
+                    }
+                    _ => self.core_derivative(mp, x, &stage_trig(stage, x), u, thrusts[stage]),
+                };
+                if KEEP && stage == 0 {
+                    slope.body = d;
                 }
-                _ => self.core_derivative(mp, x, &stage_trig(stage, x), u, thrusts[stage]),
+                d
             });
             PlantState { body, ..*s }
         } else {
             state::rk4(s, h, |dt, x, stage| {
-                self.derivative_at(
+                let d = self.derivative_at(
                     mp,
                     t + dt,
                     x,
                     &stage_trig(stage, &x.body),
                     u,
                     thrusts[stage],
-                )
+                );
+                if KEEP && stage == 0 {
+                    *slope = PlantState {
+                        actuators: ActuatorState::default(),
+                        ..d
+                    };
+                }
+                d
             })
         }
     }
@@ -574,6 +681,9 @@ impl Plant {
     /// `effect.<name>.<key>` for the user effects.
     pub fn visit_params(&self, visit: &mut dyn FnMut(&str, f64)) {
         visit("substeps", self.config.substeps as f64);
+        if let Some(n) = self.config.rk4_substeps {
+            visit("rk4_substeps", n as f64);
+        }
         self.actuators.visit_params(visit);
         self.rotors.visit_params(visit);
         self.drag.visit_params(visit);

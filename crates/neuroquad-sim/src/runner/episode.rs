@@ -54,7 +54,7 @@ use super::estimation::{EstimatorKind, OnBoard, OnBoardFilter};
 use super::{derive_seed, stream, RunOutcome, Simulation};
 use crate::metrics::Metrics;
 use crate::plant::actuator::limit;
-use crate::plant::{InFlight, MassProps, PlantInput, PlantState};
+use crate::plant::{dense, InFlight, MassProps, PlantError, PlantInput, PlantState};
 use crate::sensors::{Readings, SensorState};
 use crate::trajectory::RefCursor;
 use crate::wind::Wind;
@@ -451,13 +451,38 @@ impl<S: Borrow<Simulation>> Episode<S> {
         }
 
         let substeps = s.scenario.plant.substeps;
-        let h = ts / substeps as f64;
+        let rk4_steps = s.scenario.plant.rk4_steps();
         let mut wind_at_t = Vector3::zeros();
         let mut failed = None;
         let mut failed_estimator = None;
+        let dense = sensing && rk4_steps < substeps;
+        if dense {
+            // RK4 over several sub-steps, the sensors on its dense output.
+            let ended = integrate_dense(
+                s,
+                &mut self.state,
+                &mut self.trig,
+                &mut self.onboard,
+                &self.mass,
+                &self.wind,
+                k,
+                &command,
+            );
+            (wind_at_t, failed, failed_estimator) = ended;
+        }
+        // One RK4 step per sub-step (without sensors, one per `rk4_steps`: nothing samples
+        // between them).
+        let steps = if dense {
+            0
+        } else if sensing {
+            substeps
+        } else {
+            rk4_steps
+        };
+        let h = ts / steps.max(1) as f64;
         // The accelerometer's loads at the previous sub-step's end (the next first stage's).
         let mut first = None;
-        for i in 0..substeps {
+        for i in 0..steps {
             let t_sub = t + i as f64 * h;
             let input = PlantInput {
                 command,
@@ -493,6 +518,7 @@ impl<S: Borrow<Simulation>> Episode<S> {
                     &self.trig,
                     &input,
                     &self.mass,
+                    None,
                 );
                 match sense {
                     Ok(kept) => first = kept,
@@ -577,4 +603,77 @@ impl<S: Borrow<Simulation>> Episode<S> {
 /// transport delay (what was sent before `t = 0`).
 fn trim(s: &Simulation) -> Thrusts {
     Thrusts::uniform(s.params.hover_thrust_per_rotor())
+}
+
+/// Control period `k` of `s` under the motor `command` in RK4 steps of several sub-steps
+/// (`plant.rk4_substeps`), the sensors and the filter at every sub-step end on the steps' dense
+/// output ([`crate::plant::dense`]): the wind at the period's start, and the plant's or the
+/// estimator's refusal if one stopped it.
+#[allow(clippy::too_many_arguments)]
+fn integrate_dense(
+    s: &Simulation,
+    state: &mut PlantState,
+    trig: &mut Trig,
+    onboard: &mut OnBoard,
+    mass: &MassProps,
+    wind: &Wind,
+    k: usize,
+    command: &Thrusts,
+) -> (Vector3<f64>, Option<PlantError>, Option<String>) {
+    let plant = &s.plant;
+    let substeps = s.scenario.plant.substeps;
+    let steps = s.scenario.plant.rk4_steps();
+    let per = substeps / steps;
+    let h = s.params.ts / steps as f64;
+    let fine = h / per as f64;
+    let t = k as f64 * s.params.ts;
+    let mut wind_at_t = Vector3::zeros();
+    let mut first = None;
+    for i in 0..steps {
+        let t0 = t + i as f64 * h;
+        let input = PlantInput {
+            command: *command,
+            wind: plant.air().sample(wind, t0),
+        };
+        if i == 0 {
+            wind_at_t = input.wind;
+        }
+        let start = *state;
+        let (end, slope0) = plant.rk4_with_slope(mass, t0, &start, trig, &input, h, first.as_ref());
+        *state = end;
+        if let Err(e) = plant.check(&end, t0 + h) {
+            return (wind_at_t, Some(e), None);
+        }
+        *trig = Trig::of(&end.body);
+        // The loads at the step's end: its IMU sample, the dense output's end slope and
+        // the next step's first stage.
+        let (f_end, kept) = plant.specific_force_keeping(mass, t0 + h, &end, trig, &input);
+        let slope1 = plant.slope(mass, t0 + h, &end, trig, &input, kept.as_ref());
+        let n0 = (k * substeps + i * per) as u64;
+        for j in 1..per {
+            let mut x = dense::hermite(&start, &slope0, &end, &slope1, j as f64 / per as f64, h);
+            x.actuators = plant.actuators().state_at(&start.actuators, command, j);
+            let trig = Trig::of(&x.body);
+            let at = t0 + j as f64 * fine;
+            let sensed = onboard.after_substep(s, n0 + j as u64, at, &x, &trig, &input, mass, None);
+            if let Err(e) = sensed {
+                return (wind_at_t, None, Some(e));
+            }
+        }
+        let sensed = onboard.after_substep(
+            s,
+            n0 + per as u64,
+            t0 + h,
+            &end,
+            trig,
+            &input,
+            mass,
+            Some((f_end, kept)),
+        );
+        if let Err(e) = sensed {
+            return (wind_at_t, None, Some(e));
+        }
+        first = kept;
+    }
+    (wind_at_t, None, None)
 }

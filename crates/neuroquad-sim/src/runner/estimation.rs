@@ -378,7 +378,8 @@ impl OnBoard {
 
     /// The sensors and the filter at the end of global sub-step `n` (time `t`), in plant state
     /// `s` under the input `u` held over that sub-step; the loads the accelerometer read, kept
-    /// for the next sub-step's first RK4 stage. Errors are the filter's refusals.
+    /// for the next sub-step's first RK4 stage. `known`: the specific force there (and its
+    /// loads), when the caller has computed it. Errors are the filter's refusals.
     #[allow(clippy::too_many_arguments)]
     pub fn after_substep(
         &mut self,
@@ -389,6 +390,7 @@ impl OnBoard {
         trig: &Trig,
         u: &PlantInput,
         mass: &MassProps,
+        known: Option<(Vector3<f64>, Option<FirstStage>)>,
     ) -> Result<Option<FirstStage>, String> {
         let sensors = &sim.sensors;
         let OnBoard {
@@ -409,7 +411,8 @@ impl OnBoard {
         if let (Some(imu), Some(is)) = (&sensors.imu, &mut st.imu) {
             if on_grid(n, imu.every) {
                 imu_due = true;
-                let (f, kept) = sim.plant.specific_force_keeping(mass, t, s, trig, u);
+                let (f, kept) =
+                    known.unwrap_or_else(|| sim.plant.specific_force_keeping(mass, t, s, trig, u));
                 first = kept;
                 let r = imu.sample(is, t, &s.body.rates(), &f);
                 readings.imu = Some(r);

@@ -84,6 +84,12 @@ pub const KEYS: &[KeyDoc] = &[
     ),
     key("airframe.layout", "", "\"+\"", "\"+\", \"x\""),
     key("plant.substeps", "1", "5", "[1, 1000], an integer"),
+    key(
+        "plant.rk4_substeps",
+        "1",
+        "plant.substeps",
+        "[1, plant.substeps], an integer; divides plant.substeps",
+    ),
     key("plant.drag", "", "true", "true, false"),
     key("plant.cd", "N s^2/m^2", "0.05", "[0, 10]"),
     key("plant.flapping", "", "false", "true, false"),

@@ -1,0 +1,60 @@
+//! The dense output of an RK4 step: the plant state at any instant inside a step, for the
+//! sensors that sample between the step's ends when `plant.rk4_substeps` is below
+//! `plant.substeps` (RK4 at a coarser step, the IMU still at its rate).
+//!
+//! Between the step's ends `y0` (at `t0`) and `y1` (at `t0 + h`), with the slopes `f0 = f(y0)`
+//! (RK4's first stage) and `f1 = f(y1)` (the next step's first stage, which the accelerometer
+//! computes there anyway), the cubic Hermite interpolant at `θ = (t − t0)/h ∈ [0, 1]`
+//!
+//! ```text
+//! y(θ) = y0 + (3θ² − 2θ³)(y1 − y0) + h (θ − 2θ² + θ³) f0 + h (θ³ − θ²) f1
+//! ```
+//!
+//! matches both ends and both slopes; its error is `O(h⁴)` (Hairer, Nørsett and Wanner,
+//! *Solving ODEs I*, II.6), the order of RK4's own local error, so the samples inside a step are
+//! as accurate as its ends. The motor thrusts there come from the actuators' exact solution
+//! ([`super::Actuators::state_at`]), not from the interpolant.
+
+use super::PlantState;
+
+/// The dense output at `theta ∈ [0, 1]` of the step of length `h` from `y0` (slope `f0`) to
+/// `y1` (slope `f1`): the rigid body and the effect states (the actuators are `y0`'s: the
+/// caller sets them from their exact solution).
+pub fn hermite(
+    y0: &PlantState,
+    f0: &PlantState,
+    y1: &PlantState,
+    f1: &PlantState,
+    theta: f64,
+    h: f64,
+) -> PlantState {
+    let (t2, t3) = (theta * theta, theta * theta * theta);
+    let a = 3.0 * t2 - 2.0 * t3;
+    let b0 = h * (theta - 2.0 * t2 + t3);
+    let b1 = h * (t3 - t2);
+    let at = |p: f64, q: f64, d0: f64, d1: f64| p + a * (q - p) + b0 * d0 + b1 * d1;
+    let (p, q, d0, d1) = (
+        y0.body.to_array(),
+        y1.body.to_array(),
+        f0.body.to_array(),
+        f1.body.to_array(),
+    );
+    let mut out = *y0;
+    out.body = neuroquad_core::state::State::from_array(core::array::from_fn(|i| {
+        at(p[i], q[i], d0[i], d1[i])
+    }));
+    let n = y0.effects.len();
+    let (e0, e1) = (y0.effects.as_slice(), y1.effects.as_slice());
+    let (s0, s1) = (f0.effects.as_slice(), f1.effects.as_slice());
+    let mut e = out.effects;
+    for (i, v) in e.as_mut_slice().iter_mut().enumerate().take(n) {
+        *v = at(
+            e0[i],
+            e1[i],
+            s0.get(i).copied().unwrap_or(0.0),
+            s1.get(i).copied().unwrap_or(0.0),
+        );
+    }
+    out.effects = e;
+    out
+}
