@@ -1,7 +1,8 @@
 //! The learning environments: a batch equals its environments stepped one by one (whatever the
 //! thread count, across autoresets), seeds reproduce episodes, the rate-action loop contracts
 //! by its designed pole on the truth plant, and reward, termination and truncation follow the
-//! task's documented rules. Also: a run kept in memory writes the same folder as `fly`.
+//! task's documented rules; the ideal world's batch gives its recorded bytes (speed work on the
+//! plant and the task keeps them). Also: a run kept in memory writes the same folder as `fly`.
 
 use neuroquad_core::rate::RateGains;
 use neuroquad_sim::env::{
@@ -682,4 +683,58 @@ fn the_episodes_reference_window_is_the_reference_at_every_step() {
         }
         assert_eq!(ep.k(), 700);
     }
+}
+
+/// FNV-1a of the batch's observations, rewards and flags, every step.
+fn batch_hash(cfg: TaskConfig, steps: usize) -> u64 {
+    let n = 32;
+    let mut env = VecEnv::new(circle(), cfg, n, Autoreset::SameStep, Some(1)).unwrap();
+    let d = env.observation_size();
+    let mut obs = vec![0.0f32; n * d];
+    let (mut rw, mut te, mut tr) = (vec![0.0; n], vec![false; n], vec![false; n]);
+    let (mut fo, mut fm) = (vec![0.0f32; n * d], vec![false; n]);
+    env.reset(Some(3), &mut obs).unwrap();
+    let mut h: u64 = 0xcbf29ce484222325;
+    let mut eat = |b: &[u8]| {
+        for x in b {
+            h ^= u64::from(*x);
+            h = h.wrapping_mul(0x100000001b3);
+        }
+    };
+    let mut ended = 0;
+    for s in 0..steps {
+        // Wide actions: some vehicles crash and autoreset within the run.
+        let a: Vec<f32> = (0..n * 4)
+            .map(|i| 0.6 * ((((i + 13 * s) * 7919) % 200) as f32 / 100.0 - 1.0))
+            .collect();
+        let out = StepBuffers {
+            obs: &mut obs,
+            rewards: &mut rw,
+            terminated: &mut te,
+            truncated: &mut tr,
+            final_obs: &mut fo,
+            final_mask: &mut fm,
+        };
+        env.step(&a, out).unwrap();
+        obs.iter().for_each(|v| eat(&v.to_bits().to_le_bytes()));
+        rw.iter().for_each(|v| eat(&v.to_bits().to_le_bytes()));
+        te.iter()
+            .chain(&tr)
+            .chain(&fm)
+            .for_each(|v| eat(&[u8::from(*v)]));
+        ended += te.iter().filter(|t| **t).count();
+    }
+    assert!(
+        ended > 0,
+        "no episode ended: the autoreset path is not exercised"
+    );
+    h
+}
+
+#[test]
+fn the_ideal_worlds_batch_gives_its_recorded_bytes() {
+    // Recorded when the plant, the wind and the task were last changed on purpose; a change
+    // that means to keep the numbers (speed work) must keep these.
+    assert_eq!(batch_hash(TaskConfig::default(), 400), 0xeaf958d54725564f);
+    assert_eq!(batch_hash(TaskConfig::raw(), 400), 0x5cbd8507cbd33691);
 }

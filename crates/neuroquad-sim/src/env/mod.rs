@@ -62,6 +62,7 @@ use crate::error::ConfigError;
 use crate::runner::{derive_seed, stream, Episode, Simulation, Status};
 use crate::trajectory::RefCursor;
 use neuroquad_core::math::clamp;
+use neuroquad_core::model::rotation_body_to_inertial;
 use neuroquad_core::state::State;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -266,7 +267,16 @@ impl Env {
     pub fn observe(&self, obs: &mut [f32]) {
         let o = self.episode.observation();
         let ahead = self.ahead.iter().map(|c| *c.window().now());
-        self.task.observe(&o, ahead, &self.previous, obs);
+        // The observed state is the truth itself on the ideal world: its rotation is the one
+        // the integration's sines and cosines give (the same numbers, computed once).
+        let truth = &self.episode.state().body;
+        let rot = if same_bits(&o.state, truth) {
+            self.episode.trig().rotation()
+        } else {
+            rotation_body_to_inertial(o.state.phi, o.state.theta, o.state.psi)
+        };
+        self.task
+            .observe_rotated(&o, &rot, ahead, &self.previous, obs);
     }
 
     /// Fly one control period with `action` (four numbers, see [`task`]) and write the next
@@ -324,7 +334,10 @@ impl Env {
                     .max_steps
                     .is_some_and(|m| self.steps >= m));
         let truth = self.episode.state().body;
-        let reward = self.task.reward(&truth, &r, &a, &self.previous, failed);
+        let rot = self.episode.trig().rotation();
+        let reward = self
+            .task
+            .reward_rotated(&truth, &rot, &r, &a, &self.previous, failed);
         self.previous = a.map(|v| clamp(v, -1.0, 1.0));
         self.live = !(failed || truncated);
         self.observe(obs);
@@ -335,6 +348,14 @@ impl Env {
             truncated,
         })
     }
+}
+
+/// Whether `a` and `b` hold the same numbers bit for bit (a NaN equals itself, `-0` is not `0`).
+fn same_bits(a: &State, b: &State) -> bool {
+    a.to_array()
+        .iter()
+        .zip(b.to_array().iter())
+        .all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 /// Refuse a NaN or infinite number in `values` ([`EnvError::NotFinite`]), named `what[i]`,

@@ -295,6 +295,12 @@ impl<S: Borrow<Simulation>> Episode<S> {
         &self.state
     }
 
+    /// The sines and cosines of the true attitude now (those of [`Episode::state`]'s rigid
+    /// body, computed once a sub-step by the integration).
+    pub fn trig(&self) -> &Trig {
+        &self.trig
+    }
+
     /// The true mass properties now.
     pub fn mass(&self) -> &MassProps {
         &self.mass
@@ -536,6 +542,11 @@ impl<S: Borrow<Simulation>> Episode<S> {
         self.applied = sent;
         self.predicted = predicted_next;
         self.k = k + 1;
+        if failed.is_some() || failed_estimator.is_some() {
+            // The sub-step that failed left the sines and cosines of the state before it (the
+            // turbulence above advanced on those, as it always has).
+            self.trig = Trig::of(&self.state.body);
+        }
         if let Some(e) = failed {
             self.status = Status::Failed;
             self.error = Some(e.to_string());

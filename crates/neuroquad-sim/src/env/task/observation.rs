@@ -5,6 +5,7 @@
 use super::{Task, TaskConfig, ACTION_SIZE};
 use crate::error::ConfigError;
 use crate::runner::Observation;
+use nalgebra::Matrix3;
 use neuroquad_core::math::{clamp, wrap_pi};
 use neuroquad_core::model::rotation_body_to_inertial;
 use neuroquad_core::reference::RefPoint;
@@ -119,22 +120,37 @@ impl Task {
         previous: &[f64; ACTION_SIZE],
         out: &mut [f32],
     ) {
+        let x = &obs.state;
+        let rot = rotation_body_to_inertial(x.phi, x.theta, x.psi);
+        self.observe_rotated(obs, &rot, ahead, previous, out);
+    }
+
+    /// [`Task::observe`] with `rot`, the rotation of `obs.state`'s attitude, already computed
+    /// (the same numbers).
+    pub fn observe_rotated(
+        &self,
+        obs: &Observation,
+        rot: &Matrix3<f64>,
+        ahead: impl Iterator<Item = RefPoint>,
+        previous: &[f64; ACTION_SIZE],
+        out: &mut [f32],
+    ) {
         match self.cfg.observation {
-            ObservationMode::Raw => self.observe_raw(obs, ahead, out),
-            ObservationMode::Body => self.observe_body(obs, ahead, previous, out),
+            ObservationMode::Raw => self.observe_raw(obs, rot, ahead, out),
+            ObservationMode::Body => self.observe_body(obs, rot, ahead, previous, out),
         }
     }
 
     fn observe_body(
         &self,
         obs: &Observation,
+        rot: &Matrix3<f64>,
         ahead: impl Iterator<Item = RefPoint>,
         previous: &[f64; ACTION_SIZE],
         out: &mut [f32],
     ) {
         let x = &obs.state;
         let r = obs.reference.now();
-        let rot = rotation_body_to_inertial(x.phi, x.theta, x.psi);
         let rt = rot.transpose();
         let pos = x.position();
         let ep = rt * (pos - r.pos) / POSITION_SCALE_M;
@@ -179,12 +195,12 @@ impl Task {
     fn observe_raw(
         &self,
         obs: &Observation,
+        rot: &Matrix3<f64>,
         ahead: impl Iterator<Item = RefPoint>,
         out: &mut [f32],
     ) {
         let x = &obs.state;
         let r = obs.reference.now();
-        let rot = rotation_body_to_inertial(x.phi, x.theta, x.psi);
         let v = rot * x.velocity_body();
         let mut a = x.to_array();
         a[2] = wrap_pi(x.psi);

@@ -4,6 +4,7 @@
 
 use super::{Task, ACTION_SIZE};
 use crate::error::ConfigError;
+use nalgebra::Matrix3;
 use neuroquad_core::math::{clamp, wrap_pi};
 use neuroquad_core::model::rotation_body_to_inertial;
 use neuroquad_core::reference::RefPoint;
@@ -113,8 +114,22 @@ impl Task {
         previous: &[f64; ACTION_SIZE],
         failed: bool,
     ) -> f64 {
-        let w = &self.cfg.reward;
         let rot = rotation_body_to_inertial(truth.phi, truth.theta, truth.psi);
+        self.reward_rotated(truth, &rot, r, action, previous, failed)
+    }
+
+    /// [`Task::reward`] with `rot`, the rotation of `truth`'s attitude, already computed (the
+    /// same number).
+    pub fn reward_rotated(
+        &self,
+        truth: &State,
+        rot: &Matrix3<f64>,
+        r: &RefPoint,
+        action: &[f64; ACTION_SIZE],
+        previous: &[f64; ACTION_SIZE],
+        failed: bool,
+    ) -> f64 {
+        let w = &self.cfg.reward;
         let ep = (truth.position() - r.pos).norm();
         let ev = (rot * truth.velocity_body() - r.vel).norm();
         let eyaw = wrap_pi(truth.psi - r.yaw).abs();
