@@ -4,6 +4,7 @@
 
 For the ideal world (``circle_wind``: wind, turbulence, flapping, drag, the truth as the
 controller's view) and the realistic one (``circle_wind_real``: sensors and the on-board EKF),
+also with ``plant.rk4_substeps=1`` (one RK4 step a period, the sensors on its dense output),
 the ``learn`` task with random actions near hover, each measured in the same run:
 
 - ``step``: every call returns new NumPy arrays (``TrackVectorEnv(copy=True)``, the default);
@@ -32,11 +33,17 @@ import neuroquad.gym
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import page  # noqa: E402
 
-TARGETS = {"circle_wind": 2_000_000, "circle_wind_real": 1_000_000}
+# (label, scenario, keys set, target on 2 cores): the realistic world also with its plant
+# integrated by one RK4 step a period, the sensors on the dense output (`plant.rk4_substeps`).
+WORLDS = [
+    ("circle_wind", "circle_wind", [], 2_000_000),
+    ("circle_wind_real", "circle_wind_real", [], 1_000_000),
+    ("circle_wind_real rk4=1", "circle_wind_real", ["plant.rk4_substeps=1"], 1_000_000),
+]
 
 
-def measure(scenario, n, steps, repeat, copy, threads):
-    env = neuroquad.gym.TrackVectorEnv(n, scenario, copy=copy, threads=threads)
+def measure(scenario, sets, n, steps, repeat, copy, threads):
+    env = neuroquad.gym.TrackVectorEnv(n, scenario, copy=copy, threads=threads, set=sets)
     env.reset(seed=0)
     rng = np.random.default_rng(0)
     actions = rng.uniform(-0.05, 0.05, size=(steps, n, 4)).astype(np.float32)
@@ -65,21 +72,22 @@ def main():
     rows = []
     print(f"neuroquad {neuroquad.__version__}, Python {sys.version.split()[0]}, {os.cpu_count()} cores, "
           f"load average {os.getloadavg()[0]:.1f}; N = {n}, {args.steps} steps a repetition, best of {repeat}")
-    print(f"{'scenario':<18}{'path':<11}{'threads':<9}{'vehicle-steps/s':>16}{'per CPU-s':>14}{'cores used':>12}")
-    for scenario, target in TARGETS.items():
+    print(f"{'world':<24}{'path':<11}{'threads':<9}{'vehicle-steps/s':>16}{'per CPU-s':>14}{'cores used':>12}")
+    for label, scenario, sets, target in WORLDS:
         steps = args.steps if scenario == "circle_wind" else max(20, args.steps // 10)
         rates = {}
         for copy, path in ((True, "step"), (False, "step_into")):
             for threads in (None, 1):
-                wall, cpu = measure(scenario, n, steps, repeat, copy, threads)
+                wall, cpu = measure(scenario, sets, n, steps, repeat, copy, threads)
                 rates[(path, threads)] = wall
                 used = wall / cpu  # CPU seconds per wall second: the cores the run had
-                print(f"{scenario:<18}{path:<11}{'all' if threads is None else threads:<9}"
+                print(f"{label:<24}{path:<11}{'all' if threads is None else threads:<9}"
                       f"{wall:>16,.0f}{cpu:>14,.0f}{used:>12.2f}")
-                rows.append(f"| `{scenario}` | `{path}` | {'every core' if threads is None else threads} "
+                world = f"`{scenario}`" + "".join(f", `{k}`" for k in sets)
+                rows.append(f"| {world} | `{path}` | {'every core' if threads is None else threads} "
                             f"| {wall:,.0f} | {cpu:,.0f} | {used:.2f} |")
         ratio = rates[("step_into", None)] / rates[("step", None)]
-        print(f"{scenario:<18}step_into / step on every core: {ratio:.2f}x; "
+        print(f"{label:<24}step_into / step on every core: {ratio:.2f}x; "
               f"target >= {target:,} vehicle-steps/s on 2 cores")
     if args.page:
         flags = " --quick" if args.quick else ""

@@ -5,11 +5,14 @@
 //! module's own cost.
 //!
 //! ```text
-//! cargo run --release -p neuroquad-sim --example vec_env_speed [-- N STEPS REPEAT [SCENARIO]]
+//! cargo run --release -p neuroquad-sim --example vec_env_speed [-- N STEPS REPEAT [SCENARIO [KEY=VALUE ...]]]
 //! ```
+//!
+//! With `SCENARIO`, only that scenario on one thread, its keys set as `neuroquad run --set`
+//! does (e.g. `circle_wind_real plant.rk4_substeps=1`).
 
 use neuroquad_sim::env::{Autoreset, StepBuffers, TaskConfig, VecEnv};
-use neuroquad_sim::scenario::builtin;
+use neuroquad_sim::source::{load, ScenarioSource};
 use neuroquad_sim::Simulation;
 use std::sync::Arc;
 use std::time::Instant;
@@ -22,8 +25,15 @@ fn arg(i: usize, default: usize) -> usize {
 }
 
 /// Vehicle-steps per second of `steps` calls, the best of `repeat`.
-fn measure(name: &str, n: usize, steps: usize, repeat: usize, threads: Option<usize>) -> f64 {
-    let scenario = builtin(name).expect("a built-in scenario").expect("valid");
+fn measure(
+    name: &str,
+    sets: &[String],
+    n: usize,
+    steps: usize,
+    repeat: usize,
+    threads: Option<usize>,
+) -> f64 {
+    let scenario = load(&ScenarioSource::from_arg(name), sets).expect("a valid scenario");
     let sim = Arc::new(Simulation::new(scenario).expect("valid scenario"));
     let mut env = VecEnv::new(sim, TaskConfig::default(), n, Autoreset::NextStep, threads)
         .expect("a valid batch");
@@ -67,6 +77,7 @@ fn main() {
         "scenario", "threads", "vehicle-steps/s"
     );
     let only = std::env::args().nth(4);
+    let sets: Vec<String> = std::env::args().skip(5).collect();
     for (name, steps) in [
         ("circle_wind", steps),
         ("circle_wind_real", steps.div_ceil(5)),
@@ -75,7 +86,7 @@ fn main() {
             continue;
         }
         for threads in [None, Some(1)].into_iter().skip(only.is_some() as usize) {
-            let rate = measure(name, n, steps, repeat, threads);
+            let rate = measure(name, &sets, n, steps, repeat, threads);
             let t = threads.map_or("all".to_string(), |t| t.to_string());
             println!("{name:<18}{t:<9}{rate:>16.0}");
         }
