@@ -458,13 +458,9 @@ impl<S: Borrow<Simulation>> Episode<S> {
 
         let substeps = s.scenario.plant.substeps;
         let rk4_steps = s.scenario.plant.rk4_steps();
-        let mut wind_at_t = Vector3::zeros();
-        let mut failed = None;
-        let mut failed_estimator = None;
-        let dense = sensing && rk4_steps < substeps;
-        if dense {
+        let (wind_at_t, failed, failed_estimator) = if sensing && rk4_steps < substeps {
             // RK4 over several sub-steps, the sensors on its dense output.
-            let ended = integrate_dense(
+            integrate_dense(
                 s,
                 &mut self.state,
                 &mut self.trig,
@@ -473,68 +469,20 @@ impl<S: Borrow<Simulation>> Episode<S> {
                 &self.wind,
                 k,
                 &command,
-            );
-            (wind_at_t, failed, failed_estimator) = ended;
-        }
-        // One RK4 step per sub-step (without sensors, one per `rk4_steps`: nothing samples
-        // between them).
-        let steps = if dense {
-            0
-        } else if sensing {
-            substeps
+            )
         } else {
-            rk4_steps
-        };
-        let h = ts / steps.max(1) as f64;
-        // The accelerometer's loads at the previous sub-step's end (the next first stage's).
-        let mut first = None;
-        for i in 0..steps {
-            let t_sub = t + i as f64 * h;
-            let input = PlantInput {
-                command,
-                wind: plant.air().sample(&self.wind, t_sub),
-            };
-            if i == 0 {
-                wind_at_t = input.wind;
-            }
-            self.state = plant.rk4_after(
+            integrate_substeps(
+                s,
+                &mut self.state,
+                &mut self.trig,
+                &mut self.onboard,
                 &self.mass,
-                t_sub,
-                &self.state,
-                &self.trig,
-                &input,
-                h,
-                first.as_ref(),
-            );
-            // Checked every sub-step, so the error reports where the state first went bad.
-            if let Err(e) = plant.check(&self.state, t_sub + h) {
-                failed = Some(e);
-                break;
-            }
-            // Computed once per sub-step: the next sub-step's first RK4 stage, the turbulence
-            // airspeed below and the next control step all reuse it.
-            self.trig = Trig::of(&self.state.body);
-            if sensing {
-                let n = (k * substeps + i + 1) as u64;
-                let sense = self.onboard.after_substep(
-                    s,
-                    n,
-                    t_sub + h,
-                    &self.state,
-                    &self.trig,
-                    &input,
-                    &self.mass,
-                    None,
-                );
-                match sense {
-                    Ok(kept) => first = kept,
-                    Err(e) => {
-                        failed_estimator = Some(e);
-                        break;
-                    }
-                }
-            }
-        }
+                &self.wind,
+                k,
+                &command,
+                sensing,
+            )
+        };
         let t_end = t + ts;
         plant
             .air()
@@ -685,6 +633,65 @@ fn integrate_dense(
             return (wind_at_t, None, Some(e));
         }
         first = kept;
+    }
+    (wind_at_t, None, None)
+}
+
+/// Control period `k` of `s` under the motor `command` in one RK4 step per sub-step (without
+/// sensors, one per `plant.rk4_substeps`: nothing samples between them), the sensors and the
+/// filter at each sub-step end when `sensing`: the wind at the period's start, and the plant's
+/// or the estimator's refusal if one stopped it.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn integrate_substeps(
+    s: &Simulation,
+    state: &mut PlantState,
+    trig: &mut Trig,
+    onboard: &mut OnBoard,
+    mass: &MassProps,
+    wind: &Wind,
+    k: usize,
+    command: &Thrusts,
+    sensing: bool,
+) -> (Vector3<f64>, Option<PlantError>, Option<String>) {
+    let plant = &s.plant;
+    let substeps = s.scenario.plant.substeps;
+    let steps = if sensing {
+        substeps
+    } else {
+        s.scenario.plant.rk4_steps()
+    };
+    let ts = s.params.ts;
+    let t = k as f64 * ts;
+    let h = ts / steps as f64;
+    let mut wind_at_t = Vector3::zeros();
+    // The accelerometer's loads at the previous sub-step's end (the next first stage's).
+    let mut first = None;
+    for i in 0..steps {
+        let t_sub = t + i as f64 * h;
+        let input = PlantInput {
+            command: *command,
+            wind: plant.air().sample(wind, t_sub),
+        };
+        if i == 0 {
+            wind_at_t = input.wind;
+        }
+        *state = plant.rk4_after(mass, t_sub, state, trig, &input, h, first.as_ref());
+        // Checked every sub-step, so the error reports where the state first went bad.
+        if let Err(e) = plant.check(state, t_sub + h) {
+            return (wind_at_t, Some(e), None);
+        }
+        // Computed once per sub-step: the next sub-step's first RK4 stage, the turbulence
+        // airspeed below and the next control step all reuse it.
+        *trig = Trig::of(&state.body);
+        if sensing {
+            let n = (k * substeps + i + 1) as u64;
+            let sense = onboard.after_substep(s, n, t_sub + h, state, trig, &input, mass, None);
+            match sense {
+                Ok(kept) => first = kept,
+                Err(e) => return (wind_at_t, None, Some(e)),
+            }
+        }
     }
     (wind_at_t, None, None)
 }
