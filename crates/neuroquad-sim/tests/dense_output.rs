@@ -7,6 +7,7 @@
 use neuroquad_core::state::{State, Thrusts};
 use neuroquad_sim::plant::dense::hermite;
 use neuroquad_sim::plant::PlantState;
+use neuroquad_sim::plant::{Effect, EffectInput, Loads};
 use neuroquad_sim::runner::NullObserver;
 use neuroquad_sim::scenario::builtin;
 use neuroquad_sim::{Scenario, Simulation};
@@ -14,6 +15,10 @@ use neuroquad_sim::{Scenario, Simulation};
 /// `circle_wind_real` for `seconds` (scored after its first third at most), with RK4 over
 /// `rk4` steps a period, its sensors noiseless if asked.
 fn real(seconds: f64, rk4: Option<usize>, noiseless: bool) -> Simulation {
+    Simulation::new(real_scenario(seconds, rk4, noiseless)).unwrap()
+}
+
+fn real_scenario(seconds: f64, rk4: Option<usize>, noiseless: bool) -> Scenario {
     let mut sc = builtin("circle_wind_real").unwrap().unwrap();
     sc.duration_s = seconds;
     sc.settle_s = sc.settle_s.min(seconds / 3.0);
@@ -21,7 +26,25 @@ fn real(seconds: f64, rk4: Option<usize>, noiseless: bool) -> Simulation {
     if noiseless {
         sc.sensors.noise_scale = Some(0.0);
     }
-    Simulation::new(sc).unwrap()
+    sc
+}
+
+/// A force along `b2` with a state of its own, `F' = (f − F) / τ` from 0: the dense output
+/// interpolates it like the rigid body.
+#[derive(Debug)]
+struct RisingForce;
+
+impl Effect for RisingForce {
+    fn name(&self) -> &str {
+        "rising_force"
+    }
+    fn state_names(&self) -> &'static [&'static str] {
+        &["rising_force_n"]
+    }
+    fn apply(&self, _: &EffectInput<'_>, state: &[f64], loads: &mut Loads, d: &mut [f64]) {
+        loads.force.y += state[0];
+        d[0] = (0.8 - state[0]) / 0.3;
+    }
 }
 
 #[test]
@@ -148,6 +171,32 @@ fn the_dense_output_samples_what_the_fine_integration_does() {
     // Fourth order: halving the step from 20 to 10 ms divides the error by about 16.
     let ratio = gyro_errors[2] / gyro_errors[1];
     assert!(ratio > 10.0, "20 ms / 10 ms error ratio {ratio}");
+}
+
+#[test]
+fn the_dense_output_carries_the_effects_states() {
+    // With a user effect the integrator steps the whole plant state; the samples inside a step
+    // still follow the fine integration (measured: 1.6e-7 m/s^2 at one RK4 step a period).
+    let sim = |rk4| {
+        Simulation::new(real_scenario(10.0, rk4, true))
+            .unwrap()
+            .with_effect(RisingForce)
+            .unwrap()
+    };
+    let (fine, _) = open_loop(&sim(None), 25);
+    let (coarse, truth) = open_loop(&sim(Some(1)), 25);
+    assert_eq!(fine.len(), coarse.len());
+    let worst = fine
+        .iter()
+        .zip(&coarse)
+        .flat_map(|(a, b)| (3..6).map(move |k| (a[k] - b[k]).abs()))
+        .fold(0.0, f64::max);
+    // Left at the step's start, the effect's state would put the samples off by up to
+    // 0.8 N x 0.02 s / 0.3 s / 1.4 kg, about 4e-2 m/s^2.
+    assert!(worst < 2.5e-7, "specific force off by {worst:e} m/s^2");
+    // The force pushed the vehicle sideways: the effect's state reached the loads.
+    // (measured: 42 mm in half a second)
+    assert!(truth.last().unwrap().y.abs() > 0.02);
 }
 
 #[test]
