@@ -738,3 +738,39 @@ fn the_ideal_worlds_batch_gives_its_recorded_bytes() {
     assert_eq!(batch_hash(TaskConfig::default(), 400), 0xeaf958d54725564f);
     assert_eq!(batch_hash(TaskConfig::raw(), 400), 0x5cbd8507cbd33691);
 }
+
+#[test]
+fn the_points_ahead_are_the_same_from_the_table_and_from_cursors() {
+    // A reference within MAX_AHEAD_TABLE samples is tabled, a longer one walked by cursors:
+    // the first steps of both (the same path, only the run's length differs) observe the
+    // same numbers, on the analytic circle and on the recursive Rossler path.
+    use neuroquad_sim::env::MAX_AHEAD_TABLE;
+    for name in ["circle_wind", "rossler"] {
+        let env = |steps: usize| {
+            let mut sc = load(&ScenarioSource::Builtin(name.into()), &[]).unwrap();
+            sc.duration_s = steps as f64 * 0.02;
+            sc.events.clear();
+            let sim = Arc::new(Simulation::new(sc).unwrap());
+            Env::new(sim, TaskConfig::default()).unwrap()
+        };
+        let (mut tabled, mut walked) = (env(1000), env(MAX_AHEAD_TABLE + 10));
+        let d = tabled.observation_size();
+        let (mut a, mut b) = (vec![0.0f32; d], vec![0.0f32; d]);
+        tabled.reset(Some(5), &mut a);
+        walked.reset(Some(5), &mut b);
+        assert_eq!(a, b, "{name}: reset");
+        for k in 0..300 {
+            let action = [0.1 * (k % 7) as f32 - 0.3, 0.05, -0.05, 0.0];
+            let (sa, sb) = (
+                tabled.step(&action, &mut a).unwrap(),
+                walked.step(&action, &mut b).unwrap(),
+            );
+            let same = a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits());
+            assert!(same && sa == sb, "{name}: step {k}");
+            if sa.terminated || sa.truncated {
+                tabled.reset(None, &mut a);
+                walked.reset(None, &mut b);
+            }
+        }
+    }
+}

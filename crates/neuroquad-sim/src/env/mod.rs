@@ -27,7 +27,9 @@
 //!
 //! Every size that drives an allocation or a loop has a documented maximum, checked before
 //! anything is allocated: [`task::MAX_LOOKAHEAD`] points ahead, [`task::MAX_HORIZON_STEPS`]
-//! steps of look-ahead, [`batch::MAX_ENVS`] environments, [`batch::MAX_THREADS`] threads.
+//! steps of look-ahead, [`batch::MAX_ENVS`] environments, [`batch::MAX_THREADS`] threads; a
+//! reference of at most [`MAX_AHEAD_TABLE`] samples (with the look-ahead) is tabled once per
+//! environment and shared by the clones of a batch, a longer one walked by a cursor per point.
 //!
 //! ```
 //! use neuroquad_sim::env::{Env, TaskConfig};
@@ -60,9 +62,10 @@ pub use task::{
 
 use crate::error::ConfigError;
 use crate::runner::{derive_seed, stream, Episode, Simulation, Status};
-use crate::trajectory::RefCursor;
+use crate::trajectory::{RefCursor, Reference};
 use neuroquad_core::math::clamp;
 use neuroquad_core::model::rotation_body_to_inertial;
+use neuroquad_core::reference::RefPoint;
 use neuroquad_core::state::State;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -123,9 +126,8 @@ pub struct Step {
 pub struct Env {
     episode: Episode<Arc<Simulation>>,
     task: Task,
-    /// One cursor per reference point ahead, each at its offset past the episode's step (the
-    /// lazy reference walks in O(1) per step; `Reference::point` may re-step the Rossler path).
-    ahead: Vec<RefCursor>,
+    /// The reference points ahead of the episode's step (see [`Ahead`]).
+    ahead: Ahead,
     base_seed: u64,
     resets: u64,
     /// The random start and vehicle of the next resets (the task's, until changed).
@@ -144,7 +146,7 @@ impl Env {
         let task = Task::new(cfg, *sim.params())?;
         let seed = sim.scenario().seed;
         Ok(Env {
-            ahead: Vec::new(),
+            ahead: Ahead::new(sim.reference(), &task),
             episode: Episode::new(sim, seed),
             randomize: task.config().randomize,
             task,
@@ -242,18 +244,20 @@ impl Env {
             self.episode
                 .reset_from(flown, start.copied().unwrap_or(drawn), mass, inertia);
         }
-        let reference = self.episode.simulation().reference();
-        // One walk to the furthest point, copied at each offset: O(horizon), not
-        // O(lookahead x horizon).
-        let mut c = reference.cursor();
-        let mut at = 0;
-        self.ahead.clear();
-        for offset in self.task.ahead_offsets() {
-            while at < offset {
-                c.advance(reference);
-                at += 1;
+        if let Ahead::Cursors(cursors) = &mut self.ahead {
+            let reference = self.episode.simulation().reference();
+            // One walk to the furthest point, copied at each offset: O(horizon), not
+            // O(lookahead x horizon).
+            let mut c = reference.cursor();
+            let mut at = 0;
+            cursors.clear();
+            for offset in self.task.ahead_offsets() {
+                while at < offset {
+                    c.advance(reference);
+                    at += 1;
+                }
+                cursors.push(c.clone());
             }
-            self.ahead.push(c.clone());
         }
         self.previous = [0.0; ACTION_SIZE];
         self.steps = 0;
@@ -266,7 +270,18 @@ impl Env {
     /// Write the current observation into `obs` (length [`Env::observation_size`]).
     pub fn observe(&self, obs: &mut [f32]) {
         let o = self.episode.observation();
-        let ahead = self.ahead.iter().map(|c| *c.window().now());
+        let k = self.episode.k();
+        let (table, cursors) = match &self.ahead {
+            Ahead::Table(t) => (Some(t), None),
+            Ahead::Cursors(c) => (None, Some(c)),
+        };
+        let from_table = table
+            .into_iter()
+            .flat_map(|t| self.task.ahead_offsets().map(move |o| t[o + k]));
+        let from_cursors = cursors
+            .into_iter()
+            .flat_map(|c| c.iter().map(|c| *c.window().now()));
+        let ahead = from_table.chain(from_cursors);
         // The observed state is the truth itself on the ideal world: its rotation is the one
         // the integration's sines and cosines give (the same numbers, computed once).
         let truth = &self.episode.state().body;
@@ -305,9 +320,9 @@ impl Env {
                 .abort("the rate loop refused a non-finite observed body rate"),
         }
         self.steps += 1;
-        if self.episode.k() > k0 {
+        if let (true, Ahead::Cursors(cursors)) = (self.episode.k() > k0, &mut self.ahead) {
             let reference = self.episode.simulation().reference();
-            for c in &mut self.ahead {
+            for c in cursors {
                 c.advance(reference);
             }
         }
@@ -347,6 +362,44 @@ impl Env {
             terminated: failed,
             truncated,
         })
+    }
+}
+
+/// Most reference samples an environment keeps in its table of the points ahead (about 11 MB,
+/// shared by the environments of a batch); a longer reference is walked by one cursor per
+/// point instead.
+pub const MAX_AHEAD_TABLE: usize = 1 << 17;
+
+/// The task's reference points ahead of the episode's step `k` (at [`Task::ahead_offsets`]).
+#[derive(Debug, Clone)]
+enum Ahead {
+    /// Every sample the points ahead can reach (`k + offset` for every step of the episode),
+    /// generated once by one walk of the reference and shared by the clones of the
+    /// environment: a step reads them instead of generating them.
+    Table(Arc<[RefPoint]>),
+    /// One cursor per point, each at its offset past the episode's step (the lazy reference
+    /// walks in O(1) per step; `Reference::point` may re-step the Rossler path).
+    Cursors(Vec<RefCursor>),
+}
+
+impl Ahead {
+    /// The table when it holds at most [`MAX_AHEAD_TABLE`] samples, else the cursors (walked at
+    /// each reset). The table's sample `i` is the reference as a cursor walked `i` steps from
+    /// the start gives it: the same numbers as the cursors.
+    fn new(reference: &Reference, task: &Task) -> Ahead {
+        let furthest = task.ahead_offsets().last().unwrap_or(0);
+        // The episode's step reaches the reference's length at most (`len` is steps + 3).
+        let size = reference.len().saturating_add(furthest);
+        if furthest == 0 || size > MAX_AHEAD_TABLE {
+            return Ahead::Cursors(Vec::new());
+        }
+        let mut c = reference.cursor();
+        let mut table = Vec::with_capacity(size);
+        for _ in 0..size {
+            table.push(*c.window().now());
+            c.advance(reference);
+        }
+        Ahead::Table(table.into())
     }
 }
 
