@@ -271,17 +271,6 @@ impl Env {
     pub fn observe(&self, obs: &mut [f32]) {
         let o = self.episode.observation();
         let k = self.episode.k();
-        let (table, cursors) = match &self.ahead {
-            Ahead::Table(t) => (Some(t), None),
-            Ahead::Cursors(c) => (None, Some(c)),
-        };
-        let from_table = table
-            .into_iter()
-            .flat_map(|t| self.task.ahead_offsets().map(move |o| t[o + k]));
-        let from_cursors = cursors
-            .into_iter()
-            .flat_map(|c| c.iter().map(|c| *c.window().now()));
-        let ahead = from_table.chain(from_cursors);
         // The observed state is the truth itself on the ideal world: its rotation is the one
         // the integration's sines and cosines give (the same numbers, computed once).
         let truth = &self.episode.state().body;
@@ -290,8 +279,18 @@ impl Env {
         } else {
             rotation_body_to_inertial(o.state.phi, o.state.theta, o.state.psi)
         };
-        self.task
-            .observe_rotated(&o, &rot, ahead, &self.previous, obs);
+        match &self.ahead {
+            Ahead::Table(t) => {
+                let ahead = self.task.ahead_offsets().map(|offset| t[offset + k]);
+                self.task
+                    .observe_rotated(&o, &rot, ahead, &self.previous, obs);
+            }
+            Ahead::Cursors(c) => {
+                let ahead = c.iter().map(|c| *c.window().now());
+                self.task
+                    .observe_rotated(&o, &rot, ahead, &self.previous, obs);
+            }
+        }
     }
 
     /// Fly one control period with `action` (four numbers, see [`task`]) and write the next

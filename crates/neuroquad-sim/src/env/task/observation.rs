@@ -182,13 +182,20 @@ impl Task {
             previous[2],
             previous[3],
         ];
-        let ahead = ahead.take(self.cfg.lookahead).flat_map(|p| {
+        // A NaN (an estimate gone bad) reads -1: the observation stays in its box.
+        let bounded = |v: f64| clamp(v, -1.0, 1.0) as f32;
+        let (out_head, out_ahead) = out.split_at_mut(head.len().min(out.len()));
+        for (o, v) in out_head.iter_mut().zip(head) {
+            *o = bounded(v);
+        }
+        for (o, p) in out_ahead
+            .chunks_exact_mut(3)
+            .zip(ahead.take(self.cfg.lookahead))
+        {
             let d = rt * (p.pos - pos) / AHEAD_SCALE_M;
-            [d.x, d.y, d.z]
-        });
-        for (o, v) in out.iter_mut().zip(head.into_iter().chain(ahead)) {
-            // A NaN (an estimate gone bad) reads -1: the observation stays in its box.
-            *o = clamp(v, -1.0, 1.0) as f32;
+            o[0] = bounded(d.x);
+            o[1] = bounded(d.y);
+            o[2] = bounded(d.z);
         }
     }
 
