@@ -103,7 +103,7 @@ impl Rotors {
 
     /// The rotor force and moment for body state `x`, the wind in body axes and the delivered
     /// thrusts `t`.
-    #[inline]
+    #[inline(always)]
     pub fn loads(&self, x: &State, wind_body: &Vector3<f64>, t: &Thrusts) -> RotorLoads {
         let mut flap = [[0.0; 2]; 4];
         let (force, mut moment) = if self.flapping && !self.plus {
