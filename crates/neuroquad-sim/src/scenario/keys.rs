@@ -282,6 +282,13 @@ pub const KEYS: &[KeyDoc] = &[
         Bounds::closed(1.0, MAX_SUBSTEPS as f64),
         "",
     ),
+    whole(
+        "plant.rk4_substeps",
+        "1",
+        "plant.substeps",
+        Bounds::closed(1.0, MAX_SUBSTEPS as f64),
+        "divides plant.substeps (the sensors' sub-step grid)",
+    ),
     key("plant.drag", "", "true", "true, false"),
     real(
         "plant.cd",
