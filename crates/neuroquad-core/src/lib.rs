@@ -44,6 +44,7 @@ pub mod neural;
 pub mod options;
 pub mod params;
 pub mod rate;
+pub mod real;
 pub mod reference;
 pub mod repetitive;
 pub mod rhonn;
