@@ -28,6 +28,8 @@
 //! ([`neural_smc`]). The simulator applies these where it builds a controller for a scenario,
 //! under the keys the scenario writes (a key it writes wins).
 
+use crate::real::{self, Real};
+
 use crate::neural::NeuralSmcConfig;
 use crate::params::{Layout, Params, QBALL_X4};
 
@@ -35,25 +37,25 @@ use crate::params::{Layout, Params, QBALL_X4};
 pub const REFERENCE: Params = QBALL_X4;
 
 /// Largest tilt limit derived for any airframe, rad (45 deg, the paper's limit).
-pub const TILT_CAP: f64 = core::f64::consts::FRAC_PI_4;
+pub const TILT_CAP: Real = real::consts::FRAC_PI_4;
 
 /// Share of the total rotor thrust that may go to holding the weight at the tilt limit; the
 /// rest stays for the moments that hold the attitude there.
-pub const LIFT_SHARE: f64 = 0.7;
+pub const LIFT_SHARE: Real = 0.7;
 
 /// The largest roll or pitch moment the rotors can make with each in `[0, Tmax]`, N m:
 /// `L Tmax` for `+`, `sqrt 2 L Tmax` for `X`.
-pub fn moment_authority(p: &Params) -> f64 {
+pub fn moment_authority(p: &Params) -> Real {
     let pair = p.arm * p.thrust_max;
     match p.layout {
         Layout::Plus => pair,
-        Layout::X => core::f64::consts::SQRT_2 * pair,
+        Layout::X => real::consts::SQRT_2 * pair,
     }
 }
 
 /// A moment budget `tau` tuned on [`REFERENCE`], carried to the airframe `p`: the same share
 /// of its [`moment_authority`], N m.
-pub fn moment_budget(tau: f64, p: &Params) -> f64 {
+pub fn moment_budget(tau: Real, p: &Params) -> Real {
     let ratio = moment_authority(p) / moment_authority(&REFERENCE);
     if ratio == 1.0 || !ratio.is_finite() {
         tau
@@ -64,13 +66,13 @@ pub fn moment_budget(tau: f64, p: &Params) -> f64 {
 
 /// The tilt limit of the airframe `p`, rad: [`TILT_CAP`], or less when the thrust-to-weight
 /// ratio is too low for [`LIFT_SHARE`] of the thrust to hold the weight that far over.
-pub fn tilt_limit(p: &Params) -> f64 {
+pub fn tilt_limit(p: &Params) -> Real {
     let total = 4.0 * p.thrust_max * LIFT_SHARE;
     let c = p.mass * p.gravity / total;
-    if !c.is_finite() || c <= libm::cos(TILT_CAP) {
+    if !c.is_finite() || c <= real::cos(TILT_CAP) {
         TILT_CAP
     } else if c < 1.0 {
-        libm::acos(c)
+        real::acos(c)
     } else {
         // Less than the weight in the lift share: the vehicle barely hovers, and a small
         // tilt (0.1 rad) is what it can afford.
@@ -79,29 +81,29 @@ pub fn tilt_limit(p: &Params) -> f64 {
 }
 
 /// The control period over the period the gains were tuned at, `Ts' / Ts_ref` (1 at the reference period).
-fn period_ratio(p: &Params) -> f64 {
+fn period_ratio(p: &Params) -> Real {
     p.ts / REFERENCE.ts
 }
 
 /// A per-step contraction `k` in `[0, 1)` tuned at [`REFERENCE`]'s period, with the same
 /// time constant at the period of `p`: `k^(Ts / Ts_ref)`.
-pub fn contraction(k: f64, p: &Params) -> f64 {
+pub fn contraction(k: Real, p: &Params) -> Real {
     let a = period_ratio(p);
     if a == 1.0 || k.is_nan() || k <= 0.0 {
         k
     } else {
-        libm::pow(k, a)
+        real::pow(k, a)
     }
 }
 
 /// A per-step blend gain `l` in `(0, 1]` tuned at [`REFERENCE`]'s period, with the same time
 /// constant at the period of `p`: `1 - (1 - l)^(Ts / Ts_ref)`.
-pub fn blend(l: f64, p: &Params) -> f64 {
+pub fn blend(l: Real, p: &Params) -> Real {
     let a = period_ratio(p);
     if a == 1.0 || l.is_nan() || l >= 1.0 {
         l
     } else {
-        1.0 - libm::pow(1.0 - l, a)
+        1.0 - real::pow(1.0 - l, a)
     }
 }
 
@@ -112,8 +114,8 @@ pub fn steps(n: u32, p: &Params) -> u32 {
     if a == 1.0 || n == 0 {
         return n;
     }
-    let scaled = libm::round(n as f64 / a);
-    if scaled >= u32::MAX as f64 {
+    let scaled = real::round(n as Real / a);
+    if scaled >= u32::MAX as Real {
         u32::MAX
     } else {
         (scaled as u32).max(1)
@@ -174,9 +176,9 @@ mod tests {
         let mut p = REFERENCE;
         p.ts = 0.005;
         let k = 0.8;
-        let tau = -0.02 / libm::log(k);
+        let tau = -0.02 / real::log(k);
         let k2 = contraction(k, &p);
-        assert!((-0.005 / libm::log(k2) - tau).abs() < 1e-12);
+        assert!((-0.005 / real::log(k2) - tau).abs() < 1e-12);
         // Four steps of 5 ms leave what one step of 20 ms left.
         assert!((k2.powi(4) - k).abs() < 1e-12);
         let l = blend(0.3, &p);
@@ -202,7 +204,7 @@ mod tests {
     fn the_crazyflie_gets_its_own_budget_and_tilt() {
         // sqrt 2 L Tmax = 8.74 mN m, a third of it 2.91 mN m.
         let m = moment_authority(&CRAZYFLIE);
-        let want = core::f64::consts::SQRT_2 * 0.043 * 0.14375;
+        let want = real::consts::SQRT_2 * 0.043 * 0.14375;
         assert!((m - want).abs() < 1e-15, "{m}");
         assert!((moment_authority(&REFERENCE) - 3.0).abs() < 1e-12);
         let tau = moment_budget(1.0, &CRAZYFLIE);
@@ -227,7 +229,7 @@ mod tests {
             layout: Layout::Plus,
             ..CRAZYFLIE
         };
-        assert!((moment_authority(&plus) * core::f64::consts::SQRT_2 - m).abs() < 1e-15);
+        assert!((moment_authority(&plus) * real::consts::SQRT_2 - m).abs() < 1e-15);
     }
 
     #[test]

@@ -18,6 +18,8 @@
 //! documented there) and [`held_tilt`] (rows 10-11 of block D held one step, kept for comparison;
 //! `docs/src/design/neural-smc.md`).
 
+use crate::real::{self, Real};
+
 use crate::controller::{ControlError, MIN_COS_THETA};
 use crate::math::{clamp, sat, sin_cos, wrap_pi};
 use nalgebra::{Matrix3, Vector3};
@@ -26,11 +28,11 @@ use nalgebra::{Matrix3, Vector3};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BlockGains {
     /// `K1 = diag(k1)`, attitude error contraction per step (entries in (0, 1)).
-    pub k1: [f64; 3],
+    pub k1: [Real; 3],
     /// `K2 = diag(k2)`, position error contraction per step (entries in (0, 1)).
-    pub k2: [f64; 3],
+    pub k2: [Real; 3],
     /// `k3`, horizontal velocity error contraction per step used by the tilt law (in (0, 1)).
-    pub k3: f64,
+    pub k3: Real,
 }
 
 impl Default for BlockGains {
@@ -60,7 +62,7 @@ impl BlockGains {
 }
 
 /// `x − x_ref` for Euler angles, with the yaw component wrapped to `(−π, π]`.
-pub fn attitude_error(att: &Vector3<f64>, att_ref: &Vector3<f64>) -> Vector3<f64> {
+pub fn attitude_error(att: &Vector3<Real>, att_ref: &Vector3<Real>) -> Vector3<Real> {
     Vector3::new(
         att.x - att_ref.x,
         att.y - att_ref.y,
@@ -70,7 +72,7 @@ pub fn attitude_error(att: &Vector3<f64>, att_ref: &Vector3<f64>) -> Vector3<f64
 
 /// `B1^{-1}` in closed form: `W^{-1} / Ts` with `W` the Euler-rate matrix, refusing the
 /// singularity `|cos θ| < MIN_COS_THETA`.
-pub fn b1_inverse(ts: f64, phi: f64, theta: f64) -> Result<Matrix3<f64>, ControlError> {
+pub fn b1_inverse(ts: Real, phi: Real, theta: Real) -> Result<Matrix3<Real>, ControlError> {
     let (sf, cf) = sin_cos(phi);
     let (st, ct) = sin_cos(theta);
     // Written so that a NaN angle or period is refused too.
@@ -84,42 +86,42 @@ pub fn b1_inverse(ts: f64, phi: f64, theta: f64) -> Result<Matrix3<f64>, Control
 /// `θ` if `|cos θ| >= MIN_COS_THETA`, else the nearest angle (same sign of sine and cosine)
 /// where `|cos θ| = 2 MIN_COS_THETA` (twice the threshold, so rounding cannot land it below). For the one-step-ahead `B1` built on a *predicted* pitch:
 /// only a measured singular attitude is refused.
-pub fn pitch_off_singularity(theta: f64) -> f64 {
+pub fn pitch_off_singularity(theta: Real) -> Real {
     let (st, ct) = sin_cos(theta);
     if ct.abs() >= MIN_COS_THETA || ct.is_nan() {
         return theta;
     }
     let m = 2.0 * MIN_COS_THETA;
     let c = if ct < 0.0 { -m } else { m };
-    let s = libm::sqrt(1.0 - m * m);
-    libm::atan2(if st < 0.0 { -s } else { s }, c)
+    let s = real::sqrt(1.0 - m * m);
+    real::atan2(if st < 0.0 { -s } else { s }, c)
 }
 
 /// Eq. (10): the rate pseudo-control `x2r = B1^{-1} (−f1 + K1 z1)`.
 pub fn rotational_pseudo_control(
-    b1_inv: &Matrix3<f64>,
-    f1: &Vector3<f64>,
-    z1: &Vector3<f64>,
-    k1: &[f64; 3],
-) -> Vector3<f64> {
+    b1_inv: &Matrix3<Real>,
+    f1: &Vector3<Real>,
+    z1: &Vector3<Real>,
+    k1: &[Real; 3],
+) -> Vector3<Real> {
     b1_inv * (-f1 + Vector3::from(*k1).component_mul(z1))
 }
 
 /// Eq. (17): the body-velocity pseudo-control `x4r = B3^{-1} (−f3 + K2 z3)` with `B3 = Ts R`,
 /// so `B3^{-1} = Rᵀ / Ts`.
 pub fn translational_pseudo_control(
-    ts: f64,
-    rotation: &Matrix3<f64>,
-    f3: &Vector3<f64>,
-    z3: &Vector3<f64>,
-    k2: &[f64; 3],
-) -> Vector3<f64> {
+    ts: Real,
+    rotation: &Matrix3<Real>,
+    f3: &Vector3<Real>,
+    z3: &Vector3<Real>,
+    k2: &[Real; 3],
+) -> Vector3<Real> {
     rotation.transpose() * (-f3 + Vector3::from(*k2).component_mul(z3)) / ts
 }
 
 /// Smallest vertical share of the requested specific force the tilt law accepts, as a fraction
 /// of g: a request to fall faster than this is flown level rather than inverted.
-pub const MIN_LIFT_FRACTION: f64 = 0.2;
+pub const MIN_LIFT_FRACTION: Real = 0.2;
 
 /// The angular reference we fly ("red boxes", deviation from eq. (6)'s small-angle rows):
 /// the roll and pitch that point the thrust axis `b3` along the desired specific force.
@@ -131,11 +133,11 @@ pub const MIN_LIFT_FRACTION: f64 = 0.2;
 /// is clamped to `±tilt_max`; the vertical component is kept above `MIN_LIFT_FRACTION g`.
 /// Returns `(φ_r, θ_r)`; a non-finite request gives level flight.
 pub fn tilt_for_specific_force(
-    specific_force: &Vector3<f64>,
-    psi: f64,
-    gravity: f64,
-    tilt_max: f64,
-) -> (f64, f64) {
+    specific_force: &Vector3<Real>,
+    psi: Real,
+    gravity: Real,
+    tilt_max: Real,
+) -> (Real, Real) {
     let (sp, cp) = sin_cos(psi);
     let f = specific_force;
     let fz = f.z.max(MIN_LIFT_FRACTION * gravity);
@@ -143,12 +145,12 @@ pub fn tilt_for_specific_force(
     let fx = cp * f.x + sp * f.y;
     let fy = -sp * f.x + cp * f.y;
     // Only the direction matters: a hypot-style norm does not overflow for huge requests.
-    let n = libm::hypot(libm::hypot(fx, fy), fz);
+    let n = real::hypot(real::hypot(fx, fy), fz);
     if !n.is_finite() || n <= 0.0 {
         return (0.0, 0.0);
     }
-    let phi = libm::asin(clamp(-fy / n, -1.0, 1.0));
-    let theta = libm::atan2(fx, fz);
+    let phi = real::asin(clamp(-fy / n, -1.0, 1.0));
+    let theta = real::atan2(fx, fz);
     (sat(phi, tilt_max), sat(theta, tilt_max))
 }
 
@@ -161,16 +163,16 @@ pub fn tilt_for_specific_force(
 /// than asked; the cone keeps the direction and the total tilt `acos(cos φ cos θ) ≤ tilt_max`.
 /// Inside the cone both laws agree exactly.
 pub fn tilt_in_cone(
-    specific_force: &Vector3<f64>,
-    psi: f64,
-    gravity: f64,
-    tilt_max: f64,
-) -> (f64, f64) {
+    specific_force: &Vector3<Real>,
+    psi: Real,
+    gravity: Real,
+    tilt_max: Real,
+) -> (Real, Real) {
     let f = specific_force;
     let fz = f.z.max(MIN_LIFT_FRACTION * gravity);
-    let h = libm::hypot(f.x, f.y);
+    let h = real::hypot(f.x, f.y);
     // 1.5 rad (86°) keeps the tangent finite; any usable limit is far below it.
-    let h_max = fz * libm::tan(clamp(tilt_max, 0.0, 1.5));
+    let h_max = fz * real::tan(clamp(tilt_max, 0.0, 1.5));
     let f = if h > h_max && h.is_finite() {
         Vector3::new(f.x * (h_max / h), f.y * (h_max / h), fz)
     } else {
@@ -195,20 +197,20 @@ pub fn tilt_in_cone(
 /// law assumes the target stops, so a target moving faster than that is followed with lag.
 ///
 /// `accel = ∞` returns the target. Non-finite `prev` or `rate` (no history) return the target.
-pub fn shape_reference(prev: f64, rate: f64, target: f64, accel: f64, ts: f64) -> f64 {
+pub fn shape_reference(prev: Real, rate: Real, target: Real, accel: Real, ts: Real) -> Real {
     let usable = prev.is_finite() && rate.is_finite() && target.is_finite() && ts > 0.0;
-    if !usable || accel == f64::INFINITY {
+    if !usable || accel == Real::INFINITY {
         return target;
     }
     let a = accel.max(0.0);
     let e = target - prev;
     let dv = a * ts;
     let n = if dv > 0.0 {
-        0.5 * (libm::sqrt(1.0 + 8.0 * e.abs() / (dv * ts)) - 1.0)
+        0.5 * (real::sqrt(1.0 + 8.0 * e.abs() / (dv * ts)) - 1.0)
     } else {
         0.0
     };
-    let wanted = libm::copysign((n * dv).min(e.abs() / ts), e);
+    let wanted = real::copysign((n * dv).min(e.abs() / ts), e);
     let new_rate = rate + clamp(wanted - rate, -dv, dv);
     let next = prev + new_rate * ts;
     // Exactly the target when the limit did not act (no rounding drift in unsaturated flight).
@@ -233,19 +235,19 @@ pub fn shape_reference(prev: f64, rate: f64, target: f64, accel: f64, ts: f64) -
 ///
 /// `accel = ∞` returns the target; non-finite inputs return the target.
 pub fn shape_moving_reference(
-    prev: f64,
-    rate: f64,
-    target: f64,
-    target_rate: f64,
-    accel: f64,
-    ts: f64,
-) -> f64 {
+    prev: Real,
+    rate: Real,
+    target: Real,
+    target_rate: Real,
+    accel: Real,
+    ts: Real,
+) -> Real {
     let usable = prev.is_finite()
         && rate.is_finite()
         && target.is_finite()
         && target_rate.is_finite()
         && ts > 0.0;
-    if !usable || accel == f64::INFINITY {
+    if !usable || accel == Real::INFINITY {
         return target;
     }
     let a = accel.max(0.0);
@@ -253,11 +255,11 @@ pub fn shape_moving_reference(
     let e = target - (prev + target_rate * ts);
     let dv = a * ts;
     let n = if dv > 0.0 {
-        0.5 * (libm::sqrt(1.0 + 8.0 * e.abs() / (dv * ts)) - 1.0)
+        0.5 * (real::sqrt(1.0 + 8.0 * e.abs() / (dv * ts)) - 1.0)
     } else {
         0.0
     };
-    let wanted = target_rate + libm::copysign((n * dv).min(e.abs() / ts), e);
+    let wanted = target_rate + real::copysign((n * dv).min(e.abs() / ts), e);
     let new_rate = rate + clamp(wanted - rate, -dv, dv);
     if (wanted - rate).abs() <= dv && (n * dv) >= e.abs() / ts {
         target
@@ -275,26 +277,26 @@ pub fn shape_moving_reference(
 /// measured body rates, `learned` the learned terms `[w10_5 z7, w11_5 z8]` (m/s per step).
 #[allow(clippy::too_many_arguments)]
 pub fn held_tilt(
-    ts: f64,
-    gravity: f64,
-    k3: f64,
-    theta_now: f64,
-    x4r_next: &Vector3<f64>,
-    x4r_now: &Vector3<f64>,
-    v: &Vector3<f64>,
-    rates: &Vector3<f64>,
-    learned: [f64; 2],
-    tilt_max: f64,
-) -> (f64, f64) {
+    ts: Real,
+    gravity: Real,
+    k3: Real,
+    theta_now: Real,
+    x4r_next: &Vector3<Real>,
+    x4r_now: &Vector3<Real>,
+    v: &Vector3<Real>,
+    rates: &Vector3<Real>,
+    learned: [Real; 2],
+    tilt_max: Real,
+) -> (Real, Real) {
     let (p, q, r) = (rates.x, rates.y, rates.z);
     let s_theta =
         (x4r_next.x + k3 * (v.x - x4r_now.x) - v.x - ts * (r * v.y - q * v.z) - learned[0])
             / (ts * gravity);
-    let theta = libm::asin(clamp(s_theta, -1.0, 1.0));
-    let ct = libm::cos(theta_now).max(MIN_COS_THETA);
+    let theta = real::asin(clamp(s_theta, -1.0, 1.0));
+    let ct = real::cos(theta_now).max(MIN_COS_THETA);
     let s_phi = (x4r_next.y + k3 * (v.y - x4r_now.y) - v.y - ts * (p * v.z - r * v.x) - learned[1])
         / (-ts * gravity * ct);
-    let phi = libm::asin(clamp(s_phi, -1.0, 1.0));
+    let phi = real::asin(clamp(s_phi, -1.0, 1.0));
     (sat(phi, tilt_max), sat(theta, tilt_max))
 }
 
@@ -302,7 +304,7 @@ pub fn held_tilt(
 mod tests {
     use super::*;
     use crate::model::{euler_rate_matrix, rotation_body_to_inertial};
-    use core::f64::consts::{FRAC_PI_2, PI};
+    use crate::real::consts::{FRAC_PI_2, PI};
 
     #[test]
     fn b1_inverse_is_the_inverse_and_singular_only_at_90_deg() {
@@ -311,7 +313,7 @@ mod tests {
             let b1 = euler_rate_matrix(phi, theta) * ts;
             let inv = b1_inverse(ts, phi, theta).unwrap();
             assert!((b1 * inv - Matrix3::identity()).abs().max() < 1e-9);
-            let det = ts * ts * ts / libm::cos(theta);
+            let det = ts * ts * ts / real::cos(theta);
             assert!((b1.determinant() - det).abs() < 1e-9 * det.abs());
         }
         assert!(matches!(
@@ -319,13 +321,13 @@ mod tests {
             Err(ControlError::SingularAttitude { .. })
         ));
         assert!(b1_inverse(ts, 0.1, -FRAC_PI_2).is_err());
-        assert!(b1_inverse(ts, 0.1, f64::NAN).is_err());
+        assert!(b1_inverse(ts, 0.1, Real::NAN).is_err());
         // The predicted-pitch guard: unchanged away from ±90°, usable at it.
         assert_eq!(pitch_off_singularity(0.3), 0.3);
         for th in [FRAC_PI_2, -FRAC_PI_2, 1.5 + 0.02 * 3.5, 3.0 * FRAC_PI_2] {
             let c = pitch_off_singularity(th);
             assert!(b1_inverse(ts, 0.1, c).is_ok(), "{th} -> {c}");
-            assert!((libm::sin(c) - libm::sin(th)).abs() < 1e-5);
+            assert!((real::sin(c) - real::sin(th)).abs() < 1e-5);
         }
     }
 
@@ -358,7 +360,7 @@ mod tests {
         let (phi, theta) = tilt_for_specific_force(&Vector3::new(100.0, -100.0, g), 0.0, g, 0.5);
         assert!(phi.abs() <= 0.5 && theta.abs() <= 0.5);
         assert_eq!(
-            tilt_for_specific_force(&Vector3::new(f64::NAN, 0.0, g), 0.0, g, 0.5),
+            tilt_for_specific_force(&Vector3::new(Real::NAN, 0.0, g), 0.0, g, 0.5),
             (0.0, 0.0)
         );
     }
@@ -366,7 +368,7 @@ mod tests {
     #[test]
     fn the_cone_limits_the_total_tilt_and_keeps_the_direction() {
         let g = 9.81;
-        let lim = core::f64::consts::FRAC_PI_4;
+        let lim = real::consts::FRAC_PI_4;
         // Inside the cone it is the per-axis law exactly.
         let f = Vector3::new(2.0, -1.0, g);
         assert_eq!(
@@ -378,15 +380,15 @@ mod tests {
             let (phi, theta) = tilt_in_cone(&f, psi, g, lim);
             let b3 = rotation_body_to_inertial(phi, theta, psi) * Vector3::z();
             // Total tilt at the limit, horizontal direction as requested.
-            assert!((libm::acos(b3.z) - lim).abs() < 1e-12, "{b3}");
+            assert!((real::acos(b3.z) - lim).abs() < 1e-12, "{b3}");
             let h = Vector3::new(fx, fy, 0.0).normalize();
             assert!((Vector3::new(b3.x, b3.y, 0.0).normalize() - h).norm() < 1e-12);
             // The per-axis clamp lets the same request tilt further (60° for 45° clamps).
             let (p2, t2) = tilt_for_specific_force(&f, psi, g, lim);
-            assert!(libm::cos(p2) * libm::cos(t2) < b3.z - 1e-3 || fx * fy == 0.0);
+            assert!(real::cos(p2) * real::cos(t2) < b3.z - 1e-3 || fx * fy == 0.0);
         }
         assert_eq!(
-            tilt_in_cone(&Vector3::new(f64::NAN, 0.0, g), 0.0, g, lim),
+            tilt_in_cone(&Vector3::new(Real::NAN, 0.0, g), 0.0, g, lim),
             (0.0, 0.0)
         );
     }
@@ -396,7 +398,7 @@ mod tests {
         let (ts, a) = (0.02, 17.7);
         // A slow target (acceleration below `a`, rate inside the braking envelope) is
         // returned exactly.
-        let target = |k: usize| 0.3 * libm::sin(k as f64 * ts * 0.5);
+        let target = |k: usize| 0.3 * real::sin(k as Real * ts * 0.5);
         let (mut r, mut w) = (target(0), 0.15);
         for k in 1..500 {
             let n = shape_reference(r, w, target(k), a, ts);
@@ -405,7 +407,7 @@ mod tests {
             r = n;
         }
         // A 45° step: the rate changes by at most a Ts per step, arrives.
-        let goal = core::f64::consts::FRAC_PI_4;
+        let goal = real::consts::FRAC_PI_4;
         let (mut r, mut w) = (0.0, 0.0);
         let mut steps = 0;
         while r != goal && steps < 1000 {
@@ -420,13 +422,13 @@ mod tests {
         }
         // Rest to rest at acceleration a: 2 sqrt(goal / a) = 0.38 s, plus discretisation.
         assert!(
-            r == goal && (steps as f64) * ts < 0.5,
+            r == goal && (steps as Real) * ts < 0.5,
             "{steps} steps, r = {r}"
         );
         // No limit, no history, non-finite input.
-        assert_eq!(shape_reference(0.0, 0.0, 1.0, f64::INFINITY, ts), 1.0);
-        assert_eq!(shape_reference(f64::NAN, 0.0, 1.0, a, ts), 1.0);
-        assert!(shape_reference(0.0, 0.0, 1.0, f64::NAN, ts).is_finite());
+        assert_eq!(shape_reference(0.0, 0.0, 1.0, Real::INFINITY, ts), 1.0);
+        assert_eq!(shape_reference(Real::NAN, 0.0, 1.0, a, ts), 1.0);
+        assert!(shape_reference(0.0, 0.0, 1.0, Real::NAN, ts).is_finite());
     }
 
     #[test]
@@ -434,7 +436,7 @@ mod tests {
         let f = Vector3::new(1e200, 0.0, 1e200);
         let (phi, theta) = tilt_for_specific_force(&f, 0.0, 9.81, 1.0);
         assert_eq!(phi, 0.0);
-        assert!((theta - core::f64::consts::FRAC_PI_4).abs() < 1e-12);
+        assert!((theta - real::consts::FRAC_PI_4).abs() < 1e-12);
     }
 
     #[test]

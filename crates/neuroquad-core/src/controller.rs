@@ -6,6 +6,8 @@
 //! ([`Measurements`]: the IMU samples since the last step and the latest position fix);
 //! [`Controller::step_measured`] receives them.
 
+use crate::real::{self, Real};
+
 pub use crate::measurements::{
     ImuBias, ImuMeasurement, Measurements, PositionFix, MAX_IMU_SAMPLES,
 };
@@ -34,7 +36,7 @@ pub enum ControlError {
     /// Pitch is too close to +-90 deg: the Euler kinematics (and `B1`) are singular there.
     SingularAttitude {
         /// The offending pitch, rad.
-        theta: f64,
+        theta: Real,
     },
     /// A controller implemented outside Rust (a Python callable, a C callback) failed; the
     /// text says how (the front end keeps the foreign error itself and raises it).
@@ -59,7 +61,7 @@ impl core::fmt::Display for ControlError {
 }
 
 /// Smallest |cos(theta)| a controller accepts before it reports [`ControlError::SingularAttitude`].
-pub const MIN_COS_THETA: f64 = 1e-3;
+pub const MIN_COS_THETA: Real = 1e-3;
 
 /// Check the inputs every controller must refuse: non-finite state or reference, and the Euler
 /// singularity.
@@ -70,7 +72,7 @@ pub fn check_inputs(x: &State, r: &RefWindow) -> Result<(), ControlError> {
     if !r.is_finite() {
         return Err(ControlError::NonFiniteReference);
     }
-    if libm::cos(x.theta).abs() < MIN_COS_THETA {
+    if real::cos(x.theta).abs() < MIN_COS_THETA {
         return Err(ControlError::SingularAttitude { theta: x.theta });
     }
     Ok(())
@@ -159,7 +161,7 @@ pub trait Controller {
     }
 
     /// Write the current telemetry values into `out` (length `signals().len()`).
-    fn telemetry(&self, _out: &mut [f64]) {}
+    fn telemetry(&self, _out: &mut [Real]) {}
 
     /// For controllers with an identifier: its one-step prediction of the state at `k+1`, made
     /// during the last [`Controller::step`] with the inputs it commanded. The runner compares it
@@ -170,7 +172,7 @@ pub trait Controller {
 
     /// Report every tunable parameter (gains, limits, learning rates) as `(name, value)` pairs,
     /// so a run's `summary.json` records exactly what flew.
-    fn visit_params(&self, _visit: &mut dyn FnMut(&str, f64)) {}
+    fn visit_params(&self, _visit: &mut dyn FnMut(&str, Real)) {}
 }
 
 #[cfg(test)]
@@ -183,10 +185,10 @@ mod tests {
         let r = RefWindow::constant(RefPoint::default());
         let mut x = State::default();
         assert!(check_inputs(&x, &r).is_ok());
-        x.q = f64::NAN;
+        x.q = Real::NAN;
         assert_eq!(check_inputs(&x, &r), Err(ControlError::NonFiniteState("q")));
         let x = State {
-            theta: core::f64::consts::FRAC_PI_2,
+            theta: real::consts::FRAC_PI_2,
             ..State::default()
         };
         assert!(matches!(
@@ -194,7 +196,7 @@ mod tests {
             Err(ControlError::SingularAttitude { .. })
         ));
         let mut bad = r;
-        bad.points[2].yaw = f64::INFINITY;
+        bad.points[2].yaw = Real::INFINITY;
         assert_eq!(
             check_inputs(&State::default(), &bad),
             Err(ControlError::NonFiniteReference)

@@ -27,6 +27,8 @@
 //! explain it alone and, with a fast bias, the aerodynamic one learns only from the
 //! step-to-step changes, which are nearly orthogonal to its regressor on a periodic path).
 
+use crate::real::{self, Real};
+
 use nalgebra::{SMatrix, SVector};
 
 /// Tuning of the decoupled EKF. The defaults are the rate neurons' starting values
@@ -34,17 +36,17 @@ use nalgebra::{SMatrix, SVector};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EkfConfig {
     /// Learning rate `eta` (dimensionless) scaling the weight correction.
-    pub eta: f64,
+    pub eta: Real,
     /// Initial covariance `P0 = p0 I` (weight units squared).
-    pub p0: f64,
+    pub p0: Real,
     /// Process noise `Q = q I` added each update; keeps the filter alert to parameter changes.
-    pub q: f64,
+    pub q: Real,
     /// Measurement noise `R` (state units squared).
-    pub r: f64,
+    pub r: Real,
     /// Floor on the eigenvalues of `P`.
-    pub p_min: f64,
+    pub p_min: Real,
     /// Ceiling on the eigenvalues of `P`.
-    pub p_max: f64,
+    pub p_max: Real,
 }
 
 impl Default for EkfConfig {
@@ -67,10 +69,10 @@ impl Default for EkfConfig {
 pub struct SpeedEkfConfig {
     /// Initial variance of each aerodynamic weight (its prior: `Cd/m` is about 0.04-0.07 1/m
     /// for a 1.4 kg caged frame, the flapping coefficient about 0.1-0.2 1/s).
-    pub p0: f64,
+    pub p0: Real,
     /// Random-walk variance per step of each aerodynamic weight: how fast the airframe's
     /// aerodynamics may change (0 = a constant).
-    pub q: f64,
+    pub q: Real,
 }
 
 impl Default for SpeedEkfConfig {
@@ -83,7 +85,7 @@ impl Default for SpeedEkfConfig {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NeuronFilter<const N: usize> {
     /// The covariance `P` (symmetric positive definite, eigenvalues in `[p_min, p_max]`).
-    pub p: SMatrix<f64, N, N>,
+    pub p: SMatrix<Real, N, N>,
 }
 
 impl<const N: usize> NeuronFilter<N> {
@@ -91,15 +93,15 @@ impl<const N: usize> NeuronFilter<N> {
     pub fn new(cfg: &EkfConfig) -> Self {
         const { assert!(N >= 1 && N <= 3, "NeuronFilter supports 1 to 3 weights") };
         NeuronFilter {
-            p: SMatrix::<f64, N, N>::identity() * cfg.p0,
+            p: SMatrix::<Real, N, N>::identity() * cfg.p0,
         }
     }
 
     /// A filter at `P = diag(p0)`.
-    pub fn with_diagonal(p0: &SVector<f64, N>) -> Self {
+    pub fn with_diagonal(p0: &SVector<Real, N>) -> Self {
         const { assert!(N >= 1 && N <= 3, "NeuronFilter supports 1 to 3 weights") };
         NeuronFilter {
-            p: SMatrix::<f64, N, N>::from_diagonal(p0),
+            p: SMatrix::<Real, N, N>::from_diagonal(p0),
         }
     }
 
@@ -109,23 +111,23 @@ impl<const N: usize> NeuronFilter<N> {
     /// innovation variance is not positive, so a bad sample can never poison the weights.
     pub fn update(
         &mut self,
-        w: &mut SVector<f64, N>,
-        h: &SVector<f64, N>,
-        e: f64,
+        w: &mut SVector<Real, N>,
+        h: &SVector<Real, N>,
+        e: Real,
         cfg: &EkfConfig,
     ) -> bool {
-        self.update_with_q(w, h, e, cfg, &SVector::<f64, N>::repeat(cfg.q))
+        self.update_with_q(w, h, e, cfg, &SVector::<Real, N>::repeat(cfg.q))
     }
 
     /// [`NeuronFilter::update`] with one process-noise variance per weight, `Q = diag(q)`
     /// (`cfg.q` is not used).
     pub fn update_with_q(
         &mut self,
-        w: &mut SVector<f64, N>,
-        h: &SVector<f64, N>,
-        e: f64,
+        w: &mut SVector<Real, N>,
+        h: &SVector<Real, N>,
+        e: Real,
         cfg: &EkfConfig,
-        q: &SVector<f64, N>,
+        q: &SVector<Real, N>,
     ) -> bool {
         if !e.is_finite() || h.iter().any(|v| !v.is_finite()) {
             return false;
@@ -137,7 +139,7 @@ impl<const N: usize> NeuronFilter<N> {
         }
         let k = ph / s;
         let w_new = *w + k * (cfg.eta * e);
-        let a = SMatrix::<f64, N, N>::identity() - k * h.transpose();
+        let a = SMatrix::<Real, N, N>::identity() - k * h.transpose();
         let mut p = a * self.p * a.transpose() + k * k.transpose() * cfg.r;
         for i in 0..N {
             p[(i, i)] += q[i];
@@ -153,7 +155,7 @@ impl<const N: usize> NeuronFilter<N> {
 }
 
 /// `(P + Pᵀ) / 2`.
-fn symmetrise<const N: usize>(p: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
+fn symmetrise<const N: usize>(p: &SMatrix<Real, N, N>) -> SMatrix<Real, N, N> {
     (p + p.transpose()) * 0.5
 }
 
@@ -165,18 +167,18 @@ fn symmetrise<const N: usize>(p: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
 /// does not converge, the diagonal is clamped instead). [`NeuronFilter::new`] refuses other
 /// sizes at compile time.
 fn clamp_eigenvalues<const N: usize>(
-    p: &SMatrix<f64, N, N>,
-    lo: f64,
-    hi: f64,
-) -> SMatrix<f64, N, N> {
-    let cl = |v: f64| crate::math::clamp(v, lo, hi);
+    p: &SMatrix<Real, N, N>,
+    lo: Real,
+    hi: Real,
+) -> SMatrix<Real, N, N> {
+    let cl = |v: Real| crate::math::clamp(v, lo, hi);
     let mut out = *p;
     match N {
         1 => out[(0, 0)] = cl(p[(0, 0)]),
         2 => {
             let (a, b, d) = (p[(0, 0)], p[(0, 1)], p[(1, 1)]);
             let mean = 0.5 * (a + d);
-            let rad = libm::hypot(0.5 * (a - d), b);
+            let rad = real::hypot(0.5 * (a - d), b);
             let (l1, l2) = (mean + rad, mean - rad);
             if l1 <= hi && l2 >= lo {
                 return out;
@@ -188,7 +190,7 @@ fn clamp_eigenvalues<const N: usize>(
                 } else {
                     (b, l1 - a)
                 };
-                let n = libm::hypot(x, y);
+                let n = real::hypot(x, y);
                 if n > 0.0 {
                     (x / n, y / n)
                 } else {
@@ -206,7 +208,7 @@ fn clamp_eigenvalues<const N: usize>(
         }
         _ => {
             let inside = (0..N).all(|i| {
-                let r: f64 = (0..N).filter(|j| *j != i).map(|j| p[(i, j)].abs()).sum();
+                let r: Real = (0..N).filter(|j| *j != i).map(|j| p[(i, j)].abs()).sum();
                 p[(i, i)] - r >= lo && p[(i, i)] + r <= hi
             });
             if inside {
@@ -214,7 +216,7 @@ fn clamp_eigenvalues<const N: usize>(
             }
             // N = 3 here (the only other size `new` accepts).
             let m = nalgebra::Matrix3::from_fn(|i, j| p[(i, j)]);
-            match nalgebra::linalg::SymmetricEigen::try_new(m, f64::EPSILON, 64) {
+            match nalgebra::linalg::SymmetricEigen::try_new(m, Real::EPSILON, 64) {
                 Some(mut eig) => {
                     eig.eigenvalues.iter_mut().for_each(|l| *l = cl(*l));
                     let c = eig.recompose();
@@ -270,7 +272,7 @@ impl DecoupledEkf {
     /// The same filters with the velocity neurons' joint three-weight filters of the speed
     /// terms, at `P0 = diag(velocity.p0, speed.p0, speed.p0)`.
     pub fn with_speed_terms(mut self, speed: SpeedEkfConfig) -> Self {
-        let p0 = SVector::<f64, 3>::new(self.velocity_config.p0, speed.p0, speed.p0);
+        let p0 = SVector::<Real, 3>::new(self.velocity_config.p0, speed.p0, speed.p0);
         self.speed = Some(([NeuronFilter::with_diagonal(&p0); 3], speed));
         self
     }
@@ -311,8 +313,8 @@ mod tests {
         // P = 1000, H = 0.5, R = 1: K = 500 / 251, w = 2 K, P = 1000 - 250000/251 + 10.
         let cfg = EkfConfig::default();
         let mut f = NeuronFilter::<1>::new(&cfg);
-        let mut w = SVector::<f64, 1>::new(0.0);
-        assert!(f.update(&mut w, &SVector::<f64, 1>::new(0.5), 2.0, &cfg));
+        let mut w = SVector::<Real, 1>::new(0.0);
+        assert!(f.update(&mut w, &SVector::<Real, 1>::new(0.5), 2.0, &cfg));
         assert!((w[0] - 1000.0 / 251.0).abs() < 1e-12);
         assert!((f.p[(0, 0)] - (1010.0 - 250000.0 / 251.0)).abs() < 1e-9);
     }
@@ -334,8 +336,8 @@ mod tests {
         let mut f = NeuronFilter::<2>::new(&cfg);
         let before = f;
         let mut w = Vector2::new(0.3, 0.4);
-        assert!(!f.update(&mut w, &Vector2::new(f64::NAN, 0.1), 0.1, &cfg));
-        assert!(!f.update(&mut w, &Vector2::new(0.1, 0.1), f64::INFINITY, &cfg));
+        assert!(!f.update(&mut w, &Vector2::new(Real::NAN, 0.1), 0.1, &cfg));
+        assert!(!f.update(&mut w, &Vector2::new(0.1, 0.1), Real::INFINITY, &cfg));
         assert_eq!(f, before);
         assert_eq!(w, Vector2::new(0.3, 0.4));
     }

@@ -104,6 +104,8 @@
 //! [`State`] convention wants), body rates `ω_m − b̂_g` of the latest sample, inertial position,
 //! body-frame velocity `R̂ᵀ v̂`.
 
+use crate::real::{self, Real};
+
 mod config;
 mod fusion;
 mod history;
@@ -133,7 +135,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 pub const DEFAULT_HISTORY: usize = 64;
 
 /// Times closer than this are the same instant (sums of `dt` round differently).
-const TIME_TOL: f64 = 1e-9;
+const TIME_TOL: Real = 1e-9;
 
 /// Why the estimator refused an input or an operation. The filter's state is unchanged.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -147,27 +149,27 @@ pub enum EstimatorError {
     /// The IMU interval is not in `(0, max_imu_dt]`.
     BadInterval {
         /// The sample's `dt`, s.
-        dt: f64,
+        dt: Real,
         /// The configured maximum, s.
-        max: f64,
+        max: Real,
     },
     /// A measurement's latency is negative.
-    NegativeLatency(f64),
+    NegativeLatency(Real),
     /// The measurement is older than the history covers.
     TooOld {
         /// The measurement's latency, s.
-        latency_s: f64,
+        latency_s: Real,
         /// The span the history covers now, s.
-        covered_s: f64,
+        covered_s: Real,
     },
     /// A measurement of the same kind is already attached to that IMU instant.
     SlotTaken(&'static str),
     /// The innovation failed the chi-square gate.
     Gated {
         /// The normalised innovation squared.
-        nis: f64,
+        nis: Real,
         /// The gate.
-        gate: f64,
+        gate: Real,
     },
     /// A computation did not give a finite, positive-definite result (what failed).
     Numerical(&'static str),
@@ -223,9 +225,9 @@ pub struct Init {
     /// Attitude, position and body velocity to start from.
     pub state: State,
     /// Initial gyro-bias estimate, rad/s.
-    pub gyro_bias: Vector3<f64>,
+    pub gyro_bias: Vector3<Real>,
     /// Initial accelerometer-bias estimate, m/s^2.
-    pub accel_bias: Vector3<f64>,
+    pub accel_bias: Vector3<Real>,
     /// 1-sigma uncertainty of each group.
     pub std: InitialStd,
 }
@@ -262,15 +264,15 @@ impl Init {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GroupStd {
     /// Position, inertial axes, m.
-    pub position: Vector3<f64>,
+    pub position: Vector3<Real>,
     /// Velocity, inertial axes, m/s.
-    pub velocity: Vector3<f64>,
+    pub velocity: Vector3<Real>,
     /// Attitude, local body-axis rotation vector, rad.
-    pub attitude: Vector3<f64>,
+    pub attitude: Vector3<Real>,
     /// Gyro bias, rad/s.
-    pub gyro_bias: Vector3<f64>,
+    pub gyro_bias: Vector3<Real>,
     /// Accelerometer bias, m/s^2.
-    pub accel_bias: Vector3<f64>,
+    pub accel_bias: Vector3<Real>,
 }
 
 /// The error-state EKF with a history of `N` IMU instants for delayed measurements.
@@ -287,28 +289,28 @@ pub struct Estimator<const N: usize = DEFAULT_HISTORY> {
     x: Nominal,
     p: Cov,
     /// Time of the newest instant since initialisation, s.
-    t: f64,
+    t: Real,
     /// Continuously unwrapped yaw of `x.q`, rad.
-    yaw: f64,
+    yaw: Real,
 }
 
 /// Euler 3-2-1 angles `(phi, theta, psi)` of a body-to-inertial rotation, psi in (-pi, pi].
-pub fn euler_321(q: &UnitQuaternion<f64>) -> (f64, f64, f64) {
+pub fn euler_321(q: &UnitQuaternion<Real>) -> (Real, Real, Real) {
     let r = q.to_rotation_matrix().into_inner();
-    let phi = libm::atan2(r[(2, 1)], r[(2, 2)]);
-    let theta = libm::asin(clamp(-r[(2, 0)], -1.0, 1.0));
+    let phi = real::atan2(r[(2, 1)], r[(2, 2)]);
+    let theta = real::asin(clamp(-r[(2, 0)], -1.0, 1.0));
     (phi, theta, yaw_of(&r))
 }
 
 /// The yaw `psi` of [`euler_321`] alone (the same number, without the roll and pitch).
-pub fn yaw_321(q: &UnitQuaternion<f64>) -> f64 {
+pub fn yaw_321(q: &UnitQuaternion<Real>) -> Real {
     yaw_of(&q.to_rotation_matrix().into_inner())
 }
 
 /// `psi` from the rotation matrix `r`.
 #[inline]
-fn yaw_of(r: &nalgebra::Matrix3<f64>) -> f64 {
-    libm::atan2(r[(1, 0)], r[(0, 0)])
+fn yaw_of(r: &nalgebra::Matrix3<Real>) -> Real {
+    real::atan2(r[(1, 0)], r[(0, 0)])
 }
 
 impl<const N: usize> Estimator<N> {
@@ -479,7 +481,7 @@ impl<const N: usize> Estimator<N> {
     /// 1-sigma per axis of each group.
     pub fn std(&self) -> GroupStd {
         let sd = |off: usize| {
-            Vector3::from_fn(|i, _| libm::sqrt(clamp(self.p[(off + i, off + i)], 0.0, f64::MAX)))
+            Vector3::from_fn(|i, _| real::sqrt(clamp(self.p[(off + i, off + i)], 0.0, Real::MAX)))
         };
         GroupStd {
             position: sd(IP),
@@ -491,23 +493,23 @@ impl<const N: usize> Estimator<N> {
     }
 
     /// Estimated gyro bias, rad/s.
-    pub fn gyro_bias(&self) -> Vector3<f64> {
+    pub fn gyro_bias(&self) -> Vector3<Real> {
         self.x.bg
     }
 
     /// Estimated accelerometer bias, m/s^2.
-    pub fn accel_bias(&self) -> Vector3<f64> {
+    pub fn accel_bias(&self) -> Vector3<Real> {
         self.x.ba
     }
 
     /// Time of the latest IMU sample since initialisation, s.
-    pub fn time(&self) -> f64 {
+    pub fn time(&self) -> Real {
         self.t
     }
 
     /// The oldest latency a measurement may have now, s: the span of the history
     /// (`(N − 1)` IMU intervals once it is full, less right after initialisation).
-    pub fn max_latency(&self) -> f64 {
+    pub fn max_latency(&self) -> Real {
         self.history.span()
     }
 
@@ -525,11 +527,11 @@ mod tests {
     #[test]
     fn the_yaw_alone_is_the_euler_yaw_bit_for_bit() {
         for k in 0..2000 {
-            let a = k as f64 * 0.0137;
+            let a = k as Real * 0.0137;
             let q = UnitQuaternion::from_euler_angles(
-                0.9 * libm::sin(a),
-                1.4 * libm::cos(1.7 * a),
-                7.0 * libm::sin(0.3 * a),
+                0.9 * real::sin(a),
+                1.4 * real::cos(1.7 * a),
+                7.0 * real::sin(0.3 * a),
             );
             assert_eq!(yaw_321(&q).to_bits(), euler_321(&q).2.to_bits(), "{q}");
         }
@@ -595,7 +597,7 @@ mod tests {
     fn memory_is_inline_and_linear_in_the_history() {
         // What the struct doc promises: about 2.1 kB per instant, no heap.
         let per = (core::mem::size_of::<Estimator<64>>() - core::mem::size_of::<Estimator<16>>())
-            as f64
+            as Real
             / 48.0;
         let total = core::mem::size_of::<Estimator<64>>();
         assert!((2000.0..2200.0).contains(&per), "{per} bytes per instant");

@@ -15,6 +15,8 @@
 //! * [`ForceIncrement`]: the filtered specific force `f_f` and believed collective `T_f`; the
 //!   disturbance force is `m R f_f - T_f R e3`.
 
+use crate::real::{self, Real};
+
 use crate::measurements::Measurements;
 use nalgebra::Vector3;
 
@@ -22,18 +24,18 @@ use nalgebra::Vector3;
 /// stepped once per control period. It starts at its first input (no start-up transient).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LowPass<const N: usize> {
-    alpha: f64,
-    s1: [f64; N],
-    s2: [f64; N],
+    alpha: Real,
+    s1: [Real; N],
+    s2: [Real; N],
     started: bool,
 }
 
 impl<const N: usize> LowPass<N> {
     /// A filter of cut-off `hz` (each stage's) stepped every `ts` seconds; a non-positive or
     /// non-finite cut-off passes its input through.
-    pub fn new(hz: f64, ts: f64) -> Self {
+    pub fn new(hz: Real, ts: Real) -> Self {
         let alpha = if hz > 0.0 && hz.is_finite() && ts > 0.0 {
-            1.0 - libm::exp(-2.0 * core::f64::consts::PI * hz * ts)
+            1.0 - real::exp(-2.0 * real::consts::PI * hz * ts)
         } else {
             1.0
         };
@@ -46,7 +48,7 @@ impl<const N: usize> LowPass<N> {
     }
 
     /// Filter the next input; returns the output.
-    pub fn step(&mut self, x: [f64; N]) -> [f64; N] {
+    pub fn step(&mut self, x: [Real; N]) -> [Real; N] {
         if !self.started {
             self.s1 = x;
             self.s2 = x;
@@ -63,14 +65,14 @@ impl<const N: usize> LowPass<N> {
     }
 
     /// The output now.
-    pub fn output(&self) -> [f64; N] {
+    pub fn output(&self) -> [Real; N] {
         self.s2
     }
 }
 
 /// The period's mean gyro and specific force (body axes) over its finite IMU samples, less the
 /// estimator's bias estimate when `m` carries one; `None` without a finite sample.
-pub fn imu_means(m: &Measurements) -> Option<(Vector3<f64>, Vector3<f64>)> {
+pub fn imu_means(m: &Measurements) -> Option<(Vector3<Real>, Vector3<Real>)> {
     let (mut w, mut f, mut n) = (Vector3::zeros(), Vector3::zeros(), 0u32);
     for s in m.imu().iter().filter(|s| s.is_finite()) {
         w += s.gyro;
@@ -83,7 +85,7 @@ pub fn imu_means(m: &Measurements) -> Option<(Vector3<f64>, Vector3<f64>)> {
     // A body-fixed accelerometer bias would otherwise be measured as a force that turns with
     // the heading, a gyro bias as a constant angular rate.
     let b = m.bias.unwrap_or_default();
-    Some((w / f64::from(n) - b.gyro, f / f64::from(n) - b.accel))
+    Some((w / Real::from(n) - b.gyro, f / Real::from(n) - b.accel))
 }
 
 /// The filtered angular acceleration and the believed moment it is compared with.
@@ -92,25 +94,25 @@ pub struct RotationalIncrement {
     gyro: LowPass<3>,
     moment: LowPass<3>,
     /// The period-mean believed moment of the previous period.
-    moment_before: Option<Vector3<f64>>,
+    moment_before: Option<Vector3<Real>>,
     /// The filtered gyro of the previous step.
-    gyro_before: Option<Vector3<f64>>,
+    gyro_before: Option<Vector3<Real>>,
 }
 
 /// One step of [`RotationalIncrement`].
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct RotationalSample {
     /// The filtered gyro, rad/s.
-    pub rate: Vector3<f64>,
+    pub rate: Vector3<Real>,
     /// The filtered angular acceleration `alpha_f`, rad/s² (zero at the first step).
-    pub alpha: Vector3<f64>,
+    pub alpha: Vector3<Real>,
     /// The filtered believed moment `M_f` that goes with `alpha`, N m.
-    pub moment: Vector3<f64>,
+    pub moment: Vector3<Real>,
 }
 
 impl RotationalIncrement {
     /// Filters of cut-off `hz` stepped every `ts` seconds.
-    pub fn new(hz: f64, ts: f64) -> Self {
+    pub fn new(hz: Real, ts: Real) -> Self {
         RotationalIncrement {
             gyro: LowPass::new(hz, ts),
             moment: LowPass::new(hz, ts),
@@ -124,9 +126,9 @@ impl RotationalIncrement {
     /// compared with is the mean of the two periods' moments.
     pub fn step(
         &mut self,
-        w_bar: &Vector3<f64>,
-        m_bar: &Vector3<f64>,
-        ts: f64,
+        w_bar: &Vector3<Real>,
+        m_bar: &Vector3<Real>,
+        ts: Real,
     ) -> RotationalSample {
         let m_sync = 0.5 * (m_bar + self.moment_before.unwrap_or(*m_bar));
         self.moment_before = Some(*m_bar);
@@ -154,7 +156,7 @@ pub struct ForceIncrement {
 
 impl ForceIncrement {
     /// Filters of cut-off `hz` stepped every `ts` seconds.
-    pub fn new(hz: f64, ts: f64) -> Self {
+    pub fn new(hz: Real, ts: Real) -> Self {
         ForceIncrement {
             force: LowPass::new(hz, ts),
             thrust: LowPass::new(hz, ts),
@@ -163,7 +165,7 @@ impl ForceIncrement {
 
     /// The next period: its mean specific force `f_bar` (body, m/s²) and believed mean
     /// collective `t_bar` (N); returns the filtered `(f_f, T_f)`.
-    pub fn step(&mut self, f_bar: &Vector3<f64>, t_bar: f64) -> (Vector3<f64>, f64) {
+    pub fn step(&mut self, f_bar: &Vector3<Real>, t_bar: Real) -> (Vector3<Real>, Real) {
         let f_f = Vector3::from(self.force.step([f_bar.x, f_bar.y, f_bar.z]));
         (f_f, self.thrust.step([t_bar])[0])
     }

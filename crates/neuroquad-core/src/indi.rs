@@ -58,6 +58,8 @@
 //! integrate an axis while the force is cut (tilt cone, lift floor, collective saturation) in
 //! the direction integration would push.
 
+use crate::real::{self, Real};
+
 use crate::controller::{check_inputs, Command, ControlError, Controller};
 use crate::incremental::{imu_means, ForceIncrement, RotationalIncrement};
 use crate::math::{clamp, sat};
@@ -78,33 +80,33 @@ use nalgebra::{Matrix3, Vector3};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct IndiDesign {
     /// Natural frequency of the position loop, rad/s.
-    pub pos_wn: f64,
+    pub pos_wn: Real,
     /// Damping ratio of the position loop.
-    pub pos_zeta: f64,
+    pub pos_zeta: Real,
     /// Integrator rate, rad/s (`ki = pos_wi pos_wn^2`; 0: none).
-    pub pos_wi: f64,
+    pub pos_wi: Real,
     /// Largest position error the proportional term acts on, m.
-    pub position_error_limit: f64,
+    pub position_error_limit: Real,
     /// Largest acceleration the integrator holds, per axis, m/s^2.
-    pub integral_accel_limit: f64,
+    pub integral_accel_limit: Real,
     /// Natural frequency of the roll and pitch attitude loop, rad/s.
-    pub att_wn: f64,
+    pub att_wn: Real,
     /// Damping ratio of the attitude loops.
-    pub att_zeta: f64,
+    pub att_zeta: Real,
     /// Natural frequency of the yaw loop, rad/s.
-    pub yaw_wn: f64,
+    pub yaw_wn: Real,
     /// Largest body rate the attitude error asks for, rad/s.
-    pub attitude_rate_limit: f64,
+    pub attitude_rate_limit: Real,
     /// Cut-off of the low-pass filter on measurement and command, Hz.
-    pub filter_hz: f64,
+    pub filter_hz: Real,
     /// Share of the one-period inversion of the believed lag, in [0, 1].
-    pub lag_inversion: f64,
+    pub lag_inversion: Real,
     /// Evaluate the outer and attitude laws on the state predicted over the believed delay.
     pub delay_predictor: bool,
     /// Largest commanded tilt, rad.
-    pub max_tilt: f64,
+    pub max_tilt: Real,
     /// Lift floor as a fraction of `m g`.
-    pub min_lift_fraction: f64,
+    pub min_lift_fraction: Real,
 }
 
 impl IndiDesign {
@@ -123,7 +125,7 @@ impl IndiDesign {
         filter_hz: 12.417348097254374,
         lag_inversion: 0.819742202644658,
         delay_predictor: true,
-        max_tilt: core::f64::consts::FRAC_PI_4,
+        max_tilt: real::consts::FRAC_PI_4,
         min_lift_fraction: 0.05,
     };
 }
@@ -198,13 +200,13 @@ const TABLE: [Probe<Indi>; 9] = [
         c.tel.alpha.z
     }),
     Probe::new(Signal::new("indi_imu", "1", G::Other), |c| {
-        c.tel.imu as u8 as f64
+        c.tel.imu as u8 as Real
     }),
     Probe::new(Signal::new("indi_att_err", "rad", G::TrackingError), |c| {
         c.tel.att_err
     }),
     Probe::new(Signal::new("indi_force_cut", "1", G::LimitActive), |c| {
-        c.tel.force_cut as u8 as f64
+        c.tel.force_cut as u8 as Real
     }),
 ];
 
@@ -213,10 +215,10 @@ pub const SIGNALS: [Signal; 9] = telemetry::signals(&TABLE);
 
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 struct Tel {
-    dist: Vector3<f64>,
-    alpha: Vector3<f64>,
+    dist: Vector3<Real>,
+    alpha: Vector3<Real>,
     imu: bool,
-    att_err: f64,
+    att_err: Real,
     force_cut: bool,
 }
 
@@ -233,7 +235,7 @@ pub struct Indi {
     /// Specific force and believed collective, filtered alike.
     force: ForceIncrement,
     /// The integrator `ki int(ex)`, m/s^2, inertial.
-    xi: Vector3<f64>,
+    xi: Vector3<Real>,
     tel: Tel,
 }
 
@@ -266,23 +268,23 @@ impl Indi {
     }
 
     /// The measured disturbance force `d` of the last step, N (inertial).
-    pub fn disturbance(&self) -> Vector3<f64> {
+    pub fn disturbance(&self) -> Vector3<Real> {
         self.tel.dist
     }
 
     /// The integrator `ki int(ex)`, m/s^2 (inertial).
-    pub fn integral(&self) -> Vector3<f64> {
+    pub fn integral(&self) -> Vector3<Real> {
         self.xi
     }
 
-    fn cut(&self, f: Vector3<f64>) -> Vector3<f64> {
+    fn cut(&self, f: Vector3<Real>) -> Vector3<Real> {
         let min_lift = self.design.min_lift_fraction * self.params.mass * self.params.gravity;
         let mut f = f;
         if f.z < min_lift || f.z.is_nan() {
             f.z = min_lift;
         }
-        let horizontal = libm::hypot(f.x, f.y);
-        let allowed = f.z * libm::tan(clamp(self.design.max_tilt, 0.0, 1.5));
+        let horizontal = real::hypot(f.x, f.y);
+        let allowed = f.z * real::tan(clamp(self.design.max_tilt, 0.0, 1.5));
         if horizontal > allowed {
             let s = allowed / horizontal;
             f.x *= s;
@@ -364,7 +366,7 @@ impl Indi {
         let mut requested = mass * a_des - dist;
         requested.z += mass * p.gravity;
         let f = self.cut(requested);
-        let rd_of = |f: Vector3<f64>, yaw: f64| {
+        let rd_of = |f: Vector3<Real>, yaw: Real| {
             let n = f.norm();
             let b3d = if n.is_finite() && n > 1e-9 {
                 f / n
@@ -373,7 +375,7 @@ impl Indi {
             };
             desired_attitude(&b3d, yaw, &b1)
         };
-        let rd: Matrix3<f64> = rd_of(f, r.yaw);
+        let rd: Matrix3<Real> = rd_of(f, r.yaw);
         // The desired body rate from the reference jerk (the flatness feed-forward of Tal and
         // Karaman): `Rd` at `F +- h m j_ref` and `yaw +- h yaw_rate`, central difference.
         let h = ts;
@@ -455,7 +457,7 @@ impl Indi {
         }
 
         let cos_err = clamp(0.5 * ((rd.transpose() * rot).trace() - 1.0), -1.0, 1.0);
-        self.tel.att_err = libm::acos(cos_err);
+        self.tel.att_err = real::acos(cos_err);
         Ok(Command {
             thrusts: alloc.thrusts,
             requested: wanted,
@@ -495,14 +497,14 @@ impl Controller for Indi {
         &SIGNALS
     }
 
-    fn telemetry(&self, out: &mut [f64]) {
+    fn telemetry(&self, out: &mut [Real]) {
         telemetry::read(self, &TABLE, out)
     }
 
-    fn visit_params(&self, visit: &mut dyn FnMut(&str, f64)) {
+    fn visit_params(&self, visit: &mut dyn FnMut(&str, Real)) {
         crate::options::visit_values(&OPTIONS, &self.design, visit);
         let b = self.actuators.belief();
         visit("model_time_constant_s", b.time_constant_s);
-        visit("model_delay_steps", b.delay_steps as f64);
+        visit("model_delay_steps", b.delay_steps as Real);
     }
 }

@@ -1,19 +1,21 @@
 //! Small scalar helpers shared by the models and controllers (no_std: `libm` for the
 //! transcendental functions).
 
+use crate::real::{self, Real};
+
 /// `sin` and `cos` of an angle, computed once.
 ///
 /// `libm::sincos` shares the argument reduction between the two and returns exactly the bits of
 /// `libm::sin` and `libm::cos` (checked on 2e6 angles in [-1.7, 1.7] and by the test below) in
 /// half the time.
 #[inline]
-pub fn sin_cos(a: f64) -> (f64, f64) {
-    libm::sincos(a)
+pub fn sin_cos(a: Real) -> (Real, Real) {
+    real::sincos(a)
 }
 
 /// Clamp `v` into `[lo, hi]`; a NaN comes back as `lo` so downstream arithmetic stays finite.
 #[inline]
-pub fn clamp(v: f64, lo: f64, hi: f64) -> f64 {
+pub fn clamp(v: Real, lo: Real, hi: Real) -> Real {
     if v >= hi {
         hi
     } else if v >= lo {
@@ -25,19 +27,19 @@ pub fn clamp(v: f64, lo: f64, hi: f64) -> f64 {
 
 /// Symmetric saturation to `[-limit, limit]`.
 #[inline]
-pub fn sat(v: f64, limit: f64) -> f64 {
+pub fn sat(v: Real, limit: Real) -> Real {
     clamp(v, -limit, limit)
 }
 
 /// Wrap an angle to `(-pi, pi]`.
 #[inline]
-pub fn wrap_pi(a: f64) -> f64 {
-    let two_pi = 2.0 * core::f64::consts::PI;
-    let mut w = libm::fmod(a + core::f64::consts::PI, two_pi);
+pub fn wrap_pi(a: Real) -> Real {
+    let two_pi = 2.0 * real::consts::PI;
+    let mut w = real::fmod(a + real::consts::PI, two_pi);
     if w <= 0.0 {
         w += two_pi;
     }
-    w - core::f64::consts::PI
+    w - real::consts::PI
 }
 
 /// True when every value is finite, tested without a branch per value: `v × 0` is 0 for a
@@ -45,25 +47,25 @@ pub fn wrap_pi(a: f64) -> f64 {
 /// (the hot loops check whole states every sub-step; a short-circuiting search costs a compare
 /// and a branch per component).
 #[inline]
-pub fn all_finite(v: &[f64]) -> bool {
+pub fn all_finite(v: &[Real]) -> bool {
     v.iter().fold(0.0, |s, x| s + x * 0.0) == 0.0
 }
 
 /// Logistic sigmoid `S(s) = 1 / (1 + exp(-beta s))`, the high-order term of the RHONN.
 #[inline]
-pub fn logistic(s: f64, beta: f64) -> f64 {
-    1.0 / (1.0 + libm::exp(-beta * s))
+pub fn logistic(s: Real, beta: Real) -> Real {
+    1.0 / (1.0 + real::exp(-beta * s))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use core::f64::consts::PI;
+    use crate::real::consts::PI;
 
     #[test]
     fn wrap_pi_maps_into_half_open_interval() {
         for k in -5..=5 {
-            let a = 0.3 + 2.0 * PI * k as f64;
+            let a = 0.3 + 2.0 * PI * k as Real;
             assert!((wrap_pi(a) - 0.3).abs() < 1e-9, "k = {k}");
         }
         assert!((wrap_pi(PI) - PI).abs() < 1e-12);
@@ -76,15 +78,15 @@ mod tests {
         let mut v = [
             1.0,
             -0.0,
-            f64::MAX,
-            -f64::MAX,
-            f64::MIN_POSITIVE,
+            Real::MAX,
+            -Real::MAX,
+            Real::MIN_POSITIVE,
             5e-324,
             3.0,
         ];
         assert!(all_finite(&v));
         assert!(all_finite(&[]));
-        for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+        for bad in [Real::INFINITY, Real::NEG_INFINITY, Real::NAN] {
             for i in 0..v.len() {
                 let keep = v[i];
                 v[i] = bad;
@@ -97,16 +99,16 @@ mod tests {
     #[test]
     fn sin_cos_is_bit_identical_to_sin_and_cos() {
         for i in -20_000..=20_000 {
-            let a = i as f64 * 3.3e-4 + 1e-7;
+            let a = i as Real * 3.3e-4 + 1e-7;
             let (s, c) = sin_cos(a);
-            assert_eq!(s.to_bits(), libm::sin(a).to_bits(), "sin({a})");
-            assert_eq!(c.to_bits(), libm::cos(a).to_bits(), "cos({a})");
+            assert_eq!(s.to_bits(), real::sin(a).to_bits(), "sin({a})");
+            assert_eq!(c.to_bits(), real::cos(a).to_bits(), "cos({a})");
         }
     }
 
     #[test]
     fn clamp_sends_nan_to_the_lower_bound() {
-        assert_eq!(clamp(f64::NAN, -1.0, 2.0), -1.0);
+        assert_eq!(clamp(Real::NAN, -1.0, 2.0), -1.0);
         assert_eq!(sat(5.0, 2.0), 2.0);
         assert_eq!(sat(-5.0, 2.0), -2.0);
         assert_eq!(sat(0.5, 2.0), 0.5);

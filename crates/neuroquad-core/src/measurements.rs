@@ -16,6 +16,8 @@
 //!
 //! Without simulated sensors (the paper's idealised loop) the value is empty: no sample, no fix.
 
+use crate::real::Real;
+
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// The most IMU samples one control period carries.
@@ -25,12 +27,12 @@ pub const MAX_IMU_SAMPLES: usize = 64;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ImuMeasurement {
     /// Its instant, s (the run's clock: the control instant `t_k` is `k Ts`).
-    pub t: f64,
+    pub t: Real,
     /// Angular rate in body axes, rad/s.
-    pub gyro: Vector3<f64>,
+    pub gyro: Vector3<Real>,
     /// Specific force in body axes (every load on the body but gravity, over the mass), m/s²;
     /// level at rest it reads `[0, 0, +g]`.
-    pub specific_force: Vector3<f64>,
+    pub specific_force: Vector3<Real>,
 }
 
 impl ImuMeasurement {
@@ -52,11 +54,11 @@ impl ImuMeasurement {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PositionFix {
     /// Measured inertial position, m.
-    pub position: Vector3<f64>,
+    pub position: Vector3<Real>,
     /// Measured attitude, body to inertial, when the source gives one (mocap).
-    pub attitude: Option<UnitQuaternion<f64>>,
+    pub attitude: Option<UnitQuaternion<Real>>,
     /// How old the fix is at the control instant (`t_k - t_valid`), s.
-    pub age_s: f64,
+    pub age_s: Real,
     /// True when the fix arrived during the period that ended at `t_k` (false: the last one
     /// held, e.g. after dropouts).
     pub new: bool,
@@ -66,9 +68,9 @@ pub struct PositionFix {
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct ImuBias {
     /// Gyro bias, rad/s (the true rate is the reading minus it).
-    pub gyro: Vector3<f64>,
+    pub gyro: Vector3<Real>,
     /// Accelerometer bias, m/s² (the true specific force is the reading minus it).
-    pub accel: Vector3<f64>,
+    pub accel: Vector3<Real>,
 }
 
 /// The measurements of one control period (see the module doc).
@@ -144,7 +146,7 @@ impl Measurements {
 mod tests {
     use super::*;
 
-    fn sample(t: f64) -> ImuMeasurement {
+    fn sample(t: Real) -> ImuMeasurement {
         ImuMeasurement {
             t,
             ..ImuMeasurement::ZERO
@@ -156,12 +158,12 @@ mod tests {
         let mut m = Measurements::EMPTY;
         assert!(m.is_empty());
         for i in 0..MAX_IMU_SAMPLES + 3 {
-            m.push_imu(sample(i as f64));
+            m.push_imu(sample(i as Real));
         }
         assert_eq!(m.imu().len(), MAX_IMU_SAMPLES);
         assert_eq!(m.dropped(), 3);
         assert_eq!(m.imu()[0].t, 3.0);
-        assert_eq!(m.latest_imu().unwrap().t, (MAX_IMU_SAMPLES + 2) as f64);
+        assert_eq!(m.latest_imu().unwrap().t, (MAX_IMU_SAMPLES + 2) as Real);
         assert!(m.imu().windows(2).all(|w| w[0].t < w[1].t));
         m.clear_imu();
         assert!(m.imu().is_empty() && m.dropped() == 0);

@@ -13,6 +13,8 @@
 //! (`docs/src/design/paper.md`): losing heading for a moment is harmless, losing lift or attitude
 //! is not.
 
+use crate::real::{self, Real};
+
 use crate::math::clamp;
 use crate::params::{Layout, Params};
 use crate::state::{Thrusts, Wrench};
@@ -21,7 +23,7 @@ use crate::state::{Thrusts, Wrench};
 pub fn mix(params: &Params, t: &Thrusts) -> Wrench {
     let [t1, t2, t3, t4] = t.0;
     if params.layout == Layout::X {
-        let h = params.arm * core::f64::consts::FRAC_1_SQRT_2;
+        let h = params.arm * real::consts::FRAC_1_SQRT_2;
         return Wrench {
             roll: h * ((t1 - t2) + (t3 - t4)),
             pitch: h * ((t2 - t1) + (t3 - t4)),
@@ -51,13 +53,13 @@ pub fn unmix(params: &Params, w: &Wrench) -> Thrusts {
 }
 
 /// `X`: each rotor's share `(r, p)` of roll and pitch, `u / (4 h)`.
-fn x_halves(params: &Params, w: &Wrench) -> (f64, f64) {
-    let q = 4.0 * params.arm * core::f64::consts::FRAC_1_SQRT_2;
+fn x_halves(params: &Params, w: &Wrench) -> (Real, Real) {
+    let q = 4.0 * params.arm * real::consts::FRAC_1_SQRT_2;
     (w.roll / q, w.pitch / q)
 }
 
 /// `X`: the thrusts of collective share `c`, roll and pitch shares `r`, `p` and yaw share `y`.
-fn x_rotors(c: f64, r: f64, p: f64, y: f64) -> [f64; 4] {
+fn x_rotors(c: Real, r: Real, p: Real, y: Real) -> [Real; 4] {
     [
         c + y + (r - p),
         c + y - (r - p),
@@ -133,7 +135,7 @@ pub fn allocate(params: &Params, w: &Wrench) -> Allocation {
 }
 
 /// [`allocate`] for the `X` layout around the collective share `c`.
-fn allocate_x(params: &Params, w: &Wrench, c: f64, mut saturated: bool) -> Allocation {
+fn allocate_x(params: &Params, w: &Wrench, c: Real, mut saturated: bool) -> Allocation {
     let tmax = params.thrust_max;
     let (mut r, mut p) = x_halves(params, w);
     // Each rotor moves by one of +-(r - p), +-(r + p): the largest is |r| + |p|.
@@ -263,7 +265,7 @@ mod tests {
         assert!((got.yaw - 0.1).abs() < 1e-12 && (got.thrust - 14.0).abs() < 1e-12);
         // At half of the total thrust, pure roll up to 2 h Tmax (rotors 1 and 3 at Tmax, 2 and
         // 4 at zero) is feasible in X; the + layout's pair stops at L Tmax.
-        let full = 0.999 * core::f64::consts::SQRT_2 * 0.2 * 15.0;
+        let full = 0.999 * real::consts::SQRT_2 * 0.2 * 15.0;
         let roll = Wrench {
             roll: full,
             thrust: 30.0,
@@ -321,7 +323,7 @@ mod tests {
         let a = allocate(
             &QBALL_X4,
             &Wrench {
-                thrust: f64::NAN,
+                thrust: Real::NAN,
                 ..Wrench::default()
             },
         );

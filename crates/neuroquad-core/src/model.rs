@@ -6,6 +6,8 @@
 //! The force terms `D/m_G` are passed in by the caller: the controller's nominal model uses
 //! zero drag, the truth plant (in `neuroquad-sim`) computes its own.
 
+use crate::real::Real;
+
 use crate::math::sin_cos;
 use crate::params::Params;
 use crate::state::{State, Wrench};
@@ -16,23 +18,23 @@ use nalgebra::{Matrix3, Vector3};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Trig {
     /// `sin(phi)`.
-    pub sf: f64,
+    pub sf: Real,
     /// `cos(phi)`.
-    pub cf: f64,
+    pub cf: Real,
     /// `sin(theta)`.
-    pub st: f64,
+    pub st: Real,
     /// `cos(theta)`.
-    pub ct: f64,
+    pub ct: Real,
     /// `sin(psi)`.
-    pub sp: f64,
+    pub sp: Real,
     /// `cos(psi)`.
-    pub cp: f64,
+    pub cp: Real,
 }
 
 impl Trig {
     /// The sines and cosines of `phi`, `theta`, `psi`.
     #[inline]
-    pub fn new(phi: f64, theta: f64, psi: f64) -> Self {
+    pub fn new(phi: Real, theta: Real, psi: Real) -> Self {
         let (sf, cf) = sin_cos(phi);
         let (st, ct) = sin_cos(theta);
         let (sp, cp) = sin_cos(psi);
@@ -54,7 +56,7 @@ impl Trig {
 
     /// [`rotation_body_to_inertial`] from these values.
     #[inline]
-    pub fn rotation(&self) -> Matrix3<f64> {
+    pub fn rotation(&self) -> Matrix3<Real> {
         let Trig {
             sf,
             cf,
@@ -78,7 +80,7 @@ impl Trig {
 
     /// [`euler_rate_matrix`] from these values (psi is not used).
     #[inline]
-    pub fn euler_rate_matrix(&self) -> Matrix3<f64> {
+    pub fn euler_rate_matrix(&self) -> Matrix3<Real> {
         let Trig { sf, cf, st, ct, .. } = *self;
         let tt = st / ct;
         Matrix3::new(1.0, sf * tt, cf * tt, 0.0, cf, -sf, 0.0, sf / ct, cf / ct)
@@ -86,26 +88,26 @@ impl Trig {
 
     /// [`gravity_body`] from these values.
     #[inline]
-    pub fn gravity_body(&self, g: f64) -> Vector3<f64> {
+    pub fn gravity_body(&self, g: Real) -> Vector3<Real> {
         let Trig { sf, cf, st, ct, .. } = *self;
         Vector3::new(g * st, -g * sf * ct, -g * cf * ct)
     }
 }
 
 /// The rotation `I R B` of the 3-2-1 Euler sequence: body vectors to inertial vectors.
-pub fn rotation_body_to_inertial(phi: f64, theta: f64, psi: f64) -> Matrix3<f64> {
+pub fn rotation_body_to_inertial(phi: Real, theta: Real, psi: Real) -> Matrix3<Real> {
     Trig::new(phi, theta, psi).rotation()
 }
 
 /// The matrix `W` of `[phi, theta, psi]' = W [p, q, r]` (rows 1-3 of eq. 4).
 ///
 /// Contains `1/cos(theta)`: the caller must keep theta away from +-pi/2.
-pub fn euler_rate_matrix(phi: f64, theta: f64) -> Matrix3<f64> {
+pub fn euler_rate_matrix(phi: Real, theta: Real) -> Matrix3<Real> {
     Trig::new(phi, theta, 0.0).euler_rate_matrix()
 }
 
 /// Gravity in body axes per unit mass: `[g s(theta), -g s(phi) c(theta), -g c(phi) c(theta)]`.
-pub fn gravity_body(g: f64, phi: f64, theta: f64) -> Vector3<f64> {
+pub fn gravity_body(g: Real, phi: Real, theta: Real) -> Vector3<Real> {
     Trig::new(phi, theta, 0.0).gravity_body(g)
 }
 
@@ -113,7 +115,7 @@ pub fn gravity_body(g: f64, phi: f64, theta: f64) -> Vector3<f64> {
 ///
 /// `drag_accel_body` is `D / m_G` in body axes (m/s^2); pass zero for the model the controller
 /// designs with. Rigid-body rotation uses the full Euler equations with diagonal inertia.
-pub fn derivative(params: &Params, x: &State, u: &Wrench, drag_accel_body: Vector3<f64>) -> State {
+pub fn derivative(params: &Params, x: &State, u: &Wrench, drag_accel_body: Vector3<Real>) -> State {
     let [i1, i2, i3] = params.inertia;
     let trig = Trig::of(x);
     let att_dot = trig.euler_rate_matrix() * x.rates();

@@ -11,9 +11,11 @@
 //! one way, `enabled = false`. A feature that needs another names it ([`OptionDef::needs`]); a
 //! group's other keys are read only while its `enabled` is on ([`group_of`]).
 //!
-//! Every value is carried as an `f64` (a flag is 0 or 1, a choice its index in
+//! Every value is carried as an `Real` (a flag is 0 or 1, a choice its index in
 //! [`Kind::Choice`], a count a whole number), so one table of rows serves a TOML file, a C
 //! setter and a report alike without allocation.
+
+use crate::real::{self, Real};
 
 use core::fmt;
 
@@ -34,18 +36,18 @@ pub enum Kind {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Bounds {
     /// Lower end.
-    pub lo: f64,
+    pub lo: Real,
     /// Whether `lo` itself is allowed.
     pub lo_closed: bool,
     /// Upper end.
-    pub hi: f64,
+    pub hi: Real,
     /// Whether `hi` itself is allowed.
     pub hi_closed: bool,
 }
 
 impl Bounds {
     /// `[lo, hi]`.
-    pub const fn closed(lo: f64, hi: f64) -> Bounds {
+    pub const fn closed(lo: Real, hi: Real) -> Bounds {
         Bounds {
             lo,
             lo_closed: true,
@@ -55,7 +57,7 @@ impl Bounds {
     }
 
     /// `(lo, hi]`.
-    pub const fn above(lo: f64, hi: f64) -> Bounds {
+    pub const fn above(lo: Real, hi: Real) -> Bounds {
         Bounds {
             lo,
             lo_closed: false,
@@ -65,7 +67,7 @@ impl Bounds {
     }
 
     /// `(lo, hi)`.
-    pub const fn open(lo: f64, hi: f64) -> Bounds {
+    pub const fn open(lo: Real, hi: Real) -> Bounds {
         Bounds {
             lo,
             lo_closed: false,
@@ -75,7 +77,7 @@ impl Bounds {
     }
 
     /// `[lo, hi)`.
-    pub const fn below(lo: f64, hi: f64) -> Bounds {
+    pub const fn below(lo: Real, hi: Real) -> Bounds {
         Bounds {
             lo,
             lo_closed: true,
@@ -85,7 +87,7 @@ impl Bounds {
     }
 
     /// Whether `v` lies in the interval (NaN does not).
-    pub fn contains(&self, v: f64) -> bool {
+    pub fn contains(&self, v: Real) -> bool {
         let lo = if self.lo_closed {
             v >= self.lo
         } else {
@@ -104,8 +106,8 @@ impl fmt::Display for Bounds {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let open = if self.lo_closed { '[' } else { '(' };
         let close = if self.hi_closed { ']' } else { ')' };
-        let end = |f: &mut fmt::Formatter<'_>, v: f64| {
-            if v == f64::INFINITY {
+        let end = |f: &mut fmt::Formatter<'_>, v: Real| {
+            if v == Real::INFINITY {
                 f.write_str("inf")
             } else if v != 0.0 && !(1e-3..1e5).contains(&v.abs()) {
                 write!(f, "{v:e}")
@@ -143,9 +145,9 @@ pub struct OptionDef<C> {
     /// (their `enabled` keys); empty when it needs none.
     pub needs: &'static [&'static str],
     /// Its value (element `i`) in a configuration.
-    pub get: fn(&C, usize) -> f64,
+    pub get: fn(&C, usize) -> Real,
     /// Write its value (element `i`) into a configuration; the value has passed [`check`].
-    pub set: fn(&mut C, usize, f64),
+    pub set: fn(&mut C, usize, Real),
 }
 
 impl<C> Clone for OptionDef<C> {
@@ -199,7 +201,7 @@ pub struct OptionError {
     /// The element of a per-axis value (`None` for a scalar).
     pub index: Option<usize>,
     /// The value refused.
-    pub value: f64,
+    pub value: Real,
     /// Why.
     pub refusal: Refusal,
 }
@@ -240,7 +242,7 @@ impl fmt::Display for OptionError {
 }
 
 /// Check one value of `def` (element `index` of a per-axis value).
-pub fn check<C>(def: &OptionDef<C>, index: Option<usize>, v: f64) -> Result<(), OptionError> {
+pub fn check<C>(def: &OptionDef<C>, index: Option<usize>, v: Real) -> Result<(), OptionError> {
     let err = |refusal| OptionError {
         key: def.key,
         index,
@@ -249,7 +251,7 @@ pub fn check<C>(def: &OptionDef<C>, index: Option<usize>, v: f64) -> Result<(), 
     };
     match def.kind {
         Kind::Flag if v != 0.0 && v != 1.0 => Err(err(Refusal::NotAFlag)),
-        Kind::Choice(names) if !(v >= 0.0 && v < names.len() as f64 && whole(v)) => {
+        Kind::Choice(names) if !(v >= 0.0 && v < names.len() as Real && whole(v)) => {
             Err(err(Refusal::NotAChoice(names)))
         }
         Kind::Count if !whole(v) => Err(err(Refusal::NotWhole)),
@@ -261,8 +263,8 @@ pub fn check<C>(def: &OptionDef<C>, index: Option<usize>, v: f64) -> Result<(), 
 }
 
 /// Whether `v` is a whole number.
-fn whole(v: f64) -> bool {
-    libm::trunc(v) == v
+fn whole(v: Real) -> bool {
+    real::trunc(v) == v
 }
 
 /// The row of `key` in `table`.
@@ -313,7 +315,7 @@ pub fn check_all<C>(table: &[OptionDef<C>], c: &C) -> Result<(), OptionError> {
     Ok(())
 }
 
-/// The number of `f64` slots the table's values take (the sum of the rows' `len`).
+/// The number of `Real` slots the table's values take (the sum of the rows' `len`).
 pub const fn slots<C>(table: &[OptionDef<C>]) -> usize {
     let mut n = 0;
     let mut i = 0;
@@ -326,7 +328,7 @@ pub const fn slots<C>(table: &[OptionDef<C>]) -> usize {
 
 /// Visit every value of `c` under its `summary.json` name: the key with `.` as `_`, a per-axis
 /// element with its axis appended (`k1_phi`). `buf` holds the name while it is visited.
-pub fn visit_values<C>(table: &[OptionDef<C>], c: &C, visit: &mut dyn FnMut(&str, f64)) {
+pub fn visit_values<C>(table: &[OptionDef<C>], c: &C, visit: &mut dyn FnMut(&str, Real)) {
     let mut buf = [0u8; 96];
     for def in table {
         for i in 0..def.len {
@@ -357,7 +359,7 @@ pub fn visit_values<C>(table: &[OptionDef<C>], c: &C, visit: &mut dyn FnMut(&str
 /// the field; a count's field is a `u32`), `opt!(key, Flag, needs [keys], doc, |c| c.field)`
 /// for a feature's flag (a `bool` field), or
 /// `opt!(key, unit, Axes, range, axes [a, b, c], doc, |c| c.field)` for a per-axis
-/// `[f64; 3]` field.
+/// `[Real; 3]` field.
 #[macro_export]
 macro_rules! opt {
     // A flag held as bool; `needs [...]` names the features one of which it needs.
@@ -365,7 +367,7 @@ macro_rules! opt {
         $crate::options::OptionDef {
             key: $key, unit: "", kind: $crate::options::Kind::Flag, len: 1, axes: ["", "", ""],
             range: $crate::options::Bounds::closed(0.0, 1.0), doc: $doc, needs: &[$($need),*],
-            get: |$c, _| ($($f)+) as u8 as f64,
+            get: |$c, _| ($($f)+) as u8 as Real,
             set: |$c, _, v| $($f)+ = v == 1.0,
         }
     };
@@ -383,11 +385,11 @@ macro_rules! opt {
         $crate::options::OptionDef {
             key: $key, unit: $unit, kind: $crate::options::Kind::Count, len: 1, axes: ["", "", ""],
             range: $range, doc: $doc, needs: &[],
-            get: |$c, _| $($f)+ as f64,
+            get: |$c, _| $($f)+ as Real,
             set: |$c, _, v| $($f)+ = v as u32,
         }
     };
-    // A per-axis real number held as [f64; 3].
+    // A per-axis real number held as [Real; 3].
     ($key:expr, $unit:literal, Axes, $range:expr, axes [$a:literal, $b:literal, $d:literal], $doc:expr, |$c:ident| $($f:tt)+) => {
         $crate::options::OptionDef {
             key: $key, unit: $unit, kind: $crate::options::Kind::Real, len: 3, axes: [$a, $b, $d],
@@ -421,9 +423,9 @@ mod tests {
     #[test]
     fn bounds_print_and_contain_as_written() {
         let b = Bounds::below(0.0, 1.0);
-        assert!(b.contains(0.0) && !b.contains(1.0) && !b.contains(f64::NAN));
-        let inf = Bounds::above(0.0, f64::INFINITY);
-        assert!(inf.contains(f64::INFINITY) && !inf.contains(0.0));
+        assert!(b.contains(0.0) && !b.contains(1.0) && !b.contains(Real::NAN));
+        let inf = Bounds::above(0.0, Real::INFINITY);
+        assert!(inf.contains(Real::INFINITY) && !inf.contains(0.0));
         let mut s = heapless_string();
         core::fmt::write(&mut s, format_args!("{b} {inf}")).unwrap();
         assert_eq!(s.as_str(), "[0, 1) (0, inf]");

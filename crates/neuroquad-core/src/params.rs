@@ -4,6 +4,8 @@
 //! the same numbers and then departs from them (mass events, drag, flapping, wind): the gap is
 //! what the identifier has to learn.
 
+use crate::real::{self, Real};
+
 /// Where the four rotors sit and which way they turn, seen from above (looking down `-b3`,
 /// `b1` forward, `b2` left, `b3` up along the thrust).
 ///
@@ -44,8 +46,8 @@ impl Layout {
     }
 
     /// Rotor `i`'s position `(b1, b2)` over the arm length `L` (unit length).
-    pub fn hub(self, i: usize) -> [f64; 2] {
-        const H: f64 = core::f64::consts::FRAC_1_SQRT_2;
+    pub fn hub(self, i: usize) -> [Real; 2] {
+        const H: Real = real::consts::FRAC_1_SQRT_2;
         let plus = [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]];
         let x = [[H, H], [-H, -H], [-H, H], [H, -H]];
         match self {
@@ -61,22 +63,22 @@ impl Layout {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Params {
     /// Principal moments of inertia `[I1, I2, I3]` about `b1, b2, b3` in kg m^2.
-    pub inertia: [f64; 3],
+    pub inertia: [Real; 3],
     /// Total moving mass `m_G` in kg.
-    pub mass: f64,
+    pub mass: Real,
     /// Maximum thrust of one rotor in N (the minimum is 0: rotors do not reverse).
-    pub thrust_max: f64,
+    pub thrust_max: Real,
     /// `kappa_S`: yaw moment per newton of thrust, in m (eq. 5).
-    pub k_s: f64,
+    pub k_s: Real,
     /// `L`: horizontal distance from the centre of mass to each rotor, in m.
-    pub arm: f64,
+    pub arm: Real,
     /// `d`: height of the rotor plane above the centre of mass, in m. Only the truth plant's
     /// blade flapping reads it (the moment arm of the flapped thrust); no controller does.
-    pub rotor_height: f64,
+    pub rotor_height: Real,
     /// Gravitational acceleration in m/s^2 (the paper uses 10).
-    pub gravity: f64,
+    pub gravity: Real,
     /// Control (sampling) period `Ts` in s.
-    pub ts: f64,
+    pub ts: Real,
     /// Where the rotors sit and which way they turn ([`Layout`]).
     pub layout: Layout,
 }
@@ -110,9 +112,9 @@ pub enum ParamError {
     /// Four rotors at `thrust_max` cannot hold the vehicle up against gravity.
     HoverAboveLimit {
         /// Thrust per rotor needed to hover, N.
-        hover_per_rotor: f64,
+        hover_per_rotor: Real,
         /// The per-rotor limit, N.
-        thrust_max: f64,
+        thrust_max: Real,
     },
 }
 
@@ -139,16 +141,16 @@ pub struct Range {
     /// The parameter's key (the `[airframe]` key of a scenario, without the section).
     pub key: &'static str,
     /// Lower end.
-    pub lo: f64,
+    pub lo: Real,
     /// Whether `lo` itself is allowed.
     pub lo_included: bool,
     /// Upper end (always allowed).
-    pub hi: f64,
+    pub hi: Real,
 }
 
 impl Range {
     /// Whether `v` lies in the range (NaN does not).
-    pub fn contains(&self, v: f64) -> bool {
+    pub fn contains(&self, v: Real) -> bool {
         (if self.lo_included {
             v >= self.lo
         } else {
@@ -227,7 +229,7 @@ pub fn range(key: &str) -> Option<Range> {
 
 impl Params {
     /// Thrust per rotor that balances gravity, `m g / 4`, in N.
-    pub fn hover_thrust_per_rotor(&self) -> f64 {
+    pub fn hover_thrust_per_rotor(&self) -> Real {
         self.mass * self.gravity / 4.0
     }
 
@@ -235,7 +237,7 @@ impl Params {
     /// except that the rotor plane may sit at the centre of mass), and that the vehicle can
     /// hover.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let fields: [(&'static str, f64); 10] = [
+        let fields: [(&'static str, Real); 10] = [
             ("inertia[0]", self.inertia[0]),
             ("inertia[1]", self.inertia[1]),
             ("inertia[2]", self.inertia[2]),
@@ -301,7 +303,7 @@ mod tests {
             Err(ParamError::OutOfRange("k_s_m", RANGES[3]))
         );
         let mut p = QBALL_X4;
-        p.inertia[2] = f64::NAN;
+        p.inertia[2] = Real::NAN;
         assert_eq!(p.validate(), Err(ParamError::NotFinite("inertia[2]")));
         let mut p = QBALL_X4;
         p.thrust_max = 3.0;
@@ -353,7 +355,7 @@ mod tests {
         p.ts = 2.0;
         assert_eq!(out(p), "ts_s");
         let mut p = QBALL_X4;
-        p.inertia[1] = f64::MAX;
+        p.inertia[1] = Real::MAX;
         assert_eq!(out(p), "inertia[1]");
         let mut p = QBALL_X4;
         p.mass = 5e-324;

@@ -29,6 +29,8 @@
 //! No heap, no panics: a non-finite setpoint is passed to the allocator, which answers with a
 //! level hover split flagged as saturated; a non-finite measured rate is refused.
 
+use crate::real::Real;
+
 use crate::controller::{Command, ControlError};
 use crate::mixer;
 use crate::params::Params;
@@ -39,7 +41,7 @@ use nalgebra::Vector3;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RateGains {
     /// `k_i`: the inverse time constant of each axis, 1/s.
-    pub k: [f64; 3],
+    pub k: [Real; 3],
 }
 
 impl RateGains {
@@ -49,13 +51,13 @@ impl RateGains {
     };
 
     /// The pole of the sampled loop of axis `i` at period `ts`: `1 - k_i ts`.
-    pub fn pole(&self, i: usize, ts: f64) -> f64 {
+    pub fn pole(&self, i: usize, ts: Real) -> Real {
         1.0 - self.k[i.min(2)] * ts
     }
 
     /// Check every gain is finite and gives a stable sampled loop (`0 < k ts < 2`); the error
     /// names the axis (`k[1]`).
-    pub fn validate(&self, ts: f64) -> Result<(), RateGainError> {
+    pub fn validate(&self, ts: Real) -> Result<(), RateGainError> {
         for (axis, &k) in self.k.iter().enumerate() {
             let kt = k * ts;
             if !(kt.is_finite() && kt > 0.0 && kt < 2.0) {
@@ -78,9 +80,9 @@ pub struct RateGainError {
     /// The axis, 0..3.
     pub axis: usize,
     /// The gain, 1/s.
-    pub k: f64,
+    pub k: Real,
     /// The control period, s.
-    pub ts: f64,
+    pub ts: Real,
 }
 
 impl core::fmt::Display for RateGainError {
@@ -100,9 +102,9 @@ impl core::fmt::Display for RateGainError {
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct RateSetpoint {
     /// Collective thrust `u4`, N.
-    pub thrust: f64,
+    pub thrust: Real,
     /// Body rates `[p, q, r]`, rad/s.
-    pub rates: [f64; 3],
+    pub rates: [Real; 3],
 }
 
 /// The rate loop (see the module documentation).
@@ -231,7 +233,7 @@ mod tests {
                 rates: [50.0, -50.0, 50.0],
             },
             RateSetpoint {
-                thrust: f64::NAN,
+                thrust: Real::NAN,
                 rates: [0.0; 3],
             },
         ] {
@@ -244,7 +246,7 @@ mod tests {
                 .all(|t| (0.0..=QBALL_X4.thrust_max).contains(t)));
         }
         let bad = State {
-            q: f64::INFINITY,
+            q: Real::INFINITY,
             ..State::default()
         };
         assert_eq!(
@@ -265,7 +267,7 @@ mod tests {
         assert_eq!(e.axis, 1);
         assert!(RateGains { k: [0.0, 1.0, 1.0] }.validate(ts).is_err());
         assert!(RateGains {
-            k: [f64::NAN, 1.0, 1.0]
+            k: [Real::NAN, 1.0, 1.0]
         }
         .validate(ts)
         .is_err());

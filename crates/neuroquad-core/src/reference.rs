@@ -2,26 +2,28 @@
 //! (the block laws of eqs. 10 and 17 need one and two steps ahead), with the derivatives a
 //! feed-forward controller uses.
 
+use crate::real::Real;
+
 use nalgebra::Vector3;
 
 /// One sample of the reference trajectory.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct RefPoint {
     /// Desired inertial position, m.
-    pub pos: Vector3<f64>,
+    pub pos: Vector3<Real>,
     /// Desired inertial velocity, m/s.
-    pub vel: Vector3<f64>,
+    pub vel: Vector3<Real>,
     /// Desired inertial acceleration, m/s^2.
-    pub acc: Vector3<f64>,
+    pub acc: Vector3<Real>,
     /// Desired yaw, rad, unwrapped (a ramp keeps growing past +-pi).
-    pub yaw: f64,
+    pub yaw: Real,
     /// Desired yaw rate, rad/s.
-    pub yaw_rate: f64,
+    pub yaw_rate: Real,
 }
 
 impl RefPoint {
     /// A still point at `pos` with heading `yaw`.
-    pub fn hold(pos: Vector3<f64>, yaw: f64) -> Self {
+    pub fn hold(pos: Vector3<Real>, yaw: Real) -> Self {
         RefPoint {
             pos,
             yaw,

@@ -26,6 +26,8 @@
 //! controller never reads a clock); the learner needs the period, not the phase of the path.
 //! Storage: `2 · 3 ·` [`MAX_HARMONICS`] numbers (192 B), no heap.
 
+use crate::real::{self, Real};
+
 use crate::reference::{RefPoint, RefWindow};
 use nalgebra::Vector3;
 
@@ -39,13 +41,13 @@ pub struct RepetitiveConfig {
     /// Learn the lap's repeating error.
     pub enabled: bool,
     /// The lap's period `P`, s, > 0 (read when `enabled`).
-    pub period_s: f64,
+    pub period_s: Real,
     /// Harmonics `H` of the lap frequency learned, 1..=[`MAX_HARMONICS`].
     pub harmonics: u32,
     /// Learning time constant in laps (`γ = 2 / (laps P)`), > 0.
-    pub laps: f64,
+    pub laps: Real,
     /// The closed loop's lag `λ` the gradient assumes, s, `≥ 0`.
-    pub lag_s: f64,
+    pub lag_s: Real,
 }
 
 impl Default for RepetitiveConfig {
@@ -85,7 +87,7 @@ macro_rules! lap_learner_options {
                 "The lap's period: a whole number of the path's laps.",
                 |c| c.repeat.period_s),
             $crate::opt!("lap_learner.harmonics", "", Count,
-                $crate::options::Bounds::closed(1.0, $crate::repetitive::MAX_HARMONICS as f64),
+                $crate::options::Bounds::closed(1.0, $crate::repetitive::MAX_HARMONICS as Real),
                 "Harmonics of the lap frequency learned.",
                 |c| c.repeat.harmonics),
             $crate::opt!("lap_learner.laps", "laps", Real, $crate::options::Bounds::above(0.0, 1e6),
@@ -102,16 +104,16 @@ macro_rules! lap_learner_options {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Repetitive {
     config: RepetitiveConfig,
-    ts: f64,
+    ts: Real,
     /// `[a_h, b_h]` per harmonic, inertial axes.
-    coeffs: [[Vector3<f64>; 2]; MAX_HARMONICS],
+    coeffs: [[Vector3<Real>; 2]; MAX_HARMONICS],
     /// Steps learned so far (the phase is `k Ts`).
     k: u64,
 }
 
 impl Repetitive {
     /// A learner for period `ts` with every coefficient zero.
-    pub fn new(config: RepetitiveConfig, ts: f64) -> Self {
+    pub fn new(config: RepetitiveConfig, ts: Real) -> Self {
         Repetitive {
             config,
             ts,
@@ -123,30 +125,30 @@ impl Repetitive {
     /// The harmonics learned: the configured ones below the Nyquist frequency of `Ts`
     /// (`h < P / (2 Ts)`; a lap shorter than two periods learns none).
     fn harmonics(&self) -> usize {
-        let nyquist = libm::ceil(self.config.period_s / (2.0 * self.ts)) as usize;
+        let nyquist = real::ceil(self.config.period_s / (2.0 * self.ts)) as usize;
         (self.config.harmonics as usize)
             .min(MAX_HARMONICS)
             .min(nyquist.saturating_sub(1))
     }
 
-    fn omega(&self) -> f64 {
-        2.0 * core::f64::consts::PI / self.config.period_s
+    fn omega(&self) -> Real {
+        2.0 * real::consts::PI / self.config.period_s
     }
 
     /// The phase `ω t` of step `k + i` (reduced to one lap so it stays exact for long flights).
-    fn phase(&self, i: f64) -> f64 {
+    fn phase(&self, i: Real) -> Real {
         let p = self.config.period_s;
-        let t = libm::fmod(self.k as f64 * self.ts, p) + i * self.ts;
+        let t = real::fmod(self.k as Real * self.ts, p) + i * self.ts;
         self.omega() * t
     }
 
     /// The correction and its first two time derivatives at phase `wt`.
-    fn correction(&self, wt: f64) -> [Vector3<f64>; 3] {
+    fn correction(&self, wt: Real) -> [Vector3<Real>; 3] {
         let w = self.omega();
         let mut out = [Vector3::zeros(); 3];
         for (h, [a, b]) in self.coeffs.iter().take(self.harmonics()).enumerate() {
-            let hw = (h + 1) as f64 * w;
-            let (s, c) = libm::sincos((h + 1) as f64 * wt);
+            let hw = (h + 1) as Real * w;
+            let (s, c) = real::sincos((h + 1) as Real * wt);
             out[0] += a * c + b * s;
             out[1] += (b * c - a * s) * hw;
             out[2] -= (a * c + b * s) * (hw * hw);
@@ -162,7 +164,7 @@ impl Repetitive {
             return;
         }
         let shifted: [RefPoint; 3] = core::array::from_fn(|i| {
-            let [c, dc, ddc] = self.correction(self.phase((offset + i) as f64));
+            let [c, dc, ddc] = self.correction(self.phase((offset + i) as Real));
             let p = window[i];
             RefPoint {
                 pos: p.pos + c,
@@ -184,7 +186,7 @@ impl Repetitive {
     /// `2 Ts / P`, would otherwise overshoot without bound); should the coefficients still
     /// overflow, the learner starts over from zero rather than hand a non-finite reference to
     /// the law.
-    pub fn learn(&mut self, err: &Vector3<f64>) {
+    pub fn learn(&mut self, err: &Vector3<Real>) {
         if self.config.is_on() && err.iter().all(|v| v.is_finite()) {
             let gamma_ts = crate::math::clamp(
                 2.0 * self.ts / (self.config.laps * self.config.period_s),
@@ -194,7 +196,7 @@ impl Repetitive {
             let wt = self.phase(-self.config.lag_s / self.ts);
             let n = self.harmonics();
             for (h, [a, b]) in self.coeffs.iter_mut().take(n).enumerate() {
-                let (s, c) = libm::sincos((h + 1) as f64 * wt);
+                let (s, c) = real::sincos((h + 1) as Real * wt);
                 *a -= err * (gamma_ts * c);
                 *b -= err * (gamma_ts * s);
             }
@@ -211,7 +213,7 @@ impl Repetitive {
 
     /// The correction of the reference sample the last [`Repetitive::learn`] learned at (the
     /// step just taken: `r_k` becomes `r_k + c(t_k)`), m; zero before any step and when off.
-    pub fn now(&self) -> Vector3<f64> {
+    pub fn now(&self) -> Vector3<Real> {
         if !self.config.is_on() || self.k == 0 {
             return Vector3::zeros();
         }
@@ -231,7 +233,7 @@ mod tests {
     /// A loop that tracks its (shifted) reference with unit gain and a pure lag of `lag`
     /// steps, plus a periodic error of its own: the learner must remove the periodic error at
     /// the rate its time constant says.
-    fn fly(lag_steps: usize, laps: f64, assumed_lag_s: f64) -> (f64, f64) {
+    fn fly(lag_steps: usize, laps: Real, assumed_lag_s: Real) -> (Real, Real) {
         let ts = 0.02;
         let period = 3.6;
         let n = (period / ts) as usize;
@@ -245,15 +247,15 @@ mod tests {
             },
             ts,
         );
-        let w = 2.0 * core::f64::consts::PI / period;
+        let w = 2.0 * real::consts::PI / period;
         let mut history = [Vector3::zeros(); 64];
         let (mut first, mut last) = (0.0, 0.0);
         for k in 0..10 * n {
-            let t = k as f64 * ts;
+            let t = k as Real * ts;
             // The loop's own error: first and third harmonics, as measured on circle_fast.
             let own = Vector3::new(
-                3e-3 * libm::cos(w * t + 0.4),
-                2e-3 * libm::sin(w * t) + 1e-3 * libm::cos(3.0 * w * t),
+                3e-3 * real::cos(w * t + 0.4),
+                2e-3 * real::sin(w * t) + 1e-3 * real::cos(3.0 * w * t),
                 0.0,
             );
             let mut win = [RefPoint::default(); 3];
@@ -273,7 +275,7 @@ mod tests {
                 last += e.norm_squared();
             }
         }
-        ((first / n as f64).sqrt(), (last / n as f64).sqrt())
+        ((first / n as Real).sqrt(), (last / n as Real).sqrt())
     }
 
     #[test]
@@ -315,8 +317,8 @@ mod tests {
             ts,
         );
         for k in 0..300 {
-            let t = k as f64 * ts;
-            rep.learn(&Vector3::new(libm::sin(3.0 * t), 0.2, libm::cos(6.0 * t)));
+            let t = k as Real * ts;
+            rep.learn(&Vector3::new(real::sin(3.0 * t), 0.2, real::cos(6.0 * t)));
         }
         let mut w = [RefPoint::default(); 3];
         rep.shift(&mut w, 0);
@@ -328,7 +330,7 @@ mod tests {
         let ea = (a - w[1].acc).norm() / w[1].acc.norm();
         // The differences' truncation errors at the highest harmonic (2 ω): (2 ω Ts)² / 6 for
         // the velocity, / 12 for the acceleration (measured 2.1e-3 and 1.33e-3).
-        let h = (2.0 * core::f64::consts::PI * ts) * (2.0 * core::f64::consts::PI * ts);
+        let h = (2.0 * real::consts::PI * ts) * (2.0 * real::consts::PI * ts);
         assert!(ev < 1.2 * h / 6.0 && ea < 1.2 * h / 12.0, "{ev:e} {ea:e}");
         assert_eq!(w[1].pos, rep.correction(rep.phase(1.0))[0]);
     }

@@ -42,6 +42,8 @@
 //! the force at the next velocity, so repeated flight at speed improves. They are trained by
 //! the same EKF (one joint filter per velocity neuron, [`crate::ekf`]).
 
+use crate::real::Real;
+
 use crate::ekf::DecoupledEkf;
 use crate::math::{logistic, sin_cos};
 use crate::params::Params;
@@ -72,12 +74,12 @@ impl Structure {
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct HighOrderTerms {
     /// `[z1, ..., z9]`.
-    pub z: [f64; 9],
+    pub z: [Real; 9],
 }
 
 impl HighOrderTerms {
     /// The terms at state `x` with sigmoid slope `beta`.
-    pub fn at(x: &State, beta: f64) -> Self {
+    pub fn at(x: &State, beta: Real) -> Self {
         let (sp, sq, sr) = (
             logistic(x.p, beta),
             logistic(x.q, beta),
@@ -99,13 +101,13 @@ impl HighOrderTerms {
     }
 
     /// The regressor of rate neuron `i` (0 = `x4`, 1 = `x5`, 2 = `x6`): `[z_{2i+1}, z_{2i+2}]`.
-    pub fn rate(&self, i: usize) -> Vector2<f64> {
+    pub fn rate(&self, i: usize) -> Vector2<Real> {
         let i = i.min(2);
         Vector2::new(self.z[2 * i], self.z[2 * i + 1])
     }
 
     /// The regressor of velocity neuron `i` (0 = `x10`, 1 = `x11`, 2 = `x12`): `z_{7+i}`.
-    pub fn velocity(&self, i: usize) -> f64 {
+    pub fn velocity(&self, i: usize) -> Real {
         self.z[6 + i.min(2)]
     }
 }
@@ -115,17 +117,17 @@ impl HighOrderTerms {
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct SpeedTerms {
     /// `[[Ts |v| u, Ts u], [Ts |v| v, Ts v], [Ts |v| w, Ts w]]`, m²/s and m.
-    pub h: [[f64; 2]; 3],
+    pub h: [[Real; 2]; 3],
 }
 
 impl SpeedTerms {
     /// The terms at state `x` with control period `ts`.
-    pub fn at(x: &State, ts: f64) -> Self {
+    pub fn at(x: &State, ts: Real) -> Self {
         SpeedTerms::of_velocity(&x.velocity_body(), ts)
     }
 
     /// The terms at body velocity `v`.
-    pub fn of_velocity(v: &Vector3<f64>, ts: f64) -> Self {
+    pub fn of_velocity(v: &Vector3<Real>, ts: Real) -> Self {
         let speed = v.norm();
         SpeedTerms {
             h: core::array::from_fn(|i| [ts * speed * v[i], ts * v[i]]),
@@ -133,7 +135,7 @@ impl SpeedTerms {
     }
 
     /// The regressor of velocity neuron `i` (0 = `x10`, 1 = `x11`, 2 = `x12`).
-    pub fn velocity(&self, i: usize) -> Vector2<f64> {
+    pub fn velocity(&self, i: usize) -> Vector2<Real> {
         Vector2::from(self.h[i.min(2)])
     }
 }
@@ -142,25 +144,25 @@ impl SpeedTerms {
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Weights {
     /// `[w41, w42]`, `[w51, w52]`, `[w61, w62]`: rate neurons `x4, x5, x6` (rad/s).
-    pub rates: [[f64; 2]; 3],
+    pub rates: [[Real; 2]; 3],
     /// `[w10_5, w11_5, w12_5]`: velocity neurons `x10, x11, x12` (m/s).
-    pub velocity: [f64; 3],
+    pub velocity: [Real; 3],
     /// `[a_{i,1}, a_{i,2}]` of velocity neuron `x_{10+i}`: the speed terms' weights (1/m, 1/s;
     /// zero and unused unless [`Rhonn::speed_terms`]). Not part of [`Weights::to_array`].
-    pub speed: [[f64; 2]; 3],
+    pub speed: [[Real; 2]; 3],
 }
 
 impl Weights {
     /// `[w41, w42, w51, w52, w61, w62, w10_5, w11_5, w12_5]` (telemetry names them
     /// `crate::neural::SIGNALS[12..21]`).
-    pub fn to_array(&self) -> [f64; 9] {
+    pub fn to_array(&self) -> [Real; 9] {
         let [a, b, c] = self.rates;
         let [d, e, f] = self.velocity;
         [a[0], a[1], b[0], b[1], c[0], c[1], d, e, f]
     }
 
     /// Inverse of [`Weights::to_array`].
-    pub fn from_array(w: [f64; 9]) -> Self {
+    pub fn from_array(w: [Real; 9]) -> Self {
         Weights {
             rates: [[w[0], w[1]], [w[2], w[3]], [w[4], w[5]]],
             velocity: [w[6], w[7], w[8]],
@@ -174,19 +176,19 @@ impl Weights {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TableI {
     /// `[Ω_{1,1}, Ω_{2,1}, Ω_{3,1}] = [φ, θ, ψ]`.
-    pub attitude: Vector3<f64>,
+    pub attitude: Vector3<Real>,
     /// `B1`: `[[Ω_{1,2}, Ω_{1,3}, Ω_{1,4}], [0, Ω_{2,2}, Ω_{2,3}], [0, Ω_{3,2}, Ω_{3,3}]]`.
-    pub b1: Matrix3<f64>,
+    pub b1: Matrix3<Real>,
     /// `diag(B2) = [Ω_{4,3}, Ω_{5,3}, Ω_{6,3}] = Ts / I`.
-    pub b2: Vector3<f64>,
+    pub b2: Vector3<Real>,
     /// `[Ω_{7,1}, Ω_{8,1}, Ω_{9,1}] = [x, y, z]`.
-    pub position: Vector3<f64>,
+    pub position: Vector3<Real>,
     /// `B3` (rows 7-9; with the corrections it is `Ts R`).
-    pub b3: Matrix3<f64>,
+    pub b3: Matrix3<Real>,
     /// `[Σ_{j=1..4} Ω_{10,j}, Σ Ω_{11,j}, Σ Ω_{12,j}]`: velocity carry, Coriolis and gravity.
-    pub velocity: Vector3<f64>,
+    pub velocity: Vector3<Real>,
     /// `Ω_{12,6} = Ts / m`, the only non-zero entry of `B4`.
-    pub b4: f64,
+    pub b4: Real,
 }
 
 impl TableI {
@@ -249,7 +251,7 @@ pub struct Rhonn {
     /// Rate-neuron structure.
     pub structure: Structure,
     /// Sigmoid slope `β` (1 in the paper).
-    pub beta: f64,
+    pub beta: Real,
     /// The velocity neurons carry the speed terms (see the module docs); off in the paper.
     pub speed_terms: bool,
 }
@@ -260,9 +262,9 @@ pub struct Drift {
     /// Table I at the state the prediction starts from.
     pub table: TableI,
     /// `f2` of eq. (8): the rate neurons without the input term, rad/s.
-    pub rates: Vector3<f64>,
+    pub rates: Vector3<Real>,
     /// `f4` of eq. (15): the velocity neurons without the input term, m/s.
-    pub velocity: Vector3<f64>,
+    pub velocity: Vector3<Real>,
     /// The high-order terms used (the EKF's regressor for this prediction).
     pub terms: HighOrderTerms,
     /// The speed terms used (zero unless [`Rhonn::speed_terms`]).
@@ -286,7 +288,7 @@ impl Drift {
 
 impl Rhonn {
     /// A network with nominal parameters `params`.
-    pub fn new(params: Params, structure: Structure, beta: f64) -> Self {
+    pub fn new(params: Params, structure: Structure, beta: Real) -> Self {
         Rhonn {
             params,
             structure,
@@ -303,7 +305,7 @@ impl Rhonn {
 
     /// The speed terms' contribution to the velocity neurons at the terms `h` with weights
     /// `w`, m/s (zero when the option is off).
-    pub fn speed_part(&self, h: &SpeedTerms, w: &Weights) -> Vector3<f64> {
+    pub fn speed_part(&self, h: &SpeedTerms, w: &Weights) -> Vector3<Real> {
         if !self.speed_terms {
             return Vector3::zeros();
         }
@@ -419,10 +421,10 @@ impl Identifier {
                 {
                     // One joint filter over [w_{10+i,5}, a_{i,1}, a_{i,2}] (ekf.rs).
                     let [a1, a2] = self.weights.speed[i];
-                    let mut wj = SVector::<f64, 3>::new(self.weights.velocity[i], a1, a2);
+                    let mut wj = SVector::<Real, 3>::new(self.weights.velocity[i], a1, a2);
                     let hs = drift.speed.velocity(i);
-                    let hj = SVector::<f64, 3>::new(drift.terms.velocity(i), hs.x, hs.y);
-                    let q = SVector::<f64, 3>::new(self.ekf.velocity_config.q, speed.q, speed.q);
+                    let hj = SVector::<Real, 3>::new(drift.terms.velocity(i), hs.x, hs.y);
+                    let q = SVector::<Real, 3>::new(self.ekf.velocity_config.q, speed.q, speed.q);
                     let cfg = &self.ekf.velocity_config;
                     if filters[i].update_with_q(&mut wj, &hj, ea[9 + i], cfg, &q) {
                         self.weights.velocity[i] = wj[0];
@@ -430,8 +432,8 @@ impl Identifier {
                     }
                     continue;
                 }
-                let mut wv = SVector::<f64, 1>::new(self.weights.velocity[i]);
-                let hv = SVector::<f64, 1>::new(drift.terms.velocity(i));
+                let mut wv = SVector::<Real, 1>::new(self.weights.velocity[i]);
+                let hv = SVector::<Real, 1>::new(drift.terms.velocity(i));
                 if self.ekf.velocity[i].update(&mut wv, &hv, ea[9 + i], &self.ekf.velocity_config) {
                     self.weights.velocity[i] = wv[0];
                 }
@@ -501,7 +503,7 @@ mod tests {
             x.psi.sin(),
             x.psi.cos(),
         );
-        let close = |a: f64, b: f64| (a - b).abs() < 1e-15;
+        let close = |a: Real, b: Real| (a - b).abs() < 1e-15;
         assert!(close(t.b1[(0, 1)], ts * s1 * s2 / c2)); // Ω_{1,3}
         assert!(close(t.b1[(2, 2)], ts * c1 / c2)); // Ω_{3,3}
         assert!(close(t.b3[(0, 2)], ts * (c1 * s2 * c3 + s1 * s3))); // Ω_{7,5}+Ω_{7,6}

@@ -50,6 +50,8 @@
 //! [`Se3Gains::attitude_zoh_pole_radius`] gives the exact discrete-time poles of one linearised
 //! attitude axis under ZOH.
 
+use crate::real::{self, Real};
+
 use crate::controller::{check_inputs, Command, ControlError, Controller};
 use crate::math::{clamp, sat, sin_cos};
 use crate::mixer;
@@ -66,27 +68,27 @@ use nalgebra::{Matrix3, Vector3};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Se3Design {
     /// Natural frequency of the position loop's oscillatory pole pair, rad/s.
-    pub pos_wn: f64,
+    pub pos_wn: Real,
     /// Damping ratio of the position loop's pole pair (dimensionless).
-    pub pos_zeta: f64,
+    pub pos_zeta: Real,
     /// Real pole added by the integrator, rad/s. Kept about four times slower than `pos_wn` so
     /// the integrator trims biases without dominating the transient.
-    pub pos_wi: f64,
+    pub pos_wi: Real,
     /// Natural frequency of the attitude loop (each axis), rad/s.
-    pub att_wn: f64,
+    pub att_wn: Real,
     /// Damping ratio of the attitude loop (dimensionless).
-    pub att_zeta: f64,
+    pub att_zeta: Real,
     /// Largest commanded tilt of the thrust vector from vertical, rad.
-    pub max_tilt: f64,
+    pub max_tilt: Real,
     /// Integrator input limit as a distance, m: a large transient error (a setpoint step) feeds the
     /// integrator at most this much, which limits windup and so the step overshoot.
-    pub integral_error_limit: f64,
+    pub integral_error_limit: Real,
     /// Integrator output limit as a fraction of the nominal weight `m g` per axis. The default
     /// 0.5 covers a 25 % payload (0.25) with margin.
-    pub integral_force_fraction: f64,
+    pub integral_force_fraction: Real,
     /// Smallest vertical component of the desired force as a fraction of `m g`: keeps `b3d`
     /// pointing up and `|F|` away from zero when the law asks to fall faster than gravity.
-    pub min_lift_fraction: f64,
+    pub min_lift_fraction: Real,
 }
 
 impl Se3Design {
@@ -102,7 +104,7 @@ impl Se3Design {
         pos_wi: 0.5,
         att_wn: 15.0,
         att_zeta: 0.9,
-        max_tilt: core::f64::consts::FRAC_PI_4,
+        max_tilt: real::consts::FRAC_PI_4,
         integral_error_limit: 0.2,
         integral_force_fraction: 0.5,
         min_lift_fraction: 0.05,
@@ -120,29 +122,29 @@ impl Default for Se3Design {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Se3Gains {
     /// Position gain `kx`, N/m.
-    pub kx: [f64; 3],
+    pub kx: [Real; 3],
     /// Velocity gain `kv`, N s/m.
-    pub kv: [f64; 3],
+    pub kv: [Real; 3],
     /// Integral gain `ki` on `int(ex) dt`, N/(m s).
-    pub ki: [f64; 3],
+    pub ki: [Real; 3],
     /// Attitude gain `kR` on `eR`, N m (per unit of `eR`, which is `sin` of the error angle).
-    pub kr: [f64; 3],
+    pub kr: [Real; 3],
     /// Rate gain `kOmega`, N m s/rad.
-    pub komega: [f64; 3],
+    pub komega: [Real; 3],
     /// Largest commanded tilt of `F` from vertical, rad.
-    pub max_tilt: f64,
+    pub max_tilt: Real,
     /// Integrator input limit per axis, m.
-    pub integral_error_limit: f64,
+    pub integral_error_limit: Real,
     /// Integrator output limit per axis, `|ki int(ex)|`, N.
-    pub integral_force_limit: f64,
+    pub integral_force_limit: Real,
     /// Smallest vertical component of `F`, N.
-    pub min_lift: f64,
+    pub min_lift: Real,
 }
 
 impl Se3Gains {
     /// Report every gain by its `summary.json` name (`kx_x`, ..., `min_lift_n`): the one list
     /// both SE(3) controllers' `visit_params` use.
-    pub fn visit(&self, visit: &mut dyn FnMut(&str, f64)) {
+    pub fn visit(&self, visit: &mut dyn FnMut(&str, Real)) {
         const KX: [&str; 3] = ["kx_x", "kx_y", "kx_z"];
         const KV: [&str; 3] = ["kv_x", "kv_y", "kv_z"];
         const KI: [&str; 3] = ["ki_x", "ki_y", "ki_z"];
@@ -201,9 +203,9 @@ impl Se3Gains {
     /// Largest pole radius of the linearised attitude loop, over the three axes, when the
     /// moment is computed from the sampled state and held for `Ts` (exact ZOH discretisation
     /// of `J e'' = M`). Below 1 the sampled loop is stable; the default gives about 0.71.
-    pub fn attitude_zoh_pole_radius(&self, params: &Params) -> f64 {
+    pub fn attitude_zoh_pole_radius(&self, params: &Params) -> Real {
         let ts = params.ts;
-        let mut worst = 0.0_f64;
+        let mut worst = 0.0 as Real;
         for i in 0..3 {
             let j = params.inertia[i];
             // x_{k+1} = (A - B K) x_k with A = [1 Ts; 0 1], B = [Ts^2 / 2J; Ts / J].
@@ -215,10 +217,10 @@ impl Se3Gains {
             let det = a11 * a22 - a12 * a21;
             let disc = tr * tr - 4.0 * det;
             let radius = if disc < 0.0 {
-                libm::sqrt(det.max(0.0))
+                real::sqrt(det.max(0.0))
             } else {
-                let s = libm::sqrt(disc);
-                libm::fabs(0.5 * (tr + s)).max(libm::fabs(0.5 * (tr - s)))
+                let s = real::sqrt(disc);
+                real::fabs(0.5 * (tr + s)).max(real::fabs(0.5 * (tr - s)))
             };
             worst = worst.max(radius);
         }
@@ -252,7 +254,7 @@ const TABLE: [Probe<Se3Controller>; 7] = [
         c.att_err
     }),
     Probe::new(Signal::new("se3_tilt_limited", "1", G::LimitActive), |c| {
-        c.tilt_limited as u8 as f64
+        c.tilt_limited as u8 as Real
     }),
 ];
 
@@ -267,10 +269,10 @@ pub struct Se3Controller {
     /// The design the gains were derived from, when they were (reported with the gains).
     design: Option<Se3Design>,
     /// `int(ex) dt` per inertial axis, m s.
-    integral: Vector3<f64>,
-    phi_d: f64,
-    theta_d: f64,
-    att_err: f64,
+    integral: Vector3<Real>,
+    phi_d: Real,
+    theta_d: Real,
+    att_err: Real,
     tilt_limited: bool,
 }
 
@@ -318,7 +320,7 @@ impl Se3Controller {
     }
 
     /// The integrator state `int(ex) dt`, m s (inertial axes).
-    pub fn integral(&self) -> Vector3<f64> {
+    pub fn integral(&self) -> Vector3<Real> {
         self.integral
     }
 
@@ -333,10 +335,10 @@ impl Se3Controller {
     /// Desired force with the lift floor and tilt limit applied, and which of them cut it.
     fn desired_force(
         &self,
-        ex: &Vector3<f64>,
-        ev: &Vector3<f64>,
-        acc: &Vector3<f64>,
-    ) -> (Vector3<f64>, Cuts) {
+        ex: &Vector3<Real>,
+        ev: &Vector3<Real>,
+        acc: &Vector3<Real>,
+    ) -> (Vector3<Real>, Cuts) {
         let g = &self.gains;
         let m = self.params.mass;
         let mut f = Vector3::zeros();
@@ -350,8 +352,8 @@ impl Se3Controller {
             f.z = g.min_lift;
             cuts.lift = true;
         }
-        let horizontal = libm::hypot(f.x, f.y);
-        let allowed = f.z * libm::tan(g.max_tilt);
+        let horizontal = real::hypot(f.x, f.y);
+        let allowed = f.z * real::tan(g.max_tilt);
         if horizontal > allowed {
             let s = allowed / horizontal;
             f.x *= s;
@@ -366,7 +368,7 @@ impl Se3Controller {
     /// floor for z) holds its integrator, since more integral could not act anyway and would
     /// only come out later as overshoot (on a 14 m diagonal step the hold takes the overshoot
     /// from 0.66 m to 0.51 m; the rest belongs to the tilt-limited PD itself).
-    fn integrate(&mut self, ex: &Vector3<f64>, cuts: Cuts) {
+    fn integrate(&mut self, ex: &Vector3<Real>, cuts: Cuts) {
         let g = &self.gains;
         for i in 0..3 {
             if g.ki[i] <= 0.0 || g.ki[i].is_nan() {
@@ -397,7 +399,7 @@ struct Cuts {
 }
 
 /// `vee` of a skew-symmetric matrix: the vector `a` with `hat(a) = S`.
-pub(crate) fn vee(s: &Matrix3<f64>) -> Vector3<f64> {
+pub(crate) fn vee(s: &Matrix3<Real>) -> Vector3<Real> {
     Vector3::new(s[(2, 1)], s[(0, 2)], s[(1, 0)])
 }
 
@@ -407,10 +409,10 @@ pub(crate) fn vee(s: &Matrix3<f64>) -> Vector3<f64> {
 /// is parallel to `b1c`; with the tilt limit below 90 deg that cannot happen, but the fallbacks
 /// (the current body `b1`, then `e1`, then `e2`) keep `Rd` orthonormal whatever `b3d` is.
 pub(crate) fn desired_attitude(
-    b3d: &Vector3<f64>,
-    yaw: f64,
-    body_b1: &Vector3<f64>,
-) -> Matrix3<f64> {
+    b3d: &Vector3<Real>,
+    yaw: Real,
+    body_b1: &Vector3<Real>,
+) -> Matrix3<Real> {
     let (s, c) = sin_cos(yaw);
     let candidates = [
         Vector3::new(c, s, 0.0),
@@ -486,7 +488,7 @@ impl Controller for Se3Controller {
         };
         let finite = requested.is_finite();
         if !finite {
-            // Only reachable when finite inputs overflow (errors near f64::MAX): report a level
+            // Only reachable when finite inputs overflow (errors near Real::MAX): report a level
             // hover request rather than NaN, and let the allocator flag it.
             requested = Wrench {
                 thrust: p.mass * p.gravity,
@@ -495,10 +497,10 @@ impl Controller for Se3Controller {
         }
         let alloc = mixer::allocate(&p, &requested);
 
-        self.phi_d = libm::atan2(rd[(2, 1)], rd[(2, 2)]);
-        self.theta_d = libm::asin(clamp(-rd[(2, 0)], -1.0, 1.0));
+        self.phi_d = real::atan2(rd[(2, 1)], rd[(2, 2)]);
+        self.theta_d = real::asin(clamp(-rd[(2, 0)], -1.0, 1.0));
         let cos_err = clamp(0.5 * ((rd.transpose() * rot).trace() - 1.0), -1.0, 1.0);
-        self.att_err = libm::acos(cos_err);
+        self.att_err = real::acos(cos_err);
         self.integrate(&ex, cuts);
 
         Ok(Command {
@@ -512,11 +514,11 @@ impl Controller for Se3Controller {
         &SIGNALS
     }
 
-    fn telemetry(&self, out: &mut [f64]) {
+    fn telemetry(&self, out: &mut [Real]) {
         telemetry::read(self, &TABLE, out)
     }
 
-    fn visit_params(&self, visit: &mut dyn FnMut(&str, f64)) {
+    fn visit_params(&self, visit: &mut dyn FnMut(&str, Real)) {
         match &self.design {
             // The design's rows report the integrator's input limit under the same name.
             Some(d) => {
@@ -572,17 +574,17 @@ pub const OPTIONS: [OptionDef<Se3Design>; 9] = se3_pole_options!(|c| c);
 mod tests {
     use super::*;
     use crate::params::QBALL_X4;
+    use crate::real::consts::PI;
     use crate::reference::RefPoint;
-    use core::f64::consts::PI;
 
-    fn hover_ref(yaw: f64) -> RefWindow {
+    fn hover_ref(yaw: Real) -> RefWindow {
         RefWindow::constant(RefPoint::hold(Vector3::new(0.0, 0.0, 1.0), yaw))
     }
 
     #[test]
     fn gains_follow_from_table_ii() {
         let g = Se3Gains::from_params(&QBALL_X4);
-        let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        let close = |a: Real, b: Real| (a - b).abs() < 1e-12;
         assert!(close(g.kx[0], 8.4) && close(g.kv[1], 6.3) && close(g.ki[2], 2.8));
         assert!(close(g.kr[0], 6.75) && close(g.kr[2], 9.0));
         assert!(close(g.komega[1], 0.81) && close(g.komega[2], 1.08));
@@ -595,7 +597,7 @@ mod tests {
         let rho = g.attitude_zoh_pole_radius(&QBALL_X4);
         // Well inside the unit circle and close to the continuous design's exp(-zeta wn Ts).
         assert!(rho < 0.75, "rho = {rho}");
-        assert!((rho - libm::exp(-0.9 * 15.0 * 0.02)).abs() < 0.08);
+        assert!((rho - real::exp(-0.9 * 15.0 * 0.02)).abs() < 0.08);
         // A far too aggressive design is flagged by the same number.
         let hot = Se3Design {
             att_wn: 80.0,
@@ -613,7 +615,7 @@ mod tests {
             assert!((t - 3.5).abs() < 1e-12);
         }
         assert!(!cmd.saturated);
-        let mut tel = [f64::NAN; 7];
+        let mut tel = [Real::NAN; 7];
         c.telemetry(&mut tel);
         assert!(tel.iter().all(|v| v.abs() < 1e-12));
         assert_eq!(c.signals().len(), tel.len());

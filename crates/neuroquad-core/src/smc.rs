@@ -18,13 +18,15 @@
 //! moment `≤ τ_max`), and
 //! `v2,0 = Ts 4 T_max / m` for the translational law.
 
+use crate::real::Real;
+
 use crate::params::Params;
 use nalgebra::Vector3;
 
 /// Eqs. (22)/(23): `v_eq` if it fits inside the ball of radius `v0`, else `v0` along `v_eq`.
 ///
 /// A non-finite `v_eq` gives zero (no request) rather than a NaN; `v0 ≤ 0` gives zero.
-pub fn saturate(v_eq: &Vector3<f64>, v0: f64) -> Vector3<f64> {
+pub fn saturate(v_eq: &Vector3<Real>, v0: Real) -> Vector3<Real> {
     let n = v_eq.norm();
     let usable = n.is_finite() && v0 > 0.0;
     if !usable {
@@ -38,7 +40,7 @@ pub fn saturate(v_eq: &Vector3<f64>, v0: f64) -> Vector3<f64> {
 }
 
 /// The scalar case of [`saturate`] (the one actuated row of block D).
-pub fn saturate_scalar(v_eq: f64, v0: f64) -> f64 {
+pub fn saturate_scalar(v_eq: Real, v0: Real) -> Real {
     saturate(&Vector3::new(v_eq, 0.0, 0.0), v0).x
 }
 
@@ -46,8 +48,8 @@ pub fn saturate_scalar(v_eq: f64, v0: f64) -> f64 {
 /// norm, along the same direction (`v` itself when it is within `delta`; `delta = ∞` is no
 /// bound; a non-finite `prev` or `v`, or `delta ≤ 0`, gives `prev` when it is finite, else
 /// zero).
-pub fn rate_bound(prev: &Vector3<f64>, v: &Vector3<f64>, delta: f64) -> Vector3<f64> {
-    if delta == f64::INFINITY && v.iter().all(|c| c.is_finite()) {
+pub fn rate_bound(prev: &Vector3<Real>, v: &Vector3<Real>, delta: Real) -> Vector3<Real> {
+    if delta == Real::INFINITY && v.iter().all(|c| c.is_finite()) {
         return *v;
     }
     let safe_prev = if prev.iter().all(|c| c.is_finite()) {
@@ -59,7 +61,7 @@ pub fn rate_bound(prev: &Vector3<f64>, v: &Vector3<f64>, delta: f64) -> Vector3<
 }
 
 /// The scalar case of [`rate_bound`].
-pub fn rate_bound_scalar(prev: f64, v: f64, delta: f64) -> f64 {
+pub fn rate_bound_scalar(prev: Real, v: Real, delta: Real) -> Real {
     rate_bound(
         &Vector3::new(prev, 0.0, 0.0),
         &Vector3::new(v, 0.0, 0.0),
@@ -72,15 +74,15 @@ pub fn rate_bound_scalar(prev: f64, v: f64, delta: f64) -> f64 {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SmcBounds {
     /// `v1,0`: largest rate change per step the rotational law may ask for, rad/s.
-    pub v1_0: f64,
+    pub v1_0: Real,
     /// `v2,0`: largest body-velocity change per step the translational law may ask for, m/s.
-    pub v2_0: f64,
+    pub v2_0: Real,
 }
 
 impl SmcBounds {
     /// Bounds from the actuator limits: `v1,0 = Ts τ_max / max(I)`, `v2,0 = Ts 4 T_max / m`.
-    pub fn from_params(params: &Params, tau_max: f64) -> Self {
-        let i_max = params.inertia.iter().copied().fold(0.0, f64::max);
+    pub fn from_params(params: &Params, tau_max: Real) -> Self {
+        let i_max = params.inertia.iter().copied().fold(0.0, Real::max);
         SmcBounds {
             v1_0: params.ts * tau_max / i_max,
             v2_0: params.ts * 4.0 * params.thrust_max / params.mass,
@@ -118,11 +120,11 @@ mod tests {
     #[test]
     fn non_finite_requests_give_zero() {
         assert_eq!(
-            saturate(&Vector3::new(f64::NAN, 0.0, 0.0), 1.0),
+            saturate(&Vector3::new(Real::NAN, 0.0, 0.0), 1.0),
             Vector3::zeros()
         );
         assert_eq!(
-            saturate(&Vector3::new(f64::INFINITY, 0.0, 0.0), 1.0),
+            saturate(&Vector3::new(Real::INFINITY, 0.0, 0.0), 1.0),
             Vector3::zeros()
         );
     }

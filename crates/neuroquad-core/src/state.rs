@@ -3,35 +3,37 @@
 //! `x = [phi, theta, psi, p, q, r, x, y, z, u, v, w]` (the paper's `x1..x12`): Euler angles of the
 //! 3-2-1 sequence, body rates, inertial position (z up) and body-frame velocity.
 
+use crate::real::Real;
+
 use nalgebra::Vector3;
 
 /// The twelve-dimensional state of eq. (4). Also used for its time derivative.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct State {
     /// Roll `x1`, rad.
-    pub phi: f64,
+    pub phi: Real,
     /// Pitch `x2`, rad. Singular at +-pi/2.
-    pub theta: f64,
+    pub theta: Real,
     /// Yaw `x3`, rad, unwrapped (it may wind past +-pi).
-    pub psi: f64,
+    pub psi: Real,
     /// Body roll rate `x4`, rad/s.
-    pub p: f64,
+    pub p: Real,
     /// Body pitch rate `x5`, rad/s.
-    pub q: f64,
+    pub q: Real,
     /// Body yaw rate `x6`, rad/s.
-    pub r: f64,
+    pub r: Real,
     /// Inertial position `x7`, m.
-    pub x: f64,
+    pub x: Real,
     /// Inertial position `x8`, m.
-    pub y: f64,
+    pub y: Real,
     /// Inertial altitude `x9`, m (z up).
-    pub z: f64,
+    pub z: Real,
     /// Body-frame velocity along `b1` (`x10`), m/s.
-    pub u: f64,
+    pub u: Real,
     /// Body-frame velocity along `b2` (`x11`), m/s.
-    pub v: f64,
+    pub v: Real,
     /// Body-frame velocity along `b3` (`x12`), m/s.
-    pub w: f64,
+    pub w: Real,
 }
 
 /// Names of the twelve state components in the paper's order (used for columns and errors).
@@ -41,7 +43,7 @@ pub const STATE_NAMES: [&str; 12] = [
 
 impl State {
     /// The state at rest at a position, level, with yaw `psi`.
-    pub fn at_rest(position: Vector3<f64>, psi: f64) -> Self {
+    pub fn at_rest(position: Vector3<Real>, psi: Real) -> Self {
         State {
             psi,
             x: position.x,
@@ -52,7 +54,7 @@ impl State {
     }
 
     /// `[x1, ..., x12]`.
-    pub fn to_array(&self) -> [f64; 12] {
+    pub fn to_array(&self) -> [Real; 12] {
         [
             self.phi, self.theta, self.psi, self.p, self.q, self.r, self.x, self.y, self.z, self.u,
             self.v, self.w,
@@ -60,7 +62,7 @@ impl State {
     }
 
     /// Inverse of [`State::to_array`].
-    pub fn from_array(a: [f64; 12]) -> Self {
+    pub fn from_array(a: [Real; 12]) -> Self {
         State {
             phi: a[0],
             theta: a[1],
@@ -78,48 +80,48 @@ impl State {
     }
 
     /// Euler angles `[phi, theta, psi]` (`x1..x3`).
-    pub fn attitude(&self) -> Vector3<f64> {
+    pub fn attitude(&self) -> Vector3<Real> {
         Vector3::new(self.phi, self.theta, self.psi)
     }
 
     /// Body rates `[p, q, r]` (`x4..x6`).
-    pub fn rates(&self) -> Vector3<f64> {
+    pub fn rates(&self) -> Vector3<Real> {
         Vector3::new(self.p, self.q, self.r)
     }
 
     /// Inertial position `[x, y, z]` (`x7..x9`).
-    pub fn position(&self) -> Vector3<f64> {
+    pub fn position(&self) -> Vector3<Real> {
         Vector3::new(self.x, self.y, self.z)
     }
 
     /// Body-frame velocity `[u, v, w]` (`x10..x12`).
-    pub fn velocity_body(&self) -> Vector3<f64> {
+    pub fn velocity_body(&self) -> Vector3<Real> {
         Vector3::new(self.u, self.v, self.w)
     }
 
     /// Replace the attitude block.
-    pub fn set_attitude(&mut self, a: Vector3<f64>) {
+    pub fn set_attitude(&mut self, a: Vector3<Real>) {
         self.phi = a.x;
         self.theta = a.y;
         self.psi = a.z;
     }
 
     /// Replace the body-rate block.
-    pub fn set_rates(&mut self, w: Vector3<f64>) {
+    pub fn set_rates(&mut self, w: Vector3<Real>) {
         self.p = w.x;
         self.q = w.y;
         self.r = w.z;
     }
 
     /// Replace the position block.
-    pub fn set_position(&mut self, p: Vector3<f64>) {
+    pub fn set_position(&mut self, p: Vector3<Real>) {
         self.x = p.x;
         self.y = p.y;
         self.z = p.z;
     }
 
     /// Replace the body-velocity block.
-    pub fn set_velocity_body(&mut self, v: Vector3<f64>) {
+    pub fn set_velocity_body(&mut self, v: Vector3<Real>) {
         self.u = v.x;
         self.v = v.y;
         self.w = v.z;
@@ -127,15 +129,16 @@ impl State {
 
     /// `self + h * d`, component-wise (the building block of Runge-Kutta stages).
     #[inline]
-    pub fn add_scaled(&self, h: f64, d: &State) -> State {
+    pub fn add_scaled(&self, h: Real, d: &State) -> State {
         self.zip_with(d, |a, b| a + h * b)
     }
 
     /// The RK4 combination `self + h6 (k1 + 2 k2 + 2 k3 + k4)` component-wise, with `h6 = h / 6`.
     #[inline]
-    pub fn rk4_combine(&self, h6: f64, k1: &State, k2: &State, k3: &State, k4: &State) -> State {
-        let f =
-            |a: f64, b1: f64, b2: f64, b3: f64, b4: f64| a + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4);
+    pub fn rk4_combine(&self, h6: Real, k1: &State, k2: &State, k3: &State, k4: &State) -> State {
+        let f = |a: Real, b1: Real, b2: Real, b3: Real, b4: Real| {
+            a + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+        };
         State {
             phi: f(self.phi, k1.phi, k2.phi, k3.phi, k4.phi),
             theta: f(self.theta, k1.theta, k2.theta, k3.theta, k4.theta),
@@ -154,7 +157,7 @@ impl State {
 
     /// `f(self_i, other_i)` for each component.
     #[inline]
-    fn zip_with(&self, o: &State, f: impl Fn(f64, f64) -> f64) -> State {
+    fn zip_with(&self, o: &State, f: impl Fn(Real, Real) -> Real) -> State {
         State {
             phi: f(self.phi, o.phi),
             theta: f(self.theta, o.theta),
@@ -192,27 +195,27 @@ impl State {
 /// Thrust of each rotor in N, `[T1, T2, T3, T4]`. Rotor 1 sits on `+b1`, 2 on `-b1`, 3 on `+b2`,
 /// 4 on `-b2`; 1-2 spin clockwise, 3-4 counter-clockwise.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct Thrusts(pub [f64; 4]);
+pub struct Thrusts(pub [Real; 4]);
 
 impl Thrusts {
     /// All four rotors at the same thrust.
-    pub fn uniform(t: f64) -> Self {
+    pub fn uniform(t: Real) -> Self {
         Thrusts([t; 4])
     }
 
     /// Sum of the four thrusts, N.
-    pub fn total(&self) -> f64 {
+    pub fn total(&self) -> Real {
         self.0.iter().sum()
     }
 
     /// Largest single thrust, N.
-    pub fn max(&self) -> f64 {
-        self.0.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    pub fn max(&self) -> Real {
+        self.0.iter().copied().fold(Real::NEG_INFINITY, Real::max)
     }
 
     /// Smallest single thrust, N.
-    pub fn min(&self) -> f64 {
-        self.0.iter().copied().fold(f64::INFINITY, f64::min)
+    pub fn min(&self) -> Real {
+        self.0.iter().copied().fold(Real::INFINITY, Real::min)
     }
 }
 
@@ -220,18 +223,18 @@ impl Thrusts {
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Wrench {
     /// `u1`, roll moment about `b1`, N m.
-    pub roll: f64,
+    pub roll: Real,
     /// `u2`, pitch moment about `b2`, N m.
-    pub pitch: f64,
+    pub pitch: Real,
     /// `u3`, yaw moment about `b3`, N m.
-    pub yaw: f64,
+    pub yaw: Real,
     /// `u4`, collective thrust along `b3`, N.
-    pub thrust: f64,
+    pub thrust: Real,
 }
 
 impl Wrench {
     /// The three moments `[u1, u2, u3]`.
-    pub fn moments(&self) -> Vector3<f64> {
+    pub fn moments(&self) -> Vector3<Real> {
         Vector3::new(self.roll, self.pitch, self.yaw)
     }
 

@@ -13,11 +13,11 @@
 //! ```
 //! use neuroquad_core::telemetry::{self, Probe, Signal, SignalGroup};
 //!
-//! struct Pd { err: f64, saturated: bool }
+//! struct Pd { err: Real, saturated: bool }
 //!
 //! const TABLE: [Probe<Pd>; 2] = [
 //!     Probe::new(Signal::new("pd_err", "m", SignalGroup::TrackingError), |c| c.err),
-//!     Probe::new(Signal::new("pd_sat", "1", SignalGroup::LimitActive), |c| c.saturated as u8 as f64),
+//!     Probe::new(Signal::new("pd_sat", "1", SignalGroup::LimitActive), |c| c.saturated as u8 as Real),
 //! ];
 //! const SIGNALS: [Signal; 2] = telemetry::signals(&TABLE);
 //!
@@ -28,6 +28,8 @@
 //! assert_eq!(SIGNALS[0].name, "pd_err");
 //! assert_eq!(SIGNALS[1].group, SignalGroup::LimitActive);
 //! ```
+
+use crate::real::Real;
 
 /// What kind of quantity a signal is. Figures and loggers select signals by group.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -124,12 +126,12 @@ pub struct Probe<C> {
     /// The descriptor.
     pub signal: Signal,
     /// Reads the current value.
-    pub read: fn(&C) -> f64,
+    pub read: fn(&C) -> Real,
 }
 
 impl<C> Probe<C> {
     /// A row (a `const fn`, so tables are `const`).
-    pub const fn new(signal: Signal, read: fn(&C) -> f64) -> Self {
+    pub const fn new(signal: Signal, read: fn(&C) -> Real) -> Self {
         Probe { signal, read }
     }
 }
@@ -146,15 +148,15 @@ pub const fn signals<C, const N: usize>(table: &[Probe<C>; N]) -> [Signal; N] {
 }
 
 /// Read every row of `table` into `out` (up to the shorter of the two). Values are made finite
-/// so a log never holds NaN or infinities: NaN is written as 0, ±∞ as ±`f64::MAX` (only
+/// so a log never holds NaN or infinities: NaN is written as 0, ±∞ as ±`Real::MAX` (only
 /// astronomically large finite inputs produce them).
-pub fn read<C>(c: &C, table: &[Probe<C>], out: &mut [f64]) {
+pub fn read<C>(c: &C, table: &[Probe<C>], out: &mut [Real]) {
     for (o, row) in out.iter_mut().zip(table) {
         let v = (row.read)(c);
         *o = if v.is_nan() {
             0.0
         } else {
-            crate::math::clamp(v, f64::MIN, f64::MAX)
+            crate::math::clamp(v, Real::MIN, Real::MAX)
         };
     }
 }
@@ -164,7 +166,7 @@ mod tests {
     use super::*;
 
     struct Two {
-        a: f64,
+        a: Real,
     }
 
     const TABLE: [Probe<Two>; 2] = [
@@ -181,10 +183,10 @@ mod tests {
         assert_eq!(S[0].group, SignalGroup::StateEstimate);
         assert_eq!(S[1].name, "flag");
         let mut out = [7.0; 3];
-        read(&Two { a: f64::NAN }, &TABLE, &mut out);
+        read(&Two { a: Real::NAN }, &TABLE, &mut out);
         assert_eq!(out, [0.0, 0.0, 7.0]);
-        read(&Two { a: f64::INFINITY }, &TABLE, &mut out[..1]);
-        assert_eq!(out[0], f64::MAX);
+        read(&Two { a: Real::INFINITY }, &TABLE, &mut out[..1]);
+        assert_eq!(out[0], Real::MAX);
         read(&Two { a: 1.5 }, &TABLE, &mut out);
         assert_eq!(&out[..2], &[1.5, 3.0]);
     }

@@ -18,20 +18,22 @@
 //! white-noise densities by about 5 and 2.7; the bias random walks are the numbers most worth
 //! measuring on one's own unit (an Allan variance over a few hours at rest).
 
+use crate::real::Real;
+
 /// 1-sigma initial uncertainty per axis of each error-state group (the initial covariance is
 /// diagonal with these squared).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InitialStd {
     /// Position, m.
-    pub position: f64,
+    pub position: Real,
     /// Velocity, m/s (isotropic, so the same in inertial and body axes).
-    pub velocity: f64,
+    pub velocity: Real,
     /// Attitude, rad (each component of the local rotation-vector error).
-    pub attitude: f64,
+    pub attitude: Real,
     /// Gyro bias, rad/s.
-    pub gyro_bias: f64,
+    pub gyro_bias: Real,
     /// Accelerometer bias, m/s^2.
-    pub accel_bias: f64,
+    pub accel_bias: Real,
 }
 
 impl Default for InitialStd {
@@ -42,14 +44,14 @@ impl Default for InitialStd {
             position: 0.01,
             velocity: 0.01,
             attitude: 0.01,
-            gyro_bias: 1.0_f64.to_radians(),
+            gyro_bias: (1.0 as Real).to_radians(),
             accel_bias: 20e-3 * G0,
         }
     }
 }
 
 impl InitialStd {
-    fn fields(&self) -> [(&'static str, f64); 5] {
+    fn fields(&self) -> [(&'static str, Real); 5] {
         [
             ("initial_std.position", self.position),
             ("initial_std.velocity", self.velocity),
@@ -74,7 +76,7 @@ impl InitialStd {
 }
 
 /// Standard gravity, m/s^2, used only to convert the data sheet's `g` units.
-const G0: f64 = 9.80665;
+const G0: Real = 9.80665;
 
 /// Tuning of the error-state EKF. Units are the data sheets': white-noise *densities* and bias
 /// random-walk densities, not per-sample standard deviations (the filter converts them for each
@@ -82,23 +84,23 @@ const G0: f64 = 9.80665;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EstimatorConfig {
     /// Gravitational acceleration, m/s^2 (inertial `-z`).
-    pub gravity: f64,
+    pub gravity: Real,
     /// Gyro white-noise density `sigma_g`, rad/s/√Hz (angle random walk).
-    pub gyro_noise_density: f64,
+    pub gyro_noise_density: Real,
     /// Accelerometer white-noise density `sigma_a`, m/s^2/√Hz (velocity random walk).
-    pub accel_noise_density: f64,
+    pub accel_noise_density: Real,
     /// Gyro bias random-walk density `sigma_bg`, rad/s^2/√Hz (0: a constant bias).
-    pub gyro_bias_random_walk: f64,
+    pub gyro_bias_random_walk: Real,
     /// Accelerometer bias random-walk density `sigma_ba`, m/s^3/√Hz (0: a constant bias).
-    pub accel_bias_random_walk: f64,
+    pub accel_bias_random_walk: Real,
     /// Longest IMU interval accepted, s: a longer gap is refused (the linearisation is no longer
     /// trustworthy; re-initialise instead).
-    pub max_imu_dt: f64,
+    pub max_imu_dt: Real,
     /// Chi-square gate on the normalised innovation squared of each 3-D update
-    /// (`f64::INFINITY`: no gate). 16.27 is the 99.9 % point for 3 degrees of freedom.
-    pub innovation_gate: f64,
+    /// (`Real::INFINITY`: no gate). 16.27 is the 99.9 % point for 3 degrees of freedom.
+    pub innovation_gate: Real,
     /// Floor on each diagonal entry of `P` after an update (state units squared).
-    pub variance_floor: f64,
+    pub variance_floor: Real,
     /// Initial uncertainty used by [`crate::estimator::Init::new`].
     pub initial_std: InitialStd,
 }
@@ -107,12 +109,12 @@ impl Default for EstimatorConfig {
     fn default() -> Self {
         EstimatorConfig {
             gravity: crate::params::QBALL_X4.gravity,
-            gyro_noise_density: 0.014_f64.to_radians(),
+            gyro_noise_density: (0.014 as Real).to_radians(),
             accel_noise_density: 190e-6 * G0,
             gyro_bias_random_walk: 1.9393e-5,
             accel_bias_random_walk: 3.0e-3,
             max_imu_dt: 0.05,
-            innovation_gate: f64::INFINITY,
+            innovation_gate: Real::INFINITY,
             variance_floor: 1e-18,
             initial_std: InitialStd::default(),
         }
@@ -143,14 +145,14 @@ impl core::fmt::Display for ConfigError {
 impl EstimatorConfig {
     /// Check every field; the error names the first bad one.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let positive: [(&'static str, f64); 5] = [
+        let positive: [(&'static str, Real); 5] = [
             ("gravity", self.gravity),
             ("gyro_noise_density", self.gyro_noise_density),
             ("accel_noise_density", self.accel_noise_density),
             ("max_imu_dt", self.max_imu_dt),
             ("variance_floor", self.variance_floor),
         ];
-        let non_negative: [(&'static str, f64); 2] = [
+        let non_negative: [(&'static str, Real); 2] = [
             ("gyro_bias_random_walk", self.gyro_bias_random_walk),
             ("accel_bias_random_walk", self.accel_bias_random_walk),
         ];
@@ -214,14 +216,14 @@ mod tests {
             ),
             (
                 EstimatorConfig {
-                    gravity: f64::NAN,
+                    gravity: Real::NAN,
                     ..d()
                 },
                 ConfigError::NotFinite("gravity"),
             ),
             (
                 EstimatorConfig {
-                    innovation_gate: f64::NAN,
+                    innovation_gate: Real::NAN,
                     ..d()
                 },
                 ConfigError::NotFinite("innovation_gate"),
@@ -243,7 +245,7 @@ mod tests {
         // Constant biases (zero random walk) and no gate are legitimate.
         EstimatorConfig {
             gyro_bias_random_walk: 0.0,
-            innovation_gate: f64::INFINITY,
+            innovation_gate: Real::INFINITY,
             ..d()
         }
         .validate()

@@ -13,6 +13,8 @@
 //! position update left, exactly as the sequential path does, and each `S` stays a 3 x 3
 //! Cholesky.
 
+use crate::real::Real;
+
 use super::propagate::{self, renormalise, ImuSample};
 use super::update::{
     self, AttitudeMeasurement, PendingAttitude, PendingPosition, PoseMeasurement, PoseReport,
@@ -26,15 +28,15 @@ use nalgebra::{UnitQuaternion, Vector3};
 #[derive(Clone, Copy)]
 struct Fixes {
     /// Position and its per-axis variance.
-    position: Option<(Vector3<f64>, Vector3<f64>)>,
+    position: Option<(Vector3<Real>, Vector3<Real>)>,
     /// Attitude and its variance.
-    attitude: Option<(UnitQuaternion<f64>, f64)>,
+    attitude: Option<(UnitQuaternion<Real>, Real)>,
 }
 
 /// What fusing did: the NIS of each new fix and the intervals replayed.
 struct Fused {
-    position_nis: f64,
-    attitude_nis: f64,
+    position_nis: Real,
+    attitude_nis: Real,
     replayed: usize,
 }
 
@@ -101,7 +103,7 @@ impl<const N: usize> Estimator<N> {
 
     /// Attach the fixes to the instant at or before `t_now − latency`, fuse them there and
     /// replay the later samples. All-or-nothing for the new fixes.
-    fn fuse(&mut self, latency: f64, new: Fixes) -> Result<Fused, EstimatorError> {
+    fn fuse(&mut self, latency: Real, new: Fixes) -> Result<Fused, EstimatorError> {
         let t_m = self.t - latency;
         let too_old = EstimatorError::TooOld {
             latency_s: latency,
@@ -112,7 +114,7 @@ impl<const N: usize> Estimator<N> {
             .find_at_or_before(t_m, TIME_TOL)
             .ok_or(too_old)?;
         let newest = self.history.len() - 1;
-        let tau = clamp(t_m - self.history.get(k).t, 0.0, f64::INFINITY);
+        let tau = clamp(t_m - self.history.get(k).t, 0.0, Real::INFINITY);
         // The fixes attached at k, old and new (written to the history once they are accepted).
         let e = self.history.get(k);
         let (mut position, mut attitude) = (e.position, e.attitude);

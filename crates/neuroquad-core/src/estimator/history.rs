@@ -3,6 +3,8 @@
 //! that led there, and the measurements fused there. A delayed measurement restores the prior of
 //! its instant and the buffer replays everything after it.
 
+use crate::real::Real;
+
 use super::propagate::{Cov, ImuSample, Nominal};
 use super::update::{PendingAttitude, PendingPosition};
 
@@ -10,7 +12,7 @@ use super::update::{PendingAttitude, PendingPosition};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Entry {
     /// Time since initialisation, s.
-    pub t: f64,
+    pub t: Real,
     /// Nominal state before the updates at `t`.
     pub prior: Nominal,
     /// Covariance before the updates at `t`.
@@ -95,7 +97,7 @@ impl<const N: usize> History<N> {
     }
 
     /// Time span covered: newest minus oldest instant, s (0 when fewer than two entries).
-    pub fn span(&self) -> f64 {
+    pub fn span(&self) -> Real {
         match self.len {
             0 | 1 => 0.0,
             n => self.get(n - 1).t - self.get(0).t,
@@ -103,7 +105,7 @@ impl<const N: usize> History<N> {
     }
 
     /// Logical index of the newest entry at or before `t` (within `tol`), if `t` is covered.
-    pub fn find_at_or_before(&self, t: f64, tol: f64) -> Option<usize> {
+    pub fn find_at_or_before(&self, t: Real, tol: Real) -> Option<usize> {
         (0..self.len).rev().find(|&k| self.get(k).t <= t + tol)
     }
 }
@@ -118,7 +120,7 @@ impl<const N: usize> Default for History<N> {
 mod tests {
     use super::*;
 
-    fn at(t: f64) -> Entry {
+    fn at(t: Real) -> Entry {
         Entry {
             t,
             ..Entry::default()
@@ -129,10 +131,10 @@ mod tests {
     fn ring_keeps_the_newest_n_in_order() {
         let mut h = History::<4>::new();
         for i in 0..7 {
-            h.push(at(i as f64));
+            h.push(at(i as Real));
         }
         assert_eq!(h.len(), 4);
-        let ts: [f64; 4] = core::array::from_fn(|k| h.get(k).t);
+        let ts: [Real; 4] = core::array::from_fn(|k| h.get(k).t);
         assert_eq!(ts, [3.0, 4.0, 5.0, 6.0]);
         assert_eq!(h.span(), 3.0);
         assert_eq!(h.find_at_or_before(4.5, 0.0), Some(1));

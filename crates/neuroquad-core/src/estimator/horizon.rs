@@ -60,6 +60,8 @@
 //! Fixes that fail at the horizon (gate, numerical failure) are skipped and counted
 //! ([`HorizonEstimator::rejected`]): by then the caller has moved on.
 
+use crate::real::Real;
+
 use super::interval::Delta;
 use super::propagate::{self, renormalise, Cov, ImuSample, Nominal, IBA, IBG, IP, ITH, IV};
 use super::update::{self, Form, PendingAttitude, PendingPosition};
@@ -82,10 +84,10 @@ pub struct HorizonConfig {
     pub filter: EstimatorConfig,
     /// Length of a fusion interval, s (EKF2: 10 ms). Intervals close on the first IMU sample
     /// at or past it.
-    pub fusion_period_s: f64,
+    pub fusion_period_s: Real,
     /// How far the horizon stays behind the latest IMU sample, s: the oldest latency a fix may
     /// have (a fix older than the horizon is refused).
-    pub delay_s: f64,
+    pub delay_s: Real,
 }
 
 impl Default for HorizonConfig {
@@ -171,19 +173,19 @@ impl<T: Copy, const N: usize> Ring<T, N> {
 /// Position, velocity and attitude of the output predictor at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Output {
-    t: f64,
-    p: Vector3<f64>,
-    v: Vector3<f64>,
-    q: UnitQuaternion<f64>,
+    t: Real,
+    p: Vector3<Real>,
+    v: Vector3<Real>,
+    q: UnitQuaternion<Real>,
 }
 
 impl Output {
     /// The rotation `δR = R̂ R_oᵀ` that takes `from`'s attitude to `to`'s.
-    fn turn(from: &Output, to: &Output) -> UnitQuaternion<f64> {
+    fn turn(from: &Output, to: &Output) -> UnitQuaternion<Real> {
         to.q * from.q.inverse()
     }
 
-    fn of(t: f64, x: &Nominal) -> Self {
+    fn of(t: Real, x: &Nominal) -> Self {
         Output {
             t,
             p: x.p,
@@ -193,7 +195,7 @@ impl Output {
     }
 
     /// Carried over the interval `d` (module doc of [`super::interval`]).
-    fn then(&self, d: &Delta, gravity: f64) -> Output {
+    fn then(&self, d: &Delta, gravity: Real) -> Output {
         let g = Vector3::new(0.0, 0.0, -gravity);
         let t = d.dt;
         Output {
@@ -207,7 +209,7 @@ impl Output {
     /// Move rigidly with the path whose point at `from.t` goes from `from` to `to` (module doc,
     /// "Output predictor"); `dr` is `to.q from.qᵀ` ([`Output::turn`], the same for every output
     /// moved).
-    fn correct(&mut self, from: &Output, to: &Output, dr: &UnitQuaternion<f64>, gravity: f64) {
+    fn correct(&mut self, from: &Output, to: &Output, dr: &UnitQuaternion<Real>, gravity: Real) {
         let g = Vector3::new(0.0, 0.0, -gravity);
         let s = self.t - from.t;
         self.v = to.v + dr * (self.v - from.v - g * s) + g * s;
@@ -225,15 +227,15 @@ struct Closed {
     delta: Delta,
     end: Output,
     /// The last sample's specific-force reading (to re-express the deltas).
-    accel: Vector3<f64>,
+    accel: Vector3<Real>,
 }
 
 /// A fix waiting for the horizon.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Queued {
-    t: f64,
-    position: Option<(Vector3<f64>, Vector3<f64>)>,
-    attitude: Option<(UnitQuaternion<f64>, f64)>,
+    t: Real,
+    position: Option<(Vector3<Real>, Vector3<Real>)>,
+    attitude: Option<(UnitQuaternion<Real>, Real)>,
 }
 
 /// The error-state EKF on a delayed horizon with an output predictor (module doc). `N` is the
@@ -246,7 +248,7 @@ pub struct HorizonEstimator<const N: usize = DEFAULT_CAPACITY> {
     x: Nominal,
     p: Cov,
     /// The horizon: the end of the last consumed interval, s.
-    t_h: f64,
+    t_h: Real,
     closed: Ring<Closed, N>,
     queue: Ring<Queued, N>,
     /// The output state at the newest interval end.
@@ -256,8 +258,8 @@ pub struct HorizonEstimator<const N: usize = DEFAULT_CAPACITY> {
     /// The latest sample (its rates are the output's).
     last: Option<ImuSample>,
     /// Time of the latest sample, s.
-    t: f64,
-    yaw: f64,
+    t: Real,
+    yaw: Real,
     rejected: u32,
     fused: u32,
 }
@@ -447,7 +449,7 @@ impl<const N: usize> HorizonEstimator<N> {
     /// update; with a gate (which judges each 3-D fix) its position, then its attitude, each
     /// its own update. A failure (counted in [`HorizonEstimator::rejected`]) leaves the rest.
     fn fuse_now(&mut self, m: &Queued, mean: Option<&ImuSample>) {
-        let tau = clamp(m.t - self.t_h, f64::NEG_INFINITY, 0.0);
+        let tau = clamp(m.t - self.t_h, Real::NEG_INFINITY, 0.0);
         let cfg = &self.cfg.filter;
         let (x, p) = (&mut self.x, &mut self.p);
         let pos = m.position.map(|(z, var)| PendingPosition { z, var, tau });
@@ -475,7 +477,7 @@ impl<const N: usize> HorizonEstimator<N> {
     }
 
     /// Queue a fix of the instant `t − latency_s`.
-    fn enqueue(&mut self, latency_s: f64, m: Queued) -> Result<(), EstimatorError> {
+    fn enqueue(&mut self, latency_s: Real, m: Queued) -> Result<(), EstimatorError> {
         let t_m = self.t - latency_s;
         if t_m < self.t_h - TIME_TOL {
             return Err(EstimatorError::TooOld {
@@ -612,22 +614,22 @@ impl<const N: usize> HorizonEstimator<N> {
     }
 
     /// Estimated gyro bias, rad/s.
-    pub fn gyro_bias(&self) -> Vector3<f64> {
+    pub fn gyro_bias(&self) -> Vector3<Real> {
         self.x.bg
     }
 
     /// Estimated accelerometer bias, m/s^2.
-    pub fn accel_bias(&self) -> Vector3<f64> {
+    pub fn accel_bias(&self) -> Vector3<Real> {
         self.x.ba
     }
 
     /// Time of the latest IMU sample since initialisation, s.
-    pub fn time(&self) -> f64 {
+    pub fn time(&self) -> Real {
         self.t
     }
 
     /// The horizon: the instant of the filter's state, s.
-    pub fn horizon(&self) -> f64 {
+    pub fn horizon(&self) -> Real {
         self.t_h
     }
 
@@ -658,8 +660,8 @@ mod tests {
             core::mem::size_of::<HorizonEstimator<32>>(),
             core::mem::size_of::<HorizonEstimator<8>>(),
         );
-        let per = (big - small) as f64 / 24.0;
-        let fixed = small as f64 - 8.0 * per;
+        let per = (big - small) as Real / 24.0;
+        let fixed = small as Real - 8.0 * per;
         assert!((350.0..450.0).contains(&per), "{per} bytes per entry");
         assert!(
             (2000.0..3000.0).contains(&fixed),
@@ -683,7 +685,7 @@ mod tests {
         );
         assert_eq!(
             bad(HorizonConfig {
-                delay_s: f64::NAN,
+                delay_s: Real::NAN,
                 ..d()
             }),
             Some(EstimatorError::Config(ConfigError::NotFinite("delay_s")))

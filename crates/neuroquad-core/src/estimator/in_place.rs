@@ -39,6 +39,7 @@ impl<const N: usize> Estimator<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::real::Real;
     use crate::state::State;
     use nalgebra::Vector3;
 
@@ -55,7 +56,7 @@ mod tests {
         assert_eq!((in_place.time(), in_place.max_latency()), (0.0, 0.0));
         // The same refusals as `new`.
         let mut bad = init;
-        bad.state.v = f64::NAN;
+        bad.state.v = Real::NAN;
         let mut slot = MaybeUninit::uninit();
         let e = Estimator::<8>::new_in(&mut slot, cfg, &bad).err();
         assert_eq!(e, Estimator::<8>::new(cfg, &bad).err());

@@ -53,13 +53,15 @@
 //! attitude columns, which carry the coupling that matters (tilt into velocity), are exact to
 //! first order in the error whatever the interval.
 
+use crate::real::Real;
+
 use super::propagate::{right_jacobian, Cov, ImuSample, Nominal, IBA, IBG, IP, ITH, IV, N_ERR};
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
 /// `Exp(φ)` as a unit quaternion: a series for the small angles of one IMU sample (exact to
 /// rounding below 0.05 rad: the first term dropped is `|φ|⁸/10⁷`), `from_scaled_axis` above.
 #[inline]
-pub fn exp_small(phi: &Vector3<f64>) -> UnitQuaternion<f64> {
+pub fn exp_small(phi: &Vector3<Real>) -> UnitQuaternion<Real> {
     let a2 = phi.norm_squared();
     if a2 < 2.5e-3 {
         let x = 0.25 * a2; // (|φ|/2)²
@@ -75,19 +77,19 @@ pub fn exp_small(phi: &Vector3<f64>) -> UnitQuaternion<f64> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Delta {
     /// Rotation over the interval, `ΔR`.
-    pub dq: UnitQuaternion<f64>,
+    pub dq: UnitQuaternion<Real>,
     /// Velocity change without gravity, start frame, m/s.
-    pub dv: Vector3<f64>,
+    pub dv: Vector3<Real>,
     /// Position change without gravity and initial velocity, start frame, m.
-    pub dp: Vector3<f64>,
+    pub dp: Vector3<Real>,
     /// Length of the interval, s.
-    pub dt: f64,
+    pub dt: Real,
     /// Gyro bias the deltas were taken with, rad/s.
-    pub bg: Vector3<f64>,
+    pub bg: Vector3<Real>,
     /// Accelerometer bias the deltas were taken with, m/s^2.
-    pub ba: Vector3<f64>,
+    pub ba: Vector3<Real>,
     /// The last sample's bias-corrected specific force, rotated into the start frame.
-    last: Vector3<f64>,
+    last: Vector3<Real>,
     /// Samples accumulated.
     pub samples: u32,
 }
@@ -100,7 +102,7 @@ impl Default for Delta {
 
 impl Delta {
     /// An empty interval with biases `bg`, `ba`, after a sample that read `accel`.
-    pub fn start(bg: &Vector3<f64>, ba: &Vector3<f64>, accel: &Vector3<f64>) -> Self {
+    pub fn start(bg: &Vector3<Real>, ba: &Vector3<Real>, accel: &Vector3<Real>) -> Self {
         Delta {
             dq: UnitQuaternion::identity(),
             dv: Vector3::zeros(),
@@ -131,7 +133,7 @@ impl Delta {
 
     /// Re-express the deltas for the biases `bg`, `ba` to first order (module doc, "Bias");
     /// `accel` is the last sample's reading.
-    pub fn rebias(&mut self, bg: &Vector3<f64>, ba: &Vector3<f64>, accel: &Vector3<f64>) {
+    pub fn rebias(&mut self, bg: &Vector3<Real>, ba: &Vector3<Real>, accel: &Vector3<Real>) {
         let (dbg, dba) = (bg - self.bg, ba - self.ba);
         if dbg == Vector3::zeros() && dba == Vector3::zeros() {
             return;
@@ -150,7 +152,7 @@ impl Delta {
     }
 
     /// `x` carried over the interval (biases held).
-    pub fn apply(&self, x: &Nominal, gravity: f64) -> Nominal {
+    pub fn apply(&self, x: &Nominal, gravity: Real) -> Nominal {
         let g = Vector3::new(0.0, 0.0, -gravity);
         let t = self.dt;
         Nominal {
@@ -163,13 +165,13 @@ impl Delta {
     }
 
     /// The mean body rate over the interval (bias removed), rad/s.
-    pub fn mean_rate(&self) -> Vector3<f64> {
+    pub fn mean_rate(&self) -> Vector3<Real> {
         self.mean_rate_of(&self.dq.scaled_axis())
     }
 
     /// [`Delta::mean_rate`] from the rotation vector `phi` of `dq` (computed once for this and
     /// [`Delta::transition_of`]).
-    pub fn mean_rate_of(&self, phi: &Vector3<f64>) -> Vector3<f64> {
+    pub fn mean_rate_of(&self, phi: &Vector3<Real>) -> Vector3<Real> {
         if self.dt > 0.0 {
             phi / self.dt
         } else {
@@ -178,7 +180,7 @@ impl Delta {
     }
 
     /// The mean specific force over the interval (bias removed) in the frame of its end, m/s^2.
-    pub fn mean_specific_force_end(&self) -> Vector3<f64> {
+    pub fn mean_specific_force_end(&self) -> Vector3<Real> {
         if self.dt > 0.0 {
             self.dq.inverse() * self.dv / self.dt
         } else {
@@ -193,7 +195,7 @@ impl Delta {
     }
 
     /// [`Delta::transition`] from the rotation vector `phi` of `dq`.
-    pub fn transition_of(&self, x: &Nominal, phi: &Vector3<f64>) -> Blocks {
+    pub fn transition_of(&self, x: &Nominal, phi: &Vector3<Real>) -> Blocks {
         let t = self.dt;
         let r0 = x.q.to_rotation_matrix().into_inner();
         let dr = self.dq.to_rotation_matrix().into_inner();
@@ -228,33 +230,33 @@ impl Delta {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Blocks {
     /// The interval `Δt`, s.
-    pub h: f64,
+    pub h: Real,
     /// `∂δp₁/∂δθ₀`.
-    pub p_th: Matrix3<f64>,
+    pub p_th: Matrix3<Real>,
     /// `∂δp₁/∂δb_g`.
-    pub p_bg: Matrix3<f64>,
+    pub p_bg: Matrix3<Real>,
     /// `∂δp₁/∂δb_a`.
-    pub p_ba: Matrix3<f64>,
+    pub p_ba: Matrix3<Real>,
     /// `∂δv₁/∂δθ₀`.
-    pub v_th: Matrix3<f64>,
+    pub v_th: Matrix3<Real>,
     /// `∂δv₁/∂δb_g`.
-    pub v_bg: Matrix3<f64>,
+    pub v_bg: Matrix3<Real>,
     /// `∂δv₁/∂δb_a`.
-    pub v_ba: Matrix3<f64>,
+    pub v_ba: Matrix3<Real>,
     /// `∂δθ₁/∂δθ₀ = ΔRᵀ`.
-    pub th_th: Matrix3<f64>,
+    pub th_th: Matrix3<Real>,
     /// `∂δθ₁/∂δb_g`.
-    pub th_bg: Matrix3<f64>,
+    pub th_bg: Matrix3<Real>,
 }
 
 /// A 15 x 15 matrix by its columns (`m[c][r]`: nalgebra's column-major storage).
-type Columns = [[f64; N_ERR]; N_ERR];
+type Columns = [[Real; N_ERR]; N_ERR];
 
 impl Blocks {
     /// `F` as a dense 15 x 15 matrix.
     pub fn matrix(&self) -> Cov {
         let mut f = Cov::identity();
-        let mut put = |r: usize, c: usize, m: &Matrix3<f64>| {
+        let mut put = |r: usize, c: usize, m: &Matrix3<Real>| {
             f.fixed_view_mut::<3, 3>(r, c).copy_from(m);
         };
         put(IP, IV, &(Matrix3::identity() * self.h));
@@ -272,7 +274,7 @@ impl Blocks {
     /// The first `columns` columns of `F X` into `out`, for the `X` whose entry `(r, c)` is
     /// `x(c, r)`.
     #[inline(always)]
-    fn left_into(&self, columns: usize, x: impl Fn(usize, usize) -> f64, out: &mut Columns) {
+    fn left_into(&self, columns: usize, x: impl Fn(usize, usize) -> Real, out: &mut Columns) {
         let h = self.h;
         let (pt, pg, pa) = (&self.p_th.data.0, &self.p_bg.data.0, &self.p_ba.data.0);
         let (vt, vg, va) = (&self.v_th.data.0, &self.v_bg.data.0, &self.v_ba.data.0);
@@ -316,7 +318,7 @@ mod tests {
     use crate::estimator::propagate::step;
     use nalgebra::SMatrix;
 
-    fn sample(g: [f64; 3], a: [f64; 3], dt: f64) -> ImuSample {
+    fn sample(g: [Real; 3], a: [Real; 3], dt: Real) -> ImuSample {
         ImuSample {
             gyro: Vector3::from(g),
             accel: Vector3::from(a),
@@ -336,7 +338,7 @@ mod tests {
 
     fn samples() -> [ImuSample; 6] {
         core::array::from_fn(|k| {
-            let s = k as f64;
+            let s = k as Real;
             sample(
                 [0.9 + 0.1 * s, -1.3 + 0.2 * s, 2.0 - 0.1 * s],
                 [1.5 - 0.2 * s, -2.0 + 0.3 * s, 10.3 - 0.1 * s],
@@ -422,10 +424,10 @@ mod tests {
         let x1 = d0.apply(&x, 10.0);
         let f = d0.transition(&x).matrix();
         let eps = 1e-6;
-        let mut worst_state: f64 = 0.0;
-        let mut worst_bias: f64 = 0.0;
+        let mut worst_state: Real = 0.0;
+        let mut worst_bias: Real = 0.0;
         for j in 0..N_ERR {
-            let mut dx = SMatrix::<f64, N_ERR, 1>::zeros();
+            let mut dx = SMatrix::<Real, N_ERR, 1>::zeros();
             dx[j] = eps;
             let (xp, xm) = (x.inject(&dx), x.inject(&(-dx)));
             let col = (x1.difference(&acc(&xp).apply(&xp, 10.0))
@@ -455,7 +457,7 @@ mod tests {
         let b = d.transition(&x);
         let l = Cov::from_fn(|i, j| {
             if j <= i {
-                1.0 + ((i * 7 + j * 3) % 5) as f64 * 0.3
+                1.0 + ((i * 7 + j * 3) % 5) as Real * 0.3
             } else {
                 0.0
             }

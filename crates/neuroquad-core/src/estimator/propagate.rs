@@ -2,13 +2,15 @@
 //! `F`, and the discrete process noise `Q` from the data sheet densities (equations in the
 //! module doc of [`crate::estimator`]).
 
+use crate::real::{self, Real};
+
 use super::config::EstimatorConfig;
 use nalgebra::{Matrix3, SMatrix, UnitQuaternion, Vector3};
 
 /// Number of error states: `[dp, dv, dtheta, dbg, dba]`, three each.
 pub const N_ERR: usize = 15;
 /// The error-state covariance.
-pub type Cov = SMatrix<f64, N_ERR, N_ERR>;
+pub type Cov = SMatrix<Real, N_ERR, N_ERR>;
 /// Offset of the position error `dp` (inertial, m).
 pub const IP: usize = 0;
 /// Offset of the velocity error `dv` (inertial, m/s).
@@ -24,16 +26,16 @@ pub const IBA: usize = 12;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Nominal {
     /// Inertial position, m (z up).
-    pub p: Vector3<f64>,
+    pub p: Vector3<Real>,
     /// Inertial velocity, m/s.
-    pub v: Vector3<f64>,
+    pub v: Vector3<Real>,
     /// Attitude, body to inertial (`v_I = q v_B`); equals the 3-2-1 Euler rotation of
     /// [`crate::model::rotation_body_to_inertial`].
-    pub q: UnitQuaternion<f64>,
+    pub q: UnitQuaternion<Real>,
     /// Gyro bias, rad/s.
-    pub bg: Vector3<f64>,
+    pub bg: Vector3<Real>,
     /// Accelerometer bias, m/s^2.
-    pub ba: Vector3<f64>,
+    pub ba: Vector3<Real>,
 }
 
 impl Default for Nominal {
@@ -59,7 +61,7 @@ impl Nominal {
     }
 
     /// `self ⊞ dx`: add an error-state vector (`q ← q ⊗ Exp(dtheta)`).
-    pub fn inject(&self, dx: &SMatrix<f64, N_ERR, 1>) -> Nominal {
+    pub fn inject(&self, dx: &SMatrix<Real, N_ERR, 1>) -> Nominal {
         let d = |i: usize| Vector3::new(dx[i], dx[i + 1], dx[i + 2]);
         Nominal {
             p: self.p + d(IP),
@@ -71,8 +73,8 @@ impl Nominal {
     }
 
     /// `other ⊟ self`: the error-state vector that takes `self` to `other`.
-    pub fn difference(&self, other: &Nominal) -> SMatrix<f64, N_ERR, 1> {
-        let mut dx = SMatrix::<f64, N_ERR, 1>::zeros();
+    pub fn difference(&self, other: &Nominal) -> SMatrix<Real, N_ERR, 1> {
+        let mut dx = SMatrix::<Real, N_ERR, 1>::zeros();
         let dth = (self.q.inverse() * other.q).scaled_axis();
         for (off, d) in [
             (IP, other.p - self.p),
@@ -92,28 +94,28 @@ impl Nominal {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ImuSample {
     /// Angular rate in body axes, rad/s (true rate + bias + noise).
-    pub gyro: Vector3<f64>,
+    pub gyro: Vector3<Real>,
     /// Specific force in body axes, m/s^2 (`R^T (a - g_I)`; level at rest: `[0, 0, +g]`).
-    pub accel: Vector3<f64>,
+    pub accel: Vector3<Real>,
     /// Time since the previous sample, s.
-    pub dt: f64,
+    pub dt: Real,
 }
 
 /// Renormalise a quaternion that drifted from unit length by rounding.
 #[inline]
-pub fn renormalise(q: UnitQuaternion<f64>) -> UnitQuaternion<f64> {
+pub fn renormalise(q: UnitQuaternion<Real>) -> UnitQuaternion<Real> {
     UnitQuaternion::new_normalize(q.into_inner())
 }
 
 /// The right Jacobian of SO(3): `Exp(phi + d) ≈ Exp(phi) Exp(Jr(phi) d)`.
-pub fn right_jacobian(phi: &Vector3<f64>) -> Matrix3<f64> {
+pub fn right_jacobian(phi: &Vector3<Real>) -> Matrix3<Real> {
     let a2 = phi.norm_squared();
     let k = phi.cross_matrix();
     let (c1, c2) = if a2 < 1e-8 {
         // Series to O(a^2): the closed form loses all digits near zero.
         (0.5 - a2 / 24.0, 1.0 / 6.0 - a2 / 120.0)
     } else {
-        let a = libm::sqrt(a2);
+        let a = real::sqrt(a2);
         let (s, c) = crate::math::sin_cos(a);
         ((1.0 - c) / a2, (a - s) / (a2 * a))
     };
@@ -133,17 +135,17 @@ pub fn right_jacobian(phi: &Vector3<f64>) -> Matrix3<f64> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Transition {
     /// The interval `h`, s.
-    pub h: f64,
+    pub h: Real,
     /// `A_θ = ∂δā/∂δθ₀`.
-    pub a_th: Matrix3<f64>,
+    pub a_th: Matrix3<Real>,
     /// `A_g = ∂δā/∂δb_g`.
-    pub a_bg: Matrix3<f64>,
+    pub a_bg: Matrix3<Real>,
     /// `A_a = ∂δā/∂δb_a`.
-    pub a_ba: Matrix3<f64>,
+    pub a_ba: Matrix3<Real>,
     /// `ΔRᵀ = ∂δθ₁/∂δθ₀`.
-    pub th_th: Matrix3<f64>,
+    pub th_th: Matrix3<Real>,
     /// `−J_r(ω̄h) h = ∂δθ₁/∂δb_g`.
-    pub th_bg: Matrix3<f64>,
+    pub th_bg: Matrix3<Real>,
 }
 
 impl Transition {
@@ -153,7 +155,7 @@ impl Transition {
         let hh = 0.5 * h * h;
         let mut f = Cov::identity();
         let i3 = Matrix3::identity();
-        let mut put = |r: usize, c: usize, m: &Matrix3<f64>| {
+        let mut put = |r: usize, c: usize, m: &Matrix3<Real>| {
             f.fixed_view_mut::<3, 3>(r, c).copy_from(m);
         };
         put(IP, IV, &(i3 * h));
@@ -172,7 +174,7 @@ impl Transition {
     /// `(r, c)` is `x(c, r)`: the blocks' rows applied to each column's `dθ`, `db_g`, `db_a`
     /// entries.
     #[inline(always)]
-    fn left_into(&self, columns: usize, x: impl Fn(usize, usize) -> f64, out: &mut Columns) {
+    fn left_into(&self, columns: usize, x: impl Fn(usize, usize) -> Real, out: &mut Columns) {
         let (h, hh) = (self.h, 0.5 * self.h * self.h);
         // Column-major 3 x 3 blocks: `at[k][i]` is `A_θ(i, k)`.
         let (at, ag, aa) = (&self.a_th.data.0, &self.a_bg.data.0, &self.a_ba.data.0);
@@ -214,12 +216,12 @@ impl Transition {
 }
 
 /// A 15 x 15 matrix by its columns (`m[c][r]`: nalgebra's column-major storage).
-type Columns = [[f64; N_ERR]; N_ERR];
+type Columns = [[Real; N_ERR]; N_ERR];
 
 /// Advance `x` over one IMU interval from the previous sample `prev` to the current `cur`
 /// (interval `cur.dt`) with the mid-point rule, and return the new nominal state with the
 /// error-state transition `F = d(dx_1)/d(dx_0)` (dense; [`step_blocks`] gives its blocks).
-pub fn step(x: &Nominal, prev: &ImuSample, cur: &ImuSample, gravity: f64) -> (Nominal, Cov) {
+pub fn step(x: &Nominal, prev: &ImuSample, cur: &ImuSample, gravity: Real) -> (Nominal, Cov) {
     let (next, t) = step_blocks(x, prev, cur, gravity);
     (next, t.matrix())
 }
@@ -229,7 +231,7 @@ pub fn step_blocks(
     x: &Nominal,
     prev: &ImuSample,
     cur: &ImuSample,
-    gravity: f64,
+    gravity: Real,
 ) -> (Nominal, Transition) {
     let h = cur.dt;
     let w = (prev.gyro + cur.gyro) * 0.5 - x.bg;
@@ -266,7 +268,7 @@ pub fn step_blocks(
 }
 
 /// Add the discrete process noise of an interval `h` to `p` (module doc, "Noise").
-pub fn add_process_noise(p: &mut Cov, h: f64, cfg: &EstimatorConfig) {
+pub fn add_process_noise(p: &mut Cov, h: Real, cfg: &EstimatorConfig) {
     let qa = cfg.accel_noise_density * cfg.accel_noise_density;
     let qg = cfg.gyro_noise_density * cfg.gyro_noise_density;
     let qbg = cfg.gyro_bias_random_walk * cfg.gyro_bias_random_walk;
@@ -296,7 +298,7 @@ pub fn symmetrise(p: &mut Cov) {
 /// Every entry finite. `v * 0` is 0 for a finite `v` and NaN otherwise; five independent
 /// lanes (225 = 45 x 5) let the loop vectorise, where a short-circuiting search would not.
 pub fn all_finite(p: &Cov) -> bool {
-    let mut acc = [0.0f64; 5];
+    let mut acc = [0.0 as Real; 5];
     for ch in p.as_slice().chunks_exact(5) {
         for (a, v) in acc.iter_mut().zip(ch) {
             *a += v * 0.0;
@@ -318,7 +320,7 @@ mod tests {
     extern crate std;
     use super::*;
 
-    fn sample(g: [f64; 3], a: [f64; 3], dt: f64) -> ImuSample {
+    fn sample(g: [Real; 3], a: [Real; 3], dt: Real) -> ImuSample {
         ImuSample {
             gyro: Vector3::from(g),
             accel: Vector3::from(a),
@@ -344,9 +346,9 @@ mod tests {
         let x = state();
         let (x1, f) = step(&x, &prev, &cur, 10.0);
         let eps = 1e-6;
-        let mut worst: f64 = 0.0;
+        let mut worst: Real = 0.0;
         for j in 0..N_ERR {
-            let mut d = SMatrix::<f64, N_ERR, 1>::zeros();
+            let mut d = SMatrix::<Real, N_ERR, 1>::zeros();
             d[j] = eps;
             let (xp, _) = step(&x.inject(&d), &prev, &cur, 10.0);
             let (xm, _) = step(&x.inject(&(-d)), &prev, &cur, 10.0);
@@ -368,7 +370,7 @@ mod tests {
         // A full SPD covariance with every block coupled: L Lᵀ of a dense lower triangle.
         let l = Cov::from_fn(|i, j| {
             if j <= i {
-                1.0 + ((i * 7 + j * 3) % 5) as f64 * 0.3
+                1.0 + ((i * 7 + j * 3) % 5) as Real * 0.3
             } else {
                 0.0
             }

@@ -43,6 +43,8 @@
 //! that grid, a lag that differs between rotors, or a delay that is not a whole number of periods (the nearest
 //! candidate explains it best).
 
+use crate::real::Real;
+
 use super::vehicle::{Actuation, ActuatorModel, MAX_DELAY_STEPS};
 use crate::mixer::mix;
 use crate::params::Params;
@@ -59,7 +61,7 @@ const BELIEVED: usize = 4;
 /// tie within a few per cent: at 2 % the smooth, noise-free `circle_fast` switched to a
 /// period of delay it does not have twice (each time for one step, doubling its mean thrust
 /// step). A wrong belief costs 10x the true model's within a second (module docs).
-pub const SWITCH_MARGIN: f64 = 0.2;
+pub const SWITCH_MARGIN: Real = 0.2;
 
 /// A candidate must also explain the rates better by this much in absolute terms, (rad/s)²
 /// per step (1 mrad/s RMS): in a quiet, noise-free flight every cost is a few 1e-8 and their
@@ -68,14 +70,14 @@ pub const SWITCH_MARGIN: f64 = 0.2;
 /// thrust jumps). A wrong model on the real vehicle costs about 1e-4 more (a 0.1 N thrust
 /// change one period off is 0.013 rad/s per step), the gyro's noise adds 6e-5 to every
 /// candidate.
-pub const SWITCH_FLOOR: f64 = 1e-6;
+pub const SWITCH_FLOOR: Real = 1e-6;
 
 /// Share of the window after which the first choice is made: the costs of a wrong belief
 /// separate within a few tenths of a second, and it can lose the vehicle in 1.5 s.
-pub const FIRST_CHOICE: f64 = 0.25;
+pub const FIRST_CHOICE: Real = 0.25;
 
 /// Time constant of the unmodelled-moment estimate the residuals are taken about, s.
-pub const BIAS_TAU_S: f64 = 0.2;
+pub const BIAS_TAU_S: Real = 0.2;
 
 /// The option `actuator_id` of [`super::NeuralSmcConfig`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -83,10 +85,10 @@ pub struct ActuatorIdConfig {
     /// Identify the actuators on-line (needs a vehicle option on to act).
     pub enabled: bool,
     /// Ratio `r > 1` between neighbouring candidate time constants (`τ_b / r, τ_b, τ_b r`).
-    pub tau_ratio: f64,
+    pub tau_ratio: Real,
     /// Forgetting window of the candidates' costs, s; the belief is kept for a quarter of it
     /// (`FIRST_CHOICE`) before the first choice.
-    pub window_s: f64,
+    pub window_s: Real,
 }
 
 impl Default for ActuatorIdConfig {
@@ -157,8 +159,8 @@ impl ActuatorId {
     }
 
     /// The candidates' mean square rate residuals, (rad/s)².
-    pub fn costs(&self) -> [f64; CANDIDATES] {
-        self.cost.map(f64::from)
+    pub fn costs(&self) -> [Real; CANDIDATES] {
+        self.cost.map(Real::from)
     }
 
     /// One step, after [`Actuation::advance`] recorded `u_{k−1}`: score every candidate on the
@@ -172,11 +174,11 @@ impl ActuatorId {
         base: &ActuatorModel,
         p: &Params,
         act: &mut Actuation,
-        prev_rates: &Vector3<f64>,
-        rates: &Vector3<f64>,
-        b2: &Vector3<f64>,
+        prev_rates: &Vector3<Real>,
+        rates: &Vector3<Real>,
+        b2: &Vector3<Real>,
     ) -> bool {
-        let bias = Vector3::from(self.bias.map(f64::from));
+        let bias = Vector3::from(self.bias.map(Real::from));
         let dw = rates - prev_rates - bias;
         if !dw.iter().all(|v| v.is_finite()) {
             return false;
@@ -212,7 +214,7 @@ impl ActuatorId {
             }
             let j = r.norm_squared();
             if j.is_finite() {
-                let c = f64::from(self.cost[m]);
+                let c = Real::from(self.cost[m]);
                 self.cost[m] = (c + alpha * (j - c)) as f32;
             }
         }
@@ -223,7 +225,7 @@ impl ActuatorId {
             self.bias = [b.x as f32, b.y as f32, b.z as f32];
         }
         self.steps = self.steps.saturating_add(1);
-        if (self.steps as f64) * alpha < FIRST_CHOICE {
+        if (self.steps as Real) * alpha < FIRST_CHOICE {
             return false;
         }
         // Ties (duplicate candidates when the delay or the lag is zero) go to the model in use,
@@ -234,7 +236,7 @@ impl ActuatorId {
                 best = m;
             }
         }
-        let (jb, jc) = (f64::from(self.cost[best]), f64::from(self.cost[chosen]));
+        let (jb, jc) = (Real::from(self.cost[best]), Real::from(self.cost[chosen]));
         if best == chosen || jb >= (1.0 - SWITCH_MARGIN) * jc || jc - jb < SWITCH_FLOOR {
             return false;
         }
@@ -254,7 +256,7 @@ mod tests {
     use crate::params::QBALL_X4;
     use crate::state::Thrusts;
 
-    fn model(tau: f64, d: usize) -> ActuatorModel {
+    fn model(tau: Real, d: usize) -> ActuatorModel {
         ActuatorModel {
             time_constant_s: tau,
             delay_steps: d,
@@ -265,12 +267,12 @@ mod tests {
     /// (a fixed linear congruential sequence), and a small deterministic rate noise.
     struct Excitation(u64);
     impl Excitation {
-        fn next(&mut self) -> f64 {
+        fn next(&mut self) -> Real {
             self.0 = self
                 .0
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
-            (self.0 >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            (self.0 >> 11) as Real / (1u64 << 53) as Real - 0.5
         }
     }
 
@@ -287,7 +289,7 @@ mod tests {
 
     /// [`identify`] at the control period `ts`.
     fn identify_at(
-        ts: f64,
+        ts: Real,
         truth: ActuatorModel,
         belief: ActuatorModel,
         steps: usize,

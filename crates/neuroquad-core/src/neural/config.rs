@@ -3,6 +3,8 @@
 //! law. `Default` is the tuned set (the measurements behind it are in
 //! `docs/src/results/neural-smc-variants.md`).
 
+use crate::real::{self, Real};
+
 use crate::block::BlockGains;
 use crate::ekf::{EkfConfig, SpeedEkfConfig};
 use crate::neural::actuator_id::ActuatorIdConfig;
@@ -44,11 +46,11 @@ pub struct NeuralSmcConfig {
     /// the learned velocity terms `w_{10..12,5} z_{7..9}` before the control law uses them (the
     /// tilt references, which divide them by `Ts`, and `u4`), s. `0` uses them unfiltered. The
     /// identifier itself (its training and its prediction `x̂_{k+1}`) is not filtered.
-    pub disturbance_tau_s: f64,
+    pub disturbance_tau_s: Real,
     /// Sigmoid slope `β` of the high-order terms (1/(rad/s) or 1/(m/s)).
-    pub beta: f64,
+    pub beta: Real,
     /// Largest roll or pitch reference, rad (45° in the paper).
-    pub tilt_max_rad: f64,
+    pub tilt_max_rad: Real,
     /// Apply `tilt_max_rad` to the total tilt (cone, [`crate::block::tilt_in_cone`]) rather than to roll and
     /// pitch separately (the look-ahead law only; the held law solves each axis alone).
     pub tilt_cone: bool,
@@ -56,14 +58,14 @@ pub struct NeuralSmcConfig {
     /// motion may use: their rate change per step is limited to `share v1,0 / √2` per axis
     /// ([`crate::block::shape_reference`]), the rest is left to block A's error correction, yaw and the
     /// drift. Read with `tilt_shaping` on. See [`super::NeuralSmc::tilt_accel_limit`].
-    pub tilt_accel_share: f64,
+    pub tilt_accel_share: Real,
     /// Shape the roll/pitch references' motion by `tilt_accel_share` of the budget (on in
     /// every preset); off, they move as fast as the tilt law asks.
     pub tilt_shaping: bool,
     /// Moment budget `τ_max` of the rotational sliding mode, N m (sets `v1,0`).
-    pub tau_max_nm: f64,
+    pub tau_max_nm: Real,
     /// Initial adapted weights `[w41, w42, w51, w52, w61, w62, w10_5, w11_5, w12_5]`.
-    pub initial_weights: [f64; 9],
+    pub initial_weights: [Real; 9],
     /// Train the weights on-line (false freezes them at `initial_weights`).
     pub learning: bool,
     /// Angular-reference law.
@@ -102,24 +104,24 @@ pub struct NeuralSmcConfig {
     /// Share in [0, 1] of the inverse that makes the delivered thrust reach the law's request
     /// by the end of its period (1: the full inverse, gain `1/(1 − a)` = 3.0 at
     /// `τ = 0.05 s`; 0: the request itself).
-    pub lag_inversion_share: f64,
+    pub lag_inversion_share: Real,
     /// Beyond the paper (vehicle option): train the identifier on the mean thrust the believed
     /// actuators delivered over the last period instead of the command sent.
     pub train_on_delivered: bool,
     /// Beyond the paper: discrete reaching law `S_{1,k+1} = Λ S_{1,k}` (per axis: roll, pitch,
     /// yaw) for the rotational sliding mode of eq. (21), instead of reaching the manifold in
     /// one step (`Λ = 0`, the paper). Read with `reaching` on.
-    pub reaching_rot: [f64; 3],
+    pub reaching_rot: [Real; 3],
     /// Beyond the paper: the reaching laws `reaching_rot` and `reaching_climb` instead of the
     /// paper's one-step reach.
     pub reaching: bool,
     /// Beyond the paper: the same for the climb rate, the actuated row of eq. (23): its error
     /// contracts by `λ` per step (`0`: the paper's one-step reach).
-    pub reaching_climb: f64,
+    pub reaching_climb: Real,
     /// Beyond the paper: gain `L` in (0, 1] of the body-rate observer the law reads
     /// (`ω̄_k = ω̂_k + L (ω_k − ω̂_k)`, `ω̂_k` the identifier's prediction from `ω̄_{k−1}` with
     /// the input delivered since). Read with `rate_observer` on.
-    pub rate_observer_gain: f64,
+    pub rate_observer_gain: Real,
     /// Beyond the paper: the law reads the body-rate observer instead of the measured rates
     /// (the paper).
     pub rate_observer: bool,
@@ -143,7 +145,7 @@ pub struct NeuralSmcConfig {
     /// Time constant of the low-pass that moves the measured disturbance's mean to the
     /// identifier's (`imu_disturbance`), s, > 0: slower than the path's disturbances so they
     /// come from the IMU, faster than the accelerometer bias drifts.
-    pub imu_disturbance_blend_s: f64,
+    pub imu_disturbance_blend_s: Real,
     /// Beyond the paper (vehicle option, needs `train_on_delivered`): the rotational sliding
     /// mode asks for an increment on the measured angular acceleration (INDI's inner loop,
     /// [`crate::incremental`]). The moment of block B, `J (x2r,k+1 − f2 + Λ S1) / Ts`, takes
@@ -155,7 +157,7 @@ pub struct NeuralSmcConfig {
     /// is used as without the option.
     pub incremental_moments: bool,
     /// Cut-off of the filter on gyro and believed moment (`incremental_moments`), Hz, > 0.
-    pub incremental_filter_hz: f64,
+    pub incremental_filter_hz: Real,
     /// Beyond the paper (look-ahead tilt law): cut-off, Hz, of a critically damped
     /// second-order low-pass ([`crate::incremental::LowPass`]) on the translational
     /// correction, the inertial acceleration the roll/pitch references add to the path's own
@@ -168,7 +170,7 @@ pub struct NeuralSmcConfig {
     /// the attitude loop can follow does. Off, the correction is used as it is.
     pub correction_filter: bool,
     /// Cut-off of the [`correction_filter`](Self::correction_filter) low-pass, Hz.
-    pub correction_filter_hz: f64,
+    pub correction_filter_hz: Real,
     /// Beyond the paper: block C's position feedback acts on the position error saturated in
     /// norm to [`position_error_limit_m`](Self::position_error_limit_m) (the path's own
     /// velocity, `(p_r,k+1 − p_r,k) / Ts`, is kept): the velocity reference then asks for at
@@ -178,7 +180,7 @@ pub struct NeuralSmcConfig {
     /// the small errors it mostly acts on. Off, the error is used as it is.
     pub position_error_limit: bool,
     /// The saturation of [`position_error_limit`](Self::position_error_limit), m, > 0.
-    pub position_error_limit_m: f64,
+    pub position_error_limit_m: Real,
     /// Beyond the paper (look-ahead tilt law): block A's roll/pitch rate feed-forward is the
     /// tilt targets' own rate, the path's (from the reference's jerk, with the feedback part
     /// common to both red boxes), plus only a share
@@ -192,7 +194,7 @@ pub struct NeuralSmcConfig {
     /// feed-forward ([`tilt_rate_reference`](Self::tilt_rate_reference)); 0: the path's rate
     /// only, 1: as without the option. A per-step blend: [`crate::airframe::neural_smc`]
     /// takes a share tuned at 20 ms to another period as `1 − (1 − s)^(Ts / 0.02 s)`.
-    pub tilt_rate_feedback_share: f64,
+    pub tilt_rate_feedback_share: Real,
 }
 
 impl NeuralSmcConfig {
@@ -330,7 +332,7 @@ impl Default for NeuralSmcConfig {
             },
             disturbance_tau_s: 0.03,
             beta: 1.0,
-            tilt_max_rad: core::f64::consts::FRAC_PI_4,
+            tilt_max_rad: real::consts::FRAC_PI_4,
             tilt_cone: true,
             tilt_accel_share: 1.0,
             tilt_shaping: true,

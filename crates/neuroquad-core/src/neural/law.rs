@@ -4,6 +4,8 @@
 //! rotational sliding mode of block B (eqs. 21-22) and block D's actuated row (eqs. 20, 23),
 //! each saturated; the deviations and options are documented on [`super`].
 
+use crate::real::{self, Real};
+
 use super::{AngleLaw, NeuralSmc, Telemetry};
 use crate::block::{
     attitude_error, b1_inverse, held_tilt, pitch_off_singularity, rotational_pseudo_control,
@@ -64,7 +66,7 @@ impl NeuralSmc {
         if warm {
             let tau = self.config.disturbance_tau_s;
             let alpha = if tau > 0.0 {
-                1.0 - libm::exp(-ts / tau)
+                1.0 - real::exp(-ts / tau)
             } else {
                 1.0
             };
@@ -95,7 +97,7 @@ impl NeuralSmc {
         // With `position_error_limit` the feedback acts on the error saturated in norm:
         // `−f3 + K2 z3 = (p_r,k+1 − p_r,k) − (1 − K2) z3`, so only `z3` is replaced and the
         // path's own velocity stays.
-        let limit = |z: Vector3<f64>, f: Vector3<f64>| {
+        let limit = |z: Vector3<Real>, f: Vector3<Real>| {
             let n = z.norm();
             let l = self.config.position_error_limit_m;
             if self.config.position_error_limit && n > l && n.is_finite() {
@@ -143,7 +145,7 @@ impl NeuralSmc {
                 // each interval will fly (the reference's velocity plus today's error), in the
                 // predicted body frame, instead of holding today's value.
                 let (dist1, dist2) = if self.config.speed_terms && warm {
-                    let at = |v: Vector3<f64>| {
+                    let at = |v: Vector3<Real>| {
                         let h = SpeedTerms::of_velocity(&(rot_next.transpose() * v), ts);
                         let s = self.ident.net.speed_part(&h, &ctl_weights);
                         dist + rot_next * Vector3::new(s.x, s.y, 0.0) / ts
@@ -198,7 +200,7 @@ impl NeuralSmc {
         // The targets' own rate, for the moving-target shaper (k+1 -> k+2, held for k+2).
         let moving = self.config.shape_moving_target;
         let target_rate = ((tilt2.0 - tilt1.0) / ts, (tilt2.1 - tilt1.1) / ts);
-        let shape = |r: f64, w: f64, target: f64, target_rate: f64| {
+        let shape = |r: Real, w: Real, target: Real, target_rate: Real| {
             if moving {
                 shape_moving_reference(r, w, target, target_rate, accel, ts)
             } else {
@@ -224,9 +226,9 @@ impl NeuralSmc {
             && self.config.angle_law == AngleLaw::LookAhead
         {
             let share = self.config.tilt_rate_feedback_share;
-            let towards = |from: Vector3<f64>, to: Vector3<f64>| {
+            let towards = |from: Vector3<Real>, to: Vector3<Real>| {
                 // `share = 1` gives `b` exactly: the law without the option.
-                let mv = |a: f64, b: f64, rate: f64| b * share + (a + rate * ts) * (1.0 - share);
+                let mv = |a: Real, b: Real, rate: Real| b * share + (a + rate * ts) * (1.0 - share);
                 Vector3::new(
                     mv(from.x, to.x, target_rate.0),
                     mv(from.y, to.y, target_rate.1),

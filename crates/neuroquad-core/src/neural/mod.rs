@@ -72,6 +72,8 @@
 //!   the clamped references reverse sign from one second to the next (φr +45° → −35° → +45°),
 //!   the rotational sliding mode ran saturated behind them and the vehicle flipped.
 
+use crate::real::{self, Real};
+
 use crate::controller::{check_inputs, Command, ControlError, Controller, Measurements};
 use crate::ekf::DecoupledEkf;
 use crate::incremental::{imu_means, LowPass, RotationalIncrement};
@@ -103,7 +105,7 @@ pub use vehicle::{Actuation, ActuatorModel, MAX_DELAY_STEPS};
 /// equal, the tilt references lose their rate feed-forward and the attitude lags the path by
 /// a position error that grows with the jerk (3.9 mm a horizontal axis on an 8 s, 0.8 m
 /// circle at one period of delay, against 0.2 mm without the delay).
-fn shifted_window(w: &RefWindow, d: usize, ts: f64) -> [RefPoint; 3] {
+fn shifted_window(w: &RefWindow, d: usize, ts: Real) -> [RefPoint; 3] {
     let last = w.at(2);
     let jerk = (last.acc - w.at(1).acc) / ts;
     let yaw_acc = (last.yaw_rate - w.at(1).yaw_rate) / ts;
@@ -112,7 +114,7 @@ fn shifted_window(w: &RefWindow, d: usize, ts: f64) -> [RefPoint; 3] {
         if j <= 2 {
             return *w.at(j);
         }
-        let h = (j - 2) as f64 * ts;
+        let h = (j - 2) as Real * ts;
         RefPoint {
             pos: last.pos + last.vel * h + last.acc * (0.5 * h * h) + jerk * (h * h * h / 6.0),
             vel: last.vel + last.acc * h + jerk * (0.5 * h * h),
@@ -132,14 +134,14 @@ pub struct NeuralSmc {
     ident: Identifier,
     name: &'static str,
     /// `x1r,k` as produced at `k-1` (its `x1r,(k-1)+1`).
-    att_ref: Option<Vector3<f64>>,
+    att_ref: Option<Vector3<Real>>,
     /// `x1r,k-1`, for the references' rate `(x1r,k − x1r,k-1) / Ts` in the shaper.
-    att_ref_prev: Option<Vector3<f64>>,
+    att_ref_prev: Option<Vector3<Real>>,
     next: Option<State>,
     tel: Telemetry,
     steps: u32,
     /// The low-passed learned velocity terms (m/s per step); `None` before the first use.
-    learned_lp: Option<Vector3<f64>>,
+    learned_lp: Option<Vector3<Real>>,
     /// The believed actuators: commands in flight, delivered thrust (vehicle options only).
     act: Actuation,
     /// The rate observer's last state (observed rates) and the input over the period since.
@@ -150,20 +152,20 @@ pub struct NeuralSmc {
     act_id: ActuatorId,
     /// The period's mean measured specific force, body axes, m/s² (set by
     /// [`Controller::step_measured`] for the step it calls; `imu_disturbance` only).
-    imu_force: Option<Vector3<f64>>,
+    imu_force: Option<Vector3<Real>>,
     /// The low-passed difference between the learned and the measured velocity disturbance
     /// (m/s per step): the measured one's mean error, mostly the accelerometer's bias.
-    imu_offset: Option<Vector3<f64>>,
+    imu_offset: Option<Vector3<Real>>,
     /// The measured velocity disturbance the law used at the last step (m/s per step).
-    imu_dist: Option<Vector3<f64>>,
+    imu_dist: Option<Vector3<Real>>,
     /// The period's mean bias-corrected gyro, body axes, rad/s (set by
     /// [`Controller::step_measured`]; `incremental_moments` only).
-    imu_gyro: Option<Vector3<f64>>,
+    imu_gyro: Option<Vector3<Real>>,
     /// Gyro and believed moment under the same filter (`incremental_moments`).
     rot_inc: RotationalIncrement,
     /// The measured disturbance angular acceleration `α_f − J⁻¹ M_f` of the last step, rad/s²
     /// (`incremental_moments`; `None` without the option or without samples).
-    rot_dist: Option<Vector3<f64>>,
+    rot_dist: Option<Vector3<Real>>,
     /// The low-pass on the tilt law's translational correction (`correction_filter_hz`).
     corr_lp: LowPass<3>,
 }
@@ -171,14 +173,14 @@ pub struct NeuralSmc {
 #[derive(Clone, Copy, Debug, Default)]
 struct Telemetry {
     xhat: State,
-    s1: Vector3<f64>,
-    s2: Vector3<f64>,
-    z1: Vector3<f64>,
-    z3: Vector3<f64>,
-    att_ref: Vector3<f64>,
+    s1: Vector3<Real>,
+    s2: Vector3<Real>,
+    z1: Vector3<Real>,
+    z3: Vector3<Real>,
+    att_ref: Vector3<Real>,
     sat_v1: bool,
     sat_v2: bool,
-    x2r_next: Vector3<f64>,
+    x2r_next: Vector3<Real>,
 }
 
 impl NeuralSmc {
@@ -228,7 +230,7 @@ impl NeuralSmc {
 
     /// The default (tuned) configuration with the given initial weights (the simulator draws
     /// them uniformly on [0, 1] from the run's seed).
-    pub fn with_weights(params: Params, initial_weights: [f64; 9]) -> Self {
+    pub fn with_weights(params: Params, initial_weights: [Real; 9]) -> Self {
         NeuralSmc::new(
             params,
             NeuralSmcConfig {
@@ -265,7 +267,7 @@ impl NeuralSmc {
 
     /// `x2r,k+1`, the one-step-ahead rate reference of the last step: the rotational sliding
     /// mode aims `S1,k+1 = x2,k+1 − x2r,k+1` at zero (eq. 21).
-    pub fn rate_reference_next(&self) -> Vector3<f64> {
+    pub fn rate_reference_next(&self) -> Vector3<Real> {
         self.tel.x2r_next
     }
 
@@ -285,12 +287,11 @@ impl NeuralSmc {
     /// velocity loop and the cascade settles into ±45° pitch limit cycles (rossler robustness
     /// sweep p95 position RMSE 0.37 m, circle_wind 0.17 m).
     /// Infinite with `tilt_shaping` off.
-    pub fn tilt_accel_limit(&self) -> f64 {
+    pub fn tilt_accel_limit(&self) -> Real {
         if !self.config.tilt_shaping {
-            return f64::INFINITY;
+            return Real::INFINITY;
         }
-        self.config.tilt_accel_share * self.bounds.v1_0
-            / (core::f64::consts::SQRT_2 * self.params.ts)
+        self.config.tilt_accel_share * self.bounds.v1_0 / (real::consts::SQRT_2 * self.params.ts)
     }
 
     /// The actuator model the vehicle options believe now: `[controller.model]`'s, or with
@@ -312,7 +313,7 @@ impl NeuralSmc {
     /// the low-passed difference `(w z + speed terms) − Ts (f̄ − [0, 0, ΣT̄ / m])` (time
     /// constant `imu_disturbance_blend_s`), which removes the accelerometer's bias and keeps
     /// the identifier's mean.
-    pub fn measured_disturbance(&self) -> Option<Vector3<f64>> {
+    pub fn measured_disturbance(&self) -> Option<Vector3<Real>> {
         self.imu_dist
     }
 
@@ -320,7 +321,7 @@ impl NeuralSmc {
     /// mode used at the last step, body axes, rad/s² (`incremental_moments`; `None` without
     /// the option or without samples): `α_f − J⁻¹ M_f`, the filtered angular acceleration of
     /// the bias-corrected gyro less what the believed delivered moment, filtered alike, explains.
-    pub fn measured_angular_disturbance(&self) -> Option<Vector3<f64>> {
+    pub fn measured_angular_disturbance(&self) -> Option<Vector3<Real>> {
         self.rot_dist
     }
 
@@ -405,7 +406,7 @@ impl NeuralSmc {
                     + self.ident.net.speed_part(&own.speed, w);
                 let tau = self.config.imu_disturbance_blend_s;
                 let alpha = if tau > 0.0 {
-                    1.0 - libm::exp(-p.ts / tau)
+                    1.0 - real::exp(-p.ts / tau)
                 } else {
                     1.0
                 };
@@ -593,7 +594,7 @@ impl Controller for NeuralSmc {
                 n += 1;
             }
             if n > 0 {
-                self.imu_force = Some(sum / f64::from(n));
+                self.imu_force = Some(sum / Real::from(n));
             }
         }
         self.imu_gyro = if self.config.incremental_moments {
@@ -612,7 +613,7 @@ impl Controller for NeuralSmc {
         }
     }
 
-    fn telemetry(&self, out: &mut [f64]) {
+    fn telemetry(&self, out: &mut [Real]) {
         if self.config.is_paper() {
             telemetry::read(self, &probes::TABLE, out)
         } else {
@@ -624,7 +625,7 @@ impl Controller for NeuralSmc {
         self.next
     }
 
-    fn visit_params(&self, visit: &mut dyn FnMut(&str, f64)) {
+    fn visit_params(&self, visit: &mut dyn FnMut(&str, Real)) {
         self.report_params(visit)
     }
 }

@@ -5,6 +5,8 @@
 //! parameters it reports (`visit_params`: every key of its configuration and what is derived
 //! from it).
 
+use crate::real::Real;
+
 use super::NeuralSmc;
 use crate::telemetry::{self, Probe, Signal, SignalGroup};
 
@@ -84,10 +86,10 @@ pub(super) const TABLE: [Probe<NeuralSmc>; 38] = [
         c.tel.att_ref.z
     }),
     signal("sat_v1", "1", SignalGroup::LimitActive, |c| {
-        c.tel.sat_v1 as u8 as f64
+        c.tel.sat_v1 as u8 as Real
     }),
     signal("sat_v2", "1", SignalGroup::LimitActive, |c| {
-        c.tel.sat_v2 as u8 as f64
+        c.tel.sat_v2 as u8 as Real
     }),
 ];
 
@@ -98,7 +100,7 @@ const fn estimate(
     name: &'static str,
     unit: &'static str,
     i: usize,
-    read: fn(&NeuralSmc) -> f64,
+    read: fn(&NeuralSmc) -> Real,
 ) -> Probe<NeuralSmc> {
     Probe::new(Signal::estimate(name, unit, i), read)
 }
@@ -107,7 +109,7 @@ const fn signal(
     name: &'static str,
     unit: &'static str,
     group: SignalGroup,
-    read: fn(&NeuralSmc) -> f64,
+    read: fn(&NeuralSmc) -> Real,
 ) -> Probe<NeuralSmc> {
     Probe::new(Signal::new(name, unit, group), read)
 }
@@ -140,7 +142,7 @@ const OPTIONS: [Probe<NeuralSmc>; 11] = [
         c.actuator_belief().time_constant_s
     }),
     signal("act_delay", "periods", SignalGroup::Other, |c| {
-        c.actuator_belief().delay_steps as f64
+        c.actuator_belief().delay_steps as Real
     }),
     signal("lap_x", "m", SignalGroup::Other, |c| c.repeat.now().x),
     signal("lap_y", "m", SignalGroup::Other, |c| c.repeat.now().y),
@@ -170,20 +172,20 @@ const fn chain<const N: usize, const M: usize, const O: usize>(
     out
 }
 
-fn zero(_: &NeuralSmc) -> f64 {
+fn zero(_: &NeuralSmc) -> Real {
     0.0
 }
 
 impl NeuralSmc {
     /// Every option of the configuration in use (the rows of [`super::OPTIONS`], under their
     /// `summary.json` names), the actuators it believes and the bounds derived from it.
-    pub(super) fn report_params(&self, visit: &mut dyn FnMut(&str, f64)) {
+    pub(super) fn report_params(&self, visit: &mut dyn FnMut(&str, Real)) {
         let c = &self.config;
         crate::options::visit_values(&super::OPTIONS, c, visit);
         visit("tilt_accel_limit_rad_s2", self.tilt_accel_limit());
         visit("v1_0", self.bounds.v1_0);
         visit("v2_0", self.bounds.v2_0);
         visit("actuator_time_constant_s", c.actuator.time_constant_s);
-        visit("actuator_delay_steps", c.actuator.delay_steps as f64);
+        visit("actuator_delay_steps", c.actuator.delay_steps as Real);
     }
 }

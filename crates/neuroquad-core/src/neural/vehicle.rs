@@ -27,6 +27,8 @@
 //!   `1/(1 − β)` = 5.7: it leaves the believed thrust a mode at `−0.88` that rings, and it
 //!   amplifies whatever noise the request carries.
 
+use crate::real::{self, Real};
+
 use crate::state::Thrusts;
 
 /// The longest transport delay the controller can model, control periods (the simulator's
@@ -36,13 +38,13 @@ pub const MAX_DELAY_STEPS: usize = 32;
 /// The largest weight the start of [`Actuation::replay`] may keep for the replay to be used
 /// ([`Actuation::replay_forgets`]): 5 %, which every scenario flown at 20 ms meets (the
 /// slowest candidate lag, 1.7 x 0.09 s, keeps 1.7 %).
-pub const REPLAY_FORGETS: f64 = 0.05;
+pub const REPLAY_FORGETS: Real = 0.05;
 
 /// What the controller believes about its actuators (`[controller.model]`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ActuatorModel {
     /// Per-rotor first-order time constant, s (0: the thrust follows the command at once).
-    pub time_constant_s: f64,
+    pub time_constant_s: Real,
     /// Control periods between the controller's output and the motors (at most
     /// [`MAX_DELAY_STEPS`]).
     pub delay_steps: usize,
@@ -61,12 +63,12 @@ impl Default for ActuatorModel {
 impl ActuatorModel {
     /// `(a, β)` of the lag at period `ts`: the per-period decay and the mean's weight on the
     /// start value (both 0 without a lag).
-    pub fn lag(&self, ts: f64) -> (f64, f64) {
+    pub fn lag(&self, ts: Real) -> (Real, Real) {
         let tau = self.time_constant_s;
         if !(tau > 0.0 && tau.is_finite() && ts > 0.0) {
             return (0.0, 0.0);
         }
-        let a = libm::exp(-ts / tau);
+        let a = real::exp(-ts / tau);
         (a, tau / ts * (1.0 - a))
     }
 
@@ -80,8 +82,8 @@ impl ActuatorModel {
 /// estimated delivered thrusts (see the module docs).
 #[derive(Clone, Copy, Debug)]
 pub struct Actuation {
-    a: f64,
-    beta: f64,
+    a: Real,
+    beta: Real,
     delay: usize,
     /// The last `MAX_DELAY_STEPS + 1` commands sent, a ring with the newest at `newest`:
     /// `u_{k−1−j}` at `newest − j` after [`Actuation::advance`] at step `k` (the believed
@@ -97,7 +99,7 @@ const RING: usize = MAX_DELAY_STEPS + 1;
 impl Actuation {
     /// A record at rest: every rotor delivering and commanded `start` (the hover thrust), for a
     /// control period `ts`.
-    pub fn new(model: &ActuatorModel, ts: f64, start: Thrusts) -> Self {
+    pub fn new(model: &ActuatorModel, ts: Real, start: Thrusts) -> Self {
         let (a, beta) = model.lag(ts);
         Actuation {
             a,
@@ -161,7 +163,7 @@ impl Actuation {
     /// 53 % at `τ = 0.05 s`); `share = 0` commands the target itself (no inversion). Gains up
     /// to the mean-matching `1/(1 − β)` are not offered: they leave the believed thrust an
     /// internal mode `1 − (1 − a)/(1 − β)` (−0.88 at `τ = 0.05 s`) that rings.
-    pub fn invert(&self, target: &Thrusts, start: &Thrusts, share: f64) -> Thrusts {
+    pub fn invert(&self, target: &Thrusts, start: &Thrusts, share: Real) -> Thrusts {
         if self.a <= 0.0 {
             return *target;
         }
@@ -176,7 +178,7 @@ impl Actuation {
     /// thrust over `[t_{k−1}, t_k)` and the delivered thrust at `t_k`. The lag starts from the
     /// oldest command kept that the model has delivered, as if held before (off by
     /// `a^{MAX_DELAY_STEPS − D}` of how much the commands changed since).
-    pub fn replay(&self, model: &ActuatorModel, ts: f64) -> (Thrusts, Thrusts) {
+    pub fn replay(&self, model: &ActuatorModel, ts: Real) -> (Thrusts, Thrusts) {
         let (a, beta) = model.lag(ts);
         let d = model.delay();
         // T_{k−i} = end(T_{k−i−1}, u_{k−1−D−i}), from T ≈ u_{k−1−MAX} at t_{k−MAX+D}. (The
@@ -195,17 +197,17 @@ impl Actuation {
     /// period the commands kept span too little of a long lag (at 2 ms, 0.064 s of a 0.072 s
     /// lag: the start keeps 42 % of its weight) and a candidate's own record
     /// ([`Actuation::track`]) is followed instead.
-    pub fn replay_forgets(model: &ActuatorModel, ts: f64) -> bool {
+    pub fn replay_forgets(model: &ActuatorModel, ts: Real) -> bool {
         let (a, _) = model.lag(ts);
         let n = MAX_DELAY_STEPS.saturating_sub(model.delay() + 1);
-        libm::pow(a, n as f64) <= REPLAY_FORGETS
+        real::pow(a, n as Real) <= REPLAY_FORGETS
     }
 
     /// One period of `model`'s own record of the delivered thrust: from `t` at `t_{k−1}` under
     /// the command that reached the motors over `[t_{k−1}, t_k)` (after
     /// [`Actuation::advance`] at step `k`), the mean over that period and the thrust at `t_k`
     /// (what [`Actuation::replay`] approximates from the commands kept).
-    pub fn track(&self, model: &ActuatorModel, ts: f64, t: &Thrusts) -> (Thrusts, Thrusts) {
+    pub fn track(&self, model: &ActuatorModel, ts: Real, t: &Thrusts) -> (Thrusts, Thrusts) {
         let (a, beta) = model.lag(ts);
         let c = self.ago(model.delay());
         (lag_step(beta, t, &c), lag_step(a, t, &c))
@@ -213,13 +215,13 @@ impl Actuation {
 
     /// Believe `model` (at period `ts`) from now on, continuing from the delivered thrust at
     /// `t_k` it gives ([`Actuation::replay`]).
-    pub fn retune(&mut self, model: &ActuatorModel, ts: f64) {
+    pub fn retune(&mut self, model: &ActuatorModel, ts: Real) {
         let (_, now) = self.replay(model, ts);
         self.retune_at(model, ts, now);
     }
 
     /// Believe `model` (at period `ts`) from now on, with the delivered thrust `now` at `t_k`.
-    pub fn retune_at(&mut self, model: &ActuatorModel, ts: f64, now: Thrusts) {
+    pub fn retune_at(&mut self, model: &ActuatorModel, ts: Real, now: Thrusts) {
         let (a, beta) = model.lag(ts);
         self.a = a;
         self.beta = beta;
@@ -240,7 +242,7 @@ impl Actuation {
 
 /// `c + (t − c) f` per rotor: the first-order lag from `t` under command `c`, with `f = a`
 /// (the end of the period) or `f = β` (its mean).
-fn lag_step(f: f64, t: &Thrusts, c: &Thrusts) -> Thrusts {
+fn lag_step(f: Real, t: &Thrusts, c: &Thrusts) -> Thrusts {
     Thrusts(core::array::from_fn(|i| c.0[i] + (t.0[i] - c.0[i]) * f))
 }
 
@@ -248,7 +250,7 @@ fn lag_step(f: f64, t: &Thrusts, c: &Thrusts) -> Thrusts {
 mod tests {
     use super::*;
 
-    fn model(tau: f64, d: usize) -> ActuatorModel {
+    fn model(tau: Real, d: usize) -> ActuatorModel {
         ActuatorModel {
             time_constant_s: tau,
             delay_steps: d,
@@ -259,12 +261,12 @@ mod tests {
     fn the_lag_matches_its_exact_solution() {
         // a = e^{-0.4}, beta = 2.5 (1 - e^{-0.4}): the mean of c + (T0 - c) e^{-s/tau} over Ts.
         let (a, beta) = model(0.05, 0).lag(0.02);
-        assert!((a - (-0.4f64).exp()).abs() < 1e-15);
+        assert!((a - (-0.4 as Real).exp()).abs() < 1e-15);
         let n = 100_000;
-        let mean: f64 = (0..n)
-            .map(|i| (-(i as f64 + 0.5) / n as f64 * 0.02 / 0.05).exp())
-            .sum::<f64>()
-            / n as f64;
+        let mean: Real = (0..n)
+            .map(|i| (-(i as Real + 0.5) / n as Real * 0.02 / 0.05).exp())
+            .sum::<Real>()
+            / n as Real;
         assert!((beta - mean).abs() < 1e-9, "{beta} vs {mean}");
         assert_eq!(model(0.0, 0).lag(0.02), (0.0, 0.0));
     }
@@ -273,17 +275,17 @@ mod tests {
     fn commands_reach_the_motors_after_the_delay() {
         // D = 2, no lag: the delivered estimate is the command sent two periods before.
         let mut act = Actuation::new(&model(0.0, 2), 0.02, Thrusts::uniform(3.5));
-        let u = |k: usize| Thrusts::uniform(k as f64);
+        let u = |k: usize| Thrusts::uniform(k as Real);
         for k in 1..10 {
             // Step k: the command of step k-1 was sent.
             let mean = act.advance(&u(k - 1));
-            let expect = if k >= 3 { (k - 3) as f64 } else { 3.5 };
+            let expect = if k >= 3 { (k - 3) as Real } else { 3.5 };
             assert_eq!(mean, Thrusts::uniform(expect), "k = {k}");
             // In flight over [k, k+2): u_{k-2}, u_{k-1}.
             let mut seen = [0.0; 2];
             let end = act.in_flight_mean(|j, m| seen[j] = m.0[0]);
-            let first = if k >= 2 { (k - 2) as f64 } else { 3.5 };
-            assert_eq!(seen, [first, (k - 1) as f64], "k = {k}");
+            let first = if k >= 2 { (k - 2) as Real } else { 3.5 };
+            assert_eq!(seen, [first, (k - 1) as Real], "k = {k}");
             assert_eq!(end, u(k - 1));
         }
     }
@@ -294,7 +296,7 @@ mod tests {
         let start = Thrusts([3.0, 3.5, 4.0, 2.0]);
         let target = Thrusts([3.2, 3.1, 4.4, 2.0]);
         // Half the inverse: g = 1 + 0.5 (1/(1 - a) - 1), a = e^{-0.4}.
-        let g = 1.0 + 0.5 * (1.0 / (1.0 - (-0.4f64).exp()) - 1.0);
+        let g = 1.0 + 0.5 * (1.0 / (1.0 - (-0.4 as Real).exp()) - 1.0);
         let c = act.invert(&target, &start, 0.5);
         for i in 0..4 {
             assert!((c.0[i] - (start.0[i] + g * (target.0[i] - start.0[i]))).abs() < 1e-12);

@@ -2,6 +2,8 @@
 //! derives its gains from) plus every option the tuned law adds, each a named field with its
 //! documented default.
 
+use crate::real::{self, Real};
+
 use crate::opt;
 use crate::options::{Bounds, OptionDef};
 use crate::repetitive::RepetitiveConfig;
@@ -16,13 +18,13 @@ pub struct Se3TunedDesign {
     pub poles: Se3Design,
     /// Natural frequency of the yaw axis, rad/s (damping `poles.att_zeta`); `poles.att_wn` sets
     /// roll and pitch only.
-    pub yaw_wn: f64,
+    pub yaw_wn: Real,
     /// Largest position error the proportional term acts on, m (`inf`: none): large errors are
     /// closed at about `kx L / kv` m/s, the speed the tilt-limited loop can still brake from.
-    pub position_error_limit: f64,
+    pub position_error_limit: Real,
     /// Largest body rate the attitude loop's angle error asks for, rad/s (`inf`: Lee's law as
     /// printed). Reached only by large attitude errors, where the moment saturates.
-    pub attitude_rate_limit: f64,
+    pub attitude_rate_limit: Real,
     /// Feed the reference jerk forward: the desired body rate `Omega_d` follows the turning of
     /// the desired thrust direction (Lee et al.'s `Omega_d` from `F'`), instead of the heading
     /// rate alone.
@@ -35,7 +37,7 @@ pub struct Se3TunedDesign {
     pub force_derivative_feedback: bool,
     /// Back-calculation time constant of the integrator's anti-windup, s (`inf`: conditional
     /// integration and clamping only). See the module documentation.
-    pub antiwindup_tracking_s: f64,
+    pub antiwindup_tracking_s: Real,
     /// Run the law on the state predicted over the believed transport delay with the commands
     /// in flight (no effect when the belief has no delay).
     pub delay_predictor: bool,
@@ -46,7 +48,7 @@ pub struct Se3TunedDesign {
     /// Share, in [0, 1], of the exact one-period inversion of the believed rotor lag: 0 sends
     /// the law's wrench as it is, 1 asks for the command that makes the delivered wrench reach
     /// the law's at the end of the period (no effect when the belief has no lag).
-    pub lag_inversion: f64,
+    pub lag_inversion: Real,
     /// The lap learner ([`crate::repetitive`]): the error that repeats every lap of a
     /// periodic path removed from the reference the law tracks; off by default (only the
     /// scenario knows its lap).
@@ -69,7 +71,7 @@ impl Se3TunedDesign {
             pos_wi: 3.131884888109348,
             att_wn: 14.277009100143081,
             att_zeta: 0.690742607292516,
-            max_tilt: core::f64::consts::FRAC_PI_4,
+            max_tilt: real::consts::FRAC_PI_4,
             integral_error_limit: 0.2,
             integral_force_fraction: 0.5,
             min_lift_fraction: 0.05,
@@ -120,7 +122,7 @@ const OWN: [OptionDef<Se3TunedDesign>; 19] =
                 "position_error_limit_m",
                 "m",
                 Real,
-                Bounds::above(0.0, f64::INFINITY),
+                Bounds::above(0.0, Real::INFINITY),
                 "Largest position error the proportional term acts on (inf: no limit).",
                 |c| c.position_error_limit
             ),
@@ -128,7 +130,7 @@ const OWN: [OptionDef<Se3TunedDesign>; 19] =
                 "attitude_rate_limit_rad_s",
                 "rad/s",
                 Real,
-                Bounds::above(0.0, f64::INFINITY),
+                Bounds::above(0.0, Real::INFINITY),
                 "Largest body rate the attitude error asks for (inf: no limit).",
                 |c| c.attitude_rate_limit
             ),
@@ -141,7 +143,7 @@ const OWN: [OptionDef<Se3TunedDesign>; 19] =
             opt!("force_derivative_feedback", Flag, needs [],
             "Lee's derivative of the feedback terms in the desired rate.",
             |c| c.force_derivative_feedback),
-            opt!("antiwindup_tracking_s", "s", Real, Bounds::above(0.0, f64::INFINITY),
+            opt!("antiwindup_tracking_s", "s", Real, Bounds::above(0.0, Real::INFINITY),
             "Back-calculation time constant of the integrator's anti-windup (inf: clamping only).",
             |c| c.antiwindup_tracking_s),
             opt!("delay_predictor", Flag, needs [],

@@ -58,6 +58,8 @@
 //! Three calls of `desired_attitude` instead of one with the feed-forward on, and the predictor's
 //! `8 D` model evaluations; measured by `neuroquad bench` (docs/src/results/speed.md).
 
+use crate::real::{self, Real};
+
 pub mod design;
 pub mod predictor;
 
@@ -79,18 +81,18 @@ use nalgebra::{Matrix3, Vector3};
 /// The reference at `k + D`: position, velocity, acceleration, jerk, snap, yaw, yaw rate.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Ahead {
-    pub(crate) pos: Vector3<f64>,
-    pub(crate) vel: Vector3<f64>,
-    pub(crate) acc: Vector3<f64>,
-    pub(crate) jerk: Vector3<f64>,
-    pub(crate) snap: Vector3<f64>,
-    pub(crate) yaw: f64,
-    pub(crate) yaw_rate: f64,
+    pub(crate) pos: Vector3<Real>,
+    pub(crate) vel: Vector3<Real>,
+    pub(crate) acc: Vector3<Real>,
+    pub(crate) jerk: Vector3<Real>,
+    pub(crate) snap: Vector3<Real>,
+    pub(crate) yaw: Real,
+    pub(crate) yaw_rate: Real,
 }
 
 /// The reference `d` periods ahead from the window `k, k+1, k+2` (differences of its
 /// accelerations for jerk and snap; beyond `k+2`, a Taylor extension of the last point).
-pub(crate) fn reference_ahead(w: &RefWindow, d: usize, ts: f64) -> Ahead {
+pub(crate) fn reference_ahead(w: &RefWindow, d: usize, ts: Real) -> Ahead {
     let [a0, a1, a2] = [w.at(0).acc, w.at(1).acc, w.at(2).acc];
     let snap = (a2 - 2.0 * a1 + a0) / (ts * ts);
     let jerk = match d {
@@ -99,7 +101,7 @@ pub(crate) fn reference_ahead(w: &RefWindow, d: usize, ts: f64) -> Ahead {
         _ => (a2 - a1) / ts,
     };
     let p = w.at(d);
-    let dt = d.saturating_sub(2) as f64 * ts;
+    let dt = d.saturating_sub(2) as Real * ts;
     Ahead {
         pos: p.pos + p.vel * dt + p.acc * (dt * dt / 2.0) + jerk * (dt * dt * dt / 6.0),
         vel: p.vel + p.acc * dt + jerk * (dt * dt / 2.0),
@@ -112,7 +114,7 @@ pub(crate) fn reference_ahead(w: &RefWindow, d: usize, ts: f64) -> Ahead {
 }
 
 /// The skew-symmetric part of a matrix.
-fn skew(a: &Matrix3<f64>) -> Matrix3<f64> {
+fn skew(a: &Matrix3<Real>) -> Matrix3<Real> {
     (a - a.transpose()) * 0.5
 }
 
@@ -159,13 +161,13 @@ const TABLE: [Probe<Se3Tuned>; 13] = [
         c.tel.pred_shift
     }),
     Probe::new(Signal::new("se3t_force_cut", "1", G::LimitActive), |c| {
-        c.tel.force_cut as u8 as f64
+        c.tel.force_cut as u8 as Real
     }),
     Probe::new(Signal::new("se3t_int_hold", "1", G::LimitActive), |c| {
-        (c.tel.int_hold > 0) as u8 as f64
+        (c.tel.int_hold > 0) as u8 as Real
     }),
     Probe::new(Signal::new("se3t_rate_limited", "1", G::LimitActive), |c| {
-        c.tel.rate_limited as u8 as f64
+        c.tel.rate_limited as u8 as Real
     }),
 ];
 
@@ -175,11 +177,11 @@ pub const SIGNALS: [Signal; 13] = telemetry::signals(&TABLE);
 /// Values kept for telemetry only.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 struct Tel {
-    phi_d: f64,
-    theta_d: f64,
-    omega_d: Vector3<f64>,
-    att_err: f64,
-    pred_shift: f64,
+    phi_d: Real,
+    theta_d: Real,
+    omega_d: Vector3<Real>,
+    att_err: Real,
+    pred_shift: Real,
     force_cut: bool,
     rate_limited: bool,
     int_hold: u8,
@@ -193,7 +195,7 @@ pub struct Se3Tuned {
     gains: Se3Gains,
     actuators: InFlight,
     /// The integrator `ki int(ex)`, N, inertial axes.
-    xi: Vector3<f64>,
+    xi: Vector3<Real>,
     tel: Tel,
     /// The lap learner (off unless `design.repeat` is set).
     repeat: Repetitive,
@@ -238,7 +240,7 @@ impl Se3Tuned {
     }
 
     /// The integrator state `xi = ki int(ex)`, N (inertial axes).
-    pub fn integral(&self) -> Vector3<f64> {
+    pub fn integral(&self) -> Vector3<Real> {
         self.xi
     }
 
@@ -253,14 +255,14 @@ impl Se3Tuned {
     }
 
     /// Lift floor and tilt cone applied to a requested force (as `se3` does).
-    fn cut(&self, f: Vector3<f64>) -> Vector3<f64> {
+    fn cut(&self, f: Vector3<Real>) -> Vector3<Real> {
         let g = &self.gains;
         let mut f = f;
         if f.z < g.min_lift || f.z.is_nan() {
             f.z = g.min_lift;
         }
-        let horizontal = libm::hypot(f.x, f.y);
-        let allowed = f.z * libm::tan(g.max_tilt);
+        let horizontal = real::hypot(f.x, f.y);
+        let allowed = f.z * real::tan(g.max_tilt);
         if horizontal > allowed {
             let s = allowed / horizontal;
             f.x *= s;
@@ -270,7 +272,7 @@ impl Se3Tuned {
     }
 
     /// `Rd` for a (cut) force and a heading.
-    fn rd_of(&self, f: Vector3<f64>, yaw: f64, body_b1: &Vector3<f64>) -> Matrix3<f64> {
+    fn rd_of(&self, f: Vector3<Real>, yaw: Real, body_b1: &Vector3<Real>) -> Matrix3<Real> {
         let n = f.norm();
         let b3d = if n.is_finite() && n > 1e-9 {
             f / n
@@ -281,7 +283,7 @@ impl Se3Tuned {
     }
 
     /// Conditional integration, back-calculation and clamping (module documentation).
-    fn integrate(&mut self, ex: &Vector3<f64>, cut: &Vector3<f64>) {
+    fn integrate(&mut self, ex: &Vector3<Real>, cut: &Vector3<Real>) {
         let g = self.gains;
         let ts = self.params.ts;
         let tt = self.design.antiwindup_tracking_s;
@@ -500,11 +502,11 @@ impl Controller for Se3Tuned {
         let ex_meas = x.position() - reference.now().pos;
         self.integrate(&ex_meas, &cut);
 
-        self.tel.phi_d = libm::atan2(rd[(2, 1)], rd[(2, 2)]);
-        self.tel.theta_d = libm::asin(clamp(-rd[(2, 0)], -1.0, 1.0));
+        self.tel.phi_d = real::atan2(rd[(2, 1)], rd[(2, 2)]);
+        self.tel.theta_d = real::asin(clamp(-rd[(2, 0)], -1.0, 1.0));
         self.tel.omega_d = omega_d_body;
         let cos_err = clamp(0.5 * ((rd.transpose() * rot).trace() - 1.0), -1.0, 1.0);
-        self.tel.att_err = libm::acos(cos_err);
+        self.tel.att_err = real::acos(cos_err);
 
         Ok(Command {
             thrusts: alloc.thrusts,
@@ -517,11 +519,11 @@ impl Controller for Se3Tuned {
         &SIGNALS
     }
 
-    fn telemetry(&self, out: &mut [f64]) {
+    fn telemetry(&self, out: &mut [Real]) {
         telemetry::read(self, &TABLE, out)
     }
 
-    fn visit_params(&self, visit: &mut dyn FnMut(&str, f64)) {
+    fn visit_params(&self, visit: &mut dyn FnMut(&str, Real)) {
         // The design's rows report the integrator's input limit under the same name.
         self.gains.visit(&mut |name, v| {
             if name != "integral_error_limit_m" {
@@ -531,7 +533,7 @@ impl Controller for Se3Tuned {
         crate::options::visit_values(&OPTIONS, &self.design, visit);
         let b = self.actuators.belief();
         visit("model_time_constant_s", b.time_constant_s);
-        visit("model_delay_steps", b.delay_steps as f64);
+        visit("model_delay_steps", b.delay_steps as Real);
     }
 }
 

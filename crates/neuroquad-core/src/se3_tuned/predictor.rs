@@ -37,6 +37,8 @@
 //!
 //! Cost: `4 * PREDICT_SUBSTEPS` evaluations of eq. (4) per period of delay (about 0.25 µs each).
 
+use crate::real::{self, Real};
+
 use crate::mixer;
 use crate::model::{derivative, rotation_body_to_inertial};
 use crate::params::Params;
@@ -56,7 +58,7 @@ pub const PREDICT_SUBSTEPS: usize = 2;
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct ActuatorBelief {
     /// Time constant of the first-order rotor lag, s (0: no lag).
-    pub time_constant_s: f64,
+    pub time_constant_s: Real,
     /// Whole control periods between the controller's output and the motors (at most
     /// [`MAX_DELAY_STEPS`]; larger values are treated as that).
     pub delay_steps: u32,
@@ -76,20 +78,20 @@ impl ActuatorBelief {
 
     /// `a = e^{-Ts/tau}`: the share of the gap between delivered and commanded thrust left after
     /// one period (0 without lag or for a non-positive or non-finite time constant).
-    pub fn decay(&self, ts: f64) -> f64 {
+    pub fn decay(&self, ts: Real) -> Real {
         let tau = self.time_constant_s;
         if tau > 0.0 && tau.is_finite() && ts > 0.0 {
-            libm::exp(-ts / tau)
+            real::exp(-ts / tau)
         } else {
             0.0
         }
     }
 
     /// Delivered thrust `t` seconds after a command `c` started from `t0`.
-    fn delivered(&self, t0: f64, c: f64, t: f64) -> f64 {
+    fn delivered(&self, t0: Real, c: Real, t: Real) -> Real {
         let tau = self.time_constant_s;
         if tau > 0.0 && tau.is_finite() {
-            c + (t0 - c) * libm::exp(-t / tau)
+            c + (t0 - c) * real::exp(-t / tau)
         } else {
             c
         }
@@ -140,17 +142,17 @@ impl InFlight {
         &self,
         params: &Params,
         x: &State,
-        disturbance: &Vector3<f64>,
+        disturbance: &Vector3<Real>,
     ) -> (State, Thrusts) {
         let d = self.belief.delay();
         let mut s = *x;
         let mut t0 = self.delivered;
-        let h = params.ts / PREDICT_SUBSTEPS as f64;
+        let h = params.ts / PREDICT_SUBSTEPS as Real;
         for i in 0..d {
             let c = *self.pending(i);
             for j in 0..PREDICT_SUBSTEPS {
-                let t = j as f64 * h;
-                let at = |dt: f64| {
+                let t = j as Real * h;
+                let at = |dt: Real| {
                     mixer::mix(
                         params,
                         &Thrusts(core::array::from_fn(|r| {
@@ -217,7 +219,7 @@ mod tests {
         let mut q = InFlight::new(belief, Thrusts::uniform(3.5));
         let mut arrived = [0.0; 8];
         for (k, slot) in arrived.iter_mut().enumerate() {
-            q.push(&QBALL_X4, &Thrusts::uniform(k as f64));
+            q.push(&QBALL_X4, &Thrusts::uniform(k as Real));
             *slot = q.delivered().0[0];
         }
         // Over [t_k, t_k+1) the motors get command k - 3: the delivered thrust at t_{k+1}.
@@ -232,7 +234,7 @@ mod tests {
         };
         let mut q = InFlight::new(belief, Thrusts::uniform(0.0));
         q.push(&QBALL_X4, &Thrusts::uniform(1.0));
-        let a = libm::exp(-0.02 / 0.05);
+        let a = real::exp(-0.02 / 0.05);
         assert!((q.delivered().0[2] - (1.0 - a)).abs() < 1e-15);
         assert!((belief.decay(0.02) - a).abs() < 1e-15);
     }
@@ -296,7 +298,7 @@ mod tests {
         let x = State::at_rest(Vector3::new(0.0, 0.0, 1.0), 0.0);
         let (p, _) = q.predict(&QBALL_X4, &x, &Vector3::zeros());
         let acc = 4.0 / 1.4;
-        let dz = 0.5 * acc * (2.0 * 0.02f64).powi(2);
+        let dz = 0.5 * acc * (2.0 * 0.02 as Real).powi(2);
         assert!((p.z - 1.0 - dz).abs() < 1e-12, "dz = {}", p.z - 1.0);
         assert!((p.w - acc * 0.04).abs() < 1e-12);
     }

@@ -1,11 +1,13 @@
 //! Unit tests of `se3-tuned` at one step (closed-loop tests: `tests/se3_tuned.rs`).
 
+use crate::real::{self, Real};
+
 use super::*;
 use crate::params::QBALL_X4;
 use crate::reference::RefPoint;
 use crate::se3::{Se3Controller, Se3Design};
 
-fn hover_ref(yaw: f64) -> RefWindow {
+fn hover_ref(yaw: Real) -> RefWindow {
     RefWindow::constant(RefPoint::hold(Vector3::new(0.0, 0.0, 1.0), yaw))
 }
 
@@ -14,12 +16,12 @@ fn bare(poles: Se3Design) -> Se3TunedDesign {
     Se3TunedDesign {
         poles,
         yaw_wn: poles.att_wn,
-        position_error_limit: f64::INFINITY,
-        attitude_rate_limit: f64::INFINITY,
+        position_error_limit: Real::INFINITY,
+        attitude_rate_limit: Real::INFINITY,
         jerk_feedforward: false,
         snap_feedforward: false,
         force_derivative_feedback: false,
-        antiwindup_tracking_s: f64::INFINITY,
+        antiwindup_tracking_s: Real::INFINITY,
         delay_predictor: false,
         predictor_integral: false,
         lag_inversion: 0.0,
@@ -36,7 +38,7 @@ fn hover_is_exact_and_quiet() {
         assert!((t - 3.5).abs() < 1e-12, "{t}");
     }
     assert!(!cmd.saturated);
-    let mut tel = [f64::NAN; SIGNALS.len()];
+    let mut tel = [Real::NAN; SIGNALS.len()];
     c.telemetry(&mut tel);
     assert!(tel.iter().all(|v| v.abs() < 1e-12), "{tel:?}");
     assert_eq!(c.name(), "se3-tuned");
@@ -89,7 +91,7 @@ fn reference_jerk_turns_the_desired_rate() {
     let mut c = Se3Tuned::from_params(QBALL_X4);
     let at = |i: usize| {
         let mut p = RefPoint::hold(Vector3::new(0.0, 0.0, 1.0), 0.0);
-        p.acc = Vector3::new(0.02 * i as f64, 0.0, 0.0);
+        p.acc = Vector3::new(0.02 * i as Real, 0.0, 0.0);
         p
     };
     let w = RefWindow {
@@ -151,7 +153,7 @@ fn lag_inversion_scales_the_step_by_the_documented_gain() {
         time_constant_s: 0.05,
         delay_steps: 0,
     };
-    let a = libm::exp(-0.02 / 0.05);
+    let a = real::exp(-0.02 / 0.05);
     let mut design = Se3TunedDesign::DEFAULT;
     let x = State::at_rest(Vector3::new(0.0, 0.0, 0.99), 0.0);
     let r = hover_ref(0.0);

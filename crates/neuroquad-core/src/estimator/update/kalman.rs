@@ -2,6 +2,8 @@
 //! posterior covariance in Joseph form or as the standard form's downdate, the error-state
 //! injection and the reset (module doc of [`crate::estimator`], "Updates").
 
+use crate::real::Real;
+
 use super::Form;
 use crate::estimator::config::EstimatorConfig;
 use crate::estimator::propagate::{all_finite, symmetrise, Cov, Nominal, ITH, N_ERR};
@@ -12,7 +14,7 @@ use nalgebra::{Matrix3, SMatrix, Vector3};
 /// vectorises). Entries `(r, c)` and `(c, r)` take the same products in the same order, so a
 /// symmetric `P` stays exactly symmetric; the reset's rounding asymmetry that follows is removed
 /// by the next propagation's symmetrisation.
-pub(super) fn downdate<const M: usize>(p: &mut Cov, w: &[[f64; N_ERR]; M]) {
+pub(super) fn downdate<const M: usize>(p: &mut Cov, w: &[[Real; N_ERR]; M]) {
     for (c, col) in p.data.0.iter_mut().enumerate() {
         for row in w {
             let k = row[c];
@@ -27,12 +29,12 @@ pub(super) fn downdate<const M: usize>(p: &mut Cov, w: &[[f64; N_ERR]; M]) {
 pub(super) fn kalman_in(
     x: &mut Nominal,
     p: &mut Cov,
-    r: &Vector3<f64>,
-    h: &SMatrix<f64, 3, N_ERR>,
-    var: &Vector3<f64>,
+    r: &Vector3<Real>,
+    h: &SMatrix<Real, 3, N_ERR>,
+    var: &Vector3<Real>,
     cfg: &EstimatorConfig,
     form: Form,
-) -> Result<f64, EstimatorError> {
+) -> Result<Real, EstimatorError> {
     if form == Form::Joseph {
         return kalman(x, p, r, h, var, cfg);
     }
@@ -49,7 +51,7 @@ pub(super) fn kalman_in(
         l[(2, 2)],
     );
     let phd = &ph.data.0;
-    let mut w = [[0.0f64; N_ERR]; 3];
+    let mut w = [[0.0 as Real; N_ERR]; 3];
     for c in 0..N_ERR {
         let w0 = phd[0][c] / l00;
         let w1 = (phd[1][c] - l10 * w0) / l11;
@@ -73,11 +75,11 @@ pub(super) fn kalman_in(
 pub(super) fn kalman(
     x: &mut Nominal,
     p: &mut Cov,
-    r: &Vector3<f64>,
-    h: &SMatrix<f64, 3, N_ERR>,
-    var: &Vector3<f64>,
+    r: &Vector3<Real>,
+    h: &SMatrix<Real, 3, N_ERR>,
+    var: &Vector3<Real>,
     cfg: &EstimatorConfig,
-) -> Result<f64, EstimatorError> {
+) -> Result<Real, EstimatorError> {
     let (ph, chol, _, nis) = innovation(p, r, h, var, cfg)?;
     // K = P Hᵀ S⁻¹ (S symmetric, so Kᵀ = S⁻¹ H P).
     let k = chol.solve(&ph.transpose()).transpose();
@@ -100,16 +102,16 @@ pub(super) fn kalman(
 #[allow(clippy::type_complexity)]
 pub(super) fn innovation(
     p: &Cov,
-    r: &Vector3<f64>,
-    h: &SMatrix<f64, 3, N_ERR>,
-    var: &Vector3<f64>,
+    r: &Vector3<Real>,
+    h: &SMatrix<Real, 3, N_ERR>,
+    var: &Vector3<Real>,
     cfg: &EstimatorConfig,
 ) -> Result<
     (
-        SMatrix<f64, N_ERR, 3>,
-        nalgebra::Cholesky<f64, nalgebra::Const<3>>,
-        Vector3<f64>,
-        f64,
+        SMatrix<Real, N_ERR, 3>,
+        nalgebra::Cholesky<Real, nalgebra::Const<3>>,
+        Vector3<Real>,
+        Real,
     ),
     EstimatorError,
 > {
@@ -143,8 +145,8 @@ pub(super) fn floor_variances(p: &mut Cov, cfg: &EstimatorConfig) {
 
 /// `P Hᵀ` (15 x 3) for a 3 x 15 `H` that is mostly zeros (its columns outside one or two
 /// blocks are skipped).
-pub(super) fn times_ht(p: &Cov, h: &SMatrix<f64, 3, N_ERR>) -> SMatrix<f64, N_ERR, 3> {
-    let mut out = SMatrix::<f64, N_ERR, 3>::zeros();
+pub(super) fn times_ht(p: &Cov, h: &SMatrix<Real, 3, N_ERR>) -> SMatrix<Real, N_ERR, 3> {
+    let mut out = SMatrix::<Real, N_ERR, 3>::zeros();
     let o = &mut out.data.0;
     for (col, hc) in p.data.0.iter().zip(h.data.0.iter()) {
         for i in 0..3 {
@@ -164,10 +166,10 @@ pub(super) fn times_ht(p: &Cov, h: &SMatrix<f64, 3, N_ERR>) -> SMatrix<f64, N_ER
 /// multiplications instead of 7 400, in loops over the storage.
 pub(super) fn joseph(
     p: &Cov,
-    ph: &SMatrix<f64, N_ERR, 3>,
-    k: &SMatrix<f64, N_ERR, 3>,
-    h: &SMatrix<f64, 3, N_ERR>,
-    var: &Vector3<f64>,
+    ph: &SMatrix<Real, N_ERR, 3>,
+    k: &SMatrix<Real, N_ERR, 3>,
+    h: &SMatrix<Real, 3, N_ERR>,
+    var: &Vector3<Real>,
 ) -> Cov {
     let (phd, kd) = (&ph.data.0, &k.data.0);
     // A = P − K (P Hᵀ)ᵀ: a[c][r] = p[c][r] − Σ_i k[i][r] ph[i][c]
@@ -194,7 +196,7 @@ pub(super) fn joseph(
 
 /// `P ← G P Gᵀ` with `G = I` except `G_θθ = I − [dθ/2]×`: the error after injecting `dθ` is
 /// expressed about the new nominal attitude (Solà 2017, section 7.2).
-pub(super) fn reset_jacobian(p: &mut Cov, dth: &Vector3<f64>) {
+pub(super) fn reset_jacobian(p: &mut Cov, dth: &Vector3<Real>) {
     let g = Matrix3::identity() - (dth * 0.5).cross_matrix();
     let rows = g * p.fixed_view::<3, N_ERR>(ITH, 0);
     p.fixed_view_mut::<3, N_ERR>(ITH, 0).copy_from(&rows);

@@ -8,6 +8,8 @@
 //! the Joseph and standard covariance forms, the reset); `pose` the horizon filter's joint 6-D
 //! update of a mocap frame.
 
+use crate::real::Real;
+
 mod kalman;
 mod pose;
 #[cfg(test)]
@@ -25,12 +27,12 @@ use nalgebra::{Matrix3, SMatrix, UnitQuaternion, Vector3};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PositionMeasurement {
     /// Measured inertial position, m (z up).
-    pub position: Vector3<f64>,
+    pub position: Vector3<Real>,
     /// 1-sigma noise per inertial axis, m.
-    pub std: Vector3<f64>,
+    pub std: Vector3<Real>,
     /// Age of the measurement at delivery: the time between the instant it describes and the
     /// latest IMU sample given to the estimator, s (>= 0).
-    pub latency_s: f64,
+    pub latency_s: Real,
 }
 
 /// An orientation fix of the state at `t_now - latency_s`: `q_meas = q_true ⊗ Exp(n)` with `n`
@@ -38,16 +40,16 @@ pub struct PositionMeasurement {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AttitudeMeasurement {
     /// Measured attitude, body to inertial.
-    pub attitude: UnitQuaternion<f64>,
+    pub attitude: UnitQuaternion<Real>,
     /// 1-sigma noise per body axis, rad.
-    pub std: f64,
+    pub std: Real,
     /// Age of the measurement at delivery, s (>= 0), as for [`PositionMeasurement::latency_s`].
-    pub latency_s: f64,
+    pub latency_s: Real,
 }
 
 impl AttitudeMeasurement {
     /// From 3-2-1 Euler angles (the [`crate::State`] convention).
-    pub fn from_euler(phi: f64, theta: f64, psi: f64, std: f64, latency_s: f64) -> Self {
+    pub fn from_euler(phi: Real, theta: Real, psi: Real, std: Real, latency_s: Real) -> Self {
         AttitudeMeasurement {
             attitude: UnitQuaternion::from_euler_angles(phi, theta, psi),
             std,
@@ -61,15 +63,15 @@ impl AttitudeMeasurement {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PoseMeasurement {
     /// Measured inertial position, m (z up).
-    pub position: Vector3<f64>,
+    pub position: Vector3<Real>,
     /// 1-sigma position noise per inertial axis, m.
-    pub position_std: Vector3<f64>,
+    pub position_std: Vector3<Real>,
     /// Measured attitude, body to inertial (`q_true ⊗ Exp(n)`, `n` body axes).
-    pub attitude: UnitQuaternion<f64>,
+    pub attitude: UnitQuaternion<Real>,
     /// 1-sigma attitude noise per body axis, rad.
-    pub attitude_std: f64,
+    pub attitude_std: Real,
     /// Age of the frame at delivery, s (>= 0), as for [`PositionMeasurement::latency_s`].
-    pub latency_s: f64,
+    pub latency_s: Real,
 }
 
 impl PoseMeasurement {
@@ -96,9 +98,9 @@ impl PoseMeasurement {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PoseReport {
     /// NIS of the position fix (3 degrees of freedom).
-    pub position_nis: f64,
+    pub position_nis: Real,
     /// NIS of the attitude fix, taken after the position fix (3 degrees of freedom).
-    pub attitude_nis: f64,
+    pub attitude_nis: Real,
     /// IMU intervals re-propagated after the frame's instant.
     pub replayed: usize,
 }
@@ -108,7 +110,7 @@ pub struct PoseReport {
 pub struct UpdateReport {
     /// Normalised innovation squared `rᵀ S⁻¹ r` (chi-square with 3 degrees of freedom when the
     /// filter is consistent).
-    pub nis: f64,
+    pub nis: Real,
     /// IMU intervals re-propagated after the measurement's instant.
     pub replayed: usize,
 }
@@ -118,22 +120,22 @@ pub struct UpdateReport {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PendingPosition {
     /// Measured position, m.
-    pub z: Vector3<f64>,
+    pub z: Vector3<Real>,
     /// Variance per axis, m^2.
-    pub var: Vector3<f64>,
+    pub var: Vector3<Real>,
     /// Measurement instant minus the entry's instant, s, in `[0, dt)`.
-    pub tau: f64,
+    pub tau: Real,
 }
 
 /// An attitude measurement as stored in the history.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PendingAttitude {
     /// Measured attitude.
-    pub q: UnitQuaternion<f64>,
+    pub q: UnitQuaternion<Real>,
     /// Variance per axis, rad^2.
-    pub var: f64,
+    pub var: Real,
     /// Measurement instant minus the entry's instant, s.
-    pub tau: f64,
+    pub tau: Real,
 }
 
 pub(crate) fn check_position(m: &PositionMeasurement) -> Result<(), EstimatorError> {
@@ -168,7 +170,7 @@ pub(crate) fn check_pose(m: &PoseMeasurement) -> Result<(), EstimatorError> {
     check_attitude(&m.attitude_part())
 }
 
-fn check_latency(l: f64) -> Result<(), EstimatorError> {
+fn check_latency(l: Real) -> Result<(), EstimatorError> {
     if !l.is_finite() {
         return Err(EstimatorError::NonFinite("latency_s"));
     }
@@ -182,8 +184,8 @@ fn check_latency(l: f64) -> Result<(), EstimatorError> {
 pub(super) fn rotation_over(
     x: &Nominal,
     next: Option<&ImuSample>,
-    tau: f64,
-) -> UnitQuaternion<f64> {
+    tau: Real,
+) -> UnitQuaternion<Real> {
     match next {
         Some(s) if tau > 0.0 => UnitQuaternion::from_scaled_axis((s.gyro - x.bg) * tau),
         _ => UnitQuaternion::identity(),
@@ -197,7 +199,7 @@ pub(crate) fn fuse_position(
     m: &PendingPosition,
     next: Option<&ImuSample>,
     cfg: &EstimatorConfig,
-) -> Result<f64, EstimatorError> {
+) -> Result<Real, EstimatorError> {
     fuse_position_in(x, p, m, next, cfg, Form::Joseph)
 }
 
@@ -208,7 +210,7 @@ pub(crate) fn fuse_attitude(
     m: &PendingAttitude,
     next: Option<&ImuSample>,
     cfg: &EstimatorConfig,
-) -> Result<f64, EstimatorError> {
+) -> Result<Real, EstimatorError> {
     fuse_attitude_in(x, p, m, next, cfg, Form::Joseph)
 }
 
@@ -231,7 +233,7 @@ pub(crate) fn fuse_position_in(
     next: Option<&ImuSample>,
     cfg: &EstimatorConfig,
     form: Form,
-) -> Result<f64, EstimatorError> {
+) -> Result<Real, EstimatorError> {
     // Predicted position at the measurement instant: p + v tau + a tau^2 / 2, with the
     // acceleration of the following sample (exact to O(tau^3)).
     let a = match next {
@@ -239,7 +241,7 @@ pub(crate) fn fuse_position_in(
         None => Vector3::zeros(),
     };
     let pred = x.p + x.v * m.tau + a * (0.5 * m.tau * m.tau);
-    let mut h = SMatrix::<f64, 3, N_ERR>::zeros();
+    let mut h = SMatrix::<Real, 3, N_ERR>::zeros();
     h.fixed_view_mut::<3, 3>(0, IP)
         .copy_from(&Matrix3::identity());
     h.fixed_view_mut::<3, 3>(0, IV)
@@ -255,11 +257,11 @@ pub(crate) fn fuse_attitude_in(
     next: Option<&ImuSample>,
     cfg: &EstimatorConfig,
     form: Form,
-) -> Result<f64, EstimatorError> {
+) -> Result<Real, EstimatorError> {
     let dq = rotation_over(x, next, m.tau);
     let pred = x.q * dq;
     let r = (pred.inverse() * m.q).scaled_axis();
-    let mut h = SMatrix::<f64, 3, N_ERR>::zeros();
+    let mut h = SMatrix::<Real, 3, N_ERR>::zeros();
     h.fixed_view_mut::<3, 3>(0, ITH)
         .copy_from(&dq.to_rotation_matrix().into_inner().transpose());
     kalman_in(x, p, &r, &h, &Vector3::repeat(m.var), cfg, form)

@@ -2,6 +2,8 @@
 //! filter's, without a gate): both residuals about the same prior, one 6 x 6 Cholesky, one
 //! rank-6 downdate, one reset.
 
+use crate::real::Real;
+
 use super::kalman::{downdate, floor_variances, reset_jacobian};
 use super::{rotation_over, PendingAttitude, PendingPosition};
 use crate::estimator::config::EstimatorConfig;
@@ -32,7 +34,7 @@ pub(crate) fn fuse_pose_standard(
     let hth = dq.to_rotation_matrix().into_inner().transpose();
     // P Hᵀ by its six columns.
     let pc = &p.data.0;
-    let mut ph = [[0.0f64; N_ERR]; 6];
+    let mut ph = [[0.0 as Real; N_ERR]; 6];
     for k in 0..3 {
         let (cp, cv) = (&pc[IP + k], &pc[IV + k]);
         for (o, (a, b)) in ph[k].iter_mut().zip(cp.iter().zip(cv)) {
@@ -65,7 +67,7 @@ pub(crate) fn fuse_pose_standard(
     if !r.dot(&s_inv_r).is_finite() {
         return Err(EstimatorError::Numerical("innovation"));
     }
-    let mut dx = SMatrix::<f64, N_ERR, 1>::zeros();
+    let mut dx = SMatrix::<Real, N_ERR, 1>::zeros();
     for (col, k) in ph.iter().zip(s_inv_r.iter()) {
         for (d, v) in dx.iter_mut().zip(col) {
             *d += v * k;
@@ -73,7 +75,7 @@ pub(crate) fn fuse_pose_standard(
     }
     // W = L⁻¹ (P Hᵀ)ᵀ (6 x 15), so P Hᵀ S⁻¹ H P = Wᵀ W.
     let l = chol.l();
-    let mut w = [[0.0f64; N_ERR]; 6];
+    let mut w = [[0.0 as Real; N_ERR]; 6];
     for i in 0..6 {
         let mut row = ph[i];
         for (j, wj) in w.iter().enumerate().take(i) {

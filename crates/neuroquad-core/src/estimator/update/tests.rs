@@ -1,5 +1,7 @@
 //! The updates against hand computations, the dense forms and each other.
 
+use crate::real::Real;
+
 use super::kalman::*;
 use super::*;
 use crate::estimator::propagate::symmetrise;
@@ -34,7 +36,7 @@ fn the_arranged_joseph_form_equals_the_dense_one_to_rounding() {
     let cfg = EstimatorConfig::default();
     let l = Cov::from_fn(|i, j| {
         if j <= i {
-            0.01 * (1.0 + ((i * 5 + j * 11) % 7) as f64 * 0.2)
+            0.01 * (1.0 + ((i * 5 + j * 11) % 7) as Real * 0.2)
         } else {
             0.0
         }
@@ -48,7 +50,7 @@ fn the_arranged_joseph_form_equals_the_dense_one_to_rounding() {
     let (mut x, mut p) = (Nominal::default(), p0);
     fuse_position(&mut x, &mut p, &m, None, &cfg).unwrap();
     // By hand: H = [I, tau I, 0], K = P Hᵀ S⁻¹, P' = (I − KH) P (I − KH)ᵀ + K R Kᵀ, reset.
-    let mut h = SMatrix::<f64, 3, N_ERR>::zeros();
+    let mut h = SMatrix::<Real, 3, N_ERR>::zeros();
     for i in 0..3 {
         h[(i, IP + i)] = 1.0;
         h[(i, IV + i)] = m.tau;
@@ -73,7 +75,7 @@ fn the_standard_form_equals_the_joseph_form_to_rounding() {
     let cfg = EstimatorConfig::default();
     let l = Cov::from_fn(|i, j| {
         if j <= i {
-            0.01 * (1.0 + ((i * 5 + j * 11) % 7) as f64 * 0.2)
+            0.01 * (1.0 + ((i * 5 + j * 11) % 7) as Real * 0.2)
         } else {
             0.0
         }
@@ -119,7 +121,7 @@ fn the_joint_pose_update_is_the_sequential_one_to_first_order() {
     let cfg = EstimatorConfig::default();
     let l = Cov::from_fn(|i, j| {
         if j <= i {
-            1e-2 * (1.0 + ((i * 5 + j * 11) % 7) as f64 * 0.2) / (1.0 + (i - j) as f64)
+            1e-2 * (1.0 + ((i * 5 + j * 11) % 7) as Real * 0.2) / (1.0 + (i - j) as Real)
         } else {
             0.0
         }
