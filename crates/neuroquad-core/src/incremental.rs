@@ -85,7 +85,7 @@ pub fn imu_means(m: &Measurements) -> Option<(Vector3<Real>, Vector3<Real>)> {
     // A body-fixed accelerometer bias would otherwise be measured as a force that turns with
     // the heading, a gyro bias as a constant angular rate.
     let b = m.bias.unwrap_or_default();
-    Some((w / Real::from(n) - b.gyro, f / Real::from(n) - b.accel))
+    Some((w / n as Real - b.gyro, f / n as Real - b.accel))
 }
 
 /// The filtered angular acceleration and the believed moment it is compared with.

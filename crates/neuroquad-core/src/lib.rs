@@ -28,6 +28,13 @@
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
+// The single-precision build (`neuroquad-core-f32`, `real::Real = f32`) compiles the f64
+// source: its literals keep their f64 digits (rounded to f32 by the compiler) and its casts to
+// `Real` that are casts to f64 here are no-ops there.
+#![cfg_attr(
+    feature = "f32",
+    allow(clippy::excessive_precision, clippy::unnecessary_cast)
+)]
 
 pub mod airframe;
 pub mod block;

@@ -11,11 +11,12 @@
 //! Flags are `uint8_t` (0 or 1) and enumerations `uint32_t`, checked, so no bit pattern a C
 //! caller writes can be an invalid Rust value.
 
+use crate::nq_core::neural::NeuralSmcConfig;
+use crate::nq_core::params::Params;
+use crate::nq_core::se3::{Se3Design, Se3Gains};
 use crate::status::NqStatus;
+use crate::types::{double, real};
 use core::ffi::CStr;
-use neuroquad_core::neural::NeuralSmcConfig;
-use neuroquad_core::params::Params;
-use neuroquad_core::se3::{Se3Design, Se3Gains};
 
 /// A `&'static CStr` from string literals joined at compile time (`c_path!("a.", "b")`).
 macro_rules! c_path {
@@ -151,15 +152,15 @@ impl From<Se3Design> for NqSe3Design {
             min_lift_fraction,
         } = d;
         NqSe3Design {
-            pos_wn,
-            pos_zeta,
-            pos_wi,
-            att_wn,
-            att_zeta,
-            max_tilt,
-            integral_error_limit,
-            integral_force_fraction,
-            min_lift_fraction,
+            pos_wn: double(pos_wn),
+            pos_zeta: double(pos_zeta),
+            pos_wi: double(pos_wi),
+            att_wn: double(att_wn),
+            att_zeta: double(att_zeta),
+            max_tilt: double(max_tilt),
+            integral_error_limit: double(integral_error_limit),
+            integral_force_fraction: double(integral_force_fraction),
+            min_lift_fraction: double(min_lift_fraction),
         }
     }
 }
@@ -167,15 +168,15 @@ impl From<Se3Design> for NqSe3Design {
 impl From<NqSe3Design> for Se3Design {
     fn from(d: NqSe3Design) -> Self {
         Se3Design {
-            pos_wn: d.pos_wn,
-            pos_zeta: d.pos_zeta,
-            pos_wi: d.pos_wi,
-            att_wn: d.att_wn,
-            att_zeta: d.att_zeta,
-            max_tilt: d.max_tilt,
-            integral_error_limit: d.integral_error_limit,
-            integral_force_fraction: d.integral_force_fraction,
-            min_lift_fraction: d.min_lift_fraction,
+            pos_wn: real(d.pos_wn),
+            pos_zeta: real(d.pos_zeta),
+            pos_wi: real(d.pos_wi),
+            att_wn: real(d.att_wn),
+            att_zeta: real(d.att_zeta),
+            max_tilt: real(d.max_tilt),
+            integral_error_limit: real(d.integral_error_limit),
+            integral_force_fraction: real(d.integral_force_fraction),
+            min_lift_fraction: real(d.min_lift_fraction),
         }
     }
 }
@@ -194,15 +195,15 @@ impl From<Se3Gains> for NqSe3Gains {
             min_lift,
         } = g;
         NqSe3Gains {
-            kx,
-            kv,
-            ki,
-            kr,
-            komega,
-            max_tilt,
-            integral_error_limit,
-            integral_force_limit,
-            min_lift,
+            kx: double(kx),
+            kv: double(kv),
+            ki: double(ki),
+            kr: double(kr),
+            komega: double(komega),
+            max_tilt: double(max_tilt),
+            integral_error_limit: double(integral_error_limit),
+            integral_force_limit: double(integral_force_limit),
+            min_lift: double(min_lift),
         }
     }
 }
@@ -210,15 +211,15 @@ impl From<Se3Gains> for NqSe3Gains {
 impl From<NqSe3Gains> for Se3Gains {
     fn from(g: NqSe3Gains) -> Self {
         Se3Gains {
-            kx: g.kx,
-            kv: g.kv,
-            ki: g.ki,
-            kr: g.kr,
-            komega: g.komega,
-            max_tilt: g.max_tilt,
-            integral_error_limit: g.integral_error_limit,
-            integral_force_limit: g.integral_force_limit,
-            min_lift: g.min_lift,
+            kx: real(g.kx),
+            kv: real(g.kv),
+            ki: real(g.ki),
+            kr: real(g.kr),
+            komega: real(g.komega),
+            max_tilt: real(g.max_tilt),
+            integral_error_limit: real(g.integral_error_limit),
+            integral_force_limit: real(g.integral_force_limit),
+            min_lift: real(g.min_lift),
         }
     }
 }
@@ -277,7 +278,7 @@ pub(crate) fn tilt(v: f64, field: &'static CStr) -> Result<(), Invalid> {
 
 /// Check the vehicle parameters (the core's `Params::validate`, reported by C field name).
 pub(crate) fn validate_params(p: &Params) -> Result<(), Invalid> {
-    use neuroquad_core::params::ParamError;
+    use crate::nq_core::params::ParamError;
     let field = |name: &str| -> &'static CStr {
         match name {
             "inertia[0]" => c"params.inertia[0]",
@@ -306,8 +307,8 @@ pub(crate) fn validate_params(p: &Params) -> Result<(), Invalid> {
 /// simulator's `[controller.se3]` table), naming the field by `names`
 /// (`design_fields!(prefix)`, in the rows' order).
 pub(crate) fn validate_design(d: &NqSe3Design, names: &[&'static CStr; 9]) -> Result<(), Invalid> {
-    let rows = &neuroquad_core::se3::OPTIONS;
-    neuroquad_core::options::check_all(rows, &Se3Design::from(*d)).map_err(|e| {
+    let rows = &crate::nq_core::se3::OPTIONS;
+    crate::nq_core::options::check_all(rows, &Se3Design::from(*d)).map_err(|e| {
         let i = rows.iter().position(|r| r.key == e.key).unwrap_or(0);
         bad(names[i])
     })

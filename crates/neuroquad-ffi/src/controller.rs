@@ -20,17 +20,17 @@ use crate::config::{validate_neural, validate_params, validate_se3, Invalid, NqC
 use crate::kind::{self, Family, KindDef};
 use crate::measurements::{self, NqMeasurements};
 use crate::mem::{check_memory, context, invalidate, read_in, write_opt, write_out, Context};
+use crate::nq_core::controller::{ControlError, Controller, Measurements};
+use crate::nq_core::neural::NeuralSmc;
+use crate::nq_core::params::Params;
+use crate::nq_core::se3::{Se3Controller, Se3Gains};
+use crate::nq_core::se3_tuned::Se3Tuned;
+use crate::nq_core::state::Thrusts;
 use crate::status::{guard, run, NqStatus};
 use crate::telemetry::{self, NqSignal};
-use crate::types::{all_finite, NqCommand, NqParams, NqRefWindow, NqState, NqThrusts};
+use crate::types::{double, NqCommand, NqParams, NqRefWindow, NqState, NqThrusts, Real};
 use core::ffi::{c_char, c_void, CStr};
 use core::mem::{align_of, size_of};
-use neuroquad_core::controller::{ControlError, Controller, Measurements};
-use neuroquad_core::neural::NeuralSmc;
-use neuroquad_core::params::Params;
-use neuroquad_core::se3::{Se3Controller, Se3Gains};
-use neuroquad_core::se3_tuned::Se3Tuned;
-use neuroquad_core::state::Thrusts;
 
 /// An initialised controller context (opaque: the memory given to `nq_controller_init`).
 pub struct NqController {
@@ -421,7 +421,7 @@ unsafe fn step_with(
     if out.is_null() {
         return Err(NqStatus::NullPointer);
     }
-    if !all_finite(&a.0) {
+    if !crate::nq_core::math::all_finite(&a.0) {
         return Err(NqStatus::NonFiniteInput);
     }
     let ctrl = c.ctrl.get_mut();
@@ -589,10 +589,12 @@ pub unsafe extern "C" fn nq_controller_telemetry(
         }
         // The core writes into a slice: fill a local buffer, then copy out (the caller's
         // array need not be aligned).
-        let mut buf = [0.0f64; crate::MAX_SIGNALS];
+        let mut buf = [0.0 as Real; crate::MAX_SIGNALS];
         let n = n.min(buf.len());
         c.ctrl.get().telemetry(&mut buf[..n]);
-        core::ptr::copy_nonoverlapping(buf.as_ptr().cast::<u8>(), values.cast::<u8>(), n * 8);
+        for (i, v) in buf[..n].iter().enumerate() {
+            values.add(i).write_unaligned(double(*v));
+        }
         Ok(())
     })
 }

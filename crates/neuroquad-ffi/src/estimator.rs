@@ -13,15 +13,15 @@
 //! (`nq_estimator_size(history)` gives the exact size on the target.)
 
 use crate::mem::{check_memory, invalidate, is_aligned, read_in, write_opt, write_out, Context};
-use crate::status::{guard, run, NqStatus};
-use crate::types::{all_finite, NqState};
-use core::ffi::c_void;
-use core::mem::{align_of, size_of, MaybeUninit};
-use nalgebra::{Quaternion, UnitQuaternion, Vector3};
-use neuroquad_core::estimator::{
+use crate::nq_core::estimator::{
     AttitudeMeasurement, ConfigError, Estimator, EstimatorConfig, EstimatorError, ImuSample, Init,
     InitialStd, PositionMeasurement, UpdateReport, DEFAULT_HISTORY,
 };
+use crate::status::{guard, run, NqStatus};
+use crate::types::{double, real, NqState};
+use core::ffi::c_void;
+use core::mem::{align_of, size_of, MaybeUninit};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 /// The short history: 16 IMU instants (15 intervals of latency), about 36 kB.
 pub const NQ_ESTIMATOR_HISTORY_SMALL: u32 = 16;
@@ -177,11 +177,11 @@ impl From<InitialStd> for NqInitialStd {
             accel_bias,
         } = s;
         NqInitialStd {
-            position,
-            velocity,
-            attitude,
-            gyro_bias,
-            accel_bias,
+            position: double(position),
+            velocity: double(velocity),
+            attitude: double(attitude),
+            gyro_bias: double(gyro_bias),
+            accel_bias: double(accel_bias),
         }
     }
 }
@@ -189,11 +189,11 @@ impl From<InitialStd> for NqInitialStd {
 impl From<NqInitialStd> for InitialStd {
     fn from(s: NqInitialStd) -> Self {
         InitialStd {
-            position: s.position,
-            velocity: s.velocity,
-            attitude: s.attitude,
-            gyro_bias: s.gyro_bias,
-            accel_bias: s.accel_bias,
+            position: real(s.position),
+            velocity: real(s.velocity),
+            attitude: real(s.attitude),
+            gyro_bias: real(s.gyro_bias),
+            accel_bias: real(s.accel_bias),
         }
     }
 }
@@ -212,14 +212,14 @@ impl From<EstimatorConfig> for NqEstimatorConfig {
             initial_std,
         } = c;
         NqEstimatorConfig {
-            gravity,
-            gyro_noise_density,
-            accel_noise_density,
-            gyro_bias_random_walk,
-            accel_bias_random_walk,
-            max_imu_dt,
-            innovation_gate,
-            variance_floor,
+            gravity: double(gravity),
+            gyro_noise_density: double(gyro_noise_density),
+            accel_noise_density: double(accel_noise_density),
+            gyro_bias_random_walk: double(gyro_bias_random_walk),
+            accel_bias_random_walk: double(accel_bias_random_walk),
+            max_imu_dt: double(max_imu_dt),
+            innovation_gate: double(innovation_gate),
+            variance_floor: double(variance_floor),
             initial_std: initial_std.into(),
         }
     }
@@ -228,14 +228,14 @@ impl From<EstimatorConfig> for NqEstimatorConfig {
 impl From<NqEstimatorConfig> for EstimatorConfig {
     fn from(c: NqEstimatorConfig) -> Self {
         EstimatorConfig {
-            gravity: c.gravity,
-            gyro_noise_density: c.gyro_noise_density,
-            accel_noise_density: c.accel_noise_density,
-            gyro_bias_random_walk: c.gyro_bias_random_walk,
-            accel_bias_random_walk: c.accel_bias_random_walk,
-            max_imu_dt: c.max_imu_dt,
-            innovation_gate: c.innovation_gate,
-            variance_floor: c.variance_floor,
+            gravity: real(c.gravity),
+            gyro_noise_density: real(c.gyro_noise_density),
+            accel_noise_density: real(c.accel_noise_density),
+            gyro_bias_random_walk: real(c.gyro_bias_random_walk),
+            accel_bias_random_walk: real(c.accel_bias_random_walk),
+            max_imu_dt: real(c.max_imu_dt),
+            innovation_gate: real(c.innovation_gate),
+            variance_floor: real(c.variance_floor),
             initial_std: c.initial_std.into(),
         }
     }
@@ -245,8 +245,8 @@ impl From<NqEstimatorInit> for Init {
     fn from(i: NqEstimatorInit) -> Self {
         Init {
             state: i.state.into(),
-            gyro_bias: Vector3::from(i.gyro_bias),
-            accel_bias: Vector3::from(i.accel_bias),
+            gyro_bias: Vector3::from(real(i.gyro_bias)),
+            accel_bias: Vector3::from(real(i.accel_bias)),
             std: i.std.into(),
         }
     }
@@ -443,8 +443,8 @@ pub unsafe extern "C" fn nq_estimator_reset(
         // Check before touching the filter: `reset` validates as it goes.
         init.std.validate().map_err(|e| refusal(e.into()))?;
         if !init.state.is_finite()
-            || !all_finite(init.gyro_bias.as_slice())
-            || !all_finite(init.accel_bias.as_slice())
+            || !crate::nq_core::math::all_finite(init.gyro_bias.as_slice())
+            || !crate::nq_core::math::all_finite(init.accel_bias.as_slice())
         {
             return Err(NqStatus::NonFiniteInput);
         }
@@ -468,9 +468,9 @@ pub unsafe extern "C" fn nq_estimator_propagate(
         let e = estimator(ctx)?;
         let s = read_in(sample)?;
         let s = ImuSample {
-            gyro: Vector3::from(s.gyro),
-            accel: Vector3::from(s.accel),
-            dt: s.dt,
+            gyro: Vector3::from(real(s.gyro)),
+            accel: Vector3::from(real(s.accel)),
+            dt: real(s.dt),
         };
         with!(e, |x| x.propagate(&s)).map_err(refusal)
     })
@@ -478,7 +478,7 @@ pub unsafe extern "C" fn nq_estimator_propagate(
 
 fn report(r: UpdateReport) -> NqUpdateReport {
     NqUpdateReport {
-        nis: r.nis,
+        nis: double(r.nis),
         replayed: r.replayed as u32,
     }
 }
@@ -495,7 +495,13 @@ unsafe fn finish(
         }
         Err(e) => {
             if let EstimatorError::Gated { nis, .. } = e {
-                write_opt(out, NqUpdateReport { nis, replayed: 0 });
+                write_opt(
+                    out,
+                    NqUpdateReport {
+                        nis: double(nis),
+                        replayed: 0,
+                    },
+                );
             }
             Err(refusal(e))
         }
@@ -521,9 +527,9 @@ pub unsafe extern "C" fn nq_estimator_update_position(
         let e = estimator(ctx)?;
         let m = read_in(m)?;
         let m = PositionMeasurement {
-            position: Vector3::from(m.position),
-            std: Vector3::from(m.std),
-            latency_s: m.latency_s,
+            position: Vector3::from(real(m.position)),
+            std: Vector3::from(real(m.std)),
+            latency_s: real(m.latency_s),
         };
         finish(with!(e, |x| x.update_position(&m)), report)
     })
@@ -548,9 +554,14 @@ pub unsafe extern "C" fn nq_estimator_update_attitude(
         let [w, x, y, z] = m.quaternion;
         let m = AttitudeMeasurement {
             // Not normalised here: the core checks the norm and renormalises.
-            attitude: UnitQuaternion::new_unchecked(Quaternion::new(w, x, y, z)),
-            std: m.std,
-            latency_s: m.latency_s,
+            attitude: UnitQuaternion::new_unchecked(Quaternion::new(
+                real(w),
+                real(x),
+                real(y),
+                real(z),
+            )),
+            std: real(m.std),
+            latency_s: real(m.latency_s),
         };
         finish(with!(e, |x| x.update_attitude(&m)), report)
     })
@@ -584,11 +595,11 @@ pub unsafe extern "C" fn nq_estimator_std(
         write_out(
             out,
             NqEstimatorStd {
-                position: s.position.into(),
-                velocity: s.velocity.into(),
-                attitude: s.attitude.into(),
-                gyro_bias: s.gyro_bias.into(),
-                accel_bias: s.accel_bias.into(),
+                position: double(s.position.into()),
+                velocity: double(s.velocity.into()),
+                attitude: double(s.attitude.into()),
+                gyro_bias: double(s.gyro_bias.into()),
+                accel_bias: double(s.accel_bias.into()),
             },
         )
     })
@@ -605,7 +616,7 @@ pub unsafe extern "C" fn nq_estimator_max_latency(
 ) -> NqStatus {
     run(|| {
         let e = estimator(ctx)?;
-        write_out(out, with!(e, |x| x.max_latency()))
+        write_out(out, with!(e, |x| double(x.max_latency())))
     })
 }
 
@@ -617,7 +628,7 @@ pub unsafe extern "C" fn nq_estimator_max_latency(
 pub unsafe extern "C" fn nq_estimator_time(ctx: *mut NqEstimator, out: *mut f64) -> NqStatus {
     run(|| {
         let e = estimator(ctx)?;
-        write_out(out, with!(e, |x| x.time()))
+        write_out(out, with!(e, |x| double(x.time())))
     })
 }
 

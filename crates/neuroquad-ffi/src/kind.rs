@@ -46,13 +46,14 @@
 
 use crate::config::NqControllerConfig;
 use crate::controller::Inner;
+use crate::nq_core::airframe;
+use crate::nq_core::neural::{NeuralSmc, NeuralSmcConfig, NominalSmc};
+use crate::nq_core::params::Params;
+use crate::nq_core::rhonn::Structure;
+use crate::nq_core::se3::{Se3Controller, Se3Gains};
+use crate::nq_core::se3_tuned::Se3Tuned;
+use crate::types::double;
 use core::ffi::CStr;
-use neuroquad_core::airframe;
-use neuroquad_core::neural::{NeuralSmc, NeuralSmcConfig, NominalSmc};
-use neuroquad_core::params::Params;
-use neuroquad_core::rhonn::Structure;
-use neuroquad_core::se3::{Se3Controller, Se3Gains};
-use neuroquad_core::se3_tuned::Se3Tuned;
 
 /// The controllers of `neuroquad-core` (`kind` arguments are `uint32_t` holding one of these).
 #[repr(u32)]
@@ -119,7 +120,7 @@ impl KindDef {
         let tilt = airframe::tilt_limit(p);
         match self.family {
             Family::NeuralSmc => c.neural_smc = airframe::neural_smc(neural(&c), p).into(),
-            Family::Se3 => c.se3.design.max_tilt = c.se3.design.max_tilt.min(tilt),
+            Family::Se3 => c.se3.design.max_tilt = c.se3.design.max_tilt.min(double(tilt)),
             Family::Se3Tuned => {
                 if let Some(mut d) = c.se3_tuned.design.to_core() {
                     d.poles.max_tilt = d.poles.max_tilt.min(tilt);

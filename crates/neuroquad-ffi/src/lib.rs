@@ -61,6 +61,14 @@ compile_error!("the panic features are for no_std builds: build with --no-defaul
 #[cfg(all(feature = "panic-handler", feature = "panic-extern"))]
 compile_error!("features `panic-handler` and `panic-extern` are exclusive: pick one");
 
+/// The core this build flies: `neuroquad-core` (f64) with feature `f64` (which `sim` implies),
+/// else `neuroquad-core-f32` (the same source in single precision). Every module names the
+/// core through this path; numbers cross the ABI as C doubles (`types::real`, `types::double`).
+#[cfg(feature = "f64")]
+pub(crate) use neuroquad_core as nq_core;
+#[cfg(not(feature = "f64"))]
+pub(crate) use neuroquad_core_f32 as nq_core;
+
 pub mod config;
 pub mod controller;
 pub mod estimator;
@@ -131,13 +139,13 @@ pub const NQ_ABI_VERSION: u32 = 7;
 pub const NQ_MAX_SIGNALS: usize = 64;
 pub(crate) const MAX_SIGNALS: usize = NQ_MAX_SIGNALS;
 
-const _: () = assert!(neuroquad_core::neural::SIGNALS.len() <= NQ_MAX_SIGNALS);
-const _: () = assert!(neuroquad_core::neural::SIGNALS_EXTENDED.len() <= NQ_MAX_SIGNALS);
+const _: () = assert!(crate::nq_core::neural::SIGNALS.len() <= NQ_MAX_SIGNALS);
+const _: () = assert!(crate::nq_core::neural::SIGNALS_EXTENDED.len() <= NQ_MAX_SIGNALS);
 // The counts the header's `nq_controller_signal_count` and the crate README state.
-const _: () = assert!(neuroquad_core::neural::SIGNALS.len() == 38);
-const _: () = assert!(neuroquad_core::neural::SIGNALS_EXTENDED.len() == 49);
-const _: () = assert!(neuroquad_core::se3::SIGNALS.len() <= NQ_MAX_SIGNALS);
-const _: () = assert!(neuroquad_core::se3_tuned::SIGNALS.len() <= NQ_MAX_SIGNALS);
+const _: () = assert!(crate::nq_core::neural::SIGNALS.len() == 38);
+const _: () = assert!(crate::nq_core::neural::SIGNALS_EXTENDED.len() == 49);
+const _: () = assert!(crate::nq_core::se3::SIGNALS.len() <= NQ_MAX_SIGNALS);
+const _: () = assert!(crate::nq_core::se3_tuned::SIGNALS.len() <= NQ_MAX_SIGNALS);
 
 /// The ABI version this library implements (`NQ_ABI_VERSION` of the header it was built with).
 #[no_mangle]

@@ -11,11 +11,12 @@
 //! reading in the body frame (m/s^2: the non-gravitational acceleration, about `+g` along `b3`
 //! at hover), times are seconds on the clock of `NqObservation::t`.
 
-use crate::status::NqStatus;
-use nalgebra::{Quaternion, UnitQuaternion, Vector3};
-use neuroquad_core::measurements::{
+use crate::nq_core::measurements::{
     ImuBias, ImuMeasurement, Measurements, PositionFix, MAX_IMU_SAMPLES,
 };
+use crate::status::NqStatus;
+use crate::types::real;
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 /// How many IMU samples a controller keeps from one call (the newest, when given more).
 pub const NQ_MAX_IMU_SAMPLES: usize = 64;
@@ -109,9 +110,9 @@ pub(crate) unsafe fn to_core(m: &NqMeasurements) -> Result<Measurements, NqStatu
             }
             last = s.t;
             out.push_imu(ImuMeasurement {
-                t: s.t,
-                gyro: Vector3::from(s.gyro),
-                specific_force: Vector3::from(s.specific_force),
+                t: real(s.t),
+                gyro: Vector3::from(real(s.gyro)),
+                specific_force: Vector3::from(real(s.specific_force)),
             });
         }
     }
@@ -129,14 +130,19 @@ pub(crate) unsafe fn to_core(m: &NqMeasurements) -> Result<Measurements, NqStatu
             if (q.norm() - 1.0).abs() > 1e-6 {
                 return Err(NqStatus::InvalidInput);
             }
-            Some(UnitQuaternion::new_unchecked(q))
+            Some(UnitQuaternion::new_unchecked(Quaternion::new(
+                real(w),
+                real(x),
+                real(y),
+                real(z),
+            )))
         } else {
             None
         };
         out.fix = Some(PositionFix {
-            position: Vector3::from(f.position),
+            position: Vector3::from(real(f.position)),
             attitude,
-            age_s: f.age_s,
+            age_s: real(f.age_s),
             new: flag(f.is_new)?,
         });
     }
@@ -145,8 +151,8 @@ pub(crate) unsafe fn to_core(m: &NqMeasurements) -> Result<Measurements, NqStatu
             return Err(NqStatus::NonFiniteInput);
         }
         out.bias = Some(ImuBias {
-            gyro: Vector3::from(m.bias_gyro),
-            accel: Vector3::from(m.bias_accel),
+            gyro: Vector3::from(real(m.bias_gyro)),
+            accel: Vector3::from(real(m.bias_accel)),
         });
     }
     Ok(out)

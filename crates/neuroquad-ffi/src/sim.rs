@@ -579,9 +579,9 @@ pub unsafe extern "C" fn nq_sim_step_command(
         } else {
             Some(read_in(predicted)?.into())
         };
-        let cmd = neuroquad_core::Command {
+        let cmd = crate::nq_core::Command {
             thrusts: c.thrusts.into(),
-            requested: neuroquad_core::Wrench {
+            requested: crate::nq_core::Wrench {
                 roll: c.requested.roll,
                 pitch: c.requested.pitch,
                 yaw: c.requested.yaw,

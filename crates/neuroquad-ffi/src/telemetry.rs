@@ -8,9 +8,9 @@
 //! heap. A name longer than the fixed capacity fails the build (a `const` assertion).
 
 use crate::controller::Inner;
+use crate::nq_core::controller::Controller;
+use crate::nq_core::telemetry::{Signal, SignalGroup};
 use core::ffi::c_char;
-use neuroquad_core::controller::Controller;
-use neuroquad_core::telemetry::{Signal, SignalGroup};
 
 /// Capacity of a signal name, with its NUL.
 const NAME_CAP: usize = 32;
@@ -77,14 +77,14 @@ pub struct Table {
     pub signals: &'static [Signal],
 }
 
-static NEURAL_SMC: CSignals<{ neuroquad_core::neural::SIGNALS.len() }> =
-    CSignals::new(neuroquad_core::neural::SIGNALS);
-static NEURAL_SMC_EXTENDED: CSignals<{ neuroquad_core::neural::SIGNALS_EXTENDED.len() }> =
-    CSignals::new(neuroquad_core::neural::SIGNALS_EXTENDED);
-static SE3: CSignals<{ neuroquad_core::se3::SIGNALS.len() }> =
-    CSignals::new(neuroquad_core::se3::SIGNALS);
-static SE3_TUNED: CSignals<{ neuroquad_core::se3_tuned::SIGNALS.len() }> =
-    CSignals::new(neuroquad_core::se3_tuned::SIGNALS);
+static NEURAL_SMC: CSignals<{ crate::nq_core::neural::SIGNALS.len() }> =
+    CSignals::new(crate::nq_core::neural::SIGNALS);
+static NEURAL_SMC_EXTENDED: CSignals<{ crate::nq_core::neural::SIGNALS_EXTENDED.len() }> =
+    CSignals::new(crate::nq_core::neural::SIGNALS_EXTENDED);
+static SE3: CSignals<{ crate::nq_core::se3::SIGNALS.len() }> =
+    CSignals::new(crate::nq_core::se3::SIGNALS);
+static SE3_TUNED: CSignals<{ crate::nq_core::se3_tuned::SIGNALS.len() }> =
+    CSignals::new(crate::nq_core::se3_tuned::SIGNALS);
 
 static GROUPS: [[u8; GROUP_CAP]; SignalGroup::ALL.len()] = {
     let mut out = [[0u8; GROUP_CAP]; SignalGroup::ALL.len()];
@@ -115,7 +115,7 @@ pub fn of(ctrl: &Inner) -> Table {
 }
 
 const _: () = assert!(
-    neuroquad_core::neural::SIGNALS.len() != neuroquad_core::neural::SIGNALS_EXTENDED.len()
+    crate::nq_core::neural::SIGNALS.len() != crate::nq_core::neural::SIGNALS_EXTENDED.len()
 );
 
 /// Index of `g` in `SignalGroup::ALL` (its `group_id`).

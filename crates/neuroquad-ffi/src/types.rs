@@ -7,12 +7,68 @@
 //! pattern a C caller can write is a valid value; ranges and finiteness are checked by the
 //! entry points. Conversions copy numbers and do no arithmetic, so a C caller that passes the
 //! numbers a Rust caller would gets the same bits back.
+//!
+//! The core's float is `Real` (`f64`, or `f32` in the single-precision flight build): a double
+//! enters the core rounded to the nearest `Real` ([`real`]) and leaves it exactly ([`double`]).
 
+use crate::nq_core::controller::Command;
+use crate::nq_core::params::{Layout, Params};
+use crate::nq_core::reference::{RefPoint, RefWindow};
+use crate::nq_core::state::{State, Thrusts, Wrench};
 use nalgebra::Vector3;
-use neuroquad_core::controller::Command;
-use neuroquad_core::params::{Layout, Params};
-use neuroquad_core::reference::{RefPoint, RefWindow};
-use neuroquad_core::state::{State, Thrusts, Wrench};
+
+pub(crate) use crate::nq_core::real::Real;
+
+/// A number or array of numbers as it crosses the ABI: C doubles on one side, the core's
+/// `Real` on the other.
+pub(crate) trait Cross {
+    /// The core's side.
+    type Core;
+    /// A C double as the core's float: the identity in the f64 build, rounded to the nearest
+    /// `f32` in the single-precision build (a double beyond `f32::MAX` becomes infinite, which
+    /// [`all_finite`] refuses).
+    fn to_core(self) -> Self::Core;
+    /// The core's float as a C double (exact in both builds).
+    fn from_core(c: Self::Core) -> Self;
+}
+
+impl Cross for f64 {
+    type Core = Real;
+    #[inline]
+    fn to_core(self) -> Real {
+        self as Real
+    }
+    // The identity in the f64 build, a widening in f32: one line for both.
+    #[inline]
+    #[allow(clippy::useless_conversion)]
+    fn from_core(c: Real) -> f64 {
+        f64::from(c)
+    }
+}
+
+impl<const N: usize> Cross for [f64; N] {
+    type Core = [Real; N];
+    #[inline]
+    fn to_core(self) -> [Real; N] {
+        self.map(f64::to_core)
+    }
+    #[inline]
+    fn from_core(c: [Real; N]) -> [f64; N] {
+        c.map(f64::from_core)
+    }
+}
+
+/// A double (or array of them) into the core ([`Cross::to_core`]).
+#[inline]
+pub(crate) fn real<T: Cross>(x: T) -> T::Core {
+    x.to_core()
+}
+
+/// The core's number (or array) as doubles ([`Cross::from_core`]).
+#[inline]
+pub(crate) fn double<T: Cross>(x: T::Core) -> T {
+    T::from_core(x)
+}
 
 /// The vehicle's nominal parameters (Table II; `nq_params_default` gives the Qball-X4), SI.
 /// `ts` is the control period: the controller is stepped once per `ts` by the caller.
@@ -74,14 +130,14 @@ impl From<Params> for NqParams {
             layout,
         } = p;
         NqParams {
-            inertia,
-            mass,
-            thrust_max,
-            k_s,
-            arm,
-            rotor_height,
-            gravity,
-            ts,
+            inertia: double(inertia),
+            mass: double(mass),
+            thrust_max: double(thrust_max),
+            k_s: double(k_s),
+            arm: double(arm),
+            rotor_height: double(rotor_height),
+            gravity: double(gravity),
+            ts: double(ts),
             layout: match layout {
                 Layout::Plus => NQ_LAYOUT_PLUS,
                 Layout::X => NQ_LAYOUT_X,
@@ -93,14 +149,14 @@ impl From<Params> for NqParams {
 impl From<NqParams> for Params {
     fn from(p: NqParams) -> Self {
         Params {
-            inertia: p.inertia,
-            mass: p.mass,
-            thrust_max: p.thrust_max,
-            k_s: p.k_s,
-            arm: p.arm,
-            rotor_height: p.rotor_height,
-            gravity: p.gravity,
-            ts: p.ts,
+            inertia: real(p.inertia),
+            mass: real(p.mass),
+            thrust_max: real(p.thrust_max),
+            k_s: real(p.k_s),
+            arm: real(p.arm),
+            rotor_height: real(p.rotor_height),
+            gravity: real(p.gravity),
+            ts: real(p.ts),
             // The entry points refuse another value (`validate_params`) before using it.
             layout: if p.layout == NQ_LAYOUT_X {
                 Layout::X
@@ -160,18 +216,18 @@ impl From<State> for NqState {
             w,
         } = s;
         NqState {
-            phi,
-            theta,
-            psi,
-            p,
-            q,
-            r,
-            x,
-            y,
-            z,
-            u,
-            v,
-            w,
+            phi: double(phi),
+            theta: double(theta),
+            psi: double(psi),
+            p: double(p),
+            q: double(q),
+            r: double(r),
+            x: double(x),
+            y: double(y),
+            z: double(z),
+            u: double(u),
+            v: double(v),
+            w: double(w),
         }
     }
 }
@@ -179,18 +235,18 @@ impl From<State> for NqState {
 impl From<NqState> for State {
     fn from(s: NqState) -> Self {
         State {
-            phi: s.phi,
-            theta: s.theta,
-            psi: s.psi,
-            p: s.p,
-            q: s.q,
-            r: s.r,
-            x: s.x,
-            y: s.y,
-            z: s.z,
-            u: s.u,
-            v: s.v,
-            w: s.w,
+            phi: real(s.phi),
+            theta: real(s.theta),
+            psi: real(s.psi),
+            p: real(s.p),
+            q: real(s.q),
+            r: real(s.r),
+            x: real(s.x),
+            y: real(s.y),
+            z: real(s.z),
+            u: real(s.u),
+            v: real(s.v),
+            w: real(s.w),
         }
     }
 }
@@ -214,11 +270,11 @@ pub struct NqRefPoint {
 impl From<RefPoint> for NqRefPoint {
     fn from(r: RefPoint) -> Self {
         NqRefPoint {
-            pos: r.pos.into(),
-            vel: r.vel.into(),
-            acc: r.acc.into(),
-            yaw: r.yaw,
-            yaw_rate: r.yaw_rate,
+            pos: double(r.pos.into()),
+            vel: double(r.vel.into()),
+            acc: double(r.acc.into()),
+            yaw: double(r.yaw),
+            yaw_rate: double(r.yaw_rate),
         }
     }
 }
@@ -226,11 +282,11 @@ impl From<RefPoint> for NqRefPoint {
 impl From<NqRefPoint> for RefPoint {
     fn from(r: NqRefPoint) -> Self {
         RefPoint {
-            pos: Vector3::from(r.pos),
-            vel: Vector3::from(r.vel),
-            acc: Vector3::from(r.acc),
-            yaw: r.yaw,
-            yaw_rate: r.yaw_rate,
+            pos: Vector3::from(real(r.pos)),
+            vel: Vector3::from(real(r.vel)),
+            acc: Vector3::from(real(r.acc)),
+            yaw: real(r.yaw),
+            yaw_rate: real(r.yaw_rate),
         }
     }
 }
@@ -270,13 +326,15 @@ pub struct NqThrusts {
 
 impl From<Thrusts> for NqThrusts {
     fn from(t: Thrusts) -> Self {
-        NqThrusts { thrust: t.0 }
+        NqThrusts {
+            thrust: double(t.0),
+        }
     }
 }
 
 impl From<NqThrusts> for Thrusts {
     fn from(t: NqThrusts) -> Self {
-        Thrusts(t.thrust)
+        Thrusts(real(t.thrust))
     }
 }
 
@@ -297,10 +355,10 @@ pub struct NqWrench {
 impl From<Wrench> for NqWrench {
     fn from(w: Wrench) -> Self {
         NqWrench {
-            roll: w.roll,
-            pitch: w.pitch,
-            yaw: w.yaw,
-            thrust: w.thrust,
+            roll: double(w.roll),
+            pitch: double(w.pitch),
+            yaw: double(w.yaw),
+            thrust: double(w.thrust),
         }
     }
 }
@@ -326,13 +384,14 @@ impl NqCommand {
         NqCommand {
             thrusts: c.thrusts.into(),
             requested: c.requested.into(),
-            allocated: neuroquad_core::mixer::mix(params, &c.thrusts).into(),
+            allocated: crate::nq_core::mixer::mix(params, &c.thrusts).into(),
             saturated: c.saturated as u8,
         }
     }
 }
 
-/// True when every number of `a` is finite.
+/// True when every number of `a` is finite, and finite as the core's float (in the
+/// single-precision build a double beyond `f32::MAX` is refused like an infinity).
 pub(crate) fn all_finite(a: &[f64]) -> bool {
-    a.iter().all(|v| v.is_finite())
+    a.iter().all(|&v| real(v).is_finite())
 }

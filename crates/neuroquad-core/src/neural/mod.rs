@@ -594,7 +594,7 @@ impl Controller for NeuralSmc {
                 n += 1;
             }
             if n > 0 {
-                self.imu_force = Some(sum / Real::from(n));
+                self.imu_force = Some(sum / n as Real);
             }
         }
         self.imu_gyro = if self.config.incremental_moments {

@@ -13,9 +13,10 @@
 //! seed, so `nq_sim_controller_setup` returns them and a round trip is exact.
 
 use super::{bad, Invalid, NqActuatorBelief};
+use crate::nq_core::neural::{ActuatorModel, NeuralSmcConfig, MAX_DELAY_STEPS, OPTIONS};
+use crate::nq_core::options::{self, OptionDef};
+use crate::types::{double, real};
 use core::ffi::{c_char, CStr};
-use neuroquad_core::neural::{ActuatorModel, NeuralSmcConfig, MAX_DELAY_STEPS, OPTIONS};
-use neuroquad_core::options::{self, OptionDef};
 
 /// The longest transport delay, in control periods, `neural_smc.actuator.delay_steps` may
 /// hold (the core's `neural::MAX_DELAY_STEPS`, the simulator's limit of
@@ -123,7 +124,7 @@ impl From<ActuatorModel> for NqActuatorBelief {
             delay_steps,
         } = m;
         NqActuatorBelief {
-            time_constant_s,
+            time_constant_s: double(time_constant_s),
             delay_steps: u32::try_from(delay_steps).unwrap_or(u32::MAX),
         }
     }
@@ -132,7 +133,7 @@ impl From<ActuatorModel> for NqActuatorBelief {
 impl From<NqActuatorBelief> for ActuatorModel {
     fn from(b: NqActuatorBelief) -> Self {
         ActuatorModel {
-            time_constant_s: b.time_constant_s,
+            time_constant_s: real(b.time_constant_s),
             delay_steps: b.delay_steps as usize,
         }
     }
@@ -148,8 +149,8 @@ impl From<NeuralSmcConfig> for NqNeuralSmcConfig {
         }
         NqNeuralSmcConfig {
             actuator: c.actuator.into(),
-            initial_weights: c.initial_weights,
-            values,
+            initial_weights: double(c.initial_weights),
+            values: double(values),
         }
     }
 }
@@ -176,7 +177,7 @@ impl NqNeuralSmcConfig {
     pub fn to_core(&self) -> Option<NeuralSmcConfig> {
         let mut c = NeuralSmcConfig {
             actuator: self.actuator.into(),
-            initial_weights: self.initial_weights,
+            initial_weights: real(self.initial_weights),
             ..NeuralSmcConfig::default()
         };
         for (row, def) in OPTIONS.iter().enumerate() {
@@ -185,8 +186,8 @@ impl NqNeuralSmcConfig {
             }
             for i in 0..def.len {
                 let v = self.values[OFFSETS[row] + i];
-                options::check(def, None, v).ok()?;
-                (def.set)(&mut c, i, v);
+                options::check(def, None, real(v)).ok()?;
+                (def.set)(&mut c, i, real(v));
             }
         }
         Some(c)
@@ -196,7 +197,7 @@ impl NqNeuralSmcConfig {
     /// unknown key or a value out of range.
     pub fn set(&mut self, key: &str, value: f64) -> bool {
         match Self::slots_of(key) {
-            Some((row, first, n)) if options::check(&OPTIONS[row], None, value).is_ok() => {
+            Some((row, first, n)) if options::check(&OPTIONS[row], None, real(value)).is_ok() => {
                 self.values[first..first + n].fill(value);
                 true
             }
@@ -245,7 +246,7 @@ pub(crate) fn validate_neural(c: &NqNeuralSmcConfig) -> Result<(), Invalid> {
         }
         for i in 0..def.len {
             let slot = OFFSETS[row] + i;
-            options::check(def, None, c.values[slot]).map_err(|_| bad(field(slot)))?;
+            options::check(def, None, real(c.values[slot])).map_err(|_| bad(field(slot)))?;
         }
     }
     if !crate::types::all_finite(&c.initial_weights) {
@@ -285,7 +286,8 @@ pub unsafe extern "C" fn nq_neural_smc_set(
         let mut c = crate::mem::read_in(config)?;
         let (row, first, n) =
             NqNeuralSmcConfig::slots_of(key).ok_or(crate::NqStatus::InvalidConfig)?;
-        options::check(&OPTIONS[row], None, value).map_err(|_| crate::NqStatus::InvalidConfig)?;
+        options::check(&OPTIONS[row], None, real(value))
+            .map_err(|_| crate::NqStatus::InvalidConfig)?;
         c.values[first..first + n].fill(value);
         crate::mem::write_out(config, c)
     })

@@ -4,7 +4,8 @@
 //! repeats every lap of a periodic path, learned as a Fourier series and removed from the
 //! reference the law tracks).
 
-use neuroquad_core::repetitive::{RepetitiveConfig, MAX_HARMONICS};
+use crate::nq_core::repetitive::{RepetitiveConfig, MAX_HARMONICS};
+use crate::types::{double, real};
 
 /// The most harmonics `NqRepetitiveConfig::harmonics` may ask for (the core's
 /// `repetitive::MAX_HARMONICS`).
@@ -39,9 +40,9 @@ impl From<RepetitiveConfig> for NqRepetitiveConfig {
             lag_s,
         } = c;
         NqRepetitiveConfig {
-            period_s,
-            laps,
-            lag_s,
+            period_s: double(period_s),
+            laps: double(laps),
+            lag_s: double(lag_s),
             harmonics,
             enabled: enabled as u8,
         }
@@ -52,10 +53,10 @@ impl From<NqRepetitiveConfig> for RepetitiveConfig {
     fn from(c: NqRepetitiveConfig) -> Self {
         RepetitiveConfig {
             enabled: c.enabled == 1,
-            period_s: c.period_s,
+            period_s: real(c.period_s),
             harmonics: c.harmonics,
-            laps: c.laps,
-            lag_s: c.lag_s,
+            laps: real(c.laps),
+            lag_s: real(c.lag_s),
         }
     }
 }

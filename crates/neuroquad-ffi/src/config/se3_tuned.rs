@@ -11,8 +11,9 @@
 //! limit (`NQ_NEURAL_SMC_MAX_DELAY_STEPS`).
 
 use super::{bad, flag, non_negative, Invalid, NqRepetitiveConfig, NqSe3Design};
+use crate::nq_core::se3_tuned::{ActuatorBelief, Se3TunedDesign, MAX_DELAY_STEPS, OPTIONS};
+use crate::types::{double, real};
 use core::ffi::CStr;
-use neuroquad_core::se3_tuned::{ActuatorBelief, Se3TunedDesign, MAX_DELAY_STEPS, OPTIONS};
 
 /// The longest transport delay, in control periods, a controller can be told about
 /// (`NqActuatorBelief::delay_steps`; the core's `se3_tuned::MAX_DELAY_STEPS`).
@@ -86,7 +87,7 @@ impl From<ActuatorBelief> for NqActuatorBelief {
             delay_steps,
         } = b;
         NqActuatorBelief {
-            time_constant_s,
+            time_constant_s: double(time_constant_s),
             delay_steps,
         }
     }
@@ -95,7 +96,7 @@ impl From<ActuatorBelief> for NqActuatorBelief {
 impl From<NqActuatorBelief> for ActuatorBelief {
     fn from(b: NqActuatorBelief) -> Self {
         ActuatorBelief {
-            time_constant_s: b.time_constant_s,
+            time_constant_s: real(b.time_constant_s),
             delay_steps: b.delay_steps,
         }
     }
@@ -120,11 +121,11 @@ impl From<Se3TunedDesign> for NqSe3TunedDesign {
         } = d;
         NqSe3TunedDesign {
             poles: poles.into(),
-            yaw_wn,
-            position_error_limit,
-            attitude_rate_limit,
-            antiwindup_tracking_s,
-            lag_inversion,
+            yaw_wn: double(yaw_wn),
+            position_error_limit: double(position_error_limit),
+            attitude_rate_limit: double(attitude_rate_limit),
+            antiwindup_tracking_s: double(antiwindup_tracking_s),
+            lag_inversion: double(lag_inversion),
             jerk_feedforward: jerk_feedforward as u8,
             snap_feedforward: snap_feedforward as u8,
             force_derivative_feedback: force_derivative_feedback as u8,
@@ -141,16 +142,16 @@ impl NqSe3TunedDesign {
         let d = self;
         Some(Se3TunedDesign {
             poles: d.poles.into(),
-            yaw_wn: d.yaw_wn,
-            position_error_limit: d.position_error_limit,
-            attitude_rate_limit: d.attitude_rate_limit,
+            yaw_wn: real(d.yaw_wn),
+            position_error_limit: real(d.position_error_limit),
+            attitude_rate_limit: real(d.attitude_rate_limit),
             jerk_feedforward: flag(d.jerk_feedforward)?,
             snap_feedforward: flag(d.snap_feedforward)?,
             force_derivative_feedback: flag(d.force_derivative_feedback)?,
-            antiwindup_tracking_s: d.antiwindup_tracking_s,
+            antiwindup_tracking_s: real(d.antiwindup_tracking_s),
             delay_predictor: flag(d.delay_predictor)?,
             predictor_integral: flag(d.predictor_integral)?,
-            lag_inversion: d.lag_inversion,
+            lag_inversion: real(d.lag_inversion),
             repeat: NqRepetitiveConfig {
                 enabled: flag(d.repeat.enabled)? as u8,
                 ..d.repeat
@@ -228,7 +229,7 @@ pub(crate) fn validate_se3_tuned(c: &NqSe3TunedConfig) -> Result<(), Invalid> {
         }
     }
     let core = d.to_core().ok_or(bad(c"config.se3_tuned.design"))?;
-    neuroquad_core::options::check_all(&OPTIONS, &core).map_err(|e| bad(field(e.key)))?;
+    crate::nq_core::options::check_all(&OPTIONS, &core).map_err(|e| bad(field(e.key)))?;
     non_negative(
         c.belief.time_constant_s,
         c"config.se3_tuned.belief.time_constant_s",

@@ -1,22 +1,27 @@
 #!/usr/bin/env bash
 # Processor in the loop: the simulator on the host flies a built-in scenario whose controller runs
-# inside QEMU's Cortex-M4F (mps2-an386), on the flight staticlib for thumbv7em-none-eabihf, over the
-# guest's semihosting stdin/stdout; the host flies the same controller in lock step and requires
-# every command to be bit-identical (pil_host.c, pil_guest.c).
+# inside QEMU's Cortex-M4F (mps2-an386), on the flight staticlib for thumbv7em-none-eabihf (the
+# single-precision core), over the guest's semihosting stdin/stdout; the same guest program built
+# for the host against the host's flight staticlib (the same f32 arithmetic) flies in lock step,
+# and every command must be bit-identical (pil_host.c, pil_guest.c).
 #
-#   bash crates/neuroquad-ffi/tests/arm/pil.sh [SIM_STATICLIB] [SCENARIO]
+#   bash crates/neuroquad-ffi/tests/arm/pil.sh [SIM_STATICLIB] [SCENARIO] [HOST_FLIGHT_STATICLIB]
 #
 # SIM_STATICLIB: the host staticlib with feature `sim` (default target/debug/libneuroquad_ffi.a,
-# what `cargo build -p neuroquad-ffi` makes); SCENARIO: a built-in (default circle_wind). Run
-# run.sh first: it installs the packages and builds the ARM staticlib this links.
+# what `cargo build -p neuroquad-ffi` makes); SCENARIO: a built-in (default circle_wind);
+# HOST_FLIGHT_STATICLIB: the host's no_std build (default target/nostd/debug/libneuroquad_ffi.a,
+# what run.sh and .ci/run build). Run run.sh first: it installs the packages and builds the ARM
+# staticlib this links.
 set -euo pipefail
 cd "$(dirname "$0")/../../../.."
 
 SIM_LIB="${1:-target/debug/libneuroquad_ffi.a}"
 SCENARIO="${2:-circle_wind}"
+HOST_FLIGHT_LIB="${3:-target/nostd/debug/libneuroquad_ffi.a}"
 ARM_LIB=target/arm/thumbv7em-none-eabihf/release/libneuroquad_ffi.a
 [ -f "$ARM_LIB" ] || { echo "no $ARM_LIB: run crates/neuroquad-ffi/tests/arm/run.sh first" >&2; exit 1; }
 [ -f "$SIM_LIB" ] || cargo build -q -p neuroquad-ffi
+[ -f "$HOST_FLIGHT_LIB" ] || { echo "no $HOST_FLIGHT_LIB: run crates/neuroquad-ffi/tests/arm/run.sh first" >&2; exit 1; }
 
 SRC=crates/neuroquad-ffi/tests/arm
 OUT=target/arm-pil
@@ -24,12 +29,13 @@ mkdir -p "$OUT"
 CFLAGS="-std=c11 -O2 -Wall -Wextra -Werror -pedantic -ffp-contract=off -Icrates/neuroquad-ffi/include"
 ARM_FLAGS="-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16"
 ${CC:-cc} $CFLAGS -DNQ_FEATURE_SIM "$SRC/pil_host.c" "$SIM_LIB" -lpthread -ldl -lm -o "$OUT/pil-host"
+${CC:-cc} $CFLAGS "$SRC/pil_guest.c" "$HOST_FLIGHT_LIB" -lm -o "$OUT/pil-guest-host"
 arm-none-eabi-gcc $CFLAGS $ARM_FLAGS --specs=rdimon.specs -T "$SRC/mps2-an386.ld" \
   -Wl,--gc-sections -Wl,--no-warn-rwx-segments "$SRC/pil_guest.c" "$SRC/startup.c" "$ARM_LIB" -lm \
   -o "$OUT/pil.elf" 2> >(grep -v -e 'missing .note.GNU-stack' -e 'NOTE: This behaviour is deprecated' >&2)
 
 start=$(date +%s)
-timeout 600 "$OUT/pil-host" "$SCENARIO" qemu-system-arm -machine mps2-an386 -cpu cortex-m4 \
+timeout 600 "$OUT/pil-host" "$SCENARIO" "$OUT/pil-guest-host" qemu-system-arm -machine mps2-an386 -cpu cortex-m4 \
   -nographic -monitor none -serial null -semihosting-config enable=on,target=native \
   -kernel "$OUT/pil.elf"
 echo "processor in the loop: $(( $(date +%s) - start )) s"

@@ -12,7 +12,8 @@
  *   guest -> host   "CMD <command hex> <has prediction 0/1> <predicted state hex>"
  *   host  -> guest  "END"                                 (the guest exits 0)
  *
- * Linked as trace.c is, by crates/neuroquad-ffi/tests/arm/pil.sh.
+ * Linked as trace.c is, by crates/neuroquad-ffi/tests/arm/pil.sh, and also for the host against
+ * the host's flight staticlib (the reference the processor must equal; plain stdin/stdout).
  */
 #include "neuroquad.h"
 
@@ -22,6 +23,13 @@
 #include <string.h>
 
 #define MAX_LINE 16384
+
+#ifndef __arm__
+/* The host's precompiled `core` refers to the unwinder's personality routine even in a
+ * panic = "abort" build; nothing here unwinds (see nostd_smoke.c). */
+void rust_eh_personality(void);
+void rust_eh_personality(void) {}
+#endif
 
 static _Alignas(NQ_CONTROLLER_CONTEXT_ALIGN) unsigned char controller_mem[NQ_CONTROLLER_CONTEXT_MAX];
 static char line[MAX_LINE];

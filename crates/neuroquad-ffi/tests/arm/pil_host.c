@@ -4,11 +4,15 @@
  * Cortex-M4F (pil_guest.c on the flight staticlib), the two talking over the guest's
  * semihosting stdin/stdout (the protocol is in pil_guest.c). The controller gets what the
  * simulator's own controller gets: the state, the reference window, the last command and the
- * period's measurements (IMU samples, position fix, estimator bias; nq_sim_measurements). In lock step the host flies the
- * same controller itself through the ABI, and every command and prediction of the processor
- * must equal the host's bit for bit: the flight on the processor is the host's flight.
+ * period's measurements (IMU samples, position fix, estimator bias; nq_sim_measurements).
+ * The flight staticlib flies the single-precision core; in lock step the same guest program,
+ * built for the host against the host's flight staticlib (the same f32 arithmetic), gets the
+ * same messages, and every reply of the processor must equal the host's bit for bit: the
+ * flight on the processor is the host's flight. The simulator's own controller (this
+ * program's staticlib, the f64 core) is stepped on the same inputs too, and the largest thrust
+ * difference between the two precisions is printed.
  *
- *   pil_host SCENARIO QEMU [QEMU ARGS ...]
+ *   pil_host SCENARIO HOST_GUEST QEMU [QEMU ARGS ...]
  *
  * Prints the steps flown, the fingerprint of the trajectory and the position RMSE over the
  * scored window; exits 1 at the first difference. Built and run by pil.sh.
@@ -30,13 +34,17 @@
 
 static _Alignas(NQ_CONTROLLER_CONTEXT_ALIGN) unsigned char host_mem[NQ_CONTROLLER_CONTEXT_MAX];
 static char line[MAX_LINE];
-static pid_t qemu = -1;
+static char reference[MAX_LINE];
+static pid_t qemu = -1, host_guest = -1;
 static NqImuMeasurement samples[NQ_MAX_IMU_SAMPLES];
 
 static void fail(const char *what) {
     fprintf(stderr, "pil: %s\n", what);
     if (qemu > 0) {
         kill(qemu, SIGKILL);
+    }
+    if (host_guest > 0) {
+        kill(host_guest, SIGKILL);
     }
     exit(1);
 }
@@ -76,25 +84,63 @@ static const char *unhex(const char *p, void *dst, size_t n) {
     return p + 2 * n;
 }
 
-static void read_reply(FILE *from) {
-    if (!fgets(line, sizeof line, from)) {
-        fail("the processor closed its output");
+static void read_reply(FILE *from, char *into, const char *who) {
+    if (!fgets(into, MAX_LINE, from)) {
+        fprintf(stderr, "pil: %s closed its output\n", who);
+        fail("a guest stopped");
     }
-    line[strcspn(line, "\r\n")] = '\0';
-    if (strncmp(line, "ERR", 3) == 0) {
-        fprintf(stderr, "pil: the processor: %s\n", line);
-        fail("the processor refused");
+    into[strcspn(into, "\r\n")] = '\0';
+    if (strncmp(into, "ERR", 3) == 0) {
+        fprintf(stderr, "pil: %s: %s\n", who, into);
+        fail("a guest refused");
     }
 }
 
-static int same_wrench(const NqWrench *a, const NqWrench *b) {
-    return memcmp(a, b, sizeof *a) == 0;
+/* Run argv with its stdin and stdout on two pipes. */
+static pid_t spawn(char **argv, FILE **to, FILE **from) {
+    int to_child[2], from_child[2];
+    if (pipe(to_child) != 0 || pipe(from_child) != 0) {
+        fail("pipe");
+    }
+    pid_t pid = fork();
+    if (pid < 0) {
+        fail("fork");
+    }
+    if (pid == 0) {
+        dup2(to_child[0], 0);
+        dup2(from_child[1], 1);
+        close(to_child[1]);
+        close(from_child[0]);
+        execvp(argv[0], argv);
+        perror(argv[0]);
+        _exit(127);
+    }
+    close(to_child[0]);
+    close(from_child[1]);
+    *to = fdopen(to_child[1], "w");
+    *from = fdopen(from_child[0], "r");
+    if (!*to || !*from) {
+        fail("fdopen");
+    }
+    return pid;
 }
 
-static int same_command(const NqCommand *a, const NqCommand *b) {
-    return memcmp(&a->thrusts, &b->thrusts, sizeof a->thrusts) == 0 &&
-           same_wrench(&a->requested, &b->requested) &&
-           same_wrench(&a->allocated, &b->allocated) && a->saturated == b->saturated;
+/* What the host sends goes to both guests: the processor and the host's build of it. */
+static FILE *to_qemu, *to_host;
+
+static void send(const char *text) {
+    fputs(text, to_qemu);
+    fputs(text, to_host);
+}
+
+static void send_hex(const void *src, size_t n) {
+    hex(to_qemu, src, n);
+    hex(to_host, src, n);
+}
+
+static void send_flush(void) {
+    fflush(to_qemu);
+    fflush(to_host);
 }
 
 static uint64_t fnv(uint64_t h, double v) {
@@ -108,8 +154,8 @@ static uint64_t fnv(uint64_t h, double v) {
 }
 
 int main(int argc, char **argv) {
-    if (argc < 3) {
-        fprintf(stderr, "usage: %s SCENARIO QEMU [QEMU ARGS ...]\n", argv[0]);
+    if (argc < 4) {
+        fprintf(stderr, "usage: %s SCENARIO HOST_GUEST QEMU [QEMU ARGS ...]\n", argv[0]);
         return 2;
     }
     char err[512];
@@ -131,49 +177,33 @@ int main(int argc, char **argv) {
           "nq_controller_init");
     NqController *host = (NqController *)host_mem;
 
-    /* QEMU with its stdin and stdout on two pipes. */
-    int to_guest[2], from_guest[2];
-    if (pipe(to_guest) != 0 || pipe(from_guest) != 0) {
-        fail("pipe");
-    }
-    qemu = fork();
-    if (qemu < 0) {
-        fail("fork");
-    }
-    if (qemu == 0) {
-        dup2(to_guest[0], 0);
-        dup2(from_guest[1], 1);
-        close(to_guest[1]);
-        close(from_guest[0]);
-        execvp(argv[2], argv + 2);
-        perror(argv[2]);
-        _exit(127);
-    }
-    close(to_guest[0]);
-    close(from_guest[1]);
-    FILE *to = fdopen(to_guest[1], "w");
-    FILE *from = fdopen(from_guest[0], "r");
-    if (!to || !from) {
-        fail("fdopen");
-    }
+    FILE *from_qemu = NULL, *from_host = NULL;
+    char *host_argv[] = {argv[2], NULL};
+    qemu = spawn(argv + 3, &to_qemu, &from_qemu);
+    host_guest = spawn(host_argv, &to_host, &from_host);
 
-    fprintf(to, "INIT %u %u %u ", (unsigned)kind, (unsigned)sizeof params,
-            (unsigned)sizeof config);
-    hex(to, &params, sizeof params);
-    fputc(' ', to);
-    hex(to, &config, sizeof config);
-    fputc('\n', to);
-    fflush(to);
-    read_reply(from);
-    unsigned guest_context = 0;
-    if (sscanf(line, "READY %u", &guest_context) != 1) {
-        fprintf(stderr, "pil: the processor said: %s\n", line);
+    char text[64];
+    snprintf(text, sizeof text, "INIT %u %u %u ", (unsigned)kind, (unsigned)sizeof params,
+             (unsigned)sizeof config);
+    send(text);
+    send_hex(&params, sizeof params);
+    send(" ");
+    send_hex(&config, sizeof config);
+    send("\n");
+    send_flush();
+    read_reply(from_qemu, line, "the processor");
+    read_reply(from_host, reference, "the host's guest");
+    unsigned guest_context = 0, host_context = 0;
+    if (sscanf(line, "READY %u", &guest_context) != 1 ||
+        sscanf(reference, "READY %u", &host_context) != 1) {
+        fprintf(stderr, "pil: the guests said: %s / %s\n", line, reference);
         fail("no READY");
     }
 
     NqObservation obs;
     NqCommand cmd, mine;
-    NqState predicted, my_predicted;
+    NqState predicted;
+    double max_dt = 0.0;
     NqTransition tr;
     uint64_t rows = 0, hash = 0xcbf29ce484222325ULL;
     double sq = 0.0;
@@ -185,33 +215,43 @@ int main(int argc, char **argv) {
         }
         NqMeasurements m;
         check(nq_sim_measurements(sim, samples, NQ_MAX_IMU_SAMPLES, &m), "nq_sim_measurements");
-        fputs("STEP ", to);
-        hex(to, &obs.state, sizeof obs.state);
-        fputc(' ', to);
-        hex(to, &obs.reference, sizeof obs.reference);
-        fputc(' ', to);
-        hex(to, &obs.applied, sizeof obs.applied);
-        fprintf(to, " %u", (unsigned)m.imu_len);
+        send("STEP ");
+        send_hex(&obs.state, sizeof obs.state);
+        send(" ");
+        send_hex(&obs.reference, sizeof obs.reference);
+        send(" ");
+        send_hex(&obs.applied, sizeof obs.applied);
+        snprintf(text, sizeof text, " %u", (unsigned)m.imu_len);
+        send(text);
         for (uint32_t i = 0; i < m.imu_len; i++) {
-            fputc(' ', to);
-            hex(to, &m.imu[i], sizeof m.imu[i]);
+            send(" ");
+            send_hex(&m.imu[i], sizeof m.imu[i]);
         }
-        fprintf(to, " %u ", (unsigned)m.has_fix);
-        hex(to, &m.fix, sizeof m.fix);
-        fprintf(to, " %u ", (unsigned)m.has_bias);
-        hex(to, m.bias_gyro, sizeof m.bias_gyro);
-        fputc(' ', to);
-        hex(to, m.bias_accel, sizeof m.bias_accel);
-        fputc('\n', to);
-        fflush(to);
+        snprintf(text, sizeof text, " %u ", (unsigned)m.has_fix);
+        send(text);
+        send_hex(&m.fix, sizeof m.fix);
+        snprintf(text, sizeof text, " %u ", (unsigned)m.has_bias);
+        send(text);
+        send_hex(m.bias_gyro, sizeof m.bias_gyro);
+        send(" ");
+        send_hex(m.bias_accel, sizeof m.bias_accel);
+        send("\n");
+        send_flush();
 
+        /* The simulator's own controller (f64 core) on the same inputs, for the comparison. */
         check(nq_controller_step_measured(host, &m, &obs.state, &obs.reference, &obs.applied,
                                           &mine),
-              "nq_controller_step_measured (host)");
-        memset(&my_predicted, 0, sizeof my_predicted);
-        int my_has = nq_controller_predicted_next(host, &my_predicted) == NQ_STATUS_OK;
+              "nq_controller_step_measured (host, f64)");
 
-        read_reply(from);
+        read_reply(from_qemu, line, "the processor");
+        read_reply(from_host, reference, "the host's guest");
+        if (strcmp(line, reference) != 0) {
+            fprintf(stderr,
+                    "pil: step %" PRIu64 ": the processor's reply differs from the host's build "
+                    "of the same arithmetic:\n  processor %.120s\n  host      %.120s\n",
+                    rows, line, reference);
+            fail("not bit-identical");
+        }
         int has = 0, used = 0;
         const char *p = strncmp(line, "CMD ", 4) == 0 ? unhex(line + 4, &cmd, sizeof cmd) : NULL;
         if (!p || sscanf(p, " %d %n", &has, &used) != 1 ||
@@ -219,13 +259,11 @@ int main(int argc, char **argv) {
             fprintf(stderr, "pil: step %" PRIu64 ": the processor said: %.80s\n", rows, line);
             fail("a malformed CMD");
         }
-        if (!same_command(&cmd, &mine) || has != my_has ||
-            (has && memcmp(&predicted, &my_predicted, sizeof predicted) != 0)) {
-            fprintf(stderr,
-                    "pil: step %" PRIu64 ": the processor's command differs from the host's: "
-                    "T1 %.17g against %.17g\n",
-                    rows, cmd.thrusts.thrust[0], mine.thrusts.thrust[0]);
-            fail("not bit-identical");
+        for (int i = 0; i < 4; i++) {
+            double d = fabs(cmd.thrusts.thrust[i] - mine.thrusts.thrust[i]);
+            if (d > max_dt) {
+                max_dt = d;
+            }
         }
         check(nq_sim_step_command(sim, &cmd, has ? &predicted : NULL, &tr), "nq_sim_step_command");
         const NqState *x = &tr.state;
@@ -243,12 +281,15 @@ int main(int argc, char **argv) {
         }
         rows++;
     }
-    fputs("END\n", to);
-    fflush(to);
-    fclose(to);
-    int wstatus = 0;
+    send("END\n");
+    send_flush();
+    fclose(to_qemu);
+    fclose(to_host);
+    int wstatus = 0, hstatus = 0;
     waitpid(qemu, &wstatus, 0);
     qemu = -1;
+    waitpid(host_guest, &hstatus, 0);
+    host_guest = -1;
     uint32_t status = 0;
     check(nq_sim_status(sim, &status), "nq_sim_status");
     if (status != NQ_SIM_STATUS_COMPLETED || rows != steps) {
@@ -260,11 +301,16 @@ int main(int argc, char **argv) {
     if (!WIFEXITED(wstatus) || WEXITSTATUS(wstatus) != 0) {
         fail("QEMU did not exit cleanly");
     }
+    if (!WIFEXITED(hstatus) || WEXITSTATUS(hstatus) != 0) {
+        fail("the host's guest did not exit cleanly");
+    }
     printf("processor in the loop: %s flown by `%s` on the Cortex-M4F (context %u B there), "
-           "%" PRIu64 " steps, every command bit-identical to the host's; position RMSE from "
-           "t = 10 s %.4f m, fingerprint %016" PRIx64 "\n",
-           argv[1], nq_controller_kind_name(kind), guest_context, rows,
-           sqrt(sq / (double)(scored ? scored : 1)), hash);
+           "%" PRIu64 " steps, every command bit-identical to the host's build of the same "
+           "arithmetic (context %u B there); position RMSE from t = 10 s %.4f m, fingerprint "
+           "%016" PRIx64 "; largest thrust difference from the f64 controller on the same "
+           "inputs %.3g N\n",
+           argv[1], nq_controller_kind_name(kind), guest_context, rows, host_context,
+           sqrt(sq / (double)(scored ? scored : 1)), hash, max_dt);
     nq_sim_free(sim);
     return 0;
 }

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The flight build of neuroquad-ffi on the Crazyflie's processor, emulated: builds the staticlib
-# for thumbv7em-none-eabihf (Cortex-M4F), links trace.c into a bare-metal program for QEMU's
-# mps2-an386 (newlib, semihosting), runs it, and requires its results to equal, bit for bit,
-# those of the same program linked with the host's no_std staticlib. Prints the instructions and
-# the stack each call needs on the M4F.
+# for thumbv7em-none-eabihf (Cortex-M4F; the single-precision core, on the FPU), links trace.c
+# into a bare-metal program for QEMU's mps2-an386 (newlib, semihosting), runs it, and requires
+# its results to equal, bit for bit, those of the same program linked with the host's no_std
+# staticlib (the same f32 arithmetic). Prints the instructions and the stack each call needs on
+# the M4F.
 #
 #   bash crates/neuroquad-ffi/tests/arm/run.sh [HOST_STATICLIB] [--write-table FILE]
 #
@@ -107,7 +108,9 @@ if [ -n "$TABLE" ]; then
     echo "fixes: the mean over the run), instructions counted by QEMU (\`-icount shift=0\`, read with"
     echo "the SysTick, 40-instruction resolution, checked against a loop of known length), stack"
     echo "painted below the caller's stack pointer (the deepest of all the calls measured)."
-    echo "All arithmetic is f64 in software: the M4F's FPU is single precision."
+    echo "The flight build flies the single-precision core (\`neuroquad-core-f32\`): its arithmetic"
+    echo "is the M4F's FPU's (f32), and the host's no_std build of the same arithmetic gives the"
+    echo "same bits. With the \`f64\` feature the core is f64 in software, several times slower."
     echo
     cat "$OUT/measured.md"
   } > "$TABLE"
