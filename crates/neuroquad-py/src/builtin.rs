@@ -23,7 +23,7 @@ use neuroquad_core::params::Params;
 use neuroquad_core::reference::{RefPoint, RefWindow};
 use neuroquad_core::state::{State, Thrusts};
 use neuroquad_sim::controllers::{
-    self, BoxedController, ControllerConfig, ControllerModel, ControllerSpec,
+    self, BoxedController, ControllerConfig, ControllerModel, ControllerSpec, Precision,
 };
 use neuroquad_sim::plant::actuator::ActuatorConfig;
 use neuroquad_sim::runner::controller_seed;
@@ -42,6 +42,8 @@ const PAR_MIN: usize = 64;
 struct Built {
     spec: ControllerSpec,
     params: Params,
+    /// `[controller] precision`: the arithmetic it flies in, as a run flies it.
+    precision: Precision,
     seed: u64,
 }
 
@@ -126,6 +128,7 @@ impl Setup {
         Ok(Built {
             spec,
             params: self.model.params,
+            precision: self.cfg.precision,
             seed,
         })
     }
@@ -133,7 +136,7 @@ impl Setup {
 
 impl Built {
     fn fresh(&self) -> BoxedController {
-        self.spec.build(self.params)
+        self.spec.build_in(self.params, self.precision)
     }
 }
 

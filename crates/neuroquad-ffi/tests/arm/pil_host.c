@@ -12,10 +12,15 @@
  * program's staticlib, the f64 core) is stepped on the same inputs too, and the largest thrust
  * difference between the two precisions is printed.
  *
- *   pil_host SCENARIO HOST_GUEST QEMU [QEMU ARGS ...]
+ *   pil_host SCENARIO HOST_GUEST REFERENCE.csv|- QEMU [QEMU ARGS ...]
  *
- * Prints the steps flown, the fingerprint of the trajectory and the position RMSE over the
- * scored window; exits 1 at the first difference. Built and run by pil.sh.
+ * REFERENCE.csv: the timeseries.csv of the simulator's own flight of the scenario with
+ * `controller.precision = "f32"` (the simulator's single-precision controller): every step's
+ * time, position, attitude and delivered thrusts must equal the processor's flight bit for bit,
+ * so the closed loop the simulator measures in f32 is the one flown on the processor's
+ * arithmetic. `-` skips it. Prints the steps flown, the fingerprint of the trajectory and the
+ * position RMSE over the scored window; exits 1 at the first difference. Built and run by
+ * pil.sh.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "neuroquad.h"
@@ -35,6 +40,28 @@
 static _Alignas(NQ_CONTROLLER_CONTEXT_ALIGN) unsigned char host_mem[NQ_CONTROLLER_CONTEXT_MAX];
 static char line[MAX_LINE];
 static char reference[MAX_LINE];
+static char csv[MAX_LINE];
+
+/* The columns compared with the simulator's f32 flight, in the order of `v` below. */
+#define COMPARED 10
+static const char *const COLUMNS[COMPARED] = {"x", "y", "z", "phi", "theta", "psi",
+                                              "T1", "T2", "T3", "T4"};
+
+/* Split a CSV line in place; returns the number of fields. */
+static size_t split(char *text, char **fields, size_t max) {
+    size_t n = 0;
+    char *p = text;
+    while (n < max) {
+        fields[n++] = p;
+        char *comma = strchr(p, ',');
+        if (!comma) {
+            break;
+        }
+        *comma = '\0';
+        p = comma + 1;
+    }
+    return n;
+}
 static pid_t qemu = -1, host_guest = -1;
 static NqImuMeasurement samples[NQ_MAX_IMU_SAMPLES];
 
@@ -154,8 +181,9 @@ static uint64_t fnv(uint64_t h, double v) {
 }
 
 int main(int argc, char **argv) {
-    if (argc < 4) {
-        fprintf(stderr, "usage: %s SCENARIO HOST_GUEST QEMU [QEMU ARGS ...]\n", argv[0]);
+    if (argc < 5) {
+        fprintf(stderr, "usage: %s SCENARIO HOST_GUEST REFERENCE.csv|- QEMU [QEMU ARGS ...]\n",
+                argv[0]);
         return 2;
     }
     char err[512];
@@ -179,7 +207,31 @@ int main(int argc, char **argv) {
 
     FILE *from_qemu = NULL, *from_host = NULL;
     char *host_argv[] = {argv[2], NULL};
-    qemu = spawn(argv + 3, &to_qemu, &from_qemu);
+    FILE *ref = NULL;
+    size_t ref_index[COMPARED];
+    char *fields[512];
+    if (strcmp(argv[3], "-") != 0) {
+        ref = fopen(argv[3], "r");
+        if (!ref || !fgets(csv, sizeof csv, ref)) {
+            fprintf(stderr, "pil: cannot read the reference %s\n", argv[3]);
+            return 2;
+        }
+        csv[strcspn(csv, "\r\n")] = '\0';
+        size_t nf = split(csv, fields, 512);
+        for (size_t c = 0; c < COMPARED; c++) {
+            ref_index[c] = nf;
+            for (size_t f = 0; f < nf; f++) {
+                if (strcmp(fields[f], COLUMNS[c]) == 0) {
+                    ref_index[c] = f;
+                }
+            }
+            if (ref_index[c] == nf) {
+                fprintf(stderr, "pil: the reference has no column `%s`\n", COLUMNS[c]);
+                return 2;
+            }
+        }
+    }
+    qemu = spawn(argv + 4, &to_qemu, &from_qemu);
     host_guest = spawn(host_argv, &to_host, &from_host);
 
     char text[64];
@@ -273,6 +325,24 @@ int main(int argc, char **argv) {
         for (size_t i = 0; i < sizeof v / sizeof v[0]; i++) {
             hash = fnv(hash, v[i]);
         }
+        if (ref) {
+            if (!fgets(csv, sizeof csv, ref)) {
+                fprintf(stderr, "pil: the reference ends after %" PRIu64 " rows\n", rows);
+                fail("the reference is short");
+            }
+            csv[strcspn(csv, "\r\n")] = '\0';
+            size_t nf = split(csv, fields, 512);
+            for (size_t c = 0; c < COMPARED; c++) {
+                double want = ref_index[c] < nf ? strtod(fields[ref_index[c]], NULL) : NAN;
+                if (memcmp(&want, &v[c], sizeof want) != 0) {
+                    fprintf(stderr,
+                            "pil: step %" PRIu64 " (t = %.17g), `%s`: processor %.17g, the "
+                            "simulator's f32 flight %.17g\n",
+                            rows, tr.t, COLUMNS[c], v[c], want);
+                    fail("the processor's flight is not the simulator's f32 flight");
+                }
+            }
+        }
         if (tr.t >= 10.0) {
             const double e[3] = {x->x - tr.reference.pos[0], x->y - tr.reference.pos[1],
                                  x->z - tr.reference.pos[2]};
@@ -306,10 +376,11 @@ int main(int argc, char **argv) {
     }
     printf("processor in the loop: %s flown by `%s` on the Cortex-M4F (context %u B there), "
            "%" PRIu64 " steps, every command bit-identical to the host's build of the same "
-           "arithmetic (context %u B there); position RMSE from t = 10 s %.4f m, fingerprint "
+           "arithmetic (context %u B there)%s; position RMSE from t = 10 s %.4f m, fingerprint "
            "%016" PRIx64 "; largest thrust difference from the f64 controller on the same "
            "inputs %.3g N\n",
            argv[1], nq_controller_kind_name(kind), guest_context, rows, host_context,
+           ref ? ", the trajectory bit-identical to the simulator's own f32 flight" : "",
            sqrt(sq / (double)(scored ? scored : 1)), hash, max_dt);
     nq_sim_free(sim);
     return 0;

@@ -61,6 +61,9 @@ pub struct ControllerConfig {
     /// Which controller flies (one of [`super::NAMES`]); `None` flies [`super::DEFAULT`]
     /// (`neural-smc`). `--controller NAME` overrides it.
     pub name: Option<String>,
+    /// The arithmetic the controller flies in: `"f64"` (the default) or `"f32"`, the flight
+    /// build's single precision (`super::precision`).
+    pub precision: super::Precision,
     /// `[controller.neural_smc]`: `neural-smc` and its presets.
     pub neural_smc: NeuralSmcTable,
     /// `[controller.se3]`: the SE(3) baseline.

@@ -26,10 +26,12 @@ pub mod config;
 pub mod indi;
 pub mod neural_smc;
 pub mod options;
+pub mod precision;
 pub mod se3_tuned;
 
 pub use config::{ControllerConfig, ControllerModel, ModelTable, NeuralSmcTable, Se3Table};
 pub use indi::IndiTable;
+pub use precision::Precision;
 pub use se3_tuned::Se3TunedTable;
 
 use crate::error::ConfigError;
@@ -111,7 +113,15 @@ impl ControllerSpec {
     }
 
     /// Build the controller for a vehicle it believes has the parameters `params` (the
-    /// scenario's [`ControllerModel::params`]).
+    /// scenario's [`ControllerModel::params`]), in `precision` (`[controller] precision`).
+    pub fn build_in(&self, params: Params, precision: Precision) -> BoxedController {
+        match precision {
+            Precision::F64 => self.build(params),
+            Precision::F32 => precision::build_f32(self, params),
+        }
+    }
+
+    /// [`ControllerSpec::build_in`] in double precision (the simulator's arithmetic).
     pub fn build(&self, params: Params) -> BoxedController {
         match self {
             ControllerSpec::NeuralSmc { name, config } => {
@@ -286,5 +296,5 @@ pub fn build(
     model: &ControllerModel,
     seed: u64,
 ) -> Result<BoxedController, ConfigError> {
-    Ok(resolve(name, cfg, model, seed)?.build(model.params))
+    Ok(resolve(name, cfg, model, seed)?.build_in(model.params, cfg.precision))
 }

@@ -311,7 +311,7 @@ impl Simulation {
     ) -> Result<BoxedController, ConfigError> {
         Ok(self
             .controller_spec_seeded(override_name, seed)?
-            .build(self.model.params))
+            .build_in(self.model.params, self.scenario.controller.precision))
     }
 
     /// Fly the whole scenario with `controller`, reporting each step to `observer`: a loop of

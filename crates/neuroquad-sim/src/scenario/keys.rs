@@ -326,6 +326,7 @@ pub const KEYS: &[KeyDoc] = &[
         "\"neural-smc-vehicle\"",
         "a name of `neuroquad_sim::controllers::NAMES`",
     ),
+    key("controller.precision", "", "\"f64\"", "f64, f32"),
     key(
         "controller.model.mass_kg",
         "kg",
