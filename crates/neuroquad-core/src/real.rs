@@ -62,10 +62,6 @@ macro_rules! binary {
 }
 
 unary! {
-    /// Sine (radians).
-    sin => sinf;
-    /// Cosine (radians).
-    cos => cosf;
     /// Tangent (radians).
     tan => tanf;
     /// Arcsine, in `[-pi/2, pi/2]`.
@@ -91,8 +87,6 @@ unary! {
 binary! {
     /// The angle of `(x, y)` in `(-pi, pi]`, called as `atan2(y, x)`.
     atan2 => atan2f;
-    /// `sqrt(x^2 + y^2)` without undue overflow.
-    hypot => hypotf;
     /// `x^y`.
     pow => powf;
     /// The remainder of `x / y` with the sign of `x`.
@@ -101,7 +95,9 @@ binary! {
     copysign => copysignf;
 }
 
-/// `sin` and `cos` of one angle, sharing the argument reduction (`libm::sincos`, `sincosf`).
+/// `sin` and `cos` of one angle, sharing the argument reduction: `libm::sincos` in the f64
+/// build; in f32, [`single::sincos`] (the f32 build's FPU has no double precision, which
+/// `libm::sincosf` computes in).
 #[inline]
 pub fn sincos(x: Real) -> (Real, Real) {
     #[cfg(not(feature = "f32"))]
@@ -110,6 +106,118 @@ pub fn sincos(x: Real) -> (Real, Real) {
     }
     #[cfg(feature = "f32")]
     {
-        libm::sincosf(x)
+        single::sincos(x)
+    }
+}
+
+/// Sine (radians): `libm::sin`, or [`single::sincos`]'s in f32.
+#[inline]
+pub fn sin(x: Real) -> Real {
+    #[cfg(not(feature = "f32"))]
+    {
+        libm::sin(x)
+    }
+    #[cfg(feature = "f32")]
+    {
+        single::sincos(x).0
+    }
+}
+
+/// Cosine (radians): `libm::cos`, or [`single::sincos`]'s in f32.
+#[inline]
+pub fn cos(x: Real) -> Real {
+    #[cfg(not(feature = "f32"))]
+    {
+        libm::cos(x)
+    }
+    #[cfg(feature = "f32")]
+    {
+        single::sincos(x).1
+    }
+}
+
+/// `sqrt(x^2 + y^2)` without undue overflow: `libm::hypot`, or [`single::hypot`] in f32.
+#[inline]
+pub fn hypot(x: Real, y: Real) -> Real {
+    #[cfg(not(feature = "f32"))]
+    {
+        libm::hypot(x, y)
+    }
+    #[cfg(feature = "f32")]
+    {
+        single::hypot(x, y)
+    }
+}
+
+/// The f32 build's own sine, cosine and hypotenuse, in single precision throughout. `libm`'s
+/// `sinf`, `cosf`, `sincosf` and `hypotf` compute in double precision (musl's algorithms), which
+/// a single-precision FPU (the Cortex-M4F's) does in software, several times the cost of the
+/// rest of a controller's step. These are Cephes' single-precision algorithms: the same bits on
+/// every IEEE 754 target (no fused operations, no tables), within 2 ulp of the exact values
+/// (`crates/neuroquad-core-f32/tests/real.rs`).
+#[cfg(feature = "f32")]
+pub mod single {
+    /// Beyond this magnitude the three-part reduction by `pi/4` loses accuracy:
+    /// `libm::sincosf` (its exact reduction) takes over.
+    const REDUCED_MAX: f32 = 8192.0;
+    const FOUR_OVER_PI: f32 = 1.273_239_5;
+    // pi/4 in three parts whose products with an integer below 2^13 are exact in f32.
+    const DP1: f32 = 0.785_156_25;
+    const DP2: f32 = 2.418_756_484_985_351_6e-4;
+    const DP3: f32 = 3.774_894_977_445_941e-8;
+
+    /// `sin(x)` on `[-pi/4, pi/4]` given `z = x^2`.
+    #[inline]
+    fn sin_kernel(x: f32, z: f32) -> f32 {
+        ((-1.951_529_6e-4 * z + 8.332_161e-3) * z - 1.666_665_5e-1) * z * x + x
+    }
+
+    /// `cos(x)` on `[-pi/4, pi/4]` given `z = x^2`.
+    #[inline]
+    fn cos_kernel(z: f32) -> f32 {
+        ((2.443_315_7e-5 * z - 1.388_731_6e-3) * z + 4.166_664_6e-2) * z * z - 0.5 * z + 1.0
+    }
+
+    /// `sin(x)` and `cos(x)`.
+    pub fn sincos(x: f32) -> (f32, f32) {
+        let a = x.abs();
+        if a.is_nan() || a > REDUCED_MAX {
+            // Large or not finite (NaN in, NaN out).
+            return libm::sincosf(x);
+        }
+        // The octant, rounded up to even so the remainder lies in [-pi/4, pi/4].
+        let mut j = (FOUR_OVER_PI * a) as u32;
+        if j & 1 == 1 {
+            j += 1;
+        }
+        let y = j as f32;
+        let r = ((a - y * DP1) - y * DP2) - y * DP3;
+        let z = r * r;
+        let (s, c) = (sin_kernel(r, z), cos_kernel(z));
+        // sin(a) and cos(a) from the quadrant q = j / 2.
+        let (sa, ca) = match (j >> 1) & 3 {
+            0 => (s, c),
+            1 => (c, -s),
+            2 => (-s, -c),
+            _ => (-c, s),
+        };
+        (if x < 0.0 { -sa } else { sa }, ca)
+    }
+
+    /// `sqrt(x^2 + y^2)`: the larger magnitude times `sqrt(1 + r^2)`, `r` the ratio, so no
+    /// intermediate overflows or underflows; infinite if either is, NaN if either is NaN and
+    /// neither infinite.
+    pub fn hypot(x: f32, y: f32) -> f32 {
+        let (a, b) = (x.abs(), y.abs());
+        if a == f32::INFINITY || b == f32::INFINITY {
+            return f32::INFINITY;
+        }
+        let (big, small) = if a >= b { (a, b) } else { (b, a) };
+        if big.is_nan() || big == 0.0 {
+            // Both zero, or a NaN.
+            return big + small;
+        }
+        let r = small / big;
+        big * libm::sqrtf(1.0 + r * r)
     }
 }
