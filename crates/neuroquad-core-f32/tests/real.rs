@@ -1,6 +1,7 @@
-//! The single-precision build's own sine, cosine and hypotenuse (`real::single`) against the
-//! exact values (computed in f64): within 2 ulp over the angles a controller meets, and the
-//! special values as `libm` gives them.
+//! The single-precision build's own sine, cosine, tangent, arcsine and hypotenuse
+//! (`real::single`) against the exact values (computed in f64): within 2 ulp (3 for the tangent
+//! and the arcsine) over the angles a controller meets, and the special values as `libm` gives
+//! them.
 
 use neuroquad_core_f32::real::{self, single};
 
@@ -89,4 +90,21 @@ fn hypot_is_within_two_ulp_and_never_overflows_early() {
     assert_eq!(single::hypot(f32::INFINITY, f32::NAN), f32::INFINITY);
     assert!(single::hypot(f32::NAN, 1.0).is_nan());
     assert_eq!(single::hypot(3e38, 3e38), f32::INFINITY);
+}
+
+#[test]
+fn tan_and_asin_are_within_three_ulp() {
+    let (mut tan_worst, mut asin_worst) = (0.0_f64, 0.0_f64);
+    for i in -150_000..=150_000 {
+        // Tilt limits and angles up to 1.5 rad (where the controllers take a tangent).
+        let x = i as f32 * 1e-5;
+        tan_worst = tan_worst.max(ulps(single::tan(x), f64::from(x).tan()));
+        let u = i as f32 / 150_000.0;
+        asin_worst = asin_worst.max(ulps(single::asin(u), f64::from(u).asin()));
+    }
+    println!("tan on [-1.5, 1.5]: {tan_worst:.2} ulp; asin on [-1, 1]: {asin_worst:.2} ulp");
+    assert!(tan_worst <= 3.0 && asin_worst <= 3.0);
+    assert!(single::asin(1.0 + 1e-7).is_nan() && single::asin(f32::NAN).is_nan());
+    assert_eq!(single::asin(1.0), core::f32::consts::FRAC_PI_2);
+    assert_eq!(single::asin(-0.0).to_bits(), (-0.0_f32).to_bits());
 }

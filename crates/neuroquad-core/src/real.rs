@@ -62,10 +62,6 @@ macro_rules! binary {
 }
 
 unary! {
-    /// Tangent (radians).
-    tan => tanf;
-    /// Arcsine, in `[-pi/2, pi/2]`.
-    asin => asinf;
     /// Arccosine, in `[0, pi]`.
     acos => acosf;
     /// `e^x`.
@@ -136,6 +132,32 @@ pub fn cos(x: Real) -> Real {
     }
 }
 
+/// Tangent (radians): `libm::tan`, or [`single::tan`] in f32.
+#[inline]
+pub fn tan(x: Real) -> Real {
+    #[cfg(not(feature = "f32"))]
+    {
+        libm::tan(x)
+    }
+    #[cfg(feature = "f32")]
+    {
+        single::tan(x)
+    }
+}
+
+/// Arcsine, in `[-pi/2, pi/2]`: `libm::asin`, or [`single::asin`] in f32.
+#[inline]
+pub fn asin(x: Real) -> Real {
+    #[cfg(not(feature = "f32"))]
+    {
+        libm::asin(x)
+    }
+    #[cfg(feature = "f32")]
+    {
+        single::asin(x)
+    }
+}
+
 /// `sqrt(x^2 + y^2)` without undue overflow: `libm::hypot`, or [`single::hypot`] in f32.
 #[inline]
 pub fn hypot(x: Real, y: Real) -> Real {
@@ -149,11 +171,13 @@ pub fn hypot(x: Real, y: Real) -> Real {
     }
 }
 
-/// The f32 build's own sine, cosine and hypotenuse, in single precision throughout. `libm`'s
-/// `sinf`, `cosf`, `sincosf` and `hypotf` compute in double precision (musl's algorithms), which
+/// The f32 build's own sine, cosine, tangent, arcsine and hypotenuse, in single precision
+/// throughout. `libm`'s `sinf`, `cosf`, `sincosf`, `tanf`, `asinf` and `hypotf` compute in
+/// double precision (musl's algorithms), which
 /// a single-precision FPU (the Cortex-M4F's) does in software, several times the cost of the
 /// rest of a controller's step. These are Cephes' single-precision algorithms: the same bits on
 /// every IEEE 754 target (no fused operations, no tables), within 2 ulp of the exact values
+/// (the tangent, a quotient of the two, and the arcsine within 3)
 /// (`crates/neuroquad-core-f32/tests/real.rs`).
 #[cfg(feature = "f32")]
 pub mod single {
@@ -202,6 +226,46 @@ pub mod single {
             _ => (-c, s),
         };
         (if x < 0.0 { -sa } else { sa }, ca)
+    }
+
+    /// `tan(x)` as `sin(x) / cos(x)`.
+    pub fn tan(x: f32) -> f32 {
+        let (s, c) = sincos(x);
+        s / c
+    }
+
+    /// `asin(x)` in `[-pi/2, pi/2]`, NaN outside `[-1, 1]`.
+    pub fn asin(x: f32) -> f32 {
+        let a = x.abs();
+        if a.is_nan() || a > 1.0 {
+            return f32::NAN;
+        }
+        if a < 1e-4 {
+            return x;
+        }
+        // Beyond 1/2, asin(a) = pi/2 - 2 asin(sqrt((1 - a) / 2)).
+        let (r, z, far) = if a > 0.5 {
+            let z = 0.5 * (1.0 - a);
+            (libm::sqrtf(z), z, true)
+        } else {
+            (a, a * a, false)
+        };
+        let p = ((((4.216_32e-2 * z + 2.418_131_1e-2) * z + 4.547_002_6e-2) * z + 7.495_300_3e-2)
+            * z
+            + 1.666_675_2e-1)
+            * z
+            * r
+            + r;
+        let y = if far {
+            core::f32::consts::FRAC_PI_2 - (p + p)
+        } else {
+            p
+        };
+        if x < 0.0 {
+            -y
+        } else {
+            y
+        }
     }
 
     /// `sqrt(x^2 + y^2)`: the larger magnitude times `sqrt(1 + r^2)`, `r` the ratio, so no
