@@ -26,7 +26,9 @@
 //! | [`rate`] | the inner body-rate loop: collective thrust + body rates to rotor thrusts (rows 4-6 of eq. 4, eq. 5) |
 //! | [`telemetry`] | typed telemetry: signal descriptors (name, unit, group) and their values, one table per controller |
 #![no_std]
-#![forbid(unsafe_code)]
+// Denied, not forbidden: the one exception is the f32 build's square root on an ARM FPU
+// (`real::single::vsqrt`, one instruction).
+#![deny(unsafe_code)]
 #![warn(missing_docs)]
 // The single-precision build (`neuroquad-core-f32`, `real::Real = f32`) compiles the f64
 // source: its literals keep their f64 digits (rounded to f32 by the compiler) and its casts to

@@ -68,8 +68,6 @@ unary! {
     exp => expf;
     /// Natural logarithm.
     log => logf;
-    /// Square root.
-    sqrt => sqrtf;
     /// Absolute value.
     fabs => fabsf;
     /// Rounded toward zero.
@@ -129,6 +127,28 @@ pub fn cos(x: Real) -> Real {
     #[cfg(feature = "f32")]
     {
         single::sincos(x).1
+    }
+}
+
+/// Square root, correctly rounded: `libm::sqrt`, `libm::sqrtf` in f32, and on an ARM FPU in
+/// f32 its `vsqrt.f32` instruction (the same correctly rounded result; `libm::sqrtf` is a
+/// software routine there).
+#[inline]
+pub fn sqrt(x: Real) -> Real {
+    #[cfg(not(feature = "f32"))]
+    {
+        libm::sqrt(x)
+    }
+    #[cfg(all(feature = "f32", target_arch = "arm", target_feature = "fpregs"))]
+    {
+        single::vsqrt(x)
+    }
+    #[cfg(all(
+        feature = "f32",
+        not(all(target_arch = "arm", target_feature = "fpregs"))
+    ))]
+    {
+        libm::sqrtf(x)
     }
 }
 
@@ -228,6 +248,32 @@ pub mod single {
         (if x < 0.0 { -sa } else { sa }, ca)
     }
 
+    /// The FPU's square root (`vsqrt.f32`), IEEE 754's correctly rounded one: the same bits as
+    /// `libm::sqrtf`.
+    #[cfg(all(target_arch = "arm", target_feature = "fpregs"))]
+    #[inline]
+    #[allow(unsafe_code)]
+    pub fn vsqrt(x: f32) -> f32 {
+        let r: u32;
+        // SAFETY: FPU instructions on a register the compiler is not told of, saved and
+        // restored on the stack around them; no memory of the program is touched. (The `sreg`
+        // operand class needs the unstable `vfp2` target feature: the value goes through a core
+        // register instead.)
+        unsafe {
+            core::arch::asm!(
+                "vpush {{s15}}",
+                "vmov s15, {x}",
+                "vsqrt.f32 s15, s15",
+                "vmov {r}, s15",
+                "vpop {{s15}}",
+                x = in(reg) x.to_bits(),
+                r = lateout(reg) r,
+                options(pure, nomem, preserves_flags)
+            );
+        }
+        f32::from_bits(r)
+    }
+
     /// `tan(x)` as `sin(x) / cos(x)`.
     pub fn tan(x: f32) -> f32 {
         let (s, c) = sincos(x);
@@ -246,7 +292,7 @@ pub mod single {
         // Beyond 1/2, asin(a) = pi/2 - 2 asin(sqrt((1 - a) / 2)).
         let (r, z, far) = if a > 0.5 {
             let z = 0.5 * (1.0 - a);
-            (libm::sqrtf(z), z, true)
+            (super::sqrt(z), z, true)
         } else {
             (a, a * a, false)
         };
@@ -272,6 +318,10 @@ pub mod single {
     /// intermediate overflows or underflows; infinite if either is, NaN if either is NaN and
     /// neither infinite.
     pub fn hypot(x: f32, y: f32) -> f32 {
+        #[cfg(not(all(target_arch = "arm", target_feature = "fpregs")))]
+        use libm::sqrtf;
+        #[cfg(all(target_arch = "arm", target_feature = "fpregs"))]
+        use vsqrt as sqrtf;
         let (a, b) = (x.abs(), y.abs());
         if a == f32::INFINITY || b == f32::INFINITY {
             return f32::INFINITY;
@@ -282,6 +332,6 @@ pub mod single {
             return big + small;
         }
         let r = small / big;
-        big * libm::sqrtf(1.0 + r * r)
+        big * sqrtf(1.0 + r * r)
     }
 }

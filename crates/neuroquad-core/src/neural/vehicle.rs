@@ -242,8 +242,19 @@ impl Actuation {
 
 /// `c + (t − c) f` per rotor: the first-order lag from `t` under command `c`, with `f = a`
 /// (the end of the period) or `f = β` (its mean).
+///
+/// Written out per rotor and inlined: [`Actuation::replay`] runs it 31 times per candidate
+/// model every step, and `array::from_fn`'s closure is not inlined under `-Os` (the flight
+/// build's profile). The same operations in the same order.
+#[inline(always)]
 fn lag_step(f: Real, t: &Thrusts, c: &Thrusts) -> Thrusts {
-    Thrusts(core::array::from_fn(|i| c.0[i] + (t.0[i] - c.0[i]) * f))
+    let (t, c) = (&t.0, &c.0);
+    Thrusts([
+        c[0] + (t[0] - c[0]) * f,
+        c[1] + (t[1] - c[1]) * f,
+        c[2] + (t[2] - c[2]) * f,
+        c[3] + (t[3] - c[3]) * f,
+    ])
 }
 
 #[cfg(test)]

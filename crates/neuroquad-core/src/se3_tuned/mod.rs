@@ -273,7 +273,9 @@ impl Se3Tuned {
 
     /// `Rd` for a (cut) force and a heading.
     fn rd_of(&self, f: Vector3<Real>, yaw: Real, body_b1: &Vector3<Real>) -> Matrix3<Real> {
-        let n = f.norm();
+        // Norms as `real::sqrt` of the squared norm (the same bits in f64): in the f32 build it is
+        // the FPU's instruction, where nalgebra's `norm` calls libm's software square root.
+        let n = real::sqrt(f.norm_squared());
         let b3d = if n.is_finite() && n > 1e-9 {
             f / n
         } else {
@@ -352,7 +354,7 @@ impl Controller for Se3Tuned {
         } else {
             (*x, *self.actuators.delivered())
         };
-        self.tel.pred_shift = (xe.position() - x.position()).norm();
+        self.tel.pred_shift = real::sqrt((xe.position() - x.position()).norm_squared());
         // The lap learner (off: the window as given) moves the reference the law tracks; it
         // learns from the error on the reference as given.
         let mut window = *reference;
@@ -372,7 +374,7 @@ impl Controller for Se3Tuned {
         // target is approached at about `kx L / kv` instead of with a tilt the attitude loop
         // cannot reverse in time (a 1.2 m step limit-cycled at full tilt without it).
         let lim = d.position_error_limit;
-        let n_ex = ex.norm();
+        let n_ex = real::sqrt(ex.norm_squared());
         let ex_p = if n_ex > lim && n_ex.is_finite() {
             ex * (lim / n_ex)
         } else {
@@ -448,7 +450,7 @@ impl Controller for Se3Tuned {
         // otherwise asked 7 N m of a 1.4 N m budget and the vehicle limit-cycled at full tilt).
         let rate_lim = d.attitude_rate_limit;
         let rate_req = e_r.component_div(&kw).component_mul(&kr);
-        let n_rate = rate_req.norm();
+        let n_rate = real::sqrt(rate_req.norm_squared());
         let feedback = if n_rate > rate_lim && n_rate.is_finite() {
             -kw.component_mul(&(e_omega + rate_req * (rate_lim / n_rate)))
         } else {
@@ -497,7 +499,7 @@ impl Controller for Se3Tuned {
             0.0
         };
         let cut = (f - requested_f) + b3 * collective_cut;
-        self.tel.force_cut = cut.norm() > 1e-9 || alloc.saturated;
+        self.tel.force_cut = real::sqrt(cut.norm_squared()) > 1e-9 || alloc.saturated;
         // The integrator runs on the measured error (the prediction is only for the law).
         let ex_meas = x.position() - reference.now().pos;
         self.integrate(&ex_meas, &cut);
