@@ -90,7 +90,7 @@ binary! {
 }
 
 /// `sin` and `cos` of one angle, sharing the argument reduction: `libm::sincos` in the f64
-/// build; in f32, [`single::sincos`] (the f32 build's FPU has no double precision, which
+/// build; in f32, `single::sincos` (the f32 build's FPU has no double precision, which
 /// `libm::sincosf` computes in).
 #[inline]
 pub fn sincos(x: Real) -> (Real, Real) {
@@ -104,7 +104,7 @@ pub fn sincos(x: Real) -> (Real, Real) {
     }
 }
 
-/// Sine (radians): `libm::sin`, or [`single::sincos`]'s in f32.
+/// Sine (radians): `libm::sin`, or `single::sincos`'s in f32.
 #[inline]
 pub fn sin(x: Real) -> Real {
     #[cfg(not(feature = "f32"))]
@@ -117,7 +117,7 @@ pub fn sin(x: Real) -> Real {
     }
 }
 
-/// Cosine (radians): `libm::cos`, or [`single::sincos`]'s in f32.
+/// Cosine (radians): `libm::cos`, or `single::sincos`'s in f32.
 #[inline]
 pub fn cos(x: Real) -> Real {
     #[cfg(not(feature = "f32"))]
@@ -152,7 +152,7 @@ pub fn sqrt(x: Real) -> Real {
     }
 }
 
-/// Tangent (radians): `libm::tan`, or [`single::tan`] in f32.
+/// Tangent (radians): `libm::tan`, or `single::tan` in f32.
 #[inline]
 pub fn tan(x: Real) -> Real {
     #[cfg(not(feature = "f32"))]
@@ -165,7 +165,7 @@ pub fn tan(x: Real) -> Real {
     }
 }
 
-/// Arcsine, in `[-pi/2, pi/2]`: `libm::asin`, or [`single::asin`] in f32.
+/// Arcsine, in `[-pi/2, pi/2]`: `libm::asin`, or `single::asin` in f32.
 #[inline]
 pub fn asin(x: Real) -> Real {
     #[cfg(not(feature = "f32"))]
@@ -178,7 +178,7 @@ pub fn asin(x: Real) -> Real {
     }
 }
 
-/// `sqrt(x^2 + y^2)` without undue overflow: `libm::hypot`, or [`single::hypot`] in f32.
+/// `sqrt(x^2 + y^2)` without undue overflow: `libm::hypot`, or `single::hypot` in f32.
 #[inline]
 pub fn hypot(x: Real, y: Real) -> Real {
     #[cfg(not(feature = "f32"))]

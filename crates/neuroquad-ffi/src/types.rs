@@ -9,7 +9,7 @@
 //! numbers a Rust caller would gets the same bits back.
 //!
 //! The core's float is `Real` (`f64`, or `f32` in the single-precision flight build): a double
-//! enters the core rounded to the nearest `Real` ([`real`]) and leaves it exactly ([`double`]).
+//! enters the core rounded to the nearest `Real` (`real`) and leaves it exactly (`double`).
 
 use crate::nq_core::controller::Command;
 use crate::nq_core::params::{Layout, Params};

@@ -6,7 +6,7 @@
 //! An `f32` controller is the resolved [`ControllerSpec`] carried into the single-precision
 //! core: every configuration crosses through its option table (the one declaration of every
 //! key, read from one core and written into the other, key by key), the vehicle parameters and
-//! the actuator belief field by field. At every step [`Single`] rounds what the controller
+//! the actuator belief field by field. At every step the adapter rounds what the controller
 //! receives (state, reference window, applied thrusts, the period's measurements) to `f32` and
 //! widens what it returns (command, prediction, telemetry) exactly, so the rest of the
 //! simulator does not know which precision flies.
