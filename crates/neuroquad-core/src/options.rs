@@ -11,7 +11,7 @@
 //! one way, `enabled = false`. A feature that needs another names it ([`OptionDef::needs`]); a
 //! group's other keys are read only while its `enabled` is on ([`group_of`]).
 //!
-//! Every value is carried as an `Real` (a flag is 0 or 1, a choice its index in
+//! Every value is carried as an `f64` (a flag is 0 or 1, a choice its index in
 //! [`Kind::Choice`], a count a whole number), so one table of rows serves a TOML file, a C
 //! setter and a report alike without allocation.
 
@@ -315,7 +315,7 @@ pub fn check_all<C>(table: &[OptionDef<C>], c: &C) -> Result<(), OptionError> {
     Ok(())
 }
 
-/// The number of `Real` slots the table's values take (the sum of the rows' `len`).
+/// The number of `f64` slots the table's values take (the sum of the rows' `len`).
 pub const fn slots<C>(table: &[OptionDef<C>]) -> usize {
     let mut n = 0;
     let mut i = 0;
@@ -359,7 +359,7 @@ pub fn visit_values<C>(table: &[OptionDef<C>], c: &C, visit: &mut dyn FnMut(&str
 /// the field; a count's field is a `u32`), `opt!(key, Flag, needs [keys], doc, |c| c.field)`
 /// for a feature's flag (a `bool` field), or
 /// `opt!(key, unit, Axes, range, axes [a, b, c], doc, |c| c.field)` for a per-axis
-/// `[Real; 3]` field.
+/// `[f64; 3]` field.
 #[macro_export]
 macro_rules! opt {
     // A flag held as bool; `needs [...]` names the features one of which it needs.
@@ -389,7 +389,7 @@ macro_rules! opt {
             set: |$c, _, v| $($f)+ = v as u32,
         }
     };
-    // A per-axis real number held as [Real; 3].
+    // A per-axis real number held as [f64; 3].
     ($key:expr, $unit:literal, Axes, $range:expr, axes [$a:literal, $b:literal, $d:literal], $doc:expr, |$c:ident| $($f:tt)+) => {
         $crate::options::OptionDef {
             key: $key, unit: $unit, kind: $crate::options::Kind::Real, len: 3, axes: [$a, $b, $d],

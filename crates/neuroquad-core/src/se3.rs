@@ -488,7 +488,7 @@ impl Controller for Se3Controller {
         };
         let finite = requested.is_finite();
         if !finite {
-            // Only reachable when finite inputs overflow (errors near Real::MAX): report a level
+            // Only reachable when finite inputs overflow (errors near f64::MAX): report a level
             // hover request rather than NaN, and let the allocator flag it.
             requested = Wrench {
                 thrust: p.mass * p.gravity,

@@ -13,11 +13,11 @@
 //! ```
 //! use neuroquad_core::telemetry::{self, Probe, Signal, SignalGroup};
 //!
-//! struct Pd { err: Real, saturated: bool }
+//! struct Pd { err: f64, saturated: bool }
 //!
 //! const TABLE: [Probe<Pd>; 2] = [
 //!     Probe::new(Signal::new("pd_err", "m", SignalGroup::TrackingError), |c| c.err),
-//!     Probe::new(Signal::new("pd_sat", "1", SignalGroup::LimitActive), |c| c.saturated as u8 as Real),
+//!     Probe::new(Signal::new("pd_sat", "1", SignalGroup::LimitActive), |c| c.saturated as u8 as f64),
 //! ];
 //! const SIGNALS: [Signal; 2] = telemetry::signals(&TABLE);
 //!
@@ -148,7 +148,7 @@ pub const fn signals<C, const N: usize>(table: &[Probe<C>; N]) -> [Signal; N] {
 }
 
 /// Read every row of `table` into `out` (up to the shorter of the two). Values are made finite
-/// so a log never holds NaN or infinities: NaN is written as 0, ±∞ as ±`Real::MAX` (only
+/// so a log never holds NaN or infinities: NaN is written as 0, ±∞ as ±`f64::MAX` (only
 /// astronomically large finite inputs produce them).
 pub fn read<C>(c: &C, table: &[Probe<C>], out: &mut [Real]) {
     for (o, row) in out.iter_mut().zip(table) {

@@ -97,7 +97,7 @@ pub struct EstimatorConfig {
     /// trustworthy; re-initialise instead).
     pub max_imu_dt: Real,
     /// Chi-square gate on the normalised innovation squared of each 3-D update
-    /// (`Real::INFINITY`: no gate). 16.27 is the 99.9 % point for 3 degrees of freedom.
+    /// (`f64::INFINITY`: no gate). 16.27 is the 99.9 % point for 3 degrees of freedom.
     pub innovation_gate: Real,
     /// Floor on each diagonal entry of `P` after an update (state units squared).
     pub variance_floor: Real,
