@@ -20,6 +20,8 @@
 //! horizontal accelerometer bias and the tilt are left correlated (at rest they are one
 //! number: only rotation in flight separates them).
 
+use crate::real::Real;
+
 use super::kalman::kalman;
 use crate::estimator::config::EstimatorConfig;
 use crate::estimator::propagate::{Cov, Nominal, IBA, IBG, ITH, N_ERR};
@@ -31,11 +33,11 @@ use nalgebra::{Matrix3, SMatrix, UnitQuaternion, Vector3};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AtRest {
     /// Mean gyro reading, rad/s (body axes).
-    pub gyro_mean: Vector3<f64>,
+    pub gyro_mean: Vector3<Real>,
     /// Mean accelerometer reading, m/s² (body axes; level at rest: about `[0, 0, +g]`).
-    pub accel_mean: Vector3<f64>,
+    pub accel_mean: Vector3<Real>,
     /// The time averaged, s (> 0): the means' noise is the densities over its square root.
-    pub duration_s: f64,
+    pub duration_s: Real,
 }
 
 impl AtRest {
@@ -82,7 +84,7 @@ pub fn align(
     let mut p = *p0;
     let t = rest.duration_s;
     // The gyro's mean: the bias alone.
-    let mut h = SMatrix::<f64, 3, N_ERR>::zeros();
+    let mut h = SMatrix::<Real, 3, N_ERR>::zeros();
     h.fixed_view_mut::<3, 3>(0, IBG)
         .copy_from(&Matrix3::identity());
     let var_g = Vector3::repeat(cfg.gyro_noise_density * cfg.gyro_noise_density / t);
@@ -90,7 +92,7 @@ pub fn align(
     kalman(&mut x, &mut p, &r, &h, &var_g, cfg)?;
     // The accelerometer's mean: gravity in body axes plus the bias.
     let g_b = x.q.inverse() * Vector3::new(0.0, 0.0, cfg.gravity);
-    let mut h = SMatrix::<f64, 3, N_ERR>::zeros();
+    let mut h = SMatrix::<Real, 3, N_ERR>::zeros();
     h.fixed_view_mut::<3, 3>(0, ITH)
         .copy_from(&g_b.cross_matrix());
     h.fixed_view_mut::<3, 3>(0, IBA)
