@@ -61,7 +61,7 @@ fn each_vehicle_option_changes_the_flight_in_its_documented_direction() {
     let no_delay = step(&circle(&[&n("delay_compensation.enabled=false")]));
     assert!(no_delay > 5.0 * preset, "{no_delay} vs {preset}");
     // Reaching laws: the one-step reach passes more of the noise into the commands (1.3x
-    // the thrust step against the preset's Λ = 0.31).
+    // the thrust step against the preset's Λ = 0.22).
     let one_step = circle(&[&n("reaching.rot=0")]);
     assert!(
         step(&one_step) > 1.15 * preset,
@@ -154,9 +154,9 @@ fn the_speed_terms_learn_the_fast_circle_and_the_paper_law_repeats_its_error() {
     );
     let paper = fast("neural-smc", &[NO_REPEAT]);
     assert_eq!(with.lap_rmse_m.len(), 10);
-    // With the speed terms every lap is over 5.5x better than without them (5.8x measured).
+    // With the speed terms every lap is over 6.5x better than without them (6.8x measured).
     assert!(
-        last(&without) > 5.5 * last(&with),
+        last(&without) > 6.5 * last(&with),
         "{} vs {}",
         last(&without),
         last(&with)
