@@ -127,11 +127,11 @@ fn skew(a: &Matrix3<Real>) -> Matrix3<Real> {
 const TABLE: [Probe<Se3Tuned>; 13] = [
     Probe::new(
         Signal::new("se3t_phi_d", "rad", G::AttitudeReference),
-        |c| c.tel.phi_d,
+        |c| real::atan2(c.tel.rd_row3[1], c.tel.rd_row3[2]),
     ),
     Probe::new(
         Signal::new("se3t_theta_d", "rad", G::AttitudeReference),
-        |c| c.tel.theta_d,
+        |c| real::asin(clamp(-c.tel.rd_row3[0], -1.0, 1.0)),
     ),
     Probe::new(
         Signal::new("se3t_omega_d_1", "rad/s", G::AttitudeReference),
@@ -155,7 +155,7 @@ const TABLE: [Probe<Se3Tuned>; 13] = [
         c.xi.z
     }),
     Probe::new(Signal::new("se3t_att_err", "rad", G::TrackingError), |c| {
-        c.tel.att_err
+        real::acos(c.tel.cos_err)
     }),
     Probe::new(Signal::new("se3t_pred_shift", "m", G::Other), |c| {
         c.tel.pred_shift
@@ -174,13 +174,15 @@ const TABLE: [Probe<Se3Tuned>; 13] = [
 /// The signals of [`Se3Tuned`], in the order of its telemetry.
 pub const SIGNALS: [Signal; 13] = telemetry::signals(&TABLE);
 
-/// Values kept for telemetry only.
+/// Values kept for telemetry only. The angles are taken when the telemetry is read, not in the
+/// step (a flight controller that does not log saves their `atan2`, `asin` and `acos`).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 struct Tel {
-    phi_d: Real,
-    theta_d: Real,
+    /// The third row of `Rd` (its roll and pitch).
+    rd_row3: [Real; 3],
     omega_d: Vector3<Real>,
-    att_err: Real,
+    /// The cosine of the angle between `R` and `Rd`, clamped into `[-1, 1]`.
+    cos_err: Real,
     pred_shift: Real,
     force_cut: bool,
     rate_limited: bool,
@@ -193,6 +195,9 @@ pub struct Se3Tuned {
     params: Params,
     design: Se3TunedDesign,
     gains: Se3Gains,
+    /// `tan(gains.max_tilt)`, the tilt cone's slope (taken once: the cone cuts up to three
+    /// forces a step).
+    tan_max_tilt: Real,
     actuators: InFlight,
     /// The integrator `ki int(ex)`, N, inertial axes.
     xi: Vector3<Real>,
@@ -215,6 +220,7 @@ impl Se3Tuned {
         }
         Se3Tuned {
             gains,
+            tan_max_tilt: real::tan(gains.max_tilt),
             actuators: InFlight::new(belief, Thrusts::uniform(params.hover_thrust_per_rotor())),
             params,
             design,
@@ -262,7 +268,7 @@ impl Se3Tuned {
             f.z = g.min_lift;
         }
         let horizontal = real::hypot(f.x, f.y);
-        let allowed = f.z * real::tan(g.max_tilt);
+        let allowed = f.z * self.tan_max_tilt;
         if horizontal > allowed {
             let s = allowed / horizontal;
             f.x *= s;
@@ -504,11 +510,9 @@ impl Controller for Se3Tuned {
         let ex_meas = x.position() - reference.now().pos;
         self.integrate(&ex_meas, &cut);
 
-        self.tel.phi_d = real::atan2(rd[(2, 1)], rd[(2, 2)]);
-        self.tel.theta_d = real::asin(clamp(-rd[(2, 0)], -1.0, 1.0));
+        self.tel.rd_row3 = [rd[(2, 0)], rd[(2, 1)], rd[(2, 2)]];
         self.tel.omega_d = omega_d_body;
-        let cos_err = clamp(0.5 * ((rd.transpose() * rot).trace() - 1.0), -1.0, 1.0);
-        self.tel.att_err = real::acos(cos_err);
+        self.tel.cos_err = clamp(0.5 * ((rd.transpose() * rot).trace() - 1.0), -1.0, 1.0);
 
         Ok(Command {
             thrusts: alloc.thrusts,
