@@ -80,3 +80,78 @@ fn the_f32_controller_is_not_the_f64_one() {
     );
     assert_ne!(d.pos_rmse_m.to_bits(), s.pos_rmse_m.to_bits());
 }
+
+#[test]
+fn the_f32_estimator_keeps_its_covariance_positive_definite_over_two_hours_of_rossler_real() {
+    // The flight build's arithmetic for the whole flight software: the controller and the
+    // on-board filter in f32 (the replaying `ekf`, the filter the C ABI flies), two hours.
+    let set = [
+        "duration_s=7200".to_string(),
+        "controller.precision=\"f32\"".to_string(),
+        "estimator.kind=\"ekf\"".to_string(),
+        "estimator.precision=\"f32\"".to_string(),
+    ];
+    let sc = load(&ScenarioSource::Builtin("rossler_real".into()), &set).unwrap();
+    let sim = Simulation::new(sc).unwrap();
+    let mut ctrl = sim.controller(None).unwrap();
+    let mut ep = sim.episode();
+    let (mut checks, mut min_eig, mut sq, mut n) = (0usize, f64::MAX, 0.0, 0usize);
+    while ep.is_running() {
+        let obs = ep.observation();
+        let cmd = ctrl
+            .step_measured(ep.measurements(), &obs.state, &obs.reference, &obs.applied)
+            .expect("the controller flies");
+        let tr = ep
+            .step_command(&cmd, ctrl.predicted_next())
+            .expect("the episode steps");
+        if ep.k().is_multiple_of(50) {
+            let (_, p) = ep.estimator().expect("a filter flies").present();
+            assert!(
+                p.cholesky().is_some(),
+                "P is not positive definite at t = {}",
+                tr.t
+            );
+            min_eig = min_eig.min(p.symmetric_eigenvalues().min());
+            checks += 1;
+        }
+        if tr.t > 10.0 {
+            sq += (tr.state.body.position() - tr.reference.pos).norm_squared();
+            n += 1;
+        }
+    }
+    let rmse = (sq / n as f64).sqrt();
+    println!(
+        "rossler_real, 2 h, controller and filter in f32: {checks} checks, smallest eigenvalue of P {min_eig:.3e}, position RMSE {:.2} mm",
+        rmse * 1e3
+    );
+    assert_eq!(checks, 7200);
+    assert!(min_eig > 0.0);
+    // f64 flies it at 2.0 mm (`neuroquad run rossler_real --set duration_s=7200`).
+    assert!(rmse < 2.5e-3, "{rmse} m");
+}
+
+#[test]
+fn the_horizon_filter_is_refused_in_f32_naming_the_key() {
+    let set = ["estimator.precision=\"f32\"".to_string()];
+    // rossler_real flies `ekf-horizon`.
+    let sc = load(&ScenarioSource::Builtin("rossler_real".into()), &set);
+    let err = match sc {
+        Err(e) => e.to_string(),
+        Ok(sc) => match Simulation::new(sc) {
+            Err(e) => e.to_string(),
+            Ok(_) => panic!("accepted"),
+        },
+    };
+    assert!(err.contains("estimator.precision"), "{err}");
+    let set = ["estimator.precision=\"f32\"".to_string()];
+    // circle_wind flies the truth: no filter to run in f32.
+    let sc = load(&ScenarioSource::Builtin("circle_wind".into()), &set);
+    let err = match sc {
+        Err(e) => e.to_string(),
+        Ok(sc) => match Simulation::new(sc) {
+            Err(e) => e.to_string(),
+            Ok(_) => panic!("accepted"),
+        },
+    };
+    assert!(err.contains("estimator.precision"), "{err}");
+}

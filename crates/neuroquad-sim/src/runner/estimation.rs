@@ -26,6 +26,7 @@
 //! (`t_now − t_valid`: mocap frames carry time stamps), and the filter replays the samples
 //! since (once per frame: a mocap frame's position and attitude are one pose update). An estimator that refuses an input ends the run with its reason.
 
+use super::single;
 use super::Simulation;
 use crate::error::ConfigError;
 use crate::plant::{FirstStage, MassProps, PlantInput, PlantState};
@@ -88,6 +89,9 @@ pub struct EstimatorConfig {
     /// `ekf-horizon`: filter steps per second, Hz (absent: [`DEFAULT_FUSION_RATE_HZ`]; at most
     /// the IMU's rate).
     pub fusion_rate_hz: Option<f64>,
+    /// The filter's arithmetic: `"f64"` (the default) or `"f32"`, the flight build's single
+    /// precision ([`super::single`]).
+    pub precision: Option<crate::controllers::Precision>,
 }
 
 impl EstimatorConfig {
@@ -114,6 +118,27 @@ impl EstimatorConfig {
                     ),
                 ));
             }
+        }
+        // f64 is every other kind's arithmetic too: only f32 without a filter is refused.
+        if let (Some(p @ crate::controllers::Precision::F32), false) =
+            (self.precision, kind.is_filter())
+        {
+            return Err(ConfigError::new(
+                "estimator.precision",
+                format!(
+                    "is the filter's arithmetic (\"{}\"), and kind = \"{}\" runs no filter: remove the key or set kind = \"ekf\" or \"ekf-horizon\"",
+                    p.name(),
+                    kind.name()
+                ),
+            ));
+        }
+        if self.precision == Some(crate::controllers::Precision::F32)
+            && kind == EstimatorKind::EkfHorizon
+        {
+            return Err(ConfigError::new(
+                "estimator.precision",
+                "\"f32\" flies kind = \"ekf\" only: the horizon filter keeps absolute time in the filter's float, which in f32 no longer resolves its IMU interval after a few minutes (the vehicle is lost at about 300 s): set kind = \"ekf\" or precision = \"f64\"",
+            ));
         }
         if let Some(r) = self.fusion_rate_hz {
             if kind != EstimatorKind::EkfHorizon {
@@ -228,6 +253,10 @@ pub enum OnBoardFilter {
     Replay(Box<Estimator>),
     /// `ekf-horizon`.
     Horizon(Box<HorizonEstimator>),
+    /// `ekf` in single precision.
+    ReplaySingle(Box<neuroquad_core_f32::estimator::Estimator>),
+    /// `ekf-horizon` in single precision.
+    HorizonSingle(Box<neuroquad_core_f32::estimator::HorizonEstimator>),
 }
 
 impl OnBoardFilter {
@@ -236,6 +265,8 @@ impl OnBoardFilter {
         match self {
             OnBoardFilter::Replay(e) => e.state(),
             OnBoardFilter::Horizon(e) => e.state(),
+            OnBoardFilter::ReplaySingle(e) => single::state_back(&e.state()),
+            OnBoardFilter::HorizonSingle(e) => single::state_back(&e.state()),
         }
     }
 
@@ -244,6 +275,12 @@ impl OnBoardFilter {
         match self {
             OnBoardFilter::Replay(e) => (e.gyro_bias(), e.accel_bias()),
             OnBoardFilter::Horizon(e) => (e.gyro_bias(), e.accel_bias()),
+            OnBoardFilter::ReplaySingle(e) => {
+                (e.gyro_bias().map(f64::from), e.accel_bias().map(f64::from))
+            }
+            OnBoardFilter::HorizonSingle(e) => {
+                (e.gyro_bias().map(f64::from), e.accel_bias().map(f64::from))
+            }
         }
     }
 
@@ -253,6 +290,14 @@ impl OnBoardFilter {
         match self {
             OnBoardFilter::Replay(e) => (*e.nominal(), *e.covariance()),
             OnBoardFilter::Horizon(e) => (e.output(), e.present_covariance()),
+            OnBoardFilter::ReplaySingle(e) => (
+                single::nominal(e.nominal()),
+                single::covariance(e.covariance()),
+            ),
+            OnBoardFilter::HorizonSingle(e) => (
+                single::nominal(&e.output()),
+                single::covariance(&e.present_covariance()),
+            ),
         }
     }
 
@@ -260,6 +305,12 @@ impl OnBoardFilter {
         match self {
             OnBoardFilter::Replay(e) => e.propagate(s),
             OnBoardFilter::Horizon(e) => e.propagate(s),
+            OnBoardFilter::ReplaySingle(e) => {
+                e.propagate(&single::sample(s)).map_err(single::error)
+            }
+            OnBoardFilter::HorizonSingle(e) => {
+                e.propagate(&single::sample(s)).map_err(single::error)
+            }
         }
     }
 
@@ -267,6 +318,13 @@ impl OnBoardFilter {
         match self {
             OnBoardFilter::Replay(e) => e.update_pose(m).map(|_| ()),
             OnBoardFilter::Horizon(e) => e.update_pose(m),
+            OnBoardFilter::ReplaySingle(e) => e
+                .update_pose(&single::pose(m))
+                .map(|_| ())
+                .map_err(single::error),
+            OnBoardFilter::HorizonSingle(e) => {
+                e.update_pose(&single::pose(m)).map_err(single::error)
+            }
         }
     }
 
@@ -274,6 +332,13 @@ impl OnBoardFilter {
         match self {
             OnBoardFilter::Replay(e) => e.update_position(m).map(|_| ()),
             OnBoardFilter::Horizon(e) => e.update_position(m),
+            OnBoardFilter::ReplaySingle(e) => e
+                .update_position(&single::position(m))
+                .map(|_| ())
+                .map_err(single::error),
+            OnBoardFilter::HorizonSingle(e) => e
+                .update_position(&single::position(m))
+                .map_err(single::error),
         }
     }
 
@@ -282,6 +347,8 @@ impl OnBoardFilter {
         match (self, src) {
             (OnBoardFilter::Replay(a), OnBoardFilter::Replay(b)) => a.clone_from(b),
             (OnBoardFilter::Horizon(a), OnBoardFilter::Horizon(b)) => a.clone_from(b),
+            (OnBoardFilter::ReplaySingle(a), OnBoardFilter::ReplaySingle(b)) => a.clone_from(b),
+            (OnBoardFilter::HorizonSingle(a), OnBoardFilter::HorizonSingle(b)) => a.clone_from(b),
             (a, b) => *a = b.clone(),
         }
     }
@@ -306,6 +373,8 @@ pub(crate) fn ekf_template(
         ..init
     };
     let refused = |e: EstimatorError| ConfigError::new("estimator", e.to_string());
+    let f32_refused = |e| refused(single::error(e));
+    let in_f32 = cfg_section.precision == Some(crate::controllers::Precision::F32);
     if kind == EstimatorKind::EkfHorizon {
         let latency = sensors.position.as_ref().map_or(0.0, |p| p.latency_s);
         let h = HorizonConfig {
@@ -313,9 +382,24 @@ pub(crate) fn ekf_template(
             fusion_period_s: cfg_section.fusion_period(imu.dt),
             delay_s: latency + imu.dt,
         };
+        if in_f32 {
+            let h = single::horizon_config(&h);
+            return neuroquad_core_f32::estimator::HorizonEstimator::new(
+                h,
+                &single::init(&init, &h.filter),
+            )
+            .map(|e| Some(OnBoardFilter::HorizonSingle(Box::new(e))))
+            .map_err(f32_refused);
+        }
         return HorizonEstimator::new(h, &init)
             .map(|e| Some(OnBoardFilter::Horizon(Box::new(e))))
             .map_err(refused);
+    }
+    if in_f32 {
+        let c = single::config(&cfg);
+        return neuroquad_core_f32::estimator::Estimator::new(c, &single::init(&init, &c))
+            .map(|e| Some(OnBoardFilter::ReplaySingle(Box::new(e))))
+            .map_err(f32_refused);
     }
     Estimator::new(cfg, &init)
         .map(|e| Some(OnBoardFilter::Replay(Box::new(e))))

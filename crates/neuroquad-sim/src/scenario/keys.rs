@@ -315,6 +315,12 @@ pub const KEYS: &[KeyDoc] = &[
         "truth, noisy, ekf, ekf-horizon",
     ),
     key(
+        "estimator.precision",
+        "",
+        "\"f64\"",
+        "f64, f32; kind = \"ekf\" or \"ekf-horizon\" only",
+    ),
+    key(
         "estimator.fusion_rate_hz",
         "Hz",
         "100",
