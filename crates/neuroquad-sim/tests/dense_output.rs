@@ -244,13 +244,7 @@ fn rk4_substeps_must_divide_substeps() {
     for bad in ["0", "3", "20"] {
         let e = Scenario::from_toml(&text(bad)).unwrap_err();
         assert_eq!(e.field, "plant.rk4_substeps", "{bad}: {e}");
-        // 0 is outside the declared range; 3 and 20 do not divide the sub-step grid.
-        let expected = if bad == "0" {
-            "between 1 and"
-        } else {
-            "divide"
-        };
-        assert!(e.reason.contains(expected), "{bad}: {}", e.reason);
+        assert!(e.reason.contains("divide"), "{bad}: {}", e.reason);
     }
     for good in ["1", "2", "5", "10"] {
         assert!(Scenario::from_toml(&text(good)).is_ok(), "{good}");

@@ -95,10 +95,10 @@ impl PlantConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
         keys::check_whole("plant", "substeps", self.substeps)?;
         if let Some(n) = self.rk4_substeps {
-            keys::check_whole("plant", "rk4_substeps", n)?;
+            // Its range is another key's divisors, so it is checked here, not by its row.
             // `u64::is_multiple_of` is newer than the workspace's rust-version.
             #[allow(clippy::manual_is_multiple_of)]
-            if n > self.substeps || self.substeps % n != 0 {
+            if n == 0 || n > self.substeps || self.substeps % n != 0 {
                 return Err(ConfigError::new(
                     "rk4_substeps",
                     format!(

@@ -28,6 +28,7 @@
 //! (`t_now − t_valid`: mocap frames carry time stamps), and the filter replays the samples
 //! since (once per frame: a mocap frame's position and attitude are one pose update). An estimator that refuses an input ends the run with its reason.
 
+use super::single;
 use super::Simulation;
 use crate::error::ConfigError;
 use crate::plant::{FirstStage, MassProps, PlantInput, PlantState};
@@ -101,6 +102,9 @@ pub struct EstimatorConfig {
     /// `ekf`, `ekf-horizon`: the pre-flight alignment, s (absent: [`DEFAULT_ALIGNMENT_S`]; 0:
     /// none, the filter starts from its initial uncertainty).
     pub alignment_s: Option<f64>,
+    /// The filter's arithmetic: `"f64"` (the default) or `"f32"`, the flight build's single
+    /// precision ([`super::single`]).
+    pub precision: Option<crate::controllers::Precision>,
 }
 
 impl EstimatorConfig {
@@ -127,6 +131,27 @@ impl EstimatorConfig {
                     ),
                 ));
             }
+        }
+        // f64 is every other kind's arithmetic too: only f32 without a filter is refused.
+        if let (Some(p @ crate::controllers::Precision::F32), false) =
+            (self.precision, kind.is_filter())
+        {
+            return Err(ConfigError::new(
+                "estimator.precision",
+                format!(
+                    "is the filter's arithmetic (\"{}\"), and kind = \"{}\" runs no filter: remove the key or set kind = \"ekf\" or \"ekf-horizon\"",
+                    p.name(),
+                    kind.name()
+                ),
+            ));
+        }
+        if self.precision == Some(crate::controllers::Precision::F32)
+            && kind == EstimatorKind::EkfHorizon
+        {
+            return Err(ConfigError::new(
+                "estimator.precision",
+                "\"f32\" flies kind = \"ekf\" only: the horizon filter keeps absolute time in the filter's float, which in f32 no longer resolves its IMU interval after a few minutes (the vehicle is lost at about 300 s): set kind = \"ekf\" or precision = \"f64\"",
+            ));
         }
         if let Some(r) = self.fusion_rate_hz {
             if kind != EstimatorKind::EkfHorizon {
@@ -253,6 +278,10 @@ pub enum OnBoardFilter {
     Replay(Box<Estimator>),
     /// `ekf-horizon`.
     Horizon(Box<HorizonEstimator>),
+    /// `ekf` in single precision.
+    ReplaySingle(Box<neuroquad_core_f32::estimator::Estimator>),
+    /// `ekf-horizon` in single precision.
+    HorizonSingle(Box<neuroquad_core_f32::estimator::HorizonEstimator>),
 }
 
 impl OnBoardFilter {
@@ -261,6 +290,8 @@ impl OnBoardFilter {
         match self {
             OnBoardFilter::Replay(e) => e.state(),
             OnBoardFilter::Horizon(e) => e.state(),
+            OnBoardFilter::ReplaySingle(e) => single::state_back(&e.state()),
+            OnBoardFilter::HorizonSingle(e) => single::state_back(&e.state()),
         }
     }
 
@@ -269,6 +300,12 @@ impl OnBoardFilter {
         match self {
             OnBoardFilter::Replay(e) => (e.gyro_bias(), e.accel_bias()),
             OnBoardFilter::Horizon(e) => (e.gyro_bias(), e.accel_bias()),
+            OnBoardFilter::ReplaySingle(e) => {
+                (e.gyro_bias().map(f64::from), e.accel_bias().map(f64::from))
+            }
+            OnBoardFilter::HorizonSingle(e) => {
+                (e.gyro_bias().map(f64::from), e.accel_bias().map(f64::from))
+            }
         }
     }
 
@@ -278,6 +315,14 @@ impl OnBoardFilter {
         match self {
             OnBoardFilter::Replay(e) => (*e.nominal(), *e.covariance()),
             OnBoardFilter::Horizon(e) => (e.output(), e.present_covariance()),
+            OnBoardFilter::ReplaySingle(e) => (
+                single::nominal(e.nominal()),
+                single::covariance(e.covariance()),
+            ),
+            OnBoardFilter::HorizonSingle(e) => (
+                single::nominal(&e.output()),
+                single::covariance(&e.present_covariance()),
+            ),
         }
     }
 
@@ -285,6 +330,12 @@ impl OnBoardFilter {
         match self {
             OnBoardFilter::Replay(e) => e.propagate(s),
             OnBoardFilter::Horizon(e) => e.propagate(s),
+            OnBoardFilter::ReplaySingle(e) => {
+                e.propagate(&single::sample(s)).map_err(single::error)
+            }
+            OnBoardFilter::HorizonSingle(e) => {
+                e.propagate(&single::sample(s)).map_err(single::error)
+            }
         }
     }
 
@@ -292,6 +343,13 @@ impl OnBoardFilter {
         match self {
             OnBoardFilter::Replay(e) => e.update_pose(m).map(|_| ()),
             OnBoardFilter::Horizon(e) => e.update_pose(m),
+            OnBoardFilter::ReplaySingle(e) => e
+                .update_pose(&single::pose(m))
+                .map(|_| ())
+                .map_err(single::error),
+            OnBoardFilter::HorizonSingle(e) => {
+                e.update_pose(&single::pose(m)).map_err(single::error)
+            }
         }
     }
 
@@ -299,27 +357,50 @@ impl OnBoardFilter {
         match self {
             OnBoardFilter::Replay(e) => e.update_position(m).map(|_| ()),
             OnBoardFilter::Horizon(e) => e.update_position(m),
+            OnBoardFilter::ReplaySingle(e) => e
+                .update_position(&single::position(m))
+                .map(|_| ())
+                .map_err(single::error),
+            OnBoardFilter::HorizonSingle(e) => e
+                .update_position(&single::position(m))
+                .map_err(single::error),
         }
     }
 
     /// The filter at its start aligned on `rest` (`estimator::align`): restarted at `t = 0`
     /// from the corrected start with the alignment's covariance.
     fn align(&mut self, rest: &AtRest) -> Result<(), EstimatorError> {
-        let (x, p) = self.present();
-        let cfg = match self {
-            OnBoardFilter::Replay(e) => *e.config(),
-            OnBoardFilter::Horizon(e) => e.config().filter,
-        };
-        let init = Init {
-            state: self.state(),
-            gyro_bias: x.bg,
-            accel_bias: x.ba,
-            std: cfg.initial_std,
-        };
-        let (init, p) = align(&init, &p, &cfg, rest)?;
+        let wide =
+            |x: &Nominal, p: &Cov, cfg: &neuroquad_core::estimator::EstimatorConfig, state| {
+                let init = Init {
+                    state,
+                    gyro_bias: x.bg,
+                    accel_bias: x.ba,
+                    std: cfg.initial_std,
+                };
+                align(&init, p, cfg, rest)
+            };
         match self {
-            OnBoardFilter::Replay(e) => e.reset_with_covariance(&init, &p),
-            OnBoardFilter::Horizon(e) => e.reset_with_covariance(&init, &p),
+            OnBoardFilter::Replay(e) => {
+                let (init, p) = wide(e.nominal(), e.covariance(), e.config(), e.state())?;
+                e.reset_with_covariance(&init, &p)
+            }
+            OnBoardFilter::Horizon(e) => {
+                let (x, p) = (e.output(), e.present_covariance());
+                let (init, p) = wide(&x, &p, &e.config().filter, e.state())?;
+                e.reset_with_covariance(&init, &p)
+            }
+            // The flight build's arithmetic: the means rounded to f32, aligned in f32.
+            OnBoardFilter::ReplaySingle(e) => {
+                let (init, p) =
+                    single::align(e.nominal(), e.covariance(), e.config(), e.state(), rest)?;
+                e.reset_with_covariance(&init, &p).map_err(single::error)
+            }
+            OnBoardFilter::HorizonSingle(e) => {
+                let (x, p) = (e.output(), e.present_covariance());
+                let (init, p) = single::align(&x, &p, &e.config().filter, e.state(), rest)?;
+                e.reset_with_covariance(&init, &p).map_err(single::error)
+            }
         }
     }
 
@@ -328,6 +409,8 @@ impl OnBoardFilter {
         match (self, src) {
             (OnBoardFilter::Replay(a), OnBoardFilter::Replay(b)) => a.clone_from(b),
             (OnBoardFilter::Horizon(a), OnBoardFilter::Horizon(b)) => a.clone_from(b),
+            (OnBoardFilter::ReplaySingle(a), OnBoardFilter::ReplaySingle(b)) => a.clone_from(b),
+            (OnBoardFilter::HorizonSingle(a), OnBoardFilter::HorizonSingle(b)) => a.clone_from(b),
             (a, b) => *a = b.clone(),
         }
     }
@@ -352,6 +435,8 @@ pub(crate) fn ekf_template(
         ..init
     };
     let refused = |e: EstimatorError| ConfigError::new("estimator", e.to_string());
+    let f32_refused = |e| refused(single::error(e));
+    let in_f32 = cfg_section.precision == Some(crate::controllers::Precision::F32);
     if kind == EstimatorKind::EkfHorizon {
         let latency = sensors.position.as_ref().map_or(0.0, |p| p.latency_s);
         let h = HorizonConfig {
@@ -359,9 +444,24 @@ pub(crate) fn ekf_template(
             fusion_period_s: cfg_section.fusion_period(imu.dt),
             delay_s: latency + imu.dt,
         };
+        if in_f32 {
+            let h = single::horizon_config(&h);
+            return neuroquad_core_f32::estimator::HorizonEstimator::new(
+                h,
+                &single::init(&init, &h.filter),
+            )
+            .map(|e| Some(OnBoardFilter::HorizonSingle(Box::new(e))))
+            .map_err(f32_refused);
+        }
         return HorizonEstimator::new(h, &init)
             .map(|e| Some(OnBoardFilter::Horizon(Box::new(e))))
             .map_err(refused);
+    }
+    if in_f32 {
+        let c = single::config(&cfg);
+        return neuroquad_core_f32::estimator::Estimator::new(c, &single::init(&init, &c))
+            .map(|e| Some(OnBoardFilter::ReplaySingle(Box::new(e))))
+            .map_err(f32_refused);
     }
     Estimator::new(cfg, &init)
         .map(|e| Some(OnBoardFilter::Replay(Box::new(e))))

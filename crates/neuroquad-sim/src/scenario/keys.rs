@@ -282,12 +282,11 @@ pub const KEYS: &[KeyDoc] = &[
         Bounds::closed(1.0, MAX_SUBSTEPS as f64),
         "",
     ),
-    whole(
+    key(
         "plant.rk4_substeps",
         "1",
         "plant.substeps",
-        Bounds::closed(1.0, MAX_SUBSTEPS as f64),
-        "divides plant.substeps (the sensors' sub-step grid)",
+        "a divisor of plant.substeps (the sensors' sub-step grid), an integer",
     ),
     key("plant.drag", "", "true", "true, false"),
     real(
@@ -751,6 +750,12 @@ pub const KEYS: &[KeyDoc] = &[
         "",
         "noisy with [sensors] white noise, else truth",
         "truth, noisy, ekf, ekf-horizon",
+    ),
+    key(
+        "estimator.precision",
+        "",
+        "\"f64\"",
+        "f64, f32; kind = \"ekf\" or \"ekf-horizon\" only",
     ),
     real(
         "estimator.fusion_rate_hz",
