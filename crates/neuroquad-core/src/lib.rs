@@ -8,6 +8,7 @@
 //!
 //! | module | what it is |
 //! | --- | --- |
+//! | [`real`] | the core's float `Real` (`f64`, or `f32` under the feature `f32`), its constants and the functions the core calls |
 //! | [`params`] | Table II (Qball-X4) as a typed, validated parameter set, and the rotor layout (`+`, `X`) |
 //! | [`airframe`] | a controller brought to an airframe: moment budget, tilt limit and per-step gains derived from the vehicle and its period |
 //! | [`state`] | the state `x1..x12` of eq. (4), rotor thrusts and the input vector of eq. (5) |

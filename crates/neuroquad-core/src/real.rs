@@ -3,10 +3,12 @@
 //!
 //! The package `neuroquad-core` builds it as `f64` (the simulator's, the host's and the paper
 //! scenarios' arithmetic). The package `neuroquad-core-f32` compiles the same source with the
-//! feature `f32`, where `Real` is `f32` and every function below is `libm`'s single-precision
-//! one (`sinf`, `sqrtf`, ...): the arithmetic of a flight controller whose FPU is single
-//! precision (the Crazyflie's Cortex-M4F). Each function here is exactly the `libm` call it
-//! names, so the `f64` build is bit for bit what a direct `libm` call gives.
+//! feature `f32`, where `Real` is `f32`: the arithmetic of a flight controller whose FPU is
+//! single precision (the Crazyflie's Cortex-M4F). There `sin`, `cos`, `sincos`, `tan`, `asin`
+//! and `hypot` are [`single`]'s (`libm`'s `*f` versions compute in double, which such an FPU
+//! does in software), the square root on an ARM FPU is `vsqrt.f32`, and the rest are `libm`'s
+//! `*f` functions. In the `f64` build each function is exactly the `libm` call it names, so
+//! that build is bit for bit what a direct `libm` call gives.
 //!
 //! The design note `docs/src/design/precision.md` says why a type alias and not generics.
 

@@ -67,7 +67,8 @@ fn the_real_vehicle_controllers_fly_the_real_scenarios_in_f32_as_in_f64() {
 
 #[test]
 fn the_vehicle_preset_on_the_crazyflie_stays_within_a_fifth_in_f32() {
-    // Measured: 2.39 mm in f64, 2.78 mm in f32 (16 %); with the speed terms off both fly 3.1 mm.
+    // The bound is near the measured gap (`neuroquad report --only precision` prints it); with
+    // the speed terms off both precisions fly alike.
     within("crazyflie", "neural-smc-vehicle", 0.2);
 }
 

@@ -2,9 +2,8 @@
  * nq_app.c: the paper's neural sliding-mode controller (`neural-smc`, neuroquad-ffi) as the
  * Crazyflie's out-of-tree controller.
  *
- * Two tasks share the work, because one step costs about a millisecond of software
- * double-precision arithmetic on the STM32F405 (README.md, "f64 on a Cortex-M4F") and needs
- * more stack than the stabilizer task has:
+ * Two tasks share the work, because a step needs more stack than the stabilizer task has
+ * (README.md, "Tasks, timing and memory"):
  *   - controllerOutOfTree() runs in the stabilizer task at 1 kHz. Every 10th tick it copies
  *     the setpoint, the state estimate and the gyro into `shared` and wakes the app task; on
  *     every tick it hands the latest force-torque command to the firmware.
