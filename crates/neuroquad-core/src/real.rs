@@ -5,7 +5,7 @@
 //! scenarios' arithmetic). The package `neuroquad-core-f32` compiles the same source with the
 //! feature `f32`, where `Real` is `f32`: the arithmetic of a flight controller whose FPU is
 //! single precision (the Crazyflie's Cortex-M4F). There `sin`, `cos`, `sincos`, `tan`, `asin`
-//! and `hypot` are [`single`]'s (`libm`'s `*f` versions compute in double, which such an FPU
+//! and `hypot` are `real::single`'s (`libm`'s `*f` versions compute in double, which such an FPU
 //! does in software), the square root on an ARM FPU is `vsqrt.f32`, and the rest are `libm`'s
 //! `*f` functions. In the `f64` build each function is exactly the `libm` call it names, so
 //! that build is bit for bit what a direct `libm` call gives.
