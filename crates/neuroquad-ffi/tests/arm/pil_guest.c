@@ -17,6 +17,7 @@
  */
 #include "neuroquad.h"
 
+#include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -173,6 +174,10 @@ int main(void) {
             fflush(stdout);
             return 1;
         }
+        /* The bytes after `saturated` are padding: whatever the library's copy of the struct
+         * left there (its stack differs between builds), not part of the command. */
+        size_t end = offsetof(NqCommand, saturated) + sizeof cmd.saturated;
+        memset((unsigned char *)&cmd + end, 0, sizeof cmd - end);
         int has_prediction = nq_controller_predicted_next(ctx, &predicted) == NQ_STATUS_OK;
         fputs("CMD ", stdout);
         hex(&cmd, sizeof cmd);
