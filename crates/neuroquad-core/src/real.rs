@@ -27,6 +27,31 @@ pub mod consts {
     pub use core::f64::consts::*;
 }
 
+/// An instant, s since the filter started: `f64` in both builds. An instant grows without
+/// bound while the intervals taken from it stay small, and `f32`'s 24 bits would resolve a
+/// 1 ms IMU interval to about 3 % after ten minutes (its spacing at 512 s is 61 us), so
+/// instants keep the width flight stacks give their clocks (PX4: 64-bit microseconds) while
+/// what is computed from them, their differences, is [`Real`] ([`span`]). In the `f64` build
+/// `Time` is `Real` and every conversion the identity. Its cost in `f32` is a few
+/// double-precision additions and comparisons per IMU sample (software on a single-precision
+/// FPU), none per covariance entry.
+pub type Time = f64;
+
+/// The interval from `from` to `to`, s, in the core's float (the difference is taken in
+/// [`Time`], exactly for instants of equal magnitude, then rounded once).
+#[inline]
+pub fn span(from: Time, to: Time) -> Real {
+    let d = to - from;
+    #[cfg(not(feature = "f32"))]
+    {
+        d
+    }
+    #[cfg(feature = "f32")]
+    {
+        d as f32
+    }
+}
+
 /// One-argument `libm` functions, each `libm::name` in `f64` and `libm::namef` in `f32`.
 macro_rules! unary {
     ($($(#[$doc:meta])* $name:ident => $single:ident;)*) => {$(

@@ -82,14 +82,14 @@ fn the_f32_controller_is_not_the_f64_one() {
     assert_ne!(d.pos_rmse_m.to_bits(), s.pos_rmse_m.to_bits());
 }
 
-#[test]
-fn the_f32_estimator_keeps_its_covariance_positive_definite_over_two_hours_of_rossler_real() {
-    // The flight build's arithmetic for the whole flight software: the controller and the
-    // on-board filter in f32 (the replaying `ekf`, the filter the C ABI flies), two hours.
+/// `rossler_real` flown two hours with the controller and the on-board filter `kind` in f32,
+/// the present covariance checked positive definite (Cholesky) every second: the checks, the
+/// smallest eigenvalue of P seen and the position RMSE after the first 10 s, m.
+fn two_hours_in_f32(kind: &str) -> (usize, f64, f64) {
     let set = [
         "duration_s=7200".to_string(),
         "controller.precision=\"f32\"".to_string(),
-        "estimator.kind=\"ekf\"".to_string(),
+        format!("estimator.kind=\"{kind}\""),
         "estimator.precision=\"f32\"".to_string(),
     ];
     let sc = load(&ScenarioSource::Builtin("rossler_real".into()), &set).unwrap();
@@ -122,9 +122,17 @@ fn the_f32_estimator_keeps_its_covariance_positive_definite_over_two_hours_of_ro
     }
     let rmse = (sq / n as f64).sqrt();
     println!(
-        "rossler_real, 2 h, controller and filter in f32: {checks} checks, smallest eigenvalue of P {min_eig:.3e}, position RMSE {:.2} mm",
+        "rossler_real, 2 h, controller and {kind} in f32: {checks} checks, smallest eigenvalue of P {min_eig:.3e}, position RMSE {:.2} mm",
         rmse * 1e3
     );
+    (checks, min_eig, rmse)
+}
+
+#[test]
+fn the_f32_estimator_keeps_its_covariance_positive_definite_over_two_hours_of_rossler_real() {
+    // The flight build's arithmetic for the whole flight software: the controller and the
+    // on-board filter in f32 (the replaying `ekf`, the filter the C ABI flies), two hours.
+    let (checks, min_eig, rmse) = two_hours_in_f32("ekf");
     assert_eq!(checks, 7200);
     assert!(min_eig > 0.0);
     // f64 flies it at 2.0 mm (`neuroquad run rossler_real --set duration_s=7200`).
@@ -132,18 +140,18 @@ fn the_f32_estimator_keeps_its_covariance_positive_definite_over_two_hours_of_ro
 }
 
 #[test]
-fn the_horizon_filter_is_refused_in_f32_naming_the_key() {
-    let set = ["estimator.precision=\"f32\"".to_string()];
-    // rossler_real flies `ekf-horizon`.
-    let sc = load(&ScenarioSource::Builtin("rossler_real".into()), &set);
-    let err = match sc {
-        Err(e) => e.to_string(),
-        Ok(sc) => match Simulation::new(sc) {
-            Err(e) => e.to_string(),
-            Ok(_) => panic!("accepted"),
-        },
-    };
-    assert!(err.contains("estimator.precision"), "{err}");
+fn the_f32_horizon_filter_flies_two_hours_of_rossler_real() {
+    // The horizon filter's instants are `real::Time`: kept in f32 (its float), the IMU
+    // interval stops resolving after a few minutes and the vehicle is lost at about 310 s.
+    let (checks, min_eig, rmse) = two_hours_in_f32("ekf-horizon");
+    assert_eq!(checks, 7200);
+    assert!(min_eig > 0.0);
+    // f64 flies it at 2.0 mm (`neuroquad run rossler_real --set duration_s=7200`).
+    assert!(rmse < 2.5e-3, "{rmse} m");
+}
+
+#[test]
+fn f32_without_a_filter_is_refused_naming_the_key() {
     let set = ["estimator.precision=\"f32\"".to_string()];
     // circle_wind flies the truth: no filter to run in f32.
     let sc = load(&ScenarioSource::Builtin("circle_wind".into()), &set);

@@ -59,8 +59,15 @@
 //!
 //! Fixes that fail at the horizon (gate, numerical failure) are skipped and counted
 //! ([`HorizonEstimator::rejected`]): by then the caller has moved on.
+//!
+//! # Time
+//!
+//! The instants (the latest sample `t`, the horizon `t_h`, interval ends, fix instants) are
+//! [`Time`]s, and only their differences (`s`, `τ`, the delay test) enter the filter's
+//! arithmetic, as [`Real`]s ([`crate::real::span`]): a single-precision build keeps resolving
+//! the IMU interval however long it flies.
 
-use crate::real::Real;
+use crate::real::{span, Real, Time};
 
 use super::interval::Delta;
 use super::propagate::{self, renormalise, Cov, ImuSample, Nominal};
@@ -173,7 +180,7 @@ impl<T: Copy, const N: usize> Ring<T, N> {
 /// Position, velocity and attitude of the output predictor at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Output {
-    t: Real,
+    t: Time,
     p: Vector3<Real>,
     v: Vector3<Real>,
     q: UnitQuaternion<Real>,
@@ -185,7 +192,7 @@ impl Output {
         to.q * from.q.inverse()
     }
 
-    fn of(t: Real, x: &Nominal) -> Self {
+    fn of(t: Time, x: &Nominal) -> Self {
         Output {
             t,
             p: x.p,
@@ -199,7 +206,7 @@ impl Output {
         let g = Vector3::new(0.0, 0.0, -gravity);
         let t = d.dt;
         Output {
-            t: self.t + t,
+            t: self.t + Time::from(t),
             p: self.p + self.v * t + self.q * d.dp + g * (0.5 * t * t),
             v: self.v + self.q * d.dv + g * t,
             q: self.q * d.dq,
@@ -211,7 +218,7 @@ impl Output {
     /// moved).
     fn correct(&mut self, from: &Output, to: &Output, dr: &UnitQuaternion<Real>, gravity: Real) {
         let g = Vector3::new(0.0, 0.0, -gravity);
-        let s = self.t - from.t;
+        let s = span(from.t, self.t);
         self.v = to.v + dr * (self.v - from.v - g * s) + g * s;
         self.p = to.p
             + to.v * s
@@ -233,7 +240,7 @@ struct Closed {
 /// A fix waiting for the horizon.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Queued {
-    t: Real,
+    t: Time,
     position: Option<(Vector3<Real>, Vector3<Real>)>,
     attitude: Option<(UnitQuaternion<Real>, Real)>,
 }
@@ -248,7 +255,7 @@ pub struct HorizonEstimator<const N: usize = DEFAULT_CAPACITY> {
     x: Nominal,
     p: Cov,
     /// The horizon: the end of the last consumed interval, s.
-    t_h: Real,
+    t_h: Time,
     closed: Ring<Closed, N>,
     queue: Ring<Queued, N>,
     /// The output state at the newest interval end.
@@ -258,7 +265,7 @@ pub struct HorizonEstimator<const N: usize = DEFAULT_CAPACITY> {
     /// The latest sample (its rates are the output's).
     last: Option<ImuSample>,
     /// Time of the latest sample, s.
-    t: Real,
+    t: Time,
     yaw: Real,
     rejected: u32,
     fused: u32,
@@ -366,7 +373,7 @@ impl<const N: usize> HorizonEstimator<N> {
         };
         self.open.add(&prev, s);
         self.last = Some(*s);
-        self.t += s.dt;
+        self.t += Time::from(s.dt);
         if self.open.dt >= self.cfg.fusion_period_s - TIME_TOL {
             if self.closed.is_full() {
                 // The horizon may lag at most N intervals: the oldest is consumed early.
@@ -375,7 +382,7 @@ impl<const N: usize> HorizonEstimator<N> {
             self.close(s);
         }
         while let Some(c) = self.closed.front() {
-            if self.t - c.end.t < self.cfg.delay_s - TIME_TOL {
+            if span(c.end.t, self.t) < self.cfg.delay_s - TIME_TOL {
                 break;
             }
             self.consume()?;
@@ -427,7 +434,7 @@ impl<const N: usize> HorizonEstimator<N> {
             dt: c.delta.dt,
         };
         while let Some(m) = self.queue.front().copied() {
-            if m.t > self.t_h + TIME_TOL {
+            if m.t > self.t_h + Time::from(TIME_TOL) {
                 break;
             }
             self.queue.pop();
@@ -449,7 +456,7 @@ impl<const N: usize> HorizonEstimator<N> {
     /// update; with a gate (which judges each 3-D fix) its position, then its attitude, each
     /// its own update. A failure (counted in [`HorizonEstimator::rejected`]) leaves the rest.
     fn fuse_now(&mut self, m: &Queued, mean: Option<&ImuSample>) {
-        let tau = clamp(m.t - self.t_h, Real::NEG_INFINITY, 0.0);
+        let tau = clamp(span(self.t_h, m.t), Real::NEG_INFINITY, 0.0);
         let cfg = &self.cfg.filter;
         let (x, p) = (&mut self.x, &mut self.p);
         let pos = m.position.map(|(z, var)| PendingPosition { z, var, tau });
@@ -478,15 +485,15 @@ impl<const N: usize> HorizonEstimator<N> {
 
     /// Queue a fix of the instant `t − latency_s`.
     fn enqueue(&mut self, latency_s: Real, m: Queued) -> Result<(), EstimatorError> {
-        let t_m = self.t - latency_s;
-        if t_m < self.t_h - TIME_TOL {
+        let t_m = self.t - Time::from(latency_s);
+        if t_m < self.t_h - Time::from(TIME_TOL) {
             return Err(EstimatorError::TooOld {
                 latency_s,
-                covered_s: self.t - self.t_h,
+                covered_s: span(self.t_h, self.t),
             });
         }
         let m = Queued { t: t_m, ..m };
-        if (t_m - self.t_h).abs() <= TIME_TOL {
+        if span(self.t_h, t_m).abs() <= TIME_TOL {
             // The instant the filter is at: fused now, the output ahead corrected.
             let from = Output::of(self.t_h, &self.x);
             self.fuse_now(&m, None);
@@ -506,11 +513,11 @@ impl<const N: usize> HorizonEstimator<N> {
             return Err(EstimatorError::QueueFull);
         }
         if let Some(last) = self.queue.len.checked_sub(1).map(|k| self.queue.get(k).t) {
-            if t_m < last - TIME_TOL {
+            if t_m < last - Time::from(TIME_TOL) {
                 // Fixes are fused in the order of their instants.
                 return Err(EstimatorError::TooOld {
                     latency_s,
-                    covered_s: self.t - last,
+                    covered_s: span(last, self.t),
                 });
             }
         }
@@ -624,12 +631,12 @@ impl<const N: usize> HorizonEstimator<N> {
     }
 
     /// Time of the latest IMU sample since initialisation, s.
-    pub fn time(&self) -> Real {
+    pub fn time(&self) -> Time {
         self.t
     }
 
     /// The horizon: the instant of the filter's state, s.
-    pub fn horizon(&self) -> Real {
+    pub fn horizon(&self) -> Time {
         self.t_h
     }
 

@@ -145,14 +145,6 @@ impl EstimatorConfig {
                 ),
             ));
         }
-        if self.precision == Some(crate::controllers::Precision::F32)
-            && kind == EstimatorKind::EkfHorizon
-        {
-            return Err(ConfigError::new(
-                "estimator.precision",
-                "\"f32\" flies kind = \"ekf\" only: the horizon filter keeps absolute time in the filter's float, which in f32 no longer resolves its IMU interval after a few minutes (the vehicle is lost at about 300 s): set kind = \"ekf\" or precision = \"f64\"",
-            ));
-        }
         if let Some(r) = self.fusion_rate_hz {
             if kind != EstimatorKind::EkfHorizon {
                 return Err(ConfigError::new(
