@@ -422,28 +422,26 @@ impl<const N: usize> Estimator<N> {
             });
         }
         let prev = self.last_sample().unwrap_or(*s);
-        let (x, p) = self.step_from(&self.x, &self.p, &prev, s);
+        // The covariance is written in place (one 15 x 15 on the stack, for "nothing changed"
+        // on failure), and the history's entry filled where it is stored.
+        let (x, f) = propagate::step_blocks(&self.x, &prev, s, self.cfg.gravity);
+        let mut p = Cov::zeros();
+        propagate::propagate_covariance_into(&self.p, &f, &self.cfg, &mut p);
         if !x.is_finite() || !propagate::all_finite(&p) {
             return Err(EstimatorError::Numerical("propagation"));
         }
         self.x = x;
         self.p = p;
         self.t += s.dt;
-        self.history.push(Entry {
-            t: self.t,
-            prior: x,
-            p_prior: p,
-            sample: Some(*s),
-            position: None,
-            attitude: None,
-        });
+        let e = self.history.push_slot();
+        e.t = self.t;
+        e.prior = x;
+        e.p_prior = self.p;
+        e.sample = Some(*s);
+        e.position = None;
+        e.attitude = None;
         self.refresh_yaw();
         Ok(())
-    }
-
-    fn step_from(&self, x: &Nominal, p: &Cov, prev: &ImuSample, cur: &ImuSample) -> (Nominal, Cov) {
-        let (xn, f) = propagate::step_blocks(x, prev, cur, self.cfg.gravity);
-        (xn, propagate::propagate_covariance(p, &f, &self.cfg))
     }
 
     fn last_sample(&self) -> Option<ImuSample> {

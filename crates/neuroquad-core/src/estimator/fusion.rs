@@ -164,13 +164,14 @@ impl<const N: usize> Estimator<N> {
                 dt: 0.0,
             });
             let prev = self.history.get(j - 1).sample.unwrap_or(cur);
-            let (xn, pn) = self.step_from(&x, &p, &prev, &cur);
+            let (xn, f) = propagate::step_blocks(&x, &prev, &cur, self.cfg.gravity);
             x = xn;
-            p = pn;
             let next = self.sample_after(j);
             let e = self.history.get_mut(j);
+            // Propagated where it is stored: no 15 x 15 returned by value.
+            propagate::propagate_covariance_into(&p, &f, &self.cfg, &mut e.p_prior);
+            p = e.p_prior;
             e.prior = x;
-            e.p_prior = p;
             let (pos, att) = (e.position, e.attitude);
             if let Some(pp) = pos {
                 let _ = update::fuse_position(&mut x, &mut p, &pp, next.as_ref(), &self.cfg);

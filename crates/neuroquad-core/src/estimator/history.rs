@@ -80,6 +80,21 @@ impl<const N: usize> History<N> {
         }
     }
 
+    /// Append a slot, dropping the oldest entry when full, and return it for the caller to
+    /// fill (its fields are the dropped entry's or the default until written): an entry is
+    /// over a kilobyte, and filling it in place needs no copy of it on the stack.
+    pub fn push_slot(&mut self) -> &mut Entry {
+        let k = if self.len < N {
+            self.len += 1;
+            (self.start + self.len - 1) % N
+        } else {
+            let k = self.start;
+            self.start = (self.start + 1) % N;
+            k
+        };
+        &mut self.buf[k]
+    }
+
     /// Entry `k` (0 = oldest). `k` must be below [`History::len`]; out of range gives the
     /// oldest physical slot rather than a panic.
     pub fn get(&self, k: usize) -> &Entry {
@@ -144,5 +159,17 @@ mod tests {
         h.clear();
         assert_eq!(h.len(), 0);
         assert!(h.newest().is_none());
+    }
+
+    #[test]
+    fn a_slot_filled_in_place_is_a_push() {
+        let (mut pushed, mut filled) = (History::<4>::new(), History::<4>::new());
+        for i in 0..7 {
+            pushed.push(at(i as Real));
+            filled.push_slot().t = i as Real;
+            assert_eq!(filled.len(), pushed.len());
+            let same = (0..pushed.len()).all(|k| pushed.get(k).t == filled.get(k).t);
+            assert!(same, "after {} entries", i + 1);
+        }
     }
 }

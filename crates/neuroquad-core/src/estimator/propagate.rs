@@ -203,15 +203,22 @@ impl Transition {
     /// The covariance propagation is most of the filter's cost (one per IMU interval and per
     /// interval replayed).
     pub fn sandwich(&self, p: &Cov) -> Cov {
+        let mut out = Cov::zeros();
+        self.sandwich_into(p, &mut out);
+        out
+    }
+
+    /// [`Transition::sandwich`] written into `out` (every entry): no 15 x 15 matrix returned
+    /// by value, whose copies are most of the stack a propagation needs on a flight
+    /// controller.
+    pub fn sandwich_into(&self, p: &Cov, out: &mut Cov) {
         let pc = &p.data.0;
         let mut fp: Columns = [[0.0; N_ERR]; N_ERR];
         self.left_into(N_ERR, |c, r| pc[c][r], &mut fp);
-        let mut out = Cov::zeros();
         // Column c of (F P)ᵀ is row c of F P. The bias columns of F P Fᵀ are those of F P
         // (F's bias rows are identity rows), so only the first nine are computed.
         self.left_into(IBG, |c, r| fp[r][c], &mut out.data.0);
         out.data.0[IBG..].copy_from_slice(&fp[IBG..]);
-        out
     }
 }
 
@@ -307,12 +314,13 @@ pub fn all_finite(p: &Cov) -> bool {
     acc == [0.0; 5]
 }
 
-/// `P ← F P Fᵀ + Q(h)`, symmetrised (`F` from its blocks, [`Transition::sandwich`]).
-pub fn propagate_covariance(p: &Cov, f: &Transition, cfg: &EstimatorConfig) -> Cov {
-    let mut out = f.sandwich(p);
-    add_process_noise(&mut out, f.h, cfg);
-    symmetrise(&mut out);
-    out
+/// `P ← F P Fᵀ + Q(h)`, symmetrised (`F` from its blocks, [`Transition::sandwich`]), written
+/// into `out` (every entry): no 15 x 15 matrix returned by value, whose copies are most of the
+/// stack a propagation needs on a flight controller.
+pub fn propagate_covariance_into(p: &Cov, f: &Transition, cfg: &EstimatorConfig, out: &mut Cov) {
+    f.sandwich_into(p, out);
+    add_process_noise(out, f.h, cfg);
+    symmetrise(out);
 }
 
 #[cfg(test)]
