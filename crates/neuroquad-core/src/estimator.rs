@@ -104,7 +104,7 @@
 //! [`State`] convention wants), body rates `ω_m − b̂_g` of the latest sample, inertial position,
 //! body-frame velocity `R̂ᵀ v̂`.
 
-use crate::real::{self, Real};
+use crate::real::{self, Real, Time};
 
 mod config;
 mod fusion;
@@ -309,7 +309,7 @@ pub struct Estimator<const N: usize = DEFAULT_HISTORY> {
     x: Nominal,
     p: Cov,
     /// Time of the newest instant since initialisation, s.
-    t: Real,
+    t: Time,
     /// Continuously unwrapped yaw of `x.q`, rad.
     yaw: Real,
 }
@@ -432,7 +432,7 @@ impl<const N: usize> Estimator<N> {
         }
         self.x = x;
         self.p = p;
-        self.t += s.dt;
+        self.t += Time::from(s.dt);
         let e = self.history.push_slot();
         e.t = self.t;
         e.prior = x;
@@ -508,7 +508,7 @@ impl<const N: usize> Estimator<N> {
     }
 
     /// Time of the latest IMU sample since initialisation, s.
-    pub fn time(&self) -> Real {
+    pub fn time(&self) -> Time {
         self.t
     }
 

@@ -628,7 +628,7 @@ pub unsafe extern "C" fn nq_estimator_max_latency(
 pub unsafe extern "C" fn nq_estimator_time(ctx: *mut NqEstimator, out: *mut f64) -> NqStatus {
     run(|| {
         let e = estimator(ctx)?;
-        write_out(out, with!(e, |x| double(x.time())))
+        write_out(out, with!(e, |x| x.time()))
     })
 }
 

@@ -13,7 +13,7 @@
 //! position update left, exactly as the sequential path does, and each `S` stays a 3 x 3
 //! Cholesky.
 
-use crate::real::Real;
+use crate::real::{span, Real, Time};
 
 use super::propagate::{self, renormalise, ImuSample};
 use super::update::{
@@ -104,7 +104,7 @@ impl<const N: usize> Estimator<N> {
     /// Attach the fixes to the instant at or before `t_now − latency`, fuse them there and
     /// replay the later samples. All-or-nothing for the new fixes.
     fn fuse(&mut self, latency: Real, new: Fixes) -> Result<Fused, EstimatorError> {
-        let t_m = self.t - latency;
+        let t_m = self.t - Time::from(latency);
         let too_old = EstimatorError::TooOld {
             latency_s: latency,
             covered_s: self.max_latency(),
@@ -114,7 +114,7 @@ impl<const N: usize> Estimator<N> {
             .find_at_or_before(t_m, TIME_TOL)
             .ok_or(too_old)?;
         let newest = self.history.len() - 1;
-        let tau = clamp(t_m - self.history.get(k).t, 0.0, Real::INFINITY);
+        let tau = clamp(span(self.history.get(k).t, t_m), 0.0, Real::INFINITY);
         // The fixes attached at k, old and new (written to the history once they are accepted).
         let e = self.history.get(k);
         let (mut position, mut attitude) = (e.position, e.attitude);

@@ -3,7 +3,7 @@
 //! that led there, and the measurements fused there. A delayed measurement restores the prior of
 //! its instant and the buffer replays everything after it.
 
-use crate::real::Real;
+use crate::real::{span, Real, Time};
 
 use super::propagate::{Cov, ImuSample, Nominal};
 use super::update::{PendingAttitude, PendingPosition};
@@ -12,7 +12,7 @@ use super::update::{PendingAttitude, PendingPosition};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Entry {
     /// Time since initialisation, s.
-    pub t: Real,
+    pub t: Time,
     /// Nominal state before the updates at `t`.
     pub prior: Nominal,
     /// Covariance before the updates at `t`.
@@ -115,13 +115,15 @@ impl<const N: usize> History<N> {
     pub fn span(&self) -> Real {
         match self.len {
             0 | 1 => 0.0,
-            n => self.get(n - 1).t - self.get(0).t,
+            n => span(self.get(0).t, self.get(n - 1).t),
         }
     }
 
     /// Logical index of the newest entry at or before `t` (within `tol`), if `t` is covered.
-    pub fn find_at_or_before(&self, t: Real, tol: Real) -> Option<usize> {
-        (0..self.len).rev().find(|&k| self.get(k).t <= t + tol)
+    pub fn find_at_or_before(&self, t: Time, tol: Real) -> Option<usize> {
+        (0..self.len)
+            .rev()
+            .find(|&k| self.get(k).t <= t + Time::from(tol))
     }
 }
 
@@ -135,7 +137,7 @@ impl<const N: usize> Default for History<N> {
 mod tests {
     use super::*;
 
-    fn at(t: Real) -> Entry {
+    fn at(t: Time) -> Entry {
         Entry {
             t,
             ..Entry::default()
@@ -146,10 +148,10 @@ mod tests {
     fn ring_keeps_the_newest_n_in_order() {
         let mut h = History::<4>::new();
         for i in 0..7 {
-            h.push(at(i as Real));
+            h.push(at(i as Time));
         }
         assert_eq!(h.len(), 4);
-        let ts: [Real; 4] = core::array::from_fn(|k| h.get(k).t);
+        let ts: [Time; 4] = core::array::from_fn(|k| h.get(k).t);
         assert_eq!(ts, [3.0, 4.0, 5.0, 6.0]);
         assert_eq!(h.span(), 3.0);
         assert_eq!(h.find_at_or_before(4.5, 0.0), Some(1));
@@ -165,8 +167,8 @@ mod tests {
     fn a_slot_filled_in_place_is_a_push() {
         let (mut pushed, mut filled) = (History::<4>::new(), History::<4>::new());
         for i in 0..7 {
-            pushed.push(at(i as Real));
-            filled.push_slot().t = i as Real;
+            pushed.push(at(i as Time));
+            filled.push_slot().t = i as Time;
             assert_eq!(filled.len(), pushed.len());
             let same = (0..pushed.len()).all(|k| pushed.get(k).t == filled.get(k).t);
             assert!(same, "after {} entries", i + 1);
