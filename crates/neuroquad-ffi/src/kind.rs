@@ -181,7 +181,7 @@ pub static KINDS: [KindDef; 6] = [
             }
             .into()
         },
-        build: |p, c| Inner::NeuralSmc(NeuralSmc::new(p, neural(c)).named("neural-smc-literal")),
+        build: |p, c| Inner::NeuralSmc(NeuralSmc::new_named(p, neural(c), "neural-smc-literal")),
     },
     KindDef {
         kind: NqControllerKind::NominalSmc,
@@ -222,7 +222,7 @@ pub static KINDS: [KindDef; 6] = [
         // option beyond the paper. Its believed actuators stay the core's default (ideal); the
         // simulator's come from `[controller.model]` (`nq_sim_controller_setup`).
         preset: |c| c.neural_smc = NeuralSmcConfig::vehicle().into(),
-        build: |p, c| Inner::NeuralSmc(NeuralSmc::new(p, neural(c)).named("neural-smc-vehicle")),
+        build: |p, c| Inner::NeuralSmc(NeuralSmc::new_named(p, neural(c), "neural-smc-vehicle")),
     },
 ];
 

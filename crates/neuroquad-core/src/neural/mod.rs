@@ -186,6 +186,12 @@ struct Telemetry {
 impl NeuralSmc {
     /// The controller for nominal parameters `params` with `config`.
     pub fn new(params: Params, config: NeuralSmcConfig) -> Self {
+        NeuralSmc::new_named(params, config, "neural-smc")
+    }
+
+    /// [`NeuralSmc::new`] under the name `name` (as [`NeuralSmc::named`], built so: no second
+    /// copy of the controller, a few kilobytes of a flight controller's stack).
+    pub fn new_named(params: Params, config: NeuralSmcConfig, name: &'static str) -> Self {
         let net =
             Rhonn::new(params, config.structure, config.beta).with_speed_terms(config.speed_terms);
         let mut ekf = DecoupledEkf::split(config.ekf, config.ekf_velocity);
@@ -203,7 +209,7 @@ impl NeuralSmc {
             config,
             bounds: SmcBounds::from_params(&params, config.tau_max_nm),
             ident,
-            name: "neural-smc",
+            name,
             att_ref: None,
             att_ref_prev: None,
             next: None,
@@ -641,7 +647,7 @@ impl NominalSmc {
     /// overridden (rate-carry, zero, off).
     #[allow(clippy::new_ret_no_self)]
     pub fn new(params: Params, config: NeuralSmcConfig) -> NeuralSmc {
-        NeuralSmc::new(
+        NeuralSmc::new_named(
             params,
             NeuralSmcConfig {
                 structure: Structure::RateCarry,
@@ -649,8 +655,8 @@ impl NominalSmc {
                 learning: false,
                 ..config
             },
+            "nominal-smc",
         )
-        .named("nominal-smc")
     }
 
     /// The default configuration.
