@@ -336,23 +336,28 @@ pub unsafe extern "C" fn nq_controller_init(
 ) -> NqStatus {
     run(|| {
         let slot = check_memory::<ControllerContext>(mem, len)?;
-        let checked = (|| {
-            let def = kind_def(kind)?;
-            let p = read_in(params)?.to_core().map_err(|(s, _)| s)?;
-            let c = read_in(config)?;
-            validate(def, &p, &c).map_err(|(s, _)| s)?;
-            Ok((def, p, c))
-        })();
         // Invalid from here until the magic is written last: a context is never seen half
-        // built. Written field by field in place rather than as one value: a whole
-        // `ControllerContext` (about 4 kB) on the stack, then copied, is what init's stack
-        // would otherwise add (a flight controller's task may have 8 kB).
+        // built. Written field by field in place rather than as one value, and the
+        // configuration read straight into its field and validated there: a whole
+        // `ControllerContext` (about 4 kB) or a configuration on the stack, then copied, is
+        // what init's stack would otherwise add (a flight controller's task may have 8 kB).
         invalidate(slot);
-        let (def, p, c) = checked?;
+        let def = kind_def(kind)?;
+        let p = read_in(params)?.to_core().map_err(|(s, _)| s)?;
+        if config.is_null() {
+            return Err(NqStatus::NullPointer);
+        }
+        let c = core::ptr::addr_of_mut!((*slot).config);
+        core::ptr::copy_nonoverlapping(
+            config.cast::<u8>(),
+            c.cast::<u8>(),
+            size_of::<NqControllerConfig>(),
+        );
+        let c = &*c;
+        validate(def, &p, c).map_err(|(s, _)| s)?;
         core::ptr::addr_of_mut!((*slot).def).write(def);
         core::ptr::addr_of_mut!((*slot).params).write(p);
-        core::ptr::addr_of_mut!((*slot).config).write(c);
-        core::ptr::addr_of_mut!((*slot).ctrl).write((def.build)(p, &c));
+        core::ptr::addr_of_mut!((*slot).ctrl).write((def.build)(p, c));
         core::ptr::addr_of_mut!((*slot).magic).write(ControllerContext::MAGIC);
         Ok(())
     })
