@@ -104,7 +104,7 @@
 //! [`State`] convention wants), body rates `ω_m − b̂_g` of the latest sample, inertial position,
 //! body-frame velocity `R̂ᵀ v̂`.
 
-use crate::real::{self, Real};
+use crate::real::{self, Real, Time};
 
 mod config;
 mod fusion;
@@ -309,7 +309,7 @@ pub struct Estimator<const N: usize = DEFAULT_HISTORY> {
     x: Nominal,
     p: Cov,
     /// Time of the newest instant since initialisation, s.
-    t: Real,
+    t: Time,
     /// Continuously unwrapped yaw of `x.q`, rad.
     yaw: Real,
 }
@@ -422,28 +422,26 @@ impl<const N: usize> Estimator<N> {
             });
         }
         let prev = self.last_sample().unwrap_or(*s);
-        let (x, p) = self.step_from(&self.x, &self.p, &prev, s);
+        // The covariance is written in place (one 15 x 15 on the stack, for "nothing changed"
+        // on failure), and the history's entry filled where it is stored.
+        let (x, f) = propagate::step_blocks(&self.x, &prev, s, self.cfg.gravity);
+        let mut p = Cov::zeros();
+        propagate::propagate_covariance_into(&self.p, &f, &self.cfg, &mut p);
         if !x.is_finite() || !propagate::all_finite(&p) {
             return Err(EstimatorError::Numerical("propagation"));
         }
         self.x = x;
         self.p = p;
-        self.t += s.dt;
-        self.history.push(Entry {
-            t: self.t,
-            prior: x,
-            p_prior: p,
-            sample: Some(*s),
-            position: None,
-            attitude: None,
-        });
+        self.t += Time::from(s.dt);
+        let e = self.history.push_slot();
+        e.t = self.t;
+        e.prior = x;
+        e.p_prior = self.p;
+        e.sample = Some(*s);
+        e.position = None;
+        e.attitude = None;
         self.refresh_yaw();
         Ok(())
-    }
-
-    fn step_from(&self, x: &Nominal, p: &Cov, prev: &ImuSample, cur: &ImuSample) -> (Nominal, Cov) {
-        let (xn, f) = propagate::step_blocks(x, prev, cur, self.cfg.gravity);
-        (xn, propagate::propagate_covariance(p, &f, &self.cfg))
     }
 
     fn last_sample(&self) -> Option<ImuSample> {
@@ -510,7 +508,7 @@ impl<const N: usize> Estimator<N> {
     }
 
     /// Time of the latest IMU sample since initialisation, s.
-    pub fn time(&self) -> Real {
+    pub fn time(&self) -> Time {
         self.t
     }
 

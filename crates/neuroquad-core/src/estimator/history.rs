@@ -3,7 +3,7 @@
 //! that led there, and the measurements fused there. A delayed measurement restores the prior of
 //! its instant and the buffer replays everything after it.
 
-use crate::real::Real;
+use crate::real::{span, Real, Time};
 
 use super::propagate::{Cov, ImuSample, Nominal};
 use super::update::{PendingAttitude, PendingPosition};
@@ -12,7 +12,7 @@ use super::update::{PendingAttitude, PendingPosition};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Entry {
     /// Time since initialisation, s.
-    pub t: Real,
+    pub t: Time,
     /// Nominal state before the updates at `t`.
     pub prior: Nominal,
     /// Covariance before the updates at `t`.
@@ -80,6 +80,21 @@ impl<const N: usize> History<N> {
         }
     }
 
+    /// Append a slot, dropping the oldest entry when full, and return it for the caller to
+    /// fill (its fields are the dropped entry's or the default until written): an entry is
+    /// over a kilobyte, and filling it in place needs no copy of it on the stack.
+    pub fn push_slot(&mut self) -> &mut Entry {
+        let k = if self.len < N {
+            self.len += 1;
+            (self.start + self.len - 1) % N
+        } else {
+            let k = self.start;
+            self.start = (self.start + 1) % N;
+            k
+        };
+        &mut self.buf[k]
+    }
+
     /// Entry `k` (0 = oldest). `k` must be below [`History::len`]; out of range gives the
     /// oldest physical slot rather than a panic.
     pub fn get(&self, k: usize) -> &Entry {
@@ -100,13 +115,15 @@ impl<const N: usize> History<N> {
     pub fn span(&self) -> Real {
         match self.len {
             0 | 1 => 0.0,
-            n => self.get(n - 1).t - self.get(0).t,
+            n => span(self.get(0).t, self.get(n - 1).t),
         }
     }
 
     /// Logical index of the newest entry at or before `t` (within `tol`), if `t` is covered.
-    pub fn find_at_or_before(&self, t: Real, tol: Real) -> Option<usize> {
-        (0..self.len).rev().find(|&k| self.get(k).t <= t + tol)
+    pub fn find_at_or_before(&self, t: Time, tol: Real) -> Option<usize> {
+        (0..self.len)
+            .rev()
+            .find(|&k| self.get(k).t <= t + Time::from(tol))
     }
 }
 
@@ -120,7 +137,7 @@ impl<const N: usize> Default for History<N> {
 mod tests {
     use super::*;
 
-    fn at(t: Real) -> Entry {
+    fn at(t: Time) -> Entry {
         Entry {
             t,
             ..Entry::default()
@@ -131,10 +148,10 @@ mod tests {
     fn ring_keeps_the_newest_n_in_order() {
         let mut h = History::<4>::new();
         for i in 0..7 {
-            h.push(at(i as Real));
+            h.push(at(i as Time));
         }
         assert_eq!(h.len(), 4);
-        let ts: [Real; 4] = core::array::from_fn(|k| h.get(k).t);
+        let ts: [Time; 4] = core::array::from_fn(|k| h.get(k).t);
         assert_eq!(ts, [3.0, 4.0, 5.0, 6.0]);
         assert_eq!(h.span(), 3.0);
         assert_eq!(h.find_at_or_before(4.5, 0.0), Some(1));
@@ -144,5 +161,17 @@ mod tests {
         h.clear();
         assert_eq!(h.len(), 0);
         assert!(h.newest().is_none());
+    }
+
+    #[test]
+    fn a_slot_filled_in_place_is_a_push() {
+        let (mut pushed, mut filled) = (History::<4>::new(), History::<4>::new());
+        for i in 0..7 {
+            pushed.push(at(i as Time));
+            filled.push_slot().t = i as Time;
+            assert_eq!(filled.len(), pushed.len());
+            let same = (0..pushed.len()).all(|k| pushed.get(k).t == filled.get(k).t);
+            assert!(same, "after {} entries", i + 1);
+        }
     }
 }
