@@ -32,7 +32,7 @@ RSS_UNIT = 1 if sys.platform == "darwin" else 1024
 def peak(cli, out, steps, figures):
     """Peak RSS in bytes of one run of `steps` steps into `out`, and its CSV's size."""
     cmd = [str(cli), "run", "circle_wind", "--controller", "se3", "--out", str(out),
-           "--set", f"duration_s={steps * TS_S:g}"]
+           "--set", f"duration_s={steps * TS_S:g}", "--set", "settle_s=0"]
     if not figures:
         cmd.append("--no-figures")
     child = subprocess.Popen(cmd, stdout=subprocess.DEVNULL)
