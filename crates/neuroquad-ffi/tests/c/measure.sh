@@ -23,6 +23,9 @@ case "${1:-}" in
   *) echo "usage: measure.sh [--write | --check]" >&2; exit 2 ;;
 esac
 
+# The stacks depend on the codegen: build as CI builds (no debug information), whatever the
+# caller's environment, so a page written here is the one CI checks.
+export CARGO_PROFILE_RELEASE_DEBUG=0 CARGO_INCREMENTAL=0
 cargo build -q --release -p neuroquad-ffi
 mkdir -p target/c
 ${CC:-cc} -std=c11 -O2 -Wall -Wextra -Werror -pedantic -DNQ_FEATURE_SIM \
