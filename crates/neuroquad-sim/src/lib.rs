@@ -12,6 +12,7 @@
 //! | [`trajectory`] | hover, circle, helix, figure-eight, the Rossler attractor of Section IV, yaw ramps; the reference window |
 //! | [`scenario`] | the TOML scenario schema and its validation; the built-in paper scenarios |
 //! | [`controllers`] | the controllers a scenario can name, their `[controller]` tables, built from the run's seed |
+//! | [`convert`] | the crossing into the single-precision core and back (`Narrow`, `Widen`), shared by the `f32` controllers and estimators |
 //! | [`runner`] | the closed loop: [`Simulation`] (immutable) and [`Episode`] (one run, stepped one period at a time); the estimator stage (truth, noisy, the on-board EKF) |
 //! | [`source`] | loading a scenario (built-in name, file or text) with `KEY=VALUE` overrides |
 //! | [`overrides`] | setting one scenario key by its dotted path |
@@ -44,6 +45,7 @@
 #![warn(missing_docs)]
 
 pub mod controllers;
+pub mod convert;
 pub mod env;
 pub mod error;
 pub mod eval;

@@ -4,10 +4,13 @@
 //! agree with the fine one's, and the closed loop scores within a fraction of a percent; the
 //! key is refused unless it divides `plant.substeps`.
 
+mod common;
+
+use common::RisingForce;
+use nalgebra::Vector3;
 use neuroquad_core::state::{State, Thrusts};
 use neuroquad_sim::plant::dense::hermite;
 use neuroquad_sim::plant::PlantState;
-use neuroquad_sim::plant::{Effect, EffectInput, Loads};
 use neuroquad_sim::runner::NullObserver;
 use neuroquad_sim::scenario::builtin;
 use neuroquad_sim::{Scenario, Simulation};
@@ -27,24 +30,6 @@ fn real_scenario(seconds: f64, rk4: Option<usize>, noiseless: bool) -> Scenario 
         sc.sensors.noise_scale = Some(0.0);
     }
     sc
-}
-
-/// A force along `b2` with a state of its own, `F' = (f − F) / τ` from 0: the dense output
-/// interpolates it like the rigid body.
-#[derive(Debug)]
-struct RisingForce;
-
-impl Effect for RisingForce {
-    fn name(&self) -> &str {
-        "rising_force"
-    }
-    fn state_names(&self) -> &'static [&'static str] {
-        &["rising_force_n"]
-    }
-    fn apply(&self, _: &EffectInput<'_>, state: &[f64], loads: &mut Loads, d: &mut [f64]) {
-        loads.force.y += state[0];
-        d[0] = (0.8 - state[0]) / 0.3;
-    }
 }
 
 #[test]
@@ -180,7 +165,11 @@ fn the_dense_output_carries_the_effects_states() {
     let sim = |rk4| {
         Simulation::new(real_scenario(10.0, rk4, true))
             .unwrap()
-            .with_effect(RisingForce)
+            .with_effect(RisingForce {
+                axis: Vector3::y(),
+                f: 0.8,
+                tau: 0.3,
+            })
             .unwrap()
     };
     let (fine, _) = open_loop(&sim(None), 25);

@@ -1,6 +1,9 @@
 //! Effects from outside the crate: built here, registered with `Simulation::with_effect`, and
 //! flown, without touching the plant's code.
 
+mod common;
+
+use common::RisingForce;
 use nalgebra::Vector3;
 use neuroquad_core::state::Thrusts;
 use neuroquad_sim::plant::{Effect, EffectInput, Loads, PlantError, MAX_EFFECT_STATES};
@@ -20,27 +23,6 @@ impl Effect for BodyForce {
     }
     fn visit_params(&self, visit: &mut dyn FnMut(&str, f64)) {
         visit("fx_n", self.0.x);
-    }
-}
-
-/// A force along `b1` that rises to `f` as `1 − e^{−t/τ}`: its value is a state of its own,
-/// `F' = (f − F) / τ`, integrated by the plant.
-#[derive(Debug)]
-struct RisingForce {
-    f: f64,
-    tau: f64,
-}
-
-impl Effect for RisingForce {
-    fn name(&self) -> &str {
-        "rising_force"
-    }
-    fn state_names(&self) -> &'static [&'static str] {
-        &["rising_force_n"]
-    }
-    fn apply(&self, _: &EffectInput<'_>, state: &[f64], loads: &mut Loads, d: &mut [f64]) {
-        loads.force.x += state[0];
-        d[0] = (self.f - state[0]) / self.tau;
     }
 }
 
@@ -147,7 +129,11 @@ fn an_effect_state_is_integrated_with_the_rigid_body() {
     let (f, tau) = (0.7, 0.5);
     let sim = Simulation::new(hover(3.0))
         .unwrap()
-        .with_effect(RisingForce { f, tau })
+        .with_effect(RisingForce {
+            axis: Vector3::x(),
+            f,
+            tau,
+        })
         .unwrap();
     let m = sim.params().mass;
     let hover_thrust = Thrusts::uniform(sim.params().hover_thrust_per_rotor());
@@ -190,10 +176,20 @@ fn a_diverging_effect_state_stops_the_run_naming_it() {
 fn effects_beyond_the_state_capacity_are_refused() {
     let mut sim = Simulation::new(hover(1.0)).unwrap();
     for _ in 0..MAX_EFFECT_STATES {
-        sim = sim.with_effect(RisingForce { f: 0.0, tau: 1.0 }).unwrap();
+        sim = sim
+            .with_effect(RisingForce {
+                axis: Vector3::x(),
+                f: 0.0,
+                tau: 1.0,
+            })
+            .unwrap();
     }
     let e = sim
-        .with_effect(RisingForce { f: 0.0, tau: 1.0 })
+        .with_effect(RisingForce {
+            axis: Vector3::x(),
+            f: 0.0,
+            tau: 1.0,
+        })
         .unwrap_err();
     assert_eq!(e.field, "effects");
     assert!(e.reason.contains("rising_force"), "{e}");

@@ -8,11 +8,12 @@
 //! key, read from one core and written into the other, key by key), the vehicle parameters and
 //! the actuator belief field by field. At every step the adapter rounds what the controller
 //! receives (state, reference window, applied thrusts, the period's measurements) to `f32` and
-//! widens what it returns (command, prediction, telemetry) exactly, so the rest of the
-//! simulator does not know which precision flies.
+//! widens what it returns (command, prediction, telemetry) exactly ([`crate::convert`], the
+//! crossing the single-precision estimators share), so the rest of the simulator does not know
+//! which precision flies.
 
 use super::{BoxedController, ControllerSpec};
-use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use crate::convert::{Narrow, Widen};
 use neuroquad_core as wide;
 use neuroquad_core::options::OptionDef;
 use neuroquad_core_f32 as single;
@@ -52,30 +53,8 @@ fn through_table<W, N>(
     for (w, n) in wide.iter().zip(narrow) {
         debug_assert_eq!(w.key, n.key);
         for i in 0..w.len {
-            (n.set)(into, i, (w.get)(from, i) as f32);
+            (n.set)(into, i, (w.get)(from, i).narrow());
         }
-    }
-}
-
-fn vector(v: &Vector3<f64>) -> Vector3<f32> {
-    v.map(|x| x as f32)
-}
-
-/// The vehicle parameters in single precision.
-pub fn params(p: &wide::Params) -> single::Params {
-    single::Params {
-        inertia: p.inertia.map(|x| x as f32),
-        mass: p.mass as f32,
-        thrust_max: p.thrust_max as f32,
-        k_s: p.k_s as f32,
-        arm: p.arm as f32,
-        rotor_height: p.rotor_height as f32,
-        gravity: p.gravity as f32,
-        ts: p.ts as f32,
-        layout: match p.layout {
-            wide::params::Layout::Plus => single::params::Layout::Plus,
-            wide::params::Layout::X => single::params::Layout::X,
-        },
     }
 }
 
@@ -84,10 +63,10 @@ pub fn params(p: &wide::Params) -> single::Params {
 pub fn neural_config(c: &wide::NeuralSmcConfig) -> single::NeuralSmcConfig {
     let mut out = single::NeuralSmcConfig {
         actuator: single::neural::ActuatorModel {
-            time_constant_s: c.actuator.time_constant_s as f32,
+            time_constant_s: c.actuator.time_constant_s.narrow(),
             delay_steps: c.actuator.delay_steps,
         },
-        initial_weights: c.initial_weights.map(|w| w as f32),
+        initial_weights: c.initial_weights.narrow(),
         ..single::NeuralSmcConfig::default()
     };
     through_table(
@@ -128,7 +107,7 @@ pub fn indi_design(d: &wide::indi::IndiDesign) -> single::indi::IndiDesign {
 /// The actuator belief of `se3-tuned` and `indi` in single precision.
 pub fn belief(b: &wide::se3_tuned::ActuatorBelief) -> single::se3_tuned::ActuatorBelief {
     single::se3_tuned::ActuatorBelief {
-        time_constant_s: b.time_constant_s as f32,
+        time_constant_s: b.time_constant_s.narrow(),
         delay_steps: b.delay_steps,
     }
 }
@@ -136,7 +115,7 @@ pub fn belief(b: &wide::se3_tuned::ActuatorBelief) -> single::se3_tuned::Actuato
 /// The controller `spec` describes, flown in single precision for a vehicle it believes has
 /// the parameters `p`.
 pub fn build_f32(spec: &ControllerSpec, p: wide::Params) -> BoxedController {
-    let q = params(&p);
+    let q = p.narrow();
     let inner: Box<dyn single::Controller + Send> = match spec {
         ControllerSpec::NeuralSmc { name, config } => {
             Box::new(single::NeuralSmc::new(q, neural_config(config)).named(name))
@@ -167,84 +146,6 @@ struct Single {
     twin: BoxedController,
 }
 
-fn state(x: &wide::State) -> single::State {
-    single::State::from_array(x.to_array().map(|v| v as f32))
-}
-
-fn state_back(x: &single::State) -> wide::State {
-    wide::State::from_array(x.to_array().map(f64::from))
-}
-
-fn window(r: &wide::RefWindow) -> single::RefWindow {
-    single::RefWindow {
-        points: r.points.map(|p| single::RefPoint {
-            pos: vector(&p.pos),
-            vel: vector(&p.vel),
-            acc: vector(&p.acc),
-            yaw: p.yaw as f32,
-            yaw_rate: p.yaw_rate as f32,
-        }),
-    }
-}
-
-fn thrusts(t: &wide::Thrusts) -> single::Thrusts {
-    single::Thrusts(t.0.map(|v| v as f32))
-}
-
-fn measurements(m: &wide::Measurements) -> single::Measurements {
-    use single::controller::{ImuBias, ImuMeasurement, PositionFix};
-    let mut out = single::Measurements::EMPTY;
-    for s in m.imu() {
-        out.push_imu(ImuMeasurement {
-            t: s.t as f32,
-            gyro: vector(&s.gyro),
-            specific_force: vector(&s.specific_force),
-        });
-    }
-    out.fix = m.fix.map(|f| PositionFix {
-        position: vector(&f.position),
-        attitude: f.attitude.map(|q| {
-            let c = q.into_inner().coords;
-            // Rounded component by component, as the C ABI's flight build does (its users
-            // read it through the unit-norm tolerance the controllers allow).
-            UnitQuaternion::new_unchecked(Quaternion::new(
-                c.w as f32, c.x as f32, c.y as f32, c.z as f32,
-            ))
-        }),
-        age_s: f.age_s as f32,
-        new: f.new,
-    });
-    out.bias = m.bias.map(|b| ImuBias {
-        gyro: vector(&b.gyro),
-        accel: vector(&b.accel),
-    });
-    out
-}
-
-fn command(c: single::Command) -> wide::Command {
-    wide::Command {
-        thrusts: wide::Thrusts(c.thrusts.0.map(f64::from)),
-        requested: wide::Wrench {
-            roll: f64::from(c.requested.roll),
-            pitch: f64::from(c.requested.pitch),
-            yaw: f64::from(c.requested.yaw),
-            thrust: f64::from(c.requested.thrust),
-        },
-        saturated: c.saturated,
-    }
-}
-
-fn error(e: single::ControlError) -> wide::ControlError {
-    match e {
-        single::ControlError::NonFiniteState(name) => wide::ControlError::NonFiniteState(name),
-        single::ControlError::NonFiniteReference => wide::ControlError::NonFiniteReference,
-        single::ControlError::SingularAttitude { theta } => wide::ControlError::SingularAttitude {
-            theta: f64::from(theta),
-        },
-        single::ControlError::External(what) => wide::ControlError::External(what),
-    }
-}
-
 impl wide::Controller for Single {
     fn name(&self) -> &'static str {
         self.inner.name()
@@ -257,9 +158,9 @@ impl wide::Controller for Single {
         applied: &wide::Thrusts,
     ) -> Result<wide::Command, wide::ControlError> {
         self.inner
-            .step(&state(x), &window(reference), &thrusts(applied))
-            .map(command)
-            .map_err(error)
+            .step(&x.narrow(), &reference.narrow(), &applied.narrow())
+            .map(|c| c.widen())
+            .map_err(|e| e.widen())
     }
 
     fn step_measured(
@@ -271,13 +172,13 @@ impl wide::Controller for Single {
     ) -> Result<wide::Command, wide::ControlError> {
         self.inner
             .step_measured(
-                &measurements(m),
-                &state(x),
-                &window(reference),
-                &thrusts(applied),
+                &m.narrow(),
+                &x.narrow(),
+                &reference.narrow(),
+                &applied.narrow(),
             )
-            .map(command)
-            .map_err(error)
+            .map(|c| c.widen())
+            .map_err(|e| e.widen())
     }
 
     fn signals(&self) -> &'static [wide::Signal] {
@@ -289,12 +190,12 @@ impl wide::Controller for Single {
         let n = out.len().min(MAX_SIGNALS);
         self.inner.telemetry(&mut buf[..n]);
         for (o, v) in out.iter_mut().zip(&buf[..n]) {
-            *o = f64::from(*v);
+            *o = v.widen();
         }
     }
 
     fn predicted_next(&self) -> Option<wide::State> {
-        self.inner.predicted_next().map(|x| state_back(&x))
+        self.inner.predicted_next().widen()
     }
 
     fn visit_params(&self, visit: &mut dyn FnMut(&str, f64)) {
@@ -380,6 +281,6 @@ mod tests {
         i.filter_hz *= 1.2;
         same_config(&format!("{i:?}"), &format!("{:?}", indi_design(&i)));
         let p = wide::params::QBALL_X4;
-        same_config(&format!("{p:?}"), &format!("{:?}", params(&p)));
+        same_config(&format!("{p:?}"), &format!("{:?}", p.narrow()));
     }
 }

@@ -462,8 +462,9 @@ impl Actuators {
     }
 
     /// The exact delivered thrusts over a sub-step of length `h` from `state` under the held
-    /// `command` (see the module doc).
-    #[inline]
+    /// `command` (see the module doc). Always inlined: once per RK4 step, in the loop that
+    /// integrates a period.
+    #[inline(always)]
     pub fn path(&self, state: &ActuatorState, command: &Thrusts, h: f64) -> ThrustPath {
         match &self.lag {
             None => {

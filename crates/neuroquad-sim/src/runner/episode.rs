@@ -51,10 +51,11 @@
 //! ```
 
 use super::estimation::{EstimatorKind, OnBoard, OnBoardFilter};
+use super::period::{self, AtEnds, Dense, Stop, Unsensed};
 use super::{derive_seed, stream, RunOutcome, Simulation};
 use crate::metrics::Metrics;
 use crate::plant::actuator::limit;
-use crate::plant::{dense, InFlight, MassProps, PlantError, PlantInput, PlantState};
+use crate::plant::{InFlight, MassProps, PlantState};
 use crate::sensors::{Readings, SensorState};
 use crate::trajectory::RefCursor;
 use crate::wind::Wind;
@@ -458,30 +459,17 @@ impl<S: Borrow<Simulation>> Episode<S> {
 
         let substeps = s.scenario.plant.substeps;
         let rk4_steps = s.scenario.plant.rk4_steps();
-        let (wind_at_t, failed, failed_estimator) = if sensing && rk4_steps < substeps {
+        let (state, trig) = (&mut self.state, &mut self.trig);
+        let (mass, wind) = (&self.mass, &self.wind);
+        let (wind_at_t, stopped) = if !sensing {
+            period::integrate(s, state, trig, mass, wind, k, &command, rk4_steps, Unsensed)
+        } else if rk4_steps < substeps {
             // RK4 over several sub-steps, the sensors on its dense output.
-            integrate_dense(
-                s,
-                &mut self.state,
-                &mut self.trig,
-                &mut self.onboard,
-                &self.mass,
-                &self.wind,
-                k,
-                &command,
-            )
+            let dense = Dense(&mut self.onboard);
+            period::integrate(s, state, trig, mass, wind, k, &command, rk4_steps, dense)
         } else {
-            integrate_substeps(
-                s,
-                &mut self.state,
-                &mut self.trig,
-                &mut self.onboard,
-                &self.mass,
-                &self.wind,
-                k,
-                &command,
-                sensing,
-            )
+            let at_ends = AtEnds(&mut self.onboard);
+            period::integrate(s, state, trig, mass, wind, k, &command, substeps, at_ends)
         };
         let t_end = t + ts;
         plant
@@ -490,17 +478,15 @@ impl<S: Borrow<Simulation>> Episode<S> {
         self.applied = sent;
         self.predicted = predicted_next;
         self.k = k + 1;
-        if failed.is_some() || failed_estimator.is_some() {
+        if let Err(stop) = stopped {
             // The sub-step that failed left the sines and cosines of the state before it (the
             // turbulence above advanced on those, as it always has).
             self.trig = Trig::of(&self.state.body);
-        }
-        if let Some(e) = failed {
             self.status = Status::Failed;
-            self.error = Some(e.to_string());
-        } else if let Some(e) = failed_estimator {
-            self.status = Status::Failed;
-            self.error = Some(e);
+            self.error = Some(match stop {
+                Stop::Plant(e) => e.to_string(),
+                Stop::Estimator(e) => e,
+            });
         } else if let Some(e) = s.lost(&self.state.body, &self.reference.window().points[1], t_end)
         {
             self.status = Status::Failed;
@@ -562,136 +548,4 @@ impl<S: Borrow<Simulation>> Episode<S> {
 /// transport delay (what was sent before `t = 0`).
 fn trim(s: &Simulation) -> Thrusts {
     Thrusts::uniform(s.params.hover_thrust_per_rotor())
-}
-
-/// Control period `k` of `s` under the motor `command` in RK4 steps of several sub-steps
-/// (`plant.rk4_substeps`), the sensors and the filter at every sub-step end on the steps' dense
-/// output ([`crate::plant::dense`]): the wind at the period's start, and the plant's or the
-/// estimator's refusal if one stopped it.
-#[allow(clippy::too_many_arguments)]
-fn integrate_dense(
-    s: &Simulation,
-    state: &mut PlantState,
-    trig: &mut Trig,
-    onboard: &mut OnBoard,
-    mass: &MassProps,
-    wind: &Wind,
-    k: usize,
-    command: &Thrusts,
-) -> (Vector3<f64>, Option<PlantError>, Option<String>) {
-    let plant = &s.plant;
-    let substeps = s.scenario.plant.substeps;
-    let steps = s.scenario.plant.rk4_steps();
-    let per = substeps / steps;
-    let h = s.params.ts / steps as f64;
-    let fine = h / per as f64;
-    let t = k as f64 * s.params.ts;
-    let mut wind_at_t = Vector3::zeros();
-    let mut first = None;
-    for i in 0..steps {
-        let t0 = t + i as f64 * h;
-        let input = PlantInput {
-            command: *command,
-            wind: plant.air().sample(wind, t0),
-        };
-        if i == 0 {
-            wind_at_t = input.wind;
-        }
-        let start = *state;
-        let (end, slope0) = plant.rk4_with_slope(mass, t0, &start, trig, &input, h, first.as_ref());
-        *state = end;
-        if let Err(e) = plant.check(&end, t0 + h) {
-            return (wind_at_t, Some(e), None);
-        }
-        *trig = Trig::of(&end.body);
-        // The loads at the step's end: its IMU sample, the dense output's end slope and
-        // the next step's first stage.
-        let (f_end, kept) = plant.specific_force_keeping(mass, t0 + h, &end, trig, &input);
-        let slope1 = plant.slope(mass, t0 + h, &end, trig, &input, kept.as_ref());
-        let n0 = (k * substeps + i * per) as u64;
-        for j in 1..per {
-            let mut x = dense::hermite(&start, &slope0, &end, &slope1, j as f64 / per as f64, h);
-            x.actuators = plant.actuators().state_at(&start.actuators, command, j);
-            let trig = Trig::of(&x.body);
-            let at = t0 + j as f64 * fine;
-            let sensed = onboard.after_substep(s, n0 + j as u64, at, &x, &trig, &input, mass, None);
-            if let Err(e) = sensed {
-                return (wind_at_t, None, Some(e));
-            }
-        }
-        let sensed = onboard.after_substep(
-            s,
-            n0 + per as u64,
-            t0 + h,
-            &end,
-            trig,
-            &input,
-            mass,
-            Some((f_end, kept)),
-        );
-        if let Err(e) = sensed {
-            return (wind_at_t, None, Some(e));
-        }
-        first = kept;
-    }
-    (wind_at_t, None, None)
-}
-
-/// Control period `k` of `s` under the motor `command` in one RK4 step per sub-step (without
-/// sensors, one per `plant.rk4_substeps`: nothing samples between them), the sensors and the
-/// filter at each sub-step end when `sensing`: the wind at the period's start, and the plant's
-/// or the estimator's refusal if one stopped it.
-#[allow(clippy::too_many_arguments)]
-#[inline]
-fn integrate_substeps(
-    s: &Simulation,
-    state: &mut PlantState,
-    trig: &mut Trig,
-    onboard: &mut OnBoard,
-    mass: &MassProps,
-    wind: &Wind,
-    k: usize,
-    command: &Thrusts,
-    sensing: bool,
-) -> (Vector3<f64>, Option<PlantError>, Option<String>) {
-    let plant = &s.plant;
-    let substeps = s.scenario.plant.substeps;
-    let steps = if sensing {
-        substeps
-    } else {
-        s.scenario.plant.rk4_steps()
-    };
-    let ts = s.params.ts;
-    let t = k as f64 * ts;
-    let h = ts / steps as f64;
-    let mut wind_at_t = Vector3::zeros();
-    // The accelerometer's loads at the previous sub-step's end (the next first stage's).
-    let mut first = None;
-    for i in 0..steps {
-        let t_sub = t + i as f64 * h;
-        let input = PlantInput {
-            command: *command,
-            wind: plant.air().sample(wind, t_sub),
-        };
-        if i == 0 {
-            wind_at_t = input.wind;
-        }
-        *state = plant.rk4_after(mass, t_sub, state, trig, &input, h, first.as_ref());
-        // Checked every sub-step, so the error reports where the state first went bad.
-        if let Err(e) = plant.check(state, t_sub + h) {
-            return (wind_at_t, Some(e), None);
-        }
-        // Computed once per sub-step: the next sub-step's first RK4 stage, the turbulence
-        // airspeed below and the next control step all reuse it.
-        *trig = Trig::of(&state.body);
-        if sensing {
-            let n = (k * substeps + i + 1) as u64;
-            let sense = onboard.after_substep(s, n, t_sub + h, state, trig, &input, mass, None);
-            match sense {
-                Ok(kept) => first = kept,
-                Err(e) => return (wind_at_t, None, Some(e)),
-            }
-        }
-    }
-    (wind_at_t, None, None)
 }

@@ -30,6 +30,7 @@
 
 use super::single;
 use super::Simulation;
+use crate::convert::{Narrow, Widen};
 use crate::error::ConfigError;
 use crate::plant::{FirstStage, MassProps, PlantInput, PlantState};
 use crate::scenario::keys;
@@ -282,8 +283,8 @@ impl OnBoardFilter {
         match self {
             OnBoardFilter::Replay(e) => e.state(),
             OnBoardFilter::Horizon(e) => e.state(),
-            OnBoardFilter::ReplaySingle(e) => single::state_back(&e.state()),
-            OnBoardFilter::HorizonSingle(e) => single::state_back(&e.state()),
+            OnBoardFilter::ReplaySingle(e) => e.state().widen(),
+            OnBoardFilter::HorizonSingle(e) => e.state().widen(),
         }
     }
 
@@ -292,12 +293,8 @@ impl OnBoardFilter {
         match self {
             OnBoardFilter::Replay(e) => (e.gyro_bias(), e.accel_bias()),
             OnBoardFilter::Horizon(e) => (e.gyro_bias(), e.accel_bias()),
-            OnBoardFilter::ReplaySingle(e) => {
-                (e.gyro_bias().map(f64::from), e.accel_bias().map(f64::from))
-            }
-            OnBoardFilter::HorizonSingle(e) => {
-                (e.gyro_bias().map(f64::from), e.accel_bias().map(f64::from))
-            }
+            OnBoardFilter::ReplaySingle(e) => (e.gyro_bias().widen(), e.accel_bias().widen()),
+            OnBoardFilter::HorizonSingle(e) => (e.gyro_bias().widen(), e.accel_bias().widen()),
         }
     }
 
@@ -307,14 +304,8 @@ impl OnBoardFilter {
         match self {
             OnBoardFilter::Replay(e) => (*e.nominal(), *e.covariance()),
             OnBoardFilter::Horizon(e) => (e.output(), e.present_covariance()),
-            OnBoardFilter::ReplaySingle(e) => (
-                single::nominal(e.nominal()),
-                single::covariance(e.covariance()),
-            ),
-            OnBoardFilter::HorizonSingle(e) => (
-                single::nominal(&e.output()),
-                single::covariance(&e.present_covariance()),
-            ),
+            OnBoardFilter::ReplaySingle(e) => (e.nominal().widen(), e.covariance().widen()),
+            OnBoardFilter::HorizonSingle(e) => (e.output().widen(), e.present_covariance().widen()),
         }
     }
 
@@ -322,12 +313,8 @@ impl OnBoardFilter {
         match self {
             OnBoardFilter::Replay(e) => e.propagate(s),
             OnBoardFilter::Horizon(e) => e.propagate(s),
-            OnBoardFilter::ReplaySingle(e) => {
-                e.propagate(&single::sample(s)).map_err(single::error)
-            }
-            OnBoardFilter::HorizonSingle(e) => {
-                e.propagate(&single::sample(s)).map_err(single::error)
-            }
+            OnBoardFilter::ReplaySingle(e) => e.propagate(&s.narrow()).map_err(|e| e.widen()),
+            OnBoardFilter::HorizonSingle(e) => e.propagate(&s.narrow()).map_err(|e| e.widen()),
         }
     }
 
@@ -336,12 +323,10 @@ impl OnBoardFilter {
             OnBoardFilter::Replay(e) => e.update_pose(m).map(|_| ()),
             OnBoardFilter::Horizon(e) => e.update_pose(m),
             OnBoardFilter::ReplaySingle(e) => e
-                .update_pose(&single::pose(m))
+                .update_pose(&m.narrow())
                 .map(|_| ())
-                .map_err(single::error),
-            OnBoardFilter::HorizonSingle(e) => {
-                e.update_pose(&single::pose(m)).map_err(single::error)
-            }
+                .map_err(|e| e.widen()),
+            OnBoardFilter::HorizonSingle(e) => e.update_pose(&m.narrow()).map_err(|e| e.widen()),
         }
     }
 
@@ -350,12 +335,12 @@ impl OnBoardFilter {
             OnBoardFilter::Replay(e) => e.update_position(m).map(|_| ()),
             OnBoardFilter::Horizon(e) => e.update_position(m),
             OnBoardFilter::ReplaySingle(e) => e
-                .update_position(&single::position(m))
+                .update_position(&m.narrow())
                 .map(|_| ())
-                .map_err(single::error),
-            OnBoardFilter::HorizonSingle(e) => e
-                .update_position(&single::position(m))
-                .map_err(single::error),
+                .map_err(|e| e.widen()),
+            OnBoardFilter::HorizonSingle(e) => {
+                e.update_position(&m.narrow()).map_err(|e| e.widen())
+            }
         }
     }
 
@@ -386,12 +371,12 @@ impl OnBoardFilter {
             OnBoardFilter::ReplaySingle(e) => {
                 let (init, p) =
                     single::align(e.nominal(), e.covariance(), e.config(), e.state(), rest)?;
-                e.reset_with_covariance(&init, &p).map_err(single::error)
+                e.reset_with_covariance(&init, &p).map_err(|e| e.widen())
             }
             OnBoardFilter::HorizonSingle(e) => {
                 let (x, p) = (e.output(), e.present_covariance());
                 let (init, p) = single::align(&x, &p, &e.config().filter, e.state(), rest)?;
-                e.reset_with_covariance(&init, &p).map_err(single::error)
+                e.reset_with_covariance(&init, &p).map_err(|e| e.widen())
             }
         }
     }
@@ -427,7 +412,7 @@ pub(crate) fn ekf_template(
         ..init
     };
     let refused = |e: EstimatorError| ConfigError::new("estimator", e.to_string());
-    let f32_refused = |e| refused(single::error(e));
+    let f32_refused = |e: neuroquad_core_f32::estimator::EstimatorError| refused(e.widen());
     let in_f32 = cfg_section.precision == Some(crate::controllers::Precision::F32);
     if kind == EstimatorKind::EkfHorizon {
         let latency = sensors.position.as_ref().map_or(0.0, |p| p.latency_s);
@@ -437,10 +422,9 @@ pub(crate) fn ekf_template(
             delay_s: latency + imu.dt,
         };
         if in_f32 {
-            let h = single::horizon_config(&h);
             return neuroquad_core_f32::estimator::HorizonEstimator::new(
-                h,
-                &single::init(&init, &h.filter),
+                h.narrow(),
+                &init.narrow(),
             )
             .map(|e| Some(OnBoardFilter::HorizonSingle(Box::new(e))))
             .map_err(f32_refused);
@@ -450,8 +434,7 @@ pub(crate) fn ekf_template(
             .map_err(refused);
     }
     if in_f32 {
-        let c = single::config(&cfg);
-        return neuroquad_core_f32::estimator::Estimator::new(c, &single::init(&init, &c))
+        return neuroquad_core_f32::estimator::Estimator::new(cfg.narrow(), &init.narrow())
             .map(|e| Some(OnBoardFilter::ReplaySingle(Box::new(e))))
             .map_err(f32_refused);
     }

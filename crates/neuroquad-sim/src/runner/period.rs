@@ -1,0 +1,222 @@
+//! One control period of the truth plant: RK4 in equal steps over the period, the motor
+//! command held over it and the wind sampled at each step's start (zero-order hold), every
+//! step's end checked (finite, away from the Euler singularity) so an error names the instant
+//! the state first went bad. Where the sensors sample is the [`Sampling`] the loop is given:
+//!
+//! | sampling | RK4 steps a period | the sensors |
+//! | --- | --- | --- |
+//! | [`Unsensed`] | `plant.rk4_substeps` (nothing samples between them) | none |
+//! | [`AtEnds`] | `plant.substeps` | at each step's end |
+//! | [`Dense`] | `plant.rk4_substeps`, below `plant.substeps` | at each sub-step instant, inside a step on its dense output ([`crate::plant::dense`]) |
+//!
+//! The loop is written once and monomorphised per sampling, so the paths without sensors or
+//! without a dense output compute nothing for one (no slope, no interpolant).
+//!
+//! The accelerometer's loads at a step's end are those of the next step's first RK4 stage when
+//! its wind and delivered thrusts are the same (every step of a period but the first, without
+//! gusts): a sampling hands them back ([`FirstStage`]) and that stage is not computed again.
+
+use super::estimation::OnBoard;
+use super::Simulation;
+use crate::plant::{dense, FirstStage, MassProps, PlantError, PlantInput, PlantState};
+use crate::wind::Wind;
+use nalgebra::Vector3;
+use neuroquad_core::model::Trig;
+use neuroquad_core::state::Thrusts;
+
+/// Why a period stopped before its end.
+#[derive(Debug)]
+pub(super) enum Stop {
+    /// The plant left its domain.
+    Plant(PlantError),
+    /// The on-board estimator refused an input (its reason).
+    Estimator(String),
+}
+
+/// One RK4 step just taken, as a [`Sampling`] sees it.
+pub(super) struct Step<'a> {
+    /// The global index of the sub-step instant the step starts at (`k substeps + i per`).
+    pub n0: u64,
+    /// Its start time, s.
+    pub t0: f64,
+    /// Its length, s.
+    pub h: f64,
+    /// The sub-step instants it spans (`plant.substeps` over the steps a period).
+    pub per: usize,
+    /// The state at its start ([`Sampling::DENSE`] only; else the end, which nothing reads).
+    pub start: &'a PlantState,
+    /// The slope at its start, RK4's first stage ([`Sampling::DENSE`] only; else the end).
+    pub slope0: &'a PlantState,
+    /// The state at its end.
+    pub end: &'a PlantState,
+    /// The sines and cosines of `end`'s attitude.
+    pub trig: &'a Trig,
+    /// The command and wind held over it.
+    pub input: &'a PlantInput,
+}
+
+/// Where the sensors sample during a period's RK4 steps.
+pub(super) trait Sampling {
+    /// Whether a step's first-stage slope is needed (the dense output's start).
+    const DENSE: bool;
+
+    /// The sensors over `step`, in the simulation `s` with
+    /// the true mass properties `mass`: the loads kept for the next step's first stage, or the
+    /// estimator's refusal.
+    fn after_step(
+        &mut self,
+        s: &Simulation,
+        mass: &MassProps,
+        step: &Step<'_>,
+    ) -> Result<Option<FirstStage>, String>;
+}
+
+/// No sensors: nothing samples.
+pub(super) struct Unsensed;
+
+impl Sampling for Unsensed {
+    const DENSE: bool = false;
+
+    #[inline(always)]
+    fn after_step(
+        &mut self,
+        _: &Simulation,
+        _: &MassProps,
+        _: &Step<'_>,
+    ) -> Result<Option<FirstStage>, String> {
+        Ok(None)
+    }
+}
+
+/// The sensors and the filter at each RK4 step's end (one step a sub-step).
+pub(super) struct AtEnds<'a>(pub &'a mut OnBoard);
+
+impl Sampling for AtEnds<'_> {
+    const DENSE: bool = false;
+
+    #[inline(always)]
+    fn after_step(
+        &mut self,
+        s: &Simulation,
+        mass: &MassProps,
+        st: &Step<'_>,
+    ) -> Result<Option<FirstStage>, String> {
+        let t = st.t0 + st.h;
+        self.0
+            .after_substep(s, st.n0 + 1, t, st.end, st.trig, st.input, mass, None)
+    }
+}
+
+/// The sensors and the filter at every sub-step instant of RK4 steps spanning several
+/// sub-steps each: inside a step on its dense output, at its end on the state itself.
+pub(super) struct Dense<'a>(pub &'a mut OnBoard);
+
+impl Sampling for Dense<'_> {
+    const DENSE: bool = true;
+
+    #[inline]
+    fn after_step(
+        &mut self,
+        s: &Simulation,
+        mass: &MassProps,
+        st: &Step<'_>,
+    ) -> Result<Option<FirstStage>, String> {
+        let plant = &s.plant;
+        let per = st.per;
+        let t_end = st.t0 + st.h;
+        // The loads at the step's end: its IMU sample, the dense output's end slope and the
+        // next step's first stage.
+        let (f_end, kept) = plant.specific_force_keeping(mass, t_end, st.end, st.trig, st.input);
+        let slope1 = plant.slope(mass, t_end, st.end, st.trig, st.input, kept.as_ref());
+        let fine = st.h / per as f64;
+        for j in 1..per {
+            let theta = j as f64 / per as f64;
+            let mut x = dense::hermite(st.start, st.slope0, st.end, &slope1, theta, st.h);
+            x.actuators = plant
+                .actuators()
+                .state_at(&st.start.actuators, &st.input.command, j);
+            let trig = Trig::of(&x.body);
+            let at = st.t0 + j as f64 * fine;
+            let n = st.n0 + j as u64;
+            self.0
+                .after_substep(s, n, at, &x, &trig, st.input, mass, None)?;
+        }
+        let n = st.n0 + per as u64;
+        let known = Some((f_end, kept));
+        self.0
+            .after_substep(s, n, t_end, st.end, st.trig, st.input, mass, known)?;
+        Ok(kept)
+    }
+}
+
+/// Control period `k` of `s` under the motor `command` in `steps` RK4 steps from `state`
+/// (`trig` its attitude's sines and cosines, both advanced to the period's end or to the step
+/// that stopped it), the sensors sampled by `sampling`: the inertial wind at the period's
+/// start, and why it stopped if it did.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub(super) fn integrate<P: Sampling>(
+    s: &Simulation,
+    state: &mut PlantState,
+    trig: &mut Trig,
+    mass: &MassProps,
+    wind: &Wind,
+    k: usize,
+    command: &Thrusts,
+    steps: usize,
+    mut sampling: P,
+) -> (Vector3<f64>, Result<(), Stop>) {
+    let plant = &s.plant;
+    let substeps = s.scenario.plant.substeps;
+    let per = substeps / steps;
+    let h = s.params.ts / steps as f64;
+    let t = k as f64 * s.params.ts;
+    let mut wind_at_t = Vector3::zeros();
+    // The accelerometer's loads at the previous step's end (the next first stage's).
+    let mut first = None;
+    for i in 0..steps {
+        let t0 = t + i as f64 * h;
+        let input = PlantInput {
+            command: *command,
+            wind: plant.air().sample(wind, t0),
+        };
+        if i == 0 {
+            wind_at_t = input.wind;
+        }
+        // The step's start and its slope, kept for a dense output only (no copy without).
+        let mut before = None;
+        if P::DENSE {
+            let (end, slope) =
+                plant.rk4_with_slope(mass, t0, state, trig, &input, h, first.as_ref());
+            before = Some((core::mem::replace(state, end), slope));
+        } else {
+            *state = plant.rk4_after(mass, t0, state, trig, &input, h, first.as_ref());
+        }
+        if let Err(e) = plant.check(state, t0 + h) {
+            return (wind_at_t, Err(Stop::Plant(e)));
+        }
+        // Computed once per step: the next step's first RK4 stage, the sensors, the turbulence
+        // airspeed and the next control step all reuse it.
+        *trig = Trig::of(&state.body);
+        let (start, slope0) = match &before {
+            Some((start, slope)) => (start, slope),
+            None => (&*state, &*state),
+        };
+        let step = Step {
+            n0: (k * substeps + i * per) as u64,
+            t0,
+            h,
+            per,
+            start,
+            slope0,
+            end: state,
+            trig,
+            input: &input,
+        };
+        match sampling.after_step(s, mass, &step) {
+            Ok(kept) => first = kept,
+            Err(e) => return (wind_at_t, Err(Stop::Estimator(e))),
+        }
+    }
+    (wind_at_t, Ok(()))
+}
