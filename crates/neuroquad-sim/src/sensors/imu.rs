@@ -27,12 +27,12 @@
 //! (flicker) beyond the random walk, temperature, quantisation, saturation, aliasing of
 //! vibration, the lever arm between the IMU and the centre of mass, on-chip filtering.
 
+use super::normal3;
 use crate::error::ConfigError;
 use crate::scenario::keys;
 use nalgebra::Vector3;
 use neuroquad_core::estimator::{AtRest, EstimatorConfig};
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 use serde::Deserialize;
 
 /// Standard gravity, m/s², to convert the data sheets' `g` units (not the simulation's `g`).
@@ -179,10 +179,6 @@ pub struct ImuState {
     pub gyro_bias: Vector3<f64>,
     /// Accelerometer bias now, m/s².
     pub accel_bias: Vector3<f64>,
-}
-
-fn normal3(rng: &mut ChaCha8Rng) -> Vector3<f64> {
-    Vector3::from_fn(|_, _| StandardNormal.sample(rng))
 }
 
 impl Imu {

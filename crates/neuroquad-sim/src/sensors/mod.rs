@@ -45,11 +45,19 @@ pub use position::{
 use crate::error::ConfigError;
 use crate::runner::{derive_seed, stream};
 use crate::scenario::keys;
+use nalgebra::Vector3;
 use neuroquad_core::state::State;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::Deserialize;
+
+/// Three independent standard normal draws from `rng`, in axis order (every sensor's noise
+/// vector: the order is part of the run's random stream).
+#[inline]
+pub(crate) fn normal3(rng: &mut ChaCha8Rng) -> Vector3<f64> {
+    Vector3::from_fn(|_, _| StandardNormal.sample(rng))
+}
 
 /// The `[sensors]` section: the white noise of the `noisy` estimator (zero by default) and the
 /// simulated sensors (absent unless their table is given).

@@ -23,13 +23,13 @@
 //! centre of mass.
 
 use super::imu::whole;
+use super::normal3;
 use crate::error::ConfigError;
 use crate::scenario::keys;
 use nalgebra::{UnitQuaternion, Vector3};
 use neuroquad_core::state::State;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 use serde::Deserialize;
 
 /// Most frames on their way to the flight software at once.
@@ -183,10 +183,6 @@ pub struct PositionState {
     pub lost: u64,
 }
 
-fn normal3(rng: &mut ChaCha8Rng) -> Vector3<f64> {
-    Vector3::from_fn(|_, _| StandardNormal.sample(rng))
-}
-
 impl PositionSensor {
     /// A run's sensor on the streams `noise`, `attitude`, `dropout`.
     pub fn start(
@@ -240,11 +236,9 @@ impl PositionSensor {
 
     /// Hand every frame whose latency has elapsed by `t` to `deliver`, oldest first.
     pub fn deliver(&self, s: &mut PositionState, t: f64, mut deliver: impl FnMut(&Fix)) {
-        while s.len > 0 {
+        // The oldest frame is read in place: most calls find it still on its way.
+        while s.len > 0 && s.queue[s.head].t_valid + self.latency_s <= t + 1e-9 {
             let mut f = s.queue[s.head];
-            if f.t_valid + self.latency_s > t + 1e-9 {
-                break;
-            }
             f.t_arrived = t;
             s.head = (s.head + 1) % MAX_IN_FLIGHT;
             s.len -= 1;
