@@ -408,3 +408,88 @@ impl Widen for single_est::EstimatorError {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+    use wide::controller::{ImuBias, ImuMeasurement, PositionFix};
+
+    fn rounded(v: &Vector3<f64>) -> Vector3<f32> {
+        Vector3::new(v.x as f32, v.y as f32, v.z as f32)
+    }
+
+    #[test]
+    fn narrowing_rounds_every_component_and_widening_back_is_exact() {
+        let x = wide::State::from_array(core::array::from_fn(|i| 0.1 + i as f64 / 3.0));
+        let n = x.narrow();
+        assert_eq!(n.to_array(), x.to_array().map(|v| v as f32));
+        assert_eq!(n.widen().narrow(), n);
+        assert_eq!(n.widen().to_array(), n.to_array().map(f64::from));
+
+        // Every field of the period's measurements crosses: a field left out keeps the f32
+        // default (zero, `None`) and fails.
+        let mut m = wide::Measurements::EMPTY;
+        for k in 1..=3 {
+            let s = k as f64;
+            m.push_imu(ImuMeasurement {
+                t: 0.002 * s,
+                gyro: Vector3::new(0.1, -0.2, 0.3) * s,
+                specific_force: Vector3::new(0.01, 0.02, 9.81) * s,
+            });
+        }
+        let q = UnitQuaternion::from_euler_angles(0.1, -0.2, 0.3);
+        m.fix = Some(PositionFix {
+            position: Vector3::new(1.0 / 3.0, -2.0, 0.7),
+            attitude: Some(q),
+            age_s: 0.011,
+            new: true,
+        });
+        m.bias = Some(ImuBias {
+            gyro: Vector3::new(1e-3, -2e-3, 3e-3),
+            accel: Vector3::new(0.05, -0.04, 0.03),
+        });
+        let n = m.narrow();
+        assert_eq!(n.imu().len(), 3);
+        for (a, b) in m.imu().iter().zip(n.imu()) {
+            assert_eq!(b.t, a.t as f32);
+            assert_eq!(b.gyro, rounded(&a.gyro));
+            assert_eq!(b.specific_force, rounded(&a.specific_force));
+        }
+        let (f, g) = (m.fix.unwrap(), n.fix.unwrap());
+        assert_eq!(g.position, rounded(&f.position));
+        assert_eq!(g.age_s, f.age_s as f32);
+        assert!(g.new);
+        let c = q.into_inner().coords;
+        let d = g.attitude.unwrap().into_inner().coords;
+        assert_eq!([d.w, d.x, d.y, d.z], [c.w, c.x, c.y, c.z].map(|v| v as f32));
+        let (b, e) = (m.bias.unwrap(), n.bias.unwrap());
+        assert_eq!(e.gyro, rounded(&b.gyro));
+        assert_eq!(e.accel, rounded(&b.accel));
+    }
+
+    #[test]
+    fn a_refusal_of_the_single_precision_core_keeps_its_kind_and_numbers() {
+        use single_est::EstimatorError as N;
+        use wide_est::EstimatorError as W;
+        assert_eq!(
+            N::Gated {
+                nis: 31.5,
+                gate: 16.25
+            }
+            .widen(),
+            W::Gated {
+                nis: 31.5,
+                gate: 16.25
+            }
+        );
+        assert_eq!(
+            N::Config(single_est::ConfigError::NotPositive("gravity")).widen(),
+            W::Config(wide_est::ConfigError::NotPositive("gravity"))
+        );
+        assert_eq!(
+            single::ControlError::SingularAttitude { theta: 1.5 }.widen(),
+            wide::ControlError::SingularAttitude { theta: 1.5 }
+        );
+    }
+}
