@@ -128,7 +128,7 @@ pub use update::{
 
 use crate::math::{clamp, wrap_pi};
 use crate::state::State;
-use history::{Entry, History};
+use history::History;
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// History length of [`Estimator`]'s default: 64 IMU instants, 63 intervals of latency
@@ -307,7 +307,10 @@ pub struct Estimator<const N: usize = DEFAULT_HISTORY> {
     history: History<N>,
     /// Posterior at the newest instant.
     x: Nominal,
-    p: Cov,
+    /// Whether the posterior covariance at the newest instant is the history's free slot
+    /// (updates at that instant made it differ from its prior) rather than the newest
+    /// entry's prior.
+    p_free: bool,
     /// Time of the newest instant since initialisation, s.
     t: Time,
     /// Continuously unwrapped yaw of `x.q`, rad.
@@ -353,17 +356,38 @@ impl<const N: usize> Estimator<N> {
         Ok(e)
     }
 
+    /// A filter of all zeros, configuration included (not usable until configured and reset):
+    /// all zeros, so that writing it into memory is clearing that memory.
+    pub(crate) const BLANK: Self = Estimator {
+        cfg: EstimatorConfig {
+            gravity: 0.0,
+            gyro_noise_density: 0.0,
+            accel_noise_density: 0.0,
+            gyro_bias_random_walk: 0.0,
+            accel_bias_random_walk: 0.0,
+            max_imu_dt: 0.0,
+            innovation_gate: 0.0,
+            variance_floor: 0.0,
+            initial_std: InitialStd {
+                position: 0.0,
+                velocity: 0.0,
+                attitude: 0.0,
+                gyro_bias: 0.0,
+                accel_bias: 0.0,
+            },
+        },
+        history: History::BLANK,
+        x: history::ZERO_NOMINAL,
+        p_free: false,
+        t: 0.0,
+        yaw: 0.0,
+    };
+
     /// A validated configuration and an empty past (not yet usable: a reset follows).
     fn blank(cfg: EstimatorConfig) -> Result<Self, EstimatorError> {
+        const { assert!(N >= 2, "the estimator's history needs at least 2 entries") };
         cfg.validate()?;
-        Ok(Estimator {
-            cfg,
-            history: History::new(),
-            x: Nominal::default(),
-            p: Cov::identity(),
-            t: 0.0,
-            yaw: 0.0,
-        })
+        Ok(Estimator { cfg, ..Self::BLANK })
     }
 
     /// Forget the past and start again from `init` at time 0.
@@ -390,16 +414,15 @@ impl<const N: usize> Estimator<N> {
             bg: init.gyro_bias,
             ba: init.accel_bias,
         };
-        self.p = *p0;
         self.t = 0.0;
         self.yaw = s.psi;
         self.history.clear();
-        self.history.push(Entry {
-            t: 0.0,
-            prior: self.x,
-            p_prior: self.p,
-            ..Entry::default()
-        });
+        let f = self.history.free();
+        *self.history.cov_mut(f) = *p0;
+        let e = self.history.push_slot();
+        (e.t, e.prior) = (0.0, self.x);
+        (e.sample, e.position, e.attitude) = (None, None, None);
+        self.p_free = false;
         Ok(())
     }
 
@@ -422,26 +445,44 @@ impl<const N: usize> Estimator<N> {
             });
         }
         let prev = self.last_sample().unwrap_or(*s);
-        // The covariance is written in place (one 15 x 15 on the stack, for "nothing changed"
-        // on failure), and the history's entry filled where it is stored.
         let (x, f) = propagate::step_blocks(&self.x, &prev, s, self.cfg.gravity);
-        let mut p = Cov::zeros();
-        propagate::propagate_covariance_into(&self.p, &f, &self.cfg, &mut p);
-        if !x.is_finite() || !propagate::all_finite(&p) {
+        // The new prior is computed in the history's free slot, from the newest entry's (no
+        // 15 x 15 copied; a failure leaves only the free slot written). After updates at the
+        // newest instant the posterior is in the free slot itself: computed aside, then moved.
+        let finite = x.is_finite()
+            && if self.p_free {
+                let mut p = Cov::zeros();
+                let ok =
+                    propagate::propagate_covariance_into(self.covariance(), &f, &self.cfg, &mut p);
+                if ok {
+                    let free = self.history.free();
+                    *self.history.cov_mut(free) = p;
+                }
+                ok
+            } else {
+                let newest = self.newest_cov();
+                let (p, out) = self.history.cov_and_free(newest);
+                propagate::propagate_covariance_into(p, &f, &self.cfg, out)
+            };
+        if !finite {
             return Err(EstimatorError::Numerical("propagation"));
         }
         self.x = x;
-        self.p = p;
+        self.p_free = false;
         self.t += Time::from(s.dt);
         let e = self.history.push_slot();
         e.t = self.t;
         e.prior = x;
-        e.p_prior = self.p;
         e.sample = Some(*s);
         e.position = None;
         e.attitude = None;
         self.refresh_yaw();
         Ok(())
+    }
+
+    /// The pool slot of the newest entry's prior (the history is never empty after a reset).
+    fn newest_cov(&self) -> usize {
+        self.history.slot(self.history.len().saturating_sub(1))
     }
 
     fn last_sample(&self) -> Option<ImuSample> {
@@ -480,13 +521,18 @@ impl<const N: usize> Estimator<N> {
 
     /// The error-state covariance, order `[dp, dv, dtheta, dbg, dba]`.
     pub fn covariance(&self) -> &Cov {
-        &self.p
+        if self.p_free {
+            self.history.cov(self.history.free())
+        } else {
+            self.history.cov(self.newest_cov())
+        }
     }
 
     /// 1-sigma per axis of each group.
     pub fn std(&self) -> GroupStd {
+        let p = self.covariance();
         let sd = |off: usize| {
-            Vector3::from_fn(|i, _| real::sqrt(clamp(self.p[(off + i, off + i)], 0.0, Real::MAX)))
+            Vector3::from_fn(|i, _| real::sqrt(clamp(p[(off + i, off + i)], 0.0, Real::MAX)))
         };
         GroupStd {
             position: sd(IP),

@@ -134,7 +134,7 @@ impl<const N: usize> Estimator<N> {
         // fused there before are re-fused, their failures ignored (as in the replay).
         let next = self.sample_after(k);
         let e = self.history.get(k);
-        let (mut x, mut p) = (e.prior, e.p_prior);
+        let (mut x, mut p) = (e.prior, *self.history.cov(self.history.slot(k)));
         let mut fused = Fused {
             position_nis: 0.0,
             attitude_nis: 0.0,
@@ -167,10 +167,12 @@ impl<const N: usize> Estimator<N> {
             let (xn, f) = propagate::step_blocks(&x, &prev, &cur, self.cfg.gravity);
             x = xn;
             let next = self.sample_after(j);
+            // Propagated where it is stored: no 15 x 15 returned by value (a non-finite
+            // result is refused after the replay).
+            let slot = self.history.slot(j);
+            propagate::propagate_covariance_into(&p, &f, &self.cfg, self.history.cov_mut(slot));
+            p = *self.history.cov(slot);
             let e = self.history.get_mut(j);
-            // Propagated where it is stored: no 15 x 15 returned by value.
-            propagate::propagate_covariance_into(&p, &f, &self.cfg, &mut e.p_prior);
-            p = e.p_prior;
             e.prior = x;
             let (pos, att) = (e.position, e.attitude);
             if let Some(pp) = pos {
@@ -184,7 +186,14 @@ impl<const N: usize> Estimator<N> {
             return Err(EstimatorError::Numerical("replay"));
         }
         self.x = x;
-        self.p = p;
+        // The posterior differs from the newest prior where updates are attached to the newest
+        // instant: then it is kept in the history's free slot.
+        let newest = self.history.get(newest);
+        self.p_free = newest.position.is_some() || newest.attitude.is_some();
+        if self.p_free {
+            let free = self.history.free();
+            *self.history.cov_mut(free) = p;
+        }
         self.refresh_yaw();
         Ok(fused)
     }

@@ -2,11 +2,18 @@
 //! and covariance just after propagation, before any update at that instant), the IMU sample
 //! that led there, and the measurements fused there. A delayed measurement restores the prior of
 //! its instant and the buffer replays everything after it.
+//!
+//! The covariances live in a pool of `N + 1` matrices, each entry naming its own: the one no
+//! entry holds is free, so a propagation computes the next prior there, from the newest, with no
+//! 15 x 15 copied (two copies a sample otherwise, a fifth of the filter's cost on a flight
+//! controller), and the free slot also holds the posterior when updates at the newest instant
+//! made it differ from that instant's prior.
 
 use crate::real::{span, Real, Time};
 
-use super::propagate::{Cov, ImuSample, Nominal};
+use super::propagate::{Cov, ImuSample, Nominal, N_ERR};
 use super::update::{PendingAttitude, PendingPosition};
+use nalgebra::{ArrayStorage, Quaternion, UnitQuaternion, Vector3, Vector4};
 
 /// One IMU instant of the past.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -15,8 +22,9 @@ pub struct Entry {
     pub t: Time,
     /// Nominal state before the updates at `t`.
     pub prior: Nominal,
-    /// Covariance before the updates at `t`.
-    pub p_prior: Cov,
+    /// Where the covariance before the updates at `t` is: pool slot `(i + cov) mod (N + 1)`
+    /// for the entry at physical index `i` (so that a blank history is all zeros).
+    cov: usize,
     /// The sample whose interval ends at `t` (`None` at initialisation).
     pub sample: Option<ImuSample>,
     /// Position measurement fused at this instant.
@@ -30,7 +38,7 @@ impl Default for Entry {
         Entry {
             t: 0.0,
             prior: Nominal::default(),
-            p_prior: Cov::zeros(),
+            cov: 0,
             sample: None,
             position: None,
             attitude: None,
@@ -38,23 +46,107 @@ impl Default for Entry {
     }
 }
 
-/// The last `N` entries, oldest first by logical index.
+const ZERO3: Vector3<Real> = Vector3::from_array_storage(ArrayStorage([[0.0; 3]; 1]));
+const ZERO_COV: Cov = Cov::from_array_storage(ArrayStorage([[0.0; N_ERR]; N_ERR]));
+
+/// A nominal state of all zeros (its quaternion too: a placeholder, never read).
+pub(super) const ZERO_NOMINAL: Nominal = Nominal {
+    p: ZERO3,
+    v: ZERO3,
+    q: UnitQuaternion::new_unchecked(Quaternion::from_vector(Vector4::from_array_storage(
+        ArrayStorage([[0.0; 4]; 1]),
+    ))),
+    bg: ZERO3,
+    ba: ZERO3,
+};
+
+/// An entry never written: all zeros.
+const BLANK_ENTRY: Entry = Entry {
+    t: 0.0,
+    prior: ZERO_NOMINAL,
+    cov: 0,
+    sample: None,
+    position: None,
+    attitude: None,
+};
+
+/// The last `N` entries, oldest first by logical index, and their covariances.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct History<const N: usize> {
     buf: [Entry; N],
+    /// The pool: slots `0..N` here, slot `N` in `last`. The entries' slots (used or not) and
+    /// the free one are always `0..=N`, each once.
+    covs: [Cov; N],
+    last: Cov,
+    /// The slot no entry holds is `(N + free) mod (N + 1)`.
+    free: usize,
     /// Physical index of the oldest entry.
     start: usize,
     len: usize,
 }
 
 impl<const N: usize> History<N> {
+    /// An empty buffer, all zeros: a filter built on it in place is cleared memory, with no
+    /// buffer built on the stack and copied.
+    pub const BLANK: Self = History {
+        buf: [BLANK_ENTRY; N],
+        covs: [ZERO_COV; N],
+        last: ZERO_COV,
+        free: 0,
+        start: 0,
+        len: 0,
+    };
+
     /// An empty buffer (`N >= 2` is checked at compile time: one entry cannot hold a past).
     pub fn new() -> Self {
         const { assert!(N >= 2, "the estimator's history needs at least 2 entries") };
-        History {
-            buf: core::array::from_fn(|_| Entry::default()),
-            start: 0,
-            len: 0,
+        Self::BLANK
+    }
+
+    /// The pool slot of the prior covariance of entry `k` (0 = oldest).
+    pub fn slot(&self, k: usize) -> usize {
+        let i = (self.start + k) % N;
+        (i + self.buf[i].cov) % (N + 1)
+    }
+
+    /// The pool's slot `i` (`0..=N`).
+    pub fn cov(&self, i: usize) -> &Cov {
+        if i < N {
+            &self.covs[i]
+        } else {
+            &self.last
+        }
+    }
+
+    /// The pool's slot `i`, writable.
+    pub fn cov_mut(&mut self, i: usize) -> &mut Cov {
+        if i < N {
+            &mut self.covs[i]
+        } else {
+            &mut self.last
+        }
+    }
+
+    /// The slot no entry holds: scratch, or a covariance the caller keeps there (it stays
+    /// until the next [`History::push_slot`] or [`History::clear`] hands it to an entry).
+    pub fn free(&self) -> usize {
+        (N + self.free) % (N + 1)
+    }
+
+    /// Slot `read` to read and the free slot to write at once (`read` is an entry's, so never
+    /// the free one).
+    pub fn cov_and_free(&mut self, read: usize) -> (&Cov, &mut Cov) {
+        let w = self.free();
+        if w == N {
+            (&self.covs[read.min(N - 1)], &mut self.last)
+        } else if read == N {
+            (&self.last, &mut self.covs[w])
+        } else if read < w {
+            let (a, b) = self.covs.split_at_mut(w);
+            (&a[read], &mut b[0])
+        } else {
+            let (a, b) = self.covs.split_at_mut(read);
+            (&b[0], &mut a[w])
         }
     }
 
@@ -69,20 +161,10 @@ impl<const N: usize> History<N> {
         self.len
     }
 
-    /// Append, dropping the oldest entry when full.
-    pub fn push(&mut self, e: Entry) {
-        if self.len < N {
-            self.buf[(self.start + self.len) % N] = e;
-            self.len += 1;
-        } else {
-            self.buf[self.start] = e;
-            self.start = (self.start + 1) % N;
-        }
-    }
-
     /// Append a slot, dropping the oldest entry when full, and return it for the caller to
-    /// fill (its fields are the dropped entry's or the default until written): an entry is
-    /// over a kilobyte, and filling it in place needs no copy of it on the stack.
+    /// fill (its fields are the dropped entry's or the default until written). Its covariance
+    /// is the one in the free slot (computed there beforehand); the dropped entry's slot is
+    /// free after.
     pub fn push_slot(&mut self) -> &mut Entry {
         let k = if self.len < N {
             self.len += 1;
@@ -92,6 +174,10 @@ impl<const N: usize> History<N> {
             self.start = (self.start + 1) % N;
             k
         };
+        let m = N + 1;
+        let (was, free) = ((k + self.buf[k].cov) % m, self.free());
+        self.buf[k].cov = (free + m - k) % m;
+        self.free = (was + 1) % m;
         &mut self.buf[k]
     }
 
@@ -137,18 +223,11 @@ impl<const N: usize> Default for History<N> {
 mod tests {
     use super::*;
 
-    fn at(t: Time) -> Entry {
-        Entry {
-            t,
-            ..Entry::default()
-        }
-    }
-
     #[test]
     fn ring_keeps_the_newest_n_in_order() {
         let mut h = History::<4>::new();
         for i in 0..7 {
-            h.push(at(i as Time));
+            h.push_slot().t = i as Time;
         }
         assert_eq!(h.len(), 4);
         let ts: [Time; 4] = core::array::from_fn(|k| h.get(k).t);
@@ -164,14 +243,23 @@ mod tests {
     }
 
     #[test]
-    fn a_slot_filled_in_place_is_a_push() {
-        let (mut pushed, mut filled) = (History::<4>::new(), History::<4>::new());
-        for i in 0..7 {
-            pushed.push(at(i as Time));
-            filled.push_slot().t = i as Time;
-            assert_eq!(filled.len(), pushed.len());
-            let same = (0..pushed.len()).all(|k| pushed.get(k).t == filled.get(k).t);
-            assert!(same, "after {} entries", i + 1);
+    fn each_entry_keeps_its_covariance_and_one_slot_stays_free() {
+        let mut h = History::<4>::new();
+        for i in 0..11 {
+            // The next prior is computed in the free slot, then handed to the new entry.
+            let f = h.free();
+            h.cov_mut(f)[(0, 0)] = i as Real;
+            h.push_slot().t = i as Time;
+            let s = |i: usize| (i + h.buf[i].cov) % 5;
+            let mut slots = [s(0), s(1), s(2), s(3), h.free()];
+            slots.sort();
+            assert_eq!(slots, [0, 1, 2, 3, 4], "after {} entries", i + 1);
+            for k in 0..h.len() {
+                assert_eq!(h.cov(h.slot(k))[(0, 0)], h.get(k).t as Real);
+            }
+            let newest = h.slot(h.len() - 1);
+            let (read, _) = h.cov_and_free(newest);
+            assert_eq!(read[(0, 0)], i as Real);
         }
     }
 }

@@ -420,8 +420,8 @@ impl<const N: usize> HorizonEstimator<N> {
         let x = c.delta.apply(&self.x, g);
         let mut p = f.sandwich(&self.p);
         propagate::add_process_noise(&mut p, c.delta.dt, &self.cfg.filter);
-        propagate::symmetrise(&mut p);
-        if !x.is_finite() || !propagate::all_finite(&p) {
+        let finite = propagate::symmetrise_finite(&mut p);
+        if !x.is_finite() || !finite {
             return Err(EstimatorError::Numerical("propagation"));
         }
         (self.x, self.p) = (x, p);

@@ -2,13 +2,11 @@
 //! (about `N × 2.1 kB`) by value, which an optimised build copies through the stack about four
 //! times (156 kB of stack for `N = 16` on x86-64): fine on a host, not on a flight controller,
 //! where the C ABI keeps the filter in static or caller-provided memory.
-//! [`Estimator::new_in`] writes it into a `MaybeUninit` slot instead (one copy: 46 kB for
-//! `N = 16`, measured by `crates/neuroquad-ffi/tests/c/measure.c`). Avoiding that last copy
-//! would need field-by-field initialisation through raw pointers, which this crate's
-//! `forbid(unsafe_code)` rules out.
+//! [`Estimator::new_in`] writes it into a `MaybeUninit` slot instead: first a constant filter
+//! of all zeros ([`Estimator::BLANK`], which the compiler writes as a memset of the slot, with
+//! no copy on the stack), then the configuration and the reset, in place.
 
-use super::history::History;
-use super::{Cov, Estimator, EstimatorConfig, EstimatorError, Init, Nominal};
+use super::{Estimator, EstimatorConfig, EstimatorError, Init};
 use core::mem::MaybeUninit;
 
 impl<const N: usize> Estimator<N> {
@@ -19,17 +17,13 @@ impl<const N: usize> Estimator<N> {
         cfg: EstimatorConfig,
         init: &Init,
     ) -> Result<&'a mut Self, EstimatorError> {
+        const { assert!(N >= 2, "the estimator's history needs at least 2 entries") };
         cfg.validate()?;
         init.std.validate()?;
         init.check_finite()?;
-        let e = slot.write(Estimator {
-            cfg,
-            history: History::new(),
-            x: Nominal::default(),
-            p: Cov::identity(),
-            t: 0.0,
-            yaw: 0.0,
-        });
+        // All zeros: the write is a memset of `slot`, no filter built on the stack.
+        let e = slot.write(Estimator::BLANK);
+        e.cfg = cfg;
         // Cannot fail after the checks above (a diagonal, positive initial covariance).
         e.reset(init)?;
         Ok(e)

@@ -170,38 +170,37 @@ impl Transition {
         f
     }
 
-    /// The first `columns` columns of `F X` into `out`, for the matrix `X` whose entry
-    /// `(r, c)` is `x(c, r)`: the blocks' rows applied to each column's `dθ`, `db_g`, `db_a`
-    /// entries.
+    /// One column of `F X`, from the column `x` of `X` (`x(r)` its row `r`): the blocks' rows
+    /// applied to its `dθ`, `db_g`, `db_a` entries.
     #[inline(always)]
-    fn left_into(&self, columns: usize, x: impl Fn(usize, usize) -> Real, out: &mut Columns) {
+    fn column(&self, x: impl Fn(usize) -> Real) -> [Real; N_ERR] {
         let (h, hh) = (self.h, 0.5 * self.h * self.h);
         // Column-major 3 x 3 blocks: `at[k][i]` is `A_θ(i, k)`.
         let (at, ag, aa) = (&self.a_th.data.0, &self.a_bg.data.0, &self.a_ba.data.0);
         let (tt, tg) = (&self.th_th.data.0, &self.th_bg.data.0);
-        for (c, o) in out.iter_mut().enumerate().take(columns) {
-            let th = [x(c, ITH), x(c, ITH + 1), x(c, ITH + 2)];
-            let bg = [x(c, IBG), x(c, IBG + 1), x(c, IBG + 2)];
-            let ba = [x(c, IBA), x(c, IBA + 1), x(c, IBA + 2)];
-            for i in 0..3 {
-                let mut m = 0.0;
-                let mut t = 0.0;
-                for k in 0..3 {
-                    m += at[k][i] * th[k] + ag[k][i] * bg[k] + aa[k][i] * ba[k];
-                    t += tt[k][i] * th[k] + tg[k][i] * bg[k];
-                }
-                o[IP + i] = x(c, IP + i) + h * x(c, IV + i) + hh * m;
-                o[IV + i] = x(c, IV + i) + h * m;
-                o[ITH + i] = t;
+        let th = [x(ITH), x(ITH + 1), x(ITH + 2)];
+        let bg = [x(IBG), x(IBG + 1), x(IBG + 2)];
+        let ba = [x(IBA), x(IBA + 1), x(IBA + 2)];
+        // Row i of the position, velocity and attitude blocks; the column is built whole at
+        // the end (a zeroed column first costs a call to clear it).
+        let row = |i: usize| {
+            let mut m = 0.0;
+            let mut t = 0.0;
+            for k in 0..3 {
+                m += at[k][i] * th[k] + ag[k][i] * bg[k] + aa[k][i] * ba[k];
+                t += tt[k][i] * th[k] + tg[k][i] * bg[k];
             }
-            o[IBG..].copy_from_slice(&[bg[0], bg[1], bg[2], ba[0], ba[1], ba[2]]);
-        }
+            (x(IP + i) + h * x(IV + i) + hh * m, x(IV + i) + h * m, t)
+        };
+        let ((p0, v0, t0), (p1, v1, t1), (p2, v2, t2)) = (row(0), row(1), row(2));
+        [
+            p0, p1, p2, v0, v1, v2, t0, t1, t2, bg[0], bg[1], bg[2], ba[0], ba[1], ba[2],
+        ]
     }
 
     /// `F P Fᵀ` from the blocks, as `F (F P)ᵀ` (`P` symmetric): about 1 300 multiplications
-    /// instead of the 6 750 of two dense 15 x 15 products, and no temporaries beyond `F P`.
-    /// The covariance propagation is most of the filter's cost (one per IMU interval and per
-    /// interval replayed).
+    /// instead of the 6 750 of two dense 15 x 15 products. The covariance propagation is most
+    /// of the filter's cost (one per IMU interval and per interval replayed).
     pub fn sandwich(&self, p: &Cov) -> Cov {
         let mut out = Cov::zeros();
         self.sandwich_into(p, &mut out);
@@ -210,20 +209,23 @@ impl Transition {
 
     /// [`Transition::sandwich`] written into `out` (every entry): no 15 x 15 matrix returned
     /// by value, whose copies are most of the stack a propagation needs on a flight
-    /// controller.
+    /// controller. The bias columns of `F P Fᵀ` are those of `F P` (`F`'s bias rows are
+    /// identity rows): they are written to `out` directly, and only the first nine columns of
+    /// `F P` are kept aside (540 B in single precision) for the second product.
     pub fn sandwich_into(&self, p: &Cov, out: &mut Cov) {
         let pc = &p.data.0;
-        let mut fp: Columns = [[0.0; N_ERR]; N_ERR];
-        self.left_into(N_ERR, |c, r| pc[c][r], &mut fp);
-        // Column c of (F P)ᵀ is row c of F P. The bias columns of F P Fᵀ are those of F P
-        // (F's bias rows are identity rows), so only the first nine are computed.
-        self.left_into(IBG, |c, r| fp[r][c], &mut out.data.0);
-        out.data.0[IBG..].copy_from_slice(&fp[IBG..]);
+        let fp: [[Real; N_ERR]; IBG] = core::array::from_fn(|c| self.column(|r| pc[c][r]));
+        let (front, back) = out.data.0.split_at_mut(IBG);
+        for (o, col) in back.iter_mut().zip(&pc[IBG..]) {
+            *o = self.column(|r| col[r]);
+        }
+        // Column c of (F P)ᵀ is row c of F P: its entries r < 9 kept aside, the others in
+        // `back`.
+        for (c, o) in front.iter_mut().enumerate() {
+            *o = self.column(|r| if r < IBG { fp[r][c] } else { back[r - IBG][c] });
+        }
     }
 }
-
-/// A 15 x 15 matrix by its columns (`m[c][r]`: nalgebra's column-major storage).
-type Columns = [[Real; N_ERR]; N_ERR];
 
 /// Advance `x` over one IMU interval from the previous sample `prev` to the current `cur`
 /// (interval `cur.dt`) with the mid-point rule, and return the new nominal state with the
@@ -293,13 +295,26 @@ pub fn add_process_noise(p: &mut Cov, h: Real, cfg: &EstimatorConfig) {
 
 /// `(P + Pᵀ) / 2`, in place.
 pub fn symmetrise(p: &mut Cov) {
+    symmetrise_finite(p);
+}
+
+/// [`symmetrise`], and whether every entry is then finite (one pass over `P` for both: `v * 0`
+/// is 0 for a finite `v` and NaN otherwise, so their sum is 0 exactly when all are finite).
+#[allow(clippy::needless_range_loop)] // (i, j) and (j, i) together
+pub fn symmetrise_finite(p: &mut Cov) -> bool {
+    let d = &mut p.data.0;
+    let mut acc: Real = 0.0;
     for i in 0..N_ERR {
+        acc += d[i][i] * 0.0;
         for j in (i + 1)..N_ERR {
-            let m = 0.5 * (p[(i, j)] + p[(j, i)]);
-            p[(i, j)] = m;
-            p[(j, i)] = m;
+            // (i, j) is column j, row i.
+            let m = 0.5 * (d[j][i] + d[i][j]);
+            d[j][i] = m;
+            d[i][j] = m;
+            acc += m * 0.0;
         }
     }
+    acc == 0.0
 }
 
 /// Every entry finite. `v * 0` is 0 for a finite `v` and NaN otherwise; five independent
@@ -316,11 +331,17 @@ pub fn all_finite(p: &Cov) -> bool {
 
 /// `P ← F P Fᵀ + Q(h)`, symmetrised (`F` from its blocks, [`Transition::sandwich`]), written
 /// into `out` (every entry): no 15 x 15 matrix returned by value, whose copies are most of the
-/// stack a propagation needs on a flight controller.
-pub fn propagate_covariance_into(p: &Cov, f: &Transition, cfg: &EstimatorConfig, out: &mut Cov) {
+/// stack a propagation needs on a flight controller. Returns whether every entry of `out` is
+/// finite.
+pub fn propagate_covariance_into(
+    p: &Cov,
+    f: &Transition,
+    cfg: &EstimatorConfig,
+    out: &mut Cov,
+) -> bool {
     f.sandwich_into(p, out);
     add_process_noise(out, f.h, cfg);
-    symmetrise(out);
+    symmetrise_finite(out)
 }
 
 #[cfg(test)]

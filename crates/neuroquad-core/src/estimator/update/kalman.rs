@@ -6,7 +6,7 @@ use crate::real::Real;
 
 use super::Form;
 use crate::estimator::config::EstimatorConfig;
-use crate::estimator::propagate::{all_finite, symmetrise, Cov, Nominal, ITH, N_ERR};
+use crate::estimator::propagate::{symmetrise, Cov, Nominal, ITH, N_ERR};
 use crate::estimator::EstimatorError;
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
@@ -72,6 +72,10 @@ pub(super) fn kalman_in(
 
 /// The EKF update with residual `r`, Jacobian `h` and diagonal noise `var`, in Joseph form, then
 /// the error-state injection and reset. Returns the NIS; on any failure `(x, p)` are unchanged.
+///
+/// `P` is rewritten in place (no second 15 x 15 on the stack): before the first write, a bound
+/// on every number the Joseph form, the reset and the symmetrisation produce
+/// ([`stays_finite`]) proves the result finite, so "unchanged on failure" holds without a copy.
 pub(super) fn kalman(
     x: &mut Nominal,
     p: &mut Cov,
@@ -84,17 +88,45 @@ pub(super) fn kalman(
     // K = P Hᵀ S⁻¹ (S symmetric, so Kᵀ = S⁻¹ H P).
     let k = chol.solve(&ph.transpose()).transpose();
     let dx = k * r;
-    let mut pn = joseph(p, &ph, &k, h, var);
-    reset_jacobian(&mut pn, &Vector3::new(dx[ITH], dx[ITH + 1], dx[ITH + 2]));
-    symmetrise(&mut pn);
-    floor_variances(&mut pn, cfg);
+    let dth = Vector3::new(dx[ITH], dx[ITH + 1], dx[ITH + 2]);
     let xn = x.inject(&dx);
-    if !xn.is_finite() || !all_finite(&pn) {
+    if !xn.is_finite() || !stays_finite(p, &ph, &k, h, var, &dth) {
         return Err(EstimatorError::Numerical("update result"));
     }
+    // From here on nothing can fail.
+    joseph_in_place(p, &ph, &k, h, var);
+    reset_jacobian(p, &dth);
+    symmetrise(p);
+    floor_variances(p, cfg);
     *x = xn;
-    *p = pn;
     Ok(nis)
+}
+
+/// Sum of the magnitudes (NaN or infinite if any entry is).
+fn sum_abs(v: &[Real]) -> Real {
+    v.iter().fold(0.0, |s, e| s + e.abs())
+}
+
+/// Whether the Joseph form of `P`, its reset by `dθ` and the symmetrisation stay finite: each
+/// entry of `A = P − K PHᵀ` is at most `Σ|P| + Σ|K| Σ|PH|`, of `A Hᵀ` at most `Σ|H|` times
+/// that, of the Joseph form at most `|A| + (Σ|K| Σvar + |AH|) Σ|K|`, and the reset multiplies by
+/// at most `(1 + ½ Σ|dθ|)²` (the absolute row sums of `G`); averaging keeps the bound. A
+/// factor 4 covers the rounding of the few dozen operations behind each number. Any
+/// non-finite input makes the bound non-finite.
+fn stays_finite(
+    p: &Cov,
+    ph: &SMatrix<Real, N_ERR, 3>,
+    k: &SMatrix<Real, N_ERR, 3>,
+    h: &SMatrix<Real, 3, N_ERR>,
+    var: &Vector3<Real>,
+    dth: &Vector3<Real>,
+) -> bool {
+    let ks = sum_abs(k.as_slice());
+    let a = sum_abs(p.as_slice()) + ks * sum_abs(ph.as_slice());
+    let ah = sum_abs(h.as_slice()) * a;
+    let joseph = a + (ks * sum_abs(var.as_slice()) + ah) * ks;
+    let g = 1.0 + 0.5 * sum_abs(dth.as_slice());
+    (joseph * g * g * 4.0).is_finite()
 }
 
 /// The innovation of a 3-D update: `P Hᵀ`, the Cholesky factor of `S = H P Hᵀ + R`, `S⁻¹ r`
@@ -161,29 +193,28 @@ pub(super) fn times_ht(p: &Cov, h: &SMatrix<Real, 3, N_ERR>) -> SMatrix<Real, N_
 }
 
 /// The Joseph form `(I − KH) P (I − KH)ᵀ + K R Kᵀ` for a rank-3 `H`, with `R = diag(var)`
-/// and `PH = P Hᵀ`, arranged as `A = (I − KH) P = P − K PHᵀ` (`P` symmetric), then
-/// `A (I − KH)ᵀ = A − (A Hᵀ) Kᵀ`: the same products as the dense form, about 2 700
+/// and `PH = P Hᵀ`, in place: `A = (I − KH) P = P − K PHᵀ` (`P` symmetric) over `P`, then
+/// `A (I − KH)ᵀ = A − (A Hᵀ) Kᵀ` over `A`: the same products as the dense form, about 2 700
 /// multiplications instead of 7 400, in loops over the storage.
-pub(super) fn joseph(
-    p: &Cov,
+pub(super) fn joseph_in_place(
+    p: &mut Cov,
     ph: &SMatrix<Real, N_ERR, 3>,
     k: &SMatrix<Real, N_ERR, 3>,
     h: &SMatrix<Real, 3, N_ERR>,
     var: &Vector3<Real>,
-) -> Cov {
+) {
     let (phd, kd) = (&ph.data.0, &k.data.0);
     // A = P − K (P Hᵀ)ᵀ: a[c][r] = p[c][r] − Σ_i k[i][r] ph[i][c]
-    let mut a = *p;
-    for (c, col) in a.data.0.iter_mut().enumerate() {
+    for (c, col) in p.data.0.iter_mut().enumerate() {
         let pc = [phd[0][c], phd[1][c], phd[2][c]];
         for (r, v) in col.iter_mut().enumerate() {
             *v -= kd[0][r] * pc[0] + kd[1][r] * pc[1] + kd[2][r] * pc[2];
         }
     }
-    let ah = times_ht(&a, h);
+    let ah = times_ht(p, h);
     let ahd = &ah.data.0;
     // A − (A Hᵀ) Kᵀ + K R Kᵀ: out[c][r] = a[c][r] + Σ_i (k[i][r] var_i − ah[i][r]) k[i][c]
-    for (c, col) in a.data.0.iter_mut().enumerate() {
+    for (c, col) in p.data.0.iter_mut().enumerate() {
         let kc = [kd[0][c], kd[1][c], kd[2][c]];
         for (r, v) in col.iter_mut().enumerate() {
             *v += (kd[0][r] * var[0] - ahd[0][r]) * kc[0]
@@ -191,7 +222,6 @@ pub(super) fn joseph(
                 + (kd[2][r] * var[2] - ahd[2][r]) * kc[2];
         }
     }
-    a
 }
 
 /// `P ← G P Gᵀ` with `G = I` except `G_θθ = I − [dθ/2]×`: the error after injecting `dθ` is

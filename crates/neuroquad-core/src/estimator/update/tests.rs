@@ -196,3 +196,24 @@ fn attitude_update_pulls_toward_the_measurement() {
     let after = (x.q.inverse() * truth).angle();
     assert!((after / before - 0.5).abs() < 2e-3, "{after} / {before}");
 }
+
+#[test]
+fn an_update_that_could_overflow_is_refused_and_changes_nothing() {
+    // Variances near the largest number: the Joseph form's intermediate products could
+    // overflow, so the in-place update refuses before writing.
+    let cfg = EstimatorConfig::default();
+    let p0 = Cov::identity() * (Real::MAX / 16.0);
+    let m = PendingPosition {
+        z: Vector3::new(0.01, -0.02, 0.005),
+        var: Vector3::new(1e-4, 2e-4, 3e-4),
+        tau: 0.003,
+    };
+    let (mut x, mut p) = (Nominal::default(), p0);
+    let r = fuse_position(&mut x, &mut p, &m, None, &cfg);
+    assert_eq!(r, Err(EstimatorError::Numerical("update result")));
+    assert_eq!((x, p), (Nominal::default(), p0));
+    // An ordinary prior is fused.
+    let (mut x, mut p) = (Nominal::default(), Cov::identity());
+    assert!(fuse_position(&mut x, &mut p, &m, None, &cfg).is_ok());
+    assert!(p[(IP, IP)] < 1e-3);
+}
