@@ -85,8 +85,13 @@ pub(super) fn kalman(
     cfg: &EstimatorConfig,
 ) -> Result<Real, EstimatorError> {
     let (ph, chol, _, nis) = innovation(p, r, h, var, cfg)?;
-    // K = P Hᵀ S⁻¹ (S symmetric, so Kᵀ = S⁻¹ H P).
-    let k = chol.solve(&ph.transpose()).transpose();
+    // K = P Hᵀ S⁻¹ (S symmetric, so Kᵀ = S⁻¹ H P), row by row: the same solves as on the
+    // 3 x 15 `H P` at once, without its two transposed copies on the stack.
+    let mut k = SMatrix::<Real, N_ERR, 3>::zeros();
+    for i in 0..N_ERR {
+        let row = chol.solve(&Vector3::new(ph[(i, 0)], ph[(i, 1)], ph[(i, 2)]));
+        (k[(i, 0)], k[(i, 1)], k[(i, 2)]) = (row[0], row[1], row[2]);
+    }
     let dx = k * r;
     let dth = Vector3::new(dx[ITH], dx[ITH + 1], dx[ITH + 2]);
     let xn = x.inject(&dx);
@@ -131,7 +136,10 @@ fn stays_finite(
 
 /// The innovation of a 3-D update: `P Hᵀ`, the Cholesky factor of `S = H P Hᵀ + R`, `S⁻¹ r`
 /// and the NIS `rᵀ S⁻¹ r`, refused when not finite or beyond the gate. Shared by both forms.
+// Inlined (with `times_ht`): its 15 x 3 result is built in the caller's frame rather than
+// returned through two more (the deepest stack of an update on a flight controller).
 #[allow(clippy::type_complexity)]
+#[inline(always)]
 pub(super) fn innovation(
     p: &Cov,
     r: &Vector3<Real>,
@@ -177,6 +185,7 @@ pub(super) fn floor_variances(p: &mut Cov, cfg: &EstimatorConfig) {
 
 /// `P Hᵀ` (15 x 3) for a 3 x 15 `H` that is mostly zeros (its columns outside one or two
 /// blocks are skipped).
+#[inline(always)]
 pub(super) fn times_ht(p: &Cov, h: &SMatrix<Real, 3, N_ERR>) -> SMatrix<Real, N_ERR, 3> {
     let mut out = SMatrix::<Real, N_ERR, 3>::zeros();
     let o = &mut out.data.0;
@@ -228,8 +237,20 @@ pub(super) fn joseph_in_place(
 /// expressed about the new nominal attitude (Solà 2017, section 7.2).
 pub(super) fn reset_jacobian(p: &mut Cov, dth: &Vector3<Real>) {
     let g = Matrix3::identity() - (dth * 0.5).cross_matrix();
-    let rows = g * p.fixed_view::<3, N_ERR>(ITH, 0);
-    p.fixed_view_mut::<3, N_ERR>(ITH, 0).copy_from(&rows);
-    let cols = p.fixed_view::<N_ERR, 3>(0, ITH) * g.transpose();
-    p.fixed_view_mut::<N_ERR, 3>(0, ITH).copy_from(&cols);
+    // Column-major: `gd[k][i]` is `G(i, k)`. In place, three numbers at a time, with the sums
+    // in the order of the matrix products `G P_θ·` and `P_·θ Gᵀ` (the same bits).
+    let gd = &g.data.0;
+    let d = &mut p.data.0;
+    for col in d.iter_mut() {
+        let t = [col[ITH], col[ITH + 1], col[ITH + 2]];
+        for i in 0..3 {
+            col[ITH + i] = gd[0][i] * t[0] + gd[1][i] * t[1] + gd[2][i] * t[2];
+        }
+    }
+    for r in 0..N_ERR {
+        let t = [d[ITH][r], d[ITH + 1][r], d[ITH + 2][r]];
+        for (j, col) in d[ITH..ITH + 3].iter_mut().enumerate() {
+            col[r] = t[0] * gd[0][j] + t[1] * gd[1][j] + t[2] * gd[2][j];
+        }
+    }
 }
