@@ -448,17 +448,19 @@ impl<const N: usize> Estimator<N> {
         let (x, f) = propagate::step_blocks(&self.x, &prev, s, self.cfg.gravity);
         // The new prior is computed in the history's free slot, from the newest entry's (no
         // 15 x 15 copied; a failure leaves only the free slot written). After updates at the
-        // newest instant the posterior is in the free slot itself: computed aside, then moved.
+        // newest instant the posterior is in the free slot itself: the new prior goes to the
+        // slot of the entry the push fills, which holds no live entry's unless the history is
+        // full; then it is the oldest's, written only once a bound proves the result finite.
+        let in_next = self.p_free;
         let finite = x.is_finite()
-            && if self.p_free {
-                let mut p = Cov::zeros();
-                let ok =
-                    propagate::propagate_covariance_into(self.covariance(), &f, &self.cfg, &mut p);
-                if ok {
-                    let free = self.history.free();
-                    *self.history.cov_mut(free) = p;
-                }
-                ok
+            && if in_next {
+                let (src, dst) = (self.history.free(), self.history.next_slot());
+                (!self.history.is_full()
+                    || propagate::propagation_stays_finite(self.covariance(), &f, &self.cfg))
+                    && {
+                        let (p, out) = self.history.cov_pair(src, dst);
+                        propagate::propagate_covariance_into(p, &f, &self.cfg, out)
+                    }
             } else {
                 let newest = self.newest_cov();
                 let (p, out) = self.history.cov_and_free(newest);
@@ -470,7 +472,11 @@ impl<const N: usize> Estimator<N> {
         self.x = x;
         self.p_free = false;
         self.t += Time::from(s.dt);
-        let e = self.history.push_slot();
+        let e = if in_next {
+            self.history.push_slot_in_next()
+        } else {
+            self.history.push_slot()
+        };
         e.t = self.t;
         e.prior = x;
         e.sample = Some(*s);
@@ -653,6 +659,78 @@ mod tests {
         let total = core::mem::size_of::<Estimator<64>>();
         assert!((2000.0..2200.0).contains(&per), "{per} bytes per instant");
         assert!(total < 140_000, "{total} bytes");
+    }
+
+    /// Every live entry's prior covariance, oldest first.
+    fn priors<const N: usize>(e: &Estimator<N>) -> [Option<Cov>; N] {
+        core::array::from_fn(|k| (k < e.history.len()).then(|| *e.history.cov(e.history.slot(k))))
+    }
+
+    #[test]
+    fn a_step_after_an_update_at_the_newest_instant_propagates_the_posterior() {
+        // A fix of latency 0 leaves the posterior apart from the newest prior (in the free
+        // slot); the next sample must start from it and leave every stored prior as it was,
+        // whether the history has room (2 samples) or is full (9 samples, 4 entries).
+        let cfg = EstimatorConfig::default();
+        let s = ImuSample {
+            gyro: Vector3::new(0.3, -0.2, 0.5),
+            accel: Vector3::new(0.4, 0.1, 9.7),
+            dt: 0.004,
+        };
+        let fix = PositionMeasurement {
+            position: Vector3::new(0.01, -0.02, 0.03),
+            std: Vector3::repeat(0.01),
+            latency_s: 0.0,
+        };
+        for samples in [2, 9] {
+            let mut e = Estimator::<4>::new(cfg, &Init::new(State::default())).unwrap();
+            for _ in 0..samples {
+                e.propagate(&s).unwrap();
+            }
+            e.update_position(&fix).unwrap();
+            assert!(e.p_free);
+            let (x, post, before) = (*e.nominal(), *e.covariance(), priors(&e));
+            let prev = e.last_sample().unwrap();
+            e.propagate(&s).unwrap();
+            let (_, f) = propagate::step_blocks(&x, &prev, &s, cfg.gravity);
+            let mut want = Cov::zeros();
+            assert!(propagate::propagate_covariance_into(
+                &post, &f, &cfg, &mut want
+            ));
+            assert_eq!(e.covariance(), &want, "after {samples} samples");
+            let after = priors(&e);
+            let kept = e.history.len() - 1;
+            let dropped = usize::from(samples + 1 >= 4);
+            for k in 0..kept {
+                assert_eq!(
+                    after[k],
+                    before[k + dropped],
+                    "prior {k} after {samples} samples"
+                );
+            }
+            assert_eq!(after[kept], Some(want));
+        }
+    }
+
+    #[test]
+    fn a_propagation_that_could_overflow_is_known_before_it_is_computed() {
+        let cfg = EstimatorConfig::default();
+        let s = ImuSample {
+            gyro: Vector3::new(0.3, -0.2, 0.5),
+            accel: Vector3::new(0.4, 0.1, 9.7),
+            dt: 0.004,
+        };
+        let (_, f) = propagate::step_blocks(&Nominal::default(), &s, &s, cfg.gravity);
+        assert!(propagate::propagation_stays_finite(
+            &Cov::identity(),
+            &f,
+            &cfg
+        ));
+        let huge = Cov::identity() * (Real::MAX / 8.0);
+        assert!(!propagate::propagation_stays_finite(&huge, &f, &cfg));
+        let mut nan = Cov::identity();
+        nan[(3, 4)] = Real::NAN;
+        assert!(!propagate::propagation_stays_finite(&nan, &f, &cfg));
     }
 
     #[test]

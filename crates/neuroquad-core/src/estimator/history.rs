@@ -136,17 +136,25 @@ impl<const N: usize> History<N> {
     /// Slot `read` to read and the free slot to write at once (`read` is an entry's, so never
     /// the free one).
     pub fn cov_and_free(&mut self, read: usize) -> (&Cov, &mut Cov) {
-        let w = self.free();
+        self.cov_pair(read, self.free())
+    }
+
+    /// Slot `read` to read and slot `write` to write at once (two different slots; the same
+    /// one reads and writes `last`, never an entry's).
+    pub fn cov_pair(&mut self, read: usize, write: usize) -> (&Cov, &mut Cov) {
+        let w = write.min(N);
         if w == N {
             (&self.covs[read.min(N - 1)], &mut self.last)
-        } else if read == N {
+        } else if read >= N {
             (&self.last, &mut self.covs[w])
         } else if read < w {
             let (a, b) = self.covs.split_at_mut(w);
             (&a[read], &mut b[0])
-        } else {
+        } else if read > w {
             let (a, b) = self.covs.split_at_mut(read);
             (&b[0], &mut a[w])
+        } else {
+            (&self.last, &mut self.covs[w])
         }
     }
 
@@ -161,23 +169,55 @@ impl<const N: usize> History<N> {
         self.len
     }
 
+    /// Physical index of the entry the next push fills.
+    fn next_physical(&self) -> usize {
+        if self.len < N {
+            (self.start + self.len) % N
+        } else {
+            self.start
+        }
+    }
+
+    /// Make the next entry live (dropping the oldest when full); its physical index.
+    fn advance(&mut self) -> usize {
+        let k = self.next_physical();
+        if self.len < N {
+            self.len += 1;
+        } else {
+            self.start = (self.start + 1) % N;
+        }
+        k
+    }
+
+    /// Whether the history holds `N` entries (a push drops the oldest).
+    pub fn is_full(&self) -> bool {
+        self.len == N
+    }
+
+    /// The slot of the entry the next push fills: no live entry's unless the history is full
+    /// (then the oldest's).
+    pub fn next_slot(&self) -> usize {
+        let k = self.next_physical();
+        (k + self.buf[k].cov) % (N + 1)
+    }
+
     /// Append a slot, dropping the oldest entry when full, and return it for the caller to
     /// fill (its fields are the dropped entry's or the default until written). Its covariance
     /// is the one in the free slot (computed there beforehand); the dropped entry's slot is
     /// free after.
     pub fn push_slot(&mut self) -> &mut Entry {
-        let k = if self.len < N {
-            self.len += 1;
-            (self.start + self.len - 1) % N
-        } else {
-            let k = self.start;
-            self.start = (self.start + 1) % N;
-            k
-        };
+        let k = self.advance();
         let m = N + 1;
         let (was, free) = ((k + self.buf[k].cov) % m, self.free());
         self.buf[k].cov = (free + m - k) % m;
         self.free = (was + 1) % m;
+        &mut self.buf[k]
+    }
+
+    /// [`History::push_slot`] for a covariance computed in [`History::next_slot`]: the entry
+    /// keeps its slot, and the free slot stays free.
+    pub fn push_slot_in_next(&mut self) -> &mut Entry {
+        let k = self.advance();
         &mut self.buf[k]
     }
 

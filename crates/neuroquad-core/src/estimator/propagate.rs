@@ -329,6 +329,24 @@ pub fn all_finite(p: &Cov) -> bool {
     acc == [0.0; 5]
 }
 
+/// Whether `F P Fᵀ + Q(h)` is finite for sure, before computing it: every entry is at most
+/// `r² Σ|P| + Σ Q`, `r` a bound on the absolute row sums of `F` (the identity, `h I`, and the
+/// blocks with their factors), the symmetrisation keeps the bound, and a factor 4 covers the
+/// rounding. Any non-finite input makes the bound non-finite. For writing the result over a
+/// covariance that must survive a failure.
+pub fn propagation_stays_finite(p: &Cov, f: &Transition, cfg: &EstimatorConfig) -> bool {
+    let s = |m: &[Real]| m.iter().fold(0.0, |a: Real, v| a + v.abs());
+    let h = f.h.abs();
+    let a = s(f.a_th.as_slice()) + s(f.a_bg.as_slice()) + s(f.a_ba.as_slice());
+    let r = 1.0 + h + (0.5 * h * h + h) * a + s(f.th_th.as_slice()) + s(f.th_bg.as_slice());
+    let q = cfg.accel_noise_density * cfg.accel_noise_density * (h + h * h + h * h * h)
+        + (cfg.gyro_noise_density * cfg.gyro_noise_density
+            + cfg.gyro_bias_random_walk * cfg.gyro_bias_random_walk
+            + cfg.accel_bias_random_walk * cfg.accel_bias_random_walk)
+            * h;
+    ((r * r * s(p.as_slice()) + q) * 4.0).is_finite()
+}
+
 /// `P ← F P Fᵀ + Q(h)`, symmetrised (`F` from its blocks, [`Transition::sandwich`]), written
 /// into `out` (every entry): no 15 x 15 matrix returned by value, whose copies are most of the
 /// stack a propagation needs on a flight controller. Returns whether every entry of `out` is
