@@ -128,7 +128,7 @@ pub use update::{
 
 use crate::math::{clamp, wrap_pi};
 use crate::state::State;
-use history::{Entry, History};
+use history::History;
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// History length of [`Estimator`]'s default: 64 IMU instants, 63 intervals of latency
@@ -307,7 +307,10 @@ pub struct Estimator<const N: usize = DEFAULT_HISTORY> {
     history: History<N>,
     /// Posterior at the newest instant.
     x: Nominal,
-    p: Cov,
+    /// Whether the posterior covariance at the newest instant is the history's free slot
+    /// (updates at that instant made it differ from its prior) rather than the newest
+    /// entry's prior.
+    p_free: bool,
     /// Time of the newest instant since initialisation, s.
     t: Time,
     /// Continuously unwrapped yaw of `x.q`, rad.
@@ -353,17 +356,38 @@ impl<const N: usize> Estimator<N> {
         Ok(e)
     }
 
+    /// A filter of all zeros, configuration included (not usable until configured and reset):
+    /// all zeros, so that writing it into memory is clearing that memory.
+    pub(crate) const BLANK: Self = Estimator {
+        cfg: EstimatorConfig {
+            gravity: 0.0,
+            gyro_noise_density: 0.0,
+            accel_noise_density: 0.0,
+            gyro_bias_random_walk: 0.0,
+            accel_bias_random_walk: 0.0,
+            max_imu_dt: 0.0,
+            innovation_gate: 0.0,
+            variance_floor: 0.0,
+            initial_std: InitialStd {
+                position: 0.0,
+                velocity: 0.0,
+                attitude: 0.0,
+                gyro_bias: 0.0,
+                accel_bias: 0.0,
+            },
+        },
+        history: History::BLANK,
+        x: history::ZERO_NOMINAL,
+        p_free: false,
+        t: 0.0,
+        yaw: 0.0,
+    };
+
     /// A validated configuration and an empty past (not yet usable: a reset follows).
     fn blank(cfg: EstimatorConfig) -> Result<Self, EstimatorError> {
+        const { assert!(N >= 2, "the estimator's history needs at least 2 entries") };
         cfg.validate()?;
-        Ok(Estimator {
-            cfg,
-            history: History::new(),
-            x: Nominal::default(),
-            p: Cov::identity(),
-            t: 0.0,
-            yaw: 0.0,
-        })
+        Ok(Estimator { cfg, ..Self::BLANK })
     }
 
     /// Forget the past and start again from `init` at time 0.
@@ -390,16 +414,15 @@ impl<const N: usize> Estimator<N> {
             bg: init.gyro_bias,
             ba: init.accel_bias,
         };
-        self.p = *p0;
         self.t = 0.0;
         self.yaw = s.psi;
         self.history.clear();
-        self.history.push(Entry {
-            t: 0.0,
-            prior: self.x,
-            p_prior: self.p,
-            ..Entry::default()
-        });
+        let f = self.history.free();
+        *self.history.cov_mut(f) = *p0;
+        let e = self.history.push_slot();
+        (e.t, e.prior) = (0.0, self.x);
+        (e.sample, e.position, e.attitude) = (None, None, None);
+        self.p_free = false;
         Ok(())
     }
 
@@ -422,26 +445,50 @@ impl<const N: usize> Estimator<N> {
             });
         }
         let prev = self.last_sample().unwrap_or(*s);
-        // The covariance is written in place (one 15 x 15 on the stack, for "nothing changed"
-        // on failure), and the history's entry filled where it is stored.
         let (x, f) = propagate::step_blocks(&self.x, &prev, s, self.cfg.gravity);
-        let mut p = Cov::zeros();
-        propagate::propagate_covariance_into(&self.p, &f, &self.cfg, &mut p);
-        if !x.is_finite() || !propagate::all_finite(&p) {
+        // The new prior is computed in the history's free slot, from the newest entry's (no
+        // 15 x 15 copied; a failure leaves only the free slot written). After updates at the
+        // newest instant the posterior is in the free slot itself: the new prior goes to the
+        // slot of the entry the push fills, which holds no live entry's unless the history is
+        // full; then it is the oldest's, written only once a bound proves the result finite.
+        let in_next = self.p_free;
+        let finite = x.is_finite()
+            && if in_next {
+                let (src, dst) = (self.history.free(), self.history.next_slot());
+                (!self.history.is_full()
+                    || propagate::propagation_stays_finite(self.covariance(), &f, &self.cfg))
+                    && {
+                        let (p, out) = self.history.cov_pair(src, dst);
+                        propagate::propagate_covariance_into(p, &f, &self.cfg, out)
+                    }
+            } else {
+                let newest = self.newest_cov();
+                let (p, out) = self.history.cov_and_free(newest);
+                propagate::propagate_covariance_into(p, &f, &self.cfg, out)
+            };
+        if !finite {
             return Err(EstimatorError::Numerical("propagation"));
         }
         self.x = x;
-        self.p = p;
+        self.p_free = false;
         self.t += Time::from(s.dt);
-        let e = self.history.push_slot();
+        let e = if in_next {
+            self.history.push_slot_in_next()
+        } else {
+            self.history.push_slot()
+        };
         e.t = self.t;
         e.prior = x;
-        e.p_prior = self.p;
         e.sample = Some(*s);
         e.position = None;
         e.attitude = None;
         self.refresh_yaw();
         Ok(())
+    }
+
+    /// The pool slot of the newest entry's prior (the history is never empty after a reset).
+    fn newest_cov(&self) -> usize {
+        self.history.slot(self.history.len().saturating_sub(1))
     }
 
     fn last_sample(&self) -> Option<ImuSample> {
@@ -480,13 +527,18 @@ impl<const N: usize> Estimator<N> {
 
     /// The error-state covariance, order `[dp, dv, dtheta, dbg, dba]`.
     pub fn covariance(&self) -> &Cov {
-        &self.p
+        if self.p_free {
+            self.history.cov(self.history.free())
+        } else {
+            self.history.cov(self.newest_cov())
+        }
     }
 
     /// 1-sigma per axis of each group.
     pub fn std(&self) -> GroupStd {
+        let p = self.covariance();
         let sd = |off: usize| {
-            Vector3::from_fn(|i, _| real::sqrt(clamp(self.p[(off + i, off + i)], 0.0, Real::MAX)))
+            Vector3::from_fn(|i, _| real::sqrt(clamp(p[(off + i, off + i)], 0.0, Real::MAX)))
         };
         GroupStd {
             position: sd(IP),
@@ -607,6 +659,78 @@ mod tests {
         let total = core::mem::size_of::<Estimator<64>>();
         assert!((2000.0..2200.0).contains(&per), "{per} bytes per instant");
         assert!(total < 140_000, "{total} bytes");
+    }
+
+    /// Every live entry's prior covariance, oldest first.
+    fn priors<const N: usize>(e: &Estimator<N>) -> [Option<Cov>; N] {
+        core::array::from_fn(|k| (k < e.history.len()).then(|| *e.history.cov(e.history.slot(k))))
+    }
+
+    #[test]
+    fn a_step_after_an_update_at_the_newest_instant_propagates_the_posterior() {
+        // A fix of latency 0 leaves the posterior apart from the newest prior (in the free
+        // slot); the next sample must start from it and leave every stored prior as it was,
+        // whether the history has room (2 samples) or is full (9 samples, 4 entries).
+        let cfg = EstimatorConfig::default();
+        let s = ImuSample {
+            gyro: Vector3::new(0.3, -0.2, 0.5),
+            accel: Vector3::new(0.4, 0.1, 9.7),
+            dt: 0.004,
+        };
+        let fix = PositionMeasurement {
+            position: Vector3::new(0.01, -0.02, 0.03),
+            std: Vector3::repeat(0.01),
+            latency_s: 0.0,
+        };
+        for samples in [2, 9] {
+            let mut e = Estimator::<4>::new(cfg, &Init::new(State::default())).unwrap();
+            for _ in 0..samples {
+                e.propagate(&s).unwrap();
+            }
+            e.update_position(&fix).unwrap();
+            assert!(e.p_free);
+            let (x, post, before) = (*e.nominal(), *e.covariance(), priors(&e));
+            let prev = e.last_sample().unwrap();
+            e.propagate(&s).unwrap();
+            let (_, f) = propagate::step_blocks(&x, &prev, &s, cfg.gravity);
+            let mut want = Cov::zeros();
+            assert!(propagate::propagate_covariance_into(
+                &post, &f, &cfg, &mut want
+            ));
+            assert_eq!(e.covariance(), &want, "after {samples} samples");
+            let after = priors(&e);
+            let kept = e.history.len() - 1;
+            let dropped = usize::from(samples + 1 >= 4);
+            for k in 0..kept {
+                assert_eq!(
+                    after[k],
+                    before[k + dropped],
+                    "prior {k} after {samples} samples"
+                );
+            }
+            assert_eq!(after[kept], Some(want));
+        }
+    }
+
+    #[test]
+    fn a_propagation_that_could_overflow_is_known_before_it_is_computed() {
+        let cfg = EstimatorConfig::default();
+        let s = ImuSample {
+            gyro: Vector3::new(0.3, -0.2, 0.5),
+            accel: Vector3::new(0.4, 0.1, 9.7),
+            dt: 0.004,
+        };
+        let (_, f) = propagate::step_blocks(&Nominal::default(), &s, &s, cfg.gravity);
+        assert!(propagate::propagation_stays_finite(
+            &Cov::identity(),
+            &f,
+            &cfg
+        ));
+        let huge = Cov::identity() * (Real::MAX / 8.0);
+        assert!(!propagate::propagation_stays_finite(&huge, &f, &cfg));
+        let mut nan = Cov::identity();
+        nan[(3, 4)] = Real::NAN;
+        assert!(!propagate::propagation_stays_finite(&nan, &f, &cfg));
     }
 
     #[test]
