@@ -403,8 +403,7 @@ impl Identifier {
             self.error = State::default();
             return *x;
         };
-        let drift = self.net.drift(&prev, &self.weights);
-        let xhat = drift.with_input(applied);
+        let (xhat, terms, speed_terms) = self.predict_from(&prev, applied);
         let e = State::from_array({
             let (a, b) = (x.to_array(), xhat.to_array());
             core::array::from_fn(|i| a[i] - b[i])
@@ -413,7 +412,7 @@ impl Identifier {
             let ea = e.to_array();
             for i in 0..3 {
                 let mut w = Vector2::from(self.weights.rates[i]);
-                let h = drift.terms.rate(i);
+                let h = terms.rate(i);
                 if self.ekf.rates[i].update(&mut w, &h, ea[3 + i], &self.ekf.config) {
                     self.weights.rates[i] = [w.x, w.y];
                 }
@@ -422,8 +421,8 @@ impl Identifier {
                     // One joint filter over [w_{10+i,5}, a_{i,1}, a_{i,2}] (ekf.rs).
                     let [a1, a2] = self.weights.speed[i];
                     let mut wj = SVector::<Real, 3>::new(self.weights.velocity[i], a1, a2);
-                    let hs = drift.speed.velocity(i);
-                    let hj = SVector::<Real, 3>::new(drift.terms.velocity(i), hs.x, hs.y);
+                    let hs = speed_terms.velocity(i);
+                    let hj = SVector::<Real, 3>::new(terms.velocity(i), hs.x, hs.y);
                     let q = SVector::<Real, 3>::new(self.ekf.velocity_config.q, speed.q, speed.q);
                     let cfg = &self.ekf.velocity_config;
                     if filters[i].update_with_q(&mut wj, &hj, ea[9 + i], cfg, &q) {
@@ -433,7 +432,7 @@ impl Identifier {
                     continue;
                 }
                 let mut wv = SVector::<Real, 1>::new(self.weights.velocity[i]);
-                let hv = SVector::<Real, 1>::new(drift.terms.velocity(i));
+                let hv = SVector::<Real, 1>::new(terms.velocity(i));
                 if self.ekf.velocity[i].update(&mut wv, &hv, ea[9 + i], &self.ekf.velocity_config) {
                     self.weights.velocity[i] = wv[0];
                 }
@@ -442,6 +441,14 @@ impl Identifier {
         self.last_state = Some(*x);
         self.error = e;
         xhat
+    }
+
+    /// `x̂_k` from `prev = x_{k-1}` and the input applied since, and the regressors it used.
+    /// A function of its own so that the drift is off the stack while the filters update.
+    #[inline(never)]
+    fn predict_from(&self, prev: &State, applied: &Wrench) -> (State, HighOrderTerms, SpeedTerms) {
+        let drift = self.net.drift(prev, &self.weights);
+        (drift.with_input(applied), drift.terms, drift.speed)
     }
 
     /// The last identification error `e_k = x_k − x̂_k`.

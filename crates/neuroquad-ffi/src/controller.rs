@@ -20,17 +20,21 @@ use crate::config::{validate_neural, validate_params, validate_se3, Invalid, NqC
 use crate::kind::{self, Family, KindDef};
 use crate::measurements::{self, NqMeasurements};
 use crate::mem::{check_memory, context, invalidate, read_in, write_opt, write_out, Context};
+use crate::nq_core::controller::Command;
 use crate::nq_core::controller::{ControlError, Controller, Measurements};
 use crate::nq_core::neural::NeuralSmc;
 use crate::nq_core::params::Params;
+use crate::nq_core::reference::{RefPoint, RefWindow};
 use crate::nq_core::se3::{Se3Controller, Se3Gains};
 use crate::nq_core::se3_tuned::Se3Tuned;
-use crate::nq_core::state::Thrusts;
+use crate::nq_core::state::{State, Thrusts};
 use crate::status::{guard, run, NqStatus};
 use crate::telemetry::{self, NqSignal};
-use crate::types::{double, NqCommand, NqParams, NqRefWindow, NqState, NqThrusts, Real};
+use crate::types::{
+    double, NqCommand, NqParams, NqRefPoint, NqRefWindow, NqState, NqThrusts, Real,
+};
 use core::ffi::{c_char, c_void, CStr};
-use core::mem::{align_of, size_of};
+use core::mem::{align_of, size_of, MaybeUninit};
 
 /// An initialised controller context (opaque: the memory given to `nq_controller_init`).
 pub struct NqController {
@@ -420,9 +424,17 @@ unsafe fn step_with(
     out: *mut NqCommand,
 ) -> Result<(), NqStatus> {
     let c = context::<ControllerContext>(ctx.cast())?;
-    let x = read_in(state)?.into();
-    let r = read_in(window)?.into();
-    let a: Thrusts = read_in(applied)?.into();
+    // The inputs are converted by functions of their own, so the C structs (twice the size
+    // of the core's in single precision) are off the stack while the controller steps.
+    let mut x = MaybeUninit::<State>::uninit();
+    read_state(state, x.as_mut_ptr())?;
+    // SAFETY: `read_state` returned Ok, so it wrote `x`.
+    let x = x.assume_init_ref();
+    let mut r = MaybeUninit::<RefWindow>::uninit();
+    read_window(window, r.as_mut_ptr())?;
+    // SAFETY: `read_window` returned Ok, so it wrote every point of `r`.
+    let r = r.assume_init_ref();
+    let a = read_thrusts(applied)?;
     if out.is_null() {
         return Err(NqStatus::NullPointer);
     }
@@ -431,11 +443,65 @@ unsafe fn step_with(
     }
     let ctrl = c.ctrl.get_mut();
     let cmd = match m {
-        Some(m) => ctrl.step_measured(m, &x, &r, &a),
-        None => ctrl.step(&x, &r, &a),
+        Some(m) => ctrl.step_measured(m, x, r, &a),
+        None => ctrl.step(x, r, &a),
     }
     .map_err(refusal)?;
-    write_out(out, NqCommand::new(&c.params, &cmd))
+    write_command(out, &c.params, &cmd)
+}
+
+/// `*state` in the core's types into `*x` (NULL refused; `*x` written when Ok).
+///
+/// # Safety
+/// As [`read_in`]; `x` valid for writes.
+#[inline(never)]
+unsafe fn read_state(state: *const NqState, x: *mut State) -> Result<(), NqStatus> {
+    x.write(read_in(state)?.into());
+    Ok(())
+}
+
+/// `*window` in the core's types into `*r`, one point at a time (NULL refused; every point
+/// of `*r` written when Ok).
+///
+/// # Safety
+/// As [`read_in`]; `r` valid for writes.
+#[inline(never)]
+unsafe fn read_window(window: *const NqRefWindow, r: *mut RefWindow) -> Result<(), NqStatus> {
+    if window.is_null() {
+        return Err(NqStatus::NullPointer);
+    }
+    let from = core::ptr::addr_of!((*window).points).cast::<NqRefPoint>();
+    let to = core::ptr::addr_of_mut!((*r).points).cast::<RefPoint>();
+    for i in 0..WINDOW_POINTS {
+        to.add(i).write(from.add(i).read_unaligned().into());
+    }
+    Ok(())
+}
+
+/// The points of a reference window, the same in the C struct and the core's.
+const WINDOW_POINTS: usize = size_of::<NqRefWindow>() / size_of::<NqRefPoint>();
+const _: () = assert!(size_of::<RefWindow>() == WINDOW_POINTS * size_of::<RefPoint>());
+
+/// `*applied` in the core's types (NULL refused).
+///
+/// # Safety
+/// As [`read_in`].
+#[inline(never)]
+unsafe fn read_thrusts(applied: *const NqThrusts) -> Result<Thrusts, NqStatus> {
+    Ok(read_in(applied)?.into())
+}
+
+/// `cmd` into the caller's `*out` (not NULL: checked before the step).
+///
+/// # Safety
+/// As [`write_out`].
+#[inline(never)]
+unsafe fn write_command(
+    out: *mut NqCommand,
+    params: &Params,
+    cmd: &Command,
+) -> Result<(), NqStatus> {
+    write_out(out, NqCommand::new(params, cmd))
 }
 
 /// [`nq_controller_step`] with what the flight computer measured over the period (`m`, see

@@ -6,7 +6,7 @@
 
 use crate::real::{self, Real};
 
-use super::{AngleLaw, NeuralSmc, Telemetry};
+use super::{AngleLaw, NeuralSmc};
 use crate::block::{
     attitude_error, b1_inverse, held_tilt, pitch_off_singularity, rotational_pseudo_control,
     shape_moving_reference, shape_reference, tilt_for_specific_force, tilt_in_cone,
@@ -15,7 +15,7 @@ use crate::block::{
 use crate::controller::ControlError;
 use crate::model::rotation_body_to_inertial;
 use crate::reference::RefPoint;
-use crate::rhonn::{Rhonn, SpeedTerms, Structure, Weights};
+use crate::rhonn::{SpeedTerms, Weights};
 use crate::smc::{saturate, saturate_scalar};
 use crate::state::{State, Wrench};
 use nalgebra::Vector3;
@@ -23,16 +23,18 @@ use nalgebra::Vector3;
 impl NeuralSmc {
     /// Steps 2-6 of the paper's law (block control and sliding modes) at the state `x`, which is
     /// the measured `x_k` or, with delay compensation, the prediction `x̂_{k+D}` (`predicted`):
-    /// the wrench to deliver over the period that starts there.
+    /// the wrench to deliver over the period that starts there; its signals into `self.tel`. `own` is the drift at `x`: the
+    /// identifier's once `warm`, the nominal model's before.
+    #[inline(never)]
     pub(super) fn law(
         &mut self,
         x: &State,
         predicted: bool,
-        own: crate::rhonn::Drift,
+        own: &crate::rhonn::Drift,
         warm: bool,
         ctl_weights: &Weights,
         window: &[RefPoint; 3],
-    ) -> Result<(Wrench, Telemetry), ControlError> {
+    ) -> Result<Wrench, ControlError> {
         let p = self.params;
         let ts = p.ts;
         let g = p.gravity;
@@ -40,16 +42,11 @@ impl NeuralSmc {
         let k2 = Vector3::from(gains.k2);
         let ctl_weights = *ctl_weights;
         let (r0, r1, r2) = (&window[0], &window[1], &window[2]);
-        let mut drift = if warm {
-            own
-        } else {
-            // The nominal model (rate-carry, learned terms zero), whatever the structure.
-            Rhonn {
-                structure: Structure::RateCarry,
-                ..self.ident.net
-            }
-            .drift(x, &ctl_weights)
-        };
+        // While not warm, `own` is the nominal model's (rate-carry, learned terms zero),
+        // whatever the structure.
+        let drift = own;
+        // `f4` of eq. (15) as the law uses it (the learned part low-passed below).
+        let mut f4 = drift.velocity;
         // The learned velocity terms the control law uses, low-passed (the identifier keeps
         // the raw ones): with noisy measurements they carry each step's noise.
         let learned = Vector3::new(
@@ -75,10 +72,10 @@ impl NeuralSmc {
                 _ => source,
             };
             self.learned_lp = Some(lp);
-            drift.velocity += lp - learned;
+            f4 += lp - learned;
         }
         let learned = self.learned_lp.filter(|_| warm).unwrap_or(learned);
-        let t = drift.table;
+        let t = &drift.table;
 
         // What k+1 holds whatever u_k is: attitude and position (rows 1-3, 7-9 of Table I).
         let att = x.attitude();
@@ -294,9 +291,8 @@ impl NeuralSmc {
         } else {
             vr_next.z
         };
-        let w_target =
-            (climb - row[0] * drift.velocity.x - row[1] * drift.velocity.y) / row[2].max(0.1);
-        let v2_eq = w_target - drift.velocity.z;
+        let w_target = (climb - row[0] * f4.x - row[1] * f4.y) / row[2].max(0.1);
+        let v2_eq = w_target - f4.z;
         let v2 = saturate_scalar(v2_eq, self.bounds.v2_0);
         let requested = Wrench {
             roll: moments.x,
@@ -306,17 +302,16 @@ impl NeuralSmc {
         };
         self.att_ref_prev = Some(att_r0);
         self.att_ref = Some(att_r1);
-        let tel = Telemetry {
-            xhat: State::default(),
-            s1: z2,
-            s2: z4,
-            z1,
-            z3,
-            att_ref: att_r0,
-            sat_v1: v1 != v1_eq,
-            sat_v2: v2 != v2_eq,
-            x2r_next,
-        };
-        Ok((requested, tel))
+        // Written in place (`xhat` is the identifier's, set by the caller): no copy on the stack.
+        let tel = &mut self.tel;
+        tel.s1 = z2;
+        tel.s2 = z4;
+        tel.z1 = z1;
+        tel.z3 = z3;
+        tel.att_ref = att_r0;
+        tel.sat_v1 = v1 != v1_eq;
+        tel.sat_v2 = v2 != v2_eq;
+        tel.x2r_next = x2r_next;
+        Ok(requested)
     }
 }

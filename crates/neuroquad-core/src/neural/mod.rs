@@ -81,7 +81,7 @@ use crate::mixer::{allocate, mix};
 use crate::params::Params;
 use crate::reference::{RefPoint, RefWindow};
 use crate::repetitive::Repetitive;
-use crate::rhonn::{Identifier, Rhonn, Structure, Weights};
+use crate::rhonn::{Drift, Identifier, Rhonn, Structure, Weights};
 use crate::smc::SmcBounds;
 use crate::state::{State, Thrusts, Wrench};
 use crate::telemetry::{self, Signal};
@@ -343,6 +343,9 @@ impl NeuralSmc {
         self
     }
 
+    // The step is split into functions of their own (never inlined), each holding its
+    // temporaries (states, drifts, reference windows) only while it runs: inlined into one
+    // frame they are all live at once, several kilobytes of a flight controller's stack.
     fn control(
         &mut self,
         x: &State,
@@ -350,7 +353,6 @@ impl NeuralSmc {
         applied: &Thrusts,
     ) -> Result<Command, ControlError> {
         check_inputs(x, reference)?;
-        let p = self.params;
         let vehicle = self.config.vehicle_options();
 
         // 0. The actuators (vehicle options): what the motors delivered over the last period,
@@ -368,30 +370,101 @@ impl NeuralSmc {
 
         // 1. Identifier: train on e_k, then the drift at x_k with the new weights.
         let prev_rates = self.ident.last_state().map(State::rates);
-        let xhat = self.ident.observe(x, &mix(&p, &input));
+        let xhat = self.ident.observe(x, &mix(&self.params, &input));
         let own = self.ident.net.drift(x, &self.ident.weights);
-        // 1a. Actuator identification (vehicle option): the model that explains the rates best
-        // becomes the belief of the steps below.
         if let (true, true, Some(prev)) = (vehicle, self.config.actuator_id.enabled, prev_rates) {
-            let cfg = self.config.actuator_id;
-            self.act_id.update(
-                &cfg,
-                &self.config.actuator,
-                &p,
-                &mut self.act,
-                &prev,
-                &x.rates(),
-                &own.table.b2,
-            );
+            self.identify_actuators(&prev, x, &own);
         }
         let warm = self.steps >= self.config.warmup_steps;
         self.steps = self.steps.saturating_add(1);
-        // 1b''. The disturbance angular acceleration measured by the IMU (vehicle option): the
-        // filtered angular acceleration less what the believed delivered moment explains.
+        self.measure_disturbances(&own, &delivered_last, vehicle);
+
+        // 1b. Rate observer (vehicle option): the law sees the body rates predicted by the
+        // identifier from the last observed rates, corrected by a fraction L of the new
+        // measurement, instead of the gyro's white noise, which the one-step sliding mode
+        // would pass 1:1 into the moments.
+        let l = if self.config.rate_observer {
+            self.config.rate_observer_gain
+        } else {
+            1.0
+        };
+        let seen = if l < 1.0 {
+            self.observe_rates(x, l, warm)
+        } else {
+            *x
+        };
+        let x = &seen;
+
+        // 2. Where the law runs: at x_k (the paper), or at x̂_{k+D}, predicted with the mean
+        // thrusts of the commands already in flight (delay compensation).
+        let (ahead, first_mean, t_start) = self.predict_ahead(x, applied, vehicle, warm);
+        let predicted = self.config.delay_compensation && self.act.delay() > 0;
+        let requested = self.run_law(x, &ahead, reference, &own, &xhat, predicted, warm, l)?;
+
+        // 7. Mixer; with lag compensation, the command whose period mean is the law's request
+        // once it reaches the motors.
+        let p = &self.params;
+        let alloc = allocate(p, &requested);
+        let mut saturated = alloc.saturated;
+        let thrusts = if self.config.lag_compensation {
+            let c = self
+                .act
+                .invert(&alloc.thrusts, &t_start, self.config.lag_inversion_share);
+            let limited = Thrusts(c.0.map(|v| crate::math::clamp(v, 0.0, p.thrust_max)));
+            saturated |= limited != c;
+            limited
+        } else {
+            alloc.thrusts
+        };
+        // Predict x̂_{k+1} with what the rotors will really deliver over [k, k+1).
+        let over_next = if !vehicle {
+            thrusts
+        } else if let Some(m) = first_mean {
+            m
+        } else {
+            self.act.mean(&self.act.delivered(), &thrusts)
+        };
+        let next = own.with_input(&mix(p, &over_next));
+        if l < 1.0 {
+            self.rate_obs = Some((*x, mix(p, &over_next)));
+        }
+        // Only astronomically large (finite) inputs can overflow the prediction; the command is
+        // still valid then, so report no prediction rather than a NaN.
+        self.next = next.is_finite().then_some(next);
+        Ok(Command {
+            thrusts,
+            requested,
+            saturated,
+        })
+    }
+
+    /// Step 1a (vehicle option `actuator_id`): the model that explains the rates from
+    /// `prev_rates` to `x`'s best becomes the belief of the steps below.
+    #[inline(never)]
+    fn identify_actuators(&mut self, prev_rates: &Vector3<Real>, x: &State, own: &Drift) {
+        let cfg = self.config.actuator_id;
+        self.act_id.update(
+            &cfg,
+            &self.config.actuator,
+            &self.params,
+            &mut self.act,
+            prev_rates,
+            &x.rates(),
+            &own.table.b2,
+        );
+    }
+
+    /// Steps 1b'' and 1b' (vehicle options): the disturbances the IMU measured over the last
+    /// period, into `rot_dist` and `imu_dist` (`None` without the option or the samples).
+    #[inline(never)]
+    fn measure_disturbances(&mut self, own: &Drift, delivered_last: &Thrusts, vehicle: bool) {
+        let p = &self.params;
+        // The disturbance angular acceleration: the filtered angular acceleration less what
+        // the believed delivered moment explains.
         let imu_gyro = self.imu_gyro.take();
         self.rot_dist = match imu_gyro {
             Some(w) if vehicle && self.config.incremental_moments => {
-                let u = mix(&p, &delivered_last);
+                let u = mix(p, delivered_last);
                 let m_bar = Vector3::new(u.roll, u.pitch, u.yaw);
                 let s = self.rot_inc.step(&w, &m_bar, p.ts);
                 let j = Vector3::from(p.inertia);
@@ -400,9 +473,8 @@ impl NeuralSmc {
             }
             _ => None,
         };
-        // 1b'. The velocity disturbance measured by the IMU (vehicle option): what the
-        // accelerometer saw over the last period beyond the believed delivered thrust, its
-        // mean moved to the identifier's.
+        // The velocity disturbance: what the accelerometer saw over the last period beyond
+        // the believed delivered thrust, its mean moved to the identifier's.
         let imu_force = self.imu_force.take();
         self.imu_dist = match imu_force {
             Some(f) if vehicle && self.config.imu_disturbance => {
@@ -428,67 +500,56 @@ impl NeuralSmc {
             }
             _ => None,
         };
-        // With the measured angular disturbance the rate observer predicts the rates with it
-        // instead of the drift's model of the non-input acceleration, as block B's moments
-        // are (`law`): with the model's, a disturbance moment biases the observed rates by
-        // `(1 − L) / L` of its rate change per step. The delay prediction keeps the model: the
-        // filtered measurement in it feeds its own lag back into the moments (training
-        // objective 65 mm with it there, 26 mm without).
-        let rot_dist = self.rot_dist;
-        let ctl_weights = if warm {
-            self.ident.weights
-        } else {
-            Weights::default()
-        };
-        // The network the vehicle options predict with: the identifier's, or the nominal
-        // model (rate-carry, learned terms zero) during the warm-up, as the law itself.
-        let ctl_net = if warm {
-            self.ident.net
-        } else {
-            Rhonn {
-                structure: Structure::RateCarry,
-                ..self.ident.net
-            }
-        };
+    }
 
-        // 1b. Rate observer (vehicle option): the law sees the body rates predicted by the
-        // identifier from the last observed rates, corrected by a fraction L of the new
-        // measurement, instead of the gyro's white noise, which the one-step sliding mode
-        // would pass 1:1 into the moments.
-        let mut seen = *x;
-        let l = if self.config.rate_observer {
-            self.config.rate_observer_gain
-        } else {
-            1.0
-        };
-        if l < 1.0 {
-            let rates = match self.rate_obs {
-                Some((prev, u)) => {
-                    let mut drift = ctl_net.drift(&prev, &ctl_weights);
-                    if let (Some(d), true) = (rot_dist, warm) {
-                        drift.rates = prev.rates() + d * p.ts;
-                    }
-                    let pred = drift.with_input(&u);
-                    let r = pred.rates() + (x.rates() - pred.rates()) * l;
-                    if r.iter().all(|v| v.is_finite()) {
-                        r
-                    } else {
-                        x.rates()
-                    }
+    /// Step 1b (vehicle option `rate_observer`, gain `l < 1`): `x` with the observed body
+    /// rates.
+    ///
+    /// With the measured angular disturbance the observer predicts the rates with it instead
+    /// of the drift's model of the non-input acceleration, as block B's moments are (`law`):
+    /// with the model's, a disturbance moment biases the observed rates by `(1 − L) / L` of
+    /// its rate change per step. The delay prediction keeps the model: the filtered
+    /// measurement in it feeds its own lag back into the moments (training objective 65 mm
+    /// with it there, 26 mm without).
+    #[inline(never)]
+    fn observe_rates(&self, x: &State, l: Real, warm: bool) -> State {
+        let rates = match self.rate_obs {
+            Some((prev, u)) => {
+                let mut drift = ctl_drift(&self.ident, warm, &prev);
+                if let (Some(d), true) = (self.rot_dist, warm) {
+                    drift.rates = prev.rates() + d * self.params.ts;
                 }
-                None => x.rates(),
-            };
-            seen.set_rates(rates);
-        }
-        let x = &seen;
+                let pred = drift.with_input(&u);
+                let r = pred.rates() + (x.rates() - pred.rates()) * l;
+                if r.iter().all(|v| v.is_finite()) {
+                    r
+                } else {
+                    x.rates()
+                }
+            }
+            None => x.rates(),
+        };
+        let mut seen = *x;
+        seen.set_rates(rates);
+        seen
+    }
 
-        // 2. Where the law runs: at x_k (the paper), or at x̂_{k+D}, predicted with the mean
-        // thrusts of the commands already in flight (delay compensation).
+    /// Step 2: the state the law runs at (`x`, or with delay compensation `x̂_{k+D}`), the
+    /// mean delivered thrust over the first period in flight (vehicle options) and the
+    /// delivered thrust when this step's command reaches the motors.
+    #[inline(never)]
+    fn predict_ahead(
+        &self,
+        x: &State,
+        applied: &Thrusts,
+        vehicle: bool,
+        warm: bool,
+    ) -> (State, Option<Thrusts>, Thrusts) {
         let mut ahead = *x;
         let mut first_mean = None;
         let t_start = if vehicle {
-            let net = &ctl_net;
-            let w = &ctl_weights;
+            let ident = &self.ident;
+            let p = &self.params;
             let predict = self.config.delay_compensation;
             // The prediction uses the learned terms the law uses: the paper's velocity terms
             // low-passed (`disturbance_tau_s`) and held, so the identifier's step-to-step
@@ -499,13 +560,17 @@ impl NeuralSmc {
                     first_mean = Some(*mean);
                 }
                 if predict {
-                    let mut d = net.drift(&ahead, w);
+                    // The network the law predicts with: the identifier's, or the nominal
+                    // model during the warm-up.
+                    let mut d = ctl_drift(ident, warm, &ahead);
 
                     if let Some(lp) = lp {
+                        // `lp` is only set once warm: the identifier's own weights.
+                        let w = &ident.weights;
                         let raw = Vector3::from_fn(|i, _| w.velocity[i] * d.terms.velocity(i));
                         d.velocity += lp - raw;
                     }
-                    ahead = d.with_input(&mix(&p, mean));
+                    ahead = d.with_input(&mix(p, mean));
                 }
             })
         } else {
@@ -516,55 +581,63 @@ impl NeuralSmc {
             // Only astronomically large inputs get here: run the law at x_k.
             ahead = *x;
         }
+        (ahead, first_mean, t_start)
+    }
+
+    /// Steps 2-6 at `ahead`: the reference window shifted to where the law runs (and moved by
+    /// the lap-periodic correction), then the law; its telemetry is kept with `xhat`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    fn run_law(
+        &mut self,
+        x: &State,
+        ahead: &State,
+        reference: &RefWindow,
+        own: &Drift,
+        xhat: &State,
+        predicted: bool,
+        warm: bool,
+        l: Real,
+    ) -> Result<Wrench, ControlError> {
         let d = if predicted { self.act.delay() } else { 0 };
-        let mut window = shifted_window(reference, d, p.ts);
+        let mut window = shifted_window(reference, d, self.params.ts);
         // The repeating part of the error, learned lap by lap, moves the reference the law
         // tracks (off: nothing moves); it learns from the error on the reference as given.
         self.repeat.shift(&mut window, d);
         self.repeat.learn(&(x.position() - reference.now().pos));
-        let own_law = if predicted || l < 1.0 {
-            // `law` swaps in the nominal model itself while not warm.
-            self.ident.net.drift(&ahead, &self.ident.weights)
+        // The drift at `ahead` the law runs with: the nominal model's while not warm.
+        let at_ahead;
+        let own_law = if !warm {
+            at_ahead = ctl_drift(&self.ident, false, ahead);
+            &at_ahead
+        } else if predicted || l < 1.0 {
+            at_ahead = self.ident.net.drift(ahead, &self.ident.weights);
+            &at_ahead
         } else {
             own
         };
-        let (requested, tel) = self.law(&ahead, predicted, own_law, warm, &ctl_weights, &window)?;
+        let ctl_weights = if warm {
+            self.ident.weights
+        } else {
+            Weights::default()
+        };
+        let requested = self.law(ahead, predicted, own_law, warm, &ctl_weights, &window)?;
+        self.tel.xhat = *xhat;
+        Ok(requested)
+    }
+}
 
-        // 7. Mixer; with lag compensation, the command whose period mean is the law's request
-        // once it reaches the motors.
-        let alloc = allocate(&p, &requested);
-        let mut saturated = alloc.saturated;
-        let thrusts = if self.config.lag_compensation {
-            let c = self
-                .act
-                .invert(&alloc.thrusts, &t_start, self.config.lag_inversion_share);
-            let limited = Thrusts(c.0.map(|v| crate::math::clamp(v, 0.0, p.thrust_max)));
-            saturated |= limited != c;
-            limited
-        } else {
-            alloc.thrusts
-        };
-        // Predict x̂_{k+1} with what the rotors will really deliver over [k, k+1).
-        let over_next = if !vehicle {
-            thrusts
-        } else if let Some(m) = first_mean {
-            m
-        } else {
-            self.act.mean(&self.act.delivered(), &thrusts)
-        };
-        let next = own.with_input(&mix(&p, &over_next));
-        if l < 1.0 {
-            self.rate_obs = Some((*x, mix(&p, &over_next)));
+/// The drift the vehicle options predict with at `at`: the identifier's network and weights,
+/// or the nominal model (rate-carry, learned terms zero) during the warm-up, as the law itself.
+fn ctl_drift(ident: &Identifier, warm: bool, at: &State) -> Drift {
+    if warm {
+        ident.net.drift(at, &ident.weights)
+    } else {
+        Rhonn {
+            structure: Structure::RateCarry,
+            ..ident.net
         }
-        // Only astronomically large (finite) inputs can overflow the prediction; the command is
-        // still valid then, so report no prediction rather than a NaN.
-        self.next = next.is_finite().then_some(next);
-        self.tel = Telemetry { xhat, ..tel };
-        Ok(Command {
-            thrusts,
-            requested,
-            saturated,
-        })
+        .drift(at, &Weights::default())
     }
 }
 
