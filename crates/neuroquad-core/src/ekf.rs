@@ -166,6 +166,15 @@ fn symmetrise<const N: usize>(p: &SMatrix<Real, N, N>) -> SMatrix<Real, N, N> {
 /// only when Gershgorin's discs do not already place every eigenvalue inside the bounds (if it
 /// does not converge, the diagonal is clamped instead). [`NeuronFilter::new`] refuses other
 /// sizes at compile time.
+///
+/// In single precision (`Real = f32`) a size-3 `P` whose eigenvalues all lie inside the bounds
+/// is returned as it is, not recomposed from its eigen-decomposition: the recomposition
+/// `V Λ Vᵀ` rounds every entry by about `ε λ_max`, and with the speed terms' nearly collinear
+/// regressors at a steady speed (`Ts |v| v_i` and `Ts v_i`) the directions the data determine
+/// have variances small enough beside the undetermined one's for that rounding to move them at
+/// every step (`neural-smc-vehicle` flew 17 % worse in f32 than in f64 on `crazyflie`, the
+/// same with it kept; `crates/neuroquad-core-f32/tests/collinear.rs`). The double-precision
+/// build recomposes as before (its bytes are the paper scenarios' and the results pages').
 fn clamp_eigenvalues<const N: usize>(
     p: &SMatrix<Real, N, N>,
     lo: Real,
@@ -217,6 +226,11 @@ fn clamp_eigenvalues<const N: usize>(
             // N = 3 here (the only other size `new` accepts).
             let m = nalgebra::Matrix3::from_fn(|i, j| p[(i, j)]);
             match nalgebra::linalg::SymmetricEigen::try_new(m, Real::EPSILON, 64) {
+                // Every eigenvalue inside the bounds: the clamp is the identity. In single
+                // precision `P` is then kept as it is, not recomposed (see above).
+                Some(eig)
+                    if cfg!(feature = "f32")
+                        && eig.eigenvalues.iter().all(|l| (lo..=hi).contains(l)) => {}
                 Some(mut eig) => {
                     eig.eigenvalues.iter_mut().for_each(|l| *l = cl(*l));
                     let c = eig.recompose();

@@ -2,10 +2,10 @@
 //! build's arithmetic) against the same controller in double precision: it completes wherever
 //! f64 does and its position RMSE is within 5 % (or 0.2 mm, whichever is larger). The pairs are
 //! those whose f64 flight is not chaotic (a change of 1e-7 in a belief does not move its RMSE by
-//! more than the tolerance; `se3` on the `_real` scenarios is, in f64 alone). One pair misses
-//! the target and is pinned where it is: `neural-smc-vehicle` on `crazyflie`, whose speed terms'
-//! two regressors (`Ts |v| v` and `Ts v`) are nearly colinear on a constant-speed circle, so their
-//! weights are told apart only by differences below f32's resolution.
+//! more than the tolerance; `se3` on the `_real` scenarios is, in f64 alone), among them
+//! `neural-smc-vehicle` on `crazyflie`, whose speed terms' two regressors (`Ts |v| v` and
+//! `Ts v`) are nearly colinear on a constant-speed circle (the identifier's covariance is then
+//! kept as it is where the eigenvalue clamp has nothing to clamp: `ekf::clamp_eigenvalues`).
 
 use neuroquad_sim::eval::run::summarise;
 use neuroquad_sim::eval::summary::Summary;
@@ -18,12 +18,9 @@ fn fly(scenario: &str, controller: &str, precision: &str) -> Summary {
     summarise(&Simulation::new(sc).unwrap(), controller).unwrap()
 }
 
+/// f32 completes as f64 does, its RMSE within 5 % of f64's (or 0.2 mm).
 fn same_flight(scenario: &str, controller: &str) {
-    within(scenario, controller, 0.05);
-}
-
-/// f32 completes as f64 does, its RMSE within `share` of f64's (or 0.2 mm).
-fn within(scenario: &str, controller: &str, share: f64) {
+    let share = 0.05;
     let (d, s) = (
         fly(scenario, controller, "f64"),
         fly(scenario, controller, "f32"),
@@ -58,18 +55,9 @@ fn every_controller_flies_circle_wind_in_f32_as_in_f64() {
 fn the_real_vehicle_controllers_fly_the_real_scenarios_in_f32_as_in_f64() {
     for s in ["circle_wind_real", "circle_fast", "crazyflie"] {
         for c in ["se3-tuned", "indi", "neural-smc-vehicle"] {
-            if (s, c) != ("crazyflie", "neural-smc-vehicle") {
-                same_flight(s, c);
-            }
+            same_flight(s, c);
         }
     }
-}
-
-#[test]
-fn the_vehicle_preset_on_the_crazyflie_stays_within_a_fifth_in_f32() {
-    // The bound is near the measured gap (`neuroquad report --only precision` prints it); with
-    // the speed terms off both precisions fly alike.
-    within("crazyflie", "neural-smc-vehicle", 0.2);
 }
 
 #[test]
