@@ -23,8 +23,8 @@ use nalgebra::Vector3;
 impl NeuralSmc {
     /// Steps 2-6 of the paper's law (block control and sliding modes) at the state `x`, which is
     /// the measured `x_k` or, with delay compensation, the prediction `x̂_{k+D}` (`predicted`):
-    /// the wrench to deliver over the period that starts there; its signals into `self.tel`. `own` is the drift at `x`: the
-    /// identifier's once `warm`, the nominal model's before.
+    /// the wrench to deliver over the period that starts there; its signals into `self.tel`.
+    /// `own` is the drift at `x`: the identifier's once `warm`, the nominal model's before.
     #[inline(never)]
     pub(super) fn law(
         &mut self,
