@@ -156,7 +156,12 @@ impl<const N: usize> Estimator<N> {
         let e = self.history.get_mut(k);
         (e.position, e.attitude) = (position, attitude);
         // Replay: propagate through the stored samples, re-fusing what was fused on the way.
-        // Measurements that were accepted once and fail now (a gate) are skipped.
+        // Measurements that were accepted once and fail now (a gate) are skipped. Each prior is
+        // propagated where it is stored; the next step starts from the working copy `p` where
+        // updates are attached (the posterior), else from the stored prior itself (`from`), so
+        // a 15 x 15 is copied only where an update needs one.
+        let mut from: Option<usize> = None;
+        let mut finite = true;
         for j in (k + 1)..=newest {
             let cur = self.history.get(j).sample.unwrap_or(ImuSample {
                 gyro: Vector3::zeros(),
@@ -167,14 +172,28 @@ impl<const N: usize> Estimator<N> {
             let (xn, f) = propagate::step_blocks(&x, &prev, &cur, self.cfg.gravity);
             x = xn;
             let next = self.sample_after(j);
-            // Propagated where it is stored: no 15 x 15 returned by value (a non-finite
-            // result is refused after the replay).
             let slot = self.history.slot(j);
-            propagate::propagate_covariance_into(&p, &f, &self.cfg, self.history.cov_mut(slot));
-            p = *self.history.cov(slot);
+            finite &= match from {
+                None => propagate::propagate_covariance_into(
+                    &p,
+                    &f,
+                    &self.cfg,
+                    self.history.cov_mut(slot),
+                ),
+                Some(s) => {
+                    let (src, out) = self.history.cov_pair(s, slot);
+                    propagate::propagate_covariance_into(src, &f, &self.cfg, out)
+                }
+            };
             let e = self.history.get_mut(j);
             e.prior = x;
             let (pos, att) = (e.position, e.attitude);
+            if pos.is_none() && att.is_none() {
+                from = Some(slot);
+                continue;
+            }
+            p = *self.history.cov(slot);
+            from = None;
             if let Some(pp) = pos {
                 let _ = update::fuse_position(&mut x, &mut p, &pp, next.as_ref(), &self.cfg);
             }
@@ -182,14 +201,15 @@ impl<const N: usize> Estimator<N> {
                 let _ = update::fuse_attitude(&mut x, &mut p, &pa, next.as_ref(), &self.cfg);
             }
         }
-        if !x.is_finite() || !propagate::all_finite(&p) {
+        // The updates leave `P` finite or as it was: every number is finite when every
+        // propagation's result was.
+        if !x.is_finite() || !finite {
             return Err(EstimatorError::Numerical("replay"));
         }
         self.x = x;
         // The posterior differs from the newest prior where updates are attached to the newest
-        // instant: then it is kept in the history's free slot.
-        let newest = self.history.get(newest);
-        self.p_free = newest.position.is_some() || newest.attitude.is_some();
+        // instant (then `p` holds it, and it is kept in the history's free slot).
+        self.p_free = from.is_none();
         if self.p_free {
             let free = self.history.free();
             *self.history.cov_mut(free) = p;

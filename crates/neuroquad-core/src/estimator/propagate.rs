@@ -317,18 +317,6 @@ pub fn symmetrise_finite(p: &mut Cov) -> bool {
     acc == 0.0
 }
 
-/// Every entry finite. `v * 0` is 0 for a finite `v` and NaN otherwise; five independent
-/// lanes (225 = 45 x 5) let the loop vectorise, where a short-circuiting search would not.
-pub fn all_finite(p: &Cov) -> bool {
-    let mut acc = [0.0 as Real; 5];
-    for ch in p.as_slice().chunks_exact(5) {
-        for (a, v) in acc.iter_mut().zip(ch) {
-            *a += v * 0.0;
-        }
-    }
-    acc == [0.0; 5]
-}
-
 /// Whether `F P Fᵀ + Q(h)` is finite for sure, before computing it: every entry is at most
 /// `r² Σ|P| + Σ Q`, `r` a bound on the absolute row sums of `F` (the identity, `h I`, and the
 /// blocks with their factors), the symmetrisation keeps the bound, and a factor 4 covers the
