@@ -249,6 +249,9 @@ pub struct Blocks {
     pub th_bg: Matrix3<Real>,
 }
 
+/// A 15 x 15 matrix by its columns (`m[c][r]`: nalgebra's column-major storage).
+type Columns = [[Real; N_ERR]; N_ERR];
+
 impl Blocks {
     /// `F` as a dense 15 x 15 matrix.
     pub fn matrix(&self) -> Cov {
@@ -268,48 +271,42 @@ impl Blocks {
         f
     }
 
-    /// One column of `F X`, from the column `x` of `X` (`x(r)` its row `r`), built whole (a
-    /// zeroed column first costs a clearing pass).
+    /// The first `columns` columns of `F X` into `out`, for the `X` whose entry `(r, c)` is
+    /// `x(c, r)`.
     #[inline(always)]
-    fn column(&self, x: impl Fn(usize) -> Real) -> [Real; N_ERR] {
+    fn left_into(&self, columns: usize, x: impl Fn(usize, usize) -> Real, out: &mut Columns) {
         let h = self.h;
         let (pt, pg, pa) = (&self.p_th.data.0, &self.p_bg.data.0, &self.p_ba.data.0);
         let (vt, vg, va) = (&self.v_th.data.0, &self.v_bg.data.0, &self.v_ba.data.0);
         let (tt, tg) = (&self.th_th.data.0, &self.th_bg.data.0);
-        let th = [x(ITH), x(ITH + 1), x(ITH + 2)];
-        let bg = [x(IBG), x(IBG + 1), x(IBG + 2)];
-        let ba = [x(IBA), x(IBA + 1), x(IBA + 2)];
-        let row = |i: usize| {
-            let (mut mp, mut mv, mut t) = (0.0, 0.0, 0.0);
-            for k in 0..3 {
-                mp += pt[k][i] * th[k] + pg[k][i] * bg[k] + pa[k][i] * ba[k];
-                mv += vt[k][i] * th[k] + vg[k][i] * bg[k] + va[k][i] * ba[k];
-                t += tt[k][i] * th[k] + tg[k][i] * bg[k];
+        for (c, o) in out.iter_mut().enumerate().take(columns) {
+            let th = [x(c, ITH), x(c, ITH + 1), x(c, ITH + 2)];
+            let bg = [x(c, IBG), x(c, IBG + 1), x(c, IBG + 2)];
+            let ba = [x(c, IBA), x(c, IBA + 1), x(c, IBA + 2)];
+            for i in 0..3 {
+                let (mut mp, mut mv, mut t) = (0.0, 0.0, 0.0);
+                for k in 0..3 {
+                    mp += pt[k][i] * th[k] + pg[k][i] * bg[k] + pa[k][i] * ba[k];
+                    mv += vt[k][i] * th[k] + vg[k][i] * bg[k] + va[k][i] * ba[k];
+                    t += tt[k][i] * th[k] + tg[k][i] * bg[k];
+                }
+                o[IP + i] = x(c, IP + i) + h * x(c, IV + i) + mp;
+                o[IV + i] = x(c, IV + i) + mv;
+                o[ITH + i] = t;
             }
-            (x(IP + i) + h * x(IV + i) + mp, x(IV + i) + mv, t)
-        };
-        let ((p0, v0, t0), (p1, v1, t1), (p2, v2, t2)) = (row(0), row(1), row(2));
-        [
-            p0, p1, p2, v0, v1, v2, t0, t1, t2, bg[0], bg[1], bg[2], ba[0], ba[1], ba[2],
-        ]
+            o[IBG..].copy_from_slice(&[bg[0], bg[1], bg[2], ba[0], ba[1], ba[2]]);
+        }
     }
 
-    /// `F P Fᵀ` from the blocks, as `F (F P)ᵀ` (`P` symmetric). The bias columns of the result
-    /// are those of `F P` (`F`'s bias rows are identity rows): written there directly, with
-    /// only the first nine columns of `F P` kept aside for the second product.
+    /// `F P Fᵀ` from the blocks, as `F (F P)ᵀ` (`P` symmetric), the bias columns copied
+    /// (`F`'s bias rows are identity rows).
     pub fn sandwich(&self, p: &Cov) -> Cov {
         let pc = &p.data.0;
-        let fp: [[Real; N_ERR]; IBG] = core::array::from_fn(|c| self.column(|r| pc[c][r]));
+        let mut fp: Columns = [[0.0; N_ERR]; N_ERR];
+        self.left_into(N_ERR, |c, r| pc[c][r], &mut fp);
         let mut out = Cov::zeros();
-        let (front, back) = out.data.0.split_at_mut(IBG);
-        for (o, col) in back.iter_mut().zip(&pc[IBG..]) {
-            *o = self.column(|r| col[r]);
-        }
-        // Column c of (F P)ᵀ is row c of F P: its entries r < 9 kept aside, the others in
-        // `back`.
-        for (c, o) in front.iter_mut().enumerate() {
-            *o = self.column(|r| if r < IBG { fp[r][c] } else { back[r - IBG][c] });
-        }
+        self.left_into(IBG, |c, r| fp[r][c], &mut out.data.0);
+        out.data.0[IBG..].copy_from_slice(&fp[IBG..]);
         out
     }
 }
