@@ -125,6 +125,12 @@ pub struct NeuralSmcConfig {
     /// Beyond the paper: the law reads the body-rate observer instead of the measured rates
     /// (the paper).
     pub rate_observer: bool,
+    /// Beyond the paper: the body-rate observer corrects with the period's mean bias-corrected
+    /// gyro (an anti-aliasing average over the period's IMU samples, as a flight stack takes
+    /// before its rate loop) instead of the estimate's rates (the latest sample): a tenth of
+    /// the variance at ten samples a period, for half a period of lag. Without IMU samples
+    /// the estimate's rates are used as without the option. Read with `rate_observer` on.
+    pub rate_observer_mean_gyro: bool,
     /// Beyond the paper: learn the position error that repeats every lap of a periodic path
     /// (period `repeat.period_s`, on with `repeat.enabled`) and shift the law's reference by it
     /// ([`crate::repetitive`]). Off in every preset: only the scenario knows its lap.
@@ -195,6 +201,17 @@ pub struct NeuralSmcConfig {
     /// only, 1: as without the option. A per-step blend: [`crate::airframe::neural_smc`]
     /// takes a share tuned at 20 ms to another period as `1 − (1 − s)^(Ts / 0.02 s)`.
     pub tilt_rate_feedback_share: Real,
+    /// Beyond the paper: the law sees the estimate with the corrections it makes at each
+    /// position fix spread over a first-order low-pass of time constant
+    /// [`estimate_smoothing_tau_s`](Self::estimate_smoothing_tau_s) ([`super::smoothing`]).
+    /// The part of the estimate's position and velocity change that the IMU explains (the
+    /// period's mean specific force, the estimate's own velocity) passes at once; the rest,
+    /// the step a fix makes, is what block C/D would turn into tilt-reference steps and the
+    /// rotors into work that follows the fix noise. The identifier trains on the estimate as
+    /// it is. Without IMU samples the estimate is used as it is.
+    pub estimate_smoothing: bool,
+    /// Time constant of the [`estimate_smoothing`](Self::estimate_smoothing) low-pass, s.
+    pub estimate_smoothing_tau_s: Real,
 }
 
 impl NeuralSmcConfig {
@@ -289,6 +306,7 @@ impl NeuralSmcConfig {
             && !self.correction_filter
             && !self.position_error_limit
             && !self.tilt_rate_reference
+            && !self.estimate_smoothing
     }
 
     /// Check every option that is read against its row of [`OPTIONS`] (a feature's keys only
@@ -355,6 +373,7 @@ impl Default for NeuralSmcConfig {
             reaching_climb: 0.0,
             rate_observer: false,
             rate_observer_gain: 1.0,
+            rate_observer_mean_gyro: false,
             repeat: RepetitiveConfig::default(),
             actuator_id: ActuatorIdConfig::default(),
             imu_disturbance: false,
@@ -367,6 +386,8 @@ impl Default for NeuralSmcConfig {
             position_error_limit_m: 0.2,
             tilt_rate_reference: false,
             tilt_rate_feedback_share: 0.0,
+            estimate_smoothing: false,
+            estimate_smoothing_tau_s: 0.25,
         }
     }
 }
@@ -397,7 +418,7 @@ macro_rules! training_rows {
 }
 
 /// The core law's options and the features beyond the paper, in reference-page order.
-const OWN: [OptionDef<NeuralSmcConfig>; 53] = {
+const OWN: [OptionDef<NeuralSmcConfig>; 56] = {
     let rate: [OptionDef<NeuralSmcConfig>; 6] = training_rows!("rate_training", "rate", |c| c.ekf);
     let vel: [OptionDef<NeuralSmcConfig>; 6] =
         training_rows!("velocity_training", "velocity", |c| c.ekf_velocity);
@@ -533,6 +554,9 @@ const OWN: [OptionDef<NeuralSmcConfig>; 53] = {
         opt!("rate_observer.gain", "", Real, Bounds::above(0.0, 1.0),
             "`L`: the share of the measured rates in the observer's correction.",
             |c| c.rate_observer_gain),
+        opt!("rate_observer.mean_gyro", Flag, needs ["rate_observer.enabled"],
+            "The observer corrects with the period's mean bias-corrected gyro, not the estimate's latest rates.",
+            |c| c.rate_observer_mean_gyro),
         opt!("actuator_id.enabled", Flag,
             needs ["delay_compensation.enabled", "lag_compensation.enabled", "train_on_delivered.enabled"],
             "Identify the actuators' lag and delay on-line among candidates around `[controller.model]`'s and compensate with the best.",
@@ -573,6 +597,12 @@ const OWN: [OptionDef<NeuralSmcConfig>; 53] = {
         opt!("tilt_rate_reference.feedback_share", "", Real, Bounds::closed(0.0, 1.0),
             "Share of the references' feedback-driven change per step kept in the rate feed-forward.",
             |c| c.tilt_rate_feedback_share),
+        opt!("estimate_smoothing.enabled", Flag, needs [],
+            "The law sees the estimate with its corrections at each position fix spread over a low-pass (the part of its change the IMU explains passes at once), so the fix noise does not step the tilt references.",
+            |c| c.estimate_smoothing),
+        opt!("estimate_smoothing.tau_s", "s", Real, Bounds::above(0.0, 100.0),
+            "Time constant of the low-pass the fix corrections pass.",
+            |c| c.estimate_smoothing_tau_s),
     ]
 };
 
@@ -580,5 +610,5 @@ const OWN: [OptionDef<NeuralSmcConfig>; 53] = {
 /// `[controller.neural_smc]`, the C ABI's `nq_neural_smc_set`, the reference page and
 /// `summary.json`'s `params` all come from these rows. A new option is a field of
 /// [`NeuralSmcConfig`] (with its default) and its row here.
-pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 58] =
+pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 61] =
     options::concat(&OWN, &lap_learner_options!());

@@ -91,10 +91,12 @@ mod actuator_id;
 mod config;
 mod law;
 mod probes;
+mod smoothing;
 mod vehicle;
 pub use actuator_id::{ActuatorId, ActuatorIdConfig};
 pub use config::{AngleLaw, NeuralSmcConfig, ANGLE_LAWS, OPTIONS, STRUCTURES};
 pub use probes::{EXTENDED as SIGNALS_EXTENDED, SIGNALS};
+pub use smoothing::EstimateSmoother;
 pub use vehicle::{Actuation, ActuatorModel, MAX_DELAY_STEPS};
 
 /// The window `k+d, k+d+1, k+d+2` from the window at `k`: its own samples where it has them,
@@ -168,6 +170,11 @@ pub struct NeuralSmc {
     rot_dist: Option<Vector3<Real>>,
     /// The low-pass on the tilt law's translational correction (`correction_filter_hz`).
     corr_lp: LowPass<3>,
+    /// The period's mean bias-corrected specific force, body axes, m/s² (set by
+    /// [`Controller::step_measured`]; `estimate_smoothing` only).
+    imu_accel: Option<Vector3<Real>>,
+    /// The fix corrections held back from the law (`estimate_smoothing`).
+    smoother: EstimateSmoother,
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -231,6 +238,8 @@ impl NeuralSmc {
             rot_inc: RotationalIncrement::new(config.incremental_filter_hz, params.ts),
             rot_dist: None,
             corr_lp: LowPass::new(config.correction_filter_hz, params.ts),
+            imu_accel: None,
+            smoother: EstimateSmoother::default(),
         }
     }
 
@@ -461,6 +470,11 @@ impl NeuralSmc {
         } else {
             1.0
         };
+        // With `rate_observer_mean_gyro` the correction reads the period's mean gyro.
+        let measured_rates = match imu_gyro {
+            Some(w) if self.config.rate_observer_mean_gyro => w,
+            _ => x.rates(),
+        };
         if l < 1.0 {
             let rates = match self.rate_obs {
                 Some((prev, u)) => {
@@ -469,7 +483,7 @@ impl NeuralSmc {
                         drift.rates = prev.rates() + d * p.ts;
                     }
                     let pred = drift.with_input(&u);
-                    let r = pred.rates() + (x.rates() - pred.rates()) * l;
+                    let r = pred.rates() + (measured_rates - pred.rates()) * l;
                     if r.iter().all(|v| v.is_finite()) {
                         r
                     } else {
@@ -479,6 +493,14 @@ impl NeuralSmc {
                 None => x.rates(),
             };
             seen.set_rates(rates);
+        }
+        // 1c. The fix corrections spread out (option): see `smoothing`.
+        let imu_accel = self.imu_accel.take();
+        if self.config.estimate_smoothing {
+            let tau = self.config.estimate_smoothing_tau_s;
+            seen = self
+                .smoother
+                .step(&seen, imu_accel.as_ref(), p.gravity, p.ts, tau);
         }
         let x = &seen;
 
@@ -581,6 +603,7 @@ impl Controller for NeuralSmc {
     ) -> Result<Command, ControlError> {
         self.imu_force = None;
         self.imu_gyro = None;
+        self.imu_accel = None;
         self.control(x, reference, applied)
     }
 
@@ -603,8 +626,13 @@ impl Controller for NeuralSmc {
                 self.imu_force = Some(sum / n as Real);
             }
         }
-        self.imu_gyro = if self.config.incremental_moments {
+        self.imu_gyro = if self.config.incremental_moments || self.config.rate_observer_mean_gyro {
             imu_means(m).map(|(w, _)| w)
+        } else {
+            None
+        };
+        self.imu_accel = if self.config.estimate_smoothing {
+            imu_means(m).map(|(_, f)| f)
         } else {
             None
         };
