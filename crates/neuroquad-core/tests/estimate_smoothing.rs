@@ -6,6 +6,7 @@
 
 use nalgebra::Vector3;
 use neuroquad_core::controller::{Controller, ImuMeasurement, Measurements};
+use neuroquad_core::measurements::PositionFix;
 use neuroquad_core::mixer::mix;
 use neuroquad_core::model::{euler_step, rotation_body_to_inertial};
 use neuroquad_core::neural::{ActuatorIdConfig, NeuralSmc, NeuralSmcConfig};
@@ -24,7 +25,8 @@ const FIX_EVERY: usize = 12;
 fn config(smoothing: bool) -> NeuralSmcConfig {
     NeuralSmcConfig {
         estimate_smoothing: smoothing,
-        estimate_smoothing_tau_s: 0.1,
+        // Half the fix interval: 0.12 s.
+        estimate_smoothing_per_fix: 0.5,
         // The learned terms start at zero: hover starts in equilibrium.
         initial_weights: [0.0; 9],
         // The actuators believed are the plant's (ideal).
@@ -67,6 +69,12 @@ fn hover_with_fix_steps(config: NeuralSmcConfig, imu: bool, std_p: f64, std_v: f
         let rot = rotation_body_to_inertial(x.phi, x.theta, x.psi);
         seen.set_velocity_body(x.velocity_body() + rot.transpose() * ev);
         let mut m = Measurements::EMPTY;
+        m.fix = Some(PositionFix {
+            position: seen.position(),
+            attitude: None,
+            age_s: 0.0,
+            new: k % FIX_EVERY == 0,
+        });
         if imu {
             let w = mix(&p, &u);
             for i in 1..=10 {
@@ -114,11 +122,11 @@ fn the_smoothing_is_off_unless_asked_for() {
 #[test]
 fn fix_steps_work_the_rotors_less_with_the_smoothing() {
     // 1 cm and 1 cm/s of error redrawn at every fix. Measured: 0.066 N a step without the
-    // smoothing, 0.021 N with it at 0.1 s; the hold 14.4 mm and 13.9 mm.
+    // smoothing, 0.018 N with it at half the fix interval; the hold 14.4 mm and 13.6 mm.
     let (step_off, rmse_off) = hover_with_fix_steps(config(false), true, 0.01, 0.01);
     let (step_on, rmse_on) = hover_with_fix_steps(config(true), true, 0.01, 0.01);
     assert!(
-        step_on < 0.4 * step_off,
+        step_on < 0.35 * step_off,
         "thrust step {step_on} N with the smoothing, {step_off} N without"
     );
     assert!(rmse_on < rmse_off, "{rmse_on} m, {rmse_off} m");

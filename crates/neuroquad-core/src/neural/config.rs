@@ -202,16 +202,19 @@ pub struct NeuralSmcConfig {
     /// takes a share tuned at 20 ms to another period as `1 − (1 − s)^(Ts / 0.02 s)`.
     pub tilt_rate_feedback_share: Real,
     /// Beyond the paper: the law sees the estimate with the corrections it makes at each
-    /// position fix spread over a first-order low-pass of time constant
-    /// [`estimate_smoothing_tau_s`](Self::estimate_smoothing_tau_s) ([`super::smoothing`]).
+    /// position fix spread over a first-order low-pass whose time constant is
+    /// [`estimate_smoothing_per_fix`](Self::estimate_smoothing_per_fix) times the interval
+    /// between the last two fixes ([`super::smoothing`]).
     /// The part of the estimate's position and velocity change that the IMU explains (the
     /// period's mean specific force, the estimate's own velocity) passes at once; the rest,
     /// the step a fix makes, is what block C/D would turn into tilt-reference steps and the
     /// rotors into work that follows the fix noise. The identifier trains on the estimate as
-    /// it is. Without IMU samples the estimate is used as it is.
+    /// it is. Without IMU samples or position fixes the estimate is used as it is.
     pub estimate_smoothing: bool,
-    /// Time constant of the [`estimate_smoothing`](Self::estimate_smoothing) low-pass, s.
-    pub estimate_smoothing_tau_s: Real,
+    /// Time constant of the [`estimate_smoothing`](Self::estimate_smoothing) low-pass, in
+    /// intervals between position fixes: a slow fix's correction is spread over about its
+    /// interval, a motion-capture fix's (every period) over about a period.
+    pub estimate_smoothing_per_fix: Real,
 }
 
 impl NeuralSmcConfig {
@@ -387,7 +390,7 @@ impl Default for NeuralSmcConfig {
             tilt_rate_reference: false,
             tilt_rate_feedback_share: 0.0,
             estimate_smoothing: false,
-            estimate_smoothing_tau_s: 0.25,
+            estimate_smoothing_per_fix: 1.0,
         }
     }
 }
@@ -600,9 +603,9 @@ const OWN: [OptionDef<NeuralSmcConfig>; 56] = {
         opt!("estimate_smoothing.enabled", Flag, needs [],
             "The law sees the estimate with its corrections at each position fix spread over a low-pass (the part of its change the IMU explains passes at once), so the fix noise does not step the tilt references.",
             |c| c.estimate_smoothing),
-        opt!("estimate_smoothing.tau_s", "s", Real, Bounds::above(0.0, 100.0),
-            "Time constant of the low-pass the fix corrections pass.",
-            |c| c.estimate_smoothing_tau_s),
+        opt!("estimate_smoothing.per_fix", "", Real, Bounds::above(0.0, 100.0),
+            "Time constant of the low-pass the fix corrections pass, in intervals between position fixes.",
+            |c| c.estimate_smoothing_per_fix),
     ]
 };
 

@@ -497,7 +497,9 @@ impl NeuralSmc {
         // 1c. The fix corrections spread out (option): see `smoothing`.
         let imu_accel = self.imu_accel.take();
         if self.config.estimate_smoothing {
-            let tau = self.config.estimate_smoothing_tau_s;
+            let tau = self
+                .smoother
+                .tau(self.config.estimate_smoothing_per_fix, p.ts);
             seen = self
                 .smoother
                 .step(&seen, imu_accel.as_ref(), p.gravity, p.ts, tau);
@@ -632,6 +634,7 @@ impl Controller for NeuralSmc {
             None
         };
         self.imu_accel = if self.config.estimate_smoothing {
+            self.smoother.note_fix(m.fix.is_some_and(|f| f.new));
             imu_means(m).map(|(_, f)| f)
         } else {
             None

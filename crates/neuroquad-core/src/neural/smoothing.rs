@@ -9,7 +9,10 @@
 //! tracks the fix noise, not the vehicle.
 //!
 //! The part of each step's change that the IMU explains is kept; the rest (the correction) is
-//! let in through a first-order low-pass of time constant `τ`:
+//! let in through a first-order low-pass of time constant `τ`, a multiple `s` of the interval
+//! between the last two new fixes (`τ = s Δt_fix`): a 4 Hz fix's correction is spread over
+//! about a quarter of a second at `s = 1`, a motion-capture fix's (every period or faster)
+//! over about a period, where it is small and the loop needs it.
 //!
 //! ```text
 //! J_v,k = v_k − v_{k−1} − Ts (R_k f̄_k − g e3)          (velocity, inertial axes)
@@ -30,9 +33,16 @@ use crate::real::{self, Real};
 use crate::state::State;
 use nalgebra::Vector3;
 
-/// The corrections held back from the law and the last estimate they were measured against.
+/// The corrections held back from the law, the last estimate they were measured against and
+/// the interval between the position fixes.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct EstimateSmoother {
+    /// Control periods since the last new fix.
+    since_fix: u32,
+    /// Control periods between the last two new fixes (0: not yet two).
+    fix_gap: u32,
+    /// A new fix has arrived.
+    seen_fix: bool,
     /// The last estimate's inertial position and velocity.
     last: Option<(Vector3<Real>, Vector3<Real>)>,
     /// The corrections not yet let in: position (m), velocity (m/s, inertial axes).
@@ -41,6 +51,25 @@ pub struct EstimateSmoother {
 }
 
 impl EstimateSmoother {
+    /// Count this period's fix (`new`: a fix arrived since the last period; called once a
+    /// period before [`EstimateSmoother::step`]).
+    pub fn note_fix(&mut self, new: bool) {
+        self.since_fix = self.since_fix.saturating_add(1);
+        if new {
+            if self.seen_fix {
+                self.fix_gap = self.since_fix;
+            }
+            self.seen_fix = true;
+            self.since_fix = 0;
+        }
+    }
+
+    /// The time constant the corrections are let in with: `share` times the interval between
+    /// the last two fixes at period `ts`, s (0 before two fixes have arrived).
+    pub fn tau(&self, share: Real, ts: Real) -> Real {
+        share * self.fix_gap as Real * ts
+    }
+
     /// The state the law sees at this step: `x` less the corrections held back. `force` is
     /// the period's mean bias-corrected specific force (body axes, m/s²); without it (no IMU
     /// sample this period) `x` is returned and the held corrections are dropped. `tau` is
@@ -128,6 +157,22 @@ mod tests {
             );
             assert!((seen.velocity_body() - acc * t).norm() < 1e-12, "k = {k}");
         }
+    }
+
+    #[test]
+    fn the_time_constant_is_a_share_of_the_fix_interval() {
+        let mut s = EstimateSmoother::default();
+        assert_eq!(s.tau(1.0, TS), 0.0);
+        // A fix every 12 periods (4 Hz at 50 Hz), the first after 5.
+        for k in 0..40 {
+            s.note_fix(k % 12 == 5);
+        }
+        assert!((s.tau(0.5, TS) - 0.5 * 12.0 * TS).abs() < 1e-12);
+        // A fix every period (motion capture at the control rate or faster).
+        for _ in 0..3 {
+            s.note_fix(true);
+        }
+        assert!((s.tau(1.0, TS) - TS).abs() < 1e-12);
     }
 
     #[test]
