@@ -75,7 +75,7 @@ fn the_vehicle_presets_gains_are_the_records_best_rounded() {
         "neural_smc_vehicle.record.json",
         "neural-smc-vehicle",
         "controller.neural_smc.",
-        14,
+        15,
     ) {
         let key = key.trim_start_matches("controller.neural_smc.");
         let row = OPTIONS
