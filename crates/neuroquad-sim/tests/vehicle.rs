@@ -154,9 +154,9 @@ fn the_speed_terms_learn_the_fast_circle_and_the_paper_law_repeats_its_error() {
     );
     let paper = fast("neural-smc", &[NO_REPEAT]);
     assert_eq!(with.lap_rmse_m.len(), 10);
-    // With the speed terms every lap is over 5.5x better than without them (6.0x measured).
+    // With the speed terms every lap is over 6.5x better than without them (6.8x measured).
     assert!(
-        last(&without) > 5.5 * last(&with),
+        last(&without) > 6.5 * last(&with),
         "{} vs {}",
         last(&without),
         last(&with)

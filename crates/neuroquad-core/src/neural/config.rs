@@ -227,22 +227,22 @@ impl NeuralSmcConfig {
     /// model error, as `se3-tuned` was); `docs/src/design/neural-smc-vehicle.md` has the design and
     /// `docs/src/results/neural-smc-vehicle.md` the measurements.
     ///
-    /// * `delay_compensation`, `lag_compensation` (`lag_compensation.share = 0.997` of the
+    /// * `delay_compensation`, `lag_compensation` (`lag_compensation.share = 0.998` of the
     ///   end-of-period inverse), `train_on_delivered`;
-    /// * reaching laws `Λ = 0.224` (roll, pitch, yaw) and `λ = 0.578` (climb) instead of the
-    ///   one-step reach, `K1 = 0.776`, `K2 = 0.948`, `k3 = 0.863`;
-    /// * the body-rate observer at `L = 0.0866`, and the rate neurons' EKF tuned to the gyro's
+    /// * reaching laws `Λ = 0.215` (roll, pitch, yaw) and `λ = 0.601` (climb) instead of the
+    ///   one-step reach, `K1 = 0.782`, `K2 = 0.951`, `k3 = 0.874`;
+    /// * the body-rate observer at `L = 0.0986`, and the rate neurons' EKF tuned to the gyro's
     ///   noise (`R = 6e-5 (rad/s)²`: twice the variance of a BMI088's per-step rate noise;
     ///   `Q = R / 1000`, the learned moments settling in about 0.6 s);
     /// * the velocity disturbance measured by the IMU (`imu_disturbance`, its mean from the
-    ///   identifier over 1.49 s), low-passed at `disturbance_tau_s = 0.0469 s`, the velocity
-    ///   neurons' EKF at `Q = 1.33e-3`;
-    /// * the tilt law's translational correction low-passed at `correction_filter.hz = 6.84`;
+    ///   identifier over 1.17 s), low-passed at `disturbance_tau_s = 0.0402 s`, the velocity
+    ///   neurons' EKF at `Q = 8.06e-4`;
+    /// * the tilt law's translational correction low-passed at `correction_filter.hz = 6.72`;
     /// * block A's roll/pitch rate feed-forward the tilt targets' own rate plus
-    ///   `tilt_rate_reference.feedback_share = 0.392` of the rest of the references' change;
-    /// * block C's position feedback on the error saturated at `position_error_limit.m = 0.263`;
+    ///   `tilt_rate_reference.feedback_share = 0.299` of the rest of the references' change;
+    /// * block C's position feedback on the error saturated at `position_error_limit.m = 0.28`;
     /// * block B's moments an increment on the measured angular acceleration
-    ///   (`incremental_moments`, gyro and believed moment filtered alike at 3.0 Hz);
+    ///   (`incremental_moments`, gyro and believed moment filtered alike at 2.73 Hz);
     /// * the estimate's corrections at each position fix spread over `0.492` fix intervals
     ///   (`estimate_smoothing`);
     /// * the speed terms and the moving-target tilt shaper (fast repeated flight);
@@ -254,9 +254,9 @@ impl NeuralSmcConfig {
         let d = NeuralSmcConfig::default();
         NeuralSmcConfig {
             gains: BlockGains {
-                k1: [0.776; 3],
-                k2: [0.948; 3],
-                k3: 0.863,
+                k1: [0.782; 3],
+                k2: [0.951; 3],
+                k3: 0.874,
             },
             ekf: EkfConfig {
                 q: 6e-8,
@@ -264,35 +264,35 @@ impl NeuralSmcConfig {
                 ..d.ekf
             },
             ekf_velocity: EkfConfig {
-                q: 1.33e-3,
+                q: 8.06e-4,
                 ..d.ekf_velocity
             },
-            disturbance_tau_s: 0.0469,
+            disturbance_tau_s: 0.0402,
             speed_terms: true,
             shape_moving_target: true,
             delay_compensation: true,
             lag_compensation: true,
-            lag_inversion_share: 0.997,
+            lag_inversion_share: 0.998,
             train_on_delivered: true,
             reaching: true,
-            reaching_rot: [0.224; 3],
-            reaching_climb: 0.578,
+            reaching_rot: [0.215; 3],
+            reaching_climb: 0.601,
             rate_observer: true,
-            rate_observer_gain: 0.0866,
+            rate_observer_gain: 0.0986,
             actuator_id: ActuatorIdConfig {
                 enabled: true,
                 ..d.actuator_id
             },
             imu_disturbance: true,
-            imu_disturbance_blend_s: 1.49,
+            imu_disturbance_blend_s: 1.17,
             incremental_moments: true,
-            incremental_filter_hz: 3.0,
+            incremental_filter_hz: 2.73,
             correction_filter: true,
-            correction_filter_hz: 6.84,
+            correction_filter_hz: 6.72,
             position_error_limit: true,
-            position_error_limit_m: 0.263,
+            position_error_limit_m: 0.28,
             tilt_rate_reference: true,
-            tilt_rate_feedback_share: 0.392,
+            tilt_rate_feedback_share: 0.299,
             estimate_smoothing: true,
             estimate_smoothing_per_fix: 0.492,
             ..d
