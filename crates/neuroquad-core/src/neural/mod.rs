@@ -91,10 +91,12 @@ mod actuator_id;
 mod config;
 mod law;
 mod probes;
+mod smoothing;
 mod vehicle;
 pub use actuator_id::{ActuatorId, ActuatorIdConfig};
 pub use config::{AngleLaw, NeuralSmcConfig, ANGLE_LAWS, OPTIONS, STRUCTURES};
 pub use probes::{EXTENDED as SIGNALS_EXTENDED, SIGNALS};
+pub use smoothing::EstimateSmoother;
 pub use vehicle::{Actuation, ActuatorModel, MAX_DELAY_STEPS};
 
 /// The window `k+d, k+d+1, k+d+2` from the window at `k`: its own samples where it has them,
@@ -168,6 +170,11 @@ pub struct NeuralSmc {
     rot_dist: Option<Vector3<Real>>,
     /// The low-pass on the tilt law's translational correction (`correction_filter_hz`).
     corr_lp: LowPass<3>,
+    /// The period's mean bias-corrected specific force, body axes, m/s² (set by
+    /// [`Controller::step_measured`]; `estimate_smoothing` only).
+    imu_accel: Option<Vector3<Real>>,
+    /// The fix corrections held back from the law (`estimate_smoothing`).
+    smoother: EstimateSmoother,
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -231,6 +238,8 @@ impl NeuralSmc {
             rot_inc: RotationalIncrement::new(config.incremental_filter_hz, params.ts),
             rot_dist: None,
             corr_lp: LowPass::new(config.correction_filter_hz, params.ts),
+            imu_accel: None,
+            smoother: EstimateSmoother::default(),
         }
     }
 
@@ -377,7 +386,7 @@ impl NeuralSmc {
         }
         let warm = self.steps >= self.config.warmup_steps;
         self.steps = self.steps.saturating_add(1);
-        self.measure_disturbances(&own, &delivered_last, vehicle);
+        let mean_gyro = self.measure_disturbances(&own, &delivered_last, vehicle);
 
         // 1b. Rate observer (vehicle option): the law sees the body rates predicted by the
         // identifier from the last observed rates, corrected by a fraction L of the new
@@ -388,11 +397,13 @@ impl NeuralSmc {
         } else {
             1.0
         };
-        let seen = if l < 1.0 {
-            self.observe_rates(x, l, warm)
+        let observed = if l < 1.0 {
+            self.observe_rates(x, l, warm, mean_gyro)
         } else {
             *x
         };
+        // 1c. The fix corrections spread out (option): see `smoothing`.
+        let seen = self.smooth_estimate(&observed);
         let x = &seen;
 
         // 2. Where the law runs: at x_k (the paper), or at x̂_{k+D}, predicted with the mean
@@ -455,9 +466,15 @@ impl NeuralSmc {
     }
 
     /// Steps 1b'' and 1b' (vehicle options): the disturbances the IMU measured over the last
-    /// period, into `rot_dist` and `imu_dist` (`None` without the option or the samples).
+    /// period, into `rot_dist` and `imu_dist` (`None` without the option or the samples);
+    /// returns the period's mean gyro it read (for the rate observer).
     #[inline(never)]
-    fn measure_disturbances(&mut self, own: &Drift, delivered_last: &Thrusts, vehicle: bool) {
+    fn measure_disturbances(
+        &mut self,
+        own: &Drift,
+        delivered_last: &Thrusts,
+        vehicle: bool,
+    ) -> Option<Vector3<Real>> {
         let p = &self.params;
         // The disturbance angular acceleration: the filtered angular acceleration less what
         // the believed delivered moment explains.
@@ -500,6 +517,7 @@ impl NeuralSmc {
             }
             _ => None,
         };
+        imu_gyro
     }
 
     /// Step 1b (vehicle option `rate_observer`, gain `l < 1`): `x` with the observed body
@@ -511,8 +529,21 @@ impl NeuralSmc {
     /// its rate change per step. The delay prediction keeps the model: the filtered
     /// measurement in it feeds its own lag back into the moments (training objective 65 mm
     /// with it there, 26 mm without).
+    ///
+    /// With `rate_observer_mean_gyro` the correction reads the period's mean gyro
+    /// (`mean_gyro`) instead of the latest sample.
     #[inline(never)]
-    fn observe_rates(&self, x: &State, l: Real, warm: bool) -> State {
+    fn observe_rates(
+        &self,
+        x: &State,
+        l: Real,
+        warm: bool,
+        mean_gyro: Option<Vector3<Real>>,
+    ) -> State {
+        let measured_rates = match mean_gyro {
+            Some(w) if self.config.rate_observer_mean_gyro => w,
+            _ => x.rates(),
+        };
         let rates = match self.rate_obs {
             Some((prev, u)) => {
                 let mut drift = ctl_drift(&self.ident, warm, &prev);
@@ -520,7 +551,7 @@ impl NeuralSmc {
                     drift.rates = prev.rates() + d * self.params.ts;
                 }
                 let pred = drift.with_input(&u);
-                let r = pred.rates() + (x.rates() - pred.rates()) * l;
+                let r = pred.rates() + (measured_rates - pred.rates()) * l;
                 if r.iter().all(|v| v.is_finite()) {
                     r
                 } else {
@@ -532,6 +563,22 @@ impl NeuralSmc {
         let mut seen = *x;
         seen.set_rates(rates);
         seen
+    }
+
+    /// Step 1c (option `estimate_smoothing`): `seen` with the estimator's fix corrections
+    /// spread out ([`smoothing`]).
+    #[inline(never)]
+    fn smooth_estimate(&mut self, seen: &State) -> State {
+        let imu_accel = self.imu_accel.take();
+        if !self.config.estimate_smoothing {
+            return *seen;
+        }
+        let p = &self.params;
+        let tau = self
+            .smoother
+            .tau(self.config.estimate_smoothing_per_fix, p.ts);
+        self.smoother
+            .step(seen, imu_accel.as_ref(), p.gravity, p.ts, tau)
     }
 
     /// Step 2: the state the law runs at (`x`, or with delay compensation `x̂_{k+D}`), the
@@ -654,6 +701,7 @@ impl Controller for NeuralSmc {
     ) -> Result<Command, ControlError> {
         self.imu_force = None;
         self.imu_gyro = None;
+        self.imu_accel = None;
         self.control(x, reference, applied)
     }
 
@@ -676,8 +724,14 @@ impl Controller for NeuralSmc {
                 self.imu_force = Some(sum / n as Real);
             }
         }
-        self.imu_gyro = if self.config.incremental_moments {
+        self.imu_gyro = if self.config.incremental_moments || self.config.rate_observer_mean_gyro {
             imu_means(m).map(|(w, _)| w)
+        } else {
+            None
+        };
+        self.imu_accel = if self.config.estimate_smoothing {
+            self.smoother.note_fix(m.fix.is_some_and(|f| f.new));
+            imu_means(m).map(|(_, f)| f)
         } else {
             None
         };
