@@ -204,7 +204,7 @@ pub struct NeuralSmcConfig {
     /// Beyond the paper: the law sees the estimate with the corrections it makes at each
     /// position fix spread over a first-order low-pass whose time constant is
     /// [`estimate_smoothing_per_fix`](Self::estimate_smoothing_per_fix) times the interval
-    /// between the last two fixes ([`super::smoothing`]).
+    /// between the last two fixes ([`super::EstimateSmoother`]).
     /// The part of the estimate's position and velocity change that the IMU explains (the
     /// period's mean specific force, the estimate's own velocity) passes at once; the rest,
     /// the step a fix makes, is what block C/D would turn into tilt-reference steps and the

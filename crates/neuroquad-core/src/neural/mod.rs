@@ -566,7 +566,7 @@ impl NeuralSmc {
     }
 
     /// Step 1c (option `estimate_smoothing`): `seen` with the estimator's fix corrections
-    /// spread out ([`smoothing`]).
+    /// spread out ([`EstimateSmoother`]).
     #[inline(never)]
     fn smooth_estimate(&mut self, seen: &State) -> State {
         let imu_accel = self.imu_accel.take();
