@@ -172,8 +172,7 @@ fn symmetrise<const N: usize>(p: &SMatrix<Real, N, N>) -> SMatrix<Real, N, N> {
 /// `V Λ Vᵀ` rounds every entry by about `ε λ_max`, and with the speed terms' nearly collinear
 /// regressors at a steady speed (`Ts |v| v_i` and `Ts v_i`) the directions the data determine
 /// have variances small enough beside the undetermined one's for that rounding to move them at
-/// every step (recomposed, `neural-smc-vehicle` flies 17 % worse in f32 than in f64 on
-/// `crazyflie`; kept, as f64 does; `crates/neuroquad-core-f32/tests/collinear.rs`). The
+/// every step (`docs/src/design/precision.md`; `crates/neuroquad-core-f32/tests/collinear.rs`). The
 /// double-precision build always recomposes (its bytes are the paper scenarios' and the
 /// results pages').
 fn clamp_eigenvalues<const N: usize>(

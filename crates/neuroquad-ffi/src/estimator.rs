@@ -7,8 +7,8 @@
 //!
 //! | `history` | context | latency covered at 1 kHz / 500 Hz / 250 Hz IMU |
 //! | --- | --- | --- |
-//! | `NQ_ESTIMATOR_HISTORY_SMALL` = 16 | 36 144 B on x86-64 (bound `NQ_ESTIMATOR_SMALL_CONTEXT_MAX` = 36 kB) | 15 / 30 / 60 ms |
-//! | `NQ_ESTIMATOR_HISTORY_DEFAULT` = 64 (the core's default) | 138 288 B (bound 136 kB) | 63 / 126 / 252 ms |
+//! | `NQ_ESTIMATOR_HISTORY_SMALL` = 16 | bound `NQ_ESTIMATOR_SMALL_CONTEXT_MAX` = 36 kB | 15 / 30 / 60 ms |
+//! | `NQ_ESTIMATOR_HISTORY_DEFAULT` = 64 (the core's default) | bound 136 kB | 63 / 126 / 252 ms |
 //!
 //! (`nq_estimator_size(history)` gives the exact size on the target.)
 

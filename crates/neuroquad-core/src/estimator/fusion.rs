@@ -160,6 +160,14 @@ impl<const N: usize> Estimator<N> {
         // propagated where it is stored; the next step starts from the working copy `p` where
         // updates are attached (the posterior), else from the stored prior itself (`from`), so
         // a 15 x 15 is copied only where an update needs one.
+        // The newest entry's slot holds the present covariance unless the free slot does
+        // (`p_free`); the replay rewrites that slot, so the present covariance is kept in the
+        // free one first: a failed replay then leaves it as it was.
+        if !self.p_free && newest > k {
+            let keep = self.history.free();
+            let (now, kept) = self.history.cov_pair(self.history.slot(newest), keep);
+            *kept = *now;
+        }
         let mut from: Option<usize> = None;
         let mut finite = true;
         for j in (k + 1)..=newest {
@@ -204,6 +212,9 @@ impl<const N: usize> Estimator<N> {
         // The updates leave `P` finite or as it was: every number is finite when every
         // propagation's result was.
         if !x.is_finite() || !finite {
+            if newest > k {
+                self.p_free = true;
+            }
             return Err(EstimatorError::Numerical("replay"));
         }
         self.x = x;

@@ -5,8 +5,7 @@
 //!
 //! The covariances live in a pool of `N + 1` matrices, each entry naming its own: the one no
 //! entry holds is free, so a propagation computes the next prior there, from the newest, with no
-//! 15 x 15 copied (two copies a sample otherwise, a fifth of the filter's cost on a flight
-//! controller), and the free slot also holds the posterior when updates at the newest instant
+//! 15 x 15 copied, and the free slot also holds the posterior when updates at the newest instant
 //! made it differ from that instant's prior.
 
 use crate::real::{span, Real, Time};
@@ -31,19 +30,6 @@ pub struct Entry {
     pub position: Option<PendingPosition>,
     /// Attitude measurement fused at this instant.
     pub attitude: Option<PendingAttitude>,
-}
-
-impl Default for Entry {
-    fn default() -> Self {
-        Entry {
-            t: 0.0,
-            prior: Nominal::default(),
-            cov: 0,
-            sample: None,
-            position: None,
-            attitude: None,
-        }
-    }
 }
 
 const ZERO3: Vector3<Real> = Vector3::from_array_storage(ArrayStorage([[0.0; 3]; 1]));

@@ -652,12 +652,14 @@ impl NeuralSmc {
         // tracks (off: nothing moves); it learns from the error on the reference as given.
         self.repeat.shift(&mut window, d);
         self.repeat.learn(&(x.position() - reference.now().pos));
-        // The drift at `ahead` the law runs with: the nominal model's while not warm.
+        // The drift at `ahead` the law runs with: the nominal model's while not warm; `own`
+        // (the drift at the measured x_k) only where `ahead` is that state (no prediction, no
+        // observed rates, no smoothed estimate).
         let at_ahead;
         let own_law = if !warm {
             at_ahead = ctl_drift(&self.ident, false, ahead);
             &at_ahead
-        } else if predicted || l < 1.0 {
+        } else if predicted || l < 1.0 || self.config.estimate_smoothing {
             at_ahead = self.ident.net.drift(ahead, &self.ident.weights);
             &at_ahead
         } else {
