@@ -4,12 +4,14 @@
 //! filter's does) works the rotors several times less with it, the hold as tight; without
 //! IMU samples the option changes nothing.
 
+mod common;
+
 use nalgebra::Vector3;
 use neuroquad_core::controller::{Controller, ImuMeasurement, Measurements};
 use neuroquad_core::measurements::PositionFix;
 use neuroquad_core::mixer::mix;
 use neuroquad_core::model::{euler_step, rotation_body_to_inertial};
-use neuroquad_core::neural::{ActuatorIdConfig, NeuralSmc, NeuralSmcConfig};
+use neuroquad_core::neural::{NeuralSmc, NeuralSmcConfig};
 use neuroquad_core::params::QBALL_X4;
 use neuroquad_core::reference::{RefPoint, RefWindow};
 use neuroquad_core::state::{State, Thrusts};
@@ -27,14 +29,7 @@ fn config(smoothing: bool) -> NeuralSmcConfig {
         estimate_smoothing: smoothing,
         // Half the fix interval: 0.12 s.
         estimate_smoothing_per_fix: 0.5,
-        // The learned terms start at zero: hover starts in equilibrium.
-        initial_weights: [0.0; 9],
-        // The actuators believed are the plant's (ideal).
-        actuator_id: ActuatorIdConfig {
-            enabled: false,
-            ..NeuralSmcConfig::vehicle().actuator_id
-        },
-        ..NeuralSmcConfig::vehicle()
+        ..common::ideal_vehicle()
     }
 }
 
@@ -91,14 +86,7 @@ fn hover_with_fix_steps(config: NeuralSmcConfig, imu: bool, std_p: f64, std_v: f
             .map_err(|e| format!("step {k}: {e}"))
             .unwrap();
         if k >= SETTLE {
-            step_sum += cmd
-                .thrusts
-                .0
-                .iter()
-                .zip(u.0.iter())
-                .map(|(a, b)| (a - b).abs())
-                .sum::<f64>()
-                / 4.0;
+            step_sum += common::thrust_step(&cmd.thrusts, &u);
             sq += (x.position() - hold).norm_squared();
             n += 1;
         }

@@ -3,11 +3,13 @@
 //! few IMU periods) instead of learned by the rate neurons' EKF (which is tuned to the gyro's
 //! noise and takes about half a second); without IMU samples the option changes nothing.
 
+mod common;
+
 use nalgebra::Vector3;
 use neuroquad_core::controller::{Controller, ImuMeasurement, Measurements};
 use neuroquad_core::mixer::mix;
 use neuroquad_core::model::euler_step;
-use neuroquad_core::neural::{ActuatorIdConfig, NeuralSmc, NeuralSmcConfig};
+use neuroquad_core::neural::{NeuralSmc, NeuralSmcConfig};
 use neuroquad_core::params::QBALL_X4;
 use neuroquad_core::reference::{RefPoint, RefWindow};
 use neuroquad_core::state::{State, Thrusts};
@@ -20,14 +22,7 @@ fn config(incremental: bool) -> NeuralSmcConfig {
         // A 12 Hz filter (the preset's is slower, tuned against the gyro's noise, which this
         // hover has none of): the numbers below are measured with it.
         incremental_filter_hz: 12.0,
-        // The learned terms start at zero: hover starts in equilibrium.
-        initial_weights: [0.0; 9],
-        // The actuators believed are the plant's (ideal): no identification among others.
-        actuator_id: ActuatorIdConfig {
-            enabled: false,
-            ..NeuralSmcConfig::vehicle().actuator_id
-        },
-        ..NeuralSmcConfig::vehicle()
+        ..common::ideal_vehicle()
     }
 }
 

@@ -7,11 +7,13 @@
 //! the rest: on a still reference with white noise on the state the law receives, the body
 //! rates and the rotor work fall; off, the law is unchanged.
 
+mod common;
+
 use nalgebra::Vector3;
 use neuroquad_core::controller::Controller;
 use neuroquad_core::mixer::mix;
 use neuroquad_core::model::euler_step;
-use neuroquad_core::neural::{ActuatorIdConfig, NeuralSmc, NeuralSmcConfig};
+use neuroquad_core::neural::{NeuralSmc, NeuralSmcConfig};
 use neuroquad_core::params::QBALL_X4;
 use neuroquad_core::reference::{RefPoint, RefWindow};
 use neuroquad_core::state::{State, Thrusts};
@@ -27,13 +29,7 @@ fn config(share: Option<f64>) -> NeuralSmcConfig {
     NeuralSmcConfig {
         tilt_rate_reference: share.is_some(),
         tilt_rate_feedback_share: share.unwrap_or(0.0),
-        // The learned terms start at zero: hover starts in equilibrium.
-        initial_weights: [0.0; 9],
-        actuator_id: ActuatorIdConfig {
-            enabled: false,
-            ..NeuralSmcConfig::vehicle().actuator_id
-        },
-        ..NeuralSmcConfig::vehicle()
+        ..common::ideal_vehicle()
     }
 }
 
@@ -62,14 +58,7 @@ fn hover_with_velocity_noise(config: NeuralSmcConfig, std: f64) -> (f64, f64, f6
             .unwrap();
         if k >= SETTLE {
             rates += x.p * x.p + x.q * x.q;
-            step_sum += cmd
-                .thrusts
-                .0
-                .iter()
-                .zip(u.0.iter())
-                .map(|(a, b)| (a - b).abs())
-                .sum::<f64>()
-                / 4.0;
+            step_sum += common::thrust_step(&cmd.thrusts, &u);
             sq += (x.position() - hold).norm_squared();
             n += 1;
         }

@@ -5,11 +5,13 @@
 //! correction (not the path's acceleration) works the rotors several times less for a hold at
 //! least as tight; off, the law is unchanged.
 
+mod common;
+
 use nalgebra::Vector3;
 use neuroquad_core::controller::Controller;
 use neuroquad_core::mixer::mix;
 use neuroquad_core::model::euler_step;
-use neuroquad_core::neural::{ActuatorIdConfig, NeuralSmc, NeuralSmcConfig};
+use neuroquad_core::neural::{NeuralSmc, NeuralSmcConfig};
 use neuroquad_core::params::QBALL_X4;
 use neuroquad_core::reference::{RefPoint, RefWindow};
 use neuroquad_core::state::{State, Thrusts};
@@ -24,14 +26,7 @@ fn config(filter_hz: f64) -> NeuralSmcConfig {
     NeuralSmcConfig {
         correction_filter: filter_hz > 0.0,
         correction_filter_hz: if filter_hz > 0.0 { filter_hz } else { 6.25 },
-        // The learned terms start at zero: hover starts in equilibrium.
-        initial_weights: [0.0; 9],
-        // The actuators believed are the plant's (ideal).
-        actuator_id: ActuatorIdConfig {
-            enabled: false,
-            ..NeuralSmcConfig::vehicle().actuator_id
-        },
-        ..NeuralSmcConfig::vehicle()
+        ..common::ideal_vehicle()
     }
 }
 
@@ -58,14 +53,7 @@ fn hover_with_velocity_noise(config: NeuralSmcConfig, std: f64) -> (f64, f64) {
             .map_err(|e| format!("step {k}: {e}"))
             .unwrap();
         if k >= SETTLE {
-            step_sum += cmd
-                .thrusts
-                .0
-                .iter()
-                .zip(u.0.iter())
-                .map(|(a, b)| (a - b).abs())
-                .sum::<f64>()
-                / 4.0;
+            step_sum += common::thrust_step(&cmd.thrusts, &u);
             sq += (x.position() - hold).norm_squared();
             n += 1;
         }
