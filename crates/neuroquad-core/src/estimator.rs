@@ -385,7 +385,6 @@ impl<const N: usize> Estimator<N> {
 
     /// A validated configuration and an empty past (not yet usable: a reset follows).
     fn blank(cfg: EstimatorConfig) -> Result<Self, EstimatorError> {
-        const { assert!(N >= 2, "the estimator's history needs at least 2 entries") };
         cfg.validate()?;
         Ok(Estimator { cfg, ..Self::BLANK })
     }

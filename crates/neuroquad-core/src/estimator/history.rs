@@ -73,19 +73,22 @@ pub struct History<const N: usize> {
 
 impl<const N: usize> History<N> {
     /// An empty buffer, all zeros: a filter built on it in place is cleared memory, with no
-    /// buffer built on the stack and copied.
-    pub const BLANK: Self = History {
-        buf: [BLANK_ENTRY; N],
-        covs: [ZERO_COV; N],
-        last: ZERO_COV,
-        free: 0,
-        start: 0,
-        len: 0,
+    /// buffer built on the stack and copied. Every buffer starts from it, so `N >= 2` is
+    /// checked here, at compile time: one entry cannot hold a past.
+    pub const BLANK: Self = {
+        assert!(N >= 2, "the estimator's history needs at least 2 entries");
+        History {
+            buf: [BLANK_ENTRY; N],
+            covs: [ZERO_COV; N],
+            last: ZERO_COV,
+            free: 0,
+            start: 0,
+            len: 0,
+        }
     };
 
-    /// An empty buffer (`N >= 2` is checked at compile time: one entry cannot hold a past).
+    /// An empty buffer ([`History::BLANK`]).
     pub fn new() -> Self {
-        const { assert!(N >= 2, "the estimator's history needs at least 2 entries") };
         Self::BLANK
     }
 

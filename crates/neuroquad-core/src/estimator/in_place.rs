@@ -17,7 +17,6 @@ impl<const N: usize> Estimator<N> {
         cfg: EstimatorConfig,
         init: &Init,
     ) -> Result<&'a mut Self, EstimatorError> {
-        const { assert!(N >= 2, "the estimator's history needs at least 2 entries") };
         cfg.validate()?;
         init.std.validate()?;
         init.check_finite()?;
