@@ -124,6 +124,17 @@ void nq_panic_handler(void);
 // The alignment `nq_estimator_align` reports for both lengths on every supported target.
 #define NQ_ESTIMATOR_CONTEXT_ALIGN 8
 
+// The horizon filter's ring capacity: closed fusion intervals waiting for the horizon (it may
+// lag `NQ_HORIZON_CAPACITY - 1` fusion periods, 310 ms at 100 Hz) and fixes queued.
+#define NQ_HORIZON_CAPACITY 32
+
+// An upper bound of `nq_horizon_size()` on every target (16 kB), for static allocation;
+// checked at compile time for the target being built.
+#define NQ_HORIZON_CONTEXT_MAX (16 * 1024)
+
+// The alignment `nq_horizon_align` reports on every supported target.
+#define NQ_HORIZON_CONTEXT_ALIGN 8
+
 // How many IMU samples a controller keeps from one call (the newest, when given more).
 #define NQ_MAX_IMU_SAMPLES 64
 
@@ -194,6 +205,8 @@ enum NqStatus
     NQ_STATUS_ENDED = 22,
     // A text argument is not valid UTF-8.
     NQ_STATUS_INVALID_STRING = 23,
+    // The horizon filter's queue of fixes waiting for the horizon is full.
+    NQ_STATUS_QUEUE_FULL = 24,
     // A panic was caught at the boundary (a bug: please report it). `std` builds only.
     NQ_STATUS_PANIC = 100,
 };
@@ -307,6 +320,9 @@ typedef struct NqController NqController;
 
 // An initialised estimator context (opaque: the memory given to `nq_estimator_init`).
 typedef struct NqEstimator NqEstimator;
+
+// An initialised horizon-filter context (opaque: the memory given to `nq_horizon_init`).
+typedef struct NqHorizon NqHorizon;
 
 #if defined(NQ_FEATURE_SIM)
 // A simulator handle: a loaded scenario and its current episode (opaque; `nq_sim_free` it).
@@ -742,6 +758,41 @@ typedef struct NqEstimatorStd {
     // Accelerometer bias, m/s^2.
     double accel_bias[3];
 } NqEstimatorStd;
+
+// The horizon filter's tuning: the EKF's (`NqEstimatorConfig`) and its two clocks.
+typedef struct NqHorizonConfig {
+    // The error-state EKF's noise, gate and initial uncertainty (as `nq_estimator_*`).
+    struct NqEstimatorConfig filter;
+    // Length of a fusion interval, s, > 0 (default 0.01: 100 Hz). An interval closes on the
+    // first IMU sample at or past it.
+    double fusion_period_s;
+    // How far the horizon stays behind the latest IMU sample, s, >= 0 (default 0.02): the
+    // oldest latency a fix may have. Set it to the largest latency of the fixes the vehicle
+    // receives.
+    double delay_s;
+} NqHorizonConfig;
+
+// A motion-capture frame: position and attitude of one instant, fused together.
+typedef struct NqPoseMeasurement {
+    // Inertial position, m (z up).
+    double position[3];
+    // 1-sigma position noise per axis, m, > 0.
+    double position_std[3];
+    // Body to inertial unit quaternion `[w, x, y, z]`, norm at least 0.5 (renormalised).
+    double quaternion[4];
+    // 1-sigma attitude noise per body axis, rad, > 0.
+    double attitude_std;
+    // Age at delivery, s, >= 0.
+    double latency_s;
+} NqPoseMeasurement;
+
+// What became of the fixes so far (since init or reset).
+typedef struct NqHorizonFixes {
+    // Fixes fused at the horizon.
+    uint32_t fused;
+    // Fixes refused at the horizon (the innovation gate, a numerical failure) and skipped.
+    uint32_t rejected;
+} NqHorizonFixes;
 
 #if defined(NQ_FEATURE_SIM)
 // What a controller sees at the start of control period k.
@@ -1206,6 +1257,108 @@ NqStatus nq_estimator_time(struct NqEstimator *ctx, double *out);
 // # Safety
 // `ctx` must be NULL or memory given to `nq_estimator_init`.
 uint32_t nq_estimator_history(struct NqEstimator *ctx);
+
+// Bytes of memory a horizon filter needs.
+size_t nq_horizon_size(void);
+
+// Alignment, in bytes, of a horizon-filter context.
+size_t nq_horizon_align(void);
+
+// The default tuning into `*out`: `nq_estimator_config_default`'s filter, fusion at 100 Hz,
+// a horizon 20 ms behind.
+//
+// # Safety
+// `out` must be NULL (refused) or writable.
+NqStatus nq_horizon_config_default(struct NqHorizonConfig *out);
+
+// Build a horizon filter in the caller's memory `mem` of `len` bytes (at least
+// `nq_horizon_size()`, aligned to `nq_horizon_align()`), tuned by `config` and started from
+// `init` at time 0. `mem` is then the context (`(NqHorizon *)mem`).
+//
+// Statuses: `NULL_POINTER`, `BUFFER_TOO_SMALL`, `MISALIGNED` (memory untouched);
+// `INVALID_CONFIG`, `NON_FINITE_INPUT` (`init`), `NUMERICAL` (the memory no longer holds a
+// context).
+//
+// # Safety
+// `mem` must be NULL or `len` writable bytes; `config`, `init` NULL or readable.
+NqStatus nq_horizon_init(void *mem,
+                         size_t len,
+                         const struct NqHorizonConfig *config,
+                         const struct NqEstimatorInit *init);
+
+// Forget the past and start again from `init` at time 0 (same configuration).
+//
+// Statuses: `NULL_POINTER`, `MISALIGNED`, `NOT_INITIALISED`, `NON_FINITE_INPUT`,
+// `INVALID_CONFIG` (`init.std`), `NUMERICAL`; a refusal leaves the filter as it was.
+//
+// # Safety
+// `ctx` must be NULL or memory given to `nq_horizon_init`; `init` NULL or readable.
+NqStatus nq_horizon_reset(struct NqHorizon *ctx, const struct NqEstimatorInit *init);
+
+// Take one IMU sample: accumulated into the open fusion interval; when the interval is full
+// it closes, and the filter consumes every closed interval at least `delay_s` old (propagates
+// once over it and fuses the fixes queued in it).
+//
+// Statuses: `NULL_POINTER`, `MISALIGNED`, `NOT_INITIALISED`, `NON_FINITE_INPUT`,
+// `BAD_INTERVAL` (state unchanged), `NUMERICAL` (the filter's propagation failed).
+//
+// # Safety
+// `ctx` must be NULL or memory given to `nq_horizon_init`; `sample` NULL or readable.
+NqStatus nq_horizon_propagate(struct NqHorizon *ctx, const struct NqImuSample *sample);
+
+// Queue a position fix of the state `m.latency_s` before the latest IMU sample; it is fused
+// when the horizon reaches its instant (at once if that is the horizon's instant).
+//
+// Statuses: `NULL_POINTER`, `MISALIGNED`, `NOT_INITIALISED`, `NON_FINITE_INPUT`,
+// `INVALID_INPUT` (std <= 0, negative latency), `TOO_OLD` (older than the horizon, or older
+// than a fix already queued), `QUEUE_FULL` (nothing changed on any refusal).
+//
+// # Safety
+// `ctx` must be NULL or memory given to `nq_horizon_init`; `m` NULL or readable.
+NqStatus nq_horizon_update_position(struct NqHorizon *ctx, const struct NqPositionMeasurement *m);
+
+// Queue a motion-capture frame (position and attitude of one instant, one update at the
+// horizon); as `nq_horizon_update_position`.
+//
+// Statuses: as `nq_horizon_update_position` (`NON_FINITE_INPUT` also for a quaternion of
+// norm below 0.5).
+//
+// # Safety
+// As `nq_horizon_update_position`.
+NqStatus nq_horizon_update_pose(struct NqHorizon *ctx, const struct NqPoseMeasurement *m);
+
+// The present estimate (the output predictor's, at the latest IMU sample) in the x1..x12
+// convention, as `nq_estimator_state`, into `*out`.
+//
+// # Safety
+// `ctx` must be NULL or memory given to `nq_horizon_init`; `out` NULL or writable.
+NqStatus nq_horizon_state(struct NqHorizon *ctx, struct NqState *out);
+
+// 1-sigma per axis of each error-state group at the horizon (`nq_horizon_horizon_time`; the
+// filter's own covariance, as EKF2 reports it) into `*out`.
+//
+// # Safety
+// `ctx` must be NULL or memory given to `nq_horizon_init`; `out` NULL or writable.
+NqStatus nq_horizon_std(struct NqHorizon *ctx, struct NqEstimatorStd *out);
+
+// The time of the latest IMU sample since init or reset, s, into `*out`.
+//
+// # Safety
+// `ctx` must be NULL or memory given to `nq_horizon_init`; `out` NULL or writable.
+NqStatus nq_horizon_time(struct NqHorizon *ctx, double *out);
+
+// The horizon (the instant of the filter's own state: the end of the last fusion interval it
+// consumed), s since init or reset, into `*out`.
+//
+// # Safety
+// `ctx` must be NULL or memory given to `nq_horizon_init`; `out` NULL or writable.
+NqStatus nq_horizon_horizon_time(struct NqHorizon *ctx, double *out);
+
+// How many fixes were fused and how many refused at the horizon so far, into `*out`.
+//
+// # Safety
+// `ctx` must be NULL or memory given to `nq_horizon_init`; `out` NULL or writable.
+NqStatus nq_horizon_fixes(struct NqHorizon *ctx, struct NqHorizonFixes *out);
 
 #if defined(NQ_FEATURE_SIM)
 // Load a scenario (read as `source` says), apply `n_settings` `KEY=VALUE` overrides (dotted

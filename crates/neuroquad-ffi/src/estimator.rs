@@ -14,9 +14,10 @@
 
 use crate::mem::{check_memory, invalidate, is_aligned, read_in, write_opt, write_out, Context};
 use crate::nq_core::estimator::{
-    AttitudeMeasurement, ConfigError, Estimator, EstimatorConfig, EstimatorError, ImuSample, Init,
-    InitialStd, PositionMeasurement, UpdateReport, DEFAULT_HISTORY,
+    AttitudeMeasurement, ConfigError, Estimator, EstimatorConfig, EstimatorError, GroupStd,
+    ImuSample, Init, InitialStd, PositionMeasurement, UpdateReport, DEFAULT_HISTORY,
 };
+use crate::nq_core::real::Real;
 use crate::status::{guard, run, NqStatus};
 use crate::types::{double, real, NqState};
 use core::ffi::c_void;
@@ -252,8 +253,8 @@ impl From<NqEstimatorInit> for Init {
     }
 }
 
-/// The status of an estimator refusal.
-fn refusal(e: EstimatorError) -> NqStatus {
+/// The status of an estimator refusal (both filters).
+pub(crate) fn refusal(e: EstimatorError) -> NqStatus {
     match e {
         EstimatorError::Config(ConfigError::NotFinite(_))
         | EstimatorError::Config(ConfigError::NotPositive(_))
@@ -264,11 +265,59 @@ fn refusal(e: EstimatorError) -> NqStatus {
         }
         EstimatorError::BadInterval { .. } => NqStatus::BadInterval,
         EstimatorError::TooOld { .. } => NqStatus::TooOld,
-        // The C ABI flies the replaying filter, which has no queue.
-        EstimatorError::SlotTaken(_) | EstimatorError::QueueFull => NqStatus::SlotTaken,
+        EstimatorError::SlotTaken(_) => NqStatus::SlotTaken,
+        EstimatorError::QueueFull => NqStatus::QueueFull,
         EstimatorError::Gated { .. } => NqStatus::Gated,
         EstimatorError::Numerical(_) => NqStatus::Numerical,
     }
+}
+
+/// An IMU sample in the core's precision.
+pub(crate) fn imu_sample(s: &NqImuSample) -> ImuSample {
+    ImuSample {
+        gyro: Vector3::from(real(s.gyro)),
+        accel: Vector3::from(real(s.accel)),
+        dt: real(s.dt),
+    }
+}
+
+/// A position fix in the core's precision.
+pub(crate) fn position_fix(m: &NqPositionMeasurement) -> PositionMeasurement {
+    PositionMeasurement {
+        position: Vector3::from(real(m.position)),
+        std: Vector3::from(real(m.std)),
+        latency_s: real(m.latency_s),
+    }
+}
+
+/// A quaternion `[w, x, y, z]` from C, not normalised here: the core checks the norm and
+/// renormalises.
+pub(crate) fn quaternion(q: [f64; 4]) -> UnitQuaternion<Real> {
+    let [w, x, y, z] = q;
+    UnitQuaternion::new_unchecked(Quaternion::new(real(w), real(x), real(y), real(z)))
+}
+
+/// The groups' 1-sigma from the core's.
+pub(crate) fn group_std(s: GroupStd) -> NqEstimatorStd {
+    NqEstimatorStd {
+        position: double(s.position.into()),
+        velocity: double(s.velocity.into()),
+        attitude: double(s.attitude.into()),
+        gyro_bias: double(s.gyro_bias.into()),
+        accel_bias: double(s.accel_bias.into()),
+    }
+}
+
+/// The checks `reset` needs before it touches a filter (it validates as it goes).
+pub(crate) fn check_init(init: &Init) -> Result<(), NqStatus> {
+    init.std.validate().map_err(|e| refusal(e.into()))?;
+    if !init.state.is_finite()
+        || !crate::nq_core::math::all_finite(init.gyro_bias.as_slice())
+        || !crate::nq_core::math::all_finite(init.accel_bias.as_slice())
+    {
+        return Err(NqStatus::NonFiniteInput);
+    }
+    Ok(())
 }
 
 /// What `nq_estimator_init` writes: the magic number, the history length (so every entry
@@ -440,14 +489,7 @@ pub unsafe extern "C" fn nq_estimator_reset(
     run(|| {
         let e = estimator(ctx)?;
         let init = Init::from(read_in(init)?);
-        // Check before touching the filter: `reset` validates as it goes.
-        init.std.validate().map_err(|e| refusal(e.into()))?;
-        if !init.state.is_finite()
-            || !crate::nq_core::math::all_finite(init.gyro_bias.as_slice())
-            || !crate::nq_core::math::all_finite(init.accel_bias.as_slice())
-        {
-            return Err(NqStatus::NonFiniteInput);
-        }
+        check_init(&init)?;
         with!(e, |x| x.reset(&init)).map_err(refusal)
     })
 }
@@ -466,12 +508,7 @@ pub unsafe extern "C" fn nq_estimator_propagate(
 ) -> NqStatus {
     run(|| {
         let e = estimator(ctx)?;
-        let s = read_in(sample)?;
-        let s = ImuSample {
-            gyro: Vector3::from(real(s.gyro)),
-            accel: Vector3::from(real(s.accel)),
-            dt: real(s.dt),
-        };
+        let s = imu_sample(&read_in(sample)?);
         with!(e, |x| x.propagate(&s)).map_err(refusal)
     })
 }
@@ -525,12 +562,7 @@ pub unsafe extern "C" fn nq_estimator_update_position(
 ) -> NqStatus {
     run(|| {
         let e = estimator(ctx)?;
-        let m = read_in(m)?;
-        let m = PositionMeasurement {
-            position: Vector3::from(real(m.position)),
-            std: Vector3::from(real(m.std)),
-            latency_s: real(m.latency_s),
-        };
+        let m = position_fix(&read_in(m)?);
         finish(with!(e, |x| x.update_position(&m)), report)
     })
 }
@@ -551,15 +583,8 @@ pub unsafe extern "C" fn nq_estimator_update_attitude(
     run(|| {
         let e = estimator(ctx)?;
         let m = read_in(m)?;
-        let [w, x, y, z] = m.quaternion;
         let m = AttitudeMeasurement {
-            // Not normalised here: the core checks the norm and renormalises.
-            attitude: UnitQuaternion::new_unchecked(Quaternion::new(
-                real(w),
-                real(x),
-                real(y),
-                real(z),
-            )),
+            attitude: quaternion(m.quaternion),
             std: real(m.std),
             latency_s: real(m.latency_s),
         };
@@ -591,17 +616,7 @@ pub unsafe extern "C" fn nq_estimator_std(
 ) -> NqStatus {
     run(|| {
         let e = estimator(ctx)?;
-        let s = with!(e, |x| x.std());
-        write_out(
-            out,
-            NqEstimatorStd {
-                position: double(s.position.into()),
-                velocity: double(s.velocity.into()),
-                attitude: double(s.attitude.into()),
-                gyro_bias: double(s.gyro_bias.into()),
-                accel_bias: double(s.accel_bias.into()),
-            },
-        )
+        write_out(out, group_std(with!(e, |x| x.std())))
     })
 }
 

@@ -15,7 +15,8 @@
 //! | [`kind`] | `NqControllerKind` and the one table of kinds (name, family, preset, build) |
 //! | [`controller`] | `nq_controller_*`: size/align/init/reset/step, prediction, telemetry; `nq_params_*` |
 //! | [`telemetry`] | `NqSignal`: the core's signal tables as static C strings |
-//! | [`estimator`] | `nq_estimator_*`: the error-state EKF, two history lengths |
+//! | [`estimator`] | `nq_estimator_*`: the error-state EKF replaying delayed fixes, two history lengths |
+//! | [`horizon`] | `nq_horizon_*`: the same EKF on a delayed horizon at the fusion rate with an output predictor (PX4 EKF2's arrangement) |
 //! | `sim` (feature `sim`) | `nq_sim_*`: load a scenario, reset, observe, step (over `neuroquad_sim::Episode`) |
 //!
 //! ## Rules of the boundary
@@ -72,6 +73,7 @@ pub(crate) use neuroquad_core_f32 as nq_core;
 pub mod config;
 pub mod controller;
 pub mod estimator;
+pub mod horizon;
 pub mod kind;
 pub mod measurements;
 mod mem;

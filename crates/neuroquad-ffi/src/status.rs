@@ -69,6 +69,8 @@ pub enum NqStatus {
     Ended = 22,
     /// A text argument is not valid UTF-8.
     InvalidString = 23,
+    /// The horizon filter's queue of fixes waiting for the horizon is full.
+    QueueFull = 24,
     /// A panic was caught at the boundary (a bug: please report it). `std` builds only.
     Panic = 100,
 }
@@ -101,6 +103,7 @@ impl NqStatus {
             NqStatus::Scenario => c"the scenario could not be loaded or is invalid",
             NqStatus::Ended => c"the episode has ended; reset it to fly again",
             NqStatus::InvalidString => c"a text argument is not valid UTF-8",
+            NqStatus::QueueFull => c"the queue of fixes waiting for the filter's horizon is full",
             NqStatus::Panic => c"internal error: a panic was caught at the C boundary",
         }
     }
@@ -109,7 +112,7 @@ impl NqStatus {
 /// Every status (for `nq_status_str` and the tests).
 ///
 /// cbindgen:ignore
-pub const ALL_STATUSES: [NqStatus; 25] = [
+pub const ALL_STATUSES: [NqStatus; 26] = [
     NqStatus::Ok,
     NqStatus::NullPointer,
     NqStatus::BufferTooSmall,
@@ -134,6 +137,7 @@ pub const ALL_STATUSES: [NqStatus; 25] = [
     NqStatus::Scenario,
     NqStatus::Ended,
     NqStatus::InvalidString,
+    NqStatus::QueueFull,
     NqStatus::Panic,
 ];
 

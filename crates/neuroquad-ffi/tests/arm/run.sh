@@ -86,15 +86,25 @@ echo "Cortex-M4F (QEMU mps2-an386) and host: $(grep -c '^R ' "$OUT/arm.txt") res
 {
   echo "| call (thumbv7em-none-eabihf, -Os, LTO) | instructions | stack, B |"
   echo "|---|---:|---:|"
-  awk '$1 == "M" && $3 == "init" && $2 != "estimator" {
+  awk '$1 == "M" && $3 == "init" && $2 != "estimator" && $2 != "horizon" {
          printf "| `%s` init | %d | %d |\n| `%s` step | %d (max %d) | %d |\n| `%s` reset | %d | %d |\n",
                 $2, $4, $5, $2, $7, $13, $8, $2, $10, $11 }
        $1 == "M" && $2 == "estimator" {
          printf "| estimator (16 instants) init | %d | %d |\n| estimator propagate (one IMU sample) | %d | %d |\n| estimator position fix | %d | %d |\n| estimator attitude fix | %d | %d |\n",
-                $4, $5, $7, $8, $10, $11, $13, $14 }' "$OUT/arm.txt"
+                $4, $5, $7, $8, $10, $11, $13, $14 }
+       $1 == "M" && $2 == "horizon" {
+         printf "| horizon filter init | %d | %d |\n| horizon filter propagate (one IMU sample) | %d (max %d) | %d |\n| horizon filter position fix (queued) | %d | %d |\n| horizon filter pose fix (queued) | %d | %d |\n| horizon filter reset | %d | %d |\n",
+                $4, $5, $7, $8, $9, $11, $12, $14, $15, $17, $18 }' "$OUT/arm.txt"
   echo
   awk '$1 == "M" && $2 == "controller_size" { printf "Controller context %d B, ", $3 }
-       $1 == "M" && $2 == "estimator_size" { printf "estimator context (16 instants) %d B on the M4F. ", $3 }' "$OUT/arm.txt"
+       $1 == "M" && $2 == "estimator_size" { printf "estimator context (16 instants) %d B, ", $3 }
+       $1 == "M" && $2 == "horizon_size" { printf "horizon filter context %d B on the M4F. ", $3 }' "$OUT/arm.txt"
+  awk '$1 == "M" && $2 == "estimator_run" { e = $3 } $1 == "M" && $2 == "horizon_run" { h = $3 }
+       END { printf "Over the 0.8 s of the input (500 Hz IMU, a position fix every 20 ms, an attitude fix or\n"
+             printf "mocap frame every 100 ms) the estimator runs %.0f instructions a second and the horizon filter\n", e / 0.8
+             printf "%.0f (%.2f of it). The horizon filter spends most of it in the one IMU sample in five that\n", h / 0.8, h / e
+             printf "closes a fusion interval (100 Hz), where the horizon also consumes the interval 20 ms older\n"
+             printf "and fuses its fixes (the max); a queued fix costs little at its arrival.\n" }' "$OUT/arm.txt"
   arm-none-eabi-size -A "$OUT/trace.elf" | awk '$1 == ".text" { printf "The test program (staticlib, newlib, harness) links to %d B of `.text` (code and read-only data).\n", $2 }'
 } > "$OUT/measured.md"
 cat "$OUT/measured.md"
@@ -105,7 +115,8 @@ if [ -n "$TABLE" ]; then
     echo
     echo "Measured by \`bash crates/neuroquad-ffi/tests/arm/run.sh --write-table $TABLE\`:"
     echo "the inputs of \`crates/neuroquad-ffi/tests/arm/trace.c\` (step: the mean over 200 steps;"
-    echo "fixes: the mean over the run), instructions counted by QEMU (\`-icount shift=0\`, read with"
+    echo "fixes: the mean over the run; the horizon filter's IMU sample: the mean over the run and"
+    echo "the most one sample took), instructions counted by QEMU (\`-icount shift=0\`, read with"
     echo "the SysTick, 40-instruction resolution, checked against a loop of known length), stack"
     echo "painted below the caller's stack pointer (the deepest of all the calls measured)."
     echo "The flight build flies the single-precision core (\`neuroquad-core-f32\`): its arithmetic"

@@ -8,7 +8,8 @@
  * Every controller kind is initialised, stepped 200 times along a slow climbing, turning
  * reference from a state near it (the altitude closed through a point mass), reset and stepped
  * again; bad input must come back as its status; the estimator propagates IMU samples and
- * fuses position and attitude fixes. `M` lines are not compared: the context sizes (they
+ * fuses position and attitude fixes, and the delayed-horizon filter takes the same samples,
+ * the same position fixes and a mocap frame where the estimator takes an attitude fix. `M` lines are not compared: the context sizes (they
  * differ with the pointer width) and, on ARM, instructions (QEMU's `-icount shift=0` makes one
  * instruction one nanosecond of virtual time, read with the SysTick at the 25 MHz system
  * clock) and the stack each call needs (painted below the caller's stack pointer).
@@ -24,6 +25,7 @@
 
 static _Alignas(NQ_CONTROLLER_CONTEXT_ALIGN) unsigned char mem[NQ_CONTROLLER_CONTEXT_MAX];
 static _Alignas(NQ_ESTIMATOR_CONTEXT_ALIGN) unsigned char est_mem[NQ_ESTIMATOR_SMALL_CONTEXT_MAX];
+static _Alignas(NQ_HORIZON_CONTEXT_ALIGN) unsigned char hor_mem[NQ_HORIZON_CONTEXT_MAX];
 
 #if defined(__arm__)
 /* SysTick: 24-bit down-counter at the processor clock (QEMU's mps2 system clock, 25 MHz). */
@@ -283,6 +285,18 @@ static void print_state(const char *what, const NqState *s) {
     print_doubles(what, v, 12);
 }
 
+/* The IMU sample and the position fix of step k, shared by both filters. */
+static NqImuSample imu_at(int k) {
+    double s = 0.0078125 * (double)(k % 13) - 0.046875;
+    NqImuSample imu = {{0.01 + 0.5 * s, -0.02, 0.03 - s}, {0.25 * s, -0.125, 9.8125 + s}, 0.002};
+    return imu;
+}
+static NqPositionMeasurement fix_at(int k) {
+    double s = 0.0078125 * (double)(k % 13) - 0.046875;
+    NqPositionMeasurement m = {{0.001 * s, -0.002, 1.0 + 0.5 * s}, {0.05, 0.05, 0.05}, 0.004};
+    return m;
+}
+
 static void estimator(void) {
     NqEstimatorConfig ec;
     NqEstimatorInit ei;
@@ -305,8 +319,7 @@ static void estimator(void) {
     int props = 0, fixes = 0, atts = 0;
     NqUpdateReport rep;
     for (int k = 0; k < 400; k++) {
-        double s = 0.0078125 * (double)(k % 13) - 0.046875;
-        NqImuSample imu = {{0.01 + 0.5 * s, -0.02, 0.03 - s}, {0.25 * s, -0.125, 9.8125 + s}, 0.002};
+        NqImuSample imu = imu_at(k);
         PAINT();
         t0 = ticks_now();
         st = nq_estimator_propagate(e, &imu);
@@ -318,8 +331,7 @@ static void estimator(void) {
             break;
         }
         if (k % 10 == 9) {
-            NqPositionMeasurement m = {{0.001 * s, -0.002, 1.0 + 0.5 * s}, {0.05, 0.05, 0.05},
-                                       0.004};
+            NqPositionMeasurement m = fix_at(k);
             PAINT();
             t0 = ticks_now();
             st = nq_estimator_update_position(e, &m, &rep);
@@ -367,10 +379,123 @@ static void estimator(void) {
                 NQ_STATUS_NON_FINITE_INPUT);
     status_line("estimator_null", nq_estimator_propagate(NULL, &bad_imu), NQ_STATUS_NULL_POINTER);
     if (ON_ARM) {
+        printf("M estimator_run %lu\n", (unsigned long)(prop_instr + fix_instr + att_instr));
         printf("M estimator init %lu %u propagate %lu %u position_fix %lu %u attitude_fix %lu %u\n",
                (unsigned long)init_instr, init_stack, (unsigned long)(prop_instr / (uint32_t)props),
                prop_stack, (unsigned long)(fix_instr / (uint32_t)(fixes ? fixes : 1)), fix_stack,
                (unsigned long)(att_instr / (uint32_t)(atts ? atts : 1)), att_stack);
+    }
+}
+
+/* The delayed-horizon filter on the estimator's input (its defaults: fusion at 100 Hz, the
+ * horizon 20 ms behind): an IMU sample accumulates, one in five closes a fusion interval, and
+ * the sample at which the horizon reaches an interval propagates the covariance and fuses the
+ * fixes queued in it. */
+static void horizon(void) {
+    NqHorizonConfig hc;
+    NqEstimatorInit ei;
+    memset(&ei, 0, sizeof ei);
+    ei.state.z = 1.0;
+    ei.state.psi = 0.25;
+    status_line("horizon_config", nq_horizon_config_default(&hc), NQ_STATUS_OK);
+    ei.std = hc.filter.initial_std;
+    printf("M horizon_size %u\n", (unsigned)nq_horizon_size());
+    PAINT();
+    uint32_t t0 = ticks_now();
+    NqStatus st = nq_horizon_init(hor_mem, sizeof hor_mem, &hc, &ei);
+    uint32_t init_instr = instructions_since(t0);
+    unsigned init_stack = stack_used();
+    status_line("horizon_init", st, NQ_STATUS_OK);
+    NqHorizon *h = (NqHorizon *)hor_mem;
+
+    uint32_t prop_instr = 0, prop_max = 0, fix_instr = 0, pose_instr = 0;
+    unsigned prop_stack = 0, fix_stack = 0, pose_stack = 0;
+    int props = 0, fixes = 0, poses = 0;
+    for (int k = 0; k < 400; k++) {
+        NqImuSample imu = imu_at(k);
+        PAINT();
+        t0 = ticks_now();
+        st = nq_horizon_propagate(h, &imu);
+        uint32_t n = instructions_since(t0);
+        prop_instr += n;
+        prop_max = n > prop_max ? n : prop_max;
+        props++;
+        prop_stack = stack_used() > prop_stack ? stack_used() : prop_stack;
+        if (st != NQ_STATUS_OK) {
+            status_line("horizon_propagate", st, NQ_STATUS_OK);
+            break;
+        }
+        if (k % 10 == 9) {
+            NqPositionMeasurement m = fix_at(k);
+            PAINT();
+            t0 = ticks_now();
+            st = nq_horizon_update_position(h, &m);
+            fix_instr += instructions_since(t0);
+            fix_stack = stack_used() > fix_stack ? stack_used() : fix_stack;
+            fixes++;
+            status_line("horizon_position_fix", st, NQ_STATUS_OK);
+        }
+        if (k % 50 == 49) {
+            NqPoseMeasurement a = {{0.0, -0.002, 1.0}, {0.05, 0.05, 0.05},
+                                   {0.9921976672293290, 0.0, 0.0, 0.1246747333852277}, 0.02, 0.0};
+            PAINT();
+            t0 = ticks_now();
+            st = nq_horizon_update_pose(h, &a);
+            pose_instr += instructions_since(t0);
+            pose_stack = stack_used() > pose_stack ? stack_used() : pose_stack;
+            poses++;
+            status_line("horizon_pose_fix", st, NQ_STATUS_OK);
+        }
+        if (k % 50 == 0) {
+            NqState x;
+            status_line("horizon_state", nq_horizon_state(h, &x), NQ_STATUS_OK);
+            char what[32];
+            snprintf(what, sizeof what, "horizon_state %d", k);
+            print_state(what, &x);
+        }
+    }
+    NqState est;
+    status_line("horizon_state", nq_horizon_state(h, &est), NQ_STATUS_OK);
+    print_state("horizon_estimate", &est);
+    NqEstimatorStd sd;
+    status_line("horizon_std", nq_horizon_std(h, &sd), NQ_STATUS_OK);
+    {
+        double v[sizeof sd / sizeof(double)];
+        memcpy(v, &sd, sizeof v);
+        print_doubles("horizon_std", v, (int)(sizeof v / sizeof v[0]));
+    }
+    double times[2];
+    status_line("horizon_time", nq_horizon_time(h, &times[0]), NQ_STATUS_OK);
+    status_line("horizon_horizon_time", nq_horizon_horizon_time(h, &times[1]), NQ_STATUS_OK);
+    print_doubles("horizon_times", times, 2);
+    NqHorizonFixes fx;
+    status_line("horizon_fixes", nq_horizon_fixes(h, &fx), NQ_STATUS_OK);
+    printf("R horizon_fixes fused %u rejected %u\n", (unsigned)fx.fused, (unsigned)fx.rejected);
+    /* Bad input, refused with its status. */
+    NqImuSample bad_imu = {{0.0, 0.0, 0.0}, {0.0, 0.0, 9.8125}, 0.0};
+    status_line("horizon_dt_zero", nq_horizon_propagate(h, &bad_imu), NQ_STATUS_BAD_INTERVAL);
+    NqPositionMeasurement old = {{0.0, 0.0, 1.0}, {0.05, 0.05, 0.05}, 0.05};
+    status_line("horizon_too_old", nq_horizon_update_position(h, &old), NQ_STATUS_TOO_OLD);
+    NqPositionMeasurement nan_fix = {{0.0 / 0.0, 0.0, 1.0}, {0.05, 0.05, 0.05}, 0.0};
+    status_line("horizon_fix_nan", nq_horizon_update_position(h, &nan_fix),
+                NQ_STATUS_NON_FINITE_INPUT);
+    status_line("horizon_not_estimator", nq_horizon_propagate((NqHorizon *)est_mem, &bad_imu),
+                NQ_STATUS_NOT_INITIALISED);
+    PAINT();
+    t0 = ticks_now();
+    st = nq_horizon_reset(h, &ei);
+    uint32_t reset_instr = instructions_since(t0);
+    unsigned reset_stack = stack_used();
+    status_line("horizon_reset", st, NQ_STATUS_OK);
+    if (ON_ARM) {
+        printf("M horizon_run %lu\n", (unsigned long)(prop_instr + fix_instr + pose_instr));
+        printf("M horizon init %lu %u propagate %lu %lu %u position_fix %lu %u pose_fix %lu %u "
+               "reset %lu %u\n",
+               (unsigned long)init_instr, init_stack, (unsigned long)(prop_instr / (uint32_t)props),
+               (unsigned long)prop_max, prop_stack,
+               (unsigned long)(fix_instr / (uint32_t)(fixes ? fixes : 1)), fix_stack,
+               (unsigned long)(pose_instr / (uint32_t)(poses ? poses : 1)), pose_stack,
+               (unsigned long)reset_instr, reset_stack);
     }
 }
 
@@ -390,6 +515,7 @@ int main(void) {
     calibrate();
     controllers();
     estimator();
+    horizon();
     printf("DONE %d failure(s)\n", failures);
     return failures ? 1 : 0;
 }

@@ -3,7 +3,8 @@
  * panic-handler`: no_std, no heap, no catch_unwind) linked into a C program. Every controller
  * kind is initialised in a static buffer and stepped on a hover with a slowly moving
  * reference; the hover command must hold the weight (sum of thrusts = m g within 2 %), bad
- * input must come back as its status, and the estimator must initialise in static memory.
+ * input must come back as its status, and both estimators (the replaying one and the
+ * delayed-horizon one) must initialise in static memory, hold a vehicle at rest and fuse a fix.
  *
  * Built and run by .ci/run:
  *   cc -std=c11 -Wall -Wextra -Werror -pedantic -Icrates/neuroquad-ffi/include \
@@ -17,6 +18,7 @@
 
 static _Alignas(NQ_CONTROLLER_CONTEXT_ALIGN) unsigned char mem[NQ_CONTROLLER_CONTEXT_MAX];
 static _Alignas(NQ_ESTIMATOR_CONTEXT_ALIGN) unsigned char est_mem[NQ_ESTIMATOR_SMALL_CONTEXT_MAX];
+static _Alignas(NQ_HORIZON_CONTEXT_ALIGN) unsigned char hor_mem[NQ_HORIZON_CONTEXT_MAX];
 
 /* The host's precompiled `core` is built for unwinding and refers to the unwinder's
  * personality routine even in a panic = "abort" build; nothing here unwinds, so a stand-in
@@ -130,12 +132,57 @@ int main(void) {
     imu.dt = 0.0;
     expect_status(nq_estimator_propagate(e, &imu), NQ_STATUS_BAD_INTERVAL, "dt = 0");
 
+    /* The delayed-horizon filter in static memory: 500 Hz IMU, fusion at 100 Hz, a horizon
+     * 20 ms behind; a mocap frame 8 ms old every 10 ms. */
+    NqHorizonConfig hc;
+    expect_status(nq_horizon_config_default(&hc), NQ_STATUS_OK, "horizon config");
+    /* The core's f32 values widened: within a float's rounding of 10 and 20 ms. */
+    expect(fabs(hc.fusion_period_s - 0.01) < 1e-9 && fabs(hc.delay_s - 0.02) < 1e-9,
+           "horizon defaults");
+    expect(nq_horizon_size() <= sizeof hor_mem, "horizon filter fits NQ_HORIZON_CONTEXT_MAX");
+    expect_status(nq_horizon_init(hor_mem + 4, sizeof hor_mem - 4, &hc, &ei), NQ_STATUS_MISALIGNED,
+                  "horizon misaligned");
+    expect_status(nq_horizon_init(hor_mem, sizeof hor_mem, &hc, &ei), NQ_STATUS_OK, "horizon init");
+    NqHorizon *h = (NqHorizon *)hor_mem;
+    NqEstimatorStd sd0, sd1;
+    expect_status(nq_horizon_std(h, &sd0), NQ_STATUS_OK, "horizon std");
+    imu.dt = 0.002;
+    for (int k = 1; k <= 100; k++) {
+        expect_status(nq_horizon_propagate(h, &imu), NQ_STATUS_OK, "horizon propagate");
+        if (k % 5 == 0) {
+            NqPoseMeasurement f = {{0.0, 0.0, 1.0}, {0.01, 0.01, 0.01}, {1.0, 0.0, 0.0, 0.0},
+                                   0.01, 0.008};
+            expect_status(nq_horizon_update_pose(h, &f), NQ_STATUS_OK, "horizon pose");
+        }
+    }
+    expect_status(nq_horizon_state(h, &est), NQ_STATUS_OK, "horizon state");
+    expect(fabs(est.z - 1.0) < 1e-6 && fabs(est.x) < 1e-6, "at rest, the horizon filter stays put");
+    double t = 0.0, th = 0.0;
+    expect_status(nq_horizon_time(h, &t), NQ_STATUS_OK, "horizon time");
+    expect_status(nq_horizon_horizon_time(h, &th), NQ_STATUS_OK, "horizon horizon time");
+    expect(t - th >= 0.02 - 1e-6 && t - th <= 0.03 + 1e-6, "the horizon 20-30 ms behind");
+    NqHorizonFixes fx;
+    expect_status(nq_horizon_fixes(h, &fx), NQ_STATUS_OK, "horizon fixes");
+    /* 20 frames sent; those of the last 20-30 ms wait for the horizon. */
+    expect(fx.fused >= 17 && fx.fused <= 18 && fx.rejected == 0, "frames fused at the horizon");
+    expect_status(nq_horizon_std(h, &sd1), NQ_STATUS_OK, "horizon std");
+    expect(sd1.position[0] < 0.5 * sd0.position[0], "the frames shrink the position std");
+    NqPositionMeasurement old = {{0.0, 0.0, 1.0}, {0.01, 0.01, 0.01}, 0.05};
+    expect_status(nq_horizon_update_position(h, &old), NQ_STATUS_TOO_OLD, "fix behind the horizon");
+    imu.dt = 0.0;
+    expect_status(nq_horizon_propagate(h, &imu), NQ_STATUS_BAD_INTERVAL, "horizon dt = 0");
+    expect_status(nq_horizon_propagate((NqHorizon *)est_mem, &imu), NQ_STATUS_NOT_INITIALISED,
+                  "an estimator context is not a horizon filter");
+    printf("horizon filter: %u frames fused, position std %.4f m (from %.4f), horizon %.3f s "
+           "behind\n",
+           (unsigned)fx.fused, sd1.position[0], sd0.position[0], t - th);
+
     if (failures) {
         fprintf(stderr, "%d failure(s)\n", failures);
         return 1;
     }
     printf("no_std staticlib: every kind flies from static memory; controller context %zu B, "
-           "estimator (16) %zu B\n",
-           nq_controller_size(), nq_estimator_size(NQ_ESTIMATOR_HISTORY_SMALL));
+           "estimator (16) %zu B, horizon filter %zu B\n",
+           nq_controller_size(), nq_estimator_size(NQ_ESTIMATOR_HISTORY_SMALL), nq_horizon_size());
     return 0;
 }
