@@ -197,6 +197,46 @@ static void stack_of_estimator(uint32_t history, size_t bound) {
     free(mem);
 }
 
+/* The delayed-horizon filter: 500 Hz samples for 100 ms (ten fusion intervals, the horizon
+ * consuming from the sixth on), a mocap frame every 10 ms fused at the horizon. */
+static void stack_of_horizon(void) {
+    size_t size = nq_horizon_size();
+    void *mem = aligned_alloc(8, (size + 7) / 8 * 8);
+    NqHorizonConfig cfg;
+    NqEstimatorInit init;
+    memset(&init, 0, sizeof init);
+    init.state.z = 1.0;
+    check(nq_horizon_config_default(&cfg), "horizon config");
+    init.std = cfg.filter.initial_std;
+    stack_probe(0);
+    check(nq_horizon_init(mem, size, &cfg, &init), "horizon init");
+    size_t s_init = stack_probe(1);
+    NqHorizon *h = mem;
+    NqImuSample imu = {{0.01, -0.02, 0.1}, {0.1, 0.0, 10.0}, 0.002};
+    NqPoseMeasurement f = {{0.0, 0.0, 1.0}, {0.01, 0.01, 0.01}, {1.0, 0.0, 0.0, 0.0}, 0.01, 0.008};
+    size_t s_prop = 0, s_fix = 0;
+    for (int k = 1; k <= 50; k++) {
+        stack_probe(0);
+        check(nq_horizon_propagate(h, &imu), "horizon propagate");
+        size_t s = stack_probe(1);
+        s_prop = s > s_prop ? s : s_prop;
+        if (k % 5 == 0) {
+            stack_probe(0);
+            check(nq_horizon_update_pose(h, &f), "horizon pose");
+            s = stack_probe(1);
+            s_fix = s > s_fix ? s : s_fix;
+        }
+    }
+    stack_probe(0);
+    check(nq_horizon_reset(h, &init), "horizon reset");
+    size_t s_reset = stack_probe(1);
+    printf("\n| horizon filter | context, B | init stack, B | IMU sample stack, B | mocap frame "
+           "(queued) stack, B | reset stack, B |\n| --- | ---: | ---: | ---: | ---: | ---: |\n");
+    printf("| capacity %d | %zu (bound %d) | %zu | %zu | %zu | %zu |\n", NQ_HORIZON_CAPACITY, size,
+           NQ_HORIZON_CONTEXT_MAX, s_init, s_prop, s_fix, s_reset);
+    free(mem);
+}
+
 static void sizes(void) {
     /* The stacks step through the observations the flight below records (deterministic). */
     NqParams p;
@@ -218,6 +258,7 @@ static void sizes(void) {
            "position update stack, B |\n| ---: | ---: | ---: | ---: | ---: |\n");
     stack_of_estimator(NQ_ESTIMATOR_HISTORY_SMALL, NQ_ESTIMATOR_SMALL_CONTEXT_MAX);
     stack_of_estimator(NQ_ESTIMATOR_HISTORY_DEFAULT, NQ_ESTIMATOR_DEFAULT_CONTEXT_MAX);
+    stack_of_horizon();
 }
 
 static void times(void) {
