@@ -94,7 +94,9 @@ echo "Cortex-M4F (QEMU mps2-an386) and host: $(grep -c '^R ' "$OUT/arm.txt") res
                 $4, $5, $7, $8, $10, $11, $13, $14 }
        $1 == "M" && $2 == "horizon" {
          printf "| horizon filter init | %d | %d |\n| horizon filter propagate (one IMU sample) | %d (max %d) | %d |\n| horizon filter position fix (queued) | %d | %d |\n| horizon filter pose fix (queued) | %d | %d |\n| horizon filter reset | %d | %d |\n",
-                $4, $5, $7, $8, $9, $11, $12, $14, $15, $17, $18 }' "$OUT/arm.txt"
+                $4, $5, $7, $8, $9, $11, $12, $14, $15, $17, $18 }
+       $1 == "M" && $2 == "horizon_samples" {
+         printf "| horizon filter IMU sample, the horizon still | %d | |\n| horizon filter IMU sample, the horizon consuming a fusion interval (%d of 400) | %d | |\n", $4, $8, $6 }' "$OUT/arm.txt"
   echo
   awk '$1 == "M" && $2 == "controller_size" { printf "Controller context %d B, ", $3 }
        $1 == "M" && $2 == "estimator_size" { printf "estimator context (16 instants) %d B, ", $3 }
@@ -102,9 +104,9 @@ echo "Cortex-M4F (QEMU mps2-an386) and host: $(grep -c '^R ' "$OUT/arm.txt") res
   awk '$1 == "M" && $2 == "estimator_run" { e = $3 } $1 == "M" && $2 == "horizon_run" { h = $3 }
        END { printf "Over the 0.8 s of the input (500 Hz IMU, a position fix every 20 ms, an attitude fix or\n"
              printf "mocap frame every 100 ms) the estimator runs %.0f instructions a second and the horizon filter\n", e / 0.8
-             printf "%.0f (%.2f of it). The horizon filter spends most of it in the one IMU sample in five that\n", h / 0.8, h / e
-             printf "closes a fusion interval (100 Hz), where the horizon also consumes the interval 20 ms older\n"
-             printf "and fuses its fixes (the max); a queued fix costs little at its arrival.\n" }' "$OUT/arm.txt"
+             printf "%.0f (%.2f of it). The horizon filter spends most of it at the samples where the horizon\n", h / 0.8, h / e
+             printf "consumes a fusion interval (a covariance propagation and the fixes queued in it: the max);\n"
+             printf "a queued fix costs little at its arrival.\n" }' "$OUT/arm.txt"
   arm-none-eabi-size -A "$OUT/trace.elf" | awk '$1 == ".text" { printf "The test program (staticlib, newlib, harness) links to %d B of `.text` (code and read-only data).\n", $2 }'
 } > "$OUT/measured.md"
 cat "$OUT/measured.md"

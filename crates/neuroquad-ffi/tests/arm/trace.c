@@ -408,17 +408,28 @@ static void horizon(void) {
     status_line("horizon_init", st, NQ_STATUS_OK);
     NqHorizon *h = (NqHorizon *)hor_mem;
 
-    uint32_t prop_instr = 0, prop_max = 0, fix_instr = 0, pose_instr = 0;
+    uint32_t prop_instr = 0, prop_max = 0, fix_instr = 0, pose_instr = 0, consume_instr = 0;
+    int consumes = 0;
+    double th0 = 0.0, th1 = 0.0;
     unsigned prop_stack = 0, fix_stack = 0, pose_stack = 0;
     int props = 0, fixes = 0, poses = 0;
     for (int k = 0; k < 400; k++) {
         NqImuSample imu = imu_at(k);
+        nq_horizon_horizon_time(h, &th0);
         PAINT();
         t0 = ticks_now();
         st = nq_horizon_propagate(h, &imu);
         uint32_t n = instructions_since(t0);
         prop_instr += n;
         prop_max = n > prop_max ? n : prop_max;
+        /* The samples at which the horizon moves (it consumes a fusion interval: a covariance
+         * propagation and the fixes queued in it) and the rest (an accumulation, and every
+         * fusion period the closing of an interval). */
+        nq_horizon_horizon_time(h, &th1);
+        if (th1 != th0) {
+            consume_instr += n;
+            consumes++;
+        }
         props++;
         prop_stack = stack_used() > prop_stack ? stack_used() : prop_stack;
         if (st != NQ_STATUS_OK) {
@@ -489,6 +500,9 @@ static void horizon(void) {
     status_line("horizon_reset", st, NQ_STATUS_OK);
     if (ON_ARM) {
         printf("M horizon_run %lu\n", (unsigned long)(prop_instr + fix_instr + pose_instr));
+        printf("M horizon_samples accumulate %lu consume %lu of %d\n",
+               (unsigned long)((prop_instr - consume_instr) / (uint32_t)(props - consumes)),
+               (unsigned long)(consume_instr / (uint32_t)(consumes ? consumes : 1)), consumes);
         printf("M horizon init %lu %u propagate %lu %lu %u position_fix %lu %u pose_fix %lu %u "
                "reset %lu %u\n",
                (unsigned long)init_instr, init_stack, (unsigned long)(prop_instr / (uint32_t)props),
