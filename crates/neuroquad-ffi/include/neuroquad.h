@@ -1300,7 +1300,9 @@ NqStatus nq_horizon_reset(struct NqHorizon *ctx, const struct NqEstimatorInit *i
 // once over it and fuses the fixes queued in it).
 //
 // Statuses: `NULL_POINTER`, `MISALIGNED`, `NOT_INITIALISED`, `NON_FINITE_INPUT`,
-// `BAD_INTERVAL` (state unchanged), `NUMERICAL` (the filter's propagation failed).
+// `BAD_INTERVAL` (state unchanged), `NUMERICAL` (the filter's propagation failed, or the
+// present estimate is no longer finite: the filter does not recover, reset it; until then
+// every later sample at which the horizon moves and every `nq_horizon_state` say so).
 //
 // # Safety
 // `ctx` must be NULL or memory given to `nq_horizon_init`; `sample` NULL or readable.
@@ -1328,7 +1330,8 @@ NqStatus nq_horizon_update_position(struct NqHorizon *ctx, const struct NqPositi
 NqStatus nq_horizon_update_pose(struct NqHorizon *ctx, const struct NqPoseMeasurement *m);
 
 // The present estimate (the output predictor's, at the latest IMU sample) in the x1..x12
-// convention, as `nq_estimator_state`, into `*out`.
+// convention, as `nq_estimator_state`, into `*out`; `NUMERICAL` (nothing written) if it is
+// not finite.
 //
 // # Safety
 // `ctx` must be NULL or memory given to `nq_horizon_init`; `out` NULL or writable.

@@ -132,6 +132,25 @@ unsafe fn filter<'a>(ctx: *mut NqHorizon) -> Result<&'a mut HorizonEstimator<CAP
     Ok(&mut context::<HorizonContext>(ctx.cast())?.est)
 }
 
+/// Refuse a filter whose present estimate is no longer finite. The core's accumulation of an
+/// IMU sample is not checked on its own: a finite but absurd sample (a gyro of 1e300 rad/s)
+/// fails the next covariance propagation as `Numerical` yet leaves the output predictor's
+/// state non-finite, and later samples return `Ok`. The check costs one composition of the
+/// open interval (about 900 instructions on the M4F), so `nq_horizon_propagate` makes it only
+/// at the samples where the horizon moves (the fusion rate) and `nq_horizon_state` at every
+/// read.
+fn present_finite(e: &HorizonEstimator<CAP>) -> Result<(), NqStatus> {
+    let x = e.output();
+    let finite = crate::nq_core::math::all_finite(x.p.as_slice())
+        && crate::nq_core::math::all_finite(x.v.as_slice())
+        && crate::nq_core::math::all_finite(x.q.coords.as_slice());
+    if finite {
+        Ok(())
+    } else {
+        Err(NqStatus::Numerical)
+    }
+}
+
 /// Bytes of memory a horizon filter needs.
 #[no_mangle]
 pub extern "C" fn nq_horizon_size() -> usize {
@@ -217,7 +236,9 @@ pub unsafe extern "C" fn nq_horizon_reset(
 /// once over it and fuses the fixes queued in it).
 ///
 /// Statuses: `NULL_POINTER`, `MISALIGNED`, `NOT_INITIALISED`, `NON_FINITE_INPUT`,
-/// `BAD_INTERVAL` (state unchanged), `NUMERICAL` (the filter's propagation failed).
+/// `BAD_INTERVAL` (state unchanged), `NUMERICAL` (the filter's propagation failed, or the
+/// present estimate is no longer finite: the filter does not recover, reset it; until then
+/// every later sample at which the horizon moves and every `nq_horizon_state` say so).
 ///
 /// # Safety
 /// `ctx` must be NULL or memory given to `nq_horizon_init`; `sample` NULL or readable.
@@ -229,7 +250,12 @@ pub unsafe extern "C" fn nq_horizon_propagate(
     run(|| {
         let e = filter(ctx)?;
         let s = imu_sample(&read_in(sample)?);
-        e.propagate(&s).map_err(refusal)
+        let horizon = e.horizon();
+        e.propagate(&s).map_err(refusal)?;
+        if e.horizon() != horizon {
+            present_finite(e)?;
+        }
+        Ok(())
     })
 }
 
@@ -282,7 +308,8 @@ pub unsafe extern "C" fn nq_horizon_update_pose(
 }
 
 /// The present estimate (the output predictor's, at the latest IMU sample) in the x1..x12
-/// convention, as `nq_estimator_state`, into `*out`.
+/// convention, as `nq_estimator_state`, into `*out`; `NUMERICAL` (nothing written) if it is
+/// not finite.
 ///
 /// # Safety
 /// `ctx` must be NULL or memory given to `nq_horizon_init`; `out` NULL or writable.
@@ -290,6 +317,7 @@ pub unsafe extern "C" fn nq_horizon_update_pose(
 pub unsafe extern "C" fn nq_horizon_state(ctx: *mut NqHorizon, out: *mut NqState) -> NqStatus {
     run(|| {
         let e = filter(ctx)?;
+        present_finite(e)?;
         write_out(out, e.state().into())
     })
 }

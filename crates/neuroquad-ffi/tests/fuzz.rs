@@ -1,7 +1,8 @@
 //! A seeded fuzz of the C ABI, called as C calls it: vehicle parameters and controller
 //! configurations with random bytes and values (NaN, infinities, subnormals, `DBL_MAX`, random
 //! bit patterns), random kinds, controllers stepped with random states, references and applied
-//! thrusts, simulators loaded with random `KEY=VALUE` settings and stepped with random thrusts.
+//! thrusts, simulators loaded with random `KEY=VALUE` settings and stepped with random thrusts,
+//! delayed-horizon filters built from random tunings and fed random IMU samples and fixes.
 //! Every call must return a status its documentation lists (never `PANIC`), and every `OK`
 //! must come with finite numbers (and parameters inside their declared ranges). Bounded by a
 //! fixed number of cases (well under a second in release, a few seconds in debug). The counts
@@ -12,6 +13,10 @@ use core::ptr::null_mut;
 use neuroquad_core::params::RANGES;
 use neuroquad_ffi::config::NqControllerConfig;
 use neuroquad_ffi::controller::*;
+use neuroquad_ffi::estimator::{
+    NqEstimatorInit, NqEstimatorStd, NqImuSample, NqPositionMeasurement,
+};
+use neuroquad_ffi::horizon::*;
 use neuroquad_ffi::kind::NqControllerKind;
 use neuroquad_ffi::sim::*;
 use neuroquad_ffi::types::*;
@@ -368,6 +373,143 @@ fn fuzz_sims(rng: &mut Rng, t: &mut Tally, cases: usize) {
     }
 }
 
+fn std_values(s: &NqEstimatorStd) -> Vec<f64> {
+    [
+        s.position,
+        s.velocity,
+        s.attitude,
+        s.gyro_bias,
+        s.accel_bias,
+    ]
+    .concat()
+}
+
+/// A hostile number now and then, else `near`.
+fn sometimes(rng: &mut Rng, near: f64) -> f64 {
+    if rng.below(8) == 0 {
+        rng.value(near)
+    } else {
+        near * (1.0 + (rng.unit() - 0.5) * 0.2)
+    }
+}
+
+fn fuzz_horizon(rng: &mut Rng, t: &mut Tally, cases: usize) {
+    use NqStatus::*;
+    #[repr(C, align(16))]
+    struct HorizonMem([u8; NQ_HORIZON_CONTEXT_MAX]);
+    let mut mem = Box::new(HorizonMem([0; NQ_HORIZON_CONTEXT_MAX]));
+    let base = NqHorizonConfig::from(neuroquad_core::estimator::HorizonConfig::default());
+    for case in 0..cases {
+        let mut c = base;
+        if rng.below(3) == 0 {
+            match rng.below(5) {
+                0 => c.fusion_period_s = rng.value(0.01),
+                1 => c.delay_s = rng.value(0.02),
+                2 => c.filter.gyro_noise_density = rng.value(c.filter.gyro_noise_density),
+                3 => c.filter.innovation_gate = rng.value(16.0),
+                _ => c.filter.max_imu_dt = rng.value(0.05),
+            }
+        }
+        let s0 = neuroquad_core::state::State::at_rest(nalgebra::Vector3::new(0.0, 0.0, 1.0), 0.0);
+        let mut init = NqEstimatorInit {
+            state: s0.into(),
+            gyro_bias: [0.0; 3],
+            accel_bias: [0.0; 3],
+            std: c.filter.initial_std,
+        };
+        if rng.below(4) == 0 {
+            init.state.z = rng.value(1.0);
+            init.std.velocity = rng.value(0.1);
+        }
+        let ptr: *mut c_void = mem.0.as_mut_ptr().cast();
+        let s = unsafe { nq_horizon_init(ptr, NQ_HORIZON_CONTEXT_MAX, &c, &init) };
+        t.note(
+            "nq_horizon_init",
+            s,
+            &[Ok, InvalidConfig, NonFiniteInput, Numerical],
+            case,
+        );
+        if s != Ok {
+            continue;
+        }
+        let h: *mut NqHorizon = ptr.cast();
+        for k in 0..40 {
+            let imu = NqImuSample {
+                gyro: [
+                    sometimes(rng, 0.1),
+                    sometimes(rng, -0.1),
+                    sometimes(rng, 0.2),
+                ],
+                accel: [
+                    sometimes(rng, 0.3),
+                    sometimes(rng, 0.1),
+                    sometimes(rng, 9.8),
+                ],
+                dt: sometimes(rng, 0.002),
+            };
+            let s = unsafe { nq_horizon_propagate(h, &imu) };
+            t.note(
+                "nq_horizon_propagate",
+                s,
+                &[Ok, NonFiniteInput, BadInterval, Numerical],
+                case,
+            );
+            let mut x = NqState::default();
+            let st = unsafe { nq_horizon_state(h, &mut x) };
+            t.check(st != Ok || finite(&state_values(&x)), || {
+                format!("case {case}: sample {k}: the estimate given is not finite: {x:?}")
+            });
+            if k % 4 == 3 {
+                let m = NqPositionMeasurement {
+                    position: [
+                        sometimes(rng, 0.01),
+                        sometimes(rng, 0.01),
+                        sometimes(rng, 1.0),
+                    ],
+                    std: [sometimes(rng, 0.02); 3],
+                    latency_s: sometimes(rng, 0.008),
+                };
+                let s = unsafe { nq_horizon_update_position(h, &m) };
+                t.note(
+                    "nq_horizon_update_position",
+                    s,
+                    &[Ok, NonFiniteInput, InvalidInput, TooOld, QueueFull],
+                    case,
+                );
+            }
+            if k % 8 == 7 {
+                let m = NqPoseMeasurement {
+                    position: [0.0, 0.0, sometimes(rng, 1.0)],
+                    position_std: [0.02; 3],
+                    quaternion: [sometimes(rng, 1.0), sometimes(rng, 0.01), 0.0, 0.0],
+                    attitude_std: sometimes(rng, 0.02),
+                    latency_s: sometimes(rng, 0.004),
+                };
+                let s = unsafe { nq_horizon_update_pose(h, &m) };
+                t.note(
+                    "nq_horizon_update_pose",
+                    s,
+                    &[Ok, NonFiniteInput, InvalidInput, TooOld, QueueFull],
+                    case,
+                );
+            }
+        }
+        let mut x = NqState::default();
+        let mut sd = NqEstimatorStd::default();
+        let s = unsafe { nq_horizon_state(h, &mut x) };
+        t.note("nq_horizon_state", s, &[Ok, Numerical], case);
+        let s2 = unsafe { nq_horizon_std(h, &mut sd) };
+        t.note("nq_horizon_std", s2, &[Ok], case);
+        // An estimate is finite whenever it is given; the filter's own covariance always is.
+        t.check(s != Ok || finite(&state_values(&x)), || {
+            format!("case {case}: the horizon filter's estimate is not finite: {x:?}")
+        });
+        t.check(finite(&std_values(&sd)), || {
+            format!("case {case}: the horizon filter's std is not finite: {sd:?}")
+        });
+    }
+}
+
 #[test]
 fn hostile_values_get_documented_statuses_and_every_ok_is_finite() {
     let mut rng = Rng(0x5EED_0017);
@@ -375,6 +517,7 @@ fn hostile_values_get_documented_statuses_and_every_ok_is_finite() {
     let cases = if cfg!(debug_assertions) { 1500 } else { 20_000 };
     fuzz_controllers(&mut rng, &mut t, cases);
     fuzz_sims(&mut rng, &mut t, cases / 15);
+    fuzz_horizon(&mut rng, &mut t, cases / 10);
     println!("{} calls", t.calls);
     for ((f, s), n) in &t.seen {
         println!("{f:32} {s:20} {n}");
@@ -398,6 +541,10 @@ fn hostile_values_get_documented_statuses_and_every_ok_is_finite() {
         ("nq_controller_init", "InvalidConfig"),
         ("nq_sim_step", "Ok"),
         ("nq_params_validate", "InvalidParams"),
+        ("nq_horizon_propagate", "Ok"),
+        ("nq_horizon_propagate", "BadInterval"),
+        ("nq_horizon_update_pose", "Ok"),
+        ("nq_horizon_init", "InvalidConfig"),
     ] {
         assert!(
             t.seen.contains_key(&(f, s.to_string())),
