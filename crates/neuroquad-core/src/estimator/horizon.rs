@@ -69,7 +69,7 @@
 
 use crate::real::{span, Real, Time};
 
-use super::interval::Delta;
+use super::interval::{log_small, Delta};
 use super::propagate::{self, renormalise, Cov, ImuSample, Nominal};
 use super::update::{self, Form, PendingAttitude, PendingPosition};
 use super::{
@@ -415,7 +415,7 @@ impl<const N: usize> HorizonEstimator<N> {
         let g = self.cfg.filter.gravity;
         c.delta.rebias(&self.x.bg, &self.x.ba, &c.accel);
         // The interval's rotation vector, shared by its transition and its mean rate.
-        let phi = c.delta.dq.scaled_axis();
+        let phi = log_small(&c.delta.dq);
         let f = c.delta.transition_of(&self.x, &phi);
         let x = c.delta.apply(&self.x, g);
         let mut p = f.sandwich(&self.p);

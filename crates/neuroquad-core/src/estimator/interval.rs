@@ -73,6 +73,43 @@ pub fn exp_small(phi: &Vector3<Real>) -> UnitQuaternion<Real> {
     }
 }
 
+/// `Log(q)`, the rotation vector of `q` (the inverse of [`exp_small`]): a series for the
+/// rotations of one fusion interval (below 0.1 rad the first term dropped is `(|φ|/2)¹⁰/45`
+/// relative), `scaled_axis` (an `atan2` and a normalisation) above.
+#[inline]
+pub fn log_small(q: &UnitQuaternion<Real>) -> Vector3<Real> {
+    let (w, v) = (q.scalar(), q.imag());
+    let n2 = v.norm_squared();
+    if n2 < 2.5e-3 {
+        // |v| = sin(|φ|/2): |φ| / |v| = 2 asin(s) / s, the shorter rotation for w < 0.
+        let c = 2.0
+            * (1.0
+                + n2 * (1.0 / 6.0 + n2 * (3.0 / 40.0 + n2 * (5.0 / 112.0 + n2 * (35.0 / 1152.0)))));
+        if w < 0.0 {
+            v * -c
+        } else {
+            v * c
+        }
+    } else {
+        q.scaled_axis()
+    }
+}
+
+/// The right Jacobian of SO(3) ([`super::propagate::right_jacobian`]) by its series for the
+/// rotations of one fusion interval (below 0.1 rad the first term dropped is `|φ|⁸/10⁷`), the
+/// closed form above.
+#[inline]
+pub fn right_jacobian_small(phi: &Vector3<Real>) -> Matrix3<Real> {
+    let a2 = phi.norm_squared();
+    if a2 >= 1e-2 {
+        return right_jacobian(phi);
+    }
+    let c1 = 0.5 - a2 * (1.0 / 24.0 - a2 * (1.0 / 720.0 - a2 / 40320.0));
+    let c2 = 1.0 / 6.0 - a2 * (1.0 / 120.0 - a2 * (1.0 / 5040.0 - a2 / 362880.0));
+    let k = phi.cross_matrix();
+    Matrix3::identity() - k * c1 + k * k * c2
+}
+
 /// The IMU samples of one interval, accumulated in the frame of its start.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Delta {
@@ -139,7 +176,7 @@ impl Delta {
             return;
         }
         let t = self.dt;
-        let jr = right_jacobian(&self.dq.scaled_axis());
+        let jr = right_jacobian_small(&log_small(&self.dq));
         // The accelerometer bias enters rotated by ΔR(τ): its mean over the interval by the
         // trapezoid of its ends.
         let dba_mean = (dba + self.dq * dba) * 0.5;
@@ -166,7 +203,7 @@ impl Delta {
 
     /// The mean body rate over the interval (bias removed), rad/s.
     pub fn mean_rate(&self) -> Vector3<Real> {
-        self.mean_rate_of(&self.dq.scaled_axis())
+        self.mean_rate_of(&log_small(&self.dq))
     }
 
     /// [`Delta::mean_rate`] from the rotation vector `phi` of `dq` (computed once for this and
@@ -191,7 +228,7 @@ impl Delta {
     /// The transition of the error state over the interval from the nominal `x` at its start
     /// (module doc, "Jacobian").
     pub fn transition(&self, x: &Nominal) -> Blocks {
-        self.transition_of(x, &self.dq.scaled_axis())
+        self.transition_of(x, &log_small(&self.dq))
     }
 
     /// [`Delta::transition`] from the rotation vector `phi` of `dq`.
@@ -212,7 +249,7 @@ impl Delta {
             v_bg: v_th * (-0.5 * t),
             v_ba: r01 * (-0.5 * t),
             th_th: dr.transpose(),
-            th_bg: right_jacobian(phi) * -t,
+            th_bg: right_jacobian_small(phi) * -t,
         }
     }
 }
@@ -357,6 +394,37 @@ mod tests {
             let a = exp_small(&phi);
             let b = UnitQuaternion::from_scaled_axis(phi);
             assert!((a.coords - b.coords).abs().max() < 1e-16, "{phi}");
+        }
+    }
+
+    #[test]
+    fn the_interval_series_are_the_closed_forms() {
+        // The log and the right Jacobian of one interval's rotation by their series, against
+        // nalgebra's log and the closed form, from a still vehicle's turn to the switch (0.1
+        // rad) and beyond; both signs of the quaternion's scalar.
+        for phi in [
+            Vector3::new(1e-6, -2e-6, 5e-7),
+            Vector3::new(3e-3, -2e-3, 2e-3),
+            Vector3::new(0.06, -0.05, 0.04),
+            Vector3::new(0.2, 0.1, -0.3),
+        ] {
+            let q = UnitQuaternion::from_scaled_axis(phi);
+            let flipped = UnitQuaternion::new_unchecked(-q.into_inner());
+            for q in [q, flipped] {
+                let (a, b) = (log_small(&q), q.scaled_axis());
+                assert!(
+                    (a - b).abs().max() < 1e-16 + 1e-15 * b.norm(),
+                    "{phi}: {a} {b}"
+                );
+            }
+            // The closed form's `(1 − cos a)/a²` cancels: its own rounding (6.5e-15 measured at
+            // 4 mrad) is the larger part of the difference.
+            let (a, b) = (right_jacobian_small(&phi), right_jacobian(&phi));
+            assert!(
+                (a - b).abs().max() < 2e-14,
+                "{phi}: {}",
+                (a - b).abs().max()
+            );
         }
     }
 
