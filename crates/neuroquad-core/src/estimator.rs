@@ -126,7 +126,7 @@ pub use update::{
     UpdateReport,
 };
 
-use crate::math::{clamp, wrap_pi};
+use crate::math::{clamp, euler_321, wrap_pi, yaw_321};
 use crate::state::State;
 use history::History;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -315,25 +315,6 @@ pub struct Estimator<const N: usize = DEFAULT_HISTORY> {
     t: Time,
     /// Continuously unwrapped yaw of `x.q`, rad.
     yaw: Real,
-}
-
-/// Euler 3-2-1 angles `(phi, theta, psi)` of a body-to-inertial rotation, psi in (-pi, pi].
-pub fn euler_321(q: &UnitQuaternion<Real>) -> (Real, Real, Real) {
-    let r = q.to_rotation_matrix().into_inner();
-    let phi = real::atan2(r[(2, 1)], r[(2, 2)]);
-    let theta = real::asin(clamp(-r[(2, 0)], -1.0, 1.0));
-    (phi, theta, yaw_of(&r))
-}
-
-/// The yaw `psi` of [`euler_321`] alone (the same number, without the roll and pitch).
-pub fn yaw_321(q: &UnitQuaternion<Real>) -> Real {
-    yaw_of(&q.to_rotation_matrix().into_inner())
-}
-
-/// `psi` from the rotation matrix `r`.
-#[inline]
-fn yaw_of(r: &nalgebra::Matrix3<Real>) -> Real {
-    real::atan2(r[(1, 0)], r[(0, 0)])
 }
 
 impl<const N: usize> Estimator<N> {
@@ -579,19 +560,6 @@ impl<const N: usize> Estimator<N> {
 mod tests {
     use super::*;
     use crate::model::rotation_body_to_inertial;
-
-    #[test]
-    fn the_yaw_alone_is_the_euler_yaw_bit_for_bit() {
-        for k in 0..2000 {
-            let a = k as Real * 0.0137;
-            let q = UnitQuaternion::from_euler_angles(
-                0.9 * real::sin(a),
-                1.4 * real::cos(1.7 * a),
-                7.0 * real::sin(0.3 * a),
-            );
-            assert_eq!(yaw_321(&q).to_bits(), euler_321(&q).2.to_bits(), "{q}");
-        }
-    }
 
     #[test]
     fn quaternion_and_euler_conventions_match_the_model() {

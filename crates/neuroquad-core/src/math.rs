@@ -1,7 +1,8 @@
-//! Small scalar helpers shared by the models and controllers (no_std: `libm` for the
-//! transcendental functions).
+//! Small scalar helpers shared by the models, controllers and estimator (no_std: `libm` for
+//! the transcendental functions), and the Euler 3-2-1 angles of a quaternion.
 
 use crate::real::{self, Real};
+use nalgebra::{Matrix3, UnitQuaternion};
 
 /// `sin` and `cos` of an angle, computed once.
 ///
@@ -57,9 +58,42 @@ pub fn logistic(s: Real, beta: Real) -> Real {
     1.0 / (1.0 + real::exp(-beta * s))
 }
 
+/// Euler 3-2-1 angles `(phi, theta, psi)` of a body-to-inertial rotation, psi in (-pi, pi].
+pub fn euler_321(q: &UnitQuaternion<Real>) -> (Real, Real, Real) {
+    let r = q.to_rotation_matrix().into_inner();
+    let phi = real::atan2(r[(2, 1)], r[(2, 2)]);
+    let theta = real::asin(clamp(-r[(2, 0)], -1.0, 1.0));
+    (phi, theta, yaw_of(&r))
+}
+
+/// The yaw `psi` of [`euler_321`] alone (the same number, without the roll and pitch).
+pub fn yaw_321(q: &UnitQuaternion<Real>) -> Real {
+    yaw_of(&q.to_rotation_matrix().into_inner())
+}
+
+/// `psi` from the rotation matrix `r`.
+#[inline]
+fn yaw_of(r: &Matrix3<Real>) -> Real {
+    real::atan2(r[(1, 0)], r[(0, 0)])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_yaw_alone_is_the_euler_yaw_bit_for_bit() {
+        for k in 0..2000 {
+            let a = k as Real * 0.0137;
+            let q = UnitQuaternion::from_euler_angles(
+                0.9 * real::sin(a),
+                1.4 * real::cos(1.7 * a),
+                7.0 * real::sin(0.3 * a),
+            );
+            assert_eq!(yaw_321(&q).to_bits(), euler_321(&q).2.to_bits(), "{q}");
+        }
+    }
+
     use crate::real::consts::PI;
 
     #[test]

@@ -128,22 +128,28 @@ impl<const N: usize> History<N> {
         self.cov_pair(read, self.free())
     }
 
-    /// Slot `read` to read and slot `write` to write at once (two different slots; the same
-    /// one reads and writes `last`, never an entry's).
+    /// Slot `read` to read and slot `write` to write at once.
+    ///
+    /// Precondition (the callers' invariant, checked in debug builds): two different slots of
+    /// the pool, both in `0..=N`. A release build given slots outside it still returns two
+    /// disjoint references (`write` clamped to `N`, `read` to the last entry or to `last`)
+    /// rather than panic: the core does not panic on any input.
     pub fn cov_pair(&mut self, read: usize, write: usize) -> (&Cov, &mut Cov) {
+        debug_assert!(
+            read <= N && write <= N && read != write,
+            "cov_pair needs two different slots of 0..={N} (read {read}, write {write})"
+        );
         let w = write.min(N);
         if w == N {
             (&self.covs[read.min(N - 1)], &mut self.last)
-        } else if read >= N {
+        } else if read >= N || read == w {
             (&self.last, &mut self.covs[w])
         } else if read < w {
             let (a, b) = self.covs.split_at_mut(w);
             (&a[read], &mut b[0])
-        } else if read > w {
+        } else {
             let (a, b) = self.covs.split_at_mut(read);
             (&b[0], &mut a[w])
-        } else {
-            (&self.last, &mut self.covs[w])
         }
     }
 

@@ -73,10 +73,10 @@ use super::interval::{log_small, Delta};
 use super::propagate::{self, renormalise, Cov, ImuSample, Nominal};
 use super::update::{self, Form, PendingAttitude, PendingPosition};
 use super::{
-    euler_321, yaw_321, ConfigError, EstimatorConfig, EstimatorError, Init, PoseMeasurement,
-    PositionMeasurement, TIME_TOL,
+    ConfigError, EstimatorConfig, EstimatorError, Init, PoseMeasurement, PositionMeasurement,
+    TIME_TOL,
 };
-use crate::math::{clamp, wrap_pi};
+use crate::math::{clamp, euler_321, wrap_pi, yaw_321};
 use crate::state::State;
 use nalgebra::{UnitQuaternion, Vector3};
 

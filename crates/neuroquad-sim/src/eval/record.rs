@@ -34,7 +34,7 @@
 use crate::eval::number;
 use crate::eval::store::{ColumnStore, Decimator};
 use crate::runner::{Observer, StepRecord};
-use neuroquad_core::estimator::euler_321;
+use neuroquad_core::math::euler_321;
 use neuroquad_core::telemetry::Signal;
 use std::io::{self, Write};
 

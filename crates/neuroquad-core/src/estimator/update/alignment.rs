@@ -25,7 +25,8 @@ use crate::real::Real;
 use super::kalman::kalman;
 use crate::estimator::config::EstimatorConfig;
 use crate::estimator::propagate::{Cov, Nominal, IBA, IBG, ITH, N_ERR};
-use crate::estimator::{euler_321, EstimatorError, Init};
+use crate::estimator::{EstimatorError, Init};
+use crate::math::euler_321;
 use crate::math::wrap_pi;
 use nalgebra::{Matrix3, SMatrix, UnitQuaternion, Vector3};
 
