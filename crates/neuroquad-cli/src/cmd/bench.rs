@@ -288,11 +288,13 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
                 sc.name = format!("{}.{kind}", sc.name);
                 parts.push(Simulation::new(sc)?);
             }
-            let substeps = sim.scenario().plant.substeps;
+            let (substeps, own) = (
+                sim.scenario().plant.substeps,
+                sim.scenario().plant.rk4_steps(),
+            );
             for n in RK4_STEPS {
                 #[allow(clippy::manual_is_multiple_of)]
-                if n >= substeps || substeps % n != 0 || sim.scenario().plant.rk4_substeps.is_some()
-                {
+                if n > substeps || substeps % n != 0 || n == own {
                     continue;
                 }
                 let set = format!("plant.rk4_substeps={n}");
@@ -374,9 +376,9 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
 /// The estimator kinds of the parts table, in order.
 const PART_KINDS: [&str; 3] = ["truth", "ekf", "ekf-horizon"];
 
-/// The `plant.rk4_substeps` of the coarser-RK4 table, in order (those that divide a scenario's
-/// `plant.substeps` and are below it).
-const RK4_STEPS: [usize; 3] = [5, 2, 1];
+/// The `plant.rk4_substeps` of the RK4 table, in order (those that divide a scenario's
+/// `plant.substeps`, but the scenario's own).
+const RK4_STEPS: [usize; 4] = [10, 5, 2, 1];
 
 /// The realistic built-ins and the ideal ones they extend.
 const PAIRS: [(&str, &str); 2] = [
@@ -647,10 +649,10 @@ fn render_page(
     if !coarse.is_empty() {
         let _ = writeln!(
             o,
-            "\n## rk4: the plant at coarser RK4 steps\n\nEach scenario that flies a filter, again \
-             with `plant.rk4_substeps` RK4 steps a period (the sensors on their dense output; \
-             accuracy: [integration](integration.md)); `speed-up` = its steps/cpu over the \
-             scenario's own:\n"
+            "\n## rk4: the plant at other RK4 steps\n\nEach scenario that flies a filter, again \
+             with `plant.rk4_substeps` RK4 steps a period (one a sub-step, or the sensors on the \
+             steps' dense output; accuracy: [integration](integration.md)); `speed-up` = its \
+             steps/cpu over the scenario's own:\n"
         );
         let _ = writeln!(
             o,
