@@ -14,7 +14,11 @@ the ``learn`` task with random actions near hover, each measured in the same run
 on rayon's global pool (every core) and on one thread. Each figure is the best of several
 repetitions, as vehicle-steps per wall second and per CPU second of the whole process (all its
 threads): on a machine shared with other work the CPU rate is the one that does not depend on
-the load, and their ratio (``cores used``) says how many cores the run had. The printed
+the load, and their ratio (``cores used``) says how many cores the run had. ``cores waited``
+is the time the process's threads were ready to run but waited for a core (the scheduler's
+run-queue delay, ``/proc/self/task/*/schedstat``) per wall second: ``cores used`` plus
+``cores waited`` is how many cores the run asked for, so a batch whose threads all work shows
+about the thread count there even when a loaded machine gives it less. The printed
 ratio is ``step_into / step`` on every core. ``--page FILE`` also writes the table, stamped
 with the machine, the load, the date and the commit, into the ``<!-- measure:vec-env -->``
 block of FILE (``docs/src/results/speed.md``).
@@ -33,13 +37,39 @@ import neuroquad.gym
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import page  # noqa: E402
 
-# (label, scenario, keys set, target on 2 cores): the realistic world also with its plant
-# integrated by one RK4 step a period, the sensors on the dense output (`plant.rk4_substeps`).
+# (label, scenario, keys set, target on 2 cores): each world also with its plant integrated by
+# one RK4 step a period (`plant.rk4_substeps`; on the realistic world the sensors sample its
+# dense output).
 WORLDS = [
     ("circle_wind", "circle_wind", [], 2_000_000),
+    ("circle_wind rk4=1", "circle_wind", ["plant.rk4_substeps=1"], 2_000_000),
     ("circle_wind_real", "circle_wind_real", [], 1_000_000),
     ("circle_wind_real rk4=1", "circle_wind_real", ["plant.rk4_substeps=1"], 1_000_000),
 ]
+
+
+def scheduled():
+    """Nanoseconds each thread of this process has waited to run (ready, on the run queue), by
+    thread id; empty where the kernel does not report it."""
+    waits = {}
+    try:
+        tasks = os.listdir("/proc/self/task")
+    except OSError:
+        return waits
+    for t in tasks:
+        try:
+            with open(f"/proc/self/task/{t}/schedstat") as f:
+                waits[t] = int(f.read().split()[1])
+        except (OSError, IndexError, ValueError):
+            continue  # a thread that ended meanwhile
+    return waits
+
+
+def waited_since(before):
+    """Seconds the threads waited to run since `before` (:func:`scheduled`), summed over the
+    threads alive at both ends and those started since (one that ended meanwhile is not
+    counted)."""
+    return sum(w - before.get(t, 0) for t, w in scheduled().items()) * 1e-9
 
 
 def measure(scenario, sets, n, steps, repeat, copy, threads):
@@ -47,14 +77,16 @@ def measure(scenario, sets, n, steps, repeat, copy, threads):
     env.reset(seed=0)
     rng = np.random.default_rng(0)
     actions = rng.uniform(-0.05, 0.05, size=(steps, n, 4)).astype(np.float32)
-    wall, cpu = [], []
+    wall, cpu, waited = [], [], []
     for _ in range(repeat):
-        t0, c0 = time.perf_counter(), time.process_time()
+        t0, c0, w0 = time.perf_counter(), time.process_time(), scheduled()
         for a in actions:
             env.step(a)
         wall.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
-    return n * steps / min(wall), n * steps / min(cpu)
+        waited.append(waited_since(w0))
+    best = wall.index(min(wall))
+    return n * steps / wall[best], n * steps / min(cpu), waited[best] / wall[best]
 
 
 def main():
@@ -70,22 +102,24 @@ def main():
         page.check_block(args.page, "vec-env")
     load = os.getloadavg()
     rows = []
+    real_steps = max(20, args.steps // 10)
     print(f"neuroquad {neuroquad.__version__}, Python {sys.version.split()[0]}, {os.cpu_count()} cores, "
           f"load average {os.getloadavg()[0]:.1f}; N = {n}, {args.steps} steps a repetition, best of {repeat}")
-    print(f"{'world':<24}{'path':<11}{'threads':<9}{'vehicle-steps/s':>16}{'per CPU-s':>14}{'cores used':>12}")
+    print(f"{'world':<24}{'path':<11}{'threads':<9}{'vehicle-steps/s':>16}{'per CPU-s':>14}{'cores used':>12}"
+          f"{'cores waited':>14}")
     for label, scenario, sets, target in WORLDS:
-        steps = args.steps if scenario == "circle_wind" else max(20, args.steps // 10)
+        steps = args.steps if scenario == "circle_wind" else real_steps
         rates = {}
         for copy, path in ((True, "step"), (False, "step_into")):
             for threads in (None, 1):
-                wall, cpu = measure(scenario, sets, n, steps, repeat, copy, threads)
+                wall, cpu, waited = measure(scenario, sets, n, steps, repeat, copy, threads)
                 rates[(path, threads)] = wall
                 used = wall / cpu  # CPU seconds per wall second: the cores the run had
                 print(f"{label:<24}{path:<11}{'all' if threads is None else threads:<9}"
-                      f"{wall:>16,.0f}{cpu:>14,.0f}{used:>12.2f}")
+                      f"{wall:>16,.0f}{cpu:>14,.0f}{used:>12.2f}{waited:>14.2f}")
                 world = f"`{scenario}`" + "".join(f", `{k}`" for k in sets)
                 rows.append(f"| {world} | `{path}` | {'every core' if threads is None else threads} "
-                            f"| {wall:,.0f} | {cpu:,.0f} | {used:.2f} |")
+                            f"| {wall:,.0f} | {cpu:,.0f} | {used:.2f} | {waited:.2f} |")
         ratio = rates[("step_into", None)] / rates[("step", None)]
         print(f"{label:<24}step_into / step on every core: {ratio:.2f}x; "
               f"target >= {target:,} vehicle-steps/s on 2 cores")
@@ -94,9 +128,9 @@ def main():
         if n != 1024 or args.steps != 200:
             flags += f" --num-envs {n} --steps {args.steps}"
         body = (f"N = {n}, {args.steps} steps a repetition on `circle_wind` and "
-                f"{max(20, args.steps // 10)} on `circle_wind_real`, best of {repeat}.\n\n"
-                "| world | path | threads | vehicle-steps/s | per CPU-second | cores used |\n"
-                "| --- | --- | --- | ---: | ---: | ---: |\n" + "\n".join(rows))
+                f"{real_steps} on `circle_wind_real`, best of {repeat}.\n\n"
+                "| world | path | threads | vehicle-steps/s | per CPU-second | cores used | cores waited |\n"
+                "| --- | --- | --- | ---: | ---: | ---: | ---: |\n" + "\n".join(rows))
         page.write_block(args.page, "vec-env", f"python python/bench/vec_env.py{flags} --page {args.page}",
                          load, body)
 

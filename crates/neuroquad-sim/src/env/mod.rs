@@ -329,11 +329,10 @@ impl Env {
         // `Reference::point(k)`, without generating the sample again).
         let r = *self.episode.observation().reference.now();
         if self.episode.status() == Status::Running {
-            if let Some(why) = self
-                .task
-                .config()
-                .limits
-                .and_then(|l| l.exceeded(&self.episode.state().body, &r))
+            if let Some(why) =
+                self.task.config().limits.and_then(|l| {
+                    l.exceeded_with(&self.episode.state().body, self.episode.trig(), &r)
+                })
             {
                 self.episode.abort(why);
             }

@@ -42,6 +42,7 @@ pub mod drag;
 pub mod effect;
 pub mod rigid_body;
 pub mod rotors;
+pub mod sincos;
 mod state;
 
 pub use actuator::{ActuatorConfig, ActuatorState, Actuators, InFlight, RotorFault, ThrustPath};
@@ -593,7 +594,14 @@ impl Plant {
         first: Option<&FirstStage>,
         slope: &mut PlantState,
     ) -> PlantState {
-        let stage_trig = |stage: usize, x: &State| if stage == 0 { *trig } else { Trig::of(x) };
+        // The stages' sines and cosines three at a time (`Trig::of`'s numbers).
+        let stage_trig = |stage: usize, x: &State| {
+            if stage == 0 {
+                *trig
+            } else {
+                sincos::trig_of(x)
+            }
+        };
         if self.user.is_empty() {
             // The first stage's loads, when the previous sub-step's end computed them for the
             // same wind and thrusts.

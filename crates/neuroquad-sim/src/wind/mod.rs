@@ -341,6 +341,9 @@ pub struct Wind {
     e_v: Vector3<f64>,
     dryden: Option<Dryden>,
     gusts: Vec<Gust>,
+    /// `mean + turbulence()`, the part that holds between the turbulence's steps: every RK4
+    /// sub-step samples the wind, and only the gusts change within a period.
+    steady: Vector3<f64>,
 }
 
 impl Wind {
@@ -368,13 +371,21 @@ impl Wind {
                 half_amp: Vector3::from(g.amplitude_m_s) * 0.5,
             })
             .collect();
-        Ok(Wind {
+        let mut wind = Wind {
             mean,
             e_u,
             e_v,
             dryden,
             gusts,
-        })
+            steady: mean,
+        };
+        wind.settle();
+        Ok(wind)
+    }
+
+    /// Recompute the steady part after the turbulence moved.
+    fn settle(&mut self) {
+        self.steady = self.mean + self.turbulence();
     }
 
     /// Restart the turbulence from the stationary draw of `seed`, as [`Wind::new`] with that
@@ -383,6 +394,7 @@ impl Wind {
         if let Some(d) = &mut self.dryden {
             *d = Dryden::new(d.sigma, d.length, d.v_min, seed);
         }
+        self.settle();
     }
 
     /// No wind at all.
@@ -393,6 +405,7 @@ impl Wind {
             e_v: Vector3::y(),
             dryden: None,
             gusts: Vec::new(),
+            steady: Vector3::zeros(),
         }
     }
 
@@ -403,12 +416,13 @@ impl Wind {
     pub fn advance(&mut self, dt: f64, airspeed: f64) {
         if let Some(d) = &mut self.dryden {
             d.advance(dt, airspeed);
+            self.settle();
         }
     }
 
     /// Inertial wind at time `t` (s): mean + current turbulence + gusts(t), m/s.
     pub fn velocity(&self, t: f64) -> Vector3<f64> {
-        let mut v = self.mean + self.turbulence();
+        let mut v = self.steady;
         for g in &self.gusts {
             v += g.at(t);
         }

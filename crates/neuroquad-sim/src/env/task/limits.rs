@@ -3,6 +3,7 @@
 
 use crate::error::ConfigError;
 use neuroquad_core::math::clamp;
+use neuroquad_core::model::Trig;
 use neuroquad_core::reference::RefPoint;
 use neuroquad_core::state::State;
 
@@ -55,12 +56,31 @@ impl Limits {
 
     /// Why `truth` is outside the limits with the reference at `r`, or `None`.
     pub fn exceeded(&self, truth: &State, r: &RefPoint) -> Option<String> {
+        self.exceeded_at(truth, None, r)
+    }
+
+    /// [`Limits::exceeded`] given `trig`, the sines and cosines of `truth`'s attitude (the
+    /// integrator's): a tilt whose cosine `cos(phi) cos(theta)` is clearly above the limit's
+    /// (by far more than the rounding of either computation) is within it, and the exact test
+    /// runs only near the limit. The answer is [`Limits::exceeded`]'s.
+    pub fn exceeded_with(&self, truth: &State, trig: &Trig, r: &RefPoint) -> Option<String> {
+        self.exceeded_at(truth, Some(trig), r)
+    }
+
+    fn exceeded_at(&self, truth: &State, trig: Option<&Trig>, r: &RefPoint) -> Option<String> {
         let ep = (truth.position() - r.pos).norm();
         if ep.is_nan() || ep > self.max_position_error_m {
             return Some(format!(
                 "position error {ep:.3} m beyond the task's limits.max_position_error_m = {} m",
                 self.max_position_error_m
             ));
+        }
+        // A margin of 1e-9 on the cosine is a tilt of at least 1e-9 rad, where the two
+        // computations differ by a few 1e-16.
+        if let Some(t) = trig {
+            if t.cf * t.ct >= self.max_tilt_deg.to_radians().cos() + 1e-9 {
+                return None;
+            }
         }
         let tilt = clamp(truth.phi.cos() * truth.theta.cos(), -1.0, 1.0)
             .acos()
@@ -72,5 +92,48 @@ impl Limits {
             ));
         }
         None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+
+    /// The shortcut through the integrator's sines and cosines gives the exact test's answer,
+    /// right at the limit too (angles a few ulp either side of it).
+    #[test]
+    fn the_tilt_shortcut_answers_as_the_exact_test() {
+        let r = RefPoint {
+            pos: Vector3::zeros(),
+            ..RefPoint::default()
+        };
+        for max in [1e-6, 0.5, 30.0, 60.0, 89.0, 90.0] {
+            let limits = Limits {
+                max_position_error_m: 1.0,
+                max_tilt_deg: max,
+            };
+            let edge = max.to_radians();
+            let mut angles = vec![0.0, -0.0, 0.3 * edge, edge, -edge, 1.5 * edge];
+            let mut a = edge;
+            let mut b = edge;
+            for _ in 0..64 {
+                a = f64::from_bits(a.to_bits() + 1);
+                b = f64::from_bits(b.to_bits() - 1);
+                angles.extend([a, b, -a, -b, edge * (1.0 - 1e-10), edge * (1.0 + 1e-10)]);
+            }
+            for &phi in &angles {
+                for &theta in &[0.0, 1e-12, -1e-9, 0.25 * edge] {
+                    let x = State {
+                        phi,
+                        theta,
+                        ..State::default()
+                    };
+                    let exact = limits.exceeded(&x, &r);
+                    let quick = limits.exceeded_with(&x, &Trig::of(&x), &r);
+                    assert_eq!(quick, exact, "max {max} deg, phi {phi:e}, theta {theta:e}");
+                }
+            }
+        }
     }
 }
