@@ -18,7 +18,9 @@ the load, and their ratio (``cores used``) says how many cores the run had. ``co
 is the time the process's threads were ready to run but waited for a core (the scheduler's
 run-queue delay, ``/proc/self/task/*/schedstat``) per wall second: ``cores used`` plus
 ``cores waited`` is how many cores the run asked for, so a batch whose threads all work shows
-about the thread count there even when a loaded machine gives it less. The printed
+about the thread count there even when a loaded machine gives it less; the busiest threads'
+shares of the process's CPU time say whether the work was split (two workers near 0.5 each)
+or done by one thread. The printed
 ratio is ``step_into / step`` on every core. ``--page FILE`` also writes the table, stamped
 with the machine, the load, the date and the commit, into the ``<!-- measure:vec-env -->``
 block of FILE (``docs/src/results/speed.md``).
@@ -49,27 +51,32 @@ WORLDS = [
 
 
 def scheduled():
-    """Nanoseconds each thread of this process has waited to run (ready, on the run queue), by
-    thread id; empty where the kernel does not report it."""
-    waits = {}
+    """Nanoseconds each thread of this process has run and waited to run (ready, on the run
+    queue), by thread id; empty where the kernel does not report them."""
+    times = {}
     try:
         tasks = os.listdir("/proc/self/task")
     except OSError:
-        return waits
+        return times
     for t in tasks:
         try:
             with open(f"/proc/self/task/{t}/schedstat") as f:
-                waits[t] = int(f.read().split()[1])
-        except (OSError, IndexError, ValueError):
+                run, wait = f.read().split()[:2]
+            times[t] = (int(run), int(wait))
+        except (OSError, ValueError):
             continue  # a thread that ended meanwhile
-    return waits
+    return times
 
 
-def waited_since(before):
-    """Seconds the threads waited to run since `before` (:func:`scheduled`), summed over the
-    threads alive at both ends and those started since (one that ended meanwhile is not
-    counted)."""
-    return sum(w - before.get(t, 0) for t, w in scheduled().items()) * 1e-9
+def since(before):
+    """The seconds the threads waited to run since `before` (:func:`scheduled`), and each
+    thread's share of the CPU time they ran, largest first: over the threads alive at both
+    ends and those started since (one that ended meanwhile is not counted)."""
+    now = scheduled()
+    ran = {t: r - before.get(t, (0, 0))[0] for t, (r, _) in now.items()}
+    waited = sum(w - before.get(t, (0, 0))[1] for t, (_, w) in now.items()) * 1e-9
+    total = sum(ran.values()) or 1
+    return waited, sorted((r / total for r in ran.values()), reverse=True)
 
 
 def measure(scenario, sets, n, steps, repeat, copy, threads):
@@ -77,16 +84,18 @@ def measure(scenario, sets, n, steps, repeat, copy, threads):
     env.reset(seed=0)
     rng = np.random.default_rng(0)
     actions = rng.uniform(-0.05, 0.05, size=(steps, n, 4)).astype(np.float32)
-    wall, cpu, waited = [], [], []
+    wall, cpu, waited, shares = [], [], [], []
     for _ in range(repeat):
         t0, c0, w0 = time.perf_counter(), time.process_time(), scheduled()
         for a in actions:
             env.step(a)
         wall.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
-        waited.append(waited_since(w0))
+        w, share = since(w0)
+        waited.append(w)
+        shares.append(share)
     best = wall.index(min(wall))
-    return n * steps / wall[best], n * steps / min(cpu), waited[best] / wall[best]
+    return n * steps / wall[best], n * steps / min(cpu), waited[best] / wall[best], shares[best]
 
 
 def main():
@@ -106,20 +115,21 @@ def main():
     print(f"neuroquad {neuroquad.__version__}, Python {sys.version.split()[0]}, {os.cpu_count()} cores, "
           f"load average {os.getloadavg()[0]:.1f}; N = {n}, {args.steps} steps a repetition, best of {repeat}")
     print(f"{'world':<24}{'path':<11}{'threads':<9}{'vehicle-steps/s':>16}{'per CPU-s':>14}{'cores used':>12}"
-          f"{'cores waited':>14}")
+          f"{'cores waited':>14}  busiest threads' CPU shares")
     for label, scenario, sets, target in WORLDS:
         steps = args.steps if scenario == "circle_wind" else real_steps
         rates = {}
         for copy, path in ((True, "step"), (False, "step_into")):
             for threads in (None, 1):
-                wall, cpu, waited = measure(scenario, sets, n, steps, repeat, copy, threads)
+                wall, cpu, waited, share = measure(scenario, sets, n, steps, repeat, copy, threads)
+                busiest = " / ".join(f"{x:.2f}" for x in share[:3])
                 rates[(path, threads)] = wall
                 used = wall / cpu  # CPU seconds per wall second: the cores the run had
                 print(f"{label:<24}{path:<11}{'all' if threads is None else threads:<9}"
-                      f"{wall:>16,.0f}{cpu:>14,.0f}{used:>12.2f}{waited:>14.2f}")
+                      f"{wall:>16,.0f}{cpu:>14,.0f}{used:>12.2f}{waited:>14.2f}  {busiest}")
                 world = f"`{scenario}`" + "".join(f", `{k}`" for k in sets)
                 rows.append(f"| {world} | `{path}` | {'every core' if threads is None else threads} "
-                            f"| {wall:,.0f} | {cpu:,.0f} | {used:.2f} | {waited:.2f} |")
+                            f"| {wall:,.0f} | {cpu:,.0f} | {used:.2f} | {waited:.2f} | {busiest} |")
         ratio = rates[("step_into", None)] / rates[("step", None)]
         print(f"{label:<24}step_into / step on every core: {ratio:.2f}x; "
               f"target >= {target:,} vehicle-steps/s on 2 cores")
@@ -129,8 +139,9 @@ def main():
             flags += f" --num-envs {n} --steps {args.steps}"
         body = (f"N = {n}, {args.steps} steps a repetition on `circle_wind` and "
                 f"{real_steps} on `circle_wind_real`, best of {repeat}.\n\n"
-                "| world | path | threads | vehicle-steps/s | per CPU-second | cores used | cores waited |\n"
-                "| --- | --- | --- | ---: | ---: | ---: | ---: |\n" + "\n".join(rows))
+                "| world | path | threads | vehicle-steps/s | per CPU-second | cores used | cores waited "
+                "| busiest threads' CPU shares |\n"
+                "| --- | --- | --- | ---: | ---: | ---: | ---: | --- |\n" + "\n".join(rows))
         page.write_block(args.page, "vec-env", f"python python/bench/vec_env.py{flags} --page {args.page}",
                          load, body)
 
