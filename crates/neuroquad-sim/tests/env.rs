@@ -87,7 +87,9 @@ fn task(max_steps: usize, action: ActionMode) -> TaskConfig {
 #[test]
 fn a_batch_equals_its_environments_stepped_one_by_one() {
     let sim = circle();
-    let (n, steps) = (6, 70);
+    // Two whole chunks of the batch's hand-out and a part of one: every thread count below
+    // steps several chunks.
+    let (n, steps) = (19, 70);
     for action in [
         ActionMode::RotorThrusts,
         ActionMode::named("rates").unwrap(),
@@ -127,7 +129,7 @@ fn a_batch_equals_its_environments_stepped_one_by_one() {
         }
         assert!(ended >= n * 2, "the plan must cross episode ends ({ended})");
 
-        for threads in [Some(1), Some(2), None] {
+        for threads in [Some(1), Some(2), Some(3), None] {
             let mut v =
                 VecEnv::new(sim.clone(), cfg.clone(), n, Autoreset::NextStep, threads).unwrap();
             let mut b = Batch::new(n, d);
@@ -575,11 +577,12 @@ fn the_learn_task_terminates_at_its_limits_and_pays_for_every_step_survived() {
     }
 }
 
-/// A learn-task batch gives the same bytes on one thread and on two.
+/// A learn-task batch gives the same bytes on one, two and three threads (same-step autoreset:
+/// the final observations and their mask too), over several chunks of the batch's hand-out.
 #[test]
 fn a_learn_batch_is_the_same_on_any_thread_count() {
     let sim = circle();
-    let n = 8;
+    let n = 21;
     let run = |threads| {
         let mut v = VecEnv::new(
             sim.clone(),
@@ -598,10 +601,14 @@ fn a_learn_batch_is_the_same_on_any_thread_count() {
             v.step(&actions(&mut rng, n, 1.0), b.buffers()).unwrap();
             out.extend(b.obs.iter().map(|x| x.to_bits()));
             out.extend(b.rewards.iter().map(|x| x.to_bits() as u32));
+            out.extend(b.final_obs.iter().map(|x| x.to_bits()));
+            out.extend(b.final_mask.iter().map(|&m| m as u32));
         }
         out
     };
-    assert_eq!(run(1), run(2));
+    let one = run(1);
+    assert_eq!(one, run(2));
+    assert_eq!(one, run(3));
 }
 
 /// Parameter randomisation: the true mass and inertia of each episode are drawn within their
