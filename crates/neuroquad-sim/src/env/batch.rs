@@ -250,7 +250,7 @@ impl VecEnv {
         }
         let mut finals = out.final_obs.chunks_mut(d.max(1));
         let mut masks = out.final_mask.iter_mut();
-        let slots: Vec<Slot<'_>> = out
+        let mut slots: Vec<Slot<'_>> = out
             .obs
             .chunks_mut(d)
             .zip(actions.chunks(ACTION_SIZE))
@@ -266,7 +266,6 @@ impl VecEnv {
                 final_mask: if same_step { masks.next() } else { None },
             })
             .collect();
-        let mut slots = slots;
         let mode = self.mode;
         // The calling thread works through the batch's chunks with the pool's workers (one
         // fewer than the pool's threads), each taking the next chunk when done with one: the
