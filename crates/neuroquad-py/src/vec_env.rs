@@ -1,7 +1,7 @@
 //! `VecEnv`: the tracking task for N vehicles (`neuroquad_sim::env::VecEnv`). A batch step
-//! takes and returns contiguous arrays and runs detached from the interpreter, on the calling
-//! thread and rayon's workers; `step_into` writes into the caller's arrays (no allocation, no
-//! copy), `step` moves freshly filled buffers into new arrays (no copy either).
+//! takes and returns contiguous arrays and runs detached from the interpreter, on rayon's
+//! threads; `step_into` writes into the caller's arrays (no allocation, no copy), `step` moves
+//! freshly filled buffers into new arrays (no copy either).
 
 use crate::convert;
 use crate::env::{

@@ -87,8 +87,7 @@ fn task(max_steps: usize, action: ActionMode) -> TaskConfig {
 #[test]
 fn a_batch_equals_its_environments_stepped_one_by_one() {
     let sim = circle();
-    // Two whole chunks of the batch's hand-out and a part of one: every thread count below
-    // steps several chunks.
+    // More environments than rayon's smallest split (8) on every thread count below.
     let (n, steps) = (19, 70);
     for action in [
         ActionMode::RotorThrusts,
@@ -578,7 +577,7 @@ fn the_learn_task_terminates_at_its_limits_and_pays_for_every_step_survived() {
 }
 
 /// A learn-task batch gives the same bytes on one, two and three threads (same-step autoreset:
-/// the final observations and their mask too), over several chunks of the batch's hand-out.
+/// the final observations and their mask too).
 #[test]
 fn a_learn_batch_is_the_same_on_any_thread_count() {
     let sim = circle();

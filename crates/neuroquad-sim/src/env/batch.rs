@@ -13,20 +13,12 @@
 //!
 //! Each environment is independent and writes only its own slots, so the results do not depend
 //! on the number of threads (a dedicated pool of a given size can be asked for).
-//!
-//! # Who steps what
-//!
-//! A step hands the batch out in chunks of a few environments, each thread taking the next
-//! chunk when it is done with one: the calling thread and the pool's other workers (the
-//! pool's thread count in all). The caller, already running, starts at once; a worker woken
-//! late (on a loaded machine a sleeping thread can wait longer for a core than the whole step
-//! takes) joins for what is left instead of the step waiting for it to start.
 
 use crate::env::{check_finite, check_size, Env, EnvError, Randomization, TaskConfig, ACTION_SIZE};
 use crate::error::ConfigError;
 use crate::runner::Simulation;
 use rayon::prelude::*;
-use std::sync::{Arc, Mutex, PoisonError};
+use std::sync::Arc;
 
 /// Most environments in one batch: each holds its episode (about 11 kB), so the largest batch
 /// is about 0.7 GB.
@@ -34,11 +26,6 @@ pub const MAX_ENVS: usize = 65_536;
 
 /// Most threads of a batch's own pool (`threads`).
 pub const MAX_THREADS: usize = 256;
-
-/// Environments a thread of [`VecEnv::step`] takes at a time: a few tens of microseconds of
-/// work, so that the lock handing them out costs nothing next to them and the threads finish
-/// within a chunk of each other.
-const CHUNK: usize = 8;
 
 /// When a finished environment is reset (see the module documentation).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -106,9 +93,8 @@ pub struct VecEnv {
 
 impl VecEnv {
     /// `n` environments (at most [`MAX_ENVS`]) of the task `cfg` on `sim`, reset with `mode`,
-    /// stepped by as many threads as rayon's global pool has or, with `threads`, as many as
-    /// that (at most [`MAX_THREADS`]; the caller and the workers of a pool of that size, see
-    /// the module documentation). The sizes are checked before anything is allocated.
+    /// stepped on rayon's global pool or, with `threads`, on a pool of that many threads (at
+    /// most [`MAX_THREADS`]). The sizes are checked before anything is allocated.
     pub fn new(
         sim: Arc<Simulation>,
         cfg: TaskConfig,
@@ -250,7 +236,7 @@ impl VecEnv {
         }
         let mut finals = out.final_obs.chunks_mut(d.max(1));
         let mut masks = out.final_mask.iter_mut();
-        let mut slots: Vec<Slot<'_>> = out
+        let slots: Vec<Slot<'_>> = out
             .obs
             .chunks_mut(d)
             .zip(actions.chunks(ACTION_SIZE))
@@ -266,41 +252,16 @@ impl VecEnv {
                 final_mask: if same_step { masks.next() } else { None },
             })
             .collect();
+        let (envs, pending, pool) = (&mut self.envs, &mut self.pending, &self.pool);
         let mode = self.mode;
-        // The calling thread works through the batch's chunks with the pool's workers (one
-        // fewer than the pool's threads), each taking the next chunk when done with one: the
-        // caller starts at once, and a worker that a loaded machine wakes late takes what is
-        // left (when it is scheduled after the last chunk, it finds nothing).
-        let chunks = self
-            .envs
-            .chunks_mut(CHUNK)
-            .zip(self.pending.chunks_mut(CHUNK))
-            .zip(slots.chunks_mut(CHUNK));
-        let queue = Mutex::new(chunks);
-        let drain = || loop {
-            let next = queue.lock().unwrap_or_else(PoisonError::into_inner).next();
-            let Some(((envs, pending), slots)) = next else {
-                break;
-            };
-            for ((env, pending), slot) in envs.iter_mut().zip(pending).zip(slots) {
-                step_one(env, pending, slot, mode);
-            }
+        let work = move || {
+            envs.par_iter_mut()
+                .zip(pending.par_iter_mut())
+                .zip(slots.into_par_iter())
+                .with_min_len(8)
+                .for_each(|((env, pending), slot)| step_one(env, pending, slot, mode));
         };
-        let helpers = |threads: usize| threads.saturating_sub(1).min(n.div_ceil(CHUNK) - 1);
-        match &self.pool {
-            Some(p) => p.in_place_scope(|scope| {
-                for _ in 0..helpers(p.current_num_threads()) {
-                    scope.spawn(|_| drain());
-                }
-                drain();
-            }),
-            None => rayon::in_place_scope(|scope| {
-                for _ in 0..helpers(rayon::current_num_threads()) {
-                    scope.spawn(|_| drain());
-                }
-                drain();
-            }),
-        }
+        run_in(pool, work);
         Ok(())
     }
 }
@@ -314,7 +275,7 @@ fn run_in<R: Send>(pool: &Option<rayon::ThreadPool>, f: impl FnOnce() -> R + Sen
 }
 
 /// One environment's share of [`VecEnv::step`].
-fn step_one(env: &mut Env, pending: &mut bool, s: &mut Slot<'_>, mode: Autoreset) {
+fn step_one(env: &mut Env, pending: &mut bool, s: Slot<'_>, mode: Autoreset) {
     if mode == Autoreset::NextStep && *pending {
         env.reset(None, s.obs);
         *s.reward = 0.0;
@@ -338,11 +299,11 @@ fn step_one(env: &mut Env, pending: &mut bool, s: &mut Slot<'_>, mode: Autoreset
     match mode {
         Autoreset::NextStep => *pending = ended,
         Autoreset::SameStep => {
-            if let Some(m) = s.final_mask.as_deref_mut() {
+            if let Some(m) = s.final_mask {
                 *m = ended;
             }
             if ended {
-                if let Some(f) = s.final_obs.as_deref_mut() {
+                if let Some(f) = s.final_obs {
                     f.copy_from_slice(s.obs);
                 }
                 env.reset(None, s.obs);
