@@ -29,7 +29,7 @@ use crate::nq_core::real::{self, Real};
 use crate::status::{run, NqStatus};
 use crate::types::{double, real, NqState};
 use core::ffi::c_void;
-use core::mem::{align_of, size_of};
+use core::mem::{align_of, size_of, MaybeUninit};
 use nalgebra::Vector3;
 
 /// The horizon filter's ring capacity: closed fusion intervals waiting for the horizon (it may
@@ -132,13 +132,13 @@ unsafe fn filter<'a>(ctx: *mut NqHorizon) -> Result<&'a mut HorizonEstimator<CAP
     Ok(&mut context::<HorizonContext>(ctx.cast())?.est)
 }
 
-/// Refuse a filter whose present estimate is no longer finite. The core's accumulation of an
-/// IMU sample is not checked on its own: a finite but absurd sample (a gyro of 1e300 rad/s)
-/// fails the next covariance propagation as `Numerical` yet leaves the output predictor's
-/// state non-finite, and later samples return `Ok`. The check costs one composition of the
-/// open interval (about 900 instructions on the M4F), so `nq_horizon_propagate` makes it only
-/// at the samples where the horizon moves (the fusion rate) and `nq_horizon_state` at every
-/// read.
+/// Refuse a filter whose present estimate is no longer finite. The core refuses a sample
+/// whose accumulated interval is not finite (a gyro of 1e300 rad/s), but finite intervals
+/// can still overflow where the output predictor composes them with a state near the float's
+/// range, and a failed propagation at the horizon does not undo the output's intervals. The
+/// check costs one composition of the open interval (about 900 instructions on the M4F), so
+/// `nq_horizon_propagate` makes it only at the samples where the horizon moves (the fusion
+/// rate) and `nq_horizon_state` at every read.
 fn present_finite(e: &HorizonEstimator<CAP>) -> Result<(), NqStatus> {
     let x = e.output();
     let finite = crate::nq_core::math::all_finite(x.p.as_slice())
@@ -196,9 +196,11 @@ pub unsafe extern "C" fn nq_horizon_init(
             _ => return Err(NqStatus::NullPointer),
         };
         let slot = check_memory::<HorizonContext>(mem, len)?;
-        match HorizonEstimator::<CAP>::new(cfg, &init) {
-            Ok(est) => {
-                core::ptr::addr_of_mut!((*slot).est).write(est);
+        // Built in place (`HorizonEstimator::new_in`): the stack never holds a whole filter.
+        let est =
+            &mut *core::ptr::addr_of_mut!((*slot).est).cast::<MaybeUninit<HorizonEstimator<CAP>>>();
+        match HorizonEstimator::<CAP>::new_in(est, cfg, &init) {
+            Ok(_) => {
                 // Last: the magic makes the context valid.
                 core::ptr::addr_of_mut!((*slot).magic).write(HorizonContext::MAGIC);
                 Ok(())

@@ -343,66 +343,35 @@ fn an_estimator_context_is_not_a_horizon_filter() {
 }
 
 #[test]
-fn an_absurd_finite_sample_breaks_the_filter_loudly_until_reset() {
-    // A gyro of 1e300 rad/s is finite, so the core accumulates it; the next covariance
-    // propagation fails, and the output predictor is left non-finite. Every later sample and
-    // read must say so rather than give NaN with `OK`.
+fn an_absurd_finite_sample_is_refused_and_the_filter_goes_on() {
+    // A gyro of 1e300 rad/s is finite, but the interval accumulated with it is not: the core
+    // refuses it, the filter is unchanged, and every later sample is fused as if it had not
+    // come (the same numbers as a filter that never saw it).
     let mut mem = memory();
     let ctx = new_ctx(&mut mem, &config());
+    let mut twin_mem = memory();
+    let twin = new_ctx(&mut twin_mem, &config());
     for k in 1..=10 {
-        assert_eq!(
-            unsafe { nq_horizon_propagate(ctx, &sample(k)) },
-            NqStatus::Ok
-        );
+        for c in [ctx, twin] {
+            assert_eq!(unsafe { nq_horizon_propagate(c, &sample(k)) }, NqStatus::Ok);
+        }
     }
+    let before = state(ctx);
     let mut absurd = sample(11);
     absurd.gyro[0] = 1e300;
-    let (mut x, mut numerical) = (NqState::default(), 0);
-    for (k, s) in core::iter::once(absurd)
-        .chain((12..=40).map(sample))
-        .enumerate()
-    {
-        let mut before = 0.0;
-        assert_eq!(
-            unsafe { nq_horizon_horizon_time(ctx, &mut before) },
-            NqStatus::Ok
-        );
-        let st = unsafe { nq_horizon_propagate(ctx, &s) };
-        let mut after = 0.0;
-        assert_eq!(
-            unsafe { nq_horizon_horizon_time(ctx, &mut after) },
-            NqStatus::Ok
-        );
-        // Every fusion step after the absurd sample says so (and the step that fails on it).
-        if after != before {
-            assert_eq!(st, NqStatus::Numerical, "sample {k}");
-        }
-        numerical += (st == NqStatus::Numerical) as usize;
-        if k > 0 {
+    assert_eq!(
+        unsafe { nq_horizon_propagate(ctx, &absurd) },
+        NqStatus::NonFiniteInput
+    );
+    assert_eq!(state(ctx), before);
+    for k in 11..=40 {
+        for c in [ctx, twin] {
             assert_eq!(
-                unsafe { nq_horizon_state(ctx, &mut x) },
-                NqStatus::Numerical,
+                unsafe { nq_horizon_propagate(c, &sample(k)) },
+                NqStatus::Ok,
                 "sample {k}"
             );
         }
+        assert_eq!(state(ctx), state(twin), "sample {k}");
     }
-    // 30 samples: six fusion periods, each refused.
-    assert!(numerical >= 5, "{numerical}");
-    let (init, _) = start();
-    assert_eq!(unsafe { nq_horizon_reset(ctx, &init) }, NqStatus::Ok);
-    assert_eq!(
-        unsafe { nq_horizon_propagate(ctx, &sample(1)) },
-        NqStatus::Ok
-    );
-    assert_eq!(state(ctx), {
-        let mut core = <HorizonEstimator>::new(HorizonConfig::default(), &start().1).unwrap();
-        let s = sample(1);
-        core.propagate(&ImuSample {
-            gyro: s.gyro.into(),
-            accel: s.accel.into(),
-            dt: s.dt,
-        })
-        .unwrap();
-        NqState::from(core.state())
-    });
 }

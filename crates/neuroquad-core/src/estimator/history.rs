@@ -32,8 +32,8 @@ pub struct Entry {
     pub attitude: Option<PendingAttitude>,
 }
 
-const ZERO3: Vector3<Real> = Vector3::from_array_storage(ArrayStorage([[0.0; 3]; 1]));
-const ZERO_COV: Cov = Cov::from_array_storage(ArrayStorage([[0.0; N_ERR]; N_ERR]));
+pub(super) const ZERO3: Vector3<Real> = Vector3::from_array_storage(ArrayStorage([[0.0; 3]; 1]));
+pub(super) const ZERO_COV: Cov = Cov::from_array_storage(ArrayStorage([[0.0; N_ERR]; N_ERR]));
 
 /// A nominal state of all zeros (its quaternion too: a placeholder, never read).
 pub(super) const ZERO_NOMINAL: Nominal = Nominal {

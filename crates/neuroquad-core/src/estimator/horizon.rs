@@ -69,6 +69,7 @@
 
 use crate::real::{span, Real, Time};
 
+use super::history;
 use super::interval::{log_small, Delta};
 use super::propagate::{self, renormalise, Cov, ImuSample, Nominal};
 use super::update::{self, Form, PendingAttitude, PendingPosition};
@@ -78,6 +79,7 @@ use super::{
 };
 use crate::math::{clamp, euler_321, wrap_pi, yaw_321};
 use crate::state::State;
+use core::mem::MaybeUninit;
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// Capacity of [`HorizonEstimator`]'s default rings: 32 intervals (the horizon may lag up to
@@ -136,6 +138,14 @@ struct Ring<T: Copy, const N: usize> {
 }
 
 impl<T: Copy, const N: usize> Ring<T, N> {
+    /// An empty ring whose slots hold `fill` (never read before a push writes them).
+    const fn filled(fill: T) -> Self {
+        Ring {
+            buf: [fill; N],
+            head: 0,
+            len: 0,
+        }
+    }
     fn new(fill: T) -> Self {
         Ring {
             buf: [fill; N],
@@ -271,7 +281,78 @@ pub struct HorizonEstimator<const N: usize = DEFAULT_CAPACITY> {
     fused: u32,
 }
 
+/// An interval of all zeros (its quaternion too: a placeholder, never read).
+const ZERO_DELTA: Delta = Delta {
+    dq: history::ZERO_NOMINAL.q,
+    dv: history::ZERO3,
+    dp: history::ZERO3,
+    dt: 0.0,
+    bg: history::ZERO3,
+    ba: history::ZERO3,
+    last: history::ZERO3,
+    samples: 0,
+};
+
+/// An output instant of all zeros (a placeholder, never read).
+const ZERO_OUTPUT: Output = Output {
+    t: 0.0,
+    p: history::ZERO3,
+    v: history::ZERO3,
+    q: history::ZERO_NOMINAL.q,
+};
+
 impl<const N: usize> HorizonEstimator<N> {
+    /// A filter of all zeros (not usable: the configuration and a reset follow). A constant,
+    /// so [`HorizonEstimator::new_in`] writes it as a fill of the caller's memory, never as a
+    /// whole filter on the stack.
+    const BLANK: Self = HorizonEstimator {
+        cfg: HorizonConfig {
+            filter: super::Estimator::<2>::BLANK.cfg,
+            fusion_period_s: 0.0,
+            delay_s: 0.0,
+        },
+        x: history::ZERO_NOMINAL,
+        p: history::ZERO_COV,
+        t_h: 0.0,
+        closed: Ring::filled(Closed {
+            delta: ZERO_DELTA,
+            end: ZERO_OUTPUT,
+            accel: history::ZERO3,
+        }),
+        queue: Ring::filled(Queued {
+            t: 0.0,
+            position: None,
+            attitude: None,
+        }),
+        base: ZERO_OUTPUT,
+        open: ZERO_DELTA,
+        last: None,
+        t: 0.0,
+        yaw: 0.0,
+        rejected: 0,
+        fused: 0,
+    };
+
+    /// [`HorizonEstimator::new`] built directly in `slot` (static or caller-provided memory):
+    /// the by-value filter (about `N × 0.4 kB`) is copied through the stack several times by
+    /// an optimised build, which a flight controller's task stack cannot hold. Everything is
+    /// checked before `slot` is written; on an error `slot` is left as it was.
+    pub fn new_in<'a>(
+        slot: &'a mut MaybeUninit<Self>,
+        cfg: HorizonConfig,
+        init: &Init,
+    ) -> Result<&'a mut Self, EstimatorError> {
+        const { assert!(N >= 2, "the horizon filter's rings need at least 2 entries") };
+        cfg.validate()?;
+        init.std.validate()?;
+        init.check_finite()?;
+        let e = slot.write(Self::BLANK);
+        e.cfg = cfg;
+        // Cannot fail after the checks above (a diagonal, positive initial covariance).
+        e.reset(init)?;
+        Ok(e)
+    }
+
     /// A filter started from `init` (validated, as [`crate::estimator::Estimator::new`]).
     pub fn new(cfg: HorizonConfig, init: &Init) -> Result<Self, EstimatorError> {
         const { assert!(N >= 2, "the horizon filter's rings need at least 2 entries") };
@@ -347,8 +428,9 @@ impl<const N: usize> HorizonEstimator<N> {
 
     /// Take one IMU sample: accumulate it, close the interval when it is full, and let the
     /// horizon consume every closed interval at least `delay_s` old. Refused (nothing changed)
-    /// if a number is not finite or `dt` is not in `(0, max_imu_dt]`; an error of the filter's
-    /// own propagation is [`EstimatorError::Numerical`].
+    /// if a number is not finite, `dt` is not in `(0, max_imu_dt]` or the interval accumulated
+    /// with the sample is not finite; an error of the filter's own propagation is
+    /// [`EstimatorError::Numerical`].
     pub fn propagate(&mut self, s: &ImuSample) -> Result<(), EstimatorError> {
         if s.gyro.iter().any(|v| !v.is_finite()) {
             return Err(EstimatorError::NonFinite("gyro"));
@@ -363,15 +445,18 @@ impl<const N: usize> HorizonEstimator<N> {
         if !(s.dt > 0.0 && s.dt <= max) {
             return Err(EstimatorError::BadInterval { dt: s.dt, max });
         }
-        let prev = match self.last {
-            Some(p) => p,
-            None => {
-                // The first sample: the trapezoid has only this one at both ends.
-                self.open = Delta::start(&self.x.bg, &self.x.ba, &s.accel);
-                *s
-            }
+        let (prev, mut open) = match self.last {
+            Some(p) => (p, self.open),
+            // The first sample: the trapezoid has only this one at both ends.
+            None => (*s, Delta::start(&self.x.bg, &self.x.ba, &s.accel)),
         };
-        self.open.add(&prev, s);
+        open.add(&prev, s);
+        // A finite but absurd sample (a gyro of 1e300 rad/s) overflows the deltas: refused
+        // here, the output predictor and the closed intervals never hold it.
+        if !open.is_finite() {
+            return Err(EstimatorError::NonFinite("accumulated interval"));
+        }
+        self.open = open;
         self.last = Some(*s);
         self.t += Time::from(s.dt);
         if self.open.dt >= self.cfg.fusion_period_s - TIME_TOL {
@@ -674,6 +759,71 @@ mod tests {
             (2000.0..3000.0).contains(&fixed),
             "{fixed} bytes besides the rings"
         );
+    }
+
+    /// A hover's IMU sample at 500 Hz.
+    fn hover_sample(gravity: Real) -> ImuSample {
+        ImuSample {
+            gyro: Vector3::zeros(),
+            accel: Vector3::new(0.0, 0.0, gravity),
+            dt: 0.002,
+        }
+    }
+
+    #[test]
+    fn an_absurd_finite_sample_is_refused_and_changes_nothing() {
+        let init = Init::new(State::at_rest(Vector3::new(1.0, 2.0, 3.0), 0.5));
+        let cfg = HorizonConfig::default();
+        let ok = hover_sample(cfg.filter.gravity);
+        let mut e = <HorizonEstimator>::new(cfg, &init).unwrap();
+        for _ in 0..20 {
+            e.propagate(&ok).unwrap();
+        }
+        let (before, p_before, t_before) = (e.output(), *e.covariance(), e.time());
+        // Finite, but its rotation over one sample overflows the interval's deltas.
+        let absurd = ImuSample {
+            gyro: Vector3::new(1e300, 0.0, 0.0),
+            ..ok
+        };
+        assert_eq!(
+            e.propagate(&absurd),
+            Err(EstimatorError::NonFinite("accumulated interval"))
+        );
+        assert_eq!(
+            (e.output(), *e.covariance(), e.time()),
+            (before, p_before, t_before)
+        );
+        // The filter goes on as if the sample had not come: every later step is finite.
+        for _ in 0..100 {
+            e.propagate(&ok).unwrap();
+        }
+        let s = e.state();
+        assert!(s.position().iter().all(|v| v.is_finite()), "{s:?}");
+        assert!((s.position() - Vector3::new(1.0, 2.0, 3.0)).norm() < 1e-9);
+    }
+
+    #[test]
+    fn built_in_place_is_built_by_value() {
+        let init = Init::new(State::at_rest(Vector3::new(1.0, 2.0, 3.0), 0.5));
+        let cfg = HorizonConfig::default();
+        let ok = hover_sample(cfg.filter.gravity);
+        let mut by_value = HorizonEstimator::<8>::new(cfg, &init).unwrap();
+        let mut slot = MaybeUninit::uninit();
+        let in_place = HorizonEstimator::<8>::new_in(&mut slot, cfg, &init).unwrap();
+        for _ in 0..50 {
+            by_value.propagate(&ok).unwrap();
+            in_place.propagate(&ok).unwrap();
+        }
+        assert_eq!(by_value.output(), in_place.output());
+        assert_eq!(by_value.covariance(), in_place.covariance());
+        assert_eq!(by_value.fused(), in_place.fused());
+        // A bad configuration is refused before the slot is written.
+        let mut slot = MaybeUninit::<HorizonEstimator<8>>::uninit();
+        let bad = HorizonConfig {
+            delay_s: -1.0,
+            ..cfg
+        };
+        assert!(HorizonEstimator::<8>::new_in(&mut slot, bad, &init).is_err());
     }
 
     #[test]

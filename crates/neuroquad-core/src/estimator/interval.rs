@@ -126,7 +126,7 @@ pub struct Delta {
     /// Accelerometer bias the deltas were taken with, m/s^2.
     pub ba: Vector3<Real>,
     /// The last sample's bias-corrected specific force, rotated into the start frame.
-    last: Vector3<Real>,
+    pub(super) last: Vector3<Real>,
     /// Samples accumulated.
     pub samples: u32,
 }
@@ -150,6 +150,15 @@ impl Delta {
             last: accel - ba,
             samples: 0,
         }
+    }
+
+    /// Whether every number of the interval is finite.
+    pub fn is_finite(&self) -> bool {
+        self.dq.coords.iter().all(|v| v.is_finite())
+            && self.dv.iter().all(|v| v.is_finite())
+            && self.dp.iter().all(|v| v.is_finite())
+            && self.last.iter().all(|v| v.is_finite())
+            && self.dt.is_finite()
     }
 
     /// Accumulate the sample `cur` that follows `prev` (module doc, "Accumulation").

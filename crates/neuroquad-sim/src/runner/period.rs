@@ -18,7 +18,7 @@
 
 use super::estimation::OnBoard;
 use super::Simulation;
-use crate::plant::{dense, FirstStage, MassProps, PlantError, PlantInput, PlantState};
+use crate::plant::{dense, sincos, FirstStage, MassProps, PlantError, PlantInput, PlantState};
 use crate::wind::Wind;
 use nalgebra::Vector3;
 use neuroquad_core::model::Trig;
@@ -135,7 +135,7 @@ impl Sampling for Dense<'_> {
             x.actuators = plant
                 .actuators()
                 .state_at(&st.start.actuators, &st.input.command, j);
-            let trig = Trig::of(&x.body);
+            let trig = sincos::trig_of(&x.body);
             let at = st.t0 + j as f64 * fine;
             let n = st.n0 + j as u64;
             self.0
@@ -197,7 +197,7 @@ pub(super) fn integrate<P: Sampling>(
         }
         // Computed once per step: the next step's first RK4 stage, the sensors, the turbulence
         // airspeed and the next control step all reuse it.
-        *trig = Trig::of(&state.body);
+        *trig = sincos::trig_of(&state.body);
         let (start, slope0) = match &before {
             Some((start, slope)) => (start, slope),
             None => (&*state, &*state),
