@@ -445,18 +445,23 @@ impl<const N: usize> HorizonEstimator<N> {
         if !(s.dt > 0.0 && s.dt <= max) {
             return Err(EstimatorError::BadInterval { dt: s.dt, max });
         }
-        let (prev, mut open) = match self.last {
-            Some(p) => (p, self.open),
-            // The first sample: the trapezoid has only this one at both ends.
-            None => (*s, Delta::start(&self.x.bg, &self.x.ba, &s.accel)),
+        let accumulated = match self.last {
+            Some(prev) => self.open.try_add(&prev, s),
+            None => {
+                // The first sample: the trapezoid has only this one at both ends.
+                let mut open = Delta::start(&self.x.bg, &self.x.ba, &s.accel);
+                let ok = open.try_add(s, s);
+                if ok {
+                    self.open = open;
+                }
+                ok
+            }
         };
-        open.add(&prev, s);
         // A finite but absurd sample (a gyro of 1e300 rad/s) overflows the deltas: refused
-        // here, the output predictor and the closed intervals never hold it.
-        if !open.is_finite() {
+        // here, so the output predictor and the closed intervals never hold it.
+        if !accumulated {
             return Err(EstimatorError::NonFinite("accumulated interval"));
         }
-        self.open = open;
         self.last = Some(*s);
         self.t += Time::from(s.dt);
         if self.open.dt >= self.cfg.fusion_period_s - TIME_TOL {

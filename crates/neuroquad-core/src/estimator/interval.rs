@@ -152,29 +152,41 @@ impl Delta {
         }
     }
 
-    /// Whether every number of the interval is finite.
-    pub fn is_finite(&self) -> bool {
-        self.dq.coords.iter().all(|v| v.is_finite())
-            && self.dv.iter().all(|v| v.is_finite())
-            && self.dp.iter().all(|v| v.is_finite())
-            && self.last.iter().all(|v| v.is_finite())
-            && self.dt.is_finite()
-    }
-
     /// Accumulate the sample `cur` that follows `prev` (module doc, "Accumulation").
     #[inline]
     pub fn add(&mut self, prev: &ImuSample, cur: &ImuSample) {
+        let _ = self.try_add(prev, cur);
+    }
+
+    /// [`Delta::add`], or `false` with nothing changed when the accumulated interval would not
+    /// be finite (a finite but absurd sample, a gyro of 1e300 rad/s, overflows the rotation).
+    /// The new values are checked before they are written, so a refusal costs no copy.
+    #[inline]
+    pub fn try_add(&mut self, prev: &ImuSample, cur: &ImuSample) -> bool {
         let h = cur.dt;
         let w = (prev.gyro + cur.gyro) * 0.5 - self.bg;
         let dq = self.dq * exp_small(&(w * h));
         let f = dq * (cur.accel - self.ba);
         let a = (self.last + f) * 0.5;
-        self.dp += self.dv * h + a * (0.5 * h * h);
-        self.dv += a * h;
+        let dp = self.dp + (self.dv * h + a * (0.5 * h * h));
+        let dv = self.dv + a * h;
+        let finite = |v: &[Real]| v.iter().all(|x| x.is_finite());
+        let all = [
+            dq.coords.as_slice(),
+            f.as_slice(),
+            dp.as_slice(),
+            dv.as_slice(),
+        ];
+        if !all.iter().all(|v| finite(v)) {
+            return false;
+        }
+        self.dp = dp;
+        self.dv = dv;
         self.dt += h;
         self.dq = dq;
         self.last = f;
         self.samples += 1;
+        true
     }
 
     /// Re-express the deltas for the biases `bg`, `ba` to first order (module doc, "Bias");
