@@ -177,6 +177,21 @@ pub struct NeuralSmcConfig {
     pub correction_filter: bool,
     /// Cut-off of the [`correction_filter`](Self::correction_filter) low-pass, Hz.
     pub correction_filter_hz: Real,
+    /// Beyond the paper (with [`correction_filter`](Self::correction_filter)): the
+    /// correction's two parts pass two filters instead of one, the velocity-error feedback
+    /// the [`correction_filter_hz`](Self::correction_filter_hz) low-pass and the disturbance
+    /// (learned or measured, already low-passed at
+    /// [`disturbance_tau_s`](super::NeuralSmcConfig::disturbance_tau_s)) its own at
+    /// [`correction_filter_disturbance_hz`](Self::correction_filter_disturbance_hz). The
+    /// feedback carries the position fix's and the velocity estimate's noise and wants a low
+    /// cut-off; the measured disturbance is the accelerometer's period mean less the believed
+    /// thrust, already filtered, and reaches the tilt through the shared filter a second lag
+    /// late. Off, one filter on their difference.
+    pub correction_filter_split: bool,
+    /// Cut-off of the disturbance's own low-pass
+    /// ([`correction_filter_split`](Self::correction_filter_split)), Hz; 0: none (the
+    /// disturbance as `disturbance_tau_s` leaves it).
+    pub correction_filter_disturbance_hz: Real,
     /// Beyond the paper: block C's position feedback acts on the position error saturated in
     /// norm to [`position_error_limit_m`](Self::position_error_limit_m) (the path's own
     /// velocity, `(p_r,k+1 − p_r,k) / Ts`, is kept): the velocity reference then asks for at
@@ -289,6 +304,8 @@ impl NeuralSmcConfig {
             incremental_filter_hz: 2.73,
             correction_filter: true,
             correction_filter_hz: 6.72,
+            correction_filter_split: false,
+            correction_filter_disturbance_hz: 0.0,
             position_error_limit: true,
             position_error_limit_m: 0.28,
             tilt_rate_reference: true,
@@ -389,6 +406,8 @@ impl Default for NeuralSmcConfig {
             incremental_filter_hz: 12.0,
             correction_filter: false,
             correction_filter_hz: 6.25,
+            correction_filter_split: false,
+            correction_filter_disturbance_hz: 0.0,
             position_error_limit: false,
             position_error_limit_m: 0.2,
             tilt_rate_reference: false,
@@ -425,7 +444,7 @@ macro_rules! training_rows {
 }
 
 /// The core law's options and the features beyond the paper, in reference-page order.
-const OWN: [OptionDef<NeuralSmcConfig>; 56] = {
+const OWN: [OptionDef<NeuralSmcConfig>; 58] = {
     let rate: [OptionDef<NeuralSmcConfig>; 6] = training_rows!("rate_training", "rate", |c| c.ekf);
     let vel: [OptionDef<NeuralSmcConfig>; 6] =
         training_rows!("velocity_training", "velocity", |c| c.ekf_velocity);
@@ -592,6 +611,12 @@ const OWN: [OptionDef<NeuralSmcConfig>; 56] = {
         opt!("correction_filter.hz", "Hz", Real, Bounds::above(0.0, 1000.0),
             "Cut-off of the second-order correction low-pass.",
             |c| c.correction_filter_hz),
+        opt!("correction_filter.split", Flag, needs ["correction_filter.enabled"],
+            "The correction's velocity-error feedback and its disturbance pass two low-passes (`correction_filter.hz`, `correction_filter.disturbance_hz`) instead of one on their difference, so the disturbance reaches the tilt without the feedback's noise filter.",
+            |c| c.correction_filter_split),
+        opt!("correction_filter.disturbance_hz", "Hz", Real, Bounds::closed(0.0, 1000.0),
+            "Cut-off of the disturbance's own second-order low-pass with `correction_filter.split` (0: none beyond `disturbance_tau_s`).",
+            |c| c.correction_filter_disturbance_hz),
         opt!("position_error_limit.enabled", Flag, needs [],
             "Block C's position feedback acts on the position error saturated in norm (the path's own velocity kept), so a large error asks for a speed the tilt cone can brake from.",
             |c| c.position_error_limit),
@@ -617,5 +642,5 @@ const OWN: [OptionDef<NeuralSmcConfig>; 56] = {
 /// `[controller.neural_smc]`, the C ABI's `nq_neural_smc_set`, the reference page and
 /// `summary.json`'s `params` all come from these rows. A new option is a field of
 /// [`NeuralSmcConfig`] (with its default) and its row here.
-pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 61] =
+pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 63] =
     options::concat(&OWN, &lap_learner_options!());

@@ -169,9 +169,17 @@ impl NeuralSmc {
                 // The specific force each interval asks for. With `correction_filter` the
                 // correction the references add to the path's acceleration (the velocity-error
                 // feedback less the disturbance) is low-passed; the path's own is not.
+                // With `correction_filter_split` the feedback and the disturbance pass their
+                // own filters.
                 let (sf1, sf2) = if self.config.correction_filter {
-                    let c = fb - dist;
-                    let c = Vector3::from(self.corr_lp.step([c.x, c.y, c.z]));
+                    let c = if self.config.correction_filter_split {
+                        let f = Vector3::from(self.corr_lp.step([fb.x, fb.y, fb.z]));
+                        let d = Vector3::from(self.corr_dist_lp.step([dist.x, dist.y, dist.z]));
+                        f - d
+                    } else {
+                        let c = fb - dist;
+                        Vector3::from(self.corr_lp.step([c.x, c.y, c.z]))
+                    };
                     (a1 + up + (c + dist - dist1), a2 + up + (c + dist - dist2))
                 } else {
                     (a1 + fb + up - dist1, a2 + fb + up - dist2)

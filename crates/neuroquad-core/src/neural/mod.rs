@@ -170,6 +170,8 @@ pub struct NeuralSmc {
     rot_dist: Option<Vector3<Real>>,
     /// The low-pass on the tilt law's translational correction (`correction_filter_hz`).
     corr_lp: LowPass<3>,
+    /// The disturbance's own low-pass with `correction_filter_split`.
+    corr_dist_lp: LowPass<3>,
     /// The period's mean bias-corrected specific force, body axes, m/s² (set by
     /// [`Controller::step_measured`]; `estimate_smoothing` only).
     imu_accel: Option<Vector3<Real>>,
@@ -238,6 +240,7 @@ impl NeuralSmc {
             rot_inc: RotationalIncrement::new(config.incremental_filter_hz, params.ts),
             rot_dist: None,
             corr_lp: LowPass::new(config.correction_filter_hz, params.ts),
+            corr_dist_lp: LowPass::new(config.correction_filter_disturbance_hz, params.ts),
             imu_accel: None,
             smoother: EstimateSmoother::default(),
         }
