@@ -202,6 +202,16 @@ pub struct NeuralSmcConfig {
     pub position_error_limit: bool,
     /// The saturation of [`position_error_limit`](Self::position_error_limit), m, > 0.
     pub position_error_limit_m: Real,
+    /// Beyond the paper (look-ahead tilt law): the velocity-error feedback the roll/pitch
+    /// references add to the path's acceleration, `(1 − k3) (v_r − v) / Ts`, is saturated in
+    /// horizontal norm to [`feedback_limit_m_s2`](Self::feedback_limit_m_s2) (the disturbance
+    /// and the path's own acceleration are not). A stiff velocity loop otherwise turns a large
+    /// velocity error (a setpoint step, the start of a gust) into a request at the tilt cone,
+    /// which the attitude loop follows behind the lag and the delay at its limit; saturated, the
+    /// request stays where the attitude loop is linear. Off, the feedback is used as it is.
+    pub feedback_limit: bool,
+    /// The saturation of [`feedback_limit`](Self::feedback_limit), m/s², > 0.
+    pub feedback_limit_m_s2: Real,
     /// Beyond the paper (look-ahead tilt law): block A's roll/pitch rate feed-forward is the
     /// tilt targets' own rate, the path's (from the reference's jerk, with the feedback part
     /// common to both red boxes), plus only a share
@@ -308,6 +318,8 @@ impl NeuralSmcConfig {
             correction_filter_disturbance_hz: 0.0,
             position_error_limit: true,
             position_error_limit_m: 0.28,
+            feedback_limit: false,
+            feedback_limit_m_s2: 4.0,
             tilt_rate_reference: true,
             tilt_rate_feedback_share: 0.299,
             estimate_smoothing: true,
@@ -329,6 +341,7 @@ impl NeuralSmcConfig {
             && !self.incremental_moments
             && !self.correction_filter
             && !self.position_error_limit
+            && !self.feedback_limit
             && !self.tilt_rate_reference
             && !self.estimate_smoothing
     }
@@ -410,6 +423,8 @@ impl Default for NeuralSmcConfig {
             correction_filter_disturbance_hz: 0.0,
             position_error_limit: false,
             position_error_limit_m: 0.2,
+            feedback_limit: false,
+            feedback_limit_m_s2: 4.0,
             tilt_rate_reference: false,
             tilt_rate_feedback_share: 0.0,
             estimate_smoothing: false,
@@ -444,7 +459,7 @@ macro_rules! training_rows {
 }
 
 /// The core law's options and the features beyond the paper, in reference-page order.
-const OWN: [OptionDef<NeuralSmcConfig>; 58] = {
+const OWN: [OptionDef<NeuralSmcConfig>; 60] = {
     let rate: [OptionDef<NeuralSmcConfig>; 6] = training_rows!("rate_training", "rate", |c| c.ekf);
     let vel: [OptionDef<NeuralSmcConfig>; 6] =
         training_rows!("velocity_training", "velocity", |c| c.ekf_velocity);
@@ -623,6 +638,12 @@ const OWN: [OptionDef<NeuralSmcConfig>; 58] = {
         opt!("position_error_limit.m", "m", Real, Bounds::above(0.0, 1000.0),
             "The norm the position error is saturated to.",
             |c| c.position_error_limit_m),
+        opt!("feedback_limit.enabled", Flag, needs [],
+            "The tilt law's velocity-error feedback saturated in horizontal norm (the disturbance and the path's acceleration kept), so a large velocity error asks for a tilt the attitude loop follows in its linear range.",
+            |c| c.feedback_limit),
+        opt!("feedback_limit.m_s2", "m/s^2", Real, Bounds::above(0.0, 1000.0),
+            "The horizontal norm the tilt law's velocity-error feedback is saturated to.",
+            |c| c.feedback_limit_m_s2),
         opt!("tilt_rate_reference.enabled", Flag, needs [],
             "Block A's roll/pitch rate feed-forward is the tilt targets' own rate (the path's jerk) plus a share of the rest of the references' change per step, not the whole differentiated change.",
             |c| c.tilt_rate_reference),
@@ -642,5 +663,5 @@ const OWN: [OptionDef<NeuralSmcConfig>; 58] = {
 /// `[controller.neural_smc]`, the C ABI's `nq_neural_smc_set`, the reference page and
 /// `summary.json`'s `params` all come from these rows. A new option is a field of
 /// [`NeuralSmcConfig`] (with its default) and its row here.
-pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 63] =
+pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 65] =
     options::concat(&OWN, &lap_learner_options!());

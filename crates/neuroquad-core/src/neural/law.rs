@@ -137,6 +137,18 @@ impl NeuralSmc {
             }
             AngleLaw::LookAhead => {
                 let fb = (vr_now - vel_i) * ((1.0 - gains.k3) / ts);
+                // With `feedback_limit` its horizontal part is saturated in norm.
+                let fb = if self.config.feedback_limit {
+                    let h = real::hypot(fb.x, fb.y);
+                    let l = self.config.feedback_limit_m_s2;
+                    if h > l && h.is_finite() {
+                        Vector3::new(fb.x * (l / h), fb.y * (l / h), fb.z)
+                    } else {
+                        fb
+                    }
+                } else {
+                    fb
+                };
                 let dist = rot * Vector3::new(learned_h[0], learned_h[1], 0.0) / ts;
                 // The speed terms are a model of the force at a velocity: evaluate them where
                 // each interval will fly (the reference's velocity plus today's error), in the
