@@ -124,5 +124,5 @@ fn every_tuning_spec_names_keys_the_scenario_accepts() {
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         n += 1;
     }
-    assert_eq!(n, 4);
+    assert_eq!(n, 5);
 }
