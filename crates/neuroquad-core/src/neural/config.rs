@@ -177,6 +177,21 @@ pub struct NeuralSmcConfig {
     pub correction_filter: bool,
     /// Cut-off of the [`correction_filter`](Self::correction_filter) low-pass, Hz.
     pub correction_filter_hz: Real,
+    /// Beyond the paper (with [`correction_filter`](Self::correction_filter)): the
+    /// correction's two parts pass two filters instead of one, the velocity-error feedback
+    /// the [`correction_filter_hz`](Self::correction_filter_hz) low-pass and the disturbance
+    /// (learned or measured, already low-passed at
+    /// [`disturbance_tau_s`](super::NeuralSmcConfig::disturbance_tau_s)) its own at
+    /// [`correction_filter_disturbance_hz`](Self::correction_filter_disturbance_hz). The
+    /// feedback carries the position fix's and the velocity estimate's noise and wants a low
+    /// cut-off; the measured disturbance is the accelerometer's period mean less the believed
+    /// thrust, already filtered, and reaches the tilt through the shared filter a second lag
+    /// late. Off, one filter on their difference.
+    pub correction_filter_split: bool,
+    /// Cut-off of the disturbance's own low-pass
+    /// ([`correction_filter_split`](Self::correction_filter_split)), Hz; 0: none (the
+    /// disturbance as `disturbance_tau_s` leaves it).
+    pub correction_filter_disturbance_hz: Real,
     /// Beyond the paper: block C's position feedback acts on the position error saturated in
     /// norm to [`position_error_limit_m`](Self::position_error_limit_m) (the path's own
     /// velocity, `(p_r,k+1 − p_r,k) / Ts`, is kept): the velocity reference then asks for at
@@ -187,6 +202,16 @@ pub struct NeuralSmcConfig {
     pub position_error_limit: bool,
     /// The saturation of [`position_error_limit`](Self::position_error_limit), m, > 0.
     pub position_error_limit_m: Real,
+    /// Beyond the paper (look-ahead tilt law): the velocity-error feedback the roll/pitch
+    /// references add to the path's acceleration, `(1 − k3) (v_r − v) / Ts`, is saturated in
+    /// horizontal norm to [`feedback_limit_m_s2`](Self::feedback_limit_m_s2) (the disturbance
+    /// and the path's own acceleration are not). A stiff velocity loop otherwise turns a large
+    /// velocity error (a setpoint step, the start of a gust) into a request at the tilt cone,
+    /// which the attitude loop follows behind the lag and the delay at its limit; saturated, the
+    /// request stays where the attitude loop is linear. Off, the feedback is used as it is.
+    pub feedback_limit: bool,
+    /// The saturation of [`feedback_limit`](Self::feedback_limit), m/s², > 0.
+    pub feedback_limit_m_s2: Real,
     /// Beyond the paper (look-ahead tilt law): block A's roll/pitch rate feed-forward is the
     /// tilt targets' own rate, the path's (from the reference's jerk, with the feedback part
     /// common to both red boxes), plus only a share
@@ -289,8 +314,12 @@ impl NeuralSmcConfig {
             incremental_filter_hz: 2.73,
             correction_filter: true,
             correction_filter_hz: 6.72,
+            correction_filter_split: false,
+            correction_filter_disturbance_hz: 0.0,
             position_error_limit: true,
             position_error_limit_m: 0.28,
+            feedback_limit: false,
+            feedback_limit_m_s2: 4.0,
             tilt_rate_reference: true,
             tilt_rate_feedback_share: 0.299,
             estimate_smoothing: true,
@@ -312,6 +341,7 @@ impl NeuralSmcConfig {
             && !self.incremental_moments
             && !self.correction_filter
             && !self.position_error_limit
+            && !self.feedback_limit
             && !self.tilt_rate_reference
             && !self.estimate_smoothing
     }
@@ -389,8 +419,12 @@ impl Default for NeuralSmcConfig {
             incremental_filter_hz: 12.0,
             correction_filter: false,
             correction_filter_hz: 6.25,
+            correction_filter_split: false,
+            correction_filter_disturbance_hz: 0.0,
             position_error_limit: false,
             position_error_limit_m: 0.2,
+            feedback_limit: false,
+            feedback_limit_m_s2: 4.0,
             tilt_rate_reference: false,
             tilt_rate_feedback_share: 0.0,
             estimate_smoothing: false,
@@ -425,7 +459,7 @@ macro_rules! training_rows {
 }
 
 /// The core law's options and the features beyond the paper, in reference-page order.
-const OWN: [OptionDef<NeuralSmcConfig>; 56] = {
+const OWN: [OptionDef<NeuralSmcConfig>; 60] = {
     let rate: [OptionDef<NeuralSmcConfig>; 6] = training_rows!("rate_training", "rate", |c| c.ekf);
     let vel: [OptionDef<NeuralSmcConfig>; 6] =
         training_rows!("velocity_training", "velocity", |c| c.ekf_velocity);
@@ -592,12 +626,24 @@ const OWN: [OptionDef<NeuralSmcConfig>; 56] = {
         opt!("correction_filter.hz", "Hz", Real, Bounds::above(0.0, 1000.0),
             "Cut-off of the second-order correction low-pass.",
             |c| c.correction_filter_hz),
+        opt!("correction_filter.split", Flag, needs ["correction_filter.enabled"],
+            "The correction's velocity-error feedback and its disturbance pass two low-passes (`correction_filter.hz`, `correction_filter.disturbance_hz`) instead of one on their difference, so the disturbance reaches the tilt without the feedback's noise filter.",
+            |c| c.correction_filter_split),
+        opt!("correction_filter.disturbance_hz", "Hz", Real, Bounds::closed(0.0, 1000.0),
+            "Cut-off of the disturbance's own second-order low-pass with `correction_filter.split` (0: none beyond `disturbance_tau_s`).",
+            |c| c.correction_filter_disturbance_hz),
         opt!("position_error_limit.enabled", Flag, needs [],
             "Block C's position feedback acts on the position error saturated in norm (the path's own velocity kept), so a large error asks for a speed the tilt cone can brake from.",
             |c| c.position_error_limit),
         opt!("position_error_limit.m", "m", Real, Bounds::above(0.0, 1000.0),
             "The norm the position error is saturated to.",
             |c| c.position_error_limit_m),
+        opt!("feedback_limit.enabled", Flag, needs [],
+            "The tilt law's velocity-error feedback saturated in horizontal norm (the disturbance and the path's acceleration kept), so a large velocity error asks for a tilt the attitude loop follows in its linear range.",
+            |c| c.feedback_limit),
+        opt!("feedback_limit.m_s2", "m/s^2", Real, Bounds::above(0.0, 1000.0),
+            "The horizontal norm the tilt law's velocity-error feedback is saturated to.",
+            |c| c.feedback_limit_m_s2),
         opt!("tilt_rate_reference.enabled", Flag, needs [],
             "Block A's roll/pitch rate feed-forward is the tilt targets' own rate (the path's jerk) plus a share of the rest of the references' change per step, not the whole differentiated change.",
             |c| c.tilt_rate_reference),
@@ -617,5 +663,5 @@ const OWN: [OptionDef<NeuralSmcConfig>; 56] = {
 /// `[controller.neural_smc]`, the C ABI's `nq_neural_smc_set`, the reference page and
 /// `summary.json`'s `params` all come from these rows. A new option is a field of
 /// [`NeuralSmcConfig`] (with its default) and its row here.
-pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 61] =
+pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 65] =
     options::concat(&OWN, &lap_learner_options!());

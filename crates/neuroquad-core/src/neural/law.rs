@@ -137,6 +137,18 @@ impl NeuralSmc {
             }
             AngleLaw::LookAhead => {
                 let fb = (vr_now - vel_i) * ((1.0 - gains.k3) / ts);
+                // With `feedback_limit` its horizontal part is saturated in norm.
+                let fb = if self.config.feedback_limit {
+                    let h = real::hypot(fb.x, fb.y);
+                    let l = self.config.feedback_limit_m_s2;
+                    if h > l && h.is_finite() {
+                        Vector3::new(fb.x * (l / h), fb.y * (l / h), fb.z)
+                    } else {
+                        fb
+                    }
+                } else {
+                    fb
+                };
                 let dist = rot * Vector3::new(learned_h[0], learned_h[1], 0.0) / ts;
                 // The speed terms are a model of the force at a velocity: evaluate them where
                 // each interval will fly (the reference's velocity plus today's error), in the
@@ -169,9 +181,17 @@ impl NeuralSmc {
                 // The specific force each interval asks for. With `correction_filter` the
                 // correction the references add to the path's acceleration (the velocity-error
                 // feedback less the disturbance) is low-passed; the path's own is not.
+                // With `correction_filter_split` the feedback and the disturbance pass their
+                // own filters.
                 let (sf1, sf2) = if self.config.correction_filter {
-                    let c = fb - dist;
-                    let c = Vector3::from(self.corr_lp.step([c.x, c.y, c.z]));
+                    let c = if self.config.correction_filter_split {
+                        let f = Vector3::from(self.corr_lp.step([fb.x, fb.y, fb.z]));
+                        let d = Vector3::from(self.corr_dist_lp.step([dist.x, dist.y, dist.z]));
+                        f - d
+                    } else {
+                        let c = fb - dist;
+                        Vector3::from(self.corr_lp.step([c.x, c.y, c.z]))
+                    };
                     (a1 + up + (c + dist - dist1), a2 + up + (c + dist - dist2))
                 } else {
                     (a1 + fb + up - dist1, a2 + fb + up - dist2)
