@@ -298,6 +298,7 @@ fn every_plant_parameter_is_recorded_in_the_summary() {
         let mut sc = neuroquad_sim::scenario::builtin(b.name).unwrap().unwrap();
         sc.duration_s = 11.0;
         sc.events.clear();
+        let rk4_set = usize::from(sc.plant.rk4_substeps.is_some());
         let sim = neuroquad_sim::Simulation::new(sc).unwrap();
         let mut ctrl = sim.controller(Some("se3")).unwrap();
         let out = sim.run(ctrl.as_mut(), &mut NullObserver);
@@ -313,8 +314,8 @@ fn every_plant_parameter_is_recorded_in_the_summary() {
             n += 1;
         });
         // substeps, the rotors' 3, drag's 2, inertia_scale, and the actuators' time constants
-        // (rising, falling) and delay.
-        assert_eq!(n, 10);
+        // (rising, falling) and delay; the RK4 step count where the scenario sets it.
+        assert_eq!(n, 10 + rk4_set, "{}", b.name);
         // The sensors, the estimator and the controllers' model report theirs too.
         let mut m = 0;
         sim.sensors().visit_params(&mut |k, v| {
