@@ -212,6 +212,16 @@ pub struct NeuralSmcConfig {
     pub feedback_limit: bool,
     /// The saturation of [`feedback_limit`](Self::feedback_limit), m/s², > 0.
     pub feedback_limit_m_s2: Real,
+    /// Beyond the paper: block C's horizontal position request `(1 − K2) z3 / Ts` (after
+    /// [`position_error_limit`](Self::position_error_limit)) is capped in norm at
+    /// `sqrt(2 a |z3|)` along the error, `a` = [`braking_limit_m_s2`](Self::braking_limit_m_s2):
+    /// the speed from which the vehicle stops within the error at that deceleration (the
+    /// time-optimal braking bound). A large error then asks for a speed the tilt cone can brake
+    /// from, while the path's velocity and the velocity-error feedback are left as they are.
+    /// Off, the request is `(1 − K2) z3 / Ts`.
+    pub braking_limit: bool,
+    /// The deceleration of [`braking_limit`](Self::braking_limit), m/s², > 0.
+    pub braking_limit_m_s2: Real,
     /// Beyond the paper (look-ahead tilt law): block A's roll/pitch rate feed-forward is the
     /// tilt targets' own rate, the path's (from the reference's jerk, with the feedback part
     /// common to both red boxes), plus only a share
@@ -320,6 +330,8 @@ impl NeuralSmcConfig {
             position_error_limit_m: 0.28,
             feedback_limit: false,
             feedback_limit_m_s2: 4.0,
+            braking_limit: false,
+            braking_limit_m_s2: 3.0,
             tilt_rate_reference: true,
             tilt_rate_feedback_share: 0.299,
             estimate_smoothing: true,
@@ -342,6 +354,7 @@ impl NeuralSmcConfig {
             && !self.correction_filter
             && !self.position_error_limit
             && !self.feedback_limit
+            && !self.braking_limit
             && !self.tilt_rate_reference
             && !self.estimate_smoothing
     }
@@ -425,6 +438,8 @@ impl Default for NeuralSmcConfig {
             position_error_limit_m: 0.2,
             feedback_limit: false,
             feedback_limit_m_s2: 4.0,
+            braking_limit: false,
+            braking_limit_m_s2: 3.0,
             tilt_rate_reference: false,
             tilt_rate_feedback_share: 0.0,
             estimate_smoothing: false,
@@ -459,7 +474,7 @@ macro_rules! training_rows {
 }
 
 /// The core law's options and the features beyond the paper, in reference-page order.
-const OWN: [OptionDef<NeuralSmcConfig>; 60] = {
+const OWN: [OptionDef<NeuralSmcConfig>; 62] = {
     let rate: [OptionDef<NeuralSmcConfig>; 6] = training_rows!("rate_training", "rate", |c| c.ekf);
     let vel: [OptionDef<NeuralSmcConfig>; 6] =
         training_rows!("velocity_training", "velocity", |c| c.ekf_velocity);
@@ -644,6 +659,12 @@ const OWN: [OptionDef<NeuralSmcConfig>; 60] = {
         opt!("feedback_limit.m_s2", "m/s^2", Real, Bounds::above(0.0, 1000.0),
             "The horizontal norm the tilt law's velocity-error feedback is saturated to.",
             |c| c.feedback_limit_m_s2),
+        opt!("braking_limit.enabled", Flag, needs [],
+            "Block C's horizontal position request capped at sqrt(2 a |z|) along the error, the speed from which the vehicle stops within the error at deceleration `braking_limit.m_s2`.",
+            |c| c.braking_limit),
+        opt!("braking_limit.m_s2", "m/s^2", Real, Bounds::above(0.0, 1000.0),
+            "The deceleration of the braking bound on the position request.",
+            |c| c.braking_limit_m_s2),
         opt!("tilt_rate_reference.enabled", Flag, needs [],
             "Block A's roll/pitch rate feed-forward is the tilt targets' own rate (the path's jerk) plus a share of the rest of the references' change per step, not the whole differentiated change.",
             |c| c.tilt_rate_reference),
@@ -663,5 +684,5 @@ const OWN: [OptionDef<NeuralSmcConfig>; 60] = {
 /// `[controller.neural_smc]`, the C ABI's `nq_neural_smc_set`, the reference page and
 /// `summary.json`'s `params` all come from these rows. A new option is a field of
 /// [`NeuralSmcConfig`] (with its default) and its row here.
-pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 65] =
+pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 67] =
     options::concat(&OWN, &lap_learner_options!());

@@ -94,11 +94,26 @@ impl NeuralSmc {
         // With `position_error_limit` the feedback acts on the error saturated in norm:
         // `−f3 + K2 z3 = (p_r,k+1 − p_r,k) − (1 − K2) z3`, so only `z3` is replaced and the
         // path's own velocity stays.
+        // With `braking_limit` the horizontal request `(1 − K2) z3 / Ts` is then capped at
+        // `sqrt(2 a |z3|)` along the error: the speed from which a deceleration `a` stops
+        // within the error, so a large error never asks for more than the vehicle can brake.
         let limit = |z: Vector3<Real>, f: Vector3<Real>| {
             let n = z.norm();
             let l = self.config.position_error_limit_m;
-            if self.config.position_error_limit && n > l && n.is_finite() {
-                let zs = z * (l / n);
+            let mut changed = self.config.position_error_limit && n > l && n.is_finite();
+            let mut zs = if changed { z * (l / n) } else { z };
+            if self.config.braking_limit {
+                let req = real::hypot((1.0 - k2.x) * zs.x, (1.0 - k2.y) * zs.y) / ts;
+                let cap =
+                    real::sqrt(2.0 * self.config.braking_limit_m_s2 * real::hypot(zs.x, zs.y));
+                if req > cap && req.is_finite() {
+                    let s = cap / req;
+                    zs = Vector3::new(zs.x * s, zs.y * s, zs.z);
+                    changed = true;
+                }
+            }
+            // Unchanged, `f` is kept as it is (`f − z + z` need not round back to it).
+            if changed {
                 (zs, f - z + zs)
             } else {
                 (z, f)
