@@ -136,7 +136,7 @@ unsafe fn filter<'a>(ctx: *mut NqHorizon) -> Result<&'a mut HorizonEstimator<CAP
 /// whose accumulated interval is not finite (a gyro of 1e300 rad/s), but finite intervals
 /// can still overflow where the output predictor composes them with a state near the float's
 /// range, and a failed propagation at the horizon does not undo the output's intervals. The
-/// check costs one composition of the open interval (about 900 instructions on the M4F), so
+/// check costs one composition of the open interval, a small part of a fusion step, so
 /// `nq_horizon_propagate` makes it only at the samples where the horizon moves (the fusion
 /// rate) and `nq_horizon_state` at every read.
 fn present_finite(e: &HorizonEstimator<CAP>) -> Result<(), NqStatus> {

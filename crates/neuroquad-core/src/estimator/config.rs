@@ -61,13 +61,15 @@ impl InitialStd {
         ]
     }
 
-    /// Every field finite and strictly positive (a zero variance would make `P` singular).
+    /// Every field finite and strictly positive, and so its square, the variance `P` starts
+    /// from (a zero variance would make `P` singular; a std of 1e200 squares to infinity, one
+    /// of 1e-200 to zero).
     pub fn validate(&self) -> Result<(), ConfigError> {
         for (name, v) in self.fields() {
-            if !v.is_finite() {
+            if !v.is_finite() || !(v * v).is_finite() {
                 return Err(ConfigError::NotFinite(name));
             }
-            if v <= 0.0 {
+            if v <= 0.0 || v * v <= 0.0 {
                 return Err(ConfigError::NotPositive(name));
             }
         }

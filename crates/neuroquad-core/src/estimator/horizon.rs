@@ -348,7 +348,8 @@ impl<const N: usize> HorizonEstimator<N> {
         init.check_finite()?;
         let e = slot.write(Self::BLANK);
         e.cfg = cfg;
-        // Cannot fail after the checks above (a diagonal, positive initial covariance).
+        // Cannot fail after the checks above: the initial covariance is diagonal with finite,
+        // positive variances (`InitialStd::validate` checks the squares too).
         e.reset(init)?;
         Ok(e)
     }
@@ -829,6 +830,16 @@ mod tests {
             ..cfg
         };
         assert!(HorizonEstimator::<8>::new_in(&mut slot, bad, &init).is_err());
+        // A std whose square is not a finite positive variance is refused by name.
+        for (std, want) in [
+            (1e200, ConfigError::NotFinite("initial_std.position")),
+            (1e-200, ConfigError::NotPositive("initial_std.position")),
+        ] {
+            let mut odd = init;
+            odd.std.position = std as Real;
+            let got = HorizonEstimator::<8>::new_in(&mut slot, cfg, &odd).err();
+            assert_eq!(got, Some(EstimatorError::Config(want)), "{std}");
+        }
     }
 
     #[test]

@@ -23,7 +23,8 @@ impl<const N: usize> Estimator<N> {
         // All zeros: the write is a memset of `slot`, no filter built on the stack.
         let e = slot.write(Estimator::BLANK);
         e.cfg = cfg;
-        // Cannot fail after the checks above (a diagonal, positive initial covariance).
+        // Cannot fail after the checks above: the initial covariance is diagonal with finite,
+        // positive variances (`InitialStd::validate` checks the squares too).
         e.reset(init)?;
         Ok(e)
     }

@@ -152,7 +152,8 @@ impl Delta {
         }
     }
 
-    /// Accumulate the sample `cur` that follows `prev` (module doc, "Accumulation").
+    /// Accumulate the sample `cur` that follows `prev` (module doc, "Accumulation"); a sample
+    /// that would make the interval non-finite is dropped ([`Delta::try_add`] says so).
     #[inline]
     pub fn add(&mut self, prev: &ImuSample, cur: &ImuSample) {
         let _ = self.try_add(prev, cur);
