@@ -5,24 +5,20 @@
 //! braking bound), the approach speed stays under what stops within the remaining error and
 //! the vehicle arrives without the overshoot; off, the law is unchanged.
 
-use nalgebra::Vector3;
-use neuroquad_core::controller::Controller;
-use neuroquad_core::mixer::mix;
-use neuroquad_core::model::{euler_step, rotation_body_to_inertial};
-use neuroquad_core::neural::{ActuatorIdConfig, NeuralSmc, NeuralSmcConfig};
-use neuroquad_core::params::QBALL_X4;
-use neuroquad_core::reference::{RefPoint, RefWindow};
-use neuroquad_core::state::{State, Thrusts};
+mod common;
+
+use neuroquad_core::model::rotation_body_to_inertial;
+use neuroquad_core::neural::NeuralSmcConfig;
 
 const STEPS: usize = 600;
 const K2: f64 = 0.95;
 /// A deceleration well inside the tilt cone, so the velocity loop can follow the request.
 const BRAKE_M_S2: f64 = 0.5;
 
-/// The vehicle preset with a stiff position loop, no position-error saturation, the learned
-/// terms at zero and the plant's (ideal) actuators believed.
+/// The vehicle preset on ideal actuators with a stiff position loop and no position-error
+/// saturation.
 fn config(brake: bool) -> NeuralSmcConfig {
-    let v = NeuralSmcConfig::vehicle();
+    let v = common::ideal_vehicle();
     NeuralSmcConfig {
         braking_limit: brake,
         braking_limit_m_s2: BRAKE_M_S2,
@@ -31,40 +27,24 @@ fn config(brake: bool) -> NeuralSmcConfig {
             k2: [K2; 3],
             ..v.gains
         },
-        initial_weights: [0.0; 9],
-        actuator_id: ActuatorIdConfig {
-            enabled: false,
-            ..v.actuator_id
-        },
         ..v
     }
 }
 
-/// A 1 m horizontal setpoint step from hover on ideal actuators with the true state. Returns
-/// the largest ratio of the approach speed to `sqrt(2 a |z|)` while more than 5 cm remain,
-/// the overshoot past the setpoint along the step (m) and the error at the end (m).
+/// The setpoint step ([`common::setpoint_step`]). Returns the largest ratio of the approach
+/// speed to `sqrt(2 a |z|)` while more than 5 cm remain, the overshoot past the setpoint along
+/// the step (m) and the error at the end (m).
 fn step_response(config: NeuralSmcConfig) -> (f64, f64, f64) {
-    let p = QBALL_X4;
-    let mut c = NeuralSmc::new(p, config);
-    let hold = Vector3::new(0.0, 0.0, 1.0);
-    let r = RefWindow::constant(RefPoint::hold(hold, 0.0));
-    let mut x = State::at_rest(Vector3::new(-1.0, 0.0, 1.0), 0.0);
-    let mut u = Thrusts::uniform(p.hover_thrust_per_rotor());
+    let hold = common::SETPOINT;
     let (mut ratio, mut over) = (0.0f64, 0.0f64);
-    for k in 0..STEPS {
-        let cmd = c
-            .step(&x, &r, &u)
-            .map_err(|e| format!("step {k}: {e}"))
-            .unwrap();
-        u = cmd.thrusts;
-        x = euler_step(&p, &x, &mix(&p, &u));
+    let x = common::setpoint_step(config, STEPS, |_, x| {
         let v = rotation_body_to_inertial(x.phi, x.theta, x.psi) * x.velocity_body();
         let z = hold.x - x.x;
         if z > 0.05 {
             ratio = ratio.max(v.x / (2.0 * BRAKE_M_S2 * z).sqrt());
         }
         over = over.max(x.x - hold.x);
-    }
+    });
     (ratio, over, (x.position() - hold).norm())
 }
 

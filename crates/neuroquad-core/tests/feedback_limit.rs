@@ -6,22 +6,18 @@
 //! to `a`, the request stays within `atan(a / g)` of upright and the vehicle settles; off,
 //! the law is unchanged.
 
-use nalgebra::Vector3;
-use neuroquad_core::controller::Controller;
-use neuroquad_core::mixer::mix;
-use neuroquad_core::model::euler_step;
-use neuroquad_core::neural::{ActuatorIdConfig, NeuralSmc, NeuralSmcConfig};
+mod common;
+
+use neuroquad_core::neural::NeuralSmcConfig;
 use neuroquad_core::params::QBALL_X4;
-use neuroquad_core::reference::{RefPoint, RefWindow};
-use neuroquad_core::state::{State, Thrusts};
 
 const STEPS: usize = 600;
 const LIMIT_M_S2: f64 = 3.0;
 
-/// The vehicle preset with a stiff translational loop (`K2 = 0.93`, `k3 = 0.82`), the
-/// learned terms at zero and the plant's (ideal) actuators believed.
+/// The vehicle preset on ideal actuators with a stiff translational loop (`K2 = 0.93`,
+/// `k3 = 0.82`).
 fn config(limit: bool) -> NeuralSmcConfig {
-    let v = NeuralSmcConfig::vehicle();
+    let v = common::ideal_vehicle();
     NeuralSmcConfig {
         feedback_limit: limit,
         feedback_limit_m_s2: LIMIT_M_S2,
@@ -30,37 +26,20 @@ fn config(limit: bool) -> NeuralSmcConfig {
             k3: 0.82,
             ..v.gains
         },
-        initial_weights: [0.0; 9],
-        actuator_id: ActuatorIdConfig {
-            enabled: false,
-            ..v.actuator_id
-        },
         ..v
     }
 }
 
-/// A 1 m horizontal setpoint step from hover on ideal actuators with the true state. Returns
-/// the largest tilt (rad) and the largest error over the last 6 of the 12 s after it (m).
+/// The setpoint step ([`common::setpoint_step`]). Returns the largest tilt (rad) and the
+/// largest error over the last 6 of the 12 s after it (m).
 fn step_response(config: NeuralSmcConfig) -> (f64, f64) {
-    let p = QBALL_X4;
-    let mut c = NeuralSmc::new(p, config);
-    let hold = Vector3::new(0.0, 0.0, 1.0);
-    let r = RefWindow::constant(RefPoint::hold(hold, 0.0));
-    let mut x = State::at_rest(Vector3::new(-1.0, 0.0, 1.0), 0.0);
-    let mut u = Thrusts::uniform(p.hover_thrust_per_rotor());
     let (mut tilt, mut late) = (0.0f64, 0.0f64);
-    for k in 0..STEPS {
-        let cmd = c
-            .step(&x, &r, &u)
-            .map_err(|e| format!("step {k}: {e}"))
-            .unwrap();
-        u = cmd.thrusts;
-        x = euler_step(&p, &x, &mix(&p, &u));
+    common::setpoint_step(config, STEPS, |k, x| {
         tilt = tilt.max((x.phi.cos() * x.theta.cos()).acos());
         if k >= STEPS / 2 {
-            late = late.max((x.position() - hold).norm());
+            late = late.max((x.position() - common::SETPOINT).norm());
         }
-    }
+    });
     (tilt, late)
 }
 

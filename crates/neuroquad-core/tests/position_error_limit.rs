@@ -5,21 +5,18 @@
 //! With the error saturated in norm to `L` the request is at most `(1 − K2) L / Ts`: the
 //! vehicle approaches at that speed and stops without the overshoot; off, the law is unchanged.
 
-use nalgebra::Vector3;
-use neuroquad_core::controller::Controller;
-use neuroquad_core::mixer::mix;
-use neuroquad_core::model::{euler_step, rotation_body_to_inertial};
-use neuroquad_core::neural::{ActuatorIdConfig, NeuralSmc, NeuralSmcConfig};
+mod common;
+
+use neuroquad_core::model::rotation_body_to_inertial;
+use neuroquad_core::neural::NeuralSmcConfig;
 use neuroquad_core::params::QBALL_X4;
-use neuroquad_core::reference::{RefPoint, RefWindow};
-use neuroquad_core::state::{State, Thrusts};
 
 const STEPS: usize = 600;
 const K2: f64 = 0.93;
 const LIMIT_M: f64 = 0.1;
 
 fn config(limit: bool) -> NeuralSmcConfig {
-    let v = NeuralSmcConfig::vehicle();
+    let v = common::ideal_vehicle();
     NeuralSmcConfig {
         position_error_limit: limit,
         position_error_limit_m: LIMIT_M,
@@ -27,38 +24,21 @@ fn config(limit: bool) -> NeuralSmcConfig {
             k2: [K2; 3],
             ..v.gains
         },
-        initial_weights: [0.0; 9],
-        // The actuators believed are the plant's (ideal).
-        actuator_id: ActuatorIdConfig {
-            enabled: false,
-            ..v.actuator_id
-        },
         ..v
     }
 }
 
-/// A 1 m horizontal setpoint step from hover on ideal actuators with the true state. Returns
-/// the largest horizontal speed (m/s), the overshoot past the setpoint along the step (m) and
-/// the error at the end, 12 s after the step (m).
+/// The setpoint step ([`common::setpoint_step`]). Returns the largest horizontal speed (m/s),
+/// the overshoot past the setpoint along the step (m) and the error at the end, 12 s after the
+/// step (m).
 fn step_response(config: NeuralSmcConfig) -> (f64, f64, f64) {
-    let p = QBALL_X4;
-    let mut c = NeuralSmc::new(p, config);
-    let hold = Vector3::new(0.0, 0.0, 1.0);
-    let r = RefWindow::constant(RefPoint::hold(hold, 0.0));
-    let mut x = State::at_rest(Vector3::new(-1.0, 0.0, 1.0), 0.0);
-    let mut u = Thrusts::uniform(p.hover_thrust_per_rotor());
+    let hold = common::SETPOINT;
     let (mut speed, mut over) = (0.0f64, 0.0f64);
-    for k in 0..STEPS {
-        let cmd = c
-            .step(&x, &r, &u)
-            .map_err(|e| format!("step {k}: {e}"))
-            .unwrap();
-        u = cmd.thrusts;
-        x = euler_step(&p, &x, &mix(&p, &u));
+    let x = common::setpoint_step(config, STEPS, |_, x| {
         let v = rotation_body_to_inertial(x.phi, x.theta, x.psi) * x.velocity_body();
         speed = speed.max(v.xy().norm());
         over = over.max(x.x - hold.x);
-    }
+    });
     (speed, over, (x.position() - hold).norm())
 }
 
