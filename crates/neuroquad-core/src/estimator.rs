@@ -113,6 +113,7 @@ pub mod horizon;
 mod in_place;
 pub mod interval;
 mod propagate;
+mod ring;
 mod update;
 
 pub use config::{ConfigError, EstimatorConfig, InitialStd};

@@ -72,6 +72,7 @@ use crate::real::{span, Real, Time};
 use super::history;
 use super::interval::{log_small, Delta};
 use super::propagate::{self, renormalise, Cov, ImuSample, Nominal};
+use super::ring::Ring;
 use super::update::{self, Form, PendingAttitude, PendingPosition};
 use super::{
     ConfigError, EstimatorConfig, EstimatorError, Init, PoseMeasurement, PositionMeasurement,
@@ -126,64 +127,6 @@ impl HorizonConfig {
             return Err(ConfigError::Negative("delay_s"));
         }
         Ok(())
-    }
-}
-
-/// A fixed-capacity FIFO (no heap).
-#[derive(Clone, Copy, Debug)]
-struct Ring<T: Copy, const N: usize> {
-    buf: [T; N],
-    head: usize,
-    len: usize,
-}
-
-impl<T: Copy, const N: usize> Ring<T, N> {
-    /// An empty ring whose slots hold `fill` (never read before a push writes them).
-    const fn filled(fill: T) -> Self {
-        Ring {
-            buf: [fill; N],
-            head: 0,
-            len: 0,
-        }
-    }
-    fn new(fill: T) -> Self {
-        Ring {
-            buf: [fill; N],
-            head: 0,
-            len: 0,
-        }
-    }
-    fn clear(&mut self) {
-        (self.head, self.len) = (0, 0);
-    }
-    fn is_full(&self) -> bool {
-        self.len == N
-    }
-    fn push(&mut self, v: T) {
-        if self.len < N {
-            self.buf[(self.head + self.len) % N] = v;
-            self.len += 1;
-        }
-    }
-    fn front(&self) -> Option<&T> {
-        (self.len > 0).then(|| &self.buf[self.head])
-    }
-    fn pop(&mut self) -> Option<T> {
-        let v = self.front().copied()?;
-        self.head = (self.head + 1) % N;
-        self.len -= 1;
-        Some(v)
-    }
-    fn iter_mut(&mut self) -> impl Iterator<Item = &mut T> {
-        let (head, len) = (self.head, self.len);
-        self.buf
-            .iter_mut()
-            .enumerate()
-            .filter(move |(i, _)| (i + N - head) % N < len)
-            .map(|(_, v)| v)
-    }
-    fn get(&self, k: usize) -> &T {
-        &self.buf[(self.head + k) % N]
     }
 }
 
@@ -358,30 +301,7 @@ impl<const N: usize> HorizonEstimator<N> {
     pub fn new(cfg: HorizonConfig, init: &Init) -> Result<Self, EstimatorError> {
         const { assert!(N >= 2, "the horizon filter's rings need at least 2 entries") };
         cfg.validate()?;
-        let blank = Closed {
-            delta: Delta::default(),
-            end: Output::of(0.0, &Nominal::default()),
-            accel: Vector3::zeros(),
-        };
-        let mut e = HorizonEstimator {
-            cfg,
-            x: Nominal::default(),
-            p: Cov::identity(),
-            t_h: 0.0,
-            closed: Ring::new(blank),
-            queue: Ring::new(Queued {
-                t: 0.0,
-                position: None,
-                attitude: None,
-            }),
-            base: blank.end,
-            open: Delta::default(),
-            last: None,
-            t: 0.0,
-            yaw: 0.0,
-            rejected: 0,
-            fused: 0,
-        };
+        let mut e = HorizonEstimator { cfg, ..Self::BLANK };
         e.reset(init)?;
         Ok(e)
     }
@@ -603,7 +523,7 @@ impl<const N: usize> HorizonEstimator<N> {
         if self.queue.is_full() {
             return Err(EstimatorError::QueueFull);
         }
-        if let Some(last) = self.queue.len.checked_sub(1).map(|k| self.queue.get(k).t) {
+        if let Some(last) = self.queue.len().checked_sub(1).map(|k| self.queue.get(k).t) {
             if t_m < last - Time::from(TIME_TOL) {
                 // Fixes are fused in the order of their instants.
                 return Err(EstimatorError::TooOld {
@@ -702,7 +622,7 @@ impl<const N: usize> HorizonEstimator<N> {
             propagate::add_process_noise(&mut p, d.dt, &self.cfg.filter);
             propagate::symmetrise(&mut p);
         };
-        for k in 0..self.closed.len {
+        for k in 0..self.closed.len() {
             step(&self.closed.get(k).delta);
         }
         if self.open.dt > 0.0 {
