@@ -27,8 +27,10 @@ WITHIN_S = 0.5
 
 def interrupted(call):
     """Send SIGINT DELAY_S after starting `call`; the seconds from the signal to the
-    KeyboardInterrupt."""
+    KeyboardInterrupt. Python's own handler is installed for the call: a process started in the
+    background of a non-interactive shell inherits SIGINT ignored, and Python then installs none."""
     sent = []
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
 
     def fire():
         sent.append(time.monotonic())
@@ -42,6 +44,7 @@ def interrupted(call):
         return time.monotonic() - sent[0]
     finally:
         timer.cancel()
+        signal.signal(signal.SIGINT, previous)
 
 
 @pytest.mark.skipif(threading.current_thread() is not threading.main_thread(), reason="signals reach the main thread")
