@@ -2,14 +2,15 @@
 //! walk statistics, the position sensor's rate, latency and dropout fraction in a flown
 //! episode, their independent seed streams, and the validation of every `[sensors]` key.
 
+use nalgebra::UnitQuaternion;
 use nalgebra::Vector3;
 use neuroquad_core::state::State;
 use neuroquad_sim::plant::PlantState;
 use neuroquad_sim::runner::{derive_seed, stream};
-use neuroquad_sim::sensors::{ImuConfig, Readings};
+use neuroquad_sim::sensors::{
+    noise_rng, AttitudeConfig, AttitudeSource, ImuConfig, PositionConfig, Readings,
+};
 use neuroquad_sim::{Scenario, Simulation};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 
 fn scenario(extra: &str, seconds: f64) -> Simulation {
     let sc = Scenario::from_toml(&format!(
@@ -76,7 +77,7 @@ fn imu_bias_random_walk_variance_grows_linearly_at_the_configured_rate() {
     let mut white = (0.0, 0usize);
     let f = Vector3::new(0.0, 0.0, 10.0);
     for run in 0..runs {
-        let mut s = imu.start(ChaCha8Rng::seed_from_u64(run));
+        let mut s = imu.start(noise_rng(run, stream::IMU));
         for j in 1..=400 {
             let before = s.gyro_bias;
             let r = imu.sample(&mut s, j as f64 * imu.dt, &Vector3::zeros(), &f);
@@ -104,6 +105,129 @@ fn imu_bias_random_walk_variance_grows_linearly_at_the_configured_rate() {
     let sd = (white.0 / white.1 as f64).sqrt() * imu.dt.sqrt() / imu.gyro_noise;
     println!("gyro white noise: {sd:.4} of the density's");
     assert!((sd - 1.0).abs() < 0.01, "{sd}");
+}
+
+/// Mean, variance and lag-1 autocorrelation of `x`.
+fn moments(x: &[f64]) -> (f64, f64, f64) {
+    let n = x.len() as f64;
+    let mean = x.iter().sum::<f64>() / n;
+    let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
+    let lag1 = x
+        .windows(2)
+        .map(|w| (w[0] - mean) * (w[1] - mean))
+        .sum::<f64>()
+        / ((n - 1.0) * var);
+    (mean, var, lag1)
+}
+
+#[test]
+fn imu_white_noise_is_zero_mean_white_and_of_the_density_s_deviation() {
+    // 500 Hz, no turn-on bias, no random walk: a sample minus the truth is the white noise
+    // alone, per axis N(0, sigma^2 / dt), independent from sample to sample and across axes.
+    let cfg = ImuConfig {
+        rate_hz: Some(500.0),
+        gyro_bias_deg_s: Some(0.0),
+        accel_bias_mg: Some(0.0),
+        gyro_bias_walk_rad_s2_rthz: Some(0.0),
+        accel_bias_walk_m_s3_rthz: Some(0.0),
+        ..ImuConfig::default()
+    };
+    let imu = cfg.build(0.02, 0.002).unwrap();
+    let n = 200_000;
+    let (w, f) = (Vector3::new(0.1, -0.2, 0.3), Vector3::new(0.5, 0.0, 9.8));
+    let mut s = imu.start(noise_rng(9, stream::IMU));
+    let mut axes: Vec<Vec<f64>> = (0..6).map(|_| Vec::with_capacity(n)).collect();
+    for j in 0..n {
+        let r = imu.sample(&mut s, j as f64 * imu.dt, &w, &f);
+        let e = [r.gyro - w, r.accel - f];
+        for k in 0..6 {
+            axes[k].push(e[k / 3][k % 3]);
+        }
+    }
+    // Without a random walk the biases stay exactly where they started.
+    assert_eq!(s.gyro_bias, Vector3::zeros());
+    assert_eq!(s.accel_bias, Vector3::zeros());
+    let sd = [imu.gyro_noise, imu.accel_noise].map(|d| d / imu.dt.sqrt());
+    // Sampling tolerances, about 4 standard errors: the mean's sd / sqrt(n), the variance's
+    // sqrt(2 / n) (0.32 %), a correlation's 1 / sqrt(n) (0.0022).
+    let root_n = (n as f64).sqrt();
+    for (k, x) in axes.iter().enumerate() {
+        let (mean, var, lag1) = moments(x);
+        let sigma = sd[k / 3];
+        println!(
+            "axis {k}: mean {:.2e} sd, variance {:.4} of sigma^2/dt, lag-1 {lag1:.4}",
+            mean / sigma,
+            var / sigma.powi(2)
+        );
+        assert!(mean.abs() < 4.0 * sigma / root_n, "axis {k}: mean {mean:e}");
+        assert!(
+            (var / sigma.powi(2) - 1.0).abs() < 0.013,
+            "axis {k}: {var:e}"
+        );
+        assert!(lag1.abs() < 4.0 / root_n, "axis {k}: lag-1 {lag1}");
+    }
+    for (a, b) in [(0, 1), (1, 2), (0, 3), (2, 5), (3, 4)] {
+        let c = axes[a]
+            .iter()
+            .zip(&axes[b])
+            .map(|(x, y)| x * y)
+            .sum::<f64>()
+            / (n as f64 * sd[a / 3] * sd[b / 3]);
+        assert!(c.abs() < 4.0 / root_n, "axes {a}, {b}: correlation {c}");
+    }
+}
+
+#[test]
+fn mocap_attitude_noise_is_a_body_axis_rotation_of_the_configured_spread() {
+    // Frames of one fixed attitude (yaw beyond pi/2: its half angle outside the sine kernel's
+    // range too): q_true^-1 q_m is Exp(n) with n ~ N(0, sigma^2 I) in body axes.
+    let att = AttitudeConfig {
+        source: AttitudeSource::Mocap,
+        std_deg: 2.0,
+    };
+    let p = PositionConfig::default().build(0.002, &att).unwrap();
+    let sigma = 2.0f64.to_radians();
+    let mut s = p.start(
+        noise_rng(3, stream::POSITION),
+        noise_rng(3, stream::ATTITUDE_FIX),
+        noise_rng(3, stream::DROPOUT),
+    );
+    let x = State {
+        phi: 0.3,
+        theta: -0.2,
+        psi: 2.9,
+        ..State::at_rest(Vector3::new(0.1, 0.2, 1.0), 0.0)
+    };
+    let truth = UnitQuaternion::from_euler_angles(x.phi, x.theta, x.psi);
+    let n = 50_000;
+    let mut axes: Vec<Vec<f64>> = (0..3).map(|_| Vec::with_capacity(n)).collect();
+    for j in 0..n {
+        let t = j as f64 * p.period;
+        assert!(p.take(&mut s, t, &x));
+        p.deliver(&mut s, t + 1.0, |f| {
+            let e = (truth.inverse() * f.attitude.unwrap()).scaled_axis();
+            for k in 0..3 {
+                axes[k].push(e[k]);
+            }
+        });
+    }
+    assert_eq!(axes[0].len(), n);
+    let root_n = (n as f64).sqrt();
+    for (k, e) in axes.iter().enumerate() {
+        let (mean, var, lag1) = moments(e);
+        println!(
+            "axis {k}: mean {:.2e} sd, sd {:.4} of sigma, lag-1 {lag1:.4}",
+            mean / sigma,
+            var.sqrt() / sigma
+        );
+        assert!(mean.abs() < 4.0 * sigma / root_n, "axis {k}: mean {mean:e}");
+        // The variance's standard error is sqrt(2 / n) = 0.63 %.
+        assert!(
+            (var / sigma.powi(2) - 1.0).abs() < 0.026,
+            "axis {k}: {var:e}"
+        );
+        assert!(lag1.abs() < 4.0 / root_n, "axis {k}: lag-1 {lag1}");
+    }
 }
 
 #[test]

@@ -284,19 +284,26 @@ impl Lag {
         c + (t0 - c) * f
     }
 
-    /// [`Lag::at`] at the instant `j` of `n` sub-steps into an RK4 step (the dense output's
-    /// sample instants), from the cached exponentials when the lag is neither slew-limited
-    /// nor instantaneous.
+    /// The cached `[rising, falling]` factors of the instant `j` of `n` sub-steps into an RK4
+    /// step, when the lag is neither slew-limited nor instantaneous (else [`Lag::at_grid`]).
     #[inline]
-    fn at_grid(&self, t0: f64, c: f64, j: usize) -> f64 {
-        let n = self.grid.len();
-        let dt = j as f64 * self.h / n as f64;
-        if self.rate.is_finite() || self.tau_up <= 0.0 || self.tau_down <= 0.0 || j >= n {
-            // A NaN sub-step equals no cached one, so the exponential is computed.
-            return self.at(t0, c, dt, f64::NAN, usize::MAX);
+    fn grid_factors(&self, j: usize) -> Option<&[f64; 2]> {
+        let cached = !self.rate.is_finite() && self.tau_up > 0.0 && self.tau_down > 0.0;
+        self.grid.get(j).filter(|_| cached)
+    }
+
+    /// [`Lag::at`] at the instant `j` of `n` sub-steps into an RK4 step (the dense output's
+    /// sample instants) from the factors `cached` of [`Lag::grid_factors`], or computed.
+    #[inline]
+    fn at_grid(&self, t0: f64, c: f64, j: usize, cached: Option<&[f64; 2]>) -> f64 {
+        match cached {
+            Some(f) => c + (t0 - c) * f[usize::from(c - t0 < 0.0)],
+            None => {
+                let dt = j as f64 * self.h / self.grid.len() as f64;
+                // A NaN sub-step equals no cached one, so the exponential is computed.
+                self.at(t0, c, dt, f64::NAN, usize::MAX)
+            }
         }
-        let f = self.grid[j][usize::from(c - t0 < 0.0)];
-        c + (t0 - c) * f
     }
 
     /// The right-hand side `T' = sat_r((c − T)/τ)` (τ = 0 without a slew limit has none: the
@@ -507,7 +514,10 @@ impl Actuators {
     pub fn state_at(&self, state: &ActuatorState, command: &Thrusts, j: usize) -> ActuatorState {
         let thrust = match &self.lag {
             None => command.0,
-            Some(lag) => core::array::from_fn(|i| lag.at_grid(state.thrust[i], command.0[i], j)),
+            Some(lag) => {
+                let cached = lag.grid_factors(j);
+                core::array::from_fn(|i| lag.at_grid(state.thrust[i], command.0[i], j, cached))
+            }
         };
         ActuatorState {
             thrust,

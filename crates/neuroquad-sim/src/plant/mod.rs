@@ -317,6 +317,27 @@ impl Plant {
         (loads.force / mp.mass, first)
     }
 
+    /// [`Plant::specific_force`] where nothing reuses the loads (inside an RK4 step, on its
+    /// dense output): the same numbers; without user effects the moment is not computed.
+    #[inline]
+    pub fn specific_force_at(
+        &self,
+        mp: &MassProps,
+        t: f64,
+        s: &PlantState,
+        trig: &Trig,
+        u: &PlantInput,
+    ) -> Vector3<f64> {
+        let delivered = self.delivered(s, &u.command);
+        let rot = trig.rotation();
+        let force = if self.user.is_empty() {
+            self.builtin_loads(&s.body, &delivered, &rot, u).force
+        } else {
+            self.loads_at(mp, t, s, trig, &rot, u, &delivered).force
+        };
+        force / mp.mass
+    }
+
     /// The built-in effects at one instant, in the order of the list: the wind in body axes,
     /// the rotors under the delivered `thrusts`, the drag (always inlined: an RK4 stage reads
     /// only the force and moment, and the compiler drops the rest only where it sees that).

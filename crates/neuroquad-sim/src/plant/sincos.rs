@@ -44,7 +44,7 @@ fn high(x: f64) -> u32 {
 
 /// `libm::sincos` of each of `x`, the kernels evaluated lane by lane.
 #[inline(always)]
-fn sincos4(x: [f64; 4]) -> ([f64; 4], [f64; 4]) {
+pub(crate) fn sincos4(x: [f64; 4]) -> ([f64; 4], [f64; 4]) {
     let mut s = [0.0; 4];
     let mut c = [0.0; 4];
     // k_sin(x, 0, 0) and k_cos(x, 0), written as libm writes them (the `x * y` of k_cos with

@@ -503,7 +503,7 @@ impl OnBoard {
         let start = &sim.initial;
         let level = UnitQuaternion::from_euler_angles(start.phi, start.theta, start.psi);
         let gravity = level.inverse() * Vector3::new(0.0, 0.0, sim.params.gravity);
-        let rng = ChaCha8Rng::seed_from_u64(super::derive_seed(seed, super::stream::ALIGNMENT));
+        let rng = crate::sensors::noise_rng(seed, super::stream::ALIGNMENT);
         let rest = imu.at_rest(is, rng, &gravity, duration);
         if let Err(err) = e.align(&rest) {
             self.refused = Some(format!("estimator refused the pre-flight alignment: {err}"));
@@ -527,10 +527,23 @@ impl OnBoard {
         self.measurements.clear_imu();
     }
 
+    /// Whether a sensor samples at the end of global sub-step `n` (or the alignment's refusal
+    /// waits to end the run): where nothing does, the caller computes nothing for it.
+    #[inline]
+    pub fn samples_at(&self, sim: &Simulation, n: u64) -> bool {
+        let sensors = &sim.sensors;
+        self.refused.is_some()
+            || sensors.imu.as_ref().is_some_and(|i| on_grid(n, i.every))
+            || sensors
+                .position
+                .as_ref()
+                .is_some_and(|p| sensors.imu.is_none() || on_grid(n, p.every))
+    }
+
     /// The sensors and the filter at the end of global sub-step `n` (time `t`), in plant state
     /// `s` under the input `u` held over that sub-step; the loads the accelerometer read, kept
-    /// for the next sub-step's first RK4 stage. `known`: the specific force there (and its
-    /// loads), when the caller has computed it. Errors are the filter's refusals.
+    /// for the next sub-step's first RK4 stage when `force` is [`Force::AtStepEnd`]. Errors are
+    /// the filter's refusals.
     #[allow(clippy::too_many_arguments)]
     pub fn after_substep(
         &mut self,
@@ -541,7 +554,7 @@ impl OnBoard {
         trig: &Trig,
         u: &PlantInput,
         mass: &MassProps,
-        known: Option<(Vector3<f64>, Option<FirstStage>)>,
+        force: Force,
     ) -> Result<Option<FirstStage>, String> {
         if let Some(why) = self.refused.take() {
             return Err(why);
@@ -565,9 +578,18 @@ impl OnBoard {
         if let (Some(imu), Some(is)) = (&sensors.imu, &mut st.imu) {
             if on_grid(n, imu.every) {
                 imu_due = true;
-                let (f, kept) =
-                    known.unwrap_or_else(|| sim.plant.specific_force_keeping(mass, t, s, trig, u));
-                first = kept;
+                let f = match force {
+                    Force::Known(f, kept) => {
+                        first = kept;
+                        f
+                    }
+                    Force::AtStepEnd => {
+                        let (f, kept) = sim.plant.specific_force_keeping(mass, t, s, trig, u);
+                        first = kept;
+                        f
+                    }
+                    Force::Inside => sim.plant.specific_force_at(mass, t, s, trig, u),
+                };
                 let r = imu.sample(is, t, &s.body.rates(), &f);
                 readings.imu = Some(r);
                 measurements.push_imu(ImuMeasurement {
@@ -637,6 +659,17 @@ impl OnBoard {
     pub fn readings(&self) -> &Readings {
         &self.readings
     }
+}
+
+/// The specific force at a sub-step end, as [`OnBoard::after_substep`] is told to get it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Force {
+    /// Computed by the caller, with the loads kept for the next RK4 step's first stage.
+    Known(Vector3<f64>, Option<FirstStage>),
+    /// At an RK4 step's end: computed there (when the IMU samples) and its loads kept.
+    AtStepEnd,
+    /// Inside an RK4 step, on its dense output: computed there, nothing kept.
+    Inside,
 }
 
 /// Whether global sub-step `n` ends on a sensor's grid of `every` sub-steps.

@@ -16,7 +16,7 @@
 //! its wind and delivered thrusts are the same (every step of a period but the first, without
 //! gusts): a sampling hands them back ([`FirstStage`]) and that stage is not computed again.
 
-use super::estimation::OnBoard;
+use super::estimation::{Force, OnBoard};
 use super::Simulation;
 use crate::plant::{dense, sincos, FirstStage, MassProps, PlantError, PlantInput, PlantState};
 use crate::wind::Wind;
@@ -102,8 +102,9 @@ impl Sampling for AtEnds<'_> {
         st: &Step<'_>,
     ) -> Result<Option<FirstStage>, String> {
         let t = st.t0 + st.h;
+        let n = st.n0 + 1;
         self.0
-            .after_substep(s, st.n0 + 1, t, st.end, st.trig, st.input, mass, None)
+            .after_substep(s, n, t, st.end, st.trig, st.input, mass, Force::AtStepEnd)
     }
 }
 
@@ -130,6 +131,10 @@ impl Sampling for Dense<'_> {
         let slope1 = plant.slope(mass, t_end, st.end, st.trig, st.input, kept.as_ref());
         let fine = st.h / per as f64;
         for j in 1..per {
+            let n = st.n0 + j as u64;
+            if !self.0.samples_at(s, n) {
+                continue;
+            }
             let theta = j as f64 / per as f64;
             let mut x = dense::hermite(st.start, st.slope0, st.end, &slope1, theta, st.h);
             x.actuators = plant
@@ -137,12 +142,11 @@ impl Sampling for Dense<'_> {
                 .state_at(&st.start.actuators, &st.input.command, j);
             let trig = sincos::trig_of(&x.body);
             let at = st.t0 + j as f64 * fine;
-            let n = st.n0 + j as u64;
             self.0
-                .after_substep(s, n, at, &x, &trig, st.input, mass, None)?;
+                .after_substep(s, n, at, &x, &trig, st.input, mass, Force::Inside)?;
         }
         let n = st.n0 + per as u64;
-        let known = Some((f_end, kept));
+        let known = Force::Known(f_end, kept);
         self.0
             .after_substep(s, n, t_end, st.end, st.trig, st.input, mass, known)?;
         Ok(kept)

@@ -27,12 +27,11 @@
 //! (flicker) beyond the random walk, temperature, quantisation, saturation, aliasing of
 //! vibration, the lever arm between the IMU and the centre of mass, on-chip filtering.
 
-use super::normal3;
+use super::{scaled_normal3, NoiseRng};
 use crate::error::ConfigError;
 use crate::scenario::keys;
 use nalgebra::Vector3;
 use neuroquad_core::estimator::{AtRest, EstimatorConfig};
-use rand_chacha::ChaCha8Rng;
 use serde::Deserialize;
 
 /// Standard gravity, m/s², to convert the data sheets' `g` units (not the simulation's `g`).
@@ -174,7 +173,7 @@ pub struct ImuReading {
 /// One run's IMU: its random stream and its biases now.
 #[derive(Debug, Clone)]
 pub struct ImuState {
-    rng: ChaCha8Rng,
+    rng: NoiseRng,
     /// Gyro bias now, rad/s.
     pub gyro_bias: Vector3<f64>,
     /// Accelerometer bias now, m/s².
@@ -183,9 +182,9 @@ pub struct ImuState {
 
 impl Imu {
     /// A run's IMU drawn from `rng` (its turn-on biases first).
-    pub fn start(&self, mut rng: ChaCha8Rng) -> ImuState {
-        let gyro_bias = normal3(&mut rng) * self.gyro_bias;
-        let accel_bias = normal3(&mut rng) * self.accel_bias;
+    pub fn start(&self, mut rng: NoiseRng) -> ImuState {
+        let gyro_bias = scaled_normal3(&mut rng, self.gyro_bias);
+        let accel_bias = scaled_normal3(&mut rng, self.accel_bias);
         ImuState {
             rng,
             gyro_bias,
@@ -194,7 +193,10 @@ impl Imu {
     }
 
     /// The sample at `t` of the true body rates `rates` and specific force `specific_force`;
-    /// the biases then walk one interval.
+    /// the biases then walk one interval. The draws, in this order: the gyro's white noise, the
+    /// accelerometer's, the gyro bias's step, the accelerometer bias's (three each, none for a
+    /// density of zero).
+    #[inline]
     pub fn sample(
         &self,
         s: &mut ImuState,
@@ -203,10 +205,11 @@ impl Imu {
         specific_force: &Vector3<f64>,
     ) -> ImuReading {
         let root = self.dt.sqrt();
-        let gyro = rates + s.gyro_bias + normal3(&mut s.rng) * (self.gyro_noise / root);
-        let accel = specific_force + s.accel_bias + normal3(&mut s.rng) * (self.accel_noise / root);
-        s.gyro_bias += normal3(&mut s.rng) * (self.gyro_walk * root);
-        s.accel_bias += normal3(&mut s.rng) * (self.accel_walk * root);
+        let rng = &mut s.rng;
+        let gyro = rates + s.gyro_bias + scaled_normal3(rng, self.gyro_noise / root);
+        let accel = specific_force + s.accel_bias + scaled_normal3(rng, self.accel_noise / root);
+        s.gyro_bias += scaled_normal3(rng, self.gyro_walk * root);
+        s.accel_bias += scaled_normal3(rng, self.accel_walk * root);
         ImuReading { t, gyro, accel }
     }
 
@@ -218,7 +221,7 @@ impl Imu {
     pub fn at_rest(
         &self,
         s: &ImuState,
-        mut rng: ChaCha8Rng,
+        mut rng: NoiseRng,
         specific_force: &Vector3<f64>,
         duration_s: f64,
     ) -> AtRest {
@@ -226,8 +229,8 @@ impl Imu {
         let root = self.dt.sqrt();
         let (mut gyro, mut accel) = (Vector3::zeros(), Vector3::zeros());
         for _ in 0..n {
-            gyro += normal3(&mut rng) * (self.gyro_noise / root);
-            accel += normal3(&mut rng) * (self.accel_noise / root);
+            gyro += scaled_normal3(&mut rng, self.gyro_noise / root);
+            accel += scaled_normal3(&mut rng, self.accel_noise / root);
         }
         let k = 1.0 / n as f64;
         AtRest {

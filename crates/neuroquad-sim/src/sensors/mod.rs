@@ -30,9 +30,14 @@
 //! the scaled IMU numbers, as it is told the unscaled ones). One key, so a sweep or the
 //! robustness frontier varies "the sensors are k times worse" as one number.
 //!
-//! Seeds: the white noise keeps its stream (`stream::SENSORS`); the IMU, the position noise, the
-//! attitude noise and the dropouts each have their own ([`crate::runner::stream`]), so adding a
-//! sensor changes no other number of a run, and the paper scenarios keep their bytes.
+//! Seeds: the white noise keeps its stream (`stream::SENSORS`, a ChaCha8 as the wind's); the IMU,
+//! the position noise, the attitude noise and the dropouts each have their own
+//! ([`crate::runner::stream`]), so adding a sensor changes no other number of a run, and the
+//! paper scenarios keep their bytes. The simulated sensors draw from [`NoiseRng`]
+//! (Xoshiro256++): simulation noise needs a generator that passes the statistical test
+//! batteries, not a cryptographic one, and theirs is drawn at every IMU sample, where ChaCha8's
+//! block refills cost more than the arithmetic of the sample. Normal draws are `rand_distr`'s
+//! ziggurat ([`StandardNormal`]); a noise whose deviation is zero draws nothing.
 
 pub mod imu;
 pub mod position;
@@ -47,16 +52,39 @@ use crate::runner::{derive_seed, stream};
 use crate::scenario::keys;
 use nalgebra::Vector3;
 use neuroquad_core::state::State;
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::Deserialize;
 
+/// The generator of the simulated sensors' streams (IMU, position frames, mocap attitude,
+/// dropouts, the IMU at rest during the alignment): Xoshiro256++, seeded through SplitMix64.
+pub type NoiseRng = rand_xoshiro::Xoshiro256PlusPlus;
+
+/// Stream `stream` of the run seeded from `seed`.
+pub fn noise_rng(seed: u64, stream: u64) -> NoiseRng {
+    NoiseRng::seed_from_u64(derive_seed(seed, stream))
+}
+
 /// Three independent standard normal draws from `rng`, in axis order (every sensor's noise
 /// vector: the order is part of the run's random stream).
 #[inline]
-pub(crate) fn normal3(rng: &mut ChaCha8Rng) -> Vector3<f64> {
-    Vector3::from_fn(|_, _| StandardNormal.sample(rng))
+pub(crate) fn normal3<R: Rng + ?Sized>(rng: &mut R) -> Vector3<f64> {
+    let mut n = || -> f64 { StandardNormal.sample(rng) };
+    let x = n();
+    let y = n();
+    Vector3::new(x, y, n())
+}
+
+/// `sd` times three standard normal draws from `rng`; zero, drawing nothing, when `sd` is zero
+/// (a sensor without that noise leaves its stream where it is).
+#[inline]
+pub(crate) fn scaled_normal3<R: Rng + ?Sized>(rng: &mut R, sd: f64) -> Vector3<f64> {
+    if sd == 0.0 {
+        Vector3::zeros()
+    } else {
+        normal3(rng) * sd
+    }
 }
 
 /// The `[sensors]` section: the white noise of the `noisy` estimator (zero by default) and the
@@ -204,7 +232,7 @@ impl Sensors {
 
     /// The sensors' state at the start of a run seeded from `seed` (the run's seed).
     pub fn start(&self, seed: u64) -> SensorState {
-        let rng = |s: u64| ChaCha8Rng::seed_from_u64(derive_seed(seed, s));
+        let rng = |s: u64| noise_rng(seed, s);
         SensorState {
             imu: self.imu.map(|i| i.start(rng(stream::IMU))),
             position: self.position.map(|p| {

@@ -10,6 +10,9 @@
 //! q_m = q(t_j) ⊗ Exp(σ_q n')       (mocap attitude, body-axis rotation-vector noise)
 //! ```
 //!
+//! The attitude's sines and cosines (the three half Euler angles and the noise rotation's half
+//! angle) are evaluated side by side ([`crate::plant::sincos`]: `libm`'s numbers, no call).
+//!
 //! It is lost with probability `dropout` (independently per frame) and otherwise delivered at
 //! the first IMU instant at or after `t_j + latency_s` (at the first sub-step end when there is
 //! no IMU), carrying its own time stamp, as a mocap frame does. Noise, attitude noise and
@@ -23,13 +26,13 @@
 //! centre of mass.
 
 use super::imu::whole;
-use super::normal3;
+use super::{scaled_normal3, NoiseRng};
 use crate::error::ConfigError;
+use crate::plant::sincos::sincos4;
 use crate::scenario::keys;
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use neuroquad_core::state::State;
 use rand::Rng;
-use rand_chacha::ChaCha8Rng;
 use serde::Deserialize;
 
 /// Most frames on their way to the flight software at once.
@@ -154,6 +157,30 @@ impl PositionConfig {
     }
 }
 
+/// The attitude of `x` turned by the body-axis rotation vector `noise`:
+/// `q(phi, theta, psi) ⊗ Exp(noise)`, nalgebra's `from_euler_angles` and `from_scaled_axis`
+/// (identity below its epsilon) with the four half angles' sines and cosines evaluated at once.
+#[inline]
+fn attitude_fix(x: &State, noise: &Vector3<f64>) -> UnitQuaternion<f64> {
+    let half = noise * 0.5;
+    let nn = half.norm_squared();
+    let n = nn.sqrt();
+    let (s, c) = sincos4([0.5 * x.phi, 0.5 * x.theta, 0.5 * x.psi, n]);
+    let ([sr, sp, sy, sn], [cr, cp, cy, cn]) = (s, c);
+    let level = Quaternion::new(
+        cr * cp * cy + sr * sp * sy,
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+    );
+    let turn = if nn <= f64::EPSILON * f64::EPSILON {
+        Quaternion::identity()
+    } else {
+        Quaternion::from_parts(cn, half * (sn / n))
+    };
+    UnitQuaternion::new_unchecked(level * turn)
+}
+
 /// A frame: what the sensor reported about one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Fix {
@@ -171,9 +198,9 @@ pub struct Fix {
 /// One run's position sensor: its streams and the frames on their way.
 #[derive(Debug, Clone)]
 pub struct PositionState {
-    noise: ChaCha8Rng,
-    attitude: ChaCha8Rng,
-    dropout: ChaCha8Rng,
+    noise: NoiseRng,
+    attitude: NoiseRng,
+    dropout: NoiseRng,
     queue: [Fix; MAX_IN_FLIGHT],
     head: usize,
     len: usize,
@@ -185,12 +212,7 @@ pub struct PositionState {
 
 impl PositionSensor {
     /// A run's sensor on the streams `noise`, `attitude`, `dropout`.
-    pub fn start(
-        &self,
-        noise: ChaCha8Rng,
-        attitude: ChaCha8Rng,
-        dropout: ChaCha8Rng,
-    ) -> PositionState {
+    pub fn start(&self, noise: NoiseRng, attitude: NoiseRng, dropout: NoiseRng) -> PositionState {
         PositionState {
             noise,
             attitude,
@@ -212,11 +234,10 @@ impl PositionSensor {
     /// Returns false when it is lost.
     pub fn take(&self, s: &mut PositionState, t: f64, x: &State) -> bool {
         // Every frame draws its noise and its fate, lost or not, so the streams stay aligned.
-        let position = x.position() + normal3(&mut s.noise) * self.std_m;
-        let attitude = self.attitude_std_rad.map(|sd| {
-            UnitQuaternion::from_euler_angles(x.phi, x.theta, x.psi)
-                * UnitQuaternion::from_scaled_axis(normal3(&mut s.attitude) * sd)
-        });
+        let position = x.position() + scaled_normal3(&mut s.noise, self.std_m);
+        let attitude = self
+            .attitude_std_rad
+            .map(|sd| attitude_fix(x, &scaled_normal3(&mut s.attitude, sd)));
         let lost = self.dropout > 0.0 && s.dropout.random::<f64>() < self.dropout;
         s.taken += 1;
         if lost || s.len == MAX_IN_FLIGHT {
@@ -258,6 +279,45 @@ impl PositionSensor {
         );
         if let Some(sd) = self.attitude_std_rad {
             visit("sensors.attitude.std_deg", sd.to_degrees());
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_attitude_fix_is_nalgebras_construction() {
+        // Angles in and out of the sine kernel's range, a zero and a tiny noise (the identity
+        // below nalgebra's epsilon) and a large one.
+        let angles = [
+            (0.0, 0.0, 0.0),
+            (0.3, -0.2, 0.1),
+            (-1.2, 1.4, 3.1),
+            (2.0, -0.7, -2.9),
+            (0.01, 0.02, 7.5),
+        ];
+        let noises = [
+            Vector3::zeros(),
+            Vector3::new(1e-17, 0.0, 0.0),
+            Vector3::new(1e-3, -2e-3, 5e-4),
+            Vector3::new(0.4, 0.9, -1.3),
+        ];
+        for (phi, theta, psi) in angles {
+            let x = State {
+                phi,
+                theta,
+                psi,
+                ..State::default()
+            };
+            for n in &noises {
+                let got = attitude_fix(&x, n);
+                let want = UnitQuaternion::from_euler_angles(phi, theta, psi)
+                    * UnitQuaternion::from_scaled_axis(*n);
+                let d = (got.coords - want.coords).amax();
+                assert!(d < 4e-16, "({phi}, {theta}, {psi}), {n:?}: off by {d:e}");
+            }
         }
     }
 }
