@@ -71,6 +71,7 @@ fn imu_bias_random_walk_variance_grows_linearly_at_the_configured_rate() {
         ..ImuConfig::default()
     };
     let imu = cfg.build(0.02, 0.01).unwrap();
+    assert_eq!(imu.walk_every, 2);
     let (runs, checkpoints) = (2000, [100usize, 200, 300, 400]);
     let mut sq_g = [0.0; 4];
     let mut sq_a = [0.0; 4];
@@ -81,6 +82,9 @@ fn imu_bias_random_walk_variance_grows_linearly_at_the_configured_rate() {
         for j in 1..=400 {
             let before = s.gyro_bias;
             let r = imu.sample(&mut s, j as f64 * imu.dt, &Vector3::zeros(), &f);
+            // The biases walk after a control period's last sample (every second one here)
+            // and hold over the others.
+            assert_eq!(s.gyro_bias == before, j % 2 == 1, "sample {j}");
             if run < 100 {
                 let n = r.gyro - before;
                 white.0 += n.norm_squared();

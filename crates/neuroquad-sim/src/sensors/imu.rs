@@ -5,9 +5,15 @@
 //! Sample `j` at `t_j` reads
 //!
 //! ```text
-//! ω_m = ω(t_j) + b_g,j + σ_g/√Δ n_g        f_m = F(t_j)/m + b_a,j + σ_a/√Δ n_a
-//! b_{j+1} = b_j + σ_b √Δ w_j                (each axis; n, w ~ N(0, 1), Δ = 1/rate)
+//! ω_m = ω(t_j) + b_g(t_j) + σ_g/√Δ n_g     f_m = F(t_j)/m + b_a(t_j) + σ_a/√Δ n_a
+//! b(t_{k+1}+) = b(t_k+) + σ_b √Ts w_k       (each axis; n, w ~ N(0, 1), Δ = 1/rate)
 //! ```
+//!
+//! The biases walk once per control period `Ts`, after its last sample, and hold over the
+//! period's samples: at every control instant their law is the walk's at the sample rate
+//! (variance `σ_b² t`), and inside a period they stay within `σ_b √Ts` of it, about 1 % of an
+//! accelerometer sample's white noise and 0.05 % of a gyro sample's at the BMI088's numbers. That
+//! draws six normals a period instead of six a sample.
 //!
 //! `ω` is the true body rate and `F/m` the specific force: every load on the body but gravity
 //! (rotors, drag, user effects) over the true mass, in body axes, from the plant's loads at that
@@ -64,6 +70,8 @@ pub struct Imu {
     pub dt: f64,
     /// Sub-steps per sample.
     pub every: usize,
+    /// Samples per control period: the biases walk once every so many samples.
+    pub walk_every: usize,
     /// Gyro noise density, rad/s/√Hz.
     pub gyro_noise: f64,
     /// Accelerometer noise density, m/s²/√Hz.
@@ -107,17 +115,18 @@ impl ImuConfig {
                 ),
             )
         })?;
-        if whole(ts, dt).is_none() {
-            return Err(ConfigError::new(
+        let walk_every = whole(ts, dt).ok_or_else(|| {
+            ConfigError::new(
                 "rate_hz",
                 format!(
                     "{rate} Hz: a control period (Ts = {ts} s) must hold a whole number of samples"
                 ),
-            ));
-        }
+            )
+        })?;
         let imu = Imu {
             dt,
             every,
+            walk_every,
             gyro_noise: opt(
                 "gyro_noise_deg_s_rthz",
                 self.gyro_noise_deg_s_rthz,
@@ -174,6 +183,8 @@ pub struct ImuReading {
 #[derive(Debug, Clone)]
 pub struct ImuState {
     rng: NoiseRng,
+    /// Samples since the biases last walked.
+    since_walk: usize,
     /// Gyro bias now, rad/s.
     pub gyro_bias: Vector3<f64>,
     /// Accelerometer bias now, m/s².
@@ -187,15 +198,16 @@ impl Imu {
         let accel_bias = scaled_normal3(&mut rng, self.accel_bias);
         ImuState {
             rng,
+            since_walk: 0,
             gyro_bias,
             accel_bias,
         }
     }
 
     /// The sample at `t` of the true body rates `rates` and specific force `specific_force`;
-    /// the biases then walk one interval. The draws, in this order: the gyro's white noise, the
-    /// accelerometer's, the gyro bias's step, the accelerometer bias's (three each, none for a
-    /// density of zero).
+    /// after a control period's last sample the biases then walk one period. The draws, in this
+    /// order: the gyro's white noise, the accelerometer's, and after a period's last sample the
+    /// gyro bias's step, the accelerometer bias's (three each, none for a density of zero).
     #[inline]
     pub fn sample(
         &self,
@@ -208,8 +220,13 @@ impl Imu {
         let rng = &mut s.rng;
         let gyro = rates + s.gyro_bias + scaled_normal3(rng, self.gyro_noise / root);
         let accel = specific_force + s.accel_bias + scaled_normal3(rng, self.accel_noise / root);
-        s.gyro_bias += scaled_normal3(rng, self.gyro_walk * root);
-        s.accel_bias += scaled_normal3(rng, self.accel_walk * root);
+        s.since_walk += 1;
+        if s.since_walk >= self.walk_every {
+            s.since_walk = 0;
+            let root = (self.walk_every as f64 * self.dt).sqrt();
+            s.gyro_bias += scaled_normal3(rng, self.gyro_walk * root);
+            s.accel_bias += scaled_normal3(rng, self.accel_walk * root);
+        }
         ImuReading { t, gyro, accel }
     }
 

@@ -67,8 +67,9 @@ pub fn noise_rng(seed: u64, stream: u64) -> NoiseRng {
 }
 
 /// Three independent standard normal draws from `rng`, in axis order (every sensor's noise
-/// vector: the order is part of the run's random stream).
-#[inline]
+/// vector: the order is part of the run's random stream). Always inlined: the IMU draws four
+/// of these a sample, and a call costs a fifth of the draws.
+#[inline(always)]
 pub(crate) fn normal3<R: Rng + ?Sized>(rng: &mut R) -> Vector3<f64> {
     let mut n = || -> f64 { StandardNormal.sample(rng) };
     let x = n();
@@ -78,7 +79,7 @@ pub(crate) fn normal3<R: Rng + ?Sized>(rng: &mut R) -> Vector3<f64> {
 
 /// `sd` times three standard normal draws from `rng`; zero, drawing nothing, when `sd` is zero
 /// (a sensor without that noise leaves its stream where it is).
-#[inline]
+#[inline(always)]
 pub(crate) fn scaled_normal3<R: Rng + ?Sized>(rng: &mut R, sd: f64) -> Vector3<f64> {
     if sd == 0.0 {
         Vector3::zeros()
