@@ -7,7 +7,7 @@
 //! | --- | --- | --- |
 //! | [`Unsensed`] | `plant.rk4_substeps` (nothing samples between them) | none |
 //! | [`AtEnds`] | `plant.substeps` | at each step's end |
-//! | [`Dense`] | `plant.rk4_substeps`, below `plant.substeps` | at each sub-step instant, inside a step on its dense output ([`crate::plant::dense`]) |
+//! | [`Dense`] | `plant.rk4_substeps`, below `plant.substeps` | at each sub-step instant a sensor samples at, inside a step on its dense output ([`crate::plant::dense`]; the accelerometer's force alone, [`crate::plant::Plant::specific_force_at`]) |
 //!
 //! The loop is written once and monomorphised per sampling, so the paths without sensors or
 //! without a dense output compute nothing for one (no slope, no interpolant).
