@@ -71,7 +71,7 @@ use crate::real::{span, Real, Time};
 
 use super::history;
 use super::interval::{log_small, Delta};
-use super::propagate::{self, renormalise, Cov, ImuSample, Nominal};
+use super::propagate::{renormalise, Cov, ImuSample, Nominal};
 use super::ring::Ring;
 use super::update::{self, Form, PendingAttitude, PendingPosition};
 use super::{
@@ -427,15 +427,11 @@ impl<const N: usize> HorizonEstimator<N> {
         c.delta.rebias(&self.x.bg, &self.x.ba, &c.accel);
         // The interval's rotation vector, shared by its transition and its mean rate.
         let phi = log_small(&c.delta.dq);
-        let f = c.delta.transition_of(&self.x, &phi);
         let x = c.delta.apply(&self.x, g);
-        let mut p = f.sandwich(&self.p);
-        propagate::add_process_noise(&mut p, c.delta.dt, &self.cfg.filter);
-        let finite = propagate::symmetrise_finite(&mut p);
-        if !x.is_finite() || !finite {
+        if !x.is_finite() || !self.propagate_covariance(&c.delta, &phi) {
             return Err(EstimatorError::Numerical("propagation"));
         }
-        (self.x, self.p) = (x, p);
+        self.x = x;
         self.t_h = c.end.t;
         // The fixes of (t_h − Δt, t_h], at t_h with their offset; the interval's mean rate and
         // specific force extrapolate.
@@ -463,11 +459,27 @@ impl<const N: usize> HorizonEstimator<N> {
         Ok(())
     }
 
+    /// `P ← F P Fᵀ + Q` over the interval `d` (rotation vector `phi`) from the filter's state
+    /// at its start, in place; `false`, `P` unchanged, when the result would not be finite. Not
+    /// inlined: its frame (the transition's blocks and the first rows of `F P`) and the
+    /// updates' that follow do not nest.
+    #[inline(never)]
+    fn propagate_covariance(&mut self, d: &Delta, phi: &Vector3<Real>) -> bool {
+        d.transition_of(&self.x, phi)
+            .propagate(&mut self.p, &self.cfg.filter)
+    }
+
     /// Fuse `m` into the filter at the horizon (`τ = m.t − t_h`). A mocap frame is one 6-D
     /// update; with a gate (which judges each 3-D fix) its position, then its attitude, each
     /// its own update. A failure (counted in [`HorizonEstimator::rejected`]) leaves the rest.
+    #[inline(never)]
     fn fuse_now(&mut self, m: &Queued, mean: Option<&ImuSample>) {
-        let tau = clamp(span(self.t_h, m.t), Real::NEG_INFINITY, 0.0);
+        // A fix on the interval grid (within the instants' tolerance) is at the horizon: `τ = 0`
+        // exactly, so its measurement model is a selection of the state.
+        let tau = match clamp(span(self.t_h, m.t), Real::NEG_INFINITY, 0.0) {
+            t if t >= -TIME_TOL => 0.0,
+            t => t,
+        };
         let cfg = &self.cfg.filter;
         let (x, p) = (&mut self.x, &mut self.p);
         let pos = m.position.map(|(z, var)| PendingPosition { z, var, tau });
@@ -616,11 +628,8 @@ impl<const N: usize> HorizonEstimator<N> {
         let mut x = self.x;
         let mut p = self.p;
         let mut step = |d: &Delta| {
-            let f = d.transition(&x);
+            d.transition(&x).propagate(&mut p, &self.cfg.filter);
             x = d.apply(&x, self.cfg.filter.gravity);
-            p = f.sandwich(&p);
-            propagate::add_process_noise(&mut p, d.dt, &self.cfg.filter);
-            propagate::symmetrise(&mut p);
         };
         for k in 0..self.closed.len() {
             step(&self.closed.get(k).delta);

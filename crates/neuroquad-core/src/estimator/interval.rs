@@ -55,6 +55,7 @@
 
 use crate::real::Real;
 
+use super::config::EstimatorConfig;
 use super::propagate::{right_jacobian, Cov, ImuSample, Nominal, IBA, IBG, IP, ITH, IV, N_ERR};
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
@@ -258,18 +259,11 @@ impl Delta {
         let t = self.dt;
         let r0 = x.q.to_rotation_matrix().into_inner();
         let dr = self.dq.to_rotation_matrix().into_inner();
-        let r1 = r0 * dr;
-        let r01 = r0 + r1;
-        let v_th = -(r0 * self.dv.cross_matrix());
-        let p_th = -(r0 * self.dp.cross_matrix());
         Blocks {
             h: t,
-            p_th,
-            p_bg: p_th * (-t / 3.0),
-            p_ba: r01 * (-0.25 * t * t),
-            v_th,
-            v_bg: v_th * (-0.5 * t),
-            v_ba: r01 * (-0.5 * t),
+            p_th: -(r0 * self.dp.cross_matrix()),
+            v_th: -(r0 * self.dv.cross_matrix()),
+            r01: r0 + r0 * dr,
             th_th: dr.transpose(),
             th_bg: right_jacobian_small(phi) * -t,
         }
@@ -277,95 +271,175 @@ impl Delta {
 }
 
 /// The non-trivial blocks of one interval's `F` (module doc, "Jacobian"); every other block
-/// is the identity or zero.
+/// is the identity or zero. The bias columns of the position and velocity rows are multiples
+/// of their attitude columns and of `R₀ + R₁`, and are kept as such:
 ///
 /// ```text
-///       dp   dv    dθ     db_g    db_a
-/// dp  [ I    ΔtI   P_θ    P_g     P_a ]
-/// dv  [ 0    I     V_θ    V_g     V_a ]
-/// dθ  [ 0    0     ΔRᵀ    T_g     0   ]
-/// db  [ 0    0     0      I       0   ]   (both biases)
+///       dp   dv    dθ     db_g            db_a
+/// dp  [ I    ΔtI   P_θ    −(Δt/3) P_θ     −(Δt²/4)(R₀ + R₁) ]
+/// dv  [ 0    I     V_θ    −(Δt/2) V_θ     −(Δt/2)(R₀ + R₁)  ]
+/// dθ  [ 0    0     ΔRᵀ    T_g             0                 ]
+/// db  [ 0    0     0      I               0                 ]   (both biases)
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Blocks {
     /// The interval `Δt`, s.
     pub h: Real,
-    /// `∂δp₁/∂δθ₀`.
+    /// `P_θ = ∂δp₁/∂δθ₀ = −R₀[Δp]×`.
     pub p_th: Matrix3<Real>,
-    /// `∂δp₁/∂δb_g`.
-    pub p_bg: Matrix3<Real>,
-    /// `∂δp₁/∂δb_a`.
-    pub p_ba: Matrix3<Real>,
-    /// `∂δv₁/∂δθ₀`.
+    /// `V_θ = ∂δv₁/∂δθ₀ = −R₀[Δv]×`.
     pub v_th: Matrix3<Real>,
-    /// `∂δv₁/∂δb_g`.
-    pub v_bg: Matrix3<Real>,
-    /// `∂δv₁/∂δb_a`.
-    pub v_ba: Matrix3<Real>,
+    /// `R₀ + R₁`, of the accelerometer-bias columns.
+    pub r01: Matrix3<Real>,
     /// `∂δθ₁/∂δθ₀ = ΔRᵀ`.
     pub th_th: Matrix3<Real>,
-    /// `∂δθ₁/∂δb_g`.
+    /// `T_g = ∂δθ₁/∂δb_g = −J_r(Δθ) Δt`.
     pub th_bg: Matrix3<Real>,
 }
 
-/// A 15 x 15 matrix by its columns (`m[c][r]`: nalgebra's column-major storage).
-type Columns = [[Real; N_ERR]; N_ERR];
+/// The first nine rows of `F P` by columns (`m[c][r]`).
+type Top = [[Real; IBG]; N_ERR];
 
 impl Blocks {
     /// `F` as a dense 15 x 15 matrix.
     pub fn matrix(&self) -> Cov {
+        let h = self.h;
         let mut f = Cov::identity();
         let mut put = |r: usize, c: usize, m: &Matrix3<Real>| {
             f.fixed_view_mut::<3, 3>(r, c).copy_from(m);
         };
-        put(IP, IV, &(Matrix3::identity() * self.h));
+        put(IP, IV, &(Matrix3::identity() * h));
         put(IP, ITH, &self.p_th);
-        put(IP, IBG, &self.p_bg);
-        put(IP, IBA, &self.p_ba);
+        put(IP, IBG, &(self.p_th * (-h / 3.0)));
+        put(IP, IBA, &(self.r01 * (-0.25 * h * h)));
         put(IV, ITH, &self.v_th);
-        put(IV, IBG, &self.v_bg);
-        put(IV, IBA, &self.v_ba);
+        put(IV, IBG, &(self.v_th * (-0.5 * h)));
+        put(IV, IBA, &(self.r01 * (-0.5 * h)));
         put(ITH, ITH, &self.th_th);
         put(ITH, IBG, &self.th_bg);
         f
     }
 
-    /// The first `columns` columns of `F X` into `out`, for the `X` whose entry `(r, c)` is
-    /// `x(c, r)`.
+    /// Rows `FROM..9` of `F x` for the column `x` (`x(r)` its row `r`), into `o` (rows below
+    /// `FROM` are not written): the position rows as `P_θ (δθ − (Δt/3) δb_g)`, the velocity
+    /// rows as `V_θ (δθ − (Δt/2) δb_g)`, one `(R₀ + R₁) δb_a` for both. Plain loops over
+    /// scalars: what a flight controller's `-Os` build keeps in registers.
     #[inline(always)]
-    fn left_into(&self, columns: usize, x: impl Fn(usize, usize) -> Real, out: &mut Columns) {
+    fn top<const FROM: usize>(&self, x: impl Fn(usize) -> Real, o: &mut [Real; IBG]) {
         let h = self.h;
-        let (pt, pg, pa) = (&self.p_th.data.0, &self.p_bg.data.0, &self.p_ba.data.0);
-        let (vt, vg, va) = (&self.v_th.data.0, &self.v_bg.data.0, &self.v_ba.data.0);
+        let (pt, vt, ra) = (&self.p_th.data.0, &self.v_th.data.0, &self.r01.data.0);
         let (tt, tg) = (&self.th_th.data.0, &self.th_bg.data.0);
-        for (c, o) in out.iter_mut().enumerate().take(columns) {
-            let th = [x(c, ITH), x(c, ITH + 1), x(c, ITH + 2)];
-            let bg = [x(c, IBG), x(c, IBG + 1), x(c, IBG + 2)];
-            let ba = [x(c, IBA), x(c, IBA + 1), x(c, IBA + 2)];
+        let th = [x(ITH), x(ITH + 1), x(ITH + 2)];
+        let bg = [x(IBG), x(IBG + 1), x(IBG + 2)];
+        if FROM <= IV {
+            let (half, third, quarter) = (0.5 * h, h * (1.0 / 3.0), 0.25 * h * h);
+            let ba = [x(IBA), x(IBA + 1), x(IBA + 2)];
+            let u = [
+                th[0] - half * bg[0],
+                th[1] - half * bg[1],
+                th[2] - half * bg[2],
+            ];
+            let w = [
+                th[0] - third * bg[0],
+                th[1] - third * bg[1],
+                th[2] - third * bg[2],
+            ];
             for i in 0..3 {
-                let (mut mp, mut mv, mut t) = (0.0, 0.0, 0.0);
+                let (mut a, mut mv, mut mp) = (0.0, 0.0, 0.0);
                 for k in 0..3 {
-                    mp += pt[k][i] * th[k] + pg[k][i] * bg[k] + pa[k][i] * ba[k];
-                    mv += vt[k][i] * th[k] + vg[k][i] * bg[k] + va[k][i] * ba[k];
-                    t += tt[k][i] * th[k] + tg[k][i] * bg[k];
+                    a += ra[k][i] * ba[k];
+                    mv += vt[k][i] * u[k];
+                    mp += pt[k][i] * w[k];
                 }
-                o[IP + i] = x(c, IP + i) + h * x(c, IV + i) + mp;
-                o[IV + i] = x(c, IV + i) + mv;
-                o[ITH + i] = t;
+                o[IV + i] = x(IV + i) + (mv - half * a);
+                if FROM == IP {
+                    o[IP + i] = x(IP + i) + h * x(IV + i) + (mp - quarter * a);
+                }
             }
-            o[IBG..].copy_from_slice(&[bg[0], bg[1], bg[2], ba[0], ba[1], ba[2]]);
+        }
+        for i in 0..3 {
+            let mut t = 0.0;
+            for k in 0..3 {
+                t += tt[k][i] * th[k] + tg[k][i] * bg[k];
+            }
+            o[ITH + i] = t;
         }
     }
 
-    /// `F P Fᵀ` from the blocks, as `F (F P)ᵀ` (`P` symmetric), the bias columns copied
-    /// (`F`'s bias rows are identity rows).
-    pub fn sandwich(&self, p: &Cov) -> Cov {
+    /// `P ← F P Fᵀ + Q(Δt)` in place, exactly symmetric; `false`, with `P` unchanged, when a
+    /// result would not be finite. `P` symmetric: the first nine rows of `F P` (`M`, 135
+    /// numbers, each column `F` through a column of `P`) are computed first; the bias columns
+    /// of the result are `M`'s (`F`'s bias rows are identity rows), its bias block is `P`'s
+    /// own, and its 9 x 9 block is `M Fᵀ`, the lower triangle only (column `j` is `F` through
+    /// row `j` of `M`, from row `j`'s block down), mirrored.
+    #[allow(clippy::needless_range_loop)] // (i, j) and (j, i) together
+    pub fn propagate(&self, p: &mut Cov, cfg: &EstimatorConfig) -> bool {
         let pc = &p.data.0;
-        let mut fp: Columns = [[0.0; N_ERR]; N_ERR];
-        self.left_into(N_ERR, |c, r| pc[c][r], &mut fp);
-        let mut out = Cov::zeros();
-        self.left_into(IBG, |c, r| fp[r][c], &mut out.data.0);
-        out.data.0[IBG..].copy_from_slice(&fp[IBG..]);
+        let mut m: Top = [[0.0; IBG]; N_ERR];
+        for c in 0..N_ERR {
+            self.top::<IP>(|r| pc[c][r], &mut m[c]);
+        }
+        let mut t = [[0.0; IBG]; IBG];
+        for j in 0..IV {
+            self.top::<IP>(|r| m[r][j], &mut t[j]);
+        }
+        for j in IV..ITH {
+            self.top::<IV>(|r| m[r][j], &mut t[j]);
+        }
+        for j in ITH..IBG {
+            self.top::<ITH>(|r| m[r][j], &mut t[j]);
+        }
+        // Process noise (module doc of `propagate`, "Noise"), into the lower triangle.
+        let h = self.h;
+        let qa = cfg.accel_noise_density * cfg.accel_noise_density * h;
+        let qg = cfg.gyro_noise_density * cfg.gyro_noise_density * h;
+        for i in 0..3 {
+            t[IP + i][IP + i] += qa * h * h * (1.0 / 3.0);
+            t[IP + i][IV + i] += qa * h * 0.5;
+            t[IV + i][IV + i] += qa;
+            t[ITH + i][ITH + i] += qg;
+        }
+        // `v * 0` is 0 for a finite `v` and NaN otherwise.
+        let mut acc: Real = 0.0;
+        for c in IBG..N_ERR {
+            for r in 0..IBG {
+                acc += m[c][r] * 0.0;
+            }
+        }
+        for j in 0..IBG {
+            for i in j..IBG {
+                acc += t[j][i] * 0.0;
+            }
+        }
+        if acc != 0.0 {
+            return false;
+        }
+        let d = &mut p.data.0;
+        for c in IBG..N_ERR {
+            for r in 0..IBG {
+                d[c][r] = m[c][r];
+                d[r][c] = m[c][r];
+            }
+        }
+        for j in 0..IBG {
+            for i in j..IBG {
+                d[j][i] = t[j][i];
+                d[i][j] = t[j][i];
+            }
+        }
+        let qbg = cfg.gyro_bias_random_walk * cfg.gyro_bias_random_walk * h;
+        let qba = cfg.accel_bias_random_walk * cfg.accel_bias_random_walk * h;
+        for i in 0..3 {
+            d[IBG + i][IBG + i] += qbg;
+            d[IBA + i][IBA + i] += qba;
+        }
+        true
+    }
+
+    /// `F P Fᵀ + Q(Δt)` (a copy of `P` propagated in place, [`Blocks::propagate`]).
+    pub fn propagated(&self, p: &Cov, cfg: &EstimatorConfig) -> Cov {
+        let mut out = *p;
+        self.propagate(&mut out, cfg);
         out
     }
 }
@@ -537,7 +611,7 @@ mod tests {
     }
 
     #[test]
-    fn the_block_sandwich_equals_the_dense_product_to_rounding() {
+    fn the_in_place_propagation_is_the_dense_product_exactly_symmetric() {
         let s = samples();
         let x = state();
         let mut d = Delta::start(&x.bg, &x.ba, &s[0].accel);
@@ -554,8 +628,27 @@ mod tests {
         });
         let p = l * l.transpose();
         let f = b.matrix();
-        let dense = f * p * f.transpose();
-        let err = (dense - b.sandwich(&p)).abs().max() / dense.abs().max();
+        // Large noise densities, so that a misplaced noise term shows.
+        let cfg = EstimatorConfig {
+            accel_noise_density: 3.0,
+            gyro_noise_density: 2.0,
+            gyro_bias_random_walk: 1.5,
+            accel_bias_random_walk: 2.5,
+            ..EstimatorConfig::default()
+        };
+        let mut dense = f * p * f.transpose();
+        crate::estimator::propagate::add_process_noise(&mut dense, b.h, &cfg);
+        let mut q = p;
+        assert!(b.propagate(&mut q, &cfg));
+        let err = (dense - q).abs().max() / dense.abs().max();
+        std::println!("relative difference {err:e}");
         assert!(err < 1e-14, "relative difference {err:e}");
+        assert_eq!(q, q.transpose());
+        assert_eq!(b.propagated(&p, &cfg), q);
+        // A result that would not be finite leaves `P` as it was.
+        let mut huge = p * 1e307;
+        let before = huge;
+        assert!(!b.propagate(&mut huge, &cfg));
+        assert_eq!(huge, before);
     }
 }

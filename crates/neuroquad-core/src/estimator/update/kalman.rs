@@ -2,7 +2,7 @@
 //! posterior covariance in Joseph form or as the standard form's downdate, the error-state
 //! injection and the reset (module doc of [`crate::estimator`], "Updates").
 
-use crate::real::Real;
+use crate::real::{self, Real};
 
 use super::Form;
 use crate::estimator::config::EstimatorConfig;
@@ -10,17 +10,104 @@ use crate::estimator::propagate::{symmetrise, Cov, Nominal, ITH, N_ERR};
 use crate::estimator::EstimatorError;
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
-/// `P ← P − Wᵀ W` in place, one row of `W` at a time down each column (an axpy the compiler
-/// vectorises). Entries `(r, c)` and `(c, r)` take the same products in the same order, so a
-/// symmetric `P` stays exactly symmetric; the reset's rounding asymmetry that follows is removed
-/// by the next propagation's symmetrisation.
-pub(super) fn downdate<const M: usize>(p: &mut Cov, w: &[[Real; N_ERR]; M]) {
-    for (c, col) in p.data.0.iter_mut().enumerate() {
-        for row in w {
-            let k = row[c];
-            for (v, u) in col.iter_mut().zip(row) {
-                *v -= u * k;
+/// `P ← P − Wᵀ W` in place, the lower triangle computed (by blocks of three columns, from
+/// the block's first row down) and mirrored: exactly symmetric, about 60 % of the products
+/// of the whole.
+pub(super) fn downdate_symmetric<const M: usize>(p: &mut Cov, w: &[[Real; N_ERR]; M]) {
+    downdate_block::<0, M>(p, w);
+    downdate_block::<3, M>(p, w);
+    downdate_block::<6, M>(p, w);
+    downdate_block::<9, M>(p, w);
+    downdate_block::<12, M>(p, w);
+    mirror_lower(p);
+}
+
+/// Columns `S..S + 3` of [`downdate_symmetric`], rows `S..`: each entry's sum over the rows of
+/// `W` at once, in plain index loops (what a flight controller's `-Os` build keeps in
+/// registers).
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // w[i][r] and w[i][c] together
+fn downdate_block<const S: usize, const M: usize>(p: &mut Cov, w: &[[Real; N_ERR]; M]) {
+    let d = &mut p.data.0;
+    for c in S..S + 3 {
+        for r in S..N_ERR {
+            let mut s = 0.0;
+            for i in 0..M {
+                s += w[i][r] * w[i][c];
             }
+            d[c][r] -= s;
+        }
+    }
+}
+
+/// Copy the lower triangle of `p` over its upper.
+#[allow(clippy::needless_range_loop)] // (r, c) and (c, r) together
+fn mirror_lower(p: &mut Cov) {
+    let d = &mut p.data.0;
+    for c in 0..N_ERR {
+        for r in (c + 1)..N_ERR {
+            d[r][c] = d[c][r];
+        }
+    }
+}
+
+/// The Cholesky factor `L` (lower, `l[i][j]`) of the symmetric `M x M` matrix whose lower
+/// triangle is `s` (`s[i][j]`, `j <= i`; the upper is not read), with the reciprocals of its
+/// diagonal (the substitutions multiply); `None` unless every pivot is positive and finite.
+#[allow(clippy::needless_range_loop)] // plain index loops: what an `-Os` build keeps tight
+pub(super) fn cholesky<const M: usize>(s: &[[Real; M]; M]) -> Option<([[Real; M]; M], [Real; M])> {
+    let mut l = [[0.0 as Real; M]; M];
+    let mut inv = [0.0 as Real; M];
+    for j in 0..M {
+        let mut d = s[j][j];
+        for k in 0..j {
+            d -= l[j][k] * l[j][k];
+        }
+        if !(d > 0.0 && d.is_finite()) {
+            return None;
+        }
+        let ljj = real::sqrt(d);
+        l[j][j] = ljj;
+        inv[j] = 1.0 / ljj;
+        for i in (j + 1)..M {
+            let mut v = s[i][j];
+            for k in 0..j {
+                v -= l[i][k] * l[j][k];
+            }
+            l[i][j] = v * inv[j];
+        }
+    }
+    Some((l, inv))
+}
+
+/// `z ← L⁻¹ z` (forward substitution) for `L` and its diagonal's reciprocals from
+/// [`cholesky`].
+#[allow(clippy::needless_range_loop)] // l[i][j] and z[j] together
+pub(super) fn forward<const M: usize>(l: &[[Real; M]; M], inv: &[Real; M], z: &mut [Real; M]) {
+    for i in 0..M {
+        let mut v = z[i];
+        for j in 0..i {
+            v -= l[i][j] * z[j];
+        }
+        z[i] = v * inv[i];
+    }
+}
+
+/// `W ← L⁻¹ W` (forward substitution down each column of the `M x 15` matrix `W`, held by its
+/// rows).
+#[allow(clippy::needless_range_loop)] // l[i][j] and w[j][c] together
+pub(super) fn forward_rows<const M: usize>(
+    l: &[[Real; M]; M],
+    inv: &[Real; M],
+    w: &mut [[Real; N_ERR]; M],
+) {
+    for c in 0..N_ERR {
+        for i in 0..M {
+            let mut v = w[i][c];
+            for j in 0..i {
+                v -= l[i][j] * w[j][c];
+            }
+            w[i][c] = v * inv[i];
         }
     }
 }
@@ -42,29 +129,23 @@ pub(super) fn kalman_in(
     let dx = ph * s_inv_r;
     // W = L⁻¹ (P Hᵀ)ᵀ, so K S Kᵀ = P Hᵀ S⁻¹ H P = Wᵀ W (forward substitution, L 3 x 3).
     let l = chol.l();
-    let (l00, l10, l11, l20, l21, l22) = (
-        l[(0, 0)],
-        l[(1, 0)],
-        l[(1, 1)],
-        l[(2, 0)],
-        l[(2, 1)],
-        l[(2, 2)],
-    );
-    let phd = &ph.data.0;
-    let mut w = [[0.0 as Real; N_ERR]; 3];
-    for c in 0..N_ERR {
-        let w0 = phd[0][c] / l00;
-        let w1 = (phd[1][c] - l10 * w0) / l11;
-        let w2 = (phd[2][c] - l20 * w0 - l21 * w1) / l22;
-        (w[0][c], w[1][c], w[2][c]) = (w0, w1, w2);
+    let mut lower = [[0.0 as Real; 3]; 3];
+    let mut inv = [0.0 as Real; 3];
+    for i in 0..3 {
+        for j in 0..=i {
+            lower[i][j] = l[(i, j)];
+        }
+        inv[i] = 1.0 / l[(i, i)];
     }
+    let mut w: [[Real; N_ERR]; 3] = ph.data.0;
+    forward_rows(&lower, &inv, &mut w);
     let xn = x.inject(&dx);
     if !xn.is_finite() || !crate::math::all_finite(w.as_flattened()) {
         return Err(EstimatorError::Numerical("update result"));
     }
     // From here on nothing can fail: `P` is written in place.
-    downdate(p, &w);
-    reset_jacobian(p, &Vector3::new(dx[ITH], dx[ITH + 1], dx[ITH + 2]));
+    downdate_symmetric(p, &w);
+    reset_symmetric(p, &Vector3::new(dx[ITH], dx[ITH + 1], dx[ITH + 2]));
     floor_variances(p, cfg);
     *x = xn;
     Ok(nis)
@@ -251,6 +332,43 @@ pub(super) fn reset_jacobian(p: &mut Cov, dth: &Vector3<Real>) {
         let t = [d[ITH][r], d[ITH + 1][r], d[ITH + 2][r]];
         for (j, col) in d[ITH..ITH + 3].iter_mut().enumerate() {
             col[r] = t[0] * gd[0][j] + t[1] * gd[1][j] + t[2] * gd[2][j];
+        }
+    }
+}
+
+/// [`reset_jacobian`] computing one triangle of the attitude block and mirroring every entry it
+/// writes: exactly symmetric, the standard form's (a symmetric `P` stays symmetric through its
+/// update).
+#[allow(clippy::needless_range_loop)] // (i, j) and (j, i) together
+pub(super) fn reset_symmetric(p: &mut Cov, dth: &Vector3<Real>) {
+    let g = Matrix3::identity() - (dth * 0.5).cross_matrix();
+    // Column-major: `gd[k][i]` is `G(i, k)`.
+    let gd = &g.data.0;
+    let d = &mut p.data.0;
+    for c in 0..N_ERR {
+        if (ITH..ITH + 3).contains(&c) {
+            continue;
+        }
+        let t = [d[c][ITH], d[c][ITH + 1], d[c][ITH + 2]];
+        for i in 0..3 {
+            let v = gd[0][i] * t[0] + gd[1][i] * t[1] + gd[2][i] * t[2];
+            d[c][ITH + i] = v;
+            d[ITH + i][c] = v;
+        }
+    }
+    // G B Gᵀ of the attitude block B: the columns of G B, then its lower triangle.
+    let mut gb = [[0.0 as Real; 3]; 3];
+    for k in 0..3 {
+        let t = [d[ITH + k][ITH], d[ITH + k][ITH + 1], d[ITH + k][ITH + 2]];
+        for i in 0..3 {
+            gb[k][i] = gd[0][i] * t[0] + gd[1][i] * t[1] + gd[2][i] * t[2];
+        }
+    }
+    for j in 0..3 {
+        for i in j..3 {
+            let v = gb[0][i] * gd[0][j] + gb[1][i] * gd[1][j] + gb[2][i] * gd[2][j];
+            d[ITH + j][ITH + i] = v;
+            d[ITH + i][ITH + j] = v;
         }
     }
 }
