@@ -22,20 +22,19 @@ pub(super) fn downdate_symmetric<const M: usize>(p: &mut Cov, w: &[[Real; N_ERR]
     mirror_lower(p);
 }
 
-/// Columns `S..S + 3` of [`downdate_symmetric`], rows `S..`: each entry's sum over the rows of
-/// `W` at once, in plain index loops (what a flight controller's `-Os` build keeps in
-/// registers).
+/// Columns `S..S + 3` of [`downdate_symmetric`], rows `S..`: one row of `W` at a time down each
+/// column (an axpy of fixed length, which the host vectorises), in plain index loops (what a
+/// flight controller's `-Os` build keeps tight).
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // w[i][r] and w[i][c] together
 fn downdate_block<const S: usize, const M: usize>(p: &mut Cov, w: &[[Real; N_ERR]; M]) {
     let d = &mut p.data.0;
     for c in S..S + 3 {
-        for r in S..N_ERR {
-            let mut s = 0.0;
-            for i in 0..M {
-                s += w[i][r] * w[i][c];
+        for i in 0..M {
+            let k = w[i][c];
+            for r in S..N_ERR {
+                d[c][r] -= w[i][r] * k;
             }
-            d[c][r] -= s;
         }
     }
 }
