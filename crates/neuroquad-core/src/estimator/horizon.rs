@@ -623,12 +623,15 @@ impl<const N: usize> HorizonEstimator<N> {
     }
 
     /// The covariance of the present output state: the horizon's propagated through the closed
-    /// intervals ahead and the open one (computed on each call).
+    /// intervals ahead and the open one (computed on each call); all NaN if a propagation would
+    /// not be finite.
     pub fn present_covariance(&self) -> Cov {
         let mut x = self.x;
         let mut p = self.p;
         let mut step = |d: &Delta| {
-            d.transition(&x).propagate(&mut p, &self.cfg.filter);
+            if !d.transition(&x).propagate(&mut p, &self.cfg.filter) {
+                p = Cov::from_element(Real::NAN);
+            }
             x = d.apply(&x, self.cfg.filter.gravity);
         };
         for k in 0..self.closed.len() {
