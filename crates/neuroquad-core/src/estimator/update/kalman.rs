@@ -92,21 +92,27 @@ pub(super) fn forward<const M: usize>(l: &[[Real; M]; M], inv: &[Real; M], z: &m
     }
 }
 
-/// `W ← L⁻¹ W` (forward substitution down each column of the `M x 15` matrix `W`, held by its
-/// rows).
-#[allow(clippy::needless_range_loop)] // l[i][j] and w[j][c] together
+/// `W ← L⁻¹ W` (forward substitution on the `M x 15` matrix `W`, held by its rows): each row
+/// less its multiples of the rows above, then scaled (whole rows: fixed-length loops the host
+/// vectorises).
+#[allow(clippy::needless_range_loop)] // l[i][j] and the rows of w together
 pub(super) fn forward_rows<const M: usize>(
     l: &[[Real; M]; M],
     inv: &[Real; M],
     w: &mut [[Real; N_ERR]; M],
 ) {
-    for c in 0..N_ERR {
-        for i in 0..M {
-            let mut v = w[i][c];
-            for j in 0..i {
-                v -= l[i][j] * w[j][c];
+    for i in 0..M {
+        let (done, rest) = w.split_at_mut(i);
+        let row = &mut rest[0];
+        for j in 0..i {
+            let (k, u) = (l[i][j], &done[j]);
+            for c in 0..N_ERR {
+                row[c] -= k * u[c];
             }
-            w[i][c] = v * inv[i];
+        }
+        let k = inv[i];
+        for v in row.iter_mut() {
+            *v *= k;
         }
     }
 }
