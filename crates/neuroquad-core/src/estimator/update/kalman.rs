@@ -127,9 +127,23 @@ pub(super) fn kalman_in(
     cfg: &EstimatorConfig,
     form: Form,
 ) -> Result<Real, EstimatorError> {
-    if form == Form::Joseph {
-        return kalman(x, p, r, h, var, cfg);
+    match form {
+        Form::Joseph => kalman(x, p, r, h, var, cfg),
+        Form::Standard => kalman_standard(x, p, r, h, var, cfg),
     }
+}
+
+/// The update of [`kalman`] with the posterior covariance in the standard form. Not inlined:
+/// its frame and the Joseph form's do not add up in their caller's.
+#[inline(never)]
+fn kalman_standard(
+    x: &mut Nominal,
+    p: &mut Cov,
+    r: &Vector3<Real>,
+    h: &SMatrix<Real, 3, N_ERR>,
+    var: &Vector3<Real>,
+    cfg: &EstimatorConfig,
+) -> Result<Real, EstimatorError> {
     let (ph, chol, s_inv_r, nis) = innovation(p, r, h, var, cfg)?;
     let dx = ph * s_inv_r;
     // W = L⁻¹ (P Hᵀ)ᵀ, so K S Kᵀ = P Hᵀ S⁻¹ H P = Wᵀ W (forward substitution, L 3 x 3).
