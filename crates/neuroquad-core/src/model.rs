@@ -116,8 +116,20 @@ pub fn gravity_body(g: Real, phi: Real, theta: Real) -> Vector3<Real> {
 /// `drag_accel_body` is `D / m_G` in body axes (m/s^2); pass zero for the model the controller
 /// designs with. Rigid-body rotation uses the full Euler equations with diagonal inertia.
 pub fn derivative(params: &Params, x: &State, u: &Wrench, drag_accel_body: Vector3<Real>) -> State {
+    derivative_with(params, x, &Trig::of(x), u, drag_accel_body)
+}
+
+/// [`derivative`] with the sines and cosines of `x`'s attitude already computed
+/// (`trig = Trig::of(x)`), for a caller that needs them too.
+#[inline]
+pub fn derivative_with(
+    params: &Params,
+    x: &State,
+    trig: &Trig,
+    u: &Wrench,
+    drag_accel_body: Vector3<Real>,
+) -> State {
     let [i1, i2, i3] = params.inertia;
-    let trig = Trig::of(x);
     let att_dot = trig.euler_rate_matrix() * x.rates();
     let rates_dot = Vector3::new(
         -(i3 - i2) / i1 * x.q * x.r + u.roll / i1,

@@ -192,14 +192,24 @@ impl ActuatorId {
         // One way of estimating the delivered thrust for every candidate, so that their costs
         // differ by their models only: the replay while it forgets its start for all of them,
         // each candidate's own record otherwise (started from the replay).
-        let replay =
-            (0..CANDIDATES).all(|m| Actuation::replay_forgets(&cfg.candidate(base, m), p.ts));
+        // The candidates' lags depend on their time constant only (`m % 3`), their delays on
+        // `m / 3`: three lags, and the replay of each delay's three candidates in one pass.
+        let lags: [(Real, Real); 3] = core::array::from_fn(|k| cfg.candidate(base, k).lag(p.ts));
+        let delays: [usize; 3] = core::array::from_fn(|g| cfg.candidate(base, 3 * g).delay());
+        let replay = (0..CANDIDATES).all(|m| Actuation::forgets(lags[m % 3].0, delays[m / 3]));
+        let mut group = [(Thrusts::default(), Thrusts::default()); 3];
         let mut r_chosen = Vector3::zeros();
         for m in 0..CANDIDATES {
-            let model = cfg.candidate(base, m);
+            // A delay's three candidates replayed together (kept for one group at a time: a
+            // flight controller's stack).
+            let (g, k) = (m / 3, m % 3);
+            if k == 0 && replay {
+                group = act.replay_lags(delays[g], &lags);
+            }
             let mean = if replay {
-                act.replay(&model, p.ts).0
+                group[k].0
             } else {
+                let model = cfg.candidate(base, m);
                 let (mean, now) = if self.steps == 0 {
                     act.replay(&model, p.ts)
                 } else {

@@ -179,17 +179,42 @@ impl Actuation {
     /// oldest command kept that the model has delivered, as if held before (off by
     /// `a^{MAX_DELAY_STEPS − D}` of how much the commands changed since).
     pub fn replay(&self, model: &ActuatorModel, ts: Real) -> (Thrusts, Thrusts) {
-        let (a, beta) = model.lag(ts);
-        let d = model.delay();
-        // T_{k−i} = end(T_{k−i−1}, u_{k−1−D−i}), from T ≈ u_{k−1−MAX} at t_{k−MAX+D}. (The
-        // candidate's factors are passed, not a copy of `self` with them: that would copy the
-        // ring of commands, 1 kB, for every candidate every step.)
-        let mut t = self.ago(MAX_DELAY_STEPS);
-        for i in (1..MAX_DELAY_STEPS - d).rev() {
-            t = lag_step(a, &t, &self.ago(d + i));
+        let [r] = self.replay_lags(model.delay(), &[model.lag(ts)]);
+        r
+    }
+
+    /// [`Actuation::replay`] of `K` models that share the delay `d`, given their lags
+    /// `(a, β)` ([`ActuatorModel::lag`]), in one pass over the commands kept: each command is
+    /// read once for all of them, and each model's arithmetic is its replay's, in the same
+    /// order (the same bits).
+    pub fn replay_lags<const K: usize>(
+        &self,
+        d: usize,
+        lags: &[(Real, Real); K],
+    ) -> [(Thrusts, Thrusts); K] {
+        let d = d.min(MAX_DELAY_STEPS);
+        // T_{k−i} = end(T_{k−i−1}, u_{k−1−D−i}), from T ≈ u_{k−1−MAX} at t_{k−MAX+D}: the
+        // commands u_{k−1−j}, j = MAX − 1 down to D + 1, oldest first. In the ring they are
+        // the `MAX − 1 − D` slots after the oldest (`newest + 1`, holding `j = MAX`),
+        // wrapping at its end: two runs of slots, read without an index computation each.
+        // (The factors are passed, not a copy of `self` with them: that would copy the ring
+        // of commands, 1 kB, for every model every step.)
+        let mut t = [self.ago(MAX_DELAY_STEPS); K];
+        let oldest = (self.newest + 1) % RING;
+        let count = (MAX_DELAY_STEPS - 1).saturating_sub(d);
+        let first = &self.sent[(oldest + 1).min(RING)..];
+        let first = &first[..count.min(first.len())];
+        let second = &self.sent[..count - first.len()];
+        for c in first.iter().chain(second) {
+            for (tk, (a, _)) in t.iter_mut().zip(lags) {
+                *tk = lag_step(*a, tk, c);
+            }
         }
         let c = self.ago(d);
-        (lag_step(beta, &t, &c), lag_step(a, &t, &c))
+        core::array::from_fn(|k| {
+            let (a, beta) = lags[k];
+            (lag_step(beta, &t[k], &c), lag_step(a, &t[k], &c))
+        })
     }
 
     /// True when [`Actuation::replay`] forgets its start under `model` at period `ts`: the
@@ -198,8 +223,28 @@ impl Actuation {
     /// lag: the start keeps 42 % of its weight) and a candidate's own record
     /// ([`Actuation::track`]) is followed instead.
     pub fn replay_forgets(model: &ActuatorModel, ts: Real) -> bool {
-        let (a, _) = model.lag(ts);
-        let n = MAX_DELAY_STEPS.saturating_sub(model.delay() + 1);
+        Actuation::forgets(model.lag(ts).0, model.delay())
+    }
+
+    /// [`Actuation::replay_forgets`] of a model with the per-period decay `a`
+    /// ([`ActuatorModel::lag`]) and the delay `d`.
+    ///
+    /// The decision is `pow(a, n) <= REPLAY_FORGETS`'s. The product of the `n <= 31` factors
+    /// is within `n ε` of `a^n` (relative; a few 1e-6 in single precision) and `pow` within an
+    /// ulp of it, so where the product is further than 1e-4 from the bound it decides the same
+    /// and `pow` (several times the products' cost, nine times a step in
+    /// [`super::ActuatorId::update`]) is called only near the bound.
+    pub fn forgets(a: Real, d: usize) -> bool {
+        let n = MAX_DELAY_STEPS.saturating_sub(d + 1);
+        let product = (0..n).fold(1.0, |p: Real, _| p * a);
+        if product.is_finite() {
+            if product < REPLAY_FORGETS * (1.0 - 1e-4) {
+                return true;
+            }
+            if product > REPLAY_FORGETS * (1.0 + 1e-4) {
+                return false;
+            }
+        }
         real::pow(a, n as Real) <= REPLAY_FORGETS
     }
 
@@ -298,6 +343,68 @@ mod tests {
             let first = if k >= 2 { (k - 2) as Real } else { 3.5 };
             assert_eq!(seen, [first, (k - 1) as Real], "k = {k}");
             assert_eq!(end, u(k - 1));
+        }
+    }
+
+    /// The replay as the recurrence it is, one `ago` a command: what `replay_lags` must equal.
+    fn replay_by_index(act: &Actuation, a: Real, beta: Real, d: usize) -> (Thrusts, Thrusts) {
+        let mut t = act.ago(MAX_DELAY_STEPS);
+        for i in (1..MAX_DELAY_STEPS - d).rev() {
+            t = lag_step(a, &t, &act.ago(d + i));
+        }
+        let c = act.ago(d);
+        (lag_step(beta, &t, &c), lag_step(a, &t, &c))
+    }
+
+    #[test]
+    fn a_joint_replay_is_each_models_replay_bit_for_bit_at_every_ring_position() {
+        let models = [model(0.03, 0), model(0.05, 0), model(0.085, 0)];
+        let lags = models.map(|m| m.lag(0.02));
+        let mut act = Actuation::new(&model(0.05, 1), 0.02, Thrusts::uniform(3.5));
+        let mut x: u64 = 11;
+        // Two turns of the ring and a few: every start position and both runs of slots.
+        for _ in 0..(2 * RING + 5) {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let u = Thrusts(core::array::from_fn(|i| {
+                3.0 + ((x >> (8 * i + 11)) & 0xff) as Real / 256.0
+            }));
+            act.advance(&u);
+            for d in 0..=MAX_DELAY_STEPS {
+                let joint = act.replay_lags(d, &lags);
+                for (k, (a, beta)) in lags.iter().enumerate() {
+                    assert_eq!(
+                        joint[k],
+                        replay_by_index(&act, *a, *beta, d),
+                        "d = {d}, k = {k}"
+                    );
+                }
+                let m = ActuatorModel {
+                    delay_steps: d,
+                    ..models[1]
+                };
+                assert_eq!(act.replay(&m, 0.02), joint[1]);
+            }
+        }
+    }
+
+    #[test]
+    fn forgetting_is_decided_as_pow_decides_it() {
+        for d in 0..=MAX_DELAY_STEPS + 1 {
+            let n = MAX_DELAY_STEPS.saturating_sub(d + 1);
+            // Decays about the bound's n-th root (the products' margin) and across [0, 1].
+            let root = if n > 0 {
+                real::pow(REPLAY_FORGETS, 1.0 / n as Real)
+            } else {
+                0.5
+            };
+            let near = (-50..=50).map(|i| root * (1.0 + i as Real * 1e-6));
+            let wide = (0..=100).map(|i| i as Real / 100.0);
+            for a in near.chain(wide) {
+                let exact = real::pow(a, n as Real) <= REPLAY_FORGETS;
+                assert_eq!(Actuation::forgets(a, d), exact, "a = {a}, d = {d}");
+            }
         }
     }
 

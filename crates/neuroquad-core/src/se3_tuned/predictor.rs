@@ -40,9 +40,9 @@
 use crate::real::{self, Real};
 
 use crate::mixer;
-use crate::model::{derivative, rotation_body_to_inertial};
+use crate::model::{derivative_with, Trig};
 use crate::params::Params;
-use crate::state::{State, Thrusts};
+use crate::state::{State, Thrusts, Wrench};
 use nalgebra::Vector3;
 
 /// Largest transport delay, in control periods, a controller can be told about (the ring of
@@ -89,12 +89,23 @@ impl ActuatorBelief {
 
     /// Delivered thrust `t` seconds after a command `c` started from `t0`.
     fn delivered(&self, t0: Real, c: Real, t: Real) -> Real {
+        lagged(t0, c, self.weight(t))
+    }
+
+    /// The lag's weight `e^{-t/tau}` on the start thrust `t` seconds after a command (`None`
+    /// without a lag: the rotors deliver the command).
+    fn weight(&self, t: Real) -> Option<Real> {
         let tau = self.time_constant_s;
-        if tau > 0.0 && tau.is_finite() {
-            c + (t0 - c) * real::exp(-t / tau)
-        } else {
-            c
-        }
+        (tau > 0.0 && tau.is_finite()).then(|| real::exp(-t / tau))
+    }
+}
+
+/// The delivered thrust from `t0` under command `c` with the lag's weight `e` on the start
+/// ([`ActuatorBelief::weight`]).
+fn lagged(t0: Real, c: Real, e: Option<Real>) -> Real {
+    match e {
+        Some(e) => c + (t0 - c) * e,
+        None => c,
     }
 }
 
@@ -148,38 +159,43 @@ impl InFlight {
         let mut s = *x;
         let mut t0 = self.delivered;
         let h = params.ts / PREDICT_SUBSTEPS as Real;
+        // The lag's weight on the start thrust at the sub-steps' three instants (start, middle,
+        // end) and at the period's end: the same for every rotor and every period in flight, so
+        // computed once (`None`: no lag, the rotors deliver the command).
+        let at_substep: [[Option<Real>; 3]; PREDICT_SUBSTEPS] = core::array::from_fn(|j| {
+            let t = j as Real * h;
+            [0.0, 0.5 * h, h].map(|dt| self.belief.weight(t + dt))
+        });
+        let at_period = self.belief.weight(params.ts);
+        let no_force = disturbance.iter().all(|v| *v == 0.0);
+        let f = |x: &State, w: &Wrench| {
+            // The sines and cosines of the attitude once, for the rotation of the force into
+            // body axes (as eq. (4)'s drag term takes it, per unit mass) and for eq. (4).
+            let trig = Trig::of(x);
+            let body = if no_force {
+                Vector3::zeros()
+            } else {
+                trig.rotation().transpose() * disturbance / params.mass
+            };
+            derivative_with(params, x, &trig, w, body)
+        };
         for i in 0..d {
             let c = *self.pending(i);
-            for j in 0..PREDICT_SUBSTEPS {
-                let t = j as Real * h;
-                let at = |dt: Real| {
+            for weights in &at_substep {
+                let at = |e: Option<Real>| {
                     mixer::mix(
                         params,
-                        &Thrusts(core::array::from_fn(|r| {
-                            self.belief.delivered(t0.0[r], c.0[r], t + dt)
-                        })),
+                        &Thrusts(core::array::from_fn(|r| lagged(t0.0[r], c.0[r], e))),
                     )
                 };
-                let (w0, wm, w1) = (at(0.0), at(0.5 * h), at(h));
-                let f = |x: &State, w| {
-                    // The force in body axes, as eq. (4)'s drag term takes it (per unit mass).
-                    let body = if disturbance.iter().all(|v| *v == 0.0) {
-                        Vector3::zeros()
-                    } else {
-                        rotation_body_to_inertial(x.phi, x.theta, x.psi).transpose() * disturbance
-                            / params.mass
-                    };
-                    derivative(params, x, w, body)
-                };
+                let (w0, wm, w1) = (at(weights[0]), at(weights[1]), at(weights[2]));
                 let k1 = f(&s, &w0);
                 let k2 = f(&s.add_scaled(0.5 * h, &k1), &wm);
                 let k3 = f(&s.add_scaled(0.5 * h, &k2), &wm);
                 let k4 = f(&s.add_scaled(h, &k3), &w1);
                 s = s.rk4_combine(h / 6.0, &k1, &k2, &k3, &k4);
             }
-            t0 = Thrusts(core::array::from_fn(|r| {
-                self.belief.delivered(t0.0[r], c.0[r], params.ts)
-            }));
+            t0 = Thrusts(core::array::from_fn(|r| lagged(t0.0[r], c.0[r], at_period)));
         }
         (s, t0)
     }

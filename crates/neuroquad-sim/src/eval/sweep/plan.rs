@@ -2,7 +2,6 @@
 //! and flying the runs in parallel ([`Plan::run`]).
 
 use crate::eval::run::{check_controller, summarise_cancellable};
-use crate::eval::summary::Summary;
 use crate::eval::sweep::{Definition, Row, SweepSpec};
 use crate::eval::table::{self, Column};
 use crate::eval::EvalError;
@@ -125,6 +124,25 @@ pub struct Plan {
     columns: Vec<Column>,
     /// Polled before each run and inside it ([`Plan::cancel_on`]).
     cancel: Cancel,
+}
+
+/// What the controllers of one run share ([`Plan::prepare`]).
+struct Prepared {
+    index: usize,
+    seed: u64,
+    values: Vec<f64>,
+    /// The run's simulation, or why there is none (the error of each of its rows).
+    sim: Result<Simulation, String>,
+}
+
+/// A panic's message as a row's error.
+fn panicked(panic: Box<dyn std::any::Any + Send>) -> String {
+    let msg = panic
+        .downcast_ref::<String>()
+        .cloned()
+        .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+        .unwrap_or_else(|| "unknown panic".into());
+    format!("panicked: {msg}")
 }
 
 /// The scenario made invalid by `key = x`, as an input error naming the varied key.
@@ -277,13 +295,37 @@ impl Plan {
 
     /// Fly run `index` with `controller`. Never fails: a problem is the row's error.
     pub fn run_one(&self, index: usize, controller: &str) -> Row {
+        let run = self.prepare(index);
+        self.fly_prepared(&run, controller)
+    }
+
+    /// Run `index`'s seed, values and simulation: what every controller of the run shares.
+    fn prepare(&self, index: usize) -> Prepared {
         let seed = run_seed(self.def.seed, index);
         let values = self.values(seed);
-        let mut row = Row {
+        let sim = if self.cancel.is_cancelled() {
+            Err("cancelled".to_string())
+        } else {
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                self.simulation(seed, &values)
+            }))
+            .unwrap_or_else(|panic| Err(panicked(panic)))
+        };
+        Prepared {
             index,
             seed,
+            values,
+            sim,
+        }
+    }
+
+    /// Fly the prepared run with `controller`. Never fails: a problem is the row's error.
+    fn fly_prepared(&self, run: &Prepared, controller: &str) -> Row {
+        let mut row = Row {
+            index: run.index,
+            seed: run.seed,
             controller: controller.to_string(),
-            values: values.clone(),
+            values: run.values.clone(),
             metrics: vec![None; self.columns.len()],
             completed: false,
             error: None,
@@ -292,8 +334,17 @@ impl Plan {
             row.error = Some("cancelled".into());
             return row;
         }
+        let sim = match &run.sim {
+            Ok(sim) => sim,
+            Err(e) => {
+                row.error = Some(e.clone());
+                return row;
+            }
+        };
         let flown = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            self.fly(seed, &values, controller)
+            summarise_cancellable(sim, controller, &self.cancel)
+                .map_err(|e| e.to_string())?
+                .ok_or_else(|| "cancelled".to_string())
         }));
         match flown {
             Ok(Ok(summary)) => {
@@ -302,19 +353,13 @@ impl Plan {
                 row.error = summary.error;
             }
             Ok(Err(e)) => row.error = Some(e),
-            Err(panic) => {
-                let msg = panic
-                    .downcast_ref::<String>()
-                    .cloned()
-                    .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
-                    .unwrap_or_else(|| "unknown panic".into());
-                row.error = Some(format!("panicked: {msg}"));
-            }
+            Err(panic) => row.error = Some(panicked(panic)),
         }
         row
     }
 
-    fn fly(&self, seed: u64, values: &[f64], controller: &str) -> Result<Summary, String> {
+    /// Run `seed`'s scenario (the base with the sampled `values`) as a simulation.
+    fn simulation(&self, seed: u64, values: &[f64]) -> Result<Simulation, String> {
         let mut v = self.base.clone();
         for (vary, x) in self.def.vary.iter().zip(values) {
             overrides::apply(&mut v, vary.key(), toml::Value::Float(*x))
@@ -322,10 +367,7 @@ impl Plan {
         }
         let mut sc = Scenario::from_value(v).map_err(|e| format!("invalid scenario: {e}"))?;
         sc.seed = seed;
-        let sim = Simulation::new(sc).map_err(|e| format!("invalid scenario: {e}"))?;
-        summarise_cancellable(&sim, controller, &self.cancel)
-            .map_err(|e| e.to_string())?
-            .ok_or_else(|| "cancelled".to_string())
+        Simulation::new(sc).map_err(|e| format!("invalid scenario: {e}"))
     }
 
     /// Fly `indices` × every controller in parallel, collected in index then controller order
@@ -345,16 +387,27 @@ impl Plan {
 
     /// Fly `jobs` in parallel; `finished` is called with each row as soon as it is flown (from
     /// the worker threads: the journal appends it there). Rows come back in `jobs` order.
+    ///
+    /// The consecutive jobs of one run share its simulation (the scenario parsed, validated
+    /// and built once, its reference generated once), and its controllers fly in parallel.
     pub fn run_jobs(&self, jobs: &[(usize, String)], finished: &(dyn Fn(&Row) + Sync)) -> Vec<Row> {
-        jobs.par_iter()
-            .map(|(i, c)| {
-                let r = self.run_one(*i, c);
-                if !self.cancel.is_cancelled() {
-                    finished(&r);
-                }
-                r
+        let runs: Vec<&[(usize, String)]> = jobs.chunk_by(|a, b| a.0 == b.0).collect();
+        let rows: Vec<Vec<Row>> = runs
+            .par_iter()
+            .map(|run| {
+                let prepared = self.prepare(run[0].0);
+                run.par_iter()
+                    .map(|(_, c)| {
+                        let r = self.fly_prepared(&prepared, c);
+                        if !self.cancel.is_cancelled() {
+                            finished(&r);
+                        }
+                        r
+                    })
+                    .collect()
             })
-            .collect()
+            .collect();
+        rows.into_iter().flatten().collect()
     }
 }
 
