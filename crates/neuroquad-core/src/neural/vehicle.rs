@@ -229,14 +229,21 @@ impl Actuation {
     /// [`Actuation::replay_forgets`] of a model with the per-period decay `a`
     /// ([`ActuatorModel::lag`]) and the delay `d`.
     ///
-    /// The decision is `pow(a, n) <= REPLAY_FORGETS`'s. The product of the `n <= 31` factors
-    /// is within `n ε` of `a^n` (relative; a few 1e-6 in single precision) and `pow` within an
-    /// ulp of it, so where the product is further than 1e-4 from the bound it decides the same
-    /// and `pow` (several times the products' cost, nine times a step in
-    /// [`super::ActuatorId::update`]) is called only near the bound.
+    /// The decision is `pow(a, n) <= REPLAY_FORGETS`'s. `a^n` by repeated squaring (at most
+    /// nine products for `n <= 31`) is within `2 n ε` of it (relative; a few 1e-6 in single
+    /// precision) and `pow` within an ulp, so where the product is further than 1e-4 from the
+    /// bound it decides the same and `pow` (several times the products' cost, nine times a
+    /// step in [`super::ActuatorId::update`]) is called only near the bound.
     pub fn forgets(a: Real, d: usize) -> bool {
         let n = MAX_DELAY_STEPS.saturating_sub(d + 1);
-        let product = (0..n).fold(1.0, |p: Real, _| p * a);
+        let (mut product, mut square, mut e): (Real, Real, usize) = (1.0, a, n);
+        while e > 0 {
+            if e & 1 == 1 {
+                product *= square;
+            }
+            square *= square;
+            e >>= 1;
+        }
         if product.is_finite() {
             if product < REPLAY_FORGETS * (1.0 - 1e-4) {
                 return true;
