@@ -87,11 +87,6 @@ impl ActuatorBelief {
         }
     }
 
-    /// Delivered thrust `t` seconds after a command `c` started from `t0`.
-    fn delivered(&self, t0: Real, c: Real, t: Real) -> Real {
-        lagged(t0, c, self.weight(t))
-    }
-
     /// The lag's weight `e^{-t/tau}` on the start thrust `t` seconds after a command (`None`
     /// without a lag: the rotors deliver the command).
     fn weight(&self, t: Real) -> Option<Real> {
@@ -215,9 +210,9 @@ impl InFlight {
             oldest
         };
         let t0 = self.delivered;
-        self.delivered = Thrusts(core::array::from_fn(|r| {
-            self.belief.delivered(t0.0[r], arriving.0[r], params.ts)
-        }));
+        // One weight for the four rotors (the same `exp` each would take).
+        let e = self.belief.weight(params.ts);
+        self.delivered = Thrusts(core::array::from_fn(|r| lagged(t0.0[r], arriving.0[r], e)));
     }
 }
 
