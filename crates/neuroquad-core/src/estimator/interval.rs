@@ -367,7 +367,8 @@ impl Blocks {
     }
 
     /// `P ← F P Fᵀ + Q(Δt)` in place, exactly symmetric; `false`, with `P` unchanged, when a
-    /// result would not be finite. `P` symmetric: the first nine rows of `F P` (`M`, 135
+    /// result would not be finite (or the results' sum would overflow: numbers near the float's
+    /// range). `P` symmetric: the first nine rows of `F P` (`M`, 135
     /// numbers, each column `F` through a column of `P`) are computed first; the bias columns
     /// of the result are `M`'s (`F`'s bias rows are identity rows), its bias block is `P`'s
     /// own, and its 9 x 9 block is `M Fᵀ`, the lower triangle only (column `j` is `F` through
@@ -399,19 +400,20 @@ impl Blocks {
             t[IV + i][IV + i] += qa;
             t[ITH + i][ITH + i] += qg;
         }
-        // `v * 0` is 0 for a finite `v` and NaN otherwise.
+        // A finite sum has no infinite or NaN term (one addition a number); finite terms
+        // overflow it only near the float's range, which is refused too.
         let mut acc: Real = 0.0;
         for c in IBG..N_ERR {
             for r in 0..IBG {
-                acc += m[c][r] * 0.0;
+                acc += m[c][r];
             }
         }
         for j in 0..IBG {
             for i in j..IBG {
-                acc += t[j][i] * 0.0;
+                acc += t[j][i];
             }
         }
-        if acc != 0.0 {
+        if !acc.is_finite() {
             return false;
         }
         let d = &mut p.data.0;
