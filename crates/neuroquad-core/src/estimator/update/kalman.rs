@@ -22,15 +22,24 @@ pub(super) fn downdate_symmetric<const M: usize>(p: &mut Cov, w: &[[Real; N_ERR]
     mirror_lower(p);
 }
 
-/// Columns `S..S + 3` of [`downdate_symmetric`], rows `S..`: one row of `W` at a time down each
-/// column (an axpy of fixed length, which the host vectorises), in plain index loops (what a
+/// Columns `S..S + 3` of [`downdate_symmetric`], rows `S..`: two rows of `W` at a time down
+/// each column (a fixed-length loop, which the host vectorises; each number loaded and stored
+/// once a pair, the products subtracted in row order of `W`), in plain index loops (what a
 /// flight controller's `-Os` build keeps tight).
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // w[i][r] and w[i][c] together
 fn downdate_block<const S: usize, const M: usize>(p: &mut Cov, w: &[[Real; N_ERR]; M]) {
     let d = &mut p.data.0;
     for c in S..S + 3 {
-        for i in 0..M {
+        let mut i = 0;
+        while i + 1 < M {
+            let (k0, k1) = (w[i][c], w[i + 1][c]);
+            for r in S..N_ERR {
+                d[c][r] = (d[c][r] - w[i][r] * k0) - w[i + 1][r] * k1;
+            }
+            i += 2;
+        }
+        if i < M {
             let k = w[i][c];
             for r in S..N_ERR {
                 d[c][r] -= w[i][r] * k;
