@@ -378,10 +378,15 @@ pub(super) fn reset_symmetric(p: &mut Cov, dth: &Vector3<Real>) {
             continue;
         }
         let t = [d[c][ITH], d[c][ITH + 1], d[c][ITH + 2]];
+        // `G`'s diagonal is exactly 1: its products are the numbers themselves.
+        let v = [
+            t[0] + gd[1][0] * t[1] + gd[2][0] * t[2],
+            gd[0][1] * t[0] + t[1] + gd[2][1] * t[2],
+            gd[0][2] * t[0] + gd[1][2] * t[1] + t[2],
+        ];
         for i in 0..3 {
-            let v = gd[0][i] * t[0] + gd[1][i] * t[1] + gd[2][i] * t[2];
-            d[c][ITH + i] = v;
-            d[ITH + i][c] = v;
+            d[c][ITH + i] = v[i];
+            d[ITH + i][c] = v[i];
         }
     }
     // G B Gᵀ of the attitude block B: the columns of G B, then its lower triangle.
