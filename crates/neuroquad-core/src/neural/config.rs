@@ -131,6 +131,17 @@ pub struct NeuralSmcConfig {
     /// the variance at ten samples a period, for half a period of lag. Without IMU samples
     /// the estimate's rates are used as without the option. Read with `rate_observer` on.
     pub rate_observer_mean_gyro: bool,
+    /// Beyond the paper: the body-rate observer's rates are kept within
+    /// [`rate_observer_band_rad_s`](Self::rate_observer_band_rad_s) of the measured rates on
+    /// each axis. The observer's correction by `L` averages the gyro's noise, but it also lets a
+    /// model error build up: an angular acceleration the identifier mispredicts by `δ` a period
+    /// biases the observed rates by about `δ (1 − L) / L` (twenty times `δ` at the preset's
+    /// `L` at 100 Hz), and the sliding mode then steers the observed rates, not the vehicle's.
+    /// Within the band (a few times the gyro's noise) the observer is as without the option;
+    /// beyond it the measurement bounds it. Read with `rate_observer` on.
+    pub rate_observer_band: bool,
+    /// The band of [`rate_observer_band`](Self::rate_observer_band), rad/s, > 0.
+    pub rate_observer_band_rad_s: Real,
     /// Beyond the paper: learn the position error that repeats every lap of a periodic path
     /// (period `repeat.period_s`, on with `repeat.enabled`) and shift the law's reference by it
     /// ([`crate::repetitive`]). Off in every preset: only the scenario knows its lap.
@@ -314,6 +325,8 @@ impl NeuralSmcConfig {
             reaching_climb: 0.601,
             rate_observer: true,
             rate_observer_gain: 0.0986,
+            rate_observer_band: false,
+            rate_observer_band_rad_s: 0.2,
             actuator_id: ActuatorIdConfig {
                 enabled: true,
                 ..d.actuator_id
@@ -424,6 +437,8 @@ impl Default for NeuralSmcConfig {
             rate_observer: false,
             rate_observer_gain: 1.0,
             rate_observer_mean_gyro: false,
+            rate_observer_band: false,
+            rate_observer_band_rad_s: 0.2,
             repeat: RepetitiveConfig::default(),
             actuator_id: ActuatorIdConfig::default(),
             imu_disturbance: false,
@@ -474,7 +489,7 @@ macro_rules! training_rows {
 }
 
 /// The core law's options and the features beyond the paper, in reference-page order.
-const OWN: [OptionDef<NeuralSmcConfig>; 62] = {
+const OWN: [OptionDef<NeuralSmcConfig>; 64] = {
     let rate: [OptionDef<NeuralSmcConfig>; 6] = training_rows!("rate_training", "rate", |c| c.ekf);
     let vel: [OptionDef<NeuralSmcConfig>; 6] =
         training_rows!("velocity_training", "velocity", |c| c.ekf_velocity);
@@ -613,6 +628,12 @@ const OWN: [OptionDef<NeuralSmcConfig>; 62] = {
         opt!("rate_observer.mean_gyro", Flag, needs ["rate_observer.enabled"],
             "The observer corrects with the period's mean bias-corrected gyro, not the estimate's latest rates.",
             |c| c.rate_observer_mean_gyro),
+        opt!("rate_observer.band", Flag, needs ["rate_observer.enabled"],
+            "The observed rates kept within `rate_observer.band_rad_s` of the measured rates on each axis, so a model error cannot bias them by more (within the band the observer is as without it).",
+            |c| c.rate_observer_band),
+        opt!("rate_observer.band_rad_s", "rad/s", Real, Bounds::above(0.0, 100.0),
+            "The largest difference per axis between the observed and the measured body rates.",
+            |c| c.rate_observer_band_rad_s),
         opt!("actuator_id.enabled", Flag,
             needs ["delay_compensation.enabled", "lag_compensation.enabled", "train_on_delivered.enabled"],
             "Identify the actuators' lag and delay on-line among candidates around `[controller.model]`'s and compensate with the best.",
@@ -684,5 +705,5 @@ const OWN: [OptionDef<NeuralSmcConfig>; 62] = {
 /// `[controller.neural_smc]`, the C ABI's `nq_neural_smc_set`, the reference page and
 /// `summary.json`'s `params` all come from these rows. A new option is a field of
 /// [`NeuralSmcConfig`] (with its default) and its row here.
-pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 67] =
+pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 69] =
     options::concat(&OWN, &lap_learner_options!());

@@ -554,7 +554,15 @@ impl NeuralSmc {
                     drift.rates = prev.rates() + d * self.params.ts;
                 }
                 let pred = drift.with_input(&u);
-                let r = pred.rates() + (measured_rates - pred.rates()) * l;
+                let mut r = pred.rates() + (measured_rates - pred.rates()) * l;
+                // With the band the measurement bounds what a model error can build up.
+                if self.config.rate_observer_band {
+                    let b = self.config.rate_observer_band_rad_s;
+                    for i in 0..3 {
+                        r[i] =
+                            crate::math::clamp(r[i], measured_rates[i] - b, measured_rates[i] + b);
+                    }
+                }
                 if r.iter().all(|v| v.is_finite()) {
                     r
                 } else {
