@@ -223,6 +223,12 @@ pub struct NeuralSmcConfig {
     pub feedback_limit: bool,
     /// The saturation of [`feedback_limit`](Self::feedback_limit), m/s², > 0.
     pub feedback_limit_m_s2: Real,
+    /// How much [`feedback_limit`](Self::feedback_limit)'s saturation grows with the path's
+    /// horizontal speed, m/s² per m/s (0: not at all). A vehicle blown off a path at rest has a
+    /// large velocity error at a path speed of zero and meets the bound as it is; a vehicle
+    /// that starts at rest behind a moving path has the same error at the path's speed and may
+    /// catch up with `feedback_limit_m_s2 + c |v_r,xy|`.
+    pub feedback_limit_per_path_speed: Real,
     /// Beyond the paper: block C's horizontal position request `(1 − K2) z3 / Ts` (after
     /// [`position_error_limit`](Self::position_error_limit)) is capped in norm at
     /// `sqrt(2 a |z3|)` along the error, `a` = [`braking_limit_m_s2`](Self::braking_limit_m_s2):
@@ -343,6 +349,7 @@ impl NeuralSmcConfig {
             position_error_limit_m: 0.28,
             feedback_limit: false,
             feedback_limit_m_s2: 4.0,
+            feedback_limit_per_path_speed: 0.0,
             braking_limit: false,
             braking_limit_m_s2: 3.0,
             tilt_rate_reference: true,
@@ -453,6 +460,7 @@ impl Default for NeuralSmcConfig {
             position_error_limit_m: 0.2,
             feedback_limit: false,
             feedback_limit_m_s2: 4.0,
+            feedback_limit_per_path_speed: 0.0,
             braking_limit: false,
             braking_limit_m_s2: 3.0,
             tilt_rate_reference: false,
@@ -489,7 +497,7 @@ macro_rules! training_rows {
 }
 
 /// The core law's options and the features beyond the paper, in reference-page order.
-const OWN: [OptionDef<NeuralSmcConfig>; 64] = {
+const OWN: [OptionDef<NeuralSmcConfig>; 65] = {
     let rate: [OptionDef<NeuralSmcConfig>; 6] = training_rows!("rate_training", "rate", |c| c.ekf);
     let vel: [OptionDef<NeuralSmcConfig>; 6] =
         training_rows!("velocity_training", "velocity", |c| c.ekf_velocity);
@@ -680,6 +688,9 @@ const OWN: [OptionDef<NeuralSmcConfig>; 64] = {
         opt!("feedback_limit.m_s2", "m/s^2", Real, Bounds::above(0.0, 1000.0),
             "The horizontal norm the tilt law's velocity-error feedback is saturated to.",
             |c| c.feedback_limit_m_s2),
+        opt!("feedback_limit.per_path_speed", "1/s", Real, Bounds::closed(0.0, 1000.0),
+            "How much the feedback's saturation grows with the path's horizontal speed, m/s^2 per m/s (0: not at all), so a vehicle behind a moving path catches up faster than one blown off a path at rest is pushed back.",
+            |c| c.feedback_limit_per_path_speed),
         opt!("braking_limit.enabled", Flag, needs [],
             "Block C's horizontal position request capped at sqrt(2 a |z3,xy|) along the error (z3 after `position_error_limit`), the speed from which the vehicle stops within the error at deceleration `braking_limit.m_s2`.",
             |c| c.braking_limit),
@@ -705,5 +716,5 @@ const OWN: [OptionDef<NeuralSmcConfig>; 64] = {
 /// `[controller.neural_smc]`, the C ABI's `nq_neural_smc_set`, the reference page and
 /// `summary.json`'s `params` all come from these rows. A new option is a field of
 /// [`NeuralSmcConfig`] (with its default) and its row here.
-pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 69] =
+pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 70] =
     options::concat(&OWN, &lap_learner_options!());

@@ -152,10 +152,13 @@ impl NeuralSmc {
             }
             AngleLaw::LookAhead => {
                 let fb = (vr_now - vel_i) * ((1.0 - gains.k3) / ts);
-                // With `feedback_limit` its horizontal part is saturated in norm.
+                // With `feedback_limit` its horizontal part is saturated in norm, the bound
+                // grown with the path's speed by `feedback_limit.per_path_speed`.
                 let fb = if self.config.feedback_limit {
                     let h = real::hypot(fb.x, fb.y);
-                    let l = self.config.feedback_limit_m_s2;
+                    let l = self.config.feedback_limit_m_s2
+                        + self.config.feedback_limit_per_path_speed
+                            * real::hypot(r0.vel.x, r0.vel.y);
                     if h > l && h.is_finite() {
                         Vector3::new(fb.x * (l / h), fb.y * (l / h), fb.z)
                     } else {
