@@ -189,7 +189,7 @@ mod tests {
 
     #[test]
     fn the_tilt_rate_feedback_share_is_a_per_step_blend() {
-        // 0.299 a 20 ms step is 1 - 0.701^0.1 = 0.0349 a 2 ms step: ten steps leave 0.701.
+        // 0.317 a 20 ms step is 1 - 0.683^0.1 = 0.0374 a 2 ms step: ten steps leave 0.683.
         let c = NeuralSmcConfig::vehicle();
         let p = Params {
             ts: 0.002,
@@ -197,7 +197,7 @@ mod tests {
         };
         let s = neural_smc(c, &p).tilt_rate_feedback_share;
         assert!(((1.0 - s).powi(10) - (1.0 - c.tilt_rate_feedback_share)).abs() < 1e-12);
-        assert!((s - 0.0349).abs() < 1e-4, "{s}");
+        assert!((s - 0.0374).abs() < 1e-4, "{s}");
     }
 
     #[test]

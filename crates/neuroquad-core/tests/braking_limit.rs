@@ -65,12 +65,13 @@ fn a_braking_aware_request_approaches_within_the_stopping_speed_and_does_not_ove
     let (ratio_off, over_off, _) = step_response(config(false));
     eprintln!("on: ratio {ratio_on:.3} overshoot {over_on:.4} m end {end_on:.2e} m");
     eprintln!("off: ratio {ratio_off:.3} overshoot {over_off:.4} m");
-    // Measured: the approach at most 1.84 times the stopping speed (the velocity loop's lag
-    // behind a request that falls as the error closes), 1.1 cm past the setpoint and settled;
-    // without the cap 21 times the stopping speed and swings of 3.1 m.
+    // Measured: the approach at most 1.49 times the stopping speed (the velocity loop's lag
+    // behind a request that falls as the error closes), 0.8 cm past the setpoint and settled;
+    // without the cap 6.3 times the stopping speed and 0.52 m past (the preset's bounded
+    // velocity-error feedback keeps the swing from growing).
     assert!(ratio_on < 2.0, "{ratio_on}");
-    assert!(ratio_off > 5.0 * ratio_on, "{ratio_off} against {ratio_on}");
+    assert!(ratio_off > 4.0 * ratio_on, "{ratio_off} against {ratio_on}");
     assert!(over_on < 0.015, "{over_on} m");
-    assert!(over_off > 1.0, "{over_off} m");
+    assert!(over_off > 0.4, "{over_off} m");
     assert!(end_on < 1e-3, "{end_on} m");
 }

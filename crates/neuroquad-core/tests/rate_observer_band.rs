@@ -39,12 +39,14 @@ fn circle(t: f64) -> RefPoint {
 }
 
 /// The vehicle preset on ideal actuators with the bounded velocity-error feedback and a fast
-/// translational loop (the `feedback_limit` candidate's gains), the band on or off.
+/// translational loop (the preset's gains; the bound not grown with the path's speed), the
+/// band on or off.
 fn config(band: bool) -> NeuralSmcConfig {
     let v = common::ideal_vehicle();
     NeuralSmcConfig {
         feedback_limit: true,
         feedback_limit_m_s2: 2.74,
+        feedback_limit_per_path_speed: 0.0,
         rate_observer_band: band,
         rate_observer_band_rad_s: BAND_RAD_S,
         gains: BlockGains {
@@ -93,7 +95,6 @@ fn rmse_after_settle(errors: &[f64]) -> f64 {
 #[test]
 fn the_band_is_off_unless_asked_for() {
     assert!(!NeuralSmcConfig::default().rate_observer_band);
-    assert!(!NeuralSmcConfig::vehicle().rate_observer_band);
 }
 
 #[test]

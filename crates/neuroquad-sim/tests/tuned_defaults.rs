@@ -75,7 +75,7 @@ fn the_vehicle_presets_gains_are_the_records_best_rounded() {
         "neural_smc_vehicle.record.json",
         "neural-smc-vehicle",
         "controller.neural_smc.",
-        15,
+        16,
     ) {
         let key = key.trim_start_matches("controller.neural_smc.");
         let row = OPTIONS
@@ -124,5 +124,5 @@ fn every_tuning_spec_names_keys_the_scenario_accepts() {
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         n += 1;
     }
-    assert_eq!(n, 5);
+    assert_eq!(n, 4);
 }

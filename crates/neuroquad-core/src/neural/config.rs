@@ -281,21 +281,24 @@ impl NeuralSmcConfig {
     ///
     /// * `delay_compensation`, `lag_compensation` (`lag_compensation.share = 0.998` of the
     ///   end-of-period inverse), `train_on_delivered`;
-    /// * reaching laws `Λ = 0.215` (roll, pitch, yaw) and `λ = 0.601` (climb) instead of the
-    ///   one-step reach, `K1 = 0.782`, `K2 = 0.951`, `k3 = 0.874`;
-    /// * the body-rate observer at `L = 0.0986`, and the rate neurons' EKF tuned to the gyro's
+    /// * reaching laws `Λ = 0.218` (roll, pitch, yaw) and `λ = 0.615` (climb) instead of the
+    ///   one-step reach, `K1 = 0.78`, `K2 = 0.948`, `k3 = 0.839`;
+    /// * the body-rate observer at `L = 0.0925`, kept within 0.1 rad/s of the measured rates
+    ///   (`rate_observer.band`), and the rate neurons' EKF tuned to the gyro's
     ///   noise (`R = 6e-5 (rad/s)²`: twice the variance of a BMI088's per-step rate noise;
     ///   `Q = R / 1000`, the learned moments settling in about 0.6 s);
     /// * the velocity disturbance measured by the IMU (`imu_disturbance`, its mean from the
-    ///   identifier over 1.17 s), low-passed at `disturbance_tau_s = 0.0402 s`, the velocity
-    ///   neurons' EKF at `Q = 8.06e-4`;
-    /// * the tilt law's translational correction low-passed at `correction_filter.hz = 6.72`;
+    ///   identifier over 1.02 s), low-passed at `disturbance_tau_s = 0.0521 s`, the velocity
+    ///   neurons' EKF at `Q = 8.97e-4`;
+    /// * the tilt law's translational correction low-passed at `correction_filter.hz = 6.35`;
+    /// * its velocity-error feedback saturated at 2.74 m/s² plus 1 m/s² per m/s of the path's
+    ///   horizontal speed (`feedback_limit`, `feedback_limit.per_path_speed`);
     /// * block A's roll/pitch rate feed-forward the tilt targets' own rate plus
-    ///   `tilt_rate_reference.feedback_share = 0.299` of the rest of the references' change;
-    /// * block C's position feedback on the error saturated at `position_error_limit.m = 0.28`;
+    ///   `tilt_rate_reference.feedback_share = 0.317` of the rest of the references' change;
+    /// * block C's position feedback on the error saturated at `position_error_limit.m = 0.296`;
     /// * block B's moments an increment on the measured angular acceleration
-    ///   (`incremental_moments`, gyro and believed moment filtered alike at 2.73 Hz);
-    /// * the estimate's corrections at each position fix spread over `0.492` fix intervals
+    ///   (`incremental_moments`, gyro and believed moment filtered alike at 2.62 Hz);
+    /// * the estimate's corrections at each position fix spread over `0.575` fix intervals
     ///   (`estimate_smoothing`);
     /// * the speed terms and the moving-target tilt shaper (fast repeated flight);
     /// * no rate bound on `v1`: bounding its change per step turns the one-step sliding mode
@@ -306,9 +309,9 @@ impl NeuralSmcConfig {
         let d = NeuralSmcConfig::default();
         NeuralSmcConfig {
             gains: BlockGains {
-                k1: [0.782; 3],
-                k2: [0.951; 3],
-                k3: 0.874,
+                k1: [0.78; 3],
+                k2: [0.948; 3],
+                k3: 0.839,
             },
             ekf: EkfConfig {
                 q: 6e-8,
@@ -316,10 +319,10 @@ impl NeuralSmcConfig {
                 ..d.ekf
             },
             ekf_velocity: EkfConfig {
-                q: 8.06e-4,
+                q: 8.97e-4,
                 ..d.ekf_velocity
             },
-            disturbance_tau_s: 0.0402,
+            disturbance_tau_s: 0.0521,
             speed_terms: true,
             shape_moving_target: true,
             delay_compensation: true,
@@ -327,35 +330,35 @@ impl NeuralSmcConfig {
             lag_inversion_share: 0.998,
             train_on_delivered: true,
             reaching: true,
-            reaching_rot: [0.215; 3],
-            reaching_climb: 0.601,
+            reaching_rot: [0.218; 3],
+            reaching_climb: 0.615,
             rate_observer: true,
-            rate_observer_gain: 0.0986,
-            rate_observer_band: false,
-            rate_observer_band_rad_s: 0.2,
+            rate_observer_gain: 0.0925,
+            rate_observer_band: true,
+            rate_observer_band_rad_s: 0.1,
             actuator_id: ActuatorIdConfig {
                 enabled: true,
                 ..d.actuator_id
             },
             imu_disturbance: true,
-            imu_disturbance_blend_s: 1.17,
+            imu_disturbance_blend_s: 1.02,
             incremental_moments: true,
-            incremental_filter_hz: 2.73,
+            incremental_filter_hz: 2.62,
             correction_filter: true,
-            correction_filter_hz: 6.72,
+            correction_filter_hz: 6.35,
             correction_filter_split: false,
             correction_filter_disturbance_hz: 0.0,
             position_error_limit: true,
-            position_error_limit_m: 0.28,
-            feedback_limit: false,
-            feedback_limit_m_s2: 4.0,
-            feedback_limit_per_path_speed: 0.0,
+            position_error_limit_m: 0.296,
+            feedback_limit: true,
+            feedback_limit_m_s2: 2.74,
+            feedback_limit_per_path_speed: 1.0,
             braking_limit: false,
             braking_limit_m_s2: 3.0,
             tilt_rate_reference: true,
-            tilt_rate_feedback_share: 0.299,
+            tilt_rate_feedback_share: 0.317,
             estimate_smoothing: true,
-            estimate_smoothing_per_fix: 0.492,
+            estimate_smoothing_per_fix: 0.575,
             ..d
         }
     }
