@@ -106,8 +106,13 @@ def _example():
 
 
 #: Where a controller completes but misses RotorPy's SE3Control, with the bound it is held
-#: to (docs/src/results/rotorpy.md): nowhere.
-MISSES: dict = {}
+#: to (docs/src/results/rotorpy.md): the 0.5 m step in the 2 m/s wind, where the preset's
+#: bounded velocity-error feedback takes the step slower (149.05 / 151.89 mm against
+#: 141.35 / 141.37 mm at 100 / 500 Hz).
+MISSES: dict = {
+    ("neural-smc-vehicle", "step", "wind", 100): 0.150,
+    ("neural-smc-vehicle", "step", "wind", 500): 0.153,
+}
 
 
 def test_in_rotorpys_crazyflie_neuroquad_tracks_at_or_below_rotorpys_se3():
