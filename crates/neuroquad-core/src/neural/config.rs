@@ -131,6 +131,17 @@ pub struct NeuralSmcConfig {
     /// the variance at ten samples a period, for half a period of lag. Without IMU samples
     /// the estimate's rates are used as without the option. Read with `rate_observer` on.
     pub rate_observer_mean_gyro: bool,
+    /// Beyond the paper: the body-rate observer's rates are kept within
+    /// [`rate_observer_band_rad_s`](Self::rate_observer_band_rad_s) of the measured rates on
+    /// each axis. The observer's correction by `L` averages the gyro's noise, but it also lets a
+    /// model error build up: an angular acceleration the identifier mispredicts by `δ` a period
+    /// biases the observed rates by about `δ (1 − L) / L` (twenty times `δ` at the preset's
+    /// `L` at 100 Hz), and the sliding mode then steers the observed rates, not the vehicle's.
+    /// Within the band (a few times the gyro's noise) the observer is as without the option;
+    /// beyond it the measurement bounds it. Read with `rate_observer` on.
+    pub rate_observer_band: bool,
+    /// The band of [`rate_observer_band`](Self::rate_observer_band), rad/s, > 0.
+    pub rate_observer_band_rad_s: Real,
     /// Beyond the paper: learn the position error that repeats every lap of a periodic path
     /// (period `repeat.period_s`, on with `repeat.enabled`) and shift the law's reference by it
     /// ([`crate::repetitive`]). Off in every preset: only the scenario knows its lap.
@@ -212,6 +223,12 @@ pub struct NeuralSmcConfig {
     pub feedback_limit: bool,
     /// The saturation of [`feedback_limit`](Self::feedback_limit), m/s², > 0.
     pub feedback_limit_m_s2: Real,
+    /// How much [`feedback_limit`](Self::feedback_limit)'s saturation grows with the path's
+    /// horizontal speed, m/s² per m/s (0: not at all). A vehicle blown off a path at rest has a
+    /// large velocity error at a path speed of zero and meets the bound as it is; a vehicle
+    /// that starts at rest behind a moving path has the same error at the path's speed and may
+    /// catch up with `feedback_limit_m_s2 + c |v_r,xy|`.
+    pub feedback_limit_per_path_speed: Real,
     /// Beyond the paper: block C's horizontal position request `(1 − K2) z3 / Ts` (after
     /// [`position_error_limit`](Self::position_error_limit)) is capped in norm at
     /// `sqrt(2 a |z3|)` along the error, `a` = [`braking_limit_m_s2`](Self::braking_limit_m_s2):
@@ -264,21 +281,24 @@ impl NeuralSmcConfig {
     ///
     /// * `delay_compensation`, `lag_compensation` (`lag_compensation.share = 0.998` of the
     ///   end-of-period inverse), `train_on_delivered`;
-    /// * reaching laws `Λ = 0.215` (roll, pitch, yaw) and `λ = 0.601` (climb) instead of the
-    ///   one-step reach, `K1 = 0.782`, `K2 = 0.951`, `k3 = 0.874`;
-    /// * the body-rate observer at `L = 0.0986`, and the rate neurons' EKF tuned to the gyro's
+    /// * reaching laws `Λ = 0.218` (roll, pitch, yaw) and `λ = 0.615` (climb) instead of the
+    ///   one-step reach, `K1 = 0.78`, `K2 = 0.948`, `k3 = 0.839`;
+    /// * the body-rate observer at `L = 0.0925`, kept within 0.1 rad/s of the measured rates
+    ///   (`rate_observer.band`), and the rate neurons' EKF tuned to the gyro's
     ///   noise (`R = 6e-5 (rad/s)²`: twice the variance of a BMI088's per-step rate noise;
     ///   `Q = R / 1000`, the learned moments settling in about 0.6 s);
     /// * the velocity disturbance measured by the IMU (`imu_disturbance`, its mean from the
-    ///   identifier over 1.17 s), low-passed at `disturbance_tau_s = 0.0402 s`, the velocity
-    ///   neurons' EKF at `Q = 8.06e-4`;
-    /// * the tilt law's translational correction low-passed at `correction_filter.hz = 6.72`;
+    ///   identifier over 1.02 s), low-passed at `disturbance_tau_s = 0.0521 s`, the velocity
+    ///   neurons' EKF at `Q = 8.97e-4`;
+    /// * the tilt law's translational correction low-passed at `correction_filter.hz = 6.35`;
+    /// * its velocity-error feedback saturated at 2.74 m/s² plus 1 m/s² per m/s of the path's
+    ///   horizontal speed (`feedback_limit`, `feedback_limit.per_path_speed`);
     /// * block A's roll/pitch rate feed-forward the tilt targets' own rate plus
-    ///   `tilt_rate_reference.feedback_share = 0.299` of the rest of the references' change;
-    /// * block C's position feedback on the error saturated at `position_error_limit.m = 0.28`;
+    ///   `tilt_rate_reference.feedback_share = 0.317` of the rest of the references' change;
+    /// * block C's position feedback on the error saturated at `position_error_limit.m = 0.296`;
     /// * block B's moments an increment on the measured angular acceleration
-    ///   (`incremental_moments`, gyro and believed moment filtered alike at 2.73 Hz);
-    /// * the estimate's corrections at each position fix spread over `0.492` fix intervals
+    ///   (`incremental_moments`, gyro and believed moment filtered alike at 2.62 Hz);
+    /// * the estimate's corrections at each position fix spread over `0.575` fix intervals
     ///   (`estimate_smoothing`);
     /// * the speed terms and the moving-target tilt shaper (fast repeated flight);
     /// * no rate bound on `v1`: bounding its change per step turns the one-step sliding mode
@@ -289,9 +309,9 @@ impl NeuralSmcConfig {
         let d = NeuralSmcConfig::default();
         NeuralSmcConfig {
             gains: BlockGains {
-                k1: [0.782; 3],
-                k2: [0.951; 3],
-                k3: 0.874,
+                k1: [0.78; 3],
+                k2: [0.948; 3],
+                k3: 0.839,
             },
             ekf: EkfConfig {
                 q: 6e-8,
@@ -299,10 +319,10 @@ impl NeuralSmcConfig {
                 ..d.ekf
             },
             ekf_velocity: EkfConfig {
-                q: 8.06e-4,
+                q: 8.97e-4,
                 ..d.ekf_velocity
             },
-            disturbance_tau_s: 0.0402,
+            disturbance_tau_s: 0.0521,
             speed_terms: true,
             shape_moving_target: true,
             delay_compensation: true,
@@ -310,32 +330,35 @@ impl NeuralSmcConfig {
             lag_inversion_share: 0.998,
             train_on_delivered: true,
             reaching: true,
-            reaching_rot: [0.215; 3],
-            reaching_climb: 0.601,
+            reaching_rot: [0.218; 3],
+            reaching_climb: 0.615,
             rate_observer: true,
-            rate_observer_gain: 0.0986,
+            rate_observer_gain: 0.0925,
+            rate_observer_band: true,
+            rate_observer_band_rad_s: 0.1,
             actuator_id: ActuatorIdConfig {
                 enabled: true,
                 ..d.actuator_id
             },
             imu_disturbance: true,
-            imu_disturbance_blend_s: 1.17,
+            imu_disturbance_blend_s: 1.02,
             incremental_moments: true,
-            incremental_filter_hz: 2.73,
+            incremental_filter_hz: 2.62,
             correction_filter: true,
-            correction_filter_hz: 6.72,
+            correction_filter_hz: 6.35,
             correction_filter_split: false,
             correction_filter_disturbance_hz: 0.0,
             position_error_limit: true,
-            position_error_limit_m: 0.28,
-            feedback_limit: false,
-            feedback_limit_m_s2: 4.0,
+            position_error_limit_m: 0.296,
+            feedback_limit: true,
+            feedback_limit_m_s2: 2.74,
+            feedback_limit_per_path_speed: 1.0,
             braking_limit: false,
             braking_limit_m_s2: 3.0,
             tilt_rate_reference: true,
-            tilt_rate_feedback_share: 0.299,
+            tilt_rate_feedback_share: 0.317,
             estimate_smoothing: true,
-            estimate_smoothing_per_fix: 0.492,
+            estimate_smoothing_per_fix: 0.575,
             ..d
         }
     }
@@ -424,6 +447,8 @@ impl Default for NeuralSmcConfig {
             rate_observer: false,
             rate_observer_gain: 1.0,
             rate_observer_mean_gyro: false,
+            rate_observer_band: false,
+            rate_observer_band_rad_s: 0.2,
             repeat: RepetitiveConfig::default(),
             actuator_id: ActuatorIdConfig::default(),
             imu_disturbance: false,
@@ -438,6 +463,7 @@ impl Default for NeuralSmcConfig {
             position_error_limit_m: 0.2,
             feedback_limit: false,
             feedback_limit_m_s2: 4.0,
+            feedback_limit_per_path_speed: 0.0,
             braking_limit: false,
             braking_limit_m_s2: 3.0,
             tilt_rate_reference: false,
@@ -474,7 +500,7 @@ macro_rules! training_rows {
 }
 
 /// The core law's options and the features beyond the paper, in reference-page order.
-const OWN: [OptionDef<NeuralSmcConfig>; 62] = {
+const OWN: [OptionDef<NeuralSmcConfig>; 65] = {
     let rate: [OptionDef<NeuralSmcConfig>; 6] = training_rows!("rate_training", "rate", |c| c.ekf);
     let vel: [OptionDef<NeuralSmcConfig>; 6] =
         training_rows!("velocity_training", "velocity", |c| c.ekf_velocity);
@@ -613,6 +639,12 @@ const OWN: [OptionDef<NeuralSmcConfig>; 62] = {
         opt!("rate_observer.mean_gyro", Flag, needs ["rate_observer.enabled"],
             "The observer corrects with the period's mean bias-corrected gyro, not the estimate's latest rates.",
             |c| c.rate_observer_mean_gyro),
+        opt!("rate_observer.band", Flag, needs ["rate_observer.enabled"],
+            "The observed rates kept within `rate_observer.band_rad_s` of the measured rates on each axis, so a model error cannot bias them by more (within the band the observer is as without it).",
+            |c| c.rate_observer_band),
+        opt!("rate_observer.band_rad_s", "rad/s", Real, Bounds::above(0.0, 100.0),
+            "The largest difference per axis between the observed and the measured body rates.",
+            |c| c.rate_observer_band_rad_s),
         opt!("actuator_id.enabled", Flag,
             needs ["delay_compensation.enabled", "lag_compensation.enabled", "train_on_delivered.enabled"],
             "Identify the actuators' lag and delay on-line among candidates around `[controller.model]`'s and compensate with the best.",
@@ -659,6 +691,9 @@ const OWN: [OptionDef<NeuralSmcConfig>; 62] = {
         opt!("feedback_limit.m_s2", "m/s^2", Real, Bounds::above(0.0, 1000.0),
             "The horizontal norm the tilt law's velocity-error feedback is saturated to.",
             |c| c.feedback_limit_m_s2),
+        opt!("feedback_limit.per_path_speed", "1/s", Real, Bounds::closed(0.0, 1000.0),
+            "How much the feedback's saturation grows with the path's horizontal speed, m/s^2 per m/s (0: not at all), so a vehicle behind a moving path catches up faster than one blown off a path at rest is pushed back.",
+            |c| c.feedback_limit_per_path_speed),
         opt!("braking_limit.enabled", Flag, needs [],
             "Block C's horizontal position request capped at sqrt(2 a |z3,xy|) along the error (z3 after `position_error_limit`), the speed from which the vehicle stops within the error at deceleration `braking_limit.m_s2`.",
             |c| c.braking_limit),
@@ -684,5 +719,5 @@ const OWN: [OptionDef<NeuralSmcConfig>; 62] = {
 /// `[controller.neural_smc]`, the C ABI's `nq_neural_smc_set`, the reference page and
 /// `summary.json`'s `params` all come from these rows. A new option is a field of
 /// [`NeuralSmcConfig`] (with its default) and its row here.
-pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 67] =
+pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 70] =
     options::concat(&OWN, &lap_learner_options!());
