@@ -107,8 +107,7 @@ def _example():
 
 #: Where a controller completes but misses RotorPy's SE3Control, with the bound it is held
 #: to (docs/src/results/rotorpy.md): the 0.5 m step in the 2 m/s wind, where the preset's
-#: bounded velocity-error feedback takes the step slower (149.05 / 151.89 mm against
-#: 141.35 / 141.37 mm at 100 / 500 Hz).
+#: bounded velocity-error feedback takes the step slower than SE3Control (the page has both).
 MISSES: dict = {
     ("neural-smc-vehicle", "step", "wind", 100): 0.150,
     ("neural-smc-vehicle", "step", "wind", 500): 0.153,

@@ -80,7 +80,8 @@ fn the_correction_filter_works_the_rotors_less_under_velocity_noise() {
     let (step_on, rmse_on) = hover_with_velocity_noise(config(8.0), 0.002);
     // Measured: 0.272 N a step without the filter, 0.061 N with it at 8 Hz; the hold
     // 0.41 mm and 0.42 mm (the bounded velocity-error feedback keeps the unfiltered hold
-    // tight: the filter's gain is the rotor work).
+    // tight: the filter's gain is the rotor work, and the hold is asserted no more than 5 %
+    // worse with it).
     assert!(
         step_on < 0.3 * step_off,
         "thrust step {step_on} N with an 8 Hz filter, {step_off} N without"

@@ -118,7 +118,7 @@ fn the_crazyflie_flies_out_of_the_box_at_100_to_500_hz() {
 }
 
 #[test]
-fn without_the_scale_law_the_neural_gains_lose_the_crazyflie_at_500_hz() {
+fn without_the_scale_law_the_neural_gains_lose_or_miss_the_crazyflie_at_500_hz() {
     // The preset's per-step contractions as tuned at 20 ms, written back over the scaled ones.
     let g = NeuralSmcConfig::vehicle().gains;
     let n = "controller.neural_smc";
@@ -131,9 +131,11 @@ fn without_the_scale_law_the_neural_gains_lose_the_crazyflie_at_500_hz() {
     let keys: Vec<&str> = keys.iter().map(String::as_str).collect();
     let unscaled = fly("crazyflie", "neural-smc-vehicle", &keys);
     // Lost, or kept upright by the bounded velocity-error feedback and metres off the circle
-    // (measured: 1.29 m RMSE, 2.6 m at most; the scaled gains fly it at millimetres).
+    // (measured: 1.29 m RMSE, 2.6 m at most), where the scaled gains fly it at millimetres.
     assert!(
         !unscaled.completed || unscaled.pos_rmse_m > 0.5,
         "{unscaled:?}"
     );
+    let scaled = fly("crazyflie", "neural-smc-vehicle", &["airframe.ts_s=0.002"]);
+    assert!(scaled.completed && scaled.pos_rmse_m < 0.005, "{scaled:?}");
 }

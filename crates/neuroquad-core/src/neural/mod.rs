@@ -555,8 +555,10 @@ impl NeuralSmc {
                 }
                 let pred = drift.with_input(&u);
                 let mut r = pred.rates() + (measured_rates - pred.rates()) * l;
-                // With the band the measurement bounds what a model error can build up.
-                if self.config.rate_observer_band {
+                // With the band the measurement bounds what a model error can build up. A
+                // prediction that is not finite is not clamped (`clamp` sends NaN to the lower
+                // bound): it falls back to the measured rates below.
+                if self.config.rate_observer_band && r.iter().all(|v| v.is_finite()) {
                     let b = self.config.rate_observer_band_rad_s;
                     for i in 0..3 {
                         r[i] =
@@ -802,5 +804,29 @@ impl NominalSmc {
     /// The default configuration.
     pub fn from_params(params: Params) -> NeuralSmc {
         NominalSmc::new(params, NeuralSmcConfig::default())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::QBALL_X4;
+    use crate::state::Thrusts;
+    use nalgebra::Vector3;
+
+    #[test]
+    fn a_rate_prediction_that_is_not_finite_falls_back_to_the_measured_rates_with_the_band_on() {
+        let p = QBALL_X4;
+        let config = NeuralSmcConfig::vehicle();
+        assert!(config.rate_observer_band, "the preset flies the band");
+        let mut c = NeuralSmc::new(p, config);
+        let mut prev = State::at_rest(Vector3::new(0.0, 0.0, 1.0), 0.0);
+        prev.set_rates(Vector3::new(Real::NAN, 0.0, 0.0));
+        let u = Thrusts::uniform(p.hover_thrust_per_rotor());
+        c.rate_obs = Some((prev, mix(&p, &u)));
+        let mut x = State::at_rest(Vector3::new(0.0, 0.0, 1.0), 0.0);
+        x.set_rates(Vector3::new(0.3, -0.2, 0.1));
+        let seen = c.observe_rates(&x, 0.1, true, None);
+        assert_eq!(seen.rates(), x.rates());
     }
 }

@@ -42,8 +42,9 @@ pub(crate) fn fuse_pose_standard(
     let r_q = ((x.q * dq).inverse() * att.q).scaled_axis();
     let turned = dq != UnitQuaternion::identity();
     let hth = dq.to_rotation_matrix().into_inner().transpose();
-    let hd = &hth.data.0; // `hd[c][k]` is `ΔRᵀ(k, c)`
-                          // P Hᵀ by its six columns (the rows of H P: P symmetric).
+    // `hd[c][k]` is `ΔRᵀ(k, c)`.
+    let hd = &hth.data.0;
+    // P Hᵀ by its six columns (the rows of H P: P symmetric).
     let pc = &p.data.0;
     let mut w = [[0.0 as Real; N_ERR]; 6];
     for k in 0..3 {

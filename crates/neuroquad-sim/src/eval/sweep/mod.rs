@@ -28,9 +28,9 @@
 //!
 //! Runs fly in parallel (rayon, all cores) and are collected by index, so the files do not
 //! depend on the number of threads. A run's simulation (its scenario parsed and validated, its
-//! reference generated) is built once and flown by each of its controllers in parallel. A run that diverges, errors or even panics is a row with
-//! `completed = false` and its error text, never the end of the sweep; the statistics leave
-//! failed runs out but count them.
+//! reference generated) is built once and flown by each of its controllers in parallel. A run
+//! that diverges, errors or even panics is a row with `completed = false` and its error text,
+//! never the end of the sweep; the statistics leave failed runs out but count them.
 //!
 //! ## Files (written by [`write_results`])
 //!
