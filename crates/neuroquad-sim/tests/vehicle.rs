@@ -253,16 +253,19 @@ fn actuator_identification_flies_the_wrong_belief_corners() {
     assert_eq!(truth.pos_rmse_m, truth_off.pos_rmse_m);
     assert_eq!(step(&truth), step(&truth_off));
     // Believing the lag 40 % short and no delay: two periods of phase short. Without
-    // identification the preset rings (rotor commands over 0.4-8 N) at twice the error of
-    // 90 s with it (15.3 against 7.4 mm); with it the belief moves within a second and the
-    // flight is close to the true belief's.
+    // identification the preset rings: its rotor commands swing over 0.5-6.5 N, 13 times the
+    // rotor work of 90 s with it (0.43 against 0.033 N a step; the bounded velocity-error
+    // feedback keeps the position error near, 7.2 against 6.7 mm); with it the belief moves
+    // within a second and the flight is close to the true belief's.
     let [tau, d] = model(0.03, 0);
     let ringing = fly("circle_wind_real", 90.0, VEHICLE, &[&tau, &d, off]);
     let identified = fly("circle_wind_real", 90.0, VEHICLE, &[&tau, &d]);
     assert!(
-        ringing.pos_rmse_m > 1.8 * identified.pos_rmse_m,
-        "{} vs {}",
+        step(&ringing) > 10.0 * step(&identified) && ringing.pos_rmse_m > identified.pos_rmse_m,
+        "{} N {} m vs {} N {} m",
+        step(&ringing),
         ringing.pos_rmse_m,
+        step(&identified),
         identified.pos_rmse_m
     );
     let on = circle(&[&tau, &d]);
