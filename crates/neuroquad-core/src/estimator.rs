@@ -112,6 +112,7 @@ mod history;
 pub mod horizon;
 mod in_place;
 pub mod interval;
+mod output;
 mod propagate;
 mod ring;
 mod update;

@@ -71,6 +71,7 @@ use crate::real::{span, Real, Time};
 
 use super::history;
 use super::interval::{log_small, Delta};
+use super::output::Output;
 use super::propagate::{renormalise, Cov, ImuSample, Nominal};
 use super::ring::Ring;
 use super::update::{self, Form, PendingAttitude, PendingPosition};
@@ -127,57 +128,6 @@ impl HorizonConfig {
             return Err(ConfigError::Negative("delay_s"));
         }
         Ok(())
-    }
-}
-
-/// Position, velocity and attitude of the output predictor at one instant.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Output {
-    t: Time,
-    p: Vector3<Real>,
-    v: Vector3<Real>,
-    q: UnitQuaternion<Real>,
-}
-
-impl Output {
-    /// The rotation `δR = R̂ R_oᵀ` that takes `from`'s attitude to `to`'s.
-    fn turn(from: &Output, to: &Output) -> UnitQuaternion<Real> {
-        to.q * from.q.inverse()
-    }
-
-    fn of(t: Time, x: &Nominal) -> Self {
-        Output {
-            t,
-            p: x.p,
-            v: x.v,
-            q: x.q,
-        }
-    }
-
-    /// Carried over the interval `d` (module doc of [`super::interval`]).
-    fn then(&self, d: &Delta, gravity: Real) -> Output {
-        let g = Vector3::new(0.0, 0.0, -gravity);
-        let t = d.dt;
-        Output {
-            t: self.t + Time::from(t),
-            p: self.p + self.v * t + self.q * d.dp + g * (0.5 * t * t),
-            v: self.v + self.q * d.dv + g * t,
-            q: self.q * d.dq,
-        }
-    }
-
-    /// Move rigidly with the path whose point at `from.t` goes from `from` to `to` (module doc,
-    /// "Output predictor"); `dr` is `to.q from.qᵀ` ([`Output::turn`], the same for every output
-    /// moved).
-    fn correct(&mut self, from: &Output, to: &Output, dr: &UnitQuaternion<Real>, gravity: Real) {
-        let g = Vector3::new(0.0, 0.0, -gravity);
-        let s = span(from.t, self.t);
-        self.v = to.v + dr * (self.v - from.v - g * s) + g * s;
-        self.p = to.p
-            + to.v * s
-            + dr * (self.p - from.p - from.v * s - g * (0.5 * s * s))
-            + g * (0.5 * s * s);
-        self.q = renormalise(dr * self.q);
     }
 }
 

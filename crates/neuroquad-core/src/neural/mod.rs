@@ -91,6 +91,7 @@ mod actuator_id;
 mod config;
 mod law;
 mod probes;
+mod rate_observer;
 mod smoothing;
 mod vehicle;
 pub use actuator_id::{ActuatorId, ActuatorIdConfig};
@@ -523,61 +524,6 @@ impl NeuralSmc {
         imu_gyro
     }
 
-    /// Step 1b (vehicle option `rate_observer`, gain `l < 1`): `x` with the observed body
-    /// rates.
-    ///
-    /// With the measured angular disturbance the observer predicts the rates with it instead
-    /// of the drift's model of the non-input acceleration, as block B's moments are (`law`):
-    /// with the model's, a disturbance moment biases the observed rates by `(1 − L) / L` of
-    /// its rate change per step. The delay prediction keeps the model: the filtered
-    /// measurement in it feeds its own lag back into the moments (training objective 65 mm
-    /// with it there, 26 mm without).
-    ///
-    /// With `rate_observer_mean_gyro` the correction reads the period's mean gyro
-    /// (`mean_gyro`) instead of the latest sample.
-    #[inline(never)]
-    fn observe_rates(
-        &self,
-        x: &State,
-        l: Real,
-        warm: bool,
-        mean_gyro: Option<Vector3<Real>>,
-    ) -> State {
-        let measured_rates = match mean_gyro {
-            Some(w) if self.config.rate_observer_mean_gyro => w,
-            _ => x.rates(),
-        };
-        let rates = match self.rate_obs {
-            Some((prev, u)) => {
-                let mut drift = ctl_drift(&self.ident, warm, &prev);
-                if let (Some(d), true) = (self.rot_dist, warm) {
-                    drift.rates = prev.rates() + d * self.params.ts;
-                }
-                let pred = drift.with_input(&u);
-                let mut r = pred.rates() + (measured_rates - pred.rates()) * l;
-                // With the band the measurement bounds what a model error can build up. A
-                // prediction that is not finite is not clamped (`clamp` sends NaN to the lower
-                // bound): it falls back to the measured rates below.
-                if self.config.rate_observer_band && r.iter().all(|v| v.is_finite()) {
-                    let b = self.config.rate_observer_band_rad_s;
-                    for i in 0..3 {
-                        r[i] =
-                            crate::math::clamp(r[i], measured_rates[i] - b, measured_rates[i] + b);
-                    }
-                }
-                if r.iter().all(|v| v.is_finite()) {
-                    r
-                } else {
-                    x.rates()
-                }
-            }
-            None => x.rates(),
-        };
-        let mut seen = *x;
-        seen.set_rates(rates);
-        seen
-    }
-
     /// Step 1c (option `estimate_smoothing`): `seen` with the estimator's fix corrections
     /// spread out ([`EstimateSmoother`]).
     #[inline(never)]
@@ -804,29 +750,5 @@ impl NominalSmc {
     /// The default configuration.
     pub fn from_params(params: Params) -> NeuralSmc {
         NominalSmc::new(params, NeuralSmcConfig::default())
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::params::QBALL_X4;
-    use crate::state::Thrusts;
-    use nalgebra::Vector3;
-
-    #[test]
-    fn a_rate_prediction_that_is_not_finite_falls_back_to_the_measured_rates_with_the_band_on() {
-        let p = QBALL_X4;
-        let config = NeuralSmcConfig::vehicle();
-        assert!(config.rate_observer_band, "the preset flies the band");
-        let mut c = NeuralSmc::new(p, config);
-        let mut prev = State::at_rest(Vector3::new(0.0, 0.0, 1.0), 0.0);
-        prev.set_rates(Vector3::new(Real::NAN, 0.0, 0.0));
-        let u = Thrusts::uniform(p.hover_thrust_per_rotor());
-        c.rate_obs = Some((prev, mix(&p, &u)));
-        let mut x = State::at_rest(Vector3::new(0.0, 0.0, 1.0), 0.0);
-        x.set_rates(Vector3::new(0.3, -0.2, 0.1));
-        let seen = c.observe_rates(&x, 0.1, true, None);
-        assert_eq!(seen.rates(), x.rates());
     }
 }

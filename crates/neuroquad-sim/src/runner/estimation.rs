@@ -531,13 +531,8 @@ impl OnBoard {
     /// waits to end the run): where nothing does, the caller computes nothing for it.
     #[inline]
     pub fn samples_at(&self, sim: &Simulation, n: u64) -> bool {
-        let sensors = &sim.sensors;
-        self.refused.is_some()
-            || sensors.imu.as_ref().is_some_and(|i| on_grid(n, i.every))
-            || sensors
-                .position
-                .as_ref()
-                .is_some_and(|p| sensors.imu.is_none() || on_grid(n, p.every))
+        let d = Due::at(&sim.sensors, n);
+        self.refused.is_some() || d.take || d.imu || d.deliver
     }
 
     /// The sensors and the filter at the end of global sub-step `n` (time `t`), in plant state
@@ -568,16 +563,15 @@ impl OnBoard {
             measurements,
             ..
         } = self;
+        let due = Due::at(sensors, n);
         if let (Some(p), Some(ps)) = (&sensors.position, &mut st.position) {
-            if on_grid(n, p.every) {
+            if due.take {
                 p.take(ps, t, &s.body);
             }
         }
-        let mut imu_due = false;
         let mut first = None;
         if let (Some(imu), Some(is)) = (&sensors.imu, &mut st.imu) {
-            if on_grid(n, imu.every) {
-                imu_due = true;
+            if due.imu {
                 let f = match force {
                     Force::Known(f, kept) => {
                         first = kept;
@@ -610,7 +604,7 @@ impl OnBoard {
             }
         }
         if let (Some(p), Some(ps)) = (&sensors.position, &mut st.position) {
-            if imu_due || sensors.imu.is_none() {
+            if due.deliver {
                 let mut failed = None;
                 p.deliver(ps, t, |fix| {
                     readings.fix = Some(*fix);
@@ -670,6 +664,31 @@ pub(crate) enum Force {
     AtStepEnd,
     /// Inside an RK4 step, on its dense output: computed there, nothing kept.
     Inside,
+}
+
+/// The sensor work at the end of global sub-step `n`, the one rule both
+/// [`OnBoard::samples_at`] and [`OnBoard::after_substep`] follow.
+struct Due {
+    /// The position sensor takes a frame (its own grid).
+    take: bool,
+    /// The IMU samples (its grid).
+    imu: bool,
+    /// The position frames due are delivered: at the IMU's instants, or every sub-step without
+    /// an IMU.
+    deliver: bool,
+}
+
+impl Due {
+    #[inline]
+    fn at(sensors: &Sensors, n: u64) -> Self {
+        let imu = sensors.imu.as_ref().is_some_and(|i| on_grid(n, i.every));
+        let position = sensors.position.as_ref();
+        Due {
+            take: position.is_some_and(|p| on_grid(n, p.every)),
+            imu,
+            deliver: position.is_some() && (imu || sensors.imu.is_none()),
+        }
+    }
 }
 
 /// Whether global sub-step `n` ends on a sensor's grid of `every` sub-steps.
