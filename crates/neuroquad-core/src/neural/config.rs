@@ -267,6 +267,22 @@ pub struct NeuralSmcConfig {
     /// intervals between position fixes: a slow fix's correction is spread over about its
     /// interval, a motion-capture fix's (every period) over about a period.
     pub estimate_smoothing_per_fix: Real,
+    /// Beyond the paper: the velocity disturbance the law rejects (learned or measured, after
+    /// the [`disturbance_tau_s`](Self::disturbance_tau_s) low-pass) passes a second, slower
+    /// first-order low-pass of time constant
+    /// [`disturbance_band_tau_s`](Self::disturbance_band_tau_s) whose output is kept within
+    /// [`disturbance_band_m_s2`](Self::disturbance_band_m_s2) of the fast one on each body
+    /// axis. Turbulence's small, fast force changes are spread over the slow filter: through
+    /// the motor lag and the delay the tilt cannot follow them, and following them is rotor
+    /// work. A change larger than the band (a gust that takes the vehicle towards its tilt
+    /// cone) passes less the band at once, so the rejection of a large disturbance lags by at
+    /// most the band. Off, the law uses the fast filter's output.
+    pub disturbance_band: bool,
+    /// Time constant of [`disturbance_band`](Self::disturbance_band)'s slow low-pass, s, > 0.
+    pub disturbance_band_tau_s: Real,
+    /// The band of [`disturbance_band`](Self::disturbance_band): the largest difference per
+    /// body axis between the slow and the fast filter's disturbance, m/s², > 0.
+    pub disturbance_band_m_s2: Real,
 }
 
 impl NeuralSmcConfig {
@@ -359,6 +375,7 @@ impl NeuralSmcConfig {
             tilt_rate_feedback_share: 0.317,
             estimate_smoothing: true,
             estimate_smoothing_per_fix: 0.575,
+            disturbance_band: false,
             ..d
         }
     }
@@ -380,6 +397,7 @@ impl NeuralSmcConfig {
             && !self.braking_limit
             && !self.tilt_rate_reference
             && !self.estimate_smoothing
+            && !self.disturbance_band
     }
 
     /// Check every option that is read against its row of [`OPTIONS`] (a feature's keys only
@@ -470,6 +488,9 @@ impl Default for NeuralSmcConfig {
             tilt_rate_feedback_share: 0.0,
             estimate_smoothing: false,
             estimate_smoothing_per_fix: 1.0,
+            disturbance_band: false,
+            disturbance_band_tau_s: 0.3,
+            disturbance_band_m_s2: 1.0,
         }
     }
 }
@@ -500,7 +521,7 @@ macro_rules! training_rows {
 }
 
 /// The core law's options and the features beyond the paper, in reference-page order.
-const OWN: [OptionDef<NeuralSmcConfig>; 65] = {
+const OWN: [OptionDef<NeuralSmcConfig>; 68] = {
     let rate: [OptionDef<NeuralSmcConfig>; 6] = training_rows!("rate_training", "rate", |c| c.ekf);
     let vel: [OptionDef<NeuralSmcConfig>; 6] =
         training_rows!("velocity_training", "velocity", |c| c.ekf_velocity);
@@ -712,6 +733,15 @@ const OWN: [OptionDef<NeuralSmcConfig>; 65] = {
         opt!("estimate_smoothing.per_fix", "", Real, Bounds::above(0.0, 100.0),
             "Time constant of the low-pass the fix corrections pass, in intervals between position fixes.",
             |c| c.estimate_smoothing_per_fix),
+        opt!("disturbance_band.enabled", Flag, needs [],
+            "The velocity disturbance the law rejects passes a slower low-pass kept within `disturbance_band.m_s2` of the `disturbance_tau_s` one on each body axis, so small fast force changes (turbulence) are spread out and a large one passes less the band at once.",
+            |c| c.disturbance_band),
+        opt!("disturbance_band.tau_s", "s", Real, Bounds::above(0.0, 100.0),
+            "Time constant of the slow low-pass on the disturbance.",
+            |c| c.disturbance_band_tau_s),
+        opt!("disturbance_band.m_s2", "m/s^2", Real, Bounds::above(0.0, 1000.0),
+            "The largest difference per body axis between the slow and the fast filter's disturbance.",
+            |c| c.disturbance_band_m_s2),
     ]
 };
 
@@ -719,5 +749,5 @@ const OWN: [OptionDef<NeuralSmcConfig>; 65] = {
 /// `[controller.neural_smc]`, the C ABI's `nq_neural_smc_set`, the reference page and
 /// `summary.json`'s `params` all come from these rows. A new option is a field of
 /// [`NeuralSmcConfig`] (with its default) and its row here.
-pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 70] =
+pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 73] =
     options::concat(&OWN, &lap_learner_options!());

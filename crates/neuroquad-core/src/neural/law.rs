@@ -72,9 +72,34 @@ impl NeuralSmc {
                 _ => source,
             };
             self.learned_lp = Some(lp);
-            f4 += lp - learned;
+            // With `disturbance_band` the law rejects a slower low-pass of it, kept within
+            // the band of it on each axis (the delay prediction keeps the fast one).
+            let used = if self.config.disturbance_band {
+                let a = 1.0 - real::exp(-ts / self.config.disturbance_band_tau_s);
+                let b = self.config.disturbance_band_m_s2 * ts;
+                let mut slow = match self.learned_band {
+                    Some(prev) if prev.iter().all(|v| v.is_finite()) => prev + (lp - prev) * a,
+                    _ => lp,
+                };
+                // Not clamped when not finite (`clamp` sends NaN to the lower bound).
+                if slow.iter().chain(lp.iter()).all(|v| v.is_finite()) {
+                    for i in 0..3 {
+                        slow[i] = crate::math::clamp(slow[i], lp[i] - b, lp[i] + b);
+                    }
+                }
+                self.learned_band = Some(slow);
+                slow
+            } else {
+                lp
+            };
+            f4 += used - learned;
         }
-        let learned = self.learned_lp.filter(|_| warm).unwrap_or(learned);
+        let used = if self.config.disturbance_band {
+            self.learned_band
+        } else {
+            self.learned_lp
+        };
+        let learned = used.filter(|_| warm).unwrap_or(learned);
         let t = &drift.table;
 
         // What k+1 holds whatever u_k is: attitude and position (rows 1-3, 7-9 of Table I).

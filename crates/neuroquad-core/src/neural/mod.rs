@@ -145,6 +145,9 @@ pub struct NeuralSmc {
     steps: u32,
     /// The low-passed learned velocity terms (m/s per step); `None` before the first use.
     learned_lp: Option<Vector3<Real>>,
+    /// `learned_lp` through the banded slow low-pass (`disturbance_band`), m/s per step;
+    /// `None` before the first use.
+    learned_band: Option<Vector3<Real>>,
     /// The believed actuators: commands in flight, delivered thrust (vehicle options only).
     act: Actuation,
     /// The rate observer's last state (observed rates) and the input over the period since.
@@ -226,6 +229,7 @@ impl NeuralSmc {
             tel: Telemetry::default(),
             steps: 0,
             learned_lp: None,
+            learned_band: None,
             act: Actuation::new(
                 &config.actuator,
                 params.ts,
