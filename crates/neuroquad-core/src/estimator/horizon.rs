@@ -303,14 +303,19 @@ impl<const N: usize> HorizonEstimator<N> {
     /// with the sample is not finite; an error of the filter's own propagation is
     /// [`EstimatorError::Numerical`].
     pub fn propagate(&mut self, s: &ImuSample) -> Result<(), EstimatorError> {
-        if s.gyro.iter().any(|v| !v.is_finite()) {
-            return Err(EstimatorError::NonFinite("gyro"));
-        }
-        if s.accel.iter().any(|v| !v.is_finite()) {
-            return Err(EstimatorError::NonFinite("accel"));
-        }
-        if !s.dt.is_finite() {
-            return Err(EstimatorError::NonFinite("dt"));
+        // One sum for the common case (finite only if every number is, or near the float's
+        // range); the reading at fault is named when it is not.
+        let (g, a) = (&s.gyro, &s.accel);
+        if !((g.x + g.y + g.z) + (a.x + a.y + a.z) + s.dt).is_finite() {
+            if g.iter().any(|v| !v.is_finite()) {
+                return Err(EstimatorError::NonFinite("gyro"));
+            }
+            if a.iter().any(|v| !v.is_finite()) {
+                return Err(EstimatorError::NonFinite("accel"));
+            }
+            if !s.dt.is_finite() {
+                return Err(EstimatorError::NonFinite("dt"));
+            }
         }
         let max = self.cfg.filter.max_imu_dt;
         if !(s.dt > 0.0 && s.dt <= max) {

@@ -111,6 +111,20 @@ pub fn right_jacobian_small(phi: &Vector3<Real>) -> Matrix3<Real> {
     Matrix3::identity() - k * c1 + k * k * c2
 }
 
+/// `J_r(φ) v` ([`right_jacobian_small`] times a vector) without the matrix: `v − c₁ φ × v +
+/// c₂ φ × (φ × v)` with the same series coefficients (the closed form above 0.1 rad).
+#[inline]
+pub fn right_jacobian_times(phi: &Vector3<Real>, v: &Vector3<Real>) -> Vector3<Real> {
+    let a2 = phi.norm_squared();
+    if a2 >= 1e-2 {
+        return right_jacobian(phi) * v;
+    }
+    let c1 = 0.5 - a2 * (1.0 / 24.0 - a2 * (1.0 / 720.0 - a2 / 40320.0));
+    let c2 = 1.0 / 6.0 - a2 * (1.0 / 120.0 - a2 * (1.0 / 5040.0 - a2 / 362880.0));
+    let k = phi.cross(v);
+    v - k * c1 + phi.cross(&k) * c2
+}
+
 /// The IMU samples of one interval, accumulated in the frame of its start.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Delta {
@@ -172,14 +186,15 @@ impl Delta {
         let a = (self.last + f) * 0.5;
         let dp = self.dp + (self.dv * h + a * (0.5 * h * h));
         let dv = self.dv + a * h;
-        let finite = |v: &[Real]| v.iter().all(|x| x.is_finite());
-        let all = [
-            dq.coords.as_slice(),
-            f.as_slice(),
-            dp.as_slice(),
-            dv.as_slice(),
-        ];
-        if !all.iter().all(|v| finite(v)) {
+        // A finite sum has no infinite or NaN term (finite terms overflow it only near the
+        // float's range, refused too): one addition a number.
+        let q = &dq.coords;
+        let sum = (q[0] + q[1])
+            + (q[2] + q[3])
+            + (f.x + f.y + f.z)
+            + (dp.x + dp.y + dp.z)
+            + (dv.x + dv.y + dv.z);
+        if !sum.is_finite() {
             return false;
         }
         self.dp = dp;
@@ -198,16 +213,21 @@ impl Delta {
         if dbg == Vector3::zeros() && dba == Vector3::zeros() {
             return;
         }
-        let t = self.dt;
-        let jr = right_jacobian_small(&log_small(&self.dq));
-        // The accelerometer bias enters rotated by ΔR(τ): its mean over the interval by the
-        // trapezoid of its ends.
-        let dba_mean = (dba + self.dq * dba) * 0.5;
-        self.dv += self.dv.cross(&dbg) * (0.5 * t) - dba_mean * t;
-        self.dp += self.dp.cross(&dbg) * (t / 3.0) - (dba * 2.0 + self.dq * dba) * (t * t / 6.0);
-        self.dq = super::propagate::renormalise(self.dq * exp_small(&(jr * dbg * -t)));
         self.bg = *bg;
         self.ba = *ba;
+        if self.samples == 0 {
+            // Nothing accumulated: only the next trapezoid's start, `ΔR = I`.
+            self.last = accel - ba;
+            return;
+        }
+        let t = self.dt;
+        // The accelerometer bias enters rotated by ΔR(τ): its mean over the interval by the
+        // trapezoid of its ends.
+        let turned = self.dq * dba;
+        self.dv += self.dv.cross(&dbg) * (0.5 * t) - (dba + turned) * (0.5 * t);
+        self.dp += self.dp.cross(&dbg) * (t / 3.0) - (dba * 2.0 + turned) * (t * t / 6.0);
+        let turn = right_jacobian_times(&log_small(&self.dq), &(dbg * -t));
+        self.dq = super::propagate::renormalise(self.dq * exp_small(&turn));
         self.last = self.dq * (accel - ba);
     }
 
@@ -524,6 +544,33 @@ mod tests {
                 (a - b).abs().max()
             );
         }
+    }
+
+    #[test]
+    fn the_jacobian_times_a_vector_is_the_matrix_times_it() {
+        // Below and above the series' switch (0.1 rad), against the matrix of the same series
+        // and the closed form.
+        let v = Vector3::new(0.3, -1.2, 0.7);
+        for phi in [
+            Vector3::new(1e-6, -2e-6, 5e-7),
+            Vector3::new(0.03, -0.02, 0.02),
+            Vector3::new(0.2, 0.1, -0.3),
+        ] {
+            let a = right_jacobian_times(&phi, &v);
+            let b = right_jacobian_small(&phi) * v;
+            assert!((a - b).abs().max() < 1e-15, "{phi}: {a} {b}");
+            assert!((a - right_jacobian(&phi) * v).abs().max() < 3e-14, "{phi}");
+        }
+    }
+
+    #[test]
+    fn an_empty_interval_rebiased_is_one_started_with_the_new_bias() {
+        let x0 = state();
+        let accel = Vector3::new(0.4, -0.3, 9.9);
+        let (bg1, ba1) = (x0.bg * 2.0, x0.ba * 3.0);
+        let mut d = Delta::start(&x0.bg, &x0.ba, &accel);
+        d.rebias(&bg1, &ba1, &accel);
+        assert_eq!(d, Delta::start(&bg1, &ba1, &accel));
     }
 
     #[test]
