@@ -72,6 +72,20 @@ impl Nominal {
         }
     }
 
+    /// [`Nominal::inject`] with the rotation by its series
+    /// ([`super::interval::exp_small`]: the same to rounding below 0.05 rad, the closed form
+    /// above), for the horizon filter's corrections (a fraction of a degree).
+    pub fn inject_small(&self, dx: &SMatrix<Real, N_ERR, 1>) -> Nominal {
+        let d = |i: usize| Vector3::new(dx[i], dx[i + 1], dx[i + 2]);
+        Nominal {
+            p: self.p + d(IP),
+            v: self.v + d(IV),
+            q: renormalise(self.q * super::interval::exp_small(&d(ITH))),
+            bg: self.bg + d(IBG),
+            ba: self.ba + d(IBA),
+        }
+    }
+
     /// `other ⊟ self`: the error-state vector that takes `self` to `other`.
     pub fn difference(&self, other: &Nominal) -> SMatrix<Real, N_ERR, 1> {
         let mut dx = SMatrix::<Real, N_ERR, 1>::zeros();
@@ -434,6 +448,16 @@ mod tests {
         let rhs = UnitQuaternion::from_scaled_axis(phi)
             * UnitQuaternion::from_scaled_axis(right_jacobian(&phi) * d);
         assert!((lhs.inverse() * rhs).angle() < 1e-11);
+    }
+
+    #[test]
+    fn the_small_angle_injection_is_the_injection() {
+        let x = state();
+        for scale in [1e-6, 1e-3, 0.04, 0.3] {
+            let dx = SMatrix::<Real, N_ERR, 1>::from_fn(|i, _| scale * (0.3 - 0.07 * i as Real));
+            let (a, b) = (x.inject(&dx), x.inject_small(&dx));
+            assert!(a.difference(&b).abs().max() < 1e-15, "{scale}");
+        }
     }
 
     #[test]

@@ -9,6 +9,7 @@ use super::kalman::{
 };
 use super::{rotation_over, PendingAttitude, PendingPosition};
 use crate::estimator::config::EstimatorConfig;
+use crate::estimator::interval::log_small;
 use crate::estimator::propagate::{Cov, ImuSample, Nominal, IP, ITH, IV, N_ERR};
 use crate::estimator::EstimatorError;
 use nalgebra::{SMatrix, UnitQuaternion, Vector3};
@@ -39,7 +40,9 @@ pub(crate) fn fuse_pose_standard(
     let tau = pos.tau;
     let r_p = pos.z - (x.p + x.v * tau + a * (0.5 * tau * tau));
     let dq = rotation_over(x, next, att.tau);
-    let r_q = ((x.q * dq).inverse() * att.q).scaled_axis();
+    // The residual rotation by its series (a fix is mrad from the prior; the closed form above
+    // 0.1 rad).
+    let r_q = log_small(&((x.q * dq).inverse() * att.q));
     let turned = dq != UnitQuaternion::identity();
     let hth = dq.to_rotation_matrix().into_inner().transpose();
     // `hd[c][k]` is `ΔRᵀ(k, c)`.
@@ -47,14 +50,23 @@ pub(crate) fn fuse_pose_standard(
     // P Hᵀ by its six columns (the rows of H P: P symmetric).
     let pc = &p.data.0;
     let mut w = [[0.0 as Real; N_ERR]; 6];
+    // A fix on the interval grid (`τ = 0`, the mocap's) selects: its columns are copies.
+    let at_horizon = tau == 0.0;
     for k in 0..3 {
-        for i in 0..N_ERR {
-            w[k][i] = pc[IP + k][i] + tau * pc[IV + k][i];
-            w[3 + k][i] = if turned {
-                hd[0][k] * pc[ITH][i] + hd[1][k] * pc[ITH + 1][i] + hd[2][k] * pc[ITH + 2][i]
-            } else {
-                pc[ITH + k][i]
-            };
+        if at_horizon {
+            w[k] = pc[IP + k];
+        } else {
+            for i in 0..N_ERR {
+                w[k][i] = pc[IP + k][i] + tau * pc[IV + k][i];
+            }
+        }
+        if turned {
+            for i in 0..N_ERR {
+                w[3 + k][i] =
+                    hd[0][k] * pc[ITH][i] + hd[1][k] * pc[ITH + 1][i] + hd[2][k] * pc[ITH + 2][i];
+            }
+        } else {
+            w[3 + k] = pc[ITH + k];
         }
     }
     // S = H P Hᵀ + R, its lower triangle (`s[i][j]`, j <= i): row i of H through column j of
@@ -63,7 +75,11 @@ pub(crate) fn fuse_pose_standard(
     for j in 0..6 {
         let col = &w[j];
         for k in 0..3 {
-            s[k][j] = col[IP + k] + tau * col[IV + k];
+            s[k][j] = if at_horizon {
+                col[IP + k]
+            } else {
+                col[IP + k] + tau * col[IV + k]
+            };
             s[3 + k][j] = if turned {
                 hd[0][k] * col[ITH] + hd[1][k] * col[ITH + 1] + hd[2][k] * col[ITH + 2]
             } else {
@@ -93,8 +109,11 @@ pub(crate) fn fuse_pose_standard(
         }
         dx[r] = v;
     }
-    let xn = x.inject(&dx);
-    if !xn.is_finite() || !crate::math::all_finite(w.as_flattened()) {
+    let xn = x.inject_small(&dx);
+    // A finite sum has no infinite or NaN term (finite terms overflow it only near the float's
+    // range, refused too): one addition a number.
+    let sum: Real = w.as_flattened().iter().sum();
+    if !xn.is_finite() || !sum.is_finite() {
         return Err(EstimatorError::Numerical("update result"));
     }
     downdate_symmetric(p, &w);

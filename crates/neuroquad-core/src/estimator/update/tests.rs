@@ -161,6 +161,47 @@ fn the_joint_pose_update_is_the_sequential_one_to_first_order() {
 }
 
 #[test]
+fn a_pose_at_the_horizon_is_the_general_update_at_zero_offset() {
+    // `τ = 0` takes the selection's copies and the small-angle series; the general path at an
+    // offset of 1e-300 s (its products vanish against every number) gives the same posterior
+    // to rounding, position and attitude alike.
+    let cfg = EstimatorConfig::default();
+    let l = Cov::from_fn(|i, j| {
+        if j <= i {
+            1e-2 * (1.0 + ((i * 5 + j * 11) % 7) as Real * 0.2) / (1.0 + (i - j) as Real)
+        } else {
+            0.0
+        }
+    });
+    let p0 = l * l.transpose();
+    let next = ImuSample {
+        gyro: Vector3::new(0.3, -0.2, 0.5),
+        accel: Vector3::new(0.4, -0.1, 10.2),
+        dt: 0.002,
+    };
+    let fuse = |tau: Real| {
+        let pos = PendingPosition {
+            z: Vector3::new(1e-3, -5e-4, 2e-4),
+            var: Vector3::repeat(1e-6),
+            tau,
+        };
+        let att = PendingAttitude {
+            q: UnitQuaternion::from_euler_angles(0.005, -0.003, 0.004),
+            var: 1e-4,
+            tau,
+        };
+        let (mut x, mut p) = (Nominal::default(), p0);
+        fuse_pose_standard(&mut x, &mut p, &pos, &att, Some(&next), &cfg).unwrap();
+        (x, p)
+    };
+    let ((x0, p0), (x1, p1)) = (fuse(0.0), fuse(-1e-300));
+    let change = Nominal::default().difference(&x0).abs().max();
+    assert!(x0.difference(&x1).abs().max() < 1e-12 * change);
+    assert!((p0 - p1).abs().max() < 1e-12 * p0.abs().max());
+    assert_eq!(p0, p0.transpose());
+}
+
+#[test]
 fn gated_or_non_finite_updates_change_nothing() {
     let cfg = EstimatorConfig {
         innovation_gate: 9.0,
