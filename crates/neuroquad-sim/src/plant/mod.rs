@@ -307,7 +307,13 @@ impl Plant {
     ) -> (Vector3<f64>, Option<FirstStage>) {
         let delivered = self.delivered(s, &u.command);
         let rot = trig.rotation();
-        let loads = self.loads_at(mp, t, s, trig, &rot, u, &delivered);
+        // Without user effects the built-in loads are all (inlined: what is not read is not
+        // computed, nor copied).
+        let loads = if self.user.is_empty() {
+            self.builtin_loads(&s.body, &delivered, &rot, u)
+        } else {
+            self.loads_at(mp, t, s, trig, &rot, u, &delivered)
+        };
         let first = self.user.is_empty().then_some(FirstStage {
             wind: u.wind,
             thrusts: delivered,
@@ -499,26 +505,47 @@ impl Plant {
         h: f64,
         first: Option<&FirstStage>,
     ) -> PlantState {
-        let mut unused = PlantState::default();
-        self.rk4_keeping::<false>(mp, t, s, trig, u, h, first, &mut unused)
+        let mut out = *s;
+        self.rk4_in_place(mp, t, &mut out, trig, u, h, first);
+        out
     }
 
-    /// [`Plant::rk4_after`] that also returns the slope at `s` (its first stage: the start of
-    /// the step's dense output, [`dense`]). The state is the same, bit for bit.
+    /// [`Plant::rk4_after`] in place: `s` becomes the step's end. The loop's form: a
+    /// [`PlantState`] is too large to travel in registers, so every state returned or moved is
+    /// a copy through memory, and the period's loop makes none.
     #[allow(clippy::too_many_arguments)]
-    pub fn rk4_with_slope(
+    #[inline]
+    pub fn rk4_in_place(
         &self,
         mp: &MassProps,
         t: f64,
-        s: &PlantState,
+        s: &mut PlantState,
         trig: &Trig,
         u: &PlantInput,
         h: f64,
         first: Option<&FirstStage>,
-    ) -> (PlantState, PlantState) {
-        let mut slope = PlantState::default();
-        let end = self.rk4_keeping::<true>(mp, t, s, trig, u, h, first, &mut slope);
-        (end, slope)
+    ) {
+        let mut unused = PlantState::default();
+        self.rk4_keeping::<false>(mp, t, s, trig, u, h, first, &mut unused);
+    }
+
+    /// [`Plant::rk4_in_place`] that also writes the slope at the step's start into `slope`
+    /// (its first stage: the start of the step's dense output, [`dense`]; the rigid body's, and
+    /// the effect states' when effects carry states; its other parts are left as they are).
+    /// The state is the same, bit for bit.
+    #[allow(clippy::too_many_arguments)]
+    pub fn rk4_in_place_with_slope(
+        &self,
+        mp: &MassProps,
+        t: f64,
+        s: &mut PlantState,
+        trig: &Trig,
+        u: &PlantInput,
+        h: f64,
+        first: Option<&FirstStage>,
+        slope: &mut PlantState,
+    ) {
+        self.rk4_keeping::<true>(mp, t, s, trig, u, h, first, slope);
     }
 
     /// The slope of the plant state at `s` (time `t`, sines and cosines `trig`) under the held
@@ -558,63 +585,52 @@ impl Plant {
         }
     }
 
-    /// The RK4 step of [`Plant::rk4_after`]; with `KEEP`, its first stage's slope written
-    /// into `slope` (the rigid body's, and the effect states' when effects carry states).
+    /// The RK4 step of [`Plant::rk4_in_place`]; with `KEEP`, its first stage's slope written
+    /// into `slope`.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn rk4_keeping<const KEEP: bool>(
         &self,
         mp: &MassProps,
         t: f64,
-        s: &PlantState,
+        s: &mut PlantState,
         trig: &Trig,
         u: &PlantInput,
         h: f64,
         first: Option<&FirstStage>,
         slope: &mut PlantState,
-    ) -> PlantState {
+    ) {
         if self.actuators.is_identity() {
             // Thrust = command over the whole sub-step, as before the slot had dynamics.
             let c = &u.command;
-            let mut out = self.rk4_on::<KEEP>(mp, t, s, trig, u, h, [c; 4], first, slope);
-            out.actuators.thrust = c.0;
-            out
+            self.rk4_on::<KEEP>(mp, t, s, trig, u, h, [c; 4], first, slope);
+            s.actuators.thrust = c.0;
         } else {
             // The delivered thrusts at the stage instants: the actuators' exact solution.
             let path = self.actuators.path(&s.actuators, &u.command, h);
             let p = &path.stages;
-            let mut out = self.rk4_on::<KEEP>(
-                mp,
-                t,
-                s,
-                trig,
-                u,
-                h,
-                [&p[0], &p[1], &p[1], &p[2]],
-                first,
-                slope,
-            );
-            out.actuators = path.end;
-            out
+            let thrusts = [&p[0], &p[1], &p[1], &p[2]];
+            self.rk4_on::<KEEP>(mp, t, s, trig, u, h, thrusts, first, slope);
+            s.actuators = path.end;
         }
     }
 
-    /// One RK4 step of the rigid body and the effect states with the delivered thrusts of each
-    /// stage given (the actuator state is carried through unchanged).
+    /// One RK4 step of the rigid body and the effect states of `s`, in place, with the
+    /// delivered thrusts of each stage given (the actuator state is left as it is).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn rk4_on<const KEEP: bool>(
         &self,
         mp: &MassProps,
         t: f64,
-        s: &PlantState,
+        s: &mut PlantState,
         trig: &Trig,
         u: &PlantInput,
         h: f64,
         thrusts: [&Thrusts; 4],
         first: Option<&FirstStage>,
         slope: &mut PlantState,
-    ) -> PlantState {
+    ) {
         // The stages' sines and cosines three at a time (`Trig::of`'s numbers).
         let stage_trig = |stage: usize, x: &State| {
             if stage == 0 {
@@ -629,7 +645,7 @@ impl Plant {
             let kept = first.filter(|f| f.wind == u.wind && f.thrusts == *thrusts[0]);
             // The hot path: only the rigid body moves (copying the unused effect-state storage
             // through every stage cost a third of the loop).
-            let body = state::rk4(&s.body, h, |_, x, stage| {
+            s.body = state::rk4(&s.body, h, |_, x, stage| {
                 let d = match (stage, kept) {
                     (0, Some(f)) => {
                         let loads = Loads {
@@ -646,9 +662,8 @@ impl Plant {
                 }
                 d
             });
-            PlantState { body, ..*s }
         } else {
-            state::rk4(s, h, |dt, x, stage| {
+            let end = state::rk4(&*s, h, |dt, x, stage| {
                 let d = self.derivative_at(
                     mp,
                     t + dt,
@@ -664,7 +679,9 @@ impl Plant {
                     };
                 }
                 d
-            })
+            });
+            s.body = end.body;
+            s.effects = end.effects;
         }
     }
 

@@ -19,6 +19,15 @@ pub struct PlantState {
 }
 
 impl PlantState {
+    /// `self = *other`, part by part: each part is small enough to be copied in registers,
+    /// the whole state is not (a call to `memcpy`).
+    #[inline(always)]
+    pub fn copy_from(&mut self, other: &PlantState) {
+        self.body = other.body;
+        self.actuators = other.actuators;
+        self.effects = other.effects;
+    }
+
     /// `self + h d`, component-wise (an RK4 stage).
     #[inline]
     pub fn add_scaled(&self, h: f64, d: &PlantState) -> PlantState {

@@ -135,6 +135,28 @@ pub struct Transition {
     pub status: Status,
 }
 
+impl Transition {
+    /// A transition no step has written yet: the buffer `Episode::step_command_into` fills.
+    pub(crate) fn empty() -> Transition {
+        let zero = Thrusts([0.0; 4]);
+        Transition {
+            k: 0,
+            t: 0.0,
+            state: PlantState::default(),
+            reference: RefPoint::default(),
+            requested: zero,
+            sent: zero,
+            command: zero,
+            delivered: zero,
+            saturated: false,
+            mass: 0.0,
+            wind_inertial: Vector3::zeros(),
+            predicted: None,
+            status: Status::Running,
+        }
+    }
+}
+
 /// Stepping an episode that has ended.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
 #[error("the episode has ended ({status:?} after {steps} steps); call reset to fly again")]
@@ -165,7 +187,6 @@ pub struct Episode<S: Borrow<Simulation>> {
     onboard: OnBoard,
     metrics: Metrics,
     measured: State,
-    readings: Readings,
     applied: Thrusts,
     predicted: Option<State>,
     status: Status,
@@ -197,7 +218,6 @@ impl<S: Borrow<Simulation>> Episode<S> {
             metrics: Metrics::new(s.scenario.settle_s, mass.mass)
                 .with_laps(s.lap_period(), s.scenario.duration_s),
             measured: state.body,
-            readings: Readings::default(),
             applied: hover,
             predicted: None,
             status: Status::Running,
@@ -248,7 +268,6 @@ impl<S: Borrow<Simulation>> Episode<S> {
         self.onboard.reset(s, seed);
         self.metrics = Metrics::new(s.scenario.settle_s, self.mass.mass)
             .with_laps(s.lap_period(), s.scenario.duration_s);
-        self.readings = Readings::default();
         self.applied = hover;
         self.predicted = None;
         self.status = Status::Running;
@@ -326,7 +345,7 @@ impl<S: Borrow<Simulation>> Episode<S> {
     /// The raw measurements the flight software holds at the next step (the observation's
     /// instant; empty without simulated sensors).
     pub fn readings(&self) -> &Readings {
-        &self.readings
+        self.onboard.readings()
     }
 
     /// What the flight computer measured for the next step: the IMU samples of the period
@@ -354,12 +373,20 @@ impl<S: Borrow<Simulation>> Episode<S> {
         }
     }
 
+    /// [`Episode::observation`]'s state, reference window and applied command, borrowed (the
+    /// loop of [`Simulation::run`] copies none of them).
+    pub(crate) fn observed(&self) -> (&State, &RefWindow, &Thrusts) {
+        (&self.measured, self.reference.window(), &self.applied)
+    }
+
     /// Fly one control period with the rotor thrusts `thrusts` (limited to `[0, Tmax]` of the
     /// controllers' model, then delayed and limited by the actuators; a cut counts as
     /// saturation). For a controller's [`Command`], use
     /// [`Episode::step_command`], which also scores its own saturation and prediction.
     pub fn step(&mut self, thrusts: &Thrusts) -> Result<Transition, EpisodeError> {
-        self.advance(thrusts, false, None)
+        let mut tr = Transition::empty();
+        self.advance(thrusts, false, None, &mut tr)?;
+        Ok(tr)
     }
 
     /// Fly one control period with a controller's `command`; `predicted_next` is its prediction
@@ -370,7 +397,20 @@ impl<S: Borrow<Simulation>> Episode<S> {
         command: &Command,
         predicted_next: Option<State>,
     ) -> Result<Transition, EpisodeError> {
-        self.advance(&command.thrusts, command.saturated, predicted_next)
+        let mut tr = Transition::empty();
+        self.advance(&command.thrusts, command.saturated, predicted_next, &mut tr)?;
+        Ok(tr)
+    }
+
+    /// [`Episode::step_command`] into the caller's `out` (a loop keeps one: a [`Transition`]
+    /// returned by value is a copy through memory every period).
+    pub(crate) fn step_command_into(
+        &mut self,
+        command: &Command,
+        predicted_next: Option<State>,
+        out: &mut Transition,
+    ) -> Result<(), EpisodeError> {
+        self.advance(&command.thrusts, command.saturated, predicted_next, out)
     }
 
     /// End the episode as failed without flying the current step (e.g. the controller refused
@@ -417,7 +457,8 @@ impl<S: Borrow<Simulation>> Episode<S> {
         requested: &Thrusts,
         requested_saturated: bool,
         predicted_next: Option<State>,
-    ) -> Result<Transition, EpisodeError> {
+        out: &mut Transition,
+    ) -> Result<(), EpisodeError> {
         if self.status != Status::Running {
             return Err(EpisodeError {
                 status: self.status,
@@ -429,11 +470,13 @@ impl<S: Borrow<Simulation>> Episode<S> {
         let ts = s.params.ts;
         let k = self.k;
         let t = k as f64 * ts;
-        let before = self.state;
+        // The state at `t`, kept in the transition (written in place).
+        out.state.copy_from(&self.state);
+        let before = &out.state;
         // The flight software clamps to the limit it believes; the motors to the true one.
         let sent = limit(requested, s.model.params.thrust_max);
         let (command, cut) = plant.actuators().command(&mut self.in_flight, &sent);
-        let delivered = plant.delivered(&before, &command);
+        let delivered = plant.delivered(before, &command);
         // Clipping (a controller that ignored the limits, or a true limit below the believed
         // one) counts as saturation.
         let saturated = requested_saturated || sent != *requested || cut;
@@ -497,21 +540,19 @@ impl<S: Borrow<Simulation>> Episode<S> {
         let mass = self.mass.mass;
         self.reference.advance(&s.reference);
         self.prepare();
-        Ok(Transition {
-            k,
-            t,
-            state: before,
-            reference,
-            requested: *requested,
-            sent,
-            command,
-            delivered,
-            saturated,
-            mass,
-            wind_inertial: wind_at_t,
-            predicted,
-            status: self.status,
-        })
+        out.k = k;
+        out.t = t;
+        out.reference = reference;
+        out.requested = *requested;
+        out.sent = sent;
+        out.command = command;
+        out.delivered = delivered;
+        out.saturated = saturated;
+        out.mass = mass;
+        out.wind_inertial = wind_at_t;
+        out.predicted = predicted;
+        out.status = self.status;
+        Ok(())
     }
 
     /// Apply the mass and fault events due at the next step and take its estimate.
@@ -538,9 +579,6 @@ impl<S: Borrow<Simulation>> Episode<S> {
                 .apply_faults(&mut self.state.actuators, &mut self.next_fault, t);
         }
         self.measured = self.onboard.estimate(s, t, &self.state.body);
-        if s.sensors.any() {
-            self.readings = *self.onboard.readings();
-        }
     }
 }
 

@@ -349,33 +349,36 @@ impl Simulation {
 
         let mut t0 = Instant::now();
         let mut readings = Default::default();
+        // One transition written in place every period (see `Episode::step_command_into`).
+        let mut tr = episode::Transition::empty();
         while ep.is_running() {
             if ep.k().is_multiple_of(cancel::POLL_STEPS) {
                 cancel.check()?;
             }
-            let obs = ep.observation();
+            // The controller's view is borrowed; only the estimate is kept for the record.
+            let estimate = *ep.observed().0;
             if recording {
                 readings = *ep.readings();
             }
             let t1 = Instant::now();
-            let cmd = controller.step_measured(
-                ep.measurements(),
-                &obs.state,
-                &obs.reference,
-                &obs.applied,
-            );
+            let (state, reference, applied) = ep.observed();
+            let cmd = controller.step_measured(ep.measurements(), state, reference, applied);
             let t2 = Instant::now();
             cost.controller_s += (t2 - t1).as_secs_f64();
             let cmd = match cmd {
                 Ok(c) => c,
                 Err(e) => {
-                    ep.abort(format!("controller refused at t = {:.3} s: {e}", obs.t));
+                    let t = ep.t();
+                    ep.abort(format!("controller refused at t = {t:.3} s: {e}"));
                     break;
                 }
             };
-            let Ok(tr) = ep.step_command(&cmd, controller.predicted_next()) else {
+            if ep
+                .step_command_into(&cmd, controller.predicted_next(), &mut tr)
+                .is_err()
+            {
                 break;
-            };
+            }
             let t3 = Instant::now();
             cost.plant_s += (t3 - t2).as_secs_f64();
             if recording {
@@ -394,7 +397,7 @@ impl Simulation {
                     state: &tr.state.body,
                     plant: &tr.state,
                     reference: &tr.reference,
-                    estimate: &obs.state,
+                    estimate: &estimate,
                     readings: &readings,
                     thrusts: &tr.delivered,
                     requested: &tr.requested,

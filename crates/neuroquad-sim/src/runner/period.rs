@@ -178,6 +178,9 @@ pub(super) fn integrate<P: Sampling>(
     let mut wind_at_t = Vector3::zeros();
     // The accelerometer's loads at the previous step's end (the next first stage's).
     let mut first = None;
+    // A dense output's step start and its slope, written in place each step (nothing reads
+    // them without one).
+    let (mut start, mut slope) = (PlantState::default(), PlantState::default());
     for i in 0..steps {
         let t0 = t + i as f64 * h;
         let input = PlantInput {
@@ -187,14 +190,20 @@ pub(super) fn integrate<P: Sampling>(
         if i == 0 {
             wind_at_t = input.wind;
         }
-        // The step's start and its slope, kept for a dense output only (no copy without).
-        let mut before = None;
         if P::DENSE {
-            let (end, slope) =
-                plant.rk4_with_slope(mass, t0, state, trig, &input, h, first.as_ref());
-            before = Some((core::mem::replace(state, end), slope));
+            start.copy_from(state);
+            plant.rk4_in_place_with_slope(
+                mass,
+                t0,
+                state,
+                trig,
+                &input,
+                h,
+                first.as_ref(),
+                &mut slope,
+            );
         } else {
-            *state = plant.rk4_after(mass, t0, state, trig, &input, h, first.as_ref());
+            plant.rk4_in_place(mass, t0, state, trig, &input, h, first.as_ref());
         }
         if let Err(e) = plant.check(state, t0 + h) {
             return (wind_at_t, Err(Stop::Plant(e)));
@@ -202,9 +211,10 @@ pub(super) fn integrate<P: Sampling>(
         // Computed once per step: the next step's first RK4 stage, the sensors, the turbulence
         // airspeed and the next control step all reuse it.
         *trig = sincos::trig_of(&state.body);
-        let (start, slope0) = match &before {
-            Some((start, slope)) => (start, slope),
-            None => (&*state, &*state),
+        let (start, slope0) = if P::DENSE {
+            (&start, &slope)
+        } else {
+            (&*state, &*state)
         };
         let step = Step {
             n0: (k * substeps + i * per) as u64,

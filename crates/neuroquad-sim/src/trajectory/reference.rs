@@ -215,10 +215,12 @@ impl RefCursor {
 
     /// Move to the next step (one new sample is generated).
     pub fn advance(&mut self, reference: &Reference) {
-        let [_, a, b] = self.window.points;
-        let c = reference.generate(&mut self.gen, self.next);
+        // Shifted in place (a whole window moved is a copy through memory).
+        let p = &mut self.window.points;
+        p[0] = p[1];
+        p[1] = p[2];
+        p[2] = reference.generate(&mut self.gen, self.next);
         self.next = self.next.saturating_add(1);
-        self.window = RefWindow { points: [a, b, c] };
     }
 }
 
