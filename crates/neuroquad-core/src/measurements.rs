@@ -110,6 +110,7 @@ impl Measurements {
 
     /// Append a sample (in time order). When [`MAX_IMU_SAMPLES`] are held, the oldest is
     /// dropped and counted in [`Measurements::dropped`].
+    #[inline]
     pub fn push_imu(&mut self, s: ImuMeasurement) {
         if self.len == MAX_IMU_SAMPLES {
             self.imu.copy_within(1.., 0);

@@ -28,26 +28,56 @@ pub fn hermite(
     theta: f64,
     h: f64,
 ) -> PlantState {
+    let mut out = *y0;
+    hermite_into(&mut out, y0, f0, y1, f1, theta, h);
+    out
+}
+
+/// [`hermite`]'s rigid body and effect states written into `out` (its actuators left as they
+/// are; its effect states `y0`'s count, copied only when there are any): what a loop over a
+/// step's instants calls on one scratch state.
+#[inline]
+pub fn hermite_into(
+    out: &mut PlantState,
+    y0: &PlantState,
+    f0: &PlantState,
+    y1: &PlantState,
+    f1: &PlantState,
+    theta: f64,
+    h: f64,
+) {
     let (t2, t3) = (theta * theta, theta * theta * theta);
     let a = 3.0 * t2 - 2.0 * t3;
     let b0 = h * (theta - 2.0 * t2 + t3);
     let b1 = h * (t3 - t2);
     let at = |p: f64, q: f64, d0: f64, d1: f64| p + a * (q - p) + b0 * d0 + b1 * d1;
-    let (p, q, d0, d1) = (
-        y0.body.to_array(),
-        y1.body.to_array(),
-        f0.body.to_array(),
-        f1.body.to_array(),
-    );
-    let mut out = *y0;
-    out.body = neuroquad_core::state::State::from_array(core::array::from_fn(|i| {
-        at(p[i], q[i], d0[i], d1[i])
-    }));
+    // Field by field (no arrays in between: the pairs of components vectorise).
+    let (p, q, d0, d1) = (&y0.body, &y1.body, &f0.body, &f1.body);
+    out.body = neuroquad_core::state::State {
+        phi: at(p.phi, q.phi, d0.phi, d1.phi),
+        theta: at(p.theta, q.theta, d0.theta, d1.theta),
+        psi: at(p.psi, q.psi, d0.psi, d1.psi),
+        p: at(p.p, q.p, d0.p, d1.p),
+        q: at(p.q, q.q, d0.q, d1.q),
+        r: at(p.r, q.r, d0.r, d1.r),
+        x: at(p.x, q.x, d0.x, d1.x),
+        y: at(p.y, q.y, d0.y, d1.y),
+        z: at(p.z, q.z, d0.z, d1.z),
+        u: at(p.u, q.u, d0.u, d1.u),
+        v: at(p.v, q.v, d0.v, d1.v),
+        w: at(p.w, q.w, d0.w, d1.w),
+    };
     let n = y0.effects.len();
+    if n == 0 {
+        if !out.effects.is_empty() {
+            out.effects = y0.effects;
+        }
+        return;
+    }
     let (e0, e1) = (y0.effects.as_slice(), y1.effects.as_slice());
     let (s0, s1) = (f0.effects.as_slice(), f1.effects.as_slice());
-    let mut e = out.effects;
-    for (i, v) in e.as_mut_slice().iter_mut().enumerate().take(n) {
+    out.effects = y0.effects;
+    for (i, v) in out.effects.as_mut_slice().iter_mut().enumerate().take(n) {
         *v = at(
             e0[i],
             e1[i],
@@ -55,6 +85,4 @@ pub fn hermite(
             s1.get(i).copied().unwrap_or(0.0),
         );
     }
-    out.effects = e;
-    out
 }

@@ -309,6 +309,7 @@ impl OnBoardFilter {
         }
     }
 
+    #[inline]
     fn propagate(&mut self, s: &ImuSample) -> Result<(), EstimatorError> {
         match self {
             OnBoardFilter::Replay(e) => e.propagate(s),
@@ -527,30 +528,31 @@ impl OnBoard {
         self.measurements.clear_imu();
     }
 
-    /// Whether a sensor samples at the end of global sub-step `n` (or the alignment's refusal
-    /// waits to end the run): where nothing does, the caller computes nothing for it.
+    /// The sensor work at the end of global sub-step `n`, `None` where there is none (nor an
+    /// alignment's refusal waiting to end the run): there the caller computes nothing for it.
     #[inline]
-    pub fn samples_at(&self, sim: &Simulation, n: u64) -> bool {
+    pub fn due(&self, sim: &Simulation, n: u64) -> Option<Due> {
         let d = Due::at(&sim.sensors, n);
-        self.refused.is_some() || d.take || d.imu || d.deliver
+        (self.refused.is_some() || d.take || d.imu || d.deliver).then_some(d)
     }
 
-    /// The sensors and the filter at the end of global sub-step `n` (time `t`), in plant state
-    /// `s` under the input `u` held over that sub-step; the loads the accelerometer read, kept
-    /// for the next sub-step's first RK4 stage when `force` is [`Force::AtStepEnd`]. Errors are
-    /// the filter's refusals.
+    /// The sensors and the filter at the end of a global sub-step (time `t`) whose work is
+    /// `due` ([`OnBoard::due`]), in plant state `s` under the input `u` held over that
+    /// sub-step; the accelerometer's specific force as `force` says. Errors are the filter's
+    /// refusals.
     #[allow(clippy::too_many_arguments)]
+    #[inline]
     pub fn after_substep(
         &mut self,
         sim: &Simulation,
-        n: u64,
+        due: Due,
         t: f64,
         s: &PlantState,
         trig: &Trig,
         u: &PlantInput,
         mass: &MassProps,
-        force: Force,
-    ) -> Result<Option<FirstStage>, String> {
+        force: Force<'_>,
+    ) -> Result<(), String> {
         if let Some(why) = self.refused.take() {
             return Err(why);
         }
@@ -563,23 +565,18 @@ impl OnBoard {
             measurements,
             ..
         } = self;
-        let due = Due::at(sensors, n);
         if let (Some(p), Some(ps)) = (&sensors.position, &mut st.position) {
             if due.take {
                 p.take(ps, t, &s.body);
             }
         }
-        let mut first = None;
         if let (Some(imu), Some(is)) = (&sensors.imu, &mut st.imu) {
             if due.imu {
                 let f = match force {
-                    Force::Known(f, kept) => {
-                        first = kept;
-                        f
-                    }
-                    Force::AtStepEnd => {
-                        let (f, kept) = sim.plant.specific_force_keeping(mass, t, s, trig, u);
-                        first = kept;
+                    Force::Known(f) => f,
+                    Force::AtStepEnd(kept) => {
+                        let (f, k) = sim.plant.specific_force_keeping(mass, t, s, trig, u);
+                        *kept = k;
                         f
                     }
                     Force::Inside => sim.plant.specific_force_at(mass, t, s, trig, u),
@@ -618,7 +615,7 @@ impl OnBoard {
                 }
             }
         }
-        Ok(first)
+        Ok(())
     }
 
     /// What the controller receives at the control instant `t` whose true state is `x`.
@@ -656,19 +653,21 @@ impl OnBoard {
 }
 
 /// The specific force at a sub-step end, as [`OnBoard::after_substep`] is told to get it.
-#[derive(Debug, Clone, Copy)]
-pub(crate) enum Force {
-    /// Computed by the caller, with the loads kept for the next RK4 step's first stage.
-    Known(Vector3<f64>, Option<FirstStage>),
-    /// At an RK4 step's end: computed there (when the IMU samples) and its loads kept.
-    AtStepEnd,
+#[derive(Debug)]
+pub(crate) enum Force<'a> {
+    /// Computed by the caller.
+    Known(Vector3<f64>),
+    /// At an RK4 step's end: computed there (when the IMU samples), its loads kept here for
+    /// the next step's first stage.
+    AtStepEnd(&'a mut Option<FirstStage>),
     /// Inside an RK4 step, on its dense output: computed there, nothing kept.
     Inside,
 }
 
-/// The sensor work at the end of global sub-step `n`, the one rule both
-/// [`OnBoard::samples_at`] and [`OnBoard::after_substep`] follow.
-struct Due {
+/// The sensor work at the end of global sub-step `n`, the one rule [`OnBoard::due`] gives
+/// and [`OnBoard::after_substep`] follows.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Due {
     /// The position sensor takes a frame (its own grid).
     take: bool,
     /// The IMU samples (its grid).
@@ -696,7 +695,8 @@ impl Due {
 #[allow(clippy::manual_is_multiple_of)]
 #[inline]
 fn on_grid(n: u64, every: usize) -> bool {
-    n % every as u64 == 0
+    // A sensor at the sub-step rate (the IMU's default) needs no division.
+    every == 1 || n % every as u64 == 0
 }
 
 /// The white-noise stream of the `noisy` estimator (the stream the sensor noise always had).

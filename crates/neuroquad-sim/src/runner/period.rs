@@ -103,8 +103,13 @@ impl Sampling for AtEnds<'_> {
     ) -> Result<Option<FirstStage>, String> {
         let t = st.t0 + st.h;
         let n = st.n0 + 1;
-        self.0
-            .after_substep(s, n, t, st.end, st.trig, st.input, mass, Force::AtStepEnd)
+        let mut kept = None;
+        if let Some(due) = self.0.due(s, n) {
+            let force = Force::AtStepEnd(&mut kept);
+            self.0
+                .after_substep(s, due, t, st.end, st.trig, st.input, mass, force)?;
+        }
+        Ok(kept)
     }
 }
 
@@ -130,25 +135,29 @@ impl Sampling for Dense<'_> {
         let (f_end, kept) = plant.specific_force_keeping(mass, t_end, st.end, st.trig, st.input);
         let slope1 = plant.slope(mass, t_end, st.end, st.trig, st.input, kept.as_ref());
         let fine = st.h / per as f64;
+        // The state at the instants inside the step, one scratch written in place.
+        let mut x = PlantState::default();
         for j in 1..per {
             let n = st.n0 + j as u64;
-            if !self.0.samples_at(s, n) {
+            let Some(due) = self.0.due(s, n) else {
                 continue;
-            }
+            };
             let theta = j as f64 / per as f64;
-            let mut x = dense::hermite(st.start, st.slope0, st.end, &slope1, theta, st.h);
+            dense::hermite_into(&mut x, st.start, st.slope0, st.end, &slope1, theta, st.h);
             x.actuators = plant
                 .actuators()
                 .state_at(&st.start.actuators, &st.input.command, j);
             let trig = sincos::trig_of(&x.body);
             let at = st.t0 + j as f64 * fine;
             self.0
-                .after_substep(s, n, at, &x, &trig, st.input, mass, Force::Inside)?;
+                .after_substep(s, due, at, &x, &trig, st.input, mass, Force::Inside)?;
         }
         let n = st.n0 + per as u64;
-        let known = Force::Known(f_end, kept);
-        self.0
-            .after_substep(s, n, t_end, st.end, st.trig, st.input, mass, known)?;
+        if let Some(due) = self.0.due(s, n) {
+            let force = Force::Known(f_end);
+            self.0
+                .after_substep(s, due, t_end, st.end, st.trig, st.input, mass, force)?;
+        }
         Ok(kept)
     }
 }
