@@ -12,7 +12,9 @@
 //! `layout = "settings"` flies nothing and shows what the scenarios' files write: a row per
 //! scenario, a column per entry of `keys` (dotted paths, as `--set` takes them; "default" where
 //! a file leaves a key to the schema), so a page of prose can state a scenario's settings from
-//! the file that declares them.
+//! the file that declares them; `layout = "spread"` compares a `candidate` (overrides: the
+//! single-precision controller) with the baseline under a `tolerance`, beside the spread of the
+//! baseline's own flights under each of `perturbations` ([`spread`]'s verdicts).
 //! An experiment with `page = "NAME"` is a block of another page rather than a page of its own:
 //! its table (with its stamp) replaces what lies between `<!-- report:EXPERIMENT -->` and
 //! `<!-- /report:EXPERIMENT -->` in `NAME.md`, so a page of prose can hold generated tables.
@@ -58,9 +60,12 @@ use serde::Deserialize;
 
 mod layout;
 mod page;
+mod spread;
 
 use layout::{grid, known_columns, pairs_table, rows_table, settings_table, sweep_table};
 pub use page::{block, block_markers, is_generated, same_page, splice};
+use spread::{spread_table, variants};
+pub use spread::{Candidate, Tolerance};
 
 /// One experiment, as its file declares it.
 #[derive(Debug, Clone, Deserialize)]
@@ -114,6 +119,23 @@ pub struct Experiment {
     /// The scenario keys a `settings` table shows (dotted paths: `actuators.time_constant_s`).
     #[serde(default)]
     pub keys: Vec<String>,
+    /// The baseline's name in a `spread` table (`f64`).
+    #[serde(default = "baseline")]
+    pub baseline: String,
+    /// What a `spread` table compares with the baseline.
+    #[serde(default)]
+    pub candidate: Option<Candidate>,
+    /// A `spread` table's perturbations: each a `KEY=VALUE` override flown once on the baseline
+    /// and once on the candidate.
+    #[serde(default)]
+    pub perturbations: Vec<String>,
+    /// A `spread` table's target on its metric.
+    #[serde(default)]
+    pub tolerance: Option<Tolerance>,
+}
+
+fn baseline() -> String {
+    "baseline".into()
 }
 
 /// One row of a `rows` table.
@@ -147,6 +169,9 @@ pub enum Layout {
     Sweep,
     /// A row per scenario, a column per entry of `keys`: what the scenario's file writes.
     Settings,
+    /// A row per controller × scenario: a candidate against the baseline under a tolerance,
+    /// beside both flown under each perturbation, and the verdict.
+    Spread,
 }
 
 /// A statistic of a sweep table's column, over a controller's completed runs.
@@ -292,6 +317,53 @@ pub fn parse(name: &str, text: &str) -> Result<Experiment, EvalError> {
             ));
         }
     }
+    let spread = exp.layout == Layout::Spread;
+    for (key, given) in [
+        ("candidate", exp.candidate.is_some()),
+        ("perturbations", !exp.perturbations.is_empty()),
+        ("tolerance", exp.tolerance.is_some()),
+    ] {
+        if given != spread {
+            return Err(input(
+                name,
+                key,
+                "candidate, perturbations and tolerance go with layout = \"spread\", and that \
+                 layout needs them",
+            ));
+        }
+    }
+    if let Some(tol) = &exp.tolerance {
+        for (key, v) in [("relative", tol.relative), ("absolute", tol.absolute)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(input(
+                    name,
+                    &format!("tolerance.{key}"),
+                    "must be finite and not negative",
+                ));
+            }
+        }
+    }
+    if spread {
+        if !exp.rows.is_empty() {
+            return Err(input(name, "rows", "a spread table's rows are its pairs"));
+        }
+        if exp.metrics.len() != 1 {
+            return Err(input(
+                name,
+                "metrics",
+                "a spread table compares one metric: name exactly one",
+            ));
+        }
+        for (i, p) in exp.perturbations.iter().enumerate() {
+            if !p.contains('=') {
+                return Err(input(
+                    name,
+                    &format!("perturbations[{i}]"),
+                    format!("`{p}` is not KEY=VALUE"),
+                ));
+            }
+        }
+    }
     let shown = match exp.layout {
         Layout::Settings => {
             for (key, empty) in [
@@ -359,7 +431,7 @@ pub fn parse(name: &str, text: &str) -> Result<Experiment, EvalError> {
                 .map(|(i, m)| (format!("metrics[{i}]"), m.clone()))
                 .collect()
         }
-        Layout::Pairs | Layout::Rows => {
+        Layout::Pairs | Layout::Rows | Layout::Spread => {
             if exp.metric.is_some() {
                 return Err(input(name, "metric", "this layout shows `metrics`"));
             }
@@ -371,7 +443,7 @@ pub fn parse(name: &str, text: &str) -> Result<Experiment, EvalError> {
                     "when a row names its controller, every row does and `controllers` is empty",
                 ));
             }
-            if (exp.layout == Layout::Rows) == exp.rows.is_empty() {
+            if !spread && (exp.layout == Layout::Rows) == exp.rows.is_empty() {
                 return Err(input(
                     name,
                     "rows",
@@ -450,7 +522,9 @@ pub fn render(name: &str, text: &str, commit: &str) -> Result<Page, EvalError> {
     } else {
         Vec::new()
     };
-    let row_sets: Vec<Vec<String>> = if exp.layout == Layout::Rows {
+    let row_sets: Vec<Vec<String>> = if exp.layout == Layout::Spread {
+        variants(&exp)
+    } else if exp.layout == Layout::Rows {
         exp.rows
             .iter()
             .map(|r| exp.set.iter().chain(&r.set).cloned().collect())
@@ -484,6 +558,7 @@ pub fn render(name: &str, text: &str, commit: &str) -> Result<Page, EvalError> {
         Layout::Grid => grid(&exp, scenarios, &controllers, &summaries),
         Layout::Pairs => pairs_table(&exp, &summaries),
         Layout::Rows => rows_table(&exp, scenarios, &controllers, &summaries),
+        Layout::Spread => spread_table(&exp, scenarios, &controllers, &summaries),
         Layout::Sweep | Layout::Settings => unreachable!("laid out above"),
     };
     Ok(stamp(name, &exp, text, t, commit))
@@ -638,6 +713,48 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("x.toml: page"), "its own page: {e}");
+    }
+
+    #[test]
+    fn a_spread_table_needs_its_candidate_perturbations_and_tolerance() {
+        let base =
+            "title = \"t\"\nscenarios = [\"rossler\"]\nmetrics = [{ column = \"pos_rmse_m\" }]\n";
+        let spread = format!(
+            "{base}layout = \"spread\"\ncandidate = {{ label = \"f32\", set = [] }}\n\
+             perturbations = [\"initial.offset_m[0]=1e-7\"]\n\
+             tolerance = {{ relative = 0.05, absolute = 2e-4 }}\n"
+        );
+        assert!(parse("x", &spread).is_ok());
+        for key in ["candidate", "perturbations", "tolerance"] {
+            let without: String = spread
+                .lines()
+                .filter(|l| !l.starts_with(key))
+                .map(|l| format!("{l}\n"))
+                .collect();
+            let e = parse("x", &without).unwrap_err().to_string();
+            assert!(e.contains(&format!("x.toml: {key}")), "{e}");
+        }
+        let e = parse(
+            "x",
+            &format!("{base}layout = \"pairs\"\nperturbations = [\"a=1\"]\n"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("x.toml: perturbations"), "{e}");
+        let e = parse("x", &spread.replace("1e-7\"", "1e-7\", \"oops\""))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("perturbations[1]") && e.contains("oops"), "{e}");
+        let e = parse("x", &spread.replace("relative = 0.05", "relative = -1"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("tolerance.relative"), "{e}");
+        let two = spread.replace(
+            "{ column = \"pos_rmse_m\" }",
+            "{ column = \"pos_rmse_m\" }, { column = \"pos_max_err_m\" }",
+        );
+        let e = parse("x", &two).unwrap_err().to_string();
+        assert!(e.contains("x.toml: metrics"), "{e}");
     }
 
     #[test]
