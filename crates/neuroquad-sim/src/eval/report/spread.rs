@@ -3,9 +3,10 @@
 //!
 //! Each controller × scenario is flown as the baseline, as the candidate, and once more of each
 //! per entry of `perturbations` (an override that moves the flight by about the candidate's
-//! rounding: a start 0.1 µm off). Where the baseline's perturbed flights themselves leave the
-//! tolerance, the flight is sensitive at that scale, and a comparison of one candidate flight
-//! with one baseline flight measures that sensitivity as much as the candidate. The verdict of a
+//! rounding: a start moved by a fraction of a micrometre). Where the baseline's perturbed
+//! flights themselves leave the tolerance, the flight is sensitive at that scale, and a
+//! comparison of one candidate flight with one baseline flight measures that sensitivity as
+//! much as the candidate. The verdict of a
 //! pair is one of:
 //!
 //! - **met**: the candidate meets the target against the baseline as written: it completes
