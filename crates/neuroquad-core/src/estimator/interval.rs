@@ -66,8 +66,8 @@ pub fn exp_small(phi: &Vector3<Real>) -> UnitQuaternion<Real> {
     let a2 = phi.norm_squared();
     if a2 < 2.5e-3 {
         let x = 0.25 * a2; // (|φ|/2)²
-        let c = 1.0 - x * (0.5 - x * (1.0 / 24.0 - x / 720.0));
-        let s = 0.5 * (1.0 - x * (1.0 / 6.0 - x * (1.0 / 120.0 - x / 5040.0)));
+        let c = 1.0 - x * (0.5 - x * (1.0 / 24.0 - x * (1.0 / 720.0)));
+        let s = 0.5 * (1.0 - x * (1.0 / 6.0 - x * (1.0 / 120.0 - x * (1.0 / 5040.0))));
         UnitQuaternion::new_unchecked(Quaternion::new(c, s * phi.x, s * phi.y, s * phi.z))
     } else {
         UnitQuaternion::from_scaled_axis(*phi)
@@ -105,8 +105,8 @@ pub fn right_jacobian_small(phi: &Vector3<Real>) -> Matrix3<Real> {
     if a2 >= 1e-2 {
         return right_jacobian(phi);
     }
-    let c1 = 0.5 - a2 * (1.0 / 24.0 - a2 * (1.0 / 720.0 - a2 / 40320.0));
-    let c2 = 1.0 / 6.0 - a2 * (1.0 / 120.0 - a2 * (1.0 / 5040.0 - a2 / 362880.0));
+    let c1 = 0.5 - a2 * (1.0 / 24.0 - a2 * (1.0 / 720.0 - a2 * (1.0 / 40320.0)));
+    let c2 = 1.0 / 6.0 - a2 * (1.0 / 120.0 - a2 * (1.0 / 5040.0 - a2 * (1.0 / 362880.0)));
     let k = phi.cross_matrix();
     Matrix3::identity() - k * c1 + k * k * c2
 }
@@ -119,8 +119,8 @@ pub fn right_jacobian_times(phi: &Vector3<Real>, v: &Vector3<Real>) -> Vector3<R
     if a2 >= 1e-2 {
         return right_jacobian(phi) * v;
     }
-    let c1 = 0.5 - a2 * (1.0 / 24.0 - a2 * (1.0 / 720.0 - a2 / 40320.0));
-    let c2 = 1.0 / 6.0 - a2 * (1.0 / 120.0 - a2 * (1.0 / 5040.0 - a2 / 362880.0));
+    let c1 = 0.5 - a2 * (1.0 / 24.0 - a2 * (1.0 / 720.0 - a2 * (1.0 / 40320.0)));
+    let c2 = 1.0 / 6.0 - a2 * (1.0 / 120.0 - a2 * (1.0 / 5040.0 - a2 * (1.0 / 362880.0)));
     let k = phi.cross(v);
     v - k * c1 + phi.cross(&k) * c2
 }
@@ -225,7 +225,8 @@ impl Delta {
         // trapezoid of its ends.
         let turned = self.dq * dba;
         self.dv += self.dv.cross(&dbg) * (0.5 * t) - (dba + turned) * (0.5 * t);
-        self.dp += self.dp.cross(&dbg) * (t / 3.0) - (dba * 2.0 + turned) * (t * t / 6.0);
+        self.dp +=
+            self.dp.cross(&dbg) * (t * (1.0 / 3.0)) - (dba * 2.0 + turned) * (t * t * (1.0 / 6.0));
         let turn = right_jacobian_times(&log_small(&self.dq), &(dbg * -t));
         self.dq = super::propagate::renormalise(self.dq * exp_small(&turn));
         self.last = self.dq * (accel - ba);

@@ -50,41 +50,42 @@ pub(crate) fn fuse_pose_standard(
     // P Hᵀ by its six columns (the rows of H P: P symmetric).
     let pc = &p.data.0;
     let mut w = [[0.0 as Real; N_ERR]; 6];
-    // A fix on the interval grid (`τ = 0`, the mocap's) selects: its columns are copies.
-    let at_horizon = tau == 0.0;
-    for k in 0..3 {
-        if at_horizon {
-            w[k] = pc[IP + k];
-        } else {
+    let mut s = [[0.0 as Real; 6]; 6];
+    if tau == 0.0 && !turned {
+        // A fix on the interval grid (the mocap's): `H` selects, `P Hᵀ` is six columns of `P`
+        // and `H P Hᵀ` their rows at the same indices (copies, no products).
+        const SEL: [usize; 6] = [IP, IP + 1, IP + 2, ITH, ITH + 1, ITH + 2];
+        for (k, &c) in SEL.iter().enumerate() {
+            w[k] = pc[c];
+        }
+        for j in 0..6 {
+            for (k, &r) in SEL.iter().enumerate() {
+                s[k][j] = w[j][r];
+            }
+        }
+    } else {
+        for k in 0..3 {
             for i in 0..N_ERR {
                 w[k][i] = pc[IP + k][i] + tau * pc[IV + k][i];
+                w[3 + k][i] = if turned {
+                    hd[0][k] * pc[ITH][i] + hd[1][k] * pc[ITH + 1][i] + hd[2][k] * pc[ITH + 2][i]
+                } else {
+                    pc[ITH + k][i]
+                };
             }
         }
-        if turned {
-            for i in 0..N_ERR {
-                w[3 + k][i] =
-                    hd[0][k] * pc[ITH][i] + hd[1][k] * pc[ITH + 1][i] + hd[2][k] * pc[ITH + 2][i];
+        // S = H P Hᵀ + R, its lower triangle (`s[i][j]`, j <= i): row i of H through column j
+        // of P Hᵀ.
+        for j in 0..6 {
+            let col = &w[j];
+            for k in 0..3 {
+                s[k][j] = col[IP + k] + tau * col[IV + k];
+                s[3 + k][j] = if turned {
+                    hd[0][k] * col[ITH] + hd[1][k] * col[ITH + 1] + hd[2][k] * col[ITH + 2]
+                } else {
+                    col[ITH + k]
+                };
             }
-        } else {
-            w[3 + k] = pc[ITH + k];
-        }
-    }
-    // S = H P Hᵀ + R, its lower triangle (`s[i][j]`, j <= i): row i of H through column j of
-    // P Hᵀ.
-    let mut s = [[0.0 as Real; 6]; 6];
-    for j in 0..6 {
-        let col = &w[j];
-        for k in 0..3 {
-            s[k][j] = if at_horizon {
-                col[IP + k]
-            } else {
-                col[IP + k] + tau * col[IV + k]
-            };
-            s[3 + k][j] = if turned {
-                hd[0][k] * col[ITH] + hd[1][k] * col[ITH + 1] + hd[2][k] * col[ITH + 2]
-            } else {
-                col[ITH + k]
-            };
         }
     }
     for k in 0..3 {
