@@ -14,7 +14,7 @@
 //! a file leaves a key to the schema), so a page of prose can state a scenario's settings from
 //! the file that declares them; `layout = "spread"` compares a `candidate` (overrides: the
 //! single-precision controller) with the baseline under a `tolerance`, beside the spread of the
-//! baseline's own flights under each of `perturbations` ([`spread`]'s verdicts).
+//! baseline's own flights under each of `perturbations`.
 //! An experiment with `page = "NAME"` is a block of another page rather than a page of its own:
 //! its table (with its stamp) replaces what lies between `<!-- report:EXPERIMENT -->` and
 //! `<!-- /report:EXPERIMENT -->` in `NAME.md`, so a page of prose can hold generated tables.
