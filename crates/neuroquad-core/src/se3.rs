@@ -407,9 +407,8 @@ impl Se3Controller {
 /// `integral_error_limit`: millimetres) to a sum that grows to metres (up to its clamp), every
 /// step: in single precision each addition rounds at the sum's spacing (1.2e-7 at 1 m s), many
 /// times the increment's own rounding, and over a flight of thousands of steps the rounding
-/// errors add up (the `f32` integrator drifts from the `f64` one by about 1e-5 m s over 60 s on
-/// the noisiest suite scenarios, a thrust difference of 3e-5 N, eight times what rounding the
-/// controller's input to `f32` makes). The `f32` build therefore keeps the exact error of each
+/// errors add up to a thrust difference several times what rounding the controller's input to
+/// `f32` makes (`neuroquad-core-f32`'s integrator test). The `f32` build therefore keeps the exact error of each
 /// addition (Knuth's two-sum, four more additions) and folds it into the next, so its sum is as
 /// exact as the increments; the `f64` build adds plainly, the one addition it always made.
 #[inline]

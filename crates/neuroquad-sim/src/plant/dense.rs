@@ -86,3 +86,70 @@ pub fn hermite_into(
         );
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::effect::EffectStates;
+    use neuroquad_core::state::State;
+
+    /// A state whose every component differs: `base + k` for the body's k-th and the effects'.
+    fn state(base: f64, effects: usize) -> PlantState {
+        let mut s = PlantState {
+            body: State::from_array(core::array::from_fn(|k| base + 0.37 * k as f64)),
+            ..PlantState::default()
+        };
+        s.effects = EffectStates::zeros(effects);
+        for (k, v) in s.effects.as_mut_slice().iter_mut().enumerate() {
+            *v = base - 0.11 * k as f64;
+        }
+        s
+    }
+
+    /// The interpolant of one component written out as the module doc states it.
+    fn cubic(p: f64, q: f64, d0: f64, d1: f64, th: f64, h: f64) -> f64 {
+        let (t2, t3) = (th * th, th * th * th);
+        p + (3.0 * t2 - 2.0 * t3) * (q - p) + h * (th - 2.0 * t2 + t3) * d0 + h * (t3 - t2) * d1
+    }
+
+    #[test]
+    fn hermite_into_a_used_scratch_equals_the_interpolant_with_and_without_effects() {
+        for effects in [0, 3] {
+            let (y0, f0, y1, f1) = (
+                state(0.5, effects),
+                state(-1.25, effects),
+                state(0.75, effects),
+                state(2.0, effects),
+            );
+            let (th, h) = (0.3, 0.02);
+            // A scratch left over from another step, with its own effect states: every field
+            // the interpolant writes must be overwritten, the actuators left as they are.
+            let mut out = state(9.0, 2);
+            out.actuators.thrust = [1.0, 2.0, 3.0, 4.0];
+            let actuators = out.actuators;
+            hermite_into(&mut out, &y0, &f0, &y1, &f1, th, h);
+            let (b, p, q, d0, d1) = (
+                out.body.to_array(),
+                y0.body.to_array(),
+                y1.body.to_array(),
+                f0.body.to_array(),
+                f1.body.to_array(),
+            );
+            for k in 0..12 {
+                assert_eq!(b[k], cubic(p[k], q[k], d0[k], d1[k], th, h), "body {k}");
+            }
+            assert_eq!(out.effects.len(), effects, "the effect count is y0's");
+            for k in 0..effects {
+                let e = |s: &PlantState| s.effects.as_slice()[k];
+                let want = cubic(e(&y0), e(&y1), e(&f0), e(&f1), th, h);
+                assert_eq!(out.effects.as_slice()[k], want, "effect {k}");
+            }
+            assert_eq!(out.actuators, actuators, "the actuators are the caller's");
+            assert_eq!(
+                hermite(&y0, &f0, &y1, &f1, th, h).body,
+                out.body,
+                "hermite equals hermite_into"
+            );
+        }
+    }
+}

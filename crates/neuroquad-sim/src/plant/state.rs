@@ -23,9 +23,15 @@ impl PlantState {
     /// the whole state is not (a call to `memcpy`).
     #[inline(always)]
     pub fn copy_from(&mut self, other: &PlantState) {
-        self.body = other.body;
-        self.actuators = other.actuators;
-        self.effects = other.effects;
+        // Destructured, so a part added to the state does not compile until it is copied here.
+        let PlantState {
+            body,
+            actuators,
+            effects,
+        } = other;
+        self.body = *body;
+        self.actuators = *actuators;
+        self.effects = *effects;
     }
 
     /// `self + h d`, component-wise (an RK4 stage).

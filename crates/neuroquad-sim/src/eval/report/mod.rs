@@ -119,9 +119,10 @@ pub struct Experiment {
     /// The scenario keys a `settings` table shows (dotted paths: `actuators.time_constant_s`).
     #[serde(default)]
     pub keys: Vec<String>,
-    /// The baseline's name in a `spread` table (`f64`).
-    #[serde(default = "baseline")]
-    pub baseline: String,
+    /// The baseline's name in a `spread` table (default `baseline`; the precision page names
+    /// it `f64`).
+    #[serde(default)]
+    pub baseline: Option<String>,
     /// What a `spread` table compares with the baseline.
     #[serde(default)]
     pub candidate: Option<Candidate>,
@@ -132,10 +133,6 @@ pub struct Experiment {
     /// A `spread` table's target on its metric.
     #[serde(default)]
     pub tolerance: Option<Tolerance>,
-}
-
-fn baseline() -> String {
-    "baseline".into()
 }
 
 /// One row of a `rows` table.
@@ -331,6 +328,13 @@ pub fn parse(name: &str, text: &str) -> Result<Experiment, EvalError> {
                  layout needs them",
             ));
         }
+    }
+    if exp.baseline.is_some() && !spread {
+        return Err(input(
+            name,
+            "baseline",
+            "baseline names the baseline of a layout = \"spread\" table and goes with no other layout",
+        ));
     }
     if let Some(tol) = &exp.tolerance {
         for (key, v) in [("relative", tol.relative), ("absolute", tol.absolute)] {
@@ -741,6 +745,13 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains("x.toml: perturbations"), "{e}");
+        let e = parse(
+            "x",
+            &format!("{base}layout = \"pairs\"\nbaseline = \"f64\"\n"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("x.toml: baseline"), "{e}");
         let e = parse("x", &spread.replace("1e-7\"", "1e-7\", \"oops\""))
             .unwrap_err()
             .to_string();

@@ -166,7 +166,10 @@ pub(super) fn spread_table(
     let m = &exp.metrics[0];
     let tol = exp.tolerance.expect("checked by parse");
     let cand = exp.candidate.as_ref().expect("checked by parse");
-    let (b, c) = (exp.baseline.as_str(), cand.label.as_str());
+    let (b, c) = (
+        exp.baseline.as_deref().unwrap_or("baseline"),
+        cand.label.as_str(),
+    );
     let label = m.label.as_deref().unwrap_or(&m.column);
     let per_variant = scenarios.len() * controllers.len();
     let at = |variant: usize, si: usize, ci: usize| {
