@@ -283,6 +283,23 @@ pub struct NeuralSmcConfig {
     /// The band of [`disturbance_band`](Self::disturbance_band): the largest difference per
     /// body axis between the slow and the fast filter's disturbance, m/s², > 0.
     pub disturbance_band_m_s2: Real,
+    /// Beyond the paper (with [`imu_disturbance`](Self::imu_disturbance)): the measured
+    /// velocity disturbance is split into a model of its speed-dependent part and the
+    /// residual, `d_used = LPF(d_measured − f(v_measured)) + f(v_law)`. The model `f` is the
+    /// speed terms with the identifier's weights plus a linear rotor drag
+    /// `−c (u, v, 0) Ts` in body axes, `c` = [`aero_split_drag_per_s`](Self::aero_split_drag_per_s);
+    /// it is taken out at the velocity of the period the IMU measured (the mean of its two
+    /// ends' terms) and put back, unfiltered, at the state the law runs at (the delay-predicted
+    /// state, and each tilt interval's velocity). The low-passes (`disturbance_tau_s`, the
+    /// correction filter) then carry only what the model does not explain, and a force that
+    /// follows the velocity (drag and flapping on a fast path) reaches the tilt without their
+    /// lag. Off, the speed terms are taken out at the law's state and the drag belief is not
+    /// used. Without IMU samples the option does nothing.
+    pub aero_split: bool,
+    /// The linear rotor-drag belief of [`aero_split`](Self::aero_split), 1/s, ≥ 0: the part of
+    /// the horizontal speed-dependent force per unit mass and unit body velocity the speed
+    /// terms do not carry (0: the speed terms alone).
+    pub aero_split_drag_per_s: Real,
 }
 
 impl NeuralSmcConfig {
@@ -398,6 +415,7 @@ impl NeuralSmcConfig {
             && !self.tilt_rate_reference
             && !self.estimate_smoothing
             && !self.disturbance_band
+            && !self.aero_split
     }
 
     /// Check every option that is read against its row of [`OPTIONS`] (a feature's keys only
@@ -491,6 +509,8 @@ impl Default for NeuralSmcConfig {
             disturbance_band: false,
             disturbance_band_tau_s: 0.3,
             disturbance_band_m_s2: 1.0,
+            aero_split: false,
+            aero_split_drag_per_s: 0.0,
         }
     }
 }
@@ -521,7 +541,7 @@ macro_rules! training_rows {
 }
 
 /// The core law's options and the features beyond the paper, in reference-page order.
-const OWN: [OptionDef<NeuralSmcConfig>; 68] = {
+const OWN: [OptionDef<NeuralSmcConfig>; 70] = {
     let rate: [OptionDef<NeuralSmcConfig>; 6] = training_rows!("rate_training", "rate", |c| c.ekf);
     let vel: [OptionDef<NeuralSmcConfig>; 6] =
         training_rows!("velocity_training", "velocity", |c| c.ekf_velocity);
@@ -742,6 +762,12 @@ const OWN: [OptionDef<NeuralSmcConfig>; 68] = {
         opt!("disturbance_band.m_s2", "m/s^2", Real, Bounds::above(0.0, 1000.0),
             "The largest difference per body axis between the slow and the fast filter's disturbance.",
             |c| c.disturbance_band_m_s2),
+        opt!("aero_split.enabled", Flag, needs ["imu_disturbance.enabled"],
+            "The measured velocity disturbance split into a speed-dependent model (the speed terms plus `aero_split.drag_per_s`), taken out at the velocity of the period measured and put back unfiltered at the state the law runs at, and the residual, which alone passes the low-passes.",
+            |c| c.aero_split),
+        opt!("aero_split.drag_per_s", "1/s", Real, Bounds::closed(0.0, 100.0),
+            "Linear rotor-drag belief of the split's model: horizontal force per unit mass and body velocity the speed terms do not carry (0: the speed terms alone).",
+            |c| c.aero_split_drag_per_s),
     ]
 };
 
@@ -749,5 +775,5 @@ const OWN: [OptionDef<NeuralSmcConfig>; 68] = {
 /// `[controller.neural_smc]`, the C ABI's `nq_neural_smc_set`, the reference page and
 /// `summary.json`'s `params` all come from these rows. A new option is a field of
 /// [`NeuralSmcConfig`] (with its default) and its row here.
-pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 73] =
+pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 75] =
     options::concat(&OWN, &lap_learner_options!());

@@ -56,8 +56,12 @@ impl NeuralSmc {
         );
         // With the measured disturbance (vehicle option) the filter follows it instead: the
         // speed terms keep their part, the measurement stands for the rest.
-        let source = match self.imu_dist {
-            Some(d) if warm => d - self.ident.net.speed_part(&drift.speed, &ctl_weights),
+        // With `aero_split` the split's model is taken out at the period measured instead (it
+        // is put back at the law's state below).
+        let split = self.aero_split_active(warm);
+        let source = match (self.imu_dist, self.aero_meas) {
+            (Some(d), Some(m)) if split => d - m,
+            (Some(d), _) if warm => d - self.ident.net.speed_part(&drift.speed, &ctl_weights),
             _ => learned,
         };
         if warm {
@@ -93,6 +97,9 @@ impl NeuralSmc {
                 lp
             };
             f4 += used - learned;
+            if split {
+                f4 += self.aero_drag(&x.velocity_body());
+            }
         }
         let used = if self.config.disturbance_band {
             self.learned_band
@@ -159,7 +166,10 @@ impl NeuralSmc {
         let (tilt1, tilt2) = match self.config.angle_law {
             AngleLaw::HeldOneStep => {
                 let x4r_next = rot_next.transpose() * vr_next;
-                let speed = self.ident.net.speed_part(&drift.speed, &ctl_weights);
+                let mut speed = self.ident.net.speed_part(&drift.speed, &ctl_weights);
+                if split {
+                    speed += self.aero_drag(&x.velocity_body());
+                }
                 let learned_h = [learned_h[0] + speed.x, learned_h[1] + speed.y];
                 let tilt = held_tilt(
                     ts,
@@ -196,10 +206,15 @@ impl NeuralSmc {
                 // The speed terms are a model of the force at a velocity: evaluate them where
                 // each interval will fly (the reference's velocity plus today's error), in the
                 // predicted body frame, instead of holding today's value.
-                let (dist1, dist2) = if self.config.speed_terms && warm {
+                // With `aero_split` the drag belief too.
+                let (dist1, dist2) = if (self.config.speed_terms || split) && warm {
                     let at = |v: Vector3<Real>| {
-                        let h = SpeedTerms::of_velocity(&(rot_next.transpose() * v), ts);
-                        let s = self.ident.net.speed_part(&h, &ctl_weights);
+                        let b = rot_next.transpose() * v;
+                        let h = SpeedTerms::of_velocity(&b, ts);
+                        let mut s = self.ident.net.speed_part(&h, &ctl_weights);
+                        if split {
+                            s += self.aero_drag(&b);
+                        }
                         dist + rot_next * Vector3::new(s.x, s.y, 0.0) / ts
                     };
                     let err = vel_i - r0.vel;

@@ -81,7 +81,7 @@ use crate::mixer::{allocate, mix};
 use crate::params::Params;
 use crate::reference::{RefPoint, RefWindow};
 use crate::repetitive::Repetitive;
-use crate::rhonn::{Drift, Identifier, Rhonn, Structure, Weights};
+use crate::rhonn::{Drift, Identifier, Rhonn, SpeedTerms, Structure, Weights};
 use crate::smc::SmcBounds;
 use crate::state::{State, Thrusts, Wrench};
 use crate::telemetry::{self, Signal};
@@ -164,6 +164,11 @@ pub struct NeuralSmc {
     imu_offset: Option<Vector3<Real>>,
     /// The measured velocity disturbance the law used at the last step (m/s per step).
     imu_dist: Option<Vector3<Real>>,
+    /// The body velocity of the last step's state, m/s (`aero_split`).
+    aero_prev_vel: Option<Vector3<Real>>,
+    /// The split's model of the speed-dependent force over the period the IMU measured, m/s
+    /// per step (`aero_split`; `None` without the option or without samples).
+    aero_meas: Option<Vector3<Real>>,
     /// The period's mean bias-corrected gyro, body axes, rad/s (set by
     /// [`Controller::step_measured`]; `incremental_moments` only).
     imu_gyro: Option<Vector3<Real>>,
@@ -241,6 +246,8 @@ impl NeuralSmc {
             imu_force: None,
             imu_offset: None,
             imu_dist: None,
+            aero_prev_vel: None,
+            aero_meas: None,
             imu_gyro: None,
             rot_inc: RotationalIncrement::new(config.incremental_filter_hz, params.ts),
             rot_dist: None,
@@ -394,7 +401,7 @@ impl NeuralSmc {
         }
         let warm = self.steps >= self.config.warmup_steps;
         self.steps = self.steps.saturating_add(1);
-        let mean_gyro = self.measure_disturbances(&own, &delivered_last, vehicle);
+        let mean_gyro = self.measure_disturbances(x, &own, &delivered_last, vehicle);
 
         // 1b. Rate observer (vehicle option): the law sees the body rates predicted by the
         // identifier from the last observed rates, corrected by a fraction L of the new
@@ -479,6 +486,7 @@ impl NeuralSmc {
     #[inline(never)]
     fn measure_disturbances(
         &mut self,
+        x: &State,
         own: &Drift,
         delivered_last: &Thrusts,
         vehicle: bool,
@@ -525,7 +533,45 @@ impl NeuralSmc {
             }
             _ => None,
         };
+        // The split's model over the period measured: the mean of its two ends' (the first
+        // period has only its end).
+        let v = x.velocity_body();
+        self.aero_meas = match (self.imu_dist, self.config.aero_split) {
+            (Some(_), true) => {
+                let w = &self.ident.weights;
+                let at = |v: &Vector3<Real>| {
+                    let h = SpeedTerms::of_velocity(v, p.ts);
+                    self.ident.net.speed_part(&h, w) + self.aero_drag(v)
+                };
+                let now = at(&v);
+                let m = match self.aero_prev_vel {
+                    Some(prev) => (at(&prev) + now) * 0.5,
+                    None => now,
+                };
+                m.iter().all(|c| c.is_finite()).then_some(m)
+            }
+            _ => None,
+        };
+        if self.config.aero_split {
+            self.aero_prev_vel = Some(v);
+        }
         imu_gyro
+    }
+
+    /// The linear rotor-drag belief of `aero_split` at body velocity `v`, m/s per step:
+    /// `−c (u, v, 0) Ts` (zero without the option).
+    pub(super) fn aero_drag(&self, v: &Vector3<Real>) -> Vector3<Real> {
+        if !self.config.aero_split {
+            return Vector3::zeros();
+        }
+        let k = -self.config.aero_split_drag_per_s * self.params.ts;
+        Vector3::new(k * v.x, k * v.y, 0.0)
+    }
+
+    /// Whether the law uses `aero_split`'s model at this step: the option on, warm and the
+    /// period measured.
+    pub(super) fn aero_split_active(&self, warm: bool) -> bool {
+        warm && self.config.aero_split && self.imu_dist.is_some() && self.aero_meas.is_some()
     }
 
     /// Step 1c (option `estimate_smoothing`): `seen` with the estimator's fix corrections
@@ -565,6 +611,7 @@ impl NeuralSmc {
             // low-passed (`disturbance_tau_s`) and held, so the identifier's step-to-step
             // corrections do not enter the command through the predictor either.
             let lp = self.learned_lp.filter(|_| warm);
+            let split = self.aero_split_active(warm);
             self.act.in_flight_mean(|j, mean| {
                 if j == 0 {
                     first_mean = Some(*mean);
@@ -579,6 +626,11 @@ impl NeuralSmc {
                         let w = &ident.weights;
                         let raw = Vector3::from_fn(|i, _| w.velocity[i] * d.terms.velocity(i));
                         d.velocity += lp - raw;
+                        // With `aero_split` the model's drag belief at the predicted state
+                        // (the speed terms are in the drift already).
+                        if split {
+                            d.velocity += self.aero_drag(&ahead.velocity_body());
+                        }
                     }
                     ahead = d.with_input(&mix(p, mean));
                 }
