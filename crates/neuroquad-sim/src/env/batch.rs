@@ -14,8 +14,12 @@
 //! Each environment is independent and writes only its own slots, so the results do not depend
 //! on the number of threads (a dedicated pool of a given size can be asked for).
 
-use crate::env::{check_finite, check_size, Env, EnvError, Randomization, TaskConfig, ACTION_SIZE};
+use crate::env::{
+    check_finite, check_size, Begun, Env, EnvError, Randomization, Step, TaskConfig, ACTION_SIZE,
+};
 use crate::error::ConfigError;
+use crate::plant::lanes::{LanePlant, LANES};
+use crate::runner::period::{integrate_lanes, LaneJob};
 use crate::runner::Simulation;
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -89,6 +93,11 @@ pub struct VecEnv {
     pool: Option<rayon::ThreadPool>,
     /// Whether `reset` was ever called (stepping needs it).
     started: bool,
+    /// The simulation every environment flies.
+    sim: Arc<Simulation>,
+    /// The lane path's view of the plant, when it covers the simulation (see the module
+    /// documentation).
+    lanes: Option<LanePlant>,
 }
 
 impl VecEnv {
@@ -106,7 +115,9 @@ impl VecEnv {
         if let Some(t) = threads {
             crate::error::count("threads", t, 1, MAX_THREADS)?;
         }
-        let one = Env::new(sim, cfg)?;
+        let one = Env::new(sim.clone(), cfg)?;
+        // The lane path integrates the plant of `period::integrate` without sensors.
+        let lanes = sim.plant.lane_plant().filter(|_| !sim.sensors.any());
         let pool = match threads {
             None => None,
             Some(t) => Some(
@@ -122,6 +133,8 @@ impl VecEnv {
             mode,
             pool,
             started: false,
+            sim,
+            lanes,
         })
     }
 
@@ -236,7 +249,7 @@ impl VecEnv {
         }
         let mut finals = out.final_obs.chunks_mut(d.max(1));
         let mut masks = out.final_mask.iter_mut();
-        let slots: Vec<Slot<'_>> = out
+        let mut slots: Vec<Slot<'_>> = out
             .obs
             .chunks_mut(d)
             .zip(actions.chunks(ACTION_SIZE))
@@ -253,13 +266,22 @@ impl VecEnv {
             })
             .collect();
         let (envs, pending, pool) = (&mut self.envs, &mut self.pending, &self.pool);
-        let mode = self.mode;
-        let work = move || {
-            envs.par_iter_mut()
+        let (mode, sim, lanes) = (self.mode, &*self.sim, self.lanes);
+        let work = move || match lanes {
+            None => envs
+                .par_iter_mut()
                 .zip(pending.par_iter_mut())
-                .zip(slots.into_par_iter())
+                .zip(slots.par_iter_mut())
                 .with_min_len(8)
-                .for_each(|((env, pending), slot)| step_one(env, pending, slot, mode));
+                .for_each(|((env, pending), slot)| step_one(env, pending, slot, mode)),
+            Some(lp) => envs
+                .par_chunks_mut(LANES)
+                .zip(pending.par_chunks_mut(LANES))
+                .zip(slots.par_chunks_mut(LANES))
+                .with_min_len(2)
+                .for_each(|((envs, pending), slots)| {
+                    step_lanes(sim, &lp, envs, pending, slots, mode)
+                }),
         };
         run_in(pool, work);
         Ok(())
@@ -274,24 +296,87 @@ fn run_in<R: Send>(pool: &Option<rayon::ThreadPool>, f: impl FnOnce() -> R + Sen
     }
 }
 
-/// One environment's share of [`VecEnv::step`].
-fn step_one(env: &mut Env, pending: &mut bool, s: Slot<'_>, mode: Autoreset) {
+/// What a step the environment refused reads as. Sizes were checked and every environment
+/// stepped is live (ended ones were reset), so no step is refused; an impossible refusal reads
+/// as a terminated episode.
+const REFUSED: Step = Step {
+    reward: 0.0,
+    position_error_m: f64::NAN,
+    terminated: true,
+    truncated: false,
+};
+
+/// One environment's share of [`VecEnv::step`] on the scalar path.
+fn step_one(env: &mut Env, pending: &mut bool, s: &mut Slot<'_>, mode: Autoreset) {
+    if reset_pending(env, pending, s, mode) {
+        return;
+    }
+    let step = env.step(s.action, s.obs).unwrap_or(REFUSED);
+    finish(env, pending, s, mode, step);
+}
+
+/// Up to [`LANES`] environments' share of [`VecEnv::step`] on the lane path: each step begun
+/// alone, their periods integrated together (`period::integrate_lanes`, the same numbers as
+/// each environment's own), each step ended alone.
+fn step_lanes(
+    sim: &Simulation,
+    lp: &LanePlant,
+    envs: &mut [Env],
+    pending: &mut [bool],
+    slots: &mut [Slot<'_>],
+    mode: Autoreset,
+) {
+    let mut begun: [Option<Begun>; LANES] = core::array::from_fn(|_| None);
+    for (j, ((env, pending), s)) in envs
+        .iter_mut()
+        .zip(pending.iter_mut())
+        .zip(slots.iter_mut())
+        .enumerate()
+    {
+        if reset_pending(env, pending, s, mode) {
+            continue;
+        }
+        match env.step_begin(s.action) {
+            Ok(b) => begun[j] = Some(b),
+            Err(_) => finish(env, pending, s, mode, REFUSED),
+        }
+    }
+    {
+        let mut each = envs.iter_mut().zip(begun.iter_mut());
+        let mut jobs: [Option<LaneJob<'_>>; LANES] = core::array::from_fn(|_| {
+            each.next()
+                .and_then(|(env, b)| b.as_mut().and_then(|b| env.lane_job(b)))
+        });
+        integrate_lanes(sim, lp, &mut jobs);
+    }
+    for (j, ((env, pending), s)) in envs
+        .iter_mut()
+        .zip(pending.iter_mut())
+        .zip(slots.iter_mut())
+        .enumerate()
+    {
+        if let Some(b) = begun[j].take() {
+            let step = env.step_end(b, s.obs);
+            finish(env, pending, s, mode, step);
+        }
+    }
+}
+
+/// [`Autoreset::NextStep`]: reset an environment that ended last call (true if it did).
+fn reset_pending(env: &mut Env, pending: &mut bool, s: &mut Slot<'_>, mode: Autoreset) -> bool {
     if mode == Autoreset::NextStep && *pending {
         env.reset(None, s.obs);
         *s.reward = 0.0;
         *s.terminated = false;
         *s.truncated = false;
         *pending = false;
-        return;
+        return true;
     }
-    // Sizes were checked and every environment is live here (ended ones were reset), so the
-    // step cannot be refused; an impossible refusal reads as a terminated episode.
-    let step = env.step(s.action, s.obs).unwrap_or(super::Step {
-        reward: 0.0,
-        position_error_m: f64::NAN,
-        terminated: true,
-        truncated: false,
-    });
+    false
+}
+
+/// Write the result of an environment's `step` into its slots and autoreset as `mode` says.
+fn finish(env: &mut Env, pending: &mut bool, s: &mut Slot<'_>, mode: Autoreset, step: Step) {
     *s.reward = step.reward;
     *s.terminated = step.terminated;
     *s.truncated = step.truncated;
@@ -299,11 +384,11 @@ fn step_one(env: &mut Env, pending: &mut bool, s: Slot<'_>, mode: Autoreset) {
     match mode {
         Autoreset::NextStep => *pending = ended,
         Autoreset::SameStep => {
-            if let Some(m) = s.final_mask {
+            if let Some(m) = s.final_mask.as_deref_mut() {
                 *m = ended;
             }
             if ended {
-                if let Some(f) = s.final_obs {
+                if let Some(f) = s.final_obs.as_deref_mut() {
                     f.copy_from_slice(s.obs);
                 }
                 env.reset(None, s.obs);

@@ -61,7 +61,9 @@ pub use task::{
 };
 
 use crate::error::ConfigError;
-use crate::runner::{derive_seed, stream, Episode, Simulation, Status};
+use crate::runner::episode::Period;
+use crate::runner::period::LaneJob;
+use crate::runner::{derive_seed, stream, Episode, Simulation, Status, Transition};
 use crate::trajectory::{RefCursor, Reference};
 use neuroquad_core::math::clamp;
 use neuroquad_core::model::rotation_body_to_inertial;
@@ -138,6 +140,8 @@ pub struct Env {
     live: bool,
     /// Whether `reset` was ever called.
     started: bool,
+    /// The episode's transition, written in place each step (nothing reads it).
+    transition: Transition,
 }
 
 impl Env {
@@ -156,6 +160,7 @@ impl Env {
             steps: 0,
             live: false,
             started: false,
+            transition: Transition::empty(),
         })
     }
 
@@ -298,6 +303,17 @@ impl Env {
     pub fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<Step, EnvError> {
         check_size("action", action.len(), ACTION_SIZE)?;
         check_size("observation", obs.len(), self.observation_size())?;
+        let mut begun = self.step_begin(action)?;
+        if let Some(p) = &mut begun.period {
+            self.episode.integrate_period(p);
+        }
+        Ok(self.step_end(begun, obs))
+    }
+
+    /// The part of [`Env::step`] before the plant's integration: the action checked, the
+    /// command taken and the episode's period begun (none when the rate loop refused).
+    pub(crate) fn step_begin(&mut self, action: &[f32]) -> Result<Begun, EnvError> {
+        check_size("action", action.len(), ACTION_SIZE)?;
         check_finite("action", action, None)?;
         if !self.live {
             return Err(EnvError::NeedsReset(if self.started {
@@ -309,14 +325,32 @@ impl Env {
         let a: [f64; ACTION_SIZE] = core::array::from_fn(|i| f64::from(action[i]));
         let k0 = self.episode.k();
         let o = self.episode.observation();
-        match self.task.command(&a, &o) {
-            Some(cmd) => {
-                // The episode is running (`live`), so stepping cannot fail.
-                let _ = self.episode.step_command(&cmd, None);
-            }
-            None => self
+        let period = match self.task.command(&a, &o) {
+            // The episode is running (`live`), so beginning its period cannot fail.
+            Some(cmd) => self
                 .episode
-                .abort("the rate loop refused a non-finite observed body rate"),
+                .begin_command(&cmd, None, &mut self.transition)
+                .ok(),
+            None => {
+                self.episode
+                    .abort("the rate loop refused a non-finite observed body rate");
+                None
+            }
+        };
+        Ok(Begun { a, k0, period })
+    }
+
+    /// What the batch's lane path integrates of the step `b` (none when no period began).
+    pub(crate) fn lane_job<'a>(&'a mut self, b: &'a mut Begun) -> Option<LaneJob<'a>> {
+        b.period.as_mut().map(|p| self.episode.lane_job(p))
+    }
+
+    /// The part of [`Env::step`] after the plant's integration: the period ended, the step
+    /// scored and the next observation written into `obs`.
+    pub(crate) fn step_end(&mut self, b: Begun, obs: &mut [f32]) -> Step {
+        let Begun { a, k0, period } = b;
+        if let Some(p) = period {
+            self.episode.end_period(p, &mut self.transition);
         }
         self.steps += 1;
         if let (true, Ahead::Cursors(cursors)) = (self.episode.k() > k0, &mut self.ahead) {
@@ -354,13 +388,22 @@ impl Env {
         self.previous = a.map(|v| clamp(v, -1.0, 1.0));
         self.live = !(failed || truncated);
         self.observe(obs);
-        Ok(Step {
+        Step {
             reward,
             position_error_m: (truth.position() - r.pos).norm(),
             terminated: failed,
             truncated,
-        })
+        }
     }
+}
+
+/// A step between [`Env::step_begin`] and [`Env::step_end`]: the action as numbers, the
+/// episode's step before it and the period begun.
+#[derive(Debug)]
+pub(crate) struct Begun {
+    a: [f64; ACTION_SIZE],
+    k0: usize,
+    period: Option<Period>,
 }
 
 /// Most reference samples an environment keeps in its table of the points ahead (about 11 MB,

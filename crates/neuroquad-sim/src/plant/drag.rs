@@ -47,6 +47,11 @@ impl Drag {
         }
     }
 
+    /// `Some(Cd)` when drag is on, `None` when [`Drag::force`] is zero.
+    pub(super) fn coefficient(&self) -> Option<f64> {
+        self.enabled.then_some(self.cd)
+    }
+
     /// Report the drag's `[plant]` parameters.
     pub fn visit_params(&self, visit: &mut dyn FnMut(&str, f64)) {
         visit("drag", self.enabled as u8 as f64);

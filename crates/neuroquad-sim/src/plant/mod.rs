@@ -40,6 +40,7 @@ mod config;
 pub mod dense;
 pub mod drag;
 pub mod effect;
+pub mod lanes;
 pub mod rigid_body;
 pub mod rotors;
 pub mod sincos;

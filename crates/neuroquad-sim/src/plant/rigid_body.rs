@@ -57,6 +57,11 @@ impl RigidBody {
         })
     }
 
+    /// Gravity, m/s².
+    pub(super) fn gravity(&self) -> f64 {
+        self.gravity
+    }
+
     /// The mass properties at the start of a run (nominal mass, scaled true inertia).
     pub fn nominal_mass_props(&self) -> MassProps {
         self.nominal

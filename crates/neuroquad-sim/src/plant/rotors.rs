@@ -185,6 +185,19 @@ impl Rotors {
         (force, moment)
     }
 
+    /// The constants of the written-out `+` flapping branch of [`Rotors::loads`], when that is
+    /// the branch this plant takes (the batch's lane path, [`super::lanes`], covers it alone).
+    pub(super) fn plus_flapping(&self) -> Option<super::lanes::PlusFlapping> {
+        (self.flapping && self.plus).then_some(super::lanes::PlusFlapping {
+            arm: self.arm,
+            rotor_height: self.rotor_height,
+            k_s: self.k_s,
+            flap_sin: self.flap_sin,
+            flap_cos: self.flap_cos,
+            inv_flap_vs: self.inv_flap_vs,
+        })
+    }
+
     /// Report the rotors' `[plant]` parameters.
     pub fn visit_params(&self, visit: &mut dyn FnMut(&str, f64)) {
         visit("flapping", self.flapping as u8 as f64);

@@ -45,12 +45,19 @@ fn high(x: f64) -> u32 {
 /// `libm::sincos` of each of `x`, the kernels evaluated lane by lane.
 #[inline(always)]
 pub(crate) fn sincos4(x: [f64; 4]) -> ([f64; 4], [f64; 4]) {
-    let mut s = [0.0; 4];
-    let mut c = [0.0; 4];
+    sincos_lanes(x)
+}
+
+/// `libm::sincos` of each of `x`, any number of lanes (the batch's lane path,
+/// [`super::lanes`], takes one angle of `N` vehicles at once).
+#[inline(always)]
+pub(crate) fn sincos_lanes<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
+    let mut s = [0.0; N];
+    let mut c = [0.0; N];
     // k_sin(x, 0, 0) and k_cos(x, 0), written as libm writes them (the `x * y` of k_cos with
     // y = 0 included: it decides the sign of a zero).
     let y = 0.0;
-    for i in 0..4 {
+    for i in 0..N {
         let x = x[i];
         let z = x * x;
         let w = z * z;
@@ -62,7 +69,7 @@ pub(crate) fn sincos4(x: [f64; 4]) -> ([f64; 4], [f64; 4]) {
         let w = 1.0 - hz;
         c[i] = w + (((1.0 - w) - hz) + (z * r - x * y));
     }
-    for i in 0..4 {
+    for i in 0..N {
         let h = high(x[i]);
         if h < TINY_HIGH {
             (s[i], c[i]) = (x[i], 1.0);

@@ -51,7 +51,7 @@
 //! ```
 
 use super::estimation::{EstimatorKind, OnBoard, OnBoardFilter};
-use super::period::{self, AtEnds, Dense, Stop, Unsensed};
+use super::period::{self, AtEnds, Dense, LaneJob, Stop, Unsensed};
 use super::{derive_seed, stream, RunOutcome, Simulation};
 use crate::metrics::Metrics;
 use crate::plant::actuator::limit;
@@ -452,6 +452,7 @@ impl<S: Borrow<Simulation>> Episode<S> {
         }
     }
 
+    #[inline(always)]
     fn advance(
         &mut self,
         requested: &Thrusts,
@@ -459,6 +460,24 @@ impl<S: Borrow<Simulation>> Episode<S> {
         predicted_next: Option<State>,
         out: &mut Transition,
     ) -> Result<(), EpisodeError> {
+        let mut p = self.begin_period(requested, requested_saturated, predicted_next, out)?;
+        self.integrate_period(&mut p);
+        self.end_period(p, out);
+        Ok(())
+    }
+
+    /// The start of a control period (what comes before the integration: limits, delay,
+    /// scoring), `out.state` written; [`Episode::end_period`] finishes it once the plant is
+    /// integrated ([`Episode::integrate_period`], or the batch's lane path through
+    /// [`Episode::lane_job`]).
+    #[inline(always)]
+    pub(crate) fn begin_period(
+        &mut self,
+        requested: &Thrusts,
+        requested_saturated: bool,
+        predicted_next: Option<State>,
+        out: &mut Transition,
+    ) -> Result<Period, EpisodeError> {
         if self.status != Status::Running {
             return Err(EpisodeError {
                 status: self.status,
@@ -495,31 +514,76 @@ impl<S: Borrow<Simulation>> Episode<S> {
             self.metrics
                 .record_estimate(t, &before.body, &self.measured);
         }
-        let sensing = s.sensors.any();
-        if sensing {
+        if s.sensors.any() {
             self.onboard.begin_period();
         }
+        Ok(Period {
+            k,
+            t,
+            requested: *requested,
+            sent,
+            command,
+            delivered,
+            saturated,
+            reference,
+            predicted,
+            predicted_next,
+            integrated: (Vector3::zeros(), Ok(())),
+        })
+    }
 
+    /// The plant over the period `p` on the scalar path (the sensors sampled as the
+    /// simulation's sampling says).
+    #[inline(always)]
+    pub(crate) fn integrate_period(&mut self, p: &mut Period) {
+        let s = self.sim.borrow();
         let substeps = s.scenario.plant.substeps;
         let rk4_steps = s.scenario.plant.rk4_steps();
+        let (k, command) = (p.k, &p.command);
         let (state, trig) = (&mut self.state, &mut self.trig);
         let (mass, wind) = (&self.mass, &self.wind);
-        let (wind_at_t, stopped) = if !sensing {
-            period::integrate(s, state, trig, mass, wind, k, &command, rk4_steps, Unsensed)
+        p.integrated = if !s.sensors.any() {
+            period::integrate(s, state, trig, mass, wind, k, command, rk4_steps, Unsensed)
         } else if rk4_steps < substeps {
             // RK4 over several sub-steps, the sensors on its dense output.
             let dense = Dense(&mut self.onboard);
-            period::integrate(s, state, trig, mass, wind, k, &command, rk4_steps, dense)
+            period::integrate(s, state, trig, mass, wind, k, command, rk4_steps, dense)
         } else {
             let at_ends = AtEnds(&mut self.onboard);
-            period::integrate(s, state, trig, mass, wind, k, &command, substeps, at_ends)
+            period::integrate(s, state, trig, mass, wind, k, command, substeps, at_ends)
         };
+    }
+
+    /// What the lane path integrates of the begun period `p`: this episode's state, sines and
+    /// cosines, mass, wind and command (an episode without sensors: the lane path is that of
+    /// [`Unsensed`]).
+    pub(crate) fn lane_job<'a>(&'a mut self, p: &'a mut Period) -> LaneJob<'a> {
+        LaneJob {
+            state: &mut self.state,
+            trig: &mut self.trig,
+            mass: &self.mass,
+            wind: &self.wind,
+            k: p.k,
+            command: p.command,
+            out: &mut p.integrated,
+        }
+    }
+
+    /// The end of the period `p` once integrated: the turbulence advanced, the state checked,
+    /// the events of the next step applied, the rest of `out` written.
+    #[inline(always)]
+    pub(crate) fn end_period(&mut self, p: Period, out: &mut Transition) {
+        let s = self.sim.borrow();
+        let plant = &s.plant;
+        let ts = s.params.ts;
+        let (k, t) = (p.k, p.t);
+        let (wind_at_t, stopped) = p.integrated;
         let t_end = t + ts;
         plant
             .air()
             .advance(&mut self.wind, t_end, ts, &self.state.body, &self.trig);
-        self.applied = sent;
-        self.predicted = predicted_next;
+        self.applied = p.sent;
+        self.predicted = p.predicted_next;
         self.k = k + 1;
         if let Err(stop) = stopped {
             // The sub-step that failed left the sines and cosines of the state before it (the
@@ -542,17 +606,26 @@ impl<S: Borrow<Simulation>> Episode<S> {
         self.prepare();
         out.k = k;
         out.t = t;
-        out.reference = reference;
-        out.requested = *requested;
-        out.sent = sent;
-        out.command = command;
-        out.delivered = delivered;
-        out.saturated = saturated;
+        out.reference = p.reference;
+        out.requested = p.requested;
+        out.sent = p.sent;
+        out.command = p.command;
+        out.delivered = p.delivered;
+        out.saturated = p.saturated;
         out.mass = mass;
         out.wind_inertial = wind_at_t;
-        out.predicted = predicted;
+        out.predicted = p.predicted;
         out.status = self.status;
-        Ok(())
+    }
+
+    /// [`Episode::begin_period`] for a controller's `command` (see [`Episode::step_command`]).
+    pub(crate) fn begin_command(
+        &mut self,
+        command: &Command,
+        predicted_next: Option<State>,
+        out: &mut Transition,
+    ) -> Result<Period, EpisodeError> {
+        self.begin_period(&command.thrusts, command.saturated, predicted_next, out)
     }
 
     /// Apply the mass and fault events due at the next step and take its estimate.
@@ -580,6 +653,24 @@ impl<S: Borrow<Simulation>> Episode<S> {
         }
         self.measured = self.onboard.estimate(s, t, &self.state.body);
     }
+}
+
+/// A control period between [`Episode::begin_period`] and [`Episode::end_period`].
+#[derive(Debug)]
+pub(crate) struct Period {
+    k: usize,
+    t: f64,
+    requested: Thrusts,
+    sent: Thrusts,
+    command: Thrusts,
+    delivered: Thrusts,
+    saturated: bool,
+    reference: RefPoint,
+    predicted: Option<State>,
+    predicted_next: Option<State>,
+    /// The integration's result: the inertial wind at the period's start, and why it stopped
+    /// if it did.
+    integrated: (Vector3<f64>, Result<(), Stop>),
 }
 
 /// The thrust the run starts trimmed at: the true hover thrust, on every motor and in the

@@ -16,7 +16,7 @@ pub mod cancel;
 pub mod episode;
 pub mod estimation;
 pub mod observer;
-mod period;
+pub(crate) mod period;
 pub mod single;
 
 pub use cancel::{Cancel, Cancelled};

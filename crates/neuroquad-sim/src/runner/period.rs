@@ -18,6 +18,7 @@
 
 use super::estimation::{Force, OnBoard};
 use super::Simulation;
+use crate::plant::lanes::{LaneInputs, LanePlant, LaneStates, LaneTrig, LANES};
 use crate::plant::{dense, sincos, FirstStage, MassProps, PlantError, PlantInput, PlantState};
 use crate::wind::Wind;
 use nalgebra::Vector3;
@@ -26,7 +27,7 @@ use neuroquad_core::state::Thrusts;
 
 /// Why a period stopped before its end.
 #[derive(Debug)]
-pub(super) enum Stop {
+pub(crate) enum Stop {
     /// The plant left its domain.
     Plant(PlantError),
     /// The on-board estimator refused an input (its reason).
@@ -242,4 +243,182 @@ pub(super) fn integrate<P: Sampling>(
         }
     }
     (wind_at_t, Ok(()))
+}
+
+/// One episode's share of [`integrate_lanes`] (`Episode::lane_job`): what [`integrate`] reads
+/// and writes of it without sensors, and where its result goes.
+pub(crate) struct LaneJob<'a> {
+    pub(crate) state: &'a mut PlantState,
+    pub(crate) trig: &'a mut Trig,
+    pub(crate) mass: &'a MassProps,
+    pub(crate) wind: &'a Wind,
+    /// The period's step index.
+    pub(crate) k: usize,
+    /// The motor command held over the period.
+    pub(crate) command: Thrusts,
+    /// [`integrate`]'s result: the inertial wind at the period's start, and why it stopped.
+    pub(crate) out: &'a mut (Vector3<f64>, Result<(), Stop>),
+}
+
+/// [`integrate`] without sensors ([`Unsensed`]) of up to [`LANES`] episodes of `s` at once,
+/// their rigid bodies in the lanes of `lp` ([`crate::plant::lanes`]): each job's state, sines
+/// and cosines and result are [`integrate`]'s, bit for bit. The wind is sampled and each
+/// step's end checked per episode, as [`integrate`] does; an episode whose step fails keeps
+/// that step's state and the sines and cosines of the one before, and its lane runs on unread.
+/// Lanes without a job carry a copy of the first job's.
+pub(crate) fn integrate_lanes(
+    s: &Simulation,
+    lp: &LanePlant,
+    jobs: &mut [Option<LaneJob<'_>>; LANES],
+) {
+    let Some(first) = jobs.iter().position(Option::is_some) else {
+        return;
+    };
+    let plant = &s.plant;
+    let ts = s.params.ts;
+    let steps = s.scenario.plant.rk4_steps();
+    let h = ts / steps as f64;
+    let src: [usize; LANES] = core::array::from_fn(|i| if jobs[i].is_some() { i } else { first });
+    let mut live: [bool; LANES] = core::array::from_fn(|i| jobs[i].is_some());
+    let (mut x, mut trig, mut u) = {
+        let js: [&LaneJob<'_>; LANES] =
+            core::array::from_fn(|i| jobs[src[i]].as_ref().expect("a lane's source holds a job"));
+        let x = LaneStates::gather(js.map(|j| &j.state.body));
+        let trig = LaneTrig::gather(js.map(|j| &*j.trig));
+        let mut u = LaneInputs::default();
+        for (i, j) in js.iter().enumerate() {
+            u.set(i, j.mass, &[0.0; 3], &j.command);
+        }
+        (x, trig, u)
+    };
+    for step in 0..steps {
+        for i in 0..LANES {
+            let Some(j) = jobs[src[i]].as_mut() else {
+                continue;
+            };
+            let t0 = j.k as f64 * ts + step as f64 * h;
+            let w = plant.air().sample(j.wind, t0);
+            if step == 0 && src[i] == i {
+                j.out.0 = w;
+            }
+            for c in 0..3 {
+                u.wind[c][i] = w[c];
+            }
+        }
+        trig = lp.rk4(&mut x, &trig, &u, h);
+        for i in 0..LANES {
+            let Some(j) = jobs[i].as_mut().filter(|_| live[i]) else {
+                continue;
+            };
+            let t0 = j.k as f64 * ts + step as f64 * h;
+            j.state.body = x.lane(i);
+            j.state.actuators.thrust = j.command.0;
+            if let Err(e) = plant.check(j.state, t0 + h) {
+                *j.out = (j.out.0, Err(Stop::Plant(e)));
+                live[i] = false;
+                continue;
+            }
+            *j.trig = trig.lane(i);
+        }
+        if !live.contains(&true) {
+            break;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::builtin;
+    use neuroquad_core::state::State;
+
+    fn bits(x: &State) -> [u64; 12] {
+        x.to_array().map(f64::to_bits)
+    }
+
+    fn trig_bits(t: &Trig) -> [u64; 6] {
+        [t.sf, t.cf, t.st, t.ct, t.sp, t.cp].map(f64::to_bits)
+    }
+
+    /// Lanes that fly, lanes whose step fails at a sub-step inside the period (pitch through
+    /// the singularity, a non-finite rate) and an empty lane: every job's state, sines and
+    /// cosines, wind and stop are those of the scalar loop.
+    #[test]
+    fn lanes_equal_the_scalar_loop_through_failures_and_holes() {
+        let sim = Simulation::new(builtin("circle_wind").unwrap().unwrap()).unwrap();
+        let lp = sim.plant.lane_plant().unwrap();
+        let steps = sim.scenario.plant.rk4_steps();
+        let start = *sim.initial_state();
+        let fast_pitch = State {
+            theta: 1.5,
+            q: 10.0,
+            ..start
+        };
+        let bad_rate = State {
+            p: f64::NAN,
+            ..start
+        };
+        let drifting = State {
+            phi: 0.3,
+            psi: 2.0,
+            u: 3.0,
+            r: 1.0,
+            ..start
+        };
+        let wind = sim.wind.clone();
+        let mass = sim.plant.nominal_mass_props();
+        let command = Thrusts([3.0, 4.0, 5.0, 6.0]);
+        for (case, bodies) in [
+            [Some(start), Some(fast_pitch), None, Some(drifting)],
+            [None, Some(bad_rate), Some(drifting), Some(fast_pitch)],
+            [Some(fast_pitch), None, None, None],
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            for k in [0, 7] {
+                let mut states: [PlantState; LANES] =
+                    core::array::from_fn(|i| sim.plant.initial_state(bodies[i].unwrap_or(start)));
+                let mut trigs: [Trig; LANES] = core::array::from_fn(|i| Trig::of(&states[i].body));
+                let mut outs: [(Vector3<f64>, Result<(), Stop>); LANES] =
+                    core::array::from_fn(|_| (Vector3::zeros(), Ok(())));
+                let want: Vec<_> = (0..LANES)
+                    .map(|i| {
+                        let (mut s, mut t) = (states[i], trigs[i]);
+                        let out = integrate(
+                            &sim, &mut s, &mut t, &mass, &wind, k, &command, steps, Unsensed,
+                        );
+                        (s, t, out.0, format!("{:?}", out.1))
+                    })
+                    .collect();
+                {
+                    let mut each = states.iter_mut().zip(trigs.iter_mut()).zip(outs.iter_mut());
+                    let mut jobs: [Option<LaneJob<'_>>; LANES] = core::array::from_fn(|i| {
+                        let ((state, trig), out) = each.next().unwrap();
+                        bodies[i].map(|_| LaneJob {
+                            state,
+                            trig,
+                            mass: &mass,
+                            wind: &wind,
+                            k,
+                            command,
+                            out,
+                        })
+                    });
+                    integrate_lanes(&sim, &lp, &mut jobs);
+                }
+                for i in (0..LANES).filter(|i| bodies[*i].is_some()) {
+                    let (s, t, w, stop) = &want[i];
+                    let at = format!("case {case}, k {k}, lane {i}");
+                    assert_eq!(bits(&states[i].body), bits(&s.body), "{at}");
+                    assert_eq!(states[i].actuators, s.actuators, "{at}");
+                    assert_eq!(trig_bits(&trigs[i]), trig_bits(t), "{at}");
+                    assert_eq!(outs[i].0, *w, "{at}");
+                    assert_eq!(format!("{:?}", outs[i].1), *stop, "{at}");
+                }
+                let stopped = want.iter().filter(|w| w.3 != "Ok(())").count();
+                assert!(stopped >= 1, "case {case}: no lane failed");
+            }
+        }
+    }
 }
