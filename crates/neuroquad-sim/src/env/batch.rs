@@ -13,6 +13,15 @@
 //!
 //! Each environment is independent and writes only its own slots, so the results do not depend
 //! on the number of threads (a dedicated pool of a given size can be asked for).
+//!
+//! # The lane path
+//!
+//! When the lanes cover the simulation's plant ([`crate::plant::Plant::lane_plant`]: the
+//! ideal world's effect set) and it simulates no sensors, the batch steps its environments
+//! [`LANES`] at a time: each begins its step alone (`Env::step_begin`), their periods are
+//! integrated together ([`crate::plant::lanes`]) and each ends its step alone
+//! (`Env::step_end`). Every environment's numbers are those of [`Env::step`], bit for bit (see
+//! [`crate::plant::lanes`] for why); the choice is made once, when the batch is built.
 
 use crate::env::{
     check_finite, check_size, Begun, Env, EnvError, Randomization, Step, TaskConfig, ACTION_SIZE,

@@ -65,6 +65,7 @@ use crate::runner::episode::Period;
 use crate::runner::period::LaneJob;
 use crate::runner::{derive_seed, stream, Episode, Simulation, Status, Transition};
 use crate::trajectory::{RefCursor, Reference};
+use neuroquad_core::controller::Command;
 use neuroquad_core::math::clamp;
 use neuroquad_core::model::rotation_body_to_inertial;
 use neuroquad_core::reference::RefPoint;
@@ -303,16 +304,23 @@ impl Env {
     pub fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<Step, EnvError> {
         check_size("action", action.len(), ACTION_SIZE)?;
         check_size("observation", obs.len(), self.observation_size())?;
-        let mut begun = self.step_begin(action)?;
-        if let Some(p) = &mut begun.period {
-            self.episode.integrate_period(p);
+        let (a, k0, cmd) = self.command_for(action)?;
+        if let Some(cmd) = cmd {
+            // The episode is running (`live`), so stepping cannot fail.
+            let _ = self
+                .episode
+                .step_command_into(&cmd, None, &mut self.transition);
         }
-        Ok(self.step_end(begun, obs))
+        Ok(self.after_period(&a, k0, obs))
     }
 
-    /// The part of [`Env::step`] before the plant's integration: the action checked, the
-    /// command taken and the episode's period begun (none when the rate loop refused).
-    pub(crate) fn step_begin(&mut self, action: &[f32]) -> Result<Begun, EnvError> {
+    /// The action checked and as numbers, the episode's step, and the command it asks for
+    /// (none when the rate loop refused: the episode is then aborted).
+    #[inline(always)]
+    fn command_for(
+        &mut self,
+        action: &[f32],
+    ) -> Result<([f64; ACTION_SIZE], usize, Option<Command>), EnvError> {
         check_size("action", action.len(), ACTION_SIZE)?;
         check_finite("action", action, None)?;
         if !self.live {
@@ -325,18 +333,24 @@ impl Env {
         let a: [f64; ACTION_SIZE] = core::array::from_fn(|i| f64::from(action[i]));
         let k0 = self.episode.k();
         let o = self.episode.observation();
-        let period = match self.task.command(&a, &o) {
-            // The episode is running (`live`), so beginning its period cannot fail.
-            Some(cmd) => self
-                .episode
+        let cmd = self.task.command(&a, &o);
+        if cmd.is_none() {
+            self.episode
+                .abort("the rate loop refused a non-finite observed body rate");
+        }
+        Ok((a, k0, cmd))
+    }
+
+    /// [`Env::step`] before the plant's integration, for the batch's lane path: the command
+    /// taken and the episode's period begun (none when the rate loop refused).
+    pub(crate) fn step_begin(&mut self, action: &[f32]) -> Result<Begun, EnvError> {
+        let (a, k0, cmd) = self.command_for(action)?;
+        // The episode is running (`live`), so beginning its period cannot fail.
+        let period = cmd.and_then(|cmd| {
+            self.episode
                 .begin_command(&cmd, None, &mut self.transition)
-                .ok(),
-            None => {
-                self.episode
-                    .abort("the rate loop refused a non-finite observed body rate");
-                None
-            }
-        };
+                .ok()
+        });
         Ok(Begun { a, k0, period })
     }
 
@@ -352,6 +366,13 @@ impl Env {
         if let Some(p) = period {
             self.episode.end_period(p, &mut self.transition);
         }
+        self.after_period(&a, k0, obs)
+    }
+
+    /// [`Env::step`] after the episode's period (the action `a`, from the episode's step
+    /// `k0`): the step scored and the next observation written into `obs`.
+    #[inline(always)]
+    fn after_period(&mut self, a: &[f64; ACTION_SIZE], k0: usize, obs: &mut [f32]) -> Step {
         self.steps += 1;
         if let (true, Ahead::Cursors(cursors)) = (self.episode.k() > k0, &mut self.ahead) {
             let reference = self.episode.simulation().reference();
@@ -384,7 +405,7 @@ impl Env {
         let rot = self.episode.trig().rotation();
         let reward = self
             .task
-            .reward_rotated(&truth, &rot, &r, &a, &self.previous, failed);
+            .reward_rotated(&truth, &rot, &r, a, &self.previous, failed);
         self.previous = a.map(|v| clamp(v, -1.0, 1.0));
         self.live = !(failed || truncated);
         self.observe(obs);

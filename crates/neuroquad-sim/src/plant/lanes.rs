@@ -10,7 +10,9 @@
 //! [`Plant::lane_plant`] gives a [`LanePlant`] for a plant without registered effects, with
 //! the identity actuator slot (no lag, no rotor faults: the delivered thrust is the command
 //! over the whole sub-step), the `+` layout with blade flapping on and drag on or off: the
-//! ideal world's effect set. Anything else is `None` and takes the scalar path.
+//! ideal world's effect set. Anything else is `None` and takes the scalar path. A built-in
+//! effect added to [`Plant`] is either refused there or computed by the lane derivative as the
+//! scalar path computes it (the tests below compare the two).
 //!
 //! # Why the numbers are the scalar path's
 //!
@@ -142,16 +144,19 @@ impl LaneTrig {
     /// The sines and cosines of each lane's attitude: `sincos::trig_of`'s numbers, bit for bit.
     #[inline(always)]
     pub fn of(x: &LaneStates) -> LaneTrig {
-        let (sf, cf) = sincos_lanes(x.0[PHI]);
-        let (st, ct) = sincos_lanes(x.0[THETA]);
-        let (sp, cp) = sincos_lanes(x.0[PSI]);
+        // The three angles of every lane in one loop: the compiler vectorises a loop of
+        // `3 LANES` (three loops of `LANES`, unrolled, it leaves scalar).
+        let a: [f64; 3 * LANES] = core::array::from_fn(|i| x.0[PHI + i / LANES][i % LANES]);
+        let (s, c) = sincos_lanes(a);
+        let part =
+            |v: &[f64; 3 * LANES], k: usize| -> Lane { core::array::from_fn(|i| v[k * LANES + i]) };
         LaneTrig {
-            sf,
-            cf,
-            st,
-            ct,
-            sp,
-            cp,
+            sf: part(&s, 0),
+            cf: part(&c, 0),
+            st: part(&s, 1),
+            ct: part(&c, 1),
+            sp: part(&s, 2),
+            cp: part(&c, 2),
         }
     }
 

@@ -10,7 +10,9 @@
 //! | [`Dense`] | `plant.rk4_substeps`, below `plant.substeps` | at each sub-step instant a sensor samples at, inside a step on its dense output ([`crate::plant::dense`]; the accelerometer's force alone, [`crate::plant::Plant::specific_force_at`]) |
 //!
 //! The loop is written once and monomorphised per sampling, so the paths without sensors or
-//! without a dense output compute nothing for one (no slope, no interpolant).
+//! without a dense output compute nothing for one (no slope, no interpolant). Without sensors
+//! [`integrate_lanes`] runs it for up to four episodes at once, their rigid bodies in the
+//! SIMD lanes of [`crate::plant::lanes`] (the batch of learning environments takes it).
 //!
 //! The accelerometer's loads at a step's end are those of the next step's first RK4 stage when
 //! its wind and delivered thrusts are the same (every step of a period but the first, without
