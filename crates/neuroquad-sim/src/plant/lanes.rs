@@ -19,7 +19,7 @@
 //! Each lane runs exactly the scalar path's operations in its order: the rotation of
 //! `Trig::rotation`, the body wind `Rᵀ V_wind`, the written-out `+` flapping branch of
 //! [`super::rotors`], the drag of [`super::drag`], the rigid body's `x'`
-//! ([`super::rigid_body`]), RK4's stages and combination ([`super::state`]) and the stages'
+//! ([`super::rigid_body`]), RK4's stages and combination (`plant::state`) and the stages'
 //! sines and cosines ([`super::sincos`], per lane). IEEE 754 rounds each lane's add, multiply,
 //! divide and square root as the scalar instruction does, Rust never fuses a multiply and an
 //! add, and the sines and cosines fall back to `libm` per lane where the scalar path does, so
@@ -105,6 +105,8 @@ impl LaneStates {
 
     /// `self + h d` (`State::add_scaled` per lane).
     #[inline(always)]
+    // Indexed loops over components and lanes: the form the vectoriser takes.
+    #[allow(clippy::needless_range_loop)]
     fn add_scaled(&self, h: f64, d: &LaneStates) -> LaneStates {
         let mut out = [[0.0; LANES]; 12];
         for c in 0..12 {
@@ -117,6 +119,8 @@ impl LaneStates {
 
     /// `self + h6 (k1 + 2 k2 + 2 k3 + k4)` (`State::rk4_combine` per lane).
     #[inline(always)]
+    // Indexed loops over components and lanes: the form the vectoriser takes.
+    #[allow(clippy::needless_range_loop)]
     fn rk4_combine(&self, h6: f64, k: [&LaneStates; 4]) -> LaneStates {
         let mut out = [[0.0; LANES]; 12];
         for c in 0..12 {
@@ -201,6 +205,8 @@ pub struct LaneInputs {
 
 impl LaneInputs {
     /// Set lane `i` to the mass properties `mp`, the wind `wind` and the thrusts `thrusts`.
+    // Indexed loops over components and lanes: the form the vectoriser takes.
+    #[allow(clippy::needless_range_loop)]
     pub fn set(&mut self, i: usize, mp: &MassProps, wind: &[f64; 3], thrusts: &Thrusts) {
         self.mass[i] = mp.mass;
         for c in 0..3 {
