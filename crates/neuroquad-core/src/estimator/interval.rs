@@ -318,8 +318,9 @@ pub struct Blocks {
     pub th_bg: Matrix3<Real>,
 }
 
-/// The first nine rows of `F P` by columns (`m[c][r]`).
-type Top = [[Real; IBG]; N_ERR];
+/// The first nine rows of `F P` by rows (`m[r][c]`): row `r` of `M` is the column `r` of
+/// `(F P)ᵀ = P Fᵀ`, which the second product reads whole.
+type Top = [[Real; N_ERR]; IBG];
 
 impl Blocks {
     /// `F` as a dense 15 x 15 matrix.
@@ -387,30 +388,163 @@ impl Blocks {
         }
     }
 
+    /// The first nine rows of `F P` (`m[r][c]`), each column of `P` through [`Blocks::top`]:
+    /// fifteen loads a column, kept in registers for its nine rows (what a flight controller's
+    /// FPU, 32 single-precision registers, holds).
+    #[allow(clippy::needless_range_loop)] // m[r][c] and o[r] together
+    fn first_rows_by_columns(&self, p: &Cov) -> Top {
+        let pc = &p.data.0;
+        let mut m: Top = [[0.0; N_ERR]; IBG];
+        for c in 0..N_ERR {
+            let mut o = [0.0; IBG];
+            self.top::<IP>(|r| pc[c][r], &mut o);
+            for r in 0..IBG {
+                m[r][c] = o[r];
+            }
+        }
+        m
+    }
+
+    /// [`Blocks::first_rows_by_columns`] for a symmetric `P`, computed across the columns
+    /// ([`Blocks::lanes`], two at a time) with `P(r, c)` read as `P(c, r)`: the operands of two
+    /// neighbouring columns are neighbours in memory (a row of `P` is a column).
+    fn first_rows_across_columns(&self, p: &Cov) -> Top {
+        let pc = &p.data.0;
+        let mut m: Top = [[0.0; N_ERR]; IBG];
+        let mut c = 0;
+        while c + 1 < N_ERR {
+            self.lanes::<IP, 2>(
+                |r| [pc[r][c], pc[r][c + 1]],
+                |r, v| m[r][c..c + 2].copy_from_slice(&v),
+            );
+            c += 2;
+        }
+        self.lanes::<IP, 1>(|r| [pc[r][c]], |r, v| m[r][c] = v[0]);
+        m
+    }
+
+    /// The 9 x 9 block of `M Fᵀ`, its lower triangle (`t[j][i]`, `i >= j`): column `j` is `F`
+    /// through row `j` of `M` ([`Blocks::top`]), from row `j`'s block down.
+    fn second_by_columns(&self, m: &Top) -> [[Real; IBG]; IBG] {
+        let mut t = [[0.0; IBG]; IBG];
+        for j in 0..IV {
+            self.top::<IP>(|r| m[j][r], &mut t[j]);
+        }
+        for j in IV..ITH {
+            self.top::<IV>(|r| m[j][r], &mut t[j]);
+        }
+        for j in ITH..IBG {
+            self.top::<ITH>(|r| m[j][r], &mut t[j]);
+        }
+        t
+    }
+
+    /// [`Blocks::second_by_columns`] two columns at a time ([`Blocks::lanes`]; the pair `(2,
+    /// 3)` from the position rows down, its column 3's position rows above the triangle).
+    fn second_across_columns(&self, m: &Top) -> [[Real; IBG]; IBG] {
+        let mut t = [[0.0; IBG]; IBG];
+        let pair = |j: usize| move |r: usize| [m[j][r], m[j + 1][r]];
+        fn put(t: &mut [[Real; IBG]; IBG], j: usize) -> impl FnMut(usize, [Real; 2]) + '_ {
+            move |r, v| {
+                t[j][r] = v[0];
+                t[j + 1][r] = v[1];
+            }
+        }
+        self.lanes::<IP, 2>(pair(0), put(&mut t, 0));
+        self.lanes::<IP, 2>(pair(2), put(&mut t, 2));
+        self.lanes::<IV, 2>(pair(4), put(&mut t, 4));
+        self.lanes::<ITH, 2>(pair(6), put(&mut t, 6));
+        self.lanes::<ITH, 1>(|r| [m[8][r]], |r, v| t[8][r] = v[0]);
+        t
+    }
+
+    /// Rows `FROM..9` of `F x` for `L` columns at once, lane by lane (`at(r)[l]` is row `r` of
+    /// column `l`; `put(r, v)` takes row `r` of the `L` results): each number by
+    /// [`Blocks::top`]'s operations in its order, so the same bits, with every operation on
+    /// the `L` lanes together (what a host's vector unit does in one instruction).
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // the lanes of every operand together
+    fn lanes<const FROM: usize, const L: usize>(
+        &self,
+        at: impl Fn(usize) -> [Real; L],
+        mut put: impl FnMut(usize, [Real; L]),
+    ) {
+        let h = self.h;
+        let (pt, vt, ra) = (&self.p_th.data.0, &self.v_th.data.0, &self.r01.data.0);
+        let (tt, tg) = (&self.th_th.data.0, &self.th_bg.data.0);
+        let th = [at(ITH), at(ITH + 1), at(ITH + 2)];
+        let bg = [at(IBG), at(IBG + 1), at(IBG + 2)];
+        if FROM <= IV {
+            let (half, third, quarter) = (0.5 * h, h * (1.0 / 3.0), 0.25 * h * h);
+            let ba = [at(IBA), at(IBA + 1), at(IBA + 2)];
+            let mut u = [[0.0; L]; 3];
+            let mut w = [[0.0; L]; 3];
+            for k in 0..3 {
+                for l in 0..L {
+                    u[k][l] = th[k][l] - half * bg[k][l];
+                    w[k][l] = th[k][l] - third * bg[k][l];
+                }
+            }
+            for i in 0..3 {
+                let (mut a, mut mv, mut mp) = ([0.0; L], [0.0; L], [0.0; L]);
+                for k in 0..3 {
+                    for l in 0..L {
+                        a[l] += ra[k][i] * ba[k][l];
+                        mv[l] += vt[k][i] * u[k][l];
+                        mp[l] += pt[k][i] * w[k][l];
+                    }
+                }
+                let pv = at(IV + i);
+                put(
+                    IV + i,
+                    core::array::from_fn(|l| pv[l] + (mv[l] - half * a[l])),
+                );
+                if FROM == IP {
+                    let pp = at(IP + i);
+                    put(
+                        IP + i,
+                        core::array::from_fn(|l| pp[l] + h * pv[l] + (mp[l] - quarter * a[l])),
+                    );
+                }
+            }
+        }
+        for i in 0..3 {
+            let mut t = [0.0; L];
+            for k in 0..3 {
+                for l in 0..L {
+                    t[l] += tt[k][i] * th[k][l] + tg[k][i] * bg[k][l];
+                }
+            }
+            put(ITH + i, t);
+        }
+    }
+
     /// `P ← F P Fᵀ + Q(Δt)` in place, exactly symmetric; `false`, with `P` unchanged, when a
     /// result would not be finite (or the results' sum would overflow: numbers near the float's
     /// range). `P` symmetric: the first nine rows of `F P` (`M`, 135
-    /// numbers, each column `F` through a column of `P`) are computed first; the bias columns
+    /// numbers, each column of `P` through `F`'s blocks) are computed first; the bias columns
     /// of the result are `M`'s (`F`'s bias rows are identity rows), its bias block is `P`'s
     /// own, and its 9 x 9 block is `M Fᵀ`, the lower triangle only (column `j` is `F` through
     /// row `j` of `M`, from row `j`'s block down), mirrored.
-    #[allow(clippy::needless_range_loop)] // (i, j) and (j, i) together
     pub fn propagate(&self, p: &mut Cov, cfg: &EstimatorConfig) -> bool {
-        let pc = &p.data.0;
-        let mut m: Top = [[0.0; IBG]; N_ERR];
-        for c in 0..N_ERR {
-            self.top::<IP>(|r| pc[c][r], &mut m[c]);
-        }
-        let mut t = [[0.0; IBG]; IBG];
-        for j in 0..IV {
-            self.top::<IP>(|r| m[r][j], &mut t[j]);
-        }
-        for j in IV..ITH {
-            self.top::<IV>(|r| m[r][j], &mut t[j]);
-        }
-        for j in ITH..IBG {
-            self.top::<ITH>(|r| m[r][j], &mut t[j]);
-        }
+        // The flight controller's scalar FPU keeps a column in registers; a host's vector
+        // units take two columns at once. The same bits either way (tested).
+        self.propagate_by(p, cfg, !cfg!(target_arch = "arm"))
+    }
+
+    /// [`Blocks::propagate`], the products column by column or across columns (`across`).
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // (i, j) and (j, i) together
+    fn propagate_by(&self, p: &mut Cov, cfg: &EstimatorConfig, across: bool) -> bool {
+        let (m, mut t) = if across {
+            let m = self.first_rows_across_columns(p);
+            let t = self.second_across_columns(&m);
+            (m, t)
+        } else {
+            let m = self.first_rows_by_columns(p);
+            let t = self.second_by_columns(&m);
+            (m, t)
+        };
         // Process noise (module doc of `propagate`, "Noise"), into the lower triangle.
         let h = self.h;
         let qa = cfg.accel_noise_density * cfg.accel_noise_density * h;
@@ -426,7 +560,7 @@ impl Blocks {
         let mut acc: Real = 0.0;
         for c in IBG..N_ERR {
             for r in 0..IBG {
-                acc += m[c][r];
+                acc += m[r][c];
             }
         }
         for j in 0..IBG {
@@ -440,8 +574,8 @@ impl Blocks {
         let d = &mut p.data.0;
         for c in IBG..N_ERR {
             for r in 0..IBG {
-                d[c][r] = m[c][r];
-                d[r][c] = m[c][r];
+                d[c][r] = m[r][c];
+                d[r][c] = m[r][c];
             }
         }
         for j in 0..IBG {
@@ -658,6 +792,43 @@ mod tests {
         assert!(worst_state < 1e-7, "{worst_state:e}");
         // Bias columns are of order 0.01 (Δt) and 1e-4 (Δt²): first-order terms within 2e-5.
         assert!(worst_bias < 2e-5, "{worst_bias:e}");
+    }
+
+    #[test]
+    fn the_first_product_across_columns_is_the_one_by_columns_bit_for_bit() {
+        // The host's form against the flight controller's, on a full SPD covariance (every
+        // block coupled, with negative entries) and on the propagated one.
+        let s = samples();
+        let x = state();
+        let mut d = Delta::start(&x.bg, &x.ba, &s[0].accel);
+        for k in 1..6 {
+            d.add(&s[k - 1], &s[k]);
+        }
+        let b = d.transition(&x);
+        let l = Cov::from_fn(|i, j| {
+            if j <= i {
+                0.7 + ((i * 7 + j * 3) % 5) as Real * 0.3 - ((i + j) % 3) as Real * 0.6
+            } else {
+                0.0
+            }
+        });
+        let p = l * l.transpose();
+        assert_eq!(p, p.transpose());
+        let q = b.propagated(&p, &EstimatorConfig::default());
+        for p in [p, q] {
+            let m = b.first_rows_by_columns(&p);
+            assert_eq!(b.first_rows_across_columns(&p), m);
+            let t = b.second_by_columns(&m);
+            let across = b.second_across_columns(&m);
+            // Their lower triangles (the rest is not read).
+            for j in 0..IBG {
+                assert_eq!(across[j][j..], t[j][j..], "{j}");
+            }
+            let cfg = EstimatorConfig::default();
+            let (mut a, mut c) = (p, p);
+            assert!(b.propagate_by(&mut a, &cfg, true) && b.propagate_by(&mut c, &cfg, false));
+            assert_eq!(a, c);
+        }
     }
 
     #[test]

@@ -104,8 +104,34 @@ fn lagged(t0: Real, c: Real, e: Option<Real>) -> Real {
     }
 }
 
-/// The commands in flight and the delivered thrust, as the controller's model has them.
+/// The lag's weights on the start thrust over a period `ts` ([`ActuatorBelief::weight`]): at
+/// the prediction's sub-steps' three instants (start, middle, end) and at the period's end. The
+/// same for every rotor, every period in flight and every control step of the same period, so
+/// computed once for a period and kept (`None`: no lag, the rotors deliver the command).
 #[derive(Clone, Copy, Debug, PartialEq)]
+struct LagWeights {
+    /// The period they are for, s.
+    ts: Real,
+    at_substep: [[Option<Real>; 3]; PREDICT_SUBSTEPS],
+    at_period: Option<Real>,
+}
+
+impl LagWeights {
+    fn of(belief: &ActuatorBelief, ts: Real) -> Self {
+        let h = ts / PREDICT_SUBSTEPS as Real;
+        LagWeights {
+            ts,
+            at_substep: core::array::from_fn(|j| {
+                let t = j as Real * h;
+                [0.0, 0.5 * h, h].map(|dt| belief.weight(t + dt))
+            }),
+            at_period: belief.weight(ts),
+        }
+    }
+}
+
+/// The commands in flight and the delivered thrust, as the controller's model has them.
+#[derive(Clone, Copy, Debug)]
 pub struct InFlight {
     belief: ActuatorBelief,
     /// Ring of the last `D` commands, oldest at `head`.
@@ -113,6 +139,16 @@ pub struct InFlight {
     head: usize,
     /// The thrust the rotors deliver at the current instant `t_k`, per the model.
     delivered: Thrusts,
+    /// The lag's weights of the last period [`InFlight::push`] was given (a cache: not part of
+    /// the model's state, nor of its equality).
+    weights: Option<LagWeights>,
+}
+
+impl PartialEq for InFlight {
+    fn eq(&self, other: &Self) -> bool {
+        (self.belief, self.queue, self.head, self.delivered)
+            == (other.belief, other.queue, other.head, other.delivered)
+    }
 }
 
 impl InFlight {
@@ -123,6 +159,15 @@ impl InFlight {
             queue: [hover; MAX_DELAY_STEPS],
             head: 0,
             delivered: hover,
+            weights: None,
+        }
+    }
+
+    /// The lag's weights for the period `ts`: the kept ones when they are for it.
+    fn weights(&self, ts: Real) -> LagWeights {
+        match self.weights {
+            Some(w) if w.ts == ts => w,
+            _ => LagWeights::of(&self.belief, ts),
         }
     }
 
@@ -154,14 +199,11 @@ impl InFlight {
         let mut s = *x;
         let mut t0 = self.delivered;
         let h = params.ts / PREDICT_SUBSTEPS as Real;
-        // The lag's weight on the start thrust at the sub-steps' three instants (start, middle,
-        // end) and at the period's end: the same for every rotor and every period in flight, so
-        // computed once (`None`: no lag, the rotors deliver the command).
-        let at_substep: [[Option<Real>; 3]; PREDICT_SUBSTEPS] = core::array::from_fn(|j| {
-            let t = j as Real * h;
-            [0.0, 0.5 * h, h].map(|dt| self.belief.weight(t + dt))
-        });
-        let at_period = self.belief.weight(params.ts);
+        let LagWeights {
+            at_substep,
+            at_period,
+            ..
+        } = self.weights(params.ts);
         let no_force = disturbance.iter().all(|v| *v == 0.0);
         let f = |x: &State, w: &Wrench| {
             // The sines and cosines of the attitude once, for the rotation of the force into
@@ -210,8 +252,16 @@ impl InFlight {
             oldest
         };
         let t0 = self.delivered;
-        // One weight for the four rotors (the same `exp` each would take).
-        let e = self.belief.weight(params.ts);
+        // One weight for the four rotors (the same `exp` each would take), kept with the
+        // prediction's for the next periods.
+        let e = match &self.weights {
+            Some(w) if w.ts == params.ts => w.at_period,
+            _ => {
+                self.weights
+                    .insert(LagWeights::of(&self.belief, params.ts))
+                    .at_period
+            }
+        };
         self.delivered = Thrusts(core::array::from_fn(|r| lagged(t0.0[r], arriving.0[r], e)));
     }
 }
@@ -235,6 +285,41 @@ mod tests {
         }
         // Over [t_k, t_k+1) the motors get command k - 3: the delivered thrust at t_{k+1}.
         assert_eq!(arrived, [3.5, 3.5, 3.5, 0.0, 1.0, 2.0, 3.0, 4.0]);
+    }
+
+    #[test]
+    fn the_kept_weights_predict_what_fresh_ones_do_bit_for_bit() {
+        let belief = ActuatorBelief {
+            time_constant_s: 0.05,
+            delay_steps: 2,
+        };
+        let mut q = InFlight::new(belief, Thrusts::uniform(3.0));
+        for k in 0..4 {
+            q.push(&QBALL_X4, &Thrusts([3.0 + 0.1 * k as Real, 2.9, 3.2, 3.1]));
+        }
+        assert!(q.weights.is_some());
+        let fresh = InFlight { weights: None, ..q };
+        assert_eq!(q, fresh);
+        let mut x = State::at_rest(Vector3::new(0.3, -0.2, 1.0), 0.4);
+        x.phi = 0.1;
+        x.set_rates(Vector3::new(0.2, -0.1, 0.3));
+        let xi = Vector3::new(0.1, -0.2, 0.4);
+        assert_eq!(
+            q.predict(&QBALL_X4, &x, &xi),
+            fresh.predict(&QBALL_X4, &x, &xi)
+        );
+        // Weights kept for another period are not used for this one.
+        let slow = Params {
+            ts: 2.0 * QBALL_X4.ts,
+            ..QBALL_X4
+        };
+        assert_eq!(q.predict(&slow, &x, &xi), fresh.predict(&slow, &x, &xi));
+        assert_ne!(q.predict(&slow, &x, &xi), q.predict(&QBALL_X4, &x, &xi));
+        let (mut a, mut b) = (q, fresh);
+        a.push(&slow, &Thrusts::uniform(3.0));
+        b.push(&slow, &Thrusts::uniform(3.0));
+        assert_eq!(a.delivered(), b.delivered());
+        assert_eq!(a.weights.map(|w| w.ts), Some(slow.ts));
     }
 
     #[test]
