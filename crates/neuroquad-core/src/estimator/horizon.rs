@@ -283,7 +283,14 @@ impl<const N: usize> HorizonEstimator<N> {
             bg: init.gyro_bias,
             ba: init.accel_bias,
         };
-        self.p = *p0;
+        // The propagation reads the upper triangle as the lower one (`interval`): a covariance
+        // symmetric only to round-off is kept as its symmetric part, so every build (the host's
+        // two-column form and the processor's by columns) propagates the same numbers.
+        self.p = if *p0 == p0.transpose() {
+            *p0
+        } else {
+            (p0 + p0.transpose()) * 0.5
+        };
         self.t_h = 0.0;
         self.closed.clear();
         self.queue.clear();
@@ -693,6 +700,37 @@ mod tests {
         let s = e.state();
         assert!(s.position().iter().all(|v| v.is_finite()), "{s:?}");
         assert!((s.position() - Vector3::new(1.0, 2.0, 3.0)).norm() < 1e-9);
+    }
+
+    #[test]
+    fn a_covariance_symmetric_to_round_off_is_kept_symmetric() {
+        let init = Init::new(State::at_rest(Vector3::new(1.0, 2.0, 3.0), 0.5));
+        let cfg = HorizonConfig::default();
+        let mut p0 = init.covariance();
+        for i in 0..15 {
+            for j in 0..i {
+                p0[(i, j)] = 1e-4 / (1 + i + j) as Real;
+                p0[(j, i)] = p0[(i, j)];
+            }
+        }
+        let exact = p0;
+        // Within the accepted tolerance, but not exactly symmetric.
+        p0[(3, 1)] *= 1.0 + 4.0 * Real::EPSILON;
+        assert_ne!(p0, p0.transpose());
+        let mut e = <HorizonEstimator>::new(cfg, &init).unwrap();
+        e.reset_with_covariance(&init, &p0).unwrap();
+        let p = *e.covariance();
+        assert_eq!(p, p.transpose());
+        assert!((p - exact).abs().max() <= 4.0 * Real::EPSILON * exact.abs().max());
+        let ok = hover_sample(cfg.filter.gravity);
+        for _ in 0..40 {
+            e.propagate(&ok).unwrap();
+        }
+        let p = *e.covariance();
+        assert_eq!(p, p.transpose(), "propagated from a symmetric start");
+        // An exactly symmetric start is taken as it is.
+        e.reset_with_covariance(&init, &exact).unwrap();
+        assert_eq!(*e.covariance(), exact);
     }
 
     #[test]
