@@ -248,7 +248,7 @@ impl Indi {
         Indi {
             params,
             design,
-            actuators: InFlight::new(belief, hover),
+            actuators: InFlight::new(belief, hover).with_period(ts),
             delivered_before: hover,
             rotation: RotationalIncrement::new(design.filter_hz, ts),
             force: ForceIncrement::new(design.filter_hz, ts),

@@ -72,7 +72,7 @@ use crate::real::{span, Real, Time};
 use super::history;
 use super::interval::{log_small, Delta};
 use super::output::Output;
-use super::propagate::{renormalise, Cov, ImuSample, Nominal};
+use super::propagate::{renormalise, Cov, ImuSample, Nominal, N_ERR};
 use super::ring::Ring;
 use super::update::{self, Form, PendingAttitude, PendingPosition};
 use super::{
@@ -286,10 +286,13 @@ impl<const N: usize> HorizonEstimator<N> {
         // The propagation reads the upper triangle as the lower one (`interval`): a covariance
         // symmetric only to round-off is kept as its symmetric part, so every build (the host's
         // two-column form and the processor's by columns) propagates the same numbers.
-        self.p = if *p0 == p0.transpose() {
+        // Bits, not values, are compared: `-0.0` and `0.0` mirrored would differ in a sum's sign.
+        let mirrored =
+            (0..N_ERR).all(|i| (0..i).all(|j| p0[(i, j)].to_bits() == p0[(j, i)].to_bits()));
+        self.p = if mirrored {
             *p0
         } else {
-            (p0 + p0.transpose()) * 0.5
+            Cov::from_fn(|i, j| 0.5 * p0[(i, j)] + 0.5 * p0[(j, i)])
         };
         self.t_h = 0.0;
         self.closed.clear();

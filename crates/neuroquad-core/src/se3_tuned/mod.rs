@@ -221,7 +221,8 @@ impl Se3Tuned {
         Se3Tuned {
             gains,
             tan_max_tilt: real::tan(gains.max_tilt),
-            actuators: InFlight::new(belief, Thrusts::uniform(params.hover_thrust_per_rotor())),
+            actuators: InFlight::new(belief, Thrusts::uniform(params.hover_thrust_per_rotor()))
+                .with_period(params.ts),
             params,
             design,
             xi: Vector3::zeros(),

@@ -163,6 +163,14 @@ impl InFlight {
         }
     }
 
+    /// The same, with the lag's weights for the control period `ts` computed now, so the
+    /// first control step costs what every later one does (the processor's per-step budget is
+    /// a maximum).
+    pub fn with_period(mut self, ts: Real) -> Self {
+        self.weights = Some(LagWeights::of(&self.belief, ts));
+        self
+    }
+
     /// The lag's weights for the period `ts`: the kept ones when they are for it.
     fn weights(&self, ts: Real) -> LagWeights {
         match self.weights {
@@ -299,6 +307,13 @@ mod tests {
         }
         assert!(q.weights.is_some());
         let fresh = InFlight { weights: None, ..q };
+        assert_eq!(
+            InFlight::new(belief, Thrusts::uniform(3.0))
+                .with_period(QBALL_X4.ts)
+                .weights,
+            q.weights,
+            "computed at construction as by the first push"
+        );
         assert_eq!(q, fresh);
         let mut x = State::at_rest(Vector3::new(0.3, -0.2, 1.0), 0.4);
         x.phi = 0.1;

@@ -75,13 +75,27 @@ pub struct LanePlant {
 impl Plant {
     /// The lane path's view of this plant, when it covers its effect set (see [`lanes`](self)).
     pub fn lane_plant(&self) -> Option<LanePlant> {
-        if !self.user.is_empty() || !self.actuators.is_identity() {
+        // Every part named: a part added to the plant fails to compile here until the lanes
+        // refuse it or compute it. The geometry and the configuration reach the lanes through
+        // the parts built from them; the air's wind is each lane's input.
+        let Plant {
+            params: _,
+            config: _,
+            actuators,
+            air: _,
+            rotors,
+            drag,
+            body,
+            user,
+            n_effect_states: _,
+        } = self;
+        if !user.is_empty() || !actuators.is_identity() {
             return None;
         }
         Some(LanePlant {
-            gravity: self.body.gravity(),
-            rotors: self.rotors.plus_flapping()?,
-            cd: self.drag.coefficient(),
+            gravity: body.gravity(),
+            rotors: rotors.plus_flapping()?,
+            cd: drag.coefficient(),
         })
     }
 }

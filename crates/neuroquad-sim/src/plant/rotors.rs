@@ -188,13 +188,28 @@ impl Rotors {
     /// The constants of the written-out `+` flapping branch of [`Rotors::loads`], when that is
     /// the branch this plant takes (the batch's lane path, [`super::lanes`], covers it alone).
     pub(super) fn plus_flapping(&self) -> Option<super::lanes::PlusFlapping> {
-        (self.flapping && self.plus).then_some(super::lanes::PlusFlapping {
-            arm: self.arm,
-            rotor_height: self.rotor_height,
-            k_s: self.k_s,
-            flap_sin: self.flap_sin,
-            flap_cos: self.flap_cos,
-            inv_flap_vs: self.inv_flap_vs,
+        // Every field named: one added to the rotors fails to compile here until the lanes
+        // take it (the `+` branch's hubs are written out from `arm` and `rotor_height`).
+        let Rotors {
+            arm,
+            rotor_height,
+            k_s,
+            flapping,
+            flap_angle_deg: _,
+            flap_saturation_m_s: _,
+            flap_sin,
+            flap_cos,
+            inv_flap_vs,
+            plus,
+            hubs: _,
+        } = self;
+        (*flapping && *plus).then_some(super::lanes::PlusFlapping {
+            arm: *arm,
+            rotor_height: *rotor_height,
+            k_s: *k_s,
+            flap_sin: *flap_sin,
+            flap_cos: *flap_cos,
+            inv_flap_vs: *inv_flap_vs,
         })
     }
 
