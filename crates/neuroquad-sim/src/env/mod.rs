@@ -364,7 +364,7 @@ impl Env {
     pub(crate) fn step_end(&mut self, b: Begun, obs: &mut [f32]) -> Step {
         let Begun { a, k0, period } = b;
         if let Some(p) = period {
-            self.episode.end_period(p, &mut self.transition);
+            self.episode.end_period(&p, &mut self.transition);
         }
         self.after_period(&a, k0, obs)
     }

@@ -462,12 +462,12 @@ impl<S: Borrow<Simulation>> Episode<S> {
     ) -> Result<(), EpisodeError> {
         let mut p = self.begin_period(requested, requested_saturated, predicted_next, out)?;
         self.integrate_period(&mut p);
-        self.end_period(p, out);
+        self.end_period(&p, out);
         Ok(())
     }
 
     /// The start of a control period (what comes before the integration: limits, delay,
-    /// scoring), `out.state` written; [`Episode::end_period`] finishes it once the plant is
+    /// scoring), `out.state` and the commands of `out` written; [`Episode::end_period`] finishes it once the plant is
     /// integrated ([`Episode::integrate_period`], or the batch's lane path through
     /// [`Episode::lane_job`]).
     #[inline(always)]
@@ -517,17 +517,21 @@ impl<S: Borrow<Simulation>> Episode<S> {
         if s.sensors.any() {
             self.onboard.begin_period();
         }
+        // What the period's start decides goes to the transition and the episode at once:
+        // nothing the integration reads, and no copy through the period.
+        out.reference = reference;
+        out.requested = *requested;
+        out.sent = sent;
+        out.command = command;
+        out.delivered = delivered;
+        out.saturated = saturated;
+        out.predicted = predicted;
+        self.applied = sent;
+        self.predicted = predicted_next;
         Ok(Period {
             k,
             t,
-            requested: *requested,
-            sent,
             command,
-            delivered,
-            saturated,
-            reference,
-            predicted,
-            predicted_next,
             integrated: (Vector3::zeros(), Ok(())),
         })
     }
@@ -572,18 +576,16 @@ impl<S: Borrow<Simulation>> Episode<S> {
     /// The end of the period `p` once integrated: the turbulence advanced, the state checked,
     /// the events of the next step applied, the rest of `out` written.
     #[inline(always)]
-    pub(crate) fn end_period(&mut self, p: Period, out: &mut Transition) {
+    pub(crate) fn end_period(&mut self, p: &Period, out: &mut Transition) {
         let s = self.sim.borrow();
         let plant = &s.plant;
         let ts = s.params.ts;
         let (k, t) = (p.k, p.t);
-        let (wind_at_t, stopped) = p.integrated;
+        let (wind_at_t, stopped) = (p.integrated.0, &p.integrated.1);
         let t_end = t + ts;
         plant
             .air()
             .advance(&mut self.wind, t_end, ts, &self.state.body, &self.trig);
-        self.applied = p.sent;
-        self.predicted = p.predicted_next;
         self.k = k + 1;
         if let Err(stop) = stopped {
             // The sub-step that failed left the sines and cosines of the state before it (the
@@ -592,7 +594,7 @@ impl<S: Borrow<Simulation>> Episode<S> {
             self.status = Status::Failed;
             self.error = Some(match stop {
                 Stop::Plant(e) => e.to_string(),
-                Stop::Estimator(e) => e,
+                Stop::Estimator(e) => e.clone(),
             });
         } else if let Some(e) = s.lost(&self.state.body, &self.reference.window().points[1], t_end)
         {
@@ -606,15 +608,8 @@ impl<S: Borrow<Simulation>> Episode<S> {
         self.prepare();
         out.k = k;
         out.t = t;
-        out.reference = p.reference;
-        out.requested = p.requested;
-        out.sent = p.sent;
-        out.command = p.command;
-        out.delivered = p.delivered;
-        out.saturated = p.saturated;
         out.mass = mass;
         out.wind_inertial = wind_at_t;
-        out.predicted = p.predicted;
         out.status = self.status;
     }
 
@@ -660,14 +655,7 @@ impl<S: Borrow<Simulation>> Episode<S> {
 pub(crate) struct Period {
     k: usize,
     t: f64,
-    requested: Thrusts,
-    sent: Thrusts,
     command: Thrusts,
-    delivered: Thrusts,
-    saturated: bool,
-    reference: RefPoint,
-    predicted: Option<State>,
-    predicted_next: Option<State>,
     /// The integration's result: the inertial wind at the period's start, and why it stopped
     /// if it did.
     integrated: (Vector3<f64>, Result<(), Stop>),

@@ -256,6 +256,9 @@ impl PositionSensor {
     }
 
     /// Hand every frame whose latency has elapsed by `t` to `deliver`, oldest first.
+    // Called at every sub-step and nearly always finding nothing due: inlined, the check is a
+    // compare in the caller's loop.
+    #[inline(always)]
     pub fn deliver(&self, s: &mut PositionState, t: f64, mut deliver: impl FnMut(&Fix)) {
         // The oldest frame is read in place: most calls find it still on its way.
         while s.len > 0 && s.queue[s.head].t_valid + self.latency_s <= t + 1e-9 {
