@@ -9,7 +9,9 @@
 //! ```
 //!
 //! With `SCENARIO`, only that scenario on one thread, its keys set as `neuroquad run --set`
-//! does (e.g. `circle_wind_real plant.rk4_substeps=1`).
+//! does (e.g. `circle_wind_real plant.rk4_substeps=1`). With `VEC_ENV_DIGEST` set, each run
+//! also prints a hash of its last outputs' bits (two builds that step the same numbers print
+//! the same).
 
 use neuroquad_sim::env::{Autoreset, StepBuffers, TaskConfig, VecEnv};
 use neuroquad_sim::source::{load, ScenarioSource};
@@ -66,7 +68,26 @@ fn measure(
         }
         best = best.min(t0.elapsed().as_secs_f64());
     }
+    if std::env::var_os("VEC_ENV_DIGEST").is_some() {
+        eprintln!(
+            "{name} threads {threads:?}: digest of the last outputs {:016x}",
+            digest(&obs, &rewards, &terminated, &truncated)
+        );
+    }
     (n * steps) as f64 / best
+}
+
+/// An FNV-1a hash of the outputs' bits: the same numbers give the same digest, so two builds
+/// compare by it (`VEC_ENV_DIGEST=1`).
+fn digest(obs: &[f32], rewards: &[f64], terminated: &[bool], truncated: &[bool]) -> u64 {
+    let bytes = obs
+        .iter()
+        .flat_map(|v| v.to_bits().to_le_bytes())
+        .chain(rewards.iter().flat_map(|v| v.to_bits().to_le_bytes()))
+        .chain(terminated.iter().chain(truncated).map(|b| u8::from(*b)));
+    bytes.fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
 }
 
 fn main() {

@@ -275,26 +275,28 @@ impl Env {
 
     /// Write the current observation into `obs` (length [`Env::observation_size`]).
     pub fn observe(&self, obs: &mut [f32]) {
-        let o = self.episode.observation();
+        // Borrowed, not copied: the observation's reference window is three samples.
+        let (state, window, _) = self.episode.observed();
         let k = self.episode.k();
         // The observed state is the truth itself on the ideal world: its rotation is the one
         // the integration's sines and cosines give (the same numbers, computed once).
         let truth = &self.episode.state().body;
-        let rot = if same_bits(&o.state, truth) {
+        let rot = if same_bits(state, truth) {
             self.episode.trig().rotation()
         } else {
-            rotation_body_to_inertial(o.state.phi, o.state.theta, o.state.psi)
+            rotation_body_to_inertial(state.phi, state.theta, state.psi)
         };
+        let now = window.now();
         match &self.ahead {
             Ahead::Table(t) => {
                 let ahead = self.task.ahead_offsets().map(|offset| t[offset + k]);
                 self.task
-                    .observe_rotated(&o, &rot, ahead, &self.previous, obs);
+                    .observe_parts(state, now, &rot, ahead, &self.previous, obs);
             }
             Ahead::Cursors(c) => {
                 let ahead = c.iter().map(|c| *c.window().now());
                 self.task
-                    .observe_rotated(&o, &rot, ahead, &self.previous, obs);
+                    .observe_parts(state, now, &rot, ahead, &self.previous, obs);
             }
         }
     }
@@ -332,8 +334,7 @@ impl Env {
         }
         let a: [f64; ACTION_SIZE] = core::array::from_fn(|i| f64::from(action[i]));
         let k0 = self.episode.k();
-        let o = self.episode.observation();
-        let cmd = self.task.command(&a, &o);
+        let cmd = self.task.command_from(&a, self.episode.observed().0);
         if cmd.is_none() {
             self.episode
                 .abort("the rate loop refused a non-finite observed body rate");
@@ -382,12 +383,11 @@ impl Env {
         }
         // The reference due at the episode's step, from its own window (equal to
         // `Reference::point(k)`, without generating the sample again).
-        let r = *self.episode.observation().reference.now();
+        let r = *self.episode.observed().1.now();
         if self.episode.status() == Status::Running {
             if let Some(why) =
-                self.task.config().limits.and_then(|l| {
-                    l.exceeded_with(&self.episode.state().body, self.episode.trig(), &r)
-                })
+                self.task
+                    .limits_exceeded(&self.episode.state().body, self.episode.trig(), &r)
             {
                 self.episode.abort(why);
             }

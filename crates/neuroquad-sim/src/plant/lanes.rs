@@ -117,6 +117,25 @@ impl LaneStates {
         State::from_array(core::array::from_fn(|c| self.0[c][i]))
     }
 
+    /// Whether every lane's state passes [`Plant::check`] with the delivered thrusts `thrust`
+    /// on a plant the lanes cover (no effect states): every number finite and every pitch
+    /// away from ±90 deg. One test of all the lanes; `false` says only that some lane may
+    /// fail, and each is then checked alone.
+    #[inline]
+    pub fn all_pass_check(&self, thrust: &[Lane; 4]) -> bool {
+        // `v × 0` is 0 for a finite `v` and NaN otherwise (`math::all_finite`, over lanes).
+        let mut zero = [0.0; LANES];
+        for l in self.0.iter().chain(thrust.iter()) {
+            for i in 0..LANES {
+                zero[i] += l[i] * 0.0;
+            }
+        }
+        zero.iter().all(|z| *z == 0.0)
+            && !self.0[THETA]
+                .iter()
+                .any(|t| super::rigid_body::pitch_singular(*t))
+    }
+
     /// `self + h d` (`State::add_scaled` per lane).
     #[inline(always)]
     // Indexed loops over components and lanes: the form the vectoriser takes.
@@ -469,6 +488,53 @@ mod tests {
         let mut sc = builtin("circle_wind").unwrap().unwrap();
         sc.plant.flapping = false;
         assert!(Simulation::new(sc).unwrap().plant.lane_plant().is_none());
+    }
+
+    #[test]
+    fn the_lanes_check_passes_exactly_when_every_lane_passes_the_plants() {
+        let plant = &plants()[0];
+        let mut rng = ChaCha8Rng::seed_from_u64(13);
+        let edge = core::f64::consts::FRAC_PI_2 - 1e-6;
+        let (mut passed, mut refused) = (0, 0);
+        for _ in 0..4000 {
+            let mut xs: [State; LANES] = core::array::from_fn(|_| random_state(&mut rng));
+            let mut thrust: [Lane; 4] = core::array::from_fn(|_| [1.0; LANES]);
+            // One lane in four spoilt: a non-finite number, or a pitch at the singularity's
+            // margin or a few ulp either side of it.
+            if rng.random_range(0..4) == 0 {
+                let i = rng.random_range(0..LANES);
+                let mut a = xs[i].to_array();
+                match rng.random_range(0..4) {
+                    0 => {
+                        a[rng.random_range(0..12)] =
+                            [f64::NAN, f64::INFINITY][rng.random_range(0..2)]
+                    }
+                    1 => thrust[rng.random_range(0..4)][i] = f64::NEG_INFINITY,
+                    _ => {
+                        let ulps = rng.random_range(-2i64..=2);
+                        let sign = [1.0, -1.0][rng.random_range(0..2)];
+                        a[THETA] = sign * f64::from_bits((edge.to_bits() as i64 + ulps) as u64);
+                    }
+                }
+                xs[i] = State::from_array(a);
+            }
+            let x = LaneStates::gather(core::array::from_fn(|i| &xs[i]));
+            let each = (0..LANES).all(|i| {
+                let mut s = plant.initial_state(xs[i]);
+                s.actuators.thrust = core::array::from_fn(|c| thrust[c][i]);
+                plant.check(&s, 0.0).is_ok()
+            });
+            assert_eq!(x.all_pass_check(&thrust), each, "{xs:?} {thrust:?}");
+            if each {
+                passed += 1;
+            } else {
+                refused += 1;
+            }
+        }
+        assert!(
+            passed > 1000 && refused > 300,
+            "{passed} passed, {refused} refused"
+        );
     }
 
     #[test]

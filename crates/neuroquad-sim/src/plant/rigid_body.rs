@@ -20,6 +20,12 @@ use neuroquad_core::state::State;
 /// Closest the plant lets pitch come to ±90 deg before it stops the run, rad.
 const PITCH_MARGIN: f64 = 1e-6;
 
+/// Whether the pitch `theta` is too near ±90 deg for the Euler angles ([`RigidBody::check`]).
+#[inline(always)]
+pub(super) fn pitch_singular(theta: f64) -> bool {
+    theta.abs() >= core::f64::consts::FRAC_PI_2 - PITCH_MARGIN
+}
+
 /// The mass properties the plant flies with right now (mass events change them).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MassProps {
@@ -118,7 +124,7 @@ impl RigidBody {
         if let Some(field) = x.first_non_finite() {
             return Err(PlantError::NonFinite { t, field });
         }
-        if x.theta.abs() >= core::f64::consts::FRAC_PI_2 - PITCH_MARGIN {
+        if pitch_singular(x.theta) {
             return Err(PlantError::PitchSingular {
                 t,
                 theta_deg: x.theta.to_degrees(),

@@ -264,9 +264,12 @@ pub(crate) struct LaneJob<'a> {
 
 /// [`integrate`] without sensors ([`Unsensed`]) of up to [`LANES`] episodes of `s` at once,
 /// their rigid bodies in the lanes of `lp` ([`crate::plant::lanes`]): each job's state, sines
-/// and cosines and result are [`integrate`]'s, bit for bit. The wind is sampled and each
-/// step's end checked per episode, as [`integrate`] does; an episode whose step fails keeps
-/// that step's state and the sines and cosines of the one before, and its lane runs on unread.
+/// and cosines and result are [`integrate`]'s, bit for bit. The wind is sampled per episode,
+/// as [`integrate`] does; each step's end is checked for all lanes at once
+/// ([`LaneStates::all_pass_check`]) and per episode only when one may fail, and the states and
+/// sines and cosines are written back once, at the period's end. An episode whose step fails
+/// keeps that step's state and the sines and cosines of the one before, and its lane runs on
+/// unread.
 /// Lanes without a job carry a copy of the first job's.
 pub(crate) fn integrate_lanes(
     s: &Simulation,
@@ -307,7 +310,13 @@ pub(crate) fn integrate_lanes(
                 u.wind[c][i] = w[c];
             }
         }
+        let before = trig;
         trig = lp.rk4(&mut x, &trig, &u, h);
+        // Every lane passes the check (the usual case): each live job takes the last step's
+        // state and sines and cosines once, after the loop.
+        if x.all_pass_check(&u.thrust) {
+            continue;
+        }
         for i in 0..LANES {
             let Some(j) = jobs[i].as_mut().filter(|_| live[i]) else {
                 continue;
@@ -316,14 +325,21 @@ pub(crate) fn integrate_lanes(
             j.state.body = x.lane(i);
             j.state.actuators.thrust = j.command.0;
             if let Err(e) = plant.check(j.state, t0 + h) {
+                // The failed step's state, the sines and cosines of the one before.
+                *j.trig = before.lane(i);
                 *j.out = (j.out.0, Err(Stop::Plant(e)));
                 live[i] = false;
-                continue;
             }
-            *j.trig = trig.lane(i);
         }
         if !live.contains(&true) {
             break;
+        }
+    }
+    for i in 0..LANES {
+        if let Some(j) = jobs[i].as_mut().filter(|_| live[i]) {
+            j.state.body = x.lane(i);
+            j.state.actuators.thrust = j.command.0;
+            *j.trig = trig.lane(i);
         }
     }
 }

@@ -8,7 +8,7 @@ use neuroquad_core::controller::Command;
 use neuroquad_core::math::clamp;
 use neuroquad_core::mixer::mix;
 use neuroquad_core::rate::{RateGains, RateSetpoint};
-use neuroquad_core::state::Thrusts;
+use neuroquad_core::state::{State, Thrusts};
 
 /// What the four action numbers mean (see the module documentation).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -86,6 +86,16 @@ impl Task {
     /// The command `action` asks for, given what the vehicle observes (`None` when the rate
     /// loop refuses a non-finite observed rate).
     pub fn command(&self, action: &[f64; ACTION_SIZE], obs: &Observation) -> Option<Command> {
+        self.command_from(action, &obs.state)
+    }
+
+    /// [`Task::command`] given only the observed state `observed` (all the command reads).
+    #[inline]
+    pub(crate) fn command_from(
+        &self,
+        action: &[f64; ACTION_SIZE],
+        observed: &State,
+    ) -> Option<Command> {
         let p = &self.params;
         match &self.rate {
             None => {
@@ -110,7 +120,7 @@ impl Task {
                     thrust,
                     rates: core::array::from_fn(|i| clamp(action[i + 1], -1.0, 1.0) * max_rates[i]),
                 };
-                rate.command(&sp, &obs.state).ok()
+                rate.command(&sp, observed).ok()
             }
         }
     }

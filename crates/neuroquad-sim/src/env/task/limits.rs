@@ -59,15 +59,29 @@ impl Limits {
         self.exceeded_at(truth, None, r)
     }
 
+    /// The cosine `cos(phi) cos(theta)` at or above which [`Limits::exceeded_with`] takes a
+    /// tilt as within the limit without the exact test: the limit's cosine plus a margin of
+    /// 1e-9, a tilt of at least 1e-9 rad, where the two computations differ by a few 1e-16.
+    pub fn tilt_shortcut(&self) -> f64 {
+        self.max_tilt_deg.to_radians().cos() + 1e-9
+    }
+
     /// [`Limits::exceeded`] given `trig`, the sines and cosines of `truth`'s attitude (the
     /// integrator's): a tilt whose cosine `cos(phi) cos(theta)` is clearly above the limit's
     /// (by far more than the rounding of either computation) is within it, and the exact test
     /// runs only near the limit. The answer is [`Limits::exceeded`]'s.
     pub fn exceeded_with(&self, truth: &State, trig: &Trig, r: &RefPoint) -> Option<String> {
-        self.exceeded_at(truth, Some(trig), r)
+        self.exceeded_at(truth, Some((trig, self.tilt_shortcut())), r)
     }
 
-    fn exceeded_at(&self, truth: &State, trig: Option<&Trig>, r: &RefPoint) -> Option<String> {
+    /// The test, with the shortcut through `trig` above the cosine `shortcut` when given.
+    #[inline]
+    pub(super) fn exceeded_at(
+        &self,
+        truth: &State,
+        trig: Option<(&Trig, f64)>,
+        r: &RefPoint,
+    ) -> Option<String> {
         let ep = (truth.position() - r.pos).norm();
         if ep.is_nan() || ep > self.max_position_error_m {
             return Some(format!(
@@ -75,10 +89,8 @@ impl Limits {
                 self.max_position_error_m
             ));
         }
-        // A margin of 1e-9 on the cosine is a tilt of at least 1e-9 rad, where the two
-        // computations differ by a few 1e-16.
-        if let Some(t) = trig {
-            if t.cf * t.ct >= self.max_tilt_deg.to_radians().cos() + 1e-9 {
+        if let Some((t, shortcut)) = trig {
+            if t.cf * t.ct >= shortcut {
                 return None;
             }
         }

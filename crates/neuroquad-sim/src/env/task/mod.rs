@@ -99,8 +99,11 @@ pub use randomization::{Randomization, RANDOM_DRAWS};
 pub use reward::Reward;
 
 use crate::error::ConfigError;
+use neuroquad_core::model::Trig;
 use neuroquad_core::params::Params;
 use neuroquad_core::rate::{RateGains, RateLoop};
+use neuroquad_core::reference::RefPoint;
+use neuroquad_core::state::State;
 
 /// Action dimension of every mode.
 pub const ACTION_SIZE: usize = 4;
@@ -258,6 +261,9 @@ pub struct Task {
     cfg: TaskConfig,
     params: Params,
     rate: Option<(RateLoop, [f64; 3], Option<f64>)>,
+    /// The task's limits and the cosine above which a tilt is within them
+    /// ([`Limits::tilt_shortcut`]), computed once.
+    limits: Option<(Limits, f64)>,
 }
 
 impl Task {
@@ -272,7 +278,21 @@ impl Task {
             } => Some((RateLoop::new(params, gains), max_rates, collective_span)),
             ActionMode::RotorThrusts => None,
         };
-        Ok(Task { cfg, params, rate })
+        let limits = cfg.limits.map(|l| (l, l.tilt_shortcut()));
+        Ok(Task {
+            cfg,
+            params,
+            rate,
+            limits,
+        })
+    }
+
+    /// Why the true state `truth` (its attitude's sines and cosines `trig`) is outside the
+    /// task's limits with the reference at `r` ([`Limits::exceeded_with`]), or `None`.
+    #[inline]
+    pub fn limits_exceeded(&self, truth: &State, trig: &Trig, r: &RefPoint) -> Option<String> {
+        self.limits
+            .and_then(|(l, shortcut)| l.exceeded_at(truth, Some((trig, shortcut)), r))
     }
 
     /// The settings.

@@ -9,7 +9,7 @@ use nalgebra::Matrix3;
 use neuroquad_core::math::{clamp, wrap_pi};
 use neuroquad_core::model::rotation_body_to_inertial;
 use neuroquad_core::reference::RefPoint;
-use neuroquad_core::state::STATE_NAMES;
+use neuroquad_core::state::{State, STATE_NAMES};
 
 /// Names of the tracking-error block of the observation.
 pub const ERROR_NAMES: [&str; 7] = [
@@ -135,22 +135,37 @@ impl Task {
         previous: &[f64; ACTION_SIZE],
         out: &mut [f32],
     ) {
-        match self.cfg.observation {
-            ObservationMode::Raw => self.observe_raw(obs, rot, ahead, out),
-            ObservationMode::Body => self.observe_body(obs, rot, ahead, previous, out),
-        }
+        let now = obs.reference.now();
+        self.observe_parts(&obs.state, now, rot, ahead, previous, out);
     }
 
-    fn observe_body(
+    /// [`Task::observe_rotated`] given only what it reads of the observation: the observed
+    /// state `x` and the reference `r` due at its step.
+    #[inline]
+    pub(crate) fn observe_parts(
         &self,
-        obs: &Observation,
+        x: &State,
+        r: &RefPoint,
         rot: &Matrix3<f64>,
         ahead: impl Iterator<Item = RefPoint>,
         previous: &[f64; ACTION_SIZE],
         out: &mut [f32],
     ) {
-        let x = &obs.state;
-        let r = obs.reference.now();
+        match self.cfg.observation {
+            ObservationMode::Raw => self.observe_raw(x, r, rot, ahead, out),
+            ObservationMode::Body => self.observe_body(x, r, rot, ahead, previous, out),
+        }
+    }
+
+    fn observe_body(
+        &self,
+        x: &State,
+        r: &RefPoint,
+        rot: &Matrix3<f64>,
+        ahead: impl Iterator<Item = RefPoint>,
+        previous: &[f64; ACTION_SIZE],
+        out: &mut [f32],
+    ) {
         let rt = rot.transpose();
         let pos = x.position();
         let ep = rt * (pos - r.pos) / POSITION_SCALE_M;
@@ -201,13 +216,12 @@ impl Task {
 
     fn observe_raw(
         &self,
-        obs: &Observation,
+        x: &State,
+        r: &RefPoint,
         rot: &Matrix3<f64>,
         ahead: impl Iterator<Item = RefPoint>,
         out: &mut [f32],
     ) {
-        let x = &obs.state;
-        let r = obs.reference.now();
         let v = rot * x.velocity_body();
         let mut a = x.to_array();
         a[2] = wrap_pi(x.psi);
