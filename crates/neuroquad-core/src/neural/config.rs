@@ -300,6 +300,21 @@ pub struct NeuralSmcConfig {
     /// the horizontal speed-dependent force per unit mass and unit body velocity the speed
     /// terms do not carry (0: the speed terms alone).
     pub aero_split_drag_per_s: Real,
+    /// Beyond the paper (vehicle option): the law's roll, pitch and yaw moments pass a
+    /// first-order low-pass of cut-off [`moment_filter_hz`](Self::moment_filter_hz) before the
+    /// mixer and the lag inverse (the collective thrust does not). The one-step rotational
+    /// sliding mode turns every period's new tilt reference and disturbance into a new moment,
+    /// and a differential thrust step is rotor work; turbulence's force and flapping moment
+    /// change every period, and the faster a force changes the less it moves the position (the
+    /// double integrator divides a force by `ω²`).
+    /// The filter sits inside the loop's belief: the believed actuators record the filtered
+    /// command, so the delay predictor, the identifier's training, the rate observer and the
+    /// incremental moments all see the moment the rotors are asked for, and the next step's law
+    /// asks again for what the filter held back. Off, the law's moments are allocated as
+    /// they are.
+    pub moment_filter: bool,
+    /// Cut-off of [`moment_filter`](Self::moment_filter)'s low-pass, Hz, > 0.
+    pub moment_filter_hz: Real,
 }
 
 impl NeuralSmcConfig {
@@ -416,6 +431,7 @@ impl NeuralSmcConfig {
             && !self.estimate_smoothing
             && !self.disturbance_band
             && !self.aero_split
+            && !self.moment_filter
     }
 
     /// Check every option that is read against its row of [`OPTIONS`] (a feature's keys only
@@ -511,6 +527,8 @@ impl Default for NeuralSmcConfig {
             disturbance_band_m_s2: 1.0,
             aero_split: false,
             aero_split_drag_per_s: 0.0,
+            moment_filter: false,
+            moment_filter_hz: 10.0,
         }
     }
 }
@@ -541,7 +559,7 @@ macro_rules! training_rows {
 }
 
 /// The core law's options and the features beyond the paper, in reference-page order.
-const OWN: [OptionDef<NeuralSmcConfig>; 70] = {
+const OWN: [OptionDef<NeuralSmcConfig>; 72] = {
     let rate: [OptionDef<NeuralSmcConfig>; 6] = training_rows!("rate_training", "rate", |c| c.ekf);
     let vel: [OptionDef<NeuralSmcConfig>; 6] =
         training_rows!("velocity_training", "velocity", |c| c.ekf_velocity);
@@ -768,6 +786,12 @@ const OWN: [OptionDef<NeuralSmcConfig>; 70] = {
         opt!("aero_split.drag_per_s", "1/s", Real, Bounds::closed(0.0, 100.0),
             "Linear rotor-drag belief of the split's model: horizontal force per unit mass and body velocity the speed terms do not carry (0: the speed terms alone).",
             |c| c.aero_split_drag_per_s),
+        opt!("moment_filter.enabled", Flag, needs ["train_on_delivered.enabled"],
+            "The law's roll, pitch and yaw moments pass a first-order low-pass before the mixer and the lag inverse (the collective does not); the believed actuators record the filtered command, so the predictor, the identifier and the next step's law see it.",
+            |c| c.moment_filter),
+        opt!("moment_filter.hz", "Hz", Real, Bounds::above(0.0, 1000.0),
+            "Cut-off of the first-order moment low-pass.",
+            |c| c.moment_filter_hz),
     ]
 };
 
@@ -775,5 +799,5 @@ const OWN: [OptionDef<NeuralSmcConfig>; 70] = {
 /// `[controller.neural_smc]`, the C ABI's `nq_neural_smc_set`, the reference page and
 /// `summary.json`'s `params` all come from these rows. A new option is a field of
 /// [`NeuralSmcConfig`] (with its default) and its row here.
-pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 75] =
+pub const OPTIONS: [OptionDef<NeuralSmcConfig>; 77] =
     options::concat(&OWN, &lap_learner_options!());

@@ -186,6 +186,9 @@ pub struct NeuralSmc {
     imu_accel: Option<Vector3<Real>>,
     /// The fix corrections held back from the law (`estimate_smoothing`).
     smoother: EstimateSmoother,
+    /// The roll, pitch and yaw moments allocated at the last step, N m (`moment_filter`;
+    /// `None` before the first step).
+    moment_lp: Option<Vector3<Real>>,
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -255,6 +258,7 @@ impl NeuralSmc {
             corr_dist_lp: LowPass::new(config.correction_filter_disturbance_hz, params.ts),
             imu_accel: None,
             smoother: EstimateSmoother::default(),
+            moment_lp: None,
         }
     }
 
@@ -426,6 +430,7 @@ impl NeuralSmc {
         let (ahead, first_mean, t_start) = self.predict_ahead(x, applied, vehicle, warm);
         let predicted = self.config.delay_compensation && self.act.delay() > 0;
         let requested = self.run_law(x, &ahead, reference, &own, &xhat, predicted, warm, l)?;
+        let requested = self.filter_moments(requested, vehicle);
 
         // 7. Mixer; with lag compensation, the command whose period mean is the law's request
         // once it reaches the motors.
@@ -462,6 +467,39 @@ impl NeuralSmc {
             requested,
             saturated,
         })
+    }
+
+    /// Step 6b (vehicle option `moment_filter`): the law's moments through the first-order
+    /// low-pass `M ← M + α (M_law − M)`, `α = 1 − e^{−2π f Ts}`, from the law's first moments
+    /// (no start-up transient); the collective thrust as the law asks. A non-finite moment is
+    /// held out of the filter's state.
+    #[inline(never)]
+    fn filter_moments(&mut self, law: Wrench, vehicle: bool) -> Wrench {
+        if !(vehicle && self.config.moment_filter) {
+            return law;
+        }
+        let asked = Vector3::new(law.roll, law.pitch, law.yaw);
+        let hz = self.config.moment_filter_hz;
+        let ts = self.params.ts;
+        let alpha = if hz > 0.0 && hz.is_finite() && ts > 0.0 {
+            1.0 - real::exp(-2.0 * real::consts::PI * hz * ts)
+        } else {
+            1.0
+        };
+        let m = match self.moment_lp {
+            Some(prev) => prev + (asked - prev) * alpha,
+            None => asked,
+        };
+        if !m.iter().all(|v| v.is_finite()) {
+            return law;
+        }
+        self.moment_lp = Some(m);
+        Wrench {
+            roll: m.x,
+            pitch: m.y,
+            yaw: m.z,
+            ..law
+        }
     }
 
     /// Step 1a (vehicle option `actuator_id`): the model that explains the rates from
