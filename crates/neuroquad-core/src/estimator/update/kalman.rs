@@ -62,6 +62,8 @@ fn mirror_lower(p: &mut Cov) {
 /// The Cholesky factor `L` (lower, `l[i][j]`) of the symmetric `M x M` matrix whose lower
 /// triangle is `s` (`s[i][j]`, `j <= i`; the upper is not read), with the reciprocals of its
 /// diagonal (the substitutions multiply); `None` unless every pivot is positive and finite.
+/// The general form of [`cholesky6`] (which the updates use), kept as its reference.
+#[cfg(test)]
 #[allow(clippy::needless_range_loop)] // plain index loops: what an `-Os` build keeps tight
 pub(super) fn cholesky<const M: usize>(s: &[[Real; M]; M]) -> Option<([[Real; M]; M], [Real; M])> {
     let mut l = [[0.0 as Real; M]; M];
@@ -88,6 +90,45 @@ pub(super) fn cholesky<const M: usize>(s: &[[Real; M]; M]) -> Option<([[Real; M]
     Some((l, inv))
 }
 
+/// `a − Σ_{k<J} x[k] y[k]`, the products subtracted in order of `k` (a fixed length: unrolled).
+#[inline(always)]
+fn less_products<const J: usize, const M: usize>(a: Real, x: &[Real; M], y: &[Real; M]) -> Real {
+    let mut v = a;
+    for k in 0..J {
+        v -= x[k] * y[k];
+    }
+    v
+}
+
+/// [`cholesky`] of a 6 x 6 matrix unrolled (every loop of a fixed length: no bounds computed
+/// at run time), each number by the same operations in the same order: the same bits (tested).
+#[inline(always)]
+pub(super) fn cholesky6(s: &[[Real; 6]; 6]) -> Option<([[Real; 6]; 6], [Real; 6])> {
+    let mut l = [[0.0 as Real; 6]; 6];
+    let mut inv = [0.0 as Real; 6];
+    macro_rules! column {
+        ($j:literal) => {{
+            let d = less_products::<$j, 6>(s[$j][$j], &l[$j], &l[$j]);
+            if !(d > 0.0 && d.is_finite()) {
+                return None;
+            }
+            let ljj = real::sqrt(d);
+            l[$j][$j] = ljj;
+            inv[$j] = 1.0 / ljj;
+            for i in ($j + 1)..6 {
+                l[i][$j] = less_products::<$j, 6>(s[i][$j], &l[i], &l[$j]) * inv[$j];
+            }
+        }};
+    }
+    column!(0);
+    column!(1);
+    column!(2);
+    column!(3);
+    column!(4);
+    column!(5);
+    Some((l, inv))
+}
+
 /// `z ← L⁻¹ z` (forward substitution) for `L` and its diagonal's reciprocals from
 /// [`cholesky`].
 #[allow(clippy::needless_range_loop)] // l[i][j] and z[j] together
@@ -103,7 +144,8 @@ pub(super) fn forward<const M: usize>(l: &[[Real; M]; M], inv: &[Real; M], z: &m
 
 /// `W ← L⁻¹ W` (forward substitution on the `M x 15` matrix `W`, held by its rows): each row
 /// less its multiples of the rows above, then scaled (whole rows: fixed-length loops the host
-/// vectorises).
+/// vectorises). The row being computed is a local, which the host keeps in registers through
+/// its subtractions; each number by the same operations in the same order as in place.
 #[allow(clippy::needless_range_loop)] // l[i][j] and the rows of w together
 pub(super) fn forward_rows<const M: usize>(
     l: &[[Real; M]; M],
@@ -111,10 +153,9 @@ pub(super) fn forward_rows<const M: usize>(
     w: &mut [[Real; N_ERR]; M],
 ) {
     for i in 0..M {
-        let (done, rest) = w.split_at_mut(i);
-        let row = &mut rest[0];
+        let mut row = w[i];
         for j in 0..i {
-            let (k, u) = (l[i][j], &done[j]);
+            let (k, u) = (l[i][j], &w[j]);
             for c in 0..N_ERR {
                 row[c] -= k * u[c];
             }
@@ -123,6 +164,7 @@ pub(super) fn forward_rows<const M: usize>(
         for v in row.iter_mut() {
             *v *= k;
         }
+        w[i] = row;
     }
 }
 

@@ -5,7 +5,7 @@
 use crate::real::Real;
 
 use super::kalman::{
-    cholesky, downdate_symmetric, floor_variances, forward, forward_rows, reset_symmetric,
+    cholesky6, downdate_symmetric, floor_variances, forward, forward_rows, reset_symmetric,
 };
 use super::{rotation_over, PendingAttitude, PendingPosition};
 use crate::estimator::config::EstimatorConfig;
@@ -47,52 +47,53 @@ pub(crate) fn fuse_pose_standard(
     let hth = dq.to_rotation_matrix().into_inner().transpose();
     // `hd[c][k]` is `ΔRᵀ(k, c)`.
     let hd = &hth.data.0;
-    // P Hᵀ by its six columns (the rows of H P: P symmetric).
+    // P Hᵀ by its six columns (the rows of H P: P symmetric), each row built whole (no fill
+    // of zeros first).
     let pc = &p.data.0;
-    let mut w = [[0.0 as Real; N_ERR]; 6];
-    let mut s = [[0.0 as Real; 6]; 6];
-    if tau == 0.0 && !turned {
-        // A fix on the interval grid (the mocap's): `H` selects, `P Hᵀ` is six columns of `P`
-        // and `H P Hᵀ` their rows at the same indices (copies, no products).
-        const SEL: [usize; 6] = [IP, IP + 1, IP + 2, ITH, ITH + 1, ITH + 2];
-        for (k, &c) in SEL.iter().enumerate() {
-            w[k] = pc[c];
-        }
-        for j in 0..6 {
-            for (k, &r) in SEL.iter().enumerate() {
-                s[k][j] = w[j][r];
-            }
-        }
+    // A fix on the interval grid (the mocap's): `H` selects, `P Hᵀ` is six columns of `P` and
+    // `H P Hᵀ` their rows at the same indices (copies, no products).
+    const SEL: [usize; 6] = [IP, IP + 1, IP + 2, ITH, ITH + 1, ITH + 2];
+    let on_grid = tau == 0.0 && !turned;
+    let mut w: [[Real; N_ERR]; 6] = if on_grid {
+        core::array::from_fn(|k| pc[SEL[k]])
     } else {
-        for k in 0..3 {
-            for i in 0..N_ERR {
-                w[k][i] = pc[IP + k][i] + tau * pc[IV + k][i];
-                w[3 + k][i] = if turned {
+        core::array::from_fn(|k| {
+            core::array::from_fn(|i| {
+                if k < 3 {
+                    pc[IP + k][i] + tau * pc[IV + k][i]
+                } else if turned {
+                    let k = k - 3;
                     hd[0][k] * pc[ITH][i] + hd[1][k] * pc[ITH + 1][i] + hd[2][k] * pc[ITH + 2][i]
                 } else {
-                    pc[ITH + k][i]
-                };
-            }
-        }
-        // S = H P Hᵀ + R, its lower triangle (`s[i][j]`, j <= i): row i of H through column j
-        // of P Hᵀ.
-        for j in 0..6 {
-            let col = &w[j];
-            for k in 0..3 {
-                s[k][j] = col[IP + k] + tau * col[IV + k];
-                s[3 + k][j] = if turned {
+                    pc[ITH + k - 3][i]
+                }
+            })
+        })
+    };
+    // S = H P Hᵀ + R (`s[i][j]`; the lower triangle is read): row i of H through column j of
+    // P Hᵀ.
+    let mut s: [[Real; 6]; 6] = if on_grid {
+        core::array::from_fn(|k| core::array::from_fn(|j| w[j][SEL[k]]))
+    } else {
+        core::array::from_fn(|k| {
+            core::array::from_fn(|j| {
+                let col = &w[j];
+                if k < 3 {
+                    col[IP + k] + tau * col[IV + k]
+                } else if turned {
+                    let k = k - 3;
                     hd[0][k] * col[ITH] + hd[1][k] * col[ITH + 1] + hd[2][k] * col[ITH + 2]
                 } else {
-                    col[ITH + k]
-                };
-            }
-        }
-    }
+                    col[ITH + k - 3]
+                }
+            })
+        })
+    };
     for k in 0..3 {
         s[k][k] += pos.var[k];
         s[3 + k][3 + k] += att.var;
     }
-    let (l, inv) = cholesky(&s).ok_or(EstimatorError::Numerical("innovation covariance"))?;
+    let (l, inv) = cholesky6(&s).ok_or(EstimatorError::Numerical("innovation covariance"))?;
     // z = L⁻¹ r: rᵀ S⁻¹ r = zᵀ z, and P Hᵀ S⁻¹ r = Wᵀ z.
     let mut z = [r_p.x, r_p.y, r_p.z, r_q.x, r_q.y, r_q.z];
     forward(&l, &inv, &mut z);
@@ -102,13 +103,14 @@ pub(crate) fn fuse_pose_standard(
         return Err(EstimatorError::Numerical("innovation"));
     }
     forward_rows(&l, &inv, &mut w);
+    // `dx = Wᵀ z`, each number `w₀ z₀ + w₁ z₁ + …` in row order of `W`, whole rows of `W` at
+    // a time (fixed-length loops the host vectorises).
     let mut dx = SMatrix::<Real, N_ERR, 1>::zeros();
-    for r in 0..N_ERR {
-        let mut v = 0.0;
-        for i in 0..6 {
-            v += w[i][r] * z[i];
+    let acc = &mut dx.data.0[0];
+    for i in 0..6 {
+        for r in 0..N_ERR {
+            acc[r] += w[i][r] * z[i];
         }
-        dx[r] = v;
     }
     let xn = x.inject_small(&dx);
     // A finite sum has no infinite or NaN term (finite terms overflow it only near the float's

@@ -258,3 +258,47 @@ fn an_update_that_could_overflow_is_refused_and_changes_nothing() {
     assert!(fuse_position(&mut x, &mut p, &m, None, &cfg).is_ok());
     assert!(p[(IP, IP)] < 1e-3);
 }
+
+#[test]
+fn the_unrolled_cholesky_is_the_general_one_bit_for_bit() {
+    extern crate std;
+    // SPD matrices of every coupling (negative entries, a wide range of scales) and ones that
+    // are not positive definite (a pivot zero, negative or not finite).
+    let spd = |scale: Real| -> [[Real; 6]; 6] {
+        let l = |i: usize, j: usize| -> Real {
+            if j <= i {
+                0.3 + ((i * 5 + j * 3) % 7) as Real * 0.21 - ((i + 2 * j) % 3) as Real * 0.4
+            } else {
+                0.0
+            }
+        };
+        core::array::from_fn(|i| {
+            core::array::from_fn(|j| (0..6).map(|k| l(i, k) * l(j, k)).sum::<Real>() * scale)
+        })
+    };
+    let mut cases = std::vec![spd(1.0), spd(1e-7), spd(3e5)];
+    let mut singular = spd(1.0);
+    singular[3] = singular[2];
+    for r in singular.iter_mut() {
+        r[3] = r[2];
+    }
+    cases.push(singular);
+    let mut negative = spd(1.0);
+    negative[4][4] = -1.0;
+    cases.push(negative);
+    let mut nan = spd(1.0);
+    nan[5][2] = Real::NAN;
+    cases.push(nan);
+    for (n, s) in cases.iter().enumerate() {
+        let (a, b) = (cholesky(s), cholesky6(s));
+        match (a, b) {
+            (Some((la, ia)), Some((lb, ib))) => {
+                let bits = |m: &[[Real; 6]; 6]| m.map(|r| r.map(Real::to_bits));
+                assert_eq!(bits(&la), bits(&lb), "case {n}");
+                assert_eq!(ia.map(Real::to_bits), ib.map(Real::to_bits), "case {n}");
+            }
+            (None, None) => assert!(n >= 3, "case {n} refused"),
+            _ => panic!("case {n}: {a:?} against {b:?}"),
+        }
+    }
+}
