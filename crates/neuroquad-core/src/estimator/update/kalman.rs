@@ -103,6 +103,7 @@ fn less_products<const J: usize, const M: usize>(a: Real, x: &[Real; M], y: &[Re
 /// [`cholesky`] of a 6 x 6 matrix unrolled (every loop of a fixed length: no bounds computed
 /// at run time), each number by the same operations in the same order: the same bits (tested).
 #[inline(always)]
+#[allow(clippy::reversed_empty_ranges)] // the last column has no rows below its pivot
 pub(super) fn cholesky6(s: &[[Real; 6]; 6]) -> Option<([[Real; 6]; 6], [Real; 6])> {
     let mut l = [[0.0 as Real; 6]; 6];
     let mut inv = [0.0 as Real; 6];
@@ -144,27 +145,56 @@ pub(super) fn forward<const M: usize>(l: &[[Real; M]; M], inv: &[Real; M], z: &m
 
 /// `W ← L⁻¹ W` (forward substitution on the `M x 15` matrix `W`, held by its rows): each row
 /// less its multiples of the rows above, then scaled (whole rows: fixed-length loops the host
-/// vectorises). The row being computed is a local, which the host keeps in registers through
-/// its subtractions; each number by the same operations in the same order as in place.
-#[allow(clippy::needless_range_loop)] // l[i][j] and the rows of w together
+/// vectorises).
 pub(super) fn forward_rows<const M: usize>(
     l: &[[Real; M]; M],
     inv: &[Real; M],
     w: &mut [[Real; N_ERR]; M],
 ) {
+    // The host keeps the row being computed in registers through its subtractions (a local);
+    // the flight controller's `-Os` build works on it in place. The same bits either way
+    // (tested).
+    forward_rows_by(l, inv, w, !cfg!(target_arch = "arm"));
+}
+
+/// [`forward_rows`], the row computed in a local (`local`) or in place: each number by the
+/// same operations in the same order.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // l[i][j] and the rows of w together
+pub(super) fn forward_rows_by<const M: usize>(
+    l: &[[Real; M]; M],
+    inv: &[Real; M],
+    w: &mut [[Real; N_ERR]; M],
+    local: bool,
+) {
     for i in 0..M {
-        let mut row = w[i];
-        for j in 0..i {
-            let (k, u) = (l[i][j], &w[j]);
-            for c in 0..N_ERR {
-                row[c] -= k * u[c];
+        if local {
+            let mut row = w[i];
+            for j in 0..i {
+                let (k, u) = (l[i][j], &w[j]);
+                for c in 0..N_ERR {
+                    row[c] -= k * u[c];
+                }
+            }
+            let k = inv[i];
+            for v in row.iter_mut() {
+                *v *= k;
+            }
+            w[i] = row;
+        } else {
+            let (done, rest) = w.split_at_mut(i);
+            let row = &mut rest[0];
+            for j in 0..i {
+                let (k, u) = (l[i][j], &done[j]);
+                for c in 0..N_ERR {
+                    row[c] -= k * u[c];
+                }
+            }
+            let k = inv[i];
+            for v in row.iter_mut() {
+                *v *= k;
             }
         }
-        let k = inv[i];
-        for v in row.iter_mut() {
-            *v *= k;
-        }
-        w[i] = row;
     }
 }
 

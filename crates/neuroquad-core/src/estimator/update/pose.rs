@@ -47,48 +47,47 @@ pub(crate) fn fuse_pose_standard(
     let hth = dq.to_rotation_matrix().into_inner().transpose();
     // `hd[c][k]` is `ΔRᵀ(k, c)`.
     let hd = &hth.data.0;
-    // P Hᵀ by its six columns (the rows of H P: P symmetric), each row built whole (no fill
-    // of zeros first).
+    // P Hᵀ by its six columns (the rows of H P: P symmetric).
     let pc = &p.data.0;
-    // A fix on the interval grid (the mocap's): `H` selects, `P Hᵀ` is six columns of `P` and
-    // `H P Hᵀ` their rows at the same indices (copies, no products).
-    const SEL: [usize; 6] = [IP, IP + 1, IP + 2, ITH, ITH + 1, ITH + 2];
-    let on_grid = tau == 0.0 && !turned;
-    let mut w: [[Real; N_ERR]; 6] = if on_grid {
-        core::array::from_fn(|k| pc[SEL[k]])
+    let mut w = [[0.0 as Real; N_ERR]; 6];
+    let mut s = [[0.0 as Real; 6]; 6];
+    if tau == 0.0 && !turned {
+        // A fix on the interval grid (the mocap's): `H` selects, `P Hᵀ` is six columns of `P`
+        // and `H P Hᵀ` their rows at the same indices (copies, no products).
+        const SEL: [usize; 6] = [IP, IP + 1, IP + 2, ITH, ITH + 1, ITH + 2];
+        for (k, &c) in SEL.iter().enumerate() {
+            w[k] = pc[c];
+        }
+        for j in 0..6 {
+            for (k, &r) in SEL.iter().enumerate() {
+                s[k][j] = w[j][r];
+            }
+        }
     } else {
-        core::array::from_fn(|k| {
-            core::array::from_fn(|i| {
-                if k < 3 {
-                    pc[IP + k][i] + tau * pc[IV + k][i]
-                } else if turned {
-                    let k = k - 3;
+        for k in 0..3 {
+            for i in 0..N_ERR {
+                w[k][i] = pc[IP + k][i] + tau * pc[IV + k][i];
+                w[3 + k][i] = if turned {
                     hd[0][k] * pc[ITH][i] + hd[1][k] * pc[ITH + 1][i] + hd[2][k] * pc[ITH + 2][i]
                 } else {
-                    pc[ITH + k - 3][i]
-                }
-            })
-        })
-    };
-    // S = H P Hᵀ + R (`s[i][j]`; the lower triangle is read): row i of H through column j of
-    // P Hᵀ.
-    let mut s: [[Real; 6]; 6] = if on_grid {
-        core::array::from_fn(|k| core::array::from_fn(|j| w[j][SEL[k]]))
-    } else {
-        core::array::from_fn(|k| {
-            core::array::from_fn(|j| {
-                let col = &w[j];
-                if k < 3 {
-                    col[IP + k] + tau * col[IV + k]
-                } else if turned {
-                    let k = k - 3;
+                    pc[ITH + k][i]
+                };
+            }
+        }
+        // S = H P Hᵀ + R, its lower triangle (`s[i][j]`, j <= i): row i of H through column j
+        // of P Hᵀ.
+        for j in 0..6 {
+            let col = &w[j];
+            for k in 0..3 {
+                s[k][j] = col[IP + k] + tau * col[IV + k];
+                s[3 + k][j] = if turned {
                     hd[0][k] * col[ITH] + hd[1][k] * col[ITH + 1] + hd[2][k] * col[ITH + 2]
                 } else {
-                    col[ITH + k - 3]
-                }
-            })
-        })
-    };
+                    col[ITH + k]
+                };
+            }
+        }
+    }
     for k in 0..3 {
         s[k][k] += pos.var[k];
         s[3 + k][3 + k] += att.var;
@@ -103,15 +102,28 @@ pub(crate) fn fuse_pose_standard(
         return Err(EstimatorError::Numerical("innovation"));
     }
     forward_rows(&l, &inv, &mut w);
-    // `dx = Wᵀ z`, each number `w₀ z₀ + w₁ z₁ + …` in row order of `W`, whole rows of `W` at
-    // a time (fixed-length loops the host vectorises).
+    // `dx = Wᵀ z`, each number `w₀ z₀ + w₁ z₁ + …` in row order of `W`, two numbers at a time
+    // (what the host's vector unit does in one instruction; the processor keeps both sums in
+    // registers).
     let mut dx = SMatrix::<Real, N_ERR, 1>::zeros();
-    let acc = &mut dx.data.0[0];
-    for i in 0..6 {
-        for r in 0..N_ERR {
-            acc[r] += w[i][r] * z[i];
+    let out = &mut dx.data.0[0];
+    let mut r = 0;
+    while r + 1 < N_ERR {
+        let mut v = [0.0 as Real; 2];
+        for i in 0..6 {
+            for l in 0..2 {
+                v[l] += w[i][r + l] * z[i];
+            }
         }
+        out[r] = v[0];
+        out[r + 1] = v[1];
+        r += 2;
     }
+    let mut v: Real = 0.0;
+    for i in 0..6 {
+        v += w[i][r] * z[i];
+    }
+    out[r] = v;
     let xn = x.inject_small(&dx);
     // A finite sum has no infinite or NaN term (finite terms overflow it only near the float's
     // range, refused too): one addition a number.

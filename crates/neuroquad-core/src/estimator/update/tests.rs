@@ -302,3 +302,30 @@ fn the_unrolled_cholesky_is_the_general_one_bit_for_bit() {
         }
     }
 }
+
+#[test]
+fn the_forward_substitution_in_a_local_is_the_one_in_place_bit_for_bit() {
+    // The host's form against the flight controller's, for the 3-D updates' `M = 3` and the
+    // pose update's `M = 6`, on a factor with negative entries and rows of every sign.
+    fn case<const M: usize>() {
+        let l: [[Real; M]; M] = core::array::from_fn(|i| {
+            core::array::from_fn(|j| match j.cmp(&i) {
+                core::cmp::Ordering::Less => 0.3 - ((i * 3 + j * 5) % 7) as Real * 0.17,
+                core::cmp::Ordering::Equal => 0.9 + i as Real * 0.25,
+                core::cmp::Ordering::Greater => 0.0,
+            })
+        });
+        let inv: [Real; M] = core::array::from_fn(|i| 1.0 / l[i][i]);
+        let w0: [[Real; N_ERR]; M] = core::array::from_fn(|i| {
+            core::array::from_fn(|c| ((i * 11 + c * 7) % 13) as Real * 0.37 - 2.1)
+        });
+        let (mut a, mut b) = (w0, w0);
+        forward_rows_by(&l, &inv, &mut a, true);
+        forward_rows_by(&l, &inv, &mut b, false);
+        let bits = |m: &[[Real; N_ERR]; M]| m.map(|r| r.map(Real::to_bits));
+        assert_eq!(bits(&a), bits(&b));
+        assert_ne!(bits(&a), bits(&w0));
+    }
+    case::<3>();
+    case::<6>();
+}
