@@ -5,7 +5,7 @@
 use crate::real::Real;
 
 use super::kalman::{
-    cholesky, downdate_symmetric, floor_variances, forward, forward_rows, reset_symmetric,
+    cholesky6, downdate_symmetric, floor_variances, forward, forward_rows, reset_symmetric,
 };
 use super::{rotation_over, PendingAttitude, PendingPosition};
 use crate::estimator::config::EstimatorConfig;
@@ -92,7 +92,7 @@ pub(crate) fn fuse_pose_standard(
         s[k][k] += pos.var[k];
         s[3 + k][3 + k] += att.var;
     }
-    let (l, inv) = cholesky(&s).ok_or(EstimatorError::Numerical("innovation covariance"))?;
+    let (l, inv) = cholesky6(&s).ok_or(EstimatorError::Numerical("innovation covariance"))?;
     // z = L⁻¹ r: rᵀ S⁻¹ r = zᵀ z, and P Hᵀ S⁻¹ r = Wᵀ z.
     let mut z = [r_p.x, r_p.y, r_p.z, r_q.x, r_q.y, r_q.z];
     forward(&l, &inv, &mut z);
@@ -102,14 +102,28 @@ pub(crate) fn fuse_pose_standard(
         return Err(EstimatorError::Numerical("innovation"));
     }
     forward_rows(&l, &inv, &mut w);
+    // `dx = Wᵀ z`, each number `w₀ z₀ + w₁ z₁ + …` in row order of `W`, two numbers at a time
+    // (what the host's vector unit does in one instruction; the processor keeps both sums in
+    // registers).
     let mut dx = SMatrix::<Real, N_ERR, 1>::zeros();
-    for r in 0..N_ERR {
-        let mut v = 0.0;
+    let out = &mut dx.data.0[0];
+    let mut r = 0;
+    while r + 1 < N_ERR {
+        let mut v = [0.0 as Real; 2];
         for i in 0..6 {
-            v += w[i][r] * z[i];
+            for l in 0..2 {
+                v[l] += w[i][r + l] * z[i];
+            }
         }
-        dx[r] = v;
+        out[r] = v[0];
+        out[r + 1] = v[1];
+        r += 2;
     }
+    let mut v: Real = 0.0;
+    for i in 0..6 {
+        v += w[i][r] * z[i];
+    }
+    out[r] = v;
     let xn = x.inject_small(&dx);
     // A finite sum has no infinite or NaN term (finite terms overflow it only near the float's
     // range, refused too): one addition a number.
