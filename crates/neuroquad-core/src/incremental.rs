@@ -20,6 +20,16 @@ use crate::real::{self, Real};
 use crate::measurements::Measurements;
 use nalgebra::Vector3;
 
+/// The gain `α = 1 − e^{−2π f Ts}` of a first-order low-pass `y ← y + α (x − y)` of cut-off
+/// `hz` stepped every `ts` seconds; 1 (pass-through) for a non-positive or non-finite cut-off.
+pub fn stage_gain(hz: Real, ts: Real) -> Real {
+    if hz > 0.0 && hz.is_finite() && ts > 0.0 {
+        1.0 - real::exp(-2.0 * real::consts::PI * hz * ts)
+    } else {
+        1.0
+    }
+}
+
 /// A critically damped second-order low-pass (two equal first-order stages), `N` channels,
 /// stepped once per control period. It starts at its first input (no start-up transient).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -34,13 +44,8 @@ impl<const N: usize> LowPass<N> {
     /// A filter of cut-off `hz` (each stage's) stepped every `ts` seconds; a non-positive or
     /// non-finite cut-off passes its input through.
     pub fn new(hz: Real, ts: Real) -> Self {
-        let alpha = if hz > 0.0 && hz.is_finite() && ts > 0.0 {
-            1.0 - real::exp(-2.0 * real::consts::PI * hz * ts)
-        } else {
-            1.0
-        };
         LowPass {
-            alpha,
+            alpha: stage_gain(hz, ts),
             s1: [0.0; N],
             s2: [0.0; N],
             started: false,

@@ -186,9 +186,11 @@ pub struct NeuralSmc {
     imu_accel: Option<Vector3<Real>>,
     /// The fix corrections held back from the law (`estimate_smoothing`).
     smoother: EstimateSmoother,
-    /// The roll, pitch and yaw moments allocated at the last step, N m (`moment_filter`;
-    /// `None` before the first step).
+    /// The roll, pitch and yaw moments the filter passed to the mixer at the last step, before
+    /// allocation and saturation, N m (`moment_filter`; `None` before the first step).
     moment_lp: Option<Vector3<Real>>,
+    /// The gain of the `moment_filter` low-pass ([`crate::incremental::stage_gain`]).
+    moment_alpha: Real,
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -259,6 +261,7 @@ impl NeuralSmc {
             imu_accel: None,
             smoother: EstimateSmoother::default(),
             moment_lp: None,
+            moment_alpha: crate::incremental::stage_gain(config.moment_filter_hz, params.ts),
         }
     }
 
@@ -479,15 +482,8 @@ impl NeuralSmc {
             return law;
         }
         let asked = Vector3::new(law.roll, law.pitch, law.yaw);
-        let hz = self.config.moment_filter_hz;
-        let ts = self.params.ts;
-        let alpha = if hz > 0.0 && hz.is_finite() && ts > 0.0 {
-            1.0 - real::exp(-2.0 * real::consts::PI * hz * ts)
-        } else {
-            1.0
-        };
         let m = match self.moment_lp {
-            Some(prev) => prev + (asked - prev) * alpha,
+            Some(prev) => prev + (asked - prev) * self.moment_alpha,
             None => asked,
         };
         if !m.iter().all(|v| v.is_finite()) {
