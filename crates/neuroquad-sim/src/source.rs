@@ -37,11 +37,14 @@ pub enum ScenarioSource {
 }
 
 impl ScenarioSource {
-    /// How the command line reads a scenario argument: an existing path is a file (a folder is
-    /// kept as a path so loading can say it is one), anything else a built-in name.
+    /// How the command line reads a scenario argument: an existing file is a file; a built-in's
+    /// name is the built-in even beside a folder of that name (`run circle_wind --out .` leaves
+    /// `./circle_wind/`, which would otherwise hide it); any other folder is kept as a path so
+    /// loading can say it is one; anything else is a built-in name.
     pub fn from_arg(arg: &str) -> ScenarioSource {
         let path = Path::new(arg);
-        if path.exists() {
+        let builtin = BUILTINS.iter().any(|b| b.name == arg);
+        if path.exists() && !(builtin && path.is_dir()) {
             ScenarioSource::File(path.to_path_buf())
         } else {
             ScenarioSource::Builtin(arg.to_string())

@@ -1,0 +1,60 @@
+//! What a first-time user runs into: a folder in the current folder named like a built-in, an
+//! `--out` that is a file, a controller or scenario named twice. Each is bad input: exit 2 with
+//! a message naming what the user wrote, and nothing written.
+
+mod common;
+use common::Scratch;
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_neuroquad"))
+}
+
+/// A short circle: one second is enough to show what is written where.
+const SHORT: [&str; 4] = ["--set", "duration_s=1", "--set", "settle_s=0"];
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Exit 2, and the message names `what`.
+fn refused(c: &mut Command, what: &str) -> String {
+    let o = c.output().unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains(what), "the message names `{what}`: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    err
+}
+
+#[test]
+fn a_folder_named_like_a_builtin_does_not_hide_the_builtin() {
+    // `neuroquad run circle_wind --out .` leaves `./circle_wind/`: the next `run circle_wind`
+    // from the same folder still means the built-in.
+    let d = Scratch::new("neuroquad-new", "builtin-dir");
+    let o = bin()
+        .current_dir(&*d)
+        .args(["run", "circle_wind", "--out", ".", "--no-figures"])
+        .args(SHORT)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(d.join("circle_wind/summary.json").is_file());
+    for cmd in [
+        &["check", "circle_wind"][..],
+        &["run", "circle_wind", "--out", "o2"],
+    ] {
+        let o = bin()
+            .current_dir(&*d)
+            .args(cmd)
+            .args(["--no-figures"].iter().filter(|_| cmd[0] == "run"))
+            .args(SHORT)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{cmd:?}: {}", stderr(&o));
+    }
+    // A folder that is no built-in's name is still refused as a folder.
+    std::fs::create_dir(d.join("mine")).unwrap();
+    let err = refused(bin().current_dir(&*d).args(["check", "mine"]), "mine");
+    assert!(err.contains("directory"), "{err}");
+}
