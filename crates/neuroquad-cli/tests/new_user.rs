@@ -58,3 +58,20 @@ fn a_folder_named_like_a_builtin_does_not_hide_the_builtin() {
     let err = refused(bin().current_dir(&*d).args(["check", "mine"]), "mine");
     assert!(err.contains("directory"), "{err}");
 }
+
+#[test]
+fn an_out_that_is_a_file_is_bad_input_for_run_and_reproduce() {
+    let d = Scratch::new("neuroquad-new", "out-file");
+    let file = d.join("results");
+    std::fs::write(&file, "my notes").unwrap();
+    let err = refused(
+        bin()
+            .args(["run", "circle_wind", "--no-figures", "--out"])
+            .arg(&file)
+            .args(SHORT),
+        "results",
+    );
+    assert!(err.contains("is a file"), "{err}");
+    refused(bin().args(["reproduce", "--out"]).arg(&file), "results");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "my notes");
+}

@@ -118,10 +118,23 @@ pub fn check_target(target: &Path, replace: Replace) -> Result<(), EvalError> {
              writes as a whole; give a new folder, e.g. out/NAME",
         ));
     }
+    const A_FILE: &str = "is a file, not a folder: neuroquad writes a folder here and replaces \
+                          no file; give a new or empty folder";
     let meta = match fs::symlink_metadata(target) {
         Ok(m) => m,
         Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(()),
-        Err(e) => return Err(err("inspecting", target, e).into()),
+        Err(e) => {
+            // `run --out FILE` writes `FILE/<scenario>/`: a file above the target is the
+            // user's argument, and bad input, not an I/O error.
+            if let Some(file) = target
+                .ancestors()
+                .skip(1)
+                .find(|a| fs::metadata(a).is_ok_and(|m| !m.is_dir()))
+            {
+                return Err(refuse(file, A_FILE));
+            }
+            return Err(err("inspecting", target, e).into());
+        }
     };
     if meta.file_type().is_symlink() {
         return Err(refuse(
@@ -131,11 +144,7 @@ pub fn check_target(target: &Path, replace: Replace) -> Result<(), EvalError> {
         ));
     }
     if !meta.is_dir() {
-        return Err(refuse(
-            target,
-            "is a file, not a folder: neuroquad writes a folder here and replaces no file; give \
-             a new or empty folder",
-        ));
+        return Err(refuse(target, A_FILE));
     }
     let canon = fs::canonicalize(target).map_err(|e| err("resolving", target, e))?;
     if canon.parent().is_none() {
