@@ -4,6 +4,7 @@
 
 mod common;
 use common::Scratch;
+use std::path::Path;
 use std::process::{Command, Output};
 
 fn bin() -> Command {
@@ -74,4 +75,89 @@ fn an_out_that_is_a_file_is_bad_input_for_run_and_reproduce() {
     assert!(err.contains("is a file"), "{err}");
     refused(bin().args(["reproduce", "--out"]).arg(&file), "results");
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "my notes");
+}
+
+fn nothing_written(out: &Path) {
+    assert!(!out.exists(), "{} was written", out.display());
+}
+
+#[test]
+fn a_controller_named_twice_is_refused_by_sweep_and_compare() {
+    let d = Scratch::new("neuroquad-new", "twice");
+    let out = d.join("o");
+    let err = refused(
+        bin()
+            .args(["sweep", "circle_wind", "--runs", "2", "--no-figures"])
+            .args(["--controller", "se3", "--controller", "se3", "--out"])
+            .arg(&out)
+            .args(SHORT),
+        "se3",
+    );
+    assert!(err.contains("twice"), "{err}");
+    nothing_written(&out);
+    let spec = d.join("spec.toml");
+    std::fs::write(
+        &spec,
+        "scenario = \"circle_wind\"\nruns = 2\ncontrollers = [\"indi\", \"se3\", \"indi\"]\n",
+    )
+    .unwrap();
+    refused(
+        bin()
+            .args(["sweep", "--no-figures", "--spec"])
+            .arg(&spec)
+            .arg("--out")
+            .arg(&out)
+            .args(SHORT),
+        "indi",
+    );
+    nothing_written(&out);
+    let err = refused(
+        bin()
+            .args([
+                "compare",
+                "circle_wind",
+                "--controller",
+                "se3",
+                "--controller",
+                "se3",
+            ])
+            .arg("--out")
+            .arg(&out)
+            .args(SHORT),
+        "se3",
+    );
+    assert!(err.contains("twice"), "{err}");
+    nothing_written(&out);
+}
+
+#[test]
+fn a_scenario_named_twice_is_refused_by_compare() {
+    // Two scenarios of one name would fly into one folder, `OUT/<name>/<controller>/`.
+    let d = Scratch::new("neuroquad-new", "scenario-twice");
+    let out = d.join("o");
+    let copy = d.join("my_circle.toml");
+    let text = neuroquad_sim::scenario::BUILTINS
+        .iter()
+        .find(|b| b.name == "circle_wind")
+        .unwrap()
+        .toml;
+    std::fs::write(&copy, text).unwrap();
+    for second in ["circle_wind", copy.to_str().unwrap()] {
+        let err = refused(
+            bin()
+                .args([
+                    "compare",
+                    "circle_wind",
+                    second,
+                    "--controller",
+                    "se3",
+                    "--out",
+                ])
+                .arg(&out)
+                .args(SHORT),
+            "circle_wind",
+        );
+        assert!(err.contains("twice"), "{err}");
+        nothing_written(&out);
+    }
 }

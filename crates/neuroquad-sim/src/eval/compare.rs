@@ -36,10 +36,12 @@ pub fn load_scenarios(args: &[String], settings: &[String]) -> Result<Vec<Scenar
     } else {
         args.to_vec()
     };
-    names
+    let scenarios = names
         .iter()
         .map(|n| Ok(load(&ScenarioSource::from_arg(n), settings)?))
-        .collect()
+        .collect::<Result<Vec<Scenario>, EvalError>>()?;
+    distinct("scenario", scenarios.iter().map(|s| s.name.as_str()))?;
+    Ok(scenarios)
 }
 
 /// The controllers to compare: `names` (all of [`NAMES`] when empty), checked.
@@ -53,7 +55,23 @@ pub fn controllers(names: &[String]) -> Result<Vec<String>, EvalError> {
             error: e,
         })?;
     }
+    distinct("controller", names.iter().map(String::as_str))?;
     Ok(names.to_vec())
+}
+
+/// Refuse a name given twice: the two would fly into one folder (`OUT/<scenario>/<controller>/`)
+/// at once, and a sweep would hold every row twice. `what` is the argument's name.
+pub fn distinct<'a>(what: &str, names: impl IntoIterator<Item = &'a str>) -> Result<(), EvalError> {
+    let mut seen = std::collections::BTreeSet::new();
+    for n in names {
+        if !seen.insert(n) {
+            return Err(EvalError::input(
+                format!("{what} `{n}`"),
+                "is named twice: give each once",
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Every scenario × controller, scenario-major.

@@ -238,6 +238,7 @@ impl Plan {
                 error: e,
             })?;
         }
+        crate::eval::compare::distinct("controller", controllers.iter().map(String::as_str))?;
         let mut replay =
             format!("neuroquad run {scenario_arg} --seed {{seed}} --controller {{controller}}");
         for s in &spec.set {
