@@ -161,3 +161,49 @@ fn a_scenario_named_twice_is_refused_by_compare() {
         nothing_written(&out);
     }
 }
+
+#[test]
+fn tune_refuses_a_json_file_of_another_kind_before_it_tunes() {
+    let d = Scratch::new("neuroquad-new", "tune-out");
+    let train = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/train/train_step.toml"
+    );
+    let spec = d.join("tiny.toml");
+    std::fs::write(
+        &spec,
+        format!(
+            "controller = \"se3-tuned\"\nseed = 1\nbudget = 1\ndraws = 1\ntrain = [\"{train}\"]\n\
+             set = [\"duration_s=31\", \"settle_s=4\"]\n\
+             [[parameters]]\nkey = \"controller.se3_tuned.att_zeta\"\nstart = 0.9\nlo = 0.4\nhi = 1.5\n"
+        ),
+    )
+    .unwrap();
+    let mine = d.join("package.json");
+    std::fs::write(&mine, "{\"name\": \"my-project\"}").unwrap();
+    let err = refused(
+        bin()
+            .args(["tune", "--spec"])
+            .arg(&spec)
+            .arg("--out")
+            .arg(&mine),
+        "package.json",
+    );
+    assert!(!err.contains("evaluation"), "refused after tuning: {err}");
+    assert_eq!(
+        std::fs::read_to_string(&mine).unwrap(),
+        "{\"name\": \"my-project\"}"
+    );
+    // A record tune wrote is replaced again without --force.
+    let rec = d.join("record.json");
+    for _ in 0..2 {
+        let o = bin()
+            .args(["tune", "--spec"])
+            .arg(&spec)
+            .arg("--out")
+            .arg(&rec)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+}

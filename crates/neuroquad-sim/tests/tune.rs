@@ -76,6 +76,12 @@ fn the_procedure_is_deterministic_for_a_seed() {
         r.history.iter().map(|e| e.objective).collect::<Vec<_>>()
     };
     assert!(a.evaluations >= 3, "{}", a.evaluations);
+    // The keys `tune --out` checks an existing file against before the search are the record's.
+    let keys: Vec<String> = match serde_json::to_value(&a).unwrap() {
+        serde_json::Value::Object(m) => m.keys().cloned().collect(),
+        other => panic!("a record is an object: {other}"),
+    };
+    assert_eq!(keys, neuroquad_sim::tune::TuneRecord::KEYS);
     assert_eq!(objectives(&a), objectives(&b));
     assert_eq!(a.best.values.0, b.best.values.0);
     // The same bytes in the record (the history holds every value the search tried).

@@ -4,9 +4,9 @@
 //! values are printed as `KEY = VALUE` lines. `--seed` and `--budget` replace the spec's.
 
 use anyhow::Result;
-use neuroquad_sim::eval::files::{check_file_target, write_json_record};
+use neuroquad_sim::eval::files::{check_record_target, write_json_record};
 use neuroquad_sim::eval::folder::Replace;
-use neuroquad_sim::tune::{tune, FileLoader, TuneSpec};
+use neuroquad_sim::tune::{tune, FileLoader, TuneRecord, TuneSpec};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -48,7 +48,7 @@ pub fn run(args: TuneArgs) -> Result<ExitCode> {
         Replace::Owned
     };
     // Refused before the search runs, not after.
-    check_file_target(&args.out, None, replace)?;
+    check_record_target(&args.out, &TuneRecord::KEYS, replace)?;
     eprintln!(
         "tune: {} on {} training file(s) x {} draw(s), {} parameter(s), seed {}, budget {} iterations",
         spec.controller,

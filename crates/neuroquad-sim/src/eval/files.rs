@@ -337,6 +337,18 @@ pub fn check_file_target(
     }
 }
 
+/// [`check_file_target`] before the record exists, for a record whose top-level keys are `keys`
+/// (in field order): a command that runs long (`tune`) refuses a JSON file of another kind
+/// before it starts, not when it has finished.
+pub fn check_record_target(path: &Path, keys: &[&str], replace: Replace) -> Result<(), EvalError> {
+    let shape = serde_json::Value::Object(
+        keys.iter()
+            .map(|k| (k.to_string(), serde_json::Value::Null))
+            .collect(),
+    );
+    check_file_target(path, Some(&shape), replace)
+}
+
 /// Write the JSON record `value` to `path`, atomically, after [`check_file_target`].
 pub fn write_json_record<T: Serialize + ?Sized>(
     path: &Path,

@@ -106,6 +106,19 @@ pub struct TuneRecord {
 }
 
 impl TuneRecord {
+    /// The record's top-level keys, in field order (what `tune --out` checks an existing file
+    /// against before the search runs; a test holds it to the serialised record).
+    pub const KEYS: [&'static str; 8] = [
+        "spec",
+        "training",
+        "start",
+        "best",
+        "iterations",
+        "evaluations",
+        "termination",
+        "history",
+    ];
+
     /// The best values as a TOML snippet of `KEY = VALUE` lines (dotted keys).
     pub fn best_toml(&self) -> String {
         self.best
