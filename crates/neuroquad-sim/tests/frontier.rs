@@ -125,6 +125,21 @@ fn a_bad_axis_is_input_naming_it() {
 }
 
 #[test]
+fn zero_seeds_is_input_naming_seeds() {
+    // `seeds = 0` (or `--seeds 0`) was refused as each point's sweep's `runs`, a key the user
+    // never wrote.
+    let mut s = spec();
+    s.seeds = 0;
+    let e = s.plans().unwrap_err();
+    assert!(e.is_input(), "{e}");
+    let text = e.to_string();
+    assert!(
+        text.starts_with("seeds:") && !text.contains("runs"),
+        "{text}"
+    );
+}
+
+#[test]
 fn the_committed_frontier_and_combined_sweep_specs_are_valid() {
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../sweeps/");
     let f = FrontierSpec::from_file(Path::new(&format!("{root}frontier_circle_wind_real.toml")))

@@ -184,6 +184,12 @@ impl FrontierSpec {
         if self.axes.is_empty() {
             return Err(EvalError::input("axes", "no axis given ([[axes]])"));
         }
+        if self.seeds == 0 {
+            return Err(EvalError::input(
+                "seeds",
+                "must be at least 1 (the seeds each point flies)",
+            ));
+        }
         let mut out = Vec::new();
         let mut names = std::collections::BTreeSet::new();
         for (a, axis) in self.axes.iter().enumerate() {
