@@ -100,8 +100,9 @@ fn less_products<const J: usize, const M: usize>(a: Real, x: &[Real; M], y: &[Re
     v
 }
 
-/// [`cholesky`] of a 6 x 6 matrix unrolled (every loop of a fixed length: no bounds computed
-/// at run time), each number by the same operations in the same order: the same bits (tested).
+/// The Cholesky factor of a 6 x 6 matrix as the general form (`cholesky`, test-only) computes
+/// it, unrolled (every loop of a fixed length: no bounds computed at run time), each number by
+/// the same operations in the same order: the same bits (tested).
 #[inline(always)]
 #[allow(clippy::reversed_empty_ranges)] // the last column has no rows below its pivot
 pub(super) fn cholesky6(s: &[[Real; 6]; 6]) -> Option<([[Real; 6]; 6], [Real; 6])> {
@@ -130,8 +131,8 @@ pub(super) fn cholesky6(s: &[[Real; 6]; 6]) -> Option<([[Real; 6]; 6], [Real; 6]
     Some((l, inv))
 }
 
-/// `z ← L⁻¹ z` (forward substitution) for `L` and its diagonal's reciprocals from
-/// [`cholesky`].
+/// `z ← L⁻¹ z` (forward substitution) for a lower factor `L` and its diagonal's reciprocals
+/// (as [`cholesky6`] returns them).
 #[allow(clippy::needless_range_loop)] // l[i][j] and z[j] together
 pub(super) fn forward<const M: usize>(l: &[[Real; M]; M], inv: &[Real; M], z: &mut [Real; M]) {
     for i in 0..M {

@@ -107,12 +107,14 @@ pub(crate) fn fuse_pose_standard(
     // registers).
     let mut dx = SMatrix::<Real, N_ERR, 1>::zeros();
     let out = &mut dx.data.0[0];
+    // The pairs leave one number for the tail: the error state's dimension is odd.
+    const _: () = assert!(N_ERR % 2 == 1);
     let mut r = 0;
     while r + 1 < N_ERR {
         let mut v = [0.0 as Real; 2];
         for i in 0..6 {
-            for l in 0..2 {
-                v[l] += w[i][r + l] * z[i];
+            for (c, vc) in v.iter_mut().enumerate() {
+                *vc += w[i][r + c] * z[i];
             }
         }
         out[r] = v[0];

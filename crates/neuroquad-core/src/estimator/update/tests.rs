@@ -289,6 +289,8 @@ fn the_unrolled_cholesky_is_the_general_one_bit_for_bit() {
     let mut nan = spd(1.0);
     nan[5][2] = Real::NAN;
     cases.push(nan);
+    // A negative pivot and a NaN entry are refused (and, below, by both forms alike).
+    assert!(cholesky6(&cases[4]).is_none() && cholesky6(&cases[5]).is_none());
     for (n, s) in cases.iter().enumerate() {
         let (a, b) = (cholesky(s), cholesky6(s));
         match (a, b) {
