@@ -60,6 +60,7 @@ pub mod repetitive;
 pub mod rhonn;
 pub mod se3;
 pub mod se3_tuned;
+pub mod sincos;
 pub mod smc;
 pub mod state;
 pub mod telemetry;

@@ -40,8 +40,9 @@
 use crate::real::{self, Real};
 
 use crate::mixer;
-use crate::model::{derivative_with, Trig};
+use crate::model::derivative_with;
 use crate::params::Params;
+use crate::sincos;
 use crate::state::{State, Thrusts, Wrench};
 use nalgebra::Vector3;
 
@@ -130,6 +131,29 @@ impl LagWeights {
     }
 }
 
+/// Eq. (4) at `x` under the wrench `w`, with the constant inertial force `disturbance` (N;
+/// `no_force`: it is zero). Inlined into [`InFlight::predict`]'s RK4 stages: called there
+/// eight times a period in flight, its frame would cost more than its arithmetic.
+#[inline(always)]
+fn eq4(
+    params: &Params,
+    x: &State,
+    w: &Wrench,
+    disturbance: &Vector3<Real>,
+    no_force: bool,
+) -> State {
+    // The sines and cosines of the attitude once, for the rotation of the force into body axes
+    // (as eq. (4)'s drag term takes it, per unit mass) and for eq. (4); the three angles side
+    // by side (`Trig::of`'s numbers, bit for bit).
+    let trig = sincos::trig_of(x);
+    let body = if no_force {
+        Vector3::zeros()
+    } else {
+        trig.rotation().transpose() * disturbance / params.mass
+    };
+    derivative_with(params, x, &trig, w, body)
+}
+
 /// The commands in flight and the delivered thrust, as the controller's model has them.
 #[derive(Clone, Copy, Debug)]
 pub struct InFlight {
@@ -213,17 +237,7 @@ impl InFlight {
             ..
         } = self.weights(params.ts);
         let no_force = disturbance.iter().all(|v| *v == 0.0);
-        let f = |x: &State, w: &Wrench| {
-            // The sines and cosines of the attitude once, for the rotation of the force into
-            // body axes (as eq. (4)'s drag term takes it, per unit mass) and for eq. (4).
-            let trig = Trig::of(x);
-            let body = if no_force {
-                Vector3::zeros()
-            } else {
-                trig.rotation().transpose() * disturbance / params.mass
-            };
-            derivative_with(params, x, &trig, w, body)
-        };
+        let f = |x: &State, w: &Wrench| eq4(params, x, w, disturbance, no_force);
         for i in 0..d {
             let c = *self.pending(i);
             for weights in &at_substep {
@@ -278,6 +292,39 @@ impl InFlight {
 mod tests {
     use super::*;
     use crate::params::QBALL_X4;
+
+    #[test]
+    fn the_predictors_eq4_is_the_models_bit_for_bit() {
+        // Its sines and cosines side by side against `model::derivative`'s own, angles past
+        // the kernels' range included.
+        let p = QBALL_X4;
+        let xi = Vector3::new(0.1, -0.2, 0.4);
+        let w = Wrench {
+            thrust: 14.0,
+            roll: 0.02,
+            pitch: -0.03,
+            yaw: 0.01,
+        };
+        for (k, angles) in [
+            (0.1, -0.2, 0.4),
+            (0.7, -0.5, 2.9),
+            (-0.01, 0.0, -3.1),
+            (1e-9, 0.3, 1.0),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let mut x = State::at_rest(Vector3::new(0.3, -0.2, 1.0), angles.2);
+            (x.phi, x.theta) = (angles.0, angles.1);
+            x.set_rates(Vector3::new(0.2, -0.1, 0.3 * k as Real));
+            x.set_velocity_body(Vector3::new(0.5, -0.4, 0.1));
+            let rot = crate::model::rotation_body_to_inertial(x.phi, x.theta, x.psi);
+            let want = crate::model::derivative(&p, &x, &w, rot.transpose() * xi / p.mass);
+            assert_eq!(eq4(&p, &x, &w, &xi, false), want, "{angles:?}");
+            let want = crate::model::derivative(&p, &x, &w, Vector3::zeros());
+            assert_eq!(eq4(&p, &x, &w, &Vector3::zeros(), true), want, "{angles:?}");
+        }
+    }
 
     #[test]
     fn commands_arrive_exactly_d_periods_late() {
