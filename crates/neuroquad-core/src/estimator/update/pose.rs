@@ -113,8 +113,8 @@ pub(crate) fn fuse_pose_standard(
     while r + 1 < N_ERR {
         let mut v = [0.0 as Real; 2];
         for i in 0..6 {
-            for (c, vc) in v.iter_mut().enumerate() {
-                *vc += w[i][r + c] * z[i];
+            for c in 0..2 {
+                v[c] += w[i][r + c] * z[i];
             }
         }
         out[r] = v[0];
