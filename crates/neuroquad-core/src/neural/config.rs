@@ -348,7 +348,9 @@ impl NeuralSmcConfig {
     ///   (`incremental_moments`, gyro and believed moment filtered alike at 2.62 Hz);
     /// * the estimate's corrections at each position fix spread over `0.575` fix intervals
     ///   (`estimate_smoothing`);
-    /// * the speed terms and the moving-target tilt shaper (fast repeated flight);
+    /// * the speed terms and the moving-target tilt shaper (fast repeated flight), the shaper
+    ///   giving the references `tilt_shaping.share = 1.6` of the rotational budget: a gust that
+    ///   needs the tilt at once gets it (the share scanned on the training set, 1 to 5 and off);
     /// * no rate bound on `v1`: bounding its change per step turns the one-step sliding mode
     ///   into a slew-limited loop that diverges; the reaching laws bound it in effect;
     /// * the on-line actuator identification (`actuator_id`, candidates `τ/1.7, τ, 1.7 τ` ×
@@ -373,6 +375,7 @@ impl NeuralSmcConfig {
             disturbance_tau_s: 0.0521,
             speed_terms: true,
             shape_moving_target: true,
+            tilt_accel_share: 1.6,
             delay_compensation: true,
             lag_compensation: true,
             lag_inversion_share: 0.998,
