@@ -52,6 +52,31 @@ pub fn all_finite(v: &[Real]) -> bool {
     v.iter().fold(0.0, |s, x| s + x * 0.0) == 0.0
 }
 
+/// Lanes of [`finite_sum`]: four independent running sums.
+const SUM_LANES: usize = 4;
+
+/// A sum of `v` that is finite exactly when every value is and the partial sums stay within the
+/// float's range (the refusal test of the estimator's in-place updates: a finite sum has no
+/// infinite or NaN term). The values go into four running sums in turn (`v[k]` into lane
+/// `k mod 4`), added pairwise at the end: four independent chains of additions, not one chain a
+/// value long (each addition waits for the previous one's result, some four cycles on a host).
+/// Not the plain sum's bits: only its finiteness is for use.
+#[inline]
+#[allow(clippy::needless_range_loop)] // the lanes of a chunk together
+pub fn finite_sum(v: &[Real]) -> Real {
+    let mut s = [0.0 as Real; SUM_LANES];
+    let mut chunks = v.chunks_exact(SUM_LANES);
+    for c in &mut chunks {
+        for l in 0..SUM_LANES {
+            s[l] += c[l];
+        }
+    }
+    for (l, x) in chunks.remainder().iter().enumerate() {
+        s[l] += x;
+    }
+    (s[0] + s[1]) + (s[2] + s[3])
+}
+
 /// Logistic sigmoid `S(s) = 1 / (1 + exp(-beta s))`, the high-order term of the RHONN.
 #[inline]
 pub fn logistic(s: Real, beta: Real) -> Real {
@@ -128,6 +153,28 @@ mod tests {
                 v[i] = keep;
             }
         }
+    }
+
+    #[test]
+    fn finite_sum_is_finite_exactly_when_every_value_is_and_no_lane_overflows() {
+        let mut v: [Real; 11] = core::array::from_fn(|k| k as Real * 0.37 - 1.5);
+        let plain: Real = v.iter().sum();
+        assert!((finite_sum(&v) - plain).abs() < 1e-5);
+        assert!(finite_sum(&v).is_finite());
+        assert_eq!(finite_sum(&[]), 0.0);
+        for bad in [Real::INFINITY, Real::NEG_INFINITY, Real::NAN] {
+            for i in 0..v.len() {
+                let keep = v[i];
+                v[i] = bad;
+                assert!(!finite_sum(&v).is_finite(), "{bad} at {i}");
+                v[i] = keep;
+            }
+        }
+        // Two values near the float's range in the same lane overflow it, as a plain sum does.
+        let mut big = [0.0 as Real; 8];
+        big[1] = Real::MAX;
+        big[5] = Real::MAX;
+        assert!(!finite_sum(&big).is_finite());
     }
 
     #[test]

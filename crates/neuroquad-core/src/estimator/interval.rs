@@ -367,7 +367,9 @@ impl Blocks {
                 th[2] - third * bg[2],
             ];
             for i in 0..3 {
-                let (mut a, mut mv, mut mp) = (0.0, 0.0, 0.0);
+                // From -0.0, the additive identity (`0.0 + -0.0` is `0.0`): the first
+                // addition folds away.
+                let (mut a, mut mv, mut mp) = (-0.0, -0.0, -0.0);
                 for k in 0..3 {
                     a += ra[k][i] * ba[k];
                     mv += vt[k][i] * u[k];
@@ -380,7 +382,7 @@ impl Blocks {
             }
         }
         for i in 0..3 {
-            let mut t = 0.0;
+            let mut t = -0.0;
             for k in 0..3 {
                 t += tt[k][i] * th[k] + tg[k][i] * bg[k];
             }
@@ -486,7 +488,8 @@ impl Blocks {
                 }
             }
             for i in 0..3 {
-                let (mut a, mut mv, mut mp) = ([0.0; L], [0.0; L], [0.0; L]);
+                // From -0.0 as in `top`.
+                let (mut a, mut mv, mut mp) = ([-0.0; L], [-0.0; L], [-0.0; L]);
                 for k in 0..3 {
                     for l in 0..L {
                         a[l] += ra[k][i] * ba[k][l];
@@ -509,7 +512,7 @@ impl Blocks {
             }
         }
         for i in 0..3 {
-            let mut t = [0.0; L];
+            let mut t = [-0.0; L];
             for k in 0..3 {
                 for l in 0..L {
                     t[l] += tt[k][i] * th[k][l] + tg[k][i] * bg[k][l];
@@ -556,19 +559,20 @@ impl Blocks {
             t[ITH + i][ITH + i] += qg;
         }
         // A finite sum has no infinite or NaN term (one addition a number); finite terms
-        // overflow it only near the float's range, which is refused too.
-        let mut acc: Real = 0.0;
+        // overflow it only near the float's range, which is refused too. Four running sums
+        // (by row), added pairwise: four short chains of additions, not one 99 long.
+        let mut acc: [Real; 4] = [0.0; 4];
         for c in IBG..N_ERR {
             for r in 0..IBG {
-                acc += m[r][c];
+                acc[r % 4] += m[r][c];
             }
         }
         for j in 0..IBG {
             for i in j..IBG {
-                acc += t[j][i];
+                acc[i % 4] += t[j][i];
             }
         }
-        if !acc.is_finite() {
+        if !((acc[0] + acc[1]) + (acc[2] + acc[3])).is_finite() {
             return false;
         }
         let d = &mut p.data.0;

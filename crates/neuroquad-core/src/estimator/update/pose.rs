@@ -109,9 +109,11 @@ pub(crate) fn fuse_pose_standard(
     let out = &mut dx.data.0[0];
     // The pairs leave one number for the tail: the error state's dimension is odd.
     const _: () = assert!(N_ERR % 2 == 1);
+    // The sums start from -0.0, the additive identity (`0.0 + -0.0` is `0.0`): their first
+    // addition folds away.
     let mut r = 0;
     while r + 1 < N_ERR {
-        let mut v = [0.0 as Real; 2];
+        let mut v = [-0.0 as Real; 2];
         for i in 0..6 {
             for c in 0..2 {
                 v[c] += w[i][r + c] * z[i];
@@ -121,15 +123,15 @@ pub(crate) fn fuse_pose_standard(
         out[r + 1] = v[1];
         r += 2;
     }
-    let mut v: Real = 0.0;
+    let mut v: Real = -0.0;
     for i in 0..6 {
         v += w[i][r] * z[i];
     }
     out[r] = v;
     let xn = x.inject_small(&dx);
     // A finite sum has no infinite or NaN term (finite terms overflow it only near the float's
-    // range, refused too): one addition a number.
-    let sum: Real = w.as_flattened().iter().sum();
+    // range, refused too): one addition a number, in four independent chains.
+    let sum = crate::math::finite_sum(w.as_flattened());
     if !xn.is_finite() || !sum.is_finite() {
         return Err(EstimatorError::Numerical("update result"));
     }
