@@ -52,27 +52,28 @@ pub fn all_finite(v: &[Real]) -> bool {
     v.iter().fold(0.0, |s, x| s + x * 0.0) == 0.0
 }
 
-/// Lanes of [`finite_sum`]: four independent running sums.
-const SUM_LANES: usize = 4;
-
 /// A sum of `v` that is finite exactly when every value is and the partial sums stay within the
 /// float's range (the refusal test of the estimator's in-place updates: a finite sum has no
 /// infinite or NaN term). The values go into four running sums in turn (`v[k]` into lane
 /// `k mod 4`), added pairwise at the end: four independent chains of additions, not one chain a
 /// value long (each addition waits for the previous one's result, some four cycles on a host).
-/// Not the plain sum's bits: only its finiteness is for use.
+/// Every lane is named in the code, so a flight controller's `-Os` build, which does not unroll
+/// the loop, keeps them in registers. Not the plain sum's bits: only its finiteness is for use.
 #[inline]
-#[allow(clippy::needless_range_loop)] // the lanes of a chunk together
 pub fn finite_sum(v: &[Real]) -> Real {
-    let mut s = [0.0 as Real; SUM_LANES];
-    let mut chunks = v.chunks_exact(SUM_LANES);
+    let mut s = [-0.0 as Real; 4];
+    let mut chunks = v.chunks_exact(4);
     for c in &mut chunks {
-        for l in 0..SUM_LANES {
-            s[l] += c[l];
-        }
+        s[0] += c[0];
+        s[1] += c[1];
+        s[2] += c[2];
+        s[3] += c[3];
     }
-    for (l, x) in chunks.remainder().iter().enumerate() {
-        s[l] += x;
+    match *chunks.remainder() {
+        [a] => s[0] += a,
+        [a, b] => (s[0], s[1]) = (s[0] + a, s[1] + b),
+        [a, b, c] => (s[0], s[1], s[2]) = (s[0] + a, s[1] + b, s[2] + c),
+        _ => {}
     }
     (s[0] + s[1]) + (s[2] + s[3])
 }

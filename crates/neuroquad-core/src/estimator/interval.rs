@@ -187,13 +187,11 @@ impl Delta {
         let dp = self.dp + (self.dv * h + a * (0.5 * h * h));
         let dv = self.dv + a * h;
         // A finite sum has no infinite or NaN term (finite terms overflow it only near the
-        // float's range, refused too): one addition a number.
+        // float's range, refused too): one addition a number. The position, ready last, enters
+        // last: two additions after it.
         let q = &dq.coords;
-        let sum = (q[0] + q[1])
-            + (q[2] + q[3])
-            + (f.x + f.y + f.z)
-            + (dp.x + dp.y + dp.z)
-            + (dv.x + dv.y + dv.z);
+        let early = (q[0] + q[1]) + (q[2] + q[3]) + (f.x + f.y + f.z) + (dv.x + dv.y + dv.z);
+        let sum = (early + dp.x) + (dp.y + dp.z);
         if !sum.is_finite() {
             return false;
         }
@@ -559,18 +557,32 @@ impl Blocks {
             t[ITH + i][ITH + i] += qg;
         }
         // A finite sum has no infinite or NaN term (one addition a number); finite terms
-        // overflow it only near the float's range, which is refused too. Four running sums
-        // (by row), added pairwise: four short chains of additions, not one 99 long.
-        let mut acc: [Real; 4] = [0.0; 4];
-        for c in IBG..N_ERR {
-            for r in 0..IBG {
-                acc[r % 4] += m[r][c];
-            }
+        // overflow it only near the float's range, which is refused too. Four running sums,
+        // added pairwise: short chains of additions, not one 99 long. Every lane is named (no
+        // index computed in a loop), so a flight controller's `-Os` build keeps them in
+        // registers: the bias columns of a row of `M` into lanes 0, 1, 2, 3, 0, 1, the rows of
+        // the triangle into lane 2 or 3 by their parity.
+        let mut acc: [Real; 4] = [-0.0; 4];
+        for row in &m {
+            let b = &row[IBG..];
+            acc[0] += b[0];
+            acc[1] += b[1];
+            acc[2] += b[2];
+            acc[3] += b[3];
+            acc[0] += b[4];
+            acc[1] += b[5];
         }
-        for j in 0..IBG {
+        let mut j = 0;
+        while j < IBG {
             for i in j..IBG {
-                acc[i % 4] += t[j][i];
+                acc[2] += t[j][i];
             }
+            if j + 1 < IBG {
+                for i in j + 1..IBG {
+                    acc[3] += t[j + 1][i];
+                }
+            }
+            j += 2;
         }
         if !((acc[0] + acc[1]) + (acc[2] + acc[3])).is_finite() {
             return false;

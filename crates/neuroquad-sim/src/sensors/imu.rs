@@ -185,6 +185,10 @@ pub struct ImuState {
     rng: NoiseRng,
     /// Samples since the biases last walked.
     since_walk: usize,
+    /// The white noises' per-sample deviations `σ/√Δ` (gyro, accelerometer) of the IMU that
+    /// started the run, computed once: a square root and two divisions each sample would lie on
+    /// the path from the reading to the estimator's update.
+    white_sd: [f64; 2],
     /// Gyro bias now, rad/s.
     pub gyro_bias: Vector3<f64>,
     /// Accelerometer bias now, m/s².
@@ -196,9 +200,11 @@ impl Imu {
     pub fn start(&self, mut rng: NoiseRng) -> ImuState {
         let gyro_bias = scaled_normal3(&mut rng, self.gyro_bias);
         let accel_bias = scaled_normal3(&mut rng, self.accel_bias);
+        let root = self.dt.sqrt();
         ImuState {
             rng,
             since_walk: 0,
+            white_sd: [self.gyro_noise / root, self.accel_noise / root],
             gyro_bias,
             accel_bias,
         }
@@ -208,6 +214,8 @@ impl Imu {
     /// after a control period's last sample the biases then walk one period. The draws, in this
     /// order: the gyro's white noise, the accelerometer's, and after a period's last sample the
     /// gyro bias's step, the accelerometer bias's (three each, none for a density of zero).
+    /// `s` is the state [`Imu::start`] gave for this IMU (it keeps the white noises'
+    /// deviations).
     #[inline]
     pub fn sample(
         &self,
@@ -216,10 +224,10 @@ impl Imu {
         rates: &Vector3<f64>,
         specific_force: &Vector3<f64>,
     ) -> ImuReading {
-        let root = self.dt.sqrt();
+        let [gyro_sd, accel_sd] = s.white_sd;
         let rng = &mut s.rng;
-        let gyro = rates + s.gyro_bias + scaled_normal3(rng, self.gyro_noise / root);
-        let accel = specific_force + s.accel_bias + scaled_normal3(rng, self.accel_noise / root);
+        let gyro = rates + s.gyro_bias + scaled_normal3(rng, gyro_sd);
+        let accel = specific_force + s.accel_bias + scaled_normal3(rng, accel_sd);
         s.since_walk += 1;
         if s.since_walk >= self.walk_every {
             s.since_walk = 0;
@@ -243,11 +251,11 @@ impl Imu {
         duration_s: f64,
     ) -> AtRest {
         let n = (duration_s / self.dt).round().max(1.0) as usize;
-        let root = self.dt.sqrt();
+        let [gyro_sd, accel_sd] = s.white_sd;
         let (mut gyro, mut accel) = (Vector3::zeros(), Vector3::zeros());
         for _ in 0..n {
-            gyro += scaled_normal3(&mut rng, self.gyro_noise / root);
-            accel += scaled_normal3(&mut rng, self.accel_noise / root);
+            gyro += scaled_normal3(&mut rng, gyro_sd);
+            accel += scaled_normal3(&mut rng, accel_sd);
         }
         let k = 1.0 / n as f64;
         AtRest {
@@ -283,5 +291,37 @@ impl Imu {
         visit("sensors.imu.accel_bias_walk_m_s3_rthz", self.accel_walk);
         visit("sensors.imu.gyro_bias_rad_s", self.gyro_bias);
         visit("sensors.imu.accel_bias_m_s2", self.accel_bias);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sensors::{noise_rng, normal3};
+
+    #[test]
+    fn a_sample_draws_its_white_noise_at_the_deviation_of_the_imu_that_started_it() {
+        let built = ImuConfig::default().build(0.02, 0.002).unwrap();
+        // Densities changed after the build, as `SensorConfig::build`'s `noise_scale` does.
+        let imu = Imu {
+            gyro_noise: built.gyro_noise * 3.0,
+            accel_noise: built.accel_noise * 0.5,
+            ..built
+        };
+        let mut s = imu.start(noise_rng(7, 1));
+        let mut rng = s.rng.clone();
+        let (rates, f) = (Vector3::new(0.1, -0.2, 0.3), Vector3::new(0.2, 0.0, 9.8));
+        let (bg, ba) = (s.gyro_bias, s.accel_bias);
+        let r = imu.sample(&mut s, 0.0, &rates, &f);
+        // The general form: `σ/√Δ` of this IMU's numbers, at the sample.
+        let root = imu.dt.sqrt();
+        assert_eq!(
+            r.gyro,
+            rates + bg + normal3(&mut rng) * (imu.gyro_noise / root)
+        );
+        assert_eq!(
+            r.accel,
+            f + ba + normal3(&mut rng) * (imu.accel_noise / root)
+        );
     }
 }
