@@ -161,3 +161,44 @@ fn the_geometric_objective_is_the_geometric_mean_of_the_runs_costs() {
         "{geometric} vs {arithmetic}"
     );
 }
+
+#[test]
+fn a_group_flies_under_its_own_settings_and_leaves_the_spec_runs_as_they_were() {
+    use neuroquad_sim::tune::{spec_training_set, TrainGroup};
+    let plain = tiny(4);
+    let mut grouped = plain.clone();
+    grouped.groups = vec![TrainGroup {
+        train: vec![format!("{TRAIN}/train_ideal_catch_up.toml")],
+        draws: 2,
+        set: vec!["duration_s=12.5".into()],
+        vary: vec!["controller.model.mass_scale=0.9..1.1".into()],
+    }];
+    let a = spec_training_set(&plain, &FileLoader).unwrap();
+    let b = spec_training_set(&grouped, &FileLoader).unwrap();
+    assert_eq!(b.len(), a.len() + 2);
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!((&x.name, x.seed, &x.values), (&y.name, y.seed, &y.values));
+    }
+    let seeds: Vec<u64> = b.iter().map(|r| r.seed).collect();
+    for (i, s) in seeds.iter().enumerate() {
+        assert!(!seeds[..i].contains(s), "run {i} repeats a seed: {seeds:?}");
+    }
+    let extra = &b[a.len()..];
+    for (draw, run) in extra.iter().enumerate() {
+        assert_eq!(
+            (run.name.as_str(), run.draw),
+            ("train_ideal_catch_up", draw)
+        );
+        // The group's settings and draws, not the spec's (its `set` states the EKF).
+        assert!(plain.set.iter().any(|s| s == "estimator.kind=ekf"));
+        assert_eq!(run.base["estimator"]["kind"].as_str(), Some("noisy"));
+        assert_eq!(run.base["duration_s"].as_float(), Some(12.5));
+        assert_eq!(run.values.len(), 1);
+        assert_eq!(run.values[0].0, "controller.model.mass_scale");
+    }
+    assert_ne!(extra[0].values, extra[1].values);
+    // A group is checked as the spec's own list is.
+    grouped.groups[0].draws = 0;
+    let err = grouped.check().unwrap_err();
+    assert!(err.to_string().contains("groups[0].draws"), "{err}");
+}

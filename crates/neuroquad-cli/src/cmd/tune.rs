@@ -49,8 +49,14 @@ pub fn run(args: TuneArgs) -> Result<ExitCode> {
     };
     // Refused before the search runs, not after.
     check_record_target(&args.out, &TuneRecord::KEYS, replace)?;
+    let grouped: usize = spec.groups.iter().map(|g| g.train.len() * g.draws).sum();
+    let groups = if spec.groups.is_empty() {
+        String::new()
+    } else {
+        format!(" + {grouped} run(s) in {} group(s)", spec.groups.len())
+    };
     eprintln!(
-        "tune: {} on {} training file(s) x {} draw(s), {} parameter(s), seed {}, budget {} iterations",
+        "tune: {} on {} training file(s) x {} draw(s){groups}, {} parameter(s), seed {}, budget {} iterations",
         spec.controller,
         spec.train.len(),
         spec.draws,

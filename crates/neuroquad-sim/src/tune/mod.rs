@@ -6,10 +6,12 @@
 //!   logistic (on a linear or log scale) so the search never leaves `[lo, hi]`.
 //! * **On what**: the training set ([`training`]): scenario files, each realised `draws` times
 //!   with seeds and random keys (`vary`) drawn from the spec's seed; never a scenario results are
-//!   reported on (refused by name, and the loader reads only files).
+//!   reported on (refused by name, and the loader reads only files); a spec's `[[groups]]` add
+//!   files flown under their own settings (the ideal loop beside the real-vehicle stack).
 //! * **Objective**: the mean (arithmetic, or geometric with `geometric = true`) over the
 //!   training runs of [`spec::Objective`] (position RMSE plus
-//!   weighted peak error, thrust steps and saturation; failures heavily penalised).
+//!   weighted peak error, thrust steps and saturation, a thrust step above a stated ceiling at
+//!   its own weight; failures heavily penalised).
 //! * **Search**: Nelder-Mead (argmin's `NelderMead`, default coefficients 1, 2, 0.5, 0.5) from
 //!   the spec's start and a simplex of `simplex_step` along each coordinate, for `budget`
 //!   iterations. Deterministic: every run's seed comes from the spec's seed, the runs of one
@@ -21,9 +23,10 @@
 pub mod spec;
 pub mod training;
 
-pub use spec::{Objective, Parameter, Scale, TuneSpec};
+pub use spec::{Objective, Parameter, Scale, TrainGroup, TuneSpec};
 pub use training::{
-    is_report_scenario, training_set, FileLoader, Loader, TrainingRun, REPORT_SCENARIOS,
+    is_report_scenario, spec_training_set, training_set, FileLoader, Loader, TrainingRun,
+    REPORT_SCENARIOS,
 };
 
 use crate::eval::run::check_controller;
@@ -182,10 +185,12 @@ fn fly(spec: &TuneSpec, run: &TrainingRun, values: &[f64]) -> RunScore {
     score.saturated_frac = m.saturated_frac;
     score.completed = out.completed;
     score.error = out.error.clone();
-    let flying = m.pos_rmse_m
-        + o.max_error_weight * m.pos_max_err_m
-        + o.thrust_step_weight_m_per_n * m.thrust_step_mean_n
-        + o.saturation_weight_m * m.saturated_frac;
+    let flying = o.flying_cost(
+        m.pos_rmse_m,
+        m.pos_max_err_m,
+        m.thrust_step_mean_n,
+        m.saturated_frac,
+    );
     score.cost = if out.completed && flying.is_finite() {
         flying
     } else {
@@ -270,14 +275,7 @@ pub fn tune(
         origin: "spec".into(),
         error: e,
     })?;
-    let runs = training_set(
-        &spec.train,
-        spec.draws,
-        spec.seed,
-        &spec.set,
-        &spec.vary,
-        loader,
-    )?;
+    let runs = spec_training_set(spec, loader)?;
     // The start must be a valid scenario: a misspelt key is bad input, not a bad candidate.
     let start_values: Vec<f64> = spec.parameters.iter().map(|p| p.start).collect();
     for run in &runs {

@@ -9,8 +9,15 @@
 //! set = ["duration_s=30"]               # KEY=VALUE on every training run
 //! vary = ["plant.cd=0.02..0.08"]        # drawn per realisation (sweep syntax)
 //!
+//! [[groups]]                            # more training files under their own settings:
+//! train = ["../scenarios/train/train_ideal_circle_fast.toml"]  # the spec's set and vary
+//! draws = 2                             # do not apply to a group, its own do
+//! vary = ["controller.model.mass_scale=0.8..1.2"]
+//!
 //! [objective]                           # every weight optional (defaults below)
 //! thrust_step_weight_m_per_n = 0.02
+//! thrust_step_limit_n = 0.10            # a run's mean thrust step above this costs
+//! thrust_step_excess_weight_m_per_n = 1.0  # this much more (m per N); 0 (the default): off
 //! geometric = false                     # true: the geometric mean of the runs' costs
 //!
 //! [[parameters]]
@@ -46,6 +53,11 @@ pub struct TuneSpec {
     /// `KEY=LO..HI` or `KEY=A,B,C`, drawn per realisation from the seed.
     #[serde(default)]
     pub vary: Vec<String>,
+    /// Further training files flown under their own `set` and `vary` (the lines above apply
+    /// to `train` only): a corner of the regime the common settings would override, such as
+    /// the ideal loop (no lag, no delay, the true state).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub groups: Vec<TrainGroup>,
     /// Initial simplex: each vertex moves one coordinate this far (logistic units: 0.5 at the
     /// middle of a range is about 12 % of it).
     #[serde(default = "half")]
@@ -57,8 +69,29 @@ pub struct TuneSpec {
     pub parameters: Vec<Parameter>,
 }
 
+/// Training files flown under their own settings (a spec's `[[groups]]`).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainGroup {
+    /// Training scenario files, relative to the spec.
+    pub train: Vec<String>,
+    /// Realisations of each file.
+    #[serde(default = "one")]
+    pub draws: usize,
+    /// `KEY=VALUE` overrides applied to this group's files.
+    #[serde(default)]
+    pub set: Vec<String>,
+    /// `KEY=LO..HI` or `KEY=A,B,C`, drawn per realisation of this group.
+    #[serde(default)]
+    pub vary: Vec<String>,
+}
+
 fn one() -> usize {
     1
+}
+
+fn zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 fn half() -> f64 {
@@ -69,7 +102,10 @@ fn half() -> f64 {
 /// `max_error_weight pos_max_err_m`, `thrust_step_weight thrust_step_mean_n` and
 /// `saturation_weight saturated_frac`; for a run that did not complete (lost, refused,
 /// invalid) `failure_penalty_m (2 - flown fraction)` instead, so a candidate that survives
-/// longer is still better than one that crashes at once. With `geometric = true` the runs'
+/// longer is still better than one that crashes at once. A run's mean thrust step above
+/// `thrust_step_limit_n` costs `thrust_step_excess_weight_m_per_n` more per newton (a hinge:
+/// a ceiling on every run's rotor work, as a vehicle target states it, beside the linear
+/// price; off at the default weight 0). With `geometric = true` the runs'
 /// costs are averaged geometrically: every run then weighs by its relative change, as the
 /// benchmark suite scores ratios, instead of the runs with the largest errors (an outdoor hold
 /// under GNSS, tens of millimetres) outweighing the lab flights (a few).
@@ -80,6 +116,12 @@ pub struct Objective {
     pub max_error_weight: f64,
     /// Weight of the mean thrust step per rotor and period (m per N).
     pub thrust_step_weight_m_per_n: f64,
+    /// The mean thrust step above which a run pays the excess weight (N).
+    #[serde(skip_serializing_if = "zero")]
+    pub thrust_step_limit_n: f64,
+    /// Weight of the mean thrust step above `thrust_step_limit_n` (m per N; 0: no ceiling).
+    #[serde(skip_serializing_if = "zero")]
+    pub thrust_step_excess_weight_m_per_n: f64,
     /// Weight of the saturated fraction of steps (m).
     pub saturation_weight_m: f64,
     /// Cost of a failed run (m), scaled by `2 - flown fraction`.
@@ -96,10 +138,31 @@ impl Default for Objective {
         Objective {
             max_error_weight: 0.1,
             thrust_step_weight_m_per_n: 0.02,
+            thrust_step_limit_n: 0.0,
+            thrust_step_excess_weight_m_per_n: 0.0,
             saturation_weight_m: 0.05,
             failure_penalty_m: 1.0,
             geometric: false,
         }
+    }
+}
+
+impl Objective {
+    /// A completed run's cost (m) from its metrics: RMSE, the weighted peak, thrust step and
+    /// saturation, and the thrust step's excess over the limit.
+    pub fn flying_cost(
+        &self,
+        pos_rmse_m: f64,
+        pos_max_err_m: f64,
+        thrust_step_mean_n: f64,
+        saturated_frac: f64,
+    ) -> f64 {
+        pos_rmse_m
+            + self.max_error_weight * pos_max_err_m
+            + self.thrust_step_weight_m_per_n * thrust_step_mean_n
+            + self.thrust_step_excess_weight_m_per_n
+                * (thrust_step_mean_n - self.thrust_step_limit_n).max(0.0)
+            + self.saturation_weight_m * saturated_frac
     }
 }
 
@@ -191,7 +254,8 @@ impl TuneSpec {
             other => other,
         })?;
         if let Some(dir) = path.parent() {
-            for t in &mut spec.train {
+            let groups = spec.groups.iter_mut().map(|g| &mut g.train);
+            for t in std::iter::once(&mut spec.train).chain(groups).flatten() {
                 let beside = dir.join(&*t);
                 if beside.is_file() {
                     *t = beside.display().to_string();
@@ -215,6 +279,20 @@ impl TuneSpec {
         if self.draws == 0 {
             return Err(EvalError::input("draws", "must be at least 1"));
         }
+        for (i, g) in self.groups.iter().enumerate() {
+            if g.train.is_empty() {
+                return Err(EvalError::input(
+                    format!("groups[{i}].train"),
+                    "needs at least one scenario file",
+                ));
+            }
+            if g.draws == 0 {
+                return Err(EvalError::input(
+                    format!("groups[{i}].draws"),
+                    "must be at least 1",
+                ));
+            }
+        }
         if self.budget == 0 {
             return Err(EvalError::input("budget", "must be at least 1"));
         }
@@ -234,6 +312,11 @@ impl TuneSpec {
                 "objective.thrust_step_weight_m_per_n",
                 o.thrust_step_weight_m_per_n,
             ),
+            ("objective.thrust_step_limit_n", o.thrust_step_limit_n),
+            (
+                "objective.thrust_step_excess_weight_m_per_n",
+                o.thrust_step_excess_weight_m_per_n,
+            ),
             ("objective.saturation_weight_m", o.saturation_weight_m),
             ("objective.failure_penalty_m", o.failure_penalty_m),
         ] {
@@ -248,6 +331,36 @@ impl TuneSpec {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_thrust_step_ceiling_costs_only_its_excess() {
+        let linear = Objective {
+            max_error_weight: 0.0,
+            thrust_step_weight_m_per_n: 0.1,
+            saturation_weight_m: 0.0,
+            ..Objective::default()
+        };
+        let hinged = Objective {
+            thrust_step_limit_n: 0.10,
+            thrust_step_excess_weight_m_per_n: 2.0,
+            ..linear
+        };
+        let cost = |o: &Objective, step: f64| o.flying_cost(0.01, 0.05, step, 0.0);
+        // Below and at the limit the hinge costs nothing.
+        for step in [0.0, 0.05, 0.10] {
+            assert_eq!(cost(&hinged, step), cost(&linear, step), "{step} N");
+        }
+        // Above it, the excess at its weight: 0.14 N costs 0.04 N x 2 m/N = 80 mm more.
+        let extra = cost(&hinged, 0.14) - cost(&linear, 0.14);
+        assert!((extra - 0.08).abs() < 1e-12, "{extra} m");
+        assert!((cost(&linear, 0.14) - (0.01 + 0.014)).abs() < 1e-12);
+        // The default is off, and the spec's text says so.
+        let o = Objective::default();
+        assert_eq!(o.thrust_step_excess_weight_m_per_n, 0.0);
+        assert_eq!(cost(&o, 0.5), o.flying_cost(0.01, 0.05, 0.5, 0.0));
+        let json = serde_json::to_string(&o).unwrap();
+        assert!(!json.contains("thrust_step_limit"), "{json}");
+    }
 
     #[test]
     fn coordinates_map_inside_the_bounds_and_back() {

@@ -14,6 +14,7 @@ use crate::eval::EvalError;
 use crate::overrides;
 use crate::scenario::{Scenario, BUILTINS};
 use crate::source::{load_value, ScenarioSource};
+use crate::tune::spec::TuneSpec;
 use serde::Serialize;
 use std::path::Path;
 
@@ -91,11 +92,49 @@ pub fn training_set(
     vary: &[String],
     loader: &dyn Loader,
 ) -> Result<Vec<TrainingRun>, EvalError> {
+    let mut runs = Vec::with_capacity(files.len() * draws);
+    realise(&mut runs, files, draws, seed, set, vary, loader)?;
+    Ok(runs)
+}
+
+/// A spec's whole training set: its `train` files (as [`training_set`]), then each group's
+/// under the group's own `set` and `vary`, their realisations seeded on from the last run's
+/// index (so a group leaves the runs before it as they were).
+pub fn spec_training_set(
+    spec: &TuneSpec,
+    loader: &dyn Loader,
+) -> Result<Vec<TrainingRun>, EvalError> {
+    let mut runs = training_set(
+        &spec.train,
+        spec.draws,
+        spec.seed,
+        &spec.set,
+        &spec.vary,
+        loader,
+    )?;
+    for g in &spec.groups {
+        realise(
+            &mut runs, &g.train, g.draws, spec.seed, &g.set, &g.vary, loader,
+        )?;
+    }
+    Ok(runs)
+}
+
+/// Append every file's `draws` realisations to `runs`, each seeded by its index in `runs`.
+fn realise(
+    runs: &mut Vec<TrainingRun>,
+    files: &[String],
+    draws: usize,
+    seed: u64,
+    set: &[String],
+    vary: &[String],
+    loader: &dyn Loader,
+) -> Result<(), EvalError> {
+    let first = runs.len();
     let vary = vary
         .iter()
         .map(|v| Vary::parse(v))
         .collect::<Result<Vec<_>, _>>()?;
-    let mut runs = Vec::with_capacity(files.len() * draws);
     for (f, file) in files.iter().enumerate() {
         let value = loader.load(file, set)?;
         let name = value
@@ -110,7 +149,7 @@ pub fn training_set(
             ));
         }
         for draw in 0..draws {
-            let run = run_seed(seed, f * draws + draw);
+            let run = run_seed(seed, first + f * draws + draw);
             let mut base = value.clone();
             let mut values = Vec::with_capacity(vary.len());
             for (j, v) in vary.iter().enumerate() {
@@ -136,5 +175,5 @@ pub fn training_set(
             });
         }
     }
-    Ok(runs)
+    Ok(())
 }
