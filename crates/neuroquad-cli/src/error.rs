@@ -34,3 +34,15 @@ pub fn exit_code(e: &anyhow::Error) -> ExitCode {
         ExitCode::from(1)
     }
 }
+
+/// `r` with a bad-input error's key prefixed by the command-line `flag` that gave it
+/// (`--out out/sweep: is a sweep's folder...`): the message names what the user wrote.
+pub fn flag<T>(flag: &str, r: Result<T, EvalError>) -> Result<T, EvalError> {
+    r.map_err(|e| match e {
+        EvalError::Input { key, reason } => EvalError::Input {
+            key: format!("{flag} {key}"),
+            reason,
+        },
+        e => e,
+    })
+}

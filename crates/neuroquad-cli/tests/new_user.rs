@@ -207,3 +207,136 @@ fn tune_refuses_a_json_file_of_another_kind_before_it_tunes() {
         assert!(o.status.success(), "{}", stderr(&o));
     }
 }
+
+#[test]
+fn a_number_beyond_a_float_is_refused_by_key_and_a_huge_one_is_shown_as_written() {
+    let d = Scratch::new("neuroquad-new", "huge");
+    // `1e300` is a float, refused by the key's range: the message shows it as written, not
+    // as 301 digits.
+    for args in [
+        &["check", "circle_wind", "--set", "plant.cd=1e300"][..],
+        &["check", "circle_wind", "--set", "duration_s=1e300"][..],
+        &["check", "circle_wind", "--set", "seed=1e300"][..],
+    ] {
+        let key = args[3].split('=').next().unwrap();
+        let err = refused(bin().args(args), key);
+        assert!(
+            err.contains("1e300") && !err.contains("0000000000"),
+            "{err}"
+        );
+    }
+    let out = d.join("sweep");
+    let err = refused(
+        bin()
+            .args(["sweep", "circle_wind", "--runs", "2"])
+            .args(["--vary", "plant.cd=1e300,0.1", "--out"])
+            .arg(&out),
+        "plant.cd",
+    );
+    assert!(
+        err.contains("1e300") && !err.contains("0000000000"),
+        "{err}"
+    );
+    nothing_written(&out);
+    // `1e400` is no float: refused as an out-of-range number naming the key, in a `--set` and
+    // in a file (with its line), never read as the string "1e400".
+    for value in ["1e400", "-1e400", "1_0e400"] {
+        let err = refused(
+            bin().args([
+                "check",
+                "circle_wind",
+                "--set",
+                &format!("plant.cd={value}"),
+            ]),
+            "plant.cd",
+        );
+        assert!(err.contains("finite"), "{err}");
+        assert!(!err.contains("string"), "{err}");
+    }
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/circle_wind.toml"),
+    )
+    .unwrap();
+    let huge = text.replacen("\ncd = ", "\ncd = 1e400 # was ", 1);
+    assert_ne!(huge, text, "circle_wind.toml sets plant.cd");
+    let file = d.join("huge.toml");
+    std::fs::write(&file, huge).unwrap();
+    let err = refused(bin().arg("check").arg(&file), "plant.cd");
+    assert!(
+        err.contains("`1e400`") && err.contains("out of range") && err.contains("line "),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_frontier_value_listed_twice_is_refused_naming_the_axis_and_the_value() {
+    let d = Scratch::new("neuroquad-new", "frontier-twice");
+    let spec = d.join("frontier.toml");
+    std::fs::write(
+        &spec,
+        "scenario = \"circle_wind\"\nseeds = 1\ncontrollers = [\"se3\"]\n\
+         set = [\"duration_s=1\", \"settle_s=0\"]\n\
+         [[axes]]\nname = \"wind\"\nkeys = [\"wind.mean_speed_m_s\"]\n\
+         values = [0.0, 1.0, 1.0]\n",
+    )
+    .unwrap();
+    let out = d.join("out");
+    let err = refused(
+        bin()
+            .arg("frontier")
+            .arg("--spec")
+            .arg(&spec)
+            .arg("--out")
+            .arg(&out),
+        "axes[0].values (wind)",
+    );
+    assert!(err.contains("1.0 twice"), "{err}");
+    nothing_written(&out);
+}
+
+/// A named pipe at `at`, and a writer that feeds it a scenario's first line if a reader opens
+/// it: a command that reads it waits for no one, so a hang shows as a wrong message instead.
+#[cfg(unix)]
+fn fed_fifo(at: &Path) {
+    let made = Command::new("mkfifo").arg(at).status().unwrap();
+    assert!(made.success());
+    let path = at.to_path_buf();
+    std::thread::spawn(move || {
+        use std::io::Write;
+        if let Ok(mut f) = std::fs::OpenOptions::new().write(true).open(&path) {
+            let _ = f.write_all(b"name = \"piped\"\n");
+        }
+    });
+}
+
+#[cfg(unix)]
+#[test]
+fn a_pipe_given_as_an_input_file_is_refused_not_waited_on() {
+    let d = Scratch::new("neuroquad-new", "fifo");
+    let out = d.join("out");
+    for (i, args) in [
+        &["check"][..],
+        &["run", "--no-figures", "--out"][..],
+        &["sweep", "--runs", "1", "--out"][..],
+        &["sweep", "circle_wind", "--runs", "1", "--out"][..],
+        &["frontier", "--out"][..],
+    ]
+    .iter()
+    .enumerate()
+    {
+        let pipe = d.join(format!("pipe{i}.toml"));
+        fed_fifo(&pipe);
+        let mut c = bin();
+        c.args(*args);
+        if args.len() > 1 {
+            c.arg(&out);
+        }
+        match args[0] {
+            "sweep" | "frontier" => c.arg("--spec").arg(&pipe),
+            _ => c.arg(&pipe),
+        };
+        let err = refused(&mut c, &format!("pipe{i}.toml"));
+        assert!(err.contains("not a regular file"), "{args:?}: {err}");
+        nothing_written(&out);
+    }
+}

@@ -241,6 +241,11 @@ fn a_file_a_link_an_input_and_the_folders_above_are_refused_even_with_force() {
         .args(SHORT);
     let why = refused(c.arg("--out").arg(&owned), &owned);
     assert!(why.contains("input"), "{why}");
+    // The same for a comparison's own folder.
+    let cmp = d.join("cmp");
+    ok(&mut compare_into(&cmp));
+    let scenario = cmp.join("mine.toml");
+    std::fs::copy(owned.join("mine.toml"), &scenario).unwrap();
     let why = refused(
         bin()
             .arg("compare")
@@ -248,8 +253,8 @@ fn a_file_a_link_an_input_and_the_folders_above_are_refused_even_with_force() {
             .args(["--controller", "se3", "--summaries-only"])
             .args(SHORT)
             .arg("--out")
-            .arg(&owned),
-        &owned,
+            .arg(&cmp),
+        &cmp,
     );
     assert!(why.contains("input"), "{why}");
     assert!(scenario.is_file());
@@ -286,6 +291,79 @@ fn a_file_a_link_an_input_and_the_folders_above_are_refused_even_with_force() {
     std::fs::create_dir_all(&home).unwrap();
     let why = refused(sweep_into(&home).arg("--force").env("HOME", &home), &home);
     assert!(why.contains("home"), "{why}");
+}
+
+fn compare_into(out: &Path) -> Command {
+    let mut c = bin();
+    c.args([
+        "compare",
+        "circle_wind",
+        "--controller",
+        "se3",
+        "--summaries-only",
+    ])
+    .args(SHORT)
+    .arg("--out")
+    .arg(out);
+    c
+}
+
+#[test]
+fn a_folder_of_another_command_is_refused_even_with_force() {
+    let d = scratch("kind");
+    let sweep = d.join("sweep");
+    ok(&mut sweep_into(&sweep));
+    let rows = std::fs::read(sweep.join("sweep.csv")).unwrap();
+    // `compare --out` a sweep's folder would delete the sweep: refused, naming the flag and
+    // what the folder is, with or without --force.
+    for force in [false, true] {
+        let mut c = compare_into(&sweep);
+        if force {
+            c.arg("--force");
+        }
+        let why = refused(&mut c, &sweep);
+        assert!(
+            why.contains("--out") && why.contains("a sweep's folder"),
+            "{why}"
+        );
+        assert_eq!(std::fs::read(sweep.join("sweep.csv")).unwrap(), rows);
+        assert!(!sweep.join("comparison.md").exists());
+    }
+    // A comparison's folder is written again by compare, and refused by the other writers.
+    let cmp = d.join("cmp");
+    ok(&mut compare_into(&cmp));
+    ok(&mut compare_into(&cmp));
+    let why = refused(&mut sweep_into(&cmp), &cmp);
+    assert!(why.contains("a comparison's folder"), "{why}");
+    // `run --out D` writes D/<scenario>/: a sweep's folder of that name is not a run's.
+    let runs = d.join("runs");
+    ok(&mut sweep_into(&runs.join("circle_wind")));
+    let why = refused(
+        bin()
+            .args(["run", "circle_wind", "--no-figures"])
+            .args(SHORT)
+            .arg("--out")
+            .arg(&runs),
+        &runs.join("circle_wind"),
+    );
+    assert!(
+        why.contains("--out") && why.contains("a sweep's folder"),
+        "{why}"
+    );
+    assert!(runs.join("circle_wind/sweep.csv").is_file());
+    // A marker that names no kind (an earlier version, or the Python module, wrote it): only
+    // with --force, after which the marker names the kind.
+    std::fs::write(
+        sweep.join(".neuroquad"),
+        "This folder was written by neuroquad.\n",
+    )
+    .unwrap();
+    let why = refused(&mut compare_into(&sweep), &sweep);
+    assert!(why.contains("--force"), "{why}");
+    assert!(sweep.join("sweep.csv").is_file());
+    ok(compare_into(&sweep).arg("--force"));
+    let marker = std::fs::read_to_string(sweep.join(".neuroquad")).unwrap();
+    assert!(marker.contains("kind = compare"), "{marker}");
 }
 
 #[test]
@@ -397,6 +475,13 @@ fn the_bench_page_replaces_only_its_own_page_and_carries_the_parts_and_the_ratio
             "{kind}: {text}"
         );
     }
+    // The page says the command that measured its rows, not the defaults' command.
+    let regenerate = format!(
+        "Regenerate on your machine with `target/release/neuroquad bench --scenario circle_wind \
+         --scenario circle_wind_real --controller se3 --repeat 1 --page {}`",
+        page.display()
+    );
+    assert!(text.contains(&regenerate), "{regenerate}\n{text}");
 }
 
 #[test]

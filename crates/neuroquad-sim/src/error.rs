@@ -40,6 +40,79 @@ impl ConfigError {
     }
 }
 
+/// A number as a message shows it: as written for everyday magnitudes (`0.05`, `200000`), in
+/// exponent form outside them (`1e300`, `2.5e-9`), never hundreds of digits. The bounds of
+/// the plain form are where `{}` of an `f64` stops being short.
+#[derive(Debug, Clone, Copy)]
+pub struct Num(pub f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let a = self.0.abs();
+        if a == 0.0 || !a.is_finite() || (1e-5..1e16).contains(&a) {
+            write!(f, "{}", self.0)
+        } else {
+            write!(f, "{:e}", self.0)
+        }
+    }
+}
+
+/// What to say of a number written in a file or a `--set` that no `f64` holds (`1e400`, whose
+/// magnitude is beyond the largest float, about 1.8e308), named by `key`.
+pub fn out_of_range(key: &str, written: &str) -> ConfigError {
+    ConfigError::new(key, format!("`{written}` {OUT_OF_RANGE}"))
+}
+
+/// Why a number no `f64` holds is refused.
+const OUT_OF_RANGE: &str =
+    "is out of range: not a finite number (a number's magnitude must be at most about 1.8e308)";
+
+/// The message of a TOML syntax error in `text`: the parser's, except for a number no `f64`
+/// holds ([`toml_number_error`]).
+pub fn toml_message(text: &str, e: &toml::de::Error) -> String {
+    toml_number_error(text, e)
+        .map_or_else(|| e.to_string().trim_end().to_string(), |c| c.to_string())
+}
+
+/// A TOML syntax error in `text` that is a number no `f64` holds (the parser says only
+/// "invalid floating-point number"), as [`out_of_range`] says it: named by its dotted key (its
+/// table's header, then the key on its line), with its line. `None` for any other error.
+pub fn toml_number_error(text: &str, e: &toml::de::Error) -> Option<ConfigError> {
+    let span = e.span()?;
+    if !e.message().contains("floating-point") || span.start > text.len() {
+        return None;
+    }
+    let line_start = text[..span.start].rfind('\n').map_or(0, |i| i + 1);
+    let line_end = text[span.start..]
+        .find('\n')
+        .map_or(text.len(), |i| span.start + i);
+    let line = &text[line_start..line_end];
+    let token: String = text[span.start..line_end]
+        .chars()
+        .take_while(|c| c.is_ascii_alphanumeric() || matches!(c, '+' | '-' | '.' | '_'))
+        .collect();
+    let is_big = token
+        .replace('_', "")
+        .parse::<f64>()
+        .is_ok_and(|v| v.is_infinite());
+    let (key, _) = line.split_once('=').filter(|_| is_big)?;
+    let table = text[..line_start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .map(|h| h.trim_matches(|c| c == '[' || c == ']').trim());
+    let key = match table {
+        Some(t) if !t.is_empty() => format!("{t}.{}", key.trim()),
+        _ => key.trim().to_string(),
+    };
+    let number = text[..line_start].lines().count() + 1;
+    Some(ConfigError::new(
+        key,
+        format!("`{token}` (line {number}) {OUT_OF_RANGE}"),
+    ))
+}
+
 /// Check that a number is finite, naming the field if it is not.
 pub fn finite(field: &str, v: f64) -> Result<f64, ConfigError> {
     if v.is_finite() {
@@ -57,7 +130,7 @@ pub fn positive(field: &str, v: f64) -> Result<f64, ConfigError> {
     } else {
         Err(ConfigError::new(
             field,
-            format!("must be greater than zero (got {v})"),
+            format!("must be greater than zero (got {})", Num(v)),
         ))
     }
 }
@@ -70,7 +143,7 @@ pub fn non_negative(field: &str, v: f64) -> Result<f64, ConfigError> {
     } else {
         Err(ConfigError::new(
             field,
-            format!("must not be negative (got {v})"),
+            format!("must not be negative (got {})", Num(v)),
         ))
     }
 }
@@ -84,7 +157,7 @@ pub fn in_range(field: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ConfigErro
     } else {
         Err(ConfigError::new(
             field,
-            format!("must lie in [{lo}, {hi}] (got {v})"),
+            format!("must lie in [{}, {}] (got {})", Num(lo), Num(hi), Num(v)),
         ))
     }
 }
@@ -97,7 +170,7 @@ pub fn above(field: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ConfigError> 
     } else {
         Err(ConfigError::new(
             field,
-            format!("must lie in ({lo}, {hi}] (got {v})"),
+            format!("must lie in ({}, {}] (got {})", Num(lo), Num(hi), Num(v)),
         ))
     }
 }

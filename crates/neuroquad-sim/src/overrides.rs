@@ -133,7 +133,7 @@ fn coerce(old: Option<&Value>, new: Value, key: &str) -> Result<Value, ConfigErr
             } else {
                 Err(ConfigError::new(
                     key,
-                    format!("is an integer; cannot set it to {f}"),
+                    format!("is an integer; cannot set it to {}", crate::error::Num(f)),
                 ))
             }
         }
@@ -287,7 +287,22 @@ pub fn apply_setting(root: &mut Value, setting: &str) -> Result<(), ConfigError>
             "expected KEY=VALUE (e.g. plant.cd=0.05 or events[0].mass_scale=1.3)",
         )
     })?;
-    apply(root, key.trim(), parse_value(value))
+    let key = key.trim();
+    let parsed = parse_value(value);
+    // A number no `f64` holds (`1e400`) is not TOML, so it would read as the string
+    // `"1e400"`: refused as the number it was meant to be.
+    if let Value::String(text) = &parsed {
+        let digits = text.chars().any(|c| c.is_ascii_digit());
+        if digits
+            && text
+                .replace('_', "")
+                .parse::<f64>()
+                .is_ok_and(|v| !v.is_finite())
+        {
+            return Err(crate::error::out_of_range(key, text));
+        }
+    }
+    apply(root, key, parsed)
 }
 
 #[cfg(test)]

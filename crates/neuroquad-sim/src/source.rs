@@ -118,7 +118,7 @@ fn text_of(source: &ScenarioSource) -> Result<String, LoadError> {
     match source {
         ScenarioSource::Text(t) => Ok(t.clone()),
         ScenarioSource::File(p) if p.is_dir() => Err(LoadError::Directory(p.clone())),
-        ScenarioSource::File(p) => std::fs::read_to_string(p).map_err(|e| LoadError::Read {
+        ScenarioSource::File(p) => crate::eval::files::read_input(p).map_err(|e| LoadError::Read {
             path: p.clone(),
             error: e,
         }),
@@ -143,7 +143,7 @@ pub fn load_value(source: &ScenarioSource, settings: &[String]) -> Result<toml::
     let text = text_of(source)?;
     let table: toml::Table = toml::from_str(&text).map_err(|e| LoadError::Syntax {
         origin: source.display(),
-        message: e.to_string().trim_end().to_string(),
+        message: crate::error::toml_message(&text, &e),
     })?;
     let mut value = toml::Value::Table(table);
     for s in settings {

@@ -37,6 +37,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
+/// Repetitions per pair when `--repeat` is not given.
+const DEFAULT_REPEAT: u32 = 3;
+
 /// The command line of `neuroquad bench`: what to measure.
 #[derive(clap::Args)]
 pub struct BenchArgs {
@@ -47,7 +50,7 @@ pub struct BenchArgs {
     #[arg(long = "controller")]
     pub controllers: Vec<String>,
     /// Repetitions per pair; the fastest is reported.
-    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, default_value_t = DEFAULT_REPEAT, value_parser = clap::value_parser!(u32).range(1..))]
     pub repeat: u32,
     /// Also write the results as JSON to this file.
     #[arg(long)]
@@ -366,7 +369,14 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
                     .any(|s| s.scenario().name == r.scenario)
             })
             .collect();
-        let page = render_page(&started, repeat, instant_ns, &main, &rows);
+        let page = render_page(
+            &started,
+            &regenerate(args, path),
+            repeat,
+            instant_ns,
+            &main,
+            &rows,
+        );
         write_atomic(path, page.as_bytes())?;
         println!("wrote {}", path.display());
     }
@@ -495,9 +505,42 @@ fn md_opt(v: Option<f64>) -> String {
     v.map_or("-".to_string(), |v| format!("{v:.2}"))
 }
 
+/// The command that measures the rows of `args`'s page again, written to `page`: the
+/// scenarios, controllers and repetitions the user gave (the defaults when none), so the
+/// page's "Regenerate" line is the command that wrote it. `--out` and `--force` change no row
+/// and are left out.
+fn regenerate(args: &BenchArgs, page: &std::path::Path) -> String {
+    let mut words = vec!["target/release/neuroquad".to_string(), "bench".to_string()];
+    for s in &args.scenarios {
+        words.extend(["--scenario".to_string(), shell_word(s)]);
+    }
+    for c in &args.controllers {
+        words.extend(["--controller".to_string(), shell_word(c)]);
+    }
+    if args.repeat != DEFAULT_REPEAT {
+        words.extend(["--repeat".to_string(), args.repeat.to_string()]);
+    }
+    words.extend(["--page".to_string(), shell_word(&page.to_string_lossy())]);
+    words.join(" ")
+}
+
+/// `s` as one word of a POSIX shell command: as it is when it holds only characters no shell
+/// treats specially, else in single quotes.
+fn shell_word(s: &str) -> String {
+    let plain = !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c));
+    if plain {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
+    }
+}
+
 /// The Markdown page of one `bench --page` run.
 fn render_page(
     stamp: &Stamp,
+    command: &str,
     repeat: usize,
     instant_ns: f64,
     main: &[&BenchRow],
@@ -519,10 +562,8 @@ fn render_page(
         o,
         "Measured {} on {} ({} logical CPUs, load average {} at the start), commit `{}`, release \
          build, fastest of {repeat} repetition(s) on one thread (`Instant::now()` {instant_ns:.1} ns). \
-         Regenerate on your machine with \
-         `taskset -c 1 target/release/neuroquad bench --scenario rossler --scenario circle_wind \
-         --scenario rossler_real --scenario circle_wind_real --page docs/src/results/speed-measured.md`. \
-         `steps/cpu` counts steps per CPU-second of the thread, which waiting for the core does not \
+         Regenerate on your machine with `{command}` (pinned to one core, e.g. under \
+         `taskset -c 1`, for steady numbers). `steps/cpu` counts steps per CPU-second of the thread, which waiting for the core does not \
          lower; per-step costs in µs (`plant` = RK4 sub-steps, wind, sensors and on-board filter; \
          `ctrl` = `Controller::step` = `ident` + `law`). How to read them: [speed](speed.md).\n",
         stamp.date, stamp.cpu, stamp.cpus, stamp.load, stamp.commit

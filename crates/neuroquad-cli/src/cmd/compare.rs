@@ -14,11 +14,12 @@
 //! `OUT` is written as a unit ([`neuroquad_sim::eval::folder`]). A run that stops early is a result (its row says so), not a failure of the command: compare
 //! exits 0 once everything is written.
 
+use crate::error;
 use crate::flight;
 use crate::summary_figures;
 use anyhow::Result;
 use neuroquad_sim::eval::compare;
-use neuroquad_sim::eval::folder::{check_inputs, file_inputs, Replace, Staging};
+use neuroquad_sim::eval::folder::{check_output, file_inputs, Kind, Replace, Staging};
 use neuroquad_sim::eval::run::{FlownRun, RunFiles};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -53,9 +54,20 @@ pub fn run(args: CompareArgs) -> Result<ExitCode> {
     let controllers = compare::controllers(&args.controllers)?;
     let scenarios = compare::load_scenarios(&args.scenarios, &args.set)?;
     let pairs = compare::pairs(&scenarios, &controllers);
-    check_inputs(
-        &args.out,
-        &file_inputs(args.scenarios.iter().map(String::as_str)),
+    let replace = if args.force {
+        Replace::Force
+    } else {
+        Replace::Owned
+    };
+    // Only a comparison's own folder is replaced: never a sweep's, a run's, a user's.
+    error::flag(
+        "--out",
+        check_output(
+            &args.out,
+            Kind::Compare,
+            replace,
+            &file_inputs(args.scenarios.iter().map(String::as_str)),
+        ),
     )?;
     eprintln!(
         "compare: {} scenario(s) x {} controller(s) on {} thread(s) -> {}",
@@ -83,14 +95,7 @@ pub fn run(args: CompareArgs) -> Result<ExitCode> {
     };
     // OUT is written as a unit: the pairs, the tables and the charts of this comparison, or
     // the previous comparison untouched (no stale pair folder of an earlier, larger one).
-    let staging = Staging::create_with(
-        &args.out,
-        if args.force {
-            Replace::Force
-        } else {
-            Replace::Owned
-        },
-    )?;
+    let staging = Staging::create_as(&args.out, Some(Kind::Compare), replace)?;
     let results = compare::fly_pairs(&pairs, staging.dir(), files, &each)?;
     let md = compare::write_tables(staging.dir(), &results)?;
     summary_figures::compare(staging.dir(), &scenarios, &results)?;

@@ -2,6 +2,7 @@
 //! machine would have written (the checks are [`neuroquad_sim::eval::sweep::merge`]'s).
 
 use crate::console;
+use crate::error;
 use crate::summary_figures;
 use anyhow::Result;
 use neuroquad_sim::eval::folder::Replace;
@@ -36,13 +37,16 @@ pub fn run(args: MergeArgs) -> Result<ExitCode> {
             .join("sweep")
             .join(&merged.definition.scenario)
     });
-    let staging = merged.write(
-        &out,
-        if args.force {
-            Replace::Force
-        } else {
-            Replace::Owned
-        },
+    let staging = error::flag(
+        "--out",
+        merged.write(
+            &out,
+            if args.force {
+                Replace::Force
+            } else {
+                Replace::Owned
+            },
+        ),
     )?;
     if !args.no_figures {
         summary_figures::sweep(staging.dir(), &merged.definition, &merged.rows)?;

@@ -10,7 +10,7 @@
 
 use crate::error::InputError;
 use anyhow::{Context, Result};
-use neuroquad_sim::eval::files::write_atomic;
+use neuroquad_sim::eval::files::{read_input, write_atomic};
 use neuroquad_sim::eval::report;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -67,8 +67,7 @@ fn experiments(dir: &Path) -> Result<Vec<(String, String)>> {
             .and_then(|s| s.to_str())
             .ok_or_else(|| InputError(format!("{}: not a UTF-8 name", path.display())))?
             .to_string();
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| InputError(format!("{}: {e}", path.display())))?;
+        let text = read_input(&path).map_err(|e| InputError(format!("{}: {e}", path.display())))?;
         out.push((name, text));
     }
     out.sort();
@@ -106,7 +105,7 @@ pub fn run(args: ReportArgs) -> Result<ExitCode> {
     for (name, text) in &chosen {
         if let Some(host) = report::parse(name, text)?.page {
             let path = args.out.join(format!("{host}.md"));
-            let have = std::fs::read_to_string(&path).unwrap_or_default();
+            let have = read_input(&path).unwrap_or_default();
             if report::block(&have, name).is_none() {
                 let (open, close) = report::block_markers(name);
                 return Err(InputError(format!(
@@ -118,7 +117,7 @@ pub fn run(args: ReportArgs) -> Result<ExitCode> {
             continue;
         }
         let path = args.out.join(format!("{name}.md"));
-        if let Ok(have) = std::fs::read_to_string(&path) {
+        if let Ok(have) = read_input(&path) {
             if !args.check && !report::is_generated(&have) {
                 return Err(InputError(format!(
                     "experiments/{name}.toml: {} exists and is not a generated page; \
@@ -129,7 +128,7 @@ pub fn run(args: ReportArgs) -> Result<ExitCode> {
             }
         }
     }
-    let mut readme = std::fs::read_to_string(&args.readme).ok();
+    let mut readme = read_input(&args.readme).ok();
     let readme_before = readme.clone();
     let mut stale = Vec::new();
     let mut pages = Vec::new();
@@ -150,8 +149,8 @@ pub fn run(args: ReportArgs) -> Result<ExitCode> {
             let i = match hosts.iter().position(|(p, _, _)| *p == path) {
                 Some(i) => i,
                 None => {
-                    let have = std::fs::read_to_string(&path)
-                        .with_context(|| format!("reading {}", path.display()))?;
+                    let have =
+                        read_input(&path).with_context(|| format!("reading {}", path.display()))?;
                     hosts.push((path.clone(), have.clone(), have));
                     hosts.len() - 1
                 }
@@ -166,7 +165,7 @@ pub fn run(args: ReportArgs) -> Result<ExitCode> {
             continue;
         }
         let path = args.out.join(format!("{}.md", page.name));
-        let have = std::fs::read_to_string(&path).unwrap_or_default();
+        let have = read_input(&path).unwrap_or_default();
         if args.check {
             if !report::same_page(&have, &page.markdown) {
                 stale.push(path.display().to_string());

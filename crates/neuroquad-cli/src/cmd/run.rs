@@ -1,9 +1,10 @@
 //! `neuroquad run SCENARIO [--out DIR] [--controller NAME] [--seed N] [--no-figures]
 //! [--set KEY=VALUE ...]`: fly one scenario into `DIR/<scenario>/`.
 
+use crate::error;
 use crate::flight;
 use anyhow::Result;
-use neuroquad_sim::eval::folder::{check_inputs, file_inputs, Replace};
+use neuroquad_sim::eval::folder::{check_output, file_inputs, Kind, Replace};
 use neuroquad_sim::source::{load, ScenarioSource};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -43,15 +44,20 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
     if let Some(s) = args.seed {
         sc.seed = s;
     }
-    check_inputs(
-        &args.out.join(&sc.name),
-        &file_inputs([args.scenario.as_str()]),
-    )?;
     let replace = if args.force {
         Replace::Force
     } else {
         Replace::Owned
     };
+    error::flag(
+        "--out",
+        check_output(
+            &args.out.join(&sc.name),
+            Kind::Run,
+            replace,
+            &file_inputs([args.scenario.as_str()]),
+        ),
+    )?;
     let summary = flight::fly(
         sc,
         args.controller.as_deref(),

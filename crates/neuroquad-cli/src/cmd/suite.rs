@@ -7,8 +7,9 @@
 //! `OUT/suite.md`, `OUT/suite.csv` and `OUT/suite.json`; `OUT` is written as a unit
 //! ([`neuroquad_sim::eval::folder`]). A run that stops early is a result (its row says so).
 
+use crate::error;
 use anyhow::Result;
-use neuroquad_sim::eval::folder::{Replace, Staging};
+use neuroquad_sim::eval::folder::{check_output, Kind, Replace, Staging};
 use neuroquad_sim::eval::suite;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -41,14 +42,21 @@ pub fn run(args: SuiteArgs) -> Result<ExitCode> {
     let controllers = suite::controllers(&args.controllers)?;
     let scenarios = suite::load_suite(&args.suite, &args.set)?;
     // The output folder is claimed before anything flies: a refused `--out` costs nothing.
-    let staging = Staging::create_with(
-        &args.out,
-        if args.force {
-            Replace::Force
-        } else {
-            Replace::Owned
-        },
+    let replace = if args.force {
+        Replace::Force
+    } else {
+        Replace::Owned
+    };
+    error::flag(
+        "--out",
+        check_output(
+            &args.out,
+            Kind::Suite,
+            replace,
+            std::slice::from_ref(&args.suite),
+        ),
     )?;
+    let staging = Staging::create_as(&args.out, Some(Kind::Suite), replace)?;
     eprintln!(
         "suite: {} scenario(s) x {} controller(s) on {} thread(s) -> {}",
         scenarios.len(),

@@ -8,10 +8,11 @@
 //! swapped in as a unit ([`neuroquad_sim::eval::sweep::durable`]).
 
 use crate::console;
+use crate::error;
 use crate::summary_figures;
 use anyhow::Result;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use neuroquad_sim::eval::folder::{check_inputs, file_inputs, Replace};
+use neuroquad_sim::eval::folder::{check_output, file_inputs, Kind, Replace};
 use neuroquad_sim::eval::sweep::scheduler::shard_for_env;
 use neuroquad_sim::eval::sweep::{self, Plan, Shard, SweepSpec};
 use std::io::IsTerminal;
@@ -98,7 +99,12 @@ pub fn run(args: SweepArgs) -> Result<ExitCode> {
     // The spec and scenario files are inputs: a sweep's folder never holds them.
     let mut inputs = file_inputs(spec.scenario.as_deref());
     inputs.extend(args.spec.clone());
-    check_inputs(&out, &inputs)?;
+    let replace = if args.force {
+        Replace::Force
+    } else {
+        Replace::Owned
+    };
+    error::flag("--out", check_output(&out, Kind::Sweep, replace, &inputs))?;
     let runs = shard.map_or(def.runs, |s| s.indices(def.runs).len());
     let threads = rayon::current_num_threads();
     eprintln!(
@@ -116,11 +122,6 @@ pub fn run(args: SweepArgs) -> Result<ExitCode> {
         (runs * def.controllers.len()) as u64,
         std::io::stderr().is_terminal(),
     );
-    let replace = if args.force {
-        Replace::Force
-    } else {
-        Replace::Owned
-    };
     let flown = sweep::fly_with(&plan, &out, shard, args.resume, replace, &|| pb.inc(1))?;
     pb.finish_and_clear();
     if flown.resumed > 0 {

@@ -258,6 +258,17 @@ pub fn read_bounded(path: &Path, max: u64) -> io::Result<Vec<u8>> {
     Ok(bytes)
 }
 
+/// Most bytes of a scenario, sweep or frontier spec read: far more than any such file, and a
+/// bound on a `/dev/zero` given as one.
+pub const MAX_INPUT_BYTES: u64 = 16 << 20;
+
+/// The text of the input file `path` (a scenario, a spec): [`read_bounded`] to
+/// [`MAX_INPUT_BYTES`], so a FIFO, a device or a folder is an error, never a wait, and UTF-8.
+pub fn read_input(path: &Path) -> io::Result<String> {
+    String::from_utf8(read_bounded(path, MAX_INPUT_BYTES)?)
+        .map_err(|_| io::Error::new(io::ErrorKind::InvalidData, "not UTF-8 text"))
+}
+
 /// Open `path` for reading if it is a regular file (see [`read_bounded`]).
 pub fn open_regular(path: &Path) -> io::Result<File> {
     let mut open = fs::OpenOptions::new();

@@ -10,14 +10,18 @@
 //! only when the target is
 //!
 //! - new (nothing at that path), or an empty folder;
-//! - a folder holding the marker: neuroquad wrote it, and writing it again (the same command
-//!   run twice, a `--resume`, a frontier run again) replaces it, files added to it since
-//!   included;
+//! - a folder holding the marker of the same [`Kind`]: the same kind of command wrote it, and
+//!   writing it again (the same command run twice, a `--resume`, a frontier run again)
+//!   replaces it, files added to it since included. The marker names what the folder holds
+//!   (`kind = sweep`); a writer of one kind refuses a folder of another whatever the
+//!   [`Replace`] (`compare --out` a sweep's folder would lose the sweep), and a marker that
+//!   names no kind (written before markers did, or by a writer that gives none: [`Staging::create`],
+//!   [`claim`]) is replaced only with [`Replace::Force`];
 //! - with [`Replace::Force`] (the CLI's `--force`), also a folder without the marker: one an
 //!   earlier version of neuroquad wrote before it left markers.
 //!
 //! Refused whatever the [`Replace`], each a bad-input error naming the path and saying what
-//! to give instead: an existing file, a symbolic link (neither it nor what it points to is
+//! to give instead: a folder whose marker names another [`Kind`], an existing file, a symbolic link (neither it nor what it points to is
 //! replaced), a path that names no folder of its own (`.`, `..`, `/`), the current folder or
 //! any folder above it, the home folder or any folder above it, and a folder holding an input
 //! of the same command ([`check_inputs`]: `merge s0 s1 --out s1`).
@@ -69,11 +73,86 @@ pub const MARKER: &str = ".neuroquad";
 
 /// The marker's text: what it is, for whoever finds it.
 const MARKER_TEXT: &str = "This folder was written by neuroquad. \
-neuroquad replaces it as a whole when it writes here again; it replaces or removes only folders \
-that hold this file or are empty.\n";
+neuroquad replaces it as a whole when the same kind of command writes here again; it replaces \
+or removes only folders that hold this file or are empty.\n";
+
+/// What a folder neuroquad writes holds, recorded in its [`MARKER`] (`kind = NAME`): a writer
+/// that gives its kind replaces only a folder of the same kind.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// One run (`neuroquad run`, `reproduce`, a comparison's pair, Python `Result.write`).
+    Run,
+    /// A sweep's files (`neuroquad sweep`, `merge`, a frontier's point).
+    Sweep,
+    /// A comparison (`neuroquad compare`).
+    Compare,
+    /// A suite's score tables (`neuroquad suite`).
+    Suite,
+    /// A frontier (`neuroquad frontier`).
+    Frontier,
+}
+
+impl Kind {
+    /// Every kind, for reading a marker back.
+    pub const ALL: [Kind; 5] = [
+        Kind::Run,
+        Kind::Sweep,
+        Kind::Compare,
+        Kind::Suite,
+        Kind::Frontier,
+    ];
+
+    /// The name the marker records.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Run => "run",
+            Kind::Sweep => "sweep",
+            Kind::Compare => "compare",
+            Kind::Suite => "suite",
+            Kind::Frontier => "frontier",
+        }
+    }
+
+    /// What such a folder is, for a refusal.
+    fn described(self) -> &'static str {
+        match self {
+            Kind::Run => "a run's folder (written by `neuroquad run` or `reproduce`)",
+            Kind::Sweep => "a sweep's folder (written by `neuroquad sweep` or `merge`)",
+            Kind::Compare => "a comparison's folder (written by `neuroquad compare`)",
+            Kind::Suite => "a suite's folder (written by `neuroquad suite`)",
+            Kind::Frontier => "a frontier's folder (written by `neuroquad frontier`)",
+        }
+    }
+
+    /// The marker's text for a folder of this kind.
+    fn marker(kind: Option<Kind>) -> String {
+        match kind {
+            Some(k) => format!("{MARKER_TEXT}kind = {}\n", k.name()),
+            None => MARKER_TEXT.to_string(),
+        }
+    }
+}
+
+/// What the marker of `dir` says: `None` without a marker, `Some(None)` for a marker that
+/// names no kind (or one this version does not know).
+fn marked_kind(dir: &Path) -> Option<Option<Kind>> {
+    if !is_owned(dir) {
+        return None;
+    }
+    let text = crate::eval::files::read_bounded(&dir.join(MARKER), 4096).unwrap_or_default();
+    let text = String::from_utf8_lossy(&text);
+    Some(text.lines().find_map(|l| {
+        let name = l
+            .strip_prefix("kind")?
+            .trim_start()
+            .strip_prefix('=')?
+            .trim();
+        Kind::ALL.into_iter().find(|k| k.name() == name)
+    }))
+}
 
 /// What a writer may replace besides a new path, an empty folder and a folder holding the
-/// [`MARKER`].
+/// [`MARKER`] of its own kind.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub enum Replace {
     /// Nothing else.
@@ -111,6 +190,18 @@ fn names_no_folder(target: &Path) -> bool {
 /// Check that a writer may replace `target` as a whole (see the module documentation); a
 /// refusal is an [`EvalError::Input`] naming the path.
 pub fn check_target(target: &Path, replace: Replace) -> Result<(), EvalError> {
+    check_target_of(target, None, replace)
+}
+
+/// [`check_target`] for a writer of `kind` (`None`: a writer that gives no kind, which
+/// replaces any folder holding the marker): a folder whose marker names another kind is
+/// refused whatever `replace` says, one whose marker names none is replaced only with
+/// [`Replace::Force`].
+pub fn check_target_of(
+    target: &Path,
+    kind: Option<Kind>,
+    replace: Replace,
+) -> Result<(), EvalError> {
     if target.as_os_str().is_empty() || names_no_folder(target) {
         return Err(refuse(
             target,
@@ -167,7 +258,37 @@ pub fn check_target(target: &Path, replace: Replace) -> Result<(), EvalError> {
             ));
         }
     }
-    if is_owned(target) || replace == Replace::Force {
+    match (marked_kind(target), kind) {
+        (None, _) => {}
+        (Some(_), None) => return Ok(()),
+        (Some(Some(there)), Some(k)) if there == k => return Ok(()),
+        (Some(Some(there)), Some(k)) => {
+            return Err(refuse(
+                target,
+                format!(
+                    "is {}, not {}: neuroquad replaces a folder only with one of the same kind \
+                     (writing here would delete the files it holds); give a new or empty folder",
+                    there.described(),
+                    k.described(),
+                ),
+            ))
+        }
+        (Some(None), Some(k)) => {
+            if replace == Replace::Force {
+                return Ok(());
+            }
+            return Err(refuse(
+                target,
+                format!(
+                    "holds a {MARKER} marker that does not say what the folder holds (an earlier \
+                     version of neuroquad, or the Python module, wrote it): it may not be {}. \
+                     Give a new or empty folder, or add --force if it is one",
+                    k.described()
+                ),
+            ));
+        }
+    }
+    if replace == Replace::Force {
         return Ok(());
     }
     let entries = some_entries(target)?;
@@ -209,6 +330,19 @@ pub fn check_inputs(target: &Path, inputs: &[PathBuf]) -> Result<(), EvalError> 
     Ok(())
 }
 
+/// Everything a writer of `kind` checks of its output folder `target` before any work
+/// ([`check_target_of`], then [`check_inputs`]): a front end calls it first, so a refused
+/// output costs nothing.
+pub fn check_output(
+    target: &Path,
+    kind: Kind,
+    replace: Replace,
+    inputs: &[PathBuf],
+) -> Result<(), EvalError> {
+    check_target_of(target, Some(kind), replace)?;
+    check_inputs(target, inputs)
+}
+
 /// The command-line arguments among `args` that are files (a scenario or spec file, as
 /// opposed to a built-in name): the inputs [`check_inputs`] guards.
 pub fn file_inputs<'a>(args: impl IntoIterator<Item = &'a str>) -> Vec<PathBuf> {
@@ -222,10 +356,15 @@ pub fn file_inputs<'a>(args: impl IntoIterator<Item = &'a str>) -> Vec<PathBuf> 
 /// frontier's folder, whose points are sweep folders): [`check_target`], then the folder and
 /// its marker are created if need be.
 pub fn claim(dir: &Path, replace: Replace) -> Result<(), EvalError> {
-    check_target(dir, replace)?;
+    claim_as(dir, None, replace)
+}
+
+/// [`claim`] for a writer of `kind` ([`check_target_of`]); the marker then names the kind.
+pub fn claim_as(dir: &Path, kind: Option<Kind>, replace: Replace) -> Result<(), EvalError> {
+    check_target_of(dir, kind, replace)?;
     fs::create_dir_all(dir).map_err(|e| err("creating", dir, e))?;
-    if !is_owned(dir) {
-        write_atomic(&dir.join(MARKER), MARKER_TEXT.as_bytes())?;
+    if kind.is_some() && marked_kind(dir) != Some(kind) || !is_owned(dir) {
+        write_atomic(&dir.join(MARKER), Kind::marker(kind).as_bytes())?;
     }
     Ok(())
 }
@@ -235,6 +374,7 @@ pub fn claim(dir: &Path, replace: Replace) -> Result<(), EvalError> {
 pub struct Staging {
     target: PathBuf,
     dir: PathBuf,
+    kind: Option<Kind>,
     replace: Replace,
     committed: bool,
 }
@@ -339,7 +479,17 @@ impl Staging {
 
     /// [`Staging::create`], replacing what `replace` allows.
     pub fn create_with(target: &Path, replace: Replace) -> Result<Staging, EvalError> {
-        check_target(target, replace)?;
+        Staging::create_as(target, None, replace)
+    }
+
+    /// [`Staging::create_with`] for a folder of `kind` ([`check_target_of`]); its marker
+    /// names the kind.
+    pub fn create_as(
+        target: &Path,
+        kind: Option<Kind>,
+        replace: Replace,
+    ) -> Result<Staging, EvalError> {
+        check_target_of(target, kind, replace)?;
         let parent = parent_of(target);
         fs::create_dir_all(&parent).map_err(|e| err("creating", &parent, e))?;
         clean_leftovers(target)?;
@@ -348,10 +498,11 @@ impl Staging {
         let staging = Staging {
             target: target.to_path_buf(),
             dir,
+            kind,
             replace,
             committed: false,
         };
-        write_atomic(&staging.dir.join(MARKER), MARKER_TEXT.as_bytes())?;
+        write_atomic(&staging.dir.join(MARKER), Kind::marker(kind).as_bytes())?;
         Ok(staging)
     }
 
@@ -370,7 +521,7 @@ impl Staging {
     /// were computed (a user's folder, a link), nothing is replaced and the new set is kept in
     /// the staging folder, which the error names.
     pub fn commit(mut self) -> Result<PathBuf, FileError> {
-        if let Err(e) = check_target(&self.target, self.replace) {
+        if let Err(e) = check_target_of(&self.target, self.kind, self.replace) {
             self.committed = true;
             return Err(err(
                 "replacing",

@@ -37,7 +37,7 @@
 
 use crate::controllers::NAMES;
 use crate::eval::files::{write_atomic, write_json, FileError};
-use crate::eval::folder::{claim, Replace};
+use crate::eval::folder::{claim_as, Kind, Replace};
 use crate::eval::number::text as fmt_f64;
 use crate::eval::sweep::{self, controller_stats, from_csv, Definition, Plan, Row, SweepSpec};
 use crate::eval::EvalError;
@@ -136,16 +136,16 @@ impl FrontierSpec {
     /// Parse spec text (unknown keys are errors naming the key).
     pub fn from_toml(text: &str) -> Result<FrontierSpec, EvalError> {
         toml::from_str(text)
-            .map_err(|e| EvalError::input("frontier spec", e.to_string().trim_end()))
+            .map_err(|e| EvalError::input("frontier spec", crate::error::toml_message(text, &e)))
     }
 
     /// Read a spec file; a scenario file it names is taken relative to the spec's folder.
     pub fn from_file(path: &Path) -> Result<FrontierSpec, EvalError> {
         let key = || format!("spec {}", path.display());
-        let text =
-            std::fs::read_to_string(path).map_err(|e| EvalError::input(key(), e.to_string()))?;
-        let mut spec: FrontierSpec =
-            toml::from_str(&text).map_err(|e| EvalError::input(key(), e.to_string().trim_end()))?;
+        let text = crate::eval::files::read_input(path)
+            .map_err(|e| EvalError::input(key(), e.to_string()))?;
+        let mut spec: FrontierSpec = toml::from_str(&text)
+            .map_err(|e| EvalError::input(key(), crate::error::toml_message(&text, &e)))?;
         if let Some(dir) = path.parent() {
             let beside = dir.join(&spec.scenario);
             if beside.is_file() {
@@ -212,7 +212,19 @@ impl FrontierSpec {
                     "an axis needs at least one key and one value",
                 ));
             }
-            for &v in &axis.values {
+            for (i, &v) in axis.values.iter().enumerate() {
+                // A value listed twice would fly the same point twice and show it twice: most
+                // likely a typo for another value, so it is refused rather than dropped.
+                if let Some(j) = axis.values[..i].iter().position(|&u| u == v) {
+                    return Err(EvalError::input(
+                        format!("axes[{a}].values ({})", axis.name),
+                        format!(
+                            "lists {} twice (values[{j}] and values[{i}]): each point is \
+                             flown once; remove one or give the value you meant",
+                            fmt_f64(v)
+                        ),
+                    ));
+                }
                 let plan = Plan::new(&self.point(axis, v)).map_err(|e| {
                     EvalError::input(
                         format!("axes[{a}] ({}) = {}", axis.name, fmt_f64(v)),
@@ -265,7 +277,7 @@ pub fn fly_with(
     progress: &dyn Fn(usize, usize),
 ) -> Result<Frontier, EvalError> {
     let plans = spec.plans()?;
-    claim(out, replace)?;
+    claim_as(out, Some(Kind::Frontier), replace)?;
     let mut points = Vec::new();
     let total = plans.len();
     let mut index_in_axis = vec![0usize; spec.axes.len()];

@@ -25,7 +25,7 @@
 //! ```
 
 use crate::eval::files::{write_json, AtomicFile, FileError};
-use crate::eval::folder::Staging;
+use crate::eval::folder::{Kind, Replace, Staging};
 use crate::eval::record::{column_names, fill_row, TimeseriesWriter};
 use crate::eval::run::RunFiles;
 use crate::eval::summary::Summary;
@@ -146,7 +146,7 @@ impl RecordedRun {
     /// allow it) and `dir/summary.json`, as [`run::fly`](crate::eval::run::fly) does: staged
     /// beside `dir` and swapped into place as a unit ([`folder`](crate::eval::folder)).
     pub fn write(&self, dir: &Path, files: RunFiles) -> Result<(), EvalError> {
-        let staging = Staging::create(dir)?;
+        let staging = Staging::create_as(dir, Some(Kind::Run), Replace::Owned)?;
         let stage = staging.dir().to_path_buf();
         if files.timeseries && self.scenario.output.csv {
             let wrap = |e: std::io::Error| FileError {

@@ -31,7 +31,7 @@
 use crate::controllers::NAMES;
 use crate::error::ConfigError;
 use crate::eval::files::{write_json, AtomicFile, FileError};
-use crate::eval::folder::{Replace, Staging};
+use crate::eval::folder::{Kind, Replace, Staging};
 use crate::eval::record::Recorder;
 use crate::eval::store::{ColumnStore, DEFAULT_CAPACITY};
 use crate::eval::summary::Summary;
@@ -148,7 +148,7 @@ pub fn fly_with(
     let out = &sim.scenario().output;
     let csv = files.timeseries && out.csv;
     let figures = files.figure_data && out.figures;
-    let staging = Staging::create_with(dir, replace)?;
+    let staging = Staging::create_as(dir, Some(Kind::Run), replace)?;
     let target = dir;
     let dir = staging.dir().to_path_buf();
     let (outcome, figure_data) = if csv || figures {

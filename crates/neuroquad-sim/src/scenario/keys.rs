@@ -6,7 +6,7 @@
 //! the section that knows both, and written in the declaration's `note`. Tests tie the list to
 //! the parser both ways and fly every default and range end through validation.
 
-use crate::error::ConfigError;
+use crate::error::{ConfigError, Num};
 use crate::plant::actuator::MAX_DELAY_STEPS;
 use crate::plant::MAX_SUBSTEPS;
 use crate::trajectory::MAX_BURN_IN_STEPS;
@@ -193,13 +193,18 @@ pub fn check(section: &str, field: &str, v: f64) -> Result<f64, ConfigError> {
     }
     let unbounded = b.lo == 0.0 && b.hi == f64::INFINITY;
     let reason = if matches!(d.number, Number::Whole(_)) {
-        format!("must be between {} and {} (got {v})", b.lo, b.hi)
+        format!(
+            "must be between {} and {} (got {})",
+            Num(b.lo),
+            Num(b.hi),
+            Num(v)
+        )
     } else if unbounded && b.lo_closed {
-        format!("must not be negative (got {v})")
+        format!("must not be negative (got {})", Num(v))
     } else if unbounded {
-        format!("must be greater than zero (got {v})")
+        format!("must be greater than zero (got {})", Num(v))
     } else {
-        format!("must lie in {b} (got {v})")
+        format!("must lie in {b} (got {})", Num(v))
     };
     Err(ConfigError::new(field, reason))
 }

@@ -348,7 +348,9 @@ impl Scenario {
     /// key by its dotted path (`trajectory.path.radius_m`, `events[1].t_s`).
     pub fn from_toml(text: &str) -> Result<Scenario, ConfigError> {
         let table: toml::Table = toml::from_str(text).map_err(|e| {
-            ConfigError::new("scenario", e.to_string().trim_end().replace('\n', " "))
+            crate::error::toml_number_error(text, &e).unwrap_or_else(|| {
+                ConfigError::new("scenario", e.to_string().trim_end().replace('\n', " "))
+            })
         })?;
         Scenario::from_value(toml::Value::Table(table))
     }
@@ -416,7 +418,7 @@ impl Scenario {
                     "must be at most {} s ({MAX_STEPS} control steps of airframe.ts_s = {} s; got {})",
                     MAX_STEPS as f64 * p.ts,
                     p.ts,
-                    self.duration_s
+                    crate::error::Num(self.duration_s)
                 ),
             ));
         }

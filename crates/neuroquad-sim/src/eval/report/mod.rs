@@ -502,7 +502,7 @@ pub fn render(name: &str, text: &str, commit: &str) -> Result<Page, EvalError> {
     let exp = parse(name, text)?;
     if exp.layout == Layout::Sweep {
         let path = exp.sweep.clone().expect("checked by parse");
-        let spec_text = std::fs::read_to_string(&path)
+        let spec_text = crate::eval::files::read_input(std::path::Path::new(&path))
             .map_err(|e| input(name, "sweep", format!("{path}: {e}")))?;
         let spec = SweepSpec::from_file(std::path::Path::new(&path))?;
         let t = sweep_table(name, &exp, &spec)?;

@@ -16,7 +16,7 @@
 //! ```
 
 use crate::eval::files::FileError;
-use crate::eval::folder::{check_target, Replace, Staging};
+use crate::eval::folder::{check_target_of, Kind, Replace, Staging};
 use crate::eval::sweep::journal::Journal;
 use crate::eval::sweep::{write_results, write_shard, write_timing, Plan, Row, Shard, Timing};
 use crate::eval::EvalError;
@@ -67,7 +67,7 @@ pub fn fly_with(
     progress: &(dyn Fn() + Sync),
 ) -> Result<FlownSweep, EvalError> {
     let def = plan.definition();
-    check_target(out, replace)?;
+    check_target_of(out, Some(Kind::Sweep), replace)?;
     let indices: Vec<usize> = match shard {
         Some(s) => s.indices(def.runs),
         None => (0..def.runs).collect(),
@@ -111,7 +111,7 @@ pub fn fly_with(
     }
     let flight_s = wall.elapsed().as_secs_f64();
     rows.extend(new);
-    let staging = Staging::create_with(out, replace)?;
+    let staging = Staging::create_as(out, Some(Kind::Sweep), replace)?;
     write_results(staging.dir(), def, &mut rows)?;
     if let Some(s) = shard {
         write_shard(staging.dir(), def, s, &indices, &rows)?;

@@ -18,7 +18,7 @@
 
 use crate::controllers::NAMES;
 use crate::eval::files::{read_bounded, write_json};
-use crate::eval::folder::{check_inputs, Replace, Staging};
+use crate::eval::folder::{check_inputs, Kind, Replace, Staging};
 use crate::eval::sweep::journal::definition_hash;
 use crate::eval::sweep::plan::{uniform, MAX_RUNS};
 use crate::eval::sweep::{
@@ -51,7 +51,7 @@ impl Merged {
     /// folder neuroquad wrote (or what `replace` allows), and hold none of the shards.
     pub fn write(&mut self, out: &Path, replace: Replace) -> Result<Staging, EvalError> {
         check_inputs(out, &self.dirs)?;
-        let staging = Staging::create_with(out, replace)?;
+        let staging = Staging::create_as(out, Some(Kind::Sweep), replace)?;
         write_results(staging.dir(), &self.definition, &mut self.rows)?;
         write_json(
             &staging.dir().join("timing.json"),

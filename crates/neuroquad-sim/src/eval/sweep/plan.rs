@@ -148,7 +148,7 @@ fn panicked(panic: Box<dyn std::any::Any + Send>) -> String {
 /// The scenario made invalid by `key = x`, as an input error naming the varied key.
 fn vary_invalid(key: &str, x: f64, e: impl std::fmt::Display) -> EvalError {
     EvalError::input(
-        format!("vary {key}={x}"),
+        format!("vary {key}={}", crate::error::Num(x)),
         format!("the scenario is invalid: {e}"),
     )
 }

@@ -42,17 +42,18 @@ pub struct SweepSpec {
 impl SweepSpec {
     /// Parse spec text (unknown keys are errors naming the key).
     pub fn from_toml(text: &str) -> Result<SweepSpec, EvalError> {
-        toml::from_str(text).map_err(|e| EvalError::input("spec", e.to_string().trim_end()))
+        toml::from_str(text)
+            .map_err(|e| EvalError::input("spec", crate::error::toml_message(text, &e)))
     }
 
     /// Read a spec file; a scenario file it names is taken relative to the spec's folder (a
     /// built-in name is not a file and stays as it is).
     pub fn from_file(path: &Path) -> Result<SweepSpec, EvalError> {
         let key = || format!("spec {}", path.display());
-        let text =
-            std::fs::read_to_string(path).map_err(|e| EvalError::input(key(), e.to_string()))?;
+        let text = crate::eval::files::read_input(path)
+            .map_err(|e| EvalError::input(key(), e.to_string()))?;
         let mut spec = toml::from_str::<SweepSpec>(&text)
-            .map_err(|e| EvalError::input(key(), e.to_string().trim_end()))?;
+            .map_err(|e| EvalError::input(key(), crate::error::toml_message(&text, &e)))?;
         if let (Some(s), Some(dir)) = (&spec.scenario, path.parent()) {
             let beside = dir.join(s);
             if beside.is_file() {
