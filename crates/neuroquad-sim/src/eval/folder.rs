@@ -14,15 +14,17 @@
 //!   writing it again (the same command run twice, a `--resume`, a frontier run again)
 //!   replaces it, files added to it since included. The marker names what the folder holds
 //!   (`kind = sweep`); a writer of one kind refuses a folder of another whatever the
-//!   [`Replace`] (`compare --out` a sweep's folder would lose the sweep), and a marker that
-//!   names no kind (written before markers did, or by a writer that gives none: [`Staging::create`],
-//!   [`claim`]) is replaced only with [`Replace::Force`];
+//!   [`Replace`] (`compare --out` a sweep's folder would lose the sweep), and replaces a
+//!   marker that names no kind (written before markers named one, or by a writer that gives
+//!   none) only with [`Replace::Force`]. A writer that gives no kind ([`Staging::create`],
+//!   [`Staging::create_with`], [`claim`]: the Python module's comparison and
+//!   `SweepResult.write`, its figures beside a run) takes any folder holding the marker;
 //! - with [`Replace::Force`] (the CLI's `--force`), also a folder without the marker: one an
 //!   earlier version of neuroquad wrote before it left markers.
 //!
 //! Refused whatever the [`Replace`], each a bad-input error naming the path and saying what
-//! to give instead: a folder whose marker names another [`Kind`], an existing file, a symbolic link (neither it nor what it points to is
-//! replaced), a path that names no folder of its own (`.`, `..`, `/`), the current folder or
+//! to give instead: a folder whose marker names another [`Kind`], an existing file, a
+//! symbolic link (neither it nor what it points to is replaced), a path that names no folder of its own (`.`, `..`, `/`), the current folder or
 //! any folder above it, the home folder or any folder above it, and a folder holding an input
 //! of the same command ([`check_inputs`]: `merge s0 s1 --out s1`).
 //!
