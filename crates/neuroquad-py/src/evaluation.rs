@@ -10,7 +10,7 @@ use crate::interrupt::interruptible;
 use crate::results::attach_partial;
 use neuroquad_sim::controllers::NAMES;
 use neuroquad_sim::eval::compare;
-use neuroquad_sim::eval::folder::Staging;
+use neuroquad_sim::eval::folder::{Kind, Replace, Staging};
 use neuroquad_sim::eval::recorded::record;
 use neuroquad_sim::eval::run::RunFiles;
 use neuroquad_sim::eval::summary::Summary;
@@ -184,7 +184,7 @@ impl SweepResult {
         };
         let (def, rows, shard, indices) = (&self.def, &mut self.rows, self.shard, &self.indices);
         py.detach(|| {
-            let staging = Staging::create(&dir)?;
+            let staging = Staging::create_as(&dir, Some(Kind::Sweep), Replace::Owned)?;
             write_results(staging.dir(), def, rows)?;
             if let Some(s) = shard {
                 write_shard(staging.dir(), def, s, indices, rows)?;
@@ -468,7 +468,9 @@ pub fn compare_pairs(
     };
     // OUT is written as a unit, as the CLI's: the pairs and the tables of this comparison.
     let staging = match (&out, &scratch) {
-        (Some(o), _) => Some(Staging::create(o).map_err(errors::eval)?),
+        (Some(o), _) => {
+            Some(Staging::create_as(o, Some(Kind::Compare), Replace::Owned).map_err(errors::eval)?)
+        }
         _ => None,
     };
     let fly_into = staging

@@ -247,8 +247,8 @@ impl TuneSpec {
     /// Read a spec file; the training files it names are taken relative to its folder.
     pub fn from_file(path: &Path) -> Result<TuneSpec, EvalError> {
         let key = || format!("spec {}", path.display());
-        let text =
-            std::fs::read_to_string(path).map_err(|e| EvalError::input(key(), e.to_string()))?;
+        let text = crate::eval::files::read_input(path)
+            .map_err(|e| EvalError::input(key(), e.to_string()))?;
         let mut spec = TuneSpec::from_toml(&text).map_err(|e| match e {
             EvalError::Input { reason, .. } => EvalError::input(key(), reason),
             other => other,
