@@ -92,7 +92,10 @@ fn digest(obs: &[f32], rewards: &[f64], terminated: &[bool], truncated: &[bool])
 
 fn main() {
     let (n, steps, repeat) = (arg(1, 1024), arg(2, 50), arg(3, 3));
-    println!("N = {n}, {steps} steps a repetition, best of {repeat}");
+    println!(
+        "N = {n}, {steps} steps a repetition, best of {repeat}; an environment holds {} bytes inline",
+        std::mem::size_of::<neuroquad_sim::env::Env>()
+    );
     println!(
         "{:<18}{:<9}{:>16}",
         "scenario", "threads", "vehicle-steps/s"

@@ -33,8 +33,9 @@ use crate::runner::Simulation;
 use rayon::prelude::*;
 use std::sync::Arc;
 
-/// Most environments in one batch: each holds its episode (about 11 kB), so the largest batch
-/// is about 0.7 GB.
+/// Most environments in one batch: each holds its episode (about 14 kB, two thirds of it the
+/// flight software's sensors and filter, boxed apart from the state a step reads), so the
+/// largest batch is about 0.9 GB.
 pub const MAX_ENVS: usize = 65_536;
 
 /// Most threads of a batch's own pool (`threads`).

@@ -63,7 +63,7 @@ pub use task::{
 use crate::error::ConfigError;
 use crate::runner::episode::Period;
 use crate::runner::period::LaneJob;
-use crate::runner::{derive_seed, stream, Episode, Simulation, Status, Transition};
+use crate::runner::{derive_seed, stream, Episode, EstimatorKind, Simulation, Status, Transition};
 use crate::trajectory::{RefCursor, Reference};
 use neuroquad_core::controller::Command;
 use neuroquad_core::math::clamp;
@@ -143,6 +143,12 @@ pub struct Env {
     started: bool,
     /// The episode's transition, written in place each step (nothing reads it).
     transition: Transition,
+    /// The simulation's lost-test tilt shortcut (`Simulation::tilt_shortcut`), computed once:
+    /// the batch's lane path ends its periods with it.
+    lost_shortcut: f64,
+    /// The simulation has no sensors and hands the truth to the controller: the lane path
+    /// ends its periods without asking the flight software for the estimate.
+    truth_only: bool,
 }
 
 impl Env {
@@ -150,6 +156,8 @@ impl Env {
     pub fn new(sim: Arc<Simulation>, cfg: TaskConfig) -> Result<Env, ConfigError> {
         let task = Task::new(cfg, *sim.params())?;
         let seed = sim.scenario().seed;
+        let lost_shortcut = sim.tilt_shortcut();
+        let truth_only = !sim.sensors().any() && sim.estimator_kind() == EstimatorKind::Truth;
         Ok(Env {
             ahead: Ahead::new(sim.reference(), &task),
             episode: Episode::new(sim, seed),
@@ -162,6 +170,8 @@ impl Env {
             live: false,
             started: false,
             transition: Transition::empty(),
+            lost_shortcut,
+            truth_only,
         })
     }
 
@@ -365,7 +375,14 @@ impl Env {
     pub(crate) fn step_end(&mut self, b: Begun, obs: &mut [f32]) -> Step {
         let Begun { a, k0, period } = b;
         if let Some(p) = period {
-            self.episode.end_period(&p, &mut self.transition);
+            let table = match &self.ahead {
+                Ahead::Table(t) => Some(&t[..]),
+                Ahead::Cursors(_) => None,
+            };
+            let shortcut = Some(self.lost_shortcut);
+            let truth_only = self.truth_only;
+            self.episode
+                .end_period_with(&p, &mut self.transition, shortcut, table, truth_only);
         }
         self.after_period(&a, k0, obs)
     }
@@ -502,5 +519,23 @@ pub(crate) fn check_size(what: &'static str, got: usize, expected: usize) -> Res
             expected,
             got,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// What a batch's step touches of an environment is a few kB, contiguous: the flight
+    /// software's sensors and filter (about 9.6 kB, the IMU samples of a period and the
+    /// sensors' state) are boxed, out of it.
+    #[test]
+    fn an_environment_keeps_its_flight_software_out_of_line() {
+        use core::mem::size_of;
+        let env = size_of::<Env>();
+        let onboard = size_of::<crate::runner::estimation::OnBoard>();
+        eprintln!("Env {env} bytes, its boxed OnBoard {onboard} bytes");
+        assert!(onboard > 8 * 1024, "{onboard}");
+        assert!(env < 5 * 1024, "{env}");
     }
 }

@@ -121,7 +121,7 @@ impl LaneStates {
     /// on a plant the lanes cover (no effect states): every number finite and every pitch
     /// away from ±90 deg. One test of all the lanes; `false` says only that some lane may
     /// fail, and each is then checked alone.
-    #[inline]
+    #[inline(always)]
     pub fn all_pass_check(&self, thrust: &[Lane; 4]) -> bool {
         // `v × 0` is 0 for a finite `v` and NaN otherwise (`math::all_finite`, over lanes).
         let mut zero = [0.0; LANES];
@@ -399,6 +399,44 @@ impl LanePlant {
             }
         }
         self.rk4_portable(x, trig, u, h)
+    }
+
+    /// [`LanePlant::rk4`] and [`LaneStates::all_pass_check`] of its end under the inputs'
+    /// thrusts, in one call (the check compiled with the step, for AVX2 when the CPU has it).
+    #[inline]
+    pub fn rk4_checked(
+        &self,
+        x: &mut LaneStates,
+        trig: &LaneTrig,
+        u: &LaneInputs,
+        h: f64,
+    ) -> (LaneTrig, bool) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2, checked just above.
+                return unsafe { self.rk4_checked_avx2(x, trig, u, h) };
+            }
+        }
+        let t = self.rk4_portable(x, trig, u, h);
+        (t, x.all_pass_check(&u.thrust))
+    }
+
+    /// [`LanePlant::rk4_checked`] compiled for AVX2 (no FMA: the same numbers).
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn rk4_checked_avx2(
+        &self,
+        x: &mut LaneStates,
+        trig: &LaneTrig,
+        u: &LaneInputs,
+        h: f64,
+    ) -> (LaneTrig, bool) {
+        self.rk4_lanes(x, trig, u, h);
+        (LaneTrig::of(x), x.all_pass_check(&u.thrust))
     }
 }
 

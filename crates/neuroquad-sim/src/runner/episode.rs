@@ -184,7 +184,10 @@ pub struct Episode<S: Borrow<Simulation>> {
     next_fault: usize,
     in_flight: InFlight,
     wind: Wind,
-    onboard: OnBoard,
+    /// The flight software's sensors and filter, boxed: most of an episode's bytes (the IMU
+    /// samples of a period, the sensors' state), which the ideal world barely touches, kept
+    /// out of the state every step reads so a batch of episodes stays compact in the caches.
+    onboard: Box<OnBoard>,
     metrics: Metrics,
     measured: State,
     applied: Thrusts,
@@ -214,7 +217,7 @@ impl<S: Borrow<Simulation>> Episode<S> {
             next_fault: 0,
             in_flight: s.plant.actuators().in_flight(&hover),
             wind,
-            onboard: OnBoard::new(s, seed),
+            onboard: Box::new(OnBoard::new(s, seed)),
             metrics: Metrics::new(s.scenario.settle_s, mass.mass)
                 .with_laps(s.lap_period(), s.scenario.duration_s),
             measured: state.body,
@@ -577,6 +580,25 @@ impl<S: Borrow<Simulation>> Episode<S> {
     /// the events of the next step applied, the rest of `out` written.
     #[inline(always)]
     pub(crate) fn end_period(&mut self, p: &Period, out: &mut Transition) {
+        self.end_period_with(p, out, None, None, false);
+    }
+
+    /// [`Episode::end_period`] with what the batch's lane path already knows: the lost
+    /// test's tilt shortcut (`Simulation::tilt_shortcut`, through the integrator's sines and
+    /// cosines), the reference's samples tabled by index (the learning task's, for the
+    /// cursor's next sample instead of generating it again) and, with `truth_only`, that the
+    /// simulation has no sensors and hands over the truth (the estimate is the true state,
+    /// and the flight software, which then never changes, is not touched). The same numbers
+    /// either way.
+    #[inline(always)]
+    pub(crate) fn end_period_with(
+        &mut self,
+        p: &Period,
+        out: &mut Transition,
+        tilt_shortcut: Option<f64>,
+        table: Option<&[RefPoint]>,
+        truth_only: bool,
+    ) {
         let s = self.sim.borrow();
         let plant = &s.plant;
         let ts = s.params.ts;
@@ -596,16 +618,23 @@ impl<S: Borrow<Simulation>> Episode<S> {
                 Stop::Plant(e) => e.to_string(),
                 Stop::Estimator(e) => e.clone(),
             });
-        } else if let Some(e) = s.lost(&self.state.body, &self.reference.window().points[1], t_end)
-        {
+        } else if let Some(e) = s.lost_with(
+            &self.state.body,
+            tilt_shortcut.map(|c| (&self.trig, c)),
+            &self.reference.window().points[1],
+            t_end,
+        ) {
             self.status = Status::Failed;
             self.error = Some(e);
         } else if self.k >= s.steps {
             self.status = Status::Completed;
         }
         let mass = self.mass.mass;
-        self.reference.advance(&s.reference);
-        self.prepare();
+        match table {
+            Some(t) => self.reference.advance_from(&s.reference, t),
+            None => self.reference.advance(&s.reference),
+        }
+        self.prepare_with(truth_only);
         out.k = k;
         out.t = t;
         out.mass = mass;
@@ -625,6 +654,14 @@ impl<S: Borrow<Simulation>> Episode<S> {
 
     /// Apply the mass and fault events due at the next step and take its estimate.
     fn prepare(&mut self) {
+        self.prepare_with(false);
+    }
+
+    /// [`Episode::prepare`]; with `truth_only` (no sensors, the truth handed over: see
+    /// [`Episode::end_period_with`]) the estimate is the true state without asking the flight
+    /// software, whose state then stays as its reset left it.
+    #[inline(always)]
+    fn prepare_with(&mut self, truth_only: bool) {
         let s = self.sim.borrow();
         let t = self.k as f64 * s.params.ts;
         // Events fire at the first control instant at or after their time; nothing fires after
@@ -646,7 +683,11 @@ impl<S: Borrow<Simulation>> Episode<S> {
                 .actuators()
                 .apply_faults(&mut self.state.actuators, &mut self.next_fault, t);
         }
-        self.measured = self.onboard.estimate(s, t, &self.state.body);
+        self.measured = if truth_only {
+            self.state.body
+        } else {
+            self.onboard.estimate(s, t, &self.state.body)
+        };
     }
 }
 

@@ -33,6 +33,7 @@ use crate::sensors::Sensors;
 use crate::trajectory::Reference;
 use crate::wind::Wind;
 use nalgebra::Vector3;
+use neuroquad_core::model::Trig;
 use neuroquad_core::params::Params;
 use neuroquad_core::reference::RefPoint;
 use neuroquad_core::state::State;
@@ -422,18 +423,39 @@ impl Simulation {
         })
     }
 
-    /// Whether the vehicle is lost (flipped or flown away) per the scenario's `[limits]`.
-    pub(crate) fn lost(&self, x: &State, r: &RefPoint, t: f64) -> Option<String> {
+    /// The cosine `cos(phi) cos(theta)` at or above which [`Simulation::lost_with`] takes a
+    /// tilt as within `[limits] max_tilt_deg` without the exact test: the limit's cosine plus
+    /// a margin of 1e-9, as the learning task's own tilt test does
+    /// (`env::Limits::tilt_shortcut`, whose test shows the answers agree).
+    pub(crate) fn tilt_shortcut(&self) -> f64 {
+        self.scenario.limits.max_tilt_deg.to_radians().cos() + 1e-9
+    }
+
+    /// Whether the vehicle is lost (flipped or flown away) per the scenario's `[limits]`. With
+    /// `trig`, the sines and cosines of `x`'s attitude (the integrator's) and the shortcut of
+    /// [`Simulation::tilt_shortcut`], a tilt whose cosine is clearly above the limit's is
+    /// within it and the exact test runs only near the limit: the same answer either way.
+    #[inline]
+    pub(crate) fn lost_with(
+        &self,
+        x: &State,
+        trig: Option<(&Trig, f64)>,
+        r: &RefPoint,
+        t: f64,
+    ) -> Option<String> {
         let lim = &self.scenario.limits;
-        let tilt = (x.phi.cos() * x.theta.cos())
-            .clamp(-1.0, 1.0)
-            .acos()
-            .to_degrees();
-        if tilt > lim.max_tilt_deg {
-            return Some(format!(
-                "vehicle lost at t = {t:.3} s: tilt {tilt:.1} deg exceeds limits.max_tilt_deg = {}",
-                lim.max_tilt_deg
-            ));
+        let clearly_upright = trig.is_some_and(|(g, shortcut)| g.cf * g.ct >= shortcut);
+        if !clearly_upright {
+            let tilt = (x.phi.cos() * x.theta.cos())
+                .clamp(-1.0, 1.0)
+                .acos()
+                .to_degrees();
+            if tilt > lim.max_tilt_deg {
+                return Some(format!(
+                    "vehicle lost at t = {t:.3} s: tilt {tilt:.1} deg exceeds limits.max_tilt_deg = {}",
+                    lim.max_tilt_deg
+                ));
+            }
         }
         let e = (x.position() - r.pos).norm();
         if e > lim.max_position_error_m {
@@ -443,5 +465,50 @@ impl Simulation {
             ));
         }
         None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::sincos;
+    use crate::scenario::builtin;
+
+    /// The lost test's shortcut through the sines and cosines (the integrator's and the
+    /// core's) gives the exact test's answer, right at the limit too (angles a few ulp either
+    /// side of it).
+    #[test]
+    fn the_lost_tests_tilt_shortcut_answers_as_the_exact_test() {
+        for max in [1e-6, 0.5, 30.0, 60.0, 89.0, 90.0, 180.0] {
+            let mut sc = builtin("circle_wind").unwrap().unwrap();
+            sc.limits.max_tilt_deg = max;
+            let Ok(sim) = Simulation::new(sc) else {
+                continue;
+            };
+            let shortcut = sim.tilt_shortcut();
+            let r = RefPoint::default();
+            let edge = max.to_radians();
+            let mut angles = vec![0.0, -0.0, 0.3 * edge, edge, -edge, 1.5 * edge];
+            let (mut a, mut b) = (edge, edge);
+            for _ in 0..64 {
+                a = f64::from_bits(a.to_bits() + 1);
+                b = f64::from_bits(b.to_bits() - 1);
+                angles.extend([a, b, -a, -b, edge * (1.0 - 1e-10), edge * (1.0 + 1e-10)]);
+            }
+            for &phi in &angles {
+                for &theta in &[0.0, 1e-12, -1e-9, 0.25 * edge] {
+                    let x = State {
+                        phi,
+                        theta,
+                        ..State::default()
+                    };
+                    let exact = sim.lost_with(&x, None, &r, 1.0);
+                    for trig in [Trig::of(&x), sincos::trig_of(&x)] {
+                        let quick = sim.lost_with(&x, Some((&trig, shortcut)), &r, 1.0);
+                        assert_eq!(quick, exact, "max {max} deg, phi {phi:e}, theta {theta:e}");
+                    }
+                }
+            }
+        }
     }
 }

@@ -265,7 +265,7 @@ pub(crate) struct LaneJob<'a> {
 /// [`integrate`] without sensors ([`Unsensed`]) of up to [`LANES`] episodes of `s` at once,
 /// their rigid bodies in the lanes of `lp` ([`crate::plant::lanes`]): each job's state, sines
 /// and cosines and result are [`integrate`]'s, bit for bit. The wind is sampled per episode,
-/// as [`integrate`] does; each step's end is checked for all lanes at once
+/// as [`integrate`] does (once a period when no job's wind has gusts: it holds); each step's end is checked for all lanes at once
 /// ([`LaneStates::all_pass_check`]) and per episode only when one may fail, and the states and
 /// sines and cosines are written back once, at the period's end. An episode whose step fails
 /// keeps that step's state and the sines and cosines of the one before, and its lane runs on
@@ -296,8 +296,14 @@ pub(crate) fn integrate_lanes(
         }
         (x, trig, u)
     };
+    // Without gusts every job's wind holds over the period: sampled at its start only (the
+    // same numbers as sampling each step).
+    let held = jobs.iter().flatten().all(|j| j.wind.is_held());
     for step in 0..steps {
         for i in 0..LANES {
+            if step > 0 && held {
+                break;
+            }
             let Some(j) = jobs[src[i]].as_mut() else {
                 continue;
             };
@@ -311,10 +317,11 @@ pub(crate) fn integrate_lanes(
             }
         }
         let before = trig;
-        trig = lp.rk4(&mut x, &trig, &u, h);
+        let passed;
+        (trig, passed) = lp.rk4_checked(&mut x, &trig, &u, h);
         // Every lane passes the check (the usual case): each live job takes the last step's
         // state and sines and cosines once, after the loop.
-        if x.all_pass_check(&u.thrust) {
+        if passed {
             continue;
         }
         for i in 0..LANES {

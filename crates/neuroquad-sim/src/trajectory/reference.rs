@@ -222,6 +222,23 @@ impl RefCursor {
         p[2] = reference.generate(&mut self.gen, self.next);
         self.next = self.next.saturating_add(1);
     }
+
+    /// [`RefCursor::advance`], the new sample taken from `table` (sample `i` at index `i`, as
+    /// a cursor walked from the start gives it) when the reference is analytic and the table
+    /// holds it: the same numbers without generating them again. A Rossler cursor always
+    /// generates (its recursion's state must follow).
+    pub(crate) fn advance_from(&mut self, reference: &Reference, table: &[RefPoint]) {
+        match table.get(self.next).filter(|_| self.gen.is_none()) {
+            Some(q) => {
+                let p = &mut self.window.points;
+                p[0] = p[1];
+                p[1] = p[2];
+                p[2] = *q;
+                self.next = self.next.saturating_add(1);
+            }
+            None => self.advance(reference),
+        }
+    }
 }
 
 impl Reference {

@@ -420,6 +420,12 @@ impl Wind {
         }
     }
 
+    /// Whether [`Wind::velocity`] is the same at every instant until the turbulence next
+    /// advances (no gusts): a period's sub-steps may then sample it once.
+    pub(crate) fn is_held(&self) -> bool {
+        self.gusts.is_empty()
+    }
+
     /// Inertial wind at time `t` (s): mean + current turbulence + gusts(t), m/s.
     pub fn velocity(&self, t: f64) -> Vector3<f64> {
         let mut v = self.steady;
