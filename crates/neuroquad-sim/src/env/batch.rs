@@ -29,7 +29,7 @@ use crate::env::{
 use crate::error::ConfigError;
 use crate::plant::lanes::{LanePlant, LANES};
 use crate::runner::period::{integrate_lanes, LaneJob};
-use crate::runner::Simulation;
+use crate::runner::{Simulation, Transition};
 use rayon::prelude::*;
 use std::sync::Arc;
 
@@ -289,9 +289,12 @@ impl VecEnv {
                 .zip(pending.par_chunks_mut(LANES))
                 .zip(slots.par_chunks_mut(LANES))
                 .with_min_len(2)
-                .for_each(|((envs, pending), slots)| {
-                    step_lanes(sim, &lp, envs, pending, slots, mode)
-                }),
+                .for_each_init(
+                    || [Transition::empty(); LANES],
+                    |scratch, ((envs, pending), slots)| {
+                        step_lanes(sim, &lp, envs, pending, slots, mode, scratch)
+                    },
+                ),
         };
         run_in(pool, work);
         Ok(())
@@ -328,6 +331,7 @@ fn step_one(env: &mut Env, pending: &mut bool, s: &mut Slot<'_>, mode: Autoreset
 /// Up to [`LANES`] environments' share of [`VecEnv::step`] on the lane path: each step begun
 /// alone, their periods integrated together (`period::integrate_lanes`, the same numbers as
 /// each environment's own), each step ended alone.
+/// `scratch` holds the lanes' transitions (written, never read: see `Env::step_begin`).
 fn step_lanes(
     sim: &Simulation,
     lp: &LanePlant,
@@ -335,6 +339,7 @@ fn step_lanes(
     pending: &mut [bool],
     slots: &mut [Slot<'_>],
     mode: Autoreset,
+    scratch: &mut [Transition; LANES],
 ) {
     let mut begun: [Option<Begun>; LANES] = core::array::from_fn(|_| None);
     for (j, ((env, pending), s)) in envs
@@ -346,7 +351,7 @@ fn step_lanes(
         if reset_pending(env, pending, s, mode) {
             continue;
         }
-        match env.step_begin(s.action) {
+        match env.step_begin(s.action, &mut scratch[j]) {
             Ok(b) => begun[j] = Some(b),
             Err(_) => finish(env, pending, s, mode, REFUSED),
         }
@@ -366,7 +371,7 @@ fn step_lanes(
         .enumerate()
     {
         if let Some(b) = begun[j].take() {
-            let step = env.step_end(b, s.obs);
+            let step = env.step_end(b, s.obs, &mut scratch[j]);
             finish(env, pending, s, mode, step);
         }
     }

@@ -128,7 +128,9 @@ pub struct Step {
 #[derive(Debug, Clone)]
 pub struct Env {
     episode: Episode<Arc<Simulation>>,
-    task: Task,
+    /// The task, which never changes: shared by the clones of a batch (one copy in the
+    /// caches for all of them, not one per environment).
+    task: Arc<Task>,
     /// The reference points ahead of the episode's step (see [`Ahead`]).
     ahead: Ahead,
     base_seed: u64,
@@ -154,7 +156,7 @@ pub struct Env {
 impl Env {
     /// The task `cfg` on `sim`. Call [`Env::reset`] before the first step.
     pub fn new(sim: Arc<Simulation>, cfg: TaskConfig) -> Result<Env, ConfigError> {
-        let task = Task::new(cfg, *sim.params())?;
+        let task = Arc::new(Task::new(cfg, *sim.params())?);
         let seed = sim.scenario().seed;
         let lost_shortcut = sim.tilt_shortcut();
         let truth_only = !sim.sensors().any() && sim.estimator_kind() == EstimatorKind::Truth;
@@ -353,15 +355,17 @@ impl Env {
     }
 
     /// [`Env::step`] before the plant's integration, for the batch's lane path: the command
-    /// taken and the episode's period begun (none when the rate loop refused).
-    pub(crate) fn step_begin(&mut self, action: &[f32]) -> Result<Begun, EnvError> {
+    /// taken and the episode's period begun (none when the rate loop refused). `scratch` takes
+    /// the transition's start in place of the environment's own (nothing reads either; the
+    /// batch's stays in the caches for every environment), and goes to [`Env::step_end`].
+    pub(crate) fn step_begin(
+        &mut self,
+        action: &[f32],
+        scratch: &mut Transition,
+    ) -> Result<Begun, EnvError> {
         let (a, k0, cmd) = self.command_for(action)?;
         // The episode is running (`live`), so beginning its period cannot fail.
-        let period = cmd.and_then(|cmd| {
-            self.episode
-                .begin_command(&cmd, None, &mut self.transition)
-                .ok()
-        });
+        let period = cmd.and_then(|cmd| self.episode.begin_command(&cmd, None, scratch).ok());
         Ok(Begun { a, k0, period })
     }
 
@@ -371,8 +375,8 @@ impl Env {
     }
 
     /// The part of [`Env::step`] after the plant's integration: the period ended, the step
-    /// scored and the next observation written into `obs`.
-    pub(crate) fn step_end(&mut self, b: Begun, obs: &mut [f32]) -> Step {
+    /// scored and the next observation written into `obs` (`scratch`: [`Env::step_begin`]'s).
+    pub(crate) fn step_end(&mut self, b: Begun, obs: &mut [f32], scratch: &mut Transition) -> Step {
         let Begun { a, k0, period } = b;
         if let Some(p) = period {
             let table = match &self.ahead {
@@ -382,7 +386,7 @@ impl Env {
             let shortcut = Some(self.lost_shortcut);
             let truth_only = self.truth_only;
             self.episode
-                .end_period_with(&p, &mut self.transition, shortcut, table, truth_only);
+                .end_period_with(&p, scratch, shortcut, table, truth_only);
         }
         self.after_period(&a, k0, obs)
     }
@@ -536,6 +540,6 @@ mod tests {
         let onboard = size_of::<crate::runner::estimation::OnBoard>();
         eprintln!("Env {env} bytes, its boxed OnBoard {onboard} bytes");
         assert!(onboard > 8 * 1024, "{onboard}");
-        assert!(env < 5 * 1024, "{env}");
+        assert!(env < 4 * 1024, "{env}");
     }
 }
