@@ -63,7 +63,7 @@ pub use task::{
 use crate::error::ConfigError;
 use crate::runner::episode::Period;
 use crate::runner::period::LaneJob;
-use crate::runner::{derive_seed, stream, Episode, Simulation, Status, Transition};
+use crate::runner::{derive_seed, stream, Episode, EstimatorKind, Simulation, Status, Transition};
 use crate::trajectory::{RefCursor, Reference};
 use neuroquad_core::controller::Command;
 use neuroquad_core::math::clamp;
@@ -128,7 +128,9 @@ pub struct Step {
 #[derive(Debug, Clone)]
 pub struct Env {
     episode: Episode<Arc<Simulation>>,
-    task: Task,
+    /// The task, which never changes: shared by the clones of a batch (one copy in the
+    /// caches for all of them, not one per environment).
+    task: Arc<Task>,
     /// The reference points ahead of the episode's step (see [`Ahead`]).
     ahead: Ahead,
     base_seed: u64,
@@ -143,13 +145,21 @@ pub struct Env {
     started: bool,
     /// The episode's transition, written in place each step (nothing reads it).
     transition: Transition,
+    /// The simulation's lost-test tilt shortcut (`Simulation::tilt_shortcut`), computed once:
+    /// the batch's lane path ends its periods with it.
+    lost_shortcut: f64,
+    /// The simulation has no sensors and hands the truth to the controller: the lane path
+    /// ends its periods without asking the flight software for the estimate.
+    truth_only: bool,
 }
 
 impl Env {
     /// The task `cfg` on `sim`. Call [`Env::reset`] before the first step.
     pub fn new(sim: Arc<Simulation>, cfg: TaskConfig) -> Result<Env, ConfigError> {
-        let task = Task::new(cfg, *sim.params())?;
+        let task = Arc::new(Task::new(cfg, *sim.params())?);
         let seed = sim.scenario().seed;
+        let lost_shortcut = sim.tilt_shortcut();
+        let truth_only = !sim.sensors().any() && sim.estimator_kind() == EstimatorKind::Truth;
         Ok(Env {
             ahead: Ahead::new(sim.reference(), &task),
             episode: Episode::new(sim, seed),
@@ -162,6 +172,8 @@ impl Env {
             live: false,
             started: false,
             transition: Transition::empty(),
+            lost_shortcut,
+            truth_only,
         })
     }
 
@@ -343,15 +355,17 @@ impl Env {
     }
 
     /// [`Env::step`] before the plant's integration, for the batch's lane path: the command
-    /// taken and the episode's period begun (none when the rate loop refused).
-    pub(crate) fn step_begin(&mut self, action: &[f32]) -> Result<Begun, EnvError> {
+    /// taken and the episode's period begun (none when the rate loop refused). `scratch` takes
+    /// the transition's start in place of the environment's own (nothing reads either; the
+    /// batch's stays in the caches for every environment), and goes to [`Env::step_end`].
+    pub(crate) fn step_begin(
+        &mut self,
+        action: &[f32],
+        scratch: &mut Transition,
+    ) -> Result<Begun, EnvError> {
         let (a, k0, cmd) = self.command_for(action)?;
         // The episode is running (`live`), so beginning its period cannot fail.
-        let period = cmd.and_then(|cmd| {
-            self.episode
-                .begin_command(&cmd, None, &mut self.transition)
-                .ok()
-        });
+        let period = cmd.and_then(|cmd| self.episode.begin_command(&cmd, None, scratch).ok());
         Ok(Begun { a, k0, period })
     }
 
@@ -361,11 +375,18 @@ impl Env {
     }
 
     /// The part of [`Env::step`] after the plant's integration: the period ended, the step
-    /// scored and the next observation written into `obs`.
-    pub(crate) fn step_end(&mut self, b: Begun, obs: &mut [f32]) -> Step {
+    /// scored and the next observation written into `obs` (`scratch`: [`Env::step_begin`]'s).
+    pub(crate) fn step_end(&mut self, b: Begun, obs: &mut [f32], scratch: &mut Transition) -> Step {
         let Begun { a, k0, period } = b;
         if let Some(p) = period {
-            self.episode.end_period(&p, &mut self.transition);
+            let table = match &self.ahead {
+                Ahead::Table(t) => Some(&t[..]),
+                Ahead::Cursors(_) => None,
+            };
+            let shortcut = Some(self.lost_shortcut);
+            let truth_only = self.truth_only;
+            self.episode
+                .end_period_with(&p, scratch, shortcut, table, truth_only);
         }
         self.after_period(&a, k0, obs)
     }
@@ -502,5 +523,23 @@ pub(crate) fn check_size(what: &'static str, got: usize, expected: usize) -> Res
             expected,
             got,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// What a batch's step touches of an environment is a few kB, contiguous: the flight
+    /// software's sensors and filter (about 9.6 kB, the IMU samples of a period and the
+    /// sensors' state) are boxed, out of it.
+    #[test]
+    fn an_environment_keeps_its_flight_software_out_of_line() {
+        use core::mem::size_of;
+        let env = size_of::<Env>();
+        let onboard = size_of::<crate::runner::estimation::OnBoard>();
+        eprintln!("Env {env} bytes, its boxed OnBoard {onboard} bytes");
+        assert!(onboard > 8 * 1024, "{onboard}");
+        assert!(env < 4 * 1024, "{env}");
     }
 }
