@@ -351,7 +351,7 @@ fn a_folder_of_another_command_is_refused_even_with_force() {
         "{why}"
     );
     assert!(runs.join("circle_wind/sweep.csv").is_file());
-    // A marker that names no kind (an earlier version, or the Python module, wrote it): only
+    // A marker that names no kind (an earlier version wrote it): only
     // with --force, after which the marker names the kind.
     std::fs::write(
         sweep.join(".neuroquad"),

@@ -126,8 +126,14 @@ impl RunResult {
     fn figures(&self, py: Python<'_>, dir: PathBuf, svg: bool) -> PyResult<PathBuf> {
         let run = &self.run;
         py.detach(|| {
-            neuroquad_sim::eval::folder::claim(&dir, neuroquad_sim::eval::folder::Replace::Owned)
-                .map_err(Figures::Folder)?;
+            // The figures are a run's: a new folder gets a run's marker, so `write(dir)` after
+            // them is the same kind, and a sweep's or a comparison's folder is refused.
+            neuroquad_sim::eval::folder::claim_as(
+                &dir,
+                Some(neuroquad_sim::eval::folder::Kind::Run),
+                neuroquad_sim::eval::folder::Replace::Owned,
+            )
+            .map_err(Figures::Folder)?;
             neuroquad_plot::figures::draw(&dir, &run.scenario, &run.figure_data(), svg)
                 .map_err(Figures::Draw)
         })

@@ -117,8 +117,17 @@ pub fn run(args: ReportArgs) -> Result<ExitCode> {
             continue;
         }
         let path = args.out.join(format!("{name}.md"));
-        if let Ok(have) = read_input(&path) {
-            if !args.check && !report::is_generated(&have) {
+        if path.symlink_metadata().is_ok() && !args.check {
+            // A page that exists is replaced only when it reads as a generated page; one that
+            // cannot be read (a pipe, a device, not text) is the user's, not ours.
+            let have = read_input(&path).map_err(|e| {
+                InputError(format!(
+                    "experiments/{name}.toml: {} exists and cannot be read as a page ({e}); \
+                     rename the experiment or move the file",
+                    path.display()
+                ))
+            })?;
+            if !report::is_generated(&have) {
                 return Err(InputError(format!(
                     "experiments/{name}.toml: {} exists and is not a generated page; \
                      rename the experiment or move the file",

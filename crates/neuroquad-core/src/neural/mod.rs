@@ -320,7 +320,7 @@ impl NeuralSmc {
     /// they are then feasible for the saturated sliding mode by construction, and block A's
     /// correction saturates it only briefly. With `τ_max = 1 N m`, `I_max = 0.04 kg m²`,
     /// `Ts = 0.02 s`: 17.7 rad/s², a 40° tilt change from rest to rest in 0.4 s.
-    /// `share > 1` (the vehicle preset's 1.6) lets the references ask for more than the budget:
+    /// `share > 1` (the vehicle preset's) lets the references ask for more than the budget:
     /// block A's correction then saturates the sliding mode while they move, which a gust at
     /// the tilt cone repays (the tilt it needs arrives sooner).
     /// `share = 0.5` (8.8 rad/s², 0.6 s) was measured too slow: the braking law lags the

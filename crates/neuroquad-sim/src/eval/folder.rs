@@ -17,8 +17,8 @@
 //!   [`Replace`] (`compare --out` a sweep's folder would lose the sweep), and replaces a
 //!   marker that names no kind (written before markers named one, or by a writer that gives
 //!   none) only with [`Replace::Force`]. A writer that gives no kind ([`Staging::create`],
-//!   [`Staging::create_with`], [`claim`]: the Python module's comparison and
-//!   `SweepResult.write`, its figures beside a run) takes any folder holding the marker;
+//!   [`Staging::create_with`], [`claim`]; every front end names its kind) takes any folder
+//!   holding the marker;
 //! - with [`Replace::Force`] (the CLI's `--force`), also a folder without the marker: one an
 //!   earlier version of neuroquad wrote before it left markers.
 //!
@@ -283,8 +283,8 @@ pub fn check_target_of(
                 target,
                 format!(
                     "holds a {MARKER} marker that does not say what the folder holds (an earlier \
-                     version of neuroquad, or the Python module, wrote it): it may not be {}. \
-                     Give a new or empty folder, or add --force if it is one",
+                     version of neuroquad wrote it): it may not be {}. Give a new or empty \
+                     folder, or add --force (the CLI) if it is one",
                     k.described()
                 ),
             ));

@@ -428,7 +428,7 @@ impl Simulation {
     /// a margin of 1e-9, as the learning task's own tilt test does
     /// (`env::Limits::tilt_shortcut`, whose test shows the answers agree).
     pub(crate) fn tilt_shortcut(&self) -> f64 {
-        self.scenario.limits.max_tilt_deg.to_radians().cos() + 1e-9
+        tilt_shortcut(self.scenario.limits.max_tilt_deg)
     }
 
     /// Whether the vehicle is lost (flipped or flown away) per the scenario's `[limits]`. With
@@ -466,6 +466,14 @@ impl Simulation {
         }
         None
     }
+}
+
+/// The cosine `cos(phi) cos(theta)` at or above which a tilt is within `max_tilt_deg` without
+/// the exact test: the limit's cosine plus a margin of 1e-9 (a tilt of at least 1e-9 rad),
+/// where the integrator's and `libm`'s trig differ by a few 1e-16. One definition for the
+/// runner's lost test and the learning task's.
+pub(crate) fn tilt_shortcut(max_tilt_deg: f64) -> f64 {
+    max_tilt_deg.to_radians().cos() + 1e-9
 }
 
 #[cfg(test)]

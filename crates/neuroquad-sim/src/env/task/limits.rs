@@ -63,7 +63,7 @@ impl Limits {
     /// tilt as within the limit without the exact test: the limit's cosine plus a margin of
     /// 1e-9, a tilt of at least 1e-9 rad, where the two computations differ by a few 1e-16.
     pub fn tilt_shortcut(&self) -> f64 {
-        self.max_tilt_deg.to_radians().cos() + 1e-9
+        crate::runner::tilt_shortcut(self.max_tilt_deg)
     }
 
     /// [`Limits::exceeded`] given `trig`, the sines and cosines of `truth`'s attitude (the
