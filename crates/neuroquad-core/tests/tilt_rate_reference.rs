@@ -139,17 +139,18 @@ fn feed_forward_rms(share: Option<f64>, std: f64) -> f64 {
 
 #[test]
 fn on_a_still_reference_the_feed_forward_carries_no_differentiated_estimate() {
-    // 2 mm/s of white noise on each body velocity. Measured: 1.87e-3 rad a step without the
+    // 2 mm/s of white noise on each body velocity. Measured: 2.03e-3 rad a step without the
     // option (the references' one-step difference), 4e-16 with the path's rate alone (zero
-    // for a hold), 6.9e-4 with a share of 0.369 of the rest.
+    // for a hold), 5.5e-4 with the preset's share (0.317) of the rest: 0.86 of the share.
     let off = feed_forward_rms(None, 0.002);
     let on = feed_forward_rms(Some(0.0), 0.002);
-    let shared = feed_forward_rms(Some(0.369), 0.002);
+    let share = NeuralSmcConfig::vehicle().tilt_rate_feedback_share;
+    let shared = feed_forward_rms(Some(share), 0.002);
     assert!(off > 1e-3, "{off}");
     assert!(on < 1e-12, "{on} rad a step, {off} without the option");
     assert!(
-        shared > 0.3 * off && shared < 0.45 * off,
-        "{shared} rad a step with share 0.369, {off} without the option"
+        shared > 0.8 * share * off && shared < 1.2 * share * off,
+        "{shared} rad a step with the preset's share {share}, {off} without the option"
     );
     // Without noise the references do not move and there is nothing to feed forward.
     assert!(feed_forward_rms(None, 0.0) < 1e-12);
@@ -157,20 +158,21 @@ fn on_a_still_reference_the_feed_forward_carries_no_differentiated_estimate() {
 
 #[test]
 fn the_presets_share_holds_tighter_for_no_more_rotor_work_under_velocity_noise() {
-    // 5 mm/s of white noise on each body velocity. Measured: rates 0.290 against 0.384 rad/s,
-    // 0.110 against 0.183 N a step, the hold 7.7 against 10.1 mm.
+    // 5 mm/s of white noise on each body velocity. Measured: rates 0.326 against 0.619 rad/s,
+    // 0.107 against 0.197 N a step, the hold 8.7 against 16.5 mm.
     let (rates_off, step_off, rmse_off) = hover_with_velocity_noise(config(None), 0.005);
-    let (rates_on, step_on, rmse_on) = hover_with_velocity_noise(config(Some(0.369)), 0.005);
+    let share = NeuralSmcConfig::vehicle().tilt_rate_feedback_share;
+    let (rates_on, step_on, rmse_on) = hover_with_velocity_noise(config(Some(share)), 0.005);
     assert!(
-        rates_on < 0.95 * rates_off,
+        rates_on < 0.65 * rates_off,
         "{rates_on} rad/s, {rates_off} without"
     );
     assert!(
-        step_on < 0.95 * step_off,
+        step_on < 0.65 * step_off,
         "{step_on} N, {step_off} N without"
     );
     assert!(
-        rmse_on < 0.8 * rmse_off,
+        rmse_on < 0.65 * rmse_off,
         "{rmse_on} m, {rmse_off} m without"
     );
 }

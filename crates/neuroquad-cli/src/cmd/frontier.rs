@@ -15,10 +15,10 @@ use std::time::Instant;
 /// The command line of `neuroquad frontier`.
 #[derive(clap::Args)]
 pub struct FrontierArgs {
-    /// The frontier spec (TOML: scenario, seeds, seed, controllers, set, [[axes]]).
+    /// The frontier spec (TOML: scenario, seeds, seed, controllers, set, `[[axes]]`).
     #[arg(long)]
     pub spec: PathBuf,
-    /// Output folder (default: out/frontier/<spec file stem>).
+    /// Output folder (default: `out/frontier/<spec file stem>`).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Controllers to fly instead of the spec's, repeatable.

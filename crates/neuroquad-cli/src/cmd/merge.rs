@@ -16,7 +16,7 @@ pub struct MergeArgs {
     /// The shard folders.
     #[arg(required = true)]
     pub dirs: Vec<PathBuf>,
-    /// Output folder (default: out/sweep/<scenario>).
+    /// Output folder (default: `out/sweep/<scenario>`).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Skip the figures.

@@ -14,7 +14,7 @@ use std::process::ExitCode;
 pub struct RunArgs {
     /// Scenario file, or the name of a built-in scenario (see `neuroquad scenarios`).
     pub scenario: String,
-    /// Output folder; the run writes into OUT/<scenario>/.
+    /// Output folder; the run writes into `OUT/<scenario>/`.
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
     /// Controller to fly (overrides the scenario's `[controller] name`): neural-smc-vehicle

@@ -43,7 +43,7 @@ pub struct SweepArgs {
     /// Sweep seed (default: the scenario's seed).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Output folder (default: out/sweep/<scenario>).
+    /// Output folder (default: `out/sweep/<scenario>`).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Fly only shard I of N: the runs with index % N == I. `auto` reads I and N from the
