@@ -242,11 +242,7 @@ fn opt(v: Option<f64>) -> String {
 /// Run the benchmark and print the table.
 pub fn run(args: &BenchArgs) -> Result<ExitCode> {
     let repeat = args.repeat as usize;
-    let replace = if args.force {
-        Replace::Force
-    } else {
-        Replace::Owned
-    };
+    let replace = Replace::forced(args.force);
     if let Some(path) = &args.out {
         // Refused before anything is measured, not after.
         check_file_target(path, None, replace)?;

@@ -54,11 +54,7 @@ pub fn run(args: CompareArgs) -> Result<ExitCode> {
     let controllers = compare::controllers(&args.controllers)?;
     let scenarios = compare::load_scenarios(&args.scenarios, &args.set)?;
     let pairs = compare::pairs(&scenarios, &controllers);
-    let replace = if args.force {
-        Replace::Force
-    } else {
-        Replace::Owned
-    };
+    let replace = Replace::forced(args.force);
     // Only a comparison's own folder is replaced: never a sweep's, a run's, a user's.
     error::flag(
         "--out",

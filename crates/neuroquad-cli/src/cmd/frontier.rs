@@ -63,11 +63,7 @@ pub fn run(args: FrontierArgs) -> Result<ExitCode> {
         spec.controllers().len(),
         out.display()
     );
-    let replace = if args.force {
-        Replace::Force
-    } else {
-        Replace::Owned
-    };
+    let replace = Replace::forced(args.force);
     let f = frontier::fly_with(&spec, &out, replace, &|done, total| {
         eprintln!(
             "  point {done}/{total} ({:.0} s)",

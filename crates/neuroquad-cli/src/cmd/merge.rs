@@ -37,17 +37,7 @@ pub fn run(args: MergeArgs) -> Result<ExitCode> {
             .join("sweep")
             .join(&merged.definition.scenario)
     });
-    let staging = error::flag(
-        "--out",
-        merged.write(
-            &out,
-            if args.force {
-                Replace::Force
-            } else {
-                Replace::Owned
-            },
-        ),
-    )?;
+    let staging = error::flag("--out", merged.write(&out, Replace::forced(args.force)))?;
     if !args.no_figures {
         summary_figures::sweep(staging.dir(), &merged.definition, &merged.rows)?;
     }

@@ -41,11 +41,7 @@ pub fn run(args: ReproduceArgs) -> Result<ExitCode> {
             args.controller.as_deref(),
             &args.out,
             true,
-            if args.force {
-                Replace::Force
-            } else {
-                Replace::Owned
-            },
+            Replace::forced(args.force),
         )?);
     }
     Ok(flight::exit_code(&done))

@@ -44,11 +44,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
     if let Some(s) = args.seed {
         sc.seed = s;
     }
-    let replace = if args.force {
-        Replace::Force
-    } else {
-        Replace::Owned
-    };
+    let replace = Replace::forced(args.force);
     error::flag(
         "--out",
         check_output(

@@ -42,11 +42,7 @@ pub fn run(args: SuiteArgs) -> Result<ExitCode> {
     let controllers = suite::controllers(&args.controllers)?;
     let scenarios = suite::load_suite(&args.suite, &args.set)?;
     // The output folder is claimed before anything flies: a refused `--out` costs nothing.
-    let replace = if args.force {
-        Replace::Force
-    } else {
-        Replace::Owned
-    };
+    let replace = Replace::forced(args.force);
     error::flag(
         "--out",
         check_output(

@@ -99,11 +99,7 @@ pub fn run(args: SweepArgs) -> Result<ExitCode> {
     // The spec and scenario files are inputs: a sweep's folder never holds them.
     let mut inputs = file_inputs(spec.scenario.as_deref());
     inputs.extend(args.spec.clone());
-    let replace = if args.force {
-        Replace::Force
-    } else {
-        Replace::Owned
-    };
+    let replace = Replace::forced(args.force);
     error::flag("--out", check_output(&out, Kind::Sweep, replace, &inputs))?;
     let runs = shard.map_or(def.runs, |s| s.indices(def.runs).len());
     let threads = rayon::current_num_threads();

@@ -42,11 +42,7 @@ pub fn run(args: TuneArgs) -> Result<ExitCode> {
         spec.budget = b;
     }
     spec.check()?;
-    let replace = if args.force {
-        Replace::Force
-    } else {
-        Replace::Owned
-    };
+    let replace = Replace::forced(args.force);
     // Refused before the search runs, not after.
     check_record_target(&args.out, &TuneRecord::KEYS, replace)?;
     let grouped: usize = spec.groups.iter().map(|g| g.train.len() * g.draws).sum();

@@ -164,6 +164,17 @@ pub enum Replace {
     Force,
 }
 
+impl Replace {
+    /// [`Replace::Force`] when `force` (a front end's `--force`), else [`Replace::Owned`].
+    pub fn forced(force: bool) -> Replace {
+        if force {
+            Replace::Force
+        } else {
+            Replace::Owned
+        }
+    }
+}
+
 /// A bad-input refusal of `path`, with what to do instead.
 fn refuse(path: &Path, reason: impl Into<String>) -> EvalError {
     EvalError::input(path.display().to_string(), reason)

@@ -476,6 +476,20 @@ pub(crate) fn tilt_shortcut(max_tilt_deg: f64) -> f64 {
     max_tilt_deg.to_radians().cos() + 1e-9
 }
 
+/// Roll angles at and around the tilt limit `edge` (rad) that the shortcut's tests try: zero
+/// of both signs, inside, at and beyond the edge, and 64 ulp either side of it.
+#[cfg(test)]
+pub(crate) fn tilt_edge_angles(edge: f64) -> Vec<f64> {
+    let mut angles = vec![0.0, -0.0, 0.3 * edge, edge, -edge, 1.5 * edge];
+    let (mut a, mut b) = (edge, edge);
+    for _ in 0..64 {
+        a = f64::from_bits(a.to_bits() + 1);
+        b = f64::from_bits(b.to_bits() - 1);
+        angles.extend([a, b, -a, -b, edge * (1.0 - 1e-10), edge * (1.0 + 1e-10)]);
+    }
+    angles
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -496,14 +510,7 @@ mod tests {
             let shortcut = sim.tilt_shortcut();
             let r = RefPoint::default();
             let edge = max.to_radians();
-            let mut angles = vec![0.0, -0.0, 0.3 * edge, edge, -edge, 1.5 * edge];
-            let (mut a, mut b) = (edge, edge);
-            for _ in 0..64 {
-                a = f64::from_bits(a.to_bits() + 1);
-                b = f64::from_bits(b.to_bits() - 1);
-                angles.extend([a, b, -a, -b, edge * (1.0 - 1e-10), edge * (1.0 + 1e-10)]);
-            }
-            for &phi in &angles {
+            for &phi in &super::tilt_edge_angles(edge) {
                 for &theta in &[0.0, 1e-12, -1e-9, 0.25 * edge] {
                     let x = State {
                         phi,

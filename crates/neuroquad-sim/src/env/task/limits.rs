@@ -126,15 +126,7 @@ mod tests {
                 max_tilt_deg: max,
             };
             let edge = max.to_radians();
-            let mut angles = vec![0.0, -0.0, 0.3 * edge, edge, -edge, 1.5 * edge];
-            let mut a = edge;
-            let mut b = edge;
-            for _ in 0..64 {
-                a = f64::from_bits(a.to_bits() + 1);
-                b = f64::from_bits(b.to_bits() - 1);
-                angles.extend([a, b, -a, -b, edge * (1.0 - 1e-10), edge * (1.0 + 1e-10)]);
-            }
-            for &phi in &angles {
+            for &phi in &crate::runner::tilt_edge_angles(edge) {
                 for &theta in &[0.0, 1e-12, -1e-9, 0.25 * edge] {
                     let x = State {
                         phi,
