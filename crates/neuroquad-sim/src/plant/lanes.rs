@@ -24,7 +24,7 @@
 //! divide and square root as the scalar instruction does, Rust never fuses a multiply and an
 //! add, and the sines and cosines fall back to `libm` per lane where the scalar path does, so
 //! every lane's bytes equal the scalar path's (the tests compare them on random states, with
-//! and without the AVX2 build). The AVX2 build ([`LanePlant::rk4`] picks it at run time) is
+//! and without the AVX2 build). The AVX2 build ([`LanePlant::rk4_checked`] picks it at run time) is
 //! the same source compiled for wider registers, without FMA.
 
 use super::sincos::sincos_lanes;
@@ -357,8 +357,8 @@ impl LanePlant {
         *x = x.rk4_combine(h / 6.0, [&k1, &k2, &k3, &k4]);
     }
 
-    /// [`LanePlant::rk4`] and the sines and cosines of the step's end, on the baseline
-    /// instruction set.
+    /// One RK4 step of length `h` of every lane in place and the sines and cosines of its
+    /// end, on the baseline instruction set.
     pub fn rk4_portable(
         &self,
         x: &mut LaneStates,
@@ -388,21 +388,9 @@ impl LanePlant {
     }
 
     /// One RK4 step of length `h` of every lane in place (see [`LanePlant::rk4_portable`]),
-    /// returning the sines and cosines of its end: the AVX2 build when the CPU has it.
-    #[inline]
-    pub fn rk4(&self, x: &mut LaneStates, trig: &LaneTrig, u: &LaneInputs, h: f64) -> LaneTrig {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU has AVX2, checked just above.
-                return unsafe { self.rk4_avx2(x, trig, u, h) };
-            }
-        }
-        self.rk4_portable(x, trig, u, h)
-    }
-
-    /// [`LanePlant::rk4`] and [`LaneStates::all_pass_check`] of its end under the inputs'
-    /// thrusts, in one call (the check compiled with the step, for AVX2 when the CPU has it).
+    /// returning the sines and cosines of its end and [`LaneStates::all_pass_check`] of it
+    /// under the inputs' thrusts, in one call: the AVX2 build (the check compiled with the
+    /// step) when the CPU has it.
     #[inline]
     pub fn rk4_checked(
         &self,
@@ -627,7 +615,8 @@ mod tests {
                     }
                 }
                 let mut y = x0;
-                let dispatched = lp.rk4(&mut y, &tr, &u, h);
+                let (dispatched, passed) = lp.rk4_checked(&mut y, &tr, &u, h);
+                assert_eq!(passed, y.all_pass_check(&u.thrust));
                 for i in 0..LANES {
                     let mut s = plant.initial_state(c.x[i]);
                     plant.rk4_in_place(&c.mp[i], 0.0, &mut s, &tr.lane(i), &c.input[i], h, None);
