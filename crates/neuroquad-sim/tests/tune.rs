@@ -172,6 +172,7 @@ fn a_group_flies_under_its_own_settings_and_leaves_the_spec_runs_as_they_were() 
         draws: 2,
         set: vec!["duration_s=12.5".into()],
         vary: vec!["controller.model.mass_scale=0.9..1.1".into()],
+        cost_floor_m: 0.0,
     }];
     let a = spec_training_set(&plain, &FileLoader).unwrap();
     let b = spec_training_set(&grouped, &FileLoader).unwrap();
@@ -201,4 +202,34 @@ fn a_group_flies_under_its_own_settings_and_leaves_the_spec_runs_as_they_were() 
     grouped.groups[0].draws = 0;
     let err = grouped.check().unwrap_err();
     assert!(err.to_string().contains("groups[0].draws"), "{err}");
+}
+
+#[test]
+fn a_groups_floor_holds_its_runs_costs_and_no_other() {
+    use neuroquad_sim::tune::{score, spec_training_set, TrainGroup};
+    let mut spec = tiny(5);
+    spec.train.truncate(1);
+    // A floor far above what the ideal catch-up costs (tens of millimetres), so it binds.
+    let floor = 3.0;
+    spec.groups = vec![TrainGroup {
+        train: vec![format!("{TRAIN}/train_ideal_catch_up.toml")],
+        draws: 1,
+        set: vec!["duration_s=12.5".into()],
+        vary: vec![],
+        cost_floor_m: floor,
+    }];
+    let runs = spec_training_set(&spec, &FileLoader).unwrap();
+    let floors: Vec<f64> = runs.iter().map(|r| r.cost_floor_m).collect();
+    assert_eq!(floors, [0.0, floor]);
+    let start: Vec<f64> = spec.parameters.iter().map(|p| p.start).collect();
+    let (objective, scores) = score(&spec, &runs, &start);
+    assert!(scores[0].completed && scores[1].completed, "{scores:?}");
+    assert!(scores[0].cost < 0.5, "{}", scores[0].cost);
+    assert!(scores[1].pos_rmse_m < 0.5, "{}", scores[1].pos_rmse_m);
+    assert_eq!(scores[1].cost, floor);
+    assert!((objective - (scores[0].cost + floor) / 2.0).abs() < 1e-12);
+    // A negative floor is bad input naming the key.
+    spec.groups[0].cost_floor_m = -1.0;
+    let err = spec.check().unwrap_err();
+    assert!(err.to_string().contains("groups[0].cost_floor_m"), "{err}");
 }

@@ -11,7 +11,8 @@
 //! * **Objective**: the mean (arithmetic, or geometric with `geometric = true`) over the
 //!   training runs of [`spec::Objective`] (position RMSE plus
 //!   weighted peak error, thrust steps and saturation, a thrust step above a stated ceiling at
-//!   its own weight; failures heavily penalised).
+//!   its own weight; failures heavily penalised; a group's runs at least its `cost_floor_m`, a
+//!   guard that prices only getting worse than it).
 //! * **Search**: Nelder-Mead (argmin's `NelderMead`, default coefficients 1, 2, 0.5, 0.5) from
 //!   the spec's start and a simplex of `simplex_step` along each coordinate, for `budget`
 //!   iterations. Deterministic: every run's seed comes from the spec's seed, the runs of one
@@ -23,7 +24,7 @@
 pub mod spec;
 pub mod training;
 
-pub use spec::{Objective, Parameter, Scale, TrainGroup, TuneSpec};
+pub use spec::{guarded_cost, Objective, Parameter, Scale, TrainGroup, TuneSpec};
 pub use training::{
     is_report_scenario, spec_training_set, training_set, FileLoader, Loader, TrainingRun,
     REPORT_SCENARIOS,
@@ -161,7 +162,7 @@ fn fly(spec: &TuneSpec, run: &TrainingRun, values: &[f64]) -> RunScore {
         saturated_frac: f64::NAN,
         completed: false,
         error: None,
-        cost: 2.0 * o.failure_penalty_m,
+        cost: spec::guarded_cost(2.0 * o.failure_penalty_m, run.cost_floor_m),
     };
     let sim = match simulation(spec, run, values) {
         Ok(sim) => sim,
@@ -191,12 +192,13 @@ fn fly(spec: &TuneSpec, run: &TrainingRun, values: &[f64]) -> RunScore {
         m.thrust_step_mean_n,
         m.saturated_frac,
     );
-    score.cost = if out.completed && flying.is_finite() {
+    let cost = if out.completed && flying.is_finite() {
         flying
     } else {
         let flown = out.steps as f64 / sim.steps().max(1) as f64;
         o.failure_penalty_m * (2.0 - flown)
     };
+    score.cost = spec::guarded_cost(cost, run.cost_floor_m);
     score
 }
 

@@ -13,6 +13,8 @@
 //! train = ["../scenarios/train/train_ideal_circle_fast.toml"]  # the spec's set and vary
 //! draws = 2                             # do not apply to a group, its own do
 //! vary = ["controller.model.mass_scale=0.8..1.2"]
+//! cost_floor_m = 0.001                  # a guard, not an aim: a run of the group costs at
+//!                                       # least this (m); 0 (the default): off
 //!
 //! [objective]                           # every weight optional (defaults below)
 //! thrust_step_weight_m_per_n = 0.02
@@ -84,6 +86,20 @@ pub struct TrainGroup {
     /// `KEY=LO..HI` or `KEY=A,B,C`, drawn per realisation of this group.
     #[serde(default)]
     pub vary: Vec<String>,
+    /// A guard, not an aim (m): each run of this group costs `max(cost, cost_floor_m)`
+    /// ([`guarded_cost`]), so a candidate buys nothing by flying these runs better than the
+    /// floor and pays, as for any run, for flying them worse. It keeps a corner the tuning must
+    /// not lose (the ideal loop the core tests fly the preset in, a sub-centimetre run whose
+    /// relative change would be cheap in a geometric mean) from being traded for the regime it
+    /// is tuned for. 0 (the default): no floor.
+    #[serde(default, skip_serializing_if = "zero")]
+    pub cost_floor_m: f64,
+}
+
+/// A run's cost under a group's floor: `max(cost, floor)` (a floor of 0 leaves every cost, which
+/// is positive, as it is).
+pub fn guarded_cost(cost: f64, floor_m: f64) -> f64 {
+    cost.max(floor_m)
 }
 
 fn one() -> usize {
@@ -292,6 +308,12 @@ impl TuneSpec {
                     "must be at least 1",
                 ));
             }
+            if !(g.cost_floor_m.is_finite() && g.cost_floor_m >= 0.0) {
+                return Err(EvalError::input(
+                    format!("groups[{i}].cost_floor_m"),
+                    format!("must be >= 0 (got {})", g.cost_floor_m),
+                ));
+            }
         }
         if self.budget == 0 {
             return Err(EvalError::input("budget", "must be at least 1"));
@@ -360,6 +382,29 @@ mod tests {
         assert_eq!(cost(&o, 0.5), o.flying_cost(0.01, 0.05, 0.5, 0.0));
         let json = serde_json::to_string(&o).unwrap();
         assert!(!json.contains("thrust_step_limit"), "{json}");
+    }
+
+    #[test]
+    fn a_groups_floor_prices_only_getting_worse_than_it() {
+        let floor = 0.004;
+        // Below the floor every cost is the floor: flying better buys nothing.
+        for cost in [1e-4, 0.001, 0.0039] {
+            assert_eq!(guarded_cost(cost, floor), floor, "{cost} m");
+        }
+        // At it, the floor; above it, the run's own cost, as for a run without a floor.
+        assert_eq!(guarded_cost(floor, floor), floor);
+        for cost in [0.0041, 0.01, 1.5] {
+            assert_eq!(guarded_cost(cost, floor), cost, "{cost} m");
+        }
+        // Off (0, the default) every positive cost is left as it is, and the spec's text says
+        // nothing of it.
+        assert_eq!(guarded_cost(1e-9, 0.0), 1e-9);
+        let g: TrainGroup = toml::from_str("train = [\"a.toml\"]").unwrap();
+        assert_eq!(g.cost_floor_m, 0.0);
+        let json = serde_json::to_string(&g).unwrap();
+        assert!(!json.contains("cost_floor"), "{json}");
+        let g: TrainGroup = toml::from_str("train = [\"a.toml\"]\ncost_floor_m = 0.004").unwrap();
+        assert_eq!(g.cost_floor_m, floor);
     }
 
     #[test]

@@ -67,9 +67,16 @@ pub struct TrainingRun {
     pub seed: u64,
     /// The drawn values of the `vary` keys, in the spec's order.
     pub values: Vec<(String, f64)>,
+    /// The least this run costs (its group's `cost_floor_m`; 0: none).
+    #[serde(skip_serializing_if = "zero")]
+    pub cost_floor_m: f64,
     /// The scenario value with `set` and the draws applied (the candidate's keys go on top).
     #[serde(skip)]
     pub base: toml::Value,
+}
+
+fn zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// A number as a TOML value: integral values as integers, so a drawn count
@@ -93,13 +100,13 @@ pub fn training_set(
     loader: &dyn Loader,
 ) -> Result<Vec<TrainingRun>, EvalError> {
     let mut runs = Vec::with_capacity(files.len() * draws);
-    realise(&mut runs, files, draws, seed, set, vary, loader)?;
+    realise(&mut runs, files, draws, seed, set, vary, 0.0, loader)?;
     Ok(runs)
 }
 
 /// A spec's whole training set: its `train` files (as [`training_set`]), then each group's
 /// under the group's own `set` and `vary`, their realisations seeded on from the last run's
-/// index (so a group leaves the runs before it as they were).
+/// index (so a group leaves the runs before it as they were), each with its group's floor.
 pub fn spec_training_set(
     spec: &TuneSpec,
     loader: &dyn Loader,
@@ -114,13 +121,21 @@ pub fn spec_training_set(
     )?;
     for g in &spec.groups {
         realise(
-            &mut runs, &g.train, g.draws, spec.seed, &g.set, &g.vary, loader,
+            &mut runs,
+            &g.train,
+            g.draws,
+            spec.seed,
+            &g.set,
+            &g.vary,
+            g.cost_floor_m,
+            loader,
         )?;
     }
     Ok(runs)
 }
 
 /// Append every file's `draws` realisations to `runs`, each seeded by its index in `runs`.
+#[allow(clippy::too_many_arguments)]
 fn realise(
     runs: &mut Vec<TrainingRun>,
     files: &[String],
@@ -128,6 +143,7 @@ fn realise(
     seed: u64,
     set: &[String],
     vary: &[String],
+    cost_floor_m: f64,
     loader: &dyn Loader,
 ) -> Result<(), EvalError> {
     let first = runs.len();
@@ -171,6 +187,7 @@ fn realise(
                 draw,
                 seed: run,
                 values,
+                cost_floor_m,
                 base,
             });
         }
