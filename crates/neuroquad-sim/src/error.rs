@@ -14,6 +14,8 @@
 
 use thiserror::Error;
 
+mod toml_key;
+
 /// A scenario, plant, wind or trajectory setting that cannot be used.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[error("{field}: {reason}")]
@@ -75,19 +77,17 @@ pub fn toml_message(text: &str, e: &toml::de::Error) -> String {
 }
 
 /// A TOML syntax error in `text` that is a number no `f64` holds (the parser says only
-/// "invalid floating-point number"), as [`out_of_range`] says it: named by its dotted key (its
-/// table's header, then the key on its line), with its line. `None` for any other error.
+/// "invalid floating-point number"), as [`out_of_range`] says it: named by the full dotted key
+/// the value has in the file (its table's header, then its key, within any inline tables and
+/// arrays: `actuators.time_constant_s`, `events[1].t_s`, `gains[2]`), with its line. `None` for
+/// any other error.
 pub fn toml_number_error(text: &str, e: &toml::de::Error) -> Option<ConfigError> {
     let span = e.span()?;
-    if !e.message().contains("floating-point") || span.start > text.len() {
+    if !e.message().contains("floating-point") || !text.is_char_boundary(span.start) {
         return None;
     }
     let line_start = text[..span.start].rfind('\n').map_or(0, |i| i + 1);
-    let line_end = text[span.start..]
-        .find('\n')
-        .map_or(text.len(), |i| span.start + i);
-    let line = &text[line_start..line_end];
-    let token: String = text[span.start..line_end]
+    let token: String = text[span.start..]
         .chars()
         .take_while(|c| c.is_ascii_alphanumeric() || matches!(c, '+' | '-' | '.' | '_'))
         .collect();
@@ -95,17 +95,7 @@ pub fn toml_number_error(text: &str, e: &toml::de::Error) -> Option<ConfigError>
         .replace('_', "")
         .parse::<f64>()
         .is_ok_and(|v| v.is_infinite());
-    let (key, _) = line.split_once('=').filter(|_| is_big)?;
-    let table = text[..line_start]
-        .lines()
-        .rev()
-        .map(str::trim)
-        .find(|l| l.starts_with('['))
-        .map(|h| h.trim_matches(|c| c == '[' || c == ']').trim());
-    let key = match table {
-        Some(t) if !t.is_empty() => format!("{t}.{}", key.trim()),
-        _ => key.trim().to_string(),
-    };
+    let key = toml_key::key_at(text, span.start).filter(|_| is_big)?;
     let number = text[..line_start].lines().count() + 1;
     Some(ConfigError::new(
         key,

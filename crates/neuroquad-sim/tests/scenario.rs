@@ -227,3 +227,49 @@ fn an_edited_value_names_the_key_like_a_file_does() {
     let e = Scenario::from_value(v).unwrap_err();
     assert_eq!(e.field, "plant.cdd");
 }
+
+#[test]
+fn a_number_no_float_holds_names_its_full_dotted_key_and_line() {
+    let refused = |text: &str| {
+        let e = Scenario::from_toml(text).unwrap_err();
+        assert!(
+            e.reason.contains("`1e400`") && e.reason.contains("out of range"),
+            "{e}"
+        );
+        let line = 1 + text[..text.find("1e400").unwrap()].matches('\n').count();
+        assert!(e.reason.contains(&format!("(line {line})")), "{e}");
+        e.field
+    };
+    // In an inline table, within an inline table, in a table, in an inline array of tables
+    // and in the second of an array of tables: the key the user wrote, in full.
+    assert_eq!(
+        refused(&format!(
+            "actuators = {{ time_constant_s = 1e400 }}\n{MINIMAL}"
+        )),
+        "actuators.time_constant_s"
+    );
+    assert_eq!(
+        refused(&format!(
+            "actuators = {{ delay_steps = 1, faults = [{{ rotor = 0, t_s = 1e400 }}] }}\n{MINIMAL}"
+        )),
+        "actuators.faults[0].t_s"
+    );
+    assert_eq!(
+        refused(&with(
+            "[actuators]\ntime_constant_s = 0.05 # a = { b = 1e0 }\nrate_limit_n_s = 1e400"
+        )),
+        "actuators.rate_limit_n_s"
+    );
+    assert_eq!(
+        refused(&with(
+            "[[events]]\nt_s = 1.0\nmass_scale = 1.1\n[[events]]\nt_s = 2.0\nmass_scale = 1e400"
+        )),
+        "events[1].mass_scale"
+    );
+    assert_eq!(
+        refused(&with(
+            "[trajectory]\nlook = { path = [\n  1.0,\n  1e400,\n] }"
+        )),
+        "trajectory.look.path[1]"
+    );
+}
