@@ -434,9 +434,10 @@ mod tests {
         for (i, line) in text.lines().skip(1).enumerate().step_by(97) {
             for (name, cell) in names.iter().zip(line.split(',')) {
                 let v: f64 = cell.parse().unwrap();
+                // A zero is written `0.0` whatever its sign (`eval::number`).
                 assert_eq!(
                     v.to_bits(),
-                    fig.col(name).unwrap()[i].to_bits(),
+                    (fig.col(name).unwrap()[i] + 0.0).to_bits(),
                     "{name} row {i}"
                 );
             }
