@@ -178,11 +178,11 @@ mod tests {
         let k = 0.8;
         let tau = -0.02 / real::log(k);
         let k2 = contraction(k, &p);
-        assert!((-0.005 / real::log(k2) - tau).abs() < 1e-12);
+        assert!((-0.005 / real::log(k2) - tau).abs() < crate::real::tol(1e-12));
         // Four steps of 5 ms leave what one step of 20 ms left.
-        assert!((k2.powi(4) - k).abs() < 1e-12);
+        assert!((k2.powi(4) - k).abs() < crate::real::tol(1e-12));
         let l = blend(0.3, &p);
-        assert!(((1.0 - l).powi(4) - 0.7).abs() < 1e-12);
+        assert!(((1.0 - l).powi(4) - 0.7).abs() < crate::real::tol(1e-12));
         assert_eq!(steps(5, &p), 20);
         assert_eq!(contraction(0.0, &p), 0.0);
     }
@@ -196,8 +196,11 @@ mod tests {
             ..CRAZYFLIE
         };
         let s = neural_smc(c, &p).tilt_rate_feedback_share;
-        assert!(((1.0 - s).powi(10) - (1.0 - c.tilt_rate_feedback_share)).abs() < 1e-12);
-        assert!((s - 0.0374).abs() < 1e-4, "{s}");
+        assert!(
+            ((1.0 - s).powi(10) - (1.0 - c.tilt_rate_feedback_share)).abs()
+                < crate::real::tol(1e-12)
+        );
+        assert!((s - 0.0374).abs() < crate::real::tol(1e-4), "{s}");
     }
 
     #[test]
@@ -205,16 +208,16 @@ mod tests {
         // sqrt 2 L Tmax = 8.74 mN m, a third of it 2.91 mN m.
         let m = moment_authority(&CRAZYFLIE);
         let want = real::consts::SQRT_2 * 0.043 * 0.14375;
-        assert!((m - want).abs() < 1e-15, "{m}");
-        assert!((moment_authority(&REFERENCE) - 3.0).abs() < 1e-12);
+        assert!((m - want).abs() < crate::real::tol(1e-15), "{m}");
+        assert!((moment_authority(&REFERENCE) - 3.0).abs() < crate::real::tol(1e-12));
         let tau = moment_budget(1.0, &CRAZYFLIE);
-        assert!((tau - want / 3.0).abs() < 1e-12 && tau < 0.003);
+        assert!((tau - want / 3.0).abs() < crate::real::tol(1e-12) && tau < 0.003);
         // The X allocation makes exactly that moment with rotors 1 and 3 at Tmax.
         let w = crate::mixer::mix(
             &CRAZYFLIE,
             &crate::state::Thrusts([0.14375, 0.0, 0.14375, 0.0]),
         );
-        assert!((w.roll - m).abs() < 1e-15);
+        assert!((w.roll - m).abs() < crate::real::tol(1e-15));
         // The believed mass does not move the budget.
         let heavy = Params {
             mass: 0.04,
@@ -229,7 +232,9 @@ mod tests {
             layout: Layout::Plus,
             ..CRAZYFLIE
         };
-        assert!((moment_authority(&plus) * real::consts::SQRT_2 - m).abs() < 1e-15);
+        assert!(
+            (moment_authority(&plus) * real::consts::SQRT_2 - m).abs() < crate::real::tol(1e-15)
+        );
     }
 
     #[test]

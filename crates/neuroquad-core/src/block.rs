@@ -313,9 +313,9 @@ mod tests {
         for &(phi, theta) in &[(0.0, 0.0), (0.3, -0.7), (-1.2, 1.4), (2.0, -1.5)] {
             let b1 = euler_rate_matrix(phi, theta) * ts;
             let inv = b1_inverse(ts, phi, theta).unwrap();
-            assert!((b1 * inv - Matrix3::identity()).abs().max() < 1e-9);
+            assert!((b1 * inv - Matrix3::identity()).abs().max() < crate::real::tol(1e-9));
             let det = ts * ts * ts / real::cos(theta);
-            assert!((b1.determinant() - det).abs() < 1e-9 * det.abs());
+            assert!((b1.determinant() - det).abs() < crate::real::tol(1e-9) * det.abs());
         }
         assert!(matches!(
             b1_inverse(ts, 0.1, FRAC_PI_2),
@@ -328,7 +328,7 @@ mod tests {
         for th in [FRAC_PI_2, -FRAC_PI_2, 1.5 + 0.02 * 3.5, 3.0 * FRAC_PI_2] {
             let c = pitch_off_singularity(th);
             assert!(b1_inverse(ts, 0.1, c).is_ok(), "{th} -> {c}");
-            assert!((real::sin(c) - real::sin(th)).abs() < 1e-5);
+            assert!((real::sin(c) - real::sin(th)).abs() < crate::real::tol(1e-5));
         }
     }
 
@@ -338,7 +338,7 @@ mod tests {
             &Vector3::new(0.0, 0.0, 0.1),
             &Vector3::new(0.0, 0.0, 4.0 * PI - 0.1),
         );
-        assert!((e.z - 0.2).abs() < 1e-12);
+        assert!((e.z - 0.2).abs() < crate::real::tol(1e-12));
     }
 
     #[test]
@@ -349,7 +349,7 @@ mod tests {
             let (phi, theta) = tilt_for_specific_force(&f, psi, g, 0.8);
             let b3 = rotation_body_to_inertial(phi, theta, psi) * Vector3::z();
             assert!(
-                (b3 - f.normalize()).norm() < 1e-12,
+                (b3 - f.normalize()).norm() < crate::real::tol(1e-12),
                 "{b3} vs {}",
                 f.normalize()
             );
@@ -381,9 +381,14 @@ mod tests {
             let (phi, theta) = tilt_in_cone(&f, psi, g, lim);
             let b3 = rotation_body_to_inertial(phi, theta, psi) * Vector3::z();
             // Total tilt at the limit, horizontal direction as requested.
-            assert!((real::acos(b3.z) - lim).abs() < 1e-12, "{b3}");
+            assert!(
+                (real::acos(b3.z) - lim).abs() < crate::real::tol(1e-12),
+                "{b3}"
+            );
             let h = Vector3::new(fx, fy, 0.0).normalize();
-            assert!((Vector3::new(b3.x, b3.y, 0.0).normalize() - h).norm() < 1e-12);
+            assert!(
+                (Vector3::new(b3.x, b3.y, 0.0).normalize() - h).norm() < crate::real::tol(1e-12)
+            );
             // The per-axis clamp lets the same request tilt further (60° for 45° clamps).
             let (p2, t2) = tilt_for_specific_force(&f, psi, g, lim);
             assert!(real::cos(p2) * real::cos(t2) < b3.z - 1e-3 || fx * fy == 0.0);
@@ -414,7 +419,9 @@ mod tests {
         while r != goal && steps < 1000 {
             let n = shape_reference(r, w, goal, a, ts);
             let w_new = (n - r) / ts;
-            assert!((w_new - w).abs() <= a * ts * (1.0 + 1e-9), "step {steps}");
+            // Each rate is a difference of two angles below 1 over Ts: within 2 ulps of 1 / Ts.
+            let rounding = 4.0 * Real::EPSILON / ts;
+            assert!((w_new - w).abs() <= a * ts + rounding, "step {steps}");
             // Fractional braking steps may overshoot by less than one step's `a Ts²`.
             assert!(n <= goal + a * ts * ts, "overshoot at {steps}: {n}");
             w = w_new;
@@ -434,10 +441,11 @@ mod tests {
 
     #[test]
     fn huge_finite_requests_keep_their_direction() {
-        let f = Vector3::new(1e200, 0.0, 1e200);
+        // Each component a tenth of the largest float: the squares overflow.
+        let f = Vector3::new(Real::MAX / 10.0, 0.0, Real::MAX / 10.0);
         let (phi, theta) = tilt_for_specific_force(&f, 0.0, 9.81, 1.0);
         assert_eq!(phi, 0.0);
-        assert!((theta - real::consts::FRAC_PI_4).abs() < 1e-12);
+        assert!((theta - real::consts::FRAC_PI_4).abs() < crate::real::tol(1e-12));
     }
 
     #[test]
@@ -453,6 +461,6 @@ mod tests {
         let x4r = translational_pseudo_control(ts, &r, &f3, &z3, &k2);
         // With x4 = x4r, eq. (17) gives z3,k+1 = K2 z3,k.
         let z3_next = p + r * x4r * ts - p_r_next;
-        assert!((z3_next - Vector3::from(k2).component_mul(&z3)).norm() < 1e-14);
+        assert!((z3_next - Vector3::from(k2).component_mul(&z3)).norm() < crate::real::tol(1e-14));
     }
 }

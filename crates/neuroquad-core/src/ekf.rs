@@ -318,8 +318,15 @@ mod tests {
             -398.72408293460926,
             810.6379585326954,
         );
-        assert!((w - w_hand).abs().max() < 1e-12, "w = {w}");
-        assert!((f.p - p_hand).abs().max() < 1e-9, "P = {}", f.p);
+        assert!(
+            (w - w_hand).abs().max() < crate::real::tol(1e-12),
+            "w = {w}"
+        );
+        assert!(
+            (f.p - p_hand).abs().max() < crate::real::tol(1e-9),
+            "P = {}",
+            f.p
+        );
     }
 
     #[test]
@@ -329,8 +336,8 @@ mod tests {
         let mut f = NeuronFilter::<1>::new(&cfg);
         let mut w = SVector::<Real, 1>::new(0.0);
         assert!(f.update(&mut w, &SVector::<Real, 1>::new(0.5), 2.0, &cfg));
-        assert!((w[0] - 1000.0 / 251.0).abs() < 1e-12);
-        assert!((f.p[(0, 0)] - (1010.0 - 250000.0 / 251.0)).abs() < 1e-9);
+        assert!((w[0] - 1000.0 / 251.0).abs() < crate::real::tol(1e-12));
+        assert!((f.p[(0, 0)] - (1010.0 - 250000.0 / 251.0)).abs() < crate::real::tol(1e-9));
     }
 
     #[test]

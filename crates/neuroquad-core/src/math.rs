@@ -126,10 +126,10 @@ mod tests {
     fn wrap_pi_maps_into_half_open_interval() {
         for k in -5..=5 {
             let a = 0.3 + 2.0 * PI * k as Real;
-            assert!((wrap_pi(a) - 0.3).abs() < 1e-9, "k = {k}");
+            assert!((wrap_pi(a) - 0.3).abs() < crate::real::tol(1e-9), "k = {k}");
         }
-        assert!((wrap_pi(PI) - PI).abs() < 1e-12);
-        assert!((wrap_pi(-PI) - PI).abs() < 1e-12);
+        assert!((wrap_pi(PI) - PI).abs() < crate::real::tol(1e-12));
+        assert!((wrap_pi(-PI) - PI).abs() < crate::real::tol(1e-12));
     }
 
     #[test]
@@ -160,7 +160,7 @@ mod tests {
     fn finite_sum_is_finite_exactly_when_every_value_is_and_no_lane_overflows() {
         let mut v: [Real; 11] = core::array::from_fn(|k| k as Real * 0.37 - 1.5);
         let plain: Real = v.iter().sum();
-        assert!((finite_sum(&v) - plain).abs() < 1e-5);
+        assert!((finite_sum(&v) - plain).abs() < crate::real::tol(1e-5));
         assert!(finite_sum(&v).is_finite());
         assert_eq!(finite_sum(&[]), 0.0);
         for bad in [Real::INFINITY, Real::NEG_INFINITY, Real::NAN] {
@@ -200,6 +200,6 @@ mod tests {
     fn logistic_is_half_at_zero_and_monotone() {
         assert_eq!(logistic(0.0, 1.0), 0.5);
         assert!(logistic(1.0, 1.0) > logistic(0.5, 1.0));
-        assert!((logistic(2.0, 1.0) + logistic(-2.0, 1.0) - 1.0).abs() < 1e-15);
+        assert!((logistic(2.0, 1.0) + logistic(-2.0, 1.0) - 1.0).abs() < crate::real::tol(1e-15));
     }
 }

@@ -179,7 +179,7 @@ mod tests {
         let t = Thrusts([1.0, 2.5, 3.25, 4.0]);
         let back = unmix(&QBALL_X4, &mix(&QBALL_X4, &t));
         for i in 0..4 {
-            assert!((back.0[i] - t.0[i]).abs() < 1e-12);
+            assert!((back.0[i] - t.0[i]).abs() < crate::real::tol(1e-12));
         }
         let w = Wrench {
             roll: 0.1,
@@ -188,10 +188,10 @@ mod tests {
             thrust: 14.0,
         };
         let w2 = mix(&QBALL_X4, &unmix(&QBALL_X4, &w));
-        assert!((w2.roll - w.roll).abs() < 1e-12);
-        assert!((w2.pitch - w.pitch).abs() < 1e-12);
-        assert!((w2.yaw - w.yaw).abs() < 1e-12);
-        assert!((w2.thrust - w.thrust).abs() < 1e-12);
+        assert!((w2.roll - w.roll).abs() < crate::real::tol(1e-12));
+        assert!((w2.pitch - w.pitch).abs() < crate::real::tol(1e-12));
+        assert!((w2.yaw - w.yaw).abs() < crate::real::tol(1e-12));
+        assert!((w2.thrust - w.thrust).abs() < crate::real::tol(1e-12));
     }
 
     #[test]
@@ -205,7 +205,10 @@ mod tests {
         let a = allocate(&QBALL_X4, &w);
         assert!(!a.saturated);
         let got = mix(&QBALL_X4, &a.thrusts);
-        assert!((got.roll - w.roll).abs() < 1e-12 && (got.yaw - w.yaw).abs() < 1e-12);
+        assert!(
+            (got.roll - w.roll).abs() < crate::real::tol(1e-12)
+                && (got.yaw - w.yaw).abs() < crate::real::tol(1e-12)
+        );
     }
 
     #[test]
@@ -219,9 +222,9 @@ mod tests {
         let a = allocate(&QBALL_X4, &w);
         assert!(a.saturated);
         let got = mix(&QBALL_X4, &a.thrusts);
-        assert!((got.thrust - 14.0).abs() < 1e-9);
-        assert!((got.roll - 0.4).abs() < 1e-9);
-        assert!((got.pitch + 0.4).abs() < 1e-9);
+        assert!((got.thrust - 14.0).abs() < crate::real::tol(1e-9));
+        assert!((got.roll - 0.4).abs() < crate::real::tol(1e-9));
+        assert!((got.pitch + 0.4).abs() < crate::real::tol(1e-9));
         assert!(got.yaw > 0.0 && got.yaw < 5.0);
         assert!(a.thrusts.min() >= 0.0 && a.thrusts.max() <= QBALL_X4.thrust_max);
     }
@@ -242,11 +245,14 @@ mod tests {
             roll += X.arm * y * t.0[i];
             pitch -= X.arm * x * t.0[i];
         }
-        assert!((w.roll - roll).abs() < 1e-12 && (w.pitch - pitch).abs() < 1e-12);
-        assert!((w.yaw - 0.1 * (1.0 + 2.5 - 3.25 - 4.0)).abs() < 1e-12);
+        assert!(
+            (w.roll - roll).abs() < crate::real::tol(1e-12)
+                && (w.pitch - pitch).abs() < crate::real::tol(1e-12)
+        );
+        assert!((w.yaw - 0.1 * (1.0 + 2.5 - 3.25 - 4.0)).abs() < crate::real::tol(1e-12));
         let back = unmix(&X, &w);
         for i in 0..4 {
-            assert!((back.0[i] - t.0[i]).abs() < 1e-12);
+            assert!((back.0[i] - t.0[i]).abs() < crate::real::tol(1e-12));
         }
     }
 
@@ -261,8 +267,14 @@ mod tests {
         let a = allocate(&X, &w);
         assert!(!a.saturated);
         let got = mix(&X, &a.thrusts);
-        assert!((got.roll - 0.3).abs() < 1e-12 && (got.pitch + 0.2).abs() < 1e-12);
-        assert!((got.yaw - 0.1).abs() < 1e-12 && (got.thrust - 14.0).abs() < 1e-12);
+        assert!(
+            (got.roll - 0.3).abs() < crate::real::tol(1e-12)
+                && (got.pitch + 0.2).abs() < crate::real::tol(1e-12)
+        );
+        assert!(
+            (got.yaw - 0.1).abs() < crate::real::tol(1e-12)
+                && (got.thrust - 14.0).abs() < crate::real::tol(1e-12)
+        );
         // At half of the total thrust, pure roll up to 2 h Tmax (rotors 1 and 3 at Tmax, 2 and
         // 4 at zero) is feasible in X; the + layout's pair stops at L Tmax.
         let full = 0.999 * real::consts::SQRT_2 * 0.2 * 15.0;
@@ -273,7 +285,7 @@ mod tests {
         };
         let a = allocate(&X, &roll);
         assert!(!a.saturated, "{a:?}");
-        assert!((mix(&X, &a.thrusts).roll - full).abs() < 1e-9);
+        assert!((mix(&X, &a.thrusts).roll - full).abs() < crate::real::tol(1e-9));
         assert!(allocate(&QBALL_X4, &roll).saturated);
     }
 
@@ -288,12 +300,15 @@ mod tests {
         let a = allocate(&X, &w);
         assert!(a.saturated);
         let got = mix(&X, &a.thrusts);
-        assert!((got.thrust - 14.0).abs() < 1e-9);
+        assert!((got.thrust - 14.0).abs() < crate::real::tol(1e-9));
         // Roll and pitch scaled together: the moment keeps its direction.
-        assert!((got.roll / got.pitch + 2.0).abs() < 1e-9, "{got:?}");
+        assert!(
+            (got.roll / got.pitch + 2.0).abs() < crate::real::tol(1e-9),
+            "{got:?}"
+        );
         // Yaw gets what the scaled tilt leaves: some, not all.
         assert!(got.yaw > 0.5 && got.yaw < 3.0, "{got:?}");
-        assert!(a.thrusts.min().abs() < 1e-12 && a.thrusts.max() <= X.thrust_max);
+        assert!(a.thrusts.min().abs() < crate::real::tol(1e-12) && a.thrusts.max() <= X.thrust_max);
         // Yaw alone is clamped into what the rotors have left, with roll and pitch exact.
         let w = Wrench {
             roll: 0.2,
@@ -304,9 +319,12 @@ mod tests {
         let a = allocate(&X, &w);
         let got = mix(&X, &a.thrusts);
         assert!(a.saturated && got.yaw > 0.0 && got.yaw < 5.0);
-        assert!((got.roll - 0.2).abs() < 1e-9 && (got.pitch - 0.1).abs() < 1e-9);
         assert!(
-            a.thrusts.min().abs() < 1e-12,
+            (got.roll - 0.2).abs() < crate::real::tol(1e-9)
+                && (got.pitch - 0.1).abs() < crate::real::tol(1e-9)
+        );
+        assert!(
+            a.thrusts.min().abs() < crate::real::tol(1e-12),
             "one rotor at its limit: {a:?}"
         );
     }

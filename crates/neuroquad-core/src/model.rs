@@ -166,8 +166,8 @@ mod tests {
     fn rotation_is_orthonormal_and_matches_axis_signs() {
         let r = rotation_body_to_inertial(0.3, -0.4, 2.0);
         let e = r * r.transpose() - Matrix3::identity();
-        assert!(e.norm() < 1e-12);
-        assert!((r.determinant() - 1.0).abs() < 1e-12);
+        assert!(e.norm() < crate::real::tol(1e-12));
+        assert!((r.determinant() - 1.0).abs() < crate::real::tol(1e-12));
         // Positive pitch tilts thrust (body z) toward +x; positive roll toward -y.
         let bz = rotation_body_to_inertial(0.0, 0.1, 0.0) * Vector3::z();
         assert!(bz.x > 0.0);
@@ -192,7 +192,10 @@ mod tests {
             ..Wrench::default()
         };
         let d = derivative(&QBALL_X4, &x, &u, Vector3::zeros());
-        assert!(d.to_array().iter().all(|v| v.abs() < 1e-12));
+        assert!(d
+            .to_array()
+            .iter()
+            .all(|v| v.abs() < crate::real::tol(1e-12)));
     }
 
     #[test]
@@ -208,6 +211,6 @@ mod tests {
         };
         let d = derivative(&QBALL_X4, &x, &Wrench::default(), Vector3::zeros());
         let expect = phi.cos() * theta.sin() * psi.cos() + phi.sin() * psi.sin();
-        assert!((d.x - expect).abs() < 1e-14);
+        assert!((d.x - expect).abs() < crate::real::tol(1e-14));
     }
 }

@@ -199,7 +199,10 @@ mod tests {
             for i in 0..3 {
                 let ratio = (after[i] - sp.rates[i]) / (before[i] - sp.rates[i]);
                 let pole = RateGains::DEFAULT.pole(i, p.ts);
-                assert!((ratio - pole).abs() < 1e-9, "axis {i}: {ratio} vs {pole}");
+                assert!(
+                    (ratio - pole).abs() < crate::real::tol(1e-9),
+                    "axis {i}: {ratio} vs {pole}"
+                );
             }
             x = next;
         }
@@ -218,8 +221,8 @@ mod tests {
         );
         let [i1, i2, i3] = QBALL_X4.inertia;
         // (w x J w)_1 = q r (I3 - I2), _2 = r p (I1 - I3), _3 = p q (I2 - I1) = 0 here.
-        assert!((w.roll - x.q * x.r * (i3 - i2)).abs() < 1e-15);
-        assert!((w.pitch - x.r * x.p * (i1 - i3)).abs() < 1e-15);
+        assert!((w.roll - x.q * x.r * (i3 - i2)).abs() < crate::real::tol(1e-15));
+        assert!((w.pitch - x.r * x.p * (i1 - i3)).abs() < crate::real::tol(1e-15));
         assert_eq!((w.yaw, w.thrust), (0.0, 12.0));
     }
 

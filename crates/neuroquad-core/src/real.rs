@@ -157,6 +157,15 @@ pub fn cos(x: Real) -> Real {
     }
 }
 
+/// A test's tolerance stated for `f64`, scaled to [`Real`]'s precision: `t` times
+/// `Real::EPSILON / f64::EPSILON` (exactly `t` in the `f64` build, `2^29 t` in `f32`), so one
+/// test states what the double-precision build keeps and the single-precision build keeps the
+/// same number of ulps.
+#[cfg(test)]
+pub(crate) fn tol(t: f64) -> Real {
+    (t / f64::EPSILON * Real::EPSILON as f64) as Real
+}
+
 /// Square root, correctly rounded: `libm::sqrt`, `libm::sqrtf` in f32, and on an ARM FPU in
 /// f32 its `vsqrt.f32` instruction (the same correctly rounded result; `libm::sqrtf` is a
 /// software routine there).

@@ -347,7 +347,7 @@ mod tests {
                 enabled: true,
                 period_s: 3.6,
                 laps: 1e-3,
-                lag_s: 1e300,
+                lag_s: Real::MAX / 1e8,
                 ..RepetitiveConfig::default()
             },
             ts,

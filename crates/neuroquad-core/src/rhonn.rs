@@ -488,7 +488,7 @@ mod tests {
         let b = euler_step(&QBALL_X4, &x, &u).to_array();
         for i in 0..12 {
             assert!(
-                (a[i] - b[i]).abs() < 1e-14,
+                (a[i] - b[i]).abs() < crate::real::tol(1e-14),
                 "x{}: {} vs {}",
                 i + 1,
                 a[i],
@@ -510,7 +510,7 @@ mod tests {
             x.psi.sin(),
             x.psi.cos(),
         );
-        let close = |a: Real, b: Real| (a - b).abs() < 1e-15;
+        let close = |a: Real, b: Real| (a - b).abs() < crate::real::tol(1e-15);
         assert!(close(t.b1[(0, 1)], ts * s1 * s2 / c2)); // Ω_{1,3}
         assert!(close(t.b1[(2, 2)], ts * c1 / c2)); // Ω_{3,3}
         assert!(close(t.b3[(0, 2)], ts * (c1 * s2 * c3 + s1 * s3))); // Ω_{7,5}+Ω_{7,6}
@@ -518,9 +518,9 @@ mod tests {
         assert!(close(t.b4, ts / 1.4)); // Ω_{12,6}
                                         // Rows 7-9 are Ts R (always invertible).
         let r = crate::model::rotation_body_to_inertial(x.phi, x.theta, x.psi) * ts;
-        assert!((t.b3 - r).abs().max() < 1e-15);
+        assert!((t.b3 - r).abs().max() < crate::real::tol(1e-15));
         // det B1 = Ts^3 / cos(theta).
-        assert!((t.b1.determinant() - ts * ts * ts / c2).abs() < 1e-18);
+        assert!((t.b1.determinant() - ts * ts * ts / c2).abs() < crate::real::tol(1e-18));
     }
 
     #[test]
@@ -533,16 +533,16 @@ mod tests {
         let z = HighOrderTerms::at(&x, 1.0);
         // x̂4 literal = w41 z1 + w42 z2 + Ts/I1 u1.
         let expect = 0.3 * z.z[0] + 0.2 * z.z[1] + QBALL_X4.ts / 0.03 * u.roll;
-        assert!((lit.p - expect).abs() < 1e-15);
+        assert!((lit.p - expect).abs() < crate::real::tol(1e-15));
         // The rate-carry prediction differs by exactly the carried rate and gyroscopic term.
         let gyro = -QBALL_X4.ts * (0.04 - 0.03) / 0.03 * x.q * x.r;
-        assert!((car.p - lit.p - (x.p + gyro)).abs() < 1e-15);
+        assert!((car.p - lit.p - (x.p + gyro)).abs() < crate::real::tol(1e-15));
         // Every other neuron is the same in both structures.
         assert_eq!(lit.phi, car.phi);
         assert_eq!(lit.w, car.w);
         // x̂12 carries w12_5 z9 and Ts/m u4.
         let euler = euler_step(&QBALL_X4, &x, &u);
-        assert!((car.w - euler.w - 0.9 * z.z[8]).abs() < 1e-14);
+        assert!((car.w - euler.w - 0.9 * z.z[8]).abs() < crate::real::tol(1e-14));
     }
 
     #[test]
@@ -558,7 +558,7 @@ mod tests {
         let xhat1 = id.observe(&x1, &u);
         assert_eq!(xhat1, net.predict(&x0, &w0, &u));
         let e = id.error();
-        assert!((e.p - (x1.p - xhat1.p)).abs() < 1e-15);
+        assert!((e.p - (x1.p - xhat1.p)).abs() < crate::real::tol(1e-15));
         // Training moved the weights against the error: the new prediction error is smaller.
         let after = net.predict(&x0, &id.weights, &u);
         assert!((x1.p - after.p).abs() < (x1.p - xhat1.p).abs());

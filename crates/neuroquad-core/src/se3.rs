@@ -618,7 +618,7 @@ mod tests {
     #[test]
     fn gains_follow_from_table_ii() {
         let g = Se3Gains::from_params(&QBALL_X4);
-        let close = |a: Real, b: Real| (a - b).abs() < 1e-12;
+        let close = |a: Real, b: Real| (a - b).abs() < crate::real::tol(1e-12);
         assert!(close(g.kx[0], 8.4) && close(g.kv[1], 6.3) && close(g.ki[2], 2.8));
         assert!(close(g.kr[0], 6.75) && close(g.kr[2], 9.0));
         assert!(close(g.komega[1], 0.81) && close(g.komega[2], 1.08));
@@ -646,12 +646,12 @@ mod tests {
         let x = State::at_rest(Vector3::new(0.0, 0.0, 1.0), 0.4);
         let cmd = c.step(&x, &hover_ref(0.4), &Thrusts::default()).unwrap();
         for t in cmd.thrusts.0 {
-            assert!((t - 3.5).abs() < 1e-12);
+            assert!((t - 3.5).abs() < crate::real::tol(1e-12));
         }
         assert!(!cmd.saturated);
         let mut tel = [Real::NAN; 7];
         c.telemetry(&mut tel);
-        assert!(tel.iter().all(|v| v.abs() < 1e-12));
+        assert!(tel.iter().all(|v| v.abs() < crate::real::tol(1e-12)));
         assert_eq!(c.signals().len(), tel.len());
         assert_eq!(c.name(), "se3");
     }
@@ -665,7 +665,7 @@ mod tests {
             let cmd = c
                 .step(&x, &hover_ref(0.3 + 2.0 * PI * k), &Thrusts::default())
                 .unwrap();
-            assert!(cmd.requested.yaw.abs() < 1e-9, "k = {k}");
+            assert!(cmd.requested.yaw.abs() < crate::real::tol(1e-9), "k = {k}");
         }
         // A reference just past +pi from a vehicle just below it is a small positive turn.
         let mut c = Se3Controller::from_params(QBALL_X4);
@@ -684,7 +684,11 @@ mod tests {
         let cmd = c.step(&x, &far, &Thrusts::default()).unwrap();
         let mut tel = [0.0; 7];
         c.telemetry(&mut tel);
-        assert!((tel[1] - PI / 4.0).abs() < 1e-9, "theta_d = {}", tel[1]);
+        assert!(
+            (tel[1] - PI / 4.0).abs() < crate::real::tol(1e-9),
+            "theta_d = {}",
+            tel[1]
+        );
         assert_eq!(tel[6], 1.0);
         // Positive pitch moment: T2 > T1 (eq. 5).
         assert!(cmd.requested.pitch > 0.0 && cmd.thrusts.0[1] > cmd.thrusts.0[0]);
@@ -700,7 +704,7 @@ mod tests {
         let cmd = c
             .step(&x, &RefWindow::constant(p), &Thrusts::default())
             .unwrap();
-        assert!((cmd.requested.thrust - 0.7).abs() < 1e-9);
+        assert!((cmd.requested.thrust - 0.7).abs() < crate::real::tol(1e-9));
         assert!(cmd.thrusts.0.iter().all(|t| t.is_finite() && *t >= 0.0));
     }
 
@@ -708,12 +712,15 @@ mod tests {
     fn overflowing_inputs_give_a_finite_command() {
         let mut c = Se3Controller::from_params(QBALL_X4);
         let x = State {
-            x: 1.7e308,
-            u: 1.7e308,
-            p: 1e154,
+            x: Real::MAX * 0.95,
+            u: Real::MAX * 0.95,
+            p: real::sqrt(Real::MAX) * 0.75,
             ..State::default()
         };
-        let far = RefWindow::constant(RefPoint::hold(Vector3::new(-1.7e308, 0.0, 0.0), 1e300));
+        let far = RefWindow::constant(RefPoint::hold(
+            Vector3::new(-Real::MAX * 0.95, 0.0, 0.0),
+            Real::MAX * 1e-8,
+        ));
         let cmd = c.step(&x, &far, &Thrusts::default()).unwrap();
         assert!(cmd.thrusts.0.iter().all(|t| t.is_finite()));
         assert!(cmd.requested.thrust.is_finite() && cmd.requested.roll.is_finite());
@@ -730,7 +737,7 @@ mod tests {
         let g = *c.gains();
         let force = g.ki[2] * c.integral().z;
         assert!(
-            (force + g.integral_force_limit).abs() < 1e-9,
+            (force + g.integral_force_limit).abs() < crate::real::tol(1e-9),
             "force = {force}"
         );
     }
