@@ -340,3 +340,43 @@ fn a_pipe_given_as_an_input_file_is_refused_not_waited_on() {
         nothing_written(&out);
     }
 }
+
+#[test]
+fn the_guides_run_and_check_lines_on_built_ins_validate() {
+    // A reader copies these lines first: each `neuroquad run|check <built-in> ...` line of the
+    // getting-started page and the scenarios guide must be valid input (checked, not flown).
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/src");
+    let builtins = String::from_utf8(bin().arg("scenarios").output().unwrap().stdout).unwrap();
+    let builtins: Vec<&str> = builtins
+        .lines()
+        .filter_map(|l| l.split('\t').next())
+        .collect();
+    let mut checked = 0;
+    for page in ["getting-started.md", "guides/scenarios.md"] {
+        let text = std::fs::read_to_string(root.join(page)).unwrap();
+        for line in text.lines() {
+            let line = line.split(" #").next().unwrap().trim();
+            let Some(rest) = line
+                .strip_prefix("neuroquad run ")
+                .or_else(|| line.strip_prefix("neuroquad check "))
+            else {
+                continue;
+            };
+            let args: Vec<String> = rest
+                .split_whitespace()
+                .map(|a| a.trim_matches('\'').to_string())
+                .collect();
+            if !builtins.contains(&args[0].as_str()) {
+                continue;
+            }
+            let o = bin().arg("check").args(&args).output().unwrap();
+            assert!(
+                o.status.success(),
+                "{page}: `{line}`: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 4, "{checked} lines checked");
+}

@@ -162,6 +162,8 @@ pub fn cos(x: Real) -> Real {
 /// test states what the double-precision build keeps and the single-precision build keeps the
 /// same number of ulps.
 #[cfg(test)]
+// The casts are the identity in the f64 build, a rounding to f32 in the other.
+#[allow(clippy::unnecessary_cast)]
 pub(crate) fn tol(t: f64) -> Real {
     (t / f64::EPSILON * Real::EPSILON as f64) as Real
 }
