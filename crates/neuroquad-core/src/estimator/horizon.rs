@@ -367,25 +367,32 @@ impl<const N: usize> HorizonEstimator<N> {
     }
 
     /// Close the open interval after the sample `s`.
+    ///
+    /// The entry (about 0.3 kB) is written field by field in its ring slot and the next interval
+    /// restarted in place: built by value, each would be assembled on the stack and copied.
     fn close(&mut self, s: &ImuSample) {
-        let end = self.base.then(&self.open, self.cfg.filter.gravity);
-        self.closed.push(Closed {
-            delta: self.open,
-            end,
-            accel: s.accel,
-        });
-        self.base = Output {
-            q: renormalise(end.q),
-            ..end
+        let Some(c) = self.closed.push_slot() else {
+            // `propagate` consumes the oldest interval first when the ring is full.
+            return;
         };
-        self.open = Delta::start(&self.x.bg, &self.x.ba, &s.accel);
+        c.end = self.base.then(&self.open, self.cfg.filter.gravity);
+        c.delta = self.open;
+        c.accel = s.accel;
+        self.base = Output {
+            q: renormalise(c.end.q),
+            ..c.end
+        };
+        self.open.restart(&self.x.bg, &self.x.ba, &s.accel);
         self.refresh_yaw();
     }
 
     /// The horizon consumes the oldest closed interval: propagate, fuse the fixes of its
     /// span, correct the output ahead.
+    ///
+    /// The entry is read in the slot it leaves (rebiased there) and only its end state copied
+    /// out, for the correction of the entries behind it.
     fn consume(&mut self) -> Result<(), EstimatorError> {
-        let Some(mut c) = self.closed.pop() else {
+        let Some(c) = self.closed.pop_slot() else {
             return Ok(());
         };
         let g = self.cfg.filter.gravity;
@@ -393,7 +400,9 @@ impl<const N: usize> HorizonEstimator<N> {
         // The interval's rotation vector, shared by its transition and its mean rate.
         let phi = log_small(&c.delta.dq);
         let x = c.delta.apply(&self.x, g);
-        if !x.is_finite() || !self.propagate_covariance(&c.delta, &phi) {
+        if !x.is_finite()
+            || !Self::propagate_covariance(&self.x, &mut self.p, &self.cfg, &c.delta, &phi)
+        {
             return Err(EstimatorError::Numerical("propagation"));
         }
         self.x = x;
@@ -405,6 +414,7 @@ impl<const N: usize> HorizonEstimator<N> {
             accel: c.delta.mean_specific_force_end() + self.x.ba,
             dt: c.delta.dt,
         };
+        let end = c.end;
         while let Some(m) = self.queue.front().copied() {
             if m.t > self.t_h + Time::from(TIME_TOL) {
                 break;
@@ -413,11 +423,11 @@ impl<const N: usize> HorizonEstimator<N> {
             self.fuse_now(&m, Some(&mean));
         }
         let to = Output::of(self.t_h, &self.x);
-        let dr = Output::turn(&c.end, &to);
+        let dr = Output::turn(&end, &to);
         for o in self.closed.iter_mut() {
-            o.end.correct(&c.end, &to, &dr, g);
+            o.end.correct(&end, &to, &dr, g);
         }
-        self.base.correct(&c.end, &to, &dr, g);
+        self.base.correct(&end, &to, &dr, g);
         if let Some(s) = self.last {
             self.open.rebias(&self.x.bg, &self.x.ba, &s.accel);
         }
@@ -427,11 +437,16 @@ impl<const N: usize> HorizonEstimator<N> {
     /// `P ← F P Fᵀ + Q` over the interval `d` (rotation vector `phi`) from the filter's state
     /// at its start, in place; `false`, `P` unchanged, when the result would not be finite. Not
     /// inlined: its frame (the transition's blocks and the first rows of `F P`) and the
-    /// updates' that follow do not nest.
+    /// updates' that follow do not nest. The filter's parts are passed apart, so the interval `d` may be lent from its ring slot.
     #[inline(never)]
-    fn propagate_covariance(&mut self, d: &Delta, phi: &Vector3<Real>) -> bool {
-        d.transition_of(&self.x, phi)
-            .propagate(&mut self.p, &self.cfg.filter)
+    fn propagate_covariance(
+        x: &Nominal,
+        p: &mut Cov,
+        cfg: &HorizonConfig,
+        d: &Delta,
+        phi: &Vector3<Real>,
+    ) -> bool {
+        d.transition_of(x, phi).propagate(p, &cfg.filter)
     }
 
     /// Fuse `m` into the filter at the horizon (`τ = m.t − t_h`). A mocap frame is one 6-D

@@ -167,6 +167,20 @@ impl Delta {
         }
     }
 
+    /// `*self = Delta::start(bg, ba, accel)`, written field by field (the interval is restarted
+    /// in place at every close, where a value built apart would be copied in).
+    #[inline]
+    pub fn restart(&mut self, bg: &Vector3<Real>, ba: &Vector3<Real>, accel: &Vector3<Real>) {
+        self.dq = UnitQuaternion::identity();
+        self.dv = Vector3::zeros();
+        self.dp = Vector3::zeros();
+        self.dt = 0.0;
+        self.bg = *bg;
+        self.ba = *ba;
+        self.last = accel - ba;
+        self.samples = 0;
+    }
+
     /// Accumulate the sample `cur` that follows `prev` (module doc, "Accumulation"); a sample
     /// that would make the interval non-finite is dropped ([`Delta::try_add`] says so).
     #[inline]
@@ -630,6 +644,25 @@ mod tests {
             accel: Vector3::from(a),
             dt,
         }
+    }
+
+    #[test]
+    fn a_restarted_interval_is_a_started_one() {
+        let (bg, ba, a) = (
+            Vector3::new(0.01, -0.02, 0.003),
+            Vector3::new(-0.1, 0.2, -0.05),
+            Vector3::new(0.3, -0.4, 9.7),
+        );
+        // An interval that has accumulated something, restarted in place.
+        let mut d = Delta::start(&Vector3::zeros(), &Vector3::zeros(), &a);
+        let s = sample([0.5, -0.2, 0.1], [0.2, 0.1, 9.9], 0.002);
+        d.add(&s, &s);
+        d.add(&s, &s);
+        assert_ne!(d, Delta::start(&bg, &ba, &a));
+        d.restart(&bg, &ba, &a);
+        let want = Delta::start(&bg, &ba, &a);
+        assert_eq!(std::format!("{d:?}"), std::format!("{want:?}"));
+        assert_eq!(d, want);
     }
 
     fn state() -> Nominal {
