@@ -51,13 +51,21 @@ impl Default for Nominal {
 }
 
 impl Nominal {
-    /// True when every number is finite.
+    /// True when every number is finite: the sixteen numbers' `v × 0` (0 for a finite `v`,
+    /// NaN otherwise, as [`crate::math::all_finite`] tests) summed in four lanes, with no
+    /// branch per vector (the horizon checks a state at every consumed interval and fix).
     pub fn is_finite(&self) -> bool {
-        crate::math::all_finite(self.p.as_slice())
-            && crate::math::all_finite(self.v.as_slice())
-            && crate::math::all_finite(self.q.coords.as_slice())
-            && crate::math::all_finite(self.bg.as_slice())
-            && crate::math::all_finite(self.ba.as_slice())
+        let (p, v, q, bg, ba) = (&self.p, &self.v, &self.q.coords, &self.bg, &self.ba);
+        let n: [Real; 16] = [
+            p.x, p.y, p.z, v.x, v.y, v.z, q.x, q.y, q.z, q.w, bg.x, bg.y, bg.z, ba.x, ba.y, ba.z,
+        ];
+        let mut s = [0.0 as Real; 4];
+        for c in n.chunks_exact(4) {
+            for k in 0..4 {
+                s[k] += c[k] * 0.0;
+            }
+        }
+        (s[0] + s[1]) + (s[2] + s[3]) == 0.0
     }
 
     /// `self ⊞ dx`: add an error-state vector (`q ← q ⊗ Exp(dtheta)`).
@@ -368,6 +376,43 @@ pub fn propagate_covariance_into(
 mod tests {
     extern crate std;
     use super::*;
+
+    /// The lanes' test against the general form, each number of the state made infinite or NaN
+    /// in turn.
+    #[test]
+    fn is_finite_is_every_part_finite() {
+        let x = Nominal {
+            p: Vector3::new(1.0, -2.0, 3.0),
+            v: Vector3::new(-0.5, 0.25, 4.0),
+            q: UnitQuaternion::from_euler_angles(0.1, -0.2, 0.3),
+            bg: Vector3::new(1e-3, -2e-3, 3e-3),
+            ba: Vector3::new(-0.1, 0.2, -0.3),
+        };
+        let general = |x: &Nominal| {
+            crate::math::all_finite(x.p.as_slice())
+                && crate::math::all_finite(x.v.as_slice())
+                && crate::math::all_finite(x.q.coords.as_slice())
+                && crate::math::all_finite(x.bg.as_slice())
+                && crate::math::all_finite(x.ba.as_slice())
+        };
+        assert!(x.is_finite() && general(&x));
+        for i in 0..16 {
+            for bad in [Real::INFINITY, Real::NEG_INFINITY, Real::NAN, Real::MAX] {
+                let mut y = x;
+                let mut q = y.q.into_inner();
+                match i {
+                    0..=2 => y.p[i] = bad,
+                    3..=5 => y.v[i - 3] = bad,
+                    6..=9 => q.coords[i - 6] = bad,
+                    10..=12 => y.bg[i - 10] = bad,
+                    _ => y.ba[i - 13] = bad,
+                }
+                y.q = UnitQuaternion::new_unchecked(q);
+                assert_eq!(y.is_finite(), general(&y), "number {i} = {bad}");
+                assert_eq!(y.is_finite(), bad.is_finite(), "number {i} = {bad}");
+            }
+        }
+    }
 
     fn sample(g: [Real; 3], a: [Real; 3], dt: Real) -> ImuSample {
         ImuSample {
