@@ -700,7 +700,7 @@ mod tests {
         let (before, p_before, t_before) = (e.output(), *e.covariance(), e.time());
         // Finite, but its rotation over one sample overflows the interval's deltas.
         let absurd = ImuSample {
-            gyro: Vector3::new(1e300, 0.0, 0.0),
+            gyro: Vector3::new(Real::MAX / 10.0, 0.0, 0.0),
             ..ok
         };
         assert_eq!(

@@ -916,7 +916,7 @@ mod tests {
         assert_eq!(q, q.transpose());
         assert_eq!(b.propagated(&p, &cfg), q);
         // A result that would not be finite leaves `P` as it was.
-        let mut huge = p * 1e307;
+        let mut huge = p * (Real::MAX / 20.0);
         let before = huge;
         assert!(!b.propagate(&mut huge, &cfg));
         assert_eq!(huge, before);

@@ -189,12 +189,15 @@ fn overflowing_inputs_give_a_finite_command() {
         },
     );
     let x = State {
-        x: 1.7e308,
-        u: 1.7e308,
-        p: 1e154,
+        x: Real::MAX * 0.95,
+        u: Real::MAX * 0.95,
+        p: real::sqrt(Real::MAX) * 0.75,
         ..State::default()
     };
-    let far = RefWindow::constant(RefPoint::hold(Vector3::new(-1.7e308, 0.0, 0.0), 1e300));
+    let far = RefWindow::constant(RefPoint::hold(
+        Vector3::new(-Real::MAX * 0.95, 0.0, 0.0),
+        Real::MAX * 1e-8,
+    ));
     for _ in 0..3 {
         let cmd = c.step(&x, &far, &Thrusts::default()).unwrap();
         assert!(cmd.thrusts.0.iter().all(|t| t.is_finite() && *t >= 0.0));
