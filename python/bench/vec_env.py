@@ -7,8 +7,7 @@ controller's view) and the realistic one (``circle_wind_real``: sensors and the 
 also with ``plant.rk4_substeps=1`` (one RK4 step a period, the sensors on its dense output),
 the ``learn`` task with random actions near hover, each measured in the same run:
 
-- ``step``: every call returns NumPy arrays no one else holds (``TrackVectorEnv(copy=True)``,
-  the default): the loop drops each call's results, so the next call writes them again;
+- ``step``: every call returns new NumPy arrays (``TrackVectorEnv(copy=True)``, the default);
 - ``step_into``: the batch writes into arrays allocated once (``copy=False``): no allocation,
   no copy;
 

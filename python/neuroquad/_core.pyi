@@ -419,9 +419,7 @@ class VecEnv:
         Optional[npt.NDArray[np.bool_]],
     ]:
         """(obs, rewards, terminated, truncated, final_obs, final_mask); the last two only in
-        same_step mode. Arrays no one else holds: those of one of the last two calls that
-        nothing refers to any more (no name, view or shared buffer) are written again instead
-        of allocated."""
+        same_step mode."""
     def step_into(
         self,
         actions: npt.ArrayLike,

@@ -273,9 +273,9 @@ class TrackVectorEnv(VectorEnv):
     ``num_envs``; ``scenario``; ``autoreset_mode`` (``AutoresetMode.NEXT_STEP`` or
     ``SAME_STEP``, or their names); ``threads`` (a dedicated pool of that many threads; default
     rayon's global pool, one thread per core); ``copy`` (default True: every ``step`` returns
-    arrays no one else holds, :meth:`neuroquad.VecEnv.step`'s; False: the batch writes into
-    arrays it owns and returns the same ones every step, overwritten by the next, as
-    Gymnasium's ``copy=False``); the task's keyword arguments as :class:`TrackEnv`. Results do not depend on the thread count.
+    new arrays; False: the batch writes into arrays it owns and returns the same ones every
+    step, overwritten by the next, as Gymnasium's ``copy=False``); the task's keyword arguments
+    as :class:`TrackEnv`. Results do not depend on the thread count.
     """
 
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}

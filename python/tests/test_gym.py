@@ -2,7 +2,6 @@
 environments stepped one by one."""
 
 import warnings
-import weakref
 
 import numpy as np
 import pytest
@@ -212,37 +211,6 @@ def test_the_vector_env_takes_a_list_of_seeds():
         venv.reset(seed=[1, 2])
     with pytest.raises(ValueError, match=r"seed\[1\]"):
         venv.reset(seed=[1, -2, 3])
-
-
-def test_step_writes_again_only_the_arrays_no_one_holds():
-    core = neuroquad.VecEnv("circle_wind", 3)
-    twin = neuroquad.VecEnv("circle_wind", 3)
-    core.reset(1)
-    twin.reset(1)
-    d = core.observation_size
-    rng = np.random.default_rng(4)
-    into = (np.zeros((3, d), np.float32), np.zeros(3), np.zeros(3, bool), np.zeros(3, bool))
-    held, copies, view = None, None, None
-    for k in range(12):
-        act = rng.uniform(-0.3, 0.3, (3, 4)).astype(np.float32)
-        out = core.step(act)
-        twin.step_into(act, *into)
-        for got, want in zip(out[:4], into):
-            np.testing.assert_array_equal(got, want)
-        if k == 2:
-            # Held: the array itself, and a view of another one.
-            held, view = out[0], out[1][1:]
-            copies = (held.copy(), view.copy())
-        if k > 2:
-            assert out[0] is not held and not np.shares_memory(out[1], view)
-            np.testing.assert_array_equal(held, copies[0])
-            np.testing.assert_array_equal(view, copies[1])
-        if k == 8:
-            gone = weakref.ref(out[0])
-        if k == 9:
-            # The arrays of step 8, let go of, are written again: the batch kept them.
-            assert out[0] is gone()
-        del out, got, want
 
 
 def test_step_into_and_copy_false_give_the_same_bytes_without_new_arrays():

@@ -1,8 +1,7 @@
 //! `VecEnv`: the tracking task for N vehicles (`neuroquad_sim::env::VecEnv`). A batch step
 //! takes and returns contiguous arrays and runs detached from the interpreter, on rayon's
-//! threads; `step_into` writes into the caller's arrays (no allocation, no copy), `step` into
-//! arrays no one else holds: the ones it returned before that the caller has let go of, or new
-//! ones (see [`Outputs`]).
+//! threads; `step_into` writes into the caller's arrays (no allocation, no copy), `step` moves
+//! freshly filled buffers into new arrays (no copy either).
 
 use crate::convert;
 use crate::env::{
@@ -11,9 +10,7 @@ use crate::env::{
 use crate::errors;
 use neuroquad_sim::env::{Autoreset, StepBuffers, VecEnv};
 use numpy::ndarray::Array2;
-use numpy::{
-    PyArray1, PyArray2, PyArrayMethods, PyReadwriteArray1, PyReadwriteArray2, PyUntypedArrayMethods,
-};
+use numpy::{PyArray1, PyArray2, PyReadwriteArray1, PyReadwriteArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 
@@ -24,68 +21,6 @@ use pyo3::types::{PyDict, PyList, PyTuple};
 #[pyclass(module = "neuroquad", name = "VecEnv")]
 pub struct PyVecEnv {
     v: VecEnv,
-    /// The arrays of the last `step` calls, oldest first (at most [`KEPT_OUTPUTS`]).
-    kept: Vec<Outputs>,
-}
-
-/// How many calls' arrays `step` keeps to write again: a loop that holds its last results
-/// while it asks for the next (`obs, ... = env.step(policy(obs))`) lets go of the ones before.
-const KEPT_OUTPUTS: usize = 2;
-
-/// The arrays one `step` returned. Once the batch holds the only reference to each of them, no
-/// one can read them any more (a view, a memoryview or a tensor sharing the memory holds a
-/// reference to the array), so a later `step` writes its results into them instead of
-/// allocating new ones: the caller gets arrays no one else holds either way, and a loop that
-/// drops its results steps into memory that is in the caches (new memory each call is new pages
-/// for the threads to fault in, and they contend for it).
-struct Outputs {
-    obs: Py<PyArray2<f32>>,
-    rewards: Py<PyArray1<f64>>,
-    terminated: Py<PyArray1<bool>>,
-    truncated: Py<PyArray1<bool>>,
-    final_obs: Option<Py<PyArray2<f32>>>,
-    final_mask: Option<Py<PyArray1<bool>>>,
-}
-
-impl Outputs {
-    /// New arrays for `n` environments of observations of length `d` (`same`: the same_step
-    /// mode's final ones too).
-    fn new(py: Python<'_>, n: usize, d: usize, same: bool) -> Outputs {
-        Outputs {
-            obs: PyArray2::zeros(py, [n, d], false).unbind(),
-            rewards: PyArray1::zeros(py, n, false).unbind(),
-            terminated: PyArray1::zeros(py, n, false).unbind(),
-            truncated: PyArray1::zeros(py, n, false).unbind(),
-            final_obs: same.then(|| PyArray2::zeros(py, [n, d], false).unbind()),
-            final_mask: same.then(|| PyArray1::zeros(py, n, false).unbind()),
-        }
-    }
-
-    /// Whether the batch holds the only reference to each array, and each still has the shape
-    /// it was made with (an array's shape can be set in place while someone holds it).
-    fn unheld(&self, py: Python<'_>, n: usize, d: usize) -> bool {
-        let rows = |a: &Py<PyArray1<bool>>| sole(a) && a.bind(py).shape() == [n];
-        let matrix = |a: &Py<PyArray2<f32>>| sole(a) && a.bind(py).shape() == [n, d];
-        matrix(&self.obs)
-            && sole(&self.rewards)
-            && self.rewards.bind(py).shape() == [n]
-            && rows(&self.terminated)
-            && rows(&self.truncated)
-            && self.final_obs.as_ref().is_none_or(matrix)
-            && self.final_mask.as_ref().is_none_or(rows)
-    }
-
-    /// The arrays as `step` returns them (new references).
-    fn returned<'py>(&self, py: Python<'py>) -> StepOut<'py> {
-        (
-            self.obs.bind(py).clone(),
-            self.rewards.bind(py).clone(),
-            self.terminated.bind(py).clone(),
-            self.truncated.bind(py).clone(),
-            self.final_obs.as_ref().map(|a| a.bind(py).clone()),
-            self.final_mask.as_ref().map(|a| a.bind(py).clone()),
-        )
-    }
 }
 
 type StepOut<'py> = (
@@ -148,7 +83,6 @@ impl PyVecEnv {
         let mode = Autoreset::named(autoreset_mode).map_err(errors::setting)?;
         Ok(PyVecEnv {
             v: VecEnv::new(sim, cfg, num_envs, mode, threads).map_err(errors::setting)?,
-            kept: Vec::new(),
         })
     }
 
@@ -197,10 +131,7 @@ impl PyVecEnv {
         Ok(matrix(py, obs, n, d))
     }
 
-    /// Step every environment with its row of `actions`, shape (N, 4), finite numbers. The
-    /// arrays returned are held by no one else: arrays an earlier call returned and the caller
-    /// has let go of (no reference, view or shared buffer left) are written again in place of
-    /// new ones.
+    /// Step every environment with its row of `actions`, shape (N, 4), finite numbers.
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -208,24 +139,37 @@ impl PyVecEnv {
     ) -> PyResult<StepOut<'py>> {
         let (n, d) = (self.v.len(), self.v.observation_size());
         let flat = batch_actions(actions, n)?;
+        let a: &[f32] = &flat;
         let same = self.v.mode() == Autoreset::SameStep;
-        // The unheld arrays go to the back (the newest); new ones push out the oldest.
-        let out = match self.kept.iter().position(|o| o.unheld(py, n, d)) {
-            Some(i) => self.kept.remove(i),
-            None => Outputs::new(py, n, d, same),
-        };
-        let returned = out.returned(py);
-        if self.kept.len() == KEPT_OUTPUTS {
-            self.kept.remove(0);
-        }
-        self.kept.push(out);
-        let (obs, rewards, terminated, truncated, final_obs, final_mask) = &returned;
-        let mut rw = Writable::of(obs, rewards, terminated, truncated, final_obs, final_mask)?;
-        let buffers = rw.buffers()?;
+        let mut obs = vec![0.0f32; n * d];
+        let mut rewards = vec![0.0f64; n];
+        let mut terminated = vec![false; n];
+        let mut truncated = vec![false; n];
+        let mut final_obs = vec![0.0f32; if same { n * d } else { 0 }];
+        let mut final_mask = vec![false; if same { n } else { 0 }];
         let v = &mut self.v;
-        py.detach(|| v.step(&flat, buffers)).map_err(errors::env)?;
-        drop(rw);
-        Ok(returned)
+        py.detach(|| {
+            v.step(
+                a,
+                StepBuffers {
+                    obs: &mut obs,
+                    rewards: &mut rewards,
+                    terminated: &mut terminated,
+                    truncated: &mut truncated,
+                    final_obs: &mut final_obs,
+                    final_mask: &mut final_mask,
+                },
+            )
+        })
+        .map_err(errors::env)?;
+        Ok((
+            matrix(py, obs, n, d),
+            PyArray1::from_vec(py, rewards),
+            PyArray1::from_vec(py, terminated),
+            PyArray1::from_vec(py, truncated),
+            same.then(|| matrix(py, final_obs, n, d)),
+            same.then(|| PyArray1::from_vec(py, final_mask)),
+        ))
     }
 
     /// `step` writing into the caller's arrays instead of new ones (no allocation, no copy):
@@ -238,16 +182,16 @@ impl PyVecEnv {
         &mut self,
         py: Python<'py>,
         actions: &Bound<'py, PyAny>,
-        obs: PyReadwriteArray2<'py, f32>,
-        rewards: PyReadwriteArray1<'py, f64>,
-        terminated: PyReadwriteArray1<'py, bool>,
-        truncated: PyReadwriteArray1<'py, bool>,
+        mut obs: PyReadwriteArray2<'py, f32>,
+        mut rewards: PyReadwriteArray1<'py, f64>,
+        mut terminated: PyReadwriteArray1<'py, bool>,
+        mut truncated: PyReadwriteArray1<'py, bool>,
         final_obs: Option<PyReadwriteArray2<'py, f32>>,
         final_mask: Option<PyReadwriteArray1<'py, bool>>,
     ) -> PyResult<()> {
         let a = batch_actions(actions, self.v.len())?;
         let same = self.v.mode() == Autoreset::SameStep;
-        let (fo, fm) = match (same, final_obs, final_mask) {
+        let (mut fo, mut fm) = match (same, final_obs, final_mask) {
             (false, None, None) => (None, None),
             (true, Some(o), Some(m)) => (Some(o), Some(m)),
             (true, _, _) => {
@@ -261,17 +205,33 @@ impl PyVecEnv {
                 ))
             }
         };
-        let mut rw = Writable {
-            obs,
-            rewards,
-            terminated,
-            truncated,
-            final_obs: fo,
-            final_mask: fm,
+        let obs = contiguous(obs.as_slice_mut(), "obs")?;
+        let rewards = contiguous(rewards.as_slice_mut(), "rewards")?;
+        let terminated = contiguous(terminated.as_slice_mut(), "terminated")?;
+        let truncated = contiguous(truncated.as_slice_mut(), "truncated")?;
+        let final_obs = match fo.as_mut() {
+            Some(o) => contiguous(o.as_slice_mut(), "final_obs")?,
+            None => &mut [],
         };
-        let buffers = rw.buffers()?;
+        let final_mask = match fm.as_mut() {
+            Some(m) => contiguous(m.as_slice_mut(), "final_mask")?,
+            None => &mut [],
+        };
         let v = &mut self.v;
-        py.detach(|| v.step(&a, buffers)).map_err(errors::env)
+        py.detach(|| {
+            v.step(
+                &a,
+                StepBuffers {
+                    obs,
+                    rewards,
+                    terminated,
+                    truncated,
+                    final_obs,
+                    final_mask,
+                },
+            )
+        })
+        .map_err(errors::env)
     }
 
     /// Number of environments.
@@ -323,70 +283,6 @@ impl PyVecEnv {
     #[getter]
     fn seeds(&self) -> Vec<u64> {
         self.v.envs().iter().map(|e| e.episode().seed()).collect()
-    }
-}
-
-/// Whether `a`'s reference is the only one to its object.
-fn sole<T>(a: &Py<T>) -> bool {
-    // SAFETY: `a` is a reference to a live object, read with the interpreter attached (the
-    // caller holds `py`).
-    unsafe { pyo3::ffi::Py_REFCNT(a.as_ptr()) == 1 }
-}
-
-/// A step's output arrays borrowed for writing.
-struct Writable<'py> {
-    obs: PyReadwriteArray2<'py, f32>,
-    rewards: PyReadwriteArray1<'py, f64>,
-    terminated: PyReadwriteArray1<'py, bool>,
-    truncated: PyReadwriteArray1<'py, bool>,
-    final_obs: Option<PyReadwriteArray2<'py, f32>>,
-    final_mask: Option<PyReadwriteArray1<'py, bool>>,
-}
-
-impl<'py> Writable<'py> {
-    /// `step`'s own arrays, borrowed (each is writable and borrowed by no one: no one else
-    /// holds it).
-    fn of(
-        obs: &Bound<'py, PyArray2<f32>>,
-        rewards: &Bound<'py, PyArray1<f64>>,
-        terminated: &Bound<'py, PyArray1<bool>>,
-        truncated: &Bound<'py, PyArray1<bool>>,
-        final_obs: &Option<Bound<'py, PyArray2<f32>>>,
-        final_mask: &Option<Bound<'py, PyArray1<bool>>>,
-    ) -> PyResult<Writable<'py>> {
-        fn borrow<'py, T: numpy::Element, D: numpy::ndarray::Dimension>(
-            a: &Bound<'py, numpy::PyArray<T, D>>,
-        ) -> PyResult<numpy::PyReadwriteArray<'py, T, D>> {
-            a.try_readwrite()
-                .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
-        }
-        Ok(Writable {
-            obs: borrow(obs)?,
-            rewards: borrow(rewards)?,
-            terminated: borrow(terminated)?,
-            truncated: borrow(truncated)?,
-            final_obs: final_obs.as_ref().map(borrow).transpose()?,
-            final_mask: final_mask.as_ref().map(borrow).transpose()?,
-        })
-    }
-
-    /// The arrays' memory as the batch's buffers, refusing a non-contiguous array by name (the
-    /// sizes are checked by the library, naming them too).
-    fn buffers(&mut self) -> PyResult<StepBuffers<'_>> {
-        Ok(StepBuffers {
-            obs: contiguous(self.obs.as_slice_mut(), "obs")?,
-            rewards: contiguous(self.rewards.as_slice_mut(), "rewards")?,
-            terminated: contiguous(self.terminated.as_slice_mut(), "terminated")?,
-            truncated: contiguous(self.truncated.as_slice_mut(), "truncated")?,
-            final_obs: match self.final_obs.as_mut() {
-                Some(o) => contiguous(o.as_slice_mut(), "final_obs")?,
-                None => &mut [],
-            },
-            final_mask: match self.final_mask.as_mut() {
-                Some(m) => contiguous(m.as_slice_mut(), "final_mask")?,
-                None => &mut [],
-            },
-        })
     }
 }
 
