@@ -157,15 +157,20 @@ pub fn cos(x: Real) -> Real {
     }
 }
 
-/// A test's tolerance stated for `f64`, scaled to [`Real`]'s precision: `t` times
-/// `Real::EPSILON / f64::EPSILON` (exactly `t` in the `f64` build, `2^29 t` in `f32`), so one
-/// test states what the double-precision build keeps and the single-precision build keeps the
-/// same number of ulps.
+/// A test's tolerance stated for `f64`, kept within [`Real`]'s reach: exactly `t` in the `f64`
+/// build; in `f32` at least a thousand ulps of one (`1e3 * Real::EPSILON`, about 1.2e-4), so a
+/// check written at double precision's rounding holds at single precision's while a looser,
+/// physical tolerance stays the number it states.
 #[cfg(test)]
 // The casts are the identity in the f64 build, a rounding to f32 in the other.
 #[allow(clippy::unnecessary_cast)]
 pub(crate) fn tol(t: f64) -> Real {
-    (t / f64::EPSILON * Real::EPSILON as f64) as Real
+    let t = t as Real;
+    if Real::EPSILON as f64 == f64::EPSILON {
+        t
+    } else {
+        t.max(1e3 * Real::EPSILON)
+    }
 }
 
 /// Square root, correctly rounded: `libm::sqrt`, `libm::sqrtf` in f32, and on an ARM FPU in

@@ -368,7 +368,7 @@ impl<const N: usize> HorizonEstimator<N> {
 
     /// Close the open interval after the sample `s`.
     ///
-    /// The entry (about 0.3 kB) is written field by field in its ring slot and the next interval
+    /// The entry is written field by field in its ring slot and the next interval
     /// restarted in place: built by value, each would be assembled on the stack and copied.
     fn close(&mut self, s: &ImuSample) {
         let Some(c) = self.closed.push_slot() else {

@@ -106,7 +106,7 @@ fn one() -> usize {
     1
 }
 
-fn zero(x: &f64) -> bool {
+pub(super) fn zero(x: &f64) -> bool {
     *x == 0.0
 }
 

@@ -68,15 +68,11 @@ pub struct TrainingRun {
     /// The drawn values of the `vary` keys, in the spec's order.
     pub values: Vec<(String, f64)>,
     /// The least this run costs (its group's `cost_floor_m`; 0: none).
-    #[serde(skip_serializing_if = "zero")]
+    #[serde(skip_serializing_if = "super::spec::zero")]
     pub cost_floor_m: f64,
     /// The scenario value with `set` and the draws applied (the candidate's keys go on top).
     #[serde(skip)]
     pub base: toml::Value,
-}
-
-fn zero(x: &f64) -> bool {
-    *x == 0.0
 }
 
 /// A number as a TOML value: integral values as integers, so a drawn count
