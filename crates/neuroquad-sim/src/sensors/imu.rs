@@ -225,7 +225,10 @@ impl Imu {
         specific_force: &Vector3<f64>,
     ) -> ImuReading {
         let [gyro_sd, accel_sd] = s.white_sd;
-        let rng = &mut s.rng;
+        // The generator is drawn from as a local and written back once: through `s` its state
+        // would be stored after each of the sample's draws and loaded before the next.
+        let mut local = s.rng.clone();
+        let rng = &mut local;
         let gyro = rates + s.gyro_bias + scaled_normal3(rng, gyro_sd);
         let accel = specific_force + s.accel_bias + scaled_normal3(rng, accel_sd);
         s.since_walk += 1;
@@ -235,6 +238,7 @@ impl Imu {
             s.gyro_bias += scaled_normal3(rng, self.gyro_walk * root);
             s.accel_bias += scaled_normal3(rng, self.accel_walk * root);
         }
+        s.rng = local;
         ImuReading { t, gyro, accel }
     }
 

@@ -234,10 +234,17 @@ impl PositionSensor {
     /// Returns false when it is lost.
     pub fn take(&self, s: &mut PositionState, t: f64, x: &State) -> bool {
         // Every frame draws its noise and its fate, lost or not, so the streams stay aligned.
-        let position = x.position() + scaled_normal3(&mut s.noise, self.std_m);
-        let attitude = self
-            .attitude_std_rad
-            .map(|sd| attitude_fix(x, &scaled_normal3(&mut s.attitude, sd)));
+        // Each generator is drawn from as a local and written back once (through `s` its state
+        // would be stored and loaded around each draw).
+        let mut noise = s.noise.clone();
+        let position = x.position() + scaled_normal3(&mut noise, self.std_m);
+        s.noise = noise;
+        let attitude = self.attitude_std_rad.map(|sd| {
+            let mut rng = s.attitude.clone();
+            let n = scaled_normal3(&mut rng, sd);
+            s.attitude = rng;
+            attitude_fix(x, &n)
+        });
         let lost = self.dropout > 0.0 && s.dropout.random::<f64>() < self.dropout;
         s.taken += 1;
         if lost || s.len == MAX_IN_FLIGHT {
