@@ -136,8 +136,6 @@ impl HorizonConfig {
 struct Closed {
     delta: Delta,
     end: Output,
-    /// The last sample's specific-force reading (to re-express the deltas).
-    accel: Vector3<Real>,
 }
 
 /// A fix waiting for the horizon.
@@ -210,7 +208,6 @@ impl<const N: usize> HorizonEstimator<N> {
         closed: Ring::filled(Closed {
             delta: ZERO_DELTA,
             end: ZERO_OUTPUT,
-            accel: history::ZERO3,
         }),
         queue: Ring::filled(Queued {
             t: 0.0,
@@ -377,7 +374,6 @@ impl<const N: usize> HorizonEstimator<N> {
         };
         c.end = self.base.then(&self.open, self.cfg.filter.gravity);
         c.delta = self.open;
-        c.accel = s.accel;
         self.base = Output {
             q: renormalise(c.end.q),
             ..c.end
@@ -396,7 +392,8 @@ impl<const N: usize> HorizonEstimator<N> {
             return Ok(());
         };
         let g = self.cfg.filter.gravity;
-        c.delta.rebias(&self.x.bg, &self.x.ba, &c.accel);
+        // Its next trapezoid's start is never read again: the deltas only.
+        c.delta.rebias_deltas(&self.x.bg, &self.x.ba);
         // The interval's rotation vector, shared by its transition and its mean rate.
         let phi = log_small(&c.delta.dq);
         let x = c.delta.apply(&self.x, g);

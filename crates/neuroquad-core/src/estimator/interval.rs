@@ -221,16 +221,30 @@ impl Delta {
     /// Re-express the deltas for the biases `bg`, `ba` to first order (module doc, "Bias");
     /// `accel` is the last sample's reading.
     pub fn rebias(&mut self, bg: &Vector3<Real>, ba: &Vector3<Real>, accel: &Vector3<Real>) {
+        if !self.rebias_deltas(bg, ba) {
+            return;
+        }
+        self.last = if self.samples == 0 {
+            // Nothing accumulated: only the next trapezoid's start, `ΔR = I`.
+            accel - ba
+        } else {
+            self.dq * (accel - ba)
+        };
+    }
+
+    /// [`Delta::rebias`] of an interval that takes no more samples (a closed one the horizon
+    /// consumes): the deltas and biases only, not the next trapezoid's start, which nothing
+    /// reads again. `false` when the biases are the ones the deltas were taken with (nothing
+    /// changed).
+    pub fn rebias_deltas(&mut self, bg: &Vector3<Real>, ba: &Vector3<Real>) -> bool {
         let (dbg, dba) = (bg - self.bg, ba - self.ba);
         if dbg == Vector3::zeros() && dba == Vector3::zeros() {
-            return;
+            return false;
         }
         self.bg = *bg;
         self.ba = *ba;
         if self.samples == 0 {
-            // Nothing accumulated: only the next trapezoid's start, `ΔR = I`.
-            self.last = accel - ba;
-            return;
+            return true;
         }
         let t = self.dt;
         // The accelerometer bias enters rotated by ΔR(τ): its mean over the interval by the
@@ -241,7 +255,7 @@ impl Delta {
             self.dp.cross(&dbg) * (t * (1.0 / 3.0)) - (dba * 2.0 + turned) * (t * t * (1.0 / 6.0));
         let turn = right_jacobian_times(&log_small(&self.dq), &(dbg * -t));
         self.dq = super::propagate::renormalise(self.dq * exp_small(&turn));
-        self.last = self.dq * (accel - ba);
+        true
     }
 
     /// `x` carried over the interval (biases held).
@@ -802,6 +816,52 @@ mod tests {
         // Measured: dv 0.1 % of the change, dp 4e-9 m, dq 1.3e-7 rad (0.1 % of the 1.3e-4 rad
         // the gyro-bias change turns over the interval).
         assert!(dv < 2e-3 * before && dp < 1e-8 && dq < 3e-7);
+    }
+
+    #[test]
+    fn the_deltas_rebiased_alone_are_rebias_but_for_the_next_trapezoids_start() {
+        let s = samples();
+        let x0 = state();
+        let (bg1, ba1) = (
+            x0.bg + Vector3::new(0.01, -0.005, 0.008),
+            x0.ba + Vector3::new(-0.05, 0.03, 0.04),
+        );
+        let mut d = Delta::start(&x0.bg, &x0.ba, &s[0].accel);
+        for n in 0..6 {
+            if n > 0 {
+                d.add(&s[n - 1], &s[n]);
+            }
+            let mut full = d;
+            full.rebias(&bg1, &ba1, &s[n].accel);
+            let mut deltas = d;
+            assert!(deltas.rebias_deltas(&bg1, &ba1));
+            assert_eq!(deltas.last, d.last, "{n} samples");
+            assert_eq!(
+                Delta {
+                    last: full.last,
+                    ..deltas
+                },
+                full,
+                "{n} samples"
+            );
+            // The start of the next trapezoid: the last reading, bias removed, in the start
+            // frame.
+            let start = if n == 0 {
+                Delta::start(&bg1, &ba1, &s[0].accel).last
+            } else {
+                full.dq * (s[n].accel - ba1)
+            };
+            assert_eq!(full.last, start, "{n} samples");
+            // Taken with these biases already: nothing changes.
+            assert!(!deltas.rebias_deltas(&bg1, &ba1));
+            assert_eq!(
+                Delta {
+                    last: full.last,
+                    ..deltas
+                },
+                full
+            );
+        }
     }
 
     #[test]
