@@ -148,7 +148,7 @@ struct Queued {
 
 /// The error-state EKF on a delayed horizon with an output predictor (module doc). `N` is the
 /// capacity of its rings (closed intervals and queued fixes). Memory: about `N × 0.4 kB`
-/// plus 2.5 kB (15 kB for the default 32), all inline.
+/// plus 2.5 kB (14 kB for the default 32), all inline.
 #[derive(Clone, Debug)]
 pub struct HorizonEstimator<const N: usize = DEFAULT_CAPACITY> {
     cfg: HorizonConfig,
