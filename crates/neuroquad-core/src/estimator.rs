@@ -137,6 +137,17 @@ use nalgebra::{UnitQuaternion, Vector3};
 /// (126 ms at 500 Hz, 63 ms at 1 kHz, 252 ms at 250 Hz).
 pub const DEFAULT_HISTORY: usize = 64;
 
+/// The largest asymmetry of an initial covariance taken as round-off, relative to its largest
+/// entry: 1e-12 in f64, 64 ulps of one in f32 (a covariance computed in single precision is
+/// asymmetric by a few ulps; 1e-12 is below f32's rounding and would refuse it).
+#[cfg(not(feature = "f32"))]
+pub(crate) const ASYMMETRY_OF_ROUNDING: Real = 1e-12;
+/// The largest asymmetry of an initial covariance taken as round-off, relative to its largest
+/// entry: 1e-12 in f64, 64 ulps of one in f32 (a covariance computed in single precision is
+/// asymmetric by a few ulps; 1e-12 is below f32's rounding and would refuse it).
+#[cfg(feature = "f32")]
+pub(crate) const ASYMMETRY_OF_ROUNDING: Real = 64.0 * Real::EPSILON;
+
 /// Times closer than this are the same instant (sums of `dt` round differently).
 const TIME_TOL: Real = 1e-9;
 
@@ -384,7 +395,9 @@ impl<const N: usize> Estimator<N> {
         if p0.iter().any(|v| !v.is_finite()) {
             return Err(EstimatorError::NonFinite("initial covariance"));
         }
-        if (p0 - p0.transpose()).abs().max() > 1e-12 * p0.abs().max() || p0.cholesky().is_none() {
+        if (p0 - p0.transpose()).abs().max() > ASYMMETRY_OF_ROUNDING * p0.abs().max()
+            || p0.cholesky().is_none()
+        {
             return Err(EstimatorError::Numerical("initial covariance (not SPD)"));
         }
         let s = &init.state;
@@ -568,9 +581,12 @@ mod tests {
         let (phi, theta, psi) = (0.3, -0.5, 2.4);
         let q = UnitQuaternion::from_euler_angles(phi, theta, psi);
         let r = rotation_body_to_inertial(phi, theta, psi);
-        assert!((q.to_rotation_matrix().into_inner() - r).abs().max() < 1e-15);
+        // f32: 6.0e-8 (half an ulp of one) measured, for both.
+        let e = (q.to_rotation_matrix().into_inner() - r).abs().max();
+        assert!(e < crate::real::ulps(1e-15, 2.0), "{e:e}");
         let (a, b, c) = euler_321(&q);
-        assert!((a - phi).abs() < 1e-14 && (b - theta).abs() < 1e-14 && (c - psi).abs() < 1e-14);
+        let e = (a - phi).abs().max((b - theta).abs()).max((c - psi).abs());
+        assert!(e < crate::real::ulps(1e-14, 2.0), "{e:e}");
     }
 
     #[test]
@@ -590,7 +606,8 @@ mod tests {
         let e = Estimator::<8>::new(EstimatorConfig::default(), &Init::new(s)).unwrap();
         let o = e.state();
         for (a, b) in o.to_array().iter().zip(s.to_array()) {
-            assert!((a - b).abs() < 1e-13, "{o:?}");
+            // f32: 3.0e-8 measured (an ulp of the 0.4 m/s velocity through the rotation).
+            assert!((a - b).abs() < crate::real::ulps(1e-13, 1.0), "{o:?}");
         }
         assert_eq!(e.max_latency(), 0.0);
     }
@@ -626,7 +643,11 @@ mod tests {
             as Real
             / 48.0;
         let total = core::mem::size_of::<Estimator<64>>();
-        assert!((2000.0..2200.0).contains(&per), "{per} bytes per instant");
+        let scale = core::mem::size_of::<Real>() as Real / 8.0;
+        assert!(
+            (2000.0 * scale..2200.0 * scale).contains(&per),
+            "{per} bytes per instant"
+        );
         assert!(total < 140_000, "{total} bytes");
     }
 
@@ -716,7 +737,13 @@ mod tests {
         for _ in 0..200 {
             e.propagate(&s).unwrap();
         }
-        assert!((e.state().psi - 7.0).abs() < 1e-9, "{}", e.state().psi);
+        // 200 sums near 7 rad, each within half its ulp (2 ulps of one): f32 4.8e-7 (one ulp of
+        // 7) measured, a random walk's sqrt(200) of them 28 ulps of one.
+        assert!(
+            (e.state().psi - 7.0).abs() < crate::real::ulps(1e-9, 16.0),
+            "{}",
+            e.state().psi
+        );
         assert!((e.state().r - 2.0).abs() < 1e-15);
     }
 }

@@ -173,6 +173,26 @@ pub(crate) fn tol(t: f64) -> Real {
     }
 }
 
+/// The float of a test's reference computation, `f64` in both builds: a long sum in `f32`
+/// would carry more rounding than the result it checks.
+#[cfg(test)]
+pub(crate) type Wide = f64;
+
+/// A test's bound on round-off, stated for each precision: exactly `t` in the `f64` build (the
+/// bound as written for double precision); in `f32` the larger of `t` and `n` ulps of one
+/// (`n * Real::EPSILON`), `n` derived from the computation (its condition number times the
+/// roundings it takes) and stated beside the call with the error measured in `f32`.
+#[cfg(test)]
+// The casts are the identity in the f64 build, a rounding to f32 in the other.
+#[allow(clippy::unnecessary_cast)]
+pub(crate) fn ulps(t: f64, n: f64) -> Real {
+    if Real::EPSILON as f64 == f64::EPSILON {
+        t as Real
+    } else {
+        (t as Real).max((n * Real::EPSILON as f64) as Real)
+    }
+}
+
 /// Square root, correctly rounded: `libm::sqrt`, `libm::sqrtf` in f32, and on an ARM FPU in
 /// f32 its `vsqrt.f32` instruction (the same correctly rounded result; `libm::sqrtf` is a
 /// software routine there).

@@ -271,7 +271,9 @@ impl<const N: usize> HorizonEstimator<N> {
         if p0.iter().any(|v| !v.is_finite()) {
             return Err(EstimatorError::NonFinite("initial covariance"));
         }
-        if (p0 - p0.transpose()).abs().max() > 1e-12 * p0.abs().max() || p0.cholesky().is_none() {
+        if (p0 - p0.transpose()).abs().max() > super::ASYMMETRY_OF_ROUNDING * p0.abs().max()
+            || p0.cholesky().is_none()
+        {
             return Err(EstimatorError::Numerical("initial covariance (not SPD)"));
         }
         let st = &init.state;
@@ -672,9 +674,13 @@ mod tests {
         );
         let per = (big - small) as Real / 24.0;
         let fixed = small as Real - 8.0 * per;
-        assert!((350.0..450.0).contains(&per), "{per} bytes per entry");
+        let scale = core::mem::size_of::<Real>() as Real / 8.0;
         assert!(
-            (2000.0..3000.0).contains(&fixed),
+            (350.0 * scale..450.0 * scale).contains(&per),
+            "{per} bytes per entry"
+        );
+        assert!(
+            (2000.0 * scale..3000.0 * scale).contains(&fixed),
             "{fixed} bytes besides the rings"
         );
     }

@@ -714,14 +714,17 @@ mod tests {
             let flipped = UnitQuaternion::new_unchecked(-q.into_inner());
             for q in [q, flipped] {
                 let (a, b) = (log_small(&q), q.scaled_axis());
+                // f32: 4.2e-8 of |φ| measured (at 0.06 rad), against 2 ulps.
                 assert!(
-                    (a - b).abs().max() < 1e-16 + 1e-15 * b.norm(),
+                    (a - b).abs().max() < 1e-16 + crate::real::ulps(1e-15, 2.0) * b.norm(),
                     "{phi}: {a} {b}"
                 );
             }
             // The closed form's `(1 − cos a)/a²` cancels: its own rounding (6.5e-15 measured at
             // 4 mrad) is the larger part of the difference.
             let (a, b) = (right_jacobian_small(&phi), right_jacobian(&phi));
+            // In f32 the closed form takes only the last angle (`right_jacobian`'s series below
+            // 0.1 rad): the same numbers, 0 measured.
             assert!(
                 (a - b).abs().max() < 2e-14,
                 "{phi}: {}",
@@ -742,8 +745,13 @@ mod tests {
         ] {
             let a = right_jacobian_times(&phi, &v);
             let b = right_jacobian_small(&phi) * v;
-            assert!((a - b).abs().max() < 1e-15, "{phi}: {a} {b}");
-            assert!((a - right_jacobian(&phi) * v).abs().max() < 3e-14, "{phi}");
+            // Entries of order one, a few roundings apart: f32 1.2e-7 (1 ulp) measured, both.
+            assert!(
+                (a - b).abs().max() < crate::real::ulps(1e-15, 4.0),
+                "{phi}: {a} {b}"
+            );
+            let c = right_jacobian(&phi) * v;
+            assert!((a - c).abs().max() < crate::real::ulps(3e-14, 4.0), "{phi}");
         }
     }
 
@@ -772,9 +780,11 @@ mod tests {
         let y = d.apply(&x0, 10.0);
         let e = x.difference(&y);
         std::println!("largest difference {:e}", e.abs().max());
-        assert!(e.abs().max() < 1e-14, "{e}");
+        // f32: 1.2e-7 (1 ulp of the state's order-one numbers) measured.
+        assert!(e.abs().max() < crate::real::ulps(1e-14, 4.0), "{e}");
         assert_eq!(d.samples, 5);
-        assert!((d.dt - 0.01).abs() < 1e-15);
+        // Five sums of 2 ms, each within half an ulp of 0.01 (9.3e-10): f32 9.3e-10 measured.
+        assert!((d.dt - 0.01).abs() < crate::real::ulps(1e-15, 0.02));
     }
 
     #[test]
@@ -820,7 +830,9 @@ mod tests {
         let d0 = acc(&x);
         let x1 = d0.apply(&x, 10.0);
         let f = d0.transition(&x).matrix();
-        let eps = 1e-6;
+        // The step balances truncation (eps²) against rounding (ulp / eps): in f32 it is near
+        // the cube root of its epsilon, where both are about 3e-5.
+        let eps = if cfg!(feature = "f32") { 4e-3 } else { 1e-6 };
         let mut worst_state: Real = 0.0;
         let mut worst_bias: Real = 0.0;
         for j in 0..N_ERR {
@@ -838,9 +850,17 @@ mod tests {
             }
         }
         std::println!("largest Jacobian error: state columns {worst_state:e}, bias {worst_bias:e}");
-        assert!(worst_state < 1e-7, "{worst_state:e}");
-        // Bias columns are of order 0.01 (Δt) and 1e-4 (Δt²): first-order terms within 2e-5.
-        assert!(worst_bias < 2e-5, "{worst_bias:e}");
+        // f32: 2.1e-5 measured, the differences' rounding (ulp / eps = 3e-5, 250 ulps).
+        assert!(
+            worst_state < crate::real::ulps(1e-7, 400.0),
+            "{worst_state:e}"
+        );
+        // Bias columns are of order 0.01 (Δt) and 1e-4 (Δt²): first-order terms within 2e-5;
+        // in f32 the same rounding floor (1.4e-5 measured).
+        assert!(
+            worst_bias < crate::real::ulps(2e-5, 400.0),
+            "{worst_bias:e}"
+        );
     }
 
     #[test]
@@ -912,7 +932,11 @@ mod tests {
         assert!(b.propagate(&mut q, &cfg));
         let err = (dense - q).abs().max() / dense.abs().max();
         std::println!("relative difference {err:e}");
-        assert!(err < 1e-14, "relative difference {err:e}");
+        // Two products of 15-term sums, ordered differently: f32 9.3e-8 (0.8 ulp) measured.
+        assert!(
+            err < crate::real::ulps(1e-14, 4.0),
+            "relative difference {err:e}"
+        );
         assert_eq!(q, q.transpose());
         assert_eq!(b.propagated(&p, &cfg), q);
         // A result that would not be finite leaves `P` as it was.

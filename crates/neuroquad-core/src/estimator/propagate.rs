@@ -132,6 +132,13 @@ pub fn renormalise(q: UnitQuaternion<Real>) -> UnitQuaternion<Real> {
 /// The right Jacobian of SO(3): `Exp(phi + d) ≈ Exp(phi) Exp(Jr(phi) d)`.
 pub fn right_jacobian(phi: &Vector3<Real>) -> Matrix3<Real> {
     let a2 = phi.norm_squared();
+    // In f32 the closed form's `1 - cos a` and `a - sin a` cancel to nothing below about 0.1
+    // rad (`c1` wholly lost at 2.5e-4 rad, 1e-3 of itself at 0.01 rad): the longer series of
+    // one fusion interval takes the angles of an IMU sample there.
+    #[cfg(feature = "f32")]
+    if a2 < 1e-2 {
+        return super::interval::right_jacobian_small(phi);
+    }
     let k = phi.cross_matrix();
     let (c1, c2) = if a2 < 1e-8 {
         // Series to O(a^2): the closed form loses all digits near zero.
@@ -439,7 +446,8 @@ mod tests {
         let cur = sample([1.4, -0.6, 2.6], [0.5, 1.2, 9.1], 0.05);
         let x = state();
         let (x1, f) = step(&x, &prev, &cur, 10.0);
-        let eps = 1e-6;
+        // In f32 the step is near the cube root of its epsilon (truncation and rounding balanced).
+        let eps = if cfg!(feature = "f32") { 4e-3 } else { 1e-6 };
         let mut worst: Real = 0.0;
         for j in 0..N_ERR {
             let mut d = SMatrix::<Real, N_ERR, 1>::zeros();
@@ -453,7 +461,11 @@ mod tests {
         // Central differences are accurate to O(eps^2) plus rounding / eps: 1.0e-10 measured,
         // against entries of order 0.1-1 (dropping J_r alone would leave 4e-3).
         std::println!("largest Jacobian error {worst:e}");
-        assert!(worst < 1e-9, "largest Jacobian error {worst:e}");
+        // f32: 1.6e-5 measured, the differences' rounding (ulp / eps = 3e-5, 250 ulps).
+        assert!(
+            worst < crate::real::ulps(1e-9, 400.0),
+            "largest Jacobian error {worst:e}"
+        );
     }
 
     #[test]
@@ -475,7 +487,11 @@ mod tests {
         let blocks = t.sandwich(&p);
         let err = (dense - blocks).abs().max() / dense.abs().max();
         std::println!("relative difference {err:e}");
-        assert!(err < 1e-14, "relative difference {err:e}");
+        // Two products of 15-term sums, ordered differently: f32 1.4e-7 (1.2 ulps) measured.
+        assert!(
+            err < crate::real::ulps(1e-14, 6.0),
+            "relative difference {err:e}"
+        );
     }
 
     #[test]
@@ -486,13 +502,18 @@ mod tests {
         let jb = right_jacobian(&b);
         // The two are evaluated at nearby points: their difference is the derivative's size.
         assert!((ja - jb).abs().max() < 1e-4);
-        // And the defining property, Exp(phi + d) = Exp(phi) Exp(Jr d), to second order in d.
-        let phi = Vector3::new(0.4, -0.7, 0.2);
-        let d = Vector3::new(1e-6, 2e-6, -1e-6);
-        let lhs = UnitQuaternion::from_scaled_axis(phi + d);
-        let rhs = UnitQuaternion::from_scaled_axis(phi)
-            * UnitQuaternion::from_scaled_axis(right_jacobian(&phi) * d);
-        assert!((lhs.inverse() * rhs).angle() < 1e-11);
+        // And the defining property, Exp(phi + d) = Exp(phi) Exp(Jr d), to second order in d;
+        // only in f64: in f32 `d` is 10 ulps of `phi`, its second-order residue (1e-12) far
+        // below the rounding of `phi + d` (8.5e-8 measured).
+        #[cfg(not(feature = "f32"))]
+        {
+            let phi = Vector3::new(0.4, -0.7, 0.2);
+            let d = Vector3::new(1e-6, 2e-6, -1e-6);
+            let lhs = UnitQuaternion::from_scaled_axis(phi + d);
+            let rhs = UnitQuaternion::from_scaled_axis(phi)
+                * UnitQuaternion::from_scaled_axis(right_jacobian(&phi) * d);
+            assert!((lhs.inverse() * rhs).angle() < 1e-11);
+        }
     }
 
     #[test]
@@ -501,7 +522,9 @@ mod tests {
         for scale in [1e-6, 1e-3, 0.04, 0.3] {
             let dx = SMatrix::<Real, N_ERR, 1>::from_fn(|i, _| scale * (0.3 - 0.07 * i as Real));
             let (a, b) = (x.inject(&dx), x.inject_small(&dx));
-            assert!(a.difference(&b).abs().max() < 1e-15, "{scale}");
+            // f32: 1.5e-8 measured (an ulp of the 0.2 rad attitude, at 1e-6), 0 above.
+            let e = a.difference(&b).abs().max();
+            assert!(e < crate::real::ulps(1e-15, 0.5), "{scale}: {e:e}");
         }
     }
 

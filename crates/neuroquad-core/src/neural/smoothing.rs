@@ -149,13 +149,16 @@ mod tests {
                 Vector3::zeros()
             };
             let expect = acc * (0.5 * t * t) + let_in;
+            // f32: 1.7e-8 on the position (an ulp of its 0.2 m), 7.6e-8 on the velocity (its
+            // 0.4 m/s through the attitude), the largest over the 40 steps.
             assert!(
-                (seen.position() - expect).norm() < 1e-12,
+                (seen.position() - expect).norm() < crate::real::ulps(1e-12, 0.5),
                 "k = {k}: {} vs {}",
                 seen.position(),
                 expect
             );
-            assert!((seen.velocity_body() - acc * t).norm() < 1e-12, "k = {k}");
+            let v = (seen.velocity_body() - acc * t).norm();
+            assert!(v < crate::real::ulps(1e-12, 2.0), "k = {k}: {v:e}");
         }
     }
 

@@ -312,6 +312,7 @@ fn lag_step(f: Real, t: &Thrusts, c: &Thrusts) -> Thrusts {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::real::Wide;
 
     fn model(tau: Real, d: usize) -> ActuatorModel {
         ActuatorModel {
@@ -321,16 +322,22 @@ mod tests {
     }
 
     #[test]
+    // `beta as Wide` is the identity in the f64 build, a widening in the other.
+    #[allow(clippy::unnecessary_cast)]
     fn the_lag_matches_its_exact_solution() {
         // a = e^{-0.4}, beta = 2.5 (1 - e^{-0.4}): the mean of c + (T0 - c) e^{-s/tau} over Ts.
         let (a, beta) = model(0.05, 0).lag(0.02);
         assert!((a - (-0.4 as Real).exp()).abs() < 1e-15);
+        // The midpoint rule's mean in double precision in both builds: summed in f32, its 1e5
+        // terms would carry 2.3e-5 of rounding.
         let n = 100_000;
-        let mean: Real = (0..n)
-            .map(|i| (-(i as Real + 0.5) / n as Real * 0.02 / 0.05).exp())
-            .sum::<Real>()
-            / n as Real;
-        assert!((beta - mean).abs() < 1e-9, "{beta} vs {mean}");
+        let mean: Wide = (0..n)
+            .map(|i| (-(i as Wide + 0.5) / n as Wide * 0.02 / 0.05).exp())
+            .sum::<Wide>()
+            / n as Wide;
+        // f32: 3.0e-8 measured (half an ulp of beta's 0.82).
+        let e = (beta as Wide - mean).abs() as Real;
+        assert!(e < crate::real::ulps(1e-9, 1.0), "{beta} vs {mean}");
         assert_eq!(model(0.0, 0).lag(0.02), (0.0, 0.0));
     }
 

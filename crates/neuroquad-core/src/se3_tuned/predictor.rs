@@ -434,7 +434,12 @@ mod tests {
         let (told, _) = q.predict(&p, &x, &xi);
         // Blind: it predicts a fall of g (m / m_model - 1) over 2 Ts.
         let fall = p.gravity * (1.0 / 1.2 - 1.0) * 0.04;
-        assert!((blind.w - fall).abs() < 1e-9, "{} vs {fall}", blind.w);
+        // f32: 7.5e-9 (an ulp of the 0.067 m/s) measured; `told` exact.
+        assert!(
+            (blind.w - fall).abs() < crate::real::ulps(1e-9, 0.25),
+            "{} vs {fall}",
+            blind.w
+        );
         assert!(
             told.w.abs() < 1e-12 && (told.z - 1.0).abs() < 1e-12,
             "{}",
@@ -457,7 +462,13 @@ mod tests {
         let (p, _) = q.predict(&QBALL_X4, &x, &Vector3::zeros());
         let acc = 4.0 / 1.4;
         let dz = 0.5 * acc * (2.0 * 0.02 as Real).powi(2);
-        assert!((p.z - 1.0 - dz).abs() < 1e-12, "dz = {}", p.z - 1.0);
-        assert!((p.w - acc * 0.04).abs() < 1e-12);
+        // The height is 1 m plus 2.3 mm, within half an ulp of one: f32 4.7e-9 measured; the
+        // velocity 1.5e-8 (an ulp of its 0.11 m/s).
+        assert!(
+            (p.z - 1.0 - dz).abs() < crate::real::ulps(1e-12, 0.25),
+            "dz = {}",
+            p.z - 1.0
+        );
+        assert!((p.w - acc * 0.04).abs() < crate::real::ulps(1e-12, 0.5));
     }
 }

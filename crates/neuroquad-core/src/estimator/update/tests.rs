@@ -22,8 +22,9 @@ fn scalar_like_position_update_equals_the_hand_computation() {
         tau: 0.0,
     };
     let nis = fuse_position(&mut x, &mut p, &m, None, &cfg).unwrap();
-    assert!((nis - 0.2).abs() < 1e-15);
-    assert!((x.p.x - 0.8).abs() < 1e-15 && x.p.y == 0.0);
+    // f32: 1.5e-8 (an ulp of 0.2) and 6.0e-8 (an ulp of 0.8) measured; P exact.
+    assert!((nis - 0.2).abs() < crate::real::ulps(1e-15, 0.5));
+    assert!((x.p.x - 0.8).abs() < crate::real::ulps(1e-15, 2.0) && x.p.y == 0.0);
     assert!((p[(IP, IP)] - 0.8).abs() < 1e-15);
     // Uncorrelated states are untouched.
     assert_eq!(p[(IV, IV)], 1.0);
@@ -64,8 +65,13 @@ fn the_arranged_joseph_form_equals_the_dense_one_to_rounding() {
     reset_jacobian(&mut want, &Vector3::new(dx[ITH], dx[ITH + 1], dx[ITH + 2]));
     let err = (p - want).abs().max() / want.abs().max();
     std::println!("relative difference {err:e}");
-    assert!(err < 1e-13, "relative difference {err:e}");
-    assert!((x.p - dx.fixed_view::<3, 1>(IP, 0)).norm() < 1e-15);
+    // f32: 6.6e-8 (0.6 ulp) relative, and 4.2e-9 on the 0.02 m correction, measured.
+    assert!(
+        err < crate::real::ulps(1e-13, 3.0),
+        "relative difference {err:e}"
+    );
+    let e = (x.p - dx.fixed_view::<3, 1>(IP, 0)).norm();
+    assert!(e < crate::real::ulps(1e-15, 0.1), "{e:e}");
 }
 
 #[test]
@@ -107,8 +113,13 @@ fn the_standard_form_equals_the_joseph_form_to_rounding() {
     let mut ps = ps;
     symmetrise(&mut ps);
     let err = (pj - ps).abs().max() / pj.abs().max();
-    assert!(err < 1e-12, "relative difference {err:e}");
-    assert!(xj.difference(&xs).abs().max() < 1e-15);
+    // f32: 1.9e-7 (1.6 ulps) relative, 1.2e-8 on the state's correction, measured; the NIS
+    // the same.
+    assert!(
+        err < crate::real::ulps(1e-12, 6.0),
+        "relative difference {err:e}"
+    );
+    assert!(xj.difference(&xs).abs().max() < crate::real::ulps(1e-15, 0.5));
     assert!((aj - a_s).abs() < 1e-12 && (bj - bs).abs() < 1e-12);
 }
 
@@ -194,9 +205,16 @@ fn a_pose_at_the_horizon_is_the_general_update_at_zero_offset() {
         fuse_pose_standard(&mut x, &mut p, &pos, &att, Some(&next), &cfg).unwrap();
         (x, p)
     };
-    let ((x0, p0), (x1, p1)) = (fuse(0.0), fuse(-1e-300));
+    // A vanishing offset f32 has (-1e-300 rounds to -0 there).
+    let tiny = if cfg!(feature = "f32") {
+        -1e-38
+    } else {
+        -1e-300
+    };
+    let ((x0, p0), (x1, p1)) = (fuse(0.0), fuse(tiny));
     let change = Nominal::default().difference(&x0).abs().max();
-    assert!(x0.difference(&x1).abs().max() < 1e-12 * change);
+    // f32: 6.9e-10 of the change measured (an ulp of a 2e-5 component); P the same.
+    assert!(x0.difference(&x1).abs().max() < crate::real::ulps(1e-12, 0.025) * change);
     assert!((p0 - p1).abs().max() < 1e-12 * p0.abs().max());
     assert_eq!(p0, p0.transpose());
 }
