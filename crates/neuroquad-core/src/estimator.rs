@@ -634,6 +634,13 @@ mod tests {
             Estimator::<4>::with_covariance(cfg, &init, &asymmetric).err(),
             refused
         );
+        // An asymmetry at the build's rounding (4 ulps of the entry) is round-off: taken, and
+        // kept as given (in f32 a check of 1e-12 relative refused it).
+        let mut rounded = p0;
+        rounded[(IV, IP)] *= 1.0 + 4.0 * Real::EPSILON;
+        assert_ne!(rounded, rounded.transpose());
+        let e = Estimator::<4>::with_covariance(cfg, &init, &rounded).unwrap();
+        assert_eq!(e.covariance(), &rounded);
     }
 
     #[test]
@@ -648,7 +655,7 @@ mod tests {
             (2000.0 * scale..2200.0 * scale).contains(&per),
             "{per} bytes per instant"
         );
-        assert!(total < 140_000, "{total} bytes");
+        assert!((total as Real) < 140_000.0 * scale, "{total} bytes");
     }
 
     /// Every live entry's prior covariance, oldest first.
@@ -737,8 +744,12 @@ mod tests {
         for _ in 0..200 {
             e.propagate(&s).unwrap();
         }
-        // 200 sums near 7 rad, each within half its ulp (2 ulps of one): f32 4.8e-7 (one ulp of
-        // 7) measured, a random walk's sqrt(200) of them 28 ulps of one.
+        // The yaw is the attitude's, unwrapped by whole turns: it does not sum its own rounding.
+        // The attitude's rounding is systematic (the same 0.02 rad step rounded the same way at
+        // each sample: at most 4 rad times half an ulp of one, 2 ulps of one) and the yaw's
+        // extraction and unwrapping add an ulp or two of 7 rad (4 ulps of one each): f32
+        // 4.8e-7 (4 ulps of one) measured at the end, not growing (9.5e-7 the largest of the
+        // yaws at every 20th sample).
         assert!(
             (e.state().psi - 7.0).abs() < crate::real::ulps(1e-9, 16.0),
             "{}",

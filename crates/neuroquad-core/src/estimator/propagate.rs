@@ -141,7 +141,8 @@ pub fn right_jacobian(phi: &Vector3<Real>) -> Matrix3<Real> {
     }
     let k = phi.cross_matrix();
     let (c1, c2) = if a2 < 1e-8 {
-        // Series to O(a^2): the closed form loses all digits near zero.
+        // Series to O(a^2): the closed form loses all digits near zero (f64 only: f32 took the
+        // longer series above, below 1e-2).
         (0.5 - a2 / 24.0, 1.0 / 6.0 - a2 / 120.0)
     } else {
         let a = real::sqrt(a2);
@@ -502,18 +503,23 @@ mod tests {
         let jb = right_jacobian(&b);
         // The two are evaluated at nearby points: their difference is the derivative's size.
         assert!((ja - jb).abs().max() < 1e-4);
-        // And the defining property, Exp(phi + d) = Exp(phi) Exp(Jr d), to second order in d;
-        // only in f64: in f32 `d` is 10 ulps of `phi`, its second-order residue (1e-12) far
-        // below the rounding of `phi + d` (8.5e-8 measured).
-        #[cfg(not(feature = "f32"))]
-        {
-            let phi = Vector3::new(0.4, -0.7, 0.2);
-            let d = Vector3::new(1e-6, 2e-6, -1e-6);
-            let lhs = UnitQuaternion::from_scaled_axis(phi + d);
-            let rhs = UnitQuaternion::from_scaled_axis(phi)
-                * UnitQuaternion::from_scaled_axis(right_jacobian(&phi) * d);
-            assert!((lhs.inverse() * rhs).angle() < 1e-11);
-        }
+        // And the defining property, Exp(phi + d) = Exp(phi) Exp(Jr d), to second order in d:
+        // in f64 with `d` of 1e-6 (3.3e-13 measured). In f32 that `d` is 17-130 ulps of `phi`'s
+        // entries, its second-order residue far below the rounding of `phi + d`: there `d` is
+        // about 1e-3 and the bound |d|² (1.5e-6; f32 6.1e-8 measured, at its rounding), which
+        // dropping J_r fails (about |phi||d|/2: 4.0e-4 measured).
+        let phi = Vector3::new(0.4, -0.7, 0.2);
+        let (d, bound) = if cfg!(feature = "f32") {
+            let d = Vector3::new(0.5e-3, 1e-3, -0.5e-3);
+            (d, d.norm_squared())
+        } else {
+            (Vector3::new(1e-6, 2e-6, -1e-6), 1e-11)
+        };
+        let lhs = UnitQuaternion::from_scaled_axis(phi + d);
+        let rhs = UnitQuaternion::from_scaled_axis(phi)
+            * UnitQuaternion::from_scaled_axis(right_jacobian(&phi) * d);
+        let residue = (lhs.inverse() * rhs).angle();
+        assert!(residue < bound, "{residue:e}");
     }
 
     #[test]

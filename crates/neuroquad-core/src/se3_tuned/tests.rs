@@ -171,8 +171,8 @@ fn lag_inversion_scales_the_step_by_the_documented_gain() {
         let mut c = Se3Tuned::new(QBALL_X4, design, belief);
         let step = c.step(&x, &r, &Thrusts::default()).unwrap().thrusts.0[0] - 3.5;
         let gain = 1.0 + share * (1.0 / (1.0 - a) - 1.0);
-        // Steps taken from thrusts near 3.6 N (half an ulp, one of one), the one scaled by up to 3:
-        // f32 1.2e-7 measured.
+        // Each step is a thrust near 3.6 N less 3.5, rounded to half an ulp of 3.6 (an ulp of
+        // one), and `step0` is scaled by the gain (up to 3): 4 ulps of one; f32 1.2e-7 measured.
         assert!(
             (step - gain * step0).abs() < crate::real::ulps(1e-12, 4.0),
             "{share}: {step} vs {step0}"
