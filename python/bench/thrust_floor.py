@@ -519,8 +519,8 @@ def section3(run, base):
             low = min(fast, key=lambda p: p[1]) if fast else None
             good = min(soft, key=lambda p: p[0]) if soft else None
             best.append(f"| `{name}` | {SHORT[c]} | "
-                        + (f"{f3(low[1])} at {low[0]:.2f} ({low[2]})" if low else "none") + " | "
-                        + (f"{good[0]:.2f} at {f3(good[1])} ({good[2]})" if good else "none") + " |")
+                        + (f"{low[1]:.4f} at {low[0]:.3f} ({low[2]})" if low else "none") + " | "
+                        + (f"{good[0]:.3f} at {good[1]:.4f} ({good[2]})" if good else "none") + " |")
     out += ["Per controller, along these knobs: the lowest step at ratio <= 1.0, and the lowest "
             f"ratio at step <= {LIMIT_N:.2f} N.", "",
             "| scenario | controller | lowest step (N) at ratio <= 1.0 | lowest ratio at step <= 0.10 N |",
@@ -584,10 +584,10 @@ def findings(base, dec, found):
             low = min(fast, key=lambda p: p[0][1]) if fast else None
             good = min(soft, key=lambda p: p[0][0]) if soft else None
             line = f"{SHORT[c]} along the knobs: "
-            line += (f"lowest step at ratio <= 1.0 {f3(low[0][1])} N ({low[1]}, ratio {low[0][0]:.2f})"
+            line += (f"lowest step at ratio <= 1.0 {low[0][1]:.4f} N ({low[1]}, ratio {low[0][0]:.3f})"
                      if low else "no point at ratio <= 1.0")
-            line += "; " + (f"lowest ratio at <= {LIMIT_N:.2f} N {good[0][0]:.2f} ({good[1]}, "
-                            f"{f3(good[0][1])} N)" if good else f"no point at <= {LIMIT_N:.2f} N")
+            line += "; " + (f"lowest ratio at <= {LIMIT_N:.2f} N {good[0][0]:.3f} ({good[1]}, "
+                            f"{good[0][1]:.4f} N)" if good else f"no point at <= {LIMIT_N:.2f} N")
             line += f"; {len(both)} of {len(pts)} points meet both."
             txt.append(line)
             if c == "neural-smc-vehicle" and (both or good):
@@ -596,7 +596,7 @@ def findings(base, dec, found):
                 for tr in TRAIN:
                     v = found.get((tr, c, pick[1]))
                     if v and v[0] is not None:
-                        on.append(f"`{tr}` ratio {v[0]:.2f} at {f3(v[1])} N")
+                        on.append(f"`{tr}` ratio {v[0]:.3f} at {v[1]:.4f} N")
                     else:
                         on.append(f"`{tr}` lost")
                 txt.append(f"That nv point ({pick[1]}) on the training set: " + "; ".join(on) + ".")
