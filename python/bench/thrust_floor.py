@@ -102,6 +102,9 @@ def knobs(preset):
         k2, k3 = (1 - (1 - p["ctrl.k2_x"]) * f, 1 - (1 - p["ctrl.k3"]) * f)
         out.append((c, "(1-k2), (1-k3) scaled", f"x{f:g}", [f"{NV}k2={k2!r}", f"{NV}k3={k3!r}"]))
     out.append((c, "disturbance_band (on)", "its defaults", [f"{NV}disturbance_band.enabled=true"]))
+    for y in [p["ctrl.reaching_rot_yaw"], 0.6, 0.9]:
+        rot = f"[{p['ctrl.reaching_rot_roll']!r}, {p['ctrl.reaching_rot_pitch']!r}, {y!r}]"
+        out.append((c, "reaching.rot (yaw)", f"{y:.3g}", [f"{NV}reaching.rot={rot}"]))
     c = "se3-tuned"
     p = preset[c]
     for f in [0.4, 0.6, 0.8, 1.0, 1.25, 1.5]:
@@ -539,7 +542,8 @@ def findings(base, dec, found):
         txt = [f"**`{name}`.** As written: " + "; ".join(
             f"{SHORT[c]} {f3(fly[c]['thrust_step_mean_n'])} N at {mm(fly[c]['pos_rmse_m'])} mm "
             f"(the moments {100 * (1 - fly[c]['telemetry']['coll_share']):.0f} % of the mean squared "
-            f"step, the collective alone {f3(fly[c]['telemetry']['coll'])} N)" for c in CONTROLLERS) + "."]
+            f"step, the collective alone {f3(fly[c]['telemetry']['coll'])} N, the yaw moment alone "
+            f"{f3(fly[c]['telemetry']['yaw'])} N)" for c in CONTROLLERS) + "."]
         for c in CONTROLLERS:
             runs = {l: dec.get((name, l, c)) for l in labels}
             runs = {l: r for l, r in runs.items() if r is not None and r["completed"]}
