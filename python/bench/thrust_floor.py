@@ -130,7 +130,8 @@ def knobs(preset):
 
 def pairs(preset):
     """Section 3's grid of `neural-smc-vehicle`: the disturbance filter and the position gains
-    together, and near the outdoor hold's frontier also with `incremental_moments.filter_hz`."""
+    together, and near the outdoor hold's frontier also with `incremental_moments.filter_hz`
+    and a softer yaw reaching rate."""
     p = preset["neural-smc-vehicle"]
     out = []
 
@@ -145,6 +146,13 @@ def pairs(preset):
         for f in [0.75, 0.8, 0.85]:
             out.append((f"disturbance_tau_s {tau:g}, (1-k2), (1-k3) x{f:g}, incremental_moments.filter_hz 1",
                         [f"{NV}disturbance_tau_s={tau!r}", f"{NV}incremental_moments.filter_hz=1.0"] + gains(f)))
+    rot = f"[{p['ctrl.reaching_rot_roll']!r}, {p['ctrl.reaching_rot_pitch']!r}, 0.9]"
+    for tau in [0.11, 0.12]:
+        for f in [0.8, 0.85]:
+            out.append((f"disturbance_tau_s {tau:g}, (1-k2), (1-k3) x{f:g}, incremental_moments.filter_hz 1, "
+                        "reaching.rot yaw 0.9",
+                        [f"{NV}disturbance_tau_s={tau!r}", f"{NV}incremental_moments.filter_hz=1.0",
+                         f"{NV}reaching.rot={rot}"] + gains(f)))
     return out
 
 
