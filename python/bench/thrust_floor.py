@@ -1,13 +1,13 @@
 """Where the rotors' thrust step comes from on the turbulent scenarios, and how low it can go.
 
-    python3 python/bench/thrust_floor.py [--cli target/release/neuroquad] [--page FILE]
+    python3 python/bench/thrust_floor.py [--cli target/release/neuroquad] [--page FILE] [--json FILE]
 
 Flies `neuroquad run` (CSV and summary, no figures) in a temporary folder and prints three
 Markdown tables (``--page FILE`` also writes them into the ``<!-- measure:thrust-step -->``
 block of FILE, ``docs/src/design/thrust-step.md``):
 
 1. **Decomposition.** `neural-smc-vehicle`, `se3-tuned` and `indi` on the two suite scenarios
-   whose thrust step is above 0.10 N and on their training counterparts, as written and with
+   whose thrust step is above the target (`LIMIT_N`) and on their training counterparts, as written and with
    each source removed (sensor noise, turbulence, gusts, the estimator, the transport delay,
    the motor lag), all of them, and all but the turbulence and gusts. Each run's step
    (`thrust_step_mean_n`, the mean |T_k - T_k-1| of the delivered thrusts over rotors and
@@ -15,21 +15,24 @@ block of FILE, ``docs/src/design/thrust-step.md``):
    collective `c = mean T`, the yaw share `y = (T1 + T2 - T3 - T4) / 4`, the pitch and roll
    shares `p = (T2 - T1) / 2`, `r = (T3 - T4) / 2`, so `T = c + y -+ p` (rotors 1, 2),
    `c - y +- r` (3, 4). "coll." is the step the collective alone makes (mean |dc|), "diff." the
-   step the rest alone makes (mean over rotors of |dT_i - dc|), "coll. %" the collective's
-   share of the mean squared step (the squares add exactly on this basis).
+   step the rest alone makes (mean over rotors of |dT_i - dc|), "c / y / rp %" the shares of
+   the mean squared step of the collective (4 dc^2), the yaw (4 dy^2) and the roll/pitch pairs
+   (2 dp^2 + 2 dr^2) (the squares add exactly on this basis, the absolute values do not).
 2. **The disturbance's own change.** From the telemetry (body wind, body velocity, delivered
    thrusts, the flapping deltas), the aerodynamic force the plant applies, the quadratic drag
    `Cd |V_G| V_G` plus each rotor's flapping tilt `T_i sin(a) (du_i, dv_i)`, and its moment
    about the centre of mass; its mean change per period, and the per-rotor thrust step that
-   cancelling that change exactly takes (the body-z force through the collective, /4; the
-   roll and pitch moments through their rotor pairs, /(2 L) each, averaged over four rotors).
+   cancelling that change exactly takes (the mean |dT_i| of eq. 5's inverse applied to the
+   change of the body-z force and of the roll, pitch and yaw moments).
    Then `ideal_loop` on the same run's wind: a delay-free, lag-free, noise-free position PID
-   per axis with the mean wind's force fed forward and a 15 rad/s attitude loop, its RMSE and
+   per axis with the mean wind's force fed forward and a `WA` rad/s attitude loop, its RMSE and
    the step its commands make against its natural frequency, and at each controller's RMSE.
 3. **Knobs.** Each controller along options that trade RMSE for step (and a grid of two of
    the default's), on every scenario above, against `se3-tuned`'s RMSE as written there.
 
-A first block of generated paragraphs states, per suite scenario, the numbers the note's
+``--json FILE`` writes every run's summary and analysis before any table is formatted.
+Scenarios that set `layout` are refused (the split assumes the `+` mixer). A first block of
+generated paragraphs states, per suite scenario, the numbers the note's
 conclusions rest on.
 
 Diagnosis only: no value here is a preset's.
@@ -182,6 +185,8 @@ class Runner:
         """Fly `name` with `controller`; its summary, and the CSV's analysis when `telemetry`."""
         self.n += 1
         text = strip_sections(scenario_path(name).read_text(), list(removed))
+        if re.search(r"^\s*layout\s*=", text, re.M):
+            sys.exit(f"{scenario_path(name)}: sets `layout`; the split here assumes the `+` mixer")
         scen = self.tmp / f"{name}-{self.n}.toml"
         scen.write_text(text)
         out = self.tmp / f"run-{self.n}"
@@ -240,13 +245,20 @@ def aero(r, prm):
     return f, m
 
 
+def unmix(prm, thrust, roll, pitch, yaw):
+    """Eq. (5)'s inverse on the `+` layout: the four thrusts of a wrench (N, N m)."""
+    c, y = thrust / 4, yaw / (4 * prm["k_s"])
+    p, r = pitch / (2 * prm["arm"]), roll / (2 * prm["arm"])
+    return (c + y - p, c + y + p, c - y + r, c - y - r)
+
+
 def analyse(path, s):
     """The step's split, the aerodynamic force's change and the ideal loop's input."""
     prm, settle = s["params"], s["settle_s"]
     prev = None
     n = 0
-    tot = coll = diff = yaw = rp = sq = sq_c = 0.0
-    df_z = df_xy = dm_rp = 0.0
+    tot = coll = diff = yaw = rp = sq = sq_c = sq_y = sq_rp = 0.0
+    df_z = df_xy = exact = 0.0
     f_in, prev_f = [], None
     for r in rows(path):
         T = [r[f"T{i}"] for i in range(1, 5)]
@@ -264,23 +276,31 @@ def analyse(path, s):
             rp += (abs(dp) + abs(dr)) / 2
             sq += sum(x * x for x in dT)
             sq_c += 4 * dc * dc
+            sq_y += 4 * dy * dy
+            sq_rp += 2 * dp * dp + 2 * dr * dr
             pf, pm = prev_f
             df_z += abs(f[2] - pf[2])
             df_xy += math.hypot(f[0] - pf[0], f[1] - pf[1])
-            dm_rp += abs(m[0] - pm[0]) / (2 * prm["arm"]) / 2 + abs(m[1] - pm[1]) / (2 * prm["arm"]) / 2
+            # The thrust change that cancels the change of the body-z force and of the moment,
+            # through the inverse of eq. (5) (its overall sign leaves the mean |dT_i| as it is).
+            wrench = (f[2] - pf[2], m[0] - pm[0], m[1] - pm[1], m[2] - pm[2])
+            exact += sum(abs(x) for x in unmix(prm, *wrench)) / 4
             n += 1
         if r["t"] + 1e-9 >= settle:
             f_in.append(([r["wind_x"], r["wind_y"], r["wind_z"]], [r["x_ref"], r["y_ref"], r["z_ref"]]))
         prev, prev_f = T, (f, m)
+    if n == 0:
+        sys.exit(f"{path}: no period after settle_s = {settle} s")
+    share = (lambda x: x / sq) if sq > 0 else (lambda x: float("nan"))
     return {
         "step": tot / n, "coll": coll / n, "diff": diff / n, "yaw": yaw / n, "rp": rp / n,
-        "coll_share": sq_c / sq if sq > 0 else float("nan"),
-        "dfz": df_z / n, "dfxy": df_xy / n, "dm_rp_n": dm_rp / n,
-        "floor_exact": df_z / n / 4 + dm_rp / n, "drive": f_in,
+        "coll_share": share(sq_c), "yaw_share": share(sq_y), "rp_share": share(sq_rp),
+        "dfz": df_z / n, "dfxy": df_xy / n, "floor_exact": exact / n, "drive": f_in,
     }
 
 
-# The ideal loop's natural frequencies (rad/s; its attitude loop at 15 rad/s bounds them).
+# The ideal loop's attitude natural frequency (rad/s), which bounds its position ones, `WNS`.
+WA = 15.0
 WNS = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
 # The feed-forward low-passes of the ideal loop's second table (Hz).
 FF_HZ = [0.5, 1.0, 2.0, 4.0, 8.0]
@@ -288,7 +308,7 @@ FF_HZ = [0.5, 1.0, 2.0, 4.0, 8.0]
 WARMUP = 100
 
 
-def ideal_loop(drive, prm, wn, wa=15.0, zeta=0.7, ff_hz=None):
+def ideal_loop(drive, prm, wn, wa=WA, zeta=0.7, ff_hz=None):
     """A delay-free, lag-free, noise-free cascade per inertial axis on the run's wind and path.
 
     `drive` holds per period the inertial wind and the reference position of a run. The ideal vehicle flies the path's acceleration forward exactly and meets
@@ -299,19 +319,27 @@ def ideal_loop(drive, prm, wn, wa=15.0, zeta=0.7, ff_hz=None):
     through a second-order attitude loop of natural frequency `wa` with the path's tilt rate and
     acceleration fed forward (its angular acceleration held over each period, made by the
     roll/pitch rotor pairs), scored after its first `WARMUP` periods and
-    before its last three (where the path's differences are one-sided). Returns the position RMSE (m)
-    and the per-rotor thrust step (N): total, collective, moments.
+    before its last three (where the path's differences are one-sided): `drive` starts at the
+    run's `settle_s`, so its window starts `WARMUP` periods later than the run's RMSE window.
+    The error obeys `e'' = (f - u) / m` for the loop's command `u`: the thrust supplies
+    `m aref - u` (the horizontal part by the tilt, `th = (m aref - u) / (m g)`). Returns the
+    position RMSE (m) and the per-rotor thrust step (N): the mean |dT_i| of the rotor thrusts
+    (eq. 5's inverse of the collective and the roll/pitch moments), and its parts, the
+    collective's alone and the moments' alone.
 
     With `ff_hz`, the loop also cancels the force it measured one period earlier (less the
     mean-wind model) through two first-order low-passes at `ff_hz` (an INDI-like feed-forward
     of the measured disturbance)."""
     ts, m, g, L = prm["ts"], prm["mass_nominal"], prm["gravity"], prm["arm"]
-    J = [prm["inertia_1"], prm["inertia_2"]]
+    # Axis a = 0 (inertial x) tilts about body y (pitch), a = 1 about body x (roll).
+    J = [prm["inertia_2"], prm["inertia_1"]]
     cd = prm["cd"] if prm.get("drag", 0) > 0 else 0.0
     sa = math.sin(math.radians(prm["flap_angle_deg"])) if prm.get("flapping", 0) > 0 else 0.0
     vs = prm.get("flap_saturation_m_s", 5.0)
     kp, kd, ki = wn * wn, 2 * zeta * wn, 0.3 * wn ** 3
     n = len(drive)
+    if n < WARMUP + 5:
+        sys.exit(f"ideal_loop: {n} periods after settle_s, fewer than WARMUP + 5 = {WARMUP + 5}")
     pos = [d[1] for d in drive]
     vref = [[(pos[min(k + 1, n - 1)][i] - pos[max(k - 1, 0)][i]) / (ts * (min(k + 1, n - 1) - max(k - 1, 0)))
              for i in range(3)] for k in range(n)]
@@ -337,13 +365,13 @@ def ideal_loop(drive, prm, wn, wa=15.0, zeta=0.7, ff_hz=None):
               prm.get("wind_mean_speed_m_s", 0.0) * math.sin(d), 0.0]
     zero = [0.0] * 3
     f_ff = [force(w_mean, k, zero) for k in range(n)]
-    tilt_ff = [[(m * aref[k][a] + f_ff[k][a]) / (m * g) for a in range(2)] for k in range(n)]
+    tilt_ff = [[(m * aref[k][a] - f_ff[k][a]) / (m * g) for a in range(2)] for k in range(n)]
 
     e, v = [0.0] * 3, [0.0] * 3
     xi = [(a - b) / (m * ki) for a, b in zip(force(drive[0][0], 0, v), f_ff[0])]
     th = list(tilt_ff[0])
     om = [(tilt_ff[1][a] - tilt_ff[0][a]) / ts for a in range(2)]
-    err2 = coll = diff = 0.0
+    err2 = tot = coll = diff = 0.0
     last_z = last_mom = None
     b = 1 - math.exp(-2 * math.pi * ff_hz * ts) if ff_hz else 0.0
     lp1, lp2, last_f = [0.0] * 3, [0.0] * 3, None
@@ -359,17 +387,20 @@ def ideal_loop(drive, prm, wn, wa=15.0, zeta=0.7, ff_hz=None):
         # jerk and snap, as the controllers here do); the feedback's tilt goes through the loop.
         ff = [tilt_ff[min(max(j, 0), n - 1)] for j in (k - 1, k, k + 1)]
         alpha = [(ff[2][a] - 2 * ff[1][a] + ff[0][a]) / (ts * ts)
-                 + wa * wa * ((u[a] + m * aref[k][a]) / (m * g) - th[a])
+                 + wa * wa * ((m * aref[k][a] - u[a]) / (m * g) - th[a])
                  + 2 * zeta * wa * ((ff[2][a] - ff[0][a]) / (2 * ts) - om[a]) for a in range(2)]
         mom = [J[a] * alpha[a] for a in range(2)]
-        z = u[2] + m * aref[k][2]
+        z = m * aref[k][2] - u[2]
         if last_z is not None and WARMUP < k < n - 3:
-            coll += abs(z - last_z) / 4
-            diff += sum(abs(mom[a] - last_mom[a]) / (2 * L) / 2 for a in range(2))
+            dc, dp, dr = (z - last_z) / 4, (mom[0] - last_mom[0]) / (2 * L), (mom[1] - last_mom[1]) / (2 * L)
+            tot += (abs(dc - dp) + abs(dc + dp) + abs(dc + dr) + abs(dc - dr)) / 4
+            coll += abs(dc)
+            diff += (abs(dp) + abs(dr)) / 2
         last_z, last_mom = z, mom
-        applied = [m * g * th[0] - m * aref[k][0], m * g * th[1] - m * aref[k][1], u[2]]
+        # The thrust's force beyond the path's own `m aref` (horizontal: the tilt).
+        applied = [m * g * th[0], m * g * th[1], z]
         for i in range(3):
-            acc = (f[i] - applied[i]) / m
+            acc = (f[i] + applied[i] - m * aref[k][i]) / m
             xi[i] += e[i] * ts
             e[i] += v[i] * ts + 0.5 * acc * ts * ts
             v[i] += acc * ts
@@ -379,7 +410,7 @@ def ideal_loop(drive, prm, wn, wa=15.0, zeta=0.7, ff_hz=None):
         if WARMUP <= k < n - 3:
             err2 += sum(c * c for c in e)
     k = n - 4 - WARMUP
-    return math.sqrt(err2 / (k + 1)), (coll + diff) / k, coll / k, diff / k
+    return math.sqrt(err2 / (k + 1)), tot / k, coll / k, diff / k
 
 
 def f3(x):
@@ -398,12 +429,14 @@ def has_section(name, section):
 def section1(run):
     out = ["### 1. Decomposition", "",
            "RMSE in mm, steps in N per rotor and period; coll. / diff.: the step the collective / "
-           "the moments alone make; coll. %: the collective's share of the mean squared step.", ""]
+           "the moments alone make; c / y / rp %: the shares of the mean squared step of the "
+           "collective, the yaw moment and the roll/pitch pairs (n/a with every source removed, "
+           "where there is next to no step to share).", ""]
     base, dec = {}, {}
     for name in SUITE + TRAIN:
         out += [f"`{name}`", "",
                 "| source removed | " + " | ".join(
-                    f"{SHORT[c]} RMSE | {SHORT[c]} step | coll. | diff. | coll. %" for c in CONTROLLERS) + " |",
+                    f"{SHORT[c]} RMSE | {SHORT[c]} step | coll. | diff. | c / y / rp %" for c in CONTROLLERS) + " |",
                 "| --- |" + " ---: |" * (5 * len(CONTROLLERS))]
         for label, removed, sets in SOURCES:
             if label == "- gusts" and not has_section(name, "wind.gusts"):
@@ -417,14 +450,20 @@ def section1(run):
                 s = run.run(name, c, removed, sets)
                 dec[(name, label, c)] = s
                 if not s["completed"]:
+                    if label == "as written":
+                        sys.exit(f"{name}: {c} is lost as written; the sections below compare "
+                                 "against each controller's run as written")
                     cells += ["lost"] + ["n/a"] * 4
                     continue
                 t = s["telemetry"]
-                assert abs(t["step"] - s["thrust_step_mean_n"]) < 1e-9, (name, c, label)
+                if abs(t["step"] - s["thrust_step_mean_n"]) > 1e-9:
+                    sys.exit(f"{name}, {c}, {label}: the CSV's step {t['step']!r} is not the "
+                             f"summary's thrust_step_mean_n {s['thrust_step_mean_n']!r}")
                 if label == "as written":
                     base[(name, c)] = s
-                cells += [mm(s["pos_rmse_m"]), f3(t["step"]),
-                          f3(t["coll"]), f3(t["diff"]), f"{100 * t['coll_share']:.0f}"]
+                shares = ("n/a" if label == "- all" or math.isnan(t["coll_share"]) else
+                          " / ".join(f"{100 * t[k]:.0f}" for k in ("coll_share", "yaw_share", "rp_share")))
+                cells += [mm(s["pos_rmse_m"]), f3(t["step"]), f3(t["coll"]), f3(t["diff"]), shares]
             out.append(f"| {label} | " + " | ".join(cells) + " |")
         out.append("")
     return out, base, dec
@@ -434,8 +473,9 @@ def section2(base):
     out = ["### 2. The disturbance's own change, and an ideal loop's cost", "",
            "Per period, from each controller's own run as written: mean |dF_z| and |dF_xy| of the "
            "aerodynamic force (body axes, N), and the per-rotor step that cancelling that change "
-           "exactly takes (collective |dF_z| / 4 plus the roll/pitch pairs' share of the "
-           "flapping moment's change).", "",
+           "exactly takes: the mean |dT_i| of the rotor thrusts that eq. (5)'s inverse gives for "
+           "the change of the body-z force and of the moment (roll, pitch and the flapping's yaw "
+           "moment, dM_z / (4 kS)).", "",
            "| scenario | controller | \\|dF_z\\| | \\|dF_xy\\| | exact-cancel step | its step as flown |",
            "| --- | --- | ---: | ---: | ---: | ---: |"]
     for name in SUITE + TRAIN:
@@ -444,9 +484,10 @@ def section2(base):
             out.append(f"| `{name}` | {SHORT[c]} | {f3(t['dfz'])} | {f3(t['dfxy'])} | "
                        f"{f3(t['floor_exact'])} | {f3(t['step'])} |")
     out += ["", "The ideal loop (`ideal_loop`: delay-free, lag-free, noise-free PID position loop "
-            "of natural frequency wn per axis, attitude loop at 15 rad/s, the mean wind on the path "
-            "fed forward) on the wind of `se3-tuned`'s run as written: RMSE in mm and the step "
-            "it needs (N; collective and moment parts).", "",
+            f"of natural frequency wn per axis, attitude loop at {WA:g} rad/s, the mean wind on the path "
+            "fed forward) on the wind of `se3-tuned`'s run as written: RMSE in mm (from "
+            f"{WARMUP} periods after `settle_s`) and the step it needs (N: the mean |dT_i| of the "
+            "rotors, and the collective's and the moments' parts alone).", "",
             "| scenario | wn (rad/s) | RMSE | step | coll. | diff. |",
             "| --- | ---: | ---: | ---: | ---: | ---: |"]
     for name in SUITE + TRAIN:
@@ -464,7 +505,7 @@ def section2(base):
             rmse, step, coll, diff = ideal_loop(s["telemetry"]["drive"], s["params"], 3.0, ff_hz=hz)
             out.append(f"| `{name}` | {hz:g} | {mm(rmse)} | {f3(step)} | {f3(coll)} | {f3(diff)} |")
     out += ["", "The ideal loop's step at each controller's RMSE as flown (wn found by bisection; "
-            "RMSE in mm, step in N):", "",
+            f"RMSE in mm, step in N; n/a where no wn of {WNS[0]:g}-{WNS[-1]:g} rad/s reaches it):", "",
             "| scenario | " + " | ".join(f"{SHORT[c]} RMSE | ideal step there | {SHORT[c]} step"
                                          for c in CONTROLLERS) + " |",
             "| --- |" + " ---: |" * (3 * len(CONTROLLERS))]
@@ -534,7 +575,7 @@ def section3(run, base):
                         + (f"{good[0]:.3f} at {good[1]:.4f} ({good[2]})" if good else "none") + " |")
     out += ["Per controller, along these knobs: the lowest step at ratio <= 1.0, and the lowest "
             f"ratio at step <= {LIMIT_N:.2f} N.", "",
-            "| scenario | controller | lowest step (N) at ratio <= 1.0 | lowest ratio at step <= 0.10 N |",
+            f"| scenario | controller | lowest step (N) at ratio <= 1.0 | lowest ratio at step <= {LIMIT_N:.2f} N |",
             "| --- | --- | --- | --- |"] + best + [""]
     return out, found
 
@@ -549,24 +590,30 @@ def findings(base, dec, found):
         fly = {c: base[(name, c)] for c in CONTROLLERS}
         txt = [f"**`{name}`.** As written: " + "; ".join(
             f"{SHORT[c]} {f3(fly[c]['thrust_step_mean_n'])} N at {mm(fly[c]['pos_rmse_m'])} mm "
-            f"(the moments {100 * (1 - fly[c]['telemetry']['coll_share']):.0f} % of the mean squared "
-            f"step, the collective alone {f3(fly[c]['telemetry']['coll'])} N, the yaw moment alone "
-            f"{f3(fly[c]['telemetry']['yaw'])} N)" for c in CONTROLLERS) + "."]
+            f"(of the mean squared step the roll/pitch pairs {100 * fly[c]['telemetry']['rp_share']:.0f} %, "
+            f"the yaw moment {100 * fly[c]['telemetry']['yaw_share']:.0f} %, the collective "
+            f"{100 * fly[c]['telemetry']['coll_share']:.0f} %; alone, the collective would make "
+            f"{f3(fly[c]['telemetry']['coll'])} N, the yaw moment {f3(fly[c]['telemetry']['yaw'])} N, "
+            f"the roll/pitch pairs {f3(fly[c]['telemetry']['rp'])} N)" for c in CONTROLLERS) + "."]
         for c in CONTROLLERS:
             runs = {l: dec.get((name, l, c)) for l in labels}
             runs = {l: r for l, r in runs.items() if r is not None and r["completed"]}
-            drop = min((l for l in single if l in runs), key=lambda l: runs[l]["thrust_step_mean_n"])
+            kept = [l for l in single if l in runs]
+            if not kept:
+                txt.append(f"{SHORT[c]}: lost with every single source removed.")
+                continue
+            drop = min(kept, key=lambda l: runs[l]["thrust_step_mean_n"])
             only = runs.get("turbulence + gusts only")
             noturb = runs.get("- turbulence")
+
+            def at(r):
+                return (f"{f3(r['thrust_step_mean_n'])} N at {mm(r['pos_rmse_m'])} mm" if r is not None
+                        else "lost or not flown")
             txt.append(f"{SHORT[c]}: one source removed at a time, the step falls most without "
-                       f"the {drop[2:]} (to {f3(runs[drop]['thrust_step_mean_n'])} N at "
-                       f"{mm(runs[drop]['pos_rmse_m'])} mm)"
-                       + ("" if drop == "- turbulence" else
-                          f"; without the turbulence it is {f3(noturb['thrust_step_mean_n'])} N at "
-                          f"{mm(noturb['pos_rmse_m'])} mm")
-                       + "; with the turbulence and gusts alone "
-                       f"(no noise, the truth, no delay, no lag) {f3(only['thrust_step_mean_n'])} N at "
-                       f"{mm(only['pos_rmse_m'])} mm.")
+                       f"the {drop[2:]} (to {at(runs[drop])})"
+                       + ("" if drop == "- turbulence" else f"; without the turbulence it is {at(noturb)}")
+                       + f"; with the turbulence and gusts alone (no noise, the truth, no delay, no lag) "
+                       f"{at(only)}.")
         t = ref["telemetry"]
         ideal = []
         for c in ["se3-tuned", "neural-smc-vehicle"]:
@@ -575,7 +622,8 @@ def findings(base, dec, found):
                 ideal.append(f"{SHORT[c]}'s {mm(fly[c]['pos_rmse_m'])} mm at "
                              f"{f3(ideal_loop(t['drive'], ref['params'], wn)[1])} N")
         txt.append(f"Cancelling the aerodynamic force's change per period exactly takes "
-                   f"{f3(t['floor_exact'])} N per rotor; the ideal loop holds " + " and ".join(ideal) + ".")
+                   f"{f3(t['floor_exact'])} N per rotor; the ideal loop holds "
+                   + (" and ".join(ideal) if ideal else "neither se3-tuned's nor nv's RMSE in its range") + ".")
         # The ideal loop against a real law given perfect information: is it a fair reference?
         check = []
         for c in CONTROLLERS:
@@ -634,6 +682,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cli", help="the neuroquad binary (default: target/release's)")
     ap.add_argument("--page", help="also write the tables into this page's measure:thrust-step block")
+    ap.add_argument("--json", help="also write every run's summary (and its analysis) to this file")
     a = ap.parse_args()
     cli = page.find_cli(a.cli)
     if cli is None:
@@ -643,13 +692,19 @@ def main():
     with tempfile.TemporaryDirectory(prefix="thrust-floor-") as tmp:
         run = Runner(cli, tmp)
         s1, base, dec = section1(run)
-        s2 = section2(base)
         s3, found = section3(run, base)
+        if a.json:
+            runs = {" | ".join(k): {x: y for x, y in v.items() if x != "telemetry"}
+                    | {"telemetry": {x: y for x, y in v.get("telemetry", {}).items() if x != "drive"}}
+                    for k, v in dec.items()}
+            knob = {" | ".join(k): {"ratio": v[0], "step": v[1]} for k, v in found.items()}
+            pathlib.Path(a.json).write_text(json.dumps({"sources": runs, "knobs": knob}, indent=1) + "\n")
+        s2 = section2(base)
         s0 = findings(base, dec, found)
     body = "\n".join(s0 + s1 + s2 + s3)
     print(body)
     if a.page:
-        cmd = "python3 python/bench/thrust_floor.py --page docs/src/design/thrust-step.md"
+        cmd = "python3 python/bench/thrust_floor.py" + (f" --cli {a.cli}" if a.cli else "") + f" --page {a.page}"
         write_block(pathlib.Path(a.page), cmd, body)
 
 
