@@ -634,13 +634,20 @@ mod tests {
             Estimator::<4>::with_covariance(cfg, &init, &asymmetric).err(),
             refused
         );
-        // An asymmetry at the build's rounding (4 ulps of the entry) is round-off: taken, and
-        // kept as given (in f32 a check of 1e-12 relative refused it).
+        // An asymmetry at the build's rounding (the entry times 1 + 4 eps) is round-off: taken,
+        // and kept as given (1e-12 relative is below f32's rounding and would refuse it).
         let mut rounded = p0;
         rounded[(IV, IP)] *= 1.0 + 4.0 * Real::EPSILON;
         assert_ne!(rounded, rounded.transpose());
         let e = Estimator::<4>::with_covariance(cfg, &init, &rounded).unwrap();
         assert_eq!(e.covariance(), &rounded);
+        // Four times the bound, relative to the largest entry, is not round-off.
+        let mut beyond = p0;
+        beyond[(IV, IP)] += 4.0 * ASYMMETRY_OF_ROUNDING * p0.abs().max();
+        assert_eq!(
+            Estimator::<4>::with_covariance(cfg, &init, &beyond).err(),
+            refused
+        );
     }
 
     #[test]

@@ -147,8 +147,8 @@ struct Queued {
 }
 
 /// The error-state EKF on a delayed horizon with an output predictor (module doc). `N` is the
-/// capacity of its rings (closed intervals and queued fixes). Memory: about `N × 0.4 kB`
-/// plus 2.5 kB (14 kB for the default 32), all inline.
+/// capacity of its rings (closed intervals and queued fixes). Memory: about `N × 0.37 kB`
+/// plus 2.4 kB (14 kB for the default 32; a little over half in single precision), all inline.
 #[derive(Clone, Debug)]
 pub struct HorizonEstimator<const N: usize = DEFAULT_CAPACITY> {
     cfg: HorizonConfig,
@@ -664,7 +664,9 @@ mod tests {
 
     #[test]
     fn memory_is_inline_and_linear_in_the_capacity() {
-        // What the struct doc promises: about 0.4 kB per ring entry, no heap.
+        // What the struct doc promises: about 0.37 kB per ring entry and 2.4 kB besides, no
+        // heap (in f64: 368 B and 2,432 B; in f32 alignment keeps them a little over half,
+        // 200 B and 1,248 B).
         let (big, small) = (
             core::mem::size_of::<HorizonEstimator<32>>(),
             core::mem::size_of::<HorizonEstimator<8>>(),
@@ -673,11 +675,11 @@ mod tests {
         let fixed = small as Real - 8.0 * per;
         let scale = core::mem::size_of::<Real>() as Real / 8.0;
         assert!(
-            (350.0 * scale..450.0 * scale).contains(&per),
+            (360.0 * scale..410.0 * scale).contains(&per),
             "{per} bytes per entry"
         );
         assert!(
-            (2000.0 * scale..3000.0 * scale).contains(&fixed),
+            (2400.0 * scale..2550.0 * scale).contains(&fixed),
             "{fixed} bytes besides the rings"
         );
     }

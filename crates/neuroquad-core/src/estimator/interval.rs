@@ -234,7 +234,9 @@ impl Delta {
 
     /// [`Delta::rebias`] of an interval that takes no more samples (a closed one the horizon
     /// consumes): the deltas and biases only, not the next trapezoid's start, which nothing
-    /// reads again. `false` when the biases are the ones the deltas were taken with (nothing
+    /// reads again: a closed interval holds at least one sample (`close` follows a sample
+    /// with `dt > 0`), so [`Delta::mean_specific_force_end`] takes its deltas, never `last`,
+    /// and a consumed slot is overwritten whole before it takes samples again. `false` when the biases are the ones the deltas were taken with (nothing
     /// changed).
     pub fn rebias_deltas(&mut self, bg: &Vector3<Real>, ba: &Vector3<Real>) -> bool {
         let (dbg, dba) = (bg - self.bg, ba - self.ba);
@@ -871,6 +873,12 @@ mod tests {
                 },
                 full
             );
+            assert_eq!(d.samples, n as u32);
+            // `rebias` with the biases unchanged leaves everything alone, `last` too, whatever
+            // reading it is given.
+            let mut again = full;
+            again.rebias(&bg1, &ba1, &s[(n + 1) % s.len()].accel);
+            assert_eq!(again, full, "{n} samples");
         }
     }
 

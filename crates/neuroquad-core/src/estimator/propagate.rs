@@ -141,8 +141,8 @@ pub fn right_jacobian(phi: &Vector3<Real>) -> Matrix3<Real> {
     }
     let k = phi.cross_matrix();
     let (c1, c2) = if a2 < 1e-8 {
-        // Series to O(a^2): the closed form loses all digits near zero (f64 only: f32 took the
-        // longer series above, below 1e-2).
+        // Series to O(a^2): the closed form loses all digits near zero (reached in f64 only:
+        // f32 returns the longer series above for a^2 < 1e-2).
         (0.5 - a2 / 24.0, 1.0 / 6.0 - a2 / 120.0)
     } else {
         let a = real::sqrt(a2);

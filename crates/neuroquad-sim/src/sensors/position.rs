@@ -234,8 +234,8 @@ impl PositionSensor {
     /// Returns false when it is lost.
     pub fn take(&self, s: &mut PositionState, t: f64, x: &State) -> bool {
         // Every frame draws its noise and its fate, lost or not, so the streams stay aligned.
-        // Each generator is drawn from as a local and written back once (through `s` its state
-        // would be stored and loaded around each draw).
+        // Each noise generator is drawn from as a local and written back once (through `s` its state
+        // would be stored and loaded around each draw; the dropout's single draw gains nothing).
         let mut noise = s.noise.clone();
         let position = x.position() + scaled_normal3(&mut noise, self.std_m);
         s.noise = noise;
