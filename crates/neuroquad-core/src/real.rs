@@ -160,17 +160,10 @@ pub fn cos(x: Real) -> Real {
 /// A test's tolerance stated for `f64`, kept within [`Real`]'s reach: exactly `t` in the `f64`
 /// build; in `f32` at least a thousand ulps of one (`1e3 * Real::EPSILON`, about 1.2e-4), so a
 /// check written at double precision's rounding holds at single precision's while a looser,
-/// physical tolerance stays the number it states.
+/// physical tolerance stays the number it states ([`ulps`] at a thousand).
 #[cfg(test)]
-// The casts are the identity in the f64 build, a rounding to f32 in the other.
-#[allow(clippy::unnecessary_cast)]
 pub(crate) fn tol(t: f64) -> Real {
-    let t = t as Real;
-    if Real::EPSILON as f64 == f64::EPSILON {
-        t
-    } else {
-        t.max(1e3 * Real::EPSILON)
-    }
+    ulps(t, 1e3)
 }
 
 /// The float of a test's reference computation, `f64` in both builds: a long sum in `f32`
